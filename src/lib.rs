@@ -1,0 +1,10 @@
+//! spinaxis: spin-axis attitude prediction for spin-stabilized satellites.
+//!
+//! Layout (see README "Architecture"):
+//! - [`physics`]: the pure physics core (frames, time, orbit, Sun, atmosphere, torques,
+//!   analytic and numerical attitude propagators);
+//! - [`domain`]: the satellite and daily-record types shared by every layer;
+//! - `bundled`: the SCD1/SCD2 data shipped in `data/`, embedded at compile time.
+
+pub mod domain;
+pub mod physics;

@@ -1,0 +1,14 @@
+//! The physics core: pure functions and types over nalgebra.
+//!
+//! Nothing in this module tree performs IO, reads the environment or the clock, touches
+//! the database or is async. Every model takes its data as values. SI units inside
+//! (m, s, kg, rad, T); degrees and rpm appear only at the edges of the crate, and where a
+//! function here takes or returns them its name says so.
+//!
+//! Conventions stated once:
+//! - celestial frame and rotation naming: [`frames`];
+//! - time scale: [`time`].
+
+pub mod frames;
+pub mod orbit;
+pub mod time;
