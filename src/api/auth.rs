@@ -1,0 +1,164 @@
+//! Bearer-token authentication for writes.
+//!
+//! Reads are open. A write handler takes [`OperatorAuth`] (records, runs, simulations) or
+//! [`AdminAuth`] (satellites, tokens) as an argument; the extractor reads
+//! `Authorization: Bearer <token>`, hashes the token with SHA-256 and looks the hash up
+//! among the tokens in force. No or a malformed header, or an unknown or revoked token →
+//! 401; a valid token with too small a role → 403. Tokens are only ever stored hashed.
+
+use axum::extract::FromRequestParts;
+use axum::http::header;
+use axum::http::request::Parts;
+use sha2::{Digest, Sha256};
+
+use super::AppState;
+use super::error::ApiError;
+use crate::store::{Role, Store, StoreResult};
+
+/// Prefix of every token, so a leaked one is recognisable.
+pub const TOKEN_PREFIX: &str = "spx_";
+
+/// Who made an authenticated request.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Caller {
+    /// The token's name.
+    pub name: String,
+    /// The token's role.
+    pub role: Role,
+}
+
+/// A caller allowed to write records and start runs (operator or admin).
+#[derive(Debug, Clone)]
+pub struct OperatorAuth(pub Caller);
+
+/// A caller allowed to manage satellites and tokens (admin).
+#[derive(Debug, Clone)]
+pub struct AdminAuth(pub Caller);
+
+/// Lower-case hex SHA-256 of a token, the form stored in `api_tokens`.
+pub fn token_sha256_hex(token: &str) -> String {
+    let digest = Sha256::digest(token.as_bytes());
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// A fresh random token: [`TOKEN_PREFIX`] + 64 hex digits (256 bits from the OS).
+pub fn generate_token() -> Result<String, getrandom::Error> {
+    let mut bytes = [0u8; 32];
+    getrandom::fill(&mut bytes)?;
+    let hex: String = bytes.iter().map(|b| format!("{b:02x}")).collect();
+    Ok(format!("{TOKEN_PREFIX}{hex}"))
+}
+
+/// Creates a token called `name` with `role`; returns the secret (shown once).
+pub async fn create_token(
+    store: &Store,
+    name: &str,
+    role: Role,
+) -> StoreResult<Result<String, String>> {
+    if !valid_token_name(name) {
+        return Ok(Err(format!(
+            "invalid token name '{name}': use 1–64 letters, digits, '-', '_' or '.'"
+        )));
+    }
+    let token = match generate_token() {
+        Ok(t) => t,
+        Err(e) => return Ok(Err(format!("no randomness from the OS: {e}"))),
+    };
+    store
+        .create_token(name, role, &token_sha256_hex(&token))
+        .await?;
+    Ok(Ok(token))
+}
+
+/// Whether `name` is an acceptable token name.
+pub fn valid_token_name(name: &str) -> bool {
+    (1..=64).contains(&name.len())
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+}
+
+async fn authenticate(parts: &Parts, state: &AppState) -> Result<Caller, ApiError> {
+    let value = parts.headers.get(header::AUTHORIZATION).ok_or_else(|| {
+        ApiError::unauthorized("this request needs an Authorization: Bearer <token> header")
+    })?;
+    let value = value
+        .to_str()
+        .map_err(|_| ApiError::unauthorized("malformed Authorization header"))?;
+    let (scheme, token) = value.split_once(' ').ok_or_else(|| {
+        ApiError::unauthorized("malformed Authorization header: expected 'Bearer <token>'")
+    })?;
+    if !scheme.eq_ignore_ascii_case("bearer") || token.trim().is_empty() {
+        return Err(ApiError::unauthorized(
+            "malformed Authorization header: expected 'Bearer <token>'",
+        ));
+    }
+    let hash = token_sha256_hex(token.trim());
+    match state.store.find_token(&hash).await? {
+        Some((name, role)) => Ok(Caller { name, role }),
+        None => Err(ApiError::unauthorized("invalid or revoked token")),
+    }
+}
+
+impl FromRequestParts<AppState> for OperatorAuth {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(
+        parts: &mut Parts,
+        state: &AppState,
+    ) -> Result<Self, Self::Rejection> {
+        // Both roles may do what an operator does.
+        authenticate(parts, state).await.map(OperatorAuth)
+    }
+}
+
+impl FromRequestParts<AppState> for AdminAuth {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(
+        parts: &mut Parts,
+        state: &AppState,
+    ) -> Result<Self, Self::Rejection> {
+        let caller = authenticate(parts, state).await?;
+        if caller.role != Role::Admin {
+            return Err(ApiError::forbidden(format!(
+                "token '{}' has role {}; this request needs admin",
+                caller.name,
+                caller.role.as_str()
+            )));
+        }
+        Ok(AdminAuth(caller))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// SHA-256 of "abc" (FIPS 180-2, appendix B.1).
+    #[test]
+    fn sha256_hex_matches_fips_180_2_example() {
+        assert_eq!(
+            token_sha256_hex("abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
+    }
+
+    #[test]
+    fn generated_tokens_are_prefixed_distinct_and_64_hex_digits() {
+        let a = generate_token().unwrap();
+        let b = generate_token().unwrap();
+        assert_ne!(a, b);
+        let hex = a.strip_prefix(TOKEN_PREFIX).unwrap();
+        assert_eq!(hex.len(), 64);
+        assert!(hex.chars().all(|c| c.is_ascii_hexdigit()));
+    }
+
+    #[test]
+    fn token_names_are_restricted() {
+        assert!(valid_token_name("ops-1.night_shift"));
+        assert!(!valid_token_name(""));
+        assert!(!valid_token_name("a b"));
+        assert!(!valid_token_name(&"x".repeat(65)));
+    }
+}

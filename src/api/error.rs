@@ -1,0 +1,238 @@
+//! The one error type of the HTTP API and its JSON form.
+//!
+//! Every error response is `{"error": {"code", "message", "field", "row", "details"}}`:
+//! `code` is a stable machine-readable word, `message` a sentence for people, `field`
+//! and `row` locate the first offending value (`row` is 1-based: the first record of an
+//! import is row 1, for CSV the header does not count), and `details` lists every
+//! offending value of a bulk request. 5xx bodies stay generic; the cause is logged.
+
+use axum::Json;
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Serialize;
+use utoipa::ToSchema;
+
+use crate::store::StoreError;
+
+/// One offending value of a request.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, ToSchema)]
+pub struct FieldError {
+    /// 1-based row of a bulk request, when the error is in one row.
+    pub row: Option<u64>,
+    /// The field (JSON path or CSV column) at fault, when known.
+    pub field: Option<String>,
+    /// What is wrong with it.
+    pub message: String,
+}
+
+/// The body of every error response.
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct ErrorBody {
+    /// The error.
+    pub error: ErrorDetail,
+}
+
+/// The error inside [`ErrorBody`].
+#[derive(Debug, Clone, Serialize, ToSchema)]
+pub struct ErrorDetail {
+    /// Stable machine-readable code, e.g. `validation_failed`, `not_found`, `conflict`.
+    pub code: &'static str,
+    /// Human-readable explanation.
+    pub message: String,
+    /// The first offending field, when there is one.
+    pub field: Option<String>,
+    /// The first offending 1-based row, when there is one.
+    pub row: Option<u64>,
+    /// Every offending value (bulk requests list all bad rows here).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub details: Vec<FieldError>,
+}
+
+/// An API error: status, code and the JSON body.
+#[derive(Debug, Clone)]
+pub struct ApiError {
+    /// HTTP status.
+    pub status: StatusCode,
+    /// The error.
+    pub detail: ErrorDetail,
+}
+
+impl ApiError {
+    /// An error with a status, code and message.
+    pub fn new(status: StatusCode, code: &'static str, message: impl Into<String>) -> Self {
+        ApiError {
+            status,
+            detail: ErrorDetail {
+                code,
+                message: message.into(),
+                field: None,
+                row: None,
+                details: Vec::new(),
+            },
+        }
+    }
+
+    /// Names the field at fault.
+    pub fn with_field(mut self, field: impl Into<String>) -> Self {
+        self.detail.field = Some(field.into());
+        self
+    }
+
+    /// 400: a malformed request (query string, path, syntax).
+    pub fn bad_request(code: &'static str, message: impl Into<String>) -> Self {
+        Self::new(StatusCode::BAD_REQUEST, code, message)
+    }
+
+    /// 422 for one field.
+    pub fn invalid_field(field: impl Into<String>, message: impl Into<String>) -> Self {
+        let field = field.into();
+        let message = message.into();
+        Self::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "validation_failed",
+            format!("{field}: {message}"),
+        )
+        .with_field(field)
+    }
+
+    /// 422 listing every offending value; `field` and `row` are those of the first.
+    pub fn validation(errors: Vec<FieldError>) -> Self {
+        let first = errors.first().cloned();
+        let rows: std::collections::BTreeSet<u64> = errors.iter().filter_map(|e| e.row).collect();
+        let message = match (&first, rows.len()) {
+            (Some(f), 0) => f.message.clone(),
+            (_, n) => {
+                let list: Vec<String> = rows.iter().take(20).map(u64::to_string).collect();
+                let more = if n > 20 { ", …" } else { "" };
+                format!(
+                    "{} invalid value(s) in {n} row(s) ({}{more}); nothing was written",
+                    errors.len(),
+                    list.join(", ")
+                )
+            }
+        };
+        ApiError {
+            status: StatusCode::UNPROCESSABLE_ENTITY,
+            detail: ErrorDetail {
+                code: "validation_failed",
+                message,
+                field: first.as_ref().and_then(|f| f.field.clone()),
+                row: first.as_ref().and_then(|f| f.row),
+                details: errors,
+            },
+        }
+    }
+
+    /// 404.
+    pub fn not_found(message: impl Into<String>) -> Self {
+        Self::new(StatusCode::NOT_FOUND, "not_found", message)
+    }
+
+    /// 401 (with `WWW-Authenticate: Bearer` added when rendered).
+    pub fn unauthorized(message: impl Into<String>) -> Self {
+        Self::new(StatusCode::UNAUTHORIZED, "unauthorized", message)
+    }
+
+    /// 403.
+    pub fn forbidden(message: impl Into<String>) -> Self {
+        Self::new(StatusCode::FORBIDDEN, "forbidden", message)
+    }
+
+    /// 413.
+    pub fn payload_too_large(limit_bytes: usize) -> Self {
+        Self::new(
+            StatusCode::PAYLOAD_TOO_LARGE,
+            "payload_too_large",
+            format!("request body exceeds the limit of {limit_bytes} bytes"),
+        )
+    }
+
+    /// 415.
+    pub fn unsupported_media_type(message: impl Into<String>) -> Self {
+        Self::new(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "unsupported_media_type",
+            message,
+        )
+    }
+
+    /// 500 with a generic message; `cause` is logged, never sent.
+    pub fn internal(cause: &dyn std::fmt::Display) -> Self {
+        tracing::error!(error = %cause, "internal error");
+        Self::new(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "internal",
+            "internal server error",
+        )
+    }
+}
+
+impl From<StoreError> for ApiError {
+    fn from(e: StoreError) -> Self {
+        match e {
+            StoreError::NotFound { entity, key } => {
+                ApiError::not_found(format!("{entity} '{key}' not found"))
+            }
+            StoreError::Conflict {
+                entity: "record",
+                key,
+            } => {
+                let dates: Vec<&str> = key.split(',').collect();
+                let mut err = ApiError::new(
+                    StatusCode::CONFLICT,
+                    "conflict",
+                    format!(
+                        "{} record(s) already stored for date(s) {}; nothing was written \
+                         (use ?on_conflict=replace to replace them)",
+                        dates.len(),
+                        dates
+                            .iter()
+                            .take(20)
+                            .copied()
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    ),
+                )
+                .with_field("date");
+                err.detail.details = dates
+                    .iter()
+                    .map(|d| FieldError {
+                        row: None,
+                        field: Some("date".into()),
+                        message: format!("{d} already stored"),
+                    })
+                    .collect();
+                err
+            }
+            StoreError::Conflict { entity, key } => ApiError::new(
+                StatusCode::CONFLICT,
+                "conflict",
+                format!("{entity} '{key}' already exists"),
+            ),
+            StoreError::HasRecords { name, records } => ApiError::new(
+                StatusCode::CONFLICT,
+                "conflict",
+                format!(
+                    "satellite '{name}' still has {records} records; pass ?cascade=true to delete them too"
+                ),
+            ),
+            other => ApiError::internal(&other),
+        }
+    }
+}
+
+impl IntoResponse for ApiError {
+    fn into_response(self) -> Response {
+        let unauthorized = self.status == StatusCode::UNAUTHORIZED;
+        let mut response = (self.status, Json(ErrorBody { error: self.detail })).into_response();
+        if unauthorized {
+            response
+                .headers_mut()
+                .insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));
+        }
+        response
+    }
+}
+
+/// Result alias of handlers.
+pub type ApiResult<T> = Result<T, ApiError>;

@@ -1,0 +1,142 @@
+//! Request extractors whose rejections are [`ApiError`]s (JSON bodies, query strings,
+//! path segments), so every failure speaks the API's error format.
+
+use axum::body::Bytes;
+use axum::extract::rejection::{BytesRejection, PathRejection, QueryRejection};
+use axum::extract::{FromRequest, FromRequestParts, Request};
+use axum::http::request::Parts;
+use axum::http::{StatusCode, header};
+use serde::de::DeserializeOwned;
+
+use super::AppState;
+use super::error::ApiError;
+
+/// The media type of a request body, as far as the API cares.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BodyKind {
+    /// `application/json` (or `application/*+json`).
+    Json,
+    /// `text/csv`.
+    Csv,
+}
+
+/// Classifies the request's `Content-Type`; `None` when absent or unsupported.
+pub fn body_kind(headers: &axum::http::HeaderMap) -> Option<BodyKind> {
+    let value = headers.get(header::CONTENT_TYPE)?.to_str().ok()?;
+    let essence = value.split(';').next()?.trim().to_ascii_lowercase();
+    if essence == "application/json"
+        || (essence.starts_with("application/") && essence.ends_with("+json"))
+    {
+        Some(BodyKind::Json)
+    } else if essence == "text/csv" {
+        Some(BodyKind::Csv)
+    } else {
+        None
+    }
+}
+
+/// Maps a body-buffering failure: over the limit → 413, anything else → 400.
+pub fn bytes_rejection(rejection: BytesRejection, limit_bytes: usize) -> ApiError {
+    if rejection.status() == StatusCode::PAYLOAD_TOO_LARGE {
+        ApiError::payload_too_large(limit_bytes)
+    } else {
+        ApiError::bad_request("bad_body", "the request body could not be read")
+    }
+}
+
+/// Parses JSON, naming the failing field: syntax errors → 400 `invalid_json`, wrong
+/// types, missing or unknown fields → 422 `validation_failed` with `field` set.
+pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| json_error(&e))?;
+    de.end()
+        .map_err(|e| ApiError::bad_request("invalid_json", format!("invalid JSON: {e}")))?;
+    Ok(value)
+}
+
+/// Deserializes an already-parsed JSON value, naming the failing field.
+pub fn from_value<T: DeserializeOwned>(
+    value: serde_json::Value,
+) -> Result<T, (Option<String>, String)> {
+    serde_path_to_error::deserialize(value).map_err(|e| {
+        let path = e.path().to_string();
+        let field = (path != ".").then_some(path);
+        (field, e.into_inner().to_string())
+    })
+}
+
+fn json_error(e: &serde_path_to_error::Error<serde_json::Error>) -> ApiError {
+    let inner = e.inner();
+    match inner.classify() {
+        serde_json::error::Category::Data => {
+            let path = e.path().to_string();
+            let mut err = ApiError::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "validation_failed",
+                inner.to_string(),
+            );
+            if path != "." {
+                err.detail.message = format!("{path}: {inner}");
+                err = err.with_field(path);
+            }
+            err
+        }
+        _ => ApiError::bad_request("invalid_json", format!("invalid JSON: {inner}")),
+    }
+}
+
+/// A JSON request body (`Content-Type: application/json` required, else 415).
+#[derive(Debug)]
+pub struct ApiJson<T>(pub T);
+
+impl<T: DeserializeOwned> FromRequest<AppState> for ApiJson<T> {
+    type Rejection = ApiError;
+
+    async fn from_request(req: Request, state: &AppState) -> Result<Self, Self::Rejection> {
+        if body_kind(req.headers()) != Some(BodyKind::Json) {
+            return Err(ApiError::unsupported_media_type(
+                "expected Content-Type: application/json",
+            ));
+        }
+        let bytes = Bytes::from_request(req, state)
+            .await
+            .map_err(|r| bytes_rejection(r, state.settings.body_limit_bytes))?;
+        parse_json(&bytes).map(ApiJson)
+    }
+}
+
+/// A query string; a malformed one is 400 naming the parameter when serde says which.
+#[derive(Debug)]
+pub struct ApiQuery<T>(pub T);
+
+impl<T: DeserializeOwned + Send> FromRequestParts<AppState> for ApiQuery<T> {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(
+        parts: &mut Parts,
+        state: &AppState,
+    ) -> Result<Self, Self::Rejection> {
+        axum::extract::Query::<T>::from_request_parts(parts, state)
+            .await
+            .map(|q| ApiQuery(q.0))
+            .map_err(|e: QueryRejection| ApiError::bad_request("invalid_query", e.body_text()))
+    }
+}
+
+/// Path parameters; a malformed one is 400.
+#[derive(Debug)]
+pub struct ApiPath<T>(pub T);
+
+impl<T: DeserializeOwned + Send> FromRequestParts<AppState> for ApiPath<T> {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(
+        parts: &mut Parts,
+        state: &AppState,
+    ) -> Result<Self, Self::Rejection> {
+        axum::extract::Path::<T>::from_request_parts(parts, state)
+            .await
+            .map(|p| ApiPath(p.0))
+            .map_err(|e: PathRejection| ApiError::bad_request("invalid_path", e.body_text()))
+    }
+}

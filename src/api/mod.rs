@@ -1,0 +1,287 @@
+//! The HTTP API under `/api/v1` (axum), `/health`, the OpenAPI document and its offline
+//! docs page, and the dashboard's static files.
+//!
+//! [`app`] builds the whole router (tests call it without a socket); [`serve`] runs it on
+//! a listener until a shutdown future resolves, finishing in-flight requests. Handlers
+//! hold no SQL (that is [`crate::store`]) and no physics (that is [`crate::predict`] and
+//! [`crate::physics`]); long computations run on `spawn_blocking`.
+
+pub mod auth;
+pub mod dto;
+pub mod error;
+pub mod extract;
+pub mod records;
+pub mod runs;
+pub mod satellites;
+pub mod tokens;
+
+use std::collections::HashMap;
+use std::future::Future;
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use axum::body::{Body, Bytes};
+use axum::extract::{DefaultBodyLimit, Request, State};
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::middleware::{self, Next};
+use axum::response::{Html, IntoResponse, Response};
+use axum::routing::get;
+use axum::{Json, Router};
+use serde::Serialize;
+use tower_http::catch_panic::CatchPanicLayer;
+use tower_http::limit::RequestBodyLimitLayer;
+use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
+use tower_http::services::ServeDir;
+use tower_http::timeout::TimeoutLayer;
+use tower_http::trace::TraceLayer;
+use utoipa::openapi::security::{Http, HttpAuthScheme, SecurityScheme};
+use utoipa::{Modify, OpenApi, ToSchema};
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+
+use crate::config::Settings;
+use crate::store::{RunMode, Store};
+use error::{ApiError, ErrorBody};
+
+/// Shared state of every handler (cheap to clone).
+#[derive(Clone)]
+pub struct AppState {
+    /// The database.
+    pub store: Store,
+    /// The validated settings.
+    pub settings: Arc<Settings>,
+    /// Serialized latest-run predictions keyed by (satellite, mode), each with the run id
+    /// it was made from; a request re-checks the id with one indexed query, so runs
+    /// stored by other processes (nightly jobs) are never hidden.
+    predictions_cache: Arc<Mutex<HashMap<(String, RunMode), (i64, Bytes)>>>,
+}
+
+impl AppState {
+    /// State over an opened store.
+    pub fn new(store: Store, settings: Settings) -> AppState {
+        AppState {
+            store,
+            settings: Arc::new(settings),
+            predictions_cache: Arc::default(),
+        }
+    }
+}
+
+#[derive(OpenApi)]
+#[openapi(
+    info(
+        title = "spinaxis",
+        description = "Spin-axis attitude prediction for spin-stabilized satellites (SCD1, SCD2). \
+            Angles in degrees, spin rates in rpm, dates YYYY-MM-DD (00:00 UTC). Reads are open; \
+            writes need `Authorization: Bearer <token>` (operator: records, runs, simulations; \
+            admin: also satellites and tokens). Errors are `{\"error\": {\"code\", \"message\", \"field\", \"row\"}}`."
+    ),
+    paths(health),
+    components(schemas(ErrorBody, HealthResponse)),
+    modifiers(&BearerScheme),
+    tags(
+        (name = "satellites", description = "Satellite parameters"),
+        (name = "records", description = "The control centre's daily attitude records"),
+        (name = "predictions", description = "Runs of the daily prediction engine"),
+        (name = "simulations", description = "The numerical attitude propagator"),
+        (name = "tokens", description = "API tokens (admin)"),
+        (name = "system", description = "Health")
+    )
+)]
+struct ApiDoc;
+
+struct BearerScheme;
+
+impl Modify for BearerScheme {
+    fn modify(&self, openapi: &mut utoipa::openapi::OpenApi) {
+        let components = openapi.components.get_or_insert_with(Default::default);
+        components.add_security_scheme(
+            "bearer",
+            SecurityScheme::Http(Http::new(HttpAuthScheme::Bearer)),
+        );
+    }
+}
+
+/// The API's routes with their OpenAPI description (`/health` is added in [`app`]).
+fn api_routes() -> OpenApiRouter<AppState> {
+    OpenApiRouter::with_openapi(ApiDoc::openapi())
+        .routes(routes!(
+            satellites::list_satellites,
+            satellites::create_satellite
+        ))
+        .routes(routes!(
+            satellites::get_satellite,
+            satellites::put_satellite,
+            satellites::delete_satellite
+        ))
+        .routes(routes!(records::list_records, records::import_records))
+        .routes(routes!(
+            records::get_record,
+            records::put_record,
+            records::delete_record
+        ))
+        .routes(routes!(runs::list_runs))
+        .routes(routes!(runs::get_run))
+        .routes(routes!(runs::latest_predictions))
+        .routes(routes!(tokens::list_tokens, tokens::post_token))
+        .routes(routes!(tokens::delete_token))
+}
+
+/// The OpenAPI document of the API.
+pub fn openapi() -> utoipa::openapi::OpenApi {
+    api_routes().into_openapi()
+}
+
+/// The whole application: `/api/v1/…`, `/health`, `/api/v1/openapi.json`,
+/// `/api/v1/docs`, and the static dashboard at `/`, with request ids, tracing, a body
+/// limit, a time limit and panic catching.
+pub fn app(state: AppState) -> Router {
+    let (api, openapi) = api_routes().split_for_parts();
+    let openapi_json = Bytes::from(openapi.to_pretty_json().unwrap_or_else(|_| "{}".into()));
+    let limit = state.settings.body_limit_bytes;
+    let timeout = Duration::from_secs(state.settings.request_timeout_s);
+    let static_files = ServeDir::new(&state.settings.static_dir)
+        .append_index_html_on_directories(true)
+        .not_found_service(axum::routing::any(not_found).with_state(()));
+
+    Router::new()
+        .merge(api)
+        .route("/health", get(health))
+        .route(
+            "/api/v1/openapi.json",
+            get(move || {
+                let body = openapi_json.clone();
+                async move { ([(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))], body) }
+            }),
+        )
+        .route("/api/v1/docs", get(|| async { Html(include_str!("docs.html")) }))
+        .route("/api/v1", get(|| async { axum::response::Redirect::temporary("/api/v1/docs") }))
+        .route("/api/v1/{*rest}", axum::routing::any(not_found))
+        .fallback_service(static_files)
+        .layer(DefaultBodyLimit::max(limit))
+        .layer(RequestBodyLimitLayer::new(limit))
+        .layer(TimeoutLayer::with_status_code(StatusCode::REQUEST_TIMEOUT, timeout))
+        .layer(middleware::from_fn_with_state(limit, json_errors))
+        .layer(CatchPanicLayer::custom(panic_response))
+        .layer(PropagateRequestIdLayer::x_request_id())
+        .layer(TraceLayer::new_for_http().make_span_with(|req: &Request<Body>| {
+            let id = req.headers().get("x-request-id").and_then(|v| v.to_str().ok()).unwrap_or("-");
+            tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id)
+        }))
+        .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
+        .with_state(state)
+}
+
+async fn not_found() -> ApiError {
+    ApiError::not_found("no such resource")
+}
+
+/// Rewrites error responses made outside the handlers (body limit 413, timeout 408,
+/// method not allowed 405, …) into the API's JSON error form.
+async fn json_errors(State(limit): State<usize>, req: Request, next: Next) -> Response {
+    let response = next.run(req).await;
+    let status = response.status();
+    let is_json = response
+        .headers()
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .is_some_and(|v| v.starts_with("application/json"));
+    if !(status.is_client_error() || status.is_server_error()) || is_json {
+        return response;
+    }
+    let err = match status {
+        StatusCode::PAYLOAD_TOO_LARGE => ApiError::payload_too_large(limit),
+        StatusCode::METHOD_NOT_ALLOWED => ApiError::new(
+            status,
+            "method_not_allowed",
+            "method not allowed on this resource",
+        ),
+        StatusCode::REQUEST_TIMEOUT => {
+            ApiError::new(status, "timeout", "the request took too long")
+        }
+        StatusCode::NOT_FOUND => ApiError::not_found("no such resource"),
+        s if s.is_server_error() => ApiError::new(s, "internal", "internal server error"),
+        s => ApiError::new(
+            s,
+            "bad_request",
+            s.canonical_reason().unwrap_or("bad request"),
+        ),
+    };
+    let mut out = err.into_response();
+    if let Some(allow) = response.headers().get(header::ALLOW) {
+        out.headers_mut().insert(header::ALLOW, allow.clone());
+    }
+    out
+}
+
+fn panic_response(_err: Box<dyn std::any::Any + Send + 'static>) -> Response {
+    tracing::error!("a request handler panicked");
+    ApiError::new(
+        StatusCode::INTERNAL_SERVER_ERROR,
+        "internal",
+        "internal server error",
+    )
+    .into_response()
+}
+
+/// Body of `/health`.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct HealthResponse {
+    /// `ok` or `degraded`.
+    pub status: &'static str,
+    /// `ok` or `unreachable`.
+    pub database: &'static str,
+    /// The server's version.
+    pub version: &'static str,
+}
+
+/// Liveness and database reachability: 200 when the database answers, else 503.
+#[utoipa::path(get, path = "/health", tag = "system",
+    responses((status = 200, body = HealthResponse), (status = 503, body = HealthResponse)))]
+pub async fn health(State(state): State<AppState>) -> (StatusCode, Json<HealthResponse>) {
+    let version = env!("CARGO_PKG_VERSION");
+    match tokio::time::timeout(Duration::from_secs(2), state.store.ping()).await {
+        Ok(Ok(())) => (
+            StatusCode::OK,
+            Json(HealthResponse {
+                status: "ok",
+                database: "ok",
+                version,
+            }),
+        ),
+        Ok(Err(e)) => {
+            tracing::warn!(error = %e, "health: database unreachable");
+            (
+                StatusCode::SERVICE_UNAVAILABLE,
+                Json(HealthResponse {
+                    status: "degraded",
+                    database: "unreachable",
+                    version,
+                }),
+            )
+        }
+        Err(_) => (
+            StatusCode::SERVICE_UNAVAILABLE,
+            Json(HealthResponse {
+                status: "degraded",
+                database: "unreachable",
+                version,
+            }),
+        ),
+    }
+}
+
+/// Serves `app` on `listener` until `shutdown` resolves, then stops accepting and lets
+/// in-flight requests finish.
+pub async fn serve<F>(
+    listener: tokio::net::TcpListener,
+    app: Router,
+    shutdown: F,
+) -> std::io::Result<()>
+where
+    F: Future<Output = ()> + Send + 'static,
+{
+    axum::serve(listener, app)
+        .with_graceful_shutdown(shutdown)
+        .await
+}
