@@ -9,6 +9,11 @@
 //! - celestial frame and rotation naming: [`frames`];
 //! - time scale: [`time`].
 
+pub mod atmosphere;
 pub mod frames;
+pub mod geometry;
 pub mod orbit;
+pub mod spin_analytic;
+pub mod sun;
 pub mod time;
+pub mod torques;
