@@ -18,7 +18,7 @@
 //! let elements = KeplerElements { a_m: 7_139_606.13, e: 0.00453, i_rad: 24.96f64.to_radians(),
 //!     raan_rad: 27.85f64.to_radians(), argp_rad: 299.48f64.to_radians(), mean_anomaly_rad: 0.0 };
 //! let epoch = Epoch::from_gregorian_utc(1993, 7, 24, 0, 0, 0.0);   // day start, at perigee
-//! let day = propagate(&torques, 9.56, spin, elements, epoch, 86_400.0, false)?;
+//! let day = propagate(&torques, 13.0, spin, elements, epoch, 86_400.0, false)?; // I_z of SCD1
 //! // day.spin: α, δ, W 24 h later; day.elements: Ω, ω drifted by J2; day.epoch = epoch + 1 d.
 //! # Ok(()) }
 //! ```
@@ -241,6 +241,21 @@ pub fn propagate(
         epoch: epoch.plus_seconds(duration_s),
         steps,
     })
+}
+
+/// Seconds in one propagation day (seed 001 §3.7.1: 14 full orbits + the remainder).
+pub const DAY_S: f64 = 86_400.0;
+
+/// Convenience for the daily engine: [`propagate`] over one day ([`DAY_S`]) from `epoch`,
+/// without per-orbit samples.
+pub fn propagate_day(
+    spin: &SpinState,
+    elements: &KeplerElements,
+    epoch: Epoch,
+    model: &dyn TorqueModel,
+    i_z_kg_m2: f64,
+) -> Result<Propagation, SpinError> {
+    propagate(model, i_z_kg_m2, *spin, *elements, epoch, DAY_S, false)
 }
 
 #[cfg(test)]

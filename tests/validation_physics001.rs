@@ -1,0 +1,393 @@
+//! Validation of the physics core against seed 001 (Motta, Kuga & Zanardi, INPE 2011)
+//! and against independent numerical computations.
+//!
+//! - `val_sun_against_appendix_b`: our Sun vs seed 001 Appendix B (Tables B1, B2);
+//! - `val_sun_aspect_of_scd2_recorded_axis_against_table2`: θ' of Table 2's axis with our
+//!   Sun vs Table 2's θ';
+//! - `val_mean_drag_closed_form_against_numerical_orbit_average`: ERRATA 12;
+//! - `val_analytic_solution_against_numerical_integration`: eqs. (55)–(60) (corrected)
+//!   vs RK4 integration of the averaged equations (52)–(54).
+
+use nalgebra::Vector3;
+use spinaxis::physics::frames::wrap_pi;
+use spinaxis::physics::geometry::sun_aspect_angle_at_rad;
+use spinaxis::physics::orbit::KeplerElements;
+use spinaxis::physics::spin_analytic::{SpinState, propagate, spin_rates};
+use spinaxis::physics::sun::sun_position;
+use spinaxis::physics::time::Epoch;
+use spinaxis::physics::torques::TorqueModel;
+use spinaxis::physics::torques::aerodynamic::{
+    AerodynamicTorque, DragDensity, MeanDragForm, perigee_velocity_direction_eq,
+};
+
+const APPENDIX_B: &str = include_str!("../data/validation/seed001_appendix_b.csv");
+
+fn parse_date(s: &str) -> (i32, u32, u32) {
+    let mut it = s.split('-');
+    let y = it.next().and_then(|x| x.parse().ok()).expect("year");
+    let m = it.next().and_then(|x| x.parse().ok()).expect("month");
+    let d = it.next().and_then(|x| x.parse().ok()).expect("day");
+    (y, m, d)
+}
+
+/// 0 h UTC of the day after `date` — where Appendix B's row for `date` sits (ERRATA 17).
+fn next_midnight(date: (i32, u32, u32)) -> Epoch {
+    Epoch::from_gregorian_utc(date.0, date.1, date.2, 0, 0, 0.0).plus_seconds(86_400.0)
+}
+
+/// Seed 000 Table 01 reference orbits (SCD1 1993-08-31, SCD2 2002-03-12), M = 0.
+fn scd1_elements() -> KeplerElements {
+    KeplerElements {
+        a_m: 7_139_606.13,
+        e: 0.00453,
+        i_rad: 24.96_f64.to_radians(),
+        raan_rad: 27.85_f64.to_radians(),
+        argp_rad: 299.48_f64.to_radians(),
+        mean_anomaly_rad: 0.0,
+    }
+}
+
+fn scd2_elements() -> KeplerElements {
+    KeplerElements {
+        a_m: 7_133_368.57,
+        e: 0.00178,
+        i_rad: 24.994_f64.to_radians(),
+        raan_rad: 209.015_f64.to_radians(),
+        argp_rad: 339.798_f64.to_radians(),
+        mean_anomaly_rad: 0.0,
+    }
+}
+
+#[test]
+fn val_sun_against_appendix_b() {
+    // Source: seed 001 Appendix B, Tables B1 (SCD1, 1993-07-24..08-31) and B2 (SCD2,
+    // 2002-02-01..03-12), data/validation/seed001_appendix_b.csv. Each row is the Sun at
+    // ~24 h UT of its date (ERRATA 17), so we evaluate at 0 h UTC of the next day.
+    // Tolerance: 0.03° in α, 0.02° in δ = the Almanac low-precision formula's stated
+    // 0.01° (×1.1 for α, which is measured along the equator) + the table's 0.01°
+    // rounding (±0.005°) + the unstated exact tabulation time (the Sun moves 0.04°/h).
+    let mut rows = 0;
+    let (mut max_da, mut max_dd) = (0.0_f64, 0.0_f64);
+    let mut max_da_same_day = 0.0_f64;
+    for line in APPENDIX_B.lines().filter(|l| !l.starts_with('#')).skip(1) {
+        let f: Vec<&str> = line.split(',').collect();
+        assert_eq!(f.len(), 5, "{line}");
+        let date = parse_date(f[1]);
+        let ra_deg: f64 = f[2].parse().expect("ra");
+        let dec_deg: f64 = f[3].parse().expect("dec");
+        let typo = f[4] == "true";
+        let s = sun_position(next_midnight(date));
+        let da = wrap_pi((s.ra_rad.to_degrees() - ra_deg).to_radians()).to_degrees();
+        let dd = s.dec_rad.to_degrees() - dec_deg;
+        assert!(da.abs() < 0.03, "{line}: Δα = {da}°");
+        if typo {
+            // ERRATA 17: B2 2002-02-16 prints −12.00°; the Sun was at ≈ −12.12°.
+            assert!(
+                (s.dec_rad.to_degrees() + 12.12).abs() < 0.02,
+                "{line}: δ = {}",
+                s.dec_rad.to_degrees()
+            );
+            assert!(dd.abs() > 0.1, "the typo should show: {dd}");
+        } else {
+            assert!(dd.abs() < 0.02, "{line}: Δδ = {dd}°");
+            max_dd = max_dd.max(dd.abs());
+        }
+        max_da = max_da.max(da.abs());
+        // At 0 h of the stated date the table would be a day (≈ 1° in α) off.
+        let s0 = sun_position(Epoch::from_gregorian_utc(date.0, date.1, date.2, 0, 0, 0.0));
+        max_da_same_day =
+            max_da_same_day.max(wrap_pi(s0.ra_rad - ra_deg.to_radians()).to_degrees().abs());
+        rows += 1;
+    }
+    assert_eq!(rows, 79, "39 rows in B1 + 40 in B2");
+    assert!(
+        max_da_same_day > 0.9,
+        "the one-day offset is real: {max_da_same_day}"
+    );
+    println!(
+        "Sun vs Appendix B (79 rows, next-day 0 h UTC): max |Δα| = {max_da:.4}°, max |Δδ| = {max_dd:.4}° (2002-02-16 typo excluded); at the stated day's 0 h max |Δα| = {max_da_same_day:.3}°"
+    );
+}
+
+/// Seed 001 Table 2 (SCD2, CCS/INPE records): date, α (deg), δ (deg), θ' (deg).
+const TABLE2: [(u32, u32, f64, f64, f64); 40] = [
+    (2, 1, 281.72, 62.74, 83.9311),
+    (2, 2, 281.53, 62.9499, 84.1472),
+    (2, 3, 281.38, 63.2019, 84.3397),
+    (2, 4, 281.28, 63.4429, 84.5228),
+    (2, 5, 280.05, 63.39, 84.8004),
+    (2, 6, 280.06, 63.4747, 84.8429),
+    (2, 7, 280.09, 63.5517, 84.8752),
+    (2, 8, 280.13, 63.6142, 84.8847),
+    (2, 9, 280.18, 63.678, 84.8778),
+    (2, 10, 280.25, 63.7348, 84.8806),
+    (2, 11, 280.31, 63.7863, 84.8683),
+    (2, 12, 278.71, 63.47, 85.2011),
+    (2, 13, 278.73, 63.5146, 85.1854),
+    (2, 14, 278.74, 63.4636, 85.1569),
+    (2, 15, 278.74, 63.409, 85.1537),
+    (2, 16, 278.72, 63.357, 85.0362),
+    (2, 17, 278.68, 63.316, 85.1465),
+    (2, 18, 278.63, 63.2964, 85.1678),
+    (2, 19, 278.57, 63.2926, 85.1732),
+    (2, 20, 278.5, 63.3014, 85.2182),
+    (2, 21, 278.42, 63.317, 85.2437),
+    (2, 22, 278.33, 63.3421, 85.2939),
+    (2, 23, 278.23, 63.359, 85.3446),
+    (2, 24, 276.6, 61.22, 85.0065),
+    (2, 25, 276.42, 61.1443, 85.0664),
+    (2, 26, 276.2, 60.9304, 85.125),
+    (2, 27, 275.94, 60.7028, 85.2245),
+    (2, 28, 275.64, 60.4678, 85.3469),
+    (3, 1, 273.75, 59.4002, 85.8989),
+    (3, 2, 273.39, 59.1207, 86.0924),
+    (3, 3, 272.97, 58.8507, 86.3097),
+    (3, 4, 272.52, 58.573, 86.574),
+    (3, 5, 271.63, 58.25, 87.0599),
+    (3, 6, 271.14, 57.995, 87.3923),
+    (3, 7, 270.63, 57.7446, 87.7339),
+    (3, 8, 270.07, 57.5159, 88.1348),
+    (3, 9, 269.49, 57.3094, 88.5385),
+    (3, 10, 268.87, 57.1157, 89.0128),
+    (3, 11, 268.24, 56.9538, 89.4883),
+    (3, 12, 267.84, 56.7966, 89.8643),
+];
+
+#[test]
+fn val_sun_aspect_of_scd2_recorded_axis_against_table2() {
+    // Source: seed 001 Table 2 (α, δ, θ' columns, all 40 rows). θ' of the recorded axis
+    // with our Sun at 0 h UTC of the next day (the epoch of Appendix B's Sun that the
+    // report used, ERRATA 17). Tolerance: max 0.12°, RMS 0.05°. The residual comes from
+    // (a) Table 2's δ differing from the δ the report computed with (two-decimal values,
+    // up to 0.129° apart, ERRATA 17) and (b) B2's −12.00° typo on 2002-02-16 (the largest
+    // residual, ≈ 0.10°). A day's offset in the Sun would give an RMS of ≈ 0.085°.
+    let mut max_err = 0.0_f64;
+    let mut sum_sq = 0.0;
+    let mut sum_sq_same_day = 0.0;
+    for &(m, d, a, dec, theta_rec) in &TABLE2 {
+        let th = sun_aspect_angle_at_rad(
+            a.to_radians(),
+            dec.to_radians(),
+            next_midnight((2002, m, d)),
+        )
+        .to_degrees();
+        let err = th - theta_rec;
+        assert!(
+            err.abs() < 0.12,
+            "2002-{m:02}-{d:02}: θ' = {th:.4}° vs Table 2 {theta_rec}° (Δ = {err:.4}°)"
+        );
+        max_err = max_err.max(err.abs());
+        sum_sq += err * err;
+        let th0 = sun_aspect_angle_at_rad(
+            a.to_radians(),
+            dec.to_radians(),
+            Epoch::from_gregorian_utc(2002, m, d, 0, 0, 0.0),
+        );
+        sum_sq_same_day += (th0.to_degrees() - theta_rec).powi(2);
+    }
+    let rms = (sum_sq / 40.0_f64).sqrt();
+    let rms_same_day = (sum_sq_same_day / 40.0_f64).sqrt();
+    assert!(rms < 0.05, "RMS {rms}");
+    assert!(
+        rms_same_day > rms,
+        "next-day Sun fits better: {rms_same_day} vs {rms}"
+    );
+    println!(
+        "θ' of Table 2's axis vs Table 2: max |Δ| = {max_err:.4}°, RMS = {rms:.4}° (Sun at 0 h of the stated day: RMS {rms_same_day:.4}°)"
+    );
+}
+
+#[test]
+fn val_mean_drag_closed_form_against_numerical_orbit_average() {
+    // ERRATA 12. Average the instantaneous drag −½ρSC_D|V|V over one orbit numerically
+    // (1440 points uniform in time, constant density) for the SCD1 and SCD2 reference
+    // orbits (seed 000 Table 01), and compare in the satellite frame of the Table 1/2
+    // first-day axes with (a) the corrected D̄ = K Q̂ and (b) eq. (42) as printed.
+    // Tolerance for (a): 1e-3 relative (the closed form is first order in e; the
+    // O(e²) remainder is ≈ 1e-5). (b) must be off by more than 30 %.
+    let cases = [
+        (
+            "SCD1",
+            scd1_elements(),
+            234.1_f64,
+            77.3_f64,
+            Epoch::from_gregorian_utc(1993, 7, 24, 0, 0, 0.0),
+        ),
+        (
+            "SCD2",
+            scd2_elements(),
+            281.72,
+            62.74,
+            Epoch::from_gregorian_utc(2002, 2, 1, 0, 0, 0.0),
+        ),
+    ];
+    for (name, el, a_deg, d_deg, epoch) in cases {
+        let model = |form| AerodynamicTorque {
+            static_margin_sat_m: Vector3::new(0.0, 0.0, 0.1),
+            area_m2: 1.5,
+            drag_coefficient: 2.2,
+            density: DragDensity::Constant { rho_kg_m3: 3e-14 },
+            mean_form: form,
+        };
+        let spin = SpinState {
+            alpha_rad: a_deg.to_radians(),
+            delta_rad: d_deg.to_radians(),
+            spin_rate_rad_s: 1.0,
+        };
+        let r1 = spin.dcm_sat_from_equatorial();
+        let num = r1
+            * model(MeanDragForm::NumericalAverage {
+                samples_per_orbit: 1440,
+            })
+            .mean_drag_eq_n(&el, epoch)
+            .unwrap();
+        let corrected = r1
+            * model(MeanDragForm::PerigeeVelocity)
+                .mean_drag_eq_n(&el, epoch)
+                .unwrap();
+        let printed = r1
+            * model(MeanDragForm::AsPublishedEq42)
+                .mean_drag_eq_n(&el, epoch)
+                .unwrap();
+        let rel_c = (corrected - num).norm() / num.norm();
+        let rel_p = (printed - num).norm() / num.norm();
+        let angle_p = printed.angle(&num).to_degrees();
+        assert!(rel_c < 1e-3, "{name}: corrected form off by {rel_c}");
+        assert!(rel_p > 0.3, "{name}: printed form off by only {rel_p}");
+        // And the torques follow: me × D̄.
+        let me = Vector3::new(0.0, 0.0, 0.1);
+        assert!((me.cross(&corrected) - me.cross(&num)).norm() < 1e-3 * me.cross(&num).norm());
+        assert!(
+            num.normalize()
+                .dot(&(r1 * perigee_velocity_direction_eq(&el)))
+                < -0.999_999
+        );
+        println!(
+            "{name}: |D̄_num| = {:.4e} N; corrected K·Q̂ rel. error {rel_c:.2e}; printed eq. 42 rel. error {rel_p:.3} (direction {angle_p:.1}° off)",
+            num.norm()
+        );
+    }
+}
+
+/// RK4 integration of the averaged equations (52)–(54), dα/dt = N_x/(I_z W cos δ),
+/// dδ/dt = N_y/(I_z W), dW/dt = N_z/I_z, with the orbit-mean torque of `model` for the
+/// elements returned by `elements_at(t)`.
+fn rk4_averaged(
+    model: &dyn TorqueModel,
+    i_z: f64,
+    spin0: SpinState,
+    epoch: Epoch,
+    duration_s: f64,
+    step_s: f64,
+    elements_at: &dyn Fn(f64) -> (KeplerElements, Epoch),
+) -> SpinState {
+    let f = |t: f64, y: [f64; 3]| -> [f64; 3] {
+        let s = SpinState {
+            alpha_rad: y[0],
+            delta_rad: y[1],
+            spin_rate_rad_s: y[2],
+        };
+        let (el, ep) = elements_at(t);
+        let n = model
+            .orbit_mean_torque_sat_n_m(&s, &el, ep)
+            .expect("torque");
+        let r = spin_rates(&n, &s, i_z);
+        [r.alpha_rad_s, r.delta_rad_s, r.spin_rate_rad_s2]
+    };
+    let _ = epoch;
+    let n = (duration_s / step_s).round() as usize;
+    let h = duration_s / n as f64;
+    let mut y = [spin0.alpha_rad, spin0.delta_rad, spin0.spin_rate_rad_s];
+    let add =
+        |y: [f64; 3], k: [f64; 3], c: f64| [y[0] + c * k[0], y[1] + c * k[1], y[2] + c * k[2]];
+    for i in 0..n {
+        let t = i as f64 * h;
+        let k1 = f(t, y);
+        let k2 = f(t + h / 2.0, add(y, k1, h / 2.0));
+        let k3 = f(t + h / 2.0, add(y, k2, h / 2.0));
+        let k4 = f(t + h, add(y, k3, h));
+        for j in 0..3 {
+            y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
+        }
+    }
+    SpinState {
+        alpha_rad: y[0],
+        delta_rad: y[1],
+        spin_rate_rad_s: y[2],
+    }
+}
+
+#[test]
+fn val_analytic_solution_against_numerical_integration() {
+    // The per-orbit analytic solution (eqs. 55–59 with ERRATA 10, 13, 14 fixed) vs an RK4
+    // integration (60 s steps) of the averaged equations (52)–(54), over one day of SCD1
+    // from Table 1's first record, with the as-published drag strength (ρS = 1.42e-10 kg/m,
+    // ERRATA 16, so that the axis moves measurably) and a static margin with x/y
+    // components (0.03, −0.02, 0.1) m so that W changes too.
+    let me = Vector3::new(0.03, -0.02, 0.1);
+    let model = AerodynamicTorque {
+        mean_form: MeanDragForm::PerigeeVelocity,
+        ..AerodynamicTorque::seed001_as_published(me, 1.42e-10, 2.2)
+    };
+    let i_z = 13.0; // SCD1, seed 000 Table 01
+    let spin0 = SpinState {
+        alpha_rad: 234.1_f64.to_radians(),
+        delta_rad: 77.3_f64.to_radians(),
+        spin_rate_rad_s: 90.81 * std::f64::consts::TAU / 60.0,
+    };
+    let el0 = scd1_elements();
+    let epoch = Epoch::from_gregorian_utc(1993, 7, 24, 0, 0, 0.0);
+    let analytic = propagate(&model, i_z, spin0, el0, epoch, 86_400.0, true).expect("propagate");
+
+    // (a) Same orbit freezing as the analytic solution (elements at each orbit start):
+    // the only difference left is the first-order truncation (the torque's dependence
+    // on α, δ is held at the orbit start), of relative size ~ ½ × the axis motion per
+    // orbit (4e-4 rad) ≈ 2e-4. Compared as the angle between the two predicted axes
+    // relative to the axis motion over the day, and as ΔW: tolerance 5e-4.
+    let starts: Vec<(f64, KeplerElements, Epoch)> = analytic
+        .steps
+        .iter()
+        .map(|s| (s.epoch.seconds_since(epoch), s.elements, s.epoch))
+        .collect();
+    let frozen = |t: f64| {
+        let k = starts.iter().rposition(|s| s.0 <= t + 1e-6).unwrap_or(0);
+        (starts[k].1, starts[k].2)
+    };
+    let numeric_frozen = rk4_averaged(&model, i_z, spin0, epoch, 86_400.0, 60.0, &frozen);
+    // (b) Elements drifting continuously by J2 inside each orbit: the analytic solution
+    // freezes Ω, ω for a whole orbit (ω moves 0.72°/orbit), a phase lag of the torque's
+    // orbit dependence. Tolerance 1e-2 (axis) and 1e-2 (ΔW).
+    let drifting = |t: f64| (el0.propagated_j2(t), epoch.plus_seconds(t));
+    let numeric_drift = rk4_averaged(&model, i_z, spin0, epoch, 86_400.0, 60.0, &drifting);
+    let axis = |st: &SpinState| st.spin_axis_equatorial();
+    let moved = axis(&spin0).angle(&axis(&numeric_drift));
+    let dw = |st: &SpinState| st.spin_rate_rad_s - spin0.spin_rate_rad_s;
+    let axis_f = axis(&analytic.spin).angle(&axis(&numeric_frozen)) / moved;
+    let axis_d = axis(&analytic.spin).angle(&axis(&numeric_drift)) / moved;
+    let w_f = ((dw(&analytic.spin) - dw(&numeric_frozen)) / dw(&numeric_frozen)).abs();
+    let w_d = ((dw(&analytic.spin) - dw(&numeric_drift)) / dw(&numeric_drift)).abs();
+    let deg = |x: f64| x.to_degrees();
+    println!(
+        "one day SCD1 (ρS = 1.42e-10 kg/m, me = (0.03, −0.02, 0.1) m): axis moved {:.5}°, ΔW = {:.4e} rad/s; \
+         analytic vs RK4 frozen-orbit: axis {:.2e} of the motion, ΔW rel {w_f:.2e}; \
+         vs RK4 J2-drifting: axis {:.2e}, ΔW rel {w_d:.2e}; analytic Δα = {:.5}°, Δδ = {:.6}°",
+        deg(moved),
+        dw(&analytic.spin),
+        axis_f,
+        axis_d,
+        deg(wrap_pi(analytic.spin.alpha_rad - spin0.alpha_rad)),
+        deg(analytic.spin.delta_rad - spin0.delta_rad),
+    );
+    assert!(
+        dw(&analytic.spin).abs() > 1e-4,
+        "the test needs a spin-rate change"
+    );
+    assert!(
+        axis_f < 5e-4 && w_f < 5e-4,
+        "frozen-orbit: axis {axis_f}, W {w_f}"
+    );
+    assert!(
+        axis_d < 1e-2 && w_d < 1e-2,
+        "drifting-orbit: axis {axis_d}, W {w_d}"
+    );
+}
