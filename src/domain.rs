@@ -81,3 +81,20 @@ pub struct DailyRecord {
     /// The record follows an attitude manoeuvre (a new arc starts here).
     pub attitude_manoeuvre: bool,
 }
+
+/// Space-weather inputs of the TD88 density model (seed 001 §2.6, eqs. 44–46), constant
+/// over the inclusive date span `from..=to`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SpaceWeatherPeriod {
+    /// First day the values apply to (UTC).
+    pub from: NaiveDate,
+    /// Last day the values apply to (UTC, inclusive).
+    pub to: NaiveDate,
+    /// Daily 10.7 cm solar flux F10.7 (sfu = 10⁻²² W m⁻² Hz⁻¹).
+    pub f107_sfu: f64,
+    /// 81-day centred mean of F10.7 (sfu).
+    pub f107_81d_sfu: f64,
+    /// Geomagnetic planetary index Kp (0–9).
+    pub kp: f64,
+}
