@@ -180,10 +180,7 @@ pub fn td88_density_with_g2_kg_m3(input: &Td88Input, g2: G2Form) -> Result<f64, 
 /// range. The same formula is used (its three exponentials continue smoothly); no
 /// exospheric physics is added. Below 150 km it is an error, as is an altitude above
 /// `max_alt_m`.
-pub fn td88_density_extrapolated(
-    input: &Td88Input,
-    max_alt_m: f64,
-) -> Result<DensityEstimate, AtmosphereError> {
+pub fn td88_density_extrapolated(input: &Td88Input, max_alt_m: f64) -> Result<DensityEstimate, AtmosphereError> {
     let ceiling = max_alt_m.min(TD88_EXTRAPOLATION_CEILING_M);
     check_altitude(input.altitude_m, ceiling)?;
     check_inputs(input)?;
@@ -217,11 +214,7 @@ pub fn day_of_year(epoch: Epoch) -> f64 {
 /// altitude h = |r| − R_T, geocentric latitude φ = asin(z/|r|) (seed 001 eq. 47 gives the
 /// same for a Keplerian orbit), local solar time from α_sat = atan2(y, x) and the Sun of
 /// [`crate::physics::sun`] (ERRATA 15), day of the year from the epoch.
-pub fn td88_input_at_position(
-    r_eq_m: &Vector3<f64>,
-    epoch: Epoch,
-    weather: SpaceWeather,
-) -> Td88Input {
+pub fn td88_input_at_position(r_eq_m: &Vector3<f64>, epoch: Epoch, weather: SpaceWeather) -> Td88Input {
     let r = r_eq_m.norm();
     let alpha_sat = r_eq_m.y.atan2(r_eq_m.x);
     Td88Input {
@@ -235,33 +228,19 @@ pub fn td88_input_at_position(
 
 fn check_altitude(alt_m: f64, max_m: f64) -> Result<(), AtmosphereError> {
     if !(TD88_MIN_ALT_M..=max_m).contains(&alt_m) {
-        return Err(AtmosphereError::AltitudeOutOfRange {
-            alt_m,
-            min_m: TD88_MIN_ALT_M,
-            max_m,
-        });
+        return Err(AtmosphereError::AltitudeOutOfRange { alt_m, min_m: TD88_MIN_ALT_M, max_m });
     }
     Ok(())
 }
 
 fn check_inputs(input: &Td88Input) -> Result<(), AtmosphereError> {
-    let bad = |name, value, reason| {
-        Err(AtmosphereError::InvalidInput {
-            name,
-            value,
-            reason,
-        })
-    };
+    let bad = |name, value, reason| Err(AtmosphereError::InvalidInput { name, value, reason });
     let w = &input.weather;
     if !(w.f107_sfu.is_finite() && w.f107_sfu > 0.0) {
         return bad("f107_sfu", w.f107_sfu, "must be a positive flux");
     }
     if !(w.f107_81day_sfu.is_finite() && w.f107_81day_sfu > 0.0) {
-        return bad(
-            "f107_81day_sfu",
-            w.f107_81day_sfu,
-            "must be a positive flux",
-        );
+        return bad("f107_81day_sfu", w.f107_81day_sfu, "must be a positive flux");
     }
     if !(0.0..=9.0).contains(&w.kp) {
         return bad("kp", w.kp, "must be in [0, 9]");
@@ -270,11 +249,7 @@ fn check_inputs(input: &Td88Input) -> Result<(), AtmosphereError> {
         return bad("latitude_rad", input.latitude_rad, "must be in [-π/2, π/2]");
     }
     if !input.local_solar_time_rad.is_finite() {
-        return bad(
-            "local_solar_time_rad",
-            input.local_solar_time_rad,
-            "must be finite",
-        );
+        return bad("local_solar_time_rad", input.local_solar_time_rad, "must be finite");
     }
     if !input.day_of_year.is_finite() {
         return bad("day_of_year", input.day_of_year, "must be finite");
@@ -309,16 +284,9 @@ fn td88_formula(input: &Td88Input, g2_form: G2Form) -> f64 {
         (a[7] * fm + 1.0) * (2.0 * TAU * (t_h - TD88_P_HOURS[1]) / 24.0).sin() * c_lat * c_lat,
     ];
     let x = TD88_REF_ALT_KM - h_km;
-    let e = [
-        (x / TD88_SCALE_KM).exp(),
-        (x / (2.0 * TD88_SCALE_KM)).exp(),
-        (x / (3.0 * TD88_SCALE_KM)).exp(),
-    ];
-    let sum: f64 = TD88_K
-        .iter()
-        .zip(g.iter())
-        .map(|(k, gn)| gn * (k[0] + k[1] * e[0] + k[2] * e[1] + k[3] * e[2]))
-        .sum();
+    let e = [(x / TD88_SCALE_KM).exp(), (x / (2.0 * TD88_SCALE_KM)).exp(), (x / (3.0 * TD88_SCALE_KM)).exp()];
+    let sum: f64 =
+        TD88_K.iter().zip(g.iter()).map(|(k, gn)| gn * (k[0] + k[1] * e[0] + k[2] * e[1] + k[3] * e[2])).sum();
     fx * f0 * k0 * sum
 }
 
@@ -332,11 +300,7 @@ mod tests {
             latitude_rad: 0.0,
             local_solar_time_rad: lst_h * TAU / 24.0,
             day_of_year: 80.0,
-            weather: SpaceWeather {
-                f107_sfu: f,
-                f107_81day_sfu: f,
-                kp: 3.0,
-            },
+            weather: SpaceWeather { f107_sfu: f, f107_81day_sfu: f, kp: 3.0 },
         }
     }
 
@@ -381,18 +345,11 @@ mod tests {
     fn day_night_asymmetry_peaks_in_the_afternoon() {
         // Diurnal bulge: maximum near 14–15 h local solar time, minimum before dawn.
         for &h in &[400.0, 750.0] {
-            let samples: Vec<(f64, f64)> = (0..96)
-                .map(|k| f64::from(k) * 0.25)
-                .map(|t| (t, rho(h, 150.0, t)))
-                .collect();
-            let (t_max, r_max) = samples
-                .iter()
-                .cloned()
-                .fold((0.0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
-            let (t_min, r_min) = samples
-                .iter()
-                .cloned()
-                .fold((0.0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
+            let samples: Vec<(f64, f64)> =
+                (0..96).map(|k| f64::from(k) * 0.25).map(|t| (t, rho(h, 150.0, t))).collect();
+            let (t_max, r_max) = samples.iter().cloned().fold((0.0, 0.0), |a, b| if b.1 > a.1 { b } else { a });
+            let (t_min, r_min) =
+                samples.iter().cloned().fold((0.0, f64::INFINITY), |a, b| if b.1 < a.1 { b } else { a });
             assert!((12.0..=17.0).contains(&t_max), "h={h}: max at {t_max} h");
             assert!((1.0..=7.0).contains(&t_min), "h={h}: min at {t_min} h");
             // Day/night ratio: measured 2.36 at 400 km and 2.37 at 750 km (MSIS: 2.3, 5.4).
@@ -422,9 +379,7 @@ mod tests {
     ];
 
     fn daily_mean(h_km: f64, f: f64, form: G2Form) -> f64 {
-        (0..48)
-            .map(|k| td88_density_with_g2_kg_m3(&input(h_km, f, f64::from(k) * 0.5), form).unwrap())
-            .sum::<f64>()
+        (0..48).map(|k| td88_density_with_g2_kg_m3(&input(h_km, f, f64::from(k) * 0.5), form).unwrap()).sum::<f64>()
             / 48.0
     }
 
@@ -440,10 +395,7 @@ mod tests {
             assert!((0.8..=hi).contains(&q), "F={f} h={h}: TD88/MSIS = {q}");
             // The printed g2 sits lower, never higher.
             let q_printed = daily_mean(h, f, G2Form::AsPrintedFmOver2PlusA4) / msis;
-            assert!(
-                q_printed < q && q_printed > 0.5,
-                "F={f} h={h}: printed {q_printed}"
-            );
+            assert!(q_printed < q && q_printed > 0.5, "F={f} h={h}: printed {q_printed}");
         }
     }
 
@@ -456,10 +408,7 @@ mod tests {
             let contrast = |form| daily_mean(h, 200.0, form) / daily_mean(h, 70.0, form);
             let published = contrast(G2Form::FmPlusA4);
             let printed = contrast(G2Form::AsPrintedFmOver2PlusA4);
-            assert!(
-                printed < published && published < msis,
-                "h={h}: {printed} {published} {msis}"
-            );
+            assert!(printed < published && published < msis, "h={h}: {printed} {published} {msis}");
         }
     }
 
@@ -497,15 +446,9 @@ mod tests {
     #[test]
     fn out_of_range_is_an_error_and_extrapolation_is_flagged() {
         let low = input(149.0, 150.0, 12.0);
-        assert!(matches!(
-            td88_density_kg_m3(&low),
-            Err(AtmosphereError::AltitudeOutOfRange { .. })
-        ));
+        assert!(matches!(td88_density_kg_m3(&low), Err(AtmosphereError::AltitudeOutOfRange { .. })));
         let high = input(780.0, 150.0, 12.0);
-        assert!(matches!(
-            td88_density_kg_m3(&high),
-            Err(AtmosphereError::AltitudeOutOfRange { .. })
-        ));
+        assert!(matches!(td88_density_kg_m3(&high), Err(AtmosphereError::AltitudeOutOfRange { .. })));
         let est = td88_density_extrapolated(&high, 900_000.0).unwrap();
         assert!(est.extrapolated && est.rho_kg_m3 > 0.0 && est.rho_kg_m3 < rho(750.0, 150.0, 12.0));
         let inside = td88_density_extrapolated(&input(700.0, 150.0, 12.0), 900_000.0).unwrap();
@@ -515,25 +458,15 @@ mod tests {
         assert!(td88_density_extrapolated(&low, 900_000.0).is_err());
         let mut bad = input(400.0, 150.0, 12.0);
         bad.weather.kp = 12.0;
-        assert!(matches!(
-            td88_density_kg_m3(&bad),
-            Err(AtmosphereError::InvalidInput { name: "kp", .. })
-        ));
+        assert!(matches!(td88_density_kg_m3(&bad), Err(AtmosphereError::InvalidInput { name: "kp", .. })));
     }
 
     #[test]
     fn day_of_year_from_epochs() {
         assert!((day_of_year(Epoch::from_gregorian_utc(1993, 1, 1, 0, 0, 0.0)) - 1.0).abs() < 1e-9);
-        assert!(
-            (day_of_year(Epoch::from_gregorian_utc(1993, 7, 24, 12, 0, 0.0)) - 205.5).abs() < 1e-9
-        );
-        assert!(
-            (day_of_year(Epoch::from_gregorian_utc(2002, 3, 12, 0, 0, 0.0)) - 71.0).abs() < 1e-9
-        );
-        assert!(
-            (day_of_year(Epoch::from_gregorian_utc(2000, 12, 31, 18, 0, 0.0)) - 366.75).abs()
-                < 1e-9
-        );
+        assert!((day_of_year(Epoch::from_gregorian_utc(1993, 7, 24, 12, 0, 0.0)) - 205.5).abs() < 1e-9);
+        assert!((day_of_year(Epoch::from_gregorian_utc(2002, 3, 12, 0, 0, 0.0)) - 71.0).abs() < 1e-9);
+        assert!((day_of_year(Epoch::from_gregorian_utc(2000, 12, 31, 18, 0, 0.0)) - 366.75).abs() < 1e-9);
     }
 
     #[test]
@@ -542,11 +475,7 @@ mod tests {
         let epoch = Epoch::from_gregorian_utc(2002, 3, 20, 19, 16, 0.0);
         let sun = sun_position(epoch);
         let r = Vector3::new(sun.ra_rad.cos(), sun.ra_rad.sin(), 0.0) * (R_EARTH_M + 400_000.0);
-        let w = SpaceWeather {
-            f107_sfu: 150.0,
-            f107_81day_sfu: 150.0,
-            kp: 3.0,
-        };
+        let w = SpaceWeather { f107_sfu: 150.0, f107_81day_sfu: 150.0, kp: 3.0 };
         let i = td88_input_at_position(&r, epoch, w);
         assert!((i.altitude_m - 400_000.0).abs() < 1e-6);
         assert!(i.latitude_rad.abs() < 1e-12);

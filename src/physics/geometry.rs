@@ -14,12 +14,7 @@ use crate::physics::time::Epoch;
 /// Pointing error θ (rad, in [0, π]): the angle between the predicted spin axis
 /// k̂ (α_TA, δ_TA) and the control centre's determined axis K̂′ (α_INPE, δ_INPE) —
 /// seed 001 eqs. (61)–(67): cos θ = K̂′ · k̂ with both unit vectors from eq. (65)/(66).
-pub fn pointing_error_rad(
-    alpha_pred_rad: f64,
-    delta_pred_rad: f64,
-    alpha_rec_rad: f64,
-    delta_rec_rad: f64,
-) -> f64 {
+pub fn pointing_error_rad(alpha_pred_rad: f64, delta_pred_rad: f64, alpha_rec_rad: f64, delta_rec_rad: f64) -> f64 {
     angle_between_rad(
         &unit_vector_from_ra_dec(alpha_pred_rad, delta_pred_rad),
         &unit_vector_from_ra_dec(alpha_rec_rad, delta_rec_rad),
@@ -30,16 +25,8 @@ pub fn pointing_error_rad(
 /// the Earth→Sun direction û (α_sol, δ_sol) — seed 001 eqs. (68)–(74):
 /// cos θ' = cos δ cos α cos δ_sol cos α_sol + cos δ sin α cos δ_sol sin α_sol + sin δ sin δ_sol.
 /// The satellite's parallax (≈ 7000 km against 1 au: < 0.003°) is neglected, as in the report.
-pub fn sun_aspect_angle_rad(
-    alpha_rad: f64,
-    delta_rad: f64,
-    sun_ra_rad: f64,
-    sun_dec_rad: f64,
-) -> f64 {
-    angle_between_rad(
-        &unit_vector_from_ra_dec(alpha_rad, delta_rad),
-        &unit_vector_from_ra_dec(sun_ra_rad, sun_dec_rad),
-    )
+pub fn sun_aspect_angle_rad(alpha_rad: f64, delta_rad: f64, sun_ra_rad: f64, sun_dec_rad: f64) -> f64 {
+    angle_between_rad(&unit_vector_from_ra_dec(alpha_rad, delta_rad), &unit_vector_from_ra_dec(sun_ra_rad, sun_dec_rad))
 }
 
 /// Solar aspect angle θ' (rad) of the axis (α, δ) with the Sun of
@@ -62,9 +49,8 @@ mod tests {
         // Seed 001 eq. (67) written out, for an ordinary angle.
         let (a1, d1) = (234.1_f64.to_radians(), 77.3_f64.to_radians());
         let (a2, d2) = (233.74_f64.to_radians(), 77.69_f64.to_radians());
-        let s = d1.cos() * a1.cos() * d2.cos() * a2.cos()
-            + a1.sin() * d1.cos() * a2.sin() * d2.cos()
-            + d1.sin() * d2.sin();
+        let s =
+            d1.cos() * a1.cos() * d2.cos() * a2.cos() + a1.sin() * d1.cos() * a2.sin() * d2.cos() + d1.sin() * d2.sin();
         assert!((pointing_error_rad(a1, d1, a2, d2) - s.acos()).abs() < 1e-12);
         // A 1e-9 rad declination offset: acos returns 0 (cos 1e-9 rounds to 1); the
         // atan2 form is limited only by the unit vectors' rounding (~1e-16 rad).
@@ -84,10 +70,7 @@ mod tests {
         // Axis pointing at the Sun: 0; away from it: 180°.
         assert!(sun_aspect_angle_rad(1.0, 0.2, 1.0, 0.2).abs() < 1e-15);
         assert!(
-            (sun_aspect_angle_rad(1.0 + std::f64::consts::PI, -0.2, 1.0, 0.2)
-                - std::f64::consts::PI)
-                .abs()
-                < 1e-15
+            (sun_aspect_angle_rad(1.0 + std::f64::consts::PI, -0.2, 1.0, 0.2) - std::f64::consts::PI).abs() < 1e-15
         );
     }
 
@@ -96,8 +79,7 @@ mod tests {
         // Axis toward the ecliptic north pole (α = 270°, δ = 90° − ε): θ' = 90° always.
         let (a, d) = (270_f64.to_radians(), (90.0 - 23.439_f64).to_radians());
         for day in [1, 100, 200, 300] {
-            let e = Epoch::from_gregorian_utc(2002, 1, 1, 0, 0, 0.0)
-                .plus_seconds(86_400.0 * f64::from(day));
+            let e = Epoch::from_gregorian_utc(2002, 1, 1, 0, 0, 0.0).plus_seconds(86_400.0 * f64::from(day));
             let th = sun_aspect_angle_at_rad(a, d, e).to_degrees();
             assert!((th - 90.0).abs() < 0.01, "day {day}: {th}");
         }

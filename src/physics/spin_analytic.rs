@@ -165,10 +165,8 @@ pub fn advance_segment(
         delta_rad: spin.delta_rad + r.delta_rad_s * s,
         spin_rate_rad_s: spin.spin_rate_rad_s,
     };
-    let integral_nz: f64 = GL2_NODES
-        .iter()
-        .map(|&x| 0.5 * dt_s * orbit_torque.mean_torque_sat_n_m(&at(x * dt_s)).z)
-        .sum();
+    let integral_nz: f64 =
+        GL2_NODES.iter().map(|&x| 0.5 * dt_s * orbit_torque.mean_torque_sat_n_m(&at(x * dt_s)).z).sum();
     let end_axis = at(dt_s);
     let end = SpinState {
         alpha_rad: wrap_two_pi(end_axis.alpha_rad),
@@ -216,8 +214,7 @@ pub fn propagate(
     let mut steps = Vec::with_capacity(if keep_steps { segments.len() } else { 0 });
     for dt in segments {
         let orbit_torque = model.for_orbit(&el, t)?;
-        let (end, n0, eta_a, eta_d) =
-            advance_segment(orbit_torque.as_ref(), i_z_kg_m2, &state, dt)?;
+        let (end, n0, eta_a, eta_d) = advance_segment(orbit_torque.as_ref(), i_z_kg_m2, &state, dt)?;
         if keep_steps {
             steps.push(OrbitStep {
                 epoch: t,
@@ -235,24 +232,15 @@ pub fn propagate(
         t = t.plus_seconds(dt);
     }
     // The final epoch is computed from the start to avoid accumulating rounding.
-    Ok(Propagation {
-        spin: state,
-        elements: el,
-        epoch: epoch.plus_seconds(duration_s),
-        steps,
-    })
+    Ok(Propagation { spin: state, elements: el, epoch: epoch.plus_seconds(duration_s), steps })
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::frames::{
-        dcm_sat_from_equatorial, ra_dec_from_vector, unit_vector_from_ra_dec,
-    };
+    use crate::physics::frames::{dcm_sat_from_equatorial, ra_dec_from_vector, unit_vector_from_ra_dec};
     use crate::physics::torques::ConstantTorque;
-    use crate::physics::torques::aerodynamic::{
-        AerodynamicTorque, spin_rate_change_closed_form_rad_s,
-    };
+    use crate::physics::torques::aerodynamic::{AerodynamicTorque, spin_rate_change_closed_form_rad_s};
 
     fn scd1() -> KeplerElements {
         KeplerElements {
@@ -270,18 +258,12 @@ mod tests {
         // ERRATA 10. H = I_z W k̂; a torque N (satellite frame) changes H by R₁ᵀN dt in
         // the equatorial frame. Recover α, δ, W of H + dH and compare the finite
         // differences with eqs. (48), (53), (54).
-        let spin = SpinState {
-            alpha_rad: 4.1,
-            delta_rad: 1.1,
-            spin_rate_rad_s: 9.5,
-        };
+        let spin = SpinState { alpha_rad: 4.1, delta_rad: 1.1, spin_rate_rad_s: 9.5 };
         let i_z = 9.56;
         let n_sat = Vector3::new(2e-6, -3e-6, 1e-6);
         let dt = 1.0;
-        let h =
-            i_z * spin.spin_rate_rad_s * unit_vector_from_ra_dec(spin.alpha_rad, spin.delta_rad);
-        let h2 =
-            h + dcm_sat_from_equatorial(spin.alpha_rad, spin.delta_rad).transpose() * n_sat * dt;
+        let h = i_z * spin.spin_rate_rad_s * unit_vector_from_ra_dec(spin.alpha_rad, spin.delta_rad);
+        let h2 = h + dcm_sat_from_equatorial(spin.alpha_rad, spin.delta_rad).transpose() * n_sat * dt;
         let (a2, d2) = ra_dec_from_vector(&h2);
         let w2 = h2.norm() / i_z;
         let r = spin_rates(&n_sat, &spin, i_z);
@@ -290,39 +272,18 @@ mod tests {
         assert!(rel((d2 - spin.delta_rad) / dt, r.delta_rad_s) < 1e-6);
         assert!(rel((w2 - spin.spin_rate_rad_s) / dt, r.spin_rate_rad_s2) < 1e-6);
         // The printed eqs. (49)–(50) (N_x ↔ N_y) would be far off.
-        assert!(
-            rel(
-                (a2 - spin.alpha_rad) / dt,
-                n_sat.y / (i_z * spin.spin_rate_rad_s * spin.delta_rad.cos())
-            ) > 0.1
-        );
+        assert!(rel((a2 - spin.alpha_rad) / dt, n_sat.y / (i_z * spin.spin_rate_rad_s * spin.delta_rad.cos())) > 0.1);
     }
 
     #[test]
     fn one_day_is_fourteen_orbits_plus_remainder_and_zero_torque_changes_nothing() {
-        let spin = SpinState {
-            alpha_rad: 4.0,
-            delta_rad: 1.3,
-            spin_rate_rad_s: 9.5,
-        };
+        let spin = SpinState { alpha_rad: 4.0, delta_rad: 1.3, spin_rate_rad_s: 9.5 };
         let epoch = Epoch::from_gregorian_utc(1993, 7, 24, 0, 0, 0.0);
-        let p = propagate(
-            &crate::physics::torques::TorqueSum::new(),
-            9.56,
-            spin,
-            scd1(),
-            epoch,
-            86_400.0,
-            true,
-        )
-        .unwrap();
+        let p =
+            propagate(&crate::physics::torques::TorqueSum::new(), 9.56, spin, scd1(), epoch, 86_400.0, true).unwrap();
         assert_eq!(p.steps.len(), 15);
         let rem = p.steps[14].duration_s;
-        assert!(
-            (rem - (86_400.0 - 14.0 * scd1().period_s())).abs() < 1e-6
-                && (2300.0..2400.0).contains(&rem),
-            "{rem}"
-        );
+        assert!((rem - (86_400.0 - 14.0 * scd1().period_s())).abs() < 1e-6 && (2300.0..2400.0).contains(&rem), "{rem}");
         assert_eq!(p.spin, spin);
         // J2: Ω ≈ −6.1°/day, ω ≈ +10.4°/day.
         let d_raan = (p.elements.raan_rad - scd1().raan_rad).to_degrees();
@@ -336,14 +297,8 @@ mod tests {
     fn recursion_accumulates_increments_not_initial_values() {
         // ERRATA 14: with a constant torque along ĵ, δ grows by η_δ T per orbit; after one
         // day δ − δ₀ = Σ η_δ,n T_n (≈ N_y/(I_z W)·86400), not 14·δ₀ + ….
-        let spin = SpinState {
-            alpha_rad: 4.0,
-            delta_rad: 1.0,
-            spin_rate_rad_s: 9.5,
-        };
-        let torque = ConstantTorque {
-            torque_sat_n_m: Vector3::new(0.0, 1e-6, 0.0),
-        };
+        let spin = SpinState { alpha_rad: 4.0, delta_rad: 1.0, spin_rate_rad_s: 9.5 };
+        let torque = ConstantTorque { torque_sat_n_m: Vector3::new(0.0, 1e-6, 0.0) };
         let epoch = Epoch::from_gregorian_utc(1993, 7, 24, 0, 0, 0.0);
         let p = propagate(&torque, 9.56, spin, scd1(), epoch, 86_400.0, true).unwrap();
         let expected = 1e-6 / (9.56 * 9.5) * 86_400.0;
@@ -353,9 +308,7 @@ mod tests {
             assert_eq!(w[0].end, w[1].start);
         }
         // A constant N_z changes W linearly.
-        let torque = ConstantTorque {
-            torque_sat_n_m: Vector3::new(0.0, 0.0, -1e-5),
-        };
+        let torque = ConstantTorque { torque_sat_n_m: Vector3::new(0.0, 0.0, -1e-5) };
         let p = propagate(&torque, 9.56, spin, scd1(), epoch, 86_400.0, false).unwrap();
         assert!((p.spin.spin_rate_rad_s - (9.5 - 1e-5 / 9.56 * 86_400.0)).abs() < 1e-12);
     }
@@ -366,27 +319,15 @@ mod tests {
         // form of the integral of eq. (52) (no division by η).
         let me = Vector3::new(0.03, -0.02, 0.1);
         let model = AerodynamicTorque::seed001_as_published(me, 1.42e-10, 2.2);
-        let spin = SpinState {
-            alpha_rad: 234.1_f64.to_radians(),
-            delta_rad: 77.3_f64.to_radians(),
-            spin_rate_rad_s: 9.5,
-        };
+        let spin =
+            SpinState { alpha_rad: 234.1_f64.to_radians(), delta_rad: 77.3_f64.to_radians(), spin_rate_rad_s: 9.5 };
         let epoch = Epoch::from_gregorian_utc(1993, 7, 24, 0, 0, 0.0);
         let el = scd1();
         let ot = model.for_orbit(&el, epoch).unwrap();
         let t = el.period_s();
         let (end, _, ea, ed) = advance_segment(ot.as_ref(), 9.56, &spin, t).unwrap();
         let g = model.mean_drag_eq_n(&el, epoch).unwrap();
-        let dw = spin_rate_change_closed_form_rad_s(
-            &g,
-            &me,
-            spin.alpha_rad,
-            spin.delta_rad,
-            ea,
-            ed,
-            t,
-            9.56,
-        );
+        let dw = spin_rate_change_closed_form_rad_s(&g, &me, spin.alpha_rad, spin.delta_rad, ea, ed, t, 9.56);
         assert!(dw.abs() > 1e-9, "the test needs a non-zero ΔW: {dw}");
         assert!(
             ((end.spin_rate_rad_s - spin.spin_rate_rad_s) / dw - 1.0).abs() < 1e-9,
@@ -397,29 +338,13 @@ mod tests {
 
     #[test]
     fn rejects_bad_inputs() {
-        let spin = SpinState {
-            alpha_rad: 4.0,
-            delta_rad: 1.0,
-            spin_rate_rad_s: 9.5,
-        };
+        let spin = SpinState { alpha_rad: 4.0, delta_rad: 1.0, spin_rate_rad_s: 9.5 };
         let epoch = Epoch::from_gregorian_utc(1993, 7, 24, 0, 0, 0.0);
         let m = crate::physics::torques::TorqueSum::new();
-        assert!(matches!(
-            propagate(&m, 0.0, spin, scd1(), epoch, 1.0, false),
-            Err(SpinError::InvalidInertia { .. })
-        ));
-        assert!(matches!(
-            propagate(&m, 1.0, spin, scd1(), epoch, -1.0, false),
-            Err(SpinError::InvalidDuration { .. })
-        ));
-        let bad = SpinState {
-            spin_rate_rad_s: -1.0,
-            ..spin
-        };
-        assert!(matches!(
-            propagate(&m, 1.0, bad, scd1(), epoch, 1.0, false),
-            Err(SpinError::Torque(_))
-        ));
+        assert!(matches!(propagate(&m, 0.0, spin, scd1(), epoch, 1.0, false), Err(SpinError::InvalidInertia { .. })));
+        assert!(matches!(propagate(&m, 1.0, spin, scd1(), epoch, -1.0, false), Err(SpinError::InvalidDuration { .. })));
+        let bad = SpinState { spin_rate_rad_s: -1.0, ..spin };
+        assert!(matches!(propagate(&m, 1.0, bad, scd1(), epoch, 1.0, false), Err(SpinError::Torque(_))));
         let p = propagate(&m, 1.0, spin, scd1(), epoch, 0.0, true).unwrap();
         assert!(p.steps.is_empty() && p.spin == spin);
     }

@@ -59,12 +59,7 @@ pub fn sun_position(epoch: Epoch) -> SunPosition {
     let ra = wrap_two_pi((eps.cos() * sl).atan2(cl));
     let dec = (eps.sin() * sl).asin();
     let distance_au = 1.000_14 - 0.016_71 * g.cos() - 0.000_14 * (2.0 * g).cos();
-    SunPosition {
-        ra_rad: ra,
-        dec_rad: dec,
-        ecliptic_longitude_rad: lambda,
-        distance_au,
-    }
+    SunPosition { ra_rad: ra, dec_rad: dec, ecliptic_longitude_rad: lambda, distance_au }
 }
 
 /// Unit vector Earth → Sun (equatorial frame of date) at `epoch`; see [`sun_position`].
@@ -82,16 +77,8 @@ mod tests {
         // apparent α = 198.38083°, δ = −7.78507° (full theory). The low-precision
         // formula must land within its stated 0.01°.
         let s = sun_position(Epoch::from_gregorian_utc(1992, 10, 13, 0, 0, 0.0));
-        assert!(
-            (s.ra_rad.to_degrees() - 198.380_83).abs() < 0.01,
-            "{}",
-            s.ra_rad.to_degrees()
-        );
-        assert!(
-            (s.dec_rad.to_degrees() + 7.785_07).abs() < 0.01,
-            "{}",
-            s.dec_rad.to_degrees()
-        );
+        assert!((s.ra_rad.to_degrees() - 198.380_83).abs() < 0.01, "{}", s.ra_rad.to_degrees());
+        assert!((s.dec_rad.to_degrees() + 7.785_07).abs() < 0.01, "{}", s.dec_rad.to_degrees());
         // Meeus gives R = 0.99766 au there.
         assert!((s.distance_au - 0.997_66).abs() < 2e-4, "{}", s.distance_au);
     }
@@ -101,25 +88,13 @@ mod tests {
         // March equinox 2002-03-20 19:16 UTC: δ = 0, α = 0 (within the formula's error
         // plus ~1 min of timing).
         let s = sun_position(Epoch::from_gregorian_utc(2002, 3, 20, 19, 16, 0.0));
-        assert!(
-            s.dec_rad.to_degrees().abs() < 0.01,
-            "{}",
-            s.dec_rad.to_degrees()
-        );
+        assert!(s.dec_rad.to_degrees().abs() < 0.01, "{}", s.dec_rad.to_degrees());
         let ra = s.ra_rad.to_degrees();
         assert!(!(0.02..=359.98).contains(&ra), "{ra}");
         // June solstice 1993-06-21 09:00 UTC: δ = ε ≈ 23.44°, α = 90°.
         let s = sun_position(Epoch::from_gregorian_utc(1993, 6, 21, 9, 0, 0.0));
-        assert!(
-            (s.dec_rad.to_degrees() - 23.44).abs() < 0.01,
-            "{}",
-            s.dec_rad.to_degrees()
-        );
-        assert!(
-            (s.ra_rad.to_degrees() - 90.0).abs() < 0.05,
-            "{}",
-            s.ra_rad.to_degrees()
-        );
+        assert!((s.dec_rad.to_degrees() - 23.44).abs() < 0.01, "{}", s.dec_rad.to_degrees());
+        assert!((s.ra_rad.to_degrees() - 90.0).abs() < 0.05, "{}", s.ra_rad.to_degrees());
     }
 
     #[test]

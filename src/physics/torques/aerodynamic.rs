@@ -117,77 +117,43 @@ impl AerodynamicTorque {
         drag_coefficient: f64,
         density: DragDensity,
     ) -> Self {
-        Self {
-            static_margin_sat_m,
-            area_m2,
-            drag_coefficient,
-            density,
-            mean_form: MeanDragForm::PerigeeVelocity,
-        }
+        Self { static_margin_sat_m, area_m2, drag_coefficient, density, mean_form: MeanDragForm::PerigeeVelocity }
     }
 
     /// Seed 001 "as published": eq. (42) as printed with an effective drag strength ρS
     /// (kg/m) — only the product ρ·S enters. ERRATA 16: ρS ≈ 1.42×10⁻¹⁰ kg/m (SCD1),
     /// 2.33×10⁻¹¹ kg/m (SCD2) reproduce the report's tables (with C_D = 2.2).
-    pub fn seed001_as_published(
-        static_margin_sat_m: Vector3<f64>,
-        rho_s_kg_m: f64,
-        drag_coefficient: f64,
-    ) -> Self {
+    pub fn seed001_as_published(static_margin_sat_m: Vector3<f64>, rho_s_kg_m: f64, drag_coefficient: f64) -> Self {
         Self {
             static_margin_sat_m,
             area_m2: 1.0,
             drag_coefficient,
-            density: DragDensity::Constant {
-                rho_kg_m3: rho_s_kg_m,
-            },
+            density: DragDensity::Constant { rho_kg_m3: rho_s_kg_m },
             mean_form: MeanDragForm::AsPublishedEq42,
         }
     }
 
     fn validate(&self) -> Result<(), TorqueError> {
-        let bad = |name, value, reason| {
-            Err(TorqueError::InvalidParameter {
-                name,
-                value,
-                reason,
-            })
-        };
+        let bad = |name, value, reason| Err(TorqueError::InvalidParameter { name, value, reason });
         if !self.static_margin_sat_m.iter().all(|c| c.is_finite()) {
-            return bad(
-                "static_margin_sat_m",
-                self.static_margin_sat_m.norm(),
-                "must be finite",
-            );
+            return bad("static_margin_sat_m", self.static_margin_sat_m.norm(), "must be finite");
         }
         if !(self.area_m2.is_finite() && self.area_m2 > 0.0) {
             return bad("area_m2", self.area_m2, "must be positive");
         }
         if !(self.drag_coefficient.is_finite() && self.drag_coefficient > 0.0) {
-            return bad(
-                "drag_coefficient",
-                self.drag_coefficient,
-                "must be positive",
-            );
+            return bad("drag_coefficient", self.drag_coefficient, "must be positive");
         }
         match self.density {
             DragDensity::Constant { rho_kg_m3 } if !(rho_kg_m3.is_finite() && rho_kg_m3 >= 0.0) => {
                 bad("rho_kg_m3", rho_kg_m3, "must be non-negative")
             }
-            DragDensity::Td88 {
-                samples_per_orbit, ..
-            } if samples_per_orbit < 4 => bad(
-                "samples_per_orbit",
-                samples_per_orbit as f64,
-                "must be at least 4",
-            ),
+            DragDensity::Td88 { samples_per_orbit, .. } if samples_per_orbit < 4 => {
+                bad("samples_per_orbit", samples_per_orbit as f64, "must be at least 4")
+            }
             _ => match self.mean_form {
                 MeanDragForm::NumericalAverage { samples_per_orbit } if samples_per_orbit < 4 => {
-                    bad(
-                        "samples_per_orbit",
-                        samples_per_orbit as f64,
-                        "must be at least 4",
-                    )
+                    bad("samples_per_orbit", samples_per_orbit as f64, "must be at least 4")
                 }
                 _ => Ok(()),
             },
@@ -198,13 +164,8 @@ impl AerodynamicTorque {
     fn density_at(&self, r_eq_m: &Vector3<f64>, epoch: Epoch) -> Result<(f64, bool), TorqueError> {
         match self.density {
             DragDensity::Constant { rho_kg_m3 } => Ok((rho_kg_m3, false)),
-            DragDensity::Td88 {
-                weather, max_alt_m, ..
-            } => {
-                let est = td88_density_extrapolated(
-                    &td88_input_at_position(r_eq_m, epoch, weather),
-                    max_alt_m,
-                )?;
+            DragDensity::Td88 { weather, max_alt_m, .. } => {
+                let est = td88_density_extrapolated(&td88_input_at_position(r_eq_m, epoch, weather), max_alt_m)?;
                 Ok((est.rho_kg_m3, est.extrapolated))
             }
         }
@@ -213,19 +174,10 @@ impl AerodynamicTorque {
     /// Time-averaged density over the orbit starting at `epoch` with `elements`
     /// (constant density: that value). The `extrapolated` flag is what a caller should
     /// report in its metadata.
-    pub fn orbit_mean_density(
-        &self,
-        elements: &KeplerElements,
-        epoch: Epoch,
-    ) -> Result<OrbitMeanDensity, TorqueError> {
+    pub fn orbit_mean_density(&self, elements: &KeplerElements, epoch: Epoch) -> Result<OrbitMeanDensity, TorqueError> {
         match self.density {
-            DragDensity::Constant { rho_kg_m3 } => Ok(OrbitMeanDensity {
-                rho_kg_m3,
-                extrapolated: false,
-            }),
-            DragDensity::Td88 {
-                samples_per_orbit, ..
-            } => {
+            DragDensity::Constant { rho_kg_m3 } => Ok(OrbitMeanDensity { rho_kg_m3, extrapolated: false }),
+            DragDensity::Td88 { samples_per_orbit, .. } => {
                 let mut sum = 0.0;
                 let mut extrapolated = false;
                 for (r, _v, t_s) in orbit_samples(elements, samples_per_orbit) {
@@ -233,37 +185,26 @@ impl AerodynamicTorque {
                     sum += rho;
                     extrapolated |= x;
                 }
-                Ok(OrbitMeanDensity {
-                    rho_kg_m3: sum / samples_per_orbit as f64,
-                    extrapolated,
-                })
+                Ok(OrbitMeanDensity { rho_kg_m3: sum / samples_per_orbit as f64, extrapolated })
             }
         }
     }
 
     /// The orbit-mean drag D̄_eq (N) in the equatorial frame for the orbit starting at
     /// `epoch`, in the model's [`MeanDragForm`].
-    pub fn mean_drag_eq_n(
-        &self,
-        elements: &KeplerElements,
-        epoch: Epoch,
-    ) -> Result<Vector3<f64>, TorqueError> {
+    pub fn mean_drag_eq_n(&self, elements: &KeplerElements, epoch: Epoch) -> Result<Vector3<f64>, TorqueError> {
         self.validate()?;
         elements.validate()?;
         match self.mean_form {
             MeanDragForm::PerigeeVelocity => {
                 let rho = self.orbit_mean_density(elements, epoch)?.rho_kg_m3;
-                Ok(
-                    mean_drag_constant_k_n(elements, rho, self.area_m2, self.drag_coefficient)
-                        * perigee_velocity_direction_eq(elements),
-                )
+                Ok(mean_drag_constant_k_n(elements, rho, self.area_m2, self.drag_coefficient)
+                    * perigee_velocity_direction_eq(elements))
             }
             MeanDragForm::AsPublishedEq42 => {
                 let rho = self.orbit_mean_density(elements, epoch)?.rho_kg_m3;
-                Ok(
-                    mean_drag_constant_k_n(elements, rho, self.area_m2, self.drag_coefficient)
-                        * eq42_as_published_direction_eq(elements),
-                )
+                Ok(mean_drag_constant_k_n(elements, rho, self.area_m2, self.drag_coefficient)
+                    * eq42_as_published_direction_eq(elements))
             }
             MeanDragForm::NumericalAverage { samples_per_orbit } => {
                 let mut sum = Vector3::zeros();
@@ -331,10 +272,7 @@ impl TorqueModel for AerodynamicTorque {
 
 /// Points uniformly spaced in time over one orbit, starting at the elements' epoch:
 /// (position (m), velocity (m/s), time since the start (s)), mid-point rule.
-fn orbit_samples(
-    elements: &KeplerElements,
-    n: usize,
-) -> impl Iterator<Item = (Vector3<f64>, Vector3<f64>, f64)> + '_ {
+fn orbit_samples(elements: &KeplerElements, n: usize) -> impl Iterator<Item = (Vector3<f64>, Vector3<f64>, f64)> + '_ {
     let mm = elements.mean_motion_rad_s();
     (0..n).map(move |k| {
         let dm = TAU * (k as f64 + 0.5) / n as f64;
@@ -346,32 +284,19 @@ fn orbit_samples(
 
 /// Drag force D = −½ ρ S C_D |V| V (N), in the frame of the velocity `v_m_s` — seed 001
 /// eqs. (18)–(18a) with V′ = V (non-rotating atmosphere).
-pub fn drag_force_eq_n(
-    v_m_s: &Vector3<f64>,
-    rho_kg_m3: f64,
-    area_m2: f64,
-    drag_coefficient: f64,
-) -> Vector3<f64> {
+pub fn drag_force_eq_n(v_m_s: &Vector3<f64>, rho_kg_m3: f64, area_m2: f64, drag_coefficient: f64) -> Vector3<f64> {
     -0.5 * rho_kg_m3 * area_m2 * drag_coefficient * v_m_s.norm() * v_m_s
 }
 
 /// Aerodynamic torque N_A = me × D (N·m) — seed 001 eq. (31), components eq. (43)
 /// (ERRATA 9: N_AY = D_X me_Z − D_Z me_X).
-pub fn drag_torque_sat_n_m(
-    static_margin_sat_m: &Vector3<f64>,
-    drag_sat_n: &Vector3<f64>,
-) -> Vector3<f64> {
+pub fn drag_torque_sat_n_m(static_margin_sat_m: &Vector3<f64>, drag_sat_n: &Vector3<f64>) -> Vector3<f64> {
     static_margin_sat_m.cross(drag_sat_n)
 }
 
 /// K of seed 001 eq. (42a) (N): K = −(e/(4 a^{3/2})) ρ S C_D μ p^{1/2}. Negative; zero
 /// for a circular orbit (at constant density the drag then averages to zero).
-pub fn mean_drag_constant_k_n(
-    elements: &KeplerElements,
-    rho_kg_m3: f64,
-    area_m2: f64,
-    drag_coefficient: f64,
-) -> f64 {
+pub fn mean_drag_constant_k_n(elements: &KeplerElements, rho_kg_m3: f64, area_m2: f64, drag_coefficient: f64) -> f64 {
     -(elements.e / (4.0 * elements.a_m.powf(1.5)))
         * rho_kg_m3
         * area_m2
@@ -383,10 +308,7 @@ pub fn mean_drag_constant_k_n(
 /// Q̂ = −sin ω N̂ + cos ω M̂: direction of the velocity at perigee, equatorial frame
 /// (the perifocal Q̂ axis; ERRATA 12).
 pub fn perigee_velocity_direction_eq(elements: &KeplerElements) -> Vector3<f64> {
-    elements
-        .dcm_equatorial_from_perifocal()
-        .column(1)
-        .into_owned()
+    elements.dcm_equatorial_from_perifocal().column(1).into_owned()
 }
 
 /// cos ω (N̂ + M̂), equatorial frame: the direction factor of seed 001 eq. (42) as
@@ -418,20 +340,12 @@ pub fn mean_drag_eq42_printed_sat_n(
     let (si, ci) = elements.i_rad.sin_cos();
     let (s, c) = (elements.raan_rad - alpha_rad).sin_cos();
     let f = k_n * elements.argp_rad.cos();
-    Vector3::new(
-        f * (ci * c + s),
-        f * (-sd * c + ci * sd * s + si * cd),
-        f * (cd * c - ci * cd * s + si * sd),
-    )
+    Vector3::new(f * (ci * c + s), f * (-sd * c + ci * sd * s + si * cd), f * (cd * c - ci * cd * s + si * sd))
 }
 
 /// sin(x)/x, accurate also for tiny x.
 fn sinc(x: f64) -> f64 {
-    if x.abs() < 1e-4 {
-        1.0 - x * x / 6.0
-    } else {
-        x.sin() / x
-    }
+    if x.abs() < 1e-4 { 1.0 - x * x / 6.0 } else { x.sin() / x }
 }
 
 /// ∫₀ᵗ sin(c + k s) ds = t · sinc(kt/2) · sin(c + kt/2): well conditioned as k → 0.
@@ -476,15 +390,8 @@ pub fn spin_rate_change_closed_form_rad_s(
     let (mx, my) = (static_margin_sat_m.x, static_margin_sat_m.y);
     let dy = -0.5
         * q
-        * (int_sin(
-            delta0_rad + alpha0_rad - beta,
-            eta_delta_rad_s + eta_alpha_rad_s,
-            t_s,
-        ) + int_sin(
-            delta0_rad - alpha0_rad + beta,
-            eta_delta_rad_s - eta_alpha_rad_s,
-            t_s,
-        ))
+        * (int_sin(delta0_rad + alpha0_rad - beta, eta_delta_rad_s + eta_alpha_rad_s, t_s)
+            + int_sin(delta0_rad - alpha0_rad + beta, eta_delta_rad_s - eta_alpha_rad_s, t_s))
         + g.z * int_cos(delta0_rad, eta_delta_rad_s, t_s);
     let dx = q * int_sin(beta - alpha0_rad, -eta_alpha_rad_s, t_s);
     (mx * dy - my * dx) / i_z_kg_m2
@@ -519,18 +426,10 @@ mod tests {
         // is first order in e, the neglected terms are O(e²) ≈ 2e-5 relative (measured
         // ≈ 1e-5); 720 samples make the quadrature error negligible.
         let rho = 1e-13;
-        for &(raan, argp, e) in &[
-            (27.85, 299.48, 0.00453),
-            (120.0, 45.0, 0.0018),
-            (300.0, 180.0, 0.01),
-            (10.0, 90.0, 0.00453),
-        ] {
-            let el = KeplerElements {
-                raan_rad: f64::to_radians(raan),
-                argp_rad: f64::to_radians(argp),
-                e,
-                ..scd1()
-            };
+        for &(raan, argp, e) in
+            &[(27.85, 299.48, 0.00453), (120.0, 45.0, 0.0018), (300.0, 180.0, 0.01), (10.0, 90.0, 0.00453)]
+        {
+            let el = KeplerElements { raan_rad: f64::to_radians(raan), argp_rad: f64::to_radians(argp), e, ..scd1() };
             let model = |form| AerodynamicTorque {
                 static_margin_sat_m: Vector3::new(0.0, 0.0, 0.1),
                 area_m2: 1.0,
@@ -538,36 +437,16 @@ mod tests {
                 density: DragDensity::Constant { rho_kg_m3: rho },
                 mean_form: form,
             };
-            let numerical = model(MeanDragForm::NumericalAverage {
-                samples_per_orbit: 720,
-            })
-            .mean_drag_eq_n(&el, epoch())
-            .unwrap();
-            let corrected = model(MeanDragForm::PerigeeVelocity)
-                .mean_drag_eq_n(&el, epoch())
-                .unwrap();
-            let printed = model(MeanDragForm::AsPublishedEq42)
-                .mean_drag_eq_n(&el, epoch())
-                .unwrap();
+            let numerical =
+                model(MeanDragForm::NumericalAverage { samples_per_orbit: 720 }).mean_drag_eq_n(&el, epoch()).unwrap();
+            let corrected = model(MeanDragForm::PerigeeVelocity).mean_drag_eq_n(&el, epoch()).unwrap();
+            let printed = model(MeanDragForm::AsPublishedEq42).mean_drag_eq_n(&el, epoch()).unwrap();
             let rel = |x: Vector3<f64>| (x - numerical).norm() / numerical.norm();
-            assert!(
-                rel(corrected) < 1e-3,
-                "Ω={raan} ω={argp}: corrected off by {}",
-                rel(corrected)
-            );
+            assert!(rel(corrected) < 1e-3, "Ω={raan} ω={argp}: corrected off by {}", rel(corrected));
             // The printed form is wrong by O(1) (its direction and magnitude differ).
-            assert!(
-                rel(printed) > 0.3,
-                "Ω={raan} ω={argp}: printed off by only {}",
-                rel(printed)
-            );
+            assert!(rel(printed) > 0.3, "Ω={raan} ω={argp}: printed off by only {}", rel(printed));
             // The mean drag points against the perigee velocity.
-            assert!(
-                numerical
-                    .normalize()
-                    .dot(&perigee_velocity_direction_eq(&el))
-                    < -0.999_999
-            );
+            assert!(numerical.normalize().dot(&perigee_velocity_direction_eq(&el)) < -0.999_999);
         }
     }
 
@@ -578,12 +457,8 @@ mod tests {
         for &(a, d) in &[(234.1_f64, 77.3_f64), (281.72, 62.74), (10.0, -30.0)] {
             let (a, d) = (a.to_radians(), d.to_radians());
             let printed = mean_drag_eq42_printed_sat_n(k, a, d, &el);
-            let via_vectors =
-                dcm_sat_from_equatorial(a, d) * (k * eq42_as_published_direction_eq(&el));
-            assert!(
-                (printed - via_vectors).norm() < 1e-18,
-                "{printed} vs {via_vectors}"
-            );
+            let via_vectors = dcm_sat_from_equatorial(a, d) * (k * eq42_as_published_direction_eq(&el));
+            assert!((printed - via_vectors).norm() < 1e-18, "{printed} vs {via_vectors}");
         }
     }
 
@@ -609,58 +484,35 @@ mod tests {
         let (a, d) = (234.1_f64.to_radians(), 77.3_f64.to_radians());
         for k in 0..12 {
             let nu = f64::from(k) * 0.5;
-            let n = model
-                .instantaneous_torque_sat_n_m(a, d, &el, nu, epoch())
-                .unwrap();
+            let n = model.instantaneous_torque_sat_n_m(a, d, &el, nu, epoch()).unwrap();
             assert!(n.dot(&model.static_margin_sat_m).abs() < 1e-25);
             assert!(n.z.abs() < 1e-25, "margin along k̂: no spin-axis torque");
             let (_, v) = el.position_velocity_at(nu);
             let drag = drag_force_eq_n(&v, 3e-14, 1.3, 2.2);
             assert!((drag.normalize() + v.normalize()).norm() < 1e-15);
             // |D| = ½ ρ S C_D V².
-            assert!(
-                (drag.norm() / (0.5 * 3e-14 * 1.3 * 2.2 * v.norm_squared()) - 1.0).abs() < 1e-12
-            );
+            assert!((drag.norm() / (0.5 * 3e-14 * 1.3 * 2.2 * v.norm_squared()) - 1.0).abs() < 1e-12);
         }
     }
 
     #[test]
     fn td88_density_along_scd_orbit_is_flagged_as_extrapolated() {
-        let w = SpaceWeather {
-            f107_sfu: 110.0,
-            f107_81day_sfu: 110.0,
-            kp: 3.0,
-        };
+        let w = SpaceWeather { f107_sfu: 110.0, f107_81day_sfu: 110.0, kp: 3.0 };
         let model = AerodynamicTorque::seed001(
             Vector3::new(0.0, 0.0, 0.1),
             1.3,
             2.2,
-            DragDensity::Td88 {
-                weather: w,
-                max_alt_m: 1_000_000.0,
-                samples_per_orbit: DEFAULT_SAMPLES_PER_ORBIT,
-            },
+            DragDensity::Td88 { weather: w, max_alt_m: 1_000_000.0, samples_per_orbit: DEFAULT_SAMPLES_PER_ORBIT },
         );
         let m = model.orbit_mean_density(&scd1(), epoch()).unwrap();
         assert!(m.extrapolated, "SCD1 flies 729–794 km");
-        assert!(
-            m.rho_kg_m3 > 1e-15 && m.rho_kg_m3 < 1e-12,
-            "{}",
-            m.rho_kg_m3
-        );
+        assert!(m.rho_kg_m3 > 1e-15 && m.rho_kg_m3 < 1e-12, "{}", m.rho_kg_m3);
         // Without the opt-in ceiling above the orbit, the evaluation is an error.
         let strict = AerodynamicTorque {
-            density: DragDensity::Td88 {
-                weather: w,
-                max_alt_m: 750_000.0,
-                samples_per_orbit: 16,
-            },
+            density: DragDensity::Td88 { weather: w, max_alt_m: 750_000.0, samples_per_orbit: 16 },
             ..model
         };
-        assert!(matches!(
-            strict.mean_drag_eq_n(&scd1(), epoch()),
-            Err(TorqueError::Atmosphere(_))
-        ));
+        assert!(matches!(strict.mean_drag_eq_n(&scd1(), epoch()), Err(TorqueError::Atmosphere(_))));
     }
 
     #[test]
@@ -680,24 +532,14 @@ mod tests {
                 drag_torque_sat_n_m(&me, &d_sat).z / i_z
             };
             let h = t / f64::from(n);
-            let numeric =
-                h * (0.5 * (f(0.0) + f(t)) + (1..n).map(|k| f(f64::from(k) * h)).sum::<f64>());
+            let numeric = h * (0.5 * (f(0.0) + f(t)) + (1..n).map(|k| f(f64::from(k) * h)).sum::<f64>());
             assert!(
                 (closed - numeric).abs() <= 1e-9 * numeric.abs().max(1e-30),
                 "η=({ea},{ed}): {closed} vs {numeric}"
             );
         }
         // Margin along the spin axis only: ΔW ≡ 0 (ERRATA 13).
-        let dw = spin_rate_change_closed_form_rad_s(
-            &g,
-            &Vector3::new(0.0, 0.0, 0.1),
-            a0,
-            d0,
-            1e-8,
-            1e-8,
-            t,
-            i_z,
-        );
+        let dw = spin_rate_change_closed_form_rad_s(&g, &Vector3::new(0.0, 0.0, 0.1), a0, d0, 1e-8, 1e-8, t, i_z);
         assert_eq!(dw, 0.0);
         // The spin axis direction is irrelevant to that: sanity on the frame helper.
         assert!((unit_vector_from_ra_dec(a0, d0).norm() - 1.0).abs() < 1e-15);

@@ -1,0 +1,25 @@
+//! The `spinaxis` command line (clap derive).
+//!
+//! Each subcommand lives in its own `src/cli/<name>.rs` with an `Args` struct and a `run`
+//! function returning its own typed error. To add one: a variant in [`Command`], the
+//! module line below, and one match arm in `src/main.rs` (the only place using anyhow).
+
+pub mod predict;
+
+use clap::{Parser, Subcommand};
+
+/// spinaxis: spin-axis attitude prediction for spin-stabilised satellites (SCD1, SCD2).
+#[derive(Debug, Parser)]
+#[command(name = "spinaxis", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Predict the daily spin axis from the bundled records (seed 001 §3.7.1); no database.
+    Predict(predict::PredictArgs),
+}
