@@ -8,6 +8,8 @@ use std::process::ExitCode;
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Predict(args) => spinaxis::cli::predict::run(&args)?,
+        Command::Serve(args) => spinaxis::cli::serve::run(&args)?,
+        Command::Token(args) => spinaxis::cli::token::run(&args)?,
     }
     Ok(())
 }

@@ -33,7 +33,7 @@ use tower_http::limit::RequestBodyLimitLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::services::ServeDir;
 use tower_http::timeout::TimeoutLayer;
-use tower_http::trace::TraceLayer;
+use tower_http::trace::{DefaultOnResponse, TraceLayer};
 use utoipa::openapi::security::{Http, HttpAuthScheme, SecurityScheme};
 use utoipa::{Modify, OpenApi, ToSchema};
 use utoipa_axum::router::OpenApiRouter;
@@ -59,11 +59,7 @@ pub struct AppState {
 impl AppState {
     /// State over an opened store.
     pub fn new(store: Store, settings: Settings) -> AppState {
-        AppState {
-            store,
-            settings: Arc::new(settings),
-            predictions_cache: Arc::default(),
-        }
+        AppState { store, settings: Arc::new(settings), predictions_cache: Arc::default() }
     }
 }
 
@@ -95,34 +91,20 @@ struct BearerScheme;
 impl Modify for BearerScheme {
     fn modify(&self, openapi: &mut utoipa::openapi::OpenApi) {
         let components = openapi.components.get_or_insert_with(Default::default);
-        components.add_security_scheme(
-            "bearer",
-            SecurityScheme::Http(Http::new(HttpAuthScheme::Bearer)),
-        );
+        components.add_security_scheme("bearer", SecurityScheme::Http(Http::new(HttpAuthScheme::Bearer)));
     }
 }
 
 /// The API's routes with their OpenAPI description (`/health` is added in [`app`]).
 fn api_routes() -> OpenApiRouter<AppState> {
     OpenApiRouter::with_openapi(ApiDoc::openapi())
-        .routes(routes!(
-            satellites::list_satellites,
-            satellites::create_satellite
-        ))
-        .routes(routes!(
-            satellites::get_satellite,
-            satellites::put_satellite,
-            satellites::delete_satellite
-        ))
+        .routes(routes!(satellites::list_satellites, satellites::create_satellite))
+        .routes(routes!(satellites::get_satellite, satellites::put_satellite, satellites::delete_satellite))
         .routes(routes!(records::list_records, records::import_records))
-        .routes(routes!(
-            records::get_record,
-            records::put_record,
-            records::delete_record
-        ))
+        .routes(routes!(records::get_record, records::put_record, records::delete_record))
         .routes(routes!(runs::list_runs))
         .routes(routes!(runs::get_run))
-        .routes(routes!(runs::latest_predictions))
+        .routes(routes!(runs::latest_predictions, runs::post_prediction))
         .routes(routes!(tokens::list_tokens, tokens::post_token))
         .routes(routes!(tokens::delete_token))
 }
@@ -164,10 +146,14 @@ pub fn app(state: AppState) -> Router {
         .layer(middleware::from_fn_with_state(limit, json_errors))
         .layer(CatchPanicLayer::custom(panic_response))
         .layer(PropagateRequestIdLayer::x_request_id())
-        .layer(TraceLayer::new_for_http().make_span_with(|req: &Request<Body>| {
-            let id = req.headers().get("x-request-id").and_then(|v| v.to_str().ok()).unwrap_or("-");
-            tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id)
-        }))
+        .layer(
+            TraceLayer::new_for_http()
+                .make_span_with(|req: &Request<Body>| {
+                    let id = req.headers().get("x-request-id").and_then(|v| v.to_str().ok()).unwrap_or("-");
+                    tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id)
+                })
+                .on_response(DefaultOnResponse::new().level(tracing::Level::INFO)),
+        )
         .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
         .with_state(state)
 }
@@ -191,21 +177,13 @@ async fn json_errors(State(limit): State<usize>, req: Request, next: Next) -> Re
     }
     let err = match status {
         StatusCode::PAYLOAD_TOO_LARGE => ApiError::payload_too_large(limit),
-        StatusCode::METHOD_NOT_ALLOWED => ApiError::new(
-            status,
-            "method_not_allowed",
-            "method not allowed on this resource",
-        ),
-        StatusCode::REQUEST_TIMEOUT => {
-            ApiError::new(status, "timeout", "the request took too long")
+        StatusCode::METHOD_NOT_ALLOWED => {
+            ApiError::new(status, "method_not_allowed", "method not allowed on this resource")
         }
+        StatusCode::REQUEST_TIMEOUT => ApiError::new(status, "timeout", "the request took too long"),
         StatusCode::NOT_FOUND => ApiError::not_found("no such resource"),
         s if s.is_server_error() => ApiError::new(s, "internal", "internal server error"),
-        s => ApiError::new(
-            s,
-            "bad_request",
-            s.canonical_reason().unwrap_or("bad request"),
-        ),
+        s => ApiError::new(s, "bad_request", s.canonical_reason().unwrap_or("bad request")),
     };
     let mut out = err.into_response();
     if let Some(allow) = response.headers().get(header::ALLOW) {
@@ -216,12 +194,7 @@ async fn json_errors(State(limit): State<usize>, req: Request, next: Next) -> Re
 
 fn panic_response(_err: Box<dyn std::any::Any + Send + 'static>) -> Response {
     tracing::error!("a request handler panicked");
-    ApiError::new(
-        StatusCode::INTERNAL_SERVER_ERROR,
-        "internal",
-        "internal server error",
-    )
-    .into_response()
+    ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", "internal server error").into_response()
 }
 
 /// Body of `/health`.
@@ -241,47 +214,74 @@ pub struct HealthResponse {
 pub async fn health(State(state): State<AppState>) -> (StatusCode, Json<HealthResponse>) {
     let version = env!("CARGO_PKG_VERSION");
     match tokio::time::timeout(Duration::from_secs(2), state.store.ping()).await {
-        Ok(Ok(())) => (
-            StatusCode::OK,
-            Json(HealthResponse {
-                status: "ok",
-                database: "ok",
-                version,
-            }),
-        ),
+        Ok(Ok(())) => (StatusCode::OK, Json(HealthResponse { status: "ok", database: "ok", version })),
         Ok(Err(e)) => {
             tracing::warn!(error = %e, "health: database unreachable");
             (
                 StatusCode::SERVICE_UNAVAILABLE,
-                Json(HealthResponse {
-                    status: "degraded",
-                    database: "unreachable",
-                    version,
-                }),
+                Json(HealthResponse { status: "degraded", database: "unreachable", version }),
             )
         }
         Err(_) => (
             StatusCode::SERVICE_UNAVAILABLE,
-            Json(HealthResponse {
-                status: "degraded",
-                database: "unreachable",
-                version,
-            }),
+            Json(HealthResponse { status: "degraded", database: "unreachable", version }),
         ),
     }
 }
 
+/// Why [`open_store`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum OpenError {
+    /// Opening, migrating or writing the database failed.
+    #[error(transparent)]
+    Store(#[from] crate::store::StoreError),
+    /// The bundled data could not be parsed.
+    #[error("{0}")]
+    Bundled(String),
+}
+
+/// Opens (creating and migrating) the database of `settings` and, unless disabled,
+/// loads the bundled SCD1/SCD2 satellites, records and space weather once per database
+/// (a second start adds nothing, and bundled records an operator deleted stay deleted).
+/// Space-weather spans are stored one row per day.
+pub async fn open_store(settings: &Settings) -> Result<Store, OpenError> {
+    let store = Store::open(&settings.db).await?;
+    if settings.load_bundled {
+        let bundled = |e: crate::bundled::DataError| OpenError::Bundled(e.to_string());
+        let mut satellites = Vec::new();
+        for sat in crate::bundled::satellites().map_err(bundled)? {
+            let records = crate::bundled::records(&sat.name).map_err(bundled)?;
+            satellites.push((sat, records));
+        }
+        let mut days = Vec::new();
+        for p in crate::bundled::space_weather().map_err(bundled)? {
+            for date in p.from.iter_days().take_while(|d| *d <= p.to) {
+                days.push(crate::store::SpaceWeatherDay {
+                    date,
+                    f107_sfu: p.f107_sfu,
+                    f107_81d_sfu: p.f107_81d_sfu,
+                    kp: p.kp,
+                });
+            }
+        }
+        let load = store.load_bundled_once(&satellites, &days, "bundled").await?;
+        if load.loaded {
+            tracing::info!(
+                satellites = load.satellites,
+                records = load.records,
+                space_weather_days = load.space_weather_days,
+                "loaded the bundled data (first start)"
+            );
+        }
+    }
+    Ok(store)
+}
+
 /// Serves `app` on `listener` until `shutdown` resolves, then stops accepting and lets
 /// in-flight requests finish.
-pub async fn serve<F>(
-    listener: tokio::net::TcpListener,
-    app: Router,
-    shutdown: F,
-) -> std::io::Result<()>
+pub async fn serve<F>(listener: tokio::net::TcpListener, app: Router, shutdown: F) -> std::io::Result<()>
 where
     F: Future<Output = ()> + Send + 'static,
 {
-    axum::serve(listener, app)
-        .with_graceful_shutdown(shutdown)
-        .await
+    axum::serve(listener, app).with_graceful_shutdown(shutdown).await
 }

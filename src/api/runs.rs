@@ -10,10 +10,17 @@ use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
+use axum::http::StatusCode;
+
 use super::AppState;
+use super::auth::OperatorAuth;
+use super::dto::PredictionRequest;
 use super::error::{ApiError, ApiResult, ErrorBody};
-use super::extract::{ApiPath, ApiQuery};
-use crate::store::{RunHeader, RunMode, StoredPredictionRow, StoredRun};
+use super::extract::{ApiJson, ApiPath, ApiQuery};
+use super::records::check_range;
+use crate::domain::SpaceWeatherPeriod;
+use crate::predict::{self, Mode, Model, PredictError, PredictOptions, PredictionRow};
+use crate::store::{NewRun, RunHeader, RunMode, StoredPredictionRow, StoredRun};
 
 /// A run's header (as listed).
 #[derive(Debug, Serialize, ToSchema)]
@@ -42,10 +49,10 @@ pub struct RunSummaryDto {
     pub status: String,
     /// The engine's summary: counts, mean and standard deviation of each difference and
     /// of θ, flagged days per flag and the first date of each.
-    #[schema(value_type = Option<Object>)]
+    #[schema(value_type = Option<crate::predict::Summary>)]
     pub summary: Option<serde_json::Value>,
     /// The engine's metadata (e.g. where orbital elements came from).
-    #[schema(value_type = Option<Object>)]
+    #[schema(value_type = Option<crate::predict::RunMetadata>)]
     pub metadata: Option<serde_json::Value>,
     /// When the run was stored (UTC).
     pub created_at: String,
@@ -85,10 +92,7 @@ pub struct RunDto {
 
 impl From<StoredRun> for RunDto {
     fn from(r: StoredRun) -> Self {
-        RunDto {
-            run: r.header.into(),
-            rows: r.rows,
-        }
+        RunDto { run: r.header.into(), rows: r.rows }
     }
 }
 
@@ -96,10 +100,7 @@ impl From<StoredRun> for RunDto {
 #[utoipa::path(get, path = "/api/v1/runs/{id}", tag = "predictions",
     params(("id" = i64, Path, description = "Run id")),
     responses((status = 200, body = RunDto), (status = 400, body = ErrorBody), (status = 404, body = ErrorBody)))]
-pub async fn get_run(
-    State(state): State<AppState>,
-    ApiPath(id): ApiPath<i64>,
-) -> ApiResult<Json<RunDto>> {
+pub async fn get_run(State(state): State<AppState>, ApiPath(id): ApiPath<i64>) -> ApiResult<Json<RunDto>> {
     Ok(Json(state.store.get_run(id).await?.into()))
 }
 
@@ -111,15 +112,7 @@ pub async fn list_runs(
     State(state): State<AppState>,
     ApiPath(name): ApiPath<String>,
 ) -> ApiResult<Json<Vec<RunSummaryDto>>> {
-    Ok(Json(
-        state
-            .store
-            .list_runs(&name)
-            .await?
-            .into_iter()
-            .map(RunSummaryDto::from)
-            .collect(),
-    ))
+    Ok(Json(state.store.list_runs(&name).await?.into_iter().map(RunSummaryDto::from).collect()))
 }
 
 /// Query of `GET /predictions`.
@@ -150,30 +143,146 @@ pub async fn latest_predictions(
         )));
     };
     let key = (name.clone(), mode);
-    let cached = state.predictions_cache.lock().ok().and_then(|c| {
-        c.get(&key)
-            .filter(|(id, _)| *id == run_id)
-            .map(|(_, b)| b.clone())
-    });
+    let cached = state
+        .predictions_cache
+        .lock()
+        .ok()
+        .and_then(|c| c.get(&key).filter(|(id, _)| *id == run_id).map(|(_, b)| b.clone()));
     let body = match cached {
         Some(body) => body,
         None => {
             let run = state.store.get_run(run_id).await?;
-            let body = Bytes::from(
-                serde_json::to_vec(&RunDto::from(run)).map_err(|e| ApiError::internal(&e))?,
-            );
+            let body = Bytes::from(serde_json::to_vec(&RunDto::from(run)).map_err(|e| ApiError::internal(&e))?);
             if let Ok(mut c) = state.predictions_cache.lock() {
                 c.insert(key, (run_id, body.clone()));
             }
             body
         }
     };
-    Ok((
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("application/json"),
-        )],
-        body,
-    )
-        .into_response())
+    Ok(([(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))], body).into_response())
+}
+
+/// The engine's row as stored (same fields, same units).
+fn stored_row(r: &PredictionRow) -> StoredPredictionRow {
+    StoredPredictionRow {
+        date: r.date,
+        alpha_deg: r.alpha_deg,
+        delta_deg: r.delta_deg,
+        w_rpm: r.w_rpm,
+        sun_aspect_deg: Some(r.sun_aspect_deg),
+        rec_alpha_deg: r.rec_alpha_deg,
+        rec_delta_deg: r.rec_delta_deg,
+        rec_w_rpm: r.rec_w_rpm,
+        rec_sun_aspect_deg: r.rec_sun_aspect_deg,
+        rec_axis_sun_aspect_deg: r.rec_axis_sun_aspect_deg,
+        d_alpha_deg: r.d_alpha_deg,
+        d_delta_deg: r.d_delta_deg,
+        d_w_rpm: r.d_w_rpm,
+        d_sun_aspect_deg: r.d_sun_aspect_deg,
+        pointing_error_deg: r.pointing_error_deg,
+        manoeuvre: r.manoeuvre,
+        sun_aspect_out_of_band: r.sun_aspect_out_of_band,
+        pointing_error_exceeded: r.pointing_error_exceeded,
+        spin_rate_error_exceeded: r.spin_rate_error_exceeded,
+        record_sun_aspect_inconsistent: r.record_sun_aspect_inconsistent,
+    }
+}
+
+/// Maps an engine error to the API: the request was understood but cannot be run.
+fn predict_error(e: PredictError) -> ApiError {
+    let message = e.to_string();
+    match e {
+        PredictError::UnknownSatellite { .. } => ApiError::not_found(message),
+        PredictError::InvalidRange { .. } => ApiError::invalid_field("to", message),
+        PredictError::EmptyRange { .. } => ApiError::invalid_field("from", message),
+        PredictError::InvalidOption { name, .. } => ApiError::invalid_field(name, message),
+        PredictError::NoPublishedCalibration { .. } => ApiError::invalid_field("model", message),
+        PredictError::MissingSpaceWeather { .. } => ApiError::invalid_field("space_weather_override", message),
+        PredictError::NotChronological { .. } | PredictError::InvalidRecord { .. } => {
+            ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "invalid_records", message)
+        }
+        PredictError::Physics { .. } => ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "prediction_failed", message),
+    }
+}
+
+/// Runs the prediction engine (seed 001 §3.7.1) on the satellite's stored records and
+/// space weather, stores the run and returns it with its rows, summary and flags.
+#[utoipa::path(post, path = "/api/v1/satellites/{name}/predictions", tag = "predictions",
+    params(("name" = String, Path, description = "Satellite name")),
+    request_body = PredictionRequest, security(("bearer" = [])),
+    responses((status = 201, body = RunDto), (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
+        (status = 404, body = ErrorBody), (status = 415, body = ErrorBody), (status = 422, body = ErrorBody)))]
+pub async fn post_prediction(
+    State(state): State<AppState>,
+    _op: OperatorAuth,
+    ApiPath(name): ApiPath<String>,
+    ApiJson(req): ApiJson<PredictionRequest>,
+) -> ApiResult<(StatusCode, Json<RunDto>)> {
+    let model: Model = match &req.model {
+        None => Model::default(),
+        Some(m) => m.parse().map_err(|e: String| ApiError::invalid_field("model", e))?,
+    };
+    check_range(req.from, req.to, state.settings.max_range_days)?;
+    let horizon_days = req.horizon_days.unwrap_or(predict::DEFAULT_HORIZON_DAYS);
+    if horizon_days > predict::MAX_HORIZON_DAYS {
+        return Err(ApiError::invalid_field(
+            "horizon_days",
+            format!("{horizon_days} is more than {} days", predict::MAX_HORIZON_DAYS),
+        ));
+    }
+    let satellite = state.store.get_satellite(&name).await?;
+    let records = state.store.list_records(&name, None, None).await?;
+    let weather: Vec<SpaceWeatherPeriod> = state
+        .store
+        .list_space_weather()
+        .await?
+        .into_iter()
+        .map(|d| SpaceWeatherPeriod {
+            from: d.date,
+            to: d.date,
+            f107_sfu: d.f107_sfu,
+            f107_81d_sfu: d.f107_81d_sfu,
+            kp: d.kp,
+        })
+        .collect();
+    let options = PredictOptions {
+        mode: match req.mode {
+            RunMode::DailyUpdate => Mode::DailyUpdate,
+            RunMode::NoUpdate => Mode::NoUpdate,
+        },
+        model,
+        from: req.from,
+        to: req.to,
+        horizon_days,
+        space_weather_override: req.space_weather_override,
+    };
+    let parameters = serde_json::json!({
+        "mode": req.mode,
+        "model": model.as_str(),
+        "from": req.from,
+        "to": req.to,
+        "horizon_days": horizon_days,
+        "space_weather_override": req.space_weather_override,
+        "records_used": records.len(),
+    });
+    let engine_options = options.clone();
+    let run = tokio::task::spawn_blocking(move || predict::predict(&satellite, &records, &weather, &engine_options))
+        .await
+        .map_err(|e| ApiError::internal(&e))?
+        .map_err(predict_error)?;
+    let new_run = NewRun {
+        satellite: name.clone(),
+        mode: req.mode,
+        model: model.as_str().to_owned(),
+        parameters,
+        from_date: req.from,
+        to_date: req.to,
+        horizon_days,
+        summary: serde_json::to_value(&run.summary).map_err(|e| ApiError::internal(&e))?,
+        metadata: serde_json::to_value(&run.metadata).map_err(|e| ApiError::internal(&e))?,
+        rows: run.rows.iter().map(stored_row).collect(),
+    };
+    let id = state.store.insert_run(&new_run).await?;
+    let stored = state.store.get_run(id).await?;
+    Ok((StatusCode::CREATED, Json(stored.into())))
 }

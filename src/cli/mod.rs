@@ -5,6 +5,8 @@
 //! module line below, and one match arm in `src/main.rs` (the only place using anyhow).
 
 pub mod predict;
+pub mod serve;
+pub mod token;
 
 use clap::{Parser, Subcommand};
 
@@ -22,4 +24,8 @@ pub struct Cli {
 pub enum Command {
     /// Predict the daily spin axis from the bundled records (seed 001 §3.7.1); no database.
     Predict(predict::PredictArgs),
+    /// Serve the REST API, the API docs and the dashboard over the SQLite store.
+    Serve(serve::ServeArgs),
+    /// Create, revoke or list API tokens.
+    Token(token::TokenArgs),
 }
