@@ -7,8 +7,13 @@
 //!
 //! Conventions stated once:
 //! - celestial frame and rotation naming: [`frames`];
-//! - time scale: [`time`].
+//! - time scale: [`time`];
+//! - attitude quaternion (scalar last, body relative to equatorial): [`quaternion`].
 
 pub mod frames;
+pub mod geomag;
 pub mod orbit;
+pub mod quaternion;
+pub mod rigid_body;
 pub mod time;
+pub mod torques;
