@@ -1,8 +1,8 @@
 //! The engine proper: arcs, day stepping, comparison rows and the summary.
 
 use super::{
-    FlagCounts, MAX_HORIZON_DAYS, Mode, Model, PredictError, PredictOptions, PredictionRow, PredictionRun,
-    RECORD_SUN_ASPECT_CONSISTENCY_DEG, RunMetadata, Stats, Summary,
+    FlagCounts, MAX_HORIZON_DAYS, Mode, Model, PredictError, PredictOptions, PredictionRow,
+    PredictionRun, RECORD_SUN_ASPECT_CONSISTENCY_DEG, RunMetadata, Stats, Summary,
 };
 use crate::domain::{DailyRecord, OrbitalElementsDeg, Satellite, SpaceWeatherPeriod};
 use crate::physics::atmosphere::SpaceWeather;
@@ -86,7 +86,8 @@ impl Context<'_> {
     /// Elements at 00:00 UTC of `date` from the reference elements by J2 secular
     /// propagation (forwards or backwards).
     fn derived_elements(&self, date: NaiveDate) -> KeplerElements {
-        self.reference.propagated_j2(epoch_of(date).seconds_since(self.reference_epoch))
+        self.reference
+            .propagated_j2(epoch_of(date).seconds_since(self.reference_epoch))
     }
 
     fn weather_on(&self, date: NaiveDate) -> Result<SpaceWeather, PredictError> {
@@ -96,19 +97,33 @@ impl Context<'_> {
         self.space_weather
             .iter()
             .find(|p| p.from <= date && date <= p.to)
-            .map(|p| SpaceWeather { f107_sfu: p.f107_sfu, f107_81day_sfu: p.f107_81d_sfu, kp: p.kp })
+            .map(|p| SpaceWeather {
+                f107_sfu: p.f107_sfu,
+                f107_81day_sfu: p.f107_81d_sfu,
+                kp: p.kp,
+            })
             .ok_or(PredictError::MissingSpaceWeather { date })
     }
 
     /// The torque model of one day.
-    fn torque_for(&mut self, date: NaiveDate, elements: &KeplerElements) -> Result<AerodynamicTorque, PredictError> {
+    fn torque_for(
+        &mut self,
+        date: NaiveDate,
+        elements: &KeplerElements,
+    ) -> Result<AerodynamicTorque, PredictError> {
         let sat = self.satellite;
         match self.model {
             Model::Seed001AsPublished => {
-                let rho_s = self
-                    .rho_s_kg_m
-                    .ok_or_else(|| PredictError::NoPublishedCalibration { satellite: sat.name.clone() })?;
-                Ok(AerodynamicTorque::seed001_as_published(self.static_margin_m, rho_s, sat.drag_coefficient))
+                let rho_s =
+                    self.rho_s_kg_m
+                        .ok_or_else(|| PredictError::NoPublishedCalibration {
+                            satellite: sat.name.clone(),
+                        })?;
+                Ok(AerodynamicTorque::seed001_as_published(
+                    self.static_margin_m,
+                    rho_s,
+                    sat.drag_coefficient,
+                ))
             }
             Model::Seed001 => {
                 let density = DragDensity::Td88 {
@@ -124,7 +139,10 @@ impl Context<'_> {
                 );
                 let mean = torque
                     .orbit_mean_density(elements, epoch_of(date))
-                    .map_err(|e| PredictError::Physics { date, message: e.to_string() })?;
+                    .map_err(|e| PredictError::Physics {
+                        date,
+                        message: e.to_string(),
+                    })?;
                 self.td88_extrapolated |= mean.extrapolated;
                 Ok(torque)
             }
@@ -146,21 +164,38 @@ impl Context<'_> {
                 SECONDS_PER_DAY,
                 false,
             )
-            .map_err(|e| PredictError::Physics { date, message: e.to_string() })?;
-            let next = date.checked_add_days(Days::new(1)).ok_or_else(|| PredictError::InvalidOption {
-                name: "horizon_days",
-                reason: format!("date overflow after {date}"),
+            .map_err(|e| PredictError::Physics {
+                date,
+                message: e.to_string(),
             })?;
-            state = State { date: next, spin: day.spin, elements: day.elements };
+            let next =
+                date.checked_add_days(Days::new(1))
+                    .ok_or_else(|| PredictError::InvalidOption {
+                        name: "horizon_days",
+                        reason: format!("date overflow after {date}"),
+                    })?;
+            state = State {
+                date: next,
+                spin: day.spin,
+                elements: day.elements,
+            };
         }
         Ok(state)
     }
 }
 
 fn validate_record(r: &DailyRecord) -> Result<(), PredictError> {
-    let bad = |reason: String| Err(PredictError::InvalidRecord { date: r.date, reason });
+    let bad = |reason: String| {
+        Err(PredictError::InvalidRecord {
+            date: r.date,
+            reason,
+        })
+    };
     if !(r.alpha_deg.is_finite() && r.delta_deg.is_finite() && r.delta_deg.abs() < 90.0) {
-        return bad(format!("α = {} deg, δ = {} deg: δ must be inside (−90, 90) deg", r.alpha_deg, r.delta_deg));
+        return bad(format!(
+            "α = {} deg, δ = {} deg: δ must be inside (−90, 90) deg",
+            r.alpha_deg, r.delta_deg
+        ));
     }
     if !(r.w_rpm.is_finite() && r.w_rpm > 0.0) {
         return bad(format!("spin rate W = {} rpm must be > 0", r.w_rpm));
@@ -191,11 +226,16 @@ pub fn predict(
     if options.horizon_days > MAX_HORIZON_DAYS {
         return Err(PredictError::InvalidOption {
             name: "horizon_days",
-            reason: format!("{} days is more than the maximum {MAX_HORIZON_DAYS}", options.horizon_days),
+            reason: format!(
+                "{} days is more than the maximum {MAX_HORIZON_DAYS}",
+                options.horizon_days
+            ),
         });
     }
     if let Some(w) = &options.space_weather_override {
-        let ok = [w.f107_sfu, w.f107_81d_sfu].iter().all(|f| f.is_finite() && *f > 0.0 && *f < 1000.0)
+        let ok = [w.f107_sfu, w.f107_81d_sfu]
+            .iter()
+            .all(|f| f.is_finite() && *f > 0.0 && *f < 1000.0)
             && w.kp.is_finite()
             && (0.0..=9.0).contains(&w.kp);
         if !ok {
@@ -210,12 +250,17 @@ pub fn predict(
     }
     for pair in records.windows(2) {
         if pair[1].date <= pair[0].date {
-            return Err(PredictError::NotChronological { date: pair[1].date, previous: pair[0].date });
+            return Err(PredictError::NotChronological {
+                date: pair[1].date,
+                previous: pair[0].date,
+            });
         }
     }
     let selected: Vec<&DailyRecord> = records
         .iter()
-        .filter(|r| options.from.is_none_or(|f| r.date >= f) && options.to.is_none_or(|t| r.date <= t))
+        .filter(|r| {
+            options.from.is_none_or(|f| r.date >= f) && options.to.is_none_or(|t| r.date <= t)
+        })
         .collect();
     let (Some(first), Some(last)) = (selected.first().copied(), selected.last().copied()) else {
         return Err(PredictError::EmptyRange {
@@ -230,10 +275,13 @@ pub fn predict(
         validate_record(r)?;
     }
     let rho_s_kg_m = match options.model {
-        Model::Seed001AsPublished => Some(
-            as_published_rho_s_kg_m(&satellite.name)
-                .ok_or_else(|| PredictError::NoPublishedCalibration { satellite: satellite.name.clone() })?,
-        ),
+        Model::Seed001AsPublished => {
+            Some(as_published_rho_s_kg_m(&satellite.name).ok_or_else(|| {
+                PredictError::NoPublishedCalibration {
+                    satellite: satellite.name.clone(),
+                }
+            })?)
+        }
         Model::Seed001 => None,
     };
     let mut ctx = Context {
@@ -271,8 +319,11 @@ pub fn predict(
     let derived = selected.len() - with_elements;
 
     let mut rows = Vec::with_capacity(selected.len() + options.horizon_days as usize);
-    let start =
-        |i: usize| State { date: selected[i].date, spin: spin_from_record(selected[i]), elements: record_elements[i] };
+    let start = |i: usize| State {
+        date: selected[i].date,
+        spin: spin_from_record(selected[i]),
+        elements: record_elements[i],
+    };
     let mut state = start(0);
     for (i, rec) in selected.iter().copied().enumerate().skip(1) {
         if options.mode == Mode::DailyUpdate {
@@ -288,16 +339,22 @@ pub fn predict(
             predicted.elements.i_rad = el.i_deg.to_radians();
         }
         rows.push(row_for(satellite, &predicted, Some(rec)));
-        state = if options.mode == Mode::NoUpdate && rec.attitude_manoeuvre { start(i) } else { predicted };
+        state = if options.mode == Mode::NoUpdate && rec.attitude_manoeuvre {
+            start(i)
+        } else {
+            predicted
+        };
     }
     // Forecast: from the last record (daily-update) or the arc's state (no-update).
     if options.mode == Mode::DailyUpdate {
         state = start(selected.len() - 1);
     }
     for k in 1..=u64::from(options.horizon_days) {
-        let date = last.date.checked_add_days(Days::new(k)).ok_or_else(|| PredictError::InvalidOption {
-            name: "horizon_days",
-            reason: format!("date overflow after {}", last.date),
+        let date = last.date.checked_add_days(Days::new(k)).ok_or_else(|| {
+            PredictError::InvalidOption {
+                name: "horizon_days",
+                reason: format!("date overflow after {}", last.date),
+            }
         })?;
         state = ctx.advance(state, date)?;
         rows.push(row_for(satellite, &state, None));
@@ -333,7 +390,10 @@ pub fn predict(
         last_record: Some(last.date),
         records_with_elements: with_elements,
         records_with_derived_elements: derived,
-        reference_epoch: satellite.reference_epoch.format("%Y-%m-%dT%H:%M:%S").to_string(),
+        reference_epoch: satellite
+            .reference_epoch
+            .format("%Y-%m-%dT%H:%M:%S")
+            .to_string(),
         space_weather_source: match (options.model, options.space_weather_override.is_some()) {
             (Model::Seed001AsPublished, _) => "unused".into(),
             (Model::Seed001, true) => "override".into(),
@@ -353,12 +413,19 @@ pub fn predict(
 }
 
 /// [`predict`] over the bundled data of a satellite (by name, case-insensitive).
-pub fn predict_bundled(satellite_name: &str, options: &PredictOptions) -> Result<PredictionRun, PredictError> {
-    let unknown = || PredictError::UnknownSatellite { name: satellite_name.to_string() };
+pub fn predict_bundled(
+    satellite_name: &str,
+    options: &PredictOptions,
+) -> Result<PredictionRun, PredictError> {
+    let unknown = || PredictError::UnknownSatellite {
+        name: satellite_name.to_string(),
+    };
     let satellite = crate::bundled::satellite(satellite_name).map_err(|_| unknown())?;
     let records = crate::bundled::records(&satellite.name).map_err(|_| unknown())?;
-    let weather = crate::bundled::space_weather()
-        .map_err(|e| PredictError::InvalidOption { name: "space_weather", reason: e.to_string() })?;
+    let weather = crate::bundled::space_weather().map_err(|e| PredictError::InvalidOption {
+        name: "space_weather",
+        reason: e.to_string(),
+    })?;
     predict(&satellite, &records, &weather, options)
 }
 
@@ -371,7 +438,8 @@ fn row_for(sat: &Satellite, state: &State, record: Option<&DailyRecord>) -> Pred
     let alpha_deg = a.to_degrees().rem_euclid(360.0);
     let delta_deg = d.to_degrees();
     let w_rpm = state.spin.spin_rate_rad_s / RAD_S_PER_RPM;
-    let sun_aspect_out_of_band = sun_aspect_deg < sat.sun_aspect_min_deg || sun_aspect_deg > sat.sun_aspect_max_deg;
+    let sun_aspect_out_of_band =
+        sun_aspect_deg < sat.sun_aspect_min_deg || sun_aspect_deg > sat.sun_aspect_max_deg;
     let mut row = PredictionRow {
         date: state.date,
         alpha_deg,
@@ -412,8 +480,9 @@ fn row_for(sat: &Satellite, state: &State, record: Option<&DailyRecord>) -> Pred
         row.manoeuvre = r.attitude_manoeuvre;
         row.pointing_error_exceeded = theta > sat.pointing_tolerance_deg;
         row.spin_rate_error_exceeded = d_w.abs() > sat.spin_rate_tolerance_rpm;
-        row.record_sun_aspect_inconsistent =
-            r.sun_aspect_deg.is_some_and(|t| (t - rec_axis).abs() > RECORD_SUN_ASPECT_CONSISTENCY_DEG);
+        row.record_sun_aspect_inconsistent = r
+            .sun_aspect_deg
+            .is_some_and(|t| (t - rec_axis).abs() > RECORD_SUN_ASPECT_CONSISTENCY_DEG);
     }
     row
 }
@@ -421,14 +490,23 @@ fn row_for(sat: &Satellite, state: &State, record: Option<&DailyRecord>) -> Pred
 /// The run's statistics over its non-manoeuvre rows.
 fn summarise(rows: &[PredictionRow]) -> Summary {
     let counted: Vec<&PredictionRow> = rows.iter().filter(|r| !r.manoeuvre).collect();
-    let stats =
-        |f: fn(&PredictionRow) -> Option<f64>| Stats::of(&counted.iter().filter_map(|r| f(r)).collect::<Vec<_>>());
+    let stats = |f: fn(&PredictionRow) -> Option<f64>| {
+        Stats::of(&counted.iter().filter_map(|r| f(r)).collect::<Vec<_>>())
+    };
     let mut flags = FlagCounts::default();
     for r in &counted {
-        flags.sun_aspect_out_of_band.add(r.date, r.sun_aspect_out_of_band);
-        flags.pointing_error_exceeded.add(r.date, r.pointing_error_exceeded);
-        flags.spin_rate_error_exceeded.add(r.date, r.spin_rate_error_exceeded);
-        flags.record_sun_aspect_inconsistent.add(r.date, r.record_sun_aspect_inconsistent);
+        flags
+            .sun_aspect_out_of_band
+            .add(r.date, r.sun_aspect_out_of_band);
+        flags
+            .pointing_error_exceeded
+            .add(r.date, r.pointing_error_exceeded);
+        flags
+            .spin_rate_error_exceeded
+            .add(r.date, r.spin_rate_error_exceeded);
+        flags
+            .record_sun_aspect_inconsistent
+            .add(r.date, r.record_sun_aspect_inconsistent);
     }
     Summary {
         record_rows: rows.iter().filter(|r| !r.is_forecast()).count(),
