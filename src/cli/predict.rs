@@ -1,7 +1,9 @@
 //! `spinaxis predict`: the daily engine over the bundled records, printed as a table, CSV
 //! or JSON.
 
-use crate::predict::{Mode, Model, PredictError, PredictOptions, PredictionRow, PredictionRun, Stats, predict_bundled};
+use crate::predict::{
+    Mode, Model, PredictError, PredictOptions, PredictionRow, PredictionRun, Stats, predict_bundled,
+};
 use chrono::NaiveDate;
 use clap::{Args, ValueEnum};
 use std::io::Write;
@@ -148,25 +150,49 @@ pub fn write_csv<W: Write>(out: W, rows: &[PredictionRow]) -> Result<(), Predict
 }
 
 fn opt(v: Option<f64>, width: usize, decimals: usize) -> String {
-    v.map_or_else(|| format!("{:>width$}", "-"), |x| format!("{x:>width$.decimals$}"))
+    v.map_or_else(
+        || format!("{:>width$}", "-"),
+        |x| format!("{x:>width$.decimals$}"),
+    )
 }
 
 fn stats_line(name: &str, unit: &str, s: &Stats) -> String {
-    let mean = s.mean.map_or_else(|| "-".to_string(), |m| format!("{m:+.4}"));
+    let mean = s
+        .mean
+        .map_or_else(|| "-".to_string(), |m| format!("{m:+.4}"));
     let std = s.std.map_or_else(|| "-".to_string(), |m| format!("{m:.4}"));
-    format!("  {name:<8} n = {:>3}  mean = {mean:>9} {unit}  std = {std:>7} {unit}", s.count)
+    format!(
+        "  {name:<8} n = {:>3}  mean = {mean:>9} {unit}  std = {std:>7} {unit}",
+        s.count
+    )
 }
 
 /// The table for people: one line per day, then the summary.
 pub fn write_table<W: Write>(mut out: W, run: &PredictionRun) -> Result<(), PredictCliError> {
-    writeln!(out, "{} — mode {}, model {}", run.satellite, run.mode, run.model)?;
+    writeln!(
+        out,
+        "{} — mode {}, model {}",
+        run.satellite, run.mode, run.model
+    )?;
     for note in &run.metadata.notes {
         writeln!(out, "  note: {note}")?;
     }
     writeln!(
         out,
         "{:<10} {:>8} {:>7} {:>7} {:>6} | {:>8} {:>7} {:>7} {:>6} | {:>7} {:>7} {:>6} {:>6} | flags",
-        "date", "alpha°", "delta°", "W rpm", "θ'°", "rec α°", "rec δ°", "rec W", "rec θ'", "Δα°", "Δδ°", "ΔW", "θ°"
+        "date",
+        "alpha°",
+        "delta°",
+        "W rpm",
+        "θ'°",
+        "rec α°",
+        "rec δ°",
+        "rec W",
+        "rec θ'",
+        "Δα°",
+        "Δδ°",
+        "ΔW",
+        "θ°"
     )?;
     for r in &run.rows {
         let mut flags = String::new();
@@ -225,7 +251,9 @@ pub fn write_table<W: Write>(mut out: W, run: &PredictionRun) -> Result<(), Pred
         ("spin-rate error exceeded", f.spin_rate_error_exceeded),
         ("recorded θ' inconsistent", f.record_sun_aspect_inconsistent),
     ] {
-        let first = fs.first_date.map_or_else(|| "-".to_string(), |d: NaiveDate| d.to_string());
+        let first = fs
+            .first_date
+            .map_or_else(|| "-".to_string(), |d: NaiveDate| d.to_string());
         writeln!(out, "  {name:<26} {:>3} days, first {first}", fs.count)?;
     }
     Ok(())

@@ -105,13 +105,17 @@ impl std::str::FromStr for Mode {
         match s {
             "daily-update" => Ok(Mode::DailyUpdate),
             "no-update" => Ok(Mode::NoUpdate),
-            _ => Err(format!("unknown mode {s:?} (expected daily-update or no-update)")),
+            _ => Err(format!(
+                "unknown mode {s:?} (expected daily-update or no-update)"
+            )),
         }
     }
 }
 
 /// Which torque model drives the prediction.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, utoipa::ToSchema,
+)]
 pub enum Model {
     /// Corrected seed 001 physics (ERRATA 12, 15): the default.
     #[default]
@@ -144,7 +148,9 @@ impl std::str::FromStr for Model {
         match s {
             "seed001" => Ok(Model::Seed001),
             "seed001-as-published" => Ok(Model::Seed001AsPublished),
-            _ => Err(format!("unknown model {s:?} (expected seed001 or seed001-as-published)")),
+            _ => Err(format!(
+                "unknown model {s:?} (expected seed001 or seed001-as-published)"
+            )),
         }
     }
 }
@@ -399,7 +405,9 @@ pub enum PredictError {
         date: NaiveDate,
     },
     /// The `seed001-as-published` model has no published calibration for this satellite.
-    #[error("model seed001-as-published has no published drag strength for {satellite} (only SCD1 and SCD2)")]
+    #[error(
+        "model seed001-as-published has no published drag strength for {satellite} (only SCD1 and SCD2)"
+    )]
     NoPublishedCalibration {
         /// Satellite name.
         satellite: String,
