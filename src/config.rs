@@ -115,7 +115,10 @@ impl Settings {
                 allowed: "[1024, 67108864]",
             });
         }
-        if !(args.max_simulation_s.is_finite() && args.max_simulation_s > 0.0 && args.max_simulation_s <= 864_000.0) {
+        if !(args.max_simulation_s.is_finite()
+            && args.max_simulation_s > 0.0
+            && args.max_simulation_s <= 864_000.0)
+        {
             return Err(ConfigError::OutOfRange {
                 name: "max-simulation-s",
                 value: args.max_simulation_s.to_string(),
@@ -185,7 +188,8 @@ mod tests {
     }
 
     fn parse(args: &[&str]) -> Result<Settings, ConfigError> {
-        let cli = Cli::try_parse_from(std::iter::once("spinaxis").chain(args.iter().copied())).unwrap();
+        let cli =
+            Cli::try_parse_from(std::iter::once("spinaxis").chain(args.iter().copied())).unwrap();
         Settings::from_args(cli.serve)
     }
 
@@ -199,9 +203,18 @@ mod tests {
 
     #[test]
     fn out_of_range_settings_fail_fast() {
-        assert!(matches!(parse(&["--body-limit-bytes", "10"]), Err(ConfigError::OutOfRange { .. })));
-        assert!(matches!(parse(&["--max-simulation-s", "0"]), Err(ConfigError::OutOfRange { .. })));
-        assert!(matches!(parse(&["--static-dir", "/definitely/not/here"]), Err(ConfigError::StaticDirMissing(_))));
+        assert!(matches!(
+            parse(&["--body-limit-bytes", "10"]),
+            Err(ConfigError::OutOfRange { .. })
+        ));
+        assert!(matches!(
+            parse(&["--max-simulation-s", "0"]),
+            Err(ConfigError::OutOfRange { .. })
+        ));
+        assert!(matches!(
+            parse(&["--static-dir", "/definitely/not/here"]),
+            Err(ConfigError::StaticDirMissing(_))
+        ));
     }
 
     #[test]

@@ -27,14 +27,22 @@ async fn start(db: &Path) -> TestServer {
 async fn start_with(mut settings: Settings) -> TestServer {
     settings.static_dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("static");
     let store = api::open_store(&settings).await.expect("open store");
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.expect("bind");
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
+        .await
+        .expect("bind");
     let base = format!("http://{}", listener.local_addr().expect("addr"));
     let (tx, rx) = oneshot::channel::<()>();
     let app = api::app(AppState::new(store.clone(), settings));
     let task = tokio::spawn(api::serve(listener, app, async move {
         let _ = rx.await;
     }));
-    TestServer { base, store, client: reqwest::Client::new(), shutdown: Some(tx), task }
+    TestServer {
+        base,
+        store,
+        client: reqwest::Client::new(),
+        shutdown: Some(tx),
+        task,
+    }
 }
 
 impl TestServer {
@@ -79,7 +87,10 @@ impl TestServer {
         (status, r.json().await.unwrap_or(Value::Null))
     }
     async fn token(&self, name: &str, role: Role) -> String {
-        api::auth::create_token(&self.store, name, role).await.expect("store").expect("token")
+        api::auth::create_token(&self.store, name, role)
+            .await
+            .expect("store")
+            .expect("token")
     }
     async fn record_count(&self, sat: &str) -> usize {
         let (s, v) = self.get(&format!("/api/v1/satellites/{sat}/records")).await;
@@ -103,8 +114,16 @@ fn temp_db() -> (tempfile::TempDir, PathBuf) {
 
 fn assert_error(v: &Value, code: &str) {
     assert_eq!(v["error"]["code"], code, "{v}");
-    assert!(v["error"]["message"].as_str().is_some_and(|m| !m.is_empty()), "{v}");
-    assert!(v["error"].get("field").is_some() && v["error"].get("row").is_some(), "{v}");
+    assert!(
+        v["error"]["message"]
+            .as_str()
+            .is_some_and(|m| !m.is_empty()),
+        "{v}"
+    );
+    assert!(
+        v["error"].get("field").is_some() && v["error"].get("row").is_some(),
+        "{v}"
+    );
 }
 
 /// Asserts the API's rows equal the engine's (JSON round trip: relative 1e-12).
@@ -118,7 +137,11 @@ fn assert_rows_equal(api_rows: &Value, engine_rows: &Value) {
             let va = &ra[k];
             match (va.as_f64(), ve.as_f64()) {
                 (Some(x), Some(y)) => {
-                    assert!((x - y).abs() <= 1e-12 * y.abs().max(1.0), "{} {k}: api {x} engine {y}", re["date"])
+                    assert!(
+                        (x - y).abs() <= 1e-12 * y.abs().max(1.0),
+                        "{} {k}: api {x} engine {y}",
+                        re["date"]
+                    )
                 }
                 _ => assert_eq!(va, ve, "{} {k}", re["date"]),
             }
@@ -141,8 +164,14 @@ async fn health_openapi_docs_and_unknown_paths() {
         ("/api/v1/satellites", &["get", "post"][..]),
         ("/api/v1/satellites/{name}", &["get", "put", "delete"][..]),
         ("/api/v1/satellites/{name}/records", &["get", "post"][..]),
-        ("/api/v1/satellites/{name}/records/{date}", &["get", "put", "delete"][..]),
-        ("/api/v1/satellites/{name}/predictions", &["get", "post"][..]),
+        (
+            "/api/v1/satellites/{name}/records/{date}",
+            &["get", "put", "delete"][..],
+        ),
+        (
+            "/api/v1/satellites/{name}/predictions",
+            &["get", "post"][..],
+        ),
         ("/api/v1/satellites/{name}/runs", &["get"][..]),
         ("/api/v1/runs/{id}", &["get"][..]),
         ("/api/v1/satellites/{name}/simulations", &["post"][..]),
@@ -150,12 +179,20 @@ async fn health_openapi_docs_and_unknown_paths() {
         ("/health", &["get"][..]),
     ] {
         for m in methods {
-            assert!(paths.get(p).and_then(|x| x.get(*m)).is_some(), "openapi lacks {m} {p}");
+            assert!(
+                paths.get(p).and_then(|x| x.get(*m)).is_some(),
+                "openapi lacks {m} {p}"
+            );
         }
     }
     assert!(doc["components"]["securitySchemes"]["bearer"].is_object());
 
-    let r = srv.client.get(srv.url("/api/v1/docs")).send().await.unwrap();
+    let r = srv
+        .client
+        .get(srv.url("/api/v1/docs"))
+        .send()
+        .await
+        .unwrap();
     assert_eq!(r.status(), StatusCode::OK);
     let html = r.text().await.unwrap();
     assert!(html.contains("/api/v1/openapi.json"));
@@ -168,7 +205,9 @@ async fn health_openapi_docs_and_unknown_paths() {
     let (s, v) = srv.get("/api/v1/nothing-here").await;
     assert_eq!(s, StatusCode::NOT_FOUND);
     assert_error(&v, "not_found");
-    let (s, v) = srv.send(reqwest::Method::PATCH, "/api/v1/satellites", None, None).await;
+    let (s, v) = srv
+        .send(reqwest::Method::PATCH, "/api/v1/satellites", None, None)
+        .await;
     assert_eq!(s, StatusCode::METHOD_NOT_ALLOWED);
     assert_error(&v, "method_not_allowed");
     // Every response carries a request id.
@@ -185,7 +224,12 @@ async fn satellites_crud_and_admin_only_writes() {
     let operator = srv.token("ops", Role::Operator).await;
     let (s, list) = srv.get("/api/v1/satellites").await;
     assert_eq!(s, StatusCode::OK);
-    let names: Vec<&str> = list.as_array().unwrap().iter().map(|x| x["name"].as_str().unwrap()).collect();
+    let names: Vec<&str> = list
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x["name"].as_str().unwrap())
+        .collect();
     assert_eq!(names, ["SCD1", "SCD2"], "bundled satellites on first start");
 
     let mut new_sat = list[0].clone();
@@ -197,14 +241,37 @@ async fn satellites_crud_and_admin_only_writes() {
         (Some("spx_wrong"), StatusCode::UNAUTHORIZED, "unauthorized"),
         (Some(operator.as_str()), StatusCode::FORBIDDEN, "forbidden"),
     ] {
-        let (s, v) = srv.send(M::POST, "/api/v1/satellites", token, Some(new_sat.clone())).await;
+        let (s, v) = srv
+            .send(M::POST, "/api/v1/satellites", token, Some(new_sat.clone()))
+            .await;
         assert_eq!(s, status, "POST {v}");
         assert_error(&v, code);
-        let (s, _) = srv.send(M::PUT, "/api/v1/satellites/SCD1", token, Some(list[0].clone())).await;
+        let (s, _) = srv
+            .send(
+                M::PUT,
+                "/api/v1/satellites/SCD1",
+                token,
+                Some(list[0].clone()),
+            )
+            .await;
         assert_eq!(s, status, "PUT");
-        let (s, _) = srv.send(M::DELETE, "/api/v1/satellites/SCD2?cascade=true", token, None).await;
+        let (s, _) = srv
+            .send(
+                M::DELETE,
+                "/api/v1/satellites/SCD2?cascade=true",
+                token,
+                None,
+            )
+            .await;
         assert_eq!(s, status, "DELETE");
-        let (s, _) = srv.send(M::POST, "/api/v1/tokens", token, Some(json!({"name": "x", "role": "admin"}))).await;
+        let (s, _) = srv
+            .send(
+                M::POST,
+                "/api/v1/tokens",
+                token,
+                Some(json!({"name": "x", "role": "admin"})),
+            )
+            .await;
         assert_eq!(s, status, "POST token");
     }
     let (_, after) = srv.get("/api/v1/satellites").await;
@@ -213,55 +280,123 @@ async fn satellites_crud_and_admin_only_writes() {
     assert_eq!(tokens.as_array().unwrap().len(), 2);
 
     // Admin: create, duplicate, invalid, unknown field, read, replace, delete.
-    let (s, v) = srv.send(M::POST, "/api/v1/satellites", Some(&admin), Some(new_sat.clone())).await;
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites",
+            Some(&admin),
+            Some(new_sat.clone()),
+        )
+        .await;
     assert_eq!(s, StatusCode::CREATED, "{v}");
     assert_eq!(v, new_sat);
-    let (s, v) = srv.send(M::POST, "/api/v1/satellites", Some(&admin), Some(new_sat.clone())).await;
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites",
+            Some(&admin),
+            Some(new_sat.clone()),
+        )
+        .await;
     assert_eq!(s, StatusCode::CONFLICT);
     assert_error(&v, "conflict");
     let mut bad = new_sat.clone();
     bad["name"] = json!("TEST-2");
     bad["cross_section_m2"] = json!(-1.0);
     bad["sun_aspect_min_deg"] = json!(95.0);
-    let (s, v) = srv.send(M::POST, "/api/v1/satellites", Some(&admin), Some(bad)).await;
+    let (s, v) = srv
+        .send(M::POST, "/api/v1/satellites", Some(&admin), Some(bad))
+        .await;
     assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
     assert_eq!(v["error"]["field"], "cross_section_m2", "{v}");
     assert_eq!(v["error"]["details"].as_array().unwrap().len(), 2, "{v}");
     let mut unknown = new_sat.clone();
     unknown["colour"] = json!("blue");
-    let (s, v) = srv.send(M::POST, "/api/v1/satellites", Some(&admin), Some(unknown)).await;
+    let (s, v) = srv
+        .send(M::POST, "/api/v1/satellites", Some(&admin), Some(unknown))
+        .await;
     assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
     assert_eq!(v["error"]["field"], "colour", "{v}");
-    let r = srv.client.post(srv.url("/api/v1/satellites")).bearer_auth(&admin).body("{}").send().await.unwrap();
+    let r = srv
+        .client
+        .post(srv.url("/api/v1/satellites"))
+        .bearer_auth(&admin)
+        .body("{}")
+        .send()
+        .await
+        .unwrap();
     assert_eq!(r.status(), StatusCode::UNSUPPORTED_MEDIA_TYPE);
 
     let (s, v) = srv.get("/api/v1/satellites/TEST-1").await;
     assert_eq!((s, &v), (StatusCode::OK, &new_sat));
     let mut changed = new_sat.clone();
     changed["drag_coefficient"] = json!(2.0);
-    let (s, v) = srv.send(M::PUT, "/api/v1/satellites/TEST-1", Some(&admin), Some(changed.clone())).await;
+    let (s, v) = srv
+        .send(
+            M::PUT,
+            "/api/v1/satellites/TEST-1",
+            Some(&admin),
+            Some(changed.clone()),
+        )
+        .await;
     assert_eq!(s, StatusCode::OK, "{v}");
-    assert_eq!(srv.get("/api/v1/satellites/TEST-1").await.1["drag_coefficient"], 2.0);
-    let (s, v) = srv.send(M::PUT, "/api/v1/satellites/TEST-9", Some(&admin), Some(changed.clone())).await;
+    assert_eq!(
+        srv.get("/api/v1/satellites/TEST-1").await.1["drag_coefficient"],
+        2.0
+    );
+    let (s, v) = srv
+        .send(
+            M::PUT,
+            "/api/v1/satellites/TEST-9",
+            Some(&admin),
+            Some(changed.clone()),
+        )
+        .await;
     assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "name mismatch {v}");
-    let (s, _) = srv.send(M::DELETE, "/api/v1/satellites/SCD2", Some(&admin), None).await;
+    let (s, _) = srv
+        .send(M::DELETE, "/api/v1/satellites/SCD2", Some(&admin), None)
+        .await;
     assert_eq!(s, StatusCode::CONFLICT, "SCD2 has records");
-    let (s, _) = srv.send(M::DELETE, "/api/v1/satellites/TEST-1", Some(&admin), None).await;
+    let (s, _) = srv
+        .send(M::DELETE, "/api/v1/satellites/TEST-1", Some(&admin), None)
+        .await;
     assert_eq!(s, StatusCode::NO_CONTENT);
     let (s, v) = srv.get("/api/v1/satellites/TEST-1").await;
     assert_eq!(s, StatusCode::NOT_FOUND);
     assert_error(&v, "not_found");
 
     // Tokens over the API: create (secret once), use, revoke.
-    let (s, v) =
-        srv.send(M::POST, "/api/v1/tokens", Some(&admin), Some(json!({"name": "night", "role": "operator"}))).await;
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/tokens",
+            Some(&admin),
+            Some(json!({"name": "night", "role": "operator"})),
+        )
+        .await;
     assert_eq!(s, StatusCode::CREATED, "{v}");
     let night = v["token"].as_str().unwrap().to_owned();
-    let (s, _) = srv.send(M::DELETE, "/api/v1/satellites/SCD1/records/1993-07-24", Some(&night), None).await;
+    let (s, _) = srv
+        .send(
+            M::DELETE,
+            "/api/v1/satellites/SCD1/records/1993-07-24",
+            Some(&night),
+            None,
+        )
+        .await;
     assert_eq!(s, StatusCode::NO_CONTENT);
-    let (s, _) = srv.send(M::DELETE, "/api/v1/tokens/night", Some(&admin), None).await;
+    let (s, _) = srv
+        .send(M::DELETE, "/api/v1/tokens/night", Some(&admin), None)
+        .await;
     assert_eq!(s, StatusCode::NO_CONTENT);
-    let (s, _) = srv.send(M::DELETE, "/api/v1/satellites/SCD1/records/1993-07-25", Some(&night), None).await;
+    let (s, _) = srv
+        .send(
+            M::DELETE,
+            "/api/v1/satellites/SCD1/records/1993-07-25",
+            Some(&night),
+            None,
+        )
+        .await;
     assert_eq!(s, StatusCode::UNAUTHORIZED, "revoked token");
     srv.stop().await;
 }
@@ -272,17 +407,32 @@ async fn records_query_put_delete_and_bad_input() {
     let srv = start(&db).await;
     let op = srv.token("ops", Role::Operator).await;
     use reqwest::Method as M;
-    let (s, v) = srv.get("/api/v1/satellites/SCD2/records?from=2002-02-05&to=2002-02-07").await;
+    let (s, v) = srv
+        .get("/api/v1/satellites/SCD2/records?from=2002-02-05&to=2002-02-07")
+        .await;
     assert_eq!(s, StatusCode::OK);
-    let dates: Vec<&str> = v.as_array().unwrap().iter().map(|r| r["date"].as_str().unwrap()).collect();
+    let dates: Vec<&str> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["date"].as_str().unwrap())
+        .collect();
     assert_eq!(dates, ["2002-02-05", "2002-02-06", "2002-02-07"]);
     for (q, status) in [
         ("from=2002-02-30", StatusCode::BAD_REQUEST),
-        ("from=2002-03-01&to=2002-02-01", StatusCode::UNPROCESSABLE_ENTITY),
-        ("from=1900-01-01&to=2099-01-01", StatusCode::UNPROCESSABLE_ENTITY),
+        (
+            "from=2002-03-01&to=2002-02-01",
+            StatusCode::UNPROCESSABLE_ENTITY,
+        ),
+        (
+            "from=1900-01-01&to=2099-01-01",
+            StatusCode::UNPROCESSABLE_ENTITY,
+        ),
         ("colour=red", StatusCode::BAD_REQUEST),
     ] {
-        let (s, v) = srv.get(&format!("/api/v1/satellites/SCD2/records?{q}")).await;
+        let (s, v) = srv
+            .get(&format!("/api/v1/satellites/SCD2/records?{q}"))
+            .await;
         assert_eq!(s, status, "{q}: {v}");
         assert!(v["error"]["code"].is_string());
     }
@@ -295,25 +445,83 @@ async fn records_query_put_delete_and_bad_input() {
     let mut edited = one.clone();
     edited["w_rpm"] = json!(34.0);
     edited["elements"] = json!({"a_m": 7_136_635.0, "e": 0.0017, "i_deg": 24.99, "raan_deg": 120.0, "argp_deg": 90.0, "mean_anomaly_deg": 10.0});
-    let (s, v) = srv.send(M::PUT, "/api/v1/satellites/SCD2/records/2002-02-05", Some(&op), Some(edited.clone())).await;
+    let (s, v) = srv
+        .send(
+            M::PUT,
+            "/api/v1/satellites/SCD2/records/2002-02-05",
+            Some(&op),
+            Some(edited.clone()),
+        )
+        .await;
     assert_eq!(s, StatusCode::OK, "{v}");
-    assert_eq!(srv.get("/api/v1/satellites/SCD2/records/2002-02-05").await.1, edited);
+    assert_eq!(
+        srv.get("/api/v1/satellites/SCD2/records/2002-02-05")
+            .await
+            .1,
+        edited
+    );
     let mut bad = edited.clone();
     bad["delta_deg"] = json!(91.0);
-    let (s, v) = srv.send(M::PUT, "/api/v1/satellites/SCD2/records/2002-02-05", Some(&op), Some(bad)).await;
+    let (s, v) = srv
+        .send(
+            M::PUT,
+            "/api/v1/satellites/SCD2/records/2002-02-05",
+            Some(&op),
+            Some(bad),
+        )
+        .await;
     assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
     assert_eq!(v["error"]["field"], "delta_deg", "{v}");
     let mut new_day = edited.clone();
     new_day["date"] = json!("2002-04-01");
-    let (s, _) = srv.send(M::PUT, "/api/v1/satellites/SCD2/records/2002-04-01", Some(&op), Some(new_day)).await;
+    let (s, _) = srv
+        .send(
+            M::PUT,
+            "/api/v1/satellites/SCD2/records/2002-04-01",
+            Some(&op),
+            Some(new_day),
+        )
+        .await;
     assert_eq!(s, StatusCode::CREATED);
-    let (s, _) = srv.send(M::PUT, "/api/v1/satellites/SCD2/records/2002-04-02", Some(&op), Some(edited.clone())).await;
-    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "body date differs from path");
-    let (s, _) = srv.send(M::DELETE, "/api/v1/satellites/SCD2/records/2002-04-01", Some(&op), None).await;
+    let (s, _) = srv
+        .send(
+            M::PUT,
+            "/api/v1/satellites/SCD2/records/2002-04-02",
+            Some(&op),
+            Some(edited.clone()),
+        )
+        .await;
+    assert_eq!(
+        s,
+        StatusCode::UNPROCESSABLE_ENTITY,
+        "body date differs from path"
+    );
+    let (s, _) = srv
+        .send(
+            M::DELETE,
+            "/api/v1/satellites/SCD2/records/2002-04-01",
+            Some(&op),
+            None,
+        )
+        .await;
     assert_eq!(s, StatusCode::NO_CONTENT);
-    let (s, _) = srv.send(M::DELETE, "/api/v1/satellites/SCD2/records/2002-04-01", Some(&op), None).await;
+    let (s, _) = srv
+        .send(
+            M::DELETE,
+            "/api/v1/satellites/SCD2/records/2002-04-01",
+            Some(&op),
+            None,
+        )
+        .await;
     assert_eq!(s, StatusCode::NOT_FOUND);
-    let (s, _) = srv.send(M::DELETE, "/api/v1/satellites/SCD2/records/2002-02-06", None, None).await;
+    let (s, _) = srv
+        .send(
+            M::DELETE,
+            "/api/v1/satellites/SCD2/records/2002-02-06",
+            None,
+            None,
+        )
+        .await;
     assert_eq!(s, StatusCode::UNAUTHORIZED);
     assert_eq!(srv.record_count("SCD2").await, n0);
 
@@ -325,10 +533,21 @@ async fn records_query_put_delete_and_bad_input() {
         {"date": "2002-05-04", "alpha_deg": 10.0, "delta_deg": 20.0, "w_rpm": 30.0, "colour": 1},
         {"date": "2002-05-05", "alpha_deg": 10.0, "delta_deg": 20.0, "w_rpm": 0.0},
     ]);
-    let (s, v) = srv.send(M::POST, "/api/v1/satellites/SCD2/records", Some(&op), Some(rows)).await;
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites/SCD2/records",
+            Some(&op),
+            Some(rows),
+        )
+        .await;
     assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
-    let bad_rows: Vec<u64> =
-        v["error"]["details"].as_array().unwrap().iter().map(|d| d["row"].as_u64().unwrap()).collect();
+    let bad_rows: Vec<u64> = v["error"]["details"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d["row"].as_u64().unwrap())
+        .collect();
     assert_eq!(bad_rows, [2, 3, 4, 5], "{v}");
     assert_eq!(v["error"]["details"][1]["field"], "w_rpm");
     assert_eq!(srv.record_count("SCD2").await, n0);
@@ -354,8 +573,13 @@ async fn records_query_put_delete_and_bad_input() {
         .await
         .unwrap();
     assert_eq!(r.status(), StatusCode::UNSUPPORTED_MEDIA_TYPE);
-    let big = format!("date,alpha_deg,delta_deg,w_rpm\n{}", "2002-06-01,1,1,1\n".repeat(70_000));
-    let (s, v) = srv.post_csv("/api/v1/satellites/SCD2/records", &op, &big).await;
+    let big = format!(
+        "date,alpha_deg,delta_deg,w_rpm\n{}",
+        "2002-06-01,1,1,1\n".repeat(70_000)
+    );
+    let (s, v) = srv
+        .post_csv("/api/v1/satellites/SCD2/records", &op, &big)
+        .await;
     assert_eq!(s, StatusCode::PAYLOAD_TOO_LARGE);
     assert_error(&v, "payload_too_large");
     assert_eq!(srv.record_count("SCD2").await, n0);
@@ -371,12 +595,25 @@ async fn csv_import_of_scd1_and_both_modes_match_the_engine() {
     use reqwest::Method as M;
     // Replace the bundled SCD1 by one created over the API with records imported as CSV.
     let (_, scd1) = srv.get("/api/v1/satellites/SCD1").await;
-    let (s, _) = srv.send(M::DELETE, "/api/v1/satellites/SCD1?cascade=true", Some(&admin), None).await;
+    let (s, _) = srv
+        .send(
+            M::DELETE,
+            "/api/v1/satellites/SCD1?cascade=true",
+            Some(&admin),
+            None,
+        )
+        .await;
     assert_eq!(s, StatusCode::NO_CONTENT);
-    let (s, _) = srv.send(M::POST, "/api/v1/satellites", Some(&admin), Some(scd1)).await;
+    let (s, _) = srv
+        .send(M::POST, "/api/v1/satellites", Some(&admin), Some(scd1))
+        .await;
     assert_eq!(s, StatusCode::CREATED);
     assert_eq!(srv.record_count("SCD1").await, 0);
-    let csv = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/data/scd1_records.csv")).unwrap();
+    let csv = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/data/scd1_records.csv"
+    ))
+    .unwrap();
 
     // A bad row first: 422 naming it, nothing written.
     let mut lines: Vec<String> = csv.lines().map(str::to_owned).collect();
@@ -385,42 +622,82 @@ async fn csv_import_of_scd1_and_both_modes_match_the_engine() {
     let mut cols: Vec<String> = lines[bad_line].split(',').map(str::to_owned).collect();
     cols[2] = "95.0".into(); // delta_deg out of [-90, 90]
     lines[bad_line] = cols.join(",");
-    let (s, v) = srv.post_csv("/api/v1/satellites/SCD1/records", &op, &lines.join("\n")).await;
+    let (s, v) = srv
+        .post_csv("/api/v1/satellites/SCD1/records", &op, &lines.join("\n"))
+        .await;
     assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
     assert_eq!(v["error"]["row"], 5, "{v}");
     assert_eq!(v["error"]["field"], "delta_deg", "{v}");
     assert_eq!(srv.record_count("SCD1").await, 0, "nothing written");
 
-    let (s, v) = srv.post_csv("/api/v1/satellites/SCD1/records", &op, &csv).await;
+    let (s, v) = srv
+        .post_csv("/api/v1/satellites/SCD1/records", &op, &csv)
+        .await;
     assert_eq!(s, StatusCode::CREATED, "{v}");
     assert_eq!(v["inserted"], 40);
     // The same file again: 409 and nothing changed; with replace: all replaced.
-    let (s, v) = srv.post_csv("/api/v1/satellites/SCD1/records", &op, &csv).await;
+    let (s, v) = srv
+        .post_csv("/api/v1/satellites/SCD1/records", &op, &csv)
+        .await;
     assert_eq!(s, StatusCode::CONFLICT);
     assert_error(&v, "conflict");
-    let (s, v) = srv.post_csv("/api/v1/satellites/SCD1/records?on_conflict=replace", &op, &csv).await;
+    let (s, v) = srv
+        .post_csv(
+            "/api/v1/satellites/SCD1/records?on_conflict=replace",
+            &op,
+            &csv,
+        )
+        .await;
     assert_eq!(s, StatusCode::CREATED, "{v}");
     assert_eq!(
-        (v["inserted"].as_u64(), v["replaced"].as_u64(), v["record_count"].as_u64()),
+        (
+            v["inserted"].as_u64(),
+            v["replaced"].as_u64(),
+            v["record_count"].as_u64()
+        ),
         (Some(0), Some(40), Some(40))
     );
 
-    for (api_mode, mode) in [("daily_update", Mode::DailyUpdate), ("no_update", Mode::NoUpdate)] {
-        let (s, v) = srv.get(&format!("/api/v1/satellites/SCD1/predictions?mode={api_mode}")).await;
+    for (api_mode, mode) in [
+        ("daily_update", Mode::DailyUpdate),
+        ("no_update", Mode::NoUpdate),
+    ] {
+        let (s, v) = srv
+            .get(&format!(
+                "/api/v1/satellites/SCD1/predictions?mode={api_mode}"
+            ))
+            .await;
         assert_eq!(s, StatusCode::NOT_FOUND, "no run yet: {v}");
-        let (s, run) =
-            srv.send(M::POST, "/api/v1/satellites/SCD1/predictions", Some(&op), Some(json!({"mode": api_mode}))).await;
+        let (s, run) = srv
+            .send(
+                M::POST,
+                "/api/v1/satellites/SCD1/predictions",
+                Some(&op),
+                Some(json!({"mode": api_mode})),
+            )
+            .await;
         assert_eq!(s, StatusCode::CREATED, "{run}");
         let engine = predict_bundled("SCD1", &PredictOptions::new(mode)).expect("engine");
         let engine_json = serde_json::to_value(&engine).unwrap();
         assert_rows_equal(&run["rows"], &engine_json["rows"]);
-        assert_eq!(run["summary"]["record_rows"], engine_json["summary"]["record_rows"]);
-        let d = run["summary"]["pointing_error_deg"]["mean"].as_f64().unwrap();
-        let e = engine_json["summary"]["pointing_error_deg"]["mean"].as_f64().unwrap();
+        assert_eq!(
+            run["summary"]["record_rows"],
+            engine_json["summary"]["record_rows"]
+        );
+        let d = run["summary"]["pointing_error_deg"]["mean"]
+            .as_f64()
+            .unwrap();
+        let e = engine_json["summary"]["pointing_error_deg"]["mean"]
+            .as_f64()
+            .unwrap();
         assert!((d - e).abs() < 1e-12);
         // Read back: latest predictions (twice: the second from the cache), run by id, run list.
         for _ in 0..2 {
-            let (s, latest) = srv.get(&format!("/api/v1/satellites/SCD1/predictions?mode={api_mode}")).await;
+            let (s, latest) = srv
+                .get(&format!(
+                    "/api/v1/satellites/SCD1/predictions?mode={api_mode}"
+                ))
+                .await;
             assert_eq!(s, StatusCode::OK);
             assert_eq!(latest["id"], run["id"]);
             assert_rows_equal(&latest["rows"], &engine_json["rows"]);
@@ -438,23 +715,53 @@ async fn csv_import_of_scd1_and_both_modes_match_the_engine() {
     for (body, field) in [
         (json!({"mode": "sideways"}), "mode"),
         (json!({"mode": "daily_update", "model": "magic"}), "model"),
-        (json!({"mode": "daily_update", "horizon_days": 9999}), "horizon_days"),
-        (json!({"mode": "daily_update", "from": "1993-09-01", "to": "1993-08-01"}), "to"),
-        (json!({"mode": "daily_update", "from": "2001-01-01"}), "from"),
+        (
+            json!({"mode": "daily_update", "horizon_days": 9999}),
+            "horizon_days",
+        ),
+        (
+            json!({"mode": "daily_update", "from": "1993-09-01", "to": "1993-08-01"}),
+            "to",
+        ),
+        (
+            json!({"mode": "daily_update", "from": "2001-01-01"}),
+            "from",
+        ),
         (json!({"mode": "daily_update", "extra": 1}), "extra"),
     ] {
-        let (s, v) = srv.send(M::POST, "/api/v1/satellites/SCD1/predictions", Some(&op), Some(body.clone())).await;
+        let (s, v) = srv
+            .send(
+                M::POST,
+                "/api/v1/satellites/SCD1/predictions",
+                Some(&op),
+                Some(body.clone()),
+            )
+            .await;
         assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{body}: {v}");
         assert_eq!(v["error"]["field"], field, "{body}: {v}");
     }
-    let (s, _) =
-        srv.send(M::POST, "/api/v1/satellites/SCD1/predictions", None, Some(json!({"mode": "no_update"}))).await;
+    let (s, _) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites/SCD1/predictions",
+            None,
+            Some(json!({"mode": "no_update"})),
+        )
+        .await;
     assert_eq!(s, StatusCode::UNAUTHORIZED);
     let (s, _) = srv.get("/api/v1/runs/999999").await;
     assert_eq!(s, StatusCode::NOT_FOUND);
     let (s, _) = srv.get("/api/v1/runs/abc").await;
     assert_eq!(s, StatusCode::BAD_REQUEST);
-    assert_eq!(srv.get("/api/v1/satellites/SCD1/runs").await.1.as_array().unwrap().len(), 2);
+    assert_eq!(
+        srv.get("/api/v1/satellites/SCD1/runs")
+            .await
+            .1
+            .as_array()
+            .unwrap()
+            .len(),
+        2
+    );
     srv.stop().await;
 }
 
@@ -474,10 +781,22 @@ async fn restart_on_the_same_database_keeps_everything() {
     assert!(token.starts_with("spx_"));
     let srv = start(&db).await;
     use reqwest::Method as M;
-    let (s, _) = srv.send(M::DELETE, "/api/v1/satellites/SCD2/records/2002-02-03", Some(&token), None).await;
+    let (s, _) = srv
+        .send(
+            M::DELETE,
+            "/api/v1/satellites/SCD2/records/2002-02-03",
+            Some(&token),
+            None,
+        )
+        .await;
     assert_eq!(s, StatusCode::NO_CONTENT);
     let (s, run) = srv
-        .send(M::POST, "/api/v1/satellites/SCD2/predictions", Some(&token), Some(json!({"mode": "no_update"})))
+        .send(
+            M::POST,
+            "/api/v1/satellites/SCD2/predictions",
+            Some(&token),
+            Some(json!({"mode": "no_update"})),
+        )
         .await;
     assert_eq!(s, StatusCode::CREATED, "{run}");
     let (_, sats) = srv.get("/api/v1/satellites").await;
@@ -486,12 +805,25 @@ async fn restart_on_the_same_database_keeps_everything() {
 
     let srv = start(&db).await;
     assert_eq!(srv.get("/api/v1/satellites").await.1, sats);
-    assert_eq!(srv.get("/api/v1/satellites/SCD2/records").await.1, records, "bundled load did not run again");
+    assert_eq!(
+        srv.get("/api/v1/satellites/SCD2/records").await.1,
+        records,
+        "bundled load did not run again"
+    );
     assert_eq!(srv.get(&format!("/api/v1/runs/{}", run["id"])).await.1, run);
-    let (s, latest) = srv.get("/api/v1/satellites/SCD2/predictions?mode=no_update").await;
+    let (s, latest) = srv
+        .get("/api/v1/satellites/SCD2/predictions?mode=no_update")
+        .await;
     assert_eq!(s, StatusCode::OK);
     assert_eq!(latest["rows"], run["rows"]);
-    let (s, _) = srv.send(M::DELETE, "/api/v1/satellites/SCD2/records/2002-02-04", Some(&token), None).await;
+    let (s, _) = srv
+        .send(
+            M::DELETE,
+            "/api/v1/satellites/SCD2/records/2002-02-04",
+            Some(&token),
+            None,
+        )
+        .await;
     assert_eq!(s, StatusCode::NO_CONTENT, "the token survives a restart");
     srv.stop().await;
 
@@ -503,7 +835,14 @@ async fn restart_on_the_same_database_keeps_everything() {
     .await
     .expect("token revoke");
     let srv = start(&db).await;
-    let (s, _) = srv.send(M::DELETE, "/api/v1/satellites/SCD2/records/2002-02-05", Some(&token), None).await;
+    let (s, _) = srv
+        .send(
+            M::DELETE,
+            "/api/v1/satellites/SCD2/records/2002-02-05",
+            Some(&token),
+            None,
+        )
+        .await;
     assert_eq!(s, StatusCode::UNAUTHORIZED);
     srv.stop().await;
     drop(dir);
@@ -527,13 +866,27 @@ async fn concurrent_overlapping_imports_stay_consistent() {
     for round in 0..4 {
         let name = format!("CONC-{round}");
         sat["name"] = json!(name);
-        let (s, _) = srv.send(M::POST, "/api/v1/satellites", Some(&admin), Some(sat.clone())).await;
+        let (s, _) = srv
+            .send(
+                M::POST,
+                "/api/v1/satellites",
+                Some(&admin),
+                Some(sat.clone()),
+            )
+            .await;
         assert_eq!(s, StatusCode::CREATED);
         let path = format!("/api/v1/satellites/{name}/records?on_conflict=replace");
         let a = csv_days(1, 1, 20, 100.0);
         let b = csv_days(1, 10, 30, 200.0);
-        let (ra, rb) = tokio::join!(srv.post_csv(&path, &admin, &a), srv.post_csv(&path, &admin, &b));
-        assert_eq!((ra.0, rb.0), (StatusCode::CREATED, StatusCode::CREATED), "{ra:?} {rb:?}");
+        let (ra, rb) = tokio::join!(
+            srv.post_csv(&path, &admin, &a),
+            srv.post_csv(&path, &admin, &b)
+        );
+        assert_eq!(
+            (ra.0, rb.0),
+            (StatusCode::CREATED, StatusCode::CREATED),
+            "{ra:?} {rb:?}"
+        );
         let (_, recs) = srv.get(&format!("/api/v1/satellites/{name}/records")).await;
         let recs = recs.as_array().unwrap();
         assert_eq!(recs.len(), 30);
@@ -548,15 +901,30 @@ async fn concurrent_overlapping_imports_stay_consistent() {
         let path = format!("/api/v1/satellites/{name}/records");
         let c = csv_days(2, 1, 10, 300.0);
         let d = csv_days(2, 5, 15, 350.0);
-        let (rc, rd) = tokio::join!(srv.post_csv(&path, &admin, &c), srv.post_csv(&path, &admin, &d));
+        let (rc, rd) = tokio::join!(
+            srv.post_csv(&path, &admin, &c),
+            srv.post_csv(&path, &admin, &d)
+        );
         let mut statuses = [rc.0, rd.0];
         statuses.sort();
-        assert_eq!(statuses, [StatusCode::CREATED, StatusCode::CONFLICT], "{rc:?} {rd:?}");
+        assert_eq!(
+            statuses,
+            [StatusCode::CREATED, StatusCode::CONFLICT],
+            "{rc:?} {rd:?}"
+        );
         let (_, recs) = srv.get(&format!("/api/v1/satellites/{name}/records")).await;
         let recs = recs.as_array().unwrap();
-        let (winner_len, winner_alpha) = if rc.0 == StatusCode::CREATED { (10, 300.0) } else { (11, 350.0) };
+        let (winner_len, winner_alpha) = if rc.0 == StatusCode::CREATED {
+            (10, 300.0)
+        } else {
+            (11, 350.0)
+        };
         assert_eq!(recs.len(), 30 + winner_len);
-        assert!(recs[30..].iter().all(|r| r["alpha_deg"].as_f64() == Some(winner_alpha)));
+        assert!(
+            recs[30..]
+                .iter()
+                .all(|r| r["alpha_deg"].as_f64() == Some(winner_alpha))
+        );
     }
     srv.stop().await;
 }

@@ -82,7 +82,11 @@ fn val_sun_against_appendix_b() {
         assert!(da.abs() < 0.03, "{line}: Δα = {da}°");
         if typo {
             // ERRATA 17: B2 2002-02-16 prints −12.00°; the Sun was at ≈ −12.12°.
-            assert!((s.dec_rad.to_degrees() + 12.12).abs() < 0.02, "{line}: δ = {}", s.dec_rad.to_degrees());
+            assert!(
+                (s.dec_rad.to_degrees() + 12.12).abs() < 0.02,
+                "{line}: δ = {}",
+                s.dec_rad.to_degrees()
+            );
             assert!(dd.abs() > 0.1, "the typo should show: {dd}");
         } else {
             assert!(dd.abs() < 0.02, "{line}: Δδ = {dd}°");
@@ -91,11 +95,15 @@ fn val_sun_against_appendix_b() {
         max_da = max_da.max(da.abs());
         // At 0 h of the stated date the table would be a day (≈ 1° in α) off.
         let s0 = sun_position(Epoch::from_gregorian_utc(date.0, date.1, date.2, 0, 0, 0.0));
-        max_da_same_day = max_da_same_day.max(wrap_pi(s0.ra_rad - ra_deg.to_radians()).to_degrees().abs());
+        max_da_same_day =
+            max_da_same_day.max(wrap_pi(s0.ra_rad - ra_deg.to_radians()).to_degrees().abs());
         rows += 1;
     }
     assert_eq!(rows, 79, "39 rows in B1 + 40 in B2");
-    assert!(max_da_same_day > 0.9, "the one-day offset is real: {max_da_same_day}");
+    assert!(
+        max_da_same_day > 0.9,
+        "the one-day offset is real: {max_da_same_day}"
+    );
     println!(
         "Sun vs Appendix B (79 rows, next-day 0 h UTC): max |Δα| = {max_da:.4}°, max |Δδ| = {max_dd:.4}° (2002-02-16 typo excluded); at the stated day's 0 h max |Δα| = {max_da_same_day:.3}°"
     );
@@ -157,19 +165,33 @@ fn val_sun_aspect_of_scd2_recorded_axis_against_table2() {
     let mut sum_sq = 0.0;
     let mut sum_sq_same_day = 0.0;
     for &(m, d, a, dec, theta_rec) in &TABLE2 {
-        let th = sun_aspect_angle_at_rad(a.to_radians(), dec.to_radians(), next_midnight((2002, m, d))).to_degrees();
+        let th = sun_aspect_angle_at_rad(
+            a.to_radians(),
+            dec.to_radians(),
+            next_midnight((2002, m, d)),
+        )
+        .to_degrees();
         let err = th - theta_rec;
-        assert!(err.abs() < 0.12, "2002-{m:02}-{d:02}: θ' = {th:.4}° vs Table 2 {theta_rec}° (Δ = {err:.4}°)");
+        assert!(
+            err.abs() < 0.12,
+            "2002-{m:02}-{d:02}: θ' = {th:.4}° vs Table 2 {theta_rec}° (Δ = {err:.4}°)"
+        );
         max_err = max_err.max(err.abs());
         sum_sq += err * err;
-        let th0 =
-            sun_aspect_angle_at_rad(a.to_radians(), dec.to_radians(), Epoch::from_gregorian_utc(2002, m, d, 0, 0, 0.0));
+        let th0 = sun_aspect_angle_at_rad(
+            a.to_radians(),
+            dec.to_radians(),
+            Epoch::from_gregorian_utc(2002, m, d, 0, 0, 0.0),
+        );
         sum_sq_same_day += (th0.to_degrees() - theta_rec).powi(2);
     }
     let rms = (sum_sq / 40.0_f64).sqrt();
     let rms_same_day = (sum_sq_same_day / 40.0_f64).sqrt();
     assert!(rms < 0.05, "RMS {rms}");
-    assert!(rms_same_day > rms, "next-day Sun fits better: {rms_same_day} vs {rms}");
+    assert!(
+        rms_same_day > rms,
+        "next-day Sun fits better: {rms_same_day} vs {rms}"
+    );
     println!(
         "θ' of Table 2's axis vs Table 2: max |Δ| = {max_err:.4}°, RMS = {rms:.4}° (Sun at 0 h of the stated day: RMS {rms_same_day:.4}°)"
     );
@@ -184,8 +206,20 @@ fn val_mean_drag_closed_form_against_numerical_orbit_average() {
     // Tolerance for (a): 1e-3 relative (the closed form is first order in e; the
     // O(e²) remainder is ≈ 1e-5). (b) must be off by more than 30 %.
     let cases = [
-        ("SCD1", scd1_elements(), 234.1_f64, 77.3_f64, Epoch::from_gregorian_utc(1993, 7, 24, 0, 0, 0.0)),
-        ("SCD2", scd2_elements(), 281.72, 62.74, Epoch::from_gregorian_utc(2002, 2, 1, 0, 0, 0.0)),
+        (
+            "SCD1",
+            scd1_elements(),
+            234.1_f64,
+            77.3_f64,
+            Epoch::from_gregorian_utc(1993, 7, 24, 0, 0, 0.0),
+        ),
+        (
+            "SCD2",
+            scd2_elements(),
+            281.72,
+            62.74,
+            Epoch::from_gregorian_utc(2002, 2, 1, 0, 0, 0.0),
+        ),
     ];
     for (name, el, a_deg, d_deg, epoch) in cases {
         let model = |form| AerodynamicTorque {
@@ -195,12 +229,26 @@ fn val_mean_drag_closed_form_against_numerical_orbit_average() {
             density: DragDensity::Constant { rho_kg_m3: 3e-14 },
             mean_form: form,
         };
-        let spin = SpinState { alpha_rad: a_deg.to_radians(), delta_rad: d_deg.to_radians(), spin_rate_rad_s: 1.0 };
+        let spin = SpinState {
+            alpha_rad: a_deg.to_radians(),
+            delta_rad: d_deg.to_radians(),
+            spin_rate_rad_s: 1.0,
+        };
         let r1 = spin.dcm_sat_from_equatorial();
-        let num =
-            r1 * model(MeanDragForm::NumericalAverage { samples_per_orbit: 1440 }).mean_drag_eq_n(&el, epoch).unwrap();
-        let corrected = r1 * model(MeanDragForm::PerigeeVelocity).mean_drag_eq_n(&el, epoch).unwrap();
-        let printed = r1 * model(MeanDragForm::AsPublishedEq42).mean_drag_eq_n(&el, epoch).unwrap();
+        let num = r1
+            * model(MeanDragForm::NumericalAverage {
+                samples_per_orbit: 1440,
+            })
+            .mean_drag_eq_n(&el, epoch)
+            .unwrap();
+        let corrected = r1
+            * model(MeanDragForm::PerigeeVelocity)
+                .mean_drag_eq_n(&el, epoch)
+                .unwrap();
+        let printed = r1
+            * model(MeanDragForm::AsPublishedEq42)
+                .mean_drag_eq_n(&el, epoch)
+                .unwrap();
         let rel_c = (corrected - num).norm() / num.norm();
         let rel_p = (printed - num).norm() / num.norm();
         let angle_p = printed.angle(&num).to_degrees();
@@ -209,7 +257,11 @@ fn val_mean_drag_closed_form_against_numerical_orbit_average() {
         // And the torques follow: me × D̄.
         let me = Vector3::new(0.0, 0.0, 0.1);
         assert!((me.cross(&corrected) - me.cross(&num)).norm() < 1e-3 * me.cross(&num).norm());
-        assert!(num.normalize().dot(&(r1 * perigee_velocity_direction_eq(&el))) < -0.999_999);
+        assert!(
+            num.normalize()
+                .dot(&(r1 * perigee_velocity_direction_eq(&el)))
+                < -0.999_999
+        );
         println!(
             "{name}: |D̄_num| = {:.4e} N; corrected K·Q̂ rel. error {rel_c:.2e}; printed eq. 42 rel. error {rel_p:.3} (direction {angle_p:.1}° off)",
             num.norm()
@@ -230,9 +282,15 @@ fn rk4_averaged(
     elements_at: &dyn Fn(f64) -> (KeplerElements, Epoch),
 ) -> SpinState {
     let f = |t: f64, y: [f64; 3]| -> [f64; 3] {
-        let s = SpinState { alpha_rad: y[0], delta_rad: y[1], spin_rate_rad_s: y[2] };
+        let s = SpinState {
+            alpha_rad: y[0],
+            delta_rad: y[1],
+            spin_rate_rad_s: y[2],
+        };
         let (el, ep) = elements_at(t);
-        let n = model.orbit_mean_torque_sat_n_m(&s, &el, ep).expect("torque");
+        let n = model
+            .orbit_mean_torque_sat_n_m(&s, &el, ep)
+            .expect("torque");
         let r = spin_rates(&n, &s, i_z);
         [r.alpha_rad_s, r.delta_rad_s, r.spin_rate_rad_s2]
     };
@@ -240,7 +298,8 @@ fn rk4_averaged(
     let n = (duration_s / step_s).round() as usize;
     let h = duration_s / n as f64;
     let mut y = [spin0.alpha_rad, spin0.delta_rad, spin0.spin_rate_rad_s];
-    let add = |y: [f64; 3], k: [f64; 3], c: f64| [y[0] + c * k[0], y[1] + c * k[1], y[2] + c * k[2]];
+    let add =
+        |y: [f64; 3], k: [f64; 3], c: f64| [y[0] + c * k[0], y[1] + c * k[1], y[2] + c * k[2]];
     for i in 0..n {
         let t = i as f64 * h;
         let k1 = f(t, y);
@@ -251,7 +310,11 @@ fn rk4_averaged(
             y[j] += h / 6.0 * (k1[j] + 2.0 * k2[j] + 2.0 * k3[j] + k4[j]);
         }
     }
-    SpinState { alpha_rad: y[0], delta_rad: y[1], spin_rate_rad_s: y[2] }
+    SpinState {
+        alpha_rad: y[0],
+        delta_rad: y[1],
+        spin_rate_rad_s: y[2],
+    }
 }
 
 #[test]
@@ -281,8 +344,11 @@ fn val_analytic_solution_against_numerical_integration() {
     // on α, δ is held at the orbit start), of relative size ~ ½ × the axis motion per
     // orbit (4e-4 rad) ≈ 2e-4. Compared as the angle between the two predicted axes
     // relative to the axis motion over the day, and as ΔW: tolerance 5e-4.
-    let starts: Vec<(f64, KeplerElements, Epoch)> =
-        analytic.steps.iter().map(|s| (s.epoch.seconds_since(epoch), s.elements, s.epoch)).collect();
+    let starts: Vec<(f64, KeplerElements, Epoch)> = analytic
+        .steps
+        .iter()
+        .map(|s| (s.epoch.seconds_since(epoch), s.elements, s.epoch))
+        .collect();
     let frozen = |t: f64| {
         let k = starts.iter().rposition(|s| s.0 <= t + 1e-6).unwrap_or(0);
         (starts[k].1, starts[k].2)
@@ -312,7 +378,16 @@ fn val_analytic_solution_against_numerical_integration() {
         deg(wrap_pi(analytic.spin.alpha_rad - spin0.alpha_rad)),
         deg(analytic.spin.delta_rad - spin0.delta_rad),
     );
-    assert!(dw(&analytic.spin).abs() > 1e-4, "the test needs a spin-rate change");
-    assert!(axis_f < 5e-4 && w_f < 5e-4, "frozen-orbit: axis {axis_f}, W {w_f}");
-    assert!(axis_d < 1e-2 && w_d < 1e-2, "drifting-orbit: axis {axis_d}, W {w_d}");
+    assert!(
+        dw(&analytic.spin).abs() > 1e-4,
+        "the test needs a spin-rate change"
+    );
+    assert!(
+        axis_f < 5e-4 && w_f < 5e-4,
+        "frozen-orbit: axis {axis_f}, W {w_f}"
+    );
+    assert!(
+        axis_d < 1e-2 && w_d < 1e-2,
+        "drifting-orbit: axis {axis_d}, W {w_d}"
+    );
 }

@@ -50,34 +50,48 @@ pub fn generate_token() -> Result<String, getrandom::Error> {
 }
 
 /// Creates a token called `name` with `role`; returns the secret (shown once).
-pub async fn create_token(store: &Store, name: &str, role: Role) -> StoreResult<Result<String, String>> {
+pub async fn create_token(
+    store: &Store,
+    name: &str,
+    role: Role,
+) -> StoreResult<Result<String, String>> {
     if !valid_token_name(name) {
-        return Ok(Err(format!("invalid token name '{name}': use 1–64 letters, digits, '-', '_' or '.'")));
+        return Ok(Err(format!(
+            "invalid token name '{name}': use 1–64 letters, digits, '-', '_' or '.'"
+        )));
     }
     let token = match generate_token() {
         Ok(t) => t,
         Err(e) => return Ok(Err(format!("no randomness from the OS: {e}"))),
     };
-    store.create_token(name, role, &token_sha256_hex(&token)).await?;
+    store
+        .create_token(name, role, &token_sha256_hex(&token))
+        .await?;
     Ok(Ok(token))
 }
 
 /// Whether `name` is an acceptable token name.
 pub fn valid_token_name(name: &str) -> bool {
-    (1..=64).contains(&name.len()) && name.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+    (1..=64).contains(&name.len())
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
 }
 
 async fn authenticate(parts: &Parts, state: &AppState) -> Result<Caller, ApiError> {
-    let value = parts
-        .headers
-        .get(header::AUTHORIZATION)
-        .ok_or_else(|| ApiError::unauthorized("this request needs an Authorization: Bearer <token> header"))?;
-    let value = value.to_str().map_err(|_| ApiError::unauthorized("malformed Authorization header"))?;
-    let (scheme, token) = value
-        .split_once(' ')
-        .ok_or_else(|| ApiError::unauthorized("malformed Authorization header: expected 'Bearer <token>'"))?;
+    let value = parts.headers.get(header::AUTHORIZATION).ok_or_else(|| {
+        ApiError::unauthorized("this request needs an Authorization: Bearer <token> header")
+    })?;
+    let value = value
+        .to_str()
+        .map_err(|_| ApiError::unauthorized("malformed Authorization header"))?;
+    let (scheme, token) = value.split_once(' ').ok_or_else(|| {
+        ApiError::unauthorized("malformed Authorization header: expected 'Bearer <token>'")
+    })?;
     if !scheme.eq_ignore_ascii_case("bearer") || token.trim().is_empty() {
-        return Err(ApiError::unauthorized("malformed Authorization header: expected 'Bearer <token>'"));
+        return Err(ApiError::unauthorized(
+            "malformed Authorization header: expected 'Bearer <token>'",
+        ));
     }
     let hash = token_sha256_hex(token.trim());
     match state.store.find_token(&hash).await? {
@@ -89,7 +103,10 @@ async fn authenticate(parts: &Parts, state: &AppState) -> Result<Caller, ApiErro
 impl FromRequestParts<AppState> for OperatorAuth {
     type Rejection = ApiError;
 
-    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, Self::Rejection> {
+    async fn from_request_parts(
+        parts: &mut Parts,
+        state: &AppState,
+    ) -> Result<Self, Self::Rejection> {
         // Both roles may do what an operator does.
         authenticate(parts, state).await.map(OperatorAuth)
     }
@@ -98,7 +115,10 @@ impl FromRequestParts<AppState> for OperatorAuth {
 impl FromRequestParts<AppState> for AdminAuth {
     type Rejection = ApiError;
 
-    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, Self::Rejection> {
+    async fn from_request_parts(
+        parts: &mut Parts,
+        state: &AppState,
+    ) -> Result<Self, Self::Rejection> {
         let caller = authenticate(parts, state).await?;
         if caller.role != Role::Admin {
             return Err(ApiError::forbidden(format!(
@@ -118,7 +138,10 @@ mod tests {
     /// SHA-256 of "abc" (FIPS 180-2, appendix B.1).
     #[test]
     fn sha256_hex_matches_fips_180_2_example() {
-        assert_eq!(token_sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+        assert_eq!(
+            token_sha256_hex("abc"),
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
+        );
     }
 
     #[test]

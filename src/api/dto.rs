@@ -155,7 +155,10 @@ impl From<Satellite> for SatelliteDto {
 
 /// Whether `name` is an acceptable satellite name (it appears in URLs).
 pub fn valid_name(name: &str) -> bool {
-    (1..=64).contains(&name.len()) && name.chars().all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+    (1..=64).contains(&name.len())
+        && name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
 }
 
 struct Check<'a> {
@@ -165,14 +168,21 @@ struct Check<'a> {
 
 impl Check<'_> {
     fn fail(&mut self, field: &str, message: impl Into<String>) {
-        self.errors.push(FieldError { row: self.row, field: Some(field.to_owned()), message: message.into() });
+        self.errors.push(FieldError {
+            row: self.row,
+            field: Some(field.to_owned()),
+            message: message.into(),
+        });
     }
     /// `value` finite and inside [lo, hi] (`hi_open`: [lo, hi)).
     fn range(&mut self, field: &str, value: f64, lo: f64, hi: f64, hi_open: bool, unit: &str) {
         let ok = value.is_finite() && value >= lo && if hi_open { value < hi } else { value <= hi };
         if !ok {
             let close = if hi_open { ")" } else { "]" };
-            self.fail(field, format!("{value} is outside [{lo}, {hi}{close} {unit}"));
+            self.fail(
+                field,
+                format!("{value} is outside [{lo}, {hi}{close} {unit}"),
+            );
         }
     }
     fn positive(&mut self, field: &str, value: f64, unit: &str) {
@@ -193,20 +203,47 @@ impl Check<'_> {
         if e.a_m.is_finite() && e.e.is_finite() && e.a_m * (1.0 - e.e) <= EARTH_RADIUS_M {
             self.fail(
                 &format!("{prefix}a_m"),
-                format!("perigee radius a(1−e) = {:.0} m is inside the Earth", e.a_m * (1.0 - e.e)),
+                format!(
+                    "perigee radius a(1−e) = {:.0} m is inside the Earth",
+                    e.a_m * (1.0 - e.e)
+                ),
             );
         }
         self.range(&format!("{prefix}i_deg"), e.i_deg, 0.0, 180.0, false, "deg");
-        self.range(&format!("{prefix}raan_deg"), e.raan_deg, 0.0, 360.0, true, "deg");
-        self.range(&format!("{prefix}argp_deg"), e.argp_deg, 0.0, 360.0, true, "deg");
-        self.range(&format!("{prefix}mean_anomaly_deg"), e.mean_anomaly_deg, 0.0, 360.0, true, "deg");
+        self.range(
+            &format!("{prefix}raan_deg"),
+            e.raan_deg,
+            0.0,
+            360.0,
+            true,
+            "deg",
+        );
+        self.range(
+            &format!("{prefix}argp_deg"),
+            e.argp_deg,
+            0.0,
+            360.0,
+            true,
+            "deg",
+        );
+        self.range(
+            &format!("{prefix}mean_anomaly_deg"),
+            e.mean_anomaly_deg,
+            0.0,
+            360.0,
+            true,
+            "deg",
+        );
     }
 }
 
 /// Validates a satellite's parameters; every bad field is listed.
 pub fn validate_satellite(s: &Satellite) -> Vec<FieldError> {
     let mut errors = Vec::new();
-    let mut c = Check { row: None, errors: &mut errors };
+    let mut c = Check {
+        row: None,
+        errors: &mut errors,
+    };
     if !valid_name(&s.name) {
         c.fail("name", "use 1–64 letters, digits, '-', '_' or '.'");
     }
@@ -222,11 +259,35 @@ pub fn validate_satellite(s: &Satellite) -> Vec<FieldError> {
     c.positive("cross_section_m2", s.cross_section_m2, "m²");
     c.positive("drag_coefficient", s.drag_coefficient, "");
     // A negative eddy coefficient would pump energy into the spin (seed 000 ERRATA 6).
-    c.range("eddy_coefficient_m4_ohm", s.eddy_coefficient_m4_ohm, 0.0, f64::MAX, false, "m⁴/Ω");
-    c.range("sun_aspect_min_deg", s.sun_aspect_min_deg, 0.0, 180.0, false, "deg");
-    c.range("sun_aspect_max_deg", s.sun_aspect_max_deg, 0.0, 180.0, false, "deg");
+    c.range(
+        "eddy_coefficient_m4_ohm",
+        s.eddy_coefficient_m4_ohm,
+        0.0,
+        f64::MAX,
+        false,
+        "m⁴/Ω",
+    );
+    c.range(
+        "sun_aspect_min_deg",
+        s.sun_aspect_min_deg,
+        0.0,
+        180.0,
+        false,
+        "deg",
+    );
+    c.range(
+        "sun_aspect_max_deg",
+        s.sun_aspect_max_deg,
+        0.0,
+        180.0,
+        false,
+        "deg",
+    );
     if s.sun_aspect_min_deg >= s.sun_aspect_max_deg {
-        c.fail("sun_aspect_max_deg", "must be greater than sun_aspect_min_deg");
+        c.fail(
+            "sun_aspect_max_deg",
+            "must be greater than sun_aspect_min_deg",
+        );
     }
     c.positive("pointing_tolerance_deg", s.pointing_tolerance_deg, "deg");
     c.positive("spin_rate_tolerance_rpm", s.spin_rate_tolerance_rpm, "rpm");
@@ -306,7 +367,11 @@ pub fn validate_record(r: &DailyRecord, row: Option<u64>, errors: &mut Vec<Field
 
 /// Validates a bulk import: every record's values, and no date twice.
 pub fn validate_records(records: &[DailyRecord]) -> Vec<FieldError> {
-    let numbered: Vec<(u64, &DailyRecord)> = records.iter().enumerate().map(|(i, r)| (i as u64 + 1, r)).collect();
+    let numbered: Vec<(u64, &DailyRecord)> = records
+        .iter()
+        .enumerate()
+        .map(|(i, r)| (i as u64 + 1, r))
+        .collect();
     validate_numbered(&numbered)
 }
 
@@ -338,7 +403,11 @@ pub fn records_from_json(bytes: &[u8]) -> Result<Vec<DailyRecord>, super::error:
         let row = i as u64 + 1;
         match super::extract::from_value::<RecordDto>(v) {
             Ok(r) => numbered.push((row, r.into())),
-            Err((field, message)) => errors.push(FieldError { row: Some(row), field, message }),
+            Err((field, message)) => errors.push(FieldError {
+                row: Some(row),
+                field,
+                message,
+            }),
         }
     }
     let refs: Vec<(u64, &DailyRecord)> = numbered.iter().map(|(n, r)| (*n, r)).collect();
@@ -367,7 +436,14 @@ pub const CSV_COLUMNS: &[&str] = &[
     "mean_anomaly_deg",
 ];
 const CSV_REQUIRED: &[&str] = &["date", "alpha_deg", "delta_deg", "w_rpm"];
-const CSV_ELEMENTS: &[&str] = &["a_m", "e", "i_deg", "raan_deg", "argp_deg", "mean_anomaly_deg"];
+const CSV_ELEMENTS: &[&str] = &[
+    "a_m",
+    "e",
+    "i_deg",
+    "raan_deg",
+    "argp_deg",
+    "mean_anomaly_deg",
+];
 
 /// Parses a records CSV (a header row, then one record per row; `#` starts a comment
 /// line). Unknown or missing columns fail the whole file; each bad value is reported
@@ -410,12 +486,18 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, super::error::
             });
         }
     }
-    let n_elements = CSV_ELEMENTS.iter().filter(|c| index.contains_key(**c)).count();
+    let n_elements = CSV_ELEMENTS
+        .iter()
+        .filter(|c| index.contains_key(**c))
+        .count();
     if n_elements != 0 && n_elements != CSV_ELEMENTS.len() {
         errors.push(FieldError {
             row: None,
             field: Some("a_m".into()),
-            message: format!("orbital-element columns come together: {}", CSV_ELEMENTS.join(", ")),
+            message: format!(
+                "orbital-element columns come together: {}",
+                CSV_ELEMENTS.join(", ")
+            ),
         });
     }
     if !errors.is_empty() {
@@ -429,11 +511,20 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, super::error::
         let rec = match result {
             Ok(r) => r,
             Err(e) => {
-                errors.push(FieldError { row: Some(row), field: None, message: format!("unreadable CSV row: {e}") });
+                errors.push(FieldError {
+                    row: Some(row),
+                    field: None,
+                    message: format!("unreadable CSV row: {e}"),
+                });
                 continue;
             }
         };
-        let get = |col: &str| index.get(col).and_then(|&i| rec.get(i)).filter(|s| !s.is_empty());
+        let get = |col: &str| {
+            index
+                .get(col)
+                .and_then(|&i| rec.get(i))
+                .filter(|s| !s.is_empty())
+        };
         let mut row_errors = Vec::new();
         let num = |col: &str, errs: &mut Vec<FieldError>| -> Option<f64> {
             let s = get(col)?;
@@ -472,7 +563,11 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, super::error::
         };
         let required = |col: &str, errs: &mut Vec<FieldError>| -> Option<f64> {
             if get(col).is_none() {
-                errs.push(FieldError { row: Some(row), field: Some(col.into()), message: format!("{col} is empty") });
+                errs.push(FieldError {
+                    row: Some(row),
+                    field: Some(col.into()),
+                    message: format!("{col} is empty"),
+                });
                 return None;
             }
             num(col, errs)
@@ -481,7 +576,10 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, super::error::
         let delta = required("delta_deg", &mut row_errors);
         let w = required("w_rpm", &mut row_errors);
         let sun = num("sun_aspect_deg", &mut row_errors);
-        let manoeuvre = match get("attitude_manoeuvre").map(str::to_ascii_lowercase).as_deref() {
+        let manoeuvre = match get("attitude_manoeuvre")
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
             None | Some("false") | Some("0") | Some("no") => false,
             Some("true") | Some("1") | Some("yes") => true,
             Some(other) => {
@@ -504,11 +602,26 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, super::error::
             });
             None
         } else {
-            let vals: Vec<Option<f64>> = CSV_ELEMENTS.iter().map(|c| num(c, &mut row_errors)).collect();
+            let vals: Vec<Option<f64>> = CSV_ELEMENTS
+                .iter()
+                .map(|c| num(c, &mut row_errors))
+                .collect();
             match vals[..] {
-                [Some(a_m), Some(e), Some(i_deg), Some(raan_deg), Some(argp_deg), Some(mean_anomaly_deg)] => {
-                    Some(OrbitalElementsDeg { a_m, e, i_deg, raan_deg, argp_deg, mean_anomaly_deg })
-                }
+                [
+                    Some(a_m),
+                    Some(e),
+                    Some(i_deg),
+                    Some(raan_deg),
+                    Some(argp_deg),
+                    Some(mean_anomaly_deg),
+                ] => Some(OrbitalElementsDeg {
+                    a_m,
+                    e,
+                    i_deg,
+                    raan_deg,
+                    argp_deg,
+                    mean_anomaly_deg,
+                }),
                 _ => None,
             }
         };
@@ -599,9 +712,20 @@ mod tests {
                    1993-07-27,289.5,-80.1,abc,\n";
         let err = records_from_csv(csv.as_bytes()).unwrap_err();
         assert_eq!(err.status.as_u16(), 422);
-        let rows: Vec<(Option<u64>, Option<&str>)> =
-            err.detail.details.iter().map(|e| (e.row, e.field.as_deref())).collect();
-        assert_eq!(rows, vec![(Some(2), Some("date")), (Some(3), Some("alpha_deg")), (Some(4), Some("w_rpm"))]);
+        let rows: Vec<(Option<u64>, Option<&str>)> = err
+            .detail
+            .details
+            .iter()
+            .map(|e| (e.row, e.field.as_deref()))
+            .collect();
+        assert_eq!(
+            rows,
+            vec![
+                (Some(2), Some("date")),
+                (Some(3), Some("alpha_deg")),
+                (Some(4), Some("w_rpm"))
+            ]
+        );
         assert_eq!(err.detail.row, Some(2));
     }
 
@@ -617,11 +741,19 @@ mod tests {
                         {"date":"1993-07-25","alpha_deg":"x","delta_deg":2,"w_rpm":3},
                         {"date":"1993-07-26","alpha_deg":1,"delta_deg":2,"w_rpm":3,"colour":1}]"#;
         let err = records_from_json(body).unwrap_err();
-        let rows: Vec<(Option<u64>, Option<&str>)> =
-            err.detail.details.iter().map(|e| (e.row, e.field.as_deref())).collect();
+        let rows: Vec<(Option<u64>, Option<&str>)> = err
+            .detail
+            .details
+            .iter()
+            .map(|e| (e.row, e.field.as_deref()))
+            .collect();
         assert_eq!(rows[0], (Some(2), Some("alpha_deg")));
         assert_eq!(rows[1].0, Some(3));
-        assert!(err.detail.details[1].message.contains("colour"), "{:?}", err.detail.details[1]);
+        assert!(
+            err.detail.details[1].message.contains("colour"),
+            "{:?}",
+            err.detail.details[1]
+        );
     }
 
     #[test]

@@ -62,7 +62,13 @@ impl ApiError {
     pub fn new(status: StatusCode, code: &'static str, message: impl Into<String>) -> Self {
         ApiError {
             status,
-            detail: ErrorDetail { code, message: message.into(), field: None, row: None, details: Vec::new() },
+            detail: ErrorDetail {
+                code,
+                message: message.into(),
+                field: None,
+                row: None,
+                details: Vec::new(),
+            },
         }
     }
 
@@ -81,8 +87,12 @@ impl ApiError {
     pub fn invalid_field(field: impl Into<String>, message: impl Into<String>) -> Self {
         let field = field.into();
         let message = message.into();
-        Self::new(StatusCode::UNPROCESSABLE_ENTITY, "validation_failed", format!("{field}: {message}"))
-            .with_field(field)
+        Self::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "validation_failed",
+            format!("{field}: {message}"),
+        )
+        .with_field(field)
     }
 
     /// 422 listing every offending value; `field` and `row` are those of the first.
@@ -139,21 +149,34 @@ impl ApiError {
 
     /// 415.
     pub fn unsupported_media_type(message: impl Into<String>) -> Self {
-        Self::new(StatusCode::UNSUPPORTED_MEDIA_TYPE, "unsupported_media_type", message)
+        Self::new(
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "unsupported_media_type",
+            message,
+        )
     }
 
     /// 500 with a generic message; `cause` is logged, never sent.
     pub fn internal(cause: &dyn std::fmt::Display) -> Self {
         tracing::error!(error = %cause, "internal error");
-        Self::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", "internal server error")
+        Self::new(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            "internal",
+            "internal server error",
+        )
     }
 }
 
 impl From<StoreError> for ApiError {
     fn from(e: StoreError) -> Self {
         match e {
-            StoreError::NotFound { entity, key } => ApiError::not_found(format!("{entity} '{key}' not found")),
-            StoreError::Conflict { entity: "record", key } => {
+            StoreError::NotFound { entity, key } => {
+                ApiError::not_found(format!("{entity} '{key}' not found"))
+            }
+            StoreError::Conflict {
+                entity: "record",
+                key,
+            } => {
                 let dates: Vec<&str> = key.split(',').collect();
                 let mut err = ApiError::new(
                     StatusCode::CONFLICT,
@@ -162,7 +185,12 @@ impl From<StoreError> for ApiError {
                         "{} record(s) already stored for date(s) {}; nothing was written \
                          (use ?on_conflict=replace to replace them)",
                         dates.len(),
-                        dates.iter().take(20).copied().collect::<Vec<_>>().join(", ")
+                        dates
+                            .iter()
+                            .take(20)
+                            .copied()
+                            .collect::<Vec<_>>()
+                            .join(", ")
                     ),
                 )
                 .with_field("date");
@@ -176,13 +204,17 @@ impl From<StoreError> for ApiError {
                     .collect();
                 err
             }
-            StoreError::Conflict { entity, key } => {
-                ApiError::new(StatusCode::CONFLICT, "conflict", format!("{entity} '{key}' already exists"))
-            }
+            StoreError::Conflict { entity, key } => ApiError::new(
+                StatusCode::CONFLICT,
+                "conflict",
+                format!("{entity} '{key}' already exists"),
+            ),
             StoreError::HasRecords { name, records } => ApiError::new(
                 StatusCode::CONFLICT,
                 "conflict",
-                format!("satellite '{name}' still has {records} records; pass ?cascade=true to delete them too"),
+                format!(
+                    "satellite '{name}' still has {records} records; pass ?cascade=true to delete them too"
+                ),
             ),
             other => ApiError::internal(&other),
         }
@@ -194,7 +226,9 @@ impl IntoResponse for ApiError {
         let unauthorized = self.status == StatusCode::UNAUTHORIZED;
         let mut response = (self.status, Json(ErrorBody { error: self.detail })).into_response();
         if unauthorized {
-            response.headers_mut().insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));
+            response
+                .headers_mut()
+                .insert(header::WWW_AUTHENTICATE, HeaderValue::from_static("Bearer"));
         }
         response
     }

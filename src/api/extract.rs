@@ -24,7 +24,9 @@ pub enum BodyKind {
 pub fn body_kind(headers: &axum::http::HeaderMap) -> Option<BodyKind> {
     let value = headers.get(header::CONTENT_TYPE)?.to_str().ok()?;
     let essence = value.split(';').next()?.trim().to_ascii_lowercase();
-    if essence == "application/json" || (essence.starts_with("application/") && essence.ends_with("+json")) {
+    if essence == "application/json"
+        || (essence.starts_with("application/") && essence.ends_with("+json"))
+    {
         Some(BodyKind::Json)
     } else if essence == "text/csv" {
         Some(BodyKind::Csv)
@@ -47,12 +49,15 @@ pub fn bytes_rejection(rejection: BytesRejection, limit_bytes: usize) -> ApiErro
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     let mut de = serde_json::Deserializer::from_slice(bytes);
     let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| json_error(&e))?;
-    de.end().map_err(|e| ApiError::bad_request("invalid_json", format!("invalid JSON: {e}")))?;
+    de.end()
+        .map_err(|e| ApiError::bad_request("invalid_json", format!("invalid JSON: {e}")))?;
     Ok(value)
 }
 
 /// Deserializes an already-parsed JSON value, naming the failing field.
-pub fn from_value<T: DeserializeOwned>(value: serde_json::Value) -> Result<T, (Option<String>, String)> {
+pub fn from_value<T: DeserializeOwned>(
+    value: serde_json::Value,
+) -> Result<T, (Option<String>, String)> {
     serde_path_to_error::deserialize(value).map_err(|e| {
         let path = e.path().to_string();
         let field = (path != ".").then_some(path);
@@ -65,7 +70,11 @@ fn json_error(e: &serde_path_to_error::Error<serde_json::Error>) -> ApiError {
     match inner.classify() {
         serde_json::error::Category::Data => {
             let path = e.path().to_string();
-            let mut err = ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "validation_failed", inner.to_string());
+            let mut err = ApiError::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "validation_failed",
+                inner.to_string(),
+            );
             if path != "." {
                 err.detail.message = format!("{path}: {inner}");
                 err = err.with_field(path);
@@ -85,10 +94,13 @@ impl<T: DeserializeOwned> FromRequest<AppState> for ApiJson<T> {
 
     async fn from_request(req: Request, state: &AppState) -> Result<Self, Self::Rejection> {
         if body_kind(req.headers()) != Some(BodyKind::Json) {
-            return Err(ApiError::unsupported_media_type("expected Content-Type: application/json"));
+            return Err(ApiError::unsupported_media_type(
+                "expected Content-Type: application/json",
+            ));
         }
-        let bytes =
-            Bytes::from_request(req, state).await.map_err(|r| bytes_rejection(r, state.settings.body_limit_bytes))?;
+        let bytes = Bytes::from_request(req, state)
+            .await
+            .map_err(|r| bytes_rejection(r, state.settings.body_limit_bytes))?;
         parse_json(&bytes).map(ApiJson)
     }
 }
@@ -100,7 +112,10 @@ pub struct ApiQuery<T>(pub T);
 impl<T: DeserializeOwned + Send> FromRequestParts<AppState> for ApiQuery<T> {
     type Rejection = ApiError;
 
-    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, Self::Rejection> {
+    async fn from_request_parts(
+        parts: &mut Parts,
+        state: &AppState,
+    ) -> Result<Self, Self::Rejection> {
         axum::extract::Query::<T>::from_request_parts(parts, state)
             .await
             .map(|q| ApiQuery(q.0))
@@ -115,7 +130,10 @@ pub struct ApiPath<T>(pub T);
 impl<T: DeserializeOwned + Send> FromRequestParts<AppState> for ApiPath<T> {
     type Rejection = ApiError;
 
-    async fn from_request_parts(parts: &mut Parts, state: &AppState) -> Result<Self, Self::Rejection> {
+    async fn from_request_parts(
+        parts: &mut Parts,
+        state: &AppState,
+    ) -> Result<Self, Self::Rejection> {
         axum::extract::Path::<T>::from_request_parts(parts, state)
             .await
             .map(|p| ApiPath(p.0))

@@ -53,13 +53,20 @@ pub struct AppState {
     /// Serialized latest-run predictions keyed by (satellite, mode), each with the run id
     /// it was made from; a request re-checks the id with one indexed query, so runs
     /// stored by other processes (nightly jobs) are never hidden.
-    predictions_cache: Arc<Mutex<HashMap<(String, RunMode), (i64, Bytes)>>>,
+    predictions_cache: Arc<Mutex<PredictionsCache>>,
 }
+
+/// (satellite, mode) → (run id, serialized run with rows).
+type PredictionsCache = HashMap<(String, RunMode), (i64, Bytes)>;
 
 impl AppState {
     /// State over an opened store.
     pub fn new(store: Store, settings: Settings) -> AppState {
-        AppState { store, settings: Arc::new(settings), predictions_cache: Arc::default() }
+        AppState {
+            store,
+            settings: Arc::new(settings),
+            predictions_cache: Arc::default(),
+        }
     }
 }
 
@@ -91,17 +98,31 @@ struct BearerScheme;
 impl Modify for BearerScheme {
     fn modify(&self, openapi: &mut utoipa::openapi::OpenApi) {
         let components = openapi.components.get_or_insert_with(Default::default);
-        components.add_security_scheme("bearer", SecurityScheme::Http(Http::new(HttpAuthScheme::Bearer)));
+        components.add_security_scheme(
+            "bearer",
+            SecurityScheme::Http(Http::new(HttpAuthScheme::Bearer)),
+        );
     }
 }
 
 /// The API's routes with their OpenAPI description (`/health` is added in [`app`]).
 fn api_routes() -> OpenApiRouter<AppState> {
     OpenApiRouter::with_openapi(ApiDoc::openapi())
-        .routes(routes!(satellites::list_satellites, satellites::create_satellite))
-        .routes(routes!(satellites::get_satellite, satellites::put_satellite, satellites::delete_satellite))
+        .routes(routes!(
+            satellites::list_satellites,
+            satellites::create_satellite
+        ))
+        .routes(routes!(
+            satellites::get_satellite,
+            satellites::put_satellite,
+            satellites::delete_satellite
+        ))
         .routes(routes!(records::list_records, records::import_records))
-        .routes(routes!(records::get_record, records::put_record, records::delete_record))
+        .routes(routes!(
+            records::get_record,
+            records::put_record,
+            records::delete_record
+        ))
         .routes(routes!(runs::list_runs))
         .routes(routes!(runs::get_run))
         .routes(routes!(runs::latest_predictions, runs::post_prediction))
@@ -177,13 +198,21 @@ async fn json_errors(State(limit): State<usize>, req: Request, next: Next) -> Re
     }
     let err = match status {
         StatusCode::PAYLOAD_TOO_LARGE => ApiError::payload_too_large(limit),
-        StatusCode::METHOD_NOT_ALLOWED => {
-            ApiError::new(status, "method_not_allowed", "method not allowed on this resource")
+        StatusCode::METHOD_NOT_ALLOWED => ApiError::new(
+            status,
+            "method_not_allowed",
+            "method not allowed on this resource",
+        ),
+        StatusCode::REQUEST_TIMEOUT => {
+            ApiError::new(status, "timeout", "the request took too long")
         }
-        StatusCode::REQUEST_TIMEOUT => ApiError::new(status, "timeout", "the request took too long"),
         StatusCode::NOT_FOUND => ApiError::not_found("no such resource"),
         s if s.is_server_error() => ApiError::new(s, "internal", "internal server error"),
-        s => ApiError::new(s, "bad_request", s.canonical_reason().unwrap_or("bad request")),
+        s => ApiError::new(
+            s,
+            "bad_request",
+            s.canonical_reason().unwrap_or("bad request"),
+        ),
     };
     let mut out = err.into_response();
     if let Some(allow) = response.headers().get(header::ALLOW) {
@@ -194,7 +223,12 @@ async fn json_errors(State(limit): State<usize>, req: Request, next: Next) -> Re
 
 fn panic_response(_err: Box<dyn std::any::Any + Send + 'static>) -> Response {
     tracing::error!("a request handler panicked");
-    ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "internal", "internal server error").into_response()
+    ApiError::new(
+        StatusCode::INTERNAL_SERVER_ERROR,
+        "internal",
+        "internal server error",
+    )
+    .into_response()
 }
 
 /// Body of `/health`.
@@ -214,17 +248,32 @@ pub struct HealthResponse {
 pub async fn health(State(state): State<AppState>) -> (StatusCode, Json<HealthResponse>) {
     let version = env!("CARGO_PKG_VERSION");
     match tokio::time::timeout(Duration::from_secs(2), state.store.ping()).await {
-        Ok(Ok(())) => (StatusCode::OK, Json(HealthResponse { status: "ok", database: "ok", version })),
+        Ok(Ok(())) => (
+            StatusCode::OK,
+            Json(HealthResponse {
+                status: "ok",
+                database: "ok",
+                version,
+            }),
+        ),
         Ok(Err(e)) => {
             tracing::warn!(error = %e, "health: database unreachable");
             (
                 StatusCode::SERVICE_UNAVAILABLE,
-                Json(HealthResponse { status: "degraded", database: "unreachable", version }),
+                Json(HealthResponse {
+                    status: "degraded",
+                    database: "unreachable",
+                    version,
+                }),
             )
         }
         Err(_) => (
             StatusCode::SERVICE_UNAVAILABLE,
-            Json(HealthResponse { status: "degraded", database: "unreachable", version }),
+            Json(HealthResponse {
+                status: "degraded",
+                database: "unreachable",
+                version,
+            }),
         ),
     }
 }
@@ -264,7 +313,9 @@ pub async fn open_store(settings: &Settings) -> Result<Store, OpenError> {
                 });
             }
         }
-        let load = store.load_bundled_once(&satellites, &days, "bundled").await?;
+        let load = store
+            .load_bundled_once(&satellites, &days, "bundled")
+            .await?;
         if load.loaded {
             tracing::info!(
                 satellites = load.satellites,
@@ -279,9 +330,15 @@ pub async fn open_store(settings: &Settings) -> Result<Store, OpenError> {
 
 /// Serves `app` on `listener` until `shutdown` resolves, then stops accepting and lets
 /// in-flight requests finish.
-pub async fn serve<F>(listener: tokio::net::TcpListener, app: Router, shutdown: F) -> std::io::Result<()>
+pub async fn serve<F>(
+    listener: tokio::net::TcpListener,
+    app: Router,
+    shutdown: F,
+) -> std::io::Result<()>
 where
     F: Future<Output = ()> + Send + 'static,
 {
-    axum::serve(listener, app).with_graceful_shutdown(shutdown).await
+    axum::serve(listener, app)
+        .with_graceful_shutdown(shutdown)
+        .await
 }

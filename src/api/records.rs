@@ -19,15 +19,26 @@ use crate::store::OnConflict;
 /// Parses a `YYYY-MM-DD` date from a path or query, naming the parameter.
 pub fn parse_date_param(field: &str, s: &str) -> Result<NaiveDate, ApiError> {
     NaiveDate::parse_from_str(s, "%Y-%m-%d").map_err(|_| {
-        ApiError::bad_request("invalid_date", format!("{field}: '{s}' is not a real date YYYY-MM-DD")).with_field(field)
+        ApiError::bad_request(
+            "invalid_date",
+            format!("{field}: '{s}' is not a real date YYYY-MM-DD"),
+        )
+        .with_field(field)
     })
 }
 
 /// Checks a date range: `from <= to` and at most `max_days` long.
-pub fn check_range(from: Option<NaiveDate>, to: Option<NaiveDate>, max_days: u32) -> Result<(), ApiError> {
+pub fn check_range(
+    from: Option<NaiveDate>,
+    to: Option<NaiveDate>,
+    max_days: u32,
+) -> Result<(), ApiError> {
     if let (Some(f), Some(t)) = (from, to) {
         if f > t {
-            return Err(ApiError::invalid_field("to", format!("{t} is before from = {f}")));
+            return Err(ApiError::invalid_field(
+                "to",
+                format!("{t} is before from = {f}"),
+            ));
         }
         let days = (t - f).num_days();
         if days > i64::from(max_days) {
@@ -60,8 +71,15 @@ pub async fn list_records(
     ApiPath(name): ApiPath<String>,
     ApiQuery(q): ApiQuery<RecordsQuery>,
 ) -> ApiResult<Json<Vec<RecordDto>>> {
-    let from = q.from.as_deref().map(|s| parse_date_param("from", s)).transpose()?;
-    let to = q.to.as_deref().map(|s| parse_date_param("to", s)).transpose()?;
+    let from = q
+        .from
+        .as_deref()
+        .map(|s| parse_date_param("from", s))
+        .transpose()?;
+    let to =
+        q.to.as_deref()
+            .map(|s| parse_date_param("to", s))
+            .transpose()?;
     check_range(from, to, state.settings.max_range_days)?;
     let records = state.store.list_records(&name, from, to).await?;
     Ok(Json(records.into_iter().map(RecordDto::from).collect()))
@@ -99,10 +117,12 @@ pub async fn import_records(
     ApiQuery(q): ApiQuery<ImportQuery>,
     req: Request,
 ) -> ApiResult<(StatusCode, Json<ImportResponse>)> {
-    let kind = body_kind(req.headers())
-        .ok_or_else(|| ApiError::unsupported_media_type("expected Content-Type: application/json or text/csv"))?;
-    let bytes =
-        Bytes::from_request(req, &state).await.map_err(|r| bytes_rejection(r, state.settings.body_limit_bytes))?;
+    let kind = body_kind(req.headers()).ok_or_else(|| {
+        ApiError::unsupported_media_type("expected Content-Type: application/json or text/csv")
+    })?;
+    let bytes = Bytes::from_request(req, &state)
+        .await
+        .map_err(|r| bytes_rejection(r, state.settings.body_limit_bytes))?;
     // Unknown satellite → 404 before looking at the rows.
     state.store.get_satellite(&name).await?;
     let records: Vec<DailyRecord> = match kind {
@@ -110,14 +130,26 @@ pub async fn import_records(
         BodyKind::Csv => records_from_csv(&bytes)?,
     };
     if records.is_empty() {
-        return Err(ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "validation_failed", "the import has no records"));
+        return Err(ApiError::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "validation_failed",
+            "the import has no records",
+        ));
     }
     let source = format!("api:{}", caller.name);
-    let outcome = state.store.import_records(&name, &records, &source, q.on_conflict.unwrap_or_default()).await?;
+    let outcome = state
+        .store
+        .import_records(&name, &records, &source, q.on_conflict.unwrap_or_default())
+        .await?;
     let record_count = state.store.count_records(&name).await?;
     Ok((
         StatusCode::CREATED,
-        Json(ImportResponse { satellite: name, inserted: outcome.inserted, replaced: outcome.replaced, record_count }),
+        Json(ImportResponse {
+            satellite: name,
+            inserted: outcome.inserted,
+            replaced: outcome.replaced,
+            record_count,
+        }),
     ))
 }
 
@@ -149,7 +181,10 @@ pub async fn put_record(
 ) -> ApiResult<(StatusCode, Json<RecordDto>)> {
     let date = parse_date_param("date", &date)?;
     if body.date != date {
-        return Err(ApiError::invalid_field("date", format!("{} differs from the path's {date}", body.date)));
+        return Err(ApiError::invalid_field(
+            "date",
+            format!("{} differs from the path's {date}", body.date),
+        ));
     }
     let record = DailyRecord::from(body);
     let mut errors = Vec::new();
@@ -157,8 +192,15 @@ pub async fn put_record(
     if !errors.is_empty() {
         return Err(ApiError::validation(errors));
     }
-    let created = state.store.put_record(&name, &record, &format!("api:{}", caller.name)).await?;
-    let status = if created { StatusCode::CREATED } else { StatusCode::OK };
+    let created = state
+        .store
+        .put_record(&name, &record, &format!("api:{}", caller.name))
+        .await?;
+    let status = if created {
+        StatusCode::CREATED
+    } else {
+        StatusCode::OK
+    };
     Ok((status, Json(record.into())))
 }
 

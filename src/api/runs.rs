@@ -92,7 +92,10 @@ pub struct RunDto {
 
 impl From<StoredRun> for RunDto {
     fn from(r: StoredRun) -> Self {
-        RunDto { run: r.header.into(), rows: r.rows }
+        RunDto {
+            run: r.header.into(),
+            rows: r.rows,
+        }
     }
 }
 
@@ -100,7 +103,10 @@ impl From<StoredRun> for RunDto {
 #[utoipa::path(get, path = "/api/v1/runs/{id}", tag = "predictions",
     params(("id" = i64, Path, description = "Run id")),
     responses((status = 200, body = RunDto), (status = 400, body = ErrorBody), (status = 404, body = ErrorBody)))]
-pub async fn get_run(State(state): State<AppState>, ApiPath(id): ApiPath<i64>) -> ApiResult<Json<RunDto>> {
+pub async fn get_run(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<i64>,
+) -> ApiResult<Json<RunDto>> {
     Ok(Json(state.store.get_run(id).await?.into()))
 }
 
@@ -112,7 +118,15 @@ pub async fn list_runs(
     State(state): State<AppState>,
     ApiPath(name): ApiPath<String>,
 ) -> ApiResult<Json<Vec<RunSummaryDto>>> {
-    Ok(Json(state.store.list_runs(&name).await?.into_iter().map(RunSummaryDto::from).collect()))
+    Ok(Json(
+        state
+            .store
+            .list_runs(&name)
+            .await?
+            .into_iter()
+            .map(RunSummaryDto::from)
+            .collect(),
+    ))
 }
 
 /// Query of `GET /predictions`.
@@ -143,23 +157,32 @@ pub async fn latest_predictions(
         )));
     };
     let key = (name.clone(), mode);
-    let cached = state
-        .predictions_cache
-        .lock()
-        .ok()
-        .and_then(|c| c.get(&key).filter(|(id, _)| *id == run_id).map(|(_, b)| b.clone()));
+    let cached = state.predictions_cache.lock().ok().and_then(|c| {
+        c.get(&key)
+            .filter(|(id, _)| *id == run_id)
+            .map(|(_, b)| b.clone())
+    });
     let body = match cached {
         Some(body) => body,
         None => {
             let run = state.store.get_run(run_id).await?;
-            let body = Bytes::from(serde_json::to_vec(&RunDto::from(run)).map_err(|e| ApiError::internal(&e))?);
+            let body = Bytes::from(
+                serde_json::to_vec(&RunDto::from(run)).map_err(|e| ApiError::internal(&e))?,
+            );
             if let Ok(mut c) = state.predictions_cache.lock() {
                 c.insert(key, (run_id, body.clone()));
             }
             body
         }
     };
-    Ok(([(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))], body).into_response())
+    Ok((
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/json"),
+        )],
+        body,
+    )
+        .into_response())
 }
 
 /// The engine's row as stored (same fields, same units).
@@ -197,11 +220,17 @@ fn predict_error(e: PredictError) -> ApiError {
         PredictError::EmptyRange { .. } => ApiError::invalid_field("from", message),
         PredictError::InvalidOption { name, .. } => ApiError::invalid_field(name, message),
         PredictError::NoPublishedCalibration { .. } => ApiError::invalid_field("model", message),
-        PredictError::MissingSpaceWeather { .. } => ApiError::invalid_field("space_weather_override", message),
+        PredictError::MissingSpaceWeather { .. } => {
+            ApiError::invalid_field("space_weather_override", message)
+        }
         PredictError::NotChronological { .. } | PredictError::InvalidRecord { .. } => {
             ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "invalid_records", message)
         }
-        PredictError::Physics { .. } => ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "prediction_failed", message),
+        PredictError::Physics { .. } => ApiError::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "prediction_failed",
+            message,
+        ),
     }
 }
 
@@ -220,14 +249,19 @@ pub async fn post_prediction(
 ) -> ApiResult<(StatusCode, Json<RunDto>)> {
     let model: Model = match &req.model {
         None => Model::default(),
-        Some(m) => m.parse().map_err(|e: String| ApiError::invalid_field("model", e))?,
+        Some(m) => m
+            .parse()
+            .map_err(|e: String| ApiError::invalid_field("model", e))?,
     };
     check_range(req.from, req.to, state.settings.max_range_days)?;
     let horizon_days = req.horizon_days.unwrap_or(predict::DEFAULT_HORIZON_DAYS);
     if horizon_days > predict::MAX_HORIZON_DAYS {
         return Err(ApiError::invalid_field(
             "horizon_days",
-            format!("{horizon_days} is more than {} days", predict::MAX_HORIZON_DAYS),
+            format!(
+                "{horizon_days} is more than {} days",
+                predict::MAX_HORIZON_DAYS
+            ),
         ));
     }
     let satellite = state.store.get_satellite(&name).await?;
@@ -266,10 +300,12 @@ pub async fn post_prediction(
         "records_used": records.len(),
     });
     let engine_options = options.clone();
-    let run = tokio::task::spawn_blocking(move || predict::predict(&satellite, &records, &weather, &engine_options))
-        .await
-        .map_err(|e| ApiError::internal(&e))?
-        .map_err(predict_error)?;
+    let run = tokio::task::spawn_blocking(move || {
+        predict::predict(&satellite, &records, &weather, &engine_options)
+    })
+    .await
+    .map_err(|e| ApiError::internal(&e))?
+    .map_err(predict_error)?;
     let new_run = NewRun {
         satellite: name.clone(),
         mode: req.mode,

@@ -74,7 +74,10 @@ pub async fn put_satellite(
     if body.name != name {
         return Err(ApiError::invalid_field(
             "name",
-            format!("'{}' differs from the path's '{name}' (renaming is not supported)", body.name),
+            format!(
+                "'{}' differs from the path's '{name}' (renaming is not supported)",
+                body.name
+            ),
         ));
     }
     let sat = Satellite::from(body);

@@ -27,7 +27,11 @@ pub struct TokenDto {
 
 impl From<TokenInfo> for TokenDto {
     fn from(t: TokenInfo) -> Self {
-        TokenDto { name: t.name, role: t.role, created_at: t.created_at }
+        TokenDto {
+            name: t.name,
+            role: t.role,
+            created_at: t.created_at,
+        }
     }
 }
 
@@ -57,8 +61,19 @@ pub struct CreatedToken {
 /// The tokens in force (admin).
 #[utoipa::path(get, path = "/api/v1/tokens", tag = "tokens", security(("bearer" = [])),
     responses((status = 200, body = Vec<TokenDto>), (status = 401, body = ErrorBody), (status = 403, body = ErrorBody)))]
-pub async fn list_tokens(State(state): State<AppState>, _admin: AdminAuth) -> ApiResult<Json<Vec<TokenDto>>> {
-    Ok(Json(state.store.list_tokens().await?.into_iter().map(TokenDto::from).collect()))
+pub async fn list_tokens(
+    State(state): State<AppState>,
+    _admin: AdminAuth,
+) -> ApiResult<Json<Vec<TokenDto>>> {
+    Ok(Json(
+        state
+            .store
+            .list_tokens()
+            .await?
+            .into_iter()
+            .map(TokenDto::from)
+            .collect(),
+    ))
 }
 
 /// Creates a token (admin); the response holds its secret, shown once.
@@ -72,7 +87,14 @@ pub async fn post_token(
     ApiJson(body): ApiJson<CreateTokenRequest>,
 ) -> ApiResult<(StatusCode, Json<CreatedToken>)> {
     match create_token(&state.store, &body.name, body.role).await? {
-        Ok(token) => Ok((StatusCode::CREATED, Json(CreatedToken { name: body.name, role: body.role, token }))),
+        Ok(token) => Ok((
+            StatusCode::CREATED,
+            Json(CreatedToken {
+                name: body.name,
+                role: body.role,
+                token,
+            }),
+        )),
         Err(message) => Err(ApiError::invalid_field("name", message)),
     }
 }

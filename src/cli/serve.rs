@@ -41,7 +41,9 @@ pub enum ServeError {
 fn init_tracing(format: LogFormat) {
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,sqlx=warn"));
-    let builder = tracing_subscriber::fmt().with_env_filter(filter).with_target(false);
+    let builder = tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_target(false);
     let _ = match format {
         LogFormat::Text => builder.try_init(),
         LogFormat::Json => builder.json().try_init(),
@@ -78,7 +80,10 @@ pub fn run(args: &ServeArgs) -> Result<(), ServeError> {
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()
         .build()
-        .map_err(|source| ServeError::Io { context: "starting the runtime".into(), source })?;
+        .map_err(|source| ServeError::Io {
+            context: "starting the runtime".into(),
+            source,
+        })?;
     runtime.block_on(run_async(args.clone()))
 }
 
@@ -90,17 +95,29 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
         tracing::warn!(dir = %settings.static_dir.display(), "static dir not found; serving the API only");
     }
     let store = api::open_store(&settings).await.map_err(|e| match e {
-        api::OpenError::Store(source) => ServeError::Store { path: settings.db.display().to_string(), source },
+        api::OpenError::Store(source) => ServeError::Store {
+            path: settings.db.display().to_string(),
+            source,
+        },
         api::OpenError::Bundled(m) => ServeError::Bundled(m),
     })?;
     let listener = TcpListener::bind(settings.bind)
         .await
-        .map_err(|source| ServeError::Io { context: format!("binding {}", settings.bind), source })?;
-    let addr = listener.local_addr().map_err(|source| ServeError::Io { context: "local address".into(), source })?;
+        .map_err(|source| ServeError::Io {
+            context: format!("binding {}", settings.bind),
+            source,
+        })?;
+    let addr = listener.local_addr().map_err(|source| ServeError::Io {
+        context: "local address".into(),
+        source,
+    })?;
     tracing::info!(%addr, db = %settings.db.display(), "spinaxis serving");
     let app = api::app(AppState::new(store.clone(), settings));
     let result = api::serve(listener, app, shutdown_signal()).await;
     store.close().await;
     tracing::info!("stopped");
-    result.map_err(|source| ServeError::Io { context: "serving".into(), source })
+    result.map_err(|source| ServeError::Io {
+        context: "serving".into(),
+        source,
+    })
 }

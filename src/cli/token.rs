@@ -34,7 +34,12 @@ pub struct TokenArgs {
     #[command(subcommand)]
     pub action: TokenAction,
     /// SQLite database file (created and migrated if missing).
-    #[arg(long, global = true, env = "SPINAXIS_DB", default_value = "spinaxis.db")]
+    #[arg(
+        long,
+        global = true,
+        env = "SPINAXIS_DB",
+        default_value = "spinaxis.db"
+    )]
     pub db: PathBuf,
 }
 
@@ -77,10 +82,9 @@ pub enum TokenError {
 pub async fn run_async(args: TokenArgs) -> Result<String, TokenError> {
     let store = Store::open(&args.db).await?;
     let out = match args.action {
-        TokenAction::Create { name, role } => {
-            let token = create_token(&store, &name, role.into()).await?.map_err(TokenError::Invalid)?;
-            token
-        }
+        TokenAction::Create { name, role } => create_token(&store, &name, role.into())
+            .await?
+            .map_err(TokenError::Invalid)?,
         TokenAction::Revoke { name } => {
             store.revoke_token(&name).await?;
             format!("revoked token '{name}'")
@@ -99,7 +103,10 @@ pub async fn run_async(args: TokenArgs) -> Result<String, TokenError> {
 
 /// Runs a token action and prints its result (blocking; builds a small runtime).
 pub fn run(args: &TokenArgs) -> Result<(), TokenError> {
-    let runtime = tokio::runtime::Builder::new_current_thread().enable_all().build().map_err(TokenError::Runtime)?;
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(TokenError::Runtime)?;
     let out = runtime.block_on(run_async(args.clone()))?;
     if !out.is_empty() {
         println!("{out}");

@@ -116,7 +116,9 @@ impl FromStr for Role {
         match s {
             "operator" => Ok(Role::Operator),
             "admin" => Ok(Role::Admin),
-            other => Err(format!("unknown role '{other}' (expected operator or admin)")),
+            other => Err(format!(
+                "unknown role '{other}' (expected operator or admin)"
+            )),
         }
     }
 }
@@ -171,7 +173,9 @@ impl FromStr for RunMode {
         match s {
             "daily_update" => Ok(RunMode::DailyUpdate),
             "no_update" => Ok(RunMode::NoUpdate),
-            other => Err(format!("unknown mode '{other}' (expected daily_update or no_update)")),
+            other => Err(format!(
+                "unknown mode '{other}' (expected daily_update or no_update)"
+            )),
         }
     }
 }
@@ -308,7 +312,8 @@ pub struct Store {
 }
 
 fn parse_date(s: &str) -> StoreResult<NaiveDate> {
-    NaiveDate::parse_from_str(s, DATE_FMT).map_err(|e| StoreError::Corrupt(format!("date '{s}': {e}")))
+    NaiveDate::parse_from_str(s, DATE_FMT)
+        .map_err(|e| StoreError::Corrupt(format!("date '{s}': {e}")))
 }
 
 fn parse_opt_date(s: Option<String>) -> StoreResult<Option<NaiveDate>> {
@@ -320,7 +325,8 @@ fn parse_json(s: &str) -> StoreResult<serde_json::Value> {
 }
 
 fn is_unique_violation(e: &sqlx::Error) -> bool {
-    e.as_database_error().is_some_and(|d| d.is_unique_violation())
+    e.as_database_error()
+        .is_some_and(|d| d.is_unique_violation())
 }
 
 #[derive(sqlx::FromRow)]
@@ -354,7 +360,9 @@ struct SatelliteRow {
 impl SatelliteRow {
     fn into_domain(self) -> StoreResult<Satellite> {
         let reference_epoch = NaiveDateTime::parse_from_str(&self.reference_epoch_utc, EPOCH_FMT)
-            .map_err(|e| StoreError::Corrupt(format!("epoch '{}': {e}", self.reference_epoch_utc)))?;
+            .map_err(|e| {
+            StoreError::Corrupt(format!("epoch '{}': {e}", self.reference_epoch_utc))
+        })?;
         let norad_id = self
             .norad_id
             .map(|n| u32::try_from(n).map_err(|_| StoreError::Corrupt(format!("NORAD id {n}"))))
@@ -362,9 +370,17 @@ impl SatelliteRow {
         Ok(Satellite {
             name: self.name,
             norad_id,
-            inertia_kg_m2: [self.inertia_x_kg_m2, self.inertia_y_kg_m2, self.inertia_z_kg_m2],
+            inertia_kg_m2: [
+                self.inertia_x_kg_m2,
+                self.inertia_y_kg_m2,
+                self.inertia_z_kg_m2,
+            ],
             mass_kg: self.mass_kg,
-            static_margin_m: [self.static_margin_x_m, self.static_margin_y_m, self.static_margin_z_m],
+            static_margin_m: [
+                self.static_margin_x_m,
+                self.static_margin_y_m,
+                self.static_margin_z_m,
+            ],
             cross_section_m2: self.cross_section_m2,
             drag_coefficient: self.drag_coefficient,
             eddy_coefficient_m4_ohm: self.eddy_coefficient_m4_ohm,
@@ -418,10 +434,29 @@ struct RecordRow {
 
 impl RecordRow {
     fn into_domain(self) -> StoreResult<DailyRecord> {
-        let elements = match (self.a_m, self.e, self.i_deg, self.raan_deg, self.argp_deg, self.mean_anomaly_deg) {
-            (Some(a_m), Some(e), Some(i_deg), Some(raan_deg), Some(argp_deg), Some(mean_anomaly_deg)) => {
-                Some(OrbitalElementsDeg { a_m, e, i_deg, raan_deg, argp_deg, mean_anomaly_deg })
-            }
+        let elements = match (
+            self.a_m,
+            self.e,
+            self.i_deg,
+            self.raan_deg,
+            self.argp_deg,
+            self.mean_anomaly_deg,
+        ) {
+            (
+                Some(a_m),
+                Some(e),
+                Some(i_deg),
+                Some(raan_deg),
+                Some(argp_deg),
+                Some(mean_anomaly_deg),
+            ) => Some(OrbitalElementsDeg {
+                a_m,
+                e,
+                i_deg,
+                raan_deg,
+                argp_deg,
+                mean_anomaly_deg,
+            }),
             _ => None,
         };
         Ok(DailyRecord {
@@ -547,7 +582,10 @@ where
         .bind(name.to_owned())
         .fetch_optional(exec)
         .await?
-        .ok_or_else(|| StoreError::NotFound { entity: "satellite", key: name.to_owned() })
+        .ok_or_else(|| StoreError::NotFound {
+            entity: "satellite",
+            key: name.to_owned(),
+        })
 }
 
 async fn insert_satellite_row<'e, E>(exec: E, s: &Satellite) -> Result<(), sqlx::Error>
@@ -601,11 +639,13 @@ async fn write_record(
     replace: bool,
 ) -> Result<bool, sqlx::Error> {
     let existed = if replace {
-        sqlx::query_scalar::<_, i64>("SELECT COUNT(*) FROM records WHERE satellite_id = ? AND date = ?")
-            .bind(satellite_id)
-            .bind(r.date.format(DATE_FMT).to_string())
-            .fetch_one(&mut *conn)
-            .await?
+        sqlx::query_scalar::<_, i64>(
+            "SELECT COUNT(*) FROM records WHERE satellite_id = ? AND date = ?",
+        )
+        .bind(satellite_id)
+        .bind(r.date.format(DATE_FMT).to_string())
+        .fetch_one(&mut *conn)
+        .await?
             > 0
     } else {
         false
@@ -681,7 +721,9 @@ impl Store {
 
     /// Checks that the database answers a trivial query.
     pub async fn ping(&self) -> StoreResult<()> {
-        sqlx::query_scalar::<_, i64>("SELECT 1").fetch_one(&self.pool).await?;
+        sqlx::query_scalar::<_, i64>("SELECT 1")
+            .fetch_one(&self.pool)
+            .await?;
         Ok(())
     }
 
@@ -697,15 +739,25 @@ impl Store {
     /// One satellite by name.
     pub async fn get_satellite(&self, name: &str) -> StoreResult<Satellite> {
         let sql: &'static str = satellite_select!("WHERE name = ?");
-        let row: Option<SatelliteRow> = sqlx::query_as(sql).bind(name.to_owned()).fetch_optional(&self.pool).await?;
-        row.ok_or_else(|| StoreError::NotFound { entity: "satellite", key: name.to_owned() })?.into_domain()
+        let row: Option<SatelliteRow> = sqlx::query_as(sql)
+            .bind(name.to_owned())
+            .fetch_optional(&self.pool)
+            .await?;
+        row.ok_or_else(|| StoreError::NotFound {
+            entity: "satellite",
+            key: name.to_owned(),
+        })?
+        .into_domain()
     }
 
     /// Adds a satellite; [`StoreError::Conflict`] when the name is taken.
     pub async fn create_satellite(&self, s: &Satellite) -> StoreResult<()> {
         insert_satellite_row(&self.pool, s).await.map_err(|e| {
             if is_unique_violation(&e) {
-                StoreError::Conflict { entity: "satellite", key: s.name.clone() }
+                StoreError::Conflict {
+                    entity: "satellite",
+                    key: s.name.clone(),
+                }
             } else {
                 e.into()
             }
@@ -751,7 +803,10 @@ impl Store {
         .execute(&self.pool)
         .await?;
         if result.rows_affected() == 0 {
-            return Err(StoreError::NotFound { entity: "satellite", key: name.to_owned() });
+            return Err(StoreError::NotFound {
+                entity: "satellite",
+                key: name.to_owned(),
+            });
         }
         Ok(())
     }
@@ -761,15 +816,25 @@ impl Store {
     pub async fn delete_satellite(&self, name: &str, cascade: bool) -> StoreResult<()> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         let id = satellite_id(&mut *tx, name).await?;
-        let records: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM records WHERE satellite_id = ?")
-            .bind(id)
-            .fetch_one(&mut *tx)
-            .await?;
+        let records: i64 =
+            sqlx::query_scalar("SELECT COUNT(*) FROM records WHERE satellite_id = ?")
+                .bind(id)
+                .fetch_one(&mut *tx)
+                .await?;
         if records > 0 && !cascade {
-            return Err(StoreError::HasRecords { name: name.to_owned(), records });
+            return Err(StoreError::HasRecords {
+                name: name.to_owned(),
+                records,
+            });
         }
-        sqlx::query("DELETE FROM records WHERE satellite_id = ?").bind(id).execute(&mut *tx).await?;
-        sqlx::query("DELETE FROM satellites WHERE id = ?").bind(id).execute(&mut *tx).await?;
+        sqlx::query("DELETE FROM records WHERE satellite_id = ?")
+            .bind(id)
+            .execute(&mut *tx)
+            .await?;
+        sqlx::query("DELETE FROM satellites WHERE id = ?")
+            .bind(id)
+            .execute(&mut *tx)
+            .await?;
         tx.commit().await?;
         Ok(())
     }
@@ -812,16 +877,22 @@ impl Store {
         .bind(date.format(DATE_FMT).to_string())
         .fetch_optional(&self.pool)
         .await?;
-        row.ok_or_else(|| StoreError::NotFound { entity: "record", key: format!("{satellite}/{date}") })?.into_domain()
+        row.ok_or_else(|| StoreError::NotFound {
+            entity: "record",
+            key: format!("{satellite}/{date}"),
+        })?
+        .into_domain()
     }
 
     /// Number of records of a satellite.
     pub async fn count_records(&self, satellite: &str) -> StoreResult<i64> {
         let id = satellite_id(&self.pool, satellite).await?;
-        Ok(sqlx::query_scalar("SELECT COUNT(*) FROM records WHERE satellite_id = ?")
-            .bind(id)
-            .fetch_one(&self.pool)
-            .await?)
+        Ok(
+            sqlx::query_scalar("SELECT COUNT(*) FROM records WHERE satellite_id = ?")
+                .bind(id)
+                .fetch_one(&self.pool)
+                .await?,
+        )
     }
 
     /// Writes `records` for `satellite` in one transaction: all or nothing. With
@@ -837,23 +908,37 @@ impl Store {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         let id = satellite_id(&mut *tx, satellite).await?;
         if on_conflict == OnConflict::Error {
-            let stored: Vec<String> = sqlx::query_scalar("SELECT date FROM records WHERE satellite_id = ?")
-                .bind(id)
-                .fetch_all(&mut *tx)
-                .await?;
+            let stored: Vec<String> =
+                sqlx::query_scalar("SELECT date FROM records WHERE satellite_id = ?")
+                    .bind(id)
+                    .fetch_all(&mut *tx)
+                    .await?;
             let stored: std::collections::HashSet<String> = stored.into_iter().collect();
-            let clashes: Vec<String> =
-                records.iter().map(|r| r.date.format(DATE_FMT).to_string()).filter(|d| stored.contains(d)).collect();
+            let clashes: Vec<String> = records
+                .iter()
+                .map(|r| r.date.format(DATE_FMT).to_string())
+                .filter(|d| stored.contains(d))
+                .collect();
             if !clashes.is_empty() {
-                return Err(StoreError::Conflict { entity: "record", key: clashes.join(",") });
+                return Err(StoreError::Conflict {
+                    entity: "record",
+                    key: clashes.join(","),
+                });
             }
         }
-        let mut outcome = ImportOutcome { inserted: 0, replaced: 0 };
+        let mut outcome = ImportOutcome {
+            inserted: 0,
+            replaced: 0,
+        };
         for r in records {
-            let replaced =
-                write_record(&mut tx, id, r, source, on_conflict == OnConflict::Replace).await.map_err(|e| {
+            let replaced = write_record(&mut tx, id, r, source, on_conflict == OnConflict::Replace)
+                .await
+                .map_err(|e| {
                     if is_unique_violation(&e) {
-                        StoreError::Conflict { entity: "record", key: r.date.to_string() }
+                        StoreError::Conflict {
+                            entity: "record",
+                            key: r.date.to_string(),
+                        }
                     } else {
                         e.into()
                     }
@@ -870,7 +955,12 @@ impl Store {
 
     /// Creates or replaces the record of `satellite` on `record.date`; returns true when
     /// it was created.
-    pub async fn put_record(&self, satellite: &str, record: &DailyRecord, source: &str) -> StoreResult<bool> {
+    pub async fn put_record(
+        &self,
+        satellite: &str,
+        record: &DailyRecord,
+        source: &str,
+    ) -> StoreResult<bool> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         let id = satellite_id(&mut *tx, satellite).await?;
         let replaced = write_record(&mut tx, id, record, source, true).await?;
@@ -887,7 +977,10 @@ impl Store {
             .execute(&self.pool)
             .await?;
         if result.rows_affected() == 0 {
-            return Err(StoreError::NotFound { entity: "record", key: format!("{satellite}/{date}") });
+            return Err(StoreError::NotFound {
+                entity: "record",
+                key: format!("{satellite}/{date}"),
+            });
         }
         Ok(())
     }
@@ -896,9 +989,10 @@ impl Store {
 
     /// Every stored space-weather day, by date.
     pub async fn list_space_weather(&self) -> StoreResult<Vec<SpaceWeatherDay>> {
-        let rows = sqlx::query("SELECT date, f107_sfu, f107_81d_sfu, kp FROM space_weather ORDER BY date")
-            .fetch_all(&self.pool)
-            .await?;
+        let rows =
+            sqlx::query("SELECT date, f107_sfu, f107_81d_sfu, kp FROM space_weather ORDER BY date")
+                .fetch_all(&self.pool)
+                .await?;
         rows.iter()
             .map(|row| {
                 Ok(SpaceWeatherDay {
@@ -912,7 +1006,11 @@ impl Store {
     }
 
     /// Inserts or replaces space-weather days in one transaction.
-    pub async fn put_space_weather(&self, days: &[SpaceWeatherDay], source: &str) -> StoreResult<()> {
+    pub async fn put_space_weather(
+        &self,
+        days: &[SpaceWeatherDay],
+        source: &str,
+    ) -> StoreResult<()> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         for d in days {
             upsert_space_weather(&mut tx, d, source).await?;
@@ -998,8 +1096,16 @@ impl Store {
     /// One run with its rows.
     pub async fn get_run(&self, id: i64) -> StoreResult<StoredRun> {
         let sql: &'static str = run_select!("WHERE r.id = ?");
-        let row: Option<RunRow> = sqlx::query_as(sql).bind(id).fetch_optional(&self.pool).await?;
-        let header = row.ok_or_else(|| StoreError::NotFound { entity: "run", key: id.to_string() })?.into_header()?;
+        let row: Option<RunRow> = sqlx::query_as(sql)
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?;
+        let header = row
+            .ok_or_else(|| StoreError::NotFound {
+                entity: "run",
+                key: id.to_string(),
+            })?
+            .into_header()?;
         let rows = self.run_rows(id).await?;
         Ok(StoredRun { header, rows })
     }
@@ -1014,12 +1120,20 @@ impl Store {
 
     /// The latest succeeded run of a satellite in `mode`, with its rows; `None` when the
     /// satellite has no such run.
-    pub async fn latest_run(&self, satellite: &str, mode: RunMode) -> StoreResult<Option<StoredRun>> {
+    pub async fn latest_run(
+        &self,
+        satellite: &str,
+        mode: RunMode,
+    ) -> StoreResult<Option<StoredRun>> {
         let id = satellite_id(&self.pool, satellite).await?;
         let sql: &'static str = run_select!(
             "WHERE r.satellite_id = ? AND r.mode = ? AND r.status = 'succeeded' ORDER BY r.id DESC LIMIT 1",
         );
-        let row: Option<RunRow> = sqlx::query_as(sql).bind(id).bind(mode.as_str()).fetch_optional(&self.pool).await?;
+        let row: Option<RunRow> = sqlx::query_as(sql)
+            .bind(id)
+            .bind(mode.as_str())
+            .fetch_optional(&self.pool)
+            .await?;
         match row {
             None => Ok(None),
             Some(row) => {
@@ -1042,7 +1156,10 @@ impl Store {
         .fetch_optional(&self.pool)
         .await?;
         match row {
-            None => Err(StoreError::NotFound { entity: "satellite", key: satellite.to_owned() }),
+            None => Err(StoreError::NotFound {
+                entity: "satellite",
+                key: satellite.to_owned(),
+            }),
             Some((_, id)) => Ok(id),
         }
     }
@@ -1051,7 +1168,12 @@ impl Store {
 
     /// Stores a new token's SHA-256 (hex) under `name`; [`StoreError::Conflict`] when a
     /// token in force already has that name.
-    pub async fn create_token(&self, name: &str, role: Role, token_sha256_hex: &str) -> StoreResult<()> {
+    pub async fn create_token(
+        &self,
+        name: &str,
+        role: Role,
+        token_sha256_hex: &str,
+    ) -> StoreResult<()> {
         sqlx::query("INSERT INTO api_tokens (name, role, token_sha256) VALUES (?, ?, ?)")
             .bind(name.to_owned())
             .bind(role.as_str())
@@ -1060,7 +1182,10 @@ impl Store {
             .await
             .map_err(|e| {
                 if is_unique_violation(&e) {
-                    StoreError::Conflict { entity: "token", key: name.to_owned() }
+                    StoreError::Conflict {
+                        entity: "token",
+                        key: name.to_owned(),
+                    }
                 } else {
                     e.into()
                 }
@@ -1078,30 +1203,40 @@ impl Store {
         .execute(&self.pool)
         .await?;
         if result.rows_affected() == 0 {
-            return Err(StoreError::NotFound { entity: "token", key: name.to_owned() });
+            return Err(StoreError::NotFound {
+                entity: "token",
+                key: name.to_owned(),
+            });
         }
         Ok(())
     }
 
     /// The name and role of the token in force whose SHA-256 (hex) is given.
     pub async fn find_token(&self, token_sha256_hex: &str) -> StoreResult<Option<(String, Role)>> {
-        let row: Option<(String, String)> =
-            sqlx::query_as("SELECT name, role FROM api_tokens WHERE token_sha256 = ? AND revoked_at IS NULL")
-                .bind(token_sha256_hex.to_owned())
-                .fetch_optional(&self.pool)
-                .await?;
-        row.map(|(name, role)| Ok((name, role.parse().map_err(StoreError::Corrupt)?))).transpose()
+        let row: Option<(String, String)> = sqlx::query_as(
+            "SELECT name, role FROM api_tokens WHERE token_sha256 = ? AND revoked_at IS NULL",
+        )
+        .bind(token_sha256_hex.to_owned())
+        .fetch_optional(&self.pool)
+        .await?;
+        row.map(|(name, role)| Ok((name, role.parse().map_err(StoreError::Corrupt)?)))
+            .transpose()
     }
 
     /// The tokens in force, by name.
     pub async fn list_tokens(&self) -> StoreResult<Vec<TokenInfo>> {
-        let rows: Vec<(String, String, String)> =
-            sqlx::query_as("SELECT name, role, created_at FROM api_tokens WHERE revoked_at IS NULL ORDER BY name")
-                .fetch_all(&self.pool)
-                .await?;
+        let rows: Vec<(String, String, String)> = sqlx::query_as(
+            "SELECT name, role, created_at FROM api_tokens WHERE revoked_at IS NULL ORDER BY name",
+        )
+        .fetch_all(&self.pool)
+        .await?;
         rows.into_iter()
             .map(|(name, role, created_at)| {
-                Ok(TokenInfo { name, role: role.parse().map_err(StoreError::Corrupt)?, created_at })
+                Ok(TokenInfo {
+                    name,
+                    role: role.parse().map_err(StoreError::Corrupt)?,
+                    created_at,
+                })
             })
             .collect()
     }
@@ -1125,12 +1260,16 @@ impl Store {
         if done.is_some() {
             return Ok(BundledLoad::default());
         }
-        let mut load = BundledLoad { loaded: true, ..BundledLoad::default() };
+        let mut load = BundledLoad {
+            loaded: true,
+            ..BundledLoad::default()
+        };
         for (sat, records) in satellites {
-            let exists: Option<i64> = sqlx::query_scalar("SELECT id FROM satellites WHERE name = ?")
-                .bind(sat.name.clone())
-                .fetch_optional(&mut *tx)
-                .await?;
+            let exists: Option<i64> =
+                sqlx::query_scalar("SELECT id FROM satellites WHERE name = ?")
+                    .bind(sat.name.clone())
+                    .fetch_optional(&mut *tx)
+                    .await?;
             let id = match exists {
                 Some(id) => id,
                 None => {
@@ -1140,12 +1279,13 @@ impl Store {
                 }
             };
             for r in records {
-                let written =
-                    sqlx::query_scalar::<_, i64>("SELECT COUNT(*) FROM records WHERE satellite_id = ? AND date = ?")
-                        .bind(id)
-                        .bind(r.date.format(DATE_FMT).to_string())
-                        .fetch_one(&mut *tx)
-                        .await?;
+                let written = sqlx::query_scalar::<_, i64>(
+                    "SELECT COUNT(*) FROM records WHERE satellite_id = ? AND date = ?",
+                )
+                .bind(id)
+                .bind(r.date.format(DATE_FMT).to_string())
+                .fetch_one(&mut *tx)
+                .await?;
                 if written == 0 {
                     write_record(&mut tx, id, r, source, false).await?;
                     load.records += 1;
