@@ -13,6 +13,7 @@ pub mod extract;
 pub mod records;
 pub mod runs;
 pub mod satellites;
+pub mod simulations;
 pub mod tokens;
 
 use std::collections::HashMap;
@@ -51,13 +52,25 @@ pub struct AppState {
     /// The validated settings.
     pub settings: Arc<Settings>,
     /// Serialized latest-run predictions keyed by (satellite, mode), each with the run id
-    /// it was made from; a request re-checks the id with one indexed query, so runs
-    /// stored by other processes (nightly jobs) are never hidden.
-    predictions_cache: Arc<Mutex<PredictionsCache>>,
+    /// it was made from and when that id was last checked against the database. Runs
+    /// stored by this process replace the entry at once; runs stored by another process
+    /// (the nightly jobs) are seen within [`runs::CACHE_REVALIDATE`].
+    pub(crate) predictions_cache: Arc<Mutex<PredictionsCache>>,
+    /// Slots for simulations running at once.
+    simulations: Arc<tokio::sync::Semaphore>,
 }
 
-/// (satellite, mode) → (run id, serialized run with rows).
-type PredictionsCache = HashMap<(String, RunMode), (i64, Bytes)>;
+/// (satellite, mode) → (run id, serialized run with rows, when the id was last checked).
+pub(crate) type PredictionsCache = HashMap<(String, RunMode), (i64, Bytes, std::time::Instant)>;
+
+impl AppState {
+    /// Forgets the cached predictions of a satellite (after a run or a deletion).
+    pub(crate) fn invalidate_predictions(&self, satellite: &str) {
+        if let Ok(mut c) = self.predictions_cache.lock() {
+            c.retain(|(name, _), _| name != satellite);
+        }
+    }
+}
 
 impl AppState {
     /// State over an opened store.
@@ -66,6 +79,7 @@ impl AppState {
             store,
             settings: Arc::new(settings),
             predictions_cache: Arc::default(),
+            simulations: Arc::new(tokio::sync::Semaphore::new(simulations::MAX_CONCURRENT_SIMULATIONS)),
         }
     }
 }
@@ -126,6 +140,7 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(runs::list_runs))
         .routes(routes!(runs::get_run))
         .routes(routes!(runs::latest_predictions, runs::post_prediction))
+        .routes(routes!(simulations::post_simulation))
         .routes(routes!(tokens::list_tokens, tokens::post_token))
         .routes(routes!(tokens::delete_token))
 }

@@ -2,6 +2,8 @@
 //! records and stores the run; `GET /runs/{id}`, `GET /satellites/{name}/runs` and
 //! `GET /satellites/{name}/predictions?mode=` read them back.
 
+use std::time::{Duration, Instant};
+
 use axum::Json;
 use axum::body::Bytes;
 use axum::extract::State;
@@ -150,39 +152,38 @@ pub async fn latest_predictions(
     ApiQuery(q): ApiQuery<PredictionsQuery>,
 ) -> ApiResult<Response> {
     let mode = q.mode.unwrap_or(RunMode::DailyUpdate);
+    let key = (name.clone(), mode);
+    let cached = state.predictions_cache.lock().ok().and_then(|c| c.get(&key).cloned());
+    if let Some((_, body, checked)) = &cached
+        && checked.elapsed() < CACHE_REVALIDATE
+    {
+        return Ok(json_bytes(body.clone()));
+    }
     let Some(run_id) = state.store.latest_run_id(&name, mode).await? else {
         return Err(ApiError::not_found(format!(
             "satellite '{name}' has no {} run yet (POST /api/v1/satellites/{name}/predictions)",
             mode.as_str()
         )));
     };
-    let key = (name.clone(), mode);
-    let cached = state.predictions_cache.lock().ok().and_then(|c| {
-        c.get(&key)
-            .filter(|(id, _)| *id == run_id)
-            .map(|(_, b)| b.clone())
-    });
     let body = match cached {
-        Some(body) => body,
-        None => {
+        Some((id, body, _)) if id == run_id => body,
+        _ => {
             let run = state.store.get_run(run_id).await?;
-            let body = Bytes::from(
-                serde_json::to_vec(&RunDto::from(run)).map_err(|e| ApiError::internal(&e))?,
-            );
-            if let Ok(mut c) = state.predictions_cache.lock() {
-                c.insert(key, (run_id, body.clone()));
-            }
-            body
+            Bytes::from(serde_json::to_vec(&RunDto::from(run)).map_err(|e| ApiError::internal(&e))?)
         }
     };
-    Ok((
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("application/json"),
-        )],
-        body,
-    )
-        .into_response())
+    if let Ok(mut c) = state.predictions_cache.lock() {
+        c.insert(key, (run_id, body.clone(), Instant::now()));
+    }
+    Ok(json_bytes(body))
+}
+
+/// How long a cached latest run is served before its id is checked against the
+/// database again (bounds how late a run stored by another process shows up).
+pub const CACHE_REVALIDATE: Duration = Duration::from_secs(1);
+
+fn json_bytes(body: Bytes) -> Response {
+    ([(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))], body).into_response()
 }
 
 /// The engine's row as stored (same fields, same units).
@@ -319,6 +320,7 @@ pub async fn post_prediction(
         rows: run.rows.iter().map(stored_row).collect(),
     };
     let id = state.store.insert_run(&new_run).await?;
+    state.invalidate_predictions(&name);
     let stored = state.store.get_run(id).await?;
     Ok((StatusCode::CREATED, Json(stored.into())))
 }

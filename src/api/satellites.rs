@@ -114,5 +114,6 @@ pub async fn delete_satellite(
     ApiQuery(q): ApiQuery<DeleteQuery>,
 ) -> ApiResult<StatusCode> {
     state.store.delete_satellite(&name, q.cascade).await?;
+    state.invalidate_predictions(&name);
     Ok(StatusCode::NO_CONTENT)
 }

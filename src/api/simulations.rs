@@ -1,0 +1,242 @@
+//! `POST /api/v1/satellites/{name}/simulations`: the numerical attitude propagator of
+//! seed 000 (quaternion + Euler equations, eddy-current torque, DOP853) with the
+//! parameters of `spinaxis simulate`, run on the blocking thread pool (at most
+//! [`MAX_CONCURRENT_SIMULATIONS`] at once) so it never stalls other requests. The
+//! simulated duration is bounded by `--max-simulation-s` (422 beyond).
+
+use axum::body::Bytes;
+use axum::extract::State;
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::AppState;
+use super::auth::OperatorAuth;
+use super::error::{ApiError, ApiResult, ErrorBody};
+use super::extract::{ApiJson, ApiPath};
+use crate::cli::simulate::{
+    DipoleStrengthArg, FormatArg, InitialArg, SimulateArgs, TorqueArg, build_config, write_result,
+};
+
+/// Simulations running at once; more wait for a slot (one per core of the target host).
+pub const MAX_CONCURRENT_SIMULATIONS: usize = 2;
+/// Most output rows one simulation may produce.
+pub const MAX_OUTPUT_ROWS: f64 = 20_000.0;
+
+/// Which runs to make.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum TorqueDto {
+    /// Torque-free and eddy-current runs and their difference.
+    #[default]
+    Both,
+    /// Eddy-current run only.
+    Eddy,
+    /// Torque-free run only.
+    None,
+}
+
+/// Initial-attitude preset.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum InitialDto {
+    /// Seed 000 Table 01 as printed.
+    #[default]
+    Table01,
+    /// What seed 000's Tables 02–07 really started from (ERRATA 7).
+    SeedTables,
+}
+
+/// Dipole strength.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum DipoleDto {
+    /// K = R³|g| from the IGRF coefficients of the epoch.
+    #[default]
+    Igrf,
+    /// Wertz's R³H₀ = 7.943e15 Wb·m (seed 000, ERRATA 3).
+    Wertz,
+}
+
+/// A quaternion, scalar last (seed 000 eq. 04): body relative to equatorial.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct QuaternionDto {
+    /// Vector part x.
+    pub q1: f64,
+    /// Vector part y.
+    pub q2: f64,
+    /// Vector part z.
+    pub q3: f64,
+    /// Scalar part.
+    pub q4: f64,
+}
+
+fn default_duration_s() -> f64 {
+    3000.0
+}
+fn default_output_step_s() -> f64 {
+    300.0
+}
+
+/// A simulation request: the options of `spinaxis simulate`, in SI or edge units as named.
+#[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationRequest {
+    /// Simulated duration (s), default 3000, at most the server's `--max-simulation-s`.
+    #[serde(default = "default_duration_s")]
+    pub duration_s: f64,
+    /// Output interval (s), default 300; the last row is at the duration.
+    #[serde(default = "default_output_step_s")]
+    pub output_step_s: f64,
+    /// `both` (default), `eddy` or `none`.
+    #[serde(default)]
+    pub torque: TorqueDto,
+    /// Relative tolerance of DOP853 (default 1e-12, in [1e-14, 1e-3]).
+    #[serde(default)]
+    pub rtol: Option<f64>,
+    /// Absolute tolerance (default 1e-14, in (0, 1e-3]).
+    #[serde(default)]
+    pub atol: Option<f64>,
+    /// Initial-attitude preset (default `table01`).
+    #[serde(default)]
+    pub initial: InitialDto,
+    /// Eddy-current coefficient P (m⁴/Ω); default: the stored satellite's.
+    #[serde(default)]
+    pub eddy_coefficient_m4_ohm: Option<f64>,
+    /// Accept a negative P (it spins the satellite up; ERRATA 6).
+    #[serde(default)]
+    pub allow_negative_eddy: bool,
+    /// Initial spin rate (rpm).
+    #[serde(default)]
+    pub spin_rate_rpm: Option<f64>,
+    /// Initial spin-axis right ascension α (deg).
+    #[serde(default)]
+    pub alpha_deg: Option<f64>,
+    /// Initial spin-axis declination δ (deg).
+    #[serde(default)]
+    pub delta_deg: Option<f64>,
+    /// Explicit initial quaternion (replaces α, δ).
+    #[serde(default)]
+    pub quaternion: Option<QuaternionDto>,
+    /// Explicit initial body rates p, q, r (rad/s; replaces the spin rate).
+    #[serde(default)]
+    pub body_rates_rad_s: Option<[f64; 3]>,
+    /// Start epoch, UTC (`YYYY-MM-DD` or `YYYY-MM-DDTHH:MM:SS`); default the reference epoch.
+    #[serde(default)]
+    pub epoch: Option<String>,
+    /// True anomaly at the start (deg).
+    #[serde(default)]
+    pub true_anomaly_deg: Option<f64>,
+    /// Dipole strength (default `igrf`).
+    #[serde(default)]
+    pub dipole_strength: DipoleDto,
+}
+
+fn check(ok: bool, field: &str, message: String) -> Result<(), ApiError> {
+    if ok { Ok(()) } else { Err(ApiError::invalid_field(field, message)) }
+}
+
+/// Validates a request against the server's bound and builds the CLI's arguments.
+pub fn simulate_args(name: &str, req: &SimulationRequest, eddy_default: f64, max_s: f64) -> Result<SimulateArgs, ApiError> {
+    if req.duration_s.is_finite() && req.duration_s > max_s {
+        return Err(ApiError::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "simulation_too_long",
+            format!("duration_s = {} s is more than this server's limit of {max_s} s", req.duration_s),
+        )
+        .with_field("duration_s"));
+    }
+    check(req.duration_s.is_finite() && req.duration_s > 0.0, "duration_s", format!("{} must be > 0 s", req.duration_s))?;
+    check(
+        req.output_step_s.is_finite() && req.output_step_s > 0.0,
+        "output_step_s",
+        format!("{} must be > 0 s", req.output_step_s),
+    )?;
+    check(
+        req.duration_s / req.output_step_s <= MAX_OUTPUT_ROWS,
+        "output_step_s",
+        format!("{} s over {} s gives more than {MAX_OUTPUT_ROWS} rows", req.output_step_s, req.duration_s),
+    )?;
+    let rtol = req.rtol.unwrap_or(1e-12);
+    check((1e-14..=1e-3).contains(&rtol), "rtol", format!("{rtol} is outside [1e-14, 1e-3]"))?;
+    let atol = req.atol.unwrap_or(1e-14);
+    check(atol > 0.0 && atol <= 1e-3, "atol", format!("{atol} is outside (0, 1e-3]"))?;
+    let finite = |field: &str, v: Option<f64>| check(v.is_none_or(f64::is_finite), field, "must be a finite number".into());
+    finite("eddy_coefficient_m4_ohm", req.eddy_coefficient_m4_ohm)?;
+    finite("spin_rate_rpm", req.spin_rate_rpm)?;
+    finite("alpha_deg", req.alpha_deg)?;
+    finite("delta_deg", req.delta_deg)?;
+    finite("true_anomaly_deg", req.true_anomaly_deg)?;
+    if let Some(w) = req.spin_rate_rpm {
+        check(w > 0.0, "spin_rate_rpm", format!("{w} must be > 0 rpm"))?;
+    }
+    if let Some(d) = req.delta_deg {
+        check((-90.0..=90.0).contains(&d), "delta_deg", format!("{d} is outside [-90, 90] deg"))?;
+    }
+    Ok(SimulateArgs {
+        satellite: name.to_owned(),
+        duration_s: req.duration_s,
+        output_step_s: req.output_step_s,
+        torque: match req.torque {
+            TorqueDto::Both => TorqueArg::Both,
+            TorqueDto::Eddy => TorqueArg::Eddy,
+            TorqueDto::None => TorqueArg::None,
+        },
+        rtol,
+        atol,
+        format: FormatArg::Json,
+        initial: match req.initial {
+            InitialDto::Table01 => InitialArg::Table01,
+            InitialDto::SeedTables => InitialArg::SeedTables,
+        },
+        eddy_coefficient: Some(req.eddy_coefficient_m4_ohm.unwrap_or(eddy_default)),
+        allow_negative_eddy: req.allow_negative_eddy,
+        spin_rate_rpm: req.spin_rate_rpm,
+        alpha_deg: req.alpha_deg,
+        delta_deg: req.delta_deg,
+        quaternion: req.quaternion.map(|q| vec![q.q1, q.q2, q.q3, q.q4]),
+        body_rates_rad_s: req.body_rates_rad_s.map(|r| r.to_vec()),
+        epoch: req.epoch.clone(),
+        true_anomaly_deg: req.true_anomaly_deg,
+        dipole_strength: match req.dipole_strength {
+            DipoleDto::Igrf => DipoleStrengthArg::Igrf,
+            DipoleDto::Wertz => DipoleStrengthArg::Wertz,
+        },
+    })
+}
+
+/// Runs the numerical propagator for a satellite (seed 000) and returns the time series:
+/// `inputs`, `stats` (RHS evaluations, steps) and `rows` with `t_s` and, per run made,
+/// `free`/`eddy`/`diff` objects of `q1..q4, p_rad_s, q_rad_s, r_rad_s, w_rad_s,
+/// alpha_deg, delta_deg`. The physical parameters are the bundled satellite's, with the
+/// stored eddy coefficient unless the request gives one.
+#[utoipa::path(post, path = "/api/v1/satellites/{name}/simulations", tag = "simulations",
+    params(("name" = String, Path, description = "Satellite name (SCD1 or SCD2)")),
+    request_body = SimulationRequest, security(("bearer" = [])),
+    responses((status = 200, description = "The simulated time series", content_type = "application/json", body = Object),
+        (status = 401, body = ErrorBody), (status = 403, body = ErrorBody), (status = 404, body = ErrorBody),
+        (status = 415, body = ErrorBody),
+        (status = 422, description = "Invalid parameter, or duration beyond the server's limit", body = ErrorBody)))]
+pub async fn post_simulation(
+    State(state): State<AppState>,
+    _op: OperatorAuth,
+    ApiPath(name): ApiPath<String>,
+    ApiJson(req): ApiJson<SimulationRequest>,
+) -> ApiResult<Response> {
+    let satellite = state.store.get_satellite(&name).await?;
+    let args = simulate_args(&satellite.name, &req, satellite.eddy_coefficient_m4_ohm, state.settings.max_simulation_s)?;
+    let _permit = state.simulations.acquire().await.map_err(|e| ApiError::internal(&e))?;
+    let output = tokio::task::spawn_blocking(move || -> Result<Vec<u8>, String> {
+        let (config, inputs) = build_config(&args).map_err(|e| format!("{e:#}"))?;
+        let result = crate::physics::rigid_body::simulate(&config).map_err(|e| e.to_string())?;
+        let mut out = Vec::new();
+        write_result(&mut out, FormatArg::Json, &inputs, &result).map_err(|e| format!("{e:#}"))?;
+        Ok(out)
+    })
+    .await
+    .map_err(|e| ApiError::internal(&e))?
+    .map_err(|m| ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "simulation_failed", m))?;
+    Ok(([(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))], Bytes::from(output)).into_response())
+}
