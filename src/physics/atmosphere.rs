@@ -222,13 +222,29 @@ pub fn td88_input_at_position(
     epoch: Epoch,
     weather: SpaceWeather,
 ) -> Td88Input {
+    td88_input_with_sun(
+        r_eq_m,
+        sun_position(epoch).ra_rad,
+        day_of_year(epoch),
+        weather,
+    )
+}
+
+/// As [`td88_input_at_position`] with the Sun's right ascension `alpha_sun_rad` and the
+/// day of the year given (for loops over one orbit, where both change by < 0.1°).
+pub fn td88_input_with_sun(
+    r_eq_m: &Vector3<f64>,
+    alpha_sun_rad: f64,
+    day_of_year: f64,
+    weather: SpaceWeather,
+) -> Td88Input {
     let r = r_eq_m.norm();
     let alpha_sat = r_eq_m.y.atan2(r_eq_m.x);
     Td88Input {
         altitude_m: r - R_EARTH_M,
         latitude_rad: (r_eq_m.z / r).clamp(-1.0, 1.0).asin(),
-        local_solar_time_rad: local_solar_time_rad(alpha_sat, sun_position(epoch).ra_rad),
-        day_of_year: day_of_year(epoch),
+        local_solar_time_rad: local_solar_time_rad(alpha_sat, alpha_sun_rad),
+        day_of_year,
         weather,
     }
 }
@@ -244,7 +260,7 @@ fn check_altitude(alt_m: f64, max_m: f64) -> Result<(), AtmosphereError> {
     Ok(())
 }
 
-fn check_inputs(input: &Td88Input) -> Result<(), AtmosphereError> {
+fn check_weather(w: &SpaceWeather) -> Result<(), AtmosphereError> {
     let bad = |name, value, reason| {
         Err(AtmosphereError::InvalidInput {
             name,
@@ -252,7 +268,6 @@ fn check_inputs(input: &Td88Input) -> Result<(), AtmosphereError> {
             reason,
         })
     };
-    let w = &input.weather;
     if !(w.f107_sfu.is_finite() && w.f107_sfu > 0.0) {
         return bad("f107_sfu", w.f107_sfu, "must be a positive flux");
     }
@@ -266,6 +281,18 @@ fn check_inputs(input: &Td88Input) -> Result<(), AtmosphereError> {
     if !(0.0..=9.0).contains(&w.kp) {
         return bad("kp", w.kp, "must be in [0, 9]");
     }
+    Ok(())
+}
+
+fn check_inputs(input: &Td88Input) -> Result<(), AtmosphereError> {
+    check_weather(&input.weather)?;
+    let bad = |name, value, reason| {
+        Err(AtmosphereError::InvalidInput {
+            name,
+            value,
+            reason,
+        })
+    };
     if !(-PI / 2.0..=PI / 2.0).contains(&input.latitude_rad) {
         return bad("latitude_rad", input.latitude_rad, "must be in [-π/2, π/2]");
     }
@@ -282,44 +309,116 @@ fn check_inputs(input: &Td88Input) -> Result<(), AtmosphereError> {
     Ok(())
 }
 
+/// TD88 with the terms that are constant over an orbit folded in: solar and geomagnetic
+/// activity (f_x f_0 k_0, g2 and the f_m amplitudes) and the day of the year (the annual
+/// and semi-annual g3, g4, g5). Evaluating it then costs one exponential and two sines
+/// per point — for orbit averages (see the module docs for the formula).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Td88Day {
+    scale: f64,
+    g2: f64,
+    annual_lat: f64,
+    g4: f64,
+    g5: f64,
+    amp6: f64,
+    amp7: f64,
+}
+
+impl Td88Day {
+    /// Folds `weather` and `day_of_year` (1 = 1 January) into the model, with the g2 form.
+    pub fn new(
+        weather: &SpaceWeather,
+        day_of_year: f64,
+        g2_form: G2Form,
+    ) -> Result<Self, AtmosphereError> {
+        check_weather(weather)?;
+        if !day_of_year.is_finite() {
+            return Err(AtmosphereError::InvalidInput {
+                name: "day_of_year",
+                value: day_of_year,
+                reason: "must be finite",
+            });
+        }
+        Ok(Self::new_unchecked(weather, day_of_year, g2_form))
+    }
+
+    fn new_unchecked(w: &SpaceWeather, d: f64, g2_form: G2Form) -> Self {
+        let a = &TD88_A;
+        let fm = (w.f107_81day_sfu - 60.0) / 160.0;
+        let fx = 1.0 + a[0] * (w.f107_sfu - w.f107_81day_sfu);
+        let f0 = a[1] + fm;
+        let k0 = 1.0 + a[2] * (w.kp - 3.0);
+        let g2 = match g2_form {
+            G2Form::FmPlusA4 => fm + a[3],
+            G2Form::AsPrintedFmOver2PlusA4 => fm / (2.0 + a[3]),
+        };
+        Self {
+            scale: fx * f0 * k0,
+            g2,
+            annual_lat: (TAU * (d - TD88_P_DAYS[0]) / 365.0).sin(),
+            g4: (a[4] * fm + 1.0) * (TAU * (d - TD88_P_DAYS[1]) / 365.0).sin(),
+            g5: (a[5] * fm + 1.0) * (2.0 * TAU * (d - TD88_P_DAYS[2]) / 365.0).sin(),
+            amp6: a[6] * fm + 1.0,
+            amp7: a[7] * fm + 1.0,
+        }
+    }
+
+    /// The formula at altitude `h_km`, latitude given by its sine and cosine, local solar
+    /// time `t_h` (hours). No range checks.
+    fn eval(&self, h_km: f64, sin_lat: f64, cos_lat: f64, t_h: f64) -> f64 {
+        let g = [
+            1.0,
+            self.g2,
+            self.annual_lat * sin_lat,
+            self.g4,
+            self.g5,
+            self.amp6 * (TAU * (t_h - TD88_P_HOURS[0]) / 24.0).sin() * cos_lat,
+            self.amp7 * (2.0 * TAU * (t_h - TD88_P_HOURS[1]) / 24.0).sin() * cos_lat * cos_lat,
+        ];
+        // exp(x/29), exp(x/58), exp(x/87) from one exponential: u = exp(x/174).
+        let u = ((TD88_REF_ALT_KM - h_km) / (6.0 * TD88_SCALE_KM)).exp();
+        let e3 = u * u;
+        let e2 = e3 * u;
+        let e1 = e2 * e2;
+        let sum: f64 = TD88_K
+            .iter()
+            .zip(g.iter())
+            .map(|(k, gn)| gn * (k[0] + k[1] * e1 + k[2] * e2 + k[3] * e3))
+            .sum();
+        self.scale * sum
+    }
+
+    /// Density (kg/m³) at a satellite position `r_eq_m` (m, equatorial frame of date)
+    /// with the Sun at right ascension `alpha_sun_rad`; altitude |r| − R_T, geocentric
+    /// latitude, local solar time 12 h + (α_sat − α_sun)/15° (ERRATA 15). Above 750 km the
+    /// result is extrapolated (flagged) up to `max_alt_m` (≤ 1000 km); outside, an error.
+    pub fn density_at_position(
+        &self,
+        r_eq_m: &Vector3<f64>,
+        alpha_sun_rad: f64,
+        max_alt_m: f64,
+    ) -> Result<DensityEstimate, AtmosphereError> {
+        let r = r_eq_m.norm();
+        let alt_m = r - R_EARTH_M;
+        check_altitude(alt_m, max_alt_m.min(TD88_EXTRAPOLATION_CEILING_M))?;
+        let rho_xy = r_eq_m.x.hypot(r_eq_m.y);
+        let t_h = local_solar_time_rad(r_eq_m.y.atan2(r_eq_m.x), alpha_sun_rad) * 24.0 / TAU;
+        Ok(DensityEstimate {
+            rho_kg_m3: self.eval(alt_m / 1000.0, r_eq_m.z / r, rho_xy / r, t_h),
+            extrapolated: alt_m > TD88_MAX_ALT_M,
+        })
+    }
+}
+
 /// The TD88 formula itself (no range checks).
 fn td88_formula(input: &Td88Input, g2_form: G2Form) -> f64 {
-    let a = &TD88_A;
-    let w = &input.weather;
-    let h_km = input.altitude_m / 1000.0;
-    let fm = (w.f107_81day_sfu - 60.0) / 160.0;
-    let fx = 1.0 + a[0] * (w.f107_sfu - w.f107_81day_sfu);
-    let f0 = a[1] + fm;
-    let k0 = 1.0 + a[2] * (w.kp - 3.0);
-
-    let d = input.day_of_year;
-    let t_h = input.local_solar_time_rad * 24.0 / TAU;
     let (s_lat, c_lat) = input.latitude_rad.sin_cos();
-    let g2 = match g2_form {
-        G2Form::FmPlusA4 => fm + a[3],
-        G2Form::AsPrintedFmOver2PlusA4 => fm / (2.0 + a[3]),
-    };
-    let g = [
-        1.0,
-        g2,
-        (TAU * (d - TD88_P_DAYS[0]) / 365.0).sin() * s_lat,
-        (a[4] * fm + 1.0) * (TAU * (d - TD88_P_DAYS[1]) / 365.0).sin(),
-        (a[5] * fm + 1.0) * (2.0 * TAU * (d - TD88_P_DAYS[2]) / 365.0).sin(),
-        (a[6] * fm + 1.0) * (TAU * (t_h - TD88_P_HOURS[0]) / 24.0).sin() * c_lat,
-        (a[7] * fm + 1.0) * (2.0 * TAU * (t_h - TD88_P_HOURS[1]) / 24.0).sin() * c_lat * c_lat,
-    ];
-    let x = TD88_REF_ALT_KM - h_km;
-    let e = [
-        (x / TD88_SCALE_KM).exp(),
-        (x / (2.0 * TD88_SCALE_KM)).exp(),
-        (x / (3.0 * TD88_SCALE_KM)).exp(),
-    ];
-    let sum: f64 = TD88_K
-        .iter()
-        .zip(g.iter())
-        .map(|(k, gn)| gn * (k[0] + k[1] * e[0] + k[2] * e[1] + k[3] * e[2]))
-        .sum();
-    fx * f0 * k0 * sum
+    Td88Day::new_unchecked(&input.weather, input.day_of_year, g2_form).eval(
+        input.altitude_m / 1000.0,
+        s_lat,
+        c_lat,
+        input.local_solar_time_rad * 24.0 / TAU,
+    )
 }
 
 #[cfg(test)]
@@ -519,6 +618,34 @@ mod tests {
             td88_density_kg_m3(&bad),
             Err(AtmosphereError::InvalidInput { name: "kp", .. })
         ));
+    }
+
+    #[test]
+    fn td88_day_at_position_equals_the_pointwise_model() {
+        let w = SpaceWeather {
+            f107_sfu: 180.0,
+            f107_81day_sfu: 170.0,
+            kp: 4.0,
+        };
+        let epoch = Epoch::from_gregorian_utc(2002, 2, 14, 6, 0, 0.0);
+        let day = Td88Day::new(&w, day_of_year(epoch), G2Form::FmPlusA4).unwrap();
+        let sun_ra = sun_position(epoch).ra_rad;
+        for &(x, y, z) in &[
+            (6.9e6, 1.5e6, 2.0e6),
+            (-6.0e6, 2.0e6, -2.9e6),
+            (1e3, -7.1e6, 1e5),
+        ] {
+            let r = Vector3::new(x, y, z);
+            let a = day.density_at_position(&r, sun_ra, 1e6).unwrap();
+            let b = td88_density_extrapolated(&td88_input_at_position(&r, epoch, w), 1e6).unwrap();
+            assert!(
+                (a.rho_kg_m3 / b.rho_kg_m3 - 1.0).abs() < 1e-12,
+                "{a:?} {b:?}"
+            );
+            assert_eq!(a.extrapolated, b.extrapolated);
+        }
+        let bad = SpaceWeather { kp: -1.0, ..w };
+        assert!(Td88Day::new(&bad, 10.0, G2Form::FmPlusA4).is_err());
     }
 
     #[test]
