@@ -17,8 +17,11 @@
 //! here, and push it into a [`TorqueSum`]; the propagator needs no change.
 //!
 //! Implemented here: [`aerodynamic`] (seed 001 §2.2–2.5, with ERRATA 9, 11, 12).
+//! Instantaneous torques for the numerical propagator: [`eddy`] (the eddy-current
+//! (Foucault) magnetic torque of seed 000 eq. (09)).
 
 pub mod aerodynamic;
+pub mod eddy;
 
 use crate::physics::atmosphere::AtmosphereError;
 use crate::physics::frames::{dcm_sat_from_equatorial, unit_vector_from_ra_dec};
