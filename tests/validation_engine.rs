@@ -1,0 +1,331 @@
+//! Validation of the prediction engine against seed 001's published tables.
+//!
+//! The `seed001-as-published` model (eq. 42 as printed with the effective ρS of ERRATA 16)
+//! exists for these tests: it checks the engine's *machinery* — the day stepping, the
+//! per-orbit recomputation, the J2 drift of Ω and ω, daily restarts, arcs, the pointing
+//! error and the solar aspect — against the report's Tables 3–6 (daily update) and the
+//! no-update period C of Tables 12/14. The tables are transcribed in `data/validation/`
+//! (see `data/SOURCES.md`; ERRATA 17: Tables 5, 6, 11–14 are SCD2 and re-dated to 2002).
+//!
+//! Why the match is not to the printed digits (the tolerances below quote these):
+//! - the report propagated from the CCS's daily orbital elements, which it does not print;
+//!   we derive them from seed 000 Table 01's single element set by J2 secular propagation
+//!   (ERRATA "Facts"), so the daily Ω, ω — and hence the daily increments — differ a little;
+//!   the report's own increments also scatter from day to day by more than a smooth
+//!   torque can produce (SCD1 α: ±0.2°), i.e. its inputs were not exactly Table 1;
+//! - for SCD2 the report computed with two-decimal δ values up to 0.129° away from
+//!   Table 2 (ERRATA 17), and daily-update predictions start from the record's δ;
+//! - the report's θ' uses Appendix B's Sun, which is the Sun at about 24 h UT of the date
+//!   (ERRATA 17); the engine's θ' uses the Sun at 00:00 UTC of the date, one day earlier.
+//!   Where θ' is compared digit by digit we evaluate our axis with our Sun at date + 1 day.
+
+use chrono::{Days, NaiveDate};
+use serde::Deserialize;
+use spinaxis::physics::geometry::{pointing_error_rad, sun_aspect_angle_rad};
+use spinaxis::physics::sun::sun_position;
+use spinaxis::physics::time::Epoch;
+use spinaxis::predict::{Mode, Model, PredictOptions, PredictionRow, PredictionRun, predict_bundled};
+use std::collections::HashMap;
+
+#[derive(Debug, Deserialize)]
+struct ValuesRow {
+    #[serde(default)]
+    period: Option<String>,
+    row: String,
+    alpha_deg: Option<f64>,
+    delta_deg: Option<f64>,
+    sun_aspect_deg: Option<f64>,
+}
+
+#[derive(Debug, Deserialize)]
+struct DiffRow {
+    #[serde(default)]
+    period: Option<String>,
+    row: String,
+    d_alpha_deg: Option<f64>,
+    d_delta_deg: Option<f64>,
+    d_w_rpm: Option<f64>,
+    pointing_error_deg: Option<f64>,
+}
+
+fn read<T: serde::de::DeserializeOwned>(text: &str) -> Vec<T> {
+    csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .from_reader(text.as_bytes())
+        .deserialize()
+        .collect::<Result<Vec<T>, _>>()
+        .expect("validation table parses")
+}
+
+const T3: &str = include_str!("../data/validation/table03_scd1_daily_update.csv");
+const T4: &str = include_str!("../data/validation/table04_scd1_daily_update_differences.csv");
+const T5: &str = include_str!("../data/validation/table05_scd2_daily_update.csv");
+const T6: &str = include_str!("../data/validation/table06_scd2_daily_update_differences.csv");
+const T12: &str = include_str!("../data/validation/table12_scd2_no_update_short.csv");
+const T14: &str = include_str!("../data/validation/table14_scd2_no_update_short_differences.csv");
+
+fn date(s: &str) -> Option<NaiveDate> {
+    s.parse().ok()
+}
+
+fn run(satellite: &str, mode: Mode, model: Model, from: Option<&str>, to: Option<&str>) -> PredictionRun {
+    let options = PredictOptions {
+        model,
+        from: from.and_then(date),
+        to: to.and_then(date),
+        horizon_days: 0,
+        ..PredictOptions::new(mode)
+    };
+    predict_bundled(satellite, &options).expect("bundled run succeeds")
+}
+
+/// θ' of a predicted axis with our Sun at 00:00 UTC of `date` + 1 day: the Sun the
+/// report's Appendix B gives for `date` (ERRATA 17).
+fn sun_aspect_appendix_b_convention_deg(row: &PredictionRow) -> f64 {
+    let next = row.date.checked_add_days(Days::new(1)).unwrap();
+    let sun = sun_position(Epoch::from_gregorian_utc(
+        chrono::Datelike::year(&next),
+        chrono::Datelike::month(&next),
+        chrono::Datelike::day(&next),
+        0,
+        0,
+        0.0,
+    ));
+    sun_aspect_angle_rad(row.alpha_deg.to_radians(), row.delta_deg.to_radians(), sun.ra_rad, sun.dec_rad).to_degrees()
+}
+
+/// Mean and sample standard deviation the report's way (ERRATA 17): restart rows (the
+/// first day and manoeuvre days) count as zeros.
+fn report_style_stats(values: &[f64]) -> (f64, f64) {
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let var = values.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (mean, var.sqrt())
+}
+
+/// Largest |a − b| over pairs, with the date where it occurs.
+fn worst(pairs: &[(NaiveDate, f64, f64)]) -> (f64, NaiveDate) {
+    pairs.iter().map(|&(d, a, b)| ((a - b).abs(), d)).fold((0.0, NaiveDate::MIN), |m, x| if x.0 > m.0 { x } else { m })
+}
+
+/// Physics invariants every run must satisfy, whatever the model.
+fn check_invariants(run: &PredictionRun) {
+    for r in &run.rows {
+        assert!((0.0..360.0).contains(&r.alpha_deg) && r.delta_deg.abs() < 90.0, "{r:?}");
+        assert!((0.0..=180.0).contains(&r.sun_aspect_deg));
+        if let (Some(ra), Some(rd), Some(theta)) = (r.rec_alpha_deg, r.rec_delta_deg, r.pointing_error_deg) {
+            let direct = pointing_error_rad(
+                r.alpha_deg.to_radians(),
+                r.delta_deg.to_radians(),
+                ra.to_radians(),
+                rd.to_radians(),
+            )
+            .to_degrees();
+            assert!((theta - direct).abs() < 1e-12 && theta >= 0.0);
+            // θ bounds the declination difference: |Δδ| ≤ θ (both are arcs on the sphere).
+            assert!(r.d_delta_deg.unwrap().abs() <= theta + 1e-12, "{r:?}");
+        }
+    }
+}
+
+/// Seed 001 Tables 3 and 4 (SCD1, daily update, 1993-07-25..09-01).
+#[test]
+fn val_seed001_as_published_scd1_daily_update_matches_tables_3_and_4() {
+    let run = run("SCD1", Mode::DailyUpdate, Model::Seed001AsPublished, None, None);
+    check_invariants(&run);
+    let t3: HashMap<NaiveDate, ValuesRow> =
+        read::<ValuesRow>(T3).into_iter().filter_map(|r| Some((date(&r.row)?, r))).collect();
+    let t4: HashMap<NaiveDate, DiffRow> =
+        read::<DiffRow>(T4).into_iter().filter_map(|r| Some((date(&r.row)?, r))).collect();
+    assert_eq!(run.rows.len(), 39, "one row per record after the start");
+
+    let (mut alpha, mut delta, mut theta, mut sun_b, mut sun_0h) = (vec![], vec![], vec![], vec![], vec![]);
+    for r in &run.rows {
+        let (v, d) = (&t3[&r.date], &t4[&r.date]);
+        alpha.push((r.date, r.alpha_deg, v.alpha_deg.unwrap()));
+        delta.push((r.date, r.delta_deg, v.delta_deg.unwrap()));
+        if let (Some(ours), Some(theirs)) = (r.pointing_error_deg, d.pointing_error_deg) {
+            theta.push((r.date, ours, theirs));
+        }
+        if let Some(theirs) = v.sun_aspect_deg {
+            sun_b.push((r.date, sun_aspect_appendix_b_convention_deg(r), theirs));
+            sun_0h.push((r.date, r.sun_aspect_deg, theirs));
+        }
+        // ΔW ≡ 0 with me along the spin axis (ERRATA 13): W is the previous record's W and
+        // ΔW matches Table 4 (model W − CCS W, two-decimal data) to rounding.
+        assert!((r.d_w_rpm.unwrap() - d.d_w_rpm.unwrap()).abs() < 1e-6, "{}", r.date);
+    }
+    // α: 0.25° — the report's daily increments scatter by ±0.2° around ours (its inputs
+    // were not exactly Table 1 and its daily elements are not printed; see module docs).
+    let (e, d) = worst(&alpha);
+    assert!(e < 0.25, "α differs from Table 3 by {e}° on {d}");
+    // δ: 0.03° — the same input differences, scaled by the smaller δ rates.
+    let (e, d) = worst(&delta);
+    assert!(e < 0.03, "δ differs from Table 3 by {e}° on {d}");
+    // θ: 0.03° — the pointing error is dominated by the record-to-record motion, which we
+    // reproduce; the α scatter enters only through cos δ ≈ 0.15–0.2.
+    let (e, d) = worst(&theta);
+    assert!(e < 0.03, "θ differs from Table 4 by {e}° on {d}");
+    // θ' with the Sun of Appendix B's convention (date + 1 day): 0.06° (our axis differs
+    // by up to 0.05° on the sky; the low-precision Sun is good to 0.01°).
+    let (e, d) = worst(&sun_b);
+    assert!(e < 0.06, "θ' (Sun at date + 1 d) differs from Table 3 by {e}° on {d}");
+    // The engine's θ' (Sun at 00:00 UTC of the date) is one day of solar motion away from
+    // Table 3: up to ~0.25° for SCD1's geometry. Pinned, so a change of convention shows.
+    let (e, d) = worst(&sun_0h);
+    assert!((0.15..0.3).contains(&e), "engine θ' vs Table 3: worst {e}° on {d}");
+
+    // The report's statistics of θ (Table 4: 0.396485 ± 0.125633°). Recomputing them
+    // from Table 4's own column shows they are over the 38 days 25/07..31/08 *without*
+    // the first-day zero (with it: 0.3863 ± 0.1393), unlike Table 4's Δα, Δδ, ΔW and Table
+    // 6's θ, which count the restart zeros (ERRATA 17). Ours over the same 38 days: 0.01°
+    // (the θ match above, averaged).
+    let values: Vec<f64> = theta.iter().map(|&(_, ours, _)| ours).collect();
+    assert_eq!(values.len(), 38);
+    let (mean, std) = report_style_stats(&values);
+    assert!((mean - 0.396485).abs() < 0.01 && (std - 0.125633).abs() < 0.01, "θ = {mean} ± {std}");
+}
+
+/// Seed 001 Tables 5 and 6 (SCD2, daily update, 2002-02-02..03-12; ERRATA 17 re-dating).
+#[test]
+fn val_seed001_as_published_scd2_daily_update_matches_tables_5_and_6() {
+    let run = run("SCD2", Mode::DailyUpdate, Model::Seed001AsPublished, None, None);
+    check_invariants(&run);
+    let t5: HashMap<NaiveDate, ValuesRow> =
+        read::<ValuesRow>(T5).into_iter().filter_map(|r| Some((date(&r.row)?, r))).collect();
+    let t6: HashMap<NaiveDate, DiffRow> =
+        read::<DiffRow>(T6).into_iter().filter_map(|r| Some((date(&r.row)?, r))).collect();
+
+    // Restart rows: the report prints the record itself (zeros in Table 6) on manoeuvre
+    // days; we keep the prediction carried from the day before and leave it out of the
+    // statistics. So those five rows are compared only for being flagged and excluded.
+    let manoeuvres: Vec<NaiveDate> = run.rows.iter().filter(|r| r.manoeuvre).map(|r| r.date).collect();
+    assert_eq!(manoeuvres.len(), 5);
+    assert_eq!(run.summary.manoeuvre_rows_excluded, 5);
+    for d in &manoeuvres {
+        let t = &t6[d];
+        assert_eq!((t.d_alpha_deg, t.d_delta_deg), (Some(0.0), Some(0.0)), "Table 6 zero restart row on {d}");
+    }
+
+    let (mut alpha, mut delta, mut theta_vs_t6, mut sun_b) = (vec![], vec![], vec![], vec![]);
+    for r in run.rows.iter().filter(|r| !r.manoeuvre) {
+        let (v, d) = (&t5[&r.date], &t6[&r.date]);
+        alpha.push((r.date, r.alpha_deg, v.alpha_deg.unwrap()));
+        delta.push((r.date, r.delta_deg, v.delta_deg.unwrap()));
+        if let Some(theirs) = d.pointing_error_deg {
+            theta_vs_t6.push((r.date, r.pointing_error_deg.unwrap(), theirs));
+        }
+        if let Some(theirs) = v.sun_aspect_deg {
+            sun_b.push((r.date, sun_aspect_appendix_b_convention_deg(r), theirs));
+        }
+    }
+    // α: 0.04° (daily increments of SCD2 are ~10× smaller than SCD1's; element
+    // differences only).
+    let (e, d) = worst(&alpha);
+    assert!(e < 0.04, "α differs from Table 5 by {e}° on {d}");
+    // δ: 0.13° — ERRATA 17: the report started each day from two-decimal δ up to 0.129°
+    // away from Table 2, and daily update starts from the record.
+    let (e, d) = worst(&delta);
+    assert!(e < 0.13, "δ differs from Table 5 by {e}° on {d}");
+    // θ against Table 6: 0.12° — the same δ inputs: Table 6's θ is between the report's
+    // prediction and its own two-decimal record δ (e.g. 2002-02-26: θ(Table 5 axis, Table 2
+    // record) = 0.16° but Table 6 prints 0.2425°).
+    let (e, d) = worst(&theta_vs_t6);
+    assert!(e < 0.12, "θ differs from Table 6 by {e}° on {d}");
+    // θ' with the Sun of Appendix B's convention: 0.15° (δ inputs again).
+    let (e, d) = worst(&sun_b);
+    assert!(e < 0.15, "θ' (Sun at date + 1 d) differs from Table 5 by {e}° on {d}");
+
+    // Table 6's θ statistics 0.1462833 ± 0.1469357°, recomputed the report's way (first
+    // day and manoeuvre days as zeros, 02-01..03-11) from our θ: 0.02° (the δ-input
+    // differences above, averaged over 39 rows).
+    let mut values = vec![0.0];
+    for r in &run.rows {
+        if t6[&r.date].pointing_error_deg.is_some() {
+            values.push(if r.manoeuvre { 0.0 } else { r.pointing_error_deg.unwrap() });
+        }
+    }
+    assert_eq!(values.len(), 39);
+    let (mean, std) = report_style_stats(&values);
+    assert!((mean - 0.1462833).abs() < 0.02 && (std - 0.1469357).abs() < 0.02, "θ = {mean} ± {std}");
+
+    // ΔW: W is the previous record's (ΔW ≡ 0, ERRATA 13), so ΔW is the record-to-record
+    // change, as in Table 6 (off restart rows).
+    for r in run.rows.iter().filter(|r| !r.manoeuvre) {
+        let theirs = t6[&r.date].d_w_rpm.unwrap();
+        assert!((r.d_w_rpm.unwrap() - theirs).abs() < 1e-6, "ΔW on {}: {:?} vs {theirs}", r.date, r.d_w_rpm);
+    }
+}
+
+/// Seed 001 Tables 12 and 14, period C: a no-update arc over SCD2 2002-02-01..03
+/// (printed as 24–26/07/1993, ERRATA 17).
+#[test]
+fn val_no_update_arc_scd2_period_c_matches_tables_12_and_14() {
+    let t12: Vec<ValuesRow> = read::<ValuesRow>(T12).into_iter().filter(|r| r.period.as_deref() == Some("C")).collect();
+    let t14: Vec<DiffRow> = read::<DiffRow>(T14).into_iter().filter(|r| r.period.as_deref() == Some("C")).collect();
+    for model in [Model::Seed001AsPublished, Model::Seed001] {
+        let run = run("SCD2", Mode::NoUpdate, model, Some("2002-02-01"), Some("2002-02-03"));
+        check_invariants(&run);
+        assert_eq!(run.rows.len(), 2);
+        let mut ours_theta = vec![0.0]; // the report's zero row for the arc's first day
+        for r in &run.rows {
+            let v = t12.iter().find(|t| date(&t.row) == Some(r.date)).unwrap();
+            let d = t14.iter().find(|t| date(&t.row) == Some(r.date)).unwrap();
+            // α, δ against Table 12: 0.05° and 0.03°. As-published: SCD2's daily increments
+            // are only ~0.02 °/day and their sign follows cos ω and Ω − α, so our
+            // J2-derived daily elements (propagated back 39 days from seed 000's 2002-03-12
+            // set) shift them by up to ~0.02 °/day (day 1: −0.013° printed, +0.015° ours).
+            // seed001: the report's aerodynamic drift itself, ≤ 0.02° over period C.
+            assert!((r.alpha_deg - v.alpha_deg.unwrap()).abs() < 0.05, "{model} α {} {:?}", r.date, r.alpha_deg);
+            assert!((r.delta_deg - v.delta_deg.unwrap()).abs() < 0.03, "{model} δ {} {:?}", r.date, r.delta_deg);
+            // Δα, Δδ, θ against Table 14: 0.05° + 0.03° — Table 14 differences the report's
+            // prediction with its two-decimal δ records (62.98 for Table 2's 62.9499 on
+            // 02-02: ERRATA 17), not with Table 2.
+            let tol = 0.08;
+            assert!((r.d_alpha_deg.unwrap() - d.d_alpha_deg.unwrap()).abs() < tol, "{model} Δα {}", r.date);
+            assert!((r.d_delta_deg.unwrap() - d.d_delta_deg.unwrap()).abs() < tol, "{model} Δδ {}", r.date);
+            assert!(
+                (r.pointing_error_deg.unwrap() - d.pointing_error_deg.unwrap()).abs() < tol,
+                "{model} θ {}",
+                r.date
+            );
+            // θ' (Sun of Appendix B's convention): 0.05° (our axis within 0.03°, Sun 0.01°).
+            let sun = sun_aspect_appendix_b_convention_deg(r);
+            assert!((sun - v.sun_aspect_deg.unwrap()).abs() < 0.05, "{model} θ' {} {sun}", r.date);
+            ours_theta.push(r.pointing_error_deg.unwrap());
+        }
+        // Period C's statistics (Table 14: θ = 0.2477476 ± 0.2457376°), the report's way
+        // (first-day zero included: 3 rows): 0.04° (the θ tolerance above, averaged).
+        let (mean, std) = report_style_stats(&ours_theta);
+        assert!((mean - 0.2477476).abs() < 0.04 && (std - 0.2457376).abs() < 0.04, "{model} θ = {mean} ± {std}");
+        // No-update: the arc never restarts from a record, so the second day's prediction
+        // is not the first day's record propagated (daily update would be).
+        assert_ne!(run.rows[1].alpha_deg, run.rows[0].rec_alpha_deg.unwrap());
+    }
+}
+
+/// The corrected model: with real drag strengths (ERRATA 16) the aerodynamic torque moves
+/// the axis by ~10⁻⁴ °/day, so a daily-update prediction stays within 0.005° of the
+/// previous record, and W does not change (me along the spin axis).
+#[test]
+fn val_seed001_corrected_drift_is_tiny() {
+    for sat in ["SCD1", "SCD2"] {
+        let run = run(sat, Mode::DailyUpdate, Model::Seed001, None, None);
+        check_invariants(&run);
+        let records = spinaxis::bundled::records(sat).unwrap();
+        let mut max_motion: f64 = 0.0;
+        for (r, prev) in run.rows.iter().zip(&records) {
+            let moved = pointing_error_rad(
+                r.alpha_deg.to_radians(),
+                r.delta_deg.to_radians(),
+                prev.alpha_deg.to_radians(),
+                prev.delta_deg.to_radians(),
+            )
+            .to_degrees();
+            max_motion = max_motion.max(moved);
+            assert!((r.w_rpm - prev.w_rpm).abs() < 1e-9);
+        }
+        assert!(max_motion < 0.005 && max_motion > 1e-7, "{sat}: max daily motion {max_motion}°");
+        assert!(run.metadata.notes.iter().any(|n| n.contains("extrapolated")), "SCD orbits reach above 750 km");
+    }
+}
