@@ -417,3 +417,6 @@ pub enum PredictError {
 fn fmt_opt(d: &Option<NaiveDate>) -> String {
     d.map_or_else(|| "-".to_string(), |d| d.to_string())
 }
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,123 @@
+//! `spinaxis predict` end to end: the real binary on the bundled data (no database).
+
+use std::process::{Command, Output};
+
+fn spinaxis(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_spinaxis")).args(args).output().expect("spinaxis runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8(o.stdout.clone()).unwrap()
+}
+
+const FIELDS: &str = "date,alpha_deg,delta_deg,w_rpm,sun_aspect_deg,rec_alpha_deg,rec_delta_deg,rec_w_rpm,\
+rec_sun_aspect_deg,rec_axis_sun_aspect_deg,d_alpha_deg,d_delta_deg,d_w_rpm,d_sun_aspect_deg,pointing_error_deg,\
+manoeuvre,sun_aspect_out_of_band,pointing_error_exceeded,spin_rate_error_exceeded,record_sun_aspect_inconsistent";
+
+#[test]
+fn csv_has_one_header_row_then_rows_with_boolean_flags() {
+    for (sat, mode, manoeuvres) in
+        [("SCD1", "daily-update", 0), ("SCD2", "daily-update", 5), ("SCD1", "no-update", 0), ("SCD2", "no-update", 5)]
+    {
+        let o = spinaxis(&["predict", "--satellite", sat, "--mode", mode, "--format", "csv"]);
+        assert!(o.status.success(), "{sat} {mode}: {}", String::from_utf8_lossy(&o.stderr));
+        let text = stdout(&o);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], FIELDS);
+        assert_eq!(lines.len(), 1 + 39 + 7, "{sat} {mode}: header, 39 record rows, 7 forecast rows");
+        let ncol = FIELDS.split(',').count();
+        for line in &lines[1..] {
+            let cells: Vec<&str> = line.split(',').collect();
+            assert_eq!(cells.len(), ncol, "{line}");
+            for flag in &cells[15..] {
+                assert!(*flag == "true" || *flag == "false", "{line}");
+            }
+            assert!(cells[1].parse::<f64>().is_ok() && cells[4].parse::<f64>().is_ok());
+        }
+        let flagged = lines[1..].iter().filter(|l| l.split(',').nth(15) == Some("true")).count();
+        assert_eq!(flagged, manoeuvres, "{sat} {mode} manoeuvre rows");
+        // Forecast rows: recorded fields empty.
+        let last: Vec<&str> = lines.last().unwrap().split(',').collect();
+        assert!(last[5..15].iter().all(|c| c.is_empty()), "{last:?}");
+    }
+}
+
+#[test]
+fn json_has_satellite_mode_model_rows_summary() {
+    let o = spinaxis(&[
+        "predict",
+        "--satellite",
+        "scd2",
+        "--mode",
+        "no-update",
+        "--model",
+        "seed001-as-published",
+        "--from",
+        "2002-02-01",
+        "--to",
+        "2002-02-03",
+        "--horizon-days",
+        "2",
+        "--format",
+        "json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["satellite"], "SCD2");
+    assert_eq!(v["mode"], "no-update");
+    assert_eq!(v["model"], "seed001-as-published");
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2 + 2);
+    assert_eq!(rows[0]["date"], "2002-02-02");
+    assert_eq!(rows[3]["date"], "2002-02-05");
+    assert!(rows[3]["rec_alpha_deg"].is_null());
+    assert_eq!(v["summary"]["pointing_error_deg"]["count"], 2);
+    assert!(v["summary"]["pointing_error_deg"]["std"].as_f64().unwrap() > 0.0);
+}
+
+#[test]
+fn table_is_for_people() {
+    let o = spinaxis(&["predict", "--satellite", "SCD2", "--mode", "daily-update", "--horizon-days", "0"]);
+    assert!(o.status.success());
+    let text = stdout(&o);
+    assert!(text.starts_with("SCD2 — mode daily-update, model seed001"));
+    assert!(text.contains("2002-02-05") && text.contains("| M"), "manoeuvre rows are marked");
+    assert!(text.contains("5 manoeuvre rows left out"));
+    assert!(text.contains("θ        n =  34"));
+}
+
+fn assert_one_line_error(args: &[&str], needle: &str) {
+    let o = spinaxis(args);
+    assert!(!o.status.success(), "{args:?} must fail");
+    assert!(o.stdout.is_empty(), "{args:?}: nothing on stdout");
+    let err = String::from_utf8(o.stderr).unwrap();
+    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: one line, got {err:?}");
+    assert!(err.contains(needle), "{args:?}: {err:?}");
+}
+
+#[test]
+fn bad_input_gives_a_one_line_error_and_non_zero_exit() {
+    assert_one_line_error(&["predict", "--satellite", "SCD3", "--mode", "daily-update"], "unknown satellite \"SCD3\"");
+    assert_one_line_error(
+        &["predict", "--satellite", "SCD1", "--mode", "daily-update", "--from", "1993-13-01"],
+        "--from",
+    );
+    assert_one_line_error(&["predict", "--satellite", "SCD1", "--mode", "daily-update", "--to", "24/07/1993"], "--to");
+    assert_one_line_error(
+        &["predict", "--satellite", "SCD1", "--mode", "daily-update", "--from", "1990-01-01", "--to", "1990-02-01"],
+        "no records for SCD1",
+    );
+    assert_one_line_error(
+        &["predict", "--satellite", "SCD1", "--mode", "daily-update", "--from", "1993-08-02", "--to", "1993-08-01"],
+        "invalid date range",
+    );
+    assert_one_line_error(&["predict", "--satellite", "SCD1", "--mode", "weekly"], "--mode");
+    assert_one_line_error(&["predict", "--mode", "no-update"], "--satellite");
+}
+
+#[test]
+fn help_goes_to_stdout_with_success() {
+    let o = spinaxis(&["predict", "--help"]);
+    assert!(o.status.success());
+    assert!(stdout(&o).contains("--horizon-days"));
+}
