@@ -6,5 +6,6 @@
 //! - [`domain`]: the satellite and daily-record types shared by every layer;
 //! - `bundled`: the SCD1/SCD2 data shipped in `data/`, embedded at compile time.
 
+pub mod cli;
 pub mod domain;
 pub mod physics;

@@ -1,0 +1,786 @@
+//! `spinaxis simulate`: the numerical attitude propagator of seed 000 (quaternions + Euler
+//! equations, eddy-current torque in a tilted dipole field) from the command line.
+//!
+//! ```text
+//! spinaxis simulate --satellite SCD1 --duration-s 3000 --output-step-s 300 --torque both \
+//!     [--rtol 1e-12] [--format table|csv|json] [overrides…]
+//! ```
+//!
+//! Defaults: the satellite's inertias, eddy coefficient and reference orbit/epoch (seed 000
+//! Table 01, see [`satellite_parameters`]) and the initial attitude of Table 01
+//! (`--initial table01`) or the one seed 000's Tables 02–07 really started from
+//! (`--initial seed-tables`, ERRATA 7). Every value can be overridden. Degrees and rpm are
+//! converted to SI here, once.
+//!
+//! CSV columns: `t_s`, then for each run made (`free_`, `eddy_`, `diff_` = eddy − free)
+//! `q1,q2,q3,q4,p_rad_s,q_rad_s,r_rad_s,w_rad_s,alpha_deg,delta_deg`.
+
+use crate::domain::{OrbitalElementsDeg, Satellite};
+use crate::physics::geomag::{OrbitDipoleField, TiltedDipole, WERTZ_DIPOLE_STRENGTH_T_M3};
+use crate::physics::orbit::{KeplerElements, mean_from_true};
+use crate::physics::quaternion::AttitudeQuaternion;
+use crate::physics::rigid_body::{
+    AttitudeSample, IntegrationStats, IntegratorSettings, PrincipalInertia, RigidBodyState,
+    SimulationConfig, SimulationResult, TorqueSelection, output_grid_s, simulate,
+};
+use crate::physics::time::Epoch;
+use crate::physics::torques::eddy::EddyCurrentTorque;
+use anyhow::{Context, bail};
+use chrono::{Datelike, NaiveDate, NaiveDateTime, Timelike};
+use nalgebra::Vector3;
+use std::io::Write;
+
+/// Which runs to make.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum TorqueArg {
+    /// Torque-free and eddy-current runs and their difference.
+    Both,
+    /// Eddy-current run only.
+    Eddy,
+    /// Torque-free run only.
+    None,
+}
+
+/// Output format.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum FormatArg {
+    /// Aligned text columns for reading.
+    Table,
+    /// CSV with the columns of the module documentation.
+    Csv,
+    /// One JSON document.
+    Json,
+}
+
+/// Initial-attitude preset.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum InitialArg {
+    /// α, δ and r₀ as printed in seed 000 Table 01.
+    Table01,
+    /// The α, δ and spin rate seed 000's Tables 02–07 really started from (ERRATA 7).
+    SeedTables,
+}
+
+/// Which dipole strength to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum DipoleStrengthArg {
+    /// K = R³|g| from the IGRF coefficients of the epoch.
+    Igrf,
+    /// Wertz's R³H₀ = 7.943e15 Wb·m, the value seed 000 used (ERRATA 3).
+    Wertz,
+}
+
+/// Arguments of `spinaxis simulate`.
+#[derive(Debug, Clone, PartialEq, clap::Args)]
+pub struct SimulateArgs {
+    /// Satellite name (SCD1 or SCD2).
+    #[arg(long, default_value = "SCD1")]
+    pub satellite: String,
+    /// Length of the simulation (s).
+    #[arg(long, default_value_t = 3000.0, allow_hyphen_values = true)]
+    pub duration_s: f64,
+    /// Output interval (s); the last row is at the duration.
+    #[arg(long, default_value_t = 300.0, allow_hyphen_values = true)]
+    pub output_step_s: f64,
+    /// Runs: both (free, eddy and their difference), eddy, or none (torque-free only).
+    #[arg(long, value_enum, default_value_t = TorqueArg::Both)]
+    pub torque: TorqueArg,
+    /// Relative tolerance of the DOP853 integrator.
+    #[arg(long, default_value_t = 1e-12)]
+    pub rtol: f64,
+    /// Absolute tolerance of the DOP853 integrator.
+    #[arg(long, default_value_t = 1e-14)]
+    pub atol: f64,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = FormatArg::Table)]
+    pub format: FormatArg,
+    /// Initial-attitude preset (overridden by --alpha-deg, --delta-deg, --spin-rate-rpm).
+    #[arg(long, value_enum, default_value_t = InitialArg::Table01)]
+    pub initial: InitialArg,
+    /// Eddy-current coefficient P (m⁴/Ω); default from the satellite parameters.
+    #[arg(long, allow_hyphen_values = true)]
+    pub eddy_coefficient: Option<f64>,
+    /// Accept a negative eddy-current coefficient (it spins the satellite up; ERRATA 6).
+    #[arg(long)]
+    pub allow_negative_eddy: bool,
+    /// Initial spin rate r₀ (rpm) about the body z axis.
+    #[arg(long, allow_hyphen_values = true)]
+    pub spin_rate_rpm: Option<f64>,
+    /// Initial spin-axis right ascension α (deg).
+    #[arg(long, allow_hyphen_values = true)]
+    pub alpha_deg: Option<f64>,
+    /// Initial spin-axis declination δ (deg).
+    #[arg(long, allow_hyphen_values = true)]
+    pub delta_deg: Option<f64>,
+    /// Explicit initial quaternion q1,q2,q3,q4 (scalar last, body relative to equatorial);
+    /// replaces α and δ.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub quaternion: Option<Vec<f64>>,
+    /// Explicit initial body rates p,q,r (rad/s); replaces the spin rate.
+    #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+    pub body_rates_rad_s: Option<Vec<f64>>,
+    /// Start epoch, UTC: YYYY-MM-DD or YYYY-MM-DDTHH:MM:SS (default: the satellite's
+    /// reference epoch).
+    #[arg(long)]
+    pub epoch: Option<String>,
+    /// True anomaly ν at the start (deg); default: the reference mean anomaly (perigee).
+    #[arg(long, allow_hyphen_values = true)]
+    pub true_anomaly_deg: Option<f64>,
+    /// Dipole strength: igrf (the epoch's) or wertz (seed 000's 7.943e15 Wb·m).
+    #[arg(long, value_enum, default_value_t = DipoleStrengthArg::Igrf)]
+    pub dipole_strength: DipoleStrengthArg,
+}
+
+impl Default for SimulateArgs {
+    fn default() -> Self {
+        Self {
+            satellite: "SCD1".into(),
+            duration_s: 3000.0,
+            output_step_s: 300.0,
+            torque: TorqueArg::Both,
+            rtol: 1e-12,
+            atol: 1e-14,
+            format: FormatArg::Table,
+            initial: InitialArg::Table01,
+            eddy_coefficient: None,
+            allow_negative_eddy: false,
+            spin_rate_rpm: None,
+            alpha_deg: None,
+            delta_deg: None,
+            quaternion: None,
+            body_rates_rad_s: None,
+            epoch: None,
+            true_anomaly_deg: None,
+            dipole_strength: DipoleStrengthArg::Igrf,
+        }
+    }
+}
+
+/// The satellite's physical parameters and reference orbit.
+///
+/// Seed 000 Table 01 (inertias, P with |P| for SCD2 per ERRATA 6, a, e, I, Ω, ω; mean
+/// anomaly 0 = perigee and 00:00 UTC assumed, as the reports start the day at perigee).
+/// These are the same numbers as the bundled `data/satellites.json`; once `src/bundled.rs`
+/// is on main this function returns `crate::bundled::satellite(name)` instead.
+pub fn satellite_parameters(name: &str) -> anyhow::Result<Satellite> {
+    let (inertia, p, el, date) = match name.to_ascii_uppercase().as_str() {
+        "SCD1" => (
+            [11.06, 10.67, 13.00],
+            217.8,
+            (7_139_606.13, 0.00453, 24.96, 27.85, 299.48),
+            (1993, 8, 31),
+        ),
+        "SCD2" => (
+            [12.33, 12.35, 14.50],
+            326.68,
+            (7_133_368.57, 0.00178, 24.994, 209.015, 339.798),
+            (2002, 3, 12),
+        ),
+        other => bail!("unknown satellite {other:?} (known: SCD1, SCD2)"),
+    };
+    let reference_epoch = NaiveDate::from_ymd_opt(date.0, date.1, date.2)
+        .and_then(|d| d.and_hms_opt(0, 0, 0))
+        .context("reference epoch")?;
+    Ok(Satellite {
+        name: name.to_ascii_uppercase(),
+        norad_id: None,
+        inertia_kg_m2: inertia,
+        mass_kg: None,
+        static_margin_m: [0.0, 0.0, 0.1],
+        cross_section_m2: 1.5,
+        drag_coefficient: 2.2,
+        eddy_coefficient_m4_ohm: p,
+        sun_aspect_min_deg: 0.0,
+        sun_aspect_max_deg: 180.0,
+        pointing_tolerance_deg: 0.5,
+        spin_rate_tolerance_rpm: 0.5,
+        reference_elements: OrbitalElementsDeg {
+            a_m: el.0,
+            e: el.1,
+            i_deg: el.2,
+            raan_deg: el.3,
+            argp_deg: el.4,
+            mean_anomaly_deg: 0.0,
+        },
+        reference_epoch,
+        active: true,
+    })
+}
+
+/// Initial spin axis and rate of a preset: (α deg, δ deg, W rad/s).
+///
+/// - `table01`: seed 000 Table 01 as printed — SCD1 (278.34°, 77.78°, 85.4 rpm),
+///   SCD2 (267.84°, 56.77°, 33.4 rpm);
+/// - `seed-tables`: what Tables 02–07 started from (ERRATA 7) — SCD1 (278.34°, 63.70°,
+///   8.93992 rad/s), SCD2 (270.63°, 57.75°, 3.4924 rad/s).
+pub fn initial_attitude_preset(
+    satellite: &str,
+    preset: InitialArg,
+) -> anyhow::Result<(f64, f64, f64)> {
+    let rpm = |x: f64| x * std::f64::consts::TAU / 60.0;
+    Ok(match (satellite.to_ascii_uppercase().as_str(), preset) {
+        ("SCD1", InitialArg::Table01) => (278.34, 77.78, rpm(85.4)),
+        ("SCD2", InitialArg::Table01) => (267.84, 56.77, rpm(33.4)),
+        ("SCD1", InitialArg::SeedTables) => (278.34, 63.70, 8.93992),
+        ("SCD2", InitialArg::SeedTables) => (270.63, 57.75, 3.4924),
+        (other, _) => {
+            bail!("no initial-attitude preset for satellite {other:?} (known: SCD1, SCD2)")
+        }
+    })
+}
+
+/// Parses `YYYY-MM-DD` or `YYYY-MM-DDTHH:MM:SS[.fff]` (UTC).
+pub fn parse_epoch(text: &str) -> anyhow::Result<NaiveDateTime> {
+    let t = text.trim();
+    if let Ok(dt) = NaiveDateTime::parse_from_str(t, "%Y-%m-%dT%H:%M:%S%.f") {
+        return Ok(dt);
+    }
+    if let Ok(d) = NaiveDate::parse_from_str(t, "%Y-%m-%d") {
+        return d.and_hms_opt(0, 0, 0).context("midnight");
+    }
+    bail!("invalid --epoch {text:?}: expected YYYY-MM-DD or YYYY-MM-DDTHH:MM:SS (UTC)")
+}
+
+fn epoch_of(dt: &NaiveDateTime) -> Epoch {
+    let second = f64::from(dt.second()) + f64::from(dt.nanosecond()) * 1e-9;
+    Epoch::from_gregorian_utc(
+        dt.year(),
+        dt.month(),
+        dt.day(),
+        dt.hour(),
+        dt.minute(),
+        second,
+    )
+}
+
+/// What a simulation was run with (echoed in the JSON output).
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct SimulationInputs {
+    /// Satellite name.
+    pub satellite: String,
+    /// Start epoch (UTC, ISO 8601).
+    pub epoch_utc: String,
+    /// Initial spin-axis α (deg).
+    pub alpha_deg: f64,
+    /// Initial spin-axis δ (deg).
+    pub delta_deg: f64,
+    /// Initial |ω| (rad/s).
+    pub spin_rate_rad_s: f64,
+    /// Initial quaternion q1..q4 (scalar last).
+    pub quaternion: [f64; 4],
+    /// Eddy coefficient P (m⁴/Ω).
+    pub eddy_coefficient_m4_ohm: f64,
+    /// Dipole strength K (T·m³).
+    pub dipole_strength_t_m3: f64,
+    /// Dipole tilt β (deg).
+    pub dipole_tilt_deg: f64,
+    /// East longitude of the northern geomagnetic pole (deg).
+    pub dipole_pole_longitude_deg: f64,
+    /// True anomaly at the start (deg).
+    pub true_anomaly_deg: f64,
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+}
+
+/// Builds the simulation of `args` (defaults, presets and overrides, converted to SI).
+pub fn build_config(args: &SimulateArgs) -> anyhow::Result<(SimulationConfig, SimulationInputs)> {
+    let sat = satellite_parameters(&args.satellite)?;
+    let [ix, iy, iz] = sat.inertia_kg_m2;
+    let inertia = PrincipalInertia::new(ix, iy, iz)?;
+    let p = args.eddy_coefficient.unwrap_or(sat.eddy_coefficient_m4_ohm);
+    let eddy = if args.allow_negative_eddy {
+        EddyCurrentTorque::new_allow_negative(p)?
+    } else {
+        EddyCurrentTorque::new(p)?
+    };
+
+    let epoch_dt = match &args.epoch {
+        Some(text) => parse_epoch(text)?,
+        None => sat.reference_epoch,
+    };
+    let epoch = epoch_of(&epoch_dt);
+    let re = sat.reference_elements;
+    let mean_anomaly_rad = match args.true_anomaly_deg {
+        Some(nu) if !nu.is_finite() => bail!("--true-anomaly-deg must be finite"),
+        Some(nu) => mean_from_true(nu.to_radians(), re.e),
+        None => re.mean_anomaly_deg.to_radians(),
+    };
+    let elements = KeplerElements {
+        a_m: re.a_m,
+        e: re.e,
+        i_rad: re.i_deg.to_radians(),
+        raan_rad: re.raan_deg.to_radians(),
+        argp_rad: re.argp_deg.to_radians(),
+        mean_anomaly_rad,
+    };
+    let mut dipole = TiltedDipole::bundled_at(epoch)?;
+    if args.dipole_strength == DipoleStrengthArg::Wertz {
+        dipole = dipole.with_strength_t_m3(WERTZ_DIPOLE_STRENGTH_T_M3);
+    }
+    let field = OrbitDipoleField::new(dipole, &elements, epoch)?;
+
+    let (alpha0, delta0, w0) = initial_attitude_preset(&sat.name, args.initial)?;
+    let alpha_deg = args.alpha_deg.unwrap_or(alpha0);
+    let delta_deg = args.delta_deg.unwrap_or(delta0);
+    let w_rad_s = match args.spin_rate_rpm {
+        Some(rpm) if !(rpm.is_finite()) => bail!("--spin-rate-rpm must be finite"),
+        Some(rpm) => rpm * std::f64::consts::TAU / 60.0,
+        None => w0,
+    };
+    let from_axis =
+        RigidBodyState::from_spin_axis(alpha_deg.to_radians(), delta_deg.to_radians(), w_rad_s)?;
+    let attitude = match &args.quaternion {
+        None => from_axis.attitude,
+        Some(v) if v.len() == 4 => AttitudeQuaternion::new(v[0], v[1], v[2], v[3]),
+        Some(v) => bail!(
+            "--quaternion needs 4 comma-separated values q1,q2,q3,q4, got {}",
+            v.len()
+        ),
+    };
+    let omega = match &args.body_rates_rad_s {
+        None => from_axis.omega_body_rad_s,
+        Some(v) if v.len() == 3 => Vector3::new(v[0], v[1], v[2]),
+        Some(v) => bail!(
+            "--body-rates-rad-s needs 3 comma-separated values p,q,r, got {}",
+            v.len()
+        ),
+    };
+    let initial = RigidBodyState::from_quaternion_and_rates(attitude, omega)?;
+    let (alpha_rad, delta_rad) = initial.spin_axis_ra_dec_rad();
+
+    let torque = match args.torque {
+        TorqueArg::Both => TorqueSelection::Both,
+        TorqueArg::Eddy => TorqueSelection::Eddy,
+        TorqueArg::None => TorqueSelection::None,
+    };
+    let settings = IntegratorSettings {
+        rtol: args.rtol,
+        atol: args.atol,
+        ..IntegratorSettings::default()
+    };
+    let output_times_s = output_grid_s(args.duration_s, args.output_step_s)?;
+    let inputs = SimulationInputs {
+        satellite: sat.name.clone(),
+        epoch_utc: epoch_dt.format("%Y-%m-%dT%H:%M:%S%.3f").to_string(),
+        alpha_deg: alpha_rad.to_degrees(),
+        delta_deg: delta_rad.to_degrees(),
+        spin_rate_rad_s: initial.omega_body_rad_s.norm(),
+        quaternion: initial.attitude.to_array(),
+        eddy_coefficient_m4_ohm: eddy.coefficient_m4_ohm(),
+        dipole_strength_t_m3: dipole.strength_t_m3,
+        dipole_tilt_deg: dipole.tilt_rad.to_degrees(),
+        dipole_pole_longitude_deg: dipole.pole_east_longitude_rad.to_degrees(),
+        true_anomaly_deg: crate::physics::orbit::true_from_mean(mean_anomaly_rad, re.e)
+            .to_degrees(),
+        rtol: args.rtol,
+        atol: args.atol,
+    };
+    Ok((
+        SimulationConfig {
+            inertia,
+            initial,
+            field,
+            eddy,
+            torque,
+            output_times_s,
+            settings,
+        },
+        inputs,
+    ))
+}
+
+/// Column names of one run, without prefix (CSV and JSON).
+pub const RUN_COLUMNS: [&str; 10] = [
+    "q1",
+    "q2",
+    "q3",
+    "q4",
+    "p_rad_s",
+    "q_rad_s",
+    "r_rad_s",
+    "w_rad_s",
+    "alpha_deg",
+    "delta_deg",
+];
+
+/// The values of one run's columns at the edge units (angles in degrees).
+fn edge_columns(c: [f64; 10]) -> [f64; 10] {
+    let mut v = c;
+    v[8] = c[8].to_degrees();
+    v[9] = c[9].to_degrees();
+    v
+}
+
+fn sample_columns(s: &AttitudeSample) -> [f64; 10] {
+    edge_columns(s.columns())
+}
+
+/// Writes the result in `format`.
+pub fn write_result(
+    out: &mut dyn Write,
+    format: FormatArg,
+    inputs: &SimulationInputs,
+    result: &SimulationResult,
+) -> anyhow::Result<()> {
+    let first = result.rows.first().context("no output rows")?;
+    let mut prefixes = Vec::new();
+    if first.free.is_some() {
+        prefixes.push("free");
+    }
+    if first.eddy.is_some() {
+        prefixes.push("eddy");
+    }
+    if first.diff.is_some() {
+        prefixes.push("diff");
+    }
+    let row_values = |row: &crate::physics::rigid_body::SimulationRow| -> Vec<[f64; 10]> {
+        let mut v = Vec::new();
+        if let Some(s) = &row.free {
+            v.push(sample_columns(s));
+        }
+        if let Some(s) = &row.eddy {
+            v.push(sample_columns(s));
+        }
+        if let Some(d) = &row.diff {
+            v.push(edge_columns(d.columns));
+        }
+        v
+    };
+    match format {
+        FormatArg::Csv => {
+            let mut w = csv::Writer::from_writer(out);
+            let mut header = vec!["t_s".to_string()];
+            for p in &prefixes {
+                header.extend(RUN_COLUMNS.iter().map(|c| format!("{p}_{c}")));
+            }
+            w.write_record(&header)?;
+            for row in &result.rows {
+                let mut rec = vec![format!("{}", row.t_s)];
+                for vals in row_values(row) {
+                    rec.extend(vals.iter().map(|x| format!("{x:.17e}")));
+                }
+                w.write_record(&rec)?;
+            }
+            w.flush()?;
+        }
+        FormatArg::Json => {
+            let stats = |s: &Option<IntegrationStats>| {
+                s.map(|s| {
+                    serde_json::json!({
+                        "rhs_evaluations": s.rhs_evaluations,
+                        "accepted_steps": s.accepted_steps,
+                        "rejected_steps": s.rejected_steps,
+                    })
+                })
+            };
+            let rows: Vec<serde_json::Value> = result
+                .rows
+                .iter()
+                .map(|row| {
+                    let mut obj = serde_json::Map::new();
+                    obj.insert("t_s".into(), serde_json::json!(row.t_s));
+                    for (p, vals) in prefixes.iter().zip(row_values(row)) {
+                        let run: serde_json::Map<String, serde_json::Value> = RUN_COLUMNS
+                            .iter()
+                            .zip(vals.iter())
+                            .map(|(c, x)| ((*c).to_string(), serde_json::json!(x)))
+                            .collect();
+                        obj.insert((*p).to_string(), serde_json::Value::Object(run));
+                    }
+                    serde_json::Value::Object(obj)
+                })
+                .collect();
+            let doc = serde_json::json!({
+                "inputs": inputs,
+                "quaternion_convention": "scalar last [q1,q2,q3,q4], body relative to equatorial (seed 000 eq. 04)",
+                "stats": {"free": stats(&result.free_stats), "eddy": stats(&result.eddy_stats)},
+                "rows": rows,
+            });
+            serde_json::to_writer_pretty(&mut *out, &doc)?;
+            writeln!(out)?;
+        }
+        FormatArg::Table => {
+            writeln!(
+                out,
+                "# {} from {} UTC, α = {:.4}°, δ = {:.4}°, W = {:.6} rad/s, P = {} m⁴/Ω, ν0 = {:.3}°, rtol = {:e}, atol = {:e}",
+                inputs.satellite,
+                inputs.epoch_utc,
+                inputs.alpha_deg,
+                inputs.delta_deg,
+                inputs.spin_rate_rad_s,
+                inputs.eddy_coefficient_m4_ohm,
+                inputs.true_anomaly_deg,
+                inputs.rtol,
+                inputs.atol
+            )?;
+            writeln!(
+                out,
+                "# dipole: K = {:.4e} T·m³, tilt {:.3}°, pole longitude {:.3}° E",
+                inputs.dipole_strength_t_m3,
+                inputs.dipole_tilt_deg,
+                inputs.dipole_pole_longitude_deg
+            )?;
+            for (k, p) in prefixes.iter().enumerate() {
+                writeln!(
+                    out,
+                    "\n[{p}]{}",
+                    if *p == "diff" { " (eddy − free)" } else { "" }
+                )?;
+                writeln!(
+                    out,
+                    "{:>8} {:>13} {:>13} {:>13} {:>13} {:>12} {:>12} {:>14} {:>14} {:>11} {:>11}",
+                    "t_s",
+                    "q1",
+                    "q2",
+                    "q3",
+                    "q4",
+                    "p_rad_s",
+                    "q_rad_s",
+                    "r_rad_s",
+                    "w_rad_s",
+                    "alpha_deg",
+                    "delta_deg"
+                )?;
+                for row in &result.rows {
+                    let v = row_values(row)[k];
+                    writeln!(
+                        out,
+                        "{:>8.1} {:>13.6e} {:>13.6e} {:>13.6e} {:>13.6e} {:>12.4e} {:>12.4e} {:>14.7e} {:>14.7e} {:>11.5e} {:>11.5e}",
+                        row.t_s, v[0], v[1], v[2], v[3], v[4], v[5], v[6], v[7], v[8], v[9]
+                    )?;
+                }
+            }
+            for (name, s) in [("free", &result.free_stats), ("eddy", &result.eddy_stats)] {
+                if let Some(s) = s {
+                    writeln!(
+                        out,
+                        "# {name}: {} RHS evaluations, {} accepted / {} rejected steps",
+                        s.rhs_evaluations, s.accepted_steps, s.rejected_steps
+                    )?;
+                }
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Runs `spinaxis simulate`, writing to `out`.
+pub fn run_to(args: &SimulateArgs, out: &mut dyn Write) -> anyhow::Result<()> {
+    let (config, inputs) = build_config(args)?;
+    let result = simulate(&config)?;
+    write_result(out, args.format, &inputs, &result)
+}
+
+/// Runs `spinaxis simulate`, writing to standard output.
+pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
+    let stdout = std::io::stdout();
+    let mut lock = stdout.lock();
+    run_to(&args, &mut lock)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Debug, clap::Parser)]
+    struct Cli {
+        #[command(flatten)]
+        args: SimulateArgs,
+    }
+
+    fn parse(argv: &[&str]) -> Result<SimulateArgs, clap::Error> {
+        Cli::try_parse_from(std::iter::once("simulate").chain(argv.iter().copied())).map(|c| c.args)
+    }
+
+    #[test]
+    fn csv_has_the_issue_columns_and_rows() {
+        let args = parse(&[
+            "--satellite",
+            "SCD1",
+            "--duration-s",
+            "60",
+            "--output-step-s",
+            "30",
+            "--torque",
+            "both",
+            "--format",
+            "csv",
+            "--rtol",
+            "1e-10",
+        ])
+        .unwrap();
+        let mut buf = Vec::new();
+        run_to(&args, &mut buf).unwrap();
+        let text = String::from_utf8(buf).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        assert_eq!(header.len(), 31);
+        assert_eq!(header[0], "t_s");
+        assert_eq!(
+            &header[1..11],
+            &RUN_COLUMNS
+                .map(|c| format!("free_{c}"))
+                .iter()
+                .map(String::as_str)
+                .collect::<Vec<_>>()[..]
+        );
+        assert_eq!(header[11], "eddy_q1");
+        assert_eq!(header[30], "diff_delta_deg");
+        let rows: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(
+            rows.iter().map(|r| r[0]).collect::<Vec<_>>(),
+            vec![0.0, 30.0, 60.0]
+        );
+        // Table 01 defaults: δ = 77.78°, W = 85.4 rpm; the torque slows the spin.
+        assert!((rows[0][10] - 77.78).abs() < 1e-9);
+        assert!((rows[0][7] - 85.4 * std::f64::consts::TAU / 60.0).abs() < 1e-12);
+        assert!(rows[2][27] < 0.0, "diff_w_rad_s at 60 s: {}", rows[2][27]);
+        assert_eq!(
+            rows[0][21..31].iter().map(|x| x.abs()).fold(0.0, f64::max),
+            0.0
+        );
+    }
+
+    #[test]
+    fn torque_selection_and_formats() {
+        let args = parse(&[
+            "--duration-s",
+            "20",
+            "--output-step-s",
+            "10",
+            "--torque",
+            "none",
+            "--format",
+            "csv",
+            "--satellite",
+            "scd2",
+        ])
+        .unwrap();
+        let mut buf = Vec::new();
+        run_to(&args, &mut buf).unwrap();
+        let text = String::from_utf8(buf).unwrap();
+        let header = text.lines().next().unwrap();
+        assert!(
+            header.starts_with("t_s,free_q1")
+                && !header.contains("eddy_")
+                && !header.contains("diff_")
+        );
+
+        let args = parse(&[
+            "--duration-s",
+            "20",
+            "--output-step-s",
+            "10",
+            "--torque",
+            "eddy",
+            "--format",
+            "json",
+            "--initial",
+            "seed-tables",
+        ])
+        .unwrap();
+        let mut buf = Vec::new();
+        run_to(&args, &mut buf).unwrap();
+        let doc: serde_json::Value = serde_json::from_slice(&buf).unwrap();
+        assert_eq!(doc["rows"].as_array().unwrap().len(), 3);
+        assert!(doc["rows"][0]["free"].is_null());
+        assert!((doc["inputs"]["delta_deg"].as_f64().unwrap() - 63.70).abs() < 1e-9);
+        assert!(doc["stats"]["eddy"]["rhs_evaluations"].as_u64().unwrap() > 0);
+
+        let args = parse(&["--duration-s", "10", "--output-step-s", "10"]).unwrap();
+        let mut buf = Vec::new();
+        run_to(&args, &mut buf).unwrap();
+        let text = String::from_utf8(buf).unwrap();
+        assert!(
+            text.contains("[free]")
+                && text.contains("[diff] (eddy − free)")
+                && text.contains("RHS evaluations")
+        );
+    }
+
+    #[test]
+    fn overrides_are_applied() {
+        let args = parse(&[
+            "--satellite",
+            "SCD2",
+            "--alpha-deg",
+            "10",
+            "--delta-deg",
+            "-20",
+            "--spin-rate-rpm",
+            "30",
+            "--eddy-coefficient",
+            "100",
+            "--epoch",
+            "2002-03-12T06:30:00",
+            "--true-anomaly-deg",
+            "90",
+            "--dipole-strength",
+            "wertz",
+        ])
+        .unwrap();
+        let (config, inputs) = build_config(&args).unwrap();
+        assert!((inputs.alpha_deg - 10.0).abs() < 1e-9 && (inputs.delta_deg + 20.0).abs() < 1e-9);
+        assert!((config.initial.omega_body_rad_s.z - std::f64::consts::PI).abs() < 1e-12);
+        assert_eq!(config.eddy.coefficient_m4_ohm(), 100.0);
+        assert_eq!(inputs.epoch_utc, "2002-03-12T06:30:00.000");
+        assert!((inputs.true_anomaly_deg - 90.0).abs() < 1e-9);
+        assert_eq!(inputs.dipole_strength_t_m3, WERTZ_DIPOLE_STRENGTH_T_M3);
+
+        let args = parse(&[
+            "--quaternion",
+            "0,0,0.6,0.8",
+            "--body-rates-rad-s",
+            "0.01,0,3",
+        ])
+        .unwrap();
+        let (config, _) = build_config(&args).unwrap();
+        assert_eq!(config.initial.attitude.to_array(), [0.0, 0.0, 0.6, 0.8]);
+        assert_eq!(
+            config.initial.omega_body_rad_s,
+            Vector3::new(0.01, 0.0, 3.0)
+        );
+    }
+
+    #[test]
+    fn bad_arguments_give_one_line_errors() {
+        for argv in [
+            &["--satellite", "SCD9"][..],
+            &["--eddy-coefficient", "-326.68"],
+            &["--duration-s", "-5"],
+            &["--output-step-s", "0"],
+            &["--rtol", "0"],
+            &["--epoch", "yesterday"],
+            &["--delta-deg", "95"],
+            &["--quaternion", "1,2"],
+            &["--epoch", "1970-01-01"],
+        ] {
+            let args = parse(argv).unwrap();
+            let err = build_config(&args)
+                .and_then(|(c, _)| simulate(&c).map_err(anyhow::Error::from))
+                .unwrap_err();
+            let msg = format!("{err:#}");
+            assert!(!msg.contains('\n'), "{argv:?}: {msg}");
+            assert!(!msg.is_empty());
+        }
+        assert!(parse(&["--torque", "magic"]).is_err());
+        assert!(parse(&["--duration-s", "abc"]).is_err());
+        // A negative P is accepted only when asked for.
+        let args = parse(&[
+            "--eddy-coefficient",
+            "-326.68",
+            "--allow-negative-eddy",
+            "--duration-s",
+            "1",
+            "--output-step-s",
+            "1",
+        ])
+        .unwrap();
+        assert!(build_config(&args).is_ok());
+    }
+}
