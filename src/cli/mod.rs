@@ -5,7 +5,9 @@
 //! module line below, and one match arm in `src/main.rs` (the only place using anyhow).
 
 pub mod predict;
+pub mod serve;
 pub mod simulate;
+pub mod token;
 
 use clap::{Parser, Subcommand};
 
@@ -25,4 +27,8 @@ pub enum Command {
     Predict(predict::PredictArgs),
     /// Integrate the rigid-body attitude with and without the eddy-current torque (seed 000).
     Simulate(simulate::SimulateArgs),
+    /// Serve the REST API, the API docs and the dashboard over the SQLite store.
+    Serve(serve::ServeArgs),
+    /// Create, revoke or list API tokens.
+    Token(token::TokenArgs),
 }
