@@ -6,6 +6,7 @@
 
 pub mod predict;
 pub mod serve;
+pub mod simulate;
 pub mod token;
 
 use clap::{Parser, Subcommand};
@@ -24,6 +25,8 @@ pub struct Cli {
 pub enum Command {
     /// Predict the daily spin axis from the bundled records (seed 001 §3.7.1); no database.
     Predict(predict::PredictArgs),
+    /// Integrate the rigid-body attitude with and without the eddy-current torque (seed 000).
+    Simulate(simulate::SimulateArgs),
     /// Serve the REST API, the API docs and the dashboard over the SQLite store.
     Serve(serve::ServeArgs),
     /// Create, revoke or list API tokens.

@@ -17,8 +17,8 @@
 //! here, and push it into a [`TorqueSum`]; the propagator needs no change.
 //!
 //! Implemented here: [`aerodynamic`] (seed 001 §2.2–2.5, with ERRATA 9, 11, 12).
-//! Instantaneous torques for the numerical propagator: [`eddy`] (the eddy-current
-//! (Foucault) magnetic torque of seed 000 eq. (09)).
+//! [`eddy`] is the instantaneous eddy-current torque of seed 000 eq. (09) used by the
+//! numerical propagator ([`crate::physics::rigid_body`]).
 
 pub mod aerodynamic;
 pub mod eddy;
