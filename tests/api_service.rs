@@ -937,8 +937,16 @@ async fn simulations_run_bounded_and_off_the_async_threads() {
     let srv = start_with(settings).await;
     let op = srv.token("ops", Role::Operator).await;
     use reqwest::Method as M;
-    let body = json!({"duration_s": 600.0, "output_step_s": 300.0, "torque": "both", "rtol": 1e-10});
-    let (s, v) = srv.send(M::POST, "/api/v1/satellites/SCD1/simulations", Some(&op), Some(body.clone())).await;
+    let body =
+        json!({"duration_s": 600.0, "output_step_s": 300.0, "torque": "both", "rtol": 1e-10});
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites/SCD1/simulations",
+            Some(&op),
+            Some(body.clone()),
+        )
+        .await;
     assert_eq!(s, StatusCode::OK, "{v}");
     let rows = v["rows"].as_array().expect("rows");
     let t: Vec<f64> = rows.iter().map(|r| r["t_s"].as_f64().unwrap()).collect();
@@ -953,7 +961,14 @@ async fn simulations_run_bounded_and_off_the_async_threads() {
     assert!(last["diff"]["w_rad_s"].as_f64().unwrap() < 0.0);
 
     // Bounds and bad input.
-    let (s, v) = srv.send(M::POST, "/api/v1/satellites/SCD1/simulations", Some(&op), Some(json!({"duration_s": 90_000.0}))).await;
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites/SCD1/simulations",
+            Some(&op),
+            Some(json!({"duration_s": 90_000.0})),
+        )
+        .await;
     assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
     assert_error(&v, "simulation_too_long");
     assert_eq!(v["error"]["field"], "duration_s");
@@ -964,22 +979,52 @@ async fn simulations_run_bounded_and_off_the_async_threads() {
         (json!({"torque": "magnetic"}), "torque"),
         (json!({"durationS": 10}), "durationS"),
     ] {
-        let (s, v) = srv.send(M::POST, "/api/v1/satellites/SCD1/simulations", Some(&op), Some(b.clone())).await;
+        let (s, v) = srv
+            .send(
+                M::POST,
+                "/api/v1/satellites/SCD1/simulations",
+                Some(&op),
+                Some(b.clone()),
+            )
+            .await;
         assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{b}: {v}");
         assert_eq!(v["error"]["field"], field, "{b}: {v}");
     }
-    let (s, _) = srv.send(M::POST, "/api/v1/satellites/SCD1/simulations", None, Some(body.clone())).await;
+    let (s, _) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites/SCD1/simulations",
+            None,
+            Some(body.clone()),
+        )
+        .await;
     assert_eq!(s, StatusCode::UNAUTHORIZED);
-    let (s, _) = srv.send(M::POST, "/api/v1/satellites/NOPE/simulations", Some(&op), Some(body.clone())).await;
+    let (s, _) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites/NOPE/simulations",
+            Some(&op),
+            Some(body.clone()),
+        )
+        .await;
     assert_eq!(s, StatusCode::NOT_FOUND);
 
     // A long simulation does not block reads: /health answers while it runs, and a
     // graceful shutdown lets it finish.
-    let long = json!({"duration_s": 40_000.0, "output_step_s": 4000.0, "torque": "both", "rtol": 1e-12});
+    let long =
+        json!({"duration_s": 40_000.0, "output_step_s": 4000.0, "torque": "both", "rtol": 1e-12});
     let client = srv.client.clone();
     let url = srv.url("/api/v1/satellites/SCD1/simulations");
     let op2 = op.clone();
-    let sim = tokio::spawn(async move { client.post(url).bearer_auth(op2).json(&long).send().await.map(|r| r.status()) });
+    let sim = tokio::spawn(async move {
+        client
+            .post(url)
+            .bearer_auth(op2)
+            .json(&long)
+            .send()
+            .await
+            .map(|r| r.status())
+    });
     tokio::time::sleep(std::time::Duration::from_millis(100)).await;
     let started = std::time::Instant::now();
     for _ in 0..5 {
@@ -987,7 +1032,14 @@ async fn simulations_run_bounded_and_off_the_async_threads() {
     }
     let health_s = started.elapsed().as_secs_f64();
     let sim_was_running = !sim.is_finished();
-    assert!(health_s < 2.0, "health took {health_s} s during a simulation");
+    assert!(
+        health_s < 2.0,
+        "health took {health_s} s during a simulation"
+    );
     srv.stop().await; // graceful: waits for the in-flight simulation
-    assert_eq!(sim.await.unwrap().unwrap(), StatusCode::OK, "in-flight request finished (was running: {sim_was_running})");
+    assert_eq!(
+        sim.await.unwrap().unwrap(),
+        StatusCode::OK,
+        "in-flight request finished (was running: {sim_was_running})"
+    );
 }

@@ -79,7 +79,9 @@ impl AppState {
             store,
             settings: Arc::new(settings),
             predictions_cache: Arc::default(),
-            simulations: Arc::new(tokio::sync::Semaphore::new(simulations::MAX_CONCURRENT_SIMULATIONS)),
+            simulations: Arc::new(tokio::sync::Semaphore::new(
+                simulations::MAX_CONCURRENT_SIMULATIONS,
+            )),
         }
     }
 }

@@ -153,7 +153,11 @@ pub async fn latest_predictions(
 ) -> ApiResult<Response> {
     let mode = q.mode.unwrap_or(RunMode::DailyUpdate);
     let key = (name.clone(), mode);
-    let cached = state.predictions_cache.lock().ok().and_then(|c| c.get(&key).cloned());
+    let cached = state
+        .predictions_cache
+        .lock()
+        .ok()
+        .and_then(|c| c.get(&key).cloned());
     if let Some((_, body, checked)) = &cached
         && checked.elapsed() < CACHE_REVALIDATE
     {
@@ -183,7 +187,14 @@ pub async fn latest_predictions(
 pub const CACHE_REVALIDATE: Duration = Duration::from_secs(1);
 
 fn json_bytes(body: Bytes) -> Response {
-    ([(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))], body).into_response()
+    (
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/json"),
+        )],
+        body,
+    )
+        .into_response()
 }
 
 /// The engine's row as stored (same fields, same units).

@@ -135,20 +135,36 @@ pub struct SimulationRequest {
 }
 
 fn check(ok: bool, field: &str, message: String) -> Result<(), ApiError> {
-    if ok { Ok(()) } else { Err(ApiError::invalid_field(field, message)) }
+    if ok {
+        Ok(())
+    } else {
+        Err(ApiError::invalid_field(field, message))
+    }
 }
 
 /// Validates a request against the server's bound and builds the CLI's arguments.
-pub fn simulate_args(name: &str, req: &SimulationRequest, eddy_default: f64, max_s: f64) -> Result<SimulateArgs, ApiError> {
+pub fn simulate_args(
+    name: &str,
+    req: &SimulationRequest,
+    eddy_default: f64,
+    max_s: f64,
+) -> Result<SimulateArgs, ApiError> {
     if req.duration_s.is_finite() && req.duration_s > max_s {
         return Err(ApiError::new(
             StatusCode::UNPROCESSABLE_ENTITY,
             "simulation_too_long",
-            format!("duration_s = {} s is more than this server's limit of {max_s} s", req.duration_s),
+            format!(
+                "duration_s = {} s is more than this server's limit of {max_s} s",
+                req.duration_s
+            ),
         )
         .with_field("duration_s"));
     }
-    check(req.duration_s.is_finite() && req.duration_s > 0.0, "duration_s", format!("{} must be > 0 s", req.duration_s))?;
+    check(
+        req.duration_s.is_finite() && req.duration_s > 0.0,
+        "duration_s",
+        format!("{} must be > 0 s", req.duration_s),
+    )?;
     check(
         req.output_step_s.is_finite() && req.output_step_s > 0.0,
         "output_step_s",
@@ -157,13 +173,30 @@ pub fn simulate_args(name: &str, req: &SimulationRequest, eddy_default: f64, max
     check(
         req.duration_s / req.output_step_s <= MAX_OUTPUT_ROWS,
         "output_step_s",
-        format!("{} s over {} s gives more than {MAX_OUTPUT_ROWS} rows", req.output_step_s, req.duration_s),
+        format!(
+            "{} s over {} s gives more than {MAX_OUTPUT_ROWS} rows",
+            req.output_step_s, req.duration_s
+        ),
     )?;
     let rtol = req.rtol.unwrap_or(1e-12);
-    check((1e-14..=1e-3).contains(&rtol), "rtol", format!("{rtol} is outside [1e-14, 1e-3]"))?;
+    check(
+        (1e-14..=1e-3).contains(&rtol),
+        "rtol",
+        format!("{rtol} is outside [1e-14, 1e-3]"),
+    )?;
     let atol = req.atol.unwrap_or(1e-14);
-    check(atol > 0.0 && atol <= 1e-3, "atol", format!("{atol} is outside (0, 1e-3]"))?;
-    let finite = |field: &str, v: Option<f64>| check(v.is_none_or(f64::is_finite), field, "must be a finite number".into());
+    check(
+        atol > 0.0 && atol <= 1e-3,
+        "atol",
+        format!("{atol} is outside (0, 1e-3]"),
+    )?;
+    let finite = |field: &str, v: Option<f64>| {
+        check(
+            v.is_none_or(f64::is_finite),
+            field,
+            "must be a finite number".into(),
+        )
+    };
     finite("eddy_coefficient_m4_ohm", req.eddy_coefficient_m4_ohm)?;
     finite("spin_rate_rpm", req.spin_rate_rpm)?;
     finite("alpha_deg", req.alpha_deg)?;
@@ -173,7 +206,11 @@ pub fn simulate_args(name: &str, req: &SimulationRequest, eddy_default: f64, max
         check(w > 0.0, "spin_rate_rpm", format!("{w} must be > 0 rpm"))?;
     }
     if let Some(d) = req.delta_deg {
-        check((-90.0..=90.0).contains(&d), "delta_deg", format!("{d} is outside [-90, 90] deg"))?;
+        check(
+            (-90.0..=90.0).contains(&d),
+            "delta_deg",
+            format!("{d} is outside [-90, 90] deg"),
+        )?;
     }
     Ok(SimulateArgs {
         satellite: name.to_owned(),
@@ -226,8 +263,17 @@ pub async fn post_simulation(
     ApiJson(req): ApiJson<SimulationRequest>,
 ) -> ApiResult<Response> {
     let satellite = state.store.get_satellite(&name).await?;
-    let args = simulate_args(&satellite.name, &req, satellite.eddy_coefficient_m4_ohm, state.settings.max_simulation_s)?;
-    let _permit = state.simulations.acquire().await.map_err(|e| ApiError::internal(&e))?;
+    let args = simulate_args(
+        &satellite.name,
+        &req,
+        satellite.eddy_coefficient_m4_ohm,
+        state.settings.max_simulation_s,
+    )?;
+    let _permit = state
+        .simulations
+        .acquire()
+        .await
+        .map_err(|e| ApiError::internal(&e))?;
     let output = tokio::task::spawn_blocking(move || -> Result<Vec<u8>, String> {
         let (config, inputs) = build_config(&args).map_err(|e| format!("{e:#}"))?;
         let result = crate::physics::rigid_body::simulate(&config).map_err(|e| e.to_string())?;
@@ -238,5 +284,12 @@ pub async fn post_simulation(
     .await
     .map_err(|e| ApiError::internal(&e))?
     .map_err(|m| ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "simulation_failed", m))?;
-    Ok(([(header::CONTENT_TYPE, HeaderValue::from_static("application/json"))], Bytes::from(output)).into_response())
+    Ok((
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/json"),
+        )],
+        Bytes::from(output),
+    )
+        .into_response())
 }
