@@ -176,6 +176,7 @@ async fn health_openapi_docs_and_unknown_paths() {
         ("/api/v1/runs/{id}", &["get"][..]),
         ("/api/v1/satellites/{name}/simulations", &["post"][..]),
         ("/api/v1/tokens", &["get", "post"][..]),
+        ("/api/v1/space-weather", &["get", "post"][..]),
         ("/health", &["get"][..]),
     ] {
         for m in methods {
@@ -1042,4 +1043,114 @@ async fn simulations_run_bounded_and_off_the_async_threads() {
         StatusCode::OK,
         "in-flight request finished (was running: {sim_was_running})"
     );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn space_weather_and_no_internal_detail_leaks() {
+    let (_dir, db) = temp_db();
+    let srv = start(&db).await;
+    let op = srv.token("ops", Role::Operator).await;
+    use reqwest::Method as M;
+    let (s, v) = srv
+        .get("/api/v1/space-weather?from=1993-08-01&to=1993-08-02")
+        .await;
+    assert_eq!(s, StatusCode::OK);
+    assert_eq!(
+        v,
+        json!([
+            {"date": "1993-08-01", "f107_sfu": 110.0, "f107_81d_sfu": 110.0, "kp": 3.0},
+            {"date": "1993-08-02", "f107_sfu": 110.0, "f107_81d_sfu": 110.0, "kp": 3.0},
+        ]),
+        "bundled spans stored one row per day"
+    );
+    let days = json!([
+        {"date": "1993-08-01", "f107_sfu": 120.5, "f107_81d_sfu": 111.0, "kp": 2.7},
+        {"date": "1993-08-02", "f107_sfu": -1.0, "f107_81d_sfu": 111.0, "kp": 2.7},
+        {"date": "1993-08-03", "f107_sfu": 120.0, "f107_81d_sfu": 111.0, "kp": 12.0},
+    ]);
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/space-weather",
+            Some(&op),
+            Some(days.clone()),
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
+    let rows: Vec<u64> = v["error"]["details"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d["row"].as_u64().unwrap())
+        .collect();
+    assert_eq!(rows, [2, 3], "{v}");
+    assert_eq!(
+        srv.get("/api/v1/space-weather?from=1993-08-01&to=1993-08-01")
+            .await
+            .1[0]["f107_sfu"],
+        110.0
+    );
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/space-weather",
+            Some(&op),
+            Some(json!([days[0]])),
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{v}");
+    assert_eq!(v["written"], 1);
+    assert_eq!(
+        srv.get("/api/v1/space-weather?from=1993-08-01&to=1993-08-01")
+            .await
+            .1[0]["f107_sfu"],
+        120.5
+    );
+    let (s, _) = srv
+        .send(
+            M::POST,
+            "/api/v1/space-weather",
+            None,
+            Some(json!([days[0]])),
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNAUTHORIZED);
+
+    // A database failure behind the server's back is a generic 500: no SQL, no sqlx text.
+    let (s, run) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites/SCD1/predictions",
+            Some(&op),
+            Some(json!({"mode": "daily_update"})),
+        )
+        .await;
+    assert_eq!(s, StatusCode::CREATED);
+    let opts = sqlx::sqlite::SqliteConnectOptions::new().filename(&db);
+    let mut conn = <sqlx::SqliteConnection as sqlx::Connection>::connect_with(&opts)
+        .await
+        .unwrap();
+    sqlx::query("DROP TABLE prediction_rows")
+        .execute(&mut conn)
+        .await
+        .unwrap();
+    let r = srv
+        .client
+        .get(srv.url(&format!("/api/v1/runs/{}", run["id"])))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::INTERNAL_SERVER_ERROR);
+    let text = r.text().await.unwrap();
+    let v: Value = serde_json::from_str(&text).unwrap();
+    assert_error(&v, "internal");
+    assert_eq!(v["error"]["message"], "internal server error");
+    for leak in ["prediction_rows", "sqlite", "SELECT", "no such table"] {
+        assert!(
+            !text.to_lowercase().contains(&leak.to_lowercase()),
+            "{leak} leaked: {text}"
+        );
+    }
+    assert_eq!(srv.get("/health").await.0, StatusCode::OK);
+    srv.stop().await;
 }

@@ -14,6 +14,7 @@ pub mod records;
 pub mod runs;
 pub mod satellites;
 pub mod simulations;
+pub mod space_weather;
 pub mod tokens;
 
 use std::collections::HashMap;
@@ -103,6 +104,7 @@ impl AppState {
         (name = "records", description = "The control centre's daily attitude records"),
         (name = "predictions", description = "Runs of the daily prediction engine"),
         (name = "simulations", description = "The numerical attitude propagator"),
+        (name = "space weather", description = "Daily TD88 inputs (F10.7, 81-day mean, Kp)"),
         (name = "tokens", description = "API tokens (admin)"),
         (name = "system", description = "Health")
     )
@@ -143,6 +145,10 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(runs::get_run))
         .routes(routes!(runs::latest_predictions, runs::post_prediction))
         .routes(routes!(simulations::post_simulation))
+        .routes(routes!(
+            space_weather::list_space_weather,
+            space_weather::post_space_weather
+        ))
         .routes(routes!(tokens::list_tokens, tokens::post_token))
         .routes(routes!(tokens::delete_token))
 }

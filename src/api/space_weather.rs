@@ -1,0 +1,145 @@
+//! `/api/v1/space-weather`: the daily TD88 inputs (F10.7, its 81-day mean, Kp) the
+//! `seed001` model reads for each day of a run. Reads are open; an operator may write
+//! (upsert, all or nothing).
+
+use axum::Json;
+use axum::body::Bytes;
+use axum::extract::State;
+use chrono::NaiveDate;
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use super::AppState;
+use super::auth::OperatorAuth;
+use super::error::{ApiError, ApiResult, ErrorBody, FieldError};
+use super::extract::{ApiQuery, from_value, parse_json};
+use super::records::{RecordsQuery, check_range, parse_date_param};
+use crate::store::SpaceWeatherDay;
+
+/// One day of space weather.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct SpaceWeatherDto {
+    /// The day (UTC).
+    #[schema(value_type = String, format = Date, example = "1993-08-01")]
+    pub date: NaiveDate,
+    /// Daily F10.7 (sfu = 10⁻²² W m⁻² Hz⁻¹), in (0, 1000).
+    pub f107_sfu: f64,
+    /// 81-day centred mean of F10.7 (sfu), in (0, 1000).
+    pub f107_81d_sfu: f64,
+    /// Planetary geomagnetic index Kp, in [0, 9].
+    pub kp: f64,
+}
+
+/// What a space-weather write did.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct SpaceWeatherWritten {
+    /// Days written (inserted or replaced).
+    pub written: usize,
+}
+
+/// The stored space weather, by date, optionally within `from`–`to`.
+#[utoipa::path(get, path = "/api/v1/space-weather", tag = "space weather", params(RecordsQuery),
+    responses((status = 200, body = Vec<SpaceWeatherDto>), (status = 400, body = ErrorBody), (status = 422, body = ErrorBody)))]
+pub async fn list_space_weather(
+    State(state): State<AppState>,
+    ApiQuery(q): ApiQuery<RecordsQuery>,
+) -> ApiResult<Json<Vec<SpaceWeatherDto>>> {
+    let from = q
+        .from
+        .as_deref()
+        .map(|s| parse_date_param("from", s))
+        .transpose()?;
+    let to =
+        q.to.as_deref()
+            .map(|s| parse_date_param("to", s))
+            .transpose()?;
+    check_range(from, to, state.settings.max_range_days)?;
+    let days = state.store.list_space_weather().await?;
+    Ok(Json(
+        days.into_iter()
+            .filter(|d| from.is_none_or(|f| d.date >= f) && to.is_none_or(|t| d.date <= t))
+            .map(|d| SpaceWeatherDto {
+                date: d.date,
+                f107_sfu: d.f107_sfu,
+                f107_81d_sfu: d.f107_81d_sfu,
+                kp: d.kp,
+            })
+            .collect(),
+    ))
+}
+
+/// Inserts or replaces space-weather days (operator): a JSON array; any bad row → 422
+/// naming every bad row, nothing written.
+#[utoipa::path(post, path = "/api/v1/space-weather", tag = "space weather",
+    request_body = Vec<SpaceWeatherDto>, security(("bearer" = [])),
+    responses((status = 200, body = SpaceWeatherWritten), (status = 400, body = ErrorBody),
+        (status = 401, body = ErrorBody), (status = 403, body = ErrorBody), (status = 413, body = ErrorBody),
+        (status = 415, body = ErrorBody), (status = 422, body = ErrorBody)))]
+pub async fn post_space_weather(
+    State(state): State<AppState>,
+    OperatorAuth(caller): OperatorAuth,
+    headers: axum::http::HeaderMap,
+    body: Result<Bytes, axum::extract::rejection::BytesRejection>,
+) -> ApiResult<Json<SpaceWeatherWritten>> {
+    if super::extract::body_kind(&headers) != Some(super::extract::BodyKind::Json) {
+        return Err(ApiError::unsupported_media_type(
+            "expected Content-Type: application/json",
+        ));
+    }
+    let bytes =
+        body.map_err(|r| super::extract::bytes_rejection(r, state.settings.body_limit_bytes))?;
+    let values: Vec<serde_json::Value> = parse_json(&bytes)?;
+    let mut days = Vec::with_capacity(values.len());
+    let mut errors = Vec::new();
+    let mut seen = std::collections::HashMap::new();
+    for (i, v) in values.into_iter().enumerate() {
+        let row = Some(i as u64 + 1);
+        let mut fail = |field: &str, message: String| {
+            errors.push(FieldError {
+                row,
+                field: Some(field.into()),
+                message,
+            });
+        };
+        match from_value::<SpaceWeatherDto>(v) {
+            Err((field, message)) => errors.push(FieldError {
+                row,
+                field,
+                message,
+            }),
+            Ok(d) => {
+                for (field, x) in [("f107_sfu", d.f107_sfu), ("f107_81d_sfu", d.f107_81d_sfu)] {
+                    if !(x.is_finite() && x > 0.0 && x < 1000.0) {
+                        fail(field, format!("{x} is outside (0, 1000) sfu"));
+                    }
+                }
+                if !(d.kp.is_finite() && (0.0..=9.0).contains(&d.kp)) {
+                    fail("kp", format!("{} is outside [0, 9]", d.kp));
+                }
+                if let Some(first) = seen.insert(d.date, i + 1) {
+                    fail(
+                        "date",
+                        format!("{} appears twice (also row {first})", d.date),
+                    );
+                }
+                days.push(SpaceWeatherDay {
+                    date: d.date,
+                    f107_sfu: d.f107_sfu,
+                    f107_81d_sfu: d.f107_81d_sfu,
+                    kp: d.kp,
+                });
+            }
+        }
+    }
+    if !errors.is_empty() {
+        return Err(ApiError::validation(errors));
+    }
+    state
+        .store
+        .put_space_weather(&days, &format!("api:{}", caller.name))
+        .await?;
+    Ok(Json(SpaceWeatherWritten {
+        written: days.len(),
+    }))
+}
