@@ -11,4 +11,5 @@
 
 pub mod frames;
 pub mod orbit;
+pub mod precession;
 pub mod time;

@@ -1,0 +1,211 @@
+//! CCSDS Attitude Ephemeris Message, ADM version 2 (CCSDS 504.0-B-2, January 2024), in
+//! KVN, with `ATTITUDE_TYPE = SPIN`.
+//!
+//! Layout written (one segment):
+//!
+//! ```text
+//! CCSDS_AEM_VERS = 2.0
+//! COMMENT …                      provenance (mode, model, base record)
+//! CREATION_DATE  = 2026-12-13T02:00:00.000
+//! ORIGINATOR     = SPINAXIS
+//! MESSAGE_ID     = SCD1-…        (when given)
+//!
+//! META_START
+//! COMMENT …                      frames and the spin phase convention
+//! OBJECT_NAME    = SCD1
+//! OBJECT_ID      = 22490
+//! CENTER_NAME    = EARTH
+//! REF_FRAME_A    = EME2000
+//! REF_FRAME_B    = SC_BODY_1
+//! TIME_SYSTEM    = UTC
+//! START_TIME     = first epoch
+//! STOP_TIME      = last epoch
+//! ATTITUDE_TYPE  = SPIN
+//! META_STOP
+//!
+//! DATA_START
+//! epoch  SPIN_ALPHA [deg]  SPIN_DELTA [deg]  SPIN_ANGLE [deg]  SPIN_ANGLE_VEL [deg/s]
+//! DATA_STOP
+//! ```
+//!
+//! The metadata keys appear in the order of the ADM v2 AEM metadata table (ADM v2 dropped
+//! v1's `ATTITUDE_DIR`; the rotation is always from frame A to frame B).
+//!
+//! **Frame A.** spinaxis's α, δ are referred to the mean equator and equinox of date (the
+//! CCS/INPE convention; [`crate::physics::frames`]). CCSDS has no standard frame name that
+//! a receiving tool (Orekit, GMAT, STK) reliably maps to "mean of date", while `EME2000`
+//! is universal, so the writer precesses each sample's axis from its own date to J2000.0
+//! (IAU 1976, [`crate::physics::precession`]) and writes `REF_FRAME_A = EME2000`. The CSV
+//! product keeps the mean-of-date values the rest of spinaxis shows, plus the EME2000 pair,
+//! so the two files can be compared.
+//!
+//! **Frame B** is `SC_BODY_1`, the satellite body frame whose z axis is the spin axis.
+//!
+//! **SPIN_ANGLE.** The control centre's daily records determine α, δ and W but not the
+//! spin phase. The writer therefore integrates the predicted spin rate (trapezoidal rule
+//! between samples) from SPIN_ANGLE = 0° at `START_TIME`: it is a propagated phase with an
+//! arbitrary origin, stated in a `COMMENT`. `SPIN_ANGLE_VEL` is W converted once:
+//! 1 rpm = 6 deg/s.
+//!
+//! Numbers: angles with 6 decimals (1e-6° ≪ the 0.01° the forecasts mean), rates with 6.
+
+use std::fmt::Write as _;
+
+use super::{
+    ForecastSample, ProductError, ProductMeta, spin_axis_eme2000_deg, validate_kvn_text,
+    validate_samples,
+};
+
+/// Degrees per second in one revolution per minute.
+pub const DEG_S_PER_RPM: f64 = 6.0;
+
+/// The `REF_FRAME_A` written.
+pub const REF_FRAME_A: &str = "EME2000";
+/// The `REF_FRAME_B` written.
+pub const REF_FRAME_B: &str = "SC_BODY_1";
+
+/// Formats an epoch (00:00 UTC of `date`) as CCSDS ASCII time code A, `YYYY-MM-DDThh:mm:ss.sss`.
+pub fn ccsds_epoch(date: chrono::NaiveDate) -> String {
+    format!("{}T00:00:00.000", date.format("%Y-%m-%d"))
+}
+
+/// Spin phase (deg, [0, 360)) at each sample: 0 at the first, then the trapezoidal
+/// integral of W: φₖ₊₁ = φₖ + 360°·(Wₖ + Wₖ₊₁)/2·Δtₖ (W in rpm, Δt in minutes), mod 360°.
+pub fn integrated_spin_angles_deg(samples: &[ForecastSample]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(samples.len());
+    let mut phase_rev = 0.0_f64; // fraction of a revolution, [0, 1)
+    for (k, s) in samples.iter().enumerate() {
+        if k > 0 {
+            let prev = &samples[k - 1];
+            let dt_min = (s.date - prev.date).num_seconds() as f64 / 60.0;
+            let revs = 0.5 * (prev.w_rpm + s.w_rpm) * dt_min;
+            phase_rev = (phase_rev + revs.fract()).rem_euclid(1.0);
+        }
+        let deg = phase_rev * 360.0;
+        out.push(if deg >= 360.0 { 0.0 } else { deg });
+    }
+    out
+}
+
+/// Writes the AEM (KVN text, lines ending in `\n`).
+///
+/// Errors: [`ProductError::Empty`], [`ProductError::NotIncreasing`],
+/// [`ProductError::InvalidValue`] for bad samples, [`ProductError::InvalidText`] for a
+/// name, identifier or comment that cannot go on a KVN line.
+pub fn write_aem(meta: &ProductMeta, samples: &[ForecastSample]) -> Result<String, ProductError> {
+    validate_samples(samples)?;
+    validate_kvn_text("OBJECT_NAME", &meta.object_name, false)?;
+    validate_kvn_text("OBJECT_ID", &meta.object_id, false)?;
+    validate_kvn_text("ORIGINATOR", &meta.originator, false)?;
+    if let Some(id) = &meta.message_id {
+        validate_kvn_text("MESSAGE_ID", id, false)?;
+    }
+    for c in &meta.comments {
+        validate_kvn_text("COMMENT", c, true)?;
+    }
+    let (first, last) = match (samples.first(), samples.last()) {
+        (Some(f), Some(l)) => (f, l),
+        _ => return Err(ProductError::Empty),
+    };
+
+    let mut out = String::new();
+    // `write!` into a String cannot fail; the results are ignored with `let _`.
+    let _ = writeln!(out, "CCSDS_AEM_VERS = 2.0");
+    for c in &meta.comments {
+        let _ = writeln!(out, "COMMENT {c}");
+    }
+    let _ = writeln!(
+        out,
+        "CREATION_DATE = {}",
+        meta.creation_date.format("%Y-%m-%dT%H:%M:%S%.3f")
+    );
+    let _ = writeln!(out, "ORIGINATOR = {}", meta.originator);
+    if let Some(id) = &meta.message_id {
+        let _ = writeln!(out, "MESSAGE_ID = {id}");
+    }
+    out.push('\n');
+    out.push_str("META_START\n");
+    out.push_str("COMMENT SPIN_ALPHA/SPIN_DELTA: spin axis precessed (IAU 1976) from the mean equator and equinox of date to EME2000\n");
+    out.push_str(
+        "COMMENT REF_FRAME_B SC_BODY_1: satellite body frame, z axis along the spin axis\n",
+    );
+    out.push_str("COMMENT SPIN_ANGLE: spin phase integrated from the predicted rate, origin 0 deg at START_TIME (not observed)\n");
+    let _ = writeln!(out, "OBJECT_NAME = {}", meta.object_name);
+    let _ = writeln!(out, "OBJECT_ID = {}", meta.object_id);
+    out.push_str("CENTER_NAME = EARTH\n");
+    let _ = writeln!(out, "REF_FRAME_A = {REF_FRAME_A}");
+    let _ = writeln!(out, "REF_FRAME_B = {REF_FRAME_B}");
+    out.push_str("TIME_SYSTEM = UTC\n");
+    let _ = writeln!(out, "START_TIME = {}", ccsds_epoch(first.date));
+    let _ = writeln!(out, "STOP_TIME = {}", ccsds_epoch(last.date));
+    out.push_str("ATTITUDE_TYPE = SPIN\n");
+    out.push_str("META_STOP\n\n");
+    out.push_str("DATA_START\n");
+    out.push_str(
+        "COMMENT epoch SPIN_ALPHA[deg] SPIN_DELTA[deg] SPIN_ANGLE[deg] SPIN_ANGLE_VEL[deg/s]\n",
+    );
+    let angles = integrated_spin_angles_deg(samples);
+    for (s, angle_deg) in samples.iter().zip(angles) {
+        let (alpha_deg, delta_deg) = spin_axis_eme2000_deg(s);
+        let _ = writeln!(
+            out,
+            "{} {:.6} {:.6} {:.6} {:.6}",
+            ccsds_epoch(s.date),
+            alpha_deg,
+            delta_deg,
+            angle_deg,
+            s.w_rpm * DEG_S_PER_RPM
+        );
+    }
+    out.push_str("DATA_STOP\n");
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::{meta, scd1_like_samples};
+    use super::*;
+
+    #[test]
+    fn spin_angle_integrates_rate() {
+        let mut s = scd1_like_samples();
+        // constant 90.0005 rpm over one day: 129600.72 rev → phase 0.72 rev = 259.2°
+        for x in &mut s {
+            x.w_rpm = 90.0005;
+        }
+        let a = integrated_spin_angles_deg(&s);
+        assert_eq!(a[0], 0.0);
+        assert!((a[1] - 259.2).abs() < 1e-6, "{}", a[1]);
+        assert!((a[2] - (2.0 * 259.2 - 360.0)).abs() < 1e-6, "{}", a[2]);
+    }
+
+    #[test]
+    fn writes_header_metadata_and_one_line_per_sample() {
+        let text = write_aem(&meta(), &scd1_like_samples()).unwrap();
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(lines[0], "CCSDS_AEM_VERS = 2.0");
+        assert!(text.contains("\nATTITUDE_TYPE = SPIN\n"));
+        assert!(text.contains("\nSTART_TIME = 1993-09-02T00:00:00.000\n"));
+        assert!(text.contains("\nSTOP_TIME = 1993-09-04T00:00:00.000\n"));
+        let data: Vec<&str> = lines
+            .iter()
+            .copied()
+            .filter(|l| l.starts_with("1993-"))
+            .collect();
+        assert_eq!(data.len(), 3);
+        let fields: Vec<&str> = data[0].split_whitespace().collect();
+        assert_eq!(fields.len(), 5);
+        // W = 85.25 rpm → 511.5 deg/s
+        assert_eq!(fields[4], "511.500000");
+    }
+
+    #[test]
+    fn rejects_text_that_breaks_kvn() {
+        let mut m = meta();
+        m.object_name = "SCD1\nMETA_STOP".into();
+        assert!(matches!(
+            write_aem(&m, &scd1_like_samples()),
+            Err(ProductError::InvalidText { .. })
+        ));
+    }
+}

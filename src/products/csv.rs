@@ -1,0 +1,94 @@
+//! The CSV mirror of the nightly forecast, for operators' spreadsheets.
+//!
+//! One header row, then one row per forecast day:
+//!
+//! | column | meaning |
+//! |---|---|
+//! | `satellite` | satellite name |
+//! | `date` | day of the prediction (epoch 00:00 UTC) |
+//! | `epoch_utc` | the same epoch as the AEM writes it |
+//! | `lead_days` | days after the last record the forecast starts from |
+//! | `alpha_deg`, `delta_deg` | spin axis, mean equator and equinox of date (as everywhere in spinaxis) |
+//! | `w_rpm` | spin rate |
+//! | `sun_aspect_deg` | solar aspect angle θ' |
+//! | `sun_aspect_out_of_band` | `true`/`false`: θ' outside the satellite's band |
+//! | `alpha_eme2000_deg`, `delta_eme2000_deg` | the spin axis precessed to EME2000, as in the AEM |
+//! | `spin_angle_vel_deg_s` | W in deg/s, as in the AEM |
+
+use super::aem::{DEG_S_PER_RPM, ccsds_epoch};
+use super::{ForecastSample, ProductError, ProductMeta, spin_axis_eme2000_deg, validate_samples};
+
+/// The CSV header, in column order.
+pub const CSV_HEADER: [&str; 12] = [
+    "satellite",
+    "date",
+    "epoch_utc",
+    "lead_days",
+    "alpha_deg",
+    "delta_deg",
+    "w_rpm",
+    "sun_aspect_deg",
+    "sun_aspect_out_of_band",
+    "alpha_eme2000_deg",
+    "delta_eme2000_deg",
+    "spin_angle_vel_deg_s",
+];
+
+/// Writes the CSV product (header row + rows, `\n` line ends).
+pub fn write_csv(meta: &ProductMeta, samples: &[ForecastSample]) -> Result<String, ProductError> {
+    validate_samples(samples)?;
+    let mut w = ::csv::WriterBuilder::new()
+        .terminator(::csv::Terminator::Any(b'\n'))
+        .from_writer(Vec::new());
+    w.write_record(CSV_HEADER)
+        .map_err(|e| ProductError::Csv(e.to_string()))?;
+    for s in samples {
+        let (a_j2000, d_j2000) = spin_axis_eme2000_deg(s);
+        let row = [
+            meta.object_name.clone(),
+            s.date.to_string(),
+            ccsds_epoch(s.date),
+            s.lead_days.to_string(),
+            format!("{:.6}", s.alpha_deg),
+            format!("{:.6}", s.delta_deg),
+            format!("{:.6}", s.w_rpm),
+            format!("{:.6}", s.sun_aspect_deg),
+            s.sun_aspect_out_of_band.to_string(),
+            format!("{a_j2000:.6}"),
+            format!("{d_j2000:.6}"),
+            format!("{:.6}", s.w_rpm * DEG_S_PER_RPM),
+        ];
+        w.write_record(&row)
+            .map_err(|e| ProductError::Csv(e.to_string()))?;
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| ProductError::Csv(e.to_string()))?;
+    String::from_utf8(bytes).map_err(|e| ProductError::Csv(e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::test_support::{meta, scd1_like_samples};
+    use super::*;
+
+    #[test]
+    fn csv_round_trips_through_the_csv_reader() {
+        let samples = scd1_like_samples();
+        let text = write_csv(&meta(), &samples).unwrap();
+        let mut r = ::csv::Reader::from_reader(text.as_bytes());
+        let headers = r.headers().unwrap().clone();
+        assert_eq!(headers.len(), 12);
+        assert_eq!(&headers[4], "alpha_deg");
+        let rows: Vec<::csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
+        assert_eq!(rows.len(), samples.len());
+        for (row, s) in rows.iter().zip(&samples) {
+            assert_eq!(&row[1], s.date.to_string());
+            let alpha: f64 = row[4].parse().unwrap();
+            assert!((alpha - s.alpha_deg).abs() < 1e-6);
+            let w_deg_s: f64 = row[11].parse().unwrap();
+            assert!((w_deg_s - 6.0 * s.w_rpm).abs() < 1e-6);
+            assert_eq!(&row[8], "false");
+        }
+    }
+}

@@ -1,0 +1,269 @@
+//! Nightly forecast products: the CCSDS Attitude Ephemeris Message ([`aem`]) and the CSV
+//! mirror for operators ([`csv`]).
+//!
+//! Both are pure text writers: they take a satellite's forecast samples as values and
+//! return the file content; the job runner decides where the text goes (output directory,
+//! database). Angles in the samples are in the spinaxis celestial frame (mean equator and
+//! equinox of date, see [`crate::physics::frames`]); the AEM converts them to EME2000 (see
+//! [`aem`] for why), the CSV carries both.
+
+pub mod aem;
+pub mod csv;
+
+use chrono::{NaiveDate, NaiveDateTime};
+use serde::{Deserialize, Serialize};
+
+use crate::physics::frames::{ra_dec_from_vector, unit_vector_from_ra_dec};
+use crate::physics::precession::dcm_j2000_from_mean_of_date;
+use crate::physics::time::Epoch;
+
+/// Who and what a product describes (the AEM header and metadata, the CSV's first
+/// columns).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ProductMeta {
+    /// Spacecraft name (AEM `OBJECT_NAME`), e.g. "SCD1".
+    pub object_name: String,
+    /// Spacecraft identifier (AEM `OBJECT_ID`). ADM recommends the international designator;
+    /// spinaxis stores the NORAD catalogue number, so that is what is written (or the name
+    /// when the number is unknown).
+    pub object_id: String,
+    /// Producer (AEM `ORIGINATOR`).
+    pub originator: String,
+    /// When the product was made (UTC; AEM `CREATION_DATE`).
+    pub creation_date: NaiveDateTime,
+    /// Unique message identifier (AEM `MESSAGE_ID`), e.g. "SCD1-20260913-nightly".
+    pub message_id: Option<String>,
+    /// Free-text provenance lines written as `COMMENT`s (mode, model, base record …).
+    pub comments: Vec<String>,
+}
+
+/// One predicted day of a forecast, at 00:00 UTC of `date`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ForecastSample {
+    /// Day of the prediction; the epoch is 00:00 UTC.
+    pub date: NaiveDate,
+    /// Lead time (days) from the last record the forecast starts from.
+    pub lead_days: i64,
+    /// Predicted spin-axis right ascension α (deg, mean equator and equinox of date).
+    pub alpha_deg: f64,
+    /// Predicted spin-axis declination δ (deg, mean equator and equinox of date).
+    pub delta_deg: f64,
+    /// Predicted spin rate W (rpm).
+    pub w_rpm: f64,
+    /// Predicted solar aspect angle θ' (deg).
+    pub sun_aspect_deg: f64,
+    /// θ' outside the satellite's allowed band.
+    pub sun_aspect_out_of_band: bool,
+}
+
+/// Errors of the product writers.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ProductError {
+    /// A product needs at least one sample.
+    #[error("a product needs at least one forecast sample")]
+    Empty,
+    /// Sample epochs must increase strictly.
+    #[error("sample epochs must increase strictly: {previous} is followed by {next}")]
+    NotIncreasing {
+        /// Earlier sample's date.
+        previous: NaiveDate,
+        /// The offending next date.
+        next: NaiveDate,
+    },
+    /// A sample value is not finite or outside its range.
+    #[error("{field} = {value} on {date} is not finite or out of range")]
+    InvalidValue {
+        /// Field name with its unit suffix.
+        field: &'static str,
+        /// The value.
+        value: f64,
+        /// The sample's date.
+        date: NaiveDate,
+    },
+    /// A text field cannot be written into a KVN line.
+    #[error("{field} cannot be written in KVN: {reason}")]
+    InvalidText {
+        /// Which field.
+        field: &'static str,
+        /// Why.
+        reason: &'static str,
+    },
+    /// The CSV writer failed.
+    #[error("CSV writer: {0}")]
+    Csv(String),
+}
+
+/// The epoch of a sample (00:00 UTC of its date) in the physics time scale.
+pub(crate) fn epoch_of_date(date: NaiveDate) -> Epoch {
+    use chrono::Datelike;
+    Epoch::from_gregorian_utc(date.year(), date.month(), date.day(), 0, 0, 0.0)
+}
+
+/// The spin axis of a sample precessed from the mean equator and equinox of its date to
+/// EME2000: (α, δ) in degrees, α in [0, 360).
+pub fn spin_axis_eme2000_deg(sample: &ForecastSample) -> (f64, f64) {
+    let v_mod =
+        unit_vector_from_ra_dec(sample.alpha_deg.to_radians(), sample.delta_deg.to_radians());
+    let v_j2000 = dcm_j2000_from_mean_of_date(epoch_of_date(sample.date)) * v_mod;
+    let (a, d) = ra_dec_from_vector(&v_j2000);
+    let a_deg = a.to_degrees();
+    // rounding at 2π can give exactly 360.0
+    (
+        if a_deg >= 360.0 { a_deg - 360.0 } else { a_deg },
+        d.to_degrees(),
+    )
+}
+
+/// Checks samples shared by both writers: non-empty, strictly increasing dates, finite
+/// values in range (α ∈ [0, 360), δ ∈ [−90, 90], W > 0, θ' ∈ [0, 180]).
+pub(crate) fn validate_samples(samples: &[ForecastSample]) -> Result<(), ProductError> {
+    if samples.is_empty() {
+        return Err(ProductError::Empty);
+    }
+    for pair in samples.windows(2) {
+        if pair[1].date <= pair[0].date {
+            return Err(ProductError::NotIncreasing {
+                previous: pair[0].date,
+                next: pair[1].date,
+            });
+        }
+    }
+    for s in samples {
+        let checks: [(&'static str, f64, bool); 4] = [
+            (
+                "alpha_deg",
+                s.alpha_deg,
+                (0.0..360.0).contains(&s.alpha_deg),
+            ),
+            (
+                "delta_deg",
+                s.delta_deg,
+                (-90.0..=90.0).contains(&s.delta_deg),
+            ),
+            ("w_rpm", s.w_rpm, s.w_rpm > 0.0 && s.w_rpm.is_finite()),
+            (
+                "sun_aspect_deg",
+                s.sun_aspect_deg,
+                (0.0..=180.0).contains(&s.sun_aspect_deg),
+            ),
+        ];
+        for (field, value, ok) in checks {
+            if !ok {
+                return Err(ProductError::InvalidValue {
+                    field,
+                    value,
+                    date: s.date,
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Checks a text that goes into a KVN value or comment: printable ASCII, no line breaks,
+/// at most `max_len` characters; a value (`allow_empty == false`) must not be blank.
+pub(crate) fn validate_kvn_text(
+    field: &'static str,
+    text: &str,
+    allow_empty: bool,
+) -> Result<(), ProductError> {
+    if !allow_empty && text.trim().is_empty() {
+        return Err(ProductError::InvalidText {
+            field,
+            reason: "empty",
+        });
+    }
+    if !text.chars().all(|c| c.is_ascii() && !c.is_ascii_control()) {
+        return Err(ProductError::InvalidText {
+            field,
+            reason: "only printable ASCII characters are allowed",
+        });
+    }
+    if text.len() > 200 {
+        return Err(ProductError::InvalidText {
+            field,
+            reason: "longer than 200 characters",
+        });
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+pub(crate) mod test_support {
+    use super::*;
+
+    /// A three-day forecast shaped like SCD1's (seed 001 Table 1 values near 1 Sep 1993).
+    pub fn scd1_like_samples() -> Vec<ForecastSample> {
+        let d0 = NaiveDate::from_ymd_opt(1993, 9, 2).unwrap_or_default();
+        (0..3)
+            .map(|k| ForecastSample {
+                date: d0 + chrono::Days::new(k),
+                lead_days: k as i64 + 1,
+                alpha_deg: 276.4 - 0.95 * k as f64,
+                delta_deg: 77.56 - 0.1 * k as f64,
+                w_rpm: 85.25 - 0.06 * k as f64,
+                sun_aspect_deg: 83.2 - 0.13 * k as f64,
+                sun_aspect_out_of_band: false,
+            })
+            .collect()
+    }
+
+    pub fn meta() -> ProductMeta {
+        ProductMeta {
+            object_name: "SCD1".into(),
+            object_id: "22490".into(),
+            originator: "SPINAXIS".into(),
+            creation_date: NaiveDate::from_ymd_opt(2026, 12, 13)
+                .and_then(|d| d.and_hms_opt(2, 0, 0))
+                .unwrap_or_default(),
+            message_id: Some("SCD1-1993-09-02-nightly".into()),
+            comments: vec!["mode daily-update, model seed001".into()],
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::test_support::*;
+    use super::*;
+
+    #[test]
+    fn eme2000_axis_differs_from_mean_of_date_by_the_precession() {
+        let s = scd1_like_samples()[0];
+        let (a, d) = spin_axis_eme2000_deg(&s);
+        let v_mod = unit_vector_from_ra_dec(s.alpha_deg.to_radians(), s.delta_deg.to_radians());
+        let v_j2000 = unit_vector_from_ra_dec(a.to_radians(), d.to_radians());
+        let sep_deg = crate::physics::frames::angle_between_rad(&v_mod, &v_j2000).to_degrees();
+        // 6.33 yr × 50.3″/yr of general precession ≈ 0.088°; the axis moves by at most that
+        assert!(sep_deg > 0.01 && sep_deg < 0.089, "{sep_deg}");
+    }
+
+    #[test]
+    fn validation_rejects_bad_samples() {
+        let mut s = scd1_like_samples();
+        assert_eq!(validate_samples(&[]), Err(ProductError::Empty));
+        s[1].date = s[0].date;
+        assert!(matches!(
+            validate_samples(&s),
+            Err(ProductError::NotIncreasing { .. })
+        ));
+        let mut s = scd1_like_samples();
+        s[2].w_rpm = f64::NAN;
+        assert!(matches!(
+            validate_samples(&s),
+            Err(ProductError::InvalidValue { field: "w_rpm", .. })
+        ));
+        let mut s = scd1_like_samples();
+        s[0].alpha_deg = 360.0;
+        assert!(matches!(
+            validate_samples(&s),
+            Err(ProductError::InvalidValue {
+                field: "alpha_deg",
+                ..
+            })
+        ));
+        assert!(validate_kvn_text("OBJECT_NAME", "SCD1\nX", false).is_err());
+        assert!(validate_kvn_text("OBJECT_NAME", " ", false).is_err());
+        assert!(validate_kvn_text("COMMENT", "", true).is_ok());
+    }
+}
