@@ -1,0 +1,480 @@
+//! The nightly AEM product against the CCSDS ADM v2 (504.0-B-2) KVN rules, by a checker
+//! written here independently of the writer, and by an independent parser: the PyPI
+//! `ccsds-ndm` library (3.x), run through `tests/jobs_aem_parse.py`.
+//!
+//! The Python test runs `$SPINAXIS_PYTHON` (default `python3`). When Python or the
+//! `ccsds_ndm` package is absent it prints `SKIPPED: …` with the install command and
+//! passes, unless `SPINAXIS_REQUIRE_CCSDS_NDM=1`, which turns the absence into a failure
+//! (for a CI that installs the parser). `./scripts/test` installs it when pip can.
+
+use std::collections::HashMap;
+use std::process::Command;
+
+use chrono::{NaiveDate, NaiveDateTime};
+use spinaxis::products::aem::write_aem;
+use spinaxis::products::{ForecastSample, ProductMeta};
+
+/// A seven-day forecast shaped like SCD2's after its last record of 12 Mar 2002 (seed 001
+/// Table 2: α 267.84°, δ 56.80°, W 33.51 rpm, θ' 89.86°), drifting as Table 2 does.
+fn scd2_like_forecast() -> Vec<ForecastSample> {
+    let d0 = NaiveDate::from_ymd_opt(2002, 3, 13).unwrap();
+    (0..7)
+        .map(|k| ForecastSample {
+            date: d0 + chrono::Days::new(k),
+            lead_days: k as i64 + 1,
+            alpha_deg: 267.3 - 0.55 * k as f64,
+            delta_deg: 56.64 - 0.16 * k as f64,
+            w_rpm: 33.53 + 0.02 * k as f64,
+            sun_aspect_deg: 90.3 + 0.45 * k as f64,
+            sun_aspect_out_of_band: false,
+        })
+        .collect()
+}
+
+fn meta() -> ProductMeta {
+    ProductMeta {
+        object_name: "SCD2".into(),
+        object_id: "25504".into(),
+        originator: "SPINAXIS".into(),
+        creation_date: NaiveDate::from_ymd_opt(2002, 3, 13)
+            .unwrap()
+            .and_hms_opt(2, 0, 0)
+            .unwrap(),
+        message_id: Some("SCD2-2002-03-13-nightly".into()),
+        comments: vec![
+            "forecast from the record of 2002-03-12, mode daily-update, model seed001".into(),
+        ],
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// An ADM v2 KVN checker for one-segment SPIN AEMs, written from the standard's rules, not
+// from the writer.
+
+/// What the checker extracts from a valid AEM.
+#[derive(Debug)]
+struct CheckedAem {
+    header: HashMap<String, String>,
+    metadata: HashMap<String, String>,
+    /// epoch, SPIN_ALPHA, SPIN_DELTA, SPIN_ANGLE, SPIN_ANGLE_VEL
+    states: Vec<(NaiveDateTime, [f64; 4])>,
+}
+
+/// ADM v2 AEM header keys in their order (after the version line and COMMENTs).
+const HEADER_KEYS: [&str; 4] = [
+    "CLASSIFICATION",
+    "CREATION_DATE",
+    "ORIGINATOR",
+    "MESSAGE_ID",
+];
+const HEADER_REQUIRED: [&str; 2] = ["CREATION_DATE", "ORIGINATOR"];
+/// ADM v2 AEM metadata keys in their order.
+const META_KEYS: [&str; 15] = [
+    "OBJECT_NAME",
+    "OBJECT_ID",
+    "CENTER_NAME",
+    "REF_FRAME_A",
+    "REF_FRAME_B",
+    "TIME_SYSTEM",
+    "START_TIME",
+    "USEABLE_START_TIME",
+    "USEABLE_STOP_TIME",
+    "STOP_TIME",
+    "ATTITUDE_TYPE",
+    "EULER_ROT_SEQ",
+    "ANGVEL_FRAME",
+    "INTERPOLATION_METHOD",
+    "INTERPOLATION_DEGREE",
+];
+const META_REQUIRED: [&str; 8] = [
+    "OBJECT_NAME",
+    "OBJECT_ID",
+    "REF_FRAME_A",
+    "REF_FRAME_B",
+    "TIME_SYSTEM",
+    "START_TIME",
+    "STOP_TIME",
+    "ATTITUDE_TYPE",
+];
+/// ADM v2 attitude types (v1's QUATERNION/RATE etc. are not valid in v2).
+const ATTITUDE_TYPES_V2: [&str; 9] = [
+    "QUATERNION",
+    "QUATERNION/DERIVATIVE",
+    "QUATERNION/ANGVEL",
+    "EULER_ANGLE",
+    "EULER_ANGLE/DERIVATIVE",
+    "EULER_ANGLE/ANGVEL",
+    "SPIN",
+    "SPIN/NUTATION",
+    "SPIN/NUTATION_MOM",
+];
+
+fn parse_epoch(s: &str) -> Result<NaiveDateTime, String> {
+    // CCSDS ASCII time code A: YYYY-MM-DDThh:mm:ss[.d…]
+    NaiveDateTime::parse_from_str(s, "%Y-%m-%dT%H:%M:%S%.f")
+        .map_err(|e| format!("bad epoch {s:?}: {e}"))
+}
+
+fn key_value(line: &str) -> Option<(&str, &str)> {
+    let (k, v) = line.split_once('=')?;
+    let k = k.trim();
+    if k.is_empty()
+        || !k
+            .chars()
+            .all(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || c == '_')
+    {
+        return None;
+    }
+    Some((k, v.trim()))
+}
+
+/// Keys of a section must be known and appear in the standard's order, each once.
+fn check_order(section: &str, keys: &[&str], order: &[&str]) -> Result<(), String> {
+    let mut last = None;
+    for k in keys {
+        let pos = order
+            .iter()
+            .position(|o| o == k)
+            .ok_or(format!("{section}: unknown key {k}"))?;
+        if let Some(l) = last
+            && pos <= l
+        {
+            return Err(format!("{section}: key {k} out of order or repeated"));
+        }
+        last = Some(pos);
+    }
+    Ok(())
+}
+
+fn check_aem(text: &str) -> Result<CheckedAem, String> {
+    if !text.is_ascii() || text.contains('\t') {
+        return Err("KVN must be ASCII without tabs".into());
+    }
+    #[derive(PartialEq, Clone, Copy)]
+    enum Section {
+        Header,
+        Meta,
+        BetweenMetaAndData,
+        Data,
+        AfterData,
+    }
+    let mut lines = text.lines().filter(|l| !l.trim().is_empty());
+    match lines.next().and_then(key_value) {
+        Some(("CCSDS_AEM_VERS", "2.0")) => {}
+        other => {
+            return Err(format!(
+                "first line must be CCSDS_AEM_VERS = 2.0, got {other:?}"
+            ));
+        }
+    }
+    let mut section = Section::Header;
+    let (mut header, mut metadata) = (HashMap::new(), HashMap::new());
+    let (mut header_order, mut meta_order) = (Vec::new(), Vec::new());
+    let mut states: Vec<(NaiveDateTime, [f64; 4])> = Vec::new();
+    let mut seen_non_comment = false;
+    for raw in lines {
+        let line = raw.trim();
+        let is_comment = line == "COMMENT" || line.starts_with("COMMENT ");
+        match (section, line) {
+            (Section::Header, "META_START") => {
+                section = Section::Meta;
+                seen_non_comment = false;
+            }
+            (Section::Meta, "META_STOP") => section = Section::BetweenMetaAndData,
+            (Section::BetweenMetaAndData, "DATA_START") => {
+                section = Section::Data;
+                seen_non_comment = false;
+            }
+            (Section::Data, "DATA_STOP") => section = Section::AfterData,
+            (Section::AfterData, _) => return Err(format!("content after DATA_STOP: {line}")),
+            (Section::BetweenMetaAndData, _) => {
+                return Err(format!("line between META_STOP and DATA_START: {line}"));
+            }
+            (_, _) if is_comment => {
+                // COMMENTs are allowed only at the start of the header, metadata and data.
+                if seen_non_comment {
+                    return Err(format!(
+                        "COMMENT after the first keyword of its section: {line}"
+                    ));
+                }
+            }
+            (Section::Header, _) => {
+                let (k, v) =
+                    key_value(line).ok_or(format!("header line is not KEY = value: {line}"))?;
+                header_order.push(k.to_string());
+                header.insert(k.to_string(), v.to_string());
+                seen_non_comment = true;
+            }
+            (Section::Meta, _) => {
+                let (k, v) =
+                    key_value(line).ok_or(format!("metadata line is not KEY = value: {line}"))?;
+                if v.is_empty() {
+                    return Err(format!("empty value for {k}"));
+                }
+                meta_order.push(k.to_string());
+                metadata.insert(k.to_string(), v.to_string());
+                seen_non_comment = true;
+            }
+            (Section::Data, _) => {
+                seen_non_comment = true;
+                let f: Vec<&str> = line.split_whitespace().collect();
+                if f.len() != 5 {
+                    return Err(format!(
+                        "a SPIN data line has epoch + 4 values, got {}: {line}",
+                        f.len()
+                    ));
+                }
+                let epoch = parse_epoch(f[0])?;
+                let mut v = [0.0; 4];
+                for (i, x) in f[1..].iter().enumerate() {
+                    v[i] = x.parse::<f64>().map_err(|_| format!("not a number: {x}"))?;
+                    if !v[i].is_finite() {
+                        return Err(format!("not finite: {x}"));
+                    }
+                }
+                states.push((epoch, v));
+            }
+        }
+    }
+    if section != Section::AfterData {
+        return Err("missing META_START/META_STOP/DATA_START/DATA_STOP".into());
+    }
+    let header_refs: Vec<&str> = header_order.iter().map(String::as_str).collect();
+    check_order("header", &header_refs, &HEADER_KEYS)?;
+    for k in HEADER_REQUIRED {
+        if !header.contains_key(k) {
+            return Err(format!("header: {k} missing"));
+        }
+    }
+    parse_epoch(&header["CREATION_DATE"])?;
+    let meta_refs: Vec<&str> = meta_order.iter().map(String::as_str).collect();
+    check_order("metadata", &meta_refs, &META_KEYS)?;
+    for k in META_REQUIRED {
+        if !metadata.contains_key(k) {
+            return Err(format!("metadata: {k} missing"));
+        }
+    }
+    if !ATTITUDE_TYPES_V2.contains(&metadata["ATTITUDE_TYPE"].as_str()) {
+        return Err(format!(
+            "ATTITUDE_TYPE {} is not an ADM v2 type",
+            metadata["ATTITUDE_TYPE"]
+        ));
+    }
+    let start = parse_epoch(&metadata["START_TIME"])?;
+    let stop = parse_epoch(&metadata["STOP_TIME"])?;
+    if states.is_empty() {
+        return Err("no data lines".into());
+    }
+    for w in states.windows(2) {
+        if w[1].0 <= w[0].0 {
+            return Err(format!("epochs not increasing: {} then {}", w[0].0, w[1].0));
+        }
+    }
+    if start > states[0].0 || stop < states[states.len() - 1].0 || start > stop {
+        return Err("START_TIME/STOP_TIME do not cover the data".into());
+    }
+    for (epoch, v) in &states {
+        // units: SPIN_ALPHA/SPIN_DELTA/SPIN_ANGLE in degrees, SPIN_ANGLE_VEL in deg/s
+        if !(0.0..360.0).contains(&v[0])
+            || !(-90.0..=90.0).contains(&v[1])
+            || !(-360.0..=360.0).contains(&v[2])
+        {
+            return Err(format!("{epoch}: angle out of its degree range: {v:?}"));
+        }
+    }
+    Ok(CheckedAem {
+        header,
+        metadata,
+        states,
+    })
+}
+
+/// EME2000 α₀, δ₀ (deg) of a mean-of-date direction: Meeus, *Astronomical Algorithms* 2nd
+/// ed., eqs. (21.3)–(21.4) run backwards (rotate by −z, −θ, −ζ), written here with the
+/// scalar formulas, independently of the library's matrix code.
+fn meeus_to_j2000_deg(alpha_deg: f64, delta_deg: f64, jd: f64) -> (f64, f64) {
+    let t = (jd - 2_451_545.0) / 36_525.0;
+    let arcsec = |x: f64| (x / 3600.0_f64).to_radians();
+    let zeta = arcsec((2306.2181 + (0.30188 + 0.017998 * t) * t) * t);
+    let z = arcsec((2306.2181 + (1.09468 + 0.018203 * t) * t) * t);
+    let theta = arcsec((2004.3109 - (0.42665 + 0.041833 * t) * t) * t);
+    let (a, d) = (alpha_deg.to_radians() - z, delta_deg.to_radians());
+    let aa = d.cos() * a.sin();
+    let bb = theta.cos() * d.cos() * a.cos() + theta.sin() * d.sin();
+    let cc = -theta.sin() * d.cos() * a.cos() + theta.cos() * d.sin();
+    let alpha0 = (aa.atan2(bb) - zeta).to_degrees().rem_euclid(360.0);
+    (alpha0, cc.asin().to_degrees())
+}
+
+fn jd_of(date: NaiveDate) -> f64 {
+    // 1970-01-01 00:00 UTC = JD 2440587.5
+    2_440_587.5 + (date - NaiveDate::from_ymd_opt(1970, 1, 1).unwrap()).num_days() as f64
+}
+
+#[test]
+fn aem_follows_the_adm_v2_kvn_rules() {
+    let samples = scd2_like_forecast();
+    let text = write_aem(&meta(), &samples).unwrap();
+    let aem = check_aem(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    assert_eq!(aem.header["ORIGINATOR"], "SPINAXIS");
+    assert_eq!(aem.metadata["ATTITUDE_TYPE"], "SPIN");
+    assert_eq!(aem.metadata["TIME_SYSTEM"], "UTC");
+    assert_eq!(aem.metadata["REF_FRAME_A"], "EME2000");
+    assert_eq!(aem.metadata["REF_FRAME_B"], "SC_BODY_1");
+    assert_eq!(aem.metadata["OBJECT_NAME"], "SCD2");
+    assert_eq!(aem.metadata["START_TIME"], "2002-03-13T00:00:00.000");
+    assert_eq!(aem.metadata["STOP_TIME"], "2002-03-19T00:00:00.000");
+    assert_eq!(aem.states.len(), samples.len());
+    for ((epoch, v), s) in aem.states.iter().zip(&samples) {
+        assert_eq!(epoch.date(), s.date);
+        // SPIN_ANGLE_VEL in deg/s: W (rpm) × 6, to the 6 decimals written
+        assert!((v[3] - s.w_rpm * 6.0).abs() < 1e-6, "{v:?}");
+        // SPIN_ALPHA/SPIN_DELTA are the axis in EME2000 (Meeus' scalar precession formulas);
+        // tolerance 2e-6°: the 6 decimals written plus rounding
+        let (a0, d0) = meeus_to_j2000_deg(s.alpha_deg, s.delta_deg, jd_of(s.date));
+        assert!(
+            (v[0] - a0).abs() < 2e-6 && (v[1] - d0).abs() < 2e-6,
+            "{v:?} vs {a0} {d0}"
+        );
+        // and the precession is really applied (2002: ≈ 0.03° of general precession)
+        assert!((v[0] - s.alpha_deg).abs() > 1e-3);
+    }
+    // SPIN_ANGLE: phase from 0 at START_TIME, advancing by the integrated spin rate
+    assert_eq!(aem.states[0].1[2], 0.0);
+    let revs = 0.5 * (samples[0].w_rpm + samples[1].w_rpm) * 1440.0;
+    assert!((aem.states[1].1[2] - revs.fract() * 360.0).abs() < 1e-5);
+}
+
+#[test]
+fn checker_rejects_broken_messages() {
+    // so the checker above can fail: each edit breaks one ADM v2 rule
+    let good = write_aem(&meta(), &scd2_like_forecast()).unwrap();
+    let cases: [(&str, String); 7] = [
+        (
+            "v1 version",
+            good.replace("CCSDS_AEM_VERS = 2.0", "CCSDS_AEM_VERS = 1.0"),
+        ),
+        (
+            "v1 attitude type",
+            good.replace("ATTITUDE_TYPE = SPIN", "ATTITUDE_TYPE = QUATERNION/RATE"),
+        ),
+        ("missing OBJECT_ID", good.replace("OBJECT_ID = 25504\n", "")),
+        (
+            "metadata order",
+            good.replace(
+                "OBJECT_NAME = SCD2\nOBJECT_ID = 25504",
+                "OBJECT_ID = 25504\nOBJECT_NAME = SCD2",
+            ),
+        ),
+        (
+            "epochs not increasing",
+            good.replace("2002-03-19T00:00:00.000 ", "2002-03-14T00:00:00.000 "),
+        ),
+        ("missing DATA_STOP", good.replace("DATA_STOP\n", "")),
+        (
+            "a data line short of a value",
+            good.replacen(" 0.000000 ", " ", 1),
+        ),
+    ];
+    for (what, text) in cases {
+        assert!(check_aem(&text).is_err(), "checker accepted: {what}");
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// The independent parser.
+
+fn python() -> String {
+    std::env::var("SPINAXIS_PYTHON").unwrap_or_else(|_| "python3".into())
+}
+
+/// Runs the Python checker on `text`. `None`: the parser is absent (skip). `Some(Err)`:
+/// the parser rejected the file.
+fn run_ccsds_ndm(text: &str) -> Option<Result<serde_json::Value, String>> {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("product.aem");
+    std::fs::write(&path, text).unwrap();
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/jobs_aem_parse.py");
+    let required = std::env::var("SPINAXIS_REQUIRE_CCSDS_NDM").is_ok_and(|v| v == "1");
+    let out = match Command::new(python()).arg(script).arg(&path).output() {
+        Ok(o) => o,
+        Err(e) => {
+            assert!(
+                !required,
+                "SPINAXIS_REQUIRE_CCSDS_NDM=1 but {} cannot run: {e}",
+                python()
+            );
+            eprintln!(
+                "SKIPPED: independent AEM parser check: cannot run {}: {e}",
+                python()
+            );
+            return None;
+        }
+    };
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    match out.status.code() {
+        Some(0) => Some(Ok(serde_json::from_slice(&out.stdout).unwrap())),
+        Some(3) => {
+            assert!(
+                !required,
+                "SPINAXIS_REQUIRE_CCSDS_NDM=1 but the parser is absent: {stderr}"
+            );
+            eprintln!(
+                "SKIPPED: independent AEM parser check: the PyPI package ccsds-ndm is not installed \
+                 for {} ({}); install it with `pip install ccsds-ndm==3.1.1`",
+                python(),
+                stderr.trim()
+            );
+            None
+        }
+        _ => Some(Err(stderr)),
+    }
+}
+
+#[test]
+fn aem_is_read_by_the_ccsds_ndm_library() {
+    let samples = scd2_like_forecast();
+    let text = write_aem(&meta(), &samples).unwrap();
+    let Some(parsed) = run_ccsds_ndm(&text) else {
+        return;
+    };
+    let json = parsed.unwrap_or_else(|e| panic!("ccsds-ndm rejected our AEM: {e}\n{text}"));
+    assert_eq!(json["version"], "2.0");
+    assert_eq!(json["header"]["originator"], "SPINAXIS");
+    assert_eq!(json["header"]["message_id"], "SCD2-2002-03-13-nightly");
+    let m = &json["metadata"];
+    assert_eq!(m["object_name"], "SCD2");
+    assert_eq!(m["object_id"], "25504");
+    assert_eq!(m["center_name"], "EARTH");
+    assert_eq!(m["ref_frame_a"], "EME2000");
+    assert_eq!(m["ref_frame_b"], "SC_BODY_1");
+    assert_eq!(m["time_system"], "UTC");
+    assert_eq!(m["attitude_type"], "SPIN");
+    assert_eq!(m["start_time"], "2002-03-13T00:00:00.000");
+    assert_eq!(m["stop_time"], "2002-03-19T00:00:00.000");
+    let states = json["states"].as_array().unwrap();
+    assert_eq!(states.len(), samples.len());
+    // the library reads the same numbers our checker reads
+    let ours = check_aem(&text).unwrap();
+    for (st, (epoch, v)) in states.iter().zip(&ours.states) {
+        assert_eq!(parse_epoch(st[0].as_str().unwrap()).unwrap(), *epoch);
+        for i in 0..4 {
+            assert!((st[i + 1].as_f64().unwrap() - v[i]).abs() < 1e-9);
+        }
+    }
+}
+
+#[test]
+fn ccsds_ndm_rejects_a_broken_aem() {
+    // the independent parser can fail: an attitude type that ADM v2 does not define
+    let text = write_aem(&meta(), &scd2_like_forecast())
+        .unwrap()
+        .replace("ATTITUDE_TYPE = SPIN", "ATTITUDE_TYPE = SPINNING");
+    let Some(parsed) = run_ccsds_ndm(&text) else {
+        return;
+    };
+    assert!(
+        parsed.is_err(),
+        "ccsds-ndm accepted ATTITUDE_TYPE = SPINNING"
+    );
+}
