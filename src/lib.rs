@@ -7,5 +7,6 @@
 //! - `bundled`: the SCD1/SCD2 data shipped in `data/`, embedded at compile time.
 
 pub mod domain;
+pub mod jobs;
 pub mod physics;
 pub mod products;

@@ -1,0 +1,488 @@
+//! Alert rules of the nightly job (pure: rows and records in, alert candidates out).
+//!
+//! **Predicted constraint violations** (category `constraint`), from the forecast rows of
+//! the daily-update run (the operational forecast: it starts from the latest record):
+//! - `sun_aspect_out_of_band`: predicted θ' leaves the satellite's band
+//!   [`sun_aspect_min_deg`, `sun_aspect_max_deg`]. The alert names the constraint, the
+//!   first date, θ' on that date, and the margin: how far beyond the band edge θ' goes at
+//!   its worst (deg, > 0). Key `forecast`: one such alert per satellite, updated nightly
+//!   and resolved when a later forecast stays in the band.
+//!
+//! **Data problems** (category `data`), over the recent-history window of records:
+//! - `missing_record`: calendar days without a record between two records, and the days
+//!   after the latest record up to the day before the job's date. One alert per gap
+//!   (first and last missing day), key = first missing day.
+//! - `record_sun_aspect_inconsistent`: the recorded θ' differs from θ' of the recorded
+//!   axis with our Sun by more than the engine's consistency limit (0.5°, the engine's
+//!   `record_sun_aspect_inconsistent` flag). Key = the record's date; margin = how far
+//!   beyond the limit.
+//! - `unmarked_jump`: between consecutive records the spin axis moved by more than the
+//!   satellite's pointing tolerance per day (angle between the recorded axes divided by
+//!   the days between them), or W changed by more than the rate tolerance per day, and the
+//!   later record is not marked as following a manoeuvre. Key = the later record's date;
+//!   margin = excess over the tolerance. SCD1's natural torque-driven drift is 0.2–0.5°/day
+//!   (seed 001 Table 1), below the 0.5° tolerance, so the rule catches steps the
+//!   dynamics do not explain.
+
+use chrono::NaiveDate;
+use serde::{Deserialize, Serialize};
+
+use crate::domain::{DailyRecord, Satellite};
+use crate::physics::frames::{angle_between_rad, unit_vector_from_ra_dec};
+
+/// What an alert is about.
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    Serialize,
+    Deserialize,
+    utoipa::ToSchema,
+)]
+#[serde(rename_all = "snake_case")]
+pub enum AlertKind {
+    /// Predicted θ' outside the band.
+    SunAspectOutOfBand,
+    /// Days without a record.
+    MissingRecord,
+    /// Recorded θ' inconsistent with the recorded axis.
+    RecordSunAspectInconsistent,
+    /// A day-to-day jump above tolerance not marked as a manoeuvre.
+    UnmarkedJump,
+}
+
+impl AlertKind {
+    /// Every kind.
+    pub const ALL: [AlertKind; 4] = [
+        AlertKind::SunAspectOutOfBand,
+        AlertKind::MissingRecord,
+        AlertKind::RecordSunAspectInconsistent,
+        AlertKind::UnmarkedJump,
+    ];
+
+    /// The stored and wire spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            AlertKind::SunAspectOutOfBand => "sun_aspect_out_of_band",
+            AlertKind::MissingRecord => "missing_record",
+            AlertKind::RecordSunAspectInconsistent => "record_sun_aspect_inconsistent",
+            AlertKind::UnmarkedJump => "unmarked_jump",
+        }
+    }
+
+    /// `constraint` (a predicted violation) or `data` (a problem with the records).
+    pub fn category(self) -> &'static str {
+        match self {
+            AlertKind::SunAspectOutOfBand => "constraint",
+            _ => "data",
+        }
+    }
+
+    /// Parses [`AlertKind::as_str`]'s spelling.
+    pub fn parse(s: &str) -> Option<AlertKind> {
+        AlertKind::ALL.into_iter().find(|k| k.as_str() == s)
+    }
+}
+
+/// A day of a prediction run, as the alert rules read it (a view of the engine's row).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DayView {
+    /// Day (00:00 UTC).
+    pub date: NaiveDate,
+    /// Predicted θ' (deg).
+    pub sun_aspect_deg: f64,
+    /// A forecast row (no record that day).
+    pub is_forecast: bool,
+    /// Recorded θ' (deg), if any.
+    pub rec_sun_aspect_deg: Option<f64>,
+    /// θ' of the recorded axis with our Sun (deg), if any.
+    pub rec_axis_sun_aspect_deg: Option<f64>,
+    /// The engine's `record_sun_aspect_inconsistent` flag.
+    pub record_sun_aspect_inconsistent: bool,
+}
+
+/// An alert the rules raise (before it is stored and de-duplicated).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AlertCandidate {
+    /// What it is about.
+    pub kind: AlertKind,
+    /// De-duplication key within (satellite, kind).
+    pub key: String,
+    /// First date concerned.
+    pub first_date: NaiveDate,
+    /// Last date concerned.
+    pub last_date: NaiveDate,
+    /// The constraint or rule, e.g. "sun_aspect_deg in [60, 90]".
+    pub constraint: String,
+    /// How far beyond the limit (deg or rpm, > 0), where that means something.
+    pub margin: Option<f64>,
+    /// The offending value (θ' on the first date, the jump …).
+    pub value: Option<f64>,
+    /// One line for people.
+    pub message: String,
+}
+
+/// Predicted constraint violations in the forecast rows (`is_forecast`) of a run.
+pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCandidate> {
+    let (lo, hi) = (satellite.sun_aspect_min_deg, satellite.sun_aspect_max_deg);
+    let excess = |t: f64| {
+        if t < lo {
+            lo - t
+        } else if t > hi {
+            t - hi
+        } else {
+            0.0
+        }
+    };
+    let outside: Vec<&DayView> = rows
+        .iter()
+        .filter(|r| r.is_forecast && excess(r.sun_aspect_deg) > 0.0)
+        .collect();
+    let (Some(first), Some(last)) = (outside.first(), outside.last()) else {
+        return Vec::new();
+    };
+    let worst = outside
+        .iter()
+        .map(|r| excess(r.sun_aspect_deg))
+        .fold(0.0_f64, f64::max);
+    let side = if first.sun_aspect_deg > hi {
+        "above the maximum"
+    } else {
+        "below the minimum"
+    };
+    vec![AlertCandidate {
+        kind: AlertKind::SunAspectOutOfBand,
+        key: "forecast".into(),
+        first_date: first.date,
+        last_date: last.date,
+        constraint: format!("sun_aspect_deg in [{lo}, {hi}]"),
+        margin: Some(worst),
+        value: Some(first.sun_aspect_deg),
+        message: format!(
+            "{}: predicted solar aspect leaves the {lo}°–{hi}° band on {} (θ' = {:.3}°, {side}); \
+             {} forecast day(s) outside, worst {:.3}° beyond the band",
+            satellite.name,
+            first.date,
+            first.sun_aspect_deg,
+            outside.len(),
+            worst
+        ),
+    }]
+}
+
+/// Data problems in the records of `window` (chronological, all of one satellite) and
+/// the rows of a run over them; `as_of` is the job's date.
+pub fn data_alerts(
+    satellite: &Satellite,
+    window: &[DailyRecord],
+    rows: &[DayView],
+    as_of: NaiveDate,
+) -> Vec<AlertCandidate> {
+    let mut out = Vec::new();
+    // missing days between records
+    for pair in window.windows(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        if (b.date - a.date).num_days() > 1 {
+            out.push(missing(
+                satellite,
+                a.date.succ_opt().unwrap_or(a.date),
+                b.date.pred_opt().unwrap_or(b.date),
+            ));
+        }
+    }
+    // missing days after the latest record, up to the day before the job's date
+    if let Some(last) = window.last()
+        && let Some(yesterday) = as_of.pred_opt()
+        && yesterday > last.date
+    {
+        out.push(missing(
+            satellite,
+            last.date.succ_opt().unwrap_or(last.date),
+            yesterday,
+        ));
+    }
+    // recorded θ' inconsistent with the recorded axis (the engine's flag)
+    let first_day = window.first().map(|r| r.date);
+    for r in rows
+        .iter()
+        .filter(|r| r.record_sun_aspect_inconsistent && Some(r.date) >= first_day)
+    {
+        let (Some(rec), Some(axis)) = (r.rec_sun_aspect_deg, r.rec_axis_sun_aspect_deg) else {
+            continue;
+        };
+        let diff = (rec - axis).abs();
+        out.push(AlertCandidate {
+            kind: AlertKind::RecordSunAspectInconsistent,
+            key: r.date.to_string(),
+            first_date: r.date,
+            last_date: r.date,
+            constraint: format!("|recorded θ' − θ' of the recorded axis| <= {}", RECORD_SUN_ASPECT_LIMIT_DEG),
+            margin: Some(diff - RECORD_SUN_ASPECT_LIMIT_DEG),
+            value: Some(diff),
+            message: format!(
+                "{}: the record of {} gives θ' = {rec:.4}° but its axis has θ' = {axis:.4}° with our Sun ({diff:.3}° apart)",
+                satellite.name, r.date
+            ),
+        });
+    }
+    // day-to-day jumps not marked as manoeuvres
+    for pair in window.windows(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        if b.attitude_manoeuvre {
+            continue;
+        }
+        let days = (b.date - a.date).num_days().max(1) as f64;
+        let va = unit_vector_from_ra_dec(a.alpha_deg.to_radians(), a.delta_deg.to_radians());
+        let vb = unit_vector_from_ra_dec(b.alpha_deg.to_radians(), b.delta_deg.to_radians());
+        let axis_per_day_deg = angle_between_rad(&va, &vb).to_degrees() / days;
+        let w_per_day_rpm = (b.w_rpm - a.w_rpm).abs() / days;
+        let axis_excess = axis_per_day_deg - satellite.pointing_tolerance_deg;
+        let w_excess = w_per_day_rpm - satellite.spin_rate_tolerance_rpm;
+        if axis_excess <= 0.0 && w_excess <= 0.0 {
+            continue;
+        }
+        let (what, value, margin, constraint) = if axis_excess > 0.0 {
+            (
+                "spin axis",
+                axis_per_day_deg,
+                axis_excess,
+                format!("axis change <= {}°/day", satellite.pointing_tolerance_deg),
+            )
+        } else {
+            (
+                "spin rate",
+                w_per_day_rpm,
+                w_excess,
+                format!("|ΔW| <= {} rpm/day", satellite.spin_rate_tolerance_rpm),
+            )
+        };
+        out.push(AlertCandidate {
+            kind: AlertKind::UnmarkedJump,
+            key: b.date.to_string(),
+            first_date: b.date,
+            last_date: b.date,
+            constraint,
+            margin: Some(margin),
+            value: Some(value),
+            message: format!(
+                "{}: the {what} changed by {value:.3}{}/day from {} to {} (tolerance {}), and the record is not marked as a manoeuvre",
+                satellite.name,
+                if what == "spin rate" { " rpm" } else { "°" },
+                a.date,
+                b.date,
+                if what == "spin rate" { satellite.spin_rate_tolerance_rpm } else { satellite.pointing_tolerance_deg }
+            ),
+        });
+    }
+    out
+}
+
+/// The limit of the engine's `record_sun_aspect_inconsistent` flag (deg); kept equal to
+/// the engine's constant by a test once both are on main.
+pub const RECORD_SUN_ASPECT_LIMIT_DEG: f64 = 0.5;
+
+fn missing(satellite: &Satellite, first: NaiveDate, last: NaiveDate) -> AlertCandidate {
+    let days = (last - first).num_days() + 1;
+    AlertCandidate {
+        kind: AlertKind::MissingRecord,
+        key: first.to_string(),
+        first_date: first,
+        last_date: last,
+        constraint: "one record per day".into(),
+        margin: None,
+        value: Some(days as f64),
+        message: if days == 1 {
+            format!("{}: no record for {first}", satellite.name)
+        } else {
+            format!(
+                "{}: no record for {days} days, {first} to {last}",
+                satellite.name
+            )
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::domain::OrbitalElementsDeg;
+
+    pub(crate) fn satellite(lo: f64, hi: f64) -> Satellite {
+        Satellite {
+            name: "TEST".into(),
+            norad_id: None,
+            inertia_kg_m2: [9.0, 9.0, 12.0],
+            mass_kg: None,
+            static_margin_m: [0.0, 0.0, 0.1],
+            cross_section_m2: 1.0,
+            drag_coefficient: 2.2,
+            eddy_coefficient_m4_ohm: 0.0,
+            sun_aspect_min_deg: lo,
+            sun_aspect_max_deg: hi,
+            pointing_tolerance_deg: 0.5,
+            spin_rate_tolerance_rpm: 0.5,
+            reference_elements: OrbitalElementsDeg {
+                a_m: 7.1e6,
+                e: 0.001,
+                i_deg: 25.0,
+                raan_deg: 0.0,
+                argp_deg: 0.0,
+                mean_anomaly_deg: 0.0,
+            },
+            reference_epoch: "1993-08-31T00:00:00".parse().unwrap(),
+            active: true,
+        }
+    }
+
+    fn d(s: &str) -> NaiveDate {
+        s.parse().unwrap()
+    }
+
+    fn rec(date: &str, alpha_deg: f64, delta_deg: f64, w_rpm: f64, manoeuvre: bool) -> DailyRecord {
+        DailyRecord {
+            date: d(date),
+            alpha_deg,
+            delta_deg,
+            w_rpm,
+            sun_aspect_deg: None,
+            elements: None,
+            attitude_manoeuvre: manoeuvre,
+        }
+    }
+
+    fn forecast_day(date: &str, sun_aspect_deg: f64) -> DayView {
+        DayView {
+            date: d(date),
+            sun_aspect_deg,
+            is_forecast: true,
+            rec_sun_aspect_deg: None,
+            rec_axis_sun_aspect_deg: None,
+            record_sun_aspect_inconsistent: false,
+        }
+    }
+
+    #[test]
+    fn sun_aspect_leaving_the_band_gives_first_date_and_margin() {
+        let sat = satellite(80.0, 100.0);
+        let rows = [
+            forecast_day("2002-03-13", 99.5),
+            forecast_day("2002-03-14", 100.2),
+            forecast_day("2002-03-15", 100.9),
+            forecast_day("2002-03-16", 99.9),
+        ];
+        let a = constraint_alerts(&sat, &rows);
+        assert_eq!(a.len(), 1);
+        assert_eq!(a[0].kind, AlertKind::SunAspectOutOfBand);
+        assert_eq!(a[0].first_date, d("2002-03-14"));
+        assert_eq!(a[0].last_date, d("2002-03-15"));
+        assert!((a[0].margin.unwrap() - 0.9).abs() < 1e-9);
+        assert!((a[0].value.unwrap() - 100.2).abs() < 1e-12);
+        assert!(
+            a[0].message.contains("above the maximum"),
+            "{}",
+            a[0].message
+        );
+        // inside the band, or outside only on recorded days: nothing
+        let mut in_band = rows.clone();
+        for r in &mut in_band[1..3] {
+            r.is_forecast = false;
+        }
+        assert!(constraint_alerts(&sat, &in_band).is_empty());
+    }
+
+    #[test]
+    fn missing_days_between_and_after_records() {
+        let sat = satellite(60.0, 90.0);
+        let w = [
+            rec("1993-07-24", 234.1, 77.3, 90.81, false),
+            rec("1993-07-27", 233.53, 78.5, 90.52, false),
+            rec("1993-07-28", 233.73, 78.93, 90.42, false),
+        ];
+        let a = data_alerts(&sat, &w, &[], d("1993-07-30"));
+        let missing: Vec<&AlertCandidate> = a
+            .iter()
+            .filter(|x| x.kind == AlertKind::MissingRecord)
+            .collect();
+        assert_eq!(missing.len(), 2);
+        assert_eq!(
+            (missing[0].first_date, missing[0].last_date),
+            (d("1993-07-25"), d("1993-07-26"))
+        );
+        assert_eq!(
+            (missing[1].first_date, missing[1].last_date),
+            (d("1993-07-29"), d("1993-07-29"))
+        );
+        // the record of the day before the job is there: no trailing gap
+        assert_eq!(
+            data_alerts(&sat, &w, &[], d("1993-07-29"))
+                .iter()
+                .filter(|x| x.kind == AlertKind::MissingRecord)
+                .count(),
+            1
+        );
+    }
+
+    #[test]
+    fn unmarked_jumps() {
+        let sat = satellite(60.0, 90.0);
+        // seed 001 Table 1, 3→4 Aug 1993: α 240.89→244.04°, δ 81.34→81.86°: 0.69° in a day
+        let w = [
+            rec("1993-08-02", 238.82, 80.99, 89.91, false),
+            rec("1993-08-03", 240.89, 81.34, 89.81, false),
+            rec("1993-08-04", 244.04, 81.86, 89.54, false),
+        ];
+        let a = data_alerts(&sat, &w, &[], d("1993-08-05"));
+        let jumps: Vec<&AlertCandidate> = a
+            .iter()
+            .filter(|x| x.kind == AlertKind::UnmarkedJump)
+            .collect();
+        assert_eq!(jumps.len(), 1, "{a:?}");
+        assert_eq!(jumps[0].first_date, d("1993-08-04"));
+        assert!(
+            (jumps[0].value.unwrap() - 0.694).abs() < 0.002,
+            "{:?}",
+            jumps[0].value
+        );
+        // the same step marked as a manoeuvre is not an alert
+        let mut marked = w.clone();
+        marked[2].attitude_manoeuvre = true;
+        assert!(
+            data_alerts(&sat, &marked, &[], d("1993-08-05"))
+                .iter()
+                .all(|x| x.kind != AlertKind::UnmarkedJump)
+        );
+        // a spin-rate step
+        let w2 = [
+            rec("1993-08-02", 238.82, 80.99, 89.91, false),
+            rec("1993-08-03", 238.9, 81.0, 89.2, false),
+        ];
+        let a2 = data_alerts(&sat, &w2, &[], d("1993-08-04"));
+        assert!(
+            a2.iter()
+                .any(|x| x.kind == AlertKind::UnmarkedJump && x.constraint.contains("rpm"))
+        );
+    }
+
+    #[test]
+    fn inconsistent_recorded_sun_aspect() {
+        let sat = satellite(80.0, 100.0);
+        let w = [rec("2002-02-01", 281.72, 62.74, 34.57, false)];
+        let rows = [DayView {
+            date: d("2002-02-01"),
+            sun_aspect_deg: 83.9,
+            is_forecast: false,
+            rec_sun_aspect_deg: Some(83.9311),
+            rec_axis_sun_aspect_deg: Some(84.6),
+            record_sun_aspect_inconsistent: true,
+        }];
+        let a = data_alerts(&sat, &w, &rows, d("2002-02-02"));
+        assert_eq!(a.len(), 1);
+        assert_eq!(a[0].kind, AlertKind::RecordSunAspectInconsistent);
+        assert!((a[0].margin.unwrap() - 0.1689).abs() < 1e-9);
+    }
+}

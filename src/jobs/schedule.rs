@@ -1,0 +1,229 @@
+//! When the nightly job runs: a daily UTC time (`HH:MM`) or a cron expression, a clock
+//! that tests can control, and the scheduler loop.
+//!
+//! The loop asks the [`Clock`] for the time, computes the next firing time strictly after
+//! it, sleeps until then through the clock, and calls the job with the UTC calendar date
+//! of the firing. It fires **at most once per UTC date**: a cron expression that matches
+//! several times a day (`0 */6 * * *`) still runs the job once that day, since the job is
+//! per date. Tests drive it with [`TokioClock`] under `tokio::time::pause`, so days pass
+//! in microseconds and nothing really waits.
+
+use std::future::Future;
+use std::str::FromStr;
+
+use chrono::{DateTime, Duration, NaiveDate, NaiveTime, Utc};
+
+/// The default nightly time (02:00 UTC).
+pub const DEFAULT_SCHEDULE: &str = "02:00";
+
+/// Errors of [`Schedule::parse`].
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum ScheduleError {
+    /// Neither `HH:MM` nor a valid cron expression.
+    #[error("schedule {text:?} is neither a UTC time HH:MM nor a valid cron expression: {reason}")]
+    Invalid {
+        /// The text given.
+        text: String,
+        /// Why the cron parser refused it.
+        reason: String,
+    },
+    /// The cron expression never fires again.
+    #[error("schedule {text:?} has no future firing time")]
+    NeverFires {
+        /// The text given.
+        text: String,
+    },
+}
+
+/// A nightly schedule, in UTC.
+#[derive(Debug, Clone)]
+pub enum Schedule {
+    /// Every day at this UTC time of day.
+    DailyAt(NaiveTime),
+    /// A cron expression (5 fields, minute granularity; 6 with seconds), evaluated in UTC
+    /// by the `croner` crate.
+    Cron(Box<croner::Cron>),
+}
+
+impl Schedule {
+    /// Parses `HH:MM` (24 h, UTC) or a cron expression such as `30 1 * * *`.
+    pub fn parse(text: &str) -> Result<Schedule, ScheduleError> {
+        let t = text.trim();
+        if let Ok(time) = NaiveTime::parse_from_str(t, "%H:%M") {
+            return Ok(Schedule::DailyAt(time));
+        }
+        let cron = croner::Cron::from_str(t).map_err(|e| ScheduleError::Invalid {
+            text: t.to_string(),
+            reason: e.to_string(),
+        })?;
+        let schedule = Schedule::Cron(Box::new(cron));
+        // reject expressions that can never fire (e.g. 30 February)
+        if schedule.next_after(Utc::now()).is_none() {
+            return Err(ScheduleError::NeverFires {
+                text: t.to_string(),
+            });
+        }
+        Ok(schedule)
+    }
+
+    /// The first firing time strictly after `now`; `None` when there is none.
+    pub fn next_after(&self, now: DateTime<Utc>) -> Option<DateTime<Utc>> {
+        match self {
+            Schedule::DailyAt(time) => {
+                let today = now.date_naive().and_time(*time).and_utc();
+                Some(if today > now {
+                    today
+                } else {
+                    today + Duration::days(1)
+                })
+            }
+            Schedule::Cron(cron) => cron.find_next_occurrence(&now, false).ok(),
+        }
+    }
+}
+
+impl std::fmt::Display for Schedule {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Schedule::DailyAt(t) => write!(f, "daily at {} UTC", t.format("%H:%M")),
+            Schedule::Cron(c) => write!(f, "cron '{}' (UTC)", c.as_str()),
+        }
+    }
+}
+
+/// A source of UTC time that can also sleep until a UTC instant.
+pub trait Clock: Send + Sync + 'static {
+    /// The current time (UTC).
+    fn now(&self) -> DateTime<Utc>;
+    /// Completes at or after `deadline` (by this clock).
+    fn sleep_until(&self, deadline: DateTime<Utc>) -> impl Future<Output = ()> + Send;
+}
+
+/// The system clock. Sleeps in slices of at most a minute and re-reads the wall clock, so
+/// a clock step (NTP, suspend) delays a firing by at most a minute.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct SystemClock;
+
+impl Clock for SystemClock {
+    fn now(&self) -> DateTime<Utc> {
+        Utc::now()
+    }
+
+    async fn sleep_until(&self, deadline: DateTime<Utc>) {
+        loop {
+            let left = deadline - Utc::now();
+            if left <= Duration::zero() {
+                return;
+            }
+            let slice = left
+                .to_std()
+                .unwrap_or_default()
+                .min(std::time::Duration::from_secs(60));
+            tokio::time::sleep(slice).await;
+        }
+    }
+}
+
+/// A clock that starts at a chosen UTC instant and advances with tokio's clock. Under
+/// `tokio::time::pause()` (e.g. `#[tokio::test(start_paused = true)]`) tokio jumps straight
+/// to the next timer whenever every task is idle, so a test can let days pass without
+/// waiting; `tokio::time::advance` moves it by hand.
+#[derive(Debug, Clone, Copy)]
+pub struct TokioClock {
+    start_utc: DateTime<Utc>,
+    start_instant: tokio::time::Instant,
+}
+
+impl TokioClock {
+    /// A clock that reads `start_utc` now.
+    pub fn starting_at(start_utc: DateTime<Utc>) -> Self {
+        Self {
+            start_utc,
+            start_instant: tokio::time::Instant::now(),
+        }
+    }
+}
+
+impl Clock for TokioClock {
+    fn now(&self) -> DateTime<Utc> {
+        let elapsed = tokio::time::Instant::now() - self.start_instant;
+        self.start_utc + Duration::from_std(elapsed).unwrap_or_else(|_| Duration::zero())
+    }
+
+    async fn sleep_until(&self, deadline: DateTime<Utc>) {
+        let offset = (deadline - self.start_utc).to_std().unwrap_or_default();
+        tokio::time::sleep_until(self.start_instant + offset).await;
+    }
+}
+
+/// Runs `job(date)` at every firing of `schedule` (at most once per UTC date) until
+/// `shutdown` completes. A job still running when `shutdown` completes is finished first
+/// (the job itself is crash-safe, see the runner). Returns the dates it ran.
+pub async fn run_schedule<C, F, Fut, S>(
+    schedule: Schedule,
+    clock: C,
+    mut job: F,
+    shutdown: S,
+) -> Vec<NaiveDate>
+where
+    C: Clock,
+    F: FnMut(NaiveDate) -> Fut,
+    Fut: Future<Output = ()>,
+    S: Future<Output = ()>,
+{
+    let mut ran: Vec<NaiveDate> = Vec::new();
+    tokio::pin!(shutdown);
+    loop {
+        let now = clock.now();
+        let Some(next) = schedule.next_after(now) else {
+            tracing::warn!(%schedule, "the nightly schedule never fires again; scheduler stops");
+            return ran;
+        };
+        tokio::select! {
+            _ = &mut shutdown => return ran,
+            _ = clock.sleep_until(next) => {}
+        }
+        let date = next.date_naive();
+        if ran.last() == Some(&date) {
+            continue;
+        }
+        tracing::info!(%date, at = %next, "nightly schedule fired");
+        job(date).await;
+        ran.push(date);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn utc(s: &str) -> DateTime<Utc> {
+        DateTime::parse_from_rfc3339(s).unwrap().with_timezone(&Utc)
+    }
+
+    #[test]
+    fn parses_hh_mm_and_cron() {
+        let s = Schedule::parse("02:00").unwrap();
+        assert_eq!(
+            s.next_after(utc("2026-09-01T01:59:00Z")),
+            Some(utc("2026-09-01T02:00:00Z"))
+        );
+        assert_eq!(
+            s.next_after(utc("2026-09-01T02:00:00Z")),
+            Some(utc("2026-09-02T02:00:00Z"))
+        );
+        let c = Schedule::parse("30 1 * * *").unwrap();
+        assert_eq!(
+            c.next_after(utc("2026-09-01T02:00:00Z")),
+            Some(utc("2026-09-02T01:30:00Z"))
+        );
+        assert!(matches!(
+            Schedule::parse("25:00"),
+            Err(ScheduleError::Invalid { .. })
+        ));
+        assert!(matches!(
+            Schedule::parse("every night"),
+            Err(ScheduleError::Invalid { .. })
+        ));
+    }
+}
