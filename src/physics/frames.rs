@@ -137,7 +137,10 @@ mod tests {
     fn tiny_angles_keep_precision() {
         let a = unit_vector_from_ra_dec(1.0, 0.5);
         let b = unit_vector_from_ra_dec(1.0, 0.5 + 1e-10);
-        assert!((angle_between_rad(&a, &b) - 1e-10).abs() < 1e-18);
+        // Component rounding (~1e-16) bounds the error; acos(a·b) would return 0 here
+        // (a·b rounds to 1), an error of the full 1e-10.
+        assert!((angle_between_rad(&a, &b) - 1e-10).abs() < 1e-15);
+        assert!(a.dot(&b).clamp(-1.0, 1.0).acos() < 1e-12, "acos loses the angle");
         assert!((angle_between_rad(&a, &(-a)) - PI).abs() < 1e-15);
     }
 
