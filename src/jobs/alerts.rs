@@ -31,19 +31,7 @@ use crate::domain::{DailyRecord, Satellite};
 use crate::physics::frames::{angle_between_rad, unit_vector_from_ra_dec};
 
 /// What an alert is about.
-#[derive(
-    Debug,
-    Clone,
-    Copy,
-    PartialEq,
-    Eq,
-    Hash,
-    PartialOrd,
-    Ord,
-    Serialize,
-    Deserialize,
-    utoipa::ToSchema,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum AlertKind {
     /// Predicted θ' outside the band.
@@ -119,8 +107,10 @@ pub struct AlertCandidate {
     pub last_date: NaiveDate,
     /// The constraint or rule, e.g. "sun_aspect_deg in [60, 90]".
     pub constraint: String,
-    /// How far beyond the limit (deg or rpm, > 0), where that means something.
-    pub margin: Option<f64>,
+    /// How far beyond the limit (deg, > 0), for angle rules.
+    pub margin_deg: Option<f64>,
+    /// How far beyond the limit (rpm, > 0), for spin-rate rules.
+    pub margin_rpm: Option<f64>,
     /// The offending value (θ' on the first date, the jump …).
     pub value: Option<f64>,
     /// One line for people.
@@ -139,29 +129,20 @@ pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCa
             0.0
         }
     };
-    let outside: Vec<&DayView> = rows
-        .iter()
-        .filter(|r| r.is_forecast && excess(r.sun_aspect_deg) > 0.0)
-        .collect();
+    let outside: Vec<&DayView> = rows.iter().filter(|r| r.is_forecast && excess(r.sun_aspect_deg) > 0.0).collect();
     let (Some(first), Some(last)) = (outside.first(), outside.last()) else {
         return Vec::new();
     };
-    let worst = outside
-        .iter()
-        .map(|r| excess(r.sun_aspect_deg))
-        .fold(0.0_f64, f64::max);
-    let side = if first.sun_aspect_deg > hi {
-        "above the maximum"
-    } else {
-        "below the minimum"
-    };
+    let worst = outside.iter().map(|r| excess(r.sun_aspect_deg)).fold(0.0_f64, f64::max);
+    let side = if first.sun_aspect_deg > hi { "above the maximum" } else { "below the minimum" };
     vec![AlertCandidate {
         kind: AlertKind::SunAspectOutOfBand,
         key: "forecast".into(),
         first_date: first.date,
         last_date: last.date,
         constraint: format!("sun_aspect_deg in [{lo}, {hi}]"),
-        margin: Some(worst),
+        margin_deg: Some(worst),
+        margin_rpm: None,
         value: Some(first.sun_aspect_deg),
         message: format!(
             "{}: predicted solar aspect leaves the {lo}°–{hi}° band on {} (θ' = {:.3}°, {side}); \
@@ -188,11 +169,7 @@ pub fn data_alerts(
     for pair in window.windows(2) {
         let (a, b) = (&pair[0], &pair[1]);
         if (b.date - a.date).num_days() > 1 {
-            out.push(missing(
-                satellite,
-                a.date.succ_opt().unwrap_or(a.date),
-                b.date.pred_opt().unwrap_or(b.date),
-            ));
+            out.push(missing(satellite, a.date.succ_opt().unwrap_or(a.date), b.date.pred_opt().unwrap_or(b.date)));
         }
     }
     // missing days after the latest record, up to the day before the job's date
@@ -200,18 +177,11 @@ pub fn data_alerts(
         && let Some(yesterday) = as_of.pred_opt()
         && yesterday > last.date
     {
-        out.push(missing(
-            satellite,
-            last.date.succ_opt().unwrap_or(last.date),
-            yesterday,
-        ));
+        out.push(missing(satellite, last.date.succ_opt().unwrap_or(last.date), yesterday));
     }
     // recorded θ' inconsistent with the recorded axis (the engine's flag)
     let first_day = window.first().map(|r| r.date);
-    for r in rows
-        .iter()
-        .filter(|r| r.record_sun_aspect_inconsistent && Some(r.date) >= first_day)
-    {
+    for r in rows.iter().filter(|r| r.record_sun_aspect_inconsistent && Some(r.date) >= first_day) {
         let (Some(rec), Some(axis)) = (r.rec_sun_aspect_deg, r.rec_axis_sun_aspect_deg) else {
             continue;
         };
@@ -222,7 +192,8 @@ pub fn data_alerts(
             first_date: r.date,
             last_date: r.date,
             constraint: format!("|recorded θ' − θ' of the recorded axis| <= {}", RECORD_SUN_ASPECT_LIMIT_DEG),
-            margin: Some(diff - RECORD_SUN_ASPECT_LIMIT_DEG),
+            margin_deg: Some(diff - RECORD_SUN_ASPECT_LIMIT_DEG),
+            margin_rpm: None,
             value: Some(diff),
             message: format!(
                 "{}: the record of {} gives θ' = {rec:.4}° but its axis has θ' = {axis:.4}° with our Sun ({diff:.3}° apart)",
@@ -246,18 +217,20 @@ pub fn data_alerts(
         if axis_excess <= 0.0 && w_excess <= 0.0 {
             continue;
         }
-        let (what, value, margin, constraint) = if axis_excess > 0.0 {
+        let (what, value, margin_deg, margin_rpm, constraint) = if axis_excess > 0.0 {
             (
                 "spin axis",
                 axis_per_day_deg,
-                axis_excess,
+                Some(axis_excess),
+                None,
                 format!("axis change <= {}°/day", satellite.pointing_tolerance_deg),
             )
         } else {
             (
                 "spin rate",
                 w_per_day_rpm,
-                w_excess,
+                None,
+                Some(w_excess),
                 format!("|ΔW| <= {} rpm/day", satellite.spin_rate_tolerance_rpm),
             )
         };
@@ -267,7 +240,8 @@ pub fn data_alerts(
             first_date: b.date,
             last_date: b.date,
             constraint,
-            margin: Some(margin),
+            margin_deg,
+            margin_rpm,
             value: Some(value),
             message: format!(
                 "{}: the {what} changed by {value:.3}{}/day from {} to {} (tolerance {}), and the record is not marked as a manoeuvre",
@@ -282,9 +256,8 @@ pub fn data_alerts(
     out
 }
 
-/// The limit of the engine's `record_sun_aspect_inconsistent` flag (deg); kept equal to
-/// the engine's constant by a test once both are on main.
-pub const RECORD_SUN_ASPECT_LIMIT_DEG: f64 = 0.5;
+/// The limit of the engine's `record_sun_aspect_inconsistent` flag (deg).
+pub const RECORD_SUN_ASPECT_LIMIT_DEG: f64 = crate::predict::RECORD_SUN_ASPECT_CONSISTENCY_DEG;
 
 fn missing(satellite: &Satellite, first: NaiveDate, last: NaiveDate) -> AlertCandidate {
     let days = (last - first).num_days() + 1;
@@ -294,15 +267,13 @@ fn missing(satellite: &Satellite, first: NaiveDate, last: NaiveDate) -> AlertCan
         first_date: first,
         last_date: last,
         constraint: "one record per day".into(),
-        margin: None,
+        margin_deg: None,
+        margin_rpm: None,
         value: Some(days as f64),
         message: if days == 1 {
             format!("{}: no record for {first}", satellite.name)
         } else {
-            format!(
-                "{}: no record for {days} days, {first} to {last}",
-                satellite.name
-            )
+            format!("{}: no record for {days} days, {first} to {last}", satellite.name)
         },
     }
 }
@@ -380,13 +351,9 @@ mod tests {
         assert_eq!(a[0].kind, AlertKind::SunAspectOutOfBand);
         assert_eq!(a[0].first_date, d("2002-03-14"));
         assert_eq!(a[0].last_date, d("2002-03-15"));
-        assert!((a[0].margin.unwrap() - 0.9).abs() < 1e-9);
+        assert!((a[0].margin_deg.unwrap() - 0.9).abs() < 1e-9);
         assert!((a[0].value.unwrap() - 100.2).abs() < 1e-12);
-        assert!(
-            a[0].message.contains("above the maximum"),
-            "{}",
-            a[0].message
-        );
+        assert!(a[0].message.contains("above the maximum"), "{}", a[0].message);
         // inside the band, or outside only on recorded days: nothing
         let mut in_band = rows.clone();
         for r in &mut in_band[1..3] {
@@ -404,25 +371,13 @@ mod tests {
             rec("1993-07-28", 233.73, 78.93, 90.42, false),
         ];
         let a = data_alerts(&sat, &w, &[], d("1993-07-30"));
-        let missing: Vec<&AlertCandidate> = a
-            .iter()
-            .filter(|x| x.kind == AlertKind::MissingRecord)
-            .collect();
+        let missing: Vec<&AlertCandidate> = a.iter().filter(|x| x.kind == AlertKind::MissingRecord).collect();
         assert_eq!(missing.len(), 2);
-        assert_eq!(
-            (missing[0].first_date, missing[0].last_date),
-            (d("1993-07-25"), d("1993-07-26"))
-        );
-        assert_eq!(
-            (missing[1].first_date, missing[1].last_date),
-            (d("1993-07-29"), d("1993-07-29"))
-        );
+        assert_eq!((missing[0].first_date, missing[0].last_date), (d("1993-07-25"), d("1993-07-26")));
+        assert_eq!((missing[1].first_date, missing[1].last_date), (d("1993-07-29"), d("1993-07-29")));
         // the record of the day before the job is there: no trailing gap
         assert_eq!(
-            data_alerts(&sat, &w, &[], d("1993-07-29"))
-                .iter()
-                .filter(|x| x.kind == AlertKind::MissingRecord)
-                .count(),
+            data_alerts(&sat, &w, &[], d("1993-07-29")).iter().filter(|x| x.kind == AlertKind::MissingRecord).count(),
             1
         );
     }
@@ -437,35 +392,18 @@ mod tests {
             rec("1993-08-04", 244.04, 81.86, 89.54, false),
         ];
         let a = data_alerts(&sat, &w, &[], d("1993-08-05"));
-        let jumps: Vec<&AlertCandidate> = a
-            .iter()
-            .filter(|x| x.kind == AlertKind::UnmarkedJump)
-            .collect();
+        let jumps: Vec<&AlertCandidate> = a.iter().filter(|x| x.kind == AlertKind::UnmarkedJump).collect();
         assert_eq!(jumps.len(), 1, "{a:?}");
         assert_eq!(jumps[0].first_date, d("1993-08-04"));
-        assert!(
-            (jumps[0].value.unwrap() - 0.694).abs() < 0.002,
-            "{:?}",
-            jumps[0].value
-        );
+        assert!((jumps[0].value.unwrap() - 0.694).abs() < 0.002, "{:?}", jumps[0].value);
         // the same step marked as a manoeuvre is not an alert
         let mut marked = w.clone();
         marked[2].attitude_manoeuvre = true;
-        assert!(
-            data_alerts(&sat, &marked, &[], d("1993-08-05"))
-                .iter()
-                .all(|x| x.kind != AlertKind::UnmarkedJump)
-        );
+        assert!(data_alerts(&sat, &marked, &[], d("1993-08-05")).iter().all(|x| x.kind != AlertKind::UnmarkedJump));
         // a spin-rate step
-        let w2 = [
-            rec("1993-08-02", 238.82, 80.99, 89.91, false),
-            rec("1993-08-03", 238.9, 81.0, 89.2, false),
-        ];
+        let w2 = [rec("1993-08-02", 238.82, 80.99, 89.91, false), rec("1993-08-03", 238.9, 81.0, 89.2, false)];
         let a2 = data_alerts(&sat, &w2, &[], d("1993-08-04"));
-        assert!(
-            a2.iter()
-                .any(|x| x.kind == AlertKind::UnmarkedJump && x.constraint.contains("rpm"))
-        );
+        assert!(a2.iter().any(|x| x.kind == AlertKind::UnmarkedJump && x.constraint.contains("rpm")));
     }
 
     #[test]
@@ -483,6 +421,6 @@ mod tests {
         let a = data_alerts(&sat, &w, &rows, d("2002-02-02"));
         assert_eq!(a.len(), 1);
         assert_eq!(a[0].kind, AlertKind::RecordSunAspectInconsistent);
-        assert!((a[0].margin.unwrap() - 0.1689).abs() < 1e-9);
+        assert!((a[0].margin_deg.unwrap() - 0.1689).abs() < 1e-9);
     }
 }
