@@ -15,6 +15,8 @@ pub mod bundled;
 pub mod cli;
 pub mod config;
 pub mod domain;
+pub mod jobs;
 pub mod physics;
 pub mod predict;
+pub mod products;
 pub mod store;

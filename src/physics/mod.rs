@@ -15,6 +15,7 @@ pub mod frames;
 pub mod geomag;
 pub mod geometry;
 pub mod orbit;
+pub mod precession;
 pub mod quaternion;
 pub mod rigid_body;
 pub mod spin_analytic;
