@@ -10,5 +10,8 @@
 //! - time scale: [`time`].
 
 pub mod frames;
+pub mod igrf;
 pub mod orbit;
+pub mod spin_averaged;
 pub mod time;
+pub mod torques;

@@ -1,0 +1,661 @@
+//! Spin-averaged propagator of the spin axis (α, δ) and spin rate W under instantaneous,
+//! spin-averaged torques along the orbit.
+//!
+//! **Equations** (seed 001 eqs. (48)–(50), corrected by ERRATA 10 — the printed (49)–(50)
+//! swap N_x and N_y for the frame of eq. (3); (53)–(54) have them right):
+//!
+//! ```text
+//! dW/dt = N_z / I_z
+//! dα/dt = N_x / (I_z W cos δ)
+//! dδ/dt = N_y / (I_z W)
+//! ```
+//! with N = (N_x, N_y, N_z) the total external torque in the satellite frame (î, ĵ, k̂) of
+//! seed 001 eq. (3) (î = (−sin α, cos α, 0) east along the equator, ĵ = k̂ × î towards
+//! increasing δ, k̂ the spin axis), I_z the axial moment of inertia (kg·m²), W (rad/s).
+//! These are dH/dt = N for H = I_z W k̂: a fast spinner whose angular momentum lies along
+//! its spin axis (the nutation that the full rigid-body propagator resolves is averaged
+//! away; its amplitude is the accuracy limit of this model over short arcs).
+//!
+//! **Torques** are evaluated at each instant along the orbit and averaged over one spin
+//! period only (the spin period, 0.7–1.8 s, is far shorter than any environmental time
+//! scale); everything slower — the orbit (≈ 6000 s), the Earth's rotation under the field,
+//! the J2 drift of the node and perigee — is integrated, not averaged:
+//! - residual dipole m_z k̂ × B ([`crate::physics::torques::residual_magnetic`]);
+//! - eddy currents, spin-averaged (derived below, [`eddy_torque_spin_averaged_n_m`]);
+//! - gravity gradient with the spin-averaged inertia
+//!   ([`crate::physics::torques::gravity_gradient`]);
+//! - optionally a constant torque bias in the satellite frame (an empirical term that
+//!   absorbs what the models miss, e.g. solar radiation pressure or the active coil).
+//!
+//! The aerodynamic torque is not included: with physical inputs it moves the axis by
+//! ~10⁻⁴ °/day (ERRATA 16), three orders below the other torques.
+//!
+//! **Orbit**: Keplerian with the secular J2 drift of Ω, ω and M
+//! ([`KeplerElements::propagated_j2`]). **Field**: IGRF to a chosen degree at a fixed
+//! epoch ([`crate::physics::igrf`]; the secular change over 40 days is ~5 nT of ~30 000,
+//! neglected), rotated with GMST. **Integrator**: the adaptive embedded Dormand–Prince
+//! 8(5,3) method (DOP853) of the `differential-equations` crate with output exactly at the
+//! requested times.
+
+use crate::physics::frames::{dcm_sat_from_equatorial, unit_vector_from_ra_dec, wrap_two_pi};
+use crate::physics::igrf::IgrfCoefficients;
+use crate::physics::orbit::{KeplerElements, OrbitError, true_from_mean};
+use crate::physics::time::{Epoch, gmst_rad};
+use crate::physics::torques::gravity_gradient::spin_averaged_gravity_gradient_torque_n_m;
+use crate::physics::torques::residual_magnetic::spin_averaged_residual_torque_n_m;
+use differential_equations::prelude::*;
+use nalgebra::{Matrix3, SVector, Vector3};
+use std::fmt::Debug;
+use thiserror::Error;
+
+/// Errors of the spin-averaged propagator.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum SpinAveragedError {
+    /// The orbit is unusable.
+    #[error("orbit: {0}")]
+    Orbit(#[from] OrbitError),
+    /// The initial state cannot be propagated (W ≤ 0, axis at a pole, non-finite).
+    #[error("invalid spin state α = {alpha_rad} rad, δ = {delta_rad} rad, W = {w_rad_s} rad/s")]
+    InvalidState {
+        /// α (rad).
+        alpha_rad: f64,
+        /// δ (rad).
+        delta_rad: f64,
+        /// W (rad/s).
+        w_rad_s: f64,
+    },
+    /// The output times are not increasing from 0, or not finite.
+    #[error("output times must be finite, ≥ 0 s and increasing")]
+    BadOutputTimes,
+    /// A model parameter is out of range.
+    #[error("invalid parameter {name} = {value}: {reason}")]
+    InvalidParameter {
+        /// Parameter name with unit suffix.
+        name: &'static str,
+        /// Offending value.
+        value: f64,
+        /// What is wrong.
+        reason: &'static str,
+    },
+    /// The integrator failed.
+    #[error("integrator: {0}")]
+    Integrator(String),
+}
+
+/// Spin-axis state: right ascension α and declination δ of the spin axis (rad, celestial
+/// frame of [`crate::physics::frames`]) and spin rate W (rad/s).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpinAxisState {
+    /// Right ascension α (rad).
+    pub alpha_rad: f64,
+    /// Declination δ (rad).
+    pub delta_rad: f64,
+    /// Spin rate W (rad/s).
+    pub w_rad_s: f64,
+}
+
+impl SpinAxisState {
+    /// The spin-axis unit vector k̂ (celestial frame).
+    pub fn axis(&self) -> Vector3<f64> {
+        unit_vector_from_ra_dec(self.alpha_rad, self.delta_rad)
+    }
+
+    fn validate(&self) -> Result<(), SpinAveragedError> {
+        let ok = self.alpha_rad.is_finite()
+            && self.delta_rad.is_finite()
+            && self.w_rad_s.is_finite()
+            && self.w_rad_s > 0.0
+            && self.delta_rad.abs() < std::f64::consts::FRAC_PI_2 - 1e-6;
+        if ok {
+            Ok(())
+        } else {
+            Err(SpinAveragedError::InvalidState {
+                alpha_rad: self.alpha_rad,
+                delta_rad: self.delta_rad,
+                w_rad_s: self.w_rad_s,
+            })
+        }
+    }
+}
+
+/// Everything a spin-averaged torque may depend on at one instant (celestial frame, SI).
+#[derive(Debug, Clone, Copy)]
+pub struct TorqueContext {
+    /// The instant.
+    pub epoch: Epoch,
+    /// Geocentric position r (m).
+    pub position_m: Vector3<f64>,
+    /// Geomagnetic field B (T) at r.
+    pub field_t: Vector3<f64>,
+    /// Spin axis k̂ (unit).
+    pub spin_axis: Vector3<f64>,
+    /// Spin rate W (rad/s).
+    pub w_rad_s: f64,
+    /// Celestial → satellite-frame rotation R₁(α, δ) (seed 001 eq. 3).
+    pub dcm_sat_from_eci: Matrix3<f64>,
+}
+
+/// A torque, already averaged over one spin period, as a function of the instantaneous
+/// environment and spin state. Returns N (N·m) in the celestial frame.
+///
+/// To add a model: implement this trait and push it into
+/// [`SpinAveragedPropagator::torques`].
+pub trait SpinAveragedTorque: Debug + Send + Sync {
+    /// A short stable name for logs and metadata.
+    fn name(&self) -> &str;
+    /// Spin-averaged torque N (N·m, celestial frame).
+    fn torque_eci_n_m(&self, ctx: &TorqueContext) -> Vector3<f64>;
+}
+
+/// Spin-averaged eddy-current torque (N·m), from seed 000 eq. (09) with ERRATA 5:
+///
+/// ```text
+/// N = P B × (B × ω) = P [(B·ω) B − B² ω],   ⟨ω⟩ = W k̂ over a spin period
+/// ⟨N⟩ = P W [(B·k̂) B − B² k̂]
+///     = −P W B⊥² k̂ + P W (B·k̂) B⊥,        B⊥ = B − (B·k̂) k̂
+/// ```
+/// The expression is linear in ω and isotropic in P, so averaging over the spin only
+/// replaces ω by its mean W k̂ (the transverse rates of nutation average to zero). The
+/// axial part −P W B⊥² gives dW/dt = −(P/I_z) B⊥² W, the exponential spin decay of
+/// seed 000; the transverse part P W (B·k̂) B⊥ turns the axis towards the field line.
+///
+/// `coefficient_m4_ohm` = P (m⁴/Ω), `w_rad_s` = W, `spin_axis` = k̂ (unit), `field_t` = B.
+pub fn eddy_torque_spin_averaged_n_m(
+    coefficient_m4_ohm: f64,
+    w_rad_s: f64,
+    spin_axis: &Vector3<f64>,
+    field_t: &Vector3<f64>,
+) -> Vector3<f64> {
+    coefficient_m4_ohm
+        * w_rad_s
+        * (field_t.dot(spin_axis) * field_t - field_t.norm_squared() * spin_axis)
+}
+
+/// Residual dipole along the spin axis: ⟨N⟩ = m_z k̂ × B.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ResidualDipoleTorque {
+    /// m_z (A·m²), signed along +k̂.
+    pub dipole_along_axis_a_m2: f64,
+}
+
+impl SpinAveragedTorque for ResidualDipoleTorque {
+    fn name(&self) -> &str {
+        "residual_magnetic"
+    }
+    fn torque_eci_n_m(&self, ctx: &TorqueContext) -> Vector3<f64> {
+        spin_averaged_residual_torque_n_m(self.dipole_along_axis_a_m2, &ctx.spin_axis, &ctx.field_t)
+    }
+}
+
+/// Spin-averaged eddy-current torque ([`eddy_torque_spin_averaged_n_m`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EddyTorque {
+    /// P (m⁴/Ω). Negative values spin the satellite up (ERRATA 6); the estimator may
+    /// return them and says so.
+    pub coefficient_m4_ohm: f64,
+}
+
+impl SpinAveragedTorque for EddyTorque {
+    fn name(&self) -> &str {
+        "eddy_current"
+    }
+    fn torque_eci_n_m(&self, ctx: &TorqueContext) -> Vector3<f64> {
+        eddy_torque_spin_averaged_n_m(
+            self.coefficient_m4_ohm,
+            ctx.w_rad_s,
+            &ctx.spin_axis,
+            &ctx.field_t,
+        )
+    }
+}
+
+/// Spin-averaged gravity-gradient torque with I_t = (I_x + I_y)/2.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct GravityGradientTorque {
+    /// I_t (kg·m²).
+    pub transverse_inertia_kg_m2: f64,
+    /// I_z (kg·m²).
+    pub axial_inertia_kg_m2: f64,
+}
+
+impl SpinAveragedTorque for GravityGradientTorque {
+    fn name(&self) -> &str {
+        "gravity_gradient"
+    }
+    fn torque_eci_n_m(&self, ctx: &TorqueContext) -> Vector3<f64> {
+        spin_averaged_gravity_gradient_torque_n_m(
+            &ctx.position_m,
+            &ctx.spin_axis,
+            self.transverse_inertia_kg_m2,
+            self.axial_inertia_kg_m2,
+        )
+    }
+}
+
+/// A constant torque (N·m) in the satellite frame (î, ĵ, k̂) of seed 001 eq. (3).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SatelliteFrameBiasTorque {
+    /// (N_x, N_y, N_z) (N·m).
+    pub torque_sat_n_m: Vector3<f64>,
+}
+
+impl SpinAveragedTorque for SatelliteFrameBiasTorque {
+    fn name(&self) -> &str {
+        "bias"
+    }
+    fn torque_eci_n_m(&self, ctx: &TorqueContext) -> Vector3<f64> {
+        ctx.dcm_sat_from_eci.transpose() * self.torque_sat_n_m
+    }
+}
+
+/// Integrator settings (DOP853).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct IntegratorSettings {
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance (rad for α, δ; rad/s for W).
+    pub atol: f64,
+    /// Largest step (s); keeps the step well inside the orbital period.
+    pub max_step_s: f64,
+}
+
+impl Default for IntegratorSettings {
+    /// rtol 1e-9, atol 1e-10, steps ≤ 1200 s: converged to < 1e-6° per day (see tests).
+    fn default() -> Self {
+        Self {
+            rtol: 1e-9,
+            atol: 1e-10,
+            max_step_s: 1200.0,
+        }
+    }
+}
+
+/// The spin-averaged model of one satellite: inertia, orbit, field and torques.
+#[derive(Debug)]
+pub struct SpinAveragedPropagator {
+    /// Axial moment of inertia I_z (kg·m²).
+    pub axial_inertia_kg_m2: f64,
+    /// Orbital elements at `orbit_epoch` (J2-propagated to every instant).
+    pub orbit: KeplerElements,
+    /// Epoch of `orbit`.
+    pub orbit_epoch: Epoch,
+    /// Geomagnetic field model (IGRF to its degree; degree 1 = tilted dipole). `None`: no
+    /// field (B = 0).
+    pub field: Option<IgrfCoefficients>,
+    /// The torques, summed.
+    pub torques: Vec<Box<dyn SpinAveragedTorque>>,
+    /// Integrator settings.
+    pub settings: IntegratorSettings,
+}
+
+/// Result of a propagation: states at the requested times and the number of
+/// right-hand-side evaluations.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Propagation {
+    /// States at the requested output times, α wrapped into [0, 2π).
+    pub states: Vec<SpinAxisState>,
+    /// Right-hand-side evaluations used.
+    pub rhs_evaluations: usize,
+}
+
+impl SpinAveragedPropagator {
+    /// Position (m, celestial) at `epoch`: elements J2-propagated from `orbit_epoch`.
+    pub fn position_m(&self, epoch: Epoch) -> Vector3<f64> {
+        let el = self
+            .orbit
+            .propagated_j2(epoch.seconds_since(self.orbit_epoch));
+        el.position_velocity_at(true_from_mean(el.mean_anomaly_rad, el.e))
+            .0
+    }
+
+    /// The environment and spin state at `epoch` for state `s` (shared by the rates and
+    /// by diagnostics).
+    pub fn context(&self, epoch: Epoch, s: &SpinAxisState) -> TorqueContext {
+        let position_m = self.position_m(epoch);
+        let field_t = match &self.field {
+            Some(c) => c.field_eci_t(&position_m, gmst_rad(epoch)),
+            None => Vector3::zeros(),
+        };
+        TorqueContext {
+            epoch,
+            position_m,
+            field_t,
+            spin_axis: s.axis(),
+            w_rad_s: s.w_rad_s,
+            dcm_sat_from_eci: dcm_sat_from_equatorial(s.alpha_rad, s.delta_rad),
+        }
+    }
+
+    /// Total spin-averaged torque N (N·m) in the satellite frame (î, ĵ, k̂).
+    pub fn torque_sat_n_m(&self, epoch: Epoch, s: &SpinAxisState) -> Vector3<f64> {
+        let ctx = self.context(epoch, s);
+        let n_eci = self
+            .torques
+            .iter()
+            .map(|t| t.torque_eci_n_m(&ctx))
+            .fold(Vector3::zeros(), |a, b| a + b);
+        ctx.dcm_sat_from_eci * n_eci
+    }
+
+    /// (dα/dt, dδ/dt, dW/dt) (rad/s, rad/s, rad/s²): seed 001 eqs. (48)–(50) with ERRATA 10.
+    pub fn rates(&self, epoch: Epoch, s: &SpinAxisState) -> Vector3<f64> {
+        let n = self.torque_sat_n_m(epoch, s);
+        let iz = self.axial_inertia_kg_m2;
+        Vector3::new(
+            n.x / (iz * s.w_rad_s * s.delta_rad.cos()),
+            n.y / (iz * s.w_rad_s),
+            n.z / iz,
+        )
+    }
+
+    /// Propagates `initial` (at `start`) and returns the states at `start + t` for each
+    /// `t` of `output_offsets_s` (s, increasing, ≥ 0).
+    pub fn propagate(
+        &self,
+        start: Epoch,
+        initial: SpinAxisState,
+        output_offsets_s: &[f64],
+    ) -> Result<Propagation, SpinAveragedError> {
+        initial.validate()?;
+        self.orbit.validate()?;
+        if !(self.axial_inertia_kg_m2.is_finite() && self.axial_inertia_kg_m2 > 0.0) {
+            return Err(SpinAveragedError::InvalidParameter {
+                name: "axial_inertia_kg_m2",
+                value: self.axial_inertia_kg_m2,
+                reason: "must be finite and > 0",
+            });
+        }
+        if output_offsets_s.iter().any(|t| !t.is_finite() || *t < 0.0)
+            || output_offsets_s.windows(2).any(|w| w[1] <= w[0])
+        {
+            return Err(SpinAveragedError::BadOutputTimes);
+        }
+        let Some(&t_end) = output_offsets_s.last() else {
+            return Ok(Propagation {
+                states: Vec::new(),
+                rhs_evaluations: 0,
+            });
+        };
+        let y0 = SVector::<f64, 3>::new(initial.alpha_rad, initial.delta_rad, initial.w_rad_s);
+        if t_end == 0.0 {
+            return Ok(Propagation {
+                states: vec![initial],
+                rhs_evaluations: 0,
+            });
+        }
+        let ode = SpinOde { model: self, start };
+        let s = self.settings;
+        let method = ExplicitRungeKutta::dop853()
+            .rtol(s.rtol)
+            .atol(s.atol)
+            .h_max(s.max_step_s)
+            .h0(s.max_step_s.min(t_end) / 10.0);
+        let solution = IVP::ode(&ode, 0.0, t_end, y0)
+            .t_eval(output_offsets_s.to_vec())
+            .method(method)
+            .solve()
+            .map_err(|e| SpinAveragedError::Integrator(format!("{e:?}")))?;
+        let mut states = Vec::with_capacity(output_offsets_s.len());
+        for (_, y) in solution.iter() {
+            states.push(SpinAxisState {
+                alpha_rad: wrap_two_pi(y[0]),
+                delta_rad: y[1],
+                w_rad_s: y[2],
+            });
+        }
+        if states.len() != output_offsets_s.len() {
+            return Err(SpinAveragedError::Integrator(format!(
+                "expected {} output states, got {}",
+                output_offsets_s.len(),
+                states.len()
+            )));
+        }
+        Ok(Propagation {
+            states,
+            rhs_evaluations: solution.evals.function,
+        })
+    }
+}
+
+struct SpinOde<'a> {
+    model: &'a SpinAveragedPropagator,
+    start: Epoch,
+}
+
+impl ODE<f64, SVector<f64, 3>> for SpinOde<'_> {
+    fn diff(&self, t: f64, y: &SVector<f64, 3>, dydt: &mut SVector<f64, 3>) {
+        let s = SpinAxisState {
+            alpha_rad: y[0],
+            delta_rad: y[1],
+            w_rad_s: y[2],
+        };
+        *dydt = self.model.rates(self.start.plus_seconds(t), &s);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::igrf::{IgrfModel, decimal_year_from_jd};
+
+    fn scd1_orbit() -> KeplerElements {
+        // Seed 000 Table 01, SCD1 on 1993-08-31 (mean anomaly 0 at 00:00 UTC assumed).
+        KeplerElements {
+            a_m: 7_139_606.13,
+            e: 0.00453,
+            i_rad: 24.96_f64.to_radians(),
+            raan_rad: 27.85_f64.to_radians(),
+            argp_rad: 299.48_f64.to_radians(),
+            mean_anomaly_rad: 0.0,
+        }
+    }
+
+    fn propagator(
+        torques: Vec<Box<dyn SpinAveragedTorque>>,
+        degree: usize,
+    ) -> (SpinAveragedPropagator, Epoch) {
+        let epoch = Epoch::from_gregorian_utc(1993, 8, 31, 0, 0, 0.0);
+        let field = IgrfModel::igrf13()
+            .unwrap()
+            .at_year(decimal_year_from_jd(epoch.jd_utc()), degree)
+            .unwrap();
+        (
+            SpinAveragedPropagator {
+                axial_inertia_kg_m2: 13.0,
+                orbit: scd1_orbit(),
+                orbit_epoch: epoch,
+                field: Some(field),
+                torques,
+                settings: IntegratorSettings::default(),
+            },
+            epoch,
+        )
+    }
+
+    fn state0() -> SpinAxisState {
+        SpinAxisState {
+            alpha_rad: 278.34_f64.to_radians(),
+            delta_rad: 77.78_f64.to_radians(),
+            w_rad_s: 85.37 * std::f64::consts::TAU / 60.0,
+        }
+    }
+
+    #[test]
+    fn eddy_average_closed_form_and_independent_spin_quadrature() {
+        // Independent computation: average P·B×(B×ω) over one spin turn of a body with a
+        // small nutation (transverse rate components rotating with the body).
+        let k = Vector3::new(0.1, -0.2, 0.97).normalize();
+        let i0 = Vector3::z().cross(&k).normalize();
+        let j0 = k.cross(&i0);
+        let b = Vector3::new(1.5e-5, 2.0e-5, -1.0e-5);
+        let (p, w, wt) = (217.8, 8.94, 0.02);
+        let n = 64;
+        let mut avg = Vector3::zeros();
+        for s in 0..n {
+            let phi = std::f64::consts::TAU * s as f64 / n as f64;
+            let omega = w * k + wt * (phi.cos() * i0 + phi.sin() * j0);
+            avg += p * b.cross(&b.cross(&omega)) / n as f64;
+        }
+        let closed = eddy_torque_spin_averaged_n_m(p, w, &k, &b);
+        assert!((avg - closed).norm() < 1e-12 * closed.norm());
+        // Axial component −P W B⊥².
+        let b_perp2 = b.norm_squared() - b.dot(&k).powi(2);
+        assert!((closed.dot(&k) + p * w * b_perp2).abs() < 1e-12 * p * w * b_perp2);
+    }
+
+    #[test]
+    fn errata_10_torque_along_i_moves_alpha_along_j_moves_delta() {
+        // A constant torque along î (east) must change α only, at N_x/(I_z W cos δ);
+        // along ĵ, δ only, at N_y/(I_z W) — seed 001 eqs. (53)–(54), ERRATA 10.
+        let s0 = state0();
+        let nx = 1e-6;
+        for (torque, expect) in [
+            (
+                Vector3::new(nx, 0.0, 0.0),
+                Vector3::new(nx / (13.0 * s0.w_rad_s * s0.delta_rad.cos()), 0.0, 0.0),
+            ),
+            (
+                Vector3::new(0.0, nx, 0.0),
+                Vector3::new(0.0, nx / (13.0 * s0.w_rad_s), 0.0),
+            ),
+            (
+                Vector3::new(0.0, 0.0, nx),
+                Vector3::new(0.0, 0.0, nx / 13.0),
+            ),
+        ] {
+            let (p, epoch) = propagator(
+                vec![Box::new(SatelliteFrameBiasTorque {
+                    torque_sat_n_m: torque,
+                })],
+                1,
+            );
+            let r = p.rates(epoch, &s0);
+            assert!(
+                (r - expect).norm() < 1e-12 * expect.norm(),
+                "{r} vs {expect}"
+            );
+            // And the geometry: moving along î at rate ε changes the axis by ε·î.
+            let dt = 1.0;
+            let s1 = SpinAxisState {
+                alpha_rad: s0.alpha_rad + r.x * dt,
+                delta_rad: s0.delta_rad + r.y * dt,
+                w_rad_s: s0.w_rad_s,
+            };
+            let dk = s1.axis() - s0.axis();
+            let hdot = torque / (13.0 * s0.w_rad_s);
+            let sat = dcm_sat_from_equatorial(s0.alpha_rad, s0.delta_rad);
+            let dk_sat = sat * dk;
+            assert!((dk_sat.x - hdot.x).abs() < 1e-14 && (dk_sat.y - hdot.y).abs() < 1e-14);
+        }
+    }
+
+    #[test]
+    fn constant_bias_torque_gives_linear_alpha() {
+        // Closed form: N = (N_x, 0, 0) keeps δ and W constant, so α(t) = α₀ + N_x t/(I_z W cos δ).
+        let s0 = state0();
+        let nx = 2e-6;
+        let (p, epoch) = propagator(
+            vec![Box::new(SatelliteFrameBiasTorque {
+                torque_sat_n_m: Vector3::new(nx, 0.0, 0.0),
+            })],
+            1,
+        );
+        let out = p.propagate(epoch, s0, &[43_200.0, 86_400.0]).unwrap();
+        let rate = nx / (13.0 * s0.w_rad_s * s0.delta_rad.cos());
+        let s = out.states[1];
+        assert!((s.alpha_rad - (s0.alpha_rad + rate * 86_400.0)).abs() < 1e-10);
+        assert!(
+            (s.delta_rad - s0.delta_rad).abs() < 1e-12 && (s.w_rad_s - s0.w_rad_s).abs() < 1e-12
+        );
+    }
+
+    #[test]
+    fn eddy_spin_decay_matches_field_quadrature_over_one_orbit() {
+        // Issue 3's check, in the averaged model: ΔW over one orbit ≈ −(P/I_z)⟨B⊥²⟩W T
+        // with ⟨B⊥²⟩ from an independent quadrature of the IGRF field along the orbit at
+        // the fixed initial axis (the axis moves < 0.01° in one orbit). Tolerance 1e-3
+        // relative (the quadrature freezes W and k̂).
+        let s0 = state0();
+        let pcoef = 217.8;
+        let (p, epoch) = propagator(
+            vec![Box::new(EddyTorque {
+                coefficient_m4_ohm: pcoef,
+            })],
+            13,
+        );
+        let t = scd1_orbit().period_s();
+        let out = p.propagate(epoch, s0, &[t]).unwrap();
+        let dw = out.states[0].w_rad_s - s0.w_rad_s;
+        let n = 2000;
+        let k = s0.axis();
+        let mut mean_bperp2 = 0.0;
+        for j in 0..n {
+            let ep = epoch.plus_seconds(t * (j as f64 + 0.5) / n as f64);
+            let b = p.context(ep, &s0).field_t;
+            mean_bperp2 += (b.norm_squared() - b.dot(&k).powi(2)) / n as f64;
+        }
+        let expect = -(pcoef / 13.0) * mean_bperp2 * s0.w_rad_s * t;
+        assert!(dw < 0.0, "the eddy torque must slow the spin");
+        assert!(
+            (dw - expect).abs() < 1e-3 * expect.abs(),
+            "{dw} vs {expect}"
+        );
+    }
+
+    #[test]
+    fn residual_dipole_keeps_w_and_converges_with_tolerance() {
+        let s0 = state0();
+        let torques = || -> Vec<Box<dyn SpinAveragedTorque>> {
+            vec![
+                Box::new(ResidualDipoleTorque {
+                    dipole_along_axis_a_m2: -1.0,
+                }),
+                Box::new(GravityGradientTorque {
+                    transverse_inertia_kg_m2: 10.865,
+                    axial_inertia_kg_m2: 13.0,
+                }),
+            ]
+        };
+        let (p, epoch) = propagator(torques(), 13);
+        let a = p.propagate(epoch, s0, &[86_400.0]).unwrap().states[0];
+        let (mut tight, _) = propagator(torques(), 13);
+        tight.settings = IntegratorSettings {
+            rtol: 1e-12,
+            atol: 1e-14,
+            max_step_s: 300.0,
+        };
+        let b = tight.propagate(epoch, s0, &[86_400.0]).unwrap().states[0];
+        assert_eq!(
+            a.w_rad_s, s0.w_rad_s,
+            "m × B and the gravity gradient are perpendicular to k̂"
+        );
+        let moved = crate::physics::frames::angle_between_rad(&a.axis(), &s0.axis()).to_degrees();
+        assert!(
+            moved > 0.1 && moved < 5.0,
+            "a 1 A·m² dipole moves the axis by about a degree a day: {moved}"
+        );
+        let diff = crate::physics::frames::angle_between_rad(&a.axis(), &b.axis()).to_degrees();
+        assert!(diff < 1e-6, "default tolerances converged: {diff}°");
+    }
+
+    #[test]
+    fn rejects_bad_inputs() {
+        let (p, epoch) = propagator(vec![], 1);
+        let bad = SpinAxisState {
+            w_rad_s: 0.0,
+            ..state0()
+        };
+        assert!(matches!(
+            p.propagate(epoch, bad, &[1.0]),
+            Err(SpinAveragedError::InvalidState { .. })
+        ));
+        assert!(matches!(
+            p.propagate(epoch, state0(), &[2.0, 1.0]),
+            Err(SpinAveragedError::BadOutputTimes)
+        ));
+        assert!(p.propagate(epoch, state0(), &[]).unwrap().states.is_empty());
+        // Torque-free: nothing moves.
+        let s = p.propagate(epoch, state0(), &[86_400.0]).unwrap().states[0];
+        assert!((s.alpha_rad - state0().alpha_rad).abs() < 1e-15 && s.w_rad_s == state0().w_rad_s);
+    }
+}
