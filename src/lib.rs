@@ -7,4 +7,5 @@
 //! - `bundled`: the SCD1/SCD2 data shipped in `data/`, embedded at compile time.
 
 pub mod domain;
+pub mod estimate;
 pub mod physics;

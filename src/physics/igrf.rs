@@ -499,7 +499,8 @@ mod tests {
         // years: for 1993-08-15 and 2002-02-20 the two fractions differ by < 1e-3 of the
         // 5-year interval, i.e. < 0.1 nT of secular change. Tolerance 0.5 nT.
         let m = model();
-        let cases: [(i32, u32, u32, f64, f64, f64, f64, f64, f64); 2] = [
+        type Case = (i32, u32, u32, f64, f64, f64, f64, f64, f64);
+        let cases: [Case; 2] = [
             (
                 1993,
                 8,

@@ -391,7 +391,7 @@ impl SpinAveragedPropagator {
             .h_max(s.max_step_s)
             .h0(s.max_step_s.min(t_end) / 10.0);
         let solution = IVP::ode(&ode, 0.0, t_end, y0)
-            .t_eval(output_offsets_s.to_vec())
+            .t_eval(output_offsets_s)
             .method(method)
             .solve()
             .map_err(|e| SpinAveragedError::Integrator(format!("{e:?}")))?;
