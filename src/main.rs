@@ -8,6 +8,7 @@ use std::process::ExitCode;
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Predict(args) => spinaxis::cli::predict::run(&args)?,
+        Command::Evaluate(args) => spinaxis::cli::evaluate::run(&args)?,
     }
     Ok(())
 }

@@ -4,6 +4,7 @@
 //! function returning its own typed error. To add one: a variant in [`Command`], the
 //! module line below, and one match arm in `src/main.rs` (the only place using anyhow).
 
+pub mod evaluate;
 pub mod predict;
 
 use clap::{Parser, Subcommand};
@@ -22,4 +23,7 @@ pub struct Cli {
 pub enum Command {
     /// Predict the daily spin axis from the bundled records (seed 001 §3.7.1); no database.
     Predict(predict::PredictArgs),
+    /// Evaluate a model against the bundled records, beside seed001 and persistence; every
+    /// fit sees only records before the days it is scored on.
+    Evaluate(evaluate::EvaluateArgs),
 }

@@ -409,3 +409,69 @@ pub fn evaluate(
         models,
     })
 }
+
+/// `seed001`: the daily engine's corrected seed 001 model ([`crate::predict`]), run in
+/// no-update mode from the history's last record over a forecast horizon reaching the
+/// last requested date. It sees only the history's records.
+#[derive(Debug, Clone)]
+pub struct Seed001 {
+    /// The satellite.
+    pub satellite: crate::domain::Satellite,
+    /// Space weather for TD88.
+    pub space_weather: Vec<crate::domain::SpaceWeatherPeriod>,
+}
+
+impl Predictor for Seed001 {
+    fn name(&self) -> &str {
+        "seed001"
+    }
+    fn predict(
+        &self,
+        history: &History,
+        dates: &[NaiveDate],
+    ) -> Result<ModelPrediction, EstimateError> {
+        let last = history.last().ok_or(EstimateError::TooFewObservations {
+            pairs: 0,
+            needed: 1,
+            parameters: 0,
+        })?;
+        let horizon = dates
+            .iter()
+            .map(|d| (*d - last.date).num_days())
+            .max()
+            .unwrap_or(0)
+            .max(1);
+        let mut options = crate::predict::PredictOptions::new(crate::predict::Mode::NoUpdate);
+        options.from = Some(last.date);
+        options.horizon_days = u32::try_from(horizon).unwrap_or(u32::MAX);
+        let run = crate::predict::predict(
+            &self.satellite,
+            history.records(),
+            &self.space_weather,
+            &options,
+        )
+        .map_err(|e| EstimateError::Satellite {
+            name: self.satellite.name.clone(),
+            reason: format!("seed001 engine: {e}"),
+        })?;
+        let states = dates
+            .iter()
+            .map(|d| {
+                run.rows
+                    .iter()
+                    .find(|r| r.date == *d)
+                    .map(|r| PredictedState {
+                        date: *d,
+                        alpha_deg: r.alpha_deg,
+                        delta_deg: r.delta_deg,
+                        w_rpm: r.w_rpm,
+                    })
+                    .ok_or_else(|| EstimateError::Satellite {
+                        name: self.satellite.name.clone(),
+                        reason: format!("seed001 engine gave no row for {d}"),
+                    })
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(ModelPrediction { states, fit: None })
+    }
+}

@@ -158,6 +158,14 @@ where
             }
             continue;
         };
+        // Predicted χ² decrease of the linearised model, χ² − |r + Jδ|²: when even the
+        // model expects no relative progress above the tolerance, x is the minimum (this
+        // also stops the solver from chasing the residual function's numerical noise).
+        let predicted = chi2 - (&r + &j * &delta).norm_squared();
+        if predicted <= options.cost_tolerance * chi2.max(1e-300) {
+            converged = true;
+            break;
+        }
         let x_new = &x + &delta;
         let r_new = f(&x_new).map_err(LmError::Residual)?;
         if r_new.iter().any(|v| !v.is_finite()) {
@@ -178,8 +186,8 @@ where
             }
         } else {
             lambda *= 10.0;
-            if lambda > 1e16 {
-                // No downhill step exists at machine precision: x is the minimum.
+            if lambda > 1e8 {
+                // No downhill step exists at the residuals' precision: x is the minimum.
                 converged = true;
                 break;
             }

@@ -317,6 +317,8 @@ pub struct FitResult {
     pub rms_angle_deg: f64,
     /// RMS of the spin-rate residuals (rpm).
     pub rms_w_rpm: f64,
+    /// Levenberg–Marquardt iterations.
+    pub iterations: usize,
     /// Warnings (poorly determined parameters, non-convergence, unphysical signs).
     pub warnings: Vec<String>,
 }
@@ -453,7 +455,11 @@ pub fn fit(
         Ok(DVector::from_vec(out))
     };
     let mut options = LmOptions::new(names.len());
-    options.fd_steps = vec![1e-3; names.len()];
+    // The model is close to linear in the parameters; steps of 1 % of the scale keep the
+    // finite differences far above the integrator's noise (≈ 1e-7 rad per day).
+    options.fd_steps = vec![1e-2; names.len()];
+    // A relative χ² decrease below 1e-8 moves the estimates by ≪ 1σ.
+    options.cost_tolerance = 1e-8;
     let sol = levenberg_marquardt(residuals, layout.x0(), &options)?;
     let parameters = layout.params(&sol.x);
     let estimates: Vec<Estimate> = names
@@ -500,6 +506,7 @@ pub fn fit(
         last_date: pairs[pairs.len() - 1].end,
         rms_angle_deg: (ang2 / n).sqrt().to_degrees(),
         rms_w_rpm: (w2 / n).sqrt() / RPM_TO_RAD_S,
+        iterations: sol.iterations,
         warnings,
     })
 }

@@ -385,11 +385,14 @@ impl SpinAveragedPropagator {
         }
         let ode = SpinOde { model: self, start };
         let s = self.settings;
+        // Room for 100 rejected/shortened steps per maximal step over the interval.
+        let max_steps = (100.0 * t_end / s.max_step_s).ceil() as usize + 10_000;
         let method = ExplicitRungeKutta::dop853()
             .rtol(s.rtol)
             .atol(s.atol)
             .h_max(s.max_step_s)
-            .h0(s.max_step_s.min(t_end) / 10.0);
+            .h0(s.max_step_s.min(t_end) / 10.0)
+            .max_steps(max_steps);
         let solution = IVP::ode(&ode, 0.0, t_end, y0)
             .t_eval(output_offsets_s)
             .method(method)

@@ -1,0 +1,247 @@
+//! `spinaxis evaluate`: honest evaluation of a model against the bundled records, beside
+//! `seed001` and `persistence` on the same days (issue 7). Every prediction is fitted on
+//! the records strictly before its first scored day ([`crate::estimate::History`]).
+
+use crate::estimate::evaluate::{
+    Combined, EvalMode, Evaluation, Persistence, Predictor, Seed001, evaluate,
+};
+use crate::estimate::{EstimateError, FitConfig, SatelliteModel};
+use crate::physics::igrf::{IGRF_MAX_DEGREE, IgrfError, IgrfModel};
+use chrono::NaiveDate;
+use clap::{Args, ValueEnum};
+use std::io::Write;
+use thiserror::Error;
+
+/// Arguments of `spinaxis evaluate`.
+#[derive(Debug, Clone, Args)]
+pub struct EvaluateArgs {
+    /// Satellite name (bundled: SCD1, SCD2).
+    #[arg(long)]
+    pub satellite: String,
+    /// The model under evaluation (compared beside seed001 and persistence).
+    #[arg(long, value_enum, default_value = "combined")]
+    pub model: EvalModelArg,
+    /// daily-update: each day from the previous record, fitted on the records before it;
+    /// no-update: from the record at --from on (a manoeuvre starts a new arc).
+    #[arg(long, value_enum)]
+    pub mode: EvalModeArg,
+    /// Start date (YYYY-MM-DD): the first prediction starts from this record.
+    #[arg(long, value_name = "DATE")]
+    pub from: NaiveDate,
+    /// Last scored date (YYYY-MM-DD).
+    #[arg(long, value_name = "DATE")]
+    pub to: NaiveDate,
+    /// Days of records before each prediction that the fit uses.
+    #[arg(long, default_value_t = 14)]
+    pub fit_window_days: i64,
+    /// Also fit a constant torque bias (3 components, satellite frame).
+    #[arg(long)]
+    pub fit_bias: bool,
+    /// Degree of the IGRF field (1 = tilted dipole … 13).
+    #[arg(long, default_value_t = IGRF_MAX_DEGREE)]
+    pub field_degree: usize,
+    /// Output format.
+    #[arg(long, value_enum, default_value = "table")]
+    pub format: EvalFormat,
+}
+
+/// `--model` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum EvalModelArg {
+    /// Residual dipole + eddy currents + gravity gradient in IGRF, parameters estimated.
+    Combined,
+    /// The corrected seed 001 engine.
+    #[value(name = "seed001")]
+    Seed001,
+    /// Tomorrow = today.
+    Persistence,
+}
+
+/// `--mode` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum EvalModeArg {
+    /// One-day predictions from the previous record.
+    DailyUpdate,
+    /// Arcs propagated from their first record.
+    NoUpdate,
+}
+
+/// `--format` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum EvalFormat {
+    /// For people.
+    Table,
+    /// `{"satellite", "mode", "from", "to", "models": {…}}`.
+    Json,
+}
+
+/// Errors of `spinaxis evaluate`.
+#[derive(Debug, Error)]
+pub enum EvaluateError {
+    /// Unknown satellite or bad bundled data.
+    #[error("unknown satellite {0:?} (bundled: SCD1, SCD2)")]
+    UnknownSatellite(String),
+    /// Bad bundled data.
+    #[error("bundled data: {0}")]
+    Data(String),
+    /// Bad arguments.
+    #[error("{0}")]
+    Arguments(String),
+    /// Field model.
+    #[error("IGRF: {0}")]
+    Igrf(#[from] IgrfError),
+    /// Estimation / prediction.
+    #[error("{0}")]
+    Estimate(#[from] EstimateError),
+    /// Writing the output.
+    #[error("writing output: {0}")]
+    Io(#[from] std::io::Error),
+    /// JSON encoding.
+    #[error("encoding JSON: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+/// Runs the evaluation and returns the report.
+pub fn evaluation(args: &EvaluateArgs) -> Result<Evaluation, EvaluateError> {
+    if args.from >= args.to {
+        return Err(EvaluateError::Arguments(format!(
+            "--from {} must be before --to {}",
+            args.from, args.to
+        )));
+    }
+    if args.fit_window_days < 1 {
+        return Err(EvaluateError::Arguments(format!(
+            "--fit-window-days {} must be ≥ 1",
+            args.fit_window_days
+        )));
+    }
+    let satellite = crate::bundled::satellite(&args.satellite)
+        .map_err(|_| EvaluateError::UnknownSatellite(args.satellite.clone()))?;
+    let records =
+        crate::bundled::records(&satellite.name).map_err(|e| EvaluateError::Data(e.to_string()))?;
+    let weather =
+        crate::bundled::space_weather().map_err(|e| EvaluateError::Data(e.to_string()))?;
+    let (first, last) = match (records.first(), records.last()) {
+        (Some(f), Some(l)) => (f.date, l.date),
+        _ => {
+            return Err(EvaluateError::Data(format!(
+                "no records for {}",
+                satellite.name
+            )));
+        }
+    };
+    if args.to < first || args.from > last || !records.iter().any(|r| r.date == args.from) {
+        return Err(EvaluateError::Arguments(format!(
+            "--from must be a record date and the range must overlap the records ({first} to {last})"
+        )));
+    }
+    let model =
+        SatelliteModel::from_satellite(&satellite, IgrfModel::igrf13()?, args.field_degree)?;
+    let combined = Combined {
+        model,
+        config: FitConfig {
+            bias: args.fit_bias,
+            window_days: args.fit_window_days,
+            ..FitConfig::default()
+        },
+    };
+    let seed = Seed001 {
+        satellite: satellite.clone(),
+        space_weather: weather,
+    };
+    let persistence = Persistence;
+    let predictors: Vec<&dyn Predictor> = match args.model {
+        EvalModelArg::Combined => vec![&combined, &seed, &persistence],
+        EvalModelArg::Seed001 => vec![&seed, &persistence],
+        EvalModelArg::Persistence => vec![&persistence, &seed],
+    };
+    let mode = match args.mode {
+        EvalModeArg::DailyUpdate => EvalMode::DailyUpdate,
+        EvalModeArg::NoUpdate => EvalMode::NoUpdate,
+    };
+    Ok(evaluate(
+        &satellite.name,
+        &predictors,
+        &records,
+        mode,
+        args.from,
+        args.to,
+    )?)
+}
+
+/// `spinaxis evaluate`: prints the report on stdout.
+pub fn run(args: &EvaluateArgs) -> Result<(), EvaluateError> {
+    let report = evaluation(args)?;
+    let mut out = std::io::stdout().lock();
+    match args.format {
+        EvalFormat::Json => {
+            serde_json::to_writer_pretty(&mut out, &report)?;
+            writeln!(out)?;
+        }
+        EvalFormat::Table => write_table(&mut out, &report)?,
+    }
+    Ok(())
+}
+
+fn write_table(out: &mut impl Write, r: &Evaluation) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "{} {} {} .. {} (fits see only records before each scored day)",
+        r.satellite, r.mode, r.from, r.to
+    )?;
+    writeln!(
+        out,
+        "{:<12} {:>9} {:>5} {:>10} {:>9} {:>9} {:>9}",
+        "model", "lead_days", "n", "theta_deg", "|da|_deg", "|dd|_deg", "|dW|_rpm"
+    )?;
+    for (name, m) in &r.models {
+        for l in &m.by_lead_day {
+            writeln!(
+                out,
+                "{:<12} {:>9} {:>5} {:>10.4} {:>9.4} {:>9.4} {:>9.4}",
+                name,
+                l.lead_days,
+                l.n,
+                l.pointing_error_deg,
+                l.d_alpha_deg,
+                l.d_delta_deg,
+                l.d_w_rpm
+            )?;
+        }
+        writeln!(
+            out,
+            "{:<12} {:>9} {:>5} {:>10.4} {:>9} {:>9} {:>9.4}",
+            name,
+            "all",
+            m.by_lead_day.iter().map(|l| l.n).sum::<usize>(),
+            m.mean_pointing_error_deg,
+            "",
+            "",
+            m.mean_abs_d_w_rpm
+        )?;
+    }
+    if let Some(c) = r.models.get("combined") {
+        writeln!(out, "combined fits (start: estimates ± σ):")?;
+        for (start, fit) in &c.parameters {
+            let est = fit
+                .get("estimates")
+                .and_then(|e| e.as_array())
+                .map(|a| {
+                    a.iter()
+                        .map(|e| {
+                            format!(
+                                "{} = {:.4e} ± {:.1e}",
+                                e["name"].as_str().unwrap_or("?"),
+                                e["value"].as_f64().unwrap_or(f64::NAN),
+                                e["standard_error"].as_f64().unwrap_or(f64::NAN)
+                            )
+                        })
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                })
+                .unwrap_or_else(|| "a-priori parameters (fit refused)".into());
+            writeln!(out, "  {start}: {est}")?;
+        }
+    }
+    Ok(())
+}
