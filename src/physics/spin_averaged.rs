@@ -439,6 +439,7 @@ impl ODE<f64, SVector<f64, 3>> for SpinOde<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::frames::angle_between_rad;
     use crate::physics::igrf::{IgrfModel, decimal_year_from_jd};
 
     fn scd1_orbit() -> KeplerElements {
@@ -639,6 +640,128 @@ mod tests {
         );
         let diff = crate::physics::frames::angle_between_rad(&a.axis(), &b.axis()).to_degrees();
         assert!(diff < 1e-6, "default tolerances converged: {diff}°");
+    }
+
+    /// The full torques of the rigid-body model, in the body frame, for the comparison with
+    /// the numerical propagator of issue 3 ([`crate::physics::rigid_body`]).
+    struct FullTorques<'a> {
+        model: &'a SpinAveragedPropagator,
+        start: Epoch,
+        field: IgrfCoefficients,
+        dipole_body_a_m2: Vector3<f64>,
+        eddy_m4_ohm: f64,
+        inertia: Matrix3<f64>,
+    }
+
+    impl crate::physics::rigid_body::BodyTorque for FullTorques<'_> {
+        fn torque_body_n_m(
+            &self,
+            t_s: f64,
+            a: &Matrix3<f64>,
+            omega: &Vector3<f64>,
+        ) -> Vector3<f64> {
+            let epoch = self.start.plus_seconds(t_s);
+            let r = self.model.position_m(epoch);
+            let b = a * self.field.field_eci_t(&r, gmst_rad(epoch));
+            let rb = a * r;
+            crate::physics::torques::residual_magnetic::residual_magnetic_torque_n_m(
+                &self.dipole_body_a_m2,
+                &b,
+            ) + self.eddy_m4_ohm * b.cross(&b.cross(omega))
+                + crate::physics::torques::gravity_gradient::gravity_gradient_torque_n_m(
+                    &rb,
+                    &self.inertia,
+                )
+        }
+    }
+
+    #[test]
+    fn agrees_with_the_full_numerical_propagator_within_the_nutation_amplitude() {
+        // Two orbits of SCD1 with a body-fixed residual dipole that has transverse
+        // components (they must average out), eddy currents and the full gravity-gradient
+        // tensor (I_x ≠ I_y), integrated by the quaternion/Euler propagator of issue 3 at
+        // rtol 1e-11, against the spin-averaged model. IGRF degree 4 keeps the test fast;
+        // both use the same field and orbit functions.
+        use crate::physics::rigid_body::{
+            AttitudeDynamics, IntegratorSettings as FullSettings, PrincipalInertia, RigidBodyState,
+            propagate,
+        };
+        let (ix, iy, iz) = (11.06, 10.67, 13.0);
+        let (m_z, p_eddy) = (-0.95, 600.0);
+        let torques: Vec<Box<dyn SpinAveragedTorque>> = vec![
+            Box::new(ResidualDipoleTorque {
+                dipole_along_axis_a_m2: m_z,
+            }),
+            Box::new(EddyTorque {
+                coefficient_m4_ohm: p_eddy,
+            }),
+            Box::new(GravityGradientTorque {
+                transverse_inertia_kg_m2: 0.5 * (ix + iy),
+                axial_inertia_kg_m2: iz,
+            }),
+        ];
+        let (avg, epoch) = propagator(torques, 4);
+        let s0 = state0();
+        let field = avg.field.clone().unwrap();
+        let full = AttitudeDynamics {
+            inertia: PrincipalInertia::new(ix, iy, iz).unwrap(),
+            torque: FullTorques {
+                model: &avg,
+                start: epoch,
+                field,
+                dipole_body_a_m2: Vector3::new(0.3, -0.2, m_z),
+                eddy_m4_ohm: p_eddy,
+                inertia: Matrix3::from_diagonal(&Vector3::new(ix, iy, iz)),
+            },
+        };
+        let times: Vec<f64> = (1..=6).map(|k| 2000.0 * k as f64).collect();
+        let initial =
+            RigidBodyState::from_spin_axis(s0.alpha_rad, s0.delta_rad, s0.w_rad_s).unwrap();
+        let settings = FullSettings {
+            rtol: 1e-11,
+            atol: 1e-13,
+            ..FullSettings::default()
+        };
+        let traj = propagate(&full, &initial, &times, &settings).unwrap();
+        let out = avg.propagate(epoch, s0, &times).unwrap();
+        let inertia = PrincipalInertia::new(ix, iy, iz).unwrap();
+        let mut nutation_max: f64 = 0.0;
+        for (sample, s) in traj.samples.iter().zip(&out.states) {
+            let z_full = sample.state.attitude.body_z_equatorial();
+            let h_full = sample.state.angular_momentum_equatorial(&inertia);
+            let nutation = angle_between_rad(&z_full, &h_full);
+            nutation_max = nutation_max.max(nutation);
+            let moved = angle_between_rad(&s.axis(), &s0.axis());
+            let off_axis = angle_between_rad(&s.axis(), &z_full);
+            let off_h = angle_between_rad(&s.axis(), &h_full);
+            // The averaged axis is the angular-momentum direction: it must follow the full
+            // H to a small fraction of the motion, and the body axis to within the
+            // nutation amplitude.
+            assert!(moved > 5e-5, "the torques move the axis: {moved}");
+            assert!(
+                off_h < 2e-3 * moved + 1e-9,
+                "t = {}: |k̂_avg − Ĥ| = {off_h:e} rad, moved {moved:e}",
+                sample.t_s
+            );
+            assert!(
+                off_axis <= nutation + off_h + 1e-12,
+                "t = {}: {off_axis:e} vs nutation {nutation:e}",
+                sample.t_s
+            );
+            let w_full = sample.state.omega_body_rad_s.z;
+            assert!(
+                (s.w_rad_s - w_full).abs() < 1e-6 * s.w_rad_s,
+                "W {} vs r {}",
+                s.w_rad_s,
+                w_full
+            );
+        }
+        // Measured: nutation 4e-8–7e-8 rad, |k̂_avg − Ĥ| ≤ 1.5e-7 rad after 0.045° of motion,
+        // |ΔW| ≤ 1.1e-7 rad/s.
+        assert!(
+            nutation_max > 0.0 && nutation_max < 1e-5,
+            "nutation amplitude {nutation_max:e} rad"
+        );
     }
 
     #[test]
