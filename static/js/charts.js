@@ -1,0 +1,224 @@
+// Time-series charts on uPlot (vendored, global `uPlot`): recorded vs predicted with the
+// forecast horizon dashed and shaded, the θ' band shaded, a tolerance line, manoeuvre
+// days as dashed verticals and flagged days as red markers.
+
+import { el, fmt, isNum, unixToDay } from "./common.js";
+
+const css = getComputedStyle(document.documentElement);
+const C = (name, fallback) => (css.getPropertyValue(name) || "").trim() || fallback;
+export const COLORS = {
+  rec: C("--rec", "#4fc3f7"),
+  pred: C("--pred", "#ffb74d"),
+  fc: C("--fc", "#ffe0a3"),
+  band: C("--band", "rgba(102,187,106,0.16)"),
+  bandEdge: C("--band-edge", "#66bb6a"),
+  tol: C("--tol", "#ef5350"),
+  man: C("--man", "#ce93d8"),
+  flag: C("--flag", "#ff6e6e"),
+  axis: C("--muted", "#94a0b2"),
+  grid: "rgba(148,160,178,0.13)",
+  text: C("--text", "#d5dbe3"),
+  extra: "#80cbc4",
+};
+
+const utc = (ts) => uPlot.tzDate(new Date(ts * 1e3), "Etc/UTC");
+
+/**
+ * Creates one chart.
+ * spec: {key, title, unit, digits, series: [{label, kind: rec|pred|fc|tol|extra, values}],
+ *        band: [lo, hi] | null, horizonStartTs, manoeuvreTs: [], flaggedTs: []}
+ * xs: unix seconds (UTC midnights).
+ */
+export function createChart(container, xs, spec, onHover) {
+  const figure = el("figure", { class: "chart", "data-chart": spec.key });
+  const caption = el("figcaption", {}, spec.title, " ", el("span", { class: "muted" }, `(${spec.unitLabel || spec.unit})`));
+  const body = el("div", { class: "chart-body", role: "img", "aria-label": spec.ariaLabel || spec.title });
+  figure.append(caption, body);
+  container.append(figure);
+
+  const valueFmt = (u, v) => (isNum(v) ? `${v.toFixed(spec.digits)}${spec.unitSuffix ?? ` ${spec.unit}`}` : "—");
+  const series = [
+    {
+      label: "date (UTC)",
+      value: (u, ts) => (ts == null ? "—" : unixToDay(ts)),
+    },
+  ];
+  for (const s of spec.series) {
+    const base = { label: s.label, value: valueFmt, spanGaps: false, width: 1.5 };
+    if (s.kind === "rec") {
+      Object.assign(base, { stroke: COLORS.rec, width: 1, points: { show: true, size: 6, fill: COLORS.rec, stroke: COLORS.rec } });
+    } else if (s.kind === "pred") {
+      Object.assign(base, { stroke: COLORS.pred, width: 2, points: { show: false } });
+    } else if (s.kind === "fc") {
+      Object.assign(base, { stroke: COLORS.fc, width: 2, dash: [7, 5], points: { show: true, size: 4, fill: COLORS.fc, stroke: COLORS.fc } });
+    } else if (s.kind === "tol") {
+      Object.assign(base, { stroke: COLORS.tol, width: 1.5, dash: [4, 4], points: { show: false } });
+    } else {
+      Object.assign(base, { stroke: COLORS.extra, width: 1, dash: [2, 3], points: { show: false } });
+    }
+    series.push(base);
+  }
+
+  const hooks = {
+    drawClear: [(u) => drawBackground(u, spec)],
+    draw: [(u) => drawMarks(u, spec)],
+    setCursor: [
+      (u) => {
+        const i = u.cursor.idx;
+        if (onHover) onHover(i == null ? null : xs[i]);
+      },
+    ],
+  };
+
+  const yRange = (u, min, max) => {
+    let lo = min;
+    let hi = max;
+    if (spec.band) {
+      lo = Math.min(lo, spec.band[0]);
+      hi = Math.max(hi, spec.band[1]);
+    }
+    if (spec.rangeMin !== undefined) lo = Math.min(lo, spec.rangeMin);
+    if (!isNum(lo) || !isNum(hi)) return [0, 1];
+    const pad = Math.max((hi - lo) * 0.08, 1e-3);
+    return [lo - pad, hi + pad];
+  };
+
+  const opts = {
+    width: Math.max(body.clientWidth, 280),
+    height: spec.height || 250,
+    tzDate: utc,
+    cursor: { sync: { key: "spinaxis" }, points: { size: 8 }, focus: { prox: 24 } },
+    focus: { alpha: 0.5 },
+    legend: { live: true },
+    scales: { x: { time: true }, y: { range: yRange } },
+    axes: [
+      {
+        stroke: COLORS.axis,
+        grid: { stroke: COLORS.grid, width: 1 },
+        ticks: { stroke: COLORS.grid, width: 1 },
+        values: (u, splits) => splits.map((ts) => unixToDay(ts).slice(5)),
+        font: "12px system-ui, sans-serif",
+      },
+      {
+        stroke: COLORS.axis,
+        grid: { stroke: COLORS.grid, width: 1 },
+        ticks: { stroke: COLORS.grid, width: 1 },
+        size: 60,
+        values: (u, splits) => splits.map((v) => fmtTick(v, splits)),
+        font: "12px system-ui, sans-serif",
+      },
+    ],
+    series,
+    hooks,
+  };
+  const data = [xs, ...spec.series.map((s) => s.values)];
+  const u = new uPlot(opts, data, body);
+  const ro = new ResizeObserver(() => {
+    const w = Math.max(body.clientWidth, 280);
+    if (Math.abs(w - u.width) > 1) u.setSize({ width: w, height: opts.height });
+  });
+  ro.observe(body);
+  u.spinaxisDestroy = () => {
+    ro.disconnect();
+    u.destroy();
+    figure.remove();
+  };
+
+  // Facts for tests and assistive tech: point counts and ranges per series kind.
+  const recIdx = spec.series.findIndex((s) => s.kind === "rec");
+  if (recIdx >= 0) {
+    const days = xs.filter((_, i) => isNum(spec.series[recIdx].values[i])).map(unixToDay);
+    figure.dataset.recPoints = String(days.length);
+    figure.dataset.recFirst = days[0] || "";
+    figure.dataset.recLast = days[days.length - 1] || "";
+  }
+  const predVals = spec.series.filter((s) => s.kind === "pred" || s.kind === "fc").flatMap((s) => s.values.filter(isNum));
+  figure.dataset.predPoints = String(spec.series.filter((s) => s.kind === "pred").reduce((n, s) => n + s.values.filter(isNum).length, 0));
+  figure.dataset.predDigest = digest(predVals);
+  return u;
+}
+
+function fmtTick(v, splits) {
+  const step = splits.length > 1 ? Math.abs(splits[1] - splits[0]) : 1;
+  const d = step >= 1 ? 0 : step >= 0.1 ? 1 : step >= 0.01 ? 2 : 3;
+  return fmt(v, d);
+}
+
+/** A short, order-sensitive digest of a series' values (to tell two runs apart). */
+function digest(values) {
+  let h = 0;
+  for (const v of values) {
+    const s = v.toFixed(6);
+    for (let i = 0; i < s.length; i++) h = (Math.imul(h, 31) + s.charCodeAt(i)) | 0;
+  }
+  return `${values.length}:${(h >>> 0).toString(16)}`;
+}
+
+function drawBackground(u, spec) {
+  const { ctx } = u;
+  const { left, top, width, height } = u.bbox;
+  ctx.save();
+  ctx.beginPath();
+  ctx.rect(left, top, width, height);
+  ctx.clip();
+  if (spec.band) {
+    const y1 = u.valToPos(spec.band[1], "y", true);
+    const y0 = u.valToPos(spec.band[0], "y", true);
+    ctx.fillStyle = COLORS.band;
+    ctx.fillRect(left, y1, width, y0 - y1);
+    ctx.strokeStyle = COLORS.bandEdge;
+    ctx.lineWidth = 1;
+    ctx.setLineDash([]);
+    for (const y of [y0, y1]) {
+      ctx.beginPath();
+      ctx.moveTo(left, y);
+      ctx.lineTo(left + width, y);
+      ctx.stroke();
+    }
+  }
+  if (isNum(spec.horizonStartTs)) {
+    const x0 = u.valToPos(spec.horizonStartTs, "x", true);
+    if (x0 < left + width) {
+      ctx.fillStyle = "rgba(255, 224, 163, 0.07)";
+      ctx.fillRect(Math.max(x0, left), top, left + width - Math.max(x0, left), height);
+      ctx.fillStyle = COLORS.fc;
+      ctx.font = `${Math.round(11 * devicePixelRatio)}px system-ui, sans-serif`;
+      ctx.textBaseline = "top";
+      ctx.fillText("forecast →", Math.max(x0, left) + 4 * devicePixelRatio, top + 4 * devicePixelRatio);
+    }
+  }
+  ctx.restore();
+}
+
+function drawMarks(u, spec) {
+  const { ctx } = u;
+  const { left, top, width, height } = u.bbox;
+  const dpr = devicePixelRatio;
+  ctx.save();
+  ctx.beginPath();
+  ctx.rect(left, top, width, height);
+  ctx.clip();
+  ctx.strokeStyle = COLORS.man;
+  ctx.lineWidth = 1.5 * dpr;
+  ctx.setLineDash([5 * dpr, 4 * dpr]);
+  for (const ts of spec.manoeuvreTs || []) {
+    const x = u.valToPos(ts, "x", true);
+    ctx.beginPath();
+    ctx.moveTo(x, top);
+    ctx.lineTo(x, top + height);
+    ctx.stroke();
+  }
+  ctx.setLineDash([]);
+  ctx.fillStyle = COLORS.flag;
+  const s = 5 * dpr;
+  for (const ts of spec.flaggedTs || []) {
+    const x = u.valToPos(ts, "x", true);
+    ctx.beginPath();
+    ctx.moveTo(x - s, top + height - 1.6 * s);
+    ctx.lineTo(x + s, top + height - 1.6 * s);
+    ctx.lineTo(x, top + height);
+    ctx.closePath();
+    ctx.fill();
+  }
+  ctx.restore();
+}

@@ -1,0 +1,272 @@
+// Shared helpers for the spinaxis dashboard: API access, capability discovery, the
+// operator token (sessionStorage only), formatting and small DOM helpers.
+//
+// Plain ES module, no build step. Every request goes to the page's own origin under
+// /api/v1; nothing is fetched from anywhere else.
+
+export const API = "/api/v1";
+
+/** Result of an API call: never throws, so callers decide how to show failures. */
+export async function api(path, options = {}) {
+  const init = { method: options.method || "GET", headers: { Accept: "application/json" } };
+  if (options.body !== undefined) {
+    if (typeof options.body === "string") {
+      init.body = options.body;
+      init.headers["Content-Type"] = options.contentType || "text/csv";
+    } else {
+      init.body = JSON.stringify(options.body);
+      init.headers["Content-Type"] = "application/json";
+    }
+  }
+  if (options.auth) {
+    const token = getToken();
+    if (token) init.headers.Authorization = `Bearer ${token}`;
+  }
+  let response;
+  try {
+    response = await fetch(API + path, init);
+  } catch (err) {
+    return { ok: false, status: 0, data: null, error: { code: "network", message: "The server cannot be reached." } };
+  }
+  let data = null;
+  const text = await response.text().catch(() => "");
+  if (text) {
+    try {
+      data = JSON.parse(text);
+    } catch (_) {
+      data = text;
+    }
+  }
+  const error = response.ok ? null : normaliseError(data, response.status);
+  return { ok: response.ok, status: response.status, data, error };
+}
+
+/** Turns the API's `{"error": {code, message, field, row}}` (and tolerated variants) into
+ * `{code, message, field, row, details: [{row, field, message, code}]}`. */
+export function normaliseError(data, status) {
+  const e = (data && typeof data === "object" && (data.error || data)) || {};
+  const out = {
+    code: e.code || `http_${status}`,
+    message: e.message || (typeof data === "string" && data) || `Request failed (HTTP ${status}).`,
+    field: e.field ?? null,
+    row: e.row ?? null,
+    details: [],
+  };
+  const list = e.details || e.errors || e.rows || (data && data.errors) || null;
+  if (Array.isArray(list)) {
+    for (const d of list) {
+      if (d && typeof d === "object") out.details.push(d.error && typeof d.error === "object" ? d.error : d);
+    }
+  }
+  if (out.details.length === 0 && (out.row !== null || out.field !== null)) {
+    out.details.push({ code: out.code, message: out.message, field: out.field, row: out.row });
+  }
+  return out;
+}
+
+/** Unwraps a list that the API may return bare or wrapped ({items|data|...: [...]}). */
+export function asList(data, ...keys) {
+  if (Array.isArray(data)) return data;
+  if (data && typeof data === "object") {
+    for (const k of [...keys, "items", "data", "results"]) {
+      if (Array.isArray(data[k])) return data[k];
+    }
+  }
+  return [];
+}
+
+// ---- capability discovery -------------------------------------------------------------
+// The jobs, alerts and accuracy endpoints come from a later issue. To avoid 404s (which
+// the browser reports as console errors) the dashboard reads the OpenAPI document once
+// and only calls endpoints it lists.
+
+let capsPromise = null;
+
+function normPath(p) {
+  return p.replace(/^\/api\/v1/, "").replace(/\{[^}]*\}/g, "{}").replace(/\/+$/, "");
+}
+
+export function capabilities() {
+  if (!capsPromise) {
+    capsPromise = api("/openapi.json").then((r) => {
+      const paths = r.ok && r.data && typeof r.data === "object" && r.data.paths ? Object.keys(r.data.paths) : null;
+      const set = paths ? new Set(paths.map(normPath)) : null;
+      return {
+        known: set !== null,
+        /** `has("/satellites/{}/accuracy")`; core endpoints are assumed when no document. */
+        has(path) {
+          if (set) return set.has(normPath(path));
+          return CORE.has(normPath(path));
+        },
+      };
+    });
+  }
+  return capsPromise;
+}
+
+const CORE = new Set(
+  ["/satellites", "/satellites/{}", "/satellites/{}/records", "/satellites/{}/predictions", "/satellites/{}/runs", "/runs/{}"].map(normPath),
+);
+
+// ---- token ----------------------------------------------------------------------------
+
+const TOKEN_KEY = "spinaxis.token";
+
+export function getToken() {
+  try {
+    return sessionStorage.getItem(TOKEN_KEY) || "";
+  } catch (_) {
+    return "";
+  }
+}
+
+export function setToken(token) {
+  try {
+    if (token) sessionStorage.setItem(TOKEN_KEY, token);
+    else sessionStorage.removeItem(TOKEN_KEY);
+  } catch (_) {
+    /* storage disabled: the token lives for this page only */
+  }
+  document.dispatchEvent(new CustomEvent("spinaxis:token"));
+}
+
+// ---- formatting -----------------------------------------------------------------------
+
+/** "1993-07-24" from "1993-07-24", "1993-07-24T00:00:00Z" or a Date. */
+export function isoDay(value) {
+  if (value === null || value === undefined) return null;
+  if (value instanceof Date) return value.toISOString().slice(0, 10);
+  return String(value).slice(0, 10);
+}
+
+/** Unix seconds at 00:00 UTC of an ISO day. */
+export function dayToUnix(day) {
+  return Date.parse(`${day}T00:00:00Z`) / 1000;
+}
+
+export function unixToDay(ts) {
+  return new Date(ts * 1000).toISOString().slice(0, 10);
+}
+
+export function isNum(v) {
+  return typeof v === "number" && Number.isFinite(v);
+}
+
+export function fmt(v, digits = 3, unit = "") {
+  if (!isNum(v)) return "—";
+  return `${v.toFixed(digits)}${unit}`;
+}
+
+export function fmtDateTime(value) {
+  if (!value) return "—";
+  const s = String(value);
+  const d = new Date(s.length <= 10 ? `${s}T00:00:00Z` : s);
+  if (Number.isNaN(d.getTime())) return s;
+  return `${d.toISOString().slice(0, 16).replace("T", " ")} UTC`;
+}
+
+// ---- DOM ------------------------------------------------------------------------------
+
+/** Creates an element: `el("td", {class: "num"}, "1.0", child)`. */
+export function el(tag, attrs = {}, ...children) {
+  const node = document.createElement(tag);
+  for (const [k, v] of Object.entries(attrs || {})) {
+    if (v === null || v === undefined || v === false) continue;
+    if (k === "class") node.className = v;
+    else if (k === "text") node.textContent = v;
+    else if (k.startsWith("on") && typeof v === "function") node.addEventListener(k.slice(2), v);
+    else if (k === "dataset") Object.assign(node.dataset, v);
+    else node.setAttribute(k, v === true ? "" : v);
+  }
+  for (const c of children.flat()) {
+    if (c === null || c === undefined || c === false) continue;
+    node.append(c instanceof Node ? c : document.createTextNode(String(c)));
+  }
+  return node;
+}
+
+export function clear(node) {
+  while (node.firstChild) node.removeChild(node.firstChild);
+  return node;
+}
+
+export function notAvailable(what) {
+  return el("p", { class: "muted not-available" }, `${what}: not available on this server.`);
+}
+
+export function errorBox(error) {
+  return el("p", { class: "error-box", role: "alert" }, error && error.message ? error.message : "Request failed.");
+}
+
+/** Flags of a prediction row as a list of names, whether the API sends an object of
+ * booleans or a list of names. */
+export function flagList(flags) {
+  if (!flags) return [];
+  if (Array.isArray(flags)) return flags.map(String);
+  if (typeof flags === "object") return Object.keys(flags).filter((k) => flags[k]);
+  return [];
+}
+
+export const FLAG_LABELS = {
+  sun_aspect_out_of_band: "θ' out of band",
+  pointing_error_exceeded: "θ > tolerance",
+  spin_rate_error_exceeded: "|ΔW| > tolerance",
+  record_sun_aspect_inconsistent: "recorded θ' inconsistent",
+};
+
+export function flagLabel(name) {
+  return FLAG_LABELS[name] || name.replace(/_/g, " ");
+}
+
+// ---- header: token dialog -------------------------------------------------------------
+
+/** Wires the token control present in every page's header. */
+export function initHeader() {
+  const status = document.getElementById("token-status");
+  const button = document.getElementById("token-button");
+  const dialog = document.getElementById("token-dialog");
+  if (!status || !button || !dialog) return;
+  const form = dialog.querySelector("form");
+  const input = dialog.querySelector("input[name=token]");
+  const forget = dialog.querySelector("[data-action=forget]");
+  const cancel = dialog.querySelector("[data-action=cancel]");
+  const render = () => {
+    const has = Boolean(getToken());
+    status.textContent = has ? "token set" : "no token";
+    status.className = has ? "pill ok" : "pill muted";
+    button.textContent = has ? "Change token" : "Enter token";
+  };
+  render();
+  document.addEventListener("spinaxis:token", render);
+  button.addEventListener("click", () => {
+    input.value = "";
+    dialog.showModal();
+    input.focus();
+  });
+  form.addEventListener("submit", (ev) => {
+    ev.preventDefault();
+    const v = input.value.trim();
+    if (v) setToken(v);
+    dialog.close();
+  });
+  forget.addEventListener("click", () => {
+    setToken("");
+    dialog.close();
+  });
+  cancel.addEventListener("click", () => dialog.close());
+}
+
+/** Asks for the token when none is stored; resolves to the token or "". */
+export function ensureToken() {
+  if (getToken()) return Promise.resolve(getToken());
+  const dialog = document.getElementById("token-dialog");
+  if (!dialog) return Promise.resolve("");
+  return new Promise((resolve) => {
+    const done = () => {
+      dialog.removeEventListener("close", done);
+      resolve(getToken());
+    };
+    dialog.addEventListener("close", done);
+    document.getElementById("token-button").click();
+  });
+}

@@ -1,0 +1,107 @@
+// Loading and normalising satellites, records and prediction runs from the API.
+// The API's JSON is read defensively (bare lists or wrapped lists, dates with or without
+// a time part) so the pages keep working while the service's shapes settle.
+
+import { api, asList, isoDay, isNum, flagList } from "./common.js";
+
+export const MODES = ["daily_update", "no_update"];
+export const MODE_LABELS = { daily_update: "daily update", no_update: "no update" };
+
+export async function loadSatellites() {
+  const r = await api("/satellites");
+  return { ...r, list: r.ok ? asList(r.data, "satellites") : [] };
+}
+
+export async function loadSatellite(name) {
+  const r = await api(`/satellites/${encodeURIComponent(name)}`);
+  const sat = r.ok && r.data && typeof r.data === "object" ? r.data.satellite || r.data : null;
+  return { ...r, sat };
+}
+
+/** Records sorted by date, each with `date` as "YYYY-MM-DD". */
+export async function loadRecords(name) {
+  const r = await api(`/satellites/${encodeURIComponent(name)}/records`);
+  const list = r.ok ? asList(r.data, "records") : [];
+  const records = list
+    .map((x) => ({
+      ...x,
+      date: isoDay(x.date ?? x.epoch ?? x.epoch_utc),
+      attitude_manoeuvre: Boolean(x.attitude_manoeuvre ?? x.manoeuvre),
+    }))
+    .filter((x) => x.date)
+    .sort((a, b) => (a.date < b.date ? -1 : a.date > b.date ? 1 : 0));
+  return { ...r, records };
+}
+
+export async function loadRuns(name) {
+  const r = await api(`/satellites/${encodeURIComponent(name)}/runs`);
+  const runs = r.ok ? asList(r.data, "runs").map(normaliseRun) : [];
+  runs.sort((a, b) => String(b.created_at || "").localeCompare(String(a.created_at || "")) || Number(b.id) - Number(a.id));
+  return { ...r, runs };
+}
+
+export function normaliseRun(run) {
+  if (!run || typeof run !== "object") return {};
+  const params = run.parameters && typeof run.parameters === "object" ? run.parameters : {};
+  return {
+    ...run,
+    mode: run.mode ?? params.mode,
+    model: run.model ?? params.model,
+    from: isoDay(run.from ?? run.range_from ?? run.from_date ?? (run.range && run.range.from) ?? params.from),
+    to: isoDay(run.to ?? run.range_to ?? run.to_date ?? (run.range && run.range.to) ?? params.to),
+    horizon_days: run.horizon_days ?? params.horizon_days,
+  };
+}
+
+/** Latest run of a mode with its rows; `null` (without a request) when the run list has
+ * none of that mode, so no 404 is ever requested. */
+export async function loadPrediction(name, mode, runs) {
+  if (runs && !runs.some((r) => r.mode === mode)) return { ok: true, status: 200, run: null, rows: [] };
+  const r = await api(`/satellites/${encodeURIComponent(name)}/predictions?mode=${encodeURIComponent(mode)}`);
+  if (!r.ok) return { ...r, run: null, rows: [] };
+  return { ...r, ...splitRun(r.data) };
+}
+
+export async function loadRun(id) {
+  const r = await api(`/runs/${encodeURIComponent(id)}`);
+  if (!r.ok) return { ...r, run: null, rows: [] };
+  return { ...r, ...splitRun(r.data) };
+}
+
+function splitRun(data) {
+  if (Array.isArray(data)) return { run: {}, rows: normaliseRows(data) };
+  const d = data && typeof data === "object" ? data : {};
+  const inner = d.run && typeof d.run === "object" ? d.run : d;
+  const rows = asList(d.rows ? d : inner, "rows", "predictions");
+  const { rows: _omit, ...runOnly } = inner;
+  return { run: normaliseRun(runOnly), rows: normaliseRows(rows) };
+}
+
+function normaliseRows(rows) {
+  return rows
+    .map((x) => ({ ...x, date: isoDay(x.date ?? x.epoch), flagNames: flagList(x.flags) }))
+    .filter((x) => x.date)
+    .sort((a, b) => (a.date < b.date ? -1 : a.date > b.date ? 1 : 0));
+}
+
+export function band(sat) {
+  if (!sat) return null;
+  const lo = sat.sun_aspect_min_deg ?? (sat.sun_aspect_band_deg && sat.sun_aspect_band_deg[0]);
+  const hi = sat.sun_aspect_max_deg ?? (sat.sun_aspect_band_deg && sat.sun_aspect_band_deg[1]);
+  return isNum(lo) && isNum(hi) ? [lo, hi] : null;
+}
+
+export function inBand(value, b) {
+  return b && isNum(value) ? value >= b[0] && value <= b[1] : null;
+}
+
+/** Latest job of a kind (default nightly), or null. */
+export function latestJob(jobs) {
+  const list = jobs.filter((j) => !j.kind || String(j.kind).includes("nightly"));
+  list.sort((a, b) =>
+    String(b.started_at || b.finished_at || b.created_at || b.for_date || "").localeCompare(
+      String(a.started_at || a.finished_at || a.created_at || a.for_date || ""),
+    ) || Number(b.id) - Number(a.id),
+  );
+  return list[0] || null;
+}

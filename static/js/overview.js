@@ -1,0 +1,225 @@
+// Overview: every satellite with its latest record, latest recorded and predicted θ'
+// against its band, active alerts and the last nightly job.
+
+import { api, asList, capabilities, clear, el, errorBox, fmt, fmtDateTime, initHeader, isNum, isoDay, notAvailable } from "./common.js";
+import { band, inBand, latestJob, loadPrediction, loadRecords, loadRuns, loadSatellites } from "./data.js";
+
+initHeader();
+
+const satsBox = document.getElementById("satellites");
+const alertsBox = document.getElementById("alerts-body");
+const nightlyBox = document.getElementById("nightly-body");
+
+main();
+
+async function main() {
+  const caps = await capabilities();
+  const [satsR, alerts, jobs] = await Promise.all([
+    loadSatellites(),
+    caps.has("/alerts") ? api("/alerts?active=true") : Promise.resolve(null),
+    caps.has("/jobs") ? api("/jobs") : Promise.resolve(null),
+  ]);
+
+  renderNightly(jobs);
+  const alertList = alerts && alerts.ok ? asList(alerts.data, "alerts").filter((a) => a.active !== false && !a.acknowledged_at) : null;
+  renderAlerts(alerts, alertList);
+
+  clear(satsBox);
+  if (!satsR.ok) {
+    satsBox.append(errorBox(satsR.error));
+    return;
+  }
+  if (satsR.list.length === 0) {
+    satsBox.append(el("p", { class: "muted" }, "No satellites are configured."));
+    return;
+  }
+  const cards = satsR.list.map((sat) => {
+    const card = el("article", { class: "card", "data-satellite": sat.name, "aria-labelledby": `card-${sat.name}` });
+    satsBox.append(card);
+    return fillCard(card, sat, alertList);
+  });
+  await Promise.all(cards);
+  document.body.dataset.ready = "true";
+}
+
+async function fillCard(card, sat, alertList) {
+  const name = sat.name;
+  const b = band(sat);
+  const satAlerts = alertList ? alertList.filter((a) => alertSatellite(a) === name) : null;
+  if (satAlerts && satAlerts.length) card.classList.add("alerting");
+
+  const status = el("span", { class: `pill ${sat.active === false ? "muted" : "ok"}` }, sat.active === false ? "inactive" : "active");
+  card.append(
+    el(
+      "div",
+      { class: "card-head" },
+      el("h2", { id: `card-${name}` }, el("a", { href: `/satellite.html?name=${encodeURIComponent(name)}` }, name)),
+      status,
+    ),
+  );
+  const body = el("p", { class: "muted" }, "Loading…");
+  card.append(body);
+
+  const [recR, runsR] = await Promise.all([loadRecords(name), loadRuns(name)]);
+  const last = recR.records[recR.records.length - 1] || null;
+  const predMode = runsR.runs.some((r) => r.mode === "daily_update") ? "daily_update" : runsR.runs.some((r) => r.mode === "no_update") ? "no_update" : null;
+  const pred = predMode ? await loadPrediction(name, predMode, runsR.runs) : null;
+  const lastPred = pred && pred.rows.length ? pred.rows[pred.rows.length - 1] : null;
+  const recTheta = last ? last.sun_aspect_deg : null;
+  const predTheta = lastPred ? lastPred.sun_aspect_deg : null;
+
+  body.remove();
+  const dl = el("dl", { class: "kv" });
+  const row = (k, ...v) => dl.append(el("dt", {}, k), el("dd", {}, ...v));
+  row("NORAD", sat.norad_id ?? "—");
+  row("Records", recR.ok ? `${recR.records.length}` : "—");
+  row("Latest record", last ? el("span", { "data-field": "latest-record" }, last.date) : "none");
+  row("θ' band", b ? `${fmt(b[0], 1)}° – ${fmt(b[1], 1)}°` : "—");
+  row("Recorded θ'", thetaCell(recTheta, b, last && last.date, "recorded"));
+  row(
+    "Predicted θ'",
+    lastPred ? thetaCell(predTheta, b, lastPred.date, `predicted (${predMode.replace("_", " ")})`) : el("span", { class: "muted" }, "no prediction run yet"),
+  );
+  card.append(dl);
+  if (b) card.append(gauge(b, recTheta, predTheta));
+
+  if (satAlerts === null) {
+    card.append(el("p", { class: "muted" }, "Alerts: not available on this server."));
+  } else if (satAlerts.length === 0) {
+    card.append(el("p", {}, el("span", { class: "pill ok" }, "no active alerts")));
+  } else {
+    card.append(
+      el("p", {}, el("span", { class: "pill bad" }, `${satAlerts.length} active alert${satAlerts.length > 1 ? "s" : ""}`)),
+      el("ul", { class: "alert-list" }, satAlerts.slice(0, 4).map((a) => el("li", { class: severityClass(a) }, alertText(a)))),
+    );
+  }
+  card.append(el("p", {}, el("a", { href: `/satellite.html?name=${encodeURIComponent(name)}` }, `Open ${name} charts and tables →`)));
+}
+
+function thetaCell(value, b, date, what) {
+  if (!isNum(value)) return el("span", { class: "muted" }, "—");
+  const ok = inBand(value, b);
+  return el(
+    "span",
+    {},
+    `${fmt(value, 3)}° `,
+    ok === null ? "" : el("span", { class: `pill ${ok ? "ok" : "bad"}` }, ok ? "in band" : "OUT OF BAND"),
+    date ? el("span", { class: "muted" }, ` ${what}, ${date}`) : "",
+  );
+}
+
+/** A horizontal scale with the band shaded and marks for recorded and predicted θ'. */
+function gauge(b, rec, pred) {
+  const values = [b[0], b[1], rec, pred].filter(isNum);
+  const span = Math.max(b[1] - b[0], 1);
+  const lo = Math.floor(Math.min(...values) - span * 0.25);
+  const hi = Math.ceil(Math.max(...values) + span * 0.25);
+  const pos = (v) => `${(((v - lo) / (hi - lo)) * 100).toFixed(2)}%`;
+  const g = el("div", {
+    class: "gauge",
+    role: "img",
+    "aria-label": `θ' band ${fmt(b[0], 1)} to ${fmt(b[1], 1)} degrees; recorded ${fmt(rec, 2)}; predicted ${fmt(pred, 2)}`,
+  });
+  g.append(el("div", { class: "gauge-track" }));
+  const bandEl = el("div", { class: "gauge-band" });
+  bandEl.style.left = pos(b[0]);
+  bandEl.style.width = `${(((b[1] - b[0]) / (hi - lo)) * 100).toFixed(2)}%`;
+  g.append(bandEl);
+  for (const [v, cls, title] of [
+    [rec, "rec", "recorded"],
+    [pred, "pred", "predicted"],
+  ]) {
+    if (!isNum(v)) continue;
+    const m = el("div", { class: `gauge-mark ${cls}`, title: `${title} θ' ${fmt(v, 3)}°` });
+    m.style.left = pos(v);
+    g.append(m);
+  }
+  for (const v of [lo, b[0], b[1], hi]) {
+    const s = el("span", { class: "gauge-scale" }, `${v}°`);
+    s.style.left = pos(v);
+    g.append(s);
+  }
+  return g;
+}
+
+function alertSatellite(a) {
+  return a.satellite ?? a.satellite_name ?? (a.satellite && a.satellite.name) ?? null;
+}
+
+function severityClass(a) {
+  return /warn/i.test(String(a.severity || a.level || "")) ? "warning" : "";
+}
+
+function alertText(a) {
+  const parts = [];
+  const kind = a.constraint || a.kind || a.code;
+  if (kind) parts.push(String(kind).replace(/_/g, " "));
+  if (a.first_date) parts.push(`from ${isoDay(a.first_date)}`);
+  if (isNum(a.margin_deg)) parts.push(`margin ${fmt(a.margin_deg, 3)}°`);
+  else if (isNum(a.margin)) parts.push(`margin ${fmt(a.margin, 3)}`);
+  const head = parts.join(", ");
+  return a.message ? (head ? `${head}: ${a.message}` : a.message) : head || "alert";
+}
+
+function renderAlerts(r, list) {
+  clear(alertsBox);
+  if (r === null) {
+    alertsBox.append(notAvailable("Alerts"));
+    return;
+  }
+  if (!r.ok) {
+    alertsBox.append(errorBox(r.error));
+    return;
+  }
+  if (list.length === 0) {
+    alertsBox.append(el("p", {}, el("span", { class: "pill ok" }, "no active alerts")));
+    return;
+  }
+  const tbody = el("tbody");
+  for (const a of list) {
+    tbody.append(
+      el(
+        "tr",
+        {},
+        el("td", {}, alertSatellite(a) ?? "—"),
+        el("td", { class: "text" }, alertText(a)),
+        el("td", {}, fmtDateTime(a.raised_at || a.created_at)),
+      ),
+    );
+  }
+  alertsBox.append(
+    el(
+      "div",
+      { class: "table-wrap" },
+      el("table", {}, el("thead", {}, el("tr", {}, el("th", { scope: "col" }, "Satellite"), el("th", { scope: "col", class: "text" }, "Alert"), el("th", { scope: "col" }, "Raised"))), tbody),
+    ),
+  );
+}
+
+function renderNightly(r) {
+  clear(nightlyBox);
+  if (r === null) {
+    nightlyBox.append(notAvailable("Nightly jobs"));
+    return;
+  }
+  if (!r.ok) {
+    nightlyBox.append(errorBox(r.error));
+    return;
+  }
+  const job = latestJob(asList(r.data, "jobs"));
+  if (!job) {
+    nightlyBox.append(el("p", { class: "muted" }, "No nightly job has run yet."));
+    return;
+  }
+  const s = String(job.status || "unknown");
+  const cls = s === "succeeded" ? "ok" : s === "failed" ? "bad" : "warn";
+  const dl = el("dl", { class: "kv" });
+  const row = (k, ...v) => dl.append(el("dt", {}, k), el("dd", {}, ...v));
+  row("Status", el("span", { class: `pill ${cls}`, "data-field": "job-status" }, s));
+  row("For date", isoDay(job.for_date) || "—");
+  row("Started", fmtDateTime(job.started_at));
+  row("Finished", fmtDateTime(job.finished_at));
+  if (job.error) row("Error", el("span", { class: "error-text" }, String(job.error)));
+  if (job.summary && typeof job.summary === "string") row("Summary", job.summary);
+  nightlyBox.append(dl);
+}

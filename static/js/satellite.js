@@ -1,0 +1,492 @@
+// Satellite page: charts of α, δ, W, θ' and θ (recorded vs predicted, daily-update or
+// no-update), a sortable daily table with flags and CSV download, run history and
+// accuracy by lead time.
+
+import { api, asList, capabilities, clear, dayToUnix, el, ensureToken, errorBox, flagLabel, fmt, fmtDateTime, initHeader, isNum, notAvailable } from "./common.js";
+import { createChart } from "./charts.js";
+import { MODE_LABELS, band, loadPrediction, loadRecords, loadRun, loadRuns, loadSatellites } from "./data.js";
+
+initHeader();
+
+const params = new URLSearchParams(location.search);
+const name = params.get("name") || "";
+const state = {
+  sat: null,
+  records: [],
+  runs: [],
+  mode: params.get("mode") === "no_update" ? "no_update" : "daily_update",
+  cache: {},
+  current: null, // {run, rows}
+  charts: [],
+  merged: [],
+  sort: { key: "date", dir: 1 },
+};
+window.spinaxis = { state };
+
+const $ = (id) => document.getElementById(id);
+
+main();
+
+async function main() {
+  $("sat-title").textContent = name || "Satellite";
+  document.title = `${name || "Satellite"} · spinaxis`;
+  const satsR = await loadSatellites();
+  if (!satsR.ok) {
+    $("charts").append(errorBox(satsR.error));
+    return;
+  }
+  state.sat = satsR.list.find((s) => s.name === name) || null;
+  if (!state.sat) {
+    clear($("charts")).append(
+      el("p", { class: "error-box", role: "alert" }, `Unknown satellite “${name}”. `, el("a", { href: "/" }, "Back to the overview")),
+    );
+    $("mode-switch").disabled = true;
+    return;
+  }
+  renderMeta();
+  for (const input of document.querySelectorAll("input[name=mode]")) {
+    input.checked = input.value === state.mode;
+    input.addEventListener("change", () => {
+      if (input.checked) selectMode(input.value);
+    });
+  }
+  $("csv-download").addEventListener("click", downloadCsv);
+  $("run-form").addEventListener("submit", runPrediction);
+
+  const [recR] = await Promise.all([loadRecords(name), refreshRuns()]);
+  state.records = recR.records;
+  if (!recR.ok) $("charts").append(errorBox(recR.error));
+  prefillRunForm();
+  await selectMode(state.mode);
+  renderAccuracy();
+}
+
+function renderMeta() {
+  const s = state.sat;
+  const b = band(s);
+  const parts = [];
+  if (s.norad_id) parts.push(`NORAD ${s.norad_id}`);
+  if (b) parts.push(`θ' band ${fmt(b[0], 1)}°–${fmt(b[1], 1)}°`);
+  if (isNum(s.pointing_tolerance_deg)) parts.push(`θ tolerance ${fmt(s.pointing_tolerance_deg, 2)}°`);
+  if (isNum(s.spin_rate_tolerance_rpm)) parts.push(`|ΔW| tolerance ${fmt(s.spin_rate_tolerance_rpm, 2)} rpm`);
+  parts.push(s.active === false ? "inactive" : "active");
+  $("sat-meta").textContent = parts.join(" · ");
+}
+
+async function refreshRuns() {
+  const r = await loadRuns(name);
+  state.runs = r.runs;
+  renderRuns(r);
+}
+
+async function selectMode(mode, opts = {}) {
+  state.mode = mode;
+  for (const input of document.querySelectorAll("input[name=mode]")) input.checked = input.value === mode;
+  const url = new URL(location.href);
+  url.searchParams.set("mode", mode);
+  history.replaceState(null, "", url);
+  if (!state.cache[mode] || opts.reload) state.cache[mode] = await loadPrediction(name, mode, state.runs);
+  const p = state.cache[mode];
+  state.current = p.ok ? { run: p.run, rows: p.rows } : { run: null, rows: [] };
+  const info = $("run-info");
+  if (!p.ok) {
+    info.textContent = `Could not load the ${MODE_LABELS[mode]} prediction: ${p.error.message}`;
+  } else if (!p.run) {
+    info.textContent = `No ${MODE_LABELS[mode]} run stored yet — showing records only. Use “Run a new prediction”.`;
+  } else {
+    info.textContent = describeRun(p.run, p.rows);
+  }
+  render();
+}
+
+async function showRun(id) {
+  const p = await loadRun(id);
+  if (!p.ok) {
+    $("run-info").textContent = `Could not load run ${id}: ${p.error.message}`;
+    return;
+  }
+  if (p.run.mode) {
+    state.mode = p.run.mode;
+    for (const input of document.querySelectorAll("input[name=mode]")) input.checked = input.value === p.run.mode;
+  }
+  state.current = { run: p.run, rows: p.rows };
+  $("run-info").textContent = `Showing run ${id}: ${describeRun(p.run, p.rows)}`;
+  render();
+  $("charts").scrollIntoView({ block: "start" });
+}
+
+function describeRun(run, rows) {
+  const parts = [`run ${run.id ?? "?"}`, MODE_LABELS[run.mode] || run.mode];
+  if (run.model) parts.push(`model ${run.model}`);
+  if (rows.length) parts.push(`${rows[0].date} → ${rows[rows.length - 1].date} (${rows.length} days)`);
+  if (run.horizon_days !== undefined && run.horizon_days !== null) parts.push(`horizon ${run.horizon_days} d`);
+  if (run.created_at) parts.push(`computed ${fmtDateTime(run.created_at)}`);
+  return parts.join(" · ");
+}
+
+// ---- merge records and prediction rows by day -----------------------------------------
+
+function mergeDays() {
+  const byDay = new Map();
+  const get = (d) => {
+    if (!byDay.has(d)) byDay.set(d, { date: d, rec: null, row: null });
+    return byDay.get(d);
+  };
+  for (const r of state.records) get(r.date).rec = r;
+  for (const r of state.current.rows) get(r.date).row = r;
+  const days = [...byDay.values()].sort((a, b) => (a.date < b.date ? -1 : 1));
+  const lastRec = state.records.length ? state.records[state.records.length - 1].date : null;
+  for (const d of days) {
+    const rec = d.rec;
+    const row = d.row;
+    const pick = (recKey, rowKey) => (rec && isNum(rec[recKey]) ? rec[recKey] : row && isNum(row[rowKey]) ? row[rowKey] : null);
+    d.forecast = Boolean(row) && (lastRec === null || d.date > lastRec);
+    d.rec_alpha_deg = pick("alpha_deg", "rec_alpha_deg");
+    d.rec_delta_deg = pick("delta_deg", "rec_delta_deg");
+    d.rec_w_rpm = pick("w_rpm", "rec_w_rpm");
+    d.rec_sun_aspect_deg = pick("sun_aspect_deg", "rec_sun_aspect_deg");
+    d.rec_axis_sun_aspect_deg = row && isNum(row.rec_axis_sun_aspect_deg) ? row.rec_axis_sun_aspect_deg : null;
+    for (const k of ["alpha_deg", "delta_deg", "w_rpm", "sun_aspect_deg", "d_alpha_deg", "d_delta_deg", "d_w_rpm", "d_sun_aspect_deg", "pointing_error_deg"]) {
+      d[k] = row && isNum(row[k]) ? row[k] : null;
+    }
+    d.manoeuvre = Boolean((rec && rec.attitude_manoeuvre) || (row && row.manoeuvre));
+    d.flags = row ? row.flagNames : [];
+  }
+  return { days, lastRec };
+}
+
+// ---- charts ---------------------------------------------------------------------------
+
+function render() {
+  for (const c of state.charts) c.spinaxisDestroy();
+  state.charts = [];
+  const box = clear($("charts"));
+  const { days, lastRec } = mergeDays();
+  state.merged = days;
+  renderTable();
+  if (days.length === 0) {
+    box.append(el("p", { class: "muted" }, "No records yet for this satellite."));
+    return;
+  }
+  const xs = days.map((d) => dayToUnix(d.date));
+  const horizonStartTs = lastRec && days.some((d) => d.forecast) ? dayToUnix(lastRec) : null;
+  const manoeuvreTs = days.filter((d) => d.manoeuvre).map((d) => dayToUnix(d.date));
+  const flaggedTs = (names) => days.filter((d) => d.flags.some((f) => names.includes(f))).map((d) => dayToUnix(d.date));
+  const hasRun = state.current.rows.length > 0;
+  const predSplit = (key) => {
+    const hist = days.map((d) => (!d.forecast ? d[key] : null));
+    const fc = days.map((d, i) => (d.forecast || (days[i + 1] && days[i + 1].forecast && !d.forecast) ? d[key] : null));
+    return [hist, fc];
+  };
+  const sat = state.sat;
+  const b = band(sat);
+  const tol = isNum(sat.pointing_tolerance_deg) ? sat.pointing_tolerance_deg : 0.5;
+  const mode = MODE_LABELS[state.current.run && state.current.run.mode ? state.current.run.mode : state.mode];
+
+  const specs = [];
+  const std = (key, title, unit, unitSuffix, digits, recKey, flags) => {
+    const [hist, fc] = predSplit(key);
+    const series = [{ label: "recorded", kind: "rec", values: days.map((d) => d[recKey]) }];
+    if (hasRun) series.push({ label: `predicted (${mode})`, kind: "pred", values: hist }, { label: "forecast", kind: "fc", values: fc });
+    return { key: key.replace(/_(deg|rpm)$/, ""), title, unit, unitSuffix, digits, series, horizonStartTs, manoeuvreTs, flaggedTs: flaggedTs(flags) };
+  };
+  specs.push(std("alpha_deg", "Right ascension α", "deg", "°", 3, "rec_alpha_deg", ["pointing_error_exceeded"]));
+  specs.push(std("delta_deg", "Declination δ", "deg", "°", 3, "rec_delta_deg", ["pointing_error_exceeded"]));
+  specs.push(std("w_rpm", "Spin rate W", "rpm", " rpm", 3, "rec_w_rpm", ["spin_rate_error_exceeded"]));
+  const sa = std("sun_aspect_deg", "Solar aspect θ'", "deg", "°", 3, "rec_sun_aspect_deg", ["sun_aspect_out_of_band", "record_sun_aspect_inconsistent"]);
+  sa.band = b;
+  if (hasRun && days.some((d) => isNum(d.rec_axis_sun_aspect_deg))) {
+    sa.series.splice(1, 0, { label: "from recorded axis", kind: "extra", values: days.map((d) => d.rec_axis_sun_aspect_deg) });
+  }
+  sa.title = "Solar aspect θ'";
+  sa.unitLabel = b ? `deg, band ${fmt(b[0], 0)}°–${fmt(b[1], 0)}° shaded` : "deg";
+  specs.push(sa);
+  specs.push({
+    key: "pointing_error",
+    title: "Pointing error θ",
+    unit: "deg",
+    unitLabel: `deg, predicted vs recorded axis; tolerance ${fmt(tol, 2)}°`,
+    unitSuffix: "°",
+    digits: 3,
+    rangeMin: 0,
+    series: [
+      { label: `θ (${mode})`, kind: "pred", values: days.map((d) => d.pointing_error_deg) },
+      { label: "tolerance", kind: "tol", values: days.map(() => tol) },
+    ],
+    horizonStartTs,
+    manoeuvreTs,
+    flaggedTs: flaggedTs(["pointing_error_exceeded"]),
+  });
+  for (const spec of specs) {
+    spec.ariaLabel = `${spec.title} chart, ${days.length} days from ${days[0].date} to ${days[days.length - 1].date}. The daily values table below has the same data.`;
+    state.charts.push(createChart(box, xs, spec, (ts) => hover(ts)));
+  }
+  box.dataset.mode = state.current.run && state.current.run.mode ? state.current.run.mode : state.mode;
+  box.dataset.runId = state.current.run && state.current.run.id !== undefined ? String(state.current.run.id) : "";
+  document.body.dataset.ready = "true";
+}
+
+function hover(ts) {
+  const info = $("hover-info");
+  if (ts === null) {
+    info.textContent = "Hover a chart for values.";
+    return;
+  }
+  const day = new Date(ts * 1000).toISOString().slice(0, 10);
+  const d = state.merged.find((x) => x.date === day);
+  if (!d) return;
+  const parts = [
+    d.date,
+    `α ${fmt(d.rec_alpha_deg, 3, "°")} / ${fmt(d.alpha_deg, 3, "°")}`,
+    `δ ${fmt(d.rec_delta_deg, 3, "°")} / ${fmt(d.delta_deg, 3, "°")}`,
+    `W ${fmt(d.rec_w_rpm, 2, " rpm")} / ${fmt(d.w_rpm, 2, " rpm")}`,
+    `θ' ${fmt(d.rec_sun_aspect_deg, 3, "°")} / ${fmt(d.sun_aspect_deg, 3, "°")}`,
+    `θ ${fmt(d.pointing_error_deg, 3, "°")}`,
+  ];
+  if (d.forecast) parts.push("forecast");
+  if (d.manoeuvre) parts.push("manoeuvre");
+  if (d.flags.length) parts.push(`flags: ${d.flags.map(flagLabel).join(", ")}`);
+  info.textContent = `${parts.join(" · ")}   (recorded / predicted)`;
+}
+
+// ---- table ----------------------------------------------------------------------------
+
+const COLUMNS = [
+  { key: "date", label: "Date", csv: "date" },
+  { key: "rec_alpha_deg", label: "α rec (°)", digits: 3 },
+  { key: "alpha_deg", label: "α pred (°)", digits: 3 },
+  { key: "d_alpha_deg", label: "Δα (°)", digits: 3 },
+  { key: "rec_delta_deg", label: "δ rec (°)", digits: 3 },
+  { key: "delta_deg", label: "δ pred (°)", digits: 3 },
+  { key: "d_delta_deg", label: "Δδ (°)", digits: 3 },
+  { key: "rec_w_rpm", label: "W rec (rpm)", digits: 3 },
+  { key: "w_rpm", label: "W pred (rpm)", digits: 3 },
+  { key: "d_w_rpm", label: "ΔW (rpm)", digits: 3 },
+  { key: "rec_sun_aspect_deg", label: "θ' rec (°)", digits: 3 },
+  { key: "sun_aspect_deg", label: "θ' pred (°)", digits: 3 },
+  { key: "d_sun_aspect_deg", label: "Δθ' (°)", digits: 3 },
+  { key: "pointing_error_deg", label: "θ (°)", digits: 3 },
+  { key: "manoeuvre", label: "Manoeuvre" },
+  { key: "flags", label: "Flags" },
+];
+
+function sortValue(d, key) {
+  if (key === "flags") return d.flags.length;
+  if (key === "manoeuvre") return d.manoeuvre ? 1 : 0;
+  return d[key];
+}
+
+function renderTable() {
+  const wrap = clear($("table-wrap"));
+  const days = [...state.merged];
+  $("csv-download").disabled = days.length === 0;
+  if (days.length === 0) {
+    wrap.append(el("p", { class: "muted" }, "No data."));
+    return;
+  }
+  const { key, dir } = state.sort;
+  days.sort((a, b) => {
+    const va = sortValue(a, key);
+    const vb = sortValue(b, key);
+    if (va === null || va === undefined) return vb === null || vb === undefined ? 0 : 1;
+    if (vb === null || vb === undefined) return -1;
+    return (va < vb ? -1 : va > vb ? 1 : 0) * dir;
+  });
+  const b = band(state.sat);
+  const tol = state.sat.pointing_tolerance_deg;
+  const wtol = state.sat.spin_rate_tolerance_rpm;
+  const thead = el(
+    "thead",
+    {},
+    el(
+      "tr",
+      {},
+      COLUMNS.map((c) =>
+        el(
+          "th",
+          { scope: "col", class: c.key === "flags" ? "text" : null, "aria-sort": c.key === key ? (dir > 0 ? "ascending" : "descending") : "none" },
+          el(
+            "button",
+            {
+              type: "button",
+              "data-sort": c.key,
+              onclick: () => {
+                state.sort = { key: c.key, dir: state.sort.key === c.key ? -state.sort.dir : 1 };
+                renderTable();
+                const again = $("table-wrap").querySelector(`button[data-sort="${c.key}"]`);
+                if (again) again.focus();
+              },
+            },
+            c.label,
+          ),
+        ),
+      ),
+    ),
+  );
+  const tbody = el("tbody");
+  for (const d of days) {
+    const tr = el("tr", { class: [d.flags.length ? "flagged" : "", d.forecast ? "forecast" : "", d.manoeuvre ? "manoeuvre" : ""].join(" ").trim() || null });
+    for (const c of COLUMNS) {
+      if (c.key === "date") {
+        tr.append(el("td", {}, d.date, d.forecast ? el("span", { class: "flag-tag fc-tag", title: "forecast day (no record yet)" }, " fc") : ""));
+      } else if (c.key === "manoeuvre") {
+        tr.append(el("td", {}, d.manoeuvre ? el("span", { class: "flag-tag man-tag" }, "manoeuvre") : ""));
+      } else if (c.key === "flags") {
+        tr.append(el("td", { class: "text" }, d.flags.map((f) => el("span", { class: "flag-tag", title: f }, flagLabel(f)))));
+      } else {
+        const v = d[c.key];
+        let bad = false;
+        if (c.key === "pointing_error_deg" && isNum(tol) && isNum(v)) bad = v > tol;
+        if ((c.key === "sun_aspect_deg" || c.key === "rec_sun_aspect_deg") && b && isNum(v)) bad = v < b[0] || v > b[1];
+        if (c.key === "d_w_rpm" && isNum(wtol) && isNum(v)) bad = Math.abs(v) > wtol;
+        tr.append(el("td", { class: bad ? "bad" : null }, fmt(v, c.digits)));
+      }
+    }
+    tbody.append(tr);
+  }
+  wrap.append(el("table", { id: "daily-table" }, el("caption", { class: "visually-hidden" }, "Daily values; recorded values come from the control centre, predicted from the selected run."), thead, tbody));
+}
+
+function csvCell(v) {
+  if (v === null || v === undefined) return "";
+  const s = String(v);
+  return /[",\n]/.test(s) ? `"${s.replace(/"/g, '""')}"` : s;
+}
+
+function downloadCsv() {
+  const keys = ["date", "rec_alpha_deg", "alpha_deg", "d_alpha_deg", "rec_delta_deg", "delta_deg", "d_delta_deg", "rec_w_rpm", "w_rpm", "d_w_rpm", "rec_sun_aspect_deg", "rec_axis_sun_aspect_deg", "sun_aspect_deg", "d_sun_aspect_deg", "pointing_error_deg", "manoeuvre", "forecast", "flags"];
+  const lines = [keys.join(",")];
+  for (const d of state.merged) {
+    lines.push(
+      keys
+        .map((k) => {
+          if (k === "flags") return csvCell(d.flags.join(";"));
+          if (k === "manoeuvre" || k === "forecast") return d[k] ? "true" : "false";
+          return csvCell(d[k]);
+        })
+        .join(","),
+    );
+  }
+  const blob = new Blob([`${lines.join("\n")}\n`], { type: "text/csv" });
+  const a = el("a", { href: URL.createObjectURL(blob), download: `${name}_${state.mode}.csv` });
+  document.body.append(a);
+  a.click();
+  setTimeout(() => {
+    URL.revokeObjectURL(a.href);
+    a.remove();
+  }, 1000);
+}
+
+// ---- run history ----------------------------------------------------------------------
+
+function summaryText(s) {
+  if (s === null || s === undefined) return "";
+  if (typeof s !== "object") return String(s);
+  return Object.entries(s)
+    .filter(([, v]) => v !== null && typeof v !== "object")
+    .slice(0, 6)
+    .map(([k, v]) => `${k.replace(/_/g, " ")} ${isNum(v) ? fmt(v, Number.isInteger(v) ? 0 : 3) : v}`)
+    .join(" · ");
+}
+
+function renderRuns(r) {
+  const box = clear($("runs"));
+  if (!r.ok) {
+    box.append(errorBox(r.error));
+    return;
+  }
+  if (r.runs.length === 0) {
+    box.append(el("p", { class: "muted" }, "No prediction runs stored yet."));
+    return;
+  }
+  const tbody = el("tbody");
+  for (const run of r.runs.slice(0, 50)) {
+    tbody.append(
+      el(
+        "tr",
+        {},
+        el("td", {}, el("button", { type: "button", class: "btn link", onclick: () => showRun(run.id), "aria-label": `Show run ${run.id} in the charts` }, `#${run.id}`)),
+        el("td", {}, MODE_LABELS[run.mode] || run.mode || "—"),
+        el("td", {}, run.model || "—"),
+        el("td", {}, run.from && run.to ? `${run.from} → ${run.to}` : "—"),
+        el("td", {}, run.horizon_days ?? "—"),
+        el("td", {}, run.status ? el("span", { class: `pill ${run.status === "failed" ? "bad" : "ok"}` }, run.status) : "—"),
+        el("td", {}, fmtDateTime(run.created_at)),
+        el("td", { class: "text wrap" }, summaryText(run.summary)),
+      ),
+    );
+  }
+  const head = ["Run", "Mode", "Model", "Range", "Horizon (d)", "Status", "Created", "Summary"];
+  box.append(el("table", {}, el("thead", {}, el("tr", {}, head.map((h) => el("th", { scope: "col", class: h === "Summary" ? "text" : null }, h)))), tbody));
+}
+
+// ---- accuracy -------------------------------------------------------------------------
+
+async function renderAccuracy() {
+  const box = clear($("accuracy"));
+  const caps = await capabilities();
+  if (!caps.has("/satellites/{}/accuracy")) {
+    box.append(notAvailable("Accuracy by lead time"));
+    return;
+  }
+  const r = await api(`/satellites/${encodeURIComponent(name)}/accuracy`);
+  if (!r.ok) {
+    box.append(errorBox(r.error));
+    return;
+  }
+  const list = asList(r.data, "by_lead_time", "lead_times", "scores", "accuracy", "rows");
+  if (list.length === 0) {
+    box.append(el("p", { class: "muted" }, "No scored forecasts yet (scores appear once records arrive for forecast days)."));
+    return;
+  }
+  const keys = [...new Set(list.flatMap((x) => Object.keys(x).filter((k) => x[k] === null || typeof x[k] !== "object")))];
+  const leadKey = keys.find((k) => /lead/.test(k));
+  if (leadKey) keys.splice(keys.indexOf(leadKey), 1), keys.unshift(leadKey);
+  const UNITS = { deg: "°", rpm: "rpm", days: "d", day: "d" };
+  const label = (k) => {
+    const words = k.split("_");
+    const unit = words.find((w) => UNITS[w]);
+    const rest = words.filter((w) => !UNITS[w]);
+    if (rest[0] === "d" && rest.length > 1) rest.splice(0, 2, `Δ${rest[1]}`);
+    return `${rest.join(" ")}${unit ? ` (${UNITS[unit]})` : ""}`;
+  };
+  const tbody = el("tbody");
+  for (const row of list) tbody.append(el("tr", {}, keys.map((k) => el("td", {}, isNum(row[k]) ? fmt(row[k], Number.isInteger(row[k]) ? 0 : 3) : row[k] ?? "—"))));
+  box.append(el("div", { class: "table-wrap" }, el("table", { id: "accuracy-table" }, el("thead", {}, el("tr", {}, keys.map((k) => el("th", { scope: "col" }, label(k))))), tbody)));
+}
+
+// ---- new run --------------------------------------------------------------------------
+
+function prefillRunForm() {
+  const f = $("run-form");
+  if (state.records.length) {
+    f.from.value = state.records[0].date;
+    f.to.value = state.records[state.records.length - 1].date;
+  }
+}
+
+async function runPrediction(ev) {
+  ev.preventDefault();
+  const f = ev.target;
+  const msg = $("run-form-msg");
+  const token = await ensureToken();
+  if (!token) {
+    msg.textContent = "An operator token is needed to start a run.";
+    msg.className = "form-msg error-box";
+    return;
+  }
+  const body = { mode: state.mode, from: f.from.value, to: f.to.value, horizon_days: Number(f.horizon_days.value) };
+  if (f.model.value.trim()) body.model = f.model.value.trim();
+  msg.textContent = `Running ${MODE_LABELS[state.mode]} prediction…`;
+  msg.className = "form-msg muted";
+  const r = await api(`/satellites/${encodeURIComponent(name)}/predictions`, { method: "POST", body, auth: true });
+  if (!r.ok) {
+    msg.textContent = `${r.error.message}${r.error.field ? ` (field ${r.error.field})` : ""}`;
+    msg.className = "form-msg error-box";
+    return;
+  }
+  msg.textContent = "Run stored.";
+  msg.className = "form-msg ok-box";
+  await refreshRuns();
+  await selectMode(state.mode, { reload: true });
+}

@@ -1,0 +1,175 @@
+// Record upload: paste or choose a CSV, review it, confirm; the API validates every row
+// and either stores all of them or none, naming each bad row.
+
+import { api, clear, el, ensureToken, initHeader } from "./common.js";
+import { loadSatellites } from "./data.js";
+
+initHeader();
+
+const $ = (id) => document.getElementById(id);
+const form = $("upload-form");
+const text = $("up-text");
+const preview = $("up-preview");
+const result = $("up-result");
+const confirmBtn = $("up-confirm");
+let checked = null; // {satellite, csv, rows, header}
+
+main();
+
+async function main() {
+  const r = await loadSatellites();
+  const select = $("up-sat");
+  const wanted = new URLSearchParams(location.search).get("name");
+  for (const s of r.list) select.append(el("option", { value: s.name, selected: s.name === wanted }, s.name));
+  if (!r.ok) result.replaceChildren(el("p", { class: "error-box", role: "alert" }, r.error.message));
+  $("up-file").addEventListener("change", async (ev) => {
+    const file = ev.target.files && ev.target.files[0];
+    if (!file) return;
+    text.value = await file.text();
+    invalidate();
+  });
+  text.addEventListener("input", invalidate);
+  select.addEventListener("change", invalidate);
+  form.addEventListener("submit", (ev) => {
+    ev.preventDefault();
+    check();
+  });
+  confirmBtn.addEventListener("click", upload);
+  document.body.dataset.ready = "true";
+}
+
+function invalidate() {
+  if (checked) {
+    checked = null;
+    confirmBtn.disabled = true;
+    clear(preview).append(el("p", { class: "muted" }, "Changed — press Check again."));
+  }
+}
+
+/** RFC 4180 CSV: quoted fields, doubled quotes, CRLF or LF. */
+export function parseCsv(src) {
+  const rows = [];
+  let row = [];
+  let field = "";
+  let quoted = false;
+  for (let i = 0; i < src.length; i++) {
+    const ch = src[i];
+    if (quoted) {
+      if (ch === '"') {
+        if (src[i + 1] === '"') {
+          field += '"';
+          i++;
+        } else quoted = false;
+      } else field += ch;
+    } else if (ch === '"') quoted = true;
+    else if (ch === ",") {
+      row.push(field);
+      field = "";
+    } else if (ch === "\n" || ch === "\r") {
+      if (ch === "\r" && src[i + 1] === "\n") i++;
+      row.push(field);
+      rows.push(row);
+      row = [];
+      field = "";
+    } else field += ch;
+  }
+  if (field !== "" || row.length) {
+    row.push(field);
+    rows.push(row);
+  }
+  return rows.filter((r) => !(r.length === 1 && r[0].trim() === ""));
+}
+
+function check() {
+  const csv = text.value;
+  const satellite = $("up-sat").value;
+  clear(result).append(el("p", { class: "muted" }, "Nothing uploaded yet."));
+  const rows = parseCsv(csv);
+  clear(preview);
+  if (rows.length < 2) {
+    preview.append(el("p", { class: "error-box", role: "alert" }, "Need a header row and at least one record."));
+    confirmBtn.disabled = true;
+    return;
+  }
+  const header = rows[0].map((h) => h.trim());
+  const missing = ["date", "alpha_deg", "delta_deg", "w_rpm"].filter((c) => !header.includes(c));
+  if (missing.length) {
+    preview.append(el("p", { class: "error-box", role: "alert" }, `The header row lacks: ${missing.join(", ")}.`));
+    confirmBtn.disabled = true;
+    return;
+  }
+  checked = { satellite, csv, rows: rows.slice(1), header };
+  renderPreview();
+  confirmBtn.disabled = false;
+}
+
+function renderPreview(errors = []) {
+  clear(preview);
+  const { rows, header, satellite } = checked;
+  const byRow = new Map();
+  for (const e of errors) if (e.row !== null && e.row !== undefined) byRow.set(Number(e.row), e);
+  preview.append(
+    el("p", {}, `${rows.length} record${rows.length === 1 ? "" : "s"} for `, el("strong", {}, satellite), ". The server checks every row; if any row is bad, nothing is stored."),
+  );
+  const thead = el("thead", {}, el("tr", {}, el("th", { scope: "col" }, "Row"), header.map((h) => el("th", { scope: "col" }, h))));
+  const tbody = el("tbody");
+  rows.slice(0, 200).forEach((r, i) => {
+    const n = i + 1;
+    const err = byRow.get(n);
+    const tr = el("tr", { class: err ? "row-error" : null, "data-row": String(n) }, el("td", {}, String(n)));
+    header.forEach((h, j) => tr.append(el("td", { class: err && err.field === h ? "cell-error" : null }, r[j] ?? "")));
+    tbody.append(tr);
+  });
+  preview.append(el("div", { class: "table-wrap" }, el("table", { id: "preview-table" }, thead, tbody)));
+  if (rows.length > 200) preview.append(el("p", { class: "muted" }, `… and ${rows.length - 200} more rows.`));
+}
+
+async function upload() {
+  if (!checked) return;
+  const token = await ensureToken();
+  if (!token) {
+    clear(result).append(el("p", { class: "error-box", role: "alert" }, "An operator token is needed to upload records."));
+    return;
+  }
+  confirmBtn.disabled = true;
+  clear(result).append(el("p", { class: "muted" }, "Uploading…"));
+  const q = $("up-replace").checked ? "?on_conflict=replace" : "";
+  const r = await api(`/satellites/${encodeURIComponent(checked.satellite)}/records${q}`, { method: "POST", body: checked.csv, contentType: "text/csv", auth: true });
+  clear(result);
+  if (r.ok) {
+    const n = countStored(r.data, checked.rows.length);
+    result.append(
+      el("p", { class: "ok-box", role: "status", "data-result": "ok" }, `Stored ${n} record${n === 1 ? "" : "s"} for ${checked.satellite}. `, el("a", { href: `/satellite.html?name=${encodeURIComponent(checked.satellite)}` }, "Open the charts")),
+    );
+    renderPreview();
+    checked = null;
+    return;
+  }
+  const e = r.error;
+  result.append(
+    el(
+      "div",
+      { class: "error-box", role: "alert", "data-result": "error" },
+      el("p", {}, `Nothing was stored (HTTP ${r.status}, ${e.code}): ${e.message}`),
+      e.details.length
+        ? el(
+            "ul",
+            { class: "row-errors" },
+            e.details.map((d) =>
+              el("li", { "data-row": d.row ?? "" }, d.row !== null && d.row !== undefined ? `Row ${d.row}` : "File", d.field ? `, field ${d.field}` : "", `: ${d.message || d.code || "invalid"}`),
+            ),
+          )
+        : "",
+    ),
+  );
+  renderPreview(e.details);
+  confirmBtn.disabled = false;
+}
+
+function countStored(data, fallback) {
+  if (data && typeof data === "object") {
+    for (const k of ["inserted", "stored", "count", "created", "imported"]) if (typeof data[k] === "number") return data[k];
+    if (Array.isArray(data)) return data.length;
+  }
+  return fallback;
+}
