@@ -118,6 +118,8 @@ export function createChart(container, xs, spec, onHover) {
     if (Math.abs(w - u.width) > 1) u.setSize({ width: w, height: opts.height });
   });
   ro.observe(body);
+  u.spinaxisKey = spec.key;
+  u.spinaxisKinds = spec.series.map((s) => s.kind);
   u.spinaxisDestroy = () => {
     ro.disconnect();
     u.destroy();

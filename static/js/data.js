@@ -2,7 +2,9 @@
 // The API's JSON is read defensively (bare lists or wrapped lists, dates with or without
 // a time part) so the pages keep working while the service's shapes settle.
 
-import { api, asList, isoDay, isNum, flagList } from "./common.js";
+import { FLAG_LABELS, api, asList, isoDay, isNum, flagList } from "./common.js";
+
+const FLAG_NAMES = Object.keys(FLAG_LABELS);
 
 export const MODES = ["daily_update", "no_update"];
 export const MODE_LABELS = { daily_update: "daily update", no_update: "no update" };
@@ -40,12 +42,17 @@ export async function loadRuns(name) {
   return { ...r, runs };
 }
 
+/** The engine says `daily-update`, the API `daily_update`; the dashboard uses the latter. */
+export function normMode(m) {
+  return m === null || m === undefined ? m : String(m).replace(/-/g, "_");
+}
+
 export function normaliseRun(run) {
   if (!run || typeof run !== "object") return {};
   const params = run.parameters && typeof run.parameters === "object" ? run.parameters : {};
   return {
     ...run,
-    mode: run.mode ?? params.mode,
+    mode: normMode(run.mode ?? params.mode),
     model: run.model ?? params.model,
     from: isoDay(run.from ?? run.range_from ?? run.from_date ?? (run.range && run.range.from) ?? params.from),
     to: isoDay(run.to ?? run.range_to ?? run.to_date ?? (run.range && run.range.to) ?? params.to),
@@ -79,7 +86,7 @@ function splitRun(data) {
 
 function normaliseRows(rows) {
   return rows
-    .map((x) => ({ ...x, date: isoDay(x.date ?? x.epoch), flagNames: flagList(x.flags) }))
+    .map((x) => ({ ...x, date: isoDay(x.date ?? x.epoch), flagNames: [...new Set([...flagList(x.flags), ...FLAG_NAMES.filter((f) => x[f] === true)])] }))
     .filter((x) => x.date)
     .sort((a, b) => (a.date < b.date ? -1 : a.date > b.date ? 1 : 0));
 }

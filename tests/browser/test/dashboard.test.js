@@ -1,0 +1,230 @@
+// Browser tests for the dashboard (issue 6), against the real `spinaxis serve` with a
+// temporary database and Debian's Chromium driven by playwright-core.
+//
+// Run with tests/browser/run.sh (builds the binary, installs what is missing).
+
+"use strict";
+
+const { describe, before, after, test } = require("node:test");
+const assert = require("node:assert/strict");
+const { startServer, apiCall, launchBrowser, screenshot } = require("../lib/harness");
+
+const SCD1_FIRST = "1993-07-24";
+const SCD1_LAST = "1993-09-01";
+const CHART_KEYS = ["alpha", "delta", "w", "sun_aspect", "pointing_error"];
+
+/** Every calendar day from `a` to `b` inclusive, as YYYY-MM-DD. */
+function daysBetween(a, b) {
+  const out = [];
+  for (let t = Date.parse(`${a}T00:00:00Z`); t <= Date.parse(`${b}T00:00:00Z`); t += 86400e3) out.push(new Date(t).toISOString().slice(0, 10));
+  return out;
+}
+
+function list(data, key) {
+  if (Array.isArray(data)) return data;
+  if (data && Array.isArray(data[key])) return data[key];
+  if (data && Array.isArray(data.items)) return data.items;
+  return [];
+}
+
+function predictionRows(data) {
+  const run = data && data.run ? data.run : data;
+  return list(data && data.rows ? data : run, "rows")
+    .map((r) => ({ ...r, date: String(r.date).slice(0, 10) }))
+    .sort((a, b) => (a.date < b.date ? -1 : 1));
+}
+
+describe("dashboard in Chromium against spinaxis serve", () => {
+  let server;
+  let browser;
+  let page;
+
+  before(async () => {
+    server = await startServer();
+    // Store one run of each mode for SCD1 (and a daily-update run for SCD2) through the
+    // API, as an operator would; the dashboard only reads them.
+    for (const [sat, mode, from, to] of [
+      ["SCD1", "daily_update", SCD1_FIRST, SCD1_LAST],
+      ["SCD1", "no_update", SCD1_FIRST, SCD1_LAST],
+      ["SCD2", "daily_update", "2002-02-01", "2002-03-12"],
+    ]) {
+      const r = await apiCall(server.base, "POST", `/satellites/${sat}/predictions`, { token: server.token, body: { mode, from, to, horizon_days: 7 } });
+      assert.ok(r.ok, `POST ${sat} ${mode} prediction → ${r.status} ${JSON.stringify(r.data)}`);
+    }
+    browser = await launchBrowser();
+    page = await browser.context.newPage();
+  });
+
+  after(async () => {
+    if (browser) await browser.close();
+    if (server) await server.stop();
+  });
+
+  test("overview lists SCD1 and SCD2 with their latest record", async () => {
+    await page.goto(`${server.base}/`);
+    await page.waitForSelector("body[data-ready=true]");
+    for (const name of ["SCD1", "SCD2"]) {
+      const card = page.locator(`article.card[data-satellite="${name}"]`);
+      await card.waitFor();
+      assert.match(await card.locator("h2").innerText(), new RegExp(`^${name}$`));
+    }
+    assert.equal(await page.locator('article.card[data-satellite="SCD1"] [data-field=latest-record]').innerText(), SCD1_LAST);
+    await screenshot(page, "overview");
+  });
+
+  test("SCD1 page draws every chart with one point per record day 1993-07-24 … 1993-09-01", async () => {
+    const records = list((await apiCall(server.base, "GET", "/satellites/SCD1/records")).data, "records").map((r) => String(r.date).slice(0, 10));
+    const expected = daysBetween(SCD1_FIRST, SCD1_LAST);
+    assert.deepEqual([...records].sort(), expected, "bundled SCD1 records are one per day");
+
+    await page.goto(`${server.base}/satellite.html?name=SCD1&mode=daily_update`);
+    await page.waitForSelector("#charts[data-mode=daily_update] figure.chart canvas");
+    const charts = await page.evaluate(() =>
+      window.spinaxis.state.charts.map((u) => ({
+        key: u.spinaxisKey,
+        kinds: u.spinaxisKinds,
+        xs: u.data[0].map((ts) => new Date(ts * 1000).toISOString().slice(0, 10)),
+        series: u.data.slice(1).map((s) => Array.from(s, (v) => (v === null || v === undefined ? null : v))),
+        canvas: [u.ctx.canvas.width, u.ctx.canvas.height],
+      })),
+    );
+    assert.deepEqual(
+      charts.map((c) => c.key),
+      CHART_KEYS,
+    );
+    for (const c of charts) {
+      assert.ok(c.canvas[0] > 200 && c.canvas[1] > 100, `${c.key} canvas is drawn (${c.canvas})`);
+      // x is strictly increasing daily dates; every record day appears exactly once.
+      for (const day of expected) assert.equal(c.xs.filter((x) => x === day).length, 1, `${c.key}: ${day} once on x`);
+      if (c.key === "pointing_error") {
+        // θ compares a prediction with that day's record; the first record is the
+        // starting point of the run and has no prediction row (engine convention).
+        const theta = c.series[c.kinds.indexOf("pred")];
+        const days = c.xs.filter((_, i) => theta[i] !== null);
+        for (const day of expected.slice(1)) assert.ok(days.includes(day), `θ plotted on ${day}`);
+      } else {
+        const rec = c.series[c.kinds.indexOf("rec")];
+        const recDays = c.xs.filter((_, i) => rec[i] !== null);
+        assert.deepEqual(recDays, expected, `${c.key}: recorded points are exactly the record days`);
+        assert.ok(c.kinds.includes("pred"), `${c.key} has a predicted series`);
+      }
+    }
+    // The figure's own summary agrees (what a screen reader / later check sees).
+    assert.equal(await page.getAttribute('figure[data-chart="alpha"]', "data-rec-points"), "40");
+    // Table: one row per day of the run, sortable, CSV download with the same rows.
+    const rows = await page.locator("#daily-table tbody tr").count();
+    assert.ok(rows >= expected.length, `table has ≥ ${expected.length} rows (${rows})`);
+    await page.click('#daily-table button[data-sort="pointing_error_deg"]');
+    assert.equal(await page.getAttribute('#daily-table th:has(button[data-sort="pointing_error_deg"])', "aria-sort"), "ascending");
+    const [download] = await Promise.all([page.waitForEvent("download"), page.click("#csv-download")]);
+    const csv = await new Promise((resolve, reject) => {
+      download.createReadStream().then((s) => {
+        let acc = "";
+        s.on("data", (d) => (acc += d));
+        s.on("end", () => resolve(acc));
+        s.on("error", reject);
+      }, reject);
+    });
+    const lines = csv.trim().split("\n");
+    assert.match(lines[0], /^date,rec_alpha_deg,alpha_deg,/);
+    assert.equal(lines.length - 1, rows, "CSV has one line per table row");
+    await screenshot(page, "satellite-SCD1-daily_update");
+  });
+
+  test("switching the mode (keyboard) plots the other run's series", async () => {
+    const api = {};
+    for (const mode of ["daily_update", "no_update"]) {
+      api[mode] = predictionRows((await apiCall(server.base, "GET", `/satellites/SCD1/predictions?mode=${mode}`)).data);
+      assert.ok(api[mode].length >= 40, `${mode} run has rows`);
+    }
+    const plotted = () =>
+      page.evaluate(() => {
+        const u = window.spinaxis.state.charts.find((c) => c.spinaxisKey === "alpha");
+        const xs = u.data[0].map((ts) => new Date(ts * 1000).toISOString().slice(0, 10));
+        const pred = u.data[1 + u.spinaxisKinds.indexOf("pred")];
+        const fc = u.data[1 + u.spinaxisKinds.indexOf("fc")];
+        return xs.map((d, i) => [d, pred[i] ?? fc[i] ?? null]).filter(([, v]) => v !== null);
+      });
+    const before = await plotted();
+    const asMap = (rows) => new Map(rows.map((r) => [r.date, r.alpha_deg]));
+    const want = (mode) => asMap(api[mode]);
+    for (const [d, v] of before) assert.ok(Math.abs(v - want("daily_update").get(d)) < 1e-9, `daily_update α on ${d}`);
+
+    // Keyboard: focus the selected radio and press → to choose "No update".
+    await page.focus('input[name=mode][value="daily_update"]');
+    await page.keyboard.press("ArrowRight");
+    await page.waitForSelector("#charts[data-mode=no_update]");
+    const afterSwitch = await plotted();
+    assert.equal(afterSwitch.length, api.no_update.length, "every no-update row is plotted");
+    for (const [d, v] of afterSwitch) assert.ok(Math.abs(v - want("no_update").get(d)) < 1e-9, `no_update α on ${d}`);
+    const differs = afterSwitch.some(([d, v]) => Math.abs(v - (new Map(before).get(d) ?? v)) > 1e-9);
+    assert.ok(differs, "the plotted predicted α changed with the mode");
+    assert.notEqual(
+      await page.getAttribute('figure[data-chart="alpha"]', "data-pred-digest"),
+      null,
+    );
+    await page.hover('figure[data-chart="pointing_error"] .u-over');
+    assert.match(await page.innerText("#hover-info"), /°/);
+    await screenshot(page, "satellite-SCD1-no_update");
+  });
+
+  test("SCD2 page renders with manoeuvre days marked", async () => {
+    await page.goto(`${server.base}/satellite.html?name=SCD2`);
+    await page.waitForSelector("#charts[data-mode=daily_update] figure.chart canvas");
+    const n = await page.evaluate(() => window.spinaxis.state.merged.filter((d) => d.manoeuvre).length);
+    assert.ok(n >= 1, `SCD2 has manoeuvre days (${n})`);
+    await screenshot(page, "satellite-SCD2-daily_update");
+  });
+
+  test("uploading a CSV with a bad row shows that row's error and stores nothing", async () => {
+    const count = async () => list((await apiCall(server.base, "GET", "/satellites/SCD1/records")).data, "records").length;
+    const before = await count();
+    const csv = [
+      "date,alpha_deg,delta_deg,w_rpm,sun_aspect_deg,attitude_manoeuvre",
+      "1993-09-02,276.40,77.58,85.25,83.19,false",
+      "1993-09-03,400.00,77.50,85.19,83.04,false",
+      "1993-09-04,274.30,77.43,85.13,82.88,false",
+    ].join("\n");
+
+    await page.goto(`${server.base}/upload.html?name=SCD1`);
+    await page.waitForSelector("body[data-ready=true]");
+    await page.fill("#up-text", csv);
+    await page.click("#up-check");
+    await page.waitForSelector("#preview-table");
+    assert.equal(await page.locator("#preview-table tbody tr").count(), 3);
+    await page.click("#up-confirm");
+    // No token yet: the dialog asks for it once; it is kept in sessionStorage only.
+    await page.waitForSelector("#token-dialog[open]");
+    await page.fill("#token-input", server.token);
+    await page.press("#token-input", "Enter");
+    const err = page.locator("[data-result=error]");
+    await err.waitFor();
+    const text = await err.innerText();
+    assert.match(text, /alpha_deg/, `error names the field: ${text}`);
+    // The row the API names is shown and highlighted in the preview.
+    const badRow = await page.locator("ul.row-errors li").first().getAttribute("data-row");
+    assert.ok(["2", "3"].includes(badRow), `the bad row is named (data row 2 / line 3): ${badRow}`);
+    assert.match(text, new RegExp(`Row ${badRow}\\b`));
+    assert.equal(await page.locator("#preview-table tr.row-error").count(), 1, "one row highlighted");
+    assert.equal(await count(), before, "record count unchanged");
+    const stored = await page.evaluate(() => ({ session: sessionStorage.getItem("spinaxis.token"), local: Object.keys(localStorage) }));
+    assert.equal(stored.session, server.token);
+    assert.deepEqual(stored.local, [], "nothing in localStorage");
+    await screenshot(page, "upload-bad-row");
+  });
+
+  test("no console errors and no request left loopback", async () => {
+    const log = browser.browserLog;
+    if (process.env.DEBUG_BROWSER_LOG) console.log(JSON.stringify({ console: log.console, external: log.external, n: log.requests.length }, null, 1));
+    assert.deepEqual(log.external, [], "requests to anything but 127.0.0.1");
+    assert.ok(log.requests.length > 10, "requests were observed");
+    assert.deepEqual(log.pageErrors, [], "uncaught page errors");
+    // The one expected browser message: Chromium logs "Failed to load resource" for the
+    // deliberate 4xx answer to the bad upload. Anything else is a failure.
+    const expected4xx = log.responses.filter((r) => r.method === "POST" && /\/api\/v1\/satellites\/SCD1\/records/.test(r.url) && r.status >= 400 && r.status < 500);
+    const unexpected = log.console.filter(
+      (m) => !(m.type === "error" && /^Failed to load resource: the server responded with a status of 4\d\d/.test(m.text) && expected4xx.some((r) => r.url === m.url)),
+    );
+    assert.deepEqual(unexpected, [], "console errors/warnings");
+  });
+});
