@@ -29,7 +29,7 @@ echo "== cargo build --bin spinaxis"
 cargo build --bin spinaxis
 target_dir="${CARGO_TARGET_DIR:-$repo/target}"
 export SPINAXIS_BIN="${SPINAXIS_BIN:-$target_dir/debug/spinaxis}"
-if ! "$SPINAXIS_BIN" serve --help >/dev/null 2>&1; then
+if ! "$SPINAXIS_BIN" --help 2>/dev/null | grep -qw serve; then
   # Only while issue 4 (the service) is not merged: the binary has no `serve` yet.
   echo "SKIPPED browser tests: $SPINAXIS_BIN has no 'serve' subcommand yet (issue 4)" >&2
   exit 0
