@@ -81,7 +81,12 @@ async function fillCard(card, sat, alertList) {
     lastPred ? thetaCell(predTheta, b, lastPred.date, `predicted (${predMode.replace("_", " ")})`) : el("span", { class: "muted" }, "no prediction run yet"),
   );
   card.append(dl);
-  if (b) card.append(gauge(b, recTheta, predTheta));
+  if (b) {
+    card.append(
+      gauge(b, recTheta, predTheta),
+      el("p", { class: "gauge-key muted", "aria-hidden": "true" }, el("span", { class: "k rec" }, "recorded"), el("span", { class: "k pred" }, "predicted"), el("span", { class: "k band" }, "band")),
+    );
+  }
 
   if (satAlerts === null) {
     card.append(el("p", { class: "muted" }, "Alerts: not available on this server."));
@@ -112,8 +117,8 @@ function thetaCell(value, b, date, what) {
 function gauge(b, rec, pred) {
   const values = [b[0], b[1], rec, pred].filter(isNum);
   const span = Math.max(b[1] - b[0], 1);
-  const lo = Math.floor(Math.min(...values) - span * 0.25);
-  const hi = Math.ceil(Math.max(...values) + span * 0.25);
+  const lo = Math.floor((Math.min(...values) - span * 0.2) / 5) * 5;
+  const hi = Math.ceil((Math.max(...values) + span * 0.2) / 5) * 5;
   const pos = (v) => `${(((v - lo) / (hi - lo)) * 100).toFixed(2)}%`;
   const g = el("div", {
     class: "gauge",

@@ -452,6 +452,32 @@ async function renderAccuracy() {
   };
   const tbody = el("tbody");
   for (const row of list) tbody.append(el("tr", {}, keys.map((k) => el("td", {}, isNum(row[k]) ? fmt(row[k], Number.isInteger(row[k]) ? 0 : 3) : row[k] ?? "—"))));
+  const degKeys = keys.filter((k) => k !== leadKey && /(^|_)deg(_|$)/.test(k) && list.some((x) => isNum(x[k])));
+  if (leadKey && degKeys.length && list.every((x) => isNum(x[leadKey]))) {
+    const sorted = [...list].sort((a, b) => a[leadKey] - b[leadKey]);
+    const body = el("div", { class: "chart-body", role: "img", "aria-label": "Accuracy by lead time chart; the table below has the same values." });
+    box.append(body);
+    const palette = ["#ffb74d", "#4fc3f7", "#ce93d8", "#80cbc4", "#ef5350"];
+    const axis = { stroke: "#94a0b2", grid: { stroke: "rgba(148,160,178,0.13)" }, ticks: { stroke: "rgba(148,160,178,0.13)" }, font: "12px system-ui, sans-serif" };
+    const u = new uPlot(
+      {
+        width: Math.max(body.clientWidth, 280),
+        height: 200,
+        scales: { x: { time: false } },
+        axes: [{ ...axis, label: "lead time (days)", labelFont: "12px system-ui, sans-serif" }, { ...axis, size: 55, label: "deg", labelFont: "12px system-ui, sans-serif" }],
+        series: [
+          { label: "lead", value: (u, v) => (v == null ? "—" : `${v} d`) },
+          ...degKeys.map((k, i) => ({ label: label(k), stroke: palette[i % palette.length], width: 2, points: { show: true, size: 6 }, value: (u, v) => (isNum(v) ? `${v.toFixed(3)}°` : "—") })),
+        ],
+      },
+      [sorted.map((x) => x[leadKey]), ...degKeys.map((k) => sorted.map((x) => (isNum(x[k]) ? x[k] : null)))],
+      body,
+    );
+    new ResizeObserver(() => {
+      const w = Math.max(body.clientWidth, 280);
+      if (Math.abs(w - u.width) > 1) u.setSize({ width: w, height: 200 });
+    }).observe(body);
+  }
   box.append(el("div", { class: "table-wrap" }, el("table", { id: "accuracy-table" }, el("thead", {}, el("tr", {}, keys.map((k) => el("th", { scope: "col" }, label(k))))), tbody)));
 }
 
