@@ -4,7 +4,7 @@
 
 import { api, asList, capabilities, clear, dayToUnix, el, ensureToken, errorBox, flagLabel, fmt, fmtDateTime, initHeader, isNum, notAvailable } from "./common.js";
 import { createChart } from "./charts.js";
-import { MODE_LABELS, band, loadPrediction, loadRecords, loadRun, loadRuns, loadSatellites } from "./data.js";
+import { MODE_LABELS, band, normMode, loadPrediction, loadRecords, loadRun, loadRuns, loadSatellites } from "./data.js";
 
 initHeader();
 
@@ -434,43 +434,55 @@ async function renderAccuracy() {
     box.append(errorBox(r.error));
     return;
   }
-  const list = asList(r.data, "by_lead_time", "lead_times", "scores", "accuracy", "rows");
-  if (list.length === 0) {
+  const raw = asList(r.data, "by_lead_time", "lead_times", "leads", "scores", "accuracy", "rows");
+  if (raw.length === 0) {
     box.append(el("p", { class: "muted" }, "No scored forecasts yet (scores appear once records arrive for forecast days)."));
     return;
   }
-  const keys = [...new Set(list.flatMap((x) => Object.keys(x).filter((k) => x[k] === null || typeof x[k] !== "object")))];
+  // Flatten nested statistics ({pointing_error_deg: {mean, rms, ...}}) to dotted keys.
+  const list = raw.map((x) => {
+    const flat = {};
+    for (const [k, v] of Object.entries(x)) {
+      if (v && typeof v === "object" && !Array.isArray(v)) {
+        for (const [k2, v2] of Object.entries(v)) if (v2 === null || typeof v2 !== "object") flat[`${k}.${k2}`] = v2;
+      } else if (v === null || typeof v !== "object") flat[k] = v;
+    }
+    if (flat.mode !== undefined) flat.mode = normMode(flat.mode);
+    return flat;
+  });
+  const keys = [...new Set(list.flatMap((x) => Object.keys(x)))].filter((k) => !/\.count$/.test(k));
   const leadKey = keys.find((k) => /lead/.test(k));
-  if (leadKey) keys.splice(keys.indexOf(leadKey), 1), keys.unshift(leadKey);
-  const UNITS = { deg: "°", rpm: "rpm", days: "d", day: "d" };
+  const front = ["mode", leadKey].filter((k) => k && keys.includes(k));
+  const ordered = [...front, ...keys.filter((k) => !front.includes(k))];
+  const QTY = { pointing_error_deg: "θ", d_alpha_deg: "Δα", d_delta_deg: "Δδ", d_w_rpm: "ΔW", d_sun_aspect_deg: "Δθ'" };
   const label = (k) => {
-    const words = k.split("_");
-    const unit = words.find((w) => UNITS[w]);
-    const rest = words.filter((w) => !UNITS[w]);
-    if (rest[0] === "d" && rest.length > 1) rest.splice(0, 2, `Δ${rest[1]}`);
-    return `${rest.join(" ")}${unit ? ` (${UNITS[unit]})` : ""}`;
+    if (k === leadKey) return "lead (d)";
+    const [base, stat] = k.split(".");
+    const unit = /_rpm$/.test(base) ? "rpm" : /_deg$/.test(base) ? "°" : "";
+    const q = QTY[base] || base.replace(/_(deg|rpm)$/, "").replace(/_/g, " ");
+    return `${q}${stat ? ` ${stat.replace(/_/g, " ")}` : ""}${unit ? ` (${unit})` : ""}`;
   };
-  const tbody = el("tbody");
-  for (const row of list) tbody.append(el("tr", {}, keys.map((k) => el("td", {}, isNum(row[k]) ? fmt(row[k], Number.isInteger(row[k]) ? 0 : 3) : row[k] ?? "—"))));
-  const degKeys = keys.filter((k) => k !== leadKey && /(^|_)deg(_|$)/.test(k) && list.some((x) => isNum(x[k])));
-  if (leadKey && degKeys.length && list.every((x) => isNum(x[leadKey]))) {
-    const sorted = [...list].sort((a, b) => a[leadKey] - b[leadKey]);
-    const body = el("div", { class: "chart-body", role: "img", "aria-label": "Accuracy by lead time chart; the table below has the same values." });
+  // Chart: pointing error (rms, else mean) against lead time, one line per mode.
+  const metric = ["pointing_error_deg.rms", "pointing_error_deg.mean", "pointing_error_deg"].find((k) => list.some((x) => isNum(x[k])));
+  if (leadKey && metric && list.every((x) => isNum(x[leadKey]))) {
+    const leads = [...new Set(list.map((x) => x[leadKey]))].sort((a, b) => a - b);
+    const groups = [...new Set(list.map((x) => x.mode ?? ""))];
+    const body = el("div", { class: "chart-body small", role: "img", "aria-label": `${label(metric)} by lead time; the table below has the same values.` });
     box.append(body);
-    const palette = ["#ffb74d", "#4fc3f7", "#ce93d8", "#80cbc4", "#ef5350"];
-    const axis = { stroke: "#94a0b2", grid: { stroke: "rgba(148,160,178,0.13)" }, ticks: { stroke: "rgba(148,160,178,0.13)" }, font: "12px system-ui, sans-serif" };
+    const palette = ["#ffb74d", "#4fc3f7", "#ce93d8", "#80cbc4"];
+    const axis = { stroke: "#94a0b2", grid: { stroke: "rgba(148,160,178,0.13)" }, ticks: { stroke: "rgba(148,160,178,0.13)" }, font: "12px system-ui, sans-serif", labelFont: "12px system-ui, sans-serif" };
     const u = new uPlot(
       {
         width: Math.max(body.clientWidth, 280),
         height: 200,
         scales: { x: { time: false } },
-        axes: [{ ...axis, label: "lead time (days)", labelFont: "12px system-ui, sans-serif" }, { ...axis, size: 55, label: "deg", labelFont: "12px system-ui, sans-serif" }],
+        axes: [{ ...axis, label: "lead time (days)", values: (u, splits) => splits.map((v) => (Number.isInteger(v) ? `${v}` : "")) }, { ...axis, size: 55, label: label(metric) }],
         series: [
           { label: "lead", value: (u, v) => (v == null ? "—" : `${v} d`) },
-          ...degKeys.map((k, i) => ({ label: label(k), stroke: palette[i % palette.length], width: 2, points: { show: true, size: 6 }, value: (u, v) => (isNum(v) ? `${v.toFixed(3)}°` : "—") })),
+          ...groups.map((g, i) => ({ label: `${label(metric)}${g ? ` ${MODE_LABELS[g] || g}` : ""}`, stroke: palette[i % palette.length], width: 2, points: { show: true, size: 6 }, value: (u, v) => (isNum(v) ? `${v.toFixed(3)}°` : "—") })),
         ],
       },
-      [sorted.map((x) => x[leadKey]), ...degKeys.map((k) => sorted.map((x) => (isNum(x[k]) ? x[k] : null)))],
+      [leads, ...groups.map((g) => leads.map((l) => { const x = list.find((y) => (y.mode ?? "") === g && y[leadKey] === l); return x && isNum(x[metric]) ? x[metric] : null; }))],
       body,
     );
     new ResizeObserver(() => {
@@ -478,7 +490,10 @@ async function renderAccuracy() {
       if (Math.abs(w - u.width) > 1) u.setSize({ width: w, height: 200 });
     }).observe(body);
   }
-  box.append(el("div", { class: "table-wrap" }, el("table", { id: "accuracy-table" }, el("thead", {}, el("tr", {}, keys.map((k) => el("th", { scope: "col" }, label(k))))), tbody)));
+  const cell = (k, v) => (k === "mode" ? MODE_LABELS[v] || v : isNum(v) ? fmt(v, k === leadKey || /count|^n$/.test(k) ? 0 : 3) : v ?? "—");
+  const tbody = el("tbody");
+  for (const row of list) tbody.append(el("tr", {}, ordered.map((k) => el("td", {}, cell(k, row[k])))));
+  box.append(el("div", { class: "table-wrap" }, el("table", { id: "accuracy-table" }, el("thead", {}, el("tr", {}, ordered.map((k) => el("th", { scope: "col" }, label(k))))), tbody)));
 }
 
 // ---- new run --------------------------------------------------------------------------
