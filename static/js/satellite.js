@@ -379,14 +379,33 @@ function downloadCsv() {
 
 // ---- run history ----------------------------------------------------------------------
 
+/** One line from a run summary: the engine's {record_rows, forecast_rows,
+ * pointing_error_deg: {mean, std}, flags: {name: {count, first_date}}} or any flat object. */
 function summaryText(s) {
   if (s === null || s === undefined) return "";
   if (typeof s !== "object") return String(s);
-  return Object.entries(s)
-    .filter(([, v]) => v !== null && typeof v !== "object")
-    .slice(0, 6)
-    .map(([k, v]) => `${k.replace(/_/g, " ")} ${isNum(v) ? fmt(v, Number.isInteger(v) ? 0 : 3) : v}`)
-    .join(" · ");
+  const parts = [];
+  if (isNum(s.record_rows)) parts.push(`${s.record_rows} record days`);
+  if (isNum(s.forecast_rows)) parts.push(`${s.forecast_rows} forecast days`);
+  const pe = s.pointing_error_deg;
+  if (pe && typeof pe === "object" && isNum(pe.mean)) parts.push(`θ mean ${fmt(pe.mean, 3)}°${isNum(pe.std) ? ` ± ${fmt(pe.std, 3)}°` : ""}`);
+  const dw = s.d_w_rpm;
+  if (dw && typeof dw === "object" && isNum(dw.mean)) parts.push(`ΔW mean ${fmt(dw.mean, 3)} rpm`);
+  if (s.flags && typeof s.flags === "object") {
+    const flagged = Object.entries(s.flags)
+      .map(([k, v]) => [k, v && typeof v === "object" ? v.count : v])
+      .filter(([, n]) => isNum(n) && n > 0)
+      .map(([k, n]) => `${flagLabel(k)}: ${n} d`);
+    parts.push(flagged.length ? flagged.join(", ") : "no flagged days");
+  }
+  if (parts.length === 0) {
+    for (const [k, v] of Object.entries(s)) {
+      if (v === null || typeof v === "object") continue;
+      parts.push(`${k.replace(/_/g, " ")} ${isNum(v) ? fmt(v, Number.isInteger(v) ? 0 : 3) : v}`);
+      if (parts.length >= 6) break;
+    }
+  }
+  return parts.join(" · ");
 }
 
 function renderRuns(r) {
