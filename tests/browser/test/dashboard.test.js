@@ -213,6 +213,22 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     await screenshot(page, "upload-bad-row");
   });
 
+  test("a good CSV chosen as a file is stored after confirmation", async () => {
+    const count = async () => list((await apiCall(server.base, "GET", "/satellites/SCD1/records")).data, "records").length;
+    const before = await count();
+    const csv = "date,alpha_deg,delta_deg,w_rpm,sun_aspect_deg,attitude_manoeuvre\n1993-09-02,276.40,77.58,85.25,83.19,false\n";
+    await page.goto(`${server.base}/upload.html?name=SCD1`);
+    await page.waitForSelector("body[data-ready=true]");
+    await page.setInputFiles("#up-file", { name: "scd1-1993-09-02.csv", mimeType: "text/csv", buffer: Buffer.from(csv) });
+    await page.waitForFunction(() => document.getElementById("up-text").value.includes("1993-09-02"));
+    await page.click("#up-check");
+    assert.equal(await page.locator("#preview-table tbody tr").count(), 1);
+    assert.equal(await count(), before, "Check alone stores nothing");
+    await page.click("#up-confirm"); // the token is already in sessionStorage: no dialog
+    await page.locator("[data-result=ok]").waitFor();
+    assert.equal(await count(), before + 1, "one record stored");
+  });
+
   test("no console errors and no request left loopback", async () => {
     const log = browser.browserLog;
     if (process.env.DEBUG_BROWSER_LOG) console.log(JSON.stringify({ console: log.console, external: log.external, n: log.requests.length }, null, 1));
