@@ -138,8 +138,10 @@ async function upload() {
   clear(result);
   if (r.ok) {
     const n = countStored(r.data, checked.rows.length);
+    const replaced = r.data && typeof r.data.replaced === "number" && r.data.replaced > 0 ? ` (${r.data.replaced} replaced)` : "";
+    const total = r.data && typeof r.data.record_count === "number" ? ` ${checked.satellite} now has ${r.data.record_count} records.` : "";
     result.append(
-      el("p", { class: "ok-box", role: "status", "data-result": "ok" }, `Stored ${n} record${n === 1 ? "" : "s"} for ${checked.satellite}. `, el("a", { href: `/satellite.html?name=${encodeURIComponent(checked.satellite)}` }, "Open the charts")),
+      el("p", { class: "ok-box", role: "status", "data-result": "ok" }, `Stored ${n} new record${n === 1 ? "" : "s"} for ${checked.satellite}${replaced}.${total} `, el("a", { href: `/satellite.html?name=${encodeURIComponent(checked.satellite)}` }, "Open the charts")),
     );
     renderPreview();
     checked = null;

@@ -28,7 +28,14 @@ echo "== npm ci (tests/browser)"
 echo "== cargo build --bin spinaxis"
 cargo build --bin spinaxis
 target_dir="${CARGO_TARGET_DIR:-$repo/target}"
-export SPINAXIS_BIN="${SPINAXIS_BIN:-$target_dir/debug/spinaxis}"
+if [ -z "${SPINAXIS_BIN:-}" ]; then
+  # A private copy: with a CARGO_TARGET_DIR shared between checkouts, another build may
+  # replace target/debug/spinaxis while the tests run.
+  bin_dir="$(mktemp -d)"
+  trap 'rm -rf "$bin_dir"' EXIT
+  cp "$target_dir/debug/spinaxis" "$bin_dir/spinaxis"
+  export SPINAXIS_BIN="$bin_dir/spinaxis"
+fi
 if ! "$SPINAXIS_BIN" --help 2>/dev/null | grep -qw serve; then
   # Only while issue 4 (the service) is not merged: the binary has no `serve` yet.
   echo "SKIPPED browser tests: $SPINAXIS_BIN has no 'serve' subcommand yet (issue 4)" >&2
