@@ -171,7 +171,9 @@ function render() {
   const xs = days.map((d) => dayToUnix(d.date));
   const horizonStartTs = lastRec && days.some((d) => d.forecast) ? dayToUnix(lastRec) : null;
   const manoeuvreTs = days.filter((d) => d.manoeuvre).map((d) => dayToUnix(d.date));
-  const flaggedTs = (names) => days.filter((d) => d.flags.some((f) => names.includes(f))).map((d) => dayToUnix(d.date));
+  // Manoeuvre days have their own mark; like the engine's flag counts, they are not
+  // marked as flagged (their flags are still listed in the table and on hover).
+  const flaggedTs = (names) => days.filter((d) => !d.manoeuvre && d.flags.some((f) => names.includes(f))).map((d) => dayToUnix(d.date));
   const hasRun = state.current.rows.length > 0;
   const predSplit = (key) => {
     const hist = days.map((d) => (!d.forecast ? d[key] : null));
