@@ -20,7 +20,8 @@ async function main() {
     caps.has("/jobs") ? api("/jobs") : Promise.resolve(null),
   ]);
 
-  renderNightly(jobs);
+  const job = jobs && jobs.ok ? latestJob(asList(jobs.data, "jobs")) : null;
+  renderNightly(jobs, job);
   const alertList = alerts && alerts.ok ? asList(alerts.data, "alerts").filter((a) => a.active !== false && !a.acknowledged_at) : null;
   renderAlerts(alerts, alertList);
 
@@ -36,13 +37,13 @@ async function main() {
   const cards = satsR.list.map((sat) => {
     const card = el("article", { class: "card", "data-satellite": sat.name, "aria-labelledby": `card-${sat.name}` });
     satsBox.append(card);
-    return fillCard(card, sat, alertList);
+    return fillCard(card, sat, alertList, jobs === null ? undefined : job);
   });
   await Promise.all(cards);
   document.body.dataset.ready = "true";
 }
 
-async function fillCard(card, sat, alertList) {
+async function fillCard(card, sat, alertList, job) {
   const name = sat.name;
   const b = band(sat);
   const satAlerts = alertList ? alertList.filter((a) => alertSatellite(a) === name) : null;
@@ -80,6 +81,7 @@ async function fillCard(card, sat, alertList) {
     "Predicted θ'",
     lastPred ? thetaCell(predTheta, b, lastPred.date, `predicted (${predMode.replace("_", " ")})`) : el("span", { class: "muted" }, "no prediction run yet"),
   );
+  if (job !== undefined) row("Last nightly", nightlyCell(job, name));
   card.append(dl);
   if (b) {
     card.append(
@@ -99,6 +101,22 @@ async function fillCard(card, sat, alertList) {
     );
   }
   card.append(el("p", {}, el("a", { href: `/satellite.html?name=${encodeURIComponent(name)}` }, `Open ${name} charts and tables →`)));
+}
+
+/** This satellite's line of the latest nightly job's summary. */
+function nightlyCell(job, name) {
+  if (!job) return el("span", { class: "muted" }, "no job yet");
+  const list = job.summary && Array.isArray(job.summary.satellites) ? job.summary.satellites : [];
+  const mine = list.find((o) => o && o.satellite === name);
+  const status = String((mine && mine.status) || job.status || "unknown");
+  const cls = status === "succeeded" ? "ok" : status === "failed" ? "bad" : "warn";
+  return el(
+    "span",
+    {},
+    el("span", { class: `pill ${cls}` }, status),
+    ` ${fmtDateTime(job.finished_at || job.started_at || job.created_at)}`,
+    mine && mine.error ? el("span", { class: "error-text" }, ` — ${mine.error}`) : "",
+  );
 }
 
 function thetaCell(value, b, date, what) {
@@ -159,8 +177,9 @@ function alertText(a) {
   const parts = [];
   const kind = a.constraint || a.kind || a.code;
   if (kind) parts.push(String(kind).replace(/_/g, " "));
-  if (a.first_date) parts.push(`from ${isoDay(a.first_date)}`);
+  if (a.first_date) parts.push(a.last_date && a.last_date !== a.first_date ? `${isoDay(a.first_date)} → ${isoDay(a.last_date)}` : `from ${isoDay(a.first_date)}`);
   if (isNum(a.margin_deg)) parts.push(`margin ${fmt(a.margin_deg, 3)}°`);
+  else if (isNum(a.margin_rpm)) parts.push(`margin ${fmt(a.margin_rpm, 3)} rpm`);
   else if (isNum(a.margin)) parts.push(`margin ${fmt(a.margin, 3)}`);
   const head = parts.join(", ");
   return a.message ? (head ? `${head}: ${a.message}` : a.message) : head || "alert";
@@ -201,7 +220,7 @@ function renderAlerts(r, list) {
   );
 }
 
-function renderNightly(r) {
+function renderNightly(r, job) {
   clear(nightlyBox);
   if (r === null) {
     nightlyBox.append(notAvailable("Nightly jobs"));
@@ -211,7 +230,6 @@ function renderNightly(r) {
     nightlyBox.append(errorBox(r.error));
     return;
   }
-  const job = latestJob(asList(r.data, "jobs"));
   if (!job) {
     nightlyBox.append(el("p", { class: "muted" }, "No nightly job has run yet."));
     return;
@@ -221,10 +239,12 @@ function renderNightly(r) {
   const dl = el("dl", { class: "kv" });
   const row = (k, ...v) => dl.append(el("dt", {}, k), el("dd", {}, ...v));
   row("Status", el("span", { class: `pill ${cls}`, "data-field": "job-status" }, s));
+  row("Job", `#${job.id ?? "?"}${job.trigger ? ` (${job.trigger})` : ""}`);
   row("For date", isoDay(job.for_date) || "—");
   row("Started", fmtDateTime(job.started_at));
   row("Finished", fmtDateTime(job.finished_at));
   if (job.error) row("Error", el("span", { class: "error-text" }, String(job.error)));
   if (job.summary && typeof job.summary === "string") row("Summary", job.summary);
+  else if (job.summary && isNum(job.summary.succeeded)) row("Satellites", `${job.summary.succeeded} succeeded, ${job.summary.failed ?? 0} failed`);
   nightlyBox.append(dl);
 }
