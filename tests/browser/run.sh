@@ -36,11 +36,6 @@ if [ -z "${SPINAXIS_BIN:-}" ]; then
   cp "$target_dir/debug/spinaxis" "$bin_dir/spinaxis"
   export SPINAXIS_BIN="$bin_dir/spinaxis"
 fi
-if ! "$SPINAXIS_BIN" --help 2>/dev/null | grep -qw serve; then
-  # Only while issue 4 (the service) is not merged: the binary has no `serve` yet.
-  echo "SKIPPED browser tests: $SPINAXIS_BIN has no 'serve' subcommand yet (issue 4)" >&2
-  exit 0
-fi
 
 echo "== browser tests (screenshots in $repo/target/screenshots)"
 cd "$here"
