@@ -152,7 +152,7 @@ async function upload() {
     el(
       "div",
       { class: "error-box", role: "alert", "data-result": "error" },
-      el("p", {}, `Nothing was stored (HTTP ${r.status}, ${e.code}): ${e.message}`),
+      el("p", {}, `Upload rejected — nothing stored (HTTP ${r.status}, ${e.code}): ${e.message}`),
       e.details.length
         ? el(
             "ul",
