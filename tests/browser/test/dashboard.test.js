@@ -229,6 +229,30 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     assert.equal(await count(), before + 1, "one record stored");
   });
 
+  test("an operator starts a no-update run for SCD2 from its page", async () => {
+    const runsBefore = list((await apiCall(server.base, "GET", "/satellites/SCD2/runs")).data, "runs");
+    assert.ok(!runsBefore.some((r) => String(r.mode).replace("-", "_") === "no_update"), "no SCD2 no_update run yet");
+    await page.goto(`${server.base}/satellite.html?name=SCD2&mode=no_update`);
+    await page.waitForSelector("#charts[data-mode=no_update] figure.chart canvas");
+    assert.match(await page.innerText("#run-info"), /No no update run stored yet/);
+    assert.equal(await page.locator('figure[data-chart="alpha"]').getAttribute("data-pred-points"), "0");
+    await page.click("#run-new summary");
+    await page.fill('#run-form input[name="horizon_days"]', "5");
+    await page.click('#run-form button[type="submit"]');
+    if (await page.locator("#token-dialog[open]").count()) {
+      await page.fill("#token-input", server.token);
+      await page.press("#token-input", "Enter");
+    }
+    await page.waitForFunction(() => document.getElementById("run-form-msg").textContent === "Run stored.");
+    await page.waitForFunction(() => Number(document.querySelector('figure[data-chart="alpha"]').dataset.predPoints) > 0);
+    const runsAfter = list((await apiCall(server.base, "GET", "/satellites/SCD2/runs")).data, "runs");
+    const mine = runsAfter.filter((r) => String(r.mode).replace("-", "_") === "no_update");
+    assert.equal(mine.length, 1, "one no_update run stored");
+    assert.equal(mine[0].horizon_days, 5);
+    assert.match(await page.innerText("#run-info"), new RegExp(`run ${mine[0].id}\\b.*no update`));
+    await screenshot(page, "satellite-SCD2-no_update");
+  });
+
   test("no console errors and no request left loopback", async () => {
     const log = browser.browserLog;
     if (process.env.DEBUG_BROWSER_LOG) console.log(JSON.stringify({ console: log.console, external: log.external, n: log.requests.length }, null, 1));
