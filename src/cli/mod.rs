@@ -4,6 +4,7 @@
 //! function returning its own typed error. To add one: a variant in [`Command`], the
 //! module line below, and one match arm in `src/main.rs` (the only place using anyhow).
 
+pub mod evaluate;
 pub mod predict;
 pub mod serve;
 pub mod simulate;
@@ -31,4 +32,7 @@ pub enum Command {
     Serve(serve::ServeArgs),
     /// Create, revoke or list API tokens.
     Token(token::TokenArgs),
+    /// Evaluate a model against the bundled records, beside seed001 and persistence; every
+    /// fit sees only records before the days it is scored on.
+    Evaluate(evaluate::EvaluateArgs),
 }
