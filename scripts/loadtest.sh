@@ -43,7 +43,7 @@ done
 curl -fsS -X POST -H "Authorization: Bearer $TOKEN" -H 'Content-Type: application/json' \
     -d '{"mode":"daily_update"}' "$BASE/api/v1/satellites/SCD1/predictions" >/dev/null
 BYTES="$(curl -fsS "$URL" | wc -c)"
-echo "== GET $URL ($BYTES bytes per response), $CONNECTIONS connections, ${DURATION_S}s, $(nproc) cores"
+echo "== GET $URL ($BYTES bytes per response), $CONNECTIONS connections, ${DURATION_S}s, $(nproc) cores, load average before: $(cut -d" " -f1-3 /proc/loadavg)"
 
 if command -v oha >/dev/null 2>&1; then
     oha --no-tui -z "${DURATION_S}s" -c "$CONNECTIONS" "$URL" | tee "$WORK/out.txt"
