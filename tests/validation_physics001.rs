@@ -6,7 +6,9 @@
 //!   Sun vs Table 2's θ';
 //! - `val_mean_drag_closed_form_against_numerical_orbit_average`: ERRATA 12;
 //! - `val_analytic_solution_against_numerical_integration`: eqs. (55)–(60) (corrected)
-//!   vs RK4 integration of the averaged equations (52)–(54).
+//!   vs RK4 integration of the averaged equations (52)–(54);
+//! - `val_as_published_eq42_reproduces_table3_and_table5_right_ascension_increments`:
+//!   ERRATA 16 (eq. 42 as printed with an effective ρS reproduces the report).
 
 use nalgebra::Vector3;
 use spinaxis::physics::frames::wrap_pi;
@@ -390,4 +392,135 @@ fn val_analytic_solution_against_numerical_integration() {
         axis_d < 1e-2 && w_d < 1e-2,
         "drifting-orbit: axis {axis_d}, W {w_d}"
     );
+}
+
+const SCD1_RECORDS: &str = include_str!("../data/scd1_records.csv");
+const SCD2_RECORDS: &str = include_str!("../data/scd2_records.csv");
+const TABLE3: &str = include_str!("../data/validation/table03_scd1_daily_update.csv");
+const TABLE5: &str = include_str!("../data/validation/table05_scd2_daily_update.csv");
+
+/// (date, α deg, δ deg, W rpm or the printed column, manoeuvre flag) rows of a CSV whose
+/// first non-comment line is a header with `date`/`row`, `alpha_deg`, `delta_deg`, then W.
+fn rows(csv: &str) -> Vec<((i32, u32, u32), f64, f64, f64, bool)> {
+    csv.lines()
+        .filter(|l| !l.starts_with('#'))
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let num = |i: usize| f[i].parse::<f64>().expect("number");
+            (
+                parse_date(f[0]),
+                num(1),
+                num(2),
+                num(3),
+                f.last() == Some(&"true"),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn val_as_published_eq42_reproduces_table3_and_table5_right_ascension_increments() {
+    // ERRATA 16: seed 001's daily-update increments (Table 3 for SCD1, Table 5 for SCD2,
+    // predicted day k+1 minus the record of day k) follow eq. (42) as printed with an
+    // effective ρS ≈ 1.42e-10 kg/m (SCD1) and 2.33e-11 kg/m (SCD2). We propagate each
+    // day from the record (Tables 1, 2) with `AerodynamicTorque::seed001_as_published`,
+    // the day's Ω, ω from the seed 000 Table 01 elements by J2 (the report used the CCS's
+    // daily elements, which are not published), and fit ρS by least squares to the α
+    // increments (δ is left out: the report started from δ values that differ from
+    // Table 2's by up to 0.129°, ERRATA 17). Tolerances: the fitted ρS within 15 % of
+    // ERRATA 16's value; the relative residual below 0.3 (SCD1) / 0.45 (SCD2) — the
+    // remaining scatter is the J2-derived vs real daily elements.
+    let cases = [
+        (
+            "SCD1",
+            SCD1_RECORDS,
+            TABLE3,
+            scd1_elements(),
+            (1993, 8, 31),
+            13.0,
+            1.42e-10,
+            0.3,
+        ),
+        (
+            "SCD2",
+            SCD2_RECORDS,
+            TABLE5,
+            scd2_elements(),
+            (2002, 3, 12),
+            14.5,
+            2.33e-11,
+            0.45,
+        ),
+    ];
+    for (name, records, table, reference, ref_date, i_z, rho_s_errata, max_resid) in cases {
+        let rec = rows(records);
+        let model_rows = rows(table);
+        let ref_epoch = Epoch::from_gregorian_utc(ref_date.0, ref_date.1, ref_date.2, 0, 0, 0.0);
+        let base = 1e-10;
+        let as_published =
+            AerodynamicTorque::seed001_as_published(Vector3::new(0.0, 0.0, 0.1), base, 2.2);
+        let corrected = AerodynamicTorque {
+            mean_form: MeanDragForm::PerigeeVelocity,
+            ..as_published
+        };
+        let fit = |model: &AerodynamicTorque| {
+            let (mut xx, mut xy, mut yy) = (0.0, 0.0, 0.0);
+            let mut pairs = Vec::new();
+            for k in 0..rec.len() - 1 {
+                let (date, a, d, w, _) = rec[k];
+                if rec[k + 1].4 {
+                    continue; // the next day follows a manoeuvre: the report restarts there
+                }
+                assert_eq!(
+                    model_rows[k + 1].0,
+                    rec[k + 1].0,
+                    "{name}: table rows aligned"
+                );
+                let epoch = Epoch::from_gregorian_utc(date.0, date.1, date.2, 0, 0, 0.0);
+                let el = reference.propagated_j2(epoch.seconds_since(ref_epoch));
+                let spin = SpinState {
+                    alpha_rad: a.to_radians(),
+                    delta_rad: d.to_radians(),
+                    spin_rate_rad_s: w * std::f64::consts::TAU / 60.0,
+                };
+                let day =
+                    spinaxis::physics::spin_analytic::propagate_day(&spin, &el, epoch, model, i_z)
+                        .expect("day");
+                let x = wrap_pi(day.spin.alpha_rad - spin.alpha_rad).to_degrees();
+                let y = model_rows[k + 1].1 - a;
+                xx += x * x;
+                xy += x * y;
+                yy += y * y;
+                pairs.push((x, y));
+            }
+            let scale = xy / xx;
+            let resid = pairs
+                .iter()
+                .map(|(x, y)| (y - scale * x).powi(2))
+                .sum::<f64>()
+                .sqrt()
+                / yy.sqrt();
+            let max_abs = pairs
+                .iter()
+                .map(|(x, y)| (y - scale * x).abs())
+                .fold(0.0, f64::max);
+            (base * scale, resid, max_abs, pairs.len())
+        };
+        let (rho_s_fit, resid, max_abs, n) = fit(&as_published);
+        let (rho_c, resid_c, _, _) = fit(&corrected);
+        println!(
+            "{name}: {n} days, fitted ρS = {rho_s_fit:.3e} kg/m (ERRATA 16: {rho_s_errata:.2e}), relative residual {resid:.3}, max |Δα residual| {max_abs:.3}°; corrected K·Q̂ form fits with ρS = {rho_c:.2e}, residual {resid_c:.3}"
+        );
+        // The report's numbers come from the printed eq. (42), not from the correct mean drag.
+        assert!(
+            resid_c > resid + 0.2,
+            "{name}: corrected form fits too well ({resid_c})"
+        );
+        assert!(
+            (rho_s_fit / rho_s_errata - 1.0).abs() < 0.15,
+            "{name}: ρS {rho_s_fit:e}"
+        );
+        assert!(resid < max_resid, "{name}: residual {resid}");
+    }
 }
