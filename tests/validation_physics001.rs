@@ -399,9 +399,12 @@ const SCD2_RECORDS: &str = include_str!("../data/scd2_records.csv");
 const TABLE3: &str = include_str!("../data/validation/table03_scd1_daily_update.csv");
 const TABLE5: &str = include_str!("../data/validation/table05_scd2_daily_update.csv");
 
-/// (date, α deg, δ deg, W rpm or the printed column, manoeuvre flag) rows of a CSV whose
+/// (date, α deg, δ deg, W rpm or the printed column, manoeuvre flag).
+type DailyRow = ((i32, u32, u32), f64, f64, f64, bool);
+
+/// The rows of a CSV whose
 /// first non-comment line is a header with `date`/`row`, `alpha_deg`, `delta_deg`, then W.
-fn rows(csv: &str) -> Vec<((i32, u32, u32), f64, f64, f64, bool)> {
+fn rows(csv: &str) -> Vec<DailyRow> {
     csv.lines()
         .filter(|l| !l.starts_with('#'))
         .skip(1)
