@@ -34,8 +34,8 @@
 //! model's pattern "constant + f_m" (f_0 = a2 + f_m), a4 = 0.0471 being an additive
 //! constant like a2, whereas dividing by (2 + a4) would make a4 a 2 % correction nobody
 //! would fit; (3) it gives the larger solar-cycle contrast, nearer NRLMSISE-00's: the
-//! daily-mean ratio ρ(F = 200)/ρ(F = 70) at 750 km is 19.6 in NRLMSISE-00, 7.7 with
-//! f_m + a4 and 6.3 with the printed form (400 km: 8.6 / 6.9 / 5.9). The price, stated
+//! daily-mean ratio ρ(F = 200)/ρ(F = 70) at 750 km is 19.6 in NRLMSISE-00, 9.6 with
+//! f_m + a4 and 7.3 with the printed form (400 km: 8.6 / 7.7 / 6.0). The price, stated
 //! openly: with Appendix A's constants the f_m + a4 form sits ×1.25–2.2 above
 //! NRLMSISE-00 at 400–750 km for F10.7 = 150–200, the printed form ×0.86–1.45. Both forms
 //! are selectable ([`G2Form`]); the unit tests pin both against NRLMSISE-00.

@@ -30,6 +30,7 @@
 //! The recursion is α_n = α_(n−1) + η_α,n·T (likewise δ, W) — the report's steps
 //! (80)–(88) add α_i again at every orbit, which is a slip (ERRATA 14). Pass
 //! `keep_steps = true` to get one [`OrbitStep`] per segment (for plots and diagnostics).
+//! [`propagate_day`] is the one-day shorthand (86 400 s, no steps).
 //!
 //! # The per-orbit solution
 //!
@@ -408,6 +409,42 @@ mod tests {
             "{} vs {dw}",
             end.spin_rate_rad_s - spin.spin_rate_rad_s
         );
+    }
+
+    #[test]
+    fn eta_coefficients_equal_eqs_57_and_corrected_58() {
+        // With eq. (42) as printed, the generic η_α = N_x/(I_z W cos δ), η_δ = N_y/(I_z W)
+        // must equal seed 001 eq. (57) and eq. (58) with its missing "+" restored
+        // (ERRATA 13): a check of the frame assignment of ERRATA 10 too.
+        use crate::physics::torques::aerodynamic::mean_drag_constant_k_n;
+        let me = Vector3::new(0.03, -0.02, 0.1);
+        let model = AerodynamicTorque::seed001_as_published(me, 1.42e-10, 2.2);
+        let el = KeplerElements {
+            raan_rad: 1.3,
+            argp_rad: 0.4,
+            ..scd1()
+        };
+        let epoch = Epoch::from_gregorian_utc(1993, 7, 24, 0, 0, 0.0);
+        let (a, d, w, i_z) = (234.1_f64.to_radians(), 77.3_f64.to_radians(), 9.5, 13.0);
+        let spin = SpinState {
+            alpha_rad: a,
+            delta_rad: d,
+            spin_rate_rad_s: w,
+        };
+        let ot = model.for_orbit(&el, epoch).unwrap();
+        let (_, _, eta_a, eta_d) = advance_segment(ot.as_ref(), i_z, &spin, 1.0).unwrap();
+        let k = mean_drag_constant_k_n(&el, 1.42e-10, 1.0, 2.2);
+        let (sd, cd) = d.sin_cos();
+        let (si, ci) = el.i_rad.sin_cos();
+        let (s_oa, c_oa) = (el.raan_rad - a).sin_cos();
+        let f = k * el.argp_rad.cos();
+        let eq57 = f / (i_z * w * cd)
+            * ((cd * c_oa - ci * cd * s_oa + si * sd) * me.y
+                - (-sd * c_oa + ci * sd * s_oa + si * cd) * me.z);
+        let eq58 = f / (i_z * w)
+            * ((ci * c_oa + s_oa) * me.z - (cd * c_oa - ci * cd * s_oa + si * sd) * me.x);
+        assert!((eta_a / eq57 - 1.0).abs() < 1e-12, "{eta_a} vs {eq57}");
+        assert!((eta_d / eq58 - 1.0).abs() < 1e-12, "{eta_d} vs {eq58}");
     }
 
     #[test]

@@ -29,6 +29,11 @@
 //! The test `mean_drag_closed_form_matches_numerical_orbit_average` averages the
 //! instantaneous drag numerically and shows which form is right.
 //!
+//! The instantaneous drag uses the exact Keplerian velocity
+//! ([`KeplerElements::position_velocity_at`]), not the report's series in e (eqs. 34–37,
+//! whose labels (35)/(36) are swapped and whose (37c) has a sign slip — ERRATA 11; see the
+//! test `flight_direction_series_errata11`).
+//!
 //! Every mean drag here is a fixed equatorial vector D̄_eq for the orbit; in the
 //! satellite frame D̄_sat = R₁(α, δ) D̄_eq, so the attitude enters only through R₁.
 
@@ -666,6 +671,39 @@ mod tests {
                 (printed - via_vectors).norm() < 1e-18,
                 "{printed} vs {via_vectors}"
             );
+        }
+    }
+
+    #[test]
+    fn flight_direction_series_errata11() {
+        // ERRATA 11: with γ_s the angle between the radius and the velocity, the exact
+        // cos γ_s = e sin ν/√(1 + 2e cos ν + e²) (eq. 30) expands to e sin ν (1 − e cos ν)
+        // — printed as eq. (35) under the label "sin γ_s" — and sin γ_s (eq. 29) to
+        // 1 − (e²/2) sin² ν (eq. 36, and eq. 37c with its sign fixed). Our drag uses the
+        // exact velocity, so these slips cannot enter; the test pins the statement.
+        use crate::physics::frames::dcm_orbital_from_equatorial;
+        for &e in &[0.00453, 0.05] {
+            let el = KeplerElements { e, ..scd1() };
+            for k in 0..24 {
+                let nu = f64::from(k) * 15_f64.to_radians();
+                let (_, v) = el.position_velocity_at(nu);
+                let r2 = dcm_orbital_from_equatorial(el.raan_rad, el.i_rad, el.argp_rad + nu);
+                let v_orb = r2 * v.normalize();
+                let (cos_g, sin_g) = (v_orb.x, v_orb.y);
+                let q = (1.0 + 2.0 * e * nu.cos() + e * e).sqrt();
+                assert!((cos_g - e * nu.sin() / q).abs() < 1e-14);
+                assert!((sin_g - (1.0 + e * nu.cos()) / q).abs() < 1e-14);
+                let tol = 2.0 * e.powi(3);
+                assert!(
+                    (cos_g - e * nu.sin() * (1.0 - e * nu.cos())).abs() < tol,
+                    "e={e} ν={nu}"
+                );
+                assert!(
+                    (sin_g - (1.0 - 0.5 * e * e * nu.sin().powi(2))).abs() < tol,
+                    "e={e} ν={nu}"
+                );
+                assert!(v_orb.z.abs() < 1e-14);
+            }
         }
     }
 
