@@ -204,18 +204,20 @@ pub fn propagate(
     spin.validate()?;
     let period_s = elements.period_s();
     // Full orbits, then the remainder; a remainder below 1 ms is rounding noise.
-    let full = (duration_s / period_s + 1e-12).floor();
-    let remainder_s = (duration_s - full * period_s).max(0.0);
-    let mut segments: Vec<f64> = std::iter::repeat_n(period_s, full as usize).collect();
-    if remainder_s > 1e-3 {
-        segments.push(remainder_s);
-    }
+    let full = (duration_s / period_s + 1e-12).floor() as u64;
+    let remainder_s = (duration_s - full as f64 * period_s).max(0.0);
+    let n_segments = full + u64::from(remainder_s > 1e-3);
 
     let mut state = spin;
     let mut el = elements;
     let mut t = epoch;
-    let mut steps = Vec::with_capacity(if keep_steps { segments.len() } else { 0 });
-    for dt in segments {
+    let mut steps = Vec::with_capacity(if keep_steps {
+        n_segments.min(1 << 16) as usize
+    } else {
+        0
+    });
+    for k in 0..n_segments {
+        let dt = if k < full { period_s } else { remainder_s };
         let orbit_torque = model.for_orbit(&el, t)?;
         let (end, n0, eta_a, eta_d) =
             advance_segment(orbit_torque.as_ref(), i_z_kg_m2, &state, dt)?;
