@@ -450,6 +450,38 @@ mod tests {
     }
 
     #[test]
+    fn summed_models_superpose_in_the_propagator() {
+        // A further torque model plugs in through TorqueSum without touching the
+        // propagator: the first-segment η of the sum is the sum of the η's.
+        use crate::physics::torques::TorqueSum;
+        let me = Vector3::new(0.0, 0.0, 0.1);
+        let aero = AerodynamicTorque::seed001_as_published(me, 1.42e-10, 2.2);
+        let extra = ConstantTorque {
+            torque_sat_n_m: Vector3::new(-3e-7, 5e-7, -1e-8),
+        };
+        let spin = SpinState {
+            alpha_rad: 4.0,
+            delta_rad: 1.3,
+            spin_rate_rad_s: 9.5,
+        };
+        let epoch = Epoch::from_gregorian_utc(1993, 7, 24, 0, 0, 0.0);
+        let eta = |m: &dyn TorqueModel| {
+            let p = propagate(m, 13.0, spin, scd1(), epoch, 86_400.0, true).unwrap();
+            (
+                p.steps[0].eta_alpha_rad_s,
+                p.steps[0].eta_delta_rad_s,
+                p.steps.len(),
+            )
+        };
+        let sum = TorqueSum::new().with(aero).with(extra);
+        let (a1, d1, _) = eta(&aero);
+        let (a2, d2, _) = eta(&extra);
+        let (a, d, n) = eta(&sum);
+        assert_eq!(n, 15);
+        assert!((a - (a1 + a2)).abs() < 1e-12 * a.abs() && (d - (d1 + d2)).abs() < 1e-12 * d.abs());
+    }
+
+    #[test]
     fn rejects_bad_inputs() {
         let spin = SpinState {
             alpha_rad: 4.0,
