@@ -80,6 +80,14 @@ struct Context<'a> {
     rho_s_kg_m: Option<f64>,
     static_margin_m: Vector3<f64>,
     td88_extrapolated: bool,
+    /// `false` (the engine's choice): TD88's orbit-mean density is evaluated once per day,
+    /// over the day's first orbit, and held for the day's 14 orbits and remainder. `true`:
+    /// re-evaluated at every orbit (16 TD88 calls per orbit, ~15× slower). The orbit-mean
+    /// density changes by a few per cent over a day and the aerodynamic drift is ~10⁻⁴ °/day
+    /// (ERRATA 16), so the difference is ~10⁻⁶ ° per day (< 10⁻⁵ ° over a 12-day arc) — pinned by
+    /// `tests::density_once_per_day_matches_per_orbit`. Per day keeps a 40-day run under
+    /// 1 ms (see `benches/predict.rs`).
+    density_per_orbit: bool,
 }
 
 impl Context<'_> {
@@ -126,7 +134,12 @@ impl Context<'_> {
                     .orbit_mean_density(elements, epoch_of(date))
                     .map_err(|e| PredictError::Physics { date, message: e.to_string() })?;
                 self.td88_extrapolated |= mean.extrapolated;
-                Ok(torque)
+                if self.density_per_orbit {
+                    return Ok(torque);
+                }
+                // The day's orbit-mean TD88 density, held over its 15 segments (see
+                // `density_per_orbit`).
+                Ok(AerodynamicTorque { density: DragDensity::Constant { rho_kg_m3: mean.rho_kg_m3 }, ..torque })
             }
         }
     }
@@ -182,6 +195,18 @@ pub fn predict(
     records: &[DailyRecord],
     space_weather: &[SpaceWeatherPeriod],
     options: &PredictOptions,
+) -> Result<PredictionRun, PredictError> {
+    predict_with(satellite, records, space_weather, options, false)
+}
+
+/// [`predict`], choosing whether TD88 is re-evaluated at every orbit (see
+/// `Context::density_per_orbit`).
+pub(super) fn predict_with(
+    satellite: &Satellite,
+    records: &[DailyRecord],
+    space_weather: &[SpaceWeatherPeriod],
+    options: &PredictOptions,
+    density_per_orbit: bool,
 ) -> Result<PredictionRun, PredictError> {
     if let (Some(from), Some(to)) = (options.from, options.to)
         && from > to
@@ -254,6 +279,7 @@ pub fn predict(
         rho_s_kg_m,
         static_margin_m: Vector3::from(satellite.static_margin_m),
         td88_extrapolated: false,
+        density_per_orbit,
     };
 
     // Elements of each selected record: its own, or derived by J2 from the reference.

@@ -42,8 +42,10 @@
 //! Seed 001's Tables 4 and 6 differ: they print a zero row for the first day and for each
 //! manoeuvre day (Table 5 shows the record itself as the "prediction" there) and count
 //! those zeros in their means and sample standard deviations (ERRATA 17), which pulls the
-//! published means towards zero (SCD2: 6 of 40 rows). The validation tests recompute the
-//! report's statistics its way from our rows when they compare with those tables.
+//! published means towards zero (Table 6's θ: 6 zeros in 39 rows). One exception, found by
+//! recomputing the table: Table 4's θ statistic (0.3965 ± 0.1256°) is over the 38 days
+//! 25/07–31/08 *without* its first-day zero. The validation tests recompute the report's
+//! statistics its way from our rows when they compare with those tables.
 //!
 //! # Models
 //! - [`Model::Seed001`] (default): the corrected physics — mean drag along the perigee
@@ -57,7 +59,7 @@
 mod engine;
 pub mod stats;
 
-pub use engine::{predict, predict_bundled};
+pub use engine::{as_published_rho_s_kg_m, predict, predict_bundled};
 pub use stats::{FlagSummary, Stats};
 
 use chrono::NaiveDate;
