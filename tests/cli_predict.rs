@@ -3,7 +3,10 @@
 use std::process::{Command, Output};
 
 fn spinaxis(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_spinaxis")).args(args).output().expect("spinaxis runs")
+    Command::new(env!("CARGO_BIN_EXE_spinaxis"))
+        .args(args)
+        .output()
+        .expect("spinaxis runs")
 }
 
 fn stdout(o: &Output) -> String {
@@ -16,15 +19,34 @@ manoeuvre,sun_aspect_out_of_band,pointing_error_exceeded,spin_rate_error_exceede
 
 #[test]
 fn csv_has_one_header_row_then_rows_with_boolean_flags() {
-    for (sat, mode, manoeuvres) in
-        [("SCD1", "daily-update", 0), ("SCD2", "daily-update", 5), ("SCD1", "no-update", 0), ("SCD2", "no-update", 5)]
-    {
-        let o = spinaxis(&["predict", "--satellite", sat, "--mode", mode, "--format", "csv"]);
-        assert!(o.status.success(), "{sat} {mode}: {}", String::from_utf8_lossy(&o.stderr));
+    for (sat, mode, manoeuvres) in [
+        ("SCD1", "daily-update", 0),
+        ("SCD2", "daily-update", 5),
+        ("SCD1", "no-update", 0),
+        ("SCD2", "no-update", 5),
+    ] {
+        let o = spinaxis(&[
+            "predict",
+            "--satellite",
+            sat,
+            "--mode",
+            mode,
+            "--format",
+            "csv",
+        ]);
+        assert!(
+            o.status.success(),
+            "{sat} {mode}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let text = stdout(&o);
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(lines[0], FIELDS);
-        assert_eq!(lines.len(), 1 + 39 + 7, "{sat} {mode}: header, 39 record rows, 7 forecast rows");
+        assert_eq!(
+            lines.len(),
+            1 + 39 + 7,
+            "{sat} {mode}: header, 39 record rows, 7 forecast rows"
+        );
         let ncol = FIELDS.split(',').count();
         for line in &lines[1..] {
             let cells: Vec<&str> = line.split(',').collect();
@@ -34,7 +56,10 @@ fn csv_has_one_header_row_then_rows_with_boolean_flags() {
             }
             assert!(cells[1].parse::<f64>().is_ok() && cells[4].parse::<f64>().is_ok());
         }
-        let flagged = lines[1..].iter().filter(|l| l.split(',').nth(15) == Some("true")).count();
+        let flagged = lines[1..]
+            .iter()
+            .filter(|l| l.split(',').nth(15) == Some("true"))
+            .count();
         assert_eq!(flagged, manoeuvres, "{sat} {mode} manoeuvre rows");
         // Forecast rows: recorded fields empty.
         let last: Vec<&str> = lines.last().unwrap().split(',').collect();
@@ -77,11 +102,22 @@ fn json_has_satellite_mode_model_rows_summary() {
 
 #[test]
 fn table_is_for_people() {
-    let o = spinaxis(&["predict", "--satellite", "SCD2", "--mode", "daily-update", "--horizon-days", "0"]);
+    let o = spinaxis(&[
+        "predict",
+        "--satellite",
+        "SCD2",
+        "--mode",
+        "daily-update",
+        "--horizon-days",
+        "0",
+    ]);
     assert!(o.status.success());
     let text = stdout(&o);
     assert!(text.starts_with("SCD2 — mode daily-update, model seed001"));
-    assert!(text.contains("2002-02-05") && text.contains("| M"), "manoeuvre rows are marked");
+    assert!(
+        text.contains("2002-02-05") && text.contains("| M"),
+        "manoeuvre rows are marked"
+    );
     assert!(text.contains("5 manoeuvre rows left out"));
     assert!(text.contains("θ        n =  34"));
 }
@@ -91,27 +127,76 @@ fn assert_one_line_error(args: &[&str], needle: &str) {
     assert!(!o.status.success(), "{args:?} must fail");
     assert!(o.stdout.is_empty(), "{args:?}: nothing on stdout");
     let err = String::from_utf8(o.stderr).unwrap();
-    assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: one line, got {err:?}");
+    assert_eq!(
+        err.trim_end().lines().count(),
+        1,
+        "{args:?}: one line, got {err:?}"
+    );
     assert!(err.contains(needle), "{args:?}: {err:?}");
 }
 
 #[test]
 fn bad_input_gives_a_one_line_error_and_non_zero_exit() {
-    assert_one_line_error(&["predict", "--satellite", "SCD3", "--mode", "daily-update"], "unknown satellite \"SCD3\"");
     assert_one_line_error(
-        &["predict", "--satellite", "SCD1", "--mode", "daily-update", "--from", "1993-13-01"],
+        &["predict", "--satellite", "SCD3", "--mode", "daily-update"],
+        "unknown satellite \"SCD3\"",
+    );
+    assert_one_line_error(
+        &[
+            "predict",
+            "--satellite",
+            "SCD1",
+            "--mode",
+            "daily-update",
+            "--from",
+            "1993-13-01",
+        ],
         "--from",
     );
-    assert_one_line_error(&["predict", "--satellite", "SCD1", "--mode", "daily-update", "--to", "24/07/1993"], "--to");
     assert_one_line_error(
-        &["predict", "--satellite", "SCD1", "--mode", "daily-update", "--from", "1990-01-01", "--to", "1990-02-01"],
+        &[
+            "predict",
+            "--satellite",
+            "SCD1",
+            "--mode",
+            "daily-update",
+            "--to",
+            "24/07/1993",
+        ],
+        "--to",
+    );
+    assert_one_line_error(
+        &[
+            "predict",
+            "--satellite",
+            "SCD1",
+            "--mode",
+            "daily-update",
+            "--from",
+            "1990-01-01",
+            "--to",
+            "1990-02-01",
+        ],
         "no records for SCD1",
     );
     assert_one_line_error(
-        &["predict", "--satellite", "SCD1", "--mode", "daily-update", "--from", "1993-08-02", "--to", "1993-08-01"],
+        &[
+            "predict",
+            "--satellite",
+            "SCD1",
+            "--mode",
+            "daily-update",
+            "--from",
+            "1993-08-02",
+            "--to",
+            "1993-08-01",
+        ],
         "invalid date range",
     );
-    assert_one_line_error(&["predict", "--satellite", "SCD1", "--mode", "weekly"], "--mode");
+    assert_one_line_error(
+        &["predict", "--satellite", "SCD1", "--mode", "weekly"],
+        "--mode",
+    );
     assert_one_line_error(&["predict", "--mode", "no-update"], "--satellite");
 }
 

@@ -24,7 +24,9 @@ use serde::Deserialize;
 use spinaxis::physics::geometry::{pointing_error_rad, sun_aspect_angle_rad};
 use spinaxis::physics::sun::sun_position;
 use spinaxis::physics::time::Epoch;
-use spinaxis::predict::{Mode, Model, PredictOptions, PredictionRow, PredictionRun, predict_bundled};
+use spinaxis::predict::{
+    Mode, Model, PredictOptions, PredictionRow, PredictionRun, predict_bundled,
+};
 use std::collections::HashMap;
 
 #[derive(Debug, Deserialize)]
@@ -68,7 +70,13 @@ fn date(s: &str) -> Option<NaiveDate> {
     s.parse().ok()
 }
 
-fn run(satellite: &str, mode: Mode, model: Model, from: Option<&str>, to: Option<&str>) -> PredictionRun {
+fn run(
+    satellite: &str,
+    mode: Mode,
+    model: Model,
+    from: Option<&str>,
+    to: Option<&str>,
+) -> PredictionRun {
     let options = PredictOptions {
         model,
         from: from.and_then(date),
@@ -91,7 +99,13 @@ fn sun_aspect_appendix_b_convention_deg(row: &PredictionRow) -> f64 {
         0,
         0.0,
     ));
-    sun_aspect_angle_rad(row.alpha_deg.to_radians(), row.delta_deg.to_radians(), sun.ra_rad, sun.dec_rad).to_degrees()
+    sun_aspect_angle_rad(
+        row.alpha_deg.to_radians(),
+        row.delta_deg.to_radians(),
+        sun.ra_rad,
+        sun.dec_rad,
+    )
+    .to_degrees()
 }
 
 /// Mean and sample standard deviation the report's way (ERRATA 17): restart rows (the
@@ -105,15 +119,23 @@ fn report_style_stats(values: &[f64]) -> (f64, f64) {
 
 /// Largest |a − b| over pairs, with the date where it occurs.
 fn worst(pairs: &[(NaiveDate, f64, f64)]) -> (f64, NaiveDate) {
-    pairs.iter().map(|&(d, a, b)| ((a - b).abs(), d)).fold((0.0, NaiveDate::MIN), |m, x| if x.0 > m.0 { x } else { m })
+    pairs
+        .iter()
+        .map(|&(d, a, b)| ((a - b).abs(), d))
+        .fold((0.0, NaiveDate::MIN), |m, x| if x.0 > m.0 { x } else { m })
 }
 
 /// Physics invariants every run must satisfy, whatever the model.
 fn check_invariants(run: &PredictionRun) {
     for r in &run.rows {
-        assert!((0.0..360.0).contains(&r.alpha_deg) && r.delta_deg.abs() < 90.0, "{r:?}");
+        assert!(
+            (0.0..360.0).contains(&r.alpha_deg) && r.delta_deg.abs() < 90.0,
+            "{r:?}"
+        );
         assert!((0.0..=180.0).contains(&r.sun_aspect_deg));
-        if let (Some(ra), Some(rd), Some(theta)) = (r.rec_alpha_deg, r.rec_delta_deg, r.pointing_error_deg) {
+        if let (Some(ra), Some(rd), Some(theta)) =
+            (r.rec_alpha_deg, r.rec_delta_deg, r.pointing_error_deg)
+        {
             let direct = pointing_error_rad(
                 r.alpha_deg.to_radians(),
                 r.delta_deg.to_radians(),
@@ -131,15 +153,26 @@ fn check_invariants(run: &PredictionRun) {
 /// Seed 001 Tables 3 and 4 (SCD1, daily update, 1993-07-25..09-01).
 #[test]
 fn val_seed001_as_published_scd1_daily_update_matches_tables_3_and_4() {
-    let run = run("SCD1", Mode::DailyUpdate, Model::Seed001AsPublished, None, None);
+    let run = run(
+        "SCD1",
+        Mode::DailyUpdate,
+        Model::Seed001AsPublished,
+        None,
+        None,
+    );
     check_invariants(&run);
-    let t3: HashMap<NaiveDate, ValuesRow> =
-        read::<ValuesRow>(T3).into_iter().filter_map(|r| Some((date(&r.row)?, r))).collect();
-    let t4: HashMap<NaiveDate, DiffRow> =
-        read::<DiffRow>(T4).into_iter().filter_map(|r| Some((date(&r.row)?, r))).collect();
+    let t3: HashMap<NaiveDate, ValuesRow> = read::<ValuesRow>(T3)
+        .into_iter()
+        .filter_map(|r| Some((date(&r.row)?, r)))
+        .collect();
+    let t4: HashMap<NaiveDate, DiffRow> = read::<DiffRow>(T4)
+        .into_iter()
+        .filter_map(|r| Some((date(&r.row)?, r)))
+        .collect();
     assert_eq!(run.rows.len(), 39, "one row per record after the start");
 
-    let (mut alpha, mut delta, mut theta, mut sun_b, mut sun_0h) = (vec![], vec![], vec![], vec![], vec![]);
+    let (mut alpha, mut delta, mut theta, mut sun_b, mut sun_0h) =
+        (vec![], vec![], vec![], vec![], vec![]);
     for r in &run.rows {
         let (v, d) = (&t3[&r.date], &t4[&r.date]);
         alpha.push((r.date, r.alpha_deg, v.alpha_deg.unwrap()));
@@ -153,7 +186,11 @@ fn val_seed001_as_published_scd1_daily_update_matches_tables_3_and_4() {
         }
         // ΔW ≡ 0 with me along the spin axis (ERRATA 13): W is the previous record's W and
         // ΔW matches Table 4 (model W − CCS W, two-decimal data) to rounding.
-        assert!((r.d_w_rpm.unwrap() - d.d_w_rpm.unwrap()).abs() < 1e-6, "{}", r.date);
+        assert!(
+            (r.d_w_rpm.unwrap() - d.d_w_rpm.unwrap()).abs() < 1e-6,
+            "{}",
+            r.date
+        );
     }
     // α: 0.25° — the report's daily increments scatter by ±0.2° around ours (its inputs
     // were not exactly Table 1 and its daily elements are not printed; see module docs).
@@ -169,11 +206,17 @@ fn val_seed001_as_published_scd1_daily_update_matches_tables_3_and_4() {
     // θ' with the Sun of Appendix B's convention (date + 1 day): 0.06° (our axis differs
     // by up to 0.05° on the sky; the low-precision Sun is good to 0.01°).
     let (e, d) = worst(&sun_b);
-    assert!(e < 0.06, "θ' (Sun at date + 1 d) differs from Table 3 by {e}° on {d}");
+    assert!(
+        e < 0.06,
+        "θ' (Sun at date + 1 d) differs from Table 3 by {e}° on {d}"
+    );
     // The engine's θ' (Sun at 00:00 UTC of the date) is one day of solar motion away from
     // Table 3: up to ~0.25° for SCD1's geometry. Pinned, so a change of convention shows.
     let (e, d) = worst(&sun_0h);
-    assert!((0.15..0.3).contains(&e), "engine θ' vs Table 3: worst {e}° on {d}");
+    assert!(
+        (0.15..0.3).contains(&e),
+        "engine θ' vs Table 3: worst {e}° on {d}"
+    );
 
     // The report's statistics of θ (Table 4: 0.396485 ± 0.125633°). Recomputing them
     // from Table 4's own column shows they are over the 38 days 25/07..31/08 *without*
@@ -183,28 +226,50 @@ fn val_seed001_as_published_scd1_daily_update_matches_tables_3_and_4() {
     let values: Vec<f64> = theta.iter().map(|&(_, ours, _)| ours).collect();
     assert_eq!(values.len(), 38);
     let (mean, std) = report_style_stats(&values);
-    assert!((mean - 0.396485).abs() < 0.01 && (std - 0.125633).abs() < 0.01, "θ = {mean} ± {std}");
+    assert!(
+        (mean - 0.396485).abs() < 0.01 && (std - 0.125633).abs() < 0.01,
+        "θ = {mean} ± {std}"
+    );
 }
 
 /// Seed 001 Tables 5 and 6 (SCD2, daily update, 2002-02-02..03-12; ERRATA 17 re-dating).
 #[test]
 fn val_seed001_as_published_scd2_daily_update_matches_tables_5_and_6() {
-    let run = run("SCD2", Mode::DailyUpdate, Model::Seed001AsPublished, None, None);
+    let run = run(
+        "SCD2",
+        Mode::DailyUpdate,
+        Model::Seed001AsPublished,
+        None,
+        None,
+    );
     check_invariants(&run);
-    let t5: HashMap<NaiveDate, ValuesRow> =
-        read::<ValuesRow>(T5).into_iter().filter_map(|r| Some((date(&r.row)?, r))).collect();
-    let t6: HashMap<NaiveDate, DiffRow> =
-        read::<DiffRow>(T6).into_iter().filter_map(|r| Some((date(&r.row)?, r))).collect();
+    let t5: HashMap<NaiveDate, ValuesRow> = read::<ValuesRow>(T5)
+        .into_iter()
+        .filter_map(|r| Some((date(&r.row)?, r)))
+        .collect();
+    let t6: HashMap<NaiveDate, DiffRow> = read::<DiffRow>(T6)
+        .into_iter()
+        .filter_map(|r| Some((date(&r.row)?, r)))
+        .collect();
 
     // Restart rows: the report prints the record itself (zeros in Table 6) on manoeuvre
     // days; we keep the prediction carried from the day before and leave it out of the
     // statistics. So those five rows are compared only for being flagged and excluded.
-    let manoeuvres: Vec<NaiveDate> = run.rows.iter().filter(|r| r.manoeuvre).map(|r| r.date).collect();
+    let manoeuvres: Vec<NaiveDate> = run
+        .rows
+        .iter()
+        .filter(|r| r.manoeuvre)
+        .map(|r| r.date)
+        .collect();
     assert_eq!(manoeuvres.len(), 5);
     assert_eq!(run.summary.manoeuvre_rows_excluded, 5);
     for d in &manoeuvres {
         let t = &t6[d];
-        assert_eq!((t.d_alpha_deg, t.d_delta_deg), (Some(0.0), Some(0.0)), "Table 6 zero restart row on {d}");
+        assert_eq!(
+            (t.d_alpha_deg, t.d_delta_deg),
+            (Some(0.0), Some(0.0)),
+            "Table 6 zero restart row on {d}"
+        );
     }
 
     let (mut alpha, mut delta, mut theta_vs_t6, mut sun_b) = (vec![], vec![], vec![], vec![]);
@@ -234,7 +299,10 @@ fn val_seed001_as_published_scd2_daily_update_matches_tables_5_and_6() {
     assert!(e < 0.12, "θ differs from Table 6 by {e}° on {d}");
     // θ' with the Sun of Appendix B's convention: 0.15° (δ inputs again).
     let (e, d) = worst(&sun_b);
-    assert!(e < 0.15, "θ' (Sun at date + 1 d) differs from Table 5 by {e}° on {d}");
+    assert!(
+        e < 0.15,
+        "θ' (Sun at date + 1 d) differs from Table 5 by {e}° on {d}"
+    );
 
     // Table 6's θ statistics 0.1462833 ± 0.1469357°, recomputed the report's way (first
     // day and manoeuvre days as zeros, 02-01..03-11) from our θ: 0.02° (the δ-input
@@ -242,18 +310,30 @@ fn val_seed001_as_published_scd2_daily_update_matches_tables_5_and_6() {
     let mut values = vec![0.0];
     for r in &run.rows {
         if t6[&r.date].pointing_error_deg.is_some() {
-            values.push(if r.manoeuvre { 0.0 } else { r.pointing_error_deg.unwrap() });
+            values.push(if r.manoeuvre {
+                0.0
+            } else {
+                r.pointing_error_deg.unwrap()
+            });
         }
     }
     assert_eq!(values.len(), 39);
     let (mean, std) = report_style_stats(&values);
-    assert!((mean - 0.1462833).abs() < 0.02 && (std - 0.1469357).abs() < 0.02, "θ = {mean} ± {std}");
+    assert!(
+        (mean - 0.1462833).abs() < 0.02 && (std - 0.1469357).abs() < 0.02,
+        "θ = {mean} ± {std}"
+    );
 
     // ΔW: W is the previous record's (ΔW ≡ 0, ERRATA 13), so ΔW is the record-to-record
     // change, as in Table 6 (off restart rows).
     for r in run.rows.iter().filter(|r| !r.manoeuvre) {
         let theirs = t6[&r.date].d_w_rpm.unwrap();
-        assert!((r.d_w_rpm.unwrap() - theirs).abs() < 1e-6, "ΔW on {}: {:?} vs {theirs}", r.date, r.d_w_rpm);
+        assert!(
+            (r.d_w_rpm.unwrap() - theirs).abs() < 1e-6,
+            "ΔW on {}: {:?} vs {theirs}",
+            r.date,
+            r.d_w_rpm
+        );
     }
 }
 
@@ -261,10 +341,22 @@ fn val_seed001_as_published_scd2_daily_update_matches_tables_5_and_6() {
 /// (printed as 24–26/07/1993, ERRATA 17).
 #[test]
 fn val_no_update_arc_scd2_period_c_matches_tables_12_and_14() {
-    let t12: Vec<ValuesRow> = read::<ValuesRow>(T12).into_iter().filter(|r| r.period.as_deref() == Some("C")).collect();
-    let t14: Vec<DiffRow> = read::<DiffRow>(T14).into_iter().filter(|r| r.period.as_deref() == Some("C")).collect();
+    let t12: Vec<ValuesRow> = read::<ValuesRow>(T12)
+        .into_iter()
+        .filter(|r| r.period.as_deref() == Some("C"))
+        .collect();
+    let t14: Vec<DiffRow> = read::<DiffRow>(T14)
+        .into_iter()
+        .filter(|r| r.period.as_deref() == Some("C"))
+        .collect();
     for model in [Model::Seed001AsPublished, Model::Seed001] {
-        let run = run("SCD2", Mode::NoUpdate, model, Some("2002-02-01"), Some("2002-02-03"));
+        let run = run(
+            "SCD2",
+            Mode::NoUpdate,
+            model,
+            Some("2002-02-01"),
+            Some("2002-02-03"),
+        );
         check_invariants(&run);
         assert_eq!(run.rows.len(), 2);
         let mut ours_theta = vec![0.0]; // the report's zero row for the arc's first day
@@ -276,14 +368,32 @@ fn val_no_update_arc_scd2_period_c_matches_tables_12_and_14() {
             // J2-derived daily elements (propagated back 39 days from seed 000's 2002-03-12
             // set) shift them by up to ~0.02 °/day (day 1: −0.013° printed, +0.015° ours).
             // seed001: the report's aerodynamic drift itself, ≤ 0.02° over period C.
-            assert!((r.alpha_deg - v.alpha_deg.unwrap()).abs() < 0.05, "{model} α {} {:?}", r.date, r.alpha_deg);
-            assert!((r.delta_deg - v.delta_deg.unwrap()).abs() < 0.03, "{model} δ {} {:?}", r.date, r.delta_deg);
+            assert!(
+                (r.alpha_deg - v.alpha_deg.unwrap()).abs() < 0.05,
+                "{model} α {} {:?}",
+                r.date,
+                r.alpha_deg
+            );
+            assert!(
+                (r.delta_deg - v.delta_deg.unwrap()).abs() < 0.03,
+                "{model} δ {} {:?}",
+                r.date,
+                r.delta_deg
+            );
             // Δα, Δδ, θ against Table 14: 0.05° + 0.03° — Table 14 differences the report's
             // prediction with its two-decimal δ records (62.98 for Table 2's 62.9499 on
             // 02-02: ERRATA 17), not with Table 2.
             let tol = 0.08;
-            assert!((r.d_alpha_deg.unwrap() - d.d_alpha_deg.unwrap()).abs() < tol, "{model} Δα {}", r.date);
-            assert!((r.d_delta_deg.unwrap() - d.d_delta_deg.unwrap()).abs() < tol, "{model} Δδ {}", r.date);
+            assert!(
+                (r.d_alpha_deg.unwrap() - d.d_alpha_deg.unwrap()).abs() < tol,
+                "{model} Δα {}",
+                r.date
+            );
+            assert!(
+                (r.d_delta_deg.unwrap() - d.d_delta_deg.unwrap()).abs() < tol,
+                "{model} Δδ {}",
+                r.date
+            );
             assert!(
                 (r.pointing_error_deg.unwrap() - d.pointing_error_deg.unwrap()).abs() < tol,
                 "{model} θ {}",
@@ -291,13 +401,20 @@ fn val_no_update_arc_scd2_period_c_matches_tables_12_and_14() {
             );
             // θ' (Sun of Appendix B's convention): 0.05° (our axis within 0.03°, Sun 0.01°).
             let sun = sun_aspect_appendix_b_convention_deg(r);
-            assert!((sun - v.sun_aspect_deg.unwrap()).abs() < 0.05, "{model} θ' {} {sun}", r.date);
+            assert!(
+                (sun - v.sun_aspect_deg.unwrap()).abs() < 0.05,
+                "{model} θ' {} {sun}",
+                r.date
+            );
             ours_theta.push(r.pointing_error_deg.unwrap());
         }
         // Period C's statistics (Table 14: θ = 0.2477476 ± 0.2457376°), the report's way
         // (first-day zero included: 3 rows): 0.04° (the θ tolerance above, averaged).
         let (mean, std) = report_style_stats(&ours_theta);
-        assert!((mean - 0.2477476).abs() < 0.04 && (std - 0.2457376).abs() < 0.04, "{model} θ = {mean} ± {std}");
+        assert!(
+            (mean - 0.2477476).abs() < 0.04 && (std - 0.2457376).abs() < 0.04,
+            "{model} θ = {mean} ± {std}"
+        );
         // No-update: the arc never restarts from a record, so the second day's prediction
         // is not the first day's record propagated (daily update would be).
         assert_ne!(run.rows[1].alpha_deg, run.rows[0].rec_alpha_deg.unwrap());
@@ -325,7 +442,16 @@ fn val_seed001_corrected_drift_is_tiny() {
             max_motion = max_motion.max(moved);
             assert!((r.w_rpm - prev.w_rpm).abs() < 1e-9);
         }
-        assert!(max_motion < 0.005 && max_motion > 1e-7, "{sat}: max daily motion {max_motion}°");
-        assert!(run.metadata.notes.iter().any(|n| n.contains("extrapolated")), "SCD orbits reach above 750 km");
+        assert!(
+            max_motion < 0.005 && max_motion > 1e-7,
+            "{sat}: max daily motion {max_motion}°"
+        );
+        assert!(
+            run.metadata
+                .notes
+                .iter()
+                .any(|n| n.contains("extrapolated")),
+            "SCD orbits reach above 750 km"
+        );
     }
 }

@@ -140,7 +140,10 @@ mod tests {
         // Component rounding (~1e-16) bounds the error; acos(a·b) would return 0 here
         // (a·b rounds to 1), an error of the full 1e-10.
         assert!((angle_between_rad(&a, &b) - 1e-10).abs() < 1e-15);
-        assert!(a.dot(&b).clamp(-1.0, 1.0).acos() < 1e-12, "acos loses the angle");
+        assert!(
+            a.dot(&b).clamp(-1.0, 1.0).acos() < 1e-12,
+            "acos loses the angle"
+        );
         assert!((angle_between_rad(&a, &(-a)) - PI).abs() < 1e-15);
     }
 

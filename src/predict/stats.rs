@@ -25,9 +25,14 @@ impl Stats {
             return Self::default();
         }
         let mean = values.iter().sum::<f64>() / count as f64;
-        let std =
-            (count >= 2).then(|| (values.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (count - 1) as f64).sqrt());
-        Self { count, mean: Some(mean), std }
+        let std = (count >= 2).then(|| {
+            (values.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (count - 1) as f64).sqrt()
+        });
+        Self {
+            count,
+            mean: Some(mean),
+            std,
+        }
     }
 }
 
@@ -63,7 +68,14 @@ mod tests {
         assert_eq!(s.count, 8);
         assert_eq!(s.mean, Some(5.0));
         assert!((s.std.unwrap() - (32.0_f64 / 7.0).sqrt()).abs() < 1e-15);
-        assert_eq!(Stats::of(&[1.5]), Stats { count: 1, mean: Some(1.5), std: None });
+        assert_eq!(
+            Stats::of(&[1.5]),
+            Stats {
+                count: 1,
+                mean: Some(1.5),
+                std: None
+            }
+        );
         assert_eq!(Stats::of(&[]), Stats::default());
     }
 
@@ -74,6 +86,12 @@ mod tests {
         f.add(d("2002-02-03"), false);
         f.add(d("2002-02-04"), true);
         f.add(d("2002-02-02"), true);
-        assert_eq!(f, FlagSummary { count: 2, first_date: Some(d("2002-02-02")) });
+        assert_eq!(
+            f,
+            FlagSummary {
+                count: 2,
+                first_date: Some(d("2002-02-02"))
+            }
+        );
     }
 }

@@ -17,8 +17,11 @@
 //! here, and push it into a [`TorqueSum`]; the propagator needs no change.
 //!
 //! Implemented here: [`aerodynamic`] (seed 001 §2.2–2.5, with ERRATA 9, 11, 12).
+//! [`eddy`] is the instantaneous eddy-current torque of seed 000 eq. (09) used by the
+//! numerical propagator ([`crate::physics::rigid_body`]).
 
 pub mod aerodynamic;
+pub mod eddy;
 
 use crate::physics::atmosphere::AtmosphereError;
 use crate::physics::frames::{dcm_sat_from_equatorial, unit_vector_from_ra_dec};
