@@ -14,9 +14,20 @@ fn bench_predict(c: &mut Criterion) {
     let mut group = c.benchmark_group("predict_40_days_scd1");
     for model in [Model::Seed001, Model::Seed001AsPublished] {
         for mode in [Mode::DailyUpdate, Mode::NoUpdate] {
-            let options = PredictOptions { model, horizon_days: 0, ..PredictOptions::new(mode) };
+            let options = PredictOptions {
+                model,
+                horizon_days: 0,
+                ..PredictOptions::new(mode)
+            };
             group.bench_function(format!("{mode}/{model}"), |b| {
-                b.iter(|| predict(black_box(&satellite), black_box(&records), black_box(&weather), black_box(&options)))
+                b.iter(|| {
+                    predict(
+                        black_box(&satellite),
+                        black_box(&records),
+                        black_box(&weather),
+                        black_box(&options),
+                    )
+                })
             });
         }
     }

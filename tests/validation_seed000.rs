@@ -19,8 +19,8 @@ use spinaxis::cli::simulate::{InitialArg, SimulateArgs, TorqueArg, build_config}
 use spinaxis::physics::frames::wrap_pi;
 use spinaxis::physics::quaternion::AttitudeQuaternion;
 use spinaxis::physics::rigid_body::{
-    AttitudeDynamics, EddyCurrentInDipoleField, IntegratorSettings, PrincipalInertia, RigidBodyState, SimulationConfig,
-    TorqueFree, propagate, simulate,
+    AttitudeDynamics, EddyCurrentInDipoleField, IntegratorSettings, PrincipalInertia,
+    RigidBodyState, SimulationConfig, TorqueFree, propagate, simulate,
 };
 
 const TABLE02: &str = include_str!("../data/validation/seed000_table02_scd1_free.csv");
@@ -40,15 +40,27 @@ fn parse_table(text: &str) -> Vec<Row> {
     text.lines()
         .filter(|l| !l.starts_with('#') && !l.starts_with("t_s") && !l.trim().is_empty())
         .map(|l| {
-            let v: Vec<f64> = l.split(',').map(|x| x.trim().parse().expect("number")).collect();
+            let v: Vec<f64> = l
+                .split(',')
+                .map(|x| x.trim().parse().expect("number"))
+                .collect();
             assert_eq!(v.len(), 8, "{l}");
-            Row { t_s: v[0], q: [v[1], v[2], v[3], v[4]], pqr: [v[5], v[6], v[7]] }
+            Row {
+                t_s: v[0],
+                q: [v[1], v[2], v[3], v[4]],
+                pqr: [v[5], v[6], v[7]],
+            }
         })
         .collect()
 }
 
 /// The seed-table configuration (ERRATA 7 initial conditions) of a satellite.
-fn seed_config(satellite: &str, torque: TorqueArg, duration_s: f64, step_s: f64) -> SimulationConfig {
+fn seed_config(
+    satellite: &str,
+    torque: TorqueArg,
+    duration_s: f64,
+    step_s: f64,
+) -> SimulationConfig {
     let args = SimulateArgs {
         satellite: satellite.into(),
         duration_s,
@@ -73,17 +85,30 @@ fn val_torque_free_conservation_over_6000_s() {
     // kinematics, see rigid_body module docs). A nutating asymmetric body (SCD1 inertias,
     // seed 000 Table 01) so that p and q are not trivially zero.
     let inertia = PrincipalInertia::new(11.06, 10.67, 13.00).unwrap();
-    let q0 = AttitudeQuaternion::new(0.22689, 0.016542, 0.070809, 0.97119).normalized().unwrap();
-    let s0 = RigidBodyState::from_quaternion_and_rates(q0, Vector3::new(0.15, -0.1, 8.93992)).unwrap();
-    let times: Vec<f64> = (0..=10).map(|k| f64::from(k) * 600.0).collect();
-    let tr = propagate(&AttitudeDynamics { inertia, torque: TorqueFree }, &s0, &times, &IntegratorSettings::default())
+    let q0 = AttitudeQuaternion::new(0.22689, 0.016542, 0.070809, 0.97119)
+        .normalized()
         .unwrap();
+    let s0 =
+        RigidBodyState::from_quaternion_and_rates(q0, Vector3::new(0.15, -0.1, 8.93992)).unwrap();
+    let times: Vec<f64> = (0..=10).map(|k| f64::from(k) * 600.0).collect();
+    let tr = propagate(
+        &AttitudeDynamics {
+            inertia,
+            torque: TorqueFree,
+        },
+        &s0,
+        &times,
+        &IntegratorSettings::default(),
+    )
+    .unwrap();
     let h0 = s0.angular_momentum_equatorial(&inertia);
     let e0 = s0.kinetic_energy_j(&inertia);
     let (mut worst_h, mut worst_e, mut worst_q): (f64, f64, f64) = (0.0, 0.0, 0.0);
     for s in &tr.samples {
         let h = s.state.angular_momentum_equatorial(&inertia);
-        worst_h = worst_h.max((h.norm() - h0.norm()).abs() / h0.norm()).max((h - h0).norm() / h0.norm());
+        worst_h = worst_h
+            .max((h.norm() - h0.norm()).abs() / h0.norm())
+            .max((h - h0).norm() / h0.norm());
         worst_e = worst_e.max((s.state.kinetic_energy_j(&inertia) - e0).abs() / e0);
         worst_q = worst_q.max((s.quaternion_norm() - 1.0).abs());
     }
@@ -91,11 +116,18 @@ fn val_torque_free_conservation_over_6000_s() {
         "torque-free 6000 s: |ΔH|/|H| ≤ {worst_h:.2e}, |ΔT|/T ≤ {worst_e:.2e}, ||q|−1| ≤ {worst_q:.2e}, {} RHS evaluations",
         tr.stats.rhs_evaluations
     );
-    assert!(worst_h < 1e-10, "angular momentum (vector, equatorial) drift {worst_h:e}");
+    assert!(
+        worst_h < 1e-10,
+        "angular momentum (vector, equatorial) drift {worst_h:e}"
+    );
     assert!(worst_e < 1e-10, "kinetic energy drift {worst_e:e}");
     assert!(worst_q < 1e-12, "quaternion norm drift {worst_q:e}");
     // The nutation is really there: p and q vary.
-    assert!(tr.samples.iter().any(|s| (s.state.omega_body_rad_s.x - 0.15).abs() > 0.05));
+    assert!(
+        tr.samples
+            .iter()
+            .any(|s| (s.state.omega_body_rad_s.x - 0.15).abs() > 0.05)
+    );
 }
 
 #[test]
@@ -103,11 +135,21 @@ fn val_torque_free_without_stabilisation_drifts_more() {
     // Shows what the stabilising term does (same kinematics, gain 0): |q| then drifts by
     // ~1e-10 over 6000 s at rtol 1e-12, while the physics invariants stay conserved.
     let inertia = PrincipalInertia::new(11.06, 10.67, 13.00).unwrap();
-    let s0 = RigidBodyState::from_spin_axis(278.34_f64.to_radians(), 63.70_f64.to_radians(), 8.93992).unwrap();
-    let raw = IntegratorSettings { quaternion_norm_gain_per_s: 0.0, ..IntegratorSettings::default() };
-    let dynamics = AttitudeDynamics { inertia, torque: TorqueFree };
+    let s0 =
+        RigidBodyState::from_spin_axis(278.34_f64.to_radians(), 63.70_f64.to_radians(), 8.93992)
+            .unwrap();
+    let raw = IntegratorSettings {
+        quaternion_norm_gain_per_s: 0.0,
+        ..IntegratorSettings::default()
+    };
+    let dynamics = AttitudeDynamics {
+        inertia,
+        torque: TorqueFree,
+    };
     let a = propagate(&dynamics, &s0, &[6000.0], &raw).unwrap().samples[0];
-    let b = propagate(&dynamics, &s0, &[6000.0], &IntegratorSettings::default()).unwrap().samples[0];
+    let b = propagate(&dynamics, &s0, &[6000.0], &IntegratorSettings::default())
+        .unwrap()
+        .samples[0];
     println!(
         "||q|−1| after 6000 s: raw {:.2e}, stabilised {:.2e}",
         a.quaternion_norm() - 1.0,
@@ -117,7 +159,8 @@ fn val_torque_free_without_stabilisation_drifts_more() {
     assert!((a.quaternion_norm() - 1.0).abs() > 10.0 * (b.quaternion_norm() - 1.0).abs());
     // The attitude itself is the same to the integration accuracy (~1e-9 after the
     // ~27 000 rad of spin phase of 6000 s at rtol 1e-12; both runs take their own steps).
-    let d = (a.state.attitude.to_vector() / a.quaternion_norm() - b.state.attitude.to_vector()).norm();
+    let d =
+        (a.state.attitude.to_vector() / a.quaternion_norm() - b.state.attitude.to_vector()).norm();
     assert!(d < 5e-9, "{d:e}");
 }
 
@@ -130,12 +173,22 @@ fn val_axisymmetric_nutation_matches_closed_form() {
     // 1e-12 over ~5000 rad of rotation.
     let (it, iz) = (11.0, 13.0);
     let inertia = PrincipalInertia::new(it, it, iz).unwrap();
-    let q0 = AttitudeQuaternion::new(0.22689, 0.016542, 0.070809, 0.97119).normalized().unwrap();
+    let q0 = AttitudeQuaternion::new(0.22689, 0.016542, 0.070809, 0.97119)
+        .normalized()
+        .unwrap();
     let w0 = Vector3::new(0.3, -0.2, 8.9);
     let s0 = RigidBodyState::from_quaternion_and_rates(q0, w0).unwrap();
     let times: Vec<f64> = (0..=10).map(|k| f64::from(k) * 60.0).collect();
-    let tr = propagate(&AttitudeDynamics { inertia, torque: TorqueFree }, &s0, &times, &IntegratorSettings::default())
-        .unwrap();
+    let tr = propagate(
+        &AttitudeDynamics {
+            inertia,
+            torque: TorqueFree,
+        },
+        &s0,
+        &times,
+        &IntegratorSettings::default(),
+    )
+    .unwrap();
     let lambda = (iz - it) / it * w0.z;
     let h_eq = s0.angular_momentum_equatorial(&inertia);
     let phi_dot = h_eq.norm() / it;
@@ -155,7 +208,9 @@ fn val_axisymmetric_nutation_matches_closed_form() {
         let c_num = s.state.attitude.dcm_body_from_equatorial().transpose();
         worst_a = worst_a.max((c_num - c_exact).norm());
     }
-    println!("axisymmetric nutation, 600 s: max |Δω| = {worst_w:.2e} rad/s, max ‖ΔC‖ = {worst_a:.2e}");
+    println!(
+        "axisymmetric nutation, 600 s: max |Δω| = {worst_w:.2e} rad/s, max ‖ΔC‖ = {worst_a:.2e}"
+    );
     assert!(worst_w < 1e-9, "body rates vs closed form: {worst_w:e}");
     assert!(worst_a < 1e-9, "attitude vs closed form: {worst_a:e}");
     // Nutation angle (between spin axis and H) constant: tan θ = I_t |ω_t| / (I_z r).
@@ -174,10 +229,15 @@ fn eddy_decay_over_one_orbit(satellite: &str) -> (f64, f64, Vec<f64>) {
     // The orbital period from the field model's own orbit: position repeats after 2π/n.
     let sat = spinaxis::cli::simulate::satellite_parameters(satellite).unwrap();
     let a = sat.reference_elements.a_m;
-    let period_s = std::f64::consts::TAU * (a.powi(3) / spinaxis::physics::orbit::MU_EARTH_M3_S2).sqrt();
+    let period_s =
+        std::f64::consts::TAU * (a.powi(3) / spinaxis::physics::orbit::MU_EARTH_M3_S2).sqrt();
     config.output_times_s = (0..=10).map(|k| f64::from(k) * period_s / 10.0).collect();
     let result = simulate(&config).unwrap();
-    let w: Vec<f64> = result.rows.iter().map(|r| r.eddy.unwrap().spin_rate_rad_s).collect();
+    let w: Vec<f64> = result
+        .rows
+        .iter()
+        .map(|r| r.eddy.unwrap().spin_rate_rad_s)
+        .collect();
     // Quadrature (trapezoid, 20 000 intervals) of B⊥² = |B|² − (B·ŝ)² along the orbit with
     // the exact field model and the initial spin axis ŝ (it moves by < 0.01° per orbit).
     let s_hat = config.initial.attitude.body_z_equatorial();
@@ -187,7 +247,11 @@ fn eddy_decay_over_one_orbit(satellite: &str) -> (f64, f64, Vec<f64>) {
     for k in 0..=m {
         let b = n.field_equatorial_t(f64::from(k) * h);
         let bperp2 = b.norm_squared() - b.dot(&s_hat).powi(2);
-        integral += if k == 0 || k == m { 0.5 * bperp2 } else { bperp2 };
+        integral += if k == 0 || k == m {
+            0.5 * bperp2
+        } else {
+            bperp2
+        };
     }
     integral *= h;
     let p = config.eddy.coefficient_m4_ohm();
@@ -208,8 +272,14 @@ fn val_eddy_decay_over_one_orbit_matches_field_quadrature() {
             "{sat}: ΔW over one orbit = {dw:.6e} rad/s, quadrature {predicted:.6e} rad/s, ratio {:.5}",
             dw / predicted
         );
-        assert!(w.windows(2).all(|p| p[1] < p[0]), "{sat}: W must decrease at every output: {w:?}");
-        assert!(((dw / predicted) - 1.0).abs() < 0.01, "{sat}: {dw:e} vs {predicted:e}");
+        assert!(
+            w.windows(2).all(|p| p[1] < p[0]),
+            "{sat}: W must decrease at every output: {w:?}"
+        );
+        assert!(
+            ((dw / predicted) - 1.0).abs() < 0.01,
+            "{sat}: {dw:e} vs {predicted:e}"
+        );
     }
 }
 
@@ -218,7 +288,12 @@ fn val_table02_scd1_torque_free() {
     // Seed 000 Table 02 (SCD1, torque-free, 1993-08-31), ERRATA 7–8.
     let table = parse_table(TABLE02);
     let config = seed_config("SCD1", TorqueArg::None, 3000.0, 300.0);
-    let ours: Vec<_> = simulate(&config).unwrap().rows.into_iter().map(|r| r.free.unwrap()).collect();
+    let ours: Vec<_> = simulate(&config)
+        .unwrap()
+        .rows
+        .into_iter()
+        .map(|r| r.free.unwrap())
+        .collect();
     assert_eq!(ours.len(), table.len());
     let q0 = ours[0].state.attitude.to_array();
     // (1) Initial quaternion of ERRATA 7's (α, δ) = (278.34°, 63.70°) through seed 001 eq. (3)
@@ -233,8 +308,16 @@ fn val_table02_scd1_torque_free() {
     for (row, s) in table.iter().zip(&ours) {
         let q = s.state.attitude.to_array();
         assert!((q[0].hypot(q[1]) - m12).abs() < 1e-12 && (q[2].hypot(q[3]) - m34).abs() < 1e-12);
-        assert!((row.q[0].hypot(row.q[1]) - m12).abs() < 3e-4, "t={}", row.t_s);
-        assert!((row.q[2].hypot(row.q[3]) - m34).abs() < 3e-4, "t={}", row.t_s);
+        assert!(
+            (row.q[0].hypot(row.q[1]) - m12).abs() < 3e-4,
+            "t={}",
+            row.t_s
+        );
+        assert!(
+            (row.q[2].hypot(row.q[3]) - m34).abs() < 3e-4,
+            "t={}",
+            row.t_s
+        );
     }
     // (3) Phase. Ours advances at r/2 with r = 8.93992 rad/s (ERRATA 7 / Table 03's r
     // column). The table advances uniformly too, but faster: its phase minus ours grows
@@ -243,7 +326,12 @@ fn val_table02_scd1_torque_free() {
     let dphi: Vec<(f64, f64)> = table
         .iter()
         .zip(&ours)
-        .map(|(row, s)| (row.t_s, spin_phase(&row.q, &table[0].q) - spin_phase(&s.state.attitude.to_array(), &q0)))
+        .map(|(row, s)| {
+            (
+                row.t_s,
+                spin_phase(&row.q, &table[0].q) - spin_phase(&s.state.attitude.to_array(), &q0),
+            )
+        })
         .collect();
     // Unwrap and fit a line through the origin.
     let mut unwrapped = Vec::new();
@@ -253,20 +341,32 @@ fn val_table02_scd1_torque_free() {
         unwrapped.push((t, u));
         prev = u;
     }
-    let slope = unwrapped.iter().map(|(t, u)| t * u).sum::<f64>() / unwrapped.iter().map(|(t, _)| t * t).sum::<f64>();
+    let slope = unwrapped.iter().map(|(t, u)| t * u).sum::<f64>()
+        / unwrapped.iter().map(|(t, _)| t * t).sum::<f64>();
     let dr = 2.0 * slope;
-    let residual = unwrapped.iter().map(|(t, u)| (u - slope * t).abs()).fold(0.0, f64::max);
+    let residual = unwrapped
+        .iter()
+        .map(|(t, u)| (u - slope * t).abs())
+        .fold(0.0, f64::max);
     println!(
         "Table 02: phase gap slope ⇒ Δr = {dr:.4e} rad/s (r_table = {:.6}), max residual {residual:.2e} rad",
         8.93992 + dr
     );
     assert!((dr - 4.4e-4).abs() < 0.2e-4, "Δr = {dr:e}");
-    assert!(residual < 2e-3, "the table's phase is uniform to its rounding: {residual:e}");
+    assert!(
+        residual < 2e-3,
+        "the table's phase is uniform to its rounding: {residual:e}"
+    );
     // (4) With that rate our integrator reproduces every entry of Table 02 to its rounding
     // (5e-4: 4-digit entries such as q1 = 0.2269 and the accumulated phase-fit error).
     let mut fitted = config.clone();
     fitted.initial.omega_body_rad_s.z = 8.93992 + dr;
-    let ours_fit: Vec<_> = simulate(&fitted).unwrap().rows.into_iter().map(|r| r.free.unwrap()).collect();
+    let ours_fit: Vec<_> = simulate(&fitted)
+        .unwrap()
+        .rows
+        .into_iter()
+        .map(|r| r.free.unwrap())
+        .collect();
     let worst = table
         .iter()
         .zip(&ours_fit)
@@ -281,7 +381,12 @@ fn val_table05_scd2_torque_free() {
     // Seed 000 Table 05 (SCD2, torque-free, 2002-03-12), rows t ≤ 3000 s (ERRATA 8).
     let table = parse_table(TABLE05);
     let config = seed_config("SCD2", TorqueArg::None, 3000.0, 300.0);
-    let ours: Vec<_> = simulate(&config).unwrap().rows.into_iter().map(|r| r.free.unwrap()).collect();
+    let ours: Vec<_> = simulate(&config)
+        .unwrap()
+        .rows
+        .into_iter()
+        .map(|r| r.free.unwrap())
+        .collect();
     let q0 = ours[0].state.attitude.to_array();
     // (1) The initial quaternion of (270.63°, 57.75°) matches the printed 5 digits.
     for (k, (a, b)) in q0.iter().zip(table[0].q.iter()).enumerate() {
@@ -298,14 +403,24 @@ fn val_table05_scd2_torque_free() {
     }
     // (3) The rate the table really used, fitted from its phase, lies inside that rounding
     // interval, and with it every entry agrees to the printed digits (2e-4).
-    let dphi_3000 =
-        wrap_pi(spin_phase(&table[10].q, &table[0].q) - spin_phase(&ours[10].state.attitude.to_array(), &q0));
+    let dphi_3000 = wrap_pi(
+        spin_phase(&table[10].q, &table[0].q)
+            - spin_phase(&ours[10].state.attitude.to_array(), &q0),
+    );
     let dr = 2.0 * dphi_3000 / 3000.0;
-    println!("Table 05: fitted r = {:.7} rad/s (printed 3.4924)", 3.4924 + dr);
+    println!(
+        "Table 05: fitted r = {:.7} rad/s (printed 3.4924)",
+        3.4924 + dr
+    );
     assert!(dr.abs() <= 5e-5, "{dr:e}");
     let mut fitted = config.clone();
     fitted.initial.omega_body_rad_s.z = 3.4924 + dr;
-    let ours_fit: Vec<_> = simulate(&fitted).unwrap().rows.into_iter().map(|r| r.free.unwrap()).collect();
+    let ours_fit: Vec<_> = simulate(&fitted)
+        .unwrap()
+        .rows
+        .into_iter()
+        .map(|r| r.free.unwrap())
+        .collect();
     let worst = table
         .iter()
         .zip(&ours_fit)
@@ -327,17 +442,24 @@ fn val_tables03_06_torqued_runs_magnitudes_and_trends() {
     //   our maximum within a factor of 10;
     // - the torque-induced phase lag of the quaternion (torqued − free) of the same sign and
     //   within a factor of 5.
-    for (sat, table_free, table_eddy, r0_table) in
-        [("SCD1", TABLE02, TABLE03, 8.93992), ("SCD2", TABLE05, TABLE06, 3.4924)]
-    {
+    for (sat, table_free, table_eddy, r0_table) in [
+        ("SCD1", TABLE02, TABLE03, 8.93992),
+        ("SCD2", TABLE05, TABLE06, 3.4924),
+    ] {
         let tf = parse_table(table_free);
         let te = parse_table(table_eddy);
         let result = simulate(&seed_config(sat, TorqueArg::Both, 3000.0, 300.0)).unwrap();
         let rows = &result.rows;
         let dw_ours = rows[10].diff.unwrap().columns[6];
         let dw_table = te[10].pqr[2] - r0_table;
-        let pq_ours = rows.iter().map(|r| r.eddy.unwrap().state.omega_body_rad_s.xy().abs().max()).fold(0.0, f64::max);
-        let pq_table = te.iter().map(|r| r.pqr[0].abs().max(r.pqr[1].abs())).fold(0.0, f64::max);
+        let pq_ours = rows
+            .iter()
+            .map(|r| r.eddy.unwrap().state.omega_body_rad_s.xy().abs().max())
+            .fold(0.0, f64::max);
+        let pq_table = te
+            .iter()
+            .map(|r| r.pqr[0].abs().max(r.pqr[1].abs()))
+            .fold(0.0, f64::max);
         let lag_ours = wrap_pi(
             spin_phase(
                 &rows[10].eddy.unwrap().state.attitude.to_array(),
@@ -355,17 +477,34 @@ fn val_tables03_06_torqued_runs_magnitudes_and_trends() {
         assert!(dw_ours < 0.0 && dw_table < 0.0);
         let ratio = dw_ours / dw_table;
         assert!((0.2..5.0).contains(&ratio), "{sat}: ΔW ratio {ratio}");
-        assert!(rows.windows(2).all(|p| p[1].eddy.unwrap().spin_rate_rad_s < p[0].eddy.unwrap().spin_rate_rad_s));
+        assert!(
+            rows.windows(2)
+                .all(|p| p[1].eddy.unwrap().spin_rate_rad_s < p[0].eddy.unwrap().spin_rate_rad_s)
+        );
         let table_decreasing = te.windows(2).filter(|p| p[1].pqr[2] < p[0].pqr[2]).count();
-        assert!(table_decreasing >= te.len() - 3, "{sat}: the table's own r column decreases (one typo row)");
-        assert!(pq_ours > pq_table / 10.0 && pq_ours < pq_table * 10.0, "{sat}: {pq_ours:e} vs {pq_table:e}");
-        assert!(lag_ours < 0.0 && lag_table < 0.0, "{sat}: the torqued spin lags");
-        assert!((0.2..5.0).contains(&(lag_ours / lag_table)), "{sat}: lag ratio {}", lag_ours / lag_table);
+        assert!(
+            table_decreasing >= te.len() - 3,
+            "{sat}: the table's own r column decreases (one typo row)"
+        );
+        assert!(
+            pq_ours > pq_table / 10.0 && pq_ours < pq_table * 10.0,
+            "{sat}: {pq_ours:e} vs {pq_table:e}"
+        );
+        assert!(
+            lag_ours < 0.0 && lag_table < 0.0,
+            "{sat}: the torqued spin lags"
+        );
+        assert!(
+            (0.2..5.0).contains(&(lag_ours / lag_table)),
+            "{sat}: lag ratio {}",
+            lag_ours / lag_table
+        );
         // The report's difference tables (04, 07) are torqued − free; ours are too.
         let d = rows[10].diff.unwrap();
         assert!(
             (d.columns[6]
-                - (rows[10].eddy.unwrap().state.omega_body_rad_s.z - rows[10].free.unwrap().state.omega_body_rad_s.z))
+                - (rows[10].eddy.unwrap().state.omega_body_rad_s.z
+                    - rows[10].free.unwrap().state.omega_body_rad_s.z))
                 .abs()
                 < 1e-15
         );
@@ -380,9 +519,21 @@ fn val_eddy_field_table_is_transparent() {
     let tabulated = simulate(&config).unwrap().rows[1].eddy.unwrap();
     let dynamics = AttitudeDynamics {
         inertia: config.inertia,
-        torque: EddyCurrentInDipoleField { field: config.field.clone(), eddy: config.eddy },
+        torque: EddyCurrentInDipoleField {
+            field: config.field.clone(),
+            eddy: config.eddy,
+        },
     };
-    let exact = propagate(&dynamics, &config.initial, &config.output_times_s, &config.settings).unwrap().samples[1];
+    let exact = propagate(
+        &dynamics,
+        &config.initial,
+        &config.output_times_s,
+        &config.settings,
+    )
+    .unwrap()
+    .samples[1];
     assert!((tabulated.spin_rate_rad_s - exact.spin_rate_rad_s).abs() < 1e-12);
-    assert!((tabulated.state.attitude.to_vector() - exact.state.attitude.to_vector()).norm() < 1e-10);
+    assert!(
+        (tabulated.state.attitude.to_vector() - exact.state.attitude.to_vector()).norm() < 1e-10
+    );
 }

@@ -20,8 +20,8 @@ use crate::physics::geomag::{OrbitDipoleField, TiltedDipole, WERTZ_DIPOLE_STRENG
 use crate::physics::orbit::{KeplerElements, mean_from_true};
 use crate::physics::quaternion::AttitudeQuaternion;
 use crate::physics::rigid_body::{
-    AttitudeSample, IntegrationStats, IntegratorSettings, PrincipalInertia, RigidBodyState, SimulationConfig,
-    SimulationResult, TorqueSelection, output_grid_s, simulate,
+    AttitudeSample, IntegrationStats, IntegratorSettings, PrincipalInertia, RigidBodyState,
+    SimulationConfig, SimulationResult, TorqueSelection, output_grid_s, simulate,
 };
 use crate::physics::time::Epoch;
 use crate::physics::torques::eddy::EddyCurrentTorque;
@@ -170,7 +170,10 @@ pub fn satellite_parameters(name: &str) -> anyhow::Result<Satellite> {
 ///   SCD2 (267.84°, 56.77°, 33.4 rpm);
 /// - `seed-tables`: what Tables 02–07 started from (ERRATA 7) — SCD1 (278.34°, 63.70°,
 ///   8.93992 rad/s), SCD2 (270.63°, 57.75°, 3.4924 rad/s).
-pub fn initial_attitude_preset(satellite: &str, preset: InitialArg) -> anyhow::Result<(f64, f64, f64)> {
+pub fn initial_attitude_preset(
+    satellite: &str,
+    preset: InitialArg,
+) -> anyhow::Result<(f64, f64, f64)> {
     let rpm = |x: f64| x * std::f64::consts::TAU / 60.0;
     Ok(match (satellite.to_ascii_uppercase().as_str(), preset) {
         ("SCD1", InitialArg::Table01) => (278.34, 77.78, rpm(85.4)),
@@ -197,7 +200,14 @@ pub fn parse_epoch(text: &str) -> anyhow::Result<NaiveDateTime> {
 
 fn epoch_of(dt: &NaiveDateTime) -> Epoch {
     let second = f64::from(dt.second()) + f64::from(dt.nanosecond()) * 1e-9;
-    Epoch::from_gregorian_utc(dt.year(), dt.month(), dt.day(), dt.hour(), dt.minute(), second)
+    Epoch::from_gregorian_utc(
+        dt.year(),
+        dt.month(),
+        dt.day(),
+        dt.hour(),
+        dt.minute(),
+        second,
+    )
 }
 
 /// What a simulation was run with (echoed in the JSON output).
@@ -237,8 +247,11 @@ pub fn build_config(args: &SimulateArgs) -> anyhow::Result<(SimulationConfig, Si
     let [ix, iy, iz] = sat.inertia_kg_m2;
     let inertia = PrincipalInertia::new(ix, iy, iz)?;
     let p = args.eddy_coefficient.unwrap_or(sat.eddy_coefficient_m4_ohm);
-    let eddy =
-        if args.allow_negative_eddy { EddyCurrentTorque::new_allow_negative(p)? } else { EddyCurrentTorque::new(p)? };
+    let eddy = if args.allow_negative_eddy {
+        EddyCurrentTorque::new_allow_negative(p)?
+    } else {
+        EddyCurrentTorque::new(p)?
+    };
 
     let epoch_dt = match &args.epoch {
         Some(text) => parse_epoch(text)?,
@@ -273,16 +286,23 @@ pub fn build_config(args: &SimulateArgs) -> anyhow::Result<(SimulationConfig, Si
         Some(rpm) => rpm * std::f64::consts::TAU / 60.0,
         None => w0,
     };
-    let from_axis = RigidBodyState::from_spin_axis(alpha_deg.to_radians(), delta_deg.to_radians(), w_rad_s)?;
+    let from_axis =
+        RigidBodyState::from_spin_axis(alpha_deg.to_radians(), delta_deg.to_radians(), w_rad_s)?;
     let attitude = match &args.quaternion {
         None => from_axis.attitude,
         Some(v) if v.len() == 4 => AttitudeQuaternion::new(v[0], v[1], v[2], v[3]),
-        Some(v) => bail!("--quaternion needs 4 comma-separated values q1,q2,q3,q4, got {}", v.len()),
+        Some(v) => bail!(
+            "--quaternion needs 4 comma-separated values q1,q2,q3,q4, got {}",
+            v.len()
+        ),
     };
     let omega = match &args.body_rates_rad_s {
         None => from_axis.omega_body_rad_s,
         Some(v) if v.len() == 3 => Vector3::new(v[0], v[1], v[2]),
-        Some(v) => bail!("--body-rates-rad-s needs 3 comma-separated values p,q,r, got {}", v.len()),
+        Some(v) => bail!(
+            "--body-rates-rad-s needs 3 comma-separated values p,q,r, got {}",
+            v.len()
+        ),
     };
     let initial = RigidBodyState::from_quaternion_and_rates(attitude, omega)?;
     let (alpha_rad, delta_rad) = initial.spin_axis_ra_dec_rad();
@@ -292,7 +312,11 @@ pub fn build_config(args: &SimulateArgs) -> anyhow::Result<(SimulationConfig, Si
         TorqueArg::Eddy => TorqueSelection::Eddy,
         TorqueArg::None => TorqueSelection::None,
     };
-    let settings = IntegratorSettings { rtol: args.rtol, atol: args.atol, ..IntegratorSettings::default() };
+    let settings = IntegratorSettings {
+        rtol: args.rtol,
+        atol: args.atol,
+        ..IntegratorSettings::default()
+    };
     let output_times_s = output_grid_s(args.duration_s, args.output_step_s)?;
     let inputs = SimulationInputs {
         satellite: sat.name.clone(),
@@ -305,16 +329,38 @@ pub fn build_config(args: &SimulateArgs) -> anyhow::Result<(SimulationConfig, Si
         dipole_strength_t_m3: dipole.strength_t_m3,
         dipole_tilt_deg: dipole.tilt_rad.to_degrees(),
         dipole_pole_longitude_deg: dipole.pole_east_longitude_rad.to_degrees(),
-        true_anomaly_deg: crate::physics::orbit::true_from_mean(mean_anomaly_rad, re.e).to_degrees(),
+        true_anomaly_deg: crate::physics::orbit::true_from_mean(mean_anomaly_rad, re.e)
+            .to_degrees(),
         rtol: args.rtol,
         atol: args.atol,
     };
-    Ok((SimulationConfig { inertia, initial, field, eddy, torque, output_times_s, settings }, inputs))
+    Ok((
+        SimulationConfig {
+            inertia,
+            initial,
+            field,
+            eddy,
+            torque,
+            output_times_s,
+            settings,
+        },
+        inputs,
+    ))
 }
 
 /// Column names of one run, without prefix (CSV and JSON).
-pub const RUN_COLUMNS: [&str; 10] =
-    ["q1", "q2", "q3", "q4", "p_rad_s", "q_rad_s", "r_rad_s", "w_rad_s", "alpha_deg", "delta_deg"];
+pub const RUN_COLUMNS: [&str; 10] = [
+    "q1",
+    "q2",
+    "q3",
+    "q4",
+    "p_rad_s",
+    "q_rad_s",
+    "r_rad_s",
+    "w_rad_s",
+    "alpha_deg",
+    "delta_deg",
+];
 
 /// The values of one run's columns at the edge units (angles in degrees).
 fn edge_columns(c: [f64; 10]) -> [f64; 10] {
@@ -429,14 +475,30 @@ pub fn write_result(
             writeln!(
                 out,
                 "# dipole: K = {:.4e} T·m³, tilt {:.3}°, pole longitude {:.3}° E",
-                inputs.dipole_strength_t_m3, inputs.dipole_tilt_deg, inputs.dipole_pole_longitude_deg
+                inputs.dipole_strength_t_m3,
+                inputs.dipole_tilt_deg,
+                inputs.dipole_pole_longitude_deg
             )?;
             for (k, p) in prefixes.iter().enumerate() {
-                writeln!(out, "\n[{p}]{}", if *p == "diff" { " (eddy − free)" } else { "" })?;
+                writeln!(
+                    out,
+                    "\n[{p}]{}",
+                    if *p == "diff" { " (eddy − free)" } else { "" }
+                )?;
                 writeln!(
                     out,
                     "{:>8} {:>13} {:>13} {:>13} {:>13} {:>12} {:>12} {:>14} {:>14} {:>11} {:>11}",
-                    "t_s", "q1", "q2", "q3", "q4", "p_rad_s", "q_rad_s", "r_rad_s", "w_rad_s", "alpha_deg", "delta_deg"
+                    "t_s",
+                    "q1",
+                    "q2",
+                    "q3",
+                    "q4",
+                    "p_rad_s",
+                    "q_rad_s",
+                    "r_rad_s",
+                    "w_rad_s",
+                    "alpha_deg",
+                    "delta_deg"
                 )?;
                 for row in &result.rows {
                     let v = row_values(row)[k];
@@ -516,17 +578,29 @@ mod tests {
         assert_eq!(header[0], "t_s");
         assert_eq!(
             &header[1..11],
-            &RUN_COLUMNS.map(|c| format!("free_{c}")).iter().map(String::as_str).collect::<Vec<_>>()[..]
+            &RUN_COLUMNS
+                .map(|c| format!("free_{c}"))
+                .iter()
+                .map(String::as_str)
+                .collect::<Vec<_>>()[..]
         );
         assert_eq!(header[11], "eddy_q1");
         assert_eq!(header[30], "diff_delta_deg");
-        let rows: Vec<Vec<f64>> = lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
-        assert_eq!(rows.iter().map(|r| r[0]).collect::<Vec<_>>(), vec![0.0, 30.0, 60.0]);
+        let rows: Vec<Vec<f64>> = lines
+            .map(|l| l.split(',').map(|x| x.parse().unwrap()).collect())
+            .collect();
+        assert_eq!(
+            rows.iter().map(|r| r[0]).collect::<Vec<_>>(),
+            vec![0.0, 30.0, 60.0]
+        );
         // Table 01 defaults: δ = 77.78°, W = 85.4 rpm; the torque slows the spin.
         assert!((rows[0][10] - 77.78).abs() < 1e-9);
         assert!((rows[0][7] - 85.4 * std::f64::consts::TAU / 60.0).abs() < 1e-12);
         assert!(rows[2][27] < 0.0, "diff_w_rad_s at 60 s: {}", rows[2][27]);
-        assert_eq!(rows[0][21..31].iter().map(|x| x.abs()).fold(0.0, f64::max), 0.0);
+        assert_eq!(
+            rows[0][21..31].iter().map(|x| x.abs()).fold(0.0, f64::max),
+            0.0
+        );
     }
 
     #[test]
@@ -548,7 +622,11 @@ mod tests {
         run_to(&args, &mut buf).unwrap();
         let text = String::from_utf8(buf).unwrap();
         let header = text.lines().next().unwrap();
-        assert!(header.starts_with("t_s,free_q1") && !header.contains("eddy_") && !header.contains("diff_"));
+        assert!(
+            header.starts_with("t_s,free_q1")
+                && !header.contains("eddy_")
+                && !header.contains("diff_")
+        );
 
         let args = parse(&[
             "--duration-s",
@@ -575,7 +653,11 @@ mod tests {
         let mut buf = Vec::new();
         run_to(&args, &mut buf).unwrap();
         let text = String::from_utf8(buf).unwrap();
-        assert!(text.contains("[free]") && text.contains("[diff] (eddy − free)") && text.contains("RHS evaluations"));
+        assert!(
+            text.contains("[free]")
+                && text.contains("[diff] (eddy − free)")
+                && text.contains("RHS evaluations")
+        );
     }
 
     #[test]
@@ -607,10 +689,19 @@ mod tests {
         assert!((inputs.true_anomaly_deg - 90.0).abs() < 1e-9);
         assert_eq!(inputs.dipole_strength_t_m3, WERTZ_DIPOLE_STRENGTH_T_M3);
 
-        let args = parse(&["--quaternion", "0,0,0.6,0.8", "--body-rates-rad-s", "0.01,0,3"]).unwrap();
+        let args = parse(&[
+            "--quaternion",
+            "0,0,0.6,0.8",
+            "--body-rates-rad-s",
+            "0.01,0,3",
+        ])
+        .unwrap();
         let (config, _) = build_config(&args).unwrap();
         assert_eq!(config.initial.attitude.to_array(), [0.0, 0.0, 0.6, 0.8]);
-        assert_eq!(config.initial.omega_body_rad_s, Vector3::new(0.01, 0.0, 3.0));
+        assert_eq!(
+            config.initial.omega_body_rad_s,
+            Vector3::new(0.01, 0.0, 3.0)
+        );
     }
 
     #[test]
@@ -627,7 +718,9 @@ mod tests {
             &["--epoch", "1970-01-01"],
         ] {
             let args = parse(argv).unwrap();
-            let err = build_config(&args).and_then(|(c, _)| simulate(&c).map_err(anyhow::Error::from)).unwrap_err();
+            let err = build_config(&args)
+                .and_then(|(c, _)| simulate(&c).map_err(anyhow::Error::from))
+                .unwrap_err();
             let msg = format!("{err:#}");
             assert!(!msg.contains('\n'), "{argv:?}: {msg}");
             assert!(!msg.is_empty());

@@ -33,7 +33,11 @@ pub fn unit_vector_from_ra_dec(alpha_rad: f64, delta_rad: f64) -> Vector3<f64> {
 pub fn ra_dec_from_vector(v: &Vector3<f64>) -> (f64, f64) {
     let rho = v.x.hypot(v.y);
     let delta = v.z.atan2(rho);
-    let alpha = if rho == 0.0 { 0.0 } else { v.y.atan2(v.x).rem_euclid(std::f64::consts::TAU) };
+    let alpha = if rho == 0.0 {
+        0.0
+    } else {
+        v.y.atan2(v.x).rem_euclid(std::f64::consts::TAU)
+    };
     (alpha, delta)
 }
 
@@ -54,7 +58,11 @@ pub fn wrap_two_pi(angle_rad: f64) -> f64 {
 /// Wraps an angle (rad) into (−π, π]: the signed difference of two azimuths.
 pub fn wrap_pi(angle_rad: f64) -> f64 {
     let w = angle_rad.rem_euclid(std::f64::consts::TAU);
-    if w > std::f64::consts::PI { w - std::f64::consts::TAU } else { w }
+    if w > std::f64::consts::PI {
+        w - std::f64::consts::TAU
+    } else {
+        w
+    }
 }
 
 /// Equatorial → satellite rotation R₁ of seed 001 eq. (3):
@@ -76,7 +84,11 @@ pub fn dcm_sat_from_equatorial(alpha_rad: f64, delta_rad: f64) -> Matrix3<f64> {
 /// ĵ_o (in-plane, along-track), k̂_o (orbit normal) in equatorial components.
 ///
 /// `raan_rad` = Ω, `inclination_rad` = I, `arg_latitude_rad` = u = ω + ν.
-pub fn dcm_orbital_from_equatorial(raan_rad: f64, inclination_rad: f64, arg_latitude_rad: f64) -> Matrix3<f64> {
+pub fn dcm_orbital_from_equatorial(
+    raan_rad: f64,
+    inclination_rad: f64,
+    arg_latitude_rad: f64,
+) -> Matrix3<f64> {
     let (so, co) = raan_rad.sin_cos();
     let (si, ci) = inclination_rad.sin_cos();
     let (su, cu) = arg_latitude_rad.sin_cos();
@@ -113,7 +125,10 @@ mod tests {
         let (a, d) = (234.1_f64.to_radians(), 77.3_f64.to_radians());
         let r1 = dcm_sat_from_equatorial(a, d);
         let k = unit_vector_from_ra_dec(a, d);
-        assert!((r1 * k - Vector3::z()).norm() < 1e-15, "the spin axis is +k̂ in the satellite frame");
+        assert!(
+            (r1 * k - Vector3::z()).norm() < 1e-15,
+            "the spin axis is +k̂ in the satellite frame"
+        );
         assert!((r1 * r1.transpose() - Matrix3::identity()).norm() < 1e-15);
         assert!((r1.determinant() - 1.0).abs() < 1e-15);
     }

@@ -46,7 +46,8 @@ pub const WERTZ_DIPOLE_STRENGTH_T_M3: f64 = 7.943e15;
 /// Rate of Greenwich mean sidereal time, 360.98564736629°/day (rad/s): the derivative of
 /// the GMST expression of [`crate::physics::time::gmst_rad`] (Meeus eq. 12.4), neglecting
 /// its T² term (< 1e-13 relative).
-pub const GMST_RATE_RAD_S: f64 = 360.985_647_366_29 / SECONDS_PER_DAY * (std::f64::consts::PI / 180.0);
+pub const GMST_RATE_RAD_S: f64 =
+    360.985_647_366_29 / SECONDS_PER_DAY * (std::f64::consts::PI / 180.0);
 
 /// The IGRF dipole coefficients bundled with spinaxis: `data/igrf_dipole.csv` (IGRF-14,
 /// 1985–2010, nT), embedded at compile time.
@@ -107,10 +108,15 @@ pub fn parse_igrf_dipole_csv(text: &str) -> Result<Vec<IgrfDipoleCoefficients>, 
         if line.is_empty() || line.starts_with('#') {
             continue;
         }
-        let err = |reason: String| GeomagError::Parse { line: i + 1, reason };
+        let err = |reason: String| GeomagError::Parse {
+            line: i + 1,
+            reason,
+        };
         if !header_seen {
             if line != "epoch_year,g10_nt,g11_nt,h11_nt" {
-                return Err(err(format!("expected header epoch_year,g10_nt,g11_nt,h11_nt, found {line:?}")));
+                return Err(err(format!(
+                    "expected header epoch_year,g10_nt,g11_nt,h11_nt, found {line:?}"
+                )));
             }
             header_seen = true;
             continue;
@@ -121,7 +127,9 @@ pub fn parse_igrf_dipole_csv(text: &str) -> Result<Vec<IgrfDipoleCoefficients>, 
         }
         let mut v = [0.0; 4];
         for (k, f) in fields.iter().enumerate() {
-            v[k] = f.parse::<f64>().map_err(|e| err(format!("field {}: {e}", k + 1)))?;
+            v[k] = f
+                .parse::<f64>()
+                .map_err(|e| err(format!("field {}: {e}", k + 1)))?;
             if !v[k].is_finite() {
                 return Err(err(format!("field {} is not finite", k + 1)));
             }
@@ -131,10 +139,18 @@ pub fn parse_igrf_dipole_csv(text: &str) -> Result<Vec<IgrfDipoleCoefficients>, 
         {
             return Err(err(format!("epoch {} not after {prev}", v[0])));
         }
-        rows.push(IgrfDipoleCoefficients { epoch_year: v[0], g10_nt: v[1], g11_nt: v[2], h11_nt: v[3] });
+        rows.push(IgrfDipoleCoefficients {
+            epoch_year: v[0],
+            g10_nt: v[1],
+            g11_nt: v[2],
+            h11_nt: v[3],
+        });
     }
     if rows.len() < 2 {
-        return Err(GeomagError::Parse { line: 0, reason: format!("need at least 2 epochs, found {}", rows.len()) });
+        return Err(GeomagError::Parse {
+            line: 0,
+            reason: format!("need at least 2 epochs, found {}", rows.len()),
+        });
     }
     Ok(rows)
 }
@@ -206,13 +222,19 @@ impl TiltedDipole {
 
     /// The dipole of the bundled IGRF table at `epoch` (interpolated).
     pub fn bundled_at(epoch: Epoch) -> Result<Self, GeomagError> {
-        Self::from_igrf(&interpolate_dipole(&bundled_igrf_dipole_table()?, decimal_year(epoch))?)
+        Self::from_igrf(&interpolate_dipole(
+            &bundled_igrf_dipole_table()?,
+            decimal_year(epoch),
+        )?)
     }
 
     /// The same orientation with another strength K (T·m³), e.g.
     /// [`WERTZ_DIPOLE_STRENGTH_T_M3`] as in seed 000.
     pub fn with_strength_t_m3(self, strength_t_m3: f64) -> Self {
-        Self { strength_t_m3, ..self }
+        Self {
+            strength_t_m3,
+            ..self
+        }
     }
 
     /// Unit vector k̂_m of the northern geomagnetic pole in the equatorial frame at
@@ -238,13 +260,22 @@ impl TiltedDipole {
 /// Unit radius vector î_s of seed 000 eqs. (22)–(25)/(32a–c) in the equatorial frame: the
 /// first row of R₁ = R_Z(ω + ν) R_X(I) R_Z(Ω) (the 3-1-3 rotation of
 /// [`crate::physics::frames::dcm_orbital_from_equatorial`]).
-pub fn radius_unit_vector_eq25(raan_rad: f64, inclination_rad: f64, arg_latitude_rad: f64) -> Vector3<f64> {
-    dcm_orbital_from_equatorial(raan_rad, inclination_rad, arg_latitude_rad).row(0).transpose()
+pub fn radius_unit_vector_eq25(
+    raan_rad: f64,
+    inclination_rad: f64,
+    arg_latitude_rad: f64,
+) -> Vector3<f64> {
+    dcm_orbital_from_equatorial(raan_rad, inclination_rad, arg_latitude_rad)
+        .row(0)
+        .transpose()
 }
 
 /// The field B in the body frame, seed 000 eqs. (36)–(39): B_body = A · B_eq, with A the
 /// attitude matrix of eq. (04) ([`crate::physics::quaternion::AttitudeQuaternion::dcm_body_from_equatorial`]).
-pub fn field_body_t(dcm_body_from_equatorial: &Matrix3<f64>, b_equatorial_t: &Vector3<f64>) -> Vector3<f64> {
+pub fn field_body_t(
+    dcm_body_from_equatorial: &Matrix3<f64>,
+    b_equatorial_t: &Vector3<f64>,
+) -> Vector3<f64> {
     dcm_body_from_equatorial * b_equatorial_t
 }
 
@@ -301,7 +332,11 @@ impl OrbitDipoleField {
     /// The field along `elements` (at `epoch`) for `dipole`, with the pole's right ascension
     /// following GMST from `epoch` ([`crate::physics::time::gmst_rad`], then
     /// [`GMST_RATE_RAD_S`]).
-    pub fn new(dipole: TiltedDipole, elements: &KeplerElements, epoch: Epoch) -> Result<Self, GeomagError> {
+    pub fn new(
+        dipole: TiltedDipole,
+        elements: &KeplerElements,
+        epoch: Epoch,
+    ) -> Result<Self, GeomagError> {
         elements.validate()?;
         let m = elements.dcm_equatorial_from_perifocal();
         let gmst0_rad = gmst_rad(epoch);
@@ -335,7 +370,10 @@ impl OrbitDipoleField {
     /// Satellite position (m, equatorial) at `t_s`: r = a(cos E − e) P̂ + a√(1−e²) sin E Q̂,
     /// E from Kepler's equation at M = M₀ + n t (Vallado 4th ed. eqs. 2-62, 2-9).
     pub fn position_m(&self, t_s: f64) -> Vector3<f64> {
-        let (se, ce) = kepler_sin_cos(self.mean_anomaly0_rad + self.mean_motion_rad_s * t_s, self.e);
+        let (se, ce) = kepler_sin_cos(
+            self.mean_anomaly0_rad + self.mean_motion_rad_s * t_s,
+            self.e,
+        );
         self.p_hat * (self.a_m * (ce - self.e)) + self.q_hat * (self.b_m * se)
     }
 
@@ -348,7 +386,8 @@ impl OrbitDipoleField {
 
     /// The field B (T, equatorial frame) at the satellite at `t_s` — seed 000 eq. (35).
     pub fn field_equatorial_t(&self, t_s: f64) -> Vector3<f64> {
-        self.dipole.field_t(&self.position_m(t_s), &self.dipole_axis(t_s))
+        self.dipole
+            .field_t(&self.position_m(t_s), &self.dipole_axis(t_s))
     }
 
     /// This field tabulated as piecewise Chebyshev series over [0, `t_end_s`]
@@ -396,7 +435,11 @@ impl TabulatedOrbitField {
     /// first kind of each segment; Press et al., *Numerical Recipes* 3rd ed. §5.8).
     pub fn new(exact: OrbitDipoleField, t_end_s: f64) -> Self {
         let n = TABLE_DEGREE_PLUS_ONE;
-        let t_end_s = if t_end_s.is_finite() { t_end_s.max(0.0) } else { 0.0 };
+        let t_end_s = if t_end_s.is_finite() {
+            t_end_s.max(0.0)
+        } else {
+            0.0
+        };
         let segments = ((t_end_s / TABLE_SEGMENT_S).ceil() as usize).max(1);
         let nf = n as f64;
         let mut coefficients = Vec::with_capacity(segments);
@@ -419,7 +462,11 @@ impl TabulatedOrbitField {
             c[0] *= 0.5;
             coefficients.push(c);
         }
-        Self { exact, t_end_s, coefficients }
+        Self {
+            exact,
+            t_end_s,
+            coefficients,
+        }
     }
 
     /// The exact model behind the table.
@@ -467,20 +514,31 @@ mod tests {
     #[test]
     fn tabulated_field_reproduces_the_exact_model() {
         let epoch = Epoch::from_gregorian_utc(2002, 3, 12, 0, 0, 0.0);
-        let el = KeplerElements { e: 0.00178, ..scd1_elements() };
-        let exact = OrbitDipoleField::new(TiltedDipole::bundled_at(epoch).unwrap(), &el, epoch).unwrap();
+        let el = KeplerElements {
+            e: 0.00178,
+            ..scd1_elements()
+        };
+        let exact =
+            OrbitDipoleField::new(TiltedDipole::bundled_at(epoch).unwrap(), &el, epoch).unwrap();
         let table = exact.tabulated(6000.0);
         let mut worst: f64 = 0.0;
         for k in 0..=12_000 {
             let t = f64::from(k) * 0.5 + 1e-3 * f64::from(k % 7);
             let b = exact.field_equatorial_t(t);
             let bt = EquatorialField::field_equatorial_t(&table, t.min(6000.0));
-            let b = if t > 6000.0 { exact.field_equatorial_t(6000.0) } else { b };
+            let b = if t > 6000.0 {
+                exact.field_equatorial_t(6000.0)
+            } else {
+                b
+            };
             worst = worst.max((bt - b).norm() / b.norm());
         }
         assert!(worst < 1e-13, "worst relative error {worst:e}");
         // Outside the table: the exact model.
-        assert_eq!(EquatorialField::field_equatorial_t(&table, 7000.0), exact.field_equatorial_t(7000.0));
+        assert_eq!(
+            EquatorialField::field_equatorial_t(&table, 7000.0),
+            exact.field_equatorial_t(7000.0)
+        );
     }
 
     #[test]
@@ -511,31 +569,51 @@ mod tests {
         assert!((c.h11_nt - (5406.0 + 5306.0) / 2.0).abs() < 1e-9);
         let at_node = interpolate_dipole(&t, 2000.0).unwrap();
         assert_eq!(at_node.g11_nt, -1728.2);
-        assert!(matches!(interpolate_dipole(&t, 1975.0), Err(GeomagError::EpochOutOfRange { .. })));
+        assert!(matches!(
+            interpolate_dipole(&t, 1975.0),
+            Err(GeomagError::EpochOutOfRange { .. })
+        ));
         assert!(parse_igrf_dipole_csv("epoch_year,g10_nt,g11_nt,h11_nt\n1990,1,2\n").is_err());
-        assert!(parse_igrf_dipole_csv("epoch_year,g10_nt,g11_nt,h11_nt\n1990,1,2,3\n1985,1,2,3\n").is_err());
+        assert!(
+            parse_igrf_dipole_csv("epoch_year,g10_nt,g11_nt,h11_nt\n1990,1,2,3\n1985,1,2,3\n")
+                .is_err()
+        );
     }
 
     #[test]
     fn errata4_dipole_orientation_of_the_seed_epochs() {
         // ERRATA 4: β ≈ 10.7°, pole at east longitude ≈ −71.3° for 1993.7;
         // β ≈ 10.4°, ≈ −71.7° for 2002.2. "≈" is read as ±0.1°.
-        let scd1 = TiltedDipole::bundled_at(Epoch::from_gregorian_utc(1993, 8, 31, 0, 0, 0.0)).unwrap();
-        assert!((scd1.tilt_rad.to_degrees() - 10.7).abs() < 0.1, "{}", scd1.tilt_rad.to_degrees());
+        let scd1 =
+            TiltedDipole::bundled_at(Epoch::from_gregorian_utc(1993, 8, 31, 0, 0, 0.0)).unwrap();
+        assert!(
+            (scd1.tilt_rad.to_degrees() - 10.7).abs() < 0.1,
+            "{}",
+            scd1.tilt_rad.to_degrees()
+        );
         assert!(
             (scd1.pole_east_longitude_rad.to_degrees() + 71.3).abs() < 0.1,
             "{}",
             scd1.pole_east_longitude_rad.to_degrees()
         );
-        let scd2 = TiltedDipole::bundled_at(Epoch::from_gregorian_utc(2002, 3, 12, 0, 0, 0.0)).unwrap();
-        assert!((scd2.tilt_rad.to_degrees() - 10.4).abs() < 0.1, "{}", scd2.tilt_rad.to_degrees());
+        let scd2 =
+            TiltedDipole::bundled_at(Epoch::from_gregorian_utc(2002, 3, 12, 0, 0, 0.0)).unwrap();
+        assert!(
+            (scd2.tilt_rad.to_degrees() - 10.4).abs() < 0.1,
+            "{}",
+            scd2.tilt_rad.to_degrees()
+        );
         assert!(
             (scd2.pole_east_longitude_rad.to_degrees() + 71.7).abs() < 0.1,
             "{}",
             scd2.pole_east_longitude_rad.to_degrees()
         );
         // Strength: R³|g| ≈ 7.84e15 T·m³ in 1993, ~1.3 % below Wertz's 1975 value (ERRATA 3).
-        assert!((scd1.strength_t_m3 / WERTZ_DIPOLE_STRENGTH_T_M3 - 0.987).abs() < 0.005, "{}", scd1.strength_t_m3);
+        assert!(
+            (scd1.strength_t_m3 / WERTZ_DIPOLE_STRENGTH_T_M3 - 0.987).abs() < 0.005,
+            "{}",
+            scd1.strength_t_m3
+        );
     }
 
     #[test]
@@ -545,12 +623,20 @@ mod tests {
         // B_θ = (a/r)³[g10 sinθ − (g11 cosφ + h11 sinφ) cosθ], B_φ = (a/r)³[g11 sinφ − h11 cosφ]
         // (e.g. Langel 1987, eq. 4.8 ff.). At GMST = 0 the equatorial and Earth-fixed axes
         // coincide.
-        let c = IgrfDipoleCoefficients { epoch_year: 1993.66, g10_nt: -29726.0, g11_nt: -1810.0, h11_nt: 5346.0 };
+        let c = IgrfDipoleCoefficients {
+            epoch_year: 1993.66,
+            g10_nt: -29726.0,
+            g11_nt: -1810.0,
+            h11_nt: 5346.0,
+        };
         let dip = TiltedDipole::from_igrf(&c).unwrap();
         let k_m = dip.axis_equatorial(0.0);
-        for &(theta_deg, phi_deg, r_m) in
-            &[(30.0, 10.0, 7.1e6), (95.0, -120.0, 6.9e6), (150.0, 200.0, 7.5e6), (1.0, 45.0, 6.5e6)]
-        {
+        for &(theta_deg, phi_deg, r_m) in &[
+            (30.0, 10.0, 7.1e6),
+            (95.0, -120.0, 6.9e6),
+            (150.0, 200.0, 7.5e6),
+            (1.0, 45.0, 6.5e6),
+        ] {
             let (st, ct) = f64::to_radians(theta_deg).sin_cos();
             let (sp, cp) = f64::to_radians(phi_deg).sin_cos();
             let f = (IGRF_REFERENCE_RADIUS_M / r_m).powi(3) * 1e-9;
@@ -562,7 +648,10 @@ mod tests {
             let p_hat = Vector3::new(-sp, cp, 0.0);
             let expected = r_hat * br + t_hat * bt + p_hat * bp;
             let b = dip.field_t(&(r_hat * r_m), &k_m);
-            assert!((b - expected).norm() < 1e-12 * expected.norm(), "{b:?} vs {expected:?}");
+            assert!(
+                (b - expected).norm() < 1e-12 * expected.norm(),
+                "{b:?} vs {expected:?}"
+            );
         }
         // Field points down (into the Earth) in the north: B·r̂ < 0 near the geographic pole.
         assert!(dip.field_t(&Vector3::new(0.0, 0.0, 7e6), &k_m).z < 0.0);
@@ -572,7 +661,11 @@ mod tests {
     fn eq21_is_minus_gradient_of_the_dipole_potential() {
         // V = −K (k̂_m·r)/r³ (eq. 12 with ℓ/(4πμ0) → K, ERRATA 3); B = −∇V (eq. 11),
         // checked by central differences.
-        let dip = TiltedDipole { strength_t_m3: 7.9e15, tilt_rad: 0.19, pole_east_longitude_rad: -1.24 };
+        let dip = TiltedDipole {
+            strength_t_m3: 7.9e15,
+            tilt_rad: 0.19,
+            pole_east_longitude_rad: -1.24,
+        };
         let k = dip.axis_equatorial(1.3);
         let v = |r: &Vector3<f64>| -dip.strength_t_m3 * k.dot(r) / r.norm().powi(3);
         let r0 = Vector3::new(3.1e6, -5.2e6, 3.3e6);
@@ -583,13 +676,21 @@ mod tests {
             (v(&(r0 + e)) - v(&(r0 - e))) / (2.0 * h)
         });
         let b = dip.field_t(&r0, &k);
-        assert!((b + grad).norm() < 1e-8 * b.norm(), "{:e}", (b + grad).norm() / b.norm());
+        assert!(
+            (b + grad).norm() < 1e-8 * b.norm(),
+            "{:e}",
+            (b + grad).norm() / b.norm()
+        );
         // Magnitude at the magnetic equator is K/r³, at the pole 2K/r³.
         let mut eq_dir = k.cross(&Vector3::x());
         eq_dir.normalize_mut();
         let r = 7.0e6;
-        assert!((dip.field_t(&(eq_dir * r), &k).norm() - dip.strength_t_m3 / r.powi(3)).abs() < 1e-18);
-        assert!((dip.field_t(&(k * r), &k).norm() - 2.0 * dip.strength_t_m3 / r.powi(3)).abs() < 1e-18);
+        assert!(
+            (dip.field_t(&(eq_dir * r), &k).norm() - dip.strength_t_m3 / r.powi(3)).abs() < 1e-18
+        );
+        assert!(
+            (dip.field_t(&(k * r), &k).norm() - 2.0 * dip.strength_t_m3 / r.powi(3)).abs() < 1e-18
+        );
     }
 
     #[test]
@@ -623,7 +724,9 @@ mod tests {
     fn body_field_is_the_attitude_matrix_times_the_equatorial_field() {
         // Eq. (39): B_x = B_X qA + B_Y qD + B_Z qG etc. with qA..qI of eq. (37).
         let q =
-            crate::physics::quaternion::AttitudeQuaternion::new(0.2269, 0.01654, 0.0708, 0.9712).normalized().unwrap();
+            crate::physics::quaternion::AttitudeQuaternion::new(0.2269, 0.01654, 0.0708, 0.9712)
+                .normalized()
+                .unwrap();
         let (q1, q2, q3, q4) = (q.q1, q.q2, q.q3, q.q4);
         let qa = q1 * q1 - q2 * q2 - q3 * q3 + q4 * q4;
         let qb = 2.0 * (q1 * q2 - q3 * q4);

@@ -64,7 +64,10 @@ impl KeplerElements {
             return bad(format!("eccentricity {} outside [0, 1)", self.e));
         }
         if self.a_m * (1.0 - self.e) <= R_EARTH_M {
-            return bad(format!("perigee radius {} m inside the Earth", self.a_m * (1.0 - self.e)));
+            return bad(format!(
+                "perigee radius {} m inside the Earth",
+                self.a_m * (1.0 - self.e)
+            ));
         }
         if !(0.0..=std::f64::consts::PI).contains(&self.i_rad) {
             return bad(format!("inclination {} rad outside [0, π]", self.i_rad));
@@ -153,7 +156,10 @@ impl KeplerElements {
         let r = p / (1.0 + self.e * cn);
         let vs = (MU_EARTH_M3_S2 / p).sqrt();
         let m = self.dcm_equatorial_from_perifocal();
-        (m * Vector3::new(r * cn, r * sn, 0.0), m * Vector3::new(-vs * sn, vs * (self.e + cn), 0.0))
+        (
+            m * Vector3::new(r * cn, r * sn, 0.0),
+            m * Vector3::new(-vs * sn, vs * (self.e + cn), 0.0),
+        )
     }
 }
 
@@ -165,7 +171,11 @@ impl KeplerElements {
 pub fn solve_kepler(mean_anomaly_rad: f64, e: f64) -> f64 {
     let m = mean_anomaly_rad.rem_euclid(TAU);
     let revolutions = mean_anomaly_rad - m;
-    let mut ecc = if e < 0.8 { m + e * m.sin() } else { std::f64::consts::PI };
+    let mut ecc = if e < 0.8 {
+        m + e * m.sin()
+    } else {
+        std::f64::consts::PI
+    };
     for _ in 0..50 {
         let f = ecc - e * ecc.sin() - m;
         let d = f / (1.0 - e * ecc.cos());
@@ -240,7 +250,11 @@ mod tests {
     #[test]
     fn period_matches_seed000_table01() {
         // Seed 000 Table 01 prints 6003.75 s for SCD1; μ differences allow ~0.05 s.
-        assert!((scd1().period_s() - 6003.75).abs() < 0.1, "{}", scd1().period_s());
+        assert!(
+            (scd1().period_s() - 6003.75).abs() < 0.1,
+            "{}",
+            scd1().period_s()
+        );
     }
 
     #[test]
@@ -251,7 +265,10 @@ mod tests {
                 let ecc = solve_kepler(m, e);
                 assert!((ecc - e * ecc.sin() - m).abs() < 1e-13, "e={e} M={m}");
                 let nu = true_from_mean(m, e);
-                assert!(((mean_from_true(nu, e) - m.rem_euclid(TAU) + 1.0).rem_euclid(TAU) - 1.0).abs() < 1e-12);
+                assert!(
+                    ((mean_from_true(nu, e) - m.rem_euclid(TAU) + 1.0).rem_euclid(TAU) - 1.0).abs()
+                        < 1e-12
+                );
             }
         }
     }
@@ -261,10 +278,21 @@ mod tests {
         // ERRATA "facts": dΩ/dt ≈ −6.1 °/day, dω/dt ≈ +10.4 °/day.
         let r = scd1().j2_rates();
         let per_day = |x: f64| (x * 86_400.0).to_degrees();
-        assert!((per_day(r.raan_rad_s) + 6.1).abs() < 0.1, "{}", per_day(r.raan_rad_s));
-        assert!((per_day(r.argp_rad_s) - 10.4).abs() < 0.15, "{}", per_day(r.argp_rad_s));
+        assert!(
+            (per_day(r.raan_rad_s) + 6.1).abs() < 0.1,
+            "{}",
+            per_day(r.raan_rad_s)
+        );
+        assert!(
+            (per_day(r.argp_rad_s) - 10.4).abs() < 0.15,
+            "{}",
+            per_day(r.argp_rad_s)
+        );
         // Critical inclination: no apsidal drift at 63.435°.
-        let crit = KeplerElements { i_rad: (1.0_f64 / 5.0).sqrt().acos(), ..scd1() };
+        let crit = KeplerElements {
+            i_rad: (1.0_f64 / 5.0).sqrt().acos(),
+            ..scd1()
+        };
         assert!(crit.j2_rates().argp_rad_s.abs() < 1e-18);
     }
 
@@ -290,7 +318,10 @@ mod tests {
             assert!((sin_fpa - flight_path_angle_rad(el.e, nu).sin()).abs() < 1e-12);
             // Angular momentum along the orbit normal, magnitude √(μp).
             let h = r.cross(&v);
-            assert!((h.norm() - (MU_EARTH_M3_S2 * el.semi_latus_rectum_m()).sqrt()).abs() / h.norm() < 1e-12);
+            assert!(
+                (h.norm() - (MU_EARTH_M3_S2 * el.semi_latus_rectum_m()).sqrt()).abs() / h.norm()
+                    < 1e-12
+            );
             assert!((h.normalize() - el.dcm_equatorial_from_perifocal().column(2)).norm() < 1e-12);
         }
     }
@@ -298,7 +329,14 @@ mod tests {
     #[test]
     fn rejects_bad_elements() {
         assert!(KeplerElements { e: 1.2, ..scd1() }.validate().is_err());
-        assert!(KeplerElements { a_m: 6_000_000.0, ..scd1() }.validate().is_err());
+        assert!(
+            KeplerElements {
+                a_m: 6_000_000.0,
+                ..scd1()
+            }
+            .validate()
+            .is_err()
+        );
         assert!(scd1().validate().is_ok());
     }
 }

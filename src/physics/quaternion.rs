@@ -61,7 +61,12 @@ pub struct AttitudeQuaternion {
 
 impl AttitudeQuaternion {
     /// The identity attitude (body axes along the equatorial axes): `[0, 0, 0, 1]`.
-    pub const IDENTITY: Self = Self { q1: 0.0, q2: 0.0, q3: 0.0, q4: 1.0 };
+    pub const IDENTITY: Self = Self {
+        q1: 0.0,
+        q2: 0.0,
+        q3: 0.0,
+        q4: 1.0,
+    };
 
     /// A quaternion from its scalar-last components `[q1, q2, q3, q4]` (not normalised).
     pub fn new(q1: f64, q2: f64, q3: f64, q4: f64) -> Self {
@@ -71,7 +76,12 @@ impl AttitudeQuaternion {
     /// A quaternion from scalar-first components `(w, x, y, z)` — the edge conversion for
     /// libraries and formats that put the scalar first: `q4 = w`, `[q1, q2, q3] = [x, y, z]`.
     pub fn from_scalar_first(w: f64, x: f64, y: f64, z: f64) -> Self {
-        Self { q1: x, q2: y, q3: z, q4: w }
+        Self {
+            q1: x,
+            q2: y,
+            q3: z,
+            q4: w,
+        }
     }
 
     /// The scalar-first components `(w, x, y, z) = (q4, q1, q2, q3)`.
@@ -102,7 +112,12 @@ impl AttitudeQuaternion {
         }
         let (s, c) = (angle_rad / 2.0).sin_cos();
         let u = axis / n * s;
-        Ok(Self { q1: u.x, q2: u.y, q3: u.z, q4: c })
+        Ok(Self {
+            q1: u.x,
+            q2: u.y,
+            q3: u.z,
+            q4: c,
+        })
     }
 
     /// The vector part `[q1, q2, q3]`.
@@ -121,7 +136,12 @@ impl AttitudeQuaternion {
         if !(n.is_finite() && n > 0.0) {
             return Err(QuaternionError::DegenerateNorm { norm: n });
         }
-        Ok(Self { q1: self.q1 / n, q2: self.q2 / n, q3: self.q3 / n, q4: self.q4 / n })
+        Ok(Self {
+            q1: self.q1 / n,
+            q2: self.q2 / n,
+            q3: self.q3 / n,
+            q4: self.q4 / n,
+        })
     }
 
     /// The attitude matrix A(q) of seed 000 eq. (04) (Shuster 1993, eq. 161), which maps
@@ -175,7 +195,10 @@ impl AttitudeQuaternion {
         let orthogonality_error = (a * a.transpose() - Matrix3::identity()).norm();
         let determinant = a.determinant();
         if !(orthogonality_error < 1e-9 && (determinant - 1.0).abs() < 1e-9) {
-            return Err(QuaternionError::NotARotation { orthogonality_error, determinant });
+            return Err(QuaternionError::NotARotation {
+                orthogonality_error,
+                determinant,
+            });
         }
         // 1-based names as in eq. (05): aij = A(i, j).
         let (a11, a12, a13) = (a[(0, 0)], a[(0, 1)], a[(0, 2)]);
@@ -200,7 +223,11 @@ impl AttitudeQuaternion {
             let f = 0.25 / q3;
             Self::new((a13 + a31) * f, (a23 + a32) * f, q3, (a12 - a21) * f)
         };
-        let q = if q.q4 < 0.0 { Self::new(-q.q1, -q.q2, -q.q3, -q.q4) } else { q };
+        let q = if q.q4 < 0.0 {
+            Self::new(-q.q1, -q.q2, -q.q3, -q.q4)
+        } else {
+            q
+        };
         q.normalized()
     }
 
@@ -237,7 +264,9 @@ impl AttitudeQuaternion {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::physics::frames::{dcm_sat_from_equatorial, ra_dec_from_vector, unit_vector_from_ra_dec};
+    use crate::physics::frames::{
+        dcm_sat_from_equatorial, ra_dec_from_vector, unit_vector_from_ra_dec,
+    };
     use proptest::prelude::*;
 
     fn skew(w: &Vector3<f64>) -> Matrix3<f64> {
@@ -249,10 +278,14 @@ mod tests {
         // Pins the convention: a body frame turned by +90° about the equatorial Z axis.
         // q = [0, 0, sin 45°, cos 45°]; the body x axis is then the equatorial +Y axis, so
         // A maps the equatorial Ĵ to body î: A·(0,1,0) = (1,0,0).
-        let q = AttitudeQuaternion::from_axis_angle(&Vector3::z(), std::f64::consts::FRAC_PI_2).unwrap();
+        let q = AttitudeQuaternion::from_axis_angle(&Vector3::z(), std::f64::consts::FRAC_PI_2)
+            .unwrap();
         let h = std::f64::consts::FRAC_1_SQRT_2;
         assert!(q.q1 == 0.0 && q.q2 == 0.0, "vector part first");
-        assert!((q.q4 - h).abs() < 1e-15 && (q.q3 - h).abs() < 1e-15, "scalar is last");
+        assert!(
+            (q.q4 - h).abs() < 1e-15 && (q.q3 - h).abs() < 1e-15,
+            "scalar is last"
+        );
         let a = q.dcm_body_from_equatorial();
         assert!((a * Vector3::y() - Vector3::x()).norm() < 1e-15);
         assert!((a * Vector3::x() + Vector3::y()).norm() < 1e-15);
@@ -265,11 +298,17 @@ mod tests {
 
     #[test]
     fn eq04_matches_nalgebra_for_arbitrary_quaternions() {
-        for &(w, x, y, z) in
-            &[(0.9, 0.1, -0.3, 0.2), (0.0, 1.0, 0.0, 0.0), (0.01, -0.5, 0.6, 0.62), (-0.3, 0.4, 0.5, -0.7)]
-        {
-            let q = AttitudeQuaternion::from_scalar_first(w, x, y, z).normalized().unwrap();
-            let na = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
+        for &(w, x, y, z) in &[
+            (0.9, 0.1, -0.3, 0.2),
+            (0.0, 1.0, 0.0, 0.0),
+            (0.01, -0.5, 0.6, 0.62),
+            (-0.3, 0.4, 0.5, -0.7),
+        ] {
+            let q = AttitudeQuaternion::from_scalar_first(w, x, y, z)
+                .normalized()
+                .unwrap();
+            let na =
+                nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(w, x, y, z));
             let a = q.dcm_body_from_equatorial();
             assert!((a - na.to_rotation_matrix().matrix().transpose()).norm() < 1e-14);
         }
@@ -280,17 +319,23 @@ mod tests {
         // Eq. (03): A = (q4² − |q⃗|²) I + 2 q⃗q⃗ᵀ − 2 q4 [[q]], with the printed
         // [[q]] = [[0, q3, −q2], [−q3, 0, q1], [q2, −q1, 0]] — that is −[q⃗×] — so the
         // printed form equals A(q)ᵀ of eq. (04).
-        let q = AttitudeQuaternion::new(0.3, -0.2, 0.5, 0.7874).normalized().unwrap();
+        let q = AttitudeQuaternion::new(0.3, -0.2, 0.5, 0.7874)
+            .normalized()
+            .unwrap();
         let v = q.vector_part();
         let printed_skew = Matrix3::new(0.0, q.q3, -q.q2, -q.q3, 0.0, q.q1, q.q2, -q.q1, 0.0);
         let eq03 = (q.q4 * q.q4 - v.norm_squared()) * Matrix3::identity() + 2.0 * v * v.transpose()
             - 2.0 * q.q4 * printed_skew;
         let a = q.dcm_body_from_equatorial();
         assert!((eq03 - a.transpose()).norm() < 1e-15);
-        assert!((eq03 - a).norm() > 0.1, "the printed eq. (03) is not eq. (04)");
+        assert!(
+            (eq03 - a).norm() > 0.1,
+            "the printed eq. (03) is not eq. (04)"
+        );
         // With the standard skew matrix [q⃗×] in place of [[q]], eq. (03) is eq. (04).
-        let eq03_fixed =
-            (q.q4 * q.q4 - v.norm_squared()) * Matrix3::identity() + 2.0 * v * v.transpose() - 2.0 * q.q4 * skew(&v);
+        let eq03_fixed = (q.q4 * q.q4 - v.norm_squared()) * Matrix3::identity()
+            + 2.0 * v * v.transpose()
+            - 2.0 * q.q4 * skew(&v);
         assert!((eq03_fixed - a).norm() < 1e-15);
     }
 
@@ -306,10 +351,18 @@ mod tests {
             (Vector3::new(0.3, 0.3, 0.9), 2.0),
         ] {
             let q = AttitudeQuaternion::from_axis_angle(&axis, angle).unwrap();
-            let q = if q.q4 < 0.0 { AttitudeQuaternion::new(-q.q1, -q.q2, -q.q3, -q.q4) } else { q };
-            let back = AttitudeQuaternion::from_dcm_body_from_equatorial(&q.dcm_body_from_equatorial()).unwrap();
+            let q = if q.q4 < 0.0 {
+                AttitudeQuaternion::new(-q.q1, -q.q2, -q.q3, -q.q4)
+            } else {
+                q
+            };
+            let back =
+                AttitudeQuaternion::from_dcm_body_from_equatorial(&q.dcm_body_from_equatorial())
+                    .unwrap();
             // Same attitude (q or −q); at exactly 180° both signs are valid representatives.
-            let d = (back.to_vector() - q.to_vector()).norm().min((back.to_vector() + q.to_vector()).norm());
+            let d = (back.to_vector() - q.to_vector())
+                .norm()
+                .min((back.to_vector() + q.to_vector()).norm());
             assert!(d < 1e-15 * 4.0, "axis {axis:?} angle {angle}: {d:e}");
         }
     }
@@ -321,8 +374,15 @@ mod tests {
             AttitudeQuaternion::from_dcm_body_from_equatorial(&reflect),
             Err(QuaternionError::NotARotation { .. })
         ));
-        assert!(AttitudeQuaternion::from_dcm_body_from_equatorial(&(Matrix3::identity() * 1.01)).is_err());
-        assert!(AttitudeQuaternion::new(0.0, 0.0, 0.0, 0.0).normalized().is_err());
+        assert!(
+            AttitudeQuaternion::from_dcm_body_from_equatorial(&(Matrix3::identity() * 1.01))
+                .is_err()
+        );
+        assert!(
+            AttitudeQuaternion::new(0.0, 0.0, 0.0, 0.0)
+                .normalized()
+                .is_err()
+        );
     }
 
     #[test]
@@ -332,13 +392,29 @@ mod tests {
         // ERRATA 7: (α, δ) = (278.34°, 63.70°) and (270.63°, 57.75°); the printed values
         // carry 4–5 digits, so 0.01° is the tolerance.
         for &(q, alpha_deg, delta_deg) in &[
-            (AttitudeQuaternion::new(0.22689, 0.016542, 0.070809, 0.97119), 278.34, 63.70),
-            (AttitudeQuaternion::new(0.27773, 0.0015269, 0.0052815, 0.96064), 270.63, 57.75),
+            (
+                AttitudeQuaternion::new(0.22689, 0.016542, 0.070809, 0.97119),
+                278.34,
+                63.70,
+            ),
+            (
+                AttitudeQuaternion::new(0.27773, 0.0015269, 0.0052815, 0.96064),
+                270.63,
+                57.75,
+            ),
         ] {
             let q = q.normalized().unwrap();
             let (a, d) = ra_dec_from_vector(&q.body_z_equatorial());
-            assert!((a.to_degrees() - alpha_deg).abs() < 0.01, "{}", a.to_degrees());
-            assert!((d.to_degrees() - delta_deg).abs() < 0.01, "{}", d.to_degrees());
+            assert!(
+                (a.to_degrees() - alpha_deg).abs() < 0.01,
+                "{}",
+                a.to_degrees()
+            );
+            assert!(
+                (d.to_degrees() - delta_deg).abs() < 0.01,
+                "{}",
+                d.to_degrees()
+            );
             // And the whole matrix is seed 001 eq. (3) for that axis.
             let r1 = dcm_sat_from_equatorial(alpha_deg.to_radians(), delta_deg.to_radians());
             assert!((q.dcm_body_from_equatorial() - r1).norm() < 5e-4);
@@ -347,7 +423,9 @@ mod tests {
 
     #[test]
     fn errata1_kinematics_preserve_norm_and_match_dcm_derivative() {
-        let q = AttitudeQuaternion::new(0.2, -0.4, 0.1, 0.8).normalized().unwrap();
+        let q = AttitudeQuaternion::new(0.2, -0.4, 0.1, 0.8)
+            .normalized()
+            .unwrap();
         let w = Vector3::new(0.3, -0.7, 2.0);
         let dq = q.kinematics_derivative(&w);
         // d|q|²/dt = 2 q·q̇ = 0 with the corrected (07d).
@@ -360,8 +438,13 @@ mod tests {
         // Kinematics of the attitude matrix: dA/dt = −[ω×] A (body rates in body frame).
         let h = 1e-6;
         let step = |s: f64| {
-            AttitudeQuaternion::new(q.q1 + s * dq[0], q.q2 + s * dq[1], q.q3 + s * dq[2], q.q4 + s * dq[3])
-                .dcm_body_from_equatorial()
+            AttitudeQuaternion::new(
+                q.q1 + s * dq[0],
+                q.q2 + s * dq[1],
+                q.q3 + s * dq[2],
+                q.q4 + s * dq[3],
+            )
+            .dcm_body_from_equatorial()
         };
         let da = (step(h) - step(-h)) / (2.0 * h);
         let expected = -skew(&w) * q.dcm_body_from_equatorial();
@@ -371,7 +454,10 @@ mod tests {
     #[test]
     fn spin_axis_of_seed001_frame() {
         let (alpha, delta) = (278.34_f64.to_radians(), 63.70_f64.to_radians());
-        let q = AttitudeQuaternion::from_dcm_body_from_equatorial(&dcm_sat_from_equatorial(alpha, delta)).unwrap();
+        let q = AttitudeQuaternion::from_dcm_body_from_equatorial(&dcm_sat_from_equatorial(
+            alpha, delta,
+        ))
+        .unwrap();
         assert!((q.body_z_equatorial() - unit_vector_from_ra_dec(alpha, delta)).norm() < 1e-15);
         assert!((q.norm() - 1.0).abs() < 1e-15);
     }

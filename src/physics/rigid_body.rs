@@ -44,7 +44,9 @@ pub type StateVector = SVector<f64, 7>;
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum RigidBodyError {
     /// Principal moments of inertia that no rigid body has.
-    #[error("invalid principal inertia (Ix, Iy, Iz) = ({ix_kg_m2}, {iy_kg_m2}, {iz_kg_m2}) kg·m²: {reason}")]
+    #[error(
+        "invalid principal inertia (Ix, Iy, Iz) = ({ix_kg_m2}, {iy_kg_m2}, {iz_kg_m2}) kg·m²: {reason}"
+    )]
     InvalidInertia {
         /// I_x (kg·m²).
         ix_kg_m2: f64,
@@ -88,7 +90,12 @@ impl PrincipalInertia {
     /// inequalities I_a + I_b ≥ I_c of a real mass distribution.
     pub fn new(ix_kg_m2: f64, iy_kg_m2: f64, iz_kg_m2: f64) -> Result<Self, RigidBodyError> {
         let bad = |reason: &str| {
-            Err(RigidBodyError::InvalidInertia { ix_kg_m2, iy_kg_m2, iz_kg_m2, reason: reason.to_string() })
+            Err(RigidBodyError::InvalidInertia {
+                ix_kg_m2,
+                iy_kg_m2,
+                iz_kg_m2,
+                reason: reason.to_string(),
+            })
         };
         let v = [ix_kg_m2, iy_kg_m2, iz_kg_m2];
         if v.iter().any(|x| !x.is_finite() || *x <= 0.0) {
@@ -101,7 +108,11 @@ impl PrincipalInertia {
         {
             return bad("triangle inequality violated");
         }
-        Ok(Self { ix_kg_m2, iy_kg_m2, iz_kg_m2 })
+        Ok(Self {
+            ix_kg_m2,
+            iy_kg_m2,
+            iz_kg_m2,
+        })
     }
 
     /// The inertia tensor diag(I_x, I_y, I_z) (kg·m²).
@@ -126,7 +137,11 @@ pub fn euler_derivative(
     torque_body_n_m: &Vector3<f64>,
 ) -> Vector3<f64> {
     let (p, q, r) = (omega_body_rad_s.x, omega_body_rad_s.y, omega_body_rad_s.z);
-    let PrincipalInertia { ix_kg_m2: ix, iy_kg_m2: iy, iz_kg_m2: iz } = *inertia;
+    let PrincipalInertia {
+        ix_kg_m2: ix,
+        iy_kg_m2: iy,
+        iz_kg_m2: iz,
+    } = *inertia;
     Vector3::new(
         torque_body_n_m.x / ix + (iy - iz) / ix * q * r,
         torque_body_n_m.y / iy + (iz - ix) / iy * p * r,
@@ -152,16 +167,26 @@ impl RigidBodyState {
     /// [`crate::physics::frames::dcm_sat_from_equatorial`]) and the quaternion comes from
     /// it by eq. (05) with Shepperd's fallback (robust when q4 ≈ 0). ERRATA 7 establishes
     /// that seed 000's printed initial quaternions were built this way.
-    pub fn from_spin_axis(alpha_rad: f64, delta_rad: f64, spin_rate_rad_s: f64) -> Result<Self, RigidBodyError> {
+    pub fn from_spin_axis(
+        alpha_rad: f64,
+        delta_rad: f64,
+        spin_rate_rad_s: f64,
+    ) -> Result<Self, RigidBodyError> {
         if !(alpha_rad.is_finite() && delta_rad.is_finite() && spin_rate_rad_s.is_finite()) {
             return Err(RigidBodyError::InvalidState("non-finite α, δ or W".into()));
         }
         if delta_rad.abs() > std::f64::consts::FRAC_PI_2 {
-            return Err(RigidBodyError::InvalidState(format!("declination {delta_rad} rad outside [−π/2, π/2]")));
+            return Err(RigidBodyError::InvalidState(format!(
+                "declination {delta_rad} rad outside [−π/2, π/2]"
+            )));
         }
-        let attitude =
-            AttitudeQuaternion::from_dcm_body_from_equatorial(&dcm_sat_from_equatorial(alpha_rad, delta_rad))?;
-        Ok(Self { attitude, omega_body_rad_s: Vector3::new(0.0, 0.0, spin_rate_rad_s) })
+        let attitude = AttitudeQuaternion::from_dcm_body_from_equatorial(
+            &dcm_sat_from_equatorial(alpha_rad, delta_rad),
+        )?;
+        Ok(Self {
+            attitude,
+            omega_body_rad_s: Vector3::new(0.0, 0.0, spin_rate_rad_s),
+        })
     }
 
     /// A state from an explicit quaternion (normalised here; an error if it is degenerate or
@@ -173,12 +198,17 @@ impl RigidBodyState {
     ) -> Result<Self, RigidBodyError> {
         let n = attitude.norm();
         if !(n.is_finite() && (n - 1.0).abs() <= 1e-6) {
-            return Err(RigidBodyError::InvalidState(format!("quaternion norm {n} is not 1 (±1e-6)")));
+            return Err(RigidBodyError::InvalidState(format!(
+                "quaternion norm {n} is not 1 (±1e-6)"
+            )));
         }
         if !omega_body_rad_s.iter().all(|x| x.is_finite()) {
             return Err(RigidBodyError::InvalidState("non-finite body rates".into()));
         }
-        Ok(Self { attitude: attitude.normalized()?, omega_body_rad_s })
+        Ok(Self {
+            attitude: attitude.normalized()?,
+            omega_body_rad_s,
+        })
     }
 
     /// The integrator state `[q1, q2, q3, q4, p, q, r]`.
@@ -209,7 +239,9 @@ impl RigidBodyState {
 
     /// Rotational kinetic energy T = ½ ωᵀ I ω (J).
     pub fn kinetic_energy_j(&self, inertia: &PrincipalInertia) -> f64 {
-        0.5 * self.omega_body_rad_s.dot(&self.angular_momentum_body(inertia))
+        0.5 * self
+            .omega_body_rad_s
+            .dot(&self.angular_momentum_body(inertia))
     }
 
     /// Right ascension and declination (rad) of the spin axis — the body z axis, third row
@@ -236,7 +268,12 @@ pub trait BodyTorque {
 pub struct TorqueFree;
 
 impl BodyTorque for TorqueFree {
-    fn torque_body_n_m(&self, _t_s: f64, _dcm: &Matrix3<f64>, _omega: &Vector3<f64>) -> Vector3<f64> {
+    fn torque_body_n_m(
+        &self,
+        _t_s: f64,
+        _dcm: &Matrix3<f64>,
+        _omega: &Vector3<f64>,
+    ) -> Vector3<f64> {
         Vector3::zeros()
     }
 }
@@ -261,7 +298,10 @@ impl<F: EquatorialField> BodyTorque for EddyCurrentInDipoleField<F> {
         dcm_body_from_equatorial: &Matrix3<f64>,
         omega_body_rad_s: &Vector3<f64>,
     ) -> Vector3<f64> {
-        let b_body = field_body_t(dcm_body_from_equatorial, &self.field.field_equatorial_t(t_s));
+        let b_body = field_body_t(
+            dcm_body_from_equatorial,
+            &self.field.field_equatorial_t(t_s),
+        );
         self.eddy.torque_body_n_m(&b_body, omega_body_rad_s)
     }
 }
@@ -280,7 +320,9 @@ impl<M: BodyTorque> AttitudeDynamics<M> {
     pub fn derivative(&self, t_s: f64, y: &StateVector) -> StateVector {
         let q = AttitudeQuaternion::new(y[0], y[1], y[2], y[3]);
         let w = Vector3::new(y[4], y[5], y[6]);
-        let torque = self.torque.torque_body_n_m(t_s, &q.dcm_body_from_equatorial(), &w);
+        let torque = self
+            .torque
+            .torque_body_n_m(t_s, &q.dcm_body_from_equatorial(), &w);
         let dq = q.kinematics_derivative(&w);
         let dw = euler_derivative(&self.inertia, &w, &torque);
         StateVector::from([dq[0], dq[1], dq[2], dq[3], dw.x, dw.y, dw.z])
@@ -311,14 +353,22 @@ impl Default for IntegratorSettings {
     /// rtol = 1e-12 (the reference setting), atol = 1e-14, at most 10⁷ steps
     /// per output interval, norm-stabilisation gain 1/s.
     fn default() -> Self {
-        Self { rtol: 1e-12, atol: 1e-14, max_steps: 10_000_000, quaternion_norm_gain_per_s: 1.0 }
+        Self {
+            rtol: 1e-12,
+            atol: 1e-14,
+            max_steps: 10_000_000,
+            quaternion_norm_gain_per_s: 1.0,
+        }
     }
 }
 
 impl IntegratorSettings {
     fn validate(&self) -> Result<(), RigidBodyError> {
         if !(self.rtol.is_finite() && self.rtol > 0.0 && self.rtol < 1.0) {
-            return Err(RigidBodyError::InvalidSettings(format!("rtol {} outside (0, 1)", self.rtol)));
+            return Err(RigidBodyError::InvalidSettings(format!(
+                "rtol {} outside (0, 1)",
+                self.rtol
+            )));
         }
         if self.rtol < 1e-15 {
             return Err(RigidBodyError::InvalidSettings(format!(
@@ -327,16 +377,23 @@ impl IntegratorSettings {
             )));
         }
         if !(self.atol.is_finite() && self.atol > 0.0) {
-            return Err(RigidBodyError::InvalidSettings(format!("atol {} must be positive", self.atol)));
+            return Err(RigidBodyError::InvalidSettings(format!(
+                "atol {} must be positive",
+                self.atol
+            )));
         }
-        if !(self.quaternion_norm_gain_per_s.is_finite() && (0.0..=100.0).contains(&self.quaternion_norm_gain_per_s)) {
+        if !(self.quaternion_norm_gain_per_s.is_finite()
+            && (0.0..=100.0).contains(&self.quaternion_norm_gain_per_s))
+        {
             return Err(RigidBodyError::InvalidSettings(format!(
                 "quaternion norm gain {} 1/s outside [0, 100]",
                 self.quaternion_norm_gain_per_s
             )));
         }
         if self.max_steps == 0 {
-            return Err(RigidBodyError::InvalidSettings("max_steps must be positive".into()));
+            return Err(RigidBodyError::InvalidSettings(
+                "max_steps must be positive".into(),
+            ));
         }
         Ok(())
     }
@@ -426,7 +483,10 @@ impl SampleDifference {
             c[k] = a[k] - b[k];
         }
         c[8] = wrap_pi(c[8]);
-        Self { t_s: torqued.t_s, columns: c }
+        Self {
+            t_s: torqued.t_s,
+            columns: c,
+        }
     }
 }
 
@@ -505,10 +565,17 @@ pub fn propagate<M: BodyTorque>(
     if output_times_s.is_empty() {
         return Err(RigidBodyError::InvalidOutputTimes("no output times".into()));
     }
-    if output_times_s.iter().any(|t| !t.is_finite() || *t < 0.0) || output_times_s.windows(2).any(|w| w[1] < w[0]) {
-        return Err(RigidBodyError::InvalidOutputTimes("times must be finite, ≥ 0 and non-decreasing".into()));
+    if output_times_s.iter().any(|t| !t.is_finite() || *t < 0.0)
+        || output_times_s.windows(2).any(|w| w[1] < w[0])
+    {
+        return Err(RigidBodyError::InvalidOutputTimes(
+            "times must be finite, ≥ 0 and non-decreasing".into(),
+        ));
     }
-    let ode = Integrated { dynamics, norm_gain_per_s: settings.quaternion_norm_gain_per_s };
+    let ode = Integrated {
+        dynamics,
+        norm_gain_per_s: settings.quaternion_norm_gain_per_s,
+    };
     let mut stats = IntegrationStats::default();
     let mut samples = Vec::with_capacity(output_times_s.len());
     let (mut t, mut y) = (0.0, initial.to_vector());
@@ -525,19 +592,27 @@ pub fn propagate<M: BodyTorque>(
                 .solout(EndState { last: &mut end })
                 .method(method)
                 .solve()
-                .map_err(|e| RigidBodyError::Integration(format!("{e:?}").chars().take(300).collect()))?;
+                .map_err(|e| {
+                    RigidBodyError::Integration(format!("{e:?}").chars().take(300).collect())
+                })?;
             stats.rhs_evaluations += solution.evals.function;
             stats.accepted_steps += solution.steps.accepted;
             stats.rejected_steps += solution.steps.rejected;
             if (end.0 - t_out).abs() > 1e-9 * t_out.max(1.0) {
-                return Err(RigidBodyError::Integration(format!("segment ended at {} s instead of {t_out} s", end.0)));
+                return Err(RigidBodyError::Integration(format!(
+                    "segment ended at {} s instead of {t_out} s",
+                    end.0
+                )));
             }
             if solution.steps.accepted > 0 {
                 h0 = (t_out - t) / solution.steps.accepted as f64;
             }
             (t, y) = (t_out, end.1);
         }
-        samples.push(AttitudeSample::from_state(t_out, RigidBodyState::from_vector(&y)));
+        samples.push(AttitudeSample::from_state(
+            t_out,
+            RigidBodyState::from_vector(&y),
+        ));
     }
     Ok(Trajectory { samples, stats })
 }
@@ -602,8 +677,16 @@ pub fn simulate(config: &SimulationConfig) -> Result<SimulationResult, RigidBody
     let run_free = matches!(config.torque, TorqueSelection::None | TorqueSelection::Both);
     let run_eddy = matches!(config.torque, TorqueSelection::Eddy | TorqueSelection::Both);
     let free = if run_free {
-        let dynamics = AttitudeDynamics { inertia: config.inertia, torque: TorqueFree };
-        Some(propagate(&dynamics, &config.initial, &config.output_times_s, &config.settings)?)
+        let dynamics = AttitudeDynamics {
+            inertia: config.inertia,
+            torque: TorqueFree,
+        };
+        Some(propagate(
+            &dynamics,
+            &config.initial,
+            &config.output_times_s,
+            &config.settings,
+        )?)
     } else {
         None
     };
@@ -611,9 +694,17 @@ pub fn simulate(config: &SimulationConfig) -> Result<SimulationResult, RigidBody
         let t_end = config.output_times_s.last().copied().unwrap_or(0.0);
         let dynamics = AttitudeDynamics {
             inertia: config.inertia,
-            torque: EddyCurrentInDipoleField { field: config.field.tabulated(t_end), eddy: config.eddy },
+            torque: EddyCurrentInDipoleField {
+                field: config.field.tabulated(t_end),
+                eddy: config.eddy,
+            },
         };
-        Some(propagate(&dynamics, &config.initial, &config.output_times_s, &config.settings)?)
+        Some(propagate(
+            &dynamics,
+            &config.initial,
+            &config.output_times_s,
+            &config.settings,
+        )?)
     } else {
         None
     };
@@ -628,24 +719,39 @@ pub fn simulate(config: &SimulationConfig) -> Result<SimulationResult, RigidBody
                 (Some(f), Some(e)) => Some(SampleDifference::between(e, f)),
                 _ => None,
             };
-            SimulationRow { t_s, free: f, eddy: e, diff }
+            SimulationRow {
+                t_s,
+                free: f,
+                eddy: e,
+                diff,
+            }
         })
         .collect();
-    Ok(SimulationResult { rows, free_stats: free.map(|t| t.stats), eddy_stats: eddy.map(|t| t.stats) })
+    Ok(SimulationResult {
+        rows,
+        free_stats: free.map(|t| t.stats),
+        eddy_stats: eddy.map(|t| t.stats),
+    })
 }
 
 /// Output times 0, Δ, 2Δ, … up to and including `duration_s` (the last time is
 /// `duration_s` itself even when it is not a multiple of Δ).
 pub fn output_grid_s(duration_s: f64, step_s: f64) -> Result<Vec<f64>, RigidBodyError> {
     if !(duration_s.is_finite() && duration_s > 0.0) {
-        return Err(RigidBodyError::InvalidOutputTimes(format!("duration {duration_s} s must be positive")));
+        return Err(RigidBodyError::InvalidOutputTimes(format!(
+            "duration {duration_s} s must be positive"
+        )));
     }
     if !(step_s.is_finite() && step_s > 0.0) {
-        return Err(RigidBodyError::InvalidOutputTimes(format!("output step {step_s} s must be positive")));
+        return Err(RigidBodyError::InvalidOutputTimes(format!(
+            "output step {step_s} s must be positive"
+        )));
     }
     let n = (duration_s / step_s * (1.0 + 1e-12)).floor();
     if n > 1e6 {
-        return Err(RigidBodyError::InvalidOutputTimes(format!("{n} output times is more than 10⁶")));
+        return Err(RigidBodyError::InvalidOutputTimes(format!(
+            "{n} output times is more than 10⁶"
+        )));
     }
     let n = n as usize;
     let mut t: Vec<f64> = (0..=n).map(|k| k as f64 * step_s).collect();
@@ -695,7 +801,10 @@ mod tests {
         // the (q1, q2) and (q3, q4) planes; compare with the exact solution over 100 s.
         let i = scd1_inertia();
         let s0 = RigidBodyState::from_spin_axis(1.2, 0.7, 8.93992).unwrap();
-        let dyn_free = AttitudeDynamics { inertia: i, torque: TorqueFree };
+        let dyn_free = AttitudeDynamics {
+            inertia: i,
+            torque: TorqueFree,
+        };
         let times = [0.0, 10.0, 55.5, 100.0];
         let tr = propagate(&dyn_free, &s0, &times, &IntegratorSettings::default()).unwrap();
         assert_eq!(tr.samples.len(), 4);
@@ -703,23 +812,41 @@ mod tests {
             let phi = 8.93992 * s.t_s / 2.0;
             let (sn, c) = phi.sin_cos();
             let q0 = s0.attitude;
-            let exact =
-                [q0.q1 * c + q0.q2 * sn, q0.q2 * c - q0.q1 * sn, q0.q3 * c + q0.q4 * sn, q0.q4 * c - q0.q3 * sn];
+            let exact = [
+                q0.q1 * c + q0.q2 * sn,
+                q0.q2 * c - q0.q1 * sn,
+                q0.q3 * c + q0.q4 * sn,
+                q0.q4 * c - q0.q3 * sn,
+            ];
             let got = s.state.attitude.to_array();
             for k in 0..4 {
-                assert!((got[k] - exact[k]).abs() < 1e-10, "t={} k={k}: {} vs {}", s.t_s, got[k], exact[k]);
+                assert!(
+                    (got[k] - exact[k]).abs() < 1e-10,
+                    "t={} k={k}: {} vs {}",
+                    s.t_s,
+                    got[k],
+                    exact[k]
+                );
             }
             assert_eq!(s.state.omega_body_rad_s, Vector3::new(0.0, 0.0, 8.93992));
             assert!((s.spin_axis_delta_rad - 0.7).abs() < 1e-12);
         }
         assert!(tr.stats.rhs_evaluations > 0 && tr.stats.accepted_steps > 0);
         // Output exactly at the requested times.
-        assert_eq!(tr.samples.iter().map(|s| s.t_s).collect::<Vec<_>>(), times.to_vec());
+        assert_eq!(
+            tr.samples.iter().map(|s| s.t_s).collect::<Vec<_>>(),
+            times.to_vec()
+        );
     }
 
     #[test]
     fn initial_state_and_validation() {
-        let s = RigidBodyState::from_spin_axis(278.34_f64.to_radians(), 63.70_f64.to_radians(), 8.93992).unwrap();
+        let s = RigidBodyState::from_spin_axis(
+            278.34_f64.to_radians(),
+            63.70_f64.to_radians(),
+            8.93992,
+        )
+        .unwrap();
         let (a, d) = s.spin_axis_ra_dec_rad();
         assert!((a.to_degrees() - 278.34).abs() < 1e-12 && (d.to_degrees() - 63.70).abs() < 1e-12);
         assert!(RigidBodyState::from_spin_axis(0.0, 2.0, 1.0).is_err());
@@ -727,11 +854,20 @@ mod tests {
         let s2 = RigidBodyState::from_quaternion_and_rates(q, Vector3::new(0.0, 0.1, 3.0)).unwrap();
         assert_eq!(s2.to_vector()[2], 1.0);
         assert!(
-            RigidBodyState::from_quaternion_and_rates(AttitudeQuaternion::new(0.0, 0.0, 0.5, 0.0), Vector3::zeros())
-                .is_err()
+            RigidBodyState::from_quaternion_and_rates(
+                AttitudeQuaternion::new(0.0, 0.0, 0.5, 0.0),
+                Vector3::zeros()
+            )
+            .is_err()
         );
-        let dyn_free = AttitudeDynamics { inertia: scd1_inertia(), torque: TorqueFree };
-        let bad = IntegratorSettings { rtol: 0.0, ..IntegratorSettings::default() };
+        let dyn_free = AttitudeDynamics {
+            inertia: scd1_inertia(),
+            torque: TorqueFree,
+        };
+        let bad = IntegratorSettings {
+            rtol: 0.0,
+            ..IntegratorSettings::default()
+        };
         assert!(propagate(&dyn_free, &s, &[0.0, 1.0], &bad).is_err());
         assert!(propagate(&dyn_free, &s, &[1.0, 0.5], &IntegratorSettings::default()).is_err());
         assert!(propagate(&dyn_free, &s, &[], &IntegratorSettings::default()).is_err());
@@ -740,8 +876,14 @@ mod tests {
     #[test]
     fn output_grid() {
         assert_eq!(output_grid_s(3000.0, 300.0).unwrap().len(), 11);
-        assert_eq!(*output_grid_s(3000.0, 300.0).unwrap().last().unwrap(), 3000.0);
-        assert_eq!(output_grid_s(1000.0, 300.0).unwrap(), vec![0.0, 300.0, 600.0, 900.0, 1000.0]);
+        assert_eq!(
+            *output_grid_s(3000.0, 300.0).unwrap().last().unwrap(),
+            3000.0
+        );
+        assert_eq!(
+            output_grid_s(1000.0, 300.0).unwrap(),
+            vec![0.0, 300.0, 600.0, 900.0, 1000.0]
+        );
         assert!(output_grid_s(0.0, 1.0).is_err());
         assert!(output_grid_s(10.0, -1.0).is_err());
     }

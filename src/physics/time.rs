@@ -27,8 +27,19 @@ impl Epoch {
     ///
     /// Algorithm: Meeus, *Astronomical Algorithms* 2nd ed., eq. (7.1), valid for any
     /// Gregorian date (after 1582-10-15). `second` may carry a fraction.
-    pub fn from_gregorian_utc(year: i32, month: u32, day: u32, hour: u32, minute: u32, second: f64) -> Self {
-        let (y, m) = if month <= 2 { (year - 1, month + 12) } else { (year, month) };
+    pub fn from_gregorian_utc(
+        year: i32,
+        month: u32,
+        day: u32,
+        hour: u32,
+        minute: u32,
+        second: f64,
+    ) -> Self {
+        let (y, m) = if month <= 2 {
+            (year - 1, month + 12)
+        } else {
+            (year, month)
+        };
         let a = (f64::from(y) / 100.0).floor();
         let b = 2.0 - a + (a / 4.0).floor();
         let day_fraction = (f64::from(hour) + f64::from(minute) / 60.0 + second / 3600.0) / 24.0;
@@ -58,7 +69,9 @@ impl Epoch {
 
     /// This epoch shifted by `dt_s` seconds.
     pub fn plus_seconds(self, dt_s: f64) -> Self {
-        Self { jd_utc: self.jd_utc + dt_s / SECONDS_PER_DAY }
+        Self {
+            jd_utc: self.jd_utc + dt_s / SECONDS_PER_DAY,
+        }
     }
 
     /// Seconds from `earlier` to `self` (positive when `self` is later).
@@ -81,7 +94,8 @@ impl Epoch {
 pub fn gmst_rad(epoch: Epoch) -> f64 {
     let d = epoch.days_since_j2000();
     let t = d / 36_525.0;
-    let deg = 280.460_618_37 + 360.985_647_366_29 * d + 0.000_387_933 * t * t - t * t * t / 38_710_000.0;
+    let deg =
+        280.460_618_37 + 360.985_647_366_29 * d + 0.000_387_933 * t * t - t * t * t / 38_710_000.0;
     deg.rem_euclid(360.0).to_radians()
 }
 
@@ -98,7 +112,10 @@ mod tests {
         let j2000 = Epoch::from_gregorian_utc(2000, 1, 1, 12, 0, 0.0);
         assert_eq!(j2000.jd_utc(), JD_J2000);
         // A January date (month ≤ 2 branch): 1993-01-01 0h = JD 2448988.5.
-        assert_eq!(Epoch::from_gregorian_utc(1993, 1, 1, 0, 0, 0.0).jd_utc(), 2_448_988.5);
+        assert_eq!(
+            Epoch::from_gregorian_utc(1993, 1, 1, 0, 0, 0.0).jd_utc(),
+            2_448_988.5
+        );
     }
 
     #[test]

@@ -13,7 +13,9 @@ use crate::physics::spin_analytic;
 use crate::physics::sun::sun_position;
 use crate::physics::time::{Epoch, SECONDS_PER_DAY};
 use crate::physics::torques::SpinState;
-use crate::physics::torques::aerodynamic::{AerodynamicTorque, DragDensity};
+use crate::physics::torques::aerodynamic::{
+    AerodynamicTorque, DEFAULT_SAMPLES_PER_ORBIT, DragDensity,
+};
 use chrono::{Datelike, Days, NaiveDate, Timelike};
 use nalgebra::Vector3;
 
@@ -24,8 +26,6 @@ const RAD_S_PER_RPM: f64 = std::f64::consts::TAU / 60.0;
 /// fly at 729–794 km, partly above TD88's 750 km fit limit; the extrapolation is stated
 /// in the run's metadata.
 const TD88_EXTRAPOLATION_LIMIT_M: f64 = 1_000_000.0;
-/// Samples per orbit for TD88's orbit-mean density.
-const TD88_SAMPLES_PER_ORBIT: usize = 16;
 
 /// The effective drag strength ρS (kg/m) with which seed 001's eq. (42) as printed
 /// reproduces the report's daily increments (ERRATA 16), by satellite name.
@@ -82,7 +82,7 @@ struct Context<'a> {
     td88_extrapolated: bool,
     /// `false` (the engine's choice): TD88's orbit-mean density is evaluated once per day,
     /// over the day's first orbit, and held for the day's 14 orbits and remainder. `true`:
-    /// re-evaluated at every orbit (16 TD88 calls per orbit, ~15× slower). The orbit-mean
+    /// re-evaluated at every orbit (one TD88 orbit average per segment, ~15× the work). The orbit-mean
     /// density changes by a few per cent over a day and the aerodynamic drift is ~10⁻⁴ °/day
     /// (ERRATA 16), so the difference is ~10⁻⁶ ° per day (< 10⁻⁵ ° over a 12-day arc) — pinned by
     /// `tests::density_once_per_day_matches_per_orbit`. Per day keeps a 40-day run under
@@ -137,7 +137,7 @@ impl Context<'_> {
                 let density = DragDensity::Td88 {
                     weather: self.weather_on(date)?,
                     max_alt_m: TD88_EXTRAPOLATION_LIMIT_M,
-                    samples_per_orbit: TD88_SAMPLES_PER_ORBIT,
+                    samples_per_orbit: DEFAULT_SAMPLES_PER_ORBIT,
                 };
                 let torque = AerodynamicTorque::seed001(
                     self.static_margin_m,
@@ -157,7 +157,12 @@ impl Context<'_> {
                 }
                 // The day's orbit-mean TD88 density, held over its 15 segments (see
                 // `density_per_orbit`).
-                Ok(AerodynamicTorque { density: DragDensity::Constant { rho_kg_m3: mean.rho_kg_m3 }, ..torque })
+                Ok(AerodynamicTorque {
+                    density: DragDensity::Constant {
+                        rho_kg_m3: mean.rho_kg_m3,
+                    },
+                    ..torque
+                })
             }
         }
     }

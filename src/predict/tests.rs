@@ -404,7 +404,11 @@ fn options_and_runs_serialise_with_wire_names() {
 #[test]
 fn density_once_per_day_matches_per_orbit() {
     for (sat, recs, sw) in [
-        (bundled::satellite("SCD1").unwrap(), bundled::records("SCD1").unwrap(), bundled::space_weather().unwrap()),
+        (
+            bundled::satellite("SCD1").unwrap(),
+            bundled::records("SCD1").unwrap(),
+            bundled::space_weather().unwrap(),
+        ),
         scd2(),
     ] {
         for mode in [Mode::DailyUpdate, Mode::NoUpdate] {
@@ -413,13 +417,18 @@ fn density_once_per_day_matches_per_orbit() {
             let exact = engine::predict_with(&sat, &recs, &sw, &o, true).unwrap();
             let mut worst: f64 = 0.0;
             for (a, b) in fast.rows.iter().zip(&exact.rows) {
-                worst = worst.max((a.alpha_deg - b.alpha_deg).abs()).max((a.delta_deg - b.delta_deg).abs());
+                worst = worst
+                    .max((a.alpha_deg - b.alpha_deg).abs())
+                    .max((a.delta_deg - b.delta_deg).abs());
             }
             // Per-day density changes the drift (~1e-4 °/day) by a few per cent at most:
             // < 2e-6 ° per day, < 1e-5 ° accumulated over SCD2's no-update arcs (≤ 12 days)
             // — three orders below the records' 0.01° resolution.
             assert!(worst < 1e-5, "{} {mode}: {worst} deg", sat.name);
-            assert!(worst > 0.0, "the two density schedules are really different");
+            assert!(
+                worst > 0.0,
+                "the two density schedules are really different"
+            );
             assert_eq!(fast.metadata.notes, exact.metadata.notes);
         }
     }

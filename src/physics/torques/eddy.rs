@@ -81,10 +81,15 @@ impl EddyCurrentTorque {
     /// The torque N = P · B × (B × ω) (N·m, body frame) for the field `b_body_t` (T, body
     /// frame) and body rates `omega_body_rad_s` (rad/s) — seed 000 eq. (09); in components
     /// eq. (42) multiplied by P (ERRATA 5).
-    pub fn torque_body_n_m(&self, b_body_t: &Vector3<f64>, omega_body_rad_s: &Vector3<f64>) -> Vector3<f64> {
+    pub fn torque_body_n_m(
+        &self,
+        b_body_t: &Vector3<f64>,
+        omega_body_rad_s: &Vector3<f64>,
+    ) -> Vector3<f64> {
         // B × (B × ω) = B (B·ω) − ω |B|²: fewer operations than two cross products.
         let b = b_body_t;
-        (b * b.dot(omega_body_rad_s) - omega_body_rad_s * b.norm_squared()) * self.coefficient_m4_ohm
+        (b * b.dot(omega_body_rad_s) - omega_body_rad_s * b.norm_squared())
+            * self.coefficient_m4_ohm
     }
 }
 
@@ -104,7 +109,10 @@ mod tests {
         let my = bz * (by * r - bz * q) - bx * (bx * q - by * p);
         let mz = bx * (bz * p - bx * r) - by * (by * r - bz * q);
         let expected = Vector3::new(mx, my, mz) * p_coef;
-        assert!((n - expected).norm() <= 1e-15 * expected.norm(), "{n:?} vs {expected:?}");
+        assert!(
+            (n - expected).norm() <= 1e-15 * expected.norm(),
+            "{n:?} vs {expected:?}"
+        );
         // And it is the double cross product of eq. (09).
         let b = Vector3::new(bx, by, bz);
         let w = Vector3::new(p, q, r);
@@ -131,7 +139,12 @@ mod tests {
     #[test]
     fn errata6_negative_coefficient_is_rejected_unless_allowed() {
         let err = EddyCurrentTorque::new(-326.68).unwrap_err();
-        assert_eq!(err, EddyError::NegativeCoefficient { coefficient_m4_ohm: -326.68 });
+        assert_eq!(
+            err,
+            EddyError::NegativeCoefficient {
+                coefficient_m4_ohm: -326.68
+            }
+        );
         assert!(err.to_string().contains("ERRATA 6"));
         let allowed = EddyCurrentTorque::new_allow_negative(-326.68).unwrap();
         // A negative P puts energy in: ω·N > 0.

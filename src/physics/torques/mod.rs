@@ -95,7 +95,9 @@ pub enum TorqueError {
         reason: &'static str,
     },
     /// The spin state cannot be used (non-finite, W ≤ 0 or axis at a pole).
-    #[error("invalid spin state α = {alpha_rad} rad, δ = {delta_rad} rad, W = {spin_rate_rad_s} rad/s")]
+    #[error(
+        "invalid spin state α = {alpha_rad} rad, δ = {delta_rad} rad, W = {spin_rate_rad_s} rad/s"
+    )]
     InvalidSpinState {
         /// α (rad).
         alpha_rad: f64,
@@ -187,7 +189,10 @@ struct SummedOrbitTorque<'a> {
 
 impl OrbitTorque for SummedOrbitTorque<'_> {
     fn mean_torque_sat_n_m(&self, spin: &SpinState) -> Vector3<f64> {
-        self.parts.iter().map(|p| p.mean_torque_sat_n_m(spin)).fold(Vector3::zeros(), |a, b| a + b)
+        self.parts
+            .iter()
+            .map(|p| p.mean_torque_sat_n_m(spin))
+            .fold(Vector3::zeros(), |a, b| a + b)
     }
 }
 
@@ -201,7 +206,11 @@ impl TorqueModel for TorqueSum {
         elements: &KeplerElements,
         epoch: Epoch,
     ) -> Result<Box<dyn OrbitTorque + 'a>, TorqueError> {
-        let parts = self.models.iter().map(|m| m.for_orbit(elements, epoch)).collect::<Result<Vec<_>, _>>()?;
+        let parts = self
+            .models
+            .iter()
+            .map(|m| m.for_orbit(elements, epoch))
+            .collect::<Result<Vec<_>, _>>()?;
         Ok(Box::new(SummedOrbitTorque { parts }))
     }
 }
@@ -251,27 +260,67 @@ mod tests {
 
     #[test]
     fn sum_adds_models_and_empty_sum_is_zero() {
-        let spin = SpinState { alpha_rad: 1.0, delta_rad: 0.5, spin_rate_rad_s: 9.0 };
+        let spin = SpinState {
+            alpha_rad: 1.0,
+            delta_rad: 0.5,
+            spin_rate_rad_s: 9.0,
+        };
         let epoch = Epoch::from_gregorian_utc(1993, 7, 24, 0, 0, 0.0);
-        let a = ConstantTorque { torque_sat_n_m: Vector3::new(1e-6, 0.0, -2e-7) };
-        let b = ConstantTorque { torque_sat_n_m: Vector3::new(0.0, 3e-6, 1e-7) };
+        let a = ConstantTorque {
+            torque_sat_n_m: Vector3::new(1e-6, 0.0, -2e-7),
+        };
+        let b = ConstantTorque {
+            torque_sat_n_m: Vector3::new(0.0, 3e-6, 1e-7),
+        };
         let sum = TorqueSum::new().with(a).with(b);
-        let n = sum.orbit_mean_torque_sat_n_m(&spin, &elements(), epoch).unwrap();
+        let n = sum
+            .orbit_mean_torque_sat_n_m(&spin, &elements(), epoch)
+            .unwrap();
         assert!((n - Vector3::new(1e-6, 3e-6, -1e-7)).norm() < 1e-20);
         assert_eq!(sum.models().len(), 2);
-        let zero = TorqueSum::new().orbit_mean_torque_sat_n_m(&spin, &elements(), epoch).unwrap();
+        let zero = TorqueSum::new()
+            .orbit_mean_torque_sat_n_m(&spin, &elements(), epoch)
+            .unwrap();
         assert_eq!(zero, Vector3::zeros());
     }
 
     #[test]
     fn spin_state_validation() {
-        assert!(SpinState { alpha_rad: 1.0, delta_rad: 0.5, spin_rate_rad_s: 9.0 }.validate().is_ok());
-        assert!(SpinState { alpha_rad: 1.0, delta_rad: 0.5, spin_rate_rad_s: 0.0 }.validate().is_err());
         assert!(
-            SpinState { alpha_rad: 1.0, delta_rad: std::f64::consts::FRAC_PI_2, spin_rate_rad_s: 1.0 }
-                .validate()
-                .is_err()
+            SpinState {
+                alpha_rad: 1.0,
+                delta_rad: 0.5,
+                spin_rate_rad_s: 9.0
+            }
+            .validate()
+            .is_ok()
         );
-        assert!(SpinState { alpha_rad: f64::NAN, delta_rad: 0.5, spin_rate_rad_s: 1.0 }.validate().is_err());
+        assert!(
+            SpinState {
+                alpha_rad: 1.0,
+                delta_rad: 0.5,
+                spin_rate_rad_s: 0.0
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            SpinState {
+                alpha_rad: 1.0,
+                delta_rad: std::f64::consts::FRAC_PI_2,
+                spin_rate_rad_s: 1.0
+            }
+            .validate()
+            .is_err()
+        );
+        assert!(
+            SpinState {
+                alpha_rad: f64::NAN,
+                delta_rad: 0.5,
+                spin_rate_rad_s: 1.0
+            }
+            .validate()
+            .is_err()
+        );
     }
 }
