@@ -25,7 +25,9 @@
 //!   manoeuvre starts a new arc from itself.
 //!
 //! Both modes end with `horizon_days` forecast rows: the days after the last selected
-//! record, propagated on from the last state; their recorded fields are empty.
+//! record, propagated day by day from that record (daily-update) or from the current arc's
+//! state (no-update); their recorded fields are empty. `from`/`to` select records only: the
+//! forecast always follows the last selected record.
 //!
 //! # Orbital elements
 //! Where a record carries elements they are used (daily-update: all six at the record's
