@@ -455,3 +455,68 @@ fn val_seed001_corrected_drift_is_tiny() {
         );
     }
 }
+
+const T7: &str = include_str!("../data/validation/table07_scd1_no_update_jul.csv");
+const T9: &str = include_str!("../data/validation/table09_scd1_no_update_aug.csv");
+
+/// Seed 001 Tables 7 and 9: SCD1 no-update arcs 1993-07-24..26 and 08-24..27.
+///
+/// Only the first day of each arc is reproduced to the daily-update tolerance (it is the
+/// same computation as Table 3's row). From the second day on the report's increments
+/// stay close to the first day's (07-26: +0.028° in α, +0.013° in δ after +0.023°,
+/// +0.014°; 08-25..27: −0.47°, −0.41°, −0.32°), whereas ours follow the J2 drift of Ω
+/// and ω through the arc (07-26: −0.031°, −0.013°; 08-25..27: −0.39°, −0.30°, −0.19°),
+/// as the report's own daily-update rows for the same days do (Table 3: −0.47°, −0.33°,
+/// −0.18°). Freezing Ω, ω at the arc start (a one-off Python check of eq. 42 as printed)
+/// gives α = 283.07°, 282.65°, 282.22° for 08-25..27 — close to the report's 283.03°,
+/// 282.61°, 282.29° — but not its δ (79.207° falling, where the report's rises back to
+/// 79.213°): the report's no-update runs treated Ω, ω in a way its text does not state.
+/// We keep the physics of §3.7.3 (Ω, ω propagated by J2) and pin our values instead.
+#[test]
+fn val_no_update_scd1_arcs_against_tables_7_and_9_first_day_then_pinned() {
+    for (table, from, to, pinned) in [
+        (T7, "1993-07-24", "1993-07-26", [(234.0756, 77.2914)]),
+        (T9, "1993-08-24", "1993-08-27", [(282.6217, 79.2139)]),
+    ] {
+        let run = run(
+            "SCD1",
+            Mode::NoUpdate,
+            Model::Seed001AsPublished,
+            Some(from),
+            Some(to),
+        );
+        check_invariants(&run);
+        let t: Vec<ValuesRow> = read(table);
+        let first = &run.rows[0];
+        let t_first = t.iter().find(|r| date(&r.row) == Some(first.date)).unwrap();
+        // Day 1: the daily-update tolerances of Table 3 (α 0.25°, δ 0.03°).
+        assert!(
+            (first.alpha_deg - t_first.alpha_deg.unwrap()).abs() < 0.25,
+            "{from}: α {}",
+            first.alpha_deg
+        );
+        assert!(
+            (first.delta_deg - t_first.delta_deg.unwrap()).abs() < 0.03,
+            "{from}: δ {}",
+            first.delta_deg
+        );
+        // The arc's last day: our value, pinned to 1e-3° (regression), and the documented
+        // gap to the report (below 0.35° in α, 0.04° in δ).
+        let last = run.rows.last().unwrap();
+        let t_last = t.iter().find(|r| date(&r.row) == Some(last.date)).unwrap();
+        let (alpha, delta) = pinned[0];
+        assert!(
+            (last.alpha_deg - alpha).abs() < 1e-3 && (last.delta_deg - delta).abs() < 1e-3,
+            "{from}: {last:?}"
+        );
+        assert!((last.alpha_deg - t_last.alpha_deg.unwrap()).abs() < 0.35);
+        assert!((last.delta_deg - t_last.delta_deg.unwrap()).abs() < 0.04);
+        // Both the report's and our pointing error grow along the arc.
+        let th: Vec<f64> = run
+            .rows
+            .iter()
+            .map(|r| r.pointing_error_deg.unwrap())
+            .collect();
+        assert!(th.windows(2).all(|w| w[1] > w[0]), "{th:?}");
+    }
+}
