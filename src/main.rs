@@ -9,6 +9,9 @@ fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Predict(args) => spinaxis::cli::predict::run(&args)?,
         Command::Simulate(args) => spinaxis::cli::simulate::run(args)?,
+        Command::Serve(args) => spinaxis::cli::serve::run(&args)?,
+        Command::Token(args) => spinaxis::cli::token::run(&args)?,
+        Command::Evaluate(args) => spinaxis::cli::evaluate::run(&args)?,
     }
     Ok(())
 }
