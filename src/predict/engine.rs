@@ -13,7 +13,9 @@ use crate::physics::spin_analytic;
 use crate::physics::sun::sun_position;
 use crate::physics::time::{Epoch, SECONDS_PER_DAY};
 use crate::physics::torques::SpinState;
-use crate::physics::torques::aerodynamic::{AerodynamicTorque, DragDensity};
+use crate::physics::torques::aerodynamic::{
+    AerodynamicTorque, DEFAULT_SAMPLES_PER_ORBIT, DragDensity,
+};
 use chrono::{Datelike, Days, NaiveDate, Timelike};
 use nalgebra::Vector3;
 
@@ -24,8 +26,6 @@ const RAD_S_PER_RPM: f64 = std::f64::consts::TAU / 60.0;
 /// fly at 729–794 km, partly above TD88's 750 km fit limit; the extrapolation is stated
 /// in the run's metadata.
 const TD88_EXTRAPOLATION_LIMIT_M: f64 = 1_000_000.0;
-/// Samples per orbit for TD88's orbit-mean density.
-const TD88_SAMPLES_PER_ORBIT: usize = 16;
 
 /// The effective drag strength ρS (kg/m) with which seed 001's eq. (42) as printed
 /// reproduces the report's daily increments (ERRATA 16), by satellite name.
@@ -80,6 +80,14 @@ struct Context<'a> {
     rho_s_kg_m: Option<f64>,
     static_margin_m: Vector3<f64>,
     td88_extrapolated: bool,
+    /// `false` (the engine's choice): TD88's orbit-mean density is evaluated once per day,
+    /// over the day's first orbit, and held for the day's 14 orbits and remainder. `true`:
+    /// re-evaluated at every orbit (one TD88 orbit average per segment, ~15× the work). The orbit-mean
+    /// density changes by a few per cent over a day and the aerodynamic drift is ~10⁻⁴ °/day
+    /// (ERRATA 16), so the difference is ~10⁻⁶ ° per day (< 10⁻⁵ ° over a 12-day arc) — pinned by
+    /// `tests::density_once_per_day_matches_per_orbit`. Per day keeps a 40-day run under
+    /// 1 ms (see `benches/predict.rs`).
+    density_per_orbit: bool,
 }
 
 impl Context<'_> {
@@ -129,7 +137,7 @@ impl Context<'_> {
                 let density = DragDensity::Td88 {
                     weather: self.weather_on(date)?,
                     max_alt_m: TD88_EXTRAPOLATION_LIMIT_M,
-                    samples_per_orbit: TD88_SAMPLES_PER_ORBIT,
+                    samples_per_orbit: DEFAULT_SAMPLES_PER_ORBIT,
                 };
                 let torque = AerodynamicTorque::seed001(
                     self.static_margin_m,
@@ -144,7 +152,17 @@ impl Context<'_> {
                         message: e.to_string(),
                     })?;
                 self.td88_extrapolated |= mean.extrapolated;
-                Ok(torque)
+                if self.density_per_orbit {
+                    return Ok(torque);
+                }
+                // The day's orbit-mean TD88 density, held over its 15 segments (see
+                // `density_per_orbit`).
+                Ok(AerodynamicTorque {
+                    density: DragDensity::Constant {
+                        rho_kg_m3: mean.rho_kg_m3,
+                    },
+                    ..torque
+                })
             }
         }
     }
@@ -217,6 +235,18 @@ pub fn predict(
     records: &[DailyRecord],
     space_weather: &[SpaceWeatherPeriod],
     options: &PredictOptions,
+) -> Result<PredictionRun, PredictError> {
+    predict_with(satellite, records, space_weather, options, false)
+}
+
+/// [`predict`], choosing whether TD88 is re-evaluated at every orbit (see
+/// `Context::density_per_orbit`).
+pub(super) fn predict_with(
+    satellite: &Satellite,
+    records: &[DailyRecord],
+    space_weather: &[SpaceWeatherPeriod],
+    options: &PredictOptions,
+    density_per_orbit: bool,
 ) -> Result<PredictionRun, PredictError> {
     if let (Some(from), Some(to)) = (options.from, options.to)
         && from > to
@@ -302,6 +332,7 @@ pub fn predict(
         rho_s_kg_m,
         static_margin_m: Vector3::from(satellite.static_margin_m),
         td88_extrapolated: false,
+        density_per_orbit,
     };
 
     // Elements of each selected record: its own, or derived by J2 from the reference.
