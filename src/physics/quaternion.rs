@@ -157,6 +157,18 @@ impl AttitudeQuaternion {
         )
     }
 
+    /// `A(q) · v_eq`: equatorial components of a vector to body components without forming
+    /// the matrix, from eq. (03) with the standard skew matrix (ERRATA 2):
+    /// `A v = [(q4² − |q⃗|²) v + 2 (q⃗·v) q⃗ − 2 q4 (q⃗ × v)] / |q|²` (the division by |q|², as in
+    /// [`Self::dcm_body_from_equatorial`], keeps it a rotation for a slightly non-unit q).
+    /// About half the operations of building A and multiplying.
+    pub fn rotate_equatorial_to_body(self, v_eq: &Vector3<f64>) -> Vector3<f64> {
+        let qv = self.vector_part();
+        let n2 = qv.norm_squared() + self.q4 * self.q4;
+        let c = self.q4 * self.q4 - qv.norm_squared();
+        (v_eq * c + qv * (2.0 * qv.dot(v_eq)) - qv.cross(v_eq) * (2.0 * self.q4)) / n2
+    }
+
     /// The quaternion (with q4 ≥ 0) of an attitude matrix A = `dcm_body_from_equatorial`,
     /// inverting seed 000 eq. (04).
     ///
@@ -311,6 +323,19 @@ mod tests {
             // Same attitude (q or −q); at exactly 180° both signs are valid representatives.
             let d = (back.to_vector() - q.to_vector()).norm().min((back.to_vector() + q.to_vector()).norm());
             assert!(d < 1e-15 * 4.0, "axis {axis:?} angle {angle}: {d:e}");
+        }
+    }
+
+    #[test]
+    fn vector_rotation_equals_the_attitude_matrix() {
+        let v = Vector3::new(1.5e-5, -2.5e-5, 3.0e-5);
+        for q in [
+            AttitudeQuaternion::new(0.22689, 0.016542, 0.070809, 0.97119),
+            AttitudeQuaternion::new(0.7, -0.1, 0.7, 0.02),
+            AttitudeQuaternion::new(0.0, 0.0, 0.0, 2.0),
+        ] {
+            let a = q.dcm_body_from_equatorial() * v;
+            assert!((q.rotate_equatorial_to_body(&v) - a).norm() < 1e-15 * v.norm(), "{q:?}");
         }
     }
 

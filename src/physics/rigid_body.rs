@@ -26,7 +26,7 @@
 //! the field is always rotated by a proper rotation.
 
 use crate::physics::frames::{dcm_sat_from_equatorial, ra_dec_from_vector, wrap_pi};
-use crate::physics::geomag::{EquatorialField, OrbitDipoleField, field_body_t};
+use crate::physics::geomag::{EquatorialField, OrbitDipoleField};
 use crate::physics::quaternion::{AttitudeQuaternion, QuaternionError};
 use crate::physics::torques::eddy::EddyCurrentTorque;
 use differential_equations::control::ControlFlag;
@@ -222,13 +222,10 @@ impl RigidBodyState {
 /// An external torque acting on the body.
 pub trait BodyTorque {
     /// The torque (N·m, body frame) at `t_s` seconds after the start, for the attitude
-    /// matrix `dcm_body_from_equatorial` (eq. 04) and body rates `omega_body_rad_s`.
-    fn torque_body_n_m(
-        &self,
-        t_s: f64,
-        dcm_body_from_equatorial: &Matrix3<f64>,
-        omega_body_rad_s: &Vector3<f64>,
-    ) -> Vector3<f64>;
+    /// `attitude` (its matrix is eq. 04; it may be off unit norm by the integration error,
+    /// see [`AttitudeQuaternion::dcm_body_from_equatorial`]) and body rates `omega_body_rad_s`.
+    fn torque_body_n_m(&self, t_s: f64, attitude: &AttitudeQuaternion, omega_body_rad_s: &Vector3<f64>)
+    -> Vector3<f64>;
 }
 
 /// No external torque: seed 000's "movimento livre de torques externos".
@@ -236,7 +233,7 @@ pub trait BodyTorque {
 pub struct TorqueFree;
 
 impl BodyTorque for TorqueFree {
-    fn torque_body_n_m(&self, _t_s: f64, _dcm: &Matrix3<f64>, _omega: &Vector3<f64>) -> Vector3<f64> {
+    fn torque_body_n_m(&self, _t_s: f64, _attitude: &AttitudeQuaternion, _omega: &Vector3<f64>) -> Vector3<f64> {
         Vector3::zeros()
     }
 }
@@ -258,10 +255,11 @@ impl<F: EquatorialField> BodyTorque for EddyCurrentInDipoleField<F> {
     fn torque_body_n_m(
         &self,
         t_s: f64,
-        dcm_body_from_equatorial: &Matrix3<f64>,
+        attitude: &AttitudeQuaternion,
         omega_body_rad_s: &Vector3<f64>,
     ) -> Vector3<f64> {
-        let b_body = field_body_t(dcm_body_from_equatorial, &self.field.field_equatorial_t(t_s));
+        // Eq. (39), B_body = A(q)·B_eq (`geomag::field_body_t`), evaluated without forming A.
+        let b_body = attitude.rotate_equatorial_to_body(&self.field.field_equatorial_t(t_s));
         self.eddy.torque_body_n_m(&b_body, omega_body_rad_s)
     }
 }
@@ -280,7 +278,7 @@ impl<M: BodyTorque> AttitudeDynamics<M> {
     pub fn derivative(&self, t_s: f64, y: &StateVector) -> StateVector {
         let q = AttitudeQuaternion::new(y[0], y[1], y[2], y[3]);
         let w = Vector3::new(y[4], y[5], y[6]);
-        let torque = self.torque.torque_body_n_m(t_s, &q.dcm_body_from_equatorial(), &w);
+        let torque = self.torque.torque_body_n_m(t_s, &q, &w);
         let dq = q.kinematics_derivative(&w);
         let dw = euler_derivative(&self.inertia, &w, &torque);
         StateVector::from([dq[0], dq[1], dq[2], dq[3], dw.x, dw.y, dw.z])
