@@ -371,53 +371,71 @@ impl EquatorialField for OrbitDipoleField {
 }
 
 /// Segment length of [`TabulatedOrbitField`] (s).
-pub const TABLE_SEGMENT_S: f64 = 60.0;
-/// Number of Chebyshev coefficients per segment and component of [`TabulatedOrbitField`].
-pub const TABLE_DEGREE_PLUS_ONE: usize = 10;
+pub const TABLE_SEGMENT_S: f64 = 20.0;
+/// Number of coefficients (degree + 1) per segment and component of [`TabulatedOrbitField`].
+pub const TABLE_DEGREE_PLUS_ONE: usize = 8;
 
-/// [`OrbitDipoleField`] represented by Chebyshev series of degree 9 on 60-s segments.
+/// [`OrbitDipoleField`] represented by polynomials of degree 7 on 20-s segments.
 ///
 /// The field along the orbit depends on time only (not on the attitude), and varies on the
 /// orbital and sidereal time scales (its fastest harmonic, ~3n ≈ 3×10⁻³ rad/s, turns by
-/// 0.09 rad in half a segment), so a degree-9 series interpolating at the Chebyshev points
-/// reproduces it to ~1e-15 relative (the bound (0.09)¹⁰/10! ≈ 1e-17; measured < 1e-13 in
-/// the tests). The integrator evaluates the field about 2×10⁶ times per orbit; a series
-/// costs ~30 multiply-adds against three sin/cos pairs and a Kepler solve for the exact
-/// model. Outside [0, t_end] the exact model is used.
+/// 0.03 rad in half a segment), so the degree-7 polynomial interpolating it at the 8
+/// Chebyshev points of each segment reproduces it to ~1e-16 relative (the bound
+/// (0.03)⁸/8! ≈ 2e-17; measured < 1e-13 in the tests, i.e. at rounding level). The
+/// integrator evaluates the field about 2×10⁶ times per orbit; the polynomial (Horner, 7
+/// multiply-adds per component) replaces three sin/cos pairs and a Kepler solve. Outside
+/// [0, t_end] the exact model is used.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TabulatedOrbitField {
     exact: OrbitDipoleField,
     t_end_s: f64,
-    coefficients: Vec<[Vector3<f64>; TABLE_DEGREE_PLUS_ONE]>,
+    /// Per segment, power-basis coefficients in x ∈ [−1, 1], lowest degree first,
+    /// `[coefficient][component]`.
+    coefficients: Vec<[[f64; 3]; TABLE_DEGREE_PLUS_ONE]>,
 }
 
 impl TabulatedOrbitField {
-    /// Tabulates `exact` over [0, `t_end_s`] (interpolation at the Chebyshev points of the
-    /// first kind of each segment; Press et al., *Numerical Recipes* 3rd ed. §5.8).
+    /// Tabulates `exact` over [0, `t_end_s`]: on each segment, the Chebyshev interpolant at
+    /// the Chebyshev points of the first kind (Press et al., *Numerical Recipes* 3rd ed.
+    /// §5.8), converted to the power basis (T₀ = 1, T₁ = x, T_{j+1} = 2x T_j − T_{j−1}).
     pub fn new(exact: OrbitDipoleField, t_end_s: f64) -> Self {
-        let n = TABLE_DEGREE_PLUS_ONE;
+        const N: usize = TABLE_DEGREE_PLUS_ONE;
         let t_end_s = if t_end_s.is_finite() { t_end_s.max(0.0) } else { 0.0 };
         let segments = ((t_end_s / TABLE_SEGMENT_S).ceil() as usize).max(1);
-        let nf = n as f64;
+        let nf = N as f64;
+        // Power-basis coefficients of T_0..T_{N−1}.
+        let mut cheb = [[0.0; N]; N];
+        cheb[0][0] = 1.0;
+        cheb[1][1] = 1.0;
+        for j in 1..N - 1 {
+            for i in 0..N {
+                let shifted = if i > 0 { 2.0 * cheb[j][i - 1] } else { 0.0 };
+                cheb[j + 1][i] = shifted - cheb[j - 1][i];
+            }
+        }
         let mut coefficients = Vec::with_capacity(segments);
         for seg in 0..segments {
             let t_mid = (seg as f64 + 0.5) * TABLE_SEGMENT_S;
-            let values: Vec<Vector3<f64>> = (0..n)
+            let values: Vec<Vector3<f64>> = (0..N)
                 .map(|k| {
                     let x = (std::f64::consts::PI * (k as f64 + 0.5) / nf).cos();
                     exact.field_equatorial_t(t_mid + 0.5 * TABLE_SEGMENT_S * x)
                 })
                 .collect();
-            let mut c = [Vector3::zeros(); TABLE_DEGREE_PLUS_ONE];
-            for (j, cj) in c.iter_mut().enumerate() {
-                let mut sum = Vector3::zeros();
+            let mut power = [[0.0; 3]; N];
+            for (j, cheb_j) in cheb.iter().enumerate() {
+                let mut cj = Vector3::zeros();
                 for (k, v) in values.iter().enumerate() {
-                    sum += v * (std::f64::consts::PI * j as f64 * (k as f64 + 0.5) / nf).cos();
+                    cj += v * (std::f64::consts::PI * j as f64 * (k as f64 + 0.5) / nf).cos();
                 }
-                *cj = sum * (2.0 / nf);
+                cj *= if j == 0 { 1.0 / nf } else { 2.0 / nf };
+                for (i, p) in power.iter_mut().enumerate() {
+                    for d in 0..3 {
+                        p[d] += cj[d] * cheb_j[i];
+                    }
+                }
             }
-            c[0] *= 0.5;
-            coefficients.push(c);
+            coefficients.push(power);
         }
         Self { exact, t_end_s, coefficients }
     }
@@ -433,17 +451,19 @@ impl EquatorialField for TabulatedOrbitField {
         if !(0.0..=self.t_end_s).contains(&t_s) {
             return self.exact.field_equatorial_t(t_s);
         }
-        let seg = ((t_s / TABLE_SEGMENT_S) as usize).min(self.coefficients.len() - 1);
-        let x = 2.0 * (t_s - seg as f64 * TABLE_SEGMENT_S) / TABLE_SEGMENT_S - 1.0;
+        let seg = ((t_s * (1.0 / TABLE_SEGMENT_S)) as usize).min(self.coefficients.len() - 1);
+        let x = (t_s - seg as f64 * TABLE_SEGMENT_S) * (2.0 / TABLE_SEGMENT_S) - 1.0;
         let c = &self.coefficients[seg];
-        // Clenshaw's recurrence.
-        let (mut b1, mut b2) = (Vector3::zeros(), Vector3::zeros());
-        for cj in c.iter().skip(1).rev() {
-            let b0 = b1 * (2.0 * x) - b2 + cj;
-            b2 = b1;
-            b1 = b0;
+        // Horner, three independent chains.
+        let [mut bx, mut by, mut bz] = c[TABLE_DEGREE_PLUS_ONE - 1];
+        for cj in c.iter().rev().skip(1) {
+            // Plain multiply-add: `f64::mul_add` is a slow library call without the FMA
+            // target feature.
+            bx = bx * x + cj[0];
+            by = by * x + cj[1];
+            bz = bz * x + cj[2];
         }
-        b1 * x - b2 + c[0]
+        Vector3::new(bx, by, bz)
     }
 }
 

@@ -166,7 +166,8 @@ impl AttitudeQuaternion {
         let qv = self.vector_part();
         let n2 = qv.norm_squared() + self.q4 * self.q4;
         let c = self.q4 * self.q4 - qv.norm_squared();
-        (v_eq * c + qv * (2.0 * qv.dot(v_eq)) - qv.cross(v_eq) * (2.0 * self.q4)) / n2
+        let inv = 1.0 / n2;
+        (v_eq * c + qv * (2.0 * qv.dot(v_eq)) - qv.cross(v_eq) * (2.0 * self.q4)) * inv
     }
 
     /// The quaternion (with q4 ≥ 0) of an attitude matrix A = `dcm_body_from_equatorial`,
