@@ -31,7 +31,11 @@ fn bench_simulate(c: &mut Criterion) {
         let result = simulate(&cfg).expect("simulation");
         let wall = start.elapsed();
         let stats = result.eddy_stats.or(result.free_stats).expect("stats");
-        let last = result.rows.last().and_then(|r| r.eddy.or(r.free)).expect("last row");
+        let last = result
+            .rows
+            .last()
+            .and_then(|r| r.eddy.or(r.free))
+            .expect("last row");
         println!(
             "simulate SCD1 {name}, 6000 s, rtol 1e-12: wall {:.3} s, {} RHS evaluations, {} accepted / {} rejected steps, ΔW = {:.4e} rad/s",
             wall.as_secs_f64(),

@@ -83,10 +83,16 @@ struct SatellitesFile {
 /// Parses a satellites file: `{"source": "...", "notes": [...], "satellites": [Satellite...]}`
 /// and checks every satellite with [`validate_satellite`].
 pub fn parse_satellites_json(file: &str, text: &str) -> Result<Vec<Satellite>, DataError> {
-    let parsed: SatellitesFile =
-        serde_json::from_str(text).map_err(|source| DataError::Json { file: file.to_string(), source })?;
+    let parsed: SatellitesFile = serde_json::from_str(text).map_err(|source| DataError::Json {
+        file: file.to_string(),
+        source,
+    })?;
     for s in &parsed.satellites {
-        validate_satellite(s).map_err(|reason| DataError::Invalid { file: file.to_string(), line: 0, reason })?;
+        validate_satellite(s).map_err(|reason| DataError::Invalid {
+            file: file.to_string(),
+            line: 0,
+            reason,
+        })?;
     }
     Ok(parsed.satellites)
 }
@@ -99,16 +105,28 @@ pub fn validate_satellite(s: &Satellite) -> Result<(), String> {
         return Err("satellite name is empty".into());
     }
     if s.inertia_kg_m2.iter().any(|&i| !(i.is_finite() && i > 0.0)) {
-        return Err(format!("{name}: inertia_kg_m2 {:?} must be positive kg·m²", s.inertia_kg_m2));
+        return Err(format!(
+            "{name}: inertia_kg_m2 {:?} must be positive kg·m²",
+            s.inertia_kg_m2
+        ));
     }
     if s.static_margin_m.iter().any(|m| !m.is_finite()) {
-        return Err(format!("{name}: static_margin_m {:?} not finite", s.static_margin_m));
+        return Err(format!(
+            "{name}: static_margin_m {:?} not finite",
+            s.static_margin_m
+        ));
     }
     if !(s.cross_section_m2.is_finite() && s.cross_section_m2 > 0.0) {
-        return Err(format!("{name}: cross_section_m2 {} must be > 0 m²", s.cross_section_m2));
+        return Err(format!(
+            "{name}: cross_section_m2 {} must be > 0 m²",
+            s.cross_section_m2
+        ));
     }
     if !(s.drag_coefficient.is_finite() && s.drag_coefficient > 0.0) {
-        return Err(format!("{name}: drag_coefficient {} must be > 0", s.drag_coefficient));
+        return Err(format!(
+            "{name}: drag_coefficient {} must be > 0",
+            s.drag_coefficient
+        ));
     }
     if !(s.sun_aspect_min_deg.is_finite()
         && s.sun_aspect_max_deg.is_finite()
@@ -122,16 +140,29 @@ pub fn validate_satellite(s: &Satellite) -> Result<(), String> {
         ));
     }
     if !(s.pointing_tolerance_deg.is_finite() && s.pointing_tolerance_deg > 0.0) {
-        return Err(format!("{name}: pointing_tolerance_deg {} must be > 0 deg", s.pointing_tolerance_deg));
+        return Err(format!(
+            "{name}: pointing_tolerance_deg {} must be > 0 deg",
+            s.pointing_tolerance_deg
+        ));
     }
     if !(s.spin_rate_tolerance_rpm.is_finite() && s.spin_rate_tolerance_rpm > 0.0) {
-        return Err(format!("{name}: spin_rate_tolerance_rpm {} must be > 0 rpm", s.spin_rate_tolerance_rpm));
+        return Err(format!(
+            "{name}: spin_rate_tolerance_rpm {} must be > 0 rpm",
+            s.spin_rate_tolerance_rpm
+        ));
     }
     validate_elements(&s.reference_elements).map_err(|r| format!("{name}: reference_elements: {r}"))
 }
 
 fn validate_elements(el: &OrbitalElementsDeg) -> Result<(), String> {
-    let all = [el.a_m, el.e, el.i_deg, el.raan_deg, el.argp_deg, el.mean_anomaly_deg];
+    let all = [
+        el.a_m,
+        el.e,
+        el.i_deg,
+        el.raan_deg,
+        el.argp_deg,
+        el.mean_anomaly_deg,
+    ];
     if all.iter().any(|x| !x.is_finite()) {
         return Err("non-finite orbital element".into());
     }
@@ -139,7 +170,10 @@ fn validate_elements(el: &OrbitalElementsDeg) -> Result<(), String> {
         return Err(format!("eccentricity {} outside [0, 1)", el.e));
     }
     if el.a_m * (1.0 - el.e) <= crate::physics::orbit::R_EARTH_M {
-        return Err(format!("perigee radius {} m inside the Earth", el.a_m * (1.0 - el.e)));
+        return Err(format!(
+            "perigee radius {} m inside the Earth",
+            el.a_m * (1.0 - el.e)
+        ));
     }
     if !(0.0..=180.0).contains(&el.i_deg) {
         return Err(format!("inclination {} deg outside [0, 180]", el.i_deg));
@@ -167,9 +201,18 @@ struct RecordRow {
 }
 
 /// Reads `#`-commented CSV with a header row into `T`s, each with its 1-based line number.
-fn read_csv<T: serde::de::DeserializeOwned>(file: &str, text: &str) -> Result<Vec<(u64, T)>, DataError> {
-    let csv_err = |source| DataError::Csv { file: file.to_string(), source };
-    let mut reader = csv::ReaderBuilder::new().comment(Some(b'#')).trim(csv::Trim::All).from_reader(text.as_bytes());
+fn read_csv<T: serde::de::DeserializeOwned>(
+    file: &str,
+    text: &str,
+) -> Result<Vec<(u64, T)>, DataError> {
+    let csv_err = |source| DataError::Csv {
+        file: file.to_string(),
+        source,
+    };
+    let mut reader = csv::ReaderBuilder::new()
+        .comment(Some(b'#'))
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
     let headers = reader.headers().map_err(csv_err)?.clone();
     let mut out = Vec::new();
     for record in reader.records() {
@@ -187,12 +230,19 @@ fn read_csv<T: serde::de::DeserializeOwned>(file: &str, text: &str) -> Result<Ve
 pub fn parse_records_csv(file: &str, text: &str) -> Result<Vec<DailyRecord>, DataError> {
     let mut out: Vec<DailyRecord> = Vec::new();
     for (line, row) in read_csv::<RecordRow>(file, text)? {
-        let invalid = |reason: String| DataError::Invalid { file: file.to_string(), line, reason };
+        let invalid = |reason: String| DataError::Invalid {
+            file: file.to_string(),
+            line,
+            reason,
+        };
         let record = record_from_row(row).map_err(invalid)?;
         if let Some(prev) = out.last()
             && record.date <= prev.date
         {
-            return Err(invalid(format!("date {} not after the previous record's {}", record.date, prev.date)));
+            return Err(invalid(format!(
+                "date {} not after the previous record's {}",
+                record.date, prev.date
+            )));
         }
         out.push(record);
     }
@@ -214,10 +264,31 @@ fn record_from_row(row: RecordRow) -> Result<DailyRecord, String> {
     {
         return Err(format!("sun_aspect_deg {t} outside [0, 180] deg"));
     }
-    let parts = [row.a_m, row.e, row.i_deg, row.raan_deg, row.argp_deg, row.mean_anomaly_deg];
+    let parts = [
+        row.a_m,
+        row.e,
+        row.i_deg,
+        row.raan_deg,
+        row.argp_deg,
+        row.mean_anomaly_deg,
+    ];
     let elements = match parts {
-        [Some(a_m), Some(e), Some(i_deg), Some(raan_deg), Some(argp_deg), Some(mean_anomaly_deg)] => {
-            let el = OrbitalElementsDeg { a_m, e, i_deg, raan_deg, argp_deg, mean_anomaly_deg };
+        [
+            Some(a_m),
+            Some(e),
+            Some(i_deg),
+            Some(raan_deg),
+            Some(argp_deg),
+            Some(mean_anomaly_deg),
+        ] => {
+            let el = OrbitalElementsDeg {
+                a_m,
+                e,
+                i_deg,
+                raan_deg,
+                argp_deg,
+                mean_anomaly_deg,
+            };
             validate_elements(&el)?;
             Some(el)
         }
@@ -237,12 +308,22 @@ fn record_from_row(row: RecordRow) -> Result<DailyRecord, String> {
 
 /// Parses a space-weather CSV (`from, to, f107_sfu, f107_81d_sfu, kp`). Checks: from ≤ to,
 /// fluxes in (0, 1000) sfu, Kp in [0, 9], spans in order and not overlapping.
-pub fn parse_space_weather_csv(file: &str, text: &str) -> Result<Vec<SpaceWeatherPeriod>, DataError> {
+pub fn parse_space_weather_csv(
+    file: &str,
+    text: &str,
+) -> Result<Vec<SpaceWeatherPeriod>, DataError> {
     let mut out: Vec<SpaceWeatherPeriod> = Vec::new();
     for (line, p) in read_csv::<SpaceWeatherPeriod>(file, text)? {
-        let invalid = |reason: String| DataError::Invalid { file: file.to_string(), line, reason };
+        let invalid = |reason: String| DataError::Invalid {
+            file: file.to_string(),
+            line,
+            reason,
+        };
         if p.from > p.to {
-            return Err(invalid(format!("span {}..{} ends before it starts", p.from, p.to)));
+            return Err(invalid(format!(
+                "span {}..{} ends before it starts",
+                p.from, p.to
+            )));
         }
         for (name, v) in [("f107_sfu", p.f107_sfu), ("f107_81d_sfu", p.f107_81d_sfu)] {
             if !(v.is_finite() && v > 0.0 && v < 1000.0) {
@@ -255,7 +336,10 @@ pub fn parse_space_weather_csv(file: &str, text: &str) -> Result<Vec<SpaceWeathe
         if let Some(prev) = out.last()
             && p.from <= prev.to
         {
-            return Err(invalid(format!("span starting {} overlaps the previous one ending {}", p.from, prev.to)));
+            return Err(invalid(format!(
+                "span starting {} overlaps the previous one ending {}",
+                p.from, prev.to
+            )));
         }
         out.push(p);
     }
@@ -270,11 +354,18 @@ pub fn satellites() -> Result<Vec<Satellite>, DataError> {
 /// One bundled satellite by name (case-insensitive).
 pub fn satellite(name: &str) -> Result<Satellite, DataError> {
     let all = satellites()?;
-    let known = all.iter().map(|s| s.name.as_str()).collect::<Vec<_>>().join(", ");
+    let known = all
+        .iter()
+        .map(|s| s.name.as_str())
+        .collect::<Vec<_>>()
+        .join(", ");
     all.iter()
         .find(|s| s.name.eq_ignore_ascii_case(name))
         .cloned()
-        .ok_or_else(|| DataError::UnknownSatellite { name: name.to_string(), known })
+        .ok_or_else(|| DataError::UnknownSatellite {
+            name: name.to_string(),
+            known,
+        })
 }
 
 /// The bundled daily records of a satellite (case-insensitive name), chronological.
@@ -282,7 +373,10 @@ pub fn records(satellite_name: &str) -> Result<Vec<DailyRecord>, DataError> {
     match satellite_name.to_ascii_uppercase().as_str() {
         "SCD1" => parse_records_csv("data/scd1_records.csv", SCD1_RECORDS_CSV),
         "SCD2" => parse_records_csv("data/scd2_records.csv", SCD2_RECORDS_CSV),
-        _ => Err(DataError::UnknownSatellite { name: satellite_name.to_string(), known: "SCD1, SCD2".into() }),
+        _ => Err(DataError::UnknownSatellite {
+            name: satellite_name.to_string(),
+            known: "SCD1, SCD2".into(),
+        }),
     }
 }
 
@@ -307,9 +401,15 @@ mod tests {
         let scd2 = satellite("SCD2").unwrap();
         // ERRATA 6: |P| for SCD2.
         assert_eq!(scd2.eddy_coefficient_m4_ohm, 326.68);
-        assert_eq!((scd2.sun_aspect_min_deg, scd2.sun_aspect_max_deg), (80.0, 100.0));
+        assert_eq!(
+            (scd2.sun_aspect_min_deg, scd2.sun_aspect_max_deg),
+            (80.0, 100.0)
+        );
         assert_eq!(scd2.norad_id, Some(25504));
-        assert!(matches!(satellite("SCD3"), Err(DataError::UnknownSatellite { .. })));
+        assert!(matches!(
+            satellite("SCD3"),
+            Err(DataError::UnknownSatellite { .. })
+        ));
     }
 
     #[test]
@@ -317,14 +417,33 @@ mod tests {
         let r1 = records("SCD1").unwrap();
         assert_eq!(r1.len(), 40);
         assert_eq!(r1[0].date, NaiveDate::from_ymd_opt(1993, 7, 24).unwrap());
-        assert_eq!((r1[0].alpha_deg, r1[0].delta_deg, r1[0].w_rpm), (234.1, 77.3, 90.81));
+        assert_eq!(
+            (r1[0].alpha_deg, r1[0].delta_deg, r1[0].w_rpm),
+            (234.1, 77.3, 90.81)
+        );
         assert_eq!(r1[39].date, NaiveDate::from_ymd_opt(1993, 9, 1).unwrap());
-        assert!(r1.iter().all(|r| !r.attitude_manoeuvre && r.elements.is_none()));
+        assert!(
+            r1.iter()
+                .all(|r| !r.attitude_manoeuvre && r.elements.is_none())
+        );
         let r2 = records("scd2").unwrap();
         assert_eq!(r2.len(), 40);
         assert_eq!(r2[39].sun_aspect_deg, Some(89.8643));
-        let manoeuvres: Vec<String> = r2.iter().filter(|r| r.attitude_manoeuvre).map(|r| r.date.to_string()).collect();
-        assert_eq!(manoeuvres, ["2002-02-05", "2002-02-12", "2002-02-24", "2002-03-01", "2002-03-05"]);
+        let manoeuvres: Vec<String> = r2
+            .iter()
+            .filter(|r| r.attitude_manoeuvre)
+            .map(|r| r.date.to_string())
+            .collect();
+        assert_eq!(
+            manoeuvres,
+            [
+                "2002-02-05",
+                "2002-02-12",
+                "2002-02-24",
+                "2002-03-01",
+                "2002-03-05"
+            ]
+        );
     }
 
     #[test]
@@ -340,32 +459,57 @@ mod tests {
 
     #[test]
     fn records_parser_rejects_bad_rows_with_line_numbers() {
-        let ok = format!("# c\n{HEADER}2002-02-01,281.72,62.74,34.57,,7133368.57,0.00178,24.994,209.0,339.8,0,true\n");
+        let ok = format!(
+            "# c\n{HEADER}2002-02-01,281.72,62.74,34.57,,7133368.57,0.00178,24.994,209.0,339.8,0,true\n"
+        );
         let r = parse_records_csv("t", &ok).unwrap();
-        assert!(r[0].elements.is_some() && r[0].sun_aspect_deg.is_none() && r[0].attitude_manoeuvre);
+        assert!(
+            r[0].elements.is_some() && r[0].sun_aspect_deg.is_none() && r[0].attitude_manoeuvre
+        );
 
         let cases = [
             ("2002-02-01,361,62.74,34.57,,,,,,,,false\n", "alpha_deg"),
             ("2002-02-01,281,92,34.57,,,,,,,,false\n", "delta_deg"),
             ("2002-02-01,281,62,0,,,,,,,,false\n", "w_rpm"),
-            ("2002-02-01,281,62,34,,7133368.57,,,,,,false\n", "all present"),
-            ("2002-02-02,281,62,34,,,,,,,,false\n2002-02-02,281,62,34,,,,,,,,false\n", "not after"),
+            (
+                "2002-02-01,281,62,34,,7133368.57,,,,,,false\n",
+                "all present",
+            ),
+            (
+                "2002-02-02,281,62,34,,,,,,,,false\n2002-02-02,281,62,34,,,,,,,,false\n",
+                "not after",
+            ),
         ];
         for (rows, needle) in cases {
             let err = parse_records_csv("t", &format!("{HEADER}{rows}")).unwrap_err();
-            assert!(matches!(err, DataError::Invalid { line, .. } if line >= 2), "{err}");
+            assert!(
+                matches!(err, DataError::Invalid { line, .. } if line >= 2),
+                "{err}"
+            );
             assert!(err.to_string().contains(needle), "{err}");
         }
-        let bad_date = parse_records_csv("t", &format!("{HEADER}2002-13-01,281,62,34,,,,,,,,false\n"));
+        let bad_date =
+            parse_records_csv("t", &format!("{HEADER}2002-13-01,281,62,34,,,,,,,,false\n"));
         assert!(matches!(bad_date, Err(DataError::Csv { .. })));
     }
 
     #[test]
     fn space_weather_parser_rejects_overlaps_and_ranges() {
         let h = "from,to,f107_sfu,f107_81d_sfu,kp\n";
-        let overlap = format!("{h}2002-02-01,2002-02-28,200,200,2\n2002-02-15,2002-03-01,200,200,2\n");
-        assert!(parse_space_weather_csv("t", &overlap).unwrap_err().to_string().contains("overlaps"));
+        let overlap =
+            format!("{h}2002-02-01,2002-02-28,200,200,2\n2002-02-15,2002-03-01,200,200,2\n");
+        assert!(
+            parse_space_weather_csv("t", &overlap)
+                .unwrap_err()
+                .to_string()
+                .contains("overlaps")
+        );
         let kp = format!("{h}2002-02-01,2002-02-28,200,200,11\n");
-        assert!(parse_space_weather_csv("t", &kp).unwrap_err().to_string().contains("kp"));
+        assert!(
+            parse_space_weather_csv("t", &kp)
+                .unwrap_err()
+                .to_string()
+                .contains("kp")
+        );
     }
 }

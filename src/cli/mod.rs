@@ -4,8 +4,11 @@
 //! function returning its own typed error. To add one: a variant in [`Command`], the
 //! module line below, and one match arm in `src/main.rs` (the only place using anyhow).
 
+pub mod evaluate;
 pub mod predict;
+pub mod serve;
 pub mod simulate;
+pub mod token;
 
 use clap::{Parser, Subcommand};
 
@@ -25,4 +28,11 @@ pub enum Command {
     Predict(predict::PredictArgs),
     /// Integrate the rigid-body attitude with and without the eddy-current torque (seed 000).
     Simulate(simulate::SimulateArgs),
+    /// Serve the REST API, the API docs and the dashboard over the SQLite store.
+    Serve(serve::ServeArgs),
+    /// Create, revoke or list API tokens.
+    Token(token::TokenArgs),
+    /// Evaluate a model against the bundled records, beside seed001 and persistence; every
+    /// fit sees only records before the days it is scored on.
+    Evaluate(evaluate::EvaluateArgs),
 }
