@@ -176,6 +176,7 @@ async fn health_openapi_docs_and_unknown_paths() {
         ("/api/v1/runs/{id}", &["get"][..]),
         ("/api/v1/satellites/{name}/simulations", &["post"][..]),
         ("/api/v1/tokens", &["get", "post"][..]),
+        ("/api/v1/space-weather", &["get", "post"][..]),
         ("/health", &["get"][..]),
     ] {
         for m in methods {
@@ -926,5 +927,230 @@ async fn concurrent_overlapping_imports_stay_consistent() {
                 .all(|r| r["alpha_deg"].as_f64() == Some(winner_alpha))
         );
     }
+    srv.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn simulations_run_bounded_and_off_the_async_threads() {
+    let (_dir, db) = temp_db();
+    let mut settings = Settings::for_db(db.clone());
+    settings.max_simulation_s = 50_000.0;
+    let srv = start_with(settings).await;
+    let op = srv.token("ops", Role::Operator).await;
+    use reqwest::Method as M;
+    let body =
+        json!({"duration_s": 600.0, "output_step_s": 300.0, "torque": "both", "rtol": 1e-10});
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites/SCD1/simulations",
+            Some(&op),
+            Some(body.clone()),
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{v}");
+    let rows = v["rows"].as_array().expect("rows");
+    let t: Vec<f64> = rows.iter().map(|r| r["t_s"].as_f64().unwrap()).collect();
+    assert_eq!(t, [0.0, 300.0, 600.0]);
+    let last = rows.last().unwrap();
+    // Seed 000: the eddy-current torque slows the spin; the torque-free run keeps it.
+    let w_free = last["free"]["w_rad_s"].as_f64().unwrap();
+    let w_eddy = last["eddy"]["w_rad_s"].as_f64().unwrap();
+    let w0 = rows[0]["free"]["w_rad_s"].as_f64().unwrap();
+    assert!(w_eddy < w_free, "eddy {w_eddy} free {w_free}");
+    assert!((w_free - w0).abs() < 1e-9 * w0, "torque-free |ω| conserved");
+    assert!(last["diff"]["w_rad_s"].as_f64().unwrap() < 0.0);
+
+    // Bounds and bad input.
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites/SCD1/simulations",
+            Some(&op),
+            Some(json!({"duration_s": 90_000.0})),
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
+    assert_error(&v, "simulation_too_long");
+    assert_eq!(v["error"]["field"], "duration_s");
+    for (b, field) in [
+        (json!({"output_step_s": 0.0}), "output_step_s"),
+        (json!({"rtol": 1.0}), "rtol"),
+        (json!({"spin_rate_rpm": -3.0}), "spin_rate_rpm"),
+        (json!({"torque": "magnetic"}), "torque"),
+        (json!({"durationS": 10}), "durationS"),
+    ] {
+        let (s, v) = srv
+            .send(
+                M::POST,
+                "/api/v1/satellites/SCD1/simulations",
+                Some(&op),
+                Some(b.clone()),
+            )
+            .await;
+        assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{b}: {v}");
+        assert_eq!(v["error"]["field"], field, "{b}: {v}");
+    }
+    let (s, _) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites/SCD1/simulations",
+            None,
+            Some(body.clone()),
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNAUTHORIZED);
+    let (s, _) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites/NOPE/simulations",
+            Some(&op),
+            Some(body.clone()),
+        )
+        .await;
+    assert_eq!(s, StatusCode::NOT_FOUND);
+
+    // A long simulation does not block reads: /health answers while it runs, and a
+    // graceful shutdown lets it finish.
+    let long =
+        json!({"duration_s": 40_000.0, "output_step_s": 4000.0, "torque": "both", "rtol": 1e-12});
+    let client = srv.client.clone();
+    let url = srv.url("/api/v1/satellites/SCD1/simulations");
+    let op2 = op.clone();
+    let sim = tokio::spawn(async move {
+        client
+            .post(url)
+            .bearer_auth(op2)
+            .json(&long)
+            .send()
+            .await
+            .map(|r| r.status())
+    });
+    tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    let started = std::time::Instant::now();
+    for _ in 0..5 {
+        assert_eq!(srv.get("/health").await.0, StatusCode::OK);
+    }
+    let health_s = started.elapsed().as_secs_f64();
+    let sim_was_running = !sim.is_finished();
+    assert!(
+        health_s < 2.0,
+        "health took {health_s} s during a simulation"
+    );
+    srv.stop().await; // graceful: waits for the in-flight simulation
+    assert_eq!(
+        sim.await.unwrap().unwrap(),
+        StatusCode::OK,
+        "in-flight request finished (was running: {sim_was_running})"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn space_weather_and_no_internal_detail_leaks() {
+    let (_dir, db) = temp_db();
+    let srv = start(&db).await;
+    let op = srv.token("ops", Role::Operator).await;
+    use reqwest::Method as M;
+    let (s, v) = srv
+        .get("/api/v1/space-weather?from=1993-08-01&to=1993-08-02")
+        .await;
+    assert_eq!(s, StatusCode::OK);
+    assert_eq!(
+        v,
+        json!([
+            {"date": "1993-08-01", "f107_sfu": 110.0, "f107_81d_sfu": 110.0, "kp": 3.0},
+            {"date": "1993-08-02", "f107_sfu": 110.0, "f107_81d_sfu": 110.0, "kp": 3.0},
+        ]),
+        "bundled spans stored one row per day"
+    );
+    let days = json!([
+        {"date": "1993-08-01", "f107_sfu": 120.5, "f107_81d_sfu": 111.0, "kp": 2.7},
+        {"date": "1993-08-02", "f107_sfu": -1.0, "f107_81d_sfu": 111.0, "kp": 2.7},
+        {"date": "1993-08-03", "f107_sfu": 120.0, "f107_81d_sfu": 111.0, "kp": 12.0},
+    ]);
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/space-weather",
+            Some(&op),
+            Some(days.clone()),
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
+    let rows: Vec<u64> = v["error"]["details"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d["row"].as_u64().unwrap())
+        .collect();
+    assert_eq!(rows, [2, 3], "{v}");
+    assert_eq!(
+        srv.get("/api/v1/space-weather?from=1993-08-01&to=1993-08-01")
+            .await
+            .1[0]["f107_sfu"],
+        110.0
+    );
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/space-weather",
+            Some(&op),
+            Some(json!([days[0]])),
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{v}");
+    assert_eq!(v["written"], 1);
+    assert_eq!(
+        srv.get("/api/v1/space-weather?from=1993-08-01&to=1993-08-01")
+            .await
+            .1[0]["f107_sfu"],
+        120.5
+    );
+    let (s, _) = srv
+        .send(
+            M::POST,
+            "/api/v1/space-weather",
+            None,
+            Some(json!([days[0]])),
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNAUTHORIZED);
+
+    // A database failure behind the server's back is a generic 500: no SQL, no sqlx text.
+    let (s, run) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites/SCD1/predictions",
+            Some(&op),
+            Some(json!({"mode": "daily_update"})),
+        )
+        .await;
+    assert_eq!(s, StatusCode::CREATED);
+    let opts = sqlx::sqlite::SqliteConnectOptions::new().filename(&db);
+    let mut conn = <sqlx::SqliteConnection as sqlx::Connection>::connect_with(&opts)
+        .await
+        .unwrap();
+    sqlx::query("DROP TABLE prediction_rows")
+        .execute(&mut conn)
+        .await
+        .unwrap();
+    let r = srv
+        .client
+        .get(srv.url(&format!("/api/v1/runs/{}", run["id"])))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::INTERNAL_SERVER_ERROR);
+    let text = r.text().await.unwrap();
+    let v: Value = serde_json::from_str(&text).unwrap();
+    assert_error(&v, "internal");
+    assert_eq!(v["error"]["message"], "internal server error");
+    for leak in ["prediction_rows", "sqlite", "SELECT", "no such table"] {
+        assert!(
+            !text.to_lowercase().contains(&leak.to_lowercase()),
+            "{leak} leaked: {text}"
+        );
+    }
+    assert_eq!(srv.get("/health").await.0, StatusCode::OK);
     srv.stop().await;
 }
