@@ -6,12 +6,17 @@
 //! - [`domain`]: the satellite and daily-record types shared by every layer;
 //! - [`bundled`]: the SCD1/SCD2 data shipped in `data/`, embedded at compile time;
 //! - [`predict`]: the daily prediction engine over records (seed 001 §3.7.1);
-//! - [`cli`]: the command line (clap).
+//! - [`cli`]: the command line (clap);
+//! - [`store`]: the SQLite store (every SQL statement); [`api`]: the HTTP API (axum);
+//!   [`config`]: the server's typed settings.
 
+pub mod api;
 pub mod bundled;
 pub mod cli;
+pub mod config;
 pub mod domain;
 pub mod jobs;
 pub mod physics;
 pub mod predict;
 pub mod products;
+pub mod store;

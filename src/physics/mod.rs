@@ -7,13 +7,17 @@
 //!
 //! Conventions stated once:
 //! - celestial frame and rotation naming: [`frames`];
-//! - time scale: [`time`].
+//! - time scale: [`time`];
+//! - attitude quaternion (scalar last, body relative to equatorial): [`quaternion`].
 
 pub mod atmosphere;
 pub mod frames;
+pub mod geomag;
 pub mod geometry;
 pub mod orbit;
 pub mod precession;
+pub mod quaternion;
+pub mod rigid_body;
 pub mod spin_analytic;
 pub mod sun;
 pub mod time;

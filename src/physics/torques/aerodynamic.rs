@@ -33,17 +33,21 @@
 //! satellite frame D̄_sat = R₁(α, δ) D̄_eq, so the attitude enters only through R₁.
 
 use super::{OrbitTorque, SpinState, TorqueError, TorqueModel};
-use crate::physics::atmosphere::{SpaceWeather, td88_density_extrapolated, td88_input_at_position};
+use crate::physics::atmosphere::{
+    G2Form, SpaceWeather, Td88Day, day_of_year, td88_density_extrapolated, td88_input_at_position,
+};
 use crate::physics::frames::dcm_sat_from_equatorial;
-use crate::physics::orbit::{KeplerElements, MU_EARTH_M3_S2, true_from_mean};
+use crate::physics::orbit::{KeplerElements, MU_EARTH_M3_S2};
+use crate::physics::sun::sun_position;
 use crate::physics::time::Epoch;
 use nalgebra::Vector3;
 use std::f64::consts::TAU;
 
 /// Number of points per orbit used for orbit averages of the density and of the drag
-/// (uniform in mean anomaly, i.e. in time; the rectangle rule is spectrally accurate for
-/// these periodic integrands).
-pub const DEFAULT_SAMPLES_PER_ORBIT: usize = 16;
+/// (equally spaced in true anomaly with time weights; the rectangle rule is spectrally
+/// accurate for these periodic integrands). For the SCD1 orbit the TD88 orbit-mean
+/// density with 8 points agrees with 16 and 32 points to 6e-9 relative.
+pub const DEFAULT_SAMPLES_PER_ORBIT: usize = 8;
 
 /// Which orbit-mean drag the model uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -117,56 +121,102 @@ impl AerodynamicTorque {
         drag_coefficient: f64,
         density: DragDensity,
     ) -> Self {
-        Self { static_margin_sat_m, area_m2, drag_coefficient, density, mean_form: MeanDragForm::PerigeeVelocity }
+        Self {
+            static_margin_sat_m,
+            area_m2,
+            drag_coefficient,
+            density,
+            mean_form: MeanDragForm::PerigeeVelocity,
+        }
     }
 
     /// Seed 001 "as published": eq. (42) as printed with an effective drag strength ρS
     /// (kg/m) — only the product ρ·S enters. ERRATA 16: ρS ≈ 1.42×10⁻¹⁰ kg/m (SCD1),
     /// 2.33×10⁻¹¹ kg/m (SCD2) reproduce the report's tables (with C_D = 2.2).
-    pub fn seed001_as_published(static_margin_sat_m: Vector3<f64>, rho_s_kg_m: f64, drag_coefficient: f64) -> Self {
+    pub fn seed001_as_published(
+        static_margin_sat_m: Vector3<f64>,
+        rho_s_kg_m: f64,
+        drag_coefficient: f64,
+    ) -> Self {
         Self {
             static_margin_sat_m,
             area_m2: 1.0,
             drag_coefficient,
-            density: DragDensity::Constant { rho_kg_m3: rho_s_kg_m },
+            density: DragDensity::Constant {
+                rho_kg_m3: rho_s_kg_m,
+            },
             mean_form: MeanDragForm::AsPublishedEq42,
         }
     }
 
     fn validate(&self) -> Result<(), TorqueError> {
-        let bad = |name, value, reason| Err(TorqueError::InvalidParameter { name, value, reason });
+        let bad = |name, value, reason| {
+            Err(TorqueError::InvalidParameter {
+                name,
+                value,
+                reason,
+            })
+        };
         if !self.static_margin_sat_m.iter().all(|c| c.is_finite()) {
-            return bad("static_margin_sat_m", self.static_margin_sat_m.norm(), "must be finite");
+            return bad(
+                "static_margin_sat_m",
+                self.static_margin_sat_m.norm(),
+                "must be finite",
+            );
         }
         if !(self.area_m2.is_finite() && self.area_m2 > 0.0) {
             return bad("area_m2", self.area_m2, "must be positive");
         }
         if !(self.drag_coefficient.is_finite() && self.drag_coefficient > 0.0) {
-            return bad("drag_coefficient", self.drag_coefficient, "must be positive");
+            return bad(
+                "drag_coefficient",
+                self.drag_coefficient,
+                "must be positive",
+            );
         }
         match self.density {
             DragDensity::Constant { rho_kg_m3 } if !(rho_kg_m3.is_finite() && rho_kg_m3 >= 0.0) => {
                 bad("rho_kg_m3", rho_kg_m3, "must be non-negative")
             }
-            DragDensity::Td88 { samples_per_orbit, .. } if samples_per_orbit < 4 => {
-                bad("samples_per_orbit", samples_per_orbit as f64, "must be at least 4")
-            }
+            DragDensity::Td88 {
+                samples_per_orbit, ..
+            } if samples_per_orbit < 4 => bad(
+                "samples_per_orbit",
+                samples_per_orbit as f64,
+                "must be at least 4",
+            ),
             _ => match self.mean_form {
                 MeanDragForm::NumericalAverage { samples_per_orbit } if samples_per_orbit < 4 => {
-                    bad("samples_per_orbit", samples_per_orbit as f64, "must be at least 4")
+                    bad(
+                        "samples_per_orbit",
+                        samples_per_orbit as f64,
+                        "must be at least 4",
+                    )
                 }
                 _ => Ok(()),
             },
         }
     }
 
-    /// Density at a point of the orbit (`r_eq_m` at `epoch`), with the extrapolation flag.
-    fn density_at(&self, r_eq_m: &Vector3<f64>, epoch: Epoch) -> Result<(f64, bool), TorqueError> {
+    /// The density model frozen for the orbit starting at `epoch`: TD88 with the Sun's
+    /// right ascension and the day of the year taken at mid-orbit (over one orbit they
+    /// change by < 0.07° and < 0.07 day).
+    fn orbit_density(
+        &self,
+        elements: &KeplerElements,
+        epoch: Epoch,
+    ) -> Result<OrbitDensity, TorqueError> {
         match self.density {
-            DragDensity::Constant { rho_kg_m3 } => Ok((rho_kg_m3, false)),
-            DragDensity::Td88 { weather, max_alt_m, .. } => {
-                let est = td88_density_extrapolated(&td88_input_at_position(r_eq_m, epoch, weather), max_alt_m)?;
-                Ok((est.rho_kg_m3, est.extrapolated))
+            DragDensity::Constant { rho_kg_m3 } => Ok(OrbitDensity::Constant(rho_kg_m3)),
+            DragDensity::Td88 {
+                weather, max_alt_m, ..
+            } => {
+                let mid = epoch.plus_seconds(0.5 * elements.period_s());
+                Ok(OrbitDensity::Td88 {
+                    day: Td88Day::new(&weather, day_of_year(mid), G2Form::default())?,
+                    sun_ra_rad: sun_position(mid).ra_rad,
+                    max_alt_m,
+                })
             }
         }
     }
@@ -174,45 +224,68 @@ impl AerodynamicTorque {
     /// Time-averaged density over the orbit starting at `epoch` with `elements`
     /// (constant density: that value). The `extrapolated` flag is what a caller should
     /// report in its metadata.
-    pub fn orbit_mean_density(&self, elements: &KeplerElements, epoch: Epoch) -> Result<OrbitMeanDensity, TorqueError> {
-        match self.density {
-            DragDensity::Constant { rho_kg_m3 } => Ok(OrbitMeanDensity { rho_kg_m3, extrapolated: false }),
-            DragDensity::Td88 { samples_per_orbit, .. } => {
-                let mut sum = 0.0;
-                let mut extrapolated = false;
-                for (r, _v, t_s) in orbit_samples(elements, samples_per_orbit) {
-                    let (rho, x) = self.density_at(&r, epoch.plus_seconds(t_s))?;
-                    sum += rho;
-                    extrapolated |= x;
-                }
-                Ok(OrbitMeanDensity { rho_kg_m3: sum / samples_per_orbit as f64, extrapolated })
+    pub fn orbit_mean_density(
+        &self,
+        elements: &KeplerElements,
+        epoch: Epoch,
+    ) -> Result<OrbitMeanDensity, TorqueError> {
+        let samples_per_orbit = match self.density {
+            DragDensity::Constant { rho_kg_m3 } => {
+                return Ok(OrbitMeanDensity {
+                    rho_kg_m3,
+                    extrapolated: false,
+                });
             }
+            DragDensity::Td88 {
+                samples_per_orbit, ..
+            } => samples_per_orbit,
+        };
+        let density = self.orbit_density(elements, epoch)?;
+        let mut sum = 0.0;
+        let mut extrapolated = false;
+        for (r, _v, w) in orbit_samples(elements, samples_per_orbit) {
+            let (rho, x) = density.at(&r)?;
+            sum += w * rho;
+            extrapolated |= x;
         }
+        Ok(OrbitMeanDensity {
+            rho_kg_m3: sum,
+            extrapolated,
+        })
     }
 
     /// The orbit-mean drag D̄_eq (N) in the equatorial frame for the orbit starting at
     /// `epoch`, in the model's [`MeanDragForm`].
-    pub fn mean_drag_eq_n(&self, elements: &KeplerElements, epoch: Epoch) -> Result<Vector3<f64>, TorqueError> {
+    pub fn mean_drag_eq_n(
+        &self,
+        elements: &KeplerElements,
+        epoch: Epoch,
+    ) -> Result<Vector3<f64>, TorqueError> {
         self.validate()?;
         elements.validate()?;
         match self.mean_form {
             MeanDragForm::PerigeeVelocity => {
                 let rho = self.orbit_mean_density(elements, epoch)?.rho_kg_m3;
-                Ok(mean_drag_constant_k_n(elements, rho, self.area_m2, self.drag_coefficient)
-                    * perigee_velocity_direction_eq(elements))
+                Ok(
+                    mean_drag_constant_k_n(elements, rho, self.area_m2, self.drag_coefficient)
+                        * perigee_velocity_direction_eq(elements),
+                )
             }
             MeanDragForm::AsPublishedEq42 => {
                 let rho = self.orbit_mean_density(elements, epoch)?.rho_kg_m3;
-                Ok(mean_drag_constant_k_n(elements, rho, self.area_m2, self.drag_coefficient)
-                    * eq42_as_published_direction_eq(elements))
+                Ok(
+                    mean_drag_constant_k_n(elements, rho, self.area_m2, self.drag_coefficient)
+                        * eq42_as_published_direction_eq(elements),
+                )
             }
             MeanDragForm::NumericalAverage { samples_per_orbit } => {
+                let density = self.orbit_density(elements, epoch)?;
                 let mut sum = Vector3::zeros();
-                for (r, v, t_s) in orbit_samples(elements, samples_per_orbit) {
-                    let (rho, _) = self.density_at(&r, epoch.plus_seconds(t_s))?;
-                    sum += drag_force_eq_n(&v, rho, self.area_m2, self.drag_coefficient);
+                for (r, v, w) in orbit_samples(elements, samples_per_orbit) {
+                    let (rho, _) = density.at(&r)?;
+                    sum += w * drag_force_eq_n(&v, rho, self.area_m2, self.drag_coefficient);
                 }
-                Ok(sum / samples_per_orbit as f64)
+                Ok(sum)
             }
         }
     }
@@ -230,7 +303,15 @@ impl AerodynamicTorque {
     ) -> Result<Vector3<f64>, TorqueError> {
         self.validate()?;
         let (r, v) = elements.position_velocity_at(nu_rad);
-        let (rho, _) = self.density_at(&r, epoch)?;
+        let rho = match self.density {
+            DragDensity::Constant { rho_kg_m3 } => rho_kg_m3,
+            DragDensity::Td88 {
+                weather, max_alt_m, ..
+            } => {
+                let input = td88_input_at_position(&r, epoch, weather);
+                td88_density_extrapolated(&input, max_alt_m)?.rho_kg_m3
+            }
+        };
         let d_sat = dcm_sat_from_equatorial(alpha_rad, delta_rad)
             * drag_force_eq_n(&v, rho, self.area_m2, self.drag_coefficient);
         Ok(drag_torque_sat_n_m(&self.static_margin_sat_m, &d_sat))
@@ -270,33 +351,89 @@ impl TorqueModel for AerodynamicTorque {
     }
 }
 
-/// Points uniformly spaced in time over one orbit, starting at the elements' epoch:
-/// (position (m), velocity (m/s), time since the start (s)), mid-point rule.
-fn orbit_samples(elements: &KeplerElements, n: usize) -> impl Iterator<Item = (Vector3<f64>, Vector3<f64>, f64)> + '_ {
-    let mm = elements.mean_motion_rad_s();
+/// The density source frozen for one orbit.
+#[derive(Debug, Clone, Copy)]
+enum OrbitDensity {
+    Constant(f64),
+    Td88 {
+        day: Td88Day,
+        sun_ra_rad: f64,
+        max_alt_m: f64,
+    },
+}
+
+impl OrbitDensity {
+    /// ρ (kg/m³) at `r_eq_m` and whether it was extrapolated above 750 km.
+    fn at(&self, r_eq_m: &Vector3<f64>) -> Result<(f64, bool), TorqueError> {
+        match *self {
+            OrbitDensity::Constant(rho) => Ok((rho, false)),
+            OrbitDensity::Td88 {
+                day,
+                sun_ra_rad,
+                max_alt_m,
+            } => {
+                let est = day.density_at_position(r_eq_m, sun_ra_rad, max_alt_m)?;
+                Ok((est.rho_kg_m3, est.extrapolated))
+            }
+        }
+    }
+}
+
+/// `n` points of one orbit equally spaced in true anomaly ν (mid-point rule), each with
+/// its time weight w ∝ dt/dν = r²/h ∝ (1 + e cos ν)⁻², normalised to Σw = 1, so that
+/// Σ w f is the time average of f over the orbit (spectrally accurate for smooth periodic
+/// f; no Kepler equation to solve). Yields (position (m), velocity (m/s), weight).
+fn orbit_samples(
+    elements: &KeplerElements,
+    n: usize,
+) -> impl Iterator<Item = (Vector3<f64>, Vector3<f64>, f64)> {
+    let m = elements.dcm_equatorial_from_perifocal();
+    let (p_hat, q_hat) = (m.column(0).into_owned(), m.column(1).into_owned());
+    let p = elements.semi_latus_rectum_m();
+    let e = elements.e;
+    let vs = (MU_EARTH_M3_S2 / p).sqrt();
+    let nu = move |k: usize| TAU * (k as f64 + 0.5) / n as f64;
+    let weight = move |k: usize| (1.0 + e * nu(k).cos()).powi(-2);
+    let total: f64 = (0..n).map(weight).sum();
     (0..n).map(move |k| {
-        let dm = TAU * (k as f64 + 0.5) / n as f64;
-        let nu = true_from_mean(elements.mean_anomaly_rad + dm, elements.e);
-        let (r, v) = elements.position_velocity_at(nu);
-        (r, v, dm / mm)
+        let (sn, cn) = nu(k).sin_cos();
+        let r = p / (1.0 + e * cn);
+        (
+            r * (cn * p_hat + sn * q_hat),
+            vs * (-sn * p_hat + (e + cn) * q_hat),
+            weight(k) / total,
+        )
     })
 }
 
 /// Drag force D = −½ ρ S C_D |V| V (N), in the frame of the velocity `v_m_s` — seed 001
 /// eqs. (18)–(18a) with V′ = V (non-rotating atmosphere).
-pub fn drag_force_eq_n(v_m_s: &Vector3<f64>, rho_kg_m3: f64, area_m2: f64, drag_coefficient: f64) -> Vector3<f64> {
+pub fn drag_force_eq_n(
+    v_m_s: &Vector3<f64>,
+    rho_kg_m3: f64,
+    area_m2: f64,
+    drag_coefficient: f64,
+) -> Vector3<f64> {
     -0.5 * rho_kg_m3 * area_m2 * drag_coefficient * v_m_s.norm() * v_m_s
 }
 
 /// Aerodynamic torque N_A = me × D (N·m) — seed 001 eq. (31), components eq. (43)
 /// (ERRATA 9: N_AY = D_X me_Z − D_Z me_X).
-pub fn drag_torque_sat_n_m(static_margin_sat_m: &Vector3<f64>, drag_sat_n: &Vector3<f64>) -> Vector3<f64> {
+pub fn drag_torque_sat_n_m(
+    static_margin_sat_m: &Vector3<f64>,
+    drag_sat_n: &Vector3<f64>,
+) -> Vector3<f64> {
     static_margin_sat_m.cross(drag_sat_n)
 }
 
 /// K of seed 001 eq. (42a) (N): K = −(e/(4 a^{3/2})) ρ S C_D μ p^{1/2}. Negative; zero
 /// for a circular orbit (at constant density the drag then averages to zero).
-pub fn mean_drag_constant_k_n(elements: &KeplerElements, rho_kg_m3: f64, area_m2: f64, drag_coefficient: f64) -> f64 {
+pub fn mean_drag_constant_k_n(
+    elements: &KeplerElements,
+    rho_kg_m3: f64,
+    area_m2: f64,
+    drag_coefficient: f64,
+) -> f64 {
     -(elements.e / (4.0 * elements.a_m.powf(1.5)))
         * rho_kg_m3
         * area_m2
@@ -308,7 +445,10 @@ pub fn mean_drag_constant_k_n(elements: &KeplerElements, rho_kg_m3: f64, area_m2
 /// Q̂ = −sin ω N̂ + cos ω M̂: direction of the velocity at perigee, equatorial frame
 /// (the perifocal Q̂ axis; ERRATA 12).
 pub fn perigee_velocity_direction_eq(elements: &KeplerElements) -> Vector3<f64> {
-    elements.dcm_equatorial_from_perifocal().column(1).into_owned()
+    elements
+        .dcm_equatorial_from_perifocal()
+        .column(1)
+        .into_owned()
 }
 
 /// cos ω (N̂ + M̂), equatorial frame: the direction factor of seed 001 eq. (42) as
@@ -340,12 +480,20 @@ pub fn mean_drag_eq42_printed_sat_n(
     let (si, ci) = elements.i_rad.sin_cos();
     let (s, c) = (elements.raan_rad - alpha_rad).sin_cos();
     let f = k_n * elements.argp_rad.cos();
-    Vector3::new(f * (ci * c + s), f * (-sd * c + ci * sd * s + si * cd), f * (cd * c - ci * cd * s + si * sd))
+    Vector3::new(
+        f * (ci * c + s),
+        f * (-sd * c + ci * sd * s + si * cd),
+        f * (cd * c - ci * cd * s + si * sd),
+    )
 }
 
 /// sin(x)/x, accurate also for tiny x.
 fn sinc(x: f64) -> f64 {
-    if x.abs() < 1e-4 { 1.0 - x * x / 6.0 } else { x.sin() / x }
+    if x.abs() < 1e-4 {
+        1.0 - x * x / 6.0
+    } else {
+        x.sin() / x
+    }
 }
 
 /// ∫₀ᵗ sin(c + k s) ds = t · sinc(kt/2) · sin(c + kt/2): well conditioned as k → 0.
@@ -390,8 +538,15 @@ pub fn spin_rate_change_closed_form_rad_s(
     let (mx, my) = (static_margin_sat_m.x, static_margin_sat_m.y);
     let dy = -0.5
         * q
-        * (int_sin(delta0_rad + alpha0_rad - beta, eta_delta_rad_s + eta_alpha_rad_s, t_s)
-            + int_sin(delta0_rad - alpha0_rad + beta, eta_delta_rad_s - eta_alpha_rad_s, t_s))
+        * (int_sin(
+            delta0_rad + alpha0_rad - beta,
+            eta_delta_rad_s + eta_alpha_rad_s,
+            t_s,
+        ) + int_sin(
+            delta0_rad - alpha0_rad + beta,
+            eta_delta_rad_s - eta_alpha_rad_s,
+            t_s,
+        ))
         + g.z * int_cos(delta0_rad, eta_delta_rad_s, t_s);
     let dx = q * int_sin(beta - alpha0_rad, -eta_alpha_rad_s, t_s);
     (mx * dy - my * dx) / i_z_kg_m2
@@ -426,10 +581,18 @@ mod tests {
         // is first order in e, the neglected terms are O(e²) ≈ 2e-5 relative (measured
         // ≈ 1e-5); 720 samples make the quadrature error negligible.
         let rho = 1e-13;
-        for &(raan, argp, e) in
-            &[(27.85, 299.48, 0.00453), (120.0, 45.0, 0.0018), (300.0, 180.0, 0.01), (10.0, 90.0, 0.00453)]
-        {
-            let el = KeplerElements { raan_rad: f64::to_radians(raan), argp_rad: f64::to_radians(argp), e, ..scd1() };
+        for &(raan, argp, e) in &[
+            (27.85, 299.48, 0.00453),
+            (120.0, 45.0, 0.0018),
+            (300.0, 180.0, 0.01),
+            (10.0, 90.0, 0.00453),
+        ] {
+            let el = KeplerElements {
+                raan_rad: f64::to_radians(raan),
+                argp_rad: f64::to_radians(argp),
+                e,
+                ..scd1()
+            };
             let model = |form| AerodynamicTorque {
                 static_margin_sat_m: Vector3::new(0.0, 0.0, 0.1),
                 area_m2: 1.0,
@@ -437,16 +600,56 @@ mod tests {
                 density: DragDensity::Constant { rho_kg_m3: rho },
                 mean_form: form,
             };
-            let numerical =
-                model(MeanDragForm::NumericalAverage { samples_per_orbit: 720 }).mean_drag_eq_n(&el, epoch()).unwrap();
-            let corrected = model(MeanDragForm::PerigeeVelocity).mean_drag_eq_n(&el, epoch()).unwrap();
-            let printed = model(MeanDragForm::AsPublishedEq42).mean_drag_eq_n(&el, epoch()).unwrap();
+            let numerical = model(MeanDragForm::NumericalAverage {
+                samples_per_orbit: 720,
+            })
+            .mean_drag_eq_n(&el, epoch())
+            .unwrap();
+            let corrected = model(MeanDragForm::PerigeeVelocity)
+                .mean_drag_eq_n(&el, epoch())
+                .unwrap();
+            let printed = model(MeanDragForm::AsPublishedEq42)
+                .mean_drag_eq_n(&el, epoch())
+                .unwrap();
             let rel = |x: Vector3<f64>| (x - numerical).norm() / numerical.norm();
-            assert!(rel(corrected) < 1e-3, "Ω={raan} ω={argp}: corrected off by {}", rel(corrected));
+            assert!(
+                rel(corrected) < 1e-3,
+                "Ω={raan} ω={argp}: corrected off by {}",
+                rel(corrected)
+            );
             // The printed form is wrong by O(1) (its direction and magnitude differ).
-            assert!(rel(printed) > 0.3, "Ω={raan} ω={argp}: printed off by only {}", rel(printed));
+            assert!(
+                rel(printed) > 0.3,
+                "Ω={raan} ω={argp}: printed off by only {}",
+                rel(printed)
+            );
             // The mean drag points against the perigee velocity.
-            assert!(numerical.normalize().dot(&perigee_velocity_direction_eq(&el)) < -0.999_999);
+            assert!(
+                numerical
+                    .normalize()
+                    .dot(&perigee_velocity_direction_eq(&el))
+                    < -0.999_999
+            );
+        }
+    }
+
+    #[test]
+    fn orbit_samples_give_time_averages() {
+        // Exact time averages over a Kepler orbit: ⟨1/r⟩ = 1/a, ⟨r⟩ = a(1 + e²/2),
+        // ⟨v⟩_vector = 0 (Vallado 4th ed. §2.2 / Battin 1999 §4.3).
+        for &e in &[0.0, 0.00453, 0.1] {
+            let el = KeplerElements { e, ..scd1() };
+            let s: Vec<_> = orbit_samples(&el, 32).collect();
+            assert!((s.iter().map(|x| x.2).sum::<f64>() - 1.0).abs() < 1e-14);
+            let inv_r: f64 = s.iter().map(|x| x.2 / x.0.norm()).sum();
+            let r: f64 = s.iter().map(|x| x.2 * x.0.norm()).sum();
+            let v: Vector3<f64> = s.iter().map(|x| x.2 * x.1).sum();
+            assert!((inv_r * el.a_m - 1.0).abs() < 1e-12, "e={e}");
+            assert!(
+                (r / (el.a_m * (1.0 + e * e / 2.0)) - 1.0).abs() < 1e-12,
+                "e={e}"
+            );
+            assert!(v.norm() < 1e-9, "e={e}: {v}");
         }
     }
 
@@ -457,8 +660,12 @@ mod tests {
         for &(a, d) in &[(234.1_f64, 77.3_f64), (281.72, 62.74), (10.0, -30.0)] {
             let (a, d) = (a.to_radians(), d.to_radians());
             let printed = mean_drag_eq42_printed_sat_n(k, a, d, &el);
-            let via_vectors = dcm_sat_from_equatorial(a, d) * (k * eq42_as_published_direction_eq(&el));
-            assert!((printed - via_vectors).norm() < 1e-18, "{printed} vs {via_vectors}");
+            let via_vectors =
+                dcm_sat_from_equatorial(a, d) * (k * eq42_as_published_direction_eq(&el));
+            assert!(
+                (printed - via_vectors).norm() < 1e-18,
+                "{printed} vs {via_vectors}"
+            );
         }
     }
 
@@ -484,35 +691,58 @@ mod tests {
         let (a, d) = (234.1_f64.to_radians(), 77.3_f64.to_radians());
         for k in 0..12 {
             let nu = f64::from(k) * 0.5;
-            let n = model.instantaneous_torque_sat_n_m(a, d, &el, nu, epoch()).unwrap();
+            let n = model
+                .instantaneous_torque_sat_n_m(a, d, &el, nu, epoch())
+                .unwrap();
             assert!(n.dot(&model.static_margin_sat_m).abs() < 1e-25);
             assert!(n.z.abs() < 1e-25, "margin along k̂: no spin-axis torque");
             let (_, v) = el.position_velocity_at(nu);
             let drag = drag_force_eq_n(&v, 3e-14, 1.3, 2.2);
             assert!((drag.normalize() + v.normalize()).norm() < 1e-15);
             // |D| = ½ ρ S C_D V².
-            assert!((drag.norm() / (0.5 * 3e-14 * 1.3 * 2.2 * v.norm_squared()) - 1.0).abs() < 1e-12);
+            assert!(
+                (drag.norm() / (0.5 * 3e-14 * 1.3 * 2.2 * v.norm_squared()) - 1.0).abs() < 1e-12
+            );
         }
     }
 
     #[test]
     fn td88_density_along_scd_orbit_is_flagged_as_extrapolated() {
-        let w = SpaceWeather { f107_sfu: 110.0, f107_81day_sfu: 110.0, kp: 3.0 };
+        let w = SpaceWeather {
+            f107_sfu: 110.0,
+            f107_81day_sfu: 110.0,
+            kp: 3.0,
+        };
         let model = AerodynamicTorque::seed001(
             Vector3::new(0.0, 0.0, 0.1),
             1.3,
             2.2,
-            DragDensity::Td88 { weather: w, max_alt_m: 1_000_000.0, samples_per_orbit: DEFAULT_SAMPLES_PER_ORBIT },
+            DragDensity::Td88 {
+                weather: w,
+                max_alt_m: 1_000_000.0,
+                samples_per_orbit: DEFAULT_SAMPLES_PER_ORBIT,
+            },
         );
         let m = model.orbit_mean_density(&scd1(), epoch()).unwrap();
         assert!(m.extrapolated, "SCD1 flies 729–794 km");
-        assert!(m.rho_kg_m3 > 1e-15 && m.rho_kg_m3 < 1e-12, "{}", m.rho_kg_m3);
+        assert!(
+            m.rho_kg_m3 > 1e-15 && m.rho_kg_m3 < 1e-12,
+            "{}",
+            m.rho_kg_m3
+        );
         // Without the opt-in ceiling above the orbit, the evaluation is an error.
         let strict = AerodynamicTorque {
-            density: DragDensity::Td88 { weather: w, max_alt_m: 750_000.0, samples_per_orbit: 16 },
+            density: DragDensity::Td88 {
+                weather: w,
+                max_alt_m: 750_000.0,
+                samples_per_orbit: 16,
+            },
             ..model
         };
-        assert!(matches!(strict.mean_drag_eq_n(&scd1(), epoch()), Err(TorqueError::Atmosphere(_))));
+        assert!(matches!(
+            strict.mean_drag_eq_n(&scd1(), epoch()),
+            Err(TorqueError::Atmosphere(_))
+        ));
     }
 
     #[test]
@@ -532,14 +762,24 @@ mod tests {
                 drag_torque_sat_n_m(&me, &d_sat).z / i_z
             };
             let h = t / f64::from(n);
-            let numeric = h * (0.5 * (f(0.0) + f(t)) + (1..n).map(|k| f(f64::from(k) * h)).sum::<f64>());
+            let numeric =
+                h * (0.5 * (f(0.0) + f(t)) + (1..n).map(|k| f(f64::from(k) * h)).sum::<f64>());
             assert!(
                 (closed - numeric).abs() <= 1e-9 * numeric.abs().max(1e-30),
                 "η=({ea},{ed}): {closed} vs {numeric}"
             );
         }
         // Margin along the spin axis only: ΔW ≡ 0 (ERRATA 13).
-        let dw = spin_rate_change_closed_form_rad_s(&g, &Vector3::new(0.0, 0.0, 0.1), a0, d0, 1e-8, 1e-8, t, i_z);
+        let dw = spin_rate_change_closed_form_rad_s(
+            &g,
+            &Vector3::new(0.0, 0.0, 0.1),
+            a0,
+            d0,
+            1e-8,
+            1e-8,
+            t,
+            i_z,
+        );
         assert_eq!(dw, 0.0);
         // The spin axis direction is irrelevant to that: sanity on the frame helper.
         assert!((unit_vector_from_ra_dec(a0, d0).norm() - 1.0).abs() < 1e-15);
