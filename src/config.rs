@@ -59,6 +59,9 @@ pub struct ServeArgs {
     /// Log format.
     #[arg(long, env = "SPINAXIS_LOG_FORMAT", value_enum, default_value_t = LogFormat::Text)]
     pub log_format: LogFormat,
+    /// Nightly-job flags (`crate::jobs::settings`).
+    #[command(flatten)]
+    pub jobs: crate::jobs::settings::JobArgs,
 }
 
 /// A setting that failed validation.
@@ -80,6 +83,9 @@ pub enum ConfigError {
     /// The database path is empty or names a directory.
     #[error("database path {0} is not a file path")]
     BadDbPath(PathBuf),
+    /// A nightly-job setting is invalid.
+    #[error(transparent)]
+    Jobs(#[from] crate::jobs::settings::JobSettingsError),
 }
 
 /// Validated settings of the server.
@@ -103,6 +109,8 @@ pub struct Settings {
     pub load_bundled: bool,
     /// Log format.
     pub log_format: LogFormat,
+    /// Nightly-job settings.
+    pub jobs: crate::jobs::settings::JobSettings,
 }
 
 impl Settings {
@@ -157,6 +165,7 @@ impl Settings {
             request_timeout_s: args.request_timeout_s,
             load_bundled: !args.no_bundled,
             log_format: args.log_format,
+            jobs: crate::jobs::settings::JobSettings::from_args(args.jobs)?,
         })
     }
 
@@ -172,6 +181,7 @@ impl Settings {
             request_timeout_s: 60,
             load_bundled: true,
             log_format: LogFormat::Text,
+            jobs: crate::jobs::settings::JobSettings::default(),
         }
     }
 }

@@ -8,6 +8,7 @@ use std::process::ExitCode;
 fn run(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Predict(args) => spinaxis::cli::predict::run(&args)?,
+        Command::Nightly(args) => spinaxis::cli::nightly::run(&args)?,
         Command::Simulate(args) => spinaxis::cli::simulate::run(args)?,
         Command::Serve(args) => spinaxis::cli::serve::run(&args)?,
         Command::Token(args) => spinaxis::cli::token::run(&args)?,

@@ -10,6 +10,7 @@ pub mod auth;
 pub mod dto;
 pub mod error;
 pub mod extract;
+pub mod jobs;
 pub mod records;
 pub mod runs;
 pub mod satellites;
@@ -108,6 +109,7 @@ impl Modify for BearerScheme {
 /// The API's routes with their OpenAPI description (`/health` is added in [`app`]).
 fn api_routes() -> OpenApiRouter<AppState> {
     OpenApiRouter::with_openapi(ApiDoc::openapi())
+        .merge(jobs::routes())
         .routes(routes!(
             satellites::list_satellites,
             satellites::create_satellite

@@ -4,6 +4,7 @@
 //! function returning its own typed error. To add one: a variant in [`Command`], the
 //! module line below, and one match arm in `src/main.rs` (the only place using anyhow).
 
+pub mod nightly;
 pub mod predict;
 pub mod serve;
 pub mod simulate;
@@ -25,6 +26,8 @@ pub struct Cli {
 pub enum Command {
     /// Predict the daily spin axis from the bundled records (seed 001 §3.7.1); no database.
     Predict(predict::PredictArgs),
+    /// Run the nightly job once (forecasts, scores, alerts, CCSDS/CSV products) — for cron.
+    Nightly(nightly::NightlyArgs),
     /// Integrate the rigid-body attitude with and without the eddy-current torque (seed 000).
     Simulate(simulate::SimulateArgs),
     /// Serve the REST API, the API docs and the dashboard over the SQLite store.

@@ -112,8 +112,21 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
         source,
     })?;
     tracing::info!(%addr, db = %settings.db.display(), "spinaxis serving");
+    let scheduler = crate::jobs::service::spawn_scheduler(
+        store.clone(),
+        &settings.jobs,
+        crate::jobs::schedule::SystemClock,
+        shutdown_signal(),
+    );
     let app = api::app(AppState::new(store.clone(), settings));
     let result = api::serve(listener, app, shutdown_signal()).await;
+    if let Some(task) = scheduler {
+        if result.is_ok() {
+            let _ = task.await; // a nightly job in progress finishes before the database closes
+        } else {
+            task.abort();
+        }
+    }
     store.close().await;
     tracing::info!("stopped");
     result.map_err(|source| ServeError::Io {

@@ -14,8 +14,8 @@
 //!   (first and last missing day), key = first missing day.
 //! - `record_sun_aspect_inconsistent`: the recorded θ' differs from θ' of the recorded
 //!   axis with our Sun by more than the engine's consistency limit (0.5°, the engine's
-//!   `record_sun_aspect_inconsistent` flag). Key = the record's date; margin = how far
-//!   beyond the limit.
+//!   `record_sun_aspect_inconsistent` flag). Consecutive flagged days make one alert
+//!   (key = its first day); margin = how far beyond the limit on the worst day.
 //! - `unmarked_jump`: between consecutive records the spin axis moved by more than the
 //!   satellite's pointing tolerance per day (angle between the recorded axes divided by
 //!   the days between them), or W changed by more than the rate tolerance per day, and the
@@ -31,7 +31,19 @@ use crate::domain::{DailyRecord, Satellite};
 use crate::physics::frames::{angle_between_rad, unit_vector_from_ra_dec};
 
 /// What an alert is about.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize, utoipa::ToSchema)]
+#[derive(
+    Debug,
+    Clone,
+    Copy,
+    PartialEq,
+    Eq,
+    Hash,
+    PartialOrd,
+    Ord,
+    Serialize,
+    Deserialize,
+    utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum AlertKind {
     /// Predicted θ' outside the band.
@@ -129,12 +141,22 @@ pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCa
             0.0
         }
     };
-    let outside: Vec<&DayView> = rows.iter().filter(|r| r.is_forecast && excess(r.sun_aspect_deg) > 0.0).collect();
+    let outside: Vec<&DayView> = rows
+        .iter()
+        .filter(|r| r.is_forecast && excess(r.sun_aspect_deg) > 0.0)
+        .collect();
     let (Some(first), Some(last)) = (outside.first(), outside.last()) else {
         return Vec::new();
     };
-    let worst = outside.iter().map(|r| excess(r.sun_aspect_deg)).fold(0.0_f64, f64::max);
-    let side = if first.sun_aspect_deg > hi { "above the maximum" } else { "below the minimum" };
+    let worst = outside
+        .iter()
+        .map(|r| excess(r.sun_aspect_deg))
+        .fold(0.0_f64, f64::max);
+    let side = if first.sun_aspect_deg > hi {
+        "above the maximum"
+    } else {
+        "below the minimum"
+    };
     vec![AlertCandidate {
         kind: AlertKind::SunAspectOutOfBand,
         key: "forecast".into(),
@@ -169,7 +191,11 @@ pub fn data_alerts(
     for pair in window.windows(2) {
         let (a, b) = (&pair[0], &pair[1]);
         if (b.date - a.date).num_days() > 1 {
-            out.push(missing(satellite, a.date.succ_opt().unwrap_or(a.date), b.date.pred_opt().unwrap_or(b.date)));
+            out.push(missing(
+                satellite,
+                a.date.succ_opt().unwrap_or(a.date),
+                b.date.pred_opt().unwrap_or(b.date),
+            ));
         }
     }
     // missing days after the latest record, up to the day before the job's date
@@ -177,29 +203,57 @@ pub fn data_alerts(
         && let Some(yesterday) = as_of.pred_opt()
         && yesterday > last.date
     {
-        out.push(missing(satellite, last.date.succ_opt().unwrap_or(last.date), yesterday));
+        out.push(missing(
+            satellite,
+            last.date.succ_opt().unwrap_or(last.date),
+            yesterday,
+        ));
     }
-    // recorded θ' inconsistent with the recorded axis (the engine's flag)
+    // recorded θ' inconsistent with the recorded axis (the engine's flag); consecutive
+    // flagged days make one alert
     let first_day = window.first().map(|r| r.date);
-    for r in rows.iter().filter(|r| r.record_sun_aspect_inconsistent && Some(r.date) >= first_day) {
-        let (Some(rec), Some(axis)) = (r.rec_sun_aspect_deg, r.rec_axis_sun_aspect_deg) else {
-            continue;
-        };
+    let flagged: Vec<(NaiveDate, f64, f64)> = rows
+        .iter()
+        .filter(|r| r.record_sun_aspect_inconsistent && Some(r.date) >= first_day)
+        .filter_map(|r| Some((r.date, r.rec_sun_aspect_deg?, r.rec_axis_sun_aspect_deg?)))
+        .collect();
+    let mut start = 0;
+    while start < flagged.len() {
+        let mut end = start;
+        while end + 1 < flagged.len() && (flagged[end + 1].0 - flagged[end].0).num_days() == 1 {
+            end += 1;
+        }
+        let group = &flagged[start..=end];
+        let (worst_date, rec, axis) = group
+            .iter()
+            .copied()
+            .max_by(|a, b| (a.1 - a.2).abs().total_cmp(&(b.1 - b.2).abs()))
+            .unwrap_or(group[0]);
         let diff = (rec - axis).abs();
+        let (first, last) = (group[0].0, group[group.len() - 1].0);
+        let days = if first == last {
+            format!("the record of {first}")
+        } else {
+            format!("{} records, {first} to {last}", group.len())
+        };
         out.push(AlertCandidate {
             kind: AlertKind::RecordSunAspectInconsistent,
-            key: r.date.to_string(),
-            first_date: r.date,
-            last_date: r.date,
-            constraint: format!("|recorded θ' − θ' of the recorded axis| <= {}", RECORD_SUN_ASPECT_LIMIT_DEG),
+            key: first.to_string(),
+            first_date: first,
+            last_date: last,
+            constraint: format!(
+                "|recorded θ' − θ' of the recorded axis| <= {RECORD_SUN_ASPECT_LIMIT_DEG}°"
+            ),
             margin_deg: Some(diff - RECORD_SUN_ASPECT_LIMIT_DEG),
             margin_rpm: None,
             value: Some(diff),
             message: format!(
-                "{}: the record of {} gives θ' = {rec:.4}° but its axis has θ' = {axis:.4}° with our Sun ({diff:.3}° apart)",
-                satellite.name, r.date
+                "{}: recorded θ' inconsistent with the recorded axis in {days}; worst on {worst_date}: \
+                 recorded {rec:.4}°, {axis:.4}° from the axis with our Sun ({diff:.3}° apart)",
+                satellite.name
             ),
         });
+        start = end + 1;
     }
     // day-to-day jumps not marked as manoeuvres
     for pair in window.windows(2) {
@@ -273,7 +327,10 @@ fn missing(satellite: &Satellite, first: NaiveDate, last: NaiveDate) -> AlertCan
         message: if days == 1 {
             format!("{}: no record for {first}", satellite.name)
         } else {
-            format!("{}: no record for {days} days, {first} to {last}", satellite.name)
+            format!(
+                "{}: no record for {days} days, {first} to {last}",
+                satellite.name
+            )
         },
     }
 }
@@ -353,7 +410,11 @@ mod tests {
         assert_eq!(a[0].last_date, d("2002-03-15"));
         assert!((a[0].margin_deg.unwrap() - 0.9).abs() < 1e-9);
         assert!((a[0].value.unwrap() - 100.2).abs() < 1e-12);
-        assert!(a[0].message.contains("above the maximum"), "{}", a[0].message);
+        assert!(
+            a[0].message.contains("above the maximum"),
+            "{}",
+            a[0].message
+        );
         // inside the band, or outside only on recorded days: nothing
         let mut in_band = rows.clone();
         for r in &mut in_band[1..3] {
@@ -371,13 +432,25 @@ mod tests {
             rec("1993-07-28", 233.73, 78.93, 90.42, false),
         ];
         let a = data_alerts(&sat, &w, &[], d("1993-07-30"));
-        let missing: Vec<&AlertCandidate> = a.iter().filter(|x| x.kind == AlertKind::MissingRecord).collect();
+        let missing: Vec<&AlertCandidate> = a
+            .iter()
+            .filter(|x| x.kind == AlertKind::MissingRecord)
+            .collect();
         assert_eq!(missing.len(), 2);
-        assert_eq!((missing[0].first_date, missing[0].last_date), (d("1993-07-25"), d("1993-07-26")));
-        assert_eq!((missing[1].first_date, missing[1].last_date), (d("1993-07-29"), d("1993-07-29")));
+        assert_eq!(
+            (missing[0].first_date, missing[0].last_date),
+            (d("1993-07-25"), d("1993-07-26"))
+        );
+        assert_eq!(
+            (missing[1].first_date, missing[1].last_date),
+            (d("1993-07-29"), d("1993-07-29"))
+        );
         // the record of the day before the job is there: no trailing gap
         assert_eq!(
-            data_alerts(&sat, &w, &[], d("1993-07-29")).iter().filter(|x| x.kind == AlertKind::MissingRecord).count(),
+            data_alerts(&sat, &w, &[], d("1993-07-29"))
+                .iter()
+                .filter(|x| x.kind == AlertKind::MissingRecord)
+                .count(),
             1
         );
     }
@@ -392,18 +465,35 @@ mod tests {
             rec("1993-08-04", 244.04, 81.86, 89.54, false),
         ];
         let a = data_alerts(&sat, &w, &[], d("1993-08-05"));
-        let jumps: Vec<&AlertCandidate> = a.iter().filter(|x| x.kind == AlertKind::UnmarkedJump).collect();
+        let jumps: Vec<&AlertCandidate> = a
+            .iter()
+            .filter(|x| x.kind == AlertKind::UnmarkedJump)
+            .collect();
         assert_eq!(jumps.len(), 1, "{a:?}");
         assert_eq!(jumps[0].first_date, d("1993-08-04"));
-        assert!((jumps[0].value.unwrap() - 0.694).abs() < 0.002, "{:?}", jumps[0].value);
+        assert!(
+            (jumps[0].value.unwrap() - 0.694).abs() < 0.002,
+            "{:?}",
+            jumps[0].value
+        );
         // the same step marked as a manoeuvre is not an alert
         let mut marked = w.clone();
         marked[2].attitude_manoeuvre = true;
-        assert!(data_alerts(&sat, &marked, &[], d("1993-08-05")).iter().all(|x| x.kind != AlertKind::UnmarkedJump));
+        assert!(
+            data_alerts(&sat, &marked, &[], d("1993-08-05"))
+                .iter()
+                .all(|x| x.kind != AlertKind::UnmarkedJump)
+        );
         // a spin-rate step
-        let w2 = [rec("1993-08-02", 238.82, 80.99, 89.91, false), rec("1993-08-03", 238.9, 81.0, 89.2, false)];
+        let w2 = [
+            rec("1993-08-02", 238.82, 80.99, 89.91, false),
+            rec("1993-08-03", 238.9, 81.0, 89.2, false),
+        ];
         let a2 = data_alerts(&sat, &w2, &[], d("1993-08-04"));
-        assert!(a2.iter().any(|x| x.kind == AlertKind::UnmarkedJump && x.constraint.contains("rpm")));
+        assert!(
+            a2.iter()
+                .any(|x| x.kind == AlertKind::UnmarkedJump && x.constraint.contains("rpm"))
+        );
     }
 
     #[test]
@@ -422,5 +512,31 @@ mod tests {
         assert_eq!(a.len(), 1);
         assert_eq!(a[0].kind, AlertKind::RecordSunAspectInconsistent);
         assert!((a[0].margin_deg.unwrap() - 0.1689).abs() < 1e-9);
+        // consecutive flagged days make one alert with the worst margin; a gap starts another
+        let day = |date: &str, rec: f64, axis: f64| DayView {
+            date: d(date),
+            sun_aspect_deg: rec,
+            is_forecast: false,
+            rec_sun_aspect_deg: Some(rec),
+            rec_axis_sun_aspect_deg: Some(axis),
+            record_sun_aspect_inconsistent: true,
+        };
+        let rows = [
+            day("1993-08-07", 76.33, 76.90),
+            day("1993-08-08", 76.76, 77.41),
+            day("1993-08-10", 77.73, 78.55),
+        ];
+        let w = [rec("1993-08-07", 252.74, 82.48, 88.97, false)];
+        let a = data_alerts(&sat, &w, &rows, d("1993-08-08"));
+        assert_eq!(a.len(), 2, "{a:?}");
+        assert_eq!(
+            (a[0].first_date, a[0].last_date),
+            (d("1993-08-07"), d("1993-08-08"))
+        );
+        assert!((a[0].value.unwrap() - 0.65).abs() < 1e-9);
+        assert_eq!(
+            (a[1].first_date, a[1].last_date),
+            (d("1993-08-10"), d("1993-08-10"))
+        );
     }
 }

@@ -6,5 +6,8 @@
 //! together.
 
 pub mod alerts;
+pub mod runner;
 pub mod schedule;
 pub mod scoring;
+pub mod service;
+pub mod settings;

@@ -82,6 +82,16 @@ impl Schedule {
     }
 }
 
+impl PartialEq for Schedule {
+    fn eq(&self, other: &Self) -> bool {
+        match (self, other) {
+            (Schedule::DailyAt(a), Schedule::DailyAt(b)) => a == b,
+            (Schedule::Cron(a), Schedule::Cron(b)) => a.as_str() == b.as_str(),
+            _ => false,
+        }
+    }
+}
+
 impl std::fmt::Display for Schedule {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
@@ -153,6 +163,54 @@ impl Clock for TokioClock {
     async fn sleep_until(&self, deadline: DateTime<Utc>) {
         let offset = (deadline - self.start_utc).to_std().unwrap_or_default();
         tokio::time::sleep_until(self.start_instant + offset).await;
+    }
+}
+
+/// A clock that moves only when told to ([`ManualClock::set`], [`ManualClock::advance`]);
+/// for tests that must not race real time. [`ManualClock::sleeps_started`] counts the
+/// `sleep_until` calls made so far, so a test can wait until the scheduler is asleep
+/// again before moving the clock.
+#[derive(Debug, Clone)]
+pub struct ManualClock {
+    now: std::sync::Arc<tokio::sync::watch::Sender<DateTime<Utc>>>,
+    sleeps: std::sync::Arc<tokio::sync::watch::Sender<u64>>,
+}
+
+impl ManualClock {
+    /// A clock reading `start`.
+    pub fn new(start: DateTime<Utc>) -> Self {
+        Self {
+            now: std::sync::Arc::new(tokio::sync::watch::Sender::new(start)),
+            sleeps: std::sync::Arc::new(tokio::sync::watch::Sender::new(0)),
+        }
+    }
+
+    /// Sets the time (sleepers whose deadline has come wake up).
+    pub fn set(&self, t: DateTime<Utc>) {
+        self.now.send_replace(t);
+    }
+
+    /// Moves the time forward by `d`.
+    pub fn advance(&self, d: Duration) {
+        self.now.send_modify(|t| *t += d);
+    }
+
+    /// Waits until at least `n` `sleep_until` calls have started.
+    pub async fn sleeps_started(&self, n: u64) {
+        let mut rx = self.sleeps.subscribe();
+        let _ = rx.wait_for(|c| *c >= n).await;
+    }
+}
+
+impl Clock for ManualClock {
+    fn now(&self) -> DateTime<Utc> {
+        *self.now.borrow()
+    }
+
+    async fn sleep_until(&self, deadline: DateTime<Utc>) {
+        let mut rx = self.now.subscribe();
+        self.sleeps.send_modify(|c| *c += 1);
+        let _ = rx.wait_for(|t| *t >= deadline).await;
     }
 }
 

@@ -9,6 +9,7 @@
 //! calendar day `YYYY-MM-DD` whose 00:00 UTC is its epoch; timestamps are
 //! `YYYY-MM-DDTHH:MM:SSZ` (UTC); booleans are 0/1; JSON documents are TEXT.
 
+pub mod jobs;
 mod migrations;
 
 use std::path::Path;

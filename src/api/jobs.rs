@@ -1,0 +1,253 @@
+//! Nightly jobs, alerts, forecast accuracy and products:
+//!
+//! - `POST /api/v1/jobs/nightly` (operator) — run the nightly job now, optional body
+//!   `{"date": "YYYY-MM-DD", "force": false}` (default: today UTC). 201 with the job when
+//!   it ran, 200 with the existing job when that date already succeeded (send
+//!   `"force": true` to run it again in place), 409 when another process is running it;
+//! - `GET /api/v1/jobs?limit=` (newest first), `GET /api/v1/jobs/{id}`;
+//! - `GET /api/v1/alerts?active=true&satellite=` — active = open and not acknowledged;
+//!   `POST /api/v1/alerts/{id}/ack` (operator);
+//! - `GET /api/v1/satellites/{name}/accuracy` — scores of earlier forecasts by mode and
+//!   lead time;
+//! - `GET /api/v1/satellites/{name}/products/latest.aem` and `latest.csv`.
+
+use axum::Json;
+use axum::body::Bytes;
+use axum::extract::State;
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use chrono::{NaiveDate, Utc};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+use utoipa_axum::router::OpenApiRouter;
+use utoipa_axum::routes;
+
+use super::AppState;
+use super::auth::OperatorAuth;
+use super::error::{ApiError, ApiResult, ErrorBody};
+use super::extract::{ApiPath, ApiQuery, parse_json};
+use crate::jobs::runner::{NightlyRunner, RunOutcome, Trigger};
+use crate::jobs::scoring::{LeadAccuracy, accuracy_by_lead};
+use crate::store::jobs::{Alert, Job};
+
+/// The routes of this module, merged into the service's router.
+pub fn routes() -> OpenApiRouter<AppState> {
+    OpenApiRouter::new()
+        .routes(routes!(post_nightly))
+        .routes(routes!(list_jobs))
+        .routes(routes!(get_job))
+        .routes(routes!(list_alerts))
+        .routes(routes!(ack_alert))
+        .routes(routes!(accuracy))
+        .routes(routes!(latest_aem))
+        .routes(routes!(latest_csv))
+}
+
+/// Body of `POST /jobs/nightly` (optional).
+#[derive(Debug, Default, Deserialize, ToSchema)]
+#[serde(deny_unknown_fields)]
+pub struct NightlyRequest {
+    /// The job's date (default: today, UTC). Records up to this date are used.
+    #[schema(value_type = Option<String>, format = Date)]
+    #[serde(default)]
+    pub date: Option<NaiveDate>,
+    /// Run again even if the job for this date already succeeded (in place: nothing is
+    /// duplicated).
+    #[serde(default)]
+    pub force: bool,
+}
+
+/// Runs the nightly job now for every active satellite.
+#[utoipa::path(post, path = "/api/v1/jobs/nightly", tag = "jobs", request_body(content = Option<NightlyRequest>),
+    security(("bearer" = [])),
+    responses((status = 201, description = "the job ran", body = Job),
+        (status = 200, description = "the job for this date had already succeeded (not re-run)", body = Job),
+        (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
+        (status = 409, description = "another process is running it", body = ErrorBody), (status = 422, body = ErrorBody)))]
+pub async fn post_nightly(
+    State(state): State<AppState>,
+    _op: OperatorAuth,
+    body: Bytes,
+) -> ApiResult<Response> {
+    let req: NightlyRequest = if body.iter().all(|b| b.is_ascii_whitespace()) {
+        NightlyRequest::default()
+    } else {
+        parse_json(&body)?
+    };
+    let date = req.date.unwrap_or_else(|| Utc::now().date_naive());
+    let runner = NightlyRunner::new(state.store.clone(), state.settings.jobs.config.clone());
+    let outcome = runner
+        .run(date, Trigger::Api, req.force)
+        .await
+        .map_err(|e| ApiError::internal(&e))?;
+    Ok(match outcome {
+        RunOutcome::Ran(job) => (StatusCode::CREATED, Json(job)).into_response(),
+        RunOutcome::AlreadySucceeded(job) => (StatusCode::OK, Json(job)).into_response(),
+        RunOutcome::Busy(job) => ApiError::new(
+            StatusCode::CONFLICT,
+            "job_running",
+            format!(
+                "the nightly job {} for {} is running in another process",
+                job.id, job.for_date
+            ),
+        )
+        .into_response(),
+    })
+}
+
+/// Query of `GET /jobs`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct JobsQuery {
+    /// At most this many jobs (default 50, at most 1000).
+    pub limit: Option<i64>,
+}
+
+/// Jobs, newest first.
+#[utoipa::path(get, path = "/api/v1/jobs", tag = "jobs",
+    params(("limit" = Option<i64>, Query, description = "At most this many (default 50, max 1000)")),
+    responses((status = 200, body = Vec<Job>), (status = 400, body = ErrorBody)))]
+pub async fn list_jobs(
+    State(state): State<AppState>,
+    ApiQuery(q): ApiQuery<JobsQuery>,
+) -> ApiResult<Json<Vec<Job>>> {
+    let limit = q.limit.unwrap_or(50);
+    if !(1..=1000).contains(&limit) {
+        return Err(ApiError::invalid_field(
+            "limit",
+            format!("limit {limit} is outside [1, 1000]"),
+        ));
+    }
+    Ok(Json(state.store.list_jobs(limit).await?))
+}
+
+/// One job, with its per-satellite summary.
+#[utoipa::path(get, path = "/api/v1/jobs/{id}", tag = "jobs", params(("id" = i64, Path, description = "Job id")),
+    responses((status = 200, body = Job), (status = 404, body = ErrorBody)))]
+pub async fn get_job(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<i64>,
+) -> ApiResult<Json<Job>> {
+    Ok(Json(state.store.get_job(id).await?))
+}
+
+/// Query of `GET /alerts`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AlertsQuery {
+    /// Only active alerts (open and not acknowledged).
+    pub active: Option<bool>,
+    /// Only this satellite's.
+    pub satellite: Option<String>,
+}
+
+/// Alerts, newest first.
+#[utoipa::path(get, path = "/api/v1/alerts", tag = "jobs",
+    params(("active" = Option<bool>, Query, description = "Only open, unacknowledged alerts"),
+        ("satellite" = Option<String>, Query, description = "Only this satellite's")),
+    responses((status = 200, body = Vec<Alert>), (status = 400, body = ErrorBody), (status = 404, body = ErrorBody)))]
+pub async fn list_alerts(
+    State(state): State<AppState>,
+    ApiQuery(q): ApiQuery<AlertsQuery>,
+) -> ApiResult<Json<Vec<Alert>>> {
+    if let Some(name) = &q.satellite {
+        state.store.get_satellite(name).await?;
+    }
+    Ok(Json(
+        state
+            .store
+            .list_alerts(q.active.unwrap_or(false), q.satellite.as_deref())
+            .await?,
+    ))
+}
+
+/// Acknowledges an alert (idempotent).
+#[utoipa::path(post, path = "/api/v1/alerts/{id}/ack", tag = "jobs", params(("id" = i64, Path, description = "Alert id")),
+    security(("bearer" = [])),
+    responses((status = 200, body = Alert), (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
+        (status = 404, body = ErrorBody)))]
+pub async fn ack_alert(
+    State(state): State<AppState>,
+    op: OperatorAuth,
+    ApiPath(id): ApiPath<i64>,
+) -> ApiResult<Json<Alert>> {
+    Ok(Json(state.store.acknowledge_alert(id, &op.0.name).await?))
+}
+
+/// Forecast accuracy of a satellite.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct AccuracyDto {
+    /// Satellite name.
+    pub satellite: String,
+    /// Number of scored forecast days.
+    pub scored_days: usize,
+    /// By mode and lead time (1 day, 2 days, …).
+    pub by_lead_time: Vec<LeadAccuracy>,
+}
+
+/// Scores of earlier nightly forecasts against the records that arrived since, by mode
+/// and lead time: pointing error θ, Δα, Δδ (deg), ΔW (rpm) — count, mean, sample
+/// standard deviation, RMS, largest magnitude.
+#[utoipa::path(get, path = "/api/v1/satellites/{name}/accuracy", tag = "jobs",
+    params(("name" = String, Path, description = "Satellite name")),
+    responses((status = 200, body = AccuracyDto), (status = 404, body = ErrorBody)))]
+pub async fn accuracy(
+    State(state): State<AppState>,
+    ApiPath(name): ApiPath<String>,
+) -> ApiResult<Json<AccuracyDto>> {
+    let sat = state.store.get_satellite(&name).await?;
+    let scores = state.store.scores(&sat.name).await?;
+    Ok(Json(AccuracyDto {
+        satellite: sat.name,
+        scored_days: scores.len(),
+        by_lead_time: accuracy_by_lead(&scores),
+    }))
+}
+
+async fn latest_product(
+    state: &AppState,
+    name: &str,
+    format: &str,
+    content_type: &'static str,
+) -> ApiResult<Response> {
+    let sat = state.store.get_satellite(name).await?;
+    let product = state.store.latest_product(&sat.name, format).await?.ok_or_else(|| {
+        ApiError::not_found(format!(
+            "satellite '{}' has no {format} product yet (the nightly job writes one: POST /api/v1/jobs/nightly)",
+            sat.name
+        ))
+    })?;
+    let disposition = HeaderValue::from_str(&format!("inline; filename=\"{}\"", product.file_name))
+        .unwrap_or_else(|_| HeaderValue::from_static("inline"));
+    Ok((
+        [
+            (header::CONTENT_TYPE, HeaderValue::from_static(content_type)),
+            (header::CONTENT_DISPOSITION, disposition),
+        ],
+        product.content,
+    )
+        .into_response())
+}
+
+/// The latest nightly forecast as a CCSDS ADM v2 Attitude Ephemeris Message (KVN,
+/// `ATTITUDE_TYPE = SPIN`, EME2000).
+#[utoipa::path(get, path = "/api/v1/satellites/{name}/products/latest.aem", tag = "jobs",
+    params(("name" = String, Path, description = "Satellite name")),
+    responses((status = 200, description = "KVN text", content_type = "text/plain"), (status = 404, body = ErrorBody)))]
+pub async fn latest_aem(
+    State(state): State<AppState>,
+    ApiPath(name): ApiPath<String>,
+) -> ApiResult<Response> {
+    latest_product(&state, &name, "aem", "text/plain; charset=utf-8").await
+}
+
+/// The latest nightly forecast as CSV (mean-of-date and EME2000 axis, W, θ', band flag).
+#[utoipa::path(get, path = "/api/v1/satellites/{name}/products/latest.csv", tag = "jobs",
+    params(("name" = String, Path, description = "Satellite name")),
+    responses((status = 200, description = "CSV with a header row", content_type = "text/csv"), (status = 404, body = ErrorBody)))]
+pub async fn latest_csv(
+    State(state): State<AppState>,
+    ApiPath(name): ApiPath<String>,
+) -> ApiResult<Response> {
+    latest_product(&state, &name, "csv", "text/csv; charset=utf-8").await
+}

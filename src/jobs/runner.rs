@@ -1,0 +1,626 @@
+//! The nightly job runner: for every active satellite, run both engine modes over the
+//! recent history and the forecast horizon, store the runs, keep the forecast for later
+//! scoring, score earlier forecasts, raise alerts and write the products.
+//!
+//! **Dates.** A job is for a UTC date D (the scheduler passes the date of its firing; the
+//! CLI and API take `--date`/`"date"`, default today). It uses the records dated up to and
+//! including D, so re-running an old date replays what was known then.
+//!
+//! **Idempotent per date.** The job's row is unique per (kind, date). Running it again
+//! for a date that succeeded does nothing unless forced; a forced or recovery re-run
+//! reuses the row, deletes the prediction runs the earlier attempt stored, and upserts
+//! forecast points, scores, alerts and products, so nothing is duplicated.
+//!
+//! **Crash recovery.** [`NightlyRunner::recover_interrupted`] (called at start-up by
+//! `spinaxis serve` and `spinaxis nightly`) finds jobs left `queued`/`running` whose
+//! heartbeat is older than `stale_after_s`, marks each failed with the reason, and runs
+//! it again (trigger `recovery`); after [`MAX_ATTEMPTS`] attempts it only marks it failed.
+//!
+//! **Isolation.** Each satellite runs on its own: an error (no records, missing space
+//! weather, an engine error, a file that cannot be written) is caught, logged and put in
+//! the job's summary, and the next satellite runs. The job is `failed` only when every
+//! satellite failed; otherwise `succeeded`, with `error` naming the satellites that failed.
+
+use std::path::{Path, PathBuf};
+
+use chrono::{Days, NaiveDate, Utc};
+use serde::Serialize;
+
+use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
+use crate::jobs::alerts::{AlertKind, DayView, constraint_alerts, data_alerts};
+use crate::jobs::scoring::{ForecastPoint, score_forecasts};
+use crate::predict::{
+    self, Mode, Model, PredictError, PredictOptions, PredictionRow, PredictionRun,
+};
+use crate::products::{ForecastSample, ProductError, ProductMeta, aem::write_aem, csv::write_csv};
+use crate::store::jobs::{AlertSync, Claim, Job, JobStatus};
+use crate::store::{NewRun, RunMode, Store, StoreError, StoredPredictionRow};
+
+/// The job kind stored in `jobs.kind`.
+pub const NIGHTLY: &str = "nightly";
+/// Attempts after which an interrupted job is only marked failed, not re-run.
+pub const MAX_ATTEMPTS: i64 = 3;
+
+/// Settings of the nightly job.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NightlyConfig {
+    /// Forecast days past the latest record (default 7).
+    pub horizon_days: u32,
+    /// Days of recent history before the latest record that the runs cover and the data
+    /// checks look at (default 30).
+    pub history_days: u32,
+    /// Engine model (default `seed001`).
+    pub model: Model,
+    /// Where products are written (`<dir>/<SAT>/<SAT>_<date>.aem|csv` plus
+    /// `latest.aem|csv`); `None`: kept in the database only.
+    pub products_dir: Option<PathBuf>,
+    /// AEM `ORIGINATOR`.
+    pub originator: String,
+    /// A running job whose heartbeat is older than this (s) is taken as interrupted.
+    /// Negative: every running job is (for a single-process deployment and tests).
+    pub stale_after_s: i64,
+}
+
+impl Default for NightlyConfig {
+    fn default() -> Self {
+        Self {
+            horizon_days: predict::DEFAULT_HORIZON_DAYS,
+            history_days: 30,
+            model: Model::default(),
+            products_dir: None,
+            originator: "SPINAXIS".into(),
+            stale_after_s: 120,
+        }
+    }
+}
+
+/// What started a job.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Trigger {
+    /// The scheduler inside `spinaxis serve`.
+    Schedule,
+    /// `POST /api/v1/jobs/nightly`.
+    Api,
+    /// `spinaxis nightly`.
+    Cli,
+    /// Start-up recovery of an interrupted job.
+    Recovery,
+}
+
+impl Trigger {
+    /// The stored spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Trigger::Schedule => "schedule",
+            Trigger::Api => "api",
+            Trigger::Cli => "cli",
+            Trigger::Recovery => "recovery",
+        }
+    }
+}
+
+/// Errors that stop a whole job (per-satellite errors are [`SatelliteError`]s in the
+/// summary).
+#[derive(Debug, thiserror::Error)]
+pub enum JobError {
+    /// The store failed.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+}
+
+/// Why one satellite's part of a job failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SatelliteError {
+    /// No record up to the job's date.
+    #[error("no records up to {as_of}")]
+    NoRecords {
+        /// The job's date.
+        as_of: NaiveDate,
+    },
+    /// The engine refused or failed.
+    #[error("{mode} prediction failed: {source}")]
+    Predict {
+        /// Which mode.
+        mode: &'static str,
+        /// The engine's error.
+        source: PredictError,
+    },
+    /// The run had no forecast rows (cannot happen with horizon ≥ 1).
+    #[error("the daily-update run has no forecast rows")]
+    NoForecast,
+    /// A product could not be written.
+    #[error("product: {0}")]
+    Product(#[from] ProductError),
+    /// A product file could not be written.
+    #[error("writing {path}: {source}")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
+    /// The store failed.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+}
+
+/// One satellite's outcome, as put in the job's summary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SatelliteOutcome {
+    /// Satellite name.
+    pub satellite: String,
+    /// `succeeded` or `failed`.
+    pub status: &'static str,
+    /// Why it failed.
+    pub error: Option<String>,
+    /// Latest record used.
+    pub latest_record: Option<NaiveDate>,
+    /// First record date of the runs (recent history).
+    pub from: Option<NaiveDate>,
+    /// Stored run ids: daily_update, no_update.
+    pub run_ids: Vec<(String, i64)>,
+    /// Forecast days kept for scoring (both modes).
+    pub forecast_points: usize,
+    /// Earlier forecast days scored by this job (new scores).
+    pub new_scores: u64,
+    /// Alerts raised, updated and resolved.
+    pub alerts: AlertSync,
+    /// Product files written.
+    pub products: Vec<String>,
+}
+
+/// The result of [`NightlyRunner::run`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum RunOutcome {
+    /// The job ran (its final row).
+    Ran(Job),
+    /// It had already succeeded for this date (and was not forced).
+    AlreadySucceeded(Job),
+    /// Another process is running it.
+    Busy(Job),
+}
+
+impl RunOutcome {
+    /// The job row.
+    pub fn job(&self) -> &Job {
+        match self {
+            RunOutcome::Ran(j) | RunOutcome::AlreadySucceeded(j) | RunOutcome::Busy(j) => j,
+        }
+    }
+}
+
+/// Runs nightly jobs against a store.
+#[derive(Debug, Clone)]
+pub struct NightlyRunner {
+    store: Store,
+    config: NightlyConfig,
+}
+
+impl NightlyRunner {
+    /// A runner over `store` with `config`.
+    pub fn new(store: Store, config: NightlyConfig) -> Self {
+        Self { store, config }
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &NightlyConfig {
+        &self.config
+    }
+
+    /// Runs the nightly job for `for_date` (see the module docs).
+    pub async fn run(
+        &self,
+        for_date: NaiveDate,
+        trigger: Trigger,
+        force: bool,
+    ) -> Result<RunOutcome, JobError> {
+        self.run_with_note(for_date, trigger, force, None).await
+    }
+
+    async fn run_with_note(
+        &self,
+        for_date: NaiveDate,
+        trigger: Trigger,
+        force: bool,
+        recovered_from: Option<String>,
+    ) -> Result<RunOutcome, JobError> {
+        let job = match self
+            .store
+            .claim_job(
+                NIGHTLY,
+                for_date,
+                trigger.as_str(),
+                force,
+                self.config.stale_after_s,
+            )
+            .await?
+        {
+            Claim::Claimed(job) => job,
+            Claim::AlreadySucceeded(job) => return Ok(RunOutcome::AlreadySucceeded(job)),
+            Claim::Busy(job) => return Ok(RunOutcome::Busy(job)),
+        };
+        tracing::info!(job_id = job.id, %for_date, trigger = trigger.as_str(), attempt = job.attempts, "nightly job started");
+        let satellites: Vec<Satellite> = match self
+            .store
+            .list_satellites()
+            .await
+            .map(|v| v.into_iter().filter(|s| s.active).collect())
+        {
+            Ok(s) => s,
+            Err(e) => {
+                let reason = format!("listing satellites: {e}");
+                let summary = serde_json::json!({ "for_date": for_date, "error": reason });
+                return Ok(RunOutcome::Ran(
+                    self.store
+                        .finish_job(job.id, JobStatus::Failed, Some(&reason), &summary)
+                        .await?,
+                ));
+            }
+        };
+        let mut outcomes = Vec::with_capacity(satellites.len());
+        for sat in &satellites {
+            let outcome = match self.run_satellite(job.id, sat, for_date).await {
+                Ok(o) => o,
+                Err(e) => {
+                    tracing::warn!(job_id = job.id, satellite = %sat.name, error = %e, "nightly job: satellite failed");
+                    SatelliteOutcome {
+                        satellite: sat.name.clone(),
+                        status: "failed",
+                        error: Some(e.to_string()),
+                        latest_record: None,
+                        from: None,
+                        run_ids: Vec::new(),
+                        forecast_points: 0,
+                        new_scores: 0,
+                        alerts: AlertSync::default(),
+                        products: Vec::new(),
+                    }
+                }
+            };
+            outcomes.push(outcome);
+            self.store.heartbeat_job(job.id).await?;
+        }
+        let failed: Vec<&SatelliteOutcome> =
+            outcomes.iter().filter(|o| o.status == "failed").collect();
+        let status = if !outcomes.is_empty() && failed.len() == outcomes.len() {
+            JobStatus::Failed
+        } else {
+            JobStatus::Succeeded
+        };
+        let error = (!failed.is_empty()).then(|| {
+            let parts: Vec<String> = failed
+                .iter()
+                .map(|o| {
+                    format!(
+                        "{}: {}",
+                        o.satellite,
+                        o.error.as_deref().unwrap_or("failed")
+                    )
+                })
+                .collect();
+            format!(
+                "{} of {} satellites failed: {}",
+                failed.len(),
+                outcomes.len(),
+                parts.join("; ")
+            )
+        });
+        let summary = serde_json::json!({
+            "for_date": for_date,
+            "satellites": outcomes,
+            "succeeded": outcomes.len() - failed.len(),
+            "failed": failed.len(),
+            "recovered_from": recovered_from,
+        });
+        let job = self
+            .store
+            .finish_job(job.id, status, error.as_deref(), &summary)
+            .await?;
+        tracing::info!(
+            job_id = job.id,
+            status = status.as_str(),
+            failed = failed.len(),
+            "nightly job finished"
+        );
+        Ok(RunOutcome::Ran(job))
+    }
+
+    /// Finds jobs interrupted by a crash and re-runs them (see the module docs). Returns
+    /// the resulting job rows.
+    pub async fn recover_interrupted(&self) -> Result<Vec<Job>, JobError> {
+        let mut out = Vec::new();
+        for job in self
+            .store
+            .interrupted_jobs(self.config.stale_after_s)
+            .await?
+        {
+            let reason = format!(
+                "interrupted: the process stopped while attempt {} was {} (last heartbeat {}); found at start-up",
+                job.attempts,
+                job.status.as_str(),
+                job.heartbeat_at.as_deref().unwrap_or("never")
+            );
+            tracing::warn!(job_id = job.id, for_date = %job.for_date, %reason, "recovering an interrupted job");
+            let failed = self.store.fail_job(job.id, &reason).await?;
+            if job.attempts >= MAX_ATTEMPTS {
+                let reason = format!("{reason}; not re-run after {} attempts", job.attempts);
+                out.push(self.store.fail_job(failed.id, &reason).await?);
+                continue;
+            }
+            let rerun = self
+                .run_with_note(job.for_date, Trigger::Recovery, true, Some(reason))
+                .await?;
+            out.push(rerun.job().clone());
+        }
+        Ok(out)
+    }
+
+    /// One satellite's part of a job.
+    async fn run_satellite(
+        &self,
+        job_id: i64,
+        sat: &Satellite,
+        for_date: NaiveDate,
+    ) -> Result<SatelliteOutcome, SatelliteError> {
+        let cfg = &self.config;
+        let records = self
+            .store
+            .list_records(&sat.name, None, Some(for_date))
+            .await?;
+        let latest = records
+            .last()
+            .map(|r| r.date)
+            .ok_or(SatelliteError::NoRecords { as_of: for_date })?;
+        let history_start = latest
+            .checked_sub_days(Days::new(u64::from(cfg.history_days)))
+            .unwrap_or(latest);
+        let window: Vec<DailyRecord> = records
+            .iter()
+            .filter(|r| r.date >= history_start)
+            .cloned()
+            .collect();
+        let from = window.first().map(|r| r.date).unwrap_or(latest);
+        let weather: Vec<SpaceWeatherPeriod> = self
+            .store
+            .list_space_weather()
+            .await?
+            .into_iter()
+            .map(|d| SpaceWeatherPeriod {
+                from: d.date,
+                to: d.date,
+                f107_sfu: d.f107_sfu,
+                f107_81d_sfu: d.f107_81d_sfu,
+                kp: d.kp,
+            })
+            .collect();
+
+        // both modes, computed before anything is written
+        let mut runs: Vec<(RunMode, PredictionRun)> = Vec::with_capacity(2);
+        for (mode, run_mode) in [
+            (Mode::DailyUpdate, RunMode::DailyUpdate),
+            (Mode::NoUpdate, RunMode::NoUpdate),
+        ] {
+            let options = PredictOptions {
+                mode,
+                model: cfg.model,
+                from: Some(from),
+                to: Some(latest),
+                horizon_days: cfg.horizon_days,
+                space_weather_override: None,
+            };
+            let run = predict::predict(sat, &window, &weather, &options).map_err(|source| {
+                SatelliteError::Predict {
+                    mode: run_mode.as_str(),
+                    source,
+                }
+            })?;
+            runs.push((run_mode, run));
+        }
+        let daily = &runs[0].1;
+        let forecast_rows: Vec<&PredictionRow> =
+            daily.rows.iter().filter(|r| r.date > latest).collect();
+        if forecast_rows.is_empty() {
+            return Err(SatelliteError::NoForecast);
+        }
+
+        // the runs (replacing an earlier attempt's)
+        self.store.delete_job_runs(job_id, &sat.name).await?;
+        let mut run_ids = Vec::new();
+        let mut points: Vec<(ForecastPoint, f64)> = Vec::new();
+        for (run_mode, run) in &runs {
+            let new_run = NewRun {
+                satellite: sat.name.clone(),
+                mode: *run_mode,
+                model: cfg.model.as_str().to_owned(),
+                parameters: serde_json::json!({
+                    "job_id": job_id,
+                    "job": NIGHTLY,
+                    "for_date": for_date,
+                    "mode": run_mode.as_str(),
+                    "model": cfg.model.as_str(),
+                    "from": from,
+                    "to": latest,
+                    "horizon_days": cfg.horizon_days,
+                    "records_used": window.len(),
+                }),
+                from_date: Some(from),
+                to_date: Some(latest),
+                horizon_days: cfg.horizon_days,
+                summary: serde_json::to_value(&run.summary).unwrap_or_default(),
+                metadata: serde_json::to_value(&run.metadata).unwrap_or_default(),
+                rows: run.rows.iter().map(stored_row).collect(),
+            };
+            let id = self.store.insert_run(&new_run).await?;
+            self.store
+                .link_job_run(job_id, &sat.name, *run_mode, id)
+                .await?;
+            run_ids.push((run_mode.as_str().to_owned(), id));
+            points.extend(run.rows.iter().filter(|r| r.date > latest).map(|r| {
+                (
+                    ForecastPoint {
+                        mode: run_mode.as_str().to_owned(),
+                        base_date: latest,
+                        target_date: r.date,
+                        alpha_deg: r.alpha_deg,
+                        delta_deg: r.delta_deg,
+                        w_rpm: r.w_rpm,
+                    },
+                    r.sun_aspect_deg,
+                )
+            }));
+        }
+        self.store
+            .put_forecast_points(&sat.name, job_id, &points)
+            .await?;
+
+        // score earlier forecasts whose targets now have records
+        let score_from = history_start
+            .checked_sub_days(Days::new(u64::from(cfg.horizon_days)))
+            .unwrap_or(history_start);
+        let earlier = self
+            .store
+            .forecast_points(&sat.name, score_from, latest)
+            .await?;
+        let scores = score_forecasts(&earlier, &records);
+        let new_scores = self.store.put_scores(&sat.name, job_id, &scores).await?;
+
+        // alerts
+        let views: Vec<DayView> = daily.rows.iter().map(day_view).collect();
+        let mut candidates = constraint_alerts(sat, &views);
+        candidates.extend(data_alerts(sat, &window, &views, for_date));
+        let alerts = self
+            .store
+            .sync_alerts(&sat.name, job_id, &candidates, &AlertKind::ALL, from)
+            .await?;
+
+        // products
+        let samples: Vec<ForecastSample> = forecast_rows
+            .iter()
+            .map(|r| ForecastSample {
+                date: r.date,
+                lead_days: (r.date - latest).num_days(),
+                alpha_deg: r.alpha_deg,
+                delta_deg: r.delta_deg,
+                w_rpm: r.w_rpm,
+                sun_aspect_deg: r.sun_aspect_deg,
+                sun_aspect_out_of_band: r.sun_aspect_out_of_band,
+            })
+            .collect();
+        let meta = ProductMeta {
+            object_name: sat.name.clone(),
+            object_id: sat
+                .norad_id
+                .map(|n| n.to_string())
+                .unwrap_or_else(|| sat.name.clone()),
+            originator: cfg.originator.clone(),
+            creation_date: Utc::now().naive_utc(),
+            message_id: Some(format!("{}-{}-{}", sat.name, for_date, NIGHTLY)),
+            comments: vec![format!(
+                "spinaxis nightly forecast for {for_date}: mode daily-update, model {}, from the record of {latest}, {} day(s)",
+                cfg.model.as_str(),
+                samples.len()
+            )],
+        };
+        let aem = write_aem(&meta, &samples)?;
+        let csv = write_csv(&meta, &samples)?;
+        let mut products = Vec::new();
+        for (format, text) in [("aem", &aem), ("csv", &csv)] {
+            let file_name = format!("{}_{}.{format}", sat.name, for_date);
+            let path = match &cfg.products_dir {
+                Some(dir) => Some(write_product_files(
+                    &dir.join(&sat.name),
+                    &file_name,
+                    format,
+                    text,
+                )?),
+                None => None,
+            };
+            let path_text = path.as_ref().map(|p| p.display().to_string());
+            self.store
+                .put_product(
+                    &sat.name,
+                    job_id,
+                    for_date,
+                    format,
+                    &file_name,
+                    path_text.as_deref(),
+                    text,
+                )
+                .await?;
+            products.push(path_text.unwrap_or(file_name));
+        }
+
+        Ok(SatelliteOutcome {
+            satellite: sat.name.clone(),
+            status: "succeeded",
+            error: None,
+            latest_record: Some(latest),
+            from: Some(from),
+            run_ids,
+            forecast_points: points.len(),
+            new_scores,
+            alerts,
+            products,
+        })
+    }
+}
+
+/// Writes `<dir>/<file_name>` and `<dir>/latest.<format>`, each through a temporary file
+/// renamed into place (readers never see a half-written product). Returns the dated path.
+fn write_product_files(
+    dir: &Path,
+    file_name: &str,
+    format: &str,
+    text: &str,
+) -> Result<PathBuf, SatelliteError> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| SatelliteError::Io { path, source }
+    };
+    std::fs::create_dir_all(dir).map_err(io(dir))?;
+    let dated = dir.join(file_name);
+    for target in [dated.clone(), dir.join(format!("latest.{format}"))] {
+        let tmp = target.with_extension(format!("{format}.tmp"));
+        std::fs::write(&tmp, text).map_err(io(&tmp))?;
+        std::fs::rename(&tmp, &target).map_err(io(&target))?;
+    }
+    Ok(dated)
+}
+
+/// The engine's row as stored (same fields, same units).
+fn stored_row(r: &PredictionRow) -> StoredPredictionRow {
+    StoredPredictionRow {
+        date: r.date,
+        alpha_deg: r.alpha_deg,
+        delta_deg: r.delta_deg,
+        w_rpm: r.w_rpm,
+        sun_aspect_deg: Some(r.sun_aspect_deg),
+        rec_alpha_deg: r.rec_alpha_deg,
+        rec_delta_deg: r.rec_delta_deg,
+        rec_w_rpm: r.rec_w_rpm,
+        rec_sun_aspect_deg: r.rec_sun_aspect_deg,
+        rec_axis_sun_aspect_deg: r.rec_axis_sun_aspect_deg,
+        d_alpha_deg: r.d_alpha_deg,
+        d_delta_deg: r.d_delta_deg,
+        d_w_rpm: r.d_w_rpm,
+        d_sun_aspect_deg: r.d_sun_aspect_deg,
+        pointing_error_deg: r.pointing_error_deg,
+        manoeuvre: r.manoeuvre,
+        sun_aspect_out_of_band: r.sun_aspect_out_of_band,
+        pointing_error_exceeded: r.pointing_error_exceeded,
+        spin_rate_error_exceeded: r.spin_rate_error_exceeded,
+        record_sun_aspect_inconsistent: r.record_sun_aspect_inconsistent,
+    }
+}
+
+/// The alert rules' view of an engine row.
+fn day_view(r: &PredictionRow) -> DayView {
+    DayView {
+        date: r.date,
+        sun_aspect_deg: r.sun_aspect_deg,
+        is_forecast: r.is_forecast(),
+        rec_sun_aspect_deg: r.rec_sun_aspect_deg,
+        rec_axis_sun_aspect_deg: r.rec_axis_sun_aspect_deg,
+        record_sun_aspect_inconsistent: r.record_sun_aspect_inconsistent,
+    }
+}

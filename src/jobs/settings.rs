@@ -1,0 +1,112 @@
+//! Settings of the nightly jobs: flags shared by `spinaxis serve` (flattened into its
+//! flags) and `spinaxis nightly`, each with a `SPINAXIS_*` environment variable,
+//! validated once at start-up.
+//!
+//! | flag | variable | default | meaning |
+//! |---|---|---|---|
+//! | `--nightly-schedule` | `SPINAXIS_NIGHTLY_SCHEDULE` | `02:00` | UTC time `HH:MM` or a cron expression (UTC) |
+//! | `--no-scheduler` | `SPINAXIS_NO_SCHEDULER` | false | `serve` does not run the nightly job itself (e.g. an external cron runs `spinaxis nightly`) |
+//! | `--products-dir` | `SPINAXIS_PRODUCTS_DIR` | `products` | where the AEM/CSV products are written |
+//! | `--nightly-horizon-days` | `SPINAXIS_NIGHTLY_HORIZON_DAYS` | 7 | forecast days past the latest record |
+//! | `--nightly-history-days` | `SPINAXIS_NIGHTLY_HISTORY_DAYS` | 30 | recent history the runs and data checks cover |
+
+use std::path::PathBuf;
+
+use clap::Args;
+
+use super::runner::NightlyConfig;
+use super::schedule::{DEFAULT_SCHEDULE, Schedule, ScheduleError};
+
+/// The nightly-job flags.
+#[derive(Debug, Clone, Args)]
+pub struct JobArgs {
+    /// When `serve` runs the nightly job: a UTC time HH:MM or a cron expression (UTC).
+    #[arg(long, env = "SPINAXIS_NIGHTLY_SCHEDULE", default_value = DEFAULT_SCHEDULE)]
+    pub nightly_schedule: String,
+    /// Do not run the nightly job inside `serve`.
+    #[arg(long, env = "SPINAXIS_NO_SCHEDULER")]
+    pub no_scheduler: bool,
+    /// Directory for the nightly products (`<dir>/<SAT>/<SAT>_<date>.aem|csv`, `latest.aem|csv`).
+    #[arg(long, env = "SPINAXIS_PRODUCTS_DIR", default_value = "products")]
+    pub products_dir: PathBuf,
+    /// Forecast days past the latest record.
+    #[arg(long, env = "SPINAXIS_NIGHTLY_HORIZON_DAYS", default_value_t = crate::predict::DEFAULT_HORIZON_DAYS)]
+    pub nightly_horizon_days: u32,
+    /// Days of recent history before the latest record that the runs and data checks cover.
+    #[arg(long, env = "SPINAXIS_NIGHTLY_HISTORY_DAYS", default_value_t = 30)]
+    pub nightly_history_days: u32,
+}
+
+/// A nightly setting that failed validation.
+#[derive(Debug, thiserror::Error, PartialEq)]
+pub enum JobSettingsError {
+    /// The schedule does not parse.
+    #[error(transparent)]
+    Schedule(#[from] ScheduleError),
+    /// A number outside its range.
+    #[error("{name} = {value} is outside {allowed}")]
+    OutOfRange {
+        /// Flag name.
+        name: &'static str,
+        /// The value.
+        value: u32,
+        /// The allowed range.
+        allowed: &'static str,
+    },
+}
+
+/// Validated nightly settings.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JobSettings {
+    /// When the scheduler fires.
+    pub schedule: Schedule,
+    /// Whether `serve` runs the scheduler.
+    pub scheduler_enabled: bool,
+    /// The job's configuration.
+    pub config: NightlyConfig,
+}
+
+impl JobSettings {
+    /// Validates the flags.
+    pub fn from_args(args: JobArgs) -> Result<JobSettings, JobSettingsError> {
+        let schedule = Schedule::parse(&args.nightly_schedule)?;
+        if !(1..=crate::predict::MAX_HORIZON_DAYS).contains(&args.nightly_horizon_days) {
+            return Err(JobSettingsError::OutOfRange {
+                name: "nightly-horizon-days",
+                value: args.nightly_horizon_days,
+                allowed: "[1, 366]",
+            });
+        }
+        if !(1..=3660).contains(&args.nightly_history_days) {
+            return Err(JobSettingsError::OutOfRange {
+                name: "nightly-history-days",
+                value: args.nightly_history_days,
+                allowed: "[1, 3660]",
+            });
+        }
+        Ok(JobSettings {
+            schedule,
+            scheduler_enabled: !args.no_scheduler,
+            config: NightlyConfig {
+                horizon_days: args.nightly_horizon_days,
+                history_days: args.nightly_history_days,
+                products_dir: Some(args.products_dir),
+                ..NightlyConfig::default()
+            },
+        })
+    }
+}
+
+/// For tests and embedding: 02:00 UTC, scheduler enabled, products kept in the database
+/// only (no output directory).
+impl Default for JobSettings {
+    fn default() -> Self {
+        JobSettings {
+            schedule: Schedule::DailyAt(
+                chrono::NaiveTime::from_hms_opt(2, 0, 0).unwrap_or_default(),
+            ),
+            scheduler_enabled: true,
+            config: NightlyConfig::default(),
+        }
+    }
+}

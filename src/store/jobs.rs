@@ -1,0 +1,859 @@
+//! The nightly jobs' tables (`migrations/0002_jobs.sql`): jobs, the runs a job stored,
+//! forecast points and their scores, alerts and products. Every SQL statement of the jobs
+//! lives here.
+
+use chrono::NaiveDate;
+use serde::Serialize;
+use sha2::{Digest, Sha256};
+use sqlx::Row;
+
+use super::{DATE_FMT, RunMode, Store, StoreError, StoreResult, parse_date, satellite_id};
+use crate::jobs::alerts::{AlertCandidate, AlertKind};
+use crate::jobs::scoring::{ForecastPoint, ForecastScore};
+
+/// SQL for "now" in the tables' timestamp format (UTC).
+macro_rules! now_ts {
+    () => {
+        "strftime('%Y-%m-%dT%H:%M:%SZ', 'now')"
+    };
+}
+
+/// The columns of `jobs` read into a [`Job`].
+macro_rules! job_columns {
+    () => {
+        "id, kind, for_date, status, trigger, attempts, created_at, started_at, finished_at, heartbeat_at, error, summary"
+    };
+}
+
+/// The `SELECT … FROM alerts` read into an [`Alert`].
+macro_rules! alert_select {
+    () => {
+        "SELECT a.id, s.name AS satellite, a.kind, a.category, a.key, a.first_date, a.last_date, \
+         a.constraint_text, a.margin, a.margin_unit, a.value, a.message, a.raised_by_job_id, a.last_job_id, a.created_at, \
+         a.updated_at, a.resolved_at, a.acknowledged_at, a.acknowledged_by FROM alerts a JOIN satellites s ON s.id = a.satellite_id"
+    };
+}
+
+/// Status of a job.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, utoipa::ToSchema)]
+#[serde(rename_all = "snake_case")]
+pub enum JobStatus {
+    /// Accepted, not started.
+    Queued,
+    /// Running (or interrupted by a crash, until recovered).
+    Running,
+    /// Finished; at least one satellite succeeded (failures are in the summary).
+    Succeeded,
+    /// Finished with every satellite failed, or interrupted.
+    Failed,
+}
+
+impl JobStatus {
+    /// The stored spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            JobStatus::Queued => "queued",
+            JobStatus::Running => "running",
+            JobStatus::Succeeded => "succeeded",
+            JobStatus::Failed => "failed",
+        }
+    }
+
+    fn parse(s: &str) -> StoreResult<JobStatus> {
+        match s {
+            "queued" => Ok(JobStatus::Queued),
+            "running" => Ok(JobStatus::Running),
+            "succeeded" => Ok(JobStatus::Succeeded),
+            "failed" => Ok(JobStatus::Failed),
+            other => Err(StoreError::Corrupt(format!("job status '{other}'"))),
+        }
+    }
+}
+
+/// A stored job.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct Job {
+    /// Id.
+    pub id: i64,
+    /// Kind (`nightly`).
+    pub kind: String,
+    /// The date the job is for (records up to this date are used).
+    #[schema(value_type = String, format = Date)]
+    pub for_date: NaiveDate,
+    /// queued | running | succeeded | failed.
+    pub status: JobStatus,
+    /// What started the latest attempt: schedule, api, cli, recovery.
+    pub trigger: String,
+    /// How many times the job has been started.
+    pub attempts: i64,
+    /// When the row was made (UTC).
+    pub created_at: String,
+    /// When the latest attempt started (UTC).
+    pub started_at: Option<String>,
+    /// When the latest attempt finished (UTC).
+    pub finished_at: Option<String>,
+    /// Last sign of life of a running attempt (UTC).
+    pub heartbeat_at: Option<String>,
+    /// Why it failed, or which satellites failed.
+    pub error: Option<String>,
+    /// Per-satellite outcome (JSON).
+    #[schema(value_type = Object)]
+    pub summary: Option<serde_json::Value>,
+}
+
+/// Outcome of [`Store::claim_job`].
+#[derive(Debug, Clone, PartialEq)]
+pub enum Claim {
+    /// The caller now runs the job (status `running`).
+    Claimed(Job),
+    /// The job for this date already succeeded and `force` was not given.
+    AlreadySucceeded(Job),
+    /// Another process is running it (fresh heartbeat).
+    Busy(Job),
+}
+
+/// A stored alert.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct Alert {
+    /// Id.
+    pub id: i64,
+    /// Satellite name.
+    pub satellite: String,
+    /// Rule: sun_aspect_out_of_band, missing_record, record_sun_aspect_inconsistent, unmarked_jump.
+    pub kind: String,
+    /// `constraint` (predicted violation) or `data` (records problem).
+    pub category: String,
+    /// De-duplication key within (satellite, kind).
+    pub key: String,
+    /// First date concerned.
+    #[schema(value_type = String, format = Date)]
+    pub first_date: NaiveDate,
+    /// Last date concerned.
+    #[schema(value_type = String, format = Date)]
+    pub last_date: NaiveDate,
+    /// The constraint or rule.
+    pub constraint: String,
+    /// How far beyond the limit, when in degrees.
+    pub margin_deg: Option<f64>,
+    /// How far beyond the limit, when in rpm.
+    pub margin_rpm: Option<f64>,
+    /// The offending value.
+    pub value: Option<f64>,
+    /// One line for people.
+    pub message: String,
+    /// Job that raised it.
+    pub raised_by_job_id: Option<i64>,
+    /// Latest job that found it.
+    pub last_job_id: Option<i64>,
+    /// When it was raised (UTC).
+    pub raised_at: String,
+    /// When it was last updated (UTC).
+    pub updated_at: String,
+    /// When a later job no longer found it (UTC).
+    pub resolved_at: Option<String>,
+    /// When an operator acknowledged it (UTC).
+    pub acknowledged_at: Option<String>,
+    /// Who acknowledged it (token name).
+    pub acknowledged_by: Option<String>,
+    /// Open and not acknowledged.
+    pub active: bool,
+}
+
+/// What [`Store::sync_alerts`] did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+pub struct AlertSync {
+    /// New alerts.
+    pub raised: u64,
+    /// Open alerts found again (updated).
+    pub updated: u64,
+    /// Open alerts no longer found (resolved).
+    pub resolved: u64,
+}
+
+/// A stored product.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Product {
+    /// Satellite name.
+    pub satellite: String,
+    /// Job date.
+    pub for_date: NaiveDate,
+    /// `aem` or `csv`.
+    pub format: String,
+    /// File name, e.g. `SCD1_2026-09-01.aem`.
+    pub file_name: String,
+    /// Where it was written, if anywhere.
+    pub path: Option<String>,
+    /// The text.
+    pub content: String,
+    /// SHA-256 of the text (hex).
+    pub sha256: String,
+    /// When it was stored (UTC).
+    pub created_at: String,
+}
+
+fn job_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Job> {
+    let summary: Option<String> = row.try_get("summary")?;
+    Ok(Job {
+        id: row.try_get("id")?,
+        kind: row.try_get("kind")?,
+        for_date: parse_date(&row.try_get::<String, _>("for_date")?)?,
+        status: JobStatus::parse(&row.try_get::<String, _>("status")?)?,
+        trigger: row.try_get("trigger")?,
+        attempts: row.try_get("attempts")?,
+        created_at: row.try_get("created_at")?,
+        started_at: row.try_get("started_at")?,
+        finished_at: row.try_get("finished_at")?,
+        heartbeat_at: row.try_get("heartbeat_at")?,
+        error: row.try_get("error")?,
+        summary: summary
+            .map(|s| {
+                serde_json::from_str(&s)
+                    .map_err(|e| StoreError::Corrupt(format!("job summary: {e}")))
+            })
+            .transpose()?,
+    })
+}
+
+fn alert_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Alert> {
+    let margin: Option<f64> = row.try_get("margin")?;
+    let unit: Option<String> = row.try_get("margin_unit")?;
+    let resolved_at: Option<String> = row.try_get("resolved_at")?;
+    let acknowledged_at: Option<String> = row.try_get("acknowledged_at")?;
+    Ok(Alert {
+        id: row.try_get("id")?,
+        satellite: row.try_get("satellite")?,
+        kind: row.try_get("kind")?,
+        category: row.try_get("category")?,
+        key: row.try_get("key")?,
+        first_date: parse_date(&row.try_get::<String, _>("first_date")?)?,
+        last_date: parse_date(&row.try_get::<String, _>("last_date")?)?,
+        constraint: row.try_get("constraint_text")?,
+        margin_deg: margin.filter(|_| unit.as_deref() == Some("deg")),
+        margin_rpm: margin.filter(|_| unit.as_deref() == Some("rpm")),
+        value: row.try_get("value")?,
+        message: row.try_get("message")?,
+        raised_by_job_id: row.try_get("raised_by_job_id")?,
+        last_job_id: row.try_get("last_job_id")?,
+        raised_at: row.try_get("created_at")?,
+        updated_at: row.try_get("updated_at")?,
+        active: resolved_at.is_none() && acknowledged_at.is_none(),
+        resolved_at,
+        acknowledged_at,
+        acknowledged_by: row.try_get("acknowledged_by")?,
+    })
+}
+
+/// An alert's margin and its unit as stored.
+fn margin_and_unit(c: &AlertCandidate) -> (Option<f64>, Option<&'static str>) {
+    match (c.margin_deg, c.margin_rpm) {
+        (Some(m), _) => (Some(m), Some("deg")),
+        (None, Some(m)) => (Some(m), Some("rpm")),
+        (None, None) => (None, None),
+    }
+}
+
+fn date_str(d: NaiveDate) -> String {
+    d.format(DATE_FMT).to_string()
+}
+
+impl Store {
+    // ---------------------------------------------------------------- jobs
+
+    /// Claims the `kind` job for `for_date` for this process, creating its row if needed,
+    /// in one `BEGIN IMMEDIATE` transaction (so two processes cannot both claim it).
+    ///
+    /// An existing row is taken over when it is queued or failed, when it succeeded and
+    /// `force` is set, or when it is `running` with a heartbeat older than
+    /// `stale_after_s` seconds (its process died). The claimed row is `running`, with
+    /// `attempts` incremented and fresh start and heartbeat times.
+    pub async fn claim_job(
+        &self,
+        kind: &str,
+        for_date: NaiveDate,
+        trigger: &str,
+        force: bool,
+        stale_after_s: i64,
+    ) -> StoreResult<Claim> {
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let sql: &'static str = concat!(
+            "SELECT ",
+            job_columns!(),
+            ", (heartbeat_at IS NULL OR heartbeat_at < strftime('%Y-%m-%dT%H:%M:%SZ', 'now', ?)) AS stale \
+             FROM jobs WHERE kind = ? AND for_date = ?"
+        );
+        let existing = sqlx::query(sql)
+            .bind(format!("{} seconds", -stale_after_s))
+            .bind(kind.to_owned())
+            .bind(date_str(for_date))
+            .fetch_optional(&mut *tx)
+            .await?;
+        if let Some(row) = &existing {
+            let job = job_from_row(row)?;
+            let stale: bool = row.try_get("stale")?;
+            match job.status {
+                JobStatus::Succeeded if !force => return Ok(Claim::AlreadySucceeded(job)),
+                JobStatus::Running if !stale => return Ok(Claim::Busy(job)),
+                _ => {}
+            }
+        }
+        let sql: &'static str = concat!(
+            "INSERT INTO jobs (kind, for_date, status, trigger, attempts, started_at, heartbeat_at) \
+             VALUES (?, ?, 'running', ?, 1, ",
+            now_ts!(),
+            ", ",
+            now_ts!(),
+            ") \
+             ON CONFLICT (kind, for_date) DO UPDATE SET status = 'running', trigger = excluded.trigger, \
+             attempts = jobs.attempts + 1, started_at = excluded.started_at, heartbeat_at = excluded.heartbeat_at, \
+             finished_at = NULL, error = NULL \
+             RETURNING ",
+            job_columns!(),
+            ""
+        );
+        let row = sqlx::query(sql)
+            .bind(kind.to_owned())
+            .bind(date_str(for_date))
+            .bind(trigger.to_owned())
+            .fetch_one(&mut *tx)
+            .await?;
+        let job = job_from_row(&row)?;
+        tx.commit().await?;
+        Ok(Claim::Claimed(job))
+    }
+
+    /// Refreshes a running job's heartbeat.
+    pub async fn heartbeat_job(&self, id: i64) -> StoreResult<()> {
+        sqlx::query(concat!(
+            "UPDATE jobs SET heartbeat_at = ",
+            now_ts!(),
+            " WHERE id = ?"
+        ))
+        .bind(id)
+        .execute(&self.pool)
+        .await?;
+        Ok(())
+    }
+
+    /// Records the end of a job's attempt.
+    pub async fn finish_job(
+        &self,
+        id: i64,
+        status: JobStatus,
+        error: Option<&str>,
+        summary: &serde_json::Value,
+    ) -> StoreResult<Job> {
+        let sql: &'static str = concat!(
+            "UPDATE jobs SET status = ?, error = ?, summary = ?, finished_at = ",
+            now_ts!(),
+            ", heartbeat_at = ",
+            now_ts!(),
+            " \
+             WHERE id = ? RETURNING ",
+            job_columns!(),
+            ""
+        );
+        let row = sqlx::query(sql)
+            .bind(status.as_str())
+            .bind(error.map(str::to_owned))
+            .bind(summary.to_string())
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?
+            .ok_or_else(|| StoreError::NotFound {
+                entity: "job",
+                key: id.to_string(),
+            })?;
+        job_from_row(&row)
+    }
+
+    /// Jobs left `queued` or `running` whose heartbeat is older than `stale_after_s`
+    /// seconds: their process stopped without finishing them.
+    pub async fn interrupted_jobs(&self, stale_after_s: i64) -> StoreResult<Vec<Job>> {
+        let sql: &'static str = concat!(
+            "SELECT ",
+            job_columns!(),
+            " FROM jobs WHERE status IN ('queued', 'running') \
+             AND (heartbeat_at IS NULL OR heartbeat_at < strftime('%Y-%m-%dT%H:%M:%SZ', 'now', ?)) ORDER BY id"
+        );
+        let rows = sqlx::query(sql)
+            .bind(format!("{} seconds", -stale_after_s))
+            .fetch_all(&self.pool)
+            .await?;
+        rows.iter().map(job_from_row).collect()
+    }
+
+    /// Marks a job failed with a reason (e.g. interrupted by a crash).
+    pub async fn fail_job(&self, id: i64, reason: &str) -> StoreResult<Job> {
+        let sql: &'static str = concat!(
+            "UPDATE jobs SET status = 'failed', error = ?, finished_at = ",
+            now_ts!(),
+            " WHERE id = ? RETURNING ",
+            job_columns!(),
+            ""
+        );
+        let row = sqlx::query(sql)
+            .bind(reason.to_owned())
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?
+            .ok_or_else(|| StoreError::NotFound {
+                entity: "job",
+                key: id.to_string(),
+            })?;
+        job_from_row(&row)
+    }
+
+    /// One job.
+    pub async fn get_job(&self, id: i64) -> StoreResult<Job> {
+        let row = sqlx::query(concat!(
+            "SELECT ",
+            job_columns!(),
+            " FROM jobs WHERE id = ?"
+        ))
+        .bind(id)
+        .fetch_optional(&self.pool)
+        .await?
+        .ok_or_else(|| StoreError::NotFound {
+            entity: "job",
+            key: id.to_string(),
+        })?;
+        job_from_row(&row)
+    }
+
+    /// The newest jobs first (by date, then id), at most `limit`.
+    pub async fn list_jobs(&self, limit: i64) -> StoreResult<Vec<Job>> {
+        let rows = sqlx::query(concat!(
+            "SELECT ",
+            job_columns!(),
+            " FROM jobs ORDER BY for_date DESC, id DESC LIMIT ?"
+        ))
+        .bind(limit)
+        .fetch_all(&self.pool)
+        .await?;
+        rows.iter().map(job_from_row).collect()
+    }
+
+    /// Deletes the prediction runs an earlier attempt of `job_id` stored for `satellite`
+    /// (their rows go with them); returns how many.
+    pub async fn delete_job_runs(&self, job_id: i64, satellite: &str) -> StoreResult<u64> {
+        let sat = satellite_id(&self.pool, satellite).await?;
+        let result = sqlx::query(
+            "DELETE FROM prediction_runs WHERE id IN (SELECT run_id FROM job_runs WHERE job_id = ? AND satellite_id = ?)",
+        )
+        .bind(job_id)
+        .bind(sat)
+        .execute(&self.pool)
+        .await?;
+        Ok(result.rows_affected())
+    }
+
+    /// Notes that `job_id` stored run `run_id` for `satellite` in `mode`.
+    pub async fn link_job_run(
+        &self,
+        job_id: i64,
+        satellite: &str,
+        mode: RunMode,
+        run_id: i64,
+    ) -> StoreResult<()> {
+        let sat = satellite_id(&self.pool, satellite).await?;
+        sqlx::query(
+            "INSERT INTO job_runs (job_id, satellite_id, run_id, mode) VALUES (?, ?, ?, ?) \
+             ON CONFLICT (job_id, satellite_id, mode) DO UPDATE SET run_id = excluded.run_id",
+        )
+        .bind(job_id)
+        .bind(sat)
+        .bind(run_id)
+        .bind(mode.as_str())
+        .execute(&self.pool)
+        .await?;
+        Ok(())
+    }
+
+    // ---------------------------------------------------------------- forecasts, scores
+
+    /// Stores forecast points (with their predicted θ'), replacing any with the same
+    /// satellite, mode, base and target dates.
+    pub async fn put_forecast_points(
+        &self,
+        satellite: &str,
+        job_id: i64,
+        points: &[(ForecastPoint, f64)],
+    ) -> StoreResult<()> {
+        let sat = satellite_id(&self.pool, satellite).await?;
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        for (p, sun_aspect_deg) in points {
+            sqlx::query(
+                "INSERT INTO forecast_points (satellite_id, mode, base_date, target_date, alpha_deg, delta_deg, w_rpm, \
+                 sun_aspect_deg, job_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?) \
+                 ON CONFLICT (satellite_id, mode, base_date, target_date) DO UPDATE SET alpha_deg = excluded.alpha_deg, \
+                 delta_deg = excluded.delta_deg, w_rpm = excluded.w_rpm, sun_aspect_deg = excluded.sun_aspect_deg, \
+                 job_id = excluded.job_id",
+            )
+            .bind(sat)
+            .bind(p.mode.clone())
+            .bind(date_str(p.base_date))
+            .bind(date_str(p.target_date))
+            .bind(p.alpha_deg)
+            .bind(p.delta_deg)
+            .bind(p.w_rpm)
+            .bind(*sun_aspect_deg)
+            .bind(job_id)
+            .execute(&mut *tx)
+            .await?;
+        }
+        tx.commit().await?;
+        Ok(())
+    }
+
+    /// Forecast points of `satellite` whose target is in [`from`, `to`].
+    pub async fn forecast_points(
+        &self,
+        satellite: &str,
+        from: NaiveDate,
+        to: NaiveDate,
+    ) -> StoreResult<Vec<ForecastPoint>> {
+        let sat = satellite_id(&self.pool, satellite).await?;
+        let rows = sqlx::query(
+            "SELECT mode, base_date, target_date, alpha_deg, delta_deg, w_rpm FROM forecast_points \
+             WHERE satellite_id = ? AND target_date >= ? AND target_date <= ? ORDER BY mode, base_date, target_date",
+        )
+        .bind(sat)
+        .bind(date_str(from))
+        .bind(date_str(to))
+        .fetch_all(&self.pool)
+        .await?;
+        rows.iter()
+            .map(|r| {
+                Ok(ForecastPoint {
+                    mode: r.try_get("mode")?,
+                    base_date: parse_date(&r.try_get::<String, _>("base_date")?)?,
+                    target_date: parse_date(&r.try_get::<String, _>("target_date")?)?,
+                    alpha_deg: r.try_get("alpha_deg")?,
+                    delta_deg: r.try_get("delta_deg")?,
+                    w_rpm: r.try_get("w_rpm")?,
+                })
+            })
+            .collect()
+    }
+
+    /// Stores scores, replacing earlier scores of the same forecast day (a record that was
+    /// corrected is scored again); returns how many were new.
+    pub async fn put_scores(
+        &self,
+        satellite: &str,
+        job_id: i64,
+        scores: &[ForecastScore],
+    ) -> StoreResult<u64> {
+        let sat = satellite_id(&self.pool, satellite).await?;
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let mut new = 0;
+        for s in scores {
+            let existed: i64 = sqlx::query_scalar(
+                "SELECT COUNT(*) FROM forecast_scores WHERE satellite_id = ? AND mode = ? AND base_date = ? AND target_date = ?",
+            )
+            .bind(sat)
+            .bind(s.mode.clone())
+            .bind(date_str(s.base_date))
+            .bind(date_str(s.target_date))
+            .fetch_one(&mut *tx)
+            .await?;
+            if existed == 0 {
+                new += 1;
+            }
+            sqlx::query(
+                "INSERT INTO forecast_scores (satellite_id, mode, base_date, target_date, lead_days, pointing_error_deg, \
+                 d_alpha_deg, d_delta_deg, d_w_rpm, job_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?) \
+                 ON CONFLICT (satellite_id, mode, base_date, target_date) DO UPDATE SET lead_days = excluded.lead_days, \
+                 pointing_error_deg = excluded.pointing_error_deg, d_alpha_deg = excluded.d_alpha_deg, \
+                 d_delta_deg = excluded.d_delta_deg, d_w_rpm = excluded.d_w_rpm, job_id = excluded.job_id",
+            )
+            .bind(sat)
+            .bind(s.mode.clone())
+            .bind(date_str(s.base_date))
+            .bind(date_str(s.target_date))
+            .bind(s.lead_days)
+            .bind(s.pointing_error_deg)
+            .bind(s.d_alpha_deg)
+            .bind(s.d_delta_deg)
+            .bind(s.d_w_rpm)
+            .bind(job_id)
+            .execute(&mut *tx)
+            .await?;
+        }
+        tx.commit().await?;
+        Ok(new)
+    }
+
+    /// Every score of a satellite.
+    pub async fn scores(&self, satellite: &str) -> StoreResult<Vec<ForecastScore>> {
+        let sat = satellite_id(&self.pool, satellite).await?;
+        let rows = sqlx::query(
+            "SELECT mode, base_date, target_date, lead_days, pointing_error_deg, d_alpha_deg, d_delta_deg, d_w_rpm \
+             FROM forecast_scores WHERE satellite_id = ? ORDER BY mode, lead_days, base_date",
+        )
+        .bind(sat)
+        .fetch_all(&self.pool)
+        .await?;
+        rows.iter()
+            .map(|r| {
+                Ok(ForecastScore {
+                    mode: r.try_get("mode")?,
+                    base_date: parse_date(&r.try_get::<String, _>("base_date")?)?,
+                    target_date: parse_date(&r.try_get::<String, _>("target_date")?)?,
+                    lead_days: r.try_get("lead_days")?,
+                    pointing_error_deg: r.try_get("pointing_error_deg")?,
+                    d_alpha_deg: r.try_get("d_alpha_deg")?,
+                    d_delta_deg: r.try_get("d_delta_deg")?,
+                    d_w_rpm: r.try_get("d_w_rpm")?,
+                })
+            })
+            .collect()
+    }
+
+    // ---------------------------------------------------------------- alerts
+
+    /// Brings a satellite's open alerts in line with what a job found, in one
+    /// transaction: a candidate matching an open alert (same kind and key) updates it, a
+    /// new one is inserted, and an open alert of the evaluated kinds that the job no
+    /// longer finds is resolved — for data kinds only when its first date is on or after
+    /// `data_window_start` (older data alerts were outside what the job looked at).
+    pub async fn sync_alerts(
+        &self,
+        satellite: &str,
+        job_id: i64,
+        candidates: &[AlertCandidate],
+        evaluated: &[AlertKind],
+        data_window_start: NaiveDate,
+    ) -> StoreResult<AlertSync> {
+        let sat = satellite_id(&self.pool, satellite).await?;
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let mut sync = AlertSync::default();
+        for c in candidates {
+            let updated = sqlx::query(concat!(
+                "UPDATE alerts SET first_date = ?, last_date = ?, constraint_text = ?, margin = ?, margin_unit = ?, value = ?, \
+                 message = ?, last_job_id = ?, updated_at = ", now_ts!(), " \
+                 WHERE satellite_id = ? AND kind = ? AND key = ? AND resolved_at IS NULL"
+            ))
+            .bind(date_str(c.first_date))
+            .bind(date_str(c.last_date))
+            .bind(c.constraint.clone())
+            .bind(margin_and_unit(c).0)
+            .bind(margin_and_unit(c).1)
+            .bind(c.value)
+            .bind(c.message.clone())
+            .bind(job_id)
+            .bind(sat)
+            .bind(c.kind.as_str())
+            .bind(c.key.clone())
+            .execute(&mut *tx)
+            .await?;
+            if updated.rows_affected() > 0 {
+                sync.updated += 1;
+                continue;
+            }
+            sqlx::query(
+                "INSERT INTO alerts (satellite_id, kind, category, key, first_date, last_date, constraint_text, margin, \
+                 margin_unit, value, message, raised_by_job_id, last_job_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            )
+            .bind(sat)
+            .bind(c.kind.as_str())
+            .bind(c.kind.category())
+            .bind(c.key.clone())
+            .bind(date_str(c.first_date))
+            .bind(date_str(c.last_date))
+            .bind(c.constraint.clone())
+            .bind(margin_and_unit(c).0)
+            .bind(margin_and_unit(c).1)
+            .bind(c.value)
+            .bind(c.message.clone())
+            .bind(job_id)
+            .bind(job_id)
+            .execute(&mut *tx)
+            .await?;
+            sync.raised += 1;
+        }
+        for kind in evaluated {
+            let open = sqlx::query(
+                "SELECT id, key, first_date FROM alerts WHERE satellite_id = ? AND kind = ? AND resolved_at IS NULL",
+            )
+            .bind(sat)
+            .bind(kind.as_str())
+            .fetch_all(&mut *tx)
+            .await?;
+            for row in open {
+                let key: String = row.try_get("key")?;
+                let first = parse_date(&row.try_get::<String, _>("first_date")?)?;
+                let still = candidates.iter().any(|c| c.kind == *kind && c.key == key);
+                let in_scope = kind.category() == "constraint" || first >= data_window_start;
+                if !still && in_scope {
+                    sqlx::query(concat!(
+                        "UPDATE alerts SET resolved_at = ",
+                        now_ts!(),
+                        ", updated_at = ",
+                        now_ts!(),
+                        ", last_job_id = ? WHERE id = ?"
+                    ))
+                    .bind(job_id)
+                    .bind(row.try_get::<i64, _>("id")?)
+                    .execute(&mut *tx)
+                    .await?;
+                    sync.resolved += 1;
+                }
+            }
+        }
+        tx.commit().await?;
+        Ok(sync)
+    }
+
+    /// Alerts, newest first; `active_only`: open and not acknowledged; optionally of one
+    /// satellite.
+    pub async fn list_alerts(
+        &self,
+        active_only: bool,
+        satellite: Option<&str>,
+    ) -> StoreResult<Vec<Alert>> {
+        let sql: &'static str = concat!(
+            "",
+            alert_select!(),
+            " WHERE (? = 0 OR (a.resolved_at IS NULL AND a.acknowledged_at IS NULL)) \
+             AND (? IS NULL OR s.name = ?) ORDER BY a.id DESC"
+        );
+        let rows = sqlx::query(sql)
+            .bind(active_only)
+            .bind(satellite.map(str::to_owned))
+            .bind(satellite.map(str::to_owned))
+            .fetch_all(&self.pool)
+            .await?;
+        rows.iter().map(alert_from_row).collect()
+    }
+
+    /// One alert.
+    pub async fn get_alert(&self, id: i64) -> StoreResult<Alert> {
+        let row = sqlx::query(concat!("", alert_select!(), " WHERE a.id = ?"))
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?
+            .ok_or_else(|| StoreError::NotFound {
+                entity: "alert",
+                key: id.to_string(),
+            })?;
+        alert_from_row(&row)
+    }
+
+    /// Acknowledges an alert (idempotent: a second acknowledgement keeps the first's
+    /// time and author).
+    pub async fn acknowledge_alert(&self, id: i64, by: &str) -> StoreResult<Alert> {
+        let result = sqlx::query(concat!(
+            "UPDATE alerts SET acknowledged_at = ",
+            now_ts!(),
+            ", acknowledged_by = ?, updated_at = ",
+            now_ts!(),
+            " \
+             WHERE id = ? AND acknowledged_at IS NULL"
+        ))
+        .bind(by.to_owned())
+        .bind(id)
+        .execute(&self.pool)
+        .await?;
+        let _ = result;
+        self.get_alert(id).await
+    }
+
+    // ---------------------------------------------------------------- products
+
+    /// Stores (or replaces) a satellite's product of a date and format.
+    #[allow(clippy::too_many_arguments)]
+    pub async fn put_product(
+        &self,
+        satellite: &str,
+        job_id: i64,
+        for_date: NaiveDate,
+        format: &str,
+        file_name: &str,
+        path: Option<&str>,
+        content: &str,
+    ) -> StoreResult<()> {
+        let sat = satellite_id(&self.pool, satellite).await?;
+        let sha: String = Sha256::digest(content.as_bytes())
+            .iter()
+            .map(|b| format!("{b:02x}"))
+            .collect();
+        sqlx::query(concat!(
+            "INSERT INTO products (satellite_id, job_id, for_date, format, file_name, path, content, sha256) \
+             VALUES (?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT (satellite_id, for_date, format) DO UPDATE SET \
+             job_id = excluded.job_id, file_name = excluded.file_name, path = excluded.path, content = excluded.content, \
+             sha256 = excluded.sha256, created_at = ", now_ts!(), ""
+        ))
+        .bind(sat)
+        .bind(job_id)
+        .bind(date_str(for_date))
+        .bind(format.to_owned())
+        .bind(file_name.to_owned())
+        .bind(path.map(str::to_owned))
+        .bind(content.to_owned())
+        .bind(sha)
+        .execute(&self.pool)
+        .await?;
+        Ok(())
+    }
+
+    /// A satellite's newest product of a format (by job date); `None` when there is none.
+    pub async fn latest_product(
+        &self,
+        satellite: &str,
+        format: &str,
+    ) -> StoreResult<Option<Product>> {
+        let sat = satellite_id(&self.pool, satellite).await?;
+        let row = sqlx::query(
+            "SELECT p.for_date, p.format, p.file_name, p.path, p.content, p.sha256, p.created_at FROM products p \
+             WHERE p.satellite_id = ? AND p.format = ? ORDER BY p.for_date DESC, p.id DESC LIMIT 1",
+        )
+        .bind(sat)
+        .bind(format.to_owned())
+        .fetch_optional(&self.pool)
+        .await?;
+        row.map(|r| {
+            Ok(Product {
+                satellite: satellite.to_owned(),
+                for_date: parse_date(&r.try_get::<String, _>("for_date")?)?,
+                format: r.try_get("format")?,
+                file_name: r.try_get("file_name")?,
+                path: r.try_get("path")?,
+                content: r.try_get("content")?,
+                sha256: r.try_get("sha256")?,
+                created_at: r.try_get("created_at")?,
+            })
+        })
+        .transpose()
+    }
+
+    /// Number of rows in a jobs table (tests check that re-runs duplicate nothing).
+    pub async fn count_rows(&self, table: JobsTable) -> StoreResult<i64> {
+        let sql = match table {
+            JobsTable::Jobs => "SELECT COUNT(*) FROM jobs",
+            JobsTable::PredictionRuns => "SELECT COUNT(*) FROM prediction_runs",
+            JobsTable::ForecastPoints => "SELECT COUNT(*) FROM forecast_points",
+            JobsTable::ForecastScores => "SELECT COUNT(*) FROM forecast_scores",
+            JobsTable::Alerts => "SELECT COUNT(*) FROM alerts",
+            JobsTable::Products => "SELECT COUNT(*) FROM products",
+        };
+        Ok(sqlx::query_scalar(sql).fetch_one(&self.pool).await?)
+    }
+}
+
+/// Tables [`Store::count_rows`] can count.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JobsTable {
+    /// `jobs`
+    Jobs,
+    /// `prediction_runs`
+    PredictionRuns,
+    /// `forecast_points`
+    ForecastPoints,
+    /// `forecast_scores`
+    ForecastScores,
+    /// `alerts`
+    Alerts,
+    /// `products`
+    Products,
+}

@@ -1,0 +1,579 @@
+//! The nightly job runner on a temporary SQLite database loaded with the bundled SCD1/SCD2
+//! data (seed 001 Tables 1 and 2): idempotency, crash recovery, failing-satellite
+//! isolation, the θ'-band and missing-day alerts, scoring by lead time, products, and the
+//! scheduler started as `serve` starts it.
+
+use chrono::{DateTime, NaiveDate, Utc};
+use spinaxis::domain::DailyRecord;
+use spinaxis::jobs::runner::{NightlyConfig, NightlyRunner, RunOutcome, Trigger};
+use spinaxis::jobs::schedule::{Clock, ManualClock};
+use spinaxis::jobs::settings::JobSettings;
+use spinaxis::store::jobs::{Claim, JobStatus, JobsTable};
+use spinaxis::store::{OnConflict, RunMode, Store};
+
+fn d(s: &str) -> NaiveDate {
+    s.parse().unwrap()
+}
+
+struct Env {
+    _dir: tempfile::TempDir,
+    products: std::path::PathBuf,
+    store: Store,
+}
+
+async fn env() -> Env {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("jobs.db")).await.unwrap();
+    spinaxis::cli::nightly::load_bundled(&store).await.unwrap();
+    let products = dir.path().join("products");
+    Env {
+        _dir: dir,
+        products,
+        store,
+    }
+}
+
+impl Env {
+    fn runner(&self) -> NightlyRunner {
+        self.runner_with(|_| {})
+    }
+
+    fn runner_with(&self, edit: impl FnOnce(&mut NightlyConfig)) -> NightlyRunner {
+        let mut config = NightlyConfig {
+            products_dir: Some(self.products.clone()),
+            ..NightlyConfig::default()
+        };
+        edit(&mut config);
+        NightlyRunner::new(self.store.clone(), config)
+    }
+
+    async fn counts(&self) -> Vec<i64> {
+        let mut out = Vec::new();
+        for t in [
+            JobsTable::Jobs,
+            JobsTable::PredictionRuns,
+            JobsTable::ForecastPoints,
+            JobsTable::ForecastScores,
+            JobsTable::Alerts,
+            JobsTable::Products,
+        ] {
+            out.push(self.store.count_rows(t).await.unwrap());
+        }
+        out
+    }
+}
+
+fn ran(outcome: RunOutcome) -> spinaxis::store::jobs::Job {
+    match outcome {
+        RunOutcome::Ran(job) => job,
+        other => panic!("expected the job to run, got {other:?}"),
+    }
+}
+
+#[tokio::test]
+async fn running_twice_for_a_date_duplicates_nothing() {
+    let e = env().await;
+    let job = ran(e
+        .runner()
+        .run(d("2002-03-13"), Trigger::Cli, false)
+        .await
+        .unwrap());
+    assert_eq!(job.status, JobStatus::Succeeded, "{:?}", job.error);
+    assert_eq!(job.error, None);
+    let before = e.counts().await;
+    // 1 job; 2 satellites × 2 modes runs; 2 × 2 × 7 forecast days; 2 × 2 products
+    assert_eq!(before[0], 1);
+    assert_eq!(before[1], 4);
+    assert_eq!(before[2], 28);
+    assert_eq!(before[5], 4);
+    // again, not forced: nothing runs
+    match e
+        .runner()
+        .run(d("2002-03-13"), Trigger::Cli, false)
+        .await
+        .unwrap()
+    {
+        RunOutcome::AlreadySucceeded(j) => assert_eq!((j.id, j.attempts), (job.id, 1)),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(e.counts().await, before);
+    // forced: runs again in place — same row, second attempt, same counts
+    let again = ran(e
+        .runner()
+        .run(d("2002-03-13"), Trigger::Api, true)
+        .await
+        .unwrap());
+    assert_eq!(
+        (again.id, again.attempts, again.status),
+        (job.id, 2, JobStatus::Succeeded)
+    );
+    assert_eq!(again.trigger, "api");
+    assert_eq!(e.counts().await, before);
+    // and the latest runs are the re-run's
+    let summary = again.summary.unwrap();
+    let ids: Vec<i64> = summary["satellites"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .flat_map(|s| {
+            s["run_ids"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|p| p[1].as_i64().unwrap())
+        })
+        .collect();
+    let latest = e
+        .store
+        .latest_run("SCD2", RunMode::DailyUpdate)
+        .await
+        .unwrap()
+        .unwrap();
+    assert!(ids.contains(&latest.header.id));
+}
+
+#[tokio::test]
+async fn a_job_left_running_by_a_crash_is_recovered_at_start_up() {
+    let e = env().await;
+    // a process claims the job and dies before finishing it
+    let Claim::Claimed(crashed) = e
+        .store
+        .claim_job("nightly", d("1993-09-02"), "schedule", false, 120)
+        .await
+        .unwrap()
+    else {
+        panic!("claim")
+    };
+    assert_eq!(crashed.status, JobStatus::Running);
+    // a process starting now sees a fresh heartbeat: the job may still be alive, leave it
+    assert!(e.runner().recover_interrupted().await.unwrap().is_empty());
+    // once the heartbeat is stale, start-up recovery re-runs it
+    let recovered = e
+        .runner_with(|c| c.stale_after_s = -1)
+        .recover_interrupted()
+        .await
+        .unwrap();
+    assert_eq!(recovered.len(), 1);
+    let job = &recovered[0];
+    assert_eq!(
+        (job.id, job.attempts, job.trigger.as_str()),
+        (crashed.id, 2, "recovery")
+    );
+    // SCD2 has no record up to 1993: it fails, SCD1 succeeds, so the job succeeds
+    assert_eq!(job.status, JobStatus::Succeeded);
+    let reason = job.summary.as_ref().unwrap()["recovered_from"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(reason.starts_with("interrupted"), "{reason}");
+    assert_eq!(
+        e.store.get_job(crashed.id).await.unwrap().status,
+        JobStatus::Succeeded
+    );
+    assert_eq!(e.store.count_rows(JobsTable::Jobs).await.unwrap(), 1);
+}
+
+#[tokio::test]
+async fn a_job_interrupted_too_often_is_marked_failed_with_a_reason() {
+    let e = env().await;
+    for _ in 0..3 {
+        // three attempts that never finished
+        let _ = e
+            .store
+            .claim_job("nightly", d("1993-09-02"), "schedule", true, -1)
+            .await
+            .unwrap();
+    }
+    let recovered = e
+        .runner_with(|c| c.stale_after_s = -1)
+        .recover_interrupted()
+        .await
+        .unwrap();
+    assert_eq!(recovered.len(), 1);
+    assert_eq!(recovered[0].status, JobStatus::Failed);
+    assert_eq!(recovered[0].attempts, 3);
+    let error = recovered[0].error.clone().unwrap();
+    assert!(
+        error.contains("interrupted") && error.contains("not re-run after 3 attempts"),
+        "{error}"
+    );
+}
+
+#[tokio::test]
+async fn a_failing_satellite_does_not_stop_the_others() {
+    let e = env().await;
+    // a copy of SCD1 whose records are dated 2010, where there is no space weather: its
+    // engine runs fail (MissingSpaceWeather); SCD1 and SCD2 must still get their forecasts
+    let mut sat = e.store.get_satellite("SCD1").await.unwrap();
+    sat.name = "SCD1-2010".into();
+    sat.norad_id = None;
+    e.store.create_satellite(&sat).await.unwrap();
+    let shifted: Vec<DailyRecord> = e
+        .store
+        .list_records("SCD1", None, None)
+        .await
+        .unwrap()
+        .into_iter()
+        .map(|mut r| {
+            r.date = r.date.with_year(2010).unwrap();
+            r
+        })
+        .collect();
+    e.store
+        .import_records("SCD1-2010", &shifted, "test", OnConflict::Error)
+        .await
+        .unwrap();
+
+    let job = ran(e
+        .runner()
+        .run(d("2010-09-02"), Trigger::Cli, false)
+        .await
+        .unwrap());
+    assert_eq!(job.status, JobStatus::Succeeded);
+    let error = job.error.clone().unwrap();
+    assert!(
+        error.starts_with("1 of 3 satellites failed: SCD1-2010: "),
+        "{error}"
+    );
+    let summary = job.summary.unwrap();
+    assert_eq!(
+        (summary["succeeded"].as_u64(), summary["failed"].as_u64()),
+        (Some(2), Some(1))
+    );
+    let by_name = |name: &str| {
+        summary["satellites"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|s| s["satellite"] == name)
+            .unwrap()
+            .clone()
+    };
+    assert_eq!(by_name("SCD1-2010")["status"], "failed");
+    assert!(
+        by_name("SCD1-2010")["error"]
+            .as_str()
+            .unwrap()
+            .contains("space weather"),
+        "{}",
+        by_name("SCD1-2010")
+    );
+    for ok in ["SCD1", "SCD2"] {
+        assert_eq!(by_name(ok)["status"], "succeeded");
+        assert!(e.store.latest_product(ok, "aem").await.unwrap().is_some());
+    }
+    assert!(
+        e.store
+            .latest_product("SCD1-2010", "aem")
+            .await
+            .unwrap()
+            .is_none()
+    );
+
+    // every satellite failing fails the job
+    let none = ran(e
+        .runner()
+        .run(d("1990-01-01"), Trigger::Cli, false)
+        .await
+        .unwrap());
+    assert_eq!(none.status, JobStatus::Failed);
+    assert!(none.error.unwrap().starts_with("3 of 3 satellites failed"));
+}
+
+use chrono::Datelike;
+
+#[tokio::test]
+async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
+    let e = env().await;
+    // Constructed case: SCD2's forecast after its last record of 12 Mar 2002 (θ' = 89.86°
+    // there, seed 001 Table 2; predicted to rise by ~0.17°/day as the Sun moves) stays in
+    // the real 80–100° band, so the band's top is lowered to 90.5° for this test.
+    let mut sat = e.store.get_satellite("SCD2").await.unwrap();
+    sat.sun_aspect_max_deg = 90.5;
+    e.store.update_satellite("SCD2", &sat).await.unwrap();
+    ran(e
+        .runner()
+        .run(d("2002-03-13"), Trigger::Cli, false)
+        .await
+        .unwrap());
+
+    let run = e
+        .store
+        .latest_run("SCD2", RunMode::DailyUpdate)
+        .await
+        .unwrap()
+        .unwrap();
+    let forecast: Vec<_> = run
+        .rows
+        .iter()
+        .filter(|r| r.date > d("2002-03-12"))
+        .collect();
+    let outside: Vec<_> = forecast
+        .iter()
+        .filter(|r| r.sun_aspect_deg.unwrap() > 90.5)
+        .collect();
+    assert!(
+        !outside.is_empty() && outside.len() < forecast.len(),
+        "the constructed case must cross the edge"
+    );
+    let worst = outside
+        .iter()
+        .map(|r| r.sun_aspect_deg.unwrap() - 90.5)
+        .fold(0.0, f64::max);
+
+    let alerts = e.store.list_alerts(true, Some("SCD2")).await.unwrap();
+    let band: Vec<_> = alerts
+        .iter()
+        .filter(|a| a.kind == "sun_aspect_out_of_band")
+        .collect();
+    assert_eq!(band.len(), 1, "{alerts:?}");
+    let a = band[0];
+    assert_eq!(a.category, "constraint");
+    assert_eq!(a.first_date, outside[0].date);
+    assert!((a.margin_deg.unwrap() - worst).abs() < 1e-9);
+    assert!(a.constraint.contains("90.5"), "{}", a.constraint);
+    assert!(a.active);
+    // SCD1's forecast stays inside its 60–90° band
+    assert!(
+        e.store
+            .list_alerts(true, Some("SCD1"))
+            .await
+            .unwrap()
+            .iter()
+            .all(|a| a.kind != "sun_aspect_out_of_band")
+    );
+
+    // the band restored, a re-run no longer predicts the violation: the alert resolves
+    sat.sun_aspect_max_deg = 100.0;
+    e.store.update_satellite("SCD2", &sat).await.unwrap();
+    ran(e
+        .runner()
+        .run(d("2002-03-13"), Trigger::Cli, true)
+        .await
+        .unwrap());
+    let after = e.store.get_alert(a.id).await.unwrap();
+    assert!(after.resolved_at.is_some() && !after.active);
+}
+
+#[tokio::test]
+async fn a_missing_day_raises_an_alert() {
+    let e = env().await;
+    ran(e
+        .runner()
+        .run(d("1993-09-02"), Trigger::Cli, false)
+        .await
+        .unwrap());
+    let missing = |alerts: &[spinaxis::store::jobs::Alert]| {
+        alerts
+            .iter()
+            .filter(|a| a.kind == "missing_record")
+            .cloned()
+            .collect::<Vec<_>>()
+    };
+    // SCD1's records are daily from 24 Jul to 1 Sep 1993: nothing missing
+    assert!(missing(&e.store.list_alerts(true, Some("SCD1")).await.unwrap()).is_empty());
+    // seed 001 Table 1, 3→4 Aug 1993: a 0.69° step unmarked as a manoeuvre
+    let jumps: Vec<_> = e
+        .store
+        .list_alerts(true, Some("SCD1"))
+        .await
+        .unwrap()
+        .into_iter()
+        .filter(|a| a.kind == "unmarked_jump")
+        .collect();
+    assert!(
+        jumps.iter().any(|a| a.first_date == d("1993-08-04")),
+        "{jumps:?}"
+    );
+
+    e.store
+        .delete_record("SCD1", d("1993-08-10"))
+        .await
+        .unwrap();
+    ran(e
+        .runner()
+        .run(d("1993-09-02"), Trigger::Cli, true)
+        .await
+        .unwrap());
+    let m = missing(&e.store.list_alerts(true, Some("SCD1")).await.unwrap());
+    assert_eq!(m.len(), 1, "{m:?}");
+    assert_eq!(
+        (m[0].first_date, m[0].last_date),
+        (d("1993-08-10"), d("1993-08-10"))
+    );
+    assert_eq!(m[0].category, "data");
+    assert!(
+        m[0].message.contains("no record for 1993-08-10"),
+        "{}",
+        m[0].message
+    );
+    // the day the record of 2 Sep should be there but is not: a job for 4 Sep flags 2–3 Sep
+    ran(e
+        .runner()
+        .run(d("1993-09-04"), Trigger::Cli, false)
+        .await
+        .unwrap());
+    let m = missing(&e.store.list_alerts(true, Some("SCD1")).await.unwrap());
+    assert!(
+        m.iter()
+            .any(|a| (a.first_date, a.last_date) == (d("1993-09-02"), d("1993-09-03"))),
+        "{m:?}"
+    );
+}
+
+#[tokio::test]
+async fn earlier_forecasts_are_scored_by_lead_time() {
+    let e = env().await;
+    // the night of 20 Aug 1993 forecasts 21–27 Aug; on 25 Aug the records of 21–25 Aug
+    // have arrived and score it at lead times 1–5 days
+    ran(e
+        .runner()
+        .run(d("1993-08-20"), Trigger::Cli, false)
+        .await
+        .unwrap());
+    ran(e
+        .runner()
+        .run(d("1993-08-25"), Trigger::Cli, false)
+        .await
+        .unwrap());
+    let scores = e.store.scores("SCD1").await.unwrap();
+    let from_20: Vec<_> = scores
+        .iter()
+        .filter(|s| s.base_date == d("1993-08-20"))
+        .collect();
+    assert_eq!(from_20.len(), 10, "{scores:?}");
+    for mode in ["daily_update", "no_update"] {
+        let leads: Vec<i64> = from_20
+            .iter()
+            .filter(|s| s.mode == mode)
+            .map(|s| s.lead_days)
+            .collect();
+        assert_eq!(leads, vec![1, 2, 3, 4, 5]);
+    }
+    // the lead-1 daily-update forecast for 21 Aug started from the record of 20 Aug, as
+    // the daily-update run of the 25 Aug job does for that day: same pointing error
+    let run = e
+        .store
+        .latest_run("SCD1", RunMode::DailyUpdate)
+        .await
+        .unwrap()
+        .unwrap();
+    let row = run.rows.iter().find(|r| r.date == d("1993-08-21")).unwrap();
+    let lead1 = from_20
+        .iter()
+        .find(|s| s.mode == "daily_update" && s.lead_days == 1)
+        .unwrap();
+    assert!((lead1.pointing_error_deg - row.pointing_error_deg.unwrap()).abs() < 1e-9);
+    assert!((lead1.d_w_rpm - row.d_w_rpm.unwrap()).abs() < 1e-9);
+    // errors grow with lead time for the open-loop forecast (seed 001 Fig. 9–11 behaviour)
+    let acc = spinaxis::jobs::scoring::accuracy_by_lead(&scores);
+    let theta = |lead: i64| {
+        acc.iter()
+            .find(|a| a.mode == "daily_update" && a.lead_days == lead)
+            .unwrap()
+            .pointing_error_deg
+            .mean
+    };
+    assert!(
+        theta(5) > theta(1),
+        "θ(5 d) = {} vs θ(1 d) = {}",
+        theta(5),
+        theta(1)
+    );
+}
+
+#[tokio::test]
+async fn products_are_written_to_the_output_directory_and_stored() {
+    let e = env().await;
+    ran(e
+        .runner()
+        .run(d("2002-03-13"), Trigger::Cli, false)
+        .await
+        .unwrap());
+    for sat in ["SCD1", "SCD2"] {
+        for ext in ["aem", "csv"] {
+            let dated = e.products.join(sat).join(format!("{sat}_2002-03-13.{ext}"));
+            let latest = e.products.join(sat).join(format!("latest.{ext}"));
+            let text = std::fs::read_to_string(&dated).unwrap();
+            assert_eq!(std::fs::read_to_string(&latest).unwrap(), text);
+            assert_eq!(
+                e.store
+                    .latest_product(sat, ext)
+                    .await
+                    .unwrap()
+                    .unwrap()
+                    .content,
+                text
+            );
+        }
+    }
+    let aem = std::fs::read_to_string(e.products.join("SCD2/latest.aem")).unwrap();
+    assert!(aem.starts_with("CCSDS_AEM_VERS = 2.0\n"));
+    assert!(
+        aem.contains("START_TIME = 2002-03-13T00:00:00.000\nSTOP_TIME = 2002-03-19T00:00:00.000\n"),
+        "{aem}"
+    );
+    let csv = std::fs::read_to_string(e.products.join("SCD2/latest.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 8); // header + 7 forecast days
+}
+
+fn utc(s: &str) -> DateTime<Utc> {
+    DateTime::parse_from_rfc3339(s).unwrap().with_timezone(&Utc)
+}
+
+#[tokio::test]
+async fn the_scheduler_started_by_serve_recovers_then_runs_the_job_at_its_time() {
+    let e = env().await;
+    // an interrupted job from before the (simulated) restart
+    let _ = e
+        .store
+        .claim_job("nightly", d("2002-03-13"), "schedule", false, 120)
+        .await
+        .unwrap();
+    let mut settings = JobSettings::default();
+    settings.config.stale_after_s = -1;
+    settings.config.products_dir = Some(e.products.clone());
+    // a clock under the test's control: 01:00 UTC on 14 Mar 2002
+    let clock = ManualClock::new(utc("2002-03-14T01:00:00Z"));
+    let stop = clock.clone();
+    let handle = spinaxis::jobs::service::spawn_scheduler(
+        e.store.clone(),
+        &settings,
+        clock.clone(),
+        async move { stop.sleep_until(utc("2002-03-15T00:00:00Z")).await },
+    )
+    .unwrap();
+    // asleep (the shutdown future and the scheduler): nothing has fired at 01:59:59
+    clock.sleeps_started(2).await;
+    clock.set(utc("2002-03-14T01:59:59Z"));
+    clock.sleeps_started(2).await;
+    assert!(
+        e.store
+            .list_jobs(10)
+            .await
+            .unwrap()
+            .iter()
+            .all(|j| j.for_date != d("2002-03-14"))
+    );
+    // 02:00: the job runs, then the scheduler sleeps until tomorrow (a third sleep)
+    clock.set(utc("2002-03-14T02:00:00Z"));
+    clock.sleeps_started(3).await;
+    clock.set(utc("2002-03-15T00:00:00Z"));
+    handle.await.unwrap();
+    let jobs = e.store.list_jobs(10).await.unwrap();
+    assert_eq!(jobs.len(), 2, "{jobs:?}");
+    let scheduled = jobs.iter().find(|j| j.for_date == d("2002-03-14")).unwrap();
+    assert_eq!(
+        (scheduled.trigger.as_str(), scheduled.status),
+        ("schedule", JobStatus::Succeeded)
+    );
+    let recovered = jobs.iter().find(|j| j.for_date == d("2002-03-13")).unwrap();
+    assert_eq!(
+        (
+            recovered.trigger.as_str(),
+            recovered.status,
+            recovered.attempts
+        ),
+        ("recovery", JobStatus::Succeeded, 2)
+    );
+}
