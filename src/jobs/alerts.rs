@@ -14,8 +14,8 @@
 //!   (first and last missing day), key = first missing day.
 //! - `record_sun_aspect_inconsistent`: the recorded θ' differs from θ' of the recorded
 //!   axis with our Sun by more than the engine's consistency limit (0.5°, the engine's
-//!   `record_sun_aspect_inconsistent` flag). Key = the record's date; margin = how far
-//!   beyond the limit.
+//!   `record_sun_aspect_inconsistent` flag). Consecutive flagged days make one alert
+//!   (key = its first day); margin = how far beyond the limit on the worst day.
 //! - `unmarked_jump`: between consecutive records the spin axis moved by more than the
 //!   satellite's pointing tolerance per day (angle between the recorded axes divided by
 //!   the days between them), or W changed by more than the rate tolerance per day, and the
@@ -209,30 +209,51 @@ pub fn data_alerts(
             yesterday,
         ));
     }
-    // recorded θ' inconsistent with the recorded axis (the engine's flag)
+    // recorded θ' inconsistent with the recorded axis (the engine's flag); consecutive
+    // flagged days make one alert
     let first_day = window.first().map(|r| r.date);
-    for r in rows
+    let flagged: Vec<(NaiveDate, f64, f64)> = rows
         .iter()
         .filter(|r| r.record_sun_aspect_inconsistent && Some(r.date) >= first_day)
-    {
-        let (Some(rec), Some(axis)) = (r.rec_sun_aspect_deg, r.rec_axis_sun_aspect_deg) else {
-            continue;
-        };
+        .filter_map(|r| Some((r.date, r.rec_sun_aspect_deg?, r.rec_axis_sun_aspect_deg?)))
+        .collect();
+    let mut start = 0;
+    while start < flagged.len() {
+        let mut end = start;
+        while end + 1 < flagged.len() && (flagged[end + 1].0 - flagged[end].0).num_days() == 1 {
+            end += 1;
+        }
+        let group = &flagged[start..=end];
+        let (worst_date, rec, axis) = group
+            .iter()
+            .copied()
+            .max_by(|a, b| (a.1 - a.2).abs().total_cmp(&(b.1 - b.2).abs()))
+            .unwrap_or(group[0]);
         let diff = (rec - axis).abs();
+        let (first, last) = (group[0].0, group[group.len() - 1].0);
+        let days = if first == last {
+            format!("the record of {first}")
+        } else {
+            format!("{} records, {first} to {last}", group.len())
+        };
         out.push(AlertCandidate {
             kind: AlertKind::RecordSunAspectInconsistent,
-            key: r.date.to_string(),
-            first_date: r.date,
-            last_date: r.date,
-            constraint: format!("|recorded θ' − θ' of the recorded axis| <= {}", RECORD_SUN_ASPECT_LIMIT_DEG),
+            key: first.to_string(),
+            first_date: first,
+            last_date: last,
+            constraint: format!(
+                "|recorded θ' − θ' of the recorded axis| <= {RECORD_SUN_ASPECT_LIMIT_DEG}°"
+            ),
             margin_deg: Some(diff - RECORD_SUN_ASPECT_LIMIT_DEG),
             margin_rpm: None,
             value: Some(diff),
             message: format!(
-                "{}: the record of {} gives θ' = {rec:.4}° but its axis has θ' = {axis:.4}° with our Sun ({diff:.3}° apart)",
-                satellite.name, r.date
+                "{}: recorded θ' inconsistent with the recorded axis in {days}; worst on {worst_date}: \
+                 recorded {rec:.4}°, {axis:.4}° from the axis with our Sun ({diff:.3}° apart)",
+                satellite.name
             ),
         });
+        start = end + 1;
     }
     // day-to-day jumps not marked as manoeuvres
     for pair in window.windows(2) {
@@ -491,5 +512,31 @@ mod tests {
         assert_eq!(a.len(), 1);
         assert_eq!(a[0].kind, AlertKind::RecordSunAspectInconsistent);
         assert!((a[0].margin_deg.unwrap() - 0.1689).abs() < 1e-9);
+        // consecutive flagged days make one alert with the worst margin; a gap starts another
+        let day = |date: &str, rec: f64, axis: f64| DayView {
+            date: d(date),
+            sun_aspect_deg: rec,
+            is_forecast: false,
+            rec_sun_aspect_deg: Some(rec),
+            rec_axis_sun_aspect_deg: Some(axis),
+            record_sun_aspect_inconsistent: true,
+        };
+        let rows = [
+            day("1993-08-07", 76.33, 76.90),
+            day("1993-08-08", 76.76, 77.41),
+            day("1993-08-10", 77.73, 78.55),
+        ];
+        let w = [rec("1993-08-07", 252.74, 82.48, 88.97, false)];
+        let a = data_alerts(&sat, &w, &rows, d("1993-08-08"));
+        assert_eq!(a.len(), 2, "{a:?}");
+        assert_eq!(
+            (a[0].first_date, a[0].last_date),
+            (d("1993-08-07"), d("1993-08-08"))
+        );
+        assert!((a[0].value.unwrap() - 0.65).abs() < 1e-9);
+        assert_eq!(
+            (a[1].first_date, a[1].last_date),
+            (d("1993-08-10"), d("1993-08-10"))
+        );
     }
 }
