@@ -16,6 +16,7 @@ pub mod geomag;
 pub mod geometry;
 pub mod igrf;
 pub mod orbit;
+pub mod precession;
 pub mod quaternion;
 pub mod rigid_body;
 pub mod spin_analytic;

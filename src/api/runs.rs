@@ -1,0 +1,324 @@
+//! Prediction runs: `POST /satellites/{name}/predictions` runs the engine on the stored
+//! records and stores the run; `GET /runs/{id}`, `GET /satellites/{name}/runs` and
+//! `GET /satellites/{name}/predictions?mode=` read them back.
+
+use axum::Json;
+use axum::body::Bytes;
+use axum::extract::State;
+use axum::http::{HeaderValue, header};
+use axum::response::{IntoResponse, Response};
+use serde::{Deserialize, Serialize};
+use utoipa::ToSchema;
+
+use axum::http::StatusCode;
+
+use super::AppState;
+use super::auth::OperatorAuth;
+use super::dto::PredictionRequest;
+use super::error::{ApiError, ApiResult, ErrorBody};
+use super::extract::{ApiJson, ApiPath, ApiQuery};
+use super::records::check_range;
+use crate::domain::SpaceWeatherPeriod;
+use crate::predict::{self, Mode, Model, PredictError, PredictOptions, PredictionRow};
+use crate::store::{NewRun, RunHeader, RunMode, StoredPredictionRow, StoredRun};
+
+/// A run's header (as listed).
+#[derive(Debug, Serialize, ToSchema)]
+pub struct RunSummaryDto {
+    /// Run id.
+    pub id: i64,
+    /// Satellite name.
+    pub satellite: String,
+    /// `daily_update` or `no_update`.
+    #[schema(value_type = String)]
+    pub mode: RunMode,
+    /// Model variant.
+    pub model: String,
+    /// The request and the engine's options.
+    #[schema(value_type = Object)]
+    pub parameters: serde_json::Value,
+    /// First record date used, if limited.
+    #[schema(value_type = Option<String>, format = Date)]
+    pub from_date: Option<chrono::NaiveDate>,
+    /// Last record date used, if limited.
+    #[schema(value_type = Option<String>, format = Date)]
+    pub to_date: Option<chrono::NaiveDate>,
+    /// Forecast days past the last record.
+    pub horizon_days: u32,
+    /// `running`, `succeeded` or `failed`.
+    pub status: String,
+    /// The engine's summary: counts, mean and standard deviation of each difference and
+    /// of θ, flagged days per flag and the first date of each.
+    #[schema(value_type = Option<crate::predict::Summary>)]
+    pub summary: Option<serde_json::Value>,
+    /// The engine's metadata (e.g. where orbital elements came from).
+    #[schema(value_type = Option<crate::predict::RunMetadata>)]
+    pub metadata: Option<serde_json::Value>,
+    /// When the run was stored (UTC).
+    pub created_at: String,
+    /// Number of rows.
+    pub row_count: i64,
+}
+
+impl From<RunHeader> for RunSummaryDto {
+    fn from(h: RunHeader) -> Self {
+        RunSummaryDto {
+            id: h.id,
+            satellite: h.satellite,
+            mode: h.mode,
+            model: h.model,
+            parameters: h.parameters,
+            from_date: h.from_date,
+            to_date: h.to_date,
+            horizon_days: h.horizon_days,
+            status: h.status,
+            summary: h.summary,
+            metadata: h.metadata,
+            created_at: h.created_at,
+            row_count: h.row_count,
+        }
+    }
+}
+
+/// A run with its rows.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct RunDto {
+    /// The run's header.
+    #[serde(flatten)]
+    pub run: RunSummaryDto,
+    /// The rows, by date: every record date after the start, then the forecast.
+    pub rows: Vec<StoredPredictionRow>,
+}
+
+impl From<StoredRun> for RunDto {
+    fn from(r: StoredRun) -> Self {
+        RunDto {
+            run: r.header.into(),
+            rows: r.rows,
+        }
+    }
+}
+
+/// One run with its rows.
+#[utoipa::path(get, path = "/api/v1/runs/{id}", tag = "predictions",
+    params(("id" = i64, Path, description = "Run id")),
+    responses((status = 200, body = RunDto), (status = 400, body = ErrorBody), (status = 404, body = ErrorBody)))]
+pub async fn get_run(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<i64>,
+) -> ApiResult<Json<RunDto>> {
+    Ok(Json(state.store.get_run(id).await?.into()))
+}
+
+/// A satellite's runs, newest first (without rows).
+#[utoipa::path(get, path = "/api/v1/satellites/{name}/runs", tag = "predictions",
+    params(("name" = String, Path, description = "Satellite name")),
+    responses((status = 200, body = Vec<RunSummaryDto>), (status = 404, body = ErrorBody)))]
+pub async fn list_runs(
+    State(state): State<AppState>,
+    ApiPath(name): ApiPath<String>,
+) -> ApiResult<Json<Vec<RunSummaryDto>>> {
+    Ok(Json(
+        state
+            .store
+            .list_runs(&name)
+            .await?
+            .into_iter()
+            .map(RunSummaryDto::from)
+            .collect(),
+    ))
+}
+
+/// Query of `GET /predictions`.
+#[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[serde(deny_unknown_fields)]
+pub struct PredictionsQuery {
+    /// `daily_update` (default) or `no_update`.
+    #[param(value_type = Option<String>)]
+    pub mode: Option<RunMode>,
+}
+
+/// The rows of the satellite's latest run in `mode` (default `daily_update`), with the
+/// run's header.
+#[utoipa::path(get, path = "/api/v1/satellites/{name}/predictions", tag = "predictions",
+    params(("name" = String, Path, description = "Satellite name"), PredictionsQuery),
+    responses((status = 200, body = RunDto), (status = 400, body = ErrorBody),
+        (status = 404, description = "Unknown satellite, or no run in this mode yet", body = ErrorBody)))]
+pub async fn latest_predictions(
+    State(state): State<AppState>,
+    ApiPath(name): ApiPath<String>,
+    ApiQuery(q): ApiQuery<PredictionsQuery>,
+) -> ApiResult<Response> {
+    let mode = q.mode.unwrap_or(RunMode::DailyUpdate);
+    let Some(run_id) = state.store.latest_run_id(&name, mode).await? else {
+        return Err(ApiError::not_found(format!(
+            "satellite '{name}' has no {} run yet (POST /api/v1/satellites/{name}/predictions)",
+            mode.as_str()
+        )));
+    };
+    let key = (name.clone(), mode);
+    let cached = state.predictions_cache.lock().ok().and_then(|c| {
+        c.get(&key)
+            .filter(|(id, _)| *id == run_id)
+            .map(|(_, b)| b.clone())
+    });
+    let body = match cached {
+        Some(body) => body,
+        None => {
+            let run = state.store.get_run(run_id).await?;
+            let body = Bytes::from(
+                serde_json::to_vec(&RunDto::from(run)).map_err(|e| ApiError::internal(&e))?,
+            );
+            if let Ok(mut c) = state.predictions_cache.lock() {
+                c.insert(key, (run_id, body.clone()));
+            }
+            body
+        }
+    };
+    Ok((
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/json"),
+        )],
+        body,
+    )
+        .into_response())
+}
+
+/// The engine's row as stored (same fields, same units).
+fn stored_row(r: &PredictionRow) -> StoredPredictionRow {
+    StoredPredictionRow {
+        date: r.date,
+        alpha_deg: r.alpha_deg,
+        delta_deg: r.delta_deg,
+        w_rpm: r.w_rpm,
+        sun_aspect_deg: Some(r.sun_aspect_deg),
+        rec_alpha_deg: r.rec_alpha_deg,
+        rec_delta_deg: r.rec_delta_deg,
+        rec_w_rpm: r.rec_w_rpm,
+        rec_sun_aspect_deg: r.rec_sun_aspect_deg,
+        rec_axis_sun_aspect_deg: r.rec_axis_sun_aspect_deg,
+        d_alpha_deg: r.d_alpha_deg,
+        d_delta_deg: r.d_delta_deg,
+        d_w_rpm: r.d_w_rpm,
+        d_sun_aspect_deg: r.d_sun_aspect_deg,
+        pointing_error_deg: r.pointing_error_deg,
+        manoeuvre: r.manoeuvre,
+        sun_aspect_out_of_band: r.sun_aspect_out_of_band,
+        pointing_error_exceeded: r.pointing_error_exceeded,
+        spin_rate_error_exceeded: r.spin_rate_error_exceeded,
+        record_sun_aspect_inconsistent: r.record_sun_aspect_inconsistent,
+    }
+}
+
+/// Maps an engine error to the API: the request was understood but cannot be run.
+fn predict_error(e: PredictError) -> ApiError {
+    let message = e.to_string();
+    match e {
+        PredictError::UnknownSatellite { .. } => ApiError::not_found(message),
+        PredictError::InvalidRange { .. } => ApiError::invalid_field("to", message),
+        PredictError::EmptyRange { .. } => ApiError::invalid_field("from", message),
+        PredictError::InvalidOption { name, .. } => ApiError::invalid_field(name, message),
+        PredictError::NoPublishedCalibration { .. } => ApiError::invalid_field("model", message),
+        PredictError::MissingSpaceWeather { .. } => {
+            ApiError::invalid_field("space_weather_override", message)
+        }
+        PredictError::NotChronological { .. } | PredictError::InvalidRecord { .. } => {
+            ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "invalid_records", message)
+        }
+        PredictError::Physics { .. } => ApiError::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "prediction_failed",
+            message,
+        ),
+    }
+}
+
+/// Runs the prediction engine (seed 001 §3.7.1) on the satellite's stored records and
+/// space weather, stores the run and returns it with its rows, summary and flags.
+#[utoipa::path(post, path = "/api/v1/satellites/{name}/predictions", tag = "predictions",
+    params(("name" = String, Path, description = "Satellite name")),
+    request_body = PredictionRequest, security(("bearer" = [])),
+    responses((status = 201, body = RunDto), (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
+        (status = 404, body = ErrorBody), (status = 415, body = ErrorBody), (status = 422, body = ErrorBody)))]
+pub async fn post_prediction(
+    State(state): State<AppState>,
+    _op: OperatorAuth,
+    ApiPath(name): ApiPath<String>,
+    ApiJson(req): ApiJson<PredictionRequest>,
+) -> ApiResult<(StatusCode, Json<RunDto>)> {
+    let model: Model = match &req.model {
+        None => Model::default(),
+        Some(m) => m
+            .parse()
+            .map_err(|e: String| ApiError::invalid_field("model", e))?,
+    };
+    check_range(req.from, req.to, state.settings.max_range_days)?;
+    let horizon_days = req.horizon_days.unwrap_or(predict::DEFAULT_HORIZON_DAYS);
+    if horizon_days > predict::MAX_HORIZON_DAYS {
+        return Err(ApiError::invalid_field(
+            "horizon_days",
+            format!(
+                "{horizon_days} is more than {} days",
+                predict::MAX_HORIZON_DAYS
+            ),
+        ));
+    }
+    let satellite = state.store.get_satellite(&name).await?;
+    let records = state.store.list_records(&name, None, None).await?;
+    let weather: Vec<SpaceWeatherPeriod> = state
+        .store
+        .list_space_weather()
+        .await?
+        .into_iter()
+        .map(|d| SpaceWeatherPeriod {
+            from: d.date,
+            to: d.date,
+            f107_sfu: d.f107_sfu,
+            f107_81d_sfu: d.f107_81d_sfu,
+            kp: d.kp,
+        })
+        .collect();
+    let options = PredictOptions {
+        mode: match req.mode {
+            RunMode::DailyUpdate => Mode::DailyUpdate,
+            RunMode::NoUpdate => Mode::NoUpdate,
+        },
+        model,
+        from: req.from,
+        to: req.to,
+        horizon_days,
+        space_weather_override: req.space_weather_override,
+    };
+    let parameters = serde_json::json!({
+        "mode": req.mode,
+        "model": model.as_str(),
+        "from": req.from,
+        "to": req.to,
+        "horizon_days": horizon_days,
+        "space_weather_override": req.space_weather_override,
+        "records_used": records.len(),
+    });
+    let engine_options = options.clone();
+    let run = tokio::task::spawn_blocking(move || {
+        predict::predict(&satellite, &records, &weather, &engine_options)
+    })
+    .await
+    .map_err(|e| ApiError::internal(&e))?
+    .map_err(predict_error)?;
+    let new_run = NewRun {
+        satellite: name.clone(),
+        mode: req.mode,
+        model: model.as_str().to_owned(),
+        parameters,
+        from_date: req.from,
+        to_date: req.to,
+        horizon_days,
+        summary: serde_json::to_value(&run.summary).map_err(|e| ApiError::internal(&e))?,
+        metadata: serde_json::to_value(&run.metadata).map_err(|e| ApiError::internal(&e))?,
+        rows: run.rows.iter().map(stored_row).collect(),
+    };
+    let id = state.store.insert_run(&new_run).await?;
+    let stored = state.store.get_run(id).await?;
+    Ok((StatusCode::CREATED, Json(stored.into())))
+}
