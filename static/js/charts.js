@@ -113,6 +113,12 @@ export function createChart(container, xs, spec, onHover) {
   };
   const data = [xs, ...spec.series.map((s) => s.values)];
   const u = new uPlot(opts, data, body);
+  // Until the cursor moves, the legend shows the latest record day (else the last day
+  // with a value).
+  const lastWith = (pred) => xs.reduce((acc, _, i) => (spec.series.some((s) => pred(s) && isNum(s.values[i])) ? i : acc), -1);
+  const recIdx0 = lastWith((s) => s.kind === "rec");
+  const lastIdx = recIdx0 >= 0 ? recIdx0 : lastWith((s) => s.kind === "pred");
+  if (lastIdx >= 0) requestAnimationFrame(() => u.setLegend({ idx: lastIdx }));
   const ro = new ResizeObserver(() => {
     const w = Math.max(body.clientWidth, 280);
     if (Math.abs(w - u.width) > 1) u.setSize({ width: w, height: opts.height });

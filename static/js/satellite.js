@@ -316,7 +316,7 @@ function renderTable() {
                 state.sort = { key: c.key, dir: state.sort.key === c.key ? -state.sort.dir : 1 };
                 renderTable();
                 const again = $("table-wrap").querySelector(`button[data-sort="${c.key}"]`);
-                if (again) again.focus();
+                if (again) again.focus({ preventScroll: true });
               },
             },
             c.label,
