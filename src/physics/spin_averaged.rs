@@ -657,9 +657,10 @@ mod tests {
         fn torque_body_n_m(
             &self,
             t_s: f64,
-            a: &Matrix3<f64>,
+            attitude: &crate::physics::quaternion::AttitudeQuaternion,
             omega: &Vector3<f64>,
         ) -> Vector3<f64> {
+            let a = attitude.dcm_body_from_equatorial();
             let epoch = self.start.plus_seconds(t_s);
             let r = self.model.position_m(epoch);
             let b = a * self.field.field_eci_t(&r, gmst_rad(epoch));
