@@ -30,6 +30,7 @@
 //! The recursion is α_n = α_(n−1) + η_α,n·T (likewise δ, W) — the report's steps
 //! (80)–(88) add α_i again at every orbit, which is a slip (ERRATA 14). Pass
 //! `keep_steps = true` to get one [`OrbitStep`] per segment (for plots and diagnostics).
+//! [`propagate_day`] is the one-day shorthand (86 400 s, no steps).
 //!
 //! # The per-orbit solution
 //!
@@ -203,18 +204,20 @@ pub fn propagate(
     spin.validate()?;
     let period_s = elements.period_s();
     // Full orbits, then the remainder; a remainder below 1 ms is rounding noise.
-    let full = (duration_s / period_s + 1e-12).floor();
-    let remainder_s = (duration_s - full * period_s).max(0.0);
-    let mut segments: Vec<f64> = std::iter::repeat_n(period_s, full as usize).collect();
-    if remainder_s > 1e-3 {
-        segments.push(remainder_s);
-    }
+    let full = (duration_s / period_s + 1e-12).floor() as u64;
+    let remainder_s = (duration_s - full as f64 * period_s).max(0.0);
+    let n_segments = full + u64::from(remainder_s > 1e-3);
 
     let mut state = spin;
     let mut el = elements;
     let mut t = epoch;
-    let mut steps = Vec::with_capacity(if keep_steps { segments.len() } else { 0 });
-    for dt in segments {
+    let mut steps = Vec::with_capacity(if keep_steps {
+        n_segments.min(1 << 16) as usize
+    } else {
+        0
+    });
+    for k in 0..n_segments {
+        let dt = if k < full { period_s } else { remainder_s };
         let orbit_torque = model.for_orbit(&el, t)?;
         let (end, n0, eta_a, eta_d) =
             advance_segment(orbit_torque.as_ref(), i_z_kg_m2, &state, dt)?;
@@ -408,6 +411,74 @@ mod tests {
             "{} vs {dw}",
             end.spin_rate_rad_s - spin.spin_rate_rad_s
         );
+    }
+
+    #[test]
+    fn eta_coefficients_equal_eqs_57_and_corrected_58() {
+        // With eq. (42) as printed, the generic η_α = N_x/(I_z W cos δ), η_δ = N_y/(I_z W)
+        // must equal seed 001 eq. (57) and eq. (58) with its missing "+" restored
+        // (ERRATA 13): a check of the frame assignment of ERRATA 10 too.
+        use crate::physics::torques::aerodynamic::mean_drag_constant_k_n;
+        let me = Vector3::new(0.03, -0.02, 0.1);
+        let model = AerodynamicTorque::seed001_as_published(me, 1.42e-10, 2.2);
+        let el = KeplerElements {
+            raan_rad: 1.3,
+            argp_rad: 0.4,
+            ..scd1()
+        };
+        let epoch = Epoch::from_gregorian_utc(1993, 7, 24, 0, 0, 0.0);
+        let (a, d, w, i_z) = (234.1_f64.to_radians(), 77.3_f64.to_radians(), 9.5, 13.0);
+        let spin = SpinState {
+            alpha_rad: a,
+            delta_rad: d,
+            spin_rate_rad_s: w,
+        };
+        let ot = model.for_orbit(&el, epoch).unwrap();
+        let (_, _, eta_a, eta_d) = advance_segment(ot.as_ref(), i_z, &spin, 1.0).unwrap();
+        let k = mean_drag_constant_k_n(&el, 1.42e-10, 1.0, 2.2);
+        let (sd, cd) = d.sin_cos();
+        let (si, ci) = el.i_rad.sin_cos();
+        let (s_oa, c_oa) = (el.raan_rad - a).sin_cos();
+        let f = k * el.argp_rad.cos();
+        let eq57 = f / (i_z * w * cd)
+            * ((cd * c_oa - ci * cd * s_oa + si * sd) * me.y
+                - (-sd * c_oa + ci * sd * s_oa + si * cd) * me.z);
+        let eq58 = f / (i_z * w)
+            * ((ci * c_oa + s_oa) * me.z - (cd * c_oa - ci * cd * s_oa + si * sd) * me.x);
+        assert!((eta_a / eq57 - 1.0).abs() < 1e-12, "{eta_a} vs {eq57}");
+        assert!((eta_d / eq58 - 1.0).abs() < 1e-12, "{eta_d} vs {eq58}");
+    }
+
+    #[test]
+    fn summed_models_superpose_in_the_propagator() {
+        // A further torque model plugs in through TorqueSum without touching the
+        // propagator: the first-segment η of the sum is the sum of the η's.
+        use crate::physics::torques::TorqueSum;
+        let me = Vector3::new(0.0, 0.0, 0.1);
+        let aero = AerodynamicTorque::seed001_as_published(me, 1.42e-10, 2.2);
+        let extra = ConstantTorque {
+            torque_sat_n_m: Vector3::new(-3e-7, 5e-7, -1e-8),
+        };
+        let spin = SpinState {
+            alpha_rad: 4.0,
+            delta_rad: 1.3,
+            spin_rate_rad_s: 9.5,
+        };
+        let epoch = Epoch::from_gregorian_utc(1993, 7, 24, 0, 0, 0.0);
+        let eta = |m: &dyn TorqueModel| {
+            let p = propagate(m, 13.0, spin, scd1(), epoch, 86_400.0, true).unwrap();
+            (
+                p.steps[0].eta_alpha_rad_s,
+                p.steps[0].eta_delta_rad_s,
+                p.steps.len(),
+            )
+        };
+        let sum = TorqueSum::new().with(aero).with(extra);
+        let (a1, d1, _) = eta(&aero);
+        let (a2, d2, _) = eta(&extra);
+        let (a, d, n) = eta(&sum);
+        assert_eq!(n, 15);
+        assert!((a - (a1 + a2)).abs() < 1e-12 * a.abs() && (d - (d1 + d2)).abs() < 1e-12 * d.abs());
     }
 
     #[test]
