@@ -54,6 +54,10 @@ pub enum ModelArg {
     /// Eq. (42) as printed with the report's effective ρS (validation only).
     #[value(name = "seed001-as-published")]
     Seed001AsPublished,
+    /// Tomorrow = today (baseline).
+    Persistence,
+    /// Estimated residual dipole + eddy + gravity gradient (issue 7).
+    Combined,
 }
 
 /// `--format` values.
@@ -81,6 +85,8 @@ impl From<ModelArg> for Model {
         match m {
             ModelArg::Seed001 => Model::Seed001,
             ModelArg::Seed001AsPublished => Model::Seed001AsPublished,
+            ModelArg::Persistence => Model::Persistence,
+            ModelArg::Combined => Model::Combined,
         }
     }
 }

@@ -80,6 +80,17 @@ struct Context<'a> {
     rho_s_kg_m: Option<f64>,
     static_margin_m: Vector3<f64>,
     td88_extrapolated: bool,
+    /// `combined` only: the model, its current parameters and one note per fit.
+    estimated: Option<Estimated<'a>>,
+}
+
+/// State of the `combined` model (issue 7): parameters are refitted on
+/// `History::strictly_before(first scored day)` before each prediction.
+struct Estimated<'a> {
+    records: &'a [DailyRecord],
+    model: crate::estimate::SatelliteModel,
+    params: crate::estimate::TorqueParameters,
+    notes: Vec<String>,
 }
 
 impl Context<'_> {
@@ -146,12 +157,98 @@ impl Context<'_> {
                 self.td88_extrapolated |= mean.extrapolated;
                 Ok(torque)
             }
+            Model::Persistence | Model::Combined => Err(PredictError::Physics {
+                date,
+                message: format!("model {} has no aerodynamic torque", self.model),
+            }),
         }
+    }
+
+    /// `combined`: refits the parameters on the records strictly before `cutoff` (the
+    /// first day the next prediction is scored on); a-priori parameters when the history
+    /// cannot determine them. No-op for the other models.
+    fn refit(&mut self, cutoff: NaiveDate) -> Result<(), PredictError> {
+        let Some(est) = self.estimated.as_mut() else {
+            return Ok(());
+        };
+        let history = crate::estimate::History::strictly_before(est.records, cutoff);
+        match crate::estimate::fit(&est.model, &history, &crate::estimate::FitConfig::default()) {
+            Ok(f) => {
+                est.params = f.parameters;
+                let e: Vec<String> = f
+                    .estimates
+                    .iter()
+                    .map(|e| format!("{} = {:.4e} ± {:.1e}", e.name, e.value, e.standard_error))
+                    .collect();
+                est.notes.push(format!(
+                    "combined fit on {} record pairs before {cutoff}: {}{}",
+                    f.pairs,
+                    e.join(", "),
+                    if f.warnings.is_empty() {
+                        String::new()
+                    } else {
+                        format!(" (warnings: {})", f.warnings.join("; "))
+                    }
+                ));
+            }
+            Err(
+                e @ (crate::estimate::EstimateError::TooFewObservations { .. }
+                | crate::estimate::EstimateError::LeastSquares(_)),
+            ) => {
+                est.params = crate::estimate::prior_parameters(&est.model);
+                est.notes.push(format!(
+                    "combined fit before {cutoff} refused ({e}); a-priori parameters used"
+                ));
+            }
+            Err(e) => {
+                return Err(PredictError::Physics {
+                    date: cutoff,
+                    message: e.to_string(),
+                });
+            }
+        }
+        Ok(())
+    }
+
+    /// `persistence` and `combined`: the spin state at 00:00 UTC of `to` (elements by J2).
+    fn advance_estimated(&mut self, state: State, to: NaiveDate) -> Result<State, PredictError> {
+        let dt_s = (to - state.date).num_days() as f64 * SECONDS_PER_DAY;
+        let elements = state.elements.propagated_j2(dt_s);
+        let spin = match (&self.estimated, self.model) {
+            (Some(est), Model::Combined) if to > state.date => {
+                let s0 = crate::physics::spin_averaged::SpinAxisState {
+                    alpha_rad: state.spin.alpha_rad,
+                    delta_rad: state.spin.delta_rad,
+                    w_rad_s: state.spin.spin_rate_rad_s,
+                };
+                let s = est
+                    .model
+                    .predict(&est.params, state.date, s0, &[to])
+                    .map_err(|e| PredictError::Physics {
+                        date: state.date,
+                        message: e.to_string(),
+                    })?[0];
+                SpinState {
+                    alpha_rad: s.alpha_rad,
+                    delta_rad: s.delta_rad,
+                    spin_rate_rad_s: s.w_rad_s,
+                }
+            }
+            _ => state.spin,
+        };
+        Ok(State {
+            date: to,
+            spin,
+            elements,
+        })
     }
 
     /// Propagates `state` by whole days up to 00:00 UTC of `to` (seed 001 §3.7.1, one
     /// call of the per-orbit analytic solution per day).
     fn advance(&mut self, mut state: State, to: NaiveDate) -> Result<State, PredictError> {
+        if matches!(self.model, Model::Persistence | Model::Combined) {
+            return self.advance_estimated(state, to);
+        }
         while state.date < to {
             let date = state.date;
             let torque = self.torque_for(date, &state.elements)?;
@@ -282,7 +379,34 @@ pub fn predict(
                 }
             })?)
         }
-        Model::Seed001 => None,
+        Model::Seed001 | Model::Persistence | Model::Combined => None,
+    };
+    let estimated = match options.model {
+        Model::Combined => {
+            let igrf = crate::physics::igrf::IgrfModel::igrf13().map_err(|e| {
+                PredictError::InvalidOption {
+                    name: "model",
+                    reason: e.to_string(),
+                }
+            })?;
+            let model = crate::estimate::SatelliteModel::from_satellite(
+                satellite,
+                igrf,
+                crate::physics::igrf::IGRF_MAX_DEGREE,
+            )
+            .map_err(|e| PredictError::InvalidOption {
+                name: "model",
+                reason: e.to_string(),
+            })?;
+            let params = crate::estimate::prior_parameters(&model);
+            Some(Estimated {
+                records,
+                model,
+                params,
+                notes: Vec::new(),
+            })
+        }
+        _ => None,
     };
     let mut ctx = Context {
         satellite,
@@ -302,6 +426,7 @@ pub fn predict(
         rho_s_kg_m,
         static_margin_m: Vector3::from(satellite.static_margin_m),
         td88_extrapolated: false,
+        estimated,
     };
 
     // Elements of each selected record: its own, or derived by J2 from the reference.
@@ -325,9 +450,14 @@ pub fn predict(
         elements: record_elements[i],
     };
     let mut state = start(0);
+    let mut arc_fitted = false; // `combined` refits before each prediction (no-op otherwise)
     for (i, rec) in selected.iter().copied().enumerate().skip(1) {
         if options.mode == Mode::DailyUpdate {
             state = start(i - 1);
+            ctx.refit(rec.date)?;
+        } else if !arc_fitted {
+            ctx.refit(rec.date)?;
+            arc_fitted = true;
         }
         let mut predicted = ctx.advance(state, rec.date)?;
         if options.mode == Mode::NoUpdate
@@ -340,14 +470,22 @@ pub fn predict(
         }
         rows.push(row_for(satellite, &predicted, Some(rec)));
         state = if options.mode == Mode::NoUpdate && rec.attitude_manoeuvre {
+            arc_fitted = false;
             start(i)
         } else {
             predicted
         };
     }
     // Forecast: from the last record (daily-update) or the arc's state (no-update).
+    let after_last = last
+        .date
+        .checked_add_days(Days::new(1))
+        .unwrap_or(last.date);
     if options.mode == Mode::DailyUpdate {
         state = start(selected.len() - 1);
+    }
+    if options.horizon_days > 0 && (options.mode == Mode::DailyUpdate || !arc_fitted) {
+        ctx.refit(after_last)?;
     }
     for k in 1..=u64::from(options.horizon_days) {
         let date = last.date.checked_add_days(Days::new(k)).ok_or_else(|| {
@@ -384,6 +522,13 @@ pub fn predict(
             "seed 001 eq. (42) as printed with effective rho*S = {:e} kg/m (ERRATA 16; unphysical, for validation only)",
             rho_s_kg_m.unwrap_or_default()
         )),
+        Model::Persistence => notes.push("persistence: every prediction repeats its start record".into()),
+        Model::Combined => {
+            notes.push("combined: residual dipole + eddy currents + gravity gradient in IGRF-13, spin-averaged; m_z and P fitted on the 14 days of records strictly before each prediction's first day (issue 7)".into());
+            if let Some(est) = ctx.estimated.take() {
+                notes.extend(est.notes);
+            }
+        }
     }
     let metadata = RunMetadata {
         first_record: Some(first.date),
@@ -395,7 +540,9 @@ pub fn predict(
             .format("%Y-%m-%dT%H:%M:%S")
             .to_string(),
         space_weather_source: match (options.model, options.space_weather_override.is_some()) {
-            (Model::Seed001AsPublished, _) => "unused".into(),
+            (Model::Seed001AsPublished | Model::Persistence | Model::Combined, _) => {
+                "unused".into()
+            }
             (Model::Seed001, true) => "override".into(),
             (Model::Seed001, false) => "table".into(),
         },

@@ -124,6 +124,13 @@ pub enum Model {
     /// Seed 001 eq. (42) as printed with the report's effective ρS (ERRATA 16).
     #[serde(rename = "seed001-as-published")]
     Seed001AsPublished,
+    /// Tomorrow = today: the start record repeated (the baseline every model must beat).
+    #[serde(rename = "persistence")]
+    Persistence,
+    /// Residual dipole + eddy currents + gravity gradient in IGRF-13 with m_z and P fitted
+    /// on the records before each prediction ([`crate::estimate`], issue 7).
+    #[serde(rename = "combined")]
+    Combined,
 }
 
 impl Model {
@@ -132,6 +139,8 @@ impl Model {
         match self {
             Model::Seed001 => "seed001",
             Model::Seed001AsPublished => "seed001-as-published",
+            Model::Persistence => "persistence",
+            Model::Combined => "combined",
         }
     }
 }
@@ -148,8 +157,10 @@ impl std::str::FromStr for Model {
         match s {
             "seed001" => Ok(Model::Seed001),
             "seed001-as-published" => Ok(Model::Seed001AsPublished),
+            "persistence" => Ok(Model::Persistence),
+            "combined" => Ok(Model::Combined),
             _ => Err(format!(
-                "unknown model {s:?} (expected seed001 or seed001-as-published)"
+                "unknown model {s:?} (expected seed001, seed001-as-published, persistence or combined)"
             )),
         }
     }

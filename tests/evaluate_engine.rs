@@ -1,0 +1,101 @@
+//! The `persistence` and `combined` models inside the daily engine (`spinaxis predict
+//! --model …`, the API and the nightly jobs all go through it) agree with the evaluation
+//! harness of issue 7 and never fit on a day they predict.
+
+use chrono::NaiveDate;
+use spinaxis::estimate::evaluate::{Combined, EvalMode, Persistence, evaluate};
+use spinaxis::estimate::{FitConfig, SatelliteModel};
+use spinaxis::physics::igrf::IgrfModel;
+use spinaxis::predict::{Mode, Model, PredictOptions, predict};
+
+fn date(s: &str) -> NaiveDate {
+    NaiveDate::parse_from_str(s, "%Y-%m-%d").unwrap()
+}
+
+#[test]
+fn persistence_repeats_the_start_record() {
+    let sat = spinaxis::bundled::satellite("SCD2").unwrap();
+    let recs = spinaxis::bundled::records("SCD2").unwrap();
+    let weather = spinaxis::bundled::space_weather().unwrap();
+    let mut o = PredictOptions::new(Mode::DailyUpdate);
+    o.model = Model::Persistence;
+    o.horizon_days = 2;
+    let run = predict(&sat, &recs, &weather, &o).unwrap();
+    for (row, prev) in run.rows.iter().zip(recs.iter()) {
+        if row.rec_alpha_deg.is_some() {
+            // Equal up to the deg → rad → deg round trip of the engine's state.
+            for (a, b) in [
+                (row.alpha_deg, prev.alpha_deg),
+                (row.delta_deg, prev.delta_deg),
+                (row.w_rpm, prev.w_rpm),
+            ] {
+                assert!((a - b).abs() < 1e-9, "{}: {a} vs {b}", row.date);
+            }
+        }
+    }
+    // Forecast rows repeat the last record.
+    let last = recs.last().unwrap();
+    assert!(run.rows.iter().filter(|r| r.is_forecast()).all(
+        |r| (r.alpha_deg - last.alpha_deg).abs() < 1e-9 && (r.w_rpm - last.w_rpm).abs() < 1e-9
+    ));
+    assert_eq!("persistence".parse::<Model>().unwrap(), Model::Persistence);
+    assert_eq!("combined".parse::<Model>().unwrap(), Model::Combined);
+}
+
+#[test]
+fn combined_in_the_engine_matches_the_evaluation_and_reports_its_fits() {
+    // A short daily-update range keeps the test quick (4 fits).
+    let sat = spinaxis::bundled::satellite("SCD1").unwrap();
+    let recs = spinaxis::bundled::records("SCD1").unwrap();
+    let weather = spinaxis::bundled::space_weather().unwrap();
+    let (from, to) = (date("1993-07-31"), date("1993-08-03"));
+    let mut o = PredictOptions::new(Mode::DailyUpdate);
+    o.model = Model::Combined;
+    o.from = Some(from);
+    o.to = Some(to);
+    o.horizon_days = 0;
+    let run = predict(&sat, &recs, &weather, &o).unwrap();
+    let model = SatelliteModel::from_satellite(&sat, IgrfModel::igrf13().unwrap(), 13).unwrap();
+    let c = Combined {
+        model,
+        config: FitConfig::default(),
+    };
+    let e = evaluate(
+        "SCD1",
+        &[&c, &Persistence],
+        &recs,
+        EvalMode::DailyUpdate,
+        from,
+        to,
+    )
+    .unwrap();
+    let days: Vec<_> = e.models["combined"]
+        .arcs
+        .iter()
+        .flat_map(|a| a.days.clone())
+        .collect();
+    assert_eq!(days.len(), 3);
+    for d in &days {
+        let row = run.rows.iter().find(|r| r.date == d.date).unwrap();
+        assert!(
+            (row.pointing_error_deg.unwrap() - d.pointing_error_deg).abs() < 1e-9,
+            "{}",
+            d.date
+        );
+    }
+    // Each fit note names a cutoff that is the predicted day itself ("before <date>").
+    let fits: Vec<&String> = run
+        .metadata
+        .notes
+        .iter()
+        .filter(|n| n.starts_with("combined fit"))
+        .collect();
+    assert_eq!(fits.len(), 3, "{:?}", run.metadata.notes);
+    for (note, d) in fits.iter().zip(&days) {
+        assert!(note.contains(&format!("before {}", d.date)), "{note}");
+    }
+    // On these quiet days the fitted model is an order of magnitude better than
+    // persistence (0.01° vs 0.4°).
+    let p = &e.models["persistence"];
+    assert!(e.models["combined"].mean_pointing_error_deg < 0.1 * p.mean_pointing_error_deg);
+}
