@@ -19,9 +19,14 @@
 //! Implemented here: [`aerodynamic`] (seed 001 §2.2–2.5, with ERRATA 9, 11, 12).
 //! Instantaneous torques for the numerical propagator: [`eddy`] (the eddy-current
 //! (Foucault) magnetic torque of seed 000 eq. (09)).
+//! Instantaneous torques with their spin averages for the spin-averaged propagator
+//! ([`crate::physics::spin_averaged`]): [`residual_magnetic`] (m × B, seed 000 eq. 08) and
+//! [`gravity_gradient`] ((3μ/r³) r̂ × (I·r̂)).
 
 pub mod aerodynamic;
 pub mod eddy;
+pub mod gravity_gradient;
+pub mod residual_magnetic;
 
 use crate::physics::atmosphere::AtmosphereError;
 use crate::physics::frames::{dcm_sat_from_equatorial, unit_vector_from_ra_dec};
