@@ -22,10 +22,13 @@
 //! Instantaneous torques with their spin averages for the spin-averaged propagator
 //! ([`crate::physics::spin_averaged`]): [`residual_magnetic`] (m × B, seed 000 eq. 08) and
 //! [`gravity_gradient`] ((3μ/r³) r̂ × (I·r̂)).
+//! [`orbit_averaged::OrbitAveragedTorques`] turns those spin-averaged torques into a
+//! [`TorqueModel`] (orbit means by sampling), so they drive the analytic propagator too.
 
 pub mod aerodynamic;
 pub mod eddy;
 pub mod gravity_gradient;
+pub mod orbit_averaged;
 pub mod residual_magnetic;
 
 use crate::physics::atmosphere::AtmosphereError;
