@@ -23,8 +23,8 @@ struct Env {
 
 async fn env() -> Env {
     let dir = tempfile::tempdir().unwrap();
-    let store = Store::open(&dir.path().join("jobs.db")).await.unwrap();
-    spinaxis::cli::nightly::load_bundled(&store).await.unwrap();
+    let settings = spinaxis::config::Settings::for_db(dir.path().join("jobs.db"));
+    let store = spinaxis::api::open_store(&settings).await.unwrap();
     let products = dir.path().join("products");
     Env {
         _dir: dir,

@@ -16,7 +16,6 @@ use clap::Args;
 
 use crate::jobs::runner::{JobError, NightlyRunner, RunOutcome, Trigger};
 use crate::jobs::settings::{JobArgs, JobSettings, JobSettingsError};
-use crate::store::Store;
 use crate::store::jobs::JobStatus;
 
 /// Flags of `spinaxis nightly`.
@@ -107,12 +106,11 @@ pub async fn run_async(args: NightlyArgs) -> Result<crate::store::jobs::Job, Nig
         path: args.db.display().to_string(),
         message,
     };
-    let store = Store::open(&args.db)
+    let mut open = crate::config::Settings::for_db(args.db.clone());
+    open.load_bundled = !args.no_bundled;
+    let store = crate::api::open_store(&open)
         .await
         .map_err(|e| open_err(e.to_string()))?;
-    if !args.no_bundled {
-        load_bundled(&store).await.map_err(open_err)?;
-    }
     let runner = NightlyRunner::new(store.clone(), settings.config);
     runner.recover_interrupted().await?;
     let date = args.date.unwrap_or_else(|| Utc::now().date_naive());
@@ -125,30 +123,4 @@ pub async fn run_async(args: NightlyArgs) -> Result<crate::store::jobs::Job, Nig
             date: job.for_date,
         }),
     }
-}
-
-/// Loads the bundled SCD1/SCD2 satellites, records and space weather once per database,
-/// as `spinaxis serve` does on first start (a second load adds nothing).
-pub async fn load_bundled(store: &Store) -> Result<(), String> {
-    let mut satellites = Vec::new();
-    for sat in crate::bundled::satellites().map_err(|e| e.to_string())? {
-        let records = crate::bundled::records(&sat.name).map_err(|e| e.to_string())?;
-        satellites.push((sat, records));
-    }
-    let mut days = Vec::new();
-    for p in crate::bundled::space_weather().map_err(|e| e.to_string())? {
-        for date in p.from.iter_days().take_while(|d| *d <= p.to) {
-            days.push(crate::store::SpaceWeatherDay {
-                date,
-                f107_sfu: p.f107_sfu,
-                f107_81d_sfu: p.f107_81d_sfu,
-                kp: p.kp,
-            });
-        }
-    }
-    store
-        .load_bundled_once(&satellites, &days, "bundled")
-        .await
-        .map_err(|e| e.to_string())?;
-    Ok(())
 }

@@ -1,0 +1,346 @@
+//! The jobs' HTTP API on the real server (the same router and `serve` as the binary) on a
+//! free 127.0.0.1 port with a temporary database loaded with the bundled SCD1/SCD2 data:
+//! POST /jobs/nightly, GET /jobs and /jobs/{id}, alerts and their acknowledgement,
+//! accuracy by lead time, the latest AEM/CSV products, and the OpenAPI listing.
+
+use reqwest::{Method, StatusCode};
+use serde_json::{Value, json};
+use spinaxis::api::{self, AppState};
+use spinaxis::config::Settings;
+use spinaxis::store::Role;
+use tokio::sync::oneshot;
+
+struct Server {
+    _dir: tempfile::TempDir,
+    base: String,
+    client: reqwest::Client,
+    operator: String,
+    products: std::path::PathBuf,
+    stop: Option<oneshot::Sender<()>>,
+    task: tokio::task::JoinHandle<std::io::Result<()>>,
+}
+
+async fn start() -> Server {
+    let dir = tempfile::tempdir().unwrap();
+    let mut settings = Settings::for_db(dir.path().join("api.db"));
+    let products = dir.path().join("products");
+    settings.jobs.config.products_dir = Some(products.clone());
+    let store = api::open_store(&settings).await.unwrap();
+    let operator = api::auth::create_token(&store, "night-operator", Role::Operator)
+        .await
+        .unwrap()
+        .unwrap();
+    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
+    let base = format!("http://{}", listener.local_addr().unwrap());
+    let (tx, rx) = oneshot::channel::<()>();
+    let app = api::app(AppState::new(store, settings));
+    let task = tokio::spawn(api::serve(listener, app, async move {
+        let _ = rx.await;
+    }));
+    Server {
+        _dir: dir,
+        base,
+        client: reqwest::Client::new(),
+        operator,
+        products,
+        stop: Some(tx),
+        task,
+    }
+}
+
+impl Server {
+    async fn send(
+        &self,
+        method: Method,
+        path: &str,
+        token: Option<&str>,
+        body: Option<Value>,
+    ) -> (StatusCode, Value) {
+        let mut req = self.client.request(method, format!("{}{path}", self.base));
+        if let Some(t) = token {
+            req = req.bearer_auth(t);
+        }
+        if let Some(b) = body {
+            req = req.json(&b);
+        }
+        let r = req.send().await.unwrap();
+        let status = r.status();
+        (status, r.json().await.unwrap_or(Value::Null))
+    }
+
+    async fn get(&self, path: &str) -> (StatusCode, Value) {
+        self.send(Method::GET, path, None, None).await
+    }
+
+    async fn text(&self, path: &str) -> (StatusCode, String, String) {
+        let r = self
+            .client
+            .get(format!("{}{path}", self.base))
+            .send()
+            .await
+            .unwrap();
+        let status = r.status();
+        let ct = r
+            .headers()
+            .get("content-type")
+            .map(|v| v.to_str().unwrap_or("").to_string())
+            .unwrap_or_default();
+        (status, ct, r.text().await.unwrap())
+    }
+
+    async fn stop(mut self) {
+        if let Some(tx) = self.stop.take() {
+            let _ = tx.send(());
+        }
+        self.task.await.unwrap().unwrap();
+    }
+}
+
+#[tokio::test]
+async fn nightly_job_over_http() {
+    let s = start().await;
+    let body = Some(json!({"date": "2002-03-13"}));
+
+    // writes need an operator token
+    let (st, v) = s
+        .send(Method::POST, "/api/v1/jobs/nightly", None, body.clone())
+        .await;
+    assert_eq!(st, StatusCode::UNAUTHORIZED, "{v}");
+    assert!(v["error"]["code"].is_string(), "{v}");
+    let (st, v) = s
+        .send(
+            Method::POST,
+            "/api/v1/jobs/nightly",
+            Some("spx_wrong"),
+            body.clone(),
+        )
+        .await;
+    assert_eq!(st, StatusCode::UNAUTHORIZED, "{v}");
+    assert_eq!(s.get("/api/v1/jobs").await.1, json!([]));
+    // bad bodies are JSON errors naming the field
+    let (st, v) = s
+        .send(
+            Method::POST,
+            "/api/v1/jobs/nightly",
+            Some(&s.operator),
+            Some(json!({"date": "2002-02-30"})),
+        )
+        .await;
+    assert_eq!(st, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["error"]["field"], "date", "{v}");
+    let (st, v) = s
+        .send(
+            Method::POST,
+            "/api/v1/jobs/nightly",
+            Some(&s.operator),
+            Some(json!({"dat": "2002-03-13"})),
+        )
+        .await;
+    assert_eq!(st, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+
+    // run: 201 with the job
+    let (st, job) = s
+        .send(
+            Method::POST,
+            "/api/v1/jobs/nightly",
+            Some(&s.operator),
+            body.clone(),
+        )
+        .await;
+    assert_eq!(st, StatusCode::CREATED, "{job}");
+    assert_eq!(job["status"], "succeeded");
+    assert_eq!(job["for_date"], "2002-03-13");
+    assert_eq!(job["trigger"], "api");
+    assert_eq!(job["summary"]["satellites"].as_array().unwrap().len(), 2);
+    let id = job["id"].as_i64().unwrap();
+    // again: 200, the same job, not re-run
+    let (st, again) = s
+        .send(
+            Method::POST,
+            "/api/v1/jobs/nightly",
+            Some(&s.operator),
+            body.clone(),
+        )
+        .await;
+    assert_eq!(st, StatusCode::OK, "{again}");
+    assert_eq!(
+        (again["id"].as_i64(), again["attempts"].as_i64()),
+        (Some(id), Some(1))
+    );
+    // forced: re-run in place
+    let (st, forced) = s
+        .send(
+            Method::POST,
+            "/api/v1/jobs/nightly",
+            Some(&s.operator),
+            Some(json!({"date": "2002-03-13", "force": true})),
+        )
+        .await;
+    assert_eq!(st, StatusCode::CREATED, "{forced}");
+    assert_eq!(
+        (forced["id"].as_i64(), forced["attempts"].as_i64()),
+        (Some(id), Some(2))
+    );
+
+    // listing and one job
+    let (st, list) = s.get("/api/v1/jobs").await;
+    assert_eq!(st, StatusCode::OK);
+    assert_eq!(list.as_array().unwrap().len(), 1);
+    let (st, one) = s.get(&format!("/api/v1/jobs/{id}")).await;
+    assert_eq!((st, one["id"].as_i64()), (StatusCode::OK, Some(id)));
+    let (st, v) = s.get("/api/v1/jobs/99999").await;
+    assert_eq!(st, StatusCode::NOT_FOUND, "{v}");
+    assert_eq!(v["error"]["code"], "not_found");
+    let (st, v) = s.get("/api/v1/jobs?limit=0").await;
+    assert_eq!(
+        (st, &v["error"]["field"]),
+        (StatusCode::UNPROCESSABLE_ENTITY, &json!("limit")),
+        "{v}"
+    );
+
+    // alerts: SCD1's last record is 1993-09-01, so a job for 2002 finds its records missing
+    let (st, alerts) = s.get("/api/v1/alerts?active=true").await;
+    assert_eq!(st, StatusCode::OK, "{alerts}");
+    let list = alerts.as_array().unwrap();
+    let missing = list
+        .iter()
+        .find(|a| a["satellite"] == "SCD1" && a["kind"] == "missing_record")
+        .unwrap();
+    assert_eq!(missing["first_date"], "1993-09-02");
+    assert_eq!(missing["last_date"], "2002-03-12");
+    assert_eq!(missing["active"], true);
+    let alert_id = missing["id"].as_i64().unwrap();
+    let (st, v) = s
+        .send(
+            Method::POST,
+            &format!("/api/v1/alerts/{alert_id}/ack"),
+            None,
+            None,
+        )
+        .await;
+    assert_eq!(st, StatusCode::UNAUTHORIZED, "{v}");
+    let (st, acked) = s
+        .send(
+            Method::POST,
+            &format!("/api/v1/alerts/{alert_id}/ack"),
+            Some(&s.operator),
+            None,
+        )
+        .await;
+    assert_eq!(st, StatusCode::OK, "{acked}");
+    assert_eq!(acked["acknowledged_by"], "night-operator");
+    assert_eq!(acked["active"], false);
+    let (_, active) = s.get("/api/v1/alerts?active=true").await;
+    assert!(
+        active
+            .as_array()
+            .unwrap()
+            .iter()
+            .all(|a| a["id"].as_i64() != Some(alert_id))
+    );
+    let (_, all) = s.get("/api/v1/alerts?satellite=SCD1").await;
+    assert!(
+        all.as_array()
+            .unwrap()
+            .iter()
+            .any(|a| a["id"].as_i64() == Some(alert_id))
+    );
+    let (st, _) = s
+        .send(
+            Method::POST,
+            "/api/v1/alerts/99999/ack",
+            Some(&s.operator),
+            None,
+        )
+        .await;
+    assert_eq!(st, StatusCode::NOT_FOUND);
+    let (st, _) = s.get("/api/v1/alerts?satellite=NOPE").await;
+    assert_eq!(st, StatusCode::NOT_FOUND);
+
+    // products
+    let (st, ct, aem) = s.text("/api/v1/satellites/SCD2/products/latest.aem").await;
+    assert_eq!(st, StatusCode::OK);
+    assert!(ct.starts_with("text/plain"), "{ct}");
+    assert!(
+        aem.starts_with("CCSDS_AEM_VERS = 2.0\n") && aem.contains("ATTITUDE_TYPE = SPIN"),
+        "{aem}"
+    );
+    assert_eq!(
+        aem,
+        std::fs::read_to_string(s.products.join("SCD2/latest.aem")).unwrap()
+    );
+    let (st, ct, csv) = s.text("/api/v1/satellites/SCD2/products/latest.csv").await;
+    assert_eq!(st, StatusCode::OK);
+    assert!(ct.starts_with("text/csv"), "{ct}");
+    assert!(
+        csv.starts_with("satellite,date,epoch_utc,lead_days,alpha_deg"),
+        "{csv}"
+    );
+    let (st, _, body) = s.text("/api/v1/satellites/NOPE/products/latest.aem").await;
+    assert_eq!(st, StatusCode::NOT_FOUND, "{body}");
+
+    s.stop().await;
+}
+
+#[tokio::test]
+async fn accuracy_by_lead_time_and_openapi() {
+    let s = start().await;
+    for date in ["1993-08-20", "1993-08-25"] {
+        let (st, job) = s
+            .send(
+                Method::POST,
+                "/api/v1/jobs/nightly",
+                Some(&s.operator),
+                Some(json!({"date": date})),
+            )
+            .await;
+        assert_eq!(st, StatusCode::CREATED, "{job}");
+    }
+    let (st, acc) = s.get("/api/v1/satellites/SCD1/accuracy").await;
+    assert_eq!(st, StatusCode::OK, "{acc}");
+    assert_eq!(acc["satellite"], "SCD1");
+    assert_eq!(acc["scored_days"], 10);
+    let leads = acc["by_lead_time"].as_array().unwrap();
+    assert_eq!(leads.len(), 10); // 2 modes × lead 1..5
+    let first = &leads[0];
+    assert_eq!(
+        (
+            first["mode"].as_str(),
+            first["lead_days"].as_i64(),
+            first["count"].as_i64()
+        ),
+        (Some("daily_update"), Some(1), Some(1))
+    );
+    for k in [
+        "pointing_error_deg",
+        "d_alpha_deg",
+        "d_delta_deg",
+        "d_w_rpm",
+    ] {
+        assert!(
+            first[k]["mean"].is_number() && first[k]["rms"].is_number(),
+            "{first}"
+        );
+    }
+    let (st, _) = s.get("/api/v1/satellites/NOPE/accuracy").await;
+    assert_eq!(st, StatusCode::NOT_FOUND);
+
+    let (st, doc) = s.get("/api/v1/openapi.json").await;
+    assert_eq!(st, StatusCode::OK);
+    for p in [
+        "/api/v1/jobs/nightly",
+        "/api/v1/jobs",
+        "/api/v1/jobs/{id}",
+        "/api/v1/alerts",
+        "/api/v1/alerts/{id}/ack",
+        "/api/v1/satellites/{name}/accuracy",
+        "/api/v1/satellites/{name}/products/latest.aem",
+        "/api/v1/satellites/{name}/products/latest.csv",
+    ] {
+        assert!(
+            doc["paths"][p].is_object(),
+            "{p} missing from the OpenAPI document"
+        );
+    }
+    s.stop().await;
+}
