@@ -478,3 +478,47 @@ fn ccsds_ndm_rejects_a_broken_aem() {
         "ccsds-ndm accepted ATTITUDE_TYPE = SPINNING"
     );
 }
+
+// ---------------------------------------------------------------------------------------
+// The product the nightly job really writes, from the bundled data.
+
+async fn nightly_aem(satellite: &str, date: &str) -> String {
+    use spinaxis::jobs::runner::{NightlyConfig, NightlyRunner, Trigger};
+    let dir = tempfile::tempdir().unwrap();
+    let settings = spinaxis::config::Settings::for_db(dir.path().join("aem.db"));
+    let store = spinaxis::api::open_store(&settings).await.unwrap();
+    let runner = NightlyRunner::new(store.clone(), NightlyConfig::default());
+    runner
+        .run(date.parse().unwrap(), Trigger::Cli, false)
+        .await
+        .unwrap();
+    let product = store
+        .latest_product(satellite, "aem")
+        .await
+        .unwrap()
+        .unwrap();
+    store.close().await;
+    product.content
+}
+
+#[tokio::test]
+async fn the_nightly_aem_passes_both_checks() {
+    // SCD2's forecast after its last record (seed 001 Table 2, 12 Mar 2002)
+    let text = nightly_aem("SCD2", "2002-03-13").await;
+    let aem = check_aem(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
+    assert_eq!(aem.states.len(), 7);
+    assert_eq!(aem.metadata["OBJECT_ID"], "25504");
+    assert_eq!(aem.metadata["START_TIME"], "2002-03-13T00:00:00.000");
+    // SCD2 spins at about 33.5 rpm = 201 deg/s
+    assert!(
+        aem.states.iter().all(|(_, v)| (v[3] - 201.0).abs() < 2.0),
+        "{:?}",
+        aem.states
+    );
+    if let Some(parsed) = run_ccsds_ndm(&text) {
+        let json =
+            parsed.unwrap_or_else(|e| panic!("ccsds-ndm rejected the nightly AEM: {e}\n{text}"));
+        assert_eq!(json["states"].as_array().unwrap().len(), 7);
+        assert_eq!(json["metadata"]["object_name"], "SCD2");
+    }
+}

@@ -1,0 +1,56 @@
+//! `spinaxis nightly` as cron runs it: the real binary on a temporary database.
+
+use std::process::Command;
+
+fn nightly(dir: &std::path::Path, date: &str) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_spinaxis"))
+        .args(["nightly", "--date", date, "--db"])
+        .arg(dir.join("cli.db"))
+        .arg("--products-dir")
+        .arg(dir.join("products"))
+        .env_remove("SPINAXIS_DB")
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn nightly_cli_runs_the_job_and_reports_failures_by_exit_status() {
+    let dir = tempfile::tempdir().unwrap();
+    // both satellites have records up to 13 Mar 2002: exit 0, the job as JSON on stdout
+    let out = nightly(dir.path(), "2002-03-13");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let job: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(
+        (job["status"].as_str(), job["trigger"].as_str()),
+        (Some("succeeded"), Some("cli"))
+    );
+    assert!(
+        dir.path()
+            .join("products/SCD1/SCD1_2002-03-13.aem")
+            .is_file()
+    );
+    assert!(dir.path().join("products/SCD2/latest.csv").is_file());
+    // again: already done, still exit 0, same job
+    let again = nightly(dir.path(), "2002-03-13");
+    assert!(again.status.success());
+    let job2: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(
+        (job2["id"].clone(), job2["attempts"].as_i64()),
+        (job["id"].clone(), Some(1))
+    );
+    // 1993: SCD2 has no records yet — exit 1 and a one-line error naming it
+    let out = nightly(dir.path(), "1993-09-02");
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("SCD2: no records up to 1993-09-02"),
+        "{stderr}"
+    );
+    // a malformed date is a usage error
+    let out = nightly(dir.path(), "1993-02-30");
+    assert_eq!(out.status.code(), Some(2));
+}
