@@ -15,6 +15,7 @@ pub mod bundled;
 pub mod cli;
 pub mod config;
 pub mod domain;
+pub mod estimate;
 pub mod jobs;
 pub mod physics;
 pub mod predict;

@@ -12,6 +12,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Simulate(args) => spinaxis::cli::simulate::run(args)?,
         Command::Serve(args) => spinaxis::cli::serve::run(&args)?,
         Command::Token(args) => spinaxis::cli::token::run(&args)?,
+        Command::Evaluate(args) => spinaxis::cli::evaluate::run(&args)?,
     }
     Ok(())
 }
