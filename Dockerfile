@@ -24,6 +24,7 @@ WORKDIR /app
 ENV SPINAXIS_DB=/data/spinaxis.db \
     SPINAXIS_BIND=0.0.0.0:8080 \
     SPINAXIS_STATIC_DIR=/app/static \
+    SPINAXIS_PRODUCTS_DIR=/data/products \
     SPINAXIS_LOG_FORMAT=json \
     RUST_LOG=info
 VOLUME ["/data"]
