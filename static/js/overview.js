@@ -47,7 +47,7 @@ async function fillCard(card, sat, alertList, job) {
   const name = sat.name;
   const b = band(sat);
   const satAlerts = alertList ? alertList.filter((a) => alertSatellite(a) === name) : null;
-  if (satAlerts && satAlerts.length) card.classList.add("alerting");
+  if (satAlerts && satAlerts.length) card.classList.add(satAlerts.some((a) => severityClass(a) !== "warning") ? "alerting" : "warning");
 
   const status = el("span", { class: `pill ${sat.active === false ? "muted" : "ok"}` }, sat.active === false ? "inactive" : "active");
   card.append(
@@ -96,7 +96,7 @@ async function fillCard(card, sat, alertList, job) {
     card.append(el("p", {}, el("span", { class: "pill ok" }, "no active alerts")));
   } else {
     card.append(
-      el("p", {}, el("span", { class: "pill bad" }, `${satAlerts.length} active alert${satAlerts.length > 1 ? "s" : ""}`)),
+      el("p", {}, el("span", { class: `pill ${satAlerts.some((a) => severityClass(a) !== "warning") ? "bad" : "warn"}` }, `${satAlerts.length} active alert${satAlerts.length > 1 ? "s" : ""}`)),
       el("ul", { class: "alert-list" }, satAlerts.slice(0, 4).map((a) => el("li", { class: severityClass(a) }, alertText(a)))),
     );
   }
@@ -169,20 +169,22 @@ function alertSatellite(a) {
   return a.satellite ?? a.satellite_name ?? (a.satellite && a.satellite.name) ?? null;
 }
 
+/** Data problems are warnings (amber); predicted constraint violations are alarms (red). */
 function severityClass(a) {
-  return /warn/i.test(String(a.severity || a.level || "")) ? "warning" : "";
+  return /warn/i.test(String(a.severity || a.level || "")) || a.category === "data" ? "warning" : "";
 }
 
+/** An alert as a short headline (what, when, margin) and the server's message below. */
 function alertText(a) {
   const parts = [];
-  const kind = a.constraint || a.kind || a.code;
+  const kind = a.kind || a.constraint || a.code;
   if (kind) parts.push(String(kind).replace(/_/g, " "));
-  if (a.first_date) parts.push(a.last_date && a.last_date !== a.first_date ? `${isoDay(a.first_date)} → ${isoDay(a.last_date)}` : `from ${isoDay(a.first_date)}`);
+  if (a.first_date) parts.push(a.last_date && a.last_date !== a.first_date ? `${isoDay(a.first_date)} → ${isoDay(a.last_date)}` : isoDay(a.first_date));
   if (isNum(a.margin_deg)) parts.push(`margin ${fmt(a.margin_deg, 3)}°`);
   else if (isNum(a.margin_rpm)) parts.push(`margin ${fmt(a.margin_rpm, 3)} rpm`);
   else if (isNum(a.margin)) parts.push(`margin ${fmt(a.margin, 3)}`);
-  const head = parts.join(", ");
-  return a.message ? (head ? `${head}: ${a.message}` : a.message) : head || "alert";
+  const head = el("strong", {}, a.category ? `[${a.category}] ` : "", parts.join(" · ") || "alert");
+  return el("span", { class: "alert-text" }, head, a.message ? el("span", { class: "alert-msg muted" }, a.message) : "");
 }
 
 function renderAlerts(r, list) {
@@ -206,7 +208,7 @@ function renderAlerts(r, list) {
         "tr",
         {},
         el("td", {}, alertSatellite(a) ?? "—"),
-        el("td", { class: "text" }, alertText(a)),
+        el("td", { class: "text wrap" }, alertText(a)),
         el("td", {}, fmtDateTime(a.raised_at || a.created_at)),
       ),
     );
@@ -234,8 +236,9 @@ function renderNightly(r, job) {
     nightlyBox.append(el("p", { class: "muted" }, "No nightly job has run yet."));
     return;
   }
+  const failedSats = job.summary && isNum(job.summary.failed) ? job.summary.failed : 0;
   const s = String(job.status || "unknown");
-  const cls = s === "succeeded" ? "ok" : s === "failed" ? "bad" : "warn";
+  const cls = s === "succeeded" && failedSats === 0 ? "ok" : s === "failed" ? "bad" : "warn";
   const dl = el("dl", { class: "kv" });
   const row = (k, ...v) => dl.append(el("dt", {}, k), el("dd", {}, ...v));
   row("Status", el("span", { class: `pill ${cls}`, "data-field": "job-status" }, s));

@@ -253,6 +253,37 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     await screenshot(page, "satellite-SCD2-no_update");
   });
 
+  test("after nightly jobs: overview shows the job and alerts, SCD1 shows accuracy by lead time", async (t) => {
+    const doc = (await apiCall(server.base, "GET", "/openapi.json")).data;
+    if (!doc || !doc.paths || !doc.paths["/api/v1/jobs/nightly"]) {
+      t.skip("this server has no jobs API (issue 5) yet");
+      return;
+    }
+    let job;
+    for (const date of ["1993-08-25", "1993-09-01"]) {
+      const r = await apiCall(server.base, "POST", "/jobs/nightly", { token: server.token, body: { date } });
+      assert.ok(r.ok, `nightly ${date} → ${r.status} ${JSON.stringify(r.data)}`);
+      job = r.data;
+    }
+    const alerts = list((await apiCall(server.base, "GET", "/alerts?active=true")).data, "alerts").filter((a) => a.satellite === "SCD1");
+    await page.goto(`${server.base}/`);
+    await page.waitForSelector("body[data-ready=true]");
+    assert.equal(await page.innerText("#nightly-body [data-field=job-status]"), job.status);
+    assert.match(await page.innerText("#nightly-body"), new RegExp(job.for_date));
+    const shown = await page.locator('article.card[data-satellite="SCD1"] .alert-list li').count();
+    assert.equal(shown, Math.min(alerts.length, 4), "SCD1's active alerts are listed on its card");
+    assert.equal(await page.locator("#alerts-body tbody tr").count(), list((await apiCall(server.base, "GET", "/alerts?active=true")).data, "alerts").length);
+    await screenshot(page, "overview-after-nightly");
+
+    const acc = (await apiCall(server.base, "GET", "/satellites/SCD1/accuracy")).data;
+    const leads = list(acc, "by_lead_time");
+    assert.ok(leads.length > 0, "the second job scored the first one's forecasts");
+    await page.goto(`${server.base}/satellite.html?name=SCD1`);
+    await page.waitForSelector("#accuracy-table");
+    assert.equal(await page.locator("#accuracy-table tbody tr").count(), leads.length);
+    await screenshot(page, "satellite-SCD1-after-nightly");
+  });
+
   test("no console errors and no request left loopback", async () => {
     const log = browser.browserLog;
     if (process.env.DEBUG_BROWSER_LOG) console.log(JSON.stringify({ console: log.console, external: log.external, n: log.requests.length }, null, 1));
