@@ -10,9 +10,12 @@ pub mod auth;
 pub mod dto;
 pub mod error;
 pub mod extract;
+pub mod jobs;
 pub mod records;
 pub mod runs;
 pub mod satellites;
+pub mod simulations;
+pub mod space_weather;
 pub mod tokens;
 
 use std::collections::HashMap;
@@ -51,13 +54,25 @@ pub struct AppState {
     /// The validated settings.
     pub settings: Arc<Settings>,
     /// Serialized latest-run predictions keyed by (satellite, mode), each with the run id
-    /// it was made from; a request re-checks the id with one indexed query, so runs
-    /// stored by other processes (nightly jobs) are never hidden.
-    predictions_cache: Arc<Mutex<PredictionsCache>>,
+    /// it was made from and when that id was last checked against the database. Runs
+    /// stored by this process replace the entry at once; runs stored by another process
+    /// (the nightly jobs) are seen within [`runs::CACHE_REVALIDATE`].
+    pub(crate) predictions_cache: Arc<Mutex<PredictionsCache>>,
+    /// Slots for simulations running at once.
+    simulations: Arc<tokio::sync::Semaphore>,
 }
 
-/// (satellite, mode) → (run id, serialized run with rows).
-type PredictionsCache = HashMap<(String, RunMode), (i64, Bytes)>;
+/// (satellite, mode) → (run id, serialized run with rows, when the id was last checked).
+pub(crate) type PredictionsCache = HashMap<(String, RunMode), (i64, Bytes, std::time::Instant)>;
+
+impl AppState {
+    /// Forgets the cached predictions of a satellite (after a run or a deletion).
+    pub(crate) fn invalidate_predictions(&self, satellite: &str) {
+        if let Ok(mut c) = self.predictions_cache.lock() {
+            c.retain(|(name, _), _| name != satellite);
+        }
+    }
+}
 
 impl AppState {
     /// State over an opened store.
@@ -66,6 +81,9 @@ impl AppState {
             store,
             settings: Arc::new(settings),
             predictions_cache: Arc::default(),
+            simulations: Arc::new(tokio::sync::Semaphore::new(
+                simulations::MAX_CONCURRENT_SIMULATIONS,
+            )),
         }
     }
 }
@@ -87,6 +105,7 @@ impl AppState {
         (name = "records", description = "The control centre's daily attitude records"),
         (name = "predictions", description = "Runs of the daily prediction engine"),
         (name = "simulations", description = "The numerical attitude propagator"),
+        (name = "space weather", description = "Daily TD88 inputs (F10.7, 81-day mean, Kp)"),
         (name = "tokens", description = "API tokens (admin)"),
         (name = "system", description = "Health")
     )
@@ -108,6 +127,7 @@ impl Modify for BearerScheme {
 /// The API's routes with their OpenAPI description (`/health` is added in [`app`]).
 fn api_routes() -> OpenApiRouter<AppState> {
     OpenApiRouter::with_openapi(ApiDoc::openapi())
+        .merge(jobs::routes())
         .routes(routes!(
             satellites::list_satellites,
             satellites::create_satellite
@@ -126,6 +146,11 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(runs::list_runs))
         .routes(routes!(runs::get_run))
         .routes(routes!(runs::latest_predictions, runs::post_prediction))
+        .routes(routes!(simulations::post_simulation))
+        .routes(routes!(
+            space_weather::list_space_weather,
+            space_weather::post_space_weather
+        ))
         .routes(routes!(tokens::list_tokens, tokens::post_token))
         .routes(routes!(tokens::delete_token))
 }

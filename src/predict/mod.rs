@@ -25,7 +25,9 @@
 //!   manoeuvre starts a new arc from itself.
 //!
 //! Both modes end with `horizon_days` forecast rows: the days after the last selected
-//! record, propagated on from the last state; their recorded fields are empty.
+//! record, propagated day by day from that record (daily-update) or from the current arc's
+//! state (no-update); their recorded fields are empty. `from`/`to` select records only: the
+//! forecast always follows the last selected record.
 //!
 //! # Orbital elements
 //! Where a record carries elements they are used (daily-update: all six at the record's
@@ -42,8 +44,10 @@
 //! Seed 001's Tables 4 and 6 differ: they print a zero row for the first day and for each
 //! manoeuvre day (Table 5 shows the record itself as the "prediction" there) and count
 //! those zeros in their means and sample standard deviations (ERRATA 17), which pulls the
-//! published means towards zero (SCD2: 6 of 40 rows). The validation tests recompute the
-//! report's statistics its way from our rows when they compare with those tables.
+//! published means towards zero (Table 6's θ: 6 zeros in 39 rows). One exception, found by
+//! recomputing the table: Table 4's θ statistic (0.3965 ± 0.1256°) is over the 38 days
+//! 25/07–31/08 *without* its first-day zero. The validation tests recompute the report's
+//! statistics its way from our rows when they compare with those tables.
 //!
 //! # Models
 //! - [`Model::Seed001`] (default): the corrected physics — mean drag along the perigee
@@ -57,7 +61,7 @@
 mod engine;
 pub mod stats;
 
-pub use engine::{predict, predict_bundled};
+pub use engine::{as_published_rho_s_kg_m, predict, predict_bundled};
 pub use stats::{FlagSummary, Stats};
 
 use chrono::NaiveDate;
