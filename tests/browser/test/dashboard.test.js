@@ -253,12 +253,10 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     await screenshot(page, "satellite-SCD2-no_update");
   });
 
-  test("after nightly jobs: overview shows the job and alerts, SCD1 shows accuracy by lead time", async (t) => {
+  test("after nightly jobs: overview shows the job and alerts, SCD1 shows accuracy by lead time", async () => {
+    // The dashboard calls the jobs endpoints only when the OpenAPI document lists them.
     const doc = (await apiCall(server.base, "GET", "/openapi.json")).data;
-    if (!doc || !doc.paths || !doc.paths["/api/v1/jobs/nightly"]) {
-      t.skip("this server has no jobs API (issue 5) yet");
-      return;
-    }
+    for (const p of ["/api/v1/jobs", "/api/v1/alerts", "/api/v1/satellites/{name}/accuracy"]) assert.ok(doc.paths[p], `openapi lists ${p}`);
     let job;
     for (const date of ["1993-08-25", "1993-09-01"]) {
       const r = await apiCall(server.base, "POST", "/jobs/nightly", { token: server.token, body: { date } });
