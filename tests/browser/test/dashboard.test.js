@@ -128,6 +128,7 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     const lines = csv.trim().split("\n");
     assert.match(lines[0], /^date,rec_alpha_deg,alpha_deg,/);
     assert.equal(lines.length - 1, rows, "CSV has one line per table row");
+    await page.$eval("#table-wrap", (e) => (e.scrollLeft = 0)); // the click scrolled it
     await screenshot(page, "satellite-SCD1-daily_update");
   });
 
