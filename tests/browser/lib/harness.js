@@ -64,7 +64,7 @@ async function startServer() {
   const db = path.join(dir, "spinaxis.db");
   const port = await freePort();
   const base = `http://127.0.0.1:${port}`;
-  const env = { ...process.env, RUST_LOG: process.env.RUST_LOG || "warn", NO_COLOR: "1", SPINAXIS_STATIC_DIR: path.join(REPO, "static") };
+  const env = { ...process.env, RUST_LOG: process.env.RUST_LOG || "warn", NO_COLOR: "1", SPINAXIS_STATIC_DIR: path.join(REPO, "static"), SPINAXIS_PRODUCTS_DIR: path.join(dir, "products") };
   const logs = [];
   const child = spawn(BIN, ["serve", "--db", db, "--bind", `127.0.0.1:${port}`], { cwd: REPO, env, stdio: ["ignore", "pipe", "pipe"] });
   child.stdout.on("data", (d) => logs.push(d.toString()));
