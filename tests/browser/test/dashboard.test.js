@@ -128,6 +128,7 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     const lines = csv.trim().split("\n");
     assert.match(lines[0], /^date,rec_alpha_deg,alpha_deg,/);
     assert.equal(lines.length - 1, rows, "CSV has one line per table row");
+    await page.$eval("#table-wrap", (e) => (e.scrollLeft = 0)); // the click scrolled it
     await screenshot(page, "satellite-SCD1-daily_update");
   });
 
@@ -251,6 +252,35 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     assert.equal(mine[0].horizon_days, 5);
     assert.match(await page.innerText("#run-info"), new RegExp(`run ${mine[0].id}\\b.*no update`));
     await screenshot(page, "satellite-SCD2-no_update");
+  });
+
+  test("after nightly jobs: overview shows the job and alerts, SCD1 shows accuracy by lead time", async () => {
+    // The dashboard calls the jobs endpoints only when the OpenAPI document lists them.
+    const doc = (await apiCall(server.base, "GET", "/openapi.json")).data;
+    for (const p of ["/api/v1/jobs", "/api/v1/alerts", "/api/v1/satellites/{name}/accuracy"]) assert.ok(doc.paths[p], `openapi lists ${p}`);
+    let job;
+    for (const date of ["1993-08-25", "1993-09-01"]) {
+      const r = await apiCall(server.base, "POST", "/jobs/nightly", { token: server.token, body: { date } });
+      assert.ok(r.ok, `nightly ${date} → ${r.status} ${JSON.stringify(r.data)}`);
+      job = r.data;
+    }
+    const alerts = list((await apiCall(server.base, "GET", "/alerts?active=true")).data, "alerts").filter((a) => a.satellite === "SCD1");
+    await page.goto(`${server.base}/`);
+    await page.waitForSelector("body[data-ready=true]");
+    assert.equal(await page.innerText("#nightly-body [data-field=job-status]"), job.status);
+    assert.match(await page.innerText("#nightly-body"), new RegExp(job.for_date));
+    const shown = await page.locator('article.card[data-satellite="SCD1"] .alert-list li').count();
+    assert.equal(shown, Math.min(alerts.length, 4), "SCD1's active alerts are listed on its card");
+    assert.equal(await page.locator("#alerts-body tbody tr").count(), list((await apiCall(server.base, "GET", "/alerts?active=true")).data, "alerts").length);
+    await screenshot(page, "overview-after-nightly");
+
+    const acc = (await apiCall(server.base, "GET", "/satellites/SCD1/accuracy")).data;
+    const leads = list(acc, "by_lead_time");
+    assert.ok(leads.length > 0, "the second job scored the first one's forecasts");
+    await page.goto(`${server.base}/satellite.html?name=SCD1`);
+    await page.waitForSelector("#accuracy-table");
+    assert.equal(await page.locator("#accuracy-table tbody tr").count(), leads.length);
+    await screenshot(page, "satellite-SCD1-after-nightly");
   });
 
   test("no console errors and no request left loopback", async () => {
