@@ -1154,3 +1154,70 @@ async fn space_weather_and_no_internal_detail_leaks() {
     assert_eq!(srv.get("/health").await.0, StatusCode::OK);
     srv.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn simulation_of_a_stored_satellite_uses_its_parameters_and_latest_record() {
+    let (_dir, db) = temp_db();
+    let srv = start_with(Settings::for_db(db.clone())).await;
+    let admin = srv.token("adm", Role::Admin).await;
+    use reqwest::Method as M;
+    let (s, scd1) = srv.get("/api/v1/satellites/SCD1").await;
+    assert_eq!(s, StatusCode::OK);
+    let mut sat = scd1.clone();
+    sat["name"] = json!("TEST-1");
+    sat["eddy_coefficient_m4_ohm"] = json!(100.0);
+    let (s, v) = srv
+        .send(M::POST, "/api/v1/satellites", Some(&admin), Some(sat))
+        .await;
+    assert_eq!(s, StatusCode::CREATED, "{v}");
+    let url = "/api/v1/satellites/TEST-1/simulations";
+    let body = json!({"duration_s": 300.0, "output_step_s": 300.0, "torque": "both"});
+
+    // No seed 000 preset and no stored record: the request must give the attitude.
+    let (s, v) = srv
+        .send(M::POST, url, Some(&admin), Some(body.clone()))
+        .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["error"]["field"], "alpha_deg", "{v}");
+
+    // With a record, the simulation starts from its axis and rate, with the stored
+    // satellite's eddy coefficient.
+    let rec = json!([{"date": "1993-08-01", "alpha_deg": 250.0, "delta_deg": 70.0, "w_rpm": 60.0}]);
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites/TEST-1/records",
+            Some(&admin),
+            Some(rec),
+        )
+        .await;
+    assert!(s.is_success(), "{s}: {v}");
+    let (s, v) = srv
+        .send(M::POST, url, Some(&admin), Some(body.clone()))
+        .await;
+    assert_eq!(s, StatusCode::OK, "{v}");
+    let inputs = &v["inputs"];
+    assert_eq!(inputs["satellite"], "TEST-1");
+    assert!(
+        (inputs["alpha_deg"].as_f64().unwrap() - 250.0).abs() < 1e-9,
+        "{inputs}"
+    );
+    assert!(
+        (inputs["delta_deg"].as_f64().unwrap() - 70.0).abs() < 1e-9,
+        "{inputs}"
+    );
+    let w_rad_s = 60.0 * std::f64::consts::TAU / 60.0;
+    assert!(
+        (inputs["spin_rate_rad_s"].as_f64().unwrap() - w_rad_s).abs() < 1e-12,
+        "{inputs}"
+    );
+    assert_eq!(inputs["eddy_coefficient_m4_ohm"], 100.0);
+
+    // An explicit attitude in the request wins.
+    let explicit = json!({"duration_s": 300.0, "output_step_s": 300.0, "torque": "none",
+        "alpha_deg": 10.0, "delta_deg": 20.0, "spin_rate_rpm": 30.0});
+    let (s, v) = srv.send(M::POST, url, Some(&admin), Some(explicit)).await;
+    assert_eq!(s, StatusCode::OK, "{v}");
+    assert!((v["inputs"]["alpha_deg"].as_f64().unwrap() - 10.0).abs() < 1e-9);
+    srv.stop().await;
+}

@@ -16,7 +16,8 @@ use super::auth::OperatorAuth;
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiJson, ApiPath};
 use crate::cli::simulate::{
-    DipoleStrengthArg, FormatArg, InitialArg, SimulateArgs, TorqueArg, build_config, write_result,
+    DipoleStrengthArg, FormatArg, InitialArg, SimulateArgs, TorqueArg, build_config_for,
+    initial_attitude_preset, write_result,
 };
 
 /// Simulations running at once; more wait for a slot (one per core of the target host).
@@ -263,19 +264,42 @@ pub async fn post_simulation(
     ApiJson(req): ApiJson<SimulationRequest>,
 ) -> ApiResult<Response> {
     let satellite = state.store.get_satellite(&name).await?;
-    let args = simulate_args(
+    let mut args = simulate_args(
         &satellite.name,
         &req,
         satellite.eddy_coefficient_m4_ohm,
         state.settings.max_simulation_s,
     )?;
+    // A satellite without a seed 000 preset starts, where the request does not say, from
+    // its latest stored record's spin axis and rate.
+    let incomplete =
+        args.alpha_deg.is_none() || args.delta_deg.is_none() || args.spin_rate_rpm.is_none();
+    if incomplete && initial_attitude_preset(&satellite.name, args.initial).is_err() {
+        let latest = state
+            .store
+            .list_records(&satellite.name, None, None)
+            .await?
+            .pop();
+        let Some(latest) = latest else {
+            return Err(ApiError::invalid_field(
+                "alpha_deg",
+                format!(
+                    "{} has no stored record and no preset: give alpha_deg, delta_deg and spin_rate_rpm",
+                    satellite.name
+                ),
+            ));
+        };
+        args.alpha_deg = args.alpha_deg.or(Some(latest.alpha_deg));
+        args.delta_deg = args.delta_deg.or(Some(latest.delta_deg));
+        args.spin_rate_rpm = args.spin_rate_rpm.or(Some(latest.w_rpm));
+    }
     let _permit = state
         .simulations
         .acquire()
         .await
         .map_err(|e| ApiError::internal(&e))?;
     let output = tokio::task::spawn_blocking(move || -> Result<Vec<u8>, String> {
-        let (config, inputs) = build_config(&args).map_err(|e| format!("{e:#}"))?;
+        let (config, inputs) = build_config_for(&satellite, &args).map_err(|e| format!("{e:#}"))?;
         let result = crate::physics::rigid_body::simulate(&config).map_err(|e| e.to_string())?;
         let mut out = Vec::new();
         write_result(&mut out, FormatArg::Json, &inputs, &result).map_err(|e| format!("{e:#}"))?;

@@ -243,7 +243,17 @@ pub struct SimulationInputs {
 
 /// Builds the simulation of `args` (defaults, presets and overrides, converted to SI).
 pub fn build_config(args: &SimulateArgs) -> anyhow::Result<(SimulationConfig, SimulationInputs)> {
-    let sat = satellite_parameters(&args.satellite)?;
+    build_config_for(&satellite_parameters(&args.satellite)?, args)
+}
+
+/// [`build_config`] for a given satellite (e.g. one stored through the API): its inertias,
+/// eddy coefficient, reference orbit and epoch are the defaults. The initial attitude
+/// comes from `--alpha-deg`, `--delta-deg` and `--spin-rate-rpm` where all three are
+/// given, otherwise from the `--initial` preset (SCD1 and SCD2 only).
+pub fn build_config_for(
+    sat: &Satellite,
+    args: &SimulateArgs,
+) -> anyhow::Result<(SimulationConfig, SimulationInputs)> {
     let [ix, iy, iz] = sat.inertia_kg_m2;
     let inertia = PrincipalInertia::new(ix, iy, iz)?;
     let p = args.eddy_coefficient.unwrap_or(sat.eddy_coefficient_m4_ohm);
@@ -278,7 +288,10 @@ pub fn build_config(args: &SimulateArgs) -> anyhow::Result<(SimulationConfig, Si
     }
     let field = OrbitDipoleField::new(dipole, &elements, epoch)?;
 
-    let (alpha0, delta0, w0) = initial_attitude_preset(&sat.name, args.initial)?;
+    let (alpha0, delta0, w0) = match (args.alpha_deg, args.delta_deg, args.spin_rate_rpm) {
+        (Some(a), Some(d), Some(w)) => (a, d, w * std::f64::consts::TAU / 60.0),
+        _ => initial_attitude_preset(&sat.name, args.initial)?,
+    };
     let alpha_deg = args.alpha_deg.unwrap_or(alpha0);
     let delta_deg = args.delta_deg.unwrap_or(delta0);
     let w_rad_s = match args.spin_rate_rpm {
