@@ -21,7 +21,7 @@ use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiJson, ApiPath, ApiQuery};
 use super::records::check_range;
 use crate::domain::SpaceWeatherPeriod;
-use crate::predict::{self, Mode, Model, PredictError, PredictOptions, PredictionRow};
+use crate::predict::{self, Mode, Model, PredictError, PredictOptions};
 use crate::store::{NewRun, RunHeader, RunMode, StoredPredictionRow, StoredRun};
 
 /// A run's header (as listed).
@@ -197,32 +197,6 @@ fn json_bytes(body: Bytes) -> Response {
         .into_response()
 }
 
-/// The engine's row as stored (same fields, same units).
-fn stored_row(r: &PredictionRow) -> StoredPredictionRow {
-    StoredPredictionRow {
-        date: r.date,
-        alpha_deg: r.alpha_deg,
-        delta_deg: r.delta_deg,
-        w_rpm: r.w_rpm,
-        sun_aspect_deg: Some(r.sun_aspect_deg),
-        rec_alpha_deg: r.rec_alpha_deg,
-        rec_delta_deg: r.rec_delta_deg,
-        rec_w_rpm: r.rec_w_rpm,
-        rec_sun_aspect_deg: r.rec_sun_aspect_deg,
-        rec_axis_sun_aspect_deg: r.rec_axis_sun_aspect_deg,
-        d_alpha_deg: r.d_alpha_deg,
-        d_delta_deg: r.d_delta_deg,
-        d_w_rpm: r.d_w_rpm,
-        d_sun_aspect_deg: r.d_sun_aspect_deg,
-        pointing_error_deg: r.pointing_error_deg,
-        manoeuvre: r.manoeuvre,
-        sun_aspect_out_of_band: r.sun_aspect_out_of_band,
-        pointing_error_exceeded: r.pointing_error_exceeded,
-        spin_rate_error_exceeded: r.spin_rate_error_exceeded,
-        record_sun_aspect_inconsistent: r.record_sun_aspect_inconsistent,
-    }
-}
-
 /// Maps an engine error to the API: the request was understood but cannot be run.
 fn predict_error(e: PredictError) -> ApiError {
     let message = e.to_string();
@@ -328,7 +302,7 @@ pub async fn post_prediction(
         horizon_days,
         summary: serde_json::to_value(&run.summary).map_err(|e| ApiError::internal(&e))?,
         metadata: serde_json::to_value(&run.metadata).map_err(|e| ApiError::internal(&e))?,
-        rows: run.rows.iter().map(stored_row).collect(),
+        rows: run.rows.iter().map(StoredPredictionRow::from).collect(),
     };
     let id = state.store.insert_run(&new_run).await?;
     state.invalidate_predictions(&name);

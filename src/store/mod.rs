@@ -227,6 +227,34 @@ pub struct StoredPredictionRow {
     pub record_sun_aspect_inconsistent: bool,
 }
 
+/// The engine's row as stored (same fields, same units).
+impl From<&crate::predict::PredictionRow> for StoredPredictionRow {
+    fn from(r: &crate::predict::PredictionRow) -> Self {
+        StoredPredictionRow {
+            date: r.date,
+            alpha_deg: r.alpha_deg,
+            delta_deg: r.delta_deg,
+            w_rpm: r.w_rpm,
+            sun_aspect_deg: Some(r.sun_aspect_deg),
+            rec_alpha_deg: r.rec_alpha_deg,
+            rec_delta_deg: r.rec_delta_deg,
+            rec_w_rpm: r.rec_w_rpm,
+            rec_sun_aspect_deg: r.rec_sun_aspect_deg,
+            rec_axis_sun_aspect_deg: r.rec_axis_sun_aspect_deg,
+            d_alpha_deg: r.d_alpha_deg,
+            d_delta_deg: r.d_delta_deg,
+            d_w_rpm: r.d_w_rpm,
+            d_sun_aspect_deg: r.d_sun_aspect_deg,
+            pointing_error_deg: r.pointing_error_deg,
+            manoeuvre: r.manoeuvre,
+            sun_aspect_out_of_band: r.sun_aspect_out_of_band,
+            pointing_error_exceeded: r.pointing_error_exceeded,
+            spin_rate_error_exceeded: r.spin_rate_error_exceeded,
+            record_sun_aspect_inconsistent: r.record_sun_aspect_inconsistent,
+        }
+    }
+}
+
 /// A run to be stored.
 #[derive(Debug, Clone)]
 pub struct NewRun {
