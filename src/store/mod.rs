@@ -621,7 +621,7 @@ async fn insert_satellite_row<'e, E>(exec: E, s: &Satellite) -> Result<(), sqlx:
 where
     E: sqlx::Executor<'e, Database = sqlx::Sqlite>,
 {
-    sqlx::query(
+    let query = sqlx::query(
         "INSERT INTO satellites (name, norad_id, inertia_x_kg_m2, inertia_y_kg_m2, inertia_z_kg_m2, \
          mass_kg, static_margin_x_m, static_margin_y_m, static_margin_z_m, cross_section_m2, \
          drag_coefficient, eddy_coefficient_m4_ohm, sun_aspect_min_deg, sun_aspect_max_deg, \
@@ -629,33 +629,41 @@ where
          ref_argp_deg, ref_mean_anomaly_deg, reference_epoch_utc, active) \
          VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
     )
-    .bind(s.name.clone())
-    .bind(s.norad_id.map(i64::from))
-    .bind(s.inertia_kg_m2[0])
-    .bind(s.inertia_kg_m2[1])
-    .bind(s.inertia_kg_m2[2])
-    .bind(s.mass_kg)
-    .bind(s.static_margin_m[0])
-    .bind(s.static_margin_m[1])
-    .bind(s.static_margin_m[2])
-    .bind(s.cross_section_m2)
-    .bind(s.drag_coefficient)
-    .bind(s.eddy_coefficient_m4_ohm)
-    .bind(s.sun_aspect_min_deg)
-    .bind(s.sun_aspect_max_deg)
-    .bind(s.pointing_tolerance_deg)
-    .bind(s.spin_rate_tolerance_rpm)
-    .bind(s.reference_elements.a_m)
-    .bind(s.reference_elements.e)
-    .bind(s.reference_elements.i_deg)
-    .bind(s.reference_elements.raan_deg)
-    .bind(s.reference_elements.argp_deg)
-    .bind(s.reference_elements.mean_anomaly_deg)
-    .bind(s.reference_epoch.format(EPOCH_FMT).to_string())
-    .bind(s.active)
-    .execute(exec)
-    .await?;
+    .bind(s.name.clone());
+    bind_satellite_parameters(query, s).execute(exec).await?;
     Ok(())
+}
+
+/// Binds a satellite's parameters, `norad_id` through `active` in the column order of the
+/// `satellites` table — shared by the insert and the update so a new column is bound once.
+fn bind_satellite_parameters<'q>(
+    query: sqlx::query::Query<'q, sqlx::Sqlite, sqlx::sqlite::SqliteArguments>,
+    s: &Satellite,
+) -> sqlx::query::Query<'q, sqlx::Sqlite, sqlx::sqlite::SqliteArguments> {
+    query
+        .bind(s.norad_id.map(i64::from))
+        .bind(s.inertia_kg_m2[0])
+        .bind(s.inertia_kg_m2[1])
+        .bind(s.inertia_kg_m2[2])
+        .bind(s.mass_kg)
+        .bind(s.static_margin_m[0])
+        .bind(s.static_margin_m[1])
+        .bind(s.static_margin_m[2])
+        .bind(s.cross_section_m2)
+        .bind(s.drag_coefficient)
+        .bind(s.eddy_coefficient_m4_ohm)
+        .bind(s.sun_aspect_min_deg)
+        .bind(s.sun_aspect_max_deg)
+        .bind(s.pointing_tolerance_deg)
+        .bind(s.spin_rate_tolerance_rpm)
+        .bind(s.reference_elements.a_m)
+        .bind(s.reference_elements.e)
+        .bind(s.reference_elements.i_deg)
+        .bind(s.reference_elements.raan_deg)
+        .bind(s.reference_elements.argp_deg)
+        .bind(s.reference_elements.mean_anomaly_deg)
+        .bind(s.reference_epoch.format(EPOCH_FMT).to_string())
+        .bind(s.active)
 }
 
 /// Inserts or (with `replace`) upserts one record; returns whether a stored record was
@@ -795,7 +803,7 @@ impl Store {
 
     /// Replaces the parameters of the satellite called `name` (its name stays).
     pub async fn update_satellite(&self, name: &str, s: &Satellite) -> StoreResult<()> {
-        let result = sqlx::query(
+        let query = sqlx::query(
             "UPDATE satellites SET norad_id = ?, inertia_x_kg_m2 = ?, inertia_y_kg_m2 = ?, \
              inertia_z_kg_m2 = ?, mass_kg = ?, static_margin_x_m = ?, static_margin_y_m = ?, \
              static_margin_z_m = ?, cross_section_m2 = ?, drag_coefficient = ?, \
@@ -804,33 +812,11 @@ impl Store {
              ref_i_deg = ?, ref_raan_deg = ?, ref_argp_deg = ?, ref_mean_anomaly_deg = ?, \
              reference_epoch_utc = ?, active = ?, updated_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now') \
              WHERE name = ?",
-        )
-        .bind(s.norad_id.map(i64::from))
-        .bind(s.inertia_kg_m2[0])
-        .bind(s.inertia_kg_m2[1])
-        .bind(s.inertia_kg_m2[2])
-        .bind(s.mass_kg)
-        .bind(s.static_margin_m[0])
-        .bind(s.static_margin_m[1])
-        .bind(s.static_margin_m[2])
-        .bind(s.cross_section_m2)
-        .bind(s.drag_coefficient)
-        .bind(s.eddy_coefficient_m4_ohm)
-        .bind(s.sun_aspect_min_deg)
-        .bind(s.sun_aspect_max_deg)
-        .bind(s.pointing_tolerance_deg)
-        .bind(s.spin_rate_tolerance_rpm)
-        .bind(s.reference_elements.a_m)
-        .bind(s.reference_elements.e)
-        .bind(s.reference_elements.i_deg)
-        .bind(s.reference_elements.raan_deg)
-        .bind(s.reference_elements.argp_deg)
-        .bind(s.reference_elements.mean_anomaly_deg)
-        .bind(s.reference_epoch.format(EPOCH_FMT).to_string())
-        .bind(s.active)
-        .bind(name.to_owned())
-        .execute(&self.pool)
-        .await?;
+        );
+        let result = bind_satellite_parameters(query, s)
+            .bind(name.to_owned())
+            .execute(&self.pool)
+            .await?;
         if result.rows_affected() == 0 {
             return Err(StoreError::NotFound {
                 entity: "satellite",
