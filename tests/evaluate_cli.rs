@@ -91,11 +91,14 @@ fn no_update_scd2_12_to_23_february_has_the_issue_shape_and_pinned_figures() {
         .as_f64()
         .unwrap();
     assert!((c11 - 0.723).abs() < 0.02, "{c11}");
-    let fit = &v["models"]["combined"]["parameters"]["2002-02-12"];
+    let prepared = &v["models"]["combined"]["parameters"]["2002-02-12"];
     assert_eq!(
-        fit["last_date"], "2002-02-11",
-        "the fit ends before the first scored day"
+        prepared["fit"]["last_date"], "2002-02-11",
+        "the fit ends before the first scored day (the 12 February manoeuvre pair is never fitted)"
     );
+    assert_eq!(prepared["last_date"], "2002-02-12");
+    // The arc starts at a manoeuvre: the spin-rate memory is reset, no correction.
+    assert_eq!(prepared["spin_rate"]["pairs_used"], 0);
 }
 
 #[test]

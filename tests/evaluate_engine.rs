@@ -88,7 +88,7 @@ fn combined_in_the_engine_matches_the_evaluation_and_reports_its_fits() {
         .metadata
         .notes
         .iter()
-        .filter(|n| n.starts_with("combined fit"))
+        .filter(|n| n.starts_with("combined parameters before"))
         .collect();
     assert_eq!(fits.len(), 3, "{:?}", run.metadata.notes);
     for (note, d) in fits.iter().zip(&days) {

@@ -15,8 +15,7 @@
 //! |ΔW| (predicted − recorded), by lead day and overall.
 
 use super::{
-    EstimateError, FitConfig, FitResult, History, RPM_TO_RAD_S, SatelliteModel, fit,
-    prior_parameters, record_state,
+    EstimateError, FitConfig, History, RPM_TO_RAD_S, SatelliteModel, prepare, record_state,
 };
 use crate::domain::DailyRecord;
 use crate::physics::frames::{angle_between_rad, unit_vector_from_ra_dec, wrap_pi};
@@ -112,8 +111,8 @@ impl Predictor for Persistence {
 }
 
 /// `combined`: residual dipole + eddy currents + gravity gradient (+ optional bias) in
-/// IGRF, parameters fitted on the history; a-priori parameters (with a warning) when the
-/// history cannot determine them.
+/// IGRF, parameters fitted on the history; a-priori parameters (with the reason) when the
+/// history cannot determine them; plus the spin-rate memory ([`super::prepare`]).
 #[derive(Debug, Clone)]
 pub struct Combined {
     /// The satellite's physical model.
@@ -136,27 +135,9 @@ impl Predictor for Combined {
             needed: 1,
             parameters: 0,
         })?;
-        let (params, fit_json) = match fit(&self.model, history, &self.config) {
-            Ok(FitResult { parameters, .. }) if !parameters.dipole_z_a_m2.is_finite() => {
-                (prior_parameters(&self.model), None)
-            }
-            Ok(f) => (
-                f.parameters,
-                Some(serde_json::to_value(&f).unwrap_or(serde_json::Value::Null)),
-            ),
-            Err(
-                e @ (EstimateError::TooFewObservations { .. } | EstimateError::LeastSquares(_)),
-            ) => {
-                let p = prior_parameters(&self.model);
-                (
-                    p,
-                    Some(
-                        serde_json::json!({ "prior": p, "warnings": [format!("fit refused ({e}); a-priori parameters used")] }),
-                    ),
-                )
-            }
-            Err(e) => return Err(e),
-        };
+        let prepared = prepare(&self.model, history, &self.config)?;
+        let params = prepared.parameters;
+        let fit_json = Some(serde_json::to_value(&prepared).unwrap_or(serde_json::Value::Null));
         let states = self
             .model
             .predict(&params, last.date, record_state(last), dates)?

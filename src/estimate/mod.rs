@@ -17,6 +17,7 @@
 
 pub mod evaluate;
 pub mod lm;
+pub mod spin_rate;
 
 use crate::domain::{DailyRecord, Satellite};
 use crate::physics::frames::unit_vector_from_ra_dec;
@@ -32,6 +33,7 @@ use chrono::{Datelike, NaiveDate, Timelike};
 use lm::{LmError, LmOptions, levenberg_marquardt};
 use nalgebra::{DVector, Vector3};
 use serde::Serialize;
+use spin_rate::{RateResidual, SpinRateCorrection};
 use thiserror::Error;
 
 /// rpm → rad/s.
@@ -267,17 +269,23 @@ pub struct FitConfig {
     pub window_days: i64,
     /// Minimum usable pairs.
     pub min_pairs: usize,
+    /// Add the short-memory axial-torque correction of [`spin_rate`] (memory chosen by
+    /// prequential validation on the window; reset at manoeuvres).
+    pub spin_rate_memory: bool,
 }
 
 impl Default for FitConfig {
     /// m_z and P over a 14-day window, at least 3 pairs — the configuration,
-    /// chosen before looking at any evaluation.
+    /// chosen before looking at any evaluation — plus the spin-rate memory of
+    /// [`spin_rate`] (added after the first evaluation showed the decay-rate steps; see
+    /// docs/torques-estimation.md).
     fn default() -> Self {
         Self {
             eddy: true,
             bias: false,
             window_days: 14,
             min_pairs: 3,
+            spin_rate_memory: true,
         }
     }
 }
@@ -321,9 +329,42 @@ pub struct FitResult {
     pub iterations: usize,
     /// Warnings (poorly determined parameters, non-convergence, unphysical signs).
     pub warnings: Vec<String>,
+    /// The residual of every record pair fitted, predicted − recorded.
+    pub residuals: Vec<PairResidual>,
+}
+
+/// The residual of one record pair under given parameters: record `start` propagated to
+/// `end`, minus record `end` (edge units).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct PairResidual {
+    /// First record of the arc the pair belongs to.
+    pub arc_start: NaiveDate,
+    /// Start record's date.
+    pub start: NaiveDate,
+    /// End record's date.
+    pub end: NaiveDate,
+    /// Axis offset along east at the end record (deg).
+    pub east_deg: f64,
+    /// Axis offset along north (deg).
+    pub north_deg: f64,
+    /// ΔW (rpm).
+    pub d_w_rpm: f64,
+}
+
+impl PairResidual {
+    /// The spin-rate residual as a rate, recorded − predicted (rpm/day).
+    pub fn rate_residual(&self) -> RateResidual {
+        let days = (self.end - self.start).num_days().max(1) as f64;
+        RateResidual {
+            arc_start: self.arc_start,
+            end: self.end,
+            rate_rpm_per_day: -self.d_w_rpm / days,
+        }
+    }
 }
 
 struct Pair {
+    arc_start: NaiveDate,
     start: NaiveDate,
     end: NaiveDate,
     state0: SpinAxisState,
@@ -333,17 +374,34 @@ struct Pair {
     w_obs_rad_s: f64,
 }
 
+/// The first record of the arc each record belongs to: an attitude-manoeuvre record
+/// starts a new arc.
+fn arc_starts(recs: &[DailyRecord]) -> Vec<NaiveDate> {
+    let mut current = recs.first().map(|r| r.date);
+    recs.iter()
+        .map(|r| {
+            if r.attitude_manoeuvre {
+                current = Some(r.date);
+            }
+            current.unwrap_or(r.date)
+        })
+        .collect()
+}
+
 fn usable_pairs(history: &History, window_days: i64) -> Vec<Pair> {
     let recs = history.records();
+    let arcs = arc_starts(recs);
     let earliest = history.cutoff() - chrono::Duration::days(window_days);
     recs.windows(2)
-        .filter(|w| !w[1].attitude_manoeuvre && w[1].date >= earliest && w[1].date > w[0].date)
-        .map(|w| {
+        .zip(arcs.iter().skip(1))
+        .filter(|(w, _)| !w[1].attitude_manoeuvre && w[1].date >= earliest && w[1].date > w[0].date)
+        .map(|(w, arc_start)| {
             let k =
                 unit_vector_from_ra_dec(w[1].alpha_deg.to_radians(), w[1].delta_deg.to_radians());
             let east = Vector3::z().cross(&k).normalize();
             let north = k.cross(&east);
             Pair {
+                arc_start: *arc_start,
                 start: w[0].date,
                 end: w[1].date,
                 state0: record_state(&w[0]),
@@ -443,14 +501,8 @@ pub fn fit(
         let p = layout.params(x);
         let mut out = Vec::with_capacity(3 * pairs.len());
         for pr in &pairs {
-            let s = model
-                .predict(&p, pr.start, pr.state0, &[pr.end])
-                .map_err(|e| e.to_string())?;
-            let k = s[0].axis();
-            let d = k - pr.axis_obs;
-            out.push(d.dot(&pr.east) / sa);
-            out.push(d.dot(&pr.north) / sa);
-            out.push((s[0].w_rad_s - pr.w_obs_rad_s) / sw);
+            let [east, north, dw] = pair_residual_si(model, &p, pr).map_err(|e| e.to_string())?;
+            out.extend([east / sa, north / sa, dw / sw]);
         }
         Ok(DVector::from_vec(out))
     };
@@ -494,9 +546,16 @@ pub fn fit(
     }
     let n = pairs.len() as f64;
     let (mut ang2, mut w2) = (0.0, 0.0);
-    for k in 0..pairs.len() {
-        ang2 += (sol.residuals[3 * k] * sa).powi(2) + (sol.residuals[3 * k + 1] * sa).powi(2);
-        w2 += (sol.residuals[3 * k + 2] * sw).powi(2);
+    let mut pair_residuals = Vec::with_capacity(pairs.len());
+    for (k, pr) in pairs.iter().enumerate() {
+        let (east, north, dw) = (
+            sol.residuals[3 * k] * sa,
+            sol.residuals[3 * k + 1] * sa,
+            sol.residuals[3 * k + 2] * sw,
+        );
+        ang2 += east.powi(2) + north.powi(2);
+        w2 += dw.powi(2);
+        pair_residuals.push(edge_residual(pr, [east, north, dw]));
     }
     Ok(FitResult {
         parameters,
@@ -508,6 +567,149 @@ pub fn fit(
         rms_w_rpm: (w2 / n).sqrt() / RPM_TO_RAD_S,
         iterations: sol.iterations,
         warnings,
+        residuals: pair_residuals,
+    })
+}
+
+/// Residual of one pair in SI: east, north offsets (rad) and ΔW (rad/s), predicted −
+/// recorded.
+fn pair_residual_si(
+    model: &SatelliteModel,
+    params: &TorqueParameters,
+    pr: &Pair,
+) -> Result<[f64; 3], EstimateError> {
+    let s = model.predict(params, pr.start, pr.state0, &[pr.end])?;
+    let d = s[0].axis() - pr.axis_obs;
+    Ok([
+        d.dot(&pr.east),
+        d.dot(&pr.north),
+        s[0].w_rad_s - pr.w_obs_rad_s,
+    ])
+}
+
+fn edge_residual(pr: &Pair, [east, north, dw]: [f64; 3]) -> PairResidual {
+    PairResidual {
+        arc_start: pr.arc_start,
+        start: pr.start,
+        end: pr.end,
+        east_deg: east.to_degrees(),
+        north_deg: north.to_degrees(),
+        d_w_rpm: dw / RPM_TO_RAD_S,
+    }
+}
+
+/// The residuals of the window's record pairs under given parameters (used when the fit is
+/// refused and the a-priori parameters stand).
+pub fn window_residuals(
+    model: &SatelliteModel,
+    params: &TorqueParameters,
+    history: &History,
+    window_days: i64,
+) -> Result<Vec<PairResidual>, EstimateError> {
+    usable_pairs(history, window_days)
+        .iter()
+        .map(|pr| Ok(edge_residual(pr, pair_residual_si(model, params, pr)?)))
+        .collect()
+}
+
+/// The parameters a `combined` prediction from the end of a history uses, and how they
+/// were obtained.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PreparedParameters {
+    /// The parameters to predict with (the fit or the prior, plus the spin-rate
+    /// correction as an axial bias torque).
+    pub parameters: TorqueParameters,
+    /// The fit, when the window determined one.
+    pub fit: Option<FitResult>,
+    /// Why the fit was refused (the a-priori parameters stand), if it was.
+    pub refused: Option<String>,
+    /// The spin-rate correction, when enabled.
+    pub spin_rate: Option<SpinRateCorrection>,
+    /// Last record date any of this used (always before the history's cutoff).
+    pub last_date: Option<NaiveDate>,
+}
+
+impl PreparedParameters {
+    /// One line for run notes: estimates ± σ, refusal, correction, warnings.
+    pub fn summary(&self) -> String {
+        let mut parts = Vec::new();
+        match (&self.fit, &self.refused) {
+            (Some(f), _) => {
+                let e: Vec<String> = f
+                    .estimates
+                    .iter()
+                    .map(|e| format!("{} = {:.4e} ± {:.1e}", e.name, e.value, e.standard_error))
+                    .collect();
+                parts.push(format!("fit on {} record pairs: {}", f.pairs, e.join(", ")));
+                if !f.warnings.is_empty() {
+                    parts.push(format!("warnings: {}", f.warnings.join("; ")));
+                }
+            }
+            (None, Some(why)) => parts.push(format!("fit refused ({why}); a-priori parameters")),
+            (None, None) => parts.push("a-priori parameters".into()),
+        }
+        if let Some(c) = &self.spin_rate {
+            if c.pairs_used > 0 {
+                parts.push(format!(
+                    "spin-rate memory {} pairs: {:+.4} rpm/day",
+                    c.memory_pairs, c.rate_rpm_per_day
+                ));
+            } else {
+                parts.push("no spin-rate correction".into());
+            }
+        }
+        parts.join("; ")
+    }
+}
+
+/// Fits the parameters on `history` (a-priori parameters when the window cannot determine
+/// them) and adds the spin-rate correction of [`spin_rate`] when configured. The one entry
+/// point of every `combined` prediction (evaluation, engine, API, nightly jobs).
+pub fn prepare(
+    model: &SatelliteModel,
+    history: &History,
+    config: &FitConfig,
+) -> Result<PreparedParameters, EstimateError> {
+    let (mut parameters, fit_result, refused, residuals) = match fit(model, history, config) {
+        Ok(f) if f.parameters.dipole_z_a_m2.is_finite() => {
+            let r = f.residuals.clone();
+            (f.parameters, Some(f), None, Some(r))
+        }
+        Ok(_) => (
+            prior_parameters(model),
+            None,
+            Some("non-finite estimate".to_string()),
+            None,
+        ),
+        Err(e @ (EstimateError::TooFewObservations { .. } | EstimateError::LeastSquares(_))) => {
+            (prior_parameters(model), None, Some(e.to_string()), None)
+        }
+        Err(e) => return Err(e),
+    };
+    let spin_rate = if config.spin_rate_memory {
+        let residuals = match residuals {
+            Some(r) => r,
+            None => window_residuals(model, &parameters, history, config.window_days)?,
+        };
+        let rates: Vec<RateResidual> = residuals.iter().map(PairResidual::rate_residual).collect();
+        let current_arc = arc_starts(history.records()).last().copied();
+        let c = match current_arc {
+            Some(a) => spin_rate::select(&rates, a),
+            None => spin_rate::select(&[], history.cutoff()),
+        };
+        // dW/dt = N_a / I_z (Euler about the spin axis): N_a = I_z · rate.
+        let rate_rad_s2 = c.rate_rpm_per_day * RPM_TO_RAD_S / 86_400.0;
+        parameters.bias_sat_n_m[2] += model.inertia_kg_m2[2] * rate_rad_s2;
+        Some(c)
+    } else {
+        None
+    };
+    Ok(PreparedParameters {
+        parameters,
+        last_date: history.last().map(|r| r.date),
+        fit: fit_result,
+        refused,
+        spin_rate,
     })
 }
 

@@ -292,3 +292,67 @@ fn combined_beats_persistence_on_its_own_synthetic_world() {
     assert!(c.mean_abs_d_w_rpm < 0.02 && p.mean_abs_d_w_rpm > 0.05);
     assert_eq!(Persistence.name(), "persistence");
 }
+
+#[test]
+fn the_spin_rate_memory_follows_a_step_in_the_axial_torque() {
+    // Synthetic records: the known torques for 8 days, then an extra axial torque that
+    // adds 0.1 rpm/day of spin-down (the kind of step SCD1's records show on 4 August
+    // 1993). The 14-day fit of P averages over the step; the spin-rate memory must catch
+    // the new level within a day or two and cut the 1-day |ΔW| at least in half.
+    let m = model(1);
+    let quiet = synthetic(&m, &truth(), 8, 0.002, 0.002, 5);
+    let step_rate_rad_s2 = -0.1 * RPM_TO_RAD_S / 86_400.0;
+    let stepped = TorqueParameters {
+        bias_sat_n_m: [0.0, 0.0, m.inertia_kg_m2[2] * step_rate_rad_s2],
+        ..truth()
+    };
+    let last = quiet.last().unwrap().clone();
+    let dates: Vec<NaiveDate> = (1..=7)
+        .map(|k| last.date + chrono::Duration::days(k))
+        .collect();
+    let after = m
+        .predict(&stepped, last.date, record_state(&last), &dates)
+        .unwrap();
+    let mut recs = quiet.clone();
+    for (d, s) in dates.iter().zip(after) {
+        recs.push(DailyRecord {
+            date: *d,
+            alpha_deg: s.alpha_rad.to_degrees(),
+            delta_deg: s.delta_rad.to_degrees(),
+            w_rpm: s.w_rad_s / RPM_TO_RAD_S,
+            ..last.clone()
+        });
+    }
+    let run = |memory: bool| {
+        let c = Combined {
+            model: m.clone(),
+            config: FitConfig {
+                spin_rate_memory: memory,
+                ..FitConfig::default()
+            },
+        };
+        evaluate(
+            "SCD1",
+            &[&c],
+            &recs,
+            EvalMode::DailyUpdate,
+            date(1993, 8, 10),
+            date(1993, 8, 15),
+        )
+        .unwrap()
+    };
+    let (with, without) = (run(true), run(false));
+    let (w, wo) = (
+        with.models["combined"].mean_abs_d_w_rpm,
+        without.models["combined"].mean_abs_d_w_rpm,
+    );
+    assert!(w < 0.5 * wo, "with memory {w} rpm, without {wo} rpm");
+    assert!(w < 0.005, "{w}");
+    // The correction is reported: a memory was chosen and the rate is near the step.
+    let p = &with.models["combined"].parameters["1993-08-14"];
+    assert!(p["spin_rate"]["memory_pairs"].as_u64().unwrap() >= 1, "{p}");
+    let c = p["spin_rate"]["rate_rpm_per_day"].as_f64().unwrap();
+    assert!(c < -0.02, "{c}");
+    // Without the memory there is no correction entry at all.
+    assert!(without.models["combined"].parameters["1993-08-14"]["spin_rate"].is_null());
+}

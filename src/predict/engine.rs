@@ -190,41 +190,17 @@ impl Context<'_> {
             return Ok(());
         };
         let history = crate::estimate::History::strictly_before(est.records, cutoff);
-        match crate::estimate::fit(&est.model, &history, &crate::estimate::FitConfig::default()) {
-            Ok(f) => {
-                est.params = f.parameters;
-                let e: Vec<String> = f
-                    .estimates
-                    .iter()
-                    .map(|e| format!("{} = {:.4e} ± {:.1e}", e.name, e.value, e.standard_error))
-                    .collect();
-                est.notes.push(format!(
-                    "combined fit on {} record pairs before {cutoff}: {}{}",
-                    f.pairs,
-                    e.join(", "),
-                    if f.warnings.is_empty() {
-                        String::new()
-                    } else {
-                        format!(" (warnings: {})", f.warnings.join("; "))
-                    }
-                ));
-            }
-            Err(
-                e @ (crate::estimate::EstimateError::TooFewObservations { .. }
-                | crate::estimate::EstimateError::LeastSquares(_)),
-            ) => {
-                est.params = crate::estimate::prior_parameters(&est.model);
-                est.notes.push(format!(
-                    "combined fit before {cutoff} refused ({e}); a-priori parameters used"
-                ));
-            }
-            Err(e) => {
-                return Err(PredictError::Physics {
+        let prepared =
+            crate::estimate::prepare(&est.model, &history, &crate::estimate::FitConfig::default())
+                .map_err(|e| PredictError::Physics {
                     date: cutoff,
                     message: e.to_string(),
-                });
-            }
-        }
+                })?;
+        est.params = prepared.parameters;
+        est.notes.push(format!(
+            "combined parameters before {cutoff}: {}",
+            prepared.summary()
+        ));
         Ok(())
     }
 
@@ -555,7 +531,7 @@ pub(super) fn predict_with(
         )),
         Model::Persistence => notes.push("persistence: every prediction repeats its start record".into()),
         Model::Combined => {
-            notes.push("combined: residual dipole + eddy currents + gravity gradient in IGRF-13, spin-averaged; m_z and P fitted on the 14 days of records strictly before each prediction's first day (issue 7)".into());
+            notes.push("combined: residual dipole + eddy currents + gravity gradient in IGRF-13, spin-averaged; m_z and P fitted on the 14 days of records strictly before each prediction's first day, plus an axial torque from the current arc's recent spin-rate residuals (issue 7)".into());
             if let Some(est) = ctx.estimated.take() {
                 notes.extend(est.notes);
             }

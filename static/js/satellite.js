@@ -538,7 +538,7 @@ async function runPrediction(ev) {
     return;
   }
   const body = { mode: state.mode, from: f.from.value, to: f.to.value, horizon_days: Number(f.horizon_days.value) };
-  if (f.model.value.trim()) body.model = f.model.value.trim();
+  if (f.model.value) body.model = f.model.value;
   msg.textContent = `Running ${MODE_LABELS[state.mode]} prediction…`;
   msg.className = "form-msg muted";
   const r = await api(`/satellites/${encodeURIComponent(name)}/predictions`, { method: "POST", body, auth: true });

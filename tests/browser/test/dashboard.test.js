@@ -239,6 +239,9 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     assert.equal(await page.locator('figure[data-chart="alpha"]').getAttribute("data-pred-points"), "0");
     await page.click("#run-new summary");
     await page.fill('#run-form input[name="horizon_days"]', "5");
+    const models = await page.locator('#run-form select[name="model"] option').evaluateAll((os) => os.map((o) => o.value));
+    for (const m of ["combined", "seed001", "persistence"]) assert.ok(models.includes(m), `model ${m} is selectable`);
+    await page.selectOption('#run-form select[name="model"]', "persistence");
     await page.click('#run-form button[type="submit"]');
     if (await page.locator("#token-dialog[open]").count()) {
       await page.fill("#token-input", server.token);
@@ -250,6 +253,7 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     const mine = runsAfter.filter((r) => String(r.mode).replace("-", "_") === "no_update");
     assert.equal(mine.length, 1, "one no_update run stored");
     assert.equal(mine[0].horizon_days, 5);
+    assert.equal(mine[0].model, "persistence");
     assert.match(await page.innerText("#run-info"), new RegExp(`run ${mine[0].id}\\b.*no update`));
     await screenshot(page, "satellite-SCD2-no_update");
   });
