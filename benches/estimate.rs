@@ -24,6 +24,7 @@ fn bench(c: &mut Criterion) {
         dipole_z_a_m2: -0.95,
         eddy_m4_ohm: 600.0,
         bias_sat_n_m: [1e-7, -1e-7, 1e-8],
+        solar_radiation_n_m: 8.9e-7,
     };
     let start = records[0].date;
     let t0 = epoch_of_date(start);

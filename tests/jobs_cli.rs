@@ -54,3 +54,42 @@ fn nightly_cli_runs_the_job_and_reports_failures_by_exit_status() {
     let out = nightly(dir.path(), "1993-02-30");
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn nightly_model_is_selectable_and_a_bad_one_is_a_usage_error() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |model: &str| {
+        Command::new(env!("CARGO_BIN_EXE_spinaxis"))
+            .args(["nightly", "--date", "2002-03-13", "--db"])
+            .arg(dir.path().join("m.db"))
+            .arg("--products-dir")
+            .arg(dir.path().join("products"))
+            .args(["--nightly-model", model])
+            .env_remove("SPINAXIS_DB")
+            .env_remove("SPINAXIS_NIGHTLY_MODEL")
+            .output()
+            .unwrap()
+    };
+    let out = run("persistence");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let job: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(job["summary"]["model"], "persistence", "{job}");
+    // The product says so, and a persistence forecast repeats the latest record.
+    let aem = std::fs::read_to_string(dir.path().join("products/SCD2/latest.aem")).unwrap();
+    assert!(aem.contains("model persistence"), "{aem}");
+    let csv = std::fs::read_to_string(dir.path().join("products/SCD2/latest.csv")).unwrap();
+    let alphas: std::collections::BTreeSet<&str> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').nth(4).unwrap())
+        .collect();
+    assert_eq!(alphas.len(), 1, "{csv}");
+    let out = run("tomorrow-equals-today");
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains("unknown model"), "{stderr}");
+}

@@ -37,6 +37,10 @@ pub struct EvaluateArgs {
     /// Also fit a constant torque bias (3 components, satellite frame).
     #[arg(long)]
     pub fit_bias: bool,
+    /// Also fit the solar-radiation torque coefficient κ (centre of pressure on the spin
+    /// axis; see docs/torques-estimation.md).
+    #[arg(long)]
+    pub fit_srp: bool,
     /// Leave out the short-memory axial-torque correction from the recent spin-rate
     /// residuals (for comparison; see docs/torques-estimation.md).
     #[arg(long)]
@@ -145,6 +149,7 @@ pub fn evaluation(args: &EvaluateArgs) -> Result<Evaluation, EvaluateError> {
         model,
         config: FitConfig {
             bias: args.fit_bias,
+            solar_radiation: args.fit_srp,
             window_days: args.fit_window_days,
             spin_rate_memory: !args.no_spin_rate_memory,
             ..FitConfig::default()

@@ -25,8 +25,8 @@ use crate::physics::igrf::{IgrfError, IgrfModel, decimal_year_from_jd};
 use crate::physics::orbit::KeplerElements;
 use crate::physics::spin_averaged::{
     EddyTorque, GravityGradientTorque, IntegratorSettings, ResidualDipoleTorque,
-    SatelliteFrameBiasTorque, SpinAveragedError, SpinAveragedPropagator, SpinAveragedTorque,
-    SpinAxisState,
+    SatelliteFrameBiasTorque, SolarRadiationTorque, SpinAveragedError, SpinAveragedPropagator,
+    SpinAveragedTorque, SpinAxisState,
 };
 use crate::physics::time::Epoch;
 use chrono::{Datelike, NaiveDate, Timelike};
@@ -211,6 +211,11 @@ impl SatelliteModel {
                 axial_inertia_kg_m2: iz,
             }),
         ];
+        if params.solar_radiation_n_m != 0.0 {
+            torques.push(Box::new(SolarRadiationTorque {
+                coefficient_n_m: params.solar_radiation_n_m,
+            }));
+        }
         if params.bias_sat_n_m != [0.0; 3] {
             torques.push(Box::new(SatelliteFrameBiasTorque {
                 torque_sat_n_m: Vector3::from(params.bias_sat_n_m),
@@ -256,6 +261,9 @@ pub struct TorqueParameters {
     pub eddy_m4_ohm: f64,
     /// Constant torque bias (N·m) in the satellite frame (î, ĵ, k̂).
     pub bias_sat_n_m: [f64; 3],
+    /// Solar-radiation torque coefficient κ = P☉ C_R A d (N·m)
+    /// ([`crate::physics::torques::solar_radiation`]); 0 = not modelled.
+    pub solar_radiation_n_m: f64,
 }
 
 /// Which parameters a fit estimates (m_z always).
@@ -265,6 +273,8 @@ pub struct FitConfig {
     pub eddy: bool,
     /// Estimate a constant torque bias in the satellite frame, 3 components.
     pub bias: bool,
+    /// Estimate the solar-radiation torque coefficient κ.
+    pub solar_radiation: bool,
     /// Window length (days before the cutoff) whose record pairs are fitted.
     pub window_days: i64,
     /// Minimum usable pairs.
@@ -283,6 +293,7 @@ impl Default for FitConfig {
         Self {
             eddy: true,
             bias: false,
+            solar_radiation: false,
             window_days: 14,
             min_pairs: 3,
             spin_rate_memory: true,
@@ -421,8 +432,8 @@ struct Layout {
 }
 
 impl Layout {
-    // Scales: m_z in A·m², P in 100 m⁴/Ω, bias in µN·m, so that x is O(1).
-    const SCALES: [f64; 5] = [1.0, 100.0, 1e-6, 1e-6, 1e-6];
+    // Scales: m_z in A·m², P in 100 m⁴/Ω, bias and κ in µN·m, so that x is O(1).
+    const SCALES: [f64; 6] = [1.0, 100.0, 1e-6, 1e-6, 1e-6, 1e-6];
 
     fn names(&self) -> Vec<(&'static str, usize)> {
         let mut v = vec![("dipole_z_a_m2", 0)];
@@ -431,6 +442,9 @@ impl Layout {
         }
         if self.config.bias {
             v.extend([("bias_x_n_m", 2), ("bias_y_n_m", 3), ("bias_z_n_m", 4)]);
+        }
+        if self.config.solar_radiation {
+            v.push(("solar_radiation_n_m", 5));
         }
         v
     }
@@ -442,6 +456,7 @@ impl Layout {
             match slot {
                 0 => p.dipole_z_a_m2 = v,
                 1 => p.eddy_m4_ohm = v,
+                5 => p.solar_radiation_n_m = v,
                 s => p.bias_sat_n_m[s - 2] = v,
             }
         }
@@ -456,6 +471,7 @@ impl Layout {
                 let v = match slot {
                     0 => self.prior.dipole_z_a_m2,
                     1 => self.prior.eddy_m4_ohm,
+                    5 => self.prior.solar_radiation_n_m,
                     s => self.prior.bias_sat_n_m[s - 2],
                 };
                 v / Self::SCALES[*slot]
@@ -471,6 +487,7 @@ pub fn prior_parameters(model: &SatelliteModel) -> TorqueParameters {
         dipole_z_a_m2: 0.0,
         eddy_m4_ohm: model.prior_eddy_m4_ohm,
         bias_sat_n_m: [0.0; 3],
+        solar_radiation_n_m: 0.0,
     }
 }
 

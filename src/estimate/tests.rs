@@ -105,6 +105,7 @@ fn truth() -> TorqueParameters {
         dipole_z_a_m2: -0.95,
         eddy_m4_ohm: 600.0,
         bias_sat_n_m: [0.0; 3],
+        solar_radiation_n_m: 0.0,
     }
 }
 
@@ -179,6 +180,7 @@ fn refuses_too_short_window_and_warns_on_undetermined() {
         dipole_z_a_m2: 0.0,
         eddy_m4_ohm: 0.0,
         bias_sat_n_m: [0.0; 3],
+        solar_radiation_n_m: 0.0,
     };
     let recs = synthetic(&m, &zero, 4, 0.02, 0.01, 5);
     let f = fit(
@@ -355,4 +357,42 @@ fn the_spin_rate_memory_follows_a_step_in_the_axial_torque() {
     assert!(c < -0.02, "{c}");
     // Without the memory there is no correction entry at all.
     assert!(without.models["combined"].parameters["1993-08-14"]["spin_rate"].is_null());
+}
+
+#[test]
+fn recovers_a_known_solar_radiation_torque_within_standard_errors() {
+    // Synthetic records with m_z, P and κ = 1.2e-6 N·m (about the a-priori P☉ C_R A d of the
+    // SCDs, 8.9e-7 N·m), noise 0.005° and 0.005 rpm; 14 pairs. κ must be recovered within
+    // 3σ with σ < 30 % (it moves the axis ≈ 0.1°/day against m_z's ≈ 0.4°/day).
+    let m = model(2);
+    let t = TorqueParameters {
+        solar_radiation_n_m: 1.2e-6,
+        ..truth()
+    };
+    let recs = synthetic(&m, &t, 15, 0.005, 0.005, 17);
+    let history = History::strictly_before(&recs, date(1993, 8, 16));
+    let config = FitConfig {
+        solar_radiation: true,
+        ..FitConfig::default()
+    };
+    let f = fit(&m, &history, &config).unwrap();
+    let k = f
+        .estimates
+        .iter()
+        .find(|e| e.name == "solar_radiation_n_m")
+        .unwrap();
+    assert!(
+        (k.value - 1.2e-6).abs() < 3.0 * k.standard_error && k.standard_error < 0.3 * 1.2e-6,
+        "κ = {} ± {}",
+        k.value,
+        k.standard_error
+    );
+    // Without κ in the model the same records fit measurably worse.
+    let without = fit(&m, &history, &FitConfig::default()).unwrap();
+    assert!(
+        without.rms_angle_deg > 1.5 * f.rms_angle_deg,
+        "{} vs {}",
+        without.rms_angle_deg,
+        f.rms_angle_deg
+    );
 }

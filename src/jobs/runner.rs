@@ -307,6 +307,7 @@ impl NightlyRunner {
         });
         let summary = serde_json::json!({
             "for_date": for_date,
+            "model": self.config.model.as_str(),
             "satellites": outcomes,
             "succeeded": outcomes.len() - failed.len(),
             "failed": failed.len(),

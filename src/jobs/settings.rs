@@ -35,6 +35,10 @@ pub struct JobArgs {
     /// Days of recent history before the latest record that the runs and data checks cover.
     #[arg(long, env = "SPINAXIS_NIGHTLY_HISTORY_DAYS", default_value_t = 30)]
     pub nightly_history_days: u32,
+    /// Model of the nightly runs: seed001, persistence, combined (torques estimated from
+    /// the records; ≈ 0.4 s per daily fit in release) or seed001-as-published.
+    #[arg(long, env = "SPINAXIS_NIGHTLY_MODEL", default_value = "seed001")]
+    pub nightly_model: crate::predict::Model,
 }
 
 /// A nightly setting that failed validation.
@@ -90,6 +94,7 @@ impl JobSettings {
             config: NightlyConfig {
                 horizon_days: args.nightly_horizon_days,
                 history_days: args.nightly_history_days,
+                model: args.nightly_model,
                 products_dir: Some(args.products_dir),
                 ..NightlyConfig::default()
             },

@@ -40,9 +40,13 @@
 use crate::physics::frames::{dcm_sat_from_equatorial, unit_vector_from_ra_dec, wrap_two_pi};
 use crate::physics::igrf::IgrfCoefficients;
 use crate::physics::orbit::{KeplerElements, OrbitError, true_from_mean};
+use crate::physics::sun::sun_unit_vector;
 use crate::physics::time::{Epoch, gmst_rad};
 use crate::physics::torques::gravity_gradient::spin_averaged_gravity_gradient_torque_n_m;
 use crate::physics::torques::residual_magnetic::spin_averaged_residual_torque_n_m;
+use crate::physics::torques::solar_radiation::{
+    in_cylindrical_shadow, spin_averaged_solar_radiation_torque_n_m,
+};
 use differential_equations::prelude::*;
 use nalgebra::{Matrix3, SVector, Vector3};
 use std::fmt::Debug;
@@ -228,6 +232,30 @@ impl SpinAveragedTorque for GravityGradientTorque {
             &ctx.spin_axis,
             self.transverse_inertia_kg_m2,
             self.axial_inertia_kg_m2,
+        )
+    }
+}
+
+/// Spin-averaged solar-radiation torque κ (ŝ × k̂) in sunlight, 0 in the cylindrical
+/// shadow ([`crate::physics::torques::solar_radiation`]); ŝ from the low-precision Sun
+/// ([`crate::physics::sun`]) at each instant.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SolarRadiationTorque {
+    /// κ = P☉ C_R A d (N·m); its sign is the sign of the centre-of-pressure offset d.
+    pub coefficient_n_m: f64,
+}
+
+impl SpinAveragedTorque for SolarRadiationTorque {
+    fn name(&self) -> &str {
+        "solar_radiation"
+    }
+    fn torque_eci_n_m(&self, ctx: &TorqueContext) -> Vector3<f64> {
+        let s = sun_unit_vector(ctx.epoch);
+        spin_averaged_solar_radiation_torque_n_m(
+            self.coefficient_n_m,
+            &ctx.spin_axis,
+            &s,
+            in_cylindrical_shadow(&ctx.position_m, &s),
         )
     }
 }

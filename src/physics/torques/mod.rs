@@ -21,7 +21,7 @@
 //! (Foucault) magnetic torque of seed 000 eq. (09)).
 //! Instantaneous torques with their spin averages for the spin-averaged propagator
 //! ([`crate::physics::spin_averaged`]): [`residual_magnetic`] (m × B, seed 000 eq. 08) and
-//! [`gravity_gradient`] ((3μ/r³) r̂ × (I·r̂)).
+//! [`gravity_gradient`] ((3μ/r³) r̂ × (I·r̂)), [`solar_radiation`] (κ ŝ × k̂ in sunlight).
 //! [`orbit_averaged::OrbitAveragedTorques`] turns those spin-averaged torques into a
 //! [`TorqueModel`] (orbit means by sampling), so they drive the analytic propagator too.
 
@@ -30,6 +30,7 @@ pub mod eddy;
 pub mod gravity_gradient;
 pub mod orbit_averaged;
 pub mod residual_magnetic;
+pub mod solar_radiation;
 
 use crate::physics::atmosphere::AtmosphereError;
 use crate::physics::frames::{dcm_sat_from_equatorial, unit_vector_from_ra_dec};

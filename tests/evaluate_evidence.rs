@@ -1,0 +1,115 @@
+//! Evidence for the issue 7 target that is not met (SCD2 no-update over 12–23 February
+//! 2002, θ ≤ 0.15° on day 11): the model *form* can follow that arc, but only with
+//! parameters that differ, by many standard errors, from anything the records before the
+//! arc determine. These are diagnostics, not predictions: the "hindsight" fit sees the
+//! scored days on purpose and is never used to predict (see docs/torques-estimation.md).
+
+use chrono::NaiveDate;
+use spinaxis::estimate::{
+    Estimate, FitConfig, History, SatelliteModel, TorqueParameters, fit, record_state,
+};
+use spinaxis::physics::frames::{angle_between_rad, unit_vector_from_ra_dec};
+use spinaxis::physics::igrf::{IGRF_MAX_DEGREE, IgrfModel};
+
+fn date(s: &str) -> NaiveDate {
+    NaiveDate::parse_from_str(s, "%Y-%m-%d").unwrap()
+}
+
+struct Setup {
+    model: SatelliteModel,
+    recs: Vec<spinaxis::domain::DailyRecord>,
+}
+
+fn setup() -> Setup {
+    let sat = spinaxis::bundled::satellite("SCD2").unwrap();
+    let model = SatelliteModel::from_satellite(&sat, IgrfModel::igrf13().unwrap(), IGRF_MAX_DEGREE)
+        .unwrap();
+    Setup {
+        model,
+        recs: spinaxis::bundled::records("SCD2").unwrap(),
+    }
+}
+
+/// θ (deg) on each day 13–23 February of the arc propagated from the 12 February record.
+fn arc_errors(s: &Setup, p: &TorqueParameters) -> Vec<f64> {
+    let start = s
+        .recs
+        .iter()
+        .find(|r| r.date == date("2002-02-12"))
+        .unwrap();
+    let scored: Vec<_> = s
+        .recs
+        .iter()
+        .filter(|r| r.date > start.date && r.date <= date("2002-02-23"))
+        .collect();
+    let dates: Vec<NaiveDate> = scored.iter().map(|r| r.date).collect();
+    let states = s
+        .model
+        .predict(p, start.date, record_state(start), &dates)
+        .unwrap();
+    states
+        .iter()
+        .zip(&scored)
+        .map(|(st, r)| {
+            let rec = unit_vector_from_ra_dec(r.alpha_deg.to_radians(), r.delta_deg.to_radians());
+            angle_between_rad(&st.axis(), &rec).to_degrees()
+        })
+        .collect()
+}
+
+fn estimate<'a>(e: &'a [Estimate], name: &str) -> &'a Estimate {
+    e.iter().find(|e| e.name == name).unwrap()
+}
+
+#[test]
+fn scd2_12_to_23_february_needs_parameters_no_earlier_record_determines() {
+    let s = setup();
+    for srp in [false, true] {
+        let config = FitConfig {
+            solar_radiation: srp,
+            ..FitConfig::default()
+        };
+        // Honest: the records before the arc's first scored day (1–12 February).
+        let before = fit(
+            &s.model,
+            &History::strictly_before(&s.recs, date("2002-02-13")),
+            &config,
+        )
+        .unwrap();
+        // Hindsight (diagnostic only): the arc's own 11 record pairs, 13–23 February.
+        let own = fit(
+            &s.model,
+            &History::strictly_before(&s.recs, date("2002-02-24")),
+            &FitConfig {
+                window_days: 11,
+                ..config
+            },
+        )
+        .unwrap();
+        assert_eq!(own.first_date, date("2002-02-12"));
+        let e_before = arc_errors(&s, &before.parameters);
+        let e_own = arc_errors(&s, &own.parameters);
+        let (mb, mo) = (
+            estimate(&before.estimates, "dipole_z_a_m2"),
+            estimate(&own.estimates, "dipole_z_a_m2"),
+        );
+        let sigma = (mb.standard_error.powi(2) + mo.standard_error.powi(2)).sqrt();
+        let apart = (mb.value - mo.value).abs() / sigma;
+        let report = format!(
+            "srp={srp}: before m_z {:.4} ± {:.4}, own {:.4} ± {:.4} ({apart:.1} σ apart); day-11 θ before {:.3}°, own {:.3}°",
+            mb.value, mb.standard_error, mo.value, mo.standard_error, e_before[10], e_own[10]
+        );
+        // The residual dipole of the arc differs from the one determined before it by more
+        // than 3 σ (measured 6.3 σ without and 4.9 σ with the solar-radiation torque)...
+        assert!(apart > 3.0, "{report}");
+        // ...and even the arc's own parameters leave day 11 above the 0.15° target
+        // (measured 0.586° and 0.188°): the 1-day residuals the fit leaves
+        // (0.06° and 0.04° rms) accumulate along the arc.
+        assert!(e_own[10] > 0.15, "{report}");
+        // Pinned (±0.03°): the honest predictions of this arc, 0.723° (default model) and
+        // 0.486° (with the solar-radiation torque fitted).
+        let (pin_before, pin_own) = if srp { (0.486, 0.188) } else { (0.723, 0.586) };
+        assert!((e_before[10] - pin_before).abs() < 0.03, "{report}");
+        assert!((e_own[10] - pin_own).abs() < 0.03, "{report}");
+    }
+}
