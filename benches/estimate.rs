@@ -35,7 +35,7 @@ fn bench(c: &mut Criterion) {
         .propagate(t0, record_state(&records[0]), &offsets)
         .expect("propagation");
     println!(
-        "40-day spin-averaged propagation (m_z, eddy, gravity gradient, bias; IGRF-13): {:.1} ms, {} RHS evaluations (target < 200 ms)",
+        "40-day spin-averaged propagation (m_z, eddy, gravity gradient, solar radiation, bias; IGRF-13): {:.1} ms, {} RHS evaluations (target < 200 ms)",
         t.elapsed().as_secs_f64() * 1e3,
         out.rhs_evaluations
     );

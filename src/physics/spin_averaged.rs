@@ -45,7 +45,7 @@ use crate::physics::time::{Epoch, gmst_rad};
 use crate::physics::torques::gravity_gradient::spin_averaged_gravity_gradient_torque_n_m;
 use crate::physics::torques::residual_magnetic::spin_averaged_residual_torque_n_m;
 use crate::physics::torques::solar_radiation::{
-    in_cylindrical_shadow, spin_averaged_solar_radiation_torque_n_m,
+    spin_averaged_solar_radiation_torque_n_m, sunlit_fraction_circular,
 };
 use differential_equations::prelude::*;
 use nalgebra::{Matrix3, SVector, Vector3};
@@ -129,6 +129,8 @@ pub struct TorqueContext {
     pub epoch: Epoch,
     /// Geocentric position r (m).
     pub position_m: Vector3<f64>,
+    /// Unit orbit normal ĥ = (r × v)/|r × v| (the osculating orbit's angular momentum).
+    pub orbit_normal: Vector3<f64>,
     /// Geomagnetic field B (T) at r.
     pub field_t: Vector3<f64>,
     /// Spin axis k̂ (unit).
@@ -236,9 +238,10 @@ impl SpinAveragedTorque for GravityGradientTorque {
     }
 }
 
-/// Spin-averaged solar-radiation torque κ (ŝ × k̂) in sunlight, 0 in the cylindrical
-/// shadow ([`crate::physics::torques::solar_radiation`]); ŝ from the low-precision Sun
-/// ([`crate::physics::sun`]) at each instant.
+/// Spin-averaged solar-radiation torque f_sun κ (ŝ × k̂): the cylindrical shadow enters as
+/// the orbit's sunlit fraction f_sun(|r|, β), sin β = ĥ·ŝ
+/// ([`crate::physics::torques::solar_radiation`], where the approximation is bounded); ŝ
+/// from the low-precision Sun ([`crate::physics::sun`]) at each instant.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SolarRadiationTorque {
     /// κ = P☉ C_R A d (N·m); its sign is the sign of the centre-of-pressure offset d.
@@ -251,12 +254,14 @@ impl SpinAveragedTorque for SolarRadiationTorque {
     }
     fn torque_eci_n_m(&self, ctx: &TorqueContext) -> Vector3<f64> {
         let s = sun_unit_vector(ctx.epoch);
-        spin_averaged_solar_radiation_torque_n_m(
-            self.coefficient_n_m,
-            &ctx.spin_axis,
-            &s,
-            in_cylindrical_shadow(&ctx.position_m, &s),
-        )
+        let beta_rad = ctx.orbit_normal.dot(&s).clamp(-1.0, 1.0).asin();
+        sunlit_fraction_circular(ctx.position_m.norm(), beta_rad)
+            * spin_averaged_solar_radiation_torque_n_m(
+                self.coefficient_n_m,
+                &ctx.spin_axis,
+                &s,
+                false,
+            )
     }
 }
 
@@ -329,17 +334,21 @@ pub struct Propagation {
 impl SpinAveragedPropagator {
     /// Position (m, celestial) at `epoch`: elements J2-propagated from `orbit_epoch`.
     pub fn position_m(&self, epoch: Epoch) -> Vector3<f64> {
+        self.position_velocity(epoch).0
+    }
+
+    /// Geocentric position (m) and velocity (m/s) at `epoch` (Kepler + secular J2).
+    pub fn position_velocity(&self, epoch: Epoch) -> (Vector3<f64>, Vector3<f64>) {
         let el = self
             .orbit
             .propagated_j2(epoch.seconds_since(self.orbit_epoch));
         el.position_velocity_at(true_from_mean(el.mean_anomaly_rad, el.e))
-            .0
     }
 
     /// The environment and spin state at `epoch` for state `s` (shared by the rates and
     /// by diagnostics).
     pub fn context(&self, epoch: Epoch, s: &SpinAxisState) -> TorqueContext {
-        let position_m = self.position_m(epoch);
+        let (position_m, velocity_m_s) = self.position_velocity(epoch);
         let field_t = match &self.field {
             Some(c) => c.field_eci_t(&position_m, gmst_rad(epoch)),
             None => Vector3::zeros(),
@@ -347,6 +356,7 @@ impl SpinAveragedPropagator {
         TorqueContext {
             epoch,
             position_m,
+            orbit_normal: position_m.cross(&velocity_m_s).normalize(),
             field_t,
             spin_axis: s.axis(),
             w_rad_s: s.w_rad_s,
@@ -510,6 +520,51 @@ mod tests {
             delta_rad: 77.78_f64.to_radians(),
             w_rad_s: 85.37 * std::f64::consts::TAU / 60.0,
         }
+    }
+
+    #[test]
+    fn solar_radiation_with_the_mean_sunlit_fraction_tracks_the_on_off_shadow() {
+        // Independent computation: dk̂/dt = N⊥/(I_z W) stepped every 10 s over one day with
+        // the instantaneous cylindrical shadow (torque on/off), against the propagator's
+        // orbit-mean sunlit fraction. They must agree to the within-orbit wobble bound of
+        // the module doc (≈ 4e-5 rad), while the axis moves ≈ 5e-4 rad in the day.
+        use crate::physics::torques::solar_radiation::{
+            in_cylindrical_shadow, spin_averaged_solar_radiation_torque_n_m,
+        };
+        let kappa = 1.0e-6;
+        let (mut p, epoch) = propagator(
+            vec![Box::new(SolarRadiationTorque {
+                coefficient_n_m: kappa,
+            })],
+            1,
+        );
+        p.field = None;
+        let s0 = state0();
+        let day = 86_400.0;
+        let out = p.propagate(epoch, s0, &[day]).unwrap();
+        let k_model = out.states[0].axis();
+        let h = 13.0 * s0.w_rad_s;
+        let mut k = s0.axis();
+        let dt = 10.0;
+        let steps = (day / dt) as usize;
+        for j in 0..steps {
+            let at = epoch.plus_seconds((j as f64 + 0.5) * dt);
+            let sun = sun_unit_vector(at);
+            let r = p.position_m(at);
+            let n = spin_averaged_solar_radiation_torque_n_m(
+                kappa,
+                &k,
+                &sun,
+                in_cylindrical_shadow(&r, &sun),
+            );
+            k = (k + n * dt / h).normalize();
+        }
+        let moved = angle_between_rad(&s0.axis(), &k);
+        let gap = angle_between_rad(&k_model, &k);
+        assert!(moved > 3e-4, "SRP moved the axis by only {moved} rad");
+        // Measured 2.5e-6 rad.
+        assert!(gap < 1e-5, "mean-shadow model vs on/off shadow: {gap} rad (moved {moved})");
+        assert!(gap < 0.05 * moved, "{gap} vs {moved}");
     }
 
     #[test]

@@ -43,6 +43,7 @@ pub struct OrbitAveragedTorques {
 struct Sample {
     epoch: Epoch,
     position_m: Vector3<f64>,
+    orbit_normal: Vector3<f64>,
     field_t: Vector3<f64>,
 }
 
@@ -62,6 +63,7 @@ impl OrbitTorque for OrbitAveragedStage<'_> {
             let ctx = TorqueContext {
                 epoch: s.epoch,
                 position_m: s.position_m,
+                orbit_normal: s.orbit_normal,
                 field_t: s.field_t,
                 spin_axis: axis,
                 w_rad_s: spin.spin_rate_rad_s,
@@ -99,9 +101,8 @@ impl TorqueModel for OrbitAveragedTorques {
             .map(|k| {
                 let t_s = period_s * (k as f64 + 0.5) / n as f64;
                 let el = elements.propagated_j2(t_s);
-                let position_m = el
-                    .position_velocity_at(true_from_mean(el.mean_anomaly_rad, el.e))
-                    .0;
+                let (position_m, velocity_m_s) =
+                    el.position_velocity_at(true_from_mean(el.mean_anomaly_rad, el.e));
                 let at = epoch.plus_seconds(t_s);
                 let field_t = match &self.field {
                     Some(c) => c.field_eci_t(&position_m, gmst_rad(at)),
@@ -110,6 +111,7 @@ impl TorqueModel for OrbitAveragedTorques {
                 Sample {
                     epoch: at,
                     position_m,
+                    orbit_normal: position_m.cross(&velocity_m_s).normalize(),
                     field_t,
                 }
             })

@@ -21,7 +21,13 @@
 //! perpendicular to k̂ (W unchanged) and precesses the axis about the Sun line.
 //!
 //! **Shadow.** Cylindrical model (Montenbruck & Gill 2000 §3.4.2): the satellite at r is
-//! in shadow when r·ŝ < 0 and |r − (r·ŝ)ŝ| < R⊕.
+//! in shadow when r·ŝ < 0 and |r − (r·ŝ)ŝ| < R⊕. For the spin-averaged propagator the
+//! shadow enters as its orbit mean, the sunlit fraction of a circular orbit
+//! ([`sunlit_fraction_circular`]): over one orbit ŝ and k̂ barely move (0.07° and
+//! < 0.01°), so the orbit mean of the on/off torque is f_sun κ (ŝ × k̂), and a smooth
+//! factor spares the adaptive integrator a discontinuity at every shadow crossing. What is
+//! lost is a within-orbit wobble of the axis of at most κ T_shadow/(I_z W) ≈ 1e-6 N·m ×
+//! 2100 s/(14.5 kg·m² × 3.6 rad/s) ≈ 4e-5 rad (0.002°), below the records' 0.01°.
 
 use nalgebra::Vector3;
 
@@ -36,6 +42,26 @@ pub const EARTH_RADIUS_M: f64 = 6_378_137.0;
 pub fn in_cylindrical_shadow(position_m: &Vector3<f64>, sun_unit: &Vector3<f64>) -> bool {
     let along = position_m.dot(sun_unit);
     along < 0.0 && (position_m - along * sun_unit).norm() < EARTH_RADIUS_M
+}
+
+/// Fraction of a circular orbit of radius `radius_m` spent in sunlight when the Sun is at
+/// `beta_rad` from the orbit plane, for the cylindrical shadow:
+///
+/// ```text
+/// f_sun = 1 − (1/π) acos( √(r² − R⊕²) / (r cos β) )   if |β| < asin(R⊕/r), else 1
+/// ```
+///
+/// (the satellite at orbit angle u from the anti-Sun direction is at distance
+/// r √(1 − cos²β cos²u) from the shadow axis; the standard circular-orbit eclipse fraction,
+/// e.g. Wertz & Larson 1999, Space Mission Analysis and Design, eclipse geometry).
+pub fn sunlit_fraction_circular(radius_m: f64, beta_rad: f64) -> f64 {
+    let r = radius_m.max(EARTH_RADIUS_M);
+    let beta_star = (EARTH_RADIUS_M / r).asin();
+    if beta_rad.abs() >= beta_star {
+        return 1.0;
+    }
+    let x = ((r * r - EARTH_RADIUS_M * EARTH_RADIUS_M).sqrt() / (r * beta_rad.cos())).min(1.0);
+    1.0 - x.acos() / std::f64::consts::PI
 }
 
 /// Spin-averaged solar-radiation torque ⟨N⟩ = κ (ŝ × k̂) (N·m) in sunlight, 0 in shadow.
@@ -107,6 +133,34 @@ mod tests {
         assert!(in_cylindrical_shadow(&Vector3::new(-r, 6.3e6, 0.0), &s));
         let n = spin_averaged_solar_radiation_torque_n_m(1e-6, &Vector3::z(), &s, true);
         assert_eq!(n, Vector3::zeros());
+    }
+
+    #[test]
+    fn sunlit_fraction_matches_the_cylinder_sampled_along_the_orbit() {
+        // Independent computation: sample a circular orbit of radius 7133 km (SCD2) at
+        // 100 000 points and count the cylindrical-shadow test.
+        let r = 7_133_368.57;
+        for beta_deg in [0.0_f64, 10.0, 30.0, 60.0, 62.0, 80.0] {
+            let b = beta_deg.to_radians();
+            // Orbit in the x–y plane; the Sun at β above it.
+            let s = Vector3::new(b.cos(), 0.0, b.sin());
+            let n = 100_000;
+            let lit = (0..n)
+                .filter(|k| {
+                    let u = std::f64::consts::TAU * *k as f64 / n as f64;
+                    !in_cylindrical_shadow(&Vector3::new(r * u.cos(), r * u.sin(), 0.0), &s)
+                })
+                .count();
+            let sampled = lit as f64 / n as f64;
+            let f = sunlit_fraction_circular(r, b);
+            assert!(
+                (f - sampled).abs() < 2e-5,
+                "β {beta_deg}°: {f} vs {sampled}"
+            );
+        }
+        // β = 0 at 755 km: the classic ≈ 35 % of the orbit in shadow.
+        let f0 = sunlit_fraction_circular(r, 0.0);
+        assert!((f0 - 0.6487).abs() < 1e-3, "{f0}");
     }
 
     #[test]
