@@ -13,7 +13,7 @@ use std::time::Instant;
 fn setup() -> (SatelliteModel, Vec<spinaxis::domain::DailyRecord>) {
     let sat = spinaxis::bundled::satellite("SCD1").expect("bundled SCD1");
     let records = spinaxis::bundled::records("SCD1").expect("bundled records");
-    let model = SatelliteModel::from_satellite(&sat, IgrfModel::igrf13().expect("IGRF table"), 13)
+    let model = SatelliteModel::from_satellite(&sat, IgrfModel::bundled().expect("IGRF table"), 13)
         .expect("model");
     (model, records)
 }

@@ -55,7 +55,7 @@ fn combined_in_the_engine_matches_the_evaluation_and_reports_its_fits() {
     o.to = Some(to);
     o.horizon_days = 0;
     let run = predict(&sat, &recs, &weather, &o).unwrap();
-    let model = SatelliteModel::from_satellite(&sat, IgrfModel::igrf13().unwrap(), 13).unwrap();
+    let model = SatelliteModel::from_satellite(&sat, IgrfModel::bundled().unwrap(), 13).unwrap();
     let c = Combined {
         model,
         config: FitConfig::default(),

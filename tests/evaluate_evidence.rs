@@ -22,8 +22,9 @@ struct Setup {
 
 fn setup() -> Setup {
     let sat = spinaxis::bundled::satellite("SCD2").unwrap();
-    let model = SatelliteModel::from_satellite(&sat, IgrfModel::igrf13().unwrap(), IGRF_MAX_DEGREE)
-        .unwrap();
+    let model =
+        SatelliteModel::from_satellite(&sat, IgrfModel::bundled().unwrap(), IGRF_MAX_DEGREE)
+            .unwrap();
     Setup {
         model,
         recs: spinaxis::bundled::records("SCD2").unwrap(),

@@ -16,8 +16,9 @@ fn date(s: &str) -> NaiveDate {
 fn daily_update(name: &str, from: &str, to: &str) -> Evaluation {
     let sat = spinaxis::bundled::satellite(name).unwrap();
     let recs = spinaxis::bundled::records(name).unwrap();
-    let model = SatelliteModel::from_satellite(&sat, IgrfModel::igrf13().unwrap(), IGRF_MAX_DEGREE)
-        .unwrap();
+    let model =
+        SatelliteModel::from_satellite(&sat, IgrfModel::bundled().unwrap(), IGRF_MAX_DEGREE)
+            .unwrap();
     let combined = Combined {
         model,
         config: FitConfig::default(),

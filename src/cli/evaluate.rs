@@ -144,7 +144,7 @@ pub fn evaluation(args: &EvaluateArgs) -> Result<Evaluation, EvaluateError> {
         )));
     }
     let model =
-        SatelliteModel::from_satellite(&satellite, IgrfModel::igrf13()?, args.field_degree)?;
+        SatelliteModel::from_satellite(&satellite, IgrfModel::bundled()?, args.field_degree)?;
     let combined = Combined {
         model,
         config: FitConfig {

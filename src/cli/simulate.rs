@@ -728,7 +728,7 @@ mod tests {
             &["--epoch", "yesterday"],
             &["--delta-deg", "95"],
             &["--quaternion", "1,2"],
-            &["--epoch", "1970-01-01"],
+            &["--epoch", "1890-01-01"], // before the IGRF table (1900–2030)
         ] {
             let args = parse(argv).unwrap();
             let err = build_config(&args)

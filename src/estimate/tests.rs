@@ -37,7 +37,7 @@ pub(crate) fn scd1() -> Satellite {
 }
 
 pub(crate) fn model(degree: usize) -> SatelliteModel {
-    SatelliteModel::from_satellite(&scd1(), IgrfModel::igrf13().unwrap(), degree).unwrap()
+    SatelliteModel::from_satellite(&scd1(), IgrfModel::bundled().unwrap(), degree).unwrap()
 }
 
 /// Deterministic standard normal deviates (64-bit LCG + Box–Muller).

@@ -14,7 +14,7 @@
 //!
 //! ERRATA 4: the report does not give the dipole orientation. Here it comes from the IGRF
 //! degree-1 coefficients (g₁⁰, g₁¹, h₁¹) of the epoch, linearly interpolated between the
-//! 5-year models of `data/igrf_dipole.csv` (IGRF-14, definitive 1985–2010). Writing the
+//! 5-year models of `data/igrf_dipole.csv` (IGRF-14, 1900–2030). Writing the
 //! degree-1 potential as V = R³ (g·r)/r³ with g = (g₁¹, h₁¹, g₁⁰) in Earth-fixed axes gives
 //! B = R³/r³ [3(g·r̂)r̂ − g], i.e. eq. (21) with K = R³|g| and k̂_m = −g/|g|:
 //! - tilt β = acos(−g₁⁰/|g|) (angle between k̂_m and the rotation axis, ≈ 10.7° in 1993);
@@ -50,7 +50,7 @@ pub const GMST_RATE_RAD_S: f64 =
     360.985_647_366_29 / SECONDS_PER_DAY * (std::f64::consts::PI / 180.0);
 
 /// The IGRF dipole coefficients bundled with spinaxis: `data/igrf_dipole.csv` (IGRF-14,
-/// 1985–2010, nT), embedded at compile time.
+/// 1900–2030, nT; the degree-1 rows of `data/igrf14.csv`), embedded at compile time.
 pub const BUNDLED_IGRF_DIPOLE_CSV: &str = include_str!("../../data/igrf_dipole.csv");
 
 /// Errors from the geomagnetic model.
@@ -581,8 +581,8 @@ mod tests {
     #[test]
     fn bundled_table_parses_and_interpolates() {
         let t = bundled_igrf_dipole_table().unwrap();
-        assert_eq!(t.first().unwrap().epoch_year, 1985.0);
-        assert_eq!(t.last().unwrap().epoch_year, 2010.0);
+        assert_eq!(t.first().unwrap().epoch_year, 1900.0);
+        assert_eq!(t.last().unwrap().epoch_year, 2030.0);
         // IGRF-14 1990.0 and 1995.0 rows exactly; the midpoint is their mean.
         let c = interpolate_dipole(&t, 1992.5).unwrap();
         assert!((c.g10_nt - (-29775.0 - 29692.0) / 2.0).abs() < 1e-9);
@@ -590,7 +590,7 @@ mod tests {
         let at_node = interpolate_dipole(&t, 2000.0).unwrap();
         assert_eq!(at_node.g11_nt, -1728.2);
         assert!(matches!(
-            interpolate_dipole(&t, 1975.0),
+            interpolate_dipole(&t, 1899.0),
             Err(GeomagError::EpochOutOfRange { .. })
         ));
         assert!(parse_igrf_dipole_csv("epoch_year,g10_nt,g11_nt,h11_nt\n1990,1,2\n").is_err());

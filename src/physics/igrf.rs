@@ -1,4 +1,4 @@
-//! The International Geomagnetic Reference Field (IGRF-13) to degree 13, and its degree-1
+//! The International Geomagnetic Reference Field (IGRF-14) to degree 13, and its degree-1
 //! truncation, the tilted (centred) dipole.
 //!
 //! Potential (Schmidt semi-normalised spherical harmonics; seed 000 eq. (10); Wertz 1978
@@ -13,10 +13,12 @@
 //! with a = 6371.2 km, r geocentric distance, θ geocentric colatitude, φ east longitude.
 //! Coefficients are in nT; results are returned in tesla.
 //!
-//! Coefficients come from `data/igrf13.csv` (the IAGA V-MOD IGRF-13 table, epochs
-//! 1990–2005, all definitive DGRF; 1990 and 1995 stop at degree 10 — their higher
+//! Coefficients come from `data/igrf14.csv` (the IAGA V-MOD IGRF-14 table, epochs
+//! 1900–2030 every 5 years: definitive DGRF to 2020, IGRF 2025, and 2030 = 2025 + the
+//! predicted secular variation; models before 2000 stop at degree 10 — their higher
 //! coefficients are zero in the table), interpolated linearly in time between epochs as
-//! IGRF prescribes. Outside 1990.0–2005.0 the model refuses ([`IgrfError::EpochOutOfRange`]).
+//! IGRF prescribes. Outside 1900.0–2030.0 the model refuses ([`IgrfError::EpochOutOfRange`]).
+//! For 1990–2005 (the bundled records) IGRF-14 and IGRF-13 are identical.
 //!
 //! The celestial → Earth-fixed rotation is a rotation by GMST about the pole
 //! ([`crate::physics::time::gmst_rad`]); precession, nutation and polar motion are
@@ -32,11 +34,11 @@ use thiserror::Error;
 
 /// IGRF reference radius a (m): 6371.2 km (Alken et al. 2021).
 pub const IGRF_REFERENCE_RADIUS_M: f64 = 6_371_200.0;
-/// Highest degree in IGRF-13.
+/// Highest degree of the IGRF.
 pub const IGRF_MAX_DEGREE: usize = 13;
 
-/// The bundled coefficient table (`data/igrf13.csv`, embedded at compile time).
-pub const IGRF13_CSV: &str = include_str!("../../data/igrf13.csv");
+/// The bundled coefficient table (`data/igrf14.csv`, embedded at compile time).
+pub const IGRF_CSV: &str = include_str!("../../data/igrf14.csv");
 
 const NT_TO_T: f64 = 1e-9;
 const N_COEF: usize = (IGRF_MAX_DEGREE + 1) * (IGRF_MAX_DEGREE + 1);
@@ -86,7 +88,7 @@ pub struct IgrfModel {
 }
 
 impl IgrfModel {
-    /// Parses the CSV table of `data/igrf13.csv`: `#` comment lines, a header
+    /// Parses the CSV table of `data/igrf14.csv`: `#` comment lines, a header
     /// `n,m,coef,<year>,<year>,…`, then one row per coefficient `n,m,g|h,<nT>…`.
     pub fn from_csv(text: &str) -> Result<Self, IgrfError> {
         let mut epochs: Option<Vec<f64>> = None;
@@ -156,9 +158,9 @@ impl IgrfModel {
         Ok(Self { epochs_year, g, h })
     }
 
-    /// The bundled IGRF-13 table (epochs 1990–2005).
-    pub fn igrf13() -> Result<Self, IgrfError> {
-        Self::from_csv(IGRF13_CSV)
+    /// The bundled IGRF-14 table (epochs 1900–2030).
+    pub fn bundled() -> Result<Self, IgrfError> {
+        Self::from_csv(IGRF_CSV)
     }
 
     /// First and last epoch of the table (decimal years).
@@ -170,7 +172,7 @@ impl IgrfModel {
     }
 
     /// Coefficients at a decimal year, interpolated linearly between the table's epochs,
-    /// truncated at `max_degree` (1 = tilted dipole, 13 = full IGRF-13).
+    /// truncated at `max_degree` (1 = tilted dipole, 13 = full IGRF).
     pub fn at_year(&self, year: f64, max_degree: usize) -> Result<IgrfCoefficients, IgrfError> {
         if !(1..=IGRF_MAX_DEGREE).contains(&max_degree) {
             return Err(IgrfError::BadDegree { degree: max_degree });
@@ -393,14 +395,33 @@ mod tests {
     use super::*;
 
     fn model() -> IgrfModel {
-        IgrfModel::igrf13().expect("bundled table parses")
+        IgrfModel::bundled().expect("bundled table parses")
     }
 
     /// Reference values computed with the independent Python implementation ppigrf 2.1.0
-    /// (`ppigrf.igrf_gc(r_km, theta_deg, phi_deg, date)`, IGRF13.shc), in nT:
+    /// (`ppigrf.igrf_gc(r_km, theta_deg, phi_deg, date)`; IGRF13.shc for 1995/2000, its
+    /// default IGRF14.shc for 2020/2025, identical where both define the epoch), in nT:
     /// (decimal year, r km, colatitude °, east longitude °, B_r, B_θ, B_φ).
     /// Exact model epochs, so no time-interpolation convention enters.
-    const PPIGRF: [(f64, f64, f64, f64, f64, f64, f64); 8] = [
+    const PPIGRF: [(f64, f64, f64, f64, f64, f64, f64); 10] = [
+        (
+            2025.0,
+            7133.4,
+            65.0,
+            -45.0,
+            -17191.047362827136,
+            -19519.209426086585,
+            -4623.698430873197,
+        ),
+        (
+            2020.0,
+            7133.4,
+            100.0,
+            120.0,
+            18575.731490763406,
+            -25536.61682706623,
+            387.82188720760996,
+        ),
         (
             1995.0,
             7139.6,
@@ -618,11 +639,15 @@ mod tests {
     fn refuses_out_of_range() {
         let m = model();
         assert!(matches!(
-            m.at_year(1989.9, 13),
+            m.at_year(1899.9, 13),
             Err(IgrfError::EpochOutOfRange { .. })
         ));
+        // The table reaches 2030 (IGRF-14's predicted secular variation): a service
+        // running today has its field.
+        assert!(m.at_year(2026.95, 13).is_ok());
+        assert_eq!(m.epoch_range_year(), (1900.0, 2030.0));
         assert!(matches!(
-            m.at_year(2005.1, 13),
+            m.at_year(2030.1, 13),
             Err(IgrfError::EpochOutOfRange { .. })
         ));
         assert!(matches!(

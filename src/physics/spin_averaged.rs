@@ -497,7 +497,7 @@ mod tests {
         degree: usize,
     ) -> (SpinAveragedPropagator, Epoch) {
         let epoch = Epoch::from_gregorian_utc(1993, 8, 31, 0, 0, 0.0);
-        let field = IgrfModel::igrf13()
+        let field = IgrfModel::bundled()
             .unwrap()
             .at_year(decimal_year_from_jd(epoch.jd_utc()), degree)
             .unwrap();
@@ -563,7 +563,10 @@ mod tests {
         let gap = angle_between_rad(&k_model, &k);
         assert!(moved > 3e-4, "SRP moved the axis by only {moved} rad");
         // Measured 2.5e-6 rad.
-        assert!(gap < 1e-5, "mean-shadow model vs on/off shadow: {gap} rad (moved {moved})");
+        assert!(
+            gap < 1e-5,
+            "mean-shadow model vs on/off shadow: {gap} rad (moved {moved})"
+        );
         assert!(gap < 0.05 * moved, "{gap} vs {moved}");
     }
 

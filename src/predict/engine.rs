@@ -389,7 +389,7 @@ pub(super) fn predict_with(
     };
     let estimated = match options.model {
         Model::Combined => {
-            let igrf = crate::physics::igrf::IgrfModel::igrf13().map_err(|e| {
+            let igrf = crate::physics::igrf::IgrfModel::bundled().map_err(|e| {
                 PredictError::InvalidOption {
                     name: "model",
                     reason: e.to_string(),

@@ -179,7 +179,7 @@ mod tests {
         // full-orbit mean, which misses the within-orbit wobble (measured 6.7e-3).
         // Tolerances: 5e-3 of the axis motion at 14 T, 3e-2 at 24 h.
         let epoch = Epoch::from_gregorian_utc(1993, 7, 24, 0, 0, 0.0);
-        let field = IgrfModel::igrf13()
+        let field = IgrfModel::bundled()
             .unwrap()
             .at_year(decimal_year_from_jd(epoch.jd_utc()), 1)
             .unwrap();
