@@ -22,7 +22,8 @@ pub struct EvaluateArgs {
     #[arg(long, value_enum, default_value = "combined")]
     pub model: EvalModelArg,
     /// daily-update: each day from the previous record, fitted on the records before it;
-    /// no-update: from the record at --from on (a manoeuvre starts a new arc).
+    /// no-update: from the record at --from on (a manoeuvre starts a new arc);
+    /// forecast: from every record, --horizon-days ahead within its arc.
     #[arg(long, value_enum)]
     pub mode: EvalModeArg,
     /// Start date (YYYY-MM-DD): the first prediction starts from this record.
@@ -31,6 +32,9 @@ pub struct EvaluateArgs {
     /// Last scored date (YYYY-MM-DD).
     #[arg(long, value_name = "DATE")]
     pub to: NaiveDate,
+    /// Forecast mode: days ahead scored from each start record.
+    #[arg(long, default_value_t = 7)]
+    pub horizon_days: u32,
     /// Days of records before each prediction that the fit uses.
     #[arg(long, default_value_t = 14)]
     pub fit_window_days: i64,
@@ -72,6 +76,9 @@ pub enum EvalModeArg {
     DailyUpdate,
     /// Arcs propagated from their first record.
     NoUpdate,
+    /// From every record up to --horizon-days ahead within its arc (the nightly
+    /// forecast's use).
+    Forecast,
 }
 
 /// `--format` values.
@@ -115,6 +122,13 @@ pub fn evaluation(args: &EvaluateArgs) -> Result<Evaluation, EvaluateError> {
         return Err(EvaluateError::Arguments(format!(
             "--from {} must be before --to {}",
             args.from, args.to
+        )));
+    }
+    if !(1..=crate::predict::MAX_HORIZON_DAYS).contains(&args.horizon_days) {
+        return Err(EvaluateError::Arguments(format!(
+            "--horizon-days {} must be in [1, {}]",
+            args.horizon_days,
+            crate::predict::MAX_HORIZON_DAYS
         )));
     }
     if args.fit_window_days < 1 {
@@ -168,6 +182,9 @@ pub fn evaluation(args: &EvaluateArgs) -> Result<Evaluation, EvaluateError> {
     let mode = match args.mode {
         EvalModeArg::DailyUpdate => EvalMode::DailyUpdate,
         EvalModeArg::NoUpdate => EvalMode::NoUpdate,
+        EvalModeArg::Forecast => EvalMode::Forecast {
+            horizon_days: args.horizon_days,
+        },
     };
     Ok(evaluate(
         &satellite.name,

@@ -8,7 +8,11 @@
 //! - `no-update`: from the record at `from`, propagate to every record day up to `to`
 //!   (lead = days since the arc's start); a manoeuvre record in between starts a new arc
 //!   from that record, re-fitted on the records before the arc's first scored day. Arc
-//!   starts (the restart rows) are not scored.
+//!   starts (the restart rows) are not scored;
+//! - `forecast` (rolling origin): from every record in [from, to), propagate to each
+//!   record of the next `horizon_days` days within the same arc (a manoeuvre ends the
+//!   forecast), fitted on the records strictly before the first forecast day — what the
+//!   nightly job's forecast product delivers, scored at leads 1 … horizon.
 //!
 //! Statistics are means over the scored days of the pointing error θ (the angle between
 //! predicted and recorded axes, seed 001 eqs. 61–62 computed robustly), |Δα|, |Δδ| and
@@ -31,6 +35,11 @@ pub enum EvalMode {
     DailyUpdate,
     /// From an arc's first record onwards.
     NoUpdate,
+    /// From every record, up to `horizon_days` ahead within its arc.
+    Forecast {
+        /// Days ahead scored from each start record.
+        horizon_days: u32,
+    },
 }
 
 impl EvalMode {
@@ -39,6 +48,7 @@ impl EvalMode {
         match self {
             EvalMode::DailyUpdate => "daily-update",
             EvalMode::NoUpdate => "no-update",
+            EvalMode::Forecast { .. } => "forecast",
         }
     }
 }
@@ -269,6 +279,19 @@ pub fn tasks(
                 out.push((s, scored));
             }
             out.retain(|(_, s)| !s.is_empty());
+        }
+        EvalMode::Forecast { horizon_days } => {
+            for (k, &i) in idx.iter().enumerate() {
+                let last = records[i].date + chrono::Duration::days(i64::from(horizon_days));
+                let scored: Vec<usize> = idx[k + 1..]
+                    .iter()
+                    .copied()
+                    .take_while(|&j| records[j].date <= last && !records[j].attitude_manoeuvre)
+                    .collect();
+                if !scored.is_empty() {
+                    out.push((i, scored));
+                }
+            }
         }
     }
     out

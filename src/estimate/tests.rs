@@ -396,3 +396,24 @@ fn recovers_a_known_solar_radiation_torque_within_standard_errors() {
         f.rms_angle_deg
     );
 }
+
+#[test]
+fn forecast_tasks_start_at_every_record_and_stop_at_manoeuvres_and_the_horizon() {
+    let m = model(1);
+    let mut recs = synthetic(&m, &truth(), 8, 0.0, 0.0, 2);
+    recs[4].attitude_manoeuvre = true; // 1993-08-05
+    let d = |k: u32| date(1993, 8, k);
+    let f = tasks(&recs, EvalMode::Forecast { horizon_days: 2 }, d(1), d(8));
+    assert_eq!(
+        f,
+        vec![
+            (0, vec![1, 2]),
+            (1, vec![2, 3]),
+            (2, vec![3]), // the 5th is a manoeuvre: the forecast from the 3rd stops at the 4th
+            (4, vec![5, 6]),
+            (5, vec![6, 7]),
+            (6, vec![7]),
+        ]
+    );
+    assert_eq!(EvalMode::Forecast { horizon_days: 2 }.as_str(), "forecast");
+}
