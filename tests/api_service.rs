@@ -574,14 +574,31 @@ async fn records_query_put_delete_and_bad_input() {
         .await
         .unwrap();
     assert_eq!(r.status(), StatusCode::UNSUPPORTED_MEDIA_TYPE);
+    assert_eq!(srv.record_count("SCD2").await, n0);
+    srv.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_body_over_the_limit_is_refused_whole() {
+    // A small limit and a body of twice its size: the whole request fits in the loopback
+    // socket buffers, so the client has finished writing when the 413 comes back (with a
+    // body of megabytes the server may answer and close while the client still writes,
+    // and the client sees a broken pipe instead of the answer).
+    let (_dir, db) = temp_db();
+    let mut settings = Settings::for_db(db.clone());
+    settings.body_limit_bytes = 8192;
+    let srv = start_with(settings).await;
+    let op = srv.token("ops", Role::Operator).await;
+    let n0 = srv.record_count("SCD2").await;
     let big = format!(
         "date,alpha_deg,delta_deg,w_rpm\n{}",
-        "2002-06-01,1,1,1\n".repeat(70_000)
+        "2002-06-01,1,1,1\n".repeat(1_000)
     );
+    assert!(big.len() > 2 * 8192);
     let (s, v) = srv
         .post_csv("/api/v1/satellites/SCD2/records", &op, &big)
         .await;
-    assert_eq!(s, StatusCode::PAYLOAD_TOO_LARGE);
+    assert_eq!(s, StatusCode::PAYLOAD_TOO_LARGE, "{v}");
     assert_error(&v, "payload_too_large");
     assert_eq!(srv.record_count("SCD2").await, n0);
     srv.stop().await;

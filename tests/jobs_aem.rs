@@ -509,9 +509,10 @@ async fn the_nightly_aem_passes_both_checks() {
     assert_eq!(aem.states.len(), 7);
     assert_eq!(aem.metadata["OBJECT_ID"], "25504");
     assert_eq!(aem.metadata["START_TIME"], "2002-03-13T00:00:00.000");
-    // SCD2 spins at about 33.5 rpm = 201 deg/s
+    // SCD2 spins at about 33.5 rpm = 201 deg/s; the 7-day forecast (default model
+    // `combined`, which carries the last arc's spin-up on) stays within 0.5 rpm of it.
     assert!(
-        aem.states.iter().all(|(_, v)| (v[3] - 201.0).abs() < 2.0),
+        aem.states.iter().all(|(_, v)| (v[3] - 201.0).abs() < 3.0),
         "{:?}",
         aem.states
     );

@@ -38,9 +38,13 @@ impl Env {
         self.runner_with(|_| {})
     }
 
+    /// The job's mechanics (idempotency, recovery, scoring, alerts, products) do not
+    /// depend on the model; these tests run `seed001` (sub-millisecond per run) and
+    /// `the_default_nightly_model_is_combined_and_fits_before_each_day` covers the default.
     fn runner_with(&self, edit: impl FnOnce(&mut NightlyConfig)) -> NightlyRunner {
         let mut config = NightlyConfig {
             products_dir: Some(self.products.clone()),
+            model: spinaxis::predict::Model::Seed001,
             ..NightlyConfig::default()
         };
         edit(&mut config);
@@ -575,5 +579,61 @@ async fn the_scheduler_started_by_serve_recovers_then_runs_the_job_at_its_time()
             recovered.attempts
         ),
         ("recovery", JobStatus::Succeeded, 2)
+    );
+}
+
+#[tokio::test]
+async fn the_default_nightly_model_is_combined_and_fits_before_each_day() {
+    assert_eq!(
+        NightlyConfig::default().model,
+        spinaxis::predict::Model::Combined
+    );
+    let e = env().await;
+    let job = ran(NightlyRunner::new(
+        e.store.clone(),
+        NightlyConfig {
+            products_dir: Some(e.products.clone()),
+            ..NightlyConfig::default()
+        },
+    )
+    .run(d("2002-03-13"), Trigger::Cli, false)
+    .await
+    .unwrap());
+    assert_eq!(job.status, JobStatus::Succeeded, "{:?}", job.error);
+    assert_eq!(job.summary.as_ref().unwrap()["model"], "combined");
+    let runs = e.store.list_runs("SCD2").await.unwrap();
+    assert_eq!(runs.len(), 2);
+    for h in &runs {
+        assert_eq!(h.model, "combined");
+        let notes: Vec<String> = h.metadata.as_ref().unwrap()["notes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|n| n.as_str())
+            .filter(|n| n.starts_with("combined parameters before"))
+            .map(str::to_owned)
+            .collect();
+        assert!(!notes.is_empty(), "{:?}", h.metadata);
+        if h.mode == RunMode::DailyUpdate {
+            // One fit per predicted record day (30 days of history) plus the forecast's.
+            assert!(notes.len() >= 25, "{}", notes.len());
+        }
+    }
+    // The forecast moves (a fitted model), unlike persistence.
+    let daily = runs
+        .iter()
+        .find(|h| h.mode == RunMode::DailyUpdate)
+        .unwrap();
+    let run = e.store.get_run(daily.id).await.unwrap();
+    let fc: Vec<_> = run
+        .rows
+        .iter()
+        .filter(|r| r.date > d("2002-03-12"))
+        .collect();
+    assert_eq!(fc.len(), 7);
+    assert!(
+        (fc[6].alpha_deg - fc[0].alpha_deg).abs() > 0.5,
+        "{:?}",
+        fc[6]
     );
 }

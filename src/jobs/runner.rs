@@ -49,7 +49,8 @@ pub struct NightlyConfig {
     /// Days of recent history before the latest record that the runs cover and the data
     /// checks look at (default 30).
     pub history_days: u32,
-    /// Engine model (default `seed001`).
+    /// Engine model (default `combined`: it beats `seed001` and `persistence` at every
+    /// forecast lead 1–7 days on the bundled records, docs/torques-estimation.md).
     pub model: Model,
     /// Where products are written (`<dir>/<SAT>/<SAT>_<date>.aem|csv` plus
     /// `latest.aem|csv`); `None`: kept in the database only.
@@ -66,7 +67,7 @@ impl Default for NightlyConfig {
         Self {
             horizon_days: predict::DEFAULT_HORIZON_DAYS,
             history_days: 30,
-            model: Model::default(),
+            model: Model::Combined,
             products_dir: None,
             originator: "SPINAXIS".into(),
             stale_after_s: 120,
@@ -125,6 +126,9 @@ pub enum SatelliteError {
         /// The engine's error.
         source: PredictError,
     },
+    /// The computation's worker thread panicked or was cancelled.
+    #[error("prediction worker: {0}")]
+    Worker(String),
     /// The run had no forecast rows (cannot happen with horizon ≥ 1).
     #[error("the daily-update run has no forecast rows")]
     NoForecast,
@@ -395,28 +399,42 @@ impl NightlyRunner {
             })
             .collect();
 
-        // both modes, computed before anything is written
-        let mut runs: Vec<(RunMode, PredictionRun)> = Vec::with_capacity(2);
-        for (mode, run_mode) in [
-            (Mode::DailyUpdate, RunMode::DailyUpdate),
-            (Mode::NoUpdate, RunMode::NoUpdate),
-        ] {
-            let options = PredictOptions {
-                mode,
-                model: cfg.model,
-                from: Some(from),
-                to: Some(latest),
-                horizon_days: cfg.horizon_days,
-                space_weather_override: None,
-            };
-            let run = predict::predict(sat, &window, &weather, &options).map_err(|source| {
-                SatelliteError::Predict {
-                    mode: run_mode.as_str(),
-                    source,
-                }
-            })?;
-            runs.push((run_mode, run));
-        }
+        // Both modes, computed before anything is written, on the blocking pool: a
+        // `combined` run refits its torque parameters for every predicted day (≈ 0.4 s per
+        // fit in release), which must not hold an async worker. The engine gets every
+        // record up to the job's date: the runs cover the window from `from`, and the
+        // `combined` fits may use the records before it (always strictly before each
+        // predicted day).
+        let sat_owned = sat.clone();
+        let model = cfg.model;
+        let horizon_days = cfg.horizon_days;
+        let all_records = records.clone();
+        let runs: Vec<(RunMode, PredictionRun)> = tokio::task::spawn_blocking(move || {
+            let mut runs = Vec::with_capacity(2);
+            for (mode, run_mode) in [
+                (Mode::DailyUpdate, RunMode::DailyUpdate),
+                (Mode::NoUpdate, RunMode::NoUpdate),
+            ] {
+                let options = PredictOptions {
+                    mode,
+                    model,
+                    from: Some(from),
+                    to: Some(latest),
+                    horizon_days,
+                    space_weather_override: None,
+                };
+                let run = predict::predict(&sat_owned, &all_records, &weather, &options).map_err(
+                    |source| SatelliteError::Predict {
+                        mode: run_mode.as_str(),
+                        source,
+                    },
+                )?;
+                runs.push((run_mode, run));
+            }
+            Ok::<_, SatelliteError>(runs)
+        })
+        .await
+        .map_err(|e| SatelliteError::Worker(e.to_string()))??;
         let daily = &runs[0].1;
         let forecast_rows: Vec<&PredictionRow> =
             daily.rows.iter().filter(|r| r.date > latest).collect();

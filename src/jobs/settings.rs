@@ -35,9 +35,9 @@ pub struct JobArgs {
     /// Days of recent history before the latest record that the runs and data checks cover.
     #[arg(long, env = "SPINAXIS_NIGHTLY_HISTORY_DAYS", default_value_t = 30)]
     pub nightly_history_days: u32,
-    /// Model of the nightly runs: seed001, persistence, combined (torques estimated from
-    /// the records; ≈ 0.4 s per daily fit in release) or seed001-as-published.
-    #[arg(long, env = "SPINAXIS_NIGHTLY_MODEL", default_value = "seed001")]
+    /// Model of the nightly runs: combined (torques estimated from the records; ≈ 0.4 s
+    /// per daily fit in release), seed001, persistence or seed001-as-published.
+    #[arg(long, env = "SPINAXIS_NIGHTLY_MODEL", default_value = "combined")]
     pub nightly_model: crate::predict::Model,
 }
 
