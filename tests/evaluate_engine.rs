@@ -94,6 +94,29 @@ fn combined_in_the_engine_matches_the_evaluation_and_reports_its_fits() {
     for (note, d) in fits.iter().zip(&days) {
         assert!(note.contains(&format!("before {}", d.date)), "{note}");
     }
+    // The same fits, machine-readable: cutoff = the predicted day, m_z and P with σ, and
+    // the evaluation's parameters for that day are the engine's.
+    let est = &run.metadata.parameter_estimates;
+    assert_eq!(est.len(), 3, "{est:?}");
+    for (pe, d) in est.iter().zip(&days) {
+        assert_eq!(pe.cutoff, d.date);
+        assert!(pe.pairs >= 6 && pe.refused.is_none(), "{pe:?}");
+        let names: Vec<&str> = pe.estimates.iter().map(|e| e.name.as_str()).collect();
+        assert_eq!(names, ["dipole_z_a_m2", "eddy_m4_ohm"]);
+        // SCD1's residual dipole, −0.91 A·m², determined to better than 2 %.
+        let mz = &pe.estimates[0];
+        assert!(
+            (mz.value + 0.91).abs() < 0.05 && mz.standard_error < 0.02,
+            "{mz:?}"
+        );
+        assert_eq!(pe.dipole_z_a_m2, mz.value);
+        let start = (d.date - chrono::Duration::days(1)).to_string();
+        let eval = &e.models["combined"].parameters[&start];
+        assert_eq!(
+            eval["fit"]["estimates"][0]["value"].as_f64(),
+            Some(mz.value)
+        );
+    }
     // On these quiet days the fitted model is an order of magnitude better than
     // persistence (0.01° vs 0.4°).
     let p = &e.models["persistence"];

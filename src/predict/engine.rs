@@ -99,6 +99,7 @@ struct Estimated<'a> {
     model: crate::estimate::SatelliteModel,
     params: crate::estimate::TorqueParameters,
     notes: Vec<String>,
+    estimates: Vec<super::ParameterEstimate>,
 }
 
 impl Context<'_> {
@@ -197,6 +198,37 @@ impl Context<'_> {
                     message: e.to_string(),
                 })?;
         est.params = prepared.parameters;
+        est.estimates.push(super::ParameterEstimate {
+            cutoff,
+            pairs: prepared.fit.as_ref().map_or(0, |f| f.pairs),
+            estimates: prepared
+                .fit
+                .as_ref()
+                .map(|f| {
+                    f.estimates
+                        .iter()
+                        .map(|e| super::NamedEstimate {
+                            name: e.name.to_owned(),
+                            value: e.value,
+                            standard_error: e.standard_error,
+                        })
+                        .collect()
+                })
+                .unwrap_or_default(),
+            dipole_z_a_m2: prepared.parameters.dipole_z_a_m2,
+            eddy_m4_ohm: prepared.parameters.eddy_m4_ohm,
+            spin_rate_correction_rpm_per_day: prepared
+                .spin_rate
+                .as_ref()
+                .map_or(0.0, |c| c.rate_rpm_per_day),
+            rms_angle_deg: prepared.fit.as_ref().map(|f| f.rms_angle_deg),
+            refused: prepared.refused.clone(),
+            warnings: prepared
+                .fit
+                .as_ref()
+                .map(|f| f.warnings.clone())
+                .unwrap_or_default(),
+        });
         est.notes.push(format!(
             "combined parameters before {cutoff}: {}",
             prepared.summary()
@@ -410,6 +442,7 @@ pub(super) fn predict_with(
                 model,
                 params,
                 notes: Vec::new(),
+                estimates: Vec::new(),
             })
         }
         _ => None,
@@ -531,12 +564,16 @@ pub(super) fn predict_with(
         )),
         Model::Persistence => notes.push("persistence: every prediction repeats its start record".into()),
         Model::Combined => {
-            notes.push("combined: residual dipole + eddy currents + gravity gradient in IGRF-13, spin-averaged; m_z and P fitted on the 14 days of records strictly before each prediction's first day, plus an axial torque from the current arc's recent spin-rate residuals (issue 7)".into());
-            if let Some(est) = ctx.estimated.take() {
-                notes.extend(est.notes);
-            }
+            notes.push("combined: residual dipole + eddy currents + gravity gradient in IGRF-14, spin-averaged; m_z and P fitted on the 14 days of records strictly before each prediction's first day, plus an axial torque from the current arc's recent spin-rate residuals (issue 7)".into());
         }
     }
+    let parameter_estimates = match ctx.estimated.take() {
+        Some(est) => {
+            notes.extend(est.notes);
+            est.estimates
+        }
+        None => Vec::new(),
+    };
     let metadata = RunMetadata {
         first_record: Some(first.date),
         last_record: Some(last.date),
@@ -555,6 +592,7 @@ pub(super) fn predict_with(
         },
         as_published_rho_s_kg_m: rho_s_kg_m,
         notes,
+        parameter_estimates,
     };
     Ok(PredictionRun {
         satellite: satellite.name.clone(),

@@ -131,7 +131,7 @@ pub enum Model {
     /// Tomorrow = today: the start record repeated (the baseline every model must beat).
     #[serde(rename = "persistence")]
     Persistence,
-    /// Residual dipole + eddy currents + gravity gradient in IGRF-13 with m_z and P fitted
+    /// Residual dipole + eddy currents + gravity gradient in IGRF-14 with m_z and P fitted
     /// on the records before each prediction ([`crate::estimate`], issue 7).
     #[serde(rename = "combined")]
     Combined,
@@ -339,6 +339,45 @@ pub struct RunMetadata {
     pub as_published_rho_s_kg_m: Option<f64>,
     /// Human-readable notes: derived elements, assumptions, approximations.
     pub notes: Vec<String>,
+    /// `combined` only: the parameters of every prediction, each fitted on the records
+    /// strictly before its `cutoff`, with standard errors (issue 7). Empty for the other
+    /// models and in runs stored before this field existed.
+    #[serde(default)]
+    pub parameter_estimates: Vec<ParameterEstimate>,
+}
+
+/// The torque parameters one `combined` prediction used (edge units).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct ParameterEstimate {
+    /// Fitted on records strictly before this date (the first day it predicts).
+    pub cutoff: NaiveDate,
+    /// Record pairs fitted (0: the fit was refused).
+    pub pairs: usize,
+    /// The estimated parameters with standard errors (empty when refused).
+    pub estimates: Vec<NamedEstimate>,
+    /// Residual dipole along the spin axis used (A·m²; a priori 0 when refused).
+    pub dipole_z_a_m2: f64,
+    /// Eddy-current coefficient used (m⁴/Ω).
+    pub eddy_m4_ohm: f64,
+    /// Spin-rate correction from the current arc's recent residuals (rpm/day; 0 = none).
+    pub spin_rate_correction_rpm_per_day: f64,
+    /// RMS of the fit's axis residuals (deg), if fitted.
+    pub rms_angle_deg: Option<f64>,
+    /// Why the fit was refused, if it was.
+    pub refused: Option<String>,
+    /// Warnings of the fit (poorly determined or unphysical parameters).
+    pub warnings: Vec<String>,
+}
+
+/// One estimated parameter.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct NamedEstimate {
+    /// Name with unit suffix (`dipole_z_a_m2`, `eddy_m4_ohm`, …).
+    pub name: String,
+    /// Value.
+    pub value: f64,
+    /// Standard error.
+    pub standard_error: f64,
 }
 
 /// The result of one prediction run.

@@ -164,6 +164,7 @@ function render() {
   const { days, lastRec } = mergeDays();
   state.merged = days;
   renderTable();
+  renderEstimates();
   if (days.length === 0) {
     box.append(el("p", { class: "muted" }, "No records yet for this satellite."));
     return;
@@ -439,6 +440,66 @@ function renderRuns(r) {
   }
   const head = ["Run", "Mode", "Model", "Range", "Horizon (d)", "Status", "Created", "Summary"];
   box.append(el("table", {}, el("thead", {}, el("tr", {}, head.map((h) => el("th", { scope: "col", class: h === "Summary" ? "text" : null }, h)))), tbody));
+}
+
+// ---- estimated torque parameters (model `combined`) ------------------------------------
+
+const EST_LABELS = {
+  dipole_z_a_m2: ["m_z", "A·m²"],
+  eddy_m4_ohm: ["P", "m⁴/Ω"],
+  solar_radiation_n_m: ["κ", "N·m"],
+  bias_x_n_m: ["N_x", "N·m"],
+  bias_y_n_m: ["N_y", "N·m"],
+  bias_z_n_m: ["N_z", "N·m"],
+};
+
+function estimateText(e) {
+  const [label, unit] = EST_LABELS[e.name] || [e.name, ""];
+  const digits = Math.abs(e.value) >= 10 ? 1 : 4;
+  const v = Math.abs(e.value) < 1e-3 && e.value !== 0 ? e.value.toExponential(2) : e.value.toFixed(digits);
+  const s = Math.abs(e.standard_error) < 1e-3 && e.standard_error !== 0 ? e.standard_error.toExponential(1) : e.standard_error.toFixed(digits);
+  return `${label} = ${v} ± ${s} ${unit}`.trim();
+}
+
+/** The fits of the shown run: each prediction's parameters, fitted on records strictly
+ * before its cutoff, newest first (run metadata `parameter_estimates`). */
+function renderEstimates() {
+  const box = clear($("estimates"));
+  const run = state.current.run || {};
+  const list = (run.metadata && Array.isArray(run.metadata.parameter_estimates) && run.metadata.parameter_estimates) || [];
+  box.dataset.count = String(list.length);
+  if (list.length === 0) {
+    const why = run.model && run.model !== "combined" ? `model ${run.model} estimates nothing` : "no run shown";
+    box.append(el("p", { class: "muted" }, `Only the combined model fits torque parameters (${why}).`));
+    return;
+  }
+  const latest = list[list.length - 1];
+  box.append(
+    el("p", { id: "est-latest" },
+      `Latest (for ${latest.cutoff}, from ${latest.pairs} record pairs before it): `,
+      latest.estimates.length ? latest.estimates.map(estimateText).join(", ") : `a-priori parameters — ${latest.refused || "fit refused"}`,
+      latest.spin_rate_correction_rpm_per_day ? `; spin-rate correction ${fmt(latest.spin_rate_correction_rpm_per_day, 4)} rpm/day` : "",
+    ),
+  );
+  const tbody = el("tbody");
+  for (const pe of list.slice().reverse().slice(0, 40)) {
+    const mz = pe.estimates.find((e) => e.name === "dipole_z_a_m2");
+    const p = pe.estimates.find((e) => e.name === "eddy_m4_ohm");
+    const notes = [pe.refused ? `refused: ${pe.refused}` : null, ...(pe.warnings || [])].filter(Boolean).join("; ");
+    tbody.append(
+      el("tr", {},
+        el("td", {}, pe.cutoff),
+        el("td", {}, String(pe.pairs)),
+        el("td", {}, mz ? `${fmt(mz.value, 4)} ± ${fmt(mz.standard_error, 4)}` : `${fmt(pe.dipole_z_a_m2, 4)} (a priori)`),
+        el("td", {}, p ? `${fmt(p.value, 1)} ± ${fmt(p.standard_error, 1)}` : `${fmt(pe.eddy_m4_ohm, 1)} (a priori)`),
+        el("td", {}, fmt(pe.spin_rate_correction_rpm_per_day, 4)),
+        el("td", {}, isNum(pe.rms_angle_deg) ? fmt(pe.rms_angle_deg, 4) : "—"),
+        el("td", { class: notes ? "text wrap warn" : "text" }, notes || "—"),
+      ),
+    );
+  }
+  const head = ["For day", "Pairs", "m_z (A·m²)", "P (m⁴/Ω)", "dW/dt corr. (rpm/day)", "Fit rms (°)", "Notes"];
+  box.append(el("table", { id: "est-table" }, el("thead", {}, el("tr", {}, head.map((h) => el("th", { scope: "col", class: h === "Notes" ? "text" : null }, h)))), tbody));
 }
 
 // ---- accuracy -------------------------------------------------------------------------

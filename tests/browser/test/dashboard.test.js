@@ -284,6 +284,18 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     await page.goto(`${server.base}/satellite.html?name=SCD1`);
     await page.waitForSelector("#accuracy-table");
     assert.equal(await page.locator("#accuracy-table tbody tr").count(), leads.length);
+    // The nightly default model is combined: its daily-update run lists every fit, each
+    // made on the records strictly before the day it predicts.
+    assert.equal(job.summary.model, "combined");
+    await page.waitForSelector("#est-table");
+    const latestRun = list((await apiCall(server.base, "GET", "/satellites/SCD1/runs")).data, "runs")
+      .filter((r) => String(r.mode).replace("-", "_") === "daily_update")
+      .reduce((a, b) => (Number(b.id) > Number(a.id) ? b : a));
+    const estimates = latestRun.metadata.parameter_estimates;
+    assert.ok(estimates.length >= 20, `${estimates.length} fits`);
+    assert.equal(await page.locator("#est-table tbody tr").count(), Math.min(estimates.length, 40));
+    assert.match(await page.innerText("#est-latest"), /m_z = -0\.\d+ ± /);
+    assert.match(await page.innerText("#est-latest"), new RegExp(`for ${estimates[estimates.length - 1].cutoff}`));
     await screenshot(page, "satellite-SCD1-after-nightly");
   });
 
