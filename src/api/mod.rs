@@ -58,8 +58,8 @@ pub struct AppState {
     /// stored by this process replace the entry at once; runs stored by another process
     /// (the nightly jobs) are seen within [`runs::CACHE_REVALIDATE`].
     pub(crate) predictions_cache: Arc<Mutex<PredictionsCache>>,
-    /// Slots for simulations running at once.
-    simulations: Arc<tokio::sync::Semaphore>,
+    /// Slots for long computations running at once (simulations and `combined` runs).
+    heavy_computations: Arc<tokio::sync::Semaphore>,
 }
 
 /// (satellite, mode) → (run id, serialized run with rows, when the id was last checked).
@@ -81,7 +81,7 @@ impl AppState {
             store,
             settings: Arc::new(settings),
             predictions_cache: Arc::default(),
-            simulations: Arc::new(tokio::sync::Semaphore::new(
+            heavy_computations: Arc::new(tokio::sync::Semaphore::new(
                 simulations::MAX_CONCURRENT_SIMULATIONS,
             )),
         }

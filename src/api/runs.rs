@@ -286,6 +286,19 @@ pub async fn post_prediction(
         "records_used": records.len(),
     });
     let engine_options = options.clone();
+    // A `combined` run refits its torque parameters for every predicted day (seconds of
+    // CPU): it takes one of the slots bounded for long computations, like a simulation.
+    let _permit = if model == Model::Combined {
+        Some(
+            state
+                .heavy_computations
+                .acquire()
+                .await
+                .map_err(|e| ApiError::internal(&e))?,
+        )
+    } else {
+        None
+    };
     let run = tokio::task::spawn_blocking(move || {
         predict::predict(&satellite, &records, &weather, &engine_options)
     })

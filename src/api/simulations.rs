@@ -20,7 +20,8 @@ use crate::cli::simulate::{
     initial_attitude_preset, write_result,
 };
 
-/// Simulations running at once; more wait for a slot (one per core of the target host).
+/// Long computations (simulations, `combined` prediction runs) running at once; more wait
+/// for a slot (one per core of the target host).
 pub const MAX_CONCURRENT_SIMULATIONS: usize = 2;
 /// Most output rows one simulation may produce.
 pub const MAX_OUTPUT_ROWS: f64 = 20_000.0;
@@ -294,7 +295,7 @@ pub async fn post_simulation(
         args.spin_rate_rpm = args.spin_rate_rpm.or(Some(latest.w_rpm));
     }
     let _permit = state
-        .simulations
+        .heavy_computations
         .acquire()
         .await
         .map_err(|e| ApiError::internal(&e))?;
