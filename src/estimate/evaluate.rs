@@ -89,6 +89,16 @@ pub trait Predictor {
     ) -> Result<ModelPrediction, EstimateError>;
 }
 
+/// The record a prediction starts from: the history's last one (an empty history cannot
+/// be predicted from).
+fn start_record(history: &History) -> Result<&DailyRecord, EstimateError> {
+    history.last().ok_or(EstimateError::TooFewObservations {
+        pairs: 0,
+        needed: 1,
+        parameters: 0,
+    })
+}
+
 /// `persistence`: tomorrow = today (the last record, repeated).
 #[derive(Debug, Clone, Copy, Default)]
 pub struct Persistence;
@@ -102,11 +112,7 @@ impl Predictor for Persistence {
         history: &History,
         dates: &[NaiveDate],
     ) -> Result<ModelPrediction, EstimateError> {
-        let last = history.last().ok_or(EstimateError::TooFewObservations {
-            pairs: 0,
-            needed: 1,
-            parameters: 0,
-        })?;
+        let last = start_record(history)?;
         let states = dates
             .iter()
             .map(|d| PredictedState {
@@ -140,11 +146,7 @@ impl Predictor for Combined {
         history: &History,
         dates: &[NaiveDate],
     ) -> Result<ModelPrediction, EstimateError> {
-        let last = history.last().ok_or(EstimateError::TooFewObservations {
-            pairs: 0,
-            needed: 1,
-            parameters: 0,
-        })?;
+        let last = start_record(history)?;
         let prepared = prepare(&self.model, history, &self.config)?;
         let params = prepared.parameters;
         let fit_json = Some(serde_json::to_value(&prepared).unwrap_or(serde_json::Value::Null));
@@ -434,11 +436,7 @@ impl Predictor for Seed001 {
         history: &History,
         dates: &[NaiveDate],
     ) -> Result<ModelPrediction, EstimateError> {
-        let last = history.last().ok_or(EstimateError::TooFewObservations {
-            pairs: 0,
-            needed: 1,
-            parameters: 0,
-        })?;
+        let last = start_record(history)?;
         let horizon = dates
             .iter()
             .map(|d| (*d - last.date).num_days())
