@@ -250,45 +250,9 @@ fn write_table(out: &mut impl Write, r: &Evaluation) -> std::io::Result<()> {
     if let Some(c) = r.models.get("combined") {
         writeln!(out, "combined fits (start: estimates ± σ):")?;
         for (start, fit) in &c.parameters {
-            let est = summarise_fit(fit);
+            let est = fit["summary"].as_str().unwrap_or("no summary");
             writeln!(out, "  {start}: {est}")?;
         }
     }
     Ok(())
-}
-
-/// One line per combined prediction: estimates ± σ (or the refusal) and the spin-rate
-/// correction, from the JSON of [`crate::estimate::PreparedParameters`].
-fn summarise_fit(p: &serde_json::Value) -> String {
-    let mut parts = Vec::new();
-    match p["fit"]["estimates"].as_array() {
-        Some(a) => parts.push(
-            a.iter()
-                .map(|e| {
-                    format!(
-                        "{} = {:.4e} ± {:.1e}",
-                        e["name"].as_str().unwrap_or("?"),
-                        e["value"].as_f64().unwrap_or(f64::NAN),
-                        e["standard_error"].as_f64().unwrap_or(f64::NAN)
-                    )
-                })
-                .collect::<Vec<_>>()
-                .join(", "),
-        ),
-        None => parts.push(format!(
-            "a-priori parameters ({})",
-            p["refused"].as_str().unwrap_or("fit refused")
-        )),
-    }
-    let c = &p["spin_rate"];
-    if c.is_object() {
-        match c["pairs_used"].as_u64() {
-            Some(n) if n > 0 => parts.push(format!(
-                "dW/dt {:+.4} rpm/day from the last {n} pair(s)",
-                c["rate_rpm_per_day"].as_f64().unwrap_or(f64::NAN)
-            )),
-            _ => parts.push("no spin-rate correction".into()),
-        }
-    }
-    parts.join("; ")
 }

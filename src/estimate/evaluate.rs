@@ -149,7 +149,13 @@ impl Predictor for Combined {
         let last = start_record(history)?;
         let prepared = prepare(&self.model, history, &self.config)?;
         let params = prepared.parameters;
-        let fit_json = Some(serde_json::to_value(&prepared).unwrap_or(serde_json::Value::Null));
+        // The JSON of the prepared parameters, with their one-line summary (what the run
+        // notes and the table format print).
+        let mut fit_json = serde_json::to_value(&prepared).unwrap_or(serde_json::Value::Null);
+        if let Some(o) = fit_json.as_object_mut() {
+            o.insert("summary".into(), prepared.summary().into());
+        }
+        let fit_json = Some(fit_json);
         let states = self
             .model
             .predict(&params, last.date, record_state(last), dates)?
