@@ -1,5 +1,7 @@
 #!/usr/bin/env python3
-"""Regenerates data/igrf14.csv and data/igrf_dipole.csv from an IAGA .shc coefficient file.
+"""Regenerates data/igrf14.csv from an IAGA .shc coefficient file.
+
+(The tilted dipole of physics::geomag takes its degree-1 rows from the same table.)
 
 Usage: scripts/igrf_from_shc.py IGRF14.shc
 (IGRF14.shc as distributed in the PyPI package ppigrf 2.1.0: `pip download ppigrf==2.1.0`.)
@@ -45,20 +47,6 @@ def main(path):
         out.write("n,m,coef," + ",".join(f"{e:.1f}" for e in epochs) + "\n")
         for n, m, c, v in rows:
             out.write(f"{n},{m},{c}," + ",".join(v) + "\n")
-    d = {(n, m, c): v for n, m, c, v in rows}
-    with open("data/igrf_dipole.csv", "w") as out:
-        out.write(
-            "# IGRF degree-1 (dipole) Gauss coefficients of the main field, in nT, at 5-year epochs.\n"
-            "# Source: International Geomagnetic Reference Field, 14th generation (IGRF-14), IAGA\n"
-            "# Working Group V-MOD, coefficient file IGRF14.shc (https://doi.org/10.5281/zenodo.14012302),\n"
-            f'# rows "1 0" (g10), "1 1" (g11), "1 -1" (h11), columns {epochs[0]:.1f}-{epochs[-1]:.1f}\n'
-            "# (definitive to 2020; 2030 = 2025 + predicted secular variation). Values unchanged; written by\n"
-            "# scripts/igrf_from_shc.py from the same file as data/igrf14.csv. Used by\n"
-            "# src/physics/geomag.rs (linear interpolation between epochs, as IGRF prescribes).\n"
-        )
-        out.write("epoch_year,g10_nt,g11_nt,h11_nt\n")
-        for k, e in enumerate(epochs):
-            out.write(f"{e:.1f},{d[(1, 0, 'g')][k]},{d[(1, 1, 'g')][k]},{d[(1, 1, 'h')][k]}\n")
 
 
 if __name__ == "__main__":

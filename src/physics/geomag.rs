@@ -14,7 +14,8 @@
 //!
 //! ERRATA 4: the report does not give the dipole orientation. Here it comes from the IGRF
 //! degree-1 coefficients (g₁⁰, g₁¹, h₁¹) of the epoch, linearly interpolated between the
-//! 5-year models of `data/igrf_dipole.csv` (IGRF-14, 1900–2030). Writing the
+//! 5-year models of the bundled IGRF-14 table (`data/igrf14.csv`, 1900–2030, via
+//! [`crate::physics::igrf::IgrfModel::dipole_epochs`]). Writing the
 //! degree-1 potential as V = R³ (g·r)/r³ with g = (g₁¹, h₁¹, g₁⁰) in Earth-fixed axes gives
 //! B = R³/r³ [3(g·r̂)r̂ − g], i.e. eq. (21) with K = R³|g| and k̂_m = −g/|g|:
 //! - tilt β = acos(−g₁⁰/|g|) (angle between k̂_m and the rotation axis, ≈ 10.7° in 1993);
@@ -49,13 +50,12 @@ pub const WERTZ_DIPOLE_STRENGTH_T_M3: f64 = 7.943e15;
 pub const GMST_RATE_RAD_S: f64 =
     360.985_647_366_29 / SECONDS_PER_DAY * (std::f64::consts::PI / 180.0);
 
-/// The IGRF dipole coefficients bundled with spinaxis: `data/igrf_dipole.csv` (IGRF-14,
-/// 1900–2030, nT; the degree-1 rows of `data/igrf14.csv`), embedded at compile time.
-pub const BUNDLED_IGRF_DIPOLE_CSV: &str = include_str!("../../data/igrf_dipole.csv");
-
 /// Errors from the geomagnetic model.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum GeomagError {
+    /// The bundled IGRF table failed to load.
+    #[error("IGRF table: {0}")]
+    Igrf(#[from] crate::physics::igrf::IgrfError),
     /// A line of the coefficient table could not be parsed.
     #[error("IGRF dipole table, line {line}: {reason}")]
     Parse {
@@ -155,9 +155,22 @@ pub fn parse_igrf_dipole_csv(text: &str) -> Result<Vec<IgrfDipoleCoefficients>, 
     Ok(rows)
 }
 
-/// The bundled table [`BUNDLED_IGRF_DIPOLE_CSV`], parsed.
+/// The bundled dipole table: the degree-1 rows of the bundled IGRF-14 table
+/// ([`crate::physics::igrf::IgrfModel::bundled`]), one per epoch.
 pub fn bundled_igrf_dipole_table() -> Result<Vec<IgrfDipoleCoefficients>, GeomagError> {
-    parse_igrf_dipole_csv(BUNDLED_IGRF_DIPOLE_CSV)
+    let model = crate::physics::igrf::IgrfModel::bundled()?;
+    Ok(model
+        .dipole_epochs()
+        .into_iter()
+        .map(
+            |(epoch_year, g10_nt, g11_nt, h11_nt)| IgrfDipoleCoefficients {
+                epoch_year,
+                g10_nt,
+                g11_nt,
+                h11_nt,
+            },
+        )
+        .collect())
 }
 
 /// Decimal year of an epoch in Julian years from J2000.0: 2000.0 + (JD − 2451545.0)/365.25

@@ -163,6 +163,23 @@ impl IgrfModel {
         Self::from_csv(IGRF_CSV)
     }
 
+    /// The degree-1 (dipole) coefficients at each epoch of the table:
+    /// (decimal year, g₁⁰, g₁¹, h₁¹) in nT.
+    pub fn dipole_epochs(&self) -> Vec<(f64, f64, f64, f64)> {
+        self.epochs_year
+            .iter()
+            .enumerate()
+            .map(|(k, &y)| {
+                (
+                    y,
+                    self.g[k][idx(1, 0)],
+                    self.g[k][idx(1, 1)],
+                    self.h[k][idx(1, 1)],
+                )
+            })
+            .collect()
+    }
+
     /// First and last epoch of the table (decimal years).
     pub fn epoch_range_year(&self) -> (f64, f64) {
         (
