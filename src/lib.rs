@@ -5,6 +5,8 @@
 //!   analytic and numerical attitude propagators);
 //! - [`domain`]: the satellite and daily-record types shared by every layer;
 //! - [`bundled`]: the SCD1/SCD2 data shipped in `data/`, embedded at compile time;
+//! - [`model`]: the one prediction interface and every model (persistence, trend, seed001,
+//!   seed001-as-published, combined);
 //! - [`predict`]: the daily prediction engine over records (seed 001 §3.7.1);
 //! - [`cli`]: the command line (clap);
 //! - [`store`]: the SQLite store (every SQL statement); [`api`]: the HTTP API (axum);
@@ -17,6 +19,7 @@ pub mod config;
 pub mod domain;
 pub mod estimate;
 pub mod jobs;
+pub mod model;
 pub mod physics;
 pub mod predict;
 pub mod products;

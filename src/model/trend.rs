@@ -1,0 +1,96 @@
+//! `trend`: the spin axis keeps turning as it turned over the arc's last record interval.
+//!
+//! With the arc's previous record (axis û₀, rate W₀ at day t₀) and the start record
+//! (û₁, W₁ at t₁), the axis turns about n̂ = û₀ × û₁ / |û₀ × û₁| at the constant angular
+//! rate ω = ∠(û₀, û₁) / (t₁ − t₀) (rad/day) — a constant angular velocity on the sphere —
+//! and W changes by (W₁ − W₀) / (t₁ − t₀) per day:
+//!
+//! û(t) = R(n̂, ω (t − t₁)) û₁,   W(t) = W₁ + (W₁ − W₀) (t − t₁) / (t₁ − t₀).
+//!
+//! On an arc's first record (the history's only record, or a record that follows an
+//! attitude manoeuvre) there is no interval to extrapolate: the model is persistence.
+
+use super::{ModelError, ModelKind, ModelPrediction, PredictedState, Predictor};
+use crate::domain::DailyRecord;
+use crate::estimate::History;
+use crate::physics::frames::{ra_dec_from_vector, unit_vector_from_ra_dec};
+use chrono::NaiveDate;
+use nalgebra::{Rotation3, Unit};
+
+/// `trend`: constant angular velocity of the axis on the sphere and constant dW/dt,
+/// both from the arc's last record interval.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Trend;
+
+/// The arc's previous record before `last`, if `last` does not start an arc.
+fn previous_in_arc<'a>(history: &'a History, last: &DailyRecord) -> Option<&'a DailyRecord> {
+    if last.attitude_manoeuvre {
+        return None;
+    }
+    let recs = history.records();
+    recs.len().checked_sub(2).map(|i| &recs[i])
+}
+
+impl Predictor for Trend {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Trend
+    }
+
+    fn predict(
+        &self,
+        history: &History,
+        dates: &[NaiveDate],
+    ) -> Result<ModelPrediction, ModelError> {
+        let last = super::start_record(history)?;
+        super::check_dates(last.date, dates)?;
+        let u1 = unit_vector_from_ra_dec(last.alpha_deg.to_radians(), last.delta_deg.to_radians());
+        // (rotation axis, rad/day, rpm/day); none on an arc's first record.
+        let motion = previous_in_arc(history, last).map(|prev| {
+            let interval_days = (last.date - prev.date).num_days() as f64;
+            let u0 =
+                unit_vector_from_ra_dec(prev.alpha_deg.to_radians(), prev.delta_deg.to_radians());
+            let cross = u0.cross(&u1);
+            let angle_rad = cross.norm().atan2(u0.dot(&u1));
+            let axis = Unit::try_new(cross, f64::EPSILON);
+            (
+                axis,
+                angle_rad / interval_days,
+                (last.w_rpm - prev.w_rpm) / interval_days,
+            )
+        });
+        let states = dates
+            .iter()
+            .map(|d| {
+                let lead_days = (*d - last.date).num_days() as f64;
+                let (alpha_deg, delta_deg, w_rpm) = match &motion {
+                    None => (last.alpha_deg, last.delta_deg, last.w_rpm),
+                    Some((axis, rate_rad_per_day, w_rate_rpm_per_day)) => {
+                        let u = match axis {
+                            Some(n) => {
+                                Rotation3::from_axis_angle(n, rate_rad_per_day * lead_days) * u1
+                            }
+                            None => u1,
+                        };
+                        let (a, dl) = ra_dec_from_vector(&u);
+                        (
+                            a.to_degrees().rem_euclid(360.0),
+                            dl.to_degrees(),
+                            last.w_rpm + w_rate_rpm_per_day * lead_days,
+                        )
+                    }
+                };
+                PredictedState {
+                    date: *d,
+                    alpha_deg,
+                    delta_deg,
+                    w_rpm,
+                    uncertainty: None,
+                }
+            })
+            .collect();
+        Ok(ModelPrediction {
+            states,
+            ..ModelPrediction::default()
+        })
+    }
+}
