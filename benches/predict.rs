@@ -3,7 +3,8 @@
 //! engine itself is what is measured.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use spinaxis::predict::{Mode, Model, PredictOptions, predict};
+use spinaxis::model::ModelKind;
+use spinaxis::predict::{Mode, PredictOptions, predict};
 use std::hint::black_box;
 
 fn bench_predict(c: &mut Criterion) {
@@ -12,7 +13,7 @@ fn bench_predict(c: &mut Criterion) {
     let weather = spinaxis::bundled::space_weather().expect("bundled space weather");
     assert_eq!(records.len(), 40);
     let mut group = c.benchmark_group("predict_40_days_scd1");
-    for model in [Model::Seed001, Model::Seed001AsPublished] {
+    for model in [ModelKind::Seed001, ModelKind::Seed001AsPublished] {
         for mode in [Mode::DailyUpdate, Mode::NoUpdate] {
             let options = PredictOptions {
                 model,

@@ -8,6 +8,7 @@
 //! - [`model`]: the one prediction interface and every model (persistence, trend, seed001,
 //!   seed001-as-published, combined);
 //! - [`predict`]: the daily prediction engine over records (seed 001 §3.7.1);
+//! - [`evaluate`]: honest scoring of any set of models against the records;
 //! - [`cli`]: the command line (clap);
 //! - [`store`]: the SQLite store (every SQL statement); [`api`]: the HTTP API (axum);
 //!   [`config`]: the server's typed settings.
@@ -18,6 +19,7 @@ pub mod cli;
 pub mod config;
 pub mod domain;
 pub mod estimate;
+pub mod evaluate;
 pub mod jobs;
 pub mod model;
 pub mod physics;

@@ -3,10 +3,11 @@
 //! harness of issue 7 and never fit on a day they predict.
 
 use chrono::NaiveDate;
-use spinaxis::estimate::evaluate::{Combined, EvalMode, Persistence, evaluate};
 use spinaxis::estimate::{FitConfig, SatelliteModel};
+use spinaxis::evaluate::evaluate;
+use spinaxis::model::{Combined, ModelKind, Persistence};
 use spinaxis::physics::igrf::IgrfModel;
-use spinaxis::predict::{Mode, Model, PredictOptions, predict};
+use spinaxis::predict::{Mode, PredictOptions, predict};
 
 fn date(s: &str) -> NaiveDate {
     NaiveDate::parse_from_str(s, "%Y-%m-%d").unwrap()
@@ -18,7 +19,7 @@ fn persistence_repeats_the_start_record() {
     let recs = spinaxis::bundled::records("SCD2").unwrap();
     let weather = spinaxis::bundled::space_weather().unwrap();
     let mut o = PredictOptions::new(Mode::DailyUpdate);
-    o.model = Model::Persistence;
+    o.model = ModelKind::Persistence;
     o.horizon_days = 2;
     let run = predict(&sat, &recs, &weather, &o).unwrap();
     for (row, prev) in run.rows.iter().zip(recs.iter()) {
@@ -38,8 +39,14 @@ fn persistence_repeats_the_start_record() {
     assert!(run.rows.iter().filter(|r| r.is_forecast()).all(
         |r| (r.alpha_deg - last.alpha_deg).abs() < 1e-9 && (r.w_rpm - last.w_rpm).abs() < 1e-9
     ));
-    assert_eq!("persistence".parse::<Model>().unwrap(), Model::Persistence);
-    assert_eq!("combined".parse::<Model>().unwrap(), Model::Combined);
+    assert_eq!(
+        "persistence".parse::<ModelKind>().unwrap(),
+        ModelKind::Persistence
+    );
+    assert_eq!(
+        "combined".parse::<ModelKind>().unwrap(),
+        ModelKind::Combined
+    );
 }
 
 #[test]
@@ -50,7 +57,7 @@ fn combined_in_the_engine_matches_the_evaluation_and_reports_its_fits() {
     let weather = spinaxis::bundled::space_weather().unwrap();
     let (from, to) = (date("1993-07-31"), date("1993-08-03"));
     let mut o = PredictOptions::new(Mode::DailyUpdate);
-    o.model = Model::Combined;
+    o.model = ModelKind::Combined;
     o.from = Some(from);
     o.to = Some(to);
     o.horizon_days = 0;
@@ -64,7 +71,8 @@ fn combined_in_the_engine_matches_the_evaluation_and_reports_its_fits() {
         "SCD1",
         &[&c, &Persistence],
         &recs,
-        EvalMode::DailyUpdate,
+        Mode::DailyUpdate,
+        0,
         from,
         to,
     )

@@ -5,9 +5,11 @@
 //! tabulate them.
 
 use chrono::NaiveDate;
-use spinaxis::estimate::evaluate::{Combined, EvalMode, Evaluation, Persistence, evaluate};
 use spinaxis::estimate::{FitConfig, SatelliteModel};
+use spinaxis::evaluate::{Evaluation, evaluate};
+use spinaxis::model::{Combined, Persistence};
 use spinaxis::physics::igrf::{IGRF_MAX_DEGREE, IgrfModel};
+use spinaxis::predict::Mode;
 
 fn date(s: &str) -> NaiveDate {
     NaiveDate::parse_from_str(s, "%Y-%m-%d").unwrap()
@@ -27,7 +29,8 @@ fn daily_update(name: &str, from: &str, to: &str) -> Evaluation {
         name,
         &[&combined, &Persistence],
         &recs,
-        EvalMode::DailyUpdate,
+        Mode::DailyUpdate,
+        0,
         date(from),
         date(to),
     )

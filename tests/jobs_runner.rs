@@ -8,8 +8,9 @@ use spinaxis::domain::DailyRecord;
 use spinaxis::jobs::runner::{NightlyConfig, NightlyRunner, RunOutcome, Trigger};
 use spinaxis::jobs::schedule::{Clock, ManualClock};
 use spinaxis::jobs::settings::JobSettings;
+use spinaxis::predict::Mode;
 use spinaxis::store::jobs::{Claim, JobStatus, JobsTable};
-use spinaxis::store::{OnConflict, RunMode, Store};
+use spinaxis::store::{OnConflict, Store};
 
 fn d(s: &str) -> NaiveDate {
     s.parse().unwrap()
@@ -44,7 +45,7 @@ impl Env {
     fn runner_with(&self, edit: impl FnOnce(&mut NightlyConfig)) -> NightlyRunner {
         let mut config = NightlyConfig {
             products_dir: Some(self.products.clone()),
-            model: spinaxis::predict::Model::Seed001,
+            model: spinaxis::model::ModelKind::Seed001,
             ..NightlyConfig::default()
         };
         edit(&mut config);
@@ -129,7 +130,7 @@ async fn running_twice_for_a_date_duplicates_nothing() {
         .collect();
     let latest = e
         .store
-        .latest_run("SCD2", RunMode::DailyUpdate)
+        .latest_run("SCD2", Mode::DailyUpdate)
         .await
         .unwrap()
         .unwrap();
@@ -303,7 +304,7 @@ async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
 
     let run = e
         .store
-        .latest_run("SCD2", RunMode::DailyUpdate)
+        .latest_run("SCD2", Mode::DailyUpdate)
         .await
         .unwrap()
         .unwrap();
@@ -458,7 +459,7 @@ async fn earlier_forecasts_are_scored_by_lead_time() {
     // the daily-update run of the 25 Aug job does for that day: same pointing error
     let run = e
         .store
-        .latest_run("SCD1", RunMode::DailyUpdate)
+        .latest_run("SCD1", Mode::DailyUpdate)
         .await
         .unwrap()
         .unwrap();
@@ -586,7 +587,7 @@ async fn the_scheduler_started_by_serve_recovers_then_runs_the_job_at_its_time()
 async fn the_default_nightly_model_is_combined_and_fits_before_each_day() {
     assert_eq!(
         NightlyConfig::default().model,
-        spinaxis::predict::Model::Combined
+        spinaxis::model::ModelKind::Combined
     );
     let e = env().await;
     let job = ran(NightlyRunner::new(
@@ -614,16 +615,13 @@ async fn the_default_nightly_model_is_combined_and_fits_before_each_day() {
             .map(str::to_owned)
             .collect();
         assert!(!notes.is_empty(), "{:?}", h.metadata);
-        if h.mode == RunMode::DailyUpdate {
+        if h.mode == Mode::DailyUpdate {
             // One fit per predicted record day (30 days of history) plus the forecast's.
             assert!(notes.len() >= 25, "{}", notes.len());
         }
     }
     // The forecast moves (a fitted model), unlike persistence.
-    let daily = runs
-        .iter()
-        .find(|h| h.mode == RunMode::DailyUpdate)
-        .unwrap();
+    let daily = runs.iter().find(|h| h.mode == Mode::DailyUpdate).unwrap();
     let run = e.store.get_run(daily.id).await.unwrap();
     let fc: Vec<_> = run
         .rows

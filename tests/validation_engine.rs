@@ -21,12 +21,11 @@
 
 use chrono::{Days, NaiveDate};
 use serde::Deserialize;
+use spinaxis::model::ModelKind;
 use spinaxis::physics::geometry::{pointing_error_rad, sun_aspect_angle_rad};
 use spinaxis::physics::sun::sun_position;
 use spinaxis::physics::time::Epoch;
-use spinaxis::predict::{
-    Mode, Model, PredictOptions, PredictionRow, PredictionRun, predict_bundled,
-};
+use spinaxis::predict::{Mode, PredictOptions, PredictionRow, PredictionRun, predict_bundled};
 use std::collections::HashMap;
 
 #[derive(Debug, Deserialize)]
@@ -73,7 +72,7 @@ fn date(s: &str) -> Option<NaiveDate> {
 fn run(
     satellite: &str,
     mode: Mode,
-    model: Model,
+    model: ModelKind,
     from: Option<&str>,
     to: Option<&str>,
 ) -> PredictionRun {
@@ -156,7 +155,7 @@ fn val_seed001_as_published_scd1_daily_update_matches_tables_3_and_4() {
     let run = run(
         "SCD1",
         Mode::DailyUpdate,
-        Model::Seed001AsPublished,
+        ModelKind::Seed001AsPublished,
         None,
         None,
     );
@@ -238,7 +237,7 @@ fn val_seed001_as_published_scd2_daily_update_matches_tables_5_and_6() {
     let run = run(
         "SCD2",
         Mode::DailyUpdate,
-        Model::Seed001AsPublished,
+        ModelKind::Seed001AsPublished,
         None,
         None,
     );
@@ -349,7 +348,7 @@ fn val_no_update_arc_scd2_period_c_matches_tables_12_and_14() {
         .into_iter()
         .filter(|r| r.period.as_deref() == Some("C"))
         .collect();
-    for model in [Model::Seed001AsPublished, Model::Seed001] {
+    for model in [ModelKind::Seed001AsPublished, ModelKind::Seed001] {
         let run = run(
             "SCD2",
             Mode::NoUpdate,
@@ -427,7 +426,7 @@ fn val_no_update_arc_scd2_period_c_matches_tables_12_and_14() {
 #[test]
 fn val_seed001_corrected_drift_is_tiny() {
     for sat in ["SCD1", "SCD2"] {
-        let run = run(sat, Mode::DailyUpdate, Model::Seed001, None, None);
+        let run = run(sat, Mode::DailyUpdate, ModelKind::Seed001, None, None);
         check_invariants(&run);
         let records = spinaxis::bundled::records(sat).unwrap();
         let mut max_motion: f64 = 0.0;
@@ -481,7 +480,7 @@ fn val_no_update_scd1_arcs_against_tables_7_and_9_first_day_then_pinned() {
         let run = run(
             "SCD1",
             Mode::NoUpdate,
-            Model::Seed001AsPublished,
+            ModelKind::Seed001AsPublished,
             Some(from),
             Some(to),
         );

@@ -670,8 +670,10 @@ pub struct ImportResponse {
 pub struct PredictionRequest {
     /// `daily_update` or `no_update`.
     #[schema(value_type = String, example = "daily_update")]
-    pub mode: crate::store::RunMode,
-    /// Model variant: `seed001` (default) or `seed001-as-published`.
+    #[serde(with = "crate::predict::mode::stored")]
+    pub mode: crate::predict::Mode,
+    /// Model: `seed001` (default), `seed001-as-published`, `persistence`, `trend` or
+    /// `combined`.
     #[serde(default)]
     pub model: Option<String>,
     /// First record date to use (default: the first stored).

@@ -43,7 +43,8 @@ use utoipa_axum::router::OpenApiRouter;
 use utoipa_axum::routes;
 
 use crate::config::Settings;
-use crate::store::{RunMode, Store};
+use crate::predict::Mode;
+use crate::store::Store;
 use error::{ApiError, ErrorBody};
 
 /// Shared state of every handler (cheap to clone).
@@ -63,7 +64,7 @@ pub struct AppState {
 }
 
 /// (satellite, mode) → (run id, serialized run with rows, when the id was last checked).
-pub(crate) type PredictionsCache = HashMap<(String, RunMode), (i64, Bytes, std::time::Instant)>;
+pub(crate) type PredictionsCache = HashMap<(String, Mode), (i64, Bytes, std::time::Instant)>;
 
 impl AppState {
     /// Forgets the cached predictions of a satellite (after a run or a deletion).
@@ -143,6 +144,7 @@ fn api_routes() -> OpenApiRouter<AppState> {
             records::put_record,
             records::delete_record
         ))
+        .routes(routes!(runs::list_models))
         .routes(routes!(runs::list_runs))
         .routes(routes!(runs::get_run))
         .routes(routes!(runs::latest_predictions, runs::post_prediction))

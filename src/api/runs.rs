@@ -21,8 +21,9 @@ use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiJson, ApiPath, ApiQuery};
 use super::records::check_range;
 use crate::domain::SpaceWeatherPeriod;
-use crate::predict::{self, Mode, Model, PredictError, PredictOptions};
-use crate::store::{NewRun, RunHeader, RunMode, StoredPredictionRow, StoredRun};
+use crate::model::ModelKind;
+use crate::predict::{self, Mode, PredictError, PredictOptions};
+use crate::store::{NewRun, RunHeader, StoredPredictionRow, StoredRun};
 
 /// A run's header (as listed).
 #[derive(Debug, Serialize, ToSchema)]
@@ -33,7 +34,8 @@ pub struct RunSummaryDto {
     pub satellite: String,
     /// `daily_update` or `no_update`.
     #[schema(value_type = String)]
-    pub mode: RunMode,
+    #[serde(with = "crate::predict::mode::stored")]
+    pub mode: Mode,
     /// Model variant.
     pub model: String,
     /// The request and the engine's options.
@@ -131,13 +133,41 @@ pub async fn list_runs(
     ))
 }
 
+/// One prediction model the engine runs ([`ModelKind`], the one list).
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ModelDto {
+    /// The model's name, as `model` of a prediction request takes it.
+    pub name: &'static str,
+    /// What the model is.
+    pub description: &'static str,
+    /// Whether a request without `model` runs it.
+    pub default: bool,
+}
+
+/// The prediction models (the dashboard's run form lists these).
+#[utoipa::path(get, path = "/api/v1/models", tag = "predictions",
+    responses((status = 200, body = [ModelDto])))]
+pub async fn list_models() -> Json<Vec<ModelDto>> {
+    Json(
+        ModelKind::ALL
+            .iter()
+            .map(|k| ModelDto {
+                name: k.as_str(),
+                description: k.description(),
+                default: *k == ModelKind::default(),
+            })
+            .collect(),
+    )
+}
+
 /// Query of `GET /predictions`.
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
 #[serde(deny_unknown_fields)]
 pub struct PredictionsQuery {
     /// `daily_update` (default) or `no_update`.
     #[param(value_type = Option<String>)]
-    pub mode: Option<RunMode>,
+    #[serde(default, with = "crate::predict::mode::stored_opt")]
+    pub mode: Option<Mode>,
 }
 
 /// The rows of the satellite's latest run in `mode` (default `daily_update`), with the
@@ -151,7 +181,7 @@ pub async fn latest_predictions(
     ApiPath(name): ApiPath<String>,
     ApiQuery(q): ApiQuery<PredictionsQuery>,
 ) -> ApiResult<Response> {
-    let mode = q.mode.unwrap_or(RunMode::DailyUpdate);
+    let mode = q.mode.unwrap_or(Mode::DailyUpdate);
     let key = (name.clone(), mode);
     let cached = state
         .predictions_cache
@@ -166,7 +196,7 @@ pub async fn latest_predictions(
     let Some(run_id) = state.store.latest_run_id(&name, mode).await? else {
         return Err(ApiError::not_found(format!(
             "satellite '{name}' has no {} run yet (POST /api/v1/satellites/{name}/predictions)",
-            mode.as_str()
+            mode.stored_name()
         )));
     };
     let body = match cached {
@@ -233,8 +263,8 @@ pub async fn post_prediction(
     ApiPath(name): ApiPath<String>,
     ApiJson(req): ApiJson<PredictionRequest>,
 ) -> ApiResult<(StatusCode, Json<RunDto>)> {
-    let model: Model = match &req.model {
-        None => Model::default(),
+    let model: ModelKind = match &req.model {
+        None => ModelKind::default(),
         Some(m) => m
             .parse()
             .map_err(|e: String| ApiError::invalid_field("model", e))?,
@@ -266,10 +296,7 @@ pub async fn post_prediction(
         })
         .collect();
     let options = PredictOptions {
-        mode: match req.mode {
-            RunMode::DailyUpdate => Mode::DailyUpdate,
-            RunMode::NoUpdate => Mode::NoUpdate,
-        },
+        mode: req.mode,
         model,
         from: req.from,
         to: req.to,
@@ -277,7 +304,7 @@ pub async fn post_prediction(
         space_weather_override: req.space_weather_override,
     };
     let parameters = serde_json::json!({
-        "mode": req.mode,
+        "mode": req.mode.stored_name(),
         "model": model.as_str(),
         "from": req.from,
         "to": req.to,
@@ -288,7 +315,7 @@ pub async fn post_prediction(
     let engine_options = options.clone();
     // A `combined` run refits its torque parameters for every predicted day (seconds of
     // CPU): it takes one of the slots bounded for long computations, like a simulation.
-    let _permit = if model == Model::Combined {
+    let _permit = if model.is_expensive() {
         Some(
             state
                 .heavy_computations

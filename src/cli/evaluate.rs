@@ -1,12 +1,12 @@
 //! `spinaxis evaluate`: honest evaluation of a model against the bundled records, beside
-//! `seed001` and `persistence` on the same days (issue 7). Every prediction is fitted on
+//! `seed001`, `persistence` and `trend` on the same days. Every prediction is fitted on
 //! the records strictly before its first scored day ([`crate::estimate::History`]).
 
-use crate::estimate::evaluate::{
-    Combined, EvalMode, Evaluation, Persistence, Predictor, Seed001, evaluate,
-};
-use crate::estimate::{EstimateError, FitConfig, SatelliteModel};
-use crate::physics::igrf::{IGRF_MAX_DEGREE, IgrfError, IgrfModel};
+use crate::estimate::FitConfig;
+use crate::evaluate::{Evaluation, evaluate};
+use crate::model::{ModelContext, ModelError, ModelKind, Predictor, build};
+use crate::physics::igrf::IGRF_MAX_DEGREE;
+use crate::predict::Mode;
 use chrono::NaiveDate;
 use clap::{Args, ValueEnum};
 use std::io::Write;
@@ -18,14 +18,14 @@ pub struct EvaluateArgs {
     /// Satellite name (bundled: SCD1, SCD2).
     #[arg(long)]
     pub satellite: String,
-    /// The model under evaluation (compared beside seed001 and persistence).
+    /// The model under evaluation (compared beside seed001, persistence and trend).
     #[arg(long, value_enum, default_value = "combined")]
-    pub model: EvalModelArg,
+    pub model: ModelKind,
     /// daily-update: each day from the previous record, fitted on the records before it;
     /// no-update: from the record at --from on (a manoeuvre starts a new arc);
     /// forecast: from every record, --horizon-days ahead within its arc.
     #[arg(long, value_enum)]
-    pub mode: EvalModeArg,
+    pub mode: Mode,
     /// Start date (YYYY-MM-DD): the first prediction starts from this record.
     #[arg(long, value_name = "DATE")]
     pub from: NaiveDate,
@@ -57,30 +57,6 @@ pub struct EvaluateArgs {
     pub format: EvalFormat,
 }
 
-/// `--model` values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum EvalModelArg {
-    /// Residual dipole + eddy currents + gravity gradient in IGRF, parameters estimated.
-    Combined,
-    /// The corrected seed 001 engine.
-    #[value(name = "seed001")]
-    Seed001,
-    /// Tomorrow = today.
-    Persistence,
-}
-
-/// `--mode` values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum EvalModeArg {
-    /// One-day predictions from the previous record.
-    DailyUpdate,
-    /// Arcs propagated from their first record.
-    NoUpdate,
-    /// From every record up to --horizon-days ahead within its arc (the nightly
-    /// forecast's use).
-    Forecast,
-}
-
 /// `--format` values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum EvalFormat {
@@ -102,12 +78,9 @@ pub enum EvaluateError {
     /// Bad arguments.
     #[error("{0}")]
     Arguments(String),
-    /// Field model.
-    #[error("IGRF: {0}")]
-    Igrf(#[from] IgrfError),
-    /// Estimation / prediction.
+    /// A model failed.
     #[error("{0}")]
-    Estimate(#[from] EstimateError),
+    Model(#[from] ModelError),
     /// Writing the output.
     #[error("writing output: {0}")]
     Io(#[from] std::io::Error),
@@ -157,40 +130,35 @@ pub fn evaluation(args: &EvaluateArgs) -> Result<Evaluation, EvaluateError> {
             "--from must be a record date and the range must overlap the records ({first} to {last})"
         )));
     }
-    let model =
-        SatelliteModel::from_satellite(&satellite, IgrfModel::bundled()?, args.field_degree)?;
-    let combined = Combined {
-        model,
-        config: FitConfig {
+    let context = ModelContext {
+        space_weather: &weather,
+        orbit_records: &records,
+        fit: FitConfig {
             bias: args.fit_bias,
             solar_radiation: args.fit_srp,
             window_days: args.fit_window_days,
             spin_rate_memory: !args.no_spin_rate_memory,
             ..FitConfig::default()
         },
+        field_degree: args.field_degree,
+        ..ModelContext::new(&satellite)
     };
-    let seed = Seed001 {
-        satellite: satellite.clone(),
-        space_weather: weather,
-    };
-    let persistence = Persistence;
-    let predictors: Vec<&dyn Predictor> = match args.model {
-        EvalModelArg::Combined => vec![&combined, &seed, &persistence],
-        EvalModelArg::Seed001 => vec![&seed, &persistence],
-        EvalModelArg::Persistence => vec![&persistence, &seed],
-    };
-    let mode = match args.mode {
-        EvalModeArg::DailyUpdate => EvalMode::DailyUpdate,
-        EvalModeArg::NoUpdate => EvalMode::NoUpdate,
-        EvalModeArg::Forecast => EvalMode::Forecast {
-            horizon_days: args.horizon_days,
-        },
-    };
+    // The model asked for, beside seed001 (`evaluate` adds persistence and trend).
+    let mut kinds = vec![args.model];
+    if args.model != ModelKind::Seed001 {
+        kinds.push(ModelKind::Seed001);
+    }
+    let models = kinds
+        .into_iter()
+        .map(|k| build(k, &context))
+        .collect::<Result<Vec<_>, _>>()?;
+    let predictors: Vec<&dyn Predictor> = models.iter().map(|m| m.as_ref()).collect();
     Ok(evaluate(
         &satellite.name,
         &predictors,
         &records,
-        mode,
+        args.mode,
+        args.horizon_days,
         args.from,
         args.to,
     )?)

@@ -11,7 +11,30 @@ pub mod serve;
 pub mod simulate;
 pub mod token;
 
-use clap::{Parser, Subcommand};
+use crate::model::ModelKind;
+use crate::predict::Mode;
+use clap::builder::PossibleValue;
+use clap::{Parser, Subcommand, ValueEnum};
+
+/// `--mode` takes the modes' one CLI spelling ([`Mode::as_str`]).
+impl ValueEnum for Mode {
+    fn value_variants<'a>() -> &'a [Self] {
+        &Mode::ALL
+    }
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(self.as_str()).help(self.description()))
+    }
+}
+
+/// `--model` and `--nightly-model` take the models' one spelling ([`ModelKind::as_str`]).
+impl ValueEnum for ModelKind {
+    fn value_variants<'a>() -> &'a [Self] {
+        &ModelKind::ALL
+    }
+    fn to_possible_value(&self) -> Option<PossibleValue> {
+        Some(PossibleValue::new(self.as_str()).help(self.description()))
+    }
+}
 
 /// spinaxis: spin-axis attitude prediction for spin-stabilised satellites (SCD1, SCD2).
 #[derive(Debug, Parser)]
@@ -35,7 +58,7 @@ pub enum Command {
     Serve(serve::ServeArgs),
     /// Create, revoke or list API tokens.
     Token(token::TokenArgs),
-    /// Evaluate a model against the bundled records, beside seed001 and persistence; every
-    /// fit sees only records before the days it is scored on.
+    /// Evaluate a model against the bundled records, beside seed001, persistence and trend;
+    /// every fit sees only records before the days it is scored on.
     Evaluate(evaluate::EvaluateArgs),
 }

@@ -1,8 +1,9 @@
 //! `spinaxis predict`: the daily engine over the bundled records, printed as a table, CSV
 //! or JSON.
 
+use crate::model::ModelKind;
 use crate::predict::{
-    Mode, Model, PredictError, PredictOptions, PredictionRow, PredictionRun, Stats, predict_bundled,
+    Mode, PredictError, PredictOptions, PredictionRow, PredictionRun, Stats, predict_bundled,
 };
 use chrono::NaiveDate;
 use clap::{Args, ValueEnum};
@@ -18,10 +19,10 @@ pub struct PredictArgs {
     /// daily-update: each day starts from the previous record; no-update: arcs propagate
     /// from their first record (a manoeuvre record starts a new arc).
     #[arg(long, value_enum)]
-    pub mode: ModeArg,
-    /// Torque model.
+    pub mode: Mode,
+    /// Model.
     #[arg(long, value_enum, default_value = "seed001")]
-    pub model: ModelArg,
+    pub model: ModelKind,
     /// First record date used (YYYY-MM-DD); default: the first record.
     #[arg(long, value_name = "DATE")]
     pub from: Option<NaiveDate>,
@@ -36,30 +37,6 @@ pub struct PredictArgs {
     pub format: Format,
 }
 
-/// `--mode` values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ModeArg {
-    /// Daily update from the records.
-    DailyUpdate,
-    /// No update within an arc.
-    NoUpdate,
-}
-
-/// `--model` values.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ModelArg {
-    /// Corrected physics (default).
-    #[value(name = "seed001")]
-    Seed001,
-    /// Eq. (42) as printed with the report's effective ρS (validation only).
-    #[value(name = "seed001-as-published")]
-    Seed001AsPublished,
-    /// Tomorrow = today (baseline).
-    Persistence,
-    /// Estimated residual dipole + eddy + gravity gradient (issue 7).
-    Combined,
-}
-
 /// `--format` values.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum Format {
@@ -69,26 +46,6 @@ pub enum Format {
     Csv,
     /// `{"satellite", "mode", "model", "rows", "summary", "metadata"}`.
     Json,
-}
-
-impl From<ModeArg> for Mode {
-    fn from(m: ModeArg) -> Self {
-        match m {
-            ModeArg::DailyUpdate => Mode::DailyUpdate,
-            ModeArg::NoUpdate => Mode::NoUpdate,
-        }
-    }
-}
-
-impl From<ModelArg> for Model {
-    fn from(m: ModelArg) -> Self {
-        match m {
-            ModelArg::Seed001 => Model::Seed001,
-            ModelArg::Seed001AsPublished => Model::Seed001AsPublished,
-            ModelArg::Persistence => Model::Persistence,
-            ModelArg::Combined => Model::Combined,
-        }
-    }
 }
 
 /// Errors of `spinaxis predict`.
@@ -111,8 +68,8 @@ pub enum PredictCliError {
 /// Runs `spinaxis predict` and prints to stdout.
 pub fn run(args: &PredictArgs) -> Result<(), PredictCliError> {
     let options = PredictOptions {
-        mode: args.mode.into(),
-        model: args.model.into(),
+        mode: args.mode,
+        model: args.model,
         from: args.from,
         to: args.to,
         horizon_days: args.horizon_days,

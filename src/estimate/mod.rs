@@ -13,9 +13,8 @@
 //! **No look-ahead, structurally.** [`fit`] receives only a [`History`], and a `History`
 //! can only be built by [`History::strictly_before`], which drops every record on or
 //! after its cutoff date. A prediction scored on days ≥ cutoff therefore cannot have been
-//! fitted on any of them — see [`evaluate`].
+//! fitted on any of them — see [`crate::evaluate`].
 
-pub mod evaluate;
 pub mod lm;
 pub mod spin_rate;
 
@@ -731,4 +730,4 @@ pub fn prepare(
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

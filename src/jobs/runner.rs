@@ -29,12 +29,11 @@ use serde::Serialize;
 use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
 use crate::jobs::alerts::{AlertKind, DayView, constraint_alerts, data_alerts};
 use crate::jobs::scoring::{ForecastPoint, score_forecasts};
-use crate::predict::{
-    self, Mode, Model, PredictError, PredictOptions, PredictionRow, PredictionRun,
-};
+use crate::model::{ModelContext, ModelError, ModelKind};
+use crate::predict::{self, Mode, PredictError, PredictOptions, PredictionRow, PredictionRun};
 use crate::products::{ForecastSample, ProductError, ProductMeta, aem::write_aem, csv::write_csv};
 use crate::store::jobs::{AlertSync, Claim, Job, JobStatus};
-use crate::store::{NewRun, RunMode, Store, StoreError, StoredPredictionRow};
+use crate::store::{NewRun, Store, StoreError, StoredPredictionRow};
 
 /// The job kind stored in `jobs.kind`.
 pub const NIGHTLY: &str = "nightly";
@@ -51,7 +50,7 @@ pub struct NightlyConfig {
     pub history_days: u32,
     /// Engine model (default `combined`: it beats `seed001` and `persistence` at every
     /// forecast lead 1–7 days on the bundled records, docs/torques-estimation.md).
-    pub model: Model,
+    pub model: ModelKind,
     /// Where products are written (`<dir>/<SAT>/<SAT>_<date>.aem|csv` plus
     /// `latest.aem|csv`); `None`: kept in the database only.
     pub products_dir: Option<PathBuf>,
@@ -67,7 +66,7 @@ impl Default for NightlyConfig {
         Self {
             horizon_days: predict::DEFAULT_HORIZON_DAYS,
             history_days: 30,
-            model: Model::Combined,
+            model: ModelKind::Combined,
             products_dir: None,
             originator: "SPINAXIS".into(),
             stale_after_s: 120,
@@ -126,6 +125,9 @@ pub enum SatelliteError {
         /// The engine's error.
         source: PredictError,
     },
+    /// The model could not be built (e.g. no published calibration, field model).
+    #[error("model: {0}")]
+    Model(#[from] ModelError),
     /// The computation's worker thread panicked or was cancelled.
     #[error("prediction worker: {0}")]
     Worker(String),
@@ -360,14 +362,55 @@ impl NightlyRunner {
         Ok(out)
     }
 
-    /// One satellite's part of a job.
+    /// One satellite's part of a job: its inputs, both runs, then what is stored and
+    /// written from them.
     async fn run_satellite(
         &self,
         job_id: i64,
         sat: &Satellite,
         for_date: NaiveDate,
     ) -> Result<SatelliteOutcome, SatelliteError> {
-        let cfg = &self.config;
+        let inputs = self.inputs(sat, for_date).await?;
+        let runs = self.compute_runs(sat, &inputs).await?;
+        let daily = &runs[0].1;
+        let forecast_rows: Vec<&PredictionRow> = daily
+            .rows
+            .iter()
+            .filter(|r| r.date > inputs.latest)
+            .collect();
+        if forecast_rows.is_empty() {
+            return Err(SatelliteError::NoForecast);
+        }
+        let (run_ids, forecast_points) = self
+            .store_runs(job_id, sat, for_date, &inputs, &runs)
+            .await?;
+        let new_scores = self.score_earlier_forecasts(job_id, sat, &inputs).await?;
+        let alerts = self
+            .raise_alerts(job_id, sat, for_date, &inputs, daily)
+            .await?;
+        let products = self
+            .write_products(job_id, sat, for_date, inputs.latest, &forecast_rows)
+            .await?;
+        Ok(SatelliteOutcome {
+            satellite: sat.name.clone(),
+            status: "succeeded",
+            error: None,
+            latest_record: Some(inputs.latest),
+            from: Some(inputs.from),
+            run_ids,
+            forecast_points,
+            new_scores,
+            alerts,
+            products,
+        })
+    }
+
+    /// The records up to the job's date, the recent window and the space weather.
+    async fn inputs(
+        &self,
+        sat: &Satellite,
+        for_date: NaiveDate,
+    ) -> Result<SatelliteInputs, SatelliteError> {
         let records = self
             .store
             .list_records(&sat.name, None, Some(for_date))
@@ -377,7 +420,7 @@ impl NightlyRunner {
             .map(|r| r.date)
             .ok_or(SatelliteError::NoRecords { as_of: for_date })?;
         let history_start = latest
-            .checked_sub_days(Days::new(u64::from(cfg.history_days)))
+            .checked_sub_days(Days::new(u64::from(self.config.history_days)))
             .unwrap_or(latest);
         let window: Vec<DailyRecord> = records
             .iter()
@@ -398,69 +441,94 @@ impl NightlyRunner {
                 kp: d.kp,
             })
             .collect();
+        Ok(SatelliteInputs {
+            records,
+            window,
+            weather,
+            latest,
+            history_start,
+            from,
+        })
+    }
 
-        // Both modes, computed before anything is written, on the blocking pool: a
-        // `combined` run refits its torque parameters for every predicted day (≈ 0.4 s per
-        // fit in release), which must not hold an async worker. The engine gets every
-        // record up to the job's date: the runs cover the window from `from`, and the
-        // `combined` fits may use the records before it (always strictly before each
-        // predicted day).
-        let sat_owned = sat.clone();
-        let model = cfg.model;
-        let horizon_days = cfg.horizon_days;
-        let all_records = records.clone();
-        let runs: Vec<(RunMode, PredictionRun)> = tokio::task::spawn_blocking(move || {
-            let mut runs = Vec::with_capacity(2);
-            for (mode, run_mode) in [
-                (Mode::DailyUpdate, RunMode::DailyUpdate),
-                (Mode::NoUpdate, RunMode::NoUpdate),
-            ] {
-                let options = PredictOptions {
-                    mode,
-                    model,
-                    from: Some(from),
-                    to: Some(latest),
-                    horizon_days,
-                    space_weather_override: None,
-                };
-                let run = predict::predict(&sat_owned, &all_records, &weather, &options).map_err(
-                    |source| SatelliteError::Predict {
-                        mode: run_mode.as_str(),
-                        source,
-                    },
-                )?;
-                runs.push((run_mode, run));
-            }
-            Ok::<_, SatelliteError>(runs)
+    /// Both modes, computed before anything is written, on the blocking pool: a
+    /// `combined` run refits its torque parameters for every predicted day (≈ 0.4 s per
+    /// fit in release), which must not hold an async worker. The model is built once and
+    /// gets every record up to the job's date: the runs cover the window from `from`, and
+    /// the `combined` fits may use the records before it (always strictly before each
+    /// predicted day).
+    async fn compute_runs(
+        &self,
+        sat: &Satellite,
+        inputs: &SatelliteInputs,
+    ) -> Result<Vec<(Mode, PredictionRun)>, SatelliteError> {
+        let sat = sat.clone();
+        let kind = self.config.model;
+        let records = inputs.records.clone();
+        let weather = inputs.weather.clone();
+        let (from, latest) = (inputs.from, inputs.latest);
+        let horizon_days = self.config.horizon_days;
+        tokio::task::spawn_blocking(move || {
+            let context = ModelContext {
+                space_weather: &weather,
+                orbit_records: &records,
+                ..ModelContext::new(&sat)
+            };
+            let model = crate::model::build(kind, &context)?;
+            [Mode::DailyUpdate, Mode::NoUpdate]
+                .into_iter()
+                .map(|mode| {
+                    let options = PredictOptions {
+                        mode,
+                        model: kind,
+                        from: Some(from),
+                        to: Some(latest),
+                        horizon_days,
+                        space_weather_override: None,
+                    };
+                    predict::predict_with_model(&sat, &records, &options, model.as_ref())
+                        .map(|run| (mode, run))
+                        .map_err(|source| SatelliteError::Predict {
+                            mode: mode.stored_name(),
+                            source,
+                        })
+                })
+                .collect()
         })
         .await
-        .map_err(|e| SatelliteError::Worker(e.to_string()))??;
-        let daily = &runs[0].1;
-        let forecast_rows: Vec<&PredictionRow> =
-            daily.rows.iter().filter(|r| r.date > latest).collect();
-        if forecast_rows.is_empty() {
-            return Err(SatelliteError::NoForecast);
-        }
+        .map_err(|e| SatelliteError::Worker(e.to_string()))?
+    }
 
-        // the runs (replacing an earlier attempt's)
+    /// Stores the runs (replacing an earlier attempt's) and keeps their forecast days for
+    /// later scoring. Returns the run ids by mode and the number of forecast points.
+    async fn store_runs(
+        &self,
+        job_id: i64,
+        sat: &Satellite,
+        for_date: NaiveDate,
+        inputs: &SatelliteInputs,
+        runs: &[(Mode, PredictionRun)],
+    ) -> Result<(Vec<(String, i64)>, usize), SatelliteError> {
+        let cfg = &self.config;
+        let (from, latest) = (inputs.from, inputs.latest);
         self.store.delete_job_runs(job_id, &sat.name).await?;
         let mut run_ids = Vec::new();
         let mut points: Vec<(ForecastPoint, f64)> = Vec::new();
-        for (run_mode, run) in &runs {
+        for (mode, run) in runs {
             let new_run = NewRun {
                 satellite: sat.name.clone(),
-                mode: *run_mode,
+                mode: *mode,
                 model: cfg.model.as_str().to_owned(),
                 parameters: serde_json::json!({
                     "job_id": job_id,
                     "job": NIGHTLY,
                     "for_date": for_date,
-                    "mode": run_mode.as_str(),
+                    "mode": mode.stored_name(),
                     "model": cfg.model.as_str(),
                     "from": from,
                     "to": latest,
                     "horizon_days": cfg.horizon_days,
-                    "records_used": window.len(),
+                    "records_used": inputs.window.len(),
                 }),
                 from_date: Some(from),
                 to_date: Some(latest),
@@ -471,13 +539,13 @@ impl NightlyRunner {
             };
             let id = self.store.insert_run(&new_run).await?;
             self.store
-                .link_job_run(job_id, &sat.name, *run_mode, id)
+                .link_job_run(job_id, &sat.name, *mode, id)
                 .await?;
-            run_ids.push((run_mode.as_str().to_owned(), id));
+            run_ids.push((mode.stored_name().to_owned(), id));
             points.extend(run.rows.iter().filter(|r| r.date > latest).map(|r| {
                 (
                     ForecastPoint {
-                        mode: run_mode.as_str().to_owned(),
+                        mode: mode.stored_name().to_owned(),
                         base_date: latest,
                         target_date: r.date,
                         alpha_deg: r.alpha_deg,
@@ -491,28 +559,57 @@ impl NightlyRunner {
         self.store
             .put_forecast_points(&sat.name, job_id, &points)
             .await?;
+        Ok((run_ids, points.len()))
+    }
 
-        // score earlier forecasts whose targets now have records
-        let score_from = history_start
-            .checked_sub_days(Days::new(u64::from(cfg.horizon_days)))
-            .unwrap_or(history_start);
+    /// Scores earlier forecasts whose targets now have records; returns the new scores.
+    async fn score_earlier_forecasts(
+        &self,
+        job_id: i64,
+        sat: &Satellite,
+        inputs: &SatelliteInputs,
+    ) -> Result<u64, SatelliteError> {
+        let score_from = inputs
+            .history_start
+            .checked_sub_days(Days::new(u64::from(self.config.horizon_days)))
+            .unwrap_or(inputs.history_start);
         let earlier = self
             .store
-            .forecast_points(&sat.name, score_from, latest)
+            .forecast_points(&sat.name, score_from, inputs.latest)
             .await?;
-        let scores = score_forecasts(&earlier, &records);
-        let new_scores = self.store.put_scores(&sat.name, job_id, &scores).await?;
+        let scores = score_forecasts(&earlier, &inputs.records);
+        Ok(self.store.put_scores(&sat.name, job_id, &scores).await?)
+    }
 
-        // alerts
+    /// Raises, updates and resolves the constraint and data alerts of the daily run.
+    async fn raise_alerts(
+        &self,
+        job_id: i64,
+        sat: &Satellite,
+        for_date: NaiveDate,
+        inputs: &SatelliteInputs,
+        daily: &PredictionRun,
+    ) -> Result<AlertSync, SatelliteError> {
         let views: Vec<DayView> = daily.rows.iter().map(day_view).collect();
         let mut candidates = constraint_alerts(sat, &views);
-        candidates.extend(data_alerts(sat, &window, &views, for_date));
-        let alerts = self
+        candidates.extend(data_alerts(sat, &inputs.window, &views, for_date));
+        Ok(self
             .store
-            .sync_alerts(&sat.name, job_id, &candidates, &AlertKind::ALL, from)
-            .await?;
+            .sync_alerts(&sat.name, job_id, &candidates, &AlertKind::ALL, inputs.from)
+            .await?)
+    }
 
-        // products
+    /// Writes the forecast products (CCSDS AEM and CSV), to files when configured and to
+    /// the store; returns their paths (or names).
+    async fn write_products(
+        &self,
+        job_id: i64,
+        sat: &Satellite,
+        for_date: NaiveDate,
+        latest: NaiveDate,
+        forecast_rows: &[&PredictionRow],
+    ) -> Result<Vec<String>, SatelliteError> {
+        let cfg = &self.config;
         let samples: Vec<ForecastSample> = forecast_rows
             .iter()
             .map(|r| ForecastSample {
@@ -568,20 +665,24 @@ impl NightlyRunner {
                 .await?;
             products.push(path_text.unwrap_or(file_name));
         }
-
-        Ok(SatelliteOutcome {
-            satellite: sat.name.clone(),
-            status: "succeeded",
-            error: None,
-            latest_record: Some(latest),
-            from: Some(from),
-            run_ids,
-            forecast_points: points.len(),
-            new_scores,
-            alerts,
-            products,
-        })
+        Ok(products)
     }
+}
+
+/// What one satellite's part of a job reads before computing.
+struct SatelliteInputs {
+    /// Every record up to the job's date.
+    records: Vec<DailyRecord>,
+    /// The records of the recent window (from `history_start`).
+    window: Vec<DailyRecord>,
+    /// The stored space weather.
+    weather: Vec<SpaceWeatherPeriod>,
+    /// The latest record's date.
+    latest: NaiveDate,
+    /// `latest` − `history_days`.
+    history_start: NaiveDate,
+    /// The window's first record date (the runs' `from`).
+    from: NaiveDate,
 }
 
 /// Writes `<dir>/<file_name>` and `<dir>/latest.<format>`, each through a temporary file

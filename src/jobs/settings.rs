@@ -36,9 +36,9 @@ pub struct JobArgs {
     #[arg(long, env = "SPINAXIS_NIGHTLY_HISTORY_DAYS", default_value_t = 30)]
     pub nightly_history_days: u32,
     /// Model of the nightly runs: combined (torques estimated from the records; ≈ 0.4 s
-    /// per daily fit in release), seed001, persistence or seed001-as-published.
+    /// per daily fit in release), seed001, persistence, trend or seed001-as-published.
     #[arg(long, env = "SPINAXIS_NIGHTLY_MODEL", default_value = "combined")]
-    pub nightly_model: crate::predict::Model,
+    pub nightly_model: crate::model::ModelKind,
 }
 
 /// A nightly setting that failed validation.

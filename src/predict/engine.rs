@@ -1,309 +1,32 @@
-//! The engine proper: arcs, day stepping, comparison rows and the summary.
+//! The engine proper: arcs, comparison rows and the summary. The states come from the
+//! run's model ([`crate::model`]), one prediction per arc.
 
 use super::{
-    FlagCounts, MAX_HORIZON_DAYS, Mode, Model, PredictError, PredictOptions, PredictionRow,
-    PredictionRun, RECORD_SUN_ASPECT_CONSISTENCY_DEG, RunMetadata, Stats, Summary,
+    FlagCounts, MAX_HORIZON_DAYS, Mode, PredictError, PredictOptions, PredictionRow, PredictionRun,
+    RECORD_SUN_ASPECT_CONSISTENCY_DEG, RunMetadata, Stats, Summary,
 };
-use crate::domain::{DailyRecord, OrbitalElementsDeg, Satellite, SpaceWeatherPeriod};
+use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
+use crate::estimate::{History, epoch_of_date};
+use crate::model::seed001::{as_published_rho_s_kg_m, kepler_from_deg};
+use crate::model::{ModelContext, ModelError, ModelKind, PredictedState, Predictor, Seed001};
 use crate::physics::atmosphere::SpaceWeather;
 use crate::physics::frames::wrap_pi;
 use crate::physics::geometry::{pointing_error_rad, sun_aspect_angle_rad};
-use crate::physics::orbit::KeplerElements;
-use crate::physics::spin_analytic;
 use crate::physics::sun::sun_position;
-use crate::physics::time::{Epoch, SECONDS_PER_DAY};
-use crate::physics::torques::SpinState;
-use crate::physics::torques::aerodynamic::{
-    AerodynamicTorque, DEFAULT_SAMPLES_PER_ORBIT, DragDensity,
-};
-use chrono::{Datelike, Days, NaiveDate, Timelike};
-use nalgebra::Vector3;
+use chrono::{Days, NaiveDate};
 
-/// rpm → rad/s.
-const RAD_S_PER_RPM: f64 = std::f64::consts::TAU / 60.0;
-
-/// Highest altitude (m) at which TD88 is extrapolated for the `seed001` model. SCD1/SCD2
-/// fly at 729–794 km, partly above TD88's 750 km fit limit; the extrapolation is stated
-/// in the run's metadata.
-const TD88_EXTRAPOLATION_LIMIT_M: f64 = 1_000_000.0;
-
-/// The effective drag strength ρS (kg/m) with which seed 001's eq. (42) as printed
-/// reproduces the report's daily increments (ERRATA 16), by satellite name.
-pub fn as_published_rho_s_kg_m(satellite: &str) -> Option<f64> {
-    match satellite.to_ascii_uppercase().as_str() {
-        "SCD1" => Some(1.42e-10),
-        "SCD2" => Some(2.33e-11),
-        _ => None,
-    }
-}
-
-/// Epoch of 00:00 UTC of a calendar day.
-fn epoch_of(date: NaiveDate) -> Epoch {
-    Epoch::from_gregorian_utc(date.year(), date.month(), date.day(), 0, 0, 0.0)
-}
-
-fn kepler_from_deg(el: &OrbitalElementsDeg) -> KeplerElements {
-    KeplerElements {
-        a_m: el.a_m,
-        e: el.e,
-        i_rad: el.i_deg.to_radians(),
-        raan_rad: el.raan_deg.to_radians(),
-        argp_rad: el.argp_deg.to_radians(),
-        mean_anomaly_rad: el.mean_anomaly_deg.to_radians(),
-    }
-}
-
-fn spin_from_record(r: &DailyRecord) -> SpinState {
-    SpinState {
-        alpha_rad: r.alpha_deg.to_radians(),
-        delta_rad: r.delta_deg.to_radians(),
-        spin_rate_rad_s: r.w_rpm * RAD_S_PER_RPM,
-    }
-}
-
-/// The propagated state at 00:00 UTC of `date`.
-#[derive(Debug, Clone, Copy)]
-struct State {
-    date: NaiveDate,
-    spin: SpinState,
-    elements: KeplerElements,
-}
-
-/// Everything fixed for a run.
-struct Context<'a> {
-    satellite: &'a Satellite,
-    model: Model,
-    reference: KeplerElements,
-    reference_epoch: Epoch,
-    space_weather: &'a [SpaceWeatherPeriod],
-    override_weather: Option<SpaceWeather>,
-    rho_s_kg_m: Option<f64>,
-    static_margin_m: Vector3<f64>,
-    td88_extrapolated: bool,
-    /// `false` (the engine's choice): TD88's orbit-mean density is evaluated once per day,
-    /// over the day's first orbit, and held for the day's 14 orbits and remainder. `true`:
-    /// re-evaluated at every orbit (one TD88 orbit average per segment, ~15× the work). The orbit-mean
-    /// density changes by a few per cent over a day and the aerodynamic drift is ~10⁻⁴ °/day
-    /// (ERRATA 16), so the difference is ~10⁻⁶ ° per day (< 10⁻⁵ ° over a 12-day arc) — pinned by
-    /// `tests::density_once_per_day_matches_per_orbit`. Per day keeps a 40-day run under
-    /// 1 ms (see `benches/predict.rs`).
-    density_per_orbit: bool,
-    /// `combined` only: the model, its current parameters and one note per fit.
-    estimated: Option<Estimated<'a>>,
-}
-
-/// State of the `combined` model (issue 7): parameters are refitted on
-/// `History::strictly_before(first scored day)` before each prediction.
-struct Estimated<'a> {
-    records: &'a [DailyRecord],
-    model: crate::estimate::SatelliteModel,
-    params: crate::estimate::TorqueParameters,
-    notes: Vec<String>,
-    estimates: Vec<super::ParameterEstimate>,
-}
-
-impl Context<'_> {
-    /// Elements at 00:00 UTC of `date` from the reference elements by J2 secular
-    /// propagation (forwards or backwards).
-    fn derived_elements(&self, date: NaiveDate) -> KeplerElements {
-        self.reference
-            .propagated_j2(epoch_of(date).seconds_since(self.reference_epoch))
-    }
-
-    fn weather_on(&self, date: NaiveDate) -> Result<SpaceWeather, PredictError> {
-        if let Some(w) = self.override_weather {
-            return Ok(w);
+/// The engine's error for a model's failure while predicting from `date`.
+fn model_error(e: ModelError, date: NaiveDate) -> PredictError {
+    match e {
+        ModelError::MissingSpaceWeather { date } => PredictError::MissingSpaceWeather { date },
+        ModelError::NoPublishedCalibration { satellite } => {
+            PredictError::NoPublishedCalibration { satellite }
         }
-        self.space_weather
-            .iter()
-            .find(|p| p.from <= date && date <= p.to)
-            .map(|p| SpaceWeather {
-                f107_sfu: p.f107_sfu,
-                f107_81day_sfu: p.f107_81d_sfu,
-                kp: p.kp,
-            })
-            .ok_or(PredictError::MissingSpaceWeather { date })
-    }
-
-    /// The torque model of one day.
-    fn torque_for(
-        &mut self,
-        date: NaiveDate,
-        elements: &KeplerElements,
-    ) -> Result<AerodynamicTorque, PredictError> {
-        let sat = self.satellite;
-        match self.model {
-            Model::Seed001AsPublished => {
-                let rho_s =
-                    self.rho_s_kg_m
-                        .ok_or_else(|| PredictError::NoPublishedCalibration {
-                            satellite: sat.name.clone(),
-                        })?;
-                Ok(AerodynamicTorque::seed001_as_published(
-                    self.static_margin_m,
-                    rho_s,
-                    sat.drag_coefficient,
-                ))
-            }
-            Model::Seed001 => {
-                let density = DragDensity::Td88 {
-                    weather: self.weather_on(date)?,
-                    max_alt_m: TD88_EXTRAPOLATION_LIMIT_M,
-                    samples_per_orbit: DEFAULT_SAMPLES_PER_ORBIT,
-                };
-                let torque = AerodynamicTorque::seed001(
-                    self.static_margin_m,
-                    sat.cross_section_m2,
-                    sat.drag_coefficient,
-                    density,
-                );
-                let mean = torque
-                    .orbit_mean_density(elements, epoch_of(date))
-                    .map_err(|e| PredictError::Physics {
-                        date,
-                        message: e.to_string(),
-                    })?;
-                self.td88_extrapolated |= mean.extrapolated;
-                if self.density_per_orbit {
-                    return Ok(torque);
-                }
-                // The day's orbit-mean TD88 density, held over its 15 segments (see
-                // `density_per_orbit`).
-                Ok(AerodynamicTorque {
-                    density: DragDensity::Constant {
-                        rho_kg_m3: mean.rho_kg_m3,
-                    },
-                    ..torque
-                })
-            }
-            Model::Persistence | Model::Combined => Err(PredictError::Physics {
-                date,
-                message: format!("model {} has no aerodynamic torque", self.model),
-            }),
-        }
-    }
-
-    /// `combined`: refits the parameters on the records strictly before `cutoff` (the
-    /// first day the next prediction is scored on); a-priori parameters when the history
-    /// cannot determine them. No-op for the other models.
-    fn refit(&mut self, cutoff: NaiveDate) -> Result<(), PredictError> {
-        let Some(est) = self.estimated.as_mut() else {
-            return Ok(());
-        };
-        let history = crate::estimate::History::strictly_before(est.records, cutoff);
-        let prepared =
-            crate::estimate::prepare(&est.model, &history, &crate::estimate::FitConfig::default())
-                .map_err(|e| PredictError::Physics {
-                    date: cutoff,
-                    message: e.to_string(),
-                })?;
-        est.params = prepared.parameters;
-        est.estimates.push(super::ParameterEstimate {
-            cutoff,
-            pairs: prepared.fit.as_ref().map_or(0, |f| f.pairs),
-            estimates: prepared
-                .fit
-                .as_ref()
-                .map(|f| {
-                    f.estimates
-                        .iter()
-                        .map(|e| super::NamedEstimate {
-                            name: e.name.to_owned(),
-                            value: e.value,
-                            standard_error: e.standard_error,
-                        })
-                        .collect()
-                })
-                .unwrap_or_default(),
-            dipole_z_a_m2: prepared.parameters.dipole_z_a_m2,
-            eddy_m4_ohm: prepared.parameters.eddy_m4_ohm,
-            spin_rate_correction_rpm_per_day: prepared
-                .spin_rate
-                .as_ref()
-                .map_or(0.0, |c| c.rate_rpm_per_day),
-            rms_angle_deg: prepared.fit.as_ref().map(|f| f.rms_angle_deg),
-            refused: prepared.refused.clone(),
-            warnings: prepared
-                .fit
-                .as_ref()
-                .map(|f| f.warnings.clone())
-                .unwrap_or_default(),
-        });
-        est.notes.push(format!(
-            "combined parameters before {cutoff}: {}",
-            prepared.summary()
-        ));
-        Ok(())
-    }
-
-    /// `persistence` and `combined`: the spin state at 00:00 UTC of `to` (elements by J2).
-    fn advance_estimated(&mut self, state: State, to: NaiveDate) -> Result<State, PredictError> {
-        let dt_s = (to - state.date).num_days() as f64 * SECONDS_PER_DAY;
-        let elements = state.elements.propagated_j2(dt_s);
-        let spin = match (&self.estimated, self.model) {
-            (Some(est), Model::Combined) if to > state.date => {
-                let s0 = crate::physics::spin_averaged::SpinAxisState {
-                    alpha_rad: state.spin.alpha_rad,
-                    delta_rad: state.spin.delta_rad,
-                    w_rad_s: state.spin.spin_rate_rad_s,
-                };
-                let s = est
-                    .model
-                    .predict(&est.params, state.date, s0, &[to])
-                    .map_err(|e| PredictError::Physics {
-                        date: state.date,
-                        message: e.to_string(),
-                    })?[0];
-                SpinState {
-                    alpha_rad: s.alpha_rad,
-                    delta_rad: s.delta_rad,
-                    spin_rate_rad_s: s.w_rad_s,
-                }
-            }
-            _ => state.spin,
-        };
-        Ok(State {
-            date: to,
-            spin,
-            elements,
-        })
-    }
-
-    /// Propagates `state` by whole days up to 00:00 UTC of `to` (seed 001 §3.7.1, one
-    /// call of the per-orbit analytic solution per day).
-    fn advance(&mut self, mut state: State, to: NaiveDate) -> Result<State, PredictError> {
-        if matches!(self.model, Model::Persistence | Model::Combined) {
-            return self.advance_estimated(state, to);
-        }
-        while state.date < to {
-            let date = state.date;
-            let torque = self.torque_for(date, &state.elements)?;
-            let day = spin_analytic::propagate(
-                &torque,
-                self.satellite.inertia_kg_m2[2],
-                state.spin,
-                state.elements,
-                epoch_of(date),
-                SECONDS_PER_DAY,
-                false,
-            )
-            .map_err(|e| PredictError::Physics {
-                date,
-                message: e.to_string(),
-            })?;
-            let next =
-                date.checked_add_days(Days::new(1))
-                    .ok_or_else(|| PredictError::InvalidOption {
-                        name: "horizon_days",
-                        reason: format!("date overflow after {date}"),
-                    })?;
-            state = State {
-                date: next,
-                spin: day.spin,
-                elements: day.elements,
-            };
-        }
-        Ok(state)
+        ModelError::Physics { date, message } => PredictError::Physics { date, message },
+        other => PredictError::Physics {
+            date,
+            message: other.to_string(),
+        },
     }
 }
 
@@ -345,7 +68,7 @@ pub fn predict(
 }
 
 /// [`predict`], choosing whether TD88 is re-evaluated at every orbit (see
-/// `Context::density_per_orbit`).
+/// [`Seed001::with_density_per_orbit`]).
 pub(super) fn predict_with(
     satellite: &Satellite,
     records: &[DailyRecord],
@@ -353,6 +76,87 @@ pub(super) fn predict_with(
     options: &PredictOptions,
     density_per_orbit: bool,
 ) -> Result<PredictionRun, PredictError> {
+    let override_weather = options.space_weather_override.map(|w| SpaceWeather {
+        f107_sfu: w.f107_sfu,
+        f107_81day_sfu: w.f107_81d_sfu,
+        kp: w.kp,
+    });
+    let context = ModelContext {
+        space_weather,
+        space_weather_override: override_weather,
+        orbit_records: records,
+        ..ModelContext::new(satellite)
+    };
+    let model: Box<dyn Predictor> = match options.model {
+        ModelKind::Seed001 => Box::new(
+            Seed001::corrected(satellite, space_weather, override_weather, records)
+                .with_density_per_orbit(density_per_orbit),
+        ),
+        kind => crate::model::build(kind, &context).map_err(|e| match e {
+            ModelError::NoPublishedCalibration { satellite } => {
+                PredictError::NoPublishedCalibration { satellite }
+            }
+            other => PredictError::InvalidOption {
+                name: "model",
+                reason: other.to_string(),
+            },
+        })?,
+    };
+    predict_with_model(satellite, records, options, model.as_ref())
+}
+
+/// One prediction of a run: from the last record before `dates[0]`, to each of `dates`
+/// (with the record of that date, if any).
+struct Task<'r> {
+    dates: Vec<(NaiveDate, Option<&'r DailyRecord>)>,
+}
+
+/// The run's predictions: one per record (daily-update) or one per arc (no-update), the
+/// forecast days after the last selected record appended to the last one (no-update) or
+/// predicted from the last record (daily-update).
+fn tasks<'r>(mode: Mode, selected: &[&'r DailyRecord], forecast: &[NaiveDate]) -> Vec<Task<'r>> {
+    let mut out: Vec<Task<'r>> = Vec::new();
+    match mode {
+        Mode::DailyUpdate | Mode::Forecast => {
+            out.extend(selected.iter().skip(1).map(|r| Task {
+                dates: vec![(r.date, Some(*r))],
+            }));
+            out.push(Task { dates: Vec::new() });
+        }
+        Mode::NoUpdate => {
+            let mut current = Task { dates: Vec::new() };
+            for r in selected.iter().skip(1) {
+                current.dates.push((r.date, Some(*r)));
+                if r.attitude_manoeuvre {
+                    // The manoeuvre record's row holds the prediction carried from before;
+                    // a new arc starts from the record itself.
+                    out.push(std::mem::replace(&mut current, Task { dates: Vec::new() }));
+                }
+            }
+            out.push(current);
+        }
+    }
+    if let Some(last) = out.last_mut() {
+        last.dates.extend(forecast.iter().map(|d| (*d, None)));
+    }
+    out.retain(|t| !t.dates.is_empty());
+    out
+}
+
+/// [`predict`] with a given model (`options.model` is replaced by `model`'s kind).
+pub fn predict_with_model(
+    satellite: &Satellite,
+    records: &[DailyRecord],
+    options: &PredictOptions,
+    model: &dyn Predictor,
+) -> Result<PredictionRun, PredictError> {
+    if options.mode == Mode::Forecast {
+        return Err(PredictError::InvalidOption {
+            name: "mode",
+            reason: "forecast is an evaluation mode; the engine runs daily-update or no-update"
+                .into(),
+        });
+    }
     if let (Some(from), Some(to)) = (options.from, options.to)
         && from > to
     {
@@ -409,133 +213,41 @@ pub(super) fn predict_with(
     for r in &selected {
         validate_record(r)?;
     }
-    let rho_s_kg_m = match options.model {
-        Model::Seed001AsPublished => {
-            Some(as_published_rho_s_kg_m(&satellite.name).ok_or_else(|| {
-                PredictError::NoPublishedCalibration {
-                    satellite: satellite.name.clone(),
-                }
-            })?)
-        }
-        Model::Seed001 | Model::Persistence | Model::Combined => None,
-    };
-    let estimated = match options.model {
-        Model::Combined => {
-            let igrf = crate::physics::igrf::IgrfModel::bundled().map_err(|e| {
-                PredictError::InvalidOption {
-                    name: "model",
-                    reason: e.to_string(),
-                }
-            })?;
-            let model = crate::estimate::SatelliteModel::from_satellite(
-                satellite,
-                igrf,
-                crate::physics::igrf::IGRF_MAX_DEGREE,
-            )
-            .map_err(|e| PredictError::InvalidOption {
-                name: "model",
-                reason: e.to_string(),
-            })?;
-            let params = crate::estimate::prior_parameters(&model);
-            Some(Estimated {
-                records,
-                model,
-                params,
-                notes: Vec::new(),
-                estimates: Vec::new(),
-            })
-        }
-        _ => None,
-    };
-    let mut ctx = Context {
-        satellite,
-        model: options.model,
-        reference: kepler_from_deg(&satellite.reference_elements),
-        reference_epoch: {
-            let t = satellite.reference_epoch.time();
-            let secs = f64::from(t.num_seconds_from_midnight()) + f64::from(t.nanosecond()) * 1e-9;
-            epoch_of(satellite.reference_epoch.date()).plus_seconds(secs)
-        },
-        space_weather,
-        override_weather: options.space_weather_override.map(|w| SpaceWeather {
-            f107_sfu: w.f107_sfu,
-            f107_81day_sfu: w.f107_81d_sfu,
-            kp: w.kp,
-        }),
-        rho_s_kg_m,
-        static_margin_m: Vector3::from(satellite.static_margin_m),
-        td88_extrapolated: false,
-        density_per_orbit,
-        estimated,
-    };
-
-    // Elements of each selected record: its own, or derived by J2 from the reference.
-    let mut with_elements = 0;
-    let record_elements: Vec<KeplerElements> = selected
-        .iter()
-        .map(|r| match &r.elements {
-            Some(el) => {
-                with_elements += 1;
-                kepler_from_deg(el)
-            }
-            None => ctx.derived_elements(r.date),
-        })
-        .collect();
+    let kind = model.kind();
+    let with_elements = selected.iter().filter(|r| r.elements.is_some()).count();
     let derived = selected.len() - with_elements;
 
-    let mut rows = Vec::with_capacity(selected.len() + options.horizon_days as usize);
-    let start = |i: usize| State {
-        date: selected[i].date,
-        spin: spin_from_record(selected[i]),
-        elements: record_elements[i],
-    };
-    let mut state = start(0);
-    let mut arc_fitted = false; // `combined` refits before each prediction (no-op otherwise)
-    for (i, rec) in selected.iter().copied().enumerate().skip(1) {
-        if options.mode == Mode::DailyUpdate {
-            state = start(i - 1);
-            ctx.refit(rec.date)?;
-        } else if !arc_fitted {
-            ctx.refit(rec.date)?;
-            arc_fitted = true;
+    // Forecast: the days after the last selected record.
+    let forecast = (1..=u64::from(options.horizon_days))
+        .map(|k| {
+            last.date
+                .checked_add_days(Days::new(k))
+                .ok_or_else(|| PredictError::InvalidOption {
+                    name: "horizon_days",
+                    reason: format!("date overflow after {}", last.date),
+                })
+        })
+        .collect::<Result<Vec<_>, _>>()?;
+
+    let mut rows = Vec::with_capacity(selected.len() + forecast.len());
+    let mut fit_notes = Vec::new();
+    let mut parameter_estimates = Vec::new();
+    let mut td88_extrapolated = false;
+    for task in tasks(options.mode, &selected, &forecast) {
+        // The history ends with the task's start record: nothing on or after the first
+        // predicted day is seen.
+        let first_date = task.dates[0].0;
+        let history = History::strictly_before(records, first_date);
+        let dates: Vec<NaiveDate> = task.dates.iter().map(|(d, _)| *d).collect();
+        let prediction = model
+            .predict(&history, &dates)
+            .map_err(|e| model_error(e, first_date))?;
+        td88_extrapolated |= prediction.td88_extrapolated;
+        fit_notes.extend(prediction.notes);
+        parameter_estimates.extend(prediction.parameters);
+        for (state, (_, record)) in prediction.states.iter().zip(&task.dates) {
+            rows.push(row_for(satellite, state, *record));
         }
-        let mut predicted = ctx.advance(state, rec.date)?;
-        if options.mode == Mode::NoUpdate
-            && let Some(el) = &rec.elements
-        {
-            // a, e, I refreshed from the record; Ω, ω (and α, δ, W) stay propagated.
-            predicted.elements.a_m = el.a_m;
-            predicted.elements.e = el.e;
-            predicted.elements.i_rad = el.i_deg.to_radians();
-        }
-        rows.push(row_for(satellite, &predicted, Some(rec)));
-        state = if options.mode == Mode::NoUpdate && rec.attitude_manoeuvre {
-            arc_fitted = false;
-            start(i)
-        } else {
-            predicted
-        };
-    }
-    // Forecast: from the last record (daily-update) or the arc's state (no-update).
-    let after_last = last
-        .date
-        .checked_add_days(Days::new(1))
-        .unwrap_or(last.date);
-    if options.mode == Mode::DailyUpdate {
-        state = start(selected.len() - 1);
-    }
-    if options.horizon_days > 0 && (options.mode == Mode::DailyUpdate || !arc_fitted) {
-        ctx.refit(after_last)?;
-    }
-    for k in 1..=u64::from(options.horizon_days) {
-        let date = last.date.checked_add_days(Days::new(k)).ok_or_else(|| {
-            PredictError::InvalidOption {
-                name: "horizon_days",
-                reason: format!("date overflow after {}", last.date),
-            }
-        })?;
-        state = ctx.advance(state, date)?;
-        rows.push(row_for(satellite, &state, None));
     }
 
     let summary = summarise(&rows);
@@ -548,32 +260,31 @@ pub(super) fn predict_with(
         ));
     }
     notes.push("record epochs taken at 00:00 UTC of their dates; reference mean anomaly as bundled (0 = perigee, an assumption)".into());
-    match options.model {
-        Model::Seed001 => {
+    let rho_s_kg_m = match kind {
+        ModelKind::Seed001AsPublished => as_published_rho_s_kg_m(&satellite.name),
+        _ => None,
+    };
+    match kind {
+        ModelKind::Seed001 => {
             notes.push(format!(
                 "TD88 space weather from {}",
                 if options.space_weather_override.is_some() { "the run's override" } else { "the space-weather table (approximate values)" }
             ));
-            if ctx.td88_extrapolated {
+            if td88_extrapolated {
                 notes.push("TD88 density extrapolated above its 750 km fit limit along part of the orbit".into());
             }
         }
-        Model::Seed001AsPublished => notes.push(format!(
+        ModelKind::Seed001AsPublished => notes.push(format!(
             "seed 001 eq. (42) as printed with effective rho*S = {:e} kg/m (ERRATA 16; unphysical, for validation only)",
             rho_s_kg_m.unwrap_or_default()
         )),
-        Model::Persistence => notes.push("persistence: every prediction repeats its start record".into()),
-        Model::Combined => {
-            notes.push("combined: residual dipole + eddy currents + gravity gradient in IGRF-14, spin-averaged; m_z and P fitted on the 14 days of records strictly before each prediction's first day, plus an axial torque from the current arc's recent spin-rate residuals (issue 7)".into());
+        ModelKind::Persistence => notes.push("persistence: every prediction repeats its start record".into()),
+        ModelKind::Trend => notes.push("trend: the axis keeps turning at the angular velocity of the arc's last record interval and W keeps its daily change; persistence from an arc's first record".into()),
+        ModelKind::Combined => {
+            notes.push("combined: residual dipole + eddy currents + gravity gradient in IGRF-14, spin-averaged; m_z and P fitted on the 14 days of records strictly before each prediction's first day, plus an axial torque from the current arc's recent spin-rate residuals".into());
         }
     }
-    let parameter_estimates = match ctx.estimated.take() {
-        Some(est) => {
-            notes.extend(est.notes);
-            est.estimates
-        }
-        None => Vec::new(),
-    };
+    notes.extend(fit_notes);
     let metadata = RunMetadata {
         first_record: Some(first.date),
         last_record: Some(last.date),
@@ -583,12 +294,10 @@ pub(super) fn predict_with(
             .reference_epoch
             .format("%Y-%m-%dT%H:%M:%S")
             .to_string(),
-        space_weather_source: match (options.model, options.space_weather_override.is_some()) {
-            (Model::Seed001AsPublished | Model::Persistence | Model::Combined, _) => {
-                "unused".into()
-            }
-            (Model::Seed001, true) => "override".into(),
-            (Model::Seed001, false) => "table".into(),
+        space_weather_source: match (kind, options.space_weather_override.is_some()) {
+            (ModelKind::Seed001, true) => "override".into(),
+            (ModelKind::Seed001, false) => "table".into(),
+            _ => "unused".into(),
         },
         as_published_rho_s_kg_m: rho_s_kg_m,
         notes,
@@ -597,7 +306,7 @@ pub(super) fn predict_with(
     Ok(PredictionRun {
         satellite: satellite.name.clone(),
         mode: options.mode,
-        model: options.model,
+        model: kind,
         rows,
         summary,
         metadata,
@@ -623,13 +332,13 @@ pub fn predict_bundled(
 
 /// One output row for the predicted `state` (at 00:00 UTC of `state.date`), compared with
 /// `record` when there is one.
-fn row_for(sat: &Satellite, state: &State, record: Option<&DailyRecord>) -> PredictionRow {
-    let sun = sun_position(epoch_of(state.date));
-    let (a, d) = (state.spin.alpha_rad, state.spin.delta_rad);
+fn row_for(sat: &Satellite, state: &PredictedState, record: Option<&DailyRecord>) -> PredictionRow {
+    let sun = sun_position(epoch_of_date(state.date));
+    let (a, d) = (state.alpha_deg.to_radians(), state.delta_deg.to_radians());
     let sun_aspect_deg = sun_aspect_angle_rad(a, d, sun.ra_rad, sun.dec_rad).to_degrees();
-    let alpha_deg = a.to_degrees().rem_euclid(360.0);
-    let delta_deg = d.to_degrees();
-    let w_rpm = state.spin.spin_rate_rad_s / RAD_S_PER_RPM;
+    let alpha_deg = state.alpha_deg.rem_euclid(360.0);
+    let delta_deg = state.delta_deg;
+    let w_rpm = state.w_rpm;
     let sun_aspect_out_of_band =
         sun_aspect_deg < sat.sun_aspect_min_deg || sun_aspect_deg > sat.sun_aspect_max_deg;
     let mut row = PredictionRow {

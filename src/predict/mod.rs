@@ -50,19 +50,27 @@
 //! statistics its way from our rows when they compare with those tables.
 //!
 //! # Models
-//! - [`Model::Seed001`] (default): the corrected physics — mean drag along the perigee
-//!   velocity direction (ERRATA 12), TD88 density in its corrected form (ERRATA 15) from the
+//! The states come from the run's model ([`crate::model`], one implementation each):
+//! each prediction is made from [`crate::estimate::History::strictly_before`] its first
+//! predicted day — one per record in daily-update, one per arc in no-update.
+//! - `seed001` (default): the corrected physics — mean drag along the perigee velocity
+//!   direction (ERRATA 12), TD88 density in its corrected form (ERRATA 15) from the
 //!   space-weather inputs, the satellite's own cross-section S and C_D.
-//! - [`Model::Seed001AsPublished`]: eq. (42) as printed, with the effective drag strength
-//!   ρS that reproduces the report's daily increments (ERRATA 16: 1.42×10⁻¹⁰ kg/m for SCD1,
+//! - `seed001-as-published`: eq. (42) as printed, with the effective drag strength ρS that
+//!   reproduces the report's daily increments (ERRATA 16: 1.42×10⁻¹⁰ kg/m for SCD1,
 //!   2.33×10⁻¹¹ kg/m for SCD2). It exists to validate the engine's machinery against the
 //!   report's tables; its ρS is unphysical (cross-sections of hundreds to thousands of m²).
+//! - `persistence`, `trend`, `combined`: see [`crate::model`].
 
 mod engine;
+pub mod mode;
 pub mod stats;
 
-pub use engine::{as_published_rho_s_kg_m, predict, predict_bundled};
+pub use engine::{predict, predict_bundled, predict_with_model};
+pub use mode::Mode;
 pub use stats::{FlagSummary, Stats};
+
+use crate::model::{ModelKind, ParameterEstimate};
 
 use chrono::NaiveDate;
 use serde::{Deserialize, Serialize};
@@ -75,100 +83,6 @@ pub const MAX_HORIZON_DAYS: u32 = 366;
 /// Largest allowed gap between recorded θ' and θ' of the recorded axis with our Sun
 /// before `record_sun_aspect_inconsistent` is raised (deg).
 pub const RECORD_SUN_ASPECT_CONSISTENCY_DEG: f64 = 0.5;
-
-/// How each day's prediction is started.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
-#[serde(rename_all = "kebab-case")]
-pub enum Mode {
-    /// Every day starts from the previous day's record (seed 001 §3.7.2, step 11a).
-    DailyUpdate,
-    /// An arc starts from its first record and propagates on; a manoeuvre record starts a
-    /// new arc (seed 001 §3.7.3, step 11b).
-    NoUpdate,
-}
-
-impl Mode {
-    /// The wire name: `daily-update` or `no-update`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Mode::DailyUpdate => "daily-update",
-            Mode::NoUpdate => "no-update",
-        }
-    }
-}
-
-impl std::fmt::Display for Mode {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl std::str::FromStr for Mode {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "daily-update" => Ok(Mode::DailyUpdate),
-            "no-update" => Ok(Mode::NoUpdate),
-            _ => Err(format!(
-                "unknown mode {s:?} (expected daily-update or no-update)"
-            )),
-        }
-    }
-}
-
-/// Which torque model drives the prediction.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, utoipa::ToSchema,
-)]
-pub enum Model {
-    /// Corrected seed 001 physics (ERRATA 12, 15): the default.
-    #[default]
-    #[serde(rename = "seed001")]
-    Seed001,
-    /// Seed 001 eq. (42) as printed with the report's effective ρS (ERRATA 16).
-    #[serde(rename = "seed001-as-published")]
-    Seed001AsPublished,
-    /// Tomorrow = today: the start record repeated (the baseline every model must beat).
-    #[serde(rename = "persistence")]
-    Persistence,
-    /// Residual dipole + eddy currents + gravity gradient in IGRF-14 with m_z and P fitted
-    /// on the records before each prediction ([`crate::estimate`], issue 7).
-    #[serde(rename = "combined")]
-    Combined,
-}
-
-impl Model {
-    /// The wire name: `seed001` or `seed001-as-published`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Model::Seed001 => "seed001",
-            Model::Seed001AsPublished => "seed001-as-published",
-            Model::Persistence => "persistence",
-            Model::Combined => "combined",
-        }
-    }
-}
-
-impl std::fmt::Display for Model {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(self.as_str())
-    }
-}
-
-impl std::str::FromStr for Model {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "seed001" => Ok(Model::Seed001),
-            "seed001-as-published" => Ok(Model::Seed001AsPublished),
-            "persistence" => Ok(Model::Persistence),
-            "combined" => Ok(Model::Combined),
-            _ => Err(format!(
-                "unknown model {s:?} (expected seed001, seed001-as-published, persistence or combined)"
-            )),
-        }
-    }
-}
 
 /// Space weather applied to every day of a run, replacing the per-date table.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
@@ -186,11 +100,12 @@ pub struct SpaceWeatherOverride {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PredictOptions {
-    /// Daily update or no update.
+    /// `daily-update` or `no-update`.
+    #[schema(value_type = String, example = "daily-update")]
     pub mode: Mode,
-    /// Torque model (default `seed001`).
+    /// Model (default `seed001`).
     #[serde(default)]
-    pub model: Model,
+    pub model: ModelKind,
     /// First record date used (inclusive; default: the first record). The first selected
     /// record is the starting point and gets no row.
     #[serde(default)]
@@ -215,7 +130,7 @@ impl PredictOptions {
     pub fn new(mode: Mode) -> Self {
         Self {
             mode,
-            model: Model::default(),
+            model: ModelKind::default(),
             from: None,
             to: None,
             horizon_days: DEFAULT_HORIZON_DAYS,
@@ -340,44 +255,10 @@ pub struct RunMetadata {
     /// Human-readable notes: derived elements, assumptions, approximations.
     pub notes: Vec<String>,
     /// `combined` only: the parameters of every prediction, each fitted on the records
-    /// strictly before its `cutoff`, with standard errors (issue 7). Empty for the other
+    /// strictly before its `cutoff`, with standard errors. Empty for the other
     /// models and in runs stored before this field existed.
     #[serde(default)]
     pub parameter_estimates: Vec<ParameterEstimate>,
-}
-
-/// The torque parameters one `combined` prediction used (edge units).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-pub struct ParameterEstimate {
-    /// Fitted on records strictly before this date (the first day it predicts).
-    pub cutoff: NaiveDate,
-    /// Record pairs fitted (0: the fit was refused).
-    pub pairs: usize,
-    /// The estimated parameters with standard errors (empty when refused).
-    pub estimates: Vec<NamedEstimate>,
-    /// Residual dipole along the spin axis used (A·m²; a priori 0 when refused).
-    pub dipole_z_a_m2: f64,
-    /// Eddy-current coefficient used (m⁴/Ω).
-    pub eddy_m4_ohm: f64,
-    /// Spin-rate correction from the current arc's recent residuals (rpm/day; 0 = none).
-    pub spin_rate_correction_rpm_per_day: f64,
-    /// RMS of the fit's axis residuals (deg), if fitted.
-    pub rms_angle_deg: Option<f64>,
-    /// Why the fit was refused, if it was.
-    pub refused: Option<String>,
-    /// Warnings of the fit (poorly determined or unphysical parameters).
-    pub warnings: Vec<String>,
-}
-
-/// One estimated parameter.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-pub struct NamedEstimate {
-    /// Name with unit suffix (`dipole_z_a_m2`, `eddy_m4_ohm`, …).
-    pub name: String,
-    /// Value.
-    pub value: f64,
-    /// Standard error.
-    pub standard_error: f64,
 }
 
 /// The result of one prediction run.
@@ -385,10 +266,11 @@ pub struct NamedEstimate {
 pub struct PredictionRun {
     /// Satellite name.
     pub satellite: String,
-    /// Mode used.
+    /// Mode used (`daily-update` or `no-update`).
+    #[schema(value_type = String, example = "daily-update")]
     pub mode: Mode,
     /// Model used.
-    pub model: Model,
+    pub model: ModelKind,
     /// One row per record date after the start, then the forecast rows.
     pub rows: Vec<PredictionRow>,
     /// Statistics and flag counts.

@@ -16,7 +16,7 @@ fn scd2() -> (Satellite, Vec<DailyRecord>, Vec<SpaceWeatherPeriod>) {
     )
 }
 
-fn opts(mode: Mode, model: Model) -> PredictOptions {
+fn opts(mode: Mode, model: ModelKind) -> PredictOptions {
     PredictOptions {
         model,
         ..PredictOptions::new(mode)
@@ -26,7 +26,13 @@ fn opts(mode: Mode, model: Model) -> PredictOptions {
 #[test]
 fn daily_update_has_one_row_per_later_record_then_the_forecast() {
     let (sat, recs, sw) = scd2();
-    let run = predict(&sat, &recs, &sw, &opts(Mode::DailyUpdate, Model::Seed001)).unwrap();
+    let run = predict(
+        &sat,
+        &recs,
+        &sw,
+        &opts(Mode::DailyUpdate, ModelKind::Seed001),
+    )
+    .unwrap();
     assert_eq!(run.rows.len(), 39 + 7);
     assert_eq!(run.rows[0].date, d("2002-02-02"));
     assert_eq!(run.summary.record_rows, 39);
@@ -64,7 +70,7 @@ fn daily_update_restarts_from_each_previous_record() {
         &sat,
         &recs,
         &sw,
-        &opts(Mode::DailyUpdate, Model::Seed001AsPublished),
+        &opts(Mode::DailyUpdate, ModelKind::Seed001AsPublished),
     )
     .unwrap();
     // Each prediction is one day of propagation from the previous record: a short run from
@@ -74,7 +80,7 @@ fn daily_update_restarts_from_each_previous_record() {
             from: Some(recs[i].date),
             to: Some(recs[i].date),
             horizon_days: 1,
-            ..opts(Mode::DailyUpdate, Model::Seed001AsPublished)
+            ..opts(Mode::DailyUpdate, ModelKind::Seed001AsPublished)
         };
         let one = predict(&sat, &recs, &sw, &single).unwrap();
         assert_eq!(one.rows.len(), 1);
@@ -90,7 +96,7 @@ fn no_update_arcs_restart_at_manoeuvre_records() {
         &sat,
         &recs,
         &sw,
-        &opts(Mode::NoUpdate, Model::Seed001AsPublished),
+        &opts(Mode::NoUpdate, ModelKind::Seed001AsPublished),
     )
     .unwrap();
     let by_date = |s: &str| run.rows.iter().find(|r| r.date == d(s)).unwrap();
@@ -106,7 +112,7 @@ fn no_update_arcs_restart_at_manoeuvre_records() {
         &sat,
         &recs,
         &sw,
-        &opts(Mode::DailyUpdate, Model::Seed001AsPublished),
+        &opts(Mode::DailyUpdate, ModelKind::Seed001AsPublished),
     )
     .unwrap();
     let after = |run: &PredictionRun| {
@@ -158,7 +164,7 @@ fn no_update_refreshes_a_e_i_from_records_that_carry_elements() {
         &sw,
         &PredictOptions {
             horizon_days: 0,
-            ..opts(Mode::NoUpdate, Model::Seed001AsPublished)
+            ..opts(Mode::NoUpdate, ModelKind::Seed001AsPublished)
         },
     )
     .unwrap();
@@ -169,7 +175,7 @@ fn no_update_refreshes_a_e_i_from_records_that_carry_elements() {
         &sw,
         &PredictOptions {
             horizon_days: 0,
-            ..opts(Mode::NoUpdate, Model::Seed001AsPublished)
+            ..opts(Mode::NoUpdate, ModelKind::Seed001AsPublished)
         },
     )
     .unwrap();
@@ -190,7 +196,7 @@ fn record_gaps_are_bridged_day_by_day() {
     let gap = vec![recs[0].clone(), recs[2].clone()];
     let o = PredictOptions {
         horizon_days: 0,
-        ..opts(Mode::DailyUpdate, Model::Seed001AsPublished)
+        ..opts(Mode::DailyUpdate, ModelKind::Seed001AsPublished)
     };
     let run = predict(&sat, &gap, &sw, &o).unwrap();
     let alone = predict(
@@ -214,7 +220,13 @@ fn flags_follow_the_satellite_limits_and_summary_counts_them() {
     sat.sun_aspect_min_deg = 85.0; // SCD2's predicted θ' runs 83.9..89.9°
     sat.pointing_tolerance_deg = 0.3;
     sat.spin_rate_tolerance_rpm = 0.05;
-    let run = predict(&sat, &recs, &sw, &opts(Mode::DailyUpdate, Model::Seed001)).unwrap();
+    let run = predict(
+        &sat,
+        &recs,
+        &sw,
+        &opts(Mode::DailyUpdate, ModelKind::Seed001),
+    )
+    .unwrap();
     for r in &run.rows {
         assert_eq!(
             r.sun_aspect_out_of_band,
@@ -341,7 +353,7 @@ fn typed_errors() {
             &other,
             &recs,
             &sw,
-            &opts(Mode::DailyUpdate, Model::Seed001AsPublished)
+            &opts(Mode::DailyUpdate, ModelKind::Seed001AsPublished)
         ),
         Err(PredictError::NoPublishedCalibration { .. })
     ));
@@ -370,18 +382,21 @@ fn options_and_runs_serialise_with_wire_names() {
     let o: PredictOptions =
         serde_json::from_str(r#"{"mode": "no-update", "model": "seed001-as-published"}"#).unwrap();
     assert_eq!(o.mode, Mode::NoUpdate);
-    assert_eq!(o.model, Model::Seed001AsPublished);
+    assert_eq!(o.model, ModelKind::Seed001AsPublished);
     assert_eq!(o.horizon_days, DEFAULT_HORIZON_DAYS);
     let o: PredictOptions =
         serde_json::from_str(r#"{"mode": "daily-update", "from": "2002-02-01"}"#).unwrap();
-    assert_eq!((o.model, o.from), (Model::Seed001, Some(d("2002-02-01"))));
+    assert_eq!(
+        (o.model, o.from),
+        (ModelKind::Seed001, Some(d("2002-02-01")))
+    );
     assert!(serde_json::from_str::<PredictOptions>(r#"{"mode": "weekly"}"#).is_err());
     assert_eq!("no-update".parse::<Mode>(), Ok(Mode::NoUpdate));
     assert_eq!(
-        "seed001-as-published".parse::<Model>(),
-        Ok(Model::Seed001AsPublished)
+        "seed001-as-published".parse::<ModelKind>(),
+        Ok(ModelKind::Seed001AsPublished)
     );
-    assert!("seed002".parse::<Model>().is_err());
+    assert!("seed002".parse::<ModelKind>().is_err());
 
     let run = predict_bundled(
         "SCD1",
@@ -412,7 +427,7 @@ fn density_once_per_day_matches_per_orbit() {
         scd2(),
     ] {
         for mode in [Mode::DailyUpdate, Mode::NoUpdate] {
-            let o = opts(mode, Model::Seed001);
+            let o = opts(mode, ModelKind::Seed001);
             let fast = engine::predict_with(&sat, &recs, &sw, &o, false).unwrap();
             let exact = engine::predict_with(&sat, &recs, &sw, &o, true).unwrap();
             let mut worst: f64 = 0.0;

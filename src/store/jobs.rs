@@ -7,7 +7,7 @@ use serde::Serialize;
 use sha2::{Digest, Sha256};
 use sqlx::Row;
 
-use super::{DATE_FMT, RunMode, Store, StoreError, StoreResult, parse_date, satellite_id};
+use super::{DATE_FMT, Store, StoreError, StoreResult, parse_date, satellite_id};
 use crate::jobs::alerts::{AlertCandidate, AlertKind};
 use crate::jobs::scoring::{ForecastPoint, ForecastScore};
 
@@ -452,7 +452,7 @@ impl Store {
         &self,
         job_id: i64,
         satellite: &str,
-        mode: RunMode,
+        mode: crate::predict::Mode,
         run_id: i64,
     ) -> StoreResult<()> {
         let sat = satellite_id(&self.pool, satellite).await?;
@@ -463,7 +463,7 @@ impl Store {
         .bind(job_id)
         .bind(sat)
         .bind(run_id)
-        .bind(mode.as_str())
+        .bind(mode.stored_name())
         .execute(&self.pool)
         .await?;
         Ok(())

@@ -22,6 +22,7 @@ use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, S
 use sqlx::{Row, SqlitePool};
 
 use crate::domain::{DailyRecord, OrbitalElementsDeg, Satellite};
+use crate::predict::Mode;
 
 /// Date format of `records.date`, `space_weather.date` and run ranges.
 const DATE_FMT: &str = "%Y-%m-%d";
@@ -148,39 +149,6 @@ pub struct SpaceWeatherDay {
     pub kp: f64,
 }
 
-/// Prediction mode of a run, spelled as in the API and the database.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum RunMode {
-    /// Each day starts from the previous day's record.
-    DailyUpdate,
-    /// Each arc starts from its first record and propagates on.
-    NoUpdate,
-}
-
-impl RunMode {
-    /// The stored spelling.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            RunMode::DailyUpdate => "daily_update",
-            RunMode::NoUpdate => "no_update",
-        }
-    }
-}
-
-impl FromStr for RunMode {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, Self::Err> {
-        match s {
-            "daily_update" => Ok(RunMode::DailyUpdate),
-            "no_update" => Ok(RunMode::NoUpdate),
-            other => Err(format!(
-                "unknown mode '{other}' (expected daily_update or no_update)"
-            )),
-        }
-    }
-}
-
 /// One stored row of a prediction run (the engine's row, as kept in `prediction_rows`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct StoredPredictionRow {
@@ -261,7 +229,7 @@ pub struct NewRun {
     /// The satellite's name.
     pub satellite: String,
     /// The prediction mode.
-    pub mode: RunMode,
+    pub mode: Mode,
     /// The model variant, e.g. "seed001".
     pub model: String,
     /// The request and the engine's options (JSON).
@@ -287,8 +255,9 @@ pub struct RunHeader {
     pub id: i64,
     /// The satellite's name.
     pub satellite: String,
-    /// The prediction mode.
-    pub mode: RunMode,
+    /// The prediction mode (serialised in the database/API spelling).
+    #[serde(with = "crate::predict::mode::stored")]
+    pub mode: Mode,
     /// The model variant.
     pub model: String,
     /// The request and the engine's options.
@@ -522,7 +491,7 @@ impl RunRow {
         Ok(RunHeader {
             id: self.id,
             satellite: self.satellite,
-            mode: self.mode.parse().map_err(StoreError::Corrupt)?,
+            mode: Mode::from_stored(&self.mode).map_err(StoreError::Corrupt)?,
             model: self.model,
             parameters: parse_json(&self.parameters)?,
             from_date: parse_opt_date(self.from_date)?,
@@ -1046,7 +1015,7 @@ impl Store {
              RETURNING id",
         )
         .bind(sat)
-        .bind(run.mode.as_str())
+        .bind(run.mode.stored_name())
         .bind(run.model.clone())
         .bind(run.parameters.to_string())
         .bind(run.from_date.map(|d| d.format(DATE_FMT).to_string()))
@@ -1135,18 +1104,14 @@ impl Store {
 
     /// The latest succeeded run of a satellite in `mode`, with its rows; `None` when the
     /// satellite has no such run.
-    pub async fn latest_run(
-        &self,
-        satellite: &str,
-        mode: RunMode,
-    ) -> StoreResult<Option<StoredRun>> {
+    pub async fn latest_run(&self, satellite: &str, mode: Mode) -> StoreResult<Option<StoredRun>> {
         let id = satellite_id(&self.pool, satellite).await?;
         let sql: &'static str = run_select!(
             "WHERE r.satellite_id = ? AND r.mode = ? AND r.status = 'succeeded' ORDER BY r.id DESC LIMIT 1",
         );
         let row: Option<RunRow> = sqlx::query_as(sql)
             .bind(id)
-            .bind(mode.as_str())
+            .bind(mode.stored_name())
             .fetch_optional(&self.pool)
             .await?;
         match row {
@@ -1161,12 +1126,12 @@ impl Store {
 
     /// The id of the latest succeeded run of `satellite` in `mode` (one indexed query;
     /// the API uses it to validate its cache of serialized predictions).
-    pub async fn latest_run_id(&self, satellite: &str, mode: RunMode) -> StoreResult<Option<i64>> {
+    pub async fn latest_run_id(&self, satellite: &str, mode: Mode) -> StoreResult<Option<i64>> {
         let row: Option<(i64, Option<i64>)> = sqlx::query_as(
             "SELECT s.id, (SELECT MAX(r.id) FROM prediction_runs r WHERE r.satellite_id = s.id \
              AND r.mode = ? AND r.status = 'succeeded') FROM satellites s WHERE s.name = ?",
         )
-        .bind(mode.as_str())
+        .bind(mode.stored_name())
         .bind(satellite.to_owned())
         .fetch_optional(&self.pool)
         .await?;

@@ -1,7 +1,9 @@
-//! Honest evaluation of prediction models against the records: every prediction is made
-//! from a [`History`] cut strictly before the first day it is scored on.
+//! Honest evaluation of any set of prediction models ([`crate::model`]) against the
+//! records: every prediction is made from a [`History`] cut strictly before the first day
+//! it is scored on. The two baselines, `persistence` and `trend`, are always scored beside
+//! the models asked for, on the same days.
 //!
-//! Modes:
+//! Modes ([`Mode`]):
 //! - `daily-update`: each record day d in (from, to] that is not a manoeuvre day is
 //!   predicted from the record of the day before (lead 1 day), with parameters fitted on
 //!   `History::strictly_before(d)`;
@@ -18,162 +20,14 @@
 //! predicted and recorded axes, seed 001 eqs. 61–62 computed robustly), |Δα|, |Δδ| and
 //! |ΔW| (predicted − recorded), by lead day and overall.
 
-use super::{
-    EstimateError, FitConfig, History, RPM_TO_RAD_S, SatelliteModel, prepare, record_state,
-};
 use crate::domain::DailyRecord;
+use crate::estimate::History;
+use crate::model::{ModelError, Persistence, PredictedState, Predictor, Trend};
 use crate::physics::frames::{angle_between_rad, unit_vector_from_ra_dec, wrap_pi};
+use crate::predict::Mode;
 use chrono::NaiveDate;
 use serde::Serialize;
 use std::collections::BTreeMap;
-
-/// Evaluation mode.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum EvalMode {
-    /// Each day from the previous day's record.
-    DailyUpdate,
-    /// From an arc's first record onwards.
-    NoUpdate,
-    /// From every record, up to `horizon_days` ahead within its arc.
-    Forecast {
-        /// Days ahead scored from each start record.
-        horizon_days: u32,
-    },
-}
-
-impl EvalMode {
-    /// The CLI/JSON spelling.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            EvalMode::DailyUpdate => "daily-update",
-            EvalMode::NoUpdate => "no-update",
-            EvalMode::Forecast { .. } => "forecast",
-        }
-    }
-}
-
-/// A predicted state at a date (edge units).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct PredictedState {
-    /// Date (00:00 UTC).
-    pub date: NaiveDate,
-    /// α (deg).
-    pub alpha_deg: f64,
-    /// δ (deg).
-    pub delta_deg: f64,
-    /// W (rpm).
-    pub w_rpm: f64,
-}
-
-/// What a model returns for one prediction: states at the dates asked, and the fitted
-/// parameters if any (as JSON for the report).
-#[derive(Debug, Clone, PartialEq)]
-pub struct ModelPrediction {
-    /// States at the requested dates, in order.
-    pub states: Vec<PredictedState>,
-    /// Fit summary, if the model fits anything.
-    pub fit: Option<serde_json::Value>,
-}
-
-/// A prediction model: predicts from the last record of `history` to each of `dates`
-/// (all ≥ `history.cutoff()`), seeing nothing but `history`.
-pub trait Predictor {
-    /// The model name ("persistence", "combined", "seed001").
-    fn name(&self) -> &str;
-    /// The prediction.
-    fn predict(
-        &self,
-        history: &History,
-        dates: &[NaiveDate],
-    ) -> Result<ModelPrediction, EstimateError>;
-}
-
-/// The record a prediction starts from: the history's last one (an empty history cannot
-/// be predicted from).
-fn start_record(history: &History) -> Result<&DailyRecord, EstimateError> {
-    history.last().ok_or(EstimateError::TooFewObservations {
-        pairs: 0,
-        needed: 1,
-        parameters: 0,
-    })
-}
-
-/// `persistence`: tomorrow = today (the last record, repeated).
-#[derive(Debug, Clone, Copy, Default)]
-pub struct Persistence;
-
-impl Predictor for Persistence {
-    fn name(&self) -> &str {
-        "persistence"
-    }
-    fn predict(
-        &self,
-        history: &History,
-        dates: &[NaiveDate],
-    ) -> Result<ModelPrediction, EstimateError> {
-        let last = start_record(history)?;
-        let states = dates
-            .iter()
-            .map(|d| PredictedState {
-                date: *d,
-                alpha_deg: last.alpha_deg,
-                delta_deg: last.delta_deg,
-                w_rpm: last.w_rpm,
-            })
-            .collect();
-        Ok(ModelPrediction { states, fit: None })
-    }
-}
-
-/// `combined`: residual dipole + eddy currents + gravity gradient (+ optional bias) in
-/// IGRF, parameters fitted on the history; a-priori parameters (with the reason) when the
-/// history cannot determine them; plus the spin-rate memory ([`super::prepare`]).
-#[derive(Debug, Clone)]
-pub struct Combined {
-    /// The satellite's physical model.
-    pub model: SatelliteModel,
-    /// What to fit.
-    pub config: FitConfig,
-}
-
-impl Predictor for Combined {
-    fn name(&self) -> &str {
-        "combined"
-    }
-    fn predict(
-        &self,
-        history: &History,
-        dates: &[NaiveDate],
-    ) -> Result<ModelPrediction, EstimateError> {
-        let last = start_record(history)?;
-        let prepared = prepare(&self.model, history, &self.config)?;
-        let params = prepared.parameters;
-        // The JSON of the prepared parameters, with their one-line summary (what the run
-        // notes and the table format print).
-        let mut fit_json = serde_json::to_value(&prepared).unwrap_or(serde_json::Value::Null);
-        if let Some(o) = fit_json.as_object_mut() {
-            o.insert("summary".into(), prepared.summary().into());
-        }
-        let fit_json = Some(fit_json);
-        let states = self
-            .model
-            .predict(&params, last.date, record_state(last), dates)?
-            .into_iter()
-            .zip(dates)
-            .map(|(s, d)| PredictedState {
-                date: *d,
-                alpha_deg: s.alpha_rad.to_degrees(),
-                delta_deg: s.delta_rad.to_degrees(),
-                w_rpm: s.w_rad_s / RPM_TO_RAD_S,
-            })
-            .collect();
-        Ok(ModelPrediction {
-            states,
-            fit: fit_json,
-        })
-    }
-}
 
 /// One scored day.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -235,13 +89,13 @@ pub struct ModelEvaluation {
     pub arcs: Vec<ArcResult>,
 }
 
-/// The full evaluation report (the `--format json` shape of issue 7).
+/// The full evaluation report (the `spinaxis evaluate --format json` shape).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Evaluation {
     /// Satellite name.
     pub satellite: String,
     /// Mode.
-    pub mode: &'static str,
+    pub mode: Mode,
     /// First date (prediction start / exclusive scoring bound).
     pub from: NaiveDate,
     /// Last scored date.
@@ -252,9 +106,12 @@ pub struct Evaluation {
 
 /// The prediction tasks of a mode over [from, to]: (start record index, scored record
 /// indices). Manoeuvre days are never scored; in no-update mode they start a new arc.
+///
+/// `horizon_days` is used by [`Mode::Forecast`] only.
 pub fn tasks(
     records: &[DailyRecord],
-    mode: EvalMode,
+    mode: Mode,
+    horizon_days: u32,
     from: NaiveDate,
     to: NaiveDate,
 ) -> Vec<(usize, Vec<usize>)> {
@@ -263,14 +120,14 @@ pub fn tasks(
         .collect();
     let mut out = Vec::new();
     match mode {
-        EvalMode::DailyUpdate => {
+        Mode::DailyUpdate => {
             for &i in &idx {
                 if i > 0 && records[i].date > from && !records[i].attitude_manoeuvre {
                     out.push((i - 1, vec![i]));
                 }
             }
         }
-        EvalMode::NoUpdate => {
+        Mode::NoUpdate => {
             let mut start: Option<usize> = None;
             let mut scored = Vec::new();
             for &i in &idx {
@@ -288,7 +145,7 @@ pub fn tasks(
             }
             out.retain(|(_, s)| !s.is_empty());
         }
-        EvalMode::Forecast { horizon_days } => {
+        Mode::Forecast => {
             for (k, &i) in idx.iter().enumerate() {
                 let last = records[i].date + chrono::Duration::days(i64::from(horizon_days));
                 let scored: Vec<usize> = idx[k + 1..]
@@ -322,13 +179,14 @@ fn score(pred: &PredictedState, rec: &DailyRecord, lead_days: i64) -> ScoredDay 
 pub fn evaluate_model(
     predictor: &dyn Predictor,
     records: &[DailyRecord],
-    mode: EvalMode,
+    mode: Mode,
+    horizon_days: u32,
     from: NaiveDate,
     to: NaiveDate,
-) -> Result<ModelEvaluation, EstimateError> {
+) -> Result<ModelEvaluation, ModelError> {
     let mut arcs = Vec::new();
     let mut parameters = BTreeMap::new();
-    for (start, scored) in tasks(records, mode, from, to) {
+    for (start, scored) in tasks(records, mode, horizon_days, from, to) {
         // The history ends with the start record: cutoff = the first scored day.
         let first_scored = records[scored[0]].date;
         let history = History::strictly_before(records, first_scored);
@@ -397,89 +255,37 @@ fn summarise(
     }
 }
 
-/// Evaluates several models on the same days.
+/// Evaluates several models on the same days, with `persistence` and `trend` beside them
+/// (added when not among `predictors`).
 pub fn evaluate(
     satellite: &str,
     predictors: &[&dyn Predictor],
     records: &[DailyRecord],
-    mode: EvalMode,
+    mode: Mode,
+    horizon_days: u32,
     from: NaiveDate,
     to: NaiveDate,
-) -> Result<Evaluation, EstimateError> {
+) -> Result<Evaluation, ModelError> {
     let mut models = BTreeMap::new();
-    for p in predictors {
+    let baselines: [&dyn Predictor; 2] = [&Persistence, &Trend];
+    for p in predictors.iter().copied().chain(baselines) {
+        let name = p.kind().as_str();
+        if models.contains_key(name) {
+            continue;
+        }
         models.insert(
-            p.name().to_string(),
-            evaluate_model(*p, records, mode, from, to)?,
+            name.to_string(),
+            evaluate_model(p, records, mode, horizon_days, from, to)?,
         );
     }
     Ok(Evaluation {
         satellite: satellite.to_string(),
-        mode: mode.as_str(),
+        mode,
         from,
         to,
         models,
     })
 }
 
-/// `seed001`: the daily engine's corrected seed 001 model ([`crate::predict`]), run in
-/// no-update mode from the history's last record over a forecast horizon reaching the
-/// last requested date. It sees only the history's records.
-#[derive(Debug, Clone)]
-pub struct Seed001 {
-    /// The satellite.
-    pub satellite: crate::domain::Satellite,
-    /// Space weather for TD88.
-    pub space_weather: Vec<crate::domain::SpaceWeatherPeriod>,
-}
-
-impl Predictor for Seed001 {
-    fn name(&self) -> &str {
-        "seed001"
-    }
-    fn predict(
-        &self,
-        history: &History,
-        dates: &[NaiveDate],
-    ) -> Result<ModelPrediction, EstimateError> {
-        let last = start_record(history)?;
-        let horizon = dates
-            .iter()
-            .map(|d| (*d - last.date).num_days())
-            .max()
-            .unwrap_or(0)
-            .max(1);
-        let mut options = crate::predict::PredictOptions::new(crate::predict::Mode::NoUpdate);
-        options.from = Some(last.date);
-        options.horizon_days = u32::try_from(horizon).unwrap_or(u32::MAX);
-        let run = crate::predict::predict(
-            &self.satellite,
-            history.records(),
-            &self.space_weather,
-            &options,
-        )
-        .map_err(|e| EstimateError::Satellite {
-            name: self.satellite.name.clone(),
-            reason: format!("seed001 engine: {e}"),
-        })?;
-        let states = dates
-            .iter()
-            .map(|d| {
-                run.rows
-                    .iter()
-                    .find(|r| r.date == *d)
-                    .map(|r| PredictedState {
-                        date: *d,
-                        alpha_deg: r.alpha_deg,
-                        delta_deg: r.delta_deg,
-                        w_rpm: r.w_rpm,
-                    })
-                    .ok_or_else(|| EstimateError::Satellite {
-                        name: self.satellite.name.clone(),
-                        reason: format!("seed001 engine gave no row for {d}"),
-                    })
-            })
-            .collect::<Result<Vec<_>, _>>()?;
-        Ok(ModelPrediction { states, fit: None })
-    }
-}
+#[cfg(test)]
+mod tests;

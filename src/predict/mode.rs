@@ -1,0 +1,180 @@
+//! The one prediction-mode type, and its spellings on every interface.
+//!
+//! | mode | CLI `--mode`, engine runs (JSON), evaluation reports | database `runs.mode`, HTTP API |
+//! |---|---|---|
+//! | [`Mode::DailyUpdate`] | `daily-update` | `daily_update` |
+//! | [`Mode::NoUpdate`] | `no-update` | `no_update` |
+//! | [`Mode::Forecast`] | `forecast` | `forecast` |
+//!
+//! [`Mode::as_str`] and serde give the first spelling, [`Mode::stored_name`] and the
+//! [`stored`] / [`stored_opt`] serde adapters the second; both parse through
+//! [`Mode::SPELLINGS`], the table above.
+
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// How each prediction is started.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Mode {
+    /// Every day starts from the previous day's record (seed 001 §3.7.2, step 11a).
+    DailyUpdate,
+    /// An arc starts from its first record and propagates on; a manoeuvre record starts a
+    /// new arc (seed 001 §3.7.3, step 11b).
+    NoUpdate,
+    /// Evaluation only: from every record, up to a horizon of days ahead within its arc
+    /// (what the nightly forecast delivers, scored at every lead).
+    Forecast,
+}
+
+impl Mode {
+    /// Every mode.
+    pub const ALL: [Mode; 3] = [Mode::DailyUpdate, Mode::NoUpdate, Mode::Forecast];
+
+    /// (mode, CLI/engine/report spelling, database/HTTP API spelling, description).
+    pub const SPELLINGS: [(Mode, &'static str, &'static str, &'static str); 3] = [
+        (
+            Mode::DailyUpdate,
+            "daily-update",
+            "daily_update",
+            "each day from the previous record",
+        ),
+        (
+            Mode::NoUpdate,
+            "no-update",
+            "no_update",
+            "arcs propagated from their first record (a manoeuvre starts a new arc)",
+        ),
+        (
+            Mode::Forecast,
+            "forecast",
+            "forecast",
+            "evaluation: from every record up to --horizon-days ahead within its arc",
+        ),
+    ];
+
+    fn spelling(self) -> (Mode, &'static str, &'static str, &'static str) {
+        Self::SPELLINGS[self as usize]
+    }
+
+    /// The CLI, engine-run and evaluation-report spelling (`daily-update`, …).
+    pub fn as_str(self) -> &'static str {
+        self.spelling().1
+    }
+
+    /// The database and HTTP API spelling (`daily_update`, …).
+    pub fn stored_name(self) -> &'static str {
+        self.spelling().2
+    }
+
+    /// One line describing the mode (help texts).
+    pub fn description(self) -> &'static str {
+        self.spelling().3
+    }
+
+    /// Parses the database and HTTP API spelling.
+    pub fn from_stored(s: &str) -> Result<Self, String> {
+        Self::SPELLINGS
+            .iter()
+            .find(|(_, _, stored, _)| *stored == s)
+            .map(|(m, ..)| *m)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Self::SPELLINGS.iter().map(|(_, _, n, _)| *n).collect();
+                format!("unknown mode '{s}' (expected {})", names.join(", "))
+            })
+    }
+}
+
+impl std::fmt::Display for Mode {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+impl std::str::FromStr for Mode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::SPELLINGS
+            .iter()
+            .find(|(_, name, _, _)| *name == s)
+            .map(|(m, ..)| *m)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Self::SPELLINGS.iter().map(|(_, n, _, _)| *n).collect();
+                format!("unknown mode {s:?} (expected {})", names.join(", "))
+            })
+    }
+}
+
+impl Serialize for Mode {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(self.as_str())
+    }
+}
+
+impl<'de> Deserialize<'de> for Mode {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let s = String::deserialize(d)?;
+        s.parse().map_err(serde::de::Error::custom)
+    }
+}
+
+/// Serde adapter for the database / HTTP API spelling: `#[serde(with = "stored")]`.
+pub mod stored {
+    use super::Mode;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// Serialises `daily_update`, ….
+    pub fn serialize<S: Serializer>(m: &Mode, s: S) -> Result<S::Ok, S::Error> {
+        s.serialize_str(m.stored_name())
+    }
+
+    /// Parses `daily_update`, ….
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Mode, D::Error> {
+        let s = String::deserialize(d)?;
+        Mode::from_stored(&s).map_err(serde::de::Error::custom)
+    }
+}
+
+/// [`stored`] for an optional mode: `#[serde(default, with = "stored_opt")]`.
+pub mod stored_opt {
+    use super::Mode;
+    use serde::{Deserialize, Deserializer, Serializer};
+
+    /// Serialises `null` or `daily_update`, ….
+    pub fn serialize<S: Serializer>(m: &Option<Mode>, s: S) -> Result<S::Ok, S::Error> {
+        match m {
+            Some(m) => s.serialize_str(m.stored_name()),
+            None => s.serialize_none(),
+        }
+    }
+
+    /// Parses an absent/`null` or stored-spelling mode.
+    pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Mode>, D::Error> {
+        match Option::<String>::deserialize(d)? {
+            Some(s) => Mode::from_stored(&s)
+                .map(Some)
+                .map_err(serde::de::Error::custom),
+            None => Ok(None),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_mode_has_one_row_of_spellings() {
+        for (i, m) in Mode::ALL.into_iter().enumerate() {
+            assert_eq!(Mode::SPELLINGS[i].0, m);
+            assert_eq!(m.as_str().parse::<Mode>().unwrap(), m);
+            assert_eq!(Mode::from_stored(m.stored_name()).unwrap(), m);
+            assert_eq!(
+                serde_json::to_value(m).unwrap(),
+                serde_json::Value::String(m.as_str().into())
+            );
+        }
+        assert_eq!(Mode::DailyUpdate.stored_name(), "daily_update");
+        assert_eq!(Mode::NoUpdate.as_str(), "no-update");
+        assert!("daily_update".parse::<Mode>().is_err());
+        assert!(Mode::from_stored("daily-update").is_err());
+    }
+}
