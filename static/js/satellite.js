@@ -53,7 +53,7 @@ async function main() {
   $("csv-download").addEventListener("click", downloadCsv);
   $("run-form").addEventListener("submit", runPrediction);
 
-  const [recR] = await Promise.all([loadRecords(name), refreshRuns()]);
+  const [recR] = await Promise.all([loadRecords(name), refreshRuns(), loadModels()]);
   state.records = recR.records;
   if (!recR.ok) $("charts").append(errorBox(recR.error));
   prefillRunForm();
@@ -579,6 +579,14 @@ async function renderAccuracy() {
 }
 
 // ---- new run --------------------------------------------------------------------------
+
+/** Fills the run form's model list from the server's one list (`GET /models`). */
+async function loadModels() {
+  const r = await api("/models");
+  if (!r.ok || !Array.isArray(r.data)) return;
+  const select = $("run-form").model;
+  for (const m of r.data) select.append(el("option", { value: m.name }, `${m.name} (${m.description})`));
+}
 
 function prefillRunForm() {
   const f = $("run-form");
