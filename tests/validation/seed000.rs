@@ -23,10 +23,10 @@ use spinaxis::physics::rigid_body::{
     RigidBodyState, SimulationConfig, TorqueFree, propagate, simulate,
 };
 
-const TABLE02: &str = include_str!("../data/validation/seed000_table02_scd1_free.csv");
-const TABLE03: &str = include_str!("../data/validation/seed000_table03_scd1_eddy.csv");
-const TABLE05: &str = include_str!("../data/validation/seed000_table05_scd2_free.csv");
-const TABLE06: &str = include_str!("../data/validation/seed000_table06_scd2_eddy.csv");
+const TABLE02: &str = include_str!("../../data/validation/seed000_table02_scd1_free.csv");
+const TABLE03: &str = include_str!("../../data/validation/seed000_table03_scd1_eddy.csv");
+const TABLE05: &str = include_str!("../../data/validation/seed000_table05_scd2_free.csv");
+const TABLE06: &str = include_str!("../../data/validation/seed000_table06_scd2_eddy.csv");
 
 /// One table row: t (s), q1..q4, p, q, r (rad/s).
 #[derive(Debug, Clone, Copy)]

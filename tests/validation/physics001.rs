@@ -22,7 +22,7 @@ use spinaxis::physics::torques::aerodynamic::{
     AerodynamicTorque, DragDensity, MeanDragForm, perigee_velocity_direction_eq,
 };
 
-const APPENDIX_B: &str = include_str!("../data/validation/seed001_appendix_b.csv");
+const APPENDIX_B: &str = include_str!("../../data/validation/seed001_appendix_b.csv");
 
 fn parse_date(s: &str) -> (i32, u32, u32) {
     let mut it = s.split('-');
@@ -394,10 +394,10 @@ fn val_analytic_solution_against_numerical_integration() {
     );
 }
 
-const SCD1_RECORDS: &str = include_str!("../data/scd1_records.csv");
-const SCD2_RECORDS: &str = include_str!("../data/scd2_records.csv");
-const TABLE3: &str = include_str!("../data/validation/table03_scd1_daily_update.csv");
-const TABLE5: &str = include_str!("../data/validation/table05_scd2_daily_update.csv");
+const SCD1_RECORDS: &str = include_str!("../../data/scd1_records.csv");
+const SCD2_RECORDS: &str = include_str!("../../data/scd2_records.csv");
+const TABLE3: &str = include_str!("../../data/validation/table03_scd1_daily_update.csv");
+const TABLE5: &str = include_str!("../../data/validation/table05_scd2_daily_update.csv");
 
 /// (date, α deg, δ deg, W rpm or the printed column, manoeuvre flag).
 type DailyRow = ((i32, u32, u32), f64, f64, f64, bool);

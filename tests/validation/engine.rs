@@ -59,12 +59,12 @@ fn read<T: serde::de::DeserializeOwned>(text: &str) -> Vec<T> {
         .expect("validation table parses")
 }
 
-const T3: &str = include_str!("../data/validation/table03_scd1_daily_update.csv");
-const T4: &str = include_str!("../data/validation/table04_scd1_daily_update_differences.csv");
-const T5: &str = include_str!("../data/validation/table05_scd2_daily_update.csv");
-const T6: &str = include_str!("../data/validation/table06_scd2_daily_update_differences.csv");
-const T12: &str = include_str!("../data/validation/table12_scd2_no_update_short.csv");
-const T14: &str = include_str!("../data/validation/table14_scd2_no_update_short_differences.csv");
+const T3: &str = include_str!("../../data/validation/table03_scd1_daily_update.csv");
+const T4: &str = include_str!("../../data/validation/table04_scd1_daily_update_differences.csv");
+const T5: &str = include_str!("../../data/validation/table05_scd2_daily_update.csv");
+const T6: &str = include_str!("../../data/validation/table06_scd2_daily_update_differences.csv");
+const T12: &str = include_str!("../../data/validation/table12_scd2_no_update_short.csv");
+const T14: &str = include_str!("../../data/validation/table14_scd2_no_update_short_differences.csv");
 
 fn date(s: &str) -> Option<NaiveDate> {
     s.parse().ok()
@@ -456,8 +456,8 @@ fn val_seed001_corrected_drift_is_tiny() {
     }
 }
 
-const T7: &str = include_str!("../data/validation/table07_scd1_no_update_jul.csv");
-const T9: &str = include_str!("../data/validation/table09_scd1_no_update_aug.csv");
+const T7: &str = include_str!("../../data/validation/table07_scd1_no_update_jul.csv");
+const T9: &str = include_str!("../../data/validation/table09_scd1_no_update_aug.csv");
 
 /// Seed 001 Tables 7 and 9: SCD1 no-update arcs 1993-07-24..26 and 08-24..27.
 ///

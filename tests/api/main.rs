@@ -1,0 +1,5 @@
+//! The HTTP API on the real server (the same router and `serve` function as the binary),
+//! started on a free 127.0.0.1 port with a temporary SQLite database.
+
+mod jobs;
+mod service;

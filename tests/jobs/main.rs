@@ -1,0 +1,7 @@
+//! The nightly jobs: the runner on a temporary database, the scheduler under a controlled
+//! clock, the CCSDS AEM product, and `spinaxis nightly` as cron runs it.
+
+mod aem;
+mod cli;
+mod runner;
+mod scheduler;

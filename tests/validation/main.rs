@@ -1,0 +1,9 @@
+//! Validation against the two source reports' published tables and independent
+//! computations, and the evaluation targets of the models on the bundled records.
+
+mod engine;
+mod evaluate_engine;
+mod evaluate_evidence;
+mod evaluate_targets;
+mod physics001;
+mod seed000;
