@@ -3,96 +3,46 @@
 //! POST /jobs/nightly, GET /jobs and /jobs/{id}, alerts and their acknowledgement,
 //! accuracy by lead time, the latest AEM/CSV products, and the OpenAPI listing.
 
+use crate::support::server::{TestServer, start_with, temp_db};
 use reqwest::{Method, StatusCode};
-use serde_json::{Value, json};
-use spinaxis::api::{self, AppState};
+use serde_json::json;
 use spinaxis::config::Settings;
 use spinaxis::store::Role;
-use tokio::sync::oneshot;
 
+/// The server on a temporary database loaded with the bundled data, with an operator
+/// token and a products directory.
 struct Server {
-    _dir: tempfile::TempDir,
-    base: String,
-    client: reqwest::Client,
+    srv: TestServer,
     operator: String,
     products: std::path::PathBuf,
-    stop: Option<oneshot::Sender<()>>,
-    task: tokio::task::JoinHandle<std::io::Result<()>>,
+    _dir: tempfile::TempDir,
 }
 
 async fn start() -> Server {
-    let dir = tempfile::tempdir().unwrap();
-    let mut settings = Settings::for_db(dir.path().join("api.db"));
+    let (dir, db) = temp_db();
+    let mut settings = Settings::for_db(db);
     let products = dir.path().join("products");
     settings.jobs.config.products_dir = Some(products.clone());
-    let store = api::open_store(&settings).await.unwrap();
-    let operator = api::auth::create_token(&store, "night-operator", Role::Operator)
-        .await
-        .unwrap()
-        .unwrap();
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0").await.unwrap();
-    let base = format!("http://{}", listener.local_addr().unwrap());
-    let (tx, rx) = oneshot::channel::<()>();
-    let app = api::app(AppState::new(store, settings));
-    let task = tokio::spawn(api::serve(listener, app, async move {
-        let _ = rx.await;
-    }));
+    let srv = start_with(settings).await;
+    let operator = srv.token("night-operator", Role::Operator).await;
     Server {
-        _dir: dir,
-        base,
-        client: reqwest::Client::new(),
+        srv,
         operator,
         products,
-        stop: Some(tx),
-        task,
+        _dir: dir,
+    }
+}
+
+impl std::ops::Deref for Server {
+    type Target = TestServer;
+    fn deref(&self) -> &TestServer {
+        &self.srv
     }
 }
 
 impl Server {
-    async fn send(
-        &self,
-        method: Method,
-        path: &str,
-        token: Option<&str>,
-        body: Option<Value>,
-    ) -> (StatusCode, Value) {
-        let mut req = self.client.request(method, format!("{}{path}", self.base));
-        if let Some(t) = token {
-            req = req.bearer_auth(t);
-        }
-        if let Some(b) = body {
-            req = req.json(&b);
-        }
-        let r = req.send().await.unwrap();
-        let status = r.status();
-        (status, r.json().await.unwrap_or(Value::Null))
-    }
-
-    async fn get(&self, path: &str) -> (StatusCode, Value) {
-        self.send(Method::GET, path, None, None).await
-    }
-
-    async fn text(&self, path: &str) -> (StatusCode, String, String) {
-        let r = self
-            .client
-            .get(format!("{}{path}", self.base))
-            .send()
-            .await
-            .unwrap();
-        let status = r.status();
-        let ct = r
-            .headers()
-            .get("content-type")
-            .map(|v| v.to_str().unwrap_or("").to_string())
-            .unwrap_or_default();
-        (status, ct, r.text().await.unwrap())
-    }
-
-    async fn stop(mut self) {
-        if let Some(tx) = self.stop.take() {
-            let _ = tx.send(());
-        }
-        self.task.await.unwrap().unwrap();
+    async fn stop(self) {
+        self.srv.stop().await;
     }
 }
 

@@ -1,5 +1,8 @@
 //! The HTTP API on the real server (the same router and `serve` function as the binary),
 //! started on a free 127.0.0.1 port with a temporary SQLite database.
 
+#[path = "../support/mod.rs"]
+mod support;
+
 mod jobs;
 mod service;

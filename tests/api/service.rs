@@ -1,116 +1,13 @@
-//! Integration tests of `spinaxis serve`'s HTTP API (issue 4, "Done when"): each test
+//! Integration tests of `spinaxis serve`'s HTTP API: each test
 //! starts the real server (the same router and `serve` function as the binary) on a free
 //! 127.0.0.1 port with a temporary SQLite database and talks to it with reqwest.
 
-use std::path::{Path, PathBuf};
-
+use crate::support::server::{start, start_with, temp_db};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
-use spinaxis::api::{self, AppState};
 use spinaxis::config::Settings;
 use spinaxis::predict::{Mode, PredictOptions, predict_bundled};
-use spinaxis::store::{Role, Store};
-use tokio::sync::oneshot;
-
-struct TestServer {
-    base: String,
-    store: Store,
-    client: reqwest::Client,
-    shutdown: Option<oneshot::Sender<()>>,
-    task: tokio::task::JoinHandle<std::io::Result<()>>,
-}
-
-async fn start(db: &Path) -> TestServer {
-    start_with(Settings::for_db(db.to_path_buf())).await
-}
-
-async fn start_with(mut settings: Settings) -> TestServer {
-    settings.static_dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("static");
-    let store = api::open_store(&settings).await.expect("open store");
-    let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
-        .await
-        .expect("bind");
-    let base = format!("http://{}", listener.local_addr().expect("addr"));
-    let (tx, rx) = oneshot::channel::<()>();
-    let app = api::app(AppState::new(store.clone(), settings));
-    let task = tokio::spawn(api::serve(listener, app, async move {
-        let _ = rx.await;
-    }));
-    TestServer {
-        base,
-        store,
-        client: reqwest::Client::new(),
-        shutdown: Some(tx),
-        task,
-    }
-}
-
-impl TestServer {
-    fn url(&self, path: &str) -> String {
-        format!("{}{path}", self.base)
-    }
-    async fn get(&self, path: &str) -> (StatusCode, Value) {
-        let r = self.client.get(self.url(path)).send().await.expect("GET");
-        let status = r.status();
-        (status, r.json().await.unwrap_or(Value::Null))
-    }
-    /// A request with an optional bearer token and a JSON body.
-    async fn send(
-        &self,
-        method: reqwest::Method,
-        path: &str,
-        token: Option<&str>,
-        body: Option<Value>,
-    ) -> (StatusCode, Value) {
-        let mut req = self.client.request(method, self.url(path));
-        if let Some(t) = token {
-            req = req.bearer_auth(t);
-        }
-        if let Some(b) = body {
-            req = req.json(&b);
-        }
-        let r = req.send().await.expect("request");
-        let status = r.status();
-        (status, r.json().await.unwrap_or(Value::Null))
-    }
-    async fn post_csv(&self, path: &str, token: &str, csv: &str) -> (StatusCode, Value) {
-        let r = self
-            .client
-            .post(self.url(path))
-            .bearer_auth(token)
-            .header("content-type", "text/csv")
-            .body(csv.to_owned())
-            .send()
-            .await
-            .expect("POST csv");
-        let status = r.status();
-        (status, r.json().await.unwrap_or(Value::Null))
-    }
-    async fn token(&self, name: &str, role: Role) -> String {
-        api::auth::create_token(&self.store, name, role)
-            .await
-            .expect("store")
-            .expect("token")
-    }
-    async fn record_count(&self, sat: &str) -> usize {
-        let (s, v) = self.get(&format!("/api/v1/satellites/{sat}/records")).await;
-        assert_eq!(s, StatusCode::OK, "{v}");
-        v.as_array().expect("array").len()
-    }
-    async fn stop(mut self) {
-        if let Some(tx) = self.shutdown.take() {
-            let _ = tx.send(());
-        }
-        self.task.await.expect("join").expect("serve");
-        self.store.close().await;
-    }
-}
-
-fn temp_db() -> (tempfile::TempDir, PathBuf) {
-    let dir = tempfile::tempdir().expect("tempdir");
-    let path = dir.path().join("spinaxis.db");
-    (dir, path)
-}
+use spinaxis::store::Role;
 
 fn assert_error(v: &Value, code: &str) {
     assert_eq!(v["error"]["code"], code, "{v}");

@@ -1,26 +1,9 @@
-//! `spinaxis evaluate` end to end on the bundled records (issue 7).
+//! `spinaxis evaluate` end to end on the bundled records.
 
-use std::process::Command;
-
-fn spinaxis(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_spinaxis"))
-        .args(args)
-        .output()
-        .expect("run spinaxis")
-}
-
-fn json(args: &[&str]) -> serde_json::Value {
-    let out = spinaxis(args);
-    assert!(
-        out.status.success(),
-        "stderr: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).expect("valid JSON")
-}
+use crate::support::bin::{json, spinaxis};
 
 #[test]
-fn no_update_scd2_12_to_23_february_has_the_issue_shape_and_pinned_figures() {
+fn regress_no_update_scd2_12_to_23_february_json_shape_and_pinned_figures() {
     let v = json(&[
         "evaluate",
         "--satellite",
@@ -85,7 +68,7 @@ fn no_update_scd2_12_to_23_february_has_the_issue_shape_and_pinned_figures() {
         "{p11}"
     );
     // regress: the combined model fitted on 1-11 February (m_z, P) reaches 0.72° on day 11
-    // (issue target 0.15° not met: the spin-rate trend and axis drift change at the
+    // (target 0.15° not met: the spin-rate trend and axis drift change at the
     // 12 February manoeuvre; see docs/torques-estimation.md). Pinned to ±0.02°.
     let c11 = v["models"]["combined"]["by_lead_day"][10]["pointing_error_deg"]
         .as_f64()

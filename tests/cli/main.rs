@@ -1,4 +1,7 @@
 //! The `spinaxis` command line end to end: the real binary on the bundled data.
 
+#[path = "../support/mod.rs"]
+mod support;
+
 mod evaluate;
 mod predict;

@@ -1,17 +1,6 @@
 //! `spinaxis predict` end to end: the real binary on the bundled data (no database).
 
-use std::process::{Command, Output};
-
-fn spinaxis(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_spinaxis"))
-        .args(args)
-        .output()
-        .expect("spinaxis runs")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8(o.stdout.clone()).unwrap()
-}
+use crate::support::bin::{spinaxis, stdout};
 
 const FIELDS: &str = "date,alpha_deg,delta_deg,w_rpm,sun_aspect_deg,rec_alpha_deg,rec_delta_deg,rec_w_rpm,\
 rec_sun_aspect_deg,rec_axis_sun_aspect_deg,d_alpha_deg,d_delta_deg,d_w_rpm,d_sun_aspect_deg,pointing_error_deg,\

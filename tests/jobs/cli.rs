@@ -1,9 +1,9 @@
 //! `spinaxis nightly` as cron runs it: the real binary on a temporary database.
 
-use std::process::Command;
+use crate::support::bin::spinaxis_command;
 
 fn nightly(dir: &std::path::Path, date: &str) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_spinaxis"))
+    spinaxis_command()
         .args(["nightly", "--date", date, "--db"])
         .arg(dir.join("cli.db"))
         .arg("--products-dir")
@@ -59,7 +59,7 @@ fn nightly_cli_runs_the_job_and_reports_failures_by_exit_status() {
 fn nightly_model_is_selectable_and_a_bad_one_is_a_usage_error() {
     let dir = tempfile::tempdir().unwrap();
     let run = |model: &str| {
-        Command::new(env!("CARGO_BIN_EXE_spinaxis"))
+        spinaxis_command()
             .args(["nightly", "--date", "2002-03-13", "--db"])
             .arg(dir.path().join("m.db"))
             .arg("--products-dir")

@@ -3,17 +3,13 @@
 //! isolation, the θ'-band and missing-day alerts, scoring by lead time, products, and the
 //! scheduler started as `serve` starts it.
 
-use chrono::{DateTime, NaiveDate, Utc};
+use crate::support::dates::{date as d, utc};
 use spinaxis::domain::DailyRecord;
 use spinaxis::jobs::runner::{NightlyConfig, NightlyRunner, RunOutcome, Trigger};
 use spinaxis::jobs::schedule::{Clock, ManualClock};
 use spinaxis::jobs::settings::JobSettings;
 use spinaxis::store::jobs::{Claim, JobStatus, JobsTable};
 use spinaxis::store::{OnConflict, RunMode, Store};
-
-fn d(s: &str) -> NaiveDate {
-    s.parse().unwrap()
-}
 
 struct Env {
     _dir: tempfile::TempDir,
@@ -519,10 +515,6 @@ async fn products_are_written_to_the_output_directory_and_stored() {
     );
     let csv = std::fs::read_to_string(e.products.join("SCD2/latest.csv")).unwrap();
     assert_eq!(csv.lines().count(), 8); // header + 7 forecast days
-}
-
-fn utc(s: &str) -> DateTime<Utc> {
-    DateTime::parse_from_rfc3339(s).unwrap().with_timezone(&Utc)
 }
 
 #[tokio::test]

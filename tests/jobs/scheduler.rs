@@ -4,15 +4,12 @@
 
 use std::sync::{Arc, Mutex};
 
+use crate::support::dates::utc;
 use chrono::{DateTime, NaiveDate, Utc};
 use spinaxis::jobs::schedule::{Clock, Schedule, TokioClock, run_schedule};
 
 /// (date passed to the job, clock time when it ran)
 type Firing = (NaiveDate, DateTime<Utc>);
-
-fn utc(s: &str) -> DateTime<Utc> {
-    DateTime::parse_from_rfc3339(s).unwrap().with_timezone(&Utc)
-}
 
 /// Runs the scheduler from `start` until the clock passes `until`; returns (date passed to
 /// the job, clock time when the job ran) for every firing.

@@ -64,7 +64,16 @@ const T4: &str = include_str!("../../data/validation/table04_scd1_daily_update_d
 const T5: &str = include_str!("../../data/validation/table05_scd2_daily_update.csv");
 const T6: &str = include_str!("../../data/validation/table06_scd2_daily_update_differences.csv");
 const T12: &str = include_str!("../../data/validation/table12_scd2_no_update_short.csv");
-const T14: &str = include_str!("../../data/validation/table14_scd2_no_update_short_differences.csv");
+const T14: &str =
+    include_str!("../../data/validation/table14_scd2_no_update_short_differences.csv");
+
+/// ΔW of the report's tables against ours: both are differences of two-decimal records
+/// (ΔW ≡ 0 in the model, ERRATA 13), so they agree to rounding (rpm).
+const D_W_ROUNDING_TOL_RPM: f64 = 1e-6;
+
+/// Our θ' of an axis against the report's (Sun of Appendix B's convention), deg; the
+/// low-precision Sun alone is good to 0.01°.
+const PERIOD_C_SUN_ASPECT_TOL_DEG: f64 = 0.05;
 
 fn date(s: &str) -> Option<NaiveDate> {
     s.parse().ok()
@@ -187,34 +196,42 @@ fn val_seed001_as_published_scd1_daily_update_matches_tables_3_and_4() {
         // ΔW ≡ 0 with me along the spin axis (ERRATA 13): W is the previous record's W and
         // ΔW matches Table 4 (model W − CCS W, two-decimal data) to rounding.
         assert!(
-            (r.d_w_rpm.unwrap() - d.d_w_rpm.unwrap()).abs() < 1e-6,
+            (r.d_w_rpm.unwrap() - d.d_w_rpm.unwrap()).abs() < D_W_ROUNDING_TOL_RPM,
             "{}",
             r.date
         );
     }
     // α: 0.25° — the report's daily increments scatter by ±0.2° around ours (its inputs
     // were not exactly Table 1 and its daily elements are not printed; see module docs).
+    const ALPHA_TOL_DEG: f64 = 0.25;
     let (e, d) = worst(&alpha);
-    assert!(e < 0.25, "α differs from Table 3 by {e}° on {d}");
+    assert!(e < ALPHA_TOL_DEG, "α differs from Table 3 by {e}° on {d}");
     // δ: 0.03° — the same input differences, scaled by the smaller δ rates.
+    const DELTA_TOL_DEG: f64 = 0.03;
     let (e, d) = worst(&delta);
-    assert!(e < 0.03, "δ differs from Table 3 by {e}° on {d}");
+    assert!(e < DELTA_TOL_DEG, "δ differs from Table 3 by {e}° on {d}");
     // θ: 0.03° — the pointing error is dominated by the record-to-record motion, which we
     // reproduce; the α scatter enters only through cos δ ≈ 0.15–0.2.
+    const POINTING_TOL_DEG: f64 = 0.03;
     let (e, d) = worst(&theta);
-    assert!(e < 0.03, "θ differs from Table 4 by {e}° on {d}");
+    assert!(
+        e < POINTING_TOL_DEG,
+        "θ differs from Table 4 by {e}° on {d}"
+    );
     // θ' with the Sun of Appendix B's convention (date + 1 day): 0.06° (our axis differs
     // by up to 0.05° on the sky; the low-precision Sun is good to 0.01°).
+    const SUN_ASPECT_TOL_DEG: f64 = 0.06;
     let (e, d) = worst(&sun_b);
     assert!(
-        e < 0.06,
+        e < SUN_ASPECT_TOL_DEG,
         "θ' (Sun at date + 1 d) differs from Table 3 by {e}° on {d}"
     );
     // The engine's θ' (Sun at 00:00 UTC of the date) is one day of solar motion away from
     // Table 3: up to ~0.25° for SCD1's geometry. Pinned, so a change of convention shows.
+    const SUN_ASPECT_ONE_DAY_GAP_DEG: std::ops::Range<f64> = 0.15..0.3;
     let (e, d) = worst(&sun_0h);
     assert!(
-        (0.15..0.3).contains(&e),
+        SUN_ASPECT_ONE_DAY_GAP_DEG.contains(&e),
         "engine θ' vs Table 3: worst {e}° on {d}"
     );
 
@@ -223,11 +240,12 @@ fn val_seed001_as_published_scd1_daily_update_matches_tables_3_and_4() {
     // the first-day zero (with it: 0.3863 ± 0.1393), unlike Table 4's Δα, Δδ, ΔW and Table
     // 6's θ, which count the restart zeros (ERRATA 17). Ours over the same 38 days: 0.01°
     // (the θ match above, averaged).
+    const STATS_TOL_DEG: f64 = 0.01;
     let values: Vec<f64> = theta.iter().map(|&(_, ours, _)| ours).collect();
     assert_eq!(values.len(), 38);
     let (mean, std) = report_style_stats(&values);
     assert!(
-        (mean - 0.396485).abs() < 0.01 && (std - 0.125633).abs() < 0.01,
+        (mean - 0.396485).abs() < STATS_TOL_DEG && (std - 0.125633).abs() < STATS_TOL_DEG,
         "θ = {mean} ± {std}"
     );
 }
@@ -286,21 +304,28 @@ fn val_seed001_as_published_scd2_daily_update_matches_tables_5_and_6() {
     }
     // α: 0.04° (daily increments of SCD2 are ~10× smaller than SCD1's; element
     // differences only).
+    const ALPHA_TOL_DEG: f64 = 0.04;
     let (e, d) = worst(&alpha);
-    assert!(e < 0.04, "α differs from Table 5 by {e}° on {d}");
+    assert!(e < ALPHA_TOL_DEG, "α differs from Table 5 by {e}° on {d}");
     // δ: 0.13° — ERRATA 17: the report started each day from two-decimal δ up to 0.129°
     // away from Table 2, and daily update starts from the record.
+    const DELTA_TOL_DEG: f64 = 0.13;
     let (e, d) = worst(&delta);
-    assert!(e < 0.13, "δ differs from Table 5 by {e}° on {d}");
+    assert!(e < DELTA_TOL_DEG, "δ differs from Table 5 by {e}° on {d}");
     // θ against Table 6: 0.12° — the same δ inputs: Table 6's θ is between the report's
     // prediction and its own two-decimal record δ (e.g. 2002-02-26: θ(Table 5 axis, Table 2
     // record) = 0.16° but Table 6 prints 0.2425°).
+    const POINTING_TOL_DEG: f64 = 0.12;
     let (e, d) = worst(&theta_vs_t6);
-    assert!(e < 0.12, "θ differs from Table 6 by {e}° on {d}");
+    assert!(
+        e < POINTING_TOL_DEG,
+        "θ differs from Table 6 by {e}° on {d}"
+    );
     // θ' with the Sun of Appendix B's convention: 0.15° (δ inputs again).
+    const SUN_ASPECT_TOL_DEG: f64 = 0.15;
     let (e, d) = worst(&sun_b);
     assert!(
-        e < 0.15,
+        e < SUN_ASPECT_TOL_DEG,
         "θ' (Sun at date + 1 d) differs from Table 5 by {e}° on {d}"
     );
 
@@ -317,10 +342,11 @@ fn val_seed001_as_published_scd2_daily_update_matches_tables_5_and_6() {
             });
         }
     }
+    const STATS_TOL_DEG: f64 = 0.02;
     assert_eq!(values.len(), 39);
     let (mean, std) = report_style_stats(&values);
     assert!(
-        (mean - 0.1462833).abs() < 0.02 && (std - 0.1469357).abs() < 0.02,
+        (mean - 0.1462833).abs() < STATS_TOL_DEG && (std - 0.1469357).abs() < STATS_TOL_DEG,
         "θ = {mean} ± {std}"
     );
 
@@ -329,7 +355,7 @@ fn val_seed001_as_published_scd2_daily_update_matches_tables_5_and_6() {
     for r in run.rows.iter().filter(|r| !r.manoeuvre) {
         let theirs = t6[&r.date].d_w_rpm.unwrap();
         assert!(
-            (r.d_w_rpm.unwrap() - theirs).abs() < 1e-6,
+            (r.d_w_rpm.unwrap() - theirs).abs() < D_W_ROUNDING_TOL_RPM,
             "ΔW on {}: {:?} vs {theirs}",
             r.date,
             r.d_w_rpm
@@ -368,14 +394,16 @@ fn val_no_update_arc_scd2_period_c_matches_tables_12_and_14() {
             // J2-derived daily elements (propagated back 39 days from seed 000's 2002-03-12
             // set) shift them by up to ~0.02 °/day (day 1: −0.013° printed, +0.015° ours).
             // seed001: the report's aerodynamic drift itself, ≤ 0.02° over period C.
+            const ALPHA_TOL_DEG: f64 = 0.05;
+            const DELTA_TOL_DEG: f64 = 0.03;
             assert!(
-                (r.alpha_deg - v.alpha_deg.unwrap()).abs() < 0.05,
+                (r.alpha_deg - v.alpha_deg.unwrap()).abs() < ALPHA_TOL_DEG,
                 "{model} α {} {:?}",
                 r.date,
                 r.alpha_deg
             );
             assert!(
-                (r.delta_deg - v.delta_deg.unwrap()).abs() < 0.03,
+                (r.delta_deg - v.delta_deg.unwrap()).abs() < DELTA_TOL_DEG,
                 "{model} δ {} {:?}",
                 r.date,
                 r.delta_deg
@@ -383,7 +411,8 @@ fn val_no_update_arc_scd2_period_c_matches_tables_12_and_14() {
             // Δα, Δδ, θ against Table 14: 0.05° + 0.03° — Table 14 differences the report's
             // prediction with its two-decimal δ records (62.98 for Table 2's 62.9499 on
             // 02-02: ERRATA 17), not with Table 2.
-            let tol = 0.08;
+            const DIFF_TOL_DEG: f64 = 0.08; // α's 0.05° + δ's 0.03°
+            let tol = DIFF_TOL_DEG;
             assert!(
                 (r.d_alpha_deg.unwrap() - d.d_alpha_deg.unwrap()).abs() < tol,
                 "{model} Δα {}",
@@ -402,7 +431,7 @@ fn val_no_update_arc_scd2_period_c_matches_tables_12_and_14() {
             // θ' (Sun of Appendix B's convention): 0.05° (our axis within 0.03°, Sun 0.01°).
             let sun = sun_aspect_appendix_b_convention_deg(r);
             assert!(
-                (sun - v.sun_aspect_deg.unwrap()).abs() < 0.05,
+                (sun - v.sun_aspect_deg.unwrap()).abs() < PERIOD_C_SUN_ASPECT_TOL_DEG,
                 "{model} θ' {} {sun}",
                 r.date
             );
@@ -410,9 +439,10 @@ fn val_no_update_arc_scd2_period_c_matches_tables_12_and_14() {
         }
         // Period C's statistics (Table 14: θ = 0.2477476 ± 0.2457376°), the report's way
         // (first-day zero included: 3 rows): 0.04° (the θ tolerance above, averaged).
+        const STATS_TOL_DEG: f64 = 0.04;
         let (mean, std) = report_style_stats(&ours_theta);
         assert!(
-            (mean - 0.2477476).abs() < 0.04 && (std - 0.2457376).abs() < 0.04,
+            (mean - 0.2477476).abs() < STATS_TOL_DEG && (std - 0.2457376).abs() < STATS_TOL_DEG,
             "{model} θ = {mean} ± {std}"
         );
         // No-update: the arc never restarts from a record, so the second day's prediction
@@ -426,6 +456,11 @@ fn val_no_update_arc_scd2_period_c_matches_tables_12_and_14() {
 /// previous record, and W does not change (me along the spin axis).
 #[test]
 fn val_seed001_corrected_drift_is_tiny() {
+    // ~10⁻⁴ °/day: below 0.005° a day, but not zero (the torque acts).
+    const MAX_DAILY_MOTION_DEG: f64 = 0.005;
+    const MIN_DAILY_MOTION_DEG: f64 = 1e-7;
+    // me along the spin axis: no spin-rate change beyond round-off.
+    const W_UNCHANGED_TOL_RPM: f64 = 1e-9;
     for sat in ["SCD1", "SCD2"] {
         let run = run(sat, Mode::DailyUpdate, Model::Seed001, None, None);
         check_invariants(&run);
@@ -440,10 +475,10 @@ fn val_seed001_corrected_drift_is_tiny() {
             )
             .to_degrees();
             max_motion = max_motion.max(moved);
-            assert!((r.w_rpm - prev.w_rpm).abs() < 1e-9);
+            assert!((r.w_rpm - prev.w_rpm).abs() < W_UNCHANGED_TOL_RPM);
         }
         assert!(
-            max_motion < 0.005 && max_motion > 1e-7,
+            max_motion < MAX_DAILY_MOTION_DEG && max_motion > MIN_DAILY_MOTION_DEG,
             "{sat}: max daily motion {max_motion}°"
         );
         assert!(
@@ -490,13 +525,15 @@ fn val_no_update_scd1_arcs_against_tables_7_and_9_first_day_then_pinned() {
         let first = &run.rows[0];
         let t_first = t.iter().find(|r| date(&r.row) == Some(first.date)).unwrap();
         // Day 1: the daily-update tolerances of Table 3 (α 0.25°, δ 0.03°).
+        const DAY1_ALPHA_TOL_DEG: f64 = 0.25;
+        const DAY1_DELTA_TOL_DEG: f64 = 0.03;
         assert!(
-            (first.alpha_deg - t_first.alpha_deg.unwrap()).abs() < 0.25,
+            (first.alpha_deg - t_first.alpha_deg.unwrap()).abs() < DAY1_ALPHA_TOL_DEG,
             "{from}: α {}",
             first.alpha_deg
         );
         assert!(
-            (first.delta_deg - t_first.delta_deg.unwrap()).abs() < 0.03,
+            (first.delta_deg - t_first.delta_deg.unwrap()).abs() < DAY1_DELTA_TOL_DEG,
             "{from}: δ {}",
             first.delta_deg
         );
@@ -504,13 +541,17 @@ fn val_no_update_scd1_arcs_against_tables_7_and_9_first_day_then_pinned() {
         // gap to the report (below 0.35° in α, 0.04° in δ).
         let last = run.rows.last().unwrap();
         let t_last = t.iter().find(|r| date(&r.row) == Some(last.date)).unwrap();
+        const PINNED_TOL_DEG: f64 = 1e-3;
+        const LAST_DAY_ALPHA_GAP_DEG: f64 = 0.35;
+        const LAST_DAY_DELTA_GAP_DEG: f64 = 0.04;
         let (alpha, delta) = pinned[0];
         assert!(
-            (last.alpha_deg - alpha).abs() < 1e-3 && (last.delta_deg - delta).abs() < 1e-3,
+            (last.alpha_deg - alpha).abs() < PINNED_TOL_DEG
+                && (last.delta_deg - delta).abs() < PINNED_TOL_DEG,
             "{from}: {last:?}"
         );
-        assert!((last.alpha_deg - t_last.alpha_deg.unwrap()).abs() < 0.35);
-        assert!((last.delta_deg - t_last.delta_deg.unwrap()).abs() < 0.04);
+        assert!((last.alpha_deg - t_last.alpha_deg.unwrap()).abs() < LAST_DAY_ALPHA_GAP_DEG);
+        assert!((last.delta_deg - t_last.delta_deg.unwrap()).abs() < LAST_DAY_DELTA_GAP_DEG);
         // Both the report's and our pointing error grow along the arc.
         let th: Vec<f64> = run
             .rows

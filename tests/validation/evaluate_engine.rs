@@ -1,16 +1,12 @@
 //! The `persistence` and `combined` models inside the daily engine (`spinaxis predict
 //! --model …`, the API and the nightly jobs all go through it) agree with the evaluation
-//! harness of issue 7 and never fit on a day they predict.
+//! harness (`spinaxis evaluate`) and never fit on a day they predict.
 
-use chrono::NaiveDate;
+use crate::support::dates::date;
 use spinaxis::estimate::evaluate::{Combined, EvalMode, Persistence, evaluate};
 use spinaxis::estimate::{FitConfig, SatelliteModel};
 use spinaxis::physics::igrf::IgrfModel;
 use spinaxis::predict::{Mode, Model, PredictOptions, predict};
-
-fn date(s: &str) -> NaiveDate {
-    NaiveDate::parse_from_str(s, "%Y-%m-%d").unwrap()
-}
 
 #[test]
 fn persistence_repeats_the_start_record() {

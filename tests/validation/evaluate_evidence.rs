@@ -1,19 +1,16 @@
-//! Evidence for the issue 7 target that is not met (SCD2 no-update over 12–23 February
+//! Evidence for the `combined` target that is not met (SCD2 no-update over 12–23 February
 //! 2002, θ ≤ 0.15° on day 11): the model *form* can follow that arc, but only with
 //! parameters that differ, by many standard errors, from anything the records before the
 //! arc determine. These are diagnostics, not predictions: the "hindsight" fit sees the
 //! scored days on purpose and is never used to predict (see docs/torques-estimation.md).
 
+use crate::support::dates::date;
 use chrono::NaiveDate;
 use spinaxis::estimate::{
     Estimate, FitConfig, History, SatelliteModel, TorqueParameters, fit, record_state,
 };
 use spinaxis::physics::frames::{angle_between_rad, unit_vector_from_ra_dec};
 use spinaxis::physics::igrf::{IGRF_MAX_DEGREE, IgrfModel};
-
-fn date(s: &str) -> NaiveDate {
-    NaiveDate::parse_from_str(s, "%Y-%m-%d").unwrap()
-}
 
 struct Setup {
     model: SatelliteModel,
@@ -63,7 +60,13 @@ fn estimate<'a>(e: &'a [Estimate], name: &str) -> &'a Estimate {
 }
 
 #[test]
-fn scd2_12_to_23_february_needs_parameters_no_earlier_record_determines() {
+fn regress_scd2_12_to_23_february_needs_parameters_no_earlier_record_determines() {
+    // Standard errors between the dipole fitted before the arc and on the arc itself.
+    const MIN_SEPARATION_SIGMA: f64 = 3.0;
+    // The no-update target of the arc's day 11.
+    const DAY11_POINTING_TARGET_DEG: f64 = 0.15;
+    // Band of the pinned day-11 pointing errors.
+    const PINNED_TOL_DEG: f64 = 0.03;
     let s = setup();
     for srp in [false, true] {
         let config = FitConfig {
@@ -102,15 +105,18 @@ fn scd2_12_to_23_february_needs_parameters_no_earlier_record_determines() {
         );
         // The residual dipole of the arc differs from the one determined before it by more
         // than 3 σ (measured 6.3 σ without and 4.9 σ with the solar-radiation torque)...
-        assert!(apart > 3.0, "{report}");
+        assert!(apart > MIN_SEPARATION_SIGMA, "{report}");
         // ...and even the arc's own parameters leave day 11 above the 0.15° target
         // (measured 0.586° and 0.188°): the 1-day residuals the fit leaves
         // (0.06° and 0.04° rms) accumulate along the arc.
-        assert!(e_own[10] > 0.15, "{report}");
+        assert!(e_own[10] > DAY11_POINTING_TARGET_DEG, "{report}");
         // Pinned (±0.03°): the honest predictions of this arc, 0.723° (default model) and
         // 0.486° (with the solar-radiation torque fitted).
         let (pin_before, pin_own) = if srp { (0.486, 0.188) } else { (0.723, 0.586) };
-        assert!((e_before[10] - pin_before).abs() < 0.03, "{report}");
-        assert!((e_own[10] - pin_own).abs() < 0.03, "{report}");
+        assert!(
+            (e_before[10] - pin_before).abs() < PINNED_TOL_DEG,
+            "{report}"
+        );
+        assert!((e_own[10] - pin_own).abs() < PINNED_TOL_DEG, "{report}");
     }
 }

@@ -1,17 +1,14 @@
-//! Issue 7 "Done when", daily-update part: on the bundled CCS records (seed 001 Tables 1
-//! and 2), with every fit made strictly from earlier records, `combined` meets the
-//! issue's 1-day-lead targets. The figures are also pinned (±10 %) so that a change that
+//! The accuracy targets of the `combined` model, daily-update part: on the bundled CCS
+//! records (seed 001 Tables 1 and 2), with every fit made strictly from earlier records,
+//! `combined` meets its 1-day-lead targets (SCD1 mean θ ≤ 0.20° and mean |ΔW| ≤ 0.03 rpm,
+//! SCD2 mean θ ≤ 0.10°; the README's evaluation table). The figures are also pinned (±10 %) so that a change that
 //! keeps the target but moves the result is seen; README and docs/torques-estimation.md
 //! tabulate them.
 
-use chrono::NaiveDate;
+use crate::support::dates::date;
 use spinaxis::estimate::evaluate::{Combined, EvalMode, Evaluation, Persistence, evaluate};
 use spinaxis::estimate::{FitConfig, SatelliteModel};
 use spinaxis::physics::igrf::{IGRF_MAX_DEGREE, IgrfModel};
-
-fn date(s: &str) -> NaiveDate {
-    NaiveDate::parse_from_str(s, "%Y-%m-%d").unwrap()
-}
 
 fn daily_update(name: &str, from: &str, to: &str) -> Evaluation {
     let sat = spinaxis::bundled::satellite(name).unwrap();
@@ -34,26 +31,39 @@ fn daily_update(name: &str, from: &str, to: &str) -> Evaluation {
     .unwrap()
 }
 
+/// Relative band of the pinned figures (a change that keeps the target but moves the
+/// result shows).
+const PINNED_REL_TOL: f64 = 0.1;
+/// SCD1 daily-update targets: mean pointing error and mean |ΔW|.
+const SCD1_POINTING_TARGET_DEG: f64 = 0.20;
+const SCD1_SPIN_RATE_TARGET_RPM: f64 = 0.03;
+/// SCD2 daily-update target: mean pointing error over the non-manoeuvre days.
+const SCD2_POINTING_TARGET_DEG: f64 = 0.10;
+
 fn pinned(what: &str, value: f64, expected: f64) {
     assert!(
-        (value - expected).abs() <= 0.1 * expected,
+        (value - expected).abs() <= PINNED_REL_TOL * expected,
         "{what} = {value}, pinned at {expected} ± 10 %"
     );
 }
 
 #[test]
-fn scd1_daily_update_meets_the_pointing_and_spin_rate_targets() {
+fn regress_scd1_daily_update_meets_the_pointing_and_spin_rate_targets() {
     let e = daily_update("SCD1", "1993-07-24", "1993-09-01");
     let c = &e.models["combined"];
     let p = &e.models["persistence"];
     assert_eq!(c.by_lead_day[0].n, 39);
     // Targets: θ̄ ≤ 0.20° (persistence 0.377°, seed 001's model 0.40°), mean |ΔW| ≤ 0.03 rpm.
     assert!(
-        c.mean_pointing_error_deg <= 0.20,
+        c.mean_pointing_error_deg <= SCD1_POINTING_TARGET_DEG,
         "{}",
         c.mean_pointing_error_deg
     );
-    assert!(c.mean_abs_d_w_rpm <= 0.03, "{}", c.mean_abs_d_w_rpm);
+    assert!(
+        c.mean_abs_d_w_rpm <= SCD1_SPIN_RATE_TARGET_RPM,
+        "{}",
+        c.mean_abs_d_w_rpm
+    );
     assert!(c.mean_pointing_error_deg < p.mean_pointing_error_deg);
     pinned("SCD1 θ̄ (deg)", c.mean_pointing_error_deg, 0.0868);
     pinned("SCD1 |ΔW| (rpm)", c.mean_abs_d_w_rpm, 0.0201);
@@ -65,7 +75,7 @@ fn scd1_daily_update_meets_the_pointing_and_spin_rate_targets() {
 }
 
 #[test]
-fn scd2_daily_update_meets_the_pointing_target() {
+fn regress_scd2_daily_update_meets_the_pointing_target() {
     let e = daily_update("SCD2", "2002-02-01", "2002-03-12");
     let c = &e.models["combined"];
     let p = &e.models["persistence"];
@@ -73,7 +83,7 @@ fn scd2_daily_update_meets_the_pointing_target() {
     assert_eq!(c.by_lead_day[0].n, 34);
     // Target: θ̄ ≤ 0.10° over the days that are not manoeuvre days (persistence 0.179°).
     assert!(
-        c.mean_pointing_error_deg <= 0.10,
+        c.mean_pointing_error_deg <= SCD2_POINTING_TARGET_DEG,
         "{}",
         c.mean_pointing_error_deg
     );

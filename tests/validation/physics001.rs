@@ -68,6 +68,12 @@ fn val_sun_against_appendix_b() {
     // Tolerance: 0.03° in α, 0.02° in δ = the Almanac low-precision formula's stated
     // 0.01° (×1.1 for α, which is measured along the equator) + the table's 0.01°
     // rounding (±0.005°) + the unstated exact tabulation time (the Sun moves 0.04°/h).
+    const SUN_ALPHA_TOL_DEG: f64 = 0.03;
+    const SUN_DELTA_TOL_DEG: f64 = 0.02;
+    // The 2002-02-16 typo (−12.00° for ≈ −12.12°) must stand out by more than this.
+    const TYPO_MIN_GAP_DEG: f64 = 0.1;
+    // A day of solar motion in α (≈ 1°), which evaluating at the stated date would show.
+    const ONE_DAY_MIN_ALPHA_GAP_DEG: f64 = 0.9;
     let mut rows = 0;
     let (mut max_da, mut max_dd) = (0.0_f64, 0.0_f64);
     let mut max_da_same_day = 0.0_f64;
@@ -81,17 +87,17 @@ fn val_sun_against_appendix_b() {
         let s = sun_position(next_midnight(date));
         let da = wrap_pi((s.ra_rad.to_degrees() - ra_deg).to_radians()).to_degrees();
         let dd = s.dec_rad.to_degrees() - dec_deg;
-        assert!(da.abs() < 0.03, "{line}: Δα = {da}°");
+        assert!(da.abs() < SUN_ALPHA_TOL_DEG, "{line}: Δα = {da}°");
         if typo {
             // ERRATA 17: B2 2002-02-16 prints −12.00°; the Sun was at ≈ −12.12°.
             assert!(
-                (s.dec_rad.to_degrees() + 12.12).abs() < 0.02,
+                (s.dec_rad.to_degrees() + 12.12).abs() < SUN_DELTA_TOL_DEG,
                 "{line}: δ = {}",
                 s.dec_rad.to_degrees()
             );
-            assert!(dd.abs() > 0.1, "the typo should show: {dd}");
+            assert!(dd.abs() > TYPO_MIN_GAP_DEG, "the typo should show: {dd}");
         } else {
-            assert!(dd.abs() < 0.02, "{line}: Δδ = {dd}°");
+            assert!(dd.abs() < SUN_DELTA_TOL_DEG, "{line}: Δδ = {dd}°");
             max_dd = max_dd.max(dd.abs());
         }
         max_da = max_da.max(da.abs());
@@ -103,7 +109,7 @@ fn val_sun_against_appendix_b() {
     }
     assert_eq!(rows, 79, "39 rows in B1 + 40 in B2");
     assert!(
-        max_da_same_day > 0.9,
+        max_da_same_day > ONE_DAY_MIN_ALPHA_GAP_DEG,
         "the one-day offset is real: {max_da_same_day}"
     );
     println!(
@@ -163,6 +169,8 @@ fn val_sun_aspect_of_scd2_recorded_axis_against_table2() {
     // (a) Table 2's δ differing from the δ the report computed with (two-decimal values,
     // up to 0.129° apart, ERRATA 17) and (b) B2's −12.00° typo on 2002-02-16 (the largest
     // residual, ≈ 0.10°). A day's offset in the Sun would give an RMS of ≈ 0.085°.
+    const SUN_ASPECT_MAX_TOL_DEG: f64 = 0.12;
+    const SUN_ASPECT_RMS_TOL_DEG: f64 = 0.05;
     let mut max_err = 0.0_f64;
     let mut sum_sq = 0.0;
     let mut sum_sq_same_day = 0.0;
@@ -175,7 +183,7 @@ fn val_sun_aspect_of_scd2_recorded_axis_against_table2() {
         .to_degrees();
         let err = th - theta_rec;
         assert!(
-            err.abs() < 0.12,
+            err.abs() < SUN_ASPECT_MAX_TOL_DEG,
             "2002-{m:02}-{d:02}: θ' = {th:.4}° vs Table 2 {theta_rec}° (Δ = {err:.4}°)"
         );
         max_err = max_err.max(err.abs());
@@ -189,7 +197,7 @@ fn val_sun_aspect_of_scd2_recorded_axis_against_table2() {
     }
     let rms = (sum_sq / 40.0_f64).sqrt();
     let rms_same_day = (sum_sq_same_day / 40.0_f64).sqrt();
-    assert!(rms < 0.05, "RMS {rms}");
+    assert!(rms < SUN_ASPECT_RMS_TOL_DEG, "RMS {rms}");
     assert!(
         rms_same_day > rms,
         "next-day Sun fits better: {rms_same_day} vs {rms}"
@@ -207,6 +215,9 @@ fn val_mean_drag_closed_form_against_numerical_orbit_average() {
     // first-day axes with (a) the corrected D̄ = K Q̂ and (b) eq. (42) as printed.
     // Tolerance for (a): 1e-3 relative (the closed form is first order in e; the
     // O(e²) remainder is ≈ 1e-5). (b) must be off by more than 30 %.
+    const CORRECTED_REL_TOL: f64 = 1e-3;
+    const PRINTED_MIN_REL_ERROR: f64 = 0.3;
+    const ANTI_PARALLEL_MIN_COSINE: f64 = 0.999_999;
     let cases = [
         (
             "SCD1",
@@ -254,15 +265,25 @@ fn val_mean_drag_closed_form_against_numerical_orbit_average() {
         let rel_c = (corrected - num).norm() / num.norm();
         let rel_p = (printed - num).norm() / num.norm();
         let angle_p = printed.angle(&num).to_degrees();
-        assert!(rel_c < 1e-3, "{name}: corrected form off by {rel_c}");
-        assert!(rel_p > 0.3, "{name}: printed form off by only {rel_p}");
+        assert!(
+            rel_c < CORRECTED_REL_TOL,
+            "{name}: corrected form off by {rel_c}"
+        );
+        assert!(
+            rel_p > PRINTED_MIN_REL_ERROR,
+            "{name}: printed form off by only {rel_p}"
+        );
         // And the torques follow: me × D̄.
         let me = Vector3::new(0.0, 0.0, 0.1);
-        assert!((me.cross(&corrected) - me.cross(&num)).norm() < 1e-3 * me.cross(&num).norm());
+        assert!(
+            (me.cross(&corrected) - me.cross(&num)).norm()
+                < CORRECTED_REL_TOL * me.cross(&num).norm()
+        );
+        // The numerical mean drag points against the perigee velocity (cosine).
         assert!(
             num.normalize()
                 .dot(&(r1 * perigee_velocity_direction_eq(&el)))
-                < -0.999_999
+                < -ANTI_PARALLEL_MIN_COSINE
         );
         println!(
             "{name}: |D̄_num| = {:.4e} N; corrected K·Q̂ rel. error {rel_c:.2e}; printed eq. 42 rel. error {rel_p:.3} (direction {angle_p:.1}° off)",
@@ -346,6 +367,7 @@ fn val_analytic_solution_against_numerical_integration() {
     // on α, δ is held at the orbit start), of relative size ~ ½ × the axis motion per
     // orbit (4e-4 rad) ≈ 2e-4. Compared as the angle between the two predicted axes
     // relative to the axis motion over the day, and as ΔW: tolerance 5e-4.
+    const FROZEN_ORBIT_REL_TOL: f64 = 5e-4;
     let starts: Vec<(f64, KeplerElements, Epoch)> = analytic
         .steps
         .iter()
@@ -359,6 +381,9 @@ fn val_analytic_solution_against_numerical_integration() {
     // (b) Elements drifting continuously by J2 inside each orbit: the analytic solution
     // freezes Ω, ω for a whole orbit (ω moves 0.72°/orbit), a phase lag of the torque's
     // orbit dependence. Tolerance 1e-2 (axis) and 1e-2 (ΔW).
+    const DRIFTING_ORBIT_REL_TOL: f64 = 1e-2;
+    // The case must change the spin rate measurably for the ΔW comparison to mean anything.
+    const MIN_SPIN_RATE_CHANGE_RAD_S: f64 = 1e-4;
     let drifting = |t: f64| (el0.propagated_j2(t), epoch.plus_seconds(t));
     let numeric_drift = rk4_averaged(&model, i_z, spin0, epoch, 86_400.0, 60.0, &drifting);
     let axis = |st: &SpinState| st.spin_axis_equatorial();
@@ -381,15 +406,15 @@ fn val_analytic_solution_against_numerical_integration() {
         deg(analytic.spin.delta_rad - spin0.delta_rad),
     );
     assert!(
-        dw(&analytic.spin).abs() > 1e-4,
+        dw(&analytic.spin).abs() > MIN_SPIN_RATE_CHANGE_RAD_S,
         "the test needs a spin-rate change"
     );
     assert!(
-        axis_f < 5e-4 && w_f < 5e-4,
+        axis_f < FROZEN_ORBIT_REL_TOL && w_f < FROZEN_ORBIT_REL_TOL,
         "frozen-orbit: axis {axis_f}, W {w_f}"
     );
     assert!(
-        axis_d < 1e-2 && w_d < 1e-2,
+        axis_d < DRIFTING_ORBIT_REL_TOL && w_d < DRIFTING_ORBIT_REL_TOL,
         "drifting-orbit: axis {axis_d}, W {w_d}"
     );
 }
@@ -434,6 +459,9 @@ fn val_as_published_eq42_reproduces_table3_and_table5_right_ascension_increments
     // Table 2's by up to 0.129°, ERRATA 17). Tolerances: the fitted ρS within 15 % of
     // ERRATA 16's value; the relative residual below 0.3 (SCD1) / 0.45 (SCD2) — the
     // remaining scatter is the J2-derived vs real daily elements.
+    const RHO_S_REL_TOL: f64 = 0.15;
+    // The corrected K·Q̂ form must fit the report's increments clearly worse.
+    const CORRECTED_MIN_EXTRA_RESIDUAL: f64 = 0.2;
     let cases = [
         (
             "SCD1",
@@ -517,11 +545,11 @@ fn val_as_published_eq42_reproduces_table3_and_table5_right_ascension_increments
         );
         // The report's numbers come from the printed eq. (42), not from the correct mean drag.
         assert!(
-            resid_c > resid + 0.2,
+            resid_c > resid + CORRECTED_MIN_EXTRA_RESIDUAL,
             "{name}: corrected form fits too well ({resid_c})"
         );
         assert!(
-            (rho_s_fit / rho_s_errata - 1.0).abs() < 0.15,
+            (rho_s_fit / rho_s_errata - 1.0).abs() < RHO_S_REL_TOL,
             "{name}: ρS {rho_s_fit:e}"
         );
         assert!(resid < max_resid, "{name}: residual {resid}");

@@ -1,4 +1,4 @@
-//! Validation of the numerical attitude propagator (issue 3) against closed-form solutions,
+//! Validation of the numerical attitude propagator (seed 000) against closed-form solutions,
 //! physics invariants and seed 000's Tables 02–07 (Teixeira & Orlando, INPE 2005).
 //!
 //! What agrees and what cannot (details in each test and in docs/seed000-validation.md):
@@ -80,10 +80,12 @@ fn spin_phase(q: &[f64; 4], q0: &[f64; 4]) -> f64 {
 
 #[test]
 fn val_torque_free_conservation_over_6000_s() {
-    // Issue 3 "Done when": torque-free |H| and T conserved to 1e-10 relative over 6000 s at
+    // Accuracy target: torque-free |H| and T conserved to 1e-10 relative over 6000 s at
     // rtol 1e-12; |q| = 1 within 1e-12 (no renormalisation; norm-stabilising term in the
     // kinematics, see rigid_body module docs). A nutating asymmetric body (SCD1 inertias,
     // seed 000 Table 01) so that p and q are not trivially zero.
+    const INVARIANT_REL_TOL: f64 = 1e-10;
+    const QUATERNION_NORM_TOL: f64 = 1e-12;
     let inertia = PrincipalInertia::new(11.06, 10.67, 13.00).unwrap();
     let q0 = AttitudeQuaternion::new(0.22689, 0.016542, 0.070809, 0.97119)
         .normalized()
@@ -117,11 +119,17 @@ fn val_torque_free_conservation_over_6000_s() {
         tr.stats.rhs_evaluations
     );
     assert!(
-        worst_h < 1e-10,
+        worst_h < INVARIANT_REL_TOL,
         "angular momentum (vector, equatorial) drift {worst_h:e}"
     );
-    assert!(worst_e < 1e-10, "kinetic energy drift {worst_e:e}");
-    assert!(worst_q < 1e-12, "quaternion norm drift {worst_q:e}");
+    assert!(
+        worst_e < INVARIANT_REL_TOL,
+        "kinetic energy drift {worst_e:e}"
+    );
+    assert!(
+        worst_q < QUATERNION_NORM_TOL,
+        "quaternion norm drift {worst_q:e}"
+    );
     // The nutation is really there: p and q vary.
     assert!(
         tr.samples
@@ -155,13 +163,15 @@ fn val_torque_free_without_stabilisation_drifts_more() {
         a.quaternion_norm() - 1.0,
         b.quaternion_norm() - 1.0
     );
-    assert!((b.quaternion_norm() - 1.0).abs() < 1e-12);
+    const QUATERNION_NORM_TOL: f64 = 1e-12;
+    const ATTITUDE_TOL: f64 = 5e-9; // quaternion components, after normalisation
+    assert!((b.quaternion_norm() - 1.0).abs() < QUATERNION_NORM_TOL);
     assert!((a.quaternion_norm() - 1.0).abs() > 10.0 * (b.quaternion_norm() - 1.0).abs());
     // The attitude itself is the same to the integration accuracy (~1e-9 after the
     // ~27 000 rad of spin phase of 6000 s at rtol 1e-12; both runs take their own steps).
     let d =
         (a.state.attitude.to_vector() / a.quaternion_norm() - b.state.attitude.to_vector()).norm();
-    assert!(d < 5e-9, "{d:e}");
+    assert!(d < ATTITUDE_TOL, "{d:e}");
 }
 
 #[test]
@@ -171,6 +181,9 @@ fn val_axisymmetric_nutation_matches_closed_form() {
     // C = Aᵀ (body → equatorial), φ̇ = |H|/I_t, ψ̇ = r (I_t − I_z)/I_t (Wertz 1978 §15.1;
     // Markley & Crassidis 2014 §3.3.4). Tolerance 1e-9: the integration error at rtol
     // 1e-12 over ~5000 rad of rotation.
+    const BODY_RATE_TOL_RAD_S: f64 = 1e-9;
+    const ATTITUDE_MATRIX_TOL: f64 = 1e-9;
+    const NUTATION_ANGLE_TOL_RAD: f64 = 1e-10;
     let (it, iz) = (11.0, 13.0);
     let inertia = PrincipalInertia::new(it, it, iz).unwrap();
     let q0 = AttitudeQuaternion::new(0.22689, 0.016542, 0.070809, 0.97119)
@@ -211,14 +224,20 @@ fn val_axisymmetric_nutation_matches_closed_form() {
     println!(
         "axisymmetric nutation, 600 s: max |Δω| = {worst_w:.2e} rad/s, max ‖ΔC‖ = {worst_a:.2e}"
     );
-    assert!(worst_w < 1e-9, "body rates vs closed form: {worst_w:e}");
-    assert!(worst_a < 1e-9, "attitude vs closed form: {worst_a:e}");
+    assert!(
+        worst_w < BODY_RATE_TOL_RAD_S,
+        "body rates vs closed form: {worst_w:e}"
+    );
+    assert!(
+        worst_a < ATTITUDE_MATRIX_TOL,
+        "attitude vs closed form: {worst_a:e}"
+    );
     // Nutation angle (between spin axis and H) constant: tan θ = I_t |ω_t| / (I_z r).
     let theta = (it * w0.xy().norm()).atan2(iz * w0.z);
     for s in &tr.samples {
         let z_eq = s.state.attitude.body_z_equatorial();
         let th = spinaxis::physics::frames::angle_between_rad(&z_eq, &h_eq);
-        assert!((th - theta).abs() < 1e-10);
+        assert!((th - theta).abs() < NUTATION_ANGLE_TOL_RAD);
     }
 }
 
@@ -263,9 +282,10 @@ fn eddy_decay_over_one_orbit(satellite: &str) -> (f64, f64, Vec<f64>) {
 
 #[test]
 fn val_eddy_decay_over_one_orbit_matches_field_quadrature() {
-    // Issue 3: with the eddy torque W decreases, and its change over one orbit matches
+    // With the eddy torque W decreases, and its change over one orbit matches
     // −(P/I_z)·⟨B⊥²⟩·W (here in the exact exponential form; ΔW/W ~ 1e-5 so the two agree to
     // 1e-5) from a quadrature of the field along the orbit, within 1 %.
+    const DECAY_REL_TOL: f64 = 0.01;
     for sat in ["SCD1", "SCD2"] {
         let (dw, predicted, w) = eddy_decay_over_one_orbit(sat);
         println!(
@@ -277,7 +297,7 @@ fn val_eddy_decay_over_one_orbit_matches_field_quadrature() {
             "{sat}: W must decrease at every output: {w:?}"
         );
         assert!(
-            ((dw / predicted) - 1.0).abs() < 0.01,
+            ((dw / predicted) - 1.0).abs() < DECAY_REL_TOL,
             "{sat}: {dw:e} vs {predicted:e}"
         );
     }
@@ -286,6 +306,13 @@ fn val_eddy_decay_over_one_orbit_matches_field_quadrature() {
 #[test]
 fn val_table02_scd1_torque_free() {
     // Seed 000 Table 02 (SCD1, torque-free, 1993-08-31), ERRATA 7–8.
+    const PRINTED_4_DIGITS_TOL: f64 = 1e-4; // quaternion components printed to 4 digits
+    const PAIR_MODULUS_TOL: f64 = 3e-4; // the table's rounding of |(q1, q2)|, |(q3, q4)|
+    const PAIR_MODULUS_OURS_TOL: f64 = 1e-12;
+    const PINNED_RATE_GAP_RAD_S: f64 = 4.4e-4;
+    const PINNED_RATE_GAP_TOL_RAD_S: f64 = 0.2e-4;
+    const PHASE_UNIFORMITY_TOL_RAD: f64 = 2e-3;
+    const FITTED_RATE_ENTRY_TOL: f64 = 5e-4; // quaternion components
     let table = parse_table(TABLE02);
     let config = seed_config("SCD1", TorqueArg::None, 3000.0, 300.0);
     let ours: Vec<_> = simulate(&config)
@@ -299,7 +326,11 @@ fn val_table02_scd1_torque_free() {
     // (1) Initial quaternion of ERRATA 7's (α, δ) = (278.34°, 63.70°) through seed 001 eq. (3)
     // and eq. (05): agrees with the printed t = 0 row to its 4 digits.
     for (k, (a, b)) in q0.iter().zip(table[0].q.iter()).enumerate() {
-        assert!((a - b).abs() < 1e-4, "q{} at t=0: {a} vs {b}", k + 1);
+        assert!(
+            (a - b).abs() < PRINTED_4_DIGITS_TOL,
+            "q{} at t=0: {a} vs {b}",
+            k + 1
+        );
     }
     // (2) The moduli of the (q1, q2) and (q3, q4) pairs are invariant in a pure spin about
     // body z (they depend on α, δ only): the table keeps them to its rounding (≤ 3e-4).
@@ -307,14 +338,17 @@ fn val_table02_scd1_torque_free() {
     let m34 = q0[2].hypot(q0[3]);
     for (row, s) in table.iter().zip(&ours) {
         let q = s.state.attitude.to_array();
-        assert!((q[0].hypot(q[1]) - m12).abs() < 1e-12 && (q[2].hypot(q[3]) - m34).abs() < 1e-12);
         assert!(
-            (row.q[0].hypot(row.q[1]) - m12).abs() < 3e-4,
+            (q[0].hypot(q[1]) - m12).abs() < PAIR_MODULUS_OURS_TOL
+                && (q[2].hypot(q[3]) - m34).abs() < PAIR_MODULUS_OURS_TOL
+        );
+        assert!(
+            (row.q[0].hypot(row.q[1]) - m12).abs() < PAIR_MODULUS_TOL,
             "t={}",
             row.t_s
         );
         assert!(
-            (row.q[2].hypot(row.q[3]) - m34).abs() < 3e-4,
+            (row.q[2].hypot(row.q[3]) - m34).abs() < PAIR_MODULUS_TOL,
             "t={}",
             row.t_s
         );
@@ -352,9 +386,12 @@ fn val_table02_scd1_torque_free() {
         "Table 02: phase gap slope ⇒ Δr = {dr:.4e} rad/s (r_table = {:.6}), max residual {residual:.2e} rad",
         8.93992 + dr
     );
-    assert!((dr - 4.4e-4).abs() < 0.2e-4, "Δr = {dr:e}");
     assert!(
-        residual < 2e-3,
+        (dr - PINNED_RATE_GAP_RAD_S).abs() < PINNED_RATE_GAP_TOL_RAD_S,
+        "Δr = {dr:e}"
+    );
+    assert!(
+        residual < PHASE_UNIFORMITY_TOL_RAD,
         "the table's phase is uniform to its rounding: {residual:e}"
     );
     // (4) With that rate our integrator reproduces every entry of Table 02 to its rounding
@@ -373,12 +410,15 @@ fn val_table02_scd1_torque_free() {
         .flat_map(|(row, s)| (0..4).map(move |k| (row.q[k] - s.state.attitude.to_array()[k]).abs()))
         .fold(0.0, f64::max);
     println!("Table 02 with the fitted rate: max |Δq| = {worst:.2e}");
-    assert!(worst < 5e-4, "{worst:e}");
+    assert!(worst < FITTED_RATE_ENTRY_TOL, "{worst:e}");
 }
 
 #[test]
 fn val_table05_scd2_torque_free() {
     // Seed 000 Table 05 (SCD2, torque-free, 2002-03-12), rows t ≤ 3000 s (ERRATA 8).
+    const PRINTED_5_DIGITS_TOL: f64 = 2e-5; // quaternion components printed to 5 digits
+    const RATE_ROUNDING_RAD_S: f64 = 5e-5; // half a unit of the printed 3.4924 rad/s
+    const PRINTED_DIGITS_TOL: f64 = 2e-4; // quaternion components
     let table = parse_table(TABLE05);
     let config = seed_config("SCD2", TorqueArg::None, 3000.0, 300.0);
     let ours: Vec<_> = simulate(&config)
@@ -390,12 +430,16 @@ fn val_table05_scd2_torque_free() {
     let q0 = ours[0].state.attitude.to_array();
     // (1) The initial quaternion of (270.63°, 57.75°) matches the printed 5 digits.
     for (k, (a, b)) in q0.iter().zip(table[0].q.iter()).enumerate() {
-        assert!((a - b).abs() < 2e-5, "q{}: {a} vs {b}", k + 1);
+        assert!(
+            (a - b).abs() < PRINTED_5_DIGITS_TOL,
+            "q{}: {a} vs {b}",
+            k + 1
+        );
     }
     // (2) With the printed r = 3.4924 rad/s every entry agrees within the phase error the
     // printed rounding allows: |Δr| ≤ 5e-5 rad/s ⇒ |Δφ| ≤ 2.5e-5·t, |Δq| ≤ |Δφ|.
     for (row, s) in table.iter().zip(&ours) {
-        let bound = 2.5e-5 * row.t_s + 2e-4;
+        let bound = RATE_ROUNDING_RAD_S / 2.0 * row.t_s + PRINTED_DIGITS_TOL;
         for k in 0..4 {
             let d = (row.q[k] - s.state.attitude.to_array()[k]).abs();
             assert!(d < bound, "t={} q{}: {d:e} > {bound:e}", row.t_s, k + 1);
@@ -412,7 +456,7 @@ fn val_table05_scd2_torque_free() {
         "Table 05: fitted r = {:.7} rad/s (printed 3.4924)",
         3.4924 + dr
     );
-    assert!(dr.abs() <= 5e-5, "{dr:e}");
+    assert!(dr.abs() <= RATE_ROUNDING_RAD_S, "{dr:e}");
     let mut fitted = config.clone();
     fitted.initial.omega_body_rad_s.z = 3.4924 + dr;
     let ours_fit: Vec<_> = simulate(&fitted)
@@ -427,7 +471,7 @@ fn val_table05_scd2_torque_free() {
         .flat_map(|(row, s)| (0..4).map(move |k| (row.q[k] - s.state.attitude.to_array()[k]).abs()))
         .fold(0.0, f64::max);
     println!("Table 05 with the fitted rate: max |Δq| = {worst:.2e}");
-    assert!(worst < 2e-4, "{worst:e}");
+    assert!(worst < PRINTED_DIGITS_TOL, "{worst:e}");
 }
 
 #[test]
