@@ -1,11 +1,12 @@
 //! The nightly AEM product against the CCSDS ADM v2 (504.0-B-2) KVN rules, by a checker
 //! written here independently of the writer, and by an independent parser: the PyPI
-//! `ccsds-ndm` library (3.x), run through `tests/jobs_aem_parse.py`.
+//! `ccsds-ndm` library (3.x), run through `tests/jobs/aem_parse.py`.
 //!
-//! The Python test runs `$SPINAXIS_PYTHON` (default `python3`). When Python or the
-//! `ccsds_ndm` package is absent it prints `SKIPPED: …` with the install command and
-//! passes, unless `SPINAXIS_REQUIRE_CCSDS_NDM=1`, which turns the absence into a failure
-//! (for a CI that installs the parser). `./scripts/test` installs it when pip can.
+//! The parser runs under `$SPINAXIS_PYTHON` (default `python3`). `scripts/test`, the
+//! project's test command, installs it and sets `SPINAXIS_REQUIRE_CCSDS_NDM=1`: there a
+//! missing Python or `ccsds_ndm` package FAILS these tests. Only outside scripts/test (a
+//! plain `cargo test`) do they skip without the parser, and then they say so on the
+//! terminal itself (not in the captured test output), with the install command.
 
 use std::collections::HashMap;
 use std::process::Command;
@@ -311,8 +312,10 @@ fn jd_of(date: NaiveDate) -> f64 {
     2_440_587.5 + (date - NaiveDate::from_ymd_opt(1970, 1, 1).unwrap()).num_days() as f64
 }
 
+// Source: CCSDS 504.0-B-2 (ADM v2) KVN rules, encoded in `check_aem` independently of the
+// writer; the EME2000 axis from Meeus' precession formulas (Astronomical Algorithms ch. 21).
 #[test]
-fn aem_follows_the_adm_v2_kvn_rules() {
+fn val_aem_follows_the_adm_v2_kvn_rules() {
     let samples = scd2_like_forecast();
     let text = write_aem(&meta(), &samples).unwrap();
     let aem = check_aem(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
@@ -388,26 +391,36 @@ fn python() -> String {
     std::env::var("SPINAXIS_PYTHON").unwrap_or_else(|_| "python3".into())
 }
 
+/// Tells the person running the tests, on the terminal itself, that the independent check
+/// did not run: the test harness captures `eprintln!` of passing tests, but not direct
+/// writes to the standard error stream.
+fn skipped_loudly(why: &str) {
+    use std::io::Write;
+    let _ = writeln!(
+        std::io::stderr(),
+        "\n*** SKIPPED: independent CCSDS AEM parser check NOT RUN: {why}.\n\
+         *** Install it with `pip install ccsds-ndm==3.1.1`, or run ./scripts/test, which \
+         installs it and fails without it (SPINAXIS_REQUIRE_CCSDS_NDM=1).\n"
+    );
+}
+
 /// Runs the Python checker on `text`. `None`: the parser is absent (skip). `Some(Err)`:
 /// the parser rejected the file.
 fn run_ccsds_ndm(text: &str) -> Option<Result<serde_json::Value, String>> {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("product.aem");
     std::fs::write(&path, text).unwrap();
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/jobs_aem_parse.py");
+    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/jobs/aem_parse.py");
     let required = std::env::var("SPINAXIS_REQUIRE_CCSDS_NDM").is_ok_and(|v| v == "1");
     let out = match Command::new(python()).arg(script).arg(&path).output() {
         Ok(o) => o,
         Err(e) => {
             assert!(
                 !required,
-                "SPINAXIS_REQUIRE_CCSDS_NDM=1 but {} cannot run: {e}",
+                "SPINAXIS_REQUIRE_CCSDS_NDM=1 (scripts/test) but {} cannot run: {e}",
                 python()
             );
-            eprintln!(
-                "SKIPPED: independent AEM parser check: cannot run {}: {e}",
-                python()
-            );
+            skipped_loudly(&format!("cannot run {}: {e}", python()));
             return None;
         }
     };
@@ -417,22 +430,23 @@ fn run_ccsds_ndm(text: &str) -> Option<Result<serde_json::Value, String>> {
         Some(3) => {
             assert!(
                 !required,
-                "SPINAXIS_REQUIRE_CCSDS_NDM=1 but the parser is absent: {stderr}"
+                "SPINAXIS_REQUIRE_CCSDS_NDM=1 (scripts/test) but the parser is absent for {}: {stderr}",
+                python()
             );
-            eprintln!(
-                "SKIPPED: independent AEM parser check: the PyPI package ccsds-ndm is not installed \
-                 for {} ({}); install it with `pip install ccsds-ndm==3.1.1`",
+            skipped_loudly(&format!(
+                "the PyPI package ccsds-ndm is not installed for {} ({})",
                 python(),
                 stderr.trim()
-            );
+            ));
             None
         }
         _ => Some(Err(stderr)),
     }
 }
 
+// Source: the independent parser of the PyPI package ccsds-ndm 3.1.1.
 #[test]
-fn aem_is_read_by_the_ccsds_ndm_library() {
+fn val_aem_is_read_by_the_ccsds_ndm_library() {
     let samples = scd2_like_forecast();
     let text = write_aem(&meta(), &samples).unwrap();
     let Some(parsed) = run_ccsds_ndm(&text) else {
@@ -464,8 +478,9 @@ fn aem_is_read_by_the_ccsds_ndm_library() {
     }
 }
 
+// Source: the independent parser of the PyPI package ccsds-ndm 3.1.1.
 #[test]
-fn ccsds_ndm_rejects_a_broken_aem() {
+fn val_ccsds_ndm_rejects_a_broken_aem() {
     // the independent parser can fail: an attitude type that ADM v2 does not define
     let text = write_aem(&meta(), &scd2_like_forecast())
         .unwrap()
@@ -501,8 +516,9 @@ async fn nightly_aem(satellite: &str, date: &str) -> String {
     product.content
 }
 
+// Source: CCSDS 504.0-B-2 KVN rules (`check_aem`) and the ccsds-ndm 3.1.1 parser.
 #[tokio::test]
-async fn the_nightly_aem_passes_both_checks() {
+async fn val_the_nightly_aem_passes_both_checks() {
     // SCD2's forecast after its last record (seed 001 Table 2, 12 Mar 2002)
     let text = nightly_aem("SCD2", "2002-03-13").await;
     let aem = check_aem(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));

@@ -2,9 +2,10 @@
 """Independent check of a spinaxis AEM with the PyPI `ccsds-ndm` library (Egemen Imre,
 ccsds-ndm 3.x, which reads ADM v2 KVN into the NDM/XML 4.0 data model).
 
-Usage: jobs_aem_parse.py FILE.aem
+Usage: aem_parse.py FILE.aem
 Exit 0: parsed; prints JSON {header, metadata, states} on stdout.
-Exit 3: the `ccsds_ndm` package is not installed (the Rust test then skips, saying so).
+Exit 3: the `ccsds_ndm` package is not installed (tests/jobs/aem.rs then fails under
+        scripts/test, and outside it skips, saying so on the terminal).
 Exit 1: the parser rejected the file or a required element is missing (message on stderr).
 """
 import dataclasses
