@@ -1,6 +1,7 @@
-//! Benchmarks of issue 7: a 40-day spin-averaged propagation with all torques and IGRF-13
-//! (target < 0.2 s) and one 14-day estimation of m_z and P (target < 5 s), SCD1 from the
-//! bundled data. Prints the figures (time, RHS evaluations) besides criterion's report.
+//! Benchmarks of the estimated-torque model (`combined`): a 40-day spin-averaged
+//! propagation with all torques in IGRF-14 to degree 13 (target < 0.2 s) and one 14-day
+//! estimation of m_z and P (target < 5 s), SCD1 from the bundled data. Prints the figures
+//! (time, RHS evaluations) besides criterion's report.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use spinaxis::estimate::{
@@ -35,7 +36,7 @@ fn bench(c: &mut Criterion) {
         .propagate(t0, record_state(&records[0]), &offsets)
         .expect("propagation");
     println!(
-        "40-day spin-averaged propagation (m_z, eddy, gravity gradient, solar radiation, bias; IGRF-13): {:.1} ms, {} RHS evaluations (target < 200 ms)",
+        "40-day spin-averaged propagation (m_z, eddy, gravity gradient, solar radiation, bias; IGRF-14 degree 13): {:.1} ms, {} RHS evaluations (target < 200 ms)",
         t.elapsed().as_secs_f64() * 1e3,
         out.rhs_evaluations
     );

@@ -1,4 +1,4 @@
-//! Benchmark of the numerical attitude propagator (issue 3): one orbit (6000 s) of SCD1
+//! Benchmark of the numerical attitude propagator (seed 000): one orbit (6000 s) of SCD1
 //! with the eddy-current torque at rtol 1e-12 (target: < 0.25 s on one core; a plain
 //! scipy DOP853 of the same model needs about 24 s). Prints wall time and RHS evaluations.
 //!

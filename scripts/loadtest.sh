@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Load benchmark of the prediction service (issue 4): requests/s and p99 latency of
+# Load benchmark of the prediction service (`spinaxis serve`): requests/s and p99 latency of
 #   GET /api/v1/satellites/SCD1/predictions?mode=daily_update
 # at 64 concurrent connections against a release build, on loopback only.
 # Not part of the tests. Needs `wrk` (apt-get install wrk) or `oha` (cargo install oha).

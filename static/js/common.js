@@ -76,9 +76,9 @@ export function asList(data, ...keys) {
 }
 
 // ---- capability discovery -------------------------------------------------------------
-// The jobs, alerts and accuracy endpoints come from a later issue. To avoid 404s (which
-// the browser reports as console errors) the dashboard reads the OpenAPI document once
-// and only calls endpoints it lists.
+// The jobs, alerts and accuracy endpoints are optional (a server may run without the
+// nightly jobs). To avoid 404s (which the browser reports as console errors) the dashboard
+// reads the OpenAPI document once and only calls endpoints it lists.
 
 let capsPromise = null;
 

@@ -16,7 +16,7 @@ const REPO = path.resolve(__dirname, "..", "..", "..");
 const TARGET_DIR = process.env.CARGO_TARGET_DIR ? path.resolve(REPO, process.env.CARGO_TARGET_DIR) : path.join(REPO, "target");
 const BIN = process.env.SPINAXIS_BIN || path.join(TARGET_DIR, "debug", "spinaxis");
 const CHROMIUM = process.env.CHROMIUM_PATH || "/usr/bin/chromium";
-/** Screenshots go to the repository's target/ directory (issue 6: "saved under target/"). */
+/** Screenshots go to the repository's target/screenshots/ directory. */
 const SCREENSHOT_DIR = process.env.SCREENSHOT_DIR || path.join(REPO, "target", "screenshots");
 
 function freePort() {

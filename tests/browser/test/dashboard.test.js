@@ -1,4 +1,4 @@
-// Browser tests for the dashboard (issue 6), against the real `spinaxis serve` with a
+// Browser tests for the dashboard, against the real `spinaxis serve` with a
 // temporary database and Debian's Chromium driven by playwright-core.
 //
 // Run with tests/browser/run.sh (builds the binary, installs what is missing).
