@@ -1,17 +1,13 @@
 //! The `persistence` and `combined` models inside the daily engine (`spinaxis predict
 //! --model …`, the API and the nightly jobs all go through it) agree with the evaluation
-//! harness of issue 7 and never fit on a day they predict.
+//! harness (`spinaxis evaluate`) and never fit on a day they predict.
 
-use chrono::NaiveDate;
+use crate::support::dates::date;
 use spinaxis::estimate::{FitConfig, SatelliteModel};
 use spinaxis::evaluate::evaluate;
 use spinaxis::model::{Combined, ModelKind, Persistence};
 use spinaxis::physics::igrf::IgrfModel;
 use spinaxis::predict::{Mode, PredictOptions, predict};
-
-fn date(s: &str) -> NaiveDate {
-    NaiveDate::parse_from_str(s, "%Y-%m-%d").unwrap()
-}
 
 #[test]
 fn persistence_repeats_the_start_record() {
