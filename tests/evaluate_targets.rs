@@ -84,3 +84,54 @@ fn scd2_daily_update_meets_the_pointing_target() {
     pinned("SCD2 θ̄ (deg)", c.mean_pointing_error_deg, 0.0939);
     pinned("SCD2 |ΔW| (rpm)", c.mean_abs_d_w_rpm, 0.0187);
 }
+
+/// The bundled records of a satellite and their full date range.
+fn bundled_range(name: &str) -> (Vec<spinaxis::domain::DailyRecord>, NaiveDate, NaiveDate) {
+    let recs = spinaxis::bundled::records(name).unwrap();
+    let (from, to) = (recs[0].date, recs[recs.len() - 1].date);
+    (recs, from, to)
+}
+
+#[test]
+fn regress_trend_is_scored_beside_persistence_in_every_evaluation() {
+    // Pinned own outputs of `spinaxis evaluate` (README table): the trend baseline, one
+    // day ahead and in the forecast from every record, 1–7 days ahead.
+    for (name, theta_deg, dw_rpm, n, leads_deg) in [
+        ("SCD1", 0.0726, 0.0200, 39, [0.0726, 0.2845, 1.1095]),
+        ("SCD2", 0.0592, 0.0144, 34, [0.0592, 0.2660, 0.7129]),
+    ] {
+        let (recs, from, to) = bundled_range(name);
+        // No model asked for: the two baselines are still there.
+        let e = evaluate(name, &[], &recs, Mode::DailyUpdate, 0, from, to).unwrap();
+        assert_eq!(
+            e.models.keys().map(String::as_str).collect::<Vec<_>>(),
+            ["persistence", "trend"]
+        );
+        let t = &e.models["trend"];
+        assert_eq!(t.by_lead_day[0].n, n);
+        assert_eq!(t.by_lead_day[0].n, e.models["persistence"].by_lead_day[0].n);
+        pinned(
+            &format!("{name} trend θ̄ (deg)"),
+            t.mean_pointing_error_deg,
+            theta_deg,
+        );
+        pinned(
+            &format!("{name} trend |ΔW| (rpm)"),
+            t.mean_abs_d_w_rpm,
+            dw_rpm,
+        );
+        let f = evaluate(name, &[], &recs, Mode::Forecast, 7, from, to).unwrap();
+        let by_lead = &f.models["trend"].by_lead_day;
+        assert_eq!(
+            by_lead.iter().map(|l| l.lead_days).collect::<Vec<_>>(),
+            (1..=7).collect::<Vec<_>>()
+        );
+        for (lead, expected) in [1, 3, 7].into_iter().zip(leads_deg) {
+            pinned(
+                &format!("{name} trend θ̄ at lead {lead} (deg)"),
+                by_lead[lead - 1].pointing_error_deg,
+                expected,
+            );
+        }
+    }
+}
