@@ -23,6 +23,10 @@ async fn start() -> Server {
     let mut settings = Settings::for_db(db);
     let products = dir.path().join("products");
     settings.jobs.config.products_dir = Some(products.clone());
+    // POST /jobs/nightly runs the whole job (both satellites' fits) inside the request; on
+    // a machine busy with other test binaries that can exceed the 60 s default limit, which
+    // these tests do not examine.
+    settings.request_timeout_s = 600;
     let srv = start_with(settings).await;
     let operator = srv.token("night-operator", Role::Operator).await;
     Server {
