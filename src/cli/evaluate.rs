@@ -1,5 +1,5 @@
 //! `spinaxis evaluate`: honest evaluation of a model against the bundled records, beside
-//! `seed001` and `persistence` on the same days (issue 7). Every prediction is fitted on
+//! `seed001` and `persistence` on the same days. Every prediction is fitted on
 //! the records strictly before its first scored day ([`crate::estimate::History`]).
 
 use crate::estimate::evaluate::{

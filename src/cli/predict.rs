@@ -56,7 +56,7 @@ pub enum ModelArg {
     Seed001AsPublished,
     /// Tomorrow = today (baseline).
     Persistence,
-    /// Estimated residual dipole + eddy + gravity gradient (issue 7).
+    /// Estimated residual dipole + eddy currents + gravity gradient, fitted on earlier records.
     Combined,
 }
 

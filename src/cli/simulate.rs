@@ -566,7 +566,7 @@ mod tests {
     }
 
     #[test]
-    fn csv_has_the_issue_columns_and_rows() {
+    fn csv_has_the_documented_columns_and_rows() {
         let args = parse(&[
             "--satellite",
             "SCD1",

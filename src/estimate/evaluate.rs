@@ -235,7 +235,7 @@ pub struct ModelEvaluation {
     pub arcs: Vec<ArcResult>,
 }
 
-/// The full evaluation report (the `--format json` shape of issue 7).
+/// The full evaluation report (the `--format json` shape of `spinaxis evaluate`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Evaluation {
     /// Satellite name.

@@ -285,8 +285,8 @@ pub struct FitConfig {
 }
 
 impl Default for FitConfig {
-    /// m_z and P over a 14-day window, at least 3 pairs — the configuration,
-    /// chosen before looking at any evaluation — plus the spin-rate memory of
+    /// m_z and P over a 14-day window, at least 3 pairs — the configuration chosen
+    /// before looking at any evaluation — plus the spin-rate memory of
     /// [`spin_rate`] (added after the first evaluation showed the decay-rate steps; see
     /// docs/torques-estimation.md).
     fn default() -> Self {

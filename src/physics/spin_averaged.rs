@@ -661,10 +661,10 @@ mod tests {
 
     #[test]
     fn eddy_spin_decay_matches_field_quadrature_over_one_orbit() {
-        // Issue 3's check, in the averaged model: ΔW over one orbit ≈ −(P/I_z)⟨B⊥²⟩W T
-        // with ⟨B⊥²⟩ from an independent quadrature of the IGRF field along the orbit at
-        // the fixed initial axis (the axis moves < 0.01° in one orbit). Tolerance 1e-3
-        // relative (the quadrature freezes W and k̂).
+        // The numerical propagator's eddy-decay check, in the averaged model: ΔW over one
+        // orbit ≈ −(P/I_z)⟨B⊥²⟩W T with ⟨B⊥²⟩ from an independent quadrature of the IGRF
+        // field along the orbit at the fixed initial axis (the axis moves < 0.01° in one
+        // orbit). Tolerance 1e-3 relative (the quadrature freezes W and k̂).
         let s0 = state0();
         let pcoef = 217.8;
         let (p, epoch) = propagator(
@@ -729,7 +729,7 @@ mod tests {
     }
 
     /// The full torques of the rigid-body model, in the body frame, for the comparison with
-    /// the numerical propagator of issue 3 ([`crate::physics::rigid_body`]).
+    /// the numerical propagator of seed 000 ([`crate::physics::rigid_body`]).
     struct FullTorques<'a> {
         model: &'a SpinAveragedPropagator,
         start: Epoch,
@@ -766,7 +766,7 @@ mod tests {
     fn agrees_with_the_full_numerical_propagator_within_the_nutation_amplitude() {
         // Two orbits of SCD1 with a body-fixed residual dipole that has transverse
         // components (they must average out), eddy currents and the full gravity-gradient
-        // tensor (I_x ≠ I_y), integrated by the quaternion/Euler propagator of issue 3 at
+        // tensor (I_x ≠ I_y), integrated by the quaternion/Euler propagator of seed 000 at
         // rtol 1e-11, against the spin-averaged model. IGRF degree 4 keeps the test fast;
         // both use the same field and orbit functions.
         use crate::physics::rigid_body::{

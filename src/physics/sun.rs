@@ -19,7 +19,7 @@
 //! UTC Julian date (TT − UTC ≈ 60 s moves the Sun by 0.0007°, see [`crate::physics::time`]).
 //!
 //! Seed 001 §3.6 takes α_sol, δ_sol from the Almanac tables (its Appendix B); the
-//! validation test `tests/validation_physics001.rs` compares this module with that table.
+//! validation test `tests/validation/physics001.rs` compares this module with that table.
 
 use crate::physics::frames::{unit_vector_from_ra_dec, wrap_two_pi};
 use crate::physics::time::Epoch;

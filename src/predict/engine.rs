@@ -92,7 +92,7 @@ struct Context<'a> {
     estimated: Option<Estimated<'a>>,
 }
 
-/// State of the `combined` model (issue 7): parameters are refitted on
+/// State of the `combined` model: parameters are refitted on
 /// `History::strictly_before(first scored day)` before each prediction.
 struct Estimated<'a> {
     records: &'a [DailyRecord],
@@ -564,7 +564,7 @@ pub(super) fn predict_with(
         )),
         Model::Persistence => notes.push("persistence: every prediction repeats its start record".into()),
         Model::Combined => {
-            notes.push("combined: residual dipole + eddy currents + gravity gradient in IGRF-14, spin-averaged; m_z and P fitted on the 14 days of records strictly before each prediction's first day, plus an axial torque from the current arc's recent spin-rate residuals (issue 7)".into());
+            notes.push("combined: residual dipole + eddy currents + gravity gradient in IGRF-14, spin-averaged; m_z and P fitted on the 14 days of records strictly before each prediction's first day, plus an axial torque from the current arc's recent spin-rate residuals (docs/torques-estimation.md)".into());
         }
     }
     let parameter_estimates = match ctx.estimated.take() {

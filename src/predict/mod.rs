@@ -132,7 +132,7 @@ pub enum Model {
     #[serde(rename = "persistence")]
     Persistence,
     /// Residual dipole + eddy currents + gravity gradient in IGRF-14 with m_z and P fitted
-    /// on the records before each prediction ([`crate::estimate`], issue 7).
+    /// on the records before each prediction ([`crate::estimate`]).
     #[serde(rename = "combined")]
     Combined,
 }
@@ -340,7 +340,7 @@ pub struct RunMetadata {
     /// Human-readable notes: derived elements, assumptions, approximations.
     pub notes: Vec<String>,
     /// `combined` only: the parameters of every prediction, each fitted on the records
-    /// strictly before its `cutoff`, with standard errors (issue 7). Empty for the other
+    /// strictly before its `cutoff`, with standard errors. Empty for the other
     /// models and in runs stored before this field existed.
     #[serde(default)]
     pub parameter_estimates: Vec<ParameterEstimate>,
