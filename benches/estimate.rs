@@ -3,10 +3,9 @@
 //! bundled data. Prints the figures (time, RHS evaluations) besides criterion's report.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use spinaxis::estimate::{
-    FitConfig, History, SatelliteModel, TorqueParameters, epoch_of_date, fit, record_state,
-};
+use spinaxis::estimate::{FitConfig, History, SatelliteModel, TorqueParameters, fit, record_state};
 use spinaxis::physics::igrf::IgrfModel;
+use spinaxis::units::epoch_of_date;
 use std::hint::black_box;
 use std::time::Instant;
 

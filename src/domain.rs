@@ -7,23 +7,7 @@
 use chrono::NaiveDate;
 use serde::{Deserialize, Serialize};
 
-/// Orbital elements as a control centre publishes them (degrees, metres).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct OrbitalElementsDeg {
-    /// Semi-major axis a (m).
-    pub a_m: f64,
-    /// Eccentricity e.
-    pub e: f64,
-    /// Inclination I (deg).
-    pub i_deg: f64,
-    /// Right ascension of the ascending node Ω (deg).
-    pub raan_deg: f64,
-    /// Argument of perigee ω (deg).
-    pub argp_deg: f64,
-    /// Mean anomaly M (deg).
-    pub mean_anomaly_deg: f64,
-}
+pub use crate::units::OrbitalElementsDeg;
 
 /// A spin-stabilized satellite's physical and operational parameters.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -8,7 +8,9 @@
 //! - [`predict`]: the daily prediction engine over records (seed 001 §3.7.1);
 //! - [`cli`]: the command line (clap);
 //! - [`store`]: the SQLite store (every SQL statement); [`api`]: the HTTP API (axum);
-//!   [`config`]: the server's typed settings.
+//!   [`config`]: the server's typed settings;
+//! - [`units`]: the one conversion per unit pair (rpm ↔ rad/s, dates → epochs, degrees →
+//!   Kepler elements).
 
 pub mod api;
 pub mod bundled;
@@ -21,3 +23,4 @@ pub mod physics;
 pub mod predict;
 pub mod products;
 pub mod store;
+pub mod units;

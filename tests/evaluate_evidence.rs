@@ -53,7 +53,7 @@ fn arc_errors(s: &Setup, p: &TorqueParameters) -> Vec<f64> {
         .zip(&scored)
         .map(|(st, r)| {
             let rec = unit_vector_from_ra_dec(r.alpha_deg.to_radians(), r.delta_deg.to_radians());
-            angle_between_rad(&st.axis(), &rec).to_degrees()
+            angle_between_rad(&st.spin_axis_equatorial(), &rec).to_degrees()
         })
         .collect()
 }

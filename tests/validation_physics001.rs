@@ -21,6 +21,7 @@ use spinaxis::physics::torques::TorqueModel;
 use spinaxis::physics::torques::aerodynamic::{
     AerodynamicTorque, DragDensity, MeanDragForm, perigee_velocity_direction_eq,
 };
+use spinaxis::units::rad_s_from_rpm;
 
 const APPENDIX_B: &str = include_str!("../data/validation/seed001_appendix_b.csv");
 
@@ -335,7 +336,7 @@ fn val_analytic_solution_against_numerical_integration() {
     let spin0 = SpinState {
         alpha_rad: 234.1_f64.to_radians(),
         delta_rad: 77.3_f64.to_radians(),
-        spin_rate_rad_s: 90.81 * std::f64::consts::TAU / 60.0,
+        spin_rate_rad_s: rad_s_from_rpm(90.81),
     };
     let el0 = scd1_elements();
     let epoch = Epoch::from_gregorian_utc(1993, 7, 24, 0, 0, 0.0);
@@ -485,7 +486,7 @@ fn val_as_published_eq42_reproduces_table3_and_table5_right_ascension_increments
                 let spin = SpinState {
                     alpha_rad: a.to_radians(),
                     delta_rad: d.to_radians(),
-                    spin_rate_rad_s: w * std::f64::consts::TAU / 60.0,
+                    spin_rate_rad_s: rad_s_from_rpm(w),
                 };
                 let day =
                     spinaxis::physics::spin_analytic::propagate_day(&spin, &el, epoch, model, i_z)

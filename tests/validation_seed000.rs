@@ -450,7 +450,7 @@ fn val_tables03_06_torqued_runs_magnitudes_and_trends() {
         let te = parse_table(table_eddy);
         let result = simulate(&seed_config(sat, TorqueArg::Both, 3000.0, 300.0)).unwrap();
         let rows = &result.rows;
-        let dw_ours = rows[10].diff.unwrap().columns[6];
+        let dw_ours = rows[10].diff.unwrap().columns.r_rad_s;
         let dw_table = te[10].pqr[2] - r0_table;
         let pq_ours = rows
             .iter()
@@ -502,7 +502,7 @@ fn val_tables03_06_torqued_runs_magnitudes_and_trends() {
         // The report's difference tables (04, 07) are torqued − free; ours are too.
         let d = rows[10].diff.unwrap();
         assert!(
-            (d.columns[6]
+            (d.columns.r_rad_s
                 - (rows[10].eddy.unwrap().state.omega_body_rad_s.z
                     - rows[10].free.unwrap().state.omega_body_rad_s.z))
                 .abs()

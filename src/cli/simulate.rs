@@ -21,12 +21,12 @@ use crate::physics::orbit::{KeplerElements, mean_from_true};
 use crate::physics::quaternion::AttitudeQuaternion;
 use crate::physics::rigid_body::{
     AttitudeSample, IntegrationStats, IntegratorSettings, PrincipalInertia, RigidBodyState,
-    SimulationConfig, SimulationResult, TorqueSelection, output_grid_s, simulate,
+    SampleColumns, SimulationConfig, SimulationResult, TorqueSelection, output_grid_s, simulate,
 };
-use crate::physics::time::Epoch;
 use crate::physics::torques::eddy::EddyCurrentTorque;
+use crate::units::{epoch_of_datetime, rad_s_from_rpm};
 use anyhow::{Context, bail};
-use chrono::{Datelike, NaiveDate, NaiveDateTime, Timelike};
+use chrono::{NaiveDate, NaiveDateTime};
 use nalgebra::Vector3;
 use std::io::Write;
 
@@ -174,7 +174,7 @@ pub fn initial_attitude_preset(
     satellite: &str,
     preset: InitialArg,
 ) -> anyhow::Result<(f64, f64, f64)> {
-    let rpm = |x: f64| x * std::f64::consts::TAU / 60.0;
+    let rpm = rad_s_from_rpm;
     Ok(match (satellite.to_ascii_uppercase().as_str(), preset) {
         ("SCD1", InitialArg::Table01) => (278.34, 77.78, rpm(85.4)),
         ("SCD2", InitialArg::Table01) => (267.84, 56.77, rpm(33.4)),
@@ -196,18 +196,6 @@ pub fn parse_epoch(text: &str) -> anyhow::Result<NaiveDateTime> {
         return d.and_hms_opt(0, 0, 0).context("midnight");
     }
     bail!("invalid --epoch {text:?}: expected YYYY-MM-DD or YYYY-MM-DDTHH:MM:SS (UTC)")
-}
-
-fn epoch_of(dt: &NaiveDateTime) -> Epoch {
-    let second = f64::from(dt.second()) + f64::from(dt.nanosecond()) * 1e-9;
-    Epoch::from_gregorian_utc(
-        dt.year(),
-        dt.month(),
-        dt.day(),
-        dt.hour(),
-        dt.minute(),
-        second,
-    )
 }
 
 /// What a simulation was run with (echoed in the JSON output).
@@ -267,7 +255,7 @@ pub fn build_config_for(
         Some(text) => parse_epoch(text)?,
         None => sat.reference_epoch,
     };
-    let epoch = epoch_of(&epoch_dt);
+    let epoch = epoch_of_datetime(&epoch_dt);
     let re = sat.reference_elements;
     let mean_anomaly_rad = match args.true_anomaly_deg {
         Some(nu) if !nu.is_finite() => bail!("--true-anomaly-deg must be finite"),
@@ -275,12 +263,8 @@ pub fn build_config_for(
         None => re.mean_anomaly_deg.to_radians(),
     };
     let elements = KeplerElements {
-        a_m: re.a_m,
-        e: re.e,
-        i_rad: re.i_deg.to_radians(),
-        raan_rad: re.raan_deg.to_radians(),
-        argp_rad: re.argp_deg.to_radians(),
         mean_anomaly_rad,
+        ..re.to_kepler()
     };
     let mut dipole = TiltedDipole::bundled_at(epoch)?;
     if args.dipole_strength == DipoleStrengthArg::Wertz {
@@ -289,14 +273,14 @@ pub fn build_config_for(
     let field = OrbitDipoleField::new(dipole, &elements, epoch)?;
 
     let (alpha0, delta0, w0) = match (args.alpha_deg, args.delta_deg, args.spin_rate_rpm) {
-        (Some(a), Some(d), Some(w)) => (a, d, w * std::f64::consts::TAU / 60.0),
+        (Some(a), Some(d), Some(w)) => (a, d, rad_s_from_rpm(w)),
         _ => initial_attitude_preset(&sat.name, args.initial)?,
     };
     let alpha_deg = args.alpha_deg.unwrap_or(alpha0);
     let delta_deg = args.delta_deg.unwrap_or(delta0);
     let w_rad_s = match args.spin_rate_rpm {
         Some(rpm) if !(rpm.is_finite()) => bail!("--spin-rate-rpm must be finite"),
-        Some(rpm) => rpm * std::f64::consts::TAU / 60.0,
+        Some(rpm) => rad_s_from_rpm(rpm),
         None => w0,
     };
     let from_axis =
@@ -375,16 +359,25 @@ pub const RUN_COLUMNS: [&str; 10] = [
     "delta_deg",
 ];
 
-/// The values of one run's columns at the edge units (angles in degrees).
-fn edge_columns(c: [f64; 10]) -> [f64; 10] {
-    let mut v = c;
-    v[8] = c[8].to_degrees();
-    v[9] = c[9].to_degrees();
-    v
+/// The values of one run's columns in the order of [`RUN_COLUMNS`], at the edge units
+/// (angles in degrees).
+fn edge_columns(c: &SampleColumns) -> [f64; 10] {
+    [
+        c.q1,
+        c.q2,
+        c.q3,
+        c.q4,
+        c.p_rad_s,
+        c.q_rad_s,
+        c.r_rad_s,
+        c.spin_rate_rad_s,
+        c.alpha_rad.to_degrees(),
+        c.delta_rad.to_degrees(),
+    ]
 }
 
 fn sample_columns(s: &AttitudeSample) -> [f64; 10] {
-    edge_columns(s.columns())
+    edge_columns(&s.columns())
 }
 
 /// Writes the result in `format`.
@@ -414,7 +407,7 @@ pub fn write_result(
             v.push(sample_columns(s));
         }
         if let Some(d) = &row.diff {
-            v.push(edge_columns(d.columns));
+            v.push(edge_columns(&d.columns));
         }
         v
     };

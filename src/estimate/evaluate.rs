@@ -18,11 +18,10 @@
 //! predicted and recorded axes, seed 001 eqs. 61–62 computed robustly), |Δα|, |Δδ| and
 //! |ΔW| (predicted − recorded), by lead day and overall.
 
-use super::{
-    EstimateError, FitConfig, History, RPM_TO_RAD_S, SatelliteModel, prepare, record_state,
-};
+use super::{EstimateError, FitConfig, History, SatelliteModel, prepare, record_state};
 use crate::domain::DailyRecord;
 use crate::physics::frames::{angle_between_rad, unit_vector_from_ra_dec, wrap_pi};
+use crate::units::rpm_from_rad_s;
 use chrono::NaiveDate;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -165,7 +164,7 @@ impl Predictor for Combined {
                 date: *d,
                 alpha_deg: s.alpha_rad.to_degrees(),
                 delta_deg: s.delta_rad.to_degrees(),
-                w_rpm: s.w_rad_s / RPM_TO_RAD_S,
+                w_rpm: rpm_from_rad_s(s.spin_rate_rad_s),
             })
             .collect();
         Ok(ModelPrediction {

@@ -24,20 +24,21 @@ use crate::physics::frames::unit_vector_from_ra_dec;
 use crate::physics::igrf::{IgrfError, IgrfModel, decimal_year_from_jd};
 use crate::physics::orbit::KeplerElements;
 use crate::physics::spin_averaged::{
-    EddyTorque, GravityGradientTorque, IntegratorSettings, ResidualDipoleTorque,
-    SatelliteFrameBiasTorque, SolarRadiationTorque, SpinAveragedError, SpinAveragedPropagator,
-    SpinAveragedTorque, SpinAxisState,
+    IntegratorSettings, SpinAveragedError, SpinAveragedPropagator,
 };
 use crate::physics::time::Epoch;
-use chrono::{Datelike, NaiveDate, Timelike};
+use crate::physics::torques::SpinState;
+use crate::physics::torques::spin_averaged::{
+    EddyTorque, GravityGradientTorque, ResidualDipoleTorque, SatelliteFrameBiasTorque,
+    SolarRadiationTorque, SpinAveragedTorque,
+};
+use crate::units::{epoch_of_date, epoch_of_datetime, rad_s_from_rpm, rpm_from_rad_s};
+use chrono::NaiveDate;
 use lm::{LmError, LmOptions, levenberg_marquardt};
 use nalgebra::{DVector, Vector3};
 use serde::Serialize;
 use spin_rate::{RateResidual, SpinRateCorrection};
 use thiserror::Error;
-
-/// rpm → rad/s.
-pub const RPM_TO_RAD_S: f64 = std::f64::consts::TAU / 60.0;
 
 /// Errors of the estimation layer.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -112,17 +113,12 @@ impl History {
     }
 }
 
-/// Epoch of 00:00 UTC of a calendar date.
-pub fn epoch_of_date(date: NaiveDate) -> Epoch {
-    Epoch::from_gregorian_utc(date.year(), date.month(), date.day(), 0, 0, 0.0)
-}
-
 /// The spin state (SI) of a record.
-pub fn record_state(r: &DailyRecord) -> SpinAxisState {
-    SpinAxisState {
+pub fn record_state(r: &DailyRecord) -> SpinState {
+    SpinState {
         alpha_rad: r.alpha_deg.to_radians(),
         delta_rad: r.delta_deg.to_radians(),
-        w_rad_s: r.w_rpm * RPM_TO_RAD_S,
+        spin_rate_rad_s: rad_s_from_rpm(r.w_rpm),
     }
 }
 
@@ -156,27 +152,12 @@ impl SatelliteModel {
         field_degree: usize,
     ) -> Result<Self, EstimateError> {
         let el = &sat.reference_elements;
-        let orbit = KeplerElements {
-            a_m: el.a_m,
-            e: el.e,
-            i_rad: el.i_deg.to_radians(),
-            raan_rad: el.raan_deg.to_radians(),
-            argp_rad: el.argp_deg.to_radians(),
-            mean_anomaly_rad: el.mean_anomaly_deg.to_radians(),
-        };
+        let orbit = el.to_kepler();
         orbit.validate().map_err(|e| EstimateError::Satellite {
             name: sat.name.clone(),
             reason: e.to_string(),
         })?;
-        let t = sat.reference_epoch;
-        let orbit_epoch = Epoch::from_gregorian_utc(
-            t.year(),
-            t.month(),
-            t.day(),
-            t.hour(),
-            t.minute(),
-            f64::from(t.second()) + f64::from(t.nanosecond()) * 1e-9,
-        );
+        let orbit_epoch = epoch_of_datetime(&sat.reference_epoch);
         Ok(Self {
             name: sat.name.clone(),
             inertia_kg_m2: sat.inertia_kg_m2,
@@ -237,9 +218,9 @@ impl SatelliteModel {
         &self,
         params: &TorqueParameters,
         start: NaiveDate,
-        state: SpinAxisState,
+        state: SpinState,
         dates: &[NaiveDate],
-    ) -> Result<Vec<SpinAxisState>, EstimateError> {
+    ) -> Result<Vec<SpinState>, EstimateError> {
         let t0 = epoch_of_date(start);
         let offsets: Vec<f64> = dates
             .iter()
@@ -378,7 +359,7 @@ struct Pair {
     arc_start: NaiveDate,
     start: NaiveDate,
     end: NaiveDate,
-    state0: SpinAxisState,
+    state0: SpinState,
     axis_obs: Vector3<f64>,
     east: Vector3<f64>,
     north: Vector3<f64>,
@@ -419,7 +400,7 @@ fn usable_pairs(history: &History, window_days: i64) -> Vec<Pair> {
                 axis_obs: k,
                 east,
                 north,
-                w_obs_rad_s: w[1].w_rpm * RPM_TO_RAD_S,
+                w_obs_rad_s: rad_s_from_rpm(w[1].w_rpm),
             }
         })
         .collect()
@@ -513,7 +494,7 @@ pub fn fit(
         });
     }
     let sa = SIGMA_ANGLE_DEG.to_radians();
-    let sw = SIGMA_W_RPM * RPM_TO_RAD_S;
+    let sw = rad_s_from_rpm(SIGMA_W_RPM);
     let residuals = |x: &DVector<f64>| -> Result<DVector<f64>, String> {
         let p = layout.params(x);
         let mut out = Vec::with_capacity(3 * pairs.len());
@@ -581,7 +562,7 @@ pub fn fit(
         first_date: pairs[0].start,
         last_date: pairs[pairs.len() - 1].end,
         rms_angle_deg: (ang2 / n).sqrt().to_degrees(),
-        rms_w_rpm: (w2 / n).sqrt() / RPM_TO_RAD_S,
+        rms_w_rpm: rpm_from_rad_s((w2 / n).sqrt()),
         iterations: sol.iterations,
         warnings,
         residuals: pair_residuals,
@@ -596,11 +577,11 @@ fn pair_residual_si(
     pr: &Pair,
 ) -> Result<[f64; 3], EstimateError> {
     let s = model.predict(params, pr.start, pr.state0, &[pr.end])?;
-    let d = s[0].axis() - pr.axis_obs;
+    let d = s[0].spin_axis_equatorial() - pr.axis_obs;
     Ok([
         d.dot(&pr.east),
         d.dot(&pr.north),
-        s[0].w_rad_s - pr.w_obs_rad_s,
+        s[0].spin_rate_rad_s - pr.w_obs_rad_s,
     ])
 }
 
@@ -611,7 +592,7 @@ fn edge_residual(pr: &Pair, [east, north, dw]: [f64; 3]) -> PairResidual {
         end: pr.end,
         east_deg: east.to_degrees(),
         north_deg: north.to_degrees(),
-        d_w_rpm: dw / RPM_TO_RAD_S,
+        d_w_rpm: rpm_from_rad_s(dw),
     }
 }
 
@@ -715,7 +696,7 @@ pub fn prepare(
             None => spin_rate::select(&[], history.cutoff()),
         };
         // dW/dt = N_a / I_z (Euler about the spin axis): N_a = I_z · rate.
-        let rate_rad_s2 = c.rate_rpm_per_day * RPM_TO_RAD_S / 86_400.0;
+        let rate_rad_s2 = rad_s_from_rpm(c.rate_rpm_per_day) / 86_400.0;
         parameters.bias_sat_n_m[2] += model.inertia_kg_m2[2] * rate_rad_s2;
         Some(c)
     } else {

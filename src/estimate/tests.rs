@@ -4,6 +4,7 @@
 use super::evaluate::{Combined, EvalMode, Persistence, Predictor, evaluate, tasks};
 use super::*;
 use crate::domain::{DailyRecord, OrbitalElementsDeg, Satellite};
+use crate::units::{rad_s_from_rpm, rpm_from_rad_s};
 
 /// SCD1 as in seed 000 Table 01 (inertias, orbit on 1993-08-31, P = 217.8 m⁴/Ω).
 pub(crate) fn scd1() -> Satellite {
@@ -71,10 +72,10 @@ pub(crate) fn synthetic(
     seed: u64,
 ) -> Vec<DailyRecord> {
     let start = date(1993, 8, 1);
-    let s0 = SpinAxisState {
+    let s0 = SpinState {
         alpha_rad: 237.12_f64.to_radians(),
         delta_rad: 80.60_f64.to_radians(),
-        w_rad_s: 90.02 * RPM_TO_RAD_S,
+        spin_rate_rad_s: rad_s_from_rpm(90.02),
     };
     let dates: Vec<NaiveDate> = (1..n as i64)
         .map(|k| start + chrono::Duration::days(k))
@@ -91,7 +92,7 @@ pub(crate) fn synthetic(
                 date: start + chrono::Duration::days(k as i64),
                 alpha_deg: s.alpha_rad.to_degrees() + de / s.delta_rad.cos(),
                 delta_deg: s.delta_rad.to_degrees() + dn,
-                w_rpm: s.w_rad_s / RPM_TO_RAD_S + noise.normal() * sigma_rpm,
+                w_rpm: rpm_from_rad_s(s.spin_rate_rad_s) + noise.normal() * sigma_rpm,
                 sun_aspect_deg: None,
                 elements: None,
                 attitude_manoeuvre: false,
@@ -303,7 +304,7 @@ fn the_spin_rate_memory_follows_a_step_in_the_axial_torque() {
     // the new level within a day or two and cut the 1-day |ΔW| at least in half.
     let m = model(1);
     let quiet = synthetic(&m, &truth(), 8, 0.002, 0.002, 5);
-    let step_rate_rad_s2 = -0.1 * RPM_TO_RAD_S / 86_400.0;
+    let step_rate_rad_s2 = rad_s_from_rpm(-0.1) / 86_400.0;
     let stepped = TorqueParameters {
         bias_sat_n_m: [0.0, 0.0, m.inertia_kg_m2[2] * step_rate_rad_s2],
         ..truth()
@@ -321,7 +322,7 @@ fn the_spin_rate_memory_follows_a_step_in_the_axial_torque() {
             date: *d,
             alpha_deg: s.alpha_rad.to_degrees(),
             delta_deg: s.delta_rad.to_degrees(),
-            w_rpm: s.w_rad_s / RPM_TO_RAD_S,
+            w_rpm: rpm_from_rad_s(s.spin_rate_rad_s),
             ..last.clone()
         });
     }

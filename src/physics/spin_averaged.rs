@@ -16,12 +16,13 @@
 //! its spin axis (the nutation that the full rigid-body propagator resolves is averaged
 //! away; its amplitude is the accuracy limit of this model over short arcs).
 //!
-//! **Torques** are evaluated at each instant along the orbit and averaged over one spin
+//! **Torques** ([`crate::physics::torques::spin_averaged`]) are evaluated at each instant along the orbit and averaged over one spin
 //! period only (the spin period, 0.7–1.8 s, is far shorter than any environmental time
 //! scale); everything slower — the orbit (≈ 6000 s), the Earth's rotation under the field,
 //! the J2 drift of the node and perigee — is integrated, not averaged:
 //! - residual dipole m_z k̂ × B ([`crate::physics::torques::residual_magnetic`]);
-//! - eddy currents, spin-averaged (derived below, [`eddy_torque_spin_averaged_n_m`]);
+//! - eddy currents, spin-averaged
+//!   ([`crate::physics::torques::spin_averaged::eddy_torque_spin_averaged_n_m`]);
 //! - gravity gradient with the spin-averaged inertia
 //!   ([`crate::physics::torques::gravity_gradient`]);
 //! - optionally a constant torque bias in the satellite frame (an empirical term that
@@ -37,19 +38,14 @@
 //! 8(5,3) method (DOP853) of the `differential-equations` crate with output exactly at the
 //! requested times.
 
-use crate::physics::frames::{dcm_sat_from_equatorial, unit_vector_from_ra_dec, wrap_two_pi};
+use crate::physics::frames::{dcm_sat_from_equatorial, wrap_two_pi};
 use crate::physics::igrf::IgrfCoefficients;
 use crate::physics::orbit::{KeplerElements, OrbitError, true_from_mean};
-use crate::physics::sun::sun_unit_vector;
 use crate::physics::time::{Epoch, gmst_rad};
-use crate::physics::torques::gravity_gradient::spin_averaged_gravity_gradient_torque_n_m;
-use crate::physics::torques::residual_magnetic::spin_averaged_residual_torque_n_m;
-use crate::physics::torques::solar_radiation::{
-    spin_averaged_solar_radiation_torque_n_m, sunlit_fraction_circular,
-};
+use crate::physics::torques::SpinState;
+use crate::physics::torques::spin_averaged::{SpinAveragedTorque, TorqueContext};
 use differential_equations::prelude::*;
-use nalgebra::{Matrix3, SVector, Vector3};
-use std::fmt::Debug;
+use nalgebra::{SVector, Vector3};
 use thiserror::Error;
 
 /// Errors of the spin-averaged propagator.
@@ -86,198 +82,22 @@ pub enum SpinAveragedError {
     Integrator(String),
 }
 
-/// Spin-axis state: right ascension α and declination δ of the spin axis (rad, celestial
-/// frame of [`crate::physics::frames`]) and spin rate W (rad/s).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SpinAxisState {
-    /// Right ascension α (rad).
-    pub alpha_rad: f64,
-    /// Declination δ (rad).
-    pub delta_rad: f64,
-    /// Spin rate W (rad/s).
-    pub w_rad_s: f64,
-}
-
-impl SpinAxisState {
-    /// The spin-axis unit vector k̂ (celestial frame).
-    pub fn axis(&self) -> Vector3<f64> {
-        unit_vector_from_ra_dec(self.alpha_rad, self.delta_rad)
-    }
-
-    fn validate(&self) -> Result<(), SpinAveragedError> {
-        let ok = self.alpha_rad.is_finite()
-            && self.delta_rad.is_finite()
-            && self.w_rad_s.is_finite()
-            && self.w_rad_s > 0.0
-            && self.delta_rad.abs() < std::f64::consts::FRAC_PI_2 - 1e-6;
-        if ok {
-            Ok(())
-        } else {
-            Err(SpinAveragedError::InvalidState {
-                alpha_rad: self.alpha_rad,
-                delta_rad: self.delta_rad,
-                w_rad_s: self.w_rad_s,
-            })
-        }
-    }
-}
-
-/// Everything a spin-averaged torque may depend on at one instant (celestial frame, SI).
-#[derive(Debug, Clone, Copy)]
-pub struct TorqueContext {
-    /// The instant.
-    pub epoch: Epoch,
-    /// Geocentric position r (m).
-    pub position_m: Vector3<f64>,
-    /// Unit orbit normal ĥ = (r × v)/|r × v| (the osculating orbit's angular momentum).
-    pub orbit_normal: Vector3<f64>,
-    /// Geomagnetic field B (T) at r.
-    pub field_t: Vector3<f64>,
-    /// Spin axis k̂ (unit).
-    pub spin_axis: Vector3<f64>,
-    /// Spin rate W (rad/s).
-    pub w_rad_s: f64,
-    /// Celestial → satellite-frame rotation R₁(α, δ) (seed 001 eq. 3).
-    pub dcm_sat_from_eci: Matrix3<f64>,
-}
-
-/// A torque, already averaged over one spin period, as a function of the instantaneous
-/// environment and spin state. Returns N (N·m) in the celestial frame.
-///
-/// To add a model: implement this trait and push it into
-/// [`SpinAveragedPropagator::torques`].
-pub trait SpinAveragedTorque: Debug + Send + Sync {
-    /// A short stable name for logs and metadata.
-    fn name(&self) -> &str;
-    /// Spin-averaged torque N (N·m, celestial frame).
-    fn torque_eci_n_m(&self, ctx: &TorqueContext) -> Vector3<f64>;
-}
-
-/// Spin-averaged eddy-current torque (N·m), from seed 000 eq. (09) with ERRATA 5:
-///
-/// ```text
-/// N = P B × (B × ω) = P [(B·ω) B − B² ω],   ⟨ω⟩ = W k̂ over a spin period
-/// ⟨N⟩ = P W [(B·k̂) B − B² k̂]
-///     = −P W B⊥² k̂ + P W (B·k̂) B⊥,        B⊥ = B − (B·k̂) k̂
-/// ```
-/// The expression is linear in ω and isotropic in P, so averaging over the spin only
-/// replaces ω by its mean W k̂ (the transverse rates of nutation average to zero). The
-/// axial part −P W B⊥² gives dW/dt = −(P/I_z) B⊥² W, the exponential spin decay of
-/// seed 000; the transverse part P W (B·k̂) B⊥ turns the axis towards the field line.
-///
-/// `coefficient_m4_ohm` = P (m⁴/Ω), `w_rad_s` = W, `spin_axis` = k̂ (unit), `field_t` = B.
-pub fn eddy_torque_spin_averaged_n_m(
-    coefficient_m4_ohm: f64,
-    w_rad_s: f64,
-    spin_axis: &Vector3<f64>,
-    field_t: &Vector3<f64>,
-) -> Vector3<f64> {
-    coefficient_m4_ohm
-        * w_rad_s
-        * (field_t.dot(spin_axis) * field_t - field_t.norm_squared() * spin_axis)
-}
-
-/// Residual dipole along the spin axis: ⟨N⟩ = m_z k̂ × B.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct ResidualDipoleTorque {
-    /// m_z (A·m²), signed along +k̂.
-    pub dipole_along_axis_a_m2: f64,
-}
-
-impl SpinAveragedTorque for ResidualDipoleTorque {
-    fn name(&self) -> &str {
-        "residual_magnetic"
-    }
-    fn torque_eci_n_m(&self, ctx: &TorqueContext) -> Vector3<f64> {
-        spin_averaged_residual_torque_n_m(self.dipole_along_axis_a_m2, &ctx.spin_axis, &ctx.field_t)
-    }
-}
-
-/// Spin-averaged eddy-current torque ([`eddy_torque_spin_averaged_n_m`]).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EddyTorque {
-    /// P (m⁴/Ω). Negative values spin the satellite up (ERRATA 6); the estimator may
-    /// return them and says so.
-    pub coefficient_m4_ohm: f64,
-}
-
-impl SpinAveragedTorque for EddyTorque {
-    fn name(&self) -> &str {
-        "eddy_current"
-    }
-    fn torque_eci_n_m(&self, ctx: &TorqueContext) -> Vector3<f64> {
-        eddy_torque_spin_averaged_n_m(
-            self.coefficient_m4_ohm,
-            ctx.w_rad_s,
-            &ctx.spin_axis,
-            &ctx.field_t,
-        )
-    }
-}
-
-/// Spin-averaged gravity-gradient torque with I_t = (I_x + I_y)/2.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct GravityGradientTorque {
-    /// I_t (kg·m²).
-    pub transverse_inertia_kg_m2: f64,
-    /// I_z (kg·m²).
-    pub axial_inertia_kg_m2: f64,
-}
-
-impl SpinAveragedTorque for GravityGradientTorque {
-    fn name(&self) -> &str {
-        "gravity_gradient"
-    }
-    fn torque_eci_n_m(&self, ctx: &TorqueContext) -> Vector3<f64> {
-        spin_averaged_gravity_gradient_torque_n_m(
-            &ctx.position_m,
-            &ctx.spin_axis,
-            self.transverse_inertia_kg_m2,
-            self.axial_inertia_kg_m2,
-        )
-    }
-}
-
-/// Spin-averaged solar-radiation torque f_sun κ (ŝ × k̂): the cylindrical shadow enters as
-/// the orbit's sunlit fraction f_sun(|r|, β), sin β = ĥ·ŝ
-/// ([`crate::physics::torques::solar_radiation`], where the approximation is bounded); ŝ
-/// from the low-precision Sun ([`crate::physics::sun`]) at each instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SolarRadiationTorque {
-    /// κ = P☉ C_R A d (N·m); its sign is the sign of the centre-of-pressure offset d.
-    pub coefficient_n_m: f64,
-}
-
-impl SpinAveragedTorque for SolarRadiationTorque {
-    fn name(&self) -> &str {
-        "solar_radiation"
-    }
-    fn torque_eci_n_m(&self, ctx: &TorqueContext) -> Vector3<f64> {
-        let s = sun_unit_vector(ctx.epoch);
-        let beta_rad = ctx.orbit_normal.dot(&s).clamp(-1.0, 1.0).asin();
-        sunlit_fraction_circular(ctx.position_m.norm(), beta_rad)
-            * spin_averaged_solar_radiation_torque_n_m(
-                self.coefficient_n_m,
-                &ctx.spin_axis,
-                &s,
-                false,
-            )
-    }
-}
-
-/// A constant torque (N·m) in the satellite frame (î, ĵ, k̂) of seed 001 eq. (3).
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SatelliteFrameBiasTorque {
-    /// (N_x, N_y, N_z) (N·m).
-    pub torque_sat_n_m: Vector3<f64>,
-}
-
-impl SpinAveragedTorque for SatelliteFrameBiasTorque {
-    fn name(&self) -> &str {
-        "bias"
-    }
-    fn torque_eci_n_m(&self, ctx: &TorqueContext) -> Vector3<f64> {
-        ctx.dcm_sat_from_eci.transpose() * self.torque_sat_n_m
+/// Checks `s` is usable by eqs. (48)–(50): finite, W > 0 and the axis at least 1e-6 rad
+/// from a celestial pole (dα/dt divides by cos δ).
+fn validate_state(s: &SpinState) -> Result<(), SpinAveragedError> {
+    let ok = s.alpha_rad.is_finite()
+        && s.delta_rad.is_finite()
+        && s.spin_rate_rad_s.is_finite()
+        && s.spin_rate_rad_s > 0.0
+        && s.delta_rad.abs() < std::f64::consts::FRAC_PI_2 - 1e-6;
+    if ok {
+        Ok(())
+    } else {
+        Err(SpinAveragedError::InvalidState {
+            alpha_rad: s.alpha_rad,
+            delta_rad: s.delta_rad,
+            w_rad_s: s.spin_rate_rad_s,
+        })
     }
 }
 
@@ -326,7 +146,7 @@ pub struct SpinAveragedPropagator {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Propagation {
     /// States at the requested output times, α wrapped into [0, 2π).
-    pub states: Vec<SpinAxisState>,
+    pub states: Vec<SpinState>,
     /// Right-hand-side evaluations used.
     pub rhs_evaluations: usize,
 }
@@ -347,7 +167,7 @@ impl SpinAveragedPropagator {
 
     /// The environment and spin state at `epoch` for state `s` (shared by the rates and
     /// by diagnostics).
-    pub fn context(&self, epoch: Epoch, s: &SpinAxisState) -> TorqueContext {
+    pub fn context(&self, epoch: Epoch, s: &SpinState) -> TorqueContext {
         let (position_m, velocity_m_s) = self.position_velocity(epoch);
         let field_t = match &self.field {
             Some(c) => c.field_eci_t(&position_m, gmst_rad(epoch)),
@@ -358,14 +178,14 @@ impl SpinAveragedPropagator {
             position_m,
             orbit_normal: position_m.cross(&velocity_m_s).normalize(),
             field_t,
-            spin_axis: s.axis(),
-            w_rad_s: s.w_rad_s,
+            spin_axis: s.spin_axis_equatorial(),
+            w_rad_s: s.spin_rate_rad_s,
             dcm_sat_from_eci: dcm_sat_from_equatorial(s.alpha_rad, s.delta_rad),
         }
     }
 
     /// Total spin-averaged torque N (N·m) in the satellite frame (î, ĵ, k̂).
-    pub fn torque_sat_n_m(&self, epoch: Epoch, s: &SpinAxisState) -> Vector3<f64> {
+    pub fn torque_sat_n_m(&self, epoch: Epoch, s: &SpinState) -> Vector3<f64> {
         let ctx = self.context(epoch, s);
         let n_eci = self
             .torques
@@ -376,12 +196,12 @@ impl SpinAveragedPropagator {
     }
 
     /// (dα/dt, dδ/dt, dW/dt) (rad/s, rad/s, rad/s²): seed 001 eqs. (48)–(50) with ERRATA 10.
-    pub fn rates(&self, epoch: Epoch, s: &SpinAxisState) -> Vector3<f64> {
+    pub fn rates(&self, epoch: Epoch, s: &SpinState) -> Vector3<f64> {
         let n = self.torque_sat_n_m(epoch, s);
         let iz = self.axial_inertia_kg_m2;
         Vector3::new(
-            n.x / (iz * s.w_rad_s * s.delta_rad.cos()),
-            n.y / (iz * s.w_rad_s),
+            n.x / (iz * s.spin_rate_rad_s * s.delta_rad.cos()),
+            n.y / (iz * s.spin_rate_rad_s),
             n.z / iz,
         )
     }
@@ -391,10 +211,10 @@ impl SpinAveragedPropagator {
     pub fn propagate(
         &self,
         start: Epoch,
-        initial: SpinAxisState,
+        initial: SpinState,
         output_offsets_s: &[f64],
     ) -> Result<Propagation, SpinAveragedError> {
-        initial.validate()?;
+        validate_state(&initial)?;
         self.orbit.validate()?;
         if !(self.axial_inertia_kg_m2.is_finite() && self.axial_inertia_kg_m2 > 0.0) {
             return Err(SpinAveragedError::InvalidParameter {
@@ -414,7 +234,11 @@ impl SpinAveragedPropagator {
                 rhs_evaluations: 0,
             });
         };
-        let y0 = SVector::<f64, 3>::new(initial.alpha_rad, initial.delta_rad, initial.w_rad_s);
+        let y0 = SVector::<f64, 3>::new(
+            initial.alpha_rad,
+            initial.delta_rad,
+            initial.spin_rate_rad_s,
+        );
         if t_end == 0.0 {
             return Ok(Propagation {
                 states: vec![initial],
@@ -438,10 +262,10 @@ impl SpinAveragedPropagator {
             .map_err(|e| SpinAveragedError::Integrator(format!("{e:?}")))?;
         let mut states = Vec::with_capacity(output_offsets_s.len());
         for (_, y) in solution.iter() {
-            states.push(SpinAxisState {
+            states.push(SpinState {
                 alpha_rad: wrap_two_pi(y[0]),
                 delta_rad: y[1],
-                w_rad_s: y[2],
+                spin_rate_rad_s: y[2],
             });
         }
         if states.len() != output_offsets_s.len() {
@@ -465,10 +289,10 @@ struct SpinOde<'a> {
 
 impl ODE<f64, SVector<f64, 3>> for SpinOde<'_> {
     fn diff(&self, t: f64, y: &SVector<f64, 3>, dydt: &mut SVector<f64, 3>) {
-        let s = SpinAxisState {
+        let s = SpinState {
             alpha_rad: y[0],
             delta_rad: y[1],
-            w_rad_s: y[2],
+            spin_rate_rad_s: y[2],
         };
         *dydt = self.model.rates(self.start.plus_seconds(t), &s);
     }
@@ -479,6 +303,9 @@ mod tests {
     use super::*;
     use crate::physics::frames::angle_between_rad;
     use crate::physics::igrf::{IgrfModel, decimal_year_from_jd};
+    use crate::physics::sun::sun_unit_vector;
+    use crate::physics::torques::spin_averaged::*;
+    use nalgebra::Matrix3;
 
     fn scd1_orbit() -> KeplerElements {
         // Seed 000 Table 01, SCD1 on 1993-08-31 (mean anomaly 0 at 00:00 UTC assumed).
@@ -514,11 +341,11 @@ mod tests {
         )
     }
 
-    fn state0() -> SpinAxisState {
-        SpinAxisState {
+    fn state0() -> SpinState {
+        SpinState {
             alpha_rad: 278.34_f64.to_radians(),
             delta_rad: 77.78_f64.to_radians(),
-            w_rad_s: 85.37 * std::f64::consts::TAU / 60.0,
+            spin_rate_rad_s: 85.37 * std::f64::consts::TAU / 60.0,
         }
     }
 
@@ -542,9 +369,9 @@ mod tests {
         let s0 = state0();
         let day = 86_400.0;
         let out = p.propagate(epoch, s0, &[day]).unwrap();
-        let k_model = out.states[0].axis();
-        let h = 13.0 * s0.w_rad_s;
-        let mut k = s0.axis();
+        let k_model = out.states[0].spin_axis_equatorial();
+        let h = 13.0 * s0.spin_rate_rad_s;
+        let mut k = s0.spin_axis_equatorial();
         let dt = 10.0;
         let steps = (day / dt) as usize;
         for j in 0..steps {
@@ -559,7 +386,7 @@ mod tests {
             );
             k = (k + n * dt / h).normalize();
         }
-        let moved = angle_between_rad(&s0.axis(), &k);
+        let moved = angle_between_rad(&s0.spin_axis_equatorial(), &k);
         let gap = angle_between_rad(&k_model, &k);
         assert!(moved > 3e-4, "SRP moved the axis by only {moved} rad");
         // Measured 2.5e-6 rad.
@@ -602,11 +429,15 @@ mod tests {
         for (torque, expect) in [
             (
                 Vector3::new(nx, 0.0, 0.0),
-                Vector3::new(nx / (13.0 * s0.w_rad_s * s0.delta_rad.cos()), 0.0, 0.0),
+                Vector3::new(
+                    nx / (13.0 * s0.spin_rate_rad_s * s0.delta_rad.cos()),
+                    0.0,
+                    0.0,
+                ),
             ),
             (
                 Vector3::new(0.0, nx, 0.0),
-                Vector3::new(0.0, nx / (13.0 * s0.w_rad_s), 0.0),
+                Vector3::new(0.0, nx / (13.0 * s0.spin_rate_rad_s), 0.0),
             ),
             (
                 Vector3::new(0.0, 0.0, nx),
@@ -626,13 +457,13 @@ mod tests {
             );
             // And the geometry: moving along î at rate ε changes the axis by ε·î.
             let dt = 1.0;
-            let s1 = SpinAxisState {
+            let s1 = SpinState {
                 alpha_rad: s0.alpha_rad + r.x * dt,
                 delta_rad: s0.delta_rad + r.y * dt,
-                w_rad_s: s0.w_rad_s,
+                spin_rate_rad_s: s0.spin_rate_rad_s,
             };
-            let dk = s1.axis() - s0.axis();
-            let hdot = torque / (13.0 * s0.w_rad_s);
+            let dk = s1.spin_axis_equatorial() - s0.spin_axis_equatorial();
+            let hdot = torque / (13.0 * s0.spin_rate_rad_s);
             let sat = dcm_sat_from_equatorial(s0.alpha_rad, s0.delta_rad);
             let dk_sat = sat * dk;
             assert!((dk_sat.x - hdot.x).abs() < 1e-14 && (dk_sat.y - hdot.y).abs() < 1e-14);
@@ -651,11 +482,12 @@ mod tests {
             1,
         );
         let out = p.propagate(epoch, s0, &[43_200.0, 86_400.0]).unwrap();
-        let rate = nx / (13.0 * s0.w_rad_s * s0.delta_rad.cos());
+        let rate = nx / (13.0 * s0.spin_rate_rad_s * s0.delta_rad.cos());
         let s = out.states[1];
         assert!((s.alpha_rad - (s0.alpha_rad + rate * 86_400.0)).abs() < 1e-10);
         assert!(
-            (s.delta_rad - s0.delta_rad).abs() < 1e-12 && (s.w_rad_s - s0.w_rad_s).abs() < 1e-12
+            (s.delta_rad - s0.delta_rad).abs() < 1e-12
+                && (s.spin_rate_rad_s - s0.spin_rate_rad_s).abs() < 1e-12
         );
     }
 
@@ -675,16 +507,16 @@ mod tests {
         );
         let t = scd1_orbit().period_s();
         let out = p.propagate(epoch, s0, &[t]).unwrap();
-        let dw = out.states[0].w_rad_s - s0.w_rad_s;
+        let dw = out.states[0].spin_rate_rad_s - s0.spin_rate_rad_s;
         let n = 2000;
-        let k = s0.axis();
+        let k = s0.spin_axis_equatorial();
         let mut mean_bperp2 = 0.0;
         for j in 0..n {
             let ep = epoch.plus_seconds(t * (j as f64 + 0.5) / n as f64);
             let b = p.context(ep, &s0).field_t;
             mean_bperp2 += (b.norm_squared() - b.dot(&k).powi(2)) / n as f64;
         }
-        let expect = -(pcoef / 13.0) * mean_bperp2 * s0.w_rad_s * t;
+        let expect = -(pcoef / 13.0) * mean_bperp2 * s0.spin_rate_rad_s * t;
         assert!(dw < 0.0, "the eddy torque must slow the spin");
         assert!(
             (dw - expect).abs() < 1e-3 * expect.abs(),
@@ -716,15 +548,23 @@ mod tests {
         };
         let b = tight.propagate(epoch, s0, &[86_400.0]).unwrap().states[0];
         assert_eq!(
-            a.w_rad_s, s0.w_rad_s,
+            a.spin_rate_rad_s, s0.spin_rate_rad_s,
             "m × B and the gravity gradient are perpendicular to k̂"
         );
-        let moved = crate::physics::frames::angle_between_rad(&a.axis(), &s0.axis()).to_degrees();
+        let moved = crate::physics::frames::angle_between_rad(
+            &a.spin_axis_equatorial(),
+            &s0.spin_axis_equatorial(),
+        )
+        .to_degrees();
         assert!(
             moved > 0.1 && moved < 5.0,
             "a 1 A·m² dipole moves the axis by about a degree a day: {moved}"
         );
-        let diff = crate::physics::frames::angle_between_rad(&a.axis(), &b.axis()).to_degrees();
+        let diff = crate::physics::frames::angle_between_rad(
+            &a.spin_axis_equatorial(),
+            &b.spin_axis_equatorial(),
+        )
+        .to_degrees();
         assert!(diff < 1e-6, "default tolerances converged: {diff}°");
     }
 
@@ -803,7 +643,7 @@ mod tests {
         };
         let times: Vec<f64> = (1..=6).map(|k| 2000.0 * k as f64).collect();
         let initial =
-            RigidBodyState::from_spin_axis(s0.alpha_rad, s0.delta_rad, s0.w_rad_s).unwrap();
+            RigidBodyState::from_spin_axis(s0.alpha_rad, s0.delta_rad, s0.spin_rate_rad_s).unwrap();
         let settings = FullSettings {
             rtol: 1e-11,
             atol: 1e-13,
@@ -818,9 +658,9 @@ mod tests {
             let h_full = sample.state.angular_momentum_equatorial(&inertia);
             let nutation = angle_between_rad(&z_full, &h_full);
             nutation_max = nutation_max.max(nutation);
-            let moved = angle_between_rad(&s.axis(), &s0.axis());
-            let off_axis = angle_between_rad(&s.axis(), &z_full);
-            let off_h = angle_between_rad(&s.axis(), &h_full);
+            let moved = angle_between_rad(&s.spin_axis_equatorial(), &s0.spin_axis_equatorial());
+            let off_axis = angle_between_rad(&s.spin_axis_equatorial(), &z_full);
+            let off_h = angle_between_rad(&s.spin_axis_equatorial(), &h_full);
             // The averaged axis is the angular-momentum direction: it must follow the full
             // H to a small fraction of the motion, and the body axis to within the
             // nutation amplitude.
@@ -837,9 +677,9 @@ mod tests {
             );
             let w_full = sample.state.omega_body_rad_s.z;
             assert!(
-                (s.w_rad_s - w_full).abs() < 1e-6 * s.w_rad_s,
+                (s.spin_rate_rad_s - w_full).abs() < 1e-6 * s.spin_rate_rad_s,
                 "W {} vs r {}",
-                s.w_rad_s,
+                s.spin_rate_rad_s,
                 w_full
             );
         }
@@ -854,8 +694,8 @@ mod tests {
     #[test]
     fn rejects_bad_inputs() {
         let (p, epoch) = propagator(vec![], 1);
-        let bad = SpinAxisState {
-            w_rad_s: 0.0,
+        let bad = SpinState {
+            spin_rate_rad_s: 0.0,
             ..state0()
         };
         assert!(matches!(
@@ -869,6 +709,9 @@ mod tests {
         assert!(p.propagate(epoch, state0(), &[]).unwrap().states.is_empty());
         // Torque-free: nothing moves.
         let s = p.propagate(epoch, state0(), &[86_400.0]).unwrap().states[0];
-        assert!((s.alpha_rad - state0().alpha_rad).abs() < 1e-15 && s.w_rad_s == state0().w_rad_s);
+        assert!(
+            (s.alpha_rad - state0().alpha_rad).abs() < 1e-15
+                && s.spin_rate_rad_s == state0().spin_rate_rad_s
+        );
     }
 }

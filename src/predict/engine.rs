@@ -4,7 +4,7 @@ use super::{
     FlagCounts, MAX_HORIZON_DAYS, Mode, Model, PredictError, PredictOptions, PredictionRow,
     PredictionRun, RECORD_SUN_ASPECT_CONSISTENCY_DEG, RunMetadata, Stats, Summary,
 };
-use crate::domain::{DailyRecord, OrbitalElementsDeg, Satellite, SpaceWeatherPeriod};
+use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
 use crate::physics::atmosphere::SpaceWeather;
 use crate::physics::frames::wrap_pi;
 use crate::physics::geometry::{pointing_error_rad, sun_aspect_angle_rad};
@@ -16,11 +16,9 @@ use crate::physics::torques::SpinState;
 use crate::physics::torques::aerodynamic::{
     AerodynamicTorque, DEFAULT_SAMPLES_PER_ORBIT, DragDensity,
 };
-use chrono::{Datelike, Days, NaiveDate, Timelike};
+use crate::units::{epoch_of_date, rpm_from_rad_s};
+use chrono::{Days, NaiveDate, Timelike};
 use nalgebra::Vector3;
-
-/// rpm → rad/s.
-const RAD_S_PER_RPM: f64 = std::f64::consts::TAU / 60.0;
 
 /// Highest altitude (m) at which TD88 is extrapolated for the `seed001` model. SCD1/SCD2
 /// fly at 729–794 km, partly above TD88's 750 km fit limit; the extrapolation is stated
@@ -34,30 +32,6 @@ pub fn as_published_rho_s_kg_m(satellite: &str) -> Option<f64> {
         "SCD1" => Some(1.42e-10),
         "SCD2" => Some(2.33e-11),
         _ => None,
-    }
-}
-
-/// Epoch of 00:00 UTC of a calendar day.
-fn epoch_of(date: NaiveDate) -> Epoch {
-    Epoch::from_gregorian_utc(date.year(), date.month(), date.day(), 0, 0, 0.0)
-}
-
-fn kepler_from_deg(el: &OrbitalElementsDeg) -> KeplerElements {
-    KeplerElements {
-        a_m: el.a_m,
-        e: el.e,
-        i_rad: el.i_deg.to_radians(),
-        raan_rad: el.raan_deg.to_radians(),
-        argp_rad: el.argp_deg.to_radians(),
-        mean_anomaly_rad: el.mean_anomaly_deg.to_radians(),
-    }
-}
-
-fn spin_from_record(r: &DailyRecord) -> SpinState {
-    SpinState {
-        alpha_rad: r.alpha_deg.to_radians(),
-        delta_rad: r.delta_deg.to_radians(),
-        spin_rate_rad_s: r.w_rpm * RAD_S_PER_RPM,
     }
 }
 
@@ -107,7 +81,7 @@ impl Context<'_> {
     /// propagation (forwards or backwards).
     fn derived_elements(&self, date: NaiveDate) -> KeplerElements {
         self.reference
-            .propagated_j2(epoch_of(date).seconds_since(self.reference_epoch))
+            .propagated_j2(epoch_of_date(date).seconds_since(self.reference_epoch))
     }
 
     fn weather_on(&self, date: NaiveDate) -> Result<SpaceWeather, PredictError> {
@@ -158,7 +132,7 @@ impl Context<'_> {
                     density,
                 );
                 let mean = torque
-                    .orbit_mean_density(elements, epoch_of(date))
+                    .orbit_mean_density(elements, epoch_of_date(date))
                     .map_err(|e| PredictError::Physics {
                         date,
                         message: e.to_string(),
@@ -241,25 +215,13 @@ impl Context<'_> {
         let dt_s = (to - state.date).num_days() as f64 * SECONDS_PER_DAY;
         let elements = state.elements.propagated_j2(dt_s);
         let spin = match (&self.estimated, self.model) {
-            (Some(est), Model::Combined) if to > state.date => {
-                let s0 = crate::physics::spin_averaged::SpinAxisState {
-                    alpha_rad: state.spin.alpha_rad,
-                    delta_rad: state.spin.delta_rad,
-                    w_rad_s: state.spin.spin_rate_rad_s,
-                };
-                let s = est
-                    .model
-                    .predict(&est.params, state.date, s0, &[to])
-                    .map_err(|e| PredictError::Physics {
-                        date: state.date,
-                        message: e.to_string(),
-                    })?[0];
-                SpinState {
-                    alpha_rad: s.alpha_rad,
-                    delta_rad: s.delta_rad,
-                    spin_rate_rad_s: s.w_rad_s,
-                }
-            }
+            (Some(est), Model::Combined) if to > state.date => est
+                .model
+                .predict(&est.params, state.date, state.spin, &[to])
+                .map_err(|e| PredictError::Physics {
+                    date: state.date,
+                    message: e.to_string(),
+                })?[0],
             _ => state.spin,
         };
         Ok(State {
@@ -283,7 +245,7 @@ impl Context<'_> {
                 self.satellite.inertia_kg_m2[2],
                 state.spin,
                 state.elements,
-                epoch_of(date),
+                epoch_of_date(date),
                 SECONDS_PER_DAY,
                 false,
             )
@@ -324,7 +286,7 @@ fn validate_record(r: &DailyRecord) -> Result<(), PredictError> {
         return bad(format!("spin rate W = {} rpm must be > 0", r.w_rpm));
     }
     if let Some(el) = &r.elements
-        && let Err(e) = kepler_from_deg(el).validate()
+        && let Err(e) = el.to_kepler().validate()
     {
         return bad(e.to_string());
     }
@@ -450,11 +412,11 @@ pub(super) fn predict_with(
     let mut ctx = Context {
         satellite,
         model: options.model,
-        reference: kepler_from_deg(&satellite.reference_elements),
+        reference: satellite.reference_elements.to_kepler(),
         reference_epoch: {
             let t = satellite.reference_epoch.time();
             let secs = f64::from(t.num_seconds_from_midnight()) + f64::from(t.nanosecond()) * 1e-9;
-            epoch_of(satellite.reference_epoch.date()).plus_seconds(secs)
+            epoch_of_date(satellite.reference_epoch.date()).plus_seconds(secs)
         },
         space_weather,
         override_weather: options.space_weather_override.map(|w| SpaceWeather {
@@ -476,7 +438,7 @@ pub(super) fn predict_with(
         .map(|r| match &r.elements {
             Some(el) => {
                 with_elements += 1;
-                kepler_from_deg(el)
+                el.to_kepler()
             }
             None => ctx.derived_elements(r.date),
         })
@@ -486,7 +448,7 @@ pub(super) fn predict_with(
     let mut rows = Vec::with_capacity(selected.len() + options.horizon_days as usize);
     let start = |i: usize| State {
         date: selected[i].date,
-        spin: spin_from_record(selected[i]),
+        spin: crate::estimate::record_state(selected[i]),
         elements: record_elements[i],
     };
     let mut state = start(0);
@@ -624,12 +586,12 @@ pub fn predict_bundled(
 /// One output row for the predicted `state` (at 00:00 UTC of `state.date`), compared with
 /// `record` when there is one.
 fn row_for(sat: &Satellite, state: &State, record: Option<&DailyRecord>) -> PredictionRow {
-    let sun = sun_position(epoch_of(state.date));
+    let sun = sun_position(epoch_of_date(state.date));
     let (a, d) = (state.spin.alpha_rad, state.spin.delta_rad);
     let sun_aspect_deg = sun_aspect_angle_rad(a, d, sun.ra_rad, sun.dec_rad).to_degrees();
     let alpha_deg = a.to_degrees().rem_euclid(360.0);
     let delta_deg = d.to_degrees();
-    let w_rpm = state.spin.spin_rate_rad_s / RAD_S_PER_RPM;
+    let w_rpm = rpm_from_rad_s(state.spin.spin_rate_rad_s);
     let sun_aspect_out_of_band =
         sun_aspect_deg < sat.sun_aspect_min_deg || sun_aspect_deg > sat.sun_aspect_max_deg;
     let mut row = PredictionRow {

@@ -56,8 +56,7 @@ use super::{
     validate_samples,
 };
 
-/// Degrees per second in one revolution per minute.
-pub const DEG_S_PER_RPM: f64 = 6.0;
+pub use crate::units::DEG_S_PER_RPM;
 
 /// The `REF_FRAME_A` written.
 pub const REF_FRAME_A: &str = "EME2000";

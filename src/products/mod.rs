@@ -15,7 +15,6 @@ use serde::{Deserialize, Serialize};
 
 use crate::physics::frames::{ra_dec_from_vector, unit_vector_from_ra_dec};
 use crate::physics::precession::dcm_j2000_from_mean_of_date;
-use crate::physics::time::Epoch;
 
 /// Who and what a product describes (the AEM header and metadata, the CSV's first
 /// columns).
@@ -93,18 +92,12 @@ pub enum ProductError {
     Csv(String),
 }
 
-/// The epoch of a sample (00:00 UTC of its date) in the physics time scale.
-pub(crate) fn epoch_of_date(date: NaiveDate) -> Epoch {
-    use chrono::Datelike;
-    Epoch::from_gregorian_utc(date.year(), date.month(), date.day(), 0, 0, 0.0)
-}
-
 /// The spin axis of a sample precessed from the mean equator and equinox of its date to
 /// EME2000: (α, δ) in degrees, α in [0, 360).
 pub fn spin_axis_eme2000_deg(sample: &ForecastSample) -> (f64, f64) {
     let v_mod =
         unit_vector_from_ra_dec(sample.alpha_deg.to_radians(), sample.delta_deg.to_radians());
-    let v_j2000 = dcm_j2000_from_mean_of_date(epoch_of_date(sample.date)) * v_mod;
+    let v_j2000 = dcm_j2000_from_mean_of_date(crate::units::epoch_of_date(sample.date)) * v_mod;
     let (a, d) = ra_dec_from_vector(&v_j2000);
     let a_deg = a.to_degrees();
     // rounding at 2π can give exactly 360.0

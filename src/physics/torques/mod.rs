@@ -19,8 +19,9 @@
 //! Implemented here: [`aerodynamic`] (seed 001 §2.2–2.5, with ERRATA 9, 11, 12).
 //! Instantaneous torques for the numerical propagator: [`eddy`] (the eddy-current
 //! (Foucault) magnetic torque of seed 000 eq. (09)).
-//! Instantaneous torques with their spin averages for the spin-averaged propagator
-//! ([`crate::physics::spin_averaged`]): [`residual_magnetic`] (m × B, seed 000 eq. 08) and
+//! Instantaneous torques with their spin averages ([`spin_averaged`]: the
+//! [`spin_averaged::SpinAveragedTorque`] models the spin-averaged propagator
+//! [`crate::physics::spin_averaged`] integrates): [`residual_magnetic`] (m × B, seed 000 eq. 08) and
 //! [`gravity_gradient`] ((3μ/r³) r̂ × (I·r̂)), [`solar_radiation`] (κ ŝ × k̂ in sunlight).
 //! [`orbit_averaged::OrbitAveragedTorques`] turns those spin-averaged torques into a
 //! [`TorqueModel`] (orbit means by sampling), so they drive the analytic propagator too.
@@ -31,6 +32,7 @@ pub mod gravity_gradient;
 pub mod orbit_averaged;
 pub mod residual_magnetic;
 pub mod solar_radiation;
+pub mod spin_averaged;
 
 use crate::physics::atmosphere::AtmosphereError;
 use crate::physics::frames::{dcm_sat_from_equatorial, unit_vector_from_ra_dec};
@@ -40,7 +42,8 @@ use nalgebra::{Matrix3, Vector3};
 use std::fmt::Debug;
 use thiserror::Error;
 
-/// The spin state of a spin-stabilised satellite: spin-axis direction and spin rate.
+/// The spin state of a spin-stabilised satellite: spin-axis direction and spin rate — the
+/// one spin-state type of the analytic and the spin-averaged propagators and the models.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SpinState {
     /// Right ascension α of the spin axis (rad), celestial frame of

@@ -1,6 +1,6 @@
 //! Orbit averages of the spin-averaged torques, for the per-orbit analytic propagator.
 //!
-//! [`crate::physics::spin_averaged`] defines torques evaluated at an instant along the
+//! [`super::spin_averaged`] defines torques evaluated at an instant along the
 //! orbit (already averaged over one spin period): residual dipole, eddy currents, gravity
 //! gradient, a satellite-frame bias. [`OrbitAveragedTorques`] turns any set of them into a
 //! [`TorqueModel`] for [`crate::physics::spin_analytic`]: for each orbit it samples the
@@ -16,10 +16,10 @@
 //! environment (positions, field) is computed once per orbit in
 //! [`TorqueModel::for_orbit`]; the attitude-dependent sum is evaluated per spin state.
 
+use super::spin_averaged::{SpinAveragedTorque, TorqueContext};
 use super::{OrbitTorque, SpinState, TorqueError, TorqueModel};
 use crate::physics::igrf::IgrfCoefficients;
 use crate::physics::orbit::{KeplerElements, true_from_mean};
-use crate::physics::spin_averaged::{SpinAveragedTorque, TorqueContext};
 use crate::physics::time::{Epoch, gmst_rad};
 use nalgebra::Vector3;
 
@@ -128,9 +128,8 @@ mod tests {
     use super::*;
     use crate::physics::igrf::{IgrfModel, decimal_year_from_jd};
     use crate::physics::spin_analytic::propagate;
-    use crate::physics::spin_averaged::{
-        IntegratorSettings, ResidualDipoleTorque, SatelliteFrameBiasTorque, SpinAveragedPropagator,
-    };
+    use crate::physics::spin_averaged::{IntegratorSettings, SpinAveragedPropagator};
+    use crate::physics::torques::spin_averaged::{ResidualDipoleTorque, SatelliteFrameBiasTorque};
 
     fn scd1() -> KeplerElements {
         KeplerElements {
@@ -209,24 +208,16 @@ mod tests {
             spin_rate_rad_s: 90.81 * std::f64::consts::TAU / 60.0,
         };
         let t14 = 14.0 * scd1().period_s();
-        let num = numeric
-            .propagate(
-                epoch,
-                crate::physics::spin_averaged::SpinAxisState {
-                    alpha_rad: spin0.alpha_rad,
-                    delta_rad: spin0.delta_rad,
-                    w_rad_s: spin0.spin_rate_rad_s,
-                },
-                &[t14, 86_400.0],
-            )
-            .unwrap();
+        let num = numeric.propagate(epoch, spin0, &[t14, 86_400.0]).unwrap();
         for (k, &t) in [t14, 86_400.0].iter().enumerate() {
             let a = propagate(&analytic_model, 13.0, spin0, scd1(), epoch, t, false)
                 .unwrap()
                 .spin;
             let n = num.states[k];
-            let moved = spin0.spin_axis_equatorial().angle(&n.axis());
-            let diff = a.spin_axis_equatorial().angle(&n.axis());
+            let moved = spin0
+                .spin_axis_equatorial()
+                .angle(&n.spin_axis_equatorial());
+            let diff = a.spin_axis_equatorial().angle(&n.spin_axis_equatorial());
             let tol = if k == 0 { 5e-3 } else { 3e-2 };
             println!(
                 "t = {t:.0} s: axis moved {:.4}°, analytic − numerical {:.5}° ({:.2e} of the motion)",
