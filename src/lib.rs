@@ -9,6 +9,8 @@
 //! - [`cli`]: the command line (clap);
 //! - [`store`]: the SQLite store (every SQL statement); [`api`]: the HTTP API (axum);
 //!   [`config`]: the server's typed settings;
+//! - [`rules`]: the pure alert and scoring rules of the nightly job, below [`store`] and
+//!   [`jobs`], which both use them;
 //! - [`units`]: the one conversion per unit pair (rpm ↔ rad/s, dates → epochs, degrees →
 //!   Kepler elements).
 
@@ -22,5 +24,6 @@ pub mod jobs;
 pub mod physics;
 pub mod predict;
 pub mod products;
+pub mod rules;
 pub mod store;
 pub mod units;

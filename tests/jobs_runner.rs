@@ -470,7 +470,7 @@ async fn earlier_forecasts_are_scored_by_lead_time() {
     assert!((lead1.pointing_error_deg - row.pointing_error_deg.unwrap()).abs() < 1e-9);
     assert!((lead1.d_w_rpm - row.d_w_rpm.unwrap()).abs() < 1e-9);
     // errors grow with lead time for the open-loop forecast (seed 001 Fig. 9–11 behaviour)
-    let acc = spinaxis::jobs::scoring::accuracy_by_lead(&scores);
+    let acc = spinaxis::rules::scoring::accuracy_by_lead(&scores);
     let theta = |lead: i64| {
         acc.iter()
             .find(|a| a.mode == "daily_update" && a.lead_days == lead)

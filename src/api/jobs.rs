@@ -27,7 +27,7 @@ use super::auth::OperatorAuth;
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiPath, ApiQuery, parse_json};
 use crate::jobs::runner::{NightlyRunner, RunOutcome, Trigger};
-use crate::jobs::scoring::{LeadAccuracy, accuracy_by_lead};
+use crate::rules::scoring::{LeadAccuracy, accuracy_by_lead};
 use crate::store::jobs::{Alert, Job};
 
 /// The routes of this module, merged into the service's router.

@@ -27,8 +27,8 @@ use chrono::{Days, NaiveDate, Utc};
 use serde::Serialize;
 
 use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
-use crate::jobs::alerts::{AlertKind, DayView, constraint_alerts, data_alerts};
-use crate::jobs::scoring::{ForecastPoint, score_forecasts};
+use crate::rules::alerts::{AlertKind, DayView, constraint_alerts, data_alerts};
+use crate::rules::scoring::{ForecastPoint, score_forecasts};
 use crate::predict::{
     self, Mode, Model, PredictError, PredictOptions, PredictionRow, PredictionRun,
 };

@@ -8,8 +8,8 @@ use sha2::{Digest, Sha256};
 use sqlx::Row;
 
 use super::{DATE_FMT, RunMode, Store, StoreError, StoreResult, parse_date, satellite_id};
-use crate::jobs::alerts::{AlertCandidate, AlertKind};
-use crate::jobs::scoring::{ForecastPoint, ForecastScore};
+use crate::rules::alerts::{AlertCandidate, AlertKind};
+use crate::rules::scoring::{ForecastPoint, ForecastScore};
 
 /// SQL for "now" in the tables' timestamp format (UTC).
 macro_rules! now_ts {
