@@ -27,12 +27,12 @@ use chrono::{Days, NaiveDate, Utc};
 use serde::Serialize;
 
 use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
-use crate::rules::alerts::{AlertKind, DayView, constraint_alerts, data_alerts};
-use crate::rules::scoring::{ForecastPoint, score_forecasts};
 use crate::predict::{
     self, Mode, Model, PredictError, PredictOptions, PredictionRow, PredictionRun,
 };
 use crate::products::{ForecastSample, ProductError, ProductMeta, aem::write_aem, csv::write_csv};
+use crate::rules::alerts::{AlertKind, DayView, constraint_alerts, data_alerts};
+use crate::rules::scoring::{ForecastPoint, score_forecasts};
 use crate::store::jobs::{AlertSync, Claim, Job, JobStatus};
 use crate::store::{NewRun, RunMode, Store, StoreError, StoredPredictionRow};
 

@@ -5,7 +5,6 @@
 use chrono::NaiveDate;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
-use sqlx::Row;
 
 use super::{DATE_FMT, RunMode, Store, StoreError, StoreResult, parse_date, satellite_id};
 use crate::rules::alerts::{AlertCandidate, AlertKind};
@@ -191,56 +190,193 @@ pub struct Product {
     pub created_at: String,
 }
 
-fn job_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Job> {
-    let summary: Option<String> = row.try_get("summary")?;
-    Ok(Job {
-        id: row.try_get("id")?,
-        kind: row.try_get("kind")?,
-        for_date: parse_date(&row.try_get::<String, _>("for_date")?)?,
-        status: JobStatus::parse(&row.try_get::<String, _>("status")?)?,
-        trigger: row.try_get("trigger")?,
-        attempts: row.try_get("attempts")?,
-        created_at: row.try_get("created_at")?,
-        started_at: row.try_get("started_at")?,
-        finished_at: row.try_get("finished_at")?,
-        heartbeat_at: row.try_get("heartbeat_at")?,
-        error: row.try_get("error")?,
-        summary: summary
-            .map(|s| {
-                serde_json::from_str(&s)
-                    .map_err(|e| StoreError::Corrupt(format!("job summary: {e}")))
-            })
-            .transpose()?,
-    })
+/// A `jobs` row as stored (the columns of `job_columns!`).
+#[derive(sqlx::FromRow)]
+struct JobRow {
+    id: i64,
+    kind: String,
+    for_date: String,
+    status: String,
+    trigger: String,
+    attempts: i64,
+    created_at: String,
+    started_at: Option<String>,
+    finished_at: Option<String>,
+    heartbeat_at: Option<String>,
+    error: Option<String>,
+    summary: Option<String>,
 }
 
-fn alert_from_row(row: &sqlx::sqlite::SqliteRow) -> StoreResult<Alert> {
-    let margin: Option<f64> = row.try_get("margin")?;
-    let unit: Option<String> = row.try_get("margin_unit")?;
-    let resolved_at: Option<String> = row.try_get("resolved_at")?;
-    let acknowledged_at: Option<String> = row.try_get("acknowledged_at")?;
-    Ok(Alert {
-        id: row.try_get("id")?,
-        satellite: row.try_get("satellite")?,
-        kind: row.try_get("kind")?,
-        category: row.try_get("category")?,
-        key: row.try_get("key")?,
-        first_date: parse_date(&row.try_get::<String, _>("first_date")?)?,
-        last_date: parse_date(&row.try_get::<String, _>("last_date")?)?,
-        constraint: row.try_get("constraint_text")?,
-        margin_deg: margin.filter(|_| unit.as_deref() == Some("deg")),
-        margin_rpm: margin.filter(|_| unit.as_deref() == Some("rpm")),
-        value: row.try_get("value")?,
-        message: row.try_get("message")?,
-        raised_by_job_id: row.try_get("raised_by_job_id")?,
-        last_job_id: row.try_get("last_job_id")?,
-        raised_at: row.try_get("created_at")?,
-        updated_at: row.try_get("updated_at")?,
-        active: resolved_at.is_none() && acknowledged_at.is_none(),
-        resolved_at,
-        acknowledged_at,
-        acknowledged_by: row.try_get("acknowledged_by")?,
-    })
+impl JobRow {
+    fn into_job(self) -> StoreResult<Job> {
+        Ok(Job {
+            id: self.id,
+            kind: self.kind,
+            for_date: parse_date(&self.for_date)?,
+            status: JobStatus::parse(&self.status)?,
+            trigger: self.trigger,
+            attempts: self.attempts,
+            created_at: self.created_at,
+            started_at: self.started_at,
+            finished_at: self.finished_at,
+            heartbeat_at: self.heartbeat_at,
+            error: self.error,
+            summary: self
+                .summary
+                .map(|s| {
+                    serde_json::from_str(&s)
+                        .map_err(|e| StoreError::Corrupt(format!("job summary: {e}")))
+                })
+                .transpose()?,
+        })
+    }
+}
+
+/// A `jobs` row with whether its heartbeat is older than the staleness limit.
+#[derive(sqlx::FromRow)]
+struct JobRowWithStaleness {
+    #[sqlx(flatten)]
+    job: JobRow,
+    stale: bool,
+}
+
+/// An `alerts` row as read by `alert_select!`.
+#[derive(sqlx::FromRow)]
+struct AlertRow {
+    id: i64,
+    satellite: String,
+    kind: String,
+    category: String,
+    key: String,
+    first_date: String,
+    last_date: String,
+    constraint_text: String,
+    margin: Option<f64>,
+    margin_unit: Option<String>,
+    value: Option<f64>,
+    message: String,
+    raised_by_job_id: Option<i64>,
+    last_job_id: Option<i64>,
+    created_at: String,
+    updated_at: String,
+    resolved_at: Option<String>,
+    acknowledged_at: Option<String>,
+    acknowledged_by: Option<String>,
+}
+
+impl AlertRow {
+    fn into_alert(self) -> StoreResult<Alert> {
+        let unit = self.margin_unit.as_deref();
+        Ok(Alert {
+            id: self.id,
+            satellite: self.satellite,
+            kind: self.kind,
+            category: self.category,
+            key: self.key,
+            first_date: parse_date(&self.first_date)?,
+            last_date: parse_date(&self.last_date)?,
+            constraint: self.constraint_text,
+            margin_deg: self.margin.filter(|_| unit == Some("deg")),
+            margin_rpm: self.margin.filter(|_| unit == Some("rpm")),
+            value: self.value,
+            message: self.message,
+            raised_by_job_id: self.raised_by_job_id,
+            last_job_id: self.last_job_id,
+            raised_at: self.created_at,
+            updated_at: self.updated_at,
+            active: self.resolved_at.is_none() && self.acknowledged_at.is_none(),
+            resolved_at: self.resolved_at,
+            acknowledged_at: self.acknowledged_at,
+            acknowledged_by: self.acknowledged_by,
+        })
+    }
+}
+
+/// An open alert's identity, as read when resolving alerts a job no longer finds.
+#[derive(sqlx::FromRow)]
+struct OpenAlertRow {
+    id: i64,
+    key: String,
+    first_date: String,
+}
+
+/// A `forecast_points` row.
+#[derive(sqlx::FromRow)]
+struct ForecastPointRow {
+    mode: String,
+    base_date: String,
+    target_date: String,
+    alpha_deg: f64,
+    delta_deg: f64,
+    w_rpm: f64,
+}
+
+impl ForecastPointRow {
+    fn into_point(self) -> StoreResult<ForecastPoint> {
+        Ok(ForecastPoint {
+            mode: self.mode,
+            base_date: parse_date(&self.base_date)?,
+            target_date: parse_date(&self.target_date)?,
+            alpha_deg: self.alpha_deg,
+            delta_deg: self.delta_deg,
+            w_rpm: self.w_rpm,
+        })
+    }
+}
+
+/// A `forecast_scores` row.
+#[derive(sqlx::FromRow)]
+struct ForecastScoreRow {
+    mode: String,
+    base_date: String,
+    target_date: String,
+    lead_days: i64,
+    pointing_error_deg: f64,
+    d_alpha_deg: f64,
+    d_delta_deg: f64,
+    d_w_rpm: f64,
+}
+
+impl ForecastScoreRow {
+    fn into_score(self) -> StoreResult<ForecastScore> {
+        Ok(ForecastScore {
+            mode: self.mode,
+            base_date: parse_date(&self.base_date)?,
+            target_date: parse_date(&self.target_date)?,
+            lead_days: self.lead_days,
+            pointing_error_deg: self.pointing_error_deg,
+            d_alpha_deg: self.d_alpha_deg,
+            d_delta_deg: self.d_delta_deg,
+            d_w_rpm: self.d_w_rpm,
+        })
+    }
+}
+
+/// A `products` row (its satellite is the one asked for).
+#[derive(sqlx::FromRow)]
+struct ProductRow {
+    for_date: String,
+    format: String,
+    file_name: String,
+    path: Option<String>,
+    content: String,
+    sha256: String,
+    created_at: String,
+}
+
+impl ProductRow {
+    fn into_product(self, satellite: &str) -> StoreResult<Product> {
+        Ok(Product {
+            satellite: satellite.to_owned(),
+            for_date: parse_date(&self.for_date)?,
+            format: self.format,
+            file_name: self.file_name,
+            path: self.path,
+            content: self.content,
+            sha256: self.sha256,
+            created_at: self.created_at,
+        })
+    }
 }
 
 /// An alert's margin and its unit as stored.
@@ -281,15 +417,15 @@ impl Store {
             ", (heartbeat_at IS NULL OR heartbeat_at < strftime('%Y-%m-%dT%H:%M:%SZ', 'now', ?)) AS stale \
              FROM jobs WHERE kind = ? AND for_date = ?"
         );
-        let existing = sqlx::query(sql)
+        let existing: Option<JobRowWithStaleness> = sqlx::query_as(sql)
             .bind(format!("{} seconds", -stale_after_s))
             .bind(kind.to_owned())
             .bind(date_str(for_date))
             .fetch_optional(&mut *tx)
             .await?;
-        if let Some(row) = &existing {
-            let job = job_from_row(row)?;
-            let stale: bool = row.try_get("stale")?;
+        if let Some(row) = existing {
+            let stale = row.stale;
+            let job = row.job.into_job()?;
             match job.status {
                 JobStatus::Succeeded if !force => return Ok(Claim::AlreadySucceeded(job)),
                 JobStatus::Running if !stale => return Ok(Claim::Busy(job)),
@@ -310,13 +446,13 @@ impl Store {
             job_columns!(),
             ""
         );
-        let row = sqlx::query(sql)
+        let row: JobRow = sqlx::query_as(sql)
             .bind(kind.to_owned())
             .bind(date_str(for_date))
             .bind(trigger.to_owned())
             .fetch_one(&mut *tx)
             .await?;
-        let job = job_from_row(&row)?;
+        let job = row.into_job()?;
         tx.commit().await?;
         Ok(Claim::Claimed(job))
     }
@@ -352,7 +488,7 @@ impl Store {
             job_columns!(),
             ""
         );
-        let row = sqlx::query(sql)
+        let row: JobRow = sqlx::query_as(sql)
             .bind(status.as_str())
             .bind(error.map(str::to_owned))
             .bind(summary.to_string())
@@ -363,7 +499,7 @@ impl Store {
                 entity: "job",
                 key: id.to_string(),
             })?;
-        job_from_row(&row)
+        row.into_job()
     }
 
     /// Jobs left `queued` or `running` whose heartbeat is older than `stale_after_s`
@@ -375,11 +511,11 @@ impl Store {
             " FROM jobs WHERE status IN ('queued', 'running') \
              AND (heartbeat_at IS NULL OR heartbeat_at < strftime('%Y-%m-%dT%H:%M:%SZ', 'now', ?)) ORDER BY id"
         );
-        let rows = sqlx::query(sql)
+        let rows: Vec<JobRow> = sqlx::query_as(sql)
             .bind(format!("{} seconds", -stale_after_s))
             .fetch_all(&self.pool)
             .await?;
-        rows.iter().map(job_from_row).collect()
+        rows.into_iter().map(JobRow::into_job).collect()
     }
 
     /// Marks a job failed with a reason (e.g. interrupted by a crash).
@@ -391,7 +527,7 @@ impl Store {
             job_columns!(),
             ""
         );
-        let row = sqlx::query(sql)
+        let row: JobRow = sqlx::query_as(sql)
             .bind(reason.to_owned())
             .bind(id)
             .fetch_optional(&self.pool)
@@ -400,12 +536,12 @@ impl Store {
                 entity: "job",
                 key: id.to_string(),
             })?;
-        job_from_row(&row)
+        row.into_job()
     }
 
     /// One job.
     pub async fn get_job(&self, id: i64) -> StoreResult<Job> {
-        let row = sqlx::query(concat!(
+        let row: JobRow = sqlx::query_as(concat!(
             "SELECT ",
             job_columns!(),
             " FROM jobs WHERE id = ?"
@@ -417,12 +553,12 @@ impl Store {
             entity: "job",
             key: id.to_string(),
         })?;
-        job_from_row(&row)
+        row.into_job()
     }
 
     /// The newest jobs first (by date, then id), at most `limit`.
     pub async fn list_jobs(&self, limit: i64) -> StoreResult<Vec<Job>> {
-        let rows = sqlx::query(concat!(
+        let rows: Vec<JobRow> = sqlx::query_as(concat!(
             "SELECT ",
             job_columns!(),
             " FROM jobs ORDER BY for_date DESC, id DESC LIMIT ?"
@@ -430,7 +566,7 @@ impl Store {
         .bind(limit)
         .fetch_all(&self.pool)
         .await?;
-        rows.iter().map(job_from_row).collect()
+        rows.into_iter().map(JobRow::into_job).collect()
     }
 
     /// Deletes the prediction runs an earlier attempt of `job_id` stored for `satellite`
@@ -513,7 +649,7 @@ impl Store {
         to: NaiveDate,
     ) -> StoreResult<Vec<ForecastPoint>> {
         let sat = satellite_id(&self.pool, satellite).await?;
-        let rows = sqlx::query(
+        let rows: Vec<ForecastPointRow> = sqlx::query_as(
             "SELECT mode, base_date, target_date, alpha_deg, delta_deg, w_rpm FROM forecast_points \
              WHERE satellite_id = ? AND target_date >= ? AND target_date <= ? ORDER BY mode, base_date, target_date",
         )
@@ -522,18 +658,7 @@ impl Store {
         .bind(date_str(to))
         .fetch_all(&self.pool)
         .await?;
-        rows.iter()
-            .map(|r| {
-                Ok(ForecastPoint {
-                    mode: r.try_get("mode")?,
-                    base_date: parse_date(&r.try_get::<String, _>("base_date")?)?,
-                    target_date: parse_date(&r.try_get::<String, _>("target_date")?)?,
-                    alpha_deg: r.try_get("alpha_deg")?,
-                    delta_deg: r.try_get("delta_deg")?,
-                    w_rpm: r.try_get("w_rpm")?,
-                })
-            })
-            .collect()
+        rows.into_iter().map(ForecastPointRow::into_point).collect()
     }
 
     /// Stores scores, replacing earlier scores of the same forecast day (a record that was
@@ -587,27 +712,14 @@ impl Store {
     /// Every score of a satellite.
     pub async fn scores(&self, satellite: &str) -> StoreResult<Vec<ForecastScore>> {
         let sat = satellite_id(&self.pool, satellite).await?;
-        let rows = sqlx::query(
+        let rows: Vec<ForecastScoreRow> = sqlx::query_as(
             "SELECT mode, base_date, target_date, lead_days, pointing_error_deg, d_alpha_deg, d_delta_deg, d_w_rpm \
              FROM forecast_scores WHERE satellite_id = ? ORDER BY mode, lead_days, base_date",
         )
         .bind(sat)
         .fetch_all(&self.pool)
         .await?;
-        rows.iter()
-            .map(|r| {
-                Ok(ForecastScore {
-                    mode: r.try_get("mode")?,
-                    base_date: parse_date(&r.try_get::<String, _>("base_date")?)?,
-                    target_date: parse_date(&r.try_get::<String, _>("target_date")?)?,
-                    lead_days: r.try_get("lead_days")?,
-                    pointing_error_deg: r.try_get("pointing_error_deg")?,
-                    d_alpha_deg: r.try_get("d_alpha_deg")?,
-                    d_delta_deg: r.try_get("d_delta_deg")?,
-                    d_w_rpm: r.try_get("d_w_rpm")?,
-                })
-            })
-            .collect()
+        rows.into_iter().map(ForecastScoreRow::into_score).collect()
     }
 
     // ---------------------------------------------------------------- alerts
@@ -673,7 +785,7 @@ impl Store {
             sync.raised += 1;
         }
         for kind in evaluated {
-            let open = sqlx::query(
+            let open: Vec<OpenAlertRow> = sqlx::query_as(
                 "SELECT id, key, first_date FROM alerts WHERE satellite_id = ? AND kind = ? AND resolved_at IS NULL",
             )
             .bind(sat)
@@ -681,9 +793,10 @@ impl Store {
             .fetch_all(&mut *tx)
             .await?;
             for row in open {
-                let key: String = row.try_get("key")?;
-                let first = parse_date(&row.try_get::<String, _>("first_date")?)?;
-                let still = candidates.iter().any(|c| c.kind == *kind && c.key == key);
+                let first = parse_date(&row.first_date)?;
+                let still = candidates
+                    .iter()
+                    .any(|c| c.kind == *kind && c.key == row.key);
                 let in_scope = kind.category() == "constraint" || first >= data_window_start;
                 if !still && in_scope {
                     sqlx::query(concat!(
@@ -694,7 +807,7 @@ impl Store {
                         ", last_job_id = ? WHERE id = ?"
                     ))
                     .bind(job_id)
-                    .bind(row.try_get::<i64, _>("id")?)
+                    .bind(row.id)
                     .execute(&mut *tx)
                     .await?;
                     sync.resolved += 1;
@@ -718,18 +831,18 @@ impl Store {
             " WHERE (? = 0 OR (a.resolved_at IS NULL AND a.acknowledged_at IS NULL)) \
              AND (? IS NULL OR s.name = ?) ORDER BY a.id DESC"
         );
-        let rows = sqlx::query(sql)
+        let rows: Vec<AlertRow> = sqlx::query_as(sql)
             .bind(active_only)
             .bind(satellite.map(str::to_owned))
             .bind(satellite.map(str::to_owned))
             .fetch_all(&self.pool)
             .await?;
-        rows.iter().map(alert_from_row).collect()
+        rows.into_iter().map(AlertRow::into_alert).collect()
     }
 
     /// One alert.
     pub async fn get_alert(&self, id: i64) -> StoreResult<Alert> {
-        let row = sqlx::query(concat!("", alert_select!(), " WHERE a.id = ?"))
+        let row: AlertRow = sqlx::query_as(concat!("", alert_select!(), " WHERE a.id = ?"))
             .bind(id)
             .fetch_optional(&self.pool)
             .await?
@@ -737,7 +850,7 @@ impl Store {
                 entity: "alert",
                 key: id.to_string(),
             })?;
-        alert_from_row(&row)
+        row.into_alert()
     }
 
     /// Acknowledges an alert (idempotent: a second acknowledgement keeps the first's
@@ -804,7 +917,7 @@ impl Store {
         format: &str,
     ) -> StoreResult<Option<Product>> {
         let sat = satellite_id(&self.pool, satellite).await?;
-        let row = sqlx::query(
+        let row: Option<ProductRow> = sqlx::query_as(
             "SELECT p.for_date, p.format, p.file_name, p.path, p.content, p.sha256, p.created_at FROM products p \
              WHERE p.satellite_id = ? AND p.format = ? ORDER BY p.for_date DESC, p.id DESC LIMIT 1",
         )
@@ -812,19 +925,7 @@ impl Store {
         .bind(format.to_owned())
         .fetch_optional(&self.pool)
         .await?;
-        row.map(|r| {
-            Ok(Product {
-                satellite: satellite.to_owned(),
-                for_date: parse_date(&r.try_get::<String, _>("for_date")?)?,
-                format: r.try_get("format")?,
-                file_name: r.try_get("file_name")?,
-                path: r.try_get("path")?,
-                content: r.try_get("content")?,
-                sha256: r.try_get("sha256")?,
-                created_at: r.try_get("created_at")?,
-            })
-        })
-        .transpose()
+        row.map(|r| r.into_product(satellite)).transpose()
     }
 
     /// Number of rows in a jobs table (tests check that re-runs duplicate nothing).

@@ -1,0 +1,287 @@
+//! The `records` table: the daily attitude determinations, one per satellite and day.
+
+use chrono::NaiveDate;
+use serde::{Deserialize, Serialize};
+
+use super::{
+    DATE_FMT, Store, StoreError, StoreResult, is_unique_violation, parse_date, satellite_id,
+};
+use crate::domain::{DailyRecord, OrbitalElementsDeg};
+
+/// What a bulk write does with a record whose (satellite, date) is already stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OnConflict {
+    /// Reject the whole import (HTTP 409), writing nothing.
+    #[default]
+    Error,
+    /// Replace the stored record by the new one.
+    Replace,
+}
+
+/// What a bulk import wrote.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct ImportOutcome {
+    /// Records that were new.
+    pub inserted: u64,
+    /// Records that replaced a stored one (only with [`OnConflict::Replace`]).
+    pub replaced: u64,
+}
+
+#[derive(sqlx::FromRow)]
+struct RecordRow {
+    date: String,
+    alpha_deg: f64,
+    delta_deg: f64,
+    w_rpm: f64,
+    sun_aspect_deg: Option<f64>,
+    a_m: Option<f64>,
+    e: Option<f64>,
+    i_deg: Option<f64>,
+    raan_deg: Option<f64>,
+    argp_deg: Option<f64>,
+    mean_anomaly_deg: Option<f64>,
+    attitude_manoeuvre: bool,
+}
+
+impl RecordRow {
+    fn into_domain(self) -> StoreResult<DailyRecord> {
+        let elements = match (
+            self.a_m,
+            self.e,
+            self.i_deg,
+            self.raan_deg,
+            self.argp_deg,
+            self.mean_anomaly_deg,
+        ) {
+            (
+                Some(a_m),
+                Some(e),
+                Some(i_deg),
+                Some(raan_deg),
+                Some(argp_deg),
+                Some(mean_anomaly_deg),
+            ) => Some(OrbitalElementsDeg {
+                a_m,
+                e,
+                i_deg,
+                raan_deg,
+                argp_deg,
+                mean_anomaly_deg,
+            }),
+            _ => None,
+        };
+        Ok(DailyRecord {
+            date: parse_date(&self.date)?,
+            alpha_deg: self.alpha_deg,
+            delta_deg: self.delta_deg,
+            w_rpm: self.w_rpm,
+            sun_aspect_deg: self.sun_aspect_deg,
+            elements,
+            attitude_manoeuvre: self.attitude_manoeuvre,
+        })
+    }
+}
+
+/// Inserts or (with `replace`) upserts one record; returns whether a stored record was
+/// replaced. With `replace == false` a duplicate surfaces as a unique violation.
+pub(super) async fn write_record(
+    conn: &mut sqlx::SqliteConnection,
+    satellite_id: i64,
+    r: &DailyRecord,
+    source: &str,
+    replace: bool,
+) -> Result<bool, sqlx::Error> {
+    let existed = if replace {
+        sqlx::query_scalar::<_, i64>(
+            "SELECT COUNT(*) FROM records WHERE satellite_id = ? AND date = ?",
+        )
+        .bind(satellite_id)
+        .bind(r.date.format(DATE_FMT).to_string())
+        .fetch_one(&mut *conn)
+        .await?
+            > 0
+    } else {
+        false
+    };
+    let el = r.elements;
+    let sql = if replace {
+        "INSERT INTO records (satellite_id, date, alpha_deg, delta_deg, w_rpm, sun_aspect_deg, a_m, e, \
+         i_deg, raan_deg, argp_deg, mean_anomaly_deg, attitude_manoeuvre, source) \
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) \
+         ON CONFLICT (satellite_id, date) DO UPDATE SET alpha_deg = excluded.alpha_deg, \
+         delta_deg = excluded.delta_deg, w_rpm = excluded.w_rpm, sun_aspect_deg = excluded.sun_aspect_deg, \
+         a_m = excluded.a_m, e = excluded.e, i_deg = excluded.i_deg, raan_deg = excluded.raan_deg, \
+         argp_deg = excluded.argp_deg, mean_anomaly_deg = excluded.mean_anomaly_deg, \
+         attitude_manoeuvre = excluded.attitude_manoeuvre, source = excluded.source, \
+         created_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now')"
+    } else {
+        "INSERT INTO records (satellite_id, date, alpha_deg, delta_deg, w_rpm, sun_aspect_deg, a_m, e, \
+         i_deg, raan_deg, argp_deg, mean_anomaly_deg, attitude_manoeuvre, source) \
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"
+    };
+    sqlx::query(sql)
+        .bind(satellite_id)
+        .bind(r.date.format(DATE_FMT).to_string())
+        .bind(r.alpha_deg)
+        .bind(r.delta_deg)
+        .bind(r.w_rpm)
+        .bind(r.sun_aspect_deg)
+        .bind(el.map(|e| e.a_m))
+        .bind(el.map(|e| e.e))
+        .bind(el.map(|e| e.i_deg))
+        .bind(el.map(|e| e.raan_deg))
+        .bind(el.map(|e| e.argp_deg))
+        .bind(el.map(|e| e.mean_anomaly_deg))
+        .bind(r.attitude_manoeuvre)
+        .bind(source.to_owned())
+        .execute(&mut *conn)
+        .await?;
+    Ok(existed)
+}
+
+impl Store {
+    /// A satellite's records with `from <= date <= to` (bounds optional), by date.
+    pub async fn list_records(
+        &self,
+        satellite: &str,
+        from: Option<NaiveDate>,
+        to: Option<NaiveDate>,
+    ) -> StoreResult<Vec<DailyRecord>> {
+        let id = satellite_id(&self.pool, satellite).await?;
+        let rows: Vec<RecordRow> = sqlx::query_as(
+            "SELECT date, alpha_deg, delta_deg, w_rpm, sun_aspect_deg, a_m, e, i_deg, raan_deg, \
+             argp_deg, mean_anomaly_deg, attitude_manoeuvre FROM records \
+             WHERE satellite_id = ? AND (? IS NULL OR date >= ?) AND (? IS NULL OR date <= ?) \
+             ORDER BY date",
+        )
+        .bind(id)
+        .bind(from.map(|d| d.format(DATE_FMT).to_string()))
+        .bind(from.map(|d| d.format(DATE_FMT).to_string()))
+        .bind(to.map(|d| d.format(DATE_FMT).to_string()))
+        .bind(to.map(|d| d.format(DATE_FMT).to_string()))
+        .fetch_all(&self.pool)
+        .await?;
+        rows.into_iter().map(RecordRow::into_domain).collect()
+    }
+
+    /// One record of a satellite.
+    pub async fn get_record(&self, satellite: &str, date: NaiveDate) -> StoreResult<DailyRecord> {
+        let id = satellite_id(&self.pool, satellite).await?;
+        let row: Option<RecordRow> = sqlx::query_as(
+            "SELECT date, alpha_deg, delta_deg, w_rpm, sun_aspect_deg, a_m, e, i_deg, raan_deg, \
+             argp_deg, mean_anomaly_deg, attitude_manoeuvre FROM records \
+             WHERE satellite_id = ? AND date = ?",
+        )
+        .bind(id)
+        .bind(date.format(DATE_FMT).to_string())
+        .fetch_optional(&self.pool)
+        .await?;
+        row.ok_or_else(|| StoreError::NotFound {
+            entity: "record",
+            key: format!("{satellite}/{date}"),
+        })?
+        .into_domain()
+    }
+
+    /// Number of records of a satellite.
+    pub async fn count_records(&self, satellite: &str) -> StoreResult<i64> {
+        let id = satellite_id(&self.pool, satellite).await?;
+        Ok(
+            sqlx::query_scalar("SELECT COUNT(*) FROM records WHERE satellite_id = ?")
+                .bind(id)
+                .fetch_one(&self.pool)
+                .await?,
+        )
+    }
+
+    /// Writes `records` for `satellite` in one transaction: all or nothing. With
+    /// [`OnConflict::Error`] any already-stored date fails the whole import with
+    /// [`StoreError::Conflict`] naming every colliding date.
+    pub async fn import_records(
+        &self,
+        satellite: &str,
+        records: &[DailyRecord],
+        source: &str,
+        on_conflict: OnConflict,
+    ) -> StoreResult<ImportOutcome> {
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let id = satellite_id(&mut *tx, satellite).await?;
+        if on_conflict == OnConflict::Error {
+            let stored: Vec<String> =
+                sqlx::query_scalar("SELECT date FROM records WHERE satellite_id = ?")
+                    .bind(id)
+                    .fetch_all(&mut *tx)
+                    .await?;
+            let stored: std::collections::HashSet<String> = stored.into_iter().collect();
+            let clashes: Vec<String> = records
+                .iter()
+                .map(|r| r.date.format(DATE_FMT).to_string())
+                .filter(|d| stored.contains(d))
+                .collect();
+            if !clashes.is_empty() {
+                return Err(StoreError::Conflict {
+                    entity: "record",
+                    key: clashes.join(","),
+                });
+            }
+        }
+        let mut outcome = ImportOutcome {
+            inserted: 0,
+            replaced: 0,
+        };
+        for r in records {
+            let replaced = write_record(&mut tx, id, r, source, on_conflict == OnConflict::Replace)
+                .await
+                .map_err(|e| {
+                    if is_unique_violation(&e) {
+                        StoreError::Conflict {
+                            entity: "record",
+                            key: r.date.to_string(),
+                        }
+                    } else {
+                        e.into()
+                    }
+                })?;
+            if replaced {
+                outcome.replaced += 1;
+            } else {
+                outcome.inserted += 1;
+            }
+        }
+        tx.commit().await?;
+        Ok(outcome)
+    }
+
+    /// Creates or replaces the record of `satellite` on `record.date`; returns true when
+    /// it was created.
+    pub async fn put_record(
+        &self,
+        satellite: &str,
+        record: &DailyRecord,
+        source: &str,
+    ) -> StoreResult<bool> {
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let id = satellite_id(&mut *tx, satellite).await?;
+        let replaced = write_record(&mut tx, id, record, source, true).await?;
+        tx.commit().await?;
+        Ok(!replaced)
+    }
+
+    /// Deletes one record.
+    pub async fn delete_record(&self, satellite: &str, date: NaiveDate) -> StoreResult<()> {
+        let id = satellite_id(&self.pool, satellite).await?;
+        let result = sqlx::query("DELETE FROM records WHERE satellite_id = ? AND date = ?")
+            .bind(id)
+            .bind(date.format(DATE_FMT).to_string())
+            .execute(&self.pool)
+            .await?;
+        if result.rows_affected() == 0 {
+            return Err(StoreError::NotFound {
+                entity: "record",
+                key: format!("{satellite}/{date}"),
+            });
+        }
+        Ok(())
+    }
+}

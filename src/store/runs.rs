@@ -1,0 +1,430 @@
+//! The `prediction_runs` and `prediction_rows` tables: stored runs of the engine.
+
+use std::str::FromStr;
+
+use chrono::NaiveDate;
+use serde::{Deserialize, Serialize};
+
+use super::{
+    DATE_FMT, Store, StoreError, StoreResult, parse_date, parse_json, parse_opt_date, satellite_id,
+};
+
+/// Prediction mode of a run, spelled as in the API and the database.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunMode {
+    /// Each day starts from the previous day's record.
+    DailyUpdate,
+    /// Each arc starts from its first record and propagates on.
+    NoUpdate,
+}
+
+impl RunMode {
+    /// The stored spelling.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RunMode::DailyUpdate => "daily_update",
+            RunMode::NoUpdate => "no_update",
+        }
+    }
+}
+
+impl FromStr for RunMode {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        match s {
+            "daily_update" => Ok(RunMode::DailyUpdate),
+            "no_update" => Ok(RunMode::NoUpdate),
+            other => Err(format!(
+                "unknown mode '{other}' (expected daily_update or no_update)"
+            )),
+        }
+    }
+}
+
+/// One stored row of a prediction run (the engine's row, as kept in `prediction_rows`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct StoredPredictionRow {
+    /// Day of the prediction (00:00 UTC).
+    #[schema(value_type = String, format = Date)]
+    pub date: NaiveDate,
+    /// Predicted spin-axis right ascension α (deg).
+    pub alpha_deg: f64,
+    /// Predicted spin-axis declination δ (deg).
+    pub delta_deg: f64,
+    /// Predicted spin rate W (rpm).
+    pub w_rpm: f64,
+    /// Predicted solar aspect angle θ' (deg).
+    pub sun_aspect_deg: Option<f64>,
+    /// Recorded α (deg); empty on forecast rows.
+    pub rec_alpha_deg: Option<f64>,
+    /// Recorded δ (deg).
+    pub rec_delta_deg: Option<f64>,
+    /// Recorded W (rpm).
+    pub rec_w_rpm: Option<f64>,
+    /// Recorded θ' as given by the control centre (deg).
+    pub rec_sun_aspect_deg: Option<f64>,
+    /// θ' of the recorded axis computed with our Sun (deg).
+    pub rec_axis_sun_aspect_deg: Option<f64>,
+    /// Predicted − recorded α (deg).
+    pub d_alpha_deg: Option<f64>,
+    /// Predicted − recorded δ (deg).
+    pub d_delta_deg: Option<f64>,
+    /// Predicted − recorded W (rpm).
+    pub d_w_rpm: Option<f64>,
+    /// Predicted − recorded θ' (deg).
+    pub d_sun_aspect_deg: Option<f64>,
+    /// Pointing error θ between predicted and recorded axes (deg).
+    pub pointing_error_deg: Option<f64>,
+    /// The record follows an attitude manoeuvre (left out of the statistics).
+    pub manoeuvre: bool,
+    /// Predicted θ' outside the satellite's band.
+    pub sun_aspect_out_of_band: bool,
+    /// θ above the satellite's angular tolerance.
+    pub pointing_error_exceeded: bool,
+    /// |ΔW| above the satellite's rate tolerance.
+    pub spin_rate_error_exceeded: bool,
+    /// Recorded θ' more than 0.5° from `rec_axis_sun_aspect_deg`.
+    pub record_sun_aspect_inconsistent: bool,
+}
+
+/// The engine's row as stored (same fields, same units).
+impl From<&crate::predict::PredictionRow> for StoredPredictionRow {
+    fn from(r: &crate::predict::PredictionRow) -> Self {
+        StoredPredictionRow {
+            date: r.date,
+            alpha_deg: r.alpha_deg,
+            delta_deg: r.delta_deg,
+            w_rpm: r.w_rpm,
+            sun_aspect_deg: Some(r.sun_aspect_deg),
+            rec_alpha_deg: r.rec_alpha_deg,
+            rec_delta_deg: r.rec_delta_deg,
+            rec_w_rpm: r.rec_w_rpm,
+            rec_sun_aspect_deg: r.rec_sun_aspect_deg,
+            rec_axis_sun_aspect_deg: r.rec_axis_sun_aspect_deg,
+            d_alpha_deg: r.d_alpha_deg,
+            d_delta_deg: r.d_delta_deg,
+            d_w_rpm: r.d_w_rpm,
+            d_sun_aspect_deg: r.d_sun_aspect_deg,
+            pointing_error_deg: r.pointing_error_deg,
+            manoeuvre: r.manoeuvre,
+            sun_aspect_out_of_band: r.sun_aspect_out_of_band,
+            pointing_error_exceeded: r.pointing_error_exceeded,
+            spin_rate_error_exceeded: r.spin_rate_error_exceeded,
+            record_sun_aspect_inconsistent: r.record_sun_aspect_inconsistent,
+        }
+    }
+}
+
+/// A run to be stored.
+#[derive(Debug, Clone)]
+pub struct NewRun {
+    /// The satellite's name.
+    pub satellite: String,
+    /// The prediction mode.
+    pub mode: RunMode,
+    /// The model variant, e.g. "seed001".
+    pub model: String,
+    /// The request and the engine's options (JSON).
+    pub parameters: serde_json::Value,
+    /// First date of the requested range, if any.
+    pub from_date: Option<NaiveDate>,
+    /// Last date of the requested range, if any.
+    pub to_date: Option<NaiveDate>,
+    /// Forecast days past the last record.
+    pub horizon_days: u32,
+    /// The engine's summary (JSON).
+    pub summary: serde_json::Value,
+    /// The engine's metadata (JSON), e.g. how orbital elements were derived.
+    pub metadata: serde_json::Value,
+    /// The rows, in order.
+    pub rows: Vec<StoredPredictionRow>,
+}
+
+/// A stored run without its rows.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunHeader {
+    /// The run's id.
+    pub id: i64,
+    /// The satellite's name.
+    pub satellite: String,
+    /// The prediction mode.
+    pub mode: RunMode,
+    /// The model variant.
+    pub model: String,
+    /// The request and the engine's options.
+    pub parameters: serde_json::Value,
+    /// First date of the requested range, if any.
+    pub from_date: Option<NaiveDate>,
+    /// Last date of the requested range, if any.
+    pub to_date: Option<NaiveDate>,
+    /// Forecast days past the last record.
+    pub horizon_days: u32,
+    /// "running", "succeeded" or "failed".
+    pub status: String,
+    /// The engine's summary, once the run succeeded.
+    pub summary: Option<serde_json::Value>,
+    /// The engine's metadata.
+    pub metadata: Option<serde_json::Value>,
+    /// When the run was stored (UTC).
+    pub created_at: String,
+    /// Number of rows.
+    pub row_count: i64,
+}
+
+/// A stored run with its rows.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct StoredRun {
+    /// The run's header.
+    #[serde(flatten)]
+    pub header: RunHeader,
+    /// Its rows, in order.
+    pub rows: Vec<StoredPredictionRow>,
+}
+
+#[derive(sqlx::FromRow)]
+struct RunRow {
+    id: i64,
+    satellite: String,
+    mode: String,
+    model: String,
+    parameters: String,
+    from_date: Option<String>,
+    to_date: Option<String>,
+    horizon_days: i64,
+    status: String,
+    summary: Option<String>,
+    metadata: Option<String>,
+    created_at: String,
+    row_count: i64,
+}
+
+impl RunRow {
+    fn into_header(self) -> StoreResult<RunHeader> {
+        Ok(RunHeader {
+            id: self.id,
+            satellite: self.satellite,
+            mode: self.mode.parse().map_err(StoreError::Corrupt)?,
+            model: self.model,
+            parameters: parse_json(&self.parameters)?,
+            from_date: parse_opt_date(self.from_date)?,
+            to_date: parse_opt_date(self.to_date)?,
+            horizon_days: u32::try_from(self.horizon_days)
+                .map_err(|_| StoreError::Corrupt(format!("horizon_days {}", self.horizon_days)))?,
+            status: self.status,
+            summary: self.summary.as_deref().map(parse_json).transpose()?,
+            metadata: self.metadata.as_deref().map(parse_json).transpose()?,
+            created_at: self.created_at,
+            row_count: self.row_count,
+        })
+    }
+}
+
+/// `SELECT <run header columns> FROM prediction_runs r JOIN satellites s <tail>`.
+macro_rules! run_select {
+    ($tail:literal $(,)?) => {
+        concat!(
+            "SELECT r.id, s.name AS satellite, r.mode, r.model, r.parameters, r.from_date, ",
+            "r.to_date, r.horizon_days, r.status, r.summary, r.metadata, r.created_at, ",
+            "(SELECT COUNT(*) FROM prediction_rows p WHERE p.run_id = r.id) AS row_count ",
+            "FROM prediction_runs r JOIN satellites s ON s.id = r.satellite_id ",
+            $tail
+        )
+    };
+}
+
+#[derive(sqlx::FromRow)]
+struct PredictionRowRow {
+    date: String,
+    alpha_deg: f64,
+    delta_deg: f64,
+    w_rpm: f64,
+    sun_aspect_deg: Option<f64>,
+    rec_alpha_deg: Option<f64>,
+    rec_delta_deg: Option<f64>,
+    rec_w_rpm: Option<f64>,
+    rec_sun_aspect_deg: Option<f64>,
+    rec_axis_sun_aspect_deg: Option<f64>,
+    d_alpha_deg: Option<f64>,
+    d_delta_deg: Option<f64>,
+    d_w_rpm: Option<f64>,
+    d_sun_aspect_deg: Option<f64>,
+    pointing_error_deg: Option<f64>,
+    manoeuvre: bool,
+    sun_aspect_out_of_band: bool,
+    pointing_error_exceeded: bool,
+    spin_rate_error_exceeded: bool,
+    record_sun_aspect_inconsistent: bool,
+}
+
+impl PredictionRowRow {
+    fn into_row(self) -> StoreResult<StoredPredictionRow> {
+        Ok(StoredPredictionRow {
+            date: parse_date(&self.date)?,
+            alpha_deg: self.alpha_deg,
+            delta_deg: self.delta_deg,
+            w_rpm: self.w_rpm,
+            sun_aspect_deg: self.sun_aspect_deg,
+            rec_alpha_deg: self.rec_alpha_deg,
+            rec_delta_deg: self.rec_delta_deg,
+            rec_w_rpm: self.rec_w_rpm,
+            rec_sun_aspect_deg: self.rec_sun_aspect_deg,
+            rec_axis_sun_aspect_deg: self.rec_axis_sun_aspect_deg,
+            d_alpha_deg: self.d_alpha_deg,
+            d_delta_deg: self.d_delta_deg,
+            d_w_rpm: self.d_w_rpm,
+            d_sun_aspect_deg: self.d_sun_aspect_deg,
+            pointing_error_deg: self.pointing_error_deg,
+            manoeuvre: self.manoeuvre,
+            sun_aspect_out_of_band: self.sun_aspect_out_of_band,
+            pointing_error_exceeded: self.pointing_error_exceeded,
+            spin_rate_error_exceeded: self.spin_rate_error_exceeded,
+            record_sun_aspect_inconsistent: self.record_sun_aspect_inconsistent,
+        })
+    }
+}
+
+impl Store {
+    /// Stores a succeeded run and its rows in one transaction; returns its id.
+    pub async fn insert_run(&self, run: &NewRun) -> StoreResult<i64> {
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let sat = satellite_id(&mut *tx, &run.satellite).await?;
+        let id: i64 = sqlx::query_scalar(
+            "INSERT INTO prediction_runs (satellite_id, mode, model, parameters, from_date, to_date, \
+             horizon_days, status, summary, metadata) VALUES (?, ?, ?, ?, ?, ?, ?, 'succeeded', ?, ?) \
+             RETURNING id",
+        )
+        .bind(sat)
+        .bind(run.mode.as_str())
+        .bind(run.model.clone())
+        .bind(run.parameters.to_string())
+        .bind(run.from_date.map(|d| d.format(DATE_FMT).to_string()))
+        .bind(run.to_date.map(|d| d.format(DATE_FMT).to_string()))
+        .bind(i64::from(run.horizon_days))
+        .bind(run.summary.to_string())
+        .bind(run.metadata.to_string())
+        .fetch_one(&mut *tx)
+        .await?;
+        for (seq, r) in run.rows.iter().enumerate() {
+            sqlx::query(
+                "INSERT INTO prediction_rows (run_id, seq, date, alpha_deg, delta_deg, w_rpm, \
+                 sun_aspect_deg, rec_alpha_deg, rec_delta_deg, rec_w_rpm, rec_sun_aspect_deg, \
+                 rec_axis_sun_aspect_deg, d_alpha_deg, d_delta_deg, d_w_rpm, d_sun_aspect_deg, \
+                 pointing_error_deg, manoeuvre, sun_aspect_out_of_band, pointing_error_exceeded, \
+                 spin_rate_error_exceeded, record_sun_aspect_inconsistent) \
+                 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+            )
+            .bind(id)
+            .bind(seq as i64)
+            .bind(r.date.format(DATE_FMT).to_string())
+            .bind(r.alpha_deg)
+            .bind(r.delta_deg)
+            .bind(r.w_rpm)
+            .bind(r.sun_aspect_deg)
+            .bind(r.rec_alpha_deg)
+            .bind(r.rec_delta_deg)
+            .bind(r.rec_w_rpm)
+            .bind(r.rec_sun_aspect_deg)
+            .bind(r.rec_axis_sun_aspect_deg)
+            .bind(r.d_alpha_deg)
+            .bind(r.d_delta_deg)
+            .bind(r.d_w_rpm)
+            .bind(r.d_sun_aspect_deg)
+            .bind(r.pointing_error_deg)
+            .bind(r.manoeuvre)
+            .bind(r.sun_aspect_out_of_band)
+            .bind(r.pointing_error_exceeded)
+            .bind(r.spin_rate_error_exceeded)
+            .bind(r.record_sun_aspect_inconsistent)
+            .execute(&mut *tx)
+            .await?;
+        }
+        tx.commit().await?;
+        Ok(id)
+    }
+
+    async fn run_rows(&self, run_id: i64) -> StoreResult<Vec<StoredPredictionRow>> {
+        let rows: Vec<PredictionRowRow> = sqlx::query_as(
+            "SELECT date, alpha_deg, delta_deg, w_rpm, sun_aspect_deg, rec_alpha_deg, rec_delta_deg, \
+             rec_w_rpm, rec_sun_aspect_deg, rec_axis_sun_aspect_deg, d_alpha_deg, d_delta_deg, d_w_rpm, \
+             d_sun_aspect_deg, pointing_error_deg, manoeuvre, sun_aspect_out_of_band, \
+             pointing_error_exceeded, spin_rate_error_exceeded, record_sun_aspect_inconsistent \
+             FROM prediction_rows WHERE run_id = ? ORDER BY seq",
+        )
+        .bind(run_id)
+        .fetch_all(&self.pool)
+        .await?;
+        rows.into_iter().map(PredictionRowRow::into_row).collect()
+    }
+
+    /// One run with its rows.
+    pub async fn get_run(&self, id: i64) -> StoreResult<StoredRun> {
+        let sql: &'static str = run_select!("WHERE r.id = ?");
+        let row: Option<RunRow> = sqlx::query_as(sql)
+            .bind(id)
+            .fetch_optional(&self.pool)
+            .await?;
+        let header = row
+            .ok_or_else(|| StoreError::NotFound {
+                entity: "run",
+                key: id.to_string(),
+            })?
+            .into_header()?;
+        let rows = self.run_rows(id).await?;
+        Ok(StoredRun { header, rows })
+    }
+
+    /// A satellite's runs, newest first, without rows.
+    pub async fn list_runs(&self, satellite: &str) -> StoreResult<Vec<RunHeader>> {
+        let id = satellite_id(&self.pool, satellite).await?;
+        let sql: &'static str = run_select!("WHERE r.satellite_id = ? ORDER BY r.id DESC");
+        let rows: Vec<RunRow> = sqlx::query_as(sql).bind(id).fetch_all(&self.pool).await?;
+        rows.into_iter().map(RunRow::into_header).collect()
+    }
+
+    /// The latest succeeded run of a satellite in `mode`, with its rows; `None` when the
+    /// satellite has no such run.
+    pub async fn latest_run(
+        &self,
+        satellite: &str,
+        mode: RunMode,
+    ) -> StoreResult<Option<StoredRun>> {
+        let id = satellite_id(&self.pool, satellite).await?;
+        let sql: &'static str = run_select!(
+            "WHERE r.satellite_id = ? AND r.mode = ? AND r.status = 'succeeded' ORDER BY r.id DESC LIMIT 1",
+        );
+        let row: Option<RunRow> = sqlx::query_as(sql)
+            .bind(id)
+            .bind(mode.as_str())
+            .fetch_optional(&self.pool)
+            .await?;
+        match row {
+            None => Ok(None),
+            Some(row) => {
+                let header = row.into_header()?;
+                let rows = self.run_rows(header.id).await?;
+                Ok(Some(StoredRun { header, rows }))
+            }
+        }
+    }
+
+    /// The id of the latest succeeded run of `satellite` in `mode` (one indexed query;
+    /// the API uses it to validate its cache of serialized predictions).
+    pub async fn latest_run_id(&self, satellite: &str, mode: RunMode) -> StoreResult<Option<i64>> {
+        let row: Option<(i64, Option<i64>)> = sqlx::query_as(
+            "SELECT s.id, (SELECT MAX(r.id) FROM prediction_runs r WHERE r.satellite_id = s.id \
+             AND r.mode = ? AND r.status = 'succeeded') FROM satellites s WHERE s.name = ?",
+        )
+        .bind(mode.as_str())
+        .bind(satellite.to_owned())
+        .fetch_optional(&self.pool)
+        .await?;
+        match row {
+            None => Err(StoreError::NotFound {
+                entity: "satellite",
+                key: satellite.to_owned(),
+            }),
+            Some((_, id)) => Ok(id),
+        }
+    }
+}

@@ -1,0 +1,232 @@
+//! The `satellites` table: a satellite's physical and operational parameters.
+
+use chrono::NaiveDateTime;
+
+use super::{EPOCH_FMT, Store, StoreError, StoreResult, is_unique_violation, satellite_id};
+use crate::domain::{OrbitalElementsDeg, Satellite};
+
+#[derive(sqlx::FromRow)]
+struct SatelliteRow {
+    name: String,
+    norad_id: Option<i64>,
+    inertia_x_kg_m2: f64,
+    inertia_y_kg_m2: f64,
+    inertia_z_kg_m2: f64,
+    mass_kg: Option<f64>,
+    static_margin_x_m: f64,
+    static_margin_y_m: f64,
+    static_margin_z_m: f64,
+    cross_section_m2: f64,
+    drag_coefficient: f64,
+    eddy_coefficient_m4_ohm: f64,
+    sun_aspect_min_deg: f64,
+    sun_aspect_max_deg: f64,
+    pointing_tolerance_deg: f64,
+    spin_rate_tolerance_rpm: f64,
+    ref_a_m: f64,
+    ref_e: f64,
+    ref_i_deg: f64,
+    ref_raan_deg: f64,
+    ref_argp_deg: f64,
+    ref_mean_anomaly_deg: f64,
+    reference_epoch_utc: String,
+    active: bool,
+}
+
+impl SatelliteRow {
+    fn into_domain(self) -> StoreResult<Satellite> {
+        let reference_epoch = NaiveDateTime::parse_from_str(&self.reference_epoch_utc, EPOCH_FMT)
+            .map_err(|e| {
+            StoreError::Corrupt(format!("epoch '{}': {e}", self.reference_epoch_utc))
+        })?;
+        let norad_id = self
+            .norad_id
+            .map(|n| u32::try_from(n).map_err(|_| StoreError::Corrupt(format!("NORAD id {n}"))))
+            .transpose()?;
+        Ok(Satellite {
+            name: self.name,
+            norad_id,
+            inertia_kg_m2: [
+                self.inertia_x_kg_m2,
+                self.inertia_y_kg_m2,
+                self.inertia_z_kg_m2,
+            ],
+            mass_kg: self.mass_kg,
+            static_margin_m: [
+                self.static_margin_x_m,
+                self.static_margin_y_m,
+                self.static_margin_z_m,
+            ],
+            cross_section_m2: self.cross_section_m2,
+            drag_coefficient: self.drag_coefficient,
+            eddy_coefficient_m4_ohm: self.eddy_coefficient_m4_ohm,
+            sun_aspect_min_deg: self.sun_aspect_min_deg,
+            sun_aspect_max_deg: self.sun_aspect_max_deg,
+            pointing_tolerance_deg: self.pointing_tolerance_deg,
+            spin_rate_tolerance_rpm: self.spin_rate_tolerance_rpm,
+            reference_elements: OrbitalElementsDeg {
+                a_m: self.ref_a_m,
+                e: self.ref_e,
+                i_deg: self.ref_i_deg,
+                raan_deg: self.ref_raan_deg,
+                argp_deg: self.ref_argp_deg,
+                mean_anomaly_deg: self.ref_mean_anomaly_deg,
+            },
+            reference_epoch,
+            active: self.active,
+        })
+    }
+}
+
+/// `SELECT <every satellite column> FROM satellites <tail>` as one static string.
+macro_rules! satellite_select {
+    ($tail:literal $(,)?) => {
+        concat!(
+            "SELECT name, norad_id, inertia_x_kg_m2, inertia_y_kg_m2, inertia_z_kg_m2, mass_kg, ",
+            "static_margin_x_m, static_margin_y_m, static_margin_z_m, cross_section_m2, drag_coefficient, ",
+            "eddy_coefficient_m4_ohm, sun_aspect_min_deg, sun_aspect_max_deg, pointing_tolerance_deg, ",
+            "spin_rate_tolerance_rpm, ref_a_m, ref_e, ref_i_deg, ref_raan_deg, ref_argp_deg, ",
+            "ref_mean_anomaly_deg, reference_epoch_utc, active FROM satellites ",
+            $tail
+        )
+    };
+}
+
+pub(super) async fn insert_satellite_row<'e, E>(exec: E, s: &Satellite) -> Result<(), sqlx::Error>
+where
+    E: sqlx::Executor<'e, Database = sqlx::Sqlite>,
+{
+    let query = sqlx::query(
+        "INSERT INTO satellites (name, norad_id, inertia_x_kg_m2, inertia_y_kg_m2, inertia_z_kg_m2, \
+         mass_kg, static_margin_x_m, static_margin_y_m, static_margin_z_m, cross_section_m2, \
+         drag_coefficient, eddy_coefficient_m4_ohm, sun_aspect_min_deg, sun_aspect_max_deg, \
+         pointing_tolerance_deg, spin_rate_tolerance_rpm, ref_a_m, ref_e, ref_i_deg, ref_raan_deg, \
+         ref_argp_deg, ref_mean_anomaly_deg, reference_epoch_utc, active) \
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+    )
+    .bind(s.name.clone());
+    bind_satellite_parameters(query, s).execute(exec).await?;
+    Ok(())
+}
+
+/// Binds a satellite's parameters, `norad_id` through `active` in the column order of the
+/// `satellites` table — shared by the insert and the update so a new column is bound once.
+fn bind_satellite_parameters<'q>(
+    query: sqlx::query::Query<'q, sqlx::Sqlite, sqlx::sqlite::SqliteArguments>,
+    s: &Satellite,
+) -> sqlx::query::Query<'q, sqlx::Sqlite, sqlx::sqlite::SqliteArguments> {
+    query
+        .bind(s.norad_id.map(i64::from))
+        .bind(s.inertia_kg_m2[0])
+        .bind(s.inertia_kg_m2[1])
+        .bind(s.inertia_kg_m2[2])
+        .bind(s.mass_kg)
+        .bind(s.static_margin_m[0])
+        .bind(s.static_margin_m[1])
+        .bind(s.static_margin_m[2])
+        .bind(s.cross_section_m2)
+        .bind(s.drag_coefficient)
+        .bind(s.eddy_coefficient_m4_ohm)
+        .bind(s.sun_aspect_min_deg)
+        .bind(s.sun_aspect_max_deg)
+        .bind(s.pointing_tolerance_deg)
+        .bind(s.spin_rate_tolerance_rpm)
+        .bind(s.reference_elements.a_m)
+        .bind(s.reference_elements.e)
+        .bind(s.reference_elements.i_deg)
+        .bind(s.reference_elements.raan_deg)
+        .bind(s.reference_elements.argp_deg)
+        .bind(s.reference_elements.mean_anomaly_deg)
+        .bind(s.reference_epoch.format(EPOCH_FMT).to_string())
+        .bind(s.active)
+}
+
+impl Store {
+    /// Every satellite, by name.
+    pub async fn list_satellites(&self) -> StoreResult<Vec<Satellite>> {
+        let sql: &'static str = satellite_select!("ORDER BY name");
+        let rows: Vec<SatelliteRow> = sqlx::query_as(sql).fetch_all(&self.pool).await?;
+        rows.into_iter().map(SatelliteRow::into_domain).collect()
+    }
+
+    /// One satellite by name.
+    pub async fn get_satellite(&self, name: &str) -> StoreResult<Satellite> {
+        let sql: &'static str = satellite_select!("WHERE name = ?");
+        let row: Option<SatelliteRow> = sqlx::query_as(sql)
+            .bind(name.to_owned())
+            .fetch_optional(&self.pool)
+            .await?;
+        row.ok_or_else(|| StoreError::NotFound {
+            entity: "satellite",
+            key: name.to_owned(),
+        })?
+        .into_domain()
+    }
+
+    /// Adds a satellite; [`StoreError::Conflict`] when the name is taken.
+    pub async fn create_satellite(&self, s: &Satellite) -> StoreResult<()> {
+        insert_satellite_row(&self.pool, s).await.map_err(|e| {
+            if is_unique_violation(&e) {
+                StoreError::Conflict {
+                    entity: "satellite",
+                    key: s.name.clone(),
+                }
+            } else {
+                e.into()
+            }
+        })
+    }
+
+    /// Replaces the parameters of the satellite called `name` (its name stays).
+    pub async fn update_satellite(&self, name: &str, s: &Satellite) -> StoreResult<()> {
+        let query = sqlx::query(
+            "UPDATE satellites SET norad_id = ?, inertia_x_kg_m2 = ?, inertia_y_kg_m2 = ?, \
+             inertia_z_kg_m2 = ?, mass_kg = ?, static_margin_x_m = ?, static_margin_y_m = ?, \
+             static_margin_z_m = ?, cross_section_m2 = ?, drag_coefficient = ?, \
+             eddy_coefficient_m4_ohm = ?, sun_aspect_min_deg = ?, sun_aspect_max_deg = ?, \
+             pointing_tolerance_deg = ?, spin_rate_tolerance_rpm = ?, ref_a_m = ?, ref_e = ?, \
+             ref_i_deg = ?, ref_raan_deg = ?, ref_argp_deg = ?, ref_mean_anomaly_deg = ?, \
+             reference_epoch_utc = ?, active = ?, updated_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now') \
+             WHERE name = ?",
+        );
+        let result = bind_satellite_parameters(query, s)
+            .bind(name.to_owned())
+            .execute(&self.pool)
+            .await?;
+        if result.rows_affected() == 0 {
+            return Err(StoreError::NotFound {
+                entity: "satellite",
+                key: name.to_owned(),
+            });
+        }
+        Ok(())
+    }
+
+    /// Deletes a satellite and its runs. With records it refuses
+    /// ([`StoreError::HasRecords`]) unless `cascade`, which deletes them too.
+    pub async fn delete_satellite(&self, name: &str, cascade: bool) -> StoreResult<()> {
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let id = satellite_id(&mut *tx, name).await?;
+        let records: i64 =
+            sqlx::query_scalar("SELECT COUNT(*) FROM records WHERE satellite_id = ?")
+                .bind(id)
+                .fetch_one(&mut *tx)
+                .await?;
+        if records > 0 && !cascade {
+            return Err(StoreError::HasRecords {
+                name: name.to_owned(),
+                records,
+            });
+        }
+        sqlx::query("DELETE FROM records WHERE satellite_id = ?")
+            .bind(id)
+            .execute(&mut *tx)
+            .await?;
+        sqlx::query("DELETE FROM satellites WHERE id = ?")
+            .bind(id)
+            .execute(&mut *tx)
+            .await?;
+        tx.commit().await?;
+        Ok(())
+    }
+}

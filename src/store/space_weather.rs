@@ -1,0 +1,85 @@
+//! The `space_weather` table: the daily inputs of the TD88 density model.
+
+use chrono::NaiveDate;
+use serde::{Deserialize, Serialize};
+
+use super::{DATE_FMT, Store, StoreResult, parse_date};
+
+/// One day of space-weather inputs for the TD88 thermosphere model.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SpaceWeatherDay {
+    /// The day (UTC).
+    pub date: NaiveDate,
+    /// Daily 10.7 cm solar flux F10.7 (solar flux units, 10⁻²² W m⁻² Hz⁻¹).
+    pub f107_sfu: f64,
+    /// 81-day centred mean of F10.7 (sfu).
+    pub f107_81d_sfu: f64,
+    /// Planetary geomagnetic index Kp (0–9).
+    pub kp: f64,
+}
+
+/// A `space_weather` row.
+#[derive(sqlx::FromRow)]
+struct SpaceWeatherRow {
+    date: String,
+    f107_sfu: f64,
+    f107_81d_sfu: f64,
+    kp: f64,
+}
+
+impl SpaceWeatherRow {
+    fn into_day(self) -> StoreResult<SpaceWeatherDay> {
+        Ok(SpaceWeatherDay {
+            date: parse_date(&self.date)?,
+            f107_sfu: self.f107_sfu,
+            f107_81d_sfu: self.f107_81d_sfu,
+            kp: self.kp,
+        })
+    }
+}
+
+impl Store {
+    /// Every stored space-weather day, by date.
+    pub async fn list_space_weather(&self) -> StoreResult<Vec<SpaceWeatherDay>> {
+        let rows: Vec<SpaceWeatherRow> = sqlx::query_as(
+            "SELECT date, f107_sfu, f107_81d_sfu, kp FROM space_weather ORDER BY date",
+        )
+        .fetch_all(&self.pool)
+        .await?;
+        rows.into_iter().map(SpaceWeatherRow::into_day).collect()
+    }
+
+    /// Inserts or replaces space-weather days in one transaction.
+    pub async fn put_space_weather(
+        &self,
+        days: &[SpaceWeatherDay],
+        source: &str,
+    ) -> StoreResult<()> {
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        for d in days {
+            upsert_space_weather(&mut tx, d, source).await?;
+        }
+        tx.commit().await?;
+        Ok(())
+    }
+}
+
+async fn upsert_space_weather(
+    conn: &mut sqlx::SqliteConnection,
+    d: &SpaceWeatherDay,
+    source: &str,
+) -> Result<(), sqlx::Error> {
+    sqlx::query(
+        "INSERT INTO space_weather (date, f107_sfu, f107_81d_sfu, kp, source) VALUES (?, ?, ?, ?, ?) \
+         ON CONFLICT (date) DO UPDATE SET f107_sfu = excluded.f107_sfu, \
+         f107_81d_sfu = excluded.f107_81d_sfu, kp = excluded.kp, source = excluded.source",
+    )
+    .bind(d.date.format(DATE_FMT).to_string())
+    .bind(d.f107_sfu)
+    .bind(d.f107_81d_sfu)
+    .bind(d.kp)
+    .bind(source.to_owned())
+    .execute(conn)
+    .await?;
+    Ok(())
+}
