@@ -314,7 +314,7 @@ async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
         .collect();
     let outside: Vec<_> = forecast
         .iter()
-        .filter(|r| r.sun_aspect_deg.unwrap() > 90.5)
+        .filter(|r| r.sun_aspect_deg > 90.5)
         .collect();
     assert!(
         !outside.is_empty() && outside.len() < forecast.len(),
@@ -322,7 +322,7 @@ async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
     );
     let worst = outside
         .iter()
-        .map(|r| r.sun_aspect_deg.unwrap() - 90.5)
+        .map(|r| r.sun_aspect_deg - 90.5)
         .fold(0.0, f64::max);
 
     let alerts = e.store.list_alerts(true, Some("SCD2")).await.unwrap();

@@ -21,8 +21,9 @@ use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiJson, ApiPath, ApiQuery};
 use super::records::check_range;
 use crate::domain::SpaceWeatherPeriod;
+use crate::predict::PredictionRow;
 use crate::predict::{self, Mode, Model, PredictError, PredictOptions};
-use crate::store::{NewRun, RunHeader, RunMode, StoredPredictionRow, StoredRun};
+use crate::store::{NewRun, RunHeader, RunMode, StoredRun};
 
 /// A run's header (as listed).
 #[derive(Debug, Serialize, ToSchema)]
@@ -89,7 +90,7 @@ pub struct RunDto {
     #[serde(flatten)]
     pub run: RunSummaryDto,
     /// The rows, by date: every record date after the start, then the forecast.
-    pub rows: Vec<StoredPredictionRow>,
+    pub rows: Vec<PredictionRow>,
 }
 
 impl From<StoredRun> for RunDto {
@@ -315,7 +316,7 @@ pub async fn post_prediction(
         horizon_days,
         summary: serde_json::to_value(&run.summary).map_err(|e| ApiError::internal(&e))?,
         metadata: serde_json::to_value(&run.metadata).map_err(|e| ApiError::internal(&e))?,
-        rows: run.rows.iter().map(StoredPredictionRow::from).collect(),
+        rows: run.rows.clone(),
     };
     let id = state.store.insert_run(&new_run).await?;
     state.invalidate_predictions(&name);

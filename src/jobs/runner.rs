@@ -34,7 +34,7 @@ use crate::products::{ForecastSample, ProductError, ProductMeta, aem::write_aem,
 use crate::rules::alerts::{AlertKind, DayView, constraint_alerts, data_alerts};
 use crate::rules::scoring::{ForecastPoint, score_forecasts};
 use crate::store::jobs::{AlertSync, Claim, Job, JobStatus};
-use crate::store::{NewRun, RunMode, Store, StoreError, StoredPredictionRow};
+use crate::store::{NewRun, RunMode, Store, StoreError};
 
 /// The job kind stored in `jobs.kind`.
 pub const NIGHTLY: &str = "nightly";
@@ -467,7 +467,7 @@ impl NightlyRunner {
                 horizon_days: cfg.horizon_days,
                 summary: serde_json::to_value(&run.summary).unwrap_or_default(),
                 metadata: serde_json::to_value(&run.metadata).unwrap_or_default(),
-                rows: run.rows.iter().map(StoredPredictionRow::from).collect(),
+                rows: run.rows.clone(),
             };
             let id = self.store.insert_run(&new_run).await?;
             self.store

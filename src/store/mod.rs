@@ -24,7 +24,7 @@ pub mod tokens;
 
 pub use bundled_load::BundledLoad;
 pub use records::{ImportOutcome, OnConflict};
-pub use runs::{NewRun, RunHeader, RunMode, StoredPredictionRow, StoredRun};
+pub use runs::{NewRun, RunHeader, RunMode, StoredRun};
 pub use space_weather::SpaceWeatherDay;
 pub use tokens::{Role, TokenInfo};
 

@@ -5,6 +5,8 @@ use std::str::FromStr;
 use chrono::NaiveDate;
 use serde::{Deserialize, Serialize};
 
+use crate::predict::PredictionRow;
+
 use super::{
     DATE_FMT, Store, StoreError, StoreResult, parse_date, parse_json, parse_opt_date, satellite_id,
 };
@@ -42,80 +44,6 @@ impl FromStr for RunMode {
     }
 }
 
-/// One stored row of a prediction run (the engine's row, as kept in `prediction_rows`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
-pub struct StoredPredictionRow {
-    /// Day of the prediction (00:00 UTC).
-    #[schema(value_type = String, format = Date)]
-    pub date: NaiveDate,
-    /// Predicted spin-axis right ascension α (deg).
-    pub alpha_deg: f64,
-    /// Predicted spin-axis declination δ (deg).
-    pub delta_deg: f64,
-    /// Predicted spin rate W (rpm).
-    pub w_rpm: f64,
-    /// Predicted solar aspect angle θ' (deg).
-    pub sun_aspect_deg: Option<f64>,
-    /// Recorded α (deg); empty on forecast rows.
-    pub rec_alpha_deg: Option<f64>,
-    /// Recorded δ (deg).
-    pub rec_delta_deg: Option<f64>,
-    /// Recorded W (rpm).
-    pub rec_w_rpm: Option<f64>,
-    /// Recorded θ' as given by the control centre (deg).
-    pub rec_sun_aspect_deg: Option<f64>,
-    /// θ' of the recorded axis computed with our Sun (deg).
-    pub rec_axis_sun_aspect_deg: Option<f64>,
-    /// Predicted − recorded α (deg).
-    pub d_alpha_deg: Option<f64>,
-    /// Predicted − recorded δ (deg).
-    pub d_delta_deg: Option<f64>,
-    /// Predicted − recorded W (rpm).
-    pub d_w_rpm: Option<f64>,
-    /// Predicted − recorded θ' (deg).
-    pub d_sun_aspect_deg: Option<f64>,
-    /// Pointing error θ between predicted and recorded axes (deg).
-    pub pointing_error_deg: Option<f64>,
-    /// The record follows an attitude manoeuvre (left out of the statistics).
-    pub manoeuvre: bool,
-    /// Predicted θ' outside the satellite's band.
-    pub sun_aspect_out_of_band: bool,
-    /// θ above the satellite's angular tolerance.
-    pub pointing_error_exceeded: bool,
-    /// |ΔW| above the satellite's rate tolerance.
-    pub spin_rate_error_exceeded: bool,
-    /// Recorded θ' more than 0.5° from `rec_axis_sun_aspect_deg`.
-    pub record_sun_aspect_inconsistent: bool,
-}
-
-/// The engine's row as stored (same fields, same units).
-impl From<&crate::predict::PredictionRow> for StoredPredictionRow {
-    fn from(r: &crate::predict::PredictionRow) -> Self {
-        StoredPredictionRow {
-            date: r.date,
-            alpha_deg: r.alpha_deg,
-            delta_deg: r.delta_deg,
-            w_rpm: r.w_rpm,
-            sun_aspect_deg: Some(r.sun_aspect_deg),
-            rec_alpha_deg: r.rec_alpha_deg,
-            rec_delta_deg: r.rec_delta_deg,
-            rec_w_rpm: r.rec_w_rpm,
-            rec_sun_aspect_deg: r.rec_sun_aspect_deg,
-            rec_axis_sun_aspect_deg: r.rec_axis_sun_aspect_deg,
-            d_alpha_deg: r.d_alpha_deg,
-            d_delta_deg: r.d_delta_deg,
-            d_w_rpm: r.d_w_rpm,
-            d_sun_aspect_deg: r.d_sun_aspect_deg,
-            pointing_error_deg: r.pointing_error_deg,
-            manoeuvre: r.manoeuvre,
-            sun_aspect_out_of_band: r.sun_aspect_out_of_band,
-            pointing_error_exceeded: r.pointing_error_exceeded,
-            spin_rate_error_exceeded: r.spin_rate_error_exceeded,
-            record_sun_aspect_inconsistent: r.record_sun_aspect_inconsistent,
-        }
-    }
-}
-
 /// A run to be stored.
 #[derive(Debug, Clone)]
 pub struct NewRun {
@@ -138,7 +66,7 @@ pub struct NewRun {
     /// The engine's metadata (JSON), e.g. how orbital elements were derived.
     pub metadata: serde_json::Value,
     /// The rows, in order.
-    pub rows: Vec<StoredPredictionRow>,
+    pub rows: Vec<PredictionRow>,
 }
 
 /// A stored run without its rows.
@@ -179,7 +107,7 @@ pub struct StoredRun {
     #[serde(flatten)]
     pub header: RunHeader,
     /// Its rows, in order.
-    pub rows: Vec<StoredPredictionRow>,
+    pub rows: Vec<PredictionRow>,
 }
 
 #[derive(sqlx::FromRow)]
@@ -233,13 +161,14 @@ macro_rules! run_select {
     };
 }
 
+/// A `prediction_rows` row: the engine's [`PredictionRow`] as stored, its date as text.
 #[derive(sqlx::FromRow)]
 struct PredictionRowRow {
     date: String,
     alpha_deg: f64,
     delta_deg: f64,
     w_rpm: f64,
-    sun_aspect_deg: Option<f64>,
+    sun_aspect_deg: f64,
     rec_alpha_deg: Option<f64>,
     rec_delta_deg: Option<f64>,
     rec_w_rpm: Option<f64>,
@@ -258,8 +187,8 @@ struct PredictionRowRow {
 }
 
 impl PredictionRowRow {
-    fn into_row(self) -> StoreResult<StoredPredictionRow> {
-        Ok(StoredPredictionRow {
+    fn into_row(self) -> StoreResult<PredictionRow> {
+        Ok(PredictionRow {
             date: parse_date(&self.date)?,
             alpha_deg: self.alpha_deg,
             delta_deg: self.delta_deg,
@@ -343,7 +272,7 @@ impl Store {
         Ok(id)
     }
 
-    async fn run_rows(&self, run_id: i64) -> StoreResult<Vec<StoredPredictionRow>> {
+    async fn run_rows(&self, run_id: i64) -> StoreResult<Vec<PredictionRow>> {
         let rows: Vec<PredictionRowRow> = sqlx::query_as(
             "SELECT date, alpha_deg, delta_deg, w_rpm, sun_aspect_deg, rec_alpha_deg, rec_delta_deg, \
              rec_w_rpm, rec_sun_aspect_deg, rec_axis_sun_aspect_deg, d_alpha_deg, d_delta_deg, d_w_rpm, \
