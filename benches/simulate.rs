@@ -5,26 +5,30 @@
 //! Run with `cargo bench --bench simulate`.
 
 use criterion::{Criterion, criterion_group, criterion_main};
-use spinaxis::cli::simulate::{InitialArg, SimulateArgs, TorqueArg, build_config};
-use spinaxis::physics::rigid_body::simulate;
+use spinaxis::physics::rigid_body::{TorqueSelection, simulate};
+use spinaxis::simulation::{InitialPreset, SimulationSpec, build_config_bundled};
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-fn config(torque: TorqueArg) -> spinaxis::physics::rigid_body::SimulationConfig {
-    let args = SimulateArgs {
-        satellite: "SCD1".into(),
+fn config(torque: TorqueSelection) -> spinaxis::physics::rigid_body::SimulationConfig {
+    let spec = SimulationSpec {
         duration_s: 6000.0,
         output_step_s: 300.0,
         torque,
         rtol: 1e-12,
-        initial: InitialArg::SeedTables,
-        ..SimulateArgs::default()
+        initial: InitialPreset::SeedTables,
+        ..SimulationSpec::default()
     };
-    build_config(&args).expect("SCD1 configuration").0
+    build_config_bundled("SCD1", &spec)
+        .expect("SCD1 configuration")
+        .0
 }
 
 fn bench_simulate(c: &mut Criterion) {
-    for (name, torque) in [("eddy", TorqueArg::Eddy), ("free", TorqueArg::None)] {
+    for (name, torque) in [
+        ("eddy", TorqueSelection::Eddy),
+        ("free", TorqueSelection::None),
+    ] {
         let cfg = config(torque);
         // One timed run up front so the figures are printed whatever criterion reports.
         let start = Instant::now();

@@ -8,7 +8,9 @@
 //! - [`records`]: the daily CCS/INPE records of seed 001 Tables 1 and 2
 //!   (`data/scd1_records.csv`, `data/scd2_records.csv`);
 //! - [`space_weather`]: approximate TD88 inputs for the two record spans
-//!   (`data/space_weather.csv`).
+//!   (`data/space_weather.csv`);
+//! - [`attitude_preset`]: the initial spin axis and rate of the numerical propagator's
+//!   presets (`data/simulation_presets.json`).
 //!
 //! The parsers ([`parse_satellites_json`], [`parse_records_csv`],
 //! [`parse_space_weather_csv`]) are public so that imports of operator files use exactly
@@ -27,6 +29,8 @@ pub const SCD1_RECORDS_CSV: &str = include_str!("../data/scd1_records.csv");
 pub const SCD2_RECORDS_CSV: &str = include_str!("../data/scd2_records.csv");
 /// `data/space_weather.csv`.
 pub const SPACE_WEATHER_CSV: &str = include_str!("../data/space_weather.csv");
+/// `data/simulation_presets.json` (seed 000 Table 01; ERRATA 7).
+pub const SIMULATION_PRESETS_JSON: &str = include_str!("../data/simulation_presets.json");
 
 /// Errors reading bundled or imported data.
 #[derive(Debug, Error)]
@@ -37,6 +41,16 @@ pub enum DataError {
         /// The name asked for.
         name: String,
         /// Comma-separated bundled names.
+        known: String,
+    },
+    /// No bundled initial-attitude preset of this name for this satellite.
+    #[error("no initial-attitude preset {preset:?} for satellite {satellite:?} (known: {known})")]
+    UnknownPreset {
+        /// The satellite asked for.
+        satellite: String,
+        /// The preset asked for.
+        preset: String,
+        /// Comma-separated satellites that have presets.
         known: String,
     },
     /// A CSV file could not be read (syntax, a missing column, a value of the wrong type).
@@ -383,6 +397,100 @@ pub fn records(satellite_name: &str) -> Result<Vec<DailyRecord>, DataError> {
 /// The bundled space-weather spans (approximate; see `data/space_weather.csv`).
 pub fn space_weather() -> Result<Vec<SpaceWeatherPeriod>, DataError> {
     parse_space_weather_csv("data/space_weather.csv", SPACE_WEATHER_CSV)
+}
+
+/// An initial spin axis and rate of the numerical propagator, as its source prints it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AttitudePreset {
+    /// Spin-axis right ascension α (deg).
+    pub alpha_deg: f64,
+    /// Spin-axis declination δ (deg).
+    pub delta_deg: f64,
+    /// Spin rate (rpm), when the source prints it in rpm.
+    pub spin_rate_rpm: Option<f64>,
+    /// Spin rate (rad/s), when the source prints it in rad/s.
+    pub spin_rate_rad_s: Option<f64>,
+}
+
+impl AttitudePreset {
+    /// The spin rate (rad/s), converted once from rpm where the source gives rpm.
+    pub fn spin_rate_rad_s(&self) -> f64 {
+        match (self.spin_rate_rad_s, self.spin_rate_rpm) {
+            (Some(w), _) => w,
+            (None, Some(rpm)) => crate::units::rad_s_from_rpm(rpm),
+            (None, None) => f64::NAN,
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PresetEntry {
+    satellite: String,
+    preset: String,
+    alpha_deg: f64,
+    delta_deg: f64,
+    #[serde(default)]
+    spin_rate_rpm: Option<f64>,
+    #[serde(default)]
+    spin_rate_rad_s: Option<f64>,
+}
+
+impl PresetEntry {
+    fn attitude(&self) -> AttitudePreset {
+        AttitudePreset {
+            alpha_deg: self.alpha_deg,
+            delta_deg: self.delta_deg,
+            spin_rate_rpm: self.spin_rate_rpm,
+            spin_rate_rad_s: self.spin_rate_rad_s,
+        }
+    }
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct PresetsFile {
+    #[allow(dead_code)]
+    source: String,
+    presets: Vec<PresetEntry>,
+}
+
+/// The bundled initial attitude `preset` (`table01`, `seed_tables`) of a satellite
+/// (case-insensitive name), from `data/simulation_presets.json`.
+pub fn attitude_preset(satellite: &str, preset: &str) -> Result<AttitudePreset, DataError> {
+    let file = "data/simulation_presets.json";
+    let parsed: PresetsFile =
+        serde_json::from_str(SIMULATION_PRESETS_JSON).map_err(|source| DataError::Json {
+            file: file.to_string(),
+            source,
+        })?;
+    let found = parsed
+        .presets
+        .iter()
+        .find(|p| p.satellite.eq_ignore_ascii_case(satellite) && p.preset == preset);
+    match found {
+        Some(p) if p.spin_rate_rpm.is_some() != p.spin_rate_rad_s.is_some() => Ok(p.attitude()),
+        Some(_) => Err(DataError::Invalid {
+            file: file.to_string(),
+            line: 0,
+            reason: format!(
+                "preset {preset:?} of {satellite:?} needs exactly one of spin_rate_rpm, spin_rate_rad_s"
+            ),
+        }),
+        None => {
+            let mut known: Vec<&str> = parsed
+                .presets
+                .iter()
+                .map(|p| p.satellite.as_str())
+                .collect();
+            known.dedup();
+            Err(DataError::UnknownPreset {
+                satellite: satellite.to_string(),
+                preset: preset.to_string(),
+                known: known.join(", "),
+            })
+        }
+    }
 }
 
 #[cfg(test)]

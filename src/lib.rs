@@ -6,6 +6,7 @@
 //! - [`domain`]: the satellite and daily-record types shared by every layer;
 //! - [`bundled`]: the SCD1/SCD2 data shipped in `data/`, embedded at compile time;
 //! - [`predict`]: the daily prediction engine over records (seed 001 §3.7.1);
+//! - [`simulation`]: runs of the numerical propagator of seed 000 from a plain spec;
 //! - [`cli`]: the command line (clap);
 //! - [`store`]: the SQLite store (every SQL statement); [`api`]: the HTTP API (axum);
 //!   [`config`]: the server's typed settings;
@@ -25,5 +26,6 @@ pub mod physics;
 pub mod predict;
 pub mod products;
 pub mod rules;
+pub mod simulation;
 pub mod store;
 pub mod units;

@@ -15,13 +15,13 @@
 //! - rows from t = 3300 s on in Tables 05–07 come from a different run (ERRATA 8): not used.
 
 use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
-use spinaxis::cli::simulate::{InitialArg, SimulateArgs, TorqueArg, build_config};
 use spinaxis::physics::frames::wrap_pi;
 use spinaxis::physics::quaternion::AttitudeQuaternion;
 use spinaxis::physics::rigid_body::{
     AttitudeDynamics, EddyCurrentInDipoleField, IntegratorSettings, PrincipalInertia,
-    RigidBodyState, SimulationConfig, TorqueFree, propagate, simulate,
+    RigidBodyState, SimulationConfig, TorqueFree, TorqueSelection, propagate, simulate,
 };
+use spinaxis::simulation::{InitialPreset, SimulationSpec, build_config_bundled, parse_epoch};
 
 const TABLE02: &str = include_str!("../data/validation/seed000_table02_scd1_free.csv");
 const TABLE03: &str = include_str!("../data/validation/seed000_table03_scd1_eddy.csv");
@@ -57,19 +57,18 @@ fn parse_table(text: &str) -> Vec<Row> {
 /// The seed-table configuration (ERRATA 7 initial conditions) of a satellite.
 fn seed_config(
     satellite: &str,
-    torque: TorqueArg,
+    torque: TorqueSelection,
     duration_s: f64,
     step_s: f64,
 ) -> SimulationConfig {
-    let args = SimulateArgs {
-        satellite: satellite.into(),
+    let spec = SimulationSpec {
         duration_s,
         output_step_s: step_s,
         torque,
-        initial: InitialArg::SeedTables,
-        ..SimulateArgs::default()
+        initial: InitialPreset::SeedTables,
+        ..SimulationSpec::default()
     };
-    build_config(&args).expect("config").0
+    build_config_bundled(satellite, &spec).expect("config").0
 }
 
 /// Phase of the rotation about the body z axis: the angle by which the (q3, q4) pair has
@@ -224,10 +223,10 @@ fn val_axisymmetric_nutation_matches_closed_form() {
 
 /// One orbit of the eddy run vs −(P/I_z)·∫B⊥² dt·W: returns (numerical ΔW, predicted ΔW).
 fn eddy_decay_over_one_orbit(satellite: &str) -> (f64, f64, Vec<f64>) {
-    let mut config = seed_config(satellite, TorqueArg::Eddy, 6000.0, 600.0);
+    let mut config = seed_config(satellite, TorqueSelection::Eddy, 6000.0, 600.0);
     let n = config.field.clone();
     // The orbital period from the field model's own orbit: position repeats after 2π/n.
-    let sat = spinaxis::cli::simulate::satellite_parameters(satellite).unwrap();
+    let sat = spinaxis::bundled::satellite(satellite).unwrap();
     let a = sat.reference_elements.a_m;
     let period_s =
         std::f64::consts::TAU * (a.powi(3) / spinaxis::physics::orbit::MU_EARTH_M3_S2).sqrt();
@@ -287,7 +286,7 @@ fn val_eddy_decay_over_one_orbit_matches_field_quadrature() {
 fn val_table02_scd1_torque_free() {
     // Seed 000 Table 02 (SCD1, torque-free, 1993-08-31), ERRATA 7–8.
     let table = parse_table(TABLE02);
-    let config = seed_config("SCD1", TorqueArg::None, 3000.0, 300.0);
+    let config = seed_config("SCD1", TorqueSelection::None, 3000.0, 300.0);
     let ours: Vec<_> = simulate(&config)
         .unwrap()
         .rows
@@ -380,7 +379,7 @@ fn val_table02_scd1_torque_free() {
 fn val_table05_scd2_torque_free() {
     // Seed 000 Table 05 (SCD2, torque-free, 2002-03-12), rows t ≤ 3000 s (ERRATA 8).
     let table = parse_table(TABLE05);
-    let config = seed_config("SCD2", TorqueArg::None, 3000.0, 300.0);
+    let config = seed_config("SCD2", TorqueSelection::None, 3000.0, 300.0);
     let ours: Vec<_> = simulate(&config)
         .unwrap()
         .rows
@@ -448,7 +447,7 @@ fn val_tables03_06_torqued_runs_magnitudes_and_trends() {
     ] {
         let tf = parse_table(table_free);
         let te = parse_table(table_eddy);
-        let result = simulate(&seed_config(sat, TorqueArg::Both, 3000.0, 300.0)).unwrap();
+        let result = simulate(&seed_config(sat, TorqueSelection::Both, 3000.0, 300.0)).unwrap();
         let rows = &result.rows;
         let dw_ours = rows[10].diff.unwrap().columns.r_rad_s;
         let dw_table = te[10].pqr[2] - r0_table;
@@ -515,7 +514,7 @@ fn val_tables03_06_torqued_runs_magnitudes_and_trends() {
 fn val_eddy_field_table_is_transparent() {
     // The Chebyshev table used by `simulate` (rigid_body docs) changes nothing measurable:
     // the same eddy run with the exact field model agrees to 1e-12 in W and 1e-10 in q.
-    let config = seed_config("SCD2", TorqueArg::Eddy, 600.0, 600.0);
+    let config = seed_config("SCD2", TorqueSelection::Eddy, 600.0, 600.0);
     let tabulated = simulate(&config).unwrap().rows[1].eddy.unwrap();
     let dynamics = AttitudeDynamics {
         inertia: config.inertia,
@@ -548,19 +547,18 @@ fn val_tables03_06_decay_is_reachable_with_some_epoch_hour_and_orbit_position() 
     for (sat, table_eddy, r0_table) in [("SCD1", TABLE03, 8.93992), ("SCD2", TABLE06, 3.4924)] {
         let te = parse_table(table_eddy);
         let dw_table = te[10].pqr[2] - r0_table;
-        let sat_params = spinaxis::cli::simulate::satellite_parameters(sat).unwrap();
+        let sat_params = spinaxis::bundled::satellite(sat).unwrap();
         let date = sat_params.reference_epoch.format("%Y-%m-%d").to_string();
         let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
         for hour in 0..24 {
             for nu in (0..24).map(|k| f64::from(k) * 15.0) {
-                let args = SimulateArgs {
-                    satellite: sat.into(),
-                    epoch: Some(format!("{date}T{hour:02}:00:00")),
+                let spec = SimulationSpec {
+                    epoch: Some(parse_epoch(&format!("{date}T{hour:02}:00:00")).unwrap()),
                     true_anomaly_deg: Some(nu),
-                    initial: InitialArg::SeedTables,
-                    ..SimulateArgs::default()
+                    initial: InitialPreset::SeedTables,
+                    ..SimulationSpec::default()
                 };
-                let (config, _) = build_config(&args).unwrap();
+                let (config, _) = build_config_bundled(sat, &spec).unwrap();
                 let s_hat = config.initial.attitude.body_z_equatorial();
                 let h = 5.0;
                 let mut integral = 0.0;

@@ -1,6 +1,7 @@
 //! `POST /api/v1/satellites/{name}/simulations`: the numerical attitude propagator of
-//! seed 000 (quaternion + Euler equations, eddy-current torque, DOP853) with the
-//! parameters of `spinaxis simulate`, run on the blocking thread pool (at most
+//! seed 000 (quaternion + Euler equations, eddy-current torque, DOP853) through
+//! [`crate::simulation`], the request mapped onto a [`SimulationSpec`], run on the
+//! blocking thread pool (at most
 //! [`MAX_CONCURRENT_SIMULATIONS`] at once) so it never stalls other requests. The
 //! simulated duration is bounded by `--max-simulation-s` (422 beyond).
 
@@ -15,9 +16,9 @@ use super::AppState;
 use super::auth::OperatorAuth;
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiJson, ApiPath};
-use crate::cli::simulate::{
-    DipoleStrengthArg, FormatArg, InitialArg, SimulateArgs, TorqueArg, build_config_for,
-    initial_attitude_preset, write_result,
+use crate::simulation::{
+    DEFAULT_ATOL, DEFAULT_RTOL, DipoleStrength, InitialPreset, SimulationError, SimulationSpec,
+    TorqueSelection, initial_attitude_preset, parse_epoch,
 };
 
 /// Long computations (simulations, `combined` prediction runs) running at once; more wait
@@ -82,7 +83,7 @@ fn default_output_step_s() -> f64 {
     300.0
 }
 
-/// A simulation request: the options of `spinaxis simulate`, in SI or edge units as named.
+/// A simulation request, in SI or edge units as named.
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimulationRequest {
@@ -144,13 +145,18 @@ fn check(ok: bool, field: &str, message: String) -> Result<(), ApiError> {
     }
 }
 
-/// Validates a request against the server's bound and builds the CLI's arguments.
-pub fn simulate_args(
-    name: &str,
-    req: &SimulationRequest,
-    eddy_default: f64,
-    max_s: f64,
-) -> Result<SimulateArgs, ApiError> {
+/// An invalid simulation input as a 422 naming the field; any other failure as a 500
+/// (generic body, detail logged).
+fn simulation_error(e: SimulationError) -> ApiError {
+    match e {
+        SimulationError::Invalid { field, message } => ApiError::invalid_field(field, message),
+        other => ApiError::internal(&other),
+    }
+}
+
+/// Validates a request against the server's bound and maps it onto a simulation spec
+/// (the satellite's own parameters fill what the request leaves out).
+pub fn simulation_spec(req: &SimulationRequest, max_s: f64) -> Result<SimulationSpec, ApiError> {
     if req.duration_s.is_finite() && req.duration_s > max_s {
         return Err(ApiError::new(
             StatusCode::UNPROCESSABLE_ENTITY,
@@ -180,13 +186,13 @@ pub fn simulate_args(
             req.output_step_s, req.duration_s
         ),
     )?;
-    let rtol = req.rtol.unwrap_or(1e-12);
+    let rtol = req.rtol.unwrap_or(DEFAULT_RTOL);
     check(
         (1e-14..=1e-3).contains(&rtol),
         "rtol",
         format!("{rtol} is outside [1e-14, 1e-3]"),
     )?;
-    let atol = req.atol.unwrap_or(1e-14);
+    let atol = req.atol.unwrap_or(DEFAULT_ATOL);
     check(
         atol > 0.0 && atol <= 1e-3,
         "atol",
@@ -214,34 +220,38 @@ pub fn simulate_args(
             format!("{d} is outside [-90, 90] deg"),
         )?;
     }
-    Ok(SimulateArgs {
-        satellite: name.to_owned(),
+    let epoch = req
+        .epoch
+        .as_deref()
+        .map(parse_epoch)
+        .transpose()
+        .map_err(simulation_error)?;
+    Ok(SimulationSpec {
         duration_s: req.duration_s,
         output_step_s: req.output_step_s,
         torque: match req.torque {
-            TorqueDto::Both => TorqueArg::Both,
-            TorqueDto::Eddy => TorqueArg::Eddy,
-            TorqueDto::None => TorqueArg::None,
+            TorqueDto::Both => TorqueSelection::Both,
+            TorqueDto::Eddy => TorqueSelection::Eddy,
+            TorqueDto::None => TorqueSelection::None,
         },
         rtol,
         atol,
-        format: FormatArg::Json,
         initial: match req.initial {
-            InitialDto::Table01 => InitialArg::Table01,
-            InitialDto::SeedTables => InitialArg::SeedTables,
+            InitialDto::Table01 => InitialPreset::Table01,
+            InitialDto::SeedTables => InitialPreset::SeedTables,
         },
-        eddy_coefficient: Some(req.eddy_coefficient_m4_ohm.unwrap_or(eddy_default)),
+        eddy_coefficient_m4_ohm: req.eddy_coefficient_m4_ohm,
         allow_negative_eddy: req.allow_negative_eddy,
         spin_rate_rpm: req.spin_rate_rpm,
         alpha_deg: req.alpha_deg,
         delta_deg: req.delta_deg,
-        quaternion: req.quaternion.map(|q| vec![q.q1, q.q2, q.q3, q.q4]),
-        body_rates_rad_s: req.body_rates_rad_s.map(|r| r.to_vec()),
-        epoch: req.epoch.clone(),
+        quaternion: req.quaternion.map(|q| [q.q1, q.q2, q.q3, q.q4]),
+        body_rates_rad_s: req.body_rates_rad_s,
+        epoch,
         true_anomaly_deg: req.true_anomaly_deg,
         dipole_strength: match req.dipole_strength {
-            DipoleDto::Igrf => DipoleStrengthArg::Igrf,
-            DipoleDto::Wertz => DipoleStrengthArg::Wertz,
+            DipoleDto::Igrf => DipoleStrength::Igrf,
+            DipoleDto::Wertz => DipoleStrength::Wertz,
         },
     })
 }
@@ -257,7 +267,8 @@ pub fn simulate_args(
     responses((status = 200, description = "The simulated time series", content_type = "application/json", body = Object),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody), (status = 404, body = ErrorBody),
         (status = 415, body = ErrorBody),
-        (status = 422, description = "Invalid parameter, or duration beyond the server's limit", body = ErrorBody)))]
+        (status = 422, description = "Invalid parameter, or duration beyond the server's limit", body = ErrorBody),
+        (status = 500, description = "The integrator failed", body = ErrorBody)))]
 pub async fn post_simulation(
     State(state): State<AppState>,
     _op: OperatorAuth,
@@ -265,17 +276,12 @@ pub async fn post_simulation(
     ApiJson(req): ApiJson<SimulationRequest>,
 ) -> ApiResult<Response> {
     let satellite = state.store.get_satellite(&name).await?;
-    let mut args = simulate_args(
-        &satellite.name,
-        &req,
-        satellite.eddy_coefficient_m4_ohm,
-        state.settings.max_simulation_s,
-    )?;
+    let mut spec = simulation_spec(&req, state.settings.max_simulation_s)?;
     // A satellite without a seed 000 preset starts, where the request does not say, from
     // its latest stored record's spin axis and rate.
-    let incomplete =
-        args.alpha_deg.is_none() || args.delta_deg.is_none() || args.spin_rate_rpm.is_none();
-    if incomplete && initial_attitude_preset(&satellite.name, args.initial).is_err() {
+    if !spec.has_explicit_attitude()
+        && initial_attitude_preset(&satellite.name, spec.initial).is_err()
+    {
         let latest = state
             .store
             .list_records(&satellite.name, None, None)
@@ -290,31 +296,26 @@ pub async fn post_simulation(
                 ),
             ));
         };
-        args.alpha_deg = args.alpha_deg.or(Some(latest.alpha_deg));
-        args.delta_deg = args.delta_deg.or(Some(latest.delta_deg));
-        args.spin_rate_rpm = args.spin_rate_rpm.or(Some(latest.w_rpm));
+        spec.alpha_deg = spec.alpha_deg.or(Some(latest.alpha_deg));
+        spec.delta_deg = spec.delta_deg.or(Some(latest.delta_deg));
+        spec.spin_rate_rpm = spec.spin_rate_rpm.or(Some(latest.w_rpm));
     }
     let _permit = state
         .heavy_computations
         .acquire()
         .await
         .map_err(|e| ApiError::internal(&e))?;
-    let output = tokio::task::spawn_blocking(move || -> Result<Vec<u8>, String> {
-        let (config, inputs) = build_config_for(&satellite, &args).map_err(|e| format!("{e:#}"))?;
-        let result = crate::physics::rigid_body::simulate(&config).map_err(|e| e.to_string())?;
-        let mut out = Vec::new();
-        write_result(&mut out, FormatArg::Json, &inputs, &result).map_err(|e| format!("{e:#}"))?;
-        Ok(out)
-    })
-    .await
-    .map_err(|e| ApiError::internal(&e))?
-    .map_err(|m| ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "simulation_failed", m))?;
+    let output = tokio::task::spawn_blocking(move || crate::simulation::run(&satellite, &spec))
+        .await
+        .map_err(|e| ApiError::internal(&e))?
+        .map_err(simulation_error)?;
+    let body = serde_json::to_vec_pretty(&output.report()).map_err(|e| ApiError::internal(&e))?;
     Ok((
         [(
             header::CONTENT_TYPE,
             HeaderValue::from_static("application/json"),
         )],
-        Bytes::from(output),
+        Bytes::from(body),
     )
         .into_response())
 }

@@ -7,27 +7,20 @@
 //! ```
 //!
 //! Defaults: the satellite's inertias, eddy coefficient and reference orbit/epoch (seed 000
-//! Table 01, see [`satellite_parameters`]) and the initial attitude of Table 01
+//! Table 01, the bundled `data/satellites.json`) and the initial attitude of Table 01
 //! (`--initial table01`) or the one seed 000's Tables 02–07 really started from
-//! (`--initial seed-tables`, ERRATA 7). Every value can be overridden. Degrees and rpm are
-//! converted to SI here, once.
+//! (`--initial seed-tables`, ERRATA 7). Every value can be overridden. The arguments map
+//! onto a [`SimulationSpec`]; [`crate::simulation`] builds and runs it.
 //!
 //! CSV columns: `t_s`, then for each run made (`free_`, `eddy_`, `diff_` = eddy − free)
 //! `q1,q2,q3,q4,p_rad_s,q_rad_s,r_rad_s,w_rad_s,alpha_deg,delta_deg`.
 
-use crate::domain::Satellite;
-use crate::physics::geomag::{OrbitDipoleField, TiltedDipole, WERTZ_DIPOLE_STRENGTH_T_M3};
-use crate::physics::orbit::{KeplerElements, mean_from_true};
-use crate::physics::quaternion::AttitudeQuaternion;
-use crate::physics::rigid_body::{
-    AttitudeSample, IntegrationStats, IntegratorSettings, PrincipalInertia, RigidBodyState,
-    SampleColumns, SimulationConfig, SimulationResult, TorqueSelection, output_grid_s, simulate,
+use crate::physics::rigid_body::SimulationConfig;
+use crate::simulation::{
+    DipoleStrength, EdgeColumns, InitialPreset, RUN_COLUMNS, SimulationError, SimulationInputs,
+    SimulationOutput, SimulationSpec, TorqueSelection, build_config_bundled, parse_epoch,
 };
-use crate::physics::torques::eddy::EddyCurrentTorque;
-use crate::units::{epoch_of_datetime, rad_s_from_rpm};
 use anyhow::{Context, bail};
-use chrono::{NaiveDate, NaiveDateTime};
-use nalgebra::Vector3;
 use std::io::Write;
 
 /// Which runs to make.
@@ -156,238 +149,94 @@ impl Default for SimulateArgs {
     }
 }
 
-/// The satellite's physical parameters and reference orbit: the bundled
-/// `data/satellites.json` ([`crate::bundled::satellite`]) — seed 000 Table 01 (inertias,
-/// P with |P| for SCD2 per ERRATA 6, a, e, I, Ω, ω; mean anomaly 0 = perigee and
-/// 00:00 UTC assumed, as the reports start the day at perigee).
-pub fn satellite_parameters(name: &str) -> anyhow::Result<Satellite> {
-    Ok(crate::bundled::satellite(name)?)
+impl SimulateArgs {
+    /// The library spec of these arguments (the satellite is named separately).
+    pub fn spec(&self) -> anyhow::Result<SimulationSpec> {
+        let quaternion = match &self.quaternion {
+            None => None,
+            Some(v) if v.len() == 4 => Some([v[0], v[1], v[2], v[3]]),
+            Some(v) => bail!(
+                "--quaternion needs 4 comma-separated values q1,q2,q3,q4, got {}",
+                v.len()
+            ),
+        };
+        let body_rates_rad_s = match &self.body_rates_rad_s {
+            None => None,
+            Some(v) if v.len() == 3 => Some([v[0], v[1], v[2]]),
+            Some(v) => bail!(
+                "--body-rates-rad-s needs 3 comma-separated values p,q,r, got {}",
+                v.len()
+            ),
+        };
+        let epoch = self
+            .epoch
+            .as_deref()
+            .map(parse_epoch)
+            .transpose()
+            .map_err(cli_error)?;
+        Ok(SimulationSpec {
+            duration_s: self.duration_s,
+            output_step_s: self.output_step_s,
+            torque: match self.torque {
+                TorqueArg::Both => TorqueSelection::Both,
+                TorqueArg::Eddy => TorqueSelection::Eddy,
+                TorqueArg::None => TorqueSelection::None,
+            },
+            rtol: self.rtol,
+            atol: self.atol,
+            initial: match self.initial {
+                InitialArg::Table01 => InitialPreset::Table01,
+                InitialArg::SeedTables => InitialPreset::SeedTables,
+            },
+            eddy_coefficient_m4_ohm: self.eddy_coefficient,
+            allow_negative_eddy: self.allow_negative_eddy,
+            spin_rate_rpm: self.spin_rate_rpm,
+            alpha_deg: self.alpha_deg,
+            delta_deg: self.delta_deg,
+            quaternion,
+            body_rates_rad_s,
+            epoch,
+            true_anomaly_deg: self.true_anomaly_deg,
+            dipole_strength: match self.dipole_strength {
+                DipoleStrengthArg::Igrf => DipoleStrength::Igrf,
+                DipoleStrengthArg::Wertz => DipoleStrength::Wertz,
+            },
+        })
+    }
 }
 
-/// Initial spin axis and rate of a preset: (α deg, δ deg, W rad/s).
-///
-/// - `table01`: seed 000 Table 01 as printed — SCD1 (278.34°, 77.78°, 85.4 rpm),
-///   SCD2 (267.84°, 56.77°, 33.4 rpm);
-/// - `seed-tables`: what Tables 02–07 started from (ERRATA 7) — SCD1 (278.34°, 63.70°,
-///   8.93992 rad/s), SCD2 (270.63°, 57.75°, 3.4924 rad/s).
-pub fn initial_attitude_preset(
-    satellite: &str,
-    preset: InitialArg,
-) -> anyhow::Result<(f64, f64, f64)> {
-    let rpm = rad_s_from_rpm;
-    Ok(match (satellite.to_ascii_uppercase().as_str(), preset) {
-        ("SCD1", InitialArg::Table01) => (278.34, 77.78, rpm(85.4)),
-        ("SCD2", InitialArg::Table01) => (267.84, 56.77, rpm(33.4)),
-        ("SCD1", InitialArg::SeedTables) => (278.34, 63.70, 8.93992),
-        ("SCD2", InitialArg::SeedTables) => (270.63, 57.75, 3.4924),
-        (other, _) => {
-            bail!("no initial-attitude preset for satellite {other:?} (known: SCD1, SCD2)")
+/// A simulation error in the command line's words (the flag instead of the field).
+fn cli_error(e: SimulationError) -> anyhow::Error {
+    match e {
+        SimulationError::Invalid { field, message } => {
+            let flag = match field {
+                "eddy_coefficient_m4_ohm" => "eddy-coefficient".to_string(),
+                other => other.replace('_', "-"),
+            };
+            anyhow::anyhow!("--{flag}: {message}")
         }
-    })
-}
-
-/// Parses `YYYY-MM-DD` or `YYYY-MM-DDTHH:MM:SS[.fff]` (UTC).
-pub fn parse_epoch(text: &str) -> anyhow::Result<NaiveDateTime> {
-    let t = text.trim();
-    if let Ok(dt) = NaiveDateTime::parse_from_str(t, "%Y-%m-%dT%H:%M:%S%.f") {
-        return Ok(dt);
+        other => anyhow::Error::from(other),
     }
-    if let Ok(d) = NaiveDate::parse_from_str(t, "%Y-%m-%d") {
-        return d.and_hms_opt(0, 0, 0).context("midnight");
-    }
-    bail!("invalid --epoch {text:?}: expected YYYY-MM-DD or YYYY-MM-DDTHH:MM:SS (UTC)")
-}
-
-/// What a simulation was run with (echoed in the JSON output).
-#[derive(Debug, Clone, PartialEq, serde::Serialize)]
-pub struct SimulationInputs {
-    /// Satellite name.
-    pub satellite: String,
-    /// Start epoch (UTC, ISO 8601).
-    pub epoch_utc: String,
-    /// Initial spin-axis α (deg).
-    pub alpha_deg: f64,
-    /// Initial spin-axis δ (deg).
-    pub delta_deg: f64,
-    /// Initial |ω| (rad/s).
-    pub spin_rate_rad_s: f64,
-    /// Initial quaternion q1..q4 (scalar last).
-    pub quaternion: [f64; 4],
-    /// Eddy coefficient P (m⁴/Ω).
-    pub eddy_coefficient_m4_ohm: f64,
-    /// Dipole strength K (T·m³).
-    pub dipole_strength_t_m3: f64,
-    /// Dipole tilt β (deg).
-    pub dipole_tilt_deg: f64,
-    /// East longitude of the northern geomagnetic pole (deg).
-    pub dipole_pole_longitude_deg: f64,
-    /// True anomaly at the start (deg).
-    pub true_anomaly_deg: f64,
-    /// Relative tolerance.
-    pub rtol: f64,
-    /// Absolute tolerance.
-    pub atol: f64,
 }
 
 /// Builds the simulation of `args` (defaults, presets and overrides, converted to SI).
 pub fn build_config(args: &SimulateArgs) -> anyhow::Result<(SimulationConfig, SimulationInputs)> {
-    build_config_for(&satellite_parameters(&args.satellite)?, args)
+    build_config_bundled(&args.satellite, &args.spec()?).map_err(cli_error)
 }
 
-/// [`build_config`] for a given satellite (e.g. one stored through the API): its inertias,
-/// eddy coefficient, reference orbit and epoch are the defaults. The initial attitude
-/// comes from `--alpha-deg`, `--delta-deg` and `--spin-rate-rpm` where all three are
-/// given, otherwise from the `--initial` preset (SCD1 and SCD2 only).
-pub fn build_config_for(
-    sat: &Satellite,
-    args: &SimulateArgs,
-) -> anyhow::Result<(SimulationConfig, SimulationInputs)> {
-    let [ix, iy, iz] = sat.inertia_kg_m2;
-    let inertia = PrincipalInertia::new(ix, iy, iz)?;
-    let p = args.eddy_coefficient.unwrap_or(sat.eddy_coefficient_m4_ohm);
-    let eddy = if args.allow_negative_eddy {
-        EddyCurrentTorque::new_allow_negative(p)?
-    } else {
-        EddyCurrentTorque::new(p)?
-    };
-
-    let epoch_dt = match &args.epoch {
-        Some(text) => parse_epoch(text)?,
-        None => sat.reference_epoch,
-    };
-    let epoch = epoch_of_datetime(&epoch_dt);
-    let re = sat.reference_elements;
-    let mean_anomaly_rad = match args.true_anomaly_deg {
-        Some(nu) if !nu.is_finite() => bail!("--true-anomaly-deg must be finite"),
-        Some(nu) => mean_from_true(nu.to_radians(), re.e),
-        None => re.mean_anomaly_deg.to_radians(),
-    };
-    let elements = KeplerElements {
-        mean_anomaly_rad,
-        ..re.to_kepler()
-    };
-    let mut dipole = TiltedDipole::bundled_at(epoch)?;
-    if args.dipole_strength == DipoleStrengthArg::Wertz {
-        dipole = dipole.with_strength_t_m3(WERTZ_DIPOLE_STRENGTH_T_M3);
-    }
-    let field = OrbitDipoleField::new(dipole, &elements, epoch)?;
-
-    let (alpha0, delta0, w0) = match (args.alpha_deg, args.delta_deg, args.spin_rate_rpm) {
-        (Some(a), Some(d), Some(w)) => (a, d, rad_s_from_rpm(w)),
-        _ => initial_attitude_preset(&sat.name, args.initial)?,
-    };
-    let alpha_deg = args.alpha_deg.unwrap_or(alpha0);
-    let delta_deg = args.delta_deg.unwrap_or(delta0);
-    let w_rad_s = match args.spin_rate_rpm {
-        Some(rpm) if !(rpm.is_finite()) => bail!("--spin-rate-rpm must be finite"),
-        Some(rpm) => rad_s_from_rpm(rpm),
-        None => w0,
-    };
-    let from_axis =
-        RigidBodyState::from_spin_axis(alpha_deg.to_radians(), delta_deg.to_radians(), w_rad_s)?;
-    let attitude = match &args.quaternion {
-        None => from_axis.attitude,
-        Some(v) if v.len() == 4 => AttitudeQuaternion::new(v[0], v[1], v[2], v[3]),
-        Some(v) => bail!(
-            "--quaternion needs 4 comma-separated values q1,q2,q3,q4, got {}",
-            v.len()
-        ),
-    };
-    let omega = match &args.body_rates_rad_s {
-        None => from_axis.omega_body_rad_s,
-        Some(v) if v.len() == 3 => Vector3::new(v[0], v[1], v[2]),
-        Some(v) => bail!(
-            "--body-rates-rad-s needs 3 comma-separated values p,q,r, got {}",
-            v.len()
-        ),
-    };
-    let initial = RigidBodyState::from_quaternion_and_rates(attitude, omega)?;
-    let (alpha_rad, delta_rad) = initial.spin_axis_ra_dec_rad();
-
-    let torque = match args.torque {
-        TorqueArg::Both => TorqueSelection::Both,
-        TorqueArg::Eddy => TorqueSelection::Eddy,
-        TorqueArg::None => TorqueSelection::None,
-    };
-    let settings = IntegratorSettings {
-        rtol: args.rtol,
-        atol: args.atol,
-        ..IntegratorSettings::default()
-    };
-    let output_times_s = output_grid_s(args.duration_s, args.output_step_s)?;
-    let inputs = SimulationInputs {
-        satellite: sat.name.clone(),
-        epoch_utc: epoch_dt.format("%Y-%m-%dT%H:%M:%S%.3f").to_string(),
-        alpha_deg: alpha_rad.to_degrees(),
-        delta_deg: delta_rad.to_degrees(),
-        spin_rate_rad_s: initial.omega_body_rad_s.norm(),
-        quaternion: initial.attitude.to_array(),
-        eddy_coefficient_m4_ohm: eddy.coefficient_m4_ohm(),
-        dipole_strength_t_m3: dipole.strength_t_m3,
-        dipole_tilt_deg: dipole.tilt_rad.to_degrees(),
-        dipole_pole_longitude_deg: dipole.pole_east_longitude_rad.to_degrees(),
-        true_anomaly_deg: crate::physics::orbit::true_from_mean(mean_anomaly_rad, re.e)
-            .to_degrees(),
-        rtol: args.rtol,
-        atol: args.atol,
-    };
-    Ok((
-        SimulationConfig {
-            inertia,
-            initial,
-            field,
-            eddy,
-            torque,
-            output_times_s,
-            settings,
-        },
-        inputs,
-    ))
+fn values(c: &Option<EdgeColumns>) -> Option<[f64; 10]> {
+    c.as_ref().map(EdgeColumns::values)
 }
 
-/// Column names of one run, without prefix (CSV and JSON).
-pub const RUN_COLUMNS: [&str; 10] = [
-    "q1",
-    "q2",
-    "q3",
-    "q4",
-    "p_rad_s",
-    "q_rad_s",
-    "r_rad_s",
-    "w_rad_s",
-    "alpha_deg",
-    "delta_deg",
-];
-
-/// The values of one run's columns in the order of [`RUN_COLUMNS`], at the edge units
-/// (angles in degrees).
-fn edge_columns(c: &SampleColumns) -> [f64; 10] {
-    [
-        c.q1,
-        c.q2,
-        c.q3,
-        c.q4,
-        c.p_rad_s,
-        c.q_rad_s,
-        c.r_rad_s,
-        c.spin_rate_rad_s,
-        c.alpha_rad.to_degrees(),
-        c.delta_rad.to_degrees(),
-    ]
-}
-
-fn sample_columns(s: &AttitudeSample) -> [f64; 10] {
-    edge_columns(&s.columns())
-}
-
-/// Writes the result in `format`.
+/// Writes a finished simulation in `format`.
 pub fn write_result(
     out: &mut dyn Write,
     format: FormatArg,
-    inputs: &SimulationInputs,
-    result: &SimulationResult,
+    output: &SimulationOutput,
 ) -> anyhow::Result<()> {
-    let first = result.rows.first().context("no output rows")?;
+    let report = output.report();
+    let inputs = &report.inputs;
+    let first = report.rows.first().context("no output rows")?;
     let mut prefixes = Vec::new();
     if first.free.is_some() {
         prefixes.push("free");
@@ -398,18 +247,11 @@ pub fn write_result(
     if first.diff.is_some() {
         prefixes.push("diff");
     }
-    let row_values = |row: &crate::physics::rigid_body::SimulationRow| -> Vec<[f64; 10]> {
-        let mut v = Vec::new();
-        if let Some(s) = &row.free {
-            v.push(sample_columns(s));
-        }
-        if let Some(s) = &row.eddy {
-            v.push(sample_columns(s));
-        }
-        if let Some(d) = &row.diff {
-            v.push(edge_columns(&d.columns));
-        }
-        v
+    let row_values = |row: &crate::simulation::ReportRow| -> Vec<[f64; 10]> {
+        [values(&row.free), values(&row.eddy), values(&row.diff)]
+            .into_iter()
+            .flatten()
+            .collect()
     };
     match format {
         FormatArg::Csv => {
@@ -419,7 +261,7 @@ pub fn write_result(
                 header.extend(RUN_COLUMNS.iter().map(|c| format!("{p}_{c}")));
             }
             w.write_record(&header)?;
-            for row in &result.rows {
+            for row in &report.rows {
                 let mut rec = vec![format!("{}", row.t_s)];
                 for vals in row_values(row) {
                     rec.extend(vals.iter().map(|x| format!("{x:.17e}")));
@@ -429,39 +271,7 @@ pub fn write_result(
             w.flush()?;
         }
         FormatArg::Json => {
-            let stats = |s: &Option<IntegrationStats>| {
-                s.map(|s| {
-                    serde_json::json!({
-                        "rhs_evaluations": s.rhs_evaluations,
-                        "accepted_steps": s.accepted_steps,
-                        "rejected_steps": s.rejected_steps,
-                    })
-                })
-            };
-            let rows: Vec<serde_json::Value> = result
-                .rows
-                .iter()
-                .map(|row| {
-                    let mut obj = serde_json::Map::new();
-                    obj.insert("t_s".into(), serde_json::json!(row.t_s));
-                    for (p, vals) in prefixes.iter().zip(row_values(row)) {
-                        let run: serde_json::Map<String, serde_json::Value> = RUN_COLUMNS
-                            .iter()
-                            .zip(vals.iter())
-                            .map(|(c, x)| ((*c).to_string(), serde_json::json!(x)))
-                            .collect();
-                        obj.insert((*p).to_string(), serde_json::Value::Object(run));
-                    }
-                    serde_json::Value::Object(obj)
-                })
-                .collect();
-            let doc = serde_json::json!({
-                "inputs": inputs,
-                "quaternion_convention": "scalar last [q1,q2,q3,q4], body relative to equatorial (seed 000 eq. 04)",
-                "stats": {"free": stats(&result.free_stats), "eddy": stats(&result.eddy_stats)},
-                "rows": rows,
-            });
-            serde_json::to_writer_pretty(&mut *out, &doc)?;
+            serde_json::to_writer_pretty(&mut *out, &report)?;
             writeln!(out)?;
         }
         FormatArg::Table => {
@@ -506,7 +316,7 @@ pub fn write_result(
                     "alpha_deg",
                     "delta_deg"
                 )?;
-                for row in &result.rows {
+                for row in &report.rows {
                     let v = row_values(row)[k];
                     writeln!(
                         out,
@@ -515,7 +325,10 @@ pub fn write_result(
                     )?;
                 }
             }
-            for (name, s) in [("free", &result.free_stats), ("eddy", &result.eddy_stats)] {
+            for (name, s) in [
+                ("free", &output.result.free_stats),
+                ("eddy", &output.result.eddy_stats),
+            ] {
                 if let Some(s) = s {
                     writeln!(
                         out,
@@ -531,9 +344,10 @@ pub fn write_result(
 
 /// Runs `spinaxis simulate`, writing to `out`.
 pub fn run_to(args: &SimulateArgs, out: &mut dyn Write) -> anyhow::Result<()> {
-    let (config, inputs) = build_config(args)?;
-    let result = simulate(&config)?;
-    write_result(out, args.format, &inputs, &result)
+    let spec = args.spec()?;
+    let sat = crate::bundled::satellite(&args.satellite)?;
+    let output = crate::simulation::run(&sat, &spec).map_err(cli_error)?;
+    write_result(out, args.format, &output)
 }
 
 /// Runs `spinaxis simulate`, writing to standard output.
@@ -546,7 +360,10 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::physics::geomag::WERTZ_DIPOLE_STRENGTH_T_M3;
+    use crate::physics::rigid_body::simulate;
     use clap::Parser;
+    use nalgebra::Vector3;
 
     #[derive(Debug, clap::Parser)]
     struct Cli {
