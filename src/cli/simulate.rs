@@ -301,20 +301,11 @@ pub fn write_result(
                     "\n[{p}]{}",
                     if *p == "diff" { " (eddy − free)" } else { "" }
                 )?;
+                let c = RUN_COLUMNS;
                 writeln!(
                     out,
                     "{:>8} {:>13} {:>13} {:>13} {:>13} {:>12} {:>12} {:>14} {:>14} {:>11} {:>11}",
-                    "t_s",
-                    "q1",
-                    "q2",
-                    "q3",
-                    "q4",
-                    "p_rad_s",
-                    "q_rad_s",
-                    "r_rad_s",
-                    "w_rad_s",
-                    "alpha_deg",
-                    "delta_deg"
+                    "t_s", c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], c[8], c[9]
                 )?;
                 for row in &report.rows {
                     let v = row_values(row)[k];

@@ -82,23 +82,15 @@ pub enum SpinAveragedError {
     Integrator(String),
 }
 
-/// Checks `s` is usable by eqs. (48)–(50): finite, W > 0 and the axis at least 1e-6 rad
-/// from a celestial pole (dα/dt divides by cos δ).
+/// Checks `s` is usable by eqs. (48)–(50) ([`SpinState::validate_with_pole_margin`], the
+/// axis at least 1e-6 rad from a celestial pole since dα/dt divides by cos δ).
 fn validate_state(s: &SpinState) -> Result<(), SpinAveragedError> {
-    let ok = s.alpha_rad.is_finite()
-        && s.delta_rad.is_finite()
-        && s.spin_rate_rad_s.is_finite()
-        && s.spin_rate_rad_s > 0.0
-        && s.delta_rad.abs() < std::f64::consts::FRAC_PI_2 - 1e-6;
-    if ok {
-        Ok(())
-    } else {
-        Err(SpinAveragedError::InvalidState {
+    s.validate_with_pole_margin(1e-6)
+        .map_err(|_| SpinAveragedError::InvalidState {
             alpha_rad: s.alpha_rad,
             delta_rad: s.delta_rad,
             w_rad_s: s.spin_rate_rad_s,
         })
-    }
 }
 
 /// Integrator settings (DOP853).

@@ -67,13 +67,18 @@ impl SpinState {
     }
 
     /// Checks the state is usable by the spin-axis equations (53)–(54): finite, W > 0 and
-    /// the axis not at a celestial pole (dα/dt divides by cos δ).
+    /// the axis not at a celestial pole (dα/dt divides by cos δ; margin 1e-9 rad).
     pub fn validate(&self) -> Result<(), TorqueError> {
+        self.validate_with_pole_margin(1e-9)
+    }
+
+    /// [`SpinState::validate`] with the axis at least `pole_margin_rad` from a pole.
+    pub fn validate_with_pole_margin(&self, pole_margin_rad: f64) -> Result<(), TorqueError> {
         let ok = self.alpha_rad.is_finite()
             && self.delta_rad.is_finite()
             && self.spin_rate_rad_s.is_finite()
             && self.spin_rate_rad_s > 0.0
-            && self.delta_rad.abs() < std::f64::consts::FRAC_PI_2 - 1e-9;
+            && self.delta_rad.abs() < std::f64::consts::FRAC_PI_2 - pole_margin_rad;
         if ok {
             Ok(())
         } else {
