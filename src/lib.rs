@@ -9,9 +9,14 @@
 //!   seed001-as-published, combined);
 //! - [`predict`]: the daily prediction engine over records (seed 001 §3.7.1);
 //! - [`evaluate`]: honest scoring of any set of models against the records;
+//! - [`simulation`]: runs of the numerical propagator of seed 000 from a plain spec;
 //! - [`cli`]: the command line (clap);
 //! - [`store`]: the SQLite store (every SQL statement); [`api`]: the HTTP API (axum);
-//!   [`config`]: the server's typed settings.
+//!   [`config`]: the server's typed settings;
+//! - [`rules`]: the pure alert and scoring rules of the nightly job, below [`store`] and
+//!   [`jobs`], which both use them;
+//! - [`units`]: the one conversion per unit pair (rpm ↔ rad/s, dates → epochs, degrees →
+//!   Kepler elements).
 
 pub mod api;
 pub mod bundled;
@@ -25,4 +30,7 @@ pub mod model;
 pub mod physics;
 pub mod predict;
 pub mod products;
+pub mod rules;
+pub mod simulation;
 pub mod store;
+pub mod units;

@@ -3,6 +3,7 @@
 
 use super::*;
 use crate::domain::{DailyRecord, OrbitalElementsDeg, Satellite};
+use crate::units::{rad_s_from_rpm, rpm_from_rad_s};
 
 /// SCD1 as in seed 000 Table 01 (inertias, orbit on 1993-08-31, P = 217.8 m⁴/Ω).
 pub(crate) fn scd1() -> Satellite {
@@ -70,10 +71,10 @@ pub(crate) fn synthetic(
     seed: u64,
 ) -> Vec<DailyRecord> {
     let start = date(1993, 8, 1);
-    let s0 = SpinAxisState {
+    let s0 = SpinState {
         alpha_rad: 237.12_f64.to_radians(),
         delta_rad: 80.60_f64.to_radians(),
-        w_rad_s: 90.02 * RPM_TO_RAD_S,
+        spin_rate_rad_s: rad_s_from_rpm(90.02),
     };
     let dates: Vec<NaiveDate> = (1..n as i64)
         .map(|k| start + chrono::Duration::days(k))
@@ -90,7 +91,7 @@ pub(crate) fn synthetic(
                 date: start + chrono::Duration::days(k as i64),
                 alpha_deg: s.alpha_rad.to_degrees() + de / s.delta_rad.cos(),
                 delta_deg: s.delta_rad.to_degrees() + dn,
-                w_rpm: s.w_rad_s / RPM_TO_RAD_S + noise.normal() * sigma_rpm,
+                w_rpm: rpm_from_rad_s(s.spin_rate_rad_s) + noise.normal() * sigma_rpm,
                 sun_aspect_deg: None,
                 elements: None,
                 attitude_manoeuvre: false,

@@ -5,8 +5,9 @@
 use super::*;
 use crate::domain::DailyRecord;
 use crate::estimate::tests::{date, model, synthetic, truth};
-use crate::estimate::{FitConfig, RPM_TO_RAD_S, TorqueParameters, record_state};
+use crate::estimate::{FitConfig, TorqueParameters, record_state};
 use crate::model::{Combined, Persistence, Predictor};
+use crate::units::{rad_s_from_rpm, rpm_from_rad_s};
 
 #[test]
 fn predictions_cannot_see_scored_days() {
@@ -111,7 +112,7 @@ fn the_spin_rate_memory_follows_a_step_in_the_axial_torque() {
     // the new level within a day or two and cut the 1-day |ΔW| at least in half.
     let m = model(1);
     let quiet = synthetic(&m, &truth(), 8, 0.002, 0.002, 5);
-    let step_rate_rad_s2 = -0.1 * RPM_TO_RAD_S / 86_400.0;
+    let step_rate_rad_s2 = rad_s_from_rpm(-0.1) / 86_400.0;
     let stepped = TorqueParameters {
         bias_sat_n_m: [0.0, 0.0, m.inertia_kg_m2[2] * step_rate_rad_s2],
         ..truth()
@@ -129,7 +130,7 @@ fn the_spin_rate_memory_follows_a_step_in_the_axial_torque() {
             date: *d,
             alpha_deg: s.alpha_rad.to_degrees(),
             delta_deg: s.delta_rad.to_degrees(),
-            w_rpm: s.w_rad_s / RPM_TO_RAD_S,
+            w_rpm: rpm_from_rad_s(s.spin_rate_rad_s),
             ..last.clone()
         });
     }

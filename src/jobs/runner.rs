@@ -27,13 +27,13 @@ use chrono::{Days, NaiveDate, Utc};
 use serde::Serialize;
 
 use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
-use crate::jobs::alerts::{AlertKind, DayView, constraint_alerts, data_alerts};
-use crate::jobs::scoring::{ForecastPoint, score_forecasts};
 use crate::model::{ModelContext, ModelError, ModelKind};
 use crate::predict::{self, Mode, PredictError, PredictOptions, PredictionRow, PredictionRun};
 use crate::products::{ForecastSample, ProductError, ProductMeta, aem::write_aem, csv::write_csv};
+use crate::rules::alerts::{AlertKind, DayView, constraint_alerts, data_alerts};
+use crate::rules::scoring::{ForecastPoint, score_forecasts};
 use crate::store::jobs::{AlertSync, Claim, Job, JobStatus};
-use crate::store::{NewRun, Store, StoreError, StoredPredictionRow};
+use crate::store::{NewRun, Store, StoreError};
 
 /// The job kind stored in `jobs.kind`.
 pub const NIGHTLY: &str = "nightly";
@@ -535,7 +535,7 @@ impl NightlyRunner {
                 horizon_days: cfg.horizon_days,
                 summary: serde_json::to_value(&run.summary).unwrap_or_default(),
                 metadata: serde_json::to_value(&run.metadata).unwrap_or_default(),
-                rows: run.rows.iter().map(StoredPredictionRow::from).collect(),
+                rows: run.rows.clone(),
             };
             let id = self.store.insert_run(&new_run).await?;
             self.store

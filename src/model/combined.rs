@@ -11,8 +11,9 @@ use super::{
     Predictor,
 };
 use crate::estimate::{
-    FitConfig, History, PreparedParameters, RPM_TO_RAD_S, SatelliteModel, prepare, record_state,
+    FitConfig, History, PreparedParameters, SatelliteModel, prepare, record_state,
 };
+use crate::units::rpm_from_rad_s;
 use chrono::NaiveDate;
 
 /// `combined` (see the module docs).
@@ -101,7 +102,7 @@ impl Predictor for Combined {
                     date: *d,
                     alpha_deg: s.alpha_rad.to_degrees(),
                     delta_deg: s.delta_rad.to_degrees(),
-                    w_rpm: s.w_rad_s / RPM_TO_RAD_S,
+                    w_rpm: rpm_from_rad_s(s.spin_rate_rad_s),
                     uncertainty: None,
                 }
             })

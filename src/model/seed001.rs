@@ -17,7 +17,7 @@
 
 use super::{ModelError, ModelKind, ModelPrediction, PredictedState, Predictor};
 use crate::domain::{DailyRecord, OrbitalElementsDeg, Satellite, SpaceWeatherPeriod};
-use crate::estimate::{History, RPM_TO_RAD_S, epoch_of_date};
+use crate::estimate::History;
 use crate::physics::atmosphere::SpaceWeather;
 use crate::physics::orbit::KeplerElements;
 use crate::physics::spin_analytic;
@@ -26,6 +26,7 @@ use crate::physics::torques::SpinState;
 use crate::physics::torques::aerodynamic::{
     AerodynamicTorque, DEFAULT_SAMPLES_PER_ORBIT, DragDensity,
 };
+use crate::units::{epoch_of_date, rad_s_from_rpm, rpm_from_rad_s};
 use chrono::{Days, NaiveDate, Timelike};
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
@@ -287,7 +288,7 @@ impl Predictor for Seed001 {
         let mut spin = SpinState {
             alpha_rad: last.alpha_deg.to_radians(),
             delta_rad: last.delta_deg.to_radians(),
-            spin_rate_rad_s: last.w_rpm * RPM_TO_RAD_S,
+            spin_rate_rad_s: rad_s_from_rpm(last.w_rpm),
         };
         let mut elements = match &last.elements {
             Some(el) => kepler_from_deg(el),
@@ -302,7 +303,7 @@ impl Predictor for Seed001 {
                 date: to,
                 alpha_deg: spin.alpha_rad.to_degrees().rem_euclid(360.0),
                 delta_deg: spin.delta_rad.to_degrees(),
-                w_rpm: spin.spin_rate_rad_s / RPM_TO_RAD_S,
+                w_rpm: rpm_from_rad_s(spin.spin_rate_rad_s),
                 uncertainty: None,
             });
             if to > last.date

@@ -6,13 +6,14 @@ use super::{
     RECORD_SUN_ASPECT_CONSISTENCY_DEG, RunMetadata, Stats, Summary,
 };
 use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
-use crate::estimate::{History, epoch_of_date};
+use crate::estimate::History;
 use crate::model::seed001::{as_published_rho_s_kg_m, kepler_from_deg};
 use crate::model::{ModelContext, ModelError, ModelKind, PredictedState, Predictor, Seed001};
 use crate::physics::atmosphere::SpaceWeather;
 use crate::physics::frames::wrap_pi;
 use crate::physics::geometry::{pointing_error_rad, sun_aspect_angle_rad};
 use crate::physics::sun::sun_position;
+use crate::units::epoch_of_date;
 use chrono::{Days, NaiveDate};
 
 /// The engine's error for a model's failure while predicting from `date`.

@@ -311,7 +311,7 @@ async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
         .collect();
     let outside: Vec<_> = forecast
         .iter()
-        .filter(|r| r.sun_aspect_deg.unwrap() > 90.5)
+        .filter(|r| r.sun_aspect_deg > 90.5)
         .collect();
     assert!(
         !outside.is_empty() && outside.len() < forecast.len(),
@@ -319,7 +319,7 @@ async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
     );
     let worst = outside
         .iter()
-        .map(|r| r.sun_aspect_deg.unwrap() - 90.5)
+        .map(|r| r.sun_aspect_deg - 90.5)
         .fold(0.0, f64::max);
 
     let alerts = e.store.list_alerts(true, Some("SCD2")).await.unwrap();
@@ -467,7 +467,7 @@ async fn earlier_forecasts_are_scored_by_lead_time() {
     assert!((lead1.pointing_error_deg - row.pointing_error_deg.unwrap()).abs() < 1e-9);
     assert!((lead1.d_w_rpm - row.d_w_rpm.unwrap()).abs() < 1e-9);
     // errors grow with lead time for the open-loop forecast (seed 001 Fig. 9–11 behaviour)
-    let acc = spinaxis::jobs::scoring::accuracy_by_lead(&scores);
+    let acc = spinaxis::rules::scoring::accuracy_by_lead(&scores);
     let theta = |lead: i64| {
         acc.iter()
             .find(|a| a.mode == "daily_update" && a.lead_days == lead)

@@ -6,6 +6,7 @@
 //! tabulate them.
 
 use crate::support::dates::date;
+use chrono::NaiveDate;
 use spinaxis::estimate::{FitConfig, SatelliteModel};
 use spinaxis::evaluate::{Evaluation, evaluate};
 use spinaxis::model::{Combined, Persistence};
