@@ -46,13 +46,6 @@ const RANKS: &[(&str, u32)] = &[
 /// what it imports: (importing file, the import as written up to its module). An entry
 /// that no longer matches an import fails the test, so none outlives its import.
 const ALLOWED_UPWARD: &[(&str, &str)] = &[
-    // The store's job tables take the alert and scoring types from the jobs layer; they
-    // move to `src/rules/`, below the store.
-    ("store/jobs.rs", "crate::jobs::alerts"),
-    ("store/jobs.rs", "crate::jobs::scoring"),
-    // The HTTP simulation handler builds the command line's simulation config; both map
-    // onto the library's `simulation` module instead.
-    ("api/simulations.rs", "crate::cli::simulate"),
     // The command line opens the store, starts the server and creates tokens through the
     // API module; the shared start-up (store opening, router, token creation) belongs
     // below both.
