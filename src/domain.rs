@@ -98,3 +98,268 @@ pub struct SpaceWeatherPeriod {
     /// Geomagnetic planetary index Kp (0–9).
     pub kp: f64,
 }
+
+// ------------------------------------------------------------------- names and dates
+
+/// The pattern every satellite name matches. A name is a path segment of the API's URLs
+/// and of the products directory (`<products-dir>/<name>/`), so it can never be `.`, `..`
+/// or hold a separator.
+pub const SATELLITE_NAME_PATTERN: &str = "^[A-Za-z0-9][A-Za-z0-9_-]{0,31}$";
+
+/// Longest satellite name (bytes = characters: names are ASCII).
+pub const SATELLITE_NAME_MAX_LEN: usize = 32;
+
+/// Device names that Windows reserves in every directory (any case, with or without an
+/// extension): a product folder with such a name cannot be copied to a Windows host.
+const RESERVED_DEVICE_NAMES: &[&str] = &["CON", "PRN", "AUX", "NUL"];
+
+/// Why a satellite name is refused (the rule in words, for error messages).
+pub const SATELLITE_NAME_RULE: &str = "a satellite name is 1–32 ASCII letters, digits, '_' or '-', starting with a letter or digit \
+     (pattern ^[A-Za-z0-9][A-Za-z0-9_-]{0,31}$), and not a reserved device name \
+     (CON, PRN, AUX, NUL, COM1–COM9, LPT1–LPT9)";
+
+/// Whether `name` matches [`SATELLITE_NAME_PATTERN`] and is not a reserved device name.
+pub fn is_valid_satellite_name(name: &str) -> bool {
+    let bytes = name.as_bytes();
+    let pattern_ok = (1..=SATELLITE_NAME_MAX_LEN).contains(&bytes.len())
+        && bytes[0].is_ascii_alphanumeric()
+        && bytes
+            .iter()
+            .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'_' | b'-'));
+    if !pattern_ok {
+        return false;
+    }
+    let upper = name.to_ascii_uppercase();
+    let numbered_device = upper.len() == 4
+        && (upper.starts_with("COM") || upper.starts_with("LPT"))
+        && matches!(upper.as_bytes()[3], b'1'..=b'9');
+    !(RESERVED_DEVICE_NAMES.contains(&upper.as_str()) || numbered_device)
+}
+
+/// First year of a date spinaxis accepts (records, space weather, job dates, epochs).
+pub const FIRST_YEAR: i32 = 1900;
+/// Last year of a date spinaxis accepts.
+pub const LAST_YEAR: i32 = 2100;
+
+/// Why a date text was refused; the message names the rule, never the parser.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum DateError {
+    /// Not exactly `YYYY-MM-DD` (four-digit year, two-digit month and day, no sign, no
+    /// spaces).
+    #[error("'{text}' is not a date in the form YYYY-MM-DD")]
+    Format {
+        /// The refused text (at most 40 characters of it).
+        text: String,
+    },
+    /// The form is right but the calendar has no such day.
+    #[error("'{text}' is not a calendar day")]
+    NoSuchDay {
+        /// The refused text.
+        text: String,
+    },
+    /// A real day outside [`FIRST_YEAR`]–[`LAST_YEAR`].
+    #[error("'{text}' is outside the years {FIRST_YEAR}–{LAST_YEAR}")]
+    OutOfSpan {
+        /// The refused text.
+        text: String,
+    },
+}
+
+fn shown(text: &str) -> String {
+    text.chars().take(40).collect()
+}
+
+/// Parses a calendar day written exactly `YYYY-MM-DD` with a year in
+/// [`FIRST_YEAR`]–[`LAST_YEAR`] (ISO 8601 calendar date, basic four-digit year).
+pub fn parse_date(text: &str) -> Result<NaiveDate, DateError> {
+    let b = text.as_bytes();
+    let digits = |r: std::ops::Range<usize>| b[r].iter().all(u8::is_ascii_digit);
+    if b.len() != 10
+        || b[4] != b'-'
+        || b[7] != b'-'
+        || !digits(0..4)
+        || !digits(5..7)
+        || !digits(8..10)
+    {
+        return Err(DateError::Format { text: shown(text) });
+    }
+    let num = |r: std::ops::Range<usize>| {
+        b[r].iter()
+            .fold(0u32, |acc, d| acc * 10 + u32::from(d - b'0'))
+    };
+    let year = num(0..4) as i32;
+    let date = NaiveDate::from_ymd_opt(year, num(5..7), num(8..10))
+        .ok_or_else(|| DateError::NoSuchDay { text: shown(text) })?;
+    if !(FIRST_YEAR..=LAST_YEAR).contains(&year) {
+        return Err(DateError::OutOfSpan { text: shown(text) });
+    }
+    Ok(date)
+}
+
+/// Whether `date` lies in [`FIRST_YEAR`]–[`LAST_YEAR`].
+pub fn date_in_span(date: NaiveDate) -> bool {
+    use chrono::Datelike;
+    (FIRST_YEAR..=LAST_YEAR).contains(&date.year())
+}
+
+/// Parses a UTC date-time written exactly `YYYY-MM-DDTHH:MM:SS` (optionally with a
+/// fraction of a second `.f…`) with its date as [`parse_date`] requires.
+pub fn parse_date_time(text: &str) -> Result<chrono::NaiveDateTime, DateError> {
+    let format = || DateError::Format { text: shown(text) };
+    let (day, time) = text.split_once('T').ok_or_else(format)?;
+    let date = parse_date(day).map_err(|e| match e {
+        DateError::Format { .. } => format(),
+        DateError::NoSuchDay { .. } => DateError::NoSuchDay { text: shown(text) },
+        DateError::OutOfSpan { .. } => DateError::OutOfSpan { text: shown(text) },
+    })?;
+    let t = time.as_bytes();
+    let (hms, frac) = t.split_at(t.len().min(8));
+    let ok = hms.len() == 8
+        && hms[2] == b':'
+        && hms[5] == b':'
+        && [0, 1, 3, 4, 6, 7].iter().all(|&i| hms[i].is_ascii_digit())
+        && (frac.is_empty()
+            || (frac.len() >= 2 && frac[0] == b'.' && frac[1..].iter().all(u8::is_ascii_digit)));
+    if !ok {
+        return Err(format());
+    }
+    let n = |i: usize| u32::from(hms[i] - b'0') * 10 + u32::from(hms[i + 1] - b'0');
+    let nanos = if frac.is_empty() {
+        0
+    } else {
+        let digits: String = frac[1..].iter().take(9).map(|&d| d as char).collect();
+        format!("{digits:0<9}")
+            .parse::<u32>()
+            .map_err(|_| format())?
+    };
+    let time = chrono::NaiveTime::from_hms_nano_opt(n(0), n(3), n(6), nanos)
+        .ok_or_else(|| DateError::NoSuchDay { text: shown(text) })?;
+    Ok(date.and_time(time))
+}
+
+/// Serde helpers for the strict forms above (the API's JSON bodies use them).
+pub mod strict_serde {
+    use serde::{Deserialize, Deserializer, de::Error};
+
+    /// A `YYYY-MM-DD` date (see [`super::parse_date`]).
+    pub fn date<'de, D: Deserializer<'de>>(d: D) -> Result<chrono::NaiveDate, D::Error> {
+        let s = <std::borrow::Cow<'de, str>>::deserialize(d)?;
+        super::parse_date(&s).map_err(D::Error::custom)
+    }
+
+    /// An optional `YYYY-MM-DD` date; `null` is `None`.
+    pub fn opt_date<'de, D: Deserializer<'de>>(
+        d: D,
+    ) -> Result<Option<chrono::NaiveDate>, D::Error> {
+        let s = <Option<std::borrow::Cow<'de, str>>>::deserialize(d)?;
+        s.map(|s| super::parse_date(&s).map_err(D::Error::custom))
+            .transpose()
+    }
+
+    /// A `YYYY-MM-DDTHH:MM:SS` date-time (see [`super::parse_date_time`]).
+    pub fn date_time<'de, D: Deserializer<'de>>(d: D) -> Result<chrono::NaiveDateTime, D::Error> {
+        let s = <std::borrow::Cow<'de, str>>::deserialize(d)?;
+        super::parse_date_time(&s).map_err(D::Error::custom)
+    }
+}
+
+#[cfg(test)]
+mod names_and_dates_tests {
+    use super::*;
+
+    #[test]
+    fn satellite_names_follow_the_pattern() {
+        for ok in [
+            "SCD1",
+            "SCD2",
+            "a",
+            "CBERS-4A",
+            "x_1",
+            "COM0",
+            "CONSAT",
+            "A2345678901234567890123456789012",
+        ] {
+            assert!(is_valid_satellite_name(ok), "{ok}");
+        }
+        for bad in [
+            "",
+            ".",
+            "..",
+            "...",
+            "-",
+            "_x",
+            "a/b",
+            "a\\b",
+            "a.b",
+            "CON",
+            "con",
+            "Nul",
+            "COM1",
+            "lpt9",
+            "A23456789012345678901234567890123",
+            "SCD 1",
+            "é",
+        ] {
+            assert!(!is_valid_satellite_name(bad), "{bad}");
+        }
+    }
+
+    #[test]
+    fn dates_are_exactly_yyyy_mm_dd_within_the_span() {
+        assert_eq!(
+            parse_date("1993-08-05"),
+            Ok(NaiveDate::from_ymd_opt(1993, 8, 5).unwrap())
+        );
+        assert!(parse_date("1900-01-01").is_ok());
+        assert!(parse_date("2100-12-31").is_ok());
+        for bad in [
+            " 1993-08-05",
+            "1993-08-05 ",
+            "1993-8-6",
+            "+1993-08-07",
+            "+10000-01-01",
+            "-0001-01-01",
+            "19930805",
+            "1993/08/05",
+            "",
+            "１９９３-08-05",
+        ] {
+            assert!(
+                matches!(parse_date(bad), Err(DateError::Format { .. })),
+                "{bad}"
+            );
+        }
+        assert!(matches!(
+            parse_date("1993-02-30"),
+            Err(DateError::NoSuchDay { .. })
+        ));
+        for out in ["0000-01-01", "1899-12-31", "2101-01-01", "3000-01-01"] {
+            assert!(
+                matches!(parse_date(out), Err(DateError::OutOfSpan { .. })),
+                "{out}"
+            );
+        }
+        let msg = parse_date("1993-8-6").unwrap_err().to_string();
+        assert!(
+            msg.contains("YYYY-MM-DD") && !msg.contains("premature"),
+            "{msg}"
+        );
+    }
+
+    #[test]
+    fn date_times_are_strict_too() {
+        assert!(parse_date_time("1993-08-31T00:00:00").is_ok());
+        assert!(parse_date_time("1993-08-31T12:34:56.5").is_ok());
+        for bad in [
+            "1993-08-31",
+            "1993-08-31T0:00:00",
+            "1993-08-31 00:00:00",
+            "+1993-08-31T00:00:00",
+            "1993-08-31T00:00:00Z",
+            "1993-08-31T24:00:00",
+            "3000-01-01T00:00:00",
+        ] {
+            assert!(parse_date_time(bad).is_err(), "{bad}");
+        }
+    }
+}

@@ -13,6 +13,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Serve(args) => spinaxis::cli::serve::run(&args)?,
         Command::Token(args) => spinaxis::cli::token::run(&args)?,
         Command::Evaluate(args) => spinaxis::cli::evaluate::run(&args)?,
+        Command::Db(args) => spinaxis::cli::db::run(&args)?,
     }
     Ok(())
 }

@@ -420,7 +420,7 @@ async fn records_query_put_delete_and_bad_input() {
         .collect();
     assert_eq!(dates, ["2002-02-05", "2002-02-06", "2002-02-07"]);
     for (q, status) in [
-        ("from=2002-02-30", StatusCode::BAD_REQUEST),
+        ("from=2002-02-30", StatusCode::UNPROCESSABLE_ENTITY),
         (
             "from=2002-03-01&to=2002-02-01",
             StatusCode::UNPROCESSABLE_ENTITY,

@@ -16,17 +16,24 @@ use crate::domain::{DailyRecord, OrbitalElementsDeg, Satellite};
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ElementsDto {
-    /// Semi-major axis a (m).
+    /// Semi-major axis a (m), in (0, 1e9]; the perigee a(1−e) must be above the Earth's
+    /// equatorial radius 6 378 137 m.
+    #[schema(exclusive_minimum = 0.0, maximum = 1e9)]
     pub a_m: f64,
     /// Eccentricity e, in [0, 1).
+    #[schema(minimum = 0.0, exclusive_maximum = 1.0)]
     pub e: f64,
     /// Inclination I (deg), in [0, 180].
+    #[schema(minimum = 0.0, maximum = 180.0)]
     pub i_deg: f64,
     /// Right ascension of the ascending node Ω (deg), in [0, 360).
+    #[schema(minimum = 0.0, exclusive_maximum = 360.0)]
     pub raan_deg: f64,
     /// Argument of perigee ω (deg), in [0, 360).
+    #[schema(minimum = 0.0, exclusive_maximum = 360.0)]
     pub argp_deg: f64,
     /// Mean anomaly M (deg), in [0, 360).
+    #[schema(minimum = 0.0, exclusive_maximum = 360.0)]
     pub mean_anomaly_deg: f64,
 }
 
@@ -70,39 +77,58 @@ fn default_true() -> bool {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SatelliteDto {
-    /// Unique name: 1–64 letters, digits, '-', '_' or '.'.
-    #[schema(example = "SCD1")]
+    /// Unique name: 1–32 ASCII letters, digits, '_' or '-', starting with a letter or
+    /// digit, not a reserved device name (CON, PRN, AUX, NUL, COM1–9, LPT1–9).
+    #[schema(
+        example = "SCD1",
+        pattern = "^[A-Za-z0-9][A-Za-z0-9_-]{0,31}$",
+        min_length = 1,
+        max_length = 32
+    )]
     pub name: String,
-    /// NORAD catalogue number.
+    /// NORAD catalogue number, 1–999 999 999.
     #[serde(default)]
+    #[schema(minimum = 1, maximum = 999_999_999)]
     pub norad_id: Option<u32>,
-    /// Principal moments of inertia I_x, I_y, I_z (kg·m²), z the spin axis.
+    /// Principal moments of inertia I_x, I_y, I_z (kg·m²), z the spin axis; each in
+    /// (0, 1e8].
+    #[schema(schema_with = super::openapi_truth::inertia_schema)]
     pub inertia_kg_m2: [f64; 3],
-    /// Mass (kg).
+    /// Mass (kg), in (0, 1e6].
     #[serde(default)]
+    #[schema(exclusive_minimum = 0.0, maximum = 1e6)]
     pub mass_kg: Option<f64>,
-    /// Static margin vector me (m), satellite frame.
+    /// Static margin vector me (m), satellite frame; each component in [−100, 100].
+    #[schema(schema_with = super::openapi_truth::static_margin_schema)]
     pub static_margin_m: [f64; 3],
-    /// Drag reference cross-section S (m²).
+    /// Drag reference cross-section S (m²), in (0, 1e4].
+    #[schema(exclusive_minimum = 0.0, maximum = 1e4)]
     pub cross_section_m2: f64,
-    /// Drag coefficient C_D.
+    /// Drag coefficient C_D, in (0, 10].
+    #[schema(exclusive_minimum = 0.0, maximum = 10.0)]
     pub drag_coefficient: f64,
-    /// Eddy-current coefficient P (m⁴/Ω), ≥ 0.
+    /// Eddy-current coefficient P (m⁴/Ω), in [0, 1e5].
+    #[schema(minimum = 0.0, maximum = 1e5)]
     pub eddy_coefficient_m4_ohm: f64,
-    /// Lower edge of the solar-aspect band θ' (deg).
+    /// Lower edge of the solar-aspect band θ' (deg), in [0, 180], below the upper edge.
+    #[schema(minimum = 0.0, maximum = 180.0)]
     pub sun_aspect_min_deg: f64,
-    /// Upper edge of the solar-aspect band θ' (deg).
+    /// Upper edge of the solar-aspect band θ' (deg), in [0, 180].
+    #[schema(minimum = 0.0, maximum = 180.0)]
     pub sun_aspect_max_deg: f64,
-    /// Pointing-error tolerance (deg); default 0.5.
+    /// Pointing-error tolerance (deg), in (0, 180]; default 0.5.
     #[serde(default = "default_tolerance_deg")]
+    #[schema(exclusive_minimum = 0.0, maximum = 180.0)]
     pub pointing_tolerance_deg: f64,
-    /// Spin-rate tolerance (rpm); default 0.5.
+    /// Spin-rate tolerance (rpm), in (0, 1000]; default 0.5.
     #[serde(default = "default_tolerance_rpm")]
+    #[schema(exclusive_minimum = 0.0, maximum = 1000.0)]
     pub spin_rate_tolerance_rpm: f64,
     /// Reference orbital elements.
     pub reference_elements: ElementsDto,
     /// Epoch of the reference elements (UTC).
-    #[schema(value_type = String, example = "1993-08-31T00:00:00")]
+    #[schema(value_type = String, example = "1993-08-31T00:00:00", pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])T([01][0-9]|2[0-3]):[0-5][0-9]:[0-5][0-9](\\.[0-9]+)?$")]
+    #[serde(deserialize_with = "crate::domain::strict_serde::date_time")]
     pub reference_epoch: NaiveDateTime,
     /// Whether nightly jobs predict for it; default true.
     #[serde(default = "default_true")]
@@ -153,12 +179,11 @@ impl From<Satellite> for SatelliteDto {
     }
 }
 
-/// Whether `name` is an acceptable satellite name (it appears in URLs).
+/// Whether `name` is an acceptable satellite name (it appears in URLs and is the
+/// satellite's folder under the products directory): see
+/// [`crate::domain::SATELLITE_NAME_PATTERN`].
 pub fn valid_name(name: &str) -> bool {
-    (1..=64).contains(&name.len())
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
+    crate::domain::is_valid_satellite_name(name)
 }
 
 struct Check<'a> {
@@ -185,20 +210,24 @@ impl Check<'_> {
             );
         }
     }
-    fn positive(&mut self, field: &str, value: f64, unit: &str) {
-        if !(value.is_finite() && value > 0.0) {
-            self.fail(field, format!("{value} must be a finite number > 0 {unit}"));
+    /// `value` finite, > 0 and at most `max`.
+    fn bounded(&mut self, field: &str, value: f64, max: f64, unit: &str) {
+        if !(value.is_finite() && value > 0.0 && value <= max) {
+            self.fail(field, format!("{value} is outside (0, {max}] {unit}"));
         }
     }
-    fn finite(&mut self, field: &str, value: f64) {
-        if !value.is_finite() {
-            self.fail(field, format!("{value} must be a finite number"));
-        }
+    fn spin_rate(&mut self, field: &str, value: f64) {
+        self.bounded(field, value, super::validate::MAX_SPIN_RATE_RPM, "rpm");
     }
     fn elements(&mut self, prefix: &str, e: &OrbitalElementsDeg) {
         /// Earth's equatorial radius (m), WGS-84: a perigee below it is impossible.
         const EARTH_RADIUS_M: f64 = 6_378_137.0;
-        self.positive(&format!("{prefix}a_m"), e.a_m, "m");
+        self.bounded(
+            &format!("{prefix}a_m"),
+            e.a_m,
+            super::validate::MAX_SEMI_MAJOR_AXIS_M,
+            "m",
+        );
         self.range(&format!("{prefix}e"), e.e, 0.0, 1.0, true, "");
         if e.a_m.is_finite() && e.e.is_finite() && e.a_m * (1.0 - e.e) <= EARTH_RADIUS_M {
             self.fail(
@@ -245,25 +274,56 @@ pub fn validate_satellite(s: &Satellite) -> Vec<FieldError> {
         errors: &mut errors,
     };
     if !valid_name(&s.name) {
-        c.fail("name", "use 1–64 letters, digits, '-', '_' or '.'");
+        c.fail("name", crate::domain::SATELLITE_NAME_RULE);
     }
-    for (i, v) in s.inertia_kg_m2.iter().enumerate() {
-        c.positive(&format!("inertia_kg_m2[{i}]"), *v, "kg·m²");
+    use super::validate as v;
+    if let Some(id) = s.norad_id
+        && !(1..=v::MAX_NORAD_ID).contains(&id)
+    {
+        c.fail(
+            "norad_id",
+            format!("{id} is outside [1, {}]", v::MAX_NORAD_ID),
+        );
+    }
+    for (i, x) in s.inertia_kg_m2.iter().enumerate() {
+        c.bounded(
+            &format!("inertia_kg_m2[{i}]"),
+            *x,
+            v::MAX_INERTIA_KG_M2,
+            "kg·m²",
+        );
     }
     if let Some(m) = s.mass_kg {
-        c.positive("mass_kg", m, "kg");
+        c.bounded("mass_kg", m, v::MAX_MASS_KG, "kg");
     }
-    for (i, v) in s.static_margin_m.iter().enumerate() {
-        c.finite(&format!("static_margin_m[{i}]"), *v);
+    for (i, x) in s.static_margin_m.iter().enumerate() {
+        c.range(
+            &format!("static_margin_m[{i}]"),
+            *x,
+            -v::MAX_STATIC_MARGIN_M,
+            v::MAX_STATIC_MARGIN_M,
+            false,
+            "m",
+        );
     }
-    c.positive("cross_section_m2", s.cross_section_m2, "m²");
-    c.positive("drag_coefficient", s.drag_coefficient, "");
+    c.bounded(
+        "cross_section_m2",
+        s.cross_section_m2,
+        v::MAX_CROSS_SECTION_M2,
+        "m²",
+    );
+    c.bounded(
+        "drag_coefficient",
+        s.drag_coefficient,
+        v::MAX_DRAG_COEFFICIENT,
+        "",
+    );
     // A negative eddy coefficient would pump energy into the spin (seed 000 ERRATA 6).
     c.range(
         "eddy_coefficient_m4_ohm",
         s.eddy_coefficient_m4_ohm,
         0.0,
-        f64::MAX,
+        v::MAX_EDDY_COEFFICIENT_M4_OHM,
         false,
         "m⁴/Ω",
     );
@@ -289,8 +349,29 @@ pub fn validate_satellite(s: &Satellite) -> Vec<FieldError> {
             "must be greater than sun_aspect_min_deg",
         );
     }
-    c.positive("pointing_tolerance_deg", s.pointing_tolerance_deg, "deg");
-    c.positive("spin_rate_tolerance_rpm", s.spin_rate_tolerance_rpm, "rpm");
+    c.bounded(
+        "pointing_tolerance_deg",
+        s.pointing_tolerance_deg,
+        180.0,
+        "deg",
+    );
+    c.bounded(
+        "spin_rate_tolerance_rpm",
+        s.spin_rate_tolerance_rpm,
+        v::MAX_SPIN_RATE_RPM,
+        "rpm",
+    );
+    if !crate::domain::date_in_span(s.reference_epoch.date()) {
+        c.fail(
+            "reference_epoch",
+            format!(
+                "{} is outside the years {}–{}",
+                s.reference_epoch,
+                crate::domain::FIRST_YEAR,
+                crate::domain::LAST_YEAR
+            ),
+        );
+    }
     c.elements("reference_elements.", &s.reference_elements);
     errors
 }
@@ -299,17 +380,22 @@ pub fn validate_satellite(s: &Satellite) -> Vec<FieldError> {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RecordDto {
-    /// Day of the determination; its epoch is 00:00 UTC.
-    #[schema(value_type = String, format = Date, example = "1993-07-24")]
+    /// Day of the determination (`YYYY-MM-DD`, years 1900–2100); its epoch is 00:00 UTC.
+    #[schema(value_type = String, format = Date, example = "1993-07-24", pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])$")]
+    #[serde(deserialize_with = "crate::domain::strict_serde::date")]
     pub date: NaiveDate,
     /// Spin-axis right ascension α (deg), in [0, 360).
+    #[schema(minimum = 0.0, exclusive_maximum = 360.0)]
     pub alpha_deg: f64,
     /// Spin-axis declination δ (deg), in [−90, 90].
+    #[schema(minimum = -90.0, maximum = 90.0)]
     pub delta_deg: f64,
-    /// Spin rate W (rpm), > 0.
+    /// Spin rate W (rpm), in (0, 1000].
+    #[schema(exclusive_minimum = 0.0, maximum = 1000.0)]
     pub w_rpm: f64,
     /// Solar aspect angle θ' from the control centre (deg), in [0, 180].
     #[serde(default)]
+    #[schema(minimum = 0.0, maximum = 180.0)]
     pub sun_aspect_deg: Option<f64>,
     /// The day's orbital elements, when given.
     #[serde(default)]
@@ -352,16 +438,23 @@ pub fn validate_record(r: &DailyRecord, row: Option<u64>, errors: &mut Vec<Field
     let mut c = Check { row, errors };
     c.range("alpha_deg", r.alpha_deg, 0.0, 360.0, true, "deg");
     c.range("delta_deg", r.delta_deg, -90.0, 90.0, false, "deg");
-    c.positive("w_rpm", r.w_rpm, "rpm");
+    c.spin_rate("w_rpm", r.w_rpm);
     if let Some(s) = r.sun_aspect_deg {
         c.range("sun_aspect_deg", s, 0.0, 180.0, false, "deg");
     }
     if let Some(e) = &r.elements {
         c.elements("elements.", e);
     }
-    use chrono::Datelike;
-    if !(1957..=2200).contains(&r.date.year()) {
-        c.fail("date", format!("{} is outside the years 1957–2200", r.date));
+    if !crate::domain::date_in_span(r.date) {
+        c.fail(
+            "date",
+            format!(
+                "{} is outside the years {}–{}",
+                r.date,
+                crate::domain::FIRST_YEAR,
+                crate::domain::LAST_YEAR
+            ),
+        );
     }
 }
 
@@ -549,13 +642,13 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, super::error::
                 });
                 None
             }
-            Some(s) => match NaiveDate::parse_from_str(s, "%Y-%m-%d") {
+            Some(s) => match crate::domain::parse_date(s) {
                 Ok(d) => Some(d),
-                Err(_) => {
+                Err(e) => {
                     row_errors.push(FieldError {
                         row: Some(row),
                         field: Some("date".into()),
-                        message: format!("'{s}' is not a real date YYYY-MM-DD"),
+                        message: e.to_string(),
                     });
                     None
                 }
@@ -669,21 +762,22 @@ pub struct ImportResponse {
 #[serde(deny_unknown_fields)]
 pub struct PredictionRequest {
     /// `daily_update` or `no_update`.
-    #[schema(value_type = String, example = "daily_update")]
     pub mode: crate::store::RunMode,
-    /// Model variant: `seed001` (default) or `seed001-as-published`.
+    /// Model variant (default `seed001`).
     #[serde(default)]
+    #[schema(value_type = Option<crate::predict::Model>)]
     pub model: Option<String>,
     /// First record date to use (default: the first stored).
-    #[serde(default)]
-    #[schema(value_type = Option<String>, format = Date)]
+    #[serde(default, deserialize_with = "crate::domain::strict_serde::opt_date")]
+    #[schema(value_type = Option<String>, format = Date, pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])$")]
     pub from: Option<NaiveDate>,
     /// Last record date to use (default: the last stored).
-    #[serde(default)]
-    #[schema(value_type = Option<String>, format = Date)]
+    #[serde(default, deserialize_with = "crate::domain::strict_serde::opt_date")]
+    #[schema(value_type = Option<String>, format = Date, pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])$")]
     pub to: Option<NaiveDate>,
     /// Forecast days past the last record (default 7, at most 366).
     #[serde(default)]
+    #[schema(minimum = 0, maximum = 366)]
     pub horizon_days: Option<u32>,
     /// Space weather for every day of the run, instead of the stored table.
     #[serde(default)]

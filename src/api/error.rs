@@ -43,9 +43,13 @@ pub struct ErrorDetail {
     pub field: Option<String>,
     /// The first offending 1-based row, when there is one.
     pub row: Option<u64>,
-    /// Every offending value (bulk requests list all bad rows here).
+    /// The offending values (bulk requests list their bad rows here, the first
+    /// [`super::validate::MAX_ERROR_DETAILS`] of them).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub details: Vec<FieldError>,
+    /// How many offending values there were in all (present when `details` was cut).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub total_errors: Option<u32>,
 }
 
 /// An API error: status, code and the JSON body.
@@ -68,6 +72,7 @@ impl ApiError {
                 field: None,
                 row: None,
                 details: Vec::new(),
+                total_errors: None,
             },
         }
     }
@@ -95,8 +100,10 @@ impl ApiError {
         .with_field(field)
     }
 
-    /// 422 listing every offending value; `field` and `row` are those of the first.
-    pub fn validation(errors: Vec<FieldError>) -> Self {
+    /// 422 listing the offending values (at most
+    /// [`super::validate::MAX_ERROR_DETAILS`], with `total_errors` when there were more);
+    /// `field` and `row` are those of the first.
+    pub fn validation(mut errors: Vec<FieldError>) -> Self {
         let first = errors.first().cloned();
         let rows: std::collections::BTreeSet<u64> = errors.iter().filter_map(|e| e.row).collect();
         let message = match (&first, rows.len()) {
@@ -111,6 +118,7 @@ impl ApiError {
                 )
             }
         };
+        let total = super::validate::cap_details(&mut errors);
         ApiError {
             status: StatusCode::UNPROCESSABLE_ENTITY,
             detail: ErrorDetail {
@@ -119,6 +127,8 @@ impl ApiError {
                 field: first.as_ref().and_then(|f| f.field.clone()),
                 row: first.as_ref().and_then(|f| f.row),
                 details: errors,
+                total_errors: (total > super::validate::MAX_ERROR_DETAILS)
+                    .then_some(u32::try_from(total).unwrap_or(u32::MAX)),
             },
         }
     }
@@ -153,6 +163,18 @@ impl ApiError {
             StatusCode::UNSUPPORTED_MEDIA_TYPE,
             "unsupported_media_type",
             message,
+        )
+    }
+
+    /// 503: the database's single writer stayed busy past the store's busy timeout; the
+    /// response carries `Retry-After: ` [`RETRY_AFTER_S`]. Nothing was written.
+    pub fn store_busy() -> Self {
+        Self::new(
+            StatusCode::SERVICE_UNAVAILABLE,
+            STORE_BUSY,
+            format!(
+                "the store is busy with other writes; nothing was written, retry in {RETRY_AFTER_S} s"
+            ),
         )
     }
 
@@ -196,12 +218,16 @@ impl From<StoreError> for ApiError {
                 .with_field("date");
                 err.detail.details = dates
                     .iter()
+                    .take(super::validate::MAX_ERROR_DETAILS)
                     .map(|d| FieldError {
                         row: None,
                         field: Some("date".into()),
                         message: format!("{d} already stored"),
                     })
                     .collect();
+                if dates.len() > super::validate::MAX_ERROR_DETAILS {
+                    err.detail.total_errors = Some(u32::try_from(dates.len()).unwrap_or(u32::MAX));
+                }
                 err
             }
             StoreError::Conflict { entity, key } => ApiError::new(
@@ -216,15 +242,36 @@ impl From<StoreError> for ApiError {
                     "satellite '{name}' still has {records} records; pass ?cascade=true to delete them too"
                 ),
             ),
+            StoreError::Busy(cause) => {
+                tracing::warn!(cause = %cause, "store busy: answered 503");
+                ApiError::store_busy()
+            }
+            StoreError::Invalid(message) => ApiError::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "validation_failed",
+                message,
+            )
+            .with_field("body"),
             other => ApiError::internal(&other),
         }
     }
 }
 
+/// Code of the 503 answered when the store is busy.
+pub const STORE_BUSY: &str = "store_busy";
+/// Seconds a client is asked to wait (`Retry-After`) after a 503 `store_busy`.
+pub const RETRY_AFTER_S: u64 = 2;
+
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let unauthorized = self.status == StatusCode::UNAUTHORIZED;
+        let busy = self.detail.code == STORE_BUSY;
         let mut response = (self.status, Json(ErrorBody { error: self.detail })).into_response();
+        if busy {
+            response
+                .headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from(RETRY_AFTER_S));
+        }
         if unauthorized {
             response
                 .headers_mut()

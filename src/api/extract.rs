@@ -44,13 +44,16 @@ pub fn bytes_rejection(rejection: BytesRejection, limit_bytes: usize) -> ApiErro
     }
 }
 
-/// Parses JSON, naming the failing field: syntax errors → 400 `invalid_json`, wrong
-/// types, missing or unknown fields → 422 `validation_failed` with `field` set.
+/// Parses JSON, naming the failing field: syntax errors → 400 `invalid_json`; duplicate
+/// keys, wrong types, missing or unknown fields, over-long fixed arrays → 422 with `field`
+/// set (see [`super::validate`]).
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     let mut de = serde_json::Deserializer::from_slice(bytes);
-    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| json_error(&e))?;
-    de.end()
-        .map_err(|e| ApiError::bad_request("invalid_json", format!("invalid JSON: {e}")))?;
+    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| json_error(&e, bytes))?;
+    de.end().map_err(|e| {
+        ApiError::bad_request("invalid_json", format!("invalid JSON: {e}")).with_field("body")
+    })?;
+    super::validate::check_duplicate_keys(bytes)?;
     Ok(value)
 }
 
@@ -60,28 +63,36 @@ pub fn from_value<T: DeserializeOwned>(
 ) -> Result<T, (Option<String>, String)> {
     serde_path_to_error::deserialize(value).map_err(|e| {
         let path = e.path().to_string();
-        let field = (path != ".").then_some(path);
-        (field, e.into_inner().to_string())
+        let (field, message) =
+            super::validate::describe_data_error(&path, &e.into_inner().to_string());
+        (Some(field), message)
     })
 }
 
-fn json_error(e: &serde_path_to_error::Error<serde_json::Error>) -> ApiError {
+fn json_error(e: &serde_path_to_error::Error<serde_json::Error>, bytes: &[u8]) -> ApiError {
     let inner = e.inner();
+    let path = e.path().to_string();
     match inner.classify() {
         serde_json::error::Category::Data => {
-            let path = e.path().to_string();
-            let mut err = ApiError::new(
+            // A body with a repeated key is named for that first.
+            if let Err(dup) = super::validate::check_duplicate_keys(bytes) {
+                return dup;
+            }
+            let (field, message) = super::validate::describe_data_error(&path, &inner.to_string());
+            ApiError::new(
                 StatusCode::UNPROCESSABLE_ENTITY,
                 "validation_failed",
-                inner.to_string(),
-            );
-            if path != "." {
-                err.detail.message = format!("{path}: {inner}");
-                err = err.with_field(path);
-            }
-            err
+                message,
+            )
+            .with_field(field)
         }
-        _ => ApiError::bad_request("invalid_json", format!("invalid JSON: {inner}")),
+        serde_json::error::Category::Syntax
+            if serde_json::from_slice::<serde::de::IgnoredAny>(bytes).is_ok() =>
+        {
+            super::validate::shape_error(&path)
+        }
+        _ => ApiError::bad_request("invalid_json", format!("invalid JSON: {inner}"))
+            .with_field("body"),
     }
 }
 

@@ -48,8 +48,8 @@ pub fn routes() -> OpenApiRouter<AppState> {
 #[serde(deny_unknown_fields)]
 pub struct NightlyRequest {
     /// The job's date (default: today, UTC). Records up to this date are used.
-    #[schema(value_type = Option<String>, format = Date)]
-    #[serde(default)]
+    #[schema(value_type = Option<String>, format = Date, pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])$")]
+    #[serde(default, deserialize_with = "crate::domain::strict_serde::opt_date")]
     pub date: Option<NaiveDate>,
     /// Run again even if the job for this date already succeeded (in place: nothing is
     /// duplicated).
@@ -67,12 +67,18 @@ pub struct NightlyRequest {
 pub async fn post_nightly(
     State(state): State<AppState>,
     _op: OperatorAuth,
+    headers: axum::http::HeaderMap,
     body: Bytes,
 ) -> ApiResult<Response> {
     let req: NightlyRequest = if body.iter().all(|b| b.is_ascii_whitespace()) {
         NightlyRequest::default()
+    } else if super::extract::body_kind(&headers) != Some(super::extract::BodyKind::Json) {
+        return Err(ApiError::unsupported_media_type(
+            "expected Content-Type: application/json (or no body)",
+        ));
     } else {
-        parse_json(&body)?
+        // `null` is the same as no body.
+        parse_json::<Option<NightlyRequest>>(&body)?.unwrap_or_default()
     };
     let date = req.date.unwrap_or_else(|| Utc::now().date_naive());
     let runner = NightlyRunner::new(state.store.clone(), state.settings.jobs.config.clone());

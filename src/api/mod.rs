@@ -11,12 +11,14 @@ pub mod dto;
 pub mod error;
 pub mod extract;
 pub mod jobs;
+pub mod openapi_truth;
 pub mod records;
 pub mod runs;
 pub mod satellites;
 pub mod simulations;
 pub mod space_weather;
 pub mod tokens;
+pub mod validate;
 
 use std::collections::HashMap;
 use std::future::Future;
@@ -157,14 +159,17 @@ fn api_routes() -> OpenApiRouter<AppState> {
 
 /// The OpenAPI document of the API.
 pub fn openapi() -> utoipa::openapi::OpenApi {
-    api_routes().into_openapi()
+    let mut doc = api_routes().into_openapi();
+    openapi_truth::document_shared_statuses(&mut doc);
+    doc
 }
 
 /// The whole application: `/api/v1/…`, `/health`, `/api/v1/openapi.json`,
 /// `/api/v1/docs`, and the static dashboard at `/`, with request ids, tracing, a body
 /// limit, a time limit and panic catching.
 pub fn app(state: AppState) -> Router {
-    let (api, openapi) = api_routes().split_for_parts();
+    let (api, mut openapi) = api_routes().split_for_parts();
+    openapi_truth::document_shared_statuses(&mut openapi);
     let openapi_json = Bytes::from(openapi.to_pretty_json().unwrap_or_else(|_| "{}".into()));
     let limit = state.settings.body_limit_bytes;
     let timeout = Duration::from_secs(state.settings.request_timeout_s);

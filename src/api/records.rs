@@ -16,15 +16,10 @@ use super::extract::{ApiJson, ApiPath, ApiQuery, BodyKind, body_kind, bytes_reje
 use crate::domain::DailyRecord;
 use crate::store::OnConflict;
 
-/// Parses a `YYYY-MM-DD` date from a path or query, naming the parameter.
+/// Parses a date from a path or query exactly as JSON bodies do ([`crate::domain::parse_date`]:
+/// `YYYY-MM-DD`, years 1900–2100): 422 naming the parameter otherwise.
 pub fn parse_date_param(field: &str, s: &str) -> Result<NaiveDate, ApiError> {
-    NaiveDate::parse_from_str(s, "%Y-%m-%d").map_err(|_| {
-        ApiError::bad_request(
-            "invalid_date",
-            format!("{field}: '{s}' is not a real date YYYY-MM-DD"),
-        )
-        .with_field(field)
-    })
+    crate::domain::parse_date(s).map_err(|e| ApiError::invalid_field(field, e.to_string()))
 }
 
 /// Checks a date range: `from <= to` and at most `max_days` long.
@@ -56,8 +51,10 @@ pub fn check_range(
 #[serde(deny_unknown_fields)]
 pub struct RecordsQuery {
     /// First date (inclusive), YYYY-MM-DD.
+    #[param(pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])$")]
     pub from: Option<String>,
     /// Last date (inclusive), YYYY-MM-DD.
+    #[param(pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])$")]
     pub to: Option<String>,
 }
 
@@ -90,7 +87,6 @@ pub async fn list_records(
 #[serde(deny_unknown_fields)]
 pub struct ImportQuery {
     /// `error` (default: an already-stored date fails the import with 409) or `replace`.
-    #[param(value_type = Option<String>)]
     pub on_conflict: Option<OnConflict>,
 }
 

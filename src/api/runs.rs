@@ -32,7 +32,6 @@ pub struct RunSummaryDto {
     /// Satellite name.
     pub satellite: String,
     /// `daily_update` or `no_update`.
-    #[schema(value_type = String)]
     pub mode: RunMode,
     /// Model variant.
     pub model: String,
@@ -136,7 +135,6 @@ pub async fn list_runs(
 #[serde(deny_unknown_fields)]
 pub struct PredictionsQuery {
     /// `daily_update` (default) or `no_update`.
-    #[param(value_type = Option<String>)]
     pub mode: Option<RunMode>,
 }
 

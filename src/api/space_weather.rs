@@ -20,14 +20,18 @@ use crate::store::SpaceWeatherDay;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SpaceWeatherDto {
-    /// The day (UTC).
-    #[schema(value_type = String, format = Date, example = "1993-08-01")]
+    /// The day (UTC), `YYYY-MM-DD`, years 1900–2100.
+    #[schema(value_type = String, format = Date, example = "1993-08-01", pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])$")]
+    #[serde(deserialize_with = "crate::domain::strict_serde::date")]
     pub date: NaiveDate,
     /// Daily F10.7 (sfu = 10⁻²² W m⁻² Hz⁻¹), in (0, 1000).
+    #[schema(exclusive_minimum = 0.0, exclusive_maximum = 1000.0)]
     pub f107_sfu: f64,
     /// 81-day centred mean of F10.7 (sfu), in (0, 1000).
+    #[schema(exclusive_minimum = 0.0, exclusive_maximum = 1000.0)]
     pub f107_81d_sfu: f64,
     /// Planetary geomagnetic index Kp, in [0, 9].
+    #[schema(minimum = 0.0, maximum = 9.0)]
     pub kp: f64,
 }
 
@@ -109,9 +113,10 @@ pub async fn post_space_weather(
                 message,
             }),
             Ok(d) => {
+                let max = super::validate::MAX_F107_SFU;
                 for (field, x) in [("f107_sfu", d.f107_sfu), ("f107_81d_sfu", d.f107_81d_sfu)] {
-                    if !(x.is_finite() && x > 0.0 && x < 1000.0) {
-                        fail(field, format!("{x} is outside (0, 1000) sfu"));
+                    if !(x.is_finite() && x > 0.0 && x < max) {
+                        fail(field, format!("{x} is outside (0, {max}) sfu"));
                     }
                 }
                 if !(d.kp.is_finite() && (0.0..=9.0).contains(&d.kp)) {

@@ -19,7 +19,7 @@ pub struct TokenDto {
     /// Unique name.
     pub name: String,
     /// `operator` or `admin`.
-    #[schema(value_type = String, example = "operator")]
+    #[schema(example = "operator")]
     pub role: Role,
     /// When it was created (UTC).
     pub created_at: String,
@@ -42,7 +42,7 @@ pub struct CreateTokenRequest {
     /// Unique name: 1–64 letters, digits, '-', '_' or '.'.
     pub name: String,
     /// `operator` or `admin`.
-    #[schema(value_type = String, example = "operator")]
+    #[schema(example = "operator")]
     pub role: Role,
 }
 
@@ -52,7 +52,6 @@ pub struct CreatedToken {
     /// Unique name.
     pub name: String,
     /// Role.
-    #[schema(value_type = String)]
     pub role: Role,
     /// The secret, for `Authorization: Bearer <token>`.
     pub token: String,

@@ -4,6 +4,7 @@
 //! function returning its own typed error. To add one: a variant in [`Command`], the
 //! module line below, and one match arm in `src/main.rs` (the only place using anyhow).
 
+pub mod db;
 pub mod evaluate;
 pub mod nightly;
 pub mod predict;
@@ -35,6 +36,8 @@ pub enum Command {
     Serve(serve::ServeArgs),
     /// Create, revoke or list API tokens.
     Token(token::TokenArgs),
+    /// Check the database: integrity (by the bundled SQLite), foreign keys, row counts.
+    Db(db::DbArgs),
     /// Evaluate a model against the bundled records, beside seed001 and persistence; every
     /// fit sees only records before the days it is scored on.
     Evaluate(evaluate::EvaluateArgs),

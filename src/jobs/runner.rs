@@ -21,7 +21,7 @@
 //! the job's summary, and the next satellite runs. The job is `failed` only when every
 //! satellite failed; otherwise `succeeded`, with `error` naming the satellites that failed.
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 use chrono::{Days, NaiveDate, Utc};
 use serde::Serialize;
@@ -32,6 +32,7 @@ use crate::jobs::scoring::{ForecastPoint, score_forecasts};
 use crate::predict::{
     self, Mode, Model, PredictError, PredictOptions, PredictionRow, PredictionRun,
 };
+use crate::products::files::{ProductFileError, write_product_files};
 use crate::products::{ForecastSample, ProductError, ProductMeta, aem::write_aem, csv::write_csv};
 use crate::store::jobs::{AlertSync, Claim, Job, JobStatus};
 use crate::store::{NewRun, RunMode, Store, StoreError, StoredPredictionRow};
@@ -135,14 +136,9 @@ pub enum SatelliteError {
     /// A product could not be written.
     #[error("product: {0}")]
     Product(#[from] ProductError),
-    /// A product file could not be written.
-    #[error("writing {path}: {source}")]
-    Io {
-        /// The file.
-        path: PathBuf,
-        /// The error.
-        source: std::io::Error,
-    },
+    /// A product file could not be written (or its path left the products directory).
+    #[error(transparent)]
+    ProductFile(#[from] ProductFileError),
     /// The store failed.
     #[error(transparent)]
     Store(#[from] StoreError),
@@ -547,10 +543,7 @@ impl NightlyRunner {
             let file_name = format!("{}_{}.{format}", sat.name, for_date);
             let path = match &cfg.products_dir {
                 Some(dir) => Some(write_product_files(
-                    &dir.join(&sat.name),
-                    &file_name,
-                    format,
-                    text,
+                    dir, &sat.name, &file_name, format, text,
                 )?),
                 None => None,
             };
@@ -582,28 +575,6 @@ impl NightlyRunner {
             products,
         })
     }
-}
-
-/// Writes `<dir>/<file_name>` and `<dir>/latest.<format>`, each through a temporary file
-/// renamed into place (readers never see a half-written product). Returns the dated path.
-fn write_product_files(
-    dir: &Path,
-    file_name: &str,
-    format: &str,
-    text: &str,
-) -> Result<PathBuf, SatelliteError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| SatelliteError::Io { path, source }
-    };
-    std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let dated = dir.join(file_name);
-    for target in [dated.clone(), dir.join(format!("latest.{format}"))] {
-        let tmp = target.with_extension(format!("{format}.tmp"));
-        std::fs::write(&tmp, text).map_err(io(&tmp))?;
-        std::fs::rename(&tmp, &target).map_err(io(&target))?;
-    }
-    Ok(dated)
 }
 
 /// The alert rules' view of an engine row.

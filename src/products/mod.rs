@@ -9,6 +9,7 @@
 
 pub mod aem;
 pub mod csv;
+pub mod files;
 
 use chrono::{NaiveDate, NaiveDateTime};
 use serde::{Deserialize, Serialize};

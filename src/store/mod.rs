@@ -9,12 +9,14 @@
 //! calendar day `YYYY-MM-DD` whose 00:00 UTC is its epoch; timestamps are
 //! `YYYY-MM-DDTHH:MM:SSZ` (UTC); booleans are 0/1; JSON documents are TEXT.
 
+mod bulk;
+pub mod check;
 pub mod jobs;
 mod migrations;
+pub mod sqlite_error;
 
 use std::path::Path;
 use std::str::FromStr;
-use std::time::Duration;
 
 use chrono::{NaiveDate, NaiveDateTime};
 use serde::{Deserialize, Serialize};
@@ -62,16 +64,24 @@ pub enum StoreError {
     /// Applying the migrations failed.
     #[error("migration failed: {0}")]
     Migrate(#[from] sqlx::migrate::MigrateError),
-    /// Any other database error.
+    /// The database stayed busy (another writer held the lock, or no pooled connection
+    /// was free) past the timeouts of [`sqlite_error`]; nothing was written. The text is
+    /// logged, never sent.
+    #[error("database busy: {0}")]
+    Busy(String),
+    /// The database's CHECK constraints refused a value.
+    #[error("{0}")]
+    Invalid(String),
+    /// Any other database error (see [`sqlite_error`] for how errors are classified).
     #[error("database error: {0}")]
-    Database(#[from] sqlx::Error),
+    Database(#[source] sqlx::Error),
 }
 
 /// Result alias of the store.
 pub type StoreResult<T> = Result<T, StoreError>;
 
 /// What a bulk write does with a record whose (satellite, date) is already stored.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum OnConflict {
     /// Reject the whole import (HTTP 409), writing nothing.
@@ -92,7 +102,9 @@ pub struct ImportOutcome {
 
 /// A writer's role. `operator` may write records and start runs; `admin` may also
 /// manage satellites and tokens.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize, utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Role {
     /// Records and runs.
@@ -149,7 +161,7 @@ pub struct SpaceWeatherDay {
 }
 
 /// Prediction mode of a run, spelled as in the API and the database.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum RunMode {
     /// Each day starts from the previous day's record.
@@ -725,19 +737,28 @@ async fn write_record(
 
 impl Store {
     /// Opens (creating if missing) the database file at `path`: WAL journal, foreign keys
-    /// on, a 5 s busy timeout, then applies the embedded migrations.
+    /// on, the busy and acquire timeouts of [`sqlite_error`], then applies the embedded
+    /// migrations.
     pub async fn open(path: &Path) -> StoreResult<Store> {
+        Self::open_with_busy_timeout(path, sqlite_error::BUSY_TIMEOUT).await
+    }
+
+    /// [`Store::open`] with another busy timeout (tests of the contention policy).
+    pub async fn open_with_busy_timeout(
+        path: &Path,
+        busy_timeout: std::time::Duration,
+    ) -> StoreResult<Store> {
         let options = SqliteConnectOptions::new()
             .filename(path)
             .create_if_missing(true)
             .journal_mode(SqliteJournalMode::Wal)
             .synchronous(SqliteSynchronous::Normal)
             .foreign_keys(true)
-            .busy_timeout(Duration::from_secs(5));
+            .busy_timeout(busy_timeout);
         let pool = SqlitePoolOptions::new()
             .max_connections(8)
             .min_connections(1)
-            .acquire_timeout(Duration::from_secs(10))
+            .acquire_timeout(sqlite_error::ACQUIRE_TIMEOUT)
             .connect_with(options)
             .await?;
         let store = Store { pool };
@@ -922,13 +943,13 @@ impl Store {
     ) -> StoreResult<ImportOutcome> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         let id = satellite_id(&mut *tx, satellite).await?;
+        let stored: Vec<String> =
+            sqlx::query_scalar("SELECT date FROM records WHERE satellite_id = ?")
+                .bind(id)
+                .fetch_all(&mut *tx)
+                .await?;
+        let stored: std::collections::HashSet<String> = stored.into_iter().collect();
         if on_conflict == OnConflict::Error {
-            let stored: Vec<String> =
-                sqlx::query_scalar("SELECT date FROM records WHERE satellite_id = ?")
-                    .bind(id)
-                    .fetch_all(&mut *tx)
-                    .await?;
-            let stored: std::collections::HashSet<String> = stored.into_iter().collect();
             let clashes: Vec<String> = records
                 .iter()
                 .map(|r| r.date.format(DATE_FMT).to_string())
@@ -941,29 +962,19 @@ impl Store {
                 });
             }
         }
-        let mut outcome = ImportOutcome {
-            inserted: 0,
-            replaced: 0,
-        };
-        for r in records {
-            let replaced = write_record(&mut tx, id, r, source, on_conflict == OnConflict::Replace)
-                .await
-                .map_err(|e| {
-                    if is_unique_violation(&e) {
-                        StoreError::Conflict {
-                            entity: "record",
-                            key: r.date.to_string(),
-                        }
-                    } else {
-                        e.into()
+        let replace = on_conflict == OnConflict::Replace;
+        let outcome = bulk::write_records(&mut tx, id, records, source, replace, &stored)
+            .await
+            .map_err(|e| {
+                if is_unique_violation(&e) {
+                    StoreError::Conflict {
+                        entity: "record",
+                        key: "a date given twice".into(),
                     }
-                })?;
-            if replaced {
-                outcome.replaced += 1;
-            } else {
-                outcome.inserted += 1;
-            }
-        }
+                } else {
+                    e.into()
+                }
+            })?;
         tx.commit().await?;
         Ok(outcome)
     }
@@ -1393,7 +1404,7 @@ mod tests {
             .import_records("SCD1", &rows, "test", OnConflict::Error)
             .await
             .unwrap_err();
-        assert!(matches!(err, StoreError::Database(_)), "{err:?}");
+        assert!(matches!(err, StoreError::Invalid(_)), "{err:?}");
         assert_eq!(store.count_records("SCD1").await.unwrap(), 0);
         let ok = store
             .import_records("SCD1", &rows[..2], "test", OnConflict::Error)

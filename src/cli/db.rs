@@ -1,0 +1,108 @@
+//! `spinaxis db check [--db PATH]`: the integrity check of the database by the SQLite
+//! spinaxis bundles, its foreign-key check and the row count of every table; exit status
+//! non-zero when a problem is found. Use it rather than the host's `sqlite3`: Debian's
+//! 3.40 reports a false "NULL value in job_runs.run_id" on WITHOUT ROWID tables.
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand};
+
+use crate::store::check::IntegrityReport;
+use crate::store::{Store, StoreError};
+
+/// `spinaxis db …`.
+#[derive(Debug, Clone, Args)]
+pub struct DbArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub action: DbAction,
+    /// SQLite database file (must exist; opened read-only).
+    #[arg(
+        long,
+        global = true,
+        env = "SPINAXIS_DB",
+        default_value = "spinaxis.db"
+    )]
+    pub db: PathBuf,
+}
+
+/// Database actions.
+#[derive(Debug, Clone, Subcommand)]
+pub enum DbAction {
+    /// Integrity check, foreign-key check and row counts; non-zero exit on problems.
+    Check,
+}
+
+/// Errors of `spinaxis db`.
+#[derive(Debug, thiserror::Error)]
+pub enum DbError {
+    /// The file does not exist.
+    #[error("no database at {0}")]
+    Missing(PathBuf),
+    /// The database could not be opened or queried.
+    #[error("{0}")]
+    Store(#[from] StoreError),
+    /// The checks found problems (the report is printed first).
+    #[error("database check found {0} problem(s)")]
+    Problems(usize),
+    /// The runtime could not start.
+    #[error("starting the runtime: {0}")]
+    Runtime(std::io::Error),
+}
+
+/// The report as printed.
+pub fn render(path: &std::path::Path, r: &IntegrityReport) -> String {
+    let mut out = format!(
+        "database {} (checked by the bundled SQLite {}; {} migration(s) applied)\n",
+        path.display(),
+        r.sqlite_version,
+        r.migrations_applied
+    );
+    out.push_str(&format!("integrity_check: {}\n", r.integrity.join("; ")));
+    if r.foreign_key_violations.is_empty() {
+        out.push_str("foreign_key_check: ok\n");
+    } else {
+        for v in &r.foreign_key_violations {
+            out.push_str(&format!("foreign_key_check: {v}\n"));
+        }
+    }
+    for (table, n) in &r.row_counts {
+        out.push_str(&format!("rows\t{table}\t{n}\n"));
+    }
+    out.push_str(if r.is_ok() {
+        "result: ok"
+    } else {
+        "result: PROBLEMS"
+    });
+    out
+}
+
+/// Runs a database action, printing its report.
+pub fn run(args: &DbArgs) -> Result<(), DbError> {
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(DbError::Runtime)?;
+    match args.action {
+        DbAction::Check => {
+            if !args.db.exists() {
+                return Err(DbError::Missing(args.db.clone()));
+            }
+            let report = runtime.block_on(async {
+                let store = Store::open_read_only(&args.db).await?;
+                let report = store.check().await;
+                store.close().await;
+                report
+            })?;
+            println!("{}", render(&args.db, &report));
+            if report.is_ok() {
+                Ok(())
+            } else {
+                let integrity = usize::from(report.integrity != ["ok"]) * report.integrity.len();
+                Err(DbError::Problems(
+                    integrity + report.foreign_key_violations.len(),
+                ))
+            }
+        }
+    }
+}

@@ -1,0 +1,158 @@
+//! `spinaxis db check`: the database's own integrity checks, run by the SQLite that
+//! spinaxis bundles (not the host's `sqlite3`: Debian's 3.40 reports a false
+//! "NULL value in job_runs.run_id" on WITHOUT ROWID tables), the foreign-key check and
+//! the row count of every table. The file is opened read-only and not migrated.
+
+use std::path::Path;
+
+use serde::Serialize;
+use sqlx::Row;
+use sqlx::sqlite::{SqliteConnectOptions, SqlitePoolOptions};
+
+use super::{Store, StoreResult};
+
+/// What `PRAGMA integrity_check`, `PRAGMA foreign_key_check` and the row counts found.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct IntegrityReport {
+    /// The SQLite version that ran the checks.
+    pub sqlite_version: String,
+    /// Migrations applied (the schema version).
+    pub migrations_applied: i64,
+    /// `PRAGMA integrity_check` lines; `["ok"]` when the file is sound.
+    pub integrity: Vec<String>,
+    /// Each row of `PRAGMA foreign_key_check`: a row whose parent is missing.
+    pub foreign_key_violations: Vec<String>,
+    /// Every table (without SQLite's own) and its row count, by name.
+    pub row_counts: Vec<(String, i64)>,
+}
+
+impl IntegrityReport {
+    /// No integrity problem and no foreign-key violation.
+    pub fn is_ok(&self) -> bool {
+        self.integrity == ["ok"] && self.foreign_key_violations.is_empty()
+    }
+}
+
+impl Store {
+    /// Opens an existing database read-only for [`Store::check`] (no migration, nothing
+    /// created).
+    pub async fn open_read_only(path: &Path) -> StoreResult<Store> {
+        let options = SqliteConnectOptions::new()
+            .filename(path)
+            .read_only(true)
+            .create_if_missing(false);
+        let pool = SqlitePoolOptions::new()
+            .max_connections(1)
+            .connect_with(options)
+            .await?;
+        Ok(Store { pool })
+    }
+
+    /// Runs the integrity checks and counts the rows of every table.
+    pub async fn check(&self) -> StoreResult<IntegrityReport> {
+        let sqlite_version: String = sqlx::query_scalar("SELECT sqlite_version()")
+            .fetch_one(&self.pool)
+            .await?;
+        let integrity: Vec<String> = sqlx::query_scalar("PRAGMA integrity_check")
+            .fetch_all(&self.pool)
+            .await?;
+        let foreign_key_violations = sqlx::query("PRAGMA foreign_key_check")
+            .fetch_all(&self.pool)
+            .await?
+            .iter()
+            .map(|r| {
+                let table: String = r.try_get(0).unwrap_or_default();
+                let rowid: Option<i64> = r.try_get(1).unwrap_or(None);
+                let parent: String = r.try_get(2).unwrap_or_default();
+                format!(
+                    "{table} row {} refers to a missing {parent} row",
+                    rowid.map_or_else(|| "?".to_owned(), |n| n.to_string())
+                )
+            })
+            .collect();
+        let tables: Vec<String> = sqlx::query_scalar(
+            "SELECT name FROM sqlite_schema WHERE type = 'table' AND name NOT LIKE 'sqlite_%' ORDER BY name",
+        )
+        .fetch_all(&self.pool)
+        .await?;
+        let mut row_counts = Vec::with_capacity(tables.len());
+        for t in tables {
+            let quoted = t.replace('"', "\"\"");
+            // The table name comes from the schema itself and is quoted as an identifier.
+            let sql = sqlx::AssertSqlSafe(format!("SELECT COUNT(*) FROM \"{quoted}\""));
+            let n: i64 = sqlx::query_scalar(sql).fetch_one(&self.pool).await?;
+            row_counts.push((t, n));
+        }
+        let migrations_applied = row_counts
+            .iter()
+            .find(|(t, _)| t == "_sqlx_migrations")
+            .map_or(0, |(_, n)| *n);
+        Ok(IntegrityReport {
+            sqlite_version,
+            migrations_applied,
+            integrity,
+            foreign_key_violations,
+            row_counts,
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[tokio::test]
+    async fn a_fresh_database_checks_clean_and_a_dangling_row_is_found() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("db.sqlite");
+        let store = Store::open(&path).await.unwrap();
+        store.close().await;
+        let ro = Store::open_read_only(&path).await.unwrap();
+        let report = ro.check().await.unwrap();
+        assert!(report.is_ok(), "{report:?}");
+        assert!(
+            report
+                .row_counts
+                .iter()
+                .any(|(t, n)| t == "records" && *n == 0)
+        );
+        assert!(report.migrations_applied >= 2, "{report:?}");
+        ro.close().await;
+
+        // A record whose satellite is gone (written with foreign keys off).
+        let mut conn = <sqlx::SqliteConnection as sqlx::Connection>::connect(&format!(
+            "sqlite://{}",
+            path.display()
+        ))
+        .await
+        .unwrap();
+        sqlx::query("PRAGMA foreign_keys = OFF")
+            .execute(&mut conn)
+            .await
+            .unwrap();
+        sqlx::query(
+            "INSERT INTO records (satellite_id, date, alpha_deg, delta_deg, w_rpm, source) \
+             VALUES (999, '1993-08-05', 1, 2, 3, 'test')",
+        )
+        .execute(&mut conn)
+        .await
+        .unwrap();
+        drop(conn);
+        let ro = Store::open_read_only(&path).await.unwrap();
+        let report = ro.check().await.unwrap();
+        assert!(!report.is_ok());
+        assert_eq!(report.foreign_key_violations.len(), 1, "{report:?}");
+        assert!(
+            report.foreign_key_violations[0].starts_with("records row"),
+            "{report:?}"
+        );
+    }
+
+    #[tokio::test]
+    async fn a_missing_file_is_an_error_not_a_new_database() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("nope.sqlite");
+        assert!(Store::open_read_only(&path).await.is_err());
+        assert!(!path.exists());
+    }
+}

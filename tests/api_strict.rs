@@ -1,0 +1,360 @@
+//! Strict, clear input at the HTTP API: safe satellite names, exact dates within the
+//! accepted span, physical bounds checked before SQL (no CHECK constraint surfaces as
+//! 500), duplicate JSON keys refused, content types enforced, `field` always named, and
+//! bulk-import error bodies capped.
+
+mod reliability_server;
+
+use reqwest::Method as M;
+use reqwest::StatusCode;
+use serde_json::{Value, json};
+use spinaxis::store::Role;
+
+use reliability_server::{assert_422_naming, start};
+
+/// A record body for `date`.
+fn record(date: &str) -> Value {
+    json!({"date": date, "alpha_deg": 280.0, "delta_deg": -80.0, "w_rpm": 35.0})
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn unsafe_satellite_names_are_refused_naming_the_field() {
+    let srv = start(|_| {}).await;
+    let admin = srv.token("admin", Role::Admin).await;
+    let (_, scd1) = srv.get("/api/v1/satellites/SCD1").await;
+    for name in [
+        "..",
+        ".",
+        "...",
+        "-",
+        "CON",
+        "nul",
+        "COM1",
+        "a/b",
+        "SCD.1",
+        "_x",
+        &"A".repeat(33),
+    ] {
+        let mut sat = scd1.clone();
+        sat["name"] = json!(name);
+        let (s, v) = srv.json(M::POST, "/api/v1/satellites", &admin, &sat).await;
+        assert_422_naming(s, &v, "name", name);
+        assert!(
+            v["error"]["message"]
+                .as_str()
+                .unwrap()
+                .contains("^[A-Za-z0-9][A-Za-z0-9_-]{0,31}$"),
+            "{v}"
+        );
+    }
+    // Replacing under a refused name is refused too.
+    let mut con = scd1.clone();
+    con["name"] = json!("CON");
+    let (s, v) = srv
+        .json(M::PUT, "/api/v1/satellites/CON", &admin, &con)
+        .await;
+    assert_422_naming(s, &v, "name", "PUT CON");
+    let (_, list) = srv.get("/api/v1/satellites").await;
+    assert_eq!(
+        list.as_array().unwrap().len(),
+        2,
+        "nothing was created: {list}"
+    );
+    let mut ok = scd1.clone();
+    ok["name"] = json!("CBERS-4A_x");
+    let (s, v) = srv.json(M::POST, "/api/v1/satellites", &admin, &ok).await;
+    assert_eq!(s, StatusCode::CREATED, "{v}");
+    srv.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn loose_and_out_of_span_dates_are_422_naming_the_field() {
+    let srv = start(|_| {}).await;
+    let op = srv.token("ops", Role::Operator).await;
+    // JSON bodies (a record PUT whose path date is fine).
+    for bad in [
+        " 1993-08-05",
+        "1993-8-6",
+        "+1993-08-07",
+        "+10000-01-01",
+        "-0001-01-01",
+        "0000-01-01",
+        "3000-01-01",
+        "1993-08",
+        "",
+    ] {
+        let (s, v) = srv
+            .json(
+                M::PUT,
+                "/api/v1/satellites/SCD1/records/1993-08-05",
+                &op,
+                &record(bad),
+            )
+            .await;
+        assert_422_naming(s, &v, "date", &format!("record body {bad:?}"));
+    }
+    // Path segments and query strings.
+    for bad in [
+        "1993-8-6",
+        "+1993-08-07",
+        "%201993-08-05",
+        "0000-01-01",
+        "3000-01-01",
+        "-0001-01-01",
+    ] {
+        let (s, v) = srv
+            .get(&format!("/api/v1/satellites/SCD1/records/{bad}"))
+            .await;
+        assert_422_naming(s, &v, "date", &format!("path {bad:?}"));
+        let (s, v) = srv
+            .get(&format!("/api/v1/satellites/SCD1/records?from={bad}"))
+            .await;
+        assert_422_naming(s, &v, "from", &format!("query {bad:?}"));
+        let (s, v) = srv.get(&format!("/api/v1/space-weather?to={bad}")).await;
+        assert_422_naming(s, &v, "to", &format!("space-weather query {bad:?}"));
+    }
+    // Space weather: +10000-01-01 reached a CHECK constraint as 500; years 0 and 3000
+    // were accepted.
+    for bad in ["+10000-01-01", "0000-01-01", "3000-01-01", "1993-8-6"] {
+        let body = json!([{"date": "1993-08-01", "f107_sfu": 100.0, "f107_81d_sfu": 100.0, "kp": 2.0},
+                          {"date": bad, "f107_sfu": 100.0, "f107_81d_sfu": 100.0, "kp": 2.0}]);
+        let (s, v) = srv.json(M::POST, "/api/v1/space-weather", &op, &body).await;
+        assert_422_naming(s, &v, "date", &format!("space weather {bad:?}"));
+        assert_eq!(v["error"]["row"], 2, "{v}");
+    }
+    // Nightly job dates: -0001-01-01 reached a CHECK constraint as 500; 0000 was run.
+    for bad in ["-0001-01-01", "0000-01-01", "3000-01-01", " 1993-08-05"] {
+        let (s, v) = srv
+            .json(M::POST, "/api/v1/jobs/nightly", &op, &json!({"date": bad}))
+            .await;
+        assert_422_naming(s, &v, "date", &format!("nightly {bad:?}"));
+    }
+    let (s, jobs) = srv.get("/api/v1/jobs").await;
+    assert_eq!(s, StatusCode::OK);
+    assert_eq!(jobs, json!([]), "no job was started");
+    srv.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn out_of_range_numbers_are_422_before_sql() {
+    let srv = start(|_| {}).await;
+    let admin = srv.token("admin", Role::Admin).await;
+    let (_, scd1) = srv.get("/api/v1/satellites/SCD1").await;
+    for (field, value) in [
+        ("norad_id", json!(0)),
+        ("inertia_kg_m2", json!([11.0, 10.0, 1e308])),
+        ("mass_kg", json!(1e308)),
+        ("drag_coefficient", json!(1e308)),
+        ("spin_rate_tolerance_rpm", json!(1e308)),
+        ("reference_epoch", json!("3000-01-01T00:00:00")),
+        ("reference_epoch", json!("1993-8-31T00:00:00")),
+    ] {
+        let mut sat = scd1.clone();
+        sat["name"] = json!("NEW-1");
+        sat[field] = value.clone();
+        let (s, v) = srv.json(M::POST, "/api/v1/satellites", &admin, &sat).await;
+        assert_eq!(
+            s,
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "{field} = {value}: {v}"
+        );
+        let named = v["error"]["field"].as_str().unwrap();
+        assert!(named.starts_with(field), "{field} = {value}: {v}");
+    }
+    // w_rpm = 1e308 was stored (its run summary then showed std: null).
+    for w in [1e308, 0.0, -1.0, 1000.5] {
+        let mut body = record("1993-08-05");
+        body["w_rpm"] = json!(w);
+        let (s, v) = srv
+            .json(
+                M::PUT,
+                "/api/v1/satellites/SCD1/records/1993-08-05",
+                &admin,
+                &body,
+            )
+            .await;
+        assert_422_naming(s, &v, "w_rpm", &format!("w_rpm = {w}"));
+    }
+    for (field, value) in [
+        ("alpha_deg", 360.0),
+        ("delta_deg", -90.5),
+        ("sun_aspect_deg", 180.5),
+    ] {
+        let mut body = record("1993-08-05");
+        body[field] = json!(value);
+        let (s, v) = srv
+            .json(
+                M::PUT,
+                "/api/v1/satellites/SCD1/records/1993-08-05",
+                &admin,
+                &body,
+            )
+            .await;
+        assert_422_naming(s, &v, field, &format!("{field} = {value}"));
+    }
+    // A negative number where a count is expected names the field too.
+    let mut sat = scd1.clone();
+    sat["name"] = json!("NEW-2");
+    sat["norad_id"] = json!(-5);
+    let (s, v) = srv.json(M::POST, "/api/v1/satellites", &admin, &sat).await;
+    assert_422_naming(s, &v, "norad_id", "norad_id = -5");
+    srv.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn duplicate_keys_missing_fields_and_long_arrays_name_the_field() {
+    let srv = start(|_| {}).await;
+    let admin = srv.token("admin", Role::Admin).await;
+    let path = "/api/v1/satellites/SCD1/records/1993-08-05";
+    let dup =
+        r#"{"date":"1993-08-05","alpha_deg":280.0,"delta_deg":-80.0,"w_rpm":35.0,"w_rpm":36.0}"#;
+    let (s, v) = srv
+        .raw(M::PUT, path, &admin, Some("application/json"), dup)
+        .await;
+    assert_422_naming(s, &v, "w_rpm", "duplicate key in a record");
+    assert_eq!(v["error"]["code"], "duplicate_key", "{v}");
+    let bulk = r#"[{"date":"1993-09-05","alpha_deg":280.0,"delta_deg":-80.0,"w_rpm":35.0},
+                   {"date":"1993-09-06","date":"1993-09-07","alpha_deg":280.0,"delta_deg":-80.0,"w_rpm":35.0}]"#;
+    let (s, v) = srv
+        .raw(
+            M::POST,
+            "/api/v1/satellites/SCD1/records",
+            &admin,
+            Some("application/json"),
+            bulk,
+        )
+        .await;
+    assert_422_naming(s, &v, "date", "duplicate key in an import");
+    assert_eq!(v["error"]["row"], 2, "{v}");
+    // A missing field is named (field was null).
+    let (s, v) = srv
+        .json(
+            M::PUT,
+            path,
+            &admin,
+            &json!({"date": "1993-08-05", "alpha_deg": 280.0, "delta_deg": -80.0}),
+        )
+        .await;
+    assert_422_naming(s, &v, "w_rpm", "missing w_rpm");
+    let (_, scd1) = srv.get("/api/v1/satellites/SCD1").await;
+    let mut sat = scd1.clone();
+    sat.as_object_mut().unwrap().remove("reference_elements");
+    let (s, v) = srv
+        .json(M::PUT, "/api/v1/satellites/SCD1", &admin, &sat)
+        .await;
+    assert_422_naming(s, &v, "reference_elements", "missing reference_elements");
+    // A valid-JSON over-long fixed array is a 422 naming the field, not "invalid JSON".
+    let mut sat = scd1.clone();
+    sat["inertia_kg_m2"] = json!([11.06, 10.67, 13.0, 1.0]);
+    let (s, v) = srv
+        .json(M::PUT, "/api/v1/satellites/SCD1", &admin, &sat)
+        .await;
+    assert_422_naming(s, &v, "inertia_kg_m2", "4-element inertia");
+    sat["inertia_kg_m2"] = json!([11.06, 10.67]);
+    let (s, v) = srv
+        .json(M::PUT, "/api/v1/satellites/SCD1", &admin, &sat)
+        .await;
+    assert_422_naming(s, &v, "inertia_kg_m2", "2-element inertia");
+    // A wrong type is said in words, without the parser's position.
+    let mut body = record("1993-08-05");
+    body["alpha_deg"] = json!("east");
+    let (s, v) = srv.json(M::PUT, path, &admin, &body).await;
+    assert_422_naming(s, &v, "alpha_deg", "alpha_deg as text");
+    let message = v["error"]["message"].as_str().unwrap();
+    assert!(
+        message.contains("expected a number") && !message.contains(" at line "),
+        "{v}"
+    );
+    // A JSON null body names the body.
+    let (s, v) = srv.json(M::PUT, path, &admin, &Value::Null).await;
+    assert_422_naming(s, &v, "body", "null body");
+    srv.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_body_taking_endpoint_enforces_its_content_type() {
+    let srv = start(|_| {}).await;
+    let admin = srv.token("admin", Role::Admin).await;
+    let (_, scd1) = srv.get("/api/v1/satellites/SCD1").await;
+    for (method, path, body) in [
+        (
+            M::POST,
+            "/api/v1/jobs/nightly",
+            json!({"date": "1993-08-05"}),
+        ),
+        (M::POST, "/api/v1/satellites", scd1.clone()),
+        (M::PUT, "/api/v1/satellites/SCD1", scd1.clone()),
+        (
+            M::PUT,
+            "/api/v1/satellites/SCD1/records/1993-08-05",
+            record("1993-08-05"),
+        ),
+        (
+            M::POST,
+            "/api/v1/satellites/SCD1/records",
+            json!([record("1993-09-05")]),
+        ),
+        (
+            M::POST,
+            "/api/v1/satellites/SCD1/predictions",
+            json!({"mode": "no_update"}),
+        ),
+        (
+            M::POST,
+            "/api/v1/satellites/SCD1/simulations",
+            json!({"duration_s": 300.0}),
+        ),
+        (M::POST, "/api/v1/space-weather", json!([])),
+        (
+            M::POST,
+            "/api/v1/tokens",
+            json!({"name": "x", "role": "operator"}),
+        ),
+    ] {
+        for ct in [Some("text/plain"), None] {
+            let (s, v) = srv
+                .raw(method.clone(), path, &admin, ct, body.to_string())
+                .await;
+            assert_eq!(
+                s,
+                StatusCode::UNSUPPORTED_MEDIA_TYPE,
+                "{method} {path} {ct:?}: {v}"
+            );
+            assert_eq!(v["error"]["code"], "unsupported_media_type", "{v}");
+        }
+    }
+    let (_, jobs) = srv.get("/api/v1/jobs").await;
+    assert_eq!(jobs, json!([]), "no job was started");
+    srv.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_bulk_import_of_bad_rows_answers_a_capped_error_body() {
+    let srv = start(|s| s.body_limit_bytes = 8 * 1024 * 1024).await;
+    let op = srv.token("ops", Role::Operator).await;
+    let rows = 100_000;
+    let mut csv = String::from("date,alpha_deg,delta_deg,w_rpm\n");
+    for i in 0..rows {
+        csv.push_str(&format!("1993-08-{:02},400.0,-80.0,35.0\n", i % 28 + 1));
+    }
+    let r = srv
+        .client
+        .post(srv.url("/api/v1/satellites/SCD1/records"))
+        .bearer_auth(&op)
+        .header("content-type", "text/csv")
+        .body(csv)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::UNPROCESSABLE_ENTITY);
+    let bytes = r.bytes().await.unwrap();
+    /// The largest error body a bulk import may answer (bytes).
+    const MAX_ERROR_BODY_BYTES: usize = 64 * 1024;
+    assert!(bytes.len() < MAX_ERROR_BODY_BYTES, "{} bytes", bytes.len());
+    let v: Value = serde_json::from_slice(&bytes).unwrap();
+    assert_eq!(v["error"]["details"].as_array().unwrap().len(), 100, "{v}");
+    let total = v["error"]["total_errors"].as_u64().unwrap();
+    assert!(total >= rows, "every bad value is counted: {total}");
+    assert_eq!(v["error"]["row"], 1);
+    srv.stop().await;
+}
