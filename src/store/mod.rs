@@ -13,13 +13,16 @@
 //! [`bundled_load`] (the one-time load of the bundled data) and [`jobs`] (the nightly
 //! jobs' tables); this file holds the handle, the errors and the shared helpers.
 
+mod bulk;
 pub mod bundled_load;
+pub mod check;
 pub mod jobs;
 mod migrations;
 pub mod records;
 pub mod runs;
 pub mod satellites;
 pub mod space_weather;
+pub mod sqlite_error;
 pub mod tokens;
 
 pub use bundled_load::BundledLoad;
@@ -29,7 +32,6 @@ pub use space_weather::SpaceWeatherDay;
 pub use tokens::{Role, TokenInfo};
 
 use std::path::Path;
-use std::time::Duration;
 
 use chrono::NaiveDate;
 use sqlx::SqlitePool;
@@ -74,9 +76,17 @@ pub enum StoreError {
     /// Applying the migrations failed.
     #[error("migration failed: {0}")]
     Migrate(#[from] sqlx::migrate::MigrateError),
-    /// Any other database error.
+    /// The database stayed busy (another writer held the lock, or no pooled connection
+    /// was free) past the timeouts of [`sqlite_error`]; nothing was written. The text is
+    /// logged, never sent.
+    #[error("database busy: {0}")]
+    Busy(String),
+    /// The database's CHECK constraints refused a value.
+    #[error("{0}")]
+    Invalid(String),
+    /// Any other database error (see [`sqlite_error`] for how errors are classified).
     #[error("database error: {0}")]
-    Database(#[from] sqlx::Error),
+    Database(#[source] sqlx::Error),
 }
 
 /// Result alias of the store.
@@ -123,19 +133,28 @@ where
 
 impl Store {
     /// Opens (creating if missing) the database file at `path`: WAL journal, foreign keys
-    /// on, a 5 s busy timeout, then applies the embedded migrations.
+    /// on, the busy and acquire timeouts of [`sqlite_error`], then applies the embedded
+    /// migrations.
     pub async fn open(path: &Path) -> StoreResult<Store> {
+        Self::open_with_busy_timeout(path, sqlite_error::BUSY_TIMEOUT).await
+    }
+
+    /// [`Store::open`] with another busy timeout (tests of the contention policy).
+    pub async fn open_with_busy_timeout(
+        path: &Path,
+        busy_timeout: std::time::Duration,
+    ) -> StoreResult<Store> {
         let options = SqliteConnectOptions::new()
             .filename(path)
             .create_if_missing(true)
             .journal_mode(SqliteJournalMode::Wal)
             .synchronous(SqliteSynchronous::Normal)
             .foreign_keys(true)
-            .busy_timeout(Duration::from_secs(5));
+            .busy_timeout(busy_timeout);
         let pool = SqlitePoolOptions::new()
             .max_connections(8)
             .min_connections(1)
-            .acquire_timeout(Duration::from_secs(10))
+            .acquire_timeout(sqlite_error::ACQUIRE_TIMEOUT)
             .connect_with(options)
             .await?;
         let store = Store { pool };

@@ -9,7 +9,7 @@ use super::{
 use crate::domain::{DailyRecord, OrbitalElementsDeg};
 
 /// What a bulk write does with a record whose (satellite, date) is already stored.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, utoipa::ToSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum OnConflict {
     /// Reject the whole import (HTTP 409), writing nothing.
@@ -207,13 +207,13 @@ impl Store {
     ) -> StoreResult<ImportOutcome> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         let id = satellite_id(&mut *tx, satellite).await?;
+        let stored: Vec<String> =
+            sqlx::query_scalar("SELECT date FROM records WHERE satellite_id = ?")
+                .bind(id)
+                .fetch_all(&mut *tx)
+                .await?;
+        let stored: std::collections::HashSet<String> = stored.into_iter().collect();
         if on_conflict == OnConflict::Error {
-            let stored: Vec<String> =
-                sqlx::query_scalar("SELECT date FROM records WHERE satellite_id = ?")
-                    .bind(id)
-                    .fetch_all(&mut *tx)
-                    .await?;
-            let stored: std::collections::HashSet<String> = stored.into_iter().collect();
             let clashes: Vec<String> = records
                 .iter()
                 .map(|r| r.date.format(DATE_FMT).to_string())
@@ -226,29 +226,19 @@ impl Store {
                 });
             }
         }
-        let mut outcome = ImportOutcome {
-            inserted: 0,
-            replaced: 0,
-        };
-        for r in records {
-            let replaced = write_record(&mut tx, id, r, source, on_conflict == OnConflict::Replace)
-                .await
-                .map_err(|e| {
-                    if is_unique_violation(&e) {
-                        StoreError::Conflict {
-                            entity: "record",
-                            key: r.date.to_string(),
-                        }
-                    } else {
-                        e.into()
+        let replace = on_conflict == OnConflict::Replace;
+        let outcome = super::bulk::write_records(&mut tx, id, records, source, replace, &stored)
+            .await
+            .map_err(|e| {
+                if is_unique_violation(&e) {
+                    StoreError::Conflict {
+                        entity: "record",
+                        key: "a date given twice".into(),
                     }
-                })?;
-            if replaced {
-                outcome.replaced += 1;
-            } else {
-                outcome.inserted += 1;
-            }
-        }
+                } else {
+                    e.into()
+                }
+            })?;
         tx.commit().await?;
         Ok(outcome)
     }

@@ -40,7 +40,7 @@ async fn import_is_all_or_nothing_even_when_the_database_rejects_a_row() {
         .import_records("SCD1", &rows, "test", OnConflict::Error)
         .await
         .unwrap_err();
-    assert!(matches!(err, StoreError::Database(_)), "{err:?}");
+    assert!(matches!(err, StoreError::Invalid(_)), "{err:?}");
     assert_eq!(store.count_records("SCD1").await.unwrap(), 0);
     let ok = store
         .import_records("SCD1", &rows[..2], "test", OnConflict::Error)

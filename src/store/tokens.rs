@@ -8,7 +8,9 @@ use super::{Store, StoreError, StoreResult, is_unique_violation};
 
 /// A writer's role. `operator` may write records and start runs; `admin` may also
 /// manage satellites and tokens.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize)]
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize, utoipa::ToSchema,
+)]
 #[serde(rename_all = "snake_case")]
 pub enum Role {
     /// Records and runs.
