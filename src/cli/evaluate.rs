@@ -5,6 +5,8 @@
 use crate::estimate::evaluate::{
     Combined, EvalMode, Evaluation, Persistence, Predictor, Seed001, evaluate,
 };
+use crate::estimate::filter::FilterPredictor;
+use crate::estimate::filter::predictor::{LeadUncertaintyScore, score_uncertainty};
 use crate::estimate::{EstimateError, FitConfig, SatelliteModel};
 use crate::physics::igrf::{IGRF_MAX_DEGREE, IgrfError, IgrfModel};
 use chrono::NaiveDate;
@@ -67,6 +69,10 @@ pub enum EvalModelArg {
     Seed001,
     /// Tomorrow = today.
     Persistence,
+    /// The sequential estimator (extended Kalman filter over the spin-averaged model):
+    /// axis, W, m_z, P, κ and Gauss–Markov unmodelled torques, with uncertainty; compared
+    /// beside combined and persistence.
+    Filter,
 }
 
 /// `--mode` values.
@@ -118,6 +124,13 @@ pub enum EvaluateError {
 
 /// Runs the evaluation and returns the report.
 pub fn evaluation(args: &EvaluateArgs) -> Result<Evaluation, EvaluateError> {
+    Ok(evaluation_with_uncertainty(args)?.0)
+}
+
+/// The report and, for `--model filter`, the scores of the filter's uncertainty by lead.
+pub fn evaluation_with_uncertainty(
+    args: &EvaluateArgs,
+) -> Result<(Evaluation, Option<Vec<LeadUncertaintyScore>>), EvaluateError> {
     if args.from >= args.to {
         return Err(EvaluateError::Arguments(format!(
             "--from {} must be before --to {}",
@@ -159,6 +172,7 @@ pub fn evaluation(args: &EvaluateArgs) -> Result<Evaluation, EvaluateError> {
     }
     let model =
         SatelliteModel::from_satellite(&satellite, IgrfModel::bundled()?, args.field_degree)?;
+    let filter = FilterPredictor::new(model.clone());
     let combined = Combined {
         model,
         config: FitConfig {
@@ -178,6 +192,7 @@ pub fn evaluation(args: &EvaluateArgs) -> Result<Evaluation, EvaluateError> {
         EvalModelArg::Combined => vec![&combined, &seed, &persistence],
         EvalModelArg::Seed001 => vec![&seed, &persistence],
         EvalModelArg::Persistence => vec![&persistence, &seed],
+        EvalModelArg::Filter => vec![&filter, &combined, &persistence],
     };
     let mode = match args.mode {
         EvalModeArg::DailyUpdate => EvalMode::DailyUpdate,
@@ -186,26 +201,44 @@ pub fn evaluation(args: &EvaluateArgs) -> Result<Evaluation, EvaluateError> {
             horizon_days: args.horizon_days,
         },
     };
-    Ok(evaluate(
+    let report = evaluate(
         &satellite.name,
         &predictors,
         &records,
         mode,
         args.from,
         args.to,
-    )?)
+    )?;
+    let uncertainty = if args.model == EvalModelArg::Filter {
+        // The filter's passes are kept, so this re-uses them.
+        Some(score_uncertainty(
+            &filter, &records, mode, args.from, args.to,
+        )?)
+    } else {
+        None
+    };
+    Ok((report, uncertainty))
 }
 
 /// `spinaxis evaluate`: prints the report on stdout.
 pub fn run(args: &EvaluateArgs) -> Result<(), EvaluateError> {
-    let report = evaluation(args)?;
+    let (report, uncertainty) = evaluation_with_uncertainty(args)?;
     let mut out = std::io::stdout().lock();
     match args.format {
         EvalFormat::Json => {
-            serde_json::to_writer_pretty(&mut out, &report)?;
+            let mut v = serde_json::to_value(&report)?;
+            if let (Some(u), Some(o)) = (&uncertainty, v.as_object_mut()) {
+                o.insert("filter_uncertainty".into(), serde_json::to_value(u)?);
+            }
+            serde_json::to_writer_pretty(&mut out, &v)?;
             writeln!(out)?;
         }
-        EvalFormat::Table => write_table(&mut out, &report)?,
+        EvalFormat::Table => {
+            write_table(&mut out, &report)?;
+            if let Some(u) = &uncertainty {
+                write_uncertainty(&mut out, u)?;
+            }
+        }
     }
     Ok(())
 }
@@ -247,12 +280,50 @@ fn write_table(out: &mut impl Write, r: &Evaluation) -> std::io::Result<()> {
             m.mean_abs_d_w_rpm
         )?;
     }
+    if let Some(c) = r.models.get("filter") {
+        writeln!(
+            out,
+            "filter states (start: hyperparameters, estimates ± σ):"
+        )?;
+        for (start, fit) in &c.parameters {
+            let est = fit["summary"].as_str().unwrap_or("no summary");
+            writeln!(out, "  {start}: {est}")?;
+        }
+    }
     if let Some(c) = r.models.get("combined") {
         writeln!(out, "combined fits (start: estimates ± σ):")?;
         for (start, fit) in &c.parameters {
             let est = fit["summary"].as_str().unwrap_or("no summary");
             writeln!(out, "  {start}: {est}")?;
         }
+    }
+    Ok(())
+}
+
+fn write_uncertainty(out: &mut impl Write, u: &[LeadUncertaintyScore]) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "filter uncertainty (record = predicted state + record noise): fraction of scored days inside"
+    )?;
+    writeln!(
+        out,
+        "{:>9} {:>5} {:>8} {:>8} {:>8} {:>8} {:>10} {:>10} {:>10}",
+        "lead_days", "n", "axis68", "axis90", "W68", "W90", "cone90_deg", "sigmaW_rpm", "mean_lpd"
+    )?;
+    for l in u {
+        writeln!(
+            out,
+            "{:>9} {:>5} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>10.4} {:>10.4} {:>10.3}",
+            l.lead_days,
+            l.n,
+            l.axis_inside_68,
+            l.axis_inside_90,
+            l.w_inside_68,
+            l.w_inside_90,
+            l.mean_cone_90_deg,
+            l.mean_sigma_w_rpm,
+            l.mean_log_density
+        )?;
     }
     Ok(())
 }

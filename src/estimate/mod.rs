@@ -16,6 +16,7 @@
 //! fitted on any of them — see [`evaluate`].
 
 pub mod evaluate;
+pub mod filter;
 pub mod lm;
 pub mod spin_rate;
 

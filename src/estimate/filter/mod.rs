@@ -1,0 +1,707 @@
+//! Sequential estimation of the spin axis, the spin rate, the torque parameters and the
+//! unmodelled torques from the daily records: an extended Kalman filter over the
+//! spin-averaged model, with its hyperparameters chosen from the records strictly before
+//! each prediction.
+//!
+//! **State** (9 components, scaled so that each is O(1); [`propagation::PARAMETER_SCALES`]):
+//!
+//! | index | component | unit |
+//! |---|---|---|
+//! | 0, 1 | axis error along east ê = (−sin α, cos α, 0) and north n̂ = k̂ × ê | rad |
+//! | 2 | W | rad/s |
+//! | 3 | residual dipole m_z | A·m² |
+//! | 4 | eddy coefficient P | 100 m⁴/Ω |
+//! | 5 | solar-radiation coefficient κ | µN·m |
+//! | 6, 7, 8 | unmodelled torque (b_x, b_y, b_z) in the satellite frame î, ĵ, k̂ of seed 001 eq. (3) | µN·m |
+//!
+//! The axis is a local error state: the mean axis is carried as (α, δ), the covariance in
+//! the tangent plane at it, and after each update the correction is applied to the mean
+//! axis (k̂ ← (k̂ + x₀ ê + x₁ n̂)/|·|) and the error state returns to zero. The unmodelled
+//! torque is expressed in the satellite frame because the torques the models miss are tied
+//! to the spinning body and its axis (a transverse residual dipole component, a centre of
+//! pressure off the axis, the active coil's residual), not to inertial space: î, ĵ turn with
+//! the axis, and the axial component is the spin-rate torque directly. Each component is a
+//! first-order Gauss–Markov process db = −b/τ dt + q dw with steady-state σ (Maybeck 1979
+//! §4.11); m_z, P and κ are constant between manoeuvres.
+//!
+//! **Propagation** day to day through the spin-averaged model, with the state-transition
+//! matrix from the variational equations ([`propagation`]):
+//!
+//! ```text
+//! F = ⎡ T₁ Φ T₀⁻¹   T₁ S ⎤     T = diag(cos δ, 1, 1) maps (Δα, Δδ, ΔW) to (east, north, ΔW)
+//!     ⎣ 0           D    ⎦     D = diag(1, 1, 1, e^{−Δt/τ} I₃)
+//! P⁺ = F P Fᵀ + Q
+//! ```
+//! Q holds the Gauss–Markov increments q_j = σ_j² (1 − e^{−2Δt/τ}) of b over the step and
+//! their effect on the axis and W accumulated during the step, as for an integrated random
+//! walk: Q_yy = Σ q_j s_j s_jᵀ/3, Q_yb_j = q_j s_j/2 with s_j = T₁ S_{·,b_j}.
+//!
+//! **Update** at each record with the measured (east, north, W) offsets of the record from
+//! the predicted state, H = [I₃ 0], R = diag(σ_α² cos²δ, σ_δ², σ_W²) × s² with σ the
+//! standard deviation of the records' rounding (resolution/√12) and s a hyperparameter;
+//! Joseph-form covariance update.
+//!
+//! **Manoeuvres** (records flagged as following an attitude manoeuvre): the axis and W
+//! restart from the record (covariance R), the unmodelled torques restart at zero with
+//! their steady-state σ, and the parameters' covariance is widened by D_i = the mean
+//! squared change of parameter i across the earlier manoeuvres of the same pass (the
+//! estimate just before one manoeuvre against the estimate just before the next), never
+//! below [`MANOEUVRE_WIDENING_FLOOR`] of the a-priori variance; with no earlier manoeuvre
+//! the a-priori variance itself is added (a manoeuvre may change the parameters as much as
+//! the prior allows).
+//!
+//! **Hyperparameters** (correlation time τ, the transverse and axial torque σ, the
+//! measurement-noise scale s) are chosen among a small grid ([`HyperparameterGrid`]) by the
+//! cumulative one-step-ahead predictive log-likelihood of the records of the history
+//! (Harvey 1989 §3.4: prediction-error decomposition). Each candidate's pass is causal, so
+//! a pass over the records up to day d gives both the filter state at d and the
+//! likelihood of everything before d; one pass per candidate serves every prediction
+//! start ([`FilterPredictor`] extends its passes as histories grow).
+//!
+//! Pure: no IO, no async.
+
+pub mod predictor;
+pub mod propagation;
+pub mod uncertainty;
+
+#[cfg(test)]
+mod tests;
+
+use crate::domain::DailyRecord;
+use crate::estimate::{EstimateError, RPM_TO_RAD_S, SatelliteModel, record_state};
+use crate::physics::frames::{ra_dec_from_vector, unit_vector_from_ra_dec};
+use crate::physics::spin_averaged::SpinAxisState;
+use chrono::NaiveDate;
+use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use propagation::{PARAMETER_SCALES, propagate_with_sensitivities};
+use serde::Serialize;
+
+pub use predictor::FilterPredictor;
+
+/// Dimension of the error state.
+pub const STATE_DIM: usize = 9;
+/// The error state vector.
+pub type StateVector = SVector<f64, STATE_DIM>;
+/// The error state covariance.
+pub type StateCovariance = SMatrix<f64, STATE_DIM, STATE_DIM>;
+
+/// One day (s).
+const DAY_S: f64 = 86_400.0;
+
+/// The manoeuvre widening of a parameter's variance is at least this fraction of its
+/// a-priori variance (changes learned from one or two manoeuvres are themselves noisy).
+pub const MANOEUVRE_WIDENING_FLOOR: f64 = 0.01;
+
+/// Resolution of the records: α and δ are given to 0.01°, W to 0.01 rpm (seed 001
+/// Tables 1–2).
+pub const RECORD_RESOLUTION_DEG: f64 = 0.01;
+/// Resolution of W in the records (rpm).
+pub const RECORD_RESOLUTION_RPM: f64 = 0.01;
+
+/// The a-priori distribution of the parameters and the filter's fixed settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FilterPrior {
+    /// σ of m_z about 0 (A·m²): the order of the residual dipoles of small satellites
+    /// (SCD1's fitted m_z is ≈ −1 A·m², docs/torques-estimation.md).
+    pub dipole_sigma_a_m2: f64,
+    /// Mean of P (m⁴/Ω): seed 000 Table 01 (|P|, ERRATA 6).
+    pub eddy_mean_m4_ohm: f64,
+    /// σ of P (m⁴/Ω): the a-priori value itself (100 %).
+    pub eddy_sigma_m4_ohm: f64,
+    /// σ of κ about 0 (N·m): twice the geometric a-priori ≈ 8.9e-7 N·m
+    /// (docs/torques-estimation.md).
+    pub solar_radiation_sigma_n_m: f64,
+}
+
+impl FilterPrior {
+    /// The prior of a satellite model (P from the model's a-priori eddy coefficient).
+    pub fn for_model(model: &SatelliteModel) -> Self {
+        Self {
+            dipole_sigma_a_m2: 1.0,
+            eddy_mean_m4_ohm: model.prior_eddy_m4_ohm,
+            eddy_sigma_m4_ohm: model.prior_eddy_m4_ohm.max(1.0),
+            solar_radiation_sigma_n_m: 2.0e-6,
+        }
+    }
+
+    fn mean_scaled(&self) -> [f64; 3] {
+        [0.0, self.eddy_mean_m4_ohm / PARAMETER_SCALES[1], 0.0]
+    }
+
+    fn variance_scaled(&self) -> [f64; 3] {
+        [
+            (self.dipole_sigma_a_m2 / PARAMETER_SCALES[0]).powi(2),
+            (self.eddy_sigma_m4_ohm / PARAMETER_SCALES[1]).powi(2),
+            (self.solar_radiation_sigma_n_m / PARAMETER_SCALES[2]).powi(2),
+        ]
+    }
+}
+
+/// One set of hyperparameters.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Hyperparameters {
+    /// Correlation time τ of the unmodelled torques (days).
+    pub correlation_time_days: f64,
+    /// Steady-state σ of each transverse unmodelled torque, expressed as the axis drift it
+    /// causes, N/(I_z W) (deg/day).
+    pub transverse_sigma_deg_per_day: f64,
+    /// Steady-state σ of the axial unmodelled torque, expressed as the spin-rate change it
+    /// causes, N/I_z (rpm/day).
+    pub axial_sigma_rpm_per_day: f64,
+    /// Factor on the σ of the records' rounding.
+    pub measurement_noise_scale: f64,
+}
+
+impl Hyperparameters {
+    /// Steady-state σ (scaled units, µN·m) of (b_x, b_y, b_z) at spin rate `w_rad_s`.
+    fn torque_sigmas_scaled(&self, axial_inertia_kg_m2: f64, w_rad_s: f64) -> [f64; 3] {
+        let h = axial_inertia_kg_m2 * w_rad_s;
+        let t = h * self.transverse_sigma_deg_per_day.to_radians() / DAY_S / PARAMETER_SCALES[3];
+        let a = axial_inertia_kg_m2 * self.axial_sigma_rpm_per_day * RPM_TO_RAD_S
+            / DAY_S
+            / PARAMETER_SCALES[5];
+        [t, t, a]
+    }
+}
+
+/// The candidate hyperparameters: every combination of the listed values.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct HyperparameterGrid {
+    /// τ candidates (days).
+    pub correlation_time_days: Vec<f64>,
+    /// Transverse σ candidates (deg/day).
+    pub transverse_sigma_deg_per_day: Vec<f64>,
+    /// Axial σ candidates (rpm/day).
+    pub axial_sigma_rpm_per_day: Vec<f64>,
+    /// Measurement-noise scale candidates.
+    pub measurement_noise_scale: Vec<f64>,
+    /// The candidate used while the history holds fewer than
+    /// [`Self::min_scored_updates`] scored updates.
+    pub default: Hyperparameters,
+    /// Scored one-step predictions needed before the likelihood chooses.
+    pub min_scored_updates: usize,
+}
+
+impl Default for HyperparameterGrid {
+    /// Values a factor ≈ 3 apart spanning the physically plausible range, fixed before
+    /// any evaluation: τ from a few days (the records' spin-rate steps last 1–3 weeks) to a
+    /// month; transverse σ from 0.01°/day (the records' resolution per day) to 0.1°/day
+    /// (the size of `combined`'s one-day errors); axial σ from 0.01 rpm/day (resolution) to
+    /// 0.1 rpm/day (SCD1's decay-rate steps); the measurement noise at the rounding σ or
+    /// four times it. The default (used before 3 scored days) is the grid's middle.
+    fn default() -> Self {
+        Self {
+            correlation_time_days: vec![3.0, 10.0, 30.0],
+            transverse_sigma_deg_per_day: vec![0.01, 0.03, 0.1],
+            axial_sigma_rpm_per_day: vec![0.01, 0.03, 0.1],
+            measurement_noise_scale: vec![1.0, 4.0],
+            default: Hyperparameters {
+                correlation_time_days: 10.0,
+                transverse_sigma_deg_per_day: 0.03,
+                axial_sigma_rpm_per_day: 0.03,
+                measurement_noise_scale: 1.0,
+            },
+            min_scored_updates: 3,
+        }
+    }
+}
+
+impl HyperparameterGrid {
+    /// Every candidate, the default first.
+    pub fn candidates(&self) -> Vec<Hyperparameters> {
+        let mut out = vec![self.default];
+        for &t in &self.correlation_time_days {
+            for &tr in &self.transverse_sigma_deg_per_day {
+                for &ax in &self.axial_sigma_rpm_per_day {
+                    for &s in &self.measurement_noise_scale {
+                        let h = Hyperparameters {
+                            correlation_time_days: t,
+                            transverse_sigma_deg_per_day: tr,
+                            axial_sigma_rpm_per_day: ax,
+                            measurement_noise_scale: s,
+                        };
+                        if h != self.default {
+                            out.push(h);
+                        }
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// A grid of one candidate (fixed hyperparameters).
+    pub fn fixed(h: Hyperparameters) -> Self {
+        Self {
+            correlation_time_days: vec![h.correlation_time_days],
+            transverse_sigma_deg_per_day: vec![h.transverse_sigma_deg_per_day],
+            axial_sigma_rpm_per_day: vec![h.axial_sigma_rpm_per_day],
+            measurement_noise_scale: vec![h.measurement_noise_scale],
+            default: h,
+            min_scored_updates: 0,
+        }
+    }
+}
+
+/// The filter's state after processing a record (or after a prediction step).
+#[derive(Debug, Clone, PartialEq)]
+pub struct FilterState {
+    /// Date of the state (00:00 UTC).
+    pub date: NaiveDate,
+    /// Mean axis and spin rate.
+    pub spin: SpinAxisState,
+    /// Mean of the scaled parameters (m_z, P, κ, b_x, b_y, b_z).
+    pub parameters: [f64; 6],
+    /// Error-state covariance (scaled units, see the module table).
+    pub covariance: StateCovariance,
+    /// Cumulative one-step predictive log-likelihood of the updates so far (nats).
+    pub log_likelihood: f64,
+    /// Updates scored in `log_likelihood`.
+    pub scored_updates: usize,
+    /// Parameter means (m_z, P, κ; scaled) just before each manoeuvre met so far.
+    pub pre_manoeuvre_parameters: Vec<[f64; 3]>,
+}
+
+/// What a filter pass learned from one record.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Innovation {
+    /// Record date.
+    pub date: NaiveDate,
+    /// Predicted − recorded axis offset along east and north (rad), ΔW (rad/s); zero at
+    /// restarts.
+    pub residual: [f64; 3],
+    /// Log predictive density of the record (nats), `None` at restarts.
+    pub log_density: Option<f64>,
+}
+
+/// A predicted state with its uncertainty (the filter's forecast product).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ForecastState {
+    /// Date (00:00 UTC).
+    pub date: NaiveDate,
+    /// Mean state.
+    pub alpha_rad: f64,
+    /// δ (rad).
+    pub delta_rad: f64,
+    /// W (rad/s).
+    pub w_rad_s: f64,
+    /// Covariance of the axis error in the tangent plane at the predicted axis (east,
+    /// north), rad².
+    pub axis_cov_rad2: [[f64; 2]; 2],
+    /// Variance of W (rpm²).
+    pub w_var_rpm2: f64,
+}
+
+/// The sequential estimator of one satellite with fixed hyperparameters.
+#[derive(Debug, Clone)]
+pub struct Filter<'a> {
+    /// The satellite's physical model.
+    pub model: &'a SatelliteModel,
+    /// The parameters' prior.
+    pub prior: FilterPrior,
+    /// The hyperparameters.
+    pub hyper: Hyperparameters,
+}
+
+fn tangent_basis(alpha_rad: f64, delta_rad: f64) -> (Vector3<f64>, Vector3<f64>, Vector3<f64>) {
+    let k = unit_vector_from_ra_dec(alpha_rad, delta_rad);
+    let east = Vector3::new(-alpha_rad.sin(), alpha_rad.cos(), 0.0);
+    let north = k.cross(&east);
+    (k, east, north)
+}
+
+impl Filter<'_> {
+    fn correlation_time_s(&self) -> f64 {
+        self.hyper.correlation_time_days * DAY_S
+    }
+
+    /// Measurement-noise covariance of a record at declination `delta_rad` (rad², rad²,
+    /// (rad/s)²).
+    pub fn measurement_covariance(&self, delta_rad: f64) -> Matrix3<f64> {
+        let s = self.hyper.measurement_noise_scale;
+        let sa = s * RECORD_RESOLUTION_DEG.to_radians() / 12f64.sqrt();
+        let sw = s * RECORD_RESOLUTION_RPM * RPM_TO_RAD_S / 12f64.sqrt();
+        Matrix3::from_diagonal(&Vector3::new(
+            (sa * delta_rad.cos()).powi(2),
+            sa * sa,
+            sw * sw,
+        ))
+    }
+
+    /// The filter's state at a (re)start from `record`: axis and W from the record,
+    /// unmodelled torques zero at their steady-state σ; parameters as given.
+    fn restart(
+        &self,
+        record: &DailyRecord,
+        parameters: [f64; 3],
+        parameter_cov: Matrix3<f64>,
+    ) -> (SpinAxisState, [f64; 6], StateCovariance) {
+        let spin = record_state(record);
+        let mut cov = StateCovariance::zeros();
+        cov.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&self.measurement_covariance(spin.delta_rad));
+        cov.fixed_view_mut::<3, 3>(3, 3).copy_from(&parameter_cov);
+        let sig = self
+            .hyper
+            .torque_sigmas_scaled(self.model.inertia_kg_m2[2], spin.w_rad_s);
+        for j in 0..3 {
+            cov[(6 + j, 6 + j)] = sig[j] * sig[j];
+        }
+        (
+            spin,
+            [parameters[0], parameters[1], parameters[2], 0.0, 0.0, 0.0],
+            cov,
+        )
+    }
+
+    /// The state at the first record of a pass.
+    pub fn initial(&self, record: &DailyRecord) -> FilterState {
+        let v = self.prior.variance_scaled();
+        let (spin, parameters, covariance) = self.restart(
+            record,
+            self.prior.mean_scaled(),
+            Matrix3::from_diagonal(&Vector3::from(v)),
+        );
+        FilterState {
+            date: record.date,
+            spin,
+            parameters,
+            covariance,
+            log_likelihood: 0.0,
+            scored_updates: 0,
+            pre_manoeuvre_parameters: Vec::new(),
+        }
+    }
+
+    /// Propagates mean and covariance by one step of `days` days (≥ 1).
+    pub fn predict_step(
+        &self,
+        state: &FilterState,
+        days: i64,
+    ) -> Result<FilterState, EstimateError> {
+        let dt = days as f64 * DAY_S;
+        let tau = self.correlation_time_s();
+        let prop = propagate_with_sensitivities(
+            self.model,
+            &state.parameters,
+            tau,
+            state.date,
+            state.spin,
+            dt,
+        )?;
+        let t1 = Matrix3::from_diagonal(&Vector3::new(prop.state.delta_rad.cos(), 1.0, 1.0));
+        let t0_inv =
+            Matrix3::from_diagonal(&Vector3::new(1.0 / state.spin.delta_rad.cos(), 1.0, 1.0));
+        let decay = (-dt / tau).exp();
+        let mut f = StateCovariance::identity();
+        f.fixed_view_mut::<3, 3>(0, 0)
+            .copy_from(&(t1 * prop.phi * t0_inv));
+        f.fixed_view_mut::<3, 6>(0, 3)
+            .copy_from(&(t1 * prop.sensitivity));
+        for j in 6..9 {
+            f[(j, j)] = decay;
+        }
+        let sig = self
+            .hyper
+            .torque_sigmas_scaled(self.model.inertia_kg_m2[2], prop.state.w_rad_s);
+        let mut q = StateCovariance::zeros();
+        for j in 0..3 {
+            let qj = sig[j] * sig[j] * (1.0 - decay * decay);
+            let s = t1 * prop.sensitivity.column(3 + j);
+            let yy = s * s.transpose() * (qj / 3.0);
+            let mut block = q.fixed_view_mut::<3, 3>(0, 0);
+            block += yy;
+            for i in 0..3 {
+                q[(i, 6 + j)] += qj * s[i] / 2.0;
+                q[(6 + j, i)] += qj * s[i] / 2.0;
+            }
+            q[(6 + j, 6 + j)] += qj;
+        }
+        let cov = f * state.covariance * f.transpose() + q;
+        let cov = 0.5 * (cov + cov.transpose());
+        let mut parameters = state.parameters;
+        for p in parameters.iter_mut().skip(3) {
+            *p *= decay;
+        }
+        Ok(FilterState {
+            date: state.date + chrono::Duration::days(days),
+            spin: prop.state,
+            parameters,
+            covariance: cov,
+            log_likelihood: state.log_likelihood,
+            scored_updates: state.scored_updates,
+            pre_manoeuvre_parameters: state.pre_manoeuvre_parameters.clone(),
+        })
+    }
+
+    /// Propagates day by day to `date` (≥ the state's date).
+    pub fn predict_to(
+        &self,
+        state: &FilterState,
+        date: NaiveDate,
+    ) -> Result<FilterState, EstimateError> {
+        let mut s = state.clone();
+        while s.date < date {
+            s = self.predict_step(&s, 1)?;
+        }
+        Ok(s)
+    }
+
+    /// The record's offsets from the predicted state: (east, north) of the recorded axis in
+    /// the tangent plane at the predicted axis (rad) and W_rec − W_pred (rad/s).
+    fn innovation(state: &FilterState, record: &DailyRecord) -> Vector3<f64> {
+        let (k, east, north) = tangent_basis(state.spin.alpha_rad, state.spin.delta_rad);
+        let kr =
+            unit_vector_from_ra_dec(record.alpha_deg.to_radians(), record.delta_deg.to_radians());
+        // Exact tangent-plane coordinates (logarithmic map) of the recorded axis.
+        let angle = k.cross(&kr).norm().atan2(k.dot(&kr));
+        let tangential = kr - k * k.dot(&kr);
+        let n = tangential.norm();
+        let t = if n > 0.0 {
+            tangential * (angle / n)
+        } else {
+            Vector3::zeros()
+        };
+        Vector3::new(
+            t.dot(&east),
+            t.dot(&north),
+            record.w_rpm * RPM_TO_RAD_S - state.spin.w_rad_s,
+        )
+    }
+
+    /// Processes one record on a state already propagated to the record's date: a
+    /// measurement update, or a restart at a manoeuvre record.
+    pub fn process(
+        &self,
+        predicted: FilterState,
+        record: &DailyRecord,
+    ) -> (FilterState, Innovation) {
+        if record.attitude_manoeuvre {
+            return (
+                self.manoeuvre(predicted, record),
+                Innovation {
+                    date: record.date,
+                    residual: [0.0; 3],
+                    log_density: None,
+                },
+            );
+        }
+        let nu = Self::innovation(&predicted, record);
+        let r = self.measurement_covariance(predicted.spin.delta_rad);
+        let p = predicted.covariance;
+        let s = p.fixed_view::<3, 3>(0, 0) + r;
+        let s = 0.5 * (s + s.transpose());
+        let Some(chol) = s.cholesky() else {
+            // A singular innovation covariance cannot happen with R > 0; keep the prediction.
+            return (
+                predicted,
+                Innovation {
+                    date: record.date,
+                    residual: [-nu[0], -nu[1], -nu[2]],
+                    log_density: None,
+                },
+            );
+        };
+        let s_inv = chol.inverse();
+        let log_det: f64 = 2.0 * chol.l().diagonal().iter().map(|d| d.ln()).sum::<f64>();
+        let log_density = -0.5
+            * ((nu.transpose() * s_inv * nu)[(0, 0)]
+                + log_det
+                + 3.0 * (std::f64::consts::TAU).ln());
+        let pht = p.fixed_view::<9, 3>(0, 0).into_owned();
+        let k = pht * s_inv;
+        let dx: StateVector = k * nu;
+        let mut ikh = StateCovariance::identity();
+        {
+            let mut left = ikh.fixed_view_mut::<9, 3>(0, 0);
+            left -= k;
+        }
+        let cov = ikh * p * ikh.transpose() + k * r * k.transpose();
+        let cov = 0.5 * (cov + cov.transpose());
+        let (kk, east, north) = tangent_basis(predicted.spin.alpha_rad, predicted.spin.delta_rad);
+        let axis = (kk + east * dx[0] + north * dx[1]).normalize();
+        let (alpha_rad, delta_rad) = ra_dec_from_vector(&axis);
+        let mut parameters = predicted.parameters;
+        for (i, p) in parameters.iter_mut().enumerate() {
+            *p += dx[3 + i];
+        }
+        let state = FilterState {
+            date: predicted.date,
+            spin: SpinAxisState {
+                alpha_rad,
+                delta_rad,
+                w_rad_s: predicted.spin.w_rad_s + dx[2],
+            },
+            parameters,
+            covariance: cov,
+            log_likelihood: predicted.log_likelihood + log_density,
+            scored_updates: predicted.scored_updates + 1,
+            pre_manoeuvre_parameters: predicted.pre_manoeuvre_parameters,
+        };
+        (
+            state,
+            Innovation {
+                date: record.date,
+                residual: [-nu[0], -nu[1], -nu[2]],
+                log_density: Some(log_density),
+            },
+        )
+    }
+
+    /// The widening D (scaled variances of m_z, P, κ) a manoeuvre adds, learned from the
+    /// parameter means just before the earlier manoeuvres and now.
+    pub fn manoeuvre_widening(&self, pre_manoeuvre: &[[f64; 3]], now: [f64; 3]) -> [f64; 3] {
+        let prior = self.prior.variance_scaled();
+        if pre_manoeuvre.is_empty() {
+            return prior;
+        }
+        let mut seq: Vec<[f64; 3]> = pre_manoeuvre.to_vec();
+        seq.push(now);
+        let n = (seq.len() - 1) as f64;
+        let mut d = [0.0; 3];
+        for w in seq.windows(2) {
+            for i in 0..3 {
+                d[i] += (w[1][i] - w[0][i]).powi(2) / n;
+            }
+        }
+        for i in 0..3 {
+            d[i] = d[i].max(MANOEUVRE_WIDENING_FLOOR * prior[i]);
+        }
+        d
+    }
+
+    fn manoeuvre(&self, predicted: FilterState, record: &DailyRecord) -> FilterState {
+        let now = [
+            predicted.parameters[0],
+            predicted.parameters[1],
+            predicted.parameters[2],
+        ];
+        let d = self.manoeuvre_widening(&predicted.pre_manoeuvre_parameters, now);
+        let mut pcov: Matrix3<f64> = predicted.covariance.fixed_view::<3, 3>(3, 3).into_owned();
+        for i in 0..3 {
+            pcov[(i, i)] += d[i];
+        }
+        let (spin, parameters, covariance) = self.restart(record, now, pcov);
+        let mut pre = predicted.pre_manoeuvre_parameters;
+        pre.push(now);
+        FilterState {
+            date: record.date,
+            spin,
+            parameters,
+            covariance,
+            log_likelihood: predicted.log_likelihood,
+            scored_updates: predicted.scored_updates,
+            pre_manoeuvre_parameters: pre,
+        }
+    }
+
+    /// Continues a pass from `state` (after its last record) over `records` (later,
+    /// increasing dates), returning the state after each record and its innovation.
+    pub fn run_from(
+        &self,
+        state: FilterState,
+        records: &[DailyRecord],
+    ) -> Result<Vec<(FilterState, Innovation)>, EstimateError> {
+        let mut out = Vec::with_capacity(records.len());
+        let mut s = state;
+        for r in records {
+            if r.date <= s.date {
+                // A record not after the state (a duplicate date) keeps the state.
+                out.push((
+                    s.clone(),
+                    Innovation {
+                        date: r.date,
+                        residual: [0.0; 3],
+                        log_density: None,
+                    },
+                ));
+                continue;
+            }
+            let predicted = self.predict_to(&s, r.date)?;
+            let (next, innovation) = self.process(predicted, r);
+            s = next.clone();
+            out.push((next, innovation));
+        }
+        Ok(out)
+    }
+
+    /// A full pass over `records` (date order): the state after each record.
+    pub fn run(
+        &self,
+        records: &[DailyRecord],
+    ) -> Result<Vec<(FilterState, Innovation)>, EstimateError> {
+        let Some(first) = records.first() else {
+            return Ok(Vec::new());
+        };
+        let s0 = self.initial(first);
+        let mut out = vec![(
+            s0.clone(),
+            Innovation {
+                date: first.date,
+                residual: [0.0; 3],
+                log_density: None,
+            },
+        )];
+        out.extend(self.run_from(s0, &records[1..])?);
+        Ok(out)
+    }
+
+    /// The forecast from `state` to each of `dates` (increasing, ≥ the state's date).
+    pub fn forecast(
+        &self,
+        state: &FilterState,
+        dates: &[NaiveDate],
+    ) -> Result<Vec<ForecastState>, EstimateError> {
+        let mut s = state.clone();
+        let mut out = Vec::with_capacity(dates.len());
+        for d in dates {
+            s = self.predict_to(&s, *d)?;
+            out.push(forecast_state(&s));
+        }
+        Ok(out)
+    }
+}
+
+/// The forecast product of a filter state: mean and the (east, north) axis covariance and
+/// W variance in edge-ready units.
+pub fn forecast_state(s: &FilterState) -> ForecastState {
+    let c = &s.covariance;
+    ForecastState {
+        date: s.date,
+        alpha_rad: s.spin.alpha_rad,
+        delta_rad: s.spin.delta_rad,
+        w_rad_s: s.spin.w_rad_s,
+        axis_cov_rad2: [[c[(0, 0)], c[(0, 1)]], [c[(1, 0)], c[(1, 1)]]],
+        w_var_rpm2: c[(2, 2)] / (RPM_TO_RAD_S * RPM_TO_RAD_S),
+    }
+}
+
+/// A parameter estimate with its σ in physical units.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ParameterEstimate {
+    /// Name with unit suffix.
+    pub name: &'static str,
+    /// Estimate.
+    pub value: f64,
+    /// σ.
+    pub sigma: f64,
+}
+
+/// The parameter estimates of a state (physical units).
+pub fn parameter_estimates(s: &FilterState) -> Vec<ParameterEstimate> {
+    const NAMES: [&str; 6] = [
+        "dipole_z_a_m2",
+        "eddy_m4_ohm",
+        "solar_radiation_n_m",
+        "unmodelled_x_n_m",
+        "unmodelled_y_n_m",
+        "unmodelled_z_n_m",
+    ];
+    (0..6)
+        .map(|i| ParameterEstimate {
+            name: NAMES[i],
+            value: s.parameters[i] * PARAMETER_SCALES[i],
+            sigma: s.covariance[(3 + i, 3 + i)].max(0.0).sqrt() * PARAMETER_SCALES[i],
+        })
+        .collect()
+}

@@ -1,0 +1,265 @@
+//! Filter tests: the state-transition matrix against finite differences, the mean against
+//! the spin-averaged propagator, and synthetic-truth recovery.
+
+use super::propagation::{PARAMETER_SCALES, propagate_with_sensitivities};
+use super::*;
+use crate::estimate::TorqueParameters;
+use crate::estimate::tests::model;
+use crate::physics::frames::angle_between_rad;
+
+/// The filter's mean propagation against `SatelliteModel::predict` (same equations,
+/// same integrator tolerances on the mean): rad.
+const MEAN_AGREEMENT_TOL_RAD: f64 = 1e-8;
+/// STM columns against central finite differences, relative to the column's norm.
+const STM_FD_TOL_REL: f64 = 2e-4;
+
+fn date(y: i32, m: u32, d: u32) -> NaiveDate {
+    NaiveDate::from_ymd_opt(y, m, d).unwrap()
+}
+
+fn state0() -> SpinAxisState {
+    SpinAxisState {
+        alpha_rad: 234.1_f64.to_radians(),
+        delta_rad: 77.3_f64.to_radians(),
+        w_rad_s: 90.81 * RPM_TO_RAD_S,
+    }
+}
+
+/// m_z = −0.9 A·m², P = 300 m⁴/Ω, κ = 0.8 µN·m, unmodelled torque (0.5, −0.3, −1.0) µN·m.
+const PARAMS: [f64; 6] = [-0.9, 3.0, 0.8, 0.5, -0.3, -1.0];
+
+#[test]
+fn mean_propagation_equals_the_spin_averaged_propagator() {
+    let m = model(13);
+    let start = date(1993, 8, 1);
+    let p = propagate_with_sensitivities(&m, &PARAMS, f64::INFINITY, start, state0(), 86_400.0)
+        .unwrap();
+    let tp = TorqueParameters {
+        dipole_z_a_m2: PARAMS[0] * PARAMETER_SCALES[0],
+        eddy_m4_ohm: PARAMS[1] * PARAMETER_SCALES[1],
+        bias_sat_n_m: [
+            PARAMS[3] * PARAMETER_SCALES[3],
+            PARAMS[4] * PARAMETER_SCALES[4],
+            PARAMS[5] * PARAMETER_SCALES[5],
+        ],
+        solar_radiation_n_m: PARAMS[2] * PARAMETER_SCALES[2],
+    };
+    let reference = m
+        .predict(&tp, start, state0(), &[date(1993, 8, 2)])
+        .unwrap()[0];
+    let gap = angle_between_rad(&p.state.axis(), &reference.axis());
+    assert!(gap < MEAN_AGREEMENT_TOL_RAD, "axis {gap:e} rad apart");
+    assert!((p.state.w_rad_s - reference.w_rad_s).abs() < 1e-9);
+    let moved = angle_between_rad(&p.state.axis(), &state0().axis());
+    assert!(moved > 1e-3, "the torques move the axis: {moved}");
+}
+
+#[test]
+fn state_transition_matrix_matches_finite_differences() {
+    // Central differences of one-day propagations in each initial component and each
+    // parameter, against Φ and S from the variational equations.
+    let m = model(13);
+    let start = date(1993, 8, 1);
+    let tau = 5.0 * 86_400.0;
+    let base = propagate_with_sensitivities(&m, &PARAMS, tau, start, state0(), 86_400.0).unwrap();
+    let y = |s: &SpinAxisState| Vector3::new(s.alpha_rad, s.delta_rad, s.w_rad_s);
+    let steps = [1e-5, 1e-5, 1e-4 * state0().w_rad_s];
+    for i in 0..3 {
+        let (mut sp, mut sm) = (state0(), state0());
+        match i {
+            0 => {
+                sp.alpha_rad += steps[0];
+                sm.alpha_rad -= steps[0];
+            }
+            1 => {
+                sp.delta_rad += steps[1];
+                sm.delta_rad -= steps[1];
+            }
+            _ => {
+                sp.w_rad_s += steps[2];
+                sm.w_rad_s -= steps[2];
+            }
+        }
+        let a = propagate_with_sensitivities(&m, &PARAMS, tau, start, sp, 86_400.0).unwrap();
+        let b = propagate_with_sensitivities(&m, &PARAMS, tau, start, sm, 86_400.0).unwrap();
+        let fd = (y(&a.state) - y(&b.state)) / (2.0 * steps[i]);
+        let col = base.phi.column(i);
+        assert!(
+            (fd - col).norm() < STM_FD_TOL_REL * col.norm(),
+            "Φ column {i}: {col} vs finite differences {fd}"
+        );
+    }
+    for j in 0..6 {
+        let h = 0.05;
+        let (mut pp, mut pm) = (PARAMS, PARAMS);
+        pp[j] += h;
+        pm[j] -= h;
+        let a = propagate_with_sensitivities(&m, &pp, tau, start, state0(), 86_400.0).unwrap();
+        let b = propagate_with_sensitivities(&m, &pm, tau, start, state0(), 86_400.0).unwrap();
+        let fd = (y(&a.state) - y(&b.state)) / (2.0 * h);
+        let col = base.sensitivity.column(j);
+        assert!(col.norm() > 0.0, "parameter {j} has no effect");
+        assert!(
+            (fd - col).norm() < STM_FD_TOL_REL * col.norm(),
+            "S column {j}: {col} vs finite differences {fd}"
+        );
+    }
+}
+
+/// Deterministic standard normal deviates (SplitMix64 + Box–Muller).
+pub(crate) struct Gauss(pub u64);
+impl Gauss {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        (((z ^ (z >> 31)) >> 11) as f64 + 0.5) / (1u64 << 53) as f64
+    }
+    pub(crate) fn normal(&mut self) -> f64 {
+        let (u, v) = (self.uniform(), self.uniform());
+        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+}
+
+/// Synthetic truth: the spin-averaged propagator with known m_z, P, κ and an unmodelled
+/// torque that random-walks from day to day (constant within a day), records rounded to
+/// the published resolution. Returns (records, true states at each record).
+pub(crate) fn synthetic_truth(
+    m: &SatelliteModel,
+    truth: [f64; 3],
+    walk_sigma_n_m: [f64; 3],
+    days: usize,
+    seed: u64,
+) -> (Vec<DailyRecord>, Vec<SpinAxisState>) {
+    let mut g = Gauss(seed);
+    let start = date(1993, 7, 24);
+    let mut s = state0();
+    let mut bias = [0.0; 3];
+    let round = |x: f64, r: f64| (x / r).round() * r;
+    let mut records = Vec::new();
+    let mut truth_states = Vec::new();
+    for d in 0..days {
+        let day = start + chrono::Duration::days(d as i64);
+        records.push(DailyRecord {
+            date: day,
+            alpha_deg: round(s.alpha_rad.to_degrees(), RECORD_RESOLUTION_DEG),
+            delta_deg: round(s.delta_rad.to_degrees(), RECORD_RESOLUTION_DEG),
+            w_rpm: round(s.w_rad_s / RPM_TO_RAD_S, RECORD_RESOLUTION_RPM),
+            sun_aspect_deg: None,
+            elements: None,
+            attitude_manoeuvre: false,
+        });
+        truth_states.push(s);
+        for (b, sig) in bias.iter_mut().zip(walk_sigma_n_m) {
+            *b += sig * g.normal();
+        }
+        let tp = TorqueParameters {
+            dipole_z_a_m2: truth[0],
+            eddy_m4_ohm: truth[1],
+            bias_sat_n_m: bias,
+            solar_radiation_n_m: truth[2],
+        };
+        s = m
+            .predict(&tp, day, s, &[day + chrono::Duration::days(1)])
+            .unwrap()[0];
+    }
+    (records, truth_states)
+}
+
+/// Fraction of forecast days (leads 1…`horizon`) whose true axis lies inside the
+/// forecast's 90 % cone, and the parameter z-scores at the end, for one synthetic pass.
+pub(crate) fn synthetic_scores(
+    m: &SatelliteModel,
+    hyper: Hyperparameters,
+    seed: u64,
+    days: usize,
+    horizon: usize,
+) -> (usize, usize, [f64; 3]) {
+    let truth = [-0.9, 300.0, 0.8e-6];
+    // Random walk of 0.1 µN·m per day transverse (≈ 0.005°/day² of axis drift change) and
+    // 0.05 µN·m axial.
+    let (records, truth_states) = synthetic_truth(m, truth, [1e-7, 1e-7, 5e-8], days, seed);
+    let f = Filter {
+        model: m,
+        prior: FilterPrior::for_model(m),
+        hyper,
+    };
+    let pass = f.run(&records).unwrap();
+    let (mut inside, mut total) = (0, 0);
+    for k in (0..days.saturating_sub(horizon)).step_by(3) {
+        let dates: Vec<NaiveDate> = (1..=horizon).map(|l| records[k + l].date).collect();
+        let fc = f.forecast(&pass[k].0, &dates).unwrap();
+        for (l, s) in fc.iter().enumerate() {
+            let t = &truth_states[k + l + 1];
+            let theta = angle_between_rad(
+                &unit_vector_from_ra_dec(s.alpha_rad, s.delta_rad),
+                &t.axis(),
+            );
+            total += 1;
+            inside += usize::from(theta <= uncertainty::cone_half_angle_rad(&s.axis_cov_rad2, 0.9));
+        }
+    }
+    let end = &pass.last().unwrap().0;
+    let est = parameter_estimates(end);
+    let z = [0, 1, 2].map(|i| (est[i].value - truth[i]) / est[i].sigma);
+    (inside, total, z)
+}
+
+fn synthetic_hyper() -> Hyperparameters {
+    Hyperparameters {
+        correlation_time_days: 30.0,
+        transverse_sigma_deg_per_day: 0.03,
+        axial_sigma_rpm_per_day: 0.03,
+        measurement_noise_scale: 1.0,
+    }
+}
+
+#[test]
+fn synthetic_truth_parameters_within_three_sigma_and_cones_cover() {
+    // Field degree 4 keeps the suite fast; the generator and the filter share the model.
+    let m = model(4);
+    let (mut inside, mut total) = (0, 0);
+    for seed in 1..=3 {
+        let (i, t, z) = synthetic_scores(&m, synthetic_hyper(), seed, 14, 3);
+        inside += i;
+        total += t;
+        for (k, zk) in z.iter().enumerate() {
+            assert!(
+                zk.abs() < 3.0,
+                "seed {seed}: parameter {k} is {zk:.2} σ off"
+            );
+        }
+    }
+    let frac = inside as f64 / total as f64;
+    assert!(
+        frac >= 0.7,
+        "90 % cones hold {frac:.2} of the truth over {total} days"
+    );
+}
+
+#[test]
+#[ignore = "many seeds over 30 days: ~1 min in release; run with `cargo test --release --lib estimate::filter::tests::synthetic_truth_many_seeds -- --ignored --nocapture`"]
+fn synthetic_truth_many_seeds() {
+    let m = model(13);
+    let (mut inside, mut total, mut zmax) = (0, 0, 0.0_f64);
+    let seeds = 20;
+    let mut beyond_3 = 0;
+    for seed in 1..=seeds {
+        let (i, t, z) = synthetic_scores(&m, synthetic_hyper(), seed, 30, 7);
+        inside += i;
+        total += t;
+        for zk in z {
+            zmax = zmax.max(zk.abs());
+            beyond_3 += usize::from(zk.abs() > 3.0);
+        }
+    }
+    let frac = inside as f64 / total as f64;
+    println!(
+        "synthetic truth, {seeds} seeds: 90 % cones hold {frac:.3} of {total} forecast days; \
+         parameters beyond 3σ: {beyond_3} of {}; max |z| = {zmax:.2}",
+        3 * seeds
+    );
+    assert!((0.85..=0.95).contains(&frac), "{frac}");
+    assert!(beyond_3 <= 1, "{beyond_3} parameter estimates beyond 3σ");
+}
