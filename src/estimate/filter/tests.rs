@@ -10,6 +10,9 @@ use crate::physics::frames::angle_between_rad;
 /// The filter's mean propagation against `SatelliteModel::predict` (same equations,
 /// same integrator tolerances on the mean): rad.
 const MEAN_AGREEMENT_TOL_RAD: f64 = 1e-8;
+/// The same for W (rad/s; 1e-6 rpm, ≪ the records' 0.01 rpm): the step-size control of the
+/// 30-component system differs from the 3-component one.
+const MEAN_AGREEMENT_TOL_W_RAD_S: f64 = 1e-7;
 /// STM columns against central finite differences, relative to the column's norm.
 const STM_FD_TOL_REL: f64 = 2e-4;
 
@@ -49,7 +52,8 @@ fn mean_propagation_equals_the_spin_averaged_propagator() {
         .unwrap()[0];
     let gap = angle_between_rad(&p.state.axis(), &reference.axis());
     assert!(gap < MEAN_AGREEMENT_TOL_RAD, "axis {gap:e} rad apart");
-    assert!((p.state.w_rad_s - reference.w_rad_s).abs() < 1e-9);
+    let dw = (p.state.w_rad_s - reference.w_rad_s).abs();
+    assert!(dw < MEAN_AGREEMENT_TOL_W_RAD_S, "W {dw:e} rad/s apart");
     let moved = angle_between_rad(&p.state.axis(), &state0().axis());
     assert!(moved > 1e-3, "the torques move the axis: {moved}");
 }

@@ -214,7 +214,7 @@ mod tests {
     #[test]
     fn anisotropic_cone_holds_90_percent_of_monte_carlo_samples() {
         // Correlated, axis ratio 6: sample x = L z and count |x| ≤ r₉₀.
-        let (a, b, c) = (4.0e-6, 1.5e-6, 1.0e-6);
+        let (a, b, c): (f64, f64, f64) = (4.0e-6, 1.5e-6, 1.0e-6);
         let cov = [[a, b], [b, c]];
         let l11 = a.sqrt();
         let l21 = b / l11;
