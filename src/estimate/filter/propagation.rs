@@ -280,7 +280,7 @@ pub fn propagate_with_sensitivities(
         .map_err(|e| SpinAveragedError::Integrator(format!("{e:?}")))?;
     let x = solution
         .iter()
-        .last()
+        .next_back()
         .map(|(_, x)| *x)
         .ok_or_else(|| SpinAveragedError::Integrator("no output state".into()))?;
     Ok(SensitivityPropagation {
