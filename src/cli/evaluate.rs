@@ -2,10 +2,12 @@
 //! `seed001`, `persistence` and `trend` on the same days. Every prediction is fitted on
 //! the records strictly before its first scored day ([`crate::estimate::History`]).
 
-use crate::estimate::FitConfig;
+use crate::estimate::filter::FilterPredictor;
+use crate::estimate::{EstimateError, FitConfig, SatelliteModel};
+use crate::evaluate::uncertainty::{LeadUncertaintyScore, score_uncertainty};
 use crate::evaluate::{Evaluation, evaluate};
 use crate::model::{ModelContext, ModelError, ModelKind, Predictor, build};
-use crate::physics::igrf::IGRF_MAX_DEGREE;
+use crate::physics::igrf::{IGRF_MAX_DEGREE, IgrfModel};
 use crate::predict::Mode;
 use chrono::NaiveDate;
 use clap::{Args, ValueEnum};
@@ -91,6 +93,15 @@ pub enum EvaluateError {
 
 /// Runs the evaluation and returns the report.
 pub fn evaluation(args: &EvaluateArgs) -> Result<Evaluation, EvaluateError> {
+    Ok(evaluation_with_uncertainty(args)?.0)
+}
+
+/// The report and, for `--model filter`, the scores of the filter's uncertainty by lead
+/// (the fraction of scored days inside its 68 % and 90 % regions, the log predictive
+/// density).
+pub fn evaluation_with_uncertainty(
+    args: &EvaluateArgs,
+) -> Result<(Evaluation, Option<Vec<LeadUncertaintyScore>>), EvaluateError> {
     if args.from >= args.to {
         return Err(EvaluateError::Arguments(format!(
             "--from {} must be before --to {}",
@@ -143,8 +154,27 @@ pub fn evaluation(args: &EvaluateArgs) -> Result<Evaluation, EvaluateError> {
         field_degree: args.field_degree,
         ..ModelContext::new(&satellite)
     };
-    // The model asked for, beside seed001 (`evaluate` adds persistence and trend).
-    let mut kinds = vec![args.model];
+    // The filter is kept as itself so that its uncertainty can be scored on the same
+    // passes (they are cached inside it).
+    let filter = if args.model == ModelKind::Filter {
+        let igrf = IgrfModel::bundled()
+            .map_err(EstimateError::from)
+            .map_err(ModelError::from)?;
+        Some(FilterPredictor::new(
+            SatelliteModel::from_satellite(&satellite, igrf, args.field_degree)
+                .map_err(ModelError::from)?,
+        ))
+    } else {
+        None
+    };
+    // The model asked for, beside seed001 (`evaluate` adds persistence and trend), and
+    // beside combined for the filter.
+    let mut kinds = Vec::new();
+    if filter.is_none() {
+        kinds.push(args.model);
+    } else {
+        kinds.push(ModelKind::Combined);
+    }
     if args.model != ModelKind::Seed001 {
         kinds.push(ModelKind::Seed001);
     }
@@ -152,8 +182,12 @@ pub fn evaluation(args: &EvaluateArgs) -> Result<Evaluation, EvaluateError> {
         .into_iter()
         .map(|k| build(k, &context))
         .collect::<Result<Vec<_>, _>>()?;
-    let predictors: Vec<&dyn Predictor> = models.iter().map(|m| m.as_ref()).collect();
-    Ok(evaluate(
+    let mut predictors: Vec<&dyn Predictor> = Vec::new();
+    if let Some(f) = &filter {
+        predictors.push(f);
+    }
+    predictors.extend(models.iter().map(|m| m.as_ref()));
+    let report = evaluate(
         &satellite.name,
         &predictors,
         &records,
@@ -161,19 +195,43 @@ pub fn evaluation(args: &EvaluateArgs) -> Result<Evaluation, EvaluateError> {
         args.horizon_days,
         args.from,
         args.to,
-    )?)
+    )?;
+    let uncertainty = match &filter {
+        Some(f) => Some(
+            score_uncertainty(
+                f,
+                &records,
+                args.mode,
+                args.horizon_days,
+                args.from,
+                args.to,
+            )
+            .map_err(ModelError::from)?,
+        ),
+        None => None,
+    };
+    Ok((report, uncertainty))
 }
 
 /// `spinaxis evaluate`: prints the report on stdout.
 pub fn run(args: &EvaluateArgs) -> Result<(), EvaluateError> {
-    let report = evaluation(args)?;
+    let (report, uncertainty) = evaluation_with_uncertainty(args)?;
     let mut out = std::io::stdout().lock();
     match args.format {
         EvalFormat::Json => {
-            serde_json::to_writer_pretty(&mut out, &report)?;
+            let mut v = serde_json::to_value(&report)?;
+            if let (Some(u), Some(o)) = (&uncertainty, v.as_object_mut()) {
+                o.insert("filter_uncertainty".into(), serde_json::to_value(u)?);
+            }
+            serde_json::to_writer_pretty(&mut out, &v)?;
             writeln!(out)?;
         }
-        EvalFormat::Table => write_table(&mut out, &report)?,
+        EvalFormat::Table => {
+            write_table(&mut out, &report)?;
+            if let Some(u) = &uncertainty {
+                write_uncertainty(&mut out, u)?;
+            }
+        }
     }
     Ok(())
 }
@@ -215,12 +273,50 @@ fn write_table(out: &mut impl Write, r: &Evaluation) -> std::io::Result<()> {
             m.mean_abs_d_w_rpm
         )?;
     }
+    if let Some(c) = r.models.get("filter") {
+        writeln!(
+            out,
+            "filter states (start: hyperparameters, estimates ± σ):"
+        )?;
+        for (start, fit) in &c.parameters {
+            let est = fit["summary"].as_str().unwrap_or("no summary");
+            writeln!(out, "  {start}: {est}")?;
+        }
+    }
     if let Some(c) = r.models.get("combined") {
         writeln!(out, "combined fits (start: estimates ± σ):")?;
         for (start, fit) in &c.parameters {
             let est = fit["summary"].as_str().unwrap_or("no summary");
             writeln!(out, "  {start}: {est}")?;
         }
+    }
+    Ok(())
+}
+
+fn write_uncertainty(out: &mut impl Write, u: &[LeadUncertaintyScore]) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "filter uncertainty (record = predicted state + record noise): fraction of scored days inside"
+    )?;
+    writeln!(
+        out,
+        "{:>9} {:>5} {:>8} {:>8} {:>8} {:>8} {:>10} {:>10} {:>10}",
+        "lead_days", "n", "axis68", "axis90", "W68", "W90", "cone90_deg", "sigmaW_rpm", "mean_lpd"
+    )?;
+    for l in u {
+        writeln!(
+            out,
+            "{:>9} {:>5} {:>8.3} {:>8.3} {:>8.3} {:>8.3} {:>10.4} {:>10.4} {:>10.3}",
+            l.lead_days,
+            l.n,
+            l.axis_inside_68,
+            l.axis_inside_90,
+            l.w_inside_68,
+            l.w_inside_90,
+            l.mean_cone_90_deg,
+            l.mean_sigma_w_rpm,
+            l.mean_log_density
+        )?;
     }
     Ok(())
 }

@@ -15,6 +15,7 @@
 //! after its cutoff date. A prediction scored on days ≥ cutoff therefore cannot have been
 //! fitted on any of them — see [`crate::evaluate`].
 
+pub mod filter;
 pub mod lm;
 pub mod spin_rate;
 

@@ -289,3 +289,4 @@ pub fn evaluate(
 
 #[cfg(test)]
 mod tests;
+pub mod uncertainty;

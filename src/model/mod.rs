@@ -51,16 +51,22 @@ pub enum ModelKind {
     /// on the records before each prediction ([`crate::estimate`]).
     #[serde(rename = "combined")]
     Combined,
+    /// The sequential estimator (extended Kalman filter over the spin-averaged model) of
+    /// the axis, W, the torque parameters and Gauss–Markov unmodelled torques; every
+    /// prediction carries its covariance ([`crate::estimate::filter`]).
+    #[serde(rename = "filter")]
+    Filter,
 }
 
 impl ModelKind {
     /// Every model, in the order interfaces list them.
-    pub const ALL: [ModelKind; 5] = [
+    pub const ALL: [ModelKind; 6] = [
         ModelKind::Seed001,
         ModelKind::Seed001AsPublished,
         ModelKind::Persistence,
         ModelKind::Trend,
         ModelKind::Combined,
+        ModelKind::Filter,
     ];
 
     /// The wire name.
@@ -71,6 +77,7 @@ impl ModelKind {
             ModelKind::Persistence => "persistence",
             ModelKind::Trend => "trend",
             ModelKind::Combined => "combined",
+            ModelKind::Filter => "filter",
         }
     }
 
@@ -88,13 +95,16 @@ impl ModelKind {
             ModelKind::Combined => {
                 "magnetic + gravity-gradient torques, parameters fitted on earlier records"
             }
+            ModelKind::Filter => {
+                "sequential estimator of axis, W and torques, with uncertainty (Kalman filter)"
+            }
         }
     }
 
     /// Whether a prediction costs seconds of CPU (it fits parameters): such runs take one
     /// of the bounded slots for long computations.
     pub fn is_expensive(self) -> bool {
-        matches!(self, ModelKind::Combined)
+        matches!(self, ModelKind::Combined | ModelKind::Filter)
     }
 
     /// Whether the model uses the space-weather table (TD88 density).
@@ -325,10 +335,18 @@ pub fn build(kind: ModelKind, context: &ModelContext) -> Result<Box<dyn Predicto
             )?,
             config: context.fit,
         }),
+        ModelKind::Filter => Box::new(crate::estimate::filter::FilterPredictor::new(
+            SatelliteModel::from_satellite(
+                context.satellite,
+                IgrfModel::bundled().map_err(EstimateError::from)?,
+                context.field_degree,
+            )?,
+        )),
     })
 }
 
 mod combined;
+mod filter;
 mod persistence;
 pub mod seed001;
 mod trend;
