@@ -6,7 +6,7 @@
 //! - [`domain`]: the satellite and daily-record types shared by every layer;
 //! - [`bundled`]: the SCD1/SCD2 data shipped in `data/`, embedded at compile time;
 //! - [`model`]: the one prediction interface and every model (persistence, trend, seed001,
-//!   seed001-as-published, combined);
+//!   seed001-as-published, combined, filter);
 //! - [`predict`]: the daily prediction engine over records (seed 001 §3.7.1);
 //! - [`evaluate`]: honest scoring of any set of models against the records;
 //! - [`simulation`]: runs of the numerical propagator of seed 000 from a plain spec;

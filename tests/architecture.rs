@@ -12,9 +12,12 @@
 //! | 7 | `rules`, `products` |
 //! | 8 | `store` |
 //! | 9 | `jobs` |
-//! | 10 | `config`, `api`, `cli`, the crate root (`lib.rs`, `main.rs`) |
+//! | 10 | `config`, `api` |
+//! | 11 | `cli`, the crate root (`lib.rs`, `main.rs`) |
 //!
-//! and `api` and `cli` never import each other. The checker reads every `.rs` file under
+//! (the command line is the outermost edge: `serve` starts the API, `nightly` and `token`
+//! open the store as the server does; the API never reaches into the command line). The
+//! checker reads every `.rs` file under
 //! `src/` (comments removed), takes every `crate::…` path (in `use` trees too, e.g.
 //! `crate::{a, b::c}`) and every `super::` chain that leaves the file's top-level
 //! module, and reports each whose target module ranks above the importing one.
@@ -39,20 +42,13 @@ const RANKS: &[(&str, u32)] = &[
     ("jobs", 9),
     ("config", 10),
     ("api", 10),
-    ("cli", 10),
+    ("cli", 11),
 ];
 
-/// Imports that break the layering today, each to be removed with the change that moves
-/// what it imports: (importing file, the import as written up to its module). An entry
-/// that no longer matches an import fails the test, so none outlives its import.
-const ALLOWED_UPWARD: &[(&str, &str)] = &[
-    // The command line opens the store, starts the server and creates tokens through the
-    // API module; the shared start-up (store opening, router, token creation) belongs
-    // below both.
-    ("cli/nightly.rs", "crate::api::open_store"),
-    ("cli/serve.rs", "crate::api"),
-    ("cli/token.rs", "crate::api::auth::create_token"),
-];
+/// Imports that break the layering, each to be removed with the change that moves what it
+/// imports: (importing file, the import as written up to its module). An entry that no
+/// longer matches an import fails the test, so none outlives its import. None today.
+const ALLOWED_UPWARD: &[(&str, &str)] = &[];
 
 fn rank(module: &str) -> Option<u32> {
     RANKS.iter().find(|(m, _)| *m == module).map(|(_, r)| *r)
@@ -319,12 +315,7 @@ fn violations(files: &[(String, String)]) -> Vec<Violation> {
             let Some(to_rank) = rank(&target) else {
                 continue; // an item of the crate root, or the own module's item
             };
-            let api_cli = from != target
-                && matches!(
-                    (from.as_str(), target.as_str()),
-                    ("api", "cli") | ("cli", "api")
-                );
-            if to_rank > from_rank || api_cli {
+            if to_rank > from_rank {
                 out.push(Violation {
                     file: file.clone(),
                     import: written,
@@ -449,12 +440,12 @@ fn the_checker_fails_on_a_synthetic_upward_import() {
     assert_eq!(v[0].import, "super::super::jobs::alerts::Alert");
     let v = one("predict/mod.rs", "use super::evaluate::Evaluation;\n");
     assert_eq!(v.len(), 1, "{v:?}");
-    // api and cli never import each other, although they share a rank.
+    // The API never reaches into the command line; the command line may start the API.
     assert_eq!(
         one("api/runs.rs", "use crate::cli::predict::PredictArgs;\n").len(),
         1
     );
-    assert_eq!(one("cli/serve.rs", "use crate::api::router;\n").len(), 1);
+    assert!(one("cli/serve.rs", "use crate::api::router;\n").is_empty());
     // What is not an upward import.
     assert!(
         one(

@@ -91,5 +91,11 @@ fn nightly_model_is_selectable_and_a_bad_one_is_a_usage_error() {
     let out = run("tomorrow-equals-today");
     assert_eq!(out.status.code(), Some(2));
     let stderr = String::from_utf8_lossy(&out.stderr);
-    assert!(stderr.contains("unknown model"), "{stderr}");
+    // A usage error that names the refused value and lists the models.
+    assert!(
+        stderr.contains("invalid value 'tomorrow-equals-today'")
+            && stderr.contains("possible values")
+            && stderr.contains("combined"),
+        "{stderr}"
+    );
 }

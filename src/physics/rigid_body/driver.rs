@@ -28,7 +28,7 @@ pub struct IntegratorSettings {
 }
 
 impl Default for IntegratorSettings {
-    /// rtol = 1e-12 (the reference setting), atol = 1e-14, at most 10⁷ steps
+    /// rtol = 1e-12 (the validation's reference setting), atol = 1e-14, at most 10⁷ steps
     /// per output interval, norm-stabilisation gain 1/s.
     fn default() -> Self {
         Self {
