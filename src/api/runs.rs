@@ -21,7 +21,7 @@ use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiJson, ApiPath, ApiQuery};
 use super::records::check_range;
 use crate::domain::SpaceWeatherPeriod;
-use crate::model::ModelKind;
+use crate::model::{ModelError, ModelKind};
 use crate::predict::PredictionRow;
 use crate::predict::{self, Mode, PredictError, PredictOptions};
 use crate::store::{NewRun, RunHeader, StoredRun};
@@ -236,14 +236,18 @@ fn predict_error(e: PredictError) -> ApiError {
         PredictError::InvalidRange { .. } => ApiError::invalid_field("to", message),
         PredictError::EmptyRange { .. } => ApiError::invalid_field("from", message),
         PredictError::InvalidOption { name, .. } => ApiError::invalid_field(name, message),
-        PredictError::NoPublishedCalibration { .. } => ApiError::invalid_field("model", message),
-        PredictError::MissingSpaceWeather { .. } => {
-            ApiError::invalid_field("space_weather_override", message)
-        }
+        PredictError::Model {
+            error: ModelError::NoPublishedCalibration { .. },
+            ..
+        } => ApiError::invalid_field("model", message),
+        PredictError::Model {
+            error: ModelError::MissingSpaceWeather { .. },
+            ..
+        } => ApiError::invalid_field("space_weather_override", message),
         PredictError::NotChronological { .. } | PredictError::InvalidRecord { .. } => {
             ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "invalid_records", message)
         }
-        PredictError::Physics { .. } => ApiError::new(
+        PredictError::Model { .. } => ApiError::new(
             StatusCode::UNPROCESSABLE_ENTITY,
             "prediction_failed",
             message,

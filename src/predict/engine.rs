@@ -17,18 +17,8 @@ use crate::units::epoch_of_date;
 use chrono::{Days, NaiveDate};
 
 /// The engine's error for a model's failure while predicting from `date`.
-fn model_error(e: ModelError, date: NaiveDate) -> PredictError {
-    match e {
-        ModelError::MissingSpaceWeather { date } => PredictError::MissingSpaceWeather { date },
-        ModelError::NoPublishedCalibration { satellite } => {
-            PredictError::NoPublishedCalibration { satellite }
-        }
-        ModelError::Physics { date, message } => PredictError::Physics { date, message },
-        other => PredictError::Physics {
-            date,
-            message: other.to_string(),
-        },
-    }
+fn model_error(error: ModelError, date: NaiveDate) -> PredictError {
+    PredictError::Model { date, error }
 }
 
 fn validate_record(r: &DailyRecord) -> Result<(), PredictError> {
@@ -93,11 +83,14 @@ pub(super) fn predict_with(
             Seed001::corrected(satellite, space_weather, override_weather, records)
                 .with_density_per_orbit(density_per_orbit),
         ),
-        kind => crate::model::build(kind, &context).map_err(|e| match e {
-            ModelError::NoPublishedCalibration { satellite } => {
-                PredictError::NoPublishedCalibration { satellite }
+        kind => crate::model::build(kind, &context).map_err(|e| match (e, records.first()) {
+            (error @ ModelError::NoPublishedCalibration { .. }, Some(first)) => {
+                PredictError::Model {
+                    date: first.date,
+                    error,
+                }
             }
-            other => PredictError::InvalidOption {
+            (other, _) => PredictError::InvalidOption {
                 name: "model",
                 reason: other.to_string(),
             },

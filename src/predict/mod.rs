@@ -334,27 +334,15 @@ pub enum PredictError {
         /// What is wrong.
         reason: String,
     },
-    /// The `seed001` model needs space weather for a date and none is given.
-    #[error("no space weather for {date} (give a table span covering it or an override)")]
-    MissingSpaceWeather {
-        /// The day lacking space weather.
+    /// The model failed on the prediction that starts from `date` (missing space weather,
+    /// no published calibration, a propagation failure, …).
+    #[error("{error}")]
+    Model {
+        /// First day of the failed prediction.
         date: NaiveDate,
-    },
-    /// The `seed001-as-published` model has no published calibration for this satellite.
-    #[error(
-        "model seed001-as-published has no published drag strength for {satellite} (only SCD1 and SCD2)"
-    )]
-    NoPublishedCalibration {
-        /// Satellite name.
-        satellite: String,
-    },
-    /// The physics failed on a day (e.g. the orbit left TD88's range).
-    #[error("propagation of {date} failed: {message}")]
-    Physics {
-        /// The day being propagated.
-        date: NaiveDate,
-        /// The physics error.
-        message: String,
+        /// The model's error.
+        #[source]
+        error: crate::model::ModelError,
     },
 }
 

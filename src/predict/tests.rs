@@ -3,6 +3,7 @@
 use super::*;
 use crate::bundled;
 use crate::domain::{DailyRecord, OrbitalElementsDeg, Satellite, SpaceWeatherPeriod};
+use crate::model::ModelError;
 
 fn d(s: &str) -> NaiveDate {
     s.parse().unwrap()
@@ -315,7 +316,10 @@ fn typed_errors() {
     ));
     assert!(matches!(
         predict(&sat, &recs, &[], &PredictOptions::new(Mode::NoUpdate)),
-        Err(PredictError::MissingSpaceWeather { .. })
+        Err(PredictError::Model {
+            error: ModelError::MissingSpaceWeather { .. },
+            ..
+        })
     ));
     let overridden = PredictOptions {
         space_weather_override: Some(SpaceWeatherOverride {
@@ -355,7 +359,10 @@ fn typed_errors() {
             &sw,
             &opts(Mode::DailyUpdate, ModelKind::Seed001AsPublished)
         ),
-        Err(PredictError::NoPublishedCalibration { .. })
+        Err(PredictError::Model {
+            error: ModelError::NoPublishedCalibration { .. },
+            ..
+        })
     ));
     let long = PredictOptions {
         horizon_days: MAX_HORIZON_DAYS + 1,
