@@ -16,7 +16,8 @@
 //! - [`rules`]: the pure alert and scoring rules of the nightly job, below [`store`] and
 //!   [`jobs`], which both use them;
 //! - [`units`]: the one conversion per unit pair (rpm ↔ rad/s, dates → epochs, degrees →
-//!   Kepler elements).
+//!   Kepler elements);
+//! - [`work`]: progress and cancellation of long computations.
 
 pub mod api;
 pub mod bundled;
@@ -34,3 +35,4 @@ pub mod rules;
 pub mod simulation;
 pub mod store;
 pub mod units;
+pub mod work;

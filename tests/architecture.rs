@@ -29,6 +29,7 @@ use std::path::{Path, PathBuf};
 const RANKS: &[(&str, u32)] = &[
     ("physics", 0),
     ("units", 0),
+    ("work", 0),
     ("domain", 1),
     ("bundled", 2),
     ("estimate", 3),

@@ -1,0 +1,174 @@
+//! Progress and cancellation of long computations.
+//!
+//! A [`Work`] handle is passed by reference into every computation that can run for more
+//! than a moment (integrations, prediction runs over many days, evaluations, nightly
+//! runs). The computation calls [`Work::check`] inside its loops and reports how far it
+//! is with [`Work::report`]; whoever started it (the HTTP job runner, the command line's
+//! progress bar, a timeout) reads [`Work::progress`] and may call [`Work::cancel`] from
+//! another thread. A cancelled computation returns [`Cancelled`] at its next check, so
+//! its CPU work stops within one loop step.
+//!
+//! This module sits at the bottom of the layers with [`crate::units`]: plain atomics, no
+//! IO, no async, so that the physics core may check a handle too.
+
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::{Arc, Mutex};
+
+/// The computation was cancelled (by a client, a timeout or a shutdown) before it ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("the computation was cancelled")]
+pub struct Cancelled;
+
+/// How far a computation is: the fraction done in [0, 1] and the name of its stage.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Progress {
+    /// Fraction of the work done, 0 ≤ f ≤ 1.
+    pub fraction: f64,
+    /// What the computation is doing now, in the operator's words ("integrating",
+    /// "SCD1: scoring forecasts"…); empty before the first report.
+    pub stage: String,
+}
+
+#[derive(Debug, Default)]
+struct Inner {
+    cancelled: AtomicBool,
+    /// `f64::to_bits` of the fraction done.
+    fraction_bits: AtomicU64,
+    stage: Mutex<String>,
+}
+
+/// A shared handle on one computation's progress and cancellation (cheap to clone; every
+/// clone sees the same state).
+#[derive(Debug, Clone, Default)]
+pub struct Work {
+    inner: Arc<Inner>,
+}
+
+impl Work {
+    /// A fresh handle: not cancelled, nothing done.
+    pub fn new() -> Work {
+        Work::default()
+    }
+
+    /// Asks the computation to stop at its next [`Work::check`].
+    pub fn cancel(&self) {
+        self.inner.cancelled.store(true, Ordering::Relaxed);
+    }
+
+    /// Whether [`Work::cancel`] was called on this handle or a clone.
+    pub fn is_cancelled(&self) -> bool {
+        self.inner.cancelled.load(Ordering::Relaxed)
+    }
+
+    /// `Err(Cancelled)` once the computation was cancelled; computations call this inside
+    /// their loops and return the error at once.
+    pub fn check(&self) -> Result<(), Cancelled> {
+        if self.is_cancelled() {
+            Err(Cancelled)
+        } else {
+            Ok(())
+        }
+    }
+
+    /// Records how far the computation is. `fraction` is clamped to [0, 1] (NaN counts
+    /// as 0); the stage is kept until the next report.
+    pub fn report(&self, fraction: f64, stage: &str) {
+        self.set_fraction(fraction);
+        if let Ok(mut s) = self.inner.stage.lock() {
+            if s.as_str() != stage {
+                s.clear();
+                s.push_str(stage);
+            }
+        }
+    }
+
+    /// Records the fraction done without changing the stage (for tight loops).
+    pub fn set_fraction(&self, fraction: f64) {
+        let f = if fraction.is_nan() {
+            0.0
+        } else {
+            fraction.clamp(0.0, 1.0)
+        };
+        self.inner
+            .fraction_bits
+            .store(f.to_bits(), Ordering::Relaxed);
+    }
+
+    /// The latest report.
+    pub fn progress(&self) -> Progress {
+        let fraction = f64::from_bits(self.inner.fraction_bits.load(Ordering::Relaxed));
+        let stage = self
+            .inner
+            .stage
+            .lock()
+            .map(|s| s.clone())
+            .unwrap_or_default();
+        Progress { fraction, stage }
+    }
+
+    /// A view of the part `[start, start + span)` of this computation: a sub-computation
+    /// reports its own fraction 0…1 and the parent's fraction moves from `start` to
+    /// `start + span`. Cancelling either cancels both.
+    pub fn part(&self, start: f64, span: f64) -> Part<'_> {
+        Part {
+            work: self,
+            start,
+            span,
+        }
+    }
+}
+
+/// A slice of a [`Work`]'s progress range (see [`Work::part`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Part<'a> {
+    work: &'a Work,
+    start: f64,
+    span: f64,
+}
+
+impl Part<'_> {
+    /// As [`Work::check`].
+    pub fn check(&self) -> Result<(), Cancelled> {
+        self.work.check()
+    }
+
+    /// Reports `fraction` of this part done (mapped into the parent's range).
+    pub fn report(&self, fraction: f64, stage: &str) {
+        self.work
+            .report(self.start + self.span * fraction.clamp(0.0, 1.0), stage);
+    }
+
+    /// As [`Part::report`] without changing the stage.
+    pub fn set_fraction(&self, fraction: f64) {
+        self.work
+            .set_fraction(self.start + self.span * fraction.clamp(0.0, 1.0));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_cancel_on_one_clone_is_seen_by_every_clone() {
+        let w = Work::new();
+        let seen_by_worker = w.clone();
+        assert_eq!(seen_by_worker.check(), Ok(()));
+        w.cancel();
+        assert_eq!(seen_by_worker.check(), Err(Cancelled));
+    }
+
+    #[test]
+    fn progress_is_clamped_and_parts_map_into_the_parent_range() {
+        let w = Work::new();
+        w.report(1.5, "integrating");
+        assert_eq!(w.progress().fraction, 1.0);
+        w.report(f64::NAN, "integrating");
+        assert_eq!(w.progress().fraction, 0.0);
+        let second_half = w.part(0.5, 0.5);
+        second_half.report(0.5, "scoring");
+        let p = w.progress();
+        assert!((p.fraction - 0.75).abs() < 1e-12);
+        assert_eq!(p.stage, "scoring");
+    }
+}
