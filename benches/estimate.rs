@@ -43,7 +43,7 @@ fn bench(c: &mut Criterion) {
     let history = History::strictly_before(&records, cutoff);
     let config = FitConfig::default();
     let t = Instant::now();
-    let f = fit(&model, &history, &config).expect("fit");
+    let f = fit(&model, &history, &config, &spinaxis::work::Work::new()).expect("fit");
     println!(
         "14-day estimation (m_z, P; {} pairs, {} LM iterations): {:.2} s (target < 5 s): m_z = {:.4} ± {:.4} A·m², P = {:.0} ± {:.0} m⁴/Ω",
         f.pairs,
@@ -66,7 +66,9 @@ fn bench(c: &mut Criterion) {
         })
     });
     g.bench_function("fit_14_day_window_scd1", |b| {
-        b.iter(|| black_box(fit(&model, &history, &config).expect("fit")))
+        b.iter(|| {
+            black_box(fit(&model, &history, &config, &spinaxis::work::Work::new()).expect("fit"))
+        })
     });
     g.finish();
 }

@@ -53,7 +53,9 @@ fn bench(c: &mut Criterion) {
         .map(|d| records[records.len() - 1].date + chrono::Duration::days(d))
         .collect();
     let t = Instant::now();
-    let p = predictor.forecast(&history, &dates).expect("forecast");
+    let p = predictor
+        .forecast(&history, &dates, &spinaxis::work::Work::new())
+        .expect("forecast");
     println!(
         "hyperparameter selection over {} candidates (one 40-day pass each) + forecast: {:.2} s; chose {:?}",
         p.selection.candidates,

@@ -27,6 +27,7 @@ fn bench_predict(c: &mut Criterion) {
                         black_box(&records),
                         black_box(&weather),
                         black_box(&options),
+                        &spinaxis::work::Work::new(),
                     )
                 })
             });

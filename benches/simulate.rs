@@ -32,7 +32,7 @@ fn bench_simulate(c: &mut Criterion) {
         let cfg = config(torque);
         // One timed run up front so the figures are printed whatever criterion reports.
         let start = Instant::now();
-        let result = simulate(&cfg).expect("simulation");
+        let result = simulate(&cfg, &spinaxis::work::Work::new()).expect("simulation");
         let wall = start.elapsed();
         let stats = result.eddy_stats.or(result.free_stats).expect("stats");
         let last = result
@@ -49,7 +49,11 @@ fn bench_simulate(c: &mut Criterion) {
             last.spin_rate_rad_s - cfg.initial.omega_body_rad_s.norm()
         );
         c.bench_function(&format!("simulate_scd1_{name}_6000s_rtol1e-12"), |b| {
-            b.iter(|| black_box(simulate(black_box(&cfg)).expect("simulation")))
+            b.iter(|| {
+                black_box(
+                    simulate(black_box(&cfg), &spinaxis::work::Work::new()).expect("simulation"),
+                )
+            })
         });
     }
 }

@@ -39,9 +39,28 @@ struct Inner {
 
 /// A shared handle on one computation's progress and cancellation (cheap to clone; every
 /// clone sees the same state).
-#[derive(Debug, Clone, Default)]
+///
+/// A handle may be a *part* of another ([`Work::part`]): it shares the cancellation and
+/// the progress of the whole, and maps the fraction it reports into its slice of the
+/// whole's range. Every computation therefore takes the one type `&Work`, whether it is
+/// the whole job or a step of it.
+#[derive(Debug, Clone)]
 pub struct Work {
     inner: Arc<Inner>,
+    /// Where this part's fraction 0 lands in the whole's range.
+    start: f64,
+    /// Width of this part in the whole's range (1 for the whole).
+    span: f64,
+}
+
+impl Default for Work {
+    fn default() -> Self {
+        Work {
+            inner: Arc::default(),
+            start: 0.0,
+            span: 1.0,
+        }
+    }
 }
 
 impl Work {
@@ -71,14 +90,14 @@ impl Work {
     }
 
     /// Records how far the computation is. `fraction` is clamped to [0, 1] (NaN counts
-    /// as 0); the stage is kept until the next report.
+    /// as 0) and mapped into this part's range; the stage is kept until the next report.
     pub fn report(&self, fraction: f64, stage: &str) {
         self.set_fraction(fraction);
-        if let Ok(mut s) = self.inner.stage.lock() {
-            if s.as_str() != stage {
-                s.clear();
-                s.push_str(stage);
-            }
+        if let Ok(mut s) = self.inner.stage.lock()
+            && s.as_str() != stage
+        {
+            s.clear();
+            s.push_str(stage);
         }
     }
 
@@ -89,12 +108,13 @@ impl Work {
         } else {
             fraction.clamp(0.0, 1.0)
         };
+        let whole = (self.start + self.span * f).clamp(0.0, 1.0);
         self.inner
             .fraction_bits
-            .store(f.to_bits(), Ordering::Relaxed);
+            .store(whole.to_bits(), Ordering::Relaxed);
     }
 
-    /// The latest report.
+    /// The latest report (of the whole computation).
     pub fn progress(&self) -> Progress {
         let fraction = f64::from_bits(self.inner.fraction_bits.load(Ordering::Relaxed));
         let stage = self
@@ -106,42 +126,17 @@ impl Work {
         Progress { fraction, stage }
     }
 
-    /// A view of the part `[start, start + span)` of this computation: a sub-computation
-    /// reports its own fraction 0…1 and the parent's fraction moves from `start` to
-    /// `start + span`. Cancelling either cancels both.
-    pub fn part(&self, start: f64, span: f64) -> Part<'_> {
-        Part {
-            work: self,
-            start,
-            span,
+    /// A handle on the part `[start, start + span)` of this computation (fractions of
+    /// this handle's own range): a sub-computation reports its own fraction 0…1 and the
+    /// whole's fraction moves through the part. Cancelling either cancels both.
+    pub fn part(&self, start: f64, span: f64) -> Work {
+        let start = start.clamp(0.0, 1.0);
+        let span = span.clamp(0.0, 1.0 - start);
+        Work {
+            inner: Arc::clone(&self.inner),
+            start: self.start + self.span * start,
+            span: self.span * span,
         }
-    }
-}
-
-/// A slice of a [`Work`]'s progress range (see [`Work::part`]).
-#[derive(Debug, Clone, Copy)]
-pub struct Part<'a> {
-    work: &'a Work,
-    start: f64,
-    span: f64,
-}
-
-impl Part<'_> {
-    /// As [`Work::check`].
-    pub fn check(&self) -> Result<(), Cancelled> {
-        self.work.check()
-    }
-
-    /// Reports `fraction` of this part done (mapped into the parent's range).
-    pub fn report(&self, fraction: f64, stage: &str) {
-        self.work
-            .report(self.start + self.span * fraction.clamp(0.0, 1.0), stage);
-    }
-
-    /// As [`Part::report`] without changing the stage.
-    pub fn set_fraction(&self, fraction: f64) {
-        self.work
-            .set_fraction(self.start + self.span * fraction.clamp(0.0, 1.0));
     }
 }
 
@@ -170,5 +165,13 @@ mod tests {
         let p = w.progress();
         assert!((p.fraction - 0.75).abs() < 1e-12);
         assert_eq!(p.stage, "scoring");
+        // A part of a part maps into the part's range.
+        let last_quarter = second_half.part(0.5, 0.5);
+        last_quarter.set_fraction(0.0);
+        assert!((w.progress().fraction - 0.75).abs() < 1e-12);
+        last_quarter.set_fraction(1.0);
+        assert!((w.progress().fraction - 1.0).abs() < 1e-12);
+        last_quarter.cancel();
+        assert_eq!(w.check(), Err(Cancelled));
     }
 }

@@ -54,7 +54,17 @@ fn filter_on_the_bundled_records() {
         ] {
             let filter = FilterPredictor::new(model.clone());
             let predictors: Vec<&dyn Predictor> = vec![&filter, &combined];
-            let e = evaluate(name, &predictors, &records, mode, 7, from, to).unwrap();
+            let e = evaluate(
+                name,
+                &predictors,
+                &records,
+                mode,
+                7,
+                from,
+                to,
+                &spinaxis::work::Work::new(),
+            )
+            .unwrap();
             println!("{name} {label}: mean θ (deg) / mean |ΔW| (rpm) by lead");
             for (m, ev) in &e.models {
                 let cells: Vec<String> = ev
@@ -69,7 +79,16 @@ fn filter_on_the_bundled_records() {
                     .collect();
                 println!("  {m:<12} {}", cells.join("  "));
             }
-            let u = score_uncertainty(&filter, &records, mode, 7, from, to).unwrap();
+            let u = score_uncertainty(
+                &filter,
+                &records,
+                mode,
+                7,
+                from,
+                to,
+                &spinaxis::work::Work::new(),
+            )
+            .unwrap();
             println!("  filter uncertainty: lead n axis68 axis90 W68 W90 cone90° σW lpd");
             for l in &u {
                 println!(
@@ -99,7 +118,17 @@ fn filter_on_the_bundled_records() {
                 .count();
             let filter = FilterPredictor::new(model.clone());
             let predictors: Vec<&dyn Predictor> = vec![&filter, &combined];
-            let e = evaluate(name, &predictors, &records, Mode::NoUpdate, 7, a, b).unwrap();
+            let e = evaluate(
+                name,
+                &predictors,
+                &records,
+                Mode::NoUpdate,
+                7,
+                a,
+                b,
+                &spinaxis::work::Work::new(),
+            )
+            .unwrap();
             let m = |k: &str| e.models[k].mean_pointing_error_deg;
             println!(
                 "  {a} → {b} ({pairs_before} earlier pairs): {:.3} / {:.3} / {:.3} / {:.3}",

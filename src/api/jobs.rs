@@ -83,7 +83,7 @@ pub async fn post_nightly(
     let date = req.date.unwrap_or_else(|| Utc::now().date_naive());
     let runner = NightlyRunner::new(state.store.clone(), state.settings.jobs.config.clone());
     let outcome = runner
-        .run(date, Trigger::Api, req.force)
+        .run(date, Trigger::Api, req.force, &crate::work::Work::new())
         .await
         .map_err(|e| ApiError::internal(&e))?;
     Ok(match outcome {

@@ -252,6 +252,9 @@ fn predict_error(e: PredictError) -> ApiError {
             "prediction_failed",
             message,
         ),
+        PredictError::Cancelled(_) => {
+            ApiError::new(StatusCode::SERVICE_UNAVAILABLE, "cancelled", message)
+        }
     }
 }
 
@@ -332,7 +335,13 @@ pub async fn post_prediction(
         None
     };
     let run = tokio::task::spawn_blocking(move || {
-        predict::predict(&satellite, &records, &weather, &engine_options)
+        predict::predict(
+            &satellite,
+            &records,
+            &weather,
+            &engine_options,
+            &crate::work::Work::new(),
+        )
     })
     .await
     .map_err(|e| ApiError::internal(&e))?

@@ -150,6 +150,9 @@ fn check(ok: bool, field: &str, message: String) -> Result<(), ApiError> {
 fn simulation_error(e: SimulationError) -> ApiError {
     match e {
         SimulationError::Invalid { field, message } => ApiError::invalid_field(field, message),
+        SimulationError::Cancelled(c) => {
+            ApiError::new(StatusCode::SERVICE_UNAVAILABLE, "cancelled", c.to_string())
+        }
         other => ApiError::internal(&other),
     }
 }
@@ -305,10 +308,12 @@ pub async fn post_simulation(
         .acquire()
         .await
         .map_err(|e| ApiError::internal(&e))?;
-    let output = tokio::task::spawn_blocking(move || crate::simulation::run(&satellite, &spec))
-        .await
-        .map_err(|e| ApiError::internal(&e))?
-        .map_err(simulation_error)?;
+    let output = tokio::task::spawn_blocking(move || {
+        crate::simulation::run(&satellite, &spec, &crate::work::Work::new())
+    })
+    .await
+    .map_err(|e| ApiError::internal(&e))?
+    .map_err(simulation_error)?;
     let body = serde_json::to_vec_pretty(&output.report()).map_err(|e| ApiError::internal(&e))?;
     Ok((
         [(

@@ -9,6 +9,7 @@ use crate::evaluate::{Evaluation, evaluate};
 use crate::model::{ModelContext, ModelError, ModelKind, Predictor, build};
 use crate::physics::igrf::{IGRF_MAX_DEGREE, IgrfModel};
 use crate::predict::Mode;
+use crate::work::Work;
 use chrono::NaiveDate;
 use clap::{Args, ValueEnum};
 use std::io::Write;
@@ -195,6 +196,7 @@ pub fn evaluation_with_uncertainty(
         args.horizon_days,
         args.from,
         args.to,
+        &Work::new(),
     )?;
     let uncertainty = match &filter {
         Some(f) => Some(
@@ -205,6 +207,7 @@ pub fn evaluation_with_uncertainty(
                 args.horizon_days,
                 args.from,
                 args.to,
+                &Work::new(),
             )
             .map_err(ModelError::from)?,
         ),

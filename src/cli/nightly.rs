@@ -112,9 +112,10 @@ pub async fn run_async(args: NightlyArgs) -> Result<crate::store::jobs::Job, Nig
         .await
         .map_err(|e| open_err(e.to_string()))?;
     let runner = NightlyRunner::new(store.clone(), settings.config);
-    runner.recover_interrupted().await?;
+    let work = crate::work::Work::new();
+    runner.recover_interrupted(&work).await?;
     let date = args.date.unwrap_or_else(|| Utc::now().date_naive());
-    let outcome = runner.run(date, Trigger::Cli, args.force).await;
+    let outcome = runner.run(date, Trigger::Cli, args.force, &work).await;
     store.close().await;
     match outcome? {
         RunOutcome::Ran(job) | RunOutcome::AlreadySucceeded(job) => Ok(job),

@@ -75,7 +75,7 @@ pub fn run(args: &PredictArgs) -> Result<(), PredictCliError> {
         horizon_days: args.horizon_days,
         space_weather_override: None,
     };
-    let run = predict_bundled(&args.satellite, &options)?;
+    let run = predict_bundled(&args.satellite, &options, &crate::work::Work::new())?;
     match write_output(args.format, &run) {
         // A closed pipe (`spinaxis predict … | head`) is not an error of ours.
         Err(PredictCliError::Io(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),

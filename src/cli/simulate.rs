@@ -337,7 +337,8 @@ pub fn write_result(
 pub fn run_to(args: &SimulateArgs, out: &mut dyn Write) -> anyhow::Result<()> {
     let spec = args.spec()?;
     let sat = crate::bundled::satellite(&args.satellite)?;
-    let output = crate::simulation::run(&sat, &spec).map_err(cli_error)?;
+    let output =
+        crate::simulation::run(&sat, &spec, &crate::work::Work::new()).map_err(cli_error)?;
     write_result(out, args.format, &output)
 }
 
@@ -533,7 +534,9 @@ mod tests {
         ] {
             let args = parse(argv).unwrap();
             let err = build_config(&args)
-                .and_then(|(c, _)| simulate(&c).map_err(anyhow::Error::from))
+                .and_then(|(c, _)| {
+                    simulate(&c, &crate::work::Work::new()).map_err(anyhow::Error::from)
+                })
                 .unwrap_err();
             let msg = format!("{err:#}");
             assert!(!msg.contains('\n'), "{argv:?}: {msg}");

@@ -33,6 +33,7 @@ use crate::physics::torques::spin_averaged::{
     SolarRadiationTorque, SpinAveragedTorque,
 };
 use crate::units::{epoch_of_date, epoch_of_datetime, rad_s_from_rpm, rpm_from_rad_s};
+use crate::work::{Cancelled, Work};
 use chrono::NaiveDate;
 use lm::{LmError, LmOptions, levenberg_marquardt};
 use nalgebra::{DVector, Vector3};
@@ -72,6 +73,9 @@ pub enum EstimateError {
         /// What is wrong.
         reason: String,
     },
+    /// The estimation was cancelled through its [`Work`] handle.
+    #[error(transparent)]
+    Cancelled(#[from] Cancelled),
 }
 
 /// The records of one satellite strictly before a cutoff date — the only thing a fit may
@@ -473,12 +477,15 @@ pub fn prior_parameters(model: &SatelliteModel) -> TorqueParameters {
 }
 
 /// Fits the torque parameters to the record pairs of `history` within the configured
-/// window (weighted least squares, Levenberg–Marquardt).
+/// window (weighted least squares, Levenberg–Marquardt). `work` is checked before every
+/// pair's propagation; a cancelled fit returns [`EstimateError::Cancelled`].
 pub fn fit(
     model: &SatelliteModel,
     history: &History,
     config: &FitConfig,
+    work: &Work,
 ) -> Result<FitResult, EstimateError> {
+    work.check()?;
     let pairs = usable_pairs(history, config.window_days);
     let layout = Layout {
         config: *config,
@@ -499,6 +506,7 @@ pub fn fit(
         let p = layout.params(x);
         let mut out = Vec::with_capacity(3 * pairs.len());
         for pr in &pairs {
+            work.check().map_err(|e| e.to_string())?;
             let [east, north, dw] = pair_residual_si(model, &p, pr).map_err(|e| e.to_string())?;
             out.extend([east / sa, north / sa, dw / sw]);
         }
@@ -510,7 +518,9 @@ pub fn fit(
     options.fd_steps = vec![1e-2; names.len()];
     // A relative χ² decrease below 1e-8 moves the estimates by ≪ 1σ.
     options.cost_tolerance = 1e-8;
-    let sol = levenberg_marquardt(residuals, layout.x0(), &options)?;
+    let sol = levenberg_marquardt(residuals, layout.x0(), &options);
+    work.check()?;
+    let sol = sol?;
     let parameters = layout.params(&sol.x);
     let estimates: Vec<Estimate> = names
         .iter()
@@ -663,12 +673,15 @@ impl PreparedParameters {
 /// Fits the parameters on `history` (a-priori parameters when the window cannot determine
 /// them) and adds the spin-rate correction of [`spin_rate`] when configured. The one entry
 /// point of every `combined` prediction (evaluation, engine, API, nightly jobs).
+///
+/// `work` cancels the fit ([`EstimateError::Cancelled`]).
 pub fn prepare(
     model: &SatelliteModel,
     history: &History,
     config: &FitConfig,
+    work: &Work,
 ) -> Result<PreparedParameters, EstimateError> {
-    let (mut parameters, fit_result, refused, residuals) = match fit(model, history, config) {
+    let (mut parameters, fit_result, refused, residuals) = match fit(model, history, config, work) {
         Ok(f) if f.parameters.dipole_z_a_m2.is_finite() => {
             let r = f.residuals.clone();
             (f.parameters, Some(f), None, Some(r))

@@ -117,7 +117,13 @@ fn recovers_known_parameters_within_standard_errors() {
     let m = model(4);
     let recs = synthetic(&m, &truth(), 15, 0.02, 0.01, 7);
     let history = History::strictly_before(&recs, date(1993, 8, 15));
-    let f = fit(&m, &history, &FitConfig::default()).unwrap();
+    let f = fit(
+        &m,
+        &history,
+        &FitConfig::default(),
+        &crate::work::Work::new(),
+    )
+    .unwrap();
     assert_eq!(f.pairs, 13);
     let t = truth();
     for (e, tv) in f.estimates.iter().zip([t.dipole_z_a_m2, t.eddy_m4_ohm]) {
@@ -152,6 +158,7 @@ fn noise_free_fit_is_exact() {
         &m,
         &History::strictly_before(&recs, date(1993, 8, 7)),
         &FitConfig::default(),
+        &crate::work::Work::new(),
     )
     .unwrap();
     assert!(
@@ -172,7 +179,7 @@ fn refuses_too_short_window_and_warns_on_undetermined() {
     let recs = synthetic(&m, &truth(), 4, 0.02, 0.01, 3);
     let h = History::strictly_before(&recs, date(1993, 8, 3)); // 2 records → 1 pair
     assert!(matches!(
-        fit(&m, &h, &FitConfig::default()),
+        fit(&m, &h, &FitConfig::default(), &crate::work::Work::new()),
         Err(EstimateError::TooFewObservations { pairs: 1, .. })
     ));
     // Pure noise around a torque-free truth: P is not determined by 3 noisy days.
@@ -187,6 +194,7 @@ fn refuses_too_short_window_and_warns_on_undetermined() {
         &m,
         &History::strictly_before(&recs, date(1993, 8, 5)),
         &FitConfig::default(),
+        &crate::work::Work::new(),
     )
     .unwrap();
     assert!(!f.warnings.is_empty(), "{f:?}");
@@ -218,7 +226,7 @@ fn recovers_a_known_solar_radiation_torque_within_standard_errors() {
         solar_radiation: true,
         ..FitConfig::default()
     };
-    let f = fit(&m, &history, &config).unwrap();
+    let f = fit(&m, &history, &config, &crate::work::Work::new()).unwrap();
     let k = f
         .estimates
         .iter()
@@ -231,11 +239,39 @@ fn recovers_a_known_solar_radiation_torque_within_standard_errors() {
         k.standard_error
     );
     // Without κ in the model the same records fit measurably worse.
-    let without = fit(&m, &history, &FitConfig::default()).unwrap();
+    let without = fit(
+        &m,
+        &history,
+        &FitConfig::default(),
+        &crate::work::Work::new(),
+    )
+    .unwrap();
     assert!(
         without.rms_angle_deg > 1.5 * f.rms_angle_deg,
         "{} vs {}",
         without.rms_angle_deg,
         f.rms_angle_deg
+    );
+}
+
+#[test]
+fn a_cancelled_fit_and_filter_return_cancelled() {
+    let m = model(1);
+    let recs = synthetic(&m, &truth(), 8, 0.02, 0.01, 7);
+    let history = History::strictly_before(&recs, date(1993, 8, 8));
+    let work = Work::new();
+    work.cancel();
+    assert_eq!(
+        fit(&m, &history, &FitConfig::default(), &work).err(),
+        Some(EstimateError::Cancelled(Cancelled))
+    );
+    assert_eq!(
+        prepare(&m, &history, &FitConfig::default(), &work).err(),
+        Some(EstimateError::Cancelled(Cancelled))
+    );
+    let filter = filter::FilterPredictor::new(m);
+    assert_eq!(
+        filter.forecast(&history, &[date(1993, 8, 8)], &work).err(),
+        Some(EstimateError::Cancelled(Cancelled))
     );
 }

@@ -25,6 +25,7 @@ use crate::estimate::History;
 use crate::model::{ModelError, Persistence, PredictedState, Predictor, Trend};
 use crate::physics::frames::{angle_between_rad, unit_vector_from_ra_dec, wrap_pi};
 use crate::predict::Mode;
+use crate::work::Work;
 use chrono::NaiveDate;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -175,7 +176,8 @@ fn score(pred: &PredictedState, rec: &DailyRecord, lead_days: i64) -> ScoredDay 
     }
 }
 
-/// Evaluates one model over the tasks of a mode.
+/// Evaluates one model over the tasks of a mode. `work` gets the fraction of the start
+/// days predicted and cancels the evaluation ([`ModelError::Cancelled`]).
 pub fn evaluate_model(
     predictor: &dyn Predictor,
     records: &[DailyRecord],
@@ -183,16 +185,26 @@ pub fn evaluate_model(
     horizon_days: u32,
     from: NaiveDate,
     to: NaiveDate,
+    work: &Work,
 ) -> Result<ModelEvaluation, ModelError> {
     let mut arcs = Vec::new();
     let mut parameters = BTreeMap::new();
-    for (start, scored) in tasks(records, mode, horizon_days, from, to) {
+    let tasks = tasks(records, mode, horizon_days, from, to);
+    let n_tasks = tasks.len();
+    let model = predictor.kind().as_str();
+    for (k, (start, scored)) in tasks.into_iter().enumerate() {
+        work.check()?;
+        let part = work.part(k as f64 / n_tasks as f64, 1.0 / n_tasks as f64);
+        part.report(
+            0.0,
+            &format!("{model}: predicting from {}", records[start].date),
+        );
         // The history ends with the start record: cutoff = the first scored day.
         let first_scored = records[scored[0]].date;
         let history = History::strictly_before(records, first_scored);
         debug_assert_eq!(history.last().map(|r| r.date), Some(records[start].date));
         let dates: Vec<NaiveDate> = scored.iter().map(|&i| records[i].date).collect();
-        let prediction = predictor.predict(&history, &dates)?;
+        let prediction = predictor.predict(&history, &dates, &part)?;
         let days = prediction
             .states
             .iter()
@@ -256,7 +268,11 @@ fn summarise(
 }
 
 /// Evaluates several models on the same days, with `persistence` and `trend` beside them
-/// (added when not among `predictors`).
+/// (added when not among `predictors`). `work` gets one equal part per model compared
+/// and cancels the evaluation ([`ModelError::Cancelled`]).
+// The evaluation's inputs plus the one progress/cancellation handle every long
+// computation takes last.
+#[allow(clippy::too_many_arguments)]
 pub fn evaluate(
     satellite: &str,
     predictors: &[&dyn Predictor],
@@ -265,17 +281,22 @@ pub fn evaluate(
     horizon_days: u32,
     from: NaiveDate,
     to: NaiveDate,
+    work: &Work,
 ) -> Result<Evaluation, ModelError> {
     let mut models = BTreeMap::new();
     let baselines: [&dyn Predictor; 2] = [&Persistence, &Trend];
+    let mut compared: Vec<&dyn Predictor> = Vec::new();
     for p in predictors.iter().copied().chain(baselines) {
-        let name = p.kind().as_str();
-        if models.contains_key(name) {
-            continue;
+        if !compared.iter().any(|c| c.kind() == p.kind()) {
+            compared.push(p);
         }
+    }
+    let n_models = compared.len();
+    for (k, p) in compared.into_iter().enumerate() {
+        let part = work.part(k as f64 / n_models as f64, 1.0 / n_models as f64);
         models.insert(
-            name.to_string(),
-            evaluate_model(p, records, mode, horizon_days, from, to)?,
+            p.kind().as_str().to_string(),
+            evaluate_model(p, records, mode, horizon_days, from, to, &part)?,
         );
     }
     Ok(Evaluation {

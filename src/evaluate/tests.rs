@@ -21,7 +21,17 @@ fn predictions_cannot_see_scored_days() {
     };
     let from = date(1993, 8, 1);
     let to = date(1993, 8, 8);
-    let base = evaluate("SCD1", &[&combined], &recs, Mode::DailyUpdate, 0, from, to).unwrap();
+    let base = evaluate(
+        "SCD1",
+        &[&combined],
+        &recs,
+        Mode::DailyUpdate,
+        0,
+        from,
+        to,
+        &crate::work::Work::new(),
+    )
+    .unwrap();
     let day = date(1993, 8, 6);
     let mut corrupted = recs.clone();
     for r in corrupted.iter_mut().filter(|r| r.date > day) {
@@ -36,6 +46,7 @@ fn predictions_cannot_see_scored_days() {
         0,
         from,
         to,
+        &crate::work::Work::new(),
     )
     .unwrap();
     let pick = |e: &Evaluation| {
@@ -90,6 +101,7 @@ fn combined_beats_persistence_on_its_own_synthetic_world() {
         0,
         date(1993, 8, 5),
         date(1993, 8, 10),
+        &crate::work::Work::new(),
     )
     .unwrap();
     let c = &e.models["combined"];
@@ -150,6 +162,7 @@ fn the_spin_rate_memory_follows_a_step_in_the_axial_torque() {
             0,
             date(1993, 8, 10),
             date(1993, 8, 15),
+            &crate::work::Work::new(),
         )
         .unwrap()
     };
@@ -188,4 +201,27 @@ fn forecast_tasks_start_at_every_record_and_stop_at_manoeuvres_and_the_horizon()
         ]
     );
     assert_eq!(Mode::Forecast.as_str(), "forecast");
+}
+
+#[test]
+fn a_cancelled_evaluation_returns_cancelled() {
+    let m = model(1);
+    let recs = synthetic(&m, &truth(), 8, 0.02, 0.01, 11);
+    let combined = Combined {
+        model: m,
+        config: FitConfig::default(),
+    };
+    let work = crate::work::Work::new();
+    work.cancel();
+    let r = evaluate(
+        "SCD1",
+        &[&combined],
+        &recs,
+        Mode::DailyUpdate,
+        0,
+        date(1993, 8, 1),
+        date(1993, 8, 8),
+        &work,
+    );
+    assert_eq!(r.err(), Some(ModelError::Cancelled(crate::work::Cancelled)));
 }

@@ -10,6 +10,7 @@ use crate::estimate::{EstimateError, History};
 use crate::physics::frames::{angle_between_rad, unit_vector_from_ra_dec};
 use crate::predict::Mode;
 use crate::units::rpm_from_rad_s;
+use crate::work::Work;
 use chrono::NaiveDate;
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -48,6 +49,7 @@ pub fn score_uncertainty(
     horizon_days: u32,
     from: NaiveDate,
     to: NaiveDate,
+    work: &Work,
 ) -> Result<Vec<LeadUncertaintyScore>, EstimateError> {
     struct Day {
         lead: i64,
@@ -60,11 +62,21 @@ pub fn score_uncertainty(
         sigma_w_rpm: f64,
     }
     let mut days = Vec::new();
-    for (start, scored) in tasks(records, mode, horizon_days, from, to) {
+    let tasks = tasks(records, mode, horizon_days, from, to);
+    let n_tasks = tasks.len();
+    for (k, (start, scored)) in tasks.into_iter().enumerate() {
+        work.check()?;
+        work.report(
+            k as f64 / n_tasks as f64,
+            &format!(
+                "filter uncertainty: predicting from {}",
+                records[start].date
+            ),
+        );
         let first = records[scored[0]].date;
         let history = History::strictly_before(records, first);
         let dates: Vec<NaiveDate> = scored.iter().map(|&i| records[i].date).collect();
-        let p = predictor.forecast(&history, &dates)?;
+        let p = predictor.forecast(&history, &dates, work)?;
         for (s, &i) in p.states.iter().zip(&scored) {
             let rec = &records[i];
             let r = predictor.record_noise(p.selection.hyperparameters, s.delta_rad);

@@ -16,6 +16,11 @@
 //! heartbeat is older than `stale_after_s`, marks each failed with the reason, and runs
 //! it again (trigger `recovery`); after [`MAX_ATTEMPTS`] attempts it only marks it failed.
 //!
+//! **Progress and cancellation.** A job takes a [`Work`] handle: each satellite is an
+//! equal part of its progress (stages "<SAT>: computing runs", "<SAT>: storing", …). A
+//! cancelled job stops at the next check (inside the engine's loops while it computes),
+//! is marked `failed` with the reason "cancelled" and returns [`JobError::Cancelled`].
+//!
 //! **Isolation.** Each satellite runs on its own: an error (no records, missing space
 //! weather, an engine error, a file that cannot be written) is caught, logged and put in
 //! the job's summary, and the next satellite runs. The job is `failed` only when every
@@ -35,6 +40,7 @@ use crate::rules::alerts::{AlertKind, DayView, constraint_alerts, data_alerts};
 use crate::rules::scoring::{ForecastPoint, score_forecasts};
 use crate::store::jobs::{AlertSync, Claim, Job, JobStatus};
 use crate::store::{NewRun, Store, StoreError};
+use crate::work::{Cancelled, Work};
 
 /// The job kind stored in `jobs.kind`.
 pub const NIGHTLY: &str = "nightly";
@@ -107,6 +113,9 @@ pub enum JobError {
     /// The store failed.
     #[error(transparent)]
     Store(#[from] StoreError),
+    /// The job was cancelled through its [`Work`] handle (its row is marked failed).
+    #[error(transparent)]
+    Cancelled(#[from] Cancelled),
 }
 
 /// Why one satellite's part of a job failed.
@@ -144,6 +153,9 @@ pub enum SatelliteError {
     /// The store failed.
     #[error(transparent)]
     Store(#[from] StoreError),
+    /// The job was cancelled.
+    #[error(transparent)]
+    Cancelled(#[from] Cancelled),
 }
 
 /// One satellite's outcome, as put in the job's summary.
@@ -209,14 +221,17 @@ impl NightlyRunner {
         &self.config
     }
 
-    /// Runs the nightly job for `for_date` (see the module docs).
+    /// Runs the nightly job for `for_date` (see the module docs); `work` gets its progress
+    /// and cancels it.
     pub async fn run(
         &self,
         for_date: NaiveDate,
         trigger: Trigger,
         force: bool,
+        work: &Work,
     ) -> Result<RunOutcome, JobError> {
-        self.run_with_note(for_date, trigger, force, None).await
+        self.run_with_note(for_date, trigger, force, None, work)
+            .await
     }
 
     async fn run_with_note(
@@ -225,7 +240,9 @@ impl NightlyRunner {
         trigger: Trigger,
         force: bool,
         recovered_from: Option<String>,
+        work: &Work,
     ) -> Result<RunOutcome, JobError> {
+        work.check()?;
         let job = match self
             .store
             .claim_job(
@@ -260,8 +277,32 @@ impl NightlyRunner {
             }
         };
         let mut outcomes = Vec::with_capacity(satellites.len());
-        for sat in &satellites {
-            let outcome = match self.run_satellite(job.id, sat, for_date).await {
+        let n_satellites = satellites.len();
+        for (k, sat) in satellites.iter().enumerate() {
+            let part = work.part(k as f64 / n_satellites as f64, 1.0 / n_satellites as f64);
+            let result = match work.check() {
+                Ok(()) => self.run_satellite(job.id, sat, for_date, &part).await,
+                Err(c) => Err(SatelliteError::Cancelled(c)),
+            };
+            if work.is_cancelled() {
+                let reason = format!(
+                    "cancelled during {} ({} of {n_satellites} satellites done)",
+                    sat.name, k
+                );
+                tracing::warn!(job_id = job.id, %reason, "nightly job cancelled");
+                let summary = serde_json::json!({
+                    "for_date": for_date,
+                    "model": self.config.model.as_str(),
+                    "satellites": outcomes,
+                    "error": reason,
+                    "recovered_from": recovered_from,
+                });
+                self.store
+                    .finish_job(job.id, JobStatus::Failed, Some(&reason), &summary)
+                    .await?;
+                return Err(JobError::Cancelled(Cancelled));
+            }
+            let outcome = match result {
                 Ok(o) => o,
                 Err(e) => {
                     tracing::warn!(job_id = job.id, satellite = %sat.name, error = %e, "nightly job: satellite failed");
@@ -329,8 +370,8 @@ impl NightlyRunner {
     }
 
     /// Finds jobs interrupted by a crash and re-runs them (see the module docs). Returns
-    /// the resulting job rows.
-    pub async fn recover_interrupted(&self) -> Result<Vec<Job>, JobError> {
+    /// the resulting job rows; `work` gets the re-runs' progress and cancels them.
+    pub async fn recover_interrupted(&self, work: &Work) -> Result<Vec<Job>, JobError> {
         let mut out = Vec::new();
         for job in self
             .store
@@ -351,7 +392,7 @@ impl NightlyRunner {
                 continue;
             }
             let rerun = self
-                .run_with_note(job.for_date, Trigger::Recovery, true, Some(reason))
+                .run_with_note(job.for_date, Trigger::Recovery, true, Some(reason), work)
                 .await?;
             out.push(rerun.job().clone());
         }
@@ -365,9 +406,16 @@ impl NightlyRunner {
         job_id: i64,
         sat: &Satellite,
         for_date: NaiveDate,
+        work: &Work,
     ) -> Result<SatelliteOutcome, SatelliteError> {
+        work.report(0.0, &format!("{}: reading records", sat.name));
         let inputs = self.inputs(sat, for_date).await?;
-        let runs = self.compute_runs(sat, &inputs).await?;
+        work.report(0.02, &format!("{}: computing runs", sat.name));
+        let runs = self
+            .compute_runs(sat, &inputs, &work.part(0.02, 0.9))
+            .await?;
+        work.check()?;
+        work.report(0.92, &format!("{}: storing runs and products", sat.name));
         let daily = &runs[0].1;
         let forecast_rows: Vec<&PredictionRow> = daily
             .rows
@@ -387,6 +435,7 @@ impl NightlyRunner {
         let products = self
             .write_products(job_id, sat, for_date, inputs.latest, &forecast_rows)
             .await?;
+        work.set_fraction(1.0);
         Ok(SatelliteOutcome {
             satellite: sat.name.clone(),
             status: "succeeded",
@@ -457,7 +506,9 @@ impl NightlyRunner {
         &self,
         sat: &Satellite,
         inputs: &SatelliteInputs,
+        work: &Work,
     ) -> Result<Vec<(Mode, PredictionRun)>, SatelliteError> {
+        let work = work.clone();
         let sat = sat.clone();
         let kind = self.config.model;
         let records = inputs.records.clone();
@@ -473,7 +524,8 @@ impl NightlyRunner {
             let model = crate::model::build(kind, &context)?;
             [Mode::DailyUpdate, Mode::NoUpdate]
                 .into_iter()
-                .map(|mode| {
+                .enumerate()
+                .map(|(k, mode)| {
                     let options = PredictOptions {
                         mode,
                         model: kind,
@@ -482,11 +534,15 @@ impl NightlyRunner {
                         horizon_days,
                         space_weather_override: None,
                     };
-                    predict::predict_with_model(&sat, &records, &options, model.as_ref())
+                    let part = work.part(0.5 * k as f64, 0.5);
+                    predict::predict_with_model(&sat, &records, &options, model.as_ref(), &part)
                         .map(|run| (mode, run))
-                        .map_err(|source| SatelliteError::Predict {
-                            mode: mode.stored_name(),
-                            source,
+                        .map_err(|source| match source {
+                            PredictError::Cancelled(c) => SatelliteError::Cancelled(c),
+                            source => SatelliteError::Predict {
+                                mode: mode.stored_name(),
+                                source,
+                            },
                         })
                 })
                 .collect()

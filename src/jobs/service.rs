@@ -9,6 +9,7 @@ use super::runner::{NightlyRunner, Trigger};
 use super::schedule::{Clock, Schedule, run_schedule};
 use super::settings::JobSettings;
 use crate::store::Store;
+use crate::work::Work;
 
 /// Starts the scheduler task (when enabled). Await the handle after `shutdown` resolved
 /// so a job in progress finishes before the database closes.
@@ -29,7 +30,7 @@ where
     let runner = NightlyRunner::new(store, settings.config.clone());
     let schedule: Schedule = settings.schedule.clone();
     Some(tokio::spawn(async move {
-        match runner.recover_interrupted().await {
+        match runner.recover_interrupted(&Work::new()).await {
             Ok(jobs) if !jobs.is_empty() => {
                 tracing::warn!(count = jobs.len(), "recovered interrupted nightly jobs")
             }
@@ -44,7 +45,7 @@ where
             move |date| {
                 let runner = job_runner.clone();
                 async move {
-                    match runner.run(date, Trigger::Schedule, false).await {
+                    match runner.run(date, Trigger::Schedule, false, &Work::new()).await {
                         Ok(outcome) => {
                             let job = outcome.job();
                             tracing::info!(job_id = job.id, %date, status = job.status.as_str(), "scheduled nightly job done")

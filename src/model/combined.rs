@@ -14,6 +14,7 @@ use crate::estimate::{
     FitConfig, History, PreparedParameters, SatelliteModel, prepare, record_state,
 };
 use crate::units::rpm_from_rad_s;
+use crate::work::Work;
 use chrono::NaiveDate;
 
 /// `combined` (see the module docs).
@@ -69,10 +70,11 @@ impl Predictor for Combined {
         &self,
         history: &History,
         dates: &[NaiveDate],
+        work: &Work,
     ) -> Result<ModelPrediction, ModelError> {
         let last = super::start_record(history)?;
         super::check_dates(last.date, dates)?;
-        let prepared = prepare(&self.model, history, &self.config)?;
+        let prepared = prepare(&self.model, history, &self.config, work)?;
         // The JSON of the prepared parameters, with their one-line summary (what the run
         // notes and the table format print).
         let summary = prepared.summary();

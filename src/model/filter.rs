@@ -6,6 +6,7 @@ use super::{ModelError, ModelKind, ModelPrediction, PredictedState, Predictor, S
 use crate::estimate::History;
 use crate::estimate::filter::{FilterPredictor, parameter_estimates};
 use crate::units::rpm_from_rad_s;
+use crate::work::Work;
 use chrono::NaiveDate;
 
 impl Predictor for FilterPredictor {
@@ -17,10 +18,11 @@ impl Predictor for FilterPredictor {
         &self,
         history: &History,
         dates: &[NaiveDate],
+        work: &Work,
     ) -> Result<ModelPrediction, ModelError> {
         let last = super::start_record(history)?;
         super::check_dates(last.date, dates)?;
-        let p = self.forecast(history, dates)?;
+        let p = self.forecast(history, dates, work)?;
         let states = p
             .states
             .iter()

@@ -22,6 +22,7 @@ use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
 use crate::estimate::{EstimateError, FitConfig, History, SatelliteModel};
 use crate::physics::atmosphere::SpaceWeather;
 use crate::physics::igrf::{IGRF_MAX_DEGREE, IgrfModel};
+use crate::work::{Cancelled, Work};
 use chrono::NaiveDate;
 use serde::{Deserialize, Serialize};
 use thiserror::Error;
@@ -248,7 +249,21 @@ pub enum ModelError {
     },
     /// The estimation layer failed (field model, propagation, satellite data).
     #[error(transparent)]
-    Estimate(#[from] EstimateError),
+    Estimate(EstimateError),
+    /// The prediction was cancelled through its [`Work`] handle.
+    #[error(transparent)]
+    Cancelled(#[from] Cancelled),
+}
+
+impl From<EstimateError> for ModelError {
+    /// A cancelled estimation is a cancelled prediction; every other estimation error is
+    /// [`ModelError::Estimate`].
+    fn from(e: EstimateError) -> Self {
+        match e {
+            EstimateError::Cancelled(c) => ModelError::Cancelled(c),
+            other => ModelError::Estimate(other),
+        }
+    }
 }
 
 /// A prediction model: predicts from the last record of `history` to each of `dates`
@@ -257,11 +272,13 @@ pub enum ModelError {
 pub trait Predictor: Send + Sync {
     /// Which model this is.
     fn kind(&self) -> ModelKind;
-    /// The prediction.
+    /// The prediction. A model whose prediction takes more than a moment checks `work`
+    /// inside its loops and returns [`ModelError::Cancelled`] once it is cancelled.
     fn predict(
         &self,
         history: &History,
         dates: &[NaiveDate],
+        work: &Work,
     ) -> Result<ModelPrediction, ModelError>;
 }
 

@@ -2,6 +2,7 @@
 
 use super::{ModelError, ModelKind, ModelPrediction, PredictedState, Predictor};
 use crate::estimate::History;
+use crate::work::Work;
 use chrono::NaiveDate;
 
 /// `persistence`: every prediction repeats its start record (the baseline every model
@@ -18,6 +19,7 @@ impl Predictor for Persistence {
         &self,
         history: &History,
         dates: &[NaiveDate],
+        _work: &Work,
     ) -> Result<ModelPrediction, ModelError> {
         let last = super::start_record(history)?;
         super::check_dates(last.date, dates)?;

@@ -27,6 +27,7 @@ use crate::physics::torques::aerodynamic::{
     AerodynamicTorque, DEFAULT_SAMPLES_PER_ORBIT, DragDensity,
 };
 use crate::units::{epoch_of_date, rad_s_from_rpm, rpm_from_rad_s};
+use crate::work::Work;
 use chrono::{Days, NaiveDate, Timelike};
 use nalgebra::Vector3;
 use std::collections::BTreeMap;
@@ -281,6 +282,7 @@ impl Predictor for Seed001 {
         &self,
         history: &History,
         dates: &[NaiveDate],
+        work: &Work,
     ) -> Result<ModelPrediction, ModelError> {
         let last = super::start_record(history)?;
         super::check_dates(last.date, dates)?;
@@ -297,6 +299,7 @@ impl Predictor for Seed001 {
         let mut extrapolated = false;
         let mut states = Vec::with_capacity(dates.len());
         for &to in dates {
+            work.check()?;
             (spin, elements) = self.advance(date, spin, elements, to, &mut extrapolated)?;
             date = to;
             states.push(PredictedState {

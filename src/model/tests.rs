@@ -88,7 +88,9 @@ fn val_trend_predicts_a_constant_turn_about_a_fixed_pole_exactly() {
         .iter()
         .map(|&k| turn.t0 + chrono::Duration::days(k))
         .collect();
-    let p = Trend.predict(&history, &dates).unwrap();
+    let p = Trend
+        .predict(&history, &dates, &crate::work::Work::new())
+        .unwrap();
     assert_eq!(p.states.len(), dates.len());
     for s in &p.states {
         let theta = pointing_deg(s, &turn.axis(s.date));
@@ -98,7 +100,9 @@ fn val_trend_predicts_a_constant_turn_about_a_fixed_pole_exactly() {
         assert!(s.uncertainty.is_none());
     }
     // Persistence misses the same turn by the angle turned since the last record.
-    let q = Persistence.predict(&history, &dates[..1]).unwrap();
+    let q = Persistence
+        .predict(&history, &dates[..1], &crate::work::Work::new())
+        .unwrap();
     let theta = pointing_deg(&q.states[0], &turn.axis(dates[0]));
     assert!((theta - turn.rate_deg_per_day).abs() < 1e-9, "{theta}");
 }
@@ -111,18 +115,22 @@ fn regress_trend_on_an_arcs_first_record_is_persistence() {
     let one = vec![turn.record(turn.t0, false)];
     let h = History::strictly_before(&one, ahead[0]);
     assert_eq!(
-        Trend.predict(&h, &ahead).unwrap(),
-        Persistence.predict(&h, &ahead).unwrap()
+        Trend
+            .predict(&h, &ahead, &crate::work::Work::new())
+            .unwrap(),
+        Persistence
+            .predict(&h, &ahead, &crate::work::Work::new())
+            .unwrap()
     );
     // An empty history cannot be predicted from.
     let empty = History::strictly_before(&one, turn.t0);
     assert!(matches!(
-        Trend.predict(&empty, &ahead),
+        Trend.predict(&empty, &ahead, &crate::work::Work::new()),
         Err(ModelError::EmptyHistory { .. })
     ));
     // A date before the start record is refused.
     assert!(matches!(
-        Trend.predict(&h, &[date(1993, 7, 30)]),
+        Trend.predict(&h, &[date(1993, 7, 30)], &crate::work::Work::new()),
         Err(ModelError::DateBeforeStart { .. })
     ));
 }
@@ -150,13 +158,20 @@ fn regress_trend_restarts_at_a_manoeuvre() {
     // From the manoeuvre record: persistence (the jump to it is not a trend).
     let h3 = History::strictly_before(&recs, d(4));
     assert_eq!(
-        Trend.predict(&h3, &[d(5)]).unwrap(),
-        Persistence.predict(&h3, &[d(5)]).unwrap()
+        Trend
+            .predict(&h3, &[d(5)], &crate::work::Work::new())
+            .unwrap(),
+        Persistence
+            .predict(&h3, &[d(5)], &crate::work::Work::new())
+            .unwrap()
     );
     // From the next record: the turn from day 3 to day 4 only, which is the old rate
     // about the kicked pole, so the kicked truth is met exactly.
     let h4 = History::strictly_before(&recs, d(5));
-    let s = Trend.predict(&h4, &[d(6)]).unwrap().states[0];
+    let s = Trend
+        .predict(&h4, &[d(6)], &crate::work::Work::new())
+        .unwrap()
+        .states[0];
     let theta = pointing_deg(&s, &(kick * turn.axis(d(6))));
     assert!(theta < TREND_EXACT_TOL_DEG, "θ = {theta}°");
     assert!((s.w_rpm - (turn.w_rpm(d(6)) + 1.0)).abs() < TREND_EXACT_TOL_RPM);
@@ -170,7 +185,9 @@ fn regress_persistence_repeats_the_start_record_exactly() {
         turn.record(date(1993, 8, 2), false),
     ];
     let h = History::strictly_before(&recs, date(1993, 8, 3));
-    let p = Persistence.predict(&h, &[date(1993, 8, 3)]).unwrap();
+    let p = Persistence
+        .predict(&h, &[date(1993, 8, 3)], &crate::work::Work::new())
+        .unwrap();
     let last = &recs[1];
     assert_eq!(
         (

@@ -14,6 +14,7 @@ use super::{ModelError, ModelKind, ModelPrediction, PredictedState, Predictor};
 use crate::domain::DailyRecord;
 use crate::estimate::History;
 use crate::physics::frames::{ra_dec_from_vector, unit_vector_from_ra_dec};
+use crate::work::Work;
 use chrono::NaiveDate;
 use nalgebra::{Rotation3, Unit};
 
@@ -40,6 +41,7 @@ impl Predictor for Trend {
         &self,
         history: &History,
         dates: &[NaiveDate],
+        _work: &Work,
     ) -> Result<ModelPrediction, ModelError> {
         let last = super::start_record(history)?;
         super::check_dates(last.date, dates)?;

@@ -641,7 +641,14 @@ mod tests {
             atol: 1e-13,
             ..FullSettings::default()
         };
-        let traj = propagate(&full, &initial, &times, &settings).unwrap();
+        let traj = propagate(
+            &full,
+            &initial,
+            &times,
+            &settings,
+            &crate::work::Work::new(),
+        )
+        .unwrap();
         let out = avg.propagate(epoch, s0, &times).unwrap();
         let inertia = PrincipalInertia::new(ix, iy, iz).unwrap();
         let mut nutation_max: f64 = 0.0;

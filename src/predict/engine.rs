@@ -14,11 +14,15 @@ use crate::physics::frames::wrap_pi;
 use crate::physics::geometry::{pointing_error_rad, sun_aspect_angle_rad};
 use crate::physics::sun::sun_position;
 use crate::units::epoch_of_date;
+use crate::work::Work;
 use chrono::{Days, NaiveDate};
 
 /// The engine's error for a model's failure while predicting from `date`.
 fn model_error(error: ModelError, date: NaiveDate) -> PredictError {
-    PredictError::Model { date, error }
+    match error {
+        ModelError::Cancelled(c) => PredictError::Cancelled(c),
+        error => PredictError::Model { date, error },
+    }
 }
 
 fn validate_record(r: &DailyRecord) -> Result<(), PredictError> {
@@ -48,14 +52,16 @@ fn validate_record(r: &DailyRecord) -> Result<(), PredictError> {
 /// Predicts the spin axis over a satellite's records (see the [module docs](super)).
 ///
 /// `records` must be strictly chronological. `space_weather` is used by the `seed001`
-/// model unless `options.space_weather_override` is set.
+/// model unless `options.space_weather_override` is set. `work` gets the fraction of the
+/// run's predictions made and cancels the run ([`PredictError::Cancelled`]).
 pub fn predict(
     satellite: &Satellite,
     records: &[DailyRecord],
     space_weather: &[SpaceWeatherPeriod],
     options: &PredictOptions,
+    work: &Work,
 ) -> Result<PredictionRun, PredictError> {
-    predict_with(satellite, records, space_weather, options, false)
+    predict_with(satellite, records, space_weather, options, false, work)
 }
 
 /// [`predict`], choosing whether TD88 is re-evaluated at every orbit (see
@@ -66,6 +72,7 @@ pub(super) fn predict_with(
     space_weather: &[SpaceWeatherPeriod],
     options: &PredictOptions,
     density_per_orbit: bool,
+    work: &Work,
 ) -> Result<PredictionRun, PredictError> {
     let override_weather = options.space_weather_override.map(|w| SpaceWeather {
         f107_sfu: w.f107_sfu,
@@ -96,7 +103,7 @@ pub(super) fn predict_with(
             },
         })?,
     };
-    predict_with_model(satellite, records, options, model.as_ref())
+    predict_with_model(satellite, records, options, model.as_ref(), work)
 }
 
 /// One prediction of a run: from the last record before `dates[0]`, to each of `dates`
@@ -138,12 +145,17 @@ fn tasks<'r>(mode: Mode, selected: &[&'r DailyRecord], forecast: &[NaiveDate]) -
 }
 
 /// [`predict`] with a given model (`options.model` is replaced by `model`'s kind).
+///
+/// Progress: the fraction of the run's predictions (one per record in daily-update, one
+/// per arc in no-update) made, stage "predicting from <date>".
 pub fn predict_with_model(
     satellite: &Satellite,
     records: &[DailyRecord],
     options: &PredictOptions,
     model: &dyn Predictor,
+    work: &Work,
 ) -> Result<PredictionRun, PredictError> {
+    work.check()?;
     if options.mode == Mode::Forecast {
         return Err(PredictError::InvalidOption {
             name: "mode",
@@ -227,15 +239,22 @@ pub fn predict_with_model(
     let mut fit_notes = Vec::new();
     let mut parameter_estimates = Vec::new();
     let mut td88_extrapolated = false;
-    for task in tasks(options.mode, &selected, &forecast) {
+    let tasks = tasks(options.mode, &selected, &forecast);
+    let n_tasks = tasks.len();
+    for (k, task) in tasks.into_iter().enumerate() {
+        work.check()?;
         // The history ends with the task's start record: nothing on or after the first
         // predicted day is seen.
         let first_date = task.dates[0].0;
         let history = History::strictly_before(records, first_date);
+        let part = work.part(k as f64 / n_tasks as f64, 1.0 / n_tasks as f64);
+        let start_date = history.last().map_or(first_date, |r| r.date);
+        part.report(0.0, &format!("predicting from {start_date}"));
         let dates: Vec<NaiveDate> = task.dates.iter().map(|(d, _)| *d).collect();
         let prediction = model
-            .predict(&history, &dates)
+            .predict(&history, &dates, &part)
             .map_err(|e| model_error(e, first_date))?;
+        part.set_fraction(1.0);
         td88_extrapolated |= prediction.td88_extrapolated;
         fit_notes.extend(prediction.notes);
         parameter_estimates.extend(prediction.parameters);
@@ -312,6 +331,7 @@ pub fn predict_with_model(
 pub fn predict_bundled(
     satellite_name: &str,
     options: &PredictOptions,
+    work: &Work,
 ) -> Result<PredictionRun, PredictError> {
     let unknown = || PredictError::UnknownSatellite {
         name: satellite_name.to_string(),
@@ -322,7 +342,7 @@ pub fn predict_bundled(
         name: "space_weather",
         reason: e.to_string(),
     })?;
-    predict(&satellite, &records, &weather, options)
+    predict(&satellite, &records, &weather, options, work)
 }
 
 /// One output row for the predicted `state` (at 00:00 UTC of `state.date`), compared with

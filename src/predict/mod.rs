@@ -344,6 +344,9 @@ pub enum PredictError {
         #[source]
         error: crate::model::ModelError,
     },
+    /// The run was cancelled through its [`crate::work::Work`] handle.
+    #[error(transparent)]
+    Cancelled(#[from] crate::work::Cancelled),
 }
 
 fn fmt_opt(d: &Option<NaiveDate>) -> String {

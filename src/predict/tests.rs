@@ -32,6 +32,7 @@ fn daily_update_has_one_row_per_later_record_then_the_forecast() {
         &recs,
         &sw,
         &opts(Mode::DailyUpdate, ModelKind::Seed001),
+        &crate::work::Work::new(),
     )
     .unwrap();
     assert_eq!(run.rows.len(), 39 + 7);
@@ -72,6 +73,7 @@ fn daily_update_restarts_from_each_previous_record() {
         &recs,
         &sw,
         &opts(Mode::DailyUpdate, ModelKind::Seed001AsPublished),
+        &crate::work::Work::new(),
     )
     .unwrap();
     // Each prediction is one day of propagation from the previous record: a short run from
@@ -83,7 +85,7 @@ fn daily_update_restarts_from_each_previous_record() {
             horizon_days: 1,
             ..opts(Mode::DailyUpdate, ModelKind::Seed001AsPublished)
         };
-        let one = predict(&sat, &recs, &sw, &single).unwrap();
+        let one = predict(&sat, &recs, &sw, &single, &crate::work::Work::new()).unwrap();
         assert_eq!(one.rows.len(), 1);
         assert_eq!(one.rows[0].alpha_deg, run.rows[i].alpha_deg);
         assert_eq!(one.rows[0].delta_deg, run.rows[i].delta_deg);
@@ -98,6 +100,7 @@ fn no_update_arcs_restart_at_manoeuvre_records() {
         &recs,
         &sw,
         &opts(Mode::NoUpdate, ModelKind::Seed001AsPublished),
+        &crate::work::Work::new(),
     )
     .unwrap();
     let by_date = |s: &str| run.rows.iter().find(|r| r.date == d(s)).unwrap();
@@ -114,6 +117,7 @@ fn no_update_arcs_restart_at_manoeuvre_records() {
         &recs,
         &sw,
         &opts(Mode::DailyUpdate, ModelKind::Seed001AsPublished),
+        &crate::work::Work::new(),
     )
     .unwrap();
     let after = |run: &PredictionRun| {
@@ -167,6 +171,7 @@ fn no_update_refreshes_a_e_i_from_records_that_carry_elements() {
             horizon_days: 0,
             ..opts(Mode::NoUpdate, ModelKind::Seed001AsPublished)
         },
+        &crate::work::Work::new(),
     )
     .unwrap();
     recs[1].elements = None;
@@ -178,6 +183,7 @@ fn no_update_refreshes_a_e_i_from_records_that_carry_elements() {
             horizon_days: 0,
             ..opts(Mode::NoUpdate, ModelKind::Seed001AsPublished)
         },
+        &crate::work::Work::new(),
     )
     .unwrap();
     assert_eq!(
@@ -199,7 +205,7 @@ fn record_gaps_are_bridged_day_by_day() {
         horizon_days: 0,
         ..opts(Mode::DailyUpdate, ModelKind::Seed001AsPublished)
     };
-    let run = predict(&sat, &gap, &sw, &o).unwrap();
+    let run = predict(&sat, &gap, &sw, &o, &crate::work::Work::new()).unwrap();
     let alone = predict(
         &sat,
         &recs[..1],
@@ -208,6 +214,7 @@ fn record_gaps_are_bridged_day_by_day() {
             horizon_days: 2,
             ..o.clone()
         },
+        &crate::work::Work::new(),
     )
     .unwrap();
     assert_eq!(run.rows.len(), 1);
@@ -226,6 +233,7 @@ fn flags_follow_the_satellite_limits_and_summary_counts_them() {
         &recs,
         &sw,
         &opts(Mode::DailyUpdate, ModelKind::Seed001),
+        &crate::work::Work::new(),
     )
     .unwrap();
     for r in &run.rows {
@@ -275,7 +283,12 @@ fn flags_follow_the_satellite_limits_and_summary_counts_them() {
 fn scd1_recorded_sun_aspect_is_flagged_inconsistent_as_errata_17_says() {
     // ERRATA 17: Table 1's θ' drifts from its own axis–Sun angle, up to ≈ 4° by the end of
     // August 1993; Table 2's agrees to ≈ 0.1°.
-    let run = predict_bundled("SCD1", &PredictOptions::new(Mode::DailyUpdate)).unwrap();
+    let run = predict_bundled(
+        "SCD1",
+        &PredictOptions::new(Mode::DailyUpdate),
+        &crate::work::Work::new(),
+    )
+    .unwrap();
     let gaps: Vec<f64> = run
         .rows
         .iter()
@@ -284,7 +297,12 @@ fn scd1_recorded_sun_aspect_is_flagged_inconsistent_as_errata_17_says() {
     let max = gaps.iter().cloned().fold(0.0, f64::max);
     assert!((3.0..5.0).contains(&max), "{max}");
     assert!(run.summary.flags.record_sun_aspect_inconsistent.count > 20);
-    let run2 = predict_bundled("SCD2", &PredictOptions::new(Mode::DailyUpdate)).unwrap();
+    let run2 = predict_bundled(
+        "SCD2",
+        &PredictOptions::new(Mode::DailyUpdate),
+        &crate::work::Work::new(),
+    )
+    .unwrap();
     assert_eq!(run2.summary.flags.record_sun_aspect_inconsistent.count, 0);
 }
 
@@ -297,25 +315,55 @@ fn typed_errors() {
         ..PredictOptions::new(Mode::DailyUpdate)
     };
     assert!(matches!(
-        predict(&sat, &recs, &sw, &o("2002-03-01", "2002-02-01")),
+        predict(
+            &sat,
+            &recs,
+            &sw,
+            &o("2002-03-01", "2002-02-01"),
+            &crate::work::Work::new()
+        ),
         Err(PredictError::InvalidRange { .. })
     ));
     assert!(matches!(
-        predict(&sat, &recs, &sw, &o("1990-01-01", "1990-02-01")),
+        predict(
+            &sat,
+            &recs,
+            &sw,
+            &o("1990-01-01", "1990-02-01"),
+            &crate::work::Work::new()
+        ),
         Err(PredictError::EmptyRange { .. })
     ));
     assert!(matches!(
-        predict(&sat, &[], &sw, &PredictOptions::new(Mode::NoUpdate)),
+        predict(
+            &sat,
+            &[],
+            &sw,
+            &PredictOptions::new(Mode::NoUpdate),
+            &crate::work::Work::new()
+        ),
         Err(PredictError::EmptyRange { .. })
     ));
     let mut shuffled = recs.clone();
     shuffled.swap(3, 4);
     assert!(matches!(
-        predict(&sat, &shuffled, &sw, &PredictOptions::new(Mode::NoUpdate)),
+        predict(
+            &sat,
+            &shuffled,
+            &sw,
+            &PredictOptions::new(Mode::NoUpdate),
+            &crate::work::Work::new()
+        ),
         Err(PredictError::NotChronological { .. })
     ));
     assert!(matches!(
-        predict(&sat, &recs, &[], &PredictOptions::new(Mode::NoUpdate)),
+        predict(
+            &sat,
+            &recs,
+            &[],
+            &PredictOptions::new(Mode::NoUpdate),
+            &crate::work::Work::new()
+        ),
         Err(PredictError::Model {
             error: ModelError::MissingSpaceWeather { .. },
             ..
@@ -330,7 +378,7 @@ fn typed_errors() {
         ..PredictOptions::new(Mode::NoUpdate)
     };
     assert_eq!(
-        predict(&sat, &recs, &[], &overridden)
+        predict(&sat, &recs, &[], &overridden, &crate::work::Work::new())
             .unwrap()
             .metadata
             .space_weather_source,
@@ -345,7 +393,7 @@ fn typed_errors() {
         ..PredictOptions::new(Mode::NoUpdate)
     };
     assert!(matches!(
-        predict(&sat, &recs, &[], &bad_kp),
+        predict(&sat, &recs, &[], &bad_kp, &crate::work::Work::new()),
         Err(PredictError::InvalidOption { .. })
     ));
     let other = Satellite {
@@ -357,7 +405,8 @@ fn typed_errors() {
             &other,
             &recs,
             &sw,
-            &opts(Mode::DailyUpdate, ModelKind::Seed001AsPublished)
+            &opts(Mode::DailyUpdate, ModelKind::Seed001AsPublished),
+            &crate::work::Work::new()
         ),
         Err(PredictError::Model {
             error: ModelError::NoPublishedCalibration { .. },
@@ -369,17 +418,27 @@ fn typed_errors() {
         ..PredictOptions::new(Mode::NoUpdate)
     };
     assert!(matches!(
-        predict(&sat, &recs, &sw, &long),
+        predict(&sat, &recs, &sw, &long, &crate::work::Work::new()),
         Err(PredictError::InvalidOption { .. })
     ));
     let mut polar = recs.clone();
     polar[2].delta_deg = 90.0;
     assert!(matches!(
-        predict(&sat, &polar, &sw, &PredictOptions::new(Mode::NoUpdate)),
+        predict(
+            &sat,
+            &polar,
+            &sw,
+            &PredictOptions::new(Mode::NoUpdate),
+            &crate::work::Work::new()
+        ),
         Err(PredictError::InvalidRecord { .. })
     ));
     assert!(matches!(
-        predict_bundled("SCD3", &PredictOptions::new(Mode::NoUpdate)),
+        predict_bundled(
+            "SCD3",
+            &PredictOptions::new(Mode::NoUpdate),
+            &crate::work::Work::new()
+        ),
         Err(PredictError::UnknownSatellite { .. })
     ));
 }
@@ -411,6 +470,7 @@ fn options_and_runs_serialise_with_wire_names() {
             horizon_days: 1,
             ..PredictOptions::new(Mode::NoUpdate)
         },
+        &crate::work::Work::new(),
     )
     .unwrap();
     let json = serde_json::to_value(&run).unwrap();
@@ -435,8 +495,10 @@ fn density_once_per_day_matches_per_orbit() {
     ] {
         for mode in [Mode::DailyUpdate, Mode::NoUpdate] {
             let o = opts(mode, ModelKind::Seed001);
-            let fast = engine::predict_with(&sat, &recs, &sw, &o, false).unwrap();
-            let exact = engine::predict_with(&sat, &recs, &sw, &o, true).unwrap();
+            let fast = engine::predict_with(&sat, &recs, &sw, &o, false, &crate::work::Work::new())
+                .unwrap();
+            let exact = engine::predict_with(&sat, &recs, &sw, &o, true, &crate::work::Work::new())
+                .unwrap();
             let mut worst: f64 = 0.0;
             for (a, b) in fast.rows.iter().zip(&exact.rows) {
                 worst = worst
@@ -454,4 +516,64 @@ fn density_once_per_day_matches_per_orbit() {
             assert_eq!(fast.metadata.notes, exact.metadata.notes);
         }
     }
+}
+
+#[test]
+fn a_cancelled_run_returns_cancelled_for_every_model() {
+    let (sat, recs, sw) = scd2();
+    let work = crate::work::Work::new();
+    work.cancel();
+    for model in [ModelKind::Seed001, ModelKind::Combined, ModelKind::Filter] {
+        let r = predict(&sat, &recs, &sw, &opts(Mode::DailyUpdate, model), &work);
+        assert!(
+            matches!(r, Err(PredictError::Cancelled(_))),
+            "{model}: {r:?}"
+        );
+    }
+}
+
+#[test]
+fn a_run_reports_its_predictions_as_progress() {
+    let (sat, recs, sw) = scd2();
+    let work = crate::work::Work::new();
+    predict(
+        &sat,
+        &recs,
+        &sw,
+        &opts(Mode::DailyUpdate, ModelKind::Seed001),
+        &work,
+    )
+    .unwrap();
+    let p = work.progress();
+    assert!((p.fraction - 1.0).abs() < 1e-12, "{p:?}");
+    // The last prediction is the forecast from the last record.
+    assert_eq!(
+        p.stage,
+        format!("predicting from {}", recs[recs.len() - 1].date)
+    );
+}
+
+#[test]
+fn a_combined_run_cancelled_from_another_thread_stops_inside_its_fits() {
+    // A daily-update `combined` run over SCD2's 40 records is 40 fits (seconds of CPU in
+    // a debug build); cancelled after its first report it must stop within one fit.
+    let (sat, recs, sw) = scd2();
+    let work = crate::work::Work::new();
+    let canceller = work.clone();
+    let worker = std::thread::spawn(move || {
+        predict(
+            &sat,
+            &recs,
+            &sw,
+            &opts(Mode::DailyUpdate, ModelKind::Combined),
+            &work,
+        )
+    });
+    while canceller.progress().stage.is_empty() {
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+    canceller.cancel();
+    let r = worker.join().unwrap();
+    assert!(matches!(r, Err(PredictError::Cancelled(_))), "{r:?}");
+    assert!(canceller.progress().fraction < 1.0);
 }

@@ -23,6 +23,7 @@ use crate::physics::rigid_body::{
 };
 use crate::physics::torques::eddy::EddyCurrentTorque;
 use crate::units::{epoch_of_datetime, rad_s_from_rpm};
+use crate::work::{Cancelled, Work};
 use chrono::{NaiveDate, NaiveDateTime};
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -53,6 +54,9 @@ pub enum SimulationError {
     /// The integrator failed on acceptable inputs.
     #[error("integration failed: {0}")]
     Integration(RigidBodyError),
+    /// The simulation was cancelled through its [`Work`] handle.
+    #[error(transparent)]
+    Cancelled(#[from] Cancelled),
 }
 
 impl SimulationError {
@@ -377,10 +381,18 @@ pub struct SimulationOutput {
     pub result: SimulationResult,
 }
 
-/// Builds the configuration of `spec` for `sat` and integrates it.
-pub fn run(sat: &Satellite, spec: &SimulationSpec) -> Result<SimulationOutput, SimulationError> {
+/// Builds the configuration of `spec` for `sat` and integrates it; `work` reports the
+/// integrated fraction of the run and cancels it ([`SimulationError::Cancelled`]).
+pub fn run(
+    sat: &Satellite,
+    spec: &SimulationSpec,
+    work: &Work,
+) -> Result<SimulationOutput, SimulationError> {
     let (config, inputs) = build_config(sat, spec)?;
-    let result = simulate(&config).map_err(SimulationError::Integration)?;
+    let result = simulate(&config, work).map_err(|e| match e {
+        RigidBodyError::Cancelled(c) => SimulationError::Cancelled(c),
+        other => SimulationError::Integration(other),
+    })?;
     Ok(SimulationOutput { inputs, result })
 }
 
@@ -552,6 +564,33 @@ impl SimulationOutput {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_cancelled_simulation_returns_cancelled() {
+        let sat = crate::bundled::satellite("SCD1").unwrap();
+        let work = Work::new();
+        work.cancel();
+        assert_eq!(
+            run(&sat, &SimulationSpec::default(), &work).err(),
+            Some(SimulationError::Cancelled(Cancelled))
+        );
+    }
+
+    #[test]
+    fn both_runs_are_each_half_of_the_progress() {
+        let sat = crate::bundled::satellite("SCD1").unwrap();
+        let spec = SimulationSpec {
+            duration_s: 60.0,
+            output_step_s: 30.0,
+            ..SimulationSpec::default()
+        };
+        let work = Work::new();
+        let halfway = work.part(0.0, 0.5);
+        run(&sat, &spec, &halfway).unwrap();
+        let p = work.progress();
+        assert!((p.fraction - 0.5).abs() < 1e-12, "{p:?}");
+        assert_eq!(p.stage, "eddy-current run");
+    }
 
     #[test]
     fn presets_come_from_the_bundled_file() {

@@ -592,7 +592,12 @@ async fn csv_import_of_scd1_and_both_modes_match_the_engine() {
             )
             .await;
         assert_eq!(s, StatusCode::CREATED, "{run}");
-        let engine = predict_bundled("SCD1", &PredictOptions::new(mode)).expect("engine");
+        let engine = predict_bundled(
+            "SCD1",
+            &PredictOptions::new(mode),
+            &spinaxis::work::Work::new(),
+        )
+        .expect("engine");
         let engine_json = serde_json::to_value(&engine).unwrap();
         assert_rows_equal(&run["rows"], &engine_json["rows"]);
         assert_eq!(

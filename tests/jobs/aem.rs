@@ -504,7 +504,12 @@ async fn nightly_aem(satellite: &str, date: &str) -> String {
     let store = spinaxis::api::open_store(&settings).await.unwrap();
     let runner = NightlyRunner::new(store.clone(), NightlyConfig::default());
     runner
-        .run(date.parse().unwrap(), Trigger::Cli, false)
+        .run(
+            date.parse().unwrap(),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
         .await
         .unwrap();
     let product = store

@@ -76,7 +76,12 @@ async fn running_twice_for_a_date_duplicates_nothing() {
     let e = env().await;
     let job = ran(e
         .runner()
-        .run(d("2002-03-13"), Trigger::Cli, false)
+        .run(
+            d("2002-03-13"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
         .await
         .unwrap());
     assert_eq!(job.status, JobStatus::Succeeded, "{:?}", job.error);
@@ -90,7 +95,12 @@ async fn running_twice_for_a_date_duplicates_nothing() {
     // again, not forced: nothing runs
     match e
         .runner()
-        .run(d("2002-03-13"), Trigger::Cli, false)
+        .run(
+            d("2002-03-13"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
         .await
         .unwrap()
     {
@@ -101,7 +111,12 @@ async fn running_twice_for_a_date_duplicates_nothing() {
     // forced: runs again in place — same row, second attempt, same counts
     let again = ran(e
         .runner()
-        .run(d("2002-03-13"), Trigger::Api, true)
+        .run(
+            d("2002-03-13"),
+            Trigger::Api,
+            true,
+            &spinaxis::work::Work::new(),
+        )
         .await
         .unwrap());
     assert_eq!(
@@ -147,11 +162,17 @@ async fn a_job_left_running_by_a_crash_is_recovered_at_start_up() {
     };
     assert_eq!(crashed.status, JobStatus::Running);
     // a process starting now sees a fresh heartbeat: the job may still be alive, leave it
-    assert!(e.runner().recover_interrupted().await.unwrap().is_empty());
+    assert!(
+        e.runner()
+            .recover_interrupted(&spinaxis::work::Work::new())
+            .await
+            .unwrap()
+            .is_empty()
+    );
     // once the heartbeat is stale, start-up recovery re-runs it
     let recovered = e
         .runner_with(|c| c.stale_after_s = -1)
-        .recover_interrupted()
+        .recover_interrupted(&spinaxis::work::Work::new())
         .await
         .unwrap();
     assert_eq!(recovered.len(), 1);
@@ -187,7 +208,7 @@ async fn a_job_interrupted_too_often_is_marked_failed_with_a_reason() {
     }
     let recovered = e
         .runner_with(|c| c.stale_after_s = -1)
-        .recover_interrupted()
+        .recover_interrupted(&spinaxis::work::Work::new())
         .await
         .unwrap();
     assert_eq!(recovered.len(), 1);
@@ -227,7 +248,12 @@ async fn a_failing_satellite_does_not_stop_the_others() {
 
     let job = ran(e
         .runner()
-        .run(d("2010-09-02"), Trigger::Cli, false)
+        .run(
+            d("2010-09-02"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
         .await
         .unwrap());
     assert_eq!(job.status, JobStatus::Succeeded);
@@ -274,7 +300,12 @@ async fn a_failing_satellite_does_not_stop_the_others() {
     // every satellite failing fails the job
     let none = ran(e
         .runner()
-        .run(d("1990-01-01"), Trigger::Cli, false)
+        .run(
+            d("1990-01-01"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
         .await
         .unwrap());
     assert_eq!(none.status, JobStatus::Failed);
@@ -294,7 +325,12 @@ async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
     e.store.update_satellite("SCD2", &sat).await.unwrap();
     ran(e
         .runner()
-        .run(d("2002-03-13"), Trigger::Cli, false)
+        .run(
+            d("2002-03-13"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
         .await
         .unwrap());
 
@@ -349,7 +385,12 @@ async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
     e.store.update_satellite("SCD2", &sat).await.unwrap();
     ran(e
         .runner()
-        .run(d("2002-03-13"), Trigger::Cli, true)
+        .run(
+            d("2002-03-13"),
+            Trigger::Cli,
+            true,
+            &spinaxis::work::Work::new(),
+        )
         .await
         .unwrap());
     let after = e.store.get_alert(a.id).await.unwrap();
@@ -361,7 +402,12 @@ async fn a_missing_day_raises_an_alert() {
     let e = env().await;
     ran(e
         .runner()
-        .run(d("1993-09-02"), Trigger::Cli, false)
+        .run(
+            d("1993-09-02"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
         .await
         .unwrap());
     let missing = |alerts: &[spinaxis::store::jobs::Alert]| {
@@ -393,7 +439,12 @@ async fn a_missing_day_raises_an_alert() {
         .unwrap();
     ran(e
         .runner()
-        .run(d("1993-09-02"), Trigger::Cli, true)
+        .run(
+            d("1993-09-02"),
+            Trigger::Cli,
+            true,
+            &spinaxis::work::Work::new(),
+        )
         .await
         .unwrap());
     let m = missing(&e.store.list_alerts(true, Some("SCD1")).await.unwrap());
@@ -411,7 +462,12 @@ async fn a_missing_day_raises_an_alert() {
     // the day the record of 2 Sep should be there but is not: a job for 4 Sep flags 2–3 Sep
     ran(e
         .runner()
-        .run(d("1993-09-04"), Trigger::Cli, false)
+        .run(
+            d("1993-09-04"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
         .await
         .unwrap());
     let m = missing(&e.store.list_alerts(true, Some("SCD1")).await.unwrap());
@@ -429,12 +485,22 @@ async fn earlier_forecasts_are_scored_by_lead_time() {
     // have arrived and score it at lead times 1–5 days
     ran(e
         .runner()
-        .run(d("1993-08-20"), Trigger::Cli, false)
+        .run(
+            d("1993-08-20"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
         .await
         .unwrap());
     ran(e
         .runner()
-        .run(d("1993-08-25"), Trigger::Cli, false)
+        .run(
+            d("1993-08-25"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
         .await
         .unwrap());
     let scores = e.store.scores("SCD1").await.unwrap();
@@ -488,7 +554,12 @@ async fn products_are_written_to_the_output_directory_and_stored() {
     let e = env().await;
     ran(e
         .runner()
-        .run(d("2002-03-13"), Trigger::Cli, false)
+        .run(
+            d("2002-03-13"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
         .await
         .unwrap());
     for sat in ["SCD1", "SCD2"] {
@@ -589,7 +660,12 @@ async fn the_default_nightly_model_is_combined_and_fits_before_each_day() {
             ..NightlyConfig::default()
         },
     )
-    .run(d("2002-03-13"), Trigger::Cli, false)
+    .run(
+        d("2002-03-13"),
+        Trigger::Cli,
+        false,
+        &spinaxis::work::Work::new(),
+    )
     .await
     .unwrap());
     assert_eq!(job.status, JobStatus::Succeeded, "{:?}", job.error);
@@ -625,5 +701,62 @@ async fn the_default_nightly_model_is_combined_and_fits_before_each_day() {
         (fc[6].alpha_deg - fc[0].alpha_deg).abs() > 0.5,
         "{:?}",
         fc[6]
+    );
+}
+
+#[tokio::test]
+async fn a_cancelled_handle_runs_no_job() {
+    let e = env().await;
+    let work = spinaxis::work::Work::new();
+    work.cancel();
+    let r = e
+        .runner()
+        .run(d("2002-03-13"), Trigger::Api, false, &work)
+        .await;
+    assert!(
+        matches!(r, Err(spinaxis::jobs::runner::JobError::Cancelled(_))),
+        "{r:?}"
+    );
+    assert_eq!(e.store.count_rows(JobsTable::Jobs).await.unwrap(), 0);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_job_cancelled_while_it_computes_stops_and_is_marked_failed() {
+    // `combined` fits before every predicted day: seconds of CPU per satellite, so the
+    // cancel lands while the first satellite's runs are computed.
+    let e = env().await;
+    let runner = e.runner_with(|c| c.model = spinaxis::model::ModelKind::Combined);
+    let work = spinaxis::work::Work::new();
+    let canceller = work.clone();
+    let job = tokio::spawn(async move {
+        runner
+            .run(d("2002-03-13"), Trigger::Api, false, &work)
+            .await
+    });
+    while !canceller.progress().stage.contains("computing runs") {
+        tokio::time::sleep(std::time::Duration::from_millis(5)).await;
+    }
+    canceller.cancel();
+    let r = job.await.unwrap();
+    assert!(
+        matches!(r, Err(spinaxis::jobs::runner::JobError::Cancelled(_))),
+        "{r:?}"
+    );
+    let jobs = e.store.list_jobs(10).await.unwrap();
+    assert_eq!(jobs.len(), 1);
+    assert_eq!(jobs[0].status, JobStatus::Failed);
+    assert!(
+        jobs[0]
+            .error
+            .as_deref()
+            .unwrap_or("")
+            .starts_with("cancelled"),
+        "{:?}",
+        jobs[0].error
+    );
+    // Nothing of the cancelled satellite's part was stored.
+    assert_eq!(
+        e.store.count_rows(JobsTable::PredictionRuns).await.unwrap(),
+        0
     );
 }

@@ -92,7 +92,8 @@ fn run(
         horizon_days: 0,
         ..PredictOptions::new(mode)
     };
-    predict_bundled(satellite, &options).expect("bundled run succeeds")
+    predict_bundled(satellite, &options, &spinaxis::work::Work::new())
+        .expect("bundled run succeeds")
 }
 
 /// θ' of a predicted axis with our Sun at 00:00 UTC of `date` + 1 day: the Sun the

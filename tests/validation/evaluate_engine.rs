@@ -17,7 +17,7 @@ fn persistence_repeats_the_start_record() {
     let mut o = PredictOptions::new(Mode::DailyUpdate);
     o.model = ModelKind::Persistence;
     o.horizon_days = 2;
-    let run = predict(&sat, &recs, &weather, &o).unwrap();
+    let run = predict(&sat, &recs, &weather, &o, &spinaxis::work::Work::new()).unwrap();
     for (row, prev) in run.rows.iter().zip(recs.iter()) {
         if row.rec_alpha_deg.is_some() {
             // Equal up to the deg → rad → deg round trip of the engine's state.
@@ -57,7 +57,7 @@ fn combined_in_the_engine_matches_the_evaluation_and_reports_its_fits() {
     o.from = Some(from);
     o.to = Some(to);
     o.horizon_days = 0;
-    let run = predict(&sat, &recs, &weather, &o).unwrap();
+    let run = predict(&sat, &recs, &weather, &o, &spinaxis::work::Work::new()).unwrap();
     let model = SatelliteModel::from_satellite(&sat, IgrfModel::bundled().unwrap(), 13).unwrap();
     let c = Combined {
         model,
@@ -71,6 +71,7 @@ fn combined_in_the_engine_matches_the_evaluation_and_reports_its_fits() {
         0,
         from,
         to,
+        &spinaxis::work::Work::new(),
     )
     .unwrap();
     let days: Vec<_> = e.models["combined"]

@@ -78,6 +78,7 @@ fn regress_scd2_12_to_23_february_needs_parameters_no_earlier_record_determines(
             &s.model,
             &History::strictly_before(&s.recs, date("2002-02-13")),
             &config,
+            &spinaxis::work::Work::new(),
         )
         .unwrap();
         // Hindsight (diagnostic only): the arc's own 11 record pairs, 13–23 February.
@@ -88,6 +89,7 @@ fn regress_scd2_12_to_23_february_needs_parameters_no_earlier_record_determines(
                 window_days: 11,
                 ..config
             },
+            &spinaxis::work::Work::new(),
         )
         .unwrap();
         assert_eq!(own.first_date, date("2002-02-12"));

@@ -31,6 +31,7 @@ fn daily_update(name: &str, from: &str, to: &str) -> Evaluation {
         0,
         date(from),
         date(to),
+        &spinaxis::work::Work::new(),
     )
     .unwrap()
 }
@@ -113,7 +114,17 @@ fn regress_trend_is_scored_beside_persistence_in_every_evaluation() {
     ] {
         let (recs, from, to) = bundled_range(name);
         // No model asked for: the two baselines are still there.
-        let e = evaluate(name, &[], &recs, Mode::DailyUpdate, 0, from, to).unwrap();
+        let e = evaluate(
+            name,
+            &[],
+            &recs,
+            Mode::DailyUpdate,
+            0,
+            from,
+            to,
+            &spinaxis::work::Work::new(),
+        )
+        .unwrap();
         assert_eq!(
             e.models.keys().map(String::as_str).collect::<Vec<_>>(),
             ["persistence", "trend"]
@@ -131,7 +142,17 @@ fn regress_trend_is_scored_beside_persistence_in_every_evaluation() {
             t.mean_abs_d_w_rpm,
             dw_rpm,
         );
-        let f = evaluate(name, &[], &recs, Mode::Forecast, 7, from, to).unwrap();
+        let f = evaluate(
+            name,
+            &[],
+            &recs,
+            Mode::Forecast,
+            7,
+            from,
+            to,
+            &spinaxis::work::Work::new(),
+        )
+        .unwrap();
         let by_lead = &f.models["trend"].by_lead_day;
         assert_eq!(
             by_lead.iter().map(|l| l.lead_days).collect::<Vec<_>>(),

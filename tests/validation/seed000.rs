@@ -100,6 +100,7 @@ fn val_torque_free_conservation_over_6000_s() {
         &s0,
         &times,
         &IntegratorSettings::default(),
+        &spinaxis::work::Work::new(),
     )
     .unwrap();
     let h0 = s0.angular_momentum_equatorial(&inertia);
@@ -153,10 +154,24 @@ fn val_torque_free_without_stabilisation_drifts_more() {
         inertia,
         torque: TorqueFree,
     };
-    let a = propagate(&dynamics, &s0, &[6000.0], &raw).unwrap().samples[0];
-    let b = propagate(&dynamics, &s0, &[6000.0], &IntegratorSettings::default())
-        .unwrap()
-        .samples[0];
+    let a = propagate(
+        &dynamics,
+        &s0,
+        &[6000.0],
+        &raw,
+        &spinaxis::work::Work::new(),
+    )
+    .unwrap()
+    .samples[0];
+    let b = propagate(
+        &dynamics,
+        &s0,
+        &[6000.0],
+        &IntegratorSettings::default(),
+        &spinaxis::work::Work::new(),
+    )
+    .unwrap()
+    .samples[0];
     println!(
         "||q|−1| after 6000 s: raw {:.2e}, stabilised {:.2e}",
         a.quaternion_norm() - 1.0,
@@ -199,6 +214,7 @@ fn val_axisymmetric_nutation_matches_closed_form() {
         &s0,
         &times,
         &IntegratorSettings::default(),
+        &spinaxis::work::Work::new(),
     )
     .unwrap();
     let lambda = (iz - it) / it * w0.z;
@@ -250,7 +266,7 @@ fn eddy_decay_over_one_orbit(satellite: &str) -> (f64, f64, Vec<f64>) {
     let period_s =
         std::f64::consts::TAU * (a.powi(3) / spinaxis::physics::orbit::MU_EARTH_M3_S2).sqrt();
     config.output_times_s = (0..=10).map(|k| f64::from(k) * period_s / 10.0).collect();
-    let result = simulate(&config).unwrap();
+    let result = simulate(&config, &spinaxis::work::Work::new()).unwrap();
     let w: Vec<f64> = result
         .rows
         .iter()
@@ -314,7 +330,7 @@ fn val_table02_scd1_torque_free() {
     const FITTED_RATE_ENTRY_TOL: f64 = 5e-4; // quaternion components
     let table = parse_table(TABLE02);
     let config = seed_config("SCD1", TorqueSelection::None, 3000.0, 300.0);
-    let ours: Vec<_> = simulate(&config)
+    let ours: Vec<_> = simulate(&config, &spinaxis::work::Work::new())
         .unwrap()
         .rows
         .into_iter()
@@ -397,7 +413,7 @@ fn val_table02_scd1_torque_free() {
     // (5e-4: 4-digit entries such as q1 = 0.2269 and the accumulated phase-fit error).
     let mut fitted = config.clone();
     fitted.initial.omega_body_rad_s.z = 8.93992 + dr;
-    let ours_fit: Vec<_> = simulate(&fitted)
+    let ours_fit: Vec<_> = simulate(&fitted, &spinaxis::work::Work::new())
         .unwrap()
         .rows
         .into_iter()
@@ -420,7 +436,7 @@ fn val_table05_scd2_torque_free() {
     const PRINTED_DIGITS_TOL: f64 = 2e-4; // quaternion components
     let table = parse_table(TABLE05);
     let config = seed_config("SCD2", TorqueSelection::None, 3000.0, 300.0);
-    let ours: Vec<_> = simulate(&config)
+    let ours: Vec<_> = simulate(&config, &spinaxis::work::Work::new())
         .unwrap()
         .rows
         .into_iter()
@@ -458,7 +474,7 @@ fn val_table05_scd2_torque_free() {
     assert!(dr.abs() <= RATE_ROUNDING_RAD_S, "{dr:e}");
     let mut fitted = config.clone();
     fitted.initial.omega_body_rad_s.z = 3.4924 + dr;
-    let ours_fit: Vec<_> = simulate(&fitted)
+    let ours_fit: Vec<_> = simulate(&fitted, &spinaxis::work::Work::new())
         .unwrap()
         .rows
         .into_iter()
@@ -491,7 +507,11 @@ fn val_tables03_06_torqued_runs_magnitudes_and_trends() {
     ] {
         let tf = parse_table(table_free);
         let te = parse_table(table_eddy);
-        let result = simulate(&seed_config(sat, TorqueSelection::Both, 3000.0, 300.0)).unwrap();
+        let result = simulate(
+            &seed_config(sat, TorqueSelection::Both, 3000.0, 300.0),
+            &spinaxis::work::Work::new(),
+        )
+        .unwrap();
         let rows = &result.rows;
         let dw_ours = rows[10].diff.unwrap().columns.r_rad_s;
         let dw_table = te[10].pqr[2] - r0_table;
@@ -559,7 +579,11 @@ fn val_eddy_field_table_is_transparent() {
     // The Chebyshev table used by `simulate` (rigid_body docs) changes nothing measurable:
     // the same eddy run with the exact field model agrees to 1e-12 in W and 1e-10 in q.
     let config = seed_config("SCD2", TorqueSelection::Eddy, 600.0, 600.0);
-    let tabulated = simulate(&config).unwrap().rows[1].eddy.unwrap();
+    let tabulated = simulate(&config, &spinaxis::work::Work::new())
+        .unwrap()
+        .rows[1]
+        .eddy
+        .unwrap();
     let dynamics = AttitudeDynamics {
         inertia: config.inertia,
         torque: EddyCurrentInDipoleField {
@@ -572,6 +596,7 @@ fn val_eddy_field_table_is_transparent() {
         &config.initial,
         &config.output_times_s,
         &config.settings,
+        &spinaxis::work::Work::new(),
     )
     .unwrap()
     .samples[1];

@@ -5,6 +5,7 @@
 use super::{Filter, FilterPrior, FilterState, ForecastState, HyperparameterGrid, Hyperparameters};
 use crate::domain::DailyRecord;
 use crate::estimate::{EstimateError, History, SatelliteModel};
+use crate::work::Work;
 use chrono::NaiveDate;
 use nalgebra::Matrix3;
 use serde::Serialize;
@@ -84,7 +85,12 @@ impl FilterPredictor {
     /// Every candidate's state after the history's last record. A pass is extended (never
     /// recomputed) when the history continues the records already processed; a history
     /// that differs in an earlier record restarts from the last common record.
-    fn states_at_end(&self, history: &History) -> Result<Vec<FilterState>, EstimateError> {
+    /// `work` is checked before every candidate's pass.
+    fn states_at_end(
+        &self,
+        history: &History,
+        work: &Work,
+    ) -> Result<Vec<FilterState>, EstimateError> {
         let recs = history.records();
         let candidates = self.grid.candidates();
         let mut guard = self
@@ -106,6 +112,7 @@ impl FilterPredictor {
             // Extend (or, after a differing record, restart from the last common one).
             passes.records.truncate(common);
             for (c, hyper) in candidates.iter().enumerate() {
+                work.check()?;
                 let f = self.filter(*hyper);
                 let states = &mut passes.states[c];
                 states.truncate(common);
@@ -127,11 +134,13 @@ impl FilterPredictor {
 
     /// The forecast from the last record of `history` to each of `dates` (increasing, all
     /// after the last record), with the hyperparameters of the best predictive likelihood
-    /// over the history.
+    /// over the history. `work` cancels the candidates' passes
+    /// ([`EstimateError::Cancelled`]).
     pub fn forecast(
         &self,
         history: &History,
         dates: &[NaiveDate],
+        work: &Work,
     ) -> Result<FilterPrediction, EstimateError> {
         if history.records().is_empty() {
             return Err(EstimateError::TooFewObservations {
@@ -141,7 +150,7 @@ impl FilterPredictor {
             });
         }
         let candidates = self.grid.candidates();
-        let ends = self.states_at_end(history)?;
+        let ends = self.states_at_end(history, work)?;
         let scored = ends[0].scored_updates;
         let (best, reason) = if scored < self.grid.min_scored_updates {
             (

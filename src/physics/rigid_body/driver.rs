@@ -7,6 +7,7 @@ use super::{
 };
 use crate::physics::geomag::OrbitDipoleField;
 use crate::physics::torques::eddy::EddyCurrentTorque;
+use crate::work::Work;
 use differential_equations::control::ControlFlag;
 use differential_equations::interpolate::Interpolation;
 use differential_equations::prelude::{ExplicitRungeKutta, IVP, ODE};
@@ -123,9 +124,19 @@ impl<M: BodyTorque> ODE<f64, StateVector> for Integrated<'_, M> {
     }
 }
 
-/// Keeps only the last accepted state of an integration (the state at its end time).
+/// Accepted steps between two progress reports of an integration (an atomic store; the
+/// cancellation is checked at every step).
+const STEPS_PER_REPORT: usize = 256;
+
+/// Keeps only the last accepted state of an integration (the state at its end time),
+/// stops the integrator at the first accepted step after `work` is cancelled and reports
+/// t / t_end of the whole run.
 struct EndState<'a> {
     last: &'a mut (f64, StateVector),
+    work: &'a Work,
+    t_end_s: f64,
+    steps: usize,
+    cancelled: &'a mut bool,
 }
 
 impl Solout<f64, StateVector> for EndState<'_> {
@@ -142,6 +153,14 @@ impl Solout<f64, StateVector> for EndState<'_> {
         I: Interpolation<f64, StateVector> + ?Sized,
     {
         *self.last = (t_curr, *y_curr);
+        if self.work.is_cancelled() {
+            *self.cancelled = true;
+            return ControlFlag::Terminate;
+        }
+        self.steps += 1;
+        if self.steps.is_multiple_of(STEPS_PER_REPORT) && self.t_end_s > 0.0 {
+            self.work.set_fraction(t_curr / self.t_end_s);
+        }
         ControlFlag::Continue
     }
 }
@@ -156,13 +175,18 @@ impl Solout<f64, StateVector> for EndState<'_> {
 /// `differential-equations` 0.7 is not used: its higher-order interpolation terms have
 /// s and 1 − s swapped relative to Hairer's CONTD8, which we measured as a 1e-9 error at
 /// rtol = 1e-12 between steps, 700 times the error at step ends.)
+///
+/// `work` is checked at every accepted step: once it is cancelled the integration stops
+/// with [`RigidBodyError::Cancelled`]; its fraction is t / t_end (stage unchanged).
 pub fn propagate<M: BodyTorque>(
     dynamics: &AttitudeDynamics<M>,
     initial: &RigidBodyState,
     output_times_s: &[f64],
     settings: &IntegratorSettings,
+    work: &Work,
 ) -> Result<Trajectory, RigidBodyError> {
     settings.validate()?;
+    work.check()?;
     if output_times_s.is_empty() {
         return Err(RigidBodyError::InvalidOutputTimes("no output times".into()));
     }
@@ -181,6 +205,7 @@ pub fn propagate<M: BodyTorque>(
     let mut samples = Vec::with_capacity(output_times_s.len());
     let (mut t, mut y) = (0.0, initial.to_vector());
     let mut h0 = 0.0;
+    let t_end_s = output_times_s.last().copied().unwrap_or(0.0);
     for &t_out in output_times_s {
         if t_out > t {
             let method = ExplicitRungeKutta::dop853()
@@ -189,13 +214,24 @@ pub fn propagate<M: BodyTorque>(
                 .max_steps(settings.max_steps)
                 .h0(h0);
             let mut end = (t, y);
+            let mut cancelled = false;
+            let solout = EndState {
+                last: &mut end,
+                work,
+                t_end_s,
+                steps: 0,
+                cancelled: &mut cancelled,
+            };
             let solution = IVP::ode(&ode, t, t_out, y)
-                .solout(EndState { last: &mut end })
+                .solout(solout)
                 .method(method)
-                .solve()
-                .map_err(|e| {
-                    RigidBodyError::Integration(format!("{e:?}").chars().take(300).collect())
-                })?;
+                .solve();
+            if cancelled {
+                return Err(RigidBodyError::Cancelled(crate::work::Cancelled));
+            }
+            let solution = solution.map_err(|e| {
+                RigidBodyError::Integration(format!("{e:?}").chars().take(300).collect())
+            })?;
             stats.rhs_evaluations += solution.evals.function;
             stats.accepted_steps += solution.steps.accepted;
             stats.rejected_steps += solution.steps.rejected;
@@ -209,6 +245,9 @@ pub fn propagate<M: BodyTorque>(
                 h0 = (t_out - t) / solution.steps.accepted as f64;
             }
             (t, y) = (t_out, end.1);
+            if t_end_s > 0.0 {
+                work.set_fraction(t_out / t_end_s);
+            }
         }
         samples.push(AttitudeSample::from_state(
             t_out,
@@ -274,10 +313,22 @@ pub struct SimulationResult {
 }
 
 /// Runs the torque-free and/or torqued integrations of `config` and lines them up.
-pub fn simulate(config: &SimulationConfig) -> Result<SimulationResult, RigidBodyError> {
+///
+/// Progress: with both runs, the torque-free run is the first half of `work` and the
+/// eddy-current run the second; stages "torque-free run" and "eddy-current run".
+pub fn simulate(
+    config: &SimulationConfig,
+    work: &Work,
+) -> Result<SimulationResult, RigidBodyError> {
     let run_free = matches!(config.torque, TorqueSelection::None | TorqueSelection::Both);
     let run_eddy = matches!(config.torque, TorqueSelection::Eddy | TorqueSelection::Both);
+    let (free_part, eddy_part) = if run_free && run_eddy {
+        (work.part(0.0, 0.5), work.part(0.5, 0.5))
+    } else {
+        (work.clone(), work.clone())
+    };
     let free = if run_free {
+        free_part.report(0.0, "torque-free run");
         let dynamics = AttitudeDynamics {
             inertia: config.inertia,
             torque: TorqueFree,
@@ -287,11 +338,13 @@ pub fn simulate(config: &SimulationConfig) -> Result<SimulationResult, RigidBody
             &config.initial,
             &config.output_times_s,
             &config.settings,
+            &free_part,
         )?)
     } else {
         None
     };
     let eddy = if run_eddy {
+        eddy_part.report(0.0, "eddy-current run");
         let t_end = config.output_times_s.last().copied().unwrap_or(0.0);
         let dynamics = AttitudeDynamics {
             inertia: config.inertia,
@@ -305,6 +358,7 @@ pub fn simulate(config: &SimulationConfig) -> Result<SimulationResult, RigidBody
             &config.initial,
             &config.output_times_s,
             &config.settings,
+            &eddy_part,
         )?)
     } else {
         None

@@ -84,6 +84,9 @@ pub enum RigidBodyError {
     /// The integrator stopped.
     #[error("integration failed: {0}")]
     Integration(String),
+    /// The integration was cancelled through its [`crate::work::Work`] handle.
+    #[error(transparent)]
+    Cancelled(#[from] crate::work::Cancelled),
 }
 
 #[cfg(test)]

@@ -38,7 +38,14 @@ fn pure_spin_about_z_is_a_rotation_about_the_body_axis() {
         torque: TorqueFree,
     };
     let times = [0.0, 10.0, 55.5, 100.0];
-    let tr = propagate(&dyn_free, &s0, &times, &IntegratorSettings::default()).unwrap();
+    let tr = propagate(
+        &dyn_free,
+        &s0,
+        &times,
+        &IntegratorSettings::default(),
+        &crate::work::Work::new(),
+    )
+    .unwrap();
     assert_eq!(tr.samples.len(), 4);
     for s in &tr.samples {
         let phi = 8.93992 * s.t_s / 2.0;
@@ -97,9 +104,27 @@ fn initial_state_and_validation() {
         rtol: 0.0,
         ..IntegratorSettings::default()
     };
-    assert!(propagate(&dyn_free, &s, &[0.0, 1.0], &bad).is_err());
-    assert!(propagate(&dyn_free, &s, &[1.0, 0.5], &IntegratorSettings::default()).is_err());
-    assert!(propagate(&dyn_free, &s, &[], &IntegratorSettings::default()).is_err());
+    assert!(propagate(&dyn_free, &s, &[0.0, 1.0], &bad, &crate::work::Work::new()).is_err());
+    assert!(
+        propagate(
+            &dyn_free,
+            &s,
+            &[1.0, 0.5],
+            &IntegratorSettings::default(),
+            &crate::work::Work::new()
+        )
+        .is_err()
+    );
+    assert!(
+        propagate(
+            &dyn_free,
+            &s,
+            &[],
+            &IntegratorSettings::default(),
+            &crate::work::Work::new()
+        )
+        .is_err()
+    );
 }
 
 #[test]
@@ -129,11 +154,74 @@ proptest! {
         let i = scd1_inertia();
         let s0 = RigidBodyState::from_quaternion_and_rates(q0.normalized().unwrap(), Vector3::new(p, q, r)).unwrap();
         prop_assume!(s0.omega_body_rad_s.norm() > 1e-3);
-        let tr = propagate(&AttitudeDynamics { inertia: i, torque: TorqueFree }, &s0, &[200.0], &IntegratorSettings::default()).unwrap();
+        let tr = propagate(&AttitudeDynamics { inertia: i, torque: TorqueFree }, &s0, &[200.0], &IntegratorSettings::default(), &crate::work::Work::new()).unwrap();
         let s = tr.samples[0].state;
         let h0 = s0.angular_momentum_equatorial(&i);
         prop_assert!((s.attitude.norm() - 1.0).abs() < 1e-12);
         prop_assert!((s.kinetic_energy_j(&i) / s0.kinetic_energy_j(&i) - 1.0).abs() < 1e-10);
         prop_assert!((s.angular_momentum_equatorial(&i) - h0).norm() / h0.norm() < 1e-10);
     }
+}
+
+/// Wall-clock time within which a cancelled integration returns (s): it stops at its
+/// next accepted step, a few microseconds; the margin is for a loaded machine.
+const CANCEL_RESPONSE_S: f64 = 1.0;
+
+#[test]
+fn a_cancelled_handle_stops_the_integration_before_it_starts() {
+    let s0 = RigidBodyState::from_spin_axis(1.2, 0.7, 8.93992).unwrap();
+    let dyn_free = AttitudeDynamics {
+        inertia: scd1_inertia(),
+        torque: TorqueFree,
+    };
+    let work = crate::work::Work::new();
+    work.cancel();
+    assert!(matches!(
+        propagate(
+            &dyn_free,
+            &s0,
+            &[0.0, 100.0],
+            &IntegratorSettings::default(),
+            &work
+        ),
+        Err(RigidBodyError::Cancelled(_))
+    ));
+}
+
+#[test]
+fn a_long_integration_cancelled_from_another_thread_returns_promptly() {
+    // 10⁷ s of SCD1 spin at rtol 1e-12 is minutes of CPU: it can only end early by the
+    // cancellation.
+    let s0 = RigidBodyState::from_spin_axis(1.2, 0.7, 8.93992).unwrap();
+    let dyn_free = AttitudeDynamics {
+        inertia: scd1_inertia(),
+        torque: TorqueFree,
+    };
+    let work = crate::work::Work::new();
+    let canceller = work.clone();
+    let worker = std::thread::spawn(move || {
+        let r = propagate(
+            &dyn_free,
+            &s0,
+            &[0.0, 5e6, 1e7],
+            &IntegratorSettings::default(),
+            &work,
+        );
+        (r, std::time::Instant::now(), work.progress().fraction)
+    });
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let cancelled_at = std::time::Instant::now();
+    canceller.cancel();
+    let (result, returned_at, fraction) = worker.join().unwrap();
+    assert!(
+        matches!(result, Err(RigidBodyError::Cancelled(_))),
+        "{result:?}"
+    );
+    let response_s = returned_at.duration_since(cancelled_at).as_secs_f64();
+    assert!(
+        response_s < CANCEL_RESPONSE_S,
+        "returned {response_s} s after the cancel"
+    );
+    // It reported progress before it was stopped, and was far from done.
+    assert!(fraction > 0.0 && fraction < 0.5, "fraction {fraction}");
 }
