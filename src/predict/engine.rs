@@ -3,7 +3,7 @@
 
 use super::{
     FlagCounts, MAX_HORIZON_DAYS, Mode, PredictError, PredictOptions, PredictionRow, PredictionRun,
-    RECORD_SUN_ASPECT_CONSISTENCY_DEG, RunMetadata, Stats, Summary,
+    RECORD_SUN_ASPECT_CONSISTENCY_DEG, RunMetadata, Stats, Summary, row_uncertainty,
 };
 use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
 use crate::estimate::History;
@@ -357,7 +357,25 @@ fn row_for(sat: &Satellite, state: &PredictedState, record: Option<&DailyRecord>
         pointing_error_exceeded: false,
         spin_rate_error_exceeded: false,
         record_sun_aspect_inconsistent: false,
+        axis_cone_90_deg: None,
+        w_sigma_rpm: None,
+        sun_aspect_sigma_deg: None,
+        sun_aspect_out_of_band_probability: None,
+        axis_cov_east_rad2: None,
+        axis_cov_east_north_rad2: None,
+        axis_cov_north_rad2: None,
     };
+    if let Some(u) = &state.uncertainty {
+        row.set_uncertainty(&row_uncertainty(
+            u,
+            a,
+            d,
+            sun_aspect_deg.to_radians(),
+            &sun.unit_vector(),
+            sat.sun_aspect_min_deg.to_radians(),
+            sat.sun_aspect_max_deg.to_radians(),
+        ));
+    }
     if let Some(r) = record {
         let (ra, rd) = (r.alpha_deg.to_radians(), r.delta_deg.to_radians());
         let rec_axis = sun_aspect_angle_rad(ra, rd, sun.ra_rad, sun.dec_rad).to_degrees();

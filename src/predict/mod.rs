@@ -65,10 +65,12 @@
 mod engine;
 pub mod mode;
 pub mod stats;
+pub mod uncertainty;
 
 pub use engine::{predict, predict_bundled, predict_with_model};
 pub use mode::Mode;
 pub use stats::{FlagSummary, Stats};
+pub use uncertainty::{RowUncertainty, row_uncertainty};
 
 use crate::model::{ModelKind, ParameterEstimate};
 
@@ -188,12 +190,58 @@ pub struct PredictionRow {
     /// Recorded θ' more than [`RECORD_SUN_ASPECT_CONSISTENCY_DEG`] from
     /// `rec_axis_sun_aspect_deg`.
     pub record_sun_aspect_inconsistent: bool,
+    /// Half-angle of the cone about the predicted axis holding 90 % of its error
+    /// distribution (deg); empty for models that give no uncertainty.
+    #[serde(default)]
+    pub axis_cone_90_deg: Option<f64>,
+    /// σ of the predicted spin rate W (rpm); empty for models that give no uncertainty.
+    #[serde(default)]
+    pub w_sigma_rpm: Option<f64>,
+    /// σ of the predicted solar aspect θ' (deg), linearised from the axis covariance and
+    /// the day's Sun direction; empty for models that give no uncertainty.
+    #[serde(default)]
+    pub sun_aspect_sigma_deg: Option<f64>,
+    /// Probability (0–1) that θ' lies outside the satellite's band that day (θ' Gaussian
+    /// with the predicted mean and σ); empty for models that give no uncertainty.
+    #[serde(default)]
+    pub sun_aspect_out_of_band_probability: Option<f64>,
+    /// Axis error covariance in the local tangent plane, east–east component (east =
+    /// increasing α; rad²); empty for models that give no uncertainty.
+    #[serde(default)]
+    pub axis_cov_east_rad2: Option<f64>,
+    /// Axis error covariance, east–north component (north = increasing δ; rad²).
+    #[serde(default)]
+    pub axis_cov_east_north_rad2: Option<f64>,
+    /// Axis error covariance, north–north component (rad²).
+    #[serde(default)]
+    pub axis_cov_north_rad2: Option<f64>,
 }
 
 impl PredictionRow {
     /// True for forecast rows (no record on that date).
     pub fn is_forecast(&self) -> bool {
         self.rec_alpha_deg.is_none()
+    }
+
+    /// Sets the row's uncertainty fields from `u`.
+    pub fn set_uncertainty(&mut self, u: &RowUncertainty) {
+        self.axis_cone_90_deg = Some(u.axis_cone_90_deg);
+        self.w_sigma_rpm = Some(u.w_sigma_rpm);
+        self.sun_aspect_sigma_deg = Some(u.sun_aspect_sigma_deg);
+        self.sun_aspect_out_of_band_probability = Some(u.sun_aspect_out_of_band_probability);
+        self.axis_cov_east_rad2 = Some(u.axis_cov_rad2[0][0]);
+        self.axis_cov_east_north_rad2 = Some(u.axis_cov_rad2[0][1]);
+        self.axis_cov_north_rad2 = Some(u.axis_cov_rad2[1][1]);
+    }
+
+    /// The axis covariance (east, north; rad²), when the row carries one.
+    pub fn axis_cov_rad2(&self) -> Option<[[f64; 2]; 2]> {
+        let (ee, en, nn) = (
+            self.axis_cov_east_rad2?,
+            self.axis_cov_east_north_rad2?,
+            self.axis_cov_north_rad2?,
+        );
+        Some([[ee, en], [en, nn]])
     }
 }
 

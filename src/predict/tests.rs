@@ -455,3 +455,42 @@ fn density_once_per_day_matches_per_orbit() {
         }
     }
 }
+
+#[test]
+fn filter_rows_carry_their_uncertainty_and_persistence_rows_none() {
+    let (sat, recs, sw) = scd2();
+    let short = |model| PredictOptions {
+        from: Some(d("2002-02-01")),
+        to: Some(d("2002-02-04")),
+        horizon_days: 3,
+        ..opts(Mode::DailyUpdate, model)
+    };
+    let run = predict(&sat, &recs, &sw, &short(ModelKind::Filter)).unwrap();
+    assert_eq!(run.rows.len(), 3 + 3);
+    for r in &run.rows {
+        let cone = r.axis_cone_90_deg.expect("cone");
+        let p = r.sun_aspect_out_of_band_probability.expect("probability");
+        assert!(cone > 0.0 && cone.is_finite(), "{r:?}");
+        assert!(r.w_sigma_rpm.expect("σ_W") > 0.0);
+        assert!(r.sun_aspect_sigma_deg.expect("σ_θ'") > 0.0);
+        assert!((0.0..=1.0).contains(&p));
+        let cov = r.axis_cov_rad2().expect("covariance");
+        // The cone is the one of the stored covariance.
+        let again = crate::estimate::filter::uncertainty::cone_half_angle_rad(&cov, 0.9);
+        assert!((again.to_degrees() - cone).abs() < 1e-9 * cone);
+    }
+    // The forecast's cone widens with the lead.
+    let f: Vec<f64> = run
+        .rows
+        .iter()
+        .filter(|r| r.is_forecast())
+        .map(|r| r.axis_cone_90_deg.unwrap())
+        .collect();
+    assert!(f.windows(2).all(|w| w[1] > w[0]), "{f:?}");
+    let run = predict(&sat, &recs, &sw, &short(ModelKind::Persistence)).unwrap();
+    assert!(run.rows.iter().all(|r| r.axis_cone_90_deg.is_none()
+        && r.w_sigma_rpm.is_none()
+        && r.sun_aspect_sigma_deg.is_none()
+        && r.sun_aspect_out_of_band_probability.is_none()
+        && r.axis_cov_rad2().is_none()));
+}

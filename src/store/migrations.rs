@@ -17,6 +17,11 @@ use sqlx::migrate::{Migration, MigrationSource, MigrationType, Migrator};
 const MIGRATIONS: &[(i64, &str, &str)] = &[
     (1, "init", include_str!("../../migrations/0001_init.sql")),
     (2, "jobs", include_str!("../../migrations/0002_jobs.sql")),
+    (
+        5,
+        "prediction_uncertainty",
+        include_str!("../../migrations/0005_prediction_uncertainty.sql"),
+    ),
 ];
 
 /// The embedded migrations as an sqlx migration source.

@@ -150,6 +150,13 @@ struct PredictionRowRow {
     pointing_error_exceeded: bool,
     spin_rate_error_exceeded: bool,
     record_sun_aspect_inconsistent: bool,
+    axis_cone_90_deg: Option<f64>,
+    w_sigma_rpm: Option<f64>,
+    sun_aspect_sigma_deg: Option<f64>,
+    sun_aspect_out_of_band_probability: Option<f64>,
+    axis_cov_east_rad2: Option<f64>,
+    axis_cov_east_north_rad2: Option<f64>,
+    axis_cov_north_rad2: Option<f64>,
 }
 
 impl PredictionRowRow {
@@ -175,6 +182,13 @@ impl PredictionRowRow {
             pointing_error_exceeded: self.pointing_error_exceeded,
             spin_rate_error_exceeded: self.spin_rate_error_exceeded,
             record_sun_aspect_inconsistent: self.record_sun_aspect_inconsistent,
+            axis_cone_90_deg: self.axis_cone_90_deg,
+            w_sigma_rpm: self.w_sigma_rpm,
+            sun_aspect_sigma_deg: self.sun_aspect_sigma_deg,
+            sun_aspect_out_of_band_probability: self.sun_aspect_out_of_band_probability,
+            axis_cov_east_rad2: self.axis_cov_east_rad2,
+            axis_cov_east_north_rad2: self.axis_cov_east_north_rad2,
+            axis_cov_north_rad2: self.axis_cov_north_rad2,
         })
     }
 }
@@ -206,8 +220,11 @@ impl Store {
                  sun_aspect_deg, rec_alpha_deg, rec_delta_deg, rec_w_rpm, rec_sun_aspect_deg, \
                  rec_axis_sun_aspect_deg, d_alpha_deg, d_delta_deg, d_w_rpm, d_sun_aspect_deg, \
                  pointing_error_deg, manoeuvre, sun_aspect_out_of_band, pointing_error_exceeded, \
-                 spin_rate_error_exceeded, record_sun_aspect_inconsistent) \
-                 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                 spin_rate_error_exceeded, record_sun_aspect_inconsistent, axis_cone_90_deg, \
+                 w_sigma_rpm, sun_aspect_sigma_deg, sun_aspect_out_of_band_probability, \
+                 axis_cov_east_rad2, axis_cov_east_north_rad2, axis_cov_north_rad2) \
+                 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, \
+                 ?, ?, ?, ?, ?, ?, ?)",
             )
             .bind(id)
             .bind(seq as i64)
@@ -231,6 +248,13 @@ impl Store {
             .bind(r.pointing_error_exceeded)
             .bind(r.spin_rate_error_exceeded)
             .bind(r.record_sun_aspect_inconsistent)
+            .bind(r.axis_cone_90_deg)
+            .bind(r.w_sigma_rpm)
+            .bind(r.sun_aspect_sigma_deg)
+            .bind(r.sun_aspect_out_of_band_probability)
+            .bind(r.axis_cov_east_rad2)
+            .bind(r.axis_cov_east_north_rad2)
+            .bind(r.axis_cov_north_rad2)
             .execute(&mut *tx)
             .await?;
         }
@@ -243,7 +267,9 @@ impl Store {
             "SELECT date, alpha_deg, delta_deg, w_rpm, sun_aspect_deg, rec_alpha_deg, rec_delta_deg, \
              rec_w_rpm, rec_sun_aspect_deg, rec_axis_sun_aspect_deg, d_alpha_deg, d_delta_deg, d_w_rpm, \
              d_sun_aspect_deg, pointing_error_deg, manoeuvre, sun_aspect_out_of_band, \
-             pointing_error_exceeded, spin_rate_error_exceeded, record_sun_aspect_inconsistent \
+             pointing_error_exceeded, spin_rate_error_exceeded, record_sun_aspect_inconsistent, \
+             axis_cone_90_deg, w_sigma_rpm, sun_aspect_sigma_deg, sun_aspect_out_of_band_probability, \
+             axis_cov_east_rad2, axis_cov_east_north_rad2, axis_cov_north_rad2 \
              FROM prediction_rows WHERE run_id = ? ORDER BY seq",
         )
         .bind(run_id)
