@@ -1,7 +1,11 @@
 //! Benchmark of the sequential estimator: one 40-day filter pass over SCD1's bundled
 //! records with fixed hyperparameters plus a 7-day forecast with covariance (target
 //! < 0.3 s in release), and the hyperparameter selection (every candidate of the default
-//! grid over the same records). Prints the figures besides criterion's report.
+//! grid over the same records). Prints the figures besides criterion's report, then times
+//! the nightly job with `filter` for both bundled satellites in one process: the first
+//! night (every candidate's pass over each satellite's history), the next night (one
+//! record more: the kept passes are extended by it) and the same night forced again (the
+//! passes are reused; only the predictions are recomputed).
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use spinaxis::estimate::filter::FilterPredictor;
@@ -60,6 +64,13 @@ fn bench(c: &mut Criterion) {
         t.elapsed().as_secs_f64(),
         p.selection.hyperparameters
     );
+    let t = Instant::now();
+    let again = predictor.forecast(&history, &dates).expect("forecast");
+    println!(
+        "the same prediction again (passes kept, no candidate re-run): {:.1} ms; same choice: {}",
+        t.elapsed().as_secs_f64() * 1e3,
+        again.selection == p.selection
+    );
     let mut g = c.benchmark_group("filter");
     g.sample_size(10);
     g.bench_function("pass_40_days_and_forecast_7_days", |b| {
@@ -68,5 +79,50 @@ fn bench(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, bench);
+/// The nightly job with `filter` on a temporary database with the bundled data.
+fn nightly_with_filter() {
+    use spinaxis::jobs::runner::{NightlyConfig, NightlyRunner, Trigger};
+    let rt = tokio::runtime::Builder::new_multi_thread()
+        .enable_all()
+        .build()
+        .expect("tokio runtime");
+    rt.block_on(async {
+        let dir = tempfile::tempdir().expect("temporary directory");
+        let settings = spinaxis::config::Settings::for_db(dir.path().join("bench.db"));
+        let store = spinaxis::api::open_store(&settings).await.expect("store");
+        let runner = NightlyRunner::new(
+            store,
+            NightlyConfig {
+                model: spinaxis::model::ModelKind::Filter,
+                ..NightlyConfig::default()
+            },
+        );
+        for (label, date, force) in [
+            ("first night, passes computed", "2002-03-12", false),
+            (
+                "next night, passes extended by one record",
+                "2002-03-13",
+                false,
+            ),
+            ("same night forced again, passes reused", "2002-03-13", true),
+        ] {
+            let t = Instant::now();
+            let out = runner
+                .run(date.parse().expect("date"), Trigger::Cli, force)
+                .await
+                .expect("nightly job");
+            println!(
+                "nightly job with filter, SCD1 + SCD2, {date} ({label}): {:.2} s, status {:?}",
+                t.elapsed().as_secs_f64(),
+                out.job().status
+            );
+        }
+    });
+}
+
+fn bench_nightly(_c: &mut Criterion) {
+    nightly_with_filter();
+}
+
+criterion_group!(benches, bench, bench_nightly);
 criterion_main!(benches);

@@ -26,9 +26,11 @@ use std::path::PathBuf;
 use chrono::{Days, NaiveDate, Utc};
 use serde::Serialize;
 
+use super::model_choice::{self, ModelChoice};
 use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
 use crate::model::{ModelContext, ModelError, ModelKind};
 use crate::predict::{self, Mode, PredictError, PredictOptions, PredictionRow, PredictionRun};
+use crate::products::acm::{CovarianceSample, write_acm};
 use crate::products::files::{ProductFileError, write_product_files};
 use crate::products::{ForecastSample, ProductError, ProductMeta, aem::write_aem, csv::write_csv};
 use crate::rules::alerts::{AlertKind, DayView, constraint_alerts, data_alerts};
@@ -50,8 +52,12 @@ pub struct NightlyConfig {
     /// checks look at (default 30).
     pub history_days: u32,
     /// Engine model (default `combined`: it beats `seed001` and `persistence` at every
-    /// forecast lead 1–7 days on the bundled records, docs/torques-estimation.md).
+    /// forecast lead 1–7 days on the bundled records, docs/torques-estimation.md). With
+    /// `model_by_track_record`, the default when no model has a track record yet.
     pub model: ModelKind,
+    /// Choose each satellite's model by the track record of its stored forecasts
+    /// ([`super::model_choice`]); `false`: `model` was given explicitly and is used.
+    pub model_by_track_record: bool,
     /// Where products are written (`<dir>/<SAT>/<SAT>_<date>.aem|csv` plus
     /// `latest.aem|csv`); `None`: kept in the database only.
     pub products_dir: Option<PathBuf>,
@@ -68,6 +74,7 @@ impl Default for NightlyConfig {
             horizon_days: predict::DEFAULT_HORIZON_DAYS,
             history_days: 30,
             model: ModelKind::Combined,
+            model_by_track_record: false,
             products_dir: None,
             originator: "SPINAXIS".into(),
             stale_after_s: 120,
@@ -169,6 +176,10 @@ pub struct SatelliteOutcome {
     pub alerts: AlertSync,
     /// Product files written.
     pub products: Vec<String>,
+    /// The model of its runs.
+    pub model: Option<ModelKind>,
+    /// Why that model: explicit, by track record (the scores compared) or the default.
+    pub model_choice: Option<ModelChoice>,
 }
 
 /// The result of [`NightlyRunner::run`].
@@ -276,6 +287,8 @@ impl NightlyRunner {
                         new_scores: 0,
                         alerts: AlertSync::default(),
                         products: Vec::new(),
+                        model: None,
+                        model_choice: None,
                     }
                 }
             };
@@ -367,7 +380,18 @@ impl NightlyRunner {
         for_date: NaiveDate,
     ) -> Result<SatelliteOutcome, SatelliteError> {
         let inputs = self.inputs(sat, for_date).await?;
-        let runs = self.compute_runs(sat, &inputs).await?;
+        let choice = if self.config.model_by_track_record {
+            let records = self
+                .store
+                .model_track_records(&sat.name, inputs.latest)
+                .await?;
+            model_choice::by_track_record(self.config.model, &records)
+        } else {
+            model_choice::explicit(self.config.model)
+        };
+        tracing::info!(satellite = %sat.name, model = %choice.model, reason = %choice.reason, "nightly model");
+        let kind = choice.model;
+        let runs = self.compute_runs(sat, &inputs, kind).await?;
         let daily = &runs[0].1;
         let forecast_rows: Vec<&PredictionRow> = daily
             .rows
@@ -378,14 +402,14 @@ impl NightlyRunner {
             return Err(SatelliteError::NoForecast);
         }
         let (run_ids, forecast_points) = self
-            .store_runs(job_id, sat, for_date, &inputs, &runs)
+            .store_runs(job_id, sat, for_date, &inputs, &runs, kind)
             .await?;
         let new_scores = self.score_earlier_forecasts(job_id, sat, &inputs).await?;
         let alerts = self
             .raise_alerts(job_id, sat, for_date, &inputs, daily)
             .await?;
         let products = self
-            .write_products(job_id, sat, for_date, inputs.latest, &forecast_rows)
+            .write_products(job_id, sat, for_date, inputs.latest, &forecast_rows, kind)
             .await?;
         Ok(SatelliteOutcome {
             satellite: sat.name.clone(),
@@ -398,6 +422,8 @@ impl NightlyRunner {
             new_scores,
             alerts,
             products,
+            model: Some(kind),
+            model_choice: Some(choice),
         })
     }
 
@@ -457,9 +483,9 @@ impl NightlyRunner {
         &self,
         sat: &Satellite,
         inputs: &SatelliteInputs,
+        kind: ModelKind,
     ) -> Result<Vec<(Mode, PredictionRun)>, SatelliteError> {
         let sat = sat.clone();
-        let kind = self.config.model;
         let records = inputs.records.clone();
         let weather = inputs.weather.clone();
         let (from, latest) = (inputs.from, inputs.latest);
@@ -504,6 +530,7 @@ impl NightlyRunner {
         for_date: NaiveDate,
         inputs: &SatelliteInputs,
         runs: &[(Mode, PredictionRun)],
+        kind: ModelKind,
     ) -> Result<(Vec<(String, i64)>, usize), SatelliteError> {
         let cfg = &self.config;
         let (from, latest) = (inputs.from, inputs.latest);
@@ -514,13 +541,13 @@ impl NightlyRunner {
             let new_run = NewRun {
                 satellite: sat.name.clone(),
                 mode: *mode,
-                model: cfg.model.as_str().to_owned(),
+                model: kind.as_str().to_owned(),
                 parameters: serde_json::json!({
                     "job_id": job_id,
                     "job": NIGHTLY,
                     "for_date": for_date,
                     "mode": mode.stored_name(),
-                    "model": cfg.model.as_str(),
+                    "model": kind.as_str(),
                     "from": from,
                     "to": latest,
                     "horizon_days": cfg.horizon_days,
@@ -604,6 +631,7 @@ impl NightlyRunner {
         for_date: NaiveDate,
         latest: NaiveDate,
         forecast_rows: &[&PredictionRow],
+        kind: ModelKind,
     ) -> Result<Vec<String>, SatelliteError> {
         let cfg = &self.config;
         let samples: Vec<ForecastSample> = forecast_rows
@@ -629,14 +657,29 @@ impl NightlyRunner {
             message_id: Some(format!("{}-{}-{}", sat.name, for_date, NIGHTLY)),
             comments: vec![format!(
                 "spinaxis nightly forecast for {for_date}: mode daily-update, model {}, from the record of {latest}, {} day(s)",
-                cfg.model.as_str(),
+                kind.as_str(),
                 samples.len()
             )],
         };
         let aem = write_aem(&meta, &samples)?;
         let csv = write_csv(&meta, &samples)?;
+        let mut texts = vec![("aem", aem), ("csv", csv)];
+        // The axis covariance as a CCSDS ACM, when every forecast day carries one.
+        let covariances: Option<Vec<CovarianceSample>> = forecast_rows
+            .iter()
+            .map(|r| {
+                Some(CovarianceSample {
+                    date: r.date,
+                    axis_cov_rad2: r.axis_cov_rad2()?,
+                })
+            })
+            .collect();
+        if let Some(cov) = covariances {
+            texts.push(("acm", write_acm(&meta, &cov)?));
+        }
         let mut products = Vec::new();
-        for (format, text) in [("aem", &aem), ("csv", &csv)] {
+        for (format, text) in &texts {
+            let format = *format;
             let file_name = format!("{}_{}.{format}", sat.name, for_date);
             let path = match &cfg.products_dir {
                 Some(dir) => Some(write_product_files(
@@ -687,5 +730,7 @@ fn day_view(r: &PredictionRow) -> DayView {
         rec_sun_aspect_deg: r.rec_sun_aspect_deg,
         rec_axis_sun_aspect_deg: r.rec_axis_sun_aspect_deg,
         record_sun_aspect_inconsistent: r.record_sun_aspect_inconsistent,
+        sun_aspect_sigma_deg: r.sun_aspect_sigma_deg,
+        sun_aspect_out_of_band_probability: r.sun_aspect_out_of_band_probability,
     }
 }

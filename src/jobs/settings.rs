@@ -36,9 +36,11 @@ pub struct JobArgs {
     #[arg(long, env = "SPINAXIS_NIGHTLY_HISTORY_DAYS", default_value_t = 30)]
     pub nightly_history_days: u32,
     /// Model of the nightly runs: combined (torques estimated from the records; ≈ 0.4 s
-    /// per daily fit in release), seed001, persistence, trend or seed001-as-published.
-    #[arg(long, env = "SPINAXIS_NIGHTLY_MODEL", default_value = "combined")]
-    pub nightly_model: crate::model::ModelKind,
+    /// per daily fit in release), filter, seed001, persistence, trend or
+    /// seed001-as-published. Without it, each satellite uses the model whose stored
+    /// forecasts scored best (combined until a model has 10 scored forecast days).
+    #[arg(long, env = "SPINAXIS_NIGHTLY_MODEL")]
+    pub nightly_model: Option<crate::model::ModelKind>,
 }
 
 /// A nightly setting that failed validation.
@@ -94,7 +96,10 @@ impl JobSettings {
             config: NightlyConfig {
                 horizon_days: args.nightly_horizon_days,
                 history_days: args.nightly_history_days,
-                model: args.nightly_model,
+                model: args
+                    .nightly_model
+                    .unwrap_or(crate::model::ModelKind::Combined),
+                model_by_track_record: args.nightly_model.is_none(),
                 products_dir: Some(args.products_dir),
                 ..NightlyConfig::default()
             },

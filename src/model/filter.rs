@@ -2,11 +2,88 @@
 //! filter over the spin-averaged model, docs/filter.md) as a prediction model. Every
 //! predicted state carries its covariance ([`StateUncertainty`]).
 
-use super::{ModelError, ModelKind, ModelPrediction, PredictedState, Predictor, StateUncertainty};
-use crate::estimate::History;
+use super::{
+    ModelContext, ModelError, ModelKind, ModelPrediction, PredictedState, Predictor,
+    StateUncertainty,
+};
 use crate::estimate::filter::{FilterPredictor, parameter_estimates};
+use crate::estimate::{EstimateError, History, SatelliteModel};
+use crate::physics::igrf::IgrfModel;
 use crate::units::rpm_from_rad_s;
 use chrono::NaiveDate;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
+
+/// Most satellites whose filter passes the process keeps (the least recently used goes).
+const SHARED_FILTERS_MAX: usize = 16;
+
+/// The filters of the process, one per satellite physical model: each keeps the passes of
+/// every hyperparameter candidate over the records it has seen and extends them when a
+/// later history continues those records ([`FilterPredictor`]), so that repeated
+/// predictions — the runs of one nightly job, the next night's job, API runs — do not
+/// re-run the candidate grid over the whole history. A history that differs from the one
+/// seen restarts the passes from the last common record; every selection still uses only
+/// the records of the history it is given (strictly before the prediction's start).
+type SharedFilters = Mutex<(u64, HashMap<String, (u64, Arc<FilterPredictor>)>)>;
+
+fn shared_filters() -> &'static SharedFilters {
+    static FILTERS: OnceLock<SharedFilters> = OnceLock::new();
+    FILTERS.get_or_init(|| Mutex::new((0, HashMap::new())))
+}
+
+/// The process's filter for the satellite of `context` (built on first use).
+pub(super) fn shared_filter(context: &ModelContext) -> Result<Arc<FilterPredictor>, ModelError> {
+    let sat = context.satellite;
+    // Everything the satellite model and the prior are built from.
+    let key = format!(
+        "{}|{:?}|{:?}|{}|{:e}|{}",
+        sat.name,
+        sat.inertia_kg_m2,
+        sat.reference_elements,
+        sat.reference_epoch,
+        sat.eddy_coefficient_m4_ohm,
+        context.field_degree
+    );
+    let mut guard = shared_filters()
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    let (clock, map) = &mut *guard;
+    *clock += 1;
+    if let Some((used, f)) = map.get_mut(&key) {
+        *used = *clock;
+        return Ok(Arc::clone(f));
+    }
+    let model = SatelliteModel::from_satellite(
+        sat,
+        IgrfModel::bundled().map_err(EstimateError::from)?,
+        context.field_degree,
+    )?;
+    let f = Arc::new(FilterPredictor::new(model));
+    if map.len() >= SHARED_FILTERS_MAX
+        && let Some(oldest) = map
+            .iter()
+            .min_by_key(|(_, (used, _))| *used)
+            .map(|(k, _)| k.clone())
+    {
+        map.remove(&oldest);
+    }
+    map.insert(key, (*clock, Arc::clone(&f)));
+    Ok(f)
+}
+
+impl Predictor for Arc<FilterPredictor> {
+    fn kind(&self) -> ModelKind {
+        ModelKind::Filter
+    }
+
+    fn predict(
+        &self,
+        history: &History,
+        dates: &[NaiveDate],
+    ) -> Result<ModelPrediction, ModelError> {
+        self.as_ref().predict(history, dates)
+    }
+}
 
 impl Predictor for FilterPredictor {
     fn kind(&self) -> ModelKind {

@@ -335,13 +335,7 @@ pub fn build(kind: ModelKind, context: &ModelContext) -> Result<Box<dyn Predicto
             )?,
             config: context.fit,
         }),
-        ModelKind::Filter => Box::new(crate::estimate::filter::FilterPredictor::new(
-            SatelliteModel::from_satellite(
-                context.satellite,
-                IgrfModel::bundled().map_err(EstimateError::from)?,
-                context.field_degree,
-            )?,
-        )),
+        ModelKind::Filter => Box::new(filter::shared_filter(context)?),
     })
 }
 

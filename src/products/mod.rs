@@ -1,5 +1,6 @@
-//! Nightly forecast products: the CCSDS Attitude Ephemeris Message ([`aem`]) and the CSV
-//! mirror for operators ([`csv`]).
+//! Nightly forecast products: the CCSDS Attitude Ephemeris Message ([`aem`]), the CSV
+//! mirror for operators ([`csv`]) and, for models that give an uncertainty, the CCSDS
+//! Attitude Comprehensive Message with the axis covariance ([`acm`]).
 //!
 //! Both are pure text writers: they take a satellite's forecast samples as values and
 //! return the file content; the job runner decides where the text goes (output directory,
@@ -7,6 +8,7 @@
 //! equinox of date, see [`crate::physics::frames`]); the AEM converts them to EME2000 (see
 //! [`aem`] for why), the CSV carries both.
 
+pub mod acm;
 pub mod aem;
 pub mod csv;
 pub mod files;

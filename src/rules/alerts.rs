@@ -7,6 +7,10 @@
 //!   first date, θ' on that date, and the margin: how far beyond the band edge θ' goes at
 //!   its worst (deg, > 0). Key `forecast`: one such alert per satellite, updated nightly
 //!   and resolved when a later forecast stays in the band.
+//! - `sun_aspect_may_leave_band`: the probability that θ' lies outside the band (from
+//!   the predicted uncertainty, models that give one) exceeds
+//!   [`BAND_EXIT_PROBABILITY_LIMIT`] on a forecast day: "θ' may leave its band on D with
+//!   probability p", D the first such day, value = p. Key `forecast`, like the above.
 //!
 //! **Data problems** (category `data`), over the recent-history window of records:
 //! - `missing_record`: calendar days without a record between two records, and the days
@@ -29,6 +33,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::domain::{DailyRecord, Satellite};
 use crate::physics::frames::{angle_between_rad, unit_vector_from_ra_dec};
+
+/// Probability of θ' outside the band above which a forecast day raises
+/// `sun_aspect_may_leave_band` (5 %).
+pub const BAND_EXIT_PROBABILITY_LIMIT: f64 = 0.05;
 
 /// What an alert is about.
 #[derive(
@@ -54,15 +62,18 @@ pub enum AlertKind {
     RecordSunAspectInconsistent,
     /// A day-to-day jump above tolerance not marked as a manoeuvre.
     UnmarkedJump,
+    /// The predicted probability of θ' outside the band exceeds 5 % on a forecast day.
+    SunAspectMayLeaveBand,
 }
 
 impl AlertKind {
     /// Every kind.
-    pub const ALL: [AlertKind; 4] = [
+    pub const ALL: [AlertKind; 5] = [
         AlertKind::SunAspectOutOfBand,
         AlertKind::MissingRecord,
         AlertKind::RecordSunAspectInconsistent,
         AlertKind::UnmarkedJump,
+        AlertKind::SunAspectMayLeaveBand,
     ];
 
     /// The stored and wire spelling.
@@ -72,13 +83,14 @@ impl AlertKind {
             AlertKind::MissingRecord => "missing_record",
             AlertKind::RecordSunAspectInconsistent => "record_sun_aspect_inconsistent",
             AlertKind::UnmarkedJump => "unmarked_jump",
+            AlertKind::SunAspectMayLeaveBand => "sun_aspect_may_leave_band",
         }
     }
 
     /// `constraint` (a predicted violation) or `data` (a problem with the records).
     pub fn category(self) -> &'static str {
         match self {
-            AlertKind::SunAspectOutOfBand => "constraint",
+            AlertKind::SunAspectOutOfBand | AlertKind::SunAspectMayLeaveBand => "constraint",
             _ => "data",
         }
     }
@@ -104,6 +116,10 @@ pub struct DayView {
     pub rec_axis_sun_aspect_deg: Option<f64>,
     /// The engine's `record_sun_aspect_inconsistent` flag.
     pub record_sun_aspect_inconsistent: bool,
+    /// σ of the predicted θ' (deg), for models that give an uncertainty.
+    pub sun_aspect_sigma_deg: Option<f64>,
+    /// Probability that θ' lies outside the band, for models that give an uncertainty.
+    pub sun_aspect_out_of_band_probability: Option<f64>,
 }
 
 /// An alert the rules raise (before it is stored and de-duplicated).
@@ -145,8 +161,9 @@ pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCa
         .iter()
         .filter(|r| r.is_forecast && excess(r.sun_aspect_deg) > 0.0)
         .collect();
+    let mut out = band_exit_probability_alert(satellite, rows);
     let (Some(first), Some(last)) = (outside.first(), outside.last()) else {
-        return Vec::new();
+        return out;
     };
     let worst = outside
         .iter()
@@ -157,7 +174,7 @@ pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCa
     } else {
         "below the minimum"
     };
-    vec![AlertCandidate {
+    out.insert(0, AlertCandidate {
         kind: AlertKind::SunAspectOutOfBand,
         key: "forecast".into(),
         first_date: first.date,
@@ -173,6 +190,48 @@ pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCa
             first.date,
             first.sun_aspect_deg,
             outside.len(),
+            worst
+        ),
+    });
+    out
+}
+
+/// `sun_aspect_may_leave_band`: the first forecast day whose probability of θ' outside
+/// the band exceeds [`BAND_EXIT_PROBABILITY_LIMIT`] (none when no row carries one).
+fn band_exit_probability_alert(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCandidate> {
+    let (lo, hi) = (satellite.sun_aspect_min_deg, satellite.sun_aspect_max_deg);
+    let above: Vec<(&DayView, f64)> = rows
+        .iter()
+        .filter(|r| r.is_forecast)
+        .filter_map(|r| Some((r, r.sun_aspect_out_of_band_probability?)))
+        .filter(|(_, p)| *p > BAND_EXIT_PROBABILITY_LIMIT)
+        .collect();
+    let (Some(&(first, p)), Some(&(last, _))) = (above.first(), above.last()) else {
+        return Vec::new();
+    };
+    let worst = above.iter().map(|(_, p)| *p).fold(0.0_f64, f64::max);
+    let sigma = first
+        .sun_aspect_sigma_deg
+        .map_or_else(String::new, |s| format!(" ± {s:.3}° (1σ)"));
+    vec![AlertCandidate {
+        kind: AlertKind::SunAspectMayLeaveBand,
+        key: "forecast".into(),
+        first_date: first.date,
+        last_date: last.date,
+        constraint: format!(
+            "P(sun_aspect_deg outside [{lo}, {hi}]) <= {BAND_EXIT_PROBABILITY_LIMIT}"
+        ),
+        margin_deg: None,
+        margin_rpm: None,
+        value: Some(p),
+        message: format!(
+            "{}: θ' may leave its {lo}°–{hi}° band on {} with probability {:.2}              (predicted θ' = {:.3}°{sigma}); {} forecast day(s) above {:.0} %, at most {:.2}",
+            satellite.name,
+            first.date,
+            p,
+            first.sun_aspect_deg,
+            above.len(),
+            BAND_EXIT_PROBABILITY_LIMIT * 100.0,
             worst
         ),
     }]
@@ -391,7 +450,60 @@ mod tests {
             rec_sun_aspect_deg: None,
             rec_axis_sun_aspect_deg: None,
             record_sun_aspect_inconsistent: false,
+            sun_aspect_sigma_deg: None,
+            sun_aspect_out_of_band_probability: None,
         }
+    }
+
+    #[test]
+    fn band_exit_probability_raises_on_the_first_day_above_five_percent() {
+        let sat = satellite(80.0, 100.0);
+        let day = |date: &str, t: f64, p: Option<f64>| DayView {
+            sun_aspect_sigma_deg: p.map(|_| 0.4),
+            sun_aspect_out_of_band_probability: p,
+            ..forecast_day(date, t)
+        };
+        let rows = [
+            day("2002-03-13", 99.0, Some(0.01)),
+            day("2002-03-14", 99.2, Some(0.05)),
+            day("2002-03-15", 99.4, Some(0.07)),
+            day("2002-03-16", 99.6, Some(0.16)),
+        ];
+        let a = constraint_alerts(&sat, &rows);
+        assert_eq!(a.len(), 1, "{a:?}");
+        assert_eq!(a[0].kind, AlertKind::SunAspectMayLeaveBand);
+        assert_eq!(a[0].kind.category(), "constraint");
+        // 5 % exactly does not raise; the first day above does.
+        assert_eq!(a[0].first_date, d("2002-03-15"));
+        assert_eq!(a[0].last_date, d("2002-03-16"));
+        assert_eq!(a[0].value, Some(0.07));
+        assert!(
+            a[0].message
+                .contains("θ' may leave its 80°–100° band on 2002-03-15 with probability 0.07"),
+            "{}",
+            a[0].message
+        );
+        // Recorded rows and rows without uncertainty raise nothing.
+        let mut recorded = rows.clone();
+        for r in &mut recorded {
+            r.is_forecast = false;
+        }
+        assert!(constraint_alerts(&sat, &recorded).is_empty());
+        let plain: Vec<DayView> = rows
+            .iter()
+            .map(|r| day(&r.date.to_string(), r.sun_aspect_deg, None))
+            .collect();
+        assert!(constraint_alerts(&sat, &plain).is_empty());
+        // Out of the band and probably so: both alerts, the band alert first.
+        let both = [day("2002-03-13", 100.5, Some(0.8))];
+        let a = constraint_alerts(&sat, &both);
+        assert_eq!(
+            a.iter().map(|c| c.kind).collect::<Vec<_>>(),
+            [
+                AlertKind::SunAspectOutOfBand,
+                AlertKind::SunAspectMayLeaveBand
+            ]
+        );
     }
 
     #[test]
@@ -507,6 +619,8 @@ mod tests {
             rec_sun_aspect_deg: Some(83.9311),
             rec_axis_sun_aspect_deg: Some(84.6),
             record_sun_aspect_inconsistent: true,
+            sun_aspect_sigma_deg: None,
+            sun_aspect_out_of_band_probability: None,
         }];
         let a = data_alerts(&sat, &w, &rows, d("2002-02-02"));
         assert_eq!(a.len(), 1);
@@ -520,6 +634,8 @@ mod tests {
             rec_sun_aspect_deg: Some(rec),
             rec_axis_sun_aspect_deg: Some(axis),
             record_sun_aspect_inconsistent: true,
+            sun_aspect_sigma_deg: None,
+            sun_aspect_out_of_band_probability: None,
         };
         let rows = [
             day("1993-08-07", 76.33, 76.90),

@@ -118,7 +118,8 @@ pub struct Alert {
     pub id: i64,
     /// Satellite name.
     pub satellite: String,
-    /// Rule: sun_aspect_out_of_band, missing_record, record_sun_aspect_inconsistent, unmarked_jump.
+    /// Rule: sun_aspect_out_of_band, sun_aspect_may_leave_band, missing_record,
+    /// record_sun_aspect_inconsistent, unmarked_jump.
     pub kind: String,
     /// `constraint` (predicted violation) or `data` (records problem).
     pub category: String,
@@ -136,7 +137,8 @@ pub struct Alert {
     pub margin_deg: Option<f64>,
     /// How far beyond the limit, when in rpm.
     pub margin_rpm: Option<f64>,
-    /// The offending value.
+    /// The offending value (θ' on the first date in deg, the jump, the days missing, or
+    /// for `sun_aspect_may_leave_band` the probability 0–1 of θ' outside the band).
     pub value: Option<f64>,
     /// One line for people.
     pub message: String,

@@ -10,8 +10,8 @@
 //! `YYYY-MM-DDTHH:MM:SSZ` (UTC); booleans are 0/1; JSON documents are TEXT.
 //!
 //! Files by concern: [`satellites`], [`records`], [`space_weather`], [`runs`], [`tokens`],
-//! [`bundled_load`] (the one-time load of the bundled data) and [`jobs`] (the nightly
-//! jobs' tables); this file holds the handle, the errors and the shared helpers.
+//! [`bundled_load`] (the one-time load of the bundled data), [`jobs`] (the nightly
+//! jobs' tables) and [`track_record`] (the models' scored forecasts); this file holds the handle, the errors and the shared helpers.
 
 mod bulk;
 pub mod bundled_load;
@@ -24,6 +24,7 @@ pub mod satellites;
 pub mod space_weather;
 pub mod sqlite_error;
 pub mod tokens;
+pub mod track_record;
 
 pub use bundled_load::BundledLoad;
 pub use records::{ImportOutcome, OnConflict};

@@ -19,6 +19,7 @@ export const COLORS = {
   grid: "rgba(148,160,178,0.13)",
   text: C("--text", "#d5dbe3"),
   extra: "#80cbc4",
+  unc: C("--unc", "rgba(255,183,77,0.22)"),
 };
 
 const utc = (ts) => uPlot.tzDate(new Date(ts * 1e3), "Etc/UTC");
@@ -26,7 +27,8 @@ const utc = (ts) => uPlot.tzDate(new Date(ts * 1e3), "Etc/UTC");
 /**
  * Creates one chart.
  * spec: {key, title, unit, digits, series: [{label, kind: rec|pred|fc|tol|extra, values}],
- *        band: [lo, hi] | null, horizonStartTs, manoeuvreTs: [], flaggedTs: []}
+ *        band: [lo, hi] | null, horizonStartTs, manoeuvreTs: [], flaggedTs: [],
+ *        uncertainty: {lo: [], hi: [], days} | null (the predicted 90 % region, shaded)}
  * xs: unix seconds (UTC midnights).
  */
 export function createChart(container, xs, spec, onHover) {
@@ -78,6 +80,10 @@ export function createChart(container, xs, spec, onHover) {
       hi = Math.max(hi, spec.band[1]);
     }
     if (spec.rangeMin !== undefined) lo = Math.min(lo, spec.rangeMin);
+    if (spec.uncertainty) {
+      for (const v of spec.uncertainty.lo) if (isNum(v)) lo = Math.min(lo, v);
+      for (const v of spec.uncertainty.hi) if (isNum(v)) hi = Math.max(hi, v);
+    }
     if (!isNum(lo) || !isNum(hi)) return [0, 1];
     const pad = Math.max((hi - lo) * 0.08, 1e-3);
     return [lo - pad, hi + pad];
@@ -143,6 +149,7 @@ export function createChart(container, xs, spec, onHover) {
   const predVals = spec.series.filter((s) => s.kind === "pred" || s.kind === "fc").flatMap((s) => s.values.filter(isNum));
   figure.dataset.predPoints = String(spec.series.filter((s) => s.kind === "pred").reduce((n, s) => n + s.values.filter(isNum).length, 0));
   figure.dataset.predDigest = digest(predVals);
+  figure.dataset.uncertaintyDays = String(spec.uncertainty ? spec.uncertainty.days : 0);
   return u;
 }
 
@@ -184,6 +191,7 @@ function drawBackground(u, spec) {
       ctx.stroke();
     }
   }
+  if (spec.uncertainty) drawUncertainty(u, spec.uncertainty);
   if (isNum(spec.horizonStartTs)) {
     const x0 = u.valToPos(spec.horizonStartTs, "x", true);
     if (x0 < left + width) {
@@ -229,4 +237,38 @@ function drawMarks(u, spec) {
     ctx.fill();
   }
   ctx.restore();
+}
+
+/** Shades the predicted 90 % region between `unc.lo` and `unc.hi`, one polygon per run of
+ * days that carry it. */
+function drawUncertainty(u, unc) {
+  const { ctx } = u;
+  const xs = u.data[0];
+  ctx.fillStyle = COLORS.unc;
+  let i = 0;
+  while (i < xs.length) {
+    if (!isNum(unc.lo[i]) || !isNum(unc.hi[i])) {
+      i += 1;
+      continue;
+    }
+    let j = i;
+    while (j + 1 < xs.length && isNum(unc.lo[j + 1]) && isNum(unc.hi[j + 1])) j += 1;
+    ctx.beginPath();
+    const half = i === j ? 3 * devicePixelRatio : 0;
+    for (let k = i; k <= j; k++) {
+      const x = u.valToPos(xs[k], "x", true);
+      const y = u.valToPos(unc.hi[k], "y", true);
+      if (k === i) ctx.moveTo(x - half, y);
+      else ctx.lineTo(x, y);
+    }
+    if (half) ctx.lineTo(u.valToPos(xs[j], "x", true) + half, u.valToPos(unc.hi[j], "y", true));
+    if (half) ctx.lineTo(u.valToPos(xs[j], "x", true) + half, u.valToPos(unc.lo[j], "y", true));
+    for (let k = j; k >= i; k--) {
+      const x = u.valToPos(xs[k], "x", true);
+      ctx.lineTo(k === i ? x - half : x, u.valToPos(unc.lo[k], "y", true));
+    }
+    ctx.closePath();
+    ctx.fill();
+    i = j + 1;
+  }
 }

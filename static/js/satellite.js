@@ -126,6 +126,35 @@ function describeRun(run, rows) {
 
 // ---- merge records and prediction rows by day -----------------------------------------
 
+// The uncertainty fields of a row (models that give one; null otherwise).
+const UNCERTAINTY_KEYS = ["axis_cone_90_deg", "w_sigma_rpm", "sun_aspect_sigma_deg", "sun_aspect_out_of_band_probability"];
+// Two-sided 90 % quantile of the normal distribution (σ multiplier of the W and θ' bands).
+const Z90 = 1.6448536;
+
+/**
+ * The shaded 90 % band of a chart, or null when no row carries uncertainty: α and δ from
+ * the axis's 90 % cone (δ ± r, α ± r / cos δ), W and θ' ± 1.645 σ.
+ */
+function uncertaintyBand(days, key) {
+  const half = (d) => {
+    if (key === "alpha_deg" && isNum(d.axis_cone_90_deg)) return d.axis_cone_90_deg / Math.max(Math.cos((d.delta_deg * Math.PI) / 180), 1e-3);
+    if (key === "delta_deg" && isNum(d.axis_cone_90_deg)) return d.axis_cone_90_deg;
+    if (key === "w_rpm" && isNum(d.w_sigma_rpm)) return Z90 * d.w_sigma_rpm;
+    if (key === "sun_aspect_deg" && isNum(d.sun_aspect_sigma_deg)) return Z90 * d.sun_aspect_sigma_deg;
+    return null;
+  };
+  const lo = [];
+  const hi = [];
+  let n = 0;
+  for (const d of days) {
+    const h = isNum(d[key]) ? half(d) : null;
+    lo.push(h === null ? null : d[key] - h);
+    hi.push(h === null ? null : d[key] + h);
+    if (h !== null) n += 1;
+  }
+  return n > 0 ? { lo, hi, days: n } : null;
+}
+
 function mergeDays() {
   const byDay = new Map();
   const get = (d) => {
@@ -146,7 +175,7 @@ function mergeDays() {
     d.rec_w_rpm = pick("w_rpm", "rec_w_rpm");
     d.rec_sun_aspect_deg = pick("sun_aspect_deg", "rec_sun_aspect_deg");
     d.rec_axis_sun_aspect_deg = row && isNum(row.rec_axis_sun_aspect_deg) ? row.rec_axis_sun_aspect_deg : null;
-    for (const k of ["alpha_deg", "delta_deg", "w_rpm", "sun_aspect_deg", "d_alpha_deg", "d_delta_deg", "d_w_rpm", "d_sun_aspect_deg", "pointing_error_deg"]) {
+    for (const k of ["alpha_deg", "delta_deg", "w_rpm", "sun_aspect_deg", "d_alpha_deg", "d_delta_deg", "d_w_rpm", "d_sun_aspect_deg", "pointing_error_deg", ...UNCERTAINTY_KEYS]) {
       d[k] = row && isNum(row[k]) ? row[k] : null;
     }
     d.manoeuvre = Boolean((rec && rec.attitude_manoeuvre) || (row && row.manoeuvre));
@@ -191,7 +220,8 @@ function render() {
     const [hist, fc] = predSplit(key);
     const series = [{ label: "recorded", kind: "rec", values: days.map((d) => d[recKey]) }];
     if (hasRun) series.push({ label: `predicted (${mode})`, kind: "pred", values: hist }, { label: "forecast", kind: "fc", values: fc });
-    return { key: key.replace(/_(deg|rpm)$/, ""), title, unit, unitSuffix, digits, series, horizonStartTs, manoeuvreTs, flaggedTs: flaggedTs(flags) };
+    const uncertainty = hasRun ? uncertaintyBand(days, key) : null;
+    return { key: key.replace(/_(deg|rpm)$/, ""), title, unit, unitSuffix, digits, series, horizonStartTs, manoeuvreTs, flaggedTs: flaggedTs(flags), uncertainty };
   };
   specs.push(std("alpha_deg", "Right ascension α", "deg", "°", 3, "rec_alpha_deg", ["pointing_error_exceeded"]));
   specs.push(std("delta_deg", "Declination δ", "deg", "°", 3, "rec_delta_deg", ["pointing_error_exceeded"]));
@@ -203,6 +233,9 @@ function render() {
   }
   sa.title = "Solar aspect θ'";
   sa.unitLabel = b ? `deg, band ${fmt(b[0], 0)}°–${fmt(b[1], 0)}° shaded` : "deg";
+  for (const spec of specs.concat([sa])) {
+    if (spec.uncertainty) spec.unitLabel = `${spec.unitLabel || spec.unit}; predicted 90 % region shaded`;
+  }
   specs.push(sa);
   specs.push({
     key: "pointing_error",

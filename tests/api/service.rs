@@ -1135,3 +1135,64 @@ async fn simulation_of_a_stored_satellite_uses_its_parameters_and_latest_record(
     assert!((v["inputs"]["alpha_deg"].as_f64().unwrap() - 10.0).abs() < 1e-9);
     srv.stop().await;
 }
+
+#[tokio::test]
+async fn a_filter_run_carries_its_uncertainty_and_the_openapi_document_says_so() {
+    let (_dir, db) = temp_db();
+    let srv = start(&db).await;
+    let op = srv.token("ops", Role::Operator).await;
+    // A short SCD2 span: a small history for the filter's hyperparameter selection.
+    let body = json!({"mode": "daily_update", "model": "filter", "from": "2002-02-01",
+                      "to": "2002-02-04", "horizon_days": 2});
+    let (s, v) = srv
+        .send(
+            reqwest::Method::POST,
+            "/api/v1/satellites/SCD2/predictions",
+            Some(&op),
+            Some(body),
+        )
+        .await;
+    assert!(s.is_success(), "{s} {v}");
+    let rows = v["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), 3 + 2);
+    for r in rows {
+        for f in [
+            "axis_cone_90_deg",
+            "w_sigma_rpm",
+            "sun_aspect_sigma_deg",
+            "axis_cov_east_rad2",
+            "axis_cov_north_rad2",
+        ] {
+            assert!(r[f].as_f64().is_some_and(|x| x > 0.0), "{f}: {r}");
+        }
+        let p = r["sun_aspect_out_of_band_probability"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&p), "{r}");
+    }
+    // Stored as computed: the run read back has the same rows.
+    let (_, latest) = srv
+        .get("/api/v1/satellites/SCD2/predictions?mode=daily_update")
+        .await;
+    assert_eq!(latest["rows"], v["rows"]);
+    // The document: nullable numbers with their units.
+    let (_, doc) = srv.get("/api/v1/openapi.json").await;
+    let props = &doc["components"]["schemas"]["PredictionRow"]["properties"];
+    for (f, unit) in [
+        ("axis_cone_90_deg", "(deg)"),
+        ("w_sigma_rpm", "(rpm)"),
+        ("sun_aspect_sigma_deg", "(deg)"),
+        ("sun_aspect_out_of_band_probability", "(0–1)"),
+        ("axis_cov_east_rad2", "rad²"),
+        ("axis_cov_east_north_rad2", "rad²"),
+        ("axis_cov_north_rad2", "rad²"),
+    ] {
+        let p = &props[f];
+        assert!(
+            p.to_string().contains("null"),
+            "{f} is not nullable in the document: {p}"
+        );
+        assert!(
+            p["description"].as_str().is_some_and(|d| d.contains(unit)),
+            "{f}: {p}"
+        );
+    }
+}

@@ -4,6 +4,7 @@
 #[path = "../support/mod.rs"]
 mod support;
 
+mod acm;
 mod aem;
 mod cli;
 mod runner;

@@ -516,6 +516,15 @@ async fn products_are_written_to_the_output_directory_and_stored() {
     );
     let csv = std::fs::read_to_string(e.products.join("SCD2/latest.csv")).unwrap();
     assert_eq!(csv.lines().count(), 8); // header + 7 forecast days
+    // seed001 gives no uncertainty: no ACM.
+    assert!(!e.products.join("SCD2/latest.acm").exists());
+    assert!(
+        e.store
+            .latest_product("SCD2", "acm")
+            .await
+            .unwrap()
+            .is_none()
+    );
 }
 
 #[tokio::test]
@@ -626,4 +635,199 @@ async fn the_default_nightly_model_is_combined_and_fits_before_each_day() {
         "{:?}",
         fc[6]
     );
+}
+
+#[tokio::test]
+async fn a_filter_forecast_likely_to_leave_the_band_raises_an_alert_on_its_first_day_above_five_percent()
+ {
+    let e = env().await;
+    // SCD2 alone, replayed on 9 Feb 2002 (eight records: a short filter history).
+    let mut scd1 = e.store.get_satellite("SCD1").await.unwrap();
+    scd1.active = false;
+    e.store.update_satellite("SCD1", &scd1).await.unwrap();
+    let runner = || {
+        e.runner_with(|c| {
+            c.model = spinaxis::model::ModelKind::Filter;
+            c.history_days = 5;
+        })
+    };
+    let date = d("2002-02-09");
+    ran(runner().run(date, Trigger::Cli, false).await.unwrap());
+    let forecast =
+        |run: &spinaxis::store::runs::StoredRun| -> Vec<spinaxis::predict::PredictionRow> {
+            run.rows
+                .iter()
+                .filter(|r| r.is_forecast())
+                .cloned()
+                .collect()
+        };
+    let run = e
+        .store
+        .latest_run("SCD2", Mode::DailyUpdate)
+        .await
+        .unwrap()
+        .unwrap();
+    let fc = forecast(&run);
+    assert_eq!(fc.len(), 7);
+    // The real 80–100° band is far: no probability alert.
+    assert!(
+        fc.iter()
+            .all(|r| r.sun_aspect_out_of_band_probability.unwrap() < 0.05)
+    );
+    assert!(
+        e.store
+            .list_alerts(true, Some("SCD2"))
+            .await
+            .unwrap()
+            .iter()
+            .all(|a| a.kind != "sun_aspect_may_leave_band")
+    );
+    // The forecast's covariance is a CCSDS ACM beside the AEM, one line per forecast day
+    // with the spin-averaged transverse variance (Σ_ee + Σ_nn)/2 in deg².
+    let acm = std::fs::read_to_string(e.products.join("SCD2/SCD2_2002-02-09.acm")).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(e.products.join("SCD2/latest.acm")).unwrap(),
+        acm
+    );
+    assert_eq!(
+        e.store
+            .latest_product("SCD2", "acm")
+            .await
+            .unwrap()
+            .unwrap()
+            .content,
+        acm
+    );
+    let lines: Vec<Vec<f64>> = acm
+        .lines()
+        .skip_while(|l| *l != "COV_TYPE = ANGLE")
+        .skip(1)
+        .take_while(|l| *l != "COV_STOP")
+        .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
+        .collect();
+    assert_eq!(lines.len(), fc.len());
+    for (line, r) in lines.iter().zip(&fc) {
+        let expect = 0.5
+            * (r.axis_cov_east_rad2.unwrap() + r.axis_cov_north_rad2.unwrap())
+            * (180.0 / std::f64::consts::PI).powi(2);
+        assert!(
+            (line[1] - expect).abs() <= 1e-6 * expect,
+            "{line:?} vs {expect}"
+        );
+    }
+    // Constructed case: the band's top lowered to the largest θ' + σ_θ' of the forecast,
+    // so every predicted θ' stays inside but at least one day has P(outside) ≥ 1 − Φ(1).
+    let top = fc
+        .iter()
+        .map(|r| r.sun_aspect_deg + r.sun_aspect_sigma_deg.unwrap())
+        .fold(f64::MIN, f64::max);
+    let mut sat = e.store.get_satellite("SCD2").await.unwrap();
+    sat.sun_aspect_max_deg = top;
+    e.store.update_satellite("SCD2", &sat).await.unwrap();
+    ran(runner().run(date, Trigger::Cli, true).await.unwrap());
+    let run = e
+        .store
+        .latest_run("SCD2", Mode::DailyUpdate)
+        .await
+        .unwrap()
+        .unwrap();
+    let fc = forecast(&run);
+    assert!(fc.iter().all(|r| !r.sun_aspect_out_of_band));
+    let first = fc
+        .iter()
+        .find(|r| r.sun_aspect_out_of_band_probability.unwrap() > 0.05)
+        .expect("a day above 5 %");
+    let alerts = e.store.list_alerts(true, Some("SCD2")).await.unwrap();
+    let a: Vec<_> = alerts
+        .iter()
+        .filter(|a| a.kind == "sun_aspect_may_leave_band")
+        .collect();
+    assert_eq!(a.len(), 1, "{alerts:?}");
+    assert_eq!(a[0].category, "constraint");
+    assert_eq!(a[0].first_date, first.date);
+    assert_eq!(a[0].value, first.sun_aspect_out_of_band_probability);
+    assert!(
+        a[0].message.contains(&format!(
+            "θ' may leave its 80°–{top}° band on {} with probability",
+            first.date
+        )),
+        "{}",
+        a[0].message
+    );
+    assert!(alerts.iter().all(|a| a.kind != "sun_aspect_out_of_band"));
+}
+
+#[tokio::test]
+async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
+    use spinaxis::model::ModelKind;
+    let e = env().await;
+    // A track record: eight nights of persistence, then eight of trend, given explicitly.
+    let nights = |first: &str, n: u64| {
+        let d0 = d(first);
+        (0..n).map(move |k| d0 + chrono::Days::new(k))
+    };
+    for (model, first) in [
+        (ModelKind::Persistence, "2002-02-03"),
+        (ModelKind::Trend, "2002-02-11"),
+    ] {
+        for date in nights(first, 8) {
+            let job = ran(e
+                .runner_with(|c| c.model = model)
+                .run(date, Trigger::Cli, false)
+                .await
+                .unwrap());
+            let sat = &job.summary.as_ref().unwrap()["satellites"][0];
+            assert_eq!(sat["model_choice"]["basis"], "explicit", "{sat}");
+            assert_eq!(sat["model"], model.as_str());
+        }
+    }
+    // By track record: the model with the lower mean θ of its scored forecasts, per
+    // satellite, strictly from the scores of forecasts made before the latest record.
+    let job = ran(e
+        .runner_with(|c| c.model_by_track_record = true)
+        .run(d("2002-02-19"), Trigger::Cli, false)
+        .await
+        .unwrap());
+    let summary = job.summary.as_ref().unwrap();
+    let sat = summary["satellites"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["satellite"] == "SCD2")
+        .unwrap();
+    let choice = &sat["model_choice"];
+    assert_eq!(choice["basis"], "track_record", "{choice}");
+    let compared = choice["compared"].as_array().unwrap();
+    let models: Vec<&str> = compared
+        .iter()
+        .map(|c| c["model"].as_str().unwrap())
+        .collect();
+    assert_eq!(models, ["persistence", "trend"], "{choice}");
+    for c in compared {
+        assert!(c["scored_days"].as_i64().unwrap() >= 10, "{c}");
+    }
+    let best = compared
+        .iter()
+        .min_by(|a, b| {
+            a["mean_pointing_error_deg"]
+                .as_f64()
+                .unwrap()
+                .total_cmp(&b["mean_pointing_error_deg"].as_f64().unwrap())
+        })
+        .unwrap();
+    assert_eq!(sat["model"], best["model"], "{choice}");
+    assert!(
+        choice["reason"]
+            .as_str()
+            .unwrap()
+            .contains("lowest mean pointing error"),
+        "{choice}"
+    );
+    let run = e
+        .store
+        .latest_run("SCD2", Mode::DailyUpdate)
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(run.header.model, best["model"].as_str().unwrap());
 }
