@@ -4,6 +4,8 @@
 //! - [`physics`]: the pure physics core (frames, time, orbit, Sun, atmosphere, torques,
 //!   analytic and numerical attitude propagators);
 //! - [`domain`]: the satellite and daily-record types shared by every layer;
+//! - [`elements`]: TLE and CCSDS OMM element sets and their SGP4 propagation;
+//! - [`space_weather`]: the daily space-weather file (CelesTrak layout) read into the TD88 inputs;
 //! - [`bundled`]: the SCD1/SCD2 data shipped in `data/`, embedded at compile time;
 //! - [`model`]: the one prediction interface and every model (persistence, trend, seed001,
 //!   seed001-as-published, combined, filter);
@@ -24,6 +26,7 @@ pub mod bundled;
 pub mod cli;
 pub mod config;
 pub mod domain;
+pub mod elements;
 pub mod estimate;
 pub mod evaluate;
 pub mod jobs;
@@ -33,6 +36,7 @@ pub mod predict;
 pub mod products;
 pub mod rules;
 pub mod simulation;
+pub mod space_weather;
 pub mod store;
 pub mod units;
 pub mod work;

@@ -14,6 +14,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Token(args) => spinaxis::cli::token::run(&args)?,
         Command::Evaluate(args) => spinaxis::cli::evaluate::run(&args)?,
         Command::Db(args) => spinaxis::cli::db::run(&args)?,
+        Command::Elements(args) => spinaxis::cli::elements::run(&args)?,
+        Command::SpaceWeather(args) => spinaxis::cli::space_weather::run(&args)?,
     }
     Ok(())
 }

@@ -71,6 +71,19 @@ impl OrbitalElementsDeg {
             mean_anomaly_rad: self.mean_anomaly_deg.to_radians(),
         }
     }
+
+    /// The physics core's [`KeplerElements`] with the angles in degrees (inverse of
+    /// [`Self::to_kepler`]).
+    pub fn from_kepler(k: &KeplerElements) -> Self {
+        OrbitalElementsDeg {
+            a_m: k.a_m,
+            e: k.e,
+            i_deg: k.i_rad.to_degrees(),
+            raan_deg: k.raan_rad.to_degrees(),
+            argp_deg: k.argp_rad.to_degrees(),
+            mean_anomaly_deg: k.mean_anomaly_rad.to_degrees(),
+        }
+    }
 }
 
 #[cfg(test)]

@@ -4,7 +4,7 @@
 //! |---|---|
 //! | 0 | `physics`, `units` |
 //! | 1 | `domain` |
-//! | 2 | `bundled` |
+//! | 2 | `bundled`, `elements`, `space_weather` |
 //! | 3 | `estimate` |
 //! | 4 | `model` |
 //! | 5 | `predict`, `simulation` |
@@ -32,6 +32,8 @@ const RANKS: &[(&str, u32)] = &[
     ("work", 0),
     ("domain", 1),
     ("bundled", 2),
+    ("elements", 2),
+    ("space_weather", 2),
     ("estimate", 3),
     ("model", 4),
     ("predict", 5),

@@ -8,9 +8,11 @@
 
 pub mod auth;
 pub mod dto;
+pub mod elements;
 pub mod error;
 pub mod extract;
 pub mod jobs;
+pub mod metrics;
 pub mod openapi_truth;
 pub mod records;
 pub mod runs;
@@ -63,6 +65,8 @@ pub struct AppState {
     pub(crate) predictions_cache: Arc<Mutex<PredictionsCache>>,
     /// Slots for long computations running at once (simulations and `combined` runs).
     heavy_computations: Arc<tokio::sync::Semaphore>,
+    /// Requests by route and status, and their latencies (`/metrics`).
+    pub(crate) http_metrics: metrics::HttpMetrics,
 }
 
 /// (satellite, mode) → (run id, serialized run with rows, when the id was last checked).
@@ -87,6 +91,7 @@ impl AppState {
             heavy_computations: Arc::new(tokio::sync::Semaphore::new(
                 simulations::MAX_CONCURRENT_SIMULATIONS,
             )),
+            http_metrics: metrics::HttpMetrics::default(),
         }
     }
 }
@@ -100,7 +105,7 @@ impl AppState {
             writes need `Authorization: Bearer <token>` (operator: records, runs, simulations; \
             admin: also satellites and tokens). Errors are `{\"error\": {\"code\", \"message\", \"field\", \"row\"}}`."
     ),
-    paths(health),
+    paths(health, metrics::metrics),
     components(schemas(ErrorBody, HealthResponse)),
     modifiers(&BearerScheme),
     tags(
@@ -108,6 +113,7 @@ impl AppState {
         (name = "records", description = "The control centre's daily attitude records"),
         (name = "predictions", description = "Runs of the daily prediction engine"),
         (name = "simulations", description = "The numerical attitude propagator"),
+        (name = "elements", description = "Orbital element sets (TLE, CCSDS OMM) propagated by SGP4"),
         (name = "space weather", description = "Daily TD88 inputs (F10.7, 81-day mean, Kp)"),
         (name = "tokens", description = "API tokens (admin)"),
         (name = "system", description = "Health")
@@ -145,6 +151,10 @@ fn api_routes() -> OpenApiRouter<AppState> {
             records::get_record,
             records::put_record,
             records::delete_record
+        ))
+        .routes(routes!(
+            elements::list_element_sets,
+            elements::upload_element_sets
         ))
         .routes(routes!(runs::list_models))
         .routes(routes!(runs::list_runs))
@@ -192,6 +202,11 @@ pub fn app(state: AppState) -> Router {
         .route("/api/v1/docs", get(|| async { Html(include_str!("docs.html")) }))
         .route("/api/v1", get(|| async { axum::response::Redirect::temporary("/api/v1/docs") }))
         .route("/api/v1/{*rest}", axum::routing::any(not_found))
+        .route("/metrics", get(metrics::metrics))
+        .route_layer(middleware::from_fn_with_state(
+            state.http_metrics.clone(),
+            metrics::track,
+        ))
         .fallback_service(static_files)
         .layer(DefaultBodyLimit::max(limit))
         .layer(RequestBodyLimitLayer::new(limit))

@@ -286,7 +286,10 @@ pub async fn post_prediction(
         ));
     }
     let satellite = state.store.get_satellite(&name).await?;
-    let records = state.store.list_records(&name, None, None).await?;
+    let crate::store::RunRecords {
+        records,
+        element_sets,
+    } = state.store.run_records(&name, None).await?;
     let weather: Vec<SpaceWeatherPeriod> = state
         .store
         .list_space_weather()
@@ -331,12 +334,13 @@ pub async fn post_prediction(
     } else {
         None
     };
-    let run = tokio::task::spawn_blocking(move || {
+    let mut run = tokio::task::spawn_blocking(move || {
         predict::predict(&satellite, &records, &weather, &engine_options)
     })
     .await
     .map_err(|e| ApiError::internal(&e))?
     .map_err(predict_error)?;
+    run.metadata.record_element_sets(&element_sets);
     let new_run = NewRun {
         satellite: name.clone(),
         mode: req.mode,

@@ -40,6 +40,8 @@ pub struct SpaceWeatherDto {
 pub struct SpaceWeatherWritten {
     /// Days written (inserted or replaced).
     pub written: usize,
+    /// CSV only: predicted rows (`PRD`, `PRM`) skipped for a missing value.
+    pub skipped_predicted: usize,
 }
 
 /// The stored space weather, by date, optionally within `from`–`to`.
@@ -73,10 +75,17 @@ pub async fn list_space_weather(
     ))
 }
 
-/// Inserts or replaces space-weather days (operator): a JSON array; any bad row → 422
-/// naming every bad row, nothing written.
+/// Inserts or replaces space-weather days (operator): a JSON array, or `text/csv` in
+/// the CelesTrak space-weather layout (`DATE, …, KP1..KP8, …, F10.7_OBS, …,
+/// F10.7_OBS_CENTER81, …`: F10.7 = `F10.7_OBS`, the 81-day mean = `F10.7_OBS_CENTER81`,
+/// Kp = the mean of KP1..KP8 / 10; predicted rows without values skipped). Any bad row
+/// → 422 naming it (JSON: every bad row; CSV: the first, with its column), nothing
+/// written.
 #[utoipa::path(post, path = "/api/v1/space-weather", tag = "space weather",
-    request_body = Vec<SpaceWeatherDto>, security(("bearer" = [])),
+    request_body(content(
+        (Vec<SpaceWeatherDto> = "application/json"),
+        (String = "text/csv", example = "DATE,BSRT,ND,KP1,KP2,KP3,KP4,KP5,KP6,KP7,KP8,KP_SUM,AP1,AP2,AP3,AP4,AP5,AP6,AP7,AP8,AP_AVG,CP,C9,ISN,F10.7_OBS,F10.7_ADJ,F10.7_DATA_TYPE,F10.7_OBS_CENTER81,F10.7_OBS_LAST81,F10.7_ADJ_CENTER81,F10.7_ADJ_LAST81\n1993-08-01,2179,1,27,30,23,20,17,20,23,30,190,12,15,9,7,6,7,9,15,10,0.5,2,40,95.2,92.1,OBS,101.3,103.0,98.0,99.7\n"))),
+    security(("bearer" = [])),
     responses((status = 200, body = SpaceWeatherWritten), (status = 400, body = ErrorBody),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody), (status = 413, body = ErrorBody),
         (status = 415, body = ErrorBody), (status = 422, body = ErrorBody)))]
@@ -86,13 +95,14 @@ pub async fn post_space_weather(
     headers: axum::http::HeaderMap,
     body: Result<Bytes, axum::extract::rejection::BytesRejection>,
 ) -> ApiResult<Json<SpaceWeatherWritten>> {
-    if super::extract::body_kind(&headers) != Some(super::extract::BodyKind::Json) {
-        return Err(ApiError::unsupported_media_type(
-            "expected Content-Type: application/json",
-        ));
-    }
+    let kind = super::extract::body_kind(&headers).ok_or_else(|| {
+        ApiError::unsupported_media_type("expected Content-Type: application/json or text/csv")
+    })?;
     let bytes =
         body.map_err(|r| super::extract::bytes_rejection(r, state.settings.body_limit_bytes))?;
+    if kind == super::extract::BodyKind::Csv {
+        return post_space_weather_csv(&state, &caller.name, &bytes).await;
+    }
     let values: Vec<serde_json::Value> = parse_json(&bytes)?;
     let mut days = Vec::with_capacity(values.len());
     let mut errors = Vec::new();
@@ -146,5 +156,50 @@ pub async fn post_space_weather(
         .await?;
     Ok(Json(SpaceWeatherWritten {
         written: days.len(),
+        skipped_predicted: 0,
+    }))
+}
+
+/// The `text/csv` body: the CelesTrak space-weather layout
+/// ([`crate::space_weather::parse_celestrak_csv`]); the first bad value → 422 naming
+/// its row and column, nothing written.
+async fn post_space_weather_csv(
+    state: &AppState,
+    caller: &str,
+    bytes: &[u8],
+) -> ApiResult<Json<SpaceWeatherWritten>> {
+    use crate::space_weather::SpaceWeatherCsvError as E;
+    let text = std::str::from_utf8(bytes)
+        .map_err(|_| ApiError::invalid_field("body", "the body is not UTF-8 text"))?;
+    let file = crate::space_weather::parse_celestrak_csv(text).map_err(|e| {
+        let (row, field) = match &e {
+            E::MissingColumn { column } => (None, Some((*column).to_owned())),
+            E::Value { row, column, .. } => (Some(*row as u64), Some(column.clone())),
+            E::Csv { row, .. } => (Some(*row as u64), None),
+            E::Empty => (None, None),
+        };
+        ApiError::validation(vec![FieldError {
+            row,
+            field,
+            message: e.to_string(),
+        }])
+    })?;
+    let days: Vec<SpaceWeatherDay> = file
+        .days
+        .iter()
+        .map(|d| SpaceWeatherDay {
+            date: d.from,
+            f107_sfu: d.f107_sfu,
+            f107_81d_sfu: d.f107_81d_sfu,
+            kp: d.kp,
+        })
+        .collect();
+    state
+        .store
+        .put_space_weather(&days, &format!("api:{caller}:celestrak-csv"))
+        .await?;
+    Ok(Json(SpaceWeatherWritten {
+        written: days.len(),
+        skipped_predicted: file.skipped_predicted,
     }))
 }

@@ -35,7 +35,7 @@ pub const MAX_SEMI_MAJOR_AXIS_M: f64 = 1e9;
 /// Largest NORAD catalogue number accepted (nine digits).
 pub const MAX_NORAD_ID: u32 = 999_999_999;
 /// Largest F10.7 accepted (sfu, exclusive); the record daily value is ~460 sfu.
-pub const MAX_F107_SFU: f64 = 1000.0;
+pub const MAX_F107_SFU: f64 = crate::space_weather::MAX_F107_SFU;
 
 /// At most this many offending values are listed in an error's `details`; `total_errors`
 /// gives how many there were.

@@ -1,3 +1,6 @@
+//! `spinaxis db backup PATH [--force] [--db PATH]`: an online, consistent copy (see
+//! [`crate::store::backup`]).
+//!
 //! `spinaxis db check [--db PATH]`: the integrity check of the database by the SQLite
 //! spinaxis bundles, its foreign-key check and the row count of every table; exit status
 //! non-zero when a problem is found. Use it rather than the host's `sqlite3`: Debian's
@@ -31,6 +34,16 @@ pub struct DbArgs {
 pub enum DbAction {
     /// Integrity check, foreign-key check and row counts; non-zero exit on problems.
     Check,
+    /// A consistent copy of the database while the server runs (`VACUUM INTO`): every
+    /// transaction is in it wholly or not at all. Restore: stop the server, replace the
+    /// database file by the copy (and delete its `-wal` and `-shm` files), start it.
+    Backup {
+        /// The copy to write; it must not exist unless `--force`.
+        path: PathBuf,
+        /// Replace an existing file at PATH.
+        #[arg(long)]
+        force: bool,
+    },
 }
 
 /// Errors of `spinaxis db`.
@@ -48,6 +61,17 @@ pub enum DbError {
     /// The runtime could not start.
     #[error("starting the runtime: {0}")]
     Runtime(std::io::Error),
+    /// The backup target exists and `--force` was not given.
+    #[error("{0} exists; pass --force to replace it")]
+    TargetExists(PathBuf),
+    /// The existing backup target could not be removed.
+    #[error("removing {path}: {source}")]
+    Remove {
+        /// The target.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
 }
 
 /// The report as printed.
@@ -83,7 +107,33 @@ pub fn run(args: &DbArgs) -> Result<(), DbError> {
         .enable_all()
         .build()
         .map_err(DbError::Runtime)?;
-    match args.action {
+    match &args.action {
+        DbAction::Backup { path, force } => {
+            if !args.db.exists() {
+                return Err(DbError::Missing(args.db.clone()));
+            }
+            if path.exists() {
+                if !force {
+                    return Err(DbError::TargetExists(path.clone()));
+                }
+                std::fs::remove_file(path).map_err(|source| DbError::Remove {
+                    path: path.clone(),
+                    source,
+                })?;
+            }
+            runtime.block_on(async {
+                let store = Store::open_read_only(&args.db).await?;
+                let result = store.backup_to(path).await;
+                store.close().await;
+                result
+            })?;
+            println!(
+                "backup of {} written to {}",
+                args.db.display(),
+                path.display()
+            );
+            Ok(())
+        }
         DbAction::Check => {
             if !args.db.exists() {
                 return Err(DbError::Missing(args.db.clone()));

@@ -5,11 +5,13 @@
 //! module line below, and one match arm in `src/main.rs` (the only place using anyhow).
 
 pub mod db;
+pub mod elements;
 pub mod evaluate;
 pub mod nightly;
 pub mod predict;
 pub mod serve;
 pub mod simulate;
+pub mod space_weather;
 pub mod token;
 
 use crate::model::ModelKind;
@@ -59,8 +61,13 @@ pub enum Command {
     Serve(serve::ServeArgs),
     /// Create, revoke or list API tokens.
     Token(token::TokenArgs),
-    /// Check the database: integrity (by the bundled SQLite), foreign keys, row counts.
+    /// Check the database (integrity by the bundled SQLite, foreign keys, row counts) or
+    /// back it up while the server runs.
     Db(db::DbArgs),
+    /// Import or list a satellite's orbital element sets (TLE, CCSDS OMM) in the store.
+    Elements(elements::ElementsArgs),
+    /// Import the daily space-weather file (CelesTrak `SW-All.csv` layout) into the store.
+    SpaceWeather(space_weather::SpaceWeatherArgs),
     /// Evaluate a model against the bundled records, beside seed001, persistence and trend;
     /// every fit sees only records before the days it is scored on.
     Evaluate(evaluate::EvaluateArgs),

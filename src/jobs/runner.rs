@@ -407,10 +407,10 @@ impl NightlyRunner {
         sat: &Satellite,
         for_date: NaiveDate,
     ) -> Result<SatelliteInputs, SatelliteError> {
-        let records = self
-            .store
-            .list_records(&sat.name, None, Some(for_date))
-            .await?;
+        let crate::store::RunRecords {
+            records,
+            element_sets,
+        } = self.store.run_records(&sat.name, Some(for_date)).await?;
         let latest = records
             .last()
             .map(|r| r.date)
@@ -437,8 +437,20 @@ impl NightlyRunner {
                 kp: d.kp,
             })
             .collect();
+        // A model using TD88 needs every day from the window's start to the horizon.
+        let (weather, weather_alerts) = if self.config.model.uses_space_weather() {
+            let end = latest
+                .checked_add_days(Days::new(u64::from(self.config.horizon_days)))
+                .unwrap_or(latest);
+            let days: Vec<NaiveDate> = from.iter_days().take_while(|d| *d <= end).collect();
+            crate::rules::alerts::fill_space_weather(&weather, &days)
+        } else {
+            (weather, Vec::new())
+        };
         Ok(SatelliteInputs {
             records,
+            element_sets,
+            weather_alerts,
             window,
             weather,
             latest,
@@ -461,6 +473,7 @@ impl NightlyRunner {
         let sat = sat.clone();
         let kind = self.config.model;
         let records = inputs.records.clone();
+        let element_sets = inputs.element_sets.clone();
         let weather = inputs.weather.clone();
         let (from, latest) = (inputs.from, inputs.latest);
         let horizon_days = self.config.horizon_days;
@@ -483,7 +496,10 @@ impl NightlyRunner {
                         space_weather_override: None,
                     };
                     predict::predict_with_model(&sat, &records, &options, model.as_ref())
-                        .map(|run| (mode, run))
+                        .map(|mut run| {
+                            run.metadata.record_element_sets(&element_sets);
+                            (mode, run)
+                        })
                         .map_err(|source| SatelliteError::Predict {
                             mode: mode.stored_name(),
                             source,
@@ -589,6 +605,7 @@ impl NightlyRunner {
         let views: Vec<DayView> = daily.rows.iter().map(day_view).collect();
         let mut candidates = constraint_alerts(sat, &views);
         candidates.extend(data_alerts(sat, &inputs.window, &views, for_date));
+        candidates.extend(inputs.weather_alerts.iter().cloned());
         Ok(self
             .store
             .sync_alerts(&sat.name, job_id, &candidates, &AlertKind::ALL, inputs.from)
@@ -666,6 +683,10 @@ impl NightlyRunner {
 struct SatelliteInputs {
     /// Every record up to the job's date.
     records: Vec<DailyRecord>,
+    /// Which element set gave the elements of each record that had none.
+    element_sets: Vec<crate::elements::ElementSetUse>,
+    /// Days the model needs space weather for that the table lacks (with the stand-in).
+    weather_alerts: Vec<crate::rules::alerts::AlertCandidate>,
     /// The records of the recent window (from `history_start`).
     window: Vec<DailyRecord>,
     /// The stored space weather.

@@ -163,6 +163,66 @@ impl KeplerElements {
     }
 }
 
+impl KeplerElements {
+    /// The osculating elements of a position `r_m` (m) and velocity `v_m_s` (m/s) in the
+    /// equatorial frame, for the gravitational parameter [`MU_EARTH_M3_S2`] (Vallado 4th
+    /// ed., Alg. 9 RV2COE):
+    /// ```text
+    /// h = r × v,  n = ẑ × h,  e⃗ = ((v² − μ/r) r − (r·v) v)/μ,  a = 1/(2/r − v²/μ)
+    /// cos I = h_z/|h|,  Ω = atan2(n_y, n_x),  ω = ∠(n, e⃗),  ν = ∠(e⃗, r)
+    /// ```
+    /// with the angles measured about ĥ and M from ν. Degenerate geometry is resolved by
+    /// convention: for an equatorial orbit Ω = 0 and the node line is x̂; for a circular
+    /// orbit ω = 0 and ν is the argument of latitude. `None` for an unbound or degenerate
+    /// state (r = 0, h = 0, or e ≥ 1).
+    pub fn from_position_velocity(r_m: &Vector3<f64>, v_m_s: &Vector3<f64>) -> Option<Self> {
+        const MU: f64 = MU_EARTH_M3_S2;
+        /// Below this |n|/|h| the orbit is taken as equatorial, below this e as circular.
+        const DEGENERATE: f64 = 1e-12;
+        let r = r_m.norm();
+        let v2 = v_m_s.norm_squared();
+        let h = r_m.cross(v_m_s);
+        let h_norm = h.norm();
+        if !(r > 0.0 && h_norm > 0.0 && r.is_finite() && v2.is_finite()) {
+            return None;
+        }
+        let h_hat = h / h_norm;
+        let e_vec = ((v2 - MU / r) * r_m - r_m.dot(v_m_s) * v_m_s) / MU;
+        let e = e_vec.norm();
+        let inv_a = 2.0 / r - v2 / MU;
+        if !(e < 1.0 && inv_a > 0.0) {
+            return None;
+        }
+        let i_rad = h_hat.z.clamp(-1.0, 1.0).acos();
+        let node = Vector3::z().cross(&h);
+        let node_hat = if node.norm() > DEGENERATE * h_norm {
+            node / node.norm()
+        } else {
+            Vector3::x()
+        };
+        let raan_rad = node_hat.y.atan2(node_hat.x).rem_euclid(TAU);
+        let angle_about_h = |from: &Vector3<f64>, to: &Vector3<f64>| -> f64 {
+            from.cross(to)
+                .dot(&h_hat)
+                .atan2(from.dot(to))
+                .rem_euclid(TAU)
+        };
+        let (argp_rad, nu_rad) = if e > DEGENERATE {
+            (angle_about_h(&node_hat, &e_vec), angle_about_h(&e_vec, r_m))
+        } else {
+            (0.0, angle_about_h(&node_hat, r_m))
+        };
+        Some(KeplerElements {
+            a_m: 1.0 / inv_a,
+            e,
+            i_rad,
+            raan_rad,
+            argp_rad,
+            mean_anomaly_rad: mean_from_true(nu_rad, e),
+        })
+    }
+}
+
 /// Solves Kepler's equation M = E − e sin E for the eccentric anomaly E (rad).
 ///
 /// Newton–Raphson from E₀ = M + e sin M (Vallado 4th ed., Alg. 2), iterated to
@@ -245,6 +305,32 @@ mod tests {
             argp_rad: 299.48_f64.to_radians(),
             mean_anomaly_rad: 0.0,
         }
+    }
+
+    /// Position agreement of the state round trip (m).
+    const STATE_ROUND_TRIP_TOL_M: f64 = 1e-4;
+
+    #[test]
+    fn elements_from_a_state_round_trip() {
+        let el = KeplerElements {
+            mean_anomaly_rad: 1.234,
+            ..scd1()
+        };
+        let (r, v) = el.position_velocity_at(el.true_anomaly_rad());
+        let back = KeplerElements::from_position_velocity(&r, &v).unwrap();
+        assert!((back.a_m - el.a_m).abs() < 1e-3, "{back:?}");
+        assert!((back.e - el.e).abs() < 1e-12, "{back:?}");
+        for (x, y) in [
+            (back.i_rad, el.i_rad),
+            (back.raan_rad, el.raan_rad),
+            (back.argp_rad, el.argp_rad),
+            (back.mean_anomaly_rad, el.mean_anomaly_rad),
+        ] {
+            assert!((x - y).abs() < 1e-9, "{back:?}");
+        }
+        let (r2, _) = back.position_velocity_at(back.true_anomaly_rad());
+        assert!((r2 - r).norm() < STATE_ROUND_TRIP_TOL_M);
+        assert!(KeplerElements::from_position_velocity(&r, &(v * 2.0)).is_none());
     }
 
     #[test]

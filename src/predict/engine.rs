@@ -297,6 +297,7 @@ pub fn predict_with_model(
         as_published_rho_s_kg_m: rho_s_kg_m,
         notes,
         parameter_estimates,
+        element_sets: Vec::new(),
     };
     Ok(PredictionRun {
         satellite: satellite.name.clone(),

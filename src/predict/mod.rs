@@ -259,6 +259,39 @@ pub struct RunMetadata {
     /// models and in runs stored before this field existed.
     #[serde(default)]
     pub parameter_estimates: Vec<ParameterEstimate>,
+    /// The days whose orbital elements were propagated by SGP4 from an imported element
+    /// set (TLE or OMM), each with the set's epoch and source; they count among
+    /// `records_with_elements`. Empty when no set was used.
+    #[serde(default)]
+    pub element_sets: Vec<crate::elements::ElementSetUse>,
+}
+
+impl RunMetadata {
+    /// Records which element set gave each selected day's elements (the uses of
+    /// [`crate::elements::fill_records`] within the run's records), with a note.
+    pub fn record_element_sets(&mut self, uses: &[crate::elements::ElementSetUse]) {
+        let used: Vec<_> = uses
+            .iter()
+            .filter(|u| {
+                self.first_record.is_none_or(|f| u.date >= f)
+                    && self.last_record.is_none_or(|l| u.date <= l)
+            })
+            .cloned()
+            .collect();
+        if let (Some(first), Some(last)) = (used.first(), used.last()) {
+            let mut epochs: Vec<&str> = used.iter().map(|u| u.epoch.as_str()).collect();
+            epochs.sort_unstable();
+            epochs.dedup();
+            self.notes.push(format!(
+                "orbital elements of {} records ({} – {}) propagated by SGP4 to 00:00 UTC from the nearest of {} imported element sets (osculating elements of the TEME state)",
+                used.len(),
+                first.date,
+                last.date,
+                epochs.len()
+            ));
+        }
+        self.element_sets = used;
+    }
 }
 
 /// The result of one prediction run.

@@ -23,11 +23,15 @@
 //!   margin = excess over the tolerance. SCD1's natural torque-driven drift is 0.2–0.5°/day
 //!   (seed 001 Table 1), below the 0.5° tolerance, so the rule catches steps the
 //!   dynamics do not explain.
+//! - `missing_space_weather` ([`fill_space_weather`]): a run whose model uses TD88 needs
+//!   a space-weather day the table lacks; the nearest earlier day's values (else the
+//!   nearest later day's) are used instead, and the alert says which. Consecutive days
+//!   with the same stand-in make one alert (key = the first missing day).
 
 use chrono::NaiveDate;
 use serde::{Deserialize, Serialize};
 
-use crate::domain::{DailyRecord, Satellite};
+use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
 use crate::physics::frames::{angle_between_rad, unit_vector_from_ra_dec};
 
 /// What an alert is about.
@@ -54,15 +58,19 @@ pub enum AlertKind {
     RecordSunAspectInconsistent,
     /// A day-to-day jump above tolerance not marked as a manoeuvre.
     UnmarkedJump,
+    /// Days a run needs space weather for are not in the table; another day's values
+    /// were used.
+    MissingSpaceWeather,
 }
 
 impl AlertKind {
     /// Every kind.
-    pub const ALL: [AlertKind; 4] = [
+    pub const ALL: [AlertKind; 5] = [
         AlertKind::SunAspectOutOfBand,
         AlertKind::MissingRecord,
         AlertKind::RecordSunAspectInconsistent,
         AlertKind::UnmarkedJump,
+        AlertKind::MissingSpaceWeather,
     ];
 
     /// The stored and wire spelling.
@@ -72,6 +80,7 @@ impl AlertKind {
             AlertKind::MissingRecord => "missing_record",
             AlertKind::RecordSunAspectInconsistent => "record_sun_aspect_inconsistent",
             AlertKind::UnmarkedJump => "unmarked_jump",
+            AlertKind::MissingSpaceWeather => "missing_space_weather",
         }
     }
 
@@ -538,5 +547,118 @@ mod tests {
             (a[1].first_date, a[1].last_date),
             (d("1993-08-10"), d("1993-08-10"))
         );
+    }
+}
+
+/// The space-weather table completed over `days` (a run's days, in order): every day
+/// the table lacks takes the values of the nearest earlier day it has (else the nearest
+/// later one), and each run of consecutive such days with the same stand-in raises one
+/// `missing_space_weather` alert naming the values used. An empty table is returned as
+/// it is (nothing can stand in), with one alert over all the days.
+pub fn fill_space_weather(
+    table: &[SpaceWeatherPeriod],
+    days: &[NaiveDate],
+) -> (Vec<SpaceWeatherPeriod>, Vec<AlertCandidate>) {
+    let covers = |d: NaiveDate| table.iter().any(|p| p.from <= d && d <= p.to);
+    let missing: Vec<NaiveDate> = days.iter().copied().filter(|&d| !covers(d)).collect();
+    let (Some(&first), Some(&last)) = (missing.first(), missing.last()) else {
+        return (table.to_vec(), Vec::new());
+    };
+    let alert = |from: NaiveDate, to: NaiveDate, used: Option<&SpaceWeatherPeriod>| {
+        let instead = used.map_or_else(
+            || "nothing could stand in (the table is empty)".to_owned(),
+            |p| {
+                format!(
+                    "used F10.7 = {} sfu, 81-day mean = {} sfu, Kp = {:.2} of {} instead",
+                    p.f107_sfu, p.f107_81d_sfu, p.kp, p.to
+                )
+            },
+        );
+        AlertCandidate {
+            kind: AlertKind::MissingSpaceWeather,
+            key: from.to_string(),
+            first_date: from,
+            last_date: to,
+            constraint: "space weather (F10.7, 81-day mean, Kp) for every day of the run".into(),
+            margin_deg: None,
+            margin_rpm: None,
+            value: None,
+            message: format!("no space weather for {from} – {to}; {instead}"),
+        }
+    };
+    if table.is_empty() {
+        return (Vec::new(), vec![alert(first, last, None)]);
+    }
+    let stand_in = |d: NaiveDate| -> SpaceWeatherPeriod {
+        let earlier = table.iter().filter(|p| p.to < d).max_by_key(|p| p.to);
+        let later = table.iter().filter(|p| p.from > d).min_by_key(|p| p.from);
+        *earlier.or(later).unwrap_or(&table[0])
+    };
+    let mut filled = table.to_vec();
+    let mut alerts: Vec<AlertCandidate> = Vec::new();
+    let mut open: Option<(NaiveDate, NaiveDate, SpaceWeatherPeriod)> = None;
+    for d in missing {
+        let used = stand_in(d);
+        filled.push(SpaceWeatherPeriod {
+            from: d,
+            to: d,
+            ..used
+        });
+        match &mut open {
+            Some((_, to, u)) if *u == used && to.succ_opt() == Some(d) => *to = d,
+            _ => {
+                if let Some((a, b, u)) = open.take() {
+                    alerts.push(alert(a, b, Some(&u)));
+                }
+                open = Some((d, d, used));
+            }
+        }
+    }
+    if let Some((a, b, u)) = open {
+        alerts.push(alert(a, b, Some(&u)));
+    }
+    filled.sort_by_key(|p| p.from);
+    (filled, alerts)
+}
+
+#[cfg(test)]
+mod space_weather_tests {
+    use super::*;
+
+    fn day(s: &str) -> NaiveDate {
+        crate::domain::parse_date(s).unwrap()
+    }
+
+    #[test]
+    fn missing_days_take_the_last_known_values_and_say_so() {
+        let known = SpaceWeatherPeriod {
+            from: day("1993-08-01"),
+            to: day("1993-08-02"),
+            f107_sfu: 95.0,
+            f107_81d_sfu: 101.0,
+            kp: 2.0,
+        };
+        let days: Vec<NaiveDate> = ["1993-08-02", "1993-08-03", "1993-08-04"].map(day).to_vec();
+        let (filled, alerts) = fill_space_weather(&[known], &days);
+        assert_eq!(alerts.len(), 1);
+        let a = &alerts[0];
+        assert_eq!(a.kind, AlertKind::MissingSpaceWeather);
+        assert_eq!(
+            (a.first_date, a.last_date),
+            (day("1993-08-03"), day("1993-08-04"))
+        );
+        assert!(
+            a.message.contains("F10.7 = 95 sfu") && a.message.contains("of 1993-08-02"),
+            "{}",
+            a.message
+        );
+        for d in &days {
+            let p = filled.iter().find(|p| p.from <= *d && *d <= p.to).unwrap();
+            assert_eq!(p.f107_sfu, 95.0);
+        }
+        let (same, none) = fill_space_weather(&[known], &days[..1]);
+        assert_eq!((same, none), (vec![known], vec![]));
+        let (empty, alerts) = fill_space_weather(&[], &days);
+        assert!(empty.is_empty() && alerts.len() == 1 && alerts[0].message.contains("nothing"));
     }
 }

@@ -9,14 +9,17 @@
 //! calendar day `YYYY-MM-DD` whose 00:00 UTC is its epoch; timestamps are
 //! `YYYY-MM-DDTHH:MM:SSZ` (UTC); booleans are 0/1; JSON documents are TEXT.
 //!
-//! Files by concern: [`satellites`], [`records`], [`space_weather`], [`runs`], [`tokens`],
+//! Files by concern: [`satellites`], [`records`], [`element_sets`], [`space_weather`], [`runs`], [`tokens`],
 //! [`bundled_load`] (the one-time load of the bundled data) and [`jobs`] (the nightly
 //! jobs' tables); this file holds the handle, the errors and the shared helpers.
 
+pub mod backup;
 mod bulk;
 pub mod bundled_load;
 pub mod check;
+pub mod element_sets;
 pub mod jobs;
+pub mod metrics;
 mod migrations;
 pub mod records;
 pub mod runs;
@@ -26,6 +29,7 @@ pub mod sqlite_error;
 pub mod tokens;
 
 pub use bundled_load::BundledLoad;
+pub use element_sets::{ElementSetsWritten, RunRecords};
 pub use records::{ImportOutcome, OnConflict};
 pub use runs::{NewRun, RunHeader, StoredRun};
 pub use space_weather::SpaceWeatherDay;

@@ -4,5 +4,9 @@
 #[path = "../support/mod.rs"]
 mod support;
 
+mod backup;
+mod elements;
 mod jobs;
+mod metrics;
 mod service;
+mod space_weather_csv;

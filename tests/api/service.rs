@@ -74,6 +74,7 @@ async fn health_openapi_docs_and_unknown_paths() {
         ("/api/v1/satellites/{name}/simulations", &["post"][..]),
         ("/api/v1/tokens", &["get", "post"][..]),
         ("/api/v1/space-weather", &["get", "post"][..]),
+        ("/api/v1/satellites/{name}/elements", &["get", "post"][..]),
         ("/health", &["get"][..]),
     ] {
         for m in methods {

@@ -1,0 +1,175 @@
+//! `spinaxis elements import|list`: a satellite's orbital element sets (two-line
+//! element sets or CCSDS OMM in KVN, XML or JSON) in the store, as the API's
+//! `POST /api/v1/satellites/{name}/elements` takes them.
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand, ValueEnum};
+
+use crate::elements::{ElementFormat, ElementsError};
+use crate::store::{Store, StoreError};
+
+/// `spinaxis elements …`.
+#[derive(Debug, Clone, Args)]
+pub struct ElementsArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub action: ElementsAction,
+    /// SQLite database file (must exist).
+    #[arg(
+        long,
+        global = true,
+        env = "SPINAXIS_DB",
+        default_value = "spinaxis.db"
+    )]
+    pub db: PathBuf,
+}
+
+/// The encodings `--format` names (default: recognised from the file's first lines).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum FormatArg {
+    /// Two-line element sets, with or without name lines.
+    Tle,
+    /// CCSDS OMM, keyword = value.
+    OmmKvn,
+    /// CCSDS OMM, XML.
+    OmmXml,
+    /// OMM keywords as JSON (object or array).
+    OmmJson,
+}
+
+impl From<FormatArg> for ElementFormat {
+    fn from(f: FormatArg) -> Self {
+        match f {
+            FormatArg::Tle => ElementFormat::Tle,
+            FormatArg::OmmKvn => ElementFormat::OmmKvn,
+            FormatArg::OmmXml => ElementFormat::OmmXml,
+            FormatArg::OmmJson => ElementFormat::OmmJson,
+        }
+    }
+}
+
+/// Element-set actions.
+#[derive(Debug, Clone, Subcommand)]
+pub enum ElementsAction {
+    /// Import every element set of FILE for a satellite (all or nothing).
+    Import {
+        /// The satellite (as stored).
+        #[arg(long)]
+        satellite: String,
+        /// The file's encoding; by default JSON (`{`/`[`), XML (`<`), KVN (a
+        /// `CCSDS_OMM_VERS` line) or else TLE.
+        #[arg(long, value_enum)]
+        format: Option<FormatArg>,
+        /// The file of element sets.
+        file: PathBuf,
+    },
+    /// List a satellite's element sets (epoch, NORAD id, format, source).
+    List {
+        /// The satellite (as stored).
+        #[arg(long)]
+        satellite: String,
+    },
+}
+
+/// Errors of `spinaxis elements`.
+#[derive(Debug, thiserror::Error)]
+pub enum ElementsCliError {
+    /// The database file does not exist.
+    #[error("no database at {0}")]
+    Missing(PathBuf),
+    /// The file could not be read.
+    #[error("{path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The file's element sets were refused (nothing written).
+    #[error("{path}: {source}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The line or field at fault.
+        source: ElementsError,
+    },
+    /// The store refused.
+    #[error("{0}")]
+    Store(#[from] StoreError),
+    /// The runtime could not start.
+    #[error("starting the runtime: {0}")]
+    Runtime(std::io::Error),
+}
+
+/// Runs an element-set action.
+pub fn run(args: &ElementsArgs) -> Result<(), ElementsCliError> {
+    if !args.db.exists() {
+        return Err(ElementsCliError::Missing(args.db.clone()));
+    }
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(ElementsCliError::Runtime)?;
+    runtime.block_on(async {
+        let store = Store::open(&args.db).await?;
+        let result = match &args.action {
+            ElementsAction::Import {
+                satellite,
+                format,
+                file,
+            } => import(&store, satellite, *format, file).await,
+            ElementsAction::List { satellite } => {
+                let sets = store.list_element_sets(satellite).await?;
+                println!("epoch\tnorad_id\tobject_name\tformat\tsource");
+                for s in sets {
+                    println!(
+                        "{}\t{}\t{}\t{}\t{}",
+                        crate::store::element_sets::epoch_text(&s.epoch),
+                        s.norad_id,
+                        s.object_name.as_deref().unwrap_or(""),
+                        s.format.as_str(),
+                        s.source
+                    );
+                }
+                Ok(())
+            }
+        };
+        store.close().await;
+        result
+    })
+}
+
+async fn import(
+    store: &Store,
+    satellite: &str,
+    format: Option<FormatArg>,
+    file: &std::path::Path,
+) -> Result<(), ElementsCliError> {
+    let text = std::fs::read_to_string(file).map_err(|source| ElementsCliError::Read {
+        path: file.to_owned(),
+        source,
+    })?;
+    store.get_satellite(satellite).await?;
+    let format = format.map_or_else(|| ElementFormat::sniff(&text), ElementFormat::from);
+    let name = file.file_name().map_or_else(
+        || file.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    let sets = crate::elements::parse(&text, format, &format!("cli:{name}")).map_err(|source| {
+        ElementsCliError::Parse {
+            path: file.to_owned(),
+            source,
+        }
+    })?;
+    let written = store.put_element_sets(satellite, &sets).await?;
+    println!(
+        "{satellite}: {} element set(s) from {} ({}): {} new, {} replaced",
+        sets.len(),
+        file.display(),
+        format.as_str(),
+        written.inserted,
+        written.replaced
+    );
+    Ok(())
+}

@@ -1,0 +1,114 @@
+//! `spinaxis space-weather import FILE [--db PATH]`: the daily space-weather file in the
+//! CelesTrak layout (`SW-All.csv`) into the store, as `POST /api/v1/space-weather` with
+//! `text/csv` takes it ([`crate::space_weather`] says which columns and why).
+
+use std::path::PathBuf;
+
+use clap::{Args, Subcommand};
+
+use crate::space_weather::SpaceWeatherCsvError;
+use crate::store::{SpaceWeatherDay, Store, StoreError};
+
+/// `spinaxis space-weather …`.
+#[derive(Debug, Clone, Args)]
+pub struct SpaceWeatherArgs {
+    /// What to do.
+    #[command(subcommand)]
+    pub action: SpaceWeatherAction,
+    /// SQLite database file (created with the schema when missing).
+    #[arg(
+        long,
+        global = true,
+        env = "SPINAXIS_DB",
+        default_value = "spinaxis.db"
+    )]
+    pub db: PathBuf,
+}
+
+/// Space-weather actions.
+#[derive(Debug, Clone, Subcommand)]
+pub enum SpaceWeatherAction {
+    /// Upsert every observed day of FILE (all or nothing); predicted rows without values
+    /// are skipped.
+    Import {
+        /// The CSV file (header `DATE,BSRT,ND,KP1,…,F10.7_OBS,…,F10.7_OBS_CENTER81,…`).
+        file: PathBuf,
+    },
+}
+
+/// Errors of `spinaxis space-weather`.
+#[derive(Debug, thiserror::Error)]
+pub enum SpaceWeatherCliError {
+    /// The file could not be read.
+    #[error("{path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// The file was refused (nothing written).
+    #[error("{path}: {source}")]
+    Parse {
+        /// The file.
+        path: PathBuf,
+        /// The row and column at fault.
+        source: SpaceWeatherCsvError,
+    },
+    /// The store refused.
+    #[error("{0}")]
+    Store(#[from] StoreError),
+    /// The runtime could not start.
+    #[error("starting the runtime: {0}")]
+    Runtime(std::io::Error),
+}
+
+/// Runs a space-weather action.
+pub fn run(args: &SpaceWeatherArgs) -> Result<(), SpaceWeatherCliError> {
+    let SpaceWeatherAction::Import { file } = &args.action;
+    let text = std::fs::read_to_string(file).map_err(|source| SpaceWeatherCliError::Read {
+        path: file.clone(),
+        source,
+    })?;
+    let parsed = crate::space_weather::parse_celestrak_csv(&text).map_err(|source| {
+        SpaceWeatherCliError::Parse {
+            path: file.clone(),
+            source,
+        }
+    })?;
+    let days: Vec<SpaceWeatherDay> = parsed
+        .days
+        .iter()
+        .map(|d| SpaceWeatherDay {
+            date: d.from,
+            f107_sfu: d.f107_sfu,
+            f107_81d_sfu: d.f107_81d_sfu,
+            kp: d.kp,
+        })
+        .collect();
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(SpaceWeatherCliError::Runtime)?;
+    let name = file.file_name().map_or_else(
+        || file.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    runtime.block_on(async {
+        let store = Store::open(&args.db).await?;
+        let result = store.put_space_weather(&days, &format!("cli:{name}")).await;
+        store.close().await;
+        result
+    })?;
+    let span = match (days.first(), days.last()) {
+        (Some(a), Some(b)) => format!("{} – {}", a.date, b.date),
+        _ => String::new(),
+    };
+    println!(
+        "space weather: {} day(s) written ({span}) from {}; {} predicted row(s) skipped",
+        days.len(),
+        file.display(),
+        parsed.skipped_predicted
+    );
+    Ok(())
+}

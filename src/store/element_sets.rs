@@ -1,0 +1,140 @@
+//! The `element_sets` table: a satellite's orbital element sets (TLE, CCSDS OMM), and
+//! the records of a run with their elements filled from them.
+
+use chrono::{NaiveDate, NaiveDateTime};
+
+use super::{Store, StoreError, StoreResult, satellite_id};
+use crate::domain::DailyRecord;
+use crate::elements::{ElementFormat, ElementSet, ElementSetUse, fill_records};
+
+/// Stored epoch format (microseconds, UTC).
+const ELEMENT_EPOCH_FMT: &str = "%Y-%m-%dT%H:%M:%S%.6f";
+
+/// What an element-set upload did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ElementSetsWritten {
+    /// Sets whose epoch was new for the satellite.
+    pub inserted: usize,
+    /// Sets that replaced a stored set of the same epoch.
+    pub replaced: usize,
+}
+
+/// An `element_sets` row.
+#[derive(sqlx::FromRow)]
+struct ElementSetRow {
+    format: String,
+    elements: String,
+    source: String,
+}
+
+impl ElementSetRow {
+    fn into_set(self) -> StoreResult<ElementSet> {
+        let format = ElementFormat::from_name(&self.format)
+            .ok_or_else(|| StoreError::Corrupt(format!("element-set format '{}'", self.format)))?;
+        let elements: sgp4::Elements = serde_json::from_str(&self.elements)
+            .map_err(|e| StoreError::Corrupt(format!("element set: {e}")))?;
+        Ok(ElementSet {
+            epoch: elements.datetime,
+            norad_id: elements.norad_id,
+            object_name: elements.object_name.clone(),
+            format,
+            source: self.source,
+            elements,
+        })
+    }
+}
+
+/// The records of a run with the days that carry no elements filled from the element
+/// sets, and which set each filled day used.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunRecords {
+    /// The records, by date.
+    pub records: Vec<DailyRecord>,
+    /// One entry per day whose elements came from an element set.
+    pub element_sets: Vec<ElementSetUse>,
+}
+
+impl Store {
+    /// Stores element sets of a satellite in one transaction (all or nothing); a set
+    /// with the epoch of a stored one replaces it.
+    pub async fn put_element_sets(
+        &self,
+        satellite: &str,
+        sets: &[ElementSet],
+    ) -> StoreResult<ElementSetsWritten> {
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let id = satellite_id(&mut *tx, satellite).await?;
+        let mut written = ElementSetsWritten {
+            inserted: 0,
+            replaced: 0,
+        };
+        for set in sets {
+            let json = serde_json::to_string(&set.elements)
+                .map_err(|e| StoreError::Invalid(format!("element set: {e}")))?;
+            let epoch = set.epoch.format(ELEMENT_EPOCH_FMT).to_string();
+            let existed: Option<i64> = sqlx::query_scalar(
+                "SELECT id FROM element_sets WHERE satellite_id = ? AND epoch_utc = ?",
+            )
+            .bind(id)
+            .bind(&epoch)
+            .fetch_optional(&mut *tx)
+            .await?;
+            sqlx::query(
+                "INSERT INTO element_sets (satellite_id, epoch_utc, norad_id, object_name, format, elements, source) \
+                 VALUES (?, ?, ?, ?, ?, ?, ?) \
+                 ON CONFLICT (satellite_id, epoch_utc) DO UPDATE SET norad_id = excluded.norad_id, \
+                 object_name = excluded.object_name, format = excluded.format, \
+                 elements = excluded.elements, source = excluded.source",
+            )
+            .bind(id)
+            .bind(&epoch)
+            .bind(i64::try_from(set.norad_id).unwrap_or(i64::MAX))
+            .bind(set.object_name.clone())
+            .bind(set.format.as_str())
+            .bind(json)
+            .bind(set.source.clone())
+            .execute(&mut *tx)
+            .await?;
+            if existed.is_some() {
+                written.replaced += 1;
+            } else {
+                written.inserted += 1;
+            }
+        }
+        tx.commit().await?;
+        Ok(written)
+    }
+
+    /// A satellite's element sets, by epoch (404 for an unknown satellite).
+    pub async fn list_element_sets(&self, satellite: &str) -> StoreResult<Vec<ElementSet>> {
+        let id = satellite_id(&self.pool, satellite).await?;
+        let rows: Vec<ElementSetRow> = sqlx::query_as(
+            "SELECT format, elements, source FROM element_sets WHERE satellite_id = ? ORDER BY epoch_utc",
+        )
+        .bind(id)
+        .fetch_all(&self.pool)
+        .await?;
+        rows.into_iter().map(ElementSetRow::into_set).collect()
+    }
+
+    /// The records of a satellite up to `to` (all when `None`), the days without
+    /// elements filled from its element sets ([`crate::elements::fill_records`]).
+    pub async fn run_records(
+        &self,
+        satellite: &str,
+        to: Option<NaiveDate>,
+    ) -> StoreResult<RunRecords> {
+        let records = self.list_records(satellite, None, to).await?;
+        let sets = self.list_element_sets(satellite).await?;
+        let (records, element_sets) = fill_records(&records, &sets);
+        Ok(RunRecords {
+            records,
+            element_sets,
+        })
+    }
+}
+
+/// The stored epoch text of a set (ISO 8601, microseconds, UTC).
+pub fn epoch_text(epoch: &NaiveDateTime) -> String {
+    epoch.format(ELEMENT_EPOCH_FMT).to_string()
+}

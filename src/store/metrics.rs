@@ -1,0 +1,81 @@
+//! What `/metrics` reads from the database at each scrape: the jobs by kind and outcome
+//! with their summed durations, the latest nightly job, and the store's size. Read from
+//! the tables rather than counted in memory, so jobs run by `spinaxis nightly` in another
+//! process count too.
+
+use super::{Store, StoreResult};
+
+/// Jobs of one kind and status.
+#[derive(Debug, Clone, PartialEq)]
+pub struct JobOutcomeCount {
+    /// Job kind (`nightly`).
+    pub kind: String,
+    /// Status (`queued`, `running`, `succeeded`, `failed`, …).
+    pub status: String,
+    /// How many jobs.
+    pub count: i64,
+    /// Summed run time of the finished ones (s).
+    pub duration_sum_s: f64,
+}
+
+/// The most recent nightly job.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LatestJob {
+    /// Its status.
+    pub status: String,
+    /// Seconds since it finished (or, unfinished, since it started or was queued).
+    pub age_s: f64,
+}
+
+/// The database-side values of `/metrics`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StoreMetrics {
+    /// Jobs by kind and status.
+    pub jobs: Vec<JobOutcomeCount>,
+    /// The most recent nightly job, if any.
+    pub latest_nightly: Option<LatestJob>,
+    /// Size of the database (page count × page size, bytes; the `-wal` not included).
+    pub size_bytes: i64,
+}
+
+impl Store {
+    /// Reads the values of [`StoreMetrics`].
+    pub async fn metrics(&self) -> StoreResult<StoreMetrics> {
+        let rows: Vec<(String, String, i64, Option<f64>)> = sqlx::query_as(
+            "SELECT kind, status, COUNT(*), \
+             SUM((julianday(finished_at) - julianday(started_at)) * 86400.0) \
+             FROM jobs GROUP BY kind, status ORDER BY kind, status",
+        )
+        .fetch_all(&self.pool)
+        .await?;
+        let jobs = rows
+            .into_iter()
+            .map(|(kind, status, count, d)| JobOutcomeCount {
+                kind,
+                status,
+                count,
+                duration_sum_s: d.unwrap_or(0.0).max(0.0),
+            })
+            .collect();
+        let latest: Option<(String, Option<f64>)> = sqlx::query_as(
+            "SELECT status, (julianday('now') - julianday(replace(replace(COALESCE(finished_at, started_at, created_at), 'T', ' '), 'Z', ''))) * 86400.0 \
+             FROM jobs WHERE kind = 'nightly' ORDER BY for_date DESC, id DESC LIMIT 1",
+        )
+        .fetch_optional(&self.pool)
+        .await?;
+        let page_count: i64 = sqlx::query_scalar("PRAGMA page_count")
+            .fetch_one(&self.pool)
+            .await?;
+        let page_size: i64 = sqlx::query_scalar("PRAGMA page_size")
+            .fetch_one(&self.pool)
+            .await?;
+        Ok(StoreMetrics {
+            jobs,
+            latest_nightly: latest.map(|(status, age)| LatestJob {
+                status,
+                age_s: age.unwrap_or(0.0).max(0.0),
+            }),
+            size_bytes: page_count * page_size,
+        })
+    }
+}

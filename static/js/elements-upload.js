@@ -1,0 +1,49 @@
+// Orbital element-set upload (TLE or CCSDS OMM): the format is recognised from the text
+// unless chosen; the server checks every set and stores all or none, naming the line
+// (TLE) or keyword (OMM) at fault.
+
+import { api, clear, el, ensureToken } from "./common.js";
+
+const $ = (id) => document.getElementById(id);
+
+/** The Content-Type of a text: JSON, XML, OMM KVN, else TLE. */
+export function elementsContentType(text) {
+  const t = text.replace(/^\uFEFF/, "").trimStart();
+  if (t.startsWith("{") || t.startsWith("[")) return "application/json";
+  if (t.startsWith("<")) return "application/xml";
+  if (/^\s*CCSDS_OMM_VERS/m.test(t)) return "text/x-ccsds-omm-kvn";
+  return "text/plain";
+}
+
+$("el-file").addEventListener("change", async (ev) => {
+  const file = ev.target.files && ev.target.files[0];
+  if (file) $("el-text").value = await file.text();
+});
+
+$("el-form").addEventListener("submit", async (ev) => {
+  ev.preventDefault();
+  const out = $("el-result");
+  const text = $("el-text").value;
+  const satellite = $("up-sat").value;
+  if (!text.trim()) {
+    clear(out).append(el("p", { class: "error-box", role: "alert" }, "Paste or choose element sets first."));
+    return;
+  }
+  const token = await ensureToken();
+  if (!token) {
+    clear(out).append(el("p", { class: "error-box", role: "alert" }, "An operator token is needed to upload element sets."));
+    return;
+  }
+  const chosen = $("el-format").value;
+  const contentType = chosen === "auto" ? elementsContentType(text) : chosen;
+  clear(out).append(el("p", { class: "muted" }, "Uploading…"));
+  const r = await api(`/satellites/${encodeURIComponent(satellite)}/elements`, { method: "POST", body: text, contentType, auth: true });
+  clear(out);
+  if (r.ok) {
+    out.append(el("p", { class: "ok-box", role: "status", "data-result": "ok" }, `Stored ${r.data.inserted} new element set(s) for ${satellite} (${r.data.replaced} replaced); ${satellite} now has ${r.data.element_set_count}.`));
+    return;
+  }
+  const e = r.error;
+  const where = [e.row != null ? `line/message ${e.row}` : null, e.field ? `field ${e.field}` : null].filter(Boolean).join(", ");
+  out.append(el("p", { class: "error-box", role: "alert", "data-result": "error" }, `Nothing stored: ${e.message}${where ? ` (${where})` : ""}`));
+});

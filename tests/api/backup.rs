@@ -1,0 +1,110 @@
+//! `spinaxis db backup`: a copy taken while the server's store is in the middle of a
+//! large records import opens, passes the integrity check and holds the import wholly
+//! or not at all; an existing file is not overwritten unless asked.
+
+use std::time::Duration;
+
+use chrono::{Days, NaiveDate};
+use spinaxis::domain::DailyRecord;
+use spinaxis::store::{OnConflict, Store};
+
+use crate::support::bin::spinaxis;
+use crate::support::server::{start, temp_db};
+
+/// Records in the import (one transaction; takes long enough to back up during it).
+const IMPORT_RECORDS: usize = 40_000;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn backups_during_an_import_are_consistent() {
+    let (dir, db) = temp_db();
+    let srv = start(&db).await;
+    let mut big = srv.store.get_satellite("SCD1").await.unwrap();
+    big.name = "BIG".into();
+    srv.store.create_satellite(&big).await.unwrap();
+    let first = NaiveDate::from_ymd_opt(1950, 1, 1).unwrap();
+    let records: Vec<DailyRecord> = (0..IMPORT_RECORDS)
+        .map(|k| DailyRecord {
+            date: first.checked_add_days(Days::new(k as u64)).unwrap(),
+            alpha_deg: (k % 360) as f64,
+            delta_deg: 10.0,
+            w_rpm: 30.0,
+            sun_aspect_deg: None,
+            elements: None,
+            attitude_manoeuvre: false,
+        })
+        .collect();
+    let store = srv.store.clone();
+    let import = tokio::spawn(async move {
+        store
+            .import_records("BIG", &records, "test", OnConflict::Error)
+            .await
+    });
+    // Back up repeatedly until the import has committed, then once more.
+    let mut backups = Vec::new();
+    let mut during = 0;
+    loop {
+        let finished = import.is_finished();
+        let path = dir.path().join(format!("backup-{}.db", backups.len()));
+        let out = spinaxis(&[
+            "db",
+            "backup",
+            path.to_str().unwrap(),
+            "--db",
+            db.to_str().unwrap(),
+        ]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        backups.push(path);
+        if finished {
+            break;
+        }
+        during += 1;
+        tokio::time::sleep(Duration::from_millis(10)).await;
+    }
+    import.await.unwrap().unwrap();
+    assert!(during >= 1, "no backup was taken while the import ran");
+    let mut seen = Vec::new();
+    for path in &backups {
+        let copy = Store::open_read_only(path).await.unwrap();
+        let report = copy.check().await.unwrap();
+        assert_eq!(report.integrity, ["ok"], "{}", path.display());
+        let n = copy.count_records("BIG").await.unwrap();
+        assert!(
+            n == 0 || n == IMPORT_RECORDS as i64,
+            "{}: {n} records",
+            path.display()
+        );
+        seen.push(n);
+        copy.close().await;
+    }
+    assert_eq!(seen.last(), Some(&(IMPORT_RECORDS as i64)), "{seen:?}");
+
+    // An existing file is kept unless --force.
+    let target = backups[0].to_str().unwrap();
+    let out = spinaxis(&["db", "backup", target, "--db", db.to_str().unwrap()]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--force"));
+    let out = spinaxis(&[
+        "db",
+        "backup",
+        target,
+        "--force",
+        "--db",
+        db.to_str().unwrap(),
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let copy = Store::open_read_only(&backups[0]).await.unwrap();
+    assert_eq!(
+        copy.count_records("BIG").await.unwrap(),
+        IMPORT_RECORDS as i64
+    );
+    copy.close().await;
+    srv.stop().await;
+}

@@ -1,0 +1,120 @@
+//! `GET /metrics` parses as the Prometheus text format (the `prometheus-parse` crate)
+//! and holds the requests by matched route and status, the latency histogram, the jobs
+//! by kind and outcome, the latest nightly job and the store's size.
+
+use prometheus_parse::{Scrape, Value};
+use reqwest::StatusCode;
+use spinaxis::store::jobs::{Claim, JobStatus};
+
+use crate::support::server::{start, temp_db};
+
+fn sample<'a>(scrape: &'a Scrape, metric: &str, labels: &[(&str, &str)]) -> Option<&'a Value> {
+    scrape
+        .samples
+        .iter()
+        .find(|s| s.metric == metric && labels.iter().all(|(k, v)| s.labels.get(k) == Some(*v)))
+        .map(|s| &s.value)
+}
+
+fn number(v: Option<&Value>) -> f64 {
+    match v {
+        Some(Value::Counter(x) | Value::Gauge(x) | Value::Untyped(x)) => *x,
+        other => panic!("not a number: {other:?}"),
+    }
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn metrics_parse_and_count_routes_jobs_and_the_store() {
+    let (_dir, db) = temp_db();
+    let srv = start(&db).await;
+    for _ in 0..3 {
+        assert_eq!(srv.get("/api/v1/satellites/SCD1").await.0, StatusCode::OK);
+    }
+    assert_eq!(
+        srv.get("/api/v1/satellites/NOPE").await.0,
+        StatusCode::NOT_FOUND
+    );
+    let date = chrono::NaiveDate::from_ymd_opt(1993, 8, 31).unwrap();
+    let Claim::Claimed(job) = srv
+        .store
+        .claim_job("nightly", date, "test", false, 600)
+        .await
+        .unwrap()
+    else {
+        panic!("not claimed");
+    };
+    srv.store
+        .finish_job(job.id, JobStatus::Succeeded, None, &serde_json::json!({}))
+        .await
+        .unwrap();
+
+    let (s, content_type, body) = srv.text("/metrics").await;
+    assert_eq!(s, StatusCode::OK, "{body}");
+    assert!(
+        content_type.starts_with("application/openmetrics-text"),
+        "{content_type}"
+    );
+    let scrape =
+        Scrape::parse(body.lines().map(|l| Ok(l.to_owned()))).expect("Prometheus text format");
+
+    let route = "/api/v1/satellites/{name}";
+    let ok = number(sample(
+        &scrape,
+        "spinaxis_http_requests_total",
+        &[("route", route), ("status", "200"), ("method", "GET")],
+    ));
+    assert_eq!(ok, 3.0, "{body}");
+    let missing = number(sample(
+        &scrape,
+        "spinaxis_http_requests_total",
+        &[("route", route), ("status", "404")],
+    ));
+    assert_eq!(missing, 1.0, "{body}");
+    match sample(
+        &scrape,
+        "spinaxis_http_request_duration_seconds",
+        &[("route", route)],
+    ) {
+        Some(Value::Histogram(buckets)) => {
+            let total = buckets.iter().map(|b| b.count).fold(0.0, f64::max);
+            assert_eq!(total, 4.0, "{body}");
+        }
+        other => panic!("no latency histogram: {other:?}\n{body}"),
+    }
+    assert_eq!(
+        number(sample(
+            &scrape,
+            "spinaxis_job_runs",
+            &[("kind", "nightly"), ("outcome", "succeeded")]
+        )),
+        1.0,
+        "{body}"
+    );
+    assert!(
+        sample(
+            &scrape,
+            "spinaxis_job_duration_seconds",
+            &[("kind", "nightly"), ("outcome", "succeeded")]
+        )
+        .is_some(),
+        "{body}"
+    );
+    assert_eq!(
+        number(sample(
+            &scrape,
+            "spinaxis_last_nightly_job",
+            &[("status", "succeeded")]
+        )),
+        1.0,
+        "{body}"
+    );
+    let age = number(sample(
+        &scrape,
+        "spinaxis_last_nightly_job_age_seconds",
+        &[],
+    ));
+    assert!((0.0..600.0).contains(&age), "{body}");
+    let size = number(sample(&scrape, "spinaxis_store_size_bytes", &[]));
+    assert!(size > 4096.0, "{body}");
+    srv.stop().await;
+}
