@@ -18,6 +18,11 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[
     (1, "init", include_str!("../../migrations/0001_init.sql")),
     (2, "jobs", include_str!("../../migrations/0002_jobs.sql")),
     (
+        4,
+        "element_sets",
+        include_str!("../../migrations/0004_element_sets.sql"),
+    ),
+    (
         5,
         "prediction_uncertainty",
         include_str!("../../migrations/0005_prediction_uncertainty.sql"),

@@ -9,14 +9,18 @@
 //! calendar day `YYYY-MM-DD` whose 00:00 UTC is its epoch; timestamps are
 //! `YYYY-MM-DDTHH:MM:SSZ` (UTC); booleans are 0/1; JSON documents are TEXT.
 //!
-//! Files by concern: [`satellites`], [`records`], [`space_weather`], [`runs`], [`tokens`],
-//! [`bundled_load`] (the one-time load of the bundled data), [`jobs`] (the nightly
-//! jobs' tables) and [`track_record`] (the models' scored forecasts); this file holds the handle, the errors and the shared helpers.
+//! Files by concern: [`satellites`], [`records`], [`element_sets`], [`space_weather`],
+//! [`runs`], [`tokens`], [`bundled_load`] (the one-time load of the bundled data), [`jobs`]
+//! (the nightly jobs' tables) and [`track_record`] (the models' scored forecasts); this
+//! file holds the handle, the errors and the shared helpers.
 
+pub mod backup;
 mod bulk;
 pub mod bundled_load;
 pub mod check;
+pub mod element_sets;
 pub mod jobs;
+pub mod metrics;
 mod migrations;
 pub mod records;
 pub mod runs;
@@ -27,6 +31,7 @@ pub mod tokens;
 pub mod track_record;
 
 pub use bundled_load::BundledLoad;
+pub use element_sets::{ElementSetsWritten, RunRecords};
 pub use records::{ImportOutcome, OnConflict};
 pub use runs::{NewRun, RunHeader, StoredRun};
 pub use space_weather::SpaceWeatherDay;
