@@ -53,6 +53,10 @@ pub struct ServeArgs {
     /// Time limit of one request (s).
     #[arg(long, env = "SPINAXIS_REQUEST_TIMEOUT_S", default_value_t = 60)]
     pub request_timeout_s: u64,
+    /// How long a request for a long computation (simulation, prediction run, nightly
+    /// run) waits for it before answering 202 with the job to poll (ms).
+    #[arg(long, env = "SPINAXIS_SYNC_WAIT_MS", default_value_t = crate::api::work_jobs::DEFAULT_SYNC_WAIT_MS)]
+    pub sync_wait_ms: u64,
     /// Do not load the bundled SCD1/SCD2 satellites and records on first start.
     #[arg(long, env = "SPINAXIS_NO_BUNDLED")]
     pub no_bundled: bool,
@@ -105,6 +109,8 @@ pub struct Settings {
     pub max_range_days: u32,
     /// Per-request time limit (s).
     pub request_timeout_s: u64,
+    /// Wait of a long computation's request before it answers 202 (ms).
+    pub sync_wait_ms: u64,
     /// Load the bundled data on first start.
     pub load_bundled: bool,
     /// Log format.
@@ -147,6 +153,13 @@ impl Settings {
                 allowed: "[1, 3600] s",
             });
         }
+        if args.sync_wait_ms > 3_600_000 {
+            return Err(ConfigError::OutOfRange {
+                name: "sync-wait-ms",
+                value: args.sync_wait_ms.to_string(),
+                allowed: "[0, 3600000] ms",
+            });
+        }
         if args.db.as_os_str().is_empty() || args.db.is_dir() {
             return Err(ConfigError::BadDbPath(args.db));
         }
@@ -163,6 +176,7 @@ impl Settings {
             max_simulation_s: args.max_simulation_s,
             max_range_days: args.max_range_days,
             request_timeout_s: args.request_timeout_s,
+            sync_wait_ms: args.sync_wait_ms,
             load_bundled: !args.no_bundled,
             log_format: args.log_format,
             jobs: crate::jobs::settings::JobSettings::from_args(args.jobs)?,
@@ -179,6 +193,7 @@ impl Settings {
             max_simulation_s: 86_400.0,
             max_range_days: 3660,
             request_timeout_s: 60,
+            sync_wait_ms: crate::api::work_jobs::DEFAULT_SYNC_WAIT_MS,
             load_bundled: true,
             log_format: LogFormat::Text,
             jobs: crate::jobs::settings::JobSettings::default(),

@@ -26,7 +26,8 @@ use super::AppState;
 use super::auth::OperatorAuth;
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiPath, ApiQuery, parse_json};
-use crate::jobs::runner::{NightlyRunner, RunOutcome, Trigger};
+use super::work_jobs::{JobOutput, WorkJob, cancelled_error};
+use crate::jobs::runner::{JobError, NightlyRunner, RunOutcome, Trigger};
 use crate::rules::scoring::{LeadAccuracy, accuracy_by_lead};
 use crate::store::jobs::{Alert, Job};
 
@@ -35,7 +36,8 @@ pub fn routes() -> OpenApiRouter<AppState> {
     OpenApiRouter::new()
         .routes(routes!(post_nightly))
         .routes(routes!(list_jobs))
-        .routes(routes!(get_job))
+        .routes(routes!(get_job, delete_job))
+        .routes(routes!(get_job_result))
         .routes(routes!(list_alerts))
         .routes(routes!(ack_alert))
         .routes(routes!(accuracy))
@@ -63,7 +65,10 @@ pub struct NightlyRequest {
     responses((status = 201, description = "the job ran", body = Job),
         (status = 200, description = "the job for this date had already succeeded (not re-run)", body = Job),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
-        (status = 409, description = "another process is running it", body = ErrorBody), (status = 422, body = ErrorBody)))]
+        (status = 202, description = "Still running after `--sync-wait-ms`: the job (`Location: /api/v1/jobs/{id}`); the job row is its result at `/api/v1/jobs/{id}/result`", body = WorkJob,
+            headers(("Location" = String, description = "The job resource"))),
+        (status = 409, description = "another process is running it (its lease has not expired)", body = ErrorBody), (status = 422, body = ErrorBody),
+        (status = 503, description = "Cancelled (request time limit, shutdown) or too many jobs queued (`jobs_busy`, with `Retry-After`)", body = ErrorBody)))]
 pub async fn post_nightly(
     State(state): State<AppState>,
     _op: OperatorAuth,
@@ -82,23 +87,28 @@ pub async fn post_nightly(
     };
     let date = req.date.unwrap_or_else(|| Utc::now().date_naive());
     let runner = NightlyRunner::new(state.store.clone(), state.settings.jobs.config.clone());
-    let outcome = runner
-        .run(date, Trigger::Api, req.force, &crate::work::Work::new())
+    state
+        .work_jobs
+        .run("nightly", None, true, move |work| async move {
+            let outcome = match runner.run(date, Trigger::Api, req.force, &work).await {
+                Ok(o) => o,
+                Err(JobError::Cancelled(_)) => return Err(cancelled_error()),
+                Err(e) => return Err(ApiError::internal(&e)),
+            };
+            match outcome {
+                RunOutcome::Ran(job) => JobOutput::json(StatusCode::CREATED, &job),
+                RunOutcome::AlreadySucceeded(job) => JobOutput::json(StatusCode::OK, &job),
+                RunOutcome::Busy(job) => Err(ApiError::new(
+                    StatusCode::CONFLICT,
+                    "job_running",
+                    format!(
+                        "the nightly job {} for {} is running in another process",
+                        job.id, job.for_date
+                    ),
+                )),
+            }
+        })
         .await
-        .map_err(|e| ApiError::internal(&e))?;
-    Ok(match outcome {
-        RunOutcome::Ran(job) => (StatusCode::CREATED, Json(job)).into_response(),
-        RunOutcome::AlreadySucceeded(job) => (StatusCode::OK, Json(job)).into_response(),
-        RunOutcome::Busy(job) => ApiError::new(
-            StatusCode::CONFLICT,
-            "job_running",
-            format!(
-                "the nightly job {} for {} is running in another process",
-                job.id, job.for_date
-            ),
-        )
-        .into_response(),
-    })
 }
 
 /// Query of `GET /jobs`.
@@ -127,15 +137,91 @@ pub async fn list_jobs(
     Ok(Json(state.store.list_jobs(limit).await?))
 }
 
-/// One job, with its per-satellite summary.
-#[utoipa::path(get, path = "/api/v1/jobs/{id}", tag = "jobs", params(("id" = i64, Path, description = "Job id")),
-    responses((status = 200, body = Job), (status = 404, body = ErrorBody)))]
+/// A job: a stored nightly job (integer id, with its per-satellite summary) or a job of
+/// the runner of long computations (string id from a 202's `Location`: kind, state,
+/// progress, times, result link, error).
+#[derive(Debug, Serialize, ToSchema)]
+#[serde(untagged)]
+pub enum JobResource {
+    /// A stored nightly job.
+    Stored(Job),
+    /// A job of the runner.
+    Work(WorkJob),
+}
+
+/// One job: a stored nightly job by its integer id, or a job of the runner of long
+/// computations (simulations, prediction runs, nightly runs started over HTTP) by the id
+/// of its `Location`.
+#[utoipa::path(get, path = "/api/v1/jobs/{id}", tag = "jobs",
+    params(("id" = String, Path, description = "Job id: a stored job's integer id or a runner job's id", pattern = "^([0-9]{1,18}|[0-9a-f]{1,16}-[0-9]{1,18})$")),
+    responses((status = 200, body = JobResource), (status = 404, body = ErrorBody)))]
 pub async fn get_job(
     State(state): State<AppState>,
-    ApiPath(id): ApiPath<i64>,
-) -> ApiResult<Json<Job>> {
-    Ok(Json(state.store.get_job(id).await?))
+    ApiPath(id): ApiPath<String>,
+) -> ApiResult<Json<JobResource>> {
+    if let Ok(n) = id.parse::<i64>() {
+        return Ok(Json(JobResource::Stored(state.store.get_job(n).await?)));
+    }
+    state
+        .work_jobs
+        .get(&id)
+        .map(|j| Json(JobResource::Work(j)))
+        .ok_or_else(|| no_such_job(&id))
 }
+
+fn no_such_job(id: &str) -> ApiError {
+    ApiError::not_found(format!(
+        "no job '{id}' (jobs of the runner are kept in memory: the last {} finished, until a restart)",
+        super::work_jobs::FINISHED_JOBS_KEPT
+    ))
+}
+
+/// The result of a runner job: the body its request would have answered had it ended in
+/// time (a simulation's time series, a stored prediction run, a nightly job row), or its
+/// error with the error's status.
+#[utoipa::path(get, path = "/api/v1/jobs/{id}/result", tag = "jobs",
+    params(("id" = String, Path, description = "A runner job's id", pattern = "^[0-9a-f]{1,16}-[0-9]{1,18}$")),
+    responses((status = 200, description = "The job's result", content_type = "application/json", body = Object),
+        (status = 404, body = ErrorBody),
+        (status = 409, description = "The job is queued, running (`job_not_finished`) or was cancelled (`job_cancelled`)", body = ErrorBody),
+        (status = 422, description = "The job failed on its inputs (its error)", body = ErrorBody),
+        (status = 500, description = "The job failed (its error)", body = ErrorBody)))]
+pub async fn get_job_result(
+    State(state): State<AppState>,
+    ApiPath(id): ApiPath<String>,
+) -> ApiResult<Response> {
+    state
+        .work_jobs
+        .result(&id)
+        .ok_or_else(|| no_such_job(&id))?
+}
+
+/// Cancels a queued or running runner job: its computation stops at its next check
+/// (within a second); answers the job, `cancelled` once it has stopped.
+#[utoipa::path(delete, path = "/api/v1/jobs/{id}", tag = "jobs",
+    params(("id" = String, Path, description = "A runner job's id", pattern = "^[0-9a-f]{1,16}-[0-9]{1,18}$")),
+    security(("bearer" = [])),
+    responses((status = 200, description = "Cancelled (the job's state is `cancelled` once it stopped)", body = WorkJob),
+        (status = 401, body = ErrorBody), (status = 403, body = ErrorBody), (status = 404, body = ErrorBody),
+        (status = 409, description = "The job has already ended (`job_finished`)", body = ErrorBody)))]
+pub async fn delete_job(
+    State(state): State<AppState>,
+    _op: OperatorAuth,
+    ApiPath(id): ApiPath<String>,
+) -> ApiResult<Json<WorkJob>> {
+    match state
+        .work_jobs
+        .cancel(&id, CANCEL_WAIT)
+        .await
+        .ok_or_else(|| no_such_job(&id))?
+    {
+        Ok(job) => Ok(Json(job)),
+        Err(e) => Err(e),
+    }
+}
+
+/// How long `DELETE /jobs/{id}` waits for the cancelled computation to stop.
+const CANCEL_WAIT: std::time::Duration = std::time::Duration::from_secs(2);
 
 /// Query of `GET /alerts`.
 #[derive(Debug, Deserialize)]

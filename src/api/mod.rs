@@ -19,6 +19,7 @@ pub mod simulations;
 pub mod space_weather;
 pub mod tokens;
 pub mod validate;
+pub mod work_jobs;
 
 use std::collections::HashMap;
 use std::future::Future;
@@ -61,8 +62,9 @@ pub struct AppState {
     /// stored by this process replace the entry at once; runs stored by another process
     /// (the nightly jobs) are seen within [`runs::CACHE_REVALIDATE`].
     pub(crate) predictions_cache: Arc<Mutex<PredictionsCache>>,
-    /// Slots for long computations running at once (simulations and `combined` runs).
-    heavy_computations: Arc<tokio::sync::Semaphore>,
+    /// The bounded runner of long computations (simulations, prediction runs, nightly
+    /// runs), with the slots they share.
+    pub work_jobs: work_jobs::WorkJobs,
 }
 
 /// (satellite, mode) → (run id, serialized run with rows, when the id was last checked).
@@ -82,11 +84,12 @@ impl AppState {
     pub fn new(store: Store, settings: Settings) -> AppState {
         AppState {
             store,
-            settings: Arc::new(settings),
             predictions_cache: Arc::default(),
-            heavy_computations: Arc::new(tokio::sync::Semaphore::new(
-                simulations::MAX_CONCURRENT_SIMULATIONS,
-            )),
+            work_jobs: work_jobs::WorkJobs::new(
+                Duration::from_millis(settings.sync_wait_ms),
+                crate::jobs::instance::short_id(),
+            ),
+            settings: Arc::new(settings),
         }
     }
 }

@@ -20,6 +20,7 @@ use super::dto::PredictionRequest;
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiJson, ApiPath, ApiQuery};
 use super::records::check_range;
+use super::work_jobs::{JobOutput, WorkJob, blocking, cancelled_error};
 use crate::domain::SpaceWeatherPeriod;
 use crate::model::{ModelError, ModelKind};
 use crate::predict::PredictionRow;
@@ -252,9 +253,7 @@ fn predict_error(e: PredictError) -> ApiError {
             "prediction_failed",
             message,
         ),
-        PredictError::Cancelled(_) => {
-            ApiError::new(StatusCode::SERVICE_UNAVAILABLE, "cancelled", message)
-        }
+        PredictError::Cancelled(_) => cancelled_error(),
     }
 }
 
@@ -263,14 +262,18 @@ fn predict_error(e: PredictError) -> ApiError {
 #[utoipa::path(post, path = "/api/v1/satellites/{name}/predictions", tag = "predictions",
     params(("name" = String, Path, description = "Satellite name")),
     request_body = PredictionRequest, security(("bearer" = [])),
-    responses((status = 201, body = RunDto), (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
-        (status = 404, body = ErrorBody), (status = 415, body = ErrorBody), (status = 422, body = ErrorBody)))]
+    responses((status = 201, body = RunDto),
+        (status = 202, description = "Still running after `--sync-wait-ms`: the job (`Location: /api/v1/jobs/{id}`); the stored run is its result at `/api/v1/jobs/{id}/result`", body = WorkJob,
+            headers(("Location" = String, description = "The job resource"))),
+        (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
+        (status = 404, body = ErrorBody), (status = 415, body = ErrorBody), (status = 422, body = ErrorBody),
+        (status = 503, description = "Cancelled (request time limit, shutdown) or too many jobs queued (`jobs_busy`, with `Retry-After`)", body = ErrorBody)))]
 pub async fn post_prediction(
     State(state): State<AppState>,
     _op: OperatorAuth,
     ApiPath(name): ApiPath<String>,
     ApiJson(req): ApiJson<PredictionRequest>,
-) -> ApiResult<(StatusCode, Json<RunDto>)> {
+) -> ApiResult<Response> {
     let model: ModelKind = match &req.model {
         None => ModelKind::default(),
         Some(m) => m
@@ -321,31 +324,36 @@ pub async fn post_prediction(
         "records_used": records.len(),
     });
     let engine_options = options.clone();
-    // A `combined` run refits its torque parameters for every predicted day (seconds of
-    // CPU): it takes one of the slots bounded for long computations, like a simulation.
-    let _permit = if model.is_expensive() {
-        Some(
-            state
-                .heavy_computations
-                .acquire()
-                .await
-                .map_err(|e| ApiError::internal(&e))?,
-        )
-    } else {
-        None
-    };
-    let run = tokio::task::spawn_blocking(move || {
-        predict::predict(
-            &satellite,
-            &records,
-            &weather,
-            &engine_options,
-            &crate::work::Work::new(),
-        )
-    })
+    // A `combined` or `filter` run refits for every predicted day (seconds of CPU): it
+    // takes one of the slots bounded for long computations, like a simulation.
+    let jobs = state.work_jobs.clone();
+    jobs.run(
+        "prediction",
+        Some(name.clone()),
+        model.is_expensive(),
+        move |work| async move {
+            let run = blocking(work, move |w| {
+                predict::predict(&satellite, &records, &weather, &engine_options, w)
+            })
+            .await?
+            .map_err(predict_error)?;
+            let stored = store_run(&state, name, req, model, parameters, horizon_days, run).await?;
+            JobOutput::json(StatusCode::CREATED, &stored)
+        },
+    )
     .await
-    .map_err(|e| ApiError::internal(&e))?
-    .map_err(predict_error)?;
+}
+
+/// Stores a finished run and returns it as the API shows it.
+async fn store_run(
+    state: &AppState,
+    name: String,
+    req: PredictionRequest,
+    model: ModelKind,
+    parameters: serde_json::Value,
+    horizon_days: u32,
+    run: predict::PredictionRun,
+) -> ApiResult<RunDto> {
     let new_run = NewRun {
         satellite: name.clone(),
         mode: req.mode,
@@ -361,5 +369,5 @@ pub async fn post_prediction(
     let id = state.store.insert_run(&new_run).await?;
     state.invalidate_predictions(&name);
     let stored = state.store.get_run(id).await?;
-    Ok((StatusCode::CREATED, Json(stored.into())))
+    Ok(stored.into())
 }

@@ -7,8 +7,8 @@
 
 use axum::body::Bytes;
 use axum::extract::State;
-use axum::http::{HeaderValue, StatusCode, header};
-use axum::response::{IntoResponse, Response};
+use axum::http::StatusCode;
+use axum::response::Response;
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -16,6 +16,7 @@ use super::AppState;
 use super::auth::OperatorAuth;
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiJson, ApiPath};
+use super::work_jobs::{JobOutput, WorkJob, blocking, cancelled_error};
 use crate::simulation::{
     DEFAULT_ATOL, DEFAULT_RTOL, DipoleStrength, InitialPreset, SimulationError, SimulationSpec,
     TorqueSelection, initial_attitude_preset, parse_epoch,
@@ -150,9 +151,7 @@ fn check(ok: bool, field: &str, message: String) -> Result<(), ApiError> {
 fn simulation_error(e: SimulationError) -> ApiError {
     match e {
         SimulationError::Invalid { field, message } => ApiError::invalid_field(field, message),
-        SimulationError::Cancelled(c) => {
-            ApiError::new(StatusCode::SERVICE_UNAVAILABLE, "cancelled", c.to_string())
-        }
+        SimulationError::Cancelled(_) => cancelled_error(),
         other => ApiError::internal(&other),
     }
 }
@@ -268,6 +267,9 @@ pub fn simulation_spec(req: &SimulationRequest, max_s: f64) -> Result<Simulation
     params(("name" = String, Path, description = "Satellite name (SCD1 or SCD2)")),
     request_body = SimulationRequest, security(("bearer" = [])),
     responses((status = 200, description = "The simulated time series", content_type = "application/json", body = Object),
+        (status = 202, description = "Still running after `--sync-wait-ms`: the job (`Location: /api/v1/jobs/{id}`); its result is at `/api/v1/jobs/{id}/result`", body = WorkJob,
+            headers(("Location" = String, description = "The job resource"))),
+        (status = 503, description = "Cancelled (request time limit, shutdown) or too many jobs queued (`jobs_busy`, with `Retry-After`)", body = ErrorBody),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody), (status = 404, body = ErrorBody),
         (status = 415, body = ErrorBody),
         (status = 422, description = "Invalid parameter, or duration beyond the server's limit", body = ErrorBody),
@@ -303,24 +305,19 @@ pub async fn post_simulation(
         spec.delta_deg = spec.delta_deg.or(Some(latest.delta_deg));
         spec.spin_rate_rpm = spec.spin_rate_rpm.or(Some(latest.w_rpm));
     }
-    let _permit = state
-        .heavy_computations
-        .acquire()
+    let name = satellite.name.clone();
+    state
+        .work_jobs
+        .run("simulation", Some(name), true, move |work| async move {
+            let output = blocking(work, move |w| crate::simulation::run(&satellite, &spec, w))
+                .await?
+                .map_err(simulation_error)?;
+            let body =
+                serde_json::to_vec_pretty(&output.report()).map_err(|e| ApiError::internal(&e))?;
+            Ok(JobOutput {
+                status: StatusCode::OK,
+                body: Bytes::from(body),
+            })
+        })
         .await
-        .map_err(|e| ApiError::internal(&e))?;
-    let output = tokio::task::spawn_blocking(move || {
-        crate::simulation::run(&satellite, &spec, &crate::work::Work::new())
-    })
-    .await
-    .map_err(|e| ApiError::internal(&e))?
-    .map_err(simulation_error)?;
-    let body = serde_json::to_vec_pretty(&output.report()).map_err(|e| ApiError::internal(&e))?;
-    Ok((
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("application/json"),
-        )],
-        Bytes::from(body),
-    )
-        .into_response())
 }

@@ -118,8 +118,15 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
         crate::jobs::schedule::SystemClock,
         shutdown_signal(),
     );
-    let app = api::app(AppState::new(store.clone(), settings));
-    let result = api::serve(listener, app, shutdown_signal()).await;
+    let state = AppState::new(store.clone(), settings);
+    let work_jobs = state.work_jobs.clone();
+    let app = api::app(state);
+    // A shutdown cancels the long computations, so in-flight requests end within a second.
+    let shutdown = async move {
+        shutdown_signal().await;
+        work_jobs.cancel_all();
+    };
+    let result = api::serve(listener, app, shutdown).await;
     if let Some(task) = scheduler {
         if result.is_ok() {
             let _ = task.await; // a nightly job in progress finishes before the database closes

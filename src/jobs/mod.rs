@@ -5,6 +5,7 @@
 //! take values and return values; the runner that reads the store, runs the engine and
 //! writes products glues them together.
 
+pub mod instance;
 pub mod runner;
 pub mod schedule;
 pub mod service;

@@ -11,10 +11,18 @@
 //! reuses the row, deletes the prediction runs the earlier attempt stored, and upserts
 //! forecast points, scores, alerts and products, so nothing is duplicated.
 //!
+//! **Owner and lease.** A running attempt's row names its owner (this process, see
+//! [`crate::jobs::instance`]) and holds a lease of `lease_s` seconds (default 30), which
+//! a heartbeat task extends every third of the lease while the attempt runs.
+//!
 //! **Crash recovery.** [`NightlyRunner::recover_interrupted`] (called at start-up by
-//! `spinaxis serve` and `spinaxis nightly`) finds jobs left `queued`/`running` whose
-//! heartbeat is older than `stale_after_s`, marks each failed with the reason, and runs
-//! it again (trigger `recovery`); after [`MAX_ATTEMPTS`] attempts it only marks it failed.
+//! `spinaxis serve` and `spinaxis nightly`) takes every job left `queued`/`running`
+//! whose owner is a process of this host that no longer exists (at once: no waiting) or
+//! whose lease has expired, marks it failed with the reason, and runs it again (trigger
+//! `recovery`); after [`MAX_ATTEMPTS`] attempts it only marks it failed. A job of a live
+//! process, or of another host within its lease, is left alone. A request with
+//! `force` takes over a running job whose lease has expired (or whose owner is gone);
+//! without `force`, or within the lease of a live owner, it is [`RunOutcome::Busy`].
 //!
 //! **Progress and cancellation.** A job takes a [`Work`] handle: each satellite is an
 //! equal part of its progress (stages "<SAT>: computing runs", "<SAT>: storing", …). A
@@ -32,13 +40,14 @@ use chrono::{Days, NaiveDate, Utc};
 use serde::Serialize;
 
 use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
+use crate::jobs::instance;
 use crate::model::{ModelContext, ModelError, ModelKind};
 use crate::predict::{self, Mode, PredictError, PredictOptions, PredictionRow, PredictionRun};
 use crate::products::files::{ProductFileError, write_product_files};
 use crate::products::{ForecastSample, ProductError, ProductMeta, aem::write_aem, csv::write_csv};
 use crate::rules::alerts::{AlertKind, DayView, constraint_alerts, data_alerts};
 use crate::rules::scoring::{ForecastPoint, score_forecasts};
-use crate::store::jobs::{AlertSync, Claim, Job, JobStatus};
+use crate::store::jobs::{AlertSync, Claim, Job, JobStatus, Lease};
 use crate::store::{NewRun, Store, StoreError};
 use crate::work::{Cancelled, Work};
 
@@ -46,6 +55,8 @@ use crate::work::{Cancelled, Work};
 pub const NIGHTLY: &str = "nightly";
 /// Attempts after which an interrupted job is only marked failed, not re-run.
 pub const MAX_ATTEMPTS: i64 = 3;
+/// Default lease of a running attempt (s).
+pub const DEFAULT_LEASE_S: i64 = 30;
 
 /// Settings of the nightly job.
 #[derive(Debug, Clone, PartialEq)]
@@ -63,9 +74,10 @@ pub struct NightlyConfig {
     pub products_dir: Option<PathBuf>,
     /// AEM `ORIGINATOR`.
     pub originator: String,
-    /// A running job whose heartbeat is older than this (s) is taken as interrupted.
-    /// Negative: every running job is (for a single-process deployment and tests).
-    pub stale_after_s: i64,
+    /// Lease of a running attempt (s): extended every third of it while the attempt
+    /// runs; a running job whose lease has passed is not running anywhere. Negative:
+    /// expired at once (tests).
+    pub lease_s: i64,
 }
 
 impl Default for NightlyConfig {
@@ -76,7 +88,7 @@ impl Default for NightlyConfig {
             model: ModelKind::Combined,
             products_dir: None,
             originator: "SPINAXIS".into(),
-            stale_after_s: 120,
+            lease_s: DEFAULT_LEASE_S,
         }
     }
 }
@@ -158,6 +170,29 @@ pub enum SatelliteError {
     Cancelled(#[from] Cancelled),
 }
 
+/// Extends a running job's lease every third of it until dropped (the attempt ended).
+struct Heartbeat(tokio::task::JoinHandle<()>);
+
+impl Heartbeat {
+    fn start(store: Store, job_id: i64, lease_s: i64) -> Heartbeat {
+        let every = std::time::Duration::from_secs((lease_s / 3).max(1) as u64);
+        Heartbeat(tokio::spawn(async move {
+            loop {
+                tokio::time::sleep(every).await;
+                if let Err(e) = store.heartbeat_job(job_id, lease_s).await {
+                    tracing::warn!(job_id, error = %e, "nightly job: heartbeat failed");
+                }
+            }
+        }))
+    }
+}
+
+impl Drop for Heartbeat {
+    fn drop(&mut self) {
+        self.0.abort();
+    }
+}
+
 /// One satellite's outcome, as put in the job's summary.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SatelliteOutcome {
@@ -230,8 +265,15 @@ impl NightlyRunner {
         force: bool,
         work: &Work,
     ) -> Result<RunOutcome, JobError> {
-        self.run_with_note(for_date, trigger, force, None, work)
+        self.run_with_note(for_date, trigger, force, None, None, work)
             .await
+    }
+
+    fn lease(&self) -> Lease {
+        Lease {
+            owner: instance::current().to_string(),
+            lease_s: self.config.lease_s,
+        }
     }
 
     async fn run_with_note(
@@ -240,9 +282,23 @@ impl NightlyRunner {
         trigger: Trigger,
         force: bool,
         recovered_from: Option<String>,
+        gone_owner: Option<&str>,
         work: &Work,
     ) -> Result<RunOutcome, JobError> {
         work.check()?;
+        // A claimed row's owner may be gone although its lease runs: then it is taken
+        // over at once.
+        let gone_owner = match gone_owner {
+            Some(o) => Some(o.to_string()),
+            None => self
+                .store
+                .unfinished_jobs()
+                .await?
+                .into_iter()
+                .filter(|u| u.job.kind == NIGHTLY && u.job.for_date == for_date)
+                .filter_map(|u| u.job.owner)
+                .find(|o| instance::is_gone(o)),
+        };
         let job = match self
             .store
             .claim_job(
@@ -250,7 +306,8 @@ impl NightlyRunner {
                 for_date,
                 trigger.as_str(),
                 force,
-                self.config.stale_after_s,
+                &self.lease(),
+                gone_owner.as_deref(),
             )
             .await?
         {
@@ -259,6 +316,7 @@ impl NightlyRunner {
             Claim::Busy(job) => return Ok(RunOutcome::Busy(job)),
         };
         tracing::info!(job_id = job.id, %for_date, trigger = trigger.as_str(), attempt = job.attempts, "nightly job started");
+        let _heartbeat = Heartbeat::start(self.store.clone(), job.id, self.config.lease_s);
         let satellites: Vec<Satellite> = match self
             .store
             .list_satellites()
@@ -321,7 +379,9 @@ impl NightlyRunner {
                 }
             };
             outcomes.push(outcome);
-            self.store.heartbeat_job(job.id).await?;
+            self.store
+                .heartbeat_job(job.id, self.config.lease_s)
+                .await?;
         }
         let failed: Vec<&SatelliteOutcome> =
             outcomes.iter().filter(|o| o.status == "failed").collect();
@@ -373,13 +433,25 @@ impl NightlyRunner {
     /// the resulting job rows; `work` gets the re-runs' progress and cancels them.
     pub async fn recover_interrupted(&self, work: &Work) -> Result<Vec<Job>, JobError> {
         let mut out = Vec::new();
-        for job in self
-            .store
-            .interrupted_jobs(self.config.stale_after_s)
-            .await?
-        {
+        for unfinished in self.store.unfinished_jobs().await? {
+            let job = unfinished.job;
+            let gone = job.owner.as_deref().is_some_and(instance::is_gone);
+            if !(gone || unfinished.lease_expired) {
+                continue;
+            }
+            let why = if gone {
+                format!(
+                    "its process {} no longer exists",
+                    job.owner.as_deref().unwrap_or("?")
+                )
+            } else {
+                format!(
+                    "its lease expired at {}",
+                    job.lease_until.as_deref().unwrap_or("(none)")
+                )
+            };
             let reason = format!(
-                "interrupted: the process stopped while attempt {} was {} (last heartbeat {}); found at start-up",
+                "interrupted: the process stopped while attempt {} was {} ({why}; last heartbeat {}); found at start-up",
                 job.attempts,
                 job.status.as_str(),
                 job.heartbeat_at.as_deref().unwrap_or("never")
@@ -392,7 +464,14 @@ impl NightlyRunner {
                 continue;
             }
             let rerun = self
-                .run_with_note(job.for_date, Trigger::Recovery, true, Some(reason), work)
+                .run_with_note(
+                    job.for_date,
+                    Trigger::Recovery,
+                    true,
+                    Some(reason),
+                    None,
+                    work,
+                )
                 .await?;
             out.push(rerun.job().clone());
         }

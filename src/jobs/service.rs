@@ -1,5 +1,6 @@
-//! The nightly scheduler inside `spinaxis serve`: recovers interrupted jobs at start-up,
-//! then runs the job at every firing of the schedule until shutdown.
+//! The nightly scheduler inside `spinaxis serve`: recovers interrupted jobs at start-up
+//! (also when the scheduler is disabled), then runs the job at every firing of the
+//! schedule until shutdown.
 
 use std::future::Future;
 
@@ -11,8 +12,9 @@ use super::settings::JobSettings;
 use crate::store::Store;
 use crate::work::Work;
 
-/// Starts the scheduler task (when enabled). Await the handle after `shutdown` resolved
-/// so a job in progress finishes before the database closes.
+/// Starts the task that recovers interrupted jobs and then, when enabled, runs the
+/// schedule. Await the handle after `shutdown` resolved so a job in progress finishes
+/// before the database closes.
 pub fn spawn_scheduler<C, S>(
     store: Store,
     settings: &JobSettings,
@@ -23,10 +25,7 @@ where
     C: Clock,
     S: Future<Output = ()> + Send + 'static,
 {
-    if !settings.scheduler_enabled {
-        tracing::info!("nightly scheduler disabled");
-        return None;
-    }
+    let enabled = settings.scheduler_enabled;
     let runner = NightlyRunner::new(store, settings.config.clone());
     let schedule: Schedule = settings.schedule.clone();
     Some(tokio::spawn(async move {
@@ -36,6 +35,10 @@ where
             }
             Ok(_) => {}
             Err(e) => tracing::error!(error = %e, "recovering interrupted nightly jobs failed"),
+        }
+        if !enabled {
+            tracing::info!("nightly scheduler disabled");
+            return;
         }
         tracing::info!(%schedule, "nightly scheduler started");
         let job_runner = runner.clone();

@@ -20,7 +20,7 @@ macro_rules! now_ts {
 /// The columns of `jobs` read into a [`Job`].
 macro_rules! job_columns {
     () => {
-        "id, kind, for_date, status, trigger, attempts, created_at, started_at, finished_at, heartbeat_at, error, summary"
+        "id, kind, for_date, status, trigger, attempts, created_at, started_at, finished_at, heartbeat_at, error, summary, owner, lease_until"
     };
 }
 
@@ -98,6 +98,30 @@ pub struct Job {
     /// Per-satellite outcome (JSON).
     #[schema(value_type = Object)]
     pub summary: Option<serde_json::Value>,
+    /// The process that runs (or last ran) the attempt: `<host>:<pid>:<start ticks>:<instance>`.
+    pub owner: Option<String>,
+    /// Until when the running attempt holds the job (UTC; extended by its heartbeat,
+    /// cleared when it ends).
+    pub lease_until: Option<String>,
+}
+
+/// Who claims a job and for how long: the owner written on the row and the lease length
+/// (s; the heartbeat extends it by as much). A negative lease is expired at once (tests).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Lease {
+    /// The claiming process (see `crate::jobs::instance`).
+    pub owner: String,
+    /// Lease length (s).
+    pub lease_s: i64,
+}
+
+/// A job left `queued` or `running`, with whether its lease has expired.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnfinishedJob {
+    /// The row.
+    pub job: Job,
+    /// Its lease has passed (or it has none: a row written before leases existed).
+    pub lease_expired: bool,
 }
 
 /// Outcome of [`Store::claim_job`].
@@ -107,7 +131,8 @@ pub enum Claim {
     Claimed(Job),
     /// The job for this date already succeeded and `force` was not given.
     AlreadySucceeded(Job),
-    /// Another process is running it (fresh heartbeat).
+    /// Another process is running it (its lease has not expired and its owner is not
+    /// known to be gone), or its lease expired and `force` was not given.
     Busy(Job),
 }
 
@@ -205,6 +230,8 @@ struct JobRow {
     heartbeat_at: Option<String>,
     error: Option<String>,
     summary: Option<String>,
+    owner: Option<String>,
+    lease_until: Option<String>,
 }
 
 impl JobRow {
@@ -228,16 +255,18 @@ impl JobRow {
                         .map_err(|e| StoreError::Corrupt(format!("job summary: {e}")))
                 })
                 .transpose()?,
+            owner: self.owner,
+            lease_until: self.lease_until,
         })
     }
 }
 
-/// A `jobs` row with whether its heartbeat is older than the staleness limit.
+/// A `jobs` row with whether its lease has expired.
 #[derive(sqlx::FromRow)]
 struct JobRowWithStaleness {
     #[sqlx(flatten)]
     job: JobRow,
-    stale: bool,
+    expired: bool,
 }
 
 /// An `alerts` row as read by `alert_select!`.
@@ -399,48 +428,54 @@ impl Store {
     /// in one `BEGIN IMMEDIATE` transaction (so two processes cannot both claim it).
     ///
     /// An existing row is taken over when it is queued or failed, when it succeeded and
-    /// `force` is set, or when it is `running` with a heartbeat older than
-    /// `stale_after_s` seconds (its process died). The claimed row is `running`, with
-    /// `attempts` incremented and fresh start and heartbeat times.
+    /// `force` is set, or when it is `running` and either its owner is `gone_owner` (the
+    /// caller found that process gone) or its lease has expired and `force` is set. The
+    /// claimed row is `running`, owned by `lease.owner` with a lease of `lease.lease_s`
+    /// seconds, with `attempts` incremented and fresh start and heartbeat times.
     pub async fn claim_job(
         &self,
         kind: &str,
         for_date: NaiveDate,
         trigger: &str,
         force: bool,
-        stale_after_s: i64,
+        lease: &Lease,
+        gone_owner: Option<&str>,
     ) -> StoreResult<Claim> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         let sql: &'static str = concat!(
             "SELECT ",
             job_columns!(),
-            ", (heartbeat_at IS NULL OR heartbeat_at < strftime('%Y-%m-%dT%H:%M:%SZ', 'now', ?)) AS stale \
-             FROM jobs WHERE kind = ? AND for_date = ?"
+            ", (lease_until IS NULL OR lease_until < ",
+            now_ts!(),
+            ") AS expired FROM jobs WHERE kind = ? AND for_date = ?"
         );
         let existing: Option<JobRowWithStaleness> = sqlx::query_as(sql)
-            .bind(format!("{} seconds", -stale_after_s))
             .bind(kind.to_owned())
             .bind(date_str(for_date))
             .fetch_optional(&mut *tx)
             .await?;
         if let Some(row) = existing {
-            let stale = row.stale;
+            let expired = row.expired;
             let job = row.job.into_job()?;
+            let owner_gone = gone_owner.is_some() && job.owner.as_deref() == gone_owner;
             match job.status {
                 JobStatus::Succeeded if !force => return Ok(Claim::AlreadySucceeded(job)),
-                JobStatus::Running if !stale => return Ok(Claim::Busy(job)),
+                JobStatus::Running if !(owner_gone || (expired && force)) => {
+                    return Ok(Claim::Busy(job));
+                }
                 _ => {}
             }
         }
         let sql: &'static str = concat!(
-            "INSERT INTO jobs (kind, for_date, status, trigger, attempts, started_at, heartbeat_at) \
+            "INSERT INTO jobs (kind, for_date, status, trigger, attempts, started_at, heartbeat_at, owner, lease_until) \
              VALUES (?, ?, 'running', ?, 1, ",
             now_ts!(),
             ", ",
             now_ts!(),
-            ") \
+            ", ?, strftime('%Y-%m-%dT%H:%M:%SZ', 'now', ?)) \
              ON CONFLICT (kind, for_date) DO UPDATE SET status = 'running', trigger = excluded.trigger, \
              attempts = jobs.attempts + 1, started_at = excluded.started_at, heartbeat_at = excluded.heartbeat_at, \
+             owner = excluded.owner, lease_until = excluded.lease_until, \
              finished_at = NULL, error = NULL \
              RETURNING ",
             job_columns!(),
@@ -450,6 +485,8 @@ impl Store {
             .bind(kind.to_owned())
             .bind(date_str(for_date))
             .bind(trigger.to_owned())
+            .bind(lease.owner.clone())
+            .bind(format!("{} seconds", lease.lease_s))
             .fetch_one(&mut *tx)
             .await?;
         let job = row.into_job()?;
@@ -457,13 +494,15 @@ impl Store {
         Ok(Claim::Claimed(job))
     }
 
-    /// Refreshes a running job's heartbeat.
-    pub async fn heartbeat_job(&self, id: i64) -> StoreResult<()> {
+    /// Refreshes a running job's heartbeat and extends its lease by `lease_s` seconds
+    /// from now.
+    pub async fn heartbeat_job(&self, id: i64, lease_s: i64) -> StoreResult<()> {
         sqlx::query(concat!(
             "UPDATE jobs SET heartbeat_at = ",
             now_ts!(),
-            " WHERE id = ?"
+            ", lease_until = strftime('%Y-%m-%dT%H:%M:%SZ', 'now', ?) WHERE id = ? AND status = 'running'"
         ))
+        .bind(format!("{lease_s} seconds"))
         .bind(id)
         .execute(&self.pool)
         .await?;
@@ -479,7 +518,7 @@ impl Store {
         summary: &serde_json::Value,
     ) -> StoreResult<Job> {
         let sql: &'static str = concat!(
-            "UPDATE jobs SET status = ?, error = ?, summary = ?, finished_at = ",
+            "UPDATE jobs SET status = ?, error = ?, summary = ?, lease_until = NULL, finished_at = ",
             now_ts!(),
             ", heartbeat_at = ",
             now_ts!(),
@@ -502,26 +541,31 @@ impl Store {
         row.into_job()
     }
 
-    /// Jobs left `queued` or `running` whose heartbeat is older than `stale_after_s`
-    /// seconds: their process stopped without finishing them.
-    pub async fn interrupted_jobs(&self, stale_after_s: i64) -> StoreResult<Vec<Job>> {
+    /// Jobs left `queued` or `running`, oldest first, each with whether its lease has
+    /// expired (the caller decides which were interrupted: see `crate::jobs::runner`).
+    pub async fn unfinished_jobs(&self) -> StoreResult<Vec<UnfinishedJob>> {
         let sql: &'static str = concat!(
             "SELECT ",
             job_columns!(),
-            " FROM jobs WHERE status IN ('queued', 'running') \
-             AND (heartbeat_at IS NULL OR heartbeat_at < strftime('%Y-%m-%dT%H:%M:%SZ', 'now', ?)) ORDER BY id"
+            ", (lease_until IS NULL OR lease_until < ",
+            now_ts!(),
+            ") AS expired FROM jobs WHERE status IN ('queued', 'running') ORDER BY id"
         );
-        let rows: Vec<JobRow> = sqlx::query_as(sql)
-            .bind(format!("{} seconds", -stale_after_s))
-            .fetch_all(&self.pool)
-            .await?;
-        rows.into_iter().map(JobRow::into_job).collect()
+        let rows: Vec<JobRowWithStaleness> = sqlx::query_as(sql).fetch_all(&self.pool).await?;
+        rows.into_iter()
+            .map(|r| {
+                Ok(UnfinishedJob {
+                    lease_expired: r.expired,
+                    job: r.job.into_job()?,
+                })
+            })
+            .collect()
     }
 
     /// Marks a job failed with a reason (e.g. interrupted by a crash).
     pub async fn fail_job(&self, id: i64, reason: &str) -> StoreResult<Job> {
         let sql: &'static str = concat!(
-            "UPDATE jobs SET status = 'failed', error = ?, finished_at = ",
+            "UPDATE jobs SET status = 'failed', error = ?, lease_until = NULL, finished_at = ",
             now_ts!(),
             " WHERE id = ? RETURNING ",
             job_columns!(),

@@ -17,6 +17,11 @@ use sqlx::migrate::{Migration, MigrationSource, MigrationType, Migrator};
 const MIGRATIONS: &[(i64, &str, &str)] = &[
     (1, "init", include_str!("../../migrations/0001_init.sql")),
     (2, "jobs", include_str!("../../migrations/0002_jobs.sql")),
+    (
+        3,
+        "job leases",
+        include_str!("../../migrations/0003_job_leases.sql"),
+    ),
 ];
 
 /// The embedded migrations as an sqlx migration source.

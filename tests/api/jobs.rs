@@ -27,6 +27,9 @@ async fn start() -> Server {
     // a machine busy with other test binaries that can exceed the 60 s default limit, which
     // these tests do not examine.
     settings.request_timeout_s = 600;
+    // and waits for the job that long instead of answering 202 (tests/jobs/server.rs
+    // covers the 202 path).
+    settings.sync_wait_ms = 600_000;
     let srv = start_with(settings).await;
     let operator = srv.token("night-operator", Role::Operator).await;
     Server {

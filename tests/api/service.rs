@@ -72,6 +72,8 @@ async fn health_openapi_docs_and_unknown_paths() {
         ("/api/v1/satellites/{name}/runs", &["get"][..]),
         ("/api/v1/runs/{id}", &["get"][..]),
         ("/api/v1/satellites/{name}/simulations", &["post"][..]),
+        ("/api/v1/jobs/{id}", &["get", "delete"][..]),
+        ("/api/v1/jobs/{id}/result", &["get"][..]),
         ("/api/v1/tokens", &["get", "post"][..]),
         ("/api/v1/space-weather", &["get", "post"][..]),
         ("/health", &["get"][..]),
@@ -854,6 +856,8 @@ async fn simulations_run_bounded_and_off_the_async_threads() {
     let (_dir, db) = temp_db();
     let mut settings = Settings::for_db(db.clone());
     settings.max_simulation_s = 50_000.0;
+    // The requests wait for their simulations (the 202 path: tests/jobs/server.rs).
+    settings.sync_wait_ms = 600_000;
     let srv = start_with(settings).await;
     let op = srv.token("ops", Role::Operator).await;
     use reqwest::Method as M;

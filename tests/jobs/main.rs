@@ -8,3 +8,4 @@ mod aem;
 mod cli;
 mod runner;
 mod scheduler;
+mod server;

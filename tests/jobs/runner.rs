@@ -9,7 +9,7 @@ use spinaxis::jobs::runner::{NightlyConfig, NightlyRunner, RunOutcome, Trigger};
 use spinaxis::jobs::schedule::{Clock, ManualClock};
 use spinaxis::jobs::settings::JobSettings;
 use spinaxis::predict::Mode;
-use spinaxis::store::jobs::{Claim, JobStatus, JobsTable};
+use spinaxis::store::jobs::{Claim, JobStatus, JobsTable, Lease};
 use spinaxis::store::{OnConflict, Store};
 
 struct Env {
@@ -61,6 +61,24 @@ impl Env {
             out.push(self.store.count_rows(t).await.unwrap());
         }
         out
+    }
+}
+
+/// A process of this host that no longer exists: a pid above the kernel's maximum.
+const GONE_OWNER: &str = "{host}:4294967294:1:0";
+
+fn gone_owner() -> String {
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|h| h.trim().to_string())
+        .unwrap_or_else(|_| "localhost".into());
+    GONE_OWNER.replace("{host}", &host)
+}
+
+/// A lease held by a process on another host (cannot be checked) for `lease_s` seconds.
+fn other_host(lease_s: i64) -> Lease {
+    Lease {
+        owner: "another-host:1234:5678:0".into(),
+        lease_s,
     }
 }
 
@@ -151,17 +169,24 @@ async fn running_twice_for_a_date_duplicates_nothing() {
 #[tokio::test]
 async fn a_job_left_running_by_a_crash_is_recovered_at_start_up() {
     let e = env().await;
-    // a process claims the job and dies before finishing it
-    let Claim::Claimed(crashed) = e
+    // a process on another host claims the job: within its lease it may still be alive,
+    // and a process starting now leaves it alone
+    let Claim::Claimed(live) = e
         .store
-        .claim_job("nightly", d("1993-09-02"), "schedule", false, 120)
+        .claim_job(
+            "nightly",
+            d("1993-09-02"),
+            "schedule",
+            false,
+            &other_host(120),
+            None,
+        )
         .await
         .unwrap()
     else {
         panic!("claim")
     };
-    assert_eq!(crashed.status, JobStatus::Running);
-    // a process starting now sees a fresh heartbeat: the job may still be alive, leave it
+    assert_eq!(live.status, JobStatus::Running);
     assert!(
         e.runner()
             .recover_interrupted(&spinaxis::work::Work::new())
@@ -169,9 +194,31 @@ async fn a_job_left_running_by_a_crash_is_recovered_at_start_up() {
             .unwrap()
             .is_empty()
     );
-    // once the heartbeat is stale, start-up recovery re-runs it
+    // a process of this host claims it (taking it over as the earlier owner's gone,
+    // as the test says) and dies before finishing it: recovered at once, no lease wait
+    let gone = gone_owner();
+    let lease = Lease {
+        owner: gone.clone(),
+        lease_s: 3600,
+    };
+    let Claim::Claimed(crashed) = e
+        .store
+        .claim_job(
+            "nightly",
+            d("1993-09-02"),
+            "schedule",
+            false,
+            &lease,
+            Some("another-host:1234:5678:0"),
+        )
+        .await
+        .unwrap()
+    else {
+        panic!("claim")
+    };
+    assert_eq!(crashed.owner.as_deref(), Some(gone.as_str()));
     let recovered = e
-        .runner_with(|c| c.stale_after_s = -1)
+        .runner()
         .recover_interrupted(&spinaxis::work::Work::new())
         .await
         .unwrap();
@@ -179,7 +226,7 @@ async fn a_job_left_running_by_a_crash_is_recovered_at_start_up() {
     let job = &recovered[0];
     assert_eq!(
         (job.id, job.attempts, job.trigger.as_str()),
-        (crashed.id, 2, "recovery")
+        (crashed.id, 3, "recovery")
     );
     // SCD2 has no record up to 1993: it fails, SCD1 succeeds, so the job succeeds
     assert_eq!(job.status, JobStatus::Succeeded);
@@ -202,12 +249,19 @@ async fn a_job_interrupted_too_often_is_marked_failed_with_a_reason() {
         // three attempts that never finished
         let _ = e
             .store
-            .claim_job("nightly", d("1993-09-02"), "schedule", true, -1)
+            .claim_job(
+                "nightly",
+                d("1993-09-02"),
+                "schedule",
+                true,
+                &other_host(-1),
+                None,
+            )
             .await
             .unwrap();
     }
     let recovered = e
-        .runner_with(|c| c.stale_after_s = -1)
+        .runner()
         .recover_interrupted(&spinaxis::work::Work::new())
         .await
         .unwrap();
@@ -595,11 +649,20 @@ async fn the_scheduler_started_by_serve_recovers_then_runs_the_job_at_its_time()
     // an interrupted job from before the (simulated) restart
     let _ = e
         .store
-        .claim_job("nightly", d("2002-03-13"), "schedule", false, 120)
+        .claim_job(
+            "nightly",
+            d("2002-03-13"),
+            "schedule",
+            false,
+            &Lease {
+                owner: gone_owner(),
+                lease_s: 3600,
+            },
+            None,
+        )
         .await
         .unwrap();
     let mut settings = JobSettings::default();
-    settings.config.stale_after_s = -1;
     settings.config.products_dir = Some(e.products.clone());
     // a clock under the test's control: 01:00 UTC on 14 Mar 2002
     let clock = ManualClock::new(utc("2002-03-14T01:00:00Z"));
@@ -759,4 +822,62 @@ async fn a_job_cancelled_while_it_computes_stops_and_is_marked_failed() {
         e.store.count_rows(JobsTable::PredictionRuns).await.unwrap(),
         0
     );
+}
+
+#[tokio::test]
+async fn force_takes_over_a_running_job_only_once_its_lease_expired() {
+    let e = env().await;
+    let work = spinaxis::work::Work::new();
+    // held by a live process of another host: busy, with or without force
+    let _ = e
+        .store
+        .claim_job(
+            "nightly",
+            d("1993-09-02"),
+            "schedule",
+            false,
+            &other_host(3600),
+            None,
+        )
+        .await
+        .unwrap();
+    for force in [false, true] {
+        let r = e
+            .runner()
+            .run(d("1993-09-02"), Trigger::Api, force, &work)
+            .await
+            .unwrap();
+        assert!(matches!(r, RunOutcome::Busy(_)), "force {force}: {r:?}");
+    }
+    // its lease expired: busy without force, taken over with it
+    let _ = e
+        .store
+        .claim_job(
+            "nightly",
+            d("1993-09-03"),
+            "schedule",
+            false,
+            &other_host(-1),
+            None,
+        )
+        .await
+        .unwrap();
+    let r = e
+        .runner()
+        .run(d("1993-09-03"), Trigger::Api, false, &work)
+        .await
+        .unwrap();
+    assert!(matches!(r, RunOutcome::Busy(_)), "{r:?}");
+    let job = ran(e
+        .runner()
+        .run(d("1993-09-03"), Trigger::Api, true, &work)
+        .await
+        .unwrap());
+    assert_eq!(job.status, JobStatus::Succeeded);
+    assert_eq!(job.attempts, 2);
+    assert_eq!(
+        job.owner.as_deref(),
+        Some(spinaxis::jobs::instance::current())
+    );
+    assert_eq!(job.lease_until, None);
 }

@@ -1,0 +1,349 @@
+//! The built `spinaxis serve` as a process: long computations as jobs (202, polling,
+//! cancel), their CPU work stopping when cancelled or timed out (measured from the
+//! server's `/proc/<pid>/stat`), and crash recovery after `kill -9`.
+
+use std::path::Path;
+use std::process::{Child, Stdio};
+use std::time::{Duration, Instant};
+
+use reqwest::StatusCode;
+use serde_json::{Value, json};
+
+use crate::support::bin::spinaxis_command;
+
+/// Longest wait for the server to answer `/health` after start (s).
+const START_TIMEOUT_S: f64 = 60.0;
+/// A cancelled or timed-out computation must stop within this (s) of its cancel.
+const STOP_WITHIN_S: f64 = 1.0;
+/// Window over which the server's CPU time is measured once the job has stopped (s).
+const IDLE_WINDOW_S: f64 = 1.0;
+/// Most CPU time (s) the idle server may use over [`IDLE_WINDOW_S`]: polling requests
+/// and the runtime's timers only; a computing thread would use the whole window.
+const IDLE_CPU_S: f64 = 0.25;
+/// A job recovered at start-up after a crash ends within this (s) of the restart.
+const RECOVERED_WITHIN_S: f64 = 300.0;
+
+/// `spinaxis serve` on a free port over `db`, with an operator token.
+struct Server {
+    child: Child,
+    base: String,
+    token: String,
+    client: reqwest::Client,
+}
+
+fn free_port() -> u16 {
+    std::net::TcpListener::bind("127.0.0.1:0")
+        .and_then(|l| l.local_addr())
+        .map(|a| a.port())
+        .expect("a free port")
+}
+
+fn operator_token(db: &Path) -> String {
+    let name = format!("op{}", free_port());
+    let out = spinaxis_command()
+        .args([
+            "token", "create", "--name", &name, "--role", "operator", "--db",
+        ])
+        .arg(db)
+        .output()
+        .expect("token create runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8(out.stdout).expect("UTF-8");
+    text.split_whitespace()
+        .find(|w| w.starts_with("spx_"))
+        .unwrap_or_else(|| panic!("no token in {text:?}"))
+        .to_string()
+}
+
+impl Server {
+    async fn start(db: &Path, token: &str, extra: &[&str]) -> Server {
+        let port = free_port();
+        let child = spinaxis_command()
+            .args(["serve", "--bind", &format!("127.0.0.1:{port}"), "--db"])
+            .arg(db)
+            .args([
+                "--static-dir",
+                concat!(env!("CARGO_MANIFEST_DIR"), "/static"),
+            ])
+            .args(extra)
+            .env("RUST_LOG", "warn")
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .expect("spinaxis serve starts");
+        let s = Server {
+            child,
+            base: format!("http://127.0.0.1:{port}"),
+            token: token.to_string(),
+            client: reqwest::Client::new(),
+        };
+        let t0 = Instant::now();
+        loop {
+            if let Ok(r) = s.client.get(format!("{}/health", s.base)).send().await
+                && r.status() == StatusCode::OK
+            {
+                return s;
+            }
+            assert!(
+                t0.elapsed().as_secs_f64() < START_TIMEOUT_S,
+                "the server did not start"
+            );
+            tokio::time::sleep(Duration::from_millis(100)).await;
+        }
+    }
+
+    fn pid(&self) -> u32 {
+        self.child.id()
+    }
+
+    async fn send(
+        &self,
+        method: reqwest::Method,
+        path: &str,
+        body: Option<Value>,
+    ) -> (StatusCode, Option<String>, Value) {
+        let mut req = self
+            .client
+            .request(method, format!("{}{path}", self.base))
+            .bearer_auth(&self.token);
+        if let Some(b) = body {
+            req = req.json(&b);
+        }
+        let r = req.send().await.expect("request");
+        let status = r.status();
+        let location = r
+            .headers()
+            .get("location")
+            .and_then(|v| v.to_str().ok())
+            .map(str::to_string);
+        let body = r.json().await.unwrap_or(Value::Null);
+        (status, location, body)
+    }
+
+    async fn get(&self, path: &str) -> Value {
+        self.send(reqwest::Method::GET, path, None).await.2
+    }
+
+    /// Polls the job at `location` until `done(job)`, at most `within_s`.
+    async fn poll(&self, location: &str, within_s: f64, done: impl Fn(&Value) -> bool) -> Value {
+        let t0 = Instant::now();
+        loop {
+            let job = self.get(location).await;
+            if done(&job) {
+                return job;
+            }
+            assert!(
+                t0.elapsed().as_secs_f64() < within_s,
+                "job {location} did not get there in {within_s} s: {job}"
+            );
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    }
+
+    fn kill9(&mut self) {
+        self.child.kill().expect("SIGKILL");
+        let _ = self.child.wait();
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// utime + stime of process `pid` (s), from `/proc/<pid>/stat` fields 14 and 15.
+fn cpu_time_s(pid: u32) -> f64 {
+    let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).expect("/proc/<pid>/stat");
+    let after = &stat[stat.rfind(')').expect("comm") + 1..];
+    let fields: Vec<&str> = after.split_whitespace().collect();
+    // Fields 3.. follow the command name: utime is field 14, stime 15 (1-based).
+    let ticks: f64 = fields[11].parse::<f64>().unwrap() + fields[12].parse::<f64>().unwrap();
+    ticks / clock_ticks_per_s()
+}
+
+fn clock_ticks_per_s() -> f64 {
+    let out = std::process::Command::new("getconf")
+        .arg("CLK_TCK")
+        .output()
+        .expect("getconf CLK_TCK (POSIX) runs");
+    String::from_utf8_lossy(&out.stdout)
+        .trim()
+        .parse()
+        .expect("CLK_TCK is a number")
+}
+
+/// The server's CPU time used over [`IDLE_WINDOW_S`] from now (s).
+async fn cpu_over_idle_window(pid: u32) -> f64 {
+    let before = cpu_time_s(pid);
+    tokio::time::sleep(Duration::from_secs_f64(IDLE_WINDOW_S)).await;
+    cpu_time_s(pid) - before
+}
+
+fn long_simulation() -> Value {
+    json!({"duration_s": 86_400.0, "output_step_s": 600.0, "torque": "both", "rtol": 1e-12})
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_cancelled_long_simulation_stops_its_cpu_work_within_a_second() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("spinaxis.db");
+    let token = operator_token(&db);
+    let server = Server::start(&db, &token, &["--sync-wait-ms", "300"]).await;
+    let (status, location, job) = server
+        .send(
+            reqwest::Method::POST,
+            "/api/v1/satellites/SCD1/simulations",
+            Some(long_simulation()),
+        )
+        .await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{job}");
+    let location = location.expect("Location of the job");
+    assert_eq!(
+        location,
+        format!("/api/v1/jobs/{}", job["id"].as_str().unwrap())
+    );
+    assert_eq!(job["kind"], "simulation");
+    assert_eq!(job["satellite"], "SCD1");
+    // it computes and reports progress
+    let running = server
+        .poll(&location, 60.0, |j| {
+            j["state"] == "running" && j["progress"]["fraction"].as_f64().unwrap_or(0.0) > 0.0
+        })
+        .await;
+    assert_eq!(running["progress"]["stage"], "torque-free run");
+    let (status, _, _) = server
+        .send(reqwest::Method::GET, &format!("{location}/result"), None)
+        .await;
+    assert_eq!(status, StatusCode::CONFLICT);
+    // cancel: the job stops within a second, then the process is idle
+    let cancelled_at = Instant::now();
+    let (status, _, job) = server.send(reqwest::Method::DELETE, &location, None).await;
+    assert_eq!(status, StatusCode::OK, "{job}");
+    let job = server
+        .poll(&location, STOP_WITHIN_S, |j| j["state"] == "cancelled")
+        .await;
+    let stopped_s = cancelled_at.elapsed().as_secs_f64();
+    assert!(
+        stopped_s < STOP_WITHIN_S,
+        "stopped {stopped_s} s after the cancel"
+    );
+    assert!(job["finished_at"].is_string());
+    let cpu = cpu_over_idle_window(server.pid()).await;
+    println!(
+        "cancelled 86 400 s simulation: stopped {stopped_s:.3} s after DELETE; server CPU over the next {IDLE_WINDOW_S} s: {cpu:.3} s"
+    );
+    assert!(
+        cpu < IDLE_CPU_S,
+        "the server used {cpu} s of CPU in {IDLE_WINDOW_S} s"
+    );
+    // a finished job cannot be cancelled again
+    let (status, _, _) = server.send(reqwest::Method::DELETE, &location, None).await;
+    assert_eq!(status, StatusCode::CONFLICT);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_timed_out_long_simulation_stops_its_cpu_work_within_a_second() {
+    // The request waits for its job longer than the request time limit: the 408 drops
+    // the request, which cancels the computation.
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("spinaxis.db");
+    let token = operator_token(&db);
+    let server = Server::start(
+        &db,
+        &token,
+        &["--sync-wait-ms", "600000", "--request-timeout-s", "2"],
+    )
+    .await;
+    let t0 = Instant::now();
+    let (status, _, body) = server
+        .send(
+            reqwest::Method::POST,
+            "/api/v1/satellites/SCD1/simulations",
+            Some(long_simulation()),
+        )
+        .await;
+    assert_eq!(status, StatusCode::REQUEST_TIMEOUT, "{body}");
+    let answered_s = t0.elapsed().as_secs_f64();
+    // Within a second of the 408 the computation has stopped: the CPU time measured from
+    // then on stays idle.
+    tokio::time::sleep(Duration::from_secs_f64(STOP_WITHIN_S)).await;
+    let cpu = cpu_over_idle_window(server.pid()).await;
+    println!(
+        "timed-out 86 400 s simulation: 408 after {answered_s:.2} s; server CPU over {IDLE_WINDOW_S} s from 1 s after it: {cpu:.3} s"
+    );
+    assert!(
+        cpu < IDLE_CPU_S,
+        "the server used {cpu} s of CPU in {IDLE_WINDOW_S} s"
+    );
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_nightly_job_killed_mid_run_is_recovered_at_once_by_the_restarted_server() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("spinaxis.db");
+    let token = operator_token(&db);
+    // `combined` fits before every predicted day of both satellites: many seconds of CPU
+    // in this (unoptimised) test build, so the job is surely running when it is killed.
+    let mut server = Server::start(
+        &db,
+        &token,
+        &["--sync-wait-ms", "100", "--nightly-model", "combined"],
+    )
+    .await;
+    let (status, location, job) = server
+        .send(
+            reqwest::Method::POST,
+            "/api/v1/jobs/nightly",
+            Some(json!({"date": "2002-03-13"})),
+        )
+        .await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{job}");
+    let location = location.unwrap();
+    server
+        .poll(&location, 60.0, |j| {
+            j["progress"]["stage"]
+                .as_str()
+                .is_some_and(|s| s.contains("computing runs"))
+        })
+        .await;
+    let jobs = server.get("/api/v1/jobs").await;
+    assert_eq!(jobs[0]["status"], "running", "{jobs}");
+    let stored_id = jobs[0]["id"].as_i64().unwrap();
+    server.kill9();
+
+    // Restart at once: the dead owner's job is recovered without waiting for its lease.
+    let restarted_at = Instant::now();
+    let server = Server::start(&db, &token, &["--nightly-model", "seed001"]).await;
+    let job = server
+        .poll(
+            &format!("/api/v1/jobs/{stored_id}"),
+            RECOVERED_WITHIN_S,
+            |j| j["status"] == "succeeded" || j["status"] == "failed",
+        )
+        .await;
+    let recovered_s = restarted_at.elapsed().as_secs_f64();
+    println!(
+        "nightly job killed mid-run: recovered and finished {recovered_s:.1} s after the restart"
+    );
+    assert_eq!(job["status"], "succeeded", "{job}");
+    assert_eq!(job["trigger"], "recovery");
+    assert_eq!(job["attempts"], 2);
+    let note = job["summary"]["recovered_from"].as_str().unwrap_or("");
+    assert!(note.contains("no longer exists"), "{note}");
+    // and it can be run again
+    let (status, _, rerun) = server
+        .send(
+            reqwest::Method::POST,
+            "/api/v1/jobs/nightly",
+            Some(json!({"date": "2002-03-13", "force": true})),
+        )
+        .await;
+    assert_eq!(status, StatusCode::CREATED, "{rerun}");
+    assert_eq!(rerun["attempts"], 3);
+}
