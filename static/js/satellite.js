@@ -4,6 +4,7 @@
 
 import { api, asList, capabilities, clear, dayToUnix, el, ensureToken, errorBox, flagLabel, fmt, fmtDateTime, initHeader, isNum, notAvailable } from "./common.js";
 import { createChart } from "./charts.js";
+import { watchJob } from "./jobs.js";
 import { MODE_LABELS, band, normMode, loadPrediction, loadRecords, loadRun, loadRuns, loadSatellites } from "./data.js";
 
 initHeader();
@@ -615,6 +616,16 @@ async function runPrediction(ev) {
     msg.textContent = `${r.error.message}${r.error.field ? ` (field ${r.error.field})` : ""}`;
     msg.className = "form-msg error-box";
     return;
+  }
+  if (r.status === 202) {
+    // A long run: the server answers with its job; follow it until it ends.
+    msg.textContent = `Running ${MODE_LABELS[state.mode]} prediction (job ${r.data.id})…`;
+    const { job } = await watchJob(r.data, $("run-job"));
+    if (job.state !== "succeeded") {
+      msg.textContent = job.state === "cancelled" ? "Run cancelled; nothing stored." : `Run failed: ${(job.error && job.error.message) || job.state}`;
+      msg.className = `form-msg ${job.state === "cancelled" ? "muted" : "error-box"}`;
+      return;
+    }
   }
   msg.textContent = "Run stored.";
   msg.className = "form-msg ok-box";

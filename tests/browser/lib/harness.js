@@ -58,13 +58,17 @@ function parseToken(out) {
   return words[words.length - 1];
 }
 
-async function startServer() {
+/** `options.env`: extra environment of the server (e.g. `SPINAXIS_SYNC_WAIT_MS`). */
+async function startServer(options = {}) {
   if (!fs.existsSync(BIN)) throw new Error(`${BIN} is missing: build it first (cargo build --bin spinaxis)`);
   const dir = fs.mkdtempSync(path.join(os.tmpdir(), "spinaxis-browser-"));
   const db = path.join(dir, "spinaxis.db");
   const port = await freePort();
   const base = `http://127.0.0.1:${port}`;
-  const env = { ...process.env, RUST_LOG: process.env.RUST_LOG || "warn", NO_COLOR: "1", SPINAXIS_STATIC_DIR: path.join(REPO, "static"), SPINAXIS_PRODUCTS_DIR: path.join(dir, "products") };
+  const env = { ...process.env, RUST_LOG: process.env.RUST_LOG || "warn", NO_COLOR: "1", SPINAXIS_STATIC_DIR: path.join(REPO, "static"), SPINAXIS_PRODUCTS_DIR: path.join(dir, "products"),
+    // Requests wait for their long computations (the dashboard tests read the results);
+    // test/jobs.test.js sets 0 to get jobs (202) instead.
+    SPINAXIS_SYNC_WAIT_MS: "600000", ...(options.env || {}) };
   const logs = [];
   const child = spawn(BIN, ["serve", "--db", db, "--bind", `127.0.0.1:${port}`], { cwd: REPO, env, stdio: ["ignore", "pipe", "pipe"] });
   child.stdout.on("data", (d) => logs.push(d.toString()));
