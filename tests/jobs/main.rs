@@ -9,3 +9,4 @@ mod aem;
 mod cli;
 mod runner;
 mod scheduler;
+mod server;
