@@ -186,16 +186,20 @@ pub fn date_in_span(date: NaiveDate) -> bool {
     (FIRST_YEAR..=LAST_YEAR).contains(&date.year())
 }
 
-/// Parses a UTC date-time written exactly `YYYY-MM-DDTHH:MM:SS` (optionally with a
-/// fraction of a second `.f…`) with its date as [`parse_date`] requires.
+/// Parses a date-time `YYYY-MM-DDTHH:MM:SS` (optionally with a fraction of a second
+/// `.f…`) with its date as [`parse_date`] requires, and returns it in UTC. Without a
+/// suffix it is UTC; with one it is RFC 3339's `date-time` (§5.6): `Z` (UTC) or a numeric
+/// offset `±HH:MM` (local time = UTC + offset, so `1993-08-31T02:00:00+02:00` is
+/// 00:00 UTC). The UTC result's year must lie in [`FIRST_YEAR`]–[`LAST_YEAR`].
 pub fn parse_date_time(text: &str) -> Result<chrono::NaiveDateTime, DateError> {
     let format = || DateError::Format { text: shown(text) };
-    let (day, time) = text.split_once('T').ok_or_else(format)?;
+    let (day, time) = text.split_once(['T', 't']).ok_or_else(format)?;
     let date = parse_date(day).map_err(|e| match e {
         DateError::Format { .. } => format(),
         DateError::NoSuchDay { .. } => DateError::NoSuchDay { text: shown(text) },
         DateError::OutOfSpan { .. } => DateError::OutOfSpan { text: shown(text) },
     })?;
+    let (time, offset_s) = split_utc_offset(time).ok_or_else(format)?;
     let t = time.as_bytes();
     let (hms, frac) = t.split_at(t.len().min(8));
     let ok = hms.len() == 8
@@ -218,7 +222,51 @@ pub fn parse_date_time(text: &str) -> Result<chrono::NaiveDateTime, DateError> {
     };
     let time = chrono::NaiveTime::from_hms_nano_opt(n(0), n(3), n(6), nanos)
         .ok_or_else(|| DateError::NoSuchDay { text: shown(text) })?;
-    Ok(date.and_time(time))
+    let utc = date
+        .and_time(time)
+        .checked_sub_signed(chrono::TimeDelta::seconds(offset_s))
+        .ok_or_else(|| DateError::OutOfSpan { text: shown(text) })?;
+    if !date_in_span(utc.date()) {
+        return Err(DateError::OutOfSpan { text: shown(text) });
+    }
+    Ok(utc)
+}
+
+/// Splits RFC 3339's `time-offset` (`Z`, `z` or `±HH:MM`, hours ≤ 23, minutes ≤ 59) off
+/// the end of a time: (the time, the offset in seconds east of UTC); no suffix is UTC.
+/// `None` when a suffix is there but malformed.
+fn split_utc_offset(time: &str) -> Option<(&str, i64)> {
+    if let Some(t) = time.strip_suffix(['Z', 'z']) {
+        return Some((t, 0));
+    }
+    let b = time.as_bytes();
+    if b.len() >= 6 && matches!(b[b.len() - 6], b'+' | b'-') {
+        let o = &b[b.len() - 6..];
+        let two = |i: usize| {
+            (o[i].is_ascii_digit() && o[i + 1].is_ascii_digit())
+                .then(|| i64::from(o[i] - b'0') * 10 + i64::from(o[i + 1] - b'0'))
+        };
+        let (hours, minutes) = (two(1)?, two(4)?);
+        if o[3] != b':' || hours > 23 || minutes > 59 {
+            return None;
+        }
+        let sign = if o[0] == b'-' { -1 } else { 1 };
+        return Some((
+            &time[..time.len() - 6],
+            sign * (hours * 3600 + minutes * 60),
+        ));
+    }
+    Some((time, 0))
+}
+
+/// Parses an epoch as operators write it: a day `YYYY-MM-DD` (its 00:00 UTC) or a
+/// date-time as [`parse_date_time`] reads it (UTC, or RFC 3339 with `Z` or an offset).
+/// The one epoch parser of the command line and the API.
+pub fn parse_epoch(text: &str) -> Result<chrono::NaiveDateTime, DateError> {
+    if text.len() == 10 {
+        return parse_date(text).map(|d| d.and_time(chrono::NaiveTime::MIN));
+    }
+    parse_date_time(text)
 }
 
 /// Serde helpers for the strict forms above (the API's JSON bodies use them).
@@ -240,7 +288,8 @@ pub mod strict_serde {
             .transpose()
     }
 
-    /// A `YYYY-MM-DDTHH:MM:SS` date-time (see [`super::parse_date_time`]).
+    /// A `YYYY-MM-DDTHH:MM:SS` date-time in UTC, or RFC 3339 with `Z` or an offset (see
+    /// [`super::parse_date_time`]).
     pub fn date_time<'de, D: Deserializer<'de>>(d: D) -> Result<chrono::NaiveDateTime, D::Error> {
         let s = <std::borrow::Cow<'de, str>>::deserialize(d)?;
         super::parse_date_time(&s).map_err(D::Error::custom)
@@ -339,11 +388,60 @@ mod names_and_dates_tests {
             "1993-08-31T0:00:00",
             "1993-08-31 00:00:00",
             "+1993-08-31T00:00:00",
-            "1993-08-31T00:00:00Z",
             "1993-08-31T24:00:00",
             "3000-01-01T00:00:00",
         ] {
             assert!(parse_date_time(bad).is_err(), "{bad}");
+        }
+    }
+
+    fn utc(text: &str) -> chrono::NaiveDateTime {
+        chrono::NaiveDateTime::parse_from_str(text, "%Y-%m-%dT%H:%M:%S%.f").unwrap()
+    }
+
+    /// RFC 3339 §5.6 `date-time`: `Z` is UTC, a numeric offset is local time − UTC.
+    #[test]
+    fn rfc3339_epochs_are_converted_to_utc() {
+        for (text, expected) in [
+            ("1993-08-31T00:00:00Z", "1993-08-31T00:00:00"),
+            ("1993-08-31t00:00:00z", "1993-08-31T00:00:00"),
+            ("1993-08-31T02:00:00+02:00", "1993-08-31T00:00:00"),
+            ("1993-08-30T21:00:00-03:00", "1993-08-31T00:00:00"),
+            ("1993-08-31T00:00:00.25+00:00", "1993-08-31T00:00:00.25"),
+            ("1993-08-31T00:00:00-00:00", "1993-08-31T00:00:00"),
+            ("2002-03-12T06:30:00+05:45", "2002-03-12T00:45:00"),
+            ("2001-01-01T01:00:00+02:00", "2000-12-31T23:00:00"),
+        ] {
+            assert_eq!(parse_date_time(text), Ok(utc(expected)), "{text}");
+            assert_eq!(parse_epoch(text), Ok(utc(expected)), "{text}");
+        }
+    }
+
+    #[test]
+    fn epochs_accept_a_day_and_refuse_junk() {
+        assert_eq!(parse_epoch("1993-08-31"), Ok(utc("1993-08-31T00:00:00")));
+        assert_eq!(
+            parse_epoch("1993-08-31T06:00:00"),
+            Ok(utc("1993-08-31T06:00:00"))
+        );
+        for bad in [
+            "",
+            "yesterday",
+            "1993-08-31T00:00:00+2:00",
+            "1993-08-31T00:00:00+02",
+            "1993-08-31T00:00:00+0200",
+            "1993-08-31T00:00:00+24:00",
+            "1993-08-31T00:00:00+02:60",
+            "1993-08-31T00:00:00ZZ",
+            "1993-08-31T00:00:00 Z",
+            "1993-08-31T00:00Z",
+            "1993-08-31Z",
+            "1993-08-31T00:00:00.Z",
+            "2100-12-31T23:00:00-02:00", // 2101-01-01 in UTC
+            "1900-01-01T00:30:00+01:00", // 1899-12-31 in UTC
+            "1993-02-30T00:00:00Z",
+        ] {
+            assert!(parse_epoch(bad).is_err(), "{bad:?}");
         }
     }
 }

@@ -126,8 +126,9 @@ pub struct SatelliteDto {
     pub spin_rate_tolerance_rpm: f64,
     /// Reference orbital elements.
     pub reference_elements: ElementsDto,
-    /// Epoch of the reference elements (UTC).
-    #[schema(value_type = String, example = "1993-08-31T00:00:00", pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])T([01][0-9]|2[0-3]):[0-5][0-9]:[0-5][0-9](\\.[0-9]+)?$")]
+    /// Epoch of the reference elements: `YYYY-MM-DDTHH:MM:SS[.f]` in UTC, or RFC 3339 with
+    /// `Z` or an offset `±HH:MM` (converted to UTC; responses are UTC without suffix).
+    #[schema(value_type = String, example = "1993-08-31T00:00:00", pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])[Tt]([01][0-9]|2[0-3]):[0-5][0-9]:[0-5][0-9](\\.[0-9]+)?([Zz]|[+-]([01][0-9]|2[0-3]):[0-5][0-9])?$")]
     #[serde(deserialize_with = "crate::domain::strict_serde::date_time")]
     pub reference_epoch: NaiveDateTime,
     /// Whether nightly jobs predict for it; default true.

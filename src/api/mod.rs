@@ -9,6 +9,7 @@
 pub mod auth;
 pub mod dto;
 pub mod error;
+pub mod evaluation;
 pub mod extract;
 pub mod jobs;
 pub mod openapi_truth;
@@ -150,6 +151,7 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(runs::list_runs))
         .routes(routes!(runs::get_run))
         .routes(routes!(runs::latest_predictions, runs::post_prediction))
+        .routes(routes!(evaluation::get_evaluation))
         .routes(routes!(simulations::post_simulation))
         .routes(routes!(
             space_weather::list_space_weather,

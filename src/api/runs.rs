@@ -292,13 +292,7 @@ pub async fn post_prediction(
         .list_space_weather()
         .await?
         .into_iter()
-        .map(|d| SpaceWeatherPeriod {
-            from: d.date,
-            to: d.date,
-            f107_sfu: d.f107_sfu,
-            f107_81d_sfu: d.f107_81d_sfu,
-            kp: d.kp,
-        })
+        .map(SpaceWeatherPeriod::from)
         .collect();
     let options = PredictOptions {
         mode: req.mode,

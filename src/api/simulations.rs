@@ -126,7 +126,8 @@ pub struct SimulationRequest {
     /// Explicit initial body rates p, q, r (rad/s; replaces the spin rate).
     #[serde(default)]
     pub body_rates_rad_s: Option<[f64; 3]>,
-    /// Start epoch, UTC (`YYYY-MM-DD` or `YYYY-MM-DDTHH:MM:SS`); default the reference epoch.
+    /// Start epoch: `YYYY-MM-DD` (00:00 UTC), `YYYY-MM-DDTHH:MM:SS` (UTC) or RFC 3339 with
+    /// `Z` or an offset (`1993-08-31T02:00:00+02:00`); default the reference epoch.
     #[serde(default)]
     pub epoch: Option<String>,
     /// True anomaly at the start (deg).

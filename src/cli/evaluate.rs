@@ -1,14 +1,18 @@
-//! `spinaxis evaluate`: honest evaluation of a model against the bundled records, beside
-//! `seed001`, `persistence` and `trend` on the same days. Every prediction is fitted on
-//! the records strictly before its first scored day ([`crate::estimate::History`]).
+//! `spinaxis evaluate`: honest evaluation of a model against the records (bundled, a
+//! database's or a records CSV's, [`super::source`]), beside `seed001`, `persistence` and
+//! `trend` on the same days. Every prediction is fitted on the records strictly before its
+//! first scored day ([`crate::estimate::History`]). The computation and the JSON are
+//! [`crate::evaluate::report`]'s, the same as `GET /api/v1/satellites/{name}/evaluation`.
 
-use crate::estimate::filter::FilterPredictor;
-use crate::estimate::{EstimateError, FitConfig, SatelliteModel};
-use crate::evaluate::uncertainty::{LeadUncertaintyScore, score_uncertainty};
-use crate::evaluate::{Evaluation, evaluate};
-use crate::model::{ModelContext, ModelError, ModelKind, Predictor, build};
-use crate::physics::igrf::{IGRF_MAX_DEGREE, IgrfModel};
+use crate::evaluate::Evaluation;
+use crate::evaluate::report::{
+    EvaluationError, EvaluationReport, EvaluationRequest, run_evaluation,
+};
+use crate::evaluate::uncertainty::LeadUncertaintyScore;
+use crate::model::ModelKind;
+use crate::physics::igrf::IGRF_MAX_DEGREE;
 use crate::predict::Mode;
+use crate::work::Work;
 use chrono::NaiveDate;
 use clap::{Args, ValueEnum};
 use std::io::Write;
@@ -17,9 +21,12 @@ use thiserror::Error;
 /// Arguments of `spinaxis evaluate`.
 #[derive(Debug, Clone, Args)]
 pub struct EvaluateArgs {
-    /// Satellite name (bundled: SCD1, SCD2).
+    /// Satellite name (bundled: SCD1, SCD2; or the database's, or the satellite file's).
     #[arg(long)]
     pub satellite: String,
+    /// Where the satellite, records and space weather come from (default: bundled).
+    #[command(flatten)]
+    pub data: super::source::DataArgs,
     /// The model under evaluation (compared beside seed001, persistence and trend).
     #[arg(long, value_enum, default_value = "combined")]
     pub model: ModelKind,
@@ -35,10 +42,10 @@ pub struct EvaluateArgs {
     #[arg(long, value_name = "DATE")]
     pub to: NaiveDate,
     /// Forecast mode: days ahead scored from each start record.
-    #[arg(long, default_value_t = 7)]
+    #[arg(long, default_value_t = crate::evaluate::report::DEFAULT_EVALUATION_HORIZON_DAYS)]
     pub horizon_days: u32,
     /// Days of records before each prediction that the fit uses.
-    #[arg(long, default_value_t = 14)]
+    #[arg(long, default_value_t = crate::evaluate::report::DEFAULT_FIT_WINDOW_DAYS)]
     pub fit_window_days: i64,
     /// Also fit a constant torque bias (3 components, satellite frame).
     #[arg(long)]
@@ -57,6 +64,9 @@ pub struct EvaluateArgs {
     /// Output format.
     #[arg(long, value_enum, default_value = "table")]
     pub format: EvalFormat,
+    /// The progress bar on stderr.
+    #[command(flatten)]
+    pub progress: super::progress::ProgressArgs,
 }
 
 /// `--format` values.
@@ -71,18 +81,12 @@ pub enum EvalFormat {
 /// Errors of `spinaxis evaluate`.
 #[derive(Debug, Error)]
 pub enum EvaluateError {
-    /// Unknown satellite or bad bundled data.
-    #[error("unknown satellite {0:?} (bundled: SCD1, SCD2)")]
-    UnknownSatellite(String),
-    /// Bad bundled data.
-    #[error("bundled data: {0}")]
-    Data(String),
-    /// Bad arguments.
+    /// The data could not be loaded.
+    #[error(transparent)]
+    Source(#[from] super::source::SourceError),
+    /// The evaluation cannot be made (a setting, the dates, a model's failure).
     #[error("{0}")]
-    Arguments(String),
-    /// A model failed.
-    #[error("{0}")]
-    Model(#[from] ModelError),
+    Evaluation(#[from] EvaluationError),
     /// Writing the output.
     #[error("writing output: {0}")]
     Io(#[from] std::io::Error),
@@ -91,9 +95,24 @@ pub enum EvaluateError {
     Json(#[from] serde_json::Error),
 }
 
+impl EvaluateArgs {
+    /// The request these flags make.
+    pub fn request(&self) -> EvaluationRequest {
+        EvaluationRequest {
+            horizon_days: self.horizon_days,
+            fit_window_days: self.fit_window_days,
+            fit_bias: self.fit_bias,
+            fit_srp: self.fit_srp,
+            spin_rate_memory: !self.no_spin_rate_memory,
+            field_degree: self.field_degree,
+            ..EvaluationRequest::new(self.model, self.mode, self.from, self.to)
+        }
+    }
+}
+
 /// Runs the evaluation and returns the report.
 pub fn evaluation(args: &EvaluateArgs) -> Result<Evaluation, EvaluateError> {
-    Ok(evaluation_with_uncertainty(args)?.0)
+    Ok(report(args, &Work::new())?.evaluation)
 }
 
 /// The report and, for `--model filter`, the scores of the filter's uncertainty by lead
@@ -102,133 +121,36 @@ pub fn evaluation(args: &EvaluateArgs) -> Result<Evaluation, EvaluateError> {
 pub fn evaluation_with_uncertainty(
     args: &EvaluateArgs,
 ) -> Result<(Evaluation, Option<Vec<LeadUncertaintyScore>>), EvaluateError> {
-    if args.from >= args.to {
-        return Err(EvaluateError::Arguments(format!(
-            "--from {} must be before --to {}",
-            args.from, args.to
-        )));
-    }
-    if !(1..=crate::predict::MAX_HORIZON_DAYS).contains(&args.horizon_days) {
-        return Err(EvaluateError::Arguments(format!(
-            "--horizon-days {} must be in [1, {}]",
-            args.horizon_days,
-            crate::predict::MAX_HORIZON_DAYS
-        )));
-    }
-    if args.fit_window_days < 1 {
-        return Err(EvaluateError::Arguments(format!(
-            "--fit-window-days {} must be ≥ 1",
-            args.fit_window_days
-        )));
-    }
-    let satellite = crate::bundled::satellite(&args.satellite)
-        .map_err(|_| EvaluateError::UnknownSatellite(args.satellite.clone()))?;
-    let records =
-        crate::bundled::records(&satellite.name).map_err(|e| EvaluateError::Data(e.to_string()))?;
-    let weather =
-        crate::bundled::space_weather().map_err(|e| EvaluateError::Data(e.to_string()))?;
-    let (first, last) = match (records.first(), records.last()) {
-        (Some(f), Some(l)) => (f.date, l.date),
-        _ => {
-            return Err(EvaluateError::Data(format!(
-                "no records for {}",
-                satellite.name
-            )));
-        }
-    };
-    if args.to < first || args.from > last || !records.iter().any(|r| r.date == args.from) {
-        return Err(EvaluateError::Arguments(format!(
-            "--from must be a record date and the range must overlap the records ({first} to {last})"
-        )));
-    }
-    let context = ModelContext {
-        space_weather: &weather,
-        orbit_records: &records,
-        fit: FitConfig {
-            bias: args.fit_bias,
-            solar_radiation: args.fit_srp,
-            window_days: args.fit_window_days,
-            spin_rate_memory: !args.no_spin_rate_memory,
-            ..FitConfig::default()
-        },
-        field_degree: args.field_degree,
-        ..ModelContext::new(&satellite)
-    };
-    // The filter is kept as itself so that its uncertainty can be scored on the same
-    // passes (they are cached inside it).
-    let filter = if args.model == ModelKind::Filter {
-        let igrf = IgrfModel::bundled()
-            .map_err(EstimateError::from)
-            .map_err(ModelError::from)?;
-        Some(FilterPredictor::new(
-            SatelliteModel::from_satellite(&satellite, igrf, args.field_degree)
-                .map_err(ModelError::from)?,
-        ))
-    } else {
-        None
-    };
-    // The model asked for, beside seed001 (`evaluate` adds persistence and trend), and
-    // beside combined for the filter.
-    let mut kinds = Vec::new();
-    if filter.is_none() {
-        kinds.push(args.model);
-    } else {
-        kinds.push(ModelKind::Combined);
-    }
-    if args.model != ModelKind::Seed001 {
-        kinds.push(ModelKind::Seed001);
-    }
-    let models = kinds
-        .into_iter()
-        .map(|k| build(k, &context))
-        .collect::<Result<Vec<_>, _>>()?;
-    let mut predictors: Vec<&dyn Predictor> = Vec::new();
-    if let Some(f) = &filter {
-        predictors.push(f);
-    }
-    predictors.extend(models.iter().map(|m| m.as_ref()));
-    let report = evaluate(
-        &satellite.name,
-        &predictors,
-        &records,
-        args.mode,
-        args.horizon_days,
-        args.from,
-        args.to,
-    )?;
-    let uncertainty = match &filter {
-        Some(f) => Some(
-            score_uncertainty(
-                f,
-                &records,
-                args.mode,
-                args.horizon_days,
-                args.from,
-                args.to,
-            )
-            .map_err(ModelError::from)?,
-        ),
-        None => None,
-    };
-    Ok((report, uncertainty))
+    let r = report(args, &Work::new())?;
+    Ok((r.evaluation, r.filter_uncertainty))
+}
+
+/// Loads the data and runs the evaluation under `work`.
+pub fn report(args: &EvaluateArgs, work: &Work) -> Result<EvaluationReport, EvaluateError> {
+    let data = args.data.load(&args.satellite, true)?;
+    Ok(run_evaluation(
+        &data.satellite,
+        &data.records,
+        &data.space_weather,
+        &args.request(),
+        work,
+    )?)
 }
 
 /// `spinaxis evaluate`: prints the report on stdout.
 pub fn run(args: &EvaluateArgs) -> Result<(), EvaluateError> {
-    let (report, uncertainty) = evaluation_with_uncertainty(args)?;
+    let label = format!("evaluating {}", args.satellite);
+    let report =
+        super::progress::run_with_progress(args.progress, &label, |work| report(args, work))?;
     let mut out = std::io::stdout().lock();
     match args.format {
         EvalFormat::Json => {
-            let mut v = serde_json::to_value(&report)?;
-            if let (Some(u), Some(o)) = (&uncertainty, v.as_object_mut()) {
-                o.insert("filter_uncertainty".into(), serde_json::to_value(u)?);
-            }
-            serde_json::to_writer_pretty(&mut out, &v)?;
+            serde_json::to_writer_pretty(&mut out, &report)?;
             writeln!(out)?;
         }
         EvalFormat::Table => {
-            write_table(&mut out, &report)?;
-            if let Some(u) = &uncertainty {
+            write_table(&mut out, &report.evaluation)?;
+            if let Some(u) = &report.filter_uncertainty {
                 write_uncertainty(&mut out, u)?;
             }
         }

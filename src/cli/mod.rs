@@ -8,8 +8,10 @@ pub mod db;
 pub mod evaluate;
 pub mod nightly;
 pub mod predict;
+pub mod progress;
 pub mod serve;
 pub mod simulate;
+pub mod source;
 pub mod token;
 
 use crate::model::ModelKind;

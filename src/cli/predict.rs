@@ -1,10 +1,8 @@
-//! `spinaxis predict`: the daily engine over the bundled records, printed as a table, CSV
-//! or JSON.
+//! `spinaxis predict`: the daily engine over the bundled records, a database's or a
+//! records CSV's ([`super::source`]), printed as a table, CSV or JSON.
 
 use crate::model::ModelKind;
-use crate::predict::{
-    Mode, PredictError, PredictOptions, PredictionRow, PredictionRun, Stats, predict_bundled,
-};
+use crate::predict::{Mode, PredictError, PredictOptions, PredictionRow, PredictionRun, Stats};
 use chrono::NaiveDate;
 use clap::{Args, ValueEnum};
 use std::io::Write;
@@ -13,9 +11,12 @@ use thiserror::Error;
 /// Arguments of `spinaxis predict`.
 #[derive(Debug, Clone, Args)]
 pub struct PredictArgs {
-    /// Satellite name (bundled: SCD1, SCD2).
+    /// Satellite name (bundled: SCD1, SCD2; or the database's, or the satellite file's).
     #[arg(long)]
     pub satellite: String,
+    /// Where the satellite, records and space weather come from (default: bundled).
+    #[command(flatten)]
+    pub data: super::source::DataArgs,
     /// daily-update: each day starts from the previous record; no-update: arcs propagate
     /// from their first record (a manoeuvre record starts a new arc).
     #[arg(long, value_enum)]
@@ -51,6 +52,9 @@ pub enum Format {
 /// Errors of `spinaxis predict`.
 #[derive(Debug, Error)]
 pub enum PredictCliError {
+    /// The data could not be loaded.
+    #[error(transparent)]
+    Source(#[from] super::source::SourceError),
     /// The engine refused or failed.
     #[error(transparent)]
     Predict(#[from] PredictError),
@@ -75,7 +79,13 @@ pub fn run(args: &PredictArgs) -> Result<(), PredictCliError> {
         horizon_days: args.horizon_days,
         space_weather_override: None,
     };
-    let run = predict_bundled(&args.satellite, &options)?;
+    let data = args.data.load(&args.satellite, true)?;
+    let run = crate::predict::predict(
+        &data.satellite,
+        &data.records,
+        &data.space_weather,
+        &options,
+    )?;
     match write_output(args.format, &run) {
         // A closed pipe (`spinaxis predict … | head`) is not an error of ours.
         Err(PredictCliError::Io(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),

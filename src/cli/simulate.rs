@@ -18,7 +18,7 @@
 use crate::physics::rigid_body::SimulationConfig;
 use crate::simulation::{
     DipoleStrength, EdgeColumns, InitialPreset, RUN_COLUMNS, SimulationError, SimulationInputs,
-    SimulationOutput, SimulationSpec, TorqueSelection, build_config_bundled, parse_epoch,
+    SimulationOutput, SimulationSpec, TorqueSelection, parse_epoch,
 };
 use anyhow::{Context, bail};
 use std::io::Write;
@@ -66,9 +66,13 @@ pub enum DipoleStrengthArg {
 /// Arguments of `spinaxis simulate`.
 #[derive(Debug, Clone, PartialEq, clap::Args)]
 pub struct SimulateArgs {
-    /// Satellite name (SCD1 or SCD2).
+    /// Satellite name (bundled: SCD1, SCD2; or the database's, or the satellite file's).
     #[arg(long, default_value = "SCD1")]
     pub satellite: String,
+    /// Where the satellite's parameters come from (default: bundled; the simulation
+    /// takes no records).
+    #[command(flatten)]
+    pub data: super::source::DataArgs,
     /// Length of the simulation (s).
     #[arg(long, default_value_t = 3000.0, allow_hyphen_values = true)]
     pub duration_s: f64,
@@ -112,8 +116,9 @@ pub struct SimulateArgs {
     /// Explicit initial body rates p,q,r (rad/s); replaces the spin rate.
     #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
     pub body_rates_rad_s: Option<Vec<f64>>,
-    /// Start epoch, UTC: YYYY-MM-DD or YYYY-MM-DDTHH:MM:SS (default: the satellite's
-    /// reference epoch).
+    /// Start epoch: YYYY-MM-DD (00:00 UTC), YYYY-MM-DDTHH:MM:SS (UTC) or RFC 3339
+    /// (1993-08-31T00:00:00Z, 1993-08-31T02:00:00+02:00); default: the satellite's
+    /// reference epoch.
     #[arg(long)]
     pub epoch: Option<String>,
     /// True anomaly ν at the start (deg); default: the reference mean anomaly (perigee).
@@ -128,6 +133,7 @@ impl Default for SimulateArgs {
     fn default() -> Self {
         Self {
             satellite: "SCD1".into(),
+            data: super::source::DataArgs::default(),
             duration_s: 3000.0,
             output_step_s: 300.0,
             torque: TorqueArg::Both,
@@ -221,7 +227,19 @@ fn cli_error(e: SimulationError) -> anyhow::Error {
 
 /// Builds the simulation of `args` (defaults, presets and overrides, converted to SI).
 pub fn build_config(args: &SimulateArgs) -> anyhow::Result<(SimulationConfig, SimulationInputs)> {
-    build_config_bundled(&args.satellite, &args.spec()?).map_err(cli_error)
+    let spec = args.spec()?;
+    let sat = satellite(args)?;
+    crate::simulation::build_config(&sat, &spec).map_err(cli_error)
+}
+
+/// The satellite of `args`: bundled, the database's or the satellite file's.
+fn satellite(args: &SimulateArgs) -> anyhow::Result<crate::domain::Satellite> {
+    if args.data.records.is_some() {
+        bail!(
+            "--records: simulate takes no records (its initial state is a preset or --alpha-deg, --delta-deg, --spin-rate-rpm)"
+        );
+    }
+    Ok(args.data.load(&args.satellite, false)?.satellite)
 }
 
 fn values(c: &Option<EdgeColumns>) -> Option<[f64; 10]> {
@@ -336,7 +354,7 @@ pub fn write_result(
 /// Runs `spinaxis simulate`, writing to `out`.
 pub fn run_to(args: &SimulateArgs, out: &mut dyn Write) -> anyhow::Result<()> {
     let spec = args.spec()?;
-    let sat = crate::bundled::satellite(&args.satellite)?;
+    let sat = satellite(args)?;
     let output = crate::simulation::run(&sat, &spec).map_err(cli_error)?;
     write_result(out, args.format, &output)
 }
@@ -518,6 +536,20 @@ mod tests {
         );
     }
 
+    /// An RFC 3339 epoch with an offset is the same instant in UTC.
+    #[test]
+    fn rfc3339_epoch_with_offset_is_converted_to_utc() {
+        for epoch in [
+            "2002-03-12T06:30:00Z",
+            "2002-03-12T08:30:00+02:00",
+            "2002-03-12T03:30:00-03:00",
+        ] {
+            let args = parse(&["--satellite", "SCD2", "--epoch", epoch]).unwrap();
+            let (_, inputs) = build_config(&args).unwrap();
+            assert_eq!(inputs.epoch_utc, "2002-03-12T06:30:00.000", "{epoch}");
+        }
+    }
+
     #[test]
     fn bad_arguments_give_one_line_errors() {
         for argv in [
@@ -527,6 +559,7 @@ mod tests {
             &["--output-step-s", "0"],
             &["--rtol", "0"],
             &["--epoch", "yesterday"],
+            &["--epoch", "1993-08-31T00:00:00+25:00"],
             &["--delta-deg", "95"],
             &["--quaternion", "1,2"],
             &["--epoch", "1890-01-01"], // before the IGRF table (1900–2030)

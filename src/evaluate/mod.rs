@@ -30,7 +30,7 @@ use serde::Serialize;
 use std::collections::BTreeMap;
 
 /// One scored day.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct ScoredDay {
     /// Record date.
     pub date: NaiveDate,
@@ -47,7 +47,7 @@ pub struct ScoredDay {
 }
 
 /// Statistics for one lead.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct LeadStats {
     /// Lead (days).
     pub lead_days: i64,
@@ -64,18 +64,19 @@ pub struct LeadStats {
 }
 
 /// One prediction arc (a start record and the days scored from it).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct ArcResult {
     /// The start record's date.
     pub start: NaiveDate,
     /// Days scored.
     pub days: Vec<ScoredDay>,
     /// The fit used, if any.
+    #[schema(value_type = Option<Object>)]
     pub fit: Option<serde_json::Value>,
 }
 
 /// The evaluation of one model.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct ModelEvaluation {
     /// Mean θ over all scored days (deg).
     pub mean_pointing_error_deg: f64,
@@ -84,17 +85,19 @@ pub struct ModelEvaluation {
     /// By lead day.
     pub by_lead_day: Vec<LeadStats>,
     /// The fits (one per arc/prediction), keyed by the prediction's start date.
+    #[schema(value_type = Object)]
     pub parameters: BTreeMap<String, serde_json::Value>,
     /// The arcs with their scored days.
     pub arcs: Vec<ArcResult>,
 }
 
 /// The full evaluation report (the `spinaxis evaluate --format json` shape).
-#[derive(Debug, Clone, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
 pub struct Evaluation {
     /// Satellite name.
     pub satellite: String,
-    /// Mode.
+    /// Mode (`daily-update`, `no-update`, `forecast`).
+    #[schema(value_type = String, example = "daily-update")]
     pub mode: Mode,
     /// First date (prediction start / exclusive scoring bound).
     pub from: NaiveDate,
@@ -287,6 +290,7 @@ pub fn evaluate(
     })
 }
 
+pub mod report;
 #[cfg(test)]
 mod tests;
 pub mod uncertainty;

@@ -23,7 +23,7 @@ use crate::physics::rigid_body::{
 };
 use crate::physics::torques::eddy::EddyCurrentTorque;
 use crate::units::{epoch_of_datetime, rad_s_from_rpm};
-use chrono::{NaiveDate, NaiveDateTime};
+use chrono::NaiveDateTime;
 use nalgebra::Vector3;
 use serde::Serialize;
 use thiserror::Error;
@@ -194,21 +194,19 @@ pub struct SimulationInputs {
     pub atol: f64,
 }
 
-/// Parses a start epoch `YYYY-MM-DD` or `YYYY-MM-DDTHH:MM:SS[.fff]` (UTC).
+/// Parses a start epoch: `YYYY-MM-DD` (00:00 UTC), `YYYY-MM-DDTHH:MM:SS[.fff]` (UTC) or
+/// RFC 3339 with `Z` or an offset (`1993-08-31T02:00:00+02:00`), by the one epoch parser
+/// [`crate::domain::parse_epoch`]; the result is UTC.
 pub fn parse_epoch(text: &str) -> Result<NaiveDateTime, SimulationError> {
-    let t = text.trim();
-    if let Ok(dt) = NaiveDateTime::parse_from_str(t, "%Y-%m-%dT%H:%M:%S%.f") {
-        return Ok(dt);
-    }
-    if let Ok(d) = NaiveDate::parse_from_str(t, "%Y-%m-%d")
-        && let Some(dt) = d.and_hms_opt(0, 0, 0)
-    {
-        return Ok(dt);
-    }
-    Err(SimulationError::invalid(
-        "epoch",
-        format!("{text:?}: expected YYYY-MM-DD or YYYY-MM-DDTHH:MM:SS (UTC)"),
-    ))
+    crate::domain::parse_epoch(text.trim()).map_err(|e| {
+        SimulationError::invalid(
+            "epoch",
+            format!(
+                "{e}: expected YYYY-MM-DD, YYYY-MM-DDTHH:MM:SS (UTC) or RFC 3339 \
+                 (1993-08-31T00:00:00Z, 1993-08-31T02:00:00+02:00)"
+            ),
+        )
+    })
 }
 
 /// Initial spin axis and rate of a bundled preset: (α deg, δ deg, W rad/s).

@@ -18,6 +18,19 @@ pub struct SpaceWeatherDay {
     pub kp: f64,
 }
 
+impl From<SpaceWeatherDay> for crate::domain::SpaceWeatherPeriod {
+    /// The stored day as the one-day period the engine takes.
+    fn from(d: SpaceWeatherDay) -> Self {
+        crate::domain::SpaceWeatherPeriod {
+            from: d.date,
+            to: d.date,
+            f107_sfu: d.f107_sfu,
+            f107_81d_sfu: d.f107_81d_sfu,
+            kp: d.kp,
+        }
+    }
+}
+
 /// A `space_weather` row.
 #[derive(sqlx::FromRow)]
 struct SpaceWeatherRow {

@@ -59,6 +59,7 @@ async function main() {
   prefillRunForm();
   await selectMode(state.mode);
   renderAccuracy();
+  initEvaluation();
 }
 
 function renderMeta() {
@@ -576,6 +577,59 @@ async function renderAccuracy() {
   const tbody = el("tbody");
   for (const row of list) tbody.append(el("tr", {}, ordered.map((k) => el("td", {}, cell(k, row[k])))));
   box.append(el("div", { class: "table-wrap" }, el("table", { id: "accuracy-table" }, el("thead", {}, el("tr", {}, ordered.map((k) => el("th", { scope: "col" }, label(k))))), tbody)));
+}
+
+// ---- evaluation -----------------------------------------------------------------------
+
+/** The evaluation form: `GET /satellites/{name}/evaluation` over the stored records. */
+async function initEvaluation() {
+  const caps = await capabilities();
+  const form = $("eval-form");
+  if (!caps.has("/satellites/{}/evaluation")) {
+    $("evaluation").append(notAvailable("Evaluation"));
+    return;
+  }
+  const r = await api("/models");
+  const select = $("eval-model");
+  for (const m of r.ok && Array.isArray(r.data) ? r.data : [{ name: "seed001" }]) select.append(el("option", { value: m.name }, m.name));
+  select.value = "seed001";
+  $("eval-controls").hidden = false;
+  form.addEventListener("submit", (ev) => {
+    ev.preventDefault();
+    runEvaluation(select.value, $("eval-mode").value);
+  });
+}
+
+async function runEvaluation(model, mode) {
+  const msg = $("eval-msg");
+  const box = clear($("evaluation"));
+  msg.textContent = `Evaluating ${model} (${MODE_LABELS[mode] || mode})…`;
+  msg.className = "muted";
+  const q = new URLSearchParams({ model, mode });
+  const r = await api(`/satellites/${encodeURIComponent(name)}/evaluation?${q}`);
+  if (!r.ok) {
+    msg.textContent = "";
+    box.append(errorBox(r.error));
+    return;
+  }
+  const rep = r.data;
+  msg.textContent = `${rep.from} … ${rep.to}, ${rep.mode}; every fit sees only the records before the day it is scored on.`;
+  const tbody = el("tbody");
+  const names = Object.keys(rep.models || {}).sort((a, b) => (a === model ? -1 : b === model ? 1 : a < b ? -1 : 1));
+  for (const m of names) {
+    const e = rep.models[m];
+    const n = (e.by_lead_day || []).reduce((s, l) => s + (l.n || 0), 0);
+    tbody.append(
+      el("tr", { "data-model": m }, [
+        el("th", { scope: "row" }, m),
+        el("td", { "data-field": "n" }, fmt(n, 0)),
+        el("td", { "data-field": "theta" }, isNum(e.mean_pointing_error_deg) ? fmt(e.mean_pointing_error_deg, 4) : "—"),
+        el("td", { "data-field": "dw" }, isNum(e.mean_abs_d_w_rpm) ? fmt(e.mean_abs_d_w_rpm, 4) : "—"),
+      ]),
+    );
+  }
+  const head = ["Model", "Days scored", "mean θ (°)", "mean |ΔW| (rpm)"];
+  box.append(el("table", { id: "evaluation-table" }, el("thead", {}, el("tr", {}, head.map((h) => el("th", { scope: "col" }, h)))), tbody));
 }
 
 // ---- new run --------------------------------------------------------------------------

@@ -1,7 +1,11 @@
-//! The `spinaxis` command line end to end: the real binary on the bundled data.
+//! The `spinaxis` command line end to end: the real binary on the bundled data, a
+//! database and files, and the README's walk-through.
 
 #[path = "../support/mod.rs"]
 mod support;
 
+mod data;
 mod evaluate;
 mod predict;
+mod progress;
+mod walkthrough;

@@ -1,0 +1,151 @@
+//! `GET /api/v1/satellites/{name}/evaluation`: the honest evaluation of a model on the
+//! satellite's stored records and space weather — the computation and the JSON of
+//! `spinaxis evaluate --db … --format json` ([`crate::evaluate::report`]).
+
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use serde::Deserialize;
+
+use super::AppState;
+use super::error::{ApiError, ApiResult, ErrorBody};
+use super::extract::{ApiPath, ApiQuery};
+use super::records::{check_range, parse_date_param};
+use crate::domain::SpaceWeatherPeriod;
+use crate::evaluate::report::{
+    DEFAULT_EVALUATION_HORIZON_DAYS, EvaluationError, EvaluationReport, EvaluationRequest,
+    run_evaluation,
+};
+use crate::model::{ModelError, ModelKind};
+use crate::predict::Mode;
+use crate::work::Work;
+use axum::extract::State;
+
+/// Query of `GET /evaluation`.
+#[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[serde(deny_unknown_fields)]
+pub struct EvaluationQuery {
+    /// The model under evaluation (default `combined`), scored beside `seed001`,
+    /// `persistence` and `trend` (and `combined` for `filter`); `GET /api/v1/models`
+    /// lists them.
+    pub model: Option<String>,
+    /// `daily_update` (each day from the previous record, lead 1), `no_update` (arcs from
+    /// the record at `from`) or `forecast` (from every record, `horizon_days` ahead).
+    #[param(pattern = "^(daily_update|no_update|forecast)$")]
+    pub mode: String,
+    /// Start record date (YYYY-MM-DD); default the first stored record.
+    #[param(pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])$")]
+    pub from: Option<String>,
+    /// Last scored date (YYYY-MM-DD); default the last stored record.
+    #[param(pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])$")]
+    pub to: Option<String>,
+    /// Forecast mode: days ahead scored from each start record (default 7, 1–366).
+    #[param(minimum = 1, maximum = 366)]
+    pub horizon_days: Option<u32>,
+}
+
+/// Cancels the evaluation when the request goes away (client gone, time limit), so that
+/// its CPU work stops at the next check.
+struct CancelOnDrop(Work);
+
+impl Drop for CancelOnDrop {
+    fn drop(&mut self) {
+        self.0.cancel();
+    }
+}
+
+/// Maps an evaluation's refusal to the API.
+fn evaluation_error(e: EvaluationError) -> ApiError {
+    let message = e.to_string();
+    match e {
+        EvaluationError::Invalid { field, message } => ApiError::invalid_field(field, message),
+        EvaluationError::NoRecords { .. } => ApiError::invalid_field("from", message),
+        EvaluationError::Model(ModelError::NoPublishedCalibration { .. }) => {
+            ApiError::invalid_field("model", message)
+        }
+        EvaluationError::Model(_) => ApiError::new(
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "evaluation_failed",
+            message,
+        ),
+        EvaluationError::Cancelled(c) => ApiError::internal(&c),
+    }
+}
+
+/// Evaluates a model on the satellite's stored records and space weather, beside
+/// `seed001`, `persistence` and `trend` on the same days; every fit sees only the records
+/// strictly before the days it is scored on. The body is what `spinaxis evaluate --db …
+/// --format json` prints with the same settings: by model, the mean pointing error θ and
+/// |ΔW|, the statistics by lead day, the fits and every scored day. `from`–`to` spans at
+/// most `--max-range-days`; the computation (seconds of CPU for `combined` and `filter`)
+/// takes one of the slots of the long computations.
+#[utoipa::path(get, path = "/api/v1/satellites/{name}/evaluation", tag = "predictions",
+    params(("name" = String, Path, description = "Satellite name"), EvaluationQuery),
+    responses(
+        (status = 200, description = "The evaluation report", body = EvaluationReport),
+        (status = 400, body = ErrorBody), (status = 404, body = ErrorBody),
+        (status = 422, body = ErrorBody), (status = 503, body = ErrorBody)))]
+pub async fn get_evaluation(
+    State(state): State<AppState>,
+    ApiPath(name): ApiPath<String>,
+    ApiQuery(q): ApiQuery<EvaluationQuery>,
+) -> ApiResult<Response> {
+    let model: ModelKind = match &q.model {
+        None => ModelKind::Combined,
+        Some(m) => m
+            .parse()
+            .map_err(|e: String| ApiError::invalid_field("model", e))?,
+    };
+    let mode = Mode::from_stored(&q.mode).map_err(|e| ApiError::invalid_field("mode", e))?;
+    let from = q
+        .from
+        .as_deref()
+        .map(|s| parse_date_param("from", s))
+        .transpose()?;
+    let to =
+        q.to.as_deref()
+            .map(|s| parse_date_param("to", s))
+            .transpose()?;
+    let satellite = state.store.get_satellite(&name).await?;
+    let records = state.store.list_records(&name, None, None).await?;
+    let (Some(first), Some(last)) = (records.first(), records.last()) else {
+        return Err(ApiError::invalid_field(
+            "from",
+            format!("{name} has no records"),
+        ));
+    };
+    let (from, to) = (from.unwrap_or(first.date), to.unwrap_or(last.date));
+    check_range(Some(from), Some(to), state.settings.max_range_days)?;
+    let weather: Vec<SpaceWeatherPeriod> = state
+        .store
+        .list_space_weather()
+        .await?
+        .into_iter()
+        .map(SpaceWeatherPeriod::from)
+        .collect();
+    let request = EvaluationRequest {
+        horizon_days: q.horizon_days.unwrap_or(DEFAULT_EVALUATION_HORIZON_DAYS),
+        ..EvaluationRequest::new(model, mode, from, to)
+    };
+    let _permit = state
+        .heavy_computations
+        .acquire()
+        .await
+        .map_err(|e| ApiError::internal(&e))?;
+    let work = Work::new();
+    let _cancel = CancelOnDrop(work.clone());
+    let report = tokio::task::spawn_blocking(move || {
+        run_evaluation(&satellite, &records, &weather, &request, &work)
+    })
+    .await
+    .map_err(|e| ApiError::internal(&e))?
+    .map_err(evaluation_error)?;
+    let body = serde_json::to_vec_pretty(&report).map_err(|e| ApiError::internal(&e))?;
+    Ok((
+        [(
+            header::CONTENT_TYPE,
+            HeaderValue::from_static("application/json"),
+        )],
+        body,
+    )
+        .into_response())
+}

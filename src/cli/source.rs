@@ -1,0 +1,275 @@
+//! Where `predict`, `evaluate` and `simulate` take their data from: the bundled SCD1/SCD2
+//! data (the default), a spinaxis database (`--db PATH`: the store's satellite, records
+//! and space weather, opened read-only), or files (`--records FILE.csv`, the records CSV
+//! that `POST /api/v1/satellites/{name}/records` imports, and `--satellite-file
+//! FILE.json`, the satellite in the JSON of `POST /api/v1/satellites`).
+//!
+//! The files are read by the API's own parsers and checks ([`records_from_csv`],
+//! [`SatelliteDto`], [`validate_satellite`]), so a file the command line accepts is one
+//! the API imports, and its errors name the file, the row and the field.
+
+use std::path::{Path, PathBuf};
+
+use clap::Args;
+use thiserror::Error;
+
+use crate::api::dto::{SatelliteDto, records_from_csv, validate_satellite};
+use crate::api::error::{ApiError, FieldError};
+use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
+use crate::store::{Store, StoreError};
+
+/// The data flags shared by `predict`, `evaluate` and `simulate`.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Args)]
+pub struct DataArgs {
+    /// Read the satellite, its records and the space weather from this spinaxis database
+    /// (opened read-only; the server may be running on it).
+    #[arg(long, value_name = "PATH", conflicts_with_all = ["records", "satellite_file"])]
+    pub db: Option<PathBuf>,
+    /// Read the records from this CSV (the layout the API imports: a header row,
+    /// date,alpha_deg,delta_deg,w_rpm required; `#` starts a comment line).
+    #[arg(long, value_name = "FILE.csv")]
+    pub records: Option<PathBuf>,
+    /// Read the satellite's parameters from this JSON file (the API's satellite JSON);
+    /// default: the bundled satellite of that name.
+    #[arg(long, value_name = "FILE.json")]
+    pub satellite_file: Option<PathBuf>,
+}
+
+/// A satellite with its records and the space weather a run uses.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The satellite's parameters.
+    pub satellite: Satellite,
+    /// Its records, by date (empty when the command needs none and none were given).
+    pub records: Vec<DailyRecord>,
+    /// Space weather by date.
+    pub space_weather: Vec<SpaceWeatherPeriod>,
+}
+
+/// Why the data could not be loaded.
+#[derive(Debug, Error)]
+pub enum SourceError {
+    /// A file could not be read.
+    #[error("{path}: {source}")]
+    Read {
+        /// The file.
+        path: String,
+        /// The reason.
+        source: std::io::Error,
+    },
+    /// A file's content was refused; `problems` names each row and field.
+    #[error("{path}: {problems}")]
+    Invalid {
+        /// The file.
+        path: String,
+        /// The offending values, `row R, field F: message`, `; `-separated.
+        problems: String,
+    },
+    /// `--satellite` and the name in `--satellite-file` differ.
+    #[error("--satellite {given} differs from the name {in_file:?} in {path}")]
+    NameMismatch {
+        /// `--satellite`.
+        given: String,
+        /// The name in the file.
+        in_file: String,
+        /// The file.
+        path: String,
+    },
+    /// Not a bundled satellite and no satellite file.
+    #[error(
+        "unknown satellite {0:?} (bundled: SCD1, SCD2; give --satellite-file FILE.json or --db PATH)"
+    )]
+    UnknownSatellite(String),
+    /// Bundled records asked for a satellite that has none.
+    #[error("no bundled records for {0:?} (give --records FILE.csv or --db PATH)")]
+    NoBundledRecords(String),
+    /// The bundled data could not be read.
+    #[error("bundled data: {0}")]
+    Bundled(String),
+    /// The database could not be opened or read.
+    #[error("database {path}: {message}")]
+    Store {
+        /// The file.
+        path: String,
+        /// What failed.
+        message: String,
+    },
+    /// Starting the runtime that reads the database failed.
+    #[error("starting the runtime: {0}")]
+    Runtime(std::io::Error),
+}
+
+/// At most this many offending values are named in a one-line error.
+const MAX_PROBLEMS_SHOWN: usize = 5;
+
+/// One line naming the row and field of each offending value.
+fn describe(errors: &[FieldError], fallback: &str) -> String {
+    if errors.is_empty() {
+        return fallback.to_owned();
+    }
+    let mut parts: Vec<String> = errors
+        .iter()
+        .take(MAX_PROBLEMS_SHOWN)
+        .map(|e| {
+            let mut p = String::new();
+            if let Some(r) = e.row {
+                p.push_str(&format!("row {r}, "));
+            }
+            if let Some(f) = &e.field {
+                p.push_str(&format!("field {f}: "));
+            }
+            p.push_str(&e.message);
+            p
+        })
+        .collect();
+    if errors.len() > MAX_PROBLEMS_SHOWN {
+        parts.push(format!("and {} more", errors.len() - MAX_PROBLEMS_SHOWN));
+    }
+    parts.join("; ")
+}
+
+fn invalid(path: &Path, e: &ApiError) -> SourceError {
+    let d = &e.detail;
+    let errors = if d.details.is_empty() {
+        vec![FieldError {
+            row: d.row,
+            field: d.field.clone(),
+            message: d.message.clone(),
+        }]
+    } else {
+        d.details.clone()
+    };
+    let mut problems = describe(&errors, &d.message);
+    if let Some(total) = d.total_errors
+        && (total as usize) > errors.len()
+    {
+        problems.push_str(&format!(" ({total} in all)"));
+    }
+    SourceError::Invalid {
+        path: path.display().to_string(),
+        problems,
+    }
+}
+
+fn read(path: &Path) -> Result<Vec<u8>, SourceError> {
+    std::fs::read(path).map_err(|source| SourceError::Read {
+        path: path.display().to_string(),
+        source,
+    })
+}
+
+/// Reads a records CSV as `POST …/records` with `text/csv` does: every bad value is
+/// named by its 1-based data row (the header not counted) and column.
+pub fn read_records_csv(path: &Path) -> Result<Vec<DailyRecord>, SourceError> {
+    let bytes = read(path)?;
+    let records = records_from_csv(&bytes).map_err(|e| invalid(path, &e))?;
+    if records.is_empty() {
+        return Err(SourceError::Invalid {
+            path: path.display().to_string(),
+            problems: "the file has no records".into(),
+        });
+    }
+    Ok(records)
+}
+
+/// Reads a satellite JSON file as `POST /api/v1/satellites` does (strict JSON, every
+/// value checked), naming the field at fault.
+pub fn read_satellite_json(path: &Path) -> Result<Satellite, SourceError> {
+    let bytes = read(path)?;
+    let dto: SatelliteDto =
+        crate::api::extract::parse_json(&bytes).map_err(|e| invalid(path, &e))?;
+    let satellite = Satellite::from(dto);
+    let errors = validate_satellite(&satellite);
+    if !errors.is_empty() {
+        return Err(SourceError::Invalid {
+            path: path.display().to_string(),
+            problems: describe(&errors, "invalid satellite"),
+        });
+    }
+    Ok(satellite)
+}
+
+fn bundled_satellite(name: &str) -> Result<Satellite, SourceError> {
+    crate::bundled::satellite(name).map_err(|_| SourceError::UnknownSatellite(name.to_owned()))
+}
+
+fn bundled_weather() -> Result<Vec<SpaceWeatherPeriod>, SourceError> {
+    crate::bundled::space_weather().map_err(|e| SourceError::Bundled(e.to_string()))
+}
+
+impl DataArgs {
+    /// Loads satellite `name` with its records (`need_records`: a command that predicts
+    /// needs them; `simulate` does not) and the space weather.
+    pub fn load(&self, name: &str, need_records: bool) -> Result<Loaded, SourceError> {
+        if let Some(db) = &self.db {
+            return load_store(db, name, need_records);
+        }
+        let satellite = match &self.satellite_file {
+            Some(path) => {
+                let s = read_satellite_json(path)?;
+                if s.name != name {
+                    return Err(SourceError::NameMismatch {
+                        given: name.to_owned(),
+                        in_file: s.name,
+                        path: path.display().to_string(),
+                    });
+                }
+                s
+            }
+            None => bundled_satellite(name)?,
+        };
+        let records = match &self.records {
+            Some(path) => read_records_csv(path)?,
+            None if need_records => crate::bundled::records(&satellite.name)
+                .map_err(|_| SourceError::NoBundledRecords(satellite.name.clone()))?,
+            None => Vec::new(),
+        };
+        Ok(Loaded {
+            satellite,
+            records,
+            space_weather: bundled_weather()?,
+        })
+    }
+}
+
+/// Reads satellite `name`, its records and the space weather from the database at
+/// `path`, opened read-only (nothing is created or migrated).
+fn load_store(path: &Path, name: &str, need_records: bool) -> Result<Loaded, SourceError> {
+    let fail = |message: String| SourceError::Store {
+        path: path.display().to_string(),
+        message,
+    };
+    if !path.is_file() {
+        return Err(fail("no such database file".into()));
+    }
+    let runtime = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .map_err(SourceError::Runtime)?;
+    runtime.block_on(async {
+        let store = Store::open_read_only(path)
+            .await
+            .map_err(|e| fail(e.to_string()))?;
+        let result = async {
+            let satellite = store.get_satellite(name).await?;
+            let records = if need_records {
+                store.list_records(name, None, None).await?
+            } else {
+                Vec::new()
+            };
+            let weather = store.list_space_weather().await?;
+            Ok::<_, StoreError>((satellite, records, weather))
+        }
+        .await;
+        store.close().await;
+        let (satellite, records, weather) = result.map_err(|e| fail(e.to_string()))?;
+        if need_records && records.is_empty() {
+            return Err(fail(format!("satellite {name:?} has no records")));
+        }
+        Ok(Loaded {
+            satellite,
+            records,
+            space_weather: weather.into_iter().map(SpaceWeatherPeriod::from).collect(),
+        })
+    })
+}

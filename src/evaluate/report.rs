@@ -1,0 +1,266 @@
+//! One evaluation request on one satellite's data, computed the same way wherever it is
+//! asked for (`spinaxis evaluate`, `GET /api/v1/satellites/{name}/evaluation`, a job):
+//! the model under evaluation beside `seed001` (and `combined` for `filter`), with the
+//! baselines `persistence` and `trend` that [`super::evaluate`] adds, on the same days.
+//! The [`EvaluationReport`] it returns is serialised as it is by every caller.
+
+use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
+use crate::estimate::filter::FilterPredictor;
+use crate::estimate::{EstimateError, FitConfig, SatelliteModel};
+use crate::model::{ModelContext, ModelError, ModelKind, Predictor, build};
+use crate::physics::igrf::{IGRF_MAX_DEGREE, IgrfModel};
+use crate::predict::Mode;
+use crate::work::{Cancelled, Work};
+use chrono::NaiveDate;
+use serde::Serialize;
+use thiserror::Error;
+
+use super::uncertainty::{LeadUncertaintyScore, score_uncertainty};
+use super::{Evaluation, evaluate};
+
+/// Default forecast lead scored from each start record in [`Mode::Forecast`] (days).
+pub const DEFAULT_EVALUATION_HORIZON_DAYS: u32 = 7;
+/// Default length of the record window each fit uses (days before the prediction).
+pub const DEFAULT_FIT_WINDOW_DAYS: i64 = 14;
+
+/// What to evaluate (the command line's flags and the API's query parameters).
+#[derive(Debug, Clone, PartialEq)]
+pub struct EvaluationRequest {
+    /// The model under evaluation.
+    pub model: ModelKind,
+    /// Daily-update, no-update or forecast (rolling origin).
+    pub mode: Mode,
+    /// The first prediction starts from the record of this date.
+    pub from: NaiveDate,
+    /// Last scored date.
+    pub to: NaiveDate,
+    /// Forecast mode: days ahead scored from each start record, in [1, 366].
+    pub horizon_days: u32,
+    /// Days of records before each prediction that the fit uses (≥ 1).
+    pub fit_window_days: i64,
+    /// Also fit a constant torque bias.
+    pub fit_bias: bool,
+    /// Also fit the solar-radiation torque coefficient κ.
+    pub fit_srp: bool,
+    /// Apply the short-memory axial-torque correction from recent spin-rate residuals.
+    pub spin_rate_memory: bool,
+    /// Degree of the IGRF field (1 = tilted dipole … 13).
+    pub field_degree: usize,
+}
+
+impl EvaluationRequest {
+    /// `model` in `mode` over [`from`, `to`] with every other setting at its default.
+    pub fn new(model: ModelKind, mode: Mode, from: NaiveDate, to: NaiveDate) -> Self {
+        Self {
+            model,
+            mode,
+            from,
+            to,
+            horizon_days: DEFAULT_EVALUATION_HORIZON_DAYS,
+            fit_window_days: DEFAULT_FIT_WINDOW_DAYS,
+            fit_bias: false,
+            fit_srp: false,
+            spin_rate_memory: true,
+            field_degree: IGRF_MAX_DEGREE,
+        }
+    }
+}
+
+/// The report: the evaluation of every model compared and, for `filter`, the scores of
+/// its uncertainty by lead (the fraction of scored days inside its 68 % and 90 %
+/// regions, the log predictive density). `spinaxis evaluate --format json` prints it and
+/// the API returns it.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct EvaluationReport {
+    /// `{"satellite", "mode", "from", "to", "models"}`.
+    #[serde(flatten)]
+    pub evaluation: Evaluation,
+    /// The filter's uncertainty scores by lead (only when `filter` is evaluated): per
+    /// lead, the fractions of scored days inside its 68 % and 90 % regions and the mean
+    /// log predictive density.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<Vec<Object>>)]
+    pub filter_uncertainty: Option<Vec<LeadUncertaintyScore>>,
+}
+
+/// Why an evaluation cannot be made.
+#[derive(Debug, Error)]
+pub enum EvaluationError {
+    /// A setting is out of range or the dates do not fit the records.
+    #[error("{field}: {message}")]
+    Invalid {
+        /// The setting (`from`, `to`, `horizon_days`, `fit_window_days`, `field_degree`).
+        field: &'static str,
+        /// What is wrong, with the value.
+        message: String,
+    },
+    /// The satellite has no records.
+    #[error("no records for {satellite}")]
+    NoRecords {
+        /// Its name.
+        satellite: String,
+    },
+    /// A model failed.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+    /// The evaluation was cancelled.
+    #[error(transparent)]
+    Cancelled(#[from] Cancelled),
+}
+
+fn invalid(field: &'static str, message: String) -> EvaluationError {
+    EvaluationError::Invalid { field, message }
+}
+
+/// Checks the request against the records: `from < to`, the horizon and the fit window
+/// in range, `from` a record date and the range overlapping the records.
+pub fn check_request(
+    satellite: &Satellite,
+    records: &[DailyRecord],
+    request: &EvaluationRequest,
+) -> Result<(), EvaluationError> {
+    if request.from >= request.to {
+        return Err(invalid(
+            "to",
+            format!("from {} must be before to {}", request.from, request.to),
+        ));
+    }
+    if !(1..=crate::predict::MAX_HORIZON_DAYS).contains(&request.horizon_days) {
+        return Err(invalid(
+            "horizon_days",
+            format!(
+                "{} must be in [1, {}]",
+                request.horizon_days,
+                crate::predict::MAX_HORIZON_DAYS
+            ),
+        ));
+    }
+    if request.fit_window_days < 1 {
+        return Err(invalid(
+            "fit_window_days",
+            format!("{} must be ≥ 1", request.fit_window_days),
+        ));
+    }
+    if !(1..=IGRF_MAX_DEGREE).contains(&request.field_degree) {
+        return Err(invalid(
+            "field_degree",
+            format!("{} must be in [1, {IGRF_MAX_DEGREE}]", request.field_degree),
+        ));
+    }
+    let (first, last) = match (records.first(), records.last()) {
+        (Some(f), Some(l)) => (f.date, l.date),
+        _ => {
+            return Err(EvaluationError::NoRecords {
+                satellite: satellite.name.clone(),
+            });
+        }
+    };
+    if request.to < first || request.from > last || !records.iter().any(|r| r.date == request.from)
+    {
+        return Err(invalid(
+            "from",
+            format!(
+                "{} must be a record date and the range must overlap the records ({first} to {last})",
+                request.from
+            ),
+        ));
+    }
+    Ok(())
+}
+
+/// Evaluates `request.model` on `records` (chronological) of `satellite` with the
+/// space weather `space_weather`, beside `seed001`, `persistence` and `trend` (and
+/// `combined` for `filter`); every fit sees only the records strictly before the days it
+/// is scored on. Checks `work` between the stages and reports them.
+pub fn run_evaluation(
+    satellite: &Satellite,
+    records: &[DailyRecord],
+    space_weather: &[SpaceWeatherPeriod],
+    request: &EvaluationRequest,
+    work: &Work,
+) -> Result<EvaluationReport, EvaluationError> {
+    check_request(satellite, records, request)?;
+    work.check()?;
+    let context = ModelContext {
+        space_weather,
+        orbit_records: records,
+        fit: FitConfig {
+            bias: request.fit_bias,
+            solar_radiation: request.fit_srp,
+            window_days: request.fit_window_days,
+            spin_rate_memory: request.spin_rate_memory,
+            ..FitConfig::default()
+        },
+        field_degree: request.field_degree,
+        ..ModelContext::new(satellite)
+    };
+    // The filter is kept as itself so that its uncertainty can be scored on the same
+    // passes (they are cached inside it).
+    let filter = if request.model == ModelKind::Filter {
+        let igrf = IgrfModel::bundled()
+            .map_err(EstimateError::from)
+            .map_err(ModelError::from)?;
+        Some(FilterPredictor::new(
+            SatelliteModel::from_satellite(satellite, igrf, request.field_degree)
+                .map_err(ModelError::from)?,
+        ))
+    } else {
+        None
+    };
+    // The model asked for, beside seed001 (`evaluate` adds persistence and trend), and
+    // beside combined for the filter.
+    let mut kinds = Vec::new();
+    if filter.is_none() {
+        kinds.push(request.model);
+    } else {
+        kinds.push(ModelKind::Combined);
+    }
+    if request.model != ModelKind::Seed001 {
+        kinds.push(ModelKind::Seed001);
+    }
+    let models = kinds
+        .into_iter()
+        .map(|k| build(k, &context))
+        .collect::<Result<Vec<_>, _>>()?;
+    let mut predictors: Vec<&dyn Predictor> = Vec::new();
+    if let Some(f) = &filter {
+        predictors.push(f);
+    }
+    predictors.extend(models.iter().map(|m| m.as_ref()));
+    work.report(0.0, &format!("{}: scoring", satellite.name));
+    let evaluation = evaluate(
+        &satellite.name,
+        &predictors,
+        records,
+        request.mode,
+        request.horizon_days,
+        request.from,
+        request.to,
+    )?;
+    work.check()?;
+    let filter_uncertainty = match &filter {
+        Some(f) => {
+            work.report(
+                0.9,
+                &format!("{}: scoring the filter's uncertainty", satellite.name),
+            );
+            Some(
+                score_uncertainty(
+                    f,
+                    records,
+                    request.mode,
+                    request.horizon_days,
+                    request.from,
+                    request.to,
+                )
+                .map_err(ModelError::from)?,
+            )
+        }
+        None => None,
+    };
+    work.report(1.0, &format!("{}: evaluated", satellite.name));
+    Ok(EvaluationReport {
+        evaluation,
+        filter_uncertainty,
+    })
+}

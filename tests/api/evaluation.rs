@@ -1,0 +1,118 @@
+//! `GET /api/v1/satellites/{name}/evaluation`: the same report as `spinaxis evaluate
+//! --db … --format json`, bounded and checked like the other long reads.
+
+use crate::support::bin::json;
+use crate::support::server::{start, start_with, temp_db};
+use reqwest::StatusCode;
+use spinaxis::config::Settings;
+
+const QUERY: &str = "model=seed001&mode=daily_update&from=2002-02-12&to=2002-02-20";
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn evaluation_over_http_is_what_the_command_line_prints() {
+    let (_dir, db) = temp_db();
+    let srv = start(&db).await;
+    let (s, api) = srv
+        .get(&format!("/api/v1/satellites/SCD2/evaluation?{QUERY}"))
+        .await;
+    assert_eq!(s, StatusCode::OK, "{api}");
+    let db_arg = db.to_str().unwrap().to_owned();
+    let cli = tokio::task::spawn_blocking(move || {
+        json(&[
+            "evaluate",
+            "--db",
+            &db_arg,
+            "--satellite",
+            "SCD2",
+            "--model",
+            "seed001",
+            "--mode",
+            "daily-update",
+            "--from",
+            "2002-02-12",
+            "--to",
+            "2002-02-20",
+            "--format",
+            "json",
+        ])
+    })
+    .await
+    .unwrap();
+    assert_eq!(api, cli);
+    assert_eq!(api["satellite"], "SCD2");
+    assert_eq!(api["mode"], "daily-update");
+    for m in ["seed001", "persistence", "trend"] {
+        let e = &api["models"][m];
+        assert!(e["mean_pointing_error_deg"].is_f64(), "{m}: {e}");
+        assert_eq!(e["by_lead_day"][0]["n"], 8, "{m}");
+    }
+    // Without from/to: the whole stored span.
+    let (s, all) = srv
+        .get("/api/v1/satellites/SCD1/evaluation?model=trend&mode=no_update")
+        .await;
+    assert_eq!(s, StatusCode::OK, "{all}");
+    assert_eq!(all["from"], "1993-07-24");
+    assert_eq!(all["to"], "1993-09-01");
+    srv.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn bad_evaluation_queries_name_the_parameter() {
+    let (_dir, db) = temp_db();
+    let mut settings = Settings::for_db(db.clone());
+    settings.max_range_days = 5;
+    let srv = start_with(settings).await;
+    let base = "/api/v1/satellites/SCD2/evaluation";
+    for (query, status, field) in [
+        ("mode=sideways", StatusCode::UNPROCESSABLE_ENTITY, "mode"),
+        (
+            "mode=daily_update&model=oracle",
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "model",
+        ),
+        (
+            "mode=daily_update&from=2002-02-14&to=2002-02-12",
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "to",
+        ),
+        (
+            "mode=daily_update&from=2002-02-01&to=2002-02-20",
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "to",
+        ),
+        (
+            "mode=daily_update&from=2002-02-31&to=2002-03-02",
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "from",
+        ),
+        (
+            "mode=daily_update&from=2001-01-01&to=2001-01-03",
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "from",
+        ),
+        (
+            "mode=forecast&from=2002-02-12&to=2002-02-14&horizon_days=0",
+            StatusCode::UNPROCESSABLE_ENTITY,
+            "horizon_days",
+        ),
+    ] {
+        let (s, v) = srv.get(&format!("{base}?{query}")).await;
+        assert_eq!(s, status, "{query}: {v}");
+        assert_eq!(v["error"]["field"], field, "{query}: {v}");
+    }
+    let (s, v) = srv
+        .get(&format!("{base}?mode=daily_update&colour=red"))
+        .await;
+    assert!(s.is_client_error(), "{v}");
+    let (s, _) = srv
+        .get("/api/v1/satellites/NOPE/evaluation?mode=daily_update")
+        .await;
+    assert_eq!(s, StatusCode::NOT_FOUND);
+    // Documented with every status it returns.
+    let (_, doc) = srv.get("/api/v1/openapi.json").await;
+    let op = &doc["paths"]["/api/v1/satellites/{name}/evaluation"]["get"];
+    for status in ["200", "400", "404", "422", "503"] {
+        assert!(op["responses"][status].is_object(), "{status}: {op}");
+    }
+    srv.stop().await;
+}

@@ -1,0 +1,55 @@
+// Browser test of the satellite page's evaluation table (GET /satellites/{name}/evaluation),
+// against the real `spinaxis serve` with a temporary database and Debian's Chromium.
+//
+// Run with tests/browser/run.sh (builds the binary, installs what is missing).
+
+"use strict";
+
+const { describe, before, after, test } = require("node:test");
+const assert = require("node:assert/strict");
+const { startServer, apiCall, launchBrowser, screenshot } = require("../lib/harness");
+
+/** Displayed figures are rounded to 4 decimals. */
+const SHOWN_TOL = 5e-5;
+
+describe("evaluation table in Chromium against spinaxis serve", () => {
+  let server;
+  let browser;
+  let page;
+
+  before(async () => {
+    server = await startServer();
+    browser = await launchBrowser();
+    page = await browser.context.newPage();
+  });
+
+  after(async () => {
+    if (browser) await browser.close();
+    if (server) await server.stop();
+  });
+
+  test("SCD1 evaluation of seed001 (no update) shows θ̄ and |ΔW| per model as the API reports them", async () => {
+    const api = await apiCall(server.base, "GET", "/satellites/SCD1/evaluation?model=seed001&mode=no_update");
+    assert.ok(api.ok, `GET evaluation → ${api.status} ${JSON.stringify(api.data)}`);
+
+    await page.goto(`${server.base}/satellite.html?name=SCD1`);
+    await page.waitForSelector("#eval-controls:not([hidden])");
+    await page.selectOption("#eval-model", "seed001");
+    await page.selectOption("#eval-mode", "no_update");
+    await page.click("#eval-form button[type=submit]");
+    await page.waitForSelector("#evaluation-table tbody tr", { timeout: 120000 });
+
+    const names = await page.locator("#evaluation-table tbody tr").evaluateAll((rows) => rows.map((r) => r.dataset.model));
+    assert.equal(names[0], "seed001", "the model asked for comes first");
+    assert.deepEqual([...names].sort(), Object.keys(api.data.models).sort(), "one row per model compared");
+    for (const m of ["persistence", "trend"]) assert.ok(names.includes(m), `${m} beside it`);
+    for (const m of names) {
+      const row = page.locator(`#evaluation-table tbody tr[data-model="${m}"]`);
+      const theta = Number(await row.locator("[data-field=theta]").innerText());
+      const dw = Number(await row.locator("[data-field=dw]").innerText());
+      assert.ok(Math.abs(theta - api.data.models[m].mean_pointing_error_deg) <= SHOWN_TOL, `${m} θ̄ ${theta}`);
+      assert.ok(Math.abs(dw - api.data.models[m].mean_abs_d_w_rpm) <= SHOWN_TOL, `${m} |ΔW| ${dw}`);
+    }
+    await screenshot(page, "evaluation");
+  });
+});
