@@ -10,6 +10,7 @@ pub mod auth;
 pub mod dto;
 pub mod elements;
 pub mod error;
+pub mod evaluation;
 pub mod extract;
 pub mod jobs;
 pub mod metrics;
@@ -163,6 +164,7 @@ fn api_routes() -> OpenApiRouter<AppState> {
         .routes(routes!(runs::list_runs))
         .routes(routes!(runs::get_run))
         .routes(routes!(runs::latest_predictions, runs::post_prediction))
+        .routes(routes!(evaluation::get_evaluation))
         .routes(routes!(simulations::post_simulation))
         .routes(routes!(
             space_weather::list_space_weather,

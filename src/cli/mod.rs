@@ -9,9 +9,11 @@ pub mod elements;
 pub mod evaluate;
 pub mod nightly;
 pub mod predict;
+pub mod progress;
 pub mod serve;
 pub mod simulate;
 pub mod space_weather;
+pub mod source;
 pub mod token;
 
 use crate::model::ModelKind;

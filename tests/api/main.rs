@@ -6,6 +6,7 @@ mod support;
 
 mod backup;
 mod elements;
+mod evaluation;
 mod jobs;
 mod metrics;
 mod service;
