@@ -2,13 +2,14 @@
 //! satellite's stored records and space weather — the computation and the JSON of
 //! `spinaxis evaluate --db … --format json` ([`crate::evaluate::report`]).
 
-use axum::http::{HeaderValue, StatusCode, header};
-use axum::response::{IntoResponse, Response};
+use axum::http::StatusCode;
+use axum::response::Response;
 use serde::Deserialize;
 
 use super::AppState;
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiPath, ApiQuery};
+use super::work_jobs::{JobOutput, WorkJob, blocking, cancelled_error};
 use super::records::{check_range, parse_date_param};
 use crate::domain::SpaceWeatherPeriod;
 use crate::evaluate::report::{
@@ -17,7 +18,6 @@ use crate::evaluate::report::{
 };
 use crate::model::{ModelError, ModelKind};
 use crate::predict::Mode;
-use crate::work::Work;
 use axum::extract::State;
 
 /// Query of `GET /evaluation`.
@@ -43,16 +43,6 @@ pub struct EvaluationQuery {
     pub horizon_days: Option<u32>,
 }
 
-/// Cancels the evaluation when the request goes away (client gone, time limit), so that
-/// its CPU work stops at the next check.
-struct CancelOnDrop(Work);
-
-impl Drop for CancelOnDrop {
-    fn drop(&mut self) {
-        self.0.cancel();
-    }
-}
-
 /// Maps an evaluation's refusal to the API.
 fn evaluation_error(e: EvaluationError) -> ApiError {
     let message = e.to_string();
@@ -67,7 +57,7 @@ fn evaluation_error(e: EvaluationError) -> ApiError {
             "evaluation_failed",
             message,
         ),
-        EvaluationError::Cancelled(c) => ApiError::internal(&c),
+        EvaluationError::Cancelled(_) => cancelled_error(),
     }
 }
 
@@ -77,11 +67,13 @@ fn evaluation_error(e: EvaluationError) -> ApiError {
 /// --format json` prints with the same settings: by model, the mean pointing error θ and
 /// |ΔW|, the statistics by lead day, the fits and every scored day. `from`–`to` spans at
 /// most `--max-range-days`; the computation (seconds of CPU for `combined` and `filter`)
-/// takes one of the slots of the long computations.
+/// runs as a job in one of the slots of the long computations (202 + `Location` when it
+/// outlasts `--sync-wait-ms`).
 #[utoipa::path(get, path = "/api/v1/satellites/{name}/evaluation", tag = "predictions",
     params(("name" = String, Path, description = "Satellite name"), EvaluationQuery),
     responses(
         (status = 200, description = "The evaluation report", body = EvaluationReport),
+        (status = 202, description = "Still running after `--sync-wait-ms`: the job (`Location: /api/v1/jobs/{id}`); the report is its result at `/api/v1/jobs/{id}/result`", body = WorkJob),
         (status = 400, body = ErrorBody), (status = 404, body = ErrorBody),
         (status = 422, body = ErrorBody), (status = 503, body = ErrorBody)))]
 pub async fn get_evaluation(
@@ -126,26 +118,15 @@ pub async fn get_evaluation(
         horizon_days: q.horizon_days.unwrap_or(DEFAULT_EVALUATION_HORIZON_DAYS),
         ..EvaluationRequest::new(model, mode, from, to)
     };
-    let _permit = state
-        .heavy_computations
-        .acquire()
+    state
+        .work_jobs
+        .run("evaluation", Some(name), true, move |work| async move {
+            let report = blocking(work, move |w| {
+                run_evaluation(&satellite, &records, &weather, &request, w)
+            })
+            .await?
+            .map_err(evaluation_error)?;
+            JobOutput::json(StatusCode::OK, &report)
+        })
         .await
-        .map_err(|e| ApiError::internal(&e))?;
-    let work = Work::new();
-    let _cancel = CancelOnDrop(work.clone());
-    let report = tokio::task::spawn_blocking(move || {
-        run_evaluation(&satellite, &records, &weather, &request, &work)
-    })
-    .await
-    .map_err(|e| ApiError::internal(&e))?
-    .map_err(evaluation_error)?;
-    let body = serde_json::to_vec_pretty(&report).map_err(|e| ApiError::internal(&e))?;
-    Ok((
-        [(
-            header::CONTENT_TYPE,
-            HeaderValue::from_static("application/json"),
-        )],
-        body,
-    )
-        .into_response())
 }

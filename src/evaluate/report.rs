@@ -236,6 +236,7 @@ pub fn run_evaluation(
         request.horizon_days,
         request.from,
         request.to,
+        &work.part(0.0, 0.9),
     )?;
     work.check()?;
     let filter_uncertainty = match &filter {
@@ -252,6 +253,7 @@ pub fn run_evaluation(
                     request.horizon_days,
                     request.from,
                     request.to,
+                    &work.part(0.9, 0.1),
                 )
                 .map_err(ModelError::from)?,
             )

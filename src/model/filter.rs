@@ -81,8 +81,9 @@ impl Predictor for Arc<FilterPredictor> {
         &self,
         history: &History,
         dates: &[NaiveDate],
+        work: &Work,
     ) -> Result<ModelPrediction, ModelError> {
-        self.as_ref().predict(history, dates)
+        self.as_ref().predict(history, dates, work)
     }
 }
 

@@ -576,6 +576,9 @@ fn a_combined_run_cancelled_from_another_thread_stops_inside_its_fits() {
     let r = worker.join().unwrap();
     assert!(matches!(r, Err(PredictError::Cancelled(_))), "{r:?}");
     assert!(canceller.progress().fraction < 1.0);
+}
+
+#[test]
 fn filter_rows_carry_their_uncertainty_and_persistence_rows_none() {
     let (sat, recs, sw) = scd2();
     let short = |model| PredictOptions {
@@ -584,7 +587,7 @@ fn filter_rows_carry_their_uncertainty_and_persistence_rows_none() {
         horizon_days: 3,
         ..opts(Mode::DailyUpdate, model)
     };
-    let run = predict(&sat, &recs, &sw, &short(ModelKind::Filter)).unwrap();
+    let run = predict(&sat, &recs, &sw, &short(ModelKind::Filter), &crate::work::Work::new()).unwrap();
     assert_eq!(run.rows.len(), 3 + 3);
     for r in &run.rows {
         let cone = r.axis_cone_90_deg.expect("cone");
@@ -606,7 +609,7 @@ fn filter_rows_carry_their_uncertainty_and_persistence_rows_none() {
         .map(|r| r.axis_cone_90_deg.unwrap())
         .collect();
     assert!(f.windows(2).all(|w| w[1] > w[0]), "{f:?}");
-    let run = predict(&sat, &recs, &sw, &short(ModelKind::Persistence)).unwrap();
+    let run = predict(&sat, &recs, &sw, &short(ModelKind::Persistence), &crate::work::Work::new()).unwrap();
     assert!(run.rows.iter().all(|r| r.axis_cone_90_deg.is_none()
         && r.w_sigma_rpm.is_none()
         && r.sun_aspect_sigma_deg.is_none()

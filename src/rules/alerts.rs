@@ -75,7 +75,7 @@ pub enum AlertKind {
 
 impl AlertKind {
     /// Every kind.
-    pub const ALL: [AlertKind; 5] = [
+    pub const ALL: [AlertKind; 6] = [
         AlertKind::SunAspectOutOfBand,
         AlertKind::MissingRecord,
         AlertKind::RecordSunAspectInconsistent,

@@ -831,6 +831,9 @@ async fn a_job_cancelled_while_it_computes_stops_and_is_marked_failed() {
         e.store.count_rows(JobsTable::PredictionRuns).await.unwrap(),
         0
     );
+}
+
+#[tokio::test]
 async fn a_filter_forecast_likely_to_leave_the_band_raises_an_alert_on_its_first_day_above_five_percent()
  {
     let e = env().await;
@@ -845,7 +848,7 @@ async fn a_filter_forecast_likely_to_leave_the_band_raises_an_alert_on_its_first
         })
     };
     let date = d("2002-02-09");
-    ran(runner().run(date, Trigger::Cli, false).await.unwrap());
+    ran(runner().run(date, Trigger::Cli, false, &spinaxis::work::Work::new()).await.unwrap());
     let forecast =
         |run: &spinaxis::store::runs::StoredRun| -> Vec<spinaxis::predict::PredictionRow> {
             run.rows
@@ -917,7 +920,7 @@ async fn a_filter_forecast_likely_to_leave_the_band_raises_an_alert_on_its_first
     let mut sat = e.store.get_satellite("SCD2").await.unwrap();
     sat.sun_aspect_max_deg = top;
     e.store.update_satellite("SCD2", &sat).await.unwrap();
-    ran(runner().run(date, Trigger::Cli, true).await.unwrap());
+    ran(runner().run(date, Trigger::Cli, true, &spinaxis::work::Work::new()).await.unwrap());
     let run = e
         .store
         .latest_run("SCD2", Mode::DailyUpdate)
@@ -966,7 +969,7 @@ async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
         for date in nights(first, 8) {
             let job = ran(e
                 .runner_with(|c| c.model = model)
-                .run(date, Trigger::Cli, false)
+                .run(date, Trigger::Cli, false, &spinaxis::work::Work::new())
                 .await
                 .unwrap());
             let sat = &job.summary.as_ref().unwrap()["satellites"][0];
@@ -978,7 +981,7 @@ async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
     // satellite, strictly from the scores of forecasts made before the latest record.
     let job = ran(e
         .runner_with(|c| c.model_by_track_record = true)
-        .run(d("2002-02-19"), Trigger::Cli, false)
+        .run(d("2002-02-19"), Trigger::Cli, false, &spinaxis::work::Work::new())
         .await
         .unwrap());
     let summary = job.summary.as_ref().unwrap();
