@@ -332,11 +332,14 @@ pub async fn post_prediction(
         Some(name.clone()),
         model.is_expensive(),
         move |work| async move {
+            let cancel = work.clone();
             let run = blocking(work, move |w| {
                 predict::predict(&satellite, &records, &weather, &engine_options, w)
             })
             .await?
             .map_err(predict_error)?;
+            // Cancelled while the last prediction ended: nothing is stored.
+            cancel.check().map_err(|_| cancelled_error())?;
             let stored = store_run(&state, name, req, model, parameters, horizon_days, run).await?;
             JobOutput::json(StatusCode::CREATED, &stored)
         },

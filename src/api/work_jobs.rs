@@ -371,10 +371,12 @@ impl WorkJobs {
         let Some(entry) = reg.jobs.get_mut(id) else {
             return;
         };
+        // A computation that ended before it saw its cancel has succeeded (its result may
+        // be stored); an error after a cancel is the cancel's.
         entry.state = match &outcome {
-            _ if work.is_cancelled() => JobState::Cancelled,
             Ok(_) => JobState::Succeeded,
             Err(e) if e.detail.code == "cancelled" => JobState::Cancelled,
+            Err(_) if work.is_cancelled() => JobState::Cancelled,
             Err(_) => JobState::Failed,
         };
         entry.outcome = Some(match (entry.state, outcome) {

@@ -796,7 +796,9 @@ async fn a_job_cancelled_while_it_computes_stops_and_is_marked_failed() {
             .run(d("2002-03-13"), Trigger::Api, false, &work)
             .await
     });
-    while !canceller.progress().stage.contains("computing runs") {
+    // The first satellite's runs are being computed: the runner's stage, then the
+    // engine's.
+    while canceller.progress().fraction <= 0.02 {
         tokio::time::sleep(std::time::Duration::from_millis(5)).await;
     }
     canceller.cancel();

@@ -305,11 +305,11 @@ async fn a_nightly_job_killed_mid_run_is_recovered_at_once_by_the_restarted_serv
         .await;
     assert_eq!(status, StatusCode::ACCEPTED, "{job}");
     let location = location.unwrap();
+    // Computing the first satellite's runs (the stage is then the engine's, "predicting
+    // from …").
     server
         .poll(&location, 60.0, |j| {
-            j["progress"]["stage"]
-                .as_str()
-                .is_some_and(|s| s.contains("computing runs"))
+            j["state"] == "running" && j["progress"]["fraction"].as_f64().unwrap_or(0.0) > 0.02
         })
         .await;
     let jobs = server.get("/api/v1/jobs").await;
