@@ -4,5 +4,7 @@
 #[path = "../support/mod.rs"]
 mod support;
 
+mod contention;
 mod jobs;
 mod service;
+mod strict;

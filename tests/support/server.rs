@@ -15,6 +15,8 @@ pub struct TestServer {
     pub base: String,
     pub store: Store,
     pub client: reqwest::Client,
+    /// The temporary folder holding the database, when the server made it ([`fresh`]).
+    pub dir: Option<tempfile::TempDir>,
     shutdown: Option<oneshot::Sender<()>>,
     task: tokio::task::JoinHandle<std::io::Result<()>>,
 }
@@ -33,9 +35,43 @@ pub async fn start(db: &Path) -> TestServer {
 }
 
 /// Starts the server with `settings`, serving the dashboard from the repository's `static/`.
-pub async fn start_with(mut settings: Settings) -> TestServer {
+pub async fn start_with(settings: Settings) -> TestServer {
+    start_with_busy_timeout(settings, None).await
+}
+
+/// Starts the server over a new database in its own temporary folder (bundled data
+/// loaded, kept as long as the server); `tune` may change the settings first.
+pub async fn fresh(tune: impl FnOnce(&mut Settings)) -> TestServer {
+    fresh_with_busy_timeout(tune, None).await
+}
+
+/// [`fresh`], the store opened with `busy_timeout` when given.
+pub async fn fresh_with_busy_timeout(
+    tune: impl FnOnce(&mut Settings),
+    busy_timeout: Option<std::time::Duration>,
+) -> TestServer {
+    let (dir, db) = temp_db();
+    let mut settings = Settings::for_db(db);
+    tune(&mut settings);
+    let mut srv = start_with_busy_timeout(settings, busy_timeout).await;
+    srv.dir = Some(dir);
+    srv
+}
+
+/// [`start_with`], the store reopened with `busy_timeout` (after the migrations and the
+/// bundled data) when given.
+pub async fn start_with_busy_timeout(
+    mut settings: Settings,
+    busy_timeout: Option<std::time::Duration>,
+) -> TestServer {
     settings.static_dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("static");
-    let store = api::open_store(&settings).await.expect("open store");
+    let mut store = api::open_store(&settings).await.expect("open store");
+    if let Some(busy) = busy_timeout {
+        store.close().await;
+        store = Store::open_with_busy_timeout(&settings.db, busy)
+            .await
+            .expect("reopen store");
+    }
     let listener = tokio::net::TcpListener::bind("127.0.0.1:0")
         .await
         .expect("bind");
@@ -49,6 +85,7 @@ pub async fn start_with(mut settings: Settings) -> TestServer {
         base,
         store,
         client: reqwest::Client::new(),
+        dir: None,
         shutdown: Some(tx),
         task,
     }
@@ -99,6 +136,47 @@ impl TestServer {
         (status, r.json().await.unwrap_or(Value::Null))
     }
 
+    /// A request with a bearer token and a raw body of the given content type (none
+    /// when `content_type` is `None`).
+    pub async fn raw(
+        &self,
+        method: Method,
+        path: &str,
+        token: &str,
+        content_type: Option<&str>,
+        body: impl Into<reqwest::Body>,
+    ) -> (StatusCode, Value) {
+        let mut req = self
+            .client
+            .request(method, self.url(path))
+            .bearer_auth(token)
+            .body(body);
+        if let Some(ct) = content_type {
+            req = req.header("content-type", ct);
+        }
+        let r = req.send().await.expect("request");
+        let status = r.status();
+        (status, r.json().await.unwrap_or(Value::Null))
+    }
+
+    /// A JSON request (`Content-Type: application/json`) with a bearer token.
+    pub async fn json(
+        &self,
+        method: Method,
+        path: &str,
+        token: &str,
+        body: &Value,
+    ) -> (StatusCode, Value) {
+        self.raw(
+            method,
+            path,
+            token,
+            Some("application/json"),
+            body.to_string(),
+        )
+        .await
+    }
+
     /// GET `path` as text: status, content type and body.
     pub async fn text(&self, path: &str) -> (StatusCode, String, String) {
         let r = self.client.get(self.url(path)).send().await.expect("GET");
@@ -134,4 +212,14 @@ impl TestServer {
         self.task.await.expect("join").expect("serve");
         self.store.close().await;
     }
+}
+
+/// Asserts a 422 whose error names `field`, with a message in the API's own words.
+#[track_caller]
+pub fn assert_422_naming(status: StatusCode, v: &Value, field: &str, what: &str) {
+    assert_eq!(status, StatusCode::UNPROCESSABLE_ENTITY, "{what}: {v}");
+    assert_eq!(v["error"]["field"], field, "{what}: {v}");
+    let message = v["error"]["message"].as_str().unwrap_or_default();
+    assert!(!message.is_empty(), "{what}: {v}");
+    assert!(!message.contains("premature end of input"), "{what}: {v}");
 }

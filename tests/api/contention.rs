@@ -2,8 +2,6 @@
 //! lock within the store's busy timeout answers 503 with `Retry-After` and a JSON error
 //! saying the store is busy — never 500 — and writes nothing.
 
-mod reliability_server;
-
 use std::time::Duration;
 
 use reqwest::StatusCode;
@@ -11,13 +9,18 @@ use serde_json::{Value, json};
 use spinaxis::store::Role;
 use sqlx::Connection;
 
-use reliability_server::{start, start_busy_timeout};
+use crate::support::server::{fresh as start, fresh_with_busy_timeout as start_busy_timeout};
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_held_write_lock_answers_503_with_retry_after_and_writes_nothing() {
     let srv = start_busy_timeout(|_| {}, Some(Duration::from_millis(300))).await;
     let op = srv.token("ops", Role::Operator).await;
-    let db = srv.dir.path().join("spinaxis.db");
+    let db = srv
+        .dir
+        .as_ref()
+        .expect("own folder")
+        .path()
+        .join("spinaxis.db");
     let mut holder = sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.display()))
         .await
         .expect("second connection");

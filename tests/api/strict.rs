@@ -3,14 +3,12 @@
 //! 500), duplicate JSON keys refused, content types enforced, `field` always named, and
 //! bulk-import error bodies capped.
 
-mod reliability_server;
-
 use reqwest::Method as M;
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 use spinaxis::store::Role;
 
-use reliability_server::{assert_422_naming, start};
+use crate::support::server::{assert_422_naming, fresh as start};
 
 /// A record body for `date`.
 fn record(date: &str) -> Value {
