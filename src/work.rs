@@ -74,11 +74,11 @@ impl Work {
     /// as 0); the stage is kept until the next report.
     pub fn report(&self, fraction: f64, stage: &str) {
         self.set_fraction(fraction);
-        if let Ok(mut s) = self.inner.stage.lock() {
-            if s.as_str() != stage {
-                s.clear();
-                s.push_str(stage);
-            }
+        if let Ok(mut s) = self.inner.stage.lock()
+            && s.as_str() != stage
+        {
+            s.clear();
+            s.push_str(stage);
         }
     }
 

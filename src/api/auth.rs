@@ -57,7 +57,7 @@ pub async fn create_token(
 ) -> StoreResult<Result<String, String>> {
     if !valid_token_name(name) {
         return Ok(Err(format!(
-            "invalid token name '{name}': use 1–64 letters, digits, '-', '_' or '.'"
+            "invalid token name '{name}': use 1–64 letters, digits, '-', '_' or '.', not starting with '.' (pattern {TOKEN_NAME_PATTERN})"
         )));
     }
     let token = match generate_token() {
@@ -70,9 +70,15 @@ pub async fn create_token(
     Ok(Ok(token))
 }
 
-/// Whether `name` is an acceptable token name.
+/// The token names accepted (the OpenAPI schema states the same pattern): a dot may
+/// stand inside a name (`ops.night`) but not first, so that a name is never `.` or `..`,
+/// which clients resolve away as a segment of `DELETE /tokens/{name}`.
+pub const TOKEN_NAME_PATTERN: &str = "^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$";
+
+/// Whether `name` matches [`TOKEN_NAME_PATTERN`].
 pub fn valid_token_name(name: &str) -> bool {
     (1..=64).contains(&name.len())
+        && !name.starts_with('.')
         && name
             .chars()
             .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
@@ -158,6 +164,10 @@ mod tests {
     fn token_names_are_restricted() {
         assert!(valid_token_name("ops-1.night_shift"));
         assert!(!valid_token_name(""));
+        assert!(!valid_token_name("."));
+        assert!(!valid_token_name(".."));
+        assert!(!valid_token_name(".hidden"));
+        assert!(valid_token_name("a..b"));
         assert!(!valid_token_name("a b"));
         assert!(!valid_token_name(&"x".repeat(65)));
     }

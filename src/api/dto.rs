@@ -762,7 +762,7 @@ pub struct ImportResponse {
 #[serde(deny_unknown_fields)]
 pub struct PredictionRequest {
     /// `daily_update` or `no_update`.
-    #[schema(value_type = String, example = "daily_update")]
+    #[schema(schema_with = super::openapi_truth::mode_schema)]
     #[serde(with = "crate::predict::mode::stored")]
     pub mode: crate::predict::Mode,
     /// Model: `seed001` (default), `seed001-as-published`, `persistence`, `trend` or

@@ -51,7 +51,8 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     let mut de = serde_json::Deserializer::from_slice(bytes);
     let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| json_error(&e, bytes))?;
     de.end().map_err(|e| {
-        ApiError::bad_request("invalid_json", format!("invalid JSON: {e}")).with_field("body")
+        ApiError::bad_request("invalid_json", super::validate::syntax_message(&e))
+            .with_field("body")
     })?;
     super::validate::check_duplicate_keys(bytes)?;
     Ok(value)
@@ -91,7 +92,7 @@ fn json_error(e: &serde_path_to_error::Error<serde_json::Error>, bytes: &[u8]) -
         {
             super::validate::shape_error(&path)
         }
-        _ => ApiError::bad_request("invalid_json", format!("invalid JSON: {inner}"))
+        _ => ApiError::bad_request("invalid_json", super::validate::syntax_message(inner))
             .with_field("body"),
     }
 }

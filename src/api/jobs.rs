@@ -111,7 +111,7 @@ pub struct JobsQuery {
 
 /// Jobs, newest first.
 #[utoipa::path(get, path = "/api/v1/jobs", tag = "jobs",
-    params(("limit" = Option<i64>, Query, description = "At most this many (default 50, max 1000)")),
+    params(("limit" = Option<i64>, Query, minimum = 1, maximum = 1000, description = "At most this many (default 50, max 1000)")),
     responses((status = 200, body = Vec<Job>), (status = 400, body = ErrorBody)))]
 pub async fn list_jobs(
     State(state): State<AppState>,

@@ -163,6 +163,10 @@ fn api_routes() -> OpenApiRouter<AppState> {
 pub fn openapi() -> utoipa::openapi::OpenApi {
     let mut doc = api_routes().into_openapi();
     openapi_truth::document_shared_statuses(&mut doc);
+    openapi_truth::document_request_bounds(
+        &mut doc,
+        Settings::for_db(Default::default()).max_simulation_s,
+    );
     doc
 }
 
@@ -172,6 +176,7 @@ pub fn openapi() -> utoipa::openapi::OpenApi {
 pub fn app(state: AppState) -> Router {
     let (api, mut openapi) = api_routes().split_for_parts();
     openapi_truth::document_shared_statuses(&mut openapi);
+    openapi_truth::document_request_bounds(&mut openapi, state.settings.max_simulation_s);
     let openapi_json = Bytes::from(openapi.to_pretty_json().unwrap_or_else(|_| "{}".into()));
     let limit = state.settings.body_limit_bytes;
     let timeout = Duration::from_secs(state.settings.request_timeout_s);

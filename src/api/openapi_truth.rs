@@ -3,11 +3,162 @@
 //! statuses that the shared layers answer for every operation (malformed input, token,
 //! body limit, content type, validation, time limit, a busy store).
 
+use utoipa::Number;
 use utoipa::openapi::path::Operation;
-use utoipa::openapi::schema::{ArrayBuilder, ObjectBuilder, Type};
-use utoipa::openapi::{ContentBuilder, HeaderBuilder, OpenApi, Ref, ResponseBuilder};
+use utoipa::openapi::schema::{ArrayBuilder, ArrayItems, ObjectBuilder, Schema, Type};
+use utoipa::openapi::{ContentBuilder, HeaderBuilder, OpenApi, Ref, RefOr, ResponseBuilder};
 
-use super::validate::{MAX_INERTIA_KG_M2, MAX_STATIC_MARGIN_M};
+use super::validate::{MAX_F107_SFU, MAX_INERTIA_KG_M2, MAX_KP, MAX_STATIC_MARGIN_M};
+use crate::simulation::{MAX_ATOL, MAX_RTOL, MAX_SPIN_RATE_RPM, MIN_ATOL, MIN_RTOL};
+
+/// A prediction mode as the API writes it: `daily_update` or `no_update`.
+pub fn mode_schema() -> ObjectBuilder {
+    ObjectBuilder::new()
+        .schema_type(Type::String)
+        .enum_values(Some(["daily_update", "no_update"]))
+        .description(Some("`daily_update` or `no_update`"))
+}
+
+/// Bounds of a number: `(minimum, exclusive?)`, `(maximum, exclusive?)`.
+type Bounds = (Option<(f64, bool)>, Option<(f64, bool)>);
+
+fn set_bounds(schema: &mut Schema, (lo, hi): Bounds) {
+    match schema {
+        Schema::Object(o) => {
+            if let Some((v, exclusive)) = lo {
+                if exclusive {
+                    o.exclusive_minimum = Some(Number::Float(v));
+                } else {
+                    o.minimum = Some(Number::Float(v));
+                }
+            }
+            if let Some((v, exclusive)) = hi {
+                if exclusive {
+                    o.exclusive_maximum = Some(Number::Float(v));
+                } else {
+                    o.maximum = Some(Number::Float(v));
+                }
+            }
+        }
+        Schema::Array(a) => {
+            if let ArrayItems::RefOrSchema(items) = &mut a.items
+                && let RefOr::T(item) = items.as_mut()
+            {
+                set_bounds(item, (lo, hi));
+            }
+        }
+        Schema::OneOf(one) => {
+            for item in &mut one.items {
+                if let RefOr::T(s) = item {
+                    set_bounds(s, (lo, hi));
+                }
+            }
+        }
+        _ => {}
+    }
+}
+
+/// The property `prop` of the component schema `component`, if it is inline.
+fn property<'a>(doc: &'a mut OpenApi, component: &str, prop: &str) -> Option<&'a mut Schema> {
+    let schemas = &mut doc.components.as_mut()?.schemas;
+    let RefOr::T(Schema::Object(o)) = schemas.get_mut(component)? else {
+        return None;
+    };
+    match o.properties.get_mut(prop)? {
+        RefOr::T(s) => Some(s),
+        RefOr::Ref(_) => None,
+    }
+}
+
+/// States, in the document, the ranges the server checks on request values that are not
+/// annotated on their types: the simulation request's (`crate::simulation`'s limits, the
+/// duration up to this server's `--max-simulation-s`), the quaternion's components and a
+/// prediction's `space_weather_override` (those of the stored space weather).
+pub fn document_request_bounds(doc: &mut OpenApi, max_simulation_s: f64) {
+    let inclusive = |v: f64| Some((v, false));
+    let exclusive = |v: f64| Some((v, true));
+    let max_rate_rad_s = crate::units::rad_s_from_rpm(MAX_SPIN_RATE_RPM);
+    let bounds: [(&str, &str, Bounds); 15] = [
+        (
+            "SimulationRequest",
+            "duration_s",
+            (exclusive(0.0), inclusive(max_simulation_s)),
+        ),
+        ("SimulationRequest", "output_step_s", (exclusive(0.0), None)),
+        (
+            "SimulationRequest",
+            "rtol",
+            (inclusive(MIN_RTOL), inclusive(MAX_RTOL)),
+        ),
+        (
+            "SimulationRequest",
+            "atol",
+            (inclusive(MIN_ATOL), inclusive(MAX_ATOL)),
+        ),
+        (
+            "SimulationRequest",
+            "spin_rate_rpm",
+            (exclusive(0.0), inclusive(MAX_SPIN_RATE_RPM)),
+        ),
+        (
+            "SimulationRequest",
+            "alpha_deg",
+            (inclusive(0.0), exclusive(360.0)),
+        ),
+        (
+            "SimulationRequest",
+            "delta_deg",
+            (inclusive(-90.0), inclusive(90.0)),
+        ),
+        (
+            "SimulationRequest",
+            "true_anomaly_deg",
+            (inclusive(-360.0), inclusive(360.0)),
+        ),
+        (
+            "SimulationRequest",
+            "body_rates_rad_s",
+            (inclusive(-max_rate_rad_s), inclusive(max_rate_rad_s)),
+        ),
+        ("QuaternionDto", "q1", (inclusive(-1.0), inclusive(1.0))),
+        ("QuaternionDto", "q2", (inclusive(-1.0), inclusive(1.0))),
+        ("QuaternionDto", "q3", (inclusive(-1.0), inclusive(1.0))),
+        ("QuaternionDto", "q4", (inclusive(-1.0), inclusive(1.0))),
+        (
+            "SpaceWeatherOverride",
+            "f107_sfu",
+            (exclusive(0.0), exclusive(MAX_F107_SFU)),
+        ),
+        (
+            "SpaceWeatherOverride",
+            "f107_81d_sfu",
+            (exclusive(0.0), exclusive(MAX_F107_SFU)),
+        ),
+    ];
+    for (component, prop, b) in bounds {
+        if let Some(s) = property(doc, component, prop) {
+            set_bounds(s, b);
+        }
+    }
+    if let Some(s) = property(doc, "SpaceWeatherOverride", "kp") {
+        set_bounds(s, (inclusive(0.0), inclusive(MAX_KP)));
+    }
+    match property(doc, "SimulationRequest", "body_rates_rad_s") {
+        Some(Schema::Array(a)) => {
+            a.min_items = Some(3);
+            a.max_items = Some(3);
+        }
+        Some(Schema::OneOf(one)) => {
+            for item in &mut one.items {
+                if let RefOr::T(Schema::Array(a)) = item {
+                    a.min_items = Some(3);
+                    a.max_items = Some(3);
+                }
+            }
+        }
+        _ => {}
+    }
+}
 
 /// `inertia_kg_m2`: exactly three numbers, each in (0, 1e8] kg·m².
 pub fn inertia_schema() -> ArrayBuilder {
@@ -135,6 +286,197 @@ pub fn document_shared_statuses(doc: &mut OpenApi) {
                     "The store is busy with other writes; retry after Retry-After seconds",
                 );
             }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use serde_json::Value;
+
+    /// Request properties whose number has no upper bound, and why.
+    const UNBOUNDED_ABOVE: [(&str, &str); 2] = [
+        // Any step past the duration gives the one last row.
+        ("SimulationRequest", "output_step_s"),
+        // Any finite P is physics; its sign is checked against allow_negative_eddy.
+        ("SimulationRequest", "eddy_coefficient_m4_ohm"),
+    ];
+    /// Request properties whose number has no lower bound, and why.
+    const UNBOUNDED_BELOW: [(&str, &str); 1] = [("SimulationRequest", "eddy_coefficient_m4_ohm")];
+
+    fn doc() -> Value {
+        serde_json::to_value(super::super::openapi()).unwrap()
+    }
+
+    fn resolve<'a>(doc: &'a Value, s: &'a Value) -> &'a Value {
+        match s["$ref"].as_str() {
+            Some(r) => &doc["components"]["schemas"][r.trim_start_matches("#/components/schemas/")],
+            None => s,
+        }
+    }
+
+    fn is_number(s: &Value) -> bool {
+        let t = &s["type"];
+        ["number", "integer"]
+            .iter()
+            .any(|n| t == n || t.as_array().is_some_and(|a| a.iter().any(|x| x == n)))
+    }
+
+    /// Every number a request body carries, as (component, property, schema).
+    fn request_numbers(doc: &Value) -> Vec<(String, String, Value)> {
+        let mut todo: Vec<String> = Vec::new();
+        for item in doc["paths"].as_object().unwrap().values() {
+            for op in item.as_object().unwrap().values() {
+                let s = &op["requestBody"]["content"]["application/json"]["schema"];
+                let s = if s["items"].is_object() {
+                    &s["items"]
+                } else {
+                    s
+                };
+                if let Some(r) = s["$ref"].as_str() {
+                    todo.push(r.trim_start_matches("#/components/schemas/").to_owned());
+                }
+            }
+        }
+        let mut seen = std::collections::HashSet::new();
+        let mut out = Vec::new();
+        while let Some(name) = todo.pop() {
+            if !seen.insert(name.clone()) {
+                continue;
+            }
+            let schema = &doc["components"]["schemas"][&name];
+            for (prop, p) in schema["properties"].as_object().into_iter().flatten() {
+                for branch in p["oneOf"]
+                    .as_array()
+                    .cloned()
+                    .unwrap_or_else(|| vec![p.clone()])
+                {
+                    if let Some(r) = branch["$ref"].as_str() {
+                        todo.push(r.trim_start_matches("#/components/schemas/").to_owned());
+                    }
+                    let leaf = if branch["items"].is_object() {
+                        resolve(doc, &branch["items"]).clone()
+                    } else {
+                        branch.clone()
+                    };
+                    if let Some(r) = leaf["$ref"].as_str() {
+                        todo.push(r.trim_start_matches("#/components/schemas/").to_owned());
+                    }
+                    if is_number(&leaf) {
+                        out.push((name.clone(), prop.clone(), leaf));
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn every_number_of_a_request_body_states_its_range() {
+        let doc = doc();
+        let numbers = request_numbers(&doc);
+        assert!(numbers.len() > 30, "{} numbers found", numbers.len());
+        for (component, prop, s) in numbers {
+            let key = (component.as_str(), prop.as_str());
+            let lower = s.get("minimum").is_some() || s.get("exclusiveMinimum").is_some();
+            let upper = s.get("maximum").is_some() || s.get("exclusiveMaximum").is_some();
+            assert!(
+                lower || UNBOUNDED_BELOW.contains(&key),
+                "{component}.{prop}: no lower bound: {s}"
+            );
+            assert!(
+                upper || UNBOUNDED_ABOVE.contains(&key),
+                "{component}.{prop}: no upper bound: {s}"
+            );
+        }
+    }
+
+    #[test]
+    fn bodies_are_required_modes_are_enums_and_every_shared_status_is_documented() {
+        let doc = doc();
+        for (path, item) in doc["paths"].as_object().unwrap() {
+            for (method, op) in item.as_object().unwrap() {
+                let responses = &op["responses"];
+                let has = |status: &str| responses.get(status).is_some();
+                if let Some(body) = op.get("requestBody") {
+                    // `POST /jobs/nightly` alone also runs without a body.
+                    if path != "/api/v1/jobs/nightly" {
+                        assert_eq!(body["required"], true, "{method} {path}: body required");
+                    }
+                    for s in ["400", "413", "415", "422"] {
+                        assert!(has(s), "{method} {path} documents {s}");
+                    }
+                }
+                if op
+                    .get("security")
+                    .is_some_and(|s| s.as_array().is_some_and(|a| !a.is_empty()))
+                {
+                    assert!(
+                        has("401") && has("403"),
+                        "{method} {path} documents 401/403"
+                    );
+                }
+                if path.contains('{') {
+                    assert!(has("404"), "{method} {path} documents 404");
+                }
+                if path != "/health" {
+                    assert!(has("503"), "{method} {path} documents 503");
+                    assert!(
+                        responses["503"]["headers"].get("Retry-After").is_some(),
+                        "{method} {path}: 503 has Retry-After"
+                    );
+                }
+                for p in op["parameters"].as_array().into_iter().flatten() {
+                    let is_path_param =
+                        path.contains(&format!("{{{}}}", p["name"].as_str().unwrap()));
+                    let expected = if is_path_param { "path" } else { "query" };
+                    assert_eq!(p["in"], expected, "{method} {path} parameter {}", p["name"]);
+                    if !is_path_param {
+                        assert_ne!(
+                            p["required"], true,
+                            "{method} {path} {}: optional",
+                            p["name"]
+                        );
+                    }
+                    if p["name"] == "mode" {
+                        assert_eq!(
+                            p["schema"]["enum"],
+                            serde_json::json!(["daily_update", "no_update"])
+                        );
+                    }
+                }
+            }
+        }
+        let mode = &doc["components"]["schemas"]["PredictionRequest"]["properties"]["mode"];
+        assert_eq!(
+            mode["enum"],
+            serde_json::json!(["daily_update", "no_update"]),
+            "{mode}"
+        );
+        for (schema, prop) in [
+            ("SatelliteDto", "inertia_kg_m2"),
+            ("SatelliteDto", "static_margin_m"),
+            ("SimulationRequest", "body_rates_rad_s"),
+        ] {
+            let a = &doc["components"]["schemas"][schema]["properties"][prop];
+            let a = a["oneOf"]
+                .as_array()
+                .and_then(|o| o.iter().find(|b| b["type"] != "null"))
+                .unwrap_or(a);
+            assert_eq!(
+                (a["minItems"].as_u64(), a["maxItems"].as_u64()),
+                (Some(3), Some(3)),
+                "{schema}.{prop}: {a}"
+            );
+        }
+        // Every component referenced is defined.
+        let text = doc.to_string();
+        for r in text.split("\"#/components/schemas/").skip(1) {
+            let name = &r[..r.find('"').unwrap()];
+            assert!(
+                doc["components"]["schemas"].get(name).is_some(),
+                "{name} is referenced but not defined"
+            );
         }
     }
 }

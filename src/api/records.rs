@@ -48,6 +48,7 @@ pub fn check_range(
 
 /// Query of `GET /records`.
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct RecordsQuery {
     /// First date (inclusive), YYYY-MM-DD.
@@ -84,9 +85,11 @@ pub async fn list_records(
 
 /// Query of `POST /records`.
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct ImportQuery {
     /// `error` (default: an already-stored date fails the import with 409) or `replace`.
+    #[param(inline)]
     pub on_conflict: Option<OnConflict>,
 }
 

@@ -163,10 +163,11 @@ pub async fn list_models() -> Json<Vec<ModelDto>> {
 
 /// Query of `GET /predictions`.
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct PredictionsQuery {
     /// `daily_update` (default) or `no_update`.
-    #[param(value_type = Option<String>)]
+    #[param(schema_with = super::openapi_truth::mode_schema, required = false)]
     #[serde(default, with = "crate::predict::mode::stored_opt")]
     pub mode: Option<Mode>,
 }
@@ -275,6 +276,7 @@ pub async fn post_prediction(
             .map_err(|e: String| ApiError::invalid_field("model", e))?,
     };
     check_range(req.from, req.to, state.settings.max_range_days)?;
+    super::validate::check_space_weather_override(req.space_weather_override.as_ref())?;
     let horizon_days = req.horizon_days.unwrap_or(predict::DEFAULT_HORIZON_DAYS);
     if horizon_days > predict::MAX_HORIZON_DAYS {
         return Err(ApiError::invalid_field(
@@ -287,6 +289,13 @@ pub async fn post_prediction(
     }
     let satellite = state.store.get_satellite(&name).await?;
     let records = state.store.list_records(&name, None, None).await?;
+    super::validate::check_defaulted_range(
+        req.from,
+        req.to,
+        records.first().map(|r| r.date),
+        records.last().map(|r| r.date),
+        state.settings.max_range_days,
+    )?;
     let weather: Vec<SpaceWeatherPeriod> = state
         .store
         .list_space_weather()

@@ -91,6 +91,7 @@ pub async fn put_satellite(
 
 /// Query of `DELETE /satellites/{name}`.
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct DeleteQuery {
     /// Also delete the satellite's records (default false: 409 while it has any).

@@ -25,7 +25,7 @@ use crate::simulation::{
 /// for a slot (one per core of the target host).
 pub const MAX_CONCURRENT_SIMULATIONS: usize = 2;
 /// Most output rows one simulation may produce.
-pub const MAX_OUTPUT_ROWS: f64 = 20_000.0;
+pub const MAX_OUTPUT_ROWS: f64 = crate::simulation::MAX_OUTPUT_ROWS;
 
 /// Which runs to make.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize, ToSchema)]
@@ -226,7 +226,7 @@ pub fn simulation_spec(req: &SimulationRequest, max_s: f64) -> Result<Simulation
         .map(parse_epoch)
         .transpose()
         .map_err(simulation_error)?;
-    Ok(SimulationSpec {
+    let spec = SimulationSpec {
         duration_s: req.duration_s,
         output_step_s: req.output_step_s,
         torque: match req.torque {
@@ -253,7 +253,9 @@ pub fn simulation_spec(req: &SimulationRequest, max_s: f64) -> Result<Simulation
             DipoleDto::Igrf => DipoleStrength::Igrf,
             DipoleDto::Wertz => DipoleStrength::Wertz,
         },
-    })
+    };
+    spec.check_bounds(None).map_err(simulation_error)?;
+    Ok(spec)
 }
 
 /// Runs the numerical propagator for a satellite (seed 000) and returns the time series:

@@ -39,7 +39,8 @@ impl From<TokenInfo> for TokenDto {
 #[derive(Debug, Deserialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct CreateTokenRequest {
-    /// Unique name: 1–64 letters, digits, '-', '_' or '.'.
+    /// Unique name: 1–64 letters, digits, '-', '_' or '.', not starting with '.'.
+    #[schema(pattern = "^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$")]
     pub name: String,
     /// `operator` or `admin`.
     #[schema(example = "operator")]

@@ -8,6 +8,7 @@ use std::collections::HashSet;
 use std::fmt;
 
 use axum::http::StatusCode;
+use chrono::NaiveDate;
 use serde::de::{DeserializeSeed, Deserializer, MapAccess, SeqAccess, Visitor};
 
 use super::error::{ApiError, FieldError};
@@ -36,6 +37,8 @@ pub const MAX_SEMI_MAJOR_AXIS_M: f64 = 1e9;
 pub const MAX_NORAD_ID: u32 = 999_999_999;
 /// Largest F10.7 accepted (sfu, exclusive); the record daily value is ~460 sfu.
 pub const MAX_F107_SFU: f64 = 1000.0;
+/// Largest planetary index Kp (the scale ends at 9).
+pub const MAX_KP: f64 = 9.0;
 
 /// At most this many offending values are listed in an error's `details`; `total_errors`
 /// gives how many there were.
@@ -255,6 +258,28 @@ fn between<'a>(s: &'a str, start: &str, end: &str) -> Option<&'a str> {
     Some(&rest[..rest.find(end)?])
 }
 
+/// A body that is not JSON, in the API's words with the place (1-based line and column).
+pub fn syntax_message(e: &serde_json::Error) -> String {
+    let what = match e.classify() {
+        serde_json::error::Category::Eof => "it ends before its value is complete",
+        serde_json::error::Category::Io => "it could not be read",
+        _ => match strip_position(&e.to_string()) {
+            "trailing characters" => "more follows its value",
+            "expected value" => "a value is missing or malformed",
+            "key must be a string" => "an object key is not a string",
+            "control character (\\u0000-\\u001F) found while parsing a string" => {
+                "a string holds a raw control character"
+            }
+            _ => "it is malformed",
+        },
+    };
+    format!(
+        "the body is not valid JSON: {what} (line {}, column {})",
+        e.line(),
+        e.column()
+    )
+}
+
 /// Drops serde_json's " at line L column C" suffix.
 fn strip_position(raw: &str) -> &str {
     match raw.rfind(" at line ") {
@@ -276,6 +301,65 @@ pub fn shape_error(path: &str) -> ApiError {
         field,
         "more values than the field's fixed length (see maxItems in the OpenAPI document)",
     )
+}
+
+/// The span of a prediction run whose `from` or `to` is left out (they default to the
+/// first and last stored record, `first` and `last`) obeys the same `max_days` as an
+/// explicit range (checked by `records::check_range`): 422 naming the defaulted end.
+pub fn check_defaulted_range(
+    from: Option<NaiveDate>,
+    to: Option<NaiveDate>,
+    first: Option<NaiveDate>,
+    last: Option<NaiveDate>,
+    max_days: u32,
+) -> Result<(), ApiError> {
+    if from.is_some() && to.is_some() {
+        return Ok(());
+    }
+    let (Some(f), Some(t)) = (from.or(first), to.or(last)) else {
+        return Ok(());
+    };
+    let days = (t - f).num_days();
+    if days <= i64::from(max_days) {
+        return Ok(());
+    }
+    let field = if from.is_none() { "from" } else { "to" };
+    Err(ApiError::invalid_field(
+        field,
+        format!(
+            "{field} left out: the run would span the stored records {f} – {t}, {days} days; \
+             at most {max_days} (the server's --max-range-days): give from and to"
+        ),
+    ))
+}
+
+/// A prediction's `space_weather_override` has the bounds of the stored space weather:
+/// F10.7 and its 81-day mean in (0, [`MAX_F107_SFU`]) sfu, Kp in [0, 9] (422 naming the
+/// field).
+pub fn check_space_weather_override(
+    o: Option<&crate::predict::SpaceWeatherOverride>,
+) -> Result<(), ApiError> {
+    let Some(o) = o else {
+        return Ok(());
+    };
+    for (field, x) in [
+        ("space_weather_override.f107_sfu", o.f107_sfu),
+        ("space_weather_override.f107_81d_sfu", o.f107_81d_sfu),
+    ] {
+        if !(x.is_finite() && x > 0.0 && x < MAX_F107_SFU) {
+            return Err(ApiError::invalid_field(
+                field,
+                format!("{x} is outside (0, {MAX_F107_SFU}) sfu"),
+            ));
+        }
+    }
+    if !(o.kp.is_finite() && (0.0..=MAX_KP).contains(&o.kp)) {
+        return Err(ApiError::invalid_field(
+            "space_weather_override.kp",
+            format!("{} is outside [0, {MAX_KP}]", o.kp),
+        ));
+    }
+    Ok(())
 }
 
 /// Keeps the first [`MAX_ERROR_DETAILS`] offending values; returns how many there were.
@@ -302,6 +386,36 @@ mod tests {
         let e = check_duplicate_keys(br#"[{"date":"x"},{"w_rpm":1,"w_rpm":2}]"#).unwrap_err();
         assert_eq!(e.detail.field.as_deref(), Some("w_rpm"));
         assert_eq!(e.detail.row, Some(2));
+    }
+
+    #[test]
+    fn json_syntax_errors_are_said_in_words_with_the_place() {
+        let e = serde_json::from_slice::<serde_json::Value>(b"{").unwrap_err();
+        assert_eq!(
+            syntax_message(&e),
+            "the body is not valid JSON: it ends before its value is complete (line 1, column 1)"
+        );
+        let e = serde_json::from_slice::<serde_json::Value>(b"[1] x").unwrap_err();
+        assert!(syntax_message(&e).contains("more follows its value"));
+    }
+
+    #[test]
+    fn a_defaulted_range_obeys_the_longest_range() {
+        let d = |s: &str| crate::domain::parse_date(s).ok();
+        let (first, last) = (d("1993-07-24"), d("1993-09-01"));
+        assert!(check_defaulted_range(None, None, first, last, 40).is_ok());
+        let e = check_defaulted_range(None, None, first, last, 10).unwrap_err();
+        assert_eq!(e.detail.field.as_deref(), Some("from"));
+        assert!(
+            e.detail.message.contains("at most 10"),
+            "{}",
+            e.detail.message
+        );
+        let e = check_defaulted_range(d("1993-08-01"), None, first, last, 10).unwrap_err();
+        assert_eq!(e.detail.field.as_deref(), Some("to"));
+        assert!(check_defaulted_range(None, d("1993-07-30"), first, last, 10).is_ok());
+        assert!(check_defaulted_range(d("1993-07-01"), d("1993-09-01"), first, last, 1).is_ok());
+        assert!(check_defaulted_range(None, None, None, None, 1).is_ok());
     }
 
     #[test]

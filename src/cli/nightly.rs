@@ -21,8 +21,9 @@ use crate::store::jobs::JobStatus;
 /// Flags of `spinaxis nightly`.
 #[derive(Debug, Clone, Args)]
 pub struct NightlyArgs {
-    /// The job's date (records up to this date are used); default today (UTC).
-    #[arg(long)]
+    /// The job's date, YYYY-MM-DD within the accepted years (records up to this date are
+    /// used); default today (UTC).
+    #[arg(long, value_name = "DATE", value_parser = crate::domain::parse_date)]
     pub date: Option<NaiveDate>,
     /// SQLite database file (created and migrated if missing).
     #[arg(long, env = "SPINAXIS_DB", default_value = "spinaxis.db")]

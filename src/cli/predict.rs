@@ -24,10 +24,10 @@ pub struct PredictArgs {
     #[arg(long, value_enum, default_value = "seed001")]
     pub model: ModelKind,
     /// First record date used (YYYY-MM-DD); default: the first record.
-    #[arg(long, value_name = "DATE")]
+    #[arg(long, value_name = "DATE", value_parser = crate::domain::parse_date)]
     pub from: Option<NaiveDate>,
     /// Last record date used (YYYY-MM-DD); default: the last record.
-    #[arg(long, value_name = "DATE")]
+    #[arg(long, value_name = "DATE", value_parser = crate::domain::parse_date)]
     pub to: Option<NaiveDate>,
     /// Forecast days after the last record used.
     #[arg(long, default_value_t = crate::predict::DEFAULT_HORIZON_DAYS)]

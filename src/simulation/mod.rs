@@ -22,7 +22,7 @@ use crate::physics::rigid_body::{
     SampleColumns, SimulationConfig, SimulationResult, output_grid_s, simulate,
 };
 use crate::physics::torques::eddy::EddyCurrentTorque;
-use crate::units::{epoch_of_datetime, rad_s_from_rpm};
+use crate::units::{epoch_of_datetime, rad_s_from_rpm, rpm_from_rad_s};
 use chrono::{NaiveDate, NaiveDateTime};
 use nalgebra::Vector3;
 use serde::Serialize;
@@ -34,6 +34,27 @@ pub use crate::physics::rigid_body::TorqueSelection;
 pub const DEFAULT_RTOL: f64 = 1e-12;
 /// Default absolute tolerance of the DOP853 integrator.
 pub const DEFAULT_ATOL: f64 = 1e-14;
+/// Fastest initial rotation a simulation accepts (rpm), as `spin_rate_rpm` or as the norm
+/// of `body_rates_rad_s`: DOP853 takes a roughly fixed number of steps per turn, so the
+/// work grows with the rate; spin-stabilised satellites turn at tens of rpm (SCD1 85.4,
+/// SCD2 33.4 rpm at their seed 000 Table 01 starts).
+pub const MAX_SPIN_RATE_RPM: f64 = 600.0;
+/// Most turns about the spin axis one simulation may integrate (duration × initial rate):
+/// a day of SCD1 at 85.4 rpm is 1.2 × 10⁵ turns.
+pub const MAX_SPIN_TURNS: f64 = 250_000.0;
+/// Tightest relative tolerance accepted (tighter ones only add steps below the rounding of
+/// the quaternion components).
+pub const MIN_RTOL: f64 = 1e-14;
+/// Loosest relative tolerance accepted.
+pub const MAX_RTOL: f64 = 1e-3;
+/// Tightest absolute tolerance accepted (components near zero would otherwise force
+/// steps far below what the relative tolerance asks).
+pub const MIN_ATOL: f64 = 1e-18;
+/// Loosest absolute tolerance accepted.
+pub const MAX_ATOL: f64 = 1e-3;
+/// Most output rows (duration ÷ output step) one simulation may write.
+pub const MAX_OUTPUT_ROWS: f64 = 20_000.0;
+
 /// How the quaternion columns are to be read (seed 000 eq. 04).
 pub const QUATERNION_CONVENTION: &str =
     "scalar last [q1,q2,q3,q4], body relative to equatorial (seed 000 eq. 04)";
@@ -161,6 +182,122 @@ impl SimulationSpec {
     pub fn has_explicit_attitude(&self) -> bool {
         self.alpha_deg.is_some() && self.delta_deg.is_some() && self.spin_rate_rpm.is_some()
     }
+
+    /// Refuses, before any integration, a spec whose work would be unbounded: a spin rate
+    /// or body rates faster than [`MAX_SPIN_RATE_RPM`], more than [`MAX_SPIN_TURNS`] turns
+    /// (duration × rate; the preset's rate when the spec gives none, `preset_rate_rpm`),
+    /// tolerances outside [[`MIN_RTOL`], [`MAX_RTOL`]] and [[`MIN_ATOL`], [`MAX_ATOL`]],
+    /// more than [`MAX_OUTPUT_ROWS`] output rows; and angles outside their ranges (α in
+    /// [0, 360), δ in [−90, 90], ν in [−360, 360] deg, quaternion components in [−1, 1]).
+    /// The error names the input and the limit.
+    pub fn check_bounds(&self, preset_rate_rpm: Option<f64>) -> Result<(), SimulationError> {
+        let within = |field: &'static str, v: Option<f64>, lo: f64, hi: f64, hi_open: bool| match v
+        {
+            Some(x) if !(x >= lo && (x < hi || (!hi_open && x == hi))) => {
+                let close = if hi_open { ")" } else { "]" };
+                Err(SimulationError::invalid(
+                    field,
+                    format!("{x} is outside [{lo}, {hi}{close} deg"),
+                ))
+            }
+            _ => Ok(()),
+        };
+        within("alpha_deg", self.alpha_deg, 0.0, 360.0, true)?;
+        within("delta_deg", self.delta_deg, -90.0, 90.0, false)?;
+        within(
+            "true_anomaly_deg",
+            self.true_anomaly_deg,
+            -360.0,
+            360.0,
+            false,
+        )?;
+        if let Some(q) = self.quaternion
+            && !q.iter().all(|c| (-1.0..=1.0).contains(c))
+        {
+            return Err(SimulationError::invalid(
+                "quaternion",
+                format!("{q:?}: every component of a unit quaternion is in [-1, 1]"),
+            ));
+        }
+        let positive = |field: &'static str, v: f64, unit: &str| {
+            if v.is_finite() && v > 0.0 {
+                Ok(())
+            } else {
+                Err(SimulationError::invalid(
+                    field,
+                    format!("{v} {unit} must be a finite number > 0"),
+                ))
+            }
+        };
+        positive("duration_s", self.duration_s, "s")?;
+        positive("output_step_s", self.output_step_s, "s")?;
+        let rows = self.duration_s / self.output_step_s;
+        if rows > MAX_OUTPUT_ROWS {
+            return Err(SimulationError::invalid(
+                "output_step_s",
+                format!(
+                    "{} s over {} s gives {rows:.0} rows; at most {MAX_OUTPUT_ROWS} rows per simulation",
+                    self.output_step_s, self.duration_s
+                ),
+            ));
+        }
+        if !(MIN_RTOL..=MAX_RTOL).contains(&self.rtol) {
+            return Err(SimulationError::invalid(
+                "rtol",
+                format!("{} is outside [{MIN_RTOL:e}, {MAX_RTOL:e}]", self.rtol),
+            ));
+        }
+        if !(MIN_ATOL..=MAX_ATOL).contains(&self.atol) {
+            return Err(SimulationError::invalid(
+                "atol",
+                format!("{} is outside [{MIN_ATOL:e}, {MAX_ATOL:e}]", self.atol),
+            ));
+        }
+        let rate_rpm = |field: &'static str, rpm: f64| {
+            if rpm.is_finite() && rpm <= MAX_SPIN_RATE_RPM {
+                Ok(rpm)
+            } else {
+                Err(SimulationError::invalid(
+                    field,
+                    format!(
+                        "{rpm:e} rpm is faster than the {MAX_SPIN_RATE_RPM} rpm a simulation accepts"
+                    ),
+                ))
+            }
+        };
+        let mut rates = Vec::new();
+        if let Some(w) = self.spin_rate_rpm {
+            rates.push(("spin_rate_rpm", rate_rpm("spin_rate_rpm", w.abs())?));
+        }
+        if let Some(v) = self.body_rates_rad_s {
+            if v.iter().any(|x| !x.is_finite()) {
+                return Err(SimulationError::invalid(
+                    "body_rates_rad_s",
+                    "every body rate must be a finite number",
+                ));
+            }
+            let norm_rad_s = Vector3::new(v[0], v[1], v[2]).norm();
+            let rpm = rpm_from_rad_s(norm_rad_s);
+            rates.push(("body_rates_rad_s", rate_rpm("body_rates_rad_s", rpm)?));
+        }
+        // Body rates replace the spin rate; without either the preset's rate holds.
+        let (field, rpm) = match (rates.last(), preset_rate_rpm) {
+            (Some(&(f, r)), _) => (f, r),
+            (None, Some(r)) => ("duration_s", r),
+            (None, None) => return Ok(()),
+        };
+        let turns = self.duration_s * rpm / 60.0;
+        if turns > MAX_SPIN_TURNS {
+            return Err(SimulationError::invalid(
+                field,
+                format!(
+                    "{} s at {rpm} rpm is {turns:.3e} turns; at most {MAX_SPIN_TURNS:e} turns per simulation (shorten duration_s or slow the spin)",
+                    self.duration_s
+                ),
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// What a simulation was run with (echoed in the output).
@@ -269,6 +406,7 @@ pub fn build_config(
         (Some(a), Some(d), Some(w)) => (a, d, rad_s_from_rpm(w)),
         _ => initial_attitude_preset(&sat.name, spec.initial)?,
     };
+    spec.check_bounds(Some(rpm_from_rad_s(w0)))?;
     let alpha_deg = spec.alpha_deg.unwrap_or(alpha0);
     let delta_deg = spec.delta_deg.unwrap_or(delta0);
     let w_rad_s = match spec.spin_rate_rpm {
@@ -567,6 +705,104 @@ mod tests {
                 ..
             })
         ));
+    }
+
+    /// Refusing an unbounded spec costs no integration (seconds).
+    const REFUSAL_TIME_S: f64 = 0.5;
+
+    #[test]
+    fn specs_that_would_make_the_integrator_crawl_are_refused_naming_the_limit() {
+        let refused = |spec: SimulationSpec, field: &str, limit: &str| {
+            let started = std::time::Instant::now();
+            match build_config_bundled("SCD1", &spec) {
+                Err(SimulationError::Invalid { field: f, message }) => {
+                    assert_eq!(f, field, "{message}");
+                    assert!(message.contains(limit), "{field}: {message}");
+                }
+                other => panic!("{field}: {other:?}"),
+            }
+            assert!(started.elapsed().as_secs_f64() < REFUSAL_TIME_S);
+        };
+        let base = SimulationSpec::default;
+        refused(
+            SimulationSpec {
+                spin_rate_rpm: Some(3.5e16),
+                ..base()
+            },
+            "spin_rate_rpm",
+            "600 rpm",
+        );
+        refused(
+            SimulationSpec {
+                body_rates_rad_s: Some([1e10, 0.0, 1e10]),
+                ..base()
+            },
+            "body_rates_rad_s",
+            "600 rpm",
+        );
+        refused(
+            SimulationSpec {
+                body_rates_rad_s: Some([f64::NAN, 0.0, 1.0]),
+                ..base()
+            },
+            "body_rates_rad_s",
+            "finite",
+        );
+        refused(
+            SimulationSpec {
+                rtol: 1e-15,
+                ..base()
+            },
+            "rtol",
+            "1e-14",
+        );
+        refused(
+            SimulationSpec {
+                atol: 1e-300,
+                ..base()
+            },
+            "atol",
+            "1e-18",
+        );
+        refused(
+            SimulationSpec {
+                duration_s: 86_400.0,
+                output_step_s: 1.0,
+                ..base()
+            },
+            "output_step_s",
+            "20000 rows",
+        );
+        // 10⁶ s at the SCD1 preset's 85.4 rpm: 1.4 × 10⁶ turns.
+        refused(
+            SimulationSpec {
+                duration_s: 1e6,
+                output_step_s: 1000.0,
+                ..base()
+            },
+            "duration_s",
+            "2.5e5 turns",
+        );
+        refused(
+            SimulationSpec {
+                duration_s: 86_400.0,
+                output_step_s: 100.0,
+                spin_rate_rpm: Some(500.0),
+                alpha_deg: Some(10.0),
+                delta_deg: Some(20.0),
+                ..base()
+            },
+            "spin_rate_rpm",
+            "2.5e5 turns",
+        );
+        // A day of SCD1 at its preset rate is within every bound.
+        let day = SimulationSpec {
+            duration_s: 86_400.0,
+            output_step_s: 60.0,
+            ..base()
+        };
+        assert!(day.check_bounds(Some(85.4)).is_ok());
+        assert!(build_config_bundled("SCD1", &day).is_ok());
     }
 
     #[test]

@@ -356,3 +356,259 @@ async fn a_bulk_import_of_bad_rows_answers_a_capped_error_body() {
     assert_eq!(v["error"]["row"], 1);
     srv.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_documented_span_is_1900_to_2100_and_date_errors_say_the_rule() {
+    let srv = start(|_| {}).await;
+    let op = srv.token("ops", Role::Operator).await;
+    for ok in ["1900-01-01", "2100-12-31"] {
+        let (s, v) = srv
+            .json(
+                M::PUT,
+                &format!("/api/v1/satellites/SCD1/records/{ok}"),
+                &op,
+                &record(ok),
+            )
+            .await;
+        assert!(s.is_success(), "{ok}: {s} {v}");
+    }
+    for (bad, words) in [
+        ("1899-12-31", "outside the years 1900–2100"),
+        ("2101-01-01", "outside the years 1900–2100"),
+        ("1993-8-6", "YYYY-MM-DD"),
+        ("+1993-08-07", "YYYY-MM-DD"),
+        (" 1993-08-05", "YYYY-MM-DD"),
+        ("1993-02-30", "not a calendar day"),
+        ("1993-08", "YYYY-MM-DD"),
+    ] {
+        let (s, v) = srv
+            .json(
+                M::PUT,
+                "/api/v1/satellites/SCD1/records/1993-08-05",
+                &op,
+                &record(bad),
+            )
+            .await;
+        assert_422_naming(s, &v, "date", bad);
+        let message = v["error"]["message"].as_str().unwrap();
+        assert!(message.contains(words), "{bad}: {v}");
+        let (s, v) = srv
+            .json(
+                M::POST,
+                "/api/v1/space-weather",
+                &op,
+                &json!([{"date": bad, "f107_sfu": 100.0, "f107_81d_sfu": 100.0, "kp": 2.0}]),
+            )
+            .await;
+        assert_422_naming(s, &v, "date", &format!("space weather {bad:?}"));
+        assert!(
+            v["error"]["details"][0]["message"]
+                .as_str()
+                .unwrap()
+                .contains(words),
+            "{v}"
+        );
+    }
+    // The document states the span as the date parameters' pattern.
+    let (_, doc) = srv.get("/api/v1/openapi.json").await;
+    let from = doc["paths"]["/api/v1/satellites/{name}/records"]["get"]["parameters"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|p| p["name"] == "from")
+        .cloned()
+        .unwrap();
+    let pattern = from["schema"]["pattern"].as_str().unwrap_or_default();
+    assert!(
+        pattern.contains("19[0-9]{2}") && pattern.contains("2100"),
+        "{from}"
+    );
+    srv.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_operation_with_a_body_in_the_document_refuses_other_content_types() {
+    let srv = start(|_| {}).await;
+    let admin = srv.token("admin", Role::Admin).await;
+    let (_, doc) = srv.get("/api/v1/openapi.json").await;
+    let mut checked = 0;
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        for (method, op) in item.as_object().unwrap() {
+            if op.get("requestBody").is_none() {
+                continue;
+            }
+            let url = path
+                .replace("{name}", "SCD1")
+                .replace("{date}", "1993-08-05")
+                .replace("{id}", "1");
+            let method = M::from_bytes(method.to_uppercase().as_bytes()).unwrap();
+            let (s, v) = srv
+                .raw(method.clone(), &url, &admin, Some("text/plain"), "{}")
+                .await;
+            assert_eq!(s, StatusCode::UNSUPPORTED_MEDIA_TYPE, "{method} {url}: {v}");
+            assert_eq!(v["error"]["code"], "unsupported_media_type", "{v}");
+            assert!(
+                op["responses"].get("415").is_some(),
+                "{method} {path} documents its 415"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 9, "{checked} operations with a body");
+    srv.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_error_names_a_field_or_the_body() {
+    let srv = start(|_| {}).await;
+    let op = srv.token("ops", Role::Operator).await;
+    let path = "/api/v1/satellites/SCD1/records/1993-08-05";
+    for (body, field) in [
+        ("{", "body"),
+        ("\"text\"", "body"),
+        (r#"{"date": "1993-08-05"}"#, "alpha_deg"),
+        (
+            r#"{"date":"1993-08-05","alpha_deg":280.0,"delta_deg":-80.0,"w_rpm":35.0,"colour":"red"}"#,
+            "body",
+        ),
+    ] {
+        let (s, v) = srv
+            .raw(M::PUT, path, &op, Some("application/json"), body)
+            .await;
+        assert!(s.is_client_error(), "{body}: {s} {v}");
+        assert_eq!(v["error"]["field"], field, "{body}: {v}");
+        let message = v["error"]["message"].as_str().unwrap();
+        assert!(!message.contains(" at line "), "{body}: {v}");
+    }
+    srv.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_run_with_defaulted_from_or_to_obeys_the_longest_range() {
+    let srv = start(|s| s.max_range_days = 10).await;
+    let op = srv.token("ops", Role::Operator).await;
+    let path = "/api/v1/satellites/SCD1/predictions";
+    // The bundled SCD1 records span 1993-07-24 – 1993-09-01 (39 days).
+    for (body, field) in [
+        (
+            json!({"mode": "daily_update", "model": "persistence"}),
+            "from",
+        ),
+        (
+            json!({"mode": "daily_update", "model": "persistence", "from": "1993-08-01"}),
+            "to",
+        ),
+        (
+            json!({"mode": "daily_update", "model": "persistence", "to": "1993-08-30"}),
+            "from",
+        ),
+    ] {
+        let (s, v) = srv.json(M::POST, path, &op, &body).await;
+        assert_422_naming(s, &v, field, &body.to_string());
+        assert!(
+            v["error"]["message"]
+                .as_str()
+                .unwrap()
+                .contains("at most 10"),
+            "{v}"
+        );
+    }
+    let (_, runs) = srv.get("/api/v1/satellites/SCD1/runs").await;
+    assert_eq!(runs, json!([]), "nothing was run");
+    let body = json!({"mode": "daily_update", "model": "persistence", "from": "1993-08-25"});
+    let (s, v) = srv.json(M::POST, path, &op, &body).await;
+    assert!(s.is_success(), "a defaulted end within the limit: {s} {v}");
+    srv.stop().await;
+}
+
+/// A refused simulation answers at once (seconds): no integration ran.
+const SIMULATION_REFUSAL_S: f64 = 1.0;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn simulations_that_would_make_the_integrator_crawl_are_refused_at_once() {
+    let srv = start(|_| {}).await;
+    let op = srv.token("ops", Role::Operator).await;
+    let path = "/api/v1/satellites/SCD1/simulations";
+    for (body, field, limit) in [
+        (
+            json!({"duration_s": 3000.0, "spin_rate_rpm": 3.5e16, "alpha_deg": 10.0, "delta_deg": 20.0}),
+            "spin_rate_rpm",
+            "600 rpm",
+        ),
+        (
+            json!({"duration_s": 3000.0, "body_rates_rad_s": [1e10, 1e10, 1e10]}),
+            "body_rates_rad_s",
+            "600 rpm",
+        ),
+        (
+            json!({"duration_s": 86400.0, "output_step_s": 600.0, "spin_rate_rpm": 500.0,
+                   "alpha_deg": 10.0, "delta_deg": 20.0}),
+            "spin_rate_rpm",
+            "turns",
+        ),
+        (
+            json!({"duration_s": 3000.0, "atol": 1e-300}),
+            "atol",
+            "1e-18",
+        ),
+        (
+            json!({"duration_s": 3000.0, "rtol": 1e-15}),
+            "rtol",
+            "1e-14",
+        ),
+    ] {
+        let started = std::time::Instant::now();
+        let (s, v) = srv.json(M::POST, path, &op, &body).await;
+        let took = started.elapsed().as_secs_f64();
+        assert_422_naming(s, &v, field, &body.to_string());
+        assert!(
+            v["error"]["message"].as_str().unwrap().contains(limit),
+            "{body}: {v}"
+        );
+        assert!(
+            took < SIMULATION_REFUSAL_S,
+            "{body}: refused after {took:.2} s"
+        );
+    }
+    srv.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn token_names_may_hold_a_dot_but_not_start_with_one() {
+    let srv = start(|_| {}).await;
+    let admin = srv.token("admin", Role::Admin).await;
+    for bad in [".", "..", ".ops", "a b", "a/b", ""] {
+        let (s, v) = srv
+            .json(
+                M::POST,
+                "/api/v1/tokens",
+                &admin,
+                &json!({"name": bad, "role": "operator"}),
+            )
+            .await;
+        assert_422_naming(s, &v, "name", &format!("token name {bad:?}"));
+        assert!(
+            v["error"]["message"]
+                .as_str()
+                .unwrap()
+                .contains(spinaxis::api::auth::TOKEN_NAME_PATTERN),
+            "{v}"
+        );
+    }
+    let (s, v) = srv
+        .json(
+            M::POST,
+            "/api/v1/tokens",
+            &admin,
+            &json!({"name": "ops.night_shift-2", "role": "operator"}),
+        )
+        .await;
+    assert_eq!(s, StatusCode::CREATED, "{v}");
+    let (_, doc) = srv.get("/api/v1/openapi.json").await;
+    assert_eq!(
+        doc["components"]["schemas"]["CreateTokenRequest"]["properties"]["name"]["pattern"],
+        spinaxis::api::auth::TOKEN_NAME_PATTERN,
+        "the document states the pattern"
+    );
+    srv.stop().await;
+}
