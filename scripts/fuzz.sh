@@ -7,8 +7,10 @@
 #   FUZZ_SECONDS=600 scripts/fuzz.sh   # longer
 #   FUZZ_SECONDS=3600 scripts/fuzz.sh dates aem_writer   # chosen targets
 #
-# A crash leaves its input in fuzz/artifacts/<target>/ and fails the run; add it as a
-# regression test (tests/fuzz_regressions.rs) before fixing it.
+# The targets' properties are in fuzz/checks/, shared with the stable-toolchain smoke run
+# of the test command (tests/fuzz, SPINAXIS_FUZZ_SECONDS per target). A crash leaves its
+# input in fuzz/artifacts/<target>/ and fails the run; copy it to
+# fuzz/regressions/<target>/ (tests/fuzz runs every file there) before fixing the code.
 # Installs cargo-fuzz from crates.io when it is missing.
 set -euo pipefail
 cd "$(dirname "$0")/.."

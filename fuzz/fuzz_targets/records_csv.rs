@@ -1,40 +1,9 @@
-//! The records CSV parser never panics; what it accepts passes the API's value checks
-//! and survives a write-and-read-again round trip unchanged.
+//! cargo-fuzz target: the properties of `fuzz/checks/records_csv.rs`.
 #![no_main]
 
-use libfuzzer_sys::fuzz_target;
-use spinaxis::api::dto::{records_from_csv, validate_records};
+#[path = "../checks/records_csv.rs"]
+mod checks;
 
-fuzz_target!(|data: &[u8]| {
-    let Ok(records) = records_from_csv(data) else {
-        return;
-    };
-    assert!(
-        validate_records(&records).is_empty(),
-        "accepted rows fail validation"
-    );
-    let mut csv = String::from(
-        "date,alpha_deg,delta_deg,w_rpm,sun_aspect_deg,attitude_manoeuvre,a_m,e,i_deg,raan_deg,argp_deg,mean_anomaly_deg\n",
-    );
-    for r in &records {
-        let opt = |x: Option<f64>| x.map(|v| v.to_string()).unwrap_or_default();
-        let el = r.elements;
-        csv.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
-            r.date,
-            r.alpha_deg,
-            r.delta_deg,
-            r.w_rpm,
-            opt(r.sun_aspect_deg),
-            r.attitude_manoeuvre,
-            opt(el.map(|e| e.a_m)),
-            opt(el.map(|e| e.e)),
-            opt(el.map(|e| e.i_deg)),
-            opt(el.map(|e| e.raan_deg)),
-            opt(el.map(|e| e.argp_deg)),
-            opt(el.map(|e| e.mean_anomaly_deg)),
-        ));
-    }
-    let again = records_from_csv(csv.as_bytes()).expect("a written CSV parses again");
-    assert_eq!(again, records, "CSV round trip changed the records");
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    checks::check(data);
 });

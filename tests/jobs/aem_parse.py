@@ -2,8 +2,8 @@
 """Independent check of a spinaxis AEM with the PyPI `ccsds-ndm` library (Egemen Imre,
 ccsds-ndm 3.x, which reads ADM v2 KVN into the NDM/XML 4.0 data model).
 
-Usage: aem_parse.py FILE.aem
-Exit 0: parsed; prints JSON {header, metadata, states} on stdout.
+Usage: aem_parse.py FILE.aem [FILE.aem ...]
+Exit 0: all parsed; prints one JSON line {header, metadata, states} per file on stdout.
 Exit 3: the `ccsds_ndm` package is not installed (tests/jobs/aem.rs then fails under
         scripts/test, and outside it skips, saying so on the terminal).
 Exit 1: the parser rejected the file or a required element is missing (message on stderr).
@@ -35,27 +35,32 @@ def missing_required(obj, path="aem"):
 
 
 def main():
+    for path in sys.argv[1:]:
+        parse(path)
+
+
+def parse(path):
     try:
-        aem = NdmIo().from_path(sys.argv[1])
+        aem = NdmIo().from_path(path)
     except Exception as exc:  # noqa: BLE001 - any parse failure is a rejection
-        print(f"rejected: {type(exc).__name__}: {exc}", file=sys.stderr)
+        print(f"{path}: rejected: {type(exc).__name__}: {exc}", file=sys.stderr)
         sys.exit(1)
     if type(aem).__name__ != "Aem":
-        print(f"rejected: parsed as {type(aem).__name__}, not an AEM", file=sys.stderr)
+        print(f"{path}: rejected: parsed as {type(aem).__name__}, not an AEM", file=sys.stderr)
         sys.exit(1)
     missing = missing_required(aem)
     if missing:
-        print("rejected: required elements missing: " + ", ".join(missing), file=sys.stderr)
+        print(f"{path}: rejected: required elements missing: " + ", ".join(missing), file=sys.stderr)
         sys.exit(1)
     if len(aem.body.segment) != 1:
-        print("rejected: expected one segment", file=sys.stderr)
+        print(f"{path}: rejected: expected one segment", file=sys.stderr)
         sys.exit(1)
     seg = aem.body.segment[0]
     m = seg.metadata
     states = []
     for st in seg.data.attitude_state:
         if st.spin is None:
-            print("rejected: a data line is not a SPIN state", file=sys.stderr)
+            print(f"{path}: rejected: a data line is not a SPIN state", file=sys.stderr)
             sys.exit(1)
         s = st.spin
         states.append([s.epoch, s.spin_alpha.value, s.spin_delta.value, s.spin_angle.value, s.spin_angle_vel.value])
