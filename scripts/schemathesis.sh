@@ -8,7 +8,8 @@
 #   scripts/schemathesis.sh                      # the bounded run of scripts/test
 #   SCHEMATHESIS_MAX_EXAMPLES=500 SCHEMATHESIS_SEED=7 scripts/schemathesis.sh   # longer
 #
-# Installs schemathesis from PyPI when it is missing.
+# Installs schemathesis from PyPI when it is missing; runs the `spinaxis` binary that
+# `cargo test` built.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -16,12 +17,52 @@ MAX_EXAMPLES="${SCHEMATHESIS_MAX_EXAMPLES:-15}"
 SEED="${SCHEMATHESIS_SEED:-20260913}"
 VERSION=4.32.5
 
-if ! command -v schemathesis >/dev/null 2>&1; then
-    python3 -m pip install --quiet "schemathesis==$VERSION"
+# schemathesis from PyPI, pinned: the user's Python, or a private virtual environment
+# under the target folder for a Python that refuses user installs (PEP 668).
+st=""
+if command -v schemathesis >/dev/null 2>&1 &&
+    schemathesis --version 2>/dev/null | grep -q "version $VERSION\$"; then
+    st="$(command -v schemathesis)"
+else
+    venv="${CARGO_TARGET_DIR:-target}/schemathesis-venv"
+    if [ ! -x "$venv/bin/schemathesis" ] ||
+        ! "$venv/bin/schemathesis" --version 2>/dev/null | grep -q "version $VERSION\$"; then
+        python3 -m venv "$venv"
+        "$venv/bin/python" -m pip install --quiet "schemathesis==$VERSION"
+    fi
+    st="$venv/bin/schemathesis"
 fi
+"$st" --version >/dev/null || {
+    echo "cannot install the PyPI package schemathesis==$VERSION" >&2
+    exit 1
+}
 
-cargo build --quiet --bin spinaxis
-BIN="${CARGO_TARGET_DIR:-target}/debug/spinaxis"
+# The `spinaxis` binary that `cargo test` built (as tests/browser/run.sh finds it: a
+# no-op `cargo test --no-run` with scripts/test's target selection names it), so no
+# other profile or feature set is compiled. SPINAXIS_BIN overrides it.
+BIN_DIR="$(mktemp -d)"
+if [ -z "${SPINAXIS_BIN:-}" ]; then
+    built="$(cargo test --lib --bins --tests --no-run --message-format=json-render-diagnostics </dev/null |
+        python3 -c '
+import json, sys
+for line in sys.stdin:
+    if not line.startswith("{"):
+        continue
+    m = json.loads(line)
+    if (m.get("reason") == "compiler-artifact" and m["target"]["name"] == "spinaxis"
+            and "bin" in m["target"]["kind"] and not m["profile"]["test"] and m.get("executable")):
+        print(m["executable"])
+')"
+    if [ -z "$built" ] || [ ! -x "$built" ]; then
+        echo "cargo test --no-run named no spinaxis binary" >&2
+        exit 1
+    fi
+    # A private copy: another build may replace the binary while the run goes on.
+    cp "$built" "$BIN_DIR/spinaxis"
+    SPINAXIS_BIN="$BIN_DIR/spinaxis"
+fi
+BIN="$SPINAXIS_BIN"
+echo "== schemathesis $VERSION against $BIN: seed $SEED, at most $MAX_EXAMPLES examples per operation"
 
 WORK="$(mktemp -d)"
 SERVER_PID=""
@@ -30,7 +71,7 @@ cleanup() {
         kill "$SERVER_PID" 2>/dev/null || true
         wait "$SERVER_PID" 2>/dev/null || true
     fi
-    rm -rf "$WORK"
+    rm -rf "$WORK" "$BIN_DIR"
 }
 trap cleanup EXIT
 
@@ -51,14 +92,29 @@ done
 curl -fs "$BASE/health" >/dev/null
 
 status=0
-schemathesis --config-file scripts/schemathesis.toml run "$BASE/api/v1/openapi.json" --url "$BASE" \
-    --checks all --seed "$SEED" --max-examples "$MAX_EXAMPLES" --workers 2 \
-    --phases examples,coverage,fuzzing --no-shrink \
-    --header "Authorization: Bearer $TOKEN" \
-    --request-timeout 30 --suppress-health-check all \
-    --report junit --report-dir "$WORK/report" || status=$?
+# From inside the temporary folder: schemathesis keeps its example database in the
+# working directory (.schemathesis/), which goes with the folder.
+CONFIG="$(pwd)/scripts/schemathesis.toml"
+run_schemathesis() {
+    (cd "$WORK" && "$st" --config-file "$CONFIG" run "$BASE/api/v1/openapi.json" --url "$BASE" \
+        --checks all --seed "$SEED" --max-examples "$MAX_EXAMPLES" --workers 2 \
+        --phases examples,coverage,fuzzing --no-shrink \
+        --header "Authorization: Bearer $TOKEN" \
+        --request-timeout 30 --suppress-health-check all \
+        --report junit --report-dir "$WORK/report" "$@")
+}
+started=$SECONDS
+# Token revocation runs last, on its own: schemathesis takes path values from earlier
+# responses (the token list), and once it revokes its own token every later request
+# would be a 401.
+run_schemathesis --exclude-path '/api/v1/tokens/{name}' || status=$?
+run_schemathesis --include-path '/api/v1/tokens/{name}' || status=$?
+echo "== schemathesis: $((SECONDS - started)) s"
+if [ -n "${SCHEMATHESIS_SERVER_LOG:-}" ]; then
+    cp "$WORK/server.log" "$SCHEMATHESIS_SERVER_LOG"
+fi
 if [ "$status" -ne 0 ]; then
-    echo "== server log (last 40 lines)"
+    echo "== server log (last 40 lines; SCHEMATHESIS_SERVER_LOG=FILE keeps all of it)"
     tail -n 40 "$WORK/server.log"
 fi
 exit "$status"
