@@ -469,7 +469,7 @@ async fn every_error_names_a_field_or_the_body() {
         (r#"{"date": "1993-08-05"}"#, "alpha_deg"),
         (
             r#"{"date":"1993-08-05","alpha_deg":280.0,"delta_deg":-80.0,"w_rpm":35.0,"colour":"red"}"#,
-            "body",
+            "colour",
         ),
     ] {
         let (s, v) = srv
