@@ -5,6 +5,7 @@
 mod support;
 
 mod data;
+mod dates;
 mod evaluate;
 mod predict;
 mod progress;
