@@ -36,6 +36,9 @@ pub struct NightlyArgs {
     /// The nightly settings shared with `serve`.
     #[command(flatten)]
     pub jobs: JobArgs,
+    /// The progress bar on stderr.
+    #[command(flatten)]
+    pub progress: super::progress::ProgressArgs,
 }
 
 /// Why `spinaxis nightly` failed.
@@ -86,7 +89,10 @@ pub fn run(args: &NightlyArgs) -> Result<(), NightlyCliError> {
         .enable_all()
         .build()
         .map_err(NightlyCliError::Runtime)?;
-    let job = runtime.block_on(run_async(args.clone()))?;
+    let label = "nightly job";
+    let job = super::progress::run_with_progress(args.progress, label, |work| {
+        runtime.block_on(run_async(args.clone(), work))
+    })?;
     println!("{}", serde_json::to_string_pretty(&job).unwrap_or_default());
     match (job.status, &job.error) {
         (JobStatus::Succeeded, None) => Ok(()),
@@ -99,8 +105,11 @@ pub fn run(args: &NightlyArgs) -> Result<(), NightlyCliError> {
     }
 }
 
-/// Opens the store, recovers interrupted jobs, runs the job; returns its row.
-pub async fn run_async(args: NightlyArgs) -> Result<crate::store::jobs::Job, NightlyCliError> {
+/// Opens the store, recovers interrupted jobs, runs the job under `work`; returns its row.
+pub async fn run_async(
+    args: NightlyArgs,
+    work: &crate::work::Work,
+) -> Result<crate::store::jobs::Job, NightlyCliError> {
     let settings = JobSettings::from_args(args.jobs)?;
     let open_err = |message: String| NightlyCliError::Open {
         path: args.db.display().to_string(),
@@ -112,9 +121,9 @@ pub async fn run_async(args: NightlyArgs) -> Result<crate::store::jobs::Job, Nig
         .await
         .map_err(|e| open_err(e.to_string()))?;
     let runner = NightlyRunner::new(store.clone(), settings.config);
-    runner.recover_interrupted().await?;
+    runner.recover_interrupted(work).await?;
     let date = args.date.unwrap_or_else(|| Utc::now().date_naive());
-    let outcome = runner.run(date, Trigger::Cli, args.force).await;
+    let outcome = runner.run(date, Trigger::Cli, args.force, work).await;
     store.close().await;
     match outcome? {
         RunOutcome::Ran(job) | RunOutcome::AlreadySucceeded(job) => Ok(job),

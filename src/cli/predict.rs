@@ -36,6 +36,9 @@ pub struct PredictArgs {
     /// Output format.
     #[arg(long, value_enum, default_value = "table")]
     pub format: Format,
+    /// The progress bar on stderr.
+    #[command(flatten)]
+    pub progress: super::progress::ProgressArgs,
 }
 
 /// `--format` values.
@@ -80,12 +83,16 @@ pub fn run(args: &PredictArgs) -> Result<(), PredictCliError> {
         space_weather_override: None,
     };
     let data = args.data.load(&args.satellite, true)?;
-    let run = crate::predict::predict(
-        &data.satellite,
-        &data.records,
-        &data.space_weather,
-        &options,
-    )?;
+    let label = format!("predicting {}", args.satellite);
+    let run = super::progress::run_with_progress(args.progress, &label, |work| {
+        crate::predict::predict(
+            &data.satellite,
+            &data.records,
+            &data.space_weather,
+            &options,
+            work,
+        )
+    })?;
     match write_output(args.format, &run) {
         // A closed pipe (`spinaxis predict … | head`) is not an error of ours.
         Err(PredictCliError::Io(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),

@@ -108,6 +108,14 @@ pub enum EvaluationError {
     Cancelled(#[from] Cancelled),
 }
 
+/// A cancelled model is a cancelled evaluation, not a model's failure.
+fn cancelled_or_model(e: ModelError) -> EvaluationError {
+    match e {
+        ModelError::Cancelled(c) => EvaluationError::Cancelled(c),
+        other => EvaluationError::Model(other),
+    }
+}
+
 fn invalid(field: &'static str, message: String) -> EvaluationError {
     EvaluationError::Invalid { field, message }
 }
@@ -171,7 +179,7 @@ pub fn check_request(
 /// Evaluates `request.model` on `records` (chronological) of `satellite` with the
 /// space weather `space_weather`, beside `seed001`, `persistence` and `trend` (and
 /// `combined` for `filter`); every fit sees only the records strictly before the days it
-/// is scored on. Checks `work` between the stages and reports them.
+/// is scored on. `work` sees every model's progress and may cancel it.
 pub fn run_evaluation(
     satellite: &Satellite,
     records: &[DailyRecord],
@@ -227,7 +235,8 @@ pub fn run_evaluation(
         predictors.push(f);
     }
     predictors.extend(models.iter().map(|m| m.as_ref()));
-    work.report(0.0, &format!("{}: scoring", satellite.name));
+    // The filter's uncertainty is scored after the models: the last tenth of the work.
+    let models_share = if filter.is_some() { 0.9 } else { 1.0 };
     let evaluation = evaluate(
         &satellite.name,
         &predictors,
@@ -236,26 +245,23 @@ pub fn run_evaluation(
         request.horizon_days,
         request.from,
         request.to,
-    )?;
-    work.check()?;
+        &work.part(0.0, models_share),
+    )
+    .map_err(cancelled_or_model)?;
     let filter_uncertainty = match &filter {
-        Some(f) => {
-            work.report(
-                0.9,
-                &format!("{}: scoring the filter's uncertainty", satellite.name),
-            );
-            Some(
-                score_uncertainty(
-                    f,
-                    records,
-                    request.mode,
-                    request.horizon_days,
-                    request.from,
-                    request.to,
-                )
-                .map_err(ModelError::from)?,
+        Some(f) => Some(
+            score_uncertainty(
+                f,
+                records,
+                request.mode,
+                request.horizon_days,
+                request.from,
+                request.to,
+                &work.part(models_share, 1.0 - models_share),
             )
-        }
+            .map_err(ModelError::from)
+            .map_err(cancelled_or_model)?,
+        ),
         None => None,
     };
     work.report(1.0, &format!("{}: evaluated", satellite.name));
