@@ -127,6 +127,9 @@ pub struct SimulateArgs {
     /// Dipole strength: igrf (the epoch's) or wertz (seed 000's 7.943e15 Wb·m).
     #[arg(long, value_enum, default_value_t = DipoleStrengthArg::Igrf)]
     pub dipole_strength: DipoleStrengthArg,
+    /// The progress bar on stderr.
+    #[command(flatten)]
+    pub progress: super::progress::ProgressArgs,
 }
 
 impl Default for SimulateArgs {
@@ -151,6 +154,7 @@ impl Default for SimulateArgs {
             epoch: None,
             true_anomaly_deg: None,
             dipole_strength: DipoleStrengthArg::Igrf,
+            progress: super::progress::ProgressArgs::default(),
         }
     }
 }
@@ -355,7 +359,11 @@ pub fn write_result(
 pub fn run_to(args: &SimulateArgs, out: &mut dyn Write) -> anyhow::Result<()> {
     let spec = args.spec()?;
     let sat = satellite(args)?;
-    let output = crate::simulation::run(&sat, &spec, &crate::work::Work::new()).map_err(cli_error)?;
+    let label = format!("simulating {}", sat.name);
+    let output = super::progress::run_with_progress(args.progress, &label, |work| {
+        crate::simulation::run(&sat, &spec, work)
+    })
+    .map_err(cli_error)?;
     write_result(out, args.format, &output)
 }
 
