@@ -1,6 +1,6 @@
 //! `GET /metrics`: the service's metrics in the Prometheus/OpenMetrics text format
 //! (`prometheus-client`): HTTP requests by route (the matched path template, so
-//! `/api/v1/satellites/{name}` is one series whatever the name), method and status; a
+//! `/api/v1/satellites/:name` is one series whatever the name), method and status; a
 //! latency histogram by route and method; and, read from the store at each scrape, the
 //! jobs by kind and outcome with their summed durations, the latest nightly job's status
 //! and age, and the database's size.
@@ -49,12 +49,19 @@ impl Default for HttpMetrics {
     }
 }
 
+/// A route template as a label value: `{name}` written `:name` (`{*rest}` → `:*rest`),
+/// so that a label value holds no braces — simple exposition-format parsers split the
+/// label set at the first `}`.
+fn route_label(template: &str) -> String {
+    template.replace('{', ":").replace('}', "")
+}
+
 /// Middleware counting every routed request by its matched route, method and status.
 pub async fn track(State(metrics): State<HttpMetrics>, req: Request, next: Next) -> Response {
     let route = req
         .extensions()
         .get::<MatchedPath>()
-        .map_or_else(|| "unmatched".to_owned(), |p| p.as_str().to_owned());
+        .map_or_else(|| "unmatched".to_owned(), |p| route_label(p.as_str()));
     let method = req.method().as_str().to_owned();
     let start = Instant::now();
     let response = next.run(req).await;

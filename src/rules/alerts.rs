@@ -25,8 +25,9 @@
 //!   dynamics do not explain.
 //! - `missing_space_weather` ([`fill_space_weather`]): a run whose model uses TD88 needs
 //!   a space-weather day the table lacks; the nearest earlier day's values (else the
-//!   nearest later day's) are used instead, and the alert says which. Consecutive days
-//!   with the same stand-in make one alert (key = the first missing day).
+//!   nearest later day's, within one solar rotation) are used instead, and the alert
+//!   says which. Consecutive days with the same stand-in make one alert (key = the
+//!   first missing day).
 
 use chrono::NaiveDate;
 use serde::{Deserialize, Serialize};
@@ -550,23 +551,29 @@ mod tests {
     }
 }
 
+/// How far (days) a known space-weather day may stand in for a missing one: one
+/// synodic solar rotation (≈ 27 days), beyond which the daily F10.7 no longer follows
+/// from the last observed value (the flux recurs with the rotation of its active regions).
+pub const SPACE_WEATHER_STAND_IN_MAX_DAYS: i64 = 27;
+
 /// The space-weather table completed over `days` (a run's days, in order): every day
 /// the table lacks takes the values of the nearest earlier day it has (else the nearest
-/// later one), and each run of consecutive such days with the same stand-in raises one
-/// `missing_space_weather` alert naming the values used. An empty table is returned as
-/// it is (nothing can stand in), with one alert over all the days.
+/// later one) within [`SPACE_WEATHER_STAND_IN_MAX_DAYS`], and each run of consecutive
+/// such days with the same stand-in raises one `missing_space_weather` alert naming the
+/// values used. A day nothing can stand in for stays missing (a TD88 run then fails on
+/// it), with one alert over those days.
 pub fn fill_space_weather(
     table: &[SpaceWeatherPeriod],
     days: &[NaiveDate],
 ) -> (Vec<SpaceWeatherPeriod>, Vec<AlertCandidate>) {
     let covers = |d: NaiveDate| table.iter().any(|p| p.from <= d && d <= p.to);
     let missing: Vec<NaiveDate> = days.iter().copied().filter(|&d| !covers(d)).collect();
-    let (Some(&first), Some(&last)) = (missing.first(), missing.last()) else {
+    if missing.is_empty() {
         return (table.to_vec(), Vec::new());
-    };
+    }
     let alert = |from: NaiveDate, to: NaiveDate, used: Option<&SpaceWeatherPeriod>| {
         let instead = used.map_or_else(
-            || "nothing could stand in (the table is empty)".to_owned(),
+            || format!("no known day within {SPACE_WEATHER_STAND_IN_MAX_DAYS} days could stand in"),
             |p| {
                 format!(
                     "used F10.7 = {} sfu, 81-day mean = {} sfu, Kp = {:.2} of {} instead",
@@ -586,36 +593,42 @@ pub fn fill_space_weather(
             message: format!("no space weather for {from} – {to}; {instead}"),
         }
     };
-    if table.is_empty() {
-        return (Vec::new(), vec![alert(first, last, None)]);
-    }
-    let stand_in = |d: NaiveDate| -> SpaceWeatherPeriod {
-        let earlier = table.iter().filter(|p| p.to < d).max_by_key(|p| p.to);
-        let later = table.iter().filter(|p| p.from > d).min_by_key(|p| p.from);
-        *earlier.or(later).unwrap_or(&table[0])
+    let stand_in = |d: NaiveDate| -> Option<SpaceWeatherPeriod> {
+        let near = |gap: i64| gap <= SPACE_WEATHER_STAND_IN_MAX_DAYS;
+        let earlier = table
+            .iter()
+            .filter(|p| p.to < d && near((d - p.to).num_days()))
+            .max_by_key(|p| p.to);
+        let later = table
+            .iter()
+            .filter(|p| p.from > d && near((p.from - d).num_days()))
+            .min_by_key(|p| p.from);
+        earlier.or(later).copied()
     };
     let mut filled = table.to_vec();
     let mut alerts: Vec<AlertCandidate> = Vec::new();
-    let mut open: Option<(NaiveDate, NaiveDate, SpaceWeatherPeriod)> = None;
+    let mut open: Option<(NaiveDate, NaiveDate, Option<SpaceWeatherPeriod>)> = None;
     for d in missing {
         let used = stand_in(d);
-        filled.push(SpaceWeatherPeriod {
-            from: d,
-            to: d,
-            ..used
-        });
+        if let Some(u) = used {
+            filled.push(SpaceWeatherPeriod {
+                from: d,
+                to: d,
+                ..u
+            });
+        }
         match &mut open {
             Some((_, to, u)) if *u == used && to.succ_opt() == Some(d) => *to = d,
             _ => {
                 if let Some((a, b, u)) = open.take() {
-                    alerts.push(alert(a, b, Some(&u)));
+                    alerts.push(alert(a, b, u.as_ref()));
                 }
                 open = Some((d, d, used));
             }
         }
     }
     if let Some((a, b, u)) = open {
-        alerts.push(alert(a, b, Some(&u)));
+        alerts.push(alert(a, b, u.as_ref()));
     }
     filled.sort_by_key(|p| p.from);
     (filled, alerts)
@@ -659,6 +672,17 @@ mod space_weather_tests {
         let (same, none) = fill_space_weather(&[known], &days[..1]);
         assert_eq!((same, none), (vec![known], vec![]));
         let (empty, alerts) = fill_space_weather(&[], &days);
-        assert!(empty.is_empty() && alerts.len() == 1 && alerts[0].message.contains("nothing"));
+        assert!(
+            empty.is_empty() && alerts.len() == 1 && alerts[0].message.contains("no known day")
+        );
+        // Beyond one solar rotation nothing stands in: the day stays missing.
+        let far = [day("1993-09-10")];
+        let (kept, alerts) = fill_space_weather(&[known], &far);
+        assert_eq!(kept, vec![known]);
+        assert!(
+            alerts[0].message.contains("within 27 days"),
+            "{}",
+            alerts[0].message
+        );
     }
 }

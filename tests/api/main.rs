@@ -5,6 +5,7 @@
 mod support;
 
 mod backup;
+mod cli_inputs;
 mod elements;
 mod jobs;
 mod metrics;

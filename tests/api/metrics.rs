@@ -57,7 +57,7 @@ async fn metrics_parse_and_count_routes_jobs_and_the_store() {
     let scrape =
         Scrape::parse(body.lines().map(|l| Ok(l.to_owned()))).expect("Prometheus text format");
 
-    let route = "/api/v1/satellites/{name}";
+    let route = "/api/v1/satellites/:name";
     let ok = number(sample(
         &scrape,
         "spinaxis_http_requests_total",
