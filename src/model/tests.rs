@@ -202,3 +202,34 @@ fn build_gives_each_kind_its_model() {
         assert_eq!(build(k, &ctx).unwrap().kind(), k);
     }
 }
+
+#[test]
+fn the_shared_filter_predicts_a_short_history_as_a_fresh_one_after_seeing_a_longer() {
+    // The process keeps one filter per satellite with the passes of the longest history
+    // it has seen; a prediction from an earlier cutoff must still use only the records
+    // before it: the same states and the same hyperparameter choice as a fresh filter.
+    let sat = crate::bundled::satellite("SCD2").unwrap();
+    let records = crate::bundled::records("SCD2").unwrap();
+    let context = ModelContext {
+        field_degree: 4,
+        ..ModelContext::new(&sat)
+    };
+    let shared = build(ModelKind::Filter, &context).unwrap();
+    let long = History::strictly_before(&records, date(2002, 2, 10));
+    let short = History::strictly_before(&records, date(2002, 2, 6));
+    let dates = [date(2002, 2, 6), date(2002, 2, 8)];
+    shared.predict(&long, &[date(2002, 2, 10)]).unwrap();
+    let from_shared = shared.predict(&short, &dates).unwrap();
+    let fresh = crate::estimate::filter::FilterPredictor::new(
+        SatelliteModel::from_satellite(&sat, IgrfModel::bundled().unwrap(), 4).unwrap(),
+    );
+    let from_fresh = Predictor::predict(&fresh, &short, &dates).unwrap();
+    assert_eq!(from_shared.states, from_fresh.states);
+    assert_eq!(from_shared.fit, from_fresh.fit);
+    // The same satellite again: the same filter, not a new one.
+    let again = build(ModelKind::Filter, &context).unwrap();
+    assert_eq!(
+        again.predict(&short, &dates).unwrap().states,
+        from_fresh.states
+    );
+}
