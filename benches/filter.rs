@@ -110,7 +110,12 @@ fn nightly_with_filter() {
         ] {
             let t = Instant::now();
             let out = runner
-                .run(date.parse().expect("date"), Trigger::Cli, force)
+                .run(
+                    date.parse().expect("date"),
+                    Trigger::Cli,
+                    force,
+                    &spinaxis::work::Work::new(),
+                )
                 .await
                 .expect("nightly job");
             println!(

@@ -9,8 +9,8 @@ use serde::Deserialize;
 use super::AppState;
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiPath, ApiQuery};
-use super::work_jobs::{JobOutput, WorkJob, blocking, cancelled_error};
 use super::records::{check_range, parse_date_param};
+use super::work_jobs::{JobOutput, WorkJob, blocking, cancelled_error};
 use crate::domain::SpaceWeatherPeriod;
 use crate::evaluate::report::{
     DEFAULT_EVALUATION_HORIZON_DAYS, EvaluationError, EvaluationReport, EvaluationRequest,

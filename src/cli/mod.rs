@@ -12,8 +12,8 @@ pub mod predict;
 pub mod progress;
 pub mod serve;
 pub mod simulate;
-pub mod space_weather;
 pub mod source;
+pub mod space_weather;
 pub mod token;
 
 use crate::model::ModelKind;

@@ -235,18 +235,20 @@ fn the_shared_filter_predicts_a_short_history_as_a_fresh_one_after_seeing_a_long
     let long = History::strictly_before(&records, date(2002, 2, 10));
     let short = History::strictly_before(&records, date(2002, 2, 6));
     let dates = [date(2002, 2, 6), date(2002, 2, 8)];
-    shared.predict(&long, &[date(2002, 2, 10)]).unwrap();
-    let from_shared = shared.predict(&short, &dates).unwrap();
+    shared
+        .predict(&long, &[date(2002, 2, 10)], &Work::new())
+        .unwrap();
+    let from_shared = shared.predict(&short, &dates, &Work::new()).unwrap();
     let fresh = crate::estimate::filter::FilterPredictor::new(
         SatelliteModel::from_satellite(&sat, IgrfModel::bundled().unwrap(), 4).unwrap(),
     );
-    let from_fresh = Predictor::predict(&fresh, &short, &dates).unwrap();
+    let from_fresh = Predictor::predict(&fresh, &short, &dates, &Work::new()).unwrap();
     assert_eq!(from_shared.states, from_fresh.states);
     assert_eq!(from_shared.fit, from_fresh.fit);
     // The same satellite again: the same filter, not a new one.
     let again = build(ModelKind::Filter, &context).unwrap();
     assert_eq!(
-        again.predict(&short, &dates).unwrap().states,
+        again.predict(&short, &dates, &Work::new()).unwrap().states,
         from_fresh.states
     );
 }

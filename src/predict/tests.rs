@@ -587,7 +587,14 @@ fn filter_rows_carry_their_uncertainty_and_persistence_rows_none() {
         horizon_days: 3,
         ..opts(Mode::DailyUpdate, model)
     };
-    let run = predict(&sat, &recs, &sw, &short(ModelKind::Filter), &crate::work::Work::new()).unwrap();
+    let run = predict(
+        &sat,
+        &recs,
+        &sw,
+        &short(ModelKind::Filter),
+        &crate::work::Work::new(),
+    )
+    .unwrap();
     assert_eq!(run.rows.len(), 3 + 3);
     for r in &run.rows {
         let cone = r.axis_cone_90_deg.expect("cone");
@@ -609,7 +616,14 @@ fn filter_rows_carry_their_uncertainty_and_persistence_rows_none() {
         .map(|r| r.axis_cone_90_deg.unwrap())
         .collect();
     assert!(f.windows(2).all(|w| w[1] > w[0]), "{f:?}");
-    let run = predict(&sat, &recs, &sw, &short(ModelKind::Persistence), &crate::work::Work::new()).unwrap();
+    let run = predict(
+        &sat,
+        &recs,
+        &sw,
+        &short(ModelKind::Persistence),
+        &crate::work::Work::new(),
+    )
+    .unwrap();
     assert!(run.rows.iter().all(|r| r.axis_cone_90_deg.is_none()
         && r.w_sigma_rpm.is_none()
         && r.sun_aspect_sigma_deg.is_none()

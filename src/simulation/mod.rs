@@ -24,7 +24,7 @@ use crate::physics::rigid_body::{
 use crate::physics::torques::eddy::EddyCurrentTorque;
 use crate::units::{epoch_of_datetime, rad_s_from_rpm, rpm_from_rad_s};
 use crate::work::{Cancelled, Work};
-use chrono::{NaiveDate, NaiveDateTime};
+use chrono::NaiveDateTime;
 use nalgebra::Vector3;
 use serde::Serialize;
 use thiserror::Error;

@@ -6,9 +6,9 @@ mod support;
 
 mod backup;
 mod cli_inputs;
+mod contention;
 mod elements;
 mod evaluation;
-mod contention;
 mod jobs;
 mod metrics;
 mod service;

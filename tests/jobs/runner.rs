@@ -850,7 +850,10 @@ async fn a_filter_forecast_likely_to_leave_the_band_raises_an_alert_on_its_first
         })
     };
     let date = d("2002-02-09");
-    ran(runner().run(date, Trigger::Cli, false, &spinaxis::work::Work::new()).await.unwrap());
+    ran(runner()
+        .run(date, Trigger::Cli, false, &spinaxis::work::Work::new())
+        .await
+        .unwrap());
     let forecast =
         |run: &spinaxis::store::runs::StoredRun| -> Vec<spinaxis::predict::PredictionRow> {
             run.rows
@@ -922,7 +925,10 @@ async fn a_filter_forecast_likely_to_leave_the_band_raises_an_alert_on_its_first
     let mut sat = e.store.get_satellite("SCD2").await.unwrap();
     sat.sun_aspect_max_deg = top;
     e.store.update_satellite("SCD2", &sat).await.unwrap();
-    ran(runner().run(date, Trigger::Cli, true, &spinaxis::work::Work::new()).await.unwrap());
+    ran(runner()
+        .run(date, Trigger::Cli, true, &spinaxis::work::Work::new())
+        .await
+        .unwrap());
     let run = e
         .store
         .latest_run("SCD2", Mode::DailyUpdate)
@@ -983,7 +989,12 @@ async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
     // satellite, strictly from the scores of forecasts made before the latest record.
     let job = ran(e
         .runner_with(|c| c.model_by_track_record = true)
-        .run(d("2002-02-19"), Trigger::Cli, false, &spinaxis::work::Work::new())
+        .run(
+            d("2002-02-19"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
         .await
         .unwrap());
     let summary = job.summary.as_ref().unwrap();
