@@ -11,6 +11,18 @@
 //! (`GET /api/v1/jobs/{id}`), reads (`GET /api/v1/jobs/{id}/result`) or cancels
 //! (`DELETE /api/v1/jobs/{id}`).
 //!
+//! A handler puts its long work behind the runner in a few lines (an evaluation, say):
+//!
+//! ```ignore
+//! state.work_jobs.run("evaluation", Some(name), true, move |work| async move {
+//!     let report = blocking(work, move |w| evaluate(&sat, &predictors, &records, mode, h, from, to, w))
+//!         .await?
+//!         .map_err(evaluation_error)?;
+//!     JobOutput::json(StatusCode::OK, &report)
+//! })
+//! .await
+//! ```
+//!
 //! **Cancellation.** While the request waits, a guard owns the job: when the request is
 //! dropped (the request timeout answered 408, the client went away) the guard cancels the
 //! handle, and the computation stops at its next check (every integrator step, every fit
