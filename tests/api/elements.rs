@@ -163,7 +163,7 @@ async fn bad_element_sets_are_refused_naming_the_line_or_field_and_nothing_is_wr
         )
         .await;
     assert_eq!(s, StatusCode::CREATED, "{run}");
-    let meta = &run["run"]["metadata"];
+    let meta = &run["metadata"];
     let uses = meta["element_sets"].as_array().expect("element_sets");
     assert!(!uses.is_empty(), "{meta}");
     let day = |d: &str| {
