@@ -67,7 +67,9 @@ fn bench(c: &mut Criterion) {
         p.selection.hyperparameters
     );
     let t = Instant::now();
-    let again = predictor.forecast(&history, &dates).expect("forecast");
+    let again = predictor
+        .forecast(&history, &dates, &spinaxis::work::Work::new())
+        .expect("forecast");
     println!(
         "the same prediction again (passes kept, no candidate re-run): {:.1} ms; same choice: {}",
         t.elapsed().as_secs_f64() * 1e3,

@@ -4,7 +4,7 @@
 
 use prometheus_parse::{Scrape, Value};
 use reqwest::StatusCode;
-use spinaxis::store::jobs::{Claim, JobStatus};
+use spinaxis::store::jobs::{Claim, JobStatus, Lease};
 
 use crate::support::server::{start, temp_db};
 
@@ -37,7 +37,17 @@ async fn metrics_parse_and_count_routes_jobs_and_the_store() {
     let date = chrono::NaiveDate::from_ymd_opt(1993, 8, 31).unwrap();
     let Claim::Claimed(job) = srv
         .store
-        .claim_job("nightly", date, "test", false, 600)
+        .claim_job(
+            "nightly",
+            date,
+            "test",
+            false,
+            &Lease {
+                owner: "metrics-test:1:1:0".into(),
+                lease_s: 600,
+            },
+            None,
+        )
         .await
         .unwrap()
     else {
