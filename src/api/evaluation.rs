@@ -22,6 +22,7 @@ use axum::extract::State;
 
 /// Query of `GET /evaluation`.
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct EvaluationQuery {
     /// The model under evaluation (default `combined`), scored beside `seed001`,
@@ -98,7 +99,8 @@ pub async fn get_evaluation(
             .map(|s| parse_date_param("to", s))
             .transpose()?;
     let satellite = state.store.get_satellite(&name).await?;
-    let records = state.store.list_records(&name, None, None).await?;
+    // The days without elements are filled from the stored element sets, as for a run.
+    let records = state.store.run_records(&name, None).await?.records;
     let (Some(first), Some(last)) = (records.first(), records.last()) else {
         return Err(ApiError::invalid_field(
             "from",

@@ -201,30 +201,42 @@ fn error_response(description: &str) -> utoipa::openapi::Response {
 }
 
 /// Adds `status` to `op` unless the handler documented it already.
+/// A 503 of any operation carries `Retry-After`, also where the handler documented the
+/// status itself.
 fn add(op: &mut Operation, status: u16, description: &str) {
     let key = status.to_string();
-    if op.responses.responses.contains_key(&key) {
+    if let Some(existing) = op.responses.responses.get_mut(&key) {
+        if let (503, utoipa::openapi::RefOr::T(response)) = (status, existing) {
+            response
+                .headers
+                .entry("Retry-After".into())
+                .or_insert_with(retry_after_header);
+        }
         return;
     }
     let mut response = error_response(description);
     if status == 503 {
-        response.headers.insert(
-            "Retry-After".into(),
-            utoipa::openapi::RefOr::T(
-                HeaderBuilder::new()
-                    .schema(Some(
-                        ObjectBuilder::new()
-                            .schema_type(Type::Integer)
-                            .minimum(Some(1)),
-                    ))
-                    .description(Some("seconds to wait before retrying"))
-                    .build(),
-            ),
-        );
+        response
+            .headers
+            .insert("Retry-After".into(), retry_after_header());
     }
     op.responses
         .responses
         .insert(key, utoipa::openapi::RefOr::T(response));
+}
+
+/// The `Retry-After` header of a 503 (whole seconds).
+fn retry_after_header() -> utoipa::openapi::RefOr<utoipa::openapi::header::Header> {
+    utoipa::openapi::RefOr::T(
+        HeaderBuilder::new()
+            .schema(Some(
+                ObjectBuilder::new()
+                    .schema_type(Type::Integer)
+                    .minimum(Some(1)),
+            ))
+            .description(Some("seconds to wait before retrying"))
+            .build(),
+    )
 }
 
 /// Documents, on every operation, the error statuses the shared layers answer: 400

@@ -257,6 +257,12 @@ impl WorkJobs {
             .unwrap_or_else(std::sync::PoisonError::into_inner)
     }
 
+    /// The slots of long computations, for heavy work started outside a request (the
+    /// nightly scheduler) so that the one bound holds for it too.
+    pub fn slots(&self) -> Arc<tokio::sync::Semaphore> {
+        Arc::clone(&self.slots)
+    }
+
     /// Runs `compute` as a job of `kind` (see the module docs) and answers the request:
     /// the job's own answer when it ends within the sync wait, else 202 with `Location`.
     /// `heavy` work waits for one of the slots of long computations. `compute` gets the

@@ -84,7 +84,7 @@ pub fn run(args: &PredictArgs) -> Result<(), PredictCliError> {
     };
     let data = args.data.load(&args.satellite, true)?;
     let label = format!("predicting {}", args.satellite);
-    let run = super::progress::run_with_progress(args.progress, &label, |work| {
+    let mut run = super::progress::run_with_progress(args.progress, &label, |work| {
         crate::predict::predict(
             &data.satellite,
             &data.records,
@@ -93,6 +93,7 @@ pub fn run(args: &PredictArgs) -> Result<(), PredictCliError> {
             work,
         )
     })?;
+    run.metadata.record_element_sets(&data.element_sets);
     match write_output(args.format, &run) {
         // A closed pipe (`spinaxis predict … | head`) is not an error of ours.
         Err(PredictCliError::Io(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),

@@ -112,19 +112,26 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
         source,
     })?;
     tracing::info!(%addr, db = %settings.db.display(), "spinaxis serving");
-    let scheduler = crate::jobs::service::spawn_scheduler(
-        store.clone(),
-        &settings.jobs,
-        crate::jobs::schedule::SystemClock,
-        shutdown_signal(),
-    );
+    let jobs_settings = settings.jobs.clone();
     let state = AppState::new(store.clone(), settings);
     let work_jobs = state.work_jobs.clone();
+    // The scheduler's runs share the request paths' slots and stop at shutdown too.
+    let scheduler_work = crate::work::Work::new();
+    let scheduler = crate::jobs::service::spawn_scheduler(
+        store.clone(),
+        &jobs_settings,
+        crate::jobs::schedule::SystemClock,
+        shutdown_signal(),
+        work_jobs.slots(),
+        scheduler_work.clone(),
+    );
     let app = api::app(state);
-    // A shutdown cancels the long computations, so in-flight requests end within a second.
+    // A shutdown cancels the long computations, so in-flight requests and a scheduled
+    // nightly job end within a second.
     let shutdown = async move {
         shutdown_signal().await;
         work_jobs.cancel_all();
+        scheduler_work.cancel();
     };
     let result = api::serve(listener, app, shutdown).await;
     if let Some(task) = scheduler {

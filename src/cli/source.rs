@@ -44,6 +44,10 @@ pub struct Loaded {
     pub records: Vec<DailyRecord>,
     /// Space weather by date.
     pub space_weather: Vec<SpaceWeatherPeriod>,
+    /// The days whose orbital elements came from one of the store's element sets (the
+    /// same filling as the API's and the nightly job's runs); empty for files and the
+    /// bundled data.
+    pub element_sets: Vec<crate::elements::ElementSetUse>,
 }
 
 /// Why the data could not be loaded.
@@ -228,6 +232,7 @@ impl DataArgs {
             satellite,
             records,
             space_weather: bundled_weather()?,
+            element_sets: Vec::new(),
         })
     }
 }
@@ -252,17 +257,24 @@ fn load_store(path: &Path, name: &str, need_records: bool) -> Result<Loaded, Sou
             .map_err(|e| fail(e.to_string()))?;
         let result = async {
             let satellite = store.get_satellite(name).await?;
-            let records = if need_records {
-                store.list_records(name, None, None).await?
+            let run_records = if need_records {
+                store.run_records(name, None).await?
             } else {
-                Vec::new()
+                crate::store::RunRecords {
+                    records: Vec::new(),
+                    element_sets: Vec::new(),
+                }
             };
             let weather = store.list_space_weather().await?;
-            Ok::<_, StoreError>((satellite, records, weather))
+            Ok::<_, StoreError>((satellite, run_records, weather))
         }
         .await;
         store.close().await;
-        let (satellite, records, weather) = result.map_err(|e| fail(e.to_string()))?;
+        let (satellite, run_records, weather) = result.map_err(|e| fail(e.to_string()))?;
+        let crate::store::RunRecords {
+            records,
+            element_sets,
+        } = run_records;
         if need_records && records.is_empty() {
             return Err(fail(format!("satellite {name:?} has no records")));
         }
@@ -270,6 +282,7 @@ fn load_store(path: &Path, name: &str, need_records: bool) -> Result<Loaded, Sou
             satellite,
             records,
             space_weather: weather.into_iter().map(SpaceWeatherPeriod::from).collect(),
+            element_sets,
         })
     })
 }

@@ -3,6 +3,7 @@
 //! schedule until shutdown.
 
 use std::future::Future;
+use std::sync::Arc;
 
 use tokio::task::JoinHandle;
 
@@ -15,11 +16,19 @@ use crate::work::Work;
 /// Starts the task that recovers interrupted jobs and then, when enabled, runs the
 /// schedule. Await the handle after `shutdown` resolved so a job in progress finishes
 /// before the database closes.
+///
+/// Every run (the recovery and each scheduled night) first takes one of `slots`, the
+/// server's slots of long computations, so that the bound on concurrent heavy work holds
+/// for the scheduler too, and computes under `work`: cancelling it (the server does at
+/// shutdown) stops a run in progress at its next check, and the job is marked failed
+/// ("cancelled") for the next start to recover.
 pub fn spawn_scheduler<C, S>(
     store: Store,
     settings: &JobSettings,
     clock: C,
     shutdown: S,
+    slots: Arc<tokio::sync::Semaphore>,
+    work: Work,
 ) -> Option<JoinHandle<()>>
 where
     C: Clock,
@@ -29,7 +38,14 @@ where
     let runner = NightlyRunner::new(store, settings.config.clone());
     let schedule: Schedule = settings.schedule.clone();
     Some(tokio::spawn(async move {
-        match runner.recover_interrupted(&Work::new()).await {
+        let recovered = match Arc::clone(&slots).acquire_owned().await {
+            Ok(_slot) => runner.recover_interrupted(&work).await,
+            Err(e) => {
+                tracing::error!(error = %e, "no slot for recovering interrupted nightly jobs");
+                return;
+            }
+        };
+        match recovered {
             Ok(jobs) if !jobs.is_empty() => {
                 tracing::warn!(count = jobs.len(), "recovered interrupted nightly jobs")
             }
@@ -47,8 +63,14 @@ where
             clock,
             move |date| {
                 let runner = job_runner.clone();
+                let slots = Arc::clone(&slots);
+                let work = work.clone();
                 async move {
-                    match runner.run(date, Trigger::Schedule, false, &Work::new()).await {
+                    let Ok(_slot) = slots.acquire_owned().await else {
+                        tracing::error!(%date, "no slot for the scheduled nightly job");
+                        return;
+                    };
+                    match runner.run(date, Trigger::Schedule, false, &work).await {
                         Ok(outcome) => {
                             let job = outcome.job();
                             tracing::info!(job_id = job.id, %date, status = job.status.as_str(), "scheduled nightly job done")

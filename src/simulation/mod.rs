@@ -877,13 +877,11 @@ mod tests {
             }),
             "delta_deg"
         );
-        assert_eq!(
-            field(SimulationSpec {
-                epoch: Some(parse_epoch("1890-01-01").unwrap()),
-                ..base.clone()
-            }),
-            "epoch"
-        );
+        // An epoch outside the documented years is refused where it is read.
+        assert!(matches!(
+            parse_epoch("1890-01-01"),
+            Err(SimulationError::Invalid { field: "epoch", .. })
+        ));
         assert!(matches!(
             parse_epoch("yesterday"),
             Err(SimulationError::Invalid { field: "epoch", .. })

@@ -19,7 +19,7 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[
     (2, "jobs", include_str!("../../migrations/0002_jobs.sql")),
     (
         3,
-        "job leases",
+        "job_leases",
         include_str!("../../migrations/0003_job_leases.sql"),
     ),
     (

@@ -442,8 +442,14 @@ async fn every_operation_with_a_body_in_the_document_refuses_other_content_types
                 .replace("{date}", "1993-08-05")
                 .replace("{id}", "1");
             let method = M::from_bytes(method.to_uppercase().as_bytes()).unwrap();
+            // A type the operation does not document (element sets take text/plain TLEs).
+            let documented = &op["requestBody"]["content"];
+            let other = ["text/plain", "application/octet-stream"]
+                .into_iter()
+                .find(|t| documented.get(*t).is_none())
+                .expect("an undocumented content type");
             let (s, v) = srv
-                .raw(method.clone(), &url, &admin, Some("text/plain"), "{}")
+                .raw(method.clone(), &url, &admin, Some(other), "{}")
                 .await;
             assert_eq!(s, StatusCode::UNSUPPORTED_MEDIA_TYPE, "{method} {url}: {v}");
             assert_eq!(v["error"]["code"], "unsupported_media_type", "{v}");

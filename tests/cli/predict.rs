@@ -4,7 +4,12 @@ use crate::support::bin::{spinaxis, stdout};
 
 const FIELDS: &str = "date,alpha_deg,delta_deg,w_rpm,sun_aspect_deg,rec_alpha_deg,rec_delta_deg,rec_w_rpm,\
 rec_sun_aspect_deg,rec_axis_sun_aspect_deg,d_alpha_deg,d_delta_deg,d_w_rpm,d_sun_aspect_deg,pointing_error_deg,\
-manoeuvre,sun_aspect_out_of_band,pointing_error_exceeded,spin_rate_error_exceeded,record_sun_aspect_inconsistent";
+manoeuvre,sun_aspect_out_of_band,pointing_error_exceeded,spin_rate_error_exceeded,record_sun_aspect_inconsistent,\
+axis_cone_90_deg,w_sigma_rpm,sun_aspect_sigma_deg,sun_aspect_out_of_band_probability,\
+axis_cov_east_rad2,axis_cov_east_north_rad2,axis_cov_north_rad2";
+
+/// The five flag columns, then the uncertainty columns (empty for models that give none).
+const FLAG_COLUMNS: std::ops::Range<usize> = 15..20;
 
 #[test]
 fn csv_has_one_header_row_then_rows_with_boolean_flags() {
@@ -40,9 +45,14 @@ fn csv_has_one_header_row_then_rows_with_boolean_flags() {
         for line in &lines[1..] {
             let cells: Vec<&str> = line.split(',').collect();
             assert_eq!(cells.len(), ncol, "{line}");
-            for flag in &cells[15..] {
+            for flag in &cells[FLAG_COLUMNS] {
                 assert!(*flag == "true" || *flag == "false", "{line}");
             }
+            // The default model (seed001) gives no uncertainty.
+            assert!(
+                cells[FLAG_COLUMNS.end..].iter().all(|c| c.is_empty()),
+                "{line}"
+            );
             assert!(cells[1].parse::<f64>().is_ok() && cells[4].parse::<f64>().is_ok());
         }
         let flagged = lines[1..]

@@ -109,6 +109,23 @@ fn the_readme_walk_through_runs_and_the_command_line_agrees_with_the_api() {
         cli["rows"].as_array().expect("CLI rows"),
         api["rows"].as_array().expect("API rows"),
     );
+    // Both took every record day's elements from the imported two-line element sets.
+    let uses = |run: &Value, who: &str| -> Vec<Value> {
+        run["metadata"]["element_sets"]
+            .as_array()
+            .unwrap_or_else(|| panic!("{who}: metadata.element_sets in {}", run["metadata"]))
+            .clone()
+    };
+    let (cli_uses, api_uses) = (uses(&cli, "CLI"), uses(&api, "API"));
+    assert_eq!(
+        cli_uses, api_uses,
+        "the element sets used by the CLI and the API"
+    );
+    assert!(
+        cli_uses.len() >= 39,
+        "every record day from an imported set: {cli_uses:?}"
+    );
+    assert_eq!(cli_uses[0]["format"], "tle", "{}", cli_uses[0]);
     assert_eq!(cli_rows.len(), api_rows.len());
     assert!(cli_rows.len() > 40, "39 record rows and 7 forecast rows");
     for (c, a) in cli_rows.iter().zip(api_rows) {

@@ -681,6 +681,8 @@ async fn the_scheduler_started_by_serve_recovers_then_runs_the_job_at_its_time()
         &settings,
         clock.clone(),
         async move { stop.sleep_until(utc("2002-03-15T00:00:00Z")).await },
+        std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
+        spinaxis::work::Work::new(),
     )
     .unwrap();
     // asleep (the shutdown future and the scheduler): nothing has fired at 01:59:59
