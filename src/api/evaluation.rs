@@ -20,6 +20,17 @@ use crate::model::{ModelError, ModelKind};
 use crate::predict::Mode;
 use axum::extract::State;
 
+/// The spellings of the evaluation modes in the query (the API's spellings of
+/// [`Mode`]; documents the parameter's enum).
+#[derive(utoipa::ToSchema)]
+#[schema(rename_all = "snake_case")]
+#[allow(dead_code)]
+enum EvaluationModeName {
+    DailyUpdate,
+    NoUpdate,
+    Forecast,
+}
+
 /// Query of `GET /evaluation`.
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
 #[into_params(parameter_in = Query)]
@@ -29,10 +40,11 @@ pub struct EvaluationQuery {
     /// `persistence` and `trend` (and `combined` for `filter`); `GET /api/v1/models`
     /// lists them.
     pub model: Option<String>,
-    /// `daily_update` (each day from the previous record, lead 1), `no_update` (arcs from
-    /// the record at `from`) or `forecast` (from every record, `horizon_days` ahead).
-    #[param(pattern = "^(daily_update|no_update|forecast)$")]
-    pub mode: String,
+    /// `daily_update` (each day from the previous record, lead 1; the default),
+    /// `no_update` (arcs from the record at `from`) or `forecast` (from every record,
+    /// `horizon_days` ahead).
+    #[param(value_type = Option<EvaluationModeName>, inline)]
+    pub mode: Option<String>,
     /// Start record date (YYYY-MM-DD); default the first stored record.
     #[param(pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])$")]
     pub from: Option<String>,
@@ -88,7 +100,10 @@ pub async fn get_evaluation(
             .parse()
             .map_err(|e: String| ApiError::invalid_field("model", e))?,
     };
-    let mode = Mode::from_stored(&q.mode).map_err(|e| ApiError::invalid_field("mode", e))?;
+    let mode = match q.mode.as_deref() {
+        None => Mode::DailyUpdate,
+        Some(m) => Mode::from_stored(m).map_err(|e| ApiError::invalid_field("mode", e))?,
+    };
     let from = q
         .from
         .as_deref()

@@ -451,10 +451,13 @@ mod tests {
                         );
                     }
                     if p["name"] == "mode" {
-                        assert_eq!(
-                            p["schema"]["enum"],
+                        // An evaluation also scores forecasts; a stored run is one of two.
+                        let modes = if path.ends_with("/evaluation") {
+                            serde_json::json!(["daily_update", "no_update", "forecast"])
+                        } else {
                             serde_json::json!(["daily_update", "no_update"])
-                        );
+                        };
+                        assert_eq!(p["schema"]["enum"], modes, "{method} {path} mode");
                     }
                 }
             }
