@@ -2,16 +2,24 @@
 //! --db … --format json`, bounded and checked like the other long reads.
 
 use crate::support::bin::json;
-use crate::support::server::{start, start_with, temp_db};
+use crate::support::server::{start_with, temp_db};
 use reqwest::StatusCode;
 use spinaxis::config::Settings;
+
+/// Settings whose requests wait for their evaluation however loaded the machine (the
+/// 202 path of long work is tested in tests/jobs/server.rs).
+fn waiting(db: &std::path::Path) -> Settings {
+    let mut settings = Settings::for_db(db.to_path_buf());
+    settings.sync_wait_ms = 600_000;
+    settings
+}
 
 const QUERY: &str = "model=seed001&mode=daily_update&from=2002-02-12&to=2002-02-20";
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn evaluation_over_http_is_what_the_command_line_prints() {
     let (_dir, db) = temp_db();
-    let srv = start(&db).await;
+    let srv = start_with(waiting(&db)).await;
     let (s, api) = srv
         .get(&format!("/api/v1/satellites/SCD2/evaluation?{QUERY}"))
         .await;
@@ -59,7 +67,7 @@ async fn evaluation_over_http_is_what_the_command_line_prints() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn bad_evaluation_queries_name_the_parameter() {
     let (_dir, db) = temp_db();
-    let mut settings = Settings::for_db(db.clone());
+    let mut settings = waiting(&db);
     settings.max_range_days = 5;
     let srv = start_with(settings).await;
     let base = "/api/v1/satellites/SCD2/evaluation";

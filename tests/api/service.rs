@@ -1149,7 +1149,11 @@ async fn simulation_of_a_stored_satellite_uses_its_parameters_and_latest_record(
 #[tokio::test]
 async fn a_filter_run_carries_its_uncertainty_and_the_openapi_document_says_so() {
     let (_dir, db) = temp_db();
-    let srv = start(&db).await;
+    let mut settings = Settings::for_db(db.clone());
+    // The request waits for its run however loaded the machine (the 202 path:
+    // tests/jobs/server.rs).
+    settings.sync_wait_ms = 600_000;
+    let srv = start_with(settings).await;
     let op = srv.token("ops", Role::Operator).await;
     // A short SCD2 span: a small history for the filter's hyperparameter selection.
     let body = json!({"mode": "daily_update", "model": "filter", "from": "2002-02-01",

@@ -82,6 +82,9 @@ fn the_readme_walk_through_runs_and_the_command_line_agrees_with_the_api() {
         .current_dir(dir.path())
         .env("PATH", path)
         .env_remove("SPINAXIS_DB")
+        // The evaluation answers with its report, not with a job, however loaded the
+        // machine (the 202 path of long work is tested in tests/jobs/server.rs).
+        .env("SPINAXIS_SYNC_WAIT_MS", "600000")
         .output()
         .expect("bash runs");
     assert!(
