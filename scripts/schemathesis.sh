@@ -107,8 +107,27 @@ started=$SECONDS
 # Token revocation runs last, on its own: schemathesis takes path values from earlier
 # responses (the token list), and once it revokes its own token every later request
 # would be a 401.
-run_schemathesis --exclude-path '/api/v1/tokens/{name}' || status=$?
-run_schemathesis --include-path '/api/v1/tokens/{name}' || status=$?
+# schemathesis can stop on an error of its own generator (an "ERRORS" section with a
+# "Runtime Error" and no failed check; seen with CPython 3.11's "AST constructor
+# recursion depth mismatch" inside hypothesis), which depends on timing: such a pass is
+# run once more. A failed check is never repeated.
+run_pass() {
+    local out="$WORK/pass.log" rc
+    set +e
+    run_schemathesis "$@" 2>&1 | tee "$out"
+    rc=${PIPESTATUS[0]}
+    set -e
+    if [ "$rc" -ne 0 ] && grep -q "Runtime Error" "$out" && ! grep -q "= FAILURES =" "$out"; then
+        echo "== schemathesis stopped on an internal error, no check failed: running the pass once more"
+        set +e
+        run_schemathesis "$@"
+        rc=$?
+        set -e
+    fi
+    return "$rc"
+}
+run_pass --exclude-path '/api/v1/tokens/{name}' || status=$?
+run_pass --include-path '/api/v1/tokens/{name}' || status=$?
 echo "== schemathesis: $((SECONDS - started)) s"
 if [ -n "${SCHEMATHESIS_SERVER_LOG:-}" ]; then
     cp "$WORK/server.log" "$SCHEMATHESIS_SERVER_LOG"
