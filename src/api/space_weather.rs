@@ -184,16 +184,7 @@ async fn post_space_weather_csv(
             message: e.to_string(),
         }])
     })?;
-    let days: Vec<SpaceWeatherDay> = file
-        .days
-        .iter()
-        .map(|d| SpaceWeatherDay {
-            date: d.from,
-            f107_sfu: d.f107_sfu,
-            f107_81d_sfu: d.f107_81d_sfu,
-            kp: d.kp,
-        })
-        .collect();
+    let days = SpaceWeatherDay::each_day_of(&file.days);
     state
         .store
         .put_space_weather(&days, &format!("api:{caller}:celestrak-csv"))

@@ -76,16 +76,7 @@ pub fn run(args: &SpaceWeatherArgs) -> Result<(), SpaceWeatherCliError> {
             source,
         }
     })?;
-    let days: Vec<SpaceWeatherDay> = parsed
-        .days
-        .iter()
-        .map(|d| SpaceWeatherDay {
-            date: d.from,
-            f107_sfu: d.f107_sfu,
-            f107_81d_sfu: d.f107_81d_sfu,
-            kp: d.kp,
-        })
-        .collect();
+    let days = SpaceWeatherDay::each_day_of(&parsed.days);
     let runtime = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()

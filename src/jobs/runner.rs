@@ -584,13 +584,7 @@ impl NightlyRunner {
             .list_space_weather()
             .await?
             .into_iter()
-            .map(|d| SpaceWeatherPeriod {
-                from: d.date,
-                to: d.date,
-                f107_sfu: d.f107_sfu,
-                f107_81d_sfu: d.f107_81d_sfu,
-                kp: d.kp,
-            })
+            .map(SpaceWeatherPeriod::from)
             .collect();
         // A model using TD88 needs every day from the window's start to the horizon.
         let (weather, weather_alerts) = if self.config.model.uses_space_weather() {

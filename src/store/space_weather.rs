@@ -18,6 +18,27 @@ pub struct SpaceWeatherDay {
     pub kp: f64,
 }
 
+impl SpaceWeatherDay {
+    /// Every day of the periods, each with its period's values (the rows a period
+    /// stores as): the one conversion from engine periods to stored days.
+    pub fn each_day_of(periods: &[crate::domain::SpaceWeatherPeriod]) -> Vec<SpaceWeatherDay> {
+        periods
+            .iter()
+            .flat_map(|p| {
+                p.from
+                    .iter_days()
+                    .take_while(|d| *d <= p.to)
+                    .map(|date| SpaceWeatherDay {
+                        date,
+                        f107_sfu: p.f107_sfu,
+                        f107_81d_sfu: p.f107_81d_sfu,
+                        kp: p.kp,
+                    })
+            })
+            .collect()
+    }
+}
+
 impl From<SpaceWeatherDay> for crate::domain::SpaceWeatherPeriod {
     /// The stored day as the one-day period the engine takes.
     fn from(d: SpaceWeatherDay) -> Self {
@@ -95,4 +116,44 @@ async fn upsert_space_weather(
     .execute(conn)
     .await?;
     Ok(())
+}
+
+#[cfg(test)]
+mod each_day_tests {
+    use super::SpaceWeatherDay;
+    use crate::domain::SpaceWeatherPeriod;
+    use chrono::NaiveDate;
+
+    #[test]
+    fn each_day_of_a_period_is_one_stored_day_with_its_values() {
+        let d = |s: &str| s.parse::<NaiveDate>().unwrap();
+        let periods = [
+            SpaceWeatherPeriod {
+                from: d("2002-02-27"),
+                to: d("2002-03-01"),
+                f107_sfu: 205.0,
+                f107_81d_sfu: 210.0,
+                kp: 2.3,
+            },
+            SpaceWeatherPeriod {
+                from: d("2002-03-02"),
+                to: d("2002-03-02"),
+                f107_sfu: 180.0,
+                f107_81d_sfu: 200.0,
+                kp: 2.0,
+            },
+        ];
+        let days = SpaceWeatherDay::each_day_of(&periods);
+        let dates: Vec<String> = days.iter().map(|x| x.date.to_string()).collect();
+        assert_eq!(
+            dates,
+            ["2002-02-27", "2002-02-28", "2002-03-01", "2002-03-02"]
+        );
+        assert_eq!(days[2].f107_sfu, 205.0);
+        assert_eq!(days[3].kp, 2.0);
+        // Back to the engine: one one-day period per stored day, the same values.
+        let back: Vec<SpaceWeatherPeriod> = days.iter().copied().map(Into::into).collect();
+        assert!(back.iter().all(|p| p.from == p.to));
+        assert_eq!(back[3].f107_81d_sfu, 200.0);
+    }
 }
