@@ -12,12 +12,12 @@
 //! - [`attitude_preset`]: the initial spin axis and rate of the numerical propagator's
 //!   presets (`data/simulation_presets.json`).
 //!
-//! The parsers ([`parse_satellites_json`], [`parse_records_csv`],
-//! [`parse_space_weather_csv`]) are public so that imports of operator files use exactly
-//! the same format and checks. CSV files may carry `#` comment lines anywhere.
+//! The records files are read by the one records-CSV parser of [`crate::input`] (the
+//! layout the API and the command line read) and the satellites are checked by its
+//! satellite checks; [`parse_satellites_json`] and [`parse_space_weather_csv`] read the
+//! bundled files' own layouts. CSV files may carry `#` comment lines anywhere.
 
-use crate::domain::{DailyRecord, OrbitalElementsDeg, Satellite, SpaceWeatherPeriod};
-use chrono::NaiveDate;
+use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
 use serde::Deserialize;
 use thiserror::Error;
 
@@ -71,6 +71,16 @@ pub enum DataError {
         #[source]
         source: serde_json::Error,
     },
+    /// A records CSV or a satellite was refused by [`crate::input`]; the error names each
+    /// offending row and field.
+    #[error("{file}: {source}")]
+    Input {
+        /// The file being read.
+        file: String,
+        /// The refusal.
+        #[source]
+        source: crate::input::InputError,
+    },
     /// A row parsed but its values are not acceptable.
     #[error("{file} line {line}: {reason}")]
     Invalid {
@@ -95,123 +105,23 @@ struct SatellitesFile {
 }
 
 /// Parses a satellites file: `{"source": "...", "notes": [...], "satellites": [Satellite...]}`
-/// and checks every satellite with [`validate_satellite`].
+/// and checks every satellite with the API's and the command line's checks
+/// ([`crate::input::validate_satellite`]).
 pub fn parse_satellites_json(file: &str, text: &str) -> Result<Vec<Satellite>, DataError> {
     let parsed: SatellitesFile = serde_json::from_str(text).map_err(|source| DataError::Json {
         file: file.to_string(),
         source,
     })?;
     for s in &parsed.satellites {
-        validate_satellite(s).map_err(|reason| DataError::Invalid {
-            file: file.to_string(),
-            line: 0,
-            reason,
-        })?;
+        let errors = crate::input::validate_satellite(s);
+        if !errors.is_empty() {
+            return Err(DataError::Input {
+                file: file.to_string(),
+                source: crate::input::InputError::Invalid(errors),
+            });
+        }
     }
     Ok(parsed.satellites)
-}
-
-/// Checks a satellite's parameters are physically meaningful; the error names the field,
-/// the value and its unit.
-pub fn validate_satellite(s: &Satellite) -> Result<(), String> {
-    let name = &s.name;
-    if name.trim().is_empty() {
-        return Err("satellite name is empty".into());
-    }
-    if s.inertia_kg_m2.iter().any(|&i| !(i.is_finite() && i > 0.0)) {
-        return Err(format!(
-            "{name}: inertia_kg_m2 {:?} must be positive kg·m²",
-            s.inertia_kg_m2
-        ));
-    }
-    if s.static_margin_m.iter().any(|m| !m.is_finite()) {
-        return Err(format!(
-            "{name}: static_margin_m {:?} not finite",
-            s.static_margin_m
-        ));
-    }
-    if !(s.cross_section_m2.is_finite() && s.cross_section_m2 > 0.0) {
-        return Err(format!(
-            "{name}: cross_section_m2 {} must be > 0 m²",
-            s.cross_section_m2
-        ));
-    }
-    if !(s.drag_coefficient.is_finite() && s.drag_coefficient > 0.0) {
-        return Err(format!(
-            "{name}: drag_coefficient {} must be > 0",
-            s.drag_coefficient
-        ));
-    }
-    if !(s.sun_aspect_min_deg.is_finite()
-        && s.sun_aspect_max_deg.is_finite()
-        && 0.0 <= s.sun_aspect_min_deg
-        && s.sun_aspect_min_deg < s.sun_aspect_max_deg
-        && s.sun_aspect_max_deg <= 180.0)
-    {
-        return Err(format!(
-            "{name}: sun-aspect band {}..{} deg must satisfy 0 <= min < max <= 180",
-            s.sun_aspect_min_deg, s.sun_aspect_max_deg
-        ));
-    }
-    if !(s.pointing_tolerance_deg.is_finite() && s.pointing_tolerance_deg > 0.0) {
-        return Err(format!(
-            "{name}: pointing_tolerance_deg {} must be > 0 deg",
-            s.pointing_tolerance_deg
-        ));
-    }
-    if !(s.spin_rate_tolerance_rpm.is_finite() && s.spin_rate_tolerance_rpm > 0.0) {
-        return Err(format!(
-            "{name}: spin_rate_tolerance_rpm {} must be > 0 rpm",
-            s.spin_rate_tolerance_rpm
-        ));
-    }
-    validate_elements(&s.reference_elements).map_err(|r| format!("{name}: reference_elements: {r}"))
-}
-
-fn validate_elements(el: &OrbitalElementsDeg) -> Result<(), String> {
-    let all = [
-        el.a_m,
-        el.e,
-        el.i_deg,
-        el.raan_deg,
-        el.argp_deg,
-        el.mean_anomaly_deg,
-    ];
-    if all.iter().any(|x| !x.is_finite()) {
-        return Err("non-finite orbital element".into());
-    }
-    if !(0.0..1.0).contains(&el.e) {
-        return Err(format!("eccentricity {} outside [0, 1)", el.e));
-    }
-    if el.a_m * (1.0 - el.e) <= crate::physics::orbit::R_EARTH_M {
-        return Err(format!(
-            "perigee radius {} m inside the Earth",
-            el.a_m * (1.0 - el.e)
-        ));
-    }
-    if !(0.0..=180.0).contains(&el.i_deg) {
-        return Err(format!("inclination {} deg outside [0, 180]", el.i_deg));
-    }
-    Ok(())
-}
-
-/// One CSV row of a records file: `date, alpha_deg, delta_deg, w_rpm, sun_aspect_deg,
-/// a_m, e, i_deg, raan_deg, argp_deg, mean_anomaly_deg, attitude_manoeuvre`. The element
-/// columns are either all empty or all present; `sun_aspect_deg` may be empty.
-#[derive(Deserialize)]
-struct RecordRow {
-    date: NaiveDate,
-    alpha_deg: f64,
-    delta_deg: f64,
-    w_rpm: f64,
-    sun_aspect_deg: Option<f64>,
-    a_m: Option<f64>,
-    e: Option<f64>,
-    i_deg: Option<f64>,
-    raan_deg: Option<f64>,
-    argp_deg: Option<f64>,
-    mean_anomaly_deg: Option<f64>,
-    attitude_manoeuvre: bool,
 }
 
 /// Reads `#`-commented CSV with a header row into `T`s, each with its 1-based line number.
@@ -237,87 +147,30 @@ fn read_csv<T: serde::de::DeserializeOwned>(
     Ok(out)
 }
 
-/// Parses a records CSV (format of `data/scd1_records.csv`) into chronological records.
-///
-/// Checks: α in [0, 360) deg, δ in [−90, 90] deg, W > 0 rpm, θ' in [0, 180] deg when
-/// present, element columns all-or-none and valid, dates strictly increasing.
-pub fn parse_records_csv(file: &str, text: &str) -> Result<Vec<DailyRecord>, DataError> {
-    let mut out: Vec<DailyRecord> = Vec::new();
-    for (line, row) in read_csv::<RecordRow>(file, text)? {
-        let invalid = |reason: String| DataError::Invalid {
+/// Reads a bundled records CSV with the one records-CSV parser
+/// ([`crate::input::records_from_csv`], the layout the API and the command line read) and
+/// checks that its dates are strictly increasing (the bundled files are chronological).
+fn bundled_records_csv(file: &str, text: &str) -> Result<Vec<DailyRecord>, DataError> {
+    let records =
+        crate::input::records_from_csv(text.as_bytes()).map_err(|source| DataError::Input {
             file: file.to_string(),
-            line,
-            reason,
-        };
-        let record = record_from_row(row).map_err(invalid)?;
-        if let Some(prev) = out.last()
-            && record.date <= prev.date
-        {
-            return Err(invalid(format!(
-                "date {} not after the previous record's {}",
-                record.date, prev.date
-            )));
+            source,
+        })?;
+    for (i, pair) in records.windows(2).enumerate() {
+        if pair[1].date <= pair[0].date {
+            return Err(DataError::Invalid {
+                file: file.to_string(),
+                line: 0,
+                reason: format!(
+                    "row {}: date {} not after the previous record's {}",
+                    i + 2,
+                    pair[1].date,
+                    pair[0].date
+                ),
+            });
         }
-        out.push(record);
     }
-    Ok(out)
-}
-
-fn record_from_row(row: RecordRow) -> Result<DailyRecord, String> {
-    if !(row.alpha_deg.is_finite() && (0.0..360.0).contains(&row.alpha_deg)) {
-        return Err(format!("alpha_deg {} outside [0, 360) deg", row.alpha_deg));
-    }
-    if !(row.delta_deg.is_finite() && (-90.0..=90.0).contains(&row.delta_deg)) {
-        return Err(format!("delta_deg {} outside [-90, 90] deg", row.delta_deg));
-    }
-    if !(row.w_rpm.is_finite() && row.w_rpm > 0.0) {
-        return Err(format!("w_rpm {} must be > 0 rpm", row.w_rpm));
-    }
-    if let Some(t) = row.sun_aspect_deg
-        && !(t.is_finite() && (0.0..=180.0).contains(&t))
-    {
-        return Err(format!("sun_aspect_deg {t} outside [0, 180] deg"));
-    }
-    let parts = [
-        row.a_m,
-        row.e,
-        row.i_deg,
-        row.raan_deg,
-        row.argp_deg,
-        row.mean_anomaly_deg,
-    ];
-    let elements = match parts {
-        [
-            Some(a_m),
-            Some(e),
-            Some(i_deg),
-            Some(raan_deg),
-            Some(argp_deg),
-            Some(mean_anomaly_deg),
-        ] => {
-            let el = OrbitalElementsDeg {
-                a_m,
-                e,
-                i_deg,
-                raan_deg,
-                argp_deg,
-                mean_anomaly_deg,
-            };
-            validate_elements(&el)?;
-            Some(el)
-        }
-        [None, None, None, None, None, None] => None,
-        _ => return Err("orbital element columns must be all present or all empty".into()),
-    };
-    Ok(DailyRecord {
-        date: row.date,
-        alpha_deg: row.alpha_deg,
-        delta_deg: row.delta_deg,
-        w_rpm: row.w_rpm,
-        sun_aspect_deg: row.sun_aspect_deg,
-        elements,
-        attitude_manoeuvre: row.attitude_manoeuvre,
-    })
+    Ok(records)
 }
 
 /// Parses a space-weather CSV (`from, to, f107_sfu, f107_81d_sfu, kp`). Checks: from ≤ to,
@@ -385,8 +238,8 @@ pub fn satellite(name: &str) -> Result<Satellite, DataError> {
 /// The bundled daily records of a satellite (case-insensitive name), chronological.
 pub fn records(satellite_name: &str) -> Result<Vec<DailyRecord>, DataError> {
     match satellite_name.to_ascii_uppercase().as_str() {
-        "SCD1" => parse_records_csv("data/scd1_records.csv", SCD1_RECORDS_CSV),
-        "SCD2" => parse_records_csv("data/scd2_records.csv", SCD2_RECORDS_CSV),
+        "SCD1" => bundled_records_csv("data/scd1_records.csv", SCD1_RECORDS_CSV),
+        "SCD2" => bundled_records_csv("data/scd2_records.csv", SCD2_RECORDS_CSV),
         _ => Err(DataError::UnknownSatellite {
             name: satellite_name.to_string(),
             known: "SCD1, SCD2".into(),
@@ -496,6 +349,7 @@ pub fn attitude_preset(satellite: &str, preset: &str) -> Result<AttitudePreset, 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use chrono::NaiveDate;
 
     #[test]
     fn bundled_satellites_match_seed000_table01() {
@@ -561,44 +415,6 @@ mod tests {
             let d: NaiveDate = d.parse().unwrap();
             assert!(sw.iter().any(|p| p.from <= d && d <= p.to), "{d}");
         }
-    }
-
-    const HEADER: &str = "date,alpha_deg,delta_deg,w_rpm,sun_aspect_deg,a_m,e,i_deg,raan_deg,argp_deg,mean_anomaly_deg,attitude_manoeuvre\n";
-
-    #[test]
-    fn records_parser_rejects_bad_rows_with_line_numbers() {
-        let ok = format!(
-            "# c\n{HEADER}2002-02-01,281.72,62.74,34.57,,7133368.57,0.00178,24.994,209.0,339.8,0,true\n"
-        );
-        let r = parse_records_csv("t", &ok).unwrap();
-        assert!(
-            r[0].elements.is_some() && r[0].sun_aspect_deg.is_none() && r[0].attitude_manoeuvre
-        );
-
-        let cases = [
-            ("2002-02-01,361,62.74,34.57,,,,,,,,false\n", "alpha_deg"),
-            ("2002-02-01,281,92,34.57,,,,,,,,false\n", "delta_deg"),
-            ("2002-02-01,281,62,0,,,,,,,,false\n", "w_rpm"),
-            (
-                "2002-02-01,281,62,34,,7133368.57,,,,,,false\n",
-                "all present",
-            ),
-            (
-                "2002-02-02,281,62,34,,,,,,,,false\n2002-02-02,281,62,34,,,,,,,,false\n",
-                "not after",
-            ),
-        ];
-        for (rows, needle) in cases {
-            let err = parse_records_csv("t", &format!("{HEADER}{rows}")).unwrap_err();
-            assert!(
-                matches!(err, DataError::Invalid { line, .. } if line >= 2),
-                "{err}"
-            );
-            assert!(err.to_string().contains(needle), "{err}");
-        }
-        let bad_date =
-            parse_records_csv("t", &format!("{HEADER}2002-13-01,281,62,34,,,,,,,,false\n"));
-        assert!(matches!(bad_date, Err(DataError::Csv { .. })));
     }
 
     #[test]

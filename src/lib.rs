@@ -7,6 +7,8 @@
 //! - [`elements`]: TLE and CCSDS OMM element sets and their SGP4 propagation;
 //! - [`space_weather`]: the daily space-weather file (CelesTrak layout) read into the TD88 inputs;
 //! - [`bundled`]: the SCD1/SCD2 data shipped in `data/`, embedded at compile time;
+//! - [`input`]: the operator's input files (records CSV, satellite JSON) read strictly and
+//!   checked once, for the bundled data, the API and the command line;
 //! - [`model`]: the one prediction interface and every model (persistence, trend, seed001,
 //!   seed001-as-published, combined, filter);
 //! - [`predict`]: the daily prediction engine over records (seed 001 §3.7.1);
@@ -29,6 +31,7 @@ pub mod domain;
 pub mod elements;
 pub mod estimate;
 pub mod evaluate;
+pub mod input;
 pub mod jobs;
 pub mod model;
 pub mod physics;

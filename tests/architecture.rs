@@ -4,7 +4,7 @@
 //! |---|---|
 //! | 0 | `physics`, `units` |
 //! | 1 | `domain` |
-//! | 2 | `bundled`, `elements`, `space_weather` |
+//! | 2 | `bundled`, `input`, `elements`, `space_weather` |
 //! | 3 | `estimate` |
 //! | 4 | `model` |
 //! | 5 | `predict`, `simulation` |
@@ -15,9 +15,10 @@
 //! | 10 | `config`, `api` |
 //! | 11 | `cli`, the crate root (`lib.rs`, `main.rs`) |
 //!
-//! (the command line is the outermost edge: `serve` starts the API, `nightly` and `token`
-//! open the store as the server does; the API never reaches into the command line). The
-//! checker reads every `.rs` file under
+//! (the command line is the outermost edge. The API and the command line never import each
+//! other, with one exception: `src/cli/serve.rs` starts the API. Whatever both need — the
+//! input parsers, opening the store with the bundled data, API tokens — lives below both.)
+//! The checker reads every `.rs` file under
 //! `src/` (comments removed), takes every `crate::…` path (in `use` trees too, e.g.
 //! `crate::{a, b::c}`) and every `super::` chain that leaves the file's top-level
 //! module, and reports each whose target module ranks above the importing one.
@@ -32,6 +33,7 @@ const RANKS: &[(&str, u32)] = &[
     ("work", 0),
     ("domain", 1),
     ("bundled", 2),
+    ("input", 2),
     ("elements", 2),
     ("space_weather", 2),
     ("estimate", 3),
@@ -52,6 +54,9 @@ const RANKS: &[(&str, u32)] = &[
 /// imports: (importing file, the import as written up to its module). An entry that no
 /// longer matches an import fails the test, so none outlives its import. None today.
 const ALLOWED_UPWARD: &[(&str, &str)] = &[];
+
+/// The one file of the command line that may import the API: `serve` starts it.
+const CLI_FILE_STARTING_THE_API: &str = "cli/serve.rs";
 
 fn rank(module: &str) -> Option<u32> {
     RANKS.iter().find(|(m, _)| *m == module).map(|(_, r)| *r)
@@ -318,7 +323,9 @@ fn violations(files: &[(String, String)]) -> Vec<Violation> {
             let Some(to_rank) = rank(&target) else {
                 continue; // an item of the crate root, or the own module's item
             };
-            if to_rank > from_rank {
+            let cli_uses_api =
+                from == "cli" && target == "api" && file != CLI_FILE_STARTING_THE_API;
+            if to_rank > from_rank || cli_uses_api {
                 out.push(Violation {
                     file: file.clone(),
                     import: written,
@@ -449,6 +456,17 @@ fn the_checker_fails_on_a_synthetic_upward_import() {
         1
     );
     assert!(one("cli/serve.rs", "use crate::api::router;\n").is_empty());
+    // Nor does any other command reach into the API: what both need lives below both.
+    let v = one(
+        "cli/source.rs",
+        "use crate::api::dto::{SatelliteDto, records_from_csv};\n",
+    );
+    assert_eq!(v.len(), 1, "{v:?}");
+    assert_eq!((v[0].from.1, v[0].to.1), (11, 10));
+    assert_eq!(
+        one("cli/nightly.rs", "crate::api::open_store(&s)\n").len(),
+        1
+    );
     // What is not an upward import.
     assert!(
         one(

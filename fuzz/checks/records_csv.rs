@@ -1,10 +1,11 @@
-//! The records CSV parser never panics; what it accepts passes the API's value checks
-//! and survives a write-and-read-again round trip unchanged.
+//! The one records CSV parser (`spinaxis::input`, used by the API, the command line and
+//! the bundled data) never panics; what it accepts passes the value checks and survives a
+//! write-and-read-again round trip unchanged.
 //!
 //! Shared by the cargo-fuzz target `fuzz/fuzz_targets/records_csv.rs` (libFuzzer) and the
 //! stable-toolchain smoke run `tests/fuzz/` (scripts/test).
 
-use spinaxis::api::dto::{records_from_csv, validate_records};
+use spinaxis::input::{records_from_csv, validate_records};
 
 /// Checks one input; panics when a property fails. Returns whether the parser accepted
 /// it (the stable smoke run mutates accepted inputs more often).

@@ -9,14 +9,15 @@
 use axum::extract::FromRequestParts;
 use axum::http::header;
 use axum::http::request::Parts;
-use sha2::{Digest, Sha256};
 
 use super::AppState;
 use super::error::ApiError;
-use crate::store::{Role, Store, StoreResult};
+use crate::store::Role;
 
-/// Prefix of every token, so a leaked one is recognisable.
-pub const TOKEN_PREFIX: &str = "spx_";
+pub use crate::store::tokens::{
+    TOKEN_NAME_PATTERN, TOKEN_PREFIX, create_token, generate_token, token_sha256_hex,
+    valid_token_name,
+};
 
 /// Who made an authenticated request.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -34,55 +35,6 @@ pub struct OperatorAuth(pub Caller);
 /// A caller allowed to manage satellites and tokens (admin).
 #[derive(Debug, Clone)]
 pub struct AdminAuth(pub Caller);
-
-/// Lower-case hex SHA-256 of a token, the form stored in `api_tokens`.
-pub fn token_sha256_hex(token: &str) -> String {
-    let digest = Sha256::digest(token.as_bytes());
-    digest.iter().map(|b| format!("{b:02x}")).collect()
-}
-
-/// A fresh random token: [`TOKEN_PREFIX`] + 64 hex digits (256 bits from the OS).
-pub fn generate_token() -> Result<String, getrandom::Error> {
-    let mut bytes = [0u8; 32];
-    getrandom::fill(&mut bytes)?;
-    let hex: String = bytes.iter().map(|b| format!("{b:02x}")).collect();
-    Ok(format!("{TOKEN_PREFIX}{hex}"))
-}
-
-/// Creates a token called `name` with `role`; returns the secret (shown once).
-pub async fn create_token(
-    store: &Store,
-    name: &str,
-    role: Role,
-) -> StoreResult<Result<String, String>> {
-    if !valid_token_name(name) {
-        return Ok(Err(format!(
-            "invalid token name '{name}': use 1–64 letters, digits, '-', '_' or '.', not starting with '.' (pattern {TOKEN_NAME_PATTERN})"
-        )));
-    }
-    let token = match generate_token() {
-        Ok(t) => t,
-        Err(e) => return Ok(Err(format!("no randomness from the OS: {e}"))),
-    };
-    store
-        .create_token(name, role, &token_sha256_hex(&token))
-        .await?;
-    Ok(Ok(token))
-}
-
-/// The token names accepted (the OpenAPI schema states the same pattern): a dot may
-/// stand inside a name (`ops.night`) but not first, so that a name is never `.` or `..`,
-/// which clients resolve away as a segment of `DELETE /tokens/{name}`.
-pub const TOKEN_NAME_PATTERN: &str = "^[A-Za-z0-9_-][A-Za-z0-9._-]{0,63}$";
-
-/// Whether `name` matches [`TOKEN_NAME_PATTERN`].
-pub fn valid_token_name(name: &str) -> bool {
-    (1..=64).contains(&name.len())
-        && !name.starts_with('.')
-        && name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_' | '.'))
-}
 
 async fn authenticate(parts: &Parts, state: &AppState) -> Result<Caller, ApiError> {
     let value = parts.headers.get(header::AUTHORIZATION).ok_or_else(|| {

@@ -14,16 +14,8 @@ use utoipa::ToSchema;
 
 use crate::store::StoreError;
 
-/// One offending value of a request.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, ToSchema)]
-pub struct FieldError {
-    /// 1-based row of a bulk request, when the error is in one row.
-    pub row: Option<u64>,
-    /// The field (JSON path or CSV column) at fault, when known.
-    pub field: Option<String>,
-    /// What is wrong with it.
-    pub message: String,
-}
+/// One offending value of a request (the one type of [`crate::input`]).
+pub use crate::input::FieldError;
 
 /// The body of every error response.
 #[derive(Debug, Clone, Serialize, ToSchema)]
@@ -283,3 +275,42 @@ impl IntoResponse for ApiError {
 
 /// Result alias of handlers.
 pub type ApiResult<T> = Result<T, ApiError>;
+
+/// A refused input in the API's words: a CSV header or JSON syntax error is 400
+/// (`invalid_csv`, `invalid_json` naming `body`), a repeated JSON key 422 `duplicate_key`,
+/// every other refusal 422 `validation_failed` naming the field (and row).
+impl From<crate::input::InputError> for ApiError {
+    fn from(e: crate::input::InputError) -> Self {
+        use crate::input::InputError;
+        match e {
+            InputError::CsvHeader(_) => ApiError::bad_request("invalid_csv", e.to_string()),
+            InputError::JsonSyntax(message) => {
+                ApiError::bad_request("invalid_json", message).with_field("body")
+            }
+            InputError::DuplicateKey {
+                row,
+                field,
+                message,
+            } => {
+                let mut err =
+                    ApiError::new(StatusCode::UNPROCESSABLE_ENTITY, "duplicate_key", message)
+                        .with_field(field.clone());
+                err.detail.row = row;
+                err.detail.details = vec![FieldError {
+                    row,
+                    field: Some(field),
+                    message: "appears twice in one object".into(),
+                }];
+                err
+            }
+            InputError::JsonField { field, message } => ApiError::new(
+                StatusCode::UNPROCESSABLE_ENTITY,
+                "validation_failed",
+                message,
+            )
+            .with_field(field),
+            InputError::JsonShape { field, message } => ApiError::invalid_field(field, message),
+            InputError::Invalid(errors) => ApiError::validation(errors),
+        }
+    }
+}

@@ -46,16 +46,9 @@ pub fn bytes_rejection(rejection: BytesRejection, limit_bytes: usize) -> ApiErro
 
 /// Parses JSON, naming the failing field: syntax errors → 400 `invalid_json`; duplicate
 /// keys, wrong types, missing or unknown fields, over-long fixed arrays → 422 with `field`
-/// set (see [`super::validate`]).
+/// set (the strict JSON of [`crate::input::json`]).
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
-    let mut de = serde_json::Deserializer::from_slice(bytes);
-    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| json_error(&e, bytes))?;
-    de.end().map_err(|e| {
-        ApiError::bad_request("invalid_json", super::validate::syntax_message(&e))
-            .with_field("body")
-    })?;
-    super::validate::check_duplicate_keys(bytes)?;
-    Ok(value)
+    crate::input::json::parse_json(bytes).map_err(ApiError::from)
 }
 
 /// Deserializes an already-parsed JSON value, naming the failing field.
@@ -68,33 +61,6 @@ pub fn from_value<T: DeserializeOwned>(
             super::validate::describe_data_error(&path, &e.into_inner().to_string());
         (Some(field), message)
     })
-}
-
-fn json_error(e: &serde_path_to_error::Error<serde_json::Error>, bytes: &[u8]) -> ApiError {
-    let inner = e.inner();
-    let path = e.path().to_string();
-    match inner.classify() {
-        serde_json::error::Category::Data => {
-            // A body with a repeated key is named for that first.
-            if let Err(dup) = super::validate::check_duplicate_keys(bytes) {
-                return dup;
-            }
-            let (field, message) = super::validate::describe_data_error(&path, &inner.to_string());
-            ApiError::new(
-                StatusCode::UNPROCESSABLE_ENTITY,
-                "validation_failed",
-                message,
-            )
-            .with_field(field)
-        }
-        serde_json::error::Category::Syntax
-            if serde_json::from_slice::<serde::de::IgnoredAny>(bytes).is_ok() =>
-        {
-            super::validate::shape_error(&path)
-        }
-        _ => ApiError::bad_request("invalid_json", super::validate::syntax_message(inner))
-            .with_field("body"),
-    }
 }
 
 /// A JSON request body (`Content-Type: application/json` required, else 415).

@@ -335,54 +335,15 @@ pub async fn health(State(state): State<AppState>) -> (StatusCode, Json<HealthRe
     }
 }
 
-/// Why [`open_store`] failed.
-#[derive(Debug, thiserror::Error)]
-pub enum OpenError {
-    /// Opening, migrating or writing the database failed.
-    #[error(transparent)]
-    Store(#[from] crate::store::StoreError),
-    /// The bundled data could not be parsed.
-    #[error("{0}")]
-    Bundled(String),
-}
+/// Why [`open_store`] failed (see [`crate::store::OpenError`]).
+pub use crate::store::OpenError;
 
 /// Opens (creating and migrating) the database of `settings` and, unless disabled,
-/// loads the bundled SCD1/SCD2 satellites, records and space weather once per database
-/// (a second start adds nothing, and bundled records an operator deleted stay deleted).
-/// Space-weather spans are stored one row per day.
+/// loads the bundled SCD1/SCD2 data once per database
+/// ([`Store::open_loading_bundled`], the one way the server and `spinaxis nightly` open
+/// their store).
 pub async fn open_store(settings: &Settings) -> Result<Store, OpenError> {
-    let store = Store::open(&settings.db).await?;
-    if settings.load_bundled {
-        let bundled = |e: crate::bundled::DataError| OpenError::Bundled(e.to_string());
-        let mut satellites = Vec::new();
-        for sat in crate::bundled::satellites().map_err(bundled)? {
-            let records = crate::bundled::records(&sat.name).map_err(bundled)?;
-            satellites.push((sat, records));
-        }
-        let mut days = Vec::new();
-        for p in crate::bundled::space_weather().map_err(bundled)? {
-            for date in p.from.iter_days().take_while(|d| *d <= p.to) {
-                days.push(crate::store::SpaceWeatherDay {
-                    date,
-                    f107_sfu: p.f107_sfu,
-                    f107_81d_sfu: p.f107_81d_sfu,
-                    kp: p.kp,
-                });
-            }
-        }
-        let load = store
-            .load_bundled_once(&satellites, &days, "bundled")
-            .await?;
-        if load.loaded {
-            tracing::info!(
-                satellites = load.satellites,
-                records = load.records,
-                space_weather_days = load.space_weather_days,
-                "loaded the bundled data (first start)"
-            );
-        }
-    }
-    Ok(store)
+    Store::open_loading_bundled(&settings.db, settings.load_bundled).await
 }
 
 /// Serves `app` on `listener` until `shutdown` resolves, then stops accepting and lets

@@ -5,10 +5,10 @@
 
 use utoipa::Number;
 use utoipa::openapi::path::Operation;
-use utoipa::openapi::schema::{ArrayBuilder, ArrayItems, ObjectBuilder, Schema, Type};
+use utoipa::openapi::schema::{ArrayItems, ObjectBuilder, Schema, Type};
 use utoipa::openapi::{ContentBuilder, HeaderBuilder, OpenApi, Ref, RefOr, ResponseBuilder};
 
-use super::validate::{MAX_F107_SFU, MAX_INERTIA_KG_M2, MAX_KP, MAX_STATIC_MARGIN_M};
+use super::validate::{MAX_F107_SFU, MAX_KP};
 use crate::simulation::{MAX_ATOL, MAX_RTOL, MAX_SPIN_RATE_RPM, MIN_ATOL, MIN_RTOL};
 
 /// A prediction mode as the API writes it: `daily_update` or `no_update`.
@@ -158,34 +158,6 @@ pub fn document_request_bounds(doc: &mut OpenApi, max_simulation_s: f64) {
         }
         _ => {}
     }
-}
-
-/// `inertia_kg_m2`: exactly three numbers, each in (0, 1e8] kg·m².
-pub fn inertia_schema() -> ArrayBuilder {
-    ArrayBuilder::new()
-        .items(
-            ObjectBuilder::new()
-                .schema_type(Type::Number)
-                .exclusive_minimum(Some(0.0))
-                .maximum(Some(MAX_INERTIA_KG_M2)),
-        )
-        .min_items(Some(3))
-        .max_items(Some(3))
-        .description(Some("I_x, I_y, I_z (kg·m²), each in (0, 1e8]"))
-}
-
-/// `static_margin_m`: exactly three numbers, each in [−100, 100] m.
-pub fn static_margin_schema() -> ArrayBuilder {
-    ArrayBuilder::new()
-        .items(
-            ObjectBuilder::new()
-                .schema_type(Type::Number)
-                .minimum(Some(-MAX_STATIC_MARGIN_M))
-                .maximum(Some(MAX_STATIC_MARGIN_M)),
-        )
-        .min_items(Some(3))
-        .max_items(Some(3))
-        .description(Some("me_x, me_y, me_z (m), each in [−100, 100]"))
 }
 
 fn error_response(description: &str) -> utoipa::openapi::Response {

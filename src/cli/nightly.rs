@@ -116,9 +116,7 @@ pub async fn run_async(
         path: args.db.display().to_string(),
         message,
     };
-    let mut open = crate::config::Settings::for_db(args.db.clone());
-    open.load_bundled = !args.no_bundled;
-    let store = crate::api::open_store(&open)
+    let store = crate::store::Store::open_loading_bundled(&args.db, !args.no_bundled)
         .await
         .map_err(|e| open_err(e.to_string()))?;
     let runner = NightlyRunner::new(store.clone(), settings.config);

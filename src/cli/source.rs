@@ -4,17 +4,16 @@
 //! that `POST /api/v1/satellites/{name}/records` imports, and `--satellite-file
 //! FILE.json`, the satellite in the JSON of `POST /api/v1/satellites`).
 //!
-//! The files are read by the API's own parsers and checks ([`records_from_csv`],
-//! [`SatelliteDto`], [`validate_satellite`]), so a file the command line accepts is one
-//! the API imports, and its errors name the file, the row and the field.
+//! The files are read by the one parser of each format ([`crate::input::records_from_csv`],
+//! [`crate::input::satellite_from_json`]), the same the API imports with, so a file the
+//! command line accepts is one the API imports, and its errors name the file, the row and
+//! the field.
 
 use std::path::{Path, PathBuf};
 
 use clap::Args;
 use thiserror::Error;
 
-use crate::api::dto::{SatelliteDto, records_from_csv, validate_satellite};
-use crate::api::error::{ApiError, FieldError};
 use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
 use crate::store::{Store, StoreError};
 
@@ -103,55 +102,10 @@ pub enum SourceError {
     Runtime(std::io::Error),
 }
 
-/// At most this many offending values are named in a one-line error.
-const MAX_PROBLEMS_SHOWN: usize = 5;
-
-/// One line naming the row and field of each offending value.
-fn describe(errors: &[FieldError], fallback: &str) -> String {
-    if errors.is_empty() {
-        return fallback.to_owned();
-    }
-    let mut parts: Vec<String> = errors
-        .iter()
-        .take(MAX_PROBLEMS_SHOWN)
-        .map(|e| {
-            let mut p = String::new();
-            if let Some(r) = e.row {
-                p.push_str(&format!("row {r}, "));
-            }
-            if let Some(f) = &e.field {
-                p.push_str(&format!("field {f}: "));
-            }
-            p.push_str(&e.message);
-            p
-        })
-        .collect();
-    if errors.len() > MAX_PROBLEMS_SHOWN {
-        parts.push(format!("and {} more", errors.len() - MAX_PROBLEMS_SHOWN));
-    }
-    parts.join("; ")
-}
-
-fn invalid(path: &Path, e: &ApiError) -> SourceError {
-    let d = &e.detail;
-    let errors = if d.details.is_empty() {
-        vec![FieldError {
-            row: d.row,
-            field: d.field.clone(),
-            message: d.message.clone(),
-        }]
-    } else {
-        d.details.clone()
-    };
-    let mut problems = describe(&errors, &d.message);
-    if let Some(total) = d.total_errors
-        && (total as usize) > errors.len()
-    {
-        problems.push_str(&format!(" ({total} in all)"));
-    }
+fn invalid(path: &Path, e: &crate::input::InputError) -> SourceError {
     SourceError::Invalid {
         path: path.display().to_string(),
-        problems,
+        problems: e.to_string(),
     }
 }
 
@@ -166,7 +120,7 @@ fn read(path: &Path) -> Result<Vec<u8>, SourceError> {
 /// named by its 1-based data row (the header not counted) and column.
 pub fn read_records_csv(path: &Path) -> Result<Vec<DailyRecord>, SourceError> {
     let bytes = read(path)?;
-    let records = records_from_csv(&bytes).map_err(|e| invalid(path, &e))?;
+    let records = crate::input::records_from_csv(&bytes).map_err(|e| invalid(path, &e))?;
     if records.is_empty() {
         return Err(SourceError::Invalid {
             path: path.display().to_string(),
@@ -180,17 +134,7 @@ pub fn read_records_csv(path: &Path) -> Result<Vec<DailyRecord>, SourceError> {
 /// value checked), naming the field at fault.
 pub fn read_satellite_json(path: &Path) -> Result<Satellite, SourceError> {
     let bytes = read(path)?;
-    let dto: SatelliteDto =
-        crate::api::extract::parse_json(&bytes).map_err(|e| invalid(path, &e))?;
-    let satellite = Satellite::from(dto);
-    let errors = validate_satellite(&satellite);
-    if !errors.is_empty() {
-        return Err(SourceError::Invalid {
-            path: path.display().to_string(),
-            problems: describe(&errors, "invalid satellite"),
-        });
-    }
-    Ok(satellite)
+    crate::input::satellite_from_json(&bytes).map_err(|e| invalid(path, &e))
 }
 
 fn bundled_satellite(name: &str) -> Result<Satellite, SourceError> {

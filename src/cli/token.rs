@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Subcommand, ValueEnum};
 
-use crate::api::auth::create_token;
+use crate::store::tokens::create_token;
 use crate::store::{Role, Store, StoreError};
 
 /// Role of a new token.

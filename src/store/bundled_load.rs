@@ -1,4 +1,5 @@
-//! The one-time load of the bundled satellites, records and space weather.
+//! The one-time load of the bundled satellites, records and space weather, and opening a
+//! store with it (the server and `spinaxis nightly` open theirs so).
 
 use super::records::write_record;
 use super::satellites::insert_satellite_row;
@@ -89,5 +90,51 @@ impl Store {
         .await?;
         tx.commit().await?;
         Ok(load)
+    }
+}
+
+/// Why [`Store::open_loading_bundled`] failed.
+#[derive(Debug, thiserror::Error)]
+pub enum OpenError {
+    /// Opening, migrating or writing the database failed.
+    #[error(transparent)]
+    Store(#[from] super::StoreError),
+    /// The bundled data could not be parsed.
+    #[error("{0}")]
+    Bundled(String),
+}
+
+impl Store {
+    /// Opens (creating and migrating) the database at `path` and, when `load_bundled`,
+    /// loads the bundled SCD1/SCD2 satellites, records and space weather once per database
+    /// (a second start adds nothing, and bundled records an operator deleted stay
+    /// deleted). Space-weather spans are stored one row per day.
+    pub async fn open_loading_bundled(
+        path: &std::path::Path,
+        load_bundled: bool,
+    ) -> Result<Store, OpenError> {
+        let store = Store::open(path).await?;
+        if load_bundled {
+            let bundled = |e: crate::bundled::DataError| OpenError::Bundled(e.to_string());
+            let mut satellites = Vec::new();
+            for sat in crate::bundled::satellites().map_err(bundled)? {
+                let records = crate::bundled::records(&sat.name).map_err(bundled)?;
+                satellites.push((sat, records));
+            }
+            let days =
+                SpaceWeatherDay::each_day_of(&crate::bundled::space_weather().map_err(bundled)?);
+            let load = store
+                .load_bundled_once(&satellites, &days, "bundled")
+                .await?;
+            if load.loaded {
+                tracing::info!(
+                    satellites = load.satellites,
+                    records = load.records,
+                    space_weather_days = load.space_weather_days,
+                    "loaded the bundled data (first start)"
+                );
+            }
+        }
+        Ok(store)
     }
 }

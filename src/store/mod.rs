@@ -30,7 +30,7 @@ pub mod sqlite_error;
 pub mod tokens;
 pub mod track_record;
 
-pub use bundled_load::BundledLoad;
+pub use bundled_load::{BundledLoad, OpenError};
 pub use element_sets::{ElementSetsWritten, RunRecords};
 pub use records::{ImportOutcome, OnConflict};
 pub use runs::{NewRun, RunHeader, StoredRun};

@@ -1,0 +1,278 @@
+//! The value checks of records and satellites against the physical bounds of
+//! [`super::limits`]: every bad value is listed with its 1-based row (in a bulk input) and
+//! field, the unit in the message.
+
+use super::FieldError;
+use crate::domain::{DailyRecord, OrbitalElementsDeg, Satellite};
+
+/// Whether `name` is an acceptable satellite name (it appears in URLs and is the
+/// satellite's folder under the products directory): see
+/// [`crate::domain::SATELLITE_NAME_PATTERN`].
+pub fn valid_name(name: &str) -> bool {
+    crate::domain::is_valid_satellite_name(name)
+}
+
+struct Check<'a> {
+    row: Option<u64>,
+    errors: &'a mut Vec<FieldError>,
+}
+
+impl Check<'_> {
+    fn fail(&mut self, field: &str, message: impl Into<String>) {
+        self.errors.push(FieldError {
+            row: self.row,
+            field: Some(field.to_owned()),
+            message: message.into(),
+        });
+    }
+    /// `value` finite and inside [lo, hi] (`hi_open`: [lo, hi)).
+    fn range(&mut self, field: &str, value: f64, lo: f64, hi: f64, hi_open: bool, unit: &str) {
+        let ok = value.is_finite() && value >= lo && if hi_open { value < hi } else { value <= hi };
+        if !ok {
+            let close = if hi_open { ")" } else { "]" };
+            self.fail(
+                field,
+                format!("{value} is outside [{lo}, {hi}{close} {unit}"),
+            );
+        }
+    }
+    /// `value` finite, > 0 and at most `max`.
+    fn bounded(&mut self, field: &str, value: f64, max: f64, unit: &str) {
+        if !(value.is_finite() && value > 0.0 && value <= max) {
+            self.fail(field, format!("{value} is outside (0, {max}] {unit}"));
+        }
+    }
+    fn spin_rate(&mut self, field: &str, value: f64) {
+        self.bounded(field, value, super::limits::MAX_SPIN_RATE_RPM, "rpm");
+    }
+    fn elements(&mut self, prefix: &str, e: &OrbitalElementsDeg) {
+        /// Earth's equatorial radius (m), WGS-84: a perigee below it is impossible.
+        const EARTH_RADIUS_M: f64 = 6_378_137.0;
+        self.bounded(
+            &format!("{prefix}a_m"),
+            e.a_m,
+            super::limits::MAX_SEMI_MAJOR_AXIS_M,
+            "m",
+        );
+        self.range(&format!("{prefix}e"), e.e, 0.0, 1.0, true, "");
+        if e.a_m.is_finite() && e.e.is_finite() && e.a_m * (1.0 - e.e) <= EARTH_RADIUS_M {
+            self.fail(
+                &format!("{prefix}a_m"),
+                format!(
+                    "perigee radius a(1−e) = {:.0} m is inside the Earth",
+                    e.a_m * (1.0 - e.e)
+                ),
+            );
+        }
+        self.range(&format!("{prefix}i_deg"), e.i_deg, 0.0, 180.0, false, "deg");
+        self.range(
+            &format!("{prefix}raan_deg"),
+            e.raan_deg,
+            0.0,
+            360.0,
+            true,
+            "deg",
+        );
+        self.range(
+            &format!("{prefix}argp_deg"),
+            e.argp_deg,
+            0.0,
+            360.0,
+            true,
+            "deg",
+        );
+        self.range(
+            &format!("{prefix}mean_anomaly_deg"),
+            e.mean_anomaly_deg,
+            0.0,
+            360.0,
+            true,
+            "deg",
+        );
+    }
+}
+
+/// Validates a satellite's parameters; every bad field is listed.
+pub fn validate_satellite(s: &Satellite) -> Vec<FieldError> {
+    let mut errors = Vec::new();
+    let mut c = Check {
+        row: None,
+        errors: &mut errors,
+    };
+    if !valid_name(&s.name) {
+        c.fail("name", crate::domain::SATELLITE_NAME_RULE);
+    }
+    use super::limits as v;
+    if let Some(id) = s.norad_id
+        && !(1..=v::MAX_NORAD_ID).contains(&id)
+    {
+        c.fail(
+            "norad_id",
+            format!("{id} is outside [1, {}]", v::MAX_NORAD_ID),
+        );
+    }
+    for (i, x) in s.inertia_kg_m2.iter().enumerate() {
+        c.bounded(
+            &format!("inertia_kg_m2[{i}]"),
+            *x,
+            v::MAX_INERTIA_KG_M2,
+            "kg·m²",
+        );
+    }
+    if let Some(m) = s.mass_kg {
+        c.bounded("mass_kg", m, v::MAX_MASS_KG, "kg");
+    }
+    for (i, x) in s.static_margin_m.iter().enumerate() {
+        c.range(
+            &format!("static_margin_m[{i}]"),
+            *x,
+            -v::MAX_STATIC_MARGIN_M,
+            v::MAX_STATIC_MARGIN_M,
+            false,
+            "m",
+        );
+    }
+    c.bounded(
+        "cross_section_m2",
+        s.cross_section_m2,
+        v::MAX_CROSS_SECTION_M2,
+        "m²",
+    );
+    c.bounded(
+        "drag_coefficient",
+        s.drag_coefficient,
+        v::MAX_DRAG_COEFFICIENT,
+        "",
+    );
+    // A negative eddy coefficient would pump energy into the spin (seed 000 ERRATA 6).
+    c.range(
+        "eddy_coefficient_m4_ohm",
+        s.eddy_coefficient_m4_ohm,
+        0.0,
+        v::MAX_EDDY_COEFFICIENT_M4_OHM,
+        false,
+        "m⁴/Ω",
+    );
+    c.range(
+        "sun_aspect_min_deg",
+        s.sun_aspect_min_deg,
+        0.0,
+        180.0,
+        false,
+        "deg",
+    );
+    c.range(
+        "sun_aspect_max_deg",
+        s.sun_aspect_max_deg,
+        0.0,
+        180.0,
+        false,
+        "deg",
+    );
+    if s.sun_aspect_min_deg >= s.sun_aspect_max_deg {
+        c.fail(
+            "sun_aspect_max_deg",
+            "must be greater than sun_aspect_min_deg",
+        );
+    }
+    c.bounded(
+        "pointing_tolerance_deg",
+        s.pointing_tolerance_deg,
+        180.0,
+        "deg",
+    );
+    c.bounded(
+        "spin_rate_tolerance_rpm",
+        s.spin_rate_tolerance_rpm,
+        v::MAX_SPIN_RATE_RPM,
+        "rpm",
+    );
+    if !crate::domain::date_in_span(s.reference_epoch.date()) {
+        c.fail(
+            "reference_epoch",
+            format!(
+                "{} is outside the years {}–{}",
+                s.reference_epoch,
+                crate::domain::FIRST_YEAR,
+                crate::domain::LAST_YEAR
+            ),
+        );
+    }
+    c.elements("reference_elements.", &s.reference_elements);
+    errors
+}
+
+/// Validates one record's values; `row` is its 1-based position in a bulk request.
+pub fn validate_record(r: &DailyRecord, row: Option<u64>, errors: &mut Vec<FieldError>) {
+    let mut c = Check { row, errors };
+    c.range("alpha_deg", r.alpha_deg, 0.0, 360.0, true, "deg");
+    c.range("delta_deg", r.delta_deg, -90.0, 90.0, false, "deg");
+    c.spin_rate("w_rpm", r.w_rpm);
+    if let Some(s) = r.sun_aspect_deg {
+        c.range("sun_aspect_deg", s, 0.0, 180.0, false, "deg");
+    }
+    if let Some(e) = &r.elements {
+        c.elements("elements.", e);
+    }
+    if !crate::domain::date_in_span(r.date) {
+        c.fail(
+            "date",
+            format!(
+                "{} is outside the years {}–{}",
+                r.date,
+                crate::domain::FIRST_YEAR,
+                crate::domain::LAST_YEAR
+            ),
+        );
+    }
+}
+
+/// Validates a bulk import: every record's values, and no date twice.
+pub fn validate_records(records: &[DailyRecord]) -> Vec<FieldError> {
+    let numbered: Vec<(u64, &DailyRecord)> = records
+        .iter()
+        .enumerate()
+        .map(|(i, r)| (i as u64 + 1, r))
+        .collect();
+    validate_numbered(&numbered)
+}
+
+/// Validates records that carry their 1-based row numbers (rows that failed to decode
+/// are absent, so the numbers are not contiguous).
+pub fn validate_numbered(records: &[(u64, &DailyRecord)]) -> Vec<FieldError> {
+    let mut errors = Vec::new();
+    let mut seen = std::collections::HashMap::new();
+    for &(row, r) in records {
+        validate_record(r, Some(row), &mut errors);
+        if let Some(first) = seen.insert(r.date, row) {
+            errors.push(FieldError {
+                row: Some(row),
+                field: Some("date".into()),
+                message: format!("{} appears twice (also row {first})", r.date),
+            });
+        }
+    }
+    errors
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use chrono::NaiveDate;
+
+    #[test]
+    fn duplicate_dates_in_one_import_are_rejected() {
+        let r = DailyRecord {
+            date: NaiveDate::from_ymd_opt(1993, 7, 24).unwrap(),
+            alpha_deg: 1.0,
+            delta_deg: 2.0,
+            w_rpm: 3.0,
+            sun_aspect_deg: None,
+            elements: None,
+            attitude_manoeuvre: false,
+        };
+        let errors = validate_records(&[r.clone(), r]);
+        assert_eq!(errors.len(), 1);
+        assert_eq!(errors[0].row, Some(2));
+    }
+}

@@ -1,0 +1,301 @@
+//! Strict JSON: a repeated key is refused, serde's messages are put in the operator's
+//! words with the field always named, and a syntax error says where (1-based line and
+//! column). The API's request bodies and the command line's JSON files are read here.
+
+use std::cell::RefCell;
+use std::collections::HashSet;
+use std::fmt;
+
+use serde::de::{DeserializeOwned, DeserializeSeed, Deserializer, MapAccess, SeqAccess, Visitor};
+
+use super::InputError;
+
+/// Parses a JSON document into `T`, naming the failing field: a syntax error (or more
+/// after the value) → [`InputError::JsonSyntax`]; a repeated key →
+/// [`InputError::DuplicateKey`]; a wrong type, a missing or unknown field →
+/// [`InputError::JsonField`]; an over-long fixed array → [`InputError::JsonShape`].
+pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, InputError> {
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| json_error(&e, bytes))?;
+    de.end()
+        .map_err(|e| InputError::JsonSyntax(syntax_message(&e)))?;
+    check_duplicate_keys(bytes)?;
+    Ok(value)
+}
+
+fn json_error(e: &serde_path_to_error::Error<serde_json::Error>, bytes: &[u8]) -> InputError {
+    let inner = e.inner();
+    let path = e.path().to_string();
+    match inner.classify() {
+        serde_json::error::Category::Data => {
+            // A document with a repeated key is named for that first.
+            if let Err(dup) = check_duplicate_keys(bytes) {
+                return dup;
+            }
+            let (field, message) = describe_data_error(&path, &inner.to_string());
+            InputError::JsonField { field, message }
+        }
+        serde_json::error::Category::Syntax
+            if serde_json::from_slice::<serde::de::IgnoredAny>(bytes).is_ok() =>
+        {
+            shape_error(&path)
+        }
+        _ => InputError::JsonSyntax(syntax_message(inner)),
+    }
+}
+
+/// A JSON document that parses as JSON but not as the expected shape, where serde_json
+/// reports a syntax-class error (an over-long fixed-length array: `"inertia_kg_m2":
+/// [1, 2, 3, 4]`), naming the field at `path`.
+pub fn shape_error(path: &str) -> InputError {
+    let field = if path == "." {
+        "body".to_owned()
+    } else {
+        path.to_owned()
+    };
+    InputError::JsonShape {
+        field,
+        message: "more values than the field's fixed length (see maxItems in the OpenAPI document)"
+            .into(),
+    }
+}
+
+/// One step of a JSON path.
+#[derive(Debug, Clone)]
+enum Step {
+    Key(String),
+    Index(usize),
+}
+
+/// A JSON path as the API names fields: `reference_elements.a_m`, `inertia_kg_m2[3]`,
+/// `[2].date`.
+fn format_path(steps: &[Step]) -> String {
+    let mut out = String::new();
+    for s in steps {
+        match s {
+            Step::Key(k) => {
+                if !out.is_empty() {
+                    out.push('.');
+                }
+                out.push_str(k);
+            }
+            Step::Index(i) => out.push_str(&format!("[{i}]")),
+        }
+    }
+    out
+}
+
+#[derive(Default)]
+struct Walk {
+    path: Vec<Step>,
+    duplicate: Option<Vec<Step>>,
+}
+
+#[derive(Clone, Copy)]
+struct WalkSeed<'a>(&'a RefCell<Walk>);
+
+impl<'de> DeserializeSeed<'de> for WalkSeed<'_> {
+    type Value = ();
+    fn deserialize<D: Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        d.deserialize_any(self)
+    }
+}
+
+impl<'de> Visitor<'de> for WalkSeed<'_> {
+    type Value = ();
+    fn expecting(&self, f: &mut fmt::Formatter) -> fmt::Result {
+        f.write_str("any JSON value")
+    }
+    fn visit_bool<E>(self, _: bool) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_i64<E>(self, _: i64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_u64<E>(self, _: u64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_f64<E>(self, _: f64) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_str<E>(self, _: &str) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_unit<E>(self) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_none<E>(self) -> Result<(), E> {
+        Ok(())
+    }
+    fn visit_some<D: Deserializer<'de>>(self, d: D) -> Result<(), D::Error> {
+        d.deserialize_any(self)
+    }
+    fn visit_seq<A: SeqAccess<'de>>(self, mut seq: A) -> Result<(), A::Error> {
+        let mut i = 0;
+        loop {
+            self.0.borrow_mut().path.push(Step::Index(i));
+            let more = seq.next_element_seed(self)?;
+            self.0.borrow_mut().path.pop();
+            if more.is_none() {
+                return Ok(());
+            }
+            i += 1;
+        }
+    }
+    fn visit_map<A: MapAccess<'de>>(self, mut map: A) -> Result<(), A::Error> {
+        let mut seen = HashSet::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if !seen.insert(key.clone()) {
+                let mut w = self.0.borrow_mut();
+                let mut at = w.path.clone();
+                at.push(Step::Key(key));
+                w.duplicate = Some(at);
+                return Err(serde::de::Error::custom("duplicate key"));
+            }
+            self.0.borrow_mut().path.push(Step::Key(key));
+            map.next_value_seed(self)?;
+            self.0.borrow_mut().path.pop();
+        }
+        Ok(())
+    }
+}
+
+/// Refuses a JSON document in which an object has the same key twice (serde would keep
+/// the last silently), naming the key's path, with its 1-based `row` when the document is
+/// an array. A document that is not valid JSON passes here and fails in the parser.
+pub fn check_duplicate_keys(bytes: &[u8]) -> Result<(), InputError> {
+    let walk = RefCell::new(Walk::default());
+    let mut de = serde_json::Deserializer::from_slice(bytes);
+    if WalkSeed(&walk).deserialize(&mut de).is_ok() {
+        return Ok(());
+    }
+    let Some(steps) = walk.into_inner().duplicate else {
+        return Ok(());
+    };
+    let (row, field_steps) = match steps.first() {
+        Some(Step::Index(i)) => (Some(*i as u64 + 1), &steps[1..]),
+        _ => (None, &steps[..]),
+    };
+    let field = format_path(field_steps);
+    let message = match row {
+        Some(r) => format!("row {r}: key '{field}' appears twice in one object"),
+        None => format!("key '{field}' appears twice in one object"),
+    };
+    Err(InputError::DuplicateKey {
+        row,
+        field,
+        message,
+    })
+}
+
+/// The field name and message of a serde data error at `path` (serde_path_to_error's
+/// path: `.` for the top level), in the operator's words: a missing, unknown or repeated field
+/// is named in `field`, a top-level error names `body`, and the parser's position suffix
+/// is dropped.
+pub fn describe_data_error(path: &str, raw: &str) -> (String, String) {
+    let raw = strip_position(raw);
+    let parent = if path == "." { "" } else { path };
+    let join = |name: &str| {
+        if parent.is_empty() {
+            name.to_owned()
+        } else {
+            format!("{parent}.{name}")
+        }
+    };
+    if let Some(name) = between(raw, "missing field `", "`") {
+        let field = join(name);
+        return (field.clone(), format!("{field} is required"));
+    }
+    if let Some(name) = between(raw, "duplicate field `", "`") {
+        let field = join(name);
+        return (field.clone(), format!("{field} appears twice"));
+    }
+    let field = if parent.is_empty() {
+        "body".to_owned()
+    } else {
+        parent.to_owned()
+    };
+    let message = if let Some(name) = between(raw, "unknown field `", "`") {
+        let known = raw
+            .split_once("expected ")
+            .map(|(_, k)| format!(" (known: {})", k.replace('`', "")))
+            .unwrap_or_default();
+        format!("unknown field '{name}'{known}")
+    } else if let Some(name) = between(raw, "unknown variant `", "`") {
+        let known = raw
+            .split_once("expected ")
+            .map(|(_, k)| format!(" (expected {})", k.replace('`', "")))
+            .unwrap_or_default();
+        format!("'{name}' is not an accepted value{known}")
+    } else if let Some(rest) = raw
+        .strip_prefix("invalid type: ")
+        .or_else(|| raw.strip_prefix("invalid value: "))
+    {
+        match rest.split_once(", expected ") {
+            Some((got, expected)) => {
+                format!(
+                    "expected {}, got {}",
+                    expected_words(expected),
+                    got.replace('`', "")
+                )
+            }
+            None => rest.to_owned(),
+        }
+    } else if let Some(rest) = raw.strip_prefix("invalid length ") {
+        match rest.split_once(", expected ") {
+            Some((n, expected)) => format!("{n} value(s) given, expected {expected}"),
+            None => raw.to_owned(),
+        }
+    } else {
+        raw.to_owned()
+    };
+    (field.clone(), format!("{field}: {message}"))
+}
+
+/// Serde's names of primitive types in words.
+fn expected_words(expected: &str) -> String {
+    match expected {
+        "f64" | "f32" => "a number".into(),
+        "u8" | "u16" | "u32" | "u64" | "usize" => "a whole number ≥ 0".into(),
+        "i8" | "i16" | "i32" | "i64" | "isize" => "a whole number".into(),
+        other => other
+            .replace('`', "")
+            .replace("a sequence", "an array")
+            .replace("a map", "an object"),
+    }
+}
+
+fn between<'a>(s: &'a str, start: &str, end: &str) -> Option<&'a str> {
+    let rest = &s[s.find(start)? + start.len()..];
+    Some(&rest[..rest.find(end)?])
+}
+
+/// A body that is not JSON, in the operator's words with the place (1-based line and column).
+pub fn syntax_message(e: &serde_json::Error) -> String {
+    let what = match e.classify() {
+        serde_json::error::Category::Eof => "it ends before its value is complete",
+        serde_json::error::Category::Io => "it could not be read",
+        _ => match strip_position(&e.to_string()) {
+            "trailing characters" => "more follows its value",
+            "expected value" => "a value is missing or malformed",
+            "key must be a string" => "an object key is not a string",
+            "control character (\\u0000-\\u001F) found while parsing a string" => {
+                "a string holds a raw control character"
+            }
+            _ => "it is malformed",
+        },
+    };
+    format!(
+        "the body is not valid JSON: {what} (line {}, column {})",
+        e.line(),
+        e.column()
+    )
+}
+
+/// Drops serde_json's " at line L column C" suffix.
+fn strip_position(raw: &str) -> &str {
+    match raw.rfind(" at line ") {
+        Some(i) if raw[i..].contains(" column ") => &raw[..i],
+        _ => raw,
+    }
+}

@@ -1,0 +1,29 @@
+//! The physical bounds of the values spinaxis accepts from an operator, named once (the
+//! OpenAPI schemas and the checks of [`super::check`] state the same numbers).
+
+/// Fastest spin rate W accepted (rpm). Spin-stabilised satellites spin at tens of
+/// rpm (SCD1 ~ 35–90 rpm); 1000 rpm is far beyond any structure's centrifugal limit and
+/// keeps every derived statistic finite.
+pub const MAX_SPIN_RATE_RPM: f64 = 1000.0;
+/// Largest principal moment of inertia accepted (kg·m²); the International Space Station
+/// is ~1e8, a spin-stabilised satellite 10–1e4.
+pub const MAX_INERTIA_KG_M2: f64 = 1e8;
+/// Largest mass accepted (kg).
+pub const MAX_MASS_KG: f64 = 1e6;
+/// Largest component of the static margin vector accepted (m).
+pub const MAX_STATIC_MARGIN_M: f64 = 100.0;
+/// Largest drag reference cross-section accepted (m²).
+pub const MAX_CROSS_SECTION_M2: f64 = 1e4;
+/// Largest drag coefficient accepted (free-molecular flow gives 2–4).
+pub const MAX_DRAG_COEFFICIENT: f64 = 10.0;
+/// Largest eddy-current coefficient P accepted (m⁴/Ω); SCD1's is 217.8 and SCD2's
+/// 326.68 (seed 000 Table 01, ERRATA 6).
+pub const MAX_EDDY_COEFFICIENT_M4_OHM: f64 = 1e5;
+/// Largest semi-major axis accepted (m): a bit past the Moon's distance.
+pub const MAX_SEMI_MAJOR_AXIS_M: f64 = 1e9;
+/// Largest NORAD catalogue number accepted (nine digits).
+pub const MAX_NORAD_ID: u32 = 999_999_999;
+/// Largest F10.7 accepted (sfu, exclusive); the record daily value is ~460 sfu.
+pub const MAX_F107_SFU: f64 = crate::space_weather::MAX_F107_SFU;
+/// Largest planetary index Kp (the scale ends at 9).
+pub const MAX_KP: f64 = 9.0;

@@ -1,0 +1,144 @@
+//! The operator's input files, read strictly and checked once: the records CSV, the
+//! satellite JSON, and the physical bounds of every value.
+//!
+//! One parser per format, used by every way in: the bundled data loader
+//! ([`crate::bundled`]), the HTTP API (`POST …/satellites`, `POST …/records` with
+//! `text/csv`) and the command line (`--records FILE.csv`, `--satellite-file FILE.json`).
+//! A file one of them accepts is accepted by all; a refusal is an [`InputError`] whose
+//! problems name the 1-based data row (the CSV header not counted) and the field.
+//!
+//! - [`records_csv`]: [`records_from_csv`] (unknown or repeated columns refused, the six
+//!   orbital elements all or none, `#` comment lines);
+//! - [`json`]: strict JSON (a repeated key refused, serde's messages in the operator's
+//!   words, the field always named);
+//! - [`satellite`]: the satellite's JSON shape ([`SatelliteDto`]) and [`satellite_from_json`];
+//! - [`check`]: the value checks of records and satellites ([`validate_records`],
+//!   [`validate_satellite`]) against the bounds of [`limits`].
+
+pub mod check;
+pub mod json;
+pub mod limits;
+pub mod records_csv;
+pub mod satellite;
+
+pub use check::{
+    valid_name, validate_numbered, validate_record, validate_records, validate_satellite,
+};
+pub use records_csv::{CSV_COLUMNS, records_from_csv};
+pub use satellite::{ElementsDto, SatelliteDto, satellite_from_json};
+
+use serde::Serialize;
+use utoipa::ToSchema;
+
+/// One offending value of an input.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, ToSchema)]
+pub struct FieldError {
+    /// 1-based row of a bulk request, when the error is in one row.
+    pub row: Option<u64>,
+    /// The field (JSON path or CSV column) at fault, when known.
+    pub field: Option<String>,
+    /// What is wrong with it.
+    pub message: String,
+}
+
+impl std::fmt::Display for FieldError {
+    /// `row R, field F: message` (the parts that are known).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        if let Some(r) = self.row {
+            write!(f, "row {r}, ")?;
+        }
+        if let Some(field) = &self.field {
+            write!(f, "field {field}: ")?;
+        }
+        f.write_str(&self.message)
+    }
+}
+
+/// Why an input was refused.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum InputError {
+    /// The CSV header row could not be read.
+    #[error("unreadable CSV header: {0}")]
+    CsvHeader(String),
+    /// Not JSON (a syntax error, or more after the value), said in words with the place.
+    #[error("{0}")]
+    JsonSyntax(String),
+    /// An object holds the same key twice (serde would keep the last silently).
+    #[error("{message}")]
+    DuplicateKey {
+        /// 1-based row when the document is an array.
+        row: Option<u64>,
+        /// The key's path.
+        field: String,
+        /// What is wrong, with the row when there is one.
+        message: String,
+    },
+    /// A JSON value of the wrong type, a missing or unknown field.
+    #[error("{message}")]
+    JsonField {
+        /// The field's path (`body` for the document itself).
+        field: String,
+        /// What is wrong, starting with the field.
+        message: String,
+    },
+    /// A JSON array longer than the field's fixed length.
+    #[error("{field}: {message}")]
+    JsonShape {
+        /// The field's path.
+        field: String,
+        /// What is wrong.
+        message: String,
+    },
+    /// Values refused, each named by its row and field (sorted by row).
+    #[error("{}", describe(.0))]
+    Invalid(Vec<FieldError>),
+}
+
+impl InputError {
+    /// Every offending value, each with its row and field when known.
+    pub fn problems(&self) -> Vec<FieldError> {
+        match self {
+            InputError::Invalid(v) => v.clone(),
+            InputError::DuplicateKey { row, field, .. } => vec![FieldError {
+                row: *row,
+                field: Some(field.clone()),
+                message: "appears twice in one object".into(),
+            }],
+            InputError::JsonField { field, message } => vec![FieldError {
+                row: None,
+                field: Some(field.clone()),
+                message: message.clone(),
+            }],
+            InputError::JsonShape { field, message } => vec![FieldError {
+                row: None,
+                field: Some(field.clone()),
+                message: message.clone(),
+            }],
+            InputError::CsvHeader(_) | InputError::JsonSyntax(_) => vec![FieldError {
+                row: None,
+                field: None,
+                message: self.to_string(),
+            }],
+        }
+    }
+}
+
+/// At most this many offending values are named in one line.
+pub const MAX_PROBLEMS_SHOWN: usize = 5;
+
+/// One line naming the row and field of each offending value (the first
+/// [`MAX_PROBLEMS_SHOWN`], then how many more).
+pub fn describe(errors: &[FieldError]) -> String {
+    if errors.is_empty() {
+        return "invalid input".into();
+    }
+    let mut parts: Vec<String> = errors
+        .iter()
+        .take(MAX_PROBLEMS_SHOWN)
+        .map(ToString::to_string)
+        .collect();
+    if errors.len() > MAX_PROBLEMS_SHOWN {
+        parts.push(format!("and {} more", errors.len() - MAX_PROBLEMS_SHOWN));
+    }
+    parts.join("; ")
+}

@@ -1,0 +1,323 @@
+//! The records CSV: a header row, then one record per row (`#` starts a comment line).
+//! The layout `POST /api/v1/satellites/{name}/records` imports with `text/csv`, the
+//! command line's `--records FILE.csv` and the bundled `data/scd*_records.csv`.
+
+use super::check::validate_numbered;
+use super::{FieldError, InputError};
+use crate::domain::{DailyRecord, OrbitalElementsDeg};
+
+/// The columns a records CSV may have. `date`, `alpha_deg`, `delta_deg` and `w_rpm` are
+/// required; the orbital-element columns come all six together or not at all.
+pub const CSV_COLUMNS: &[&str] = &[
+    "date",
+    "alpha_deg",
+    "delta_deg",
+    "w_rpm",
+    "sun_aspect_deg",
+    "attitude_manoeuvre",
+    "a_m",
+    "e",
+    "i_deg",
+    "raan_deg",
+    "argp_deg",
+    "mean_anomaly_deg",
+];
+const CSV_REQUIRED: &[&str] = &["date", "alpha_deg", "delta_deg", "w_rpm"];
+const CSV_ELEMENTS: &[&str] = &[
+    "a_m",
+    "e",
+    "i_deg",
+    "raan_deg",
+    "argp_deg",
+    "mean_anomaly_deg",
+];
+
+/// Parses a records CSV (a header row, then one record per row; `#` starts a comment
+/// line). Unknown or missing columns fail the whole file; each bad value is reported
+/// with its 1-based data row and column.
+pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, InputError> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .flexible(false)
+        .from_reader(bytes);
+    let headers = reader
+        .headers()
+        .map_err(|e| InputError::CsvHeader(e.to_string()))?
+        .clone();
+    let mut errors = Vec::new();
+    let mut index = std::collections::HashMap::new();
+    for (i, h) in headers.iter().enumerate() {
+        if !CSV_COLUMNS.contains(&h) {
+            errors.push(FieldError {
+                row: None,
+                field: Some(h.to_owned()),
+                message: format!("unknown column '{h}' (known: {})", CSV_COLUMNS.join(", ")),
+            });
+        } else if index.insert(h.to_owned(), i).is_some() {
+            errors.push(FieldError {
+                row: None,
+                field: Some(h.to_owned()),
+                message: format!("column '{h}' appears twice"),
+            });
+        }
+    }
+    for req in CSV_REQUIRED {
+        if !index.contains_key(*req) {
+            errors.push(FieldError {
+                row: None,
+                field: Some((*req).to_owned()),
+                message: format!("required column '{req}' is missing"),
+            });
+        }
+    }
+    let n_elements = CSV_ELEMENTS
+        .iter()
+        .filter(|c| index.contains_key(**c))
+        .count();
+    if n_elements != 0 && n_elements != CSV_ELEMENTS.len() {
+        errors.push(FieldError {
+            row: None,
+            field: Some("a_m".into()),
+            message: format!(
+                "orbital-element columns come together: {}",
+                CSV_ELEMENTS.join(", ")
+            ),
+        });
+    }
+    if !errors.is_empty() {
+        return Err(InputError::Invalid(errors));
+    }
+
+    let mut records = Vec::new();
+    let mut rows_ok = Vec::new();
+    for (i, result) in reader.records().enumerate() {
+        let row = i as u64 + 1;
+        let rec = match result {
+            Ok(r) => r,
+            Err(e) => {
+                errors.push(FieldError {
+                    row: Some(row),
+                    field: None,
+                    message: format!("unreadable CSV row: {e}"),
+                });
+                continue;
+            }
+        };
+        let get = |col: &str| {
+            index
+                .get(col)
+                .and_then(|&i| rec.get(i))
+                .filter(|s| !s.is_empty())
+        };
+        let mut row_errors = Vec::new();
+        let num = |col: &str, errs: &mut Vec<FieldError>| -> Option<f64> {
+            let s = get(col)?;
+            match s.parse::<f64>() {
+                Ok(v) => Some(v),
+                Err(_) => {
+                    errs.push(FieldError {
+                        row: Some(row),
+                        field: Some(col.into()),
+                        message: format!("'{s}' is not a number"),
+                    });
+                    None
+                }
+            }
+        };
+        let date = match get("date") {
+            None => {
+                row_errors.push(FieldError {
+                    row: Some(row),
+                    field: Some("date".into()),
+                    message: "date is empty".into(),
+                });
+                None
+            }
+            Some(s) => match crate::domain::parse_date(s) {
+                Ok(d) => Some(d),
+                Err(e) => {
+                    row_errors.push(FieldError {
+                        row: Some(row),
+                        field: Some("date".into()),
+                        message: e.to_string(),
+                    });
+                    None
+                }
+            },
+        };
+        let required = |col: &str, errs: &mut Vec<FieldError>| -> Option<f64> {
+            if get(col).is_none() {
+                errs.push(FieldError {
+                    row: Some(row),
+                    field: Some(col.into()),
+                    message: format!("{col} is empty"),
+                });
+                return None;
+            }
+            num(col, errs)
+        };
+        let alpha = required("alpha_deg", &mut row_errors);
+        let delta = required("delta_deg", &mut row_errors);
+        let w = required("w_rpm", &mut row_errors);
+        let sun = num("sun_aspect_deg", &mut row_errors);
+        let manoeuvre = match get("attitude_manoeuvre")
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
+            None | Some("false") | Some("0") | Some("no") => false,
+            Some("true") | Some("1") | Some("yes") => true,
+            Some(other) => {
+                row_errors.push(FieldError {
+                    row: Some(row),
+                    field: Some("attitude_manoeuvre".into()),
+                    message: format!("'{other}' is not a boolean (true/false)"),
+                });
+                false
+            }
+        };
+        let present = CSV_ELEMENTS.iter().filter(|c| get(c).is_some()).count();
+        let elements = if present == 0 {
+            None
+        } else if present != CSV_ELEMENTS.len() {
+            row_errors.push(FieldError {
+                row: Some(row),
+                field: Some("a_m".into()),
+                message: "give all six orbital elements or none".into(),
+            });
+            None
+        } else {
+            let vals: Vec<Option<f64>> = CSV_ELEMENTS
+                .iter()
+                .map(|c| num(c, &mut row_errors))
+                .collect();
+            match vals[..] {
+                [
+                    Some(a_m),
+                    Some(e),
+                    Some(i_deg),
+                    Some(raan_deg),
+                    Some(argp_deg),
+                    Some(mean_anomaly_deg),
+                ] => Some(OrbitalElementsDeg {
+                    a_m,
+                    e,
+                    i_deg,
+                    raan_deg,
+                    argp_deg,
+                    mean_anomaly_deg,
+                }),
+                _ => None,
+            }
+        };
+        if let (Some(date), Some(alpha_deg), Some(delta_deg), Some(w_rpm), true) =
+            (date, alpha, delta, w, row_errors.is_empty())
+        {
+            records.push(DailyRecord {
+                date,
+                alpha_deg,
+                delta_deg,
+                w_rpm,
+                sun_aspect_deg: sun,
+                elements,
+                attitude_manoeuvre: manoeuvre,
+            });
+            rows_ok.push(row);
+        }
+        errors.extend(row_errors);
+    }
+    // Value checks on the rows that parsed, with their real row numbers.
+    let refs: Vec<(u64, &DailyRecord)> = rows_ok.iter().copied().zip(records.iter()).collect();
+    errors.extend(validate_numbered(&refs));
+    if !errors.is_empty() {
+        errors.sort_by_key(|e| e.row);
+        return Err(InputError::Invalid(errors));
+    }
+    Ok(records)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn csv_with_optional_columns_absent_parses() {
+        let csv = "date,alpha_deg,delta_deg,w_rpm\n1993-07-24,289.5,-80.1,35.0\n";
+        let r = records_from_csv(csv.as_bytes()).unwrap();
+        assert_eq!(r.len(), 1);
+        assert_eq!(r[0].sun_aspect_deg, None);
+        assert!(!r[0].attitude_manoeuvre);
+    }
+
+    #[test]
+    fn csv_names_every_bad_row_and_field() {
+        let csv = "date,alpha_deg,delta_deg,w_rpm,sun_aspect_deg\n\
+                   1993-07-24,289.5,-80.1,35.0,\n\
+                   1993-02-30,289.5,-80.1,35.0,\n\
+                   1993-07-26,360.0,-80.1,35.0,\n\
+                   1993-07-27,289.5,-80.1,abc,\n";
+        let err = records_from_csv(csv.as_bytes()).unwrap_err();
+        let problems = err.problems();
+        assert!(matches!(err, InputError::Invalid(_)), "{err:?}");
+        let rows: Vec<(Option<u64>, Option<&str>)> = problems
+            .iter()
+            .map(|e| (e.row, e.field.as_deref()))
+            .collect();
+        assert_eq!(
+            rows,
+            vec![
+                (Some(2), Some("date")),
+                (Some(3), Some("alpha_deg")),
+                (Some(4), Some("w_rpm"))
+            ]
+        );
+        assert_eq!(problems[0].row, Some(2));
+    }
+
+    #[test]
+    fn csv_unknown_column_is_rejected() {
+        let err = records_from_csv(b"date,alpha_deg,delta_deg,w_rpm,colour\n").unwrap_err();
+        assert_eq!(err.problems()[0].field.as_deref(), Some("colour"));
+    }
+
+    const HEADER: &str = "date,alpha_deg,delta_deg,w_rpm,sun_aspect_deg,a_m,e,i_deg,raan_deg,argp_deg,mean_anomaly_deg,attitude_manoeuvre\n";
+
+    #[test]
+    fn the_bundled_layout_parses_and_bad_rows_name_row_and_field() {
+        let ok = format!(
+            "# c\n{HEADER}2002-02-01,281.72,62.74,34.57,,7133368.57,0.00178,24.994,209.0,339.8,0,true\n"
+        );
+        let r = records_from_csv(ok.as_bytes()).unwrap();
+        assert!(
+            r[0].elements.is_some() && r[0].sun_aspect_deg.is_none() && r[0].attitude_manoeuvre
+        );
+
+        let cases = [
+            ("2002-02-01,361,62.74,34.57,,,,,,,,false\n", 1, "alpha_deg"),
+            ("2002-02-01,281,92,34.57,,,,,,,,false\n", 1, "delta_deg"),
+            ("2002-02-01,281,62,0,,,,,,,,false\n", 1, "w_rpm"),
+            ("2002-02-01,281,62,34,,7133368.57,,,,,,false\n", 1, "a_m"),
+            (
+                "2002-02-02,281,62,34,,,,,,,,false\n2002-02-02,281,62,34,,,,,,,,false\n",
+                2,
+                "date",
+            ),
+            ("2002-13-01,281,62,34,,,,,,,,false\n", 1, "date"),
+        ];
+        for (rows, row, field) in cases {
+            let err = records_from_csv(format!("{HEADER}{rows}").as_bytes()).unwrap_err();
+            let first = &err.problems()[0];
+            assert_eq!(
+                (first.row, first.field.as_deref()),
+                (Some(row), Some(field)),
+                "{err}"
+            );
+            assert!(
+                err.to_string()
+                    .contains(&format!("row {row}, field {field}")),
+                "{err}"
+            );
+        }
+    }
+}
