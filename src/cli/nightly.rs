@@ -3,6 +3,19 @@
 //! prints the job as JSON. Exit status 0 when every active satellite succeeded, 1
 //! otherwise (a failed satellite is named in the job's `error`), so cron reports it.
 //!
+//! Two more ways in:
+//! - `--satellite NAME` (with `--db`): only that satellite of the store, in the date's
+//!   job (see [`NightlyRunner::run_one`]): it always runs again, the other satellites'
+//!   runs, alerts and products stay as they are; an unknown name is an error and
+//!   touches nothing.
+//! - `--records FILE.csv [--satellite-file FILE.json] [--satellite NAME]`: the job on a
+//!   records CSV (the layout `POST …/records` imports) and the satellite's JSON (default:
+//!   the bundled satellite `NAME`), with the bundled space weather, in a throw-away
+//!   database (a temporary file deleted at the end: nothing of any `--db` is read or
+//!   written). The products go to `--products-dir`; it prints `{"job", "alerts"}` (the
+//!   job and the satellite's open alerts, which are gone with the database). The date
+//!   defaults to the day after the file's last record.
+//!
 //! Example crontab line (02:00 UTC every night; `serve --no-scheduler` on the same db):
 //!
 //! ```text
@@ -20,14 +33,32 @@ use crate::store::jobs::JobStatus;
 
 /// Flags of `spinaxis nightly`.
 #[derive(Debug, Clone, Args)]
+#[command(group = clap::ArgGroup::new("records_satellite").args(["satellite", "satellite_file"]).multiple(true))]
 pub struct NightlyArgs {
     /// The job's date, YYYY-MM-DD within the accepted years (records up to this date are
     /// used); default today (UTC).
     #[arg(long, value_name = "DATE", value_parser = crate::domain::parse_date)]
     pub date: Option<NaiveDate>,
-    /// SQLite database file (created and migrated if missing).
-    #[arg(long, env = "SPINAXIS_DB", default_value = "spinaxis.db")]
-    pub db: PathBuf,
+    /// SQLite database file (created and migrated if missing); default spinaxis.db.
+    /// Not with --records (that job runs in a throw-away database).
+    #[arg(long, env = "SPINAXIS_DB", conflicts_with = "records")]
+    pub db: Option<PathBuf>,
+    /// Run only this satellite of the database (active or not), in the date's job: it
+    /// runs again, the other satellites' runs, alerts and products stay as they are.
+    /// With --records: the satellite's name (the bundled one's parameters unless
+    /// --satellite-file).
+    #[arg(long, value_name = "NAME")]
+    pub satellite: Option<String>,
+    /// Run the job on this records CSV (the layout the API imports: a header row,
+    /// date,alpha_deg,delta_deg,w_rpm required; `#` starts a comment line), in a
+    /// throw-away database deleted at the end; prints the job and its alerts. Default
+    /// date: the day after the last record.
+    #[arg(long, value_name = "FILE.csv", requires = "records_satellite")]
+    pub records: Option<PathBuf>,
+    /// With --records: the satellite's parameters in the API's satellite JSON (default:
+    /// the bundled satellite --satellite).
+    #[arg(long, value_name = "FILE.json", requires = "records")]
+    pub satellite_file: Option<PathBuf>,
     /// Run again even if the job for this date already succeeded (in place).
     #[arg(long)]
     pub force: bool,
@@ -82,6 +113,25 @@ pub enum NightlyCliError {
     /// Starting the runtime failed.
     #[error("starting the runtime: {0}")]
     Runtime(std::io::Error),
+    /// A `--records` or `--satellite-file` file could not be read or was refused (the
+    /// error names the file, the row and the field).
+    #[error(transparent)]
+    Source(#[from] super::source::SourceError),
+    /// The throw-away database of a `--records` job could not be made.
+    #[error("temporary database: {0}")]
+    Scratch(String),
+}
+
+/// The default database file.
+const DEFAULT_DB: &str = "spinaxis.db";
+
+/// What `spinaxis nightly --records` prints: the job and the satellite's open alerts.
+#[derive(Debug, serde::Serialize)]
+pub struct FileJob {
+    /// The job's row.
+    pub job: crate::store::jobs::Job,
+    /// The satellite's open alerts after the job.
+    pub alerts: Vec<crate::store::jobs::Alert>,
 }
 
 /// Runs the command (blocking; builds its own tokio runtime).
@@ -91,10 +141,19 @@ pub fn run(args: &NightlyArgs) -> Result<(), NightlyCliError> {
         .build()
         .map_err(NightlyCliError::Runtime)?;
     let label = "nightly job";
-    let job = super::progress::run_with_progress(args.progress, label, |work| {
-        runtime.block_on(run_async(args.clone(), work))
-    })?;
-    println!("{}", serde_json::to_string_pretty(&job).unwrap_or_default());
+    let job = if args.records.is_some() {
+        let out = super::progress::run_with_progress(args.progress, label, |work| {
+            runtime.block_on(run_on_file(args.clone(), work))
+        })?;
+        println!("{}", serde_json::to_string_pretty(&out).unwrap_or_default());
+        out.job
+    } else {
+        let job = super::progress::run_with_progress(args.progress, label, |work| {
+            runtime.block_on(run_async(args.clone(), work))
+        })?;
+        println!("{}", serde_json::to_string_pretty(&job).unwrap_or_default());
+        job
+    };
     match (job.status, &job.error) {
         (JobStatus::Succeeded, None) => Ok(()),
         (status, error) => Err(NightlyCliError::Failed {
@@ -112,17 +171,23 @@ pub async fn run_async(
     work: &crate::work::Work,
 ) -> Result<crate::store::jobs::Job, NightlyCliError> {
     let settings = JobSettings::from_args(args.jobs)?;
+    let db = args.db.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_DB));
     let open_err = |message: String| NightlyCliError::Open {
-        path: args.db.display().to_string(),
+        path: db.display().to_string(),
         message,
     };
-    let store = crate::store::Store::open_loading_bundled(&args.db, !args.no_bundled)
+    let store = crate::store::Store::open_loading_bundled(&db, !args.no_bundled)
         .await
         .map_err(|e| open_err(e.to_string()))?;
     let runner = NightlyRunner::new(store.clone(), settings.config);
-    runner.recover_interrupted(work).await?;
     let date = args.date.unwrap_or_else(|| Utc::now().date_naive());
-    let outcome = runner.run(date, Trigger::Cli, args.force, work).await;
+    let outcome = match runner.recover_interrupted(work).await {
+        Err(e) => Err(e),
+        Ok(_) => match &args.satellite {
+            Some(name) => runner.run_one(date, name, Trigger::Cli, work).await,
+            None => runner.run(date, Trigger::Cli, args.force, work).await,
+        },
+    };
     store.close().await;
     match outcome? {
         RunOutcome::Ran(job) | RunOutcome::AlreadySucceeded(job) => Ok(job),
@@ -131,4 +196,111 @@ pub async fn run_async(
             date: job.for_date,
         }),
     }
+}
+
+/// A directory of its own under the system's temporary directory, removed (with the
+/// database and its journal files) when dropped.
+struct ScratchDir(PathBuf);
+
+impl ScratchDir {
+    fn new() -> Result<Self, NightlyCliError> {
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.as_nanos())
+            .unwrap_or_default();
+        let dir =
+            std::env::temp_dir().join(format!("spinaxis-nightly-{}-{nanos}", std::process::id()));
+        std::fs::create_dir(&dir)
+            .map_err(|e| NightlyCliError::Scratch(format!("{}: {e}", dir.display())))?;
+        Ok(Self(dir))
+    }
+}
+
+impl Drop for ScratchDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// Runs the job of `--records` (see the module docs) under `work`: loads the files, fills
+/// a throw-away database with the satellite, its records and the bundled space weather,
+/// runs the satellite's job and returns it with the satellite's open alerts.
+pub async fn run_on_file(
+    args: NightlyArgs,
+    work: &crate::work::Work,
+) -> Result<FileJob, NightlyCliError> {
+    use crate::store::{OnConflict, SpaceWeatherDay, Store};
+    let settings = JobSettings::from_args(args.jobs)?;
+    let name = match (&args.satellite, &args.satellite_file) {
+        (Some(name), _) => name.clone(),
+        (None, Some(path)) => super::source::read_satellite_json(path)?.name,
+        (None, None) => {
+            return Err(super::source::SourceError::UnknownSatellite(String::new()).into());
+        }
+    };
+    let data = super::source::DataArgs {
+        db: None,
+        records: args.records.clone(),
+        satellite_file: args.satellite_file.clone(),
+    }
+    .load(&name, true)?;
+    let date = match (args.date, data.records.last()) {
+        (Some(d), _) => d,
+        (None, Some(last)) => last.date + chrono::Days::new(1),
+        (None, None) => Utc::now().date_naive(),
+    };
+    let scratch = ScratchDir::new()?;
+    let scratch_err = |e: crate::store::StoreError| NightlyCliError::Scratch(e.to_string());
+    let store = Store::open(&scratch.0.join("nightly.db"))
+        .await
+        .map_err(scratch_err)?;
+    let result = async {
+        let source = args
+            .records
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default();
+        store
+            .create_satellite(&data.satellite)
+            .await
+            .map_err(scratch_err)?;
+        store
+            .import_records(
+                &data.satellite.name,
+                &data.records,
+                &source,
+                OnConflict::Error,
+            )
+            .await
+            .map_err(scratch_err)?;
+        store
+            .put_space_weather(
+                &SpaceWeatherDay::each_day_of(&data.space_weather),
+                "bundled",
+            )
+            .await
+            .map_err(scratch_err)?;
+        let runner = NightlyRunner::new(store.clone(), settings.config);
+        let job = match runner
+            .run_one(date, &data.satellite.name, Trigger::Cli, work)
+            .await?
+        {
+            RunOutcome::Ran(job) | RunOutcome::AlreadySucceeded(job) => job,
+            RunOutcome::Busy(job) => {
+                return Err(NightlyCliError::Busy {
+                    id: job.id,
+                    date: job.for_date,
+                });
+            }
+        };
+        let alerts = store
+            .list_alerts(true, Some(&data.satellite.name))
+            .await
+            .map_err(scratch_err)?;
+        Ok(FileJob { job, alerts })
+    }
+    .await;
+    store.close().await;
+    drop(scratch);
+    result
 }

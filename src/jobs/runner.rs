@@ -11,6 +11,12 @@
 //! reuses the row, deletes the prediction runs the earlier attempt stored, and upserts
 //! forecast points, scores, alerts and products, so nothing is duplicated.
 //!
+//! **One satellite.** [`NightlyRunner::run_one`] runs one satellite's part of the date's
+//! job (the row is still the date's, unique per kind and date): that satellite runs again,
+//! the others' runs, scores, alerts and products are untouched and their outcomes stay in
+//! the summary; the job is `failed` while an active satellite has not run for the date,
+//! so that a later job without a satellite runs them all.
+//!
 //! **Owner and lease.** A running attempt's row names its owner (this process, see
 //! [`crate::jobs::instance`]) and holds a lease of `lease_s` seconds (default 30), which
 //! a heartbeat task extends every third of the lease while the attempt runs.
@@ -135,6 +141,14 @@ pub enum JobError {
     /// The job was cancelled through its [`Work`] handle (its row is marked failed).
     #[error(transparent)]
     Cancelled(#[from] Cancelled),
+    /// [`NightlyRunner::run_one`] named a satellite the store does not hold.
+    #[error("unknown satellite {name:?} (stored: {known})")]
+    UnknownSatellite {
+        /// The name asked for.
+        name: String,
+        /// The stored satellites, comma-separated.
+        known: String,
+    },
 }
 
 /// Why one satellite's part of a job failed.
@@ -249,6 +263,18 @@ impl RunOutcome {
     }
 }
 
+/// The satellites a job runs.
+#[derive(Debug, Clone, Copy)]
+enum Scope<'a> {
+    /// Every active satellite; `force`: again even if the date's job succeeded.
+    Active {
+        /// Run again in place.
+        force: bool,
+    },
+    /// One satellite, always again ([`NightlyRunner::run_one`]).
+    One(&'a str),
+}
+
 /// Runs nightly jobs against a store.
 #[derive(Debug, Clone)]
 pub struct NightlyRunner {
@@ -276,7 +302,37 @@ impl NightlyRunner {
         force: bool,
         work: &Work,
     ) -> Result<RunOutcome, JobError> {
-        self.run_with_note(for_date, trigger, force, None, None, work)
+        self.run_with_note(for_date, trigger, Scope::Active { force }, None, None, work)
+            .await
+    }
+
+    /// Runs satellite `name`'s part of the nightly job for `for_date` (active or not), in
+    /// the date's job row: it always runs again (as with `force`), the other satellites'
+    /// runs, scores, alerts and products are left as they are, and their outcomes stay
+    /// in the job's summary. The job is `succeeded` only when every active satellite has
+    /// an outcome in the summary and not all failed; while an active satellite has none
+    /// yet it is `failed` with `error` naming it, so that a later job for the date
+    /// without a satellite (the scheduler's, or `spinaxis nightly` by cron) runs them all.
+    /// An unknown name is [`JobError::UnknownSatellite`] and touches nothing.
+    pub async fn run_one(
+        &self,
+        for_date: NaiveDate,
+        name: &str,
+        trigger: Trigger,
+        work: &Work,
+    ) -> Result<RunOutcome, JobError> {
+        let satellites = self.store.list_satellites().await?;
+        if !satellites.iter().any(|s| s.name == name) {
+            return Err(JobError::UnknownSatellite {
+                name: name.to_owned(),
+                known: satellites
+                    .iter()
+                    .map(|s| s.name.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            });
+        }
+        self.run_with_note(for_date, trigger, Scope::One(name), None, None, work)
             .await
     }
 
@@ -291,12 +347,16 @@ impl NightlyRunner {
         &self,
         for_date: NaiveDate,
         trigger: Trigger,
-        force: bool,
+        scope: Scope<'_>,
         recovered_from: Option<String>,
         gone_owner: Option<&str>,
         work: &Work,
     ) -> Result<RunOutcome, JobError> {
         work.check()?;
+        let (force, only) = match scope {
+            Scope::Active { force } => (force, None),
+            Scope::One(name) => (true, Some(name)),
+        };
         // A claimed row's owner may be gone although its lease runs: then it is taken
         // over at once.
         let gone_owner = match gone_owner {
@@ -328,12 +388,39 @@ impl NightlyRunner {
         };
         tracing::info!(job_id = job.id, %for_date, trigger = trigger.as_str(), attempt = job.attempts, "nightly job started");
         let _heartbeat = Heartbeat::start(self.store.clone(), job.id, self.config.lease_s);
-        let satellites: Vec<Satellite> = match self
-            .store
-            .list_satellites()
-            .await
-            .map(|v| v.into_iter().filter(|s| s.active).collect())
-        {
+        let stored = self.store.list_satellites().await;
+        let active: Vec<String> = match &stored {
+            Ok(v) => v
+                .iter()
+                .filter(|s| s.active)
+                .map(|s| s.name.clone())
+                .collect(),
+            Err(_) => Vec::new(),
+        };
+        // A run of one satellite keeps the other satellites' outcomes of the date's job.
+        let kept: Vec<serde_json::Value> = match only {
+            Some(name) => job
+                .summary
+                .as_ref()
+                .and_then(|s| s.get("satellites"))
+                .and_then(|v| v.as_array())
+                .map(|v| {
+                    v.iter()
+                        .filter(|o| o.get("satellite").and_then(|n| n.as_str()) != Some(name))
+                        .cloned()
+                        .collect()
+                })
+                .unwrap_or_default(),
+            None => Vec::new(),
+        };
+        let satellites: Vec<Satellite> = match stored.map(|v| {
+            v.into_iter()
+                .filter(|s| match only {
+                    Some(name) => s.name == name,
+                    None => s.active,
+                })
+                .collect()
+        }) {
             Ok(s) => s,
             Err(e) => {
                 let reason = format!("listing satellites: {e}");
@@ -396,36 +483,64 @@ impl NightlyRunner {
                 .heartbeat_job(job.id, self.config.lease_s)
                 .await?;
         }
-        let failed: Vec<&SatelliteOutcome> =
-            outcomes.iter().filter(|o| o.status == "failed").collect();
-        let status = if !outcomes.is_empty() && failed.len() == outcomes.len() {
+        // The summary's outcomes: this run's, after those a run of one satellite keeps.
+        let mut all: Vec<serde_json::Value> = kept;
+        all.extend(
+            outcomes
+                .iter()
+                .map(|o| serde_json::to_value(o).unwrap_or_default()),
+        );
+        let name_of = |o: &serde_json::Value| {
+            o.get("satellite")
+                .and_then(|n| n.as_str())
+                .unwrap_or_default()
+                .to_owned()
+        };
+        let failed: Vec<String> = all
+            .iter()
+            .filter(|o| o.get("status").and_then(|s| s.as_str()) == Some("failed"))
+            .map(|o| {
+                format!(
+                    "{}: {}",
+                    name_of(o),
+                    o.get("error").and_then(|e| e.as_str()).unwrap_or("failed")
+                )
+            })
+            .collect();
+        let not_run: Vec<&String> = active
+            .iter()
+            .filter(|n| !all.iter().any(|o| name_of(o) == **n))
+            .collect();
+        let status = if (!all.is_empty() && failed.len() == all.len()) || !not_run.is_empty() {
             JobStatus::Failed
         } else {
             JobStatus::Succeeded
         };
-        let error = (!failed.is_empty()).then(|| {
-            let parts: Vec<String> = failed
-                .iter()
-                .map(|o| {
-                    format!(
-                        "{}: {}",
-                        o.satellite,
-                        o.error.as_deref().unwrap_or("failed")
-                    )
-                })
-                .collect();
-            format!(
+        let mut problems = Vec::new();
+        if !failed.is_empty() {
+            problems.push(format!(
                 "{} of {} satellites failed: {}",
                 failed.len(),
-                outcomes.len(),
-                parts.join("; ")
-            )
-        });
+                all.len(),
+                failed.join("; ")
+            ));
+        }
+        if !not_run.is_empty() {
+            problems.push(format!(
+                "not run for this date yet: {} (a job without a satellite runs them)",
+                not_run
+                    .iter()
+                    .map(|n| n.as_str())
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ));
+        }
+        let error = (!problems.is_empty()).then(|| problems.join("; "));
         let summary = serde_json::json!({
             "for_date": for_date,
             "model": self.config.model.as_str(),
-            "satellites": outcomes,
-            "succeeded": outcomes.len() - failed.len(),
+            "satellites": all,
+            "succeeded": all.len() - failed.len(),
             "failed": failed.len(),
             "recovered_from": recovered_from,
         });
@@ -480,7 +595,7 @@ impl NightlyRunner {
                 .run_with_note(
                     job.for_date,
                     Trigger::Recovery,
-                    true,
+                    Scope::Active { force: true },
                     Some(reason),
                     None,
                     work,

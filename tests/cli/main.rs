@@ -7,6 +7,7 @@ mod support;
 mod data;
 mod dates;
 mod evaluate;
+mod nightly;
 mod predict;
 mod progress;
 mod walkthrough;
