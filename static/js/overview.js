@@ -183,6 +183,8 @@ function alertText(a) {
   if (isNum(a.margin_deg)) parts.push(`margin ${fmt(a.margin_deg, 3)}°`);
   else if (isNum(a.margin_rpm)) parts.push(`margin ${fmt(a.margin_rpm, 3)} rpm`);
   else if (isNum(a.margin)) parts.push(`margin ${fmt(a.margin, 3)}`);
+  // The band-exit alert's value is the probability of θ' outside the band on its first day.
+  if (kind === "sun_aspect_may_leave_band" && isNum(a.value)) parts.push(`probability ${fmt(a.value, 2)}`);
   const head = el("strong", {}, a.category ? `[${a.category}] ` : "", parts.join(" · ") || "alert");
   return el("span", { class: "alert-text" }, head, a.message ? el("span", { class: "alert-msg muted" }, a.message) : "");
 }

@@ -3,7 +3,8 @@
 # with a temporary database, and drives Debian's Chromium headless through playwright-core
 # (no browser download). Installs Debian's chromium with apt-get when /usr/bin/chromium is
 # missing (as root, or through passwordless sudo); needs Node.js >= 20 and npm.
-# Non-interactive: safe in CI (CI=true, no stdin).
+# Non-interactive: safe in CI (CI=true, no stdin). `tests/browser/run.sh test/FILE.test.js`
+# runs only the files named (paths relative to tests/browser/).
 #
 # The binary is the one `cargo test` builds for the integration tests: `cargo build --bin`
 # would build it again with other features of tokio, hyper, sqlx… (the tests' dev-dependency
@@ -60,4 +61,10 @@ echo "== binary: $SPINAXIS_BIN"
 
 echo "== browser tests (screenshots in $repo/target/screenshots)"
 cd "$here"
-node --test --test-reporter=spec --test-timeout=180000 test/ </dev/null
+# Arguments, when given, name the test files to run (e.g. test/band-alert.test.js);
+# without, every file in test/.
+if [ "$#" -gt 0 ]; then
+  node --test --test-reporter=spec --test-timeout=180000 "$@" </dev/null
+else
+  node --test --test-reporter=spec --test-timeout=180000 test/ </dev/null
+fi

@@ -188,4 +188,4 @@ async function screenshot(page, name) {
   return file;
 }
 
-module.exports = { REPO, startServer, apiCall, launchBrowser, screenshot, isLoopback, parseToken, SCREENSHOT_DIR };
+module.exports = { REPO, BIN, startServer, apiCall, launchBrowser, screenshot, isLoopback, parseToken, SCREENSHOT_DIR };
