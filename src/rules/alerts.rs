@@ -235,7 +235,7 @@ fn band_exit_probability_alert(satellite: &Satellite, rows: &[DayView]) -> Vec<A
         margin_rpm: None,
         value: Some(p),
         message: format!(
-            "{}: θ' may leave its {lo}°–{hi}° band on {} with probability {:.2}              (predicted θ' = {:.3}°{sigma}); {} forecast day(s) above {:.0} %, at most {:.2}",
+            "{}: θ' may leave its {lo}°–{hi}° band on {} with probability {:.2} (predicted θ' = {:.3}°{sigma}); {} forecast day(s) above {:.0} %, at most {:.2}",
             satellite.name,
             first.date,
             p,
