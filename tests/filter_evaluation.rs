@@ -37,9 +37,22 @@ fn arcs(records: &[DailyRecord]) -> Vec<(NaiveDate, NaiveDate)> {
     out
 }
 
+/// Daily-update targets (1-day lead): θ̄ (deg) by satellite and mean |ΔW| (rpm).
+const DAILY_POINTING_TARGET_DEG: [(&str, f64); 2] = [("SCD1", 0.065), ("SCD2", 0.050)];
+const DAILY_D_W_TARGET_RPM: f64 = 0.015;
+/// The 90 % regions must hold this fraction of the scored days at leads 1, 3 and 7.
+const COVERAGE_90_RANGE: (f64, f64) = (0.80, 0.97);
+const COVERAGE_LEADS: [i64; 3] = [1, 3, 7];
+/// Forecast comparisons count at leads with at least this many scored days.
+const MIN_SCORED_DAYS: usize = 10;
+/// No-update arcs are compared with persistence when at least this many earlier record
+/// pairs exist.
+const MIN_EARLIER_PAIRS: usize = 3;
+
 #[test]
-#[ignore = "release build: ~1–2 min; `cargo test --release --test filter_evaluation -- --ignored --nocapture`"]
+#[ignore = "release build: a few minutes; `cargo test --release --test filter_evaluation -- --ignored --nocapture`"]
 fn filter_on_the_bundled_records() {
+    let mut unmet: Vec<String> = Vec::new();
     for name in ["SCD1", "SCD2"] {
         let (records, model) = setup(name);
         let (from, to) = (records[0].date, records[records.len() - 1].date);
@@ -48,11 +61,13 @@ fn filter_on_the_bundled_records() {
             config: FitConfig::default(),
         };
         let t0 = std::time::Instant::now();
+        // One filter for every mode and arc: its passes are causal and are extended or
+        // read back for each history, so the figures equal those of a fresh filter per run.
+        let filter = FilterPredictor::new(model.clone());
         for (mode, label) in [
             (Mode::Forecast, "forecast 7"),
             (Mode::DailyUpdate, "daily-update"),
         ] {
-            let filter = FilterPredictor::new(model.clone());
             let predictors: Vec<&dyn Predictor> = vec![&filter, &combined];
             let e = evaluate(
                 name,
@@ -79,6 +94,53 @@ fn filter_on_the_bundled_records() {
                     .collect();
                 println!("  {m:<12} {}", cells.join("  "));
             }
+            let f = &e.models["filter"];
+            match mode {
+                Mode::Forecast => {
+                    for l in f.by_lead_day.iter().filter(|l| l.n >= MIN_SCORED_DAYS) {
+                        for other in ["trend", "combined"] {
+                            let Some(o) = e.models[other]
+                                .by_lead_day
+                                .iter()
+                                .find(|x| x.lead_days == l.lead_days)
+                            else {
+                                continue;
+                            };
+                            if l.pointing_error_deg >= o.pointing_error_deg {
+                                unmet.push(format!(
+                                    "{name} forecast lead {}: filter θ̄ {:.3}° not below {other} {:.3}°",
+                                    l.lead_days, l.pointing_error_deg, o.pointing_error_deg
+                                ));
+                            }
+                            if l.d_w_rpm > o.d_w_rpm {
+                                unmet.push(format!(
+                                    "{name} forecast lead {}: filter |ΔW| {:.3} rpm above {other} {:.3}",
+                                    l.lead_days, l.d_w_rpm, o.d_w_rpm
+                                ));
+                            }
+                        }
+                    }
+                }
+                _ => {
+                    let target = DAILY_POINTING_TARGET_DEG
+                        .iter()
+                        .find(|(n, _)| *n == name)
+                        .map(|(_, t)| *t)
+                        .unwrap();
+                    if f.mean_pointing_error_deg > target {
+                        unmet.push(format!(
+                            "{name} daily-update θ̄ {:.3}° above {target}°",
+                            f.mean_pointing_error_deg
+                        ));
+                    }
+                    if f.mean_abs_d_w_rpm > DAILY_D_W_TARGET_RPM {
+                        unmet.push(format!(
+                            "{name} daily-update |ΔW| {:.3} rpm above {DAILY_D_W_TARGET_RPM}",
+                            f.mean_abs_d_w_rpm
+                        ));
+                    }
+                }
+            }
             let u = score_uncertainty(
                 &filter,
                 &records,
@@ -103,7 +165,43 @@ fn filter_on_the_bundled_records() {
                     l.mean_sigma_w_rpm,
                     l.mean_log_density
                 );
+                if mode == Mode::Forecast
+                    && COVERAGE_LEADS.contains(&l.lead_days)
+                    && !(COVERAGE_90_RANGE.0..=COVERAGE_90_RANGE.1).contains(&l.axis_inside_90)
+                {
+                    unmet.push(format!(
+                        "{name} lead {}: 90 % cone holds {:.2} of {} days",
+                        l.lead_days, l.axis_inside_90, l.n
+                    ));
+                }
             }
+        }
+        // What the filter chose, from a few starts (the run's metadata carries it).
+        for i in (2..records.len()).step_by(8) {
+            let history = spinaxis::estimate::History::strictly_before(&records, records[i].date);
+            let p = filter
+                .forecast(&history, &[records[i].date], &spinaxis::work::Work::new())
+                .unwrap();
+            let (h, c) = (p.selection.hyperparameters, &p.selection.calibration);
+            println!(
+                "  from {}: τ {} d, σ⊥ {}°/d, σ_z {} rpm/d, noise × {}; axis + σ² with σ = {:.4?}°, W + σ² with σ = {:.4?} rpm ({} samples)",
+                p.start.date,
+                h.correlation_time_days,
+                h.transverse_sigma_deg_per_day,
+                h.axial_sigma_rpm_per_day,
+                h.measurement_noise_scale,
+                c.axis
+                    .by_lead
+                    .iter()
+                    .map(|v| v.sqrt().to_degrees())
+                    .collect::<Vec<_>>(),
+                c.spin_rate
+                    .by_lead
+                    .iter()
+                    .map(|v| v.sqrt())
+                    .collect::<Vec<_>>(),
+                c.axis.samples
+            );
         }
         println!(
             "{name} no-update arcs: mean θ over the arc (deg): filter / combined / trend / persistence"
@@ -116,7 +214,6 @@ fn filter_on_the_bundled_records() {
                 .windows(2)
                 .filter(|w| w[1].date < a && !w[1].attitude_manoeuvre)
                 .count();
-            let filter = FilterPredictor::new(model.clone());
             let predictors: Vec<&dyn Predictor> = vec![&filter, &combined];
             let e = evaluate(
                 name,
@@ -137,7 +234,19 @@ fn filter_on_the_bundled_records() {
                 m("trend"),
                 m("persistence")
             );
+            if pairs_before >= MIN_EARLIER_PAIRS && m("filter") >= m("persistence") {
+                unmet.push(format!(
+                    "{name} no-update {a} → {b}: filter {:.3}° not below persistence {:.3}°",
+                    m("filter"),
+                    m("persistence")
+                ));
+            }
         }
         println!("{name}: {:.1} s", t0.elapsed().as_secs_f64());
     }
+    println!("targets not met: {}", unmet.len());
+    for u in &unmet {
+        println!("  ✘ {u}");
+    }
+    assert!(unmet.is_empty(), "targets not met:\n{}", unmet.join("\n"));
 }

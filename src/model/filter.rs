@@ -117,8 +117,15 @@ impl Predictor for FilterPredictor {
             .collect();
         let estimates = parameter_estimates(&p.start);
         let h = p.selection.hyperparameters;
+        let cal = &p.selection.calibration;
+        let sigmas = |v: &[f64], unit: fn(f64) -> f64| {
+            v.iter()
+                .map(|var| format!("{:.4}", unit(var.sqrt())))
+                .collect::<Vec<_>>()
+                .join(", ")
+        };
         let summary = format!(
-            "filter τ = {} d, σ⊥ = {}°/d, σ_z = {} rpm/d, noise × {} ({}, log L = {:.1} over {} updates of {} candidates); {}",
+            "filter τ = {} d, σ⊥ = {}°/d, σ_z = {} rpm/d, noise × {} ({}, log L = {:.1} over {} updates of {} candidates); covariance + σ² with σ = [{}]° (axis), [{}] rpm (W) at leads 1–7 d, from {} past forecast errors; {}",
             h.correlation_time_days,
             h.transverse_sigma_deg_per_day,
             h.axial_sigma_rpm_per_day,
@@ -127,6 +134,9 @@ impl Predictor for FilterPredictor {
             p.selection.log_likelihood,
             p.selection.scored_updates,
             p.selection.candidates,
+            sigmas(&cal.axis.by_lead, f64::to_degrees),
+            sigmas(&cal.spin_rate.by_lead, |x| x),
+            cal.axis.samples,
             estimates
                 .iter()
                 .map(|e| format!("{} = {:.3e} ± {:.1e}", e.name, e.value, e.sigma))

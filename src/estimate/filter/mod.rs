@@ -53,13 +53,16 @@
 //! **Hyperparameters** (correlation time τ, the transverse and axial torque σ, the
 //! measurement-noise scale s) are chosen among a small grid ([`HyperparameterGrid`]) by the
 //! cumulative one-step-ahead predictive log-likelihood of the records of the history
-//! (Harvey 1989 §3.4: prediction-error decomposition). Each candidate's pass is causal, so
+//! (Harvey 1989 §3.4: prediction-error decomposition); the forecast's covariance is then
+//! scaled, lead by lead, so that the 90 % regions of the filter's own past forecasts would
+//! have held 90 % of the records ([`calibration`]). Each candidate's pass is causal, so
 //! a pass over the records up to day d gives both the filter state at d and the
 //! likelihood of everything before d; one pass per candidate serves every prediction
 //! start ([`FilterPredictor`] extends its passes as histories grow).
 //!
 //! Pure: no IO, no async.
 
+pub mod calibration;
 pub mod predictor;
 pub mod propagation;
 pub mod uncertainty;
@@ -451,21 +454,10 @@ impl Filter<'_> {
     /// The record's offsets from the predicted state: (east, north) of the recorded axis in
     /// the tangent plane at the predicted axis (rad) and W_rec − W_pred (rad/s).
     fn innovation(state: &FilterState, record: &DailyRecord) -> Vector3<f64> {
-        let (k, east, north) = tangent_basis(state.spin.alpha_rad, state.spin.delta_rad);
-        let kr =
-            unit_vector_from_ra_dec(record.alpha_deg.to_radians(), record.delta_deg.to_radians());
-        // Exact tangent-plane coordinates (logarithmic map) of the recorded axis.
-        let angle = k.cross(&kr).norm().atan2(k.dot(&kr));
-        let tangential = kr - k * k.dot(&kr);
-        let n = tangential.norm();
-        let t = if n > 0.0 {
-            tangential * (angle / n)
-        } else {
-            Vector3::zeros()
-        };
+        let [e, n] = axis_offset_rad(state.spin.alpha_rad, state.spin.delta_rad, record);
         Vector3::new(
-            t.dot(&east),
-            t.dot(&north),
+            e,
+            n,
             record.w_rpm * RPM_TO_RAD_S - state.spin.spin_rate_rad_s,
         )
     }
@@ -661,6 +653,23 @@ impl Filter<'_> {
         }
         Ok(out)
     }
+}
+
+/// The recorded axis of `record` in the tangent plane at the axis (α, δ): (east, north),
+/// rad, by the exact logarithmic map (the angle to the recorded axis along the great
+/// circle towards it).
+pub fn axis_offset_rad(alpha_rad: f64, delta_rad: f64, record: &DailyRecord) -> [f64; 2] {
+    let (k, east, north) = tangent_basis(alpha_rad, delta_rad);
+    let kr = unit_vector_from_ra_dec(record.alpha_deg.to_radians(), record.delta_deg.to_radians());
+    let angle = k.cross(&kr).norm().atan2(k.dot(&kr));
+    let tangential = kr - k * k.dot(&kr);
+    let n = tangential.norm();
+    let t = if n > 0.0 {
+        tangential * (angle / n)
+    } else {
+        Vector3::zeros()
+    };
+    [t.dot(&east), t.dot(&north)]
 }
 
 /// The forecast product of a filter state: mean and the (east, north) axis covariance and

@@ -2,9 +2,17 @@
 //! history, passes kept and extended as histories grow, forecasts with their uncertainty
 //! (the `filter` model of [`crate::model`] wraps it; [`crate::evaluate`] scores it).
 
-use super::{Filter, FilterPrior, FilterState, ForecastState, HyperparameterGrid, Hyperparameters};
+use super::calibration::{
+    AxisErrorSample, CALIBRATION_HORIZON_DAYS, CovarianceCalibration, SpinRateErrorSample,
+    axis_variances, spin_rate_variances,
+};
+use super::{
+    Filter, FilterPrior, FilterState, ForecastState, HyperparameterGrid, Hyperparameters,
+    axis_offset_rad,
+};
 use crate::domain::DailyRecord;
 use crate::estimate::{EstimateError, History, SatelliteModel};
+use crate::units::rpm_from_rad_s;
 use crate::work::Work;
 use chrono::NaiveDate;
 use nalgebra::Matrix3;
@@ -12,11 +20,14 @@ use serde::Serialize;
 use std::sync::Mutex;
 
 /// The passes of every candidate over the records seen so far: `states[c][i]` is
-/// candidate c's state after record i.
+/// candidate c's state after record i; `forecasts[c][i]`, once computed, candidate c's
+/// forecast from that state for each of the [`CALIBRATION_HORIZON_DAYS`] days after record
+/// i (it depends on the records up to i only).
 #[derive(Debug, Default)]
 struct Passes {
     records: Vec<DailyRecord>,
     states: Vec<Vec<FilterState>>,
+    forecasts: Vec<Vec<Option<Vec<ForecastState>>>>,
 }
 
 /// How the hyperparameters of one prediction were chosen.
@@ -32,6 +43,9 @@ pub struct Selection {
     pub candidates: usize,
     /// Why this candidate: "likelihood" or "default (fewer than n scored updates)".
     pub reason: String,
+    /// The variances added to the forecast's covariance, lead by lead, learned from the
+    /// chosen candidate's past forecast errors ([`super::calibration`]).
+    pub calibration: CovarianceCalibration,
 }
 
 /// A forecast with the state it started from and how its hyperparameters were chosen.
@@ -100,6 +114,7 @@ impl FilterPredictor {
         let passes = &mut *guard;
         if passes.states.len() != candidates.len() {
             passes.states = vec![Vec::new(); candidates.len()];
+            passes.forecasts = vec![Vec::new(); candidates.len()];
             passes.records.clear();
         }
         let common = passes
@@ -114,6 +129,7 @@ impl FilterPredictor {
             for (c, hyper) in candidates.iter().enumerate() {
                 work.check()?;
                 let f = self.filter(*hyper);
+                passes.forecasts[c].truncate(common);
                 let states = &mut passes.states[c];
                 states.truncate(common);
                 let new = if common == 0 {
@@ -151,27 +167,18 @@ impl FilterPredictor {
         }
         let candidates = self.grid.candidates();
         let ends = self.states_at_end(history, work)?;
-        let scored = ends[0].scored_updates;
-        let (best, reason) = if scored < self.grid.min_scored_updates {
-            (
-                0,
-                format!(
-                    "default ({scored} scored updates, fewer than {})",
-                    self.grid.min_scored_updates
-                ),
-            )
-        } else {
-            let best = ends
-                .iter()
-                .enumerate()
-                .max_by(|a, b| a.1.log_likelihood.total_cmp(&b.1.log_likelihood))
-                .map(|(i, _)| i)
-                .unwrap_or(0);
-            (best, "largest one-step predictive likelihood".to_string())
-        };
+        let (best, reason) = self.select_candidate(&ends);
         let hyper = candidates[best];
         let start = ends[best].clone();
-        let states = self.filter(hyper).forecast(&start, dates)?;
+        let calibration = self.calibration(best, history.records().len(), work)?;
+        let mut states = self.filter(hyper).forecast(&start, dates)?;
+        for s in &mut states {
+            let lead_days = (s.date - start.date).num_days();
+            let v = calibration.axis.at(lead_days);
+            s.axis_cov_rad2[0][0] += v;
+            s.axis_cov_rad2[1][1] += v;
+            s.w_var_rpm2 += calibration.spin_rate.at(lead_days);
+        }
         Ok(FilterPrediction {
             states,
             selection: Selection {
@@ -180,8 +187,112 @@ impl FilterPredictor {
                 scored_updates: start.scored_updates,
                 candidates: candidates.len(),
                 reason,
+                calibration,
             },
             start,
+        })
+    }
+
+    /// The selection criterion: the index of the candidate whose pass gave the largest
+    /// cumulative one-step predictive log-likelihood of the history's records (`ends`:
+    /// every candidate's state after the history's last record), or the grid's default
+    /// while fewer than [`HyperparameterGrid::min_scored_updates`] updates are scored; with
+    /// the reason.
+    fn select_candidate(&self, ends: &[FilterState]) -> (usize, String) {
+        let scored = ends.first().map_or(0, |e| e.scored_updates);
+        if scored < self.grid.min_scored_updates {
+            return (
+                0,
+                format!(
+                    "default ({scored} scored updates, fewer than {})",
+                    self.grid.min_scored_updates
+                ),
+            );
+        }
+        let best = ends
+            .iter()
+            .enumerate()
+            .max_by(|a, b| a.1.log_likelihood.total_cmp(&b.1.log_likelihood))
+            .map(|(i, _)| i)
+            .unwrap_or(0);
+        (best, "largest one-step predictive likelihood".to_string())
+    }
+
+    /// The variances added to candidate `c`'s forecast covariance, learned to its forecasts from each of the
+    /// first `n` records seen (the history's) to the later ones among them, up to
+    /// [`CALIBRATION_HORIZON_DAYS`] ahead and not across a manoeuvre: errors of records
+    /// strictly before the prediction's start only. The passes must cover those records
+    /// ([`Self::states_at_end`] of the same history).
+    fn calibration(
+        &self,
+        c: usize,
+        n: usize,
+        work: &Work,
+    ) -> Result<CovarianceCalibration, EstimateError> {
+        let hyper = self.grid.candidates()[c];
+        let f = self.filter(hyper);
+        let mut guard = self
+            .passes
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let passes = &mut *guard;
+        let n = n.min(passes.records.len()).min(passes.states[c].len());
+        let mut axis = Vec::new();
+        let mut spin_rate = Vec::new();
+        for i in 0..n.saturating_sub(1) {
+            let ri = &passes.records[i];
+            let targets: Vec<usize> = (i + 1..n)
+                .take_while(|&j| {
+                    let r = &passes.records[j];
+                    (r.date - ri.date).num_days() <= CALIBRATION_HORIZON_DAYS
+                        && !r.attitude_manoeuvre
+                })
+                .filter(|&j| passes.records[j].date > ri.date)
+                .collect();
+            if targets.is_empty() {
+                continue;
+            }
+            if passes.forecasts[c].len() <= i {
+                passes.forecasts[c].resize(i + 1, None);
+            }
+            if passes.forecasts[c][i].is_none() {
+                work.check()?;
+                let start = &passes.states[c][i];
+                let dates: Vec<NaiveDate> = (1..=CALIBRATION_HORIZON_DAYS)
+                    .map(|d| start.date + chrono::Duration::days(d))
+                    .collect();
+                passes.forecasts[c][i] = Some(f.forecast(start, &dates)?);
+            }
+            let Some(fc) = &passes.forecasts[c][i] else {
+                continue;
+            };
+            for j in targets {
+                let r = &passes.records[j];
+                let lead = (r.date - ri.date).num_days();
+                let Some(s) = usize::try_from(lead - 1).ok().and_then(|k| fc.get(k)) else {
+                    continue;
+                };
+                let noise = f.measurement_covariance(s.delta_rad);
+                axis.push(AxisErrorSample {
+                    lead_days: lead,
+                    error_rad: axis_offset_rad(s.alpha_rad, s.delta_rad, r),
+                    predicted_cov_rad2: s.axis_cov_rad2,
+                    record_cov_rad2: [
+                        [noise[(0, 0)], noise[(0, 1)]],
+                        [noise[(1, 0)], noise[(1, 1)]],
+                    ],
+                });
+                spin_rate.push(SpinRateErrorSample {
+                    lead_days: lead,
+                    error_rpm: r.w_rpm - rpm_from_rad_s(s.w_rad_s),
+                    predicted_var_rpm2: s.w_var_rpm2,
+                    record_var_rpm2: rpm_from_rad_s(rpm_from_rad_s(noise[(2, 2)])),
+                });
+            }
+        }
+        Ok(CovarianceCalibration {
+            axis: axis_variances(&axis),
+            spin_rate: spin_rate_variances(&spin_rate),
         })
     }
 
