@@ -27,11 +27,14 @@
 
 //!
 //! Files by concern: [`state`] (inertia, state, output samples), [`dynamics`] (Euler's
-//! equations, the torques on the body, the equations of motion) and [`driver`] (integrator
-//! settings, the propagation to exact output times and the simulation of seed 000 §4).
+//! equations, the torques on the body, the equations of motion), [`environment`] (the
+//! estimated model's torques on the body in a tabulated orbit environment) and [`driver`]
+//! (integrator settings, the propagation to exact output times and the simulation of
+//! seed 000 §4).
 
 pub mod driver;
 pub mod dynamics;
+pub mod environment;
 pub mod state;
 
 pub use driver::{
@@ -41,6 +44,7 @@ pub use driver::{
 pub use dynamics::{
     AttitudeDynamics, BodyTorque, EddyCurrentInDipoleField, TorqueFree, euler_derivative,
 };
+pub use environment::{EnvironmentSample, SpinnerTorques, TabulatedEnvironment};
 pub use state::{
     AttitudeSample, PrincipalInertia, RigidBodyState, SampleColumns, SampleDifference,
 };
