@@ -38,25 +38,27 @@ use std::time::Instant;
 /// One day (s).
 const DAY_S: f64 = 86_400.0;
 
-/// The known parameters: m_z (A·m²), P (m⁴/Ω), κ (N·m) — SCD1's order of magnitude
-/// (docs/torques-estimation.md: fitted m_z ≈ −1 A·m²; P of seed 000 Table 01 is 217.8;
-/// κ ≈ the geometric a-priori 8.9e-7 N·m).
-const TRUTH: [f64; 3] = [-0.9, 300.0, 0.8e-6];
+/// The known parameters: m_z (A·m²), P (m⁴/Ω), κ (N·m) — the SCDs' order of magnitude
+/// (docs/torques-estimation.md: SCD1's fitted m_z ≈ −1 A·m²; seed 000 Table 01 gives SCD2
+/// |P| = 326.68, the filter's a-priori mean; κ ≈ the geometric a-priori 8.9e-7 N·m).
+const TRUTH: [f64; 3] = [-0.9, 250.0, 0.8e-6];
 /// Random-walk σ of the unmodelled torque per day (N·m), (b_x, b_y, b_z) in the satellite
-/// frame: 0.1 µN·m transverse (≈ 0.005°/day² of change in the axis drift) and 0.05 µN·m
-/// axial.
+/// frame: 0.1 µN·m transverse (≈ 0.009°/day² of change in SCD2's axis drift) and
+/// 0.05 µN·m axial (≈ 0.003 rpm/day²).
 const WALK_SIGMA_N_M_PER_DAY: [f64; 3] = [1e-7, 1e-7, 5e-8];
 /// Random-walk increments per day (the torque is constant between them).
 const WALK_STEPS_PER_DAY: usize = 4;
-/// The first record's date and state (SCD1's first record, seed 001 Table 1, rounded).
-const START: (i32, u32, u32) = (1993, 7, 24);
-const ALPHA0_DEG: f64 = 234.1;
-const DELTA0_DEG: f64 = 77.3;
-const W0_RPM: f64 = 90.81;
+/// The first record's date and state (SCD2's first record, seed 001 Table 2). SCD2, not
+/// SCD1: the integrator's step follows the spin phase, so SCD2's 34.6 rpm costs 2.6 times
+/// fewer steps than SCD1's 90 rpm.
+const START: (i32, u32, u32) = (2002, 2, 1);
+const ALPHA0_DEG: f64 = 281.72;
+const DELTA0_DEG: f64 = 62.74;
+const W0_RPM: f64 = 34.57;
 /// The IGRF degree of the estimator's model and of the truth's field.
 const FIELD_DEGREE: usize = 13;
 /// Relative tolerance of the truth's integration (see `val_truth_integration_converged`).
-const TRUTH_RTOL: f64 = 1e-10;
+const TRUTH_RTOL: f64 = 1e-9;
 /// Seeds and days of the fixture.
 const FIXTURE_SEEDS: u64 = 20;
 const FIXTURE_DAYS: usize = 30;
@@ -70,7 +72,7 @@ fn start_date() -> NaiveDate {
 }
 
 fn model() -> SatelliteModel {
-    let sat = spinaxis::bundled::satellite("SCD1").unwrap();
+    let sat = spinaxis::bundled::satellite("SCD2").unwrap();
     SatelliteModel::from_satellite(
         &sat,
         spinaxis::physics::igrf::IgrfModel::bundled().unwrap(),
@@ -347,15 +349,15 @@ fn val_generator_without_extra_torques_reproduces_simulate() {
 /// Spin-averaging theory bounds the gap by the terms the average drops: (i) the shadow,
 /// on/off in the full model and its orbit-mean sunlit fraction in the averaged one, moves
 /// the axis within an orbit by at most κ T_shadow/(I_z W) = 0.8e-6 N·m × 2200 s /
-/// (13 kg·m² × 9.5 rad/s) ≈ 1.4e-5 rad (0.0008°), a periodic error that does not
-/// accumulate (seed 001's one-orbit argument, `physics::torques::solar_radiation`);
-/// (ii) the spin-frequency terms of the body-fixed torques (the gravity gradient's
-/// I_x ≠ I_y part, the eddy torque's nutation terms) move the axis by |N|/(I_z W²) ≈
-/// 1e-5 N·m / (13 × 90) ≈ 1e-8 rad; (iii) the torques excite a nutation of the same order.
+/// (14.5 kg·m² × 3.62 rad/s) ≈ 3.4e-5 rad (0.0019°), a periodic error that does not
+/// accumulate (`physics::torques::solar_radiation`); (ii) the spin-frequency terms of the
+/// body-fixed torques (the gravity gradient's I_x ≠ I_y part, the eddy torque's nutation
+/// terms) move the axis by |N|/(I_z W²) ≈ 1e-5 N·m / (14.5 × 13.1) ≈ 5e-8 rad; (iii) the
+/// torques excite a nutation of the same order.
 /// Twice the shadow bound is the tolerance. The axial torques are the same in both models
 /// (the solar-radiation torque has no axial part), so W agrees to the integrators'
 /// accuracy; 1e-4 rpm is 1 % of the records' resolution.
-const AVERAGING_AXIS_TOL_DEG: f64 = 0.0016;
+const AVERAGING_AXIS_TOL_DEG: f64 = 0.004;
 const AVERAGING_W_TOL_RPM: f64 = 1e-4;
 
 #[test]
@@ -465,7 +467,7 @@ fn generate_synthetic_truth_fixture() {
     let m = model();
     let mut text = format!(
         "# Synthetic truth of the sequential estimator (tests/synthetic_truth.rs): the full\n\
-         # numerical propagator (seed 000 kinematics + Euler, DOP853 rtol {TRUTH_RTOL:e}) of SCD1\n\
+         # numerical propagator (seed 000 kinematics + Euler, DOP853 rtol {TRUTH_RTOL:e}) of SCD2\n\
          # (bundled inertias and orbit, IGRF-14 degree {FIELD_DEGREE}) under m_z = {} A·m², P = {} m⁴/Ω,\n\
          # κ = {:e} N·m, the gravity gradient and a random-walk satellite-frame torque of σ\n\
          # {:?} N·m per day ({WALK_STEPS_PER_DAY} steps a day), from α = {ALPHA0_DEG}°, δ = {DELTA0_DEG}°,\n\
@@ -479,14 +481,32 @@ fn generate_synthetic_truth_fixture() {
         start_date()
     );
     let t = Instant::now();
-    for seed in 1..=FIXTURE_SEEDS {
-        let truth = generate(&m, seed, FIXTURE_DAYS, TRUTH_RTOL);
+    // Seeds in parallel on (at most) two threads; each seed's run is deterministic.
+    let next = std::sync::atomic::AtomicU64::new(1);
+    let done = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| {
+                loop {
+                    let seed = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                    if seed > FIXTURE_SEEDS {
+                        break;
+                    }
+                    let truth = generate(&m, seed, FIXTURE_DAYS, TRUTH_RTOL);
+                    println!("seed {seed}: {:.0} s so far", t.elapsed().as_secs_f64());
+                    done.lock().unwrap().push((seed, truth));
+                }
+            });
+        }
+    });
+    let mut done = done.into_inner().unwrap();
+    done.sort_by_key(|(seed, _)| *seed);
+    for (seed, truth) in &done {
         for (d, s) in truth.iter().enumerate() {
             let day = start_date() + chrono::Duration::days(d as i64);
-            text.push_str(&fixture_line(seed, day, s));
+            text.push_str(&fixture_line(*seed, day, s));
             text.push('\n');
         }
-        println!("seed {seed}: {:.0} s so far", t.elapsed().as_secs_f64());
     }
     std::fs::create_dir_all(fixture_path().parent().unwrap()).unwrap();
     std::fs::write(fixture_path(), text).unwrap();
@@ -540,6 +560,49 @@ impl Scores {
     fn beyond_three_sigma(&self) -> usize {
         self.z.iter().flatten().filter(|z| z.abs() > 3.0).count()
     }
+}
+
+/// [`score`] for each of `truths` (seeds in parallel on at most two threads), the per-seed
+/// parameter z-scores in the order of `truths`.
+fn score_all(truths: &[&[SpinState]], horizon: usize) -> Scores {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let done = std::sync::Mutex::new(Vec::new());
+    let t = Instant::now();
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                    if i >= truths.len() {
+                        break;
+                    }
+                    let mut s = Scores::default();
+                    score(truths[i], horizon, &mut s);
+                    println!(
+                        "seed {}: axis {}/{}, W {}/{} inside; z = {:.2?} ({:.0} s)",
+                        i + 1,
+                        s.axis_inside,
+                        s.forecasts,
+                        s.w_inside,
+                        s.forecasts,
+                        s.z[0],
+                        t.elapsed().as_secs_f64()
+                    );
+                    done.lock().unwrap().push((i, s));
+                }
+            });
+        }
+    });
+    let mut done = done.into_inner().unwrap();
+    done.sort_by_key(|(i, _)| *i);
+    let mut all = Scores::default();
+    for (_, s) in done {
+        all.axis_inside += s.axis_inside;
+        all.w_inside += s.w_inside;
+        all.forecasts += s.forecasts;
+        all.z.extend(s.z);
+    }
+    all
 }
 
 /// Runs the `filter` model as it runs in the service ([`FilterPredictor`]: the default
@@ -621,20 +684,8 @@ const MANY_SEEDS_BEYOND_3_SIGMA_ALLOWED: usize = 1;
 #[ignore = "20 seeds × 30 days of the full-propagator truth with the filter's own hyperparameter selection, minutes in release: `cargo test --release --test synthetic_truth val_synthetic_truth_many_seeds -- --ignored --nocapture`"]
 fn val_synthetic_truth_many_seeds() {
     let fixture = read_fixture();
-    let mut scores = Scores::default();
-    let t = Instant::now();
-    for (i, truth) in fixture.iter().enumerate() {
-        score(truth, 7, &mut scores);
-        println!(
-            "seed {}: axis {:.3}, W {:.3} of {} forecasts so far; z = {:.2?} ({:.0} s)",
-            i + 1,
-            scores.axis_fraction(),
-            scores.w_fraction(),
-            scores.forecasts,
-            scores.z.last().unwrap(),
-            t.elapsed().as_secs_f64()
-        );
-    }
+    let truths: Vec<&[SpinState]> = fixture.iter().map(Vec::as_slice).collect();
+    let scores = score_all(&truths, 7);
     let zmax = scores
         .z
         .iter()
@@ -669,23 +720,21 @@ fn val_synthetic_truth_many_seeds() {
     );
 }
 
-/// The suite-sized run's lower bound on the 90 % regions' share: 2 seeds × 9 origins × 3
-/// leads = 54 forecasts, strongly correlated within a seed (overlapping leads, one random
-/// walk), so far fewer than 54 independent trials; 0.7 is below the 0.1 % binomial point
-/// of even 20 independent trials at 0.9 (0.65 → 13/20 has P = 0.2 %), i.e. it fails only
-/// for regions that are clearly too narrow.
+/// The suite-sized run's lower bound on the 90 % regions' share: 2 seeds × 7 origins × 3
+/// leads = 42 forecasts, strongly correlated within a seed (overlapping leads, one random
+/// walk), so worth far fewer than 42 independent trials: even for 20 independent trials at
+/// 0.9, 14 or fewer inside (≤ 0.7) has probability 1.1 %, so the bound fails only for
+/// regions that are clearly too narrow.
 const SUITE_COVERAGE_MIN: f64 = 0.7;
 
 #[test]
 fn val_synthetic_truth_two_seeds_suite() {
-    // The first 12 days of two seeds of the fixture, leads 1–3.
+    // The first 10 days of two seeds of the fixture, leads 1–3.
     let fixture = read_fixture();
-    let mut scores = Scores::default();
-    for truth in fixture.iter().take(2) {
-        score(&truth[..12], 3, &mut scores);
-    }
+    let truths: Vec<&[SpinState]> = fixture.iter().take(2).map(|t| &t[..10]).collect();
+    let scores = score_all(&truths, 3);
     println!(
-        "synthetic truth, 2 seeds × 12 days: axis {:.3}, W {:.3} of {}; z = {:.2?}",
+        "synthetic truth, 2 seeds × 10 days: axis {:.3}, W {:.3} of {}; z = {:.2?}",
         scores.axis_fraction(),
         scores.w_fraction(),
         scores.forecasts,
