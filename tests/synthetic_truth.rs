@@ -7,7 +7,7 @@
 //! frame injected into the integration, and records rounded as the real ones are (0.01°,
 //! 0.01 rpm).
 //!
-//! The truth of 20 seeds × 30 days costs minutes in release, so it is kept as a fixture
+//! The truth of 20 seeds × 30 days costs 25 min in the test profile, so it is kept as a fixture
 //! (`tests/fixtures/synthetic_truth.csv`, written by the ignored
 //! `generate_synthetic_truth_fixture`); `regress_fixture_is_what_the_generator_writes`
 //! regenerates the first day of one seed in the suite and checks it equals the fixture, so
@@ -462,7 +462,7 @@ fn fixture_line(seed: u64, day: NaiveDate, s: &SpinState) -> String {
 }
 
 #[test]
-#[ignore = "writes tests/fixtures/synthetic_truth.csv (minutes in release): `cargo test --release --test synthetic_truth generate_synthetic_truth_fixture -- --ignored --nocapture`"]
+#[ignore = "writes tests/fixtures/synthetic_truth.csv (25 min in the test profile on two threads): `cargo test --test synthetic_truth generate_synthetic_truth_fixture -- --ignored --nocapture`"]
 fn generate_synthetic_truth_fixture() {
     let m = model();
     let mut text = format!(
@@ -681,7 +681,10 @@ const COVERAGE_90_BAND: (f64, f64) = (0.85, 0.95);
 const MANY_SEEDS_BEYOND_3_SIGMA_ALLOWED: usize = 1;
 
 #[test]
-#[ignore = "20 seeds × 30 days of the full-propagator truth with the filter's own hyperparameter selection, minutes in release: `cargo test --release --test synthetic_truth val_synthetic_truth_many_seeds -- --ignored --nocapture`"]
+// Measured (test profile, two threads, 445 s): the 90 % axis cones hold 0.870 and the W
+// intervals 0.907 of 3 220 forecasts; 1 of 60 estimates beyond 3σ (κ on seed 1, z = −5.65:
+// the never-reverting random walk is partly taken for κ's slowly turning torque).
+#[ignore = "20 seeds × 30 days of the full-propagator truth with the filter's own hyperparameter selection, ~7 min in the test profile: `cargo test --test synthetic_truth val_synthetic_truth_many_seeds -- --ignored --nocapture`"]
 fn val_synthetic_truth_many_seeds() {
     let fixture = read_fixture();
     let truths: Vec<&[SpinState]> = fixture.iter().map(Vec::as_slice).collect();
