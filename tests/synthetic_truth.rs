@@ -673,7 +673,7 @@ fn val_truth_integration_is_converged() {
     assert!(dw < TRUTH_INTEGRATION_TOL_RPM, "W {dw} rpm");
 }
 
-/// The band for the 90 % regions: they must hold 85–95 % of the truth.
+/// The band required of the 90 % regions: they must hold 85–95 % of the truth.
 const COVERAGE_90_BAND: (f64, f64) = (0.85, 0.95);
 /// Parameters beyond 3σ allowed among the 3 × 20 estimates of the many-seed run: for an
 /// honest estimator each is beyond with probability 0.27 %, so the count is ≈ Poisson
