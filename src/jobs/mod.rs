@@ -6,6 +6,7 @@
 //! writes products glues them together.
 
 pub mod instance;
+pub mod kept_passes;
 pub mod model_choice;
 pub mod runner;
 pub mod schedule;

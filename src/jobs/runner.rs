@@ -628,12 +628,21 @@ impl NightlyRunner {
         let weather = inputs.weather.clone();
         let (from, latest) = (inputs.from, inputs.latest);
         let horizon_days = self.config.horizon_days;
-        tokio::task::spawn_blocking(move || {
+        let mut kept = match kind {
+            ModelKind::Filter => {
+                super::kept_passes::load(&self.store, &ModelContext::new(&sat)).await
+            }
+            _ => None,
+        };
+        let runs = tokio::task::spawn_blocking(move || {
             let context = ModelContext {
                 space_weather: &weather,
                 orbit_records: &records,
                 ..ModelContext::new(&sat)
             };
+            if let Some(k) = kept.as_mut() {
+                k.restore(&sat);
+            }
             let model = crate::model::build(kind, &context)?;
             [Mode::DailyUpdate, Mode::NoUpdate]
                 .into_iter()
@@ -661,10 +670,16 @@ impl NightlyRunner {
                             },
                         })
                 })
-                .collect()
+                .collect::<Result<Vec<_>, SatelliteError>>()
+                .map(|runs| (runs, kept, sat))
         })
         .await
-        .map_err(|e| SatelliteError::Worker(e.to_string()))?
+        .map_err(|e| SatelliteError::Worker(e.to_string()))?;
+        let (runs, kept, sat) = runs?;
+        if let Some(k) = kept {
+            k.save(&self.store, &sat).await;
+        }
+        Ok(runs)
     }
 
     /// Stores the runs (replacing an earlier attempt's) and keeps their forecast days for

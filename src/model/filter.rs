@@ -32,8 +32,10 @@ fn shared_filters() -> &'static SharedFilters {
     FILTERS.get_or_init(|| Mutex::new((0, HashMap::new())))
 }
 
-/// The process's filter for the satellite of `context` (built on first use).
-pub(super) fn shared_filter(context: &ModelContext) -> Result<Arc<FilterPredictor>, ModelError> {
+/// The process's filter for the satellite of `context` (built on first use); the one that
+/// [`super::build`] gives for [`ModelKind::Filter`], so that its passes can be stored and
+/// restored between processes ([`FilterPredictor::snapshot`], [`FilterPredictor::restore`]).
+pub fn shared_filter(context: &ModelContext) -> Result<Arc<FilterPredictor>, ModelError> {
     let sat = context.satellite;
     // Everything the satellite model and the prior are built from.
     let key = format!(

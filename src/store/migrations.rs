@@ -32,6 +32,11 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[
         "prediction_uncertainty",
         include_str!("../../migrations/0005_prediction_uncertainty.sql"),
     ),
+    (
+        6,
+        "filter_passes",
+        include_str!("../../migrations/0006_filter_passes.sql"),
+    ),
 ];
 
 /// The embedded migrations as an sqlx migration source.

@@ -19,6 +19,7 @@ mod bulk;
 pub mod bundled_load;
 pub mod check;
 pub mod element_sets;
+pub mod filter_passes;
 pub mod jobs;
 pub mod metrics;
 mod migrations;

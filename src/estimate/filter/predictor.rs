@@ -109,19 +109,49 @@ impl FilterPredictor {
             .take_while(|(a, b)| a == b)
             .count();
         if common < recs.len() {
-            // Extend (or, after a differing record, restart from the last common one).
+            // Extend (or, after a differing record, restart from the last common one),
+            // record by record with every candidate in turn: the candidates cross the
+            // same days, so the environment memo of the model serves all of them (each
+            // candidate's pass is the same as if it ran alone).
             passes.records.truncate(common);
-            for (c, hyper) in candidates.iter().enumerate() {
-                work.check()?;
-                let f = self.filter(*hyper);
-                let states = &mut passes.states[c];
+            let filters: Vec<Filter<'_>> = candidates.iter().map(|h| self.filter(*h)).collect();
+            for states in &mut passes.states {
                 states.truncate(common);
-                let new = if common == 0 {
-                    f.run(recs)?
-                } else {
-                    f.run_from(states[common - 1].clone(), &recs[common..])?
-                };
-                states.extend(new.into_iter().map(|(s, _)| s));
+            }
+            // The candidates are independent: split over the available cores, each share
+            // in turn record by record.
+            let threads = std::thread::available_parallelism()
+                .map_or(1, |n| n.get())
+                .clamp(1, filters.len().max(1));
+            let share = filters.len().div_ceil(threads).max(1);
+            let extend = &|filters: &[Filter<'_>],
+                           states: &mut [Vec<FilterState>]|
+             -> Result<(), EstimateError> {
+                for i in common..recs.len() {
+                    work.check()?;
+                    for (f, states) in filters.iter().zip(states.iter_mut()) {
+                        let new = match states.last() {
+                            None => f.run(&recs[..=i])?,
+                            Some(last) => f.run_from(last.clone(), &recs[i..=i])?,
+                        };
+                        states.extend(new.into_iter().map(|(s, _)| s));
+                    }
+                }
+                Ok(())
+            };
+            let outcomes: Vec<Result<(), EstimateError>> = std::thread::scope(|scope| {
+                let handles: Vec<_> = filters
+                    .chunks(share)
+                    .zip(passes.states.chunks_mut(share))
+                    .map(|(f, s)| scope.spawn(move || extend(f, s)))
+                    .collect();
+                handles
+                    .into_iter()
+                    .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                    .collect()
+            });
+            for outcome in outcomes {
+                outcome?;
             }
             passes.records = recs.to_vec();
         }
@@ -189,5 +219,137 @@ impl FilterPredictor {
     /// `hyper` (rad², rad², (rad/s)²).
     pub fn record_noise(&self, hyper: Hyperparameters, delta_rad: f64) -> Matrix3<f64> {
         self.filter(hyper).measurement_covariance(delta_rad)
+    }
+}
+
+/// The passes of every candidate of a [`FilterPredictor`] over the records they cover, as
+/// kept between processes: `states[c][i]` is candidate c's state after `records[i]`
+/// (candidates in [`HyperparameterGrid::candidates`] order).
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassSnapshot {
+    /// The records the passes cover, in the order processed.
+    pub records: Vec<DailyRecord>,
+    /// Each candidate's state after each record.
+    pub states: Vec<Vec<FilterState>>,
+}
+
+/// Why a [`PassSnapshot`] was not taken up.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum SnapshotRefusal {
+    /// Its shape does not fit the grid (candidate count, one state per record).
+    Shape,
+    /// The passes already kept cover at least as many records.
+    NotLonger,
+    /// A state recomputed from its predecessor differs from the snapshot's: the snapshot
+    /// was computed by a different filter (another model, prior, grid or code).
+    Recomputed {
+        /// Candidate index.
+        candidate: usize,
+        /// Record index.
+        record: usize,
+    },
+}
+
+impl FilterPredictor {
+    /// Everything the passes are computed from besides the records and the code: the
+    /// satellite model (name, inertia, orbit and its epoch, field degree, integrator
+    /// settings, a-priori eddy coefficient), the prior and the candidate grid, every
+    /// number written exactly (shortest round-trip form).
+    pub fn fingerprint(&self) -> String {
+        let m = &self.model;
+        format!(
+            "{:?}|{:?}|{:?}|{:?}|{}|{:?}|{:?}|{:?}|{:?}",
+            m.name,
+            m.inertia_kg_m2,
+            m.orbit,
+            m.orbit_epoch,
+            m.field_degree,
+            m.settings,
+            m.prior_eddy_m4_ohm,
+            self.prior,
+            self.grid
+        )
+    }
+
+    /// A copy of the passes kept (`None` while none is complete).
+    pub fn snapshot(&self) -> Option<PassSnapshot> {
+        let guard = self
+            .passes
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let n = guard.records.len();
+        if n == 0
+            || guard.states.len() != self.grid.candidates().len()
+            || guard.states.iter().any(|s| s.len() < n)
+        {
+            return None;
+        }
+        Some(PassSnapshot {
+            records: guard.records.clone(),
+            states: guard.states.iter().map(|s| s[..n].to_vec()).collect(),
+        })
+    }
+
+    /// Takes up `snapshot` as the kept passes when it covers more records than those kept
+    /// and passes the recomputation check: for the first and the last candidate, the
+    /// states after the first two records, after the first manoeuvre record and after the
+    /// last record are computed again from their predecessors and must equal the
+    /// snapshot's bit for bit (a pass is a deterministic function of the model, prior,
+    /// hyperparameters and records, so a snapshot of another filter fails). Later
+    /// histories then extend it as they would extend passes computed in this process.
+    pub fn restore(&self, snapshot: PassSnapshot) -> Result<(), SnapshotRefusal> {
+        let candidates = self.grid.candidates();
+        let n = snapshot.records.len();
+        if n == 0
+            || snapshot.states.len() != candidates.len()
+            || snapshot.states.iter().any(|s| s.len() != n)
+        {
+            return Err(SnapshotRefusal::Shape);
+        }
+        {
+            let guard = self
+                .passes
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
+            if guard.records.len() >= n {
+                return Err(SnapshotRefusal::NotLonger);
+            }
+        }
+        let recs = &snapshot.records;
+        let mut checked: Vec<usize> = vec![0, 1.min(n - 1), n - 1];
+        if let Some(m) = recs.iter().skip(1).position(|r| r.attitude_manoeuvre) {
+            checked.push(m + 1);
+        }
+        checked.sort_unstable();
+        checked.dedup();
+        for c in [0, candidates.len() - 1] {
+            let f = self.filter(candidates[c]);
+            let states = &snapshot.states[c];
+            for &i in &checked {
+                let again = if i == 0 {
+                    f.run(&recs[..1]).ok().map(|v| v[0].0.clone())
+                } else {
+                    f.run_from(states[i - 1].clone(), &recs[i..=i])
+                        .ok()
+                        .and_then(|v| v.into_iter().next().map(|(s, _)| s))
+                };
+                if again.as_ref() != Some(&states[i]) {
+                    return Err(SnapshotRefusal::Recomputed {
+                        candidate: c,
+                        record: i,
+                    });
+                }
+            }
+        }
+        let mut guard = self
+            .passes
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if guard.records.len() >= n {
+            return Err(SnapshotRefusal::NotLonger);
+        }
+        guard.records = snapshot.records;
+        guard.states = snapshot.states;
+        Ok(())
     }
 }

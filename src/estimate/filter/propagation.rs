@@ -30,6 +30,16 @@
 //! **Integrator**: DOP853 ([`differential_equations`]) on the 30-component system
 //! (3 + 3×3 + 3×6), with the model's tolerances on y and looser ones on the
 //! sensitivities so that they do not drive the step size.
+//!
+//! **Environment memo.** The environment of an instant (position, field, Sun direction,
+//! sunlit fraction) does not depend on the spin state, the parameters or the
+//! hyperparameters, and the step sequence of a one-day propagation is the same for every
+//! hyperparameter candidate (the steps are held at the model's largest step). The
+//! [`EnvironmentMemo`] of a [`SatelliteModel`] keeps the environments of the most recent
+//! propagation starts by exact offset, keyed by everything they are computed from (start
+//! epoch, orbit, its epoch, the field coefficients of the start), so that the filter
+//! passes of all candidates over one day synthesise the field once: a memo hit returns
+//! the very numbers the synthesis would give.
 
 use crate::estimate::{EstimateError, SatelliteModel, TorqueParameters};
 use crate::physics::frames::dcm_sat_from_equatorial;
@@ -47,6 +57,8 @@ use crate::units::epoch_of_date;
 use chrono::NaiveDate;
 use differential_equations::prelude::*;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, PoisonError};
 
 /// Number of parameters carried by the propagation: m_z, P, κ, b_x, b_y, b_z.
 pub const PARAMETER_COUNT: usize = 6;
@@ -77,15 +89,76 @@ pub struct SensitivityPropagation {
 /// The position-dependent environment of one instant: position, field, Sun direction and
 /// sunlit fraction (independent of the spin state).
 #[derive(Debug, Clone, Copy)]
-struct Environment {
+pub(crate) struct Environment {
     position_m: Vector3<f64>,
     field_t: Vector3<f64>,
     sun_unit: Vector3<f64>,
     sunlit_fraction: f64,
 }
 
+/// Propagation starts whose environments an [`EnvironmentMemo`] keeps (the least recently
+/// used goes): more than the days a pass crosses between two records.
+const MEMO_STARTS: usize = 32;
+
+/// The environments of one propagation start, by offset from it (the bits of t, s).
+#[derive(Debug)]
+struct StartEnvironments {
+    start: Epoch,
+    orbit: crate::physics::orbit::KeplerElements,
+    orbit_epoch: Epoch,
+    field: Option<crate::physics::igrf::IgrfCoefficients>,
+    by_offset: Mutex<HashMap<u64, Environment>>,
+}
+
+impl StartEnvironments {
+    fn is_for(&self, start: Epoch, propagator: &SpinAveragedPropagator) -> bool {
+        self.start == start
+            && self.orbit == propagator.orbit
+            && self.orbit_epoch == propagator.orbit_epoch
+            && self.field == propagator.field
+    }
+}
+
+/// A memo of the environment (position, field, Sun, sunlit fraction) along the model's
+/// propagations, shared by the clones of one [`SatelliteModel`]; see the module notes.
+/// Entries are keyed by everything they are computed from, so that a hit is exact.
+#[derive(Debug, Clone, Default)]
+pub struct EnvironmentMemo {
+    starts: Arc<Mutex<Vec<Arc<StartEnvironments>>>>,
+}
+
+impl EnvironmentMemo {
+    /// The environments of propagations from `start` with `propagator` (created empty on
+    /// first use).
+    fn for_start(
+        &self,
+        start: Epoch,
+        propagator: &SpinAveragedPropagator,
+    ) -> Arc<StartEnvironments> {
+        let mut starts = self.starts.lock().unwrap_or_else(PoisonError::into_inner);
+        if let Some(i) = starts.iter().position(|s| s.is_for(start, propagator)) {
+            let s = starts.remove(i);
+            starts.push(Arc::clone(&s));
+            return s;
+        }
+        let s = Arc::new(StartEnvironments {
+            start,
+            orbit: propagator.orbit,
+            orbit_epoch: propagator.orbit_epoch,
+            field: propagator.field.clone(),
+            by_offset: Mutex::new(HashMap::new()),
+        });
+        if starts.len() >= MEMO_STARTS {
+            starts.remove(0);
+        }
+        starts.push(Arc::clone(&s));
+        s
+    }
+}
+
 struct VariationalOde<'a> {
     propagator: &'a SpinAveragedPropagator,
+    memo: &'a StartEnvironments,
     start: Epoch,
     transverse_inertia_kg_m2: f64,
     axial_inertia_kg_m2: f64,
@@ -171,9 +244,32 @@ impl VariationalOde<'_> {
     }
 }
 
+impl VariationalOde<'_> {
+    /// The environment at offset `t_s` from the start, from the memo when it has it.
+    fn environment_at(&self, t_s: f64) -> Environment {
+        let key = t_s.to_bits();
+        if let Some(env) = self
+            .memo
+            .by_offset
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .get(&key)
+        {
+            return *env;
+        }
+        let env = self.environment(self.start.plus_seconds(t_s));
+        self.memo
+            .by_offset
+            .lock()
+            .unwrap_or_else(PoisonError::into_inner)
+            .insert(key, env);
+        env
+    }
+}
+
 impl ODE<f64, SVector<f64, 30>> for VariationalOde<'_> {
     fn diff(&self, t: f64, x: &SVector<f64, 30>, dxdt: &mut SVector<f64, 30>) {
-        let env = self.environment(self.start.plus_seconds(t));
+        let env = self.environment_at(t);
         let p = self.effective_parameters(t);
         let y = Vector3::new(x[0], x[1], x[2]);
         let terms = self.rate_terms(&env, &y);
@@ -245,8 +341,10 @@ pub fn propagate_with_sensitivities(
     };
     let propagator = model.propagator(&nominal, t0)?;
     let [ix, iy, iz] = model.inertia_kg_m2;
+    let memo = model.environment_memo.for_start(t0, &propagator);
     let ode = VariationalOde {
         propagator: &propagator,
+        memo: &memo,
         start: t0,
         transverse_inertia_kg_m2: 0.5 * (ix + iy),
         axial_inertia_kg_m2: iz,
