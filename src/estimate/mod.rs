@@ -146,9 +146,6 @@ pub struct SatelliteModel {
     /// A-priori eddy coefficient (m⁴/Ω) used when no fit is possible (seed 000 Table 01,
     /// magnitude per ERRATA 6).
     pub prior_eddy_m4_ohm: f64,
-    /// The environments of recent propagations (exact memo, shared by clones; see
-    /// [`filter::propagation`]).
-    pub(crate) environment_memo: filter::propagation::EnvironmentMemo,
 }
 
 impl SatelliteModel {
@@ -174,7 +171,6 @@ impl SatelliteModel {
             field_degree,
             settings: IntegratorSettings::default(),
             prior_eddy_m4_ohm: sat.eddy_coefficient_m4_ohm.abs(),
-            environment_memo: Default::default(),
         })
     }
 

@@ -60,6 +60,7 @@
 //!
 //! Pure: no IO, no async.
 
+pub mod dop853;
 pub mod predictor;
 pub mod propagation;
 pub mod uncertainty;

@@ -110,9 +110,8 @@ impl FilterPredictor {
             .count();
         if common < recs.len() {
             // Extend (or, after a differing record, restart from the last common one),
-            // record by record with every candidate in turn: the candidates cross the
-            // same days, so the environment memo of the model serves all of them (each
-            // candidate's pass is the same as if it ran alone).
+            // record by record with every candidate in turn (each candidate's pass is the
+            // same as if it ran alone).
             passes.records.truncate(common);
             let filters: Vec<Filter<'_>> = candidates.iter().map(|h| self.filter(*h)).collect();
             for states in &mut passes.states {

@@ -27,23 +27,17 @@
 //! environment of that call held fixed (the environment does not depend on y), so each
 //! column costs two evaluations of the torque formulas and no field synthesis.
 //!
-//! **Integrator**: DOP853 ([`differential_equations`]) on the 30-component system
-//! (3 + 3×3 + 3×6), with the model's tolerances on y and looser ones on the
-//! sensitivities so that they do not drive the step size.
-//!
-//! **Environment memo.** The environment of an instant (position, field, Sun direction,
-//! sunlit fraction) does not depend on the spin state, the parameters or the
-//! hyperparameters, and the step sequence of a one-day propagation is the same for every
-//! hyperparameter candidate (the steps are held at the model's largest step). The
-//! [`EnvironmentMemo`] of a [`SatelliteModel`] keeps the environments of the most recent
-//! propagation starts by exact offset, keyed by everything they are computed from (start
-//! epoch, orbit, its epoch, the field coefficients of the start), so that the filter
-//! passes of all candidates over one day synthesise the field once: a memo hit returns
-//! the very numbers the synthesis would give.
+//! **Integrator**: DOP853 ([`super::dop853`]: `differential_equations`' DOP853 term for term,
+//! without its dense-output stages) on the 30-component system (3 + 3×3 + 3×6), with the
+//! model's tolerances on y and looser ones on the sensitivities so that they do not drive
+//! the step size.
 
+use super::dop853::Dop853;
 use crate::estimate::{EstimateError, SatelliteModel, TorqueParameters};
 use crate::physics::frames::dcm_sat_from_equatorial;
-use crate::physics::spin_averaged::{SpinAveragedError, SpinAveragedPropagator};
+use crate::physics::spin_averaged::{
+    IntegratorSettings, SpinAveragedError, SpinAveragedPropagator,
+};
 use crate::physics::sun::sun_unit_vector;
 use crate::physics::time::{Epoch, gmst_rad};
 use crate::physics::torques::SpinState;
@@ -55,10 +49,11 @@ use crate::physics::torques::solar_radiation::{
 use crate::physics::torques::spin_averaged::eddy_torque_spin_averaged_n_m;
 use crate::units::epoch_of_date;
 use chrono::NaiveDate;
+#[cfg(not(test))]
+use differential_equations::prelude::ODE;
+#[cfg(test)]
 use differential_equations::prelude::*;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
-use std::collections::HashMap;
-use std::sync::{Arc, Mutex, PoisonError};
 
 /// Number of parameters carried by the propagation: m_z, P, κ, b_x, b_y, b_z.
 pub const PARAMETER_COUNT: usize = 6;
@@ -89,76 +84,15 @@ pub struct SensitivityPropagation {
 /// The position-dependent environment of one instant: position, field, Sun direction and
 /// sunlit fraction (independent of the spin state).
 #[derive(Debug, Clone, Copy)]
-pub(crate) struct Environment {
+struct Environment {
     position_m: Vector3<f64>,
     field_t: Vector3<f64>,
     sun_unit: Vector3<f64>,
     sunlit_fraction: f64,
 }
 
-/// Propagation starts whose environments an [`EnvironmentMemo`] keeps (the least recently
-/// used goes): more than the days a pass crosses between two records.
-const MEMO_STARTS: usize = 32;
-
-/// The environments of one propagation start, by offset from it (the bits of t, s).
-#[derive(Debug)]
-struct StartEnvironments {
-    start: Epoch,
-    orbit: crate::physics::orbit::KeplerElements,
-    orbit_epoch: Epoch,
-    field: Option<crate::physics::igrf::IgrfCoefficients>,
-    by_offset: Mutex<HashMap<u64, Environment>>,
-}
-
-impl StartEnvironments {
-    fn is_for(&self, start: Epoch, propagator: &SpinAveragedPropagator) -> bool {
-        self.start == start
-            && self.orbit == propagator.orbit
-            && self.orbit_epoch == propagator.orbit_epoch
-            && self.field == propagator.field
-    }
-}
-
-/// A memo of the environment (position, field, Sun, sunlit fraction) along the model's
-/// propagations, shared by the clones of one [`SatelliteModel`]; see the module notes.
-/// Entries are keyed by everything they are computed from, so that a hit is exact.
-#[derive(Debug, Clone, Default)]
-pub struct EnvironmentMemo {
-    starts: Arc<Mutex<Vec<Arc<StartEnvironments>>>>,
-}
-
-impl EnvironmentMemo {
-    /// The environments of propagations from `start` with `propagator` (created empty on
-    /// first use).
-    fn for_start(
-        &self,
-        start: Epoch,
-        propagator: &SpinAveragedPropagator,
-    ) -> Arc<StartEnvironments> {
-        let mut starts = self.starts.lock().unwrap_or_else(PoisonError::into_inner);
-        if let Some(i) = starts.iter().position(|s| s.is_for(start, propagator)) {
-            let s = starts.remove(i);
-            starts.push(Arc::clone(&s));
-            return s;
-        }
-        let s = Arc::new(StartEnvironments {
-            start,
-            orbit: propagator.orbit,
-            orbit_epoch: propagator.orbit_epoch,
-            field: propagator.field.clone(),
-            by_offset: Mutex::new(HashMap::new()),
-        });
-        if starts.len() >= MEMO_STARTS {
-            starts.remove(0);
-        }
-        starts.push(Arc::clone(&s));
-        s
-    }
-}
-
 struct VariationalOde<'a> {
     propagator: &'a SpinAveragedPropagator,
-    memo: &'a StartEnvironments,
     start: Epoch,
     transverse_inertia_kg_m2: f64,
     axial_inertia_kg_m2: f64,
@@ -244,32 +178,9 @@ impl VariationalOde<'_> {
     }
 }
 
-impl VariationalOde<'_> {
-    /// The environment at offset `t_s` from the start, from the memo when it has it.
-    fn environment_at(&self, t_s: f64) -> Environment {
-        let key = t_s.to_bits();
-        if let Some(env) = self
-            .memo
-            .by_offset
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .get(&key)
-        {
-            return *env;
-        }
-        let env = self.environment(self.start.plus_seconds(t_s));
-        self.memo
-            .by_offset
-            .lock()
-            .unwrap_or_else(PoisonError::into_inner)
-            .insert(key, env);
-        env
-    }
-}
-
 impl ODE<f64, SVector<f64, 30>> for VariationalOde<'_> {
     fn diff(&self, t: f64, x: &SVector<f64, 30>, dxdt: &mut SVector<f64, 30>) {
-        let env = self.environment_at(t);
+        let env = self.environment(self.start.plus_seconds(t));
         let p = self.effective_parameters(t);
         let y = Vector3::new(x[0], x[1], x[2]);
         let terms = self.rate_terms(&env, &y);
@@ -303,6 +214,63 @@ impl ODE<f64, SVector<f64, 30>> for VariationalOde<'_> {
         dxdt.as_mut_slice()[3..12].copy_from_slice(dphi.as_slice());
         dxdt.as_mut_slice()[12..30].copy_from_slice(ds.as_slice());
     }
+}
+
+/// The integrator's settings for the 30-component system: the model's tolerances on y,
+/// rtol 1e-6 and atol 1e-9 on the sensitivities, the model's largest step, a first step of
+/// a tenth of it, room for 100 steps per largest step.
+fn dop853_settings(s: &IntegratorSettings, duration_s: f64) -> Dop853<30> {
+    let mut rtol = [1e-6; 30];
+    let mut atol = [1e-9; 30];
+    for i in 0..3 {
+        rtol[i] = s.rtol;
+        atol[i] = s.atol;
+    }
+    Dop853 {
+        rtol,
+        atol,
+        h_max: s.max_step_s,
+        h0: s.max_step_s.min(duration_s) / 10.0,
+        max_steps: (100.0 * duration_s / s.max_step_s).ceil() as usize + 10_000,
+    }
+}
+
+/// Integrates the variational system over `duration_s` (s): the end state and the
+/// right-hand-side evaluations.
+fn integrate(
+    ode: &VariationalOde<'_>,
+    settings: &IntegratorSettings,
+    duration_s: f64,
+    x0: SVector<f64, 30>,
+) -> Result<(SVector<f64, 30>, usize), SpinAveragedError> {
+    dop853_settings(settings, duration_s)
+        .integrate(|t, x, dx| ode.diff(t, x, dx), duration_s, x0)
+        .map_err(|e| SpinAveragedError::Integrator(format!("{e:?}")))
+}
+
+/// The same integration by `differential_equations`' DOP853 (with its dense output), as
+/// the filter integrated before [`super::dop853`].
+#[cfg(test)]
+fn integrate_with_dense_output(
+    ode: &VariationalOde<'_>,
+    settings: &IntegratorSettings,
+    duration_s: f64,
+    x0: SVector<f64, 30>,
+) -> (SVector<f64, 30>, usize) {
+    let d = dop853_settings(settings, duration_s);
+    let method = ExplicitRungeKutta::dop853()
+        .rtol(d.rtol.to_vec())
+        .atol(d.atol.to_vec())
+        .h_max(d.h_max)
+        .h0(d.h0)
+        .max_steps(d.max_steps);
+    let solution = IVP::ode(ode, 0.0, duration_s, x0)
+        .t_eval([duration_s])
+        .method(method)
+        .solve()
+        .expect("integration");
+    let x = *solution.iter().next_back().expect("output").1;
+    (x, solution.evals.function)
 }
 
 /// Propagates `state` from 00:00 UTC of `start` by `duration_s` (s, > 0) under the
@@ -341,10 +309,8 @@ pub fn propagate_with_sensitivities(
     };
     let propagator = model.propagator(&nominal, t0)?;
     let [ix, iy, iz] = model.inertia_kg_m2;
-    let memo = model.environment_memo.for_start(t0, &propagator);
     let ode = VariationalOde {
         propagator: &propagator,
-        memo: &memo,
         start: t0,
         transverse_inertia_kg_m2: 0.5 * (ix + iy),
         axial_inertia_kg_m2: iz,
@@ -358,30 +324,7 @@ pub fn propagate_with_sensitivities(
     for i in 0..3 {
         x0[3 + 4 * i] = 1.0;
     }
-    let s = model.settings;
-    let mut rtol = vec![1e-6; 30];
-    let mut atol = vec![1e-9; 30];
-    for i in 0..3 {
-        rtol[i] = s.rtol;
-        atol[i] = s.atol;
-    }
-    let max_steps = (100.0 * duration_s / s.max_step_s).ceil() as usize + 10_000;
-    let method = ExplicitRungeKutta::dop853()
-        .rtol(rtol)
-        .atol(atol)
-        .h_max(s.max_step_s)
-        .h0(s.max_step_s.min(duration_s) / 10.0)
-        .max_steps(max_steps);
-    let solution = IVP::ode(&ode, 0.0, duration_s, x0)
-        .t_eval([duration_s])
-        .method(method)
-        .solve()
-        .map_err(|e| SpinAveragedError::Integrator(format!("{e:?}")))?;
-    let x = solution
-        .iter()
-        .next_back()
-        .map(|(_, x)| *x)
-        .ok_or_else(|| SpinAveragedError::Integrator("no output state".into()))?;
+    let (x, rhs_evaluations) = integrate(&ode, &model.settings, duration_s, x0)?;
     Ok(SensitivityPropagation {
         state: SpinState {
             alpha_rad: crate::physics::frames::wrap_two_pi(x[0]),
@@ -390,6 +333,59 @@ pub fn propagate_with_sensitivities(
         },
         phi: Matrix3::from_column_slice(&x.as_slice()[3..12]),
         sensitivity: SMatrix::<f64, 3, 6>::from_column_slice(&x.as_slice()[12..30]),
-        rhs_evaluations: solution.evals.function,
+        rhs_evaluations,
     })
+}
+
+#[cfg(test)]
+mod integrator_tests {
+    use super::*;
+    use crate::physics::igrf::IgrfModel;
+
+    /// The day step without the dense-output stages gives the state of the integration
+    /// with them (same steps, same formulas) with 3 evaluations fewer per step.
+    #[test]
+    fn regress_day_step_equals_the_dense_output_integration() {
+        let sat = crate::bundled::satellite("SCD1").unwrap();
+        let model = SatelliteModel::from_satellite(&sat, IgrfModel::bundled().unwrap(), 4).unwrap();
+        let start = NaiveDate::from_ymd_opt(1993, 8, 1).unwrap();
+        let t0 = epoch_of_date(start);
+        let nominal = TorqueParameters {
+            dipole_z_a_m2: 0.0,
+            eddy_m4_ohm: 0.0,
+            bias_sat_n_m: [0.0; 3],
+            solar_radiation_n_m: 0.0,
+        };
+        let propagator = model.propagator(&nominal, t0).unwrap();
+        let [ix, iy, iz] = model.inertia_kg_m2;
+        let ode = VariationalOde {
+            propagator: &propagator,
+            start: t0,
+            transverse_inertia_kg_m2: 0.5 * (ix + iy),
+            axial_inertia_kg_m2: iz,
+            parameters: [-0.9, 4.0, 0.05, -0.1, 0.02, 0.001],
+            correlation_time_s: 10.0 * 86_400.0,
+        };
+        let mut x0 = SVector::<f64, 30>::zeros();
+        x0[0] = 238.7_f64.to_radians();
+        x0[1] = 81.0_f64.to_radians();
+        x0[2] = crate::units::rad_s_from_rpm(89.9);
+        for i in 0..3 {
+            x0[3 + 4 * i] = 1.0;
+        }
+        let (a, evals_a) = integrate(&ode, &model.settings, 86_400.0, x0).unwrap();
+        let (b, evals_b) = integrate_with_dense_output(&ode, &model.settings, 86_400.0, x0);
+        for i in 0..30 {
+            assert!(
+                (a[i] - b[i]).abs() <= 1e-14 * b[i].abs().max(1e-12),
+                "component {i}: {:e} vs {:e}",
+                a[i],
+                b[i]
+            );
+        }
+        // The same steps: 12 evaluations per step against 15 (after the first one).
+        assert_eq!((evals_a - 1) % 12, 0);
+        assert_eq!((evals_a - 1) / 12, (evals_b - 1) / 15);
+        assert_eq!((evals_b - 1) % 15, 0);
+    }
 }
