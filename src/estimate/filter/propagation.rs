@@ -383,9 +383,12 @@ mod integrator_tests {
                 b[i]
             );
         }
-        // The same steps: 12 evaluations per step against 15 (after the first one).
-        assert_eq!((evals_a - 1) % 12, 0);
-        assert_eq!((evals_a - 1) / 12, (evals_b - 1) / 15);
-        assert_eq!((evals_b - 1) % 15, 0);
+        // The same steps: an accepted step costs 12 evaluations against 15, a rejected one
+        // 11 in both (after the first evaluation).
+        assert!(evals_b > evals_a && (evals_b - evals_a) % 3 == 0);
+        let accepted = (evals_b - evals_a) / 3;
+        let rest = evals_a - 1 - 12 * accepted;
+        assert_eq!(rest % 11, 0, "{evals_a} and {evals_b} evaluations");
+        assert!(accepted > 70, "{accepted} accepted steps");
     }
 }
