@@ -290,6 +290,9 @@ impl<const N: usize> Dop853<N> {
 
     /// Integrates dy/dt = `f`(t, y) from t = 0 (state `y0`) to `t_end` (s, > 0); returns
     /// y(t_end) and the evaluations of `f`.
+    // The step factor is bounded by max then min, not `clamp`, as the reference
+    // implementation does: a NaN error estimate then shrinks the step instead of spreading.
+    #[allow(clippy::manual_clamp)]
     pub fn integrate<F>(
         &self,
         f: F,
