@@ -63,6 +63,7 @@
 //! Pure: no IO, no async.
 
 pub mod calibration;
+pub mod dop853;
 pub mod predictor;
 pub mod propagation;
 pub mod uncertainty;

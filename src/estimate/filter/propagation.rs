@@ -27,13 +27,17 @@
 //! environment of that call held fixed (the environment does not depend on y), so each
 //! column costs two evaluations of the torque formulas and no field synthesis.
 //!
-//! **Integrator**: DOP853 ([`differential_equations`]) on the 30-component system
-//! (3 + 3×3 + 3×6), with the model's tolerances on y and looser ones on the
-//! sensitivities so that they do not drive the step size.
+//! **Integrator**: DOP853 ([`super::dop853`]: `differential_equations`' DOP853 term for term,
+//! without its dense-output stages) on the 30-component system (3 + 3×3 + 3×6), with the
+//! model's tolerances on y and looser ones on the sensitivities so that they do not drive
+//! the step size.
 
+use super::dop853::Dop853;
 use crate::estimate::{EstimateError, SatelliteModel, TorqueParameters};
 use crate::physics::frames::dcm_sat_from_equatorial;
-use crate::physics::spin_averaged::{SpinAveragedError, SpinAveragedPropagator};
+use crate::physics::spin_averaged::{
+    IntegratorSettings, SpinAveragedError, SpinAveragedPropagator,
+};
 use crate::physics::sun::sun_unit_vector;
 use crate::physics::time::{Epoch, gmst_rad};
 use crate::physics::torques::SpinState;
@@ -45,6 +49,9 @@ use crate::physics::torques::solar_radiation::{
 use crate::physics::torques::spin_averaged::eddy_torque_spin_averaged_n_m;
 use crate::units::epoch_of_date;
 use chrono::NaiveDate;
+#[cfg(not(test))]
+use differential_equations::prelude::ODE;
+#[cfg(test)]
 use differential_equations::prelude::*;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 
@@ -209,6 +216,63 @@ impl ODE<f64, SVector<f64, 30>> for VariationalOde<'_> {
     }
 }
 
+/// The integrator's settings for the 30-component system: the model's tolerances on y,
+/// rtol 1e-6 and atol 1e-9 on the sensitivities, the model's largest step, a first step of
+/// a tenth of it, room for 100 steps per largest step.
+fn dop853_settings(s: &IntegratorSettings, duration_s: f64) -> Dop853<30> {
+    let mut rtol = [1e-6; 30];
+    let mut atol = [1e-9; 30];
+    for i in 0..3 {
+        rtol[i] = s.rtol;
+        atol[i] = s.atol;
+    }
+    Dop853 {
+        rtol,
+        atol,
+        h_max: s.max_step_s,
+        h0: s.max_step_s.min(duration_s) / 10.0,
+        max_steps: (100.0 * duration_s / s.max_step_s).ceil() as usize + 10_000,
+    }
+}
+
+/// Integrates the variational system over `duration_s` (s): the end state and the
+/// right-hand-side evaluations.
+fn integrate(
+    ode: &VariationalOde<'_>,
+    settings: &IntegratorSettings,
+    duration_s: f64,
+    x0: SVector<f64, 30>,
+) -> Result<(SVector<f64, 30>, usize), SpinAveragedError> {
+    dop853_settings(settings, duration_s)
+        .integrate(|t, x, dx| ode.diff(t, x, dx), duration_s, x0)
+        .map_err(|e| SpinAveragedError::Integrator(format!("{e:?}")))
+}
+
+/// The same integration by `differential_equations`' DOP853 (with its dense output), as
+/// the filter integrated before [`super::dop853`].
+#[cfg(test)]
+fn integrate_with_dense_output(
+    ode: &VariationalOde<'_>,
+    settings: &IntegratorSettings,
+    duration_s: f64,
+    x0: SVector<f64, 30>,
+) -> (SVector<f64, 30>, usize) {
+    let d = dop853_settings(settings, duration_s);
+    let method = ExplicitRungeKutta::dop853()
+        .rtol(d.rtol.to_vec())
+        .atol(d.atol.to_vec())
+        .h_max(d.h_max)
+        .h0(d.h0)
+        .max_steps(d.max_steps);
+    let solution = IVP::ode(ode, 0.0, duration_s, x0)
+        .t_eval([duration_s])
+        .method(method)
+        .solve()
+        .expect("integration");
+    let x = *solution.iter().next_back().expect("output").1;
+    (x, solution.evals.function)
+}
+
 /// Propagates `state` from 00:00 UTC of `start` by `duration_s` (s, > 0) under the
 /// scaled parameters `parameters` (the unmodelled torque decaying with correlation time
 /// `correlation_time_s`; `f64::INFINITY` = constant) and returns the end state with
@@ -260,30 +324,7 @@ pub fn propagate_with_sensitivities(
     for i in 0..3 {
         x0[3 + 4 * i] = 1.0;
     }
-    let s = model.settings;
-    let mut rtol = vec![1e-6; 30];
-    let mut atol = vec![1e-9; 30];
-    for i in 0..3 {
-        rtol[i] = s.rtol;
-        atol[i] = s.atol;
-    }
-    let max_steps = (100.0 * duration_s / s.max_step_s).ceil() as usize + 10_000;
-    let method = ExplicitRungeKutta::dop853()
-        .rtol(rtol)
-        .atol(atol)
-        .h_max(s.max_step_s)
-        .h0(s.max_step_s.min(duration_s) / 10.0)
-        .max_steps(max_steps);
-    let solution = IVP::ode(&ode, 0.0, duration_s, x0)
-        .t_eval([duration_s])
-        .method(method)
-        .solve()
-        .map_err(|e| SpinAveragedError::Integrator(format!("{e:?}")))?;
-    let x = solution
-        .iter()
-        .next_back()
-        .map(|(_, x)| *x)
-        .ok_or_else(|| SpinAveragedError::Integrator("no output state".into()))?;
+    let (x, rhs_evaluations) = integrate(&ode, &model.settings, duration_s, x0)?;
     Ok(SensitivityPropagation {
         state: SpinState {
             alpha_rad: crate::physics::frames::wrap_two_pi(x[0]),
@@ -292,6 +333,62 @@ pub fn propagate_with_sensitivities(
         },
         phi: Matrix3::from_column_slice(&x.as_slice()[3..12]),
         sensitivity: SMatrix::<f64, 3, 6>::from_column_slice(&x.as_slice()[12..30]),
-        rhs_evaluations: solution.evals.function,
+        rhs_evaluations,
     })
+}
+
+#[cfg(test)]
+mod integrator_tests {
+    use super::*;
+    use crate::physics::igrf::IgrfModel;
+
+    /// The day step without the dense-output stages gives the state of the integration
+    /// with them (same steps, same formulas) with 3 evaluations fewer per step.
+    #[test]
+    fn regress_day_step_equals_the_dense_output_integration() {
+        let sat = crate::bundled::satellite("SCD1").unwrap();
+        let model = SatelliteModel::from_satellite(&sat, IgrfModel::bundled().unwrap(), 4).unwrap();
+        let start = NaiveDate::from_ymd_opt(1993, 8, 1).unwrap();
+        let t0 = epoch_of_date(start);
+        let nominal = TorqueParameters {
+            dipole_z_a_m2: 0.0,
+            eddy_m4_ohm: 0.0,
+            bias_sat_n_m: [0.0; 3],
+            solar_radiation_n_m: 0.0,
+        };
+        let propagator = model.propagator(&nominal, t0).unwrap();
+        let [ix, iy, iz] = model.inertia_kg_m2;
+        let ode = VariationalOde {
+            propagator: &propagator,
+            start: t0,
+            transverse_inertia_kg_m2: 0.5 * (ix + iy),
+            axial_inertia_kg_m2: iz,
+            parameters: [-0.9, 4.0, 0.05, -0.1, 0.02, 0.001],
+            correlation_time_s: 10.0 * 86_400.0,
+        };
+        let mut x0 = SVector::<f64, 30>::zeros();
+        x0[0] = 238.7_f64.to_radians();
+        x0[1] = 81.0_f64.to_radians();
+        x0[2] = crate::units::rad_s_from_rpm(89.9);
+        for i in 0..3 {
+            x0[3 + 4 * i] = 1.0;
+        }
+        let (a, evals_a) = integrate(&ode, &model.settings, 86_400.0, x0).unwrap();
+        let (b, evals_b) = integrate_with_dense_output(&ode, &model.settings, 86_400.0, x0);
+        for i in 0..30 {
+            assert!(
+                (a[i] - b[i]).abs() <= 1e-14 * b[i].abs().max(1e-12),
+                "component {i}: {:e} vs {:e}",
+                a[i],
+                b[i]
+            );
+        }
+        // The same steps: an accepted step costs 12 evaluations against 15, a rejected one
+        // 11 in both (after the first evaluation).
+        assert!(evals_b > evals_a && (evals_b - evals_a) % 3 == 0);
+        let accepted = (evals_b - evals_a) / 3;
+        let rest = evals_a - 1 - 12 * accepted;
+        assert_eq!(rest % 11, 0, "{evals_a} and {evals_b} evaluations");
+        assert!(accepted > 70, "{accepted} accepted steps");
+    }
 }
