@@ -15,7 +15,10 @@
 //! present, bit 2 elements present), θ' f64 if present, six element f64 if present);
 //! then c × n states (date `i32`, α, δ, W, six parameters, the 45 upper-triangle entries
 //! of the 9 × 9 covariance row by row, the log-likelihood as f64, scored updates `u32`,
-//! `u32` count k of pre-manoeuvre parameter triples and 3k f64).
+//! `u32` count k of pre-manoeuvre parameter triples and 3k f64); then, per candidate, a
+//! `u32` count m ≤ n of forecast entries, each a `u8` (1: present) followed, if present,
+//! by a `u32` day count and that many forecast states (date `i32`, α, δ, W, the 2 × 2
+//! axis covariance row by row, the W variance, as f64).
 
 use chrono::{Datelike, NaiveDate};
 use sha2::{Digest, Sha256};
@@ -23,12 +26,12 @@ use sha2::{Digest, Sha256};
 use super::{Store, StoreError, StoreResult, satellite_id};
 use crate::domain::{DailyRecord, OrbitalElementsDeg};
 use crate::estimate::filter::predictor::PassSnapshot;
-use crate::estimate::filter::{FilterState, STATE_DIM, StateCovariance};
+use crate::estimate::filter::{FilterState, ForecastState, STATE_DIM, StateCovariance};
 use crate::physics::torques::SpinState;
 
 /// Version of the encoding and of the pass bookkeeping; part of the fingerprint, so that a
 /// row written by another version is never decoded as this one.
-pub const FILTER_PASSES_FORMAT: u32 = 1;
+pub const FILTER_PASSES_FORMAT: u32 = 2;
 
 /// The stored fingerprint of a filter's passes: SHA-256 (hex) of the encoding version and
 /// the filter's own fingerprint.
@@ -154,6 +157,33 @@ pub fn encode(passes: &PassSnapshot) -> Vec<u8> {
             for p in &s.pre_manoeuvre_parameters {
                 for x in p {
                     put_f64(&mut out, *x);
+                }
+            }
+        }
+    }
+    for forecasts in &passes.forecasts {
+        put_u32(&mut out, len_u32(forecasts.len()));
+        for f in forecasts {
+            match f {
+                None => out.push(0),
+                Some(days) => {
+                    out.push(1);
+                    put_u32(&mut out, len_u32(days.len()));
+                    for s in days {
+                        put_date(&mut out, s.date);
+                        for x in [
+                            s.alpha_rad,
+                            s.delta_rad,
+                            s.w_rad_s,
+                            s.axis_cov_rad2[0][0],
+                            s.axis_cov_rad2[0][1],
+                            s.axis_cov_rad2[1][0],
+                            s.axis_cov_rad2[1][1],
+                            s.w_var_rpm2,
+                        ] {
+                            put_f64(&mut out, x);
+                        }
+                    }
                 }
             }
         }
@@ -292,13 +322,56 @@ pub fn decode(bytes: &[u8]) -> StoreResult<PassSnapshot> {
         }
         states.push(pass);
     }
+    let mut forecasts = Vec::with_capacity(c);
+    for _ in 0..c {
+        let m = r.count(1)?;
+        if m > n {
+            return Err(StoreError::Corrupt(format!(
+                "filter passes: {m} forecast entries for {n} records"
+            )));
+        }
+        let mut entries = Vec::with_capacity(m);
+        for _ in 0..m {
+            entries.push(match r.u8()? {
+                0 => None,
+                1 => {
+                    let k = r.count(68)?;
+                    let mut days = Vec::with_capacity(k);
+                    for _ in 0..k {
+                        let date = r.date()?;
+                        let (alpha_rad, delta_rad, w_rad_s) = (r.f64()?, r.f64()?, r.f64()?);
+                        let axis_cov_rad2 = [[r.f64()?, r.f64()?], [r.f64()?, r.f64()?]];
+                        days.push(ForecastState {
+                            date,
+                            alpha_rad,
+                            delta_rad,
+                            w_rad_s,
+                            axis_cov_rad2,
+                            w_var_rpm2: r.f64()?,
+                        });
+                    }
+                    Some(days)
+                }
+                other => {
+                    return Err(StoreError::Corrupt(format!(
+                        "filter passes: forecast entry flag {other:#x}"
+                    )));
+                }
+            });
+        }
+        forecasts.push(entries);
+    }
     if r.at != bytes.len() {
         return Err(StoreError::Corrupt(format!(
             "filter passes: {} bytes after the data",
             bytes.len() - r.at
         )));
     }
-    Ok(PassSnapshot { records, states })
+    Ok(PassSnapshot {
+        records,
+        states,
+        forecasts,
+    })
 }
 
 #[cfg(test)]
@@ -351,6 +424,10 @@ mod tests {
             .unwrap();
         let snapshot = a.snapshot().unwrap();
         assert_eq!(snapshot.records.len(), 5);
+        assert!(
+            snapshot.forecasts.iter().flatten().any(Option::is_some),
+            "the calibration's forecasts are kept with the passes"
+        );
         let decoded = decode(&encode(&snapshot)).unwrap();
         assert_eq!(decoded, snapshot);
         // A new process: restored, then extended by the sixth record.
@@ -393,6 +470,24 @@ mod tests {
             b.restore(restart),
             Err(SnapshotRefusal::Recomputed { candidate: 0, .. })
         ));
+        // A kept forecast the filter would not compute.
+        let mut forecast = good.clone();
+        let (c, i) = forecast
+            .forecasts
+            .iter()
+            .enumerate()
+            .find_map(|(c, f)| f.iter().position(Option::is_some).map(|i| (c, i)))
+            .unwrap();
+        if let Some(days) = &mut forecast.forecasts[c][i] {
+            days[0].w_var_rpm2 *= 1.0 + 1e-15;
+        }
+        assert_eq!(
+            b.restore(forecast),
+            Err(SnapshotRefusal::RecomputedForecast {
+                candidate: c,
+                record: i
+            })
+        );
         // Another grid.
         let mut shape = good.clone();
         shape.states.pop();

@@ -289,10 +289,7 @@ impl FilterPredictor {
             if passes.forecasts[c][i].is_none() {
                 work.check()?;
                 let start = &passes.states[c][i];
-                let dates: Vec<NaiveDate> = (1..=CALIBRATION_HORIZON_DAYS)
-                    .map(|d| start.date + chrono::Duration::days(d))
-                    .collect();
-                passes.forecasts[c][i] = Some(f.forecast(start, &dates)?);
+                passes.forecasts[c][i] = Some(f.forecast(start, &calibration_dates(start.date))?);
             }
             let Some(fc) = &passes.forecasts[c][i] else {
                 continue;
@@ -343,6 +340,18 @@ pub struct PassSnapshot {
     pub records: Vec<DailyRecord>,
     /// Each candidate's state after each record.
     pub states: Vec<Vec<FilterState>>,
+    /// Each candidate's forecast from each record over the calibration horizon, where
+    /// one was computed (the samples of the forecast covariance's calibration); at most
+    /// one entry per record.
+    pub forecasts: Vec<Vec<Option<Vec<ForecastState>>>>,
+}
+
+/// The days of a calibration forecast from a record on `start`: each day up to
+/// [`CALIBRATION_HORIZON_DAYS`] after it.
+fn calibration_dates(start: NaiveDate) -> Vec<NaiveDate> {
+    (1..=CALIBRATION_HORIZON_DAYS)
+        .map(|d| start + chrono::Duration::days(d))
+        .collect()
 }
 
 /// Why a [`PassSnapshot`] was not taken up.
@@ -358,6 +367,13 @@ pub enum SnapshotRefusal {
         /// Candidate index.
         candidate: usize,
         /// Record index.
+        record: usize,
+    },
+    /// A kept forecast recomputed from its start state differs from the snapshot's.
+    RecomputedForecast {
+        /// Candidate index.
+        candidate: usize,
+        /// Record index (the forecast's start).
         record: usize,
     },
 }
@@ -399,6 +415,11 @@ impl FilterPredictor {
         Some(PassSnapshot {
             records: guard.records.clone(),
             states: guard.states.iter().map(|s| s[..n].to_vec()).collect(),
+            forecasts: guard
+                .forecasts
+                .iter()
+                .map(|f| f[..f.len().min(n)].to_vec())
+                .collect(),
         })
     }
 
@@ -415,6 +436,8 @@ impl FilterPredictor {
         if n == 0
             || snapshot.states.len() != candidates.len()
             || snapshot.states.iter().any(|s| s.len() != n)
+            || snapshot.forecasts.len() != candidates.len()
+            || snapshot.forecasts.iter().any(|f| f.len() > n)
         {
             return Err(SnapshotRefusal::Shape);
         }
@@ -453,6 +476,32 @@ impl FilterPredictor {
                 }
             }
         }
+        // The first and the last kept forecast are computed again from their states too
+        // (a forecast is a deterministic function of its start state and the filter).
+        let kept: Vec<(usize, usize)> = snapshot
+            .forecasts
+            .iter()
+            .enumerate()
+            .flat_map(|(c, f)| {
+                f.iter()
+                    .enumerate()
+                    .filter(|(_, x)| x.is_some())
+                    .map(move |(i, _)| (c, i))
+            })
+            .collect();
+        for &(c, i) in kept.first().into_iter().chain(kept.last()) {
+            let start = &snapshot.states[c][i];
+            let again = self
+                .filter(candidates[c])
+                .forecast(start, &calibration_dates(start.date))
+                .ok();
+            if again.as_ref() != snapshot.forecasts[c][i].as_ref() {
+                return Err(SnapshotRefusal::RecomputedForecast {
+                    candidate: c,
+                    record: i,
+                });
+            }
+        }
         let mut guard = self
             .passes
             .lock()
@@ -461,7 +510,7 @@ impl FilterPredictor {
             return Err(SnapshotRefusal::NotLonger);
         }
         guard.records = snapshot.records;
-        guard.forecasts = vec![Vec::new(); snapshot.states.len()];
+        guard.forecasts = snapshot.forecasts;
         guard.states = snapshot.states;
         Ok(())
     }
