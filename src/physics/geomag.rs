@@ -31,6 +31,7 @@
 //! dipole centre, polar motion, the difference between the Earth-fixed pole and the mean
 //! pole of date, and the secular change of the coefficients within one simulation.
 
+use crate::physics::chebyshev::ChebyshevTable;
 use crate::physics::frames::dcm_orbital_from_equatorial;
 use crate::physics::orbit::{KeplerElements, OrbitError, solve_kepler};
 use crate::physics::time::{Epoch, JD_J2000, SECONDS_PER_DAY, gmst_rad};
@@ -440,64 +441,21 @@ pub const TABLE_DEGREE_PLUS_ONE: usize = 8;
 #[derive(Debug, Clone, PartialEq)]
 pub struct TabulatedOrbitField {
     exact: OrbitDipoleField,
-    t_end_s: f64,
-    /// Per segment, power-basis coefficients in x ∈ [−1, 1], lowest degree first,
-    /// `[coefficient][component]`.
-    coefficients: Vec<[[f64; 3]; TABLE_DEGREE_PLUS_ONE]>,
+    table: ChebyshevTable<3, TABLE_DEGREE_PLUS_ONE>,
 }
 
 impl TabulatedOrbitField {
-    /// Tabulates `exact` over [0, `t_end_s`]: on each segment, the Chebyshev interpolant at
-    /// the Chebyshev points of the first kind (Press et al., *Numerical Recipes* 3rd ed.
-    /// §5.8), converted to the power basis (T₀ = 1, T₁ = x, T_{j+1} = 2x T_j − T_{j−1}).
+    /// Tabulates `exact` over [0, `t_end_s`] ([`ChebyshevTable`]).
     pub fn new(exact: OrbitDipoleField, t_end_s: f64) -> Self {
-        const N: usize = TABLE_DEGREE_PLUS_ONE;
-        let t_end_s = if t_end_s.is_finite() {
-            t_end_s.max(0.0)
-        } else {
-            0.0
-        };
-        let segments = ((t_end_s / TABLE_SEGMENT_S).ceil() as usize).max(1);
-        let nf = N as f64;
-        // Power-basis coefficients of T_0..T_{N−1}.
-        let mut cheb = [[0.0; N]; N];
-        cheb[0][0] = 1.0;
-        cheb[1][1] = 1.0;
-        for j in 1..N - 1 {
-            for i in 0..N {
-                let shifted = if i > 0 { 2.0 * cheb[j][i - 1] } else { 0.0 };
-                cheb[j + 1][i] = shifted - cheb[j - 1][i];
-            }
-        }
-        let mut coefficients = Vec::with_capacity(segments);
-        for seg in 0..segments {
-            let t_mid = (seg as f64 + 0.5) * TABLE_SEGMENT_S;
-            let values: Vec<Vector3<f64>> = (0..N)
-                .map(|k| {
-                    let x = (std::f64::consts::PI * (k as f64 + 0.5) / nf).cos();
-                    exact.field_equatorial_t(t_mid + 0.5 * TABLE_SEGMENT_S * x)
-                })
-                .collect();
-            let mut power = [[0.0; 3]; N];
-            for (j, cheb_j) in cheb.iter().enumerate() {
-                let mut cj = Vector3::zeros();
-                for (k, v) in values.iter().enumerate() {
-                    cj += v * (std::f64::consts::PI * j as f64 * (k as f64 + 0.5) / nf).cos();
-                }
-                cj *= if j == 0 { 1.0 / nf } else { 2.0 / nf };
-                for (i, p) in power.iter_mut().enumerate() {
-                    for d in 0..3 {
-                        p[d] += cj[d] * cheb_j[i];
-                    }
-                }
-            }
-            coefficients.push(power);
-        }
-        Self {
-            exact,
+        let table = ChebyshevTable::new(
+            |t| {
+                let b = exact.field_equatorial_t(t);
+                [b[0], b[1], b[2]]
+            },
+            TABLE_SEGMENT_S,
             t_end_s,
-            coefficients,
-        }
+        );
+        Self { exact, table }
     }
 
     /// The exact model behind the table.
@@ -508,22 +466,10 @@ impl TabulatedOrbitField {
 
 impl EquatorialField for TabulatedOrbitField {
     fn field_equatorial_t(&self, t_s: f64) -> Vector3<f64> {
-        if !(0.0..=self.t_end_s).contains(&t_s) {
+        if !self.table.covers(t_s) {
             return self.exact.field_equatorial_t(t_s);
         }
-        let seg = ((t_s * (1.0 / TABLE_SEGMENT_S)) as usize).min(self.coefficients.len() - 1);
-        let x = (t_s - seg as f64 * TABLE_SEGMENT_S) * (2.0 / TABLE_SEGMENT_S) - 1.0;
-        let c = &self.coefficients[seg];
-        // Horner, three independent chains.
-        let [mut bx, mut by, mut bz] = c[TABLE_DEGREE_PLUS_ONE - 1];
-        for cj in c.iter().rev().skip(1) {
-            // Plain multiply-add: `f64::mul_add` is a slow library call without the FMA
-            // target feature.
-            bx = bx * x + cj[0];
-            by = by * x + cj[1];
-            bz = bz * x + cj[2];
-        }
-        Vector3::new(bx, by, bz)
+        Vector3::from(self.table.at(t_s))
     }
 }
 

@@ -11,6 +11,7 @@
 //! - attitude quaternion (scalar last, body relative to equatorial): [`quaternion`].
 
 pub mod atmosphere;
+pub mod chebyshev;
 pub mod frames;
 pub mod geomag;
 pub mod geometry;

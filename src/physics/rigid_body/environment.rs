@@ -12,6 +12,7 @@
 //! spin-frequency terms and the on/off Earth shadow resolved.
 
 use super::{BodyTorque, PrincipalInertia};
+use crate::physics::chebyshev::ChebyshevTable;
 use crate::physics::quaternion::AttitudeQuaternion;
 use crate::physics::torques::eddy::EddyCurrentTorque;
 use crate::physics::torques::gravity_gradient::gravity_gradient_torque_n_m;
@@ -49,89 +50,39 @@ pub const ENVIRONMENT_DEGREE_PLUS_ONE: usize = 8;
 /// solve, an IGRF synthesis and the Sun's series at each.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TabulatedEnvironment {
-    t_end_s: f64,
-    /// Per segment, `[coefficient][component]`, components (r, B, ŝ), lowest degree first.
-    coefficients: Vec<[[f64; 9]; ENVIRONMENT_DEGREE_PLUS_ONE]>,
+    /// Components (r, B, ŝ).
+    table: ChebyshevTable<9, ENVIRONMENT_DEGREE_PLUS_ONE>,
 }
 
 impl TabulatedEnvironment {
     /// Tabulates `source` (the environment at `t_s` seconds after the start) over
     /// [0, `t_end_s`]; the last segment's polynomial extends past `t_end_s`.
     pub fn new(source: impl Fn(f64) -> EnvironmentSample, t_end_s: f64) -> Self {
-        const N: usize = ENVIRONMENT_DEGREE_PLUS_ONE;
-        let t_end_s = if t_end_s.is_finite() {
-            t_end_s.max(0.0)
-        } else {
-            0.0
-        };
-        let segments = ((t_end_s / ENVIRONMENT_SEGMENT_S).ceil() as usize).max(1);
-        let nf = N as f64;
-        let mut cheb = [[0.0; N]; N];
-        cheb[0][0] = 1.0;
-        cheb[1][1] = 1.0;
-        for j in 1..N - 1 {
-            for i in 0..N {
-                let shifted = if i > 0 { 2.0 * cheb[j][i - 1] } else { 0.0 };
-                cheb[j + 1][i] = shifted - cheb[j - 1][i];
-            }
-        }
-        let mut coefficients = Vec::with_capacity(segments);
-        for seg in 0..segments {
-            let t_mid = (seg as f64 + 0.5) * ENVIRONMENT_SEGMENT_S;
-            let values: Vec<[f64; 9]> = (0..N)
-                .map(|k| {
-                    let x = (std::f64::consts::PI * (k as f64 + 0.5) / nf).cos();
-                    let e = source(t_mid + 0.5 * ENVIRONMENT_SEGMENT_S * x);
-                    let mut v = [0.0; 9];
-                    for d in 0..3 {
-                        v[d] = e.position_m[d];
-                        v[3 + d] = e.field_t[d];
-                        v[6 + d] = e.sun_unit[d];
-                    }
-                    v
-                })
-                .collect();
-            let mut power = [[0.0; 9]; N];
-            for (j, cheb_j) in cheb.iter().enumerate() {
-                let mut cj = [0.0; 9];
-                for (k, v) in values.iter().enumerate() {
-                    let w = (std::f64::consts::PI * j as f64 * (k as f64 + 0.5) / nf).cos();
-                    for d in 0..9 {
-                        cj[d] += v[d] * w;
-                    }
+        let table = ChebyshevTable::new(
+            |t| {
+                let e = source(t);
+                let mut v = [0.0; 9];
+                for d in 0..3 {
+                    v[d] = e.position_m[d];
+                    v[3 + d] = e.field_t[d];
+                    v[6 + d] = e.sun_unit[d];
                 }
-                let scale = if j == 0 { 1.0 / nf } else { 2.0 / nf };
-                for (i, p) in power.iter_mut().enumerate() {
-                    for d in 0..9 {
-                        p[d] += scale * cj[d] * cheb_j[i];
-                    }
-                }
-            }
-            coefficients.push(power);
-        }
-        Self {
+                v
+            },
+            ENVIRONMENT_SEGMENT_S,
             t_end_s,
-            coefficients,
-        }
+        );
+        Self { table }
     }
 
     /// The tabulated span (s).
     pub fn t_end_s(&self) -> f64 {
-        self.t_end_s
+        self.table.t_end_s()
     }
 
     /// The environment at `t_s` (s after the start; clamped to the first and last segment).
     pub fn at(&self, t_s: f64) -> EnvironmentSample {
-        let seg = ((t_s.max(0.0) * (1.0 / ENVIRONMENT_SEGMENT_S)) as usize)
-            .min(self.coefficients.len() - 1);
-        let x = (t_s - seg as f64 * ENVIRONMENT_SEGMENT_S) * (2.0 / ENVIRONMENT_SEGMENT_S) - 1.0;
-        let c = &self.coefficients[seg];
-        let mut v = c[ENVIRONMENT_DEGREE_PLUS_ONE - 1];
-        for cj in c.iter().rev().skip(1) {
-            for d in 0..9 {
-                v[d] = v[d] * x + cj[d];
-            }
-        }
+        let v = self.table.at(t_s);
         EnvironmentSample {
             position_m: Vector3::new(v[0], v[1], v[2]),
             field_t: Vector3::new(v[3], v[4], v[5]),
