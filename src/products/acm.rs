@@ -46,7 +46,7 @@ use std::fmt::Write as _;
 use chrono::NaiveDate;
 
 use super::aem::{REF_FRAME_B, ccsds_epoch};
-use super::{ProductError, ProductMeta, validate_kvn_text};
+use super::{ProductError, ProductMeta, kvn_header, validate_meta_texts};
 
 /// Variance written for the unobserved spin phase: a phase uniform over 360° (deg²).
 pub const SPIN_PHASE_VARIANCE_DEG2: f64 = 360.0 * 360.0 / 12.0;
@@ -100,33 +100,10 @@ pub fn write_acm(meta: &ProductMeta, samples: &[CovarianceSample]) -> Result<Str
             }
         }
     }
-    validate_kvn_text("OBJECT_NAME", &meta.object_name, false)?;
-    validate_kvn_text("OBJECT_DESIGNATOR", &meta.object_id, false)?;
-    validate_kvn_text("ORIGINATOR", &meta.originator, false)?;
-    if let Some(id) = &meta.message_id {
-        validate_kvn_text("MESSAGE_ID", id, false)?;
-    }
-    for c in &meta.comments {
-        validate_kvn_text("COMMENT", c, true)?;
-    }
+    validate_meta_texts(meta, "OBJECT_DESIGNATOR")?;
 
-    let mut out = String::new();
+    let mut out = kvn_header("CCSDS_ACM_VERS", meta);
     // `write!` into a String cannot fail; the results are ignored with `let _`.
-    let _ = writeln!(out, "CCSDS_ACM_VERS = 2.0");
-    for c in &meta.comments {
-        let _ = writeln!(out, "COMMENT {c}");
-    }
-    let _ = writeln!(
-        out,
-        "CREATION_DATE = {}",
-        meta.creation_date.format("%Y-%m-%dT%H:%M:%S%.3f")
-    );
-    let _ = writeln!(out, "ORIGINATOR = {}", meta.originator);
-    if let Some(id) = &meta.message_id {
-        let _ = writeln!(out, "MESSAGE_ID = {id}");
-    }
-    out.push('\n');
-    out.push_str("META_START\n");
     out.push_str("COMMENT covariance of the predicted spin axis; the axis itself is in the AEM of the same forecast\n");
     let _ = writeln!(out, "OBJECT_NAME = {}", meta.object_name);
     if meta.object_id.bytes().all(|b| b.is_ascii_digit()) {

@@ -52,8 +52,8 @@
 use std::fmt::Write as _;
 
 use super::{
-    ForecastSample, ProductError, ProductMeta, spin_axis_eme2000_deg, validate_kvn_text,
-    validate_samples,
+    ForecastSample, ProductError, ProductMeta, kvn_header, spin_axis_eme2000_deg,
+    validate_meta_texts, validate_samples,
 };
 
 pub use crate::units::DEG_S_PER_RPM;
@@ -93,37 +93,14 @@ pub fn integrated_spin_angles_deg(samples: &[ForecastSample]) -> Vec<f64> {
 /// name, identifier or comment that cannot go on a KVN line.
 pub fn write_aem(meta: &ProductMeta, samples: &[ForecastSample]) -> Result<String, ProductError> {
     validate_samples(samples)?;
-    validate_kvn_text("OBJECT_NAME", &meta.object_name, false)?;
-    validate_kvn_text("OBJECT_ID", &meta.object_id, false)?;
-    validate_kvn_text("ORIGINATOR", &meta.originator, false)?;
-    if let Some(id) = &meta.message_id {
-        validate_kvn_text("MESSAGE_ID", id, false)?;
-    }
-    for c in &meta.comments {
-        validate_kvn_text("COMMENT", c, true)?;
-    }
+    validate_meta_texts(meta, "OBJECT_ID")?;
     let (first, last) = match (samples.first(), samples.last()) {
         (Some(f), Some(l)) => (f, l),
         _ => return Err(ProductError::Empty),
     };
 
-    let mut out = String::new();
+    let mut out = kvn_header("CCSDS_AEM_VERS", meta);
     // `write!` into a String cannot fail; the results are ignored with `let _`.
-    let _ = writeln!(out, "CCSDS_AEM_VERS = 2.0");
-    for c in &meta.comments {
-        let _ = writeln!(out, "COMMENT {c}");
-    }
-    let _ = writeln!(
-        out,
-        "CREATION_DATE = {}",
-        meta.creation_date.format("%Y-%m-%dT%H:%M:%S%.3f")
-    );
-    let _ = writeln!(out, "ORIGINATOR = {}", meta.originator);
-    if let Some(id) = &meta.message_id {
-        let _ = writeln!(out, "MESSAGE_ID = {id}");
-    }
-    out.push('\n');
-    out.push_str("META_START\n");
     out.push_str("COMMENT SPIN_ALPHA/SPIN_DELTA: spin axis precessed (IAU 1976) from the mean equator and equinox of date to EME2000\n");
     out.push_str(
         "COMMENT REF_FRAME_B SC_BODY_1: satellite body frame, z axis along the spin axis\n",

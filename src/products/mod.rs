@@ -184,6 +184,51 @@ pub(crate) fn validate_kvn_text(
     Ok(())
 }
 
+/// Checks `meta`'s free texts for a CCSDS KVN message (CCSDS 504.0-B-2 §4 for the AEM,
+/// the same header rules for the ACM): object name, object identifier (reported under
+/// `object_id_keyword`, the message's own keyword), originator, message id and comments.
+pub(crate) fn validate_meta_texts(
+    meta: &ProductMeta,
+    object_id_keyword: &'static str,
+) -> Result<(), ProductError> {
+    validate_kvn_text("OBJECT_NAME", &meta.object_name, false)?;
+    validate_kvn_text(object_id_keyword, &meta.object_id, false)?;
+    validate_kvn_text("ORIGINATOR", &meta.originator, false)?;
+    if let Some(id) = &meta.message_id {
+        validate_kvn_text("MESSAGE_ID", id, false)?;
+    }
+    for c in &meta.comments {
+        validate_kvn_text("COMMENT", c, true)?;
+    }
+    Ok(())
+}
+
+/// The KVN header of a CCSDS message, up to and including `META_START`: the version line
+/// (`version_keyword = 2.0`), the comments, `CREATION_DATE` (UTC, milliseconds),
+/// `ORIGINATOR`, the optional `MESSAGE_ID`, a blank line. `meta`'s texts must have passed
+/// [`validate_meta_texts`].
+pub(crate) fn kvn_header(version_keyword: &str, meta: &ProductMeta) -> String {
+    use std::fmt::Write as _;
+    let mut out = String::new();
+    // `write!` into a String cannot fail; the results are ignored with `let _`.
+    let _ = writeln!(out, "{version_keyword} = 2.0");
+    for c in &meta.comments {
+        let _ = writeln!(out, "COMMENT {c}");
+    }
+    let _ = writeln!(
+        out,
+        "CREATION_DATE = {}",
+        meta.creation_date.format("%Y-%m-%dT%H:%M:%S%.3f")
+    );
+    let _ = writeln!(out, "ORIGINATOR = {}", meta.originator);
+    if let Some(id) = &meta.message_id {
+        let _ = writeln!(out, "MESSAGE_ID = {id}");
+    }
+    out.push('\n');
+    out.push_str("META_START\n");
+    out
+}
+
 #[cfg(test)]
 pub(crate) mod test_support {
     use super::*;
