@@ -58,7 +58,50 @@ pub struct OrbitalElementsDeg {
     pub mean_anomaly_deg: f64,
 }
 
+/// The names of the six elements, in the order of [`OrbitalElementsDeg::from_parts`].
+pub const ORBITAL_ELEMENT_FIELDS: [&str; 6] = [
+    "a_m",
+    "e",
+    "i_deg",
+    "raan_deg",
+    "argp_deg",
+    "mean_anomaly_deg",
+];
+
+/// A record gave some of the six orbital elements but not all: an orbit needs all six, and
+/// a record without elements takes them from the satellite's reference elements, so a
+/// partial set is neither.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("give all six orbital elements or none")]
+pub struct PartialElements;
+
 impl OrbitalElementsDeg {
+    /// The elements from their six optional parts in the order of
+    /// [`ORBITAL_ELEMENT_FIELDS`]: all six give the elements, none gives `None`, and any
+    /// other mix is refused (the one all-or-none rule of the records, wherever they are
+    /// read from).
+    pub fn from_parts(parts: [Option<f64>; 6]) -> Result<Option<Self>, PartialElements> {
+        match parts {
+            [None, None, None, None, None, None] => Ok(None),
+            [
+                Some(a_m),
+                Some(e),
+                Some(i_deg),
+                Some(raan_deg),
+                Some(argp_deg),
+                Some(mean_anomaly_deg),
+            ] => Ok(Some(Self {
+                a_m,
+                e,
+                i_deg,
+                raan_deg,
+                argp_deg,
+                mean_anomaly_deg,
+            })),
+            _ => Err(PartialElements),
+        }
+    }
+
     /// The same elements with the angles in radians (the physics core's
     /// [`KeplerElements`]); not validated.
     pub fn to_kepler(&self) -> KeplerElements {
@@ -89,6 +132,34 @@ impl OrbitalElementsDeg {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn orbital_elements_come_all_six_or_none() {
+        let all = [
+            Some(7.1e6),
+            Some(0.001),
+            Some(25.0),
+            Some(10.0),
+            Some(20.0),
+            Some(30.0),
+        ];
+        let elements = OrbitalElementsDeg::from_parts(all)
+            .expect("six parts")
+            .expect("elements");
+        assert_eq!(elements.a_m, 7.1e6);
+        assert_eq!(elements.mean_anomaly_deg, 30.0);
+        assert_eq!(OrbitalElementsDeg::from_parts([None; 6]), Ok(None));
+        for missing in 0..6 {
+            let mut some = all;
+            some[missing] = None;
+            assert_eq!(
+                OrbitalElementsDeg::from_parts(some),
+                Err(PartialElements),
+                "without {}",
+                ORBITAL_ELEMENT_FIELDS[missing]
+            );
+        }
+    }
 
     #[test]
     fn rpm_round_trip_and_one_turn_per_minute() {

@@ -5,6 +5,7 @@
 use super::check::validate_numbered;
 use super::{FieldError, InputError};
 use crate::domain::{DailyRecord, OrbitalElementsDeg};
+use crate::units::ORBITAL_ELEMENT_FIELDS;
 
 /// The columns a records CSV may have. `date`, `alpha_deg`, `delta_deg` and `w_rpm` are
 /// required; the orbital-element columns come all six together or not at all.
@@ -23,14 +24,6 @@ pub const CSV_COLUMNS: &[&str] = &[
     "mean_anomaly_deg",
 ];
 const CSV_REQUIRED: &[&str] = &["date", "alpha_deg", "delta_deg", "w_rpm"];
-const CSV_ELEMENTS: &[&str] = &[
-    "a_m",
-    "e",
-    "i_deg",
-    "raan_deg",
-    "argp_deg",
-    "mean_anomaly_deg",
-];
 
 /// Parses a records CSV (a header row, then one record per row; `#` starts a comment
 /// line). Unknown or missing columns fail the whole file; each bad value is reported
@@ -72,17 +65,17 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, InputError> {
             });
         }
     }
-    let n_elements = CSV_ELEMENTS
+    let n_elements = ORBITAL_ELEMENT_FIELDS
         .iter()
         .filter(|c| index.contains_key(**c))
         .count();
-    if n_elements != 0 && n_elements != CSV_ELEMENTS.len() {
+    if n_elements != 0 && n_elements != ORBITAL_ELEMENT_FIELDS.len() {
         errors.push(FieldError {
             row: None,
             field: Some("a_m".into()),
             message: format!(
                 "orbital-element columns come together: {}",
-                CSV_ELEMENTS.join(", ")
+                ORBITAL_ELEMENT_FIELDS.join(", ")
             ),
         });
     }
@@ -177,39 +170,19 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, InputError> {
                 false
             }
         };
-        let present = CSV_ELEMENTS.iter().filter(|c| get(c).is_some()).count();
-        let elements = if present == 0 {
-            None
-        } else if present != CSV_ELEMENTS.len() {
-            row_errors.push(FieldError {
-                row: Some(row),
-                field: Some("a_m".into()),
-                message: "give all six orbital elements or none".into(),
-            });
+        let parse_errors = row_errors.len();
+        let parts = ORBITAL_ELEMENT_FIELDS.map(|c| num(c, &mut row_errors));
+        let elements = if row_errors.len() > parse_errors {
             None
         } else {
-            let vals: Vec<Option<f64>> = CSV_ELEMENTS
-                .iter()
-                .map(|c| num(c, &mut row_errors))
-                .collect();
-            match vals[..] {
-                [
-                    Some(a_m),
-                    Some(e),
-                    Some(i_deg),
-                    Some(raan_deg),
-                    Some(argp_deg),
-                    Some(mean_anomaly_deg),
-                ] => Some(OrbitalElementsDeg {
-                    a_m,
-                    e,
-                    i_deg,
-                    raan_deg,
-                    argp_deg,
-                    mean_anomaly_deg,
-                }),
-                _ => None,
-            }
+            OrbitalElementsDeg::from_parts(parts).unwrap_or_else(|e| {
+                row_errors.push(FieldError {
+                    row: Some(row),
+                    field: Some(ORBITAL_ELEMENT_FIELDS[0].into()),
+                    message: e.to_string(),
+                });
+                None
+            })
         };
         if let (Some(date), Some(alpha_deg), Some(delta_deg), Some(w_rpm), true) =
             (date, alpha, delta, w, row_errors.is_empty())

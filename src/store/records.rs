@@ -46,33 +46,18 @@ struct RecordRow {
 
 impl RecordRow {
     fn into_domain(self) -> StoreResult<DailyRecord> {
-        let elements = match (
+        let date = parse_date(&self.date)?;
+        let elements = OrbitalElementsDeg::from_parts([
             self.a_m,
             self.e,
             self.i_deg,
             self.raan_deg,
             self.argp_deg,
             self.mean_anomaly_deg,
-        ) {
-            (
-                Some(a_m),
-                Some(e),
-                Some(i_deg),
-                Some(raan_deg),
-                Some(argp_deg),
-                Some(mean_anomaly_deg),
-            ) => Some(OrbitalElementsDeg {
-                a_m,
-                e,
-                i_deg,
-                raan_deg,
-                argp_deg,
-                mean_anomaly_deg,
-            }),
-            _ => None,
-        };
+        ])
+        .map_err(|e| StoreError::Corrupt(format!("record of {date}: {e}")))?;
         Ok(DailyRecord {
-            date: parse_date(&self.date)?,
+            date,
             alpha_deg: self.alpha_deg,
             delta_deg: self.delta_deg,
             w_rpm: self.w_rpm,
