@@ -8,9 +8,9 @@
 //! there a missing parser FAILS this test. Only outside scripts/test does it skip without
 //! the parser, and then it says so on the terminal itself, with the install command.
 
-use std::process::Command;
-
 use chrono::{NaiveDate, NaiveDateTime};
+
+use crate::independent_parser::IndependentParser;
 use spinaxis::products::ProductMeta;
 use spinaxis::products::acm::{
     CovarianceSample, SPIN_PHASE_VARIANCE_DEG2, transverse_variance_deg2, write_acm,
@@ -45,58 +45,19 @@ fn meta() -> ProductMeta {
     }
 }
 
-fn python() -> String {
-    std::env::var("SPINAXIS_ACM_PYTHON").unwrap_or_else(|_| "python3".into())
-}
-
-fn skipped_loudly(why: &str) {
-    use std::io::Write;
-    let _ = writeln!(
-        std::io::stderr(),
-        "\n*** SKIPPED: independent CCSDS ACM parser check NOT RUN: {why}.\n\
-         *** Install it with `pip install ccsds-ndm-py==0.0.9` in a Python of its own (its \
-         module is also named ccsds_ndm) and set SPINAXIS_ACM_PYTHON, or run ./scripts/test, \
-         which does so and fails without it (SPINAXIS_REQUIRE_CCSDS_NDM_PY=1).\n"
-    );
-}
+/// The PyPI `ccsds-ndm-py` library through `tests/jobs/acm_parse.py`.
+const ACM_PARSER: IndependentParser = IndependentParser {
+    product: "ACM",
+    script: "acm_parse.py",
+    python_env: "SPINAXIS_ACM_PYTHON",
+    require_env: "SPINAXIS_REQUIRE_CCSDS_NDM_PY",
+    install: "`pip install ccsds-ndm-py==0.0.9` in a Python of its own (its module is also \
+              named ccsds_ndm) and SPINAXIS_ACM_PYTHON set to it",
+};
 
 /// Runs the Python checker on `text`. `None`: the parser is absent (skip).
 fn run_parser(text: &str) -> Option<Result<serde_json::Value, String>> {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("product.acm");
-    std::fs::write(&path, text).unwrap();
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/jobs/acm_parse.py");
-    let required = std::env::var("SPINAXIS_REQUIRE_CCSDS_NDM_PY").is_ok_and(|v| v == "1");
-    let out = match Command::new(python()).arg(script).arg(&path).output() {
-        Ok(o) => o,
-        Err(e) => {
-            assert!(
-                !required,
-                "SPINAXIS_REQUIRE_CCSDS_NDM_PY=1 but {} cannot run: {e}",
-                python()
-            );
-            skipped_loudly(&format!("cannot run {}: {e}", python()));
-            return None;
-        }
-    };
-    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
-    match out.status.code() {
-        Some(0) => Some(Ok(serde_json::from_slice(&out.stdout).unwrap())),
-        Some(3) => {
-            assert!(
-                !required,
-                "SPINAXIS_REQUIRE_CCSDS_NDM_PY=1 but the parser is absent for {}: {stderr}",
-                python()
-            );
-            skipped_loudly(&format!(
-                "ccsds-ndm-py is not installed for {} ({})",
-                python(),
-                stderr.trim()
-            ));
-            None
-        }
-        _ => Some(Err(stderr)),
-    }
+    ACM_PARSER.parse(text, "acm")
 }
 
 // Source: the independent parser of the PyPI package ccsds-ndm-py 0.0.9.

@@ -9,10 +9,11 @@
 //! terminal itself (not in the captured test output), with the install command.
 
 use std::collections::HashMap;
-use std::process::Command;
 
 use chrono::{NaiveDate, NaiveDateTime};
 use spinaxis::products::aem::write_aem;
+
+use crate::independent_parser::IndependentParser;
 use spinaxis::products::{ForecastSample, ProductMeta};
 
 /// A seven-day forecast shaped like SCD2's after its last record of 12 Mar 2002 (seed 001
@@ -387,61 +388,19 @@ fn checker_rejects_broken_messages() {
 // ---------------------------------------------------------------------------------------
 // The independent parser.
 
-fn python() -> String {
-    std::env::var("SPINAXIS_PYTHON").unwrap_or_else(|_| "python3".into())
-}
-
-/// Tells the person running the tests, on the terminal itself, that the independent check
-/// did not run: the test harness captures `eprintln!` of passing tests, but not direct
-/// writes to the standard error stream.
-fn skipped_loudly(why: &str) {
-    use std::io::Write;
-    let _ = writeln!(
-        std::io::stderr(),
-        "\n*** SKIPPED: independent CCSDS AEM parser check NOT RUN: {why}.\n\
-         *** Install it with `pip install ccsds-ndm==3.1.1`, or run ./scripts/test, which \
-         installs it and fails without it (SPINAXIS_REQUIRE_CCSDS_NDM=1).\n"
-    );
-}
+/// The PyPI `ccsds-ndm` library through `tests/jobs/aem_parse.py`.
+const AEM_PARSER: IndependentParser = IndependentParser {
+    product: "AEM",
+    script: "aem_parse.py",
+    python_env: "SPINAXIS_PYTHON",
+    require_env: "SPINAXIS_REQUIRE_CCSDS_NDM",
+    install: "`pip install ccsds-ndm==3.1.1`",
+};
 
 /// Runs the Python checker on `text`. `None`: the parser is absent (skip). `Some(Err)`:
 /// the parser rejected the file.
 fn run_ccsds_ndm(text: &str) -> Option<Result<serde_json::Value, String>> {
-    let dir = tempfile::tempdir().unwrap();
-    let path = dir.path().join("product.aem");
-    std::fs::write(&path, text).unwrap();
-    let script = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/jobs/aem_parse.py");
-    let required = std::env::var("SPINAXIS_REQUIRE_CCSDS_NDM").is_ok_and(|v| v == "1");
-    let out = match Command::new(python()).arg(script).arg(&path).output() {
-        Ok(o) => o,
-        Err(e) => {
-            assert!(
-                !required,
-                "SPINAXIS_REQUIRE_CCSDS_NDM=1 (scripts/test) but {} cannot run: {e}",
-                python()
-            );
-            skipped_loudly(&format!("cannot run {}: {e}", python()));
-            return None;
-        }
-    };
-    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
-    match out.status.code() {
-        Some(0) => Some(Ok(serde_json::from_slice(&out.stdout).unwrap())),
-        Some(3) => {
-            assert!(
-                !required,
-                "SPINAXIS_REQUIRE_CCSDS_NDM=1 (scripts/test) but the parser is absent for {}: {stderr}",
-                python()
-            );
-            skipped_loudly(&format!(
-                "the PyPI package ccsds-ndm is not installed for {} ({})",
-                python(),
-                stderr.trim()
-            ));
-            None
-        }
-        _ => Some(Err(stderr)),
-    }
+    AEM_PARSER.parse(text, "aem")
 }
 
 // Source: the independent parser of the PyPI package ccsds-ndm 3.1.1.

@@ -7,6 +7,7 @@ mod support;
 mod acm;
 mod aem;
 mod cli;
+mod independent_parser;
 mod runner;
 mod scheduler;
 mod server;
