@@ -7,8 +7,9 @@ use super::{FieldError, InputError};
 use crate::domain::{DailyRecord, OrbitalElementsDeg};
 use crate::units::ORBITAL_ELEMENT_FIELDS;
 
-/// The columns a records CSV may have. `date`, `alpha_deg`, `delta_deg` and `w_rpm` are
-/// required; the orbital-element columns come all six together or not at all.
+/// The columns a records CSV may have besides the six orbital elements
+/// ([`ORBITAL_ELEMENT_FIELDS`], which come all six together or not at all). `date`,
+/// `alpha_deg`, `delta_deg` and `w_rpm` are required.
 pub const CSV_COLUMNS: &[&str] = &[
     "date",
     "alpha_deg",
@@ -16,12 +17,6 @@ pub const CSV_COLUMNS: &[&str] = &[
     "w_rpm",
     "sun_aspect_deg",
     "attitude_manoeuvre",
-    "a_m",
-    "e",
-    "i_deg",
-    "raan_deg",
-    "argp_deg",
-    "mean_anomaly_deg",
 ];
 const CSV_REQUIRED: &[&str] = &["date", "alpha_deg", "delta_deg", "w_rpm"];
 
@@ -42,11 +37,15 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, InputError> {
     let mut errors = Vec::new();
     let mut index = std::collections::HashMap::new();
     for (i, h) in headers.iter().enumerate() {
-        if !CSV_COLUMNS.contains(&h) {
+        if !CSV_COLUMNS.contains(&h) && !ORBITAL_ELEMENT_FIELDS.contains(&h) {
             errors.push(FieldError {
                 row: None,
                 field: Some(h.to_owned()),
-                message: format!("unknown column '{h}' (known: {})", CSV_COLUMNS.join(", ")),
+                message: format!(
+                    "unknown column '{h}' (known: {}, {})",
+                    CSV_COLUMNS.join(", "),
+                    ORBITAL_ELEMENT_FIELDS.join(", ")
+                ),
             });
         } else if index.insert(h.to_owned(), i).is_some() {
             errors.push(FieldError {
