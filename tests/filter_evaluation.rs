@@ -250,3 +250,280 @@ fn filter_on_the_bundled_records() {
     }
     assert!(unmet.is_empty(), "targets not met:\n{}", unmet.join("\n"));
 }
+
+/// Which restart a manoeuvre record gets in [`pass_with_restart`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Restart {
+    /// `Filter::process` as it is.
+    AsFilter,
+    /// As the filter, but the unmodelled torques keep their means and covariance.
+    KeepTorques,
+    /// As the filter, but only m_z's variance is widened (a coil can magnetise the body;
+    /// the eddy coefficient and the centre of pressure are fixed by the structure).
+    WidenDipoleOnly,
+    /// Both of the above.
+    KeepTorquesWidenDipoleOnly,
+    /// A fresh start: parameters at their prior (what a new satellite would get).
+    Prior,
+}
+
+/// One candidate's pass over `records` (the state after each) with the restart `restart`
+/// at manoeuvre records.
+fn pass_with_restart(
+    f: &spinaxis::estimate::filter::Filter<'_>,
+    records: &[DailyRecord],
+    restart: Restart,
+) -> Vec<spinaxis::estimate::filter::FilterState> {
+    let mut s = f.initial(&records[0]);
+    let mut out = vec![s.clone()];
+    for r in &records[1..] {
+        let predicted = f.predict_to(&s, r.date).unwrap();
+        let (mut next, _) = f.process(predicted.clone(), r);
+        if r.attitude_manoeuvre {
+            let keep_torques = matches!(
+                restart,
+                Restart::KeepTorques | Restart::KeepTorquesWidenDipoleOnly
+            );
+            let dipole_only = matches!(
+                restart,
+                Restart::WidenDipoleOnly | Restart::KeepTorquesWidenDipoleOnly
+            );
+            if keep_torques {
+                for j in 0..3 {
+                    next.parameters[3 + j] = predicted.parameters[3 + j];
+                    for k in 0..3 {
+                        next.covariance[(6 + j, 6 + k)] = predicted.covariance[(6 + j, 6 + k)];
+                    }
+                }
+            }
+            if dipole_only {
+                // P and κ keep their pre-manoeuvre variance (their widening undone).
+                for i in [4, 5] {
+                    next.covariance[(i, i)] = predicted.covariance[(i, i)];
+                }
+            }
+            if restart == Restart::Prior {
+                let fresh = f.initial(r);
+                next.parameters = fresh.parameters;
+                next.covariance = fresh.covariance;
+            }
+        }
+        s = next.clone();
+        out.push(next);
+    }
+    out
+}
+
+fn theta_deg(alpha_rad: f64, delta_rad: f64, r: &DailyRecord) -> f64 {
+    spinaxis::physics::frames::angle_between_rad(
+        &spinaxis::physics::frames::unit_vector_from_ra_dec(alpha_rad, delta_rad),
+        &spinaxis::physics::frames::unit_vector_from_ra_dec(
+            r.alpha_deg.to_radians(),
+            r.delta_deg.to_radians(),
+        ),
+    )
+    .to_degrees()
+}
+
+#[test]
+#[ignore = "diagnoses the SCD2 no-update arcs (release build, a few minutes): `cargo test --release --test filter_evaluation measure_no_update_arcs_after_manoeuvres -- --ignored --nocapture`"]
+fn measure_no_update_arcs_after_manoeuvres() {
+    use spinaxis::estimate::History;
+    use spinaxis::estimate::filter::{Filter, FilterState, parameter_estimates};
+    let (records, model) = setup("SCD2");
+    let filter = FilterPredictor::new(model.clone());
+    let work = spinaxis::work::Work::new();
+    let day = chrono::Duration::days(1);
+    let fmt_est = |s: &FilterState| {
+        parameter_estimates(s)
+            .iter()
+            .map(|e| format!("{} {:.3e} ± {:.1e}", e.name, e.value, e.sigma))
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    for (a, b) in arcs(&records) {
+        if a == b {
+            continue;
+        }
+        let i0 = records.iter().position(|r| r.date == a).unwrap();
+        let i1 = records.iter().position(|r| r.date == b).unwrap();
+        let arc = &records[i0 + 1..=i1];
+        let dates: Vec<NaiveDate> = arc.iter().map(|r| r.date).collect();
+        let p = filter
+            .forecast(&History::strictly_before(&records, a + day), &dates, &work)
+            .unwrap();
+        let h = p.selection.hyperparameters;
+        println!(
+            "arc {a} → {b}: start τ {} d σ⊥ {} σ_z {} noise × {}; {}",
+            h.correlation_time_days,
+            h.transverse_sigma_deg_per_day,
+            h.axial_sigma_rpm_per_day,
+            h.measurement_noise_scale,
+            fmt_est(&p.start)
+        );
+        if i0 > 0 {
+            // The state after the record before the manoeuvre (its torques are what the
+            // restart sets to zero).
+            let q = filter
+                .forecast(&History::strictly_before(&records, a), &[a], &work)
+                .unwrap();
+            println!(
+                "  before the manoeuvre ({}): {}",
+                q.start.date,
+                fmt_est(&q.start)
+            );
+        }
+        let r0 = &records[i0];
+        let mut sum = (0.0, 0.0);
+        for (s, r) in p.states.iter().zip(arc) {
+            let days = (r.date - a).num_days() as f64;
+            let cd = r0.delta_deg.to_radians().cos();
+            let th = theta_deg(s.alpha_rad, s.delta_rad, r);
+            let tp = theta_deg(r0.alpha_deg.to_radians(), r0.delta_deg.to_radians(), r);
+            sum.0 += th;
+            sum.1 += tp;
+            println!(
+                "  {}: drift per day predicted (Δα cos δ, Δδ) = ({:+.3}, {:+.3})°, recorded ({:+.3}, {:+.3})°; θ filter {th:.3}°, persistence {tp:.3}°",
+                r.date,
+                (s.alpha_rad.to_degrees() - r0.alpha_deg) * cd / days,
+                (s.delta_rad.to_degrees() - r0.delta_deg) / days,
+                (r.alpha_deg - r0.alpha_deg) * cd / days,
+                (r.delta_deg - r0.delta_deg) / days,
+            );
+        }
+        let n = arc.len() as f64;
+        println!(
+            "  arc mean θ: filter {:.3}°, persistence {:.3}°",
+            sum.0 / n,
+            sum.1 / n
+        );
+        // Evidence only (never scored): the filter's estimate at the arc's end, i.e.
+        // parameters knowing the arc's own records, re-predicting the arc from its first
+        // record — with the torques at zero and with the end's torques.
+        let e = filter
+            .forecast(
+                &History::strictly_before(&records, b + day),
+                &[b + day],
+                &work,
+            )
+            .unwrap();
+        let f = Filter {
+            model: &model,
+            prior: filter.prior,
+            hyper: e.selection.hyperparameters,
+        };
+        println!("  at the arc's end ({b}): {}", fmt_est(&e.start));
+        for (label, keep) in [("torques 0", false), ("torques of the end", true)] {
+            let mut s0 = f.initial(r0);
+            for k in 0..6 {
+                if k < 3 || keep {
+                    s0.parameters[k] = e.start.parameters[k];
+                }
+            }
+            let fc = f.forecast(&s0, &dates).unwrap();
+            let m: f64 = fc
+                .iter()
+                .zip(arc)
+                .map(|(s, r)| theta_deg(s.alpha_rad, s.delta_rad, r))
+                .sum::<f64>()
+                / n;
+            println!("  the arc re-predicted with the end's parameters, {label}: mean θ {m:.3}°");
+        }
+        // And the best the model does with constant torques: the filter from the prior at
+        // the arc's first record with constant unknown unmodelled torques (τ = 1e5 d, σ
+        // 0.1°/day and 0.1 rpm/day a priori: a recursive least-squares fit of m_z, P, κ, b
+        // to the arc's own records), re-predicting the arc from its first record.
+        let constant = Filter {
+            model: &model,
+            prior: filter.prior,
+            hyper: spinaxis::estimate::filter::Hyperparameters {
+                correlation_time_days: 1e5,
+                transverse_sigma_deg_per_day: 0.1,
+                axial_sigma_rpm_per_day: 0.1,
+                measurement_noise_scale: 1.0,
+            },
+        };
+        let s0 = constant.initial(r0);
+        let fit = constant.run_from(s0.clone(), arc).unwrap();
+        let end = &fit.last().unwrap().0;
+        let mut s1 = s0.clone();
+        s1.parameters = end.parameters;
+        let fc = constant.forecast(&s1, &dates).unwrap();
+        let m: f64 = fc
+            .iter()
+            .zip(arc)
+            .map(|(s, r)| theta_deg(s.alpha_rad, s.delta_rad, r))
+            .sum::<f64>()
+            / n;
+        println!(
+            "  constant m_z, P, κ, b fitted to the arc's records ({}), re-predicting the arc: mean θ {m:.3}°",
+            fmt_est(end)
+        );
+    }
+}
+
+#[test]
+#[ignore = "the SCD2 no-update arcs under other manoeuvre restarts (release build, a few minutes): `cargo test --release --test filter_evaluation measure_manoeuvre_restart_variants -- --ignored --nocapture`"]
+fn measure_manoeuvre_restart_variants() {
+    use spinaxis::estimate::filter::{Filter, FilterState, HyperparameterGrid};
+    let (records, model) = setup("SCD2");
+    let filter = FilterPredictor::new(model.clone());
+    // Every candidate's pass with each restart, the candidate of the best likelihood of
+    // the records up to each arc's first record, its no-update arc.
+    let candidates = HyperparameterGrid::default().candidates();
+    let grid = HyperparameterGrid::default();
+    for restart in [
+        Restart::AsFilter,
+        Restart::KeepTorques,
+        Restart::WidenDipoleOnly,
+        Restart::KeepTorquesWidenDipoleOnly,
+        Restart::Prior,
+    ] {
+        let passes: Vec<Vec<FilterState>> = candidates
+            .iter()
+            .map(|h| {
+                let f = Filter {
+                    model: &model,
+                    prior: filter.prior,
+                    hyper: *h,
+                };
+                pass_with_restart(&f, &records, restart)
+            })
+            .collect();
+        let mut cells = Vec::new();
+        for (a, b) in arcs(&records) {
+            if a == b {
+                continue;
+            }
+            let i0 = records.iter().position(|r| r.date == a).unwrap();
+            let i1 = records.iter().position(|r| r.date == b).unwrap();
+            let best = if passes[0][i0].scored_updates < grid.min_scored_updates {
+                0
+            } else {
+                (0..candidates.len())
+                    .max_by(|&x, &y| {
+                        passes[x][i0]
+                            .log_likelihood
+                            .total_cmp(&passes[y][i0].log_likelihood)
+                    })
+                    .unwrap()
+            };
+            let f = Filter {
+                model: &model,
+                prior: filter.prior,
+                hyper: candidates[best],
+            };
+            let arc = &records[i0 + 1..=i1];
+            let dates: Vec<NaiveDate> = arc.iter().map(|r| r.date).collect();
+            let fc = f.forecast(&passes[best][i0], &dates).unwrap();
+            let m: f64 = fc
+                .iter()
+                .zip(arc)
+                .map(|(s, r)| theta_deg(s.alpha_rad, s.delta_rad, r))
+                .sum::<f64>()
+                / arc.len() as f64;
+            cells.push(format!("{a}: {m:.3}"));
+        }
+        println!("restart {restart:?}: arc mean θ (deg) {}", cells.join(", "));
+    }
+}

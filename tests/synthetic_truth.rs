@@ -191,24 +191,19 @@ fn integrate_span(
 /// The true states at 00:00 UTC of `days` consecutive days of one seed (the first is the
 /// initial state): the random walk takes `WALK_STEPS_PER_DAY` increments a day.
 fn generate(m: &SatelliteModel, seed: u64, days: usize, rtol: f64) -> Vec<SpinState> {
-    let mut g = Gauss(seed);
     let mut state = RigidBodyState::from_spin_axis(
         ALPHA0_DEG.to_radians(),
         DELTA0_DEG.to_radians(),
         rad_s_from_rpm(W0_RPM),
     )
     .unwrap();
-    let mut bias = [0.0; 3];
+    let walk = random_walk(seed, days);
     let step_s = DAY_S / WALK_STEPS_PER_DAY as f64;
-    let step_scale = (1.0 / WALK_STEPS_PER_DAY as f64).sqrt();
     let mut out = vec![spin_state(&state)];
     for d in 1..days {
         let day = start_date() + chrono::Duration::days(d as i64 - 1);
         let env = day_environment(m, day);
         for k in 0..WALK_STEPS_PER_DAY {
-            for (b, sig) in bias.iter_mut().zip(WALK_SIGMA_N_M_PER_DAY) {
-                *b += sig * step_scale * g.normal();
-            }
             state = integrate_span(
                 m,
                 &env,
@@ -216,11 +211,30 @@ fn generate(m: &SatelliteModel, seed: u64, days: usize, rtol: f64) -> Vec<SpinSt
                 step_s,
                 &state,
                 TRUTH,
-                bias,
+                walk[(d - 1) * WALK_STEPS_PER_DAY + k],
                 rtol,
             );
         }
         out.push(spin_state(&state));
+    }
+    out
+}
+
+/// The random-walk torque (N·m, satellite frame) of one seed in each of its
+/// `WALK_STEPS_PER_DAY` steps a day over the `days − 1` days after the first record (the
+/// torque acting during step k of day d is element `(d − 1) × WALK_STEPS_PER_DAY + k`).
+fn random_walk(seed: u64, days: usize) -> Vec<[f64; 3]> {
+    let mut g = Gauss(seed);
+    let mut bias = [0.0; 3];
+    let step_scale = (1.0 / WALK_STEPS_PER_DAY as f64).sqrt();
+    let mut out = Vec::with_capacity(days.saturating_sub(1) * WALK_STEPS_PER_DAY);
+    for _ in 1..days {
+        for _ in 0..WALK_STEPS_PER_DAY {
+            for (b, sig) in bias.iter_mut().zip(WALK_SIGMA_N_M_PER_DAY) {
+                *b += sig * step_scale * g.normal();
+            }
+            out.push(bias);
+        }
     }
     out
 }
@@ -565,6 +579,15 @@ impl Scores {
 /// [`score`] for each of `truths` (seeds in parallel on at most two threads), the per-seed
 /// parameter z-scores in the order of `truths`.
 fn score_all(truths: &[&[SpinState]], horizon: usize) -> Scores {
+    score_all_with(truths, horizon, &Default::default())
+}
+
+/// [`score_all`] with the hyperparameter grid `grid`.
+fn score_all_with(
+    truths: &[&[SpinState]],
+    horizon: usize,
+    grid: &spinaxis::estimate::filter::HyperparameterGrid,
+) -> Scores {
     let next = std::sync::atomic::AtomicUsize::new(0);
     let done = std::sync::Mutex::new(Vec::new());
     let t = Instant::now();
@@ -577,7 +600,7 @@ fn score_all(truths: &[&[SpinState]], horizon: usize) -> Scores {
                         break;
                     }
                     let mut s = Scores::default();
-                    score(truths[i], horizon, &mut s);
+                    score(truths[i], horizon, grid, &mut s);
                     println!(
                         "seed {}: axis {}/{}, W {}/{} inside; z = {:.2?} ({:.0} s)",
                         i + 1,
@@ -605,14 +628,21 @@ fn score_all(truths: &[&[SpinState]], horizon: usize) -> Scores {
     all
 }
 
-/// Runs the `filter` model as it runs in the service ([`FilterPredictor`]: the default
-/// hyperparameter grid, each prediction's candidate chosen by the predictive likelihood of
-/// the records strictly before it) on the records of `truth`: from every record, the
+/// Runs the `filter` model as it runs in the service ([`FilterPredictor`] with the
+/// hyperparameter grid `grid` — the service's is the default one — each prediction's
+/// candidate chosen by the predictive likelihood of the records strictly before it) on the records of `truth`: from every record, the
 /// forecast of the next `horizon` days against the true states; at the end, the parameter
 /// estimates against the known ones.
-fn score(truth: &[SpinState], horizon: usize, scores: &mut Scores) {
+fn score(
+    truth: &[SpinState],
+    horizon: usize,
+    grid: &spinaxis::estimate::filter::HyperparameterGrid,
+    scores: &mut Scores,
+) {
     let records = records_of(truth);
-    let f = FilterPredictor::new(model());
+    let m = model();
+    let prior = spinaxis::estimate::filter::FilterPrior::for_model(&m);
+    let f = FilterPredictor::with_grid(m, prior, grid.clone());
     let work = Work::new();
     for k in 0..records.len() - horizon {
         let history =
@@ -761,5 +791,206 @@ fn val_synthetic_truth_two_seeds_suite() {
         scores.w_fraction() >= SUITE_COVERAGE_MIN,
         "W intervals hold {}",
         scores.w_fraction()
+    );
+}
+
+// ---------------------------------------------------------------------------------------
+// What the parameter z-scores depend on: the filter's correlation time against the
+// truth's never-reverting walk.
+
+/// `f(i)` for i in 0..n on (at most) two threads, in the order of i.
+fn on_two_threads<T: Send>(n: usize, f: impl Fn(usize) -> T + Sync) -> Vec<T> {
+    let next = std::sync::atomic::AtomicUsize::new(0);
+    let done = std::sync::Mutex::new(Vec::new());
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            scope.spawn(|| {
+                loop {
+                    let i = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
+                    if i >= n {
+                        break;
+                    }
+                    let v = f(i);
+                    done.lock().unwrap().push((i, v));
+                }
+            });
+        }
+    });
+    let mut done = done.into_inner().unwrap();
+    done.sort_by_key(|(i, _)| *i);
+    done.into_iter().map(|(_, v)| v).collect()
+}
+
+/// The default grid with the correlation times `tau_days`.
+fn grid_with_correlation_times(tau_days: &[f64]) -> spinaxis::estimate::filter::HyperparameterGrid {
+    spinaxis::estimate::filter::HyperparameterGrid {
+        correlation_time_days: tau_days.to_vec(),
+        ..Default::default()
+    }
+}
+
+/// A grid in the random-walk limit: one correlation time τ = `tau_days` far beyond the
+/// records, and steady-state σ = (σ of a day's increment) × √(τ/2), so that a day's
+/// Gauss–Markov increment has σ² (1 − e^{−2/τ}) ≈ 2σ²/τ = the increment's variance: a
+/// random walk with the listed increments (transverse 0.003, 0.01, 0.03 °/day per √day;
+/// axial 0.001, 0.003, 0.01 rpm/day per √day; the truth's walk is 0.0094 °/day and
+/// 0.0028 rpm/day per √day at SCD2's spin).
+fn random_walk_grid(tau_days: f64) -> spinaxis::estimate::filter::HyperparameterGrid {
+    use spinaxis::estimate::filter::{HyperparameterGrid, Hyperparameters};
+    let k = (tau_days / 2.0).sqrt();
+    HyperparameterGrid {
+        correlation_time_days: vec![tau_days],
+        transverse_sigma_deg_per_day: [0.003, 0.01, 0.03].map(|x| x * k).to_vec(),
+        axial_sigma_rpm_per_day: [0.001, 0.003, 0.01].map(|x| x * k).to_vec(),
+        measurement_noise_scale: vec![1.0, 4.0],
+        default: Hyperparameters {
+            correlation_time_days: tau_days,
+            transverse_sigma_deg_per_day: 0.01 * k,
+            axial_sigma_rpm_per_day: 0.003 * k,
+            measurement_noise_scale: 1.0,
+        },
+        min_scored_updates: 3,
+    }
+}
+
+/// One seed's estimates at the end of its records under one grid.
+#[derive(Debug, Clone)]
+struct EndEstimate {
+    /// (estimate − truth)/σ of m_z, P, κ.
+    z: [f64; 3],
+    /// σ of m_z, P, κ (A·m², m⁴/Ω, N·m).
+    sigma: [f64; 3],
+    /// (estimate − truth)/σ of the unmodelled torques (b_x, b_y, b_z) against the walk's
+    /// torque during the last day's last step.
+    z_torque: [f64; 3],
+    /// Correlation of κ with m_z, P, b_x, b_y in the final covariance.
+    kappa_correlation: [f64; 4],
+    /// κ's z after 10, 15, 20, 25 records and at the end.
+    kappa_z_by_day: Vec<(usize, f64)>,
+    /// The chosen hyperparameters at the end and the log-likelihood.
+    chosen: String,
+}
+
+fn end_estimate(
+    seed: u64,
+    truth: &[SpinState],
+    grid: spinaxis::estimate::filter::HyperparameterGrid,
+) -> EndEstimate {
+    let records = records_of(truth);
+    let m = model();
+    let prior = spinaxis::estimate::filter::FilterPrior::for_model(&m);
+    let f = FilterPredictor::with_grid(m, prior, grid);
+    let work = Work::new();
+    let at = |n: usize| {
+        let last = records[n - 1].date;
+        let history = History::strictly_before(&records, last + chrono::Duration::days(1));
+        f.forecast(&history, &[last + chrono::Duration::days(1)], &work)
+            .unwrap()
+    };
+    let kappa_z = |p: &spinaxis::estimate::filter::predictor::FilterPrediction| {
+        let e = parameter_estimates(&p.start);
+        (e[2].value - TRUTH[2]) / e[2].sigma
+    };
+    let mut kappa_z_by_day: Vec<(usize, f64)> = [10, 15, 20, 25]
+        .into_iter()
+        .filter(|&n| n < records.len())
+        .map(|n| (n, kappa_z(&at(n))))
+        .collect();
+    let p = at(records.len());
+    kappa_z_by_day.push((records.len(), kappa_z(&p)));
+    let est = parameter_estimates(&p.start);
+    let walk = random_walk(seed, truth.len());
+    let b_true = walk.last().copied().unwrap_or([0.0; 3]);
+    let c = &p.start.covariance;
+    let rho = |i: usize, j: usize| c[(i, j)] / (c[(i, i)] * c[(j, j)]).sqrt();
+    let h = p.selection.hyperparameters;
+    EndEstimate {
+        z: [0, 1, 2].map(|i| (est[i].value - TRUTH[i]) / est[i].sigma),
+        sigma: [0, 1, 2].map(|i| est[i].sigma),
+        z_torque: [0, 1, 2].map(|i| (est[3 + i].value - b_true[i]) / est[3 + i].sigma),
+        kappa_correlation: [rho(5, 3), rho(5, 4), rho(5, 6), rho(5, 7)],
+        kappa_z_by_day,
+        chosen: format!(
+            "τ {} d, σ⊥ {:.3}°/d, σ_z {:.3} rpm/d, noise × {}, log L {:.1}",
+            h.correlation_time_days,
+            h.transverse_sigma_deg_per_day,
+            h.axial_sigma_rpm_per_day,
+            h.measurement_noise_scale,
+            p.selection.log_likelihood
+        ),
+    }
+}
+
+#[test]
+#[ignore = "measures the parameter z-scores of the 20 seeds under grids with longer correlation times (release build, ~10 min on two threads): `cargo test --release --test synthetic_truth measure_parameter_z_against_correlation_time -- --ignored --nocapture`"]
+fn measure_parameter_z_against_correlation_time() {
+    let fixture = read_fixture();
+    let grids: Vec<(&str, spinaxis::estimate::filter::HyperparameterGrid)> = vec![
+        ("default grid (τ 3, 10, 30 d)", Default::default()),
+        (
+            "τ 3, 10, 30, 100, 300 d",
+            grid_with_correlation_times(&[3.0, 10.0, 30.0, 100.0, 300.0]),
+        ),
+        ("random-walk limit (τ 1e4 d)", random_walk_grid(1e4)),
+    ];
+    let t = Instant::now();
+    for (label, grid) in &grids {
+        let ends = on_two_threads(fixture.len(), |i| {
+            let e = end_estimate(i as u64 + 1, &fixture[i], grid.clone());
+            println!(
+                "[{label}] seed {}: z(m_z, P, κ) = {:.2?}, σ = [{}], z(b) = {:.2?}, ρ(κ; m_z, P, b_x, b_y) = {:.2?}, κ z by records {:?}; {} ({:.0} s)",
+                i + 1,
+                e.z,
+                e.sigma.map(|x| format!("{x:.3e}")).join(", "),
+                e.z_torque,
+                e.kappa_correlation,
+                e.kappa_z_by_day
+                    .iter()
+                    .map(|(n, z)| format!("{n}: {z:.2}"))
+                    .collect::<Vec<_>>(),
+                e.chosen,
+                t.elapsed().as_secs_f64()
+            );
+            e
+        });
+        let z: Vec<[f64; 3]> = ends.iter().map(|e| e.z).collect();
+        let n = z.len() as f64;
+        let all: Vec<f64> = z.iter().flatten().copied().collect();
+        let beyond = |k: f64| all.iter().filter(|x| x.abs() > k).count();
+        let rms: Vec<f64> = (0..3)
+            .map(|i| (z.iter().map(|v| v[i] * v[i]).sum::<f64>() / n).sqrt())
+            .collect();
+        let mean: Vec<f64> = (0..3)
+            .map(|i| z.iter().map(|v| v[i]).sum::<f64>() / n)
+            .collect();
+        let zb: Vec<f64> = ends.iter().flat_map(|e| e.z_torque).collect();
+        let rms_b = (zb.iter().map(|x| x * x).sum::<f64>() / zb.len() as f64).sqrt();
+        let all_rms = (all.iter().map(|x| x * x).sum::<f64>() / all.len() as f64).sqrt();
+        println!(
+            "[{label}] {} estimates: beyond 3σ {}, beyond 2σ {}, max |z| {:.2}, rms z {all_rms:.2}; by parameter (m_z, P, κ) rms z {rms:.2?}, mean z {mean:.2?}; unmodelled torques rms z {rms_b:.2}",
+            all.len(),
+            beyond(3.0),
+            beyond(2.0),
+            all.iter().fold(0.0_f64, |a, x| a.max(x.abs())),
+        );
+    }
+}
+
+#[test]
+#[ignore = "the many-seed run with the random-walk-limit grid instead of the default one (release build, a few minutes): `cargo test --release --test synthetic_truth measure_synthetic_truth_random_walk_grid -- --ignored --nocapture`"]
+fn measure_synthetic_truth_random_walk_grid() {
+    let fixture = read_fixture();
+    let truths: Vec<&[SpinState]> = fixture.iter().map(Vec::as_slice).collect();
+    let scores = score_all_with(&truths, 7, &random_walk_grid(1e4));
+    println!(
+        "random-walk-limit grid, {} seeds × {FIXTURE_DAYS} days, leads 1–7 from every record: \
+         90 % axis cones hold {:.3} and 90 % W intervals {:.3} of {} forecasts; parameters \
+         beyond 3σ: {} of {}",
+        fixture.len(),
+        scores.axis_fraction(),
+        scores.w_fraction(),
+        scores.forecasts,
+        scores.beyond_three_sigma(),
+        3 * scores.z.len()
     );
 }
