@@ -994,3 +994,64 @@ fn measure_synthetic_truth_random_walk_grid() {
         3 * scores.z.len()
     );
 }
+
+#[test]
+#[ignore = "the end z-scores with random-walk candidates whose torque starts at the default candidate's steady-state σ instead of their own (release build, a few minutes): `cargo test --release --test synthetic_truth measure_parameter_z_random_walk_from_a_finite_start -- --ignored --nocapture`"]
+fn measure_parameter_z_random_walk_from_a_finite_start() {
+    use spinaxis::estimate::filter::{Filter, FilterPrior, HyperparameterGrid};
+    let fixture = read_fixture();
+    let m = model();
+    let prior = FilterPrior::for_model(&m);
+    let walk_grid = random_walk_grid(1e4);
+    // The torques start at zero with the default candidate's steady-state σ (the grid's
+    // middle, chosen before any evaluation), as a walk from an unknown but modest torque.
+    let start = Filter {
+        model: &m,
+        prior,
+        hyper: HyperparameterGrid::default().default,
+    };
+    let t = Instant::now();
+    let ends = on_two_threads(fixture.len(), |i| {
+        let records = records_of(&fixture[i]);
+        let s_start = start.initial(&records[0]);
+        let best = walk_grid
+            .candidates()
+            .into_iter()
+            .map(|h| {
+                let f = Filter {
+                    model: &m,
+                    prior,
+                    hyper: h,
+                };
+                let mut s0 = f.initial(&records[0]);
+                for j in 6..9 {
+                    s0.covariance[(j, j)] = s_start.covariance[(j, j)];
+                }
+                let end = f.run_from(s0, &records[1..]).unwrap().pop().unwrap().0;
+                (h, end)
+            })
+            .max_by(|a, b| a.1.log_likelihood.total_cmp(&b.1.log_likelihood))
+            .unwrap();
+        let est = parameter_estimates(&best.1);
+        let z = [0, 1, 2].map(|k| (est[k].value - TRUTH[k]) / est[k].sigma);
+        println!(
+            "seed {}: z(m_z, P, κ) = {z:.2?}, κ σ {:.3e}; σ⊥ {:.3}°/d, σ_z {:.3} rpm/d, noise × {}, log L {:.1} ({:.0} s)",
+            i + 1,
+            est[2].sigma,
+            best.0.transverse_sigma_deg_per_day,
+            best.0.axial_sigma_rpm_per_day,
+            best.0.measurement_noise_scale,
+            best.1.log_likelihood,
+            t.elapsed().as_secs_f64()
+        );
+        z
+    });
+    let all: Vec<f64> = ends.iter().flatten().copied().collect();
+    let rms = (all.iter().map(|x| x * x).sum::<f64>() / all.len() as f64).sqrt();
+    println!(
+        "random walk from a finite start: {} estimates, beyond 3σ {}, beyond 2σ {}, rms z {rms:.2}",
+        all.len(),
+        all.iter().filter(|x| x.abs() > 3.0).count(),
+        all.iter().filter(|x| x.abs() > 2.0).count()
+    );
+}
