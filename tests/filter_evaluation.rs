@@ -184,7 +184,7 @@ fn filter_on_the_bundled_records() {
                 .unwrap();
             let (h, c) = (p.selection.hyperparameters, &p.selection.calibration);
             println!(
-                "  from {}: τ {} d, σ⊥ {}°/d, σ_z {} rpm/d, noise × {}; axis + σ² with σ = {:.4?}°, W + σ² with σ = {:.4?} rpm ({} samples)",
+                "  from {}: τ {} d, σ⊥ {}°/d, σ_z {} rpm/d per √d, noise × {}; axis + σ² with σ = {:.4?}°, W + σ² with σ = {:.4?} rpm ({} samples)",
                 p.start.date,
                 h.correlation_time_days,
                 h.transverse_sigma_deg_per_day,
@@ -249,4 +249,73 @@ fn filter_on_the_bundled_records() {
         println!("  ✘ {u}");
     }
     assert!(unmet.is_empty(), "targets not met:\n{}", unmet.join("\n"));
+}
+
+/// The daily-update spin-rate errors day by day: the filter beside `trend` and `combined`,
+/// with the hyperparameters the filter chose for that day and its estimates of P and of
+/// the axial unmodelled torque b_z (as the spin-rate change it causes, rpm/day).
+#[test]
+#[ignore = "release build; `cargo test --release --test filter_evaluation filter_spin_rate_by_day -- --ignored --nocapture`"]
+fn filter_spin_rate_by_day() {
+    for name in ["SCD1", "SCD2"] {
+        let (records, model) = setup(name);
+        let (from, to) = (records[0].date, records[records.len() - 1].date);
+        let combined = Combined {
+            model: model.clone(),
+            config: FitConfig::default(),
+        };
+        let filter = FilterPredictor::new(model.clone());
+        let predictors: Vec<&dyn Predictor> = vec![&filter, &combined];
+        let e = evaluate(
+            name,
+            &predictors,
+            &records,
+            Mode::DailyUpdate,
+            7,
+            from,
+            to,
+            &spinaxis::work::Work::new(),
+        )
+        .unwrap();
+        let days = |m: &str| -> Vec<(NaiveDate, f64)> {
+            e.models[m]
+                .arcs
+                .iter()
+                .flat_map(|a| a.days.iter().map(|d| (d.date, d.d_w_rpm)))
+                .collect()
+        };
+        let (f, t, c) = (days("filter"), days("trend"), days("combined"));
+        let rpm_per_day = 86_400.0 / model.inertia_kg_m2[2] / spinaxis::units::RAD_S_PER_RPM;
+        println!(
+            "{name} daily-update ΔW (rpm): date filter trend combined | τ σ⊥ σ_z s | P b_z(rpm/d) σ_W"
+        );
+        for (i, (d, fw)) in f.iter().enumerate() {
+            let tw = t.iter().find(|x| x.0 == *d).map_or(f64::NAN, |x| x.1);
+            let cw = c.iter().find(|x| x.0 == *d).map_or(f64::NAN, |x| x.1);
+            let history = spinaxis::estimate::History::strictly_before(&records, *d);
+            let p = filter
+                .forecast(&history, &[*d], &spinaxis::work::Work::new())
+                .unwrap();
+            let h = p.selection.hyperparameters;
+            let est = spinaxis::estimate::filter::parameter_estimates(&p.start);
+            println!(
+                "  {i:2} {d} {fw:+.3} {tw:+.3} {cw:+.3} | {} {} {} {} | {:.1} {:+.3} {:.3}",
+                h.correlation_time_days,
+                h.transverse_sigma_deg_per_day,
+                h.axial_sigma_rpm_per_day,
+                h.measurement_noise_scale,
+                est[1].value,
+                est[5].value * rpm_per_day,
+                p.states[0].w_var_rpm2.sqrt()
+            );
+        }
+        let mean =
+            |v: &[(NaiveDate, f64)]| v.iter().map(|x| x.1.abs()).sum::<f64>() / v.len() as f64;
+        println!(
+            "  mean |ΔW|: filter {:.4} trend {:.4} combined {:.4}",
+            mean(&f),
+            mean(&t),
+            mean(&c)
+        );
+    }
 }

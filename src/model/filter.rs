@@ -127,7 +127,7 @@ impl Predictor for FilterPredictor {
                 .join(", ")
         };
         let summary = format!(
-            "filter τ = {} d, σ⊥ = {}°/d, σ_z = {} rpm/d, noise × {} ({}, log L = {:.1} over {} updates of {} candidates); covariance + σ² with σ = [{}]° (axis), [{}] rpm (W) at leads 1–7 d, from {} past forecast errors; {}",
+            "filter τ = {} d, σ⊥ = {}°/d, σ_z = {} rpm/d per √d, noise × {} ({}, log L = {:.1} over {} updates of {} candidates); covariance + σ² with σ = [{}]° (axis), [{}] rpm (W) at leads 1–7 d, from {} past forecast errors; {}",
             h.correlation_time_days,
             h.transverse_sigma_deg_per_day,
             h.axial_sigma_rpm_per_day,

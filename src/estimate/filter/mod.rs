@@ -20,26 +20,41 @@
 //! torque is expressed in the satellite frame because the torques the models miss are tied
 //! to the spinning body and its axis (a transverse residual dipole component, a centre of
 //! pressure off the axis, the active coil's residual), not to inertial space: î, ĵ turn with
-//! the axis, and the axial component is the spin-rate torque directly. Each component is a
-//! first-order Gauss–Markov process db = −b/τ dt + q dw with steady-state σ (Maybeck 1979
-//! §4.11); m_z, P and κ are constant between manoeuvres.
+//! the axis, and the axial component is the spin-rate torque directly. Each transverse
+//! component is a first-order Gauss–Markov process db = −b/τ dt + q dw with steady-state σ
+//! (Maybeck 1979 §4.11); the axial component is a random walk db_z = q_z dw (a level with
+//! memory: the forecast keeps the current spin-down rate, as a two-record extrapolation
+//! does), and a record whose spin rate falls outside the 99 % gate of its prediction is
+//! taken as an unflagged step of that level ([`STEP_GATE_CHI2`]); m_z, P and κ are
+//! constant between manoeuvres.
 //!
 //! **Propagation** day to day through the spin-averaged model, with the state-transition
 //! matrix from the variational equations ([`propagation`]):
 //!
 //! ```text
 //! F = ⎡ T₁ Φ T₀⁻¹   T₁ S ⎤     T = diag(cos δ, 1, 1) maps (Δα, Δδ, ΔW) to (east, north, ΔW)
-//!     ⎣ 0           D    ⎦     D = diag(1, 1, 1, e^{−Δt/τ} I₃)
+//!     ⎣ 0           D    ⎦     D = diag(1, 1, 1, e^{−Δt/τ}, e^{−Δt/τ}, 1)
 //! P⁺ = F P Fᵀ + Q
 //! ```
-//! Q holds the Gauss–Markov increments q_j = σ_j² (1 − e^{−2Δt/τ}) of b over the step and
-//! their effect on the axis and W accumulated during the step, as for an integrated random
-//! walk: Q_yy = Σ q_j s_j s_jᵀ/3, Q_yb_j = q_j s_j/2 with s_j = T₁ S_{·,b_j}.
+//! Q holds the increments of b over the step — q_j = σ_j² (1 − e^{−2Δt/τ}) for the transverse
+//! Gauss–Markov components, q_z = σ_z² Δt/day for the axial random walk — and their effect
+//! on the axis and W accumulated during the step, as for an integrated random walk:
+//! Q_yy = Σ q_j s_j s_jᵀ/3, Q_yb_j = q_j s_j/2 with s_j = T₁ S_{·,b_j}.
 //!
 //! **Update** at each record with the measured (east, north, W) offsets of the record from
 //! the predicted state, H = [I₃ 0], R = diag(σ_α² cos²δ, σ_δ², σ_W²) × s² with σ the
 //! standard deviation of the records' rounding (resolution/√12) and s a hyperparameter;
 //! Joseph-form covariance update.
+//!
+//! **Unflagged steps of the axial torque** (the detection and noise-level adjustment of
+//! manoeuvring-target tracking, Bar-Shalom, Li & Kirubarajan 2001 §11.2): when the spin
+//! rate's normalised innovation ν_W²/S_WW exceeds the χ²₁ 99 % point, the day is taken as
+//! a step of the axial level at the start of the day before the record: the prediction's
+//! covariance gets the step's Q_WW = q s², Q_Wb_z = q s, Q_b_zb_z = q (s = ∂W/∂b_z over the
+//! day), with q ≥ 0 the maximum-likelihood step variance from the record itself (S_WW + q s²
+//! = ν_W²), and the update is made again with it. The one-step log-likelihood of such a
+//! record is that of the two-mode predictive mixture (quiet with probability 0.99, a step
+//! with probability [`STEP_PRIOR_PROBABILITY`]).
 //!
 //! **Manoeuvres** (records flagged as following an attitude manoeuvre): the axis and W
 //! restart from the record (covariance R), the unmodelled torques restart at zero with
@@ -83,6 +98,12 @@ use serde::Serialize;
 
 pub use predictor::FilterPredictor;
 
+/// Version of the filter's equations (process, update, step detection), part of
+/// [`FilterPredictor::fingerprint`]: passes kept by another version are never taken up.
+/// 2: the axial unmodelled torque a random-walk level with gated steps (1: a Gauss–Markov
+/// process with the transverse correlation time).
+pub const FILTER_ALGORITHM_VERSION: u32 = 2;
+
 /// Dimension of the error state.
 pub const STATE_DIM: usize = 9;
 /// The error state vector.
@@ -96,6 +117,22 @@ const DAY_S: f64 = 86_400.0;
 /// The manoeuvre widening of a parameter's variance is at least this fraction of its
 /// a-priori variance (changes learned from one or two manoeuvres are themselves noisy).
 pub const MANOEUVRE_WIDENING_FLOOR: f64 = 0.01;
+
+/// χ²₁ 99 % point: a spin-rate innovation with ν_W²/S_WW above it is taken as an unflagged
+/// step of the axial torque (the gate of manoeuvre detection, Bar-Shalom, Li &
+/// Kirubarajan 2001 §11.2; false-alarm probability 1 % on quiet days).
+pub const STEP_GATE_CHI2: f64 = 6.634_896_601_021_214;
+
+/// Prior probability that a day carries a step of the axial torque, in the predictive
+/// mixture of a gated record's likelihood: the gate's false-alarm probability, so that a
+/// detection is charged ln(0.01) ≈ −4.6 nats.
+pub const STEP_PRIOR_PROBABILITY: f64 = 0.01;
+
+/// σ of the axial unmodelled torque's level at a (re)start, as the spin-rate change it
+/// causes (rpm/day): the order of the eddy-current spin-down at the a-priori P (seed 000
+/// Table 01: ≈ 0.1–0.2 rpm/day for SCD1 at 90 rpm), i.e. an unmodelled axial torque as
+/// large as the modelled one.
+pub const AXIAL_LEVEL_PRIOR_RPM_PER_DAY: f64 = 0.1;
 
 /// Resolution of the records: α and δ are given to 0.01°, W to 0.01 rpm (seed 001
 /// Tables 1–2).
@@ -145,20 +182,21 @@ impl FilterPrior {
 /// One set of hyperparameters.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Hyperparameters {
-    /// Correlation time τ of the unmodelled torques (days).
+    /// Correlation time τ of the transverse unmodelled torques (days).
     pub correlation_time_days: f64,
     /// Steady-state σ of each transverse unmodelled torque, expressed as the axis drift it
     /// causes, N/(I_z W) (deg/day).
     pub transverse_sigma_deg_per_day: f64,
-    /// Steady-state σ of the axial unmodelled torque, expressed as the spin-rate change it
-    /// causes, N/I_z (rpm/day).
+    /// σ of the one-day increment of the axial unmodelled torque's random walk, expressed
+    /// as the change of the spin-rate change it causes, ΔN/I_z (rpm/day per √day).
     pub axial_sigma_rpm_per_day: f64,
     /// Factor on the σ of the records' rounding.
     pub measurement_noise_scale: f64,
 }
 
 impl Hyperparameters {
-    /// Steady-state σ (scaled units, µN·m) of (b_x, b_y, b_z) at spin rate `w_rad_s`.
+    /// Steady-state σ of b_x, b_y and the one-day increment σ of b_z (scaled units, µN·m)
+    /// at spin rate `w_rad_s`.
     fn torque_sigmas_scaled(&self, axial_inertia_kg_m2: f64, w_rad_s: f64) -> [f64; 3] {
         let h = axial_inertia_kg_m2 * w_rad_s;
         let t = h * self.transverse_sigma_deg_per_day.to_radians() / DAY_S / PARAMETER_SCALES[3];
@@ -191,19 +229,22 @@ impl Default for HyperparameterGrid {
     /// Values a factor ≈ 3 apart spanning the physically plausible range, fixed before
     /// any evaluation: τ from a few days (the records' spin-rate steps last 1–3 weeks) to a
     /// month; transverse σ from 0.01°/day (the records' resolution per day) to 0.1°/day
-    /// (the size of `combined`'s one-day errors); axial σ from 0.01 rpm/day (resolution) to
-    /// 0.1 rpm/day (SCD1's decay-rate steps); the measurement noise at the rounding σ or
-    /// four times it. The default (used before 3 scored days) is the grid's middle.
+    /// (the size of `combined`'s one-day errors); the axial random walk's daily increment
+    /// from 0.003 rpm/day (below the σ of a rate taken from two rounded records,
+    /// 0.01 × √(2/12) ≈ 0.004 rpm/day: a level the records cannot tell from constant) to
+    /// 0.03 rpm/day (three resolutions a day; larger changes are the gated steps); the
+    /// measurement noise at the rounding σ or four times it. The default (used before 3
+    /// scored days) is the grid's middle.
     fn default() -> Self {
         Self {
             correlation_time_days: vec![3.0, 10.0, 30.0],
             transverse_sigma_deg_per_day: vec![0.01, 0.03, 0.1],
-            axial_sigma_rpm_per_day: vec![0.01, 0.03, 0.1],
+            axial_sigma_rpm_per_day: vec![0.003, 0.01, 0.03],
             measurement_noise_scale: vec![1.0, 4.0],
             default: Hyperparameters {
                 correlation_time_days: 10.0,
                 transverse_sigma_deg_per_day: 0.03,
-                axial_sigma_rpm_per_day: 0.03,
+                axial_sigma_rpm_per_day: 0.01,
                 measurement_noise_scale: 1.0,
             },
             min_scored_updates: 3,
@@ -277,6 +318,35 @@ pub struct Innovation {
     pub residual: [f64; 3],
     /// Log predictive density of the record (nats), `None` at restarts.
     pub log_density: Option<f64>,
+    /// Whether the record's spin rate fell outside the gate and was taken as a step of the
+    /// axial torque ([`STEP_GATE_CHI2`]).
+    pub axial_step: bool,
+}
+
+/// A zero-mean trivariate Gaussian of the innovations: the inverse and log-determinant of
+/// its covariance.
+#[derive(Debug, Clone, Copy)]
+struct Gaussian3 {
+    inverse: Matrix3<f64>,
+    log_det: f64,
+}
+
+impl Gaussian3 {
+    /// From a covariance (symmetrised); `None` when it is not positive definite.
+    fn of(cov: &Matrix3<f64>) -> Option<Self> {
+        let chol = (0.5 * (cov + cov.transpose())).cholesky()?;
+        Some(Self {
+            log_det: 2.0 * chol.l().diagonal().iter().map(|d| d.ln()).sum::<f64>(),
+            inverse: chol.inverse(),
+        })
+    }
+
+    /// ln N(ν; 0, Σ) (nats).
+    fn log_density(&self, nu: &Vector3<f64>) -> f64 {
+        -0.5 * ((nu.transpose() * self.inverse * nu)[(0, 0)]
+            + self.log_det
+            + 3.0 * (std::f64::consts::TAU).ln())
+    }
 }
 
 /// A predicted state with its uncertainty (the filter's forecast product).
@@ -316,8 +386,25 @@ fn tangent_basis(alpha_rad: f64, delta_rad: f64) -> (Vector3<f64>, Vector3<f64>,
 }
 
 impl Filter<'_> {
-    fn correlation_time_s(&self) -> f64 {
-        self.hyper.correlation_time_days * DAY_S
+    /// Correlation times of (b_x, b_y, b_z) (s): τ for the transverse components, ∞ for
+    /// the axial random walk.
+    fn correlation_times_s(&self) -> [f64; 3] {
+        let tau = self.hyper.correlation_time_days * DAY_S;
+        [tau, tau, f64::INFINITY]
+    }
+
+    /// Variance of the axial level b_z at a (re)start (scaled units²).
+    fn axial_level_prior_variance_scaled(&self) -> f64 {
+        let s = self.model.inertia_kg_m2[2] * AXIAL_LEVEL_PRIOR_RPM_PER_DAY * RPM_TO_RAD_S
+            / DAY_S
+            / PARAMETER_SCALES[5];
+        s * s
+    }
+
+    /// ∂W/∂b_z over one day (rad/s per scaled unit of b_z): a constant axial torque changes
+    /// W by N Δt / I_z.
+    fn spin_rate_per_axial_level_day(&self) -> f64 {
+        PARAMETER_SCALES[5] * DAY_S / self.model.inertia_kg_m2[2]
     }
 
     /// Measurement-noise covariance of a record at declination `delta_rad` (rad², rad²,
@@ -334,7 +421,8 @@ impl Filter<'_> {
     }
 
     /// The filter's state at a (re)start from `record`: axis and W from the record,
-    /// unmodelled torques zero at their steady-state σ; parameters as given.
+    /// unmodelled torques zero, the transverse ones at their steady-state σ, the axial
+    /// level at [`AXIAL_LEVEL_PRIOR_RPM_PER_DAY`]; parameters as given.
     fn restart(
         &self,
         record: &DailyRecord,
@@ -349,9 +437,10 @@ impl Filter<'_> {
         let sig = self
             .hyper
             .torque_sigmas_scaled(self.model.inertia_kg_m2[2], spin.spin_rate_rad_s);
-        for j in 0..3 {
+        for j in 0..2 {
             cov[(6 + j, 6 + j)] = sig[j] * sig[j];
         }
+        cov[(8, 8)] = self.axial_level_prior_variance_scaled();
         (
             spin,
             [parameters[0], parameters[1], parameters[2], 0.0, 0.0, 0.0],
@@ -385,11 +474,11 @@ impl Filter<'_> {
         days: i64,
     ) -> Result<FilterState, EstimateError> {
         let dt = days as f64 * DAY_S;
-        let tau = self.correlation_time_s();
+        let taus = self.correlation_times_s();
         let prop = propagate_with_sensitivities(
             self.model,
             &state.parameters,
-            tau,
+            taus,
             state.date,
             state.spin,
             dt,
@@ -397,21 +486,25 @@ impl Filter<'_> {
         let t1 = Matrix3::from_diagonal(&Vector3::new(prop.state.delta_rad.cos(), 1.0, 1.0));
         let t0_inv =
             Matrix3::from_diagonal(&Vector3::new(1.0 / state.spin.delta_rad.cos(), 1.0, 1.0));
-        let decay = (-dt / tau).exp();
+        let decay = taus.map(|tau| (-dt / tau).exp());
         let mut f = StateCovariance::identity();
         f.fixed_view_mut::<3, 3>(0, 0)
             .copy_from(&(t1 * prop.phi * t0_inv));
         f.fixed_view_mut::<3, 6>(0, 3)
             .copy_from(&(t1 * prop.sensitivity));
-        for j in 6..9 {
-            f[(j, j)] = decay;
+        for j in 0..3 {
+            f[(6 + j, 6 + j)] = decay[j];
         }
         let sig = self
             .hyper
             .torque_sigmas_scaled(self.model.inertia_kg_m2[2], prop.state.spin_rate_rad_s);
         let mut q = StateCovariance::zeros();
         for j in 0..3 {
-            let qj = sig[j] * sig[j] * (1.0 - decay * decay);
+            let qj = if j < 2 {
+                sig[j] * sig[j] * (1.0 - decay[j] * decay[j])
+            } else {
+                sig[j] * sig[j] * dt / DAY_S
+            };
             let s = t1 * prop.sensitivity.column(3 + j);
             let yy = s * s.transpose() * (qj / 3.0);
             let mut block = q.fixed_view_mut::<3, 3>(0, 0);
@@ -425,8 +518,8 @@ impl Filter<'_> {
         let cov = f * state.covariance * f.transpose() + q;
         let cov = 0.5 * (cov + cov.transpose());
         let mut parameters = state.parameters;
-        for p in parameters.iter_mut().skip(3) {
-            *p *= decay;
+        for j in 0..3 {
+            parameters[3 + j] *= decay[j];
         }
         Ok(FilterState {
             date: state.date + chrono::Duration::days(days),
@@ -477,15 +570,14 @@ impl Filter<'_> {
                     date: record.date,
                     residual: [0.0; 3],
                     log_density: None,
+                    axial_step: false,
                 },
             );
         }
         let nu = Self::innovation(&predicted, record);
         let r = self.measurement_covariance(predicted.spin.delta_rad);
-        let p = predicted.covariance;
-        let s = p.fixed_view::<3, 3>(0, 0) + r;
-        let s = 0.5 * (s + s.transpose());
-        let Some(chol) = s.cholesky() else {
+        let Some(quiet) = Gaussian3::of(&(predicted.covariance.fixed_view::<3, 3>(0, 0) + r))
+        else {
             // A singular innovation covariance cannot happen with R > 0; keep the prediction.
             return (
                 predicted,
@@ -493,15 +585,38 @@ impl Filter<'_> {
                     date: record.date,
                     residual: [-nu[0], -nu[1], -nu[2]],
                     log_density: None,
+                    axial_step: false,
                 },
             );
         };
-        let s_inv = chol.inverse();
-        let log_det: f64 = 2.0 * chol.l().diagonal().iter().map(|d| d.ln()).sum::<f64>();
-        let log_density = -0.5
-            * ((nu.transpose() * s_inv * nu)[(0, 0)]
-                + log_det
-                + 3.0 * (std::f64::consts::TAU).ln());
+        let quiet_log_density = quiet.log_density(&nu);
+        let mut p = predicted.covariance;
+        let mut gain_from = quiet;
+        let mut log_density = quiet_log_density;
+        let mut axial_step = false;
+        let s_ww = p[(2, 2)] + r[(2, 2)];
+        if nu[2] * nu[2] > STEP_GATE_CHI2 * s_ww {
+            // An unflagged step of the axial level at the start of the day: its
+            // maximum-likelihood variance q makes S_WW + q s² = ν_W².
+            let sw = self.spin_rate_per_axial_level_day();
+            let q = (nu[2] * nu[2] - s_ww) / (sw * sw);
+            p[(2, 2)] += q * sw * sw;
+            p[(2, 8)] += q * sw;
+            p[(8, 2)] += q * sw;
+            p[(8, 8)] += q;
+            if let Some(step) = Gaussian3::of(&(p.fixed_view::<3, 3>(0, 0) + r)) {
+                let step_log_density = step.log_density(&nu);
+                let a = (1.0 - STEP_PRIOR_PROBABILITY).ln() + quiet_log_density;
+                let b = STEP_PRIOR_PROBABILITY.ln() + step_log_density;
+                let top = a.max(b);
+                log_density = top + ((a - top).exp() + (b - top).exp()).ln();
+                gain_from = step;
+                axial_step = true;
+            } else {
+                p = predicted.covariance;
+            }
+        }
+        let s_inv = gain_from.inverse;
         let pht = p.fixed_view::<9, 3>(0, 0).into_owned();
         let k = pht * s_inv;
         let dx: StateVector = k * nu;
@@ -538,6 +653,7 @@ impl Filter<'_> {
                 date: record.date,
                 residual: [-nu[0], -nu[1], -nu[2]],
                 log_density: Some(log_density),
+                axial_step,
             },
         )
     }
@@ -607,6 +723,7 @@ impl Filter<'_> {
                         date: r.date,
                         residual: [0.0; 3],
                         log_density: None,
+                        axial_step: false,
                     },
                 ));
                 continue;
@@ -634,6 +751,7 @@ impl Filter<'_> {
                 date: first.date,
                 residual: [0.0; 3],
                 log_density: None,
+                axial_step: false,
             },
         )];
         out.extend(self.run_from(s0, &records[1..])?);

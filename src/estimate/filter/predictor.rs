@@ -379,14 +379,16 @@ pub enum SnapshotRefusal {
 }
 
 impl FilterPredictor {
-    /// Everything the passes are computed from besides the records and the code: the
-    /// satellite model (name, inertia, orbit and its epoch, field degree, integrator
-    /// settings, a-priori eddy coefficient), the prior and the candidate grid, every
-    /// number written exactly (shortest round-trip form).
+    /// Everything the passes are computed from besides the records: the version of the
+    /// filter's equations ([`super::FILTER_ALGORITHM_VERSION`]), the satellite model (name,
+    /// inertia, orbit and its epoch, field degree, integrator settings, a-priori eddy
+    /// coefficient), the prior and the candidate grid, every number written exactly
+    /// (shortest round-trip form).
     pub fn fingerprint(&self) -> String {
         let m = &self.model;
         format!(
-            "{:?}|{:?}|{:?}|{:?}|{}|{:?}|{:?}|{:?}|{:?}",
+            "v{}|{:?}|{:?}|{:?}|{:?}|{}|{:?}|{:?}|{:?}|{:?}",
+            super::FILTER_ALGORITHM_VERSION,
             m.name,
             m.inertia_kg_m2,
             m.orbit,

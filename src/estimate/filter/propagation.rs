@@ -6,13 +6,14 @@
 //!
 //! ```text
 //! dy/dt = f(y, t; p) = M(y) R₁(α, δ) [N_gg(y, t) + m_z n_m(y, t) + P n_P(y, t) + κ n_κ(y, t)]
-//!                      + M(y) b e^{−t/τ}
+//!                      + M(y) (b_x e^{−t/τ_x}, b_y e^{−t/τ_y}, b_z e^{−t/τ_z})
 //! M(y) = diag(1/(I_z W cos δ), 1/(I_z W), 1/I_z)
 //! ```
 //! with the residual dipole n_m = k̂ × B, the spin-averaged eddy term n_P = W[(B·k̂)B − B²k̂],
 //! the solar-radiation term n_κ = f_sun (ŝ × k̂), the gravity gradient N_gg (no free
 //! parameter) and the unmodelled torque b (satellite frame î, ĵ, k̂ of seed 001 eq. (3)),
-//! whose mean decays as a first-order Gauss–Markov process with correlation time τ.
+//! whose mean decays as a first-order Gauss–Markov process with a correlation time per
+//! component (∞: a random walk, whose mean stays constant).
 //! The torques are linear in the parameters p = (m_z, P, κ, b), so ∂f/∂p_j is the rate of
 //! the j-th term alone, evaluated with the field, position and Sun computed once per
 //! right-hand-side call.
@@ -97,7 +98,7 @@ struct VariationalOde<'a> {
     transverse_inertia_kg_m2: f64,
     axial_inertia_kg_m2: f64,
     parameters: ScaledParameters,
-    correlation_time_s: f64,
+    correlation_times_s: [f64; 3],
 }
 
 impl VariationalOde<'_> {
@@ -162,14 +163,21 @@ impl VariationalOde<'_> {
         out
     }
 
+    /// e^{−t/τ_j} of each unmodelled torque component (1 for τ_j = ∞).
+    fn bias_decays(&self, t: f64) -> [f64; 3] {
+        self.correlation_times_s.map(|tau| {
+            if tau.is_finite() {
+                (-t / tau).exp()
+            } else {
+                1.0
+            }
+        })
+    }
+
     fn effective_parameters(&self, t: f64) -> SVector<f64, 6> {
-        let decay = if self.correlation_time_s.is_finite() {
-            (-t / self.correlation_time_s).exp()
-        } else {
-            1.0
-        };
+        let d = self.bias_decays(t);
         let p = self.parameters;
-        SVector::<f64, 6>::new(p[0], p[1], p[2], p[3] * decay, p[4] * decay, p[5] * decay)
+        SVector::<f64, 6>::new(p[0], p[1], p[2], p[3] * d[0], p[4] * d[1], p[5] * d[2])
     }
 
     fn rate(&self, env: &Environment, y: &Vector3<f64>, p: &SVector<f64, 6>) -> Vector3<f64> {
@@ -199,13 +207,9 @@ impl ODE<f64, SVector<f64, 30>> for VariationalOde<'_> {
         let phi = Matrix3::from_column_slice(&x.as_slice()[3..12]);
         let s = SMatrix::<f64, 3, 6>::from_column_slice(&x.as_slice()[12..30]);
         let mut g = terms.fixed_columns::<6>(1).into_owned();
-        let bias_decay = if self.correlation_time_s.is_finite() {
-            (-t / self.correlation_time_s).exp()
-        } else {
-            1.0
-        };
+        let bias_decay = self.bias_decays(t);
         for j in 3..6 {
-            let c = g.column(j) * bias_decay;
+            let c = g.column(j) * bias_decay[j - 3];
             g.set_column(j, &c);
         }
         let dphi = a * phi;
@@ -274,13 +278,13 @@ fn integrate_with_dense_output(
 }
 
 /// Propagates `state` from 00:00 UTC of `start` by `duration_s` (s, > 0) under the
-/// scaled parameters `parameters` (the unmodelled torque decaying with correlation time
-/// `correlation_time_s`; `f64::INFINITY` = constant) and returns the end state with
-/// Φ = ∂y/∂y₀ and S = ∂y/∂p.
+/// scaled parameters `parameters` (each unmodelled torque component b_x, b_y, b_z decaying
+/// with its correlation time in `correlation_times_s`; `f64::INFINITY` = constant) and
+/// returns the end state with Φ = ∂y/∂y₀ and S = ∂y/∂p.
 pub fn propagate_with_sensitivities(
     model: &SatelliteModel,
     parameters: &ScaledParameters,
-    correlation_time_s: f64,
+    correlation_times_s: [f64; 3],
     start: NaiveDate,
     state: SpinState,
     duration_s: f64,
@@ -315,7 +319,7 @@ pub fn propagate_with_sensitivities(
         transverse_inertia_kg_m2: 0.5 * (ix + iy),
         axial_inertia_kg_m2: iz,
         parameters: *parameters,
-        correlation_time_s,
+        correlation_times_s,
     };
     let mut x0 = SVector::<f64, 30>::zeros();
     x0[0] = state.alpha_rad;
@@ -364,7 +368,7 @@ mod integrator_tests {
             transverse_inertia_kg_m2: 0.5 * (ix + iy),
             axial_inertia_kg_m2: iz,
             parameters: [-0.9, 4.0, 0.05, -0.1, 0.02, 0.001],
-            correlation_time_s: 10.0 * 86_400.0,
+            correlation_times_s: [10.0 * 86_400.0; 3],
         };
         let mut x0 = SVector::<f64, 30>::zeros();
         x0[0] = 238.7_f64.to_radians();

@@ -36,8 +36,9 @@ const PARAMS: [f64; 6] = [-0.9, 3.0, 0.8, 0.5, -0.3, -1.0];
 fn mean_propagation_equals_the_spin_averaged_propagator() {
     let m = model(13);
     let start = date(1993, 8, 1);
-    let p = propagate_with_sensitivities(&m, &PARAMS, f64::INFINITY, start, state0(), 86_400.0)
-        .unwrap();
+    let p =
+        propagate_with_sensitivities(&m, &PARAMS, [f64::INFINITY; 3], start, state0(), 86_400.0)
+            .unwrap();
     let tp = TorqueParameters {
         dipole_z_a_m2: PARAMS[0] * PARAMETER_SCALES[0],
         eddy_m4_ohm: PARAMS[1] * PARAMETER_SCALES[1],
@@ -71,7 +72,8 @@ fn state_transition_matrix_matches_finite_differences() {
     // parameter, against Φ and S from the variational equations.
     let m = model(13);
     let start = date(1993, 8, 1);
-    let tau = 5.0 * 86_400.0;
+    // Transverse Gauss–Markov torques and the axial random-walk level, as the filter uses.
+    let tau = [5.0 * 86_400.0, 5.0 * 86_400.0, f64::INFINITY];
     let base = propagate_with_sensitivities(&m, &PARAMS, tau, start, state0(), 86_400.0).unwrap();
     let y = |s: &SpinState| Vector3::new(s.alpha_rad, s.delta_rad, s.spin_rate_rad_s);
     let steps = [1e-5, 1e-5, 1e-4 * state0().spin_rate_rad_s];
@@ -273,4 +275,144 @@ fn synthetic_truth_many_seeds() {
     );
     assert!((0.85..=0.95).contains(&frac), "{frac}");
     assert!(beyond_3 <= 1, "{beyond_3} parameter estimates beyond 3σ");
+}
+
+/// Records of the spin-averaged propagator with m_z, P, κ fixed and the unmodelled torque
+/// of each day given by `bias_of_day` (constant within the day), rounded to the published
+/// resolution; with the true states.
+fn records_with_torques(
+    m: &SatelliteModel,
+    truth: [f64; 3],
+    bias_of_day: impl Fn(usize) -> [f64; 3],
+    days: usize,
+) -> (Vec<DailyRecord>, Vec<SpinState>) {
+    let start = date(1993, 7, 24);
+    let mut s = state0();
+    let round = |x: f64, r: f64| (x / r).round() * r;
+    let mut records = Vec::new();
+    let mut truth_states = Vec::new();
+    for d in 0..days {
+        let day = start + chrono::Duration::days(d as i64);
+        records.push(DailyRecord {
+            date: day,
+            alpha_deg: round(s.alpha_rad.to_degrees(), RECORD_RESOLUTION_DEG),
+            delta_deg: round(s.delta_rad.to_degrees(), RECORD_RESOLUTION_DEG),
+            w_rpm: round(s.spin_rate_rad_s / RPM_TO_RAD_S, RECORD_RESOLUTION_RPM),
+            sun_aspect_deg: None,
+            elements: None,
+            attitude_manoeuvre: false,
+        });
+        truth_states.push(s);
+        let tp = TorqueParameters {
+            dipole_z_a_m2: truth[0],
+            eddy_m4_ohm: truth[1],
+            bias_sat_n_m: bias_of_day(d),
+            solar_radiation_n_m: truth[2],
+        };
+        s = m
+            .predict(&tp, day, s, &[day + chrono::Duration::days(1)])
+            .unwrap()[0];
+    }
+    (records, truth_states)
+}
+
+/// The hyperparameters of the step tests: the grid's middle τ and transverse σ, the
+/// axial level's smallest daily increment (a quiet level), the rounding noise.
+fn quiet_level_hyper() -> Hyperparameters {
+    Hyperparameters {
+        correlation_time_days: 10.0,
+        transverse_sigma_deg_per_day: 0.03,
+        axial_sigma_rpm_per_day: 0.003,
+        measurement_noise_scale: 1.0,
+    }
+}
+
+/// After an unflagged step of the axial torque the filter's one-day spin-rate forecast is
+/// back within this of the truth (rpm): the records' resolution.
+const STEP_FOLLOW_TOL_RPM: f64 = 0.01;
+/// … from this many records after the first record that shows the step.
+const STEP_FOLLOW_DAYS: usize = 2;
+
+#[test]
+fn unflagged_axial_torque_step_is_detected_and_followed() {
+    // A spin-down torque of 0.1 rpm/day that steps to 0.25 rpm/day on day 8 (the size of
+    // the spin-down-rate steps that unflagged events cause), records rounded to 0.01 rpm.
+    let m = model(4);
+    let iz = m.inertia_kg_m2[2];
+    let torque = |rpm_per_day: f64| -iz * rpm_per_day * RPM_TO_RAD_S / DAY_S;
+    let step_day = 8;
+    let days = 16;
+    let (records, truth) = records_with_torques(
+        &m,
+        [-0.9, 300.0, 0.8e-6],
+        |d| {
+            let level = if d < step_day { 0.1 } else { 0.25 };
+            [0.0, 0.0, torque(level)]
+        },
+        days,
+    );
+    let f = Filter {
+        model: &m,
+        prior: FilterPrior::for_model(&m),
+        hyper: quiet_level_hyper(),
+    };
+    let pass = f.run(&records).unwrap();
+    // Record step_day + 1 is the first to show the step.
+    let first = step_day + 1;
+    let detected: Vec<usize> = (0..days).filter(|&i| pass[i].1.axial_step).collect();
+    assert!(
+        detected.contains(&first),
+        "the step showing on record {first} was not detected (detections {detected:?})"
+    );
+    for i in first + STEP_FOLLOW_DAYS..days - 1 {
+        let fc = f.forecast(&pass[i].0, &[records[i + 1].date]).unwrap()[0];
+        let err_rpm = (fc.w_rad_s - truth[i + 1].spin_rate_rad_s).abs() / RPM_TO_RAD_S;
+        assert!(
+            err_rpm < STEP_FOLLOW_TOL_RPM,
+            "one-day W forecast from record {i} is {err_rpm:.4} rpm off"
+        );
+    }
+}
+
+/// On records without steps the gate fires on at most this fraction of the scored records
+/// (its false-alarm probability is 1 % for Gaussian innovations; the rounding is uniform).
+const QUIET_DETECTION_FRACTION_MAX: f64 = 0.05;
+
+#[test]
+fn quiet_records_seldom_trigger_the_step_gate() {
+    // A spin-down torque whose level random-walks by 0.003 rpm/day per day (the quiet
+    // level of the hyperparameters), records rounded to 0.01 rpm.
+    let m = model(4);
+    let iz = m.inertia_kg_m2[2];
+    let (mut detections, mut scored) = (0, 0);
+    for seed in 1..=3 {
+        let mut g = Gauss(seed);
+        let mut level = 0.1;
+        let levels: Vec<f64> = (0..20)
+            .map(|_| {
+                level += 0.003 * g.normal();
+                level
+            })
+            .collect();
+        let (records, _) = records_with_torques(
+            &m,
+            [-0.9, 300.0, 0.8e-6],
+            |d| [0.0, 0.0, -iz * levels[d] * RPM_TO_RAD_S / DAY_S],
+            levels.len(),
+        );
+        let f = Filter {
+            model: &m,
+            prior: FilterPrior::for_model(&m),
+            hyper: quiet_level_hyper(),
+        };
+        for (_, innovation) in f.run(&records).unwrap().iter().skip(1) {
+            scored += 1;
+            detections += usize::from(innovation.axial_step);
+        }
+    }
+    let frac = detections as f64 / scored as f64;
+    assert!(
+        frac <= QUIET_DETECTION_FRACTION_MAX,
+        "the gate fired on {detections} of {scored} quiet records"
+    );
 }
