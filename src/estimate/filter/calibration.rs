@@ -20,9 +20,10 @@
 //! on the 90 % region — the 90 % cone for the axis, ±1.645 σ for W — and 0 when the record
 //! is inside without it; the variance of lead k is the ⌈0.9 (n + 1)⌉-th smallest vᵢ of the
 //! n past forecasts of that lead. A lead with fewer than [`CALIBRATION_MIN_SAMPLES`] takes
-//! the nearest shorter lead's variance × (k/k₀)² (an unknown constant drift rate's
-//! growth), and the variance never decreases with the lead. With exchangeable errors the
-//! region holds ≥ 90 % of the next record. The past forecasts are those of the chosen
+//! the nearest shorter lead's variance × (k/k₀)³ ([`MISSED_VARIANCE_GROWTH_EXPONENT`]: a
+//! torque that changes in steps at random times is a random walk, and the axis and W it
+//! drives are its integral, whose variance grows as k³), and the variance never decreases
+//! with the lead. With exchangeable errors the region holds ≥ 90 % of the next record. The past forecasts are those of the chosen
 //! hyperparameters from every record of the history to every later record of the history
 //! within [`CALIBRATION_HORIZON_DAYS`] that no manoeuvre separates — only records strictly
 //! before the prediction's start. The covariance changes, never the mean.
@@ -30,6 +31,7 @@
 //! Pure: no IO, no async.
 
 use super::uncertainty::probability_inside_circle;
+use chrono::NaiveDate;
 use serde::Serialize;
 
 /// Longest lead (days) of the past forecasts the factors are learned from (the forecast
@@ -42,6 +44,15 @@ pub const CALIBRATION_MIN_SAMPLES: usize = 10;
 
 /// Probability of the region the factors calibrate.
 pub const CALIBRATED_PROBABILITY: f64 = 0.9;
+
+/// Exponent b of the growth (k/k₀)^b of the added variance from lead k₀ to a longer lead k
+/// without past forecasts enough of its own. What the filter's covariance misses is the
+/// change of the unmodelled torque beyond its Gauss–Markov model (a constant torque error
+/// is in the parameters' covariance): steps at random times, a compound-Poisson random
+/// walk whose variance grows as t; the axis and W errors are its integral over the lead
+/// (Δα̇ ∝ N⊥/(I_z W), ΔẆ = N_z/I_z), an integrated random walk, whose variance grows as k³
+/// (the law of the filter's own process noise on the axis and W, Q_yy = q s sᵀ/3).
+pub const MISSED_VARIANCE_GROWTH_EXPONENT: i32 = 3;
 
 /// Range of the bisection on an axis variance vᵢ (rad²): σ from 1e-7 to 0.3 rad.
 const AXIS_VARIANCE_RANGE_RAD2: (f64, f64) = (1e-14, 0.1);
@@ -59,6 +70,8 @@ const NORMAL_QUANTILE_90: f64 = 1.644_853_627;
 pub struct AxisErrorSample {
     /// Lead (days).
     pub lead_days: i64,
+    /// Date of the record forecast (the forecast's start is `lead_days` before it).
+    pub target_date: NaiveDate,
     /// Recorded − predicted axis (east, north), rad.
     pub error_rad: [f64; 2],
     /// Predicted covariance P (rad²).
@@ -72,6 +85,8 @@ pub struct AxisErrorSample {
 pub struct SpinRateErrorSample {
     /// Lead (days).
     pub lead_days: i64,
+    /// Date of the record forecast.
+    pub target_date: NaiveDate,
     /// Recorded − predicted W (rpm).
     pub error_rpm: f64,
     /// Predicted variance (rpm²).
@@ -83,8 +98,9 @@ pub struct SpinRateErrorSample {
 impl AxisErrorSample {
     /// The variance v ≥ 0 (rad²) that, added isotropically to P + R, puts the recorded axis
     /// on the 90 % cone; 0 when it is inside without: P(|x| ≤ θ) under P + R + v I falls
-    /// as v grows, so by bisection on ln v.
-    fn added_variance(&self) -> f64 {
+    /// as v grows, so by bisection on ln v. The record lies inside the 90 % cone of
+    /// P + R + a I exactly when a ≥ this v.
+    pub fn added_variance(&self) -> f64 {
         let theta = self.error_rad[0].hypot(self.error_rad[1]);
         let p = &self.predicted_cov_rad2;
         let r = &self.record_cov_rad2;
@@ -122,7 +138,7 @@ impl AxisErrorSample {
 
 impl SpinRateErrorSample {
     /// The variance v ≥ 0 (rpm²) at which |ΔW| = 1.645 σ of P + R + v; 0 when inside.
-    fn added_variance(&self) -> f64 {
+    pub fn added_variance(&self) -> f64 {
         let needed = (self.error_rpm / NORMAL_QUANTILE_90).powi(2)
             - self.predicted_var_rpm2
             - self.record_var_rpm2;
@@ -150,7 +166,7 @@ fn lead_variances(samples: &[(i64, f64)]) -> LeadVariances {
             last_own = Some((k, v));
             v
         } else if let Some((k0, v0)) = last_own {
-            v0 * (k as f64 / k0 as f64).powi(2)
+            v0 * (k as f64 / k0 as f64).powi(MISSED_VARIANCE_GROWTH_EXPONENT)
         } else {
             0.0
         };
@@ -184,7 +200,7 @@ impl LeadVariances {
     };
 
     /// The variance at a lead of `lead_days` (leads below 1 use lead 1's; beyond the
-    /// horizon the horizon's × (k/horizon)²).
+    /// horizon the horizon's × (k/horizon)³, [`MISSED_VARIANCE_GROWTH_EXPONENT`]).
     pub fn at(&self, lead_days: i64) -> f64 {
         let Some(&last) = self.by_lead.last() else {
             return 0.0;
@@ -195,7 +211,9 @@ impl LeadVariances {
             .and_then(|i| self.by_lead.get(i))
         {
             Some(&v) => v,
-            None => last * (k as f64 / self.by_lead.len() as f64).powi(2),
+            None => {
+                last * (k as f64 / self.by_lead.len() as f64).powi(MISSED_VARIANCE_GROWTH_EXPONENT)
+            }
         }
     }
 }
@@ -216,6 +234,25 @@ pub fn spin_rate_variances(samples: &[SpinRateErrorSample]) -> LeadVariances {
         .map(|s| (s.lead_days, s.added_variance()))
         .collect();
     lead_variances(&v)
+}
+
+/// The past forecast errors a calibration is learned from.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PastForecastErrors {
+    /// Axis errors.
+    pub axis: Vec<AxisErrorSample>,
+    /// W errors.
+    pub spin_rate: Vec<SpinRateErrorSample>,
+}
+
+impl PastForecastErrors {
+    /// The variances to add to a forecast's covariance, learned from these errors.
+    pub fn calibration(&self) -> CovarianceCalibration {
+        CovarianceCalibration {
+            axis: axis_variances(&self.axis),
+            spin_rate: spin_rate_variances(&self.spin_rate),
+        }
+    }
 }
 
 /// The variances added to a forecast's covariance.
@@ -242,6 +279,15 @@ mod tests {
     /// Tolerance on a recovered added variance (relative): the stratified samples'
     /// discretisation of the 80 % quantile plus the bisection.
     const VARIANCE_REL_TOL: f64 = 0.05;
+
+    /// Tolerance on a fraction of stratified samples inside a region: the conformal rank
+    /// ⌈0.9 (n + 1)⌉ of n = 200 and the stratification's 1/200 steps.
+    const COVERAGE_TOL: f64 = 0.02;
+
+    /// The `d`-th day of a sample sequence.
+    fn day(d: i64) -> NaiveDate {
+        NaiveDate::from_ymd_opt(2000, 1, 1).unwrap() + chrono::Duration::days(d)
+    }
 
     /// Standard-normal quantile by bisection on [`normal_cdf`].
     fn normal_quantile(p: f64) -> f64 {
@@ -275,12 +321,14 @@ mod tests {
                 for p in [1e-3, 1e-9] {
                     axis.push(AxisErrorSample {
                         lead_days: k,
+                        target_date: day(j as i64 + k),
                         error_rad: [radius, 0.0],
                         predicted_cov_rad2: [[p, 0.0], [0.0, p]],
                         record_cov_rad2: [[1e-14, 0.0], [0.0, 1e-14]],
                     });
                     w.push(SpinRateErrorSample {
                         lead_days: k,
+                        target_date: day(j as i64 + k),
                         error_rpm: dw,
                         predicted_var_rpm2: p,
                         record_var_rpm2: 0.0,
@@ -307,7 +355,7 @@ mod tests {
                 "{k}: {s:?}"
             );
         }
-        assert!((a.at(14) / (4.0 * a.at(7)) - 1.0).abs() < 1e-12);
+        assert!((a.at(14) / (8.0 * a.at(7)) - 1.0).abs() < 1e-12);
     }
 
     #[test]
@@ -316,6 +364,7 @@ mod tests {
         let r90 = (-2.0 * 0.1f64.ln()).sqrt() * p.sqrt();
         let inside = AxisErrorSample {
             lead_days: 1,
+            target_date: day(1),
             error_rad: [0.9 * r90, 0.0],
             predicted_cov_rad2: [[p, 0.0], [0.0, p]],
             record_cov_rad2: [[0.0, 0.0], [0.0, 0.0]],
@@ -329,6 +378,7 @@ mod tests {
         assert!((outside.added_variance() / (3.0 * p) - 1.0).abs() < 1e-3);
         let w = SpinRateErrorSample {
             lead_days: 1,
+            target_date: day(1),
             error_rpm: 2.0 * NORMAL_QUANTILE_90 * 0.01,
             predicted_var_rpm2: 1e-4,
             record_var_rpm2: 0.0,
@@ -339,5 +389,46 @@ mod tests {
             0.0,
             "below the minimum: 0"
         );
+    }
+
+    #[test]
+    fn a_lead_without_samples_of_its_own_grows_as_an_integrated_random_walk() {
+        // A torque random-walking from the forecast's start: the axis error's variance is
+        // v₁ k³. Only lead 1 has past forecasts enough (n = 200, stratified as above); the
+        // longer leads have 3 each (below the minimum). The variance extrapolated to lead k
+        // must then hold 90 % of lead k's errors of that law (stratified, n = 200).
+        let v1 = 1e-6;
+        let r90 = |v: f64| (-2.0 * 0.1f64.ln() * v).sqrt();
+        let stratified = |k: i64, n: usize| -> Vec<AxisErrorSample> {
+            let v = v1 * (k * k * k) as f64;
+            (0..n)
+                .map(|j| {
+                    let u = (j as f64 + 0.5) / n as f64;
+                    AxisErrorSample {
+                        lead_days: k,
+                        target_date: day(j as i64 + k),
+                        error_rad: [(v * -2.0 * (1.0 - u).ln()).sqrt(), 0.0],
+                        predicted_cov_rad2: [[1e-12, 0.0], [0.0, 1e-12]],
+                        record_cov_rad2: [[0.0, 0.0], [0.0, 0.0]],
+                    }
+                })
+                .collect()
+        };
+        let mut past = stratified(1, 200);
+        for k in 2..=7 {
+            past.extend(stratified(k, 3));
+        }
+        let a = axis_variances(&past);
+        for k in 2..=7 {
+            let held = stratified(k, 200)
+                .iter()
+                .filter(|s| s.error_rad[0] <= r90(a.at(k) + 1e-12))
+                .count() as f64
+                / 200.0;
+            assert!(
+                (held - CALIBRATED_PROBABILITY).abs() <= COVERAGE_TOL,
+                "lead {k}: {held} ({a:?})"
+            );
+        }
     }
 }

@@ -3,8 +3,8 @@
 //! (the `filter` model of [`crate::model`] wraps it; [`crate::evaluate`] scores it).
 
 use super::calibration::{
-    AxisErrorSample, CALIBRATION_HORIZON_DAYS, CovarianceCalibration, SpinRateErrorSample,
-    axis_variances, spin_rate_variances,
+    AxisErrorSample, CALIBRATION_HORIZON_DAYS, CovarianceCalibration, PastForecastErrors,
+    SpinRateErrorSample,
 };
 use super::{
     Filter, FilterPrior, FilterState, ForecastState, HyperparameterGrid, Hyperparameters,
@@ -201,7 +201,9 @@ impl FilterPredictor {
         let (best, reason) = self.select_candidate(&ends);
         let hyper = candidates[best];
         let start = ends[best].clone();
-        let calibration = self.calibration(best, history.records().len(), work)?;
+        let calibration = self
+            .past_errors(best, history.records().len(), work)?
+            .calibration();
         let mut states = self.filter(hyper).forecast(&start, dates)?;
         for s in &mut states {
             let lead_days = (s.date - start.date).num_days();
@@ -249,17 +251,33 @@ impl FilterPredictor {
         (best, "largest one-step predictive likelihood".to_string())
     }
 
-    /// The variances added to candidate `c`'s forecast covariance, learned to its forecasts from each of the
-    /// first `n` records seen (the history's) to the later ones among them, up to
-    /// [`CALIBRATION_HORIZON_DAYS`] ahead and not across a manoeuvre: errors of records
-    /// strictly before the prediction's start only. The passes must cover those records
-    /// ([`Self::states_at_end`] of the same history).
-    fn calibration(
+    /// The past forecast errors the covariance of a forecast from the last record of
+    /// `history` is calibrated with ([`super::calibration`]): those of the candidate the
+    /// forecast uses.
+    pub fn past_forecast_errors(
+        &self,
+        history: &History,
+        work: &Work,
+    ) -> Result<PastForecastErrors, EstimateError> {
+        if history.records().is_empty() {
+            return Ok(PastForecastErrors::default());
+        }
+        let ends = self.states_at_end(history, work)?;
+        let (best, _) = self.select_candidate(&ends);
+        self.past_errors(best, history.records().len(), work)
+    }
+
+    /// Candidate `c`'s forecast errors from each of the first `n` records seen (the
+    /// history's) to the later ones among them, up to [`CALIBRATION_HORIZON_DAYS`] ahead
+    /// and not across a manoeuvre: errors of records strictly before the prediction's
+    /// start only. The passes must cover those records ([`Self::states_at_end`] of the
+    /// same history).
+    fn past_errors(
         &self,
         c: usize,
         n: usize,
         work: &Work,
-    ) -> Result<CovarianceCalibration, EstimateError> {
+    ) -> Result<PastForecastErrors, EstimateError> {
         let hyper = self.grid.candidates()[c];
         let f = self.filter(hyper);
         let mut guard = self
@@ -303,6 +321,7 @@ impl FilterPredictor {
                 let noise = f.measurement_covariance(s.delta_rad);
                 axis.push(AxisErrorSample {
                     lead_days: lead,
+                    target_date: r.date,
                     error_rad: axis_offset_rad(s.alpha_rad, s.delta_rad, r),
                     predicted_cov_rad2: s.axis_cov_rad2,
                     record_cov_rad2: [
@@ -312,16 +331,14 @@ impl FilterPredictor {
                 });
                 spin_rate.push(SpinRateErrorSample {
                     lead_days: lead,
+                    target_date: r.date,
                     error_rpm: r.w_rpm - rpm_from_rad_s(s.w_rad_s),
                     predicted_var_rpm2: s.w_var_rpm2,
                     record_var_rpm2: rpm_from_rad_s(rpm_from_rad_s(noise[(2, 2)])),
                 });
             }
         }
-        Ok(CovarianceCalibration {
-            axis: axis_variances(&axis),
-            spin_rate: spin_rate_variances(&spin_rate),
-        })
+        Ok(PastForecastErrors { axis, spin_rate })
     }
 
     /// The measurement-noise covariance of a record at declination `delta_rad` under
