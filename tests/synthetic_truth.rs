@@ -681,8 +681,8 @@ const COVERAGE_90_BAND: (f64, f64) = (0.85, 0.95);
 const MANY_SEEDS_BEYOND_3_SIGMA_ALLOWED: usize = 1;
 
 #[test]
-// Measured (test profile, two threads, 445 s): the 90 % axis cones hold 0.870 and the W
-// intervals 0.907 of 3 220 forecasts; 1 of 60 estimates beyond 3σ (κ on seed 1, z = −5.65:
+// Measured (release, two threads, 232 s): the 90 % axis cones hold 0.900 and the W
+// intervals 0.926 of 3 220 forecasts; 1 of 60 estimates beyond 3σ (κ on seed 1, z = −5.65:
 // the never-reverting random walk is partly taken for κ's slowly turning torque).
 #[ignore = "20 seeds × 30 days of the full-propagator truth with the filter's own hyperparameter selection, ~7 min in the test profile: `cargo test --test synthetic_truth val_synthetic_truth_many_seeds -- --ignored --nocapture`"]
 fn val_synthetic_truth_many_seeds() {
