@@ -171,6 +171,8 @@ pub async fn run_async(
     work: &crate::work::Work,
 ) -> Result<crate::store::jobs::Job, NightlyCliError> {
     let settings = JobSettings::from_args(args.jobs)?;
+    // The job runs alone in this process: every core unless set.
+    crate::model::set_filter_threads(settings.compute_threads_or(1));
     let db = args.db.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_DB));
     let open_err = |message: String| NightlyCliError::Open {
         path: db.display().to_string(),
@@ -231,6 +233,8 @@ pub async fn run_on_file(
 ) -> Result<FileJob, NightlyCliError> {
     use crate::store::{OnConflict, SpaceWeatherDay, Store};
     let settings = JobSettings::from_args(args.jobs)?;
+    // The job runs alone in this process: every core unless set.
+    crate::model::set_filter_threads(settings.compute_threads_or(1));
     let name = match (&args.satellite, &args.satellite_file) {
         (Some(name), _) => name.clone(),
         (None, Some(path)) => super::source::read_satellite_json(path)?.name,

@@ -113,6 +113,10 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
     })?;
     tracing::info!(%addr, db = %settings.db.display(), "spinaxis serving");
     let jobs_settings = settings.jobs.clone();
+    // Each of the slots of long computations gets its share of the cores.
+    crate::model::set_filter_threads(
+        jobs_settings.compute_threads_or(crate::api::simulations::MAX_CONCURRENT_SIMULATIONS),
+    );
     let state = AppState::new(store.clone(), settings);
     let work_jobs = state.work_jobs.clone();
     // The scheduler's runs share the request paths' slots and stop at shutdown too.

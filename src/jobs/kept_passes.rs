@@ -66,16 +66,13 @@ impl KeptPasses {
         }
     }
 
-    /// Stores the filter's passes when they differ from those read.
+    /// Stores the filter's passes when they differ from those read (new records, or
+    /// forecasts computed or extended from their states).
     pub async fn save(self, store: &Store, satellite: &Satellite) {
         let Some(now) = self.filter.snapshot() else {
             return;
         };
-        if self
-            .stored
-            .as_ref()
-            .is_some_and(|s| s.records == now.records)
-        {
+        if self.stored.as_ref() == Some(&now) {
             return;
         }
         if let Err(e) = store

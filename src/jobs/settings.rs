@@ -9,6 +9,7 @@
 //! | `--products-dir` | `SPINAXIS_PRODUCTS_DIR` | `products` | where the AEM/CSV products are written |
 //! | `--nightly-horizon-days` | `SPINAXIS_NIGHTLY_HORIZON_DAYS` | 7 | forecast days past the latest record |
 //! | `--nightly-history-days` | `SPINAXIS_NIGHTLY_HISTORY_DAYS` | 30 | recent history the runs and data checks cover |
+//! | `--compute-threads` | `SPINAXIS_COMPUTE_THREADS` | cores ÷ slots (`serve`), cores (`nightly`) | threads one long computation's `filter` uses |
 
 use std::path::PathBuf;
 
@@ -41,6 +42,12 @@ pub struct JobArgs {
     /// forecasts scored best (combined until a model has 10 scored forecast days).
     #[arg(long, env = "SPINAXIS_NIGHTLY_MODEL")]
     pub nightly_model: Option<crate::model::ModelKind>,
+    /// Threads one long computation (a nightly job, a run, an evaluation) may use for the
+    /// filter's candidates and past forecasts (1–256). Default: in `serve`, the cores
+    /// divided by the slots of long computations that run side by side (at least 1); in
+    /// `nightly`, every core. The results do not depend on it.
+    #[arg(long, env = "SPINAXIS_COMPUTE_THREADS")]
+    pub compute_threads: Option<u32>,
 }
 
 /// A nightly setting that failed validation.
@@ -70,6 +77,9 @@ pub struct JobSettings {
     pub scheduler_enabled: bool,
     /// The job's configuration.
     pub config: NightlyConfig,
+    /// Threads one long computation may use (`None`: the command's default,
+    /// [`JobSettings::compute_threads_or`]).
+    pub compute_threads: Option<usize>,
 }
 
 impl JobSettings {
@@ -90,7 +100,17 @@ impl JobSettings {
                 allowed: "[1, 3660]",
             });
         }
+        if let Some(t) = args.compute_threads
+            && !(1..=256).contains(&t)
+        {
+            return Err(JobSettingsError::OutOfRange {
+                name: "compute-threads",
+                value: t,
+                allowed: "[1, 256]",
+            });
+        }
         Ok(JobSettings {
+            compute_threads: args.compute_threads.map(|t| t as usize),
             schedule,
             scheduler_enabled: !args.no_scheduler,
             config: NightlyConfig {
@@ -107,6 +127,16 @@ impl JobSettings {
     }
 }
 
+impl JobSettings {
+    /// The threads one long computation may use: the setting, or with none, the machine's
+    /// cores divided among `slots` computations running side by side (at least 1).
+    pub fn compute_threads_or(&self, slots: usize) -> usize {
+        self.compute_threads.unwrap_or_else(|| {
+            (crate::estimate::filter::predictor::available_threads() / slots.max(1)).max(1)
+        })
+    }
+}
+
 /// For tests and embedding: 02:00 UTC, scheduler enabled, products kept in the database
 /// only (no output directory).
 impl Default for JobSettings {
@@ -117,6 +147,7 @@ impl Default for JobSettings {
             ),
             scheduler_enabled: true,
             config: NightlyConfig::default(),
+            compute_threads: None,
         }
     }
 }

@@ -13,6 +13,7 @@ use crate::units::rpm_from_rad_s;
 use crate::work::Work;
 use chrono::NaiveDate;
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 
 /// Most satellites whose filter passes the process keeps (the least recently used goes).
@@ -30,6 +31,32 @@ type SharedFilters = Mutex<(u64, HashMap<String, (u64, Arc<FilterPredictor>)>)>;
 fn shared_filters() -> &'static SharedFilters {
     static FILTERS: OnceLock<SharedFilters> = OnceLock::new();
     FILTERS.get_or_init(|| Mutex::new((0, HashMap::new())))
+}
+
+/// The most threads one prediction of a shared filter uses; 0: the machine's.
+static FILTER_THREADS: AtomicUsize = AtomicUsize::new(0);
+
+/// Sets the most threads one prediction of the process's filters uses (the candidates'
+/// passes and the past forecasts are split over them; at least 1): the thread budget of
+/// one long computation, so that the computations running side by side in the server's
+/// slots share the cores instead of each taking all of them. The results do not depend
+/// on it. Default: every core ([`crate::estimate::filter::predictor::available_threads`]).
+pub fn set_filter_threads(threads: usize) {
+    FILTER_THREADS.store(threads.max(1), Ordering::Relaxed);
+    let guard = shared_filters()
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
+    for (_, f) in guard.1.values() {
+        f.set_threads(threads);
+    }
+}
+
+/// The thread budget of one prediction of the process's filters ([`set_filter_threads`]).
+pub fn filter_threads() -> usize {
+    match FILTER_THREADS.load(Ordering::Relaxed) {
+        0 => crate::estimate::filter::predictor::available_threads(),
+        n => n,
+    }
 }
 
 /// The process's filter for the satellite of `context` (built on first use); the one that
@@ -62,6 +89,7 @@ pub fn shared_filter(context: &ModelContext) -> Result<Arc<FilterPredictor>, Mod
         context.field_degree,
     )?;
     let f = Arc::new(FilterPredictor::new(model));
+    f.set_threads(filter_threads());
     if map.len() >= SHARED_FILTERS_MAX
         && let Some(oldest) = map
             .iter()

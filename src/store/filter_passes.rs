@@ -18,20 +18,25 @@
 //! `u32` count k of pre-manoeuvre parameter triples and 3k f64); then, per candidate, a
 //! `u32` count m ≤ n of forecast entries, each a `u8` (1: present) followed, if present,
 //! by a `u32` day count and that many forecast states (date `i32`, α, δ, W, the 2 × 2
-//! axis covariance row by row, the W variance, as f64).
+//! axis covariance row by row, the W variance, as f64) and the filter state on the last
+//! day (encoded as the pass states); then, per candidate, a `u32` count m ≤ n of
+//! calibration entries, each a `u8` (1: present) followed, if present, by the axis and
+//! then the W lead variances, each a `u32` count, that many f64 and the `u32` sample
+//! count.
 
 use chrono::{Datelike, NaiveDate};
 use sha2::{Digest, Sha256};
 
 use super::{Store, StoreError, StoreResult, satellite_id};
 use crate::domain::{DailyRecord, OrbitalElementsDeg};
-use crate::estimate::filter::predictor::PassSnapshot;
+use crate::estimate::filter::calibration::{CovarianceCalibration, LeadVariances};
+use crate::estimate::filter::predictor::{KeptForecast, PassSnapshot};
 use crate::estimate::filter::{FilterState, ForecastState, STATE_DIM, StateCovariance};
 use crate::physics::torques::SpinState;
 
 /// Version of the encoding and of the pass bookkeeping; part of the fingerprint, so that a
 /// row written by another version is never decoded as this one.
-pub const FILTER_PASSES_FORMAT: u32 = 2;
+pub const FILTER_PASSES_FORMAT: u32 = 3;
 
 /// The stored fingerprint of a filter's passes: SHA-256 (hex) of the encoding version and
 /// the filter's own fingerprint.
@@ -105,6 +110,29 @@ fn len_u32(n: usize) -> u32 {
     u32::try_from(n).unwrap_or(u32::MAX)
 }
 
+fn put_state(out: &mut Vec<u8>, s: &FilterState) {
+    put_date(out, s.date);
+    put_f64(out, s.spin.alpha_rad);
+    put_f64(out, s.spin.delta_rad);
+    put_f64(out, s.spin.spin_rate_rad_s);
+    for p in s.parameters {
+        put_f64(out, p);
+    }
+    for i in 0..STATE_DIM {
+        for j in i..STATE_DIM {
+            put_f64(out, s.covariance[(i, j)]);
+        }
+    }
+    put_f64(out, s.log_likelihood);
+    put_u32(out, len_u32(s.scored_updates));
+    put_u32(out, len_u32(s.pre_manoeuvre_parameters.len()));
+    for p in &s.pre_manoeuvre_parameters {
+        for x in p {
+            put_f64(out, *x);
+        }
+    }
+}
+
 /// The binary encoding of `passes` (module notes).
 pub fn encode(passes: &PassSnapshot) -> Vec<u8> {
     let n = passes.records.len();
@@ -139,26 +167,7 @@ pub fn encode(passes: &PassSnapshot) -> Vec<u8> {
     }
     for states in &passes.states {
         for s in states {
-            put_date(&mut out, s.date);
-            put_f64(&mut out, s.spin.alpha_rad);
-            put_f64(&mut out, s.spin.delta_rad);
-            put_f64(&mut out, s.spin.spin_rate_rad_s);
-            for p in s.parameters {
-                put_f64(&mut out, p);
-            }
-            for i in 0..STATE_DIM {
-                for j in i..STATE_DIM {
-                    put_f64(&mut out, s.covariance[(i, j)]);
-                }
-            }
-            put_f64(&mut out, s.log_likelihood);
-            put_u32(&mut out, len_u32(s.scored_updates));
-            put_u32(&mut out, len_u32(s.pre_manoeuvre_parameters.len()));
-            for p in &s.pre_manoeuvre_parameters {
-                for x in p {
-                    put_f64(&mut out, *x);
-                }
-            }
+            put_state(&mut out, s);
         }
     }
     for forecasts in &passes.forecasts {
@@ -166,10 +175,10 @@ pub fn encode(passes: &PassSnapshot) -> Vec<u8> {
         for f in forecasts {
             match f {
                 None => out.push(0),
-                Some(days) => {
+                Some(kept) => {
                     out.push(1);
-                    put_u32(&mut out, len_u32(days.len()));
-                    for s in days {
+                    put_u32(&mut out, len_u32(kept.days.len()));
+                    for s in &kept.days {
                         put_date(&mut out, s.date);
                         for x in [
                             s.alpha_rad,
@@ -183,6 +192,25 @@ pub fn encode(passes: &PassSnapshot) -> Vec<u8> {
                         ] {
                             put_f64(&mut out, x);
                         }
+                    }
+                    put_state(&mut out, &kept.end);
+                }
+            }
+        }
+    }
+    for calibrations in &passes.calibrations {
+        put_u32(&mut out, len_u32(calibrations.len()));
+        for k in calibrations {
+            match k {
+                None => out.push(0),
+                Some(k) => {
+                    out.push(1);
+                    for v in [&k.axis, &k.spin_rate] {
+                        put_u32(&mut out, len_u32(v.by_lead.len()));
+                        for x in &v.by_lead {
+                            put_f64(&mut out, *x);
+                        }
+                        put_u32(&mut out, len_u32(v.samples));
                     }
                 }
             }
@@ -224,6 +252,43 @@ impl Reader<'_> {
         let d = i32::from_le_bytes(self.take::<4>()?);
         NaiveDate::from_num_days_from_ce_opt(d)
             .ok_or_else(|| StoreError::Corrupt(format!("filter passes: day number {d}")))
+    }
+
+    fn state(&mut self) -> StoreResult<FilterState> {
+        let date = self.date()?;
+        let spin = SpinState {
+            alpha_rad: self.f64()?,
+            delta_rad: self.f64()?,
+            spin_rate_rad_s: self.f64()?,
+        };
+        let mut parameters = [0.0; 6];
+        for p in &mut parameters {
+            *p = self.f64()?;
+        }
+        let mut covariance = StateCovariance::zeros();
+        for i in 0..STATE_DIM {
+            for j in i..STATE_DIM {
+                let v = self.f64()?;
+                covariance[(i, j)] = v;
+                covariance[(j, i)] = v;
+            }
+        }
+        let log_likelihood = self.f64()?;
+        let scored_updates = self.u32()? as usize;
+        let k = self.count(24)?;
+        let mut pre_manoeuvre_parameters = Vec::with_capacity(k);
+        for _ in 0..k {
+            pre_manoeuvre_parameters.push([self.f64()?, self.f64()?, self.f64()?]);
+        }
+        Ok(FilterState {
+            date,
+            spin,
+            parameters,
+            covariance,
+            log_likelihood,
+            scored_updates,
+            pre_manoeuvre_parameters,
+        })
     }
 
     /// A count that must fit in what is left (each item at least `min_bytes`).
@@ -285,40 +350,7 @@ pub fn decode(bytes: &[u8]) -> StoreResult<PassSnapshot> {
     for _ in 0..c {
         let mut pass = Vec::with_capacity(n);
         for _ in 0..n {
-            let date = r.date()?;
-            let spin = SpinState {
-                alpha_rad: r.f64()?,
-                delta_rad: r.f64()?,
-                spin_rate_rad_s: r.f64()?,
-            };
-            let mut parameters = [0.0; 6];
-            for p in &mut parameters {
-                *p = r.f64()?;
-            }
-            let mut covariance = StateCovariance::zeros();
-            for i in 0..STATE_DIM {
-                for j in i..STATE_DIM {
-                    let v = r.f64()?;
-                    covariance[(i, j)] = v;
-                    covariance[(j, i)] = v;
-                }
-            }
-            let log_likelihood = r.f64()?;
-            let scored_updates = r.u32()? as usize;
-            let k = r.count(24)?;
-            let mut pre_manoeuvre_parameters = Vec::with_capacity(k);
-            for _ in 0..k {
-                pre_manoeuvre_parameters.push([r.f64()?, r.f64()?, r.f64()?]);
-            }
-            pass.push(FilterState {
-                date,
-                spin,
-                parameters,
-                covariance,
-                log_likelihood,
-                scored_updates,
-                pre_manoeuvre_parameters,
-            });
+            pass.push(r.state()?);
         }
         states.push(pass);
     }
@@ -350,7 +382,10 @@ pub fn decode(bytes: &[u8]) -> StoreResult<PassSnapshot> {
                             w_var_rpm2: r.f64()?,
                         });
                     }
-                    Some(days)
+                    Some(KeptForecast {
+                        days,
+                        end: r.state()?,
+                    })
                 }
                 other => {
                     return Err(StoreError::Corrupt(format!(
@@ -360,6 +395,43 @@ pub fn decode(bytes: &[u8]) -> StoreResult<PassSnapshot> {
             });
         }
         forecasts.push(entries);
+    }
+    let mut calibrations = Vec::with_capacity(c);
+    for _ in 0..c {
+        let m = r.count(1)?;
+        if m > n {
+            return Err(StoreError::Corrupt(format!(
+                "filter passes: {m} calibration entries for {n} records"
+            )));
+        }
+        let mut entries = Vec::with_capacity(m);
+        for _ in 0..m {
+            entries.push(match r.u8()? {
+                0 => None,
+                1 => {
+                    let mut lead_variances = || -> StoreResult<LeadVariances> {
+                        let k = r.count(8)?;
+                        let mut by_lead = Vec::with_capacity(k);
+                        for _ in 0..k {
+                            by_lead.push(r.f64()?);
+                        }
+                        Ok(LeadVariances {
+                            by_lead,
+                            samples: r.u32()? as usize,
+                        })
+                    };
+                    let axis = lead_variances()?;
+                    let spin_rate = lead_variances()?;
+                    Some(CovarianceCalibration { axis, spin_rate })
+                }
+                other => {
+                    return Err(StoreError::Corrupt(format!(
+                        "filter passes: calibration entry flag {other:#x}"
+                    )));
+                }
+            });
+        }
+        calibrations.push(entries);
     }
     if r.at != bytes.len() {
         return Err(StoreError::Corrupt(format!(
@@ -371,6 +443,7 @@ pub fn decode(bytes: &[u8]) -> StoreResult<PassSnapshot> {
         records,
         states,
         forecasts,
+        calibrations,
     })
 }
 
@@ -428,6 +501,10 @@ mod tests {
             snapshot.forecasts.iter().flatten().any(Option::is_some),
             "the calibration's forecasts are kept with the passes"
         );
+        assert!(
+            snapshot.calibrations.iter().flatten().any(Option::is_some),
+            "and the calibrations"
+        );
         let decoded = decode(&encode(&snapshot)).unwrap();
         assert_eq!(decoded, snapshot);
         // A new process: restored, then extended by the sixth record.
@@ -478,12 +555,34 @@ mod tests {
             .enumerate()
             .find_map(|(c, f)| f.iter().position(Option::is_some).map(|i| (c, i)))
             .unwrap();
-        if let Some(days) = &mut forecast.forecasts[c][i] {
-            days[0].w_var_rpm2 *= 1.0 + 1e-15;
+        if let Some(kept) = &mut forecast.forecasts[c][i] {
+            kept.days[0].w_var_rpm2 *= 1.0 + 1e-15;
         }
         assert_eq!(
             b.restore(forecast),
             Err(SnapshotRefusal::RecomputedForecast {
+                candidate: c,
+                record: i
+            })
+        );
+        // A kept calibration the filter would not compute (the last, as after a change of
+        // the calibration's code).
+        let mut calibration = good.clone();
+        let (c, i) = calibration
+            .calibrations
+            .iter()
+            .enumerate()
+            .flat_map(|(c, k)| k.iter().enumerate().map(move |(i, x)| (c, i, x.is_some())))
+            .filter(|x| x.2)
+            .map(|(c, i, _)| (c, i))
+            .next_back()
+            .unwrap();
+        if let Some(k) = &mut calibration.calibrations[c][i] {
+            k.axis.samples += 1;
+        }
+        assert_eq!(
+            b.restore(calibration),
+            Err(SnapshotRefusal::RecomputedCalibration {
                 candidate: c,
                 record: i
             })

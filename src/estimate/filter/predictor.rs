@@ -8,7 +8,7 @@ use super::calibration::{
 };
 use super::{
     Filter, FilterPrior, FilterState, ForecastState, HyperparameterGrid, Hyperparameters,
-    axis_offset_rad,
+    axis_offset_rad, forecast_state,
 };
 use crate::domain::DailyRecord;
 use crate::estimate::{EstimateError, History, SatelliteModel};
@@ -18,16 +18,187 @@ use chrono::NaiveDate;
 use nalgebra::Matrix3;
 use serde::Serialize;
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 
 /// The passes of every candidate over the records seen so far: `states[c][i]` is
 /// candidate c's state after record i; `forecasts[c][i]`, once computed, candidate c's
-/// forecast from that state for each of the [`CALIBRATION_HORIZON_DAYS`] days after record
-/// i (it depends on the records up to i only).
+/// forecast from that state for every day after record i, at least
+/// [`CALIBRATION_HORIZON_DAYS`] (it depends on the records up to i only).
+/// `calibrations[c][k]`, once computed, candidate c's calibration for the history of the
+/// first k + 1 records ([`FilterPredictor::calibration`]; it depends on those records
+/// only).
 #[derive(Debug, Default)]
 struct Passes {
     records: Vec<DailyRecord>,
     states: Vec<Vec<FilterState>>,
-    forecasts: Vec<Vec<Option<Vec<ForecastState>>>>,
+    forecasts: Vec<Vec<Option<KeptForecast>>>,
+    calibrations: Vec<Vec<Option<CovarianceCalibration>>>,
+}
+
+/// A forecast kept with the passes: from a candidate's state after a record, the predicted
+/// state of every day after it (`days[k]` on the record's date + k + 1 days, each one
+/// prediction step of one day from the previous, as [`Filter::forecast`] steps) and the
+/// filter state on the last of them, from which it is extended when a later prediction
+/// reaches further. Any forecast from that state to days within `days` is therefore
+/// `days` itself, bit for bit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct KeptForecast {
+    /// The predicted state of each day after the start.
+    pub days: Vec<ForecastState>,
+    /// The filter state on the last day.
+    pub end: FilterState,
+}
+
+impl KeptForecast {
+    /// The forecast from `start` (`kept`: what is kept of it, if anything) extended to
+    /// cover `lead_days` days.
+    fn extended(
+        f: &Filter<'_>,
+        start: &FilterState,
+        kept: Option<KeptForecast>,
+        lead_days: usize,
+    ) -> Result<KeptForecast, EstimateError> {
+        let (mut days, mut end) = match kept {
+            Some(k) => (k.days, k.end),
+            None => (Vec::new(), start.clone()),
+        };
+        days.reserve(lead_days.saturating_sub(days.len()));
+        while days.len() < lead_days {
+            end = f.predict_step(&end, 1)?;
+            days.push(forecast_state(&end));
+        }
+        Ok(KeptForecast { days, end })
+    }
+}
+
+/// Days a kept forecast covers at least (the calibration's horizon).
+const KEPT_FORECAST_MIN_DAYS: usize = CALIBRATION_HORIZON_DAYS as usize;
+
+/// Computes `f(i)` for every i in `0..n` on at most `threads` threads (the calling thread
+/// among them; scoped, so none outlives the call), each taking the next index in turn, and
+/// returns the results in index order. `work` is checked before every index: a
+/// cancellation stops every thread at its next index ([`EstimateError::Cancelled`]). With
+/// an error, the threads stop taking indices and the error of the lowest failed index is
+/// returned. Each `f(i)` is computed exactly as it would be alone, so the results do not
+/// depend on `threads`.
+fn map_parallel<T, F>(n: usize, threads: usize, work: &Work, f: F) -> Result<Vec<T>, EstimateError>
+where
+    T: Send,
+    F: Fn(usize) -> Result<T, EstimateError> + Sync,
+{
+    let threads = threads.clamp(1, n.max(1));
+    if threads == 1 {
+        return (0..n)
+            .map(|i| {
+                work.check()?;
+                f(i)
+            })
+            .collect();
+    }
+    let next = AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
+    let worker = || {
+        let mut done: Vec<(usize, Result<T, EstimateError>)> = Vec::new();
+        loop {
+            if failed.load(Ordering::Relaxed) {
+                break;
+            }
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            if i >= n {
+                break;
+            }
+            let r = work
+                .check()
+                .map_err(EstimateError::from)
+                .and_then(|()| f(i));
+            if r.is_err() {
+                failed.store(true, Ordering::Relaxed);
+            }
+            done.push((i, r));
+        }
+        done
+    };
+    let mut done: Vec<(usize, Result<T, EstimateError>)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (1..threads).map(|_| scope.spawn(worker)).collect();
+        let mut all = worker();
+        for h in handles {
+            all.extend(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+        }
+        all
+    });
+    done.sort_by_key(|(i, _)| *i);
+    done.into_iter().map(|(_, r)| r).collect()
+}
+
+/// The threads of this machine (`std::thread::available_parallelism`, 1 when unknown).
+pub fn available_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// The later records among `records` that a forecast from record `i` is scored on by
+/// the calibration: up to [`CALIBRATION_HORIZON_DAYS`] after it and not across a
+/// manoeuvre.
+fn calibration_targets(records: &[DailyRecord], i: usize) -> Vec<usize> {
+    let ri = &records[i];
+    (i + 1..records.len())
+        .take_while(|&j| {
+            let r = &records[j];
+            (r.date - ri.date).num_days() <= CALIBRATION_HORIZON_DAYS && !r.attitude_manoeuvre
+        })
+        .filter(|&j| records[j].date > ri.date)
+        .collect()
+}
+
+/// The calibration of filter `f` for the history of the first `n` of `records`, from its
+/// kept forecasts `forecasts[i]` from each record i (a record without one adds no
+/// sample): the samples in record order, then the variances of
+/// [`super::calibration`].
+fn calibration_from(
+    f: &Filter<'_>,
+    records: &[DailyRecord],
+    forecasts: &[Option<KeptForecast>],
+    n: usize,
+) -> CovarianceCalibration {
+    let records = &records[..n.min(records.len())];
+    let mut axis = Vec::new();
+    let mut spin_rate = Vec::new();
+    for i in 0..records.len().saturating_sub(1) {
+        let ri = &records[i];
+        let targets = calibration_targets(records, i);
+        if targets.is_empty() {
+            continue;
+        }
+        let Some(fc) = forecasts.get(i).and_then(|k| k.as_ref()).map(|k| &k.days) else {
+            continue;
+        };
+        for j in targets {
+            let r = &records[j];
+            let lead = (r.date - ri.date).num_days();
+            let Some(s) = usize::try_from(lead - 1).ok().and_then(|k| fc.get(k)) else {
+                continue;
+            };
+            let noise = f.measurement_covariance(s.delta_rad);
+            axis.push(AxisErrorSample {
+                lead_days: lead,
+                error_rad: axis_offset_rad(s.alpha_rad, s.delta_rad, r),
+                predicted_cov_rad2: s.axis_cov_rad2,
+                record_cov_rad2: [
+                    [noise[(0, 0)], noise[(0, 1)]],
+                    [noise[(1, 0)], noise[(1, 1)]],
+                ],
+            });
+            spin_rate.push(SpinRateErrorSample {
+                lead_days: lead,
+                error_rpm: r.w_rpm - rpm_from_rad_s(s.w_rad_s),
+                predicted_var_rpm2: s.w_var_rpm2,
+                record_var_rpm2: rpm_from_rad_s(rpm_from_rad_s(noise[(2, 2)])),
+            });
+        }
+    }
+    CovarianceCalibration {
+        axis: axis_variances(&axis),
+        spin_rate: spin_rate_variances(&spin_rate),
+    }
 }
 
 /// How the hyperparameters of one prediction were chosen.
@@ -68,6 +239,8 @@ pub struct FilterPredictor {
     pub prior: FilterPrior,
     /// The hyperparameter candidates.
     pub grid: HyperparameterGrid,
+    /// The most threads one prediction uses (the candidates' passes, the past forecasts).
+    threads: AtomicUsize,
     passes: Mutex<Passes>,
 }
 
@@ -84,8 +257,26 @@ impl FilterPredictor {
             model,
             prior,
             grid,
+            threads: AtomicUsize::new(available_threads()),
             passes: Mutex::new(Passes::default()),
         }
+    }
+
+    /// Sets the most threads one prediction uses (at least 1; default: the machine's,
+    /// [`available_threads`]). The results do not depend on it.
+    pub fn set_threads(&self, threads: usize) {
+        self.threads.store(threads.max(1), Ordering::Relaxed);
+    }
+
+    /// The most threads one prediction uses.
+    pub fn threads(&self) -> usize {
+        self.threads.load(Ordering::Relaxed).max(1)
+    }
+
+    fn lock_passes(&self) -> std::sync::MutexGuard<'_, Passes> {
+        self.passes
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
     }
 
     fn filter(&self, hyper: Hyperparameters) -> Filter<'_> {
@@ -98,23 +289,22 @@ impl FilterPredictor {
 
     /// Every candidate's state after the history's last record. A pass is extended (never
     /// recomputed) when the history continues the records already processed; a history
-    /// that differs in an earlier record restarts from the last common record.
-    /// `work` is checked before every candidate's pass.
+    /// that differs in an earlier record restarts from the last common record. The
+    /// candidates are independent: they are split over [`Self::threads`] threads, each
+    /// extending one candidate's pass at a time; `work` is checked before every
+    /// candidate and every record.
     fn states_at_end(
         &self,
+        passes: &mut Passes,
         history: &History,
         work: &Work,
     ) -> Result<Vec<FilterState>, EstimateError> {
         let recs = history.records();
         let candidates = self.grid.candidates();
-        let mut guard = self
-            .passes
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        let passes = &mut *guard;
         if passes.states.len() != candidates.len() {
             passes.states = vec![Vec::new(); candidates.len()];
             passes.forecasts = vec![Vec::new(); candidates.len()];
+            passes.calibrations = vec![Vec::new(); candidates.len()];
             passes.records.clear();
         }
         let common = passes
@@ -125,50 +315,33 @@ impl FilterPredictor {
             .count();
         if common < recs.len() {
             // Extend (or, after a differing record, restart from the last common one),
-            // record by record with every candidate in turn (each candidate's pass is the
-            // same as if it ran alone).
+            // record by record (each candidate's pass is the same as if it ran alone).
             passes.records.truncate(common);
-            let filters: Vec<Filter<'_>> = candidates.iter().map(|h| self.filter(*h)).collect();
             for forecasts in &mut passes.forecasts {
                 forecasts.truncate(common);
+            }
+            for calibrations in &mut passes.calibrations {
+                calibrations.truncate(common);
             }
             for states in &mut passes.states {
                 states.truncate(common);
             }
-            // The candidates are independent: split over the available cores, each share
-            // in turn record by record.
-            let threads = std::thread::available_parallelism()
-                .map_or(1, |n| n.get())
-                .clamp(1, filters.len().max(1));
-            let share = filters.len().div_ceil(threads).max(1);
-            let extend = &|filters: &[Filter<'_>],
-                           states: &mut [Vec<FilterState>]|
-             -> Result<(), EstimateError> {
+            let states = &passes.states;
+            let new = map_parallel(candidates.len(), self.threads(), work, |c| {
+                let f = self.filter(candidates[c]);
+                let mut new: Vec<FilterState> = Vec::with_capacity(recs.len() - common);
                 for i in common..recs.len() {
                     work.check()?;
-                    for (f, states) in filters.iter().zip(states.iter_mut()) {
-                        let new = match states.last() {
-                            None => f.run(&recs[..=i])?,
-                            Some(last) => f.run_from(last.clone(), &recs[i..=i])?,
-                        };
-                        states.extend(new.into_iter().map(|(s, _)| s));
-                    }
+                    let step = match new.last().or(states[c].last()) {
+                        None => f.run(&recs[..=i])?,
+                        Some(last) => f.run_from(last.clone(), &recs[i..=i])?,
+                    };
+                    new.extend(step.into_iter().map(|(s, _)| s));
                 }
-                Ok(())
-            };
-            let outcomes: Vec<Result<(), EstimateError>> = std::thread::scope(|scope| {
-                let handles: Vec<_> = filters
-                    .chunks(share)
-                    .zip(passes.states.chunks_mut(share))
-                    .map(|(f, s)| scope.spawn(move || extend(f, s)))
-                    .collect();
-                handles
-                    .into_iter()
-                    .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-                    .collect()
-            });
-            for outcome in outcomes {
-                outcome?;
+                Ok(new)
+            })?;
+            for (states, new) in passes.states.iter_mut().zip(new) {
+                states.extend(new);
             }
             passes.records = recs.to_vec();
         }
@@ -181,7 +354,7 @@ impl FilterPredictor {
 
     /// The forecast from the last record of `history` to each of `dates` (increasing, all
     /// after the last record), with the hyperparameters of the best predictive likelihood
-    /// over the history. `work` cancels the candidates' passes
+    /// over the history. `work` cancels the candidates' passes and the past forecasts
     /// ([`EstimateError::Cancelled`]).
     pub fn forecast(
         &self,
@@ -197,12 +370,18 @@ impl FilterPredictor {
             });
         }
         let candidates = self.grid.candidates();
-        let ends = self.states_at_end(history, work)?;
+        let n = history.records().len();
+        // One lock for the whole prediction: the passes, the past forecasts and the
+        // forecast all belong to this history.
+        let mut guard = self.lock_passes();
+        let passes = &mut *guard;
+        let ends = self.states_at_end(passes, history, work)?;
         let (best, reason) = self.select_candidate(&ends);
         let hyper = candidates[best];
         let start = ends[best].clone();
-        let calibration = self.calibration(best, history.records().len(), work)?;
-        let mut states = self.filter(hyper).forecast(&start, dates)?;
+        let calibration = self.calibration(passes, best, n, work)?;
+        let mut states = self.kept_forecast(passes, best, n - 1, dates, work)?;
+        drop(guard);
         for s in &mut states {
             let lead_days = (s.date - start.date).num_days();
             let v = calibration.axis.at(lead_days);
@@ -222,6 +401,44 @@ impl FilterPredictor {
             },
             start,
         })
+    }
+
+    /// Candidate `c`'s forecast from its state after record `i` to each of `dates`: the
+    /// days of the forecast kept from that state (extended, or computed and kept, to
+    /// reach the last date; at least [`CALIBRATION_HORIZON_DAYS`] days, which the
+    /// calibration of later histories reads). Dates not after the state are predicted
+    /// directly, without keeping anything.
+    fn kept_forecast(
+        &self,
+        passes: &mut Passes,
+        c: usize,
+        i: usize,
+        dates: &[NaiveDate],
+        work: &Work,
+    ) -> Result<Vec<ForecastState>, EstimateError> {
+        let f = self.filter(self.grid.candidates()[c]);
+        let start = &passes.states[c][i];
+        let leads: Vec<i64> = dates.iter().map(|d| (*d - start.date).num_days()).collect();
+        if leads.iter().any(|&l| l < 1) {
+            return f.forecast(start, dates);
+        }
+        let needed = leads
+            .iter()
+            .map(|&l| usize::try_from(l).unwrap_or(usize::MAX))
+            .max()
+            .unwrap_or(0)
+            .max(KEPT_FORECAST_MIN_DAYS);
+        if passes.forecasts[c].len() <= i {
+            passes.forecasts[c].resize(i + 1, None);
+        }
+        let kept = passes.forecasts[c][i].take();
+        if kept.as_ref().is_none_or(|k| k.days.len() < needed) {
+            work.check()?;
+        }
+        let kept = KeptForecast::extended(&f, start, kept, needed)?;
+        let out = leads.iter().map(|&l| kept.days[(l - 1) as usize]).collect();
+        passes.forecasts[c][i] = Some(kept);
+        Ok(out)
     }
 
     /// The selection criterion: the index of the candidate whose pass gave the largest
@@ -253,75 +470,58 @@ impl FilterPredictor {
     /// first `n` records seen (the history's) to the later ones among them, up to
     /// [`CALIBRATION_HORIZON_DAYS`] ahead and not across a manoeuvre: errors of records
     /// strictly before the prediction's start only. The passes must cover those records
-    /// ([`Self::states_at_end`] of the same history).
+    /// ([`Self::states_at_end`] of the same history). The past forecasts not kept yet are
+    /// independent of each other given the pass states: they are computed over
+    /// [`Self::threads`] threads, then the samples are taken in record order
+    /// ([`calibration_from`]). The result is kept with the passes: a later prediction from
+    /// the same history takes it as it is.
     fn calibration(
         &self,
+        passes: &mut Passes,
         c: usize,
         n: usize,
         work: &Work,
     ) -> Result<CovarianceCalibration, EstimateError> {
-        let hyper = self.grid.candidates()[c];
-        let f = self.filter(hyper);
-        let mut guard = self
-            .passes
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        let passes = &mut *guard;
+        let f = self.filter(self.grid.candidates()[c]);
         let n = n.min(passes.records.len()).min(passes.states[c].len());
-        let mut axis = Vec::new();
-        let mut spin_rate = Vec::new();
-        for i in 0..n.saturating_sub(1) {
-            let ri = &passes.records[i];
-            let targets: Vec<usize> = (i + 1..n)
-                .take_while(|&j| {
-                    let r = &passes.records[j];
-                    (r.date - ri.date).num_days() <= CALIBRATION_HORIZON_DAYS
-                        && !r.attitude_manoeuvre
-                })
-                .filter(|&j| passes.records[j].date > ri.date)
-                .collect();
-            if targets.is_empty() {
-                continue;
-            }
-            if passes.forecasts[c].len() <= i {
-                passes.forecasts[c].resize(i + 1, None);
-            }
-            if passes.forecasts[c][i].is_none() {
-                work.check()?;
-                let start = &passes.states[c][i];
-                passes.forecasts[c][i] = Some(f.forecast(start, &calibration_dates(start.date))?);
-            }
-            let Some(fc) = &passes.forecasts[c][i] else {
-                continue;
-            };
-            for j in targets {
-                let r = &passes.records[j];
-                let lead = (r.date - ri.date).num_days();
-                let Some(s) = usize::try_from(lead - 1).ok().and_then(|k| fc.get(k)) else {
-                    continue;
-                };
-                let noise = f.measurement_covariance(s.delta_rad);
-                axis.push(AxisErrorSample {
-                    lead_days: lead,
-                    error_rad: axis_offset_rad(s.alpha_rad, s.delta_rad, r),
-                    predicted_cov_rad2: s.axis_cov_rad2,
-                    record_cov_rad2: [
-                        [noise[(0, 0)], noise[(0, 1)]],
-                        [noise[(1, 0)], noise[(1, 1)]],
-                    ],
-                });
-                spin_rate.push(SpinRateErrorSample {
-                    lead_days: lead,
-                    error_rpm: r.w_rpm - rpm_from_rad_s(s.w_rad_s),
-                    predicted_var_rpm2: s.w_var_rpm2,
-                    record_var_rpm2: rpm_from_rad_s(rpm_from_rad_s(noise[(2, 2)])),
-                });
-            }
+        if n == 0 {
+            return Ok(calibration_from(
+                &f,
+                &passes.records,
+                &passes.forecasts[c],
+                0,
+            ));
         }
-        Ok(CovarianceCalibration {
-            axis: axis_variances(&axis),
-            spin_rate: spin_rate_variances(&spin_rate),
-        })
+        if passes.calibrations[c].len() < n {
+            passes.calibrations[c].resize(n, None);
+        }
+        if let Some(kept) = &passes.calibrations[c][n - 1] {
+            return Ok(kept.clone());
+        }
+        if passes.forecasts[c].len() < n {
+            passes.forecasts[c].resize(n, None);
+        }
+        let missing: Vec<usize> = (0..n - 1)
+            .filter(|&i| {
+                passes.forecasts[c][i]
+                    .as_ref()
+                    .is_none_or(|k| k.days.len() < KEPT_FORECAST_MIN_DAYS)
+                    && !calibration_targets(&passes.records[..n], i).is_empty()
+            })
+            .collect();
+        let computed = {
+            let (states, forecasts) = (&passes.states[c], &passes.forecasts[c]);
+            map_parallel(missing.len(), self.threads(), work, |k| {
+                let i = missing[k];
+                KeptForecast::extended(&f, &states[i], forecasts[i].clone(), KEPT_FORECAST_MIN_DAYS)
+            })?
+        };
+        for (i, kept) in missing.iter().zip(computed) {
+            passes.forecasts[c][*i] = Some(kept);
+        }
+        let calibration = calibration_from(&f, &passes.records, &passes.forecasts[c], n);
+        passes.calibrations[c][n - 1] = Some(calibration.clone());
+        Ok(calibration)
     }
 
     /// The measurement-noise covariance of a record at declination `delta_rad` under
@@ -340,18 +540,13 @@ pub struct PassSnapshot {
     pub records: Vec<DailyRecord>,
     /// Each candidate's state after each record.
     pub states: Vec<Vec<FilterState>>,
-    /// Each candidate's forecast from each record over the calibration horizon, where
-    /// one was computed (the samples of the forecast covariance's calibration); at most
-    /// one entry per record.
-    pub forecasts: Vec<Vec<Option<Vec<ForecastState>>>>,
-}
-
-/// The days of a calibration forecast from a record on `start`: each day up to
-/// [`CALIBRATION_HORIZON_DAYS`] after it.
-fn calibration_dates(start: NaiveDate) -> Vec<NaiveDate> {
-    (1..=CALIBRATION_HORIZON_DAYS)
-        .map(|d| start + chrono::Duration::days(d))
-        .collect()
+    /// Each candidate's forecast from each record, where one was computed (at least the
+    /// calibration's horizon: the samples of the forecast covariance's calibration, and
+    /// the predictions from that record); at most one entry per record.
+    pub forecasts: Vec<Vec<Option<KeptForecast>>>,
+    /// Each candidate's calibration for the history of the first k + 1 records (index k),
+    /// where one was computed; at most one entry per record.
+    pub calibrations: Vec<Vec<Option<CovarianceCalibration>>>,
 }
 
 /// Why a [`PassSnapshot`] was not taken up.
@@ -374,6 +569,13 @@ pub enum SnapshotRefusal {
         /// Candidate index.
         candidate: usize,
         /// Record index (the forecast's start).
+        record: usize,
+    },
+    /// A kept calibration recomputed from the kept forecasts differs from the snapshot's.
+    RecomputedCalibration {
+        /// Candidate index.
+        candidate: usize,
+        /// Record index (the last of the calibration's history).
         record: usize,
     },
 }
@@ -401,10 +603,7 @@ impl FilterPredictor {
 
     /// A copy of the passes kept (`None` while none is complete).
     pub fn snapshot(&self) -> Option<PassSnapshot> {
-        let guard = self
-            .passes
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let guard = self.lock_passes();
         let n = guard.records.len();
         if n == 0
             || guard.states.len() != self.grid.candidates().len()
@@ -420,6 +619,11 @@ impl FilterPredictor {
                 .iter()
                 .map(|f| f[..f.len().min(n)].to_vec())
                 .collect(),
+            calibrations: guard
+                .calibrations
+                .iter()
+                .map(|k| k[..k.len().min(n)].to_vec())
+                .collect(),
         })
     }
 
@@ -428,8 +632,11 @@ impl FilterPredictor {
     /// states after the first two records, after the first manoeuvre record and after the
     /// last record are computed again from their predecessors and must equal the
     /// snapshot's bit for bit (a pass is a deterministic function of the model, prior,
-    /// hyperparameters and records, so a snapshot of another filter fails). Later
-    /// histories then extend it as they would extend passes computed in this process.
+    /// hyperparameters and records, so a snapshot of another filter fails); so are the
+    /// first and the last kept forecast (their days up to the calibration's horizon) and
+    /// the first and the last kept calibration. The checks run over [`Self::threads`]
+    /// threads. Later histories then extend it as they would extend passes computed in
+    /// this process.
     pub fn restore(&self, snapshot: PassSnapshot) -> Result<(), SnapshotRefusal> {
         let candidates = self.grid.candidates();
         let n = snapshot.records.len();
@@ -438,17 +645,19 @@ impl FilterPredictor {
             || snapshot.states.iter().any(|s| s.len() != n)
             || snapshot.forecasts.len() != candidates.len()
             || snapshot.forecasts.iter().any(|f| f.len() > n)
+            || snapshot.calibrations.len() != candidates.len()
+            || snapshot.calibrations.iter().any(|k| k.len() > n)
+            || snapshot
+                .forecasts
+                .iter()
+                .flatten()
+                .flatten()
+                .any(|k| k.days.is_empty())
         {
             return Err(SnapshotRefusal::Shape);
         }
-        {
-            let guard = self
-                .passes
-                .lock()
-                .unwrap_or_else(std::sync::PoisonError::into_inner);
-            if guard.records.len() >= n {
-                return Err(SnapshotRefusal::NotLonger);
-            }
+        if self.lock_passes().records.len() >= n {
+            return Err(SnapshotRefusal::NotLonger);
         }
         let recs = &snapshot.records;
         let mut checked: Vec<usize> = vec![0, 1.min(n - 1), n - 1];
@@ -457,27 +666,9 @@ impl FilterPredictor {
         }
         checked.sort_unstable();
         checked.dedup();
-        for c in [0, candidates.len() - 1] {
-            let f = self.filter(candidates[c]);
-            let states = &snapshot.states[c];
-            for &i in &checked {
-                let again = if i == 0 {
-                    f.run(&recs[..1]).ok().map(|v| v[0].0.clone())
-                } else {
-                    f.run_from(states[i - 1].clone(), &recs[i..=i])
-                        .ok()
-                        .and_then(|v| v.into_iter().next().map(|(s, _)| s))
-                };
-                if again.as_ref() != Some(&states[i]) {
-                    return Err(SnapshotRefusal::Recomputed {
-                        candidate: c,
-                        record: i,
-                    });
-                }
-            }
-        }
         // The first and the last kept forecast are computed again from their states too
-        // (a forecast is a deterministic function of its start state and the filter).
+        // (a forecast is a deterministic function of its start state and the filter): its
+        // first days up to the calibration's horizon, and its end state when it ends there.
         let kept: Vec<(usize, usize)> = snapshot
             .forecasts
             .iter()
@@ -489,29 +680,285 @@ impl FilterPredictor {
                     .map(move |(i, _)| (c, i))
             })
             .collect();
-        for &(c, i) in kept.first().into_iter().chain(kept.last()) {
-            let start = &snapshot.states[c][i];
-            let again = self
-                .filter(candidates[c])
-                .forecast(start, &calibration_dates(start.date))
-                .ok();
-            if again.as_ref() != snapshot.forecasts[c][i].as_ref() {
-                return Err(SnapshotRefusal::RecomputedForecast {
+        let mut forecast_checks: Vec<(usize, usize)> = kept
+            .first()
+            .into_iter()
+            .chain(kept.last())
+            .copied()
+            .collect();
+        forecast_checks.dedup();
+        // So are the first and the last kept calibration from the kept forecasts.
+        let kept: Vec<(usize, usize)> = snapshot
+            .calibrations
+            .iter()
+            .enumerate()
+            .flat_map(|(c, k)| {
+                k.iter()
+                    .enumerate()
+                    .filter(|(_, x)| x.is_some())
+                    .map(move |(i, _)| (c, i))
+            })
+            .collect();
+        let mut calibration_checks: Vec<(usize, usize)> = kept
+            .first()
+            .into_iter()
+            .chain(kept.last())
+            .copied()
+            .collect();
+        calibration_checks.dedup();
+        // The checks are independent: over the threads, each passing or naming its refusal.
+        let state_checks = [0, candidates.len() - 1];
+        let jobs = state_checks.len() + forecast_checks.len() + calibration_checks.len();
+        let outcomes = map_parallel(jobs, self.threads(), &Work::new(), |k| {
+            if let Some(&(c, i)) = k
+                .checked_sub(state_checks.len() + forecast_checks.len())
+                .and_then(|k| calibration_checks.get(k))
+            {
+                let f = self.filter(candidates[c]);
+                let again = calibration_from(&f, recs, &snapshot.forecasts[c], i + 1);
+                return Ok(
+                    (snapshot.calibrations[c][i].as_ref() != Some(&again)).then_some(
+                        SnapshotRefusal::RecomputedCalibration {
+                            candidate: c,
+                            record: i,
+                        },
+                    ),
+                );
+            }
+            Ok(if let Some(&c) = state_checks.get(k) {
+                let f = self.filter(candidates[c]);
+                let states = &snapshot.states[c];
+                checked
+                    .iter()
+                    .find(|&&i| {
+                        let again = if i == 0 {
+                            f.run(&recs[..1]).ok().map(|v| v[0].0.clone())
+                        } else {
+                            f.run_from(states[i - 1].clone(), &recs[i..=i])
+                                .ok()
+                                .and_then(|v| v.into_iter().next().map(|(s, _)| s))
+                        };
+                        again.as_ref() != Some(&states[i])
+                    })
+                    .map(|&record| SnapshotRefusal::Recomputed {
+                        candidate: c,
+                        record,
+                    })
+            } else {
+                let (c, i) = forecast_checks[k - state_checks.len()];
+                let f = self.filter(candidates[c]);
+                let stored = snapshot.forecasts[c][i].as_ref();
+                let days = stored.map_or(0, |k| k.days.len().min(KEPT_FORECAST_MIN_DAYS));
+                let again = KeptForecast::extended(&f, &snapshot.states[c][i], None, days).ok();
+                let same = match (again, stored) {
+                    (Some(a), Some(s)) => {
+                        a.days[..] == s.days[..days] && (s.days.len() > days || a.end == s.end)
+                    }
+                    _ => false,
+                };
+                (!same).then_some(SnapshotRefusal::RecomputedForecast {
                     candidate: c,
                     record: i,
-                });
-            }
+                })
+            })
+        })
+        // Not cancellable and never failing: every check gives an outcome.
+        .unwrap_or_else(|_| vec![Some(SnapshotRefusal::Shape)]);
+        if let Some(refusal) = outcomes.into_iter().flatten().next() {
+            return Err(refusal);
         }
-        let mut guard = self
-            .passes
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        let mut guard = self.lock_passes();
         if guard.records.len() >= n {
             return Err(SnapshotRefusal::NotLonger);
         }
         guard.records = snapshot.records;
         guard.forecasts = snapshot.forecasts;
+        guard.calibrations = snapshot.calibrations;
         guard.states = snapshot.states;
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::physics::igrf::IgrfModel;
+    use std::collections::HashSet;
+    use std::time::Duration;
+
+    /// Three candidates, the field to degree 2, SCD2's first nine records (the 02-05
+    /// manoeuvre among them): cheap enough for a debug build, with past forecasts to learn
+    /// from.
+    fn predictor(threads: usize) -> (FilterPredictor, Vec<DailyRecord>) {
+        let sat = crate::bundled::satellite("SCD2").unwrap();
+        let mut records = crate::bundled::records("SCD2").unwrap();
+        records.truncate(9);
+        let model = SatelliteModel::from_satellite(&sat, IgrfModel::bundled().unwrap(), 2).unwrap();
+        let default = Hyperparameters {
+            correlation_time_days: 10.0,
+            transverse_sigma_deg_per_day: 0.03,
+            axial_sigma_rpm_per_day: 0.03,
+            measurement_noise_scale: 1.0,
+        };
+        let grid = HyperparameterGrid {
+            correlation_time_days: vec![10.0],
+            transverse_sigma_deg_per_day: vec![0.03, 0.1],
+            axial_sigma_rpm_per_day: vec![0.03, 0.1],
+            measurement_noise_scale: vec![1.0],
+            default,
+            min_scored_updates: 1,
+        };
+        let prior = FilterPrior::for_model(&model);
+        let p = FilterPredictor::with_grid(model, prior, grid);
+        p.set_threads(threads);
+        (p, records)
+    }
+
+    fn history(records: &[DailyRecord], n: usize) -> History {
+        History::strictly_before(records, records[n - 1].date + chrono::Duration::days(1))
+    }
+
+    fn days_after(d: NaiveDate, leads: std::ops::RangeInclusive<i64>) -> Vec<NaiveDate> {
+        leads.map(|k| d + chrono::Duration::days(k)).collect()
+    }
+
+    #[test]
+    fn predictions_over_threads_equal_the_sequential_ones_bit_for_bit() {
+        let (one, records) = predictor(1);
+        let (four, _) = predictor(4);
+        let work = Work::new();
+        for n in [3, 6, 9] {
+            let h = history(&records, n);
+            let dates = days_after(records[n - 1].date, 1..=7);
+            let a = one.forecast(&h, &dates, &work).unwrap();
+            let b = four.forecast(&h, &dates, &work).unwrap();
+            assert_eq!(a, b, "history of {n} records");
+        }
+        assert!(
+            one.snapshot()
+                .unwrap()
+                .forecasts
+                .iter()
+                .flatten()
+                .any(Option::is_some)
+        );
+        assert_eq!(one.snapshot(), four.snapshot());
+    }
+
+    #[test]
+    fn kept_forecasts_equal_direct_forecasts_bit_for_bit() {
+        let (p, records) = predictor(2);
+        let work = Work::new();
+        let last = records[8].date;
+        // Fourteen days (a kept forecast extended past the calibration's horizon), then
+        // single days within it.
+        let long = p
+            .forecast(&history(&records, 9), &days_after(last, 1..=14), &work)
+            .unwrap();
+        let short = p
+            .forecast(&history(&records, 9), &days_after(last, 3..=3), &work)
+            .unwrap();
+        assert_eq!(short.states[0], long.states[2]);
+        let snapshot = p.snapshot().unwrap();
+        let mut kept = 0;
+        for (c, forecasts) in snapshot.forecasts.iter().enumerate() {
+            let f = p.filter(p.grid.candidates()[c]);
+            for (i, k) in forecasts.iter().enumerate() {
+                let Some(k) = k else { continue };
+                let start = &snapshot.states[c][i];
+                let leads = 1..=i64::try_from(k.days.len()).unwrap();
+                let direct = f.forecast(start, &days_after(start.date, leads)).unwrap();
+                assert_eq!(direct, k.days, "candidate {c}, record {i}");
+                assert_eq!(
+                    f.predict_to(start, k.days.last().unwrap().date).unwrap(),
+                    k.end
+                );
+                kept += 1;
+            }
+        }
+        assert!(kept > 5, "{kept} kept forecasts");
+        // The same forecast in a fresh filter, computed directly.
+        let (fresh, _) = predictor(1);
+        let again = fresh
+            .forecast(&history(&records, 9), &days_after(last, 3..=3), &work)
+            .unwrap();
+        assert_eq!(again, short);
+    }
+
+    #[test]
+    fn the_thread_budget_bounds_the_threads_used() {
+        for threads in [1, 2, 3] {
+            let running = AtomicUsize::new(0);
+            let most = AtomicUsize::new(0);
+            let ids = Mutex::new(HashSet::new());
+            let out = map_parallel(24, threads, &Work::new(), |i| {
+                let now = running.fetch_add(1, Ordering::SeqCst) + 1;
+                most.fetch_max(now, Ordering::SeqCst);
+                ids.lock().unwrap().insert(std::thread::current().id());
+                std::thread::sleep(Duration::from_millis(5));
+                running.fetch_sub(1, Ordering::SeqCst);
+                Ok(i * 2)
+            })
+            .unwrap();
+            assert_eq!(out, (0..24).map(|i| i * 2).collect::<Vec<_>>());
+            let used = ids.lock().unwrap().len();
+            assert!(used <= threads, "{used} threads for a budget of {threads}");
+            assert!(most.load(Ordering::SeqCst) <= threads);
+            if threads == 1 {
+                assert!(ids.lock().unwrap().contains(&std::thread::current().id()));
+            }
+        }
+        let (p, _) = predictor(0);
+        assert_eq!(p.threads(), 1, "a budget is at least one thread");
+    }
+
+    #[test]
+    fn a_cancellation_stops_every_thread_at_its_next_index() {
+        let work = Work::new();
+        let started = AtomicUsize::new(0);
+        let out = map_parallel(200, 2, &work, |i| {
+            started.fetch_add(1, Ordering::SeqCst);
+            if i == 3 {
+                work.cancel();
+            }
+            std::thread::sleep(Duration::from_millis(2));
+            Ok(i)
+        });
+        assert!(matches!(out, Err(EstimateError::Cancelled(_))), "{out:?}");
+        let started = started.load(Ordering::SeqCst);
+        assert!(
+            started <= 6,
+            "{started} indices started after the cancellation"
+        );
+        // A cancelled prediction stops before its passes.
+        let (p, records) = predictor(2);
+        let cancelled = Work::new();
+        cancelled.cancel();
+        let r = p.forecast(
+            &history(&records, 9),
+            &days_after(records[8].date, 1..=1),
+            &cancelled,
+        );
+        assert!(matches!(r, Err(EstimateError::Cancelled(_))));
+        assert!(p.snapshot().is_none());
+    }
+
+    #[test]
+    fn an_error_stops_the_threads_and_the_lowest_failed_index_is_returned() {
+        let out: Result<Vec<usize>, _> = map_parallel(50, 3, &Work::new(), |i| {
+            if i >= 7 {
+                Err(EstimateError::TooFewObservations {
+                    pairs: i,
+                    needed: 0,
+                    parameters: 0,
+                })
+            } else {
+                Ok(i)
+            }
+        });
+        assert!(
+            matches!(out, Err(EstimateError::TooFewObservations { pairs: 7, .. })),
+            "{out:?}"
+        );
     }
 }
