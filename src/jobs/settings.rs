@@ -151,3 +151,40 @@ impl Default for JobSettings {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn args(compute_threads: Option<u32>) -> JobArgs {
+        JobArgs {
+            nightly_schedule: DEFAULT_SCHEDULE.into(),
+            no_scheduler: false,
+            products_dir: PathBuf::from("products"),
+            nightly_horizon_days: 7,
+            nightly_history_days: 30,
+            nightly_model: None,
+            compute_threads,
+        }
+    }
+
+    #[test]
+    fn the_thread_budget_is_the_setting_or_the_cores_shared_by_the_slots() {
+        let set = JobSettings::from_args(args(Some(3))).unwrap();
+        assert_eq!(set.compute_threads_or(2), 3);
+        let default = JobSettings::from_args(args(None)).unwrap();
+        let cores = crate::estimate::filter::predictor::available_threads();
+        assert_eq!(default.compute_threads_or(1), cores);
+        assert_eq!(default.compute_threads_or(2), (cores / 2).max(1));
+        assert!(default.compute_threads_or(usize::MAX) >= 1);
+        for bad in [0, 257] {
+            assert!(matches!(
+                JobSettings::from_args(args(Some(bad))),
+                Err(JobSettingsError::OutOfRange {
+                    name: "compute-threads",
+                    ..
+                })
+            ));
+        }
+    }
+}

@@ -416,6 +416,9 @@ impl FilterPredictor {
         dates: &[NaiveDate],
         work: &Work,
     ) -> Result<Vec<ForecastState>, EstimateError> {
+        if dates.is_empty() {
+            return Ok(Vec::new());
+        }
         let f = self.filter(self.grid.candidates()[c]);
         let start = &passes.states[c][i];
         let leads: Vec<i64> = dates.iter().map(|d| (*d - start.date).num_days()).collect();
