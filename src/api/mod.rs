@@ -82,6 +82,14 @@ impl AppState {
             c.retain(|(name, _), _| name != satellite);
         }
     }
+
+    /// Forgets every cached prediction (after a nightly job, which stores runs of every
+    /// satellite it ran).
+    pub(crate) fn invalidate_all_predictions(&self) {
+        if let Ok(mut c) = self.predictions_cache.lock() {
+            c.clear();
+        }
+    }
 }
 
 impl AppState {
