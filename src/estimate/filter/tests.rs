@@ -146,38 +146,16 @@ pub(crate) fn synthetic_truth(
     seed: u64,
 ) -> (Vec<DailyRecord>, Vec<SpinState>) {
     let mut g = Gauss(seed);
-    let start = date(1993, 7, 24);
-    let mut s = state0();
     let mut bias = [0.0; 3];
-    let round = |x: f64, r: f64| (x / r).round() * r;
-    let mut records = Vec::new();
-    let mut truth_states = Vec::new();
-    for d in 0..days {
-        let day = start + chrono::Duration::days(d as i64);
-        records.push(DailyRecord {
-            date: day,
-            alpha_deg: round(s.alpha_rad.to_degrees(), RECORD_RESOLUTION_DEG),
-            delta_deg: round(s.delta_rad.to_degrees(), RECORD_RESOLUTION_DEG),
-            w_rpm: round(s.spin_rate_rad_s / RPM_TO_RAD_S, RECORD_RESOLUTION_RPM),
-            sun_aspect_deg: None,
-            elements: None,
-            attitude_manoeuvre: false,
-        });
-        truth_states.push(s);
-        for (b, sig) in bias.iter_mut().zip(walk_sigma_n_m) {
-            *b += sig * g.normal();
-        }
-        let tp = TorqueParameters {
-            dipole_z_a_m2: truth[0],
-            eddy_m4_ohm: truth[1],
-            bias_sat_n_m: bias,
-            solar_radiation_n_m: truth[2],
-        };
-        s = m
-            .predict(&tp, day, s, &[day + chrono::Duration::days(1)])
-            .unwrap()[0];
-    }
-    (records, truth_states)
+    let bias_of_day: Vec<[f64; 3]> = (0..days)
+        .map(|_| {
+            for (b, sig) in bias.iter_mut().zip(walk_sigma_n_m) {
+                *b += sig * g.normal();
+            }
+            bias
+        })
+        .collect();
+    records_with_torques(m, truth, |d| bias_of_day[d], days)
 }
 
 /// Fraction of forecast days (leads 1…`horizon`) whose true axis lies inside the
