@@ -53,8 +53,8 @@ pub enum ModelKind {
     #[serde(rename = "combined")]
     Combined,
     /// The sequential estimator (extended Kalman filter over the spin-averaged model) of
-    /// the axis, W, the torque parameters and Gauss–Markov unmodelled torques; every
-    /// prediction carries its covariance ([`crate::estimate::filter`]).
+    /// the axis, W, the torque parameters and the unmodelled torques (transverse
+    /// Gauss–Markov, an axial random-walk level with gated steps); every prediction carries its covariance ([`crate::estimate::filter`]).
     #[serde(rename = "filter")]
     Filter,
 }

@@ -296,7 +296,7 @@ pub fn predict_with_model(
         ModelKind::Combined => {
             notes.push("combined: residual dipole + eddy currents + gravity gradient in IGRF-14, spin-averaged; m_z and P fitted on the 14 days of records strictly before each prediction's first day, plus an axial torque from the current arc's recent spin-rate residuals".into());
         }
-        ModelKind::Filter => notes.push("filter: extended Kalman filter over the spin-averaged model (axis, W, m_z, P, κ and Gauss–Markov unmodelled torques); hyperparameters chosen by the one-step predictive likelihood of the records strictly before each prediction; every row carries its covariance (docs/filter.md)".into()),
+        ModelKind::Filter => notes.push("filter: extended Kalman filter over the spin-averaged model (axis, W, m_z, P, κ, two transverse Gauss–Markov unmodelled torques and an axial random-walk level with gated steps); hyperparameters chosen by the one-step predictive likelihood of the records strictly before each prediction; every row carries its covariance (docs/filter.md)".into()),
     }
     notes.extend(fit_notes);
     let metadata = RunMetadata {
