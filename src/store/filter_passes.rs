@@ -450,42 +450,17 @@ pub fn decode(bytes: &[u8]) -> StoreResult<PassSnapshot> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::estimate::filter::FilterPredictor;
     use crate::estimate::filter::predictor::SnapshotRefusal;
-    use crate::estimate::filter::{
-        FilterPredictor, FilterPrior, HyperparameterGrid, Hyperparameters,
-    };
-    use crate::estimate::{History, SatelliteModel};
-    use crate::physics::igrf::IgrfModel;
     use crate::work::Work;
 
-    /// Two candidates, the field to degree 2, SCD2's first six records (the 02-05
-    /// manoeuvre among them): cheap enough for a debug build.
-    fn predictor() -> (FilterPredictor, Vec<DailyRecord>) {
-        let sat = crate::bundled::satellite("SCD2").unwrap();
-        let mut records = crate::bundled::records("SCD2").unwrap();
-        records.truncate(6);
-        assert!(records.iter().skip(1).any(|r| r.attitude_manoeuvre));
-        let model = SatelliteModel::from_satellite(&sat, IgrfModel::bundled().unwrap(), 2).unwrap();
-        let default = Hyperparameters {
-            correlation_time_days: 10.0,
-            transverse_sigma_deg_per_day: 0.03,
-            axial_sigma_rpm_per_day: 0.03,
-            measurement_noise_scale: 1.0,
-        };
-        let grid = HyperparameterGrid {
-            correlation_time_days: vec![10.0],
-            transverse_sigma_deg_per_day: vec![0.03],
-            axial_sigma_rpm_per_day: vec![0.03, 0.1],
-            measurement_noise_scale: vec![1.0],
-            default,
-            min_scored_updates: 1,
-        };
-        let prior = FilterPrior::for_model(&model);
-        (FilterPredictor::with_grid(model, prior, grid), records)
-    }
+    use crate::estimate::filter::predictor::test_fixtures::{history, small_scd2_predictor};
 
-    fn history(records: &[DailyRecord], n: usize) -> History {
-        History::strictly_before(records, records[n - 1].date + chrono::Duration::days(1))
+    /// Two candidates, SCD2's first six records (the 02-05 manoeuvre among them).
+    fn predictor() -> (FilterPredictor, Vec<DailyRecord>) {
+        let (p, records) = small_scd2_predictor(6, &[0.03]);
+        assert!(records.iter().skip(1).any(|r| r.attitude_manoeuvre));
+        (p, records)
     }
 
     #[test]

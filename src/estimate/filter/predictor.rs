@@ -808,20 +808,22 @@ impl FilterPredictor {
     }
 }
 
+/// A small filter for the unit tests of the passes and of their storage.
 #[cfg(test)]
-mod tests {
+pub(crate) mod test_fixtures {
     use super::*;
     use crate::physics::igrf::IgrfModel;
-    use std::collections::HashSet;
-    use std::time::Duration;
 
-    /// Three candidates, the field to degree 2, SCD2's first nine records (the 02-05
-    /// manoeuvre among them): cheap enough for a debug build, with past forecasts to learn
-    /// from.
-    fn predictor(threads: usize) -> (FilterPredictor, Vec<DailyRecord>) {
+    /// A predictor over SCD2's first `n_records` bundled records with the field to degree
+    /// 2 and a grid of τ = 10 days, the transverse σ of `transverse_sigma_deg_per_day` and
+    /// the axial σ 0.03 and 0.1 rpm/day: cheap enough for a debug build.
+    pub(crate) fn small_scd2_predictor(
+        n_records: usize,
+        transverse_sigma_deg_per_day: &[f64],
+    ) -> (FilterPredictor, Vec<DailyRecord>) {
         let sat = crate::bundled::satellite("SCD2").unwrap();
         let mut records = crate::bundled::records("SCD2").unwrap();
-        records.truncate(9);
+        records.truncate(n_records);
         let model = SatelliteModel::from_satellite(&sat, IgrfModel::bundled().unwrap(), 2).unwrap();
         let default = Hyperparameters {
             correlation_time_days: 10.0,
@@ -831,21 +833,38 @@ mod tests {
         };
         let grid = HyperparameterGrid {
             correlation_time_days: vec![10.0],
-            transverse_sigma_deg_per_day: vec![0.03, 0.1],
+            transverse_sigma_deg_per_day: transverse_sigma_deg_per_day.to_vec(),
             axial_sigma_rpm_per_day: vec![0.03, 0.1],
             measurement_noise_scale: vec![1.0],
             default,
             min_scored_updates: 1,
         };
         let prior = FilterPrior::for_model(&model);
-        let p = FilterPredictor::with_grid(model, prior, grid);
+        (FilterPredictor::with_grid(model, prior, grid), records)
+    }
+
+    /// The history of the first `n` of `records`.
+    pub(crate) fn history(records: &[DailyRecord], n: usize) -> History {
+        History::strictly_before(records, records[n - 1].date + chrono::Duration::days(1))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashSet;
+    use std::time::Duration;
+
+    /// Four candidates, the field to degree 2, SCD2's first nine records (the 02-05
+    /// manoeuvre among them): cheap enough for a debug build, with past forecasts to learn
+    /// from.
+    fn predictor(threads: usize) -> (FilterPredictor, Vec<DailyRecord>) {
+        let (p, records) = small_scd2_predictor(9, &[0.03, 0.1]);
         p.set_threads(threads);
         (p, records)
     }
 
-    fn history(records: &[DailyRecord], n: usize) -> History {
-        History::strictly_before(records, records[n - 1].date + chrono::Duration::days(1))
-    }
+    use super::test_fixtures::{history, small_scd2_predictor};
 
     fn days_after(d: NaiveDate, leads: std::ops::RangeInclusive<i64>) -> Vec<NaiveDate> {
         leads.map(|k| d + chrono::Duration::days(k)).collect()
