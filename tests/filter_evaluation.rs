@@ -314,6 +314,19 @@ fn pass_with_restart(
     out
 }
 
+/// Mean pointing error θ (deg) of a forecast over the records of an arc, day by day.
+fn arc_mean_theta_deg(
+    forecast: &[spinaxis::estimate::filter::ForecastState],
+    arc: &[DailyRecord],
+) -> f64 {
+    forecast
+        .iter()
+        .zip(arc)
+        .map(|(s, r)| theta_deg(s.alpha_rad, s.delta_rad, r))
+        .sum::<f64>()
+        / arc.len() as f64
+}
+
 fn theta_deg(alpha_rad: f64, delta_rad: f64, r: &DailyRecord) -> f64 {
     spinaxis::physics::frames::angle_between_rad(
         &spinaxis::physics::frames::unit_vector_from_ra_dec(alpha_rad, delta_rad),
@@ -421,12 +434,7 @@ fn measure_no_update_arcs_after_manoeuvres() {
                 }
             }
             let fc = f.forecast(&s0, &dates).unwrap();
-            let m: f64 = fc
-                .iter()
-                .zip(arc)
-                .map(|(s, r)| theta_deg(s.alpha_rad, s.delta_rad, r))
-                .sum::<f64>()
-                / n;
+            let m = arc_mean_theta_deg(&fc, arc);
             println!("  the arc re-predicted with the end's parameters, {label}: mean θ {m:.3}°");
         }
         // And the best the model does with constant torques: the filter from the prior at
@@ -449,12 +457,7 @@ fn measure_no_update_arcs_after_manoeuvres() {
         let mut s1 = s0.clone();
         s1.parameters = end.parameters;
         let fc = constant.forecast(&s1, &dates).unwrap();
-        let m: f64 = fc
-            .iter()
-            .zip(arc)
-            .map(|(s, r)| theta_deg(s.alpha_rad, s.delta_rad, r))
-            .sum::<f64>()
-            / n;
+        let m = arc_mean_theta_deg(&fc, arc);
         println!(
             "  constant m_z, P, κ, b fitted to the arc's records ({}), re-predicting the arc: mean θ {m:.3}°",
             fmt_est(end)
@@ -516,12 +519,7 @@ fn measure_manoeuvre_restart_variants() {
             let arc = &records[i0 + 1..=i1];
             let dates: Vec<NaiveDate> = arc.iter().map(|r| r.date).collect();
             let fc = f.forecast(&passes[best][i0], &dates).unwrap();
-            let m: f64 = fc
-                .iter()
-                .zip(arc)
-                .map(|(s, r)| theta_deg(s.alpha_rad, s.delta_rad, r))
-                .sum::<f64>()
-                / arc.len() as f64;
+            let m = arc_mean_theta_deg(&fc, arc);
             cells.push(format!("{a}: {m:.3}"));
         }
         println!("restart {restart:?}: arc mean θ (deg) {}", cells.join(", "));
