@@ -496,25 +496,12 @@ fn generate_synthetic_truth_fixture() {
     );
     let t = Instant::now();
     // Seeds in parallel on (at most) two threads; each seed's run is deterministic.
-    let next = std::sync::atomic::AtomicU64::new(1);
-    let done = std::sync::Mutex::new(Vec::new());
-    std::thread::scope(|scope| {
-        for _ in 0..2 {
-            scope.spawn(|| {
-                loop {
-                    let seed = next.fetch_add(1, std::sync::atomic::Ordering::SeqCst);
-                    if seed > FIXTURE_SEEDS {
-                        break;
-                    }
-                    let truth = generate(&m, seed, FIXTURE_DAYS, TRUTH_RTOL);
-                    println!("seed {seed}: {:.0} s so far", t.elapsed().as_secs_f64());
-                    done.lock().unwrap().push((seed, truth));
-                }
-            });
-        }
+    let done = on_two_threads(FIXTURE_SEEDS as usize, |i| {
+        let seed = i as u64 + 1;
+        let truth = generate(&m, seed, FIXTURE_DAYS, TRUTH_RTOL);
+        println!("seed {seed}: {:.0} s so far", t.elapsed().as_secs_f64());
+        (seed, truth)
     });
-    let mut done = done.into_inner().unwrap();
-    done.sort_by_key(|(seed, _)| *seed);
     for (seed, truth) in &done {
         for (d, s) in truth.iter().enumerate() {
             let day = start_date() + chrono::Duration::days(d as i64);
