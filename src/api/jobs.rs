@@ -87,15 +87,10 @@ pub async fn post_nightly(
     };
     let date = req.date.unwrap_or_else(|| Utc::now().date_naive());
     let runner = NightlyRunner::new(state.store.clone(), state.settings.jobs.config.clone());
-    let app = state.clone();
     state
         .work_jobs
         .run("nightly", None, true, move |work| async move {
-            let result = runner.run(date, Trigger::Api, req.force, &work).await;
-            // The job stored runs (a cancelled or failed one may have stored some): the
-            // latest predictions of this process's cache are stale at once.
-            app.invalidate_all_predictions();
-            let outcome = match result {
+            let outcome = match runner.run(date, Trigger::Api, req.force, &work).await {
                 Ok(o) => o,
                 Err(JobError::Cancelled(_)) => return Err(cancelled_error()),
                 Err(e) => return Err(ApiError::internal(&e)),

@@ -61,9 +61,11 @@ pub struct AppState {
     /// The validated settings.
     pub settings: Arc<Settings>,
     /// Serialized latest-run predictions keyed by (satellite, mode), each with the run id
-    /// it was made from and when that id was last checked against the database. Runs
-    /// stored by this process replace the entry at once; runs stored by another process
-    /// (the nightly jobs) are seen within [`runs::CACHE_REVALIDATE`].
+    /// it was made from, when that id was last checked against the database and the
+    /// store's [`Store::runs_generation`] then. A run stored or deleted by this process
+    /// (a request, a work job, the nightly jobs, the scheduler) is seen at once; one
+    /// stored by another process (`spinaxis nightly` from cron) within
+    /// [`runs::CACHE_REVALIDATE`].
     pub(crate) predictions_cache: Arc<Mutex<PredictionsCache>>,
     /// The bounded runner of long computations (simulations, prediction runs, nightly
     /// runs), with the slots they share.
@@ -72,22 +74,15 @@ pub struct AppState {
     pub(crate) http_metrics: metrics::HttpMetrics,
 }
 
-/// (satellite, mode) → (run id, serialized run with rows, when the id was last checked).
-pub(crate) type PredictionsCache = HashMap<(String, Mode), (i64, Bytes, std::time::Instant)>;
+/// (satellite, mode) → (run id, serialized run with rows, when the id was last checked,
+/// the store's runs generation then).
+pub(crate) type PredictionsCache = HashMap<(String, Mode), (i64, Bytes, std::time::Instant, u64)>;
 
 impl AppState {
     /// Forgets the cached predictions of a satellite (after a run or a deletion).
     pub(crate) fn invalidate_predictions(&self, satellite: &str) {
         if let Ok(mut c) = self.predictions_cache.lock() {
             c.retain(|(name, _), _| name != satellite);
-        }
-    }
-
-    /// Forgets every cached prediction (after a nightly job, which stores runs of every
-    /// satellite it ran).
-    pub(crate) fn invalidate_all_predictions(&self) {
-        if let Ok(mut c) = self.predictions_cache.lock() {
-            c.clear();
         }
     }
 }

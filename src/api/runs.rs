@@ -191,7 +191,9 @@ pub async fn latest_predictions(
         .lock()
         .ok()
         .and_then(|c| c.get(&key).cloned());
-    if let Some((_, body, checked)) = &cached
+    let generation = state.store.runs_generation();
+    if let Some((_, body, checked, seen)) = &cached
+        && *seen == generation
         && checked.elapsed() < CACHE_REVALIDATE
     {
         return Ok(json_bytes(body.clone()));
@@ -203,14 +205,14 @@ pub async fn latest_predictions(
         )));
     };
     let body = match cached {
-        Some((id, body, _)) if id == run_id => body,
+        Some((id, body, _, _)) if id == run_id => body,
         _ => {
             let run = state.store.get_run(run_id).await?;
             Bytes::from(serde_json::to_vec(&RunDto::from(run)).map_err(|e| ApiError::internal(&e))?)
         }
     };
     if let Ok(mut c) = state.predictions_cache.lock() {
-        c.insert(key, (run_id, body.clone(), Instant::now()));
+        c.insert(key, (run_id, body.clone(), Instant::now(), generation));
     }
     Ok(json_bytes(body))
 }
@@ -377,7 +379,6 @@ async fn store_run(
         rows: run.rows.clone(),
     };
     let id = state.store.insert_run(&new_run).await?;
-    state.invalidate_predictions(&name);
     let stored = state.store.get_run(id).await?;
     Ok(stored.into())
 }

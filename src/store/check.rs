@@ -45,7 +45,7 @@ impl Store {
             .max_connections(1)
             .connect_with(options)
             .await?;
-        Ok(Store { pool })
+        Ok(Store::over(pool))
     }
 
     /// Runs the integrity checks and counts the rows of every table.

@@ -626,6 +626,7 @@ impl Store {
         .bind(sat)
         .execute(&self.pool)
         .await?;
+        self.runs_changed();
         Ok(result.rows_affected())
     }
 

@@ -103,6 +103,31 @@ pub type StoreResult<T> = Result<T, StoreError>;
 #[derive(Debug, Clone)]
 pub struct Store {
     pool: SqlitePool,
+    /// Prediction runs stored or deleted through this handle and its clones (see
+    /// [`Store::runs_generation`]).
+    runs_written: std::sync::Arc<std::sync::atomic::AtomicU64>,
+}
+
+impl Store {
+    fn over(pool: SqlitePool) -> Self {
+        Store {
+            pool,
+            runs_written: Default::default(),
+        }
+    }
+
+    /// A counter that changes whenever this process stores or deletes a prediction run
+    /// through this store (or a clone of it): what a reader that keeps runs in memory
+    /// compares to know at once that they may be stale. Runs written by another process
+    /// do not move it.
+    pub fn runs_generation(&self) -> u64 {
+        self.runs_written.load(std::sync::atomic::Ordering::Acquire)
+    }
+
+    fn runs_changed(&self) {
+        self.runs_written
+            .fetch_add(1, std::sync::atomic::Ordering::AcqRel);
+    }
 }
 
 fn parse_date(s: &str) -> StoreResult<NaiveDate> {
@@ -164,7 +189,7 @@ impl Store {
             .acquire_timeout(sqlite_error::ACQUIRE_TIMEOUT)
             .connect_with(options)
             .await?;
-        let store = Store { pool };
+        let store = Store::over(pool);
         store.migrate().await?;
         Ok(store)
     }

@@ -259,6 +259,7 @@ impl Store {
             .await?;
         }
         tx.commit().await?;
+        self.runs_changed();
         Ok(id)
     }
 
