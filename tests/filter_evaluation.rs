@@ -165,14 +165,18 @@ fn filter_on_the_bundled_records() {
                     l.mean_sigma_w_rpm,
                     l.mean_log_density
                 );
-                if mode == Mode::Forecast
-                    && COVERAGE_LEADS.contains(&l.lead_days)
-                    && !(COVERAGE_90_RANGE.0..=COVERAGE_90_RANGE.1).contains(&l.axis_inside_90)
-                {
-                    unmet.push(format!(
-                        "{name} lead {}: 90 % cone holds {:.2} of {} days",
-                        l.lead_days, l.axis_inside_90, l.n
-                    ));
+                if mode == Mode::Forecast && COVERAGE_LEADS.contains(&l.lead_days) {
+                    // Both 90 % regions of a row: the axis cone and the W interval.
+                    for (region, inside) in
+                        [("cone", l.axis_inside_90), ("W interval", l.w_inside_90)]
+                    {
+                        if !(COVERAGE_90_RANGE.0..=COVERAGE_90_RANGE.1).contains(&inside) {
+                            unmet.push(format!(
+                                "{name} lead {}: 90 % {region} holds {inside:.2} of {} days",
+                                l.lead_days, l.n
+                            ));
+                        }
+                    }
                 }
             }
         }
