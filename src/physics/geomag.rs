@@ -479,14 +479,9 @@ mod tests {
     use crate::physics::orbit::true_from_mean;
 
     fn scd1_elements() -> KeplerElements {
-        // Seed 000 Table 01, SCD1 (1993-08-31).
         KeplerElements {
-            a_m: 7_139_606.13,
-            e: 0.00453,
-            i_rad: 24.96_f64.to_radians(),
-            raan_rad: 27.85_f64.to_radians(),
-            argp_rad: 299.48_f64.to_radians(),
             mean_anomaly_rad: 0.3,
+            ..crate::physics::orbit::scd1_table01_elements()
         }
     }
 

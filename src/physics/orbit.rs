@@ -291,21 +291,26 @@ pub fn flight_path_angle_rad(e: f64, nu_rad: f64) -> f64 {
     (e * nu_rad.sin()).atan2(1.0 + e * nu_rad.cos())
 }
 
+/// SCD1's mean elements on 1993-08-31 (seed 000 Table 01: a = 7 139 606.13 m, e = 0.00453,
+/// i = 24.96°, Ω = 27.85°, ω = 299.48°), mean anomaly 0 at 00:00 UTC (assumed: the table gives
+/// no anomaly): the reference orbit of the physics and estimation unit tests.
+#[cfg(test)]
+pub(crate) fn scd1_table01_elements() -> KeplerElements {
+    KeplerElements {
+        a_m: 7_139_606.13,
+        e: 0.00453,
+        i_rad: 24.96_f64.to_radians(),
+        raan_rad: 27.85_f64.to_radians(),
+        argp_rad: 299.48_f64.to_radians(),
+        mean_anomaly_rad: 0.0,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    fn scd1() -> KeplerElements {
-        // Seed 000 Table 01, SCD1 on 1993-08-31.
-        KeplerElements {
-            a_m: 7_139_606.13,
-            e: 0.00453,
-            i_rad: 24.96_f64.to_radians(),
-            raan_rad: 27.85_f64.to_radians(),
-            argp_rad: 299.48_f64.to_radians(),
-            mean_anomaly_rad: 0.0,
-        }
-    }
+    use super::scd1_table01_elements as scd1;
 
     /// Position agreement of the state round trip (m).
     const STATE_ROUND_TRIP_TOL_M: f64 = 1e-4;

@@ -272,16 +272,7 @@ mod tests {
         AerodynamicTorque, spin_rate_change_closed_form_rad_s,
     };
 
-    fn scd1() -> KeplerElements {
-        KeplerElements {
-            a_m: 7_139_606.13,
-            e: 0.00453,
-            i_rad: 24.96_f64.to_radians(),
-            raan_rad: 27.85_f64.to_radians(),
-            argp_rad: 299.48_f64.to_radians(),
-            mean_anomaly_rad: 0.0,
-        }
-    }
+    use crate::physics::orbit::scd1_table01_elements as scd1;
 
     #[test]
     fn rates_follow_from_angular_momentum_kinematics() {

@@ -299,17 +299,7 @@ mod tests {
     use crate::physics::torques::spin_averaged::*;
     use nalgebra::Matrix3;
 
-    fn scd1_orbit() -> KeplerElements {
-        // Seed 000 Table 01, SCD1 on 1993-08-31 (mean anomaly 0 at 00:00 UTC assumed).
-        KeplerElements {
-            a_m: 7_139_606.13,
-            e: 0.00453,
-            i_rad: 24.96_f64.to_radians(),
-            raan_rad: 27.85_f64.to_radians(),
-            argp_rad: 299.48_f64.to_radians(),
-            mean_anomaly_rad: 0.0,
-        }
-    }
+    use crate::physics::orbit::scd1_table01_elements as scd1_orbit;
 
     fn propagator(
         torques: Vec<Box<dyn SpinAveragedTorque>>,

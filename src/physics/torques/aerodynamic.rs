@@ -562,17 +562,7 @@ mod tests {
     use super::*;
     use crate::physics::frames::unit_vector_from_ra_dec;
 
-    fn scd1() -> KeplerElements {
-        // Seed 000 Table 01, SCD1 on 1993-08-31.
-        KeplerElements {
-            a_m: 7_139_606.13,
-            e: 0.00453,
-            i_rad: 24.96_f64.to_radians(),
-            raan_rad: 27.85_f64.to_radians(),
-            argp_rad: 299.48_f64.to_radians(),
-            mean_anomaly_rad: 0.0,
-        }
-    }
+    use crate::physics::orbit::scd1_table01_elements as scd1;
 
     fn epoch() -> Epoch {
         Epoch::from_gregorian_utc(1993, 8, 31, 0, 0, 0.0)

@@ -264,16 +264,7 @@ impl TorqueModel for ConstantTorque {
 mod tests {
     use super::*;
 
-    fn elements() -> KeplerElements {
-        KeplerElements {
-            a_m: 7_139_606.13,
-            e: 0.00453,
-            i_rad: 24.96_f64.to_radians(),
-            raan_rad: 27.85_f64.to_radians(),
-            argp_rad: 299.48_f64.to_radians(),
-            mean_anomaly_rad: 0.0,
-        }
-    }
+    use crate::physics::orbit::scd1_table01_elements as elements;
 
     #[test]
     fn sum_adds_models_and_empty_sum_is_zero() {

@@ -131,16 +131,7 @@ mod tests {
     use crate::physics::spin_averaged::{IntegratorSettings, SpinAveragedPropagator};
     use crate::physics::torques::spin_averaged::{ResidualDipoleTorque, SatelliteFrameBiasTorque};
 
-    fn scd1() -> KeplerElements {
-        KeplerElements {
-            a_m: 7_139_606.13,
-            e: 0.00453,
-            i_rad: 24.96_f64.to_radians(),
-            raan_rad: 27.85_f64.to_radians(),
-            argp_rad: 299.48_f64.to_radians(),
-            mean_anomaly_rad: 0.0,
-        }
-    }
+    use crate::physics::orbit::scd1_table01_elements as scd1;
 
     #[test]
     fn a_satellite_frame_bias_averages_to_itself() {
