@@ -165,13 +165,14 @@ pub async fn get_job(
     state
         .work_jobs
         .get(&id)
+        .await?
         .map(|j| Json(JobResource::Work(j)))
         .ok_or_else(|| no_such_job(&id))
 }
 
 fn no_such_job(id: &str) -> ApiError {
     ApiError::not_found(format!(
-        "no job '{id}' (jobs of the runner are kept in memory: the last {} finished, until a restart)",
+        "no job '{id}' (the last {} finished jobs of the runner are kept)",
         super::work_jobs::FINISHED_JOBS_KEPT
     ))
 }
@@ -182,7 +183,7 @@ fn no_such_job(id: &str) -> ApiError {
 #[utoipa::path(get, path = "/api/v1/jobs/{id}/result", tag = "jobs",
     params(("id" = String, Path, description = "A runner job's id", pattern = "^[0-9a-f]{1,16}-[0-9]{1,18}$")),
     responses((status = 200, description = "The job's result", content_type = "application/json", body = Object),
-        (status = 404, body = ErrorBody),
+        (status = 404, description = "No such job, or (`result_not_kept`) a result larger than the bodies kept across a restart, after one", body = ErrorBody),
         (status = 409, description = "The job is queued, running (`job_not_finished`) or was cancelled (`job_cancelled`)", body = ErrorBody),
         (status = 422, description = "The job failed on its inputs (its error)", body = ErrorBody),
         (status = 500, description = "The job failed (its error)", body = ErrorBody)))]
@@ -193,6 +194,7 @@ pub async fn get_job_result(
     state
         .work_jobs
         .result(&id)
+        .await?
         .ok_or_else(|| no_such_job(&id))?
 }
 
@@ -203,7 +205,7 @@ pub async fn get_job_result(
     security(("bearer" = [])),
     responses((status = 200, description = "Cancelled (the job's state is `cancelled` once it stopped)", body = WorkJob),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody), (status = 404, body = ErrorBody),
-        (status = 409, description = "The job has already ended (`job_finished`)", body = ErrorBody)))]
+        (status = 409, description = "The job has already ended (`job_finished`), or another process runs it (`job_elsewhere`)", body = ErrorBody)))]
 pub async fn delete_job(
     State(state): State<AppState>,
     _op: OperatorAuth,
@@ -212,7 +214,7 @@ pub async fn delete_job(
     match state
         .work_jobs
         .cancel(&id, CANCEL_WAIT)
-        .await
+        .await?
         .ok_or_else(|| no_such_job(&id))?
     {
         Ok(job) => Ok(Json(job)),

@@ -91,10 +91,11 @@ impl AppState {
     /// State over an opened store.
     pub fn new(store: Store, settings: Settings) -> AppState {
         AppState {
-            store,
+            store: store.clone(),
             predictions_cache: Arc::default(),
             http_metrics: metrics::HttpMetrics::default(),
             work_jobs: work_jobs::WorkJobs::new(
+                store.clone(),
                 Duration::from_millis(settings.sync_wait_ms),
                 crate::jobs::instance::short_id(),
             ),
@@ -346,7 +347,13 @@ pub use crate::store::OpenError;
 /// ([`Store::open_loading_bundled`], the one way the server and `spinaxis nightly` open
 /// their store).
 pub async fn open_store(settings: &Settings) -> Result<Store, OpenError> {
-    Store::open_loading_bundled(&settings.db, settings.load_bundled).await
+    let store = Store::open_loading_bundled(&settings.db, settings.load_bundled).await?;
+    // Jobs of the runner left by a process that is gone are failed at once (their input
+    // is not kept: their clients submit them again).
+    work_jobs::recover_interrupted(&store)
+        .await
+        .map_err(OpenError::Store)?;
+    Ok(store)
 }
 
 /// Serves `app` on `listener` until `shutdown` resolves, then stops accepting and lets

@@ -29,10 +29,29 @@
 //! evaluation). A shutdown cancels every job ([`WorkJobs::cancel_all`]). A cancelled job
 //! ends in state `cancelled`.
 //!
+//! **Kept in the store.** Every job is written through to the `work_jobs` table
+//! ([`crate::store::work_jobs`]) when it is accepted, when it starts and when it ends
+//! (each change one transaction; a busy store when a job is accepted is a 503 with
+//! `Retry-After`, and nothing is started). A job answered within the sync wait is then
+//! deleted again. While it is queued or running its row names this process as owner
+//! (the nightly rows' owner, [`crate::jobs::instance`]) and holds a lease of
+//! [`WORK_JOB_LEASE_S`] seconds, extended with its progress every
+//! [`WORK_JOB_HEARTBEAT`]. So `GET /api/v1/jobs/{id}` and `/result` answer after a
+//! restart as before it. **A job's input is not stored**: a job left queued or running
+//! by a process that is gone (a process of this host that no longer exists: at once;
+//! otherwise once its lease has passed) is marked `failed` with the reason
+//! "interrupted: the service stopped while it ran" at start-up
+//! ([`recover_interrupted`], called when the store is opened), and its client submits
+//! it again.
+//!
 //! **Bounds.** At most [`MAX_ACTIVE_JOBS`] jobs are queued or running at once (beyond:
 //! 503 `jobs_busy` with `Retry-After`); the last [`FINISHED_JOBS_KEPT`] finished jobs
-//! are kept, in memory only (a restart forgets them; nightly jobs also have their stored
-//! row, `GET /api/v1/jobs/{id}` with the row's integer id).
+//! are kept (in this process's memory and in the store; finishing a job deletes the
+//! oldest stored ones beyond it in the same transaction). A result body of at most
+//! [`MAX_STORED_RESULT_BYTES`] is stored; a larger one is kept in memory only (its size
+//! is stored): after a restart its job reads as succeeded and its `/result` is a 404
+//! `result_not_kept`. Nightly jobs also have their own row, `GET /api/v1/jobs/{id}` with
+//! the row's integer id.
 
 use std::collections::{HashMap, VecDeque};
 use std::future::Future;
@@ -48,6 +67,9 @@ use utoipa::ToSchema;
 
 use super::error::{ApiError, ErrorDetail};
 use super::simulations::MAX_CONCURRENT_SIMULATIONS;
+pub use crate::store::work_jobs::JobState;
+use crate::store::work_jobs::{NewWorkJob, StoredError, StoredResult, StoredWorkJob, WorkJobEnd};
+use crate::store::{Store, StoreError};
 use crate::work::Work;
 
 /// Jobs queued or running at once; one more is refused with 503 `jobs_busy`.
@@ -60,31 +82,17 @@ pub const DEFAULT_SYNC_WAIT_MS: u64 = 2000;
 const QUEUED_CANCEL_POLL: Duration = Duration::from_millis(50);
 /// Seconds a client is asked to wait (`Retry-After`) after a 503 `jobs_busy`.
 pub const JOBS_BUSY_RETRY_AFTER_S: u64 = 5;
-
-/// Where a job is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, ToSchema)]
-#[serde(rename_all = "snake_case")]
-pub enum JobState {
-    /// Waiting for a slot.
-    Queued,
-    /// Computing.
-    Running,
-    /// Done; the result is at `result`.
-    Succeeded,
-    /// Ended with an error (`error`).
-    Failed,
-    /// Cancelled (by `DELETE`, a request timeout or a shutdown) before it ended.
-    Cancelled,
-}
-
-impl JobState {
-    fn is_finished(self) -> bool {
-        matches!(
-            self,
-            JobState::Succeeded | JobState::Failed | JobState::Cancelled
-        )
-    }
-}
+/// Largest result body stored with its job (bytes): 8 MiB, well above a day-long
+/// simulation's or a run's JSON; a larger body is kept in this process's memory only.
+pub const MAX_STORED_RESULT_BYTES: usize = 8 * 1024 * 1024;
+/// Lease of a queued or running job's row (s), as a nightly job's default lease.
+pub const WORK_JOB_LEASE_S: i64 = crate::jobs::runner::DEFAULT_LEASE_S;
+/// How often a queued or running job's lease is extended (a third of the lease).
+pub const WORK_JOB_HEARTBEAT: Duration = Duration::from_secs(10);
+/// Content type of every job's result.
+const RESULT_CONTENT_TYPE: &str = "application/json";
+/// Why a job left queued or running by a process that is gone failed.
+pub const INTERRUPTED_REASON: &str = "interrupted: the service stopped while it ran";
 
 /// A job's progress, as its computation last reported it.
 #[derive(Debug, Clone, PartialEq, Serialize, ToSchema)]
@@ -117,7 +125,8 @@ pub struct WorkJob {
     /// Where the result is (`/api/v1/jobs/{id}/result`), once it succeeded or failed.
     pub result: Option<String>,
     /// Why it failed or was cancelled.
-    pub error: Option<ErrorDetail>,
+    #[schema(value_type = Option<ErrorDetail>)]
+    pub error: Option<serde_json::Value>,
 }
 
 /// What a successful job answers: the status and JSON body a plain request would get.
@@ -194,7 +203,7 @@ impl Entry {
             result: matches!(self.state, JobState::Succeeded | JobState::Failed)
                 .then(|| format!("/api/v1/jobs/{id}/result")),
             error: match &self.outcome {
-                Some(Err(e)) => Some(e.detail.clone()),
+                Some(Err(e)) => serde_json::to_value(&e.detail).ok(),
                 _ => None,
             },
         }
@@ -237,18 +246,30 @@ pub struct WorkJobs {
     /// Id prefix of this process (so that an id of an earlier process never names a job
     /// of this one).
     prefix: Arc<str>,
+    /// Where every job is written through.
+    store: Store,
+    /// Largest result body stored (bytes).
+    result_cap: usize,
 }
 
 impl WorkJobs {
-    /// A runner with [`MAX_CONCURRENT_SIMULATIONS`] slots whose requests wait up to
-    /// `sync_wait` for their job; job ids start with `prefix`.
-    pub fn new(sync_wait: Duration, prefix: &str) -> WorkJobs {
+    /// A runner over `store` with [`MAX_CONCURRENT_SIMULATIONS`] slots whose requests
+    /// wait up to `sync_wait` for their job; job ids start with `prefix`.
+    pub fn new(store: Store, sync_wait: Duration, prefix: &str) -> WorkJobs {
         WorkJobs {
             registry: Arc::default(),
             slots: Arc::new(tokio::sync::Semaphore::new(MAX_CONCURRENT_SIMULATIONS)),
             sync_wait,
             prefix: Arc::from(prefix),
+            store,
+            result_cap: MAX_STORED_RESULT_BYTES,
         }
+    }
+
+    /// The same runner storing result bodies of at most `bytes` (tests of the cap).
+    pub fn with_result_cap(mut self, bytes: usize) -> WorkJobs {
+        self.result_cap = bytes;
+        self
     }
 
     fn lock(&self) -> std::sync::MutexGuard<'_, Registry> {
@@ -279,6 +300,7 @@ impl WorkJobs {
         Fut: Future<Output = Result<JobOutput, ApiError>> + Send + 'static,
     {
         let work = Work::new();
+        let created_at = Utc::now();
         let id = {
             let mut reg = self.lock();
             let active = reg.jobs.values().filter(|e| !e.state.is_finished()).count();
@@ -303,10 +325,10 @@ impl WorkJobs {
                 id.clone(),
                 Entry {
                     kind,
-                    satellite,
+                    satellite: satellite.clone(),
                     state: JobState::Queued,
                     work: work.clone(),
-                    created_at: Utc::now(),
+                    created_at,
                     started_at: None,
                     finished_at: None,
                     outcome: None,
@@ -314,6 +336,22 @@ impl WorkJobs {
             );
             id
         };
+        // Stored before anything runs: a busy store refuses the job (503, Retry-After).
+        let stored = self
+            .store
+            .insert_work_job(&NewWorkJob {
+                id: &id,
+                kind,
+                satellite: satellite.as_deref(),
+                created_at: &rfc3339(created_at),
+                owner: crate::jobs::instance::current(),
+                lease_s: WORK_JOB_LEASE_S,
+            })
+            .await;
+        if let Err(e) = stored {
+            self.lock().jobs.remove(&id);
+            return Err(e.into());
+        }
         let (done_tx, mut done_rx) = tokio::sync::watch::channel(false);
         let runner = self.clone();
         let job_id = id.clone();
@@ -322,9 +360,10 @@ impl WorkJobs {
             let outcome = runner
                 .execute(&job_id, heavy, job_work.clone(), compute)
                 .await;
-            runner.finish(&job_id, &job_work, outcome);
+            runner.finish(&job_id, &job_work, outcome).await;
             let _ = done_tx.send(true);
         });
+        self.spawn_heartbeat(&id, &work, done_rx.clone());
         // The request owns the job while it waits: dropping it (408, a client gone)
         // cancels the computation.
         let mut guard = CancelOnDrop {
@@ -335,9 +374,20 @@ impl WorkJobs {
             .is_ok();
         guard.disarm();
         if ended {
-            let mut reg = self.lock();
-            if let Some(entry) = reg.jobs.remove(&id) {
-                reg.finished.retain(|f| f != &id);
+            let entry = {
+                let mut reg = self.lock();
+                let entry = reg.jobs.remove(&id);
+                if entry.is_some() {
+                    reg.finished.retain(|f| f != &id);
+                }
+                entry
+            };
+            if let Some(entry) = entry {
+                // Answered here: not kept (a row left by a failed delete is a finished
+                // job like any other).
+                if let Err(e) = self.store.delete_work_job(&id).await {
+                    tracing::warn!(job_id = %id, error = %e, "could not delete an answered job's row");
+                }
                 return match entry.outcome {
                     Some(Ok(out)) => Ok(out.into_response()),
                     Some(Err(e)) => Err(e),
@@ -345,12 +395,35 @@ impl WorkJobs {
                 };
             }
         }
-        let view = self.get(&id).ok_or_else(cancelled_error)?;
+        let view = self.get_live(&id).ok_or_else(cancelled_error)?;
         let mut response = (StatusCode::ACCEPTED, axum::Json(&view)).into_response();
         if let Ok(v) = HeaderValue::from_str(&format!("/api/v1/jobs/{id}")) {
             response.headers_mut().insert(header::LOCATION, v);
         }
         Ok(response)
+    }
+
+    /// Extends the job's lease with its progress every [`WORK_JOB_HEARTBEAT`] until it
+    /// has ended.
+    fn spawn_heartbeat(&self, id: &str, work: &Work, mut done: tokio::sync::watch::Receiver<bool>) {
+        let store = self.store.clone();
+        let id = id.to_owned();
+        let work = work.clone();
+        tokio::spawn(async move {
+            loop {
+                tokio::select! {
+                    _ = done.wait_for(|d| *d) => return,
+                    () = tokio::time::sleep(WORK_JOB_HEARTBEAT) => {}
+                }
+                let p = work.progress();
+                if let Err(e) = store
+                    .heartbeat_work_job(&id, p.fraction, &p.stage, WORK_JOB_LEASE_S)
+                    .await
+                {
+                    tracing::warn!(job_id = %id, error = %e, "could not extend a job's lease");
+                }
+            }
+        });
     }
 
     async fn execute<F, Fut>(
@@ -374,50 +447,144 @@ impl WorkJobs {
             None
         };
         work.check().map_err(|_| cancelled_error())?;
+        let started_at = Utc::now();
         {
             let mut reg = self.lock();
             if let Some(e) = reg.jobs.get_mut(id) {
                 e.state = JobState::Running;
-                e.started_at = Some(Utc::now());
+                e.started_at = Some(started_at);
             }
+        }
+        if let Err(e) = self.store.start_work_job(id, &rfc3339(started_at)).await {
+            // The row stays `queued` until the job ends; its end is still written.
+            tracing::warn!(job_id = %id, error = %e, "could not store a job's start");
         }
         compute(work).await
     }
 
-    fn finish(&self, id: &str, work: &Work, outcome: Result<JobOutput, ApiError>) {
-        let mut reg = self.lock();
-        let Some(entry) = reg.jobs.get_mut(id) else {
-            return;
-        };
-        // A computation that ended before it saw its cancel has succeeded (its result may
-        // be stored); an error after a cancel is the cancel's.
-        entry.state = match &outcome {
-            Ok(_) => JobState::Succeeded,
-            Err(e) if e.detail.code == "cancelled" => JobState::Cancelled,
-            Err(_) if work.is_cancelled() => JobState::Cancelled,
-            Err(_) => JobState::Failed,
-        };
-        entry.outcome = Some(match (entry.state, outcome) {
-            (JobState::Cancelled, _) => Err(cancelled_error()),
-            (_, o) => o,
-        });
-        entry.finished_at = Some(Utc::now());
-        reg.finished.push_back(id.to_string());
-        while reg.finished.len() > FINISHED_JOBS_KEPT {
-            if let Some(old) = reg.finished.pop_front() {
-                reg.jobs.remove(&old);
+    async fn finish(&self, id: &str, work: &Work, outcome: Result<JobOutput, ApiError>) {
+        let (state, finished_at, stored_error, stored_result) = {
+            let mut reg = self.lock();
+            let Some(entry) = reg.jobs.get_mut(id) else {
+                return;
+            };
+            // A computation that ended before it saw its cancel has succeeded (its result
+            // may be stored); an error after a cancel is the cancel's.
+            entry.state = match &outcome {
+                Ok(_) => JobState::Succeeded,
+                Err(e) if e.detail.code == "cancelled" => JobState::Cancelled,
+                Err(_) if work.is_cancelled() => JobState::Cancelled,
+                Err(_) => JobState::Failed,
+            };
+            entry.outcome = Some(match (entry.state, outcome) {
+                (JobState::Cancelled, _) => Err(cancelled_error()),
+                (_, o) => o,
+            });
+            let finished_at = Utc::now();
+            entry.finished_at = Some(finished_at);
+            let state = entry.state;
+            let (stored_error, stored_result) = match &entry.outcome {
+                Some(Err(e)) => (
+                    Some((
+                        e.status.as_u16(),
+                        serde_json::to_string(&e.detail).unwrap_or_default(),
+                    )),
+                    None,
+                ),
+                Some(Ok(out)) => (
+                    None,
+                    Some((
+                        out.status.as_u16(),
+                        out.body.len(),
+                        (out.body.len() <= self.result_cap).then(|| out.body.clone()),
+                    )),
+                ),
+                None => (None, None),
+            };
+            reg.finished.push_back(id.to_string());
+            while reg.finished.len() > FINISHED_JOBS_KEPT {
+                if let Some(old) = reg.finished.pop_front() {
+                    reg.jobs.remove(&old);
+                }
             }
+            (state, finished_at, stored_error, stored_result)
+        };
+        let progress = work.progress();
+        let end = WorkJobEnd {
+            state,
+            finished_at: &rfc3339(finished_at),
+            progress_fraction: progress.fraction,
+            progress_stage: &progress.stage,
+            error: stored_error.as_ref().map(|(status, json)| StoredError {
+                status: *status,
+                json,
+            }),
+            result: stored_result
+                .as_ref()
+                .map(|(status, bytes, body)| StoredResult {
+                    status: *status,
+                    content_type: RESULT_CONTENT_TYPE,
+                    bytes: *bytes,
+                    body: body.as_deref(),
+                }),
+        };
+        if let Err(e) = self
+            .store
+            .finish_work_job(id, &end, FINISHED_JOBS_KEPT)
+            .await
+        {
+            // Its row stays queued/running under this process: the next start marks it
+            // interrupted.
+            tracing::error!(job_id = %id, error = %e, "could not store a job's end");
         }
     }
 
-    /// The job `id`, if this runner knows it.
-    pub fn get(&self, id: &str) -> Option<WorkJob> {
+    /// The job `id` as this process's memory has it.
+    fn get_live(&self, id: &str) -> Option<WorkJob> {
         self.lock().jobs.get(id).map(|e| e.view(id))
+    }
+
+    /// The job `id`: this process's (with its live progress), else the stored one (an
+    /// earlier process's, or one this process no longer keeps in memory).
+    pub async fn get(&self, id: &str) -> Result<Option<WorkJob>, ApiError> {
+        if let Some(job) = self.get_live(id) {
+            return Ok(Some(job));
+        }
+        Ok(self.store.get_work_job(id).await?.map(|j| stored_view(&j)))
     }
 
     /// The answer of a finished job: `Some(Ok)` for a success, `Some(Err)` for its error;
     /// `None` for an unknown job. An unfinished or cancelled job is a 409.
-    pub fn result(&self, id: &str) -> Option<Result<Response, ApiError>> {
+    pub async fn result(&self, id: &str) -> Result<Option<Result<Response, ApiError>>, ApiError> {
+        if let Some(answer) = self.live_result(id) {
+            return Ok(Some(answer));
+        }
+        let Some(job) = self.store.get_work_job(id).await? else {
+            return Ok(None);
+        };
+        Ok(Some(match job.state {
+            JobState::Succeeded => match job.result_body {
+                Some(body) => Ok(JobOutput {
+                    status: StatusCode::OK,
+                    body: Bytes::from(body),
+                }
+                .into_response()),
+                None => Err(ApiError::new(
+                    StatusCode::NOT_FOUND,
+                    "result_not_kept",
+                    format!(
+                        "job {id} succeeded, but its result ({} bytes) was larger than the {MAX_STORED_RESULT_BYTES} bytes kept across a restart and was kept in memory only; submit it again",
+                        job.result_bytes.unwrap_or(0)
+                    ),
+                )),
+            },
+            JobState::Failed => Ok(stored_error(&job)),
+            JobState::Cancelled => Err(job_cancelled(id)),
+            JobState::Queued | JobState::Running => Err(job_not_finished(id, job.state)),
+        }))
+    }
+
+    fn live_result(&self, id: &str) -> Option<Result<Response, ApiError>> {
         let reg = self.lock();
         let entry = reg.jobs.get(id)?;
         Some(match (&entry.state, &entry.outcome) {
@@ -427,45 +594,49 @@ impl WorkJobs {
             }
             .into_response()),
             (JobState::Failed, Some(Err(e))) => Err(e.clone()),
-            (JobState::Cancelled, _) => Err(ApiError::new(
-                StatusCode::CONFLICT,
-                "job_cancelled",
-                format!("job {id} was cancelled; it has no result"),
-            )),
-            _ => Err(ApiError::new(
-                StatusCode::CONFLICT,
-                "job_not_finished",
-                format!(
-                    "job {id} is {}; poll /api/v1/jobs/{id} until it ends",
-                    match entry.state {
-                        JobState::Queued => "queued",
-                        _ => "running",
-                    }
-                ),
-            )),
+            (JobState::Cancelled, _) => Err(job_cancelled(id)),
+            _ => Err(job_not_finished(id, entry.state)),
         })
     }
 
     /// Cancels the job `id` and waits up to `wait` for it to stop. `None`: unknown job;
-    /// `Some(Err)`: it had already ended (409).
-    pub async fn cancel(&self, id: &str, wait: Duration) -> Option<Result<WorkJob, ApiError>> {
-        {
+    /// `Some(Err)`: it had already ended, or it is another process's (409).
+    pub async fn cancel(
+        &self,
+        id: &str,
+        wait: Duration,
+    ) -> Result<Option<Result<WorkJob, ApiError>>, ApiError> {
+        let live = {
             let reg = self.lock();
-            let entry = reg.jobs.get(id)?;
-            if entry.state.is_finished() {
-                return Some(Err(ApiError::new(
-                    StatusCode::CONFLICT,
-                    "job_finished",
-                    format!("job {id} has already ended"),
-                )));
+            match reg.jobs.get(id) {
+                Some(entry) if entry.state.is_finished() => {
+                    return Ok(Some(Err(job_finished(id))));
+                }
+                Some(entry) => {
+                    entry.work.cancel();
+                    true
+                }
+                None => false,
             }
-            entry.work.cancel();
+        };
+        if !live {
+            return Ok(match self.store.get_work_job(id).await? {
+                None => None,
+                Some(j) if j.state.is_finished() => Some(Err(job_finished(id))),
+                Some(_) => Some(Err(ApiError::new(
+                    StatusCode::CONFLICT,
+                    "job_elsewhere",
+                    format!("job {id} is run by another process; cancel it there"),
+                ))),
+            });
         }
         let deadline = tokio::time::Instant::now() + wait;
         loop {
-            let view = self.get(id)?;
+            let Some(view) = self.get_live(id) else {
+                return Ok(self.get(id).await?.map(Ok));
+            };
             if view.state.is_finished() || tokio::time::Instant::now() >= deadline {
-                return Some(Ok(view));
+                return Ok(Some(Ok(view)));
             }
             tokio::time::sleep(Duration::from_millis(20)).await;
         }
@@ -491,6 +662,119 @@ impl WorkJobs {
     }
 }
 
+fn job_finished(id: &str) -> ApiError {
+    ApiError::new(
+        StatusCode::CONFLICT,
+        "job_finished",
+        format!("job {id} has already ended"),
+    )
+}
+
+fn job_cancelled(id: &str) -> ApiError {
+    ApiError::new(
+        StatusCode::CONFLICT,
+        "job_cancelled",
+        format!("job {id} was cancelled; it has no result"),
+    )
+}
+
+fn job_not_finished(id: &str, state: JobState) -> ApiError {
+    ApiError::new(
+        StatusCode::CONFLICT,
+        "job_not_finished",
+        format!(
+            "job {id} is {}; poll /api/v1/jobs/{id} until it ends",
+            state.as_str()
+        ),
+    )
+}
+
+/// A stored job as the API shows it.
+fn stored_view(j: &StoredWorkJob) -> WorkJob {
+    WorkJob {
+        id: j.id.clone(),
+        kind: j.kind.clone(),
+        satellite: j.satellite.clone(),
+        state: j.state,
+        progress: JobProgress {
+            fraction: j.progress_fraction,
+            stage: j.progress_stage.clone(),
+        },
+        created_at: j.created_at.clone(),
+        started_at: j.started_at.clone(),
+        finished_at: j.finished_at.clone(),
+        result: matches!(j.state, JobState::Succeeded | JobState::Failed)
+            .then(|| format!("/api/v1/jobs/{}/result", j.id)),
+        error: j
+            .error
+            .as_deref()
+            .and_then(|e| serde_json::from_str(e).ok()),
+    }
+}
+
+/// A stored failed job's error answer: its status and `{"error": …}` body as the job's
+/// request would have had them (a stored error that cannot be read is a generic 500).
+fn stored_error(j: &StoredWorkJob) -> Response {
+    let status = j
+        .error_status
+        .and_then(|s| u16::try_from(s).ok())
+        .and_then(|s| StatusCode::from_u16(s).ok());
+    let detail: Option<serde_json::Value> = j
+        .error
+        .as_deref()
+        .and_then(|e| serde_json::from_str(e).ok());
+    match (status, detail) {
+        (Some(status), Some(detail)) => {
+            (status, axum::Json(serde_json::json!({ "error": detail }))).into_response()
+        }
+        _ => ApiError::internal(&format!("work job {}: unreadable stored error", j.id))
+            .into_response(),
+    }
+}
+
+/// The error of a job interrupted by a stop of the service (500 `interrupted`).
+fn interrupted_error() -> ApiError {
+    ApiError::new(
+        StatusCode::INTERNAL_SERVER_ERROR,
+        "interrupted",
+        format!("{INTERRUPTED_REASON}; a job's input is not kept: submit it again"),
+    )
+}
+
+/// Marks `failed` with [`INTERRUPTED_REASON`] every job left queued or running by a
+/// process that is gone: a process of this host that no longer exists at once, another
+/// (another host's) once its lease has passed. Returns the ids marked.
+pub async fn recover_interrupted(store: &Store) -> Result<Vec<String>, StoreError> {
+    let me = crate::jobs::instance::current();
+    let error = interrupted_error();
+    let json = serde_json::to_string(&error.detail).unwrap_or_default();
+    let mut marked = Vec::new();
+    for job in store.unfinished_work_jobs().await? {
+        if job.owner == me {
+            continue;
+        }
+        if !(crate::jobs::instance::is_gone(&job.owner) || job.lease_expired) {
+            continue;
+        }
+        let failed = store
+            .fail_interrupted_work_job(
+                &job.id,
+                &job.owner,
+                &rfc3339(Utc::now()),
+                &StoredError {
+                    status: error.status.as_u16(),
+                    json: &json,
+                },
+            )
+            .await?;
+        if failed {
+            tracing::warn!(job_id = %job.id, kind = %job.kind, owner = %job.owner, "{INTERRUPTED_REASON}");
+            marked.push(job.id);
+        }
+    }
+    Ok(marked)
+}
+
 /// Resolves once `work` is cancelled (polled every [`QUEUED_CANCEL_POLL`]).
 async fn cancelled(work: &Work) {
     while !work.is_cancelled() {
@@ -508,4 +792,258 @@ where
     tokio::task::spawn_blocking(move || f(&work))
         .await
         .map_err(|e| ApiError::internal(&e))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// How long a test waits for a job to end (s).
+    const JOB_END_TIMEOUT_S: f64 = 30.0;
+    /// How long a test job computes.
+    const COMPUTE: Duration = Duration::from_millis(50);
+
+    async fn store(dir: &tempfile::TempDir) -> Store {
+        Store::open(&dir.path().join("t.db")).await.unwrap()
+    }
+
+    /// A runner that answers 202 at once (no sync wait).
+    fn runner(store: &Store, prefix: &str) -> WorkJobs {
+        WorkJobs::new(store.clone(), Duration::ZERO, prefix)
+    }
+
+    /// Starts a job answering `body` and returns its id once it has ended.
+    async fn finished_job(jobs: &WorkJobs, body: &'static [u8]) -> String {
+        let response = jobs
+            .run(
+                "simulation",
+                Some("SCD1".into()),
+                false,
+                move |_work| async move {
+                    // still computing when the (zero) sync wait ends
+                    tokio::time::sleep(COMPUTE).await;
+                    Ok(JobOutput {
+                        status: StatusCode::OK,
+                        body: Bytes::from_static(body),
+                    })
+                },
+            )
+            .await
+            .unwrap();
+        assert_eq!(response.status(), StatusCode::ACCEPTED);
+        let location = response.headers()[header::LOCATION].to_str().unwrap();
+        let id = location.trim_start_matches("/api/v1/jobs/").to_owned();
+        let t0 = std::time::Instant::now();
+        loop {
+            let job = jobs.get(&id).await.unwrap().unwrap();
+            if job.state.is_finished() {
+                // and its end is stored
+                let stored = jobs.store.get_work_job(&id).await.unwrap().unwrap();
+                if stored.state.is_finished() {
+                    return id;
+                }
+            }
+            assert!(t0.elapsed().as_secs_f64() < JOB_END_TIMEOUT_S, "{job:?}");
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+    }
+
+    async fn body_of(r: Response) -> Vec<u8> {
+        axum::body::to_bytes(r.into_body(), usize::MAX)
+            .await
+            .unwrap()
+            .to_vec()
+    }
+
+    #[tokio::test]
+    async fn a_finished_job_reads_the_same_from_a_new_store_and_runner() {
+        let dir = tempfile::tempdir().unwrap();
+        let first = store(&dir).await;
+        let jobs = runner(&first, "aaaa");
+        let id = finished_job(&jobs, br#"{"rows":[1,2,3]}"#).await;
+        let before = serde_json::to_value(jobs.get(&id).await.unwrap().unwrap()).unwrap();
+        first.close().await;
+
+        let second = store(&dir).await;
+        let restarted = runner(&second, "bbbb");
+        let after = serde_json::to_value(restarted.get(&id).await.unwrap().unwrap()).unwrap();
+        assert_eq!(before, after);
+        assert_eq!(after["state"], "succeeded");
+        let result = restarted.result(&id).await.unwrap().unwrap().unwrap();
+        assert_eq!(result.status(), StatusCode::OK);
+        assert_eq!(
+            result.headers()[header::CONTENT_TYPE],
+            HeaderValue::from_static("application/json")
+        );
+        assert_eq!(body_of(result).await, br#"{"rows":[1,2,3]}"#);
+        // a finished job of an earlier process cannot be cancelled
+        let cancel = restarted
+            .cancel(&id, Duration::ZERO)
+            .await
+            .unwrap()
+            .unwrap();
+        assert_eq!(cancel.unwrap_err().detail.code, "job_finished");
+    }
+
+    #[tokio::test]
+    async fn a_result_above_the_cap_is_kept_in_memory_only() {
+        let dir = tempfile::tempdir().unwrap();
+        let first = store(&dir).await;
+        let jobs = runner(&first, "aaaa").with_result_cap(8);
+        let small = finished_job(&jobs, b"[1,2]").await;
+        let large = finished_job(&jobs, b"[1,2,3,4,5,6,7,8,9]").await;
+        // this process still answers both
+        for id in [&small, &large] {
+            let r = jobs.result(id).await.unwrap().unwrap().unwrap();
+            assert_eq!(r.status(), StatusCode::OK);
+        }
+        let stored = first.get_work_job(&large).await.unwrap().unwrap();
+        assert_eq!(stored.result_body, None);
+        assert_eq!(stored.result_bytes, Some(19));
+
+        let restarted = runner(&first, "bbbb");
+        let r = restarted.result(&small).await.unwrap().unwrap().unwrap();
+        assert_eq!(body_of(r).await, b"[1,2]");
+        let job = restarted.get(&large).await.unwrap().unwrap();
+        assert_eq!(job.state, JobState::Succeeded);
+        let e = restarted
+            .result(&large)
+            .await
+            .unwrap()
+            .unwrap()
+            .unwrap_err();
+        assert_eq!(e.status, StatusCode::NOT_FOUND);
+        assert_eq!(e.detail.code, "result_not_kept");
+    }
+
+    #[tokio::test]
+    async fn a_job_answered_within_the_sync_wait_is_not_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let jobs = WorkJobs::new(store.clone(), Duration::from_secs(30), "aaaa");
+        let r = jobs
+            .run("evaluation", None, false, |_work| async {
+                Ok(JobOutput {
+                    status: StatusCode::CREATED,
+                    body: Bytes::from_static(b"{}"),
+                })
+            })
+            .await
+            .unwrap();
+        assert_eq!(r.status(), StatusCode::CREATED);
+        assert_eq!(store.count_work_jobs().await.unwrap(), 0);
+    }
+
+    #[tokio::test]
+    async fn a_failed_job_answers_its_error_after_a_restart() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let jobs = runner(&store, "aaaa");
+        let response = jobs
+            .run("prediction", Some("SCD2".into()), false, |_work| async {
+                tokio::time::sleep(COMPUTE).await;
+                Err(ApiError::invalid_field(
+                    "from",
+                    "no records before 1993-01-01",
+                ))
+            })
+            .await
+            .unwrap();
+        let id = response.headers()[header::LOCATION]
+            .to_str()
+            .unwrap()
+            .trim_start_matches("/api/v1/jobs/")
+            .to_owned();
+        let t0 = std::time::Instant::now();
+        while !store
+            .get_work_job(&id)
+            .await
+            .unwrap()
+            .is_some_and(|j| j.state.is_finished())
+        {
+            assert!(t0.elapsed().as_secs_f64() < JOB_END_TIMEOUT_S);
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+        let restarted = runner(&store, "bbbb");
+        let job = restarted.get(&id).await.unwrap().unwrap();
+        assert_eq!(job.state, JobState::Failed);
+        assert_eq!(job.error.as_ref().unwrap()["field"], "from");
+        let r = restarted.result(&id).await.unwrap().unwrap().unwrap();
+        assert_eq!(r.status(), StatusCode::UNPROCESSABLE_ENTITY);
+        let body: serde_json::Value = serde_json::from_slice(&body_of(r).await).unwrap();
+        assert_eq!(body["error"]["code"], "validation_failed");
+        assert_eq!(body["error"]["field"], "from");
+    }
+
+    /// The owner string of a process of this host that does not exist (a pid above the
+    /// kernel's maximum).
+    fn gone_owner() -> String {
+        let me = crate::jobs::instance::current();
+        let host = me.split(':').next().unwrap();
+        format!("{host}:4294967294:1:0")
+    }
+
+    #[tokio::test]
+    async fn jobs_of_a_gone_owner_are_failed_at_start_up_and_others_are_left() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let gone = gone_owner();
+        let elsewhere = "another-host:1:1:0";
+        for (id, owner, lease_s, running) in [
+            ("dead-1", gone.as_str(), 3600, true),
+            ("dead-2", gone.as_str(), 3600, false),
+            ("far-1", elsewhere, 3600, true),
+            ("far-2", elsewhere, -1, true),
+        ] {
+            store
+                .insert_work_job(&NewWorkJob {
+                    id,
+                    kind: "simulation",
+                    satellite: Some("SCD1"),
+                    created_at: "2026-01-01T00:00:00.000Z",
+                    owner,
+                    lease_s,
+                })
+                .await
+                .unwrap();
+            if running {
+                store
+                    .start_work_job(id, "2026-01-01T00:00:01.000Z")
+                    .await
+                    .unwrap();
+            }
+        }
+        let mut marked = recover_interrupted(&store).await.unwrap();
+        marked.sort();
+        assert_eq!(marked, ["dead-1", "dead-2", "far-2"]);
+        let jobs = runner(&store, "cccc");
+        for id in ["dead-1", "dead-2", "far-2"] {
+            let job = jobs.get(id).await.unwrap().unwrap();
+            assert_eq!(job.state, JobState::Failed, "{id}");
+            let error = job.error.unwrap();
+            assert_eq!(error["code"], "interrupted");
+            assert!(
+                error["message"]
+                    .as_str()
+                    .unwrap()
+                    .starts_with(INTERRUPTED_REASON),
+                "{error}"
+            );
+            assert!(job.finished_at.is_some());
+            let r = jobs.result(id).await.unwrap().unwrap().unwrap();
+            assert_eq!(r.status(), StatusCode::INTERNAL_SERVER_ERROR);
+        }
+        // another host's job within its lease is left running
+        let far = jobs.get("far-1").await.unwrap().unwrap();
+        assert_eq!(far.state, JobState::Running);
+        let e = jobs
+            .cancel("far-1", Duration::ZERO)
+            .await
+            .unwrap()
+            .unwrap()
+            .unwrap_err();
+        assert_eq!(e.detail.code, "job_elsewhere");
+        // a second start finds nothing more
+        assert!(recover_interrupted(&store).await.unwrap().is_empty());
+    }
 }

@@ -37,7 +37,16 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[
         "filter_passes",
         include_str!("../../migrations/0006_filter_passes.sql"),
     ),
+    (
+        7,
+        "work_jobs",
+        include_str!("../../migrations/0007_work_jobs.sql"),
+    ),
 ];
+
+/// First line of a migration that sqlx must not wrap in a transaction (one that changes
+/// `PRAGMA foreign_keys`, which is a no-op inside a transaction).
+const NO_TRANSACTION: &str = "-- no-transaction";
 
 /// The embedded migrations as an sqlx migration source.
 #[derive(Debug)]
@@ -56,7 +65,9 @@ impl MigrationSource<'static> for Embedded {
                         Cow::Borrowed(description),
                         MigrationType::Simple,
                         sqlx::SqlSafeStr::into_sql_str(sql),
-                        false,
+                        // As sqlx's own file source: a first line `-- no-transaction`
+                        // runs the file outside a transaction (it opens its own).
+                        sql.starts_with(NO_TRANSACTION),
                     )
                 })
                 .collect())

@@ -11,7 +11,8 @@
 //!
 //! Files by concern: [`satellites`], [`records`], [`element_sets`], [`space_weather`],
 //! [`runs`], [`tokens`], [`bundled_load`] (the one-time load of the bundled data), [`jobs`]
-//! (the nightly jobs' tables) and [`track_record`] (the models' scored forecasts); this
+//! (the nightly jobs' tables), [`work_jobs`] (the jobs of the runner of long computations)
+//! and [`track_record`] (the models' scored forecasts); this
 //! file holds the handle, the errors and the shared helpers.
 
 pub mod backup;
@@ -30,6 +31,7 @@ pub mod space_weather;
 pub mod sqlite_error;
 pub mod tokens;
 pub mod track_record;
+pub mod work_jobs;
 
 pub use bundled_load::{BundledLoad, OpenError};
 pub use element_sets::{ElementSetsWritten, RunRecords};
@@ -194,9 +196,23 @@ impl Store {
         Ok(store)
     }
 
-    /// Applies every migration in `migrations/` that is not applied yet (forward-only).
+    /// Applies every migration in `migrations/` that is not applied yet (forward-only),
+    /// then checks that every foreign key still points at a row (`PRAGMA
+    /// foreign_key_check`: a table rebuilt with foreign keys off, as 0007 does, must not
+    /// leave a dangling reference); a dangling one is [`StoreError::Corrupt`].
     pub async fn migrate(&self) -> StoreResult<()> {
         migrations::migrator().await?.run(&self.pool).await?;
+        let dangling: Vec<(String, Option<i64>, String)> =
+            sqlx::query_as("SELECT \"table\", rowid, parent FROM pragma_foreign_key_check")
+                .fetch_all(&self.pool)
+                .await?;
+        if let Some((table, rowid, parent)) = dangling.first() {
+            return Err(StoreError::Corrupt(format!(
+                "{} row(s) with a dangling foreign key, the first in {table} (rowid {}) to {parent}",
+                dangling.len(),
+                rowid.map_or_else(|| "-".to_owned(), |r| r.to_string())
+            )));
+        }
         Ok(())
     }
 

@@ -108,3 +108,70 @@ async fn bundled_load_and_migrations_are_idempotent() {
     assert_eq!(store.list_records("SCD2", None, None).await.unwrap(), recs);
     store.close().await;
 }
+
+/// Finishing a work job deletes, in the same transaction, the oldest finished jobs beyond
+/// the number kept; queued and running jobs are never deleted.
+#[tokio::test]
+async fn finishing_a_work_job_keeps_only_the_newest_finished() {
+    use work_jobs::{JobState, NewWorkJob, StoredError, WorkJobEnd};
+    const KEPT: usize = 3;
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("t.db")).await.unwrap();
+    let new = |id: &'static str| NewWorkJob {
+        id,
+        kind: "simulation",
+        satellite: None,
+        created_at: "2026-01-01T00:00:00.000Z",
+        owner: "host:1:1:0",
+        lease_s: 30,
+    };
+    store.insert_work_job(&new("running")).await.unwrap();
+    store
+        .start_work_job("running", "2026-01-01T00:00:00.000Z")
+        .await
+        .unwrap();
+    let ids = ["j1", "j2", "j3", "j4", "j5"];
+    let mut deleted = 0;
+    for id in ids {
+        store.insert_work_job(&new(id)).await.unwrap();
+        let end = WorkJobEnd {
+            state: JobState::Cancelled,
+            finished_at: "2026-01-01T00:00:02.000Z",
+            progress_fraction: 0.5,
+            progress_stage: "torque-free run",
+            error: Some(StoredError {
+                status: 503,
+                json: r#"{"code":"cancelled","message":"cancelled"}"#,
+            }),
+            result: None,
+        };
+        deleted += store.finish_work_job(id, &end, KEPT).await.unwrap();
+    }
+    assert_eq!(deleted, 2);
+    assert_eq!(store.count_work_jobs().await.unwrap(), KEPT as i64 + 1);
+    for id in ["j1", "j2"] {
+        assert!(store.get_work_job(id).await.unwrap().is_none(), "{id}");
+    }
+    for id in ["j3", "j4", "j5"] {
+        let j = store.get_work_job(id).await.unwrap().unwrap();
+        assert_eq!(j.state, JobState::Cancelled);
+    }
+    let running = store.get_work_job("running").await.unwrap().unwrap();
+    assert_eq!(running.state, JobState::Running);
+    // an end is written once
+    let again = WorkJobEnd {
+        state: JobState::Failed,
+        finished_at: "2026-01-01T00:00:03.000Z",
+        progress_fraction: 1.0,
+        progress_stage: "",
+        error: Some(StoredError {
+            status: 500,
+            json: "{}",
+        }),
+        result: None,
+    };
+    assert!(matches!(
+        store.finish_work_job("j5", &again, KEPT).await,
+        Err(StoreError::NotFound { .. })
+    ));
+}

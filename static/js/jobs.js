@@ -35,7 +35,7 @@ export async function watchJob(job, container) {
     await new Promise((resolve) => setTimeout(resolve, POLL_MS));
     const r = await api(`/jobs/${encodeURIComponent(job.id)}`);
     if (!r.ok) {
-      // Jobs live in the server's memory: a restart forgets them.
+      // Unknown (its job was dropped from the kept ones) or unreadable: the last answer.
       current = { ...current, state: "failed", error: r.error };
       break;
     }

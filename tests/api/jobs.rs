@@ -301,3 +301,61 @@ async fn accuracy_by_lead_time_and_openapi() {
     }
     s.stop().await;
 }
+
+/// Longest wait for a job of the runner to end (s).
+const WORK_JOB_END_S: f64 = 120.0;
+
+/// A simulation answered as a job (202 at once) is read the same, job and result, from a
+/// new server over the same database file; an unknown id's 404 names what is kept.
+#[tokio::test]
+async fn a_finished_work_job_is_read_the_same_after_a_restart() {
+    let (_dir, db) = temp_db();
+    let mut settings = Settings::for_db(db.clone());
+    settings.sync_wait_ms = 0;
+    let srv = start_with(settings.clone()).await;
+    let op = srv.token("restart-operator", Role::Operator).await;
+    let body = json!({"duration_s": 600.0, "output_step_s": 300.0, "torque": "none"});
+    let (s, job) = srv
+        .send(
+            Method::POST,
+            "/api/v1/satellites/SCD1/simulations",
+            Some(&op),
+            Some(body),
+        )
+        .await;
+    assert_eq!(s, StatusCode::ACCEPTED, "{job}");
+    let path = format!("/api/v1/jobs/{}", job["id"].as_str().unwrap());
+    let t0 = std::time::Instant::now();
+    let before = loop {
+        let (s, j) = srv.get(&path).await;
+        assert_eq!(s, StatusCode::OK, "{j}");
+        if j["state"] == "succeeded" {
+            break j;
+        }
+        assert!(t0.elapsed().as_secs_f64() < WORK_JOB_END_S, "{j}");
+        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+    };
+    let (s, result_before) = srv.get(&format!("{path}/result")).await;
+    assert_eq!(s, StatusCode::OK);
+    assert_eq!(result_before["rows"].as_array().map(Vec::len), Some(3));
+    srv.stop().await;
+
+    let srv = start_with(settings).await;
+    let (s, after) = srv.get(&path).await;
+    assert_eq!(s, StatusCode::OK, "{after}");
+    assert_eq!(before, after);
+    let (s, result_after) = srv.get(&format!("{path}/result")).await;
+    assert_eq!(s, StatusCode::OK);
+    assert_eq!(result_before, result_after);
+    // a finished job cannot be cancelled, before or after a restart
+    let (s, v) = srv.send(Method::DELETE, &path, Some(&op), None).await;
+    assert_eq!(s, StatusCode::CONFLICT, "{v}");
+    assert_eq!(v["error"]["code"], "job_finished");
+
+    let (s, v) = srv.get("/api/v1/jobs/00ff-7").await;
+    assert_eq!(s, StatusCode::NOT_FOUND);
+    let message = v["error"]["message"].as_str().unwrap();
+    assert!(!message.contains("memory"), "{message}");
+    assert!(message.contains("finished jobs"), "{message}");
+    srv.stop().await;
+}
