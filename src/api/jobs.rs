@@ -3,7 +3,8 @@
 //! - `POST /api/v1/jobs/nightly` (operator) — run the nightly job now, optional body
 //!   `{"date": "YYYY-MM-DD", "force": false}` (default: today UTC). 201 with the job when
 //!   it ran, 200 with the existing job when that date already succeeded (send
-//!   `"force": true` to run it again in place), 409 when another process is running it;
+//!   `"force": true` to run it again in place), 409 when another process is running it
+//!   or when the date's job was cancelled (`job_cancelled`; `force` runs it again);
 //! - `GET /api/v1/jobs?limit=` (newest first), `GET /api/v1/jobs/{id}`;
 //! - `GET /api/v1/alerts?active=true&satellite=` — active = open and not acknowledged;
 //!   `POST /api/v1/alerts/{id}/ack` (operator);
@@ -67,7 +68,7 @@ pub struct NightlyRequest {
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
         (status = 202, description = "Still running after `--sync-wait-ms`: the job (`Location: /api/v1/jobs/{id}`); the job row is its result at `/api/v1/jobs/{id}/result`", body = WorkJob,
             headers(("Location" = String, description = "The job resource"))),
-        (status = 409, description = "another process is running it (its lease has not expired)", body = ErrorBody), (status = 422, body = ErrorBody),
+        (status = 409, description = "another process is running it (its lease has not expired), or (`job_cancelled`) the job for this date was cancelled and `force` was not given", body = ErrorBody), (status = 422, body = ErrorBody),
         (status = 503, description = "Cancelled (request time limit, shutdown) or too many jobs queued (`jobs_busy`, with `Retry-After`)", body = ErrorBody)))]
 pub async fn post_nightly(
     State(state): State<AppState>,
@@ -98,6 +99,14 @@ pub async fn post_nightly(
             match outcome {
                 RunOutcome::Ran(job) => JobOutput::json(StatusCode::CREATED, &job),
                 RunOutcome::AlreadySucceeded(job) => JobOutput::json(StatusCode::OK, &job),
+                RunOutcome::Cancelled(job) => Err(ApiError::new(
+                    StatusCode::CONFLICT,
+                    "job_cancelled",
+                    format!(
+                        "the nightly job {} for {} was cancelled; send \"force\": true to run it again",
+                        job.id, job.for_date
+                    ),
+                )),
                 RunOutcome::Busy(job) => Err(ApiError::new(
                     StatusCode::CONFLICT,
                     "job_running",

@@ -160,7 +160,13 @@ pub fn run(args: &NightlyArgs) -> Result<(), NightlyCliError> {
             id: job.id,
             date: job.for_date,
             status: status.as_str(),
-            error: error.clone().unwrap_or_else(|| "failed".into()),
+            error: match status {
+                JobStatus::Cancelled => format!(
+                    "{}; it is not run again for this date without --force",
+                    error.as_deref().unwrap_or("cancelled")
+                ),
+                _ => error.clone().unwrap_or_else(|| "failed".into()),
+            },
         }),
     }
 }
@@ -192,7 +198,9 @@ pub async fn run_async(
     };
     store.close().await;
     match outcome? {
-        RunOutcome::Ran(job) | RunOutcome::AlreadySucceeded(job) => Ok(job),
+        RunOutcome::Ran(job) | RunOutcome::AlreadySucceeded(job) | RunOutcome::Cancelled(job) => {
+            Ok(job)
+        }
         RunOutcome::Busy(job) => Err(NightlyCliError::Busy {
             id: job.id,
             date: job.for_date,
@@ -289,7 +297,9 @@ pub async fn run_on_file(
             .run_one(date, &data.satellite.name, Trigger::Cli, work)
             .await?
         {
-            RunOutcome::Ran(job) | RunOutcome::AlreadySucceeded(job) => job,
+            RunOutcome::Ran(job)
+            | RunOutcome::AlreadySucceeded(job)
+            | RunOutcome::Cancelled(job) => job,
             RunOutcome::Busy(job) => {
                 return Err(NightlyCliError::Busy {
                     id: job.id,

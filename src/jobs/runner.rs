@@ -33,7 +33,10 @@
 //! **Progress and cancellation.** A job takes a [`Work`] handle: each satellite is an
 //! equal part of its progress (stages "<SAT>: computing runs", "<SAT>: storing", …). A
 //! cancelled job stops at the next check (inside the engine's loops while it computes),
-//! is marked `failed` with the reason "cancelled" and returns [`JobError::Cancelled`].
+//! is stored `cancelled` with the reason ("cancelled during …") and returns
+//! [`JobError::Cancelled`]. A cancelled job is final: recovery never re-runs it, and a
+//! later run for its date without `force` (the scheduler's) answers
+//! [`RunOutcome::Cancelled`] and leaves it as it is.
 //!
 //! **Isolation.** Each satellite runs on its own: an error (no records, missing space
 //! weather, an engine error, a file that cannot be written) is caught, logged and put in
@@ -138,7 +141,7 @@ pub enum JobError {
     /// The store failed.
     #[error(transparent)]
     Store(#[from] StoreError),
-    /// The job was cancelled through its [`Work`] handle (its row is marked failed).
+    /// The job was cancelled through its [`Work`] handle (its row is `cancelled`).
     #[error(transparent)]
     Cancelled(#[from] Cancelled),
     /// [`NightlyRunner::run_one`] named a satellite the store does not hold.
@@ -252,13 +255,18 @@ pub enum RunOutcome {
     AlreadySucceeded(Job),
     /// Another process is running it.
     Busy(Job),
+    /// It was cancelled for this date (and was not forced): left as it is.
+    Cancelled(Job),
 }
 
 impl RunOutcome {
     /// The job row.
     pub fn job(&self) -> &Job {
         match self {
-            RunOutcome::Ran(j) | RunOutcome::AlreadySucceeded(j) | RunOutcome::Busy(j) => j,
+            RunOutcome::Ran(j)
+            | RunOutcome::AlreadySucceeded(j)
+            | RunOutcome::Busy(j)
+            | RunOutcome::Cancelled(j) => j,
         }
     }
 }
@@ -385,6 +393,7 @@ impl NightlyRunner {
             Claim::Claimed(job) => job,
             Claim::AlreadySucceeded(job) => return Ok(RunOutcome::AlreadySucceeded(job)),
             Claim::Busy(job) => return Ok(RunOutcome::Busy(job)),
+            Claim::Cancelled(job) => return Ok(RunOutcome::Cancelled(job)),
         };
         tracing::info!(job_id = job.id, %for_date, trigger = trigger.as_str(), attempt = job.attempts, "nightly job started");
         let _heartbeat = Heartbeat::start(self.store.clone(), job.id, self.config.lease_s);
@@ -454,7 +463,7 @@ impl NightlyRunner {
                     "recovered_from": recovered_from,
                 });
                 self.store
-                    .finish_job(job.id, JobStatus::Failed, Some(&reason), &summary)
+                    .finish_job(job.id, JobStatus::Cancelled, Some(&reason), &summary)
                     .await?;
                 return Err(JobError::Cancelled(Cancelled));
             }

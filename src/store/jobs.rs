@@ -45,6 +45,10 @@ pub enum JobStatus {
     Succeeded,
     /// Finished with every satellite failed, or interrupted.
     Failed,
+    /// Stopped through its `Work` handle (a client's `DELETE`, a request time limit, a
+    /// shutdown) before it ended: final, never re-run by recovery, and a later run for
+    /// the date without `force` leaves it as it is.
+    Cancelled,
 }
 
 impl JobStatus {
@@ -55,6 +59,7 @@ impl JobStatus {
             JobStatus::Running => "running",
             JobStatus::Succeeded => "succeeded",
             JobStatus::Failed => "failed",
+            JobStatus::Cancelled => "cancelled",
         }
     }
 
@@ -64,6 +69,7 @@ impl JobStatus {
             "running" => Ok(JobStatus::Running),
             "succeeded" => Ok(JobStatus::Succeeded),
             "failed" => Ok(JobStatus::Failed),
+            "cancelled" => Ok(JobStatus::Cancelled),
             other => Err(StoreError::Corrupt(format!("job status '{other}'"))),
         }
     }
@@ -79,7 +85,7 @@ pub struct Job {
     /// The date the job is for (records up to this date are used).
     #[schema(value_type = String, format = Date)]
     pub for_date: NaiveDate,
-    /// queued | running | succeeded | failed.
+    /// queued | running | succeeded | failed | cancelled.
     pub status: JobStatus,
     /// What started the latest attempt: schedule, api, cli, recovery.
     pub trigger: String,
@@ -131,6 +137,8 @@ pub enum Claim {
     Claimed(Job),
     /// The job for this date already succeeded and `force` was not given.
     AlreadySucceeded(Job),
+    /// The job for this date was cancelled and `force` was not given.
+    Cancelled(Job),
     /// Another process is running it (its lease has not expired and its owner is not
     /// known to be gone), or its lease expired and `force` was not given.
     Busy(Job),
@@ -429,8 +437,8 @@ impl Store {
     /// Claims the `kind` job for `for_date` for this process, creating its row if needed,
     /// in one `BEGIN IMMEDIATE` transaction (so two processes cannot both claim it).
     ///
-    /// An existing row is taken over when it is queued or failed, when it succeeded and
-    /// `force` is set, or when it is `running` and either its owner is `gone_owner` (the
+    /// An existing row is taken over when it is queued or failed, when it succeeded or was
+    /// cancelled and `force` is set, or when it is `running` and either its owner is `gone_owner` (the
     /// caller found that process gone) or its lease has expired and `force` is set. The
     /// claimed row is `running`, owned by `lease.owner` with a lease of `lease.lease_s`
     /// seconds, with `attempts` incremented and fresh start and heartbeat times.
@@ -462,6 +470,7 @@ impl Store {
             let owner_gone = gone_owner.is_some() && job.owner.as_deref() == gone_owner;
             match job.status {
                 JobStatus::Succeeded if !force => return Ok(Claim::AlreadySucceeded(job)),
+                JobStatus::Cancelled if !force => return Ok(Claim::Cancelled(job)),
                 JobStatus::Running if !(owner_gone || (expired && force)) => {
                     return Ok(Claim::Busy(job));
                 }

@@ -109,7 +109,7 @@ function nightlyCell(job, name) {
   const list = job.summary && Array.isArray(job.summary.satellites) ? job.summary.satellites : [];
   const mine = list.find((o) => o && o.satellite === name);
   const status = String((mine && mine.status) || job.status || "unknown");
-  const cls = status === "succeeded" ? "ok" : status === "failed" ? "bad" : "warn";
+  const cls = status === "succeeded" ? "ok" : status === "failed" ? "bad" : status === "cancelled" ? "muted" : "warn";
   return el(
     "span",
     {},
@@ -240,7 +240,7 @@ function renderNightly(r, job) {
   }
   const failedSats = job.summary && isNum(job.summary.failed) ? job.summary.failed : 0;
   const s = String(job.status || "unknown");
-  const cls = s === "succeeded" && failedSats === 0 ? "ok" : s === "failed" ? "bad" : "warn";
+  const cls = s === "succeeded" && failedSats === 0 ? "ok" : s === "failed" ? "bad" : s === "cancelled" ? "muted" : "warn";
   const dl = el("dl", { class: "kv" });
   const row = (k, ...v) => dl.append(el("dt", {}, k), el("dd", {}, ...v));
   row("Status", el("span", { class: `pill ${cls}`, "data-field": "job-status" }, s));

@@ -795,7 +795,7 @@ async fn a_cancelled_handle_runs_no_job() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_job_cancelled_while_it_computes_stops_and_is_marked_failed() {
+async fn a_job_cancelled_while_it_computes_stops_and_is_stored_cancelled_for_good() {
     // `combined` fits before every predicted day: seconds of CPU per satellite, so the
     // cancel lands while the first satellite's runs are computed.
     let e = env().await;
@@ -820,7 +820,7 @@ async fn a_job_cancelled_while_it_computes_stops_and_is_marked_failed() {
     );
     let jobs = e.store.list_jobs(10).await.unwrap();
     assert_eq!(jobs.len(), 1);
-    assert_eq!(jobs[0].status, JobStatus::Failed);
+    assert_eq!(jobs[0].status, JobStatus::Cancelled);
     assert!(
         jobs[0]
             .error
@@ -835,6 +835,228 @@ async fn a_job_cancelled_while_it_computes_stops_and_is_marked_failed() {
         e.store.count_rows(JobsTable::PredictionRuns).await.unwrap(),
         0
     );
+    // Final: recovery does not re-run it, nor does a run for the date without `force`
+    // (the scheduler's); with `force` it runs again in place.
+    let work = spinaxis::work::Work::new();
+    assert!(
+        e.runner()
+            .recover_interrupted(&work)
+            .await
+            .unwrap()
+            .is_empty()
+    );
+    let again = e
+        .runner()
+        .run(d("2002-03-13"), Trigger::Schedule, false, &work)
+        .await
+        .unwrap();
+    match again {
+        RunOutcome::Cancelled(job) => {
+            assert_eq!((job.id, job.attempts), (jobs[0].id, jobs[0].attempts))
+        }
+        other => panic!("expected the cancelled job left as it is, got {other:?}"),
+    }
+    assert_eq!(
+        e.store.get_job(jobs[0].id).await.unwrap().status,
+        JobStatus::Cancelled
+    );
+    let forced = ran(e
+        .runner()
+        .run(d("2002-03-13"), Trigger::Api, true, &work)
+        .await
+        .unwrap());
+    assert_eq!(forced.id, jobs[0].id);
+    assert_eq!(forced.status, JobStatus::Succeeded);
+    assert_eq!(forced.attempts, jobs[0].attempts + 1);
+}
+
+/// Every table of the schema before 0007 (none is dropped by it).
+const TABLES_BEFORE_0007: &[&str] = &[
+    "satellites",
+    "records",
+    "space_weather",
+    "prediction_runs",
+    "prediction_rows",
+    "api_tokens",
+    "app_meta",
+    "jobs",
+    "job_runs",
+    "forecast_points",
+    "forecast_scores",
+    "alerts",
+    "products",
+    "element_sets",
+    "filter_passes",
+];
+
+async fn table_rows(pool: &sqlx::SqlitePool, table: &str) -> i64 {
+    sqlx::query_scalar(sqlx::AssertSqlSafe(format!(
+        "SELECT count(*) FROM \"{table}\""
+    )))
+    .fetch_one(pool)
+    .await
+    .unwrap()
+}
+
+/// A database made by migrations 0001–0006 (the files themselves, applied by sqlx from a
+/// folder) and holding jobs, runs, their links, points, scores, alerts and products
+/// migrates with every row and every reference to a job kept, and then takes a
+/// `cancelled` job.
+#[tokio::test]
+async fn a_database_of_migrations_0001_to_0006_migrates_keeping_every_row() {
+    // The rows: real nightly jobs (runs, points, scores, alerts, products) over the full
+    // schema. The night of 20 Aug 1993 is scored on 25 Aug; a deleted record of 22 Aug
+    // raises a missing-record alert.
+    let e = env().await;
+    e.store
+        .delete_record("SCD1", d("1993-08-22"))
+        .await
+        .unwrap();
+    for date in ["1993-08-20", "1993-08-25", "2002-03-13"] {
+        ran(e
+            .runner()
+            .run(d(date), Trigger::Cli, false, &spinaxis::work::Work::new())
+            .await
+            .unwrap());
+    }
+    let full_path = e._dir.path().join("jobs.db");
+
+    // The old schema, from the migration files up to 0006.
+    let dir = tempfile::tempdir().unwrap();
+    let files = dir.path().join("migrations");
+    std::fs::create_dir(&files).unwrap();
+    let source = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("migrations");
+    for entry in std::fs::read_dir(&source).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        if name.ends_with(".sql") && name.as_str() < "0007" {
+            std::fs::copy(source.join(&name), files.join(&name)).unwrap();
+        }
+    }
+    let old_path = dir.path().join("old.db");
+    let pool = sqlx::sqlite::SqlitePoolOptions::new()
+        .max_connections(1)
+        .connect_with(
+            sqlx::sqlite::SqliteConnectOptions::new()
+                .filename(&old_path)
+                .create_if_missing(true)
+                .foreign_keys(false),
+        )
+        .await
+        .unwrap();
+    sqlx::migrate::Migrator::new(files.as_path())
+        .await
+        .unwrap()
+        .run(&pool)
+        .await
+        .unwrap();
+    let status_check: String =
+        sqlx::query_scalar("SELECT sql FROM sqlite_master WHERE name = 'jobs'")
+            .fetch_one(&pool)
+            .await
+            .unwrap();
+    assert!(!status_check.contains("cancelled"), "{status_check}");
+    sqlx::query(sqlx::AssertSqlSafe(format!(
+        "ATTACH DATABASE '{}' AS full",
+        full_path.display()
+    )))
+    .execute(&pool)
+    .await
+    .unwrap();
+    for table in TABLES_BEFORE_0007 {
+        sqlx::query(sqlx::AssertSqlSafe(format!(
+            "INSERT INTO main.\"{table}\" SELECT * FROM full.\"{table}\""
+        )))
+        .execute(&pool)
+        .await
+        .unwrap();
+    }
+    sqlx::query("DETACH DATABASE full")
+        .execute(&pool)
+        .await
+        .unwrap();
+    let mut before = Vec::new();
+    for table in TABLES_BEFORE_0007 {
+        before.push(table_rows(&pool, table).await);
+    }
+    let linked = "SELECT (SELECT count(*) FROM job_runs) + (SELECT count(job_id) FROM forecast_points) \
+                  + (SELECT count(job_id) FROM forecast_scores) + (SELECT count(raised_by_job_id) FROM alerts) \
+                  + (SELECT count(job_id) FROM products)";
+    let links_before: i64 = sqlx::query_scalar(linked).fetch_one(&pool).await.unwrap();
+    let jobs_before: Vec<(i64, String, String)> =
+        sqlx::query_as("SELECT id, for_date, status FROM jobs ORDER BY id")
+            .fetch_all(&pool)
+            .await
+            .unwrap();
+    pool.close().await;
+    assert_eq!(jobs_before.len(), 3);
+    for (table, n) in TABLES_BEFORE_0007.iter().zip(&before) {
+        if [
+            "jobs",
+            "job_runs",
+            "prediction_runs",
+            "forecast_points",
+            "forecast_scores",
+            "alerts",
+            "products",
+        ]
+        .contains(table)
+        {
+            assert!(*n > 0, "no rows in {table}");
+        }
+    }
+    assert!(links_before > 0);
+
+    // 0007 (and the foreign key check after it).
+    let store = Store::open(&old_path).await.unwrap();
+    store.close().await;
+    let pool = sqlx::sqlite::SqlitePoolOptions::new()
+        .max_connections(1)
+        .connect_with(sqlx::sqlite::SqliteConnectOptions::new().filename(&old_path))
+        .await
+        .unwrap();
+    let mut after = Vec::new();
+    for table in TABLES_BEFORE_0007 {
+        after.push(table_rows(&pool, table).await);
+    }
+    assert_eq!(before, after, "rows per table of {TABLES_BEFORE_0007:?}");
+    let links_after: i64 = sqlx::query_scalar(linked).fetch_one(&pool).await.unwrap();
+    assert_eq!(links_before, links_after);
+    let jobs_after: Vec<(i64, String, String)> =
+        sqlx::query_as("SELECT id, for_date, status FROM jobs ORDER BY id")
+            .fetch_all(&pool)
+            .await
+            .unwrap();
+    assert_eq!(jobs_before, jobs_after);
+    let dangling: i64 = sqlx::query_scalar("SELECT count(*) FROM pragma_foreign_key_check")
+        .fetch_one(&pool)
+        .await
+        .unwrap();
+    assert_eq!(dangling, 0);
+    pool.close().await;
+
+    // The migrated table takes the new status, and the store opens it again as it is.
+    let store = Store::open(&old_path).await.unwrap();
+    let id = jobs_after[0].0;
+    let job = store
+        .finish_job(
+            id,
+            JobStatus::Cancelled,
+            Some("cancelled during SCD1"),
+            &serde_json::json!({}),
+        )
+        .await
+        .unwrap();
+    assert_eq!(job.status, JobStatus::Cancelled);
+    assert_eq!(
+        store.get_job(id).await.unwrap().status,
+        JobStatus::Cancelled
+    );
+    // the store's own connections still enforce foreign keys
+    let err = store
+        .link_job_run(9_999, "SCD1", Mode::DailyUpdate, 1)
+        .await;
+    assert!(err.is_err(), "{err:?}");
+    store.close().await;
 }
 
 #[tokio::test]
