@@ -74,15 +74,15 @@ impl From<DailyRecord> for RecordDto {
     }
 }
 
-/// Parses a JSON array of records; every row's decoding error (the first per row) and
-/// every bad value is reported with its 1-based row.
+/// Parses a JSON array of records; every row's decoding error (the first per row; a row
+/// that is not an object is one) and every bad value is reported with its 1-based row.
 pub fn records_from_json(bytes: &[u8]) -> Result<Vec<DailyRecord>, super::error::ApiError> {
     let values: Vec<serde_json::Value> = super::extract::parse_json(bytes)?;
     let mut numbered: Vec<(u64, DailyRecord)> = Vec::with_capacity(values.len());
     let mut errors = Vec::new();
     for (i, v) in values.into_iter().enumerate() {
         let row = i as u64 + 1;
-        match super::extract::from_value::<RecordDto>(v) {
+        match super::extract::row_from_value::<RecordDto>(v) {
             Ok(r) => numbered.push((row, r.into())),
             Err((field, message)) => errors.push(FieldError {
                 row: Some(row),

@@ -84,6 +84,7 @@ pub async fn post_nightly(
         ));
     } else {
         // `null` is the same as no body.
+        super::extract::refuse_array_body(&body)?;
         parse_json::<Option<NightlyRequest>>(&body)?.unwrap_or_default()
     };
     let date = req.date.unwrap_or_else(|| Utc::now().date_naive());

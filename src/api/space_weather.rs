@@ -12,7 +12,7 @@ use utoipa::ToSchema;
 use super::AppState;
 use super::auth::OperatorAuth;
 use super::error::{ApiError, ApiResult, ErrorBody, FieldError};
-use super::extract::{ApiQuery, from_value, parse_json};
+use super::extract::{ApiQuery, parse_json, row_from_value};
 use super::records::{RecordsQuery, check_range, parse_date_param};
 use crate::store::SpaceWeatherDay;
 
@@ -116,7 +116,7 @@ pub async fn post_space_weather(
                 message,
             });
         };
-        match from_value::<SpaceWeatherDto>(v) {
+        match row_from_value::<SpaceWeatherDto>(v) {
             Err((field, message)) => errors.push(FieldError {
                 row,
                 field,

@@ -618,3 +618,109 @@ async fn token_names_may_hold_a_dot_but_not_start_with_one() {
     );
     srv.stop().await;
 }
+
+/// serde's derived `Deserialize` of a struct also takes a JSON array (the fields in
+/// order): a record, a space-weather day or a request body given as an array is refused
+/// whole, naming the row, and nothing is stored.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn json_arrays_are_refused_as_row_objects_naming_the_row() {
+    let srv = start(|_| {}).await;
+    let op = srv.token("ops", Role::Operator).await;
+    let (_, before) = srv.get("/api/v1/satellites/SCD1/records").await;
+    let n_before = before.as_array().unwrap().len();
+
+    // records: the fourth row positional, the others objects
+    let rows = json!([
+        record("1993-08-01"),
+        record("1993-08-02"),
+        record("1993-08-03"),
+        ["1993-08-04", 280.0, -80.0, 35.0],
+        record("1993-08-05"),
+    ]);
+    let (s, v) = srv
+        .json(M::POST, "/api/v1/satellites/SCD1/records", &op, &rows)
+        .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["error"]["row"], 4, "{v}");
+    assert_eq!(v["error"]["field"], "body", "{v}");
+    let detail = &v["error"]["details"][0];
+    assert_eq!(detail["row"], 4, "{v}");
+    assert!(
+        detail["message"]
+            .as_str()
+            .unwrap()
+            .contains("expected an object"),
+        "{v}"
+    );
+    // every row positional
+    let (s, v) = srv
+        .json(
+            M::POST,
+            "/api/v1/satellites/SCD1/records",
+            &op,
+            &json!([["1993-07-24", 1.0, 2.0, 35.0]]),
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["error"]["row"], 1, "{v}");
+    // an object inside a row given as an array
+    let mut with_elements = record("1993-08-06");
+    with_elements["elements"] = json!([7_130_000.0, 0.001, 25.0, 10.0, 20.0, 30.0]);
+    let (s, v) = srv
+        .json(
+            M::POST,
+            "/api/v1/satellites/SCD1/records",
+            &op,
+            &json!([record("1993-08-07"), with_elements]),
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["error"]["row"], 2, "{v}");
+    assert_eq!(v["error"]["field"], "elements", "{v}");
+    let (_, after) = srv.get("/api/v1/satellites/SCD1/records").await;
+    assert_eq!(
+        after.as_array().unwrap().len(),
+        n_before,
+        "nothing was stored"
+    );
+
+    // space weather
+    let (s, v) = srv
+        .json(
+            M::POST,
+            "/api/v1/space-weather",
+            &op,
+            &json!([
+                {"date": "2030-01-01", "f107_sfu": 150.0, "f107_81d_sfu": 140.0, "kp": 2.0},
+                ["2030-01-02", 150.0, 140.0, 2.0],
+            ]),
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["error"]["row"], 2, "{v}");
+    let (_, weather) = srv
+        .get("/api/v1/space-weather?from=2030-01-01&to=2030-01-02")
+        .await;
+    assert_eq!(weather.as_array().map(Vec::len), Some(0), "{weather}");
+
+    // one record, and a request body, as arrays
+    let (s, v) = srv
+        .json(
+            M::PUT,
+            "/api/v1/satellites/SCD1/records/1993-08-05",
+            &op,
+            &json!(["1993-08-05", 280.0, -80.0, 35.0]),
+        )
+        .await;
+    assert_422_naming(s, &v, "body", "a record as an array");
+    let (s, v) = srv
+        .json(
+            M::POST,
+            "/api/v1/satellites/SCD1/simulations",
+            &op,
+            &json!([600.0, 300.0]),
+        )
+        .await;
+    assert_422_naming(s, &v, "body", "a simulation request as an array");
+    srv.stop().await;
+}
