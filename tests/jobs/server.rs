@@ -334,6 +334,22 @@ async fn a_nightly_job_killed_mid_run_is_recovered_at_once_by_the_restarted_serv
     assert_eq!(job["status"], "succeeded", "{job}");
     assert_eq!(job["trigger"], "recovery");
     assert_eq!(job["attempts"], 2);
+    // The killed server's job of the runner (the 202's `Location`) was failed at start-up,
+    // its input not being kept: the client submits it again.
+    let (status, _, work_job) = server.send(reqwest::Method::GET, &location, None).await;
+    assert_eq!(status, StatusCode::OK, "{work_job}");
+    assert_eq!(work_job["state"], "failed", "{work_job}");
+    assert_eq!(work_job["kind"], "nightly");
+    assert_eq!(work_job["error"]["code"], "interrupted", "{work_job}");
+    let message = work_job["error"]["message"].as_str().unwrap_or("");
+    assert!(
+        message.starts_with("interrupted: the service stopped while it ran"),
+        "{message}"
+    );
+    let (status, _, _) = server
+        .send(reqwest::Method::GET, &format!("{location}/result"), None)
+        .await;
+    assert_eq!(status, StatusCode::INTERNAL_SERVER_ERROR);
     let note = job["summary"]["recovered_from"].as_str().unwrap_or("");
     assert!(note.contains("no longer exists"), "{note}");
     // and it can be run again
