@@ -32,6 +32,8 @@ pub struct Progress {
 #[derive(Debug, Default)]
 struct Inner {
     cancelled: AtomicBool,
+    /// Cancelled because the process is stopping ([`Work::interrupt`]).
+    interrupted: AtomicBool,
     /// `f64::to_bits` of the fraction done.
     fraction_bits: AtomicU64,
     stage: Mutex<String>,
@@ -74,9 +76,24 @@ impl Work {
         self.inner.cancelled.store(true, Ordering::Relaxed);
     }
 
-    /// Whether [`Work::cancel`] was called on this handle or a clone.
+    /// Whether [`Work::cancel`] (or [`Work::interrupt`]) was called on this handle or a
+    /// clone.
     pub fn is_cancelled(&self) -> bool {
         self.inner.cancelled.load(Ordering::Relaxed)
+    }
+
+    /// Stops the computation at its next [`Work::check`] because the process is stopping
+    /// (a shutdown), not because its result is unwanted: the computation sees the same
+    /// [`Cancelled`], and whoever keeps its state records an interruption, which the next
+    /// start takes up again, rather than a cancel, which is final.
+    pub fn interrupt(&self) {
+        self.inner.interrupted.store(true, Ordering::Relaxed);
+        self.cancel();
+    }
+
+    /// Whether [`Work::interrupt`] was called on this handle or a clone.
+    pub fn is_interrupted(&self) -> bool {
+        self.inner.interrupted.load(Ordering::Relaxed)
     }
 
     /// `Err(Cancelled)` once the computation was cancelled; computations call this inside
@@ -151,6 +168,16 @@ mod tests {
         assert_eq!(seen_by_worker.check(), Ok(()));
         w.cancel();
         assert_eq!(seen_by_worker.check(), Err(Cancelled));
+        assert!(!seen_by_worker.is_interrupted());
+    }
+
+    #[test]
+    fn an_interrupt_cancels_and_is_seen_by_parts() {
+        let w = Work::new();
+        let part = w.part(0.5, 0.5);
+        w.interrupt();
+        assert_eq!(part.check(), Err(Cancelled));
+        assert!(part.is_cancelled() && part.is_interrupted());
     }
 
     #[test]

@@ -26,8 +26,9 @@
 //! **Cancellation.** While the request waits, a guard owns the job: when the request is
 //! dropped (the request timeout answered 408, the client went away) the guard cancels the
 //! handle, and the computation stops at its next check (every integrator step, every fit
-//! evaluation). A shutdown cancels every job ([`WorkJobs::cancel_all`]). A cancelled job
-//! ends in state `cancelled`.
+//! evaluation). A cancelled job ends in state `cancelled`. A shutdown interrupts every job
+//! ([`WorkJobs::interrupt_all`], [`Work::interrupt`]): it stops the same way and ends
+//! `failed` with the error `interrupted`, as a job found unfinished at start-up does.
 //!
 //! **Kept in the store.** Every job is written through to the `work_jobs` table
 //! ([`crate::store::work_jobs`]) when it is accepted, when it starts and when it ends
@@ -470,14 +471,19 @@ impl WorkJobs {
             };
             // A computation that ended before it saw its cancel has succeeded (its result
             // may be stored); an error after a cancel is the cancel's.
+            // A shutdown's interruption is not the client's cancel: the job failed, and
+            // its client submits it again.
+            let interrupted = outcome.is_err() && work.is_interrupted();
             entry.state = match &outcome {
                 Ok(_) => JobState::Succeeded,
+                Err(_) if interrupted => JobState::Failed,
                 Err(e) if e.detail.code == "cancelled" => JobState::Cancelled,
                 Err(_) if work.is_cancelled() => JobState::Cancelled,
                 Err(_) => JobState::Failed,
             };
             entry.outcome = Some(match (entry.state, outcome) {
                 (JobState::Cancelled, _) => Err(cancelled_error()),
+                (_, Err(_)) if interrupted => Err(interrupted_error()),
                 (_, o) => o,
             });
             let finished_at = Utc::now();
@@ -642,12 +648,13 @@ impl WorkJobs {
         }
     }
 
-    /// Cancels every queued and running job (at shutdown).
-    pub fn cancel_all(&self) {
+    /// Interrupts every queued and running job (at shutdown): each stops at its next
+    /// check and ends `failed` with the error `interrupted`.
+    pub fn interrupt_all(&self) {
         let reg = self.lock();
         for e in reg.jobs.values() {
             if !e.state.is_finished() {
-                e.work.cancel();
+                e.work.interrupt();
             }
         }
     }
@@ -973,6 +980,46 @@ mod tests {
         let body: serde_json::Value = serde_json::from_slice(&body_of(r).await).unwrap();
         assert_eq!(body["error"]["code"], "validation_failed");
         assert_eq!(body["error"]["field"], "from");
+    }
+
+    #[tokio::test]
+    async fn a_job_interrupted_by_a_shutdown_ends_failed_interrupted_not_cancelled() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let jobs = runner(&store, "aaaa");
+        let response = jobs
+            .run(
+                "evaluation",
+                Some("SCD1".into()),
+                false,
+                |work| async move {
+                    cancelled(&work).await;
+                    Err(cancelled_error())
+                },
+            )
+            .await
+            .unwrap();
+        assert_eq!(response.status(), StatusCode::ACCEPTED);
+        let id = response.headers()[header::LOCATION]
+            .to_str()
+            .unwrap()
+            .trim_start_matches("/api/v1/jobs/")
+            .to_owned();
+        jobs.interrupt_all();
+        let t0 = std::time::Instant::now();
+        while !store
+            .get_work_job(&id)
+            .await
+            .unwrap()
+            .is_some_and(|j| j.state.is_finished())
+        {
+            assert!(t0.elapsed().as_secs_f64() < JOB_END_TIMEOUT_S);
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+        let restarted = runner(&store, "bbbb");
+        let job = restarted.get(&id).await.unwrap().unwrap();
+        assert_eq!(job.state, JobState::Failed);
+        assert_eq!(job.error.as_ref().unwrap()["code"], "interrupted");
     }
 
     /// The owner string of a process of this host that does not exist (a pid above the

@@ -130,12 +130,13 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
         scheduler_work.clone(),
     );
     let app = api::app(state);
-    // A shutdown cancels the long computations, so in-flight requests and a scheduled
-    // nightly job end within a second.
+    // A shutdown interrupts the long computations, so in-flight requests and a scheduled
+    // nightly job end within a second; an interrupted nightly job runs again at the next
+    // start (its recovery), an interrupted job of the runner reads `interrupted`.
     let shutdown = async move {
         shutdown_signal().await;
-        work_jobs.cancel_all();
-        scheduler_work.cancel();
+        work_jobs.interrupt_all();
+        scheduler_work.interrupt();
     };
     let result = api::serve(listener, app, shutdown).await;
     if let Some(task) = scheduler {

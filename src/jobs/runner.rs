@@ -36,7 +36,9 @@
 //! is stored `cancelled` with the reason ("cancelled during …") and returns
 //! [`JobError::Cancelled`]. A cancelled job is final: recovery never re-runs it, and a
 //! later run for its date without `force` (the scheduler's) answers
-//! [`RunOutcome::Cancelled`] and leaves it as it is.
+//! [`RunOutcome::Cancelled`] and leaves it as it is. A shutdown *interrupts* the handle
+//! ([`Work::interrupt`]): the job stops the same way but its row is left unfinished, so
+//! the next start's recovery runs the date again at once, as after a crash.
 //!
 //! **Isolation.** Each satellite runs on its own: an error (no records, missing space
 //! weather, an engine error, a file that cannot be written) is caught, logged and put in
@@ -449,6 +451,17 @@ impl NightlyRunner {
                 Ok(()) => self.run_satellite(job.id, sat, for_date, &part).await,
                 Err(c) => Err(SatelliteError::Cancelled(c)),
             };
+            if work.is_interrupted() {
+                // A shutdown: the row stays this process's, unfinished, and the next
+                // start's recovery runs the date again at once (as after a crash).
+                tracing::warn!(
+                    job_id = job.id,
+                    satellite = %sat.name,
+                    done = k,
+                    "nightly job interrupted by a shutdown; it runs again at the next start"
+                );
+                return Err(JobError::Cancelled(Cancelled));
+            }
             if work.is_cancelled() {
                 let reason = format!(
                     "cancelled during {} ({} of {n_satellites} satellites done)",

@@ -19,9 +19,9 @@ use crate::work::Work;
 ///
 /// Every run (the recovery and each scheduled night) first takes one of `slots`, the
 /// server's slots of long computations, so that the bound on concurrent heavy work holds
-/// for the scheduler too, and computes under `work`: cancelling it (the server does at
-/// shutdown) stops a run in progress at its next check, and the job is stored
-/// `cancelled` (final: run it again with `force`).
+/// for the scheduler too, and computes under `work`: interrupting it (the server does at
+/// shutdown, [`Work::interrupt`]) stops a run in progress at its next check and leaves
+/// the job to the next start's recovery, which runs it again at once.
 pub fn spawn_scheduler<C, S>(
     store: Store,
     settings: &JobSettings,

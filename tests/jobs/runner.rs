@@ -794,6 +794,54 @@ async fn a_cancelled_handle_runs_no_job() {
     assert_eq!(e.store.count_rows(JobsTable::Jobs).await.unwrap(), 0);
 }
 
+/// Lease of the interrupted job's runner (s): short, so that the test sees it expire as
+/// a process starting after the shutdown would see its owner gone.
+const SHORT_LEASE_S: i64 = 1;
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_job_interrupted_by_a_shutdown_is_left_to_recovery_which_runs_it_again() {
+    let e = env().await;
+    let runner = e.runner_with(|c| {
+        c.model = spinaxis::model::ModelKind::Combined;
+        c.lease_s = SHORT_LEASE_S;
+    });
+    let work = spinaxis::work::Work::new();
+    let stopper = work.clone();
+    let job = tokio::spawn(async move {
+        runner
+            .run(d("2002-03-13"), Trigger::Schedule, false, &work)
+            .await
+    });
+    while stopper.progress().fraction <= 0.02 {
+        tokio::time::sleep(std::time::Duration::from_millis(5)).await;
+    }
+    stopper.interrupt();
+    let r = job.await.unwrap();
+    assert!(
+        matches!(r, Err(spinaxis::jobs::runner::JobError::Cancelled(_))),
+        "{r:?}"
+    );
+    // Not cancelled: the row is left unfinished, for the next start.
+    let jobs = e.store.list_jobs(10).await.unwrap();
+    assert_eq!(jobs.len(), 1);
+    assert_eq!(jobs[0].status, JobStatus::Running);
+    // Once its lease has passed (or at once, when its process is gone), recovery runs the
+    // date again.
+    tokio::time::sleep(std::time::Duration::from_millis(
+        (SHORT_LEASE_S as u64 + 1) * 1000 + 200,
+    ))
+    .await;
+    let recovered = e
+        .runner()
+        .recover_interrupted(&spinaxis::work::Work::new())
+        .await
+        .unwrap();
+    assert_eq!(recovered.len(), 1);
+    assert_eq!(recovered[0].id, jobs[0].id);
+    assert_eq!(recovered[0].status, JobStatus::Succeeded);
+    assert_eq!(recovered[0].trigger.as_str(), "recovery");
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_job_cancelled_while_it_computes_stops_and_is_stored_cancelled_for_good() {
     // `combined` fits before every predicted day: seconds of CPU per satellite, so the
