@@ -3,7 +3,8 @@
 //! - `POST /api/v1/jobs/nightly` (operator) — run the nightly job now, optional body
 //!   `{"date": "YYYY-MM-DD", "force": false}` (default: today UTC). 201 with the job when
 //!   it ran, 200 with the existing job when that date already succeeded (send
-//!   `"force": true` to run it again in place), 409 when another process is running it;
+//!   `"force": true` to run it again in place), 409 when another process is running it
+//!   or when the date's job was cancelled (`job_cancelled`; `force` runs it again);
 //! - `GET /api/v1/jobs?limit=` (newest first), `GET /api/v1/jobs/{id}`;
 //! - `GET /api/v1/alerts?active=true&satellite=` — active = open and not acknowledged;
 //!   `POST /api/v1/alerts/{id}/ack` (operator);
@@ -67,7 +68,7 @@ pub struct NightlyRequest {
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
         (status = 202, description = "Still running after `--sync-wait-ms`: the job (`Location: /api/v1/jobs/{id}`); the job row is its result at `/api/v1/jobs/{id}/result`", body = WorkJob,
             headers(("Location" = String, description = "The job resource"))),
-        (status = 409, description = "another process is running it (its lease has not expired)", body = ErrorBody), (status = 422, body = ErrorBody),
+        (status = 409, description = "another process is running it (its lease has not expired), or (`job_cancelled`) the job for this date was cancelled and `force` was not given", body = ErrorBody), (status = 422, body = ErrorBody),
         (status = 503, description = "Cancelled (request time limit, shutdown) or too many jobs queued (`jobs_busy`, with `Retry-After`)", body = ErrorBody)))]
 pub async fn post_nightly(
     State(state): State<AppState>,
@@ -83,6 +84,7 @@ pub async fn post_nightly(
         ));
     } else {
         // `null` is the same as no body.
+        super::extract::refuse_array_body(&body)?;
         parse_json::<Option<NightlyRequest>>(&body)?.unwrap_or_default()
     };
     let date = req.date.unwrap_or_else(|| Utc::now().date_naive());
@@ -98,6 +100,14 @@ pub async fn post_nightly(
             match outcome {
                 RunOutcome::Ran(job) => JobOutput::json(StatusCode::CREATED, &job),
                 RunOutcome::AlreadySucceeded(job) => JobOutput::json(StatusCode::OK, &job),
+                RunOutcome::Cancelled(job) => Err(ApiError::new(
+                    StatusCode::CONFLICT,
+                    "job_cancelled",
+                    format!(
+                        "the nightly job {} for {} was cancelled; send \"force\": true to run it again",
+                        job.id, job.for_date
+                    ),
+                )),
                 RunOutcome::Busy(job) => Err(ApiError::new(
                     StatusCode::CONFLICT,
                     "job_running",
@@ -165,13 +175,14 @@ pub async fn get_job(
     state
         .work_jobs
         .get(&id)
+        .await?
         .map(|j| Json(JobResource::Work(j)))
         .ok_or_else(|| no_such_job(&id))
 }
 
 fn no_such_job(id: &str) -> ApiError {
     ApiError::not_found(format!(
-        "no job '{id}' (jobs of the runner are kept in memory: the last {} finished, until a restart)",
+        "no job '{id}' (the last {} finished jobs of the runner are kept)",
         super::work_jobs::FINISHED_JOBS_KEPT
     ))
 }
@@ -182,7 +193,7 @@ fn no_such_job(id: &str) -> ApiError {
 #[utoipa::path(get, path = "/api/v1/jobs/{id}/result", tag = "jobs",
     params(("id" = String, Path, description = "A runner job's id", pattern = "^[0-9a-f]{1,16}-[0-9]{1,18}$")),
     responses((status = 200, description = "The job's result", content_type = "application/json", body = Object),
-        (status = 404, body = ErrorBody),
+        (status = 404, description = "No such job, or (`result_not_kept`) a result larger than the bodies kept across a restart, after one", body = ErrorBody),
         (status = 409, description = "The job is queued, running (`job_not_finished`) or was cancelled (`job_cancelled`)", body = ErrorBody),
         (status = 422, description = "The job failed on its inputs (its error)", body = ErrorBody),
         (status = 500, description = "The job failed (its error)", body = ErrorBody)))]
@@ -193,6 +204,7 @@ pub async fn get_job_result(
     state
         .work_jobs
         .result(&id)
+        .await?
         .ok_or_else(|| no_such_job(&id))?
 }
 
@@ -203,7 +215,7 @@ pub async fn get_job_result(
     security(("bearer" = [])),
     responses((status = 200, description = "Cancelled (the job's state is `cancelled` once it stopped)", body = WorkJob),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody), (status = 404, body = ErrorBody),
-        (status = 409, description = "The job has already ended (`job_finished`)", body = ErrorBody)))]
+        (status = 409, description = "The job has already ended (`job_finished`), or another process runs it (`job_elsewhere`)", body = ErrorBody)))]
 pub async fn delete_job(
     State(state): State<AppState>,
     _op: OperatorAuth,
@@ -212,7 +224,7 @@ pub async fn delete_job(
     match state
         .work_jobs
         .cancel(&id, CANCEL_WAIT)
-        .await
+        .await?
         .ok_or_else(|| no_such_job(&id))?
     {
         Ok(job) => Ok(Json(job)),
