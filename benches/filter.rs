@@ -5,10 +5,13 @@
 //! the nightly job with `filter` for both bundled satellites in one process: the first
 //! night (every candidate's pass over each satellite's history), the next night (one
 //! record more: the kept passes are extended by it) and the same night forced again (the
-//! passes are reused; only the predictions are recomputed).
+//! passes are reused; only the predictions are recomputed). Every figure starts without
+//! the process's environment tables (`EnvironmentTables::process().clear()`), as a new
+//! process would.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use spinaxis::estimate::filter::FilterPredictor;
+use spinaxis::estimate::filter::propagation::EnvironmentTables;
 use spinaxis::estimate::filter::{Filter, FilterPrior, HyperparameterGrid};
 use spinaxis::estimate::{History, SatelliteModel};
 use spinaxis::physics::igrf::IgrfModel;
@@ -56,6 +59,7 @@ fn bench(c: &mut Criterion) {
     let dates: Vec<_> = (1..=7)
         .map(|d| records[records.len() - 1].date + chrono::Duration::days(d))
         .collect();
+    EnvironmentTables::process().clear();
     let t = Instant::now();
     let p = predictor
         .forecast(&history, &dates, &spinaxis::work::Work::new())
@@ -78,7 +82,10 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("filter");
     g.sample_size(10);
     g.bench_function("pass_40_days_and_forecast_7_days", |b| {
-        b.iter(|| black_box(pass_and_forecast(&model, &records)))
+        b.iter(|| {
+            EnvironmentTables::process().clear();
+            black_box(pass_and_forecast(&model, &records))
+        })
     });
     g.finish();
 }
@@ -130,6 +137,7 @@ fn nightly_with_filter() {
 }
 
 fn bench_nightly(_c: &mut Criterion) {
+    EnvironmentTables::process().clear();
     nightly_with_filter();
 }
 

@@ -297,6 +297,13 @@ impl IgrfCoefficients {
         self.max_degree
     }
 
+    /// The Gauss-normalised coefficients g·S and h·S (nT) the synthesis of
+    /// [`Self::field_spherical_t`] uses, indexed by (n, m) as there, and its degree: all
+    /// that the field of these coefficients depends on.
+    pub fn synthesis_coefficients_nt(&self) -> (&[f64], &[f64], usize) {
+        (&self.gs, &self.hs, self.max_degree)
+    }
+
     /// Field in geocentric spherical components (B_r, B_θ, B_φ) in tesla at geocentric
     /// distance `r_m`, colatitude `theta_rad` and east longitude `phi_rad`.
     ///

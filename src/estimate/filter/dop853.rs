@@ -8,6 +8,15 @@
 //! `h_max`, the last step cut to end exactly at the end) — but without that
 //! implementation's three dense-output stages per accepted step, which only serve
 //! interpolation between steps: the filter needs the state at the end of the day only.
+//!
+//! **Steps on a grid** ([`Dop853::grid_steps`]): the step the control proposes is taken
+//! down to the largest h_max/2^k (k ≥ 0) not above it of which the current time is a
+//! multiple, so that every step starts on a multiple of its own length and all stage times
+//! are t_n + c_i h on a fixed set of nodes of the interval: integrations of nearby states
+//! over the same interval, whose controls propose nearly the same steps, meet the same
+//! right-hand-side times. The error control is
+//! unchanged; a step only ever gets shorter than the control allows, so the local error
+//! stays within the tolerances.
 //! Its stiffness test is left out: it can stop an integration only after 15 failed checks
 //! 100 steps apart (1 500 steps), and a filter day step takes ≈ 140.
 //!
@@ -269,6 +278,27 @@ pub struct Dop853<const N: usize> {
     pub h0: f64,
     /// Most steps (accepted and rejected).
     pub max_steps: usize,
+    /// Steps of h_max/2^k starting on multiples of themselves (see the module notes);
+    /// `h0` is taken to that grid too.
+    pub grid_steps: bool,
+}
+
+/// Smallest grid step, as a fraction of h_max (2⁻⁶⁰): below it the step is not taken to
+/// the grid (the step-size failure of the control comes first in practice).
+const GRID_MIN_FRACTION: f64 = 8.673_617_379_884_035e-19;
+
+/// The largest h_max/2^k (k ≥ 0) ≤ `h` (s) of which `t` (s) is a multiple; `h` itself
+/// when that would be below [`GRID_MIN_FRACTION`] h_max.
+fn grid_step(h_max: f64, t: f64, h: f64) -> f64 {
+    let floor = h_max * GRID_MIN_FRACTION;
+    let mut q = h_max;
+    while q > h || t % q != 0.0 {
+        q *= 0.5;
+        if q < floor {
+            return h;
+        }
+    }
+    q
 }
 
 fn add_scaled<const N: usize>(y: &mut SVector<f64, N>, alpha: f64, x: &SVector<f64, N>) {
@@ -304,7 +334,11 @@ impl<const N: usize> Dop853<N> {
     {
         let mut t = 0.0;
         let mut y = y0;
-        let mut h = self.h0;
+        let mut h = if self.grid_steps {
+            grid_step(self.h_max, 0.0, self.h0)
+        } else {
+            self.h0
+        };
         let mut h_prev = 0.0f64;
         let mut k = [SVector::<f64, N>::zeros(); STAGES];
         f(t, &y, &mut k[0]);
@@ -377,6 +411,9 @@ impl<const N: usize> Dop853<N> {
             h *= scale;
             if h.abs() > self.h_max {
                 h = h.signum() * self.h_max;
+            }
+            if self.grid_steps {
+                h = grid_step(self.h_max, t, h);
             }
             if !rejected && (t_end - t).abs() <= f64::EPSILON * 10.0 {
                 return Ok((y, evals));

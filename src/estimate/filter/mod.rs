@@ -101,8 +101,9 @@ pub use predictor::FilterPredictor;
 /// Version of the filter's equations (process, update, step detection), part of
 /// [`FilterPredictor::fingerprint`]: passes kept by another version are never taken up.
 /// 2: the axial unmodelled torque a random-walk level with gated steps (1: a Gauss–Markov
-/// process with the transverse correlation time).
-pub const FILTER_ALGORITHM_VERSION: u32 = 2;
+/// process with the transverse correlation time). 3: the day steps' integration steps on
+/// the grid of h_max/2^k (results within the integration tolerances of version 2's).
+pub const FILTER_ALGORITHM_VERSION: u32 = 3;
 
 /// Dimension of the error state.
 pub const STATE_DIM: usize = 9;

@@ -24,18 +24,44 @@
 //! dΦ/dt = A Φ,        Φ(0) = I,   A = ∂f/∂y
 //! dS/dt = A S + G,    S(0) = 0,   G = ∂f/∂p
 //! ```
-//! Φ = ∂y(t)/∂y(0), S = ∂y(t)/∂p. A is taken by central differences of f in y with the
-//! environment of that call held fixed (the environment does not depend on y), so each
-//! column costs two evaluations of the torque formulas and no field synthesis.
+//! Φ = ∂y(t)/∂y(0), S = ∂y(t)/∂p. A is analytic: with u = R₁ N + b the torque in the
+//! satellite frame, N the celestial torque and f = M ⊙ u,
+//!
+//! ```text
+//! ∂f/∂α = M ⊙ (∂R₁/∂α N + R₁ J ∂k̂/∂α)
+//! ∂f/∂δ = M ⊙ (∂R₁/∂δ N + R₁ J ∂k̂/∂δ) + (M₀ tan δ u₀, 0, 0)
+//! ∂f/∂W = M ⊙ (R₁ ∂N/∂W) − (M₀ u₀, M₁ u₁, 0)/W
+//! ```
+//! with ∂k̂/∂α = (−sin α cos δ, cos α cos δ, 0), ∂k̂/∂δ = ĵ, ∂N/∂W = P n_P/W and the
+//! Jacobian J = ∂N/∂k̂ of the torque formulas (r̂ = r/|r|, [v]ₓ the cross-product matrix):
+//!
+//! ```text
+//! N_gg = c (k̂·r̂)(r̂ × k̂), c = 3μ/r³ (I_z − I_t):  J_gg = c [(r̂ × k̂) r̂ᵀ + (k̂·r̂) [r̂]ₓ]
+//! k̂ × B:                                          J = −[B]ₓ
+//! W[(B·k̂)B − B²k̂]:                                 J = W (B Bᵀ − B² I)
+//! f_sun (ŝ × k̂):                                   J = f_sun [ŝ]ₓ
+//! ```
+//! (the unit tests check A against central differences of f).
 //!
 //! **Integrator**: DOP853 ([`super::dop853`]: `differential_equations`' DOP853 term for term,
 //! without its dense-output stages) on the 30-component system (3 + 3×3 + 3×6), with the
 //! model's tolerances on y and looser ones on the sensitivities so that they do not drive
-//! the step size.
+//! the step size, its steps on the grid of h_max/2^k ([`super::dop853`]).
+//!
+//! **Shared environment**: the environment (position, field, Sun, sunlit fraction) depends
+//! on the time only, and the steps on the grid make every propagation over the same
+//! interval (from nearby states) meet the same right-hand-side times. [`EnvironmentTables`] keeps, per interval
+//! (keyed by everything the environment is computed from: orbit, its epoch, the field
+//! coefficients, the start, the duration and h_max), the environment at every
+//! right-hand-side time met so far, computed once by the same function and shared by every
+//! propagation over that interval (the hyperparameter candidates' passes, the past
+//! forecasts, in every thread of the process). The result is the same bit for bit with or
+//! without the tables.
 
 use super::dop853::Dop853;
 use crate::estimate::{EstimateError, SatelliteModel, TorqueParameters};
 use crate::physics::frames::dcm_sat_from_equatorial;
+use crate::physics::orbit::MU_EARTH_M3_S2;
 use crate::physics::spin_averaged::{
     IntegratorSettings, SpinAveragedError, SpinAveragedPropagator,
 };
@@ -55,6 +81,9 @@ use differential_equations::prelude::ODE;
 #[cfg(test)]
 use differential_equations::prelude::*;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
+use std::collections::HashMap;
+use std::hash::{BuildHasherDefault, Hasher};
+use std::sync::{Arc, Mutex, OnceLock, RwLock};
 
 /// Number of parameters carried by the propagation: m_z, P, κ, b_x, b_y, b_z.
 pub const PARAMETER_COUNT: usize = 6;
@@ -62,9 +91,6 @@ pub const PARAMETER_COUNT: usize = 6;
 /// Physical value of one unit of each scaled parameter: m_z in A·m², P in 100 m⁴/Ω, κ and
 /// the unmodelled torque components in µN·m (so that every state component is O(1)).
 pub const PARAMETER_SCALES: [f64; PARAMETER_COUNT] = [1.0, 100.0, 1e-6, 1e-6, 1e-6, 1e-6];
-
-/// Relative step of the central differences of f in α, δ (rad) and W (relative).
-const FD_STEP: f64 = 1e-6;
 
 /// Scaled parameters of a propagation (see [`PARAMETER_SCALES`]).
 pub type ScaledParameters = [f64; PARAMETER_COUNT];
@@ -92,8 +118,138 @@ struct Environment {
     sunlit_fraction: f64,
 }
 
+/// Most environment tables kept (one per interval, ≈ 0.2 MB each for a day at steps of
+/// h_max/2): more than the days the histories and forecasts of a bundled satellite span;
+/// when full, they are dropped and rebuilt as needed.
+const ENVIRONMENT_TABLES_MAX: usize = 256;
+
+/// The environment at the right-hand-side times met so far in one interval's
+/// integrations, keyed by the time's bits (s since the start).
+#[derive(Debug, Default)]
+struct EnvironmentTable {
+    nodes: RwLock<HashMap<u64, Environment, BuildHasherDefault<NodeHasher>>>,
+}
+
+/// Hash of a node's time bits: one multiplication (Fibonacci hashing), enough for keys
+/// that are distinct times.
+#[derive(Debug, Default)]
+struct NodeHasher(u64);
+
+impl Hasher for NodeHasher {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        for &b in bytes {
+            self.write_u64(u64::from(b));
+        }
+    }
+
+    fn write_u64(&mut self, x: u64) {
+        let h = (self.0 ^ x).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        self.0 = h ^ (h >> 29);
+    }
+}
+
+impl EnvironmentTable {
+    /// The environment at `t_s` (s): the one kept, or `compute`d and kept.
+    fn at(&self, t_s: f64, compute: impl FnOnce() -> Environment) -> Environment {
+        let key = t_s.to_bits();
+        let kept = self
+            .nodes
+            .read()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .get(&key)
+            .copied();
+        kept.unwrap_or_else(|| {
+            let env = compute();
+            self.nodes
+                .write()
+                .unwrap_or_else(std::sync::PoisonError::into_inner)
+                .insert(key, env);
+            env
+        })
+    }
+}
+
+/// Environment tables shared by propagations (see the module notes), keyed by everything
+/// the environment of an interval is computed from; safe to share between threads.
+#[derive(Debug, Default)]
+pub struct EnvironmentTables {
+    tables: Mutex<HashMap<Vec<u64>, Arc<EnvironmentTable>>>,
+}
+
+impl EnvironmentTables {
+    /// No table yet.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The tables of this process, which [`propagate_with_sensitivities`] uses.
+    pub fn process() -> &'static Self {
+        static TABLES: OnceLock<EnvironmentTables> = OnceLock::new();
+        TABLES.get_or_init(Self::new)
+    }
+
+    /// Drops every table (a benchmark's fresh start; results do not depend on it).
+    pub fn clear(&self) {
+        self.tables
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .clear();
+    }
+
+    /// The table of the interval `key` (empty on first use).
+    fn table(&self, key: Vec<u64>) -> Arc<EnvironmentTable> {
+        let mut map = self
+            .tables
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if !map.contains_key(&key) && map.len() >= ENVIRONMENT_TABLES_MAX {
+            map.clear();
+        }
+        Arc::clone(map.entry(key).or_default())
+    }
+}
+
+/// The key of an interval's table: the bits of everything its environment is computed
+/// from (start, duration, h_max, the orbital elements and their epoch, the field's degree
+/// and coefficients).
+fn interval_key(
+    propagator: &SpinAveragedPropagator,
+    t0: Epoch,
+    duration_s: f64,
+    settings: &Dop853<30>,
+) -> Vec<u64> {
+    let o = &propagator.orbit;
+    let mut key: Vec<u64> = [
+        t0.jd_utc(),
+        duration_s,
+        settings.h_max,
+        o.a_m,
+        o.e,
+        o.i_rad,
+        o.raan_rad,
+        o.argp_rad,
+        o.mean_anomaly_rad,
+        propagator.orbit_epoch.jd_utc(),
+    ]
+    .iter()
+    .map(|x| x.to_bits())
+    .collect();
+    if let Some(field) = &propagator.field {
+        let (gs, hs, degree) = field.synthesis_coefficients_nt();
+        key.push(degree as u64);
+        key.extend(gs.iter().chain(hs).map(|x| x.to_bits()));
+    }
+    key
+}
+
 struct VariationalOde<'a> {
     propagator: &'a SpinAveragedPropagator,
+    /// The environment at the nodes of this interval, when shared.
+    table: Option<&'a EnvironmentTable>,
     start: Epoch,
     transverse_inertia_kg_m2: f64,
     axial_inertia_kg_m2: f64,
@@ -121,9 +277,19 @@ impl VariationalOde<'_> {
 
     /// The rate of the gravity gradient (column 0) and of one unit of each scaled
     /// parameter (columns 1…6), (rad/s, rad/s, rad/s²).
+    #[cfg(test)]
     fn rate_terms(&self, env: &Environment, y: &Vector3<f64>) -> SMatrix<f64, 3, 7> {
-        let (alpha, delta, w) = (y[0], y[1], y[2]);
-        let dcm = dcm_sat_from_equatorial(alpha, delta);
+        self.rate_terms_in(env, y, &dcm_sat_from_equatorial(y[0], y[1]))
+    }
+
+    /// [`Self::rate_terms`] with R₁(α, δ) = `dcm` given.
+    fn rate_terms_in(
+        &self,
+        env: &Environment,
+        y: &Vector3<f64>,
+        dcm: &Matrix3<f64>,
+    ) -> SMatrix<f64, 3, 7> {
+        let (delta, w) = (y[1], y[2]);
         let k = dcm.row(2).transpose();
         let iz = self.axial_inertia_kg_m2;
         let m = Vector3::new(1.0 / (iz * w * delta.cos()), 1.0 / (iz * w), 1.0 / iz);
@@ -165,49 +331,136 @@ impl VariationalOde<'_> {
 
     /// e^{−t/τ_j} of each unmodelled torque component (1 for τ_j = ∞).
     fn bias_decays(&self, t: f64) -> [f64; 3] {
-        self.correlation_times_s.map(|tau| {
+        let decay = |tau: f64| {
             if tau.is_finite() {
                 (-t / tau).exp()
             } else {
                 1.0
             }
-        })
+        };
+        let taus = self.correlation_times_s;
+        let first = decay(taus[0]);
+        // The transverse components usually share τ: one exponential for both.
+        let second = if taus[1].to_bits() == taus[0].to_bits() {
+            first
+        } else {
+            decay(taus[1])
+        };
+        [first, second, decay(taus[2])]
     }
 
-    fn effective_parameters(&self, t: f64) -> SVector<f64, 6> {
-        let d = self.bias_decays(t);
+    /// The scaled parameters in effect at t: the unmodelled torque decayed by `decays`.
+    fn effective_parameters(&self, decays: &[f64; 3]) -> SVector<f64, 6> {
         let p = self.parameters;
-        SVector::<f64, 6>::new(p[0], p[1], p[2], p[3] * d[0], p[4] * d[1], p[5] * d[2])
+        SVector::<f64, 6>::new(
+            p[0],
+            p[1],
+            p[2],
+            p[3] * decays[0],
+            p[4] * decays[1],
+            p[5] * decays[2],
+        )
     }
 
+    /// f(y) (rad/s, rad/s, rad/s²) under the effective parameters `p`.
+    #[cfg(test)]
     fn rate(&self, env: &Environment, y: &Vector3<f64>, p: &SVector<f64, 6>) -> Vector3<f64> {
         let terms = self.rate_terms(env, y);
         terms.column(0) + terms.fixed_columns::<6>(1) * p
+    }
+
+    /// A = ∂f/∂y at `y` (the module notes' formulas) under the effective parameters `p`,
+    /// with `f` = f(y) and R₁(α, δ) = `r1`: columns α, δ (rad) and W (rad/s).
+    fn rate_jacobian(
+        &self,
+        env: &Environment,
+        y: &Vector3<f64>,
+        p: &SVector<f64, 6>,
+        f: &Vector3<f64>,
+        r1: &Matrix3<f64>,
+    ) -> Matrix3<f64> {
+        let w = y[2];
+        // sin α, cos α, sin δ, cos δ as they stand in R₁ (seed 001 eq. (3)).
+        let (sa, ca, sd, cd) = (-r1[(0, 0)], r1[(0, 1)], r1[(2, 2)], r1[(1, 2)]);
+        let r1_alpha = Matrix3::new(
+            -ca,
+            -sa,
+            0.0,
+            sa * sd,
+            -ca * sd,
+            0.0,
+            -sa * cd,
+            ca * cd,
+            0.0,
+        );
+        let r1_delta = Matrix3::new(
+            0.0,
+            0.0,
+            0.0,
+            -ca * cd,
+            -sa * cd,
+            -sd,
+            -ca * sd,
+            -sa * sd,
+            cd,
+        );
+        let k = r1.row(2).transpose();
+        let k_alpha = Vector3::new(-sa * cd, ca * cd, 0.0);
+        let k_delta = r1.row(1).transpose();
+        let (iz, it) = (self.axial_inertia_kg_m2, self.transverse_inertia_kg_m2);
+        let b = &env.field_t;
+        let r = env.position_m.norm();
+        let rh = env.position_m / r;
+        let c_gg = 3.0 * MU_EARTH_M3_S2 / r.powi(3) * (iz - it);
+        let (s_m, s_p, s_k) = (
+            p[0] * PARAMETER_SCALES[0],
+            p[1] * PARAMETER_SCALES[1],
+            p[2] * PARAMETER_SCALES[2] * env.sunlit_fraction,
+        );
+        let n_eci = spin_averaged_gravity_gradient_torque_n_m(&env.position_m, &k, it, iz)
+            + spin_averaged_residual_torque_n_m(s_m, &k, b)
+            + eddy_torque_spin_averaged_n_m(s_p, w, &k, b)
+            + spin_averaged_solar_radiation_torque_n_m(s_k, &k, &env.sun_unit, false);
+        let j = c_gg * (rh.cross(&k) * rh.transpose() + k.dot(&rh) * rh.cross_matrix())
+            - s_m * b.cross_matrix()
+            + (s_p * w) * (b * b.transpose() - Matrix3::identity() * b.norm_squared())
+            + s_k * env.sun_unit.cross_matrix();
+        let dn_dw = eddy_torque_spin_averaged_n_m(s_p, 1.0, &k, b);
+        let m = Vector3::new(1.0 / (iz * w * cd), 1.0 / (iz * w), 1.0 / iz);
+        let u = Vector3::new(f[0] / m[0], f[1] / m[1], f[2] / m[2]);
+        let du_alpha = r1_alpha * n_eci + r1 * (j * k_alpha);
+        let du_delta = r1_delta * n_eci + r1 * (j * k_delta);
+        let du_w = r1 * dn_dw;
+        let mut a = Matrix3::zeros();
+        a.set_column(0, &du_alpha.component_mul(&m));
+        a.set_column(
+            1,
+            &(du_delta.component_mul(&m) + Vector3::new(m[0] * (sd / cd) * u[0], 0.0, 0.0)),
+        );
+        a.set_column(
+            2,
+            &(du_w.component_mul(&m) - Vector3::new(m[0] * u[0], m[1] * u[1], 0.0) / w),
+        );
+        a
     }
 }
 
 impl ODE<f64, SVector<f64, 30>> for VariationalOde<'_> {
     fn diff(&self, t: f64, x: &SVector<f64, 30>, dxdt: &mut SVector<f64, 30>) {
-        let env = self.environment(self.start.plus_seconds(t));
-        let p = self.effective_parameters(t);
+        let env = match self.table {
+            Some(table) => table.at(t, || self.environment(self.start.plus_seconds(t))),
+            None => self.environment(self.start.plus_seconds(t)),
+        };
+        let bias_decay = self.bias_decays(t);
+        let p = self.effective_parameters(&bias_decay);
         let y = Vector3::new(x[0], x[1], x[2]);
-        let terms = self.rate_terms(&env, &y);
+        let dcm = dcm_sat_from_equatorial(y[0], y[1]);
+        let terms = self.rate_terms_in(&env, &y, &dcm);
         let f = terms.column(0) + terms.fixed_columns::<6>(1) * p;
-        let mut a = Matrix3::zeros();
-        for i in 0..3 {
-            let h = if i == 2 { FD_STEP * y[2] } else { FD_STEP };
-            let (mut yp, mut ym) = (y, y);
-            yp[i] += h;
-            ym[i] -= h;
-            a.set_column(
-                i,
-                &((self.rate(&env, &yp, &p) - self.rate(&env, &ym, &p)) / (2.0 * h)),
-            );
-        }
+        let a = self.rate_jacobian(&env, &y, &p, &f, &dcm);
         let phi = Matrix3::from_column_slice(&x.as_slice()[3..12]);
         let s = SMatrix::<f64, 3, 6>::from_column_slice(&x.as_slice()[12..30]);
         let mut g = terms.fixed_columns::<6>(1).into_owned();
-        let bias_decay = self.bias_decays(t);
         for j in 3..6 {
             let c = g.column(j) * bias_decay[j - 3];
             g.set_column(j, &c);
@@ -222,8 +475,9 @@ impl ODE<f64, SVector<f64, 30>> for VariationalOde<'_> {
 
 /// The integrator's settings for the 30-component system: the model's tolerances on y,
 /// rtol 1e-6 and atol 1e-9 on the sensitivities, the model's largest step, a first step of
-/// a tenth of it, room for 100 steps per largest step.
-fn dop853_settings(s: &IntegratorSettings, duration_s: f64) -> Dop853<30> {
+/// a tenth of it, room for 100 steps per largest step, steps on the grid of h_max/2^k when
+/// `grid_steps`.
+fn dop853_settings(s: &IntegratorSettings, duration_s: f64, grid_steps: bool) -> Dop853<30> {
     let mut rtol = [1e-6; 30];
     let mut atol = [1e-9; 30];
     for i in 0..3 {
@@ -236,18 +490,19 @@ fn dop853_settings(s: &IntegratorSettings, duration_s: f64) -> Dop853<30> {
         h_max: s.max_step_s,
         h0: s.max_step_s.min(duration_s) / 10.0,
         max_steps: (100.0 * duration_s / s.max_step_s).ceil() as usize + 10_000,
+        grid_steps,
     }
 }
 
-/// Integrates the variational system over `duration_s` (s): the end state and the
-/// right-hand-side evaluations.
+/// Integrates the variational system over `duration_s` (s) with `settings`: the end state
+/// and the right-hand-side evaluations.
 fn integrate(
     ode: &VariationalOde<'_>,
-    settings: &IntegratorSettings,
+    settings: &Dop853<30>,
     duration_s: f64,
     x0: SVector<f64, 30>,
 ) -> Result<(SVector<f64, 30>, usize), SpinAveragedError> {
-    dop853_settings(settings, duration_s)
+    settings
         .integrate(|t, x, dx| ode.diff(t, x, dx), duration_s, x0)
         .map_err(|e| SpinAveragedError::Integrator(format!("{e:?}")))
 }
@@ -261,7 +516,7 @@ fn integrate_with_dense_output(
     duration_s: f64,
     x0: SVector<f64, 30>,
 ) -> (SVector<f64, 30>, usize) {
-    let d = dop853_settings(settings, duration_s);
+    let d = dop853_settings(settings, duration_s, false);
     let method = ExplicitRungeKutta::dop853()
         .rtol(d.rtol.to_vec())
         .atol(d.atol.to_vec())
@@ -280,7 +535,8 @@ fn integrate_with_dense_output(
 /// Propagates `state` from 00:00 UTC of `start` by `duration_s` (s, > 0) under the
 /// scaled parameters `parameters` (each unmodelled torque component b_x, b_y, b_z decaying
 /// with its correlation time in `correlation_times_s`; `f64::INFINITY` = constant) and
-/// returns the end state with Φ = ∂y/∂y₀ and S = ∂y/∂p.
+/// returns the end state with Φ = ∂y/∂y₀ and S = ∂y/∂p. The environment at the
+/// integration's nodes comes from the process's [`EnvironmentTables`].
 pub fn propagate_with_sensitivities(
     model: &SatelliteModel,
     parameters: &ScaledParameters,
@@ -288,6 +544,29 @@ pub fn propagate_with_sensitivities(
     start: NaiveDate,
     state: SpinState,
     duration_s: f64,
+) -> Result<SensitivityPropagation, EstimateError> {
+    propagate_sharing_environment(
+        model,
+        parameters,
+        correlation_times_s,
+        start,
+        state,
+        duration_s,
+        Some(EnvironmentTables::process()),
+    )
+}
+
+/// [`propagate_with_sensitivities`] taking the environment at the integration's nodes from
+/// `environments` (built there on first use) when given, computing every one itself
+/// otherwise: the same result bit for bit.
+fn propagate_sharing_environment(
+    model: &SatelliteModel,
+    parameters: &ScaledParameters,
+    correlation_times_s: [f64; 3],
+    start: NaiveDate,
+    state: SpinState,
+    duration_s: f64,
+    environments: Option<&EnvironmentTables>,
 ) -> Result<SensitivityPropagation, EstimateError> {
     if !(state.spin_rate_rad_s.is_finite()
         && state.spin_rate_rad_s > 0.0
@@ -315,11 +594,19 @@ pub fn propagate_with_sensitivities(
     let [ix, iy, iz] = model.inertia_kg_m2;
     let ode = VariationalOde {
         propagator: &propagator,
+        table: None,
         start: t0,
         transverse_inertia_kg_m2: 0.5 * (ix + iy),
         axial_inertia_kg_m2: iz,
         parameters: *parameters,
         correlation_times_s,
+    };
+    let settings = dop853_settings(&model.settings, duration_s, true);
+    let shared =
+        environments.map(|e| e.table(interval_key(&propagator, t0, duration_s, &settings)));
+    let ode = VariationalOde {
+        table: shared.as_deref(),
+        ..ode
     };
     let mut x0 = SVector::<f64, 30>::zeros();
     x0[0] = state.alpha_rad;
@@ -328,7 +615,7 @@ pub fn propagate_with_sensitivities(
     for i in 0..3 {
         x0[3 + 4 * i] = 1.0;
     }
-    let (x, rhs_evaluations) = integrate(&ode, &model.settings, duration_s, x0)?;
+    let (x, rhs_evaluations) = integrate(&ode, &settings, duration_s, x0)?;
     Ok(SensitivityPropagation {
         state: SpinState {
             alpha_rad: crate::physics::frames::wrap_two_pi(x[0]),
@@ -364,6 +651,7 @@ mod integrator_tests {
         let [ix, iy, iz] = model.inertia_kg_m2;
         let ode = VariationalOde {
             propagator: &propagator,
+            table: None,
             start: t0,
             transverse_inertia_kg_m2: 0.5 * (ix + iy),
             axial_inertia_kg_m2: iz,
@@ -377,7 +665,8 @@ mod integrator_tests {
         for i in 0..3 {
             x0[3 + 4 * i] = 1.0;
         }
-        let (a, evals_a) = integrate(&ode, &model.settings, 86_400.0, x0).unwrap();
+        let settings = dop853_settings(&model.settings, 86_400.0, false);
+        let (a, evals_a) = integrate(&ode, &settings, 86_400.0, x0).unwrap();
         let (b, evals_b) = integrate_with_dense_output(&ode, &model.settings, 86_400.0, x0);
         for i in 0..30 {
             assert!(
@@ -394,5 +683,139 @@ mod integrator_tests {
         let rest = evals_a - 1 - 12 * accepted;
         assert_eq!(rest % 11, 0, "{evals_a} and {evals_b} evaluations");
         assert!(accepted > 70, "{accepted} accepted steps");
+    }
+}
+
+#[cfg(test)]
+mod environment_tests {
+    use super::*;
+    use crate::physics::igrf::IgrfModel;
+
+    /// A day step with the environment from shared tables is the day step computing every
+    /// environment itself, bit for bit, for different states and parameters over the same
+    /// interval (one table); the steps on the grid of a nearby state meet only times
+    /// already kept.
+    #[test]
+    fn regress_shared_environment_gives_the_same_day_step_bit_for_bit() {
+        let sat = crate::bundled::satellite("SCD1").unwrap();
+        let model =
+            SatelliteModel::from_satellite(&sat, IgrfModel::bundled().unwrap(), 13).unwrap();
+        let start = NaiveDate::from_ymd_opt(1993, 8, 1).unwrap();
+        let tables = EnvironmentTables::new();
+        let cases: [(ScaledParameters, f64, f64); 3] = [
+            ([-0.9, 4.0, 0.05, -0.1, 0.02, 0.001], 238.7, 89.9),
+            ([-0.91, 4.0, 0.05, -0.12, 0.02, 0.001], 238.7, 89.9),
+            ([0.0, 0.0, 0.0, 0.0, 0.0, 0.0], 100.0, 60.0),
+        ];
+        let mut nodes = Vec::new();
+        for (parameters, alpha_deg, w_rpm) in cases {
+            let state = SpinState {
+                alpha_rad: alpha_deg.to_radians(),
+                delta_rad: 81.0_f64.to_radians(),
+                spin_rate_rad_s: crate::units::rad_s_from_rpm(w_rpm),
+            };
+            let taus = [10.0 * 86_400.0, 10.0 * 86_400.0, f64::INFINITY];
+            let own = propagate_sharing_environment(
+                &model,
+                &parameters,
+                taus,
+                start,
+                state,
+                86_400.0,
+                None,
+            )
+            .unwrap();
+            let shared = propagate_sharing_environment(
+                &model,
+                &parameters,
+                taus,
+                start,
+                state,
+                86_400.0,
+                Some(&tables),
+            )
+            .unwrap();
+            assert_eq!(own, shared);
+            let map = tables.tables.lock().unwrap();
+            assert_eq!(map.len(), 1);
+            nodes.push(map.values().next().unwrap().nodes.read().unwrap().len());
+        }
+        // The second case is the first with slightly different parameters (as two
+        // hyperparameter candidates): the same times.
+        assert_eq!(nodes[1], nodes[0], "nodes kept after each case: {nodes:?}");
+        assert!(nodes[2] > nodes[1], "nodes kept after each case: {nodes:?}");
+    }
+}
+
+#[cfg(test)]
+mod jacobian_tests {
+    use super::*;
+    use crate::physics::igrf::IgrfModel;
+
+    /// Relative step of the central differences of f in α, δ (rad) and W (relative).
+    const FD_STEP: f64 = 1e-6;
+    /// The analytic A against central differences, relative to the column's norm (the
+    /// differences' truncation and rounding error is ≈ 1e-10 at this step).
+    const JACOBIAN_FD_TOL_REL: f64 = 1e-7;
+
+    /// A = ∂f/∂y of the module notes against central differences of f, at states over the
+    /// sphere, spin rates and times of a day, with every torque term switched on.
+    #[test]
+    fn val_analytic_rate_jacobian_equals_central_differences() {
+        let sat = crate::bundled::satellite("SCD2").unwrap();
+        let model =
+            SatelliteModel::from_satellite(&sat, IgrfModel::bundled().unwrap(), 13).unwrap();
+        let start = NaiveDate::from_ymd_opt(1999, 3, 1).unwrap();
+        let t0 = epoch_of_date(start);
+        let nominal = TorqueParameters {
+            dipole_z_a_m2: 0.0,
+            eddy_m4_ohm: 0.0,
+            bias_sat_n_m: [0.0; 3],
+            solar_radiation_n_m: 0.0,
+        };
+        let propagator = model.propagator(&nominal, t0).unwrap();
+        let [ix, iy, iz] = model.inertia_kg_m2;
+        let ode = VariationalOde {
+            propagator: &propagator,
+            table: None,
+            start: t0,
+            transverse_inertia_kg_m2: 0.5 * (ix + iy),
+            axial_inertia_kg_m2: iz,
+            parameters: [-0.9, 4.0, 0.8, -0.1, 0.3, 0.2],
+            correlation_times_s: [10.0 * 86_400.0; 3],
+        };
+        let mut checked = 0;
+        for (alpha_deg, delta_deg, w_rpm) in [
+            (238.7, 81.0, 89.9),
+            (10.0, -40.0, 30.0),
+            (120.0, 5.0, 60.0),
+            (300.0, 60.0, 34.0),
+        ] {
+            for t in [0.0, 1_000.0, 20_000.0, 50_000.0, 86_000.0] {
+                let env = ode.environment(t0.plus_seconds(t));
+                let p = ode.effective_parameters(&ode.bias_decays(t));
+                let y = Vector3::new(
+                    f64::to_radians(alpha_deg),
+                    f64::to_radians(delta_deg),
+                    crate::units::rad_s_from_rpm(w_rpm),
+                );
+                let f = ode.rate(&env, &y, &p);
+                let a = ode.rate_jacobian(&env, &y, &p, &f, &dcm_sat_from_equatorial(y[0], y[1]));
+                for i in 0..3 {
+                    let h = if i == 2 { FD_STEP * y[2] } else { FD_STEP };
+                    let (mut yp, mut ym) = (y, y);
+                    yp[i] += h;
+                    ym[i] -= h;
+                    let fd = (ode.rate(&env, &yp, &p) - ode.rate(&env, &ym, &p)) / (2.0 * h);
+                    let gap = (a.column(i) - fd).norm() / fd.norm();
+                    assert!(
+                        gap < JACOBIAN_FD_TOL_REL,
+                        "column {i} at ({alpha_deg}, {delta_deg}, {w_rpm}), t {t}: {gap:e}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 60);
     }
 }
