@@ -49,10 +49,10 @@
 //! the step size, its steps on the grid of h_max/2^k ([`super::dop853`]).
 //!
 //! **Shared environment**: the environment (position, field, Sun, sunlit fraction) depends
-//! on the time only, and the steps on the grid make every propagation over the same
-//! interval (from nearby states) meet the same right-hand-side times. [`EnvironmentTables`] keeps, per interval
-//! (keyed by everything the environment is computed from: orbit, its epoch, the field
-//! coefficients, the start, the duration and h_max), the environment at every
+//! on the time only, and the steps on the grid make propagations from nearby states over
+//! the same interval meet the same right-hand-side times. [`EnvironmentTables`] keeps, per
+//! interval (keyed by everything the environment is computed from: orbit, its epoch, the
+//! field coefficients, the start, the duration and h_max), the environment at every
 //! right-hand-side time met so far, computed once by the same function and shared by every
 //! propagation over that interval (the hyperparameter candidates' passes, the past
 //! forecasts, in every thread of the process). The result is the same bit for bit with or
