@@ -115,17 +115,7 @@ impl Gauss {
 /// and the low-precision Sun, tabulated over the day.
 fn day_environment(m: &SatelliteModel, day: NaiveDate) -> TabulatedEnvironment {
     let t0 = epoch_of_date(day);
-    let p = m
-        .propagator(
-            &TorqueParameters {
-                dipole_z_a_m2: 0.0,
-                eddy_m4_ohm: 0.0,
-                bias_sat_n_m: [0.0; 3],
-                solar_radiation_n_m: 0.0,
-            },
-            t0,
-        )
-        .unwrap();
+    let p = m.propagator(&TorqueParameters::NONE, t0).unwrap();
     let field = p.field.clone().unwrap();
     TabulatedEnvironment::new(
         |t| {

@@ -251,6 +251,17 @@ pub struct TorqueParameters {
     pub solar_radiation_n_m: f64,
 }
 
+impl TorqueParameters {
+    /// No torque: every parameter zero (the reference trajectory of the filter's
+    /// variational equations, whose parameters enter as terms of their own).
+    pub const NONE: TorqueParameters = TorqueParameters {
+        dipole_z_a_m2: 0.0,
+        eddy_m4_ohm: 0.0,
+        bias_sat_n_m: [0.0; 3],
+        solar_radiation_n_m: 0.0,
+    };
+}
+
 /// Which parameters a fit estimates (m_z always).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 pub struct FitConfig {

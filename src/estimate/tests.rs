@@ -183,13 +183,7 @@ fn refuses_too_short_window_and_warns_on_undetermined() {
         Err(EstimateError::TooFewObservations { pairs: 1, .. })
     ));
     // Pure noise around a torque-free truth: P is not determined by 3 noisy days.
-    let zero = TorqueParameters {
-        dipole_z_a_m2: 0.0,
-        eddy_m4_ohm: 0.0,
-        bias_sat_n_m: [0.0; 3],
-        solar_radiation_n_m: 0.0,
-    };
-    let recs = synthetic(&m, &zero, 4, 0.02, 0.01, 5);
+    let recs = synthetic(&m, &TorqueParameters::NONE, 4, 0.02, 0.01, 5);
     let f = fit(
         &m,
         &History::strictly_before(&recs, date(1993, 8, 5)),

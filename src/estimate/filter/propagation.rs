@@ -257,6 +257,43 @@ struct VariationalOde<'a> {
     correlation_times_s: [f64; 3],
 }
 
+impl<'a> VariationalOde<'a> {
+    /// The variational system of `model` along `propagator`'s orbit from `start`, with
+    /// the scaled `parameters` and the unmodelled torques' correlation times (s); every
+    /// environment computed by itself (no shared table).
+    fn new(
+        model: &SatelliteModel,
+        propagator: &'a SpinAveragedPropagator,
+        start: Epoch,
+        parameters: ScaledParameters,
+        correlation_times_s: [f64; 3],
+    ) -> Self {
+        let [ix, iy, iz] = model.inertia_kg_m2;
+        VariationalOde {
+            propagator,
+            table: None,
+            start,
+            transverse_inertia_kg_m2: 0.5 * (ix + iy),
+            axial_inertia_kg_m2: iz,
+            parameters,
+            correlation_times_s,
+        }
+    }
+}
+
+/// The 30-component initial state of the variational system: y = (α, δ, W) of `state`,
+/// Φ(0) = I, S(0) = 0.
+fn initial_variational_state(state: &SpinState) -> SVector<f64, 30> {
+    let mut x0 = SVector::<f64, 30>::zeros();
+    x0[0] = state.alpha_rad;
+    x0[1] = state.delta_rad;
+    x0[2] = state.spin_rate_rad_s;
+    for i in 0..3 {
+        x0[3 + 4 * i] = 1.0;
+    }
+    x0
+}
+
 impl VariationalOde<'_> {
     fn environment(&self, epoch: Epoch) -> Environment {
         let (position_m, velocity_m_s) = self.propagator.position_velocity(epoch);
@@ -584,37 +621,15 @@ fn propagate_sharing_environment(
         return Err(SpinAveragedError::BadOutputTimes.into());
     }
     let t0 = epoch_of_date(start);
-    let nominal = TorqueParameters {
-        dipole_z_a_m2: 0.0,
-        eddy_m4_ohm: 0.0,
-        bias_sat_n_m: [0.0; 3],
-        solar_radiation_n_m: 0.0,
-    };
-    let propagator = model.propagator(&nominal, t0)?;
-    let [ix, iy, iz] = model.inertia_kg_m2;
-    let ode = VariationalOde {
-        propagator: &propagator,
-        table: None,
-        start: t0,
-        transverse_inertia_kg_m2: 0.5 * (ix + iy),
-        axial_inertia_kg_m2: iz,
-        parameters: *parameters,
-        correlation_times_s,
-    };
+    let propagator = model.propagator(&TorqueParameters::NONE, t0)?;
     let settings = dop853_settings(&model.settings, duration_s, true);
     let shared =
         environments.map(|e| e.table(interval_key(&propagator, t0, duration_s, &settings)));
     let ode = VariationalOde {
         table: shared.as_deref(),
-        ..ode
+        ..VariationalOde::new(model, &propagator, t0, *parameters, correlation_times_s)
     };
-    let mut x0 = SVector::<f64, 30>::zeros();
-    x0[0] = state.alpha_rad;
-    x0[1] = state.delta_rad;
-    x0[2] = state.spin_rate_rad_s;
-    for i in 0..3 {
-        x0[3 + 4 * i] = 1.0;
-    }
+    let x0 = initial_variational_state(&state);
     let (x, rhs_evaluations) = integrate(&ode, &settings, duration_s, x0)?;
     Ok(SensitivityPropagation {
         state: SpinState {
@@ -641,30 +656,19 @@ mod integrator_tests {
         let model = SatelliteModel::from_satellite(&sat, IgrfModel::bundled().unwrap(), 4).unwrap();
         let start = NaiveDate::from_ymd_opt(1993, 8, 1).unwrap();
         let t0 = epoch_of_date(start);
-        let nominal = TorqueParameters {
-            dipole_z_a_m2: 0.0,
-            eddy_m4_ohm: 0.0,
-            bias_sat_n_m: [0.0; 3],
-            solar_radiation_n_m: 0.0,
-        };
-        let propagator = model.propagator(&nominal, t0).unwrap();
-        let [ix, iy, iz] = model.inertia_kg_m2;
-        let ode = VariationalOde {
-            propagator: &propagator,
-            table: None,
-            start: t0,
-            transverse_inertia_kg_m2: 0.5 * (ix + iy),
-            axial_inertia_kg_m2: iz,
-            parameters: [-0.9, 4.0, 0.05, -0.1, 0.02, 0.001],
-            correlation_times_s: [10.0 * 86_400.0; 3],
-        };
-        let mut x0 = SVector::<f64, 30>::zeros();
-        x0[0] = 238.7_f64.to_radians();
-        x0[1] = 81.0_f64.to_radians();
-        x0[2] = crate::units::rad_s_from_rpm(89.9);
-        for i in 0..3 {
-            x0[3 + 4 * i] = 1.0;
-        }
+        let propagator = model.propagator(&TorqueParameters::NONE, t0).unwrap();
+        let ode = VariationalOde::new(
+            &model,
+            &propagator,
+            t0,
+            [-0.9, 4.0, 0.05, -0.1, 0.02, 0.001],
+            [10.0 * 86_400.0; 3],
+        );
+        let x0 = initial_variational_state(&SpinState {
+            alpha_rad: 238.7_f64.to_radians(),
+            delta_rad: 81.0_f64.to_radians(),
+            spin_rate_rad_s: crate::units::rad_s_from_rpm(89.9),
+        });
         let settings = dop853_settings(&model.settings, 86_400.0, false);
         let (a, evals_a) = integrate(&ode, &settings, 86_400.0, x0).unwrap();
         let (b, evals_b) = integrate_with_dense_output(&ode, &model.settings, 86_400.0, x0);
@@ -767,23 +771,14 @@ mod jacobian_tests {
             SatelliteModel::from_satellite(&sat, IgrfModel::bundled().unwrap(), 13).unwrap();
         let start = NaiveDate::from_ymd_opt(1999, 3, 1).unwrap();
         let t0 = epoch_of_date(start);
-        let nominal = TorqueParameters {
-            dipole_z_a_m2: 0.0,
-            eddy_m4_ohm: 0.0,
-            bias_sat_n_m: [0.0; 3],
-            solar_radiation_n_m: 0.0,
-        };
-        let propagator = model.propagator(&nominal, t0).unwrap();
-        let [ix, iy, iz] = model.inertia_kg_m2;
-        let ode = VariationalOde {
-            propagator: &propagator,
-            table: None,
-            start: t0,
-            transverse_inertia_kg_m2: 0.5 * (ix + iy),
-            axial_inertia_kg_m2: iz,
-            parameters: [-0.9, 4.0, 0.8, -0.1, 0.3, 0.2],
-            correlation_times_s: [10.0 * 86_400.0; 3],
-        };
+        let propagator = model.propagator(&TorqueParameters::NONE, t0).unwrap();
+        let ode = VariationalOde::new(
+            &model,
+            &propagator,
+            t0,
+            [-0.9, 4.0, 0.8, -0.1, 0.3, 0.2],
+            [10.0 * 86_400.0; 3],
+        );
         let mut checked = 0;
         for (alpha_deg, delta_deg, w_rpm) in [
             (238.7, 81.0, 89.9),
