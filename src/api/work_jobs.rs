@@ -855,6 +855,29 @@ mod tests {
         }
     }
 
+    /// The id of a 202 answer's job (from its `Location`).
+    fn id_of(response: &Response) -> String {
+        response.headers()[header::LOCATION]
+            .to_str()
+            .unwrap()
+            .trim_start_matches("/api/v1/jobs/")
+            .to_owned()
+    }
+
+    /// Waits until the end of job `id` is stored.
+    async fn stored_end(store: &Store, id: &str) {
+        let t0 = std::time::Instant::now();
+        while !store
+            .get_work_job(id)
+            .await
+            .unwrap()
+            .is_some_and(|j| j.state.is_finished())
+        {
+            assert!(t0.elapsed().as_secs_f64() < JOB_END_TIMEOUT_S);
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+    }
+
     async fn body_of(r: Response) -> Vec<u8> {
         axum::body::to_bytes(r.into_body(), usize::MAX)
             .await
@@ -956,21 +979,8 @@ mod tests {
             })
             .await
             .unwrap();
-        let id = response.headers()[header::LOCATION]
-            .to_str()
-            .unwrap()
-            .trim_start_matches("/api/v1/jobs/")
-            .to_owned();
-        let t0 = std::time::Instant::now();
-        while !store
-            .get_work_job(&id)
-            .await
-            .unwrap()
-            .is_some_and(|j| j.state.is_finished())
-        {
-            assert!(t0.elapsed().as_secs_f64() < JOB_END_TIMEOUT_S);
-            tokio::time::sleep(Duration::from_millis(10)).await;
-        }
+        let id = id_of(&response);
+        stored_end(&store, &id).await;
         let restarted = runner(&store, "bbbb");
         let job = restarted.get(&id).await.unwrap().unwrap();
         assert_eq!(job.state, JobState::Failed);
@@ -1000,22 +1010,9 @@ mod tests {
             .await
             .unwrap();
         assert_eq!(response.status(), StatusCode::ACCEPTED);
-        let id = response.headers()[header::LOCATION]
-            .to_str()
-            .unwrap()
-            .trim_start_matches("/api/v1/jobs/")
-            .to_owned();
+        let id = id_of(&response);
         jobs.interrupt_all();
-        let t0 = std::time::Instant::now();
-        while !store
-            .get_work_job(&id)
-            .await
-            .unwrap()
-            .is_some_and(|j| j.state.is_finished())
-        {
-            assert!(t0.elapsed().as_secs_f64() < JOB_END_TIMEOUT_S);
-            tokio::time::sleep(Duration::from_millis(10)).await;
-        }
+        stored_end(&store, &id).await;
         let restarted = runner(&store, "bbbb");
         let job = restarted.get(&id).await.unwrap().unwrap();
         assert_eq!(job.state, JobState::Failed);

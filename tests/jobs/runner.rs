@@ -794,6 +794,26 @@ async fn a_cancelled_handle_runs_no_job() {
     assert_eq!(e.store.count_rows(JobsTable::Jobs).await.unwrap(), 0);
 }
 
+/// Runs `runner`'s job for `date` on its own task, calls `stop` on its handle once the
+/// first satellite's runs are being computed (the runner's stage, then the engine's), and
+/// returns the run's result: `combined` fits before every predicted day, seconds of CPU
+/// per satellite, so the stop lands while it computes.
+async fn stopped_while_computing(
+    runner: NightlyRunner,
+    date: chrono::NaiveDate,
+    trigger: Trigger,
+    stop: impl FnOnce(&spinaxis::work::Work),
+) -> Result<RunOutcome, spinaxis::jobs::runner::JobError> {
+    let work = spinaxis::work::Work::new();
+    let stopper = work.clone();
+    let job = tokio::spawn(async move { runner.run(date, trigger, false, &work).await });
+    while stopper.progress().fraction <= 0.02 {
+        tokio::time::sleep(std::time::Duration::from_millis(5)).await;
+    }
+    stop(&stopper);
+    job.await.unwrap()
+}
+
 /// Lease of the interrupted job's runner (s): short, so that the test sees it expire as
 /// a process starting after the shutdown would see its owner gone.
 const SHORT_LEASE_S: i64 = 1;
@@ -805,18 +825,10 @@ async fn a_job_interrupted_by_a_shutdown_is_left_to_recovery_which_runs_it_again
         c.model = spinaxis::model::ModelKind::Combined;
         c.lease_s = SHORT_LEASE_S;
     });
-    let work = spinaxis::work::Work::new();
-    let stopper = work.clone();
-    let job = tokio::spawn(async move {
-        runner
-            .run(d("2002-03-13"), Trigger::Schedule, false, &work)
-            .await
-    });
-    while stopper.progress().fraction <= 0.02 {
-        tokio::time::sleep(std::time::Duration::from_millis(5)).await;
-    }
-    stopper.interrupt();
-    let r = job.await.unwrap();
+    let r = stopped_while_computing(runner, d("2002-03-13"), Trigger::Schedule, |w| {
+        w.interrupt()
+    })
+    .await;
     assert!(
         matches!(r, Err(spinaxis::jobs::runner::JobError::Cancelled(_))),
         "{r:?}"
@@ -844,24 +856,9 @@ async fn a_job_interrupted_by_a_shutdown_is_left_to_recovery_which_runs_it_again
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_job_cancelled_while_it_computes_stops_and_is_stored_cancelled_for_good() {
-    // `combined` fits before every predicted day: seconds of CPU per satellite, so the
-    // cancel lands while the first satellite's runs are computed.
     let e = env().await;
     let runner = e.runner_with(|c| c.model = spinaxis::model::ModelKind::Combined);
-    let work = spinaxis::work::Work::new();
-    let canceller = work.clone();
-    let job = tokio::spawn(async move {
-        runner
-            .run(d("2002-03-13"), Trigger::Api, false, &work)
-            .await
-    });
-    // The first satellite's runs are being computed: the runner's stage, then the
-    // engine's.
-    while canceller.progress().fraction <= 0.02 {
-        tokio::time::sleep(std::time::Duration::from_millis(5)).await;
-    }
-    canceller.cancel();
-    let r = job.await.unwrap();
+    let r = stopped_while_computing(runner, d("2002-03-13"), Trigger::Api, |w| w.cancel()).await;
     assert!(
         matches!(r, Err(spinaxis::jobs::runner::JobError::Cancelled(_))),
         "{r:?}"
