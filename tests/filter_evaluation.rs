@@ -15,6 +15,7 @@ use spinaxis::evaluate::uncertainty::score_uncertainty;
 use spinaxis::model::{Combined, Predictor};
 use spinaxis::physics::igrf::{IGRF_MAX_DEGREE, IgrfModel};
 use spinaxis::predict::Mode;
+use spinaxis::units::rpm_from_rad_s;
 
 fn setup(name: &str) -> (Vec<DailyRecord>, SatelliteModel) {
     let sat = spinaxis::bundled::satellite(name).unwrap();
@@ -498,6 +499,7 @@ fn measure_manoeuvre_restart_variants() {
             })
             .collect();
         let mut cells = Vec::new();
+        let mut first_day_d_w = Vec::new();
         for (a, b) in arcs(&records) {
             if a == b {
                 continue;
@@ -524,9 +526,17 @@ fn measure_manoeuvre_restart_variants() {
             let dates: Vec<NaiveDate> = arc.iter().map(|r| r.date).collect();
             let fc = f.forecast(&passes[best][i0], &dates).unwrap();
             let m = arc_mean_theta_deg(&fc, arc);
+            // The first day after the arc's first record: its daily-update W error
+            // (predicted − recorded).
+            let d_w_rpm = rpm_from_rad_s(fc[0].w_rad_s) - arc[0].w_rpm;
             cells.push(format!("{a}: {m:.3}"));
+            first_day_d_w.push(format!("{}: {d_w_rpm:+.3}", arc[0].date));
         }
         println!("restart {restart:?}: arc mean θ (deg) {}", cells.join(", "));
+        println!(
+            "restart {restart:?}: ΔW of the first day (rpm) {}",
+            first_day_d_w.join(", ")
+        );
     }
 }
 
