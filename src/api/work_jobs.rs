@@ -56,6 +56,7 @@
 
 use std::collections::{HashMap, VecDeque};
 use std::future::Future;
+use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 use std::time::Duration;
 
@@ -81,6 +82,8 @@ pub const FINISHED_JOBS_KEPT: usize = 200;
 pub const DEFAULT_SYNC_WAIT_MS: u64 = 2000;
 /// How often a queued job looks whether it was cancelled while it waits for a slot.
 const QUEUED_CANCEL_POLL: Duration = Duration::from_millis(50);
+/// How often [`WorkJobs::wait_until_ended`] looks whether every job has ended.
+const ENDED_POLL: Duration = Duration::from_millis(20);
 /// Seconds a client is asked to wait (`Retry-After`) after a 503 `jobs_busy`.
 pub const JOBS_BUSY_RETRY_AFTER_S: u64 = 5;
 /// Largest result body stored with its job (bytes): 8 MiB, well above a day-long
@@ -251,6 +254,8 @@ pub struct WorkJobs {
     store: Store,
     /// Largest result body stored (bytes).
     result_cap: usize,
+    /// Jobs whose task has not yet stored its end.
+    unended: Arc<AtomicUsize>,
 }
 
 impl WorkJobs {
@@ -264,6 +269,7 @@ impl WorkJobs {
             prefix: Arc::from(prefix),
             store,
             result_cap: MAX_STORED_RESULT_BYTES,
+            unended: Arc::default(),
         }
     }
 
@@ -357,11 +363,13 @@ impl WorkJobs {
         let runner = self.clone();
         let job_id = id.clone();
         let job_work = work.clone();
+        self.unended.fetch_add(1, Ordering::SeqCst);
         tokio::spawn(async move {
             let outcome = runner
                 .execute(&job_id, heavy, job_work.clone(), compute)
                 .await;
             runner.finish(&job_id, &job_work, outcome).await;
+            runner.unended.fetch_sub(1, Ordering::SeqCst);
             let _ = done_tx.send(true);
         });
         self.spawn_heartbeat(&id, &work, done_rx.clone());
@@ -657,6 +665,21 @@ impl WorkJobs {
                 e.work.interrupt();
             }
         }
+    }
+
+    /// Waits until every job has stored its end, at most `limit`; whether they all have.
+    /// A shutdown calls it after [`WorkJobs::interrupt_all`], before the store closes, so
+    /// that an interrupted job's end is written (a job still running past `limit` is
+    /// found unfinished at the next start and marked interrupted then).
+    pub async fn wait_until_ended(&self, limit: Duration) -> bool {
+        let deadline = tokio::time::Instant::now() + limit;
+        while self.unended.load(Ordering::SeqCst) > 0 {
+            if tokio::time::Instant::now() >= deadline {
+                return false;
+            }
+            tokio::time::sleep(ENDED_POLL).await;
+        }
+        true
     }
 
     /// Jobs queued or running now.
@@ -1012,7 +1035,18 @@ mod tests {
         assert_eq!(response.status(), StatusCode::ACCEPTED);
         let id = id_of(&response);
         jobs.interrupt_all();
-        stored_end(&store, &id).await;
+        // What a shutdown waits for before the store closes: the end is stored by then.
+        assert!(
+            jobs.wait_until_ended(Duration::from_secs_f64(JOB_END_TIMEOUT_S))
+                .await
+        );
+        assert!(
+            store
+                .get_work_job(&id)
+                .await
+                .unwrap()
+                .is_some_and(|j| j.state.is_finished())
+        );
         let restarted = runner(&store, "bbbb");
         let job = restarted.get(&id).await.unwrap().unwrap();
         assert_eq!(job.state, JobState::Failed);

@@ -10,6 +10,10 @@ pub use crate::config::ServeArgs;
 use crate::config::{ConfigError, LogFormat, Settings};
 use crate::store::StoreError;
 
+/// How long a shutdown waits for the interrupted jobs to store their ends before the
+/// database closes (they stop within a second of the interrupt).
+const SHUTDOWN_JOBS_WAIT: std::time::Duration = std::time::Duration::from_secs(5);
+
 /// Why the server could not start or stopped with an error.
 #[derive(Debug, thiserror::Error)]
 pub enum ServeError {
@@ -130,6 +134,7 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
         scheduler_work.clone(),
     );
     let app = api::app(state);
+    let ending_jobs = work_jobs.clone();
     // A shutdown interrupts the long computations, so in-flight requests and a scheduled
     // nightly job end within a second; an interrupted nightly job runs again at the next
     // start (its recovery), an interrupted job of the runner reads `interrupted`.
@@ -139,6 +144,13 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
         scheduler_work.interrupt();
     };
     let result = api::serve(listener, app, shutdown).await;
+    // The interrupted jobs store their ends before the database closes.
+    if !ending_jobs.wait_until_ended(SHUTDOWN_JOBS_WAIT).await {
+        tracing::warn!(
+            "jobs still running {} s after the shutdown: the next start marks them interrupted",
+            SHUTDOWN_JOBS_WAIT.as_secs()
+        );
+    }
     if let Some(task) = scheduler {
         if result.is_ok() {
             let _ = task.await; // a nightly job in progress finishes before the database closes
