@@ -292,6 +292,41 @@ impl Reader<'_> {
     }
 
     /// A count that must fit in what is left (each item at least `min_bytes`).
+    /// Per candidate (`candidates` of them), a count of at most `records` entries, each a
+    /// flag byte (0 none, 1 one entry read by `entry`): the kept forecasts' and
+    /// calibrations' layout; `what` names them in a corrupt-data error.
+    fn optional_entries<T>(
+        &mut self,
+        candidates: usize,
+        records: usize,
+        what: &str,
+        mut entry: impl FnMut(&mut Self) -> StoreResult<T>,
+    ) -> StoreResult<Vec<Vec<Option<T>>>> {
+        let mut out = Vec::with_capacity(candidates);
+        for _ in 0..candidates {
+            let m = self.count(1)?;
+            if m > records {
+                return Err(StoreError::Corrupt(format!(
+                    "filter passes: {m} {what} entries for {records} records"
+                )));
+            }
+            let mut entries = Vec::with_capacity(m);
+            for _ in 0..m {
+                entries.push(match self.u8()? {
+                    0 => None,
+                    1 => Some(entry(self)?),
+                    other => {
+                        return Err(StoreError::Corrupt(format!(
+                            "filter passes: {what} entry flag {other:#x}"
+                        )));
+                    }
+                });
+            }
+            out.push(entries);
+        }
+        Ok(out)
+    }
+
     fn count(&mut self, min_bytes: usize) -> StoreResult<usize> {
         let n = self.u32()? as usize;
         if n.saturating_mul(min_bytes) > self.bytes.len() - self.at {
@@ -354,85 +389,43 @@ pub fn decode(bytes: &[u8]) -> StoreResult<PassSnapshot> {
         }
         states.push(pass);
     }
-    let mut forecasts = Vec::with_capacity(c);
-    for _ in 0..c {
-        let m = r.count(1)?;
-        if m > n {
-            return Err(StoreError::Corrupt(format!(
-                "filter passes: {m} forecast entries for {n} records"
-            )));
-        }
-        let mut entries = Vec::with_capacity(m);
-        for _ in 0..m {
-            entries.push(match r.u8()? {
-                0 => None,
-                1 => {
-                    let k = r.count(68)?;
-                    let mut days = Vec::with_capacity(k);
-                    for _ in 0..k {
-                        let date = r.date()?;
-                        let (alpha_rad, delta_rad, w_rad_s) = (r.f64()?, r.f64()?, r.f64()?);
-                        let axis_cov_rad2 = [[r.f64()?, r.f64()?], [r.f64()?, r.f64()?]];
-                        days.push(ForecastState {
-                            date,
-                            alpha_rad,
-                            delta_rad,
-                            w_rad_s,
-                            axis_cov_rad2,
-                            w_var_rpm2: r.f64()?,
-                        });
-                    }
-                    Some(KeptForecast {
-                        days,
-                        end: r.state()?,
-                    })
-                }
-                other => {
-                    return Err(StoreError::Corrupt(format!(
-                        "filter passes: forecast entry flag {other:#x}"
-                    )));
-                }
+    let forecasts = r.optional_entries(c, n, "forecast", |r| {
+        let k = r.count(68)?;
+        let mut days = Vec::with_capacity(k);
+        for _ in 0..k {
+            let date = r.date()?;
+            let (alpha_rad, delta_rad, w_rad_s) = (r.f64()?, r.f64()?, r.f64()?);
+            let axis_cov_rad2 = [[r.f64()?, r.f64()?], [r.f64()?, r.f64()?]];
+            days.push(ForecastState {
+                date,
+                alpha_rad,
+                delta_rad,
+                w_rad_s,
+                axis_cov_rad2,
+                w_var_rpm2: r.f64()?,
             });
         }
-        forecasts.push(entries);
-    }
-    let mut calibrations = Vec::with_capacity(c);
-    for _ in 0..c {
-        let m = r.count(1)?;
-        if m > n {
-            return Err(StoreError::Corrupt(format!(
-                "filter passes: {m} calibration entries for {n} records"
-            )));
-        }
-        let mut entries = Vec::with_capacity(m);
-        for _ in 0..m {
-            entries.push(match r.u8()? {
-                0 => None,
-                1 => {
-                    let mut lead_variances = || -> StoreResult<LeadVariances> {
-                        let k = r.count(8)?;
-                        let mut by_lead = Vec::with_capacity(k);
-                        for _ in 0..k {
-                            by_lead.push(r.f64()?);
-                        }
-                        Ok(LeadVariances {
-                            by_lead,
-                            samples: r.u32()? as usize,
-                        })
-                    };
-                    let axis = lead_variances()?;
-                    let spin_rate = lead_variances()?;
-                    Some(CovarianceCalibration { axis, spin_rate })
-                }
-                other => {
-                    return Err(StoreError::Corrupt(format!(
-                        "filter passes: calibration entry flag {other:#x}"
-                    )));
-                }
-            });
-        }
-        calibrations.push(entries);
-    }
+        Ok(KeptForecast {
+            days,
+            end: r.state()?,
+        })
+    })?;
+    let calibrations = r.optional_entries(c, n, "calibration", |r| {
+        let mut lead_variances = || -> StoreResult<LeadVariances> {
+            let k = r.count(8)?;
+            let mut by_lead = Vec::with_capacity(k);
+            for _ in 0..k {
+                by_lead.push(r.f64()?);
+            }
+            Ok(LeadVariances {
+                by_lead,
+                samples: r.u32()? as usize,
+            })
+        };
+        let axis = lead_variances()?;
+        let spin_rate = lead_variances()?;
+        Ok(CovarianceCalibration { axis, spin_rate })
+    })?;
     if r.at != bytes.len() {
         return Err(StoreError::Corrupt(format!(
             "filter passes: {} bytes after the data",

@@ -558,6 +558,23 @@ impl FilterPredictor {
     }
 }
 
+/// The (candidate, record) of the first and the last entry kept in `per_candidate` (one
+/// when they are the same, none when nothing is kept): what a restore computes again.
+fn first_and_last_kept<T>(per_candidate: &[Vec<Option<T>>]) -> Vec<(usize, usize)> {
+    let mut kept = per_candidate.iter().enumerate().flat_map(|(c, entries)| {
+        entries
+            .iter()
+            .enumerate()
+            .filter(|(_, x)| x.is_some())
+            .map(move |(i, _)| (c, i))
+    });
+    let first = kept.next();
+    let last = kept.last().or(first);
+    let mut out: Vec<(usize, usize)> = first.into_iter().chain(last).collect();
+    out.dedup();
+    out
+}
+
 /// The passes of every candidate of a [`FilterPredictor`] over the records they cover, as
 /// kept between processes: `states[c][i]` is candidate c's state after `records[i]`
 /// (candidates in [`HyperparameterGrid::candidates`] order).
@@ -698,43 +715,9 @@ impl FilterPredictor {
         // The first and the last kept forecast are computed again from their states too
         // (a forecast is a deterministic function of its start state and the filter): its
         // first days up to the calibration's horizon, and its end state when it ends there.
-        let kept: Vec<(usize, usize)> = snapshot
-            .forecasts
-            .iter()
-            .enumerate()
-            .flat_map(|(c, f)| {
-                f.iter()
-                    .enumerate()
-                    .filter(|(_, x)| x.is_some())
-                    .map(move |(i, _)| (c, i))
-            })
-            .collect();
-        let mut forecast_checks: Vec<(usize, usize)> = kept
-            .first()
-            .into_iter()
-            .chain(kept.last())
-            .copied()
-            .collect();
-        forecast_checks.dedup();
+        let forecast_checks = first_and_last_kept(&snapshot.forecasts);
         // So are the first and the last kept calibration from the kept forecasts.
-        let kept: Vec<(usize, usize)> = snapshot
-            .calibrations
-            .iter()
-            .enumerate()
-            .flat_map(|(c, k)| {
-                k.iter()
-                    .enumerate()
-                    .filter(|(_, x)| x.is_some())
-                    .map(move |(i, _)| (c, i))
-            })
-            .collect();
-        let mut calibration_checks: Vec<(usize, usize)> = kept
-            .first()
-            .into_iter()
-            .chain(kept.last())
-            .copied()
-            .collect();
-        calibration_checks.dedup();
+        let calibration_checks = first_and_last_kept(&snapshot.calibrations);
         // The checks are independent: over the threads, each passing or naming its refusal.
         let state_checks = [0, candidates.len() - 1];
         let jobs = state_checks.len() + forecast_checks.len() + calibration_checks.len();
