@@ -796,14 +796,14 @@ async fn a_cancelled_handle_runs_no_job() {
 
 /// Runs `runner`'s job for `date` on its own task, calls `stop` on its handle once the
 /// first satellite's runs are being computed (the runner's stage, then the engine's), and
-/// returns the run's result: `combined` fits before every predicted day, seconds of CPU
-/// per satellite, so the stop lands while it computes.
+/// checks that the run ended cancelled: `combined` fits before every predicted day,
+/// seconds of CPU per satellite, so the stop lands while it computes.
 async fn stopped_while_computing(
     runner: NightlyRunner,
     date: chrono::NaiveDate,
     trigger: Trigger,
     stop: impl FnOnce(&spinaxis::work::Work),
-) -> Result<RunOutcome, spinaxis::jobs::runner::JobError> {
+) {
     let work = spinaxis::work::Work::new();
     let stopper = work.clone();
     let job = tokio::spawn(async move { runner.run(date, trigger, false, &work).await });
@@ -811,7 +811,11 @@ async fn stopped_while_computing(
         tokio::time::sleep(std::time::Duration::from_millis(5)).await;
     }
     stop(&stopper);
-    job.await.unwrap()
+    let r = job.await.unwrap();
+    assert!(
+        matches!(r, Err(spinaxis::jobs::runner::JobError::Cancelled(_))),
+        "{r:?}"
+    );
 }
 
 /// Lease of the interrupted job's runner (s): short, so that the test sees it expire as
@@ -825,14 +829,10 @@ async fn a_job_interrupted_by_a_shutdown_is_left_to_recovery_which_runs_it_again
         c.model = spinaxis::model::ModelKind::Combined;
         c.lease_s = SHORT_LEASE_S;
     });
-    let r = stopped_while_computing(runner, d("2002-03-13"), Trigger::Schedule, |w| {
+    stopped_while_computing(runner, d("2002-03-13"), Trigger::Schedule, |w| {
         w.interrupt()
     })
     .await;
-    assert!(
-        matches!(r, Err(spinaxis::jobs::runner::JobError::Cancelled(_))),
-        "{r:?}"
-    );
     // Not cancelled: the row is left unfinished, for the next start.
     let jobs = e.store.list_jobs(10).await.unwrap();
     assert_eq!(jobs.len(), 1);
@@ -858,11 +858,7 @@ async fn a_job_interrupted_by_a_shutdown_is_left_to_recovery_which_runs_it_again
 async fn a_job_cancelled_while_it_computes_stops_and_is_stored_cancelled_for_good() {
     let e = env().await;
     let runner = e.runner_with(|c| c.model = spinaxis::model::ModelKind::Combined);
-    let r = stopped_while_computing(runner, d("2002-03-13"), Trigger::Api, |w| w.cancel()).await;
-    assert!(
-        matches!(r, Err(spinaxis::jobs::runner::JobError::Cancelled(_))),
-        "{r:?}"
-    );
+    stopped_while_computing(runner, d("2002-03-13"), Trigger::Api, |w| w.cancel()).await;
     let jobs = e.store.list_jobs(10).await.unwrap();
     assert_eq!(jobs.len(), 1);
     assert_eq!(jobs[0].status, JobStatus::Cancelled);
