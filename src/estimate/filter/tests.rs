@@ -3,10 +3,11 @@
 
 use super::propagation::{PARAMETER_SCALES, propagate_with_sensitivities};
 use super::*;
-use crate::estimate::TorqueParameters;
 use crate::estimate::tests::model;
+use crate::estimate::{History, TorqueParameters};
 use crate::physics::frames::angle_between_rad;
 use crate::units::RAD_S_PER_RPM as RPM_TO_RAD_S;
+use crate::work::Work;
 
 /// The filter's mean propagation against `SatelliteModel::predict` (same equations,
 /// same integrator tolerances on the mean): rad.
@@ -158,11 +159,22 @@ pub(crate) fn synthetic_truth(
     records_with_torques(m, truth, |d| bias_of_day[d], days)
 }
 
-/// Fraction of forecast days (leads 1…`horizon`) whose true axis lies inside the
-/// forecast's 90 % cone, and the parameter z-scores at the end, for one synthetic pass.
+/// How the synthetic-truth runs choose the filter's hyperparameters.
+#[derive(Clone, Copy)]
+pub(crate) enum HyperChoice {
+    /// One fixed candidate for every forecast.
+    Fixed(Hyperparameters),
+    /// As the `filter` model does: [`FilterPredictor`] over the default grid, each forecast's
+    /// candidate chosen by the predictive likelihood of the records strictly before it.
+    Selected,
+}
+
+/// Fraction of forecast days (leads 1…`horizon`, from every third record) whose true axis
+/// lies inside the forecast's 90 % cone, and the parameter z-scores at the end, for one
+/// synthetic pass.
 pub(crate) fn synthetic_scores(
     m: &SatelliteModel,
-    hyper: Hyperparameters,
+    choice: HyperChoice,
     seed: u64,
     days: usize,
     horizon: usize,
@@ -171,16 +183,51 @@ pub(crate) fn synthetic_scores(
     // Random walk of 0.1 µN·m per day transverse (≈ 0.005°/day² of axis drift change) and
     // 0.05 µN·m axial.
     let (records, truth_states) = synthetic_truth(m, truth, [1e-7, 1e-7, 5e-8], days, seed);
-    let f = Filter {
-        model: m,
-        prior: FilterPrior::for_model(m),
-        hyper,
+    let history_to =
+        |k: usize| History::strictly_before(&records, records[k].date + chrono::Duration::days(1));
+    let work = Work::new();
+    let (forecasts, end): (Vec<(usize, Vec<ForecastState>)>, FilterState) = match choice {
+        HyperChoice::Fixed(hyper) => {
+            let f = Filter {
+                model: m,
+                prior: FilterPrior::for_model(m),
+                hyper,
+            };
+            let pass = f.run(&records).unwrap();
+            let forecasts = (0..days.saturating_sub(horizon))
+                .step_by(3)
+                .map(|k| {
+                    let dates: Vec<NaiveDate> =
+                        (1..=horizon).map(|l| records[k + l].date).collect();
+                    (k, f.forecast(&pass[k].0, &dates).unwrap())
+                })
+                .collect();
+            (forecasts, pass.last().unwrap().0.clone())
+        }
+        HyperChoice::Selected => {
+            let f = FilterPredictor::new(m.clone());
+            let forecasts = (0..days.saturating_sub(horizon))
+                .step_by(3)
+                .map(|k| {
+                    let dates: Vec<NaiveDate> =
+                        (1..=horizon).map(|l| records[k + l].date).collect();
+                    (k, f.forecast(&history_to(k), &dates, &work).unwrap().states)
+                })
+                .collect();
+            let last = records.last().unwrap().date;
+            let end = f
+                .forecast(
+                    &history_to(days - 1),
+                    &[last + chrono::Duration::days(1)],
+                    &work,
+                )
+                .unwrap()
+                .start;
+            (forecasts, end)
+        }
     };
-    let pass = f.run(&records).unwrap();
     let (mut inside, mut total) = (0, 0);
-    for k in (0..days.saturating_sub(horizon)).step_by(3) {
-        let dates: Vec<NaiveDate> = (1..=horizon).map(|l| records[k + l].date).collect();
-        let fc = f.forecast(&pass[k].0, &dates).unwrap();
+    for (k, fc) in forecasts {
         for (l, s) in fc.iter().enumerate() {
             let t = &truth_states[k + l + 1];
             let theta = angle_between_rad(
@@ -191,8 +238,7 @@ pub(crate) fn synthetic_scores(
             inside += usize::from(theta <= uncertainty::cone_half_angle_rad(&s.axis_cov_rad2, 0.9));
         }
     }
-    let end = &pass.last().unwrap().0;
-    let est = parameter_estimates(end);
+    let est = parameter_estimates(&end);
     let z = [0, 1, 2].map(|i| (est[i].value - truth[i]) / est[i].sigma);
     (inside, total, z)
 }
@@ -212,7 +258,7 @@ fn synthetic_truth_parameters_within_three_sigma_and_cones_cover() {
     let m = model(4);
     let (mut inside, mut total) = (0, 0);
     for seed in 1..=3 {
-        let (i, t, z) = synthetic_scores(&m, synthetic_hyper(), seed, 14, 3);
+        let (i, t, z) = synthetic_scores(&m, HyperChoice::Fixed(synthetic_hyper()), seed, 14, 3);
         inside += i;
         total += t;
         for (k, zk) in z.iter().enumerate() {
@@ -230,14 +276,14 @@ fn synthetic_truth_parameters_within_three_sigma_and_cones_cover() {
 }
 
 #[test]
-#[ignore = "many seeds over 30 days: ~1 min in release; run with `cargo test --release --lib estimate::filter::tests::synthetic_truth_many_seeds -- --ignored --nocapture`"]
+#[ignore = "20 seeds over 30 days with the filter's own hyperparameter selection: ~45 s in release; run with `cargo test --release --lib estimate::filter::tests::synthetic_truth_many_seeds -- --ignored --nocapture`"]
 fn synthetic_truth_many_seeds() {
     let m = model(13);
     let (mut inside, mut total, mut zmax) = (0, 0, 0.0_f64);
     let seeds = 20;
     let mut beyond_3 = 0;
     for seed in 1..=seeds {
-        let (i, t, z) = synthetic_scores(&m, synthetic_hyper(), seed, 30, 7);
+        let (i, t, z) = synthetic_scores(&m, HyperChoice::Selected, seed, 30, 7);
         inside += i;
         total += t;
         for zk in z {
