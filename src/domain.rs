@@ -66,6 +66,22 @@ pub struct DailyRecord {
     pub attitude_manoeuvre: bool,
 }
 
+impl DailyRecord {
+    /// A determination of the spin axis (α, δ in deg) and W (rpm) on `date`, without θ',
+    /// orbital elements or manoeuvre flag.
+    pub fn axis_and_spin(date: NaiveDate, alpha_deg: f64, delta_deg: f64, w_rpm: f64) -> Self {
+        Self {
+            date,
+            alpha_deg,
+            delta_deg,
+            w_rpm,
+            sun_aspect_deg: None,
+            elements: None,
+            attitude_manoeuvre: false,
+        }
+    }
+}
+
 /// Space-weather inputs of the TD88 density model (seed 001 §2.6, eqs. 44–46), constant
 /// over the inclusive date span `from..=to`.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

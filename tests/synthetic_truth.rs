@@ -239,14 +239,13 @@ fn records_of(truth: &[SpinState]) -> Vec<DailyRecord> {
     truth
         .iter()
         .enumerate()
-        .map(|(d, s)| DailyRecord {
-            date: start_date() + chrono::Duration::days(d as i64),
-            alpha_deg: round_to(s.alpha_rad.to_degrees(), RECORD_RESOLUTION_DEG),
-            delta_deg: round_to(s.delta_rad.to_degrees(), RECORD_RESOLUTION_DEG),
-            w_rpm: round_to(rpm_from_rad_s(s.spin_rate_rad_s), RECORD_RESOLUTION_RPM),
-            sun_aspect_deg: None,
-            elements: None,
-            attitude_manoeuvre: false,
+        .map(|(d, s)| {
+            DailyRecord::axis_and_spin(
+                start_date() + chrono::Duration::days(d as i64),
+                round_to(s.alpha_rad.to_degrees(), RECORD_RESOLUTION_DEG),
+                round_to(s.delta_rad.to_degrees(), RECORD_RESOLUTION_DEG),
+                round_to(rpm_from_rad_s(s.spin_rate_rad_s), RECORD_RESOLUTION_RPM),
+            )
         })
         .collect()
 }

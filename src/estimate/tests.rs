@@ -87,15 +87,12 @@ pub(crate) fn synthetic(
         .enumerate()
         .map(|(k, s)| {
             let (de, dn) = (noise.normal() * sigma_deg, noise.normal() * sigma_deg);
-            DailyRecord {
-                date: start + chrono::Duration::days(k as i64),
-                alpha_deg: s.alpha_rad.to_degrees() + de / s.delta_rad.cos(),
-                delta_deg: s.delta_rad.to_degrees() + dn,
-                w_rpm: rpm_from_rad_s(s.spin_rate_rad_s) + noise.normal() * sigma_rpm,
-                sun_aspect_deg: None,
-                elements: None,
-                attitude_manoeuvre: false,
-            }
+            DailyRecord::axis_and_spin(
+                start + chrono::Duration::days(k as i64),
+                s.alpha_rad.to_degrees() + de / s.delta_rad.cos(),
+                s.delta_rad.to_degrees() + dn,
+                rpm_from_rad_s(s.spin_rate_rad_s) + noise.normal() * sigma_rpm,
+            )
         })
         .collect()
 }

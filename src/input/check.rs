@@ -262,15 +262,12 @@ mod tests {
 
     #[test]
     fn duplicate_dates_in_one_import_are_rejected() {
-        let r = DailyRecord {
-            date: NaiveDate::from_ymd_opt(1993, 7, 24).unwrap(),
-            alpha_deg: 1.0,
-            delta_deg: 2.0,
-            w_rpm: 3.0,
-            sun_aspect_deg: None,
-            elements: None,
-            attitude_manoeuvre: false,
-        };
+        let r = DailyRecord::axis_and_spin(
+            NaiveDate::from_ymd_opt(1993, 7, 24).unwrap(),
+            1.0,
+            2.0,
+            3.0,
+        );
         let errors = validate_records(&[r.clone(), r]);
         assert_eq!(errors.len(), 1);
         assert_eq!(errors[0].row, Some(2));

@@ -16,13 +16,8 @@ fn date(y: i32, m: u32, d: u32) -> NaiveDate {
 fn record(date: NaiveDate, axis: &Vector3<f64>, w_rpm: f64, manoeuvre: bool) -> DailyRecord {
     let (a, d) = ra_dec_from_vector(axis);
     DailyRecord {
-        date,
-        alpha_deg: a.to_degrees(),
-        delta_deg: d.to_degrees(),
-        w_rpm,
-        sun_aspect_deg: None,
-        elements: None,
         attitude_manoeuvre: manoeuvre,
+        ..DailyRecord::axis_and_spin(date, a.to_degrees(), d.to_degrees(), w_rpm)
     }
 }
 

@@ -442,13 +442,8 @@ mod tests {
 
     fn rec(date: &str, alpha_deg: f64, delta_deg: f64, w_rpm: f64, manoeuvre: bool) -> DailyRecord {
         DailyRecord {
-            date: d(date),
-            alpha_deg,
-            delta_deg,
-            w_rpm,
-            sun_aspect_deg: None,
-            elements: None,
             attitude_manoeuvre: manoeuvre,
+            ..DailyRecord::axis_and_spin(d(date), alpha_deg, delta_deg, w_rpm)
         }
     }
 

@@ -317,15 +317,12 @@ fn records_with_torques(
     let mut truth_states = Vec::new();
     for d in 0..days {
         let day = start + chrono::Duration::days(d as i64);
-        records.push(DailyRecord {
-            date: day,
-            alpha_deg: round(s.alpha_rad.to_degrees(), RECORD_RESOLUTION_DEG),
-            delta_deg: round(s.delta_rad.to_degrees(), RECORD_RESOLUTION_DEG),
-            w_rpm: round(s.spin_rate_rad_s / RPM_TO_RAD_S, RECORD_RESOLUTION_RPM),
-            sun_aspect_deg: None,
-            elements: None,
-            attitude_manoeuvre: false,
-        });
+        records.push(DailyRecord::axis_and_spin(
+            day,
+            round(s.alpha_rad.to_degrees(), RECORD_RESOLUTION_DEG),
+            round(s.delta_rad.to_degrees(), RECORD_RESOLUTION_DEG),
+            round(s.spin_rate_rad_s / RPM_TO_RAD_S, RECORD_RESOLUTION_RPM),
+        ));
         truth_states.push(s);
         let tp = TorqueParameters {
             dipole_z_a_m2: truth[0],
