@@ -53,8 +53,8 @@ pub struct ServeArgs {
     /// Time limit of one request (s).
     #[arg(long, env = "SPINAXIS_REQUEST_TIMEOUT_S", default_value_t = 60)]
     pub request_timeout_s: u64,
-    /// How long a request for a long computation (simulation, prediction run, nightly
-    /// run) waits for it before answering 202 with the job to poll (ms).
+    /// How long a request for a long computation (simulation, prediction run, evaluation,
+    /// nightly run) waits for it before answering 202 with the job to poll (ms).
     #[arg(long, env = "SPINAXIS_SYNC_WAIT_MS", default_value_t = crate::api::work_jobs::DEFAULT_SYNC_WAIT_MS)]
     pub sync_wait_ms: u64,
     /// Do not load the bundled SCD1/SCD2 satellites and records on first start.

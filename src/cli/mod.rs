@@ -53,7 +53,8 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Debug, Subcommand)]
 pub enum Command {
-    /// Predict the daily spin axis from the bundled records (seed 001 §3.7.1); no database.
+    /// Predict the daily spin axis (seed 001 §3.7.1) from the bundled records, a database
+    /// (`--db`, read-only) or a records CSV (`--records`).
     Predict(predict::PredictArgs),
     /// Run the nightly job once (forecasts, scores, alerts, CCSDS/CSV products) — for cron.
     Nightly(nightly::NightlyArgs),
@@ -70,7 +71,8 @@ pub enum Command {
     Elements(elements::ElementsArgs),
     /// Import the daily space-weather file (CelesTrak `SW-All.csv` layout) into the store.
     SpaceWeather(space_weather::SpaceWeatherArgs),
-    /// Evaluate a model against the bundled records, beside seed001, persistence and trend;
-    /// every fit sees only records before the days it is scored on.
+    /// Evaluate a model against the records (bundled, `--db` or `--records`), beside
+    /// seed001, persistence and trend; every fit sees only records before the days it is
+    /// scored on.
     Evaluate(evaluate::EvaluateArgs),
 }

@@ -27,7 +27,8 @@ pub struct JobArgs {
     /// Do not run the nightly job inside `serve`.
     #[arg(long, env = "SPINAXIS_NO_SCHEDULER")]
     pub no_scheduler: bool,
-    /// Directory for the nightly products (`<dir>/<SAT>/<SAT>_<date>.aem|csv`, `latest.aem|csv`).
+    /// Directory for the nightly products (`<dir>/<SAT>/<SAT>_<date>.aem|csv`, `latest.aem|csv`;
+    /// `.acm` too when the forecast carries a covariance).
     #[arg(long, env = "SPINAXIS_PRODUCTS_DIR", default_value = "products")]
     pub products_dir: PathBuf,
     /// Forecast days past the latest record.

@@ -1,5 +1,6 @@
 //! The `spinaxis` command line end to end: the real binary on the bundled data, a
-//! database and files, and the README's walk-through.
+//! database and files, the README's walk-through, and the commands README and docs/
+//! show checked against the binary's help.
 
 #[path = "../support/mod.rs"]
 mod support;
@@ -10,4 +11,5 @@ mod evaluate;
 mod nightly;
 mod predict;
 mod progress;
+mod readme;
 mod walkthrough;
