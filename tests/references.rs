@@ -4,6 +4,11 @@
 //!
 //! Citations are read as the code writes them: `ERRATA 12`, `ERRATA 5–6` (a range),
 //! `ERRATA 10, 13, 14` and `ERRATA 6 and 16` (lists), `ERRATA item 15`.
+//!
+//! Likewise every source cited by author and year (`Wertz 1978`, `Alken et al. 2021`,
+//! `Montenbruck & Gill 2000`) has an entry under "Other sources" of docs/references.md
+//! naming that author and year, and every repository path that README.md, docs/*.md and
+//! data/SOURCES.md name in a code span (`src/physics/igrf.rs`, `tests/validation/`) exists.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -169,6 +174,224 @@ fn every_cited_errata_entry_exists_in_docs_references() {
     assert!(
         missing.is_empty(),
         "ERRATA entries cited but not in docs/references.md:\n{}",
+        missing.join("\n")
+    );
+}
+
+/// Capitalised words that precede a year without being an author: months, sentence
+/// starts and place names of the code's prose.
+const NOT_AUTHORS: [&str; 33] = [
+    "January",
+    "February",
+    "March",
+    "April",
+    "May",
+    "June",
+    "July",
+    "August",
+    "September",
+    "October",
+    "November",
+    "December",
+    "Jan",
+    "Feb",
+    "Mar",
+    "Apr",
+    "Jun",
+    "Jul",
+    "Aug",
+    "Sep",
+    "Sept",
+    "Oct",
+    "Nov",
+    "Dec",
+    "The",
+    "For",
+    "Outside",
+    "Epochs",
+    "Between",
+    "Campos",
+    "Since",
+    "From",
+    "Until",
+];
+
+/// The (author, year) pairs cited in `text`: a year 1900–2039 after a capitalised word,
+/// optionally followed by `et al.`; with `A & B YEAR` or `A, B & C YEAR` the word before
+/// the year is the last author, which the entry names too.
+fn author_year_citations(text: &str) -> Vec<(String, String)> {
+    let mut found = Vec::new();
+    let chars: Vec<(usize, char)> = text.char_indices().collect();
+    for (k, &(at, c)) in chars.iter().enumerate() {
+        if !c.is_ascii_digit() || (k > 0 && chars[k - 1].1 != ' ') {
+            continue;
+        }
+        let year: String = text[at..]
+            .chars()
+            .take_while(char::is_ascii_digit)
+            .collect();
+        let after = text[at + year.len()..].chars().next();
+        if year.len() != 4
+            || !(year.starts_with("19") || year.starts_with("20"))
+            || year.as_str() > "2039"
+            || after.is_some_and(|c| c.is_alphanumeric())
+        {
+            continue;
+        }
+        let before = text[..at].trim_end();
+        let before = before.strip_suffix("et al.").unwrap_or(before).trim_end();
+        let word: String = before
+            .chars()
+            .rev()
+            .take_while(|c| c.is_alphabetic() || *c == '-')
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+            .collect();
+        let starts_upper = word.chars().next().is_some_and(char::is_uppercase);
+        let has_lower = word.chars().any(char::is_lowercase);
+        // `July-August 1993`: a range of months is no author either.
+        let last_part = word.rsplit('-').next().unwrap_or(&word);
+        if word.len() < 2 || !starts_upper || !has_lower || NOT_AUTHORS.contains(&last_part) {
+            continue;
+        }
+        found.push((word, year));
+    }
+    found
+}
+
+#[test]
+fn author_year_parser_reads_the_citation_forms() {
+    let pairs = |t: &str| author_year_citations(t);
+    let p = |a: &str, y: &str| (a.to_owned(), y.to_owned());
+    assert_eq!(pairs("(Wertz 1978 eq. 17-45)"), vec![p("Wertz", "1978")]);
+    assert_eq!(pairs("Alken et al. 2021, §2"), vec![p("Alken", "2021")]);
+    assert_eq!(
+        pairs("Bar-Shalom, Li & Kirubarajan 2001 §11.2"),
+        vec![p("Kirubarajan", "2001")]
+    );
+    assert_eq!(pairs("SCD2 on 2002-03-12, in August 1993, 1993.7"), vec![]);
+    assert_eq!(
+        pairs("IGRF-14 2024; Table 01 1993; July-August 1993"),
+        vec![]
+    );
+}
+
+#[test]
+fn every_author_year_citation_has_an_entry_in_docs_references() {
+    let references_path = root().join("docs/references.md");
+    let references = std::fs::read_to_string(&references_path)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", references_path.display()));
+    // The entries: each bullet or paragraph of the file, joined over its lines.
+    let mut entries: Vec<String> = Vec::new();
+    for line in references.lines() {
+        let starts_entry = line.starts_with("- ") || line.starts_with('#') || line.is_empty();
+        if starts_entry || entries.is_empty() {
+            entries.push(String::new());
+        }
+        let last = entries.last_mut().expect("an entry");
+        last.push(' ');
+        last.push_str(line.trim());
+    }
+    let mut files = Vec::new();
+    for path in CITING_PATHS {
+        text_files(&root().join(path), &mut files);
+    }
+    let mut citations = 0_usize;
+    let mut missing = Vec::new();
+    for file in &files {
+        let Ok(text) = std::fs::read_to_string(file) else {
+            continue;
+        };
+        for (line_no, line) in text.lines().enumerate() {
+            for (author, year) in author_year_citations(line) {
+                citations += 1;
+                if !entries
+                    .iter()
+                    .any(|e| e.contains(&author) && e.contains(&year))
+                {
+                    let shown = file.strip_prefix(root()).unwrap_or(file).display();
+                    missing.push(format!("{shown}:{}: {author} {year}", line_no + 1));
+                }
+            }
+        }
+    }
+    assert!(
+        citations > 50,
+        "only {citations} author-year citations found under {}",
+        root().display()
+    );
+    assert!(
+        missing.is_empty(),
+        "sources cited but without an entry in docs/references.md:\n{}",
+        missing.join("\n")
+    );
+}
+
+/// The folders whose paths the documents name.
+const PATH_ROOTS: [&str; 9] = [
+    "src/",
+    "tests/",
+    "docs/",
+    "data/",
+    "scripts/",
+    "benches/",
+    "static/",
+    "migrations/",
+    "fuzz/",
+];
+
+/// The repository paths named in the code spans of `text`: a span that starts with one of
+/// [`PATH_ROOTS`] and is a plain path (no pattern, placeholder or space); a trailing
+/// `::item` or `:line` is dropped.
+fn named_paths(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for (i, span) in text.split('`').enumerate() {
+        if i % 2 == 0 || !PATH_ROOTS.iter().any(|r| span.starts_with(r)) {
+            continue;
+        }
+        if span.contains(|c: char| c.is_whitespace() || "{}*<>…|$".contains(c)) {
+            continue;
+        }
+        let path = span.split("::").next().unwrap_or(span);
+        let path = path.split(':').next().unwrap_or(path);
+        out.push(path.to_owned());
+    }
+    out
+}
+
+#[test]
+fn every_path_the_documents_name_exists() {
+    let mut documents = vec![root().join("README.md"), root().join("data/SOURCES.md")];
+    let mut docs: Vec<PathBuf> = Vec::new();
+    text_files(&root().join("docs"), &mut docs);
+    documents.extend(
+        docs.into_iter()
+            .filter(|p| p.extension().is_some_and(|x| x == "md")),
+    );
+    let mut named = 0_usize;
+    let mut missing = Vec::new();
+    for document in &documents {
+        let text = std::fs::read_to_string(document)
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", document.display()));
+        // A code span may wrap over a line break; join the lines of each paragraph.
+        for (k, paragraph) in text.split("\n\n").enumerate() {
+            for path in named_paths(&paragraph.replace('\n', " ")) {
+                named += 1;
+                if !root().join(&path).exists() {
+                    let shown = document.strip_prefix(root()).unwrap_or(document).display();
+                    missing.push(format!("{shown} (paragraph {}): {path}", k + 1));
+                }
+            }
+        }
+    }
+    assert!(
+        named > 100,
+        "only {named} repository paths found in the documents"
+    );
+    assert!(
+        missing.is_empty(),
+        "paths named in the documents that do not exist:\n{}",
         missing.join("\n")
     );
 }
