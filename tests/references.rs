@@ -8,7 +8,8 @@
 //! Likewise every source cited by author and year (`Wertz 1978`, `Alken et al. 2021`,
 //! `Montenbruck & Gill 2000`) has an entry under "Other sources" of docs/references.md
 //! naming that author and year, and every repository path that README.md, docs/*.md and
-//! data/SOURCES.md name in a code span (`src/physics/igrf.rs`, `tests/validation/`) exists.
+//! data/SOURCES.md name in a code span (`src/physics/igrf.rs`, `tests/validation/`) exists,
+//! as does every file and heading their Markdown links point to.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -394,4 +395,103 @@ fn every_path_the_documents_name_exists() {
         "paths named in the documents that do not exist:\n{}",
         missing.join("\n")
     );
+}
+
+/// The anchor a heading gets (GitHub's rule: lower case, punctuation dropped, spaces to
+/// hyphens).
+fn heading_anchor(heading: &str) -> String {
+    heading
+        .trim()
+        .to_lowercase()
+        .chars()
+        .filter(|c| c.is_alphanumeric() || *c == '-' || *c == '_' || *c == ' ')
+        .map(|c| if c == ' ' { '-' } else { c })
+        .collect()
+}
+
+/// The text of a Markdown document without its fenced code blocks.
+fn prose(text: &str) -> String {
+    let mut out = String::new();
+    let mut fenced = false;
+    for line in text.lines() {
+        if line.trim_start().starts_with("```") {
+            fenced = !fenced;
+            continue;
+        }
+        if !fenced {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    out
+}
+
+fn anchors_of(text: &str) -> BTreeSet<String> {
+    prose(text)
+        .lines()
+        .filter(|l| l.starts_with('#'))
+        .map(|l| heading_anchor(l.trim_start_matches('#')))
+        .collect()
+}
+
+#[test]
+fn heading_anchors_follow_the_rule() {
+    assert_eq!(
+        heading_anchor(" Sequential estimator (`filter`, `spinaxis evaluate --model filter`)"),
+        "sequential-estimator-filter-spinaxis-evaluate---model-filter"
+    );
+    assert_eq!(heading_anchor("Set-up"), "set-up");
+}
+
+#[test]
+fn every_markdown_link_points_to_an_existing_file_and_heading() {
+    let mut documents = vec![root().join("README.md"), root().join("data/SOURCES.md")];
+    let mut docs: Vec<PathBuf> = Vec::new();
+    text_files(&root().join("docs"), &mut docs);
+    documents.extend(
+        docs.into_iter()
+            .filter(|p| p.extension().is_some_and(|x| x == "md")),
+    );
+    let mut links = 0_usize;
+    let mut broken = Vec::new();
+    for document in &documents {
+        let text = std::fs::read_to_string(document)
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", document.display()));
+        let shown = document
+            .strip_prefix(root())
+            .unwrap_or(document)
+            .display()
+            .to_string();
+        let body = prose(&text);
+        for (at, _) in body.match_indices("](") {
+            let rest = &body[at + 2..];
+            let Some(end) = rest.find(')') else { continue };
+            let link = &rest[..end];
+            if link.starts_with("http") || link.contains(char::is_whitespace) {
+                continue;
+            }
+            links += 1;
+            let (path, anchor) = link.split_once('#').unwrap_or((link, ""));
+            let target = if path.is_empty() {
+                document.clone()
+            } else {
+                document.parent().expect("a folder").join(path)
+            };
+            if !target.exists() {
+                broken.push(format!("{shown}: {link} (no such file)"));
+                continue;
+            }
+            if !anchor.is_empty() {
+                let target_text = std::fs::read_to_string(&target).unwrap_or_default();
+                if !anchors_of(&target_text).contains(anchor) {
+                    broken.push(format!("{shown}: {link} (no such heading)"));
+                }
+            }
+        }
+    }
+    assert!(
+        links > 10,
+        "only {links} Markdown links found in the documents"
+    );
+    assert!(broken.is_empty(), "broken links:\n{}", broken.join("\n"));
 }
