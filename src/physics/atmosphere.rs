@@ -80,9 +80,10 @@ pub const TD88_A: [f64; 8] = [0.007, 0.2875, 0.04762, 0.0471, 7.0, 7.0, 0.3333, 
 pub const TD88_P_DAYS: [f64; 3] = [263.0, -263.0, -29.41];
 /// Phases p6, p7 (hours of local solar time) — seed 001 Appendix A, Table A3.
 pub const TD88_P_HOURS: [f64; 2] = [8.0913, 10.0813];
-/// Scale-height unit of the exponentials (km): exp((120 − h)/(29 j)).
+/// Scale-height unit of the exponentials (km): exp((120 − h)/(29 j)) — seed 001 eq. (44)
+/// (inner sum j = 1..3, ERRATA 15).
 pub const TD88_SCALE_KM: f64 = 29.0;
-/// Reference altitude of the exponentials (km).
+/// Reference altitude of the exponentials (km) — seed 001 eq. (44).
 pub const TD88_REF_ALT_KM: f64 = 120.0;
 
 /// Errors of the atmosphere models.

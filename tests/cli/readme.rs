@@ -8,7 +8,9 @@
 //!   `spinaxis serve` with that environment variable (and of `spinaxis nightly` too in the
 //!   table of the nightly flags, unless the row says it is for `serve` only);
 //! - every `cargo test … --test NAME [FILTER]` and `cargo bench --bench NAME` names a test
-//!   or bench target that exists, and its filter names a test function or module in it.
+//!   or bench target that exists, and its filter names a test function or module in it;
+//! - every environment variable of the project the documents name (`SPINAXIS_…`,
+//!   `SCHEMATHESIS_…`, `FUZZ_…`) is read somewhere in the code, tests or scripts.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -511,8 +513,95 @@ fn every_documented_cargo_test_and_bench_names_an_existing_target_and_test() {
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
 
+/// The prefixes of the project's own environment variables.
+const VARIABLE_PREFIXES: [&str; 3] = ["SPINAXIS_", "SCHEMATHESIS_", "FUZZ_"];
+/// Where the variables are read.
+const READING_PATHS: [&str; 6] = ["src", "tests", "benches", "scripts", "fuzz", "Dockerfile"];
+
+/// The project's environment variables named in `text`.
+fn variables_in(text: &str) -> Vec<String> {
+    let mut out = Vec::new();
+    for prefix in VARIABLE_PREFIXES {
+        for (at, _) in text.match_indices(prefix) {
+            let before = text[..at].chars().next_back();
+            if before.is_some_and(|c| c.is_ascii_alphanumeric() || c == '_') {
+                continue;
+            }
+            let name: String = text[at..]
+                .chars()
+                .take_while(|c| c.is_ascii_uppercase() || c.is_ascii_digit() || *c == '_')
+                .collect();
+            if name.len() > prefix.len() && !name.ends_with('_') {
+                out.push(name);
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn every_documented_environment_variable_is_read_somewhere() {
+    let mut sources = String::new();
+    let mut files = Vec::new();
+    for path in READING_PATHS {
+        let p = repo().join(path);
+        if p.is_file() {
+            files.push(p);
+        } else {
+            all_files(&p, &mut files);
+        }
+    }
+    // This file names variables in its own examples; they do not count as read.
+    let this_file = repo().join(file!());
+    for f in files.into_iter().filter(|f| *f != this_file) {
+        if let Ok(text) = std::fs::read_to_string(&f) {
+            sources.push_str(&text);
+        }
+    }
+    let mut count = 0_usize;
+    let mut unread = Vec::new();
+    for (name, text) in documents() {
+        for (i, line) in text.lines().enumerate() {
+            for variable in variables_in(line) {
+                count += 1;
+                if !sources.contains(&variable) {
+                    unread.push(format!("{name}:{}: {variable}", i + 1));
+                }
+            }
+        }
+    }
+    assert!(
+        count >= 20,
+        "only {count} environment variables found in the documents"
+    );
+    assert!(
+        unread.is_empty(),
+        "documented but never read:\n{}",
+        unread.join("\n")
+    );
+}
+
+fn all_files(dir: &Path, out: &mut Vec<PathBuf>) {
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for entry in entries {
+        let path = entry.expect("directory entry").path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if path.is_dir() && !matches!(name, "node_modules" | "target" | "vendor") {
+            all_files(&path, out);
+        } else if path.is_file() {
+            out.push(path);
+        }
+    }
+}
+
 #[test]
 fn invocation_extraction_reads_tables_blocks_and_substitutions() {
+    assert_eq!(
+        variables_in("`SPINAXIS_DB`, SCHEMATHESIS_SEED=7 and SPINAXIS_… or MY_SPINAXIS_X"),
+        vec!["SPINAXIS_DB".to_owned(), "SCHEMATHESIS_SEED".to_owned()]
+    );
     let inv = invocations_in(
         "t",
         "| `spinaxis predict --mode daily-update\\|no-update [--model seed001]` | x |",
