@@ -9,7 +9,9 @@
 //! `Montenbruck & Gill 2000`) has an entry under "Other sources" of docs/references.md
 //! naming that author and year, and every repository path that README.md, docs/*.md and
 //! data/SOURCES.md name in a code span (`src/physics/igrf.rs`, `tests/validation/`) exists,
-//! as does every file and heading their Markdown links point to.
+//! as does every file and heading their Markdown links point to, and every test, function
+//! or field they name in a code span (a snake_case name of four words or more, such as
+//! `errata6_negative_coefficient_is_rejected_unless_allowed`) is a word of the code.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -494,4 +496,93 @@ fn every_markdown_link_points_to_an_existing_file_and_heading() {
         "only {links} Markdown links found in the documents"
     );
     assert!(broken.is_empty(), "broken links:\n{}", broken.join("\n"));
+}
+
+/// The snake_case names of four words or more in the code spans of `text`.
+fn named_identifiers(text: &str) -> Vec<String> {
+    text.split('`')
+        .enumerate()
+        .filter(|(i, _)| i % 2 == 1)
+        .map(|(_, span)| span)
+        .filter(|span| {
+            span.split('_').count() >= 4
+                && span.starts_with(|c: char| c.is_ascii_lowercase())
+                && span
+                    .chars()
+                    .all(|c| c.is_ascii_lowercase() || c.is_ascii_digit() || c == '_')
+                && !span.contains("__")
+                && !span.ends_with('_')
+        })
+        .map(str::to_owned)
+        .collect()
+}
+
+/// Whether `word` occurs in `text` with no identifier character on either side.
+fn contains_word(text: &str, word: &str) -> bool {
+    let ident = |c: char| c.is_ascii_alphanumeric() || c == '_';
+    text.match_indices(word).any(|(at, _)| {
+        !text[..at].chars().next_back().is_some_and(ident)
+            && !text[at + word.len()..].chars().next().is_some_and(ident)
+    })
+}
+
+#[test]
+fn every_test_or_field_the_documents_name_is_in_the_code() {
+    let mut code = String::new();
+    let mut files = Vec::new();
+    for path in [
+        "src",
+        "tests",
+        "benches",
+        "fuzz",
+        "migrations",
+        "static",
+        "scripts",
+    ] {
+        text_files(&root().join(path), &mut files);
+    }
+    for f in files
+        .iter()
+        .filter(|f| f.extension().is_some_and(|x| x != "md"))
+    {
+        if let Ok(text) = std::fs::read_to_string(f) {
+            code.push_str(&text);
+            code.push('\n');
+        }
+    }
+    let mut documents = vec![root().join("README.md"), root().join("data/SOURCES.md")];
+    let mut docs: Vec<PathBuf> = Vec::new();
+    text_files(&root().join("docs"), &mut docs);
+    documents.extend(
+        docs.into_iter()
+            .filter(|p| p.extension().is_some_and(|x| x == "md")),
+    );
+    let mut named = 0_usize;
+    let mut missing = Vec::new();
+    for document in &documents {
+        let text = std::fs::read_to_string(document)
+            .unwrap_or_else(|e| panic!("cannot read {}: {e}", document.display()));
+        let shown = document
+            .strip_prefix(root())
+            .unwrap_or(document)
+            .display()
+            .to_string();
+        for (k, paragraph) in text.split("\n\n").enumerate() {
+            for name in named_identifiers(&paragraph.replace('\n', " ")) {
+                named += 1;
+                if !contains_word(&code, &name) {
+                    missing.push(format!("{shown} (paragraph {}): {name}", k + 1));
+                }
+            }
+        }
+    }
+    assert!(
+        named > 40,
+        "only {named} test or field names found in the documents"
+    );
+    assert!(
+        missing.is_empty(),
+        "names in the documents that the code does not have:\n{}",
+        missing.join("\n")
+    );
 }
