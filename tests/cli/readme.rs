@@ -9,6 +9,7 @@
 //!   table of the nightly flags, unless the row says it is for `serve` only);
 //! - every `cargo test … --test NAME [FILTER]` and `cargo bench --bench NAME` names a test
 //!   or bench target that exists, and its filter names a test function or module in it;
+//! - every `METHOD /path` the documents name is an operation of the OpenAPI document;
 //! - every environment variable of the project the documents name (`SPINAXIS_…`,
 //!   `SCHEMATHESIS_…`, `FUZZ_…`) is read somewhere in the code, tests or scripts.
 
@@ -513,6 +514,79 @@ fn every_documented_cargo_test_and_bench_names_an_existing_target_and_test() {
     assert!(problems.is_empty(), "{}", problems.join("\n"));
 }
 
+const HTTP_METHODS: [&str; 4] = ["GET", "POST", "PUT", "DELETE"];
+
+/// The (method, path) pairs named in `text`: `GET /api/v1/x`, `GET/PUT/DELETE /api/v1/y`,
+/// `POST /api/v1/z[?on_conflict=replace]`; the query and any `[…]` suffix are dropped.
+fn endpoints_in(text: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for (at, _) in text.match_indices(" /") {
+        let head = &text[..at];
+        let methods_word: String = head
+            .chars()
+            .rev()
+            .take_while(|c| c.is_ascii_uppercase() || *c == '/')
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+            .collect();
+        let methods: Vec<&str> = methods_word.split('/').collect();
+        if methods_word.is_empty() || !methods.iter().all(|m| HTTP_METHODS.contains(m)) {
+            continue;
+        }
+        let path: String = text[at + 1..]
+            .chars()
+            .take_while(|c| !c.is_whitespace() && !"`?[),;".contains(*c))
+            .collect();
+        let path = path.trim_end_matches('.').to_owned();
+        for m in methods {
+            out.push((m.to_owned(), path.clone()));
+        }
+    }
+    out
+}
+
+/// Whether a documented path matches a path template of the OpenAPI document.
+fn path_matches(template: &str, path: &str) -> bool {
+    let t: Vec<&str> = template.split('/').collect();
+    let p: Vec<&str> = path.split('/').collect();
+    t.len() == p.len()
+        && t.iter()
+            .zip(&p)
+            .all(|(t, p)| t == p || (t.starts_with('{') && t.ends_with('}')))
+}
+
+#[test]
+fn every_documented_endpoint_is_an_operation_of_the_openapi_document() {
+    let doc = serde_json::to_value(spinaxis::api::openapi()).expect("the document serialises");
+    let paths = doc["paths"].as_object().expect("paths");
+    let mut count = 0_usize;
+    let mut problems = Vec::new();
+    for (name, text) in documents() {
+        for (line_no, line) in logical_lines(&text) {
+            for (method, path) in endpoints_in(&line) {
+                count += 1;
+                let operation = paths
+                    .iter()
+                    .filter(|(template, _)| path_matches(template, &path))
+                    .find(|(_, item)| item.get(method.to_lowercase()).is_some());
+                if operation.is_none() {
+                    problems.push(format!("{name}:{line_no}: {method} {path}"));
+                }
+            }
+        }
+    }
+    assert!(
+        count >= 30,
+        "only {count} endpoints found in README.md and docs/"
+    );
+    assert!(
+        problems.is_empty(),
+        "endpoints the OpenAPI document does not have:\n{}",
+        problems.join("\n")
+    );
+}
+
 /// The prefixes of the project's own environment variables.
 const VARIABLE_PREFIXES: [&str; 3] = ["SPINAXIS_", "SCHEMATHESIS_", "FUZZ_"];
 /// Where the variables are read.
@@ -598,6 +672,24 @@ fn all_files(dir: &Path, out: &mut Vec<PathBuf>) {
 
 #[test]
 fn invocation_extraction_reads_tables_blocks_and_substitutions() {
+    let e =
+        endpoints_in("| `GET/PUT/DELETE /api/v1/satellites/{name}` | x; `POST /api/v1/r[?a=b]`.");
+    let pairs = |v: &[(&str, &str)]| -> Vec<(String, String)> {
+        v.iter()
+            .map(|(m, p)| ((*m).to_owned(), (*p).to_owned()))
+            .collect()
+    };
+    assert_eq!(
+        e,
+        pairs(&[
+            ("GET", "/api/v1/satellites/{name}"),
+            ("PUT", "/api/v1/satellites/{name}"),
+            ("DELETE", "/api/v1/satellites/{name}"),
+            ("POST", "/api/v1/r"),
+        ])
+    );
+    assert!(path_matches("/api/v1/jobs/{id}", "/api/v1/jobs/1f0c…-1"));
+    assert!(!path_matches("/api/v1/jobs/{id}", "/api/v1/jobs"));
     assert_eq!(
         variables_in("`SPINAXIS_DB`, SCHEMATHESIS_SEED=7 and SPINAXIS_… or MY_SPINAXIS_X"),
         vec!["SPINAXIS_DB".to_owned(), "SCHEMATHESIS_SEED".to_owned()]
