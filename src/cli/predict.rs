@@ -158,9 +158,20 @@ pub fn write_table<W: Write>(mut out: W, run: &PredictionRun) -> Result<(), Pred
     for note in &run.metadata.notes {
         writeln!(out, "  note: {note}")?;
     }
+    // The model's uncertainty (90 % cone of the axis, σ of W and θ', P(θ' out of band)),
+    // in columns of its own when the run carries it.
+    let uncertain = run.rows.iter().any(|r| r.axis_cone_90_deg.is_some());
+    let uncertainty_header = if uncertain {
+        format!(
+            " {:>7} {:>6} {:>5} {:>6} |",
+            "cone90°", "σW", "σθ'°", "P(out)"
+        )
+    } else {
+        String::new()
+    };
     writeln!(
         out,
-        "{:<10} {:>8} {:>7} {:>7} {:>6} | {:>8} {:>7} {:>7} {:>6} | {:>7} {:>7} {:>6} {:>6} | flags",
+        "{:<10} {:>8} {:>7} {:>7} {:>6} |{uncertainty_header} {:>8} {:>7} {:>7} {:>6} | {:>7} {:>7} {:>6} {:>6} | flags",
         "date",
         "alpha°",
         "delta°",
@@ -191,9 +202,20 @@ pub fn write_table<W: Write>(mut out: W, run: &PredictionRun) -> Result<(), Pred
         if r.is_forecast() {
             flags.push_str("forecast");
         }
+        let uncertainty = if uncertain {
+            format!(
+                " {} {} {} {} |",
+                opt(r.axis_cone_90_deg, 7, 3),
+                opt(r.w_sigma_rpm, 6, 3),
+                opt(r.sun_aspect_sigma_deg, 5, 2),
+                opt(r.sun_aspect_out_of_band_probability, 6, 3)
+            )
+        } else {
+            String::new()
+        };
         writeln!(
             out,
-            "{:<10} {:>8.3} {:>7.3} {:>7.3} {:>6.2} | {} {} {} {} | {} {} {} {} | {}",
+            "{:<10} {:>8.3} {:>7.3} {:>7.3} {:>6.2} |{uncertainty} {} {} {} {} | {} {} {} {} | {}",
             r.date,
             r.alpha_deg,
             r.delta_deg,
@@ -215,6 +237,12 @@ pub fn write_table<W: Write>(mut out: W, run: &PredictionRun) -> Result<(), Pred
         out,
         "flags: M manoeuvre (left out of the statistics), B θ' out of band, P θ > tolerance, W |ΔW| > tolerance, S recorded θ' inconsistent"
     )?;
+    if uncertain {
+        writeln!(
+            out,
+            "uncertainty: cone90° half-angle of the cone about the predicted axis holding 90 % of its error, σW (rpm) and σθ'° one σ, P(out) probability that θ' is outside the band"
+        )?;
+    }
     writeln!(
         out,
         "summary: {} record rows ({} manoeuvre rows left out), {} forecast rows",

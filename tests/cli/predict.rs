@@ -119,6 +119,64 @@ fn table_is_for_people() {
     );
     assert!(text.contains("5 manoeuvre rows left out"));
     assert!(text.contains("θ        n =  34"));
+    assert!(
+        !text.contains("cone90°"),
+        "a model without uncertainty has no uncertainty columns"
+    );
+}
+
+#[test]
+fn table_of_a_model_with_uncertainty_shows_it_on_every_row() {
+    let o = spinaxis(&[
+        "predict",
+        "--satellite",
+        "SCD2",
+        "--mode",
+        "daily-update",
+        "--model",
+        "filter",
+        "--from",
+        "2002-02-20",
+        "--to",
+        "2002-02-28",
+        "--horizon-days",
+        "3",
+    ]);
+    assert!(o.status.success());
+    let text = stdout(&o);
+    let header = text
+        .lines()
+        .find(|l| l.starts_with("date "))
+        .expect("a header line");
+    let columns: Vec<&str> = header.split('|').map(str::trim).collect();
+    assert_eq!(columns[1], "cone90°     σW  σθ'° P(out)", "{header}");
+    let rows: Vec<&str> = text.lines().filter(|l| l.starts_with("2002-")).collect();
+    assert_eq!(
+        rows.len(),
+        8 + 3,
+        "8 record days after the first, 3 forecast days"
+    );
+    for row in rows {
+        let cells: Vec<f64> = row
+            .split('|')
+            .nth(1)
+            .unwrap()
+            .split_whitespace()
+            .map(|c| {
+                c.parse()
+                    .unwrap_or_else(|_| panic!("not a number in {row}"))
+            })
+            .collect();
+        let [cone_deg, w_sigma_rpm, sun_aspect_sigma_deg, p_out] = cells[..] else {
+            panic!("four uncertainty cells in {row}");
+        };
+        assert!(
+            cone_deg > 0.0 && w_sigma_rpm > 0.0 && sun_aspect_sigma_deg > 0.0,
+            "{row}"
+        );
+        assert!((0.0..=1.0).contains(&p_out), "{row}");
+    }
+    assert!(text.contains("uncertainty: cone90° half-angle"));
 }
 
 fn assert_one_line_error(args: &[&str], needle: &str) {
