@@ -254,15 +254,22 @@ pub const STORE_BUSY: &str = "store_busy";
 /// Seconds a client is asked to wait (`Retry-After`) after a 503 `store_busy`.
 pub const RETRY_AFTER_S: u64 = 2;
 
+/// Seconds a client is asked to wait (`Retry-After`) after an error of `code`; `None`
+/// for an error that carries no `Retry-After`. The one rule of the header, for a live
+/// error and for a work job's error replayed at its `/result`.
+pub fn retry_after_s(code: &str) -> Option<u64> {
+    (code == STORE_BUSY).then_some(RETRY_AFTER_S)
+}
+
 impl IntoResponse for ApiError {
     fn into_response(self) -> Response {
         let unauthorized = self.status == StatusCode::UNAUTHORIZED;
-        let busy = self.detail.code == STORE_BUSY;
+        let retry_after = retry_after_s(self.detail.code);
         let mut response = (self.status, Json(ErrorBody { error: self.detail })).into_response();
-        if busy {
+        if let Some(wait_s) = retry_after {
             response
                 .headers_mut()
-                .insert(header::RETRY_AFTER, HeaderValue::from(RETRY_AFTER_S));
+                .insert(header::RETRY_AFTER, HeaderValue::from(wait_s));
         }
         if unauthorized {
             response

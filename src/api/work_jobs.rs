@@ -67,7 +67,7 @@ use chrono::{DateTime, SecondsFormat, Utc};
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use super::error::{ApiError, ErrorDetail};
+use super::error::{ApiError, ErrorDetail, retry_after_s};
 use super::simulations::MAX_CONCURRENT_SIMULATIONS;
 pub use crate::store::work_jobs::JobState;
 use crate::store::work_jobs::{NewWorkJob, StoredError, StoredResult, StoredWorkJob, WorkJobEnd};
@@ -607,7 +607,12 @@ impl WorkJobs {
                 body: out.body.clone(),
             }
             .into_response()),
-            (JobState::Failed, Some(Err(e))) => Err(e.clone()),
+            (JobState::Failed, Some(Err(e))) => Ok(with_replayed_retry_after(
+                e.clone().into_response(),
+                Some(e.detail.code),
+                entry.finished_at,
+                Utc::now(),
+            )),
             (JobState::Cancelled, _) => Err(job_cancelled(id)),
             _ => Err(job_not_finished(id, entry.state)),
         })
@@ -742,8 +747,40 @@ fn stored_view(j: &StoredWorkJob) -> WorkJob {
     }
 }
 
+/// `response`, a failed job's error replayed at its `/result`, with the `Retry-After` of
+/// its error's `code` counted from the job's end (`finished_at`; the whole wait when it
+/// is unknown) rather than from the replay: what is left of the wait, at least 1 s (the
+/// header's documented minimum). A replay long after a busy store's 503 so asks for a
+/// 1 s wait, not a fresh one, and a replay within the wait keeps the rest of it.
+fn with_replayed_retry_after(
+    mut response: Response,
+    code: Option<&str>,
+    finished_at: Option<DateTime<Utc>>,
+    now: DateTime<Utc>,
+) -> Response {
+    let Some(wait_s) = code.and_then(retry_after_s) else {
+        response.headers_mut().remove(header::RETRY_AFTER);
+        return response;
+    };
+    let left_s = finished_at.map_or(wait_s, |end| remaining_wait_s(wait_s, end, now));
+    response
+        .headers_mut()
+        .insert(header::RETRY_AFTER, HeaderValue::from(left_s));
+    response
+}
+
+/// Whole seconds left of a `wait_s` wait that began at `start`, at `now`: rounded up,
+/// at least 1 and at most `wait_s`.
+fn remaining_wait_s(wait_s: u64, start: DateTime<Utc>, now: DateTime<Utc>) -> u64 {
+    let wait_ms = i64::try_from(wait_s.saturating_mul(1000)).unwrap_or(i64::MAX);
+    let left_ms = wait_ms.saturating_sub((now - start).num_milliseconds().max(0));
+    let left_s = u64::try_from(left_ms.max(0)).unwrap_or(0).div_ceil(1000);
+    left_s.clamp(1, wait_s.max(1))
+}
+
 /// A stored failed job's error answer: its status and `{"error": …}` body as the job's
-/// request would have had them (a stored error that cannot be read is a generic 500).
+/// request would have had them, with the `Retry-After` of its code counted from its end
+/// ([`with_replayed_retry_after`]); a stored error that cannot be read is a generic 500.
 fn stored_error(j: &StoredWorkJob) -> Response {
     let status = j
         .error_status
@@ -755,7 +792,21 @@ fn stored_error(j: &StoredWorkJob) -> Response {
         .and_then(|e| serde_json::from_str(e).ok());
     match (status, detail) {
         (Some(status), Some(detail)) => {
-            (status, axum::Json(serde_json::json!({ "error": detail }))).into_response()
+            let code = detail
+                .get("code")
+                .and_then(serde_json::Value::as_str)
+                .map(str::to_owned);
+            let finished_at = j
+                .finished_at
+                .as_deref()
+                .and_then(|t| DateTime::parse_from_rfc3339(t).ok())
+                .map(|t| t.with_timezone(&Utc));
+            with_replayed_retry_after(
+                (status, axum::Json(serde_json::json!({ "error": detail }))).into_response(),
+                code.as_deref(),
+                finished_at,
+                Utc::now(),
+            )
         }
         _ => ApiError::internal(&format!("work job {}: unreadable stored error", j.id))
             .into_response(),
@@ -1013,6 +1064,100 @@ mod tests {
         let body: serde_json::Value = serde_json::from_slice(&body_of(r).await).unwrap();
         assert_eq!(body["error"]["code"], "validation_failed");
         assert_eq!(body["error"]["field"], "from");
+    }
+
+    /// A job ending with a busy store's 503 answers at its `/result`, from this process
+    /// and after a restart, the 503 with a `Retry-After` within the store's wait; the same
+    /// error stored long ago asks for the shortest wait, 1 s, not a fresh one.
+    #[tokio::test]
+    async fn a_replayed_busy_store_error_keeps_retry_after_counted_from_the_jobs_end() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let jobs = runner(&store, "aaaa");
+        let response = jobs
+            .run("prediction", Some("SCD2".into()), false, |_work| async {
+                tokio::time::sleep(COMPUTE).await;
+                Err(ApiError::store_busy())
+            })
+            .await
+            .unwrap();
+        let id = id_of(&response);
+        stored_end(&store, &id).await;
+        let restarted = runner(&store, "bbbb");
+        for (who, r) in [
+            ("live", jobs.result(&id).await.unwrap().unwrap().unwrap()),
+            (
+                "stored",
+                restarted.result(&id).await.unwrap().unwrap().unwrap(),
+            ),
+        ] {
+            assert_eq!(r.status(), StatusCode::SERVICE_UNAVAILABLE, "{who}");
+            let wait: u64 = r
+                .headers()
+                .get(header::RETRY_AFTER)
+                .unwrap_or_else(|| panic!("{who}: no Retry-After"))
+                .to_str()
+                .unwrap()
+                .parse()
+                .unwrap();
+            assert!(
+                (1..=super::super::error::RETRY_AFTER_S).contains(&wait),
+                "{who}: {wait}"
+            );
+            let body: serde_json::Value = serde_json::from_slice(&body_of(r).await).unwrap();
+            assert_eq!(body["error"]["code"], "store_busy", "{who}");
+        }
+
+        // the same error, stored for a job that ended long ago
+        store
+            .insert_work_job(&NewWorkJob {
+                id: "old-1",
+                kind: "prediction",
+                satellite: Some("SCD2"),
+                created_at: "2026-01-01T00:00:00.000Z",
+                owner: crate::jobs::instance::current(),
+                lease_s: 60,
+            })
+            .await
+            .unwrap();
+        let json = serde_json::to_string(&ApiError::store_busy().detail).unwrap();
+        store
+            .finish_work_job(
+                "old-1",
+                &WorkJobEnd {
+                    state: JobState::Failed,
+                    finished_at: "2026-01-01T00:00:01.000Z",
+                    progress_fraction: 0.0,
+                    progress_stage: "",
+                    error: Some(StoredError {
+                        status: 503,
+                        json: &json,
+                    }),
+                    result: None,
+                },
+                FINISHED_JOBS_KEPT,
+            )
+            .await
+            .unwrap();
+        let r = restarted.result("old-1").await.unwrap().unwrap().unwrap();
+        assert_eq!(r.status(), StatusCode::SERVICE_UNAVAILABLE);
+        assert_eq!(r.headers()[header::RETRY_AFTER], "1");
+    }
+
+    /// What is left of a wait: rounded up to whole seconds, within 1 s and the wait.
+    #[test]
+    fn the_remaining_wait_is_rounded_up_and_bounded() {
+        let start = DateTime::parse_from_rfc3339("2026-01-01T00:00:00Z")
+            .unwrap()
+            .with_timezone(&Utc);
+        let at = |ms: i64| start + chrono::TimeDelta::milliseconds(ms);
+        assert_eq!(remaining_wait_s(2, start, at(0)), 2);
+        assert_eq!(remaining_wait_s(2, start, at(999)), 2);
+        assert_eq!(remaining_wait_s(2, start, at(1000)), 1);
+        assert_eq!(remaining_wait_s(2, start, at(1999)), 1);
+        assert_eq!(remaining_wait_s(2, start, at(86_400_000)), 1);
+        // a clock step back never asks for more than the wait
+        assert_eq!(remaining_wait_s(2, start, at(-5000)), 2);
     }
 
     #[tokio::test]
