@@ -14,7 +14,7 @@ use super::work_jobs::{JobOutput, WorkJob, blocking, cancelled_error};
 use crate::domain::SpaceWeatherPeriod;
 use crate::evaluate::report::{
     DEFAULT_EVALUATION_HORIZON_DAYS, EvaluationError, EvaluationReport, EvaluationRequest,
-    run_evaluation,
+    check_request, run_evaluation,
 };
 use crate::model::{ModelError, ModelKind};
 use crate::predict::Mode;
@@ -135,6 +135,9 @@ pub async fn get_evaluation(
         horizon_days: q.horizon_days.unwrap_or(DEFAULT_EVALUATION_HORIZON_DAYS),
         ..EvaluationRequest::new(model, mode, from, to)
     };
+    // Refused on its inputs before it becomes a job: a bad horizon or range is a 422 at
+    // once, never a job queued behind the long computations to fail later.
+    check_request(&satellite, &records, &request).map_err(evaluation_error)?;
     state
         .work_jobs
         .run("evaluation", Some(name), true, move |work| async move {

@@ -124,3 +124,36 @@ async fn bad_evaluation_queries_name_the_parameter() {
     }
     srv.stop().await;
 }
+
+/// An evaluation refused on its inputs (horizon, range, a `from` that is no record date)
+/// is a 422 naming the parameter at once, before it becomes a job: with no sync wait at
+/// all, it is never answered 202 with a job queued behind the long computations that
+/// fails only once it gets a slot.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_evaluation_refused_on_its_inputs_never_becomes_a_job() {
+    let (_dir, db) = temp_db();
+    let mut settings = Settings::for_db(db.clone());
+    settings.sync_wait_ms = 0;
+    let srv = start_with(settings).await;
+    let base = "/api/v1/satellites/SCD2/evaluation";
+    for (query, field) in [
+        (
+            "mode=forecast&from=2002-02-12&to=2002-02-14&horizon_days=0",
+            "horizon_days",
+        ),
+        (
+            "mode=forecast&from=2002-02-12&to=2002-02-14&horizon_days=99999",
+            "horizon_days",
+        ),
+        ("mode=daily_update&from=2002-02-14&to=2002-02-14", "to"),
+        ("mode=daily_update&from=2001-01-01&to=2001-01-03", "from"),
+    ] {
+        let (s, v) = srv.get(&format!("{base}?{query}")).await;
+        assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{query}: {v}");
+        assert_eq!(v["error"]["field"], field, "{query}: {v}");
+    }
+    // a valid one is still a job (202 with no sync wait)
+    let (s, v) = srv.get(&format!("{base}?{QUERY}")).await;
+    assert_eq!(s, StatusCode::ACCEPTED, "{v}");
+    srv.stop().await;
+}
