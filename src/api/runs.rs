@@ -295,11 +295,30 @@ pub async fn post_prediction(
             ),
         ));
     }
+    if req.mode == Mode::Forecast {
+        return Err(ApiError::invalid_field(
+            "mode",
+            "forecast is an evaluation mode (GET …/evaluation?mode=forecast); a run is daily_update or no_update",
+        ));
+    }
     let satellite = state.store.get_satellite(&name).await?;
     let crate::store::RunRecords {
         records,
         element_sets,
     } = state.store.run_records(&name, None).await?;
+    // Refused on its inputs before it becomes a job: a range without records is a 422 at
+    // once, not a job queued behind the long computations that fails once it gets a slot.
+    let in_range =
+        |d: chrono::NaiveDate| req.from.is_none_or(|f| d >= f) && req.to.is_none_or(|t| d <= t);
+    if !records.iter().any(|r| in_range(r.date)) {
+        return Err(predict_error(PredictError::EmptyRange {
+            satellite: satellite.name.clone(),
+            from: req.from,
+            to: req.to,
+            first: records.first().map(|r| r.date),
+            last: records.last().map(|r| r.date),
+        }));
+    }
     super::validate::check_defaulted_range(
         req.from,
         req.to,

@@ -308,6 +308,10 @@ pub async fn post_simulation(
         spec.delta_deg = spec.delta_deg.or(Some(latest.delta_deg));
         spec.spin_rate_rpm = spec.spin_rate_rpm.or(Some(latest.w_rpm));
     }
+    // Refused on its inputs before it becomes a job: the configuration (an epoch outside
+    // the IGRF table, say) is checked here, a 422 at once rather than a job queued
+    // behind the long computations that fails once it gets a slot.
+    crate::simulation::build_config(&satellite, &spec).map_err(simulation_error)?;
     let name = satellite.name.clone();
     state
         .work_jobs

@@ -1210,3 +1210,58 @@ async fn a_filter_run_carries_its_uncertainty_and_the_openapi_document_says_so()
         );
     }
 }
+
+/// Long work refused on its inputs — a simulation's configuration (an epoch outside the
+/// IGRF table of 1900–2030), a prediction run in an evaluation mode or over a range
+/// without records — is a 422 naming the field at once, before it becomes a job: with no
+/// sync wait at all it is never answered 202 with a job that fails once it gets a slot.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn long_work_refused_on_its_inputs_never_becomes_a_job() {
+    let (_dir, db) = temp_db();
+    let mut settings = Settings::for_db(db.clone());
+    settings.sync_wait_ms = 0;
+    let srv = start_with(settings).await;
+    let op = srv.token("ops", Role::Operator).await;
+    let (s, v) = srv
+        .send(
+            reqwest::Method::POST,
+            "/api/v1/satellites/SCD1/simulations",
+            Some(&op),
+            Some(json!({"duration_s": 100.0, "output_step_s": 10.0,
+                        "epoch": "2100-12-31T00:00:00Z"})),
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["error"]["field"], "epoch", "{v}");
+    // a valid one is still a job (202 with no sync wait)
+    let (s, v) = srv
+        .send(
+            reqwest::Method::POST,
+            "/api/v1/satellites/SCD1/simulations",
+            Some(&op),
+            Some(json!({"duration_s": 100.0, "output_step_s": 10.0})),
+        )
+        .await;
+    assert_eq!(s, StatusCode::ACCEPTED, "{v}");
+    // a prediction run: an evaluation mode, a range without records
+    for (body, field) in [
+        (json!({"mode": "forecast", "model": "combined"}), "mode"),
+        (
+            json!({"mode": "daily_update", "model": "combined",
+                   "from": "2001-01-01", "to": "2001-01-03"}),
+            "from",
+        ),
+    ] {
+        let (s, v) = srv
+            .send(
+                reqwest::Method::POST,
+                "/api/v1/satellites/SCD2/predictions",
+                Some(&op),
+                Some(body.clone()),
+            )
+            .await;
+        assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{body}: {v}");
+        assert_eq!(v["error"]["field"], field, "{body}: {v}");
+    }
+    srv.stop().await;
+}
