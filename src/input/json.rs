@@ -35,6 +35,21 @@ fn json_error(e: &serde_path_to_error::Error<serde_json::Error>, bytes: &[u8]) -
             let (field, message) = describe_data_error(&path, &inner.to_string());
             InputError::JsonField { field, message }
         }
+        // A number beyond a double (`1e400`) is a syntax-class error of serde_json that
+        // a skipping pass accepts: named as what it is, not as an over-long array.
+        serde_json::error::Category::Syntax
+            if inner.to_string().starts_with(NUMBER_OUT_OF_RANGE) =>
+        {
+            let field = if path == "." {
+                "body".to_owned()
+            } else {
+                path.clone()
+            };
+            let message = format!(
+                "{field}: the number is out of range (a finite number, |x| < 1.8e308, is expected)"
+            );
+            InputError::JsonField { field, message }
+        }
         serde_json::error::Category::Syntax
             if serde_json::from_slice::<serde::de::IgnoredAny>(bytes).is_ok() =>
         {
@@ -43,6 +58,9 @@ fn json_error(e: &serde_path_to_error::Error<serde_json::Error>, bytes: &[u8]) -
         _ => InputError::JsonSyntax(syntax_message(inner)),
     }
 }
+
+/// How serde_json's error for a number beyond the range of a double begins.
+const NUMBER_OUT_OF_RANGE: &str = "number out of range";
 
 /// A JSON document that parses as JSON but not as the expected shape, where serde_json
 /// reports a syntax-class error (an over-long fixed-length array: `"inertia_kg_m2":
@@ -297,5 +315,42 @@ fn strip_position(raw: &str) -> &str {
     match raw.rfind(" at line ") {
         Some(i) if raw[i..].contains(" column ") => &raw[..i],
         _ => raw,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[derive(Debug, serde::Deserialize)]
+    #[allow(dead_code)]
+    struct Body {
+        w_rpm: f64,
+        inertia_kg_m2: [f64; 3],
+    }
+
+    /// A number beyond a double is named as out of range at its field, not as more
+    /// values than a fixed-length array holds (which it was called before).
+    #[test]
+    fn a_number_beyond_a_double_is_out_of_range_at_its_field() {
+        let e = parse_json::<Body>(br#"{"w_rpm": 1e400, "inertia_kg_m2": [1, 2, 3]}"#).unwrap_err();
+        match e {
+            InputError::JsonField { field, message } => {
+                assert_eq!(field, "w_rpm");
+                assert!(message.contains("out of range"), "{message}");
+            }
+            other => panic!("{other:?}"),
+        }
+        let e = parse_json::<Vec<serde_json::Value>>(br#"[{"alpha_deg": -1e999}]"#).unwrap_err();
+        match e {
+            InputError::JsonField { field, message } => {
+                assert_eq!(field, "[0].alpha_deg");
+                assert!(message.contains("out of range"), "{message}");
+            }
+            other => panic!("{other:?}"),
+        }
+        // an over-long fixed array is still named so
+        let e = parse_json::<Body>(br#"{"w_rpm": 1, "inertia_kg_m2": [1, 2, 3, 4]}"#).unwrap_err();
+        assert!(matches!(e, InputError::JsonShape { .. }), "{e:?}");
     }
 }
