@@ -40,8 +40,8 @@ fn main() -> ExitCode {
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
-            let chain: Vec<String> = e.chain().map(ToString::to_string).collect();
-            eprintln!("error: {}", chain.join(": "));
+            let line = spinaxis::cli::error_line(e.chain().map(ToString::to_string));
+            eprintln!("error: {line}");
             ExitCode::FAILURE
         }
     }

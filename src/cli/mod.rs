@@ -21,6 +21,21 @@ use crate::predict::Mode;
 use clap::builder::PossibleValue;
 use clap::{Parser, Subcommand, ValueEnum};
 
+/// The one line an error prints on stderr: its message and its causes' (outermost
+/// first) joined by ": ", each said once — a cause whose text the message before it
+/// already ends with (an error that names its cause, `missing.csv: No such file or
+/// directory`) is not repeated.
+pub fn error_line(causes: impl IntoIterator<Item = String>) -> String {
+    let mut parts: Vec<String> = Vec::new();
+    for cause in causes {
+        if parts.last().is_some_and(|p| p.ends_with(&cause)) {
+            continue;
+        }
+        parts.push(cause);
+    }
+    parts.join(": ")
+}
+
 /// `--mode` takes the modes' one CLI spelling ([`Mode::as_str`]).
 impl ValueEnum for Mode {
     fn value_variants<'a>() -> &'a [Self] {
@@ -73,4 +88,25 @@ pub enum Command {
     /// Evaluate a model against the bundled records, beside seed001, persistence and trend;
     /// every fit sees only records before the days it is scored on.
     Evaluate(evaluate::EvaluateArgs),
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn an_error_line_says_each_cause_once() {
+        let line = |c: &[&str]| super::error_line(c.iter().map(|s| (*s).to_owned()));
+        assert_eq!(
+            line(&[
+                "missing.csv: No such file (os error 2)",
+                "No such file (os error 2)"
+            ]),
+            "missing.csv: No such file (os error 2)"
+        );
+        assert_eq!(
+            line(&["reading the store", "database is locked"]),
+            "reading the store: database is locked"
+        );
+        assert_eq!(line(&["a: b: c", "b: c", "c"]), "a: b: c");
+        assert_eq!(line(&["one"]), "one");
+    }
 }

@@ -258,6 +258,9 @@ fn bad_files_are_named_with_their_row_and_field() {
     );
     let err = failure_of(&with(PREDICT, &["--records", "/nonexistent/records.csv"]));
     assert!(err.contains("/nonexistent/records.csv"), "{err}");
+    // the cause is said once, not once by the message and again as its source
+    let cause = "No such file or directory";
+    assert_eq!(err.matches(cause).count(), 1, "{err}");
     // --db excludes the files.
     let err = failure_of(&with(PREDICT, &["--db", "x.db", "--records", "y.csv"]));
     assert!(err.contains("--db") || err.contains("--records"), "{err}");
