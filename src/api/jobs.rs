@@ -69,7 +69,7 @@ pub struct NightlyRequest {
         (status = 202, description = "Still running after `--sync-wait-ms`: the job (`Location: /api/v1/jobs/{id}`); the job row is its result at `/api/v1/jobs/{id}/result`", body = WorkJob,
             headers(("Location" = String, description = "The job resource"))),
         (status = 409, description = "another process is running it (its lease has not expired), or (`job_cancelled`) the job for this date was cancelled and `force` was not given", body = ErrorBody), (status = 422, body = ErrorBody),
-        (status = 503, description = "Cancelled (request time limit, shutdown) or too many jobs queued (`jobs_busy`, with `Retry-After`)", body = ErrorBody)))]
+        (status = 503, description = "Cancelled (request time limit, shutdown), too many jobs queued (`jobs_busy`, with `Retry-After`) or the store busy (`store_busy`, with `Retry-After`)", body = ErrorBody)))]
 pub async fn post_nightly(
     State(state): State<AppState>,
     _op: OperatorAuth,
@@ -94,8 +94,7 @@ pub async fn post_nightly(
         .run("nightly", None, true, move |work| async move {
             let outcome = match runner.run(date, Trigger::Api, req.force, &work).await {
                 Ok(o) => o,
-                Err(JobError::Cancelled(_)) => return Err(cancelled_error()),
-                Err(e) => return Err(ApiError::internal(&e)),
+                Err(e) => return Err(nightly_error(e)),
             };
             match outcome {
                 RunOutcome::Ran(job) => JobOutput::json(StatusCode::CREATED, &job),
@@ -119,6 +118,17 @@ pub async fn post_nightly(
             }
         })
         .await
+}
+
+/// A nightly run's failure in the API's words: a cancel is the runner's `cancelled`; a
+/// store error is the store's answer (a busy store a 503 with `Retry-After`, never a
+/// 500); anything else a generic 500 with the detail logged.
+fn nightly_error(e: JobError) -> ApiError {
+    match e {
+        JobError::Cancelled(_) => cancelled_error(),
+        JobError::Store(e) => e.into(),
+        other => ApiError::internal(&other),
+    }
 }
 
 /// Query of `GET /jobs`.
@@ -355,4 +365,29 @@ pub async fn latest_csv(
     ApiPath(name): ApiPath<String>,
 ) -> ApiResult<Response> {
     latest_product(&state, &name, "csv", "text/csv; charset=utf-8").await
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::store::StoreError;
+
+    /// A nightly run that meets a busy store (its claim, its end) answers the store's 503
+    /// with `Retry-After`, as every write does; before, it was a 500.
+    #[test]
+    fn a_nightly_run_on_a_busy_store_is_a_503_with_retry_after() {
+        let e = nightly_error(JobError::Store(StoreError::Busy(
+            "database is locked".into(),
+        )));
+        assert_eq!(e.status, StatusCode::SERVICE_UNAVAILABLE);
+        assert_eq!(e.detail.code, super::super::error::STORE_BUSY);
+        let r = e.into_response();
+        assert!(r.headers().contains_key(header::RETRY_AFTER));
+        let e = nightly_error(JobError::UnknownSatellite {
+            name: "X".into(),
+            known: "SCD1".into(),
+        });
+        assert_eq!(e.status, StatusCode::INTERNAL_SERVER_ERROR);
+        assert_eq!(e.detail.message, "internal server error");
+    }
 }
