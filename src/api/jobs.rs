@@ -68,7 +68,7 @@ pub struct NightlyRequest {
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
         (status = 202, description = "Still running after `--sync-wait-ms`: the job (`Location: /api/v1/jobs/{id}`); the job row is its result at `/api/v1/jobs/{id}/result`", body = WorkJob,
             headers(("Location" = String, description = "The job resource"))),
-        (status = 409, description = "another process is running it (its lease has not expired), or (`job_cancelled`) the job for this date was cancelled and `force` was not given", body = ErrorBody), (status = 422, body = ErrorBody),
+        (status = 409, description = "(`job_running`) a job for this date is running, in this server or another process within its lease (the message says which), or (`job_cancelled`) the job for this date was cancelled and `force` was not given", body = ErrorBody), (status = 422, body = ErrorBody),
         (status = 503, description = "Cancelled (request time limit, shutdown), too many jobs queued (`jobs_busy`, with `Retry-After`) or the store busy (`store_busy`, with `Retry-After`)", body = ErrorBody)))]
 pub async fn post_nightly(
     State(state): State<AppState>,
@@ -111,8 +111,11 @@ pub async fn post_nightly(
                     StatusCode::CONFLICT,
                     "job_running",
                     format!(
-                        "the nightly job {} for {} is running in another process",
-                        job.id, job.for_date
+                        "the nightly job {} for {} is running {}; poll /api/v1/jobs/{}",
+                        job.id,
+                        job.for_date,
+                        running_where(job.owner.as_deref()),
+                        job.id
                     ),
                 )),
             }
@@ -128,6 +131,16 @@ fn nightly_error(e: JobError) -> ApiError {
         JobError::Cancelled(_) => cancelled_error(),
         JobError::Store(e) => e.into(),
         other => ApiError::internal(&other),
+    }
+}
+
+/// Where a running nightly job runs, in a 409 `job_running`'s message: this server, or
+/// the owner written on its row.
+fn running_where(owner: Option<&str>) -> String {
+    match owner {
+        Some(o) if o == crate::jobs::instance::current() => "in this server".into(),
+        Some(o) => format!("in another process ({o})"),
+        None => "in another process".into(),
     }
 }
 

@@ -363,3 +363,65 @@ async fn a_nightly_job_killed_mid_run_is_recovered_at_once_by_the_restarted_serv
     assert_eq!(status, StatusCode::CREATED, "{rerun}");
     assert_eq!(rerun["attempts"], 3);
 }
+
+/// A second nightly run of a date whose job this very server is running is a 409
+/// `job_running` that says so and names the job to poll; before, it said the job ran
+/// "in another process", which sent an operator looking for a second server.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_second_nightly_run_of_a_running_date_says_this_server_runs_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("spinaxis.db");
+    let token = operator_token(&db);
+    let server = Server::start(
+        &db,
+        &token,
+        &[
+            "--sync-wait-ms",
+            "100",
+            "--nightly-model",
+            "combined",
+            "--no-scheduler",
+        ],
+    )
+    .await;
+    let run = json!({"date": "2002-03-13"});
+    let (status, location, job) = server
+        .send(
+            reqwest::Method::POST,
+            "/api/v1/jobs/nightly",
+            Some(run.clone()),
+        )
+        .await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{job}");
+    let location = location.unwrap();
+    server
+        .poll(&location, 60.0, |j| {
+            j["state"] == "running" && j["progress"]["fraction"].as_f64().unwrap_or(0.0) > 0.02
+        })
+        .await;
+    let jobs = server.get("/api/v1/jobs").await;
+    assert_eq!(jobs[0]["status"], "running", "{jobs}");
+    let stored_id = jobs[0]["id"].as_i64().unwrap();
+
+    let (mut status, second, mut answer) = server
+        .send(reqwest::Method::POST, "/api/v1/jobs/nightly", Some(run))
+        .await;
+    if status == StatusCode::ACCEPTED {
+        // it waited for a slot past the sync wait: its answer is its job's result
+        let second = second.unwrap();
+        server.poll(&second, 60.0, |j| j["state"] == "failed").await;
+        (status, _, answer) = server
+            .send(reqwest::Method::GET, &format!("{second}/result"), None)
+            .await;
+    }
+    assert_eq!(status, StatusCode::CONFLICT, "{answer}");
+    assert_eq!(answer["error"]["code"], "job_running", "{answer}");
+    let message = answer["error"]["message"].as_str().unwrap_or("");
+    assert!(message.contains("in this server"), "{message}");
+    assert!(
+        message.contains(&format!("/api/v1/jobs/{stored_id}")),
+        "{message}"
+    );
+    let (status, _, cancelled) = server.send(reqwest::Method::DELETE, &location, None).await;
+    assert_eq!(status, StatusCode::OK, "{cancelled}");
+}
