@@ -831,10 +831,10 @@ pub async fn recover_interrupted(store: &Store) -> Result<Vec<String>, StoreErro
     let json = serde_json::to_string(&error.detail).unwrap_or_default();
     let mut marked = Vec::new();
     for job in store.unfinished_work_jobs().await? {
-        if job.owner == me {
-            continue;
-        }
-        if !(crate::jobs::instance::is_gone(&job.owner) || job.lease_expired) {
+        // This process's own jobs are live, whatever their lease says.
+        if job.owner == me
+            || crate::jobs::instance::abandoned(Some(&job.owner), job.lease_expired).is_none()
+        {
             continue;
         }
         let failed = store

@@ -57,6 +57,30 @@ pub fn is_gone(owner: &str) -> bool {
     }
 }
 
+/// Why a job's row left queued or running is abandoned: taken over at start-up (the
+/// nightly rows re-run, the work jobs marked interrupted).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Abandoned {
+    /// Its owner is a process of this host that no longer exists ([`is_gone`]).
+    OwnerGone,
+    /// Its lease has passed (or it has none) and its owner cannot be told gone.
+    LeaseExpired,
+}
+
+/// Whether a row left queued or running by `owner` (`None`: no owner written), whose
+/// lease has passed when `lease_expired`, is abandoned: a gone owner at once; any other
+/// owner (this process included: [`is_gone`] is false for it) once its lease has
+/// passed. The one rule of both start-up recoveries.
+pub fn abandoned(owner: Option<&str>, lease_expired: bool) -> Option<Abandoned> {
+    if owner.is_some_and(is_gone) {
+        Some(Abandoned::OwnerGone)
+    } else if lease_expired {
+        Some(Abandoned::LeaseExpired)
+    } else {
+        None
+    }
+}
+
 fn proc_exists(pid: u32) -> bool {
     std::path::Path::new(&format!("/proc/{pid}")).exists()
 }
@@ -117,5 +141,24 @@ mod tests {
         // Another host cannot be checked.
         assert!(!is_gone("some-other-host:1:1:0"));
         assert!(!is_gone("not an owner"));
+    }
+
+    #[test]
+    fn a_row_is_abandoned_by_a_gone_owner_at_once_and_by_another_once_its_lease_passed() {
+        let me = current();
+        let host = me.split(':').next().unwrap();
+        let gone = format!("{host}:4294967294:1:0");
+        let far = "some-other-host:1:1:0";
+        // this process's own rows only once their lease has passed
+        assert_eq!(abandoned(Some(me), false), None);
+        assert_eq!(abandoned(Some(me), true), Some(Abandoned::LeaseExpired));
+        // a gone owner at once, whatever its lease says
+        assert_eq!(abandoned(Some(&gone), false), Some(Abandoned::OwnerGone));
+        assert_eq!(abandoned(Some(&gone), true), Some(Abandoned::OwnerGone));
+        // another host's owner (or none) once its lease has passed
+        assert_eq!(abandoned(Some(far), false), None);
+        assert_eq!(abandoned(Some(far), true), Some(Abandoned::LeaseExpired));
+        assert_eq!(abandoned(None, false), None);
+        assert_eq!(abandoned(None, true), Some(Abandoned::LeaseExpired));
     }
 }

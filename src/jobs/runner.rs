@@ -26,7 +26,8 @@
 //! whose owner is a process of this host that no longer exists (at once: no waiting) or
 //! whose lease has expired, marks it failed with the reason, and runs it again (trigger
 //! `recovery`); after [`MAX_ATTEMPTS`] attempts it only marks it failed. A job of a live
-//! process, or of another host within its lease, is left alone. A request with
+//! process, or of another host within its lease, is left alone (the rule of
+//! [`instance::abandoned`], the work jobs' recovery's too). A request with
 //! `force` takes over a running job whose lease has expired (or whose owner is gone);
 //! without `force`, or within the lease of a live owner, it is [`RunOutcome::Busy`].
 //!
@@ -585,20 +586,16 @@ impl NightlyRunner {
         let mut out = Vec::new();
         for unfinished in self.store.unfinished_jobs().await? {
             let job = unfinished.job;
-            let gone = job.owner.as_deref().is_some_and(instance::is_gone);
-            if !(gone || unfinished.lease_expired) {
-                continue;
-            }
-            let why = if gone {
-                format!(
+            let why = match instance::abandoned(job.owner.as_deref(), unfinished.lease_expired) {
+                None => continue,
+                Some(instance::Abandoned::OwnerGone) => format!(
                     "its process {} no longer exists",
                     job.owner.as_deref().unwrap_or("?")
-                )
-            } else {
-                format!(
+                ),
+                Some(instance::Abandoned::LeaseExpired) => format!(
                     "its lease expired at {}",
                     job.lease_until.as_deref().unwrap_or("(none)")
-                )
+                ),
             };
             let reason = format!(
                 "interrupted: the process stopped while attempt {} was {} ({why}; last heartbeat {}); found at start-up",
