@@ -93,6 +93,10 @@ pub const MAX_STORED_RESULT_BYTES: usize = 8 * 1024 * 1024;
 pub const WORK_JOB_LEASE_S: i64 = crate::jobs::runner::DEFAULT_LEASE_S;
 /// How often a queued or running job's lease is extended (a third of the lease).
 pub const WORK_JOB_HEARTBEAT: Duration = Duration::from_secs(10);
+/// Attempts at storing a job's end when the store stays busy past its busy timeout.
+const END_WRITE_ATTEMPTS: u32 = 4;
+/// Pause between two attempts at storing a job's end.
+const END_WRITE_PAUSE: Duration = Duration::from_millis(500);
 /// Content type of every job's result.
 const RESULT_CONTENT_TYPE: &str = "application/json";
 /// Why a job left queued or running by a process that is gone failed.
@@ -542,14 +546,28 @@ impl WorkJobs {
                     body: body.as_deref(),
                 }),
         };
-        if let Err(e) = self
-            .store
-            .finish_work_job(id, &end, FINISHED_JOBS_KEPT)
-            .await
-        {
+        // A busy store is waited out a few times: a job whose end is not stored reads as
+        // running from the store (once this process no longer keeps it) until the next
+        // start marks it interrupted and its result is lost.
+        let mut attempt = 1;
+        let stored = loop {
+            match self
+                .store
+                .finish_work_job(id, &end, FINISHED_JOBS_KEPT)
+                .await
+            {
+                Err(StoreError::Busy(cause)) if attempt < END_WRITE_ATTEMPTS => {
+                    tracing::warn!(job_id = %id, attempt, %cause, "store busy when storing a job's end; trying again");
+                    attempt += 1;
+                    tokio::time::sleep(END_WRITE_PAUSE).await;
+                }
+                other => break other,
+            }
+        };
+        if let Err(e) = stored {
             // Its row stays queued/running under this process: the next start marks it
             // interrupted.
-            tracing::error!(job_id = %id, error = %e, "could not store a job's end");
+            tracing::error!(job_id = %id, error = %e, attempts = attempt, "could not store a job's end");
         }
     }
 
@@ -1142,6 +1160,57 @@ mod tests {
         let r = restarted.result("old-1").await.unwrap().unwrap().unwrap();
         assert_eq!(r.status(), StatusCode::SERVICE_UNAVAILABLE);
         assert_eq!(r.headers()[header::RETRY_AFTER], "1");
+    }
+
+    /// A job whose end meets a busy store (a write lock held past the busy timeout)
+    /// stores it once the store is free again: before, its row stayed `running` under
+    /// this live process until the next start marked it interrupted and lost its result.
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn a_jobs_end_is_stored_after_a_busy_store_frees() {
+        use sqlx::Connection;
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.db");
+        let store = Store::open_with_busy_timeout(&path, Duration::from_millis(100))
+            .await
+            .unwrap();
+        let jobs = runner(&store, "aaaa");
+        let (go_tx, go_rx) = tokio::sync::oneshot::channel::<()>();
+        let response = jobs
+            .run(
+                "simulation",
+                Some("SCD1".into()),
+                false,
+                |_work| async move {
+                    let _ = go_rx.await;
+                    Ok(JobOutput {
+                        status: StatusCode::OK,
+                        body: Bytes::from_static(b"[1]"),
+                    })
+                },
+            )
+            .await
+            .unwrap();
+        let id = id_of(&response);
+        let mut lock = sqlx::SqliteConnection::connect(&format!("sqlite://{}", path.display()))
+            .await
+            .unwrap();
+        sqlx::query("BEGIN EXCLUSIVE")
+            .execute(&mut lock)
+            .await
+            .unwrap();
+        // the job ends while the lock is held: its first attempts meet a busy store
+        go_tx.send(()).unwrap();
+        tokio::time::sleep(END_WRITE_PAUSE + Duration::from_millis(200)).await;
+        assert_eq!(
+            jobs.get(&id).await.unwrap().unwrap().state,
+            JobState::Succeeded
+        );
+        sqlx::query("ROLLBACK").execute(&mut lock).await.unwrap();
+        lock.close().await.unwrap();
+        stored_end(&store, &id).await;
+        let stored = store.get_work_job(&id).await.unwrap().unwrap();
+        assert_eq!(stored.state, JobState::Succeeded);
+        assert_eq!(stored.result_body.as_deref(), Some(&b"[1]"[..]));
     }
 
     /// What is left of a wait: rounded up to whole seconds, within 1 s and the wait.
