@@ -93,10 +93,6 @@ pub const MAX_STORED_RESULT_BYTES: usize = 8 * 1024 * 1024;
 pub const WORK_JOB_LEASE_S: i64 = crate::jobs::runner::DEFAULT_LEASE_S;
 /// How often a queued or running job's lease is extended (a third of the lease).
 pub const WORK_JOB_HEARTBEAT: Duration = Duration::from_secs(10);
-/// Attempts at storing a job's end when the store stays busy past its busy timeout.
-const END_WRITE_ATTEMPTS: u32 = 4;
-/// Pause between two attempts at storing a job's end.
-const END_WRITE_PAUSE: Duration = Duration::from_millis(500);
 /// Content type of every job's result.
 const RESULT_CONTENT_TYPE: &str = "application/json";
 /// Why a job left queued or running by a process that is gone failed.
@@ -549,25 +545,14 @@ impl WorkJobs {
         // A busy store is waited out a few times: a job whose end is not stored reads as
         // running from the store (once this process no longer keeps it) until the next
         // start marks it interrupted and its result is lost.
-        let mut attempt = 1;
-        let stored = loop {
-            match self
-                .store
-                .finish_work_job(id, &end, FINISHED_JOBS_KEPT)
-                .await
-            {
-                Err(StoreError::Busy(cause)) if attempt < END_WRITE_ATTEMPTS => {
-                    tracing::warn!(job_id = %id, attempt, %cause, "store busy when storing a job's end; trying again");
-                    attempt += 1;
-                    tokio::time::sleep(END_WRITE_PAUSE).await;
-                }
-                other => break other,
-            }
-        };
+        let stored = crate::store::sqlite_error::retry_when_busy("a job's end", || {
+            self.store.finish_work_job(id, &end, FINISHED_JOBS_KEPT)
+        })
+        .await;
         if let Err(e) = stored {
             // Its row stays queued/running under this process: the next start marks it
             // interrupted.
-            tracing::error!(job_id = %id, error = %e, attempts = attempt, "could not store a job's end");
+            tracing::error!(job_id = %id, error = %e, "could not store a job's end");
         }
     }
 
@@ -1200,7 +1185,10 @@ mod tests {
             .unwrap();
         // the job ends while the lock is held: its first attempts meet a busy store
         go_tx.send(()).unwrap();
-        tokio::time::sleep(END_WRITE_PAUSE + Duration::from_millis(200)).await;
+        tokio::time::sleep(
+            crate::store::sqlite_error::END_WRITE_PAUSE + Duration::from_millis(200),
+        )
+        .await;
         assert_eq!(
             jobs.get(&id).await.unwrap().unwrap().state,
             JobState::Succeeded

@@ -438,8 +438,7 @@ impl NightlyRunner {
                 let reason = format!("listing satellites: {e}");
                 let summary = serde_json::json!({ "for_date": for_date, "error": reason });
                 return Ok(RunOutcome::Ran(
-                    self.store
-                        .finish_job(job.id, JobStatus::Failed, Some(&reason), &summary)
+                    self.finish_job(job.id, JobStatus::Failed, Some(&reason), &summary)
                         .await?,
                 ));
             }
@@ -476,8 +475,7 @@ impl NightlyRunner {
                     "error": reason,
                     "recovered_from": recovered_from,
                 });
-                self.store
-                    .finish_job(job.id, JobStatus::Cancelled, Some(&reason), &summary)
+                self.finish_job(job.id, JobStatus::Cancelled, Some(&reason), &summary)
                     .await?;
                 return Err(JobError::Cancelled(Cancelled));
             }
@@ -568,7 +566,6 @@ impl NightlyRunner {
             "recovered_from": recovered_from,
         });
         let job = self
-            .store
             .finish_job(job.id, status, error.as_deref(), &summary)
             .await?;
         tracing::info!(
@@ -578,6 +575,22 @@ impl NightlyRunner {
             "nightly job finished"
         );
         Ok(RunOutcome::Ran(job))
+    }
+
+    /// Stores a job's end, waiting out a busy store a few times
+    /// ([`crate::store::sqlite_error::retry_when_busy`]): an end that is not stored
+    /// leaves the row running under this live process until the next start's recovery.
+    async fn finish_job(
+        &self,
+        id: i64,
+        status: JobStatus,
+        error: Option<&str>,
+        summary: &serde_json::Value,
+    ) -> Result<Job, StoreError> {
+        crate::store::sqlite_error::retry_when_busy("a nightly job's end", || {
+            self.store.finish_job(id, status, error, summary)
+        })
+        .await
     }
 
     /// Finds jobs interrupted by a crash and re-runs them (see the module docs). Returns

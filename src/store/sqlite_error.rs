@@ -20,6 +20,34 @@ pub const BUSY_TIMEOUT: Duration = Duration::from_secs(10);
 /// [`StoreError::Busy`].
 pub const ACQUIRE_TIMEOUT: Duration = Duration::from_secs(10);
 
+/// Attempts at a job's end (a nightly row's, a work job's) when the store stays busy
+/// past [`BUSY_TIMEOUT`]: an end that is not stored leaves the row running under a live
+/// process until the next start's recovery.
+pub const END_WRITE_ATTEMPTS: u32 = 4;
+/// Pause between two attempts at a job's end.
+pub const END_WRITE_PAUSE: Duration = Duration::from_millis(500);
+
+/// Runs the write `write` until the store does not refuse it busy, at most
+/// [`END_WRITE_ATTEMPTS`] times, [`END_WRITE_PAUSE`] apart; any other outcome is
+/// returned at once. `what` names the write in the log.
+pub async fn retry_when_busy<T, F, Fut>(what: &str, mut write: F) -> Result<T, StoreError>
+where
+    F: FnMut() -> Fut,
+    Fut: std::future::Future<Output = Result<T, StoreError>>,
+{
+    let mut attempt = 1;
+    loop {
+        match write().await {
+            Err(StoreError::Busy(cause)) if attempt < END_WRITE_ATTEMPTS => {
+                tracing::warn!(attempt, %cause, "store busy when storing {what}; trying again");
+                attempt += 1;
+                tokio::time::sleep(END_WRITE_PAUSE).await;
+            }
+            other => return other,
+        }
+    }
+}
+
 /// SQLite's primary result codes for contention (extended codes carry them in the low
 /// byte): `SQLITE_BUSY` and `SQLITE_LOCKED`.
 const SQLITE_BUSY: i64 = 5;
@@ -51,5 +79,49 @@ impl From<sqlx::Error> for StoreError {
             )),
             _ => StoreError::Database(e),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::sync::atomic::{AtomicU32, Ordering};
+
+    /// A write refused busy is tried again, at most [`END_WRITE_ATTEMPTS`] times in all;
+    /// any other outcome is returned at once.
+    #[tokio::test(start_paused = true)]
+    async fn a_busy_write_is_tried_again_a_bounded_number_of_times() {
+        let calls = AtomicU32::new(0);
+        let busy_twice = retry_when_busy("a test write", || {
+            let n = calls.fetch_add(1, Ordering::SeqCst);
+            async move {
+                if n < 2 {
+                    Err(StoreError::Busy("database is locked".into()))
+                } else {
+                    Ok(n)
+                }
+            }
+        })
+        .await;
+        assert_eq!(busy_twice.unwrap(), 2);
+        assert_eq!(calls.load(Ordering::SeqCst), 3);
+
+        calls.store(0, Ordering::SeqCst);
+        let always_busy: Result<(), StoreError> = retry_when_busy("a test write", || {
+            calls.fetch_add(1, Ordering::SeqCst);
+            async { Err(StoreError::Busy("database is locked".into())) }
+        })
+        .await;
+        assert!(matches!(always_busy, Err(StoreError::Busy(_))));
+        assert_eq!(calls.load(Ordering::SeqCst), END_WRITE_ATTEMPTS);
+
+        calls.store(0, Ordering::SeqCst);
+        let other: Result<(), StoreError> = retry_when_busy("a test write", || {
+            calls.fetch_add(1, Ordering::SeqCst);
+            async { Err(StoreError::Corrupt("x".into())) }
+        })
+        .await;
+        assert!(matches!(other, Err(StoreError::Corrupt(_))));
+        assert_eq!(calls.load(Ordering::SeqCst), 1);
     }
 }
