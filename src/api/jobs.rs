@@ -68,8 +68,8 @@ pub struct NightlyRequest {
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
         (status = 202, description = "Still running after `--sync-wait-ms`: the job (`Location: /api/v1/jobs/{id}`); the job row is its result at `/api/v1/jobs/{id}/result`", body = WorkJob,
             headers(("Location" = String, description = "The job resource"))),
-        (status = 409, description = "another process is running it (its lease has not expired), or (`job_cancelled`) the job for this date was cancelled and `force` was not given", body = ErrorBody), (status = 422, body = ErrorBody),
-        (status = 503, description = "Cancelled (request time limit, shutdown) or too many jobs queued (`jobs_busy`, with `Retry-After`)", body = ErrorBody)))]
+        (status = 409, description = "(`job_running`) a job for this date is running, in this server or another process within its lease (the message says which), or (`job_cancelled`) the job for this date was cancelled and `force` was not given", body = ErrorBody), (status = 422, body = ErrorBody),
+        (status = 503, description = "Cancelled (request time limit, shutdown), too many jobs queued (`jobs_busy`, with `Retry-After`) or the store busy (`store_busy`, with `Retry-After`)", body = ErrorBody)))]
 pub async fn post_nightly(
     State(state): State<AppState>,
     _op: OperatorAuth,
@@ -94,8 +94,7 @@ pub async fn post_nightly(
         .run("nightly", None, true, move |work| async move {
             let outcome = match runner.run(date, Trigger::Api, req.force, &work).await {
                 Ok(o) => o,
-                Err(JobError::Cancelled(_)) => return Err(cancelled_error()),
-                Err(e) => return Err(ApiError::internal(&e)),
+                Err(e) => return Err(nightly_error(e)),
             };
             match outcome {
                 RunOutcome::Ran(job) => JobOutput::json(StatusCode::CREATED, &job),
@@ -112,13 +111,37 @@ pub async fn post_nightly(
                     StatusCode::CONFLICT,
                     "job_running",
                     format!(
-                        "the nightly job {} for {} is running in another process",
-                        job.id, job.for_date
+                        "the nightly job {} for {} is running {}; poll /api/v1/jobs/{}",
+                        job.id,
+                        job.for_date,
+                        running_where(job.owner.as_deref()),
+                        job.id
                     ),
                 )),
             }
         })
         .await
+}
+
+/// A nightly run's failure in the API's words: a cancel is the runner's `cancelled`; a
+/// store error is the store's answer (a busy store a 503 with `Retry-After`, never a
+/// 500); anything else a generic 500 with the detail logged.
+fn nightly_error(e: JobError) -> ApiError {
+    match e {
+        JobError::Cancelled(_) => cancelled_error(),
+        JobError::Store(e) => e.into(),
+        other => ApiError::internal(&other),
+    }
+}
+
+/// Where a running nightly job runs, in a 409 `job_running`'s message: this server, or
+/// the owner written on its row.
+fn running_where(owner: Option<&str>) -> String {
+    match owner {
+        Some(o) if o == crate::jobs::instance::current() => "in this server".into(),
+        Some(o) => format!("in another process ({o})"),
+        None => "in another process".into(),
+    }
 }
 
 /// Query of `GET /jobs`.
@@ -196,7 +219,8 @@ fn no_such_job(id: &str) -> ApiError {
         (status = 404, description = "No such job, or (`result_not_kept`) a result larger than the bodies kept across a restart, after one", body = ErrorBody),
         (status = 409, description = "The job is queued, running (`job_not_finished`) or was cancelled (`job_cancelled`)", body = ErrorBody),
         (status = 422, description = "The job failed on its inputs (its error)", body = ErrorBody),
-        (status = 500, description = "The job failed (its error)", body = ErrorBody)))]
+        (status = 500, description = "The job failed (its error)", body = ErrorBody),
+        (status = 503, description = "The job failed on a busy store (`store_busy`, its error); `Retry-After` is what is left of the store's wait counted from the job's end, at least 1 s", body = ErrorBody)))]
 pub async fn get_job_result(
     State(state): State<AppState>,
     ApiPath(id): ApiPath<String>,
@@ -354,4 +378,29 @@ pub async fn latest_csv(
     ApiPath(name): ApiPath<String>,
 ) -> ApiResult<Response> {
     latest_product(&state, &name, "csv", "text/csv; charset=utf-8").await
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::store::StoreError;
+
+    /// A nightly run that meets a busy store (its claim, its end) answers the store's 503
+    /// with `Retry-After`, as every write does; before, it was a 500.
+    #[test]
+    fn a_nightly_run_on_a_busy_store_is_a_503_with_retry_after() {
+        let e = nightly_error(JobError::Store(StoreError::Busy(
+            "database is locked".into(),
+        )));
+        assert_eq!(e.status, StatusCode::SERVICE_UNAVAILABLE);
+        assert_eq!(e.detail.code, super::super::error::STORE_BUSY);
+        let r = e.into_response();
+        assert!(r.headers().contains_key(header::RETRY_AFTER));
+        let e = nightly_error(JobError::UnknownSatellite {
+            name: "X".into(),
+            known: "SCD1".into(),
+        });
+        assert_eq!(e.status, StatusCode::INTERNAL_SERVER_ERROR);
+        assert_eq!(e.detail.message, "internal server error");
+    }
 }

@@ -26,7 +26,8 @@
 //! whose owner is a process of this host that no longer exists (at once: no waiting) or
 //! whose lease has expired, marks it failed with the reason, and runs it again (trigger
 //! `recovery`); after [`MAX_ATTEMPTS`] attempts it only marks it failed. A job of a live
-//! process, or of another host within its lease, is left alone. A request with
+//! process, or of another host within its lease, is left alone (the rule of
+//! [`instance::abandoned`], the work jobs' recovery's too). A request with
 //! `force` takes over a running job whose lease has expired (or whose owner is gone);
 //! without `force`, or within the lease of a live owner, it is [`RunOutcome::Busy`].
 //!
@@ -437,8 +438,7 @@ impl NightlyRunner {
                 let reason = format!("listing satellites: {e}");
                 let summary = serde_json::json!({ "for_date": for_date, "error": reason });
                 return Ok(RunOutcome::Ran(
-                    self.store
-                        .finish_job(job.id, JobStatus::Failed, Some(&reason), &summary)
+                    self.finish_job(job.id, JobStatus::Failed, Some(&reason), &summary)
                         .await?,
                 ));
             }
@@ -475,8 +475,7 @@ impl NightlyRunner {
                     "error": reason,
                     "recovered_from": recovered_from,
                 });
-                self.store
-                    .finish_job(job.id, JobStatus::Cancelled, Some(&reason), &summary)
+                self.finish_job(job.id, JobStatus::Cancelled, Some(&reason), &summary)
                     .await?;
                 return Err(JobError::Cancelled(Cancelled));
             }
@@ -567,7 +566,6 @@ impl NightlyRunner {
             "recovered_from": recovered_from,
         });
         let job = self
-            .store
             .finish_job(job.id, status, error.as_deref(), &summary)
             .await?;
         tracing::info!(
@@ -579,26 +577,38 @@ impl NightlyRunner {
         Ok(RunOutcome::Ran(job))
     }
 
+    /// Stores a job's end, waiting out a busy store a few times
+    /// ([`crate::store::sqlite_error::retry_when_busy`]): an end that is not stored
+    /// leaves the row running under this live process until the next start's recovery.
+    async fn finish_job(
+        &self,
+        id: i64,
+        status: JobStatus,
+        error: Option<&str>,
+        summary: &serde_json::Value,
+    ) -> Result<Job, StoreError> {
+        crate::store::sqlite_error::retry_when_busy("a nightly job's end", || {
+            self.store.finish_job(id, status, error, summary)
+        })
+        .await
+    }
+
     /// Finds jobs interrupted by a crash and re-runs them (see the module docs). Returns
     /// the resulting job rows; `work` gets the re-runs' progress and cancels them.
     pub async fn recover_interrupted(&self, work: &Work) -> Result<Vec<Job>, JobError> {
         let mut out = Vec::new();
         for unfinished in self.store.unfinished_jobs().await? {
             let job = unfinished.job;
-            let gone = job.owner.as_deref().is_some_and(instance::is_gone);
-            if !(gone || unfinished.lease_expired) {
-                continue;
-            }
-            let why = if gone {
-                format!(
+            let why = match instance::abandoned(job.owner.as_deref(), unfinished.lease_expired) {
+                None => continue,
+                Some(instance::Abandoned::OwnerGone) => format!(
                     "its process {} no longer exists",
                     job.owner.as_deref().unwrap_or("?")
-                )
-            } else {
-                format!(
+                ),
+                Some(instance::Abandoned::LeaseExpired) => format!(
                     "its lease expired at {}",
                     job.lease_until.as_deref().unwrap_or("(none)")
-                )
+                ),
             };
             let reason = format!(
                 "interrupted: the process stopped while attempt {} was {} ({why}; last heartbeat {}); found at start-up",
