@@ -40,14 +40,23 @@ fn json_error(e: &serde_path_to_error::Error<serde_json::Error>, bytes: &[u8]) -
         serde_json::error::Category::Syntax
             if inner.to_string().starts_with(NUMBER_OUT_OF_RANGE) =>
         {
+            const OUT_OF_RANGE: &str =
+                "the number is out of range (a finite number, |x| < 1.8e308, is expected)";
+            // In an array of rows (a records or space-weather import), the row is named
+            // as every other refused value of a row is.
+            if let Some((row, field)) = row_of_path(&path) {
+                return InputError::Invalid(vec![super::FieldError {
+                    row: Some(row),
+                    field,
+                    message: OUT_OF_RANGE.into(),
+                }]);
+            }
             let field = if path == "." {
                 "body".to_owned()
             } else {
                 path.clone()
             };
-            let message = format!(
-                "{field}: the number is out of range (a finite number, |x| < 1.8e308, is expected)"
-            );
+            let message = format!("{field}: {OUT_OF_RANGE}");
             InputError::JsonField { field, message }
         }
         serde_json::error::Category::Syntax
@@ -57,6 +66,16 @@ fn json_error(e: &serde_path_to_error::Error<serde_json::Error>, bytes: &[u8]) -
         }
         _ => InputError::JsonSyntax(syntax_message(inner)),
     }
+}
+
+/// The 1-based row and the field within it of a serde_path_to_error path into an array of
+/// rows (`[2].alpha_deg` → row 3, `alpha_deg`; `[2]` → row 3, no field); `None` for a path
+/// that does not start in an array.
+fn row_of_path(path: &str) -> Option<(u64, Option<String>)> {
+    let (index, rest) = path.strip_prefix('[')?.split_once(']')?;
+    let row = index.parse::<u64>().ok()? + 1;
+    let field = rest.strip_prefix('.').unwrap_or(rest);
+    Some((row, (!field.is_empty()).then(|| field.to_owned())))
 }
 
 /// How serde_json's error for a number beyond the range of a double begins.
@@ -341,14 +360,17 @@ mod tests {
             }
             other => panic!("{other:?}"),
         }
-        let e = parse_json::<Vec<serde_json::Value>>(br#"[{"alpha_deg": -1e999}]"#).unwrap_err();
-        match e {
-            InputError::JsonField { field, message } => {
-                assert_eq!(field, "[0].alpha_deg");
-                assert!(message.contains("out of range"), "{message}");
-            }
-            other => panic!("{other:?}"),
-        }
+        // in an array of rows, the row is named (1-based) beside the field
+        let e = parse_json::<Vec<serde_json::Value>>(
+            br#"[{"alpha_deg": 1}, {"alpha_deg": 2}, {"alpha_deg": -1e999}]"#,
+        )
+        .unwrap_err();
+        let problems = e.problems();
+        assert_eq!(problems.len(), 1, "{problems:?}");
+        assert_eq!(problems[0].row, Some(3));
+        assert_eq!(problems[0].field.as_deref(), Some("alpha_deg"));
+        assert!(problems[0].message.contains("out of range"), "{e}");
+        assert!(e.to_string().starts_with("row 3, field alpha_deg: "), "{e}");
         // an over-long fixed array is still named so
         let e = parse_json::<Body>(br#"{"w_rpm": 1, "inertia_kg_m2": [1, 2, 3, 4]}"#).unwrap_err();
         assert!(matches!(e, InputError::JsonShape { .. }), "{e:?}");

@@ -190,6 +190,35 @@ async fn out_of_range_numbers_are_422_before_sql() {
             .await;
         assert_422_naming(s, &v, field, &format!("{field} = {value}"));
     }
+    // A number beyond a double in the third row of an import names that row and field,
+    // and nothing of the import is stored.
+    let n_before = srv.record_count("SCD1").await;
+    let rows = format!(
+        "[{}, {}, {}]",
+        record("1993-09-10"),
+        record("1993-09-11"),
+        record("1993-09-12")
+            .to_string()
+            .replace("\"w_rpm\":35.0", "\"w_rpm\":1e400")
+    );
+    assert!(rows.contains("1e400"), "{rows}");
+    let (s, v) = srv
+        .raw(
+            M::POST,
+            "/api/v1/satellites/SCD1/records",
+            &admin,
+            Some("application/json"),
+            rows,
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["error"]["row"], 3, "{v}");
+    assert_eq!(v["error"]["field"], "w_rpm", "{v}");
+    assert_eq!(
+        srv.record_count("SCD1").await,
+        n_before,
+        "nothing was stored"
+    );
     // A negative number where a count is expected names the field too.
     let mut sat = scd1.clone();
     sat["name"] = json!("NEW-2");
