@@ -251,14 +251,18 @@ impl From<StoreError> for ApiError {
 
 /// Code of the 503 answered when the store is busy.
 pub const STORE_BUSY: &str = "store_busy";
-/// Seconds a client is asked to wait (`Retry-After`) after a 503 `store_busy`.
+/// Code of the 503 answered when a computation was cancelled (by a client, the request
+/// time limit or a shutdown); asking again starts it anew.
+pub const CANCELLED: &str = "cancelled";
+/// Seconds a client is asked to wait (`Retry-After`) after a 503 `store_busy` or
+/// `cancelled`.
 pub const RETRY_AFTER_S: u64 = 2;
 
 /// Seconds a client is asked to wait (`Retry-After`) after an error of `code`; `None`
 /// for an error that carries no `Retry-After`. The one rule of the header, for a live
 /// error and for a work job's error replayed at its `/result`.
 pub fn retry_after_s(code: &str) -> Option<u64> {
-    (code == STORE_BUSY).then_some(RETRY_AFTER_S)
+    matches!(code, STORE_BUSY | CANCELLED).then_some(RETRY_AFTER_S)
 }
 
 impl IntoResponse for ApiError {

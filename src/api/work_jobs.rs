@@ -67,7 +67,7 @@ use chrono::{DateTime, SecondsFormat, Utc};
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use super::error::{ApiError, ErrorDetail, retry_after_s};
+use super::error::{ApiError, CANCELLED, ErrorDetail, retry_after_s};
 use super::simulations::MAX_CONCURRENT_SIMULATIONS;
 pub use crate::store::work_jobs::JobState;
 use crate::store::work_jobs::{NewWorkJob, StoredError, StoredResult, StoredWorkJob, WorkJobEnd};
@@ -169,7 +169,7 @@ impl JobOutput {
 pub fn cancelled_error() -> ApiError {
     ApiError::new(
         StatusCode::SERVICE_UNAVAILABLE,
-        "cancelled",
+        CANCELLED,
         "the computation was cancelled (by a client, the request time limit or a shutdown)",
     )
 }
@@ -485,7 +485,7 @@ impl WorkJobs {
             entry.state = match &outcome {
                 Ok(_) => JobState::Succeeded,
                 Err(_) if interrupted => JobState::Failed,
-                Err(e) if e.detail.code == "cancelled" => JobState::Cancelled,
+                Err(e) if e.detail.code == CANCELLED => JobState::Cancelled,
                 Err(_) if work.is_cancelled() => JobState::Cancelled,
                 Err(_) => JobState::Failed,
             };
@@ -636,12 +636,12 @@ impl WorkJobs {
                 }
                 Some(entry) => {
                     entry.work.cancel();
-                    true
+                    Some(entry.view(id))
                 }
-                None => false,
+                None => None,
             }
         };
-        if !live {
+        if live.is_none() {
             return Ok(match self.store.get_work_job(id).await? {
                 None => None,
                 Some(j) if j.state.is_finished() => Some(Err(job_finished(id))),
@@ -653,13 +653,21 @@ impl WorkJobs {
             });
         }
         let deadline = tokio::time::Instant::now() + wait;
+        let mut last_seen = live;
         loop {
             let Some(view) = self.get_live(id) else {
-                return Ok(self.get(id).await?.map(Ok));
+                // Gone from memory: stored, or answered to the request that waited for it
+                // and not kept — then the cancel still happened, and the job as last seen
+                // is the answer, not an unknown job.
+                return Ok(match self.get(id).await? {
+                    Some(job) => Some(Ok(job)),
+                    None => last_seen.map(Ok),
+                });
             };
             if view.state.is_finished() || tokio::time::Instant::now() >= deadline {
                 return Ok(Some(Ok(view)));
             }
+            last_seen = Some(view);
             tokio::time::sleep(Duration::from_millis(20)).await;
         }
     }
@@ -1215,6 +1223,45 @@ mod tests {
         assert_eq!(remaining_wait_s(2, start, at(86_400_000)), 1);
         // a clock step back never asks for more than the wait
         assert_eq!(remaining_wait_s(2, start, at(-5000)), 2);
+    }
+
+    /// Every 503 carries `Retry-After` (the OpenAPI document says so of every 503): also
+    /// the `cancelled` answer of a request whose job a client cancelled while it waited.
+    /// The cancel itself answers with the job, although the waiting request took it.
+    #[tokio::test]
+    async fn a_request_whose_job_is_cancelled_while_it_waits_gets_503_with_retry_after() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        // the request waits up to 10 s for its job
+        let jobs = WorkJobs::new(store.clone(), Duration::from_secs(10), "cccc");
+        let request = jobs.run(
+            "evaluation",
+            Some("SCD1".into()),
+            false,
+            |work| async move {
+                cancelled(&work).await;
+                Err(cancelled_error())
+            },
+        );
+        let client = async {
+            tokio::time::sleep(COMPUTE).await;
+            jobs.cancel("cccc-1", Duration::from_secs(5)).await
+        };
+        let (answer, cancel) = tokio::join!(request, client);
+        assert!(cancel.unwrap().is_some(), "the job was found and cancelled");
+        let e = answer.unwrap_err();
+        assert_eq!(e.detail.code, CANCELLED);
+        let r = e.into_response();
+        assert_eq!(r.status(), StatusCode::SERVICE_UNAVAILABLE);
+        let wait: u64 = r.headers()[header::RETRY_AFTER]
+            .to_str()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(
+            (1..=super::super::error::RETRY_AFTER_S).contains(&wait),
+            "{wait}"
+        );
     }
 
     #[tokio::test]
