@@ -159,7 +159,11 @@ pub fn run(args: &NightlyArgs) -> Result<(), NightlyCliError> {
         (status, error) => Err(NightlyCliError::Failed {
             id: job.id,
             date: job.for_date,
-            status: status.as_str(),
+            // A job that succeeded with problems succeeded for some satellites only.
+            status: match status {
+                JobStatus::Succeeded => "succeeded in part",
+                other => other.as_str(),
+            },
             error: match status {
                 JobStatus::Cancelled => format!(
                     "{}; it is not run again for this date without --force",

@@ -270,3 +270,22 @@ fn a_one_satellite_job_leaves_the_date_to_the_full_job() {
             .is_file()
     );
 }
+
+#[test]
+fn a_job_where_one_satellite_fails_says_it_succeeded_only_in_part() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("ops.db");
+    let db = db.to_str().unwrap();
+    // SCD2's records start in 2002: on this date SCD1 runs and SCD2 has nothing to start from.
+    let out = nightly(dir.path(), &["--db", db, "--date", "1993-08-21"]);
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(&out));
+    let job: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(job["status"], "succeeded", "{job}");
+    assert_eq!(outcome(&job, "SCD1")["status"], "succeeded", "{job}");
+    assert_eq!(outcome(&job, "SCD2")["status"], "failed", "{job}");
+    let err = stderr(&out);
+    assert!(
+        err.contains("for 1993-08-21: succeeded in part: 1 of 2 satellites failed: SCD2: "),
+        "{err}"
+    );
+}
