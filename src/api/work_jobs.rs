@@ -1102,19 +1102,7 @@ mod tests {
                 restarted.result(&id).await.unwrap().unwrap().unwrap(),
             ),
         ] {
-            assert_eq!(r.status(), StatusCode::SERVICE_UNAVAILABLE, "{who}");
-            let wait: u64 = r
-                .headers()
-                .get(header::RETRY_AFTER)
-                .unwrap_or_else(|| panic!("{who}: no Retry-After"))
-                .to_str()
-                .unwrap()
-                .parse()
-                .unwrap();
-            assert!(
-                (1..=super::super::error::RETRY_AFTER_S).contains(&wait),
-                "{who}: {wait}"
-            );
+            assert_503_with_retry_after(&r, who);
             let body: serde_json::Value = serde_json::from_slice(&body_of(r).await).unwrap();
             assert_eq!(body["error"]["code"], "store_busy", "{who}");
         }
@@ -1225,6 +1213,23 @@ mod tests {
         assert_eq!(remaining_wait_s(2, start, at(-5000)), 2);
     }
 
+    /// `r` is a 503 whose `Retry-After` asks for 1 s up to the full wait.
+    fn assert_503_with_retry_after(r: &Response, who: &str) {
+        assert_eq!(r.status(), StatusCode::SERVICE_UNAVAILABLE, "{who}");
+        let wait: u64 = r
+            .headers()
+            .get(header::RETRY_AFTER)
+            .unwrap_or_else(|| panic!("{who}: no Retry-After"))
+            .to_str()
+            .unwrap()
+            .parse()
+            .unwrap();
+        assert!(
+            (1..=super::super::error::RETRY_AFTER_S).contains(&wait),
+            "{who}: {wait}"
+        );
+    }
+
     /// Every 503 carries `Retry-After` (the OpenAPI document says so of every 503): also
     /// the `cancelled` answer of a request whose job a client cancelled while it waited.
     /// The cancel itself answers with the job, although the waiting request took it.
@@ -1251,17 +1256,7 @@ mod tests {
         assert!(cancel.unwrap().is_some(), "the job was found and cancelled");
         let e = answer.unwrap_err();
         assert_eq!(e.detail.code, CANCELLED);
-        let r = e.into_response();
-        assert_eq!(r.status(), StatusCode::SERVICE_UNAVAILABLE);
-        let wait: u64 = r.headers()[header::RETRY_AFTER]
-            .to_str()
-            .unwrap()
-            .parse()
-            .unwrap();
-        assert!(
-            (1..=super::super::error::RETRY_AFTER_S).contains(&wait),
-            "{wait}"
-        );
+        assert_503_with_retry_after(&e.into_response(), "cancelled");
     }
 
     #[tokio::test]
