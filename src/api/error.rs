@@ -181,11 +181,25 @@ impl ApiError {
     }
 }
 
+/// At most this many characters of a key a client sent are echoed in an error message.
+const MAX_ECHOED_KEY_CHARS: usize = 64;
+
+/// `key` as an error message echoes it: whole when short, else its first
+/// [`MAX_ECHOED_KEY_CHARS`] characters and its length (a path may hold kilobytes).
+fn shown_key(key: &str) -> String {
+    let n = key.chars().count();
+    if n <= MAX_ECHOED_KEY_CHARS {
+        return key.to_owned();
+    }
+    let head: String = key.chars().take(MAX_ECHOED_KEY_CHARS).collect();
+    format!("{head}… ({n} characters)")
+}
+
 impl From<StoreError> for ApiError {
     fn from(e: StoreError) -> Self {
         match e {
             StoreError::NotFound { entity, key } => {
-                ApiError::not_found(format!("{entity} '{key}' not found"))
+                ApiError::not_found(format!("{entity} '{}' not found", shown_key(&key)))
             }
             StoreError::Conflict {
                 entity: "record",
@@ -323,5 +337,31 @@ impl From<crate::input::InputError> for ApiError {
             InputError::JsonShape { field, message } => ApiError::invalid_field(field, message),
             InputError::Invalid(errors) => ApiError::validation(errors),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_long_key_is_echoed_shortened_with_its_length() {
+        let long = "N".repeat(5000);
+        let e = ApiError::from(StoreError::NotFound {
+            entity: "satellite",
+            key: long,
+        });
+        assert_eq!(e.status, StatusCode::NOT_FOUND);
+        assert!(e.detail.message.len() < 120, "{}", e.detail.message);
+        assert!(
+            e.detail.message.contains("(5000 characters)"),
+            "{}",
+            e.detail.message
+        );
+        let e = ApiError::from(StoreError::NotFound {
+            entity: "satellite",
+            key: "SCD9".into(),
+        });
+        assert_eq!(e.detail.message, "satellite 'SCD9' not found");
     }
 }
