@@ -271,12 +271,20 @@ pub const CANCELLED: &str = "cancelled";
 /// Seconds a client is asked to wait (`Retry-After`) after a 503 `store_busy` or
 /// `cancelled`.
 pub const RETRY_AFTER_S: u64 = 2;
+/// Code of the 503 answered when too many long computations are queued or running.
+pub const JOBS_BUSY: &str = "jobs_busy";
+/// Seconds a client is asked to wait (`Retry-After`) after a 503 `jobs_busy`.
+pub const JOBS_BUSY_RETRY_AFTER_S: u64 = 5;
 
 /// Seconds a client is asked to wait (`Retry-After`) after an error of `code`; `None`
 /// for an error that carries no `Retry-After`. The one rule of the header, for a live
 /// error and for a work job's error replayed at its `/result`.
 pub fn retry_after_s(code: &str) -> Option<u64> {
-    matches!(code, STORE_BUSY | CANCELLED).then_some(RETRY_AFTER_S)
+    match code {
+        STORE_BUSY | CANCELLED => Some(RETRY_AFTER_S),
+        JOBS_BUSY => Some(JOBS_BUSY_RETRY_AFTER_S),
+        _ => None,
+    }
 }
 
 impl IntoResponse for ApiError {
@@ -343,6 +351,26 @@ impl From<crate::input::InputError> for ApiError {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The one rule of `Retry-After`: each 503 code asks for its wait, in the header
+    /// the response carries.
+    #[test]
+    fn every_503_code_carries_its_retry_after() {
+        for (code, wait_s) in [
+            (STORE_BUSY, RETRY_AFTER_S),
+            (CANCELLED, RETRY_AFTER_S),
+            (JOBS_BUSY, JOBS_BUSY_RETRY_AFTER_S),
+        ] {
+            let r = ApiError::new(StatusCode::SERVICE_UNAVAILABLE, code, "busy").into_response();
+            assert_eq!(
+                r.headers()[header::RETRY_AFTER],
+                wait_s.to_string(),
+                "{code}"
+            );
+        }
+        let r = ApiError::not_found("x").into_response();
+        assert!(r.headers().get(header::RETRY_AFTER).is_none());
+    }
 
     #[test]
     fn a_long_key_is_echoed_shortened_with_its_length() {

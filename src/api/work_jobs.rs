@@ -67,7 +67,9 @@ use chrono::{DateTime, SecondsFormat, Utc};
 use serde::Serialize;
 use utoipa::ToSchema;
 
-use super::error::{ApiError, CANCELLED, ErrorDetail, retry_after_s};
+use super::error::{
+    ApiError, CANCELLED, ErrorDetail, JOBS_BUSY, JOBS_BUSY_RETRY_AFTER_S, retry_after_s,
+};
 use super::simulations::MAX_CONCURRENT_SIMULATIONS;
 pub use crate::store::work_jobs::JobState;
 use crate::store::work_jobs::{NewWorkJob, StoredError, StoredResult, StoredWorkJob, WorkJobEnd};
@@ -84,8 +86,6 @@ pub const DEFAULT_SYNC_WAIT_MS: u64 = 2000;
 const QUEUED_CANCEL_POLL: Duration = Duration::from_millis(50);
 /// How often [`WorkJobs::wait_until_ended`] looks whether every job has ended.
 const ENDED_POLL: Duration = Duration::from_millis(20);
-/// Seconds a client is asked to wait (`Retry-After`) after a 503 `jobs_busy`.
-pub const JOBS_BUSY_RETRY_AFTER_S: u64 = 5;
 /// Largest result body stored with its job (bytes): 8 MiB, well above a day-long
 /// simulation's or a run's JSON; a larger body is kept in this process's memory only.
 pub const MAX_STORED_RESULT_BYTES: usize = 8 * 1024 * 1024;
@@ -312,19 +312,14 @@ impl WorkJobs {
             let mut reg = self.lock();
             let active = reg.jobs.values().filter(|e| !e.state.is_finished()).count();
             if active >= MAX_ACTIVE_JOBS {
-                let mut r = ApiError::new(
+                return Ok(ApiError::new(
                     StatusCode::SERVICE_UNAVAILABLE,
-                    "jobs_busy",
+                    JOBS_BUSY,
                     format!(
                         "{active} long computations are queued or running (at most {MAX_ACTIVE_JOBS}); retry in {JOBS_BUSY_RETRY_AFTER_S} s"
                     ),
                 )
-                .into_response();
-                r.headers_mut().insert(
-                    header::RETRY_AFTER,
-                    HeaderValue::from(JOBS_BUSY_RETRY_AFTER_S),
-                );
-                return Ok(r);
+                .into_response());
             }
             reg.next += 1;
             let id = format!("{}-{}", self.prefix, reg.next);
