@@ -209,11 +209,11 @@ pub fn check_duplicate_keys(bytes: &[u8]) -> Result<(), InputError> {
     let Some(steps) = walk.into_inner().duplicate else {
         return Ok(());
     };
-    let (row, field_steps) = match steps.first() {
-        Some(Step::Index(i)) => (Some(*i as u64 + 1), &steps[1..]),
-        _ => (None, &steps[..]),
+    let path = format_path(&steps);
+    let (row, field) = match row_of_path(&path) {
+        Some((row, field)) => (Some(row), field.unwrap_or_default()),
+        None => (None, path),
     };
-    let field = format_path(field_steps);
     let message = match row {
         Some(r) => format!("row {r}: key '{field}' appears twice in one object"),
         None => format!("key '{field}' appears twice in one object"),
