@@ -47,18 +47,6 @@ pub fn as_published_rho_s_kg_m(satellite: &str) -> Option<f64> {
     }
 }
 
-/// Kepler elements (rad) of published elements (deg).
-pub fn kepler_from_deg(el: &OrbitalElementsDeg) -> KeplerElements {
-    KeplerElements {
-        a_m: el.a_m,
-        e: el.e,
-        i_rad: el.i_deg.to_radians(),
-        raan_rad: el.raan_deg.to_radians(),
-        argp_rad: el.argp_deg.to_radians(),
-        mean_anomaly_rad: el.mean_anomaly_deg.to_radians(),
-    }
-}
-
 /// Epoch of a satellite's reference elements.
 pub fn reference_epoch(satellite: &Satellite) -> Epoch {
     let t = satellite.reference_epoch.time();
@@ -69,7 +57,9 @@ pub fn reference_epoch(satellite: &Satellite) -> Epoch {
 /// Elements at 00:00 UTC of `date` from the satellite's reference elements by J2 secular
 /// propagation (forwards or backwards).
 pub fn derived_elements(satellite: &Satellite, date: NaiveDate) -> KeplerElements {
-    kepler_from_deg(&satellite.reference_elements)
+    satellite
+        .reference_elements
+        .to_kepler()
         .propagated_j2(epoch_of_date(date).seconds_since(reference_epoch(satellite)))
 }
 
@@ -293,7 +283,7 @@ impl Predictor for Seed001 {
             spin_rate_rad_s: rad_s_from_rpm(last.w_rpm),
         };
         let mut elements = match &last.elements {
-            Some(el) => kepler_from_deg(el),
+            Some(el) => el.to_kepler(),
             None => derived_elements(&self.satellite, last.date),
         };
         let mut extrapolated = false;

@@ -7,7 +7,7 @@ use super::{
 };
 use crate::domain::{DailyRecord, Satellite, SpaceWeatherPeriod};
 use crate::estimate::History;
-use crate::model::seed001::{as_published_rho_s_kg_m, kepler_from_deg};
+use crate::model::seed001::as_published_rho_s_kg_m;
 use crate::model::{ModelContext, ModelError, ModelKind, PredictedState, Predictor, Seed001};
 use crate::physics::atmosphere::SpaceWeather;
 use crate::physics::frames::wrap_pi;
@@ -42,7 +42,7 @@ fn validate_record(r: &DailyRecord) -> Result<(), PredictError> {
         return bad(format!("spin rate W = {} rpm must be > 0", r.w_rpm));
     }
     if let Some(el) = &r.elements
-        && let Err(e) = kepler_from_deg(el).validate()
+        && let Err(e) = el.to_kepler().validate()
     {
         return bad(e.to_string());
     }
