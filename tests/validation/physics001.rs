@@ -38,27 +38,22 @@ fn next_midnight(date: (i32, u32, u32)) -> Epoch {
     Epoch::from_gregorian_utc(date.0, date.1, date.2, 0, 0, 0.0).plus_seconds(86_400.0)
 }
 
-/// Seed 000 Table 01 reference orbits (SCD1 1993-08-31, SCD2 2002-03-12), M = 0.
+/// Seed 000 Table 01 reference orbit of `name` (SCD1 1993-08-31, SCD2 2002-03-12), M = 0:
+/// the bundled satellite's reference elements, the project's one transcription of the
+/// table (data/SOURCES.md).
+fn table01_elements(name: &str) -> KeplerElements {
+    spinaxis::bundled::satellite(name)
+        .expect("bundled satellite")
+        .reference_elements
+        .to_kepler()
+}
+
 fn scd1_elements() -> KeplerElements {
-    KeplerElements {
-        a_m: 7_139_606.13,
-        e: 0.00453,
-        i_rad: 24.96_f64.to_radians(),
-        raan_rad: 27.85_f64.to_radians(),
-        argp_rad: 299.48_f64.to_radians(),
-        mean_anomaly_rad: 0.0,
-    }
+    table01_elements("SCD1")
 }
 
 fn scd2_elements() -> KeplerElements {
-    KeplerElements {
-        a_m: 7_133_368.57,
-        e: 0.00178,
-        i_rad: 24.994_f64.to_radians(),
-        raan_rad: 209.015_f64.to_radians(),
-        argp_rad: 339.798_f64.to_radians(),
-        mean_anomaly_rad: 0.0,
-    }
+    table01_elements("SCD2")
 }
 
 #[test]
