@@ -144,6 +144,28 @@ impl Server {
         }
     }
 
+    /// Starts the nightly job `run` over HTTP (answered 202) and waits until it computes
+    /// the first satellite's runs (the stage is then the engine's, "predicting from …");
+    /// the location of its work job and the id of its stored `running` nightly row.
+    async fn nightly_computing(&self, run: &Value) -> (String, i64) {
+        let (status, location, job) = self
+            .send(
+                reqwest::Method::POST,
+                "/api/v1/jobs/nightly",
+                Some(run.clone()),
+            )
+            .await;
+        assert_eq!(status, StatusCode::ACCEPTED, "{job}");
+        let location = location.unwrap();
+        self.poll(&location, 60.0, |j| {
+            j["state"] == "running" && j["progress"]["fraction"].as_f64().unwrap_or(0.0) > 0.02
+        })
+        .await;
+        let jobs = self.get("/api/v1/jobs").await;
+        assert_eq!(jobs[0]["status"], "running", "{jobs}");
+        (location, jobs[0]["id"].as_i64().unwrap())
+    }
+
     fn kill9(&mut self) {
         self.child.kill().expect("SIGKILL");
         let _ = self.child.wait();
@@ -296,25 +318,9 @@ async fn a_nightly_job_killed_mid_run_is_recovered_at_once_by_the_restarted_serv
         &["--sync-wait-ms", "100", "--nightly-model", "combined"],
     )
     .await;
-    let (status, location, job) = server
-        .send(
-            reqwest::Method::POST,
-            "/api/v1/jobs/nightly",
-            Some(json!({"date": "2002-03-13"})),
-        )
+    let (location, stored_id) = server
+        .nightly_computing(&json!({"date": "2002-03-13"}))
         .await;
-    assert_eq!(status, StatusCode::ACCEPTED, "{job}");
-    let location = location.unwrap();
-    // Computing the first satellite's runs (the stage is then the engine's, "predicting
-    // from …").
-    server
-        .poll(&location, 60.0, |j| {
-            j["state"] == "running" && j["progress"]["fraction"].as_f64().unwrap_or(0.0) > 0.02
-        })
-        .await;
-    let jobs = server.get("/api/v1/jobs").await;
-    assert_eq!(jobs[0]["status"], "running", "{jobs}");
-    let stored_id = jobs[0]["id"].as_i64().unwrap();
     server.kill9();
 
     // Restart at once: the dead owner's job is recovered without waiting for its lease.
@@ -385,23 +391,7 @@ async fn a_second_nightly_run_of_a_running_date_says_this_server_runs_it() {
     )
     .await;
     let run = json!({"date": "2002-03-13"});
-    let (status, location, job) = server
-        .send(
-            reqwest::Method::POST,
-            "/api/v1/jobs/nightly",
-            Some(run.clone()),
-        )
-        .await;
-    assert_eq!(status, StatusCode::ACCEPTED, "{job}");
-    let location = location.unwrap();
-    server
-        .poll(&location, 60.0, |j| {
-            j["state"] == "running" && j["progress"]["fraction"].as_f64().unwrap_or(0.0) > 0.02
-        })
-        .await;
-    let jobs = server.get("/api/v1/jobs").await;
-    assert_eq!(jobs[0]["status"], "running", "{jobs}");
-    let stored_id = jobs[0]["id"].as_i64().unwrap();
+    let (location, stored_id) = server.nightly_computing(&run).await;
 
     let (mut status, second, mut answer) = server
         .send(reqwest::Method::POST, "/api/v1/jobs/nightly", Some(run))
