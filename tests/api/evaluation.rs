@@ -152,8 +152,11 @@ async fn an_evaluation_refused_on_its_inputs_never_becomes_a_job() {
         assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{query}: {v}");
         assert_eq!(v["error"]["field"], field, "{query}: {v}");
     }
-    // a valid one is still a job (202 with no sync wait)
-    let (s, v) = srv.get(&format!("{base}?{QUERY}")).await;
+    // a valid one is still a job (202 with no sync wait); one that computes for seconds
+    // (combined's fits over the whole record), so that it cannot end before the zero wait
+    // is over and be answered 200 at once
+    let slow = "model=combined&mode=forecast&horizon_days=7&from=2002-02-01&to=2002-03-12";
+    let (s, v) = srv.get(&format!("{base}?{slow}")).await;
     assert_eq!(s, StatusCode::ACCEPTED, "{v}");
     srv.stop().await;
 }
