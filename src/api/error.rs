@@ -186,7 +186,7 @@ const MAX_ECHOED_KEY_CHARS: usize = 64;
 
 /// `key` as an error message echoes it: whole when short, else its first
 /// [`MAX_ECHOED_KEY_CHARS`] characters and its length (a path may hold kilobytes).
-fn shown_key(key: &str) -> String {
+pub(crate) fn shown_key(key: &str) -> String {
     let n = key.chars().count();
     if n <= MAX_ECHOED_KEY_CHARS {
         return key.to_owned();

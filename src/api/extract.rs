@@ -1,15 +1,22 @@
 //! Request extractors whose rejections are [`ApiError`]s (JSON bodies, query strings,
 //! path segments), so every failure speaks the API's error format.
 
+use std::collections::HashMap;
+use std::sync::Arc;
+
 use axum::body::Bytes;
-use axum::extract::rejection::{BytesRejection, PathRejection, QueryRejection};
-use axum::extract::{FromRequest, FromRequestParts, Request};
+use axum::extract::rejection::{BytesRejection, PathRejection};
+use axum::extract::{FromRequest, FromRequestParts, MatchedPath, Request, State};
 use axum::http::request::Parts;
-use axum::http::{StatusCode, header};
+use axum::http::{Method, StatusCode, Uri, header};
+use axum::middleware::Next;
+use axum::response::{IntoResponse, Response};
 use serde::de::DeserializeOwned;
+use utoipa::openapi::RefOr;
+use utoipa::openapi::path::{Parameter, ParameterIn};
 
 use super::AppState;
-use super::error::ApiError;
+use super::error::{ApiError, shown_key};
 
 /// The media type of a request body, as far as the API cares.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -166,7 +173,8 @@ impl<T: DeserializeOwned> FromRequest<AppState> for ApiJson<T> {
     }
 }
 
-/// A query string; a malformed one is 400 naming the parameter when serde says which.
+/// A query string; a malformed one is 400 `invalid_query` naming the parameter (`field`)
+/// and what is wrong with its value.
 #[derive(Debug)]
 pub struct ApiQuery<T>(pub T);
 
@@ -175,13 +183,31 @@ impl<T: DeserializeOwned + Send> FromRequestParts<AppState> for ApiQuery<T> {
 
     async fn from_request_parts(
         parts: &mut Parts,
-        state: &AppState,
+        _state: &AppState,
     ) -> Result<Self, Self::Rejection> {
-        axum::extract::Query::<T>::from_request_parts(parts, state)
-            .await
-            .map(|q| ApiQuery(q.0))
-            .map_err(|e: QueryRejection| ApiError::bad_request("invalid_query", e.body_text()))
+        parse_query(parts.uri.query().unwrap_or_default()).map(ApiQuery)
     }
+}
+
+/// Reads a query string into `T` (form encoding, as axum's `Query`), naming the parameter
+/// whose value does not fit.
+pub fn parse_query<T: DeserializeOwned>(query: &str) -> Result<T, ApiError> {
+    let de = serde_urlencoded::Deserializer::new(form_urlencoded::parse(query.as_bytes()));
+    serde_path_to_error::deserialize(de).map_err(|e| {
+        let path = e.path().to_string();
+        let inner = e.into_inner();
+        if path == "." {
+            ApiError::bad_request("invalid_query", format!("query string: {inner}"))
+                .with_field("query")
+        } else {
+            let field = shown_key(&path);
+            ApiError::bad_request(
+                "invalid_query",
+                format!("query parameter `{field}`: {inner}"),
+            )
+            .with_field(field)
+        }
+    })
 }
 
 /// Path parameters; a malformed one is 400.
@@ -199,5 +225,175 @@ impl<T: DeserializeOwned + Send> FromRequestParts<AppState> for ApiPath<T> {
             .await
             .map(|p| ApiPath(p.0))
             .map_err(|e: PathRejection| ApiError::bad_request("invalid_path", e.body_text()))
+    }
+}
+
+/// Where the API's operations live; the probes outside it (`/health`, `/metrics`) take
+/// no query parameters but ignore any, so that a monitor's cache-buster cannot make a
+/// healthy server look down.
+pub const API_PREFIX: &str = "/api/v1/";
+
+/// The query parameters that each operation of the OpenAPI document under [`API_PREFIX`]
+/// declares, by method and path template (`/api/v1/satellites/{name}/records`): the one list of what an
+/// operation takes, so that a parameter the document does not name is refused instead of
+/// being ignored (`?lead=3` on an operation that takes no lead would otherwise answer as
+/// if it had been honoured).
+#[derive(Debug, Default)]
+pub struct DeclaredQueries {
+    by_operation: HashMap<(Method, String), Vec<String>>,
+}
+
+impl DeclaredQueries {
+    /// Reads every operation's query parameters (its own and its path item's) from `doc`.
+    pub fn from_openapi(doc: &utoipa::openapi::OpenApi) -> DeclaredQueries {
+        fn query_names(params: Option<&Vec<RefOr<Parameter>>>) -> impl Iterator<Item = String> {
+            params.into_iter().flatten().filter_map(|p| match p {
+                RefOr::T(p) if p.parameter_in == ParameterIn::Query => Some(p.name.clone()),
+                _ => None,
+            })
+        }
+        let mut by_operation = HashMap::new();
+        for (path, item) in doc
+            .paths
+            .paths
+            .iter()
+            .filter(|(p, _)| p.starts_with(API_PREFIX))
+        {
+            let operations = [
+                (Method::GET, &item.get),
+                (Method::PUT, &item.put),
+                (Method::POST, &item.post),
+                (Method::DELETE, &item.delete),
+                (Method::PATCH, &item.patch),
+                (Method::OPTIONS, &item.options),
+                (Method::HEAD, &item.head),
+            ];
+            for (method, op) in operations {
+                let Some(op) = op else { continue };
+                let mut names: Vec<String> = query_names(item.parameters.as_ref())
+                    .chain(query_names(op.parameters.as_ref()))
+                    .collect();
+                names.sort();
+                names.dedup();
+                by_operation.insert((method, path.clone()), names);
+            }
+        }
+        DeclaredQueries { by_operation }
+    }
+
+    /// The query parameters of the operation `method path`; `None` when the document has
+    /// no such operation under [`API_PREFIX`] (the probes, the docs page, the dashboard's
+    /// files). A HEAD request is its GET's.
+    pub fn of(&self, method: &Method, path: &str) -> Option<&[String]> {
+        let method = if method == Method::HEAD
+            && !self
+                .by_operation
+                .contains_key(&(Method::HEAD, path.to_owned()))
+        {
+            &Method::GET
+        } else {
+            method
+        };
+        self.by_operation
+            .get(&(method.clone(), path.to_owned()))
+            .map(Vec::as_slice)
+    }
+
+    /// The first parameter of `uri`'s query string (form-encoded names, compared decoded)
+    /// that the operation does not declare, with the error that refuses it: 400
+    /// `invalid_query` naming the parameter and listing the declared ones.
+    pub fn refusal(&self, method: &Method, path: &str, uri: &Uri) -> Option<ApiError> {
+        let declared = self.of(method, path)?;
+        let (unknown, _) = form_urlencoded::parse(uri.query()?.as_bytes())
+            .find(|(k, _)| !declared.iter().any(|d| d == k))?;
+        let takes = if declared.is_empty() {
+            "this operation takes no query parameters".to_owned()
+        } else {
+            format!("this operation takes: {}", declared.join(", "))
+        };
+        Some(
+            ApiError::bad_request(
+                "invalid_query",
+                format!("unknown query parameter `{}`; {takes}", shown_key(&unknown)),
+            )
+            .with_field(shown_key(&unknown)),
+        )
+    }
+}
+
+/// Middleware (a route layer, so that the matched path template is known): refuses a
+/// request whose query string holds a parameter its operation does not declare
+/// ([`DeclaredQueries::refusal`]).
+pub async fn refuse_undeclared_query(
+    State(declared): State<Arc<DeclaredQueries>>,
+    req: Request,
+    next: Next,
+) -> Response {
+    let refusal = match (req.uri().query(), req.extensions().get::<MatchedPath>()) {
+        (Some(query), Some(path)) if !query.is_empty() => {
+            declared.refusal(req.method(), path.as_str(), req.uri())
+        }
+        _ => None,
+    };
+    match refusal {
+        Some(err) => err.into_response(),
+        None => next.run(req).await,
+    }
+}
+
+#[cfg(test)]
+mod declared_queries_tests {
+    use super::*;
+
+    #[test]
+    fn the_document_declares_each_operations_query_parameters() {
+        let declared = DeclaredQueries::from_openapi(&crate::api::openapi());
+        let records = "/api/v1/satellites/{name}/records";
+        assert_eq!(
+            declared.of(&Method::GET, records),
+            Some(&["from".to_owned(), "to".to_owned()][..])
+        );
+        assert_eq!(
+            declared.of(&Method::HEAD, records),
+            declared.of(&Method::GET, records)
+        );
+        assert_eq!(
+            declared.of(&Method::GET, "/api/v1/satellites"),
+            Some(&[][..])
+        );
+        assert_eq!(
+            declared.of(&Method::GET, "/health"),
+            None,
+            "a probe is not refused"
+        );
+        assert_eq!(declared.of(&Method::GET, "/api/v1/no/such/operation"), None);
+    }
+
+    #[test]
+    fn only_an_undeclared_parameter_is_refused() {
+        let declared = DeclaredQueries::from_openapi(&crate::api::openapi());
+        let records = "/api/v1/satellites/{name}/records";
+        let uri = |q: &str| format!("{records}?{q}").parse::<Uri>().unwrap();
+        assert!(
+            declared
+                .refusal(&Method::GET, records, &uri("from=1993-08-05&to=1993-08-06"))
+                .is_none()
+        );
+        let err = declared
+            .refusal(&Method::GET, records, &uri("from=1993-08-05&lead=3"))
+            .expect("lead is refused");
+        assert_eq!(err.status, StatusCode::BAD_REQUEST);
+        assert_eq!(err.detail.field.as_deref(), Some("lead"));
+        assert!(
+            err.detail.message.contains("takes: from, to"),
+            "{}",
+            err.detail.message
+        );
+        // Percent-encoded names are compared decoded.
+        assert!(
+            declared
+                .refusal(&Method::GET, records, &uri("%66rom=1993-08-05"))
+                .is_none()
+        );
     }
 }

@@ -197,6 +197,7 @@ pub fn app(state: AppState) -> Router {
     openapi_truth::document_shared_statuses(&mut openapi);
     openapi_truth::document_request_bounds(&mut openapi, state.settings.max_simulation_s);
     let openapi_json = Bytes::from(openapi.to_pretty_json().unwrap_or_else(|_| "{}".into()));
+    let declared_queries = Arc::new(extract::DeclaredQueries::from_openapi(&openapi));
     let limit = state.settings.body_limit_bytes;
     let timeout = Duration::from_secs(state.settings.request_timeout_s);
     let static_files = ServeDir::new(&state.settings.static_dir)
@@ -217,6 +218,10 @@ pub fn app(state: AppState) -> Router {
         .route("/api/v1", get(|| async { axum::response::Redirect::temporary("/api/v1/docs") }))
         .route("/api/v1/{*rest}", axum::routing::any(not_found))
         .route("/metrics", get(metrics::metrics))
+        .route_layer(middleware::from_fn_with_state(
+            declared_queries,
+            extract::refuse_undeclared_query,
+        ))
         .route_layer(middleware::from_fn_with_state(
             state.http_metrics.clone(),
             metrics::track,

@@ -8,6 +8,7 @@ use utoipa::openapi::path::Operation;
 use utoipa::openapi::schema::{ArrayItems, ObjectBuilder, Schema, Type};
 use utoipa::openapi::{ContentBuilder, HeaderBuilder, OpenApi, Ref, RefOr, ResponseBuilder};
 
+use super::extract::API_PREFIX;
 use super::validate::{MAX_F107_SFU, MAX_KP};
 use crate::simulation::{MAX_ATOL, MAX_RTOL, MAX_SPIN_RATE_RPM, MIN_ATOL, MIN_RTOL};
 
@@ -237,7 +238,16 @@ pub fn document_shared_statuses(doc: &mut OpenApi) {
                 })
             });
             let secured = op.security.as_ref().is_some_and(|s| !s.is_empty());
-            if has_body || has_query || has_path_params {
+            if path.starts_with(API_PREFIX) {
+                // Any query parameter the operation does not declare is a 400
+                // (`extract::DeclaredQueries`).
+                add(
+                    op,
+                    400,
+                    "Malformed request (JSON syntax, path, or a query string that is \
+                     malformed or holds a parameter the operation does not declare)",
+                );
+            } else if has_body || has_query || has_path_params {
                 add(
                     op,
                     400,

@@ -455,6 +455,13 @@ async fn the_documented_span_is_1900_to_2100_and_date_errors_say_the_rule() {
     srv.stop().await;
 }
 
+/// A path of the OpenAPI document with its parameters filled in (SCD1, a record date, id 1).
+fn concrete(path: &str) -> String {
+    path.replace("{name}", "SCD1")
+        .replace("{date}", "1993-08-05")
+        .replace("{id}", "1")
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn every_operation_with_a_body_in_the_document_refuses_other_content_types() {
     let srv = start(|_| {}).await;
@@ -466,10 +473,7 @@ async fn every_operation_with_a_body_in_the_document_refuses_other_content_types
             if op.get("requestBody").is_none() {
                 continue;
             }
-            let url = path
-                .replace("{name}", "SCD1")
-                .replace("{date}", "1993-08-05")
-                .replace("{id}", "1");
+            let url = concrete(path);
             let method = M::from_bytes(method.to_uppercase().as_bytes()).unwrap();
             // A type the operation does not document (element sets take text/plain TLEs).
             let documented = &op["requestBody"]["content"];
@@ -751,5 +755,112 @@ async fn json_arrays_are_refused_as_row_objects_naming_the_row() {
         )
         .await;
     assert_422_naming(s, &v, "body", "a simulation request as an array");
+    srv.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn every_operation_refuses_a_query_parameter_it_does_not_declare() {
+    let srv = start(|_| {}).await;
+    let admin = srv.token("admin", Role::Admin).await;
+    let (_, doc) = srv.get("/api/v1/openapi.json").await;
+    let (records_before, (_, satellites_before)) = (
+        srv.record_count("SCD1").await,
+        srv.get("/api/v1/satellites").await,
+    );
+    let mut checked = 0;
+    for (path, item) in doc["paths"].as_object().unwrap() {
+        if !path.starts_with("/api/v1/") {
+            continue;
+        }
+        for (method, op) in item.as_object().unwrap() {
+            let declared: Vec<&str> = op["parameters"]
+                .as_array()
+                .into_iter()
+                .flatten()
+                .filter(|p| p["in"] == "query")
+                .map(|p| p["name"].as_str().unwrap())
+                .collect();
+            let method = M::from_bytes(method.to_uppercase().as_bytes()).unwrap();
+            // Refused before anything runs: a POST or DELETE changes nothing.
+            let url = format!("{}?undeclared_parameter=1", concrete(path));
+            let (s, v) = srv.raw(method.clone(), &url, &admin, None, "").await;
+            assert_eq!(s, StatusCode::BAD_REQUEST, "{method} {url}: {v}");
+            assert_eq!(v["error"]["code"], "invalid_query", "{method} {url}: {v}");
+            assert_eq!(v["error"]["field"], "undeclared_parameter", "{v}");
+            let message = v["error"]["message"].as_str().unwrap();
+            for name in &declared {
+                assert!(
+                    message.contains(name),
+                    "{method} {path} lists `{name}`: {v}"
+                );
+            }
+            if declared.is_empty() {
+                assert!(message.contains("no query parameters"), "{v}");
+            }
+            assert!(
+                op["responses"].get("400").is_some(),
+                "{method} {path} documents its 400"
+            );
+            checked += 1;
+        }
+    }
+    assert!(checked >= 30, "{checked} operations");
+    assert_eq!(
+        srv.record_count("SCD1").await,
+        records_before,
+        "no record touched"
+    );
+    assert_eq!(srv.get("/api/v1/satellites").await.1, satellites_before);
+    srv.stop().await;
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_query_parameter_is_honoured_or_refused_never_ignored() {
+    let srv = start(|_| {}).await;
+    // Declared parameters answer as before, also on HEAD (a GET's).
+    let (s, v) = srv
+        .get("/api/v1/satellites/SCD1/records?from=1993-08-05&to=1993-08-06")
+        .await;
+    assert_eq!(s, StatusCode::OK, "{v}");
+    assert_eq!(v.as_array().map(Vec::len), Some(2), "{v}");
+    let head = reqwest::Client::new()
+        .head(srv.url("/api/v1/satellites/SCD1/records?from=1993-08-05"))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(head.status(), StatusCode::OK);
+    // The accuracy table has no lead parameter: a lead was ignored before, answering all
+    // leads as if it had been honoured.
+    let (s, v) = srv.get("/api/v1/satellites/SCD1/accuracy?lead=3").await;
+    assert_eq!(s, StatusCode::BAD_REQUEST, "{v}");
+    assert_eq!(v["error"]["field"], "lead", "{v}");
+    // A misspelt declared parameter names what was meant.
+    let (s, v) = srv
+        .get("/api/v1/satellites/SCD1/records?form=1993-08-05")
+        .await;
+    assert_eq!(s, StatusCode::BAD_REQUEST, "{v}");
+    assert_eq!(v["error"]["field"], "form", "{v}");
+    assert!(
+        v["error"]["message"].as_str().unwrap().contains("from"),
+        "{v}"
+    );
+    // A declared parameter with a value that does not fit is named too.
+    let (s, v) = srv.get("/api/v1/alerts?active=maybe").await;
+    assert_eq!(s, StatusCode::BAD_REQUEST, "{v}");
+    assert_eq!(v["error"]["field"], "active", "{v}");
+    assert!(
+        v["error"]["message"].as_str().unwrap().contains("`active`"),
+        "{v}"
+    );
+    // A kilobyte-long name is echoed shortened.
+    let long = "x".repeat(2000);
+    let (s, v) = srv.get(&format!("/api/v1/satellites?{long}=1")).await;
+    assert_eq!(s, StatusCode::BAD_REQUEST, "{v}");
+    assert!(v["error"]["message"].as_str().unwrap().len() < 300, "{v}");
+    // The probes outside the API ignore a monitor's cache-buster.
+    for probe in ["/health?nocache=1", "/metrics?nocache=1"] {
+        let r = reqwest::get(srv.url(probe)).await.unwrap();
+        assert_eq!(r.status(), StatusCode::OK, "{probe}");
+    }
     srv.stop().await;
 }
