@@ -59,6 +59,28 @@ pub struct RecordsQuery {
     pub to: Option<String>,
 }
 
+impl RecordsQuery {
+    /// The dates `from`, `to` read strictly (422 naming the parameter) and within the
+    /// longest range a request may span (`--max-range-days`).
+    pub fn dates(
+        &self,
+        max_range_days: u32,
+    ) -> Result<(Option<NaiveDate>, Option<NaiveDate>), ApiError> {
+        let from = self
+            .from
+            .as_deref()
+            .map(|s| parse_date_param("from", s))
+            .transpose()?;
+        let to = self
+            .to
+            .as_deref()
+            .map(|s| parse_date_param("to", s))
+            .transpose()?;
+        check_range(from, to, max_range_days)?;
+        Ok((from, to))
+    }
+}
+
 /// A satellite's records, by date, optionally within `from`–`to`.
 #[utoipa::path(get, path = "/api/v1/satellites/{name}/records", tag = "records",
     params(("name" = String, Path, description = "Satellite name"), RecordsQuery),
@@ -69,16 +91,7 @@ pub async fn list_records(
     ApiPath(name): ApiPath<String>,
     ApiQuery(q): ApiQuery<RecordsQuery>,
 ) -> ApiResult<Json<Vec<RecordDto>>> {
-    let from = q
-        .from
-        .as_deref()
-        .map(|s| parse_date_param("from", s))
-        .transpose()?;
-    let to =
-        q.to.as_deref()
-            .map(|s| parse_date_param("to", s))
-            .transpose()?;
-    check_range(from, to, state.settings.max_range_days)?;
+    let (from, to) = q.dates(state.settings.max_range_days)?;
     let records = state.store.list_records(&name, from, to).await?;
     Ok(Json(records.into_iter().map(RecordDto::from).collect()))
 }

@@ -13,7 +13,7 @@ use super::AppState;
 use super::auth::OperatorAuth;
 use super::error::{ApiError, ApiResult, ErrorBody, FieldError};
 use super::extract::{ApiQuery, parse_json, row_from_value};
-use super::records::{RecordsQuery, check_range, parse_date_param};
+use super::records::RecordsQuery;
 use crate::store::SpaceWeatherDay;
 
 /// One day of space weather.
@@ -51,16 +51,7 @@ pub async fn list_space_weather(
     State(state): State<AppState>,
     ApiQuery(q): ApiQuery<RecordsQuery>,
 ) -> ApiResult<Json<Vec<SpaceWeatherDto>>> {
-    let from = q
-        .from
-        .as_deref()
-        .map(|s| parse_date_param("from", s))
-        .transpose()?;
-    let to =
-        q.to.as_deref()
-            .map(|s| parse_date_param("to", s))
-            .transpose()?;
-    check_range(from, to, state.settings.max_range_days)?;
+    let (from, to) = q.dates(state.settings.max_range_days)?;
     let days = state.store.list_space_weather().await?;
     Ok(Json(
         days.into_iter()
