@@ -98,7 +98,7 @@ CONFIG="$(pwd)/scripts/schemathesis.toml"
 run_schemathesis() {
     (cd "$WORK" && "$st" --config-file "$CONFIG" run "$BASE/api/v1/openapi.json" --url "$BASE" \
         --checks all --seed "$SEED" --max-examples "$MAX_EXAMPLES" --workers 2 \
-        --phases examples,coverage,fuzzing --no-shrink \
+        --no-shrink \
         --header "Authorization: Bearer $TOKEN" \
         --request-timeout 30 --suppress-health-check all \
         --report junit --report-dir "$WORK/report" "$@")
@@ -126,8 +126,12 @@ run_pass() {
     fi
     return "$rc"
 }
-run_pass --exclude-path '/api/v1/tokens/{name}' || status=$?
-run_pass --include-path '/api/v1/tokens/{name}' || status=$?
+# The first pass also runs the stateful phase: sequences of calls that follow the
+# document's links (a long computation's 202 to its job, its result and its cancel) and
+# the ones schemathesis infers from Location headers. The second pass has one operation
+# and no links, so it has no stateful phase.
+run_pass --phases examples,coverage,fuzzing,stateful --exclude-path '/api/v1/tokens/{name}' || status=$?
+run_pass --phases examples,coverage,fuzzing --include-path '/api/v1/tokens/{name}' || status=$?
 echo "== schemathesis: $((SECONDS - started)) s"
 if [ -n "${SCHEMATHESIS_SERVER_LOG:-}" ]; then
     cp "$WORK/server.log" "$SCHEMATHESIS_SERVER_LOG"

@@ -181,8 +181,7 @@ fn api_routes() -> OpenApiRouter<AppState> {
 /// The OpenAPI document of the API.
 pub fn openapi() -> utoipa::openapi::OpenApi {
     let mut doc = api_routes().into_openapi();
-    openapi_truth::document_shared_statuses(&mut doc);
-    openapi_truth::document_request_bounds(
+    openapi_truth::complete(
         &mut doc,
         Settings::for_db(Default::default()).max_simulation_s,
     );
@@ -194,8 +193,7 @@ pub fn openapi() -> utoipa::openapi::OpenApi {
 /// limit, a time limit and panic catching.
 pub fn app(state: AppState) -> Router {
     let (api, mut openapi) = api_routes().split_for_parts();
-    openapi_truth::document_shared_statuses(&mut openapi);
-    openapi_truth::document_request_bounds(&mut openapi, state.settings.max_simulation_s);
+    openapi_truth::complete(&mut openapi, state.settings.max_simulation_s);
     let openapi_json = Bytes::from(openapi.to_pretty_json().unwrap_or_else(|_| "{}".into()));
     let declared_queries = Arc::new(extract::DeclaredQueries::from_openapi(&openapi));
     let limit = state.settings.body_limit_bytes;

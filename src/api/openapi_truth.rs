@@ -1,9 +1,11 @@
 //! What the OpenAPI document says beyond the handlers' own annotations, so that it tells
-//! the truth: the array schemas with fixed lengths and per-item ranges, and the error
+//! the truth: the array schemas with fixed lengths and per-item ranges, the error
 //! statuses that the shared layers answer for every operation (malformed input, token,
-//! body limit, content type, validation, time limit, a busy store).
+//! body limit, content type, validation, time limit, a busy store), and the links from a
+//! long computation's 202 to its job.
 
 use utoipa::Number;
+use utoipa::openapi::link::LinkBuilder;
 use utoipa::openapi::path::Operation;
 use utoipa::openapi::schema::{ArrayItems, ObjectBuilder, Schema, Type};
 use utoipa::openapi::{ContentBuilder, HeaderBuilder, OpenApi, Ref, RefOr, ResponseBuilder};
@@ -11,6 +13,71 @@ use utoipa::openapi::{ContentBuilder, HeaderBuilder, OpenApi, Ref, RefOr, Respon
 use super::extract::API_PREFIX;
 use super::validate::{MAX_F107_SFU, MAX_KP};
 use crate::simulation::{MAX_ATOL, MAX_RTOL, MAX_SPIN_RATE_RPM, MIN_ATOL, MIN_RTOL};
+
+/// Everything this module adds to the document of a server whose simulations may last up
+/// to `max_simulation_s` (the one way the server and `openapi()` complete it).
+pub fn complete(doc: &mut OpenApi, max_simulation_s: f64) {
+    document_shared_statuses(doc);
+    document_request_bounds(doc, max_simulation_s);
+    document_job_links(doc);
+}
+
+/// The job resource's operations that a 202 `WorkJob` links to, by link name: the job,
+/// its result, its cancellation.
+const JOB_LINKS: [(&str, &str, &str); 3] = [
+    ("job", "get", "/api/v1/jobs/{id}"),
+    ("result", "get", "/api/v1/jobs/{id}/result"),
+    ("cancel", "delete", "/api/v1/jobs/{id}"),
+];
+
+/// Links every 202 answer of a long computation (a `WorkJob` body, `Location:
+/// /api/v1/jobs/{id}`) to the job's operations with `id = $response.body#/id`, so that a
+/// client or a generated one can follow a computation to its end from the document alone.
+pub fn document_job_links(doc: &mut OpenApi) {
+    let operation_id = |doc: &OpenApi, method: &str, path: &str| {
+        let item = doc.paths.paths.get(path)?;
+        let op = match method {
+            "get" => item.get.as_ref(),
+            "delete" => item.delete.as_ref(),
+            _ => None,
+        }?;
+        op.operation_id.clone()
+    };
+    let links: Vec<(&str, String)> = JOB_LINKS
+        .iter()
+        .filter_map(|(name, method, path)| Some((*name, operation_id(doc, method, path)?)))
+        .collect();
+    let work_job = "#/components/schemas/WorkJob";
+    for item in doc.paths.paths.values_mut() {
+        for op in [item.put.as_mut(), item.post.as_mut(), item.get.as_mut()]
+            .into_iter()
+            .flatten()
+        {
+            let Some(RefOr::T(accepted)) = op.responses.responses.get_mut("202") else {
+                continue;
+            };
+            let is_job = accepted
+                .content
+                .values()
+                .any(|c| matches!(c, RefOr::T(c) if matches!(&c.schema, Some(RefOr::Ref(r)) if r.ref_location == work_job)));
+            if !is_job {
+                continue;
+            }
+            for (name, id) in &links {
+                accepted.links.insert(
+                    (*name).to_owned(),
+                    RefOr::T(
+                        LinkBuilder::new()
+                            .operation_id(id.clone())
+                            .parameter("id", "$response.body#/id")
+                            .description(format!("The computation's {name} (`id` of the 202 body)"))
+                            .build(),
+                    ),
+                );
+            }
+        }
+    }
+}
 
 /// A prediction mode as the API writes it: `daily_update` or `no_update`.
 pub fn mode_schema() -> ObjectBuilder {
@@ -383,6 +450,49 @@ mod tests {
                 "{component}.{prop}: no upper bound: {s}"
             );
         }
+    }
+
+    #[test]
+    fn every_202_of_a_long_computation_links_to_its_job() {
+        let doc = doc();
+        let mut operation_ids = std::collections::HashMap::new();
+        for (path, item) in doc["paths"].as_object().unwrap() {
+            for (method, op) in item.as_object().unwrap() {
+                if let Some(id) = op["operationId"].as_str() {
+                    operation_ids.insert(id.to_owned(), (method.clone(), path.clone()));
+                }
+            }
+        }
+        let mut linked = 0;
+        for (path, item) in doc["paths"].as_object().unwrap() {
+            for (method, op) in item.as_object().unwrap() {
+                let Some(accepted) = op["responses"].get("202") else {
+                    continue;
+                };
+                let links = accepted["links"].as_object().unwrap_or_else(|| {
+                    panic!("{method} {path}: its 202 links to its job: {accepted}")
+                });
+                let mut targets: Vec<(String, String)> = links
+                    .values()
+                    .map(|l| {
+                        assert_eq!(l["parameters"]["id"], "$response.body#/id", "{l}");
+                        operation_ids[l["operationId"].as_str().unwrap()].clone()
+                    })
+                    .collect();
+                targets.sort();
+                let mut expected: Vec<(String, String)> = super::JOB_LINKS
+                    .iter()
+                    .map(|(_, m, p)| ((*m).to_owned(), (*p).to_owned()))
+                    .collect();
+                expected.sort();
+                assert_eq!(targets, expected, "{method} {path}");
+                linked += 1;
+            }
+        }
+        assert!(
+            linked >= 4,
+            "predictions, simulations, evaluation, nightly: {linked}"
+        );
     }
 
     #[test]
