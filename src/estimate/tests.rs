@@ -40,22 +40,6 @@ pub(crate) fn model(degree: usize) -> SatelliteModel {
     SatelliteModel::from_satellite(&scd1(), IgrfModel::bundled().unwrap(), degree).unwrap()
 }
 
-/// Deterministic standard normal deviates (64-bit LCG + Box–Muller).
-struct Noise(u64);
-impl Noise {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6_364_136_223_846_793_005)
-            .wrapping_add(1_442_695_040_888_963_407);
-        ((self.0 >> 11) as f64 + 0.5) / (1u64 << 53) as f64
-    }
-    fn normal(&mut self) -> f64 {
-        let (u, v) = (self.uniform(), self.uniform());
-        (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-}
-
 pub(crate) fn date(y: i32, m: u32, d: u32) -> NaiveDate {
     NaiveDate::from_ymd_opt(y, m, d).unwrap()
 }
@@ -81,7 +65,7 @@ pub(crate) fn synthetic(
         .collect();
     let mut states = vec![s0];
     states.extend(model.predict(truth, start, s0, &dates).unwrap());
-    let mut noise = Noise(seed);
+    let mut noise = crate::estimate::filter::tests::Gauss(seed);
     states
         .iter()
         .enumerate()

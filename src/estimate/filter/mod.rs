@@ -84,7 +84,7 @@ pub mod propagation;
 pub mod uncertainty;
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;
 
 use crate::domain::DailyRecord;
 use crate::estimate::{EstimateError, SatelliteModel, record_state};

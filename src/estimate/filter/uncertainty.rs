@@ -162,28 +162,12 @@ fn erfc(x: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::estimate::filter::tests::Gauss;
 
     /// Agreement of the exact cone with the closed form of the isotropic case.
     const CONE_TOL_REL: f64 = 1e-9;
     /// Monte Carlo tolerance on a probability from 200 000 samples (≈ 5σ of 6.7e-4).
     const MC_PROB_TOL: f64 = 0.004;
-
-    /// A small deterministic generator (SplitMix64) for the Monte Carlo checks.
-    struct SplitMix(u64);
-    impl SplitMix {
-        fn next_f64(&mut self) -> f64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-        }
-        fn gauss(&mut self) -> f64 {
-            let u = self.next_f64().max(1e-300);
-            let v = self.next_f64();
-            (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-        }
-    }
 
     #[test]
     fn val_isotropic_cone_is_the_chi2_2_radius() {
@@ -221,11 +205,11 @@ mod tests {
         let l22 = (c - l21 * l21).sqrt();
         let r90 = cone_half_angle_rad(&cov, 0.9);
         let r68 = cone_half_angle_rad(&cov, 0.68);
-        let mut g = SplitMix(12345);
+        let mut g = Gauss(12345);
         let n = 200_000;
         let (mut in90, mut in68) = (0usize, 0usize);
         for _ in 0..n {
-            let (z1, z2) = (g.gauss(), g.gauss());
+            let (z1, z2) = (g.normal(), g.normal());
             let x = [l11 * z1, l21 * z1 + l22 * z2];
             let d = (x[0] * x[0] + x[1] * x[1]).sqrt();
             in90 += usize::from(d <= r90);
@@ -271,11 +255,11 @@ mod tests {
         let l11 = cov[0][0].sqrt();
         let l21 = cov[1][0] / l11;
         let l22 = (cov[1][1] - l21 * l21).sqrt();
-        let mut g = SplitMix(7);
+        let mut g = Gauss(7);
         let n = 100_000;
         let mut var = 0.0;
         for _ in 0..n {
-            let (z1, z2) = (g.gauss(), g.gauss());
+            let (z1, z2) = (g.normal(), g.normal());
             let kk = (k + east * (l11 * z1) + north * (l21 * z1 + l22 * z2)).normalize();
             var += (kk.dot(&sun).clamp(-1.0, 1.0).acos() - t0).powi(2);
         }
