@@ -3,8 +3,11 @@
 //! - `POST /api/v1/jobs/nightly` (operator) — run the nightly job now, optional body
 //!   `{"date": "YYYY-MM-DD", "force": false}` (default: today UTC). 201 with the job when
 //!   it ran, 200 with the existing job when that date already succeeded (send
-//!   `"force": true` to run it again in place), 409 when another process is running it
-//!   or when the date's job was cancelled (`job_cancelled`; `force` runs it again);
+//!   `"force": true` to run it again in place), 409 `job_running` when a process (this
+//!   one or another within its lease) is running it or this server has one queued for
+//!   the date, or when the date's job was cancelled (`job_cancelled`; `force` runs it
+//!   again). Those answers come at once, before a job waits for a slot of long
+//!   computations (the claim's own rule, [`NightlyRunner::refusal`]);
 //! - `GET /api/v1/jobs?limit=` (newest first), `GET /api/v1/jobs/{id}`;
 //! - `GET /api/v1/alerts?active=true&satellite=` — active = open and not acknowledged;
 //!   `POST /api/v1/alerts/{id}/ack` (operator);
@@ -68,7 +71,7 @@ pub struct NightlyRequest {
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
         (status = 202, description = "Still running after `--sync-wait-ms`: the job (`Location: /api/v1/jobs/{id}`); the job row is its result at `/api/v1/jobs/{id}/result`", body = WorkJob,
             headers(("Location" = String, description = "The job resource"))),
-        (status = 409, description = "(`job_running`) a job for this date is running, in this server or another process within its lease (the message says which), or (`job_cancelled`) the job for this date was cancelled and `force` was not given", body = ErrorBody), (status = 422, body = ErrorBody),
+        (status = 409, description = "(`job_running`, answered at once) a job for this date is running, in this server or another process within its lease (the message says which), or is queued in this server (the message names it), or (`job_cancelled`) the job for this date was cancelled and `force` was not given", body = ErrorBody), (status = 422, body = ErrorBody),
         (status = 503, description = "Cancelled (request time limit, shutdown), too many jobs queued (`jobs_busy`, with `Retry-After`) or the store busy (`store_busy`, with `Retry-After`)", body = ErrorBody)))]
 pub async fn post_nightly(
     State(state): State<AppState>,
@@ -89,38 +92,72 @@ pub async fn post_nightly(
     };
     let date = req.date.unwrap_or_else(|| Utc::now().date_naive());
     let runner = NightlyRunner::new(state.store.clone(), state.settings.jobs.config.clone());
+    // What the run's claim would answer without running (the date's job running here or
+    // in another live process within its lease, already succeeded, cancelled) is answered
+    // at once, not after waiting for a slot of long computations.
+    if let Some(outcome) = runner
+        .refusal(date, req.force)
+        .await
+        .map_err(nightly_error)?
+    {
+        return nightly_answer(outcome).map(JobOutput::into_response);
+    }
+    // A job for the date already queued (or started, not yet claimed) in this server is
+    // not queued behind: 409 naming it.
     state
         .work_jobs
-        .run("nightly", None, true, move |work| async move {
-            let outcome = match runner.run(date, Trigger::Api, req.force, &work).await {
-                Ok(o) => o,
-                Err(e) => return Err(nightly_error(e)),
-            };
-            match outcome {
-                RunOutcome::Ran(job) => JobOutput::json(StatusCode::CREATED, &job),
-                RunOutcome::AlreadySucceeded(job) => JobOutput::json(StatusCode::OK, &job),
-                RunOutcome::Cancelled(job) => Err(ApiError::new(
-                    StatusCode::CONFLICT,
-                    "job_cancelled",
-                    format!(
-                        "the nightly job {} for {} was cancelled; send \"force\": true to run it again",
-                        job.id, job.for_date
-                    ),
-                )),
-                RunOutcome::Busy(job) => Err(ApiError::new(
+        .run_exclusive(
+            "nightly",
+            date.to_string(),
+            true,
+            move |work| async move {
+                match runner.run(date, Trigger::Api, req.force, &work).await {
+                    Ok(outcome) => nightly_answer(outcome),
+                    Err(e) => Err(nightly_error(e)),
+                }
+            },
+            move |other| {
+                ApiError::new(
                     StatusCode::CONFLICT,
                     "job_running",
                     format!(
-                        "the nightly job {} for {} is running {}; poll /api/v1/jobs/{}",
-                        job.id,
-                        job.for_date,
-                        running_where(job.owner.as_deref()),
-                        job.id
+                        "the nightly job for {date} is {} in this server as job {}; poll /api/v1/jobs/{}",
+                        other.state.as_str(),
+                        other.id,
+                        other.id
                     ),
-                )),
-            }
-        })
+                )
+            },
+        )
         .await
+}
+
+/// A nightly run's outcome as `POST /jobs/nightly` answers it: 201 with the job that ran,
+/// 200 with the job that had already succeeded, 409 `job_cancelled` or `job_running`.
+fn nightly_answer(outcome: RunOutcome) -> Result<JobOutput, ApiError> {
+    match outcome {
+        RunOutcome::Ran(job) => JobOutput::json(StatusCode::CREATED, &job),
+        RunOutcome::AlreadySucceeded(job) => JobOutput::json(StatusCode::OK, &job),
+        RunOutcome::Cancelled(job) => Err(ApiError::new(
+            StatusCode::CONFLICT,
+            "job_cancelled",
+            format!(
+                "the nightly job {} for {} was cancelled; send \"force\": true to run it again",
+                job.id, job.for_date
+            ),
+        )),
+        RunOutcome::Busy(job) => Err(ApiError::new(
+            StatusCode::CONFLICT,
+            "job_running",
+            format!(
+                "the nightly job {} for {} is running {}; poll /api/v1/jobs/{}",
+                job.id,
+                job.for_date,
+                running_where(job.owner.as_deref()),
+                job.id
+            ),
+        )),
+    }
 }
 
 /// A nightly run's failure in the API's words: a cancel is the runner's `cancelled`; a

@@ -26,7 +26,7 @@ pub async fn list_satellites(State(state): State<AppState>) -> ApiResult<Json<Ve
     responses(
         (status = 201, description = "Created", body = SatelliteDto),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
-        (status = 409, description = "Name taken", body = ErrorBody),
+        (status = 409, description = "Name taken, or (`conflict` too) jobs of a deleted satellite of that name are still stopping in this server (retry in a moment)", body = ErrorBody),
         (status = 422, description = "Invalid field", body = ErrorBody)))]
 pub async fn create_satellite(
     State(state): State<AppState>,
@@ -37,6 +37,30 @@ pub async fn create_satellite(
     let errors = validate_satellite(&sat);
     if !errors.is_empty() {
         return Err(ApiError::validation(errors));
+    }
+    // A name no satellite holds may still be that of a deleted one whose jobs are
+    // stopping: the new satellite waits until they have ended, so that no run computed
+    // from the deleted one's records is stored into it.
+    match state.store.get_satellite(&sat.name).await {
+        Err(crate::store::StoreError::NotFound { .. }) => {
+            if !state
+                .work_jobs
+                .end_jobs_of_deleted_satellite(&sat.name, DELETED_JOBS_WAIT)
+                .await
+            {
+                return Err(ApiError::new(
+                    StatusCode::CONFLICT,
+                    "conflict",
+                    format!(
+                        "jobs of the deleted satellite '{}' are still stopping; nothing was written, retry in a moment",
+                        sat.name
+                    ),
+                ));
+            }
+        }
+        Err(e) => return Err(e.into()),
+        // taken: the store's conflict below says so
+        Ok(_) => {}
     }
     state.store.create_satellite(&sat).await?;
     let mut headers = HeaderMap::new();
@@ -99,12 +123,24 @@ pub struct DeleteQuery {
     pub cascade: bool,
 }
 
+/// How long creating a satellite waits for the jobs of a deleted satellite of the same
+/// name to stop (a cancelled computation stops within a second).
+const DELETED_JOBS_WAIT: std::time::Duration = std::time::Duration::from_secs(10);
+
 /// Deletes a satellite and its runs (admin); with records only when `cascade=true`.
+///
+/// Once the delete has committed, every queued or running job of the satellite in this
+/// server (a prediction run, an evaluation, a simulation) is cancelled: it stops at its
+/// next check and ends `cancelled`, its error `satellite_deleted` saying that the
+/// satellite was deleted (`GET /api/v1/jobs/{id}`; its `/result` is 409 `job_cancelled`
+/// with that reason), and nothing is stored for the satellite, also by a job that was
+/// already storing. A nightly job running over every satellite goes on with the others;
+/// the deleted satellite's outcome in its summary is `deleted`.
 #[utoipa::path(delete, path = "/api/v1/satellites/{name}", tag = "satellites",
     params(("name" = String, Path, description = "Satellite name"), DeleteQuery),
     security(("bearer" = [])),
     responses(
-        (status = 204, description = "Deleted"),
+        (status = 204, description = "Deleted; its queued and running jobs in this server are cancelled (they end `cancelled`, error `satellite_deleted`)"),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
         (status = 404, body = ErrorBody),
         (status = 409, description = "Has records and cascade not set", body = ErrorBody)))]
@@ -114,7 +150,21 @@ pub async fn delete_satellite(
     ApiPath(name): ApiPath<String>,
     ApiQuery(q): ApiQuery<DeleteQuery>,
 ) -> ApiResult<StatusCode> {
-    state.store.delete_satellite(&name, q.cascade).await?;
+    // The delete and the cancel of its jobs run to their end even when the request is
+    // dropped (a client gone, the request time limit) once the delete has begun.
+    let jobs = state.work_jobs.clone();
+    let store = state.store.clone();
+    let deleted = name.clone();
+    let cancelled = tokio::spawn(async move {
+        let deletion = jobs.satellite_deletion(&deleted);
+        store.delete_satellite(&deleted, q.cascade).await?;
+        Ok::<_, crate::store::StoreError>(deletion.committed())
+    })
+    .await
+    .map_err(|e| ApiError::internal(&e))??;
+    if !cancelled.is_empty() {
+        tracing::info!(satellite = %name, jobs = ?cancelled, "satellite deleted: its jobs were cancelled");
+    }
     state.invalidate_predictions(&name);
     Ok(StatusCode::NO_CONTENT)
 }

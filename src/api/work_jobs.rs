@@ -29,6 +29,18 @@
 //! evaluation). A cancelled job ends in state `cancelled`. A shutdown interrupts every job
 //! ([`WorkJobs::interrupt_all`], [`Work::interrupt`]): it stops the same way and ends
 //! `failed` with the error `interrupted`, as a job found unfinished at start-up does.
+//! Deleting a satellite cancels its jobs ([`WorkJobs::satellite_deletion`]): once the
+//! delete has committed, each ends `cancelled` with the error `satellite_deleted`
+//! ([`satellite_deleted_error`]) whatever its computation returns — a job whose
+//! computation ends while the delete is under way waits for it before its end is decided,
+//! so that a run stored just before the delete (gone with the satellite) or refused just
+//! after is not reported as succeeded or failed; and a satellite created again under the
+//! name first ends the jobs still running for the deleted one
+//! ([`WorkJobs::end_jobs_of_deleted_satellite`]).
+//!
+//! **One job per key.** [`WorkJobs::run_exclusive`] starts a job only when no job of its
+//! kind for the same key (a nightly run's date) is queued or running in this process;
+//! otherwise it answers the caller's error naming that job, at once.
 //!
 //! **Kept in the store.** Every job is written through to the `work_jobs` table
 //! ([`crate::store::work_jobs`]) when it is accepted, when it starts and when it ends
@@ -152,7 +164,8 @@ impl JobOutput {
         })
     }
 
-    fn into_response(self) -> Response {
+    /// The answer: its status and JSON body.
+    pub fn into_response(self) -> Response {
         (
             self.status,
             [(
@@ -163,6 +176,26 @@ impl JobOutput {
         )
             .into_response()
     }
+}
+
+/// Code of the error of a job cancelled because its satellite was deleted.
+pub const SATELLITE_DELETED: &str = "satellite_deleted";
+/// Longest a job of a satellite being deleted waits, before its end is decided, for the
+/// delete to commit or fail (the delete is one transaction, bounded by the store's busy
+/// timeout).
+const DELETION_SETTLE_LIMIT: Duration = Duration::from_secs(30);
+
+/// The error of a job cancelled because its satellite `name` was deleted (404
+/// `satellite_deleted`; the job ends in state `cancelled`): what the request waiting for
+/// it answers, and the job's `error`.
+pub fn satellite_deleted_error(name: &str, kind: &str) -> ApiError {
+    ApiError::new(
+        StatusCode::NOT_FOUND,
+        SATELLITE_DELETED,
+        format!(
+            "satellite '{name}' was deleted while this {kind} job was queued or running: the job was cancelled and nothing was stored for the satellite"
+        ),
+    )
 }
 
 /// The error of a cancelled computation (a job ended in state `cancelled`).
@@ -181,6 +214,12 @@ fn rfc3339(t: DateTime<Utc>) -> String {
 struct Entry {
     kind: &'static str,
     satellite: Option<String>,
+    /// What the job is for, when at most one such job may be queued or running at once
+    /// ([`WorkJobs::run_exclusive`]).
+    key: Option<String>,
+    /// Why it was cancelled, when not by a client (its satellite was deleted): the job
+    /// ends `cancelled` with this error whatever its computation returns.
+    cancel_reason: Option<ApiError>,
     state: JobState,
     work: Work,
     created_at: DateTime<Utc>,
@@ -220,6 +259,56 @@ struct Registry {
     /// Ids of finished jobs, oldest first.
     finished: VecDeque<String>,
     next: u64,
+    /// Satellites being deleted now (how many deletes of each are under way).
+    deleting: HashMap<String, usize>,
+}
+
+impl Registry {
+    /// Cancels every unfinished job of satellite `name` with [`satellite_deleted_error`];
+    /// their ids.
+    fn cancel_satellite(&mut self, name: &str) -> Vec<String> {
+        let mut ids = Vec::new();
+        for (id, e) in &mut self.jobs {
+            if e.satellite.as_deref() == Some(name) && !e.state.is_finished() {
+                e.cancel_reason = Some(satellite_deleted_error(name, e.kind));
+                e.work.cancel();
+                ids.push(id.clone());
+            }
+        }
+        ids.sort();
+        ids
+    }
+}
+
+/// A delete of a satellite under way ([`WorkJobs::satellite_deletion`]): while it lives,
+/// a job of the satellite that ends waits for it before its end is decided.
+pub struct SatelliteDeletion {
+    jobs: WorkJobs,
+    name: String,
+}
+
+impl SatelliteDeletion {
+    /// The delete has committed: cancels every unfinished job of the satellite in this
+    /// process (each ends `cancelled` with [`satellite_deleted_error`], whatever its
+    /// computation returns, even one already storing); returns their ids.
+    pub fn committed(self) -> Vec<String> {
+        self.jobs.lock().cancel_satellite(&self.name)
+    }
+}
+
+impl Drop for SatelliteDeletion {
+    fn drop(&mut self) {
+        {
+            let mut reg = self.jobs.lock();
+            if let Some(n) = reg.deleting.get_mut(&self.name) {
+                *n = n.saturating_sub(1);
+                if *n == 0 {
+                    reg.deleting.remove(&self.name);
+                }
+            }
+        }
+        self.jobs.deletions.notify_waiters();
+    }
 }
 
 /// Cancels a job's handle when dropped while armed (the request waiting for it went away).
@@ -241,6 +330,28 @@ impl Drop for CancelOnDrop {
     }
 }
 
+/// A job's end as stored: state, time, error (status, JSON) and result (status, size,
+/// the body when it is kept).
+type EndRecord = (
+    JobState,
+    DateTime<Utc>,
+    Option<(u16, String)>,
+    Option<(u16, usize, Option<Bytes>)>,
+);
+
+/// Where deciding a job's end got ([`WorkJobs::end_entry`]).
+enum EndStep {
+    /// The job is no longer kept (nothing to end).
+    Gone,
+    /// A delete of its satellite is under way: decided once it has ended.
+    Wait,
+    /// Decided: the end to store.
+    Ended(EndRecord),
+}
+
+/// The key of a job of [`WorkJobs::run_exclusive`] and the answer to a duplicate of it.
+type Exclusive = (String, Box<dyn FnOnce(&WorkJob) -> ApiError + Send>);
+
 /// The bounded job runner (cheap to clone; every clone is the same runner).
 #[derive(Clone)]
 pub struct WorkJobs {
@@ -256,6 +367,8 @@ pub struct WorkJobs {
     result_cap: usize,
     /// Jobs whose task has not yet stored its end.
     unended: Arc<AtomicUsize>,
+    /// Told when a delete of a satellite ends (committed or not).
+    deletions: Arc<tokio::sync::Notify>,
 }
 
 impl WorkJobs {
@@ -270,6 +383,7 @@ impl WorkJobs {
             store,
             result_cap: MAX_STORED_RESULT_BYTES,
             unended: Arc::default(),
+            deletions: Arc::default(),
         }
     }
 
@@ -306,10 +420,58 @@ impl WorkJobs {
         F: FnOnce(Work) -> Fut + Send + 'static,
         Fut: Future<Output = Result<JobOutput, ApiError>> + Send + 'static,
     {
+        self.start(kind, satellite, None, heavy, compute).await
+    }
+
+    /// [`WorkJobs::run`] for a job of which at most one may be queued or running at once
+    /// in this process: when a job of `kind` for the same `key` is queued or running, no
+    /// job is started and the answer is `duplicate(that job)` (checked and registered
+    /// under one lock, so two requests cannot both start one).
+    pub async fn run_exclusive<F, Fut, D>(
+        &self,
+        kind: &'static str,
+        key: String,
+        heavy: bool,
+        compute: F,
+        duplicate: D,
+    ) -> Result<Response, ApiError>
+    where
+        F: FnOnce(Work) -> Fut + Send + 'static,
+        Fut: Future<Output = Result<JobOutput, ApiError>> + Send + 'static,
+        D: FnOnce(&WorkJob) -> ApiError + Send + 'static,
+    {
+        self.start(kind, None, Some((key, Box::new(duplicate))), heavy, compute)
+            .await
+    }
+
+    async fn start<F, Fut>(
+        &self,
+        kind: &'static str,
+        satellite: Option<String>,
+        exclusive: Option<Exclusive>,
+        heavy: bool,
+        compute: F,
+    ) -> Result<Response, ApiError>
+    where
+        F: FnOnce(Work) -> Fut + Send + 'static,
+        Fut: Future<Output = Result<JobOutput, ApiError>> + Send + 'static,
+    {
         let work = Work::new();
         let created_at = Utc::now();
+        let (key, duplicate) = match exclusive {
+            Some((key, duplicate)) => (Some(key), Some(duplicate)),
+            None => (None, None),
+        };
         let id = {
             let mut reg = self.lock();
+            if let (Some(key), Some(duplicate)) = (&key, duplicate) {
+                let same = reg.jobs.iter().find(|(_, e)| {
+                    e.kind == kind && e.key.as_ref() == Some(key) && !e.state.is_finished()
+                });
+                if let Some((other, e)) = same {
+                    return Err(duplicate(&e.view(other)));
+                }
+            }
             let active = reg.jobs.values().filter(|e| !e.state.is_finished()).count();
             if active >= MAX_ACTIVE_JOBS {
                 return Ok(ApiError::new(
@@ -328,6 +490,8 @@ impl WorkJobs {
                 Entry {
                     kind,
                     satellite: satellite.clone(),
+                    key,
+                    cancel_reason: None,
                     state: JobState::Queued,
                     work: work.clone(),
                     created_at,
@@ -467,56 +631,20 @@ impl WorkJobs {
     }
 
     async fn finish(&self, id: &str, work: &Work, outcome: Result<JobOutput, ApiError>) {
-        let (state, finished_at, stored_error, stored_result) = {
-            let mut reg = self.lock();
-            let Some(entry) = reg.jobs.get_mut(id) else {
-                return;
-            };
-            // A computation that ended before it saw its cancel has succeeded (its result
-            // may be stored); an error after a cancel is the cancel's.
-            // A shutdown's interruption is not the client's cancel: the job failed, and
-            // its client submits it again.
-            let interrupted = outcome.is_err() && work.is_interrupted();
-            entry.state = match &outcome {
-                Ok(_) => JobState::Succeeded,
-                Err(_) if interrupted => JobState::Failed,
-                Err(e) if e.detail.code == CANCELLED => JobState::Cancelled,
-                Err(_) if work.is_cancelled() => JobState::Cancelled,
-                Err(_) => JobState::Failed,
-            };
-            entry.outcome = Some(match (entry.state, outcome) {
-                (JobState::Cancelled, _) => Err(cancelled_error()),
-                (_, Err(_)) if interrupted => Err(interrupted_error()),
-                (_, o) => o,
-            });
-            let finished_at = Utc::now();
-            entry.finished_at = Some(finished_at);
-            let state = entry.state;
-            let (stored_error, stored_result) = match &entry.outcome {
-                Some(Err(e)) => (
-                    Some((
-                        e.status.as_u16(),
-                        serde_json::to_string(&e.detail).unwrap_or_default(),
-                    )),
-                    None,
-                ),
-                Some(Ok(out)) => (
-                    None,
-                    Some((
-                        out.status.as_u16(),
-                        out.body.len(),
-                        (out.body.len() <= self.result_cap).then(|| out.body.clone()),
-                    )),
-                ),
-                None => (None, None),
-            };
-            reg.finished.push_back(id.to_string());
-            while reg.finished.len() > FINISHED_JOBS_KEPT {
-                if let Some(old) = reg.finished.pop_front() {
-                    reg.jobs.remove(&old);
+        let deadline = tokio::time::Instant::now() + DELETION_SETTLE_LIMIT;
+        let mut outcome = Some(outcome);
+        let (state, finished_at, stored_error, stored_result) = loop {
+            let notified = self.deletions.notified();
+            tokio::pin!(notified);
+            notified.as_mut().enable();
+            let may_wait = tokio::time::Instant::now() < deadline;
+            match self.end_entry(id, work, &mut outcome, may_wait) {
+                EndStep::Gone => return,
+                EndStep::Wait => {
+                    let _ = tokio::time::timeout_at(deadline, notified).await;
                 }
+                EndStep::Ended(end) => break end,
             }
-            (state, finished_at, stored_error, stored_result)
         };
         let progress = work.progress();
         let end = WorkJobEnd {
@@ -549,6 +677,85 @@ impl WorkJobs {
             // interrupted.
             tracing::error!(job_id = %id, error = %e, "could not store a job's end");
         }
+    }
+
+    /// Decides the end of job `id` from its computation's `outcome` (taken when it is
+    /// decided) under one lock: [`EndStep::Wait`] while a delete of its satellite is under
+    /// way and `may_wait`, else the end to store.
+    fn end_entry(
+        &self,
+        id: &str,
+        work: &Work,
+        outcome: &mut Option<Result<JobOutput, ApiError>>,
+        may_wait: bool,
+    ) -> EndStep {
+        let mut reg = self.lock();
+        let Some(entry) = reg.jobs.get(id) else {
+            return EndStep::Gone;
+        };
+        // While its satellite's delete is under way, the end waits for it: once it
+        // has committed the job is cancelled, even with a run stored just before the
+        // delete took it with the satellite or one refused just after.
+        let deleting = entry
+            .satellite
+            .as_ref()
+            .is_some_and(|s| reg.deleting.contains_key(s));
+        if deleting && may_wait {
+            return EndStep::Wait;
+        }
+        let Some(outcome) = outcome.take() else {
+            return EndStep::Gone;
+        };
+        let Some(entry) = reg.jobs.get_mut(id) else {
+            return EndStep::Gone;
+        };
+        // A computation that ended before it saw its cancel has succeeded (its result
+        // may be stored); an error after a cancel is the cancel's.
+        // A shutdown's interruption is not the client's cancel: the job failed, and
+        // its client submits it again.
+        let interrupted = outcome.is_err() && work.is_interrupted();
+        let reason = entry.cancel_reason.clone();
+        entry.state = match &outcome {
+            _ if reason.is_some() => JobState::Cancelled,
+            Ok(_) => JobState::Succeeded,
+            Err(_) if interrupted => JobState::Failed,
+            Err(e) if e.detail.code == CANCELLED => JobState::Cancelled,
+            Err(_) if work.is_cancelled() => JobState::Cancelled,
+            Err(_) => JobState::Failed,
+        };
+        entry.outcome = Some(match (entry.state, outcome) {
+            (JobState::Cancelled, _) => Err(reason.unwrap_or_else(cancelled_error)),
+            (_, Err(_)) if interrupted => Err(interrupted_error()),
+            (_, o) => o,
+        });
+        let finished_at = Utc::now();
+        entry.finished_at = Some(finished_at);
+        let state = entry.state;
+        let (stored_error, stored_result) = match &entry.outcome {
+            Some(Err(e)) => (
+                Some((
+                    e.status.as_u16(),
+                    serde_json::to_string(&e.detail).unwrap_or_default(),
+                )),
+                None,
+            ),
+            Some(Ok(out)) => (
+                None,
+                Some((
+                    out.status.as_u16(),
+                    out.body.len(),
+                    (out.body.len() <= self.result_cap).then(|| out.body.clone()),
+                )),
+            ),
+            None => (None, None),
+        };
+        reg.finished.push_back(id.to_string());
+        while reg.finished.len() > FINISHED_JOBS_KEPT {
+            if let Some(old) = reg.finished.pop_front() {
+                reg.jobs.remove(&old);
+            }
+        }
+        EndStep::Ended((state, finished_at, stored_error, stored_result))
     }
 
     /// The job `id` as this process's memory has it.
@@ -591,7 +798,13 @@ impl WorkJobs {
                 )),
             },
             JobState::Failed => Ok(stored_error(&job)),
-            JobState::Cancelled => Err(job_cancelled(id)),
+            JobState::Cancelled => {
+                let detail: Option<serde_json::Value> = job
+                    .error
+                    .as_deref()
+                    .and_then(|e| serde_json::from_str(e).ok());
+                Err(job_cancelled_as_stored(id, detail.as_ref()))
+            }
             JobState::Queued | JobState::Running => Err(job_not_finished(id, job.state)),
         }))
     }
@@ -611,7 +824,8 @@ impl WorkJobs {
                 entry.finished_at,
                 Utc::now(),
             )),
-            (JobState::Cancelled, _) => Err(job_cancelled(id)),
+            (JobState::Cancelled, Some(Err(e))) => Err(job_cancelled(id, Some(&e.detail))),
+            (JobState::Cancelled, _) => Err(job_cancelled(id, None)),
             _ => Err(job_not_finished(id, entry.state)),
         })
     }
@@ -667,6 +881,43 @@ impl WorkJobs {
         }
     }
 
+    /// Marks satellite `name` as being deleted until the returned guard is dropped: a job
+    /// of it that ends meanwhile waits (at most [`DELETION_SETTLE_LIMIT`]) before its end
+    /// is decided, so that once the delete has committed
+    /// ([`SatelliteDeletion::committed`]) it ends `cancelled`, whatever its computation
+    /// stored just before the delete (gone with the satellite) or failed to store after.
+    pub fn satellite_deletion(&self, name: &str) -> SatelliteDeletion {
+        *self.lock().deleting.entry(name.to_owned()).or_insert(0) += 1;
+        SatelliteDeletion {
+            jobs: self.clone(),
+            name: name.to_owned(),
+        }
+    }
+
+    /// Cancels every unfinished job of satellite `name`, which the store no longer holds
+    /// (each ends `cancelled` with [`satellite_deleted_error`]), and waits up to `limit`
+    /// for every job of that name to end; whether they all have. A satellite created
+    /// again under the name waits for this, so that no computation of the deleted one
+    /// stores into it.
+    pub async fn end_jobs_of_deleted_satellite(&self, name: &str, limit: Duration) -> bool {
+        self.lock().cancel_satellite(name);
+        let deadline = tokio::time::Instant::now() + limit;
+        loop {
+            let unfinished = self
+                .lock()
+                .jobs
+                .values()
+                .any(|e| e.satellite.as_deref() == Some(name) && !e.state.is_finished());
+            if !unfinished {
+                return true;
+            }
+            if tokio::time::Instant::now() >= deadline {
+                return false;
+            }
+            tokio::time::sleep(ENDED_POLL).await;
+        }
+    }
+
     /// Interrupts every queued and running job (at shutdown): each stops at its next
     /// check and ends `failed` with the error `interrupted`.
     pub fn interrupt_all(&self) {
@@ -711,11 +962,33 @@ fn job_finished(id: &str) -> ApiError {
     )
 }
 
-fn job_cancelled(id: &str) -> ApiError {
+/// 409 `job_cancelled` of a cancelled job's `/result`; `why`, the job's error, is told
+/// when it was cancelled for another reason than a client's cancel (its satellite was
+/// deleted).
+fn job_cancelled(id: &str, why: Option<&ErrorDetail>) -> ApiError {
+    let reason = why
+        .filter(|d| d.code != CANCELLED)
+        .map(|d| d.message.as_str());
+    job_cancelled_because(id, reason)
+}
+
+/// [`job_cancelled`] of a stored job, its error read back as JSON.
+fn job_cancelled_as_stored(id: &str, why: Option<&serde_json::Value>) -> ApiError {
+    let reason = why
+        .filter(|d| d.get("code").and_then(serde_json::Value::as_str) != Some(CANCELLED))
+        .and_then(|d| d.get("message"))
+        .and_then(serde_json::Value::as_str);
+    job_cancelled_because(id, reason)
+}
+
+fn job_cancelled_because(id: &str, reason: Option<&str>) -> ApiError {
     ApiError::new(
         StatusCode::CONFLICT,
         "job_cancelled",
-        format!("job {id} was cancelled; it has no result"),
+        match reason {
+            Some(r) => format!("job {id} was cancelled: {r}; it has no result"),
+            None => format!("job {id} was cancelled; it has no result"),
+        },
     )
 }
 
@@ -1362,5 +1635,258 @@ mod tests {
         assert_eq!(e.detail.code, "job_elsewhere");
         // a second start finds nothing more
         assert!(recover_interrupted(&store).await.unwrap().is_empty());
+    }
+
+    /// Waits until job `id` has ended and its end is stored; the job as this runner reads it.
+    async fn ended(jobs: &WorkJobs, id: &str) -> WorkJob {
+        stored_end(&jobs.store, id).await;
+        jobs.get(id).await.unwrap().unwrap()
+    }
+
+    /// A job of `satellite` that computes until it is cancelled.
+    async fn computing_job(jobs: &WorkJobs, satellite: &str) -> String {
+        let response = jobs
+            .run(
+                "simulation",
+                Some(satellite.into()),
+                false,
+                |work| async move {
+                    cancelled(&work).await;
+                    Err(cancelled_error())
+                },
+            )
+            .await
+            .unwrap();
+        assert_eq!(response.status(), StatusCode::ACCEPTED);
+        id_of(&response)
+    }
+
+    /// Asserts that `job` ended `cancelled` because its satellite `name` was deleted, and
+    /// that its `/result`, from this runner and from a restarted one, says so.
+    async fn assert_cancelled_by_deletion(jobs: &WorkJobs, job: &WorkJob, name: &str) {
+        assert_eq!(job.state, JobState::Cancelled, "{job:?}");
+        let error = job.error.as_ref().unwrap();
+        assert_eq!(error["code"], SATELLITE_DELETED, "{error}");
+        let message = error["message"].as_str().unwrap();
+        assert!(
+            message.contains(&format!("satellite '{name}' was deleted")),
+            "{message}"
+        );
+        let restarted = runner(&jobs.store, "ffff");
+        for (who, runner) in [("live", jobs), ("stored", &restarted)] {
+            let e = runner.result(&job.id).await.unwrap().unwrap().unwrap_err();
+            assert_eq!(e.detail.code, "job_cancelled", "{who}");
+            assert!(
+                e.detail
+                    .message
+                    .contains(&format!("satellite '{name}' was deleted")),
+                "{who}: {}",
+                e.detail.message
+            );
+        }
+        let stored = restarted.get(&job.id).await.unwrap().unwrap();
+        assert_eq!(stored.state, JobState::Cancelled);
+        assert_eq!(stored.error.unwrap()["code"], SATELLITE_DELETED);
+    }
+
+    /// A committed delete of a satellite cancels its queued and running jobs, which end
+    /// `cancelled` saying that the satellite was deleted; another satellite's job and a
+    /// delete that did not commit leave jobs alone.
+    #[tokio::test]
+    async fn a_committed_satellite_delete_cancels_its_jobs_saying_why() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let jobs = runner(&store, "aaaa");
+        let running = computing_job(&jobs, "SCD1").await;
+        let other = computing_job(&jobs, "SCD2").await;
+        // a delete that fails (its satellite has records, say) cancels nothing
+        drop(jobs.satellite_deletion("SCD1"));
+        assert_eq!(jobs.active(), 2);
+
+        let cancelled = jobs.satellite_deletion("SCD1").committed();
+        assert_eq!(cancelled, std::slice::from_ref(&running));
+        let job = ended(&jobs, &running).await;
+        assert_cancelled_by_deletion(&jobs, &job, "SCD1").await;
+        assert_eq!(
+            jobs.get(&other).await.unwrap().unwrap().state,
+            JobState::Running
+        );
+        jobs.cancel(&other, Duration::ZERO)
+            .await
+            .unwrap()
+            .unwrap()
+            .unwrap();
+    }
+
+    /// Jobs whose computation has passed its last cancellation check while their
+    /// satellite is being deleted — one stored its run just before the delete (which
+    /// takes it with the satellite), one found the satellite gone — end `cancelled`
+    /// once the delete has committed: neither `succeeded` with a run that no longer
+    /// exists nor `failed` with a 404.
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn a_job_storing_while_its_satellite_is_deleted_ends_cancelled() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let jobs = runner(&store, "aaaa");
+        let (go_tx, go_rx) = tokio::sync::watch::channel(false);
+        let mut ids = Vec::new();
+        for stored in [true, false] {
+            let mut go = go_rx.clone();
+            let response = jobs
+                .run(
+                    "prediction",
+                    Some("SCD1".into()),
+                    false,
+                    move |_work| async move {
+                        // past its last check: it no longer looks at its handle
+                        let _ = go.wait_for(|g| *g).await;
+                        if stored {
+                            JobOutput::json(StatusCode::CREATED, &serde_json::json!({"id": 7}))
+                        } else {
+                            Err(StoreError::NotFound {
+                                entity: "satellite",
+                                key: "SCD1".into(),
+                            }
+                            .into())
+                        }
+                    },
+                )
+                .await
+                .unwrap();
+            ids.push(id_of(&response));
+        }
+        let deletion = jobs.satellite_deletion("SCD1");
+        go_tx.send(true).unwrap();
+        // Both computations return while the delete is under way; their ends wait for it
+        // (the runner's wait is bounded far above this).
+        let t0 = std::time::Instant::now();
+        while t0.elapsed() < Duration::from_secs(2) {
+            assert!(
+                ids.iter()
+                    .all(|id| !jobs.get_live(id).unwrap().state.is_finished()),
+                "a job of a satellite being deleted ended before the delete did"
+            );
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        assert_eq!(deletion.committed().len(), 2);
+        for id in &ids {
+            let job = ended(&jobs, id).await;
+            assert_cancelled_by_deletion(&jobs, &job, "SCD1").await;
+        }
+    }
+
+    /// A job of a satellite being deleted whose delete does not commit ends as its
+    /// computation says.
+    #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+    async fn a_job_ends_as_computed_when_its_satellites_delete_fails() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let jobs = runner(&store, "aaaa");
+        let (go_tx, go_rx) = tokio::sync::oneshot::channel::<()>();
+        let response = jobs
+            .run(
+                "prediction",
+                Some("SCD1".into()),
+                false,
+                move |_work| async move {
+                    let _ = go_rx.await;
+                    JobOutput::json(StatusCode::CREATED, &serde_json::json!({"id": 7}))
+                },
+            )
+            .await
+            .unwrap();
+        let id = id_of(&response);
+        let deletion = jobs.satellite_deletion("SCD1");
+        go_tx.send(()).unwrap();
+        drop(deletion);
+        assert_eq!(ended(&jobs, &id).await.state, JobState::Succeeded);
+    }
+
+    /// A satellite created again under a deleted one's name waits for the jobs of that
+    /// name, which it cancels, to end.
+    #[tokio::test]
+    async fn jobs_of_a_deleted_satellites_name_are_ended_before_it_is_created_again() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let jobs = runner(&store, "aaaa");
+        let id = computing_job(&jobs, "SCD1").await;
+        assert!(
+            jobs.end_jobs_of_deleted_satellite("SCD1", Duration::from_secs_f64(JOB_END_TIMEOUT_S))
+                .await
+        );
+        let job = ended(&jobs, &id).await;
+        assert_cancelled_by_deletion(&jobs, &job, "SCD1").await;
+        // one that does not stop in time is reported
+        let (keep, hold) = tokio::sync::oneshot::channel::<()>();
+        let response = jobs
+            .run(
+                "simulation",
+                Some("SCD1".into()),
+                false,
+                |_work| async move {
+                    let _ = hold.await;
+                    Err(cancelled_error())
+                },
+            )
+            .await
+            .unwrap();
+        assert!(
+            !jobs
+                .end_jobs_of_deleted_satellite("SCD1", Duration::from_millis(100))
+                .await
+        );
+        drop(keep);
+        ended(&jobs, &id_of(&response)).await;
+    }
+
+    /// At most one job of a kind and key is queued or running: a second is answered by
+    /// `duplicate` naming the first and starts nothing; another key, or the same once the
+    /// first has ended, starts.
+    #[tokio::test]
+    async fn an_exclusive_job_refuses_a_duplicate_of_its_key_while_unfinished() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let jobs = runner(&store, "aaaa");
+        let start = |key: &str| {
+            jobs.run_exclusive(
+                "nightly",
+                key.to_owned(),
+                false,
+                |work| async move {
+                    cancelled(&work).await;
+                    Err(cancelled_error())
+                },
+                |other| {
+                    ApiError::new(
+                        StatusCode::CONFLICT,
+                        "job_running",
+                        format!("{} is {}", other.id, other.state.as_str()),
+                    )
+                },
+            )
+        };
+        let first = id_of(&start("2002-03-13").await.unwrap());
+        let e = start("2002-03-13").await.unwrap_err();
+        assert_eq!(e.detail.code, "job_running");
+        assert!(e.detail.message.starts_with(&first), "{}", e.detail.message);
+        assert_eq!(jobs.active(), 1);
+        let other = id_of(&start("2002-03-14").await.unwrap());
+        for id in [&first, &other] {
+            jobs.cancel(id, Duration::ZERO)
+                .await
+                .unwrap()
+                .unwrap()
+                .unwrap();
+            ended(&jobs, id).await;
+        }
+        assert_eq!(
+            start("2002-03-13").await.unwrap().status(),
+            StatusCode::ACCEPTED
+        );
+        jobs.interrupt_all();
+        assert!(
+            jobs.wait_until_ended(Duration::from_secs_f64(JOB_END_TIMEOUT_S))
+                .await
+        );
     }
 }

@@ -45,6 +45,14 @@
 //! weather, an engine error, a file that cannot be written) is caught, logged and put in
 //! the job's summary, and the next satellite runs. The job is `failed` only when every
 //! satellite failed; otherwise `succeeded`, with `error` naming the satellites that failed.
+//!
+//! **A satellite deleted while the job runs** (by `DELETE /api/v1/satellites/{name}`, in
+//! this process or another) is not a failure: its outcome has the status `deleted` and
+//! the reason [`DELETED_REASON`], nothing computed from its old records is stored (what
+//! was stored before the deletion went with it), and the job goes on with the others. It
+//! is found before its runs are stored (its row is gone, or is another satellite's of the
+//! same name) or by the store call that no longer finds it; the deleted satellites count
+//! neither as succeeded nor as failed (`"deleted"` in the summary).
 
 use std::path::PathBuf;
 
@@ -195,7 +203,17 @@ pub enum SatelliteError {
     /// The job was cancelled.
     #[error(transparent)]
     Cancelled(#[from] Cancelled),
+    /// The satellite was deleted while the job ran (or deleted and created again under
+    /// its name): nothing computed from its old records is stored.
+    #[error("{DELETED_REASON}")]
+    Deleted,
 }
+
+/// Why a satellite deleted while the job ran has no outcome but "deleted".
+pub const DELETED_REASON: &str =
+    "the satellite was deleted while the job ran; nothing was stored for it";
+/// A satellite's outcome status when it was deleted while the job ran (not a failure).
+pub const DELETED: &str = "deleted";
 
 /// Extends a running job's lease every third of it until dropped (the attempt ended).
 struct Heartbeat(tokio::task::JoinHandle<()>);
@@ -225,7 +243,7 @@ impl Drop for Heartbeat {
 pub struct SatelliteOutcome {
     /// Satellite name.
     pub satellite: String,
-    /// `succeeded` or `failed`.
+    /// `succeeded`, `failed` or `deleted` (the satellite was deleted while the job ran).
     pub status: &'static str,
     /// Why it failed.
     pub error: Option<String>,
@@ -263,6 +281,16 @@ pub enum RunOutcome {
 }
 
 impl RunOutcome {
+    /// The outcome of a claim that left the row as it is (a claim that took it is a run
+    /// that has yet to happen, here [`RunOutcome::Busy`] with its row: this process runs it).
+    fn refused(claim: Claim) -> RunOutcome {
+        match claim {
+            Claim::AlreadySucceeded(job) => RunOutcome::AlreadySucceeded(job),
+            Claim::Cancelled(job) => RunOutcome::Cancelled(job),
+            Claim::Busy(job) | Claim::Claimed(job) => RunOutcome::Busy(job),
+        }
+    }
+
     /// The job row.
     pub fn job(&self) -> &Job {
         match self {
@@ -347,6 +375,37 @@ impl NightlyRunner {
             .await
     }
 
+    /// What [`NightlyRunner::run`] would answer at once for `for_date` without running
+    /// (the claim's rule, [`Store::claim_refusal`], with the same look for a gone owner):
+    /// the outcome when the date's job would be left as it is (already succeeded,
+    /// cancelled, running elsewhere or in this process), `None` when a run would claim
+    /// it. Nothing is written; a later run's claim still decides.
+    pub async fn refusal(
+        &self,
+        for_date: NaiveDate,
+        force: bool,
+    ) -> Result<Option<RunOutcome>, JobError> {
+        let gone_owner = self.gone_owner(for_date).await?;
+        Ok(self
+            .store
+            .claim_refusal(NIGHTLY, for_date, force, gone_owner.as_deref())
+            .await?
+            .map(RunOutcome::refused))
+    }
+
+    /// The owner of an unfinished row of `for_date` that is a gone process: its lease may
+    /// still run, yet the row is taken over at once.
+    async fn gone_owner(&self, for_date: NaiveDate) -> Result<Option<String>, StoreError> {
+        Ok(self
+            .store
+            .unfinished_jobs()
+            .await?
+            .into_iter()
+            .filter(|u| u.job.kind == NIGHTLY && u.job.for_date == for_date)
+            .filter_map(|u| u.job.owner)
+            .find(|o| instance::is_gone(o)))
+    }
+
     fn lease(&self) -> Lease {
         Lease {
             owner: instance::current().to_string(),
@@ -368,18 +427,9 @@ impl NightlyRunner {
             Scope::Active { force } => (force, None),
             Scope::One(name) => (true, Some(name)),
         };
-        // A claimed row's owner may be gone although its lease runs: then it is taken
-        // over at once.
         let gone_owner = match gone_owner {
             Some(o) => Some(o.to_string()),
-            None => self
-                .store
-                .unfinished_jobs()
-                .await?
-                .into_iter()
-                .filter(|u| u.job.kind == NIGHTLY && u.job.for_date == for_date)
-                .filter_map(|u| u.job.owner)
-                .find(|o| instance::is_gone(o)),
+            None => self.gone_owner(for_date).await?,
         };
         let job = match self
             .store
@@ -394,9 +444,7 @@ impl NightlyRunner {
             .await?
         {
             Claim::Claimed(job) => job,
-            Claim::AlreadySucceeded(job) => return Ok(RunOutcome::AlreadySucceeded(job)),
-            Claim::Busy(job) => return Ok(RunOutcome::Busy(job)),
-            Claim::Cancelled(job) => return Ok(RunOutcome::Cancelled(job)),
+            refused => return Ok(RunOutcome::refused(refused)),
         };
         tracing::info!(job_id = job.id, %for_date, trigger = trigger.as_str(), attempt = job.attempts, "nightly job started");
         let _heartbeat = Heartbeat::start(self.store.clone(), job.id, self.config.lease_s);
@@ -448,7 +496,14 @@ impl NightlyRunner {
         for (k, sat) in satellites.iter().enumerate() {
             let part = work.part(k as f64 / n_satellites as f64, 1.0 / n_satellites as f64);
             let result = match work.check() {
-                Ok(()) => self.run_satellite(job.id, sat, for_date, &part).await,
+                Ok(()) => match self.run_satellite(job.id, sat, for_date, &part).await {
+                    // Deleted meanwhile: its rows went with it, and it is not a failure.
+                    Err(SatelliteError::Store(StoreError::NotFound {
+                        entity: "satellite",
+                        key,
+                    })) if key == sat.name => Err(SatelliteError::Deleted),
+                    other => other,
+                },
                 Err(c) => Err(SatelliteError::Cancelled(c)),
             };
             if work.is_interrupted() {
@@ -482,10 +537,15 @@ impl NightlyRunner {
             let outcome = match result {
                 Ok(o) => o,
                 Err(e) => {
-                    tracing::warn!(job_id = job.id, satellite = %sat.name, error = %e, "nightly job: satellite failed");
+                    let deleted = matches!(e, SatelliteError::Deleted);
+                    if deleted {
+                        tracing::info!(job_id = job.id, satellite = %sat.name, "nightly job: satellite deleted while the job ran");
+                    } else {
+                        tracing::warn!(job_id = job.id, satellite = %sat.name, error = %e, "nightly job: satellite failed");
+                    }
                     SatelliteOutcome {
                         satellite: sat.name.clone(),
-                        status: "failed",
+                        status: if deleted { DELETED } else { "failed" },
                         error: Some(e.to_string()),
                         latest_record: None,
                         from: None,
@@ -532,7 +592,13 @@ impl NightlyRunner {
             .iter()
             .filter(|n| !all.iter().any(|o| name_of(o) == **n))
             .collect();
-        let status = if (!all.is_empty() && failed.len() == all.len()) || !not_run.is_empty() {
+        // A satellite deleted while the job ran is neither a success nor a failure.
+        let deleted = all
+            .iter()
+            .filter(|o| o.get("status").and_then(|s| s.as_str()) == Some(DELETED))
+            .count();
+        let counted = all.len() - deleted;
+        let status = if (counted > 0 && failed.len() == counted) || !not_run.is_empty() {
             JobStatus::Failed
         } else {
             JobStatus::Succeeded
@@ -542,7 +608,7 @@ impl NightlyRunner {
             problems.push(format!(
                 "{} of {} satellites failed: {}",
                 failed.len(),
-                all.len(),
+                counted,
                 failed.join("; ")
             ));
         }
@@ -561,8 +627,9 @@ impl NightlyRunner {
             "for_date": for_date,
             "model": self.config.model.as_str(),
             "satellites": all,
-            "succeeded": all.len() - failed.len(),
+            "succeeded": counted - failed.len(),
             "failed": failed.len(),
+            "deleted": deleted,
             "recovered_from": recovered_from,
         });
         let job = self
@@ -648,6 +715,9 @@ impl NightlyRunner {
         work: &Work,
     ) -> Result<SatelliteOutcome, SatelliteError> {
         work.report(0.0, &format!("{}: reading records", sat.name));
+        // The satellite's row as the job found it: a satellite deleted and created again
+        // under the same name while its runs are computed is another row.
+        let row_id = self.store.satellite_row_id(&sat.name).await?;
         let inputs = self.inputs(sat, for_date).await?;
         work.check()?;
         let choice = if self.config.model_by_track_record {
@@ -666,6 +736,13 @@ impl NightlyRunner {
             .compute_runs(sat, &inputs, kind, &work.part(0.02, 0.9))
             .await?;
         work.check()?;
+        // Deleted while its runs were computed: nothing of them is stored (a store call
+        // after a deletion between this look and it finds no satellite, the same outcome).
+        match self.store.satellite_row_id(&sat.name).await {
+            Ok(id) if id == row_id => {}
+            Ok(_) | Err(StoreError::NotFound { .. }) => return Err(SatelliteError::Deleted),
+            Err(e) => return Err(e.into()),
+        }
         work.report(0.92, &format!("{}: storing runs and products", sat.name));
         let daily = &runs[0].1;
         let forecast_rows: Vec<&PredictionRow> = daily

@@ -431,6 +431,50 @@ fn date_str(d: NaiveDate) -> String {
     d.format(DATE_FMT).to_string()
 }
 
+/// The `kind` job row of `for_date`, with whether its lease has expired.
+async fn date_row<'e, E>(
+    exec: E,
+    kind: &str,
+    for_date: NaiveDate,
+) -> StoreResult<Option<JobRowWithStaleness>>
+where
+    E: sqlx::Executor<'e, Database = sqlx::Sqlite>,
+{
+    let sql: &'static str = concat!(
+        "SELECT ",
+        job_columns!(),
+        ", (lease_until IS NULL OR lease_until < ",
+        now_ts!(),
+        ") AS expired FROM jobs WHERE kind = ? AND for_date = ?"
+    );
+    Ok(sqlx::query_as(sql)
+        .bind(kind.to_owned())
+        .bind(date_str(for_date))
+        .fetch_optional(exec)
+        .await?)
+}
+
+/// The one rule of a claim: whether the existing row of a date is left as it is for a
+/// caller asking with `force` (which found `gone_owner` gone, if any), and with which
+/// outcome; `None` when the caller may take it. A row is taken when it is queued or
+/// failed, when it succeeded or was cancelled and `force` is set, or when it is `running`
+/// and either its owner is `gone_owner` or its lease has expired and `force` is set.
+fn claim_refused(
+    row: JobRowWithStaleness,
+    force: bool,
+    gone_owner: Option<&str>,
+) -> StoreResult<Option<Claim>> {
+    let expired = row.expired;
+    let job = row.job.into_job()?;
+    let owner_gone = gone_owner.is_some() && job.owner.as_deref() == gone_owner;
+    Ok(match job.status {
+        JobStatus::Succeeded if !force => Some(Claim::AlreadySucceeded(job)),
+        JobStatus::Cancelled if !force => Some(Claim::Cancelled(job)),
+        JobStatus::Running if !(owner_gone || (expired && force)) => Some(Claim::Busy(job)),
+        _ => None,
+    })
+}
+
 impl Store {
     // ---------------------------------------------------------------- jobs
 
@@ -452,30 +496,10 @@ impl Store {
         gone_owner: Option<&str>,
     ) -> StoreResult<Claim> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
-        let sql: &'static str = concat!(
-            "SELECT ",
-            job_columns!(),
-            ", (lease_until IS NULL OR lease_until < ",
-            now_ts!(),
-            ") AS expired FROM jobs WHERE kind = ? AND for_date = ?"
-        );
-        let existing: Option<JobRowWithStaleness> = sqlx::query_as(sql)
-            .bind(kind.to_owned())
-            .bind(date_str(for_date))
-            .fetch_optional(&mut *tx)
-            .await?;
-        if let Some(row) = existing {
-            let expired = row.expired;
-            let job = row.job.into_job()?;
-            let owner_gone = gone_owner.is_some() && job.owner.as_deref() == gone_owner;
-            match job.status {
-                JobStatus::Succeeded if !force => return Ok(Claim::AlreadySucceeded(job)),
-                JobStatus::Cancelled if !force => return Ok(Claim::Cancelled(job)),
-                JobStatus::Running if !(owner_gone || (expired && force)) => {
-                    return Ok(Claim::Busy(job));
-                }
-                _ => {}
-            }
+        if let Some(row) = date_row(&mut *tx, kind, for_date).await?
+            && let Some(refused) = claim_refused(row, force, gone_owner)?
+        {
+            return Ok(refused);
         }
         let sql: &'static str = concat!(
             "INSERT INTO jobs (kind, for_date, status, trigger, attempts, started_at, heartbeat_at, owner, lease_until) \
@@ -503,6 +527,30 @@ impl Store {
         let job = row.into_job()?;
         tx.commit().await?;
         Ok(Claim::Claimed(job))
+    }
+
+    /// What [`Store::claim_job`] would answer now for the `kind` job of `for_date`,
+    /// without claiming or writing anything: the outcome that leaves the row as it is
+    /// (already succeeded, cancelled, busy), or `None` when the claim would take it. The
+    /// claim's own rule ([`claim_refused`]); the claim itself still decides, in its
+    /// transaction.
+    pub async fn claim_refusal(
+        &self,
+        kind: &str,
+        for_date: NaiveDate,
+        force: bool,
+        gone_owner: Option<&str>,
+    ) -> StoreResult<Option<Claim>> {
+        match date_row(&self.pool, kind, for_date).await? {
+            Some(row) => claim_refused(row, force, gone_owner),
+            None => Ok(None),
+        }
+    }
+
+    /// The row id of satellite `name` (a satellite deleted and created again under the
+    /// same name has another id); [`StoreError::NotFound`] when there is none.
+    pub async fn satellite_row_id(&self, name: &str) -> StoreResult<i64> {
+        satellite_id(&self.pool, name).await
     }
 
     /// Refreshes a running job's heartbeat and extends its lease by `lease_s` seconds

@@ -14,3 +14,4 @@ mod metrics;
 mod service;
 mod space_weather_csv;
 mod strict;
+mod work_jobs;

@@ -1363,3 +1363,200 @@ async fn force_takes_over_a_running_job_only_once_its_lease_expired() {
     );
     assert_eq!(job.lease_until, None);
 }
+
+/// Runs `runner`'s job for `date` on its own task and, once the first satellite's (SCD1's)
+/// runs are being computed, calls `meanwhile` (which deletes it); the job's row.
+async fn with_scd1_deleted_while_computing<F, Fut>(
+    runner: NightlyRunner,
+    date: chrono::NaiveDate,
+    meanwhile: F,
+) -> spinaxis::store::jobs::Job
+where
+    F: FnOnce() -> Fut,
+    Fut: std::future::Future<Output = ()>,
+{
+    let work = spinaxis::work::Work::new();
+    let watch = work.clone();
+    let job = tokio::spawn(async move { runner.run(date, Trigger::Api, false, &work).await });
+    // SCD1 comes first (by name): its part is the first half of the job's progress
+    while watch.progress().fraction <= 0.02 {
+        tokio::time::sleep(std::time::Duration::from_millis(5)).await;
+    }
+    meanwhile().await;
+    let reached = watch.progress().fraction;
+    assert!(
+        reached < 0.5,
+        "SCD1's part was over when it was deleted: {reached}"
+    );
+    ran(job.await.unwrap().unwrap())
+}
+
+/// The summary's outcome of `sat`.
+fn outcome_of<'a>(job: &'a spinaxis::store::jobs::Job, sat: &str) -> &'a serde_json::Value {
+    job.summary.as_ref().unwrap()["satellites"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|o| o["satellite"] == sat)
+        .unwrap_or_else(|| panic!("no outcome of {sat}: {:?}", job.summary))
+}
+
+/// A satellite deleted while the nightly job computes its runs is not a failure: its
+/// outcome says it was deleted, nothing is stored for it, and the job goes on and
+/// succeeds with the other satellite.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_satellite_deleted_while_the_nightly_job_runs_is_deleted_not_failed() {
+    let e = env().await;
+    let runner = e.runner_with(|c| c.model = spinaxis::model::ModelKind::Combined);
+    let store = e.store.clone();
+    let job = with_scd1_deleted_while_computing(runner, d("2002-03-13"), || async move {
+        store.delete_satellite("SCD1", true).await.unwrap();
+    })
+    .await;
+    assert_eq!(job.status, JobStatus::Succeeded, "{:?}", job.error);
+    assert_eq!(job.error, None);
+    let scd1 = outcome_of(&job, "SCD1");
+    assert_eq!(scd1["status"], spinaxis::jobs::runner::DELETED, "{scd1}");
+    assert_eq!(
+        scd1["error"],
+        spinaxis::jobs::runner::DELETED_REASON,
+        "{scd1}"
+    );
+    assert_eq!(outcome_of(&job, "SCD2")["status"], "succeeded");
+    let summary = job.summary.as_ref().unwrap();
+    assert_eq!(
+        (
+            &summary["succeeded"],
+            &summary["failed"],
+            &summary["deleted"]
+        ),
+        (
+            &serde_json::json!(1),
+            &serde_json::json!(0),
+            &serde_json::json!(1)
+        )
+    );
+    // SCD2's two runs only
+    assert_eq!(
+        e.store.count_rows(JobsTable::PredictionRuns).await.unwrap(),
+        2
+    );
+}
+
+/// A satellite deleted and created again under its name while the nightly job computes
+/// its runs gets nothing computed from the deleted one's records; a job whose only
+/// satellite was so deleted does not fail.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_satellite_created_again_while_the_nightly_job_runs_gets_none_of_its_runs() {
+    let e = env().await;
+    let mut scd2 = e.store.get_satellite("SCD2").await.unwrap();
+    scd2.active = false;
+    e.store.update_satellite("SCD2", &scd2).await.unwrap();
+    let scd1 = e.store.get_satellite("SCD1").await.unwrap();
+    let runner = e.runner_with(|c| c.model = spinaxis::model::ModelKind::Combined);
+    let store = e.store.clone();
+    let job = with_scd1_deleted_while_computing(runner, d("2002-03-13"), || async move {
+        store.delete_satellite("SCD1", true).await.unwrap();
+        store.create_satellite(&scd1).await.unwrap();
+    })
+    .await;
+    assert_eq!(job.status, JobStatus::Succeeded, "{:?}", job.error);
+    assert_eq!(
+        outcome_of(&job, "SCD1")["status"],
+        spinaxis::jobs::runner::DELETED
+    );
+    assert!(
+        e.store
+            .latest_run("SCD1", Mode::DailyUpdate)
+            .await
+            .unwrap()
+            .is_none()
+    );
+    assert_eq!(
+        e.store.count_rows(JobsTable::PredictionRuns).await.unwrap(),
+        0
+    );
+}
+
+/// What a run would answer without running is the claim's answer, and writes nothing:
+/// no row, a row running within a live lease (busy, forced or not), a lease expired
+/// (busy without force), already succeeded (unless forced), cancelled (unless forced).
+#[tokio::test]
+async fn a_runs_refusal_is_what_its_claim_would_answer() {
+    let e = env().await;
+    let runner = e.runner();
+    let kind = |r: Option<RunOutcome>| match r {
+        None => "runs",
+        Some(RunOutcome::Busy(_)) => "busy",
+        Some(RunOutcome::AlreadySucceeded(_)) => "already succeeded",
+        Some(RunOutcome::Cancelled(_)) => "cancelled",
+        Some(RunOutcome::Ran(_)) => "ran",
+    };
+    assert_eq!(
+        kind(runner.refusal(d("1993-09-01"), false).await.unwrap()),
+        "runs"
+    );
+    let claim = |day: &'static str, lease: Lease| {
+        let store = e.store.clone();
+        async move {
+            match store
+                .claim_job("nightly", d(day), "cli", false, &lease, None)
+                .await
+                .unwrap()
+            {
+                Claim::Claimed(job) => job,
+                other => panic!("{other:?}"),
+            }
+        }
+    };
+    claim("1993-09-02", other_host(3600)).await;
+    claim("1993-09-03", other_host(-1)).await;
+    let succeeded = claim("1993-09-04", other_host(3600)).await;
+    e.store
+        .finish_job(
+            succeeded.id,
+            JobStatus::Succeeded,
+            None,
+            &serde_json::json!({}),
+        )
+        .await
+        .unwrap();
+    let cancelled = claim("1993-09-05", other_host(3600)).await;
+    e.store
+        .finish_job(
+            cancelled.id,
+            JobStatus::Cancelled,
+            Some("cancelled"),
+            &serde_json::json!({}),
+        )
+        .await
+        .unwrap();
+    let before = e.counts().await;
+    for (day, unforced, forced) in [
+        ("1993-09-02", "busy", "busy"),
+        ("1993-09-03", "busy", "runs"),
+        ("1993-09-04", "already succeeded", "runs"),
+        ("1993-09-05", "cancelled", "runs"),
+    ] {
+        assert_eq!(
+            kind(runner.refusal(d(day), false).await.unwrap()),
+            unforced,
+            "{day}"
+        );
+        assert_eq!(
+            kind(runner.refusal(d(day), true).await.unwrap()),
+            forced,
+            "{day} forced"
+        );
+    }
+    assert_eq!(e.counts().await, before);
+    let attempts: Vec<i64> = e
+        .store
+        .list_jobs(10)
+        .await
+        .unwrap()
+        .iter()
+        .map(|j| j.attempts)
+        .collect();
+    assert_eq!(attempts, [1, 1, 1, 1]);
+}

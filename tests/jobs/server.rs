@@ -371,8 +371,9 @@ async fn a_nightly_job_killed_mid_run_is_recovered_at_once_by_the_restarted_serv
 }
 
 /// A second nightly run of a date whose job this very server is running is a 409
-/// `job_running` that says so and names the job to poll; before, it said the job ran
-/// "in another process", which sent an operator looking for a second server.
+/// `job_running`, answered at once, that says so and names the job to poll; before, it
+/// said the job ran "in another process", which sent an operator looking for a second
+/// server.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_second_nightly_run_of_a_running_date_says_this_server_runs_it() {
     let dir = tempfile::tempdir().unwrap();
@@ -393,17 +394,10 @@ async fn a_second_nightly_run_of_a_running_date_says_this_server_runs_it() {
     let run = json!({"date": "2002-03-13"});
     let (location, stored_id) = server.nightly_computing(&run).await;
 
-    let (mut status, second, mut answer) = server
+    // answered at once, before any job is made for it
+    let (status, _, answer) = server
         .send(reqwest::Method::POST, "/api/v1/jobs/nightly", Some(run))
         .await;
-    if status == StatusCode::ACCEPTED {
-        // it waited for a slot past the sync wait: its answer is its job's result
-        let second = second.unwrap();
-        server.poll(&second, 60.0, |j| j["state"] == "failed").await;
-        (status, _, answer) = server
-            .send(reqwest::Method::GET, &format!("{second}/result"), None)
-            .await;
-    }
     assert_eq!(status, StatusCode::CONFLICT, "{answer}");
     assert_eq!(answer["error"]["code"], "job_running", "{answer}");
     let message = answer["error"]["message"].as_str().unwrap_or("");
