@@ -301,6 +301,9 @@ pub async fn post_prediction(
             "forecast is an evaluation mode (GET …/evaluation?mode=forecast); a run is daily_update or no_update",
         ));
     }
+    // The satellite's row as its inputs are read: the run is stored into that row only,
+    // never into a satellite deleted and created again under the name meanwhile.
+    let satellite_row = state.store.satellite_row_id(&name).await?;
     let satellite = state.store.get_satellite(&name).await?;
     let crate::store::RunRecords {
         records,
@@ -368,17 +371,27 @@ pub async fn post_prediction(
             // Cancelled while the last prediction ended: nothing is stored.
             cancel.check().map_err(|_| cancelled_error())?;
             run.metadata.record_element_sets(&element_sets);
-            let stored = store_run(&state, name, req, model, parameters, horizon_days, run).await?;
+            let stored = store_run(
+                &state,
+                (name, satellite_row),
+                req,
+                model,
+                parameters,
+                horizon_days,
+                run,
+            )
+            .await?;
             JobOutput::json(StatusCode::CREATED, &stored)
         },
     )
     .await
 }
 
-/// Stores a finished run and returns it as the API shows it.
+/// Stores a finished run into the satellite's row as its inputs were read (404 when the
+/// name now names another row) and returns it as the API shows it.
 async fn store_run(
     state: &AppState,
-    name: String,
+    (name, satellite_row): (String, i64),
     req: PredictionRequest,
     model: ModelKind,
     parameters: serde_json::Value,
@@ -387,6 +400,7 @@ async fn store_run(
 ) -> ApiResult<RunDto> {
     let new_run = NewRun {
         satellite: name.clone(),
+        satellite_row: Some(satellite_row),
         mode: req.mode,
         model: model.as_str().to_owned(),
         parameters,

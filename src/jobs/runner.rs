@@ -715,9 +715,6 @@ impl NightlyRunner {
         work: &Work,
     ) -> Result<SatelliteOutcome, SatelliteError> {
         work.report(0.0, &format!("{}: reading records", sat.name));
-        // The satellite's row as the job found it: a satellite deleted and created again
-        // under the same name while its runs are computed is another row.
-        let row_id = self.store.satellite_row_id(&sat.name).await?;
         let inputs = self.inputs(sat, for_date).await?;
         work.check()?;
         let choice = if self.config.model_by_track_record {
@@ -736,10 +733,11 @@ impl NightlyRunner {
             .compute_runs(sat, &inputs, kind, &work.part(0.02, 0.9))
             .await?;
         work.check()?;
-        // Deleted while its runs were computed: nothing of them is stored (a store call
-        // after a deletion between this look and it finds no satellite, the same outcome).
+        // Deleted while its runs were computed: nothing of them is stored. Between this
+        // look and the store, the store itself refuses a run for another row of the name
+        // (`NewRun::satellite_row`) or finds no satellite: the same outcome.
         match self.store.satellite_row_id(&sat.name).await {
-            Ok(id) if id == row_id => {}
+            Ok(id) if id == inputs.satellite_row => {}
             Ok(_) | Err(StoreError::NotFound { .. }) => return Err(SatelliteError::Deleted),
             Err(e) => return Err(e.into()),
         }
@@ -786,6 +784,9 @@ impl NightlyRunner {
         sat: &Satellite,
         for_date: NaiveDate,
     ) -> Result<SatelliteInputs, SatelliteError> {
+        // The satellite's row as the job found it: a satellite deleted and created again
+        // under the same name while its runs are computed is another row.
+        let satellite_row = self.store.satellite_row_id(&sat.name).await?;
         let crate::store::RunRecords {
             records,
             element_sets,
@@ -821,6 +822,7 @@ impl NightlyRunner {
             (weather, Vec::new())
         };
         Ok(SatelliteInputs {
+            satellite_row,
             records,
             element_sets,
             weather_alerts,
@@ -925,6 +927,7 @@ impl NightlyRunner {
         for (mode, run) in runs {
             let new_run = NewRun {
                 satellite: sat.name.clone(),
+                satellite_row: Some(inputs.satellite_row),
                 mode: *mode,
                 model: kind.as_str().to_owned(),
                 parameters: serde_json::json!({
@@ -1093,6 +1096,8 @@ impl NightlyRunner {
 
 /// What one satellite's part of a job reads before computing.
 struct SatelliteInputs {
+    /// The satellite's row id as the inputs were read (the runs are stored into it only).
+    satellite_row: i64,
     /// Every record up to the job's date.
     records: Vec<DailyRecord>,
     /// Which element set gave the elements of each record that had none.

@@ -42,6 +42,11 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[
         "work_jobs",
         include_str!("../../migrations/0007_work_jobs.sql"),
     ),
+    (
+        8,
+        "satellite_ids",
+        include_str!("../../migrations/0008_satellite_ids.sql"),
+    ),
 ];
 
 /// First line of a migration that sqlx must not wrap in a transaction (one that changes

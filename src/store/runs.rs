@@ -14,6 +14,12 @@ use super::{
 pub struct NewRun {
     /// The satellite's name.
     pub satellite: String,
+    /// The satellite's row as the run's inputs were read ([`Store::satellite_row_id`]):
+    /// the run is refused ([`StoreError::NotFound`]) when the name now names another row
+    /// (the satellite was deleted and created again while the run was computed), so that
+    /// no run computed from a deleted satellite's records lands in a new one. `None`
+    /// stores into whatever satellite holds the name.
+    pub satellite_row: Option<i64>,
     /// The prediction mode.
     pub mode: Mode,
     /// The model variant, e.g. "seed001".
@@ -198,6 +204,12 @@ impl Store {
     pub async fn insert_run(&self, run: &NewRun) -> StoreResult<i64> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         let sat = satellite_id(&mut *tx, &run.satellite).await?;
+        if run.satellite_row.is_some_and(|row| row != sat) {
+            return Err(StoreError::NotFound {
+                entity: "satellite",
+                key: run.satellite.clone(),
+            });
+        }
         let id: i64 = sqlx::query_scalar(
             "INSERT INTO prediction_runs (satellite_id, mode, model, parameters, from_date, to_date, \
              horizon_days, status, summary, metadata) VALUES (?, ?, ?, ?, ?, ?, ?, 'succeeded', ?, ?) \

@@ -96,13 +96,17 @@ pub(super) async fn insert_satellite_row<'e, E>(exec: E, s: &Satellite) -> Resul
 where
     E: sqlx::Executor<'e, Database = sqlx::Sqlite>,
 {
+    // The next id never given to a satellite (migrations/0008_satellite_ids.sql), so that
+    // a satellite created again under a deleted one's name is another row.
     let query = sqlx::query(
-        "INSERT INTO satellites (name, norad_id, inertia_x_kg_m2, inertia_y_kg_m2, inertia_z_kg_m2, \
+        "INSERT INTO satellites (id, name, norad_id, inertia_x_kg_m2, inertia_y_kg_m2, inertia_z_kg_m2, \
          mass_kg, static_margin_x_m, static_margin_y_m, static_margin_z_m, cross_section_m2, \
          drag_coefficient, eddy_coefficient_m4_ohm, sun_aspect_min_deg, sun_aspect_max_deg, \
          pointing_tolerance_deg, spin_rate_tolerance_rpm, ref_a_m, ref_e, ref_i_deg, ref_raan_deg, \
          ref_argp_deg, ref_mean_anomaly_deg, reference_epoch_utc, active) \
-         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+         VALUES ((SELECT MAX(last_id, (SELECT COALESCE(MAX(id), 0) FROM satellites)) + 1 \
+         FROM satellite_ids WHERE singleton = 1), \
+         ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
     )
     .bind(s.name.clone());
     bind_satellite_parameters(query, s).execute(exec).await?;

@@ -175,3 +175,57 @@ async fn finishing_a_work_job_keeps_only_the_newest_finished() {
         Err(StoreError::NotFound { .. })
     ));
 }
+
+/// A run carries the satellite's row as its inputs were read: once the satellite has been
+/// deleted and created again under its name, the run is refused (the satellite is "not
+/// found") and nothing is stored into the new one; for the same row it is stored.
+#[tokio::test]
+async fn a_run_is_stored_only_into_the_satellite_row_it_was_computed_for() {
+    let (_dir, store) = store_with_scd1().await;
+    let run = |satellite_row| runs::NewRun {
+        satellite: "SCD1".into(),
+        satellite_row: Some(satellite_row),
+        mode: crate::predict::Mode::DailyUpdate,
+        model: "persistence".into(),
+        parameters: serde_json::json!({}),
+        from_date: None,
+        to_date: None,
+        horizon_days: 0,
+        summary: serde_json::json!({}),
+        metadata: serde_json::json!({}),
+        rows: Vec::new(),
+    };
+    let first = store.satellite_row_id("SCD1").await.unwrap();
+    store.insert_run(&run(first)).await.unwrap();
+    let sat = store.get_satellite("SCD1").await.unwrap();
+    store.delete_satellite("SCD1", true).await.unwrap();
+    store.create_satellite(&sat).await.unwrap();
+    let second = store.satellite_row_id("SCD1").await.unwrap();
+    assert_ne!(first, second, "a satellite created again is another row");
+    let refused = store.insert_run(&run(first)).await;
+    assert!(
+        matches!(
+            refused,
+            Err(StoreError::NotFound {
+                entity: "satellite",
+                ..
+            })
+        ),
+        "{refused:?}"
+    );
+    assert_eq!(
+        store
+            .count_rows(jobs::JobsTable::PredictionRuns)
+            .await
+            .unwrap(),
+        0
+    );
+    store.insert_run(&run(second)).await.unwrap();
+    assert_eq!(
+        store
+            .count_rows(jobs::JobsTable::PredictionRuns)
+            .await
+            .unwrap(),
+        1
+    );
+}
