@@ -1532,20 +1532,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let store = store(&dir).await;
         let jobs = runner(&store, "aaaa");
-        let response = jobs
-            .run(
-                "evaluation",
-                Some("SCD1".into()),
-                false,
-                |work| async move {
-                    cancelled(&work).await;
-                    Err(cancelled_error())
-                },
-            )
-            .await
-            .unwrap();
-        assert_eq!(response.status(), StatusCode::ACCEPTED);
-        let id = id_of(&response);
+        let id = computing_job(&jobs, "SCD1").await;
         jobs.interrupt_all();
         // What a shutdown waits for before the store closes: the end is stored by then.
         assert!(
