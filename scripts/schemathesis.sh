@@ -30,7 +30,8 @@ else
         python3 -m venv "$venv"
         "$venv/bin/python" -m pip install --quiet "schemathesis==$VERSION"
     fi
-    st="$venv/bin/schemathesis"
+    # Absolute: the runs below start from inside a temporary folder.
+    st="$(cd "$venv/bin" && pwd)/schemathesis"
 fi
 "$st" --version >/dev/null || {
     echo "cannot install the PyPI package schemathesis==$VERSION" >&2
