@@ -733,14 +733,10 @@ impl NightlyRunner {
             .compute_runs(sat, &inputs, kind, &work.part(0.02, 0.9))
             .await?;
         work.check()?;
-        // Deleted while its runs were computed: nothing of them is stored. Between this
-        // look and the store, the store itself refuses a run for another row of the name
-        // (`NewRun::satellite_row`) or finds no satellite: the same outcome.
-        match self.store.satellite_row_id(&sat.name).await {
-            Ok(id) if id == inputs.satellite_row => {}
-            Ok(_) | Err(StoreError::NotFound { .. }) => return Err(SatelliteError::Deleted),
-            Err(e) => return Err(e.into()),
-        }
+        // Deleted (or deleted and created again) while its runs were computed: the store
+        // finds no satellite, or refuses a run for another row of the name
+        // (`NewRun::satellite_row`), so nothing of them is stored and the outcome is
+        // `deleted` (see `run_with_note`).
         work.report(0.92, &format!("{}: storing runs and products", sat.name));
         let daily = &runs[0].1;
         let forecast_rows: Vec<&PredictionRow> = daily

@@ -547,12 +547,6 @@ impl Store {
         }
     }
 
-    /// The row id of satellite `name` (a satellite deleted and created again under the
-    /// same name has another id); [`StoreError::NotFound`] when there is none.
-    pub async fn satellite_row_id(&self, name: &str) -> StoreResult<i64> {
-        satellite_id(&self.pool, name).await
-    }
-
     /// Refreshes a running job's heartbeat and extends its lease by `lease_s` seconds
     /// from now.
     pub async fn heartbeat_job(&self, id: i64, lease_s: i64) -> StoreResult<()> {

@@ -167,6 +167,13 @@ impl Store {
         .into_domain()
     }
 
+    /// The row id of satellite `name`: a satellite deleted and created again under the
+    /// same name has another id, never one given before (migration 0008);
+    /// [`StoreError::NotFound`] when there is none.
+    pub async fn satellite_row_id(&self, name: &str) -> StoreResult<i64> {
+        satellite_id(&self.pool, name).await
+    }
+
     /// Adds a satellite; [`StoreError::Conflict`] when the name is taken.
     pub async fn create_satellite(&self, s: &Satellite) -> StoreResult<()> {
         insert_satellite_row(&self.pool, s).await.map_err(|e| {
