@@ -67,9 +67,9 @@ use crate::predict::{self, Mode, PredictError, PredictOptions, PredictionRow, Pr
 use crate::products::acm::{CovarianceSample, write_acm};
 use crate::products::files::{ProductFileError, write_product_files};
 use crate::products::{ForecastSample, ProductError, ProductMeta, aem::write_aem, csv::write_csv};
-use crate::rules::alerts::{AlertKind, DayView, constraint_alerts, data_alerts};
-use crate::rules::scoring::{ForecastPoint, score_forecasts};
-use crate::store::jobs::{AlertSync, Claim, Job, JobStatus, Lease};
+use crate::rules::alerts::{AlertCandidate, AlertKind, DayView, constraint_alerts, data_alerts};
+use crate::rules::scoring::{ForecastPoint, ForecastScore, score_forecasts};
+use crate::store::jobs::{AlertSync, Claim, Job, JobStatus, Lease, NewProduct, NightlyOutputs};
 use crate::store::{NewRun, Store, StoreError};
 use crate::work::{Cancelled, Work};
 
@@ -747,16 +747,34 @@ impl NightlyRunner {
         if forecast_rows.is_empty() {
             return Err(SatelliteError::NoForecast);
         }
-        let (run_ids, forecast_points) = self
-            .store_runs(job_id, sat, for_date, &inputs, &runs, kind)
+        let (new_runs, points) = self.new_runs(job_id, sat, for_date, &inputs, &runs, kind);
+        let scores = self.earlier_scores(sat, &inputs).await?;
+        let alerts = alert_candidates(sat, for_date, &inputs, daily);
+        let products = self.products(sat, for_date, inputs.latest, &forecast_rows, kind)?;
+        // Everything of the satellite's attempt in one transaction: a failure (a busy
+        // store past its retries, the satellite deleted) leaves nothing half-written.
+        let outputs = NightlyOutputs {
+            job_id,
+            satellite: &sat.name,
+            satellite_row: inputs.satellite_row,
+            runs: &new_runs,
+            forecast_points: &points,
+            scores: &scores,
+            alerts: &alerts,
+            evaluated_alerts: &AlertKind::ALL,
+            data_window_start: inputs.from,
+            products: &products,
+        };
+        let stored =
+            crate::store::sqlite_error::retry_when_busy("a satellite's nightly outputs", || {
+                self.store.store_nightly_outputs(&outputs)
+            })
             .await?;
-        let new_scores = self.score_earlier_forecasts(job_id, sat, &inputs).await?;
-        let alerts = self
-            .raise_alerts(job_id, sat, for_date, &inputs, daily)
-            .await?;
-        let products = self
-            .write_products(job_id, sat, for_date, inputs.latest, &forecast_rows, kind)
-            .await?;
+        let run_ids = new_runs
+            .iter()
+            .map(|r| r.mode.stored_name().to_owned())
+            .zip(stored.run_ids)
+            .collect();
         work.set_fraction(1.0);
         Ok(SatelliteOutcome {
             satellite: sat.name.clone(),
@@ -765,10 +783,13 @@ impl NightlyRunner {
             latest_record: Some(inputs.latest),
             from: Some(inputs.from),
             run_ids,
-            forecast_points,
-            new_scores,
-            alerts,
-            products,
+            forecast_points: points.len(),
+            new_scores: stored.new_scores,
+            alerts: stored.alerts,
+            products: products
+                .into_iter()
+                .map(|p| p.path.unwrap_or(p.file_name))
+                .collect(),
             model: Some(kind),
             model_choice: Some(choice),
         })
@@ -904,9 +925,9 @@ impl NightlyRunner {
         Ok(runs)
     }
 
-    /// Stores the runs (replacing an earlier attempt's) and keeps their forecast days for
-    /// later scoring. Returns the run ids by mode and the number of forecast points.
-    async fn store_runs(
+    /// The runs to store for the satellite, by mode, and their forecast days (with their
+    /// predicted θ') kept for later scoring.
+    fn new_runs(
         &self,
         job_id: i64,
         sat: &Satellite,
@@ -914,14 +935,13 @@ impl NightlyRunner {
         inputs: &SatelliteInputs,
         runs: &[(Mode, PredictionRun)],
         kind: ModelKind,
-    ) -> Result<(Vec<(String, i64)>, usize), SatelliteError> {
+    ) -> (Vec<NewRun>, Vec<(ForecastPoint, f64)>) {
         let cfg = &self.config;
         let (from, latest) = (inputs.from, inputs.latest);
-        self.store.delete_job_runs(job_id, &sat.name).await?;
-        let mut run_ids = Vec::new();
+        let mut new_runs = Vec::with_capacity(runs.len());
         let mut points: Vec<(ForecastPoint, f64)> = Vec::new();
         for (mode, run) in runs {
-            let new_run = NewRun {
+            new_runs.push(NewRun {
                 satellite: sat.name.clone(),
                 satellite_row: Some(inputs.satellite_row),
                 mode: *mode,
@@ -943,12 +963,7 @@ impl NightlyRunner {
                 summary: serde_json::to_value(&run.summary).unwrap_or_default(),
                 metadata: serde_json::to_value(&run.metadata).unwrap_or_default(),
                 rows: run.rows.clone(),
-            };
-            let id = self.store.insert_run(&new_run).await?;
-            self.store
-                .link_job_run(job_id, &sat.name, *mode, id)
-                .await?;
-            run_ids.push((mode.stored_name().to_owned(), id));
+            });
             points.extend(run.rows.iter().filter(|r| r.date > latest).map(|r| {
                 (
                     ForecastPoint {
@@ -963,19 +978,16 @@ impl NightlyRunner {
                 )
             }));
         }
-        self.store
-            .put_forecast_points(&sat.name, job_id, &points)
-            .await?;
-        Ok((run_ids, points.len()))
+        (new_runs, points)
     }
 
-    /// Scores earlier forecasts whose targets now have records; returns the new scores.
-    async fn score_earlier_forecasts(
+    /// Scores of the earlier forecasts whose targets (up to the latest record) now have
+    /// records.
+    async fn earlier_scores(
         &self,
-        job_id: i64,
         sat: &Satellite,
         inputs: &SatelliteInputs,
-    ) -> Result<u64, SatelliteError> {
+    ) -> Result<Vec<ForecastScore>, SatelliteError> {
         let score_from = inputs
             .history_start
             .checked_sub_days(Days::new(u64::from(self.config.horizon_days)))
@@ -984,40 +996,20 @@ impl NightlyRunner {
             .store
             .forecast_points(&sat.name, score_from, inputs.latest)
             .await?;
-        let scores = score_forecasts(&earlier, &inputs.records);
-        Ok(self.store.put_scores(&sat.name, job_id, &scores).await?)
+        Ok(score_forecasts(&earlier, &inputs.records))
     }
 
-    /// Raises, updates and resolves the constraint and data alerts of the daily run.
-    async fn raise_alerts(
+    /// The forecast products (CCSDS AEM, CSV and, when every forecast day carries an axis
+    /// covariance, the CCSDS ACM), written to files when a products directory is
+    /// configured; the store keeps them with the job's other outputs.
+    fn products(
         &self,
-        job_id: i64,
-        sat: &Satellite,
-        for_date: NaiveDate,
-        inputs: &SatelliteInputs,
-        daily: &PredictionRun,
-    ) -> Result<AlertSync, SatelliteError> {
-        let views: Vec<DayView> = daily.rows.iter().map(day_view).collect();
-        let mut candidates = constraint_alerts(sat, &views);
-        candidates.extend(data_alerts(sat, &inputs.window, &views, for_date));
-        candidates.extend(inputs.weather_alerts.iter().cloned());
-        Ok(self
-            .store
-            .sync_alerts(&sat.name, job_id, &candidates, &AlertKind::ALL, inputs.from)
-            .await?)
-    }
-
-    /// Writes the forecast products (CCSDS AEM and CSV), to files when configured and to
-    /// the store; returns their paths (or names).
-    async fn write_products(
-        &self,
-        job_id: i64,
         sat: &Satellite,
         for_date: NaiveDate,
         latest: NaiveDate,
         forecast_rows: &[&PredictionRow],
         kind: ModelKind,
-    ) -> Result<Vec<String>, SatelliteError> {
+    ) -> Result<Vec<NewProduct>, SatelliteError> {
         let cfg = &self.config;
         let samples: Vec<ForecastSample> = forecast_rows
             .iter()
@@ -1046,10 +1038,10 @@ impl NightlyRunner {
                 samples.len()
             )],
         };
-        let aem = write_aem(&meta, &samples)?;
-        let csv = write_csv(&meta, &samples)?;
-        let mut texts = vec![("aem", aem), ("csv", csv)];
-        // The axis covariance as a CCSDS ACM, when every forecast day carries one.
+        let mut texts = vec![
+            ("aem", write_aem(&meta, &samples)?),
+            ("csv", write_csv(&meta, &samples)?),
+        ];
         let covariances: Option<Vec<CovarianceSample>> = forecast_rows
             .iter()
             .map(|r| {
@@ -1062,32 +1054,42 @@ impl NightlyRunner {
         if let Some(cov) = covariances {
             texts.push(("acm", write_acm(&meta, &cov)?));
         }
-        let mut products = Vec::new();
-        for (format, text) in &texts {
-            let format = *format;
+        let mut products = Vec::with_capacity(texts.len());
+        for (format, content) in texts {
             let file_name = format!("{}_{}.{format}", sat.name, for_date);
             let path = match &cfg.products_dir {
-                Some(dir) => Some(write_product_files(
-                    dir, &sat.name, &file_name, format, text,
-                )?),
+                Some(dir) => Some(
+                    write_product_files(dir, &sat.name, &file_name, format, &content)?
+                        .display()
+                        .to_string(),
+                ),
                 None => None,
             };
-            let path_text = path.as_ref().map(|p| p.display().to_string());
-            self.store
-                .put_product(
-                    &sat.name,
-                    job_id,
-                    for_date,
-                    format,
-                    &file_name,
-                    path_text.as_deref(),
-                    text,
-                )
-                .await?;
-            products.push(path_text.unwrap_or(file_name));
+            products.push(NewProduct {
+                for_date,
+                format: format.to_owned(),
+                file_name,
+                path,
+                content,
+            });
         }
         Ok(products)
     }
+}
+
+/// The constraint and data alerts of the satellite's daily run, with the days its model
+/// needed space weather that the table lacks.
+fn alert_candidates(
+    sat: &Satellite,
+    for_date: NaiveDate,
+    inputs: &SatelliteInputs,
+    daily: &PredictionRun,
+) -> Vec<AlertCandidate> {
+    let views: Vec<DayView> = daily.rows.iter().map(day_view).collect();
+    let mut candidates = constraint_alerts(sat, &views);
+    candidates.extend(data_alerts(sat, &inputs.window, &views, for_date));
+    candidates.extend(inputs.weather_alerts.iter().cloned());
+    candidates
 }
 
 /// What one satellite's part of a job reads before computing.

@@ -6,6 +6,7 @@ use chrono::NaiveDate;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 
+use super::runs::{NewRun, insert_run_rows, satellite_row_as_read};
 use super::{DATE_FMT, Store, StoreError, StoreResult, parse_date, satellite_id};
 use crate::rules::alerts::{AlertCandidate, AlertKind};
 use crate::rules::scoring::{ForecastPoint, ForecastScore};
@@ -193,7 +194,7 @@ pub struct Alert {
     pub active: bool,
 }
 
-/// What [`Store::sync_alerts`] did.
+/// What the sync of a satellite's open alerts with a job's findings did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
 pub struct AlertSync {
     /// New alerts.
@@ -223,6 +224,58 @@ pub struct Product {
     pub sha256: String,
     /// When it was stored (UTC).
     pub created_at: String,
+}
+
+/// A forecast product to store with a nightly job's outputs.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NewProduct {
+    /// The job's date.
+    pub for_date: NaiveDate,
+    /// `aem`, `csv` or `acm`.
+    pub format: String,
+    /// File name, e.g. `SCD1_2026-09-01.aem`.
+    pub file_name: String,
+    /// Where it was written, if anywhere.
+    pub path: Option<String>,
+    /// The text.
+    pub content: String,
+}
+
+/// One satellite's outputs of a nightly job's attempt ([`Store::store_nightly_outputs`]).
+#[derive(Debug, Clone, Copy)]
+pub struct NightlyOutputs<'a> {
+    /// The job.
+    pub job_id: i64,
+    /// The satellite's name.
+    pub satellite: &'a str,
+    /// The satellite's row as the job read its inputs ([`Store::satellite_row_id`]).
+    pub satellite_row: i64,
+    /// The runs (one per mode), replacing what an earlier attempt of the job stored.
+    pub runs: &'a [NewRun],
+    /// The forecast points (with their predicted θ') kept for later scoring.
+    pub forecast_points: &'a [(ForecastPoint, f64)],
+    /// Scores of earlier forecasts whose targets now have records.
+    pub scores: &'a [ForecastScore],
+    /// The alerts the job found.
+    pub alerts: &'a [AlertCandidate],
+    /// The kinds of alert the job evaluated (open ones of these it no longer finds are
+    /// resolved).
+    pub evaluated_alerts: &'a [AlertKind],
+    /// The first date the job's data alerts looked at.
+    pub data_window_start: NaiveDate,
+    /// The forecast products.
+    pub products: &'a [NewProduct],
+}
+
+/// What [`Store::store_nightly_outputs`] stored.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NightlyStored {
+    /// The stored runs' ids, in the order of [`NightlyOutputs::runs`].
+    pub run_ids: Vec<i64>,
+    /// How many of the scores were new (not a forecast day scored before).
+    pub new_scores: u64,
+    /// What the alerts' sync did.
+    pub alerts: AlertSync,
 }
 
 /// A `jobs` row as stored (the columns of `job_columns!`).
@@ -666,77 +719,52 @@ impl Store {
         rows.into_iter().map(JobRow::into_job).collect()
     }
 
-    /// Deletes the prediction runs an earlier attempt of `job_id` stored for `satellite`
-    /// (their rows go with them); returns how many.
-    pub async fn delete_job_runs(&self, job_id: i64, satellite: &str) -> StoreResult<u64> {
-        let sat = satellite_id(&self.pool, satellite).await?;
-        let result = sqlx::query(
-            "DELETE FROM prediction_runs WHERE id IN (SELECT run_id FROM job_runs WHERE job_id = ? AND satellite_id = ?)",
-        )
-        .bind(job_id)
-        .bind(sat)
-        .execute(&self.pool)
-        .await?;
-        self.runs_changed();
-        Ok(result.rows_affected())
-    }
-
-    /// Notes that `job_id` stored run `run_id` for `satellite` in `mode`.
-    pub async fn link_job_run(
-        &self,
-        job_id: i64,
-        satellite: &str,
-        mode: crate::predict::Mode,
-        run_id: i64,
-    ) -> StoreResult<()> {
-        let sat = satellite_id(&self.pool, satellite).await?;
-        sqlx::query(
-            "INSERT INTO job_runs (job_id, satellite_id, run_id, mode) VALUES (?, ?, ?, ?) \
-             ON CONFLICT (job_id, satellite_id, mode) DO UPDATE SET run_id = excluded.run_id",
-        )
-        .bind(job_id)
-        .bind(sat)
-        .bind(run_id)
-        .bind(mode.stored_name())
-        .execute(&self.pool)
-        .await?;
-        Ok(())
-    }
-
     // ---------------------------------------------------------------- forecasts, scores
 
-    /// Stores forecast points (with their predicted θ'), replacing any with the same
-    /// satellite, mode, base and target dates.
-    pub async fn put_forecast_points(
+    // ---------------------------------------------------------------- a job's outputs
+
+    /// Stores one satellite's outputs of a nightly job's attempt in one transaction, all
+    /// or nothing: the runs an earlier attempt of the job stored for the satellite are
+    /// replaced by `runs` (each linked to the job), the forecast points and scores are
+    /// upserted, the open alerts are brought in line with `alerts` (see
+    /// [`NightlyOutputs::evaluated_alerts`]), and the products are upserted. Refused with
+    /// [`StoreError::NotFound`] (satellite) when the name no longer names the row the job
+    /// read its inputs from (deleted, or deleted and created again), so that nothing
+    /// computed from a deleted satellite's records lands in another one.
+    pub async fn store_nightly_outputs(
         &self,
-        satellite: &str,
-        job_id: i64,
-        points: &[(ForecastPoint, f64)],
-    ) -> StoreResult<()> {
-        let sat = satellite_id(&self.pool, satellite).await?;
+        out: &NightlyOutputs<'_>,
+    ) -> StoreResult<NightlyStored> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
-        for (p, sun_aspect_deg) in points {
-            sqlx::query(
-                "INSERT INTO forecast_points (satellite_id, mode, base_date, target_date, alpha_deg, delta_deg, w_rpm, \
-                 sun_aspect_deg, job_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?) \
-                 ON CONFLICT (satellite_id, mode, base_date, target_date) DO UPDATE SET alpha_deg = excluded.alpha_deg, \
-                 delta_deg = excluded.delta_deg, w_rpm = excluded.w_rpm, sun_aspect_deg = excluded.sun_aspect_deg, \
-                 job_id = excluded.job_id",
-            )
-            .bind(sat)
-            .bind(p.mode.clone())
-            .bind(date_str(p.base_date))
-            .bind(date_str(p.target_date))
-            .bind(p.alpha_deg)
-            .bind(p.delta_deg)
-            .bind(p.w_rpm)
-            .bind(*sun_aspect_deg)
-            .bind(job_id)
-            .execute(&mut *tx)
-            .await?;
+        let sat = satellite_row_as_read(&mut tx, out.satellite, Some(out.satellite_row)).await?;
+        delete_job_runs_in(&mut tx, out.job_id, sat).await?;
+        let mut run_ids = Vec::with_capacity(out.runs.len());
+        for run in out.runs {
+            let id = insert_run_rows(&mut tx, sat, run).await?;
+            link_job_run_in(&mut tx, out.job_id, sat, run.mode, id).await?;
+            run_ids.push(id);
+        }
+        put_forecast_points_in(&mut tx, sat, out.job_id, out.forecast_points).await?;
+        let new_scores = put_scores_in(&mut tx, sat, out.job_id, out.scores).await?;
+        let alerts = sync_alerts_in(
+            &mut tx,
+            sat,
+            out.job_id,
+            out.alerts,
+            out.evaluated_alerts,
+            out.data_window_start,
+        )
+        .await?;
+        for product in out.products {
+            put_product_in(&mut tx, sat, out.job_id, product).await?;
         }
         tx.commit().await?;
-        Ok(())
+        self.runs_changed();
+        Ok(NightlyStored {
+            run_ids,
+            new_scores,
+            alerts,
+        })
     }
 
     /// Forecast points of `satellite` whose target is in [`from`, `to`].
@@ -759,54 +787,6 @@ impl Store {
         rows.into_iter().map(ForecastPointRow::into_point).collect()
     }
 
-    /// Stores scores, replacing earlier scores of the same forecast day (a record that was
-    /// corrected is scored again); returns how many were new.
-    pub async fn put_scores(
-        &self,
-        satellite: &str,
-        job_id: i64,
-        scores: &[ForecastScore],
-    ) -> StoreResult<u64> {
-        let sat = satellite_id(&self.pool, satellite).await?;
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
-        let mut new = 0;
-        for s in scores {
-            let existed: i64 = sqlx::query_scalar(
-                "SELECT COUNT(*) FROM forecast_scores WHERE satellite_id = ? AND mode = ? AND base_date = ? AND target_date = ?",
-            )
-            .bind(sat)
-            .bind(s.mode.clone())
-            .bind(date_str(s.base_date))
-            .bind(date_str(s.target_date))
-            .fetch_one(&mut *tx)
-            .await?;
-            if existed == 0 {
-                new += 1;
-            }
-            sqlx::query(
-                "INSERT INTO forecast_scores (satellite_id, mode, base_date, target_date, lead_days, pointing_error_deg, \
-                 d_alpha_deg, d_delta_deg, d_w_rpm, job_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?) \
-                 ON CONFLICT (satellite_id, mode, base_date, target_date) DO UPDATE SET lead_days = excluded.lead_days, \
-                 pointing_error_deg = excluded.pointing_error_deg, d_alpha_deg = excluded.d_alpha_deg, \
-                 d_delta_deg = excluded.d_delta_deg, d_w_rpm = excluded.d_w_rpm, job_id = excluded.job_id",
-            )
-            .bind(sat)
-            .bind(s.mode.clone())
-            .bind(date_str(s.base_date))
-            .bind(date_str(s.target_date))
-            .bind(s.lead_days)
-            .bind(s.pointing_error_deg)
-            .bind(s.d_alpha_deg)
-            .bind(s.d_delta_deg)
-            .bind(s.d_w_rpm)
-            .bind(job_id)
-            .execute(&mut *tx)
-            .await?;
-        }
-        tx.commit().await?;
-        Ok(new)
-    }
-
     /// Every score of a satellite.
     pub async fn scores(&self, satellite: &str) -> StoreResult<Vec<ForecastScore>> {
         let sat = satellite_id(&self.pool, satellite).await?;
@@ -821,100 +801,6 @@ impl Store {
     }
 
     // ---------------------------------------------------------------- alerts
-
-    /// Brings a satellite's open alerts in line with what a job found, in one
-    /// transaction: a candidate matching an open alert (same kind and key) updates it, a
-    /// new one is inserted, and an open alert of the evaluated kinds that the job no
-    /// longer finds is resolved — for data kinds only when its first date is on or after
-    /// `data_window_start` (older data alerts were outside what the job looked at).
-    pub async fn sync_alerts(
-        &self,
-        satellite: &str,
-        job_id: i64,
-        candidates: &[AlertCandidate],
-        evaluated: &[AlertKind],
-        data_window_start: NaiveDate,
-    ) -> StoreResult<AlertSync> {
-        let sat = satellite_id(&self.pool, satellite).await?;
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
-        let mut sync = AlertSync::default();
-        for c in candidates {
-            let updated = sqlx::query(concat!(
-                "UPDATE alerts SET first_date = ?, last_date = ?, constraint_text = ?, margin = ?, margin_unit = ?, value = ?, \
-                 message = ?, last_job_id = ?, updated_at = ", now_ts!(), " \
-                 WHERE satellite_id = ? AND kind = ? AND key = ? AND resolved_at IS NULL"
-            ))
-            .bind(date_str(c.first_date))
-            .bind(date_str(c.last_date))
-            .bind(c.constraint.clone())
-            .bind(margin_and_unit(c).0)
-            .bind(margin_and_unit(c).1)
-            .bind(c.value)
-            .bind(c.message.clone())
-            .bind(job_id)
-            .bind(sat)
-            .bind(c.kind.as_str())
-            .bind(c.key.clone())
-            .execute(&mut *tx)
-            .await?;
-            if updated.rows_affected() > 0 {
-                sync.updated += 1;
-                continue;
-            }
-            sqlx::query(
-                "INSERT INTO alerts (satellite_id, kind, category, key, first_date, last_date, constraint_text, margin, \
-                 margin_unit, value, message, raised_by_job_id, last_job_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-            )
-            .bind(sat)
-            .bind(c.kind.as_str())
-            .bind(c.kind.category())
-            .bind(c.key.clone())
-            .bind(date_str(c.first_date))
-            .bind(date_str(c.last_date))
-            .bind(c.constraint.clone())
-            .bind(margin_and_unit(c).0)
-            .bind(margin_and_unit(c).1)
-            .bind(c.value)
-            .bind(c.message.clone())
-            .bind(job_id)
-            .bind(job_id)
-            .execute(&mut *tx)
-            .await?;
-            sync.raised += 1;
-        }
-        for kind in evaluated {
-            let open: Vec<OpenAlertRow> = sqlx::query_as(
-                "SELECT id, key, first_date FROM alerts WHERE satellite_id = ? AND kind = ? AND resolved_at IS NULL",
-            )
-            .bind(sat)
-            .bind(kind.as_str())
-            .fetch_all(&mut *tx)
-            .await?;
-            for row in open {
-                let first = parse_date(&row.first_date)?;
-                let still = candidates
-                    .iter()
-                    .any(|c| c.kind == *kind && c.key == row.key);
-                let in_scope = kind.category() == "constraint" || first >= data_window_start;
-                if !still && in_scope {
-                    sqlx::query(concat!(
-                        "UPDATE alerts SET resolved_at = ",
-                        now_ts!(),
-                        ", updated_at = ",
-                        now_ts!(),
-                        ", last_job_id = ? WHERE id = ?"
-                    ))
-                    .bind(job_id)
-                    .bind(row.id)
-                    .execute(&mut *tx)
-                    .await?;
-                    sync.resolved += 1;
-                }
-            }
-        }
-        tx.commit().await?;
-        Ok(sync)
-    }
 
     /// Alerts, newest first; `active_only`: open and not acknowledged; optionally of one
     /// satellite.
@@ -972,42 +858,6 @@ impl Store {
 
     // ---------------------------------------------------------------- products
 
-    /// Stores (or replaces) a satellite's product of a date and format.
-    #[allow(clippy::too_many_arguments)]
-    pub async fn put_product(
-        &self,
-        satellite: &str,
-        job_id: i64,
-        for_date: NaiveDate,
-        format: &str,
-        file_name: &str,
-        path: Option<&str>,
-        content: &str,
-    ) -> StoreResult<()> {
-        let sat = satellite_id(&self.pool, satellite).await?;
-        let sha: String = Sha256::digest(content.as_bytes())
-            .iter()
-            .map(|b| format!("{b:02x}"))
-            .collect();
-        sqlx::query(concat!(
-            "INSERT INTO products (satellite_id, job_id, for_date, format, file_name, path, content, sha256) \
-             VALUES (?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT (satellite_id, for_date, format) DO UPDATE SET \
-             job_id = excluded.job_id, file_name = excluded.file_name, path = excluded.path, content = excluded.content, \
-             sha256 = excluded.sha256, created_at = ", now_ts!(), ""
-        ))
-        .bind(sat)
-        .bind(job_id)
-        .bind(date_str(for_date))
-        .bind(format.to_owned())
-        .bind(file_name.to_owned())
-        .bind(path.map(str::to_owned))
-        .bind(content.to_owned())
-        .bind(sha)
-        .execute(&self.pool)
-        .await?;
-        Ok(())
-    }
-
     /// A satellite's newest product of a format (by job date); `None` when there is none.
     pub async fn latest_product(
         &self,
@@ -1038,6 +888,247 @@ impl Store {
         };
         Ok(sqlx::query_scalar(sql).fetch_one(&self.pool).await?)
     }
+}
+
+/// Deletes the prediction runs an earlier attempt of `job_id` stored for satellite row `sat`
+/// (their rows go with them); returns how many.
+async fn delete_job_runs_in(
+    conn: &mut sqlx::SqliteConnection,
+    job_id: i64,
+    sat: i64,
+) -> StoreResult<u64> {
+    let result = sqlx::query(
+        "DELETE FROM prediction_runs WHERE id IN (SELECT run_id FROM job_runs WHERE job_id = ? AND satellite_id = ?)",
+    )
+    .bind(job_id)
+    .bind(sat)
+    .execute(&mut *conn)
+    .await?;
+    Ok(result.rows_affected())
+}
+
+/// Notes that `job_id` stored run `run_id` for satellite row `sat` in `mode`.
+async fn link_job_run_in(
+    conn: &mut sqlx::SqliteConnection,
+    job_id: i64,
+    sat: i64,
+    mode: crate::predict::Mode,
+    run_id: i64,
+) -> StoreResult<()> {
+    sqlx::query(
+        "INSERT INTO job_runs (job_id, satellite_id, run_id, mode) VALUES (?, ?, ?, ?) \
+         ON CONFLICT (job_id, satellite_id, mode) DO UPDATE SET run_id = excluded.run_id",
+    )
+    .bind(job_id)
+    .bind(sat)
+    .bind(run_id)
+    .bind(mode.stored_name())
+    .execute(&mut *conn)
+    .await?;
+    Ok(())
+}
+
+/// Stores forecast points (with their predicted θ'), replacing any with the same
+/// satellite, mode, base and target dates.
+async fn put_forecast_points_in(
+    conn: &mut sqlx::SqliteConnection,
+    sat: i64,
+    job_id: i64,
+    points: &[(ForecastPoint, f64)],
+) -> StoreResult<()> {
+    for (p, sun_aspect_deg) in points {
+        sqlx::query(
+            "INSERT INTO forecast_points (satellite_id, mode, base_date, target_date, alpha_deg, delta_deg, w_rpm, \
+             sun_aspect_deg, job_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?) \
+             ON CONFLICT (satellite_id, mode, base_date, target_date) DO UPDATE SET alpha_deg = excluded.alpha_deg, \
+             delta_deg = excluded.delta_deg, w_rpm = excluded.w_rpm, sun_aspect_deg = excluded.sun_aspect_deg, \
+             job_id = excluded.job_id",
+        )
+        .bind(sat)
+        .bind(p.mode.clone())
+        .bind(date_str(p.base_date))
+        .bind(date_str(p.target_date))
+        .bind(p.alpha_deg)
+        .bind(p.delta_deg)
+        .bind(p.w_rpm)
+        .bind(*sun_aspect_deg)
+        .bind(job_id)
+        .execute(&mut *conn)
+        .await?;
+    }
+    Ok(())
+}
+
+/// Stores scores, replacing earlier scores of the same forecast day (a record that was
+/// corrected is scored again); returns how many were new.
+async fn put_scores_in(
+    conn: &mut sqlx::SqliteConnection,
+    sat: i64,
+    job_id: i64,
+    scores: &[ForecastScore],
+) -> StoreResult<u64> {
+    let mut new = 0;
+    for s in scores {
+        let existed: i64 = sqlx::query_scalar(
+            "SELECT COUNT(*) FROM forecast_scores WHERE satellite_id = ? AND mode = ? AND base_date = ? AND target_date = ?",
+        )
+        .bind(sat)
+        .bind(s.mode.clone())
+        .bind(date_str(s.base_date))
+        .bind(date_str(s.target_date))
+        .fetch_one(&mut *conn)
+        .await?;
+        if existed == 0 {
+            new += 1;
+        }
+        sqlx::query(
+            "INSERT INTO forecast_scores (satellite_id, mode, base_date, target_date, lead_days, pointing_error_deg, \
+             d_alpha_deg, d_delta_deg, d_w_rpm, job_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?) \
+             ON CONFLICT (satellite_id, mode, base_date, target_date) DO UPDATE SET lead_days = excluded.lead_days, \
+             pointing_error_deg = excluded.pointing_error_deg, d_alpha_deg = excluded.d_alpha_deg, \
+             d_delta_deg = excluded.d_delta_deg, d_w_rpm = excluded.d_w_rpm, job_id = excluded.job_id",
+        )
+        .bind(sat)
+        .bind(s.mode.clone())
+        .bind(date_str(s.base_date))
+        .bind(date_str(s.target_date))
+        .bind(s.lead_days)
+        .bind(s.pointing_error_deg)
+        .bind(s.d_alpha_deg)
+        .bind(s.d_delta_deg)
+        .bind(s.d_w_rpm)
+        .bind(job_id)
+        .execute(&mut *conn)
+        .await?;
+    }
+    Ok(new)
+}
+
+/// Brings a satellite's open alerts in line with what a job found: a candidate matching an open alert (same kind and key) updates it, a
+/// new one is inserted, and an open alert of the evaluated kinds that the job no
+/// longer finds is resolved — for data kinds only when its first date is on or after
+/// `data_window_start` (older data alerts were outside what the job looked at).
+async fn sync_alerts_in(
+    conn: &mut sqlx::SqliteConnection,
+    sat: i64,
+    job_id: i64,
+    candidates: &[AlertCandidate],
+    evaluated: &[AlertKind],
+    data_window_start: NaiveDate,
+) -> StoreResult<AlertSync> {
+    let mut sync = AlertSync::default();
+    for c in candidates {
+        let updated = sqlx::query(concat!(
+            "UPDATE alerts SET first_date = ?, last_date = ?, constraint_text = ?, margin = ?, margin_unit = ?, value = ?, \
+             message = ?, last_job_id = ?, updated_at = ", now_ts!(), " \
+             WHERE satellite_id = ? AND kind = ? AND key = ? AND resolved_at IS NULL"
+        ))
+        .bind(date_str(c.first_date))
+        .bind(date_str(c.last_date))
+        .bind(c.constraint.clone())
+        .bind(margin_and_unit(c).0)
+        .bind(margin_and_unit(c).1)
+        .bind(c.value)
+        .bind(c.message.clone())
+        .bind(job_id)
+        .bind(sat)
+        .bind(c.kind.as_str())
+        .bind(c.key.clone())
+        .execute(&mut *conn)
+        .await?;
+        if updated.rows_affected() > 0 {
+            sync.updated += 1;
+            continue;
+        }
+        sqlx::query(
+            "INSERT INTO alerts (satellite_id, kind, category, key, first_date, last_date, constraint_text, margin, \
+             margin_unit, value, message, raised_by_job_id, last_job_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+        )
+        .bind(sat)
+        .bind(c.kind.as_str())
+        .bind(c.kind.category())
+        .bind(c.key.clone())
+        .bind(date_str(c.first_date))
+        .bind(date_str(c.last_date))
+        .bind(c.constraint.clone())
+        .bind(margin_and_unit(c).0)
+        .bind(margin_and_unit(c).1)
+        .bind(c.value)
+        .bind(c.message.clone())
+        .bind(job_id)
+        .bind(job_id)
+        .execute(&mut *conn)
+        .await?;
+        sync.raised += 1;
+    }
+    for kind in evaluated {
+        let open: Vec<OpenAlertRow> = sqlx::query_as(
+            "SELECT id, key, first_date FROM alerts WHERE satellite_id = ? AND kind = ? AND resolved_at IS NULL",
+        )
+        .bind(sat)
+        .bind(kind.as_str())
+        .fetch_all(&mut *conn)
+        .await?;
+        for row in open {
+            let first = parse_date(&row.first_date)?;
+            let still = candidates
+                .iter()
+                .any(|c| c.kind == *kind && c.key == row.key);
+            let in_scope = kind.category() == "constraint" || first >= data_window_start;
+            if !still && in_scope {
+                sqlx::query(concat!(
+                    "UPDATE alerts SET resolved_at = ",
+                    now_ts!(),
+                    ", updated_at = ",
+                    now_ts!(),
+                    ", last_job_id = ? WHERE id = ?"
+                ))
+                .bind(job_id)
+                .bind(row.id)
+                .execute(&mut *conn)
+                .await?;
+                sync.resolved += 1;
+            }
+        }
+    }
+    Ok(sync)
+}
+
+/// Stores (or replaces) a satellite's product of a date and format.
+async fn put_product_in(
+    conn: &mut sqlx::SqliteConnection,
+    sat: i64,
+    job_id: i64,
+    product: &NewProduct,
+) -> StoreResult<()> {
+    let NewProduct {
+        for_date,
+        format,
+        file_name,
+        path,
+        content,
+    } = product;
+    let sha: String = Sha256::digest(content.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect();
+    sqlx::query(concat!(
+        "INSERT INTO products (satellite_id, job_id, for_date, format, file_name, path, content, sha256) \
+         VALUES (?, ?, ?, ?, ?, ?, ?, ?) ON CONFLICT (satellite_id, for_date, format) DO UPDATE SET \
+         job_id = excluded.job_id, file_name = excluded.file_name, path = excluded.path, content = excluded.content, \
+         sha256 = excluded.sha256, created_at = ", now_ts!(), ""
+    ))
+    .bind(sat)
+    .bind(job_id)
+    .bind(date_str(*for_date))
+    .bind(format.clone())
+    .bind(file_name.clone())
+    .bind(path.clone())
+    .bind(content.clone())
+    .bind(sha)
+    .execute(&mut *conn)
+    .await?;
+    Ok(())
 }
 
 /// Tables [`Store::count_rows`] can count.

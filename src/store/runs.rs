@@ -203,73 +203,8 @@ impl Store {
     /// Stores a succeeded run and its rows in one transaction; returns its id.
     pub async fn insert_run(&self, run: &NewRun) -> StoreResult<i64> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
-        let sat = satellite_id(&mut *tx, &run.satellite).await?;
-        if run.satellite_row.is_some_and(|row| row != sat) {
-            return Err(StoreError::NotFound {
-                entity: "satellite",
-                key: run.satellite.clone(),
-            });
-        }
-        let id: i64 = sqlx::query_scalar(
-            "INSERT INTO prediction_runs (satellite_id, mode, model, parameters, from_date, to_date, \
-             horizon_days, status, summary, metadata) VALUES (?, ?, ?, ?, ?, ?, ?, 'succeeded', ?, ?) \
-             RETURNING id",
-        )
-        .bind(sat)
-        .bind(run.mode.stored_name())
-        .bind(run.model.clone())
-        .bind(run.parameters.to_string())
-        .bind(run.from_date.map(|d| d.format(DATE_FMT).to_string()))
-        .bind(run.to_date.map(|d| d.format(DATE_FMT).to_string()))
-        .bind(i64::from(run.horizon_days))
-        .bind(run.summary.to_string())
-        .bind(run.metadata.to_string())
-        .fetch_one(&mut *tx)
-        .await?;
-        for (seq, r) in run.rows.iter().enumerate() {
-            sqlx::query(
-                "INSERT INTO prediction_rows (run_id, seq, date, alpha_deg, delta_deg, w_rpm, \
-                 sun_aspect_deg, rec_alpha_deg, rec_delta_deg, rec_w_rpm, rec_sun_aspect_deg, \
-                 rec_axis_sun_aspect_deg, d_alpha_deg, d_delta_deg, d_w_rpm, d_sun_aspect_deg, \
-                 pointing_error_deg, manoeuvre, sun_aspect_out_of_band, pointing_error_exceeded, \
-                 spin_rate_error_exceeded, record_sun_aspect_inconsistent, axis_cone_90_deg, \
-                 w_sigma_rpm, sun_aspect_sigma_deg, sun_aspect_out_of_band_probability, \
-                 axis_cov_east_rad2, axis_cov_east_north_rad2, axis_cov_north_rad2) \
-                 VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, \
-                 ?, ?, ?, ?, ?, ?, ?)",
-            )
-            .bind(id)
-            .bind(seq as i64)
-            .bind(r.date.format(DATE_FMT).to_string())
-            .bind(r.alpha_deg)
-            .bind(r.delta_deg)
-            .bind(r.w_rpm)
-            .bind(r.sun_aspect_deg)
-            .bind(r.rec_alpha_deg)
-            .bind(r.rec_delta_deg)
-            .bind(r.rec_w_rpm)
-            .bind(r.rec_sun_aspect_deg)
-            .bind(r.rec_axis_sun_aspect_deg)
-            .bind(r.d_alpha_deg)
-            .bind(r.d_delta_deg)
-            .bind(r.d_w_rpm)
-            .bind(r.d_sun_aspect_deg)
-            .bind(r.pointing_error_deg)
-            .bind(r.manoeuvre)
-            .bind(r.sun_aspect_out_of_band)
-            .bind(r.pointing_error_exceeded)
-            .bind(r.spin_rate_error_exceeded)
-            .bind(r.record_sun_aspect_inconsistent)
-            .bind(r.axis_cone_90_deg)
-            .bind(r.w_sigma_rpm)
-            .bind(r.sun_aspect_sigma_deg)
-            .bind(r.sun_aspect_out_of_band_probability)
-            .bind(r.axis_cov_east_rad2)
-            .bind(r.axis_cov_east_north_rad2)
-            .bind(r.axis_cov_north_rad2)
-            .execute(&mut *tx)
-            .await?;
-        }
+        let sat = satellite_row_as_read(&mut tx, &run.satellite, run.satellite_row).await?;
+        let id = insert_run_rows(&mut tx, sat, run).await?;
         tx.commit().await?;
         self.runs_changed();
         Ok(id)
@@ -357,4 +292,92 @@ impl Store {
             Some((_, id)) => Ok(id),
         }
     }
+}
+
+/// The satellite's row id inside a transaction, refused as [`StoreError::NotFound`] when
+/// `expected` is given and the name now names another row (the satellite was deleted, and
+/// perhaps created again, after the caller read its inputs).
+pub(super) async fn satellite_row_as_read(
+    conn: &mut sqlx::SqliteConnection,
+    name: &str,
+    expected: Option<i64>,
+) -> StoreResult<i64> {
+    let sat = satellite_id(&mut *conn, name).await?;
+    if expected.is_some_and(|row| row != sat) {
+        return Err(StoreError::NotFound {
+            entity: "satellite",
+            key: name.to_owned(),
+        });
+    }
+    Ok(sat)
+}
+
+/// Inserts a run of satellite row `sat` and its rows inside the caller's transaction;
+/// returns the run's id.
+pub(super) async fn insert_run_rows(
+    conn: &mut sqlx::SqliteConnection,
+    sat: i64,
+    run: &NewRun,
+) -> StoreResult<i64> {
+    let id: i64 = sqlx::query_scalar(
+        "INSERT INTO prediction_runs (satellite_id, mode, model, parameters, from_date, to_date, \
+         horizon_days, status, summary, metadata) VALUES (?, ?, ?, ?, ?, ?, ?, 'succeeded', ?, ?) \
+         RETURNING id",
+    )
+    .bind(sat)
+    .bind(run.mode.stored_name())
+    .bind(run.model.clone())
+    .bind(run.parameters.to_string())
+    .bind(run.from_date.map(|d| d.format(DATE_FMT).to_string()))
+    .bind(run.to_date.map(|d| d.format(DATE_FMT).to_string()))
+    .bind(i64::from(run.horizon_days))
+    .bind(run.summary.to_string())
+    .bind(run.metadata.to_string())
+    .fetch_one(&mut *conn)
+    .await?;
+    for (seq, r) in run.rows.iter().enumerate() {
+        sqlx::query(
+            "INSERT INTO prediction_rows (run_id, seq, date, alpha_deg, delta_deg, w_rpm, \
+             sun_aspect_deg, rec_alpha_deg, rec_delta_deg, rec_w_rpm, rec_sun_aspect_deg, \
+             rec_axis_sun_aspect_deg, d_alpha_deg, d_delta_deg, d_w_rpm, d_sun_aspect_deg, \
+             pointing_error_deg, manoeuvre, sun_aspect_out_of_band, pointing_error_exceeded, \
+             spin_rate_error_exceeded, record_sun_aspect_inconsistent, axis_cone_90_deg, \
+             w_sigma_rpm, sun_aspect_sigma_deg, sun_aspect_out_of_band_probability, \
+             axis_cov_east_rad2, axis_cov_east_north_rad2, axis_cov_north_rad2) \
+             VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, \
+             ?, ?, ?, ?, ?, ?, ?)",
+        )
+        .bind(id)
+        .bind(seq as i64)
+        .bind(r.date.format(DATE_FMT).to_string())
+        .bind(r.alpha_deg)
+        .bind(r.delta_deg)
+        .bind(r.w_rpm)
+        .bind(r.sun_aspect_deg)
+        .bind(r.rec_alpha_deg)
+        .bind(r.rec_delta_deg)
+        .bind(r.rec_w_rpm)
+        .bind(r.rec_sun_aspect_deg)
+        .bind(r.rec_axis_sun_aspect_deg)
+        .bind(r.d_alpha_deg)
+        .bind(r.d_delta_deg)
+        .bind(r.d_w_rpm)
+        .bind(r.d_sun_aspect_deg)
+        .bind(r.pointing_error_deg)
+        .bind(r.manoeuvre)
+        .bind(r.sun_aspect_out_of_band)
+        .bind(r.pointing_error_exceeded)
+        .bind(r.spin_rate_error_exceeded)
+        .bind(r.record_sun_aspect_inconsistent)
+        .bind(r.axis_cone_90_deg)
+        .bind(r.w_sigma_rpm)
+        .bind(r.sun_aspect_sigma_deg)
+        .bind(r.sun_aspect_out_of_band_probability)
+        .bind(r.axis_cov_east_rad2)
+        .bind(r.axis_cov_east_north_rad2)
+        .bind(r.axis_cov_north_rad2)
+        .execute(&mut *conn)
+        .await?;
+    }
+    Ok(id)
 }

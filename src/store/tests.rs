@@ -229,3 +229,153 @@ async fn a_run_is_stored_only_into_the_satellite_row_it_was_computed_for() {
         1
     );
 }
+
+/// The job row, a run, a forecast point, an alert and a product of one satellite's nightly
+/// outputs, for [`a_satellites_nightly_outputs_are_stored_all_or_nothing`].
+struct NightlyFixture {
+    run: runs::NewRun,
+    point: (crate::rules::scoring::ForecastPoint, f64),
+    alert: crate::rules::alerts::AlertCandidate,
+    product: jobs::NewProduct,
+}
+
+fn nightly_fixture() -> NightlyFixture {
+    let day = |d| NaiveDate::from_ymd_opt(1993, 8, d).unwrap();
+    NightlyFixture {
+        run: runs::NewRun {
+            satellite: "SCD1".into(),
+            satellite_row: None,
+            mode: crate::predict::Mode::DailyUpdate,
+            model: "persistence".into(),
+            parameters: serde_json::json!({}),
+            from_date: None,
+            to_date: None,
+            horizon_days: 0,
+            summary: serde_json::json!({}),
+            metadata: serde_json::json!({}),
+            rows: Vec::new(),
+        },
+        point: (
+            crate::rules::scoring::ForecastPoint {
+                mode: "daily_update".into(),
+                base_date: day(1),
+                target_date: day(2),
+                alpha_deg: 10.0,
+                delta_deg: 77.0,
+                w_rpm: 85.0,
+            },
+            75.0,
+        ),
+        alert: crate::rules::alerts::AlertCandidate {
+            kind: crate::rules::alerts::AlertKind::SunAspectOutOfBand,
+            key: "1993-08-02".into(),
+            first_date: day(2),
+            last_date: day(2),
+            constraint: "sun_aspect_deg in [60, 90]".into(),
+            margin_deg: Some(1.0),
+            margin_rpm: None,
+            value: Some(91.0),
+            message: "θ' leaves its band".into(),
+        },
+        product: jobs::NewProduct {
+            for_date: day(1),
+            format: "csv".into(),
+            file_name: "SCD1_1993-08-01.csv".into(),
+            path: None,
+            content: "date\n".into(),
+        },
+    }
+}
+
+/// Counts of the tables a satellite's nightly outputs write.
+async fn nightly_rows(store: &Store) -> [i64; 4] {
+    let mut n = [0; 4];
+    for (k, table) in [
+        jobs::JobsTable::PredictionRuns,
+        jobs::JobsTable::ForecastPoints,
+        jobs::JobsTable::Alerts,
+        jobs::JobsTable::Products,
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        n[k] = store.count_rows(table).await.unwrap();
+    }
+    n
+}
+
+/// One satellite's nightly outputs (runs, forecast points, scores, alerts, products) are one
+/// transaction: refused for a satellite row that is gone, or failing on a later write, they
+/// leave nothing behind; stored again by a later attempt of the job, they replace its runs.
+#[tokio::test]
+async fn a_satellites_nightly_outputs_are_stored_all_or_nothing() {
+    let (_dir, store) = store_with_scd1().await;
+    let f = nightly_fixture();
+    let job = match store
+        .claim_job(
+            "nightly",
+            NaiveDate::from_ymd_opt(1993, 8, 1).unwrap(),
+            "cli",
+            false,
+            &jobs::Lease {
+                owner: "test".into(),
+                lease_s: 60,
+            },
+            None,
+        )
+        .await
+        .unwrap()
+    {
+        jobs::Claim::Claimed(job) => job,
+        other => panic!("{other:?}"),
+    };
+    let row = store.satellite_row_id("SCD1").await.unwrap();
+    let outputs = |job_id, satellite_row| jobs::NightlyOutputs {
+        job_id,
+        satellite: "SCD1",
+        satellite_row,
+        runs: std::slice::from_ref(&f.run),
+        forecast_points: std::slice::from_ref(&f.point),
+        scores: &[],
+        alerts: std::slice::from_ref(&f.alert),
+        evaluated_alerts: &crate::rules::alerts::AlertKind::ALL,
+        data_window_start: NaiveDate::from_ymd_opt(1993, 7, 1).unwrap(),
+        products: std::slice::from_ref(&f.product),
+    };
+    // The job row does not exist: the run is inserted first, then its link to the job fails.
+    let err = store.store_nightly_outputs(&outputs(job.id + 1, row)).await;
+    assert!(err.is_err(), "{err:?}");
+    assert_eq!(
+        nightly_rows(&store).await,
+        [0; 4],
+        "nothing of a failed store is kept"
+    );
+    // Another row of the name: refused as the satellite not found.
+    let err = store.store_nightly_outputs(&outputs(job.id, row + 1)).await;
+    assert!(
+        matches!(
+            err,
+            Err(StoreError::NotFound {
+                entity: "satellite",
+                ..
+            })
+        ),
+        "{err:?}"
+    );
+    assert_eq!(nightly_rows(&store).await, [0; 4]);
+    let stored = store
+        .store_nightly_outputs(&outputs(job.id, row))
+        .await
+        .unwrap();
+    assert_eq!(stored.run_ids.len(), 1);
+    assert_eq!(stored.alerts.raised, 1);
+    assert_eq!(nightly_rows(&store).await, [1; 4]);
+    // A later attempt of the job replaces its run and upserts the rest.
+    let again = store
+        .store_nightly_outputs(&outputs(job.id, row))
+        .await
+        .unwrap();
+    assert_ne!(again.run_ids, stored.run_ids);
+    assert_eq!(again.alerts.updated, 1);
+    assert_eq!(nightly_rows(&store).await, [1; 4]);
+}

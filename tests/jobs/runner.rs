@@ -9,8 +9,8 @@ use spinaxis::jobs::runner::{NightlyConfig, NightlyRunner, RunOutcome, Trigger};
 use spinaxis::jobs::schedule::{Clock, ManualClock};
 use spinaxis::jobs::settings::JobSettings;
 use spinaxis::predict::Mode;
-use spinaxis::store::jobs::{Claim, JobStatus, JobsTable, Lease};
-use spinaxis::store::{OnConflict, Store};
+use spinaxis::store::jobs::{Claim, JobStatus, JobsTable, Lease, NightlyOutputs};
+use spinaxis::store::{NewRun, OnConflict, Store};
 
 struct Env {
     _dir: tempfile::TempDir,
@@ -1092,9 +1092,34 @@ async fn a_database_of_migrations_0001_to_0006_migrates_keeping_every_row() {
         store.get_job(id).await.unwrap().status,
         JobStatus::Cancelled
     );
-    // the store's own connections still enforce foreign keys
+    // the store's own connections still enforce foreign keys: outputs of a job that does
+    // not exist are refused
+    let run = NewRun {
+        satellite: "SCD1".into(),
+        satellite_row: None,
+        mode: Mode::DailyUpdate,
+        model: "persistence".into(),
+        parameters: serde_json::json!({}),
+        from_date: None,
+        to_date: None,
+        horizon_days: 0,
+        summary: serde_json::json!({}),
+        metadata: serde_json::json!({}),
+        rows: Vec::new(),
+    };
     let err = store
-        .link_job_run(9_999, "SCD1", Mode::DailyUpdate, 1)
+        .store_nightly_outputs(&NightlyOutputs {
+            job_id: 9_999,
+            satellite: "SCD1",
+            satellite_row: store.satellite_row_id("SCD1").await.unwrap(),
+            runs: std::slice::from_ref(&run),
+            forecast_points: &[],
+            scores: &[],
+            alerts: &[],
+            evaluated_alerts: &[],
+            data_window_start: d("1993-08-01"),
+            products: &[],
+        })
         .await;
     assert!(err.is_err(), "{err:?}");
     store.close().await;
