@@ -38,9 +38,11 @@ pub enum DbAction {
     /// transaction is in it wholly or not at all. Restore: stop the server, replace the
     /// database file by the copy (and delete its `-wal` and `-shm` files), start it.
     Backup {
-        /// The copy to write; it must not exist unless `--force`.
+        /// The copy to write; it must not exist unless `--force`, and it is never the
+        /// database itself.
         path: PathBuf,
-        /// Replace an existing file at PATH.
+        /// Replace an existing file at PATH, once the copy is complete (it is written
+        /// beside PATH under a temporary name, then renamed over it).
         #[arg(long)]
         force: bool,
     },
@@ -64,14 +66,6 @@ pub enum DbError {
     /// The backup target exists and `--force` was not given.
     #[error("{0} exists; pass --force to replace it")]
     TargetExists(PathBuf),
-    /// The existing backup target could not be removed.
-    #[error("removing {path}: {source}")]
-    Remove {
-        /// The target.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
 }
 
 /// The report as printed.
@@ -112,18 +106,12 @@ pub fn run(args: &DbArgs) -> Result<(), DbError> {
             if !args.db.exists() {
                 return Err(DbError::Missing(args.db.clone()));
             }
-            if path.exists() {
-                if !force {
-                    return Err(DbError::TargetExists(path.clone()));
-                }
-                std::fs::remove_file(path).map_err(|source| DbError::Remove {
-                    path: path.clone(),
-                    source,
-                })?;
+            if path.exists() && !force {
+                return Err(DbError::TargetExists(path.clone()));
             }
             runtime.block_on(async {
                 let store = Store::open_read_only(&args.db).await?;
-                let result = store.backup_to(path).await;
+                let result = store.backup_to(path, *force).await;
                 store.close().await;
                 result
             })?;

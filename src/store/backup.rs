@@ -3,28 +3,78 @@
 //! writer do not block each other): a transaction committed during the copy is in it
 //! wholly or not at all.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use super::{Store, StoreError, StoreResult};
 
 impl Store {
-    /// Writes a consistent copy of the database to `target`, which must not exist (the
-    /// caller removes it first to replace it). The copy is a plain, compacted database
+    /// Writes a consistent copy of the database to `target`, a plain, compacted database
     /// file (no `-wal` beside it).
-    pub async fn backup_to(&self, target: &Path) -> StoreResult<()> {
+    ///
+    /// An existing `target` is refused ([`StoreError::Conflict`]) unless `replace`, and
+    /// it is replaced only once the copy is complete: the copy is written beside it under
+    /// a temporary name ([`partial_path`]) and renamed over it, so a failed backup leaves
+    /// the earlier file as it was. The database's own file (by any path, or a hard link
+    /// to it) is never a target ([`StoreError::Invalid`]): replacing it would leave the
+    /// processes that have it open writing into a file that no longer has a name.
+    pub async fn backup_to(&self, target: &Path, replace: bool) -> StoreResult<()> {
         if target.exists() {
-            return Err(StoreError::Conflict {
-                entity: "backup file",
-                key: target.display().to_string(),
-            });
+            if !replace {
+                return Err(StoreError::Conflict {
+                    entity: "backup file",
+                    key: target.display().to_string(),
+                });
+            }
+            let database: String =
+                sqlx::query_scalar("SELECT file FROM pragma_database_list WHERE name = 'main'")
+                    .fetch_one(&self.pool)
+                    .await?;
+            if same_file::is_same_file(&database, target).unwrap_or(false) {
+                return Err(StoreError::Invalid(format!(
+                    "{} is the database itself; a backup is written to another file",
+                    target.display()
+                )));
+            }
         }
-        let path = target
+        let partial = partial_path(target);
+        remove_if_present(&partial)?;
+        let partial_text = partial
             .to_str()
             .ok_or_else(|| StoreError::Invalid(format!("{} is not UTF-8", target.display())))?;
-        sqlx::query("VACUUM INTO ?")
-            .bind(path.to_owned())
+        let copied = sqlx::query("VACUUM INTO ?")
+            .bind(partial_text.to_owned())
             .execute(&self.pool)
-            .await?;
-        Ok(())
+            .await;
+        if let Err(e) = copied {
+            let _ = remove_if_present(&partial);
+            return Err(e.into());
+        }
+        std::fs::rename(&partial, target).map_err(|source| {
+            let _ = remove_if_present(&partial);
+            StoreError::File {
+                path: target.to_path_buf(),
+                source,
+            }
+        })
+    }
+}
+
+/// Where [`Store::backup_to`] writes the copy before renaming it over `target`: a hidden
+/// file beside it (same folder, hence the same file system, so the rename is atomic).
+pub fn partial_path(target: &Path) -> PathBuf {
+    let name = target
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "backup".to_owned());
+    target.with_file_name(format!(".{name}.partial"))
+}
+
+fn remove_if_present(path: &Path) -> StoreResult<()> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(StoreError::File {
+            path: path.to_path_buf(),
+            source: e,
+        }),
+        _ => Ok(()),
     }
 }

@@ -93,6 +93,14 @@ pub enum StoreError {
     /// The database's CHECK constraints refused a value.
     #[error("{0}")]
     Invalid(String),
+    /// A file beside the database (a backup) could not be written, renamed or removed.
+    #[error("{}: {source}", path.display())]
+    File {
+        /// The file.
+        path: std::path::PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
     /// Any other database error (see [`sqlite_error`] for how errors are classified).
     #[error("database error: {0}")]
     Database(#[source] sqlx::Error),

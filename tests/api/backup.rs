@@ -1,6 +1,7 @@
 //! `spinaxis db backup`: a copy taken while the server's store is in the middle of a
 //! large records import opens, passes the integrity check and holds the import wholly
-//! or not at all; an existing file is not overwritten unless asked.
+//! or not at all; an existing file is not overwritten unless asked, and the database itself
+//! is never overwritten.
 
 use std::time::Duration;
 
@@ -106,5 +107,34 @@ async fn backups_during_an_import_are_consistent() {
         IMPORT_RECORDS as i64
     );
     copy.close().await;
+    assert!(!spinaxis::store::backup::partial_path(&backups[0]).exists());
+
+    // The database itself is never a backup target, by its path or another (a symlink, a
+    // hard link): with --force it is refused and the server's database is untouched.
+    let symlink = dir.path().join("link.db");
+    std::os::unix::fs::symlink(&db, &symlink).unwrap();
+    let hard_link = dir.path().join("hard.db");
+    std::fs::hard_link(&db, &hard_link).unwrap();
+    for target in [&db, &symlink, &hard_link] {
+        let out = spinaxis(&[
+            "db",
+            "backup",
+            target.to_str().unwrap(),
+            "--force",
+            "--db",
+            db.to_str().unwrap(),
+        ]);
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{}", target.display());
+        assert!(stderr.contains("is the database itself"), "{stderr}");
+    }
+    assert!(db.exists());
+    assert_eq!(
+        srv.store.count_records("BIG").await.unwrap(),
+        IMPORT_RECORDS as i64
+    );
+    let check = Store::open_read_only(&db).await.unwrap();
+    assert_eq!(check.check().await.unwrap().integrity, ["ok"]);
+    check.close().await;
     srv.stop().await;
 }
