@@ -30,7 +30,7 @@ use super::AppState;
 use super::auth::OperatorAuth;
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiPath, ApiQuery, parse_json};
-use super::work_jobs::{JobOutput, WorkJob, cancelled_error};
+use super::work_jobs::{ClientGone, JobOutput, WorkJob, cancelled_error};
 use crate::jobs::runner::{JobError, NightlyRunner, RunOutcome, Trigger};
 use crate::rules::scoring::{LeadAccuracy, accuracy_by_lead};
 use crate::store::jobs::{Alert, Job};
@@ -109,6 +109,9 @@ pub async fn post_nightly(
         .run_exclusive(
             "nightly",
             date.to_string(),
+            // A client that stops waiting (a proxy's time limit, `curl -m`) must not stop
+            // the night's runs and products: only `DELETE /api/v1/jobs/{id}` does.
+            ClientGone::RunToEnd,
             true,
             move |work| async move {
                 match runner.run(date, Trigger::Api, req.force, &work).await {

@@ -311,6 +311,19 @@ impl Drop for SatelliteDeletion {
     }
 }
 
+/// What a job does when the request that started it goes away (the client disconnects, or
+/// the request's time limit passes) before the synchronous wait has answered it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ClientGone {
+    /// The job is cancelled: its result was for that request only (nobody else knows its
+    /// id yet), so the computation is stopped rather than wasted.
+    Cancel,
+    /// The job runs to its end: what it stores matters whoever waits (a nightly job's
+    /// runs and products, whose cancel would be final for its date); its id stays
+    /// readable at `GET /api/v1/jobs` like any other.
+    RunToEnd,
+}
+
 /// Cancels a job's handle when dropped while armed (the request waiting for it went away).
 struct CancelOnDrop {
     work: Option<Work>,
@@ -420,17 +433,20 @@ impl WorkJobs {
         F: FnOnce(Work) -> Fut + Send + 'static,
         Fut: Future<Output = Result<JobOutput, ApiError>> + Send + 'static,
     {
-        self.start(kind, satellite, None, heavy, compute).await
+        self.start(kind, satellite, None, ClientGone::Cancel, heavy, compute)
+            .await
     }
 
     /// [`WorkJobs::run`] for a job of which at most one may be queued or running at once
     /// in this process: when a job of `kind` for the same `key` is queued or running, no
     /// job is started and the answer is `duplicate(that job)` (checked and registered
-    /// under one lock, so two requests cannot both start one).
+    /// under one lock, so two requests cannot both start one). `on_client_gone` says
+    /// whether the request going away during the synchronous wait cancels the job.
     pub async fn run_exclusive<F, Fut, D>(
         &self,
         kind: &'static str,
         key: String,
+        on_client_gone: ClientGone,
         heavy: bool,
         compute: F,
         duplicate: D,
@@ -440,8 +456,15 @@ impl WorkJobs {
         Fut: Future<Output = Result<JobOutput, ApiError>> + Send + 'static,
         D: FnOnce(&WorkJob) -> ApiError + Send + 'static,
     {
-        self.start(kind, None, Some((key, Box::new(duplicate))), heavy, compute)
-            .await
+        self.start(
+            kind,
+            None,
+            Some((key, Box::new(duplicate))),
+            on_client_gone,
+            heavy,
+            compute,
+        )
+        .await
     }
 
     async fn start<F, Fut>(
@@ -449,6 +472,7 @@ impl WorkJobs {
         kind: &'static str,
         satellite: Option<String>,
         exclusive: Option<Exclusive>,
+        on_client_gone: ClientGone,
         heavy: bool,
         compute: F,
     ) -> Result<Response, ApiError>
@@ -533,9 +557,9 @@ impl WorkJobs {
         });
         self.spawn_heartbeat(&id, &work, done_rx.clone());
         // The request owns the job while it waits: dropping it (408, a client gone)
-        // cancels the computation.
+        // cancels the computation, unless the job is to run to its end anyway.
         let mut guard = CancelOnDrop {
-            work: Some(work.clone()),
+            work: (on_client_gone == ClientGone::Cancel).then(|| work.clone()),
         };
         let ended = tokio::time::timeout(self.sync_wait, done_rx.wait_for(|d| *d))
             .await
@@ -1826,6 +1850,44 @@ mod tests {
         ended(&jobs, &id_of(&response)).await;
     }
 
+    /// A request that goes away during the synchronous wait cancels a job started with
+    /// [`ClientGone::Cancel`]; one started with [`ClientGone::RunToEnd`] computes to its
+    /// end and keeps its result.
+    #[tokio::test]
+    async fn a_client_gone_cancels_only_a_job_that_is_not_to_run_to_its_end() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let jobs = WorkJobs::new(store.clone(), Duration::from_secs(30), "aaaa");
+        for (k, policy) in [ClientGone::RunToEnd, ClientGone::Cancel]
+            .into_iter()
+            .enumerate()
+        {
+            let request = jobs.run_exclusive(
+                "nightly",
+                format!("2002-03-1{k}"),
+                policy,
+                false,
+                |work| async move {
+                    tokio::time::sleep(COMPUTE * 4).await;
+                    work.check().map_err(|_| cancelled_error())?;
+                    Ok(JobOutput {
+                        status: StatusCode::CREATED,
+                        body: Bytes::from_static(b"{}"),
+                    })
+                },
+                |other| ApiError::new(StatusCode::CONFLICT, "job_running", other.id.clone()),
+            );
+            // The client stops waiting long before the job ends.
+            assert!(tokio::time::timeout(COMPUTE, request).await.is_err());
+            let job = ended(&jobs, &format!("aaaa-{}", k + 1)).await;
+            let expected = match policy {
+                ClientGone::RunToEnd => JobState::Succeeded,
+                ClientGone::Cancel => JobState::Cancelled,
+            };
+            assert_eq!(job.state, expected, "{policy:?}: {job:?}");
+        }
+    }
+
     /// At most one job of a kind and key is queued or running: a second is answered by
     /// `duplicate` naming the first and starts nothing; another key, or the same once the
     /// first has ended, starts.
@@ -1838,6 +1900,7 @@ mod tests {
             jobs.run_exclusive(
                 "nightly",
                 key.to_owned(),
+                ClientGone::Cancel,
                 false,
                 |work| async move {
                     cancelled(&work).await;

@@ -457,21 +457,44 @@ impl NightlyRunner {
                 .collect(),
             Err(_) => Vec::new(),
         };
-        // A run of one satellite keeps the other satellites' outcomes of the date's job.
-        let kept: Vec<serde_json::Value> = match only {
-            Some(name) => job
-                .summary
-                .as_ref()
-                .and_then(|s| s.get("satellites"))
-                .and_then(|v| v.as_array())
-                .map(|v| {
-                    v.iter()
-                        .filter(|o| o.get("satellite").and_then(|n| n.as_str()) != Some(name))
-                        .cloned()
-                        .collect()
+        // The outcomes of the date's earlier attempt: a satellite still stored that this
+        // attempt does not run (a run of one satellite, a cancel before it is reached)
+        // keeps its outcome, as the runs that attempt stored for it are still the job's.
+        let existing: Vec<&str> = match &stored {
+            Ok(v) => v.iter().map(|s| s.name.as_str()).collect(),
+            Err(_) => Vec::new(),
+        };
+        let earlier: Vec<serde_json::Value> = job
+            .summary
+            .as_ref()
+            .and_then(|s| s.get("satellites"))
+            .and_then(|v| v.as_array())
+            .map(|v| {
+                v.iter()
+                    .filter(|o| {
+                        o.get("satellite")
+                            .and_then(|n| n.as_str())
+                            .is_some_and(|n| existing.contains(&n))
+                    })
+                    .cloned()
+                    .collect()
+            })
+            .unwrap_or_default();
+        let with_earlier = |outcomes: &[SatelliteOutcome]| -> Vec<serde_json::Value> {
+            let mut all: Vec<serde_json::Value> = earlier
+                .iter()
+                .filter(|o| {
+                    let name = o.get("satellite").and_then(|n| n.as_str());
+                    !outcomes.iter().any(|d| Some(d.satellite.as_str()) == name)
                 })
-                .unwrap_or_default(),
-            None => Vec::new(),
+                .cloned()
+                .collect();
+            all.extend(
+                outcomes
+                    .iter()
+                    .map(|o| serde_json::to_value(o).unwrap_or_default()),
+            );
+            all
         };
         let satellites: Vec<Satellite> = match stored.map(|v| {
             v.into_iter()
@@ -526,7 +549,7 @@ impl NightlyRunner {
                 let summary = serde_json::json!({
                     "for_date": for_date,
                     "model": self.config.model.as_str(),
-                    "satellites": outcomes,
+                    "satellites": with_earlier(&outcomes),
                     "error": reason,
                     "recovered_from": recovered_from,
                 });
@@ -564,13 +587,7 @@ impl NightlyRunner {
                 .heartbeat_job(job.id, self.config.lease_s)
                 .await?;
         }
-        // The summary's outcomes: this run's, after those a run of one satellite keeps.
-        let mut all: Vec<serde_json::Value> = kept;
-        all.extend(
-            outcomes
-                .iter()
-                .map(|o| serde_json::to_value(o).unwrap_or_default()),
-        );
+        let all = with_earlier(&outcomes);
         let name_of = |o: &serde_json::Value| {
             o.get("satellite")
                 .and_then(|n| n.as_str())

@@ -802,11 +802,12 @@ async fn stopped_while_computing(
     runner: NightlyRunner,
     date: chrono::NaiveDate,
     trigger: Trigger,
+    force: bool,
     stop: impl FnOnce(&spinaxis::work::Work),
 ) {
     let work = spinaxis::work::Work::new();
     let stopper = work.clone();
-    let job = tokio::spawn(async move { runner.run(date, trigger, false, &work).await });
+    let job = tokio::spawn(async move { runner.run(date, trigger, force, &work).await });
     while stopper.progress().fraction <= 0.02 {
         tokio::time::sleep(std::time::Duration::from_millis(5)).await;
     }
@@ -829,7 +830,7 @@ async fn a_job_interrupted_by_a_shutdown_is_left_to_recovery_which_runs_it_again
         c.model = spinaxis::model::ModelKind::Combined;
         c.lease_s = SHORT_LEASE_S;
     });
-    stopped_while_computing(runner, d("2002-03-13"), Trigger::Schedule, |w| {
+    stopped_while_computing(runner, d("2002-03-13"), Trigger::Schedule, false, |w| {
         w.interrupt()
     })
     .await;
@@ -858,7 +859,7 @@ async fn a_job_interrupted_by_a_shutdown_is_left_to_recovery_which_runs_it_again
 async fn a_job_cancelled_while_it_computes_stops_and_is_stored_cancelled_for_good() {
     let e = env().await;
     let runner = e.runner_with(|c| c.model = spinaxis::model::ModelKind::Combined);
-    stopped_while_computing(runner, d("2002-03-13"), Trigger::Api, |w| w.cancel()).await;
+    stopped_while_computing(runner, d("2002-03-13"), Trigger::Api, false, |w| w.cancel()).await;
     let jobs = e.store.list_jobs(10).await.unwrap();
     assert_eq!(jobs.len(), 1);
     assert_eq!(jobs[0].status, JobStatus::Cancelled);
@@ -909,6 +910,30 @@ async fn a_job_cancelled_while_it_computes_stops_and_is_stored_cancelled_for_goo
     assert_eq!(forced.id, jobs[0].id);
     assert_eq!(forced.status, JobStatus::Succeeded);
     assert_eq!(forced.attempts, jobs[0].attempts + 1);
+
+    // A forced attempt cancelled while it computes its first satellite leaves what the
+    // succeeded attempt stored, and its summary still says so for every satellite.
+    let runs_before = e.store.count_rows(JobsTable::PredictionRuns).await.unwrap();
+    let runner = e.runner_with(|c| c.model = spinaxis::model::ModelKind::Combined);
+    stopped_while_computing(runner, d("2002-03-13"), Trigger::Api, true, |w| w.cancel()).await;
+    let cancelled = e.store.get_job(jobs[0].id).await.unwrap();
+    assert_eq!(cancelled.status, JobStatus::Cancelled);
+    let outcomes = |job: &spinaxis::store::jobs::Job| -> Vec<serde_json::Value> {
+        job.summary.as_ref().unwrap()["satellites"]
+            .as_array()
+            .unwrap()
+            .clone()
+    };
+    let mut kept = outcomes(&cancelled);
+    let mut succeeded = outcomes(&forced);
+    let by_name = |o: &serde_json::Value| o["satellite"].as_str().unwrap().to_owned();
+    kept.sort_by_key(by_name);
+    succeeded.sort_by_key(by_name);
+    assert_eq!(kept, succeeded);
+    assert_eq!(
+        e.store.count_rows(JobsTable::PredictionRuns).await.unwrap(),
+        runs_before
+    );
 }
 
 /// Every table of the schema before 0007 (none is dropped by it).
