@@ -10,8 +10,9 @@ use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 
+use super::Access;
+use crate::store::StoreError;
 use crate::store::check::IntegrityReport;
-use crate::store::{Store, StoreError};
 
 /// `spinaxis db …`.
 #[derive(Debug, Clone, Args)]
@@ -103,15 +104,12 @@ pub fn render(path: &std::path::Path, r: &IntegrityReport) -> String {
 
 /// Runs a database action, printing its report.
 pub fn run(args: &DbArgs) -> Result<(), DbError> {
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .map_err(DbError::Runtime)?;
+    let runtime = super::runtime().map_err(DbError::Runtime)?;
+    if !args.db.exists() {
+        return Err(DbError::Missing(args.db.clone()));
+    }
     match &args.action {
         DbAction::Backup { path, force } => {
-            if !args.db.exists() {
-                return Err(DbError::Missing(args.db.clone()));
-            }
             if path.exists() {
                 if !force {
                     return Err(DbError::TargetExists(path.clone()));
@@ -121,12 +119,11 @@ pub fn run(args: &DbArgs) -> Result<(), DbError> {
                     source,
                 })?;
             }
-            runtime.block_on(async {
-                let store = Store::open_read_only(&args.db).await?;
-                let result = store.backup_to(path).await;
-                store.close().await;
-                result
-            })?;
+            runtime.block_on(super::with_store(
+                &args.db,
+                Access::ReadOnly,
+                async |store| store.backup_to(path).await,
+            ))?;
             println!(
                 "backup of {} written to {}",
                 args.db.display(),
@@ -135,15 +132,11 @@ pub fn run(args: &DbArgs) -> Result<(), DbError> {
             Ok(())
         }
         DbAction::Check => {
-            if !args.db.exists() {
-                return Err(DbError::Missing(args.db.clone()));
-            }
-            let report = runtime.block_on(async {
-                let store = Store::open_read_only(&args.db).await?;
-                let report = store.check().await;
-                store.close().await;
-                report
-            })?;
+            let report = runtime.block_on(super::with_store(
+                &args.db,
+                Access::ReadOnly,
+                async |store| store.check().await,
+            ))?;
             println!("{}", render(&args.db, &report));
             if report.is_ok() {
                 Ok(())

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Subcommand, ValueEnum};
 
+use super::Access;
 use crate::elements::{ElementFormat, ElementsError};
 use crate::store::{Store, StoreError};
 
@@ -107,18 +108,16 @@ pub fn run(args: &ElementsArgs) -> Result<(), ElementsCliError> {
     if !args.db.exists() {
         return Err(ElementsCliError::Missing(args.db.clone()));
     }
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .map_err(ElementsCliError::Runtime)?;
-    runtime.block_on(async {
-        let store = Store::open(&args.db).await?;
-        let result = match &args.action {
+    let runtime = super::runtime().map_err(ElementsCliError::Runtime)?;
+    runtime.block_on(super::with_store::<_, ElementsCliError>(
+        &args.db,
+        Access::Migrated,
+        async |store| match &args.action {
             ElementsAction::Import {
                 satellite,
                 format,
                 file,
-            } => import(&store, satellite, *format, file).await,
+            } => import(store, satellite, *format, file).await,
             ElementsAction::List { satellite } => {
                 let sets = store.list_element_sets(satellite).await?;
                 println!("epoch\tnorad_id\tobject_name\tformat\tsource");
@@ -134,10 +133,8 @@ pub fn run(args: &ElementsArgs) -> Result<(), ElementsCliError> {
                 }
                 Ok(())
             }
-        };
-        store.close().await;
-        result
-    })
+        },
+    ))
 }
 
 async fn import(

@@ -16,10 +16,45 @@ pub mod source;
 pub mod space_weather;
 pub mod token;
 
+use std::path::Path;
+
 use crate::model::ModelKind;
 use crate::predict::Mode;
+use crate::store::{Store, StoreError};
 use clap::builder::PossibleValue;
 use clap::{Parser, Subcommand, ValueEnum};
+
+/// A current-thread tokio runtime, on which a command blocks for its store and jobs.
+pub fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
+    tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+}
+
+/// How a command opens its database.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Access {
+    /// Read-only, nothing created or migrated ([`Store::open_read_only`]).
+    ReadOnly,
+    /// Created when missing and migrated ([`Store::open`]).
+    Migrated,
+}
+
+/// Opens the database at `path` as `access` says, runs `work` on it and closes it
+/// whether `work` succeeded or not; `work`'s result is returned.
+pub async fn with_store<T, E: From<StoreError>>(
+    path: &Path,
+    access: Access,
+    work: impl AsyncFnOnce(&Store) -> Result<T, E>,
+) -> Result<T, E> {
+    let store = match access {
+        Access::ReadOnly => Store::open_read_only(path).await?,
+        Access::Migrated => Store::open(path).await?,
+    };
+    let result = work(&store).await;
+    store.close().await;
+    result
+}
 
 /// The one line an error prints on stderr: its message and its causes' (outermost
 /// first) joined by ": ", each said once — a cause whose text the message before it

@@ -136,10 +136,7 @@ pub struct FileJob {
 
 /// Runs the command (blocking; builds its own tokio runtime).
 pub fn run(args: &NightlyArgs) -> Result<(), NightlyCliError> {
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .map_err(NightlyCliError::Runtime)?;
+    let runtime = super::runtime().map_err(NightlyCliError::Runtime)?;
     let label = "nightly job";
     let job = if args.records.is_some() {
         let out = super::progress::run_with_progress(args.progress, label, |work| {

@@ -191,10 +191,7 @@ fn load_store(path: &Path, name: &str, need_records: bool) -> Result<Loaded, Sou
     if !path.is_file() {
         return Err(fail("no such database file".into()));
     }
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .map_err(SourceError::Runtime)?;
+    let runtime = super::runtime().map_err(SourceError::Runtime)?;
     runtime.block_on(async {
         let store = Store::open_read_only(path)
             .await

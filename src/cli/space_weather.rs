@@ -6,8 +6,9 @@ use std::path::PathBuf;
 
 use clap::{Args, Subcommand};
 
+use super::Access;
 use crate::space_weather::SpaceWeatherCsvError;
-use crate::store::{SpaceWeatherDay, Store, StoreError};
+use crate::store::{SpaceWeatherDay, StoreError};
 
 /// `spinaxis space-weather …`.
 #[derive(Debug, Clone, Args)]
@@ -77,20 +78,16 @@ pub fn run(args: &SpaceWeatherArgs) -> Result<(), SpaceWeatherCliError> {
         }
     })?;
     let days = SpaceWeatherDay::each_day_of(&parsed.days);
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .map_err(SpaceWeatherCliError::Runtime)?;
+    let runtime = super::runtime().map_err(SpaceWeatherCliError::Runtime)?;
     let name = file.file_name().map_or_else(
         || file.display().to_string(),
         |n| n.to_string_lossy().into_owned(),
     );
-    runtime.block_on(async {
-        let store = Store::open(&args.db).await?;
-        let result = store.put_space_weather(&days, &format!("cli:{name}")).await;
-        store.close().await;
-        result
-    })?;
+    runtime.block_on(super::with_store(
+        &args.db,
+        Access::Migrated,
+        async |store| store.put_space_weather(&days, &format!("cli:{name}")).await,
+    ))?;
     let span = match (days.first(), days.last()) {
         (Some(a), Some(b)) => format!("{} – {}", a.date, b.date),
         _ => String::new(),

@@ -6,8 +6,9 @@ use std::path::PathBuf;
 
 use clap::{Args, Subcommand, ValueEnum};
 
+use super::Access;
 use crate::store::tokens::create_token;
-use crate::store::{Role, Store, StoreError};
+use crate::store::{Role, StoreError};
 
 /// Role of a new token.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -80,33 +81,31 @@ pub enum TokenError {
 
 /// Runs a token action; returns what to print on stdout.
 pub async fn run_async(args: TokenArgs) -> Result<String, TokenError> {
-    let store = Store::open(&args.db).await?;
-    let out = match args.action {
-        TokenAction::Create { name, role } => create_token(&store, &name, role.into())
-            .await?
-            .map_err(TokenError::Invalid)?,
-        TokenAction::Revoke { name } => {
-            store.revoke_token(&name).await?;
-            format!("revoked token '{name}'")
-        }
-        TokenAction::List => store
-            .list_tokens()
-            .await?
-            .iter()
-            .map(|t| format!("{}\t{}\t{}", t.name, t.role.as_str(), t.created_at))
-            .collect::<Vec<_>>()
-            .join("\n"),
-    };
-    store.close().await;
-    Ok(out)
+    let TokenArgs { action, db } = args;
+    super::with_store::<_, TokenError>(&db, Access::Migrated, async |store| {
+        Ok(match action {
+            TokenAction::Create { name, role } => create_token(store, &name, role.into())
+                .await?
+                .map_err(TokenError::Invalid)?,
+            TokenAction::Revoke { name } => {
+                store.revoke_token(&name).await?;
+                format!("revoked token '{name}'")
+            }
+            TokenAction::List => store
+                .list_tokens()
+                .await?
+                .iter()
+                .map(|t| format!("{}\t{}\t{}", t.name, t.role.as_str(), t.created_at))
+                .collect::<Vec<_>>()
+                .join("\n"),
+        })
+    })
+    .await
 }
 
 /// Runs a token action and prints its result (blocking; builds a small runtime).
 pub fn run(args: &TokenArgs) -> Result<(), TokenError> {
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .map_err(TokenError::Runtime)?;
+    let runtime = super::runtime().map_err(TokenError::Runtime)?;
     let out = runtime.block_on(run_async(args.clone()))?;
     if !out.is_empty() {
         println!("{out}");
