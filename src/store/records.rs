@@ -89,37 +89,8 @@ pub(super) async fn write_record(
     } else {
         false
     };
-    let el = r.elements;
-    let sql = if replace {
-        "INSERT INTO records (satellite_id, date, alpha_deg, delta_deg, w_rpm, sun_aspect_deg, a_m, e, \
-         i_deg, raan_deg, argp_deg, mean_anomaly_deg, attitude_manoeuvre, source) \
-         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) \
-         ON CONFLICT (satellite_id, date) DO UPDATE SET alpha_deg = excluded.alpha_deg, \
-         delta_deg = excluded.delta_deg, w_rpm = excluded.w_rpm, sun_aspect_deg = excluded.sun_aspect_deg, \
-         a_m = excluded.a_m, e = excluded.e, i_deg = excluded.i_deg, raan_deg = excluded.raan_deg, \
-         argp_deg = excluded.argp_deg, mean_anomaly_deg = excluded.mean_anomaly_deg, \
-         attitude_manoeuvre = excluded.attitude_manoeuvre, source = excluded.source, \
-         created_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now')"
-    } else {
-        "INSERT INTO records (satellite_id, date, alpha_deg, delta_deg, w_rpm, sun_aspect_deg, a_m, e, \
-         i_deg, raan_deg, argp_deg, mean_anomaly_deg, attitude_manoeuvre, source) \
-         VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)"
-    };
-    sqlx::query(sql)
-        .bind(satellite_id)
-        .bind(r.date.format(DATE_FMT).to_string())
-        .bind(r.alpha_deg)
-        .bind(r.delta_deg)
-        .bind(r.w_rpm)
-        .bind(r.sun_aspect_deg)
-        .bind(el.map(|e| e.a_m))
-        .bind(el.map(|e| e.e))
-        .bind(el.map(|e| e.i_deg))
-        .bind(el.map(|e| e.raan_deg))
-        .bind(el.map(|e| e.argp_deg))
-        .bind(el.map(|e| e.mean_anomaly_deg))
-        .bind(r.attitude_manoeuvre)
-        .bind(source.to_owned())
+    super::bulk::insert_statement(satellite_id, std::slice::from_ref(r), source, replace)
+        .build()
         .execute(&mut *conn)
         .await?;
     Ok(existed)
