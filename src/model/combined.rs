@@ -72,8 +72,7 @@ impl Predictor for Combined {
         dates: &[NaiveDate],
         work: &Work,
     ) -> Result<ModelPrediction, ModelError> {
-        let last = super::start_record(history)?;
-        super::check_dates(last.date, dates)?;
+        let last = super::start_record(history, dates)?;
         let prepared = prepare(&self.model, history, &self.config, work)?;
         // The JSON of the prepared parameters, with their one-line summary (what the run
         // notes and the table format print).

@@ -128,8 +128,7 @@ impl Predictor for FilterPredictor {
         dates: &[NaiveDate],
         work: &Work,
     ) -> Result<ModelPrediction, ModelError> {
-        let last = super::start_record(history)?;
-        super::check_dates(last.date, dates)?;
+        super::start_record(history, dates)?;
         let p = self.forecast(history, dates, work)?;
         let states = p
             .states

@@ -282,18 +282,21 @@ pub trait Predictor: Send + Sync {
     ) -> Result<ModelPrediction, ModelError>;
 }
 
-/// The record a prediction starts from: the history's last one.
-pub fn start_record(history: &History) -> Result<&DailyRecord, ModelError> {
-    history.last().ok_or(ModelError::EmptyHistory {
+/// The record a prediction of `dates` starts from: the history's last one, provided no
+/// requested date is before it.
+pub fn start_record<'h>(
+    history: &'h History,
+    dates: &[NaiveDate],
+) -> Result<&'h DailyRecord, ModelError> {
+    let start = history.last().ok_or(ModelError::EmptyHistory {
         cutoff: history.cutoff(),
-    })
-}
-
-/// Checks that no requested date is before `start`.
-fn check_dates(start: NaiveDate, dates: &[NaiveDate]) -> Result<(), ModelError> {
-    match dates.iter().find(|d| **d < start) {
-        Some(&date) => Err(ModelError::DateBeforeStart { date, start }),
-        None => Ok(()),
+    })?;
+    match dates.iter().find(|d| **d < start.date) {
+        Some(&date) => Err(ModelError::DateBeforeStart {
+            date,
+            start: start.date,
+        }),
+        None => Ok(start),
     }
 }
 

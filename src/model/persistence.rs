@@ -21,8 +21,7 @@ impl Predictor for Persistence {
         dates: &[NaiveDate],
         _work: &Work,
     ) -> Result<ModelPrediction, ModelError> {
-        let last = super::start_record(history)?;
-        super::check_dates(last.date, dates)?;
+        let last = super::start_record(history, dates)?;
         let states = dates
             .iter()
             .map(|d| PredictedState {

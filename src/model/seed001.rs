@@ -274,8 +274,7 @@ impl Predictor for Seed001 {
         dates: &[NaiveDate],
         work: &Work,
     ) -> Result<ModelPrediction, ModelError> {
-        let last = super::start_record(history)?;
-        super::check_dates(last.date, dates)?;
+        let last = super::start_record(history, dates)?;
         let mut date = last.date;
         let mut spin = SpinState {
             alpha_rad: last.alpha_deg.to_radians(),

@@ -43,8 +43,7 @@ impl Predictor for Trend {
         dates: &[NaiveDate],
         _work: &Work,
     ) -> Result<ModelPrediction, ModelError> {
-        let last = super::start_record(history)?;
-        super::check_dates(last.date, dates)?;
+        let last = super::start_record(history, dates)?;
         let u1 = unit_vector_from_ra_dec(last.alpha_deg.to_radians(), last.delta_deg.to_radians());
         // (rotation axis, rad/day, rpm/day); none on an arc's first record.
         let motion = previous_in_arc(history, last).map(|prev| {
