@@ -11,7 +11,6 @@ use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiPath, ApiQuery};
 use super::records::{check_range, parse_date_param};
 use super::work_jobs::{JobOutput, WorkJob, blocking, cancelled_error};
-use crate::domain::SpaceWeatherPeriod;
 use crate::evaluate::report::{
     DEFAULT_EVALUATION_HORIZON_DAYS, EvaluationError, EvaluationReport, EvaluationRequest,
     check_request, run_evaluation,
@@ -124,13 +123,7 @@ pub async fn get_evaluation(
     };
     let (from, to) = (from.unwrap_or(first.date), to.unwrap_or(last.date));
     check_range(Some(from), Some(to), state.settings.max_range_days)?;
-    let weather: Vec<SpaceWeatherPeriod> = state
-        .store
-        .list_space_weather()
-        .await?
-        .into_iter()
-        .map(SpaceWeatherPeriod::from)
-        .collect();
+    let weather = state.store.space_weather_periods().await?;
     let request = EvaluationRequest {
         horizon_days: q.horizon_days.unwrap_or(DEFAULT_EVALUATION_HORIZON_DAYS),
         ..EvaluationRequest::new(model, mode, from, to)

@@ -21,7 +21,6 @@ use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiJson, ApiPath, ApiQuery};
 use super::records::check_range;
 use super::work_jobs::{JobOutput, WorkJob, blocking, cancelled_error};
-use crate::domain::SpaceWeatherPeriod;
 use crate::model::{ModelError, ModelKind};
 use crate::predict::PredictionRow;
 use crate::predict::{self, Mode, PredictError, PredictOptions};
@@ -329,13 +328,7 @@ pub async fn post_prediction(
         records.last().map(|r| r.date),
         state.settings.max_range_days,
     )?;
-    let weather: Vec<SpaceWeatherPeriod> = state
-        .store
-        .list_space_weather()
-        .await?
-        .into_iter()
-        .map(SpaceWeatherPeriod::from)
-        .collect();
+    let weather = state.store.space_weather_periods().await?;
     let options = PredictOptions {
         mode: req.mode,
         model,

@@ -206,7 +206,7 @@ fn load_store(path: &Path, name: &str, need_records: bool) -> Result<Loaded, Sou
                     element_sets: Vec::new(),
                 }
             };
-            let weather = store.list_space_weather().await?;
+            let weather = store.space_weather_periods().await?;
             Ok::<_, StoreError>((satellite, run_records, weather))
         }
         .await;
@@ -222,7 +222,7 @@ fn load_store(path: &Path, name: &str, need_records: bool) -> Result<Loaded, Sou
         Ok(Loaded {
             satellite,
             records,
-            space_weather: weather.into_iter().map(SpaceWeatherPeriod::from).collect(),
+            space_weather: weather,
             element_sets,
         })
     })

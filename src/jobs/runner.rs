@@ -800,13 +800,7 @@ impl NightlyRunner {
             .cloned()
             .collect();
         let from = window.first().map(|r| r.date).unwrap_or(latest);
-        let weather: Vec<SpaceWeatherPeriod> = self
-            .store
-            .list_space_weather()
-            .await?
-            .into_iter()
-            .map(SpaceWeatherPeriod::from)
-            .collect();
+        let weather = self.store.space_weather_periods().await?;
         // A model using TD88 needs every day from the window's start to the horizon.
         let (weather, weather_alerts) = if self.config.model.uses_space_weather() {
             let end = latest

@@ -83,6 +83,18 @@ impl Store {
         rows.into_iter().map(SpaceWeatherRow::into_day).collect()
     }
 
+    /// Every stored space-weather day, by date, as the periods the density model reads.
+    pub async fn space_weather_periods(
+        &self,
+    ) -> StoreResult<Vec<crate::domain::SpaceWeatherPeriod>> {
+        Ok(self
+            .list_space_weather()
+            .await?
+            .into_iter()
+            .map(crate::domain::SpaceWeatherPeriod::from)
+            .collect())
+    }
+
     /// Inserts or replaces space-weather days in one transaction.
     pub async fn put_space_weather(
         &self,
