@@ -46,7 +46,7 @@ use std::fmt::Write as _;
 use chrono::NaiveDate;
 
 use super::aem::{REF_FRAME_B, ccsds_epoch};
-use super::{ProductError, ProductMeta, kvn_header, validate_meta_texts};
+use super::{ProductError, ProductMeta, check_increasing, kvn_header, validate_meta_texts};
 
 /// Variance written for the unobserved spin phase: a phase uniform over 360° (deg²).
 pub const SPIN_PHASE_VARIANCE_DEG2: f64 = 360.0 * 360.0 / 12.0;
@@ -76,14 +76,7 @@ pub fn write_acm(meta: &ProductMeta, samples: &[CovarianceSample]) -> Result<Str
     let (Some(first), Some(last)) = (samples.first(), samples.last()) else {
         return Err(ProductError::Empty);
     };
-    for pair in samples.windows(2) {
-        if pair[1].date <= pair[0].date {
-            return Err(ProductError::NotIncreasing {
-                previous: pair[0].date,
-                next: pair[1].date,
-            });
-        }
-    }
+    check_increasing(samples.iter().map(|s| s.date))?;
     for s in samples {
         let c = &s.axis_cov_rad2;
         for (field, v) in [

@@ -116,14 +116,7 @@ pub(crate) fn validate_samples(samples: &[ForecastSample]) -> Result<(), Product
     if samples.is_empty() {
         return Err(ProductError::Empty);
     }
-    for pair in samples.windows(2) {
-        if pair[1].date <= pair[0].date {
-            return Err(ProductError::NotIncreasing {
-                previous: pair[0].date,
-                next: pair[1].date,
-            });
-        }
-    }
+    check_increasing(samples.iter().map(|s| s.date))?;
     for s in samples {
         let checks: [(&'static str, f64, bool); 4] = [
             (
@@ -152,6 +145,23 @@ pub(crate) fn validate_samples(samples: &[ForecastSample]) -> Result<(), Product
                 });
             }
         }
+    }
+    Ok(())
+}
+
+/// Checks that `dates` increase strictly; the first pair that does not is
+/// [`ProductError::NotIncreasing`].
+pub(crate) fn check_increasing(
+    dates: impl IntoIterator<Item = NaiveDate>,
+) -> Result<(), ProductError> {
+    let mut previous: Option<NaiveDate> = None;
+    for next in dates {
+        if let Some(previous) = previous
+            && next <= previous
+        {
+            return Err(ProductError::NotIncreasing { previous, next });
+        }
+        previous = Some(next);
     }
     Ok(())
 }
