@@ -84,7 +84,7 @@ pub enum SpinAveragedError {
 
 /// Checks `s` is usable by eqs. (48)–(50) ([`SpinState::validate_with_pole_margin`], the
 /// axis at least 1e-6 rad from a celestial pole since dα/dt divides by cos δ).
-fn validate_state(s: &SpinState) -> Result<(), SpinAveragedError> {
+pub fn validate_state(s: &SpinState) -> Result<(), SpinAveragedError> {
     s.validate_with_pole_margin(1e-6)
         .map_err(|_| SpinAveragedError::InvalidState {
             alpha_rad: s.alpha_rad,

@@ -63,7 +63,7 @@ use crate::estimate::{EstimateError, SatelliteModel, TorqueParameters};
 use crate::physics::frames::dcm_sat_from_equatorial;
 use crate::physics::orbit::MU_EARTH_M3_S2;
 use crate::physics::spin_averaged::{
-    IntegratorSettings, SpinAveragedError, SpinAveragedPropagator,
+    IntegratorSettings, SpinAveragedError, SpinAveragedPropagator, validate_state,
 };
 use crate::physics::sun::sun_unit_vector;
 use crate::physics::time::{Epoch, gmst_rad};
@@ -605,18 +605,7 @@ fn propagate_sharing_environment(
     duration_s: f64,
     environments: Option<&EnvironmentTables>,
 ) -> Result<SensitivityPropagation, EstimateError> {
-    if !(state.spin_rate_rad_s.is_finite()
-        && state.spin_rate_rad_s > 0.0
-        && state.delta_rad.abs() < std::f64::consts::FRAC_PI_2 - 1e-6
-        && state.alpha_rad.is_finite())
-    {
-        return Err(SpinAveragedError::InvalidState {
-            alpha_rad: state.alpha_rad,
-            delta_rad: state.delta_rad,
-            w_rad_s: state.spin_rate_rad_s,
-        }
-        .into());
-    }
+    validate_state(&state)?;
     if !(duration_s.is_finite() && duration_s > 0.0) {
         return Err(SpinAveragedError::BadOutputTimes.into());
     }
