@@ -149,16 +149,13 @@ async fn import(
     })?;
     store.get_satellite(satellite).await?;
     let format = format.map_or_else(|| ElementFormat::sniff(&text), ElementFormat::from);
-    let name = file.file_name().map_or_else(
-        || file.display().to_string(),
-        |n| n.to_string_lossy().into_owned(),
-    );
-    let sets = crate::elements::parse(&text, format, &format!("cli:{name}")).map_err(|source| {
-        ElementsCliError::Parse {
-            path: file.to_owned(),
-            source,
-        }
-    })?;
+    let sets =
+        crate::elements::parse(&text, format, &super::file_source(file)).map_err(|source| {
+            ElementsCliError::Parse {
+                path: file.to_owned(),
+                source,
+            }
+        })?;
     let written = store.put_element_sets(satellite, &sets).await?;
     println!(
         "{satellite}: {} element set(s) from {} ({}): {} new, {} replaced",

@@ -31,6 +31,16 @@ pub fn runtime() -> std::io::Result<tokio::runtime::Runtime> {
         .build()
 }
 
+/// The source a command writes on what it imports from `file`: `cli:` and the file's
+/// name (its whole path when it has none).
+pub fn file_source(file: &Path) -> String {
+    let name = file.file_name().map_or_else(
+        || file.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    );
+    format!("cli:{name}")
+}
+
 /// How a command opens its database.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Access {

@@ -79,14 +79,14 @@ pub fn run(args: &SpaceWeatherArgs) -> Result<(), SpaceWeatherCliError> {
     })?;
     let days = SpaceWeatherDay::each_day_of(&parsed.days);
     let runtime = super::runtime().map_err(SpaceWeatherCliError::Runtime)?;
-    let name = file.file_name().map_or_else(
-        || file.display().to_string(),
-        |n| n.to_string_lossy().into_owned(),
-    );
     runtime.block_on(super::with_store(
         &args.db,
         Access::Migrated,
-        async |store| store.put_space_weather(&days, &format!("cli:{name}")).await,
+        async |store| {
+            store
+                .put_space_weather(&days, &super::file_source(file))
+                .await
+        },
     ))?;
     let span = match (days.first(), days.last()) {
         (Some(a), Some(b)) => format!("{} – {}", a.date, b.date),
