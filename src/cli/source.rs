@@ -191,10 +191,7 @@ fn load_store(path: &Path, name: &str, need_records: bool) -> Result<Loaded, Sou
     if !path.is_file() {
         return Err(fail("no such database file".into()));
     }
-    let runtime = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .map_err(SourceError::Runtime)?;
+    let runtime = super::runtime().map_err(SourceError::Runtime)?;
     runtime.block_on(async {
         let store = Store::open_read_only(path)
             .await
@@ -209,7 +206,7 @@ fn load_store(path: &Path, name: &str, need_records: bool) -> Result<Loaded, Sou
                     element_sets: Vec::new(),
                 }
             };
-            let weather = store.list_space_weather().await?;
+            let weather = store.space_weather_periods().await?;
             Ok::<_, StoreError>((satellite, run_records, weather))
         }
         .await;
@@ -225,7 +222,7 @@ fn load_store(path: &Path, name: &str, need_records: bool) -> Result<Loaded, Sou
         Ok(Loaded {
             satellite,
             records,
-            space_weather: weather.into_iter().map(SpaceWeatherPeriod::from).collect(),
+            space_weather: weather,
             element_sets,
         })
     })
