@@ -6,7 +6,9 @@
 
 export const API = "/api/v1";
 
-/** Result of an API call: never throws, so callers decide how to show failures. */
+/** Result of an API call: never throws, so callers decide how to show failures.
+ * `{ok, status, data, error, headers}`; `status` 0 and `headers` null when the server
+ * could not be reached. */
 export async function api(path, options = {}) {
   const init = { method: options.method || "GET", headers: { Accept: "application/json" } };
   if (options.body !== undefined) {
@@ -26,7 +28,7 @@ export async function api(path, options = {}) {
   try {
     response = await fetch(API + path, init);
   } catch (err) {
-    return { ok: false, status: 0, data: null, error: { code: "network", message: "The server cannot be reached." } };
+    return { ok: false, status: 0, data: null, error: { code: "network", message: "The server cannot be reached.", field: null, row: null, details: [] }, headers: null };
   }
   let data = null;
   const text = await response.text().catch(() => "");
@@ -38,7 +40,7 @@ export async function api(path, options = {}) {
     }
   }
   const error = response.ok ? null : normaliseError(data, response.status);
-  return { ok: response.ok, status: response.status, data, error };
+  return { ok: response.ok, status: response.status, data, error, headers: response.headers };
 }
 
 /** Turns the API's `{"error": {code, message, field, row}}` (and tolerated variants) into

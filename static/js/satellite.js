@@ -707,9 +707,10 @@ async function runPrediction(ev) {
   if (r.status === 202) {
     // A long run: the server answers with its job; follow it until it ends.
     msg.textContent = `Running ${MODE_LABELS[state.mode]} prediction (job ${r.data.id})…`;
-    const { job } = await watchJob(r.data, $("run-job"));
+    // A stored run is the job's success, whether its result can be read or not.
+    const { job, error } = await watchJob(r.data, $("run-job"));
     if (job.state !== "succeeded") {
-      msg.textContent = job.state === "cancelled" ? "Run cancelled; nothing stored." : `Run failed: ${(job.error && job.error.message) || job.state}`;
+      msg.textContent = job.state === "cancelled" ? "Run cancelled; nothing stored." : job.state === "failed" ? `Run failed: ${error.message}` : error.message;
       msg.className = `form-msg ${job.state === "cancelled" ? "muted" : "error-box"}`;
       return;
     }
