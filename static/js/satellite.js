@@ -637,16 +637,44 @@ async function initEvaluation() {
 async function runEvaluation(model, mode) {
   const msg = $("eval-msg");
   const box = clear($("evaluation"));
+  const submit = $("eval-form").querySelector("button[type=submit]");
   msg.textContent = `Evaluating ${model} (${MODE_LABELS[mode] || mode})…`;
   msg.className = "muted";
-  const q = new URLSearchParams({ model, mode });
-  const r = await api(`/satellites/${encodeURIComponent(name)}/evaluation?${q}`);
-  if (!r.ok) {
-    msg.textContent = "";
-    box.append(errorBox(r.error));
-    return;
+  $("eval-job").hidden = true;
+  // One evaluation at a time: a second would share the job panel and the table.
+  submit.disabled = true;
+  try {
+    const q = new URLSearchParams({ model, mode });
+    const r = await api(`/satellites/${encodeURIComponent(name)}/evaluation?${q}`);
+    let report = r.ok ? r.data : null;
+    let error = r.ok ? null : r.error;
+    if (r.status === 202) {
+      // Longer than the server's synchronous wait: the body is its job; the report is
+      // the job's result once it succeeded.
+      msg.textContent = `Evaluating ${model} (${MODE_LABELS[mode] || mode}, job ${r.data.id})…`;
+      const job = await watchJob(r.data, $("eval-job"));
+      report = job.result;
+      error = job.error;
+      if (job.job.state === "cancelled") {
+        msg.textContent = "Evaluation cancelled.";
+        return;
+      }
+    }
+    if (error || !report) {
+      msg.textContent = "";
+      box.append(errorBox(error));
+      return;
+    }
+    showEvaluation(report, model);
+  } finally {
+    submit.disabled = false;
   }
-  const rep = r.data;
+}
+
+/** The evaluation report `rep` (`model` first): dates, mode and one row per model. */
+function showEvaluation(rep, model) {
+  const msg = $("eval-msg");
+  const box = $("evaluation");
   msg.textContent = `${rep.from} … ${rep.to}, ${rep.mode}; every fit sees only the records before the day it is scored on.`;
   const tbody = el("tbody");
   const names = Object.keys(rep.models || {}).sort((a, b) => (a === model ? -1 : b === model ? 1 : a < b ? -1 : 1));
