@@ -46,38 +46,76 @@ function invalidate() {
   }
 }
 
-/** RFC 4180 CSV: quoted fields, doubled quotes, CRLF or LF. */
+/**
+ * The records CSV as the server reads it (`src/input/records_csv.rs`, the `csv` crate
+ * with `#` comments): the records in order, the header first, each a list of raw
+ * fields, so that data record n (1-based, after the header) is the row n the server
+ * names. A record ends at CRLF, LF or CR; an empty line is no record; a `#` as the first
+ * character of a record starts a comment that runs to the next LF (after leading
+ * whitespace or inside a field it is text); a quote opens a quoted field only as a
+ * field's first character (quoted fields may hold commas, line ends and doubled
+ * quotes), elsewhere it is text. A line of blanks is a record (of one field), as it is
+ * to the server.
+ */
 export function parseCsv(src) {
   const rows = [];
   let row = [];
   let field = "";
-  let quoted = false;
+  // record: between records (blank lines and comments are skipped there); field: at
+  // a field's first character; text: in an unquoted field; quoted: in a quoted field;
+  // closed: after a quote in a quoted field; comment: in a comment line.
+  let at = "record";
+  const endField = () => {
+    row.push(field);
+    field = "";
+  };
+  const endRecord = () => {
+    endField();
+    rows.push(row);
+    row = [];
+    at = "record";
+  };
   for (let i = 0; i < src.length; i++) {
     const ch = src[i];
-    if (quoted) {
-      if (ch === '"') {
-        if (src[i + 1] === '"') {
-          field += '"';
-          i++;
-        } else quoted = false;
-      } else field += ch;
-    } else if (ch === '"') quoted = true;
-    else if (ch === ",") {
-      row.push(field);
-      field = "";
+    if (at === "comment") {
+      if (ch === "\n") at = "record";
+      continue;
+    }
+    if (at === "record") {
+      if (ch === "\n" || ch === "\r") continue;
+      if (ch === "#") {
+        at = "comment";
+        continue;
+      }
+      at = "field";
+    }
+    if (at === "quoted") {
+      if (ch === '"') at = "closed";
+      else field += ch;
+      continue;
+    }
+    if (at === "closed" && ch === '"') {
+      field += '"';
+      at = "quoted";
+      continue;
+    }
+    if (at === "field" && ch === '"') {
+      at = "quoted";
+      continue;
+    }
+    if (ch === ",") {
+      endField();
+      at = "field";
     } else if (ch === "\n" || ch === "\r") {
       if (ch === "\r" && src[i + 1] === "\n") i++;
-      row.push(field);
-      rows.push(row);
-      row = [];
-      field = "";
-    } else field += ch;
+      endRecord();
+    } else {
+      field += ch;
+      at = "text";
+    }
   }
-  if (field !== "" || row.length) {
-    row.push(field);
-    rows.push(row);
-  }
-  return rows.filter((r) => !(r.length === 1 && r[0].trim() === ""));
+  if (at !== "record" && at !== "comment") endRecord();
+  return rows;
 }
 
 function check() {

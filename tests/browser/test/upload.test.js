@@ -1,0 +1,118 @@
+// Browser test of the record upload page with the bundled records files, which start
+// with `#` comment lines: the page's check reads them as the server does (comments
+// skipped, data rows numbered from 1 after the header), so the row a 4xx names is the
+// row the preview highlights.
+
+"use strict";
+
+const { describe, before, after, test } = require("node:test");
+const assert = require("node:assert/strict");
+const fs = require("node:fs");
+const path = require("node:path");
+const { REPO, startServer, apiCall, launchBrowser, screenshot } = require("../lib/harness");
+
+const SCD2_CSV = fs.readFileSync(path.join(REPO, "data", "scd2_records.csv"), "utf8");
+/** The data lines of the bundled file (no comment, no header, no empty line). */
+const SCD2_DATA = SCD2_CSV.split(/\r?\n/).filter((l) => l && !l.startsWith("#") && !l.startsWith("date,"));
+
+function records(data) {
+  if (Array.isArray(data)) return data;
+  return (data && (data.records || data.items)) || [];
+}
+
+describe("record upload of the bundled files", () => {
+  let server;
+  let browser;
+  let page;
+
+  before(async () => {
+    server = await startServer();
+    browser = await launchBrowser();
+    page = await browser.context.newPage();
+  });
+
+  after(async () => {
+    if (browser) await browser.close();
+    if (server) await server.stop();
+  });
+
+  async function check(csv, file) {
+    await page.goto(`${server.base}/upload.html?name=SCD2`);
+    await page.waitForSelector("body[data-ready=true]");
+    if (file) {
+      await page.setInputFiles("#up-file", { name: file, mimeType: "text/csv", buffer: Buffer.from(csv) });
+      await page.waitForFunction((n) => document.getElementById("up-text").value.length === n, csv.length);
+    } else {
+      await page.fill("#up-text", csv);
+    }
+    await page.click("#up-check");
+    await page.waitForSelector("#preview-table, #up-preview [role=alert]");
+    const refused = page.locator("#up-preview [role=alert]");
+    assert.equal(await refused.count(), 0, `the page's check refused it: ${(await refused.count()) ? await refused.innerText() : ""}`);
+  }
+
+  async function confirm() {
+    await page.check("#up-replace");
+    await page.click("#up-confirm");
+    if (await page.locator("#token-dialog[open]").count()) {
+      await page.fill("#token-input", server.token);
+      await page.press("#token-input", "Enter");
+    }
+  }
+
+  test("data/scd2_records.csv passes the page's check and is stored", async () => {
+    assert.ok(SCD2_CSV.startsWith("#"), "the bundled file starts with comment lines");
+    assert.equal(SCD2_DATA.length, 40);
+    await check(SCD2_CSV, "scd2_records.csv");
+    assert.ok(await page.locator("#up-confirm").isEnabled());
+    const rows = page.locator("#preview-table tbody tr");
+    assert.equal(await rows.count(), 40, "one preview row per record, none for the comments");
+    assert.equal(await rows.first().getAttribute("data-row"), "1");
+    assert.equal(await rows.first().locator("td").nth(1).innerText(), "2002-02-01");
+    assert.equal(await rows.last().getAttribute("data-row"), "40");
+    assert.equal(await rows.last().locator("td").nth(1).innerText(), "2002-03-12");
+    assert.equal(await page.locator("#preview-table thead th").nth(1).innerText(), "date");
+
+    await confirm();
+    const ok = page.locator("[data-result=ok]");
+    await ok.waitFor();
+    assert.match(await ok.innerText(), /SCD2 now has 40 records/);
+    const stored = records((await apiCall(server.base, "GET", "/satellites/SCD2/records")).data);
+    assert.equal(stored.length, 40);
+  });
+
+  test("the row the server refuses is the row the preview highlights, past comments and empty lines", async () => {
+    // Data row 10 (2002-02-10) gets an α out of range; a comment line and an empty line
+    // stand between the records before it (CRLF line ends). The header comes first, so
+    // that only the numbering is tried here.
+    const bad = SCD2_DATA.map((l, i) => (i === 9 ? l.replace(/^(2002-02-10),[^,]*/, "$1,400.0") : l));
+    assert.notEqual(bad[9], SCD2_DATA[9]);
+    const header = SCD2_CSV.split(/\r?\n/).find((l) => l.startsWith("date,"));
+    const csv = [
+      header,
+      ...bad.slice(0, 4),
+      "# a comment between records",
+      "",
+      ...bad.slice(4),
+    ].join("\r\n");
+    // The server's own numbering (all or nothing: a 422 stores nothing).
+    const direct = await apiCall(server.base, "POST", "/satellites/SCD2/records?on_conflict=replace", { token: server.token, body: csv });
+    assert.equal(direct.status, 422, JSON.stringify(direct.data));
+    const rowsNamed = JSON.stringify(direct.data).match(/"row":\s*\d+/g) || [];
+    assert.deepEqual([...new Set(rowsNamed.map((m) => Number(m.replace(/\D/g, ""))))], [10], `the server names data row 10: ${JSON.stringify(direct.data)}`);
+
+    await check(csv);
+    assert.equal(await page.locator("#preview-table tbody tr").count(), 40, "one preview row per record, none for the comment");
+    await confirm();
+    const err = page.locator("[data-result=error]");
+    await err.waitFor();
+    const named = await page.locator("ul.row-errors li").first().getAttribute("data-row");
+    assert.equal(named, "10", `the server names data row 10: ${await err.innerText()}`);
+    const highlighted = page.locator("#preview-table tr.row-error");
+    assert.equal(await highlighted.count(), 1, "one row highlighted");
+    assert.equal(await highlighted.getAttribute("data-row"), "10");
+    assert.equal(await highlighted.locator("td").nth(1).innerText(), "2002-02-10", "the highlighted row is the refused record");
+    assert.equal(await highlighted.locator("td.cell-error").innerText(), "400.0");
+    await screenshot(page, "upload-bundled-bad-row");
+  });
+});
