@@ -83,6 +83,22 @@ export function asList(data, ...keys) {
 // reads the OpenAPI document once and only calls endpoints it lists.
 
 let capsPromise = null;
+let docPromise = null;
+
+/** The server's OpenAPI document (read once), or null when it cannot be read. */
+export function openapi() {
+  if (!docPromise) docPromise = api("/openapi.json").then((r) => (r.ok && r.data && typeof r.data === "object" ? r.data : null));
+  return docPromise;
+}
+
+/** The bound `key` ("minimum", "maximum") of property `prop` of the request schema
+ * `schema` in the OpenAPI document (so that a form's limits are the API's), or null. */
+export async function schemaBound(schema, prop, key) {
+  const doc = await openapi();
+  const p = doc && doc.components && doc.components.schemas && doc.components.schemas[schema] && doc.components.schemas[schema].properties;
+  const v = p && p[prop] ? p[prop][key] : undefined;
+  return typeof v === "number" && Number.isFinite(v) ? v : null;
+}
 
 function normPath(p) {
   return p.replace(/^\/api\/v1/, "").replace(/\{[^}]*\}/g, "{}").replace(/\/+$/, "");
@@ -90,8 +106,8 @@ function normPath(p) {
 
 export function capabilities() {
   if (!capsPromise) {
-    capsPromise = api("/openapi.json").then((r) => {
-      const paths = r.ok && r.data && typeof r.data === "object" && r.data.paths ? Object.keys(r.data.paths) : null;
+    capsPromise = openapi().then((doc) => {
+      const paths = doc && doc.paths ? Object.keys(doc.paths) : null;
       const set = paths ? new Set(paths.map(normPath)) : null;
       return {
         known: set !== null,

@@ -2,7 +2,7 @@
 // no-update), a sortable daily table with flags and CSV download, run history and
 // accuracy by lead time.
 
-import { api, asList, capabilities, clear, dayToUnix, el, ensureToken, errorBox, flagLabel, fmt, fmtDateTime, initHeader, isNum, notAvailable } from "./common.js";
+import { api, asList, capabilities, clear, dayToUnix, el, ensureToken, errorBox, flagLabel, fmt, fmtDateTime, initHeader, isNum, notAvailable, schemaBound } from "./common.js";
 import { createChart } from "./charts.js";
 import { watchJob } from "./jobs.js";
 import { MODE_LABELS, band, normMode, loadPrediction, loadRecords, loadRun, loadRuns, loadSatellites } from "./data.js";
@@ -57,7 +57,7 @@ async function main() {
   const [recR] = await Promise.all([loadRecords(name), refreshRuns(), loadModels()]);
   state.records = recR.records;
   if (!recR.ok) $("charts").append(errorBox(recR.error));
-  prefillRunForm();
+  await prefillRunForm();
   await selectMode(state.mode);
   renderAccuracy();
   initEvaluation();
@@ -704,8 +704,13 @@ async function loadModels() {
   for (const m of r.data) select.append(el("option", { value: m.name }, `${m.name} (${m.description})`));
 }
 
-function prefillRunForm() {
+async function prefillRunForm() {
   const f = $("run-form");
+  // The horizon's bounds are the API's (the request schema's), not a copy of them.
+  for (const key of ["minimum", "maximum"]) {
+    const v = await schemaBound("PredictionRequest", "horizon_days", key);
+    if (v !== null) f.horizon_days[key.slice(0, 3)] = String(v);
+  }
   if (state.records.length) {
     f.from.value = state.records[0].date;
     f.to.value = state.records[state.records.length - 1].date;

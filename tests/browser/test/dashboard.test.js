@@ -258,6 +258,22 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     await screenshot(page, "satellite-SCD2-no_update");
   });
 
+  test("the run form's horizon accepts what the API accepts (the OpenAPI bounds), no more", async () => {
+    const doc = (await apiCall(server.base, "GET", "/openapi.json")).data;
+    const schema = doc.components.schemas.PredictionRequest.properties.horizon_days;
+    assert.equal(schema.maximum, 366, "the API's longest horizon");
+    await page.goto(`${server.base}/satellite.html?name=SCD1`);
+    await page.waitForSelector("#charts figure.chart canvas");
+    const input = page.locator('#run-form input[name="horizon_days"]');
+    assert.equal(await input.getAttribute("max"), String(schema.maximum));
+    assert.equal(await input.getAttribute("min"), String(schema.minimum));
+    const valid = (v) => input.evaluate((i, x) => ((i.value = x), i.checkValidity()), v);
+    assert.equal(await valid(String(schema.maximum)), true, "the longest horizon can be asked for");
+    assert.equal(await valid(String(schema.maximum + 1)), false);
+    assert.equal(await valid(String(schema.minimum)), true);
+    assert.equal(await valid(String(schema.minimum - 1)), false);
+  });
+
   test("after nightly jobs: overview shows the job and alerts, SCD1 shows accuracy by lead time", async () => {
     // The dashboard calls the jobs endpoints only when the OpenAPI document lists them.
     const doc = (await apiCall(server.base, "GET", "/openapi.json")).data;
