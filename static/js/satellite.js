@@ -2,7 +2,7 @@
 // no-update), a sortable daily table with flags and CSV download, run history and
 // accuracy by lead time.
 
-import { api, asList, capabilities, clear, dayToUnix, el, ensureToken, errorBox, flagLabel, fmt, fmtDateTime, initHeader, isNum, notAvailable } from "./common.js";
+import { api, asList, capabilities, clear, dayToUnix, el, ensureToken, errorBox, flagLabel, fmt, fmtDateTime, initHeader, isNum, notAvailable, schemaBound } from "./common.js";
 import { createChart } from "./charts.js";
 import { watchJob } from "./jobs.js";
 import { MODE_LABELS, band, normMode, loadPrediction, loadRecords, loadRun, loadRuns, loadSatellites } from "./data.js";
@@ -57,7 +57,7 @@ async function main() {
   const [recR] = await Promise.all([loadRecords(name), refreshRuns(), loadModels()]);
   state.records = recR.records;
   if (!recR.ok) $("charts").append(errorBox(recR.error));
-  prefillRunForm();
+  await prefillRunForm();
   await selectMode(state.mode);
   renderAccuracy();
   initEvaluation();
@@ -637,16 +637,44 @@ async function initEvaluation() {
 async function runEvaluation(model, mode) {
   const msg = $("eval-msg");
   const box = clear($("evaluation"));
+  const submit = $("eval-form").querySelector("button[type=submit]");
   msg.textContent = `Evaluating ${model} (${MODE_LABELS[mode] || mode})…`;
   msg.className = "muted";
-  const q = new URLSearchParams({ model, mode });
-  const r = await api(`/satellites/${encodeURIComponent(name)}/evaluation?${q}`);
-  if (!r.ok) {
-    msg.textContent = "";
-    box.append(errorBox(r.error));
-    return;
+  $("eval-job").hidden = true;
+  // One evaluation at a time: a second would share the job panel and the table.
+  submit.disabled = true;
+  try {
+    const q = new URLSearchParams({ model, mode });
+    const r = await api(`/satellites/${encodeURIComponent(name)}/evaluation?${q}`);
+    let report = r.ok ? r.data : null;
+    let error = r.ok ? null : r.error;
+    if (r.status === 202) {
+      // Longer than the server's synchronous wait: the body is its job; the report is
+      // the job's result once it succeeded.
+      msg.textContent = `Evaluating ${model} (${MODE_LABELS[mode] || mode}, job ${r.data.id})…`;
+      const job = await watchJob(r.data, $("eval-job"));
+      report = job.result;
+      error = job.error;
+      if (job.job.state === "cancelled") {
+        msg.textContent = "Evaluation cancelled.";
+        return;
+      }
+    }
+    if (error || !report) {
+      msg.textContent = "";
+      box.append(errorBox(error));
+      return;
+    }
+    showEvaluation(report, model);
+  } finally {
+    submit.disabled = false;
   }
-  const rep = r.data;
+}
+
+/** The evaluation report `rep` (`model` first): dates, mode and one row per model. */
+function showEvaluation(rep, model) {
+  const msg = $("eval-msg");
+  const box = $("evaluation");
   msg.textContent = `${rep.from} … ${rep.to}, ${rep.mode}; every fit sees only the records before the day it is scored on.`;
   const tbody = el("tbody");
   const names = Object.keys(rep.models || {}).sort((a, b) => (a === model ? -1 : b === model ? 1 : a < b ? -1 : 1));
@@ -676,8 +704,13 @@ async function loadModels() {
   for (const m of r.data) select.append(el("option", { value: m.name }, `${m.name} (${m.description})`));
 }
 
-function prefillRunForm() {
+async function prefillRunForm() {
   const f = $("run-form");
+  // The horizon's bounds are the API's (the request schema's), not a copy of them.
+  for (const key of ["minimum", "maximum"]) {
+    const v = await schemaBound("PredictionRequest", "horizon_days", key);
+    if (v !== null) f.horizon_days[key.slice(0, 3)] = String(v);
+  }
   if (state.records.length) {
     f.from.value = state.records[0].date;
     f.to.value = state.records[state.records.length - 1].date;
@@ -707,9 +740,10 @@ async function runPrediction(ev) {
   if (r.status === 202) {
     // A long run: the server answers with its job; follow it until it ends.
     msg.textContent = `Running ${MODE_LABELS[state.mode]} prediction (job ${r.data.id})…`;
-    const { job } = await watchJob(r.data, $("run-job"));
+    // A stored run is the job's success, whether its result can be read or not.
+    const { job, error } = await watchJob(r.data, $("run-job"));
     if (job.state !== "succeeded") {
-      msg.textContent = job.state === "cancelled" ? "Run cancelled; nothing stored." : `Run failed: ${(job.error && job.error.message) || job.state}`;
+      msg.textContent = job.state === "cancelled" ? "Run cancelled; nothing stored." : job.state === "failed" ? `Run failed: ${error.message}` : error.message;
       msg.className = `form-msg ${job.state === "cancelled" ? "muted" : "error-box"}`;
       return;
     }
