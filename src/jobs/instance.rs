@@ -29,8 +29,9 @@ pub fn short_id() -> &'static str {
     current().rsplit(':').next().unwrap_or("0")
 }
 
-/// Whether `owner` is a process of this host that no longer exists (the pid is gone or
-/// now belongs to a process started at another time). `false` for this process, for a
+/// Whether `owner` is a process of this host that no longer exists (the pid is gone, is
+/// a zombie — exited, not yet reaped by its parent, as for a moment after a `kill -9` —
+/// or now belongs to a process started at another time). `false` for this process, for a
 /// live process, for another host's owner and for a string that is not an owner.
 pub fn is_gone(owner: &str) -> bool {
     if owner == current() {
@@ -51,9 +52,11 @@ pub fn is_gone(owner: &str) -> bool {
         // No process table to look at: nothing can be told without waiting.
         return false;
     }
-    match start_ticks(pid) {
+    match process_stat(pid) {
         None => !proc_exists(pid),
-        Some(t) => ticks != 0 && t != ticks,
+        // A zombie has exited (its parent has not reaped it yet): it runs nothing.
+        Some(('Z' | 'X' | 'x', _)) => true,
+        Some((_, t)) => ticks != 0 && t != ticks,
     }
 }
 
@@ -98,10 +101,18 @@ fn host() -> String {
 
 /// Start time of process `pid` (clock ticks after boot, `/proc/<pid>/stat` field 22).
 fn start_ticks(pid: u32) -> Option<u64> {
+    process_stat(pid).map(|(_, ticks)| ticks)
+}
+
+/// State (`/proc/<pid>/stat` field 3: `R`, `S`, `D`, `Z` zombie, `X` dead, …) and start
+/// time (field 22, clock ticks after boot) of process `pid`.
+fn process_stat(pid: u32) -> Option<(char, u64)> {
     let stat = std::fs::read_to_string(format!("/proc/{pid}/stat")).ok()?;
     // The command name (field 2) is in parentheses and may hold spaces: count after it.
-    let after = &stat[stat.rfind(')')? + 1..];
-    after.split_whitespace().nth(19)?.parse().ok()
+    let mut fields = stat[stat.rfind(')')? + 1..].split_whitespace();
+    let state = fields.next()?.chars().next()?;
+    let ticks = fields.nth(18)?.parse().ok()?;
+    Some((state, ticks))
 }
 
 /// A random number for this process's lifetime (from the standard library's randomly
@@ -141,6 +152,28 @@ mod tests {
         // Another host cannot be checked.
         assert!(!is_gone("some-other-host:1:1:0"));
         assert!(!is_gone("not an owner"));
+    }
+
+    /// A process that has exited but is not reaped yet (a zombie: what a server killed
+    /// with SIGKILL is until its parent waits for it) is gone.
+    #[test]
+    fn an_exited_process_not_yet_reaped_is_gone() {
+        let mut child = std::process::Command::new("sleep")
+            .arg("0.2")
+            .spawn()
+            .unwrap();
+        let pid = child.id();
+        let ticks = start_ticks(pid).unwrap();
+        let owner = format!("{}:{pid}:{ticks}:0", host());
+        assert!(!is_gone(&owner), "running");
+        let t0 = std::time::Instant::now();
+        while process_stat(pid).is_some_and(|(state, _)| state != 'Z') {
+            assert!(t0.elapsed().as_secs() < 10, "the child never exited");
+            std::thread::sleep(std::time::Duration::from_millis(20));
+        }
+        assert!(is_gone(&owner), "a zombie");
+        child.wait().unwrap();
+        assert!(is_gone(&owner), "reaped");
     }
 
     #[test]

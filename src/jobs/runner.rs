@@ -677,12 +677,27 @@ impl NightlyRunner {
         .await
     }
 
+    /// Whether a job row is abandoned ([`instance::abandoned`]) by a process other than
+    /// this one: what [`NightlyRunner::recover_interrupted`] would take up.
+    pub async fn any_abandoned(&self) -> Result<bool, StoreError> {
+        Ok(self.store.unfinished_jobs().await?.iter().any(|u| {
+            !is_this_process(u.job.owner.as_deref())
+                && instance::abandoned(u.job.owner.as_deref(), u.lease_expired).is_some()
+        }))
+    }
+
     /// Finds jobs interrupted by a crash and re-runs them (see the module docs). Returns
     /// the resulting job rows; `work` gets the re-runs' progress and cancels them.
+    /// This process's own rows are never taken up: they are its running jobs (a lease
+    /// that passed only means their heartbeat met a busy store; at start-up there are
+    /// none).
     pub async fn recover_interrupted(&self, work: &Work) -> Result<Vec<Job>, JobError> {
         let mut out = Vec::new();
         for unfinished in self.store.unfinished_jobs().await? {
             let job = unfinished.job;
+            if is_this_process(job.owner.as_deref()) {
+                continue;
+            }
             let why = match instance::abandoned(job.owner.as_deref(), unfinished.lease_expired) {
                 None => continue,
                 Some(instance::Abandoned::OwnerGone) => format!(
@@ -1101,6 +1116,11 @@ fn alert_candidates(
     candidates.extend(data_alerts(sat, &inputs.window, &views, for_date));
     candidates.extend(inputs.weather_alerts.iter().cloned());
     candidates
+}
+
+/// Whether a job row's owner is this process.
+fn is_this_process(owner: Option<&str>) -> bool {
+    owner == Some(instance::current())
 }
 
 /// What one satellite's part of a job reads before computing.

@@ -1,6 +1,6 @@
 //! The nightly scheduler inside `spinaxis serve`: recovers interrupted jobs at start-up
-//! (also when the scheduler is disabled), then runs the job at every firing of the
-//! schedule until shutdown.
+//! and whenever a job is found abandoned later (also when the scheduler is disabled),
+//! and runs the job at every firing of the schedule until shutdown.
 
 use std::future::Future;
 use std::sync::Arc;
@@ -52,13 +52,18 @@ where
             Ok(_) => {}
             Err(e) => tracing::error!(error = %e, "recovering interrupted nightly jobs failed"),
         }
+        let periodic = recover_periodically(runner.clone(), Arc::clone(&slots), work.clone());
         if !enabled {
             tracing::info!("nightly scheduler disabled");
+            tokio::select! {
+                () = shutdown => {}
+                () = periodic => {}
+            }
             return;
         }
         tracing::info!(%schedule, "nightly scheduler started");
         let job_runner = runner.clone();
-        run_schedule(
+        let scheduled = run_schedule(
             schedule,
             clock,
             move |date| {
@@ -75,13 +80,56 @@ where
                             let job = outcome.job();
                             tracing::info!(job_id = job.id, %date, status = job.status.as_str(), "scheduled nightly job done")
                         }
-                        Err(e) => tracing::error!(%date, error = %e, "scheduled nightly job failed"),
+                        Err(e) => {
+                            tracing::error!(%date, error = %e, "scheduled nightly job failed")
+                        }
                     }
                 }
             },
             shutdown,
-        )
-        .await;
+        );
+        tokio::select! {
+            _ = scheduled => {}
+            () = periodic => {}
+        }
         tracing::info!("nightly scheduler stopped");
     }))
+}
+
+/// Runs the recovery of abandoned jobs again whenever a job is found abandoned after
+/// start-up — a lease that passes later (an owner on another host, a container started
+/// anew under another host name) or an owner found gone later — every lease length
+/// ([`super::runner::NightlyConfig::lease_s`], 1–60 s), so that such a job is run again
+/// without waiting for the next start. Never returns (ends when dropped); stops looking
+/// once `work` is cancelled (a shutdown).
+async fn recover_periodically(
+    runner: NightlyRunner,
+    slots: Arc<tokio::sync::Semaphore>,
+    work: Work,
+) {
+    let period = std::time::Duration::from_secs(runner.config().lease_s.clamp(1, 60) as u64);
+    loop {
+        tokio::time::sleep(period).await;
+        if work.is_cancelled() {
+            return std::future::pending().await;
+        }
+        match runner.any_abandoned().await {
+            Ok(false) => continue,
+            Ok(true) => {}
+            Err(e) => {
+                tracing::warn!(error = %e, "looking for abandoned nightly jobs failed");
+                continue;
+            }
+        }
+        let Ok(_slot) = Arc::clone(&slots).acquire_owned().await else {
+            return std::future::pending().await;
+        };
+        match runner.recover_interrupted(&work).await {
+            Ok(jobs) if !jobs.is_empty() => {
+                tracing::warn!(count = jobs.len(), "recovered abandoned nightly jobs")
+            }
+            Ok(_) => {}
+            Err(e) => tracing::error!(error = %e, "recovering abandoned nightly jobs failed"),
+        }
+    }
 }

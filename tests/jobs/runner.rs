@@ -720,6 +720,66 @@ async fn the_scheduler_started_by_serve_recovers_then_runs_the_job_at_its_time()
     );
 }
 
+/// A job whose lease passes after the server started (an owner on another host, as after
+/// a container was created anew under another host name) is run again by the running
+/// server without waiting for its next start; with the scheduler disabled too.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_lease_that_passes_after_start_up_is_recovered_by_the_running_server() {
+    let e = env().await;
+    let lease_s = 2;
+    let _ = e
+        .store
+        .claim_job(
+            "nightly",
+            d("2002-03-13"),
+            "schedule",
+            false,
+            &other_host(lease_s),
+            None,
+        )
+        .await
+        .unwrap();
+    let mut settings = JobSettings {
+        scheduler_enabled: false,
+        ..JobSettings::default()
+    };
+    settings.config.products_dir = Some(e.products.clone());
+    settings.config.model = spinaxis::model::ModelKind::Seed001;
+    settings.config.lease_s = 1;
+    let (stop, stopped) = tokio::sync::oneshot::channel::<()>();
+    let handle = spinaxis::jobs::service::spawn_scheduler(
+        e.store.clone(),
+        &settings,
+        ManualClock::new(utc("2002-03-14T01:00:00Z")),
+        async move {
+            let _ = stopped.await;
+        },
+        std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
+        spinaxis::work::Work::new(),
+    )
+    .unwrap();
+    // Within its lease at start-up: left alone, then taken up once the lease has passed.
+    let t0 = std::time::Instant::now();
+    let job = loop {
+        let job = e.store.list_jobs(10).await.unwrap().remove(0);
+        if !matches!(job.status, JobStatus::Queued | JobStatus::Running) {
+            break job;
+        }
+        assert!(t0.elapsed().as_secs() < 30, "never recovered: {job:?}");
+        tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    };
+    assert!(
+        t0.elapsed().as_secs_f64() >= 1.0,
+        "taken up within its lease"
+    );
+    assert_eq!(
+        (job.trigger.as_str(), job.status, job.attempts),
+        ("recovery", JobStatus::Succeeded, 2)
+    );
+    stop.send(()).unwrap();
+    handle.await.unwrap();
+}
+
 #[tokio::test]
 async fn the_default_nightly_model_is_combined_and_fits_before_each_day() {
     assert_eq!(
