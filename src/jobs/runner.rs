@@ -782,11 +782,14 @@ impl NightlyRunner {
         let (new_runs, points) = self.new_runs(job_id, sat, for_date, &inputs, &runs, kind);
         let scores = self.earlier_scores(sat, &inputs).await?;
         let alerts = alert_candidates(sat, for_date, &inputs, daily);
-        let products = self.products(sat, for_date, inputs.latest, &forecast_rows, kind)?;
+        let products = self
+            .products(sat, for_date, inputs.latest, &forecast_rows, kind)
+            .await?;
         // Everything of the satellite's attempt in one transaction: a failure (a busy
         // store past its retries, the satellite deleted) leaves nothing half-written.
         let outputs = NightlyOutputs {
             job_id,
+            for_date,
             satellite: &sat.name,
             satellite_row: inputs.satellite_row,
             runs: &new_runs,
@@ -1027,8 +1030,10 @@ impl NightlyRunner {
 
     /// The forecast products (CCSDS AEM, CSV and, when every forecast day carries an axis
     /// covariance, the CCSDS ACM), written to files when a products directory is
-    /// configured; the store keeps them with the job's other outputs.
-    fn products(
+    /// configured (`latest.<format>` only when no later night's product is stored: an
+    /// earlier night run again leaves the newest in place); the store keeps them with the
+    /// job's other outputs.
+    async fn products(
         &self,
         sat: &Satellite,
         for_date: NaiveDate,
@@ -1084,11 +1089,18 @@ impl NightlyRunner {
         for (format, content) in texts {
             let file_name = format!("{}_{}.{format}", sat.name, for_date);
             let path = match &cfg.products_dir {
-                Some(dir) => Some(
-                    write_product_files(dir, &sat.name, &file_name, format, &content)?
-                        .display()
-                        .to_string(),
-                ),
+                Some(dir) => {
+                    let newest = self
+                        .store
+                        .latest_product(&sat.name, format)
+                        .await?
+                        .is_none_or(|p| p.for_date <= for_date);
+                    Some(
+                        write_product_files(dir, &sat.name, &file_name, format, &content, newest)?
+                            .display()
+                            .to_string(),
+                    )
+                }
                 None => None,
             };
             products.push(NewProduct {

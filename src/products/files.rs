@@ -63,18 +63,19 @@ pub fn product_path(
     Ok(path)
 }
 
-/// Writes `<products_dir>/<satellite>/<file_name>` and `<…>/latest.<format>`, each
-/// through a temporary file renamed into place (readers never see a half-written
-/// product). Returns the dated path.
+/// Writes `<products_dir>/<satellite>/<file_name>` and, when `latest`, `<…>/latest.<format>`
+/// (the caller's product is the newest night's), each through a temporary file renamed
+/// into place (readers never see a half-written product). Returns the dated path.
 pub fn write_product_files(
     products_dir: &Path,
     satellite: &str,
     file_name: &str,
     format: &str,
     text: &str,
+    latest: bool,
 ) -> Result<PathBuf, ProductFileError> {
     let dated = product_path(products_dir, satellite, file_name)?;
-    let latest = product_path(products_dir, satellite, &format!("latest.{format}"))?;
+    let latest_path = product_path(products_dir, satellite, &format!("latest.{format}"))?;
     let io = |path: &Path| {
         let path = path.to_path_buf();
         move |source| ProductFileError::Io { path, source }
@@ -91,7 +92,12 @@ pub fn write_product_files(
             products_dir: real_root,
         });
     }
-    for target in [&dated, &latest] {
+    let targets: &[&PathBuf] = if latest {
+        &[&dated, &latest_path]
+    } else {
+        &[&dated]
+    };
+    for target in targets {
         let tmp = target.with_extension(format!("{format}.tmp"));
         std::fs::write(&tmp, text).map_err(io(&tmp))?;
         std::fs::rename(&tmp, target).map_err(io(target))?;
@@ -129,13 +135,13 @@ mod tests {
         let root = dir.path().join("products");
         std::fs::create_dir_all(&root).unwrap();
         let dated =
-            write_product_files(&root, "SCD1", "SCD1_1993-08-05.aem", "aem", "text").unwrap();
+            write_product_files(&root, "SCD1", "SCD1_1993-08-05.aem", "aem", "text", true).unwrap();
         assert_eq!(dated, root.join("SCD1/SCD1_1993-08-05.aem"));
         assert_eq!(
             std::fs::read_to_string(root.join("SCD1/latest.aem")).unwrap(),
             "text"
         );
-        assert!(write_product_files(&root, "..", "x.aem", "aem", "t").is_err());
+        assert!(write_product_files(&root, "..", "x.aem", "aem", "t", true).is_err());
         assert!(!dir.path().join("latest.aem").exists());
     }
 
@@ -148,8 +154,8 @@ mod tests {
         std::fs::create_dir_all(&root).unwrap();
         std::fs::create_dir_all(&elsewhere).unwrap();
         std::os::unix::fs::symlink(&elsewhere, root.join("SCD1")).unwrap();
-        let err =
-            write_product_files(&root, "SCD1", "SCD1_1993-08-05.aem", "aem", "t").unwrap_err();
+        let err = write_product_files(&root, "SCD1", "SCD1_1993-08-05.aem", "aem", "t", true)
+            .unwrap_err();
         assert!(
             matches!(err, ProductFileError::OutsideProductsDir { .. }),
             "{err}"

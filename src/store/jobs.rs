@@ -203,6 +203,11 @@ pub struct AlertSync {
     pub updated: u64,
     /// Open alerts no longer found (resolved).
     pub resolved: u64,
+    /// The job's night is earlier than the night of a job that already stored its
+    /// outputs for the satellite: its alerts are left as that later night found them (an
+    /// earlier night run again, or caught up late, neither raises, updates nor resolves
+    /// any).
+    pub superseded: bool,
 }
 
 /// A stored product.
@@ -246,6 +251,8 @@ pub struct NewProduct {
 pub struct NightlyOutputs<'a> {
     /// The job.
     pub job_id: i64,
+    /// The job's date (the night the outputs are for).
+    pub for_date: NaiveDate,
     /// The satellite's name.
     pub satellite: &'a str,
     /// The satellite's row as the job read its inputs ([`Store::satellite_row_id`]).
@@ -746,15 +753,22 @@ impl Store {
         }
         put_forecast_points_in(&mut tx, sat, out.job_id, out.forecast_points).await?;
         let new_scores = put_scores_in(&mut tx, sat, out.job_id, out.scores).await?;
-        let alerts = sync_alerts_in(
-            &mut tx,
-            sat,
-            out.job_id,
-            out.alerts,
-            out.evaluated_alerts,
-            out.data_window_start,
-        )
-        .await?;
+        let alerts = if later_night_stored(&mut tx, sat, out.for_date).await? {
+            AlertSync {
+                superseded: true,
+                ..AlertSync::default()
+            }
+        } else {
+            sync_alerts_in(
+                &mut tx,
+                sat,
+                out.job_id,
+                out.alerts,
+                out.evaluated_alerts,
+                out.data_window_start,
+            )
+            .await?
+        };
         for product in out.products {
             put_product_in(&mut tx, sat, out.job_id, product).await?;
         }
@@ -1129,6 +1143,24 @@ async fn put_product_in(
     .execute(&mut *conn)
     .await?;
     Ok(())
+}
+
+/// Whether a job of a night later than `for_date` has stored its outputs for satellite row
+/// `sat` (its runs are linked to it): that night has brought the alerts in line since.
+async fn later_night_stored(
+    conn: &mut sqlx::SqliteConnection,
+    sat: i64,
+    for_date: NaiveDate,
+) -> StoreResult<bool> {
+    let later: i64 = sqlx::query_scalar(
+        "SELECT EXISTS (SELECT 1 FROM job_runs r JOIN jobs j ON j.id = r.job_id \
+         WHERE r.satellite_id = ? AND j.for_date > ?)",
+    )
+    .bind(sat)
+    .bind(date_str(for_date))
+    .fetch_one(&mut *conn)
+    .await?;
+    Ok(later != 0)
 }
 
 /// Tables [`Store::count_rows`] can count.

@@ -332,6 +332,7 @@ async fn a_satellites_nightly_outputs_are_stored_all_or_nothing() {
     let row = store.satellite_row_id("SCD1").await.unwrap();
     let outputs = |job_id, satellite_row| jobs::NightlyOutputs {
         job_id,
+        for_date: NaiveDate::from_ymd_opt(1993, 8, 1).unwrap(),
         satellite: "SCD1",
         satellite_row,
         runs: std::slice::from_ref(&f.run),

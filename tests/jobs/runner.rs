@@ -652,6 +652,45 @@ async fn products_are_written_to_the_output_directory_and_stored() {
     );
 }
 
+/// A night earlier than one already run (a replay, a late catch-up) stores its runs,
+/// points and dated products, but leaves the satellite's alerts as the later night found
+/// them and the products' `latest.*` files as the later night wrote them.
+#[tokio::test]
+async fn an_earlier_night_run_after_a_later_one_leaves_its_alerts_and_latest_products() {
+    let e = env().await;
+    let later = ran(e
+        .runner()
+        .run(d("2002-03-13"), Trigger::Api, false, &Default::default())
+        .await
+        .unwrap());
+    assert_eq!(later.status, JobStatus::Succeeded);
+    let alerts = e.store.list_alerts(false, None).await.unwrap();
+    assert!(!alerts.is_empty(), "the later night raises alerts");
+    let latest = e.products.join("SCD2").join("latest.aem");
+    let latest_text = std::fs::read_to_string(&latest).unwrap();
+    assert!(latest_text.contains("2002-03-13"), "{latest_text}");
+
+    let earlier = ran(e
+        .runner()
+        .run(d("2002-03-06"), Trigger::Api, false, &Default::default())
+        .await
+        .unwrap());
+    assert_eq!(earlier.status, JobStatus::Succeeded);
+    assert_eq!(e.store.list_alerts(false, None).await.unwrap(), alerts);
+    assert_eq!(std::fs::read_to_string(&latest).unwrap(), latest_text);
+    assert!(e.products.join("SCD2").join("SCD2_2002-03-06.aem").exists());
+    let outcomes = earlier.summary.as_ref().unwrap()["satellites"]
+        .as_array()
+        .unwrap()
+        .clone();
+    assert!(
+        outcomes
+            .iter()
+            .all(|o| o["alerts"]["superseded"] == serde_json::json!(true)),
+        "{outcomes:?}"
+    );
+}
+
 #[tokio::test]
 async fn the_scheduler_started_by_serve_recovers_then_runs_the_job_at_its_time() {
     let e = env().await;
@@ -1195,6 +1234,7 @@ async fn a_database_of_migrations_0001_to_0006_migrates_keeping_every_row() {
     let err = store
         .store_nightly_outputs(&NightlyOutputs {
             job_id: 9_999,
+            for_date: d("1993-08-01"),
             satellite: "SCD1",
             satellite_row: store.satellite_row_id("SCD1").await.unwrap(),
             runs: std::slice::from_ref(&run),
