@@ -970,6 +970,15 @@ impl NightlyRunner {
         let mut new_runs = Vec::with_capacity(runs.len());
         let mut points: Vec<(ForecastPoint, f64)> = Vec::new();
         for (mode, run) in runs {
+            // What a forecast day is predicted from: the latest record (daily-update), or
+            // the start of the last arc (no-update), so that a score's lead is the days
+            // the prediction ran without a record.
+            let base_date = match mode {
+                Mode::NoUpdate => {
+                    predict::no_update_arc_start(&inputs.window).map_or(latest, |r| r.date)
+                }
+                _ => latest,
+            };
             new_runs.push(NewRun {
                 satellite: sat.name.clone(),
                 satellite_row: Some(inputs.satellite_row),
@@ -997,7 +1006,7 @@ impl NightlyRunner {
                 (
                     ForecastPoint {
                         mode: mode.stored_name().to_owned(),
-                        base_date: latest,
+                        base_date,
                         target_date: r.date,
                         alpha_deg: r.alpha_deg,
                         delta_deg: r.delta_deg,

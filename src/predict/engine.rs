@@ -144,6 +144,19 @@ fn tasks<'r>(mode: Mode, selected: &[&'r DailyRecord], forecast: &[NaiveDate]) -
     out
 }
 
+/// The record a no-update run's last arc starts from, given the run's records in date
+/// order: the last manoeuvre record (a manoeuvre starts a new arc from the record itself),
+/// else the first record. Its forecast days after the last record are predicted from it,
+/// so their lead is counted from its date. `None` without records.
+pub fn no_update_arc_start(selected: &[DailyRecord]) -> Option<&DailyRecord> {
+    selected
+        .iter()
+        .skip(1)
+        .rev()
+        .find(|r| r.attitude_manoeuvre)
+        .or(selected.first())
+}
+
 /// [`predict`] with a given model (`options.model` is replaced by `model`'s kind).
 ///
 /// Progress: the fraction of the run's predictions (one per record in daily-update, one

@@ -145,6 +145,54 @@ fn no_update_arcs_restart_at_manoeuvre_records() {
     assert!(th[0] < th[1] && th[1] < th[2], "{th:?}");
 }
 
+/// The forecast days of a no-update run continue its last arc: from the last manoeuvre
+/// record (SCD2's of 5 Mar 2002 among its records up to 12 Mar), from the first record
+/// when there is none, and they are the days the engine predicts from that record.
+#[test]
+fn the_forecast_of_a_no_update_run_continues_from_its_last_arcs_start() {
+    let (sat, recs, sw) = scd2();
+    assert_eq!(
+        no_update_arc_start(&recs).map(|r| r.date),
+        Some(d("2002-03-05"))
+    );
+    let before_manoeuvres: Vec<DailyRecord> = recs
+        .iter()
+        .filter(|r| r.date <= d("2002-02-04"))
+        .cloned()
+        .collect();
+    assert_eq!(
+        no_update_arc_start(&before_manoeuvres).map(|r| r.date),
+        Some(d("2002-02-01"))
+    );
+    assert!(no_update_arc_start(&[]).is_none());
+    // A no-update run from the arc's start alone predicts the forecast days as the run
+    // over every record does.
+    let forecast = |records: &[DailyRecord]| {
+        let run = predict(
+            &sat,
+            records,
+            &sw,
+            &PredictOptions {
+                horizon_days: 3,
+                ..opts(Mode::NoUpdate, ModelKind::Seed001AsPublished)
+            },
+            &crate::work::Work::new(),
+        )
+        .unwrap();
+        run.rows
+            .iter()
+            .filter(|r| r.date > d("2002-03-12"))
+            .map(|r| (r.date, r.alpha_deg, r.delta_deg))
+            .collect::<Vec<_>>()
+    };
+    let from_arc_start: Vec<DailyRecord> = recs
+        .iter()
+        .filter(|r| r.date >= d("2002-03-05"))
+        .cloned()
+        .collect();
+    assert_eq!(forecast(&recs), forecast(&from_arc_start));
+}
+
 #[test]
 fn no_update_refreshes_a_e_i_from_records_that_carry_elements() {
     let (sat, mut recs, sw) = scd2();

@@ -562,15 +562,25 @@ async fn earlier_forecasts_are_scored_by_lead_time() {
         .iter()
         .filter(|s| s.base_date == d("1993-08-20"))
         .collect();
-    assert_eq!(from_20.len(), 10, "{scores:?}");
-    for mode in ["daily_update", "no_update"] {
-        let leads: Vec<i64> = from_20
-            .iter()
-            .filter(|s| s.mode == mode)
-            .map(|s| s.lead_days)
-            .collect();
-        assert_eq!(leads, vec![1, 2, 3, 4, 5]);
-    }
+    assert_eq!(from_20.len(), 5, "{scores:?}");
+    let leads: Vec<i64> = from_20
+        .iter()
+        .filter(|s| s.mode == "daily_update")
+        .map(|s| s.lead_days)
+        .collect();
+    assert_eq!(leads, vec![1, 2, 3, 4, 5]);
+    // the no-update forecast of 20 Aug ran on from the start of its arc, the first record
+    // of the night's 30-day window (24 Jul; SCD1 has no manoeuvre): its lead is counted
+    // from there, 28–32 days for 21–25 Aug
+    let no_update: Vec<(chrono::NaiveDate, i64)> = scores
+        .iter()
+        .filter(|s| s.mode == "no_update" && s.target_date <= d("1993-08-25"))
+        .map(|s| (s.base_date, s.lead_days))
+        .collect();
+    assert_eq!(
+        no_update,
+        (28..=32).map(|l| (d("1993-07-24"), l)).collect::<Vec<_>>()
+    );
     // the lead-1 daily-update forecast for 21 Aug started from the record of 20 Aug, as
     // the daily-update run of the 25 Aug job does for that day: same pointing error
     let run = e
