@@ -670,6 +670,11 @@ impl WorkJobs {
                 EndStep::Ended(end) => break end,
             }
         };
+        if state == JobState::Succeeded {
+            // Ended whole, whatever the computation last reported (a nightly job's last
+            // satellite may be skipped after its stage was reported).
+            work.report(1.0, "done");
+        }
         let progress = work.progress();
         let end = WorkJobEnd {
             state,
@@ -1848,6 +1853,52 @@ mod tests {
         );
         drop(keep);
         ended(&jobs, &id_of(&response)).await;
+    }
+
+    /// A succeeded job reads done in full, live and stored, whatever its computation last
+    /// reported; a failed one keeps the progress it stopped at.
+    #[tokio::test]
+    async fn a_succeeded_job_reads_done_and_a_failed_one_where_it_stopped() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let jobs = runner(&store, "aaaa");
+        for succeed in [true, false] {
+            let response = jobs
+                .run("simulation", None, false, move |work| async move {
+                    tokio::time::sleep(COMPUTE).await;
+                    work.report(0.4, "SCD2: reading records");
+                    if succeed {
+                        Ok(JobOutput {
+                            status: StatusCode::OK,
+                            body: Bytes::from_static(b"{}"),
+                        })
+                    } else {
+                        Err(ApiError::new(
+                            StatusCode::UNPROCESSABLE_ENTITY,
+                            "invalid",
+                            "no",
+                        ))
+                    }
+                })
+                .await
+                .unwrap();
+            let id = id_of(&response);
+            let live = ended(&jobs, &id).await;
+            let stored = store.get_work_job(&id).await.unwrap().unwrap();
+            let expected = if succeed {
+                (1.0, "done")
+            } else {
+                (0.4, "SCD2: reading records")
+            };
+            assert_eq!(
+                (live.progress.fraction, live.progress.stage.as_str()),
+                expected
+            );
+            assert_eq!(
+                (stored.progress_fraction, stored.progress_stage.as_str()),
+                expected
+            );
+        }
     }
 
     /// A request that goes away during the synchronous wait cancels a job started with
