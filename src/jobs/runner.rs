@@ -678,7 +678,7 @@ impl NightlyRunner {
     }
 
     /// Whether a job row is abandoned ([`instance::abandoned`]) by a process other than
-    /// this one: what [`NightlyRunner::recover_interrupted`] would take up.
+    /// this one: what [`NightlyRunner::recover_abandoned_by_others`] would take up.
     pub async fn any_abandoned(&self) -> Result<bool, StoreError> {
         Ok(self.store.unfinished_jobs().await?.iter().any(|u| {
             !is_this_process(u.job.owner.as_deref())
@@ -686,16 +686,25 @@ impl NightlyRunner {
         }))
     }
 
-    /// Finds jobs interrupted by a crash and re-runs them (see the module docs). Returns
-    /// the resulting job rows; `work` gets the re-runs' progress and cancels them.
-    /// This process's own rows are never taken up: they are its running jobs (a lease
-    /// that passed only means their heartbeat met a busy store; at start-up there are
-    /// none).
+    /// Finds jobs interrupted by a crash and re-runs them (see the module docs); what a
+    /// start does. Returns the resulting job rows; `work` gets the re-runs' progress and
+    /// cancels them.
     pub async fn recover_interrupted(&self, work: &Work) -> Result<Vec<Job>, JobError> {
+        self.recover(work, true).await
+    }
+
+    /// [`NightlyRunner::recover_interrupted`] while this process runs jobs of its own:
+    /// its own rows are never taken up, as they are its running jobs (a lease of its own
+    /// that passed only means their heartbeat met a busy store).
+    pub async fn recover_abandoned_by_others(&self, work: &Work) -> Result<Vec<Job>, JobError> {
+        self.recover(work, false).await
+    }
+
+    async fn recover(&self, work: &Work, own_rows: bool) -> Result<Vec<Job>, JobError> {
         let mut out = Vec::new();
         for unfinished in self.store.unfinished_jobs().await? {
             let job = unfinished.job;
-            if is_this_process(job.owner.as_deref()) {
+            if !own_rows && is_this_process(job.owner.as_deref()) {
                 continue;
             }
             let why = match instance::abandoned(job.owner.as_deref(), unfinished.lease_expired) {
