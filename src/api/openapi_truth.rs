@@ -12,7 +12,9 @@ use utoipa::openapi::{ContentBuilder, HeaderBuilder, OpenApi, Ref, RefOr, Respon
 
 use super::extract::API_PREFIX;
 use super::validate::{MAX_F107_SFU, MAX_KP};
-use crate::simulation::{MAX_ATOL, MAX_RTOL, MAX_SPIN_RATE_RPM, MIN_ATOL, MIN_RTOL};
+use crate::simulation::{
+    MAX_ATOL, MAX_EDDY_COEFFICIENT_M4_OHM, MAX_RTOL, MAX_SPIN_RATE_RPM, MIN_ATOL, MIN_RTOL,
+};
 
 /// Everything this module adds to the document of a server whose simulations may last up
 /// to `max_simulation_s` (the one way the server and `openapi()` complete it).
@@ -146,13 +148,28 @@ pub fn document_request_bounds(doc: &mut OpenApi, max_simulation_s: f64) {
     let inclusive = |v: f64| Some((v, false));
     let exclusive = |v: f64| Some((v, true));
     let max_rate_rad_s = crate::units::rad_s_from_rpm(MAX_SPIN_RATE_RPM);
-    let bounds: [(&str, &str, Bounds); 15] = [
+    let bounds: [(&str, &str, Bounds); 16] = [
         (
             "SimulationRequest",
             "duration_s",
             (exclusive(0.0), inclusive(max_simulation_s)),
         ),
-        ("SimulationRequest", "output_step_s", (exclusive(0.0), None)),
+        // A step past the duration gives the one last row; none is longer than the
+        // longest duration.
+        (
+            "SimulationRequest",
+            "output_step_s",
+            (exclusive(0.0), inclusive(max_simulation_s)),
+        ),
+        // A negative P only with `allow_negative_eddy` (a rule the schema cannot state).
+        (
+            "SimulationRequest",
+            "eddy_coefficient_m4_ohm",
+            (
+                inclusive(-MAX_EDDY_COEFFICIENT_M4_OHM),
+                inclusive(MAX_EDDY_COEFFICIENT_M4_OHM),
+            ),
+        ),
         (
             "SimulationRequest",
             "rtol",
@@ -355,16 +372,6 @@ pub fn document_shared_statuses(doc: &mut OpenApi) {
 mod tests {
     use serde_json::Value;
 
-    /// Request properties whose number has no upper bound, and why.
-    const UNBOUNDED_ABOVE: [(&str, &str); 2] = [
-        // Any step past the duration gives the one last row.
-        ("SimulationRequest", "output_step_s"),
-        // Any finite P is physics; its sign is checked against allow_negative_eddy.
-        ("SimulationRequest", "eddy_coefficient_m4_ohm"),
-    ];
-    /// Request properties whose number has no lower bound, and why.
-    const UNBOUNDED_BELOW: [(&str, &str); 1] = [("SimulationRequest", "eddy_coefficient_m4_ohm")];
-
     fn doc() -> Value {
         serde_json::to_value(super::super::openapi()).unwrap()
     }
@@ -438,17 +445,10 @@ mod tests {
         let numbers = request_numbers(&doc);
         assert!(numbers.len() > 30, "{} numbers found", numbers.len());
         for (component, prop, s) in numbers {
-            let key = (component.as_str(), prop.as_str());
             let lower = s.get("minimum").is_some() || s.get("exclusiveMinimum").is_some();
             let upper = s.get("maximum").is_some() || s.get("exclusiveMaximum").is_some();
-            assert!(
-                lower || UNBOUNDED_BELOW.contains(&key),
-                "{component}.{prop}: no lower bound: {s}"
-            );
-            assert!(
-                upper || UNBOUNDED_ABOVE.contains(&key),
-                "{component}.{prop}: no upper bound: {s}"
-            );
+            assert!(lower, "{component}.{prop}: no lower bound: {s}");
+            assert!(upper, "{component}.{prop}: no upper bound: {s}");
         }
     }
 

@@ -91,7 +91,8 @@ pub struct SimulationRequest {
     /// Simulated duration (s), default 3000, at most the server's `--max-simulation-s`.
     #[serde(default = "default_duration_s")]
     pub duration_s: f64,
-    /// Output interval (s), default 300; the last row is at the duration.
+    /// Output interval (s), default 300, at most the server's `--max-simulation-s`; the
+    /// last row is at the duration.
     #[serde(default = "default_output_step_s")]
     pub output_step_s: f64,
     /// `both` (default), `eddy` or `none`.
@@ -106,7 +107,8 @@ pub struct SimulationRequest {
     /// Initial-attitude preset (default `table01`).
     #[serde(default)]
     pub initial: InitialDto,
-    /// Eddy-current coefficient P (m⁴/Ω); default: the stored satellite's.
+    /// Eddy-current coefficient P (m⁴/Ω), |P| at most 1e5 (the bound of a satellite's own
+    /// coefficient); default: the stored satellite's.
     #[serde(default)]
     pub eddy_coefficient_m4_ohm: Option<f64>,
     /// Accept a negative P (it spins the satellite up; ERRATA 6).
@@ -147,7 +149,8 @@ fn check(ok: bool, field: &str, message: String) -> Result<(), ApiError> {
     }
 }
 
-/// An invalid simulation input as a 422 naming the field; any other failure as a 500
+/// An invalid simulation input as a 422 naming the field (also a run the integrator
+/// cannot start, named by the input that made it so); any other failure as a 500
 /// (generic body, detail logged).
 fn simulation_error(e: SimulationError) -> ApiError {
     match e {
@@ -180,6 +183,14 @@ pub fn simulation_spec(req: &SimulationRequest, max_s: f64) -> Result<Simulation
         req.output_step_s.is_finite() && req.output_step_s > 0.0,
         "output_step_s",
         format!("{} must be > 0 s", req.output_step_s),
+    )?;
+    check(
+        req.output_step_s <= max_s,
+        "output_step_s",
+        format!(
+            "{} s is more than this server's limit of {max_s} s",
+            req.output_step_s
+        ),
     )?;
     check(
         req.duration_s / req.output_step_s <= MAX_OUTPUT_ROWS,
@@ -275,7 +286,7 @@ pub fn simulation_spec(req: &SimulationRequest, max_s: f64) -> Result<Simulation
         (status = 503, description = "Cancelled (request time limit, shutdown) or too many jobs queued (`jobs_busy`, with `Retry-After`)", body = ErrorBody),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody), (status = 404, body = ErrorBody),
         (status = 415, body = ErrorBody),
-        (status = 422, description = "Invalid parameter, or duration beyond the server's limit", body = ErrorBody),
+        (status = 422, description = "Invalid parameter, duration beyond the server's limit, or a run the integrator cannot start from these inputs (the field names the input)", body = ErrorBody),
         (status = 500, description = "The integrator failed", body = ErrorBody)))]
 pub async fn post_simulation(
     State(state): State<AppState>,

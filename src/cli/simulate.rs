@@ -94,7 +94,8 @@ pub struct SimulateArgs {
     /// Initial-attitude preset (overridden by --alpha-deg, --delta-deg, --spin-rate-rpm).
     #[arg(long, value_enum, default_value_t = InitialArg::Table01)]
     pub initial: InitialArg,
-    /// Eddy-current coefficient P (m⁴/Ω); default from the satellite parameters.
+    /// Eddy-current coefficient P (m⁴/Ω), |P| at most 1e5 (the bound of a satellite's
+    /// own); default from the satellite parameters.
     #[arg(long, allow_hyphen_values = true)]
     pub eddy_coefficient: Option<f64>,
     /// Accept a negative eddy-current coefficient (it spins the satellite up; ERRATA 6).
@@ -581,6 +582,16 @@ mod tests {
             let msg = format!("{err:#}");
             assert!(!msg.contains('\n'), "{argv:?}: {msg}");
             assert!(!msg.is_empty());
+        }
+        // Past the bound of a satellite's own P, named by the flag and the limit (not
+        // the integrator's words).
+        for p in ["1e300", "1e12"] {
+            let args = parse(&["--eddy-coefficient", p, "--duration-s", "10"]).unwrap();
+            let msg = format!("{:#}", build_config(&args).unwrap_err());
+            assert!(
+                msg.starts_with("--eddy-coefficient:") && msg.contains("1e5"),
+                "{p}: {msg}"
+            );
         }
         assert!(parse(&["--torque", "magic"]).is_err());
         assert!(parse(&["--duration-s", "abc"]).is_err());

@@ -55,6 +55,10 @@ pub const MIN_ATOL: f64 = 1e-18;
 pub const MAX_ATOL: f64 = 1e-3;
 /// Most output rows (duration ÷ output step) one simulation may write.
 pub const MAX_OUTPUT_ROWS: f64 = 20_000.0;
+/// Largest |P| (m⁴/Ω) a simulation accepts as its eddy-current coefficient: the bound of a
+/// stored satellite's own coefficient (a negative P, with `allow_negative_eddy`, down to
+/// its opposite). Beyond it the eddy torque is so strong that DOP853 finds no first step.
+pub const MAX_EDDY_COEFFICIENT_M4_OHM: f64 = crate::input::limits::MAX_EDDY_COEFFICIENT_M4_OHM;
 
 /// How the quaternion columns are to be read (seed 000 eq. 04).
 pub const QUATERNION_CONVENTION: &str =
@@ -191,7 +195,8 @@ impl SimulationSpec {
     /// or body rates faster than [`MAX_SPIN_RATE_RPM`], more than [`MAX_SPIN_TURNS`] turns
     /// (duration × rate; the preset's rate when the spec gives none, `preset_rate_rpm`),
     /// tolerances outside [[`MIN_RTOL`], [`MAX_RTOL`]] and [[`MIN_ATOL`], [`MAX_ATOL`]],
-    /// more than [`MAX_OUTPUT_ROWS`] output rows; and angles outside their ranges (α in
+    /// more than [`MAX_OUTPUT_ROWS`] output rows, an eddy coefficient |P| above
+    /// [`MAX_EDDY_COEFFICIENT_M4_OHM`]; and angles outside their ranges (α in
     /// [0, 360), δ in [−90, 90], ν in [−360, 360] deg, quaternion components in [−1, 1]).
     /// The error names the input and the limit.
     pub fn check_bounds(&self, preset_rate_rpm: Option<f64>) -> Result<(), SimulationError> {
@@ -235,6 +240,16 @@ impl SimulationSpec {
         };
         positive("duration_s", self.duration_s, "s")?;
         positive("output_step_s", self.output_step_s, "s")?;
+        if let Some(p) = self.eddy_coefficient_m4_ohm
+            && (!p.is_finite() || p.abs() > MAX_EDDY_COEFFICIENT_M4_OHM)
+        {
+            return Err(SimulationError::invalid(
+                "eddy_coefficient_m4_ohm",
+                format!(
+                    "{p:e} m⁴/Ω is outside [-{MAX_EDDY_COEFFICIENT_M4_OHM:e}, {MAX_EDDY_COEFFICIENT_M4_OHM:e}] m⁴/Ω (a negative value only with allow_negative_eddy)"
+                ),
+            ));
+        }
         let rows = self.duration_s / self.output_step_s;
         if rows > MAX_OUTPUT_ROWS {
             return Err(SimulationError::invalid(
@@ -527,9 +542,44 @@ pub fn run(
     let (config, inputs) = build_config(sat, spec)?;
     let result = simulate(&config, work).map_err(|e| match e {
         RigidBodyError::Cancelled(c) => SimulationError::Cancelled(c),
+        RigidBodyError::NoFirstStep { torque, .. } => no_first_step(sat, spec, torque, &inputs),
         other => SimulationError::Integration(other),
     })?;
     Ok(SimulationOutput { inputs, result })
+}
+
+/// A run that DOP853 cannot start (no first step from the initial state) as the input
+/// that made it so: the eddy coefficient P for the eddy-current run (its torque
+/// P·B²·ω against the satellite's inertias), the initial rates for the torque-free one.
+fn no_first_step(
+    sat: &Satellite,
+    spec: &SimulationSpec,
+    torque: TorqueSelection,
+    inputs: &SimulationInputs,
+) -> SimulationError {
+    let inertia = sat.inertia_kg_m2;
+    if torque == TorqueSelection::Eddy {
+        SimulationError::invalid(
+            "eddy_coefficient_m4_ohm",
+            format!(
+                "the eddy-current run cannot start: P = {:e} m⁴/Ω against {}'s inertias                  {inertia:?} kg·m² gives a torque that leaves the integrator no first step;                  lower P",
+                inputs.eddy_coefficient_m4_ohm, sat.name
+            ),
+        )
+    } else {
+        let field = if spec.body_rates_rad_s.is_some() {
+            "body_rates_rad_s"
+        } else {
+            "spin_rate_rpm"
+        };
+        SimulationError::invalid(
+            field,
+            format!(
+                "the torque-free run cannot start: |ω| = {:e} rad/s against {}'s inertias                  {inertia:?} kg·m² leaves the integrator no first step",
+                inputs.spin_rate_rad_s, sat.name
+            ),
+        )
+    }
 }
 
 /// One run's columns at one time at the edge units (angles in degrees); field order is
@@ -744,6 +794,29 @@ mod tests {
         ));
     }
 
+    /// A run the integrator cannot start is refused naming the input that made it so,
+    /// not with the solver's words: P at its bound against inertias of ~1e-299 kg·m² (a stored satellite may have them).
+    #[test]
+    fn a_run_without_a_first_step_names_the_eddy_coefficient() {
+        let mut sat = crate::bundled::satellite("SCD1").unwrap();
+        sat.inertia_kg_m2 = sat.inertia_kg_m2.map(|i| i * 1e-300);
+        let spec = SimulationSpec {
+            duration_s: 10.0,
+            output_step_s: 1.0,
+            torque: TorqueSelection::Eddy,
+            eddy_coefficient_m4_ohm: Some(MAX_EDDY_COEFFICIENT_M4_OHM),
+            ..SimulationSpec::default()
+        };
+        match run(&sat, &spec, &Work::new()) {
+            Err(SimulationError::Invalid { field, message }) => {
+                assert_eq!(field, "eddy_coefficient_m4_ohm", "{message}");
+                assert!(message.contains("cannot start"), "{message}");
+                assert!(!message.contains("Initial step size"), "{message}");
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
     /// Refusing an unbounded spec costs no integration (seconds).
     const REFUSAL_TIME_S: f64 = 0.5;
 
@@ -832,6 +905,25 @@ mod tests {
             "spin_rate_rpm",
             "2.5e5 turns",
         );
+        for p in [1e300, MAX_EDDY_COEFFICIENT_M4_OHM * 1.01, -1e300] {
+            refused(
+                SimulationSpec {
+                    eddy_coefficient_m4_ohm: Some(p),
+                    allow_negative_eddy: true,
+                    ..base()
+                },
+                "eddy_coefficient_m4_ohm",
+                "1e5] m⁴/Ω",
+            );
+        }
+        for p in [MAX_EDDY_COEFFICIENT_M4_OHM, -MAX_EDDY_COEFFICIENT_M4_OHM] {
+            let edge = SimulationSpec {
+                eddy_coefficient_m4_ohm: Some(p),
+                allow_negative_eddy: true,
+                ..base()
+            };
+            assert!(build_config_bundled("SCD1", &edge).is_ok(), "{p}");
+        }
         // A day of SCD1 at its preset rate is within every bound.
         let day = SimulationSpec {
             duration_s: 86_400.0,

@@ -595,6 +595,28 @@ async fn simulations_that_would_make_the_integrator_crawl_are_refused_at_once() 
             "rtol",
             "1e-14",
         ),
+        // Past a satellite's own bound on P the eddy torque leaves DOP853 no first step.
+        (
+            json!({"duration_s": 10.0, "output_step_s": 1.0, "eddy_coefficient_m4_ohm": 1e300}),
+            "eddy_coefficient_m4_ohm",
+            "1e5",
+        ),
+        (
+            json!({"duration_s": 10.0, "output_step_s": 1.0, "eddy_coefficient_m4_ohm": 1e12}),
+            "eddy_coefficient_m4_ohm",
+            "1e5",
+        ),
+        (
+            json!({"duration_s": 10.0, "output_step_s": 1.0, "eddy_coefficient_m4_ohm": -1e12,
+                   "allow_negative_eddy": true}),
+            "eddy_coefficient_m4_ohm",
+            "1e5",
+        ),
+        (
+            json!({"duration_s": 10.0, "output_step_s": 1e300}),
+            "output_step_s",
+            "limit",
+        ),
     ] {
         let started = std::time::Instant::now();
         let (s, v) = srv.json(M::POST, path, &op, &body).await;

@@ -230,7 +230,18 @@ pub fn propagate<M: BodyTorque>(
                 return Err(RigidBodyError::Cancelled(crate::work::Cancelled));
             }
             let solution = solution.map_err(|e| {
-                RigidBodyError::Integration(format!("{e:?}").chars().take(300).collect())
+                let message: String = format!("{e:?}").chars().take(300).collect();
+                match e {
+                    // At t = 0 the one input of the solver is the initial state (h0 = 0
+                    // asks it to choose the first step).
+                    differential_equations::error::Error::BadInput { .. } if t == 0.0 => {
+                        RigidBodyError::NoFirstStep {
+                            torque: TorqueSelection::None,
+                            message,
+                        }
+                    }
+                    _ => RigidBodyError::Integration(message),
+                }
             })?;
             stats.rhs_evaluations += solution.evals.function;
             stats.accepted_steps += solution.steps.accepted;
@@ -353,13 +364,22 @@ pub fn simulate(
                 eddy: config.eddy,
             },
         };
-        Some(propagate(
-            &dynamics,
-            &config.initial,
-            &config.output_times_s,
-            &config.settings,
-            &eddy_part,
-        )?)
+        Some(
+            propagate(
+                &dynamics,
+                &config.initial,
+                &config.output_times_s,
+                &config.settings,
+                &eddy_part,
+            )
+            .map_err(|e| match e {
+                RigidBodyError::NoFirstStep { message, .. } => RigidBodyError::NoFirstStep {
+                    torque: TorqueSelection::Eddy,
+                    message,
+                },
+                other => other,
+            })?,
+        )
     } else {
         None
     };

@@ -88,6 +88,17 @@ pub enum RigidBodyError {
     /// The integrator stopped.
     #[error("integration failed: {0}")]
     Integration(String),
+    /// DOP853 found no first step from the initial state: the derivatives are so large
+    /// against the tolerances that the initial step size rounds to zero. `torque` names
+    /// the run ([`TorqueSelection::None`] torque-free, [`TorqueSelection::Eddy`] with the
+    /// eddy-current torque).
+    #[error("the {} run cannot start: no first step from the initial state ({message})", if *torque == TorqueSelection::None { "torque-free" } else { "eddy-current" })]
+    NoFirstStep {
+        /// The run that could not start.
+        torque: TorqueSelection,
+        /// The solver's reason.
+        message: String,
+    },
     /// The integration was cancelled through its [`crate::work::Work`] handle.
     #[error(transparent)]
     Cancelled(#[from] crate::work::Cancelled),
