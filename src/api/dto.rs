@@ -134,9 +134,11 @@ pub struct PredictionRequest {
     #[serde(default, deserialize_with = "crate::domain::strict_serde::opt_date")]
     #[schema(value_type = Option<String>, format = Date, pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])$")]
     pub to: Option<NaiveDate>,
-    /// Forecast days past the last record (default 7, at most 366).
+    /// Forecast days past the last record (default 7, at most
+    /// [`crate::predict::MAX_HORIZON_DAYS`] = 366; the document's `maximum` is that
+    /// constant, set by [`super::openapi_truth::document_request_bounds`]).
     #[serde(default)]
-    #[schema(minimum = 0, maximum = 366)]
+    #[schema(minimum = 0)]
     pub horizon_days: Option<u32>,
     /// Space weather for every day of the run, instead of the stored table.
     #[serde(default)]

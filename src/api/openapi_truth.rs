@@ -225,6 +225,26 @@ pub fn document_request_bounds(doc: &mut OpenApi, max_simulation_s: f64) {
             set_bounds(s, b);
         }
     }
+    // The forecast horizon: one constant for the checks and the document.
+    let max_horizon = f64::from(crate::predict::MAX_HORIZON_DAYS);
+    if let Some(s) = property(doc, "PredictionRequest", "horizon_days") {
+        set_bounds(s, (inclusive(0.0), inclusive(max_horizon)));
+    }
+    for item in doc.paths.paths.values_mut() {
+        for op in [item.get.as_mut(), item.post.as_mut()]
+            .into_iter()
+            .flatten()
+        {
+            for p in op.parameters.iter_mut().flatten() {
+                if let RefOr::T(p) = p
+                    && p.name == "horizon_days"
+                    && let Some(RefOr::T(s)) = p.schema.as_mut()
+                {
+                    set_bounds(s, (None, inclusive(max_horizon)));
+                }
+            }
+        }
+    }
     if let Some(s) = property(doc, "SpaceWeatherOverride", "kp") {
         set_bounds(s, (inclusive(0.0), inclusive(MAX_KP)));
     }
@@ -449,6 +469,41 @@ mod tests {
             let upper = s.get("maximum").is_some() || s.get("exclusiveMaximum").is_some();
             assert!(lower, "{component}.{prop}: no lower bound: {s}");
             assert!(upper, "{component}.{prop}: no upper bound: {s}");
+        }
+    }
+
+    /// The forecast horizon's `maximum`, wherever the document states it, is
+    /// `predict::MAX_HORIZON_DAYS`.
+    #[test]
+    fn the_horizon_maximum_is_the_constant() {
+        let doc = doc();
+        let max = f64::from(crate::predict::MAX_HORIZON_DAYS);
+        let body = &doc["components"]["schemas"]["PredictionRequest"]["properties"]["horizon_days"];
+        let body = body["oneOf"]
+            .as_array()
+            .and_then(|o| o.iter().find(|b| b["type"] != "null"))
+            .unwrap_or(body);
+        assert_eq!(body["maximum"].as_f64(), Some(max), "{body}");
+        let mut params = 0;
+        for item in doc["paths"].as_object().unwrap().values() {
+            for op in item.as_object().unwrap().values() {
+                for p in op["parameters"].as_array().into_iter().flatten() {
+                    if p["name"] == "horizon_days" {
+                        assert_eq!(p["schema"]["maximum"].as_f64(), Some(max), "{p}");
+                        params += 1;
+                    }
+                }
+            }
+        }
+        assert!(params >= 1, "the evaluation's horizon_days");
+        // And the number is written once, in `predict`: no schema attribute repeats it.
+        let literal = format!("maximum = {}", crate::predict::MAX_HORIZON_DAYS);
+        for (file, text) in [
+            ("dto.rs", include_str!("dto.rs")),
+            ("evaluation.rs", include_str!("evaluation.rs")),
+            ("runs.rs", include_str!("runs.rs")),
+        ] {
+            assert!(!text.contains(&literal), "{file} writes `{literal}`");
         }
     }
 
