@@ -121,8 +121,8 @@ pub struct PredictionRequest {
     #[schema(schema_with = super::openapi_truth::mode_schema)]
     #[serde(with = "crate::predict::mode::stored")]
     pub mode: crate::predict::Mode,
-    /// Model: `seed001` (default), `seed001-as-published`, `persistence`, `trend` or
-    /// `combined`.
+    /// Model (default `seed001`): one of `crate::model::ModelKind::ALL` (the document's
+    /// description lists them, [`super::openapi_truth::document_models`]).
     #[serde(default)]
     #[schema(value_type = Option<crate::model::ModelKind>)]
     pub model: Option<String>,

@@ -12,6 +12,7 @@ use utoipa::openapi::{ContentBuilder, HeaderBuilder, OpenApi, Ref, RefOr, Respon
 
 use super::extract::API_PREFIX;
 use super::validate::{MAX_F107_SFU, MAX_KP};
+use crate::model::ModelKind;
 use crate::simulation::{
     MAX_ATOL, MAX_EDDY_COEFFICIENT_M4_OHM, MAX_RTOL, MAX_SPIN_RATE_RPM, MIN_ATOL, MIN_RTOL,
 };
@@ -22,6 +23,59 @@ pub fn complete(doc: &mut OpenApi, max_simulation_s: f64) {
     document_shared_statuses(doc);
     document_request_bounds(doc, max_simulation_s);
     document_job_links(doc);
+    document_models(doc);
+}
+
+/// The models as the document lists them: every [`ModelKind`], from its own list, so a
+/// new model is listed where it is accepted.
+pub fn model_list() -> String {
+    ModelKind::ALL
+        .iter()
+        .map(|m| format!("`{}`", m.as_str()))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn set_description(s: &mut RefOr<Schema>, text: &str) {
+    match s {
+        RefOr::T(Schema::Object(o)) => o.description = Some(text.to_owned()),
+        RefOr::T(Schema::OneOf(o)) => o.description = Some(text.to_owned()),
+        RefOr::Ref(r) => r.description = text.to_owned(),
+        _ => {}
+    }
+}
+
+/// Describes the `model` of a prediction request and of an evaluation's query with every
+/// [`ModelKind`] ([`model_list`]).
+pub fn document_models(doc: &mut OpenApi) {
+    let list = model_list();
+    let body =
+        format!("Model: one of {list} (default `seed001`); `GET /api/v1/models` lists them.");
+    if let Some(components) = doc.components.as_mut()
+        && let Some(RefOr::T(Schema::Object(o))) = components.schemas.get_mut("PredictionRequest")
+        && let Some(p) = o.properties.get_mut("model")
+    {
+        set_description(p, &body);
+    }
+    let query = format!(
+        "The model under evaluation, one of {list} (default `combined`), scored beside \
+         `seed001`, `persistence` and `trend` (and `combined` for `filter`); \
+         `GET /api/v1/models` lists them."
+    );
+    for (path, item) in doc.paths.paths.iter_mut() {
+        if !path.ends_with("/evaluation") {
+            continue;
+        }
+        for op in [item.get.as_mut()].into_iter().flatten() {
+            for p in op.parameters.iter_mut().flatten() {
+                if let RefOr::T(p) = p
+                    && p.name == "model"
+                {
+                    p.description = Some(query.clone());
+                }
+            }
+        }
+    }
 }
 
 /// The job resource's operations that a 202 `WorkJob` links to, by link name: the job,
@@ -504,6 +558,32 @@ mod tests {
             ("runs.rs", include_str!("runs.rs")),
         ] {
             assert!(!text.contains(&literal), "{file} writes `{literal}`");
+        }
+    }
+
+    /// Wherever the document describes a `model` that a request gives, it names every
+    /// model.
+    #[test]
+    fn every_model_is_listed_where_a_model_is_given() {
+        let doc = doc();
+        let mut texts = vec![
+            doc["components"]["schemas"]["PredictionRequest"]["properties"]["model"]["description"]
+                .to_string(),
+        ];
+        for item in doc["paths"].as_object().unwrap().values() {
+            for op in item.as_object().unwrap().values() {
+                for p in op["parameters"].as_array().into_iter().flatten() {
+                    if p["name"] == "model" {
+                        texts.push(p["description"].to_string());
+                    }
+                }
+            }
+        }
+        assert!(texts.len() >= 2, "{texts:?}");
+        for text in &texts {
+            for m in crate::model::ModelKind::ALL {
+                assert!(text.contains(&format!("`{}`", m.as_str())), "{m:?}: {text}");
+            }
         }
     }
 
