@@ -12,7 +12,10 @@ use utoipa::openapi::{ContentBuilder, HeaderBuilder, OpenApi, Ref, RefOr, Respon
 
 use super::extract::API_PREFIX;
 use super::validate::{MAX_F107_SFU, MAX_KP};
-use crate::simulation::{MAX_ATOL, MAX_RTOL, MAX_SPIN_RATE_RPM, MIN_ATOL, MIN_RTOL};
+use crate::model::ModelKind;
+use crate::simulation::{
+    MAX_ATOL, MAX_EDDY_COEFFICIENT_M4_OHM, MAX_RTOL, MAX_SPIN_RATE_RPM, MIN_ATOL, MIN_RTOL,
+};
 
 /// Everything this module adds to the document of a server whose simulations may last up
 /// to `max_simulation_s` (the one way the server and `openapi()` complete it).
@@ -20,6 +23,59 @@ pub fn complete(doc: &mut OpenApi, max_simulation_s: f64) {
     document_shared_statuses(doc);
     document_request_bounds(doc, max_simulation_s);
     document_job_links(doc);
+    document_models(doc);
+}
+
+/// The models as the document lists them: every [`ModelKind`], from its own list, so a
+/// new model is listed where it is accepted.
+pub fn model_list() -> String {
+    ModelKind::ALL
+        .iter()
+        .map(|m| format!("`{}`", m.as_str()))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn set_description(s: &mut RefOr<Schema>, text: &str) {
+    match s {
+        RefOr::T(Schema::Object(o)) => o.description = Some(text.to_owned()),
+        RefOr::T(Schema::OneOf(o)) => o.description = Some(text.to_owned()),
+        RefOr::Ref(r) => r.description = text.to_owned(),
+        _ => {}
+    }
+}
+
+/// Describes the `model` of a prediction request and of an evaluation's query with every
+/// [`ModelKind`] ([`model_list`]).
+pub fn document_models(doc: &mut OpenApi) {
+    let list = model_list();
+    let body =
+        format!("Model: one of {list} (default `seed001`); `GET /api/v1/models` lists them.");
+    if let Some(components) = doc.components.as_mut()
+        && let Some(RefOr::T(Schema::Object(o))) = components.schemas.get_mut("PredictionRequest")
+        && let Some(p) = o.properties.get_mut("model")
+    {
+        set_description(p, &body);
+    }
+    let query = format!(
+        "The model under evaluation, one of {list} (default `combined`), scored beside \
+         `seed001`, `persistence` and `trend` (and `combined` for `filter`); \
+         `GET /api/v1/models` lists them."
+    );
+    for (path, item) in doc.paths.paths.iter_mut() {
+        if !path.ends_with("/evaluation") {
+            continue;
+        }
+        for op in [item.get.as_mut()].into_iter().flatten() {
+            for p in op.parameters.iter_mut().flatten() {
+                if let RefOr::T(p) = p
+                    && p.name == "model"
+                {
+                    p.description = Some(query.clone());
+                }
+            }
+        }
+    }
 }
 
 /// The job resource's operations that a 202 `WorkJob` links to, by link name: the job,
@@ -146,13 +202,28 @@ pub fn document_request_bounds(doc: &mut OpenApi, max_simulation_s: f64) {
     let inclusive = |v: f64| Some((v, false));
     let exclusive = |v: f64| Some((v, true));
     let max_rate_rad_s = crate::units::rad_s_from_rpm(MAX_SPIN_RATE_RPM);
-    let bounds: [(&str, &str, Bounds); 15] = [
+    let bounds: [(&str, &str, Bounds); 16] = [
         (
             "SimulationRequest",
             "duration_s",
             (exclusive(0.0), inclusive(max_simulation_s)),
         ),
-        ("SimulationRequest", "output_step_s", (exclusive(0.0), None)),
+        // A step past the duration gives the one last row; none is longer than the
+        // longest duration.
+        (
+            "SimulationRequest",
+            "output_step_s",
+            (exclusive(0.0), inclusive(max_simulation_s)),
+        ),
+        // A negative P only with `allow_negative_eddy` (a rule the schema cannot state).
+        (
+            "SimulationRequest",
+            "eddy_coefficient_m4_ohm",
+            (
+                inclusive(-MAX_EDDY_COEFFICIENT_M4_OHM),
+                inclusive(MAX_EDDY_COEFFICIENT_M4_OHM),
+            ),
+        ),
         (
             "SimulationRequest",
             "rtol",
@@ -206,6 +277,26 @@ pub fn document_request_bounds(doc: &mut OpenApi, max_simulation_s: f64) {
     for (component, prop, b) in bounds {
         if let Some(s) = property(doc, component, prop) {
             set_bounds(s, b);
+        }
+    }
+    // The forecast horizon: one constant for the checks and the document.
+    let max_horizon = f64::from(crate::predict::MAX_HORIZON_DAYS);
+    if let Some(s) = property(doc, "PredictionRequest", "horizon_days") {
+        set_bounds(s, (inclusive(0.0), inclusive(max_horizon)));
+    }
+    for item in doc.paths.paths.values_mut() {
+        for op in [item.get.as_mut(), item.post.as_mut()]
+            .into_iter()
+            .flatten()
+        {
+            for p in op.parameters.iter_mut().flatten() {
+                if let RefOr::T(p) = p
+                    && p.name == "horizon_days"
+                    && let Some(RefOr::T(s)) = p.schema.as_mut()
+                {
+                    set_bounds(s, (None, inclusive(max_horizon)));
+                }
+            }
         }
     }
     if let Some(s) = property(doc, "SpaceWeatherOverride", "kp") {
@@ -355,16 +446,6 @@ pub fn document_shared_statuses(doc: &mut OpenApi) {
 mod tests {
     use serde_json::Value;
 
-    /// Request properties whose number has no upper bound, and why.
-    const UNBOUNDED_ABOVE: [(&str, &str); 2] = [
-        // Any step past the duration gives the one last row.
-        ("SimulationRequest", "output_step_s"),
-        // Any finite P is physics; its sign is checked against allow_negative_eddy.
-        ("SimulationRequest", "eddy_coefficient_m4_ohm"),
-    ];
-    /// Request properties whose number has no lower bound, and why.
-    const UNBOUNDED_BELOW: [(&str, &str); 1] = [("SimulationRequest", "eddy_coefficient_m4_ohm")];
-
     fn doc() -> Value {
         serde_json::to_value(super::super::openapi()).unwrap()
     }
@@ -438,17 +519,71 @@ mod tests {
         let numbers = request_numbers(&doc);
         assert!(numbers.len() > 30, "{} numbers found", numbers.len());
         for (component, prop, s) in numbers {
-            let key = (component.as_str(), prop.as_str());
             let lower = s.get("minimum").is_some() || s.get("exclusiveMinimum").is_some();
             let upper = s.get("maximum").is_some() || s.get("exclusiveMaximum").is_some();
-            assert!(
-                lower || UNBOUNDED_BELOW.contains(&key),
-                "{component}.{prop}: no lower bound: {s}"
-            );
-            assert!(
-                upper || UNBOUNDED_ABOVE.contains(&key),
-                "{component}.{prop}: no upper bound: {s}"
-            );
+            assert!(lower, "{component}.{prop}: no lower bound: {s}");
+            assert!(upper, "{component}.{prop}: no upper bound: {s}");
+        }
+    }
+
+    /// The forecast horizon's `maximum`, wherever the document states it, is
+    /// `predict::MAX_HORIZON_DAYS`.
+    #[test]
+    fn the_horizon_maximum_is_the_constant() {
+        let doc = doc();
+        let max = f64::from(crate::predict::MAX_HORIZON_DAYS);
+        let body = &doc["components"]["schemas"]["PredictionRequest"]["properties"]["horizon_days"];
+        let body = body["oneOf"]
+            .as_array()
+            .and_then(|o| o.iter().find(|b| b["type"] != "null"))
+            .unwrap_or(body);
+        assert_eq!(body["maximum"].as_f64(), Some(max), "{body}");
+        let mut params = 0;
+        for item in doc["paths"].as_object().unwrap().values() {
+            for op in item.as_object().unwrap().values() {
+                for p in op["parameters"].as_array().into_iter().flatten() {
+                    if p["name"] == "horizon_days" {
+                        assert_eq!(p["schema"]["maximum"].as_f64(), Some(max), "{p}");
+                        params += 1;
+                    }
+                }
+            }
+        }
+        assert!(params >= 1, "the evaluation's horizon_days");
+        // And the number is written once, in `predict`: no schema attribute repeats it.
+        let literal = format!("maximum = {}", crate::predict::MAX_HORIZON_DAYS);
+        for (file, text) in [
+            ("dto.rs", include_str!("dto.rs")),
+            ("evaluation.rs", include_str!("evaluation.rs")),
+            ("runs.rs", include_str!("runs.rs")),
+        ] {
+            assert!(!text.contains(&literal), "{file} writes `{literal}`");
+        }
+    }
+
+    /// Wherever the document describes a `model` that a request gives, it names every
+    /// model.
+    #[test]
+    fn every_model_is_listed_where_a_model_is_given() {
+        let doc = doc();
+        let mut texts = vec![
+            doc["components"]["schemas"]["PredictionRequest"]["properties"]["model"]["description"]
+                .to_string(),
+        ];
+        for item in doc["paths"].as_object().unwrap().values() {
+            for op in item.as_object().unwrap().values() {
+                for p in op["parameters"].as_array().into_iter().flatten() {
+                    if p["name"] == "model" {
+                        texts.push(p["description"].to_string());
+                    }
+                }
+            }
+        }
+        assert!(texts.len() >= 2, "{texts:?}");
+        for text in &texts {
+            for m in crate::model::ModelKind::ALL {
+                assert!(text.contains(&format!("`{}`", m.as_str())), "{m:?}: {text}");
+            }
         }
     }
 
