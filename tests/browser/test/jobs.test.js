@@ -50,7 +50,7 @@ describe("long runs as jobs on the dashboard", () => {
     await page.waitForFunction(() => document.getElementById("run-form-msg").textContent === "Run stored.");
     assert.equal(await page.locator("#run-job .job-panel").getAttribute("data-state"), "succeeded");
     assert.equal(await page.locator("#run-job progress").evaluate((p) => p.value), 1);
-    assert.match(await page.innerText("#run-job .job-stage"), /100 % · succeeded · predicting from 1993-/);
+    assert.match(await page.innerText("#run-job .job-stage"), /100 % · succeeded · done/);
     const runs = runsOf((await apiCall(server.base, "GET", "/satellites/SCD1/runs")).data);
     assert.equal(runs.length, 1, "the run was stored");
   });
