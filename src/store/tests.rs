@@ -176,15 +176,11 @@ async fn finishing_a_work_job_keeps_only_the_newest_finished() {
     ));
 }
 
-/// A run carries the satellite's row as its inputs were read: once the satellite has been
-/// deleted and created again under its name, the run is refused (the satellite is "not
-/// found") and nothing is stored into the new one; for the same row it is stored.
-#[tokio::test]
-async fn a_run_is_stored_only_into_the_satellite_row_it_was_computed_for() {
-    let (_dir, store) = store_with_scd1().await;
-    let run = |satellite_row| runs::NewRun {
+/// A daily-update `persistence` run of SCD1 without rows, for `satellite_row`.
+fn empty_run(satellite_row: Option<i64>) -> runs::NewRun {
+    runs::NewRun {
         satellite: "SCD1".into(),
-        satellite_row: Some(satellite_row),
+        satellite_row,
         mode: crate::predict::Mode::DailyUpdate,
         model: "persistence".into(),
         parameters: serde_json::json!({}),
@@ -194,7 +190,16 @@ async fn a_run_is_stored_only_into_the_satellite_row_it_was_computed_for() {
         summary: serde_json::json!({}),
         metadata: serde_json::json!({}),
         rows: Vec::new(),
-    };
+    }
+}
+
+/// A run carries the satellite's row as its inputs were read: once the satellite has been
+/// deleted and created again under its name, the run is refused (the satellite is "not
+/// found") and nothing is stored into the new one; for the same row it is stored.
+#[tokio::test]
+async fn a_run_is_stored_only_into_the_satellite_row_it_was_computed_for() {
+    let (_dir, store) = store_with_scd1().await;
+    let run = |satellite_row| empty_run(Some(satellite_row));
     let first = store.satellite_row_id("SCD1").await.unwrap();
     store.insert_run(&run(first)).await.unwrap();
     let sat = store.get_satellite("SCD1").await.unwrap();
@@ -242,19 +247,7 @@ struct NightlyFixture {
 fn nightly_fixture() -> NightlyFixture {
     let day = |d| NaiveDate::from_ymd_opt(1993, 8, d).unwrap();
     NightlyFixture {
-        run: runs::NewRun {
-            satellite: "SCD1".into(),
-            satellite_row: None,
-            mode: crate::predict::Mode::DailyUpdate,
-            model: "persistence".into(),
-            parameters: serde_json::json!({}),
-            from_date: None,
-            to_date: None,
-            horizon_days: 0,
-            summary: serde_json::json!({}),
-            metadata: serde_json::json!({}),
-            rows: Vec::new(),
-        },
+        run: empty_run(None),
         point: (
             crate::rules::scoring::ForecastPoint {
                 mode: "daily_update".into(),
