@@ -680,10 +680,12 @@ impl NightlyRunner {
     /// Whether a job row is abandoned ([`instance::abandoned`]) by a process other than
     /// this one: what [`NightlyRunner::recover_abandoned_by_others`] would take up.
     pub async fn any_abandoned(&self) -> Result<bool, StoreError> {
-        Ok(self.store.unfinished_jobs().await?.iter().any(|u| {
-            !is_this_process(u.job.owner.as_deref())
-                && instance::abandoned(u.job.owner.as_deref(), u.lease_expired).is_some()
-        }))
+        Ok(self
+            .store
+            .unfinished_jobs()
+            .await?
+            .iter()
+            .any(|u| taken_up(u, false).is_some()))
     }
 
     /// Finds jobs interrupted by a crash and re-runs them (see the module docs); what a
@@ -703,11 +705,9 @@ impl NightlyRunner {
     async fn recover(&self, work: &Work, own_rows: bool) -> Result<Vec<Job>, JobError> {
         let mut out = Vec::new();
         for unfinished in self.store.unfinished_jobs().await? {
+            let abandoned = taken_up(&unfinished, own_rows);
             let job = unfinished.job;
-            if !own_rows && is_this_process(job.owner.as_deref()) {
-                continue;
-            }
-            let why = match instance::abandoned(job.owner.as_deref(), unfinished.lease_expired) {
+            let why = match abandoned {
                 None => continue,
                 Some(instance::Abandoned::OwnerGone) => format!(
                     "its process {} no longer exists",
@@ -1048,9 +1048,9 @@ impl NightlyRunner {
 
     /// The forecast products (CCSDS AEM, CSV and, when every forecast day carries an axis
     /// covariance, the CCSDS ACM), written to files when a products directory is
-    /// configured (`latest.<format>` only when no later night's product is stored: an
-    /// earlier night run again leaves the newest in place); the store keeps them with the
-    /// job's other outputs.
+    /// configured (`latest.<format>` only when no later night's outputs are stored for the
+    /// satellite: an earlier night run again leaves the newest in place); the store keeps
+    /// them with the job's other outputs.
     async fn products(
         &self,
         sat: &Satellite,
@@ -1103,22 +1103,21 @@ impl NightlyRunner {
         if let Some(cov) = covariances {
             texts.push(("acm", write_acm(&meta, &cov)?));
         }
+        // The newest night writes `latest.*` (the rule that also leaves an earlier
+        // night's alerts alone).
+        let newest = match &cfg.products_dir {
+            Some(_) => !self.store.later_night_stored(&sat.name, for_date).await?,
+            None => false,
+        };
         let mut products = Vec::with_capacity(texts.len());
         for (format, content) in texts {
             let file_name = format!("{}_{}.{format}", sat.name, for_date);
             let path = match &cfg.products_dir {
-                Some(dir) => {
-                    let newest = self
-                        .store
-                        .latest_product(&sat.name, format)
-                        .await?
-                        .is_none_or(|p| p.for_date <= for_date);
-                    Some(
-                        write_product_files(dir, &sat.name, &file_name, format, &content, newest)?
-                            .display()
-                            .to_string(),
-                    )
-                }
+                Some(dir) => Some(
+                    write_product_files(dir, &sat.name, &file_name, format, &content, newest)?
+                        .display()
+                        .to_string(),
+                ),
                 None => None,
             };
             products.push(NewProduct {
@@ -1148,9 +1147,18 @@ fn alert_candidates(
     candidates
 }
 
-/// Whether a job row's owner is this process.
-fn is_this_process(owner: Option<&str>) -> bool {
-    owner == Some(instance::current())
+/// Why recovery takes up a row left queued or running ([`instance::abandoned`]), `None`
+/// when it leaves it; with `own_rows` false, this process's own rows are left (they are
+/// its running jobs).
+fn taken_up(
+    unfinished: &crate::store::jobs::UnfinishedJob,
+    own_rows: bool,
+) -> Option<instance::Abandoned> {
+    let owner = unfinished.job.owner.as_deref();
+    if !own_rows && owner == Some(instance::current()) {
+        return None;
+    }
+    instance::abandoned(owner, unfinished.lease_expired)
 }
 
 /// What one satellite's part of a job reads before computing.

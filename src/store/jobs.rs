@@ -781,6 +781,19 @@ impl Store {
         })
     }
 
+    /// Whether a job of a night later than `for_date` has stored its outputs for
+    /// `satellite` (see [`Store::store_nightly_outputs`]): such a night's alerts and
+    /// latest products stand over an earlier night's.
+    pub async fn later_night_stored(
+        &self,
+        satellite: &str,
+        for_date: NaiveDate,
+    ) -> StoreResult<bool> {
+        let mut conn = self.pool.acquire().await?;
+        let sat = satellite_id(&mut *conn, satellite).await?;
+        later_night_stored(&mut conn, sat, for_date).await
+    }
+
     /// Forecast points of `satellite` whose target is in [`from`, `to`].
     pub async fn forecast_points(
         &self,
