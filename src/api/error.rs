@@ -201,38 +201,44 @@ impl From<StoreError> for ApiError {
             StoreError::NotFound { entity, key } => {
                 ApiError::not_found(format!("{entity} '{}' not found", shown_key(&key)))
             }
-            StoreError::Conflict {
-                entity: "record",
-                key,
-            } => {
-                let dates: Vec<&str> = key.split(',').collect();
+            StoreError::RecordsStored { clashes } => {
+                // Rows are 1-based like the 422s of bad rows: the import's first record is
+                // row 1 (a CSV's header and comment lines do not count).
+                let row = |c: &crate::store::RecordClash| c.index as u64 + 1;
+                let shown: Vec<String> = clashes
+                    .iter()
+                    .take(20)
+                    .map(|c| format!("{} (row {})", c.date, row(c)))
+                    .collect();
+                let more = if clashes.len() > shown.len() {
+                    ", …"
+                } else {
+                    ""
+                };
                 let mut err = ApiError::new(
                     StatusCode::CONFLICT,
                     "conflict",
                     format!(
-                        "{} record(s) already stored for date(s) {}; nothing was written \
+                        "{} record(s) already stored: {}{more}; nothing was written \
                          (use ?on_conflict=replace to replace them)",
-                        dates.len(),
-                        dates
-                            .iter()
-                            .take(20)
-                            .copied()
-                            .collect::<Vec<_>>()
-                            .join(", ")
+                        clashes.len(),
+                        shown.join(", ")
                     ),
                 )
                 .with_field("date");
-                err.detail.details = dates
+                err.detail.row = clashes.first().map(row);
+                err.detail.details = clashes
                     .iter()
                     .take(super::validate::MAX_ERROR_DETAILS)
-                    .map(|d| FieldError {
-                        row: None,
+                    .map(|c| FieldError {
+                        row: Some(row(c)),
                         field: Some("date".into()),
-                        message: format!("{d} already stored"),
+                        message: format!("{} already stored", c.date),
                     })
                     .collect();
-                if dates.len() > super::validate::MAX_ERROR_DETAILS {
-                    err.detail.total_errors = Some(u32::try_from(dates.len()).unwrap_or(u32::MAX));
+                if clashes.len() > super::validate::MAX_ERROR_DETAILS {
+                    err.detail.total_errors =
+                        Some(u32::try_from(clashes.len()).unwrap_or(u32::MAX));
                 }
                 err
             }

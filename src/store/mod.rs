@@ -68,8 +68,15 @@ pub enum StoreError {
     Conflict {
         /// What collided ("satellite", "record", "token").
         entity: &'static str,
-        /// The colliding key (for records, every colliding date, comma-separated).
+        /// The colliding key.
         key: String,
+    },
+    /// A records import ([`OnConflict::Error`]) met dates already stored; nothing was
+    /// written.
+    #[error("{} record(s) already stored, the first on {}", clashes.len(), clashes.first().map_or_else(String::new, |c| c.date.to_string()))]
+    RecordsStored {
+        /// Every colliding record of the import, in the import's order.
+        clashes: Vec<RecordClash>,
     },
     /// The satellite still has records and `cascade` was not requested.
     #[error("satellite '{name}' still has {records} records")]
@@ -104,6 +111,15 @@ pub enum StoreError {
     /// Any other database error (see [`sqlite_error`] for how errors are classified).
     #[error("database error: {0}")]
     Database(#[source] sqlx::Error),
+}
+
+/// One record of an import whose date is already stored.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RecordClash {
+    /// Its 0-based position among the import's records.
+    pub index: usize,
+    /// Its date.
+    pub date: NaiveDate,
 }
 
 /// Result alias of the store.

@@ -153,7 +153,7 @@ impl Store {
 
     /// Writes `records` for `satellite` in one transaction: all or nothing. With
     /// [`OnConflict::Error`] any already-stored date fails the whole import with
-    /// [`StoreError::Conflict`] naming every colliding date.
+    /// [`StoreError::RecordsStored`] naming every colliding record.
     pub async fn import_records(
         &self,
         satellite: &str,
@@ -170,16 +170,17 @@ impl Store {
                 .await?;
         let stored: std::collections::HashSet<String> = stored.into_iter().collect();
         if on_conflict == OnConflict::Error {
-            let clashes: Vec<String> = records
+            let clashes: Vec<super::RecordClash> = records
                 .iter()
-                .map(|r| r.date.format(DATE_FMT).to_string())
-                .filter(|d| stored.contains(d))
+                .enumerate()
+                .filter(|(_, r)| stored.contains(&r.date.format(DATE_FMT).to_string()))
+                .map(|(index, r)| super::RecordClash {
+                    index,
+                    date: r.date,
+                })
                 .collect();
             if !clashes.is_empty() {
-                return Err(StoreError::Conflict {
-                    entity: "record",
-                    key: clashes.join(","),
-                });
+                return Err(StoreError::RecordsStored { clashes });
             }
         }
         let replace = on_conflict == OnConflict::Replace;

@@ -559,6 +559,37 @@ async fn csv_import_of_scd1_and_both_modes_match_the_engine() {
         .await;
     assert_eq!(s, StatusCode::CONFLICT);
     assert_error(&v, "conflict");
+    assert_eq!(v["error"]["row"], 1, "{v}");
+    assert_eq!(v["error"]["details"].as_array().map(Vec::len), Some(40));
+    // Stored dates among new ones: the 409 names each colliding row as the 422s number
+    // them (data rows from 1; the header and comment lines do not count).
+    let mixed = "date,alpha_deg,delta_deg,w_rpm\n\
+                 # two new days and two stored ones\n\
+                 1993-09-02,280.0,-80.0,35.0\n\
+                 1993-07-25,280.0,-80.0,35.0\n\
+                 1993-09-03,280.0,-80.0,35.0\n\
+                 1993-07-27,280.0,-80.0,35.0\n";
+    let (s, v) = srv
+        .post_csv("/api/v1/satellites/SCD1/records", &op, mixed)
+        .await;
+    assert_eq!(s, StatusCode::CONFLICT, "{v}");
+    assert_eq!(v["error"]["field"], "date", "{v}");
+    assert_eq!(v["error"]["row"], 2, "{v}");
+    let rows: Vec<(u64, &str)> = v["error"]["details"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| (d["row"].as_u64().unwrap(), d["message"].as_str().unwrap()))
+        .collect();
+    assert_eq!(
+        rows,
+        [
+            (2, "1993-07-25 already stored"),
+            (4, "1993-07-27 already stored")
+        ],
+        "{v}"
+    );
+    assert_eq!(srv.record_count("SCD1").await, 40, "nothing written");
     let (s, v) = srv
         .post_csv(
             "/api/v1/satellites/SCD1/records?on_conflict=replace",
