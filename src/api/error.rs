@@ -274,8 +274,11 @@ pub const STORE_BUSY: &str = "store_busy";
 /// Code of the 503 answered when a computation was cancelled (by a client, the request
 /// time limit or a shutdown); asking again starts it anew.
 pub const CANCELLED: &str = "cancelled";
-/// Seconds a client is asked to wait (`Retry-After`) after a 503 `store_busy` or
-/// `cancelled`.
+/// Code of the 503 of a job that a stop of the service interrupted (its input is not
+/// kept: the client submits it again).
+pub const INTERRUPTED: &str = "interrupted";
+/// Seconds a client is asked to wait (`Retry-After`) after a 503 `store_busy`,
+/// `cancelled` or `interrupted`.
 pub const RETRY_AFTER_S: u64 = 2;
 /// Code of the 503 answered when too many long computations are queued or running.
 pub const JOBS_BUSY: &str = "jobs_busy";
@@ -287,7 +290,7 @@ pub const JOBS_BUSY_RETRY_AFTER_S: u64 = 5;
 /// error and for a work job's error replayed at its `/result`.
 pub fn retry_after_s(code: &str) -> Option<u64> {
     match code {
-        STORE_BUSY | CANCELLED => Some(RETRY_AFTER_S),
+        STORE_BUSY | CANCELLED | INTERRUPTED => Some(RETRY_AFTER_S),
         JOBS_BUSY => Some(JOBS_BUSY_RETRY_AFTER_S),
         _ => None,
     }
@@ -365,6 +368,7 @@ mod tests {
         for (code, wait_s) in [
             (STORE_BUSY, RETRY_AFTER_S),
             (CANCELLED, RETRY_AFTER_S),
+            (INTERRUPTED, RETRY_AFTER_S),
             (JOBS_BUSY, JOBS_BUSY_RETRY_AFTER_S),
         ] {
             let r = ApiError::new(StatusCode::SERVICE_UNAVAILABLE, code, "busy").into_response();

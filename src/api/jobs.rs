@@ -260,7 +260,7 @@ fn no_such_job(id: &str) -> ApiError {
         (status = 409, description = "The job is queued, running (`job_not_finished`) or was cancelled (`job_cancelled`)", body = ErrorBody),
         (status = 422, description = "The job failed on its inputs (its error)", body = ErrorBody),
         (status = 500, description = "The job failed (its error)", body = ErrorBody),
-        (status = 503, description = "The job failed on a busy store (`store_busy`, its error); `Retry-After` is what is left of the store's wait counted from the job's end, at least 1 s", body = ErrorBody)))]
+        (status = 503, description = "The job failed on a busy store (`store_busy`, its error) or was interrupted by a stop of the service (`interrupted`: submit it again); `Retry-After` is what is left of the wait counted from the job's end, at least 1 s", body = ErrorBody)))]
 pub async fn get_job_result(
     State(state): State<AppState>,
     ApiPath(id): ApiPath<String>,

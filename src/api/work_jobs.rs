@@ -1121,11 +1121,12 @@ fn stored_error(j: &StoredWorkJob) -> Response {
     }
 }
 
-/// The error of a job interrupted by a stop of the service (500 `interrupted`).
+/// The error of a job interrupted by a stop of the service (503 `interrupted`, with
+/// `Retry-After`: the service could not finish it; submitted again, it runs anew).
 fn interrupted_error() -> ApiError {
     ApiError::new(
-        StatusCode::INTERNAL_SERVER_ERROR,
-        "interrupted",
+        StatusCode::SERVICE_UNAVAILABLE,
+        super::error::INTERRUPTED,
         format!("{INTERRUPTED_REASON}; a job's input is not kept: submit it again"),
     )
 }
@@ -1637,7 +1638,8 @@ mod tests {
             );
             assert!(job.finished_at.is_some());
             let r = jobs.result(id).await.unwrap().unwrap().unwrap();
-            assert_eq!(r.status(), StatusCode::INTERNAL_SERVER_ERROR);
+            assert_eq!(r.status(), StatusCode::SERVICE_UNAVAILABLE);
+            assert!(r.headers().contains_key(header::RETRY_AFTER), "{id}");
         }
         // another host's job within its lease is left running
         let far = jobs.get("far-1").await.unwrap().unwrap();

@@ -352,10 +352,13 @@ async fn a_nightly_job_killed_mid_run_is_recovered_at_once_by_the_restarted_serv
         message.starts_with("interrupted: the service stopped while it ran"),
         "{message}"
     );
-    let (status, _, _) = server
+    // Its result is the error the request would have had: the service could not finish
+    // it (503 with a wait, not a 500 of the server's own).
+    let (status, _, body) = server
         .send(reqwest::Method::GET, &format!("{location}/result"), None)
         .await;
-    assert_eq!(status, StatusCode::INTERNAL_SERVER_ERROR);
+    assert_eq!(status, StatusCode::SERVICE_UNAVAILABLE, "{body}");
+    assert_eq!(body["error"]["code"], "interrupted", "{body}");
     let note = job["summary"]["recovered_from"].as_str().unwrap_or("");
     assert!(note.contains("no longer exists"), "{note}");
     // and it can be run again
