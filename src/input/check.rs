@@ -112,11 +112,28 @@ pub fn validate_satellite(s: &Satellite) -> Vec<FieldError> {
         );
     }
     for (i, x) in s.inertia_kg_m2.iter().enumerate() {
-        c.bounded(
+        c.range(
             &format!("inertia_kg_m2[{i}]"),
             *x,
+            v::MIN_INERTIA_KG_M2,
             v::MAX_INERTIA_KG_M2,
+            false,
             "kg·m²",
+        );
+    }
+    // Principal moments of a real mass distribution obey I_a + I_b ≥ I_c (the physics'
+    // own check, so that a satellite stored is one every model can integrate).
+    let [ix, iy, iz] = s.inertia_kg_m2;
+    if [ix, iy, iz]
+        .iter()
+        .all(|x| (v::MIN_INERTIA_KG_M2..=v::MAX_INERTIA_KG_M2).contains(x))
+        && crate::physics::rigid_body::PrincipalInertia::new(ix, iy, iz).is_err()
+    {
+        c.fail(
+            "inertia_kg_m2",
+            format!(
+                "[{ix}, {iy}, {iz}] kg·m² are no body's principal moments: each must be at most the sum of the other two"
+            ),
         );
     }
     if let Some(m) = s.mass_kg {

@@ -8,6 +8,11 @@ pub const MAX_SPIN_RATE_RPM: f64 = 1000.0;
 /// Largest principal moment of inertia accepted (kg·m²); the International Space Station
 /// is ~1e8, a spin-stabilised satellite 10–1e4.
 pub const MAX_INERTIA_KG_M2: f64 = 1e8;
+/// Smallest principal moment of inertia accepted (kg·m²): a 1U CubeSat (1.3 kg, 0.1 m
+/// cube, m a²/6) is ~2e-3. Below it the eddy-current torque's damping rate P B²/I (up to
+/// [`MAX_EDDY_COEFFICIENT_M4_OHM`] · (6e-5 T)² / I ≈ 0.4 s⁻¹ here) makes the attitude
+/// equations stiff and an explicit integrator's steps collapse.
+pub const MIN_INERTIA_KG_M2: f64 = 1e-3;
 /// Largest mass accepted (kg).
 pub const MAX_MASS_KG: f64 = 1e6;
 /// Largest component of the static margin vector accepted (m).

@@ -8,7 +8,7 @@ use utoipa::ToSchema;
 use utoipa::openapi::schema::{ArrayBuilder, ObjectBuilder, Type};
 
 use super::InputError;
-use super::limits::{MAX_INERTIA_KG_M2, MAX_STATIC_MARGIN_M};
+use super::limits::{MAX_INERTIA_KG_M2, MAX_STATIC_MARGIN_M, MIN_INERTIA_KG_M2};
 use crate::domain::{OrbitalElementsDeg, Satellite};
 
 /// Reads a satellite from its JSON (strict: a repeated key, an unknown field or a value of
@@ -193,18 +193,21 @@ impl From<Satellite> for SatelliteDto {
     }
 }
 
-/// `inertia_kg_m2`: exactly three numbers, each in (0, 1e8] kg·m².
+/// `inertia_kg_m2`: exactly three numbers, each in [1e-3, 1e8] kg·m² (each at most the
+/// sum of the other two: a rule the schema cannot state, checked on input).
 pub fn inertia_schema() -> ArrayBuilder {
     ArrayBuilder::new()
         .items(
             ObjectBuilder::new()
                 .schema_type(Type::Number)
-                .exclusive_minimum(Some(0.0))
+                .minimum(Some(MIN_INERTIA_KG_M2))
                 .maximum(Some(MAX_INERTIA_KG_M2)),
         )
         .min_items(Some(3))
         .max_items(Some(3))
-        .description(Some("I_x, I_y, I_z (kg·m²), each in (0, 1e8]"))
+        .description(Some(format!(
+            "Principal moments I_x, I_y, I_z (kg·m²), each in [{MIN_INERTIA_KG_M2}, {MAX_INERTIA_KG_M2:e}] and at most the sum of the other two"
+        )))
 }
 
 /// `static_margin_m`: exactly three numbers, each in [−100, 100] m.

@@ -141,6 +141,10 @@ async fn out_of_range_numbers_are_422_before_sql() {
     for (field, value) in [
         ("norad_id", json!(0)),
         ("inertia_kg_m2", json!([11.0, 10.0, 1e308])),
+        // Below a 1U CubeSat's moments: the eddy torque would make the equations stiff.
+        ("inertia_kg_m2", json!([1e-6, 1e-6, 1.5e-6])),
+        // No body has these principal moments: I_z > I_x + I_y.
+        ("inertia_kg_m2", json!([1.0, 1.0, 5.0])),
         ("mass_kg", json!(1e308)),
         ("drag_coefficient", json!(1e308)),
         ("spin_rate_tolerance_rpm", json!(1e308)),
