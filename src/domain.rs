@@ -46,6 +46,27 @@ pub struct Satellite {
     pub active: bool,
 }
 
+/// Slack of a tolerance comparison, in the tolerance's unit (deg or rpm): a value exceeds
+/// a tolerance only when it is above it by more than this. A difference of two values
+/// written to 0.01 (the records' resolution) carries binary rounding of ~1e-14: without
+/// the slack, 32.02 − 31.52 = 0.500000000000004 rpm broke a 0.5 rpm tolerance while
+/// 33.02 − 32.52 did not. 1e-9 is far below any resolution the records have.
+pub const TOLERANCE_SLACK: f64 = 1e-9;
+
+impl Satellite {
+    /// Whether a pointing error θ (deg) breaks the pointing tolerance: θ > tolerance
+    /// (beyond [`TOLERANCE_SLACK`]).
+    pub fn pointing_exceeded(&self, theta_deg: f64) -> bool {
+        theta_deg - self.pointing_tolerance_deg > TOLERANCE_SLACK
+    }
+
+    /// Whether a spin-rate difference ΔW (rpm) breaks the spin-rate tolerance:
+    /// |ΔW| > tolerance (beyond [`TOLERANCE_SLACK`]).
+    pub fn spin_rate_exceeded(&self, d_w_rpm: f64) -> bool {
+        d_w_rpm.abs() - self.spin_rate_tolerance_rpm > TOLERANCE_SLACK
+    }
+}
+
 /// One daily attitude determination from the control centre.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]

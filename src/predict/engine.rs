@@ -426,8 +426,8 @@ fn row_for(sat: &Satellite, state: &PredictedState, record: Option<&DailyRecord>
         row.d_sun_aspect_deg = r.sun_aspect_deg.map(|t| sun_aspect_deg - t);
         row.pointing_error_deg = Some(theta);
         row.manoeuvre = r.attitude_manoeuvre;
-        row.pointing_error_exceeded = theta > sat.pointing_tolerance_deg;
-        row.spin_rate_error_exceeded = d_w.abs() > sat.spin_rate_tolerance_rpm;
+        row.pointing_error_exceeded = sat.pointing_exceeded(theta);
+        row.spin_rate_error_exceeded = sat.spin_rate_exceeded(d_w);
         row.record_sun_aspect_inconsistent = r
             .sun_aspect_deg
             .is_some_and(|t| (t - rec_axis).abs() > RECORD_SUN_ASPECT_CONSISTENCY_DEG);

@@ -270,6 +270,31 @@ fn record_gaps_are_bridged_day_by_day() {
     assert_eq!(run.rows[0].delta_deg, alone.rows[1].delta_deg);
 }
 
+/// A spin-rate change of exactly the tolerance is within it: 32.02 → 31.52 rpm, whose
+/// difference is 0.500000000000004 in binary, is no more flagged than 33.02 → 32.52.
+#[test]
+fn a_spin_rate_error_of_exactly_the_tolerance_is_not_flagged() {
+    let (sat, recs, sw) = scd2();
+    assert_eq!(sat.spin_rate_tolerance_rpm, 0.5);
+    let mut two = recs[..2].to_vec();
+    two[1].attitude_manoeuvre = false;
+    for (w0, w1) in [(32.02, 31.52), (33.02, 32.52)] {
+        two[0].w_rpm = w0;
+        two[1].w_rpm = w1;
+        let run = predict(
+            &sat,
+            &two,
+            &sw,
+            &opts(Mode::DailyUpdate, ModelKind::Persistence),
+            &crate::work::Work::new(),
+        )
+        .unwrap();
+        let row = run.rows.iter().find(|r| r.d_w_rpm.is_some()).unwrap();
+        assert!((row.d_w_rpm.unwrap().abs() - 0.5).abs() < 1e-12, "{row:?}");
+        assert!(!row.spin_rate_error_exceeded, "{w0} → {w1}: {row:?}");
+    }
+}
+
 #[test]
 fn flags_follow_the_satellite_limits_and_summary_counts_them() {
     let (mut sat, recs, sw) = scd2();
@@ -290,8 +315,12 @@ fn flags_follow_the_satellite_limits_and_summary_counts_them() {
             r.sun_aspect_deg < 85.0 || r.sun_aspect_deg > 100.0
         );
         if let Some(th) = r.pointing_error_deg {
-            assert_eq!(r.pointing_error_exceeded, th > 0.3);
-            assert_eq!(r.spin_rate_error_exceeded, r.d_w_rpm.unwrap().abs() > 0.05);
+            let slack = crate::domain::TOLERANCE_SLACK;
+            assert_eq!(r.pointing_error_exceeded, th > 0.3 + slack);
+            assert_eq!(
+                r.spin_rate_error_exceeded,
+                r.d_w_rpm.unwrap().abs() > 0.05 + slack
+            );
             let gap = (r.rec_sun_aspect_deg.unwrap() - r.rec_axis_sun_aspect_deg.unwrap()).abs();
             assert_eq!(
                 r.record_sun_aspect_inconsistent,

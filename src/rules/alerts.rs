@@ -335,12 +335,13 @@ pub fn data_alerts(
         let vb = unit_vector_from_ra_dec(b.alpha_deg.to_radians(), b.delta_deg.to_radians());
         let axis_per_day_deg = angle_between_rad(&va, &vb).to_degrees() / days;
         let w_per_day_rpm = (b.w_rpm - a.w_rpm).abs() / days;
-        let axis_excess = axis_per_day_deg - satellite.pointing_tolerance_deg;
-        let w_excess = w_per_day_rpm - satellite.spin_rate_tolerance_rpm;
-        if axis_excess <= 0.0 && w_excess <= 0.0 {
+        let axis_exceeded = satellite.pointing_exceeded(axis_per_day_deg);
+        if !axis_exceeded && !satellite.spin_rate_exceeded(w_per_day_rpm) {
             continue;
         }
-        let (what, value, margin_deg, margin_rpm, constraint) = if axis_excess > 0.0 {
+        let axis_excess = axis_per_day_deg - satellite.pointing_tolerance_deg;
+        let w_excess = w_per_day_rpm - satellite.spin_rate_tolerance_rpm;
+        let (what, value, margin_deg, margin_rpm, constraint) = if axis_exceeded {
             (
                 "spin axis",
                 axis_per_day_deg,
@@ -610,6 +611,35 @@ mod tests {
         assert!(
             a2.iter()
                 .any(|x| x.kind == AlertKind::UnmarkedJump && x.constraint.contains("rpm"))
+        );
+    }
+
+    /// A step of exactly the tolerance (0.50 rpm between records written to 0.01 rpm) is
+    /// within it, whichever two values make it: 32.02 − 31.52 is 0.500000000000004 in
+    /// binary, 33.02 − 32.52 is 0.5.
+    #[test]
+    fn a_spin_rate_step_of_exactly_the_tolerance_is_no_jump() {
+        let sat = satellite(60.0, 90.0);
+        for (w0, w1) in [(32.02, 31.52), (33.02, 32.52), (31.52, 32.02)] {
+            let w = [
+                rec("2002-02-01", 238.82, 80.99, w0, false),
+                rec("2002-02-02", 238.82, 80.99, w1, false),
+            ];
+            let a = data_alerts(&sat, &w, &[], d("2002-02-03"));
+            assert!(
+                a.iter().all(|x| x.kind != AlertKind::UnmarkedJump),
+                "{w0} → {w1}: {a:?}"
+            );
+        }
+        let w = [
+            rec("2002-02-01", 238.82, 80.99, 32.02, false),
+            rec("2002-02-02", 238.82, 80.99, 31.51, false),
+        ];
+        assert!(
+            data_alerts(&sat, &w, &[], d("2002-02-03"))
+                .iter()
+                .any(|x| x.kind == AlertKind::UnmarkedJump),
+            "0.51 rpm is beyond the tolerance"
         );
     }
 
