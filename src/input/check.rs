@@ -161,6 +161,26 @@ pub fn validate_satellite(s: &Satellite) -> Vec<FieldError> {
         v::MAX_DRAG_COEFFICIENT,
         "",
     );
+    let i_min_kg_m2 = ix.min(iy).min(iz);
+    let spin_down_s =
+        i_min_kg_m2 / (s.eddy_coefficient_m4_ohm * v::MAX_GEOMAGNETIC_FIELD_T.powi(2));
+    if i_min_kg_m2 >= v::MIN_INERTIA_KG_M2
+        && s.eddy_coefficient_m4_ohm > 0.0
+        && spin_down_s < v::MIN_EDDY_SPIN_DOWN_S
+    {
+        c.fail(
+            "eddy_coefficient_m4_ohm",
+            format!(
+                "{} m⁴/Ω would de-spin the satellite within {spin_down_s:.0} s (I_min / (P B²) with \
+                 B = {} T, I_min = {i_min_kg_m2} kg·m²); a spinner's eddy-current spin-down time is at \
+                 least {} s: at most {:.4e} m⁴/Ω for these moments",
+                s.eddy_coefficient_m4_ohm,
+                v::MAX_GEOMAGNETIC_FIELD_T,
+                v::MIN_EDDY_SPIN_DOWN_S,
+                i_min_kg_m2 * v::MIN_EDDY_SPIN_DOWN_S / v::MAX_GEOMAGNETIC_FIELD_T.powi(2)
+            ),
+        );
+    }
     // A negative eddy coefficient would pump energy into the spin (seed 000 ERRATA 6).
     c.range(
         "eddy_coefficient_m4_ohm",

@@ -9,10 +9,17 @@ pub const MAX_SPIN_RATE_RPM: f64 = 1000.0;
 /// is ~1e8, a spin-stabilised satellite 10–1e4.
 pub const MAX_INERTIA_KG_M2: f64 = 1e8;
 /// Smallest principal moment of inertia accepted (kg·m²): a 1U CubeSat (1.3 kg, 0.1 m
-/// cube, m a²/6) is ~2e-3. Below it the eddy-current torque's damping rate P B²/I (up to
-/// [`MAX_EDDY_COEFFICIENT_M4_OHM`] · (6e-5 T)² / I ≈ 0.4 s⁻¹ here) makes the attitude
-/// equations stiff and an explicit integrator's steps collapse.
+/// cube, m a²/6) is ~2e-3.
 pub const MIN_INERTIA_KG_M2: f64 = 1e-3;
+/// The strongest geomagnetic field any orbit meets (T): ~67 µT at the Earth's surface
+/// near the south magnetic pole (IGRF-14), more than at any orbital altitude.
+pub const MAX_GEOMAGNETIC_FIELD_T: f64 = 6.7e-5;
+/// Shortest eddy-current spin-down time accepted (s). The eddy torque P B × (B × ω)
+/// (seed 000 eq. 09) damps the spin at the rate P B²/I; its time constant
+/// I_min / (P B_max²) is months for SCD1 and SCD2 (10.67 kg·m² / (217.8 m⁴/Ω ·
+/// (67 µT)²) ≈ 126 days). A satellite that it would de-spin within a day is no spinner,
+/// and its attitude equations are stiff: the integrators' steps collapse.
+pub const MIN_EDDY_SPIN_DOWN_S: f64 = 86_400.0;
 /// Largest mass accepted (kg).
 pub const MAX_MASS_KG: f64 = 1e6;
 /// Largest component of the static margin vector accepted (m).

@@ -77,7 +77,22 @@ pub enum SpinAveragedError {
         /// What is wrong.
         reason: &'static str,
     },
-    /// The integrator failed.
+    /// The integrator's steps collapsed (too many steps, or a step too small to advance):
+    /// the torques turn the axis or change W far faster than the satellite's inertia and
+    /// spin let the averaged equations follow — a spin rate run down to zero, or torques
+    /// out of all proportion to the moments of inertia.
+    #[error(
+        "the spin-averaged equations could not be followed past {t_s:.1} s into the interval \
+         (W = {spin_rate_rad_s:.3e} rad/s there): the torques change the attitude faster than the \
+         satellite's moments of inertia and spin allow"
+    )]
+    StepsCollapsed {
+        /// Time into the interval where the steps collapsed (s).
+        t_s: f64,
+        /// The spin rate there (rad/s).
+        spin_rate_rad_s: f64,
+    },
+    /// The integrator failed otherwise.
     #[error("integrator: {0}")]
     Integrator(String),
 }
@@ -251,7 +266,17 @@ impl SpinAveragedPropagator {
             .t_eval(output_offsets_s)
             .method(method)
             .solve()
-            .map_err(|e| SpinAveragedError::Integrator(format!("{e:?}")))?;
+            .map_err(|e| match e {
+                differential_equations::error::Error::MaxSteps { t, y }
+                | differential_equations::error::Error::StepSize { t, y }
+                | differential_equations::error::Error::Stiffness { t, y } => {
+                    SpinAveragedError::StepsCollapsed {
+                        t_s: t,
+                        spin_rate_rad_s: y[2],
+                    }
+                }
+                other => SpinAveragedError::Integrator(other.to_string()),
+            })?;
         let mut states = Vec::with_capacity(output_offsets_s.len());
         for (_, y) in solution.iter() {
             states.push(SpinState {
@@ -450,6 +475,37 @@ mod tests {
             let dk_sat = sat * dk;
             assert!((dk_sat.x - hdot.x).abs() < 1e-14 && (dk_sat.y - hdot.y).abs() < 1e-14);
         }
+    }
+
+    /// An eddy coefficient out of all proportion to the inertia (P = 1e5 m⁴/Ω on
+    /// I_z = 1e-3 kg·m²: a spin-down time of seconds) runs W down to nothing within the
+    /// day, where the averaged equations' rates ∝ 1/(I_z W) blow up: the failure says
+    /// where and at which spin rate, in the satellite's terms.
+    #[test]
+    fn collapsing_steps_say_where_and_at_which_spin_rate() {
+        let (mut p, epoch) = propagator(
+            vec![Box::new(EddyTorque {
+                coefficient_m4_ohm: 1e5,
+            })],
+            1,
+        );
+        p.axial_inertia_kg_m2 = 1e-3;
+        let e = p.propagate(epoch, state0(), &[86_400.0]).unwrap_err();
+        let SpinAveragedError::StepsCollapsed {
+            t_s,
+            spin_rate_rad_s,
+        } = e
+        else {
+            panic!("{e:?}");
+        };
+        assert!(t_s > 0.0 && t_s < 86_400.0, "{t_s}");
+        assert!(
+            spin_rate_rad_s < state0().spin_rate_rad_s,
+            "{spin_rate_rad_s}"
+        );
+        let message = e.to_string();
+        assert!(message.contains("moments of inertia"), "{message}");
+        assert!(!message.contains("max_steps"), "{message}");
     }
 
     #[test]

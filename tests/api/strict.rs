@@ -163,6 +163,17 @@ async fn out_of_range_numbers_are_422_before_sql() {
         let named = v["error"]["field"].as_str().unwrap();
         assert!(named.starts_with(field), "{field} = {value}: {v}");
     }
+    // Each value in range, but together no spinner: the eddy torque of P = 1e5 m⁴/Ω
+    // would de-spin moments of 1e-3 kg·m² within seconds (and no integrator follows it).
+    let mut sat = scd1.clone();
+    sat["name"] = json!("TINY-1");
+    sat["inertia_kg_m2"] = json!([0.001, 0.001, 0.0011]);
+    sat["eddy_coefficient_m4_ohm"] = json!(1e5);
+    let (s, v) = srv.json(M::POST, "/api/v1/satellites", &admin, &sat).await;
+    assert_422_naming(s, &v, "eddy_coefficient_m4_ohm", "de-spun within seconds");
+    sat["eddy_coefficient_m4_ohm"] = json!(1.0);
+    let (s, v) = srv.json(M::POST, "/api/v1/satellites", &admin, &sat).await;
+    assert_eq!(s, StatusCode::CREATED, "a spin-down time of months: {v}");
     // w_rpm = 1e308 was stored (its run summary then showed std: null).
     for w in [1e308, 0.0, -1.0, 1000.5] {
         let mut body = record("1993-08-05");
