@@ -57,13 +57,16 @@ async fn import_is_all_or_nothing_even_when_the_database_rejects_a_row() {
         .import_records("SCD1", &rows[1..2], "test", OnConflict::Error)
         .await
         .unwrap_err();
-    assert!(matches!(
-        again,
-        StoreError::Conflict {
-            entity: "record",
-            ..
-        }
-    ));
+    let StoreError::RecordsStored { clashes } = again else {
+        panic!("{again:?}");
+    };
+    assert_eq!(
+        clashes,
+        [super::RecordClash {
+            index: 0,
+            date: rows[1].date
+        }]
+    );
     let replaced = store
         .import_records("SCD1", &[record(2, 21.0)], "test", OnConflict::Replace)
         .await
