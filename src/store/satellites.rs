@@ -174,18 +174,33 @@ impl Store {
         satellite_id(&self.pool, name).await
     }
 
-    /// Adds a satellite; [`StoreError::Conflict`] when the name is taken.
+    /// Adds a satellite; [`StoreError::Conflict`] naming the satellite that has the name
+    /// already, compared without regard to case: `scd1` beside `SCD1` would share the
+    /// products folder on a case-insensitive file system and be told apart by operators
+    /// by case alone.
     pub async fn create_satellite(&self, s: &Satellite) -> StoreResult<()> {
-        insert_satellite_row(&self.pool, s).await.map_err(|e| {
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let taken: Option<String> =
+            sqlx::query_scalar("SELECT name FROM satellites WHERE name = ? COLLATE NOCASE LIMIT 1")
+                .bind(&s.name)
+                .fetch_optional(&mut *tx)
+                .await?;
+        let conflict = |existing: String| StoreError::Conflict {
+            entity: "satellite",
+            key: existing,
+        };
+        if let Some(existing) = taken {
+            return Err(conflict(existing));
+        }
+        insert_satellite_row(&mut *tx, s).await.map_err(|e| {
             if is_unique_violation(&e) {
-                StoreError::Conflict {
-                    entity: "satellite",
-                    key: s.name.clone(),
-                }
+                conflict(s.name.clone())
             } else {
                 e.into()
             }
-        })
+        })?;
+        tx.commit().await?;
+        Ok(())
     }
 
     /// Replaces the parameters of the satellite called `name` (its name stays).

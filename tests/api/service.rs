@@ -201,6 +201,23 @@ async fn satellites_crud_and_admin_only_writes() {
         .await;
     assert_eq!(s, StatusCode::CONFLICT);
     assert_error(&v, "conflict");
+    // A name that differs only in case is the same satellite's (one products folder on
+    // a case-insensitive file system): 409 naming the stored one.
+    let mut other_case = new_sat.clone();
+    other_case["name"] = json!("test-1");
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites",
+            Some(&admin),
+            Some(other_case),
+        )
+        .await;
+    assert_eq!(s, StatusCode::CONFLICT, "{v}");
+    assert!(
+        v["error"]["message"].as_str().unwrap().contains("'TEST-1'"),
+        "{v}"
+    );
     let mut bad = new_sat.clone();
     bad["name"] = json!("TEST-2");
     bad["cross_section_m2"] = json!(-1.0);
