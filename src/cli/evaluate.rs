@@ -36,10 +36,10 @@ pub struct EvaluateArgs {
     #[arg(long, value_enum)]
     pub mode: Mode,
     /// Start date (YYYY-MM-DD): the first prediction starts from this record.
-    #[arg(long, value_name = "DATE")]
+    #[arg(long, value_name = "DATE", value_parser = crate::domain::parse_date)]
     pub from: NaiveDate,
     /// Last scored date (YYYY-MM-DD).
-    #[arg(long, value_name = "DATE")]
+    #[arg(long, value_name = "DATE", value_parser = crate::domain::parse_date)]
     pub to: NaiveDate,
     /// Forecast mode: days ahead scored from each start record.
     #[arg(long, default_value_t = crate::evaluate::report::DEFAULT_EVALUATION_HORIZON_DAYS)]

@@ -16,7 +16,8 @@ pub struct SpaceWeatherArgs {
     /// What to do.
     #[command(subcommand)]
     pub action: SpaceWeatherAction,
-    /// SQLite database file (created with the schema when missing).
+    /// SQLite database file; it must exist (`spinaxis serve` creates one on its first
+    /// start), so that a mistyped path is an error rather than a new database.
     #[arg(
         long,
         global = true,
@@ -40,6 +41,9 @@ pub enum SpaceWeatherAction {
 /// Errors of `spinaxis space-weather`.
 #[derive(Debug, thiserror::Error)]
 pub enum SpaceWeatherCliError {
+    /// The database file does not exist.
+    #[error("no database at {} (a path typed wrong? `spinaxis serve --db PATH` creates one)", .0.display())]
+    Missing(PathBuf),
     /// The file could not be read.
     #[error("{path}: {source}")]
     Read {
@@ -67,6 +71,9 @@ pub enum SpaceWeatherCliError {
 /// Runs a space-weather action.
 pub fn run(args: &SpaceWeatherArgs) -> Result<(), SpaceWeatherCliError> {
     let SpaceWeatherAction::Import { file } = &args.action;
+    if !args.db.exists() {
+        return Err(SpaceWeatherCliError::Missing(args.db.clone()));
+    }
     let text = std::fs::read_to_string(file).map_err(|source| SpaceWeatherCliError::Read {
         path: file.clone(),
         source,

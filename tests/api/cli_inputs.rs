@@ -72,6 +72,18 @@ async fn element_sets_and_space_weather_from_files() {
     let sw_bad = dir.path().join("SW-bad.csv");
     std::fs::write(&sw, SW).unwrap();
     std::fs::write(&sw_bad, SW.replace(",67.5,", ",-1,")).unwrap();
+    // A mistyped database path is an error, not a new database beside the real one.
+    let typo = dir.path().join("typo.db");
+    let out = spinaxis(&[
+        "space-weather",
+        "import",
+        sw.to_str().unwrap(),
+        "--db",
+        typo.to_str().unwrap(),
+    ]);
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("no database at"), "{}", stderr(&out));
+    assert!(!typo.exists(), "no database was created");
     let out = spinaxis(&[
         "space-weather",
         "import",

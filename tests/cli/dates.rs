@@ -4,12 +4,13 @@
 use crate::support::bin::spinaxis_command;
 
 #[test]
-fn nightly_and_predict_dates_are_read_strictly() {
+fn nightly_predict_and_evaluate_dates_are_read_strictly() {
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("never.db");
     for (bad, words) in [
         (" 1993-08-05", "YYYY-MM-DD"),
         ("1993-8-6", "YYYY-MM-DD"),
+        ("1993-08-05T00:00:00", "YYYY-MM-DD"),
         ("+1993-08-07", "YYYY-MM-DD"),
         ("-0001-01-01", "YYYY-MM-DD"),
         ("0000-01-01", "outside the years 1900–2100"),
@@ -37,6 +38,20 @@ fn nightly_and_predict_dates_are_read_strictly() {
             assert_eq!(out.status.code(), Some(2), "predict {flag}={bad:?}");
             let stderr = String::from_utf8_lossy(&out.stderr);
             assert!(stderr.contains(words), "predict {flag}={bad:?}: {stderr}");
+            let (from, to) = if flag == "--from" {
+                (bad, "1993-08-20")
+            } else {
+                ("1993-08-05", bad)
+            };
+            let out = spinaxis_command()
+                .args(["evaluate", "--satellite", "SCD1", "--mode", "daily-update"])
+                .arg(format!("--from={from}"))
+                .arg(format!("--to={to}"))
+                .output()
+                .unwrap();
+            assert_eq!(out.status.code(), Some(2), "evaluate {flag}={bad:?}");
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert!(stderr.contains(words), "evaluate {flag}={bad:?}: {stderr}");
         }
     }
 }
