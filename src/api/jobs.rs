@@ -10,7 +10,8 @@
 //!   computations (the claim's own rule, [`NightlyRunner::refusal`]);
 //! - `GET /api/v1/jobs?limit=` (newest first), `GET /api/v1/jobs/{id}`;
 //! - `GET /api/v1/alerts?active=true&satellite=` — active = open and not acknowledged;
-//!   `POST /api/v1/alerts/{id}/ack` (operator);
+//!   `POST /api/v1/alerts/{id}/ack` (operator; it covers the alert's first date and
+//!   measure as acknowledged: a job finding it worse makes it active again);
 //! - `GET /api/v1/satellites/{name}/accuracy` — scores of earlier forecasts by mode and
 //!   lead time;
 //! - `GET /api/v1/satellites/{name}/products/latest.aem` and `latest.csv`.
@@ -329,7 +330,8 @@ pub async fn list_alerts(
     ))
 }
 
-/// Acknowledges an alert (idempotent).
+/// Acknowledges an alert (idempotent): the acknowledgement covers its first date and
+/// measure as they are now; a later job that finds it worse makes it active again.
 #[utoipa::path(post, path = "/api/v1/alerts/{id}/ack", tag = "jobs", params(("id" = i64, Path, description = "Alert id")),
     security(("bearer" = [])),
     responses((status = 200, body = Alert), (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),

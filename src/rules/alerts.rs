@@ -155,6 +155,61 @@ pub struct AlertCandidate {
     pub message: String,
 }
 
+impl AlertCandidate {
+    /// How bad the alert is, one number for every kind: its margin beyond the limit when
+    /// it has one (`sun_aspect_out_of_band`: depth outside the band; the data rules'
+    /// excess over their tolerance), else its value (`sun_aspect_may_leave_band`: the
+    /// probability; `missing_record`: the days missing). The store reads the same
+    /// number from a stored alert as `COALESCE(margin, value)`.
+    pub fn measure(&self) -> Option<f64> {
+        self.margin_deg.or(self.margin_rpm).or(self.value)
+    }
+
+    /// Its first date and measure, as an acknowledgement covers them.
+    pub fn standing(&self) -> AlertStanding {
+        AlertStanding {
+            first_date: self.first_date,
+            measure: self.measure(),
+        }
+    }
+}
+
+/// Relative change of an alert's measure below which a later finding counts as the same
+/// (a night computed again gives the same numbers up to rounding).
+pub const MEASURE_RELATIVE_TOLERANCE: f64 = 1e-9;
+
+/// What an operator acknowledged of an alert, or what a later job found of it: the first
+/// date concerned and the measure ([`AlertCandidate::measure`]). The same comparison for
+/// every kind decides whether an acknowledgement still covers a later finding.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AlertStanding {
+    /// First date concerned.
+    pub first_date: NaiveDate,
+    /// How bad ([`AlertCandidate::measure`]).
+    pub measure: Option<f64>,
+}
+
+impl AlertStanding {
+    /// Worse than `acknowledged`: the first date came earlier (the violation or the gap
+    /// begins sooner), or the measure grew beyond it (by more than
+    /// [`MEASURE_RELATIVE_TOLERANCE`]), or it has a measure where the acknowledged one had
+    /// none. The same or better (a later first date, a smaller measure) is not worse. An
+    /// alert's kind, and so its category, never changes for a stored alert; there is no
+    /// other severity to compare.
+    pub fn is_worse_than(&self, acknowledged: &AlertStanding) -> bool {
+        if self.first_date < acknowledged.first_date {
+            return true;
+        }
+        match (self.measure, acknowledged.measure) {
+            (Some(now), Some(then)) => {
+                now - then > MEASURE_RELATIVE_TOLERANCE * then.abs().max(f64::MIN_POSITIVE)
+            }
+            (Some(_), None) => true,
+            (None, _) => false,
+        }
+    }
+}
+
 /// Predicted constraint violations in the forecast rows (`is_forecast`) of a run.
 pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCandidate> {
     let (lo, hi) = (satellite.sun_aspect_min_deg, satellite.sun_aspect_max_deg);
@@ -458,6 +513,47 @@ mod tests {
             sun_aspect_sigma_deg: None,
             sun_aspect_out_of_band_probability: None,
         }
+    }
+
+    #[test]
+    fn a_finding_is_worse_than_acknowledged_when_it_starts_earlier_or_its_measure_grows() {
+        let acked = AlertStanding {
+            first_date: d("2002-01-01"),
+            measure: Some(0.086),
+        };
+        let at = |date: &str, measure: Option<f64>| AlertStanding {
+            first_date: d(date),
+            measure,
+        };
+        // the same finding again, and a better one, stay covered
+        assert!(!at("2002-01-01", Some(0.086)).is_worse_than(&acked));
+        assert!(!at("2002-01-01", Some(0.086 * (1.0 + 1e-12))).is_worse_than(&acked));
+        assert!(!at("2002-01-02", Some(0.05)).is_worse_than(&acked));
+        assert!(!at("2002-01-01", None).is_worse_than(&acked));
+        // an earlier first day, a larger measure, or a measure where there was none
+        assert!(at("2001-12-30", Some(0.086)).is_worse_than(&acked));
+        assert!(at("2001-12-30", Some(0.723)).is_worse_than(&acked));
+        assert!(at("2002-01-01", Some(0.723)).is_worse_than(&acked));
+        assert!(at("2002-01-03", Some(0.723)).is_worse_than(&acked));
+        let without = at("2002-01-01", None);
+        assert!(at("2002-01-01", Some(0.1)).is_worse_than(&without));
+    }
+
+    #[test]
+    fn an_alerts_measure_is_its_margin_else_its_value() {
+        let sat = satellite(80.0, 100.0);
+        let out = constraint_alerts(
+            &sat,
+            &[
+                forecast_day("2002-03-14", 100.2),
+                forecast_day("2002-03-15", 100.9),
+            ],
+        );
+        let band = &out[0];
+        assert_eq!(band.kind, AlertKind::SunAspectOutOfBand);
+        assert_eq!(band.measure(), band.margin_deg);
+        let gap = missing(&sat, d("2002-03-01"), d("2002-03-03"));
+        assert_eq!(gap.measure(), Some(3.0));
     }
 
     #[test]

@@ -8,7 +8,7 @@ use sha2::{Digest, Sha256};
 
 use super::runs::{NewRun, insert_run_rows, satellite_row_as_read};
 use super::{DATE_FMT, Store, StoreError, StoreResult, parse_date, satellite_id};
-use crate::rules::alerts::{AlertCandidate, AlertKind};
+use crate::rules::alerts::{AlertCandidate, AlertKind, AlertStanding};
 use crate::rules::scoring::{ForecastPoint, ForecastScore};
 
 /// SQL for "now" in the tables' timestamp format (UTC).
@@ -30,7 +30,9 @@ macro_rules! alert_select {
     () => {
         "SELECT a.id, s.name AS satellite, a.kind, a.category, a.key, a.first_date, a.last_date, \
          a.constraint_text, a.margin, a.margin_unit, a.value, a.message, a.raised_by_job_id, a.last_job_id, a.created_at, \
-         a.updated_at, a.resolved_at, a.acknowledged_at, a.acknowledged_by FROM alerts a JOIN satellites s ON s.id = a.satellite_id"
+         a.updated_at, a.resolved_at, a.acknowledged_at, a.acknowledged_by, a.acknowledged_first_date, \
+         a.acknowledged_measure, a.reopened_at, a.reopened_by_job_id, a.reopened_acknowledged_at, \
+         a.reopened_acknowledged_by FROM alerts a JOIN satellites s ON s.id = a.satellite_id"
     };
 }
 
@@ -190,8 +192,32 @@ pub struct Alert {
     pub acknowledged_at: Option<String>,
     /// Who acknowledged it (token name).
     pub acknowledged_by: Option<String>,
+    /// The first date the latest acknowledgement covered (kept when a worse finding took
+    /// the acknowledgement back).
+    #[schema(value_type = Option<String>, format = Date)]
+    pub acknowledged_first_date: Option<NaiveDate>,
+    /// The measure the latest acknowledgement covered: the margin beyond the limit, else
+    /// the value (kept when a worse finding took the acknowledgement back).
+    pub acknowledged_measure: Option<f64>,
+    /// The latest time a job found the alert worse than acknowledged and made it active
+    /// again, if ever.
+    pub reopened: Option<AlertReopening>,
     /// Open and not acknowledged.
     pub active: bool,
+}
+
+/// A job found an acknowledged alert worse than acknowledged (an earlier first date or
+/// a larger measure) and took the acknowledgement back.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct AlertReopening {
+    /// When (UTC).
+    pub at: String,
+    /// The job that found it worse.
+    pub by_job_id: Option<i64>,
+    /// When the acknowledgement it took back was given (UTC).
+    pub acknowledged_at: Option<String>,
+    /// Who gave it (token name).
+    pub acknowledged_by: Option<String>,
 }
 
 /// What the sync of a satellite's open alerts with a job's findings did.
@@ -203,6 +229,8 @@ pub struct AlertSync {
     pub updated: u64,
     /// Open alerts no longer found (resolved).
     pub resolved: u64,
+    /// Acknowledged open alerts found worse than acknowledged: active again.
+    pub reopened: u64,
     /// The job's night is earlier than the night of a job that already stored its
     /// outputs for the satellite: its alerts are left as that later night found them (an
     /// earlier night run again, or caught up late, neither raises, updates nor resolves
@@ -361,6 +389,12 @@ struct AlertRow {
     resolved_at: Option<String>,
     acknowledged_at: Option<String>,
     acknowledged_by: Option<String>,
+    acknowledged_first_date: Option<String>,
+    acknowledged_measure: Option<f64>,
+    reopened_at: Option<String>,
+    reopened_by_job_id: Option<i64>,
+    reopened_acknowledged_at: Option<String>,
+    reopened_acknowledged_by: Option<String>,
 }
 
 impl AlertRow {
@@ -387,8 +421,30 @@ impl AlertRow {
             resolved_at: self.resolved_at,
             acknowledged_at: self.acknowledged_at,
             acknowledged_by: self.acknowledged_by,
+            acknowledged_first_date: self
+                .acknowledged_first_date
+                .as_deref()
+                .map(parse_date)
+                .transpose()?,
+            acknowledged_measure: self.acknowledged_measure,
+            reopened: self.reopened_at.map(|at| AlertReopening {
+                at,
+                by_job_id: self.reopened_by_job_id,
+                acknowledged_at: self.reopened_acknowledged_at,
+                acknowledged_by: self.reopened_acknowledged_by,
+            }),
         })
     }
+}
+
+/// An open alert's acknowledgement, as read when a job finds the alert again.
+#[derive(sqlx::FromRow)]
+struct OpenAlertAckRow {
+    id: i64,
+    acknowledged_at: Option<String>,
+    acknowledged_by: Option<String>,
+    acknowledged_first_date: Option<String>,
+    acknowledged_measure: Option<f64>,
 }
 
 /// An open alert's identity, as read when resolving alerts a job no longer finds.
@@ -865,12 +921,15 @@ impl Store {
     }
 
     /// Acknowledges an alert (idempotent: a second acknowledgement keeps the first's
-    /// time and author).
+    /// time and author). The acknowledgement covers the alert's first date and measure
+    /// as they are now ([`AlertCandidate::measure`], read here as `COALESCE(margin,
+    /// value)`): a later job that finds it worse makes it active again.
     pub async fn acknowledge_alert(&self, id: i64, by: &str) -> StoreResult<Alert> {
         let result = sqlx::query(concat!(
             "UPDATE alerts SET acknowledged_at = ",
             now_ts!(),
-            ", acknowledged_by = ?, updated_at = ",
+            ", acknowledged_by = ?, acknowledged_first_date = first_date, \
+             acknowledged_measure = COALESCE(margin, value), updated_at = ",
             now_ts!(),
             " \
              WHERE id = ? AND acknowledged_at IS NULL"
@@ -1031,7 +1090,9 @@ async fn put_scores_in(
     Ok(new)
 }
 
-/// Brings a satellite's open alerts in line with what a job found: a candidate matching an open alert (same kind and key) updates it, a
+/// Brings a satellite's open alerts in line with what a job found: a candidate matching an open alert (same kind and key) updates it
+/// (and takes back its acknowledgement when the candidate is worse than acknowledged,
+/// [`AlertStanding::is_worse_than`]), a
 /// new one is inserted, and an open alert of the evaluated kinds that the job no
 /// longer finds is resolved — for data kinds only when its first date is on or after
 /// `data_window_start` (older data alerts were outside what the job looked at).
@@ -1045,6 +1106,41 @@ async fn sync_alerts_in(
 ) -> StoreResult<AlertSync> {
     let mut sync = AlertSync::default();
     for c in candidates {
+        let open: Option<OpenAlertAckRow> = sqlx::query_as(
+            "SELECT id, acknowledged_at, acknowledged_by, acknowledged_first_date, acknowledged_measure \
+             FROM alerts WHERE satellite_id = ? AND kind = ? AND key = ? AND resolved_at IS NULL",
+        )
+        .bind(sat)
+        .bind(c.kind.as_str())
+        .bind(c.key.clone())
+        .fetch_optional(&mut *conn)
+        .await?;
+        if let Some(open) = &open
+            && open.acknowledged_at.is_some()
+        {
+            let acknowledged = AlertStanding {
+                first_date: match open.acknowledged_first_date.as_deref() {
+                    Some(d) => parse_date(d)?,
+                    None => c.first_date,
+                },
+                measure: open.acknowledged_measure,
+            };
+            if c.standing().is_worse_than(&acknowledged) {
+                sqlx::query(concat!(
+                    "UPDATE alerts SET reopened_at = ",
+                    now_ts!(),
+                    ", reopened_by_job_id = ?, reopened_acknowledged_at = ?, reopened_acknowledged_by = ?, \
+                     acknowledged_at = NULL, acknowledged_by = NULL WHERE id = ?"
+                ))
+                .bind(job_id)
+                .bind(open.acknowledged_at.clone())
+                .bind(open.acknowledged_by.clone())
+                .bind(open.id)
+                .execute(&mut *conn)
+                .await?;
+                sync.reopened += 1;
+            }
+        }
         let updated = sqlx::query(concat!(
             "UPDATE alerts SET first_date = ?, last_date = ?, constraint_text = ?, margin = ?, margin_unit = ?, value = ?, \
              message = ?, last_job_id = ?, updated_at = ", now_ts!(), " \

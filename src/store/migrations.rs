@@ -47,6 +47,11 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[
         "satellite_ids",
         include_str!("../../migrations/0008_satellite_ids.sql"),
     ),
+    (
+        9,
+        "alert_acknowledgement",
+        include_str!("../../migrations/0009_alert_acknowledgement.sql"),
+    ),
 ];
 
 /// First line of a migration that sqlx must not wrap in a transaction (one that changes

@@ -297,6 +297,150 @@ async fn nightly_rows(store: &Store) -> [i64; 4] {
     n
 }
 
+/// The nightly job of `night` (August 1993), claimed.
+async fn claimed_night(store: &Store, night: u32) -> jobs::Job {
+    match store
+        .claim_job(
+            "nightly",
+            NaiveDate::from_ymd_opt(1993, 8, night).unwrap(),
+            "cli",
+            false,
+            &jobs::Lease {
+                owner: "test".into(),
+                lease_s: 60,
+            },
+            None,
+        )
+        .await
+        .unwrap()
+    {
+        jobs::Claim::Claimed(job) => job,
+        other => panic!("{other:?}"),
+    }
+}
+
+/// A night's `sun_aspect_may_leave_band` alert of SCD1: θ' may leave its band from
+/// `first_day` (August 1993) with probability `p`.
+fn band_exit_alert(first_day: u32, p: f64) -> crate::rules::alerts::AlertCandidate {
+    let first = NaiveDate::from_ymd_opt(1993, 8, first_day).unwrap();
+    crate::rules::alerts::AlertCandidate {
+        kind: crate::rules::alerts::AlertKind::SunAspectMayLeaveBand,
+        key: "forecast".into(),
+        first_date: first,
+        last_date: NaiveDate::from_ymd_opt(1993, 8, 20).unwrap(),
+        constraint: "P(sun_aspect_deg outside [60, 90]) <= 0.05".into(),
+        margin_deg: None,
+        margin_rpm: None,
+        value: Some(p),
+        message: format!("θ' may leave its band on {first} with probability {p}"),
+    }
+}
+
+/// An acknowledgement covers what was acknowledged: a later night that finds the alert
+/// starting earlier or more probable makes it active again and says which
+/// acknowledgement it took back; a night that finds it the same or better leaves it
+/// acknowledged.
+#[tokio::test]
+async fn an_acknowledged_alert_found_worse_is_active_again() {
+    let (_dir, store) = store_with_scd1().await;
+    let f = nightly_fixture();
+    let row = store.satellite_row_id("SCD1").await.unwrap();
+    let store_night = |job: i64, night: u32, alert: crate::rules::alerts::AlertCandidate| {
+        let store = &store;
+        let f = &f;
+        async move {
+            let alerts = [alert];
+            store
+                .store_nightly_outputs(&jobs::NightlyOutputs {
+                    job_id: job,
+                    for_date: NaiveDate::from_ymd_opt(1993, 8, night).unwrap(),
+                    satellite: "SCD1",
+                    satellite_row: row,
+                    runs: std::slice::from_ref(&f.run),
+                    forecast_points: &[],
+                    scores: &[],
+                    alerts: &alerts,
+                    evaluated_alerts: &crate::rules::alerts::AlertKind::ALL,
+                    data_window_start: NaiveDate::from_ymd_opt(1993, 7, 1).unwrap(),
+                    products: &[],
+                })
+                .await
+                .unwrap()
+        }
+    };
+    let night1 = claimed_night(&store, 1).await;
+    let first = store_night(night1.id, 1, band_exit_alert(10, 0.086)).await;
+    assert_eq!(first.alerts.raised, 1);
+    let id = store.list_alerts(true, None).await.unwrap()[0].id;
+    let acked = store.acknowledge_alert(id, "night-operator").await.unwrap();
+    assert!(!acked.active);
+    assert_eq!(
+        (acked.acknowledged_first_date, acked.acknowledged_measure),
+        (NaiveDate::from_ymd_opt(1993, 8, 10), Some(0.086))
+    );
+
+    // The same finding again (a later attempt of the night) and a better one next night:
+    // still acknowledged.
+    let again = store_night(night1.id, 1, band_exit_alert(10, 0.086)).await;
+    assert_eq!((again.alerts.updated, again.alerts.reopened), (1, 0));
+    let night2 = claimed_night(&store, 2).await;
+    let better = store_night(night2.id, 2, band_exit_alert(11, 0.06)).await;
+    assert_eq!((better.alerts.updated, better.alerts.reopened), (1, 0));
+    assert!(store.list_alerts(true, None).await.unwrap().is_empty());
+
+    // Worse: it starts earlier and is more probable than acknowledged.
+    let night3 = claimed_night(&store, 3).await;
+    let worse = store_night(night3.id, 3, band_exit_alert(8, 0.723)).await;
+    assert_eq!((worse.alerts.updated, worse.alerts.reopened), (1, 1));
+    let active = store.list_alerts(true, None).await.unwrap();
+    assert_eq!(active.len(), 1, "{active:?}");
+    let back = &active[0];
+    assert_eq!(back.id, id);
+    assert!(back.active);
+    assert_eq!(
+        (
+            back.acknowledged_at.as_deref(),
+            back.acknowledged_by.as_deref()
+        ),
+        (None, None)
+    );
+    assert_eq!(back.value, Some(0.723));
+    // what was acknowledged, by whom and when, and which night took it back
+    assert_eq!(
+        (back.acknowledged_first_date, back.acknowledged_measure),
+        (NaiveDate::from_ymd_opt(1993, 8, 10), Some(0.086))
+    );
+    let reopened = back.reopened.as_ref().unwrap();
+    assert_eq!(reopened.by_job_id, Some(night3.id));
+    assert_eq!(reopened.acknowledged_by.as_deref(), Some("night-operator"));
+    assert_eq!(reopened.acknowledged_at, acked.acknowledged_at);
+
+    // Acknowledged again, it covers the worse finding; that night again leaves it so.
+    let reacked = store.acknowledge_alert(id, "night-operator").await.unwrap();
+    assert_eq!(reacked.acknowledged_measure, Some(0.723));
+    let same = store_night(night3.id, 3, band_exit_alert(8, 0.723)).await;
+    assert_eq!(same.alerts.reopened, 0);
+    assert!(store.list_alerts(true, None).await.unwrap().is_empty());
+
+    // A worse margin counts the same way for an alert measured by its margin.
+    let band = |margin: f64| crate::rules::alerts::AlertCandidate {
+        key: "forecast".into(),
+        margin_deg: Some(margin),
+        ..f.alert.clone()
+    };
+    let night4 = claimed_night(&store, 4).await;
+    store_night(night4.id, 4, band(1.0)).await;
+    let band_id = store.list_alerts(true, None).await.unwrap()[0].id;
+    store
+        .acknowledge_alert(band_id, "night-operator")
+        .await
+        .unwrap();
+    let night5 = claimed_night(&store, 5).await;
+    let deeper = store_night(night5.id, 5, band(1.5)).await;
+    assert_eq!(deeper.alerts.reopened, 1);
+    assert_eq!(store.list_alerts(true, None).await.unwrap()[0].id, band_id);
+}
+
 /// One satellite's nightly outputs (runs, forecast points, scores, alerts, products) are one
 /// transaction: refused for a satellite row that is gone, or failing on a later write, they
 /// leave nothing behind; stored again by a later attempt of the job, they replace its runs.
