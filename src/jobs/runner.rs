@@ -65,7 +65,7 @@ use crate::jobs::instance;
 use crate::model::{ModelContext, ModelError, ModelKind};
 use crate::predict::{self, Mode, PredictError, PredictOptions, PredictionRow, PredictionRun};
 use crate::products::acm::{CovarianceSample, write_acm};
-use crate::products::files::{ProductFileError, write_product_files};
+use crate::products::files::{ProductFileError, remove_latest_product, write_product_files};
 use crate::products::{ForecastSample, ProductError, ProductMeta, aem::write_aem, csv::write_csv};
 use crate::rules::alerts::{AlertCandidate, AlertKind, DayView, constraint_alerts, data_alerts};
 use crate::rules::scoring::{ForecastPoint, ForecastScore, score_forecasts};
@@ -1050,7 +1050,10 @@ impl NightlyRunner {
     /// covariance, the CCSDS ACM), written to files when a products directory is
     /// configured (`latest.<format>` only when no later night's outputs are stored for the
     /// satellite: an earlier night run again leaves the newest in place); the store keeps
-    /// them with the job's other outputs.
+    /// them with the job's other outputs. The `latest.*` files are one night's set: a
+    /// newest night without an ACM removes `latest.acm` (before it writes the others, so
+    /// a reader never pairs the new forecast with an earlier night's covariance; a failed
+    /// removal fails the products step like a failed write).
     async fn products(
         &self,
         sat: &Satellite,
@@ -1109,6 +1112,12 @@ impl NightlyRunner {
             Some(_) => !self.store.later_night_stored(&sat.name, for_date).await?,
             None => false,
         };
+        if newest
+            && let Some(dir) = &cfg.products_dir
+            && !texts.iter().any(|(format, _)| *format == "acm")
+        {
+            remove_latest_product(dir, &sat.name, "acm")?;
+        }
         let mut products = Vec::with_capacity(texts.len());
         for (format, content) in texts {
             let file_name = format!("{}_{}.{format}", sat.name, for_date);

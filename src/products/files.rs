@@ -36,6 +36,14 @@ pub enum ProductFileError {
         /// The error.
         source: std::io::Error,
     },
+    /// A `latest.<format>` of an earlier night could not be removed.
+    #[error("removing {path}: {source}")]
+    Remove {
+        /// The file.
+        path: PathBuf,
+        /// The error.
+        source: std::io::Error,
+    },
 }
 
 /// `<products_dir>/<satellite>/<file_name>`, refused unless it stays inside
@@ -80,18 +88,7 @@ pub fn write_product_files(
         let path = path.to_path_buf();
         move |source| ProductFileError::Io { path, source }
     };
-    let dir = products_dir.join(satellite);
-    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
-    // The folder exists now: its real location must be inside the real products
-    // directory (a symlink planted in the products directory must not redirect writes).
-    let real_root = products_dir.canonicalize().map_err(io(products_dir))?;
-    let real_dir = dir.canonicalize().map_err(io(&dir))?;
-    if real_dir.parent() != Some(real_root.as_path()) {
-        return Err(ProductFileError::OutsideProductsDir {
-            path: real_dir,
-            products_dir: real_root,
-        });
-    }
+    satellite_dir(products_dir, satellite)?;
     let targets: &[&PathBuf] = if latest {
         &[&dated, &latest_path]
     } else {
@@ -103,6 +100,44 @@ pub fn write_product_files(
         std::fs::rename(&tmp, target).map_err(io(target))?;
     }
     Ok(dated)
+}
+
+/// Creates `<products_dir>/<satellite>` if needed and checks that its real location is
+/// inside the real products directory (a symlink planted in the products directory must
+/// not redirect writes or removals).
+fn satellite_dir(products_dir: &Path, satellite: &str) -> Result<(), ProductFileError> {
+    let io = |path: &Path| {
+        let path = path.to_path_buf();
+        move |source| ProductFileError::Io { path, source }
+    };
+    let dir = products_dir.join(satellite);
+    std::fs::create_dir_all(&dir).map_err(io(&dir))?;
+    let real_root = products_dir.canonicalize().map_err(io(products_dir))?;
+    let real_dir = dir.canonicalize().map_err(io(&dir))?;
+    if real_dir.parent() != Some(real_root.as_path()) {
+        return Err(ProductFileError::OutsideProductsDir {
+            path: real_dir,
+            products_dir: real_root,
+        });
+    }
+    Ok(())
+}
+
+/// Removes `<products_dir>/<satellite>/latest.<format>` (none there is fine): the newest
+/// night has no product of that format, and the `latest.*` files are one night's set, so
+/// an earlier night's must not stay beside them.
+pub fn remove_latest_product(
+    products_dir: &Path,
+    satellite: &str,
+    format: &str,
+) -> Result<(), ProductFileError> {
+    let path = product_path(products_dir, satellite, &format!("latest.{format}"))?;
+    satellite_dir(products_dir, satellite)?;
+    match std::fs::remove_file(&path) {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(source) => Err(ProductFileError::Remove { path, source }),
+    }
 }
 
 #[cfg(test)]

@@ -1386,6 +1386,66 @@ async fn a_filter_forecast_likely_to_leave_the_band_raises_an_alert_on_its_first
     assert!(alerts.iter().all(|a| a.kind != "sun_aspect_out_of_band"));
 }
 
+/// The `latest.*` files are one night's set: a night whose model gives no covariance
+/// removes the earlier night's `latest.acm` (its dated ACM stays), and a `latest.acm` that
+/// cannot be removed fails the satellite's products step before it writes the others.
+#[tokio::test]
+async fn a_night_without_an_acm_removes_the_earlier_nights_latest_acm() {
+    let e = env().await;
+    let mut scd1 = e.store.get_satellite("SCD1").await.unwrap();
+    scd1.active = false;
+    e.store.update_satellite("SCD1", &scd1).await.unwrap();
+    let night = |date: &str, model| {
+        let runner = e.runner_with(|c| {
+            c.model = model;
+            c.history_days = 5;
+        });
+        let date = d(date);
+        async move {
+            ran(runner
+                .run(date, Trigger::Cli, false, &spinaxis::work::Work::new())
+                .await
+                .unwrap())
+        }
+    };
+    let dir = e.products.join("SCD2");
+    let filter = night("2002-02-09", spinaxis::model::ModelKind::Filter).await;
+    assert_eq!(filter.status, JobStatus::Succeeded);
+    assert!(dir.join("latest.acm").is_file());
+
+    // a covariance-less model that night after: no latest.acm beside its latest.aem
+    let plain = night("2002-02-10", spinaxis::model::ModelKind::Seed001).await;
+    assert_eq!(plain.status, JobStatus::Succeeded);
+    let aem = std::fs::read_to_string(dir.join("latest.aem")).unwrap();
+    assert_eq!(
+        aem,
+        std::fs::read_to_string(dir.join("SCD2_2002-02-10.aem")).unwrap()
+    );
+    assert!(aem.contains("model seed001"), "{aem}");
+    assert!(!dir.join("latest.acm").exists());
+    assert!(dir.join("SCD2_2002-02-09.acm").is_file());
+
+    // a latest.acm the file system will not remove (here a folder with a file in it):
+    // the satellite's part fails like a failed write and latest.aem stays the earlier one
+    let stuck = dir.join("latest.acm");
+    std::fs::create_dir(&stuck).unwrap();
+    std::fs::write(stuck.join("keep"), "x").unwrap();
+    let failed = night("2002-02-11", spinaxis::model::ModelKind::Seed001).await;
+    assert_eq!(failed.status, JobStatus::Failed);
+    let error = outcome_of(&failed, "SCD2")["error"]
+        .as_str()
+        .unwrap()
+        .to_owned();
+    assert!(
+        error.contains("removing") && error.contains("latest.acm"),
+        "{error}"
+    );
+    assert_eq!(
+        std::fs::read_to_string(dir.join("latest.aem")).unwrap(),
+        aem
+    );
+}
+
 #[tokio::test]
 async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
     use spinaxis::model::ModelKind;
