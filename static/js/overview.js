@@ -186,7 +186,18 @@ function alertText(a) {
   // The band-exit alert's value is the probability of θ' outside the band on its first day.
   if (kind === "sun_aspect_may_leave_band" && isNum(a.value)) parts.push(`probability ${fmt(a.value, 2)}`);
   const head = el("strong", {}, a.category ? `[${a.category}] ` : "", parts.join(" · ") || "alert");
-  return el("span", { class: "alert-text" }, head, a.message ? el("span", { class: "alert-msg muted" }, a.message) : "");
+  // Active again after an acknowledgement: a later night found it worse than acknowledged.
+  const back = a.reopened && !a.acknowledged_at ? el("span", { class: "alert-msg" }, reopenedText(a)) : "";
+  return el("span", { class: "alert-text" }, head, back, a.message ? el("span", { class: "alert-msg muted" }, a.message) : "");
+}
+
+/** Why an acknowledged alert is back: what the acknowledgement covered and who gave it. */
+function reopenedText(a) {
+  const covered = [];
+  if (a.acknowledged_first_date) covered.push(`from ${isoDay(a.acknowledged_first_date)}`);
+  if (isNum(a.acknowledged_measure)) covered.push(`measure ${fmt(a.acknowledged_measure, 3)}`);
+  const who = a.reopened.acknowledged_by ? ` by ${a.reopened.acknowledged_by}` : "";
+  return `back: worse than acknowledged${who}${covered.length ? ` (${covered.join(", ")})` : ""}`;
 }
 
 function renderAlerts(r, list) {

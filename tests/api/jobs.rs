@@ -19,6 +19,10 @@ struct Server {
 }
 
 async fn start() -> Server {
+    start_editing(|_| {}).await
+}
+
+async fn start_editing(edit: impl FnOnce(&mut Settings)) -> Server {
     let (dir, db) = temp_db();
     let mut settings = Settings::for_db(db);
     let products = dir.path().join("products");
@@ -30,6 +34,7 @@ async fn start() -> Server {
     // and waits for the job that long instead of answering 202 (tests/jobs/server.rs
     // covers the 202 path).
     settings.sync_wait_ms = 600_000;
+    edit(&mut settings);
     let srv = start_with(settings).await;
     let operator = srv.token("night-operator", Role::Operator).await;
     Server {
@@ -358,4 +363,107 @@ async fn a_finished_work_job_is_read_the_same_after_a_restart() {
     assert!(!message.contains("memory"), "{message}");
     assert!(message.contains("finished jobs"), "{message}");
     srv.stop().await;
+}
+
+/// An acknowledgement covers what was acknowledged: SCD1's records stop on 1993-09-01, so
+/// the night of 2002-03-13 finds them missing up to 2002-03-12. Acknowledged, the same
+/// night run again leaves it acknowledged; the next night finds one more day missing,
+/// and the alert is active again, showing what was acknowledged and by whom.
+#[tokio::test]
+async fn an_acknowledged_alert_found_worse_by_a_later_night_is_active_again() {
+    let s = start_editing(|settings| {
+        // the alerts' mechanics do not depend on the model; seed001 runs fast
+        settings.jobs.config.model = spinaxis::model::ModelKind::Seed001;
+        settings.jobs.config.model_by_track_record = false;
+    })
+    .await;
+    let night = |date: &'static str, force: bool| {
+        let s = &s;
+        async move {
+            let (st, job) = s
+                .send(
+                    Method::POST,
+                    "/api/v1/jobs/nightly",
+                    Some(&s.operator),
+                    Some(json!({"date": date, "force": force})),
+                )
+                .await;
+            assert_eq!(st, StatusCode::CREATED, "{job}");
+            assert_eq!(job["status"], "succeeded", "{job}");
+        }
+    };
+    let missing = || {
+        let s = &s;
+        async move {
+            let (st, alerts) = s.get("/api/v1/alerts?satellite=SCD1").await;
+            assert_eq!(st, StatusCode::OK, "{alerts}");
+            alerts
+                .as_array()
+                .unwrap()
+                .iter()
+                .find(|a| a["kind"] == "missing_record" && a["first_date"] == "1993-09-02")
+                .cloned()
+                .unwrap_or_else(|| panic!("{alerts}"))
+        }
+    };
+    let active_ids = || {
+        let s = &s;
+        async move {
+            let (_, active) = s.get("/api/v1/alerts?active=true").await;
+            active
+                .as_array()
+                .unwrap()
+                .iter()
+                .map(|a| a["id"].as_i64().unwrap())
+                .collect::<Vec<_>>()
+        }
+    };
+    night("2002-03-13", false).await;
+    let alert = missing().await;
+    let id = alert["id"].as_i64().unwrap();
+    let acknowledged_days = alert["value"].as_f64().unwrap();
+    let (st, acked) = s
+        .send(
+            Method::POST,
+            &format!("/api/v1/alerts/{id}/ack"),
+            Some(&s.operator),
+            None,
+        )
+        .await;
+    assert_eq!(st, StatusCode::OK, "{acked}");
+    assert_eq!(
+        acked["acknowledged_measure"].as_f64(),
+        Some(acknowledged_days)
+    );
+    assert_eq!(acked["acknowledged_first_date"], "1993-09-02");
+
+    // the same night again: the same finding, still acknowledged
+    night("2002-03-13", true).await;
+    let same = missing().await;
+    assert_eq!(same["active"], false, "{same}");
+    assert!(same["reopened"].is_null(), "{same}");
+    assert!(!active_ids().await.contains(&id));
+
+    // the next night: one more day missing, active again
+    night("2002-03-14", false).await;
+    let worse = missing().await;
+    assert_eq!(worse["id"].as_i64(), Some(id));
+    assert_eq!(worse["last_date"], "2002-03-13");
+    assert_eq!(worse["value"].as_f64(), Some(acknowledged_days + 1.0));
+    assert_eq!(worse["active"], true, "{worse}");
+    assert!(worse["acknowledged_at"].is_null(), "{worse}");
+    assert_eq!(
+        worse["acknowledged_measure"].as_f64(),
+        Some(acknowledged_days)
+    );
+    assert_eq!(
+        worse["reopened"]["acknowledged_by"], "night-operator",
+        "{worse}"
+    );
+    assert_eq!(
+        worse["reopened"]["acknowledged_at"],
+        acked["acknowledged_at"]
+    );
+    assert!(active_ids().await.contains(&id));
+    s.stop().await;
 }
