@@ -2,8 +2,8 @@
 //! (`prometheus-client`): HTTP requests by route (the matched path template, so
 //! `/api/v1/satellites/:name` is one series whatever the name), method and status; a
 //! latency histogram by route and method; and, read from the store at each scrape, the
-//! jobs by kind and outcome with their summed durations, the latest nightly job's status
-//! and age, and the database's size.
+//! jobs by kind and outcome with their summed durations, the latest nightly job's status,
+//! age and each satellite's status in it, and the database's size.
 
 use std::time::Instant;
 
@@ -124,24 +124,49 @@ pub async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError
         durations,
     );
     let last_status: Family<Labels, Gauge> = Family::default();
-    let last_age: Gauge<f64, std::sync::atomic::AtomicU64> = Gauge::default();
+    let last_satellites: Family<Labels, Gauge> = Family::default();
     if let Some(latest) = &from_store.latest_nightly {
         last_status
             .get_or_create(&vec![("status".into(), latest.status.clone())])
             .set(1);
-        last_age.set(latest.age_s);
+        for (satellite, status) in &latest.satellites {
+            last_satellites
+                .get_or_create(&vec![
+                    ("satellite".into(), satellite.clone()),
+                    ("status".into(), status.clone()),
+                ])
+                .set(1);
+        }
     }
     registry.register(
         "last_nightly_job",
-        "1 for the status of the most recent nightly job",
+        "1 for the status of the most recent nightly job (succeeded when at least one satellite succeeded)",
         last_status,
     );
-    registry.register_with_unit(
-        "last_nightly_job_age",
-        "Time since the most recent nightly job finished (or started, while it runs); 0 without one",
-        Unit::Seconds,
-        last_age,
+    registry.register(
+        "last_nightly_satellite",
+        "1 for each satellite's status (succeeded, failed, deleted) in the most recent nightly job",
+        last_satellites,
     );
+    // Without a stored nightly job there is no age and no failed count: the samples are
+    // left out (a rule must alert on their absence), never 0 ("just ran").
+    if let Some(latest) = &from_store.latest_nightly {
+        let last_age: Gauge<f64, std::sync::atomic::AtomicU64> = Gauge::default();
+        last_age.set(latest.age_s);
+        registry.register_with_unit(
+            "last_nightly_job_age",
+            "Time since the most recent nightly job finished (or started, while it runs); absent without one",
+            Unit::Seconds,
+            last_age,
+        );
+        let failed: Gauge = Gauge::default();
+        failed.set(i64::try_from(latest.failed_satellites()).unwrap_or(i64::MAX));
+        registry.register(
+            "last_nightly_failed_satellites",
+            "Satellites whose part of the most recent nightly job failed",
+            failed,
+        );
+    }
     let size: Gauge = Gauge::default();
     size.set(from_store.size_bytes);
     registry.register_with_unit(

@@ -25,6 +25,42 @@ pub struct LatestJob {
     pub status: String,
     /// Seconds since it finished (or, unfinished, since it started or was queued).
     pub age_s: f64,
+    /// Each satellite's part of it, from its summary: (satellite, `succeeded`, `failed`
+    /// or `deleted`); empty while it has no summary. A job `succeeded` when at least one
+    /// satellite did, so a satellite failing every night shows only here.
+    pub satellites: Vec<(String, String)>,
+}
+
+impl LatestJob {
+    /// How many of its satellites failed.
+    pub fn failed_satellites(&self) -> usize {
+        self.satellites
+            .iter()
+            .filter(|(_, status)| status == "failed")
+            .count()
+    }
+}
+
+/// The (satellite, status) pairs of a nightly job's summary (`satellites[].satellite`,
+/// `.status`); none when the summary is absent or not of that shape.
+fn satellite_outcomes(summary: Option<&str>) -> Vec<(String, String)> {
+    let Some(value) = summary.and_then(|s| serde_json::from_str::<serde_json::Value>(s).ok())
+    else {
+        return Vec::new();
+    };
+    value["satellites"]
+        .as_array()
+        .map(|list| {
+            list.iter()
+                .filter_map(|o| {
+                    Some((
+                        o["satellite"].as_str()?.to_owned(),
+                        o["status"].as_str()?.to_owned(),
+                    ))
+                })
+                .collect()
+        })
+        .unwrap_or_default()
 }
 
 /// The database-side values of `/metrics`.
@@ -32,7 +68,8 @@ pub struct LatestJob {
 pub struct StoreMetrics {
     /// Jobs by kind and status.
     pub jobs: Vec<JobOutcomeCount>,
-    /// The most recent nightly job, if any.
+    /// The most recent nightly job; `None` when no nightly job is stored (its age is then
+    /// left out of `/metrics`, not 0: a rule must alert on its absence).
     pub latest_nightly: Option<LatestJob>,
     /// Size of the database (page count × page size, bytes; the `-wal` not included).
     pub size_bytes: i64,
@@ -57,8 +94,8 @@ impl Store {
                 duration_sum_s: d.unwrap_or(0.0).max(0.0),
             })
             .collect();
-        let latest: Option<(String, Option<f64>)> = sqlx::query_as(
-            "SELECT status, (julianday('now') - julianday(replace(replace(COALESCE(finished_at, started_at, created_at), 'T', ' '), 'Z', ''))) * 86400.0 \
+        let latest: Option<(String, Option<f64>, Option<String>)> = sqlx::query_as(
+            "SELECT status, (julianday('now') - julianday(replace(replace(COALESCE(finished_at, started_at, created_at), 'T', ' '), 'Z', ''))) * 86400.0, summary \
              FROM jobs WHERE kind = 'nightly' ORDER BY for_date DESC, id DESC LIMIT 1",
         )
         .fetch_optional(&self.pool)
@@ -71,9 +108,10 @@ impl Store {
             .await?;
         Ok(StoreMetrics {
             jobs,
-            latest_nightly: latest.map(|(status, age)| LatestJob {
+            latest_nightly: latest.map(|(status, age, summary)| LatestJob {
                 status,
                 age_s: age.unwrap_or(0.0).max(0.0),
+                satellites: satellite_outcomes(summary.as_deref()),
             }),
             size_bytes: page_count * page_size,
         })

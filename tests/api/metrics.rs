@@ -54,7 +54,15 @@ async fn metrics_parse_and_count_routes_jobs_and_the_store() {
         panic!("not claimed");
     };
     srv.store
-        .finish_job(job.id, JobStatus::Succeeded, None, &serde_json::json!({}))
+        .finish_job(
+            job.id,
+            JobStatus::Succeeded,
+            None,
+            &serde_json::json!({"satellites": [
+                {"satellite": "SCD1", "status": "succeeded"},
+                {"satellite": "SCD2", "status": "failed", "error": "no space weather"},
+            ]}),
+        )
         .await
         .unwrap();
 
@@ -118,6 +126,36 @@ async fn metrics_parse_and_count_routes_jobs_and_the_store() {
         1.0,
         "{body}"
     );
+    // The job succeeded with one satellite failed: each satellite's status shows it.
+    for (satellite, status) in [("SCD1", "succeeded"), ("SCD2", "failed")] {
+        assert_eq!(
+            number(sample(
+                &scrape,
+                "spinaxis_last_nightly_satellite",
+                &[("satellite", satellite), ("status", status)]
+            )),
+            1.0,
+            "{body}"
+        );
+    }
+    assert!(
+        sample(
+            &scrape,
+            "spinaxis_last_nightly_satellite",
+            &[("satellite", "SCD2"), ("status", "succeeded")]
+        )
+        .is_none(),
+        "{body}"
+    );
+    assert_eq!(
+        number(sample(
+            &scrape,
+            "spinaxis_last_nightly_failed_satellites",
+            &[]
+        )),
+        1.0,
+        "{body}"
+    );
     let age = number(sample(
         &scrape,
         "spinaxis_last_nightly_job_age_seconds",
@@ -126,5 +164,32 @@ async fn metrics_parse_and_count_routes_jobs_and_the_store() {
     assert!((0.0..600.0).contains(&age), "{body}");
     let size = number(sample(&scrape, "spinaxis_store_size_bytes", &[]));
     assert!(size > 4096.0, "{body}");
+    srv.stop().await;
+}
+
+/// With no nightly job stored there is no age of the last one (not 0, which reads as "just
+/// ran"): a monitoring rule alerts on the sample's absence. The exposition stays valid
+/// OpenMetrics text ending in `# EOF`.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn without_a_nightly_job_its_age_is_left_out() {
+    let (_dir, db) = temp_db();
+    let srv = start(&db).await;
+    let (s, _, body) = srv.text("/metrics").await;
+    assert_eq!(s, StatusCode::OK, "{body}");
+    assert!(body.ends_with("# EOF\n"), "{body}");
+    let scrape =
+        Scrape::parse(body.lines().map(|l| Ok(l.to_owned()))).expect("Prometheus text format");
+    for absent in [
+        "spinaxis_last_nightly_job_age_seconds",
+        "spinaxis_last_nightly_failed_satellites",
+        "spinaxis_last_nightly_job",
+        "spinaxis_last_nightly_satellite",
+    ] {
+        assert!(sample(&scrape, absent, &[]).is_none(), "{absent}: {body}");
+    }
+    assert!(
+        sample(&scrape, "spinaxis_store_size_bytes", &[]).is_some(),
+        "{body}"
+    );
     srv.stop().await;
 }
