@@ -1138,8 +1138,20 @@ async fn a_database_of_migrations_0001_to_0006_migrates_keeping_every_row() {
     .await
     .unwrap();
     for table in TABLES_BEFORE_0007 {
+        // the old schema's columns only (later migrations add columns, e.g. to alerts)
+        let columns: Vec<String> = sqlx::query_scalar(sqlx::AssertSqlSafe(format!(
+            "SELECT name FROM pragma_table_info('{table}', 'main')"
+        )))
+        .fetch_all(&pool)
+        .await
+        .unwrap();
+        let columns = columns
+            .iter()
+            .map(|c| format!("\"{c}\""))
+            .collect::<Vec<_>>()
+            .join(", ");
         sqlx::query(sqlx::AssertSqlSafe(format!(
-            "INSERT INTO main.\"{table}\" SELECT * FROM full.\"{table}\""
+            "INSERT INTO main.\"{table}\" ({columns}) SELECT {columns} FROM full.\"{table}\""
         )))
         .execute(&pool)
         .await
