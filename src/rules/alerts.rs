@@ -159,9 +159,14 @@ impl AlertCandidate {
     /// How bad the alert is, one number for every kind: its margin beyond the limit when
     /// it has one (`sun_aspect_out_of_band`: depth outside the band; the data rules'
     /// excess over their tolerance), else its value (`sun_aspect_may_leave_band`: the
-    /// probability; `missing_record`: the days missing). The store reads the same
-    /// number from a stored alert as `COALESCE(margin, value)`.
+    /// probability). The store reads the same number from a stored alert as
+    /// `COALESCE(margin, value)`. A `missing_record` gap has none: the days it counts
+    /// grow by the calendar while it goes on, which tells an operator who acknowledged it
+    /// nothing new (a gap that starts earlier still does, by its first date).
     pub fn measure(&self) -> Option<f64> {
+        if self.kind == AlertKind::MissingRecord {
+            return None;
+        }
         self.margin_deg.or(self.margin_rpm).or(self.value)
     }
 
@@ -553,8 +558,11 @@ mod tests {
         let band = &out[0];
         assert_eq!(band.kind, AlertKind::SunAspectOutOfBand);
         assert_eq!(band.measure(), band.margin_deg);
+        // a gap that goes on is no worse for one more day missing
         let gap = missing(&sat, d("2002-03-01"), d("2002-03-03"));
-        assert_eq!(gap.measure(), Some(3.0));
+        assert_eq!(gap.measure(), None);
+        let longer = missing(&sat, d("2002-03-01"), d("2002-03-04"));
+        assert!(!longer.standing().is_worse_than(&gap.standing()));
     }
 
     #[test]

@@ -365,10 +365,11 @@ async fn a_finished_work_job_is_read_the_same_after_a_restart() {
     srv.stop().await;
 }
 
-/// An acknowledgement covers what was acknowledged: SCD1's records stop on 1993-09-01, so
-/// the night of 2002-03-13 finds them missing up to 2002-03-12. Acknowledged, the same
-/// night run again leaves it acknowledged; the next night finds one more day missing,
-/// and the alert is active again, showing what was acknowledged and by whom.
+/// An acknowledgement covers what was acknowledged. SCD1's band is set to 0°–30°, so
+/// the night of 1993-09-02 finds its whole forecast (θ' ~ 60°–90°) out of band.
+/// Acknowledged, the same night run again leaves it acknowledged; a band narrowed by 10°
+/// makes the same forecast deeper out of it, and the alert is active again, showing what
+/// was acknowledged and by whom. A gap in the records that goes on stays acknowledged.
 #[tokio::test]
 async fn an_acknowledged_alert_found_worse_by_a_later_night_is_active_again() {
     let s = start_editing(|settings| {
@@ -377,6 +378,7 @@ async fn an_acknowledged_alert_found_worse_by_a_later_night_is_active_again() {
         settings.jobs.config.model_by_track_record = false;
     })
     .await;
+    let admin = s.token("admin", Role::Admin).await;
     let night = |date: &'static str, force: bool| {
         let s = &s;
         async move {
@@ -392,7 +394,7 @@ async fn an_acknowledged_alert_found_worse_by_a_later_night_is_active_again() {
             assert_eq!(job["status"], "succeeded", "{job}");
         }
     };
-    let missing = || {
+    let find = |kind: &'static str| {
         let s = &s;
         async move {
             let (st, alerts) = s.get("/api/v1/alerts?satellite=SCD1").await;
@@ -401,9 +403,9 @@ async fn an_acknowledged_alert_found_worse_by_a_later_night_is_active_again() {
                 .as_array()
                 .unwrap()
                 .iter()
-                .find(|a| a["kind"] == "missing_record" && a["first_date"] == "1993-09-02")
+                .find(|a| a["kind"] == kind)
                 .cloned()
-                .unwrap_or_else(|| panic!("{alerts}"))
+                .unwrap_or_else(|| panic!("no {kind}: {alerts}"))
         }
     };
     let active_ids = || {
@@ -418,43 +420,70 @@ async fn an_acknowledged_alert_found_worse_by_a_later_night_is_active_again() {
                 .collect::<Vec<_>>()
         }
     };
-    night("2002-03-13", false).await;
-    let alert = missing().await;
+    let ack = |id: i64| {
+        let s = &s;
+        async move {
+            let (st, acked) = s
+                .send(
+                    Method::POST,
+                    &format!("/api/v1/alerts/{id}/ack"),
+                    Some(&s.operator),
+                    None,
+                )
+                .await;
+            assert_eq!(st, StatusCode::OK, "{acked}");
+            acked
+        }
+    };
+    let band_max = |max_deg: f64| {
+        let s = &s;
+        let admin = admin.clone();
+        async move {
+            let (_, mut sat) = s.get("/api/v1/satellites/SCD1").await;
+            sat["sun_aspect_min_deg"] = json!(0.0);
+            sat["sun_aspect_max_deg"] = json!(max_deg);
+            let (st, v) = s
+                .send(
+                    Method::PUT,
+                    "/api/v1/satellites/SCD1",
+                    Some(&admin),
+                    Some(sat),
+                )
+                .await;
+            assert_eq!(st, StatusCode::OK, "{v}");
+        }
+    };
+    band_max(30.0).await;
+    night("1993-09-02", false).await;
+    let alert = find("sun_aspect_out_of_band").await;
     let id = alert["id"].as_i64().unwrap();
-    let acknowledged_days = alert["value"].as_f64().unwrap();
-    let (st, acked) = s
-        .send(
-            Method::POST,
-            &format!("/api/v1/alerts/{id}/ack"),
-            Some(&s.operator),
-            None,
-        )
-        .await;
-    assert_eq!(st, StatusCode::OK, "{acked}");
+    let acknowledged_margin = alert["margin_deg"].as_f64().unwrap();
+    let acked = ack(id).await;
     assert_eq!(
         acked["acknowledged_measure"].as_f64(),
-        Some(acknowledged_days)
+        Some(acknowledged_margin)
     );
-    assert_eq!(acked["acknowledged_first_date"], "1993-09-02");
+    assert_eq!(acked["acknowledged_first_date"], alert["first_date"]);
 
     // the same night again: the same finding, still acknowledged
-    night("2002-03-13", true).await;
-    let same = missing().await;
+    night("1993-09-02", true).await;
+    let same = find("sun_aspect_out_of_band").await;
     assert_eq!(same["active"], false, "{same}");
     assert!(same["reopened"].is_null(), "{same}");
     assert!(!active_ids().await.contains(&id));
 
-    // the next night: one more day missing, active again
-    night("2002-03-14", false).await;
-    let worse = missing().await;
+    // a band 10° narrower: the same forecast 10° deeper out of it, active again
+    band_max(20.0).await;
+    night("1993-09-02", true).await;
+    let worse = find("sun_aspect_out_of_band").await;
     assert_eq!(worse["id"].as_i64(), Some(id));
-    assert_eq!(worse["last_date"], "2002-03-13");
-    assert_eq!(worse["value"].as_f64(), Some(acknowledged_days + 1.0));
+    let margin = worse["margin_deg"].as_f64().unwrap();
+    assert!(margin > acknowledged_margin + 9.0, "{worse}");
     assert_eq!(worse["active"], true, "{worse}");
     assert!(worse["acknowledged_at"].is_null(), "{worse}");
     assert_eq!(
         worse["acknowledged_measure"].as_f64(),
-        Some(acknowledged_days)
+        Some(acknowledged_margin)
     );
     assert_eq!(
         worse["reopened"]["acknowledged_by"], "night-operator",
@@ -465,5 +494,17 @@ async fn an_acknowledged_alert_found_worse_by_a_later_night_is_active_again() {
         acked["acknowledged_at"]
     );
     assert!(active_ids().await.contains(&id));
+
+    // a gap in the records that goes on (one more day missing each night) is no news
+    night("1993-09-04", false).await;
+    let gap = find("missing_record").await;
+    let gap_id = gap["id"].as_i64().unwrap();
+    ack(gap_id).await;
+    night("1993-09-05", false).await;
+    let longer = find("missing_record").await;
+    assert_eq!(longer["id"].as_i64(), Some(gap_id));
+    assert_ne!(longer["last_date"], gap["last_date"], "{longer}");
+    assert_eq!(longer["active"], false, "{longer}");
+    assert!(!active_ids().await.contains(&gap_id));
     s.stop().await;
 }
