@@ -457,7 +457,7 @@ fn measure_no_update_arcs_after_manoeuvres() {
             },
         };
         let s0 = constant.initial(r0);
-        let fit = constant.run_from(s0.clone(), arc).unwrap();
+        let fit = constant.run_from(s0.clone(), arc, &|| Ok(())).unwrap();
         let end = &fit.last().unwrap().0;
         let mut s1 = s0.clone();
         s1.parameters = end.parameters;

@@ -1003,7 +1003,12 @@ fn measure_parameter_z_random_walk_from_a_finite_start() {
                 for j in 6..9 {
                     s0.covariance[(j, j)] = s_start.covariance[(j, j)];
                 }
-                let end = f.run_from(s0, &records[1..]).unwrap().pop().unwrap().0;
+                let end = f
+                    .run_from(s0, &records[1..], &|| Ok(()))
+                    .unwrap()
+                    .pop()
+                    .unwrap()
+                    .0;
                 (h, end)
             })
             .max_by(|a, b| a.1.log_likelihood.total_cmp(&b.1.log_likelihood))

@@ -76,7 +76,8 @@ pub fn score_uncertainty(
         let first = records[scored[0]].date;
         let history = History::strictly_before(records, first);
         let dates: Vec<NaiveDate> = scored.iter().map(|&i| records[i].date).collect();
-        let p = predictor.forecast(&history, &dates, work)?;
+        let part = work.part(k as f64 / n_tasks as f64, 1.0 / n_tasks as f64);
+        let p = predictor.forecast(&history, &dates, &part)?;
         for (s, &i) in p.states.iter().zip(&scored) {
             let rec = &records[i];
             let r = predictor.record_noise(p.selection.hyperparameters, s.delta_rad);

@@ -91,6 +91,7 @@ use crate::estimate::{EstimateError, SatelliteModel, record_state};
 use crate::physics::frames::{ra_dec_from_vector, unit_vector_from_ra_dec};
 use crate::physics::torques::SpinState;
 use crate::units::RAD_S_PER_RPM as RPM_TO_RAD_S;
+use crate::work::Cancelled;
 use chrono::NaiveDate;
 use nalgebra::{Matrix3, SMatrix, SVector, Vector3};
 use propagation::{PARAMETER_SCALES, propagate_with_sensitivities};
@@ -539,8 +540,22 @@ impl Filter<'_> {
         state: &FilterState,
         date: NaiveDate,
     ) -> Result<FilterState, EstimateError> {
+        self.predict_to_checked(state, date, &|| Ok(()))
+    }
+
+    /// [`Self::predict_to`], calling `each_day` before every day propagated: its
+    /// `Err(Cancelled)` stops the propagation ([`EstimateError::Cancelled`]), so a long gap
+    /// in the records (one day step each) can be cancelled, and its progress reported,
+    /// between any two days. The days computed are those of [`Self::predict_to`].
+    pub fn predict_to_checked(
+        &self,
+        state: &FilterState,
+        date: NaiveDate,
+        each_day: &dyn Fn() -> Result<(), Cancelled>,
+    ) -> Result<FilterState, EstimateError> {
         let mut s = state.clone();
         while s.date < date {
+            each_day()?;
             s = self.predict_step(&s, 1)?;
         }
         Ok(s)
@@ -708,10 +723,13 @@ impl Filter<'_> {
 
     /// Continues a pass from `state` (after its last record) over `records` (later,
     /// increasing dates), returning the state after each record and its innovation.
+    /// `each_day` is called before every day the pass propagates (between records, and
+    /// across a gap in them, day by day): its `Err(Cancelled)` stops the pass.
     pub fn run_from(
         &self,
         state: FilterState,
         records: &[DailyRecord],
+        each_day: &dyn Fn() -> Result<(), Cancelled>,
     ) -> Result<Vec<(FilterState, Innovation)>, EstimateError> {
         let mut out = Vec::with_capacity(records.len());
         let mut s = state;
@@ -729,7 +747,7 @@ impl Filter<'_> {
                 ));
                 continue;
             }
-            let predicted = self.predict_to(&s, r.date)?;
+            let predicted = self.predict_to_checked(&s, r.date, each_day)?;
             let (next, innovation) = self.process(predicted, r);
             s = next.clone();
             out.push((next, innovation));
@@ -755,7 +773,7 @@ impl Filter<'_> {
                 axial_step: false,
             },
         )];
-        out.extend(self.run_from(s0, &records[1..])?);
+        out.extend(self.run_from(s0, &records[1..], &|| Ok(()))?);
         Ok(out)
     }
 

@@ -18,7 +18,7 @@ use chrono::NaiveDate;
 use nalgebra::Matrix3;
 use serde::Serialize;
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 
 /// The passes of every candidate over the records seen so far: `states[c][i]` is
 /// candidate c's state after record i; `forecasts[c][i]`, once computed, candidate c's
@@ -70,6 +70,10 @@ impl KeptForecast {
         Ok(KeptForecast { days, end })
     }
 }
+
+/// The share of a prediction's progress its candidates' passes over the records take (the
+/// calibration and the forecast follow).
+const PASSES_PROGRESS_SHARE: f64 = 0.9;
 
 /// Days a kept forecast covers at least (the calibration's horizon).
 const KEPT_FORECAST_MIN_DAYS: usize = CALIBRATION_HORIZON_DAYS as usize;
@@ -326,6 +330,23 @@ impl FilterPredictor {
                 states.truncate(common);
             }
             let states = &passes.states;
+            // The days the passes propagate, over all candidates: every candidate crosses
+            // the same days, from the last record kept (or the first record) to the last.
+            let first = match common {
+                0 => recs[0].date,
+                k => recs[k - 1].date,
+            };
+            let days_per_candidate = (recs[recs.len() - 1].date - first).num_days().max(1);
+            let total_days = days_per_candidate as f64 * candidates.len() as f64;
+            let days_done = AtomicU64::new(0);
+            // Checked and counted before every day propagated, so that a long gap in the
+            // records is cancelled within a day's step.
+            let each_day = || {
+                work.check()?;
+                let done = days_done.fetch_add(1, Ordering::Relaxed) + 1;
+                work.set_fraction(PASSES_PROGRESS_SHARE * done as f64 / total_days);
+                Ok(())
+            };
             let new = map_parallel(candidates.len(), self.threads(), work, |c| {
                 let f = self.filter(candidates[c]);
                 let mut new: Vec<FilterState> = Vec::with_capacity(recs.len() - common);
@@ -333,7 +354,7 @@ impl FilterPredictor {
                     work.check()?;
                     let step = match new.last().or(states[c].last()) {
                         None => f.run(&recs[..=i])?,
-                        Some(last) => f.run_from(last.clone(), &recs[i..=i])?,
+                        Some(last) => f.run_from(last.clone(), &recs[i..=i], &each_day)?,
                     };
                     new.extend(step.into_iter().map(|(s, _)| s));
                 }
@@ -746,7 +767,7 @@ impl FilterPredictor {
                         let again = if i == 0 {
                             f.run(&recs[..1]).ok().map(|v| v[0].0.clone())
                         } else {
-                            f.run_from(states[i - 1].clone(), &recs[i..=i])
+                            f.run_from(states[i - 1].clone(), &recs[i..=i], &|| Ok(()))
                                 .ok()
                                 .and_then(|v| v.into_iter().next().map(|(s, _)| s))
                         };
@@ -972,6 +993,60 @@ mod tests {
         );
         assert!(matches!(r, Err(EstimateError::Cancelled(_))));
         assert!(p.snapshot().is_none());
+    }
+
+    /// Years without records between SCD2's second and third record in the gap tests:
+    /// propagated day by day, far longer than the cancellation bound.
+    const GAP_YEARS: i64 = 30;
+
+    /// How soon after a cancellation a prediction returns, generously (a day's step takes
+    /// milliseconds, the whole gap far more).
+    const CANCELLATION_BOUND: Duration = Duration::from_secs(3);
+
+    /// SCD2's first six records with a gap of [`GAP_YEARS`] after the second.
+    fn records_with_a_gap() -> (FilterPredictor, Vec<DailyRecord>) {
+        let (p, mut records) = small_scd2_predictor(6, &[0.03]);
+        p.set_threads(2);
+        let gap = chrono::Duration::days(365 * GAP_YEARS);
+        for r in &mut records[2..] {
+            r.date += gap;
+        }
+        (p, records)
+    }
+
+    #[test]
+    fn a_pass_across_a_long_gap_in_the_records_is_cancelled_promptly_and_reports_progress() {
+        let (p, records) = records_with_a_gap();
+        let work = Work::new();
+        let watcher = work.clone();
+        let dates = days_after(records[5].date, 1..=1);
+        let (outcome, after_cancel, progress_before_cancel) = std::thread::scope(|scope| {
+            let run = scope.spawn(|| p.forecast(&history(&records, 6), &dates, &work));
+            // Inside the gap: the passes have started and report progress.
+            let started = std::time::Instant::now();
+            while watcher.progress().fraction == 0.0 && started.elapsed() < CANCELLATION_BOUND {
+                std::thread::sleep(Duration::from_millis(5));
+            }
+            std::thread::sleep(Duration::from_millis(200));
+            let progress = watcher.progress().fraction;
+            let cancelled_at = std::time::Instant::now();
+            watcher.cancel();
+            let outcome = run.join().unwrap();
+            (outcome, cancelled_at.elapsed(), progress)
+        });
+        assert!(
+            matches!(outcome, Err(EstimateError::Cancelled(_))),
+            "{:?}",
+            outcome.map(|p| p.start.date)
+        );
+        assert!(
+            after_cancel < CANCELLATION_BOUND,
+            "returned {after_cancel:?} after the cancellation"
+        );
+        assert!(
+            progress_before_cancel > 0.0 && progress_before_cancel < PASSES_PROGRESS_SHARE,
+            "progress {progress_before_cancel} inside the gap"
+        );
     }
 
     #[test]
