@@ -1440,30 +1440,29 @@ async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
     for c in compared {
         assert!(c["scored_days"].as_i64().unwrap() >= 10, "{c}");
     }
-    let best = compared
-        .iter()
-        .min_by(|a, b| {
-            a["mean_pointing_error_deg"]
-                .as_f64()
-                .unwrap()
-                .total_cmp(&b["mean_pointing_error_deg"].as_f64().unwrap())
-        })
-        .unwrap();
-    assert_eq!(sat["model"], best["model"], "{choice}");
+    // The one rule (lead by lead, on the leads both models have) on the store's records.
+    let latest = d(sat["latest_record"].as_str().unwrap());
+    let records = e.store.model_track_records("SCD2", latest).await.unwrap();
+    let expected = spinaxis::jobs::model_choice::by_track_record(ModelKind::Combined, &records);
+    assert_eq!(sat["model"], expected.model.as_str(), "{choice}");
+    assert_eq!(choice["reason"], expected.reason.as_str());
+    let reason = choice["reason"].as_str().unwrap();
+    assert!(reason.contains("lowest θ̄ lead by lead"), "{choice}");
     assert!(
-        choice["reason"]
-            .as_str()
-            .unwrap()
-            .contains("lowest mean pointing error"),
+        reason.contains("trend against persistence")
+            || reason.contains("persistence against trend"),
         "{choice}"
     );
+    for c in compared {
+        assert!(!c["by_lead"].as_array().unwrap().is_empty(), "{c}");
+    }
     let run = e
         .store
         .latest_run("SCD2", Mode::DailyUpdate)
         .await
         .unwrap()
         .unwrap();
-    assert_eq!(run.header.model, best["model"].as_str().unwrap());
+    assert_eq!(run.header.model, expected.model.as_str());
 }
 
 #[tokio::test]
