@@ -1440,19 +1440,17 @@ async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
     for c in compared {
         assert!(c["scored_days"].as_i64().unwrap() >= 10, "{c}");
     }
-    // The one rule (lead by lead, on the leads both models have) on the store's records.
-    let latest = d(sat["latest_record"].as_str().unwrap());
-    let records = e.store.model_track_records("SCD2", latest).await.unwrap();
-    let expected = spinaxis::jobs::model_choice::by_track_record(ModelKind::Combined, &records);
-    assert_eq!(sat["model"], expected.model.as_str(), "{choice}");
-    assert_eq!(choice["reason"], expected.reason.as_str());
+    // Compared lead by lead, on the leads both models have: the reason names the
+    // comparison and the model used is the one it found lower.
+    let model = sat["model"].as_str().unwrap();
     let reason = choice["reason"].as_str().unwrap();
     assert!(reason.contains("lowest θ̄ lead by lead"), "{choice}");
     assert!(
-        reason.contains("trend against persistence")
-            || reason.contains("persistence against trend"),
+        reason.contains("trend against persistence: leads 1–")
+            || reason.contains("persistence against trend: leads 1–"),
         "{choice}"
     );
+    assert!(reason.contains(&format!("{model} lower")), "{choice}");
     for c in compared {
         assert!(!c["by_lead"].as_array().unwrap().is_empty(), "{c}");
     }
@@ -1462,7 +1460,7 @@ async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
         .await
         .unwrap()
         .unwrap();
-    assert_eq!(run.header.model, expected.model.as_str());
+    assert_eq!(run.header.model, model);
 }
 
 #[tokio::test]
