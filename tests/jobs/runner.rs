@@ -1464,6 +1464,67 @@ async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
 }
 
 #[tokio::test]
+async fn a_model_run_on_few_recent_nights_does_not_win_on_its_short_leads() {
+    use spinaxis::model::ModelKind;
+    let e = env().await;
+    // SCD1: filter given explicitly on the nights of 1993-08-05…18 (7 leads, 98 scored
+    // days), trend on 08-26…30 (4, 3, 2, 1 scores at leads 1–4), then the model by track
+    // record on 08-31.
+    for (model, first, nights) in [
+        (ModelKind::Filter, "1993-08-05", 14),
+        (ModelKind::Trend, "1993-08-26", 5),
+    ] {
+        for k in 0..nights {
+            let date = d(first) + chrono::Days::new(k);
+            ran(e
+                .runner_with(|c| c.model = model)
+                .run(date, Trigger::Cli, false, &spinaxis::work::Work::new())
+                .await
+                .unwrap());
+        }
+    }
+    let job = ran(e
+        .runner_with(|c| c.model_by_track_record = true)
+        .run(
+            d("1993-08-31"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
+        .await
+        .unwrap());
+    let summary = job.summary.as_ref().unwrap();
+    let sat = summary["satellites"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["satellite"] == "SCD1")
+        .unwrap();
+    let choice = &sat["model_choice"];
+    let all_leads = |m: &str| {
+        choice["compared"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["model"] == m)
+            .unwrap()["mean_pointing_error_deg"]
+            .as_f64()
+            .unwrap()
+    };
+    // Over all leads together trend looks better: its scores are mostly short leads.
+    assert!(all_leads("trend") < all_leads("filter"), "{choice}");
+    // Lead by lead, on the leads both have, filter is the better model.
+    assert_eq!(choice["basis"], "track_record", "{choice}");
+    assert_eq!(sat["model"], "filter", "{choice}");
+    let reason = choice["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("trend against filter: leads 1–4, 10 matched scores"),
+        "{reason}"
+    );
+    assert!(reason.contains("filter lower"), "{reason}");
+}
+
+#[tokio::test]
 async fn force_takes_over_a_running_job_only_once_its_lease_expired() {
     let e = env().await;
     let work = spinaxis::work::Work::new();
