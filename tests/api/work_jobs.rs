@@ -282,3 +282,68 @@ async fn a_duplicate_nightly_post_is_answered_at_once_while_the_slots_are_taken(
     }
     srv.stop().await;
 }
+
+/// How soon a filter prediction stops once cancelled (s): the README's second, with a
+/// margin for a busy machine; propagating the gap below takes far longer.
+const GAP_CANCELLED_WITHIN_S: f64 = 5.0;
+
+/// A filter prediction whose records have a gap of ten years (1990-01-01/02, then
+/// 2000-01-01…04): its passes propagate the gap day by day, and a cancel stops them
+/// within [`GAP_CANCELLED_WITHIN_S`], after its progress has moved.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_filter_prediction_across_a_gap_of_years_is_cancelled_promptly() {
+    let srv = server().await;
+    let admin = srv.token("gap-admin", Role::Admin).await;
+    let op = srv.token("gap-operator", Role::Operator).await;
+    let (_, mut sat) = srv.get("/api/v1/satellites/SCD1").await;
+    sat["name"] = json!("GAP");
+    let (status, created) = srv
+        .send(Method::POST, "/api/v1/satellites", Some(&admin), Some(sat))
+        .await;
+    assert_eq!(status, StatusCode::CREATED, "{created}");
+    let mut csv = String::from("date,alpha_deg,delta_deg,w_rpm\n");
+    for day in [
+        "1990-01-01",
+        "1990-01-02",
+        "2000-01-01",
+        "2000-01-02",
+        "2000-01-03",
+        "2000-01-04",
+    ] {
+        csv.push_str(&format!("{day},280.0,-80.0,35.0\n"));
+    }
+    let (status, imported) = srv
+        .raw(
+            Method::POST,
+            "/api/v1/satellites/GAP/records",
+            &op,
+            Some("text/csv"),
+            csv,
+        )
+        .await;
+    assert!(status.is_success(), "{status} {imported}");
+    let (status, job) = srv
+        .send(
+            Method::POST,
+            "/api/v1/satellites/GAP/predictions",
+            Some(&op),
+            Some(json!({"mode": "daily_update", "model": "filter", "from": "2000-01-02", "to": "2000-01-04"})),
+        )
+        .await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{job}");
+    let id = job["id"].as_str().unwrap().to_owned();
+    // Inside the gap: running, and its progress moves.
+    let job = poll(&srv, &id, |j| {
+        j["state"] != "queued"
+            && (j["state"] != "running" || j["progress"]["fraction"].as_f64() > Some(0.0))
+    })
+    .await;
+    assert_eq!(job["state"], "running", "{job}");
+    let t0 = Instant::now();
+    cancel(&srv, &op, &id).await;
+    let took = t0.elapsed().as_secs_f64();
+    assert!(
+        took < GAP_CANCELLED_WITHIN_S,
+        "cancelled after {took:.1} s, not within {GAP_CANCELLED_WITHIN_S} s"
+    );
+}
