@@ -1512,30 +1512,88 @@ async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
     for c in compared {
         assert!(c["scored_days"].as_i64().unwrap() >= 10, "{c}");
     }
-    let best = compared
-        .iter()
-        .min_by(|a, b| {
-            a["mean_pointing_error_deg"]
-                .as_f64()
-                .unwrap()
-                .total_cmp(&b["mean_pointing_error_deg"].as_f64().unwrap())
-        })
-        .unwrap();
-    assert_eq!(sat["model"], best["model"], "{choice}");
+    // Compared lead by lead, on the leads both models have: the reason names the
+    // comparison and the model used is the one it found lower.
+    let model = sat["model"].as_str().unwrap();
+    let reason = choice["reason"].as_str().unwrap();
+    assert!(reason.contains("lowest θ̄ lead by lead"), "{choice}");
     assert!(
-        choice["reason"]
-            .as_str()
-            .unwrap()
-            .contains("lowest mean pointing error"),
+        reason.contains("trend against persistence: leads 1–")
+            || reason.contains("persistence against trend: leads 1–"),
         "{choice}"
     );
+    assert!(reason.contains(&format!("{model} lower")), "{choice}");
+    for c in compared {
+        assert!(!c["by_lead"].as_array().unwrap().is_empty(), "{c}");
+    }
     let run = e
         .store
         .latest_run("SCD2", Mode::DailyUpdate)
         .await
         .unwrap()
         .unwrap();
-    assert_eq!(run.header.model, best["model"].as_str().unwrap());
+    assert_eq!(run.header.model, model);
+}
+
+#[tokio::test]
+async fn a_model_run_on_few_recent_nights_does_not_win_on_its_short_leads() {
+    use spinaxis::model::ModelKind;
+    let e = env().await;
+    // SCD1: filter given explicitly on the nights of 1993-08-05…18 (7 leads, 98 scored
+    // days), trend on 08-26…30 (4, 3, 2, 1 scores at leads 1–4), then the model by track
+    // record on 08-31.
+    for (model, first, nights) in [
+        (ModelKind::Filter, "1993-08-05", 14),
+        (ModelKind::Trend, "1993-08-26", 5),
+    ] {
+        for k in 0..nights {
+            let date = d(first) + chrono::Days::new(k);
+            ran(e
+                .runner_with(|c| c.model = model)
+                .run(date, Trigger::Cli, false, &spinaxis::work::Work::new())
+                .await
+                .unwrap());
+        }
+    }
+    let job = ran(e
+        .runner_with(|c| c.model_by_track_record = true)
+        .run(
+            d("1993-08-31"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
+        .await
+        .unwrap());
+    let summary = job.summary.as_ref().unwrap();
+    let sat = summary["satellites"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["satellite"] == "SCD1")
+        .unwrap();
+    let choice = &sat["model_choice"];
+    let all_leads = |m: &str| {
+        choice["compared"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["model"] == m)
+            .unwrap()["mean_pointing_error_deg"]
+            .as_f64()
+            .unwrap()
+    };
+    // Over all leads together trend looks better: its scores are mostly short leads.
+    assert!(all_leads("trend") < all_leads("filter"), "{choice}");
+    // Lead by lead, on the leads both have, filter is the better model.
+    assert_eq!(choice["basis"], "track_record", "{choice}");
+    assert_eq!(sat["model"], "filter", "{choice}");
+    let reason = choice["reason"].as_str().unwrap();
+    assert!(
+        reason.contains("trend against filter: leads 1–4, 10 matched scores"),
+        "{reason}"
+    );
+    assert!(reason.contains("filter lower"), "{reason}");
 }
 
 #[tokio::test]
