@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # A bounded schemathesis run against a throwaway `spinaxis serve`: 127.0.0.1, a new
-# database in a temporary folder, an admin token, every check (`--checks all`), a fixed
+# database in a temporary folder, an admin token, every check (schemathesis's default, not
+# `--checks all`, which would override the one check scripts/schemathesis.toml turns off
+# for the products and says why), a fixed
 # seed and a bounded number of examples per operation. It fails when the server and its
 # OpenAPI document disagree (a 5xx, an undocumented status, a schema-invalid request
 # accepted, a schema-valid one refused, …).
@@ -98,7 +100,7 @@ status=0
 CONFIG="$(pwd)/scripts/schemathesis.toml"
 run_schemathesis() {
     (cd "$WORK" && "$st" --config-file "$CONFIG" run "$BASE/api/v1/openapi.json" --url "$BASE" \
-        --checks all --seed "$SEED" --max-examples "$MAX_EXAMPLES" --workers 2 \
+        --seed "$SEED" --max-examples "$MAX_EXAMPLES" --workers 2 \
         --no-shrink \
         --header "Authorization: Bearer $TOKEN" \
         --request-timeout 30 --suppress-health-check all \
