@@ -451,24 +451,7 @@ async fn an_acknowledged_alert_found_worse_is_active_again() {
 async fn a_satellites_nightly_outputs_are_stored_all_or_nothing() {
     let (_dir, store) = store_with_scd1().await;
     let f = nightly_fixture();
-    let job = match store
-        .claim_job(
-            "nightly",
-            NaiveDate::from_ymd_opt(1993, 8, 1).unwrap(),
-            "cli",
-            false,
-            &jobs::Lease {
-                owner: "test".into(),
-                lease_s: 60,
-            },
-            None,
-        )
-        .await
-        .unwrap()
-    {
-        jobs::Claim::Claimed(job) => job,
-        other => panic!("{other:?}"),
-    };
+    let job = claimed_night(&store, 1).await;
     let row = store.satellite_row_id("SCD1").await.unwrap();
     let outputs = |job_id, satellite_row| jobs::NightlyOutputs {
         job_id,

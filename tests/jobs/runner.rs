@@ -82,6 +82,23 @@ fn other_host(lease_s: i64) -> Lease {
     }
 }
 
+/// The nightly job of `date` with the model chosen by track record: `satellite`'s part
+/// of its summary.
+async fn night_by_track_record(e: &Env, date: &str, satellite: &str) -> serde_json::Value {
+    let job = ran(e
+        .runner_with(|c| c.model_by_track_record = true)
+        .run(d(date), Trigger::Cli, false, &spinaxis::work::Work::new())
+        .await
+        .unwrap());
+    job.summary.as_ref().unwrap()["satellites"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|s| s["satellite"] == satellite)
+        .cloned()
+        .unwrap_or_else(|| panic!("no {satellite} in {:?}", job.summary))
+}
+
 fn ran(outcome: RunOutcome) -> spinaxis::store::jobs::Job {
     match outcome {
         RunOutcome::Ran(job) => job,
@@ -1484,23 +1501,7 @@ async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
     }
     // By track record: the model with the lower mean θ of its scored forecasts, per
     // satellite, strictly from the scores of forecasts made before the latest record.
-    let job = ran(e
-        .runner_with(|c| c.model_by_track_record = true)
-        .run(
-            d("2002-02-19"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
-    let summary = job.summary.as_ref().unwrap();
-    let sat = summary["satellites"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|s| s["satellite"] == "SCD2")
-        .unwrap();
+    let sat = &night_by_track_record(&e, "2002-02-19", "SCD2").await;
     let choice = &sat["model_choice"];
     assert_eq!(choice["basis"], "track_record", "{choice}");
     let compared = choice["compared"].as_array().unwrap();
@@ -1555,23 +1556,7 @@ async fn a_model_run_on_few_recent_nights_does_not_win_on_its_short_leads() {
                 .unwrap());
         }
     }
-    let job = ran(e
-        .runner_with(|c| c.model_by_track_record = true)
-        .run(
-            d("1993-08-31"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
-    let summary = job.summary.as_ref().unwrap();
-    let sat = summary["satellites"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|s| s["satellite"] == "SCD1")
-        .unwrap();
+    let sat = &night_by_track_record(&e, "1993-08-31", "SCD1").await;
     let choice = &sat["model_choice"];
     let all_leads = |m: &str| {
         choice["compared"]
