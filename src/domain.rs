@@ -60,6 +60,15 @@ impl Satellite {
         theta_deg - self.pointing_tolerance_deg > TOLERANCE_SLACK
     }
 
+    /// How far a solar aspect θ' (deg) lies outside the satellite's band
+    /// [`Self::sun_aspect_min_deg`, `Self::sun_aspect_max_deg`] (deg; 0 inside it, the
+    /// edges included).
+    pub fn sun_aspect_outside_band_deg(&self, sun_aspect_deg: f64) -> f64 {
+        (self.sun_aspect_min_deg - sun_aspect_deg)
+            .max(sun_aspect_deg - self.sun_aspect_max_deg)
+            .max(0.0)
+    }
+
     /// Whether a spin-rate difference ΔW (rpm) breaks the spin-rate tolerance:
     /// |ΔW| > tolerance (beyond [`TOLERANCE_SLACK`]).
     pub fn spin_rate_exceeded(&self, d_w_rpm: f64) -> bool {

@@ -368,8 +368,7 @@ fn row_for(sat: &Satellite, state: &PredictedState, record: Option<&DailyRecord>
     let alpha_deg = state.alpha_deg.rem_euclid(360.0);
     let delta_deg = state.delta_deg;
     let w_rpm = state.w_rpm;
-    let sun_aspect_out_of_band =
-        sun_aspect_deg < sat.sun_aspect_min_deg || sun_aspect_deg > sat.sun_aspect_max_deg;
+    let sun_aspect_out_of_band = sat.sun_aspect_outside_band_deg(sun_aspect_deg) > 0.0;
     let mut row = PredictionRow {
         date: state.date,
         alpha_deg,

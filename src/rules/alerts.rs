@@ -218,15 +218,7 @@ impl AlertStanding {
 /// Predicted constraint violations in the forecast rows (`is_forecast`) of a run.
 pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCandidate> {
     let (lo, hi) = (satellite.sun_aspect_min_deg, satellite.sun_aspect_max_deg);
-    let excess = |t: f64| {
-        if t < lo {
-            lo - t
-        } else if t > hi {
-            t - hi
-        } else {
-            0.0
-        }
-    };
+    let excess = |t: f64| satellite.sun_aspect_outside_band_deg(t);
     let outside: Vec<&DayView> = rows
         .iter()
         .filter(|r| r.is_forecast && excess(r.sun_aspect_deg) > 0.0)
