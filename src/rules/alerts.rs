@@ -164,10 +164,7 @@ impl AlertCandidate {
     /// grow by the calendar while it goes on, which tells an operator who acknowledged it
     /// nothing new (a gap that starts earlier still does, by its first date).
     pub fn measure(&self) -> Option<f64> {
-        if self.kind == AlertKind::MissingRecord {
-            return None;
-        }
-        self.margin_deg.or(self.margin_rpm).or(self.value)
+        alert_measure(self.kind, self.margin_deg.or(self.margin_rpm), self.value)
     }
 
     /// Its first date and measure, as an acknowledgement covers them.
@@ -177,6 +174,15 @@ impl AlertCandidate {
             measure: self.measure(),
         }
     }
+}
+
+/// How bad an alert of `kind` with `margin` (beyond its limit, in the limit's unit) and
+/// `value` is: [`AlertCandidate::measure`]'s rule, for a candidate and a stored alert alike.
+pub fn alert_measure(kind: AlertKind, margin: Option<f64>, value: Option<f64>) -> Option<f64> {
+    if kind == AlertKind::MissingRecord {
+        return None;
+    }
+    margin.or(value)
 }
 
 /// Relative change of an alert's measure below which a later finding counts as the same

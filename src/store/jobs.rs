@@ -8,7 +8,7 @@ use sha2::{Digest, Sha256};
 
 use super::runs::{NewRun, insert_run_rows, satellite_row_as_read};
 use super::{DATE_FMT, Store, StoreError, StoreResult, parse_date, satellite_id};
-use crate::rules::alerts::{AlertCandidate, AlertKind, AlertStanding};
+use crate::rules::alerts::{AlertCandidate, AlertKind, AlertStanding, alert_measure};
 use crate::rules::scoring::{ForecastPoint, ForecastScore};
 
 /// SQL for "now" in the tables' timestamp format (UTC).
@@ -922,23 +922,37 @@ impl Store {
 
     /// Acknowledges an alert (idempotent: a second acknowledgement keeps the first's
     /// time and author). The acknowledgement covers the alert's first date and measure
-    /// as they are now ([`AlertCandidate::measure`], read here as `COALESCE(margin,
-    /// value)`): a later job that finds it worse makes it active again.
+    /// as they are now (the measure by the rules' own [`alert_measure`], read in the same
+    /// transaction): a later job that finds it worse makes it active again.
     pub async fn acknowledge_alert(&self, id: i64, by: &str) -> StoreResult<Alert> {
-        let result = sqlx::query(concat!(
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let alert = sqlx::query_as::<_, AlertRow>(concat!("", alert_select!(), " WHERE a.id = ?"))
+            .bind(id)
+            .fetch_optional(&mut *tx)
+            .await?
+            .ok_or_else(|| StoreError::NotFound {
+                entity: "alert",
+                key: id.to_string(),
+            })?
+            .into_alert()?;
+        let kind = AlertKind::parse(&alert.kind)
+            .ok_or_else(|| StoreError::Corrupt(format!("alert {id}: kind '{}'", alert.kind)))?;
+        let measure = alert_measure(kind, alert.margin_deg.or(alert.margin_rpm), alert.value);
+        sqlx::query(concat!(
             "UPDATE alerts SET acknowledged_at = ",
             now_ts!(),
             ", acknowledged_by = ?, acknowledged_first_date = first_date, \
-             acknowledged_measure = COALESCE(margin, value), updated_at = ",
+             acknowledged_measure = ?, updated_at = ",
             now_ts!(),
             " \
              WHERE id = ? AND acknowledged_at IS NULL"
         ))
         .bind(by.to_owned())
+        .bind(measure)
         .bind(id)
-        .execute(&self.pool)
+        .execute(&mut *tx)
         .await?;
-        let _ = result;
+        tx.commit().await?;
         self.get_alert(id).await
     }
 

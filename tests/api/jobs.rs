@@ -499,7 +499,8 @@ async fn an_acknowledged_alert_found_worse_by_a_later_night_is_active_again() {
     night("1993-09-04", false).await;
     let gap = find("missing_record").await;
     let gap_id = gap["id"].as_i64().unwrap();
-    ack(gap_id).await;
+    let gap_acked = ack(gap_id).await;
+    assert!(gap_acked["acknowledged_measure"].is_null(), "{gap_acked}");
     night("1993-09-05", false).await;
     let longer = find("missing_record").await;
     assert_eq!(longer["id"].as_i64(), Some(gap_id));
