@@ -145,7 +145,7 @@ pub async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError
     );
     registry.register(
         "last_nightly_satellite",
-        "1 for each satellite's status (succeeded, failed, deleted) in the most recent nightly job",
+        "1 for each satellite's status (succeeded, stale, failed, deleted) in the most recent nightly job",
         last_satellites,
     );
     // Without a stored nightly job there is no age and no failed count: the samples are

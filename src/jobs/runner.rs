@@ -6,6 +6,14 @@
 //! CLI and API take `--date`/`"date"`, default today). It uses the records dated up to and
 //! including D, so re-running an old date replays what was known then.
 //!
+//! **Late records.** The forecast covers D and the `horizon_days` − 1 days after it
+//! however late the records are: a satellite whose latest record is k days before D
+//! gets `horizon_days` + k − 1 forecast days (the days without a record are predicted
+//! too, and a `missing_record` alert names them). A latest record more than
+//! `stale_after_days` (default 30) before D makes the satellite *stale*: its runs are
+//! computed as of that record with `horizon_days` only, its outcome is `stale` with the
+//! reason, and it does not count as a success ([`record_currency`]).
+//!
 //! **Idempotent per date.** The job's row is unique per (kind, date). Running it again
 //! for a date that succeeded does nothing unless forced; a forced or recovery re-run
 //! reuses the row, deletes the prediction runs the earlier attempt stored, and upserts
@@ -43,8 +51,9 @@
 //!
 //! **Isolation.** Each satellite runs on its own: an error (no records, missing space
 //! weather, an engine error, a file that cannot be written) is caught, logged and put in
-//! the job's summary, and the next satellite runs. The job is `failed` only when every
-//! satellite failed; otherwise `succeeded`, with `error` naming the satellites that failed.
+//! the job's summary, and the next satellite runs. The job is `failed` only when no
+//! satellite succeeded (every one failed or is stale); otherwise `succeeded`, with
+//! `error` naming the satellites that failed or are stale.
 //!
 //! **A satellite deleted while the job runs** (by `DELETE /api/v1/satellites/{name}`, in
 //! this process or another) is not a failure: its outcome has the status `deleted` and
@@ -79,12 +88,63 @@ pub const NIGHTLY: &str = "nightly";
 pub const MAX_ATTEMPTS: i64 = 3;
 /// Default lease of a running attempt (s).
 pub const DEFAULT_LEASE_S: i64 = 30;
+/// Default of [`NightlyConfig::stale_after_days`]: a month without a record calls for an
+/// operator, not for a forecast propagated across it.
+pub const DEFAULT_STALE_AFTER_DAYS: u32 = 30;
+/// A satellite's outcome status when its latest record is older than
+/// [`NightlyConfig::stale_after_days`] (not a success).
+pub const STALE: &str = "stale";
+
+/// How current a satellite's records are for a job.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct RecordCurrency {
+    /// Days from the latest record to the job's date (1: the record of the day before).
+    pub record_age_days: i64,
+    /// Forecast days past the latest record that the runs compute.
+    pub forecast_days: u32,
+    /// Whether the latest record is older than the stale limit.
+    pub stale: bool,
+}
+
+/// The forecast days of a job for `for_date` whose latest record is `latest`: the
+/// `horizon_days` after the day before the job's date, so that the forecast covers the
+/// job's date and the days after it however late the records are — `horizon_days` plus
+/// the days without a record between `latest` and the day before the job's date. Beyond
+/// `stale_after_days` from `latest` to the job's date the satellite is stale and the
+/// forecast is `horizon_days` past `latest` (a forecast across more than that is not one
+/// an operator should receive as current).
+pub fn record_currency(
+    latest: NaiveDate,
+    for_date: NaiveDate,
+    horizon_days: u32,
+    stale_after_days: u32,
+) -> RecordCurrency {
+    let record_age_days = (for_date - latest).num_days();
+    let stale = record_age_days > i64::from(stale_after_days);
+    let missing_days = u32::try_from(record_age_days - 1).unwrap_or(0);
+    RecordCurrency {
+        record_age_days,
+        forecast_days: if stale {
+            horizon_days
+        } else {
+            horizon_days.saturating_add(missing_days)
+        },
+        stale,
+    }
+}
 
 /// Settings of the nightly job.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NightlyConfig {
-    /// Forecast days past the latest record (default 7).
+    /// Forecast days past the day before the job's date (default 7): with the latest
+    /// record of the day before, the forecast is the `horizon_days` after it; each day
+    /// without a record between them is one forecast day more (see [`forecast_days`]).
     pub horizon_days: u32,
+    /// Days from a satellite's latest record to the job's date beyond which the
+    /// satellite is *stale* (default [`DEFAULT_STALE_AFTER_DAYS`]): its runs are computed
+    /// as of its latest record with `horizon_days` only, and its outcome is `stale`,
+    /// which is not a success (see [`record_currency`]).
+    pub stale_after_days: u32,
     /// Days of recent history before the latest record that the runs cover and the data
     /// checks look at (default 30).
     pub history_days: u32,
@@ -110,6 +170,7 @@ impl Default for NightlyConfig {
     fn default() -> Self {
         Self {
             horizon_days: predict::DEFAULT_HORIZON_DAYS,
+            stale_after_days: DEFAULT_STALE_AFTER_DAYS,
             history_days: 30,
             model: ModelKind::Combined,
             model_by_track_record: false,
@@ -243,12 +304,19 @@ impl Drop for Heartbeat {
 pub struct SatelliteOutcome {
     /// Satellite name.
     pub satellite: String,
-    /// `succeeded`, `failed` or `deleted` (the satellite was deleted while the job ran).
+    /// `succeeded`, `stale` (runs computed as of a latest record older than the stale
+    /// limit: not a success), `failed` or `deleted` (the satellite was deleted while the
+    /// job ran).
     pub status: &'static str,
-    /// Why it failed.
+    /// Why it failed, or why it is stale.
     pub error: Option<String>,
     /// Latest record used.
     pub latest_record: Option<NaiveDate>,
+    /// Days from the latest record to the job's date (1: the record of the day before).
+    pub record_age_days: Option<i64>,
+    /// Forecast days past the latest record (the horizon plus the days without a record
+    /// before the job's date).
+    pub forecast_days: Option<u32>,
     /// First record date of the runs (recent history).
     pub from: Option<NaiveDate>,
     /// Stored run ids: daily_update, no_update.
@@ -571,6 +639,8 @@ impl NightlyRunner {
                         status: if deleted { DELETED } else { "failed" },
                         error: Some(e.to_string()),
                         latest_record: None,
+                        record_age_days: None,
+                        forecast_days: None,
                         from: None,
                         run_ids: Vec::new(),
                         forecast_points: 0,
@@ -594,17 +664,20 @@ impl NightlyRunner {
                 .unwrap_or_default()
                 .to_owned()
         };
-        let failed: Vec<String> = all
-            .iter()
-            .filter(|o| o.get("status").and_then(|s| s.as_str()) == Some("failed"))
-            .map(|o| {
-                format!(
-                    "{}: {}",
-                    name_of(o),
-                    o.get("error").and_then(|e| e.as_str()).unwrap_or("failed")
-                )
-            })
-            .collect();
+        let with_status = |status: &str| -> Vec<String> {
+            all.iter()
+                .filter(|o| o.get("status").and_then(|s| s.as_str()) == Some(status))
+                .map(|o| {
+                    format!(
+                        "{}: {}",
+                        name_of(o),
+                        o.get("error").and_then(|e| e.as_str()).unwrap_or(status)
+                    )
+                })
+                .collect()
+        };
+        let failed = with_status("failed");
+        let stale = with_status(STALE);
         let not_run: Vec<&String> = active
             .iter()
             .filter(|n| !all.iter().any(|o| name_of(o) == **n))
@@ -615,7 +688,10 @@ impl NightlyRunner {
             .filter(|o| o.get("status").and_then(|s| s.as_str()) == Some(DELETED))
             .count();
         let counted = all.len() - deleted;
-        let status = if (counted > 0 && failed.len() == counted) || !not_run.is_empty() {
+        let succeeded = counted - failed.len() - stale.len();
+        // A job whose every satellite failed or is stale gave the operators no current
+        // forecast.
+        let status = if (counted > 0 && succeeded == 0) || !not_run.is_empty() {
             JobStatus::Failed
         } else {
             JobStatus::Succeeded
@@ -627,6 +703,14 @@ impl NightlyRunner {
                 failed.len(),
                 counted,
                 failed.join("; ")
+            ));
+        }
+        if !stale.is_empty() {
+            problems.push(format!(
+                "{} of {} satellites stale: {}",
+                stale.len(),
+                counted,
+                stale.join("; ")
             ));
         }
         if !not_run.is_empty() {
@@ -644,8 +728,9 @@ impl NightlyRunner {
             "for_date": for_date,
             "model": self.config.model.as_str(),
             "satellites": all,
-            "succeeded": counted - failed.len(),
+            "succeeded": succeeded,
             "failed": failed.len(),
+            "stale": stale.len(),
             "deleted": deleted,
             "recovered_from": recovered_from,
         });
@@ -656,6 +741,7 @@ impl NightlyRunner {
             job_id = job.id,
             status = status.as_str(),
             failed = failed.len(),
+            stale = stale.len(),
             "nightly job finished"
         );
         Ok(RunOutcome::Ran(job))
@@ -820,11 +906,27 @@ impl NightlyRunner {
             .zip(stored.run_ids)
             .collect();
         work.set_fraction(1.0);
+        let currency = inputs.currency;
+        let stale = currency.stale.then(|| {
+            let end = inputs
+                .latest
+                .checked_add_days(Days::new(u64::from(currency.forecast_days)))
+                .unwrap_or(inputs.latest);
+            format!(
+                "the latest record ({}) is {} days before the job's date (stale after {} days); its forecast ends {end}",
+                inputs.latest, currency.record_age_days, self.config.stale_after_days
+            )
+        });
+        if let Some(reason) = &stale {
+            tracing::warn!(satellite = %sat.name, %for_date, %reason, "nightly job: satellite stale");
+        }
         Ok(SatelliteOutcome {
             satellite: sat.name.clone(),
-            status: "succeeded",
-            error: None,
+            status: if stale.is_some() { STALE } else { "succeeded" },
+            error: stale,
             latest_record: Some(inputs.latest),
+            record_age_days: Some(currency.record_age_days),
+            forecast_days: Some(currency.forecast_days),
             from: Some(inputs.from),
             run_ids,
             forecast_points: points.len(),
@@ -856,6 +958,12 @@ impl NightlyRunner {
             .last()
             .map(|r| r.date)
             .ok_or(SatelliteError::NoRecords { as_of: for_date })?;
+        let currency = record_currency(
+            latest,
+            for_date,
+            self.config.horizon_days,
+            self.config.stale_after_days,
+        );
         let history_start = latest
             .checked_sub_days(Days::new(u64::from(self.config.history_days)))
             .unwrap_or(latest);
@@ -869,7 +977,7 @@ impl NightlyRunner {
         // A model using TD88 needs every day from the window's start to the horizon.
         let (weather, weather_alerts) = if self.config.model.uses_space_weather() {
             let end = latest
-                .checked_add_days(Days::new(u64::from(self.config.horizon_days)))
+                .checked_add_days(Days::new(u64::from(currency.forecast_days)))
                 .unwrap_or(latest);
             let days: Vec<NaiveDate> = from.iter_days().take_while(|d| *d <= end).collect();
             crate::rules::alerts::fill_space_weather(&weather, &days)
@@ -884,6 +992,7 @@ impl NightlyRunner {
             window,
             weather,
             latest,
+            currency,
             history_start,
             from,
         })
@@ -908,7 +1017,7 @@ impl NightlyRunner {
         let element_sets = inputs.element_sets.clone();
         let weather = inputs.weather.clone();
         let (from, latest) = (inputs.from, inputs.latest);
-        let horizon_days = self.config.horizon_days;
+        let horizon_days = inputs.currency.forecast_days;
         let mut kept = match kind {
             ModelKind::Filter => {
                 super::kept_passes::load(&self.store, &ModelContext::new(&sat)).await
@@ -974,7 +1083,6 @@ impl NightlyRunner {
         runs: &[(Mode, PredictionRun)],
         kind: ModelKind,
     ) -> (Vec<NewRun>, Vec<(ForecastPoint, f64)>) {
-        let cfg = &self.config;
         let (from, latest) = (inputs.from, inputs.latest);
         let mut new_runs = Vec::with_capacity(runs.len());
         let mut points: Vec<(ForecastPoint, f64)> = Vec::new();
@@ -1001,12 +1109,13 @@ impl NightlyRunner {
                     "model": kind.as_str(),
                     "from": from,
                     "to": latest,
-                    "horizon_days": cfg.horizon_days,
+                    "horizon_days": inputs.currency.forecast_days,
+                    "record_age_days": inputs.currency.record_age_days,
                     "records_used": inputs.window.len(),
                 }),
                 from_date: Some(from),
                 to_date: Some(latest),
-                horizon_days: cfg.horizon_days,
+                horizon_days: inputs.currency.forecast_days,
                 summary: serde_json::to_value(&run.summary).unwrap_or_default(),
                 metadata: serde_json::to_value(&run.metadata).unwrap_or_default(),
                 rows: run.rows.clone(),
@@ -1186,6 +1295,8 @@ struct SatelliteInputs {
     weather: Vec<SpaceWeatherPeriod>,
     /// The latest record's date.
     latest: NaiveDate,
+    /// How current `latest` is for the job, and the forecast days the runs compute.
+    currency: RecordCurrency,
     /// `latest` − `history_days`.
     history_start: NaiveDate,
     /// The window's first record date (the runs' `from`).
@@ -1203,5 +1314,41 @@ fn day_view(r: &PredictionRow) -> DayView {
         record_sun_aspect_inconsistent: r.record_sun_aspect_inconsistent,
         sun_aspect_sigma_deg: r.sun_aspect_sigma_deg,
         sun_aspect_out_of_band_probability: r.sun_aspect_out_of_band_probability,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn d(s: &str) -> NaiveDate {
+        s.parse().unwrap()
+    }
+
+    #[test]
+    fn the_forecast_covers_the_jobs_date_and_the_horizon_after_it_however_late_the_records() {
+        // the record of the day before: the horizon after it
+        let current = record_currency(d("2002-03-12"), d("2002-03-13"), 7, 30);
+        assert_eq!((current.record_age_days, current.forecast_days), (1, 7));
+        assert!(!current.stale);
+        // the record of the job's date itself: the horizon after it
+        let same_day = record_currency(d("2002-03-13"), d("2002-03-13"), 7, 30);
+        assert_eq!((same_day.record_age_days, same_day.forecast_days), (0, 7));
+        // four days without a record before the job's date: four forecast days more,
+        // so the forecast still ends on 2002-03-19
+        let late = record_currency(d("2002-03-08"), d("2002-03-13"), 7, 30);
+        assert_eq!((late.record_age_days, late.forecast_days), (5, 11));
+        assert!(!late.stale);
+        // at the limit: still current; one day past it: stale, with the plain horizon
+        let at = record_currency(d("2002-02-11"), d("2002-03-13"), 7, 30);
+        assert_eq!(
+            (at.record_age_days, at.forecast_days, at.stale),
+            (30, 36, false)
+        );
+        let past = record_currency(d("2002-02-10"), d("2002-03-13"), 7, 30);
+        assert_eq!(
+            (past.record_age_days, past.forecast_days, past.stale),
+            (31, 7, true)
+        );
     }
 }

@@ -7,7 +7,8 @@
 //! | `--nightly-schedule` | `SPINAXIS_NIGHTLY_SCHEDULE` | `02:00` | UTC time `HH:MM` or a cron expression (UTC) |
 //! | `--no-scheduler` | `SPINAXIS_NO_SCHEDULER` | false | `serve` does not run the nightly job itself (e.g. an external cron runs `spinaxis nightly`) |
 //! | `--products-dir` | `SPINAXIS_PRODUCTS_DIR` | `products` | where the AEM/CSV products are written |
-//! | `--nightly-horizon-days` | `SPINAXIS_NIGHTLY_HORIZON_DAYS` | 7 | forecast days past the latest record |
+//! | `--nightly-horizon-days` | `SPINAXIS_NIGHTLY_HORIZON_DAYS` | 7 | forecast days from the job's date (past the latest record when it is of the day before) |
+//! | `--nightly-stale-after-days` | `SPINAXIS_NIGHTLY_STALE_AFTER_DAYS` | 30 | a satellite whose latest record is more days than this before the job's date is stale |
 //! | `--nightly-history-days` | `SPINAXIS_NIGHTLY_HISTORY_DAYS` | 30 | recent history the runs and data checks cover |
 //! | `--compute-threads` | `SPINAXIS_COMPUTE_THREADS` | cores ÷ slots (`serve`), cores (`nightly`) | threads one long computation's `filter` uses |
 
@@ -31,9 +32,15 @@ pub struct JobArgs {
     /// `.acm` too when the forecast carries a covariance).
     #[arg(long, env = "SPINAXIS_PRODUCTS_DIR", default_value = "products")]
     pub products_dir: PathBuf,
-    /// Forecast days past the latest record.
+    /// Forecast days from the job's date (past the latest record when it is of the day
+    /// before; each day without a record before the job's date adds one).
     #[arg(long, env = "SPINAXIS_NIGHTLY_HORIZON_DAYS", default_value_t = crate::predict::DEFAULT_HORIZON_DAYS)]
     pub nightly_horizon_days: u32,
+    /// A satellite whose latest record is more days than this before the job's date is
+    /// stale: its runs are computed as of that record and its outcome is `stale`, not a
+    /// success. At most 367 − the horizon (the forecast stays within 366 days).
+    #[arg(long, env = "SPINAXIS_NIGHTLY_STALE_AFTER_DAYS", default_value_t = super::runner::DEFAULT_STALE_AFTER_DAYS)]
+    pub nightly_stale_after_days: u32,
     /// Days of recent history before the latest record that the runs and data checks cover.
     #[arg(long, env = "SPINAXIS_NIGHTLY_HISTORY_DAYS", default_value_t = 30)]
     pub nightly_history_days: u32,
@@ -57,6 +64,20 @@ pub enum JobSettingsError {
     /// The schedule does not parse.
     #[error(transparent)]
     Schedule(#[from] ScheduleError),
+    /// The stale limit lets a forecast run past the engine's longest horizon.
+    #[error(
+        "nightly-stale-after-days = {value} with nightly-horizon-days = {horizon_days} is outside [1, {max}]: the forecast across the days without a record would exceed {max_horizon} days"
+    )]
+    StaleAfterBeyondHorizon {
+        /// The stale limit given.
+        value: u32,
+        /// The horizon given.
+        horizon_days: u32,
+        /// The largest stale limit with that horizon.
+        max: u32,
+        /// The engine's longest horizon.
+        max_horizon: u32,
+    },
     /// A number outside its range.
     #[error("{name} = {value} is outside {allowed}")]
     OutOfRange {
@@ -94,6 +115,16 @@ impl JobSettings {
                 allowed: "[1, 366]",
             });
         }
+        // horizon + (stale limit − 1) forecast days at most (runner::record_currency)
+        let max_stale = crate::predict::MAX_HORIZON_DAYS + 1 - args.nightly_horizon_days;
+        if !(1..=max_stale).contains(&args.nightly_stale_after_days) {
+            return Err(JobSettingsError::StaleAfterBeyondHorizon {
+                value: args.nightly_stale_after_days,
+                horizon_days: args.nightly_horizon_days,
+                max: max_stale,
+                max_horizon: crate::predict::MAX_HORIZON_DAYS,
+            });
+        }
         if !(1..=3660).contains(&args.nightly_history_days) {
             return Err(JobSettingsError::OutOfRange {
                 name: "nightly-history-days",
@@ -116,6 +147,7 @@ impl JobSettings {
             scheduler_enabled: !args.no_scheduler,
             config: NightlyConfig {
                 horizon_days: args.nightly_horizon_days,
+                stale_after_days: args.nightly_stale_after_days,
                 history_days: args.nightly_history_days,
                 model: args
                     .nightly_model
@@ -163,6 +195,7 @@ mod tests {
             no_scheduler: false,
             products_dir: PathBuf::from("products"),
             nightly_horizon_days: 7,
+            nightly_stale_after_days: 30,
             nightly_history_days: 30,
             nightly_model: None,
             compute_threads,
@@ -187,5 +220,29 @@ mod tests {
                 })
             ));
         }
+    }
+
+    #[test]
+    fn the_stale_limit_keeps_the_forecast_within_the_longest_horizon() {
+        let with = |horizon, stale| {
+            JobSettings::from_args(JobArgs {
+                nightly_horizon_days: horizon,
+                nightly_stale_after_days: stale,
+                ..args(None)
+            })
+        };
+        assert_eq!(with(7, 30).unwrap().config.stale_after_days, 30);
+        // 7 + (360 − 1) = 366 forecast days: the longest
+        assert!(with(7, 360).is_ok());
+        for (horizon, stale) in [(7, 361), (7, 0), (366, 2)] {
+            assert!(
+                matches!(
+                    with(horizon, stale),
+                    Err(JobSettingsError::StaleAfterBeyondHorizon { .. })
+                ),
+                "{horizon} {stale}"
+            );
+        }
+        assert!(with(366, 1).is_ok());
     }
 }

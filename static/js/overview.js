@@ -250,8 +250,9 @@ function renderNightly(r, job) {
     return;
   }
   const failedSats = job.summary && isNum(job.summary.failed) ? job.summary.failed : 0;
+  const staleSats = job.summary && isNum(job.summary.stale) ? job.summary.stale : 0;
   const s = String(job.status || "unknown");
-  const cls = s === "succeeded" && failedSats === 0 ? "ok" : s === "failed" ? "bad" : s === "cancelled" ? "muted" : "warn";
+  const cls = s === "succeeded" && failedSats === 0 && staleSats === 0 ? "ok" : s === "failed" ? "bad" : s === "cancelled" ? "muted" : "warn";
   const dl = el("dl", { class: "kv" });
   const row = (k, ...v) => dl.append(el("dt", {}, k), el("dd", {}, ...v));
   row("Status", el("span", { class: `pill ${cls}`, "data-field": "job-status" }, s));
@@ -261,6 +262,6 @@ function renderNightly(r, job) {
   row("Finished", fmtDateTime(job.finished_at));
   if (job.error) row("Error", el("span", { class: "error-text" }, String(job.error)));
   if (job.summary && typeof job.summary === "string") row("Summary", job.summary);
-  else if (job.summary && isNum(job.summary.succeeded)) row("Satellites", `${job.summary.succeeded} succeeded, ${job.summary.failed ?? 0} failed`);
+  else if (job.summary && isNum(job.summary.succeeded)) row("Satellites", `${job.summary.succeeded} succeeded, ${job.summary.failed ?? 0} failed${staleSats ? `, ${staleSats} stale (latest record too old)` : ""}`);
   nightlyBox.append(dl);
 }

@@ -37,6 +37,21 @@ fn succeeded(out: &Output) -> serde_json::Value {
     serde_json::from_slice(&out.stdout).expect("JSON on stdout")
 }
 
+/// The job of a run on 13 Mar 2002 of the bundled satellites: SCD1's records end on
+/// 1 Sep 1993, so it is stale on that date (the job succeeds in part, exit 1), its runs
+/// and products written as of its latest record all the same.
+fn with_scd1_stale(out: &Output) -> serde_json::Value {
+    assert_eq!(out.status.code(), Some(1), "{}", stderr(out));
+    assert!(
+        stderr(out).contains("satellites stale: SCD1: "),
+        "{}",
+        stderr(out)
+    );
+    let job: serde_json::Value = serde_json::from_slice(&out.stdout).expect("JSON on stdout");
+    assert_eq!(outcome(&job, "SCD1")["status"], "stale", "{job}");
+    job
+}
+
 /// The outcome of `name` in a job's summary.
 fn outcome<'a>(job: &'a serde_json::Value, name: &str) -> &'a serde_json::Value {
     job["summary"]["satellites"]
@@ -189,7 +204,7 @@ fn nightly_satellite_runs_only_that_one_and_leaves_the_other_untouched() {
     let db = db.to_str().unwrap();
     let date = "2002-03-13";
     // The whole job first: both satellites.
-    let full = succeeded(&nightly(dir.path(), &["--db", db, "--date", date]));
+    let full = with_scd1_stale(&nightly(dir.path(), &["--db", db, "--date", date]));
     let scd1_before = outcome(&full, "SCD1").clone();
     let scd2_before = outcome(&full, "SCD2").clone();
     let scd1_aem = dir.path().join(format!("products/SCD1/SCD1_{date}.aem"));
@@ -199,7 +214,7 @@ fn nightly_satellite_runs_only_that_one_and_leaves_the_other_untouched() {
     std::thread::sleep(std::time::Duration::from_millis(1100));
 
     // SCD2 alone: it runs again (new runs, new products) in the same job row.
-    let one = succeeded(&nightly(
+    let one = with_scd1_stale(&nightly(
         dir.path(),
         &["--db", db, "--date", date, "--satellite", "SCD2"],
     ));
@@ -230,7 +245,7 @@ fn nightly_satellite_runs_only_that_one_and_leaves_the_other_untouched() {
     assert!(out.stdout.is_empty());
     let err = stderr(&out);
     assert!(err.contains("SCD9") && err.contains("SCD1, SCD2"), "{err}");
-    let again = succeeded(&nightly(dir.path(), &["--db", db, "--date", date]));
+    let again = with_scd1_stale(&nightly(dir.path(), &["--db", db, "--date", date]));
     assert_eq!(
         (again["id"].clone(), again["attempts"].clone()),
         (one["id"].clone(), one["attempts"].clone()),
@@ -261,9 +276,8 @@ fn a_one_satellite_job_leaves_the_date_to_the_full_job() {
     );
     assert!(!dir.path().join("products/SCD1").exists());
     // ... and the job without a satellite (cron's) runs them all, without --force.
-    let full = succeeded(&nightly(dir.path(), &["--db", db, "--date", date]));
+    let full = with_scd1_stale(&nightly(dir.path(), &["--db", db, "--date", date]));
     assert_eq!(full["status"], "succeeded", "{full}");
-    assert_eq!(outcome(&full, "SCD1")["status"], "succeeded");
     assert!(
         dir.path()
             .join(format!("products/SCD1/SCD1_{date}.aem"))

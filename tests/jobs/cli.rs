@@ -16,17 +16,29 @@ fn nightly(dir: &std::path::Path, date: &str) -> std::process::Output {
 #[test]
 fn nightly_cli_runs_the_job_and_reports_failures_by_exit_status() {
     let dir = tempfile::tempdir().unwrap();
-    // both satellites have records up to 13 Mar 2002: exit 0, the job as JSON on stdout
+    // 13 Mar 2002: SCD2's latest record is of 12 Mar, SCD1's of 1 Sep 1993 (its bundled
+    // records end there), so SCD1 is stale: the job succeeds in part, the exit status is
+    // 1 with a one-line error naming SCD1, and the job is JSON on stdout
     let out = nightly(dir.path(), "2002-03-13");
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+        stderr.contains("succeeded in part")
+            && stderr.contains("SCD1: the latest record (1993-09-01) is 3115 days before"),
+        "{stderr}"
     );
     let job: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     assert_eq!(
         (job["status"].as_str(), job["trigger"].as_str()),
         (Some("succeeded"), Some("cli"))
+    );
+    assert_eq!(
+        (
+            job["summary"]["succeeded"].as_u64(),
+            job["summary"]["stale"].as_u64()
+        ),
+        (Some(1), Some(1)),
+        "{job}"
     );
     assert!(
         dir.path()
@@ -34,9 +46,9 @@ fn nightly_cli_runs_the_job_and_reports_failures_by_exit_status() {
             .is_file()
     );
     assert!(dir.path().join("products/SCD2/latest.csv").is_file());
-    // again: already done, still exit 0, same job
+    // again: already done, the same job and the same answer
     let again = nightly(dir.path(), "2002-03-13");
-    assert!(again.status.success());
+    assert_eq!(again.status.code(), Some(1));
     let job2: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
     assert_eq!(
         (job2["id"].clone(), job2["attempts"].as_i64()),
@@ -71,12 +83,9 @@ fn nightly_model_is_selectable_and_a_bad_one_is_a_usage_error() {
             .unwrap()
     };
     let out = run("persistence");
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    // SCD1 is stale on 13 Mar 2002 (exit 1, see above); SCD2 is current
     let job: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(job["status"], "succeeded", "{job}");
     assert_eq!(job["summary"]["model"], "persistence", "{job}");
     // The product says so, and a persistence forecast repeats the latest record.
     let aem = std::fs::read_to_string(dir.path().join("products/SCD2/latest.aem")).unwrap();

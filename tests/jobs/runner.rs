@@ -120,7 +120,13 @@ async fn running_twice_for_a_date_duplicates_nothing() {
         .await
         .unwrap());
     assert_eq!(job.status, JobStatus::Succeeded, "{:?}", job.error);
-    assert_eq!(job.error, None);
+    // SCD1's bundled records end on 1 Sep 1993: stale on 13 Mar 2002, its runs computed
+    // as of that record all the same
+    let error = job.error.clone().unwrap_or_default();
+    assert!(
+        error.starts_with("1 of 2 satellites stale: SCD1: "),
+        "{error}"
+    );
     let before = e.counts().await;
     // 1 job; 2 satellites × 2 modes runs; 2 × 2 × 7 forecast days; 2 × 2 products
     assert_eq!(before[0], 1);
@@ -297,6 +303,7 @@ async fn a_failing_satellite_does_not_stop_the_others() {
     let e = env().await;
     // a copy of SCD1 whose records are dated 2010, where there is no space weather: its
     // engine runs fail (MissingSpaceWeather); SCD1 and SCD2 must still get their forecasts
+    // (as of their latest records, years before the job's date: they are stale)
     let mut sat = e.store.get_satellite("SCD1").await.unwrap();
     sat.name = "SCD1-2010".into();
     sat.norad_id = None;
@@ -327,16 +334,22 @@ async fn a_failing_satellite_does_not_stop_the_others() {
         )
         .await
         .unwrap());
-    assert_eq!(job.status, JobStatus::Succeeded);
+    // no satellite is current: the job failed
+    assert_eq!(job.status, JobStatus::Failed);
     let error = job.error.clone().unwrap();
     assert!(
-        error.starts_with("1 of 3 satellites failed: SCD1-2010: "),
+        error.starts_with("1 of 3 satellites failed: SCD1-2010: ")
+            && error.contains("; 2 of 3 satellites stale: SCD1: "),
         "{error}"
     );
     let summary = job.summary.unwrap();
     assert_eq!(
-        (summary["succeeded"].as_u64(), summary["failed"].as_u64()),
-        (Some(2), Some(1))
+        (
+            summary["succeeded"].as_u64(),
+            summary["failed"].as_u64(),
+            summary["stale"].as_u64()
+        ),
+        (Some(0), Some(1), Some(2))
     );
     let by_name = |name: &str| {
         summary["satellites"]
@@ -357,7 +370,7 @@ async fn a_failing_satellite_does_not_stop_the_others() {
         by_name("SCD1-2010")
     );
     for ok in ["SCD1", "SCD2"] {
-        assert_eq!(by_name(ok)["status"], "succeeded");
+        assert_eq!(by_name(ok)["status"], "stale");
         assert!(e.store.latest_product(ok, "aem").await.unwrap().is_some());
     }
     assert!(
@@ -546,6 +559,113 @@ async fn a_missing_day_raises_an_alert() {
         m.iter()
             .any(|a| (a.first_date, a.last_date) == (d("1993-09-02"), d("1993-09-03"))),
         "{m:?}"
+    );
+}
+
+/// Records that stop arriving: the forecast still covers the job's date and the horizon
+/// after it, the days without a record are named, and a satellite whose latest record is
+/// older than the stale limit is not reported as a success.
+#[tokio::test]
+async fn late_records_extend_the_forecast_to_the_jobs_date_and_old_ones_make_the_satellite_stale() {
+    let e = env().await;
+    // SCD1's latest bundled record is of 1 Sep 1993; the job is for 6 Sep: four days
+    // (2–5 Sep) without a record before it
+    let job = ran(e
+        .runner()
+        .run(
+            d("1993-09-06"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
+        .await
+        .unwrap());
+    let scd1 = outcome_of(&job, "SCD1");
+    assert_eq!(scd1["status"], "succeeded", "{scd1}");
+    assert_eq!(
+        (
+            scd1["record_age_days"].as_i64(),
+            scd1["forecast_days"].as_u64()
+        ),
+        (Some(5), Some(7 + 4)),
+        "{scd1}"
+    );
+    let run = e
+        .store
+        .latest_run("SCD1", Mode::DailyUpdate)
+        .await
+        .unwrap()
+        .unwrap();
+    let forecast: Vec<_> = run
+        .rows
+        .iter()
+        .filter(|r| r.date > d("1993-09-01"))
+        .map(|r| r.date)
+        .collect();
+    // the job's date and the six days after it, as with a record of 5 Sep
+    assert_eq!(
+        (forecast.first(), forecast.last(), forecast.len()),
+        (Some(&d("1993-09-02")), Some(&d("1993-09-12")), 11)
+    );
+    let aem = e
+        .store
+        .latest_product("SCD1", "aem")
+        .await
+        .unwrap()
+        .unwrap();
+    assert!(
+        aem.content.contains("1993-09-12T00:00:00"),
+        "{}",
+        aem.content
+    );
+    let missing: Vec<_> = e
+        .store
+        .list_alerts(true, Some("SCD1"))
+        .await
+        .unwrap()
+        .into_iter()
+        .filter(|a| a.kind == "missing_record")
+        .map(|a| (a.first_date, a.last_date))
+        .collect();
+    assert_eq!(missing, vec![(d("1993-09-02"), d("1993-09-05"))]);
+
+    // 40 days after the latest record (limit 30): stale — the runs as of the record with
+    // the plain horizon, the reason in the outcome and the job's error; no satellite is
+    // current (SCD2's records begin in 2002), so the job failed
+    let job = ran(e
+        .runner()
+        .run(
+            d("1993-10-11"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
+        .await
+        .unwrap());
+    let scd1 = outcome_of(&job, "SCD1");
+    assert_eq!(scd1["status"], "stale", "{scd1}");
+    assert_eq!(
+        (
+            scd1["record_age_days"].as_i64(),
+            scd1["forecast_days"].as_u64()
+        ),
+        (Some(40), Some(7)),
+        "{scd1}"
+    );
+    assert!(
+        scd1["error"].as_str().unwrap_or_default().contains(
+            "the latest record (1993-09-01) is 40 days before the job's date (stale after 30 days); its forecast ends 1993-09-08"
+        ),
+        "{scd1}"
+    );
+    assert_eq!(job.status, JobStatus::Failed);
+    assert!(
+        job.error
+            .as_deref()
+            .unwrap_or_default()
+            .contains("1 of 2 satellites stale: SCD1: "),
+        "{:?}",
+        job.error
     );
 }
 
