@@ -100,6 +100,16 @@ export async function schemaBound(schema, prop, key) {
   return typeof v === "number" && Number.isFinite(v) ? v : null;
 }
 
+/** `key` (`minimum`, `maximum`) of query parameter `param` of `GET path` in the OpenAPI
+ * document, or null: a form's bounds are the API's, not a copy of them. */
+export async function queryParamBound(path, param, key) {
+  const doc = await openapi();
+  const op = doc && doc.paths && doc.paths[path] && doc.paths[path].get;
+  const p = op && Array.isArray(op.parameters) ? op.parameters.find((x) => x && x.name === param && x.in === "query") : null;
+  const v = p && p.schema ? p.schema[key] : undefined;
+  return typeof v === "number" && Number.isFinite(v) ? v : null;
+}
+
 function normPath(p) {
   return p.replace(/^\/api\/v1/, "").replace(/\{[^}]*\}/g, "{}").replace(/\/+$/, "");
 }

@@ -2,7 +2,7 @@
 // no-update), a sortable daily table with flags and CSV download, run history and
 // accuracy by lead time.
 
-import { api, asList, capabilities, clear, dayToUnix, el, ensureToken, errorBox, flagLabel, fmt, fmtDateTime, initHeader, isNum, notAvailable, schemaBound } from "./common.js";
+import { api, asList, capabilities, clear, dayToUnix, el, ensureToken, errorBox, flagLabel, fmt, fmtDateTime, initHeader, isNum, notAvailable, queryParamBound, schemaBound } from "./common.js";
 import { createChart } from "./charts.js";
 import { watchJob } from "./jobs.js";
 import { MODE_LABELS, band, normMode, loadPrediction, loadRecords, loadRun, loadRuns, loadSatellites } from "./data.js";
@@ -615,7 +615,10 @@ async function renderAccuracy() {
 
 // ---- evaluation -----------------------------------------------------------------------
 
-/** The evaluation form: `GET /satellites/{name}/evaluation` over the stored records. */
+const EVALUATION_PATH = "/api/v1/satellites/{name}/evaluation";
+
+/** The evaluation form: `GET /satellites/{name}/evaluation` over the stored records,
+ * from–to (default the whole record span) and, in forecast mode, the horizon. */
 async function initEvaluation() {
   const caps = await capabilities();
   const form = $("eval-form");
@@ -627,16 +630,36 @@ async function initEvaluation() {
   const select = $("eval-model");
   for (const m of r.ok && Array.isArray(r.data) ? r.data : [{ name: "seed001" }]) select.append(el("option", { value: m.name }, m.name));
   select.value = "seed001";
+  const horizon = $("eval-horizon");
+  for (const key of ["minimum", "maximum"]) {
+    const v = await queryParamBound(EVALUATION_PATH, "horizon_days", key);
+    if (v !== null) horizon[key.slice(0, 3)] = String(v);
+  }
+  if (state.records.length) {
+    $("eval-from").value = state.records[0].date;
+    $("eval-to").value = state.records[state.records.length - 1].date;
+  }
+  // The horizon is the forecast mode's: the other modes score what their runs reach.
+  const mode = $("eval-mode");
+  const syncHorizon = () => {
+    horizon.disabled = mode.value !== "forecast";
+  };
+  mode.addEventListener("change", syncHorizon);
+  syncHorizon();
   $("eval-controls").hidden = false;
   form.addEventListener("submit", (ev) => {
     ev.preventDefault();
-    runEvaluation(select.value, $("eval-mode").value);
+    if (!form.reportValidity()) return;
+    const range = { from: $("eval-from").value, to: $("eval-to").value };
+    if (mode.value === "forecast") range.horizon_days = horizon.value;
+    runEvaluation(select.value, mode.value, range);
   });
 }
 
-async function runEvaluation(model, mode) {
+async function runEvaluation(model, mode, range = {}) {
   const msg = $("eval-msg");
   const box = clear($("evaluation"));
+  clear($("evaluation-by-lead"));
   const submit = $("eval-form").querySelector("button[type=submit]");
   msg.textContent = `Evaluating ${model} (${MODE_LABELS[mode] || mode})…`;
   msg.className = "muted";
@@ -645,6 +668,7 @@ async function runEvaluation(model, mode) {
   submit.disabled = true;
   try {
     const q = new URLSearchParams({ model, mode });
+    for (const [k, v] of Object.entries(range)) if (v !== "" && v !== undefined && v !== null) q.set(k, String(v));
     const r = await api(`/satellites/${encodeURIComponent(name)}/evaluation?${q}`);
     let report = r.ok ? r.data : null;
     let error = r.ok ? null : r.error;
@@ -692,6 +716,55 @@ function showEvaluation(rep, model) {
   }
   const head = ["Model", "Days scored", "mean θ (°)", "mean |ΔW| (rpm)"];
   box.append(el("table", { id: "evaluation-table" }, el("thead", {}, el("tr", {}, head.map((h) => el("th", { scope: "col" }, h)))), tbody));
+  showEvaluationByLead(rep, names);
+}
+
+/** The report by lead day: mean θ and |ΔW| of every model side by side (the lowest θ̄
+ * of the lead marked), and the filter's uncertainty scores (the fraction of scored days
+ * inside its 90 % cone and W interval, its mean 90 % cone) when the filter was
+ * evaluated. Shown when the report has more than one lead or uncertainty scores. */
+function showEvaluationByLead(rep, names) {
+  const box = clear($("evaluation-by-lead"));
+  const byLead = (m) => new Map((rep.models[m].by_lead_day || []).map((l) => [l.lead_days, l]));
+  const tables = new Map(names.map((m) => [m, byLead(m)]));
+  const unc = new Map((Array.isArray(rep.filter_uncertainty) ? rep.filter_uncertainty : []).map((u) => [u.lead_days, u]));
+  const leads = [...new Set(names.flatMap((m) => [...tables.get(m).keys()]))].sort((a, b) => a - b);
+  if (leads.length <= 1 && unc.size === 0) return;
+  const head = [
+    el("th", { scope: "col" }, "Lead (d)"),
+    ...names.map((m) => el("th", { scope: "col" }, `${m} θ̄ (°)`)),
+    ...names.map((m) => el("th", { scope: "col" }, `${m} |ΔW| (rpm)`)),
+    ...(unc.size ? [el("th", { scope: "col" }, "filter: in 90 % cone"), el("th", { scope: "col" }, "filter: W in 90 %"), el("th", { scope: "col" }, "filter: mean 90 % cone (°)")] : []),
+  ];
+  const tbody = el("tbody");
+  for (const lead of leads) {
+    const thetas = names.map((m) => tables.get(m).get(lead)).map((l) => (l && isNum(l.pointing_error_deg) ? l.pointing_error_deg : null));
+    const best = Math.min(...thetas.filter((v) => v !== null));
+    const u = unc.get(lead);
+    const pct = (v) => (isNum(v) ? `${fmt(100 * v, 0)} %` : "—");
+    tbody.append(
+      el("tr", { "data-lead": String(lead) }, [
+        el("th", { scope: "row" }, String(lead)),
+        ...names.map((m, k) => el("td", { "data-model": m, "data-field": "theta", class: thetas[k] === best ? "best" : "" }, thetas[k] === null ? "—" : fmt(thetas[k], 4))),
+        ...names.map((m) => {
+          const l = tables.get(m).get(lead);
+          return el("td", { "data-model": m, "data-field": "dw" }, l && isNum(l.d_w_rpm) ? fmt(l.d_w_rpm, 4) : "—");
+        }),
+        ...(unc.size
+          ? [
+              el("td", { "data-field": "axis-inside-90" }, u ? pct(u.axis_inside_90) : "—"),
+              el("td", { "data-field": "w-inside-90" }, u ? pct(u.w_inside_90) : "—"),
+              el("td", { "data-field": "cone-90" }, u && isNum(u.mean_cone_90_deg) ? fmt(u.mean_cone_90_deg, 3) : "—"),
+            ]
+          : []),
+      ]),
+    );
+  }
+  box.append(
+    el("h4", {}, "By lead day"),
+    el("table", { id: "evaluation-leads-table" }, el("thead", {}, el("tr", {}, head)), tbody),
+    el("p", { class: "muted" }, "Marked: the lowest mean θ of the lead. A 90 % region that holds far fewer or far more than 90 % of the scored days is over- or under-confident."),
+  );
 }
 
 // ---- new run --------------------------------------------------------------------------

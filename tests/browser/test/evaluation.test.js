@@ -52,4 +52,45 @@ describe("evaluation table in Chromium against spinaxis serve", () => {
     }
     await screenshot(page, "evaluation");
   });
+
+  test("SCD1 forecast evaluation over a chosen span and horizon shows every model by lead day as the API reports them", async () => {
+    const FROM = "1993-08-01";
+    const TO = "1993-08-20";
+    const HORIZON = 3;
+    const api = await apiCall(server.base, "GET", `/satellites/SCD1/evaluation?model=seed001&mode=forecast&from=${FROM}&to=${TO}&horizon_days=${HORIZON}`);
+    assert.ok(api.ok, `GET evaluation → ${api.status} ${JSON.stringify(api.data)}`);
+
+    await page.goto(`${server.base}/satellite.html?name=SCD1`);
+    await page.waitForSelector("#eval-controls:not([hidden])");
+    // The horizon is the forecast mode's only, with the API's bounds.
+    await page.selectOption("#eval-mode", "no_update");
+    assert.equal(await page.locator("#eval-horizon").isDisabled(), true, "no horizon outside forecast mode");
+    await page.selectOption("#eval-mode", "forecast");
+    assert.equal(await page.locator("#eval-horizon").isDisabled(), false);
+    assert.equal(await page.locator("#eval-horizon").getAttribute("max"), "366", "the document's maximum");
+    await page.selectOption("#eval-model", "seed001");
+    await page.fill("#eval-from", FROM);
+    await page.fill("#eval-to", TO);
+    await page.fill("#eval-horizon", String(HORIZON));
+    await page.click("#eval-form button[type=submit]");
+    await page.waitForSelector("#evaluation-leads-table tbody tr", { timeout: 120000 });
+
+    assert.match(await page.innerText("#eval-msg"), new RegExp(`${api.data.from} … ${api.data.to}`));
+    const leads = await page.locator("#evaluation-leads-table tbody tr").evaluateAll((rows) => rows.map((r) => Number(r.dataset.lead)));
+    assert.deepEqual(leads, [1, 2, 3], "one row per lead up to the horizon");
+    for (const m of Object.keys(api.data.models)) {
+      for (const l of api.data.models[m].by_lead_day) {
+        const cell = page.locator(`#evaluation-leads-table tr[data-lead="${l.lead_days}"] td[data-model="${m}"][data-field=theta]`);
+        const shown = Number(await cell.innerText());
+        assert.ok(Math.abs(shown - l.pointing_error_deg) <= SHOWN_TOL, `${m} lead ${l.lead_days} θ̄ ${shown} vs ${l.pointing_error_deg}`);
+      }
+    }
+    // the lowest θ̄ of each lead is marked
+    for (const lead of leads) {
+      const values = Object.values(api.data.models).map((e) => e.by_lead_day.find((l) => l.lead_days === lead).pointing_error_deg);
+      const best = await page.locator(`#evaluation-leads-table tr[data-lead="${lead}"] td.best`).innerText();
+      assert.ok(Math.abs(Number(best) - Math.min(...values)) <= SHOWN_TOL, `lead ${lead}: ${best}`);
+    }
+    await screenshot(page, "evaluation-by-lead");
+  });
 });
