@@ -257,12 +257,25 @@ pub enum Dop853Error {
     StepSize {
         /// Time reached (s).
         t_s: f64,
+        /// The state reached there.
+        y: Vec<f64>,
     },
     /// More than the allowed steps at t (s).
     MaxSteps {
         /// Time reached (s).
         t_s: f64,
+        /// The state reached there.
+        y: Vec<f64>,
     },
+}
+
+impl Dop853Error {
+    /// Time reached (s) and the state there.
+    pub fn reached(&self) -> (f64, &[f64]) {
+        match self {
+            Dop853Error::StepSize { t_s, y } | Dop853Error::MaxSteps { t_s, y } => (*t_s, y),
+        }
+    }
 }
 
 /// The integrator's settings.
@@ -354,10 +367,16 @@ impl<const N: usize> Dop853<N> {
                 h = h_new;
             }
             if h.abs() < h_prev.abs() * 1e-14 {
-                return Err(Dop853Error::StepSize { t_s: t });
+                return Err(Dop853Error::StepSize {
+                    t_s: t,
+                    y: y.as_slice().to_vec(),
+                });
             }
             if steps >= self.max_steps {
-                return Err(Dop853Error::MaxSteps { t_s: t });
+                return Err(Dop853Error::MaxSteps {
+                    t_s: t,
+                    y: y.as_slice().to_vec(),
+                });
             }
             steps += 1;
             for i in 1..STAGES {

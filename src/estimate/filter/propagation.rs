@@ -532,7 +532,9 @@ fn dop853_settings(s: &IntegratorSettings, duration_s: f64, grid_steps: bool) ->
 }
 
 /// Integrates the variational system over `duration_s` (s) with `settings`: the end state
-/// and the right-hand-side evaluations.
+/// and the right-hand-side evaluations. Steps that collapse (too many, or too small to
+/// advance) are [`SpinAveragedError::StepsCollapsed`] with the time and the spin rate
+/// (the state's third component) reached, as the propagator without sensitivities says.
 fn integrate(
     ode: &VariationalOde<'_>,
     settings: &Dop853<30>,
@@ -541,7 +543,13 @@ fn integrate(
 ) -> Result<(SVector<f64, 30>, usize), SpinAveragedError> {
     settings
         .integrate(|t, x, dx| ode.diff(t, x, dx), duration_s, x0)
-        .map_err(|e| SpinAveragedError::Integrator(format!("{e:?}")))
+        .map_err(|e| {
+            let (t_s, y) = e.reached();
+            SpinAveragedError::StepsCollapsed {
+                t_s,
+                spin_rate_rad_s: y.get(2).copied().unwrap_or(f64::NAN),
+            }
+        })
 }
 
 /// The same integration by `differential_equations`' DOP853 (with its dense output), as
@@ -676,6 +684,39 @@ mod integrator_tests {
         let rest = evals_a - 1 - 12 * accepted;
         assert_eq!(rest % 11, 0, "{evals_a} and {evals_b} evaluations");
         assert!(accepted > 70, "{accepted} accepted steps");
+    }
+
+    /// Steps that run out are said in the satellite's terms: where in the interval, and
+    /// the spin rate reached there.
+    #[test]
+    fn collapsed_steps_name_the_time_and_the_spin_rate_reached() {
+        let sat = crate::bundled::satellite("SCD1").unwrap();
+        let model = SatelliteModel::from_satellite(&sat, IgrfModel::bundled().unwrap(), 4).unwrap();
+        let start = NaiveDate::from_ymd_opt(1993, 8, 1).unwrap();
+        let t0 = epoch_of_date(start);
+        let propagator = model.propagator(&TorqueParameters::NONE, t0).unwrap();
+        let ode = VariationalOde::new(&model, &propagator, t0, [0.0; 6], [f64::INFINITY; 3]);
+        let w_rad_s = crate::units::rad_s_from_rpm(89.9);
+        let x0 = initial_variational_state(&SpinState {
+            alpha_rad: 238.7_f64.to_radians(),
+            delta_rad: 81.0_f64.to_radians(),
+            spin_rate_rad_s: w_rad_s,
+        });
+        let settings = Dop853 {
+            max_steps: 3,
+            ..dop853_settings(&model.settings, 86_400.0, false)
+        };
+        match integrate(&ode, &settings, 86_400.0, x0) {
+            Err(SpinAveragedError::StepsCollapsed {
+                t_s,
+                spin_rate_rad_s,
+            }) => {
+                assert!(t_s > 0.0 && t_s < 86_400.0, "{t_s} s");
+                // without torques W does not change
+                assert_eq!(spin_rate_rad_s, w_rad_s);
+            }
+            other => panic!("expected collapsed steps, got {other:?}"),
+        }
     }
 }
 
