@@ -82,6 +82,28 @@ fn other_host(lease_s: i64) -> Lease {
     }
 }
 
+/// `date`'s nightly job row claimed by the process of `lease` as `trigger` (`force`:
+/// over a succeeded row; `taking_over`: the owner it takes the row from), as an
+/// interrupted attempt leaves it; the claim must be granted.
+async fn claimed(
+    e: &Env,
+    date: &str,
+    trigger: &str,
+    force: bool,
+    lease: &Lease,
+    taking_over: Option<&str>,
+) -> spinaxis::store::jobs::Job {
+    match e
+        .store
+        .claim_job("nightly", d(date), trigger, force, lease, taking_over)
+        .await
+        .unwrap()
+    {
+        Claim::Claimed(job) => job,
+        other => panic!("expected the claim of {date} to be granted, got {other:?}"),
+    }
+}
+
 /// The nightly job of `date` with the model chosen by track record: `satellite`'s part
 /// of its summary.
 async fn night_by_track_record(e: &Env, date: &str, satellite: &str) -> serde_json::Value {
@@ -194,21 +216,7 @@ async fn a_job_left_running_by_a_crash_is_recovered_at_start_up() {
     let e = env().await;
     // a process on another host claims the job: within its lease it may still be alive,
     // and a process starting now leaves it alone
-    let Claim::Claimed(live) = e
-        .store
-        .claim_job(
-            "nightly",
-            d("1993-09-02"),
-            "schedule",
-            false,
-            &other_host(120),
-            None,
-        )
-        .await
-        .unwrap()
-    else {
-        panic!("claim")
-    };
+    let live = claimed(&e, "1993-09-02", "schedule", false, &other_host(120), None).await;
     assert_eq!(live.status, JobStatus::Running);
     assert!(
         e.runner()
@@ -224,21 +232,15 @@ async fn a_job_left_running_by_a_crash_is_recovered_at_start_up() {
         owner: gone.clone(),
         lease_s: 3600,
     };
-    let Claim::Claimed(crashed) = e
-        .store
-        .claim_job(
-            "nightly",
-            d("1993-09-02"),
-            "schedule",
-            false,
-            &lease,
-            Some("another-host:1234:5678:0"),
-        )
-        .await
-        .unwrap()
-    else {
-        panic!("claim")
-    };
+    let crashed = claimed(
+        &e,
+        "1993-09-02",
+        "schedule",
+        false,
+        &lease,
+        Some("another-host:1234:5678:0"),
+    )
+    .await;
     assert_eq!(crashed.owner.as_deref(), Some(gone.as_str()));
     let recovered = e
         .runner()
@@ -270,18 +272,7 @@ async fn a_job_interrupted_too_often_is_marked_failed_with_a_reason() {
     let e = env().await;
     for _ in 0..3 {
         // three attempts that never finished
-        let _ = e
-            .store
-            .claim_job(
-                "nightly",
-                d("1993-09-02"),
-                "schedule",
-                true,
-                &other_host(-1),
-                None,
-            )
-            .await
-            .unwrap();
+        claimed(&e, "1993-09-02", "schedule", true, &other_host(-1), None).await;
     }
     let recovered = e
         .runner()
@@ -842,21 +833,18 @@ async fn an_earlier_night_run_after_a_later_one_leaves_its_alerts_and_latest_pro
 async fn the_scheduler_started_by_serve_recovers_then_runs_the_job_at_its_time() {
     let e = env().await;
     // an interrupted job from before the (simulated) restart
-    let _ = e
-        .store
-        .claim_job(
-            "nightly",
-            d("2002-03-13"),
-            "schedule",
-            false,
-            &Lease {
-                owner: gone_owner(),
-                lease_s: 3600,
-            },
-            None,
-        )
-        .await
-        .unwrap();
+    claimed(
+        &e,
+        "2002-03-13",
+        "schedule",
+        false,
+        &Lease {
+            owner: gone_owner(),
+            lease_s: 3600,
+        },
+        None,
+    )
+    .await;
     let mut settings = JobSettings::default();
     settings.config.products_dir = Some(e.products.clone());
     // a clock under the test's control: 01:00 UTC on 14 Mar 2002
@@ -913,18 +901,15 @@ async fn the_scheduler_started_by_serve_recovers_then_runs_the_job_at_its_time()
 async fn a_lease_that_passes_after_start_up_is_recovered_by_the_running_server() {
     let e = env().await;
     let lease_s = 2;
-    let _ = e
-        .store
-        .claim_job(
-            "nightly",
-            d("2002-03-13"),
-            "schedule",
-            false,
-            &other_host(lease_s),
-            None,
-        )
-        .await
-        .unwrap();
+    claimed(
+        &e,
+        "2002-03-13",
+        "schedule",
+        false,
+        &other_host(lease_s),
+        None,
+    )
+    .await;
     let mut settings = JobSettings {
         scheduler_enabled: false,
         ..JobSettings::default()
@@ -1706,18 +1691,7 @@ async fn force_takes_over_a_running_job_only_once_its_lease_expired() {
     let e = env().await;
     let work = spinaxis::work::Work::new();
     // held by a live process of another host: busy, with or without force
-    let _ = e
-        .store
-        .claim_job(
-            "nightly",
-            d("1993-09-02"),
-            "schedule",
-            false,
-            &other_host(3600),
-            None,
-        )
-        .await
-        .unwrap();
+    claimed(&e, "1993-09-02", "schedule", false, &other_host(3600), None).await;
     for force in [false, true] {
         let r = e
             .runner()
@@ -1727,18 +1701,7 @@ async fn force_takes_over_a_running_job_only_once_its_lease_expired() {
         assert!(matches!(r, RunOutcome::Busy(_)), "force {force}: {r:?}");
     }
     // its lease expired: busy without force, taken over with it
-    let _ = e
-        .store
-        .claim_job(
-            "nightly",
-            d("1993-09-03"),
-            "schedule",
-            false,
-            &other_host(-1),
-            None,
-        )
-        .await
-        .unwrap();
+    claimed(&e, "1993-09-03", "schedule", false, &other_host(-1), None).await;
     let r = e
         .runner()
         .run(d("1993-09-03"), Trigger::Api, false, &work)
@@ -1891,22 +1854,9 @@ async fn a_runs_refusal_is_what_its_claim_would_answer() {
         kind(runner.refusal(d("1993-09-01"), false).await.unwrap()),
         "runs"
     );
-    let claim = |day: &'static str, lease: Lease| {
-        let store = e.store.clone();
-        async move {
-            match store
-                .claim_job("nightly", d(day), "cli", false, &lease, None)
-                .await
-                .unwrap()
-            {
-                Claim::Claimed(job) => job,
-                other => panic!("{other:?}"),
-            }
-        }
-    };
-    claim("1993-09-02", other_host(3600)).await;
-    claim("1993-09-03", other_host(-1)).await;
-    let succeeded = claim("1993-09-04", other_host(3600)).await;
+    claimed(&e, "1993-09-02", "cli", false, &other_host(3600), None).await;
+    claimed(&e, "1993-09-03", "cli", false, &other_host(-1), None).await;
+    let succeeded = claimed(&e, "1993-09-04", "cli", false, &other_host(3600), None).await;
     e.store
         .finish_job(
             succeeded.id,
@@ -1916,7 +1866,7 @@ async fn a_runs_refusal_is_what_its_claim_would_answer() {
         )
         .await
         .unwrap();
-    let cancelled = claim("1993-09-05", other_host(3600)).await;
+    let cancelled = claimed(&e, "1993-09-05", "cli", false, &other_host(3600), None).await;
     e.store
         .finish_job(
             cancelled.id,
