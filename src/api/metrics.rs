@@ -167,6 +167,18 @@ pub async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError
             failed,
         );
     }
+    let record_ages: Family<Labels, Gauge<f64, std::sync::atomic::AtomicU64>> = Family::default();
+    for (satellite, age_s) in &from_store.latest_record_ages {
+        record_ages
+            .get_or_create(&vec![("satellite".into(), satellite.clone())])
+            .set(*age_s);
+    }
+    registry.register_with_unit(
+        "satellite_latest_record_age",
+        "Time from 00:00 UTC of each active satellite's latest record date to now (a daily determination is about a day old when the next is due); absent for a satellite without records",
+        Unit::Seconds,
+        record_ages,
+    );
     let size: Gauge = Gauge::default();
     size.set(from_store.size_bytes);
     registry.register_with_unit(

@@ -1,5 +1,6 @@
 //! What `/metrics` reads from the database at each scrape: the jobs by kind and outcome
-//! with their summed durations, the latest nightly job, and the store's size. Read from
+//! with their summed durations, the latest nightly job, each active satellite's latest
+//! record, and the store's size. Read from
 //! the tables rather than counted in memory, so jobs run by `spinaxis nightly` in another
 //! process count too.
 
@@ -71,6 +72,10 @@ pub struct StoreMetrics {
     /// The most recent nightly job; `None` when no nightly job is stored (its age is then
     /// left out of `/metrics`, not 0: a rule must alert on its absence).
     pub latest_nightly: Option<LatestJob>,
+    /// Each active satellite with records: its name and the time from 00:00 UTC of its
+    /// latest record's date to now (s). A satellite without records has none (a rule
+    /// alerts on the absence as on a large age).
+    pub latest_record_ages: Vec<(String, f64)>,
     /// Size of the database (page count × page size, bytes; the `-wal` not included).
     pub size_bytes: i64,
 }
@@ -100,6 +105,14 @@ impl Store {
         )
         .fetch_optional(&self.pool)
         .await?;
+        // MAX(date) per satellite from the (satellite_id, date) unique index
+        let latest_record_ages: Vec<(String, f64)> = sqlx::query_as(
+            "SELECT s.name, (julianday('now') - julianday(MAX(r.date))) * 86400.0 \
+             FROM satellites s JOIN records r ON r.satellite_id = s.id \
+             WHERE s.active = 1 GROUP BY s.id ORDER BY s.name",
+        )
+        .fetch_all(&self.pool)
+        .await?;
         let page_count: i64 = sqlx::query_scalar("PRAGMA page_count")
             .fetch_one(&self.pool)
             .await?;
@@ -113,6 +126,7 @@ impl Store {
                 age_s: age.unwrap_or(0.0).max(0.0),
                 satellites: satellite_outcomes(summary.as_deref()),
             }),
+            latest_record_ages,
             size_bytes: page_count * page_size,
         })
     }

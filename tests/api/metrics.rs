@@ -164,8 +164,31 @@ async fn metrics_parse_and_count_routes_jobs_and_the_store() {
     assert!((0.0..600.0).contains(&age), "{body}");
     let size = number(sample(&scrape, "spinaxis_store_size_bytes", &[]));
     assert!(size > 4096.0, "{body}");
+    // each active satellite's latest record: SCD1's bundled records end on 1 Sep 1993,
+    // SCD2's on 12 Mar 2002 — their ages are the time since 00:00 UTC of those dates
+    let now = chrono::Utc::now().naive_utc();
+    for (sat, last) in [("SCD1", "1993-09-01"), ("SCD2", "2002-03-12")] {
+        let age = number(sample(
+            &scrape,
+            "spinaxis_satellite_latest_record_age_seconds",
+            &[("satellite", sat)],
+        ));
+        let since = now
+            - chrono::NaiveDate::parse_from_str(last, "%Y-%m-%d")
+                .unwrap()
+                .and_hms_opt(0, 0, 0)
+                .unwrap();
+        assert!(
+            (age - since.as_seconds_f64()).abs() < RECORD_AGE_TOL_S,
+            "{sat}: {age} s against {since}"
+        );
+    }
     srv.stop().await;
 }
+
+/// The latest-record age against the test's own clock: the scrape and the test's `now`
+/// are within this of each other (s).
+const RECORD_AGE_TOL_S: f64 = 120.0;
 
 /// With no nightly job stored there is no age of the last one (not 0, which reads as "just
 /// ran"): a monitoring rule alerts on the sample's absence. The exposition stays valid
