@@ -7,7 +7,9 @@ use serde::Serialize;
 use sha2::{Digest, Sha256};
 
 use super::runs::{NewRun, insert_run_rows, satellite_row_as_read};
-use super::{DATE_FMT, Store, StoreError, StoreResult, parse_date, satellite_id};
+use super::{
+    DATE_FMT, NO_LIMIT, Page, PageRequest, Store, StoreError, StoreResult, parse_date, satellite_id,
+};
 use crate::rules::alerts::{AlertCandidate, AlertKind, AlertStanding, alert_measure};
 use crate::rules::scoring::{ForecastPoint, ForecastScore};
 
@@ -34,6 +36,44 @@ macro_rules! alert_select {
          a.acknowledged_measure, a.reopened_at, a.reopened_by_job_id, a.reopened_acknowledged_at, \
          a.reopened_acknowledged_by FROM alerts a JOIN satellites s ON s.id = a.satellite_id"
     };
+}
+
+/// The first jobs, newest first (by date, then id).
+pub(super) const JOBS_FIRST_PAGE_SQL: &str = concat!(
+    "SELECT ",
+    job_columns!(),
+    " FROM jobs ORDER BY for_date DESC, id DESC LIMIT ?"
+);
+
+/// The jobs listed after the job of (date, id), newest first.
+pub(super) const JOBS_AFTER_SQL: &str = concat!(
+    "SELECT ",
+    job_columns!(),
+    " FROM jobs WHERE (for_date, id) < (?, ?) ORDER BY for_date DESC, id DESC LIMIT ?"
+);
+
+/// The alerts of a filter (active only: open and not acknowledged; of one satellite: its
+/// name bound first) with an id below the cursor, newest first, at most the limit.
+pub(super) fn alerts_page_sql(active_only: bool, one_satellite: bool) -> &'static str {
+    macro_rules! alerts_where {
+        ($filter:literal) => {
+            concat!(
+                "",
+                alert_select!(),
+                " WHERE ",
+                $filter,
+                "a.id < ? ORDER BY a.id DESC LIMIT ?"
+            )
+        };
+    }
+    match (active_only, one_satellite) {
+        (false, false) => alerts_where!(""),
+        (true, false) => alerts_where!("a.resolved_at IS NULL AND a.acknowledged_at IS NULL AND "),
+        (false, true) => alerts_where!("s.name = ? AND "),
+        (true, true) => {
+            alerts_where!("s.name = ? AND a.resolved_at IS NULL AND a.acknowledged_at IS NULL AND ")
+        }
+    }
 }
 
 /// Status of a job.
@@ -771,15 +811,46 @@ impl Store {
 
     /// The newest jobs first (by date, then id), at most `limit`.
     pub async fn list_jobs(&self, limit: i64) -> StoreResult<Vec<Job>> {
-        let rows: Vec<JobRow> = sqlx::query_as(concat!(
-            "SELECT ",
-            job_columns!(),
-            " FROM jobs ORDER BY for_date DESC, id DESC LIMIT ?"
-        ))
-        .bind(limit)
-        .fetch_all(&self.pool)
-        .await?;
+        let rows: Vec<JobRow> = sqlx::query_as(JOBS_FIRST_PAGE_SQL)
+            .bind(limit)
+            .fetch_all(&self.pool)
+            .await?;
         rows.into_iter().map(JobRow::into_job).collect()
+    }
+
+    /// A page of the jobs, newest first (by date, then id): with `before`, the jobs listed
+    /// after that job ([`StoreError::NotFound`] when it names no job). One range search
+    /// of `jobs_by_date` (migration 0010).
+    pub async fn jobs_page(&self, page: PageRequest) -> StoreResult<Page<Job>> {
+        let rows: Vec<JobRow> = match page.before {
+            None => {
+                sqlx::query_as(JOBS_FIRST_PAGE_SQL)
+                    .bind(page.fetch())
+                    .fetch_all(&self.pool)
+                    .await?
+            }
+            Some(before) => {
+                let for_date: String = sqlx::query_scalar("SELECT for_date FROM jobs WHERE id = ?")
+                    .bind(before)
+                    .fetch_optional(&self.pool)
+                    .await?
+                    .ok_or_else(|| StoreError::NotFound {
+                        entity: "job",
+                        key: before.to_string(),
+                    })?;
+                sqlx::query_as(JOBS_AFTER_SQL)
+                    .bind(for_date)
+                    .bind(before)
+                    .bind(page.fetch())
+                    .fetch_all(&self.pool)
+                    .await?
+            }
+        };
+        let jobs = rows
+            .into_iter()
+            .map(JobRow::into_job)
+            .collect::<StoreResult<Vec<Job>>>()?;
+        Ok(page.page(jobs, |j| j.id))
     }
 
     // ---------------------------------------------------------------- forecasts, scores
@@ -892,18 +963,39 @@ impl Store {
         active_only: bool,
         satellite: Option<&str>,
     ) -> StoreResult<Vec<Alert>> {
-        let sql: &'static str = concat!(
-            "",
-            alert_select!(),
-            " WHERE (? = 0 OR (a.resolved_at IS NULL AND a.acknowledged_at IS NULL)) \
-             AND (? IS NULL OR s.name = ?) ORDER BY a.id DESC"
-        );
-        let rows: Vec<AlertRow> = sqlx::query_as(sql)
-            .bind(active_only)
-            .bind(satellite.map(str::to_owned))
-            .bind(satellite.map(str::to_owned))
-            .fetch_all(&self.pool)
+        self.alerts_before(active_only, satellite, i64::MAX, NO_LIMIT)
+            .await
+    }
+
+    /// A page of the alerts of [`Store::list_alerts`], newest first: one range search of
+    /// the primary key, of `alerts_active` (active only) or of `alerts_by_satellite` (one
+    /// satellite's, migration 0010).
+    pub async fn alerts_page(
+        &self,
+        active_only: bool,
+        satellite: Option<&str>,
+        page: PageRequest,
+    ) -> StoreResult<Page<Alert>> {
+        let rows = self
+            .alerts_before(active_only, satellite, page.before_id(), page.fetch())
             .await?;
+        Ok(page.page(rows, |a| a.id))
+    }
+
+    /// At most `limit` alerts of the filter with an id below `before`, newest first.
+    async fn alerts_before(
+        &self,
+        active_only: bool,
+        satellite: Option<&str>,
+        before: i64,
+        limit: i64,
+    ) -> StoreResult<Vec<Alert>> {
+        let sql = alerts_page_sql(active_only, satellite.is_some());
+        let mut query = sqlx::query_as::<_, AlertRow>(sql);
+        if let Some(name) = satellite {
+            query = query.bind(name.to_owned());
+        }
+        let rows = query.bind(before).bind(limit).fetch_all(&self.pool).await?;
         rows.into_iter().map(AlertRow::into_alert).collect()
     }
 

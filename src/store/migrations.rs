@@ -52,6 +52,11 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[
         "alert_acknowledgement",
         include_str!("../../migrations/0009_alert_acknowledgement.sql"),
     ),
+    (
+        10,
+        "list_paging",
+        include_str!("../../migrations/0010_list_paging.sql"),
+    ),
 ];
 
 /// First line of a migration that sqlx must not wrap in a transaction (one that changes

@@ -10,9 +10,10 @@
 //! `YYYY-MM-DDTHH:MM:SSZ` (UTC); booleans are 0/1; JSON documents are TEXT.
 //!
 //! Files by concern: [`satellites`], [`records`], [`element_sets`], [`space_weather`],
-//! [`runs`], [`tokens`], [`bundled_load`] (the one-time load of the bundled data), [`jobs`]
-//! (the nightly jobs' tables), [`work_jobs`] (the jobs of the runner of long computations)
-//! and [`track_record`] (the models' scored forecasts); this
+//! [`runs`], [`tokens`], [`paging`] (the pages of the lists read newest first),
+//! [`bundled_load`] (the one-time load of the bundled data), [`jobs`] (the nightly jobs'
+//! tables), [`work_jobs`] (the jobs of the runner of long computations) and
+//! [`track_record`] (the models' scored forecasts); this
 //! file holds the handle, the errors and the shared helpers.
 
 pub mod backup;
@@ -24,6 +25,7 @@ pub mod filter_passes;
 pub mod jobs;
 pub mod metrics;
 mod migrations;
+pub mod paging;
 pub mod records;
 pub mod runs;
 pub mod satellites;
@@ -35,6 +37,7 @@ pub mod work_jobs;
 
 pub use bundled_load::{BundledLoad, OpenError};
 pub use element_sets::{ElementSetsWritten, RunRecords};
+pub use paging::{Page, PageRequest};
 pub use records::{ImportOutcome, OnConflict};
 pub use runs::{NewRun, RunHeader, StoredRun};
 pub use space_weather::SpaceWeatherDay;
@@ -50,6 +53,8 @@ use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, S
 const DATE_FMT: &str = "%Y-%m-%d";
 /// Date-time format of `satellites.reference_epoch_utc`.
 const EPOCH_FMT: &str = "%Y-%m-%dT%H:%M:%S";
+/// A `LIMIT` that limits nothing (SQLite reads a negative limit so).
+const NO_LIMIT: i64 = -1;
 
 /// Errors of the store. The HTTP layer maps them to status codes; the `Database`
 /// variant's text is logged, never sent to a client.

@@ -6,7 +6,8 @@ use serde::Serialize;
 use crate::predict::{Mode, PredictionRow};
 
 use super::{
-    DATE_FMT, Store, StoreError, StoreResult, parse_date, parse_json, parse_opt_date, satellite_id,
+    DATE_FMT, NO_LIMIT, Page, PageRequest, Store, StoreError, StoreResult, parse_date, parse_json,
+    parse_opt_date, satellite_id,
 };
 
 /// A run to be stored.
@@ -133,6 +134,10 @@ macro_rules! run_select {
     };
 }
 
+/// A satellite's runs with an id below the cursor, newest first, at most the limit.
+pub(super) const RUNS_PAGE_SQL: &str =
+    run_select!("WHERE r.satellite_id = ? AND r.id < ? ORDER BY r.id DESC LIMIT ?");
+
 /// A `prediction_rows` row: the engine's [`PredictionRow`] as stored, its date as text.
 #[derive(sqlx::FromRow)]
 struct PredictionRowRow {
@@ -245,9 +250,36 @@ impl Store {
 
     /// A satellite's runs, newest first, without rows.
     pub async fn list_runs(&self, satellite: &str) -> StoreResult<Vec<RunHeader>> {
+        self.run_headers(satellite, i64::MAX, NO_LIMIT).await
+    }
+
+    /// A page of a satellite's runs, newest first, without rows: one range search of
+    /// `prediction_runs_by_satellite` (migration 0010).
+    pub async fn runs_page(
+        &self,
+        satellite: &str,
+        page: PageRequest,
+    ) -> StoreResult<Page<RunHeader>> {
+        let rows = self
+            .run_headers(satellite, page.before_id(), page.fetch())
+            .await?;
+        Ok(page.page(rows, |r| r.id))
+    }
+
+    /// At most `limit` runs of `satellite` with an id below `before`, newest first.
+    async fn run_headers(
+        &self,
+        satellite: &str,
+        before: i64,
+        limit: i64,
+    ) -> StoreResult<Vec<RunHeader>> {
         let id = satellite_id(&self.pool, satellite).await?;
-        let sql: &'static str = run_select!("WHERE r.satellite_id = ? ORDER BY r.id DESC");
-        let rows: Vec<RunRow> = sqlx::query_as(sql).bind(id).fetch_all(&self.pool).await?;
+        let rows: Vec<RunRow> = sqlx::query_as(RUNS_PAGE_SQL)
+            .bind(id)
+            .bind(before)
+            .bind(limit)
+            .fetch_all(&self.pool)
+            .await?;
         rows.into_iter().map(RunRow::into_header).collect()
     }
 

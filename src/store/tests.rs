@@ -1,6 +1,6 @@
 use super::*;
 use crate::domain::DailyRecord;
-use chrono::NaiveDate;
+use chrono::{Datelike, NaiveDate};
 
 fn record(day: u32, alpha_deg: f64) -> DailyRecord {
     DailyRecord {
@@ -502,4 +502,211 @@ async fn a_satellites_nightly_outputs_are_stored_all_or_nothing() {
     assert_ne!(again.run_ids, stored.run_ids);
     assert_eq!(again.alerts.updated, 1);
     assert_eq!(nightly_rows(&store).await, [1; 4]);
+}
+
+/// Reads every page of a list, `page_of(before)` giving one: the items in the order read,
+/// and how many pages.
+async fn every_page<T, F, Fut>(mut page_of: F) -> (Vec<T>, usize)
+where
+    F: FnMut(Option<i64>) -> Fut,
+    Fut: std::future::Future<Output = Page<T>>,
+{
+    let (mut items, mut pages, mut before) = (Vec::new(), 0, None);
+    loop {
+        let page = page_of(before).await;
+        pages += 1;
+        items.extend(page.items);
+        match page.next_before {
+            Some(next) => before = Some(next),
+            None => return (items, pages),
+        }
+    }
+}
+
+/// A satellite's runs read page by page are every run once, newest first, each page full
+/// but the last, and only a page with runs after it names the next one.
+#[tokio::test]
+async fn a_satellites_runs_read_page_by_page_are_each_run_once_newest_first() {
+    const RUNS: usize = 7;
+    const PER_PAGE: u32 = 3;
+    let (_dir, store) = store_with_scd1().await;
+    let mut stored = Vec::new();
+    for _ in 0..RUNS {
+        stored.push(store.insert_run(&empty_run(None)).await.unwrap());
+    }
+    stored.reverse();
+    let (read, pages) = every_page(|before| {
+        let store = &store;
+        async move {
+            let page = store
+                .runs_page(
+                    "SCD1",
+                    PageRequest {
+                        limit: PER_PAGE,
+                        before,
+                    },
+                )
+                .await
+                .unwrap();
+            assert!(page.items.len() <= PER_PAGE as usize);
+            page
+        }
+    })
+    .await;
+    let read: Vec<i64> = read.iter().map(|r| r.id).collect();
+    assert_eq!(read, stored);
+    assert_eq!(pages, RUNS.div_ceil(PER_PAGE as usize));
+    // A page that holds the last run exactly names no next page.
+    let exact = store
+        .runs_page("SCD1", PageRequest::first(RUNS as u32))
+        .await
+        .unwrap();
+    assert_eq!((exact.items.len(), exact.next_before), (RUNS, None));
+    assert_eq!(store.list_runs("SCD1").await.unwrap().len(), RUNS);
+}
+
+/// The jobs read page by page are every job once, by date newest first, also when a
+/// night was run after later nights (its id is then larger than theirs); a `before` that
+/// names no job is not found.
+#[tokio::test]
+async fn the_jobs_read_page_by_page_follow_their_dates() {
+    let (_dir, store) = store_with_scd1().await;
+    for night in [3, 5, 4, 1, 2] {
+        claimed_night(&store, night).await;
+    }
+    let (read, _) = every_page(|before| {
+        let store = &store;
+        async move {
+            store
+                .jobs_page(PageRequest { limit: 2, before })
+                .await
+                .unwrap()
+        }
+    })
+    .await;
+    let dates: Vec<u32> = read.iter().map(|j| j.for_date.day()).collect();
+    assert_eq!(dates, [5, 4, 3, 2, 1]);
+    let unknown = store
+        .jobs_page(PageRequest {
+            limit: 2,
+            before: Some(999),
+        })
+        .await;
+    assert!(
+        matches!(unknown, Err(StoreError::NotFound { entity: "job", .. })),
+        "{unknown:?}"
+    );
+}
+
+/// A page of the active alerts of one satellite holds only those, newest first.
+#[tokio::test]
+async fn a_page_of_alerts_keeps_its_filter() {
+    let (_dir, store) = store_with_scd1().await;
+    let f = nightly_fixture();
+    let row = store.satellite_row_id("SCD1").await.unwrap();
+    let night = claimed_night(&store, 1).await;
+    let alerts: Vec<_> = (2..6)
+        .map(|d| crate::rules::alerts::AlertCandidate {
+            key: format!("1993-08-0{d}"),
+            ..f.alert.clone()
+        })
+        .collect();
+    store
+        .store_nightly_outputs(&jobs::NightlyOutputs {
+            job_id: night.id,
+            for_date: NaiveDate::from_ymd_opt(1993, 8, 1).unwrap(),
+            satellite: "SCD1",
+            satellite_row: row,
+            runs: &[],
+            forecast_points: &[],
+            scores: &[],
+            alerts: &alerts,
+            evaluated_alerts: &crate::rules::alerts::AlertKind::ALL,
+            data_window_start: NaiveDate::from_ymd_opt(1993, 7, 1).unwrap(),
+            products: &[],
+        })
+        .await
+        .unwrap();
+    let all = store.list_alerts(true, Some("SCD1")).await.unwrap();
+    assert_eq!(all.len(), alerts.len());
+    store
+        .acknowledge_alert(all[1].id, "night-operator")
+        .await
+        .unwrap();
+    let (read, pages) = every_page(|before| {
+        let store = &store;
+        async move {
+            store
+                .alerts_page(true, Some("SCD1"), PageRequest { limit: 2, before })
+                .await
+                .unwrap()
+        }
+    })
+    .await;
+    let ids: Vec<i64> = read.iter().map(|a| a.id).collect();
+    let active: Vec<i64> = all
+        .iter()
+        .map(|a| a.id)
+        .filter(|&id| id != all[1].id)
+        .collect();
+    assert_eq!((ids, pages), (active, 2));
+    let none = store
+        .alerts_page(false, Some("SCD2"), PageRequest::first(2))
+        .await
+        .unwrap();
+    assert_eq!(
+        none,
+        Page {
+            items: Vec::new(),
+            next_before: None
+        }
+    );
+}
+
+/// Every page query of a list is read in its index's order: no sort of the whole list
+/// (`USE TEMP B-TREE`), and the listed table is searched by an index.
+#[tokio::test]
+async fn every_page_of_a_list_is_read_in_an_indexs_order() {
+    let (_dir, store) = store_with_scd1().await;
+    // (list, the listed table's name in the plan, query, bound values)
+    let mut queries: Vec<(&str, &str, &str, usize)> = vec![
+        ("runs", "r", runs::RUNS_PAGE_SQL, 3),
+        ("jobs", "jobs", jobs::JOBS_FIRST_PAGE_SQL, 1),
+        ("jobs after one", "jobs", jobs::JOBS_AFTER_SQL, 3),
+    ];
+    for (active, one_satellite) in [(false, false), (true, false), (false, true), (true, true)] {
+        let binds = 2 + usize::from(one_satellite);
+        let sql = jobs::alerts_page_sql(active, one_satellite);
+        queries.push(("alerts", "a", sql, binds));
+    }
+    for (list, table, sql, binds) in queries {
+        let mut query = sqlx::query_as::<_, (i64, i64, i64, String)>(sqlx::AssertSqlSafe(format!(
+            "EXPLAIN QUERY PLAN {sql}"
+        )));
+        for _ in 0..binds {
+            query = query.bind(1_i64);
+        }
+        let plan: Vec<String> = query
+            .fetch_all(&store.pool)
+            .await
+            .unwrap()
+            .into_iter()
+            .map(|(_, _, _, detail)| detail)
+            .collect();
+        assert!(
+            plan.iter().all(|d| !d.contains("TEMP B-TREE")),
+            "{list}: {plan:?}"
+        );
+        let read = plan
+            .iter()
+            .find(|d| {
+                d.starts_with(&format!("SEARCH {table} "))
+                    || d.starts_with(&format!("SCAN {table} "))
+            })
+            .unwrap_or_else(|| panic!("{list}: {plan:?}"));
+        assert!(
+            read.contains("INDEX") || read.contains("PRIMARY KEY"),
+            "{list}: {plan:?}"
+        );
+    }
 }
