@@ -8,8 +8,10 @@
 //!   the date, or when the date's job was cancelled (`job_cancelled`; `force` runs it
 //!   again). Those answers come at once, before a job waits for a slot of long
 //!   computations (the claim's own rule, [`NightlyRunner::refusal`]);
-//! - `GET /api/v1/jobs?limit=` (newest first), `GET /api/v1/jobs/{id}`;
-//! - `GET /api/v1/alerts?active=true&satellite=` — active = open and not acknowledged;
+//! - `GET /api/v1/jobs?limit=&before=` (newest first, a page at a time: [`paging`]),
+//!   `GET /api/v1/jobs/{id}`;
+//! - `GET /api/v1/alerts?active=true&satellite=&limit=&before=` — active = open and not
+//!   acknowledged, a page at a time;
 //!   `POST /api/v1/alerts/{id}/ack` (operator; it covers the alert's first date and
 //!   measure as acknowledged: a job finding it worse makes it active again);
 //! - `GET /api/v1/satellites/{name}/accuracy` — scores of earlier forecasts by mode and
@@ -18,7 +20,7 @@
 
 use axum::Json;
 use axum::body::Bytes;
-use axum::extract::State;
+use axum::extract::{OriginalUri, State};
 use axum::http::{HeaderValue, StatusCode, header};
 use axum::response::{IntoResponse, Response};
 use chrono::{NaiveDate, Utc};
@@ -31,9 +33,11 @@ use super::AppState;
 use super::auth::OperatorAuth;
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiPath, ApiQuery, parse_json};
+use super::paging;
 use super::work_jobs::{ClientGone, JobOutput, WorkJob, cancelled_error};
 use crate::jobs::runner::{JobError, NightlyRunner, RunOutcome, Trigger};
 use crate::rules::scoring::{LeadAccuracy, accuracy_by_lead};
+use crate::store::StoreError;
 use crate::store::jobs::{Alert, Job};
 
 /// The routes of this module, merged into the service's router.
@@ -189,26 +193,41 @@ fn running_where(owner: Option<&str>) -> String {
 #[derive(Debug, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct JobsQuery {
-    /// At most this many jobs (default 50, at most 1000).
+    /// At most this many jobs ([`paging::JOBS_DEFAULT_LIMIT`] when not given).
     pub limit: Option<i64>,
+    /// Only the jobs listed after the job of this id (the last id of the page before).
+    pub before: Option<i64>,
 }
 
-/// Jobs, newest first.
+/// Jobs, newest first (by date, then id), a page at a time: a `Link` header names the
+/// next page when more jobs follow.
+// The bounds and descriptions of `limit` and `before`: `openapi_truth::document_paging`.
 #[utoipa::path(get, path = "/api/v1/jobs", tag = "jobs",
-    params(("limit" = Option<i64>, Query, minimum = 1, maximum = 1000, description = "At most this many (default 50, max 1000)")),
-    responses((status = 200, body = Vec<Job>), (status = 400, body = ErrorBody)))]
+    params(("limit" = Option<i64>, Query, minimum = 1),
+        ("before" = Option<i64>, Query, minimum = 1)),
+    responses((status = 200, body = Vec<Job>,
+            headers(("Link" = String, description = "The next page (`rel=\"next\"`, RFC 8288), when more jobs follow"))),
+        (status = 400, body = ErrorBody),
+        (status = 404, description = "`before` names no job", body = ErrorBody),
+        (status = 422, body = ErrorBody)))]
 pub async fn list_jobs(
     State(state): State<AppState>,
     ApiQuery(q): ApiQuery<JobsQuery>,
-) -> ApiResult<Json<Vec<Job>>> {
-    let limit = q.limit.unwrap_or(50);
-    if !(1..=1000).contains(&limit) {
-        return Err(ApiError::invalid_field(
-            "limit",
-            format!("limit {limit} is outside [1, 1000]"),
-        ));
-    }
-    Ok(Json(state.store.list_jobs(limit).await?))
+    OriginalUri(uri): OriginalUri,
+) -> ApiResult<Response> {
+    let request = paging::page_request(q.limit, q.before, paging::JOBS_DEFAULT_LIMIT)?;
+    let page = state
+        .store
+        .jobs_page(request)
+        .await
+        .map_err(|e| match (e, request.before) {
+            (StoreError::NotFound { .. }, Some(before)) => ApiError::not_found(format!(
+                "before: no job {before} (a page's `before` is the id of the last job of the page before)"
+            ))
+            .with_field("before"),
+            (e, _) => e.into(),
+        })?;
+    Ok(paging::page_response(&uri, request, page))
 }
 
 /// A job: a stored nightly job (integer id, with its per-satellite summary) or a job of
@@ -308,26 +327,37 @@ pub struct AlertsQuery {
     pub active: Option<bool>,
     /// Only this satellite's.
     pub satellite: Option<String>,
+    /// At most this many alerts ([`paging::ALERTS_DEFAULT_LIMIT`] when not given).
+    pub limit: Option<i64>,
+    /// Only the alerts older than the alert of this id (the last id of the page before).
+    pub before: Option<i64>,
 }
 
-/// Alerts, newest first.
+/// Alerts, newest first, a page at a time: a `Link` header names the next page (with the
+/// same filters) when more alerts follow.
+// The bounds and descriptions of `limit` and `before`: `openapi_truth::document_paging`.
 #[utoipa::path(get, path = "/api/v1/alerts", tag = "jobs",
     params(("active" = Option<bool>, Query, description = "Only open, unacknowledged alerts"),
-        ("satellite" = Option<String>, Query, description = "Only this satellite's")),
-    responses((status = 200, body = Vec<Alert>), (status = 400, body = ErrorBody), (status = 404, body = ErrorBody)))]
+        ("satellite" = Option<String>, Query, description = "Only this satellite's"),
+        ("limit" = Option<i64>, Query, minimum = 1),
+        ("before" = Option<i64>, Query, minimum = 1)),
+    responses((status = 200, body = Vec<Alert>,
+            headers(("Link" = String, description = "The next page (`rel=\"next\"`, RFC 8288, with the same filters), when more alerts follow"))),
+        (status = 400, body = ErrorBody), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
 pub async fn list_alerts(
     State(state): State<AppState>,
     ApiQuery(q): ApiQuery<AlertsQuery>,
-) -> ApiResult<Json<Vec<Alert>>> {
+    OriginalUri(uri): OriginalUri,
+) -> ApiResult<Response> {
+    let request = paging::page_request(q.limit, q.before, paging::ALERTS_DEFAULT_LIMIT)?;
     if let Some(name) = &q.satellite {
         state.store.get_satellite(name).await?;
     }
-    Ok(Json(
-        state
-            .store
-            .list_alerts(q.active.unwrap_or(false), q.satellite.as_deref())
-            .await?,
-    ))
+    let page = state
+        .store
+        .alerts_page(q.active.unwrap_or(false), q.satellite.as_deref(), request)
+        .await?;
+    Ok(paging::page_response(&uri, request, page))
 }
 
 /// Acknowledges an alert (idempotent): the acknowledgement covers its first date and

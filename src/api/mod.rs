@@ -15,6 +15,7 @@ pub mod extract;
 pub mod jobs;
 pub mod metrics;
 pub mod openapi_truth;
+pub mod paging;
 pub mod records;
 pub mod runs;
 pub mod satellites;

@@ -11,6 +11,7 @@ use utoipa::openapi::schema::{ArrayItems, ObjectBuilder, Schema, Type};
 use utoipa::openapi::{ContentBuilder, HeaderBuilder, OpenApi, Ref, RefOr, ResponseBuilder};
 
 use super::extract::API_PREFIX;
+use super::paging;
 use super::validate::{MAX_F107_SFU, MAX_KP};
 use crate::model::ModelKind;
 use crate::simulation::{
@@ -24,6 +25,7 @@ pub fn complete(doc: &mut OpenApi, max_simulation_s: f64) {
     document_request_bounds(doc, max_simulation_s);
     document_job_links(doc);
     document_models(doc);
+    document_paging(doc);
 }
 
 /// The models as the document lists them: every [`ModelKind`], from its own list, so a
@@ -75,6 +77,66 @@ pub fn document_models(doc: &mut OpenApi) {
                 }
             }
         }
+    }
+}
+
+/// The largest `before` a paged list takes: an id is a 64-bit signed integer.
+fn largest_id() -> Number {
+    Number::Int(isize::try_from(i64::MAX).unwrap_or(isize::MAX))
+}
+
+/// States the paging parameters of every list of [`paging::PAGED_LISTS`] from the
+/// constants the handlers check: `limit` an integer in [1, [`paging::MAX_LIMIT`]] with its
+/// default, `before` a positive 64-bit id.
+pub fn document_paging(doc: &mut OpenApi) {
+    for (path, what, default) in paging::PAGED_LISTS {
+        let Some(op) = doc.paths.paths.get_mut(path).and_then(|i| i.get.as_mut()) else {
+            continue;
+        };
+        for p in op.parameters.iter_mut().flatten() {
+            let RefOr::T(p) = p else { continue };
+            let (description, maximum) = match p.name.as_str() {
+                "limit" => (
+                    format!(
+                        "At most this many {what} (default {default}, at most {})",
+                        paging::MAX_LIMIT
+                    ),
+                    Number::Int(isize::try_from(paging::MAX_LIMIT).unwrap_or(isize::MAX)),
+                ),
+                "before" => (
+                    format!(
+                        "Only the {what} listed after the one of this id: the last id of \
+                         the page before (a page's `Link: rel=\"next\"` names the next page)"
+                    ),
+                    largest_id(),
+                ),
+                _ => continue,
+            };
+            p.description = Some(description);
+            if let Some(RefOr::T(schema)) = p.schema.as_mut() {
+                set_integer_bounds(schema, Number::Int(1), maximum);
+            }
+        }
+    }
+}
+
+/// Sets an integer schema's inclusive bounds (every branch of a `oneOf` that is not null).
+fn set_integer_bounds(schema: &mut Schema, minimum: Number, maximum: Number) {
+    match schema {
+        Schema::Object(o) => {
+            o.minimum = Some(minimum);
+            o.maximum = Some(maximum);
+        }
+        Schema::OneOf(one) => {
+            for item in &mut one.items {
+                if let RefOr::T(s @ Schema::Object(_)) = item
+                    && !matches!(s, Schema::Object(o) if o.schema_type == Type::Null.into())
+                {
+                    set_integer_bounds(s, minimum.clone(), maximum.clone());
+                }
+            }
+        }
+        _ => {}
     }
 }
 
@@ -584,6 +646,56 @@ mod tests {
             for m in crate::model::ModelKind::ALL {
                 assert!(text.contains(&format!("`{}`", m.as_str())), "{m:?}: {text}");
             }
+        }
+    }
+
+    /// Every paged list states `limit` and `before` as integers with the bounds the
+    /// handlers check, and its 200 the `Link` header of the next page.
+    #[test]
+    fn every_paged_list_states_its_page_bounds_and_link() {
+        let doc = doc();
+        for (path, what, default) in super::paging::PAGED_LISTS {
+            let op = &doc["paths"][path]["get"];
+            let param = |name: &str| {
+                op["parameters"]
+                    .as_array()
+                    .and_then(|ps| ps.iter().find(|p| p["name"] == name))
+                    .unwrap_or_else(|| panic!("{path}: no {name}: {op}"))
+                    .clone()
+            };
+            let bounds = |p: &Value| {
+                let s = &p["schema"];
+                assert!(
+                    s["type"] == "integer"
+                        || s["type"]
+                            .as_array()
+                            .is_some_and(|t| t.contains(&"integer".into())),
+                    "{path}: {p}"
+                );
+                (s["minimum"].as_i64(), s["maximum"].as_i64())
+            };
+            let limit = param("limit");
+            assert_eq!(
+                bounds(&limit),
+                (Some(1), Some(i64::from(super::paging::MAX_LIMIT))),
+                "{path}: {limit}"
+            );
+            let text = limit["description"].as_str().unwrap_or_default();
+            assert!(
+                text.contains(&format!("default {default}")) && text.contains(what),
+                "{text}"
+            );
+            let before = param("before");
+            assert_eq!(
+                bounds(&before),
+                (Some(1), Some(i64::MAX)),
+                "{path}: {before}"
+            );
+            assert!(
+                op["responses"]["200"]["headers"]["Link"].is_object(),
+                "{path}: {}",
+                op["responses"]["200"]
+            );
         }
     }
 

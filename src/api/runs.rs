@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use axum::Json;
 use axum::body::Bytes;
-use axum::extract::State;
+use axum::extract::{OriginalUri, State};
 use axum::http::{HeaderValue, header};
 use axum::response::{IntoResponse, Response};
 use serde::{Deserialize, Serialize};
@@ -19,6 +19,7 @@ use super::auth::OperatorAuth;
 use super::dto::PredictionRequest;
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiJson, ApiPath, ApiQuery};
+use super::paging;
 use super::records::check_range;
 use super::work_jobs::{JobOutput, WorkJob, blocking, cancelled_error};
 use crate::model::{ModelError, ModelKind};
@@ -115,22 +116,38 @@ pub async fn get_run(
     Ok(Json(state.store.get_run(id).await?.into()))
 }
 
-/// A satellite's runs, newest first (without rows).
+/// Query of `GET /satellites/{name}/runs`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunsQuery {
+    /// At most this many runs ([`paging::RUNS_DEFAULT_LIMIT`] when not given).
+    pub limit: Option<i64>,
+    /// Only the runs older than the run of this id (the last id of the page before).
+    pub before: Option<i64>,
+}
+
+/// A satellite's runs, newest first (without rows), a page at a time: a `Link` header
+/// names the next page when more runs follow.
+// The bounds and descriptions of `limit` and `before`: `openapi_truth::document_paging`.
 #[utoipa::path(get, path = "/api/v1/satellites/{name}/runs", tag = "predictions",
-    params(("name" = String, Path, description = "Satellite name")),
-    responses((status = 200, body = Vec<RunSummaryDto>), (status = 404, body = ErrorBody)))]
+    params(("name" = String, Path, description = "Satellite name"),
+        ("limit" = Option<i64>, Query, minimum = 1),
+        ("before" = Option<i64>, Query, minimum = 1)),
+    responses((status = 200, body = Vec<RunSummaryDto>,
+            headers(("Link" = String, description = "The next page (`rel=\"next\"`, RFC 8288), when more runs follow"))),
+        (status = 400, body = ErrorBody), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
 pub async fn list_runs(
     State(state): State<AppState>,
     ApiPath(name): ApiPath<String>,
-) -> ApiResult<Json<Vec<RunSummaryDto>>> {
-    Ok(Json(
-        state
-            .store
-            .list_runs(&name)
-            .await?
-            .into_iter()
-            .map(RunSummaryDto::from)
-            .collect(),
+    ApiQuery(q): ApiQuery<RunsQuery>,
+    OriginalUri(uri): OriginalUri,
+) -> ApiResult<Response> {
+    let request = paging::page_request(q.limit, q.before, paging::RUNS_DEFAULT_LIMIT)?;
+    let page = state.store.runs_page(&name, request).await?;
+    Ok(paging::page_response(
+        &uri,
+        request,
+        page.map(RunSummaryDto::from),
     ))
 }
 

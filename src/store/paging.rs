@@ -56,3 +56,13 @@ pub struct Page<T> {
     /// When more items follow: the `before` of the next page (the last item's id).
     pub next_before: Option<i64>,
 }
+
+impl<T> Page<T> {
+    /// The same page with each item mapped by `f`.
+    pub fn map<U>(self, f: impl FnMut(T) -> U) -> Page<U> {
+        Page {
+            items: self.items.into_iter().map(f).collect(),
+            next_before: self.next_before,
+        }
+    }
+}
