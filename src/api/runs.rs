@@ -116,25 +116,30 @@ pub async fn get_run(
     Ok(Json(state.store.get_run(id).await?.into()))
 }
 
-/// Query of `GET /satellites/{name}/runs`.
-#[derive(Debug, Deserialize)]
+/// Query of `GET /satellites/{name}/runs` (the bounds and descriptions of `limit` and
+/// `before` in the document: `openapi_truth::document_paging`).
+#[derive(Debug, Deserialize, utoipa::IntoParams)]
+#[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct RunsQuery {
+    /// Only the runs of this mode: `daily_update` or `no_update`.
+    #[param(schema_with = super::openapi_truth::mode_schema, required = false)]
+    #[serde(default, with = "crate::predict::mode::stored_opt")]
+    pub mode: Option<Mode>,
     /// At most this many runs ([`paging::RUNS_DEFAULT_LIMIT`] when not given).
+    #[param(minimum = 1)]
     pub limit: Option<i64>,
     /// Only the runs older than the run of this id (the last id of the page before).
+    #[param(minimum = 1)]
     pub before: Option<i64>,
 }
 
-/// A satellite's runs, newest first (without rows), a page at a time: a `Link` header
-/// names the next page when more runs follow.
-// The bounds and descriptions of `limit` and `before`: `openapi_truth::document_paging`.
+/// A satellite's runs (of one mode when given), newest first (without rows), a page at a
+/// time: a `Link` header names the next page when more runs follow.
 #[utoipa::path(get, path = "/api/v1/satellites/{name}/runs", tag = "predictions",
-    params(("name" = String, Path, description = "Satellite name"),
-        ("limit" = Option<i64>, Query, minimum = 1),
-        ("before" = Option<i64>, Query, minimum = 1)),
+    params(("name" = String, Path, description = "Satellite name"), RunsQuery),
     responses((status = 200, body = Vec<RunSummaryDto>,
-            headers(("Link" = String, description = "The next page (`rel=\"next\"`, RFC 8288), when more runs follow"))),
+            headers(("Link" = String, description = "The next page (`rel=\"next\"`, RFC 8288, with the same mode), when more runs follow"))),
         (status = 400, body = ErrorBody), (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
 pub async fn list_runs(
     State(state): State<AppState>,
@@ -143,7 +148,13 @@ pub async fn list_runs(
     OriginalUri(uri): OriginalUri,
 ) -> ApiResult<Response> {
     let request = paging::page_request(q.limit, q.before, paging::RUNS_DEFAULT_LIMIT)?;
-    let page = state.store.runs_page(&name, request).await?;
+    if q.mode == Some(Mode::Forecast) {
+        return Err(ApiError::invalid_field(
+            "mode",
+            "forecast is an evaluation mode; a run is daily_update or no_update",
+        ));
+    }
+    let page = state.store.runs_page(&name, q.mode, request).await?;
     Ok(paging::page_response(
         &uri,
         request,

@@ -138,6 +138,10 @@ macro_rules! run_select {
 pub(super) const RUNS_PAGE_SQL: &str =
     run_select!("WHERE r.satellite_id = ? AND r.id < ? ORDER BY r.id DESC LIMIT ?");
 
+/// [`RUNS_PAGE_SQL`] of one mode (bound after the satellite).
+pub(super) const RUNS_OF_MODE_PAGE_SQL: &str =
+    run_select!("WHERE r.satellite_id = ? AND r.mode = ? AND r.id < ? ORDER BY r.id DESC LIMIT ?");
+
 /// A `prediction_rows` row: the engine's [`PredictionRow`] as stored, its date as text.
 #[derive(sqlx::FromRow)]
 struct PredictionRowRow {
@@ -250,36 +254,41 @@ impl Store {
 
     /// A satellite's runs, newest first, without rows.
     pub async fn list_runs(&self, satellite: &str) -> StoreResult<Vec<RunHeader>> {
-        self.run_headers(satellite, i64::MAX, NO_LIMIT).await
+        self.run_headers(satellite, None, i64::MAX, NO_LIMIT).await
     }
 
-    /// A page of a satellite's runs, newest first, without rows: one range search of
-    /// `prediction_runs_by_satellite` (migration 0010).
+    /// A page of a satellite's runs (of one mode when given), newest first, without rows:
+    /// one range search of `prediction_runs_by_satellite` (migration 0010), of
+    /// `prediction_runs_latest` for one mode.
     pub async fn runs_page(
         &self,
         satellite: &str,
+        mode: Option<Mode>,
         page: PageRequest,
     ) -> StoreResult<Page<RunHeader>> {
         let rows = self
-            .run_headers(satellite, page.before_id(), page.fetch())
+            .run_headers(satellite, mode, page.before_id(), page.fetch())
             .await?;
         Ok(page.page(rows, |r| r.id))
     }
 
-    /// At most `limit` runs of `satellite` with an id below `before`, newest first.
+    /// At most `limit` runs of `satellite` (in `mode` when given) with an id below
+    /// `before`, newest first.
     async fn run_headers(
         &self,
         satellite: &str,
+        mode: Option<Mode>,
         before: i64,
         limit: i64,
     ) -> StoreResult<Vec<RunHeader>> {
         let id = satellite_id(&self.pool, satellite).await?;
-        let rows: Vec<RunRow> = sqlx::query_as(RUNS_PAGE_SQL)
-            .bind(id)
-            .bind(before)
-            .bind(limit)
-            .fetch_all(&self.pool)
-            .await?;
+        let query = match mode {
+            None => sqlx::query_as(RUNS_PAGE_SQL).bind(id),
+            Some(mode) => sqlx::query_as(RUNS_OF_MODE_PAGE_SQL)
+                .bind(id)
+                .bind(mode.stored_name()),
+        };
+        let rows: Vec<RunRow> = query.bind(before).bind(limit).fetch_all(&self.pool).await?;
         rows.into_iter().map(RunRow::into_header).collect()
     }
 

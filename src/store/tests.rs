@@ -524,7 +524,8 @@ where
 }
 
 /// A satellite's runs read page by page are every run once, newest first, each page full
-/// but the last, and only a page with runs after it names the next one.
+/// but the last, and only a page with runs after it names the next one; a page of one
+/// mode holds that mode's runs only.
 #[tokio::test]
 async fn a_satellites_runs_read_page_by_page_are_each_run_once_newest_first() {
     const RUNS: usize = 7;
@@ -541,6 +542,7 @@ async fn a_satellites_runs_read_page_by_page_are_each_run_once_newest_first() {
             let page = store
                 .runs_page(
                     "SCD1",
+                    None,
                     PageRequest {
                         limit: PER_PAGE,
                         before,
@@ -558,10 +560,37 @@ async fn a_satellites_runs_read_page_by_page_are_each_run_once_newest_first() {
     assert_eq!(pages, RUNS.div_ceil(PER_PAGE as usize));
     // A page that holds the last run exactly names no next page.
     let exact = store
-        .runs_page("SCD1", PageRequest::first(RUNS as u32))
+        .runs_page("SCD1", None, PageRequest::first(RUNS as u32))
         .await
         .unwrap();
     assert_eq!((exact.items.len(), exact.next_before), (RUNS, None));
+    let no_update = store
+        .runs_page(
+            "SCD1",
+            Some(crate::predict::Mode::NoUpdate),
+            PageRequest::first(1),
+        )
+        .await
+        .unwrap();
+    assert_eq!(
+        no_update,
+        Page {
+            items: Vec::new(),
+            next_before: None
+        }
+    );
+    let daily = store
+        .runs_page(
+            "SCD1",
+            Some(crate::predict::Mode::DailyUpdate),
+            PageRequest::first(1),
+        )
+        .await
+        .unwrap();
+    assert_eq!(
+        (daily.items[0].id, daily.next_before),
+        (stored[0], Some(stored[0]))
+    );
     assert_eq!(store.list_runs("SCD1").await.unwrap().len(), RUNS);
 }
 
@@ -671,6 +700,7 @@ async fn every_page_of_a_list_is_read_in_an_indexs_order() {
     // (list, the listed table's name in the plan, query, bound values)
     let mut queries: Vec<(&str, &str, &str, usize)> = vec![
         ("runs", "r", runs::RUNS_PAGE_SQL, 3),
+        ("runs of a mode", "r", runs::RUNS_OF_MODE_PAGE_SQL, 4),
         ("jobs", "jobs", jobs::JOBS_FIRST_PAGE_SQL, 1),
         ("jobs after one", "jobs", jobs::JOBS_AFTER_SQL, 3),
     ];

@@ -11,6 +11,7 @@ mod elements;
 mod evaluation;
 mod jobs;
 mod metrics;
+mod paging;
 mod service;
 mod space_weather_csv;
 mod strict;
