@@ -43,6 +43,37 @@ export async function api(path, options = {}) {
   return { ok: response.ok, status: response.status, data, error, headers: response.headers };
 }
 
+/** The next page a list's answer names in its `Link` header (RFC 8288 `rel="next"`), as a
+ * path for `api()` (under API, on this origin); null on the last page or when the answer
+ * has no usable link. */
+export function nextPage(r) {
+  const link = r && r.headers ? r.headers.get("Link") : null;
+  if (!link) return null;
+  for (const part of link.split(",")) {
+    const m = /^\s*<([^>]*)>(.*)$/.exec(part);
+    if (!m || !/;\s*rel="?next"?\s*(;|$)/i.test(m[2])) continue;
+    const url = new URL(m[1], location.href);
+    if (url.origin !== location.origin || !url.pathname.startsWith(`${API}/`)) return null;
+    return url.pathname.slice(API.length) + url.search;
+  }
+  return null;
+}
+
+/** Every page of a list from `path` on, following `Link: rel="next"`: the first answer with
+ * `data` the items of all pages (a failed later page ends the list where it failed). */
+export async function apiAll(path) {
+  const first = await api(path);
+  if (!first.ok || !Array.isArray(first.data)) return first;
+  const items = [...first.data];
+  for (let next = nextPage(first); next; ) {
+    const r = await api(next);
+    if (!r.ok || !Array.isArray(r.data)) break;
+    items.push(...r.data);
+    next = nextPage(r);
+  }
+  return { ...first, data: items };
+}
+
 /** Turns the API's `{"error": {code, message, field, row}}` (and tolerated variants) into
  * `{code, message, field, row, details: [{row, field, message, code}]}`. */
 export function normaliseError(data, status) {

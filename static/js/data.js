@@ -2,7 +2,7 @@
 // The API's JSON is read defensively (bare lists or wrapped lists, dates with or without
 // a time part) so the pages keep working while the service's shapes settle.
 
-import { FLAG_LABELS, api, asList, isoDay, isNum, flagList } from "./common.js";
+import { FLAG_LABELS, api, asList, isoDay, isNum, flagList, nextPage } from "./common.js";
 
 const FLAG_NAMES = Object.keys(FLAG_LABELS);
 
@@ -35,11 +35,24 @@ export async function loadRecords(name) {
   return { ...r, records };
 }
 
-export async function loadRuns(name) {
-  const r = await api(`/satellites/${encodeURIComponent(name)}/runs`);
+/** Runs the dashboard asks for in one page of a satellite's runs. */
+export const RUNS_PAGE = 50;
+
+/** The first page of a satellite's runs, newest first (of one `mode` when given, at most
+ * `limit`): `{ok, status, error, runs, next}`, `next` the path of the next page (`loadRunsPage`)
+ * or null on the last. */
+export async function loadRuns(name, { mode = null, limit = RUNS_PAGE } = {}) {
+  const query = new URLSearchParams({ limit: String(limit) });
+  if (mode) query.set("mode", mode);
+  return loadRunsPage(`/satellites/${encodeURIComponent(name)}/runs?${query}`);
+}
+
+/** A page of runs at `path` (a `next` of `loadRuns`). */
+export async function loadRunsPage(path) {
+  const r = await api(path);
   const runs = r.ok ? asList(r.data, "runs").map(normaliseRun) : [];
   runs.sort((a, b) => String(b.created_at || "").localeCompare(String(a.created_at || "")) || Number(b.id) - Number(a.id));
-  return { ...r, runs };
+  return { ...r, runs, next: r.ok ? nextPage(r) : null };
 }
 
 /** The engine says `daily-update`, the API `daily_update`; the dashboard uses the latter. */
@@ -60,11 +73,15 @@ export function normaliseRun(run) {
   };
 }
 
-/** Latest run of a mode with its rows; `null` (without a request) when the run list has
- * none of that mode, so no 404 is ever requested. */
-export async function loadPrediction(name, mode, runs) {
-  if (runs && !runs.some((r) => r.mode === mode)) return { ok: true, status: 200, run: null, rows: [] };
+/** Latest run of a mode with its rows. `page` (optional) is what `loadRuns` read of the
+ * satellite's runs: when it is the whole list (no next page) and holds no run of the mode,
+ * the run is `null` without a request, so no 404 is requested; a page with more after it
+ * proves nothing (the mode's latest run may be older), so the prediction is asked for. A
+ * 404 then means no run of the mode yet. */
+export async function loadPrediction(name, mode, page) {
+  if (page && page.ok !== false && !page.next && !page.runs.some((r) => r.mode === mode)) return { ok: true, status: 200, run: null, rows: [] };
   const r = await api(`/satellites/${encodeURIComponent(name)}/predictions?mode=${encodeURIComponent(mode)}`);
+  if (r.status === 404 && page && page.ok !== false) return { ...r, ok: true, error: null, run: null, rows: [] };
   if (!r.ok) return { ...r, run: null, rows: [] };
   return { ...r, ...splitRun(r.data) };
 }

@@ -1,7 +1,7 @@
 // Overview: every satellite with its latest record, latest recorded and predicted θ'
 // against its band, active alerts and the last nightly job.
 
-import { api, asList, capabilities, clear, el, errorBox, fmt, fmtDateTime, initHeader, isNum, isoDay, notAvailable } from "./common.js";
+import { api, apiAll, asList, capabilities, clear, el, errorBox, fmt, fmtDateTime, initHeader, isNum, isoDay, notAvailable } from "./common.js";
 import { band, inBand, latestJob, loadPrediction, loadRecords, loadRuns, loadSatellites } from "./data.js";
 
 initHeader();
@@ -16,7 +16,8 @@ async function main() {
   const caps = await capabilities();
   const [satsR, alerts, jobs] = await Promise.all([
     loadSatellites(),
-    caps.has("/alerts") ? api("/alerts?active=true") : Promise.resolve(null),
+    // Every active alert (a page holds 100; the cards count each satellite's).
+    caps.has("/alerts") ? apiAll("/alerts?active=true") : Promise.resolve(null),
     caps.has("/jobs") ? api("/jobs") : Promise.resolve(null),
   ]);
 
@@ -61,10 +62,14 @@ async function fillCard(card, sat, alertList, job) {
   const body = el("p", { class: "muted" }, "Loading…");
   card.append(body);
 
-  const [recR, runsR] = await Promise.all([loadRecords(name), loadRuns(name)]);
+  // The latest run of each mode, one header at most (the daily update first, the
+  // no-update run only without one): what tells, without a 404, whether a prediction exists.
+  const latestOf = (mode) => loadRuns(name, { mode, limit: 1 });
+  const [recR, dailyR] = await Promise.all([loadRecords(name), latestOf("daily_update")]);
+  const runsR = dailyR.runs.length ? dailyR : await latestOf("no_update");
+  const predMode = runsR.runs.length ? runsR.runs[0].mode : null;
+  const pred = predMode ? await loadPrediction(name, predMode, runsR) : null;
   const last = recR.records[recR.records.length - 1] || null;
-  const predMode = runsR.runs.some((r) => r.mode === "daily_update") ? "daily_update" : runsR.runs.some((r) => r.mode === "no_update") ? "no_update" : null;
-  const pred = predMode ? await loadPrediction(name, predMode, runsR.runs) : null;
   const lastPred = pred && pred.rows.length ? pred.rows[pred.rows.length - 1] : null;
   const recTheta = last ? last.sun_aspect_deg : null;
   const predTheta = lastPred ? lastPred.sun_aspect_deg : null;

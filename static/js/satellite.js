@@ -5,7 +5,7 @@
 import { api, asList, capabilities, clear, dayToUnix, el, ensureToken, errorBox, flagLabel, fmt, fmtDateTime, initHeader, isNum, notAvailable, schemaBound } from "./common.js";
 import { createChart } from "./charts.js";
 import { watchJob } from "./jobs.js";
-import { MODE_LABELS, band, normMode, loadPrediction, loadRecords, loadRun, loadRuns, loadSatellites } from "./data.js";
+import { MODE_LABELS, band, normMode, loadPrediction, loadRecords, loadRun, loadRuns, loadRunsPage, loadSatellites } from "./data.js";
 
 initHeader();
 
@@ -14,7 +14,7 @@ const name = params.get("name") || "";
 const state = {
   sat: null,
   records: [],
-  runs: [],
+  runs: null, // the run history read so far: {ok, runs, next} (refreshRuns)
   mode: params.get("mode") === "no_update" ? "no_update" : "daily_update",
   cache: {},
   current: null, // {run, rows}
@@ -75,9 +75,11 @@ function renderMeta() {
   $("sat-meta").textContent = parts.join(" · ");
 }
 
+/** The first page of the run history; `state.runs` is what has been read of it so far
+ * (`{ok, runs, next}`, `next` the page the "Older runs" button reads). */
 async function refreshRuns() {
   const r = await loadRuns(name);
-  state.runs = r.runs;
+  state.runs = r;
   renderRuns(r);
 }
 
@@ -457,7 +459,14 @@ function renderRuns(r) {
     return;
   }
   const tbody = el("tbody");
-  for (const run of r.runs.slice(0, 50)) {
+  appendRunRows(tbody, r.runs);
+  const head = ["Run", "Mode", "Model", "Range", "Horizon (d)", "Status", "Created", "Summary"];
+  box.append(el("table", {}, el("thead", {}, el("tr", {}, head.map((h) => el("th", { scope: "col", class: h === "Summary" ? "text" : null }, h)))), tbody));
+  if (r.next) box.append(olderRunsButton(tbody));
+}
+
+function appendRunRows(tbody, runs) {
+  for (const run of runs) {
     tbody.append(
       el(
         "tr",
@@ -473,8 +482,30 @@ function renderRuns(r) {
       ),
     );
   }
-  const head = ["Run", "Mode", "Model", "Range", "Horizon (d)", "Status", "Created", "Summary"];
-  box.append(el("table", {}, el("thead", {}, el("tr", {}, head.map((h) => el("th", { scope: "col", class: h === "Summary" ? "text" : null }, h)))), tbody));
+}
+
+/** "Older runs": reads the next page of the history (the `Link` of the last page read) and
+ * appends it; gone once the last page is shown. */
+function olderRunsButton(tbody) {
+  const status = el("span", { class: "muted", role: "status" });
+  const button = el("button", { type: "button", class: "btn", id: "older-runs" }, "Older runs");
+  button.addEventListener("click", async () => {
+    button.disabled = true;
+    status.textContent = " Loading…";
+    const r = await loadRunsPage(state.runs.next);
+    if (!r.ok) {
+      status.textContent = ` Could not load older runs: ${r.error.message}`;
+      button.disabled = false;
+      return;
+    }
+    status.textContent = "";
+    appendRunRows(tbody, r.runs);
+    state.runs = { ...state.runs, runs: [...state.runs.runs, ...r.runs], next: r.next };
+    if (!r.next) wrap.remove();
+    else button.disabled = false;
+  });
+  const wrap = el("p", {}, button, status);
+  return wrap;
 }
 
 // ---- estimated torque parameters (model `combined`) ------------------------------------
