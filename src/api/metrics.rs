@@ -3,7 +3,8 @@
 //! `/api/v1/satellites/:name` is one series whatever the name), method and status; a
 //! latency histogram by route and method; and, read from the store at each scrape, the
 //! jobs by kind and outcome with their summed durations, the latest nightly job's status,
-//! age and each satellite's status in it, and the database's size.
+//! age and each satellite's status in it, each active satellite's latest record age, and
+//! the database's size.
 
 use std::time::Instant;
 
