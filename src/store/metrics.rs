@@ -73,7 +73,7 @@ pub struct StoreMetrics {
     /// left out of `/metrics`, not 0: a rule must alert on its absence).
     pub latest_nightly: Option<LatestJob>,
     /// Each active satellite with records: its name and the time from 00:00 UTC of its
-    /// latest record's date to now (s). A satellite without records has none (a rule
+    /// latest record's date up to today to now (s; a record dated later does not count). A satellite without records has none (a rule
     /// alerts on the absence as on a large age).
     pub latest_record_ages: Vec<(String, f64)>,
     /// Size of the database (page count × page size, bytes; the `-wal` not included).
@@ -105,11 +105,13 @@ impl Store {
         )
         .fetch_optional(&self.pool)
         .await?;
-        // MAX(date) per satellite from the (satellite_id, date) unique index
+        // MAX(date) per satellite from the (satellite_id, date) unique index; a record
+        // dated after today is not the latest determination (the nightly job does not use
+        // it before its date either)
         let latest_record_ages: Vec<(String, f64)> = sqlx::query_as(
             "SELECT s.name, (julianday('now') - julianday(MAX(r.date))) * 86400.0 \
              FROM satellites s JOIN records r ON r.satellite_id = s.id \
-             WHERE s.active = 1 GROUP BY s.id ORDER BY s.name",
+             WHERE s.active = 1 AND r.date <= date('now') GROUP BY s.id ORDER BY s.name",
         )
         .fetch_all(&self.pool)
         .await?;

@@ -66,6 +66,29 @@ async fn metrics_parse_and_count_routes_jobs_and_the_store() {
         .await
         .unwrap();
 
+    // methods a client invents are one `other` series, not one series each
+    for invented in ["M1", "M2", "M3"] {
+        let method = reqwest::Method::from_bytes(invented.as_bytes()).unwrap();
+        srv.client
+            .request(method, srv.url("/api/v1/alerts"))
+            .send()
+            .await
+            .unwrap();
+    }
+    // a record dated years ahead is not the latest determination
+    let mut ahead = srv
+        .store
+        .list_records("SCD1", None, None)
+        .await
+        .unwrap()
+        .pop()
+        .unwrap();
+    ahead.date = chrono::NaiveDate::from_ymd_opt(2099, 1, 1).unwrap();
+    srv.store
+        .import_records("SCD1", &[ahead], "test", spinaxis::store::OnConflict::Error)
+        .await
+        .unwrap();
+
     let (s, content_type, body) = srv.text("/metrics").await;
     assert_eq!(s, StatusCode::OK, "{body}");
     assert!(
@@ -88,6 +111,21 @@ async fn metrics_parse_and_count_routes_jobs_and_the_store() {
         &[("route", route), ("status", "404")],
     ));
     assert_eq!(missing, 1.0, "{body}");
+    let invented: f64 = scrape
+        .samples
+        .iter()
+        .filter(|s| s.metric == "spinaxis_http_requests_total")
+        .filter(|s| s.labels.get("method") == Some("other"))
+        .map(|s| number(Some(&s.value)))
+        .sum();
+    assert_eq!(invented, 3.0, "{body}");
+    assert!(
+        !scrape
+            .samples
+            .iter()
+            .any(|s| s.labels.get("method").is_some_and(|m| m.starts_with('M'))),
+        "{body}"
+    );
     match sample(
         &scrape,
         "spinaxis_http_request_duration_seconds",
