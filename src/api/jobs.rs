@@ -96,6 +96,7 @@ pub async fn post_nightly(
         parse_json::<Option<NightlyRequest>>(&body)?.unwrap_or_default()
     };
     let date = req.date.unwrap_or_else(|| Utc::now().date_naive());
+    crate::jobs::runner::check_job_date(date, Utc::now().date_naive()).map_err(nightly_error)?;
     let runner = NightlyRunner::new(state.store.clone(), state.settings.jobs.config.clone());
     // What the run's claim would answer without running (the date's job running here or
     // in another live process within its lease, already succeeded, cancelled) is answered
@@ -175,6 +176,7 @@ fn nightly_error(e: JobError) -> ApiError {
     match e {
         JobError::Cancelled(_) => cancelled_error(),
         JobError::Store(e) => e.into(),
+        e @ JobError::FutureDate { .. } => ApiError::invalid_field("date", e.to_string()),
         other => ApiError::internal(&other),
     }
 }

@@ -37,7 +37,7 @@ use crate::store::jobs::JobStatus;
 pub struct NightlyArgs {
     /// The job's date, YYYY-MM-DD within the accepted years (records up to this date are
     /// used); default today (UTC).
-    #[arg(long, value_name = "DATE", value_parser = crate::domain::parse_date)]
+    #[arg(long, value_name = "DATE", value_parser = parse_job_date)]
     pub date: Option<NaiveDate>,
     /// SQLite database file (created and migrated if missing); default spinaxis.db.
     /// Not with --records (that job runs in a throw-away database).
@@ -318,4 +318,12 @@ pub async fn run_on_file(
     store.close().await;
     drop(scratch);
     result
+}
+
+/// `--date`: a date in the accepted years, no later than tomorrow (UTC).
+fn parse_job_date(s: &str) -> Result<NaiveDate, String> {
+    let date = crate::domain::parse_date(s).map_err(|e| e.to_string())?;
+    crate::jobs::runner::check_job_date(date, Utc::now().date_naive())
+        .map(|()| date)
+        .map_err(|e| e.to_string())
 }

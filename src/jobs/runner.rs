@@ -10,9 +10,12 @@
 //! however late the records are: a satellite whose latest record is k days before D
 //! gets `horizon_days` + k − 1 forecast days (the days without a record are predicted
 //! too, and a `missing_record` alert names them). A latest record more than
-//! `stale_after_days` (default 30) before D makes the satellite *stale*: its runs are
-//! computed as of that record with `horizon_days` only, its outcome is `stale` with the
-//! reason, and it does not count as a success ([`record_currency`]).
+//! `stale_after_days` (default 30) before D makes the satellite *stale*: no runs or
+//! products are computed or stored for it (its runs, products, `latest.*` and alerts
+//! other than `missing_record` stay as the last current night left them, and a stale night
+//! never makes an earlier night a replay); its `missing_record` alert is brought up to D,
+//! its outcome is `stale` with the reason, and it does not count as a success
+//! ([`record_currency`]).
 //!
 //! **Idempotent per date.** The job's row is unique per (kind, date). Running it again
 //! for a date that succeeded does nothing unless forced; a forced or recovery re-run
@@ -92,17 +95,30 @@ pub const DEFAULT_LEASE_S: i64 = 30;
 /// operator, not for a forecast propagated across it.
 pub const DEFAULT_STALE_AFTER_DAYS: u32 = 30;
 /// A satellite's outcome status when its latest record is older than
-/// [`NightlyConfig::stale_after_days`] (not a success).
+/// [`NightlyConfig::stale_after_days`]: no runs or products were computed for it, only
+/// its `missing_record` alert brought up to date (not a success).
 pub const STALE: &str = "stale";
+
+/// Refuses a job date after the day after `today` (UTC): such a job would be the newest
+/// night of every satellite, so that each real night until then counted as a replay of
+/// an earlier one (its alerts and `latest.*` left alone). Tomorrow is allowed, for a job
+/// run just before midnight for the coming night.
+pub fn check_job_date(date: NaiveDate, today: NaiveDate) -> Result<(), JobError> {
+    let latest = today.succ_opt().unwrap_or(today);
+    if date > latest {
+        return Err(JobError::FutureDate { date, latest });
+    }
+    Ok(())
+}
 
 /// How current a satellite's records are for a job.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct RecordCurrency {
     /// Days from the latest record to the job's date (1: the record of the day before).
     pub record_age_days: i64,
-    /// Forecast days past the latest record that the runs compute.
+    /// Forecast days past the latest record that the runs compute (not run when stale).
     pub forecast_days: u32,
-    /// Whether the latest record is older than the stale limit.
+    /// Whether the latest record is older than the stale limit: no runs.
     pub stale: bool,
 }
 
@@ -110,9 +126,9 @@ pub struct RecordCurrency {
 /// `horizon_days` after the day before the job's date, so that the forecast covers the
 /// job's date and the days after it however late the records are — `horizon_days` plus
 /// the days without a record between `latest` and the day before the job's date. Beyond
-/// `stale_after_days` from `latest` to the job's date the satellite is stale and the
-/// forecast is `horizon_days` past `latest` (a forecast across more than that is not one
-/// an operator should receive as current).
+/// `stale_after_days` from `latest` to the job's date the satellite is stale: a forecast
+/// across more than that is not one an operator should receive as current, and none is
+/// run (`forecast_days` is then the plain horizon, for the record).
 pub fn record_currency(
     latest: NaiveDate,
     for_date: NaiveDate,
@@ -141,9 +157,9 @@ pub struct NightlyConfig {
     /// without a record between them is one forecast day more (see [`forecast_days`]).
     pub horizon_days: u32,
     /// Days from a satellite's latest record to the job's date beyond which the
-    /// satellite is *stale* (default [`DEFAULT_STALE_AFTER_DAYS`]): its runs are computed
-    /// as of its latest record with `horizon_days` only, and its outcome is `stale`,
-    /// which is not a success (see [`record_currency`]).
+    /// satellite is *stale* (default [`DEFAULT_STALE_AFTER_DAYS`]): no runs or products are
+    /// computed for it (its `missing_record` alert is brought up to date), and its outcome
+    /// is `stale`, which is not a success (see [`record_currency`]).
     pub stale_after_days: u32,
     /// Days of recent history before the latest record that the runs cover and the data
     /// checks look at (default 30).
@@ -216,6 +232,16 @@ pub enum JobError {
     /// The job was cancelled through its [`Work`] handle (its row is `cancelled`).
     #[error(transparent)]
     Cancelled(#[from] Cancelled),
+    /// The job's date is after tomorrow ([`check_job_date`]).
+    #[error(
+        "the job's date {date} is after tomorrow ({latest}, UTC): a nightly job is for a night that has come or is about to"
+    )]
+    FutureDate {
+        /// The date asked for.
+        date: NaiveDate,
+        /// The latest date a job may be for.
+        latest: NaiveDate,
+    },
     /// [`NightlyRunner::run_one`] named a satellite the store does not hold.
     #[error("unknown satellite {name:?} (stored: {known})")]
     UnknownSatellite {
@@ -304,9 +330,9 @@ impl Drop for Heartbeat {
 pub struct SatelliteOutcome {
     /// Satellite name.
     pub satellite: String,
-    /// `succeeded`, `stale` (runs computed as of a latest record older than the stale
-    /// limit: not a success), `failed` or `deleted` (the satellite was deleted while the
-    /// job ran).
+    /// `succeeded`, `stale` (a latest record older than the stale limit: no runs or
+    /// products, not a success), `failed` or `deleted` (the satellite was deleted while
+    /// the job ran).
     pub status: &'static str,
     /// Why it failed, or why it is stale.
     pub error: Option<String>,
@@ -315,7 +341,7 @@ pub struct SatelliteOutcome {
     /// Days from the latest record to the job's date (1: the record of the day before).
     pub record_age_days: Option<i64>,
     /// Forecast days past the latest record (the horizon plus the days without a record
-    /// before the job's date).
+    /// before the job's date); none when nothing ran.
     pub forecast_days: Option<u32>,
     /// First record date of the runs (recent history).
     pub from: Option<NaiveDate>,
@@ -491,6 +517,7 @@ impl NightlyRunner {
         work: &Work,
     ) -> Result<RunOutcome, JobError> {
         work.check()?;
+        check_job_date(for_date, Utc::now().date_naive())?;
         let (force, only) = match scope {
             Scope::Active { force } => (force, None),
             Scope::One(name) => (true, Some(name)),
@@ -842,8 +869,80 @@ impl NightlyRunner {
         work: &Work,
     ) -> Result<SatelliteOutcome, SatelliteError> {
         work.report(0.0, &format!("{}: reading records", sat.name));
-        let inputs = self.inputs(sat, for_date).await?;
+        let mut inputs = self.inputs(sat, for_date).await?;
         work.check()?;
+        let currency = inputs.currency;
+        if currency.stale {
+            // Nothing new can be computed from records this old, and nothing computed
+            // from them is a current product: the night computes no runs and stores no
+            // runs or products (its other alerts, products and `latest.*` stay as the last
+            // current night left them); only the days without a record are brought up to
+            // date, as the `missing_record` alert that says why.
+            let reason = format!(
+                "the latest record ({}) is {} days before the job's date (stale after {} days): no runs or products were computed for it",
+                inputs.latest, currency.record_age_days, self.config.stale_after_days
+            );
+            tracing::warn!(satellite = %sat.name, %for_date, %reason, "nightly job: satellite stale");
+            let missing: Vec<AlertCandidate> = data_alerts(sat, &inputs.window, &[], for_date)
+                .into_iter()
+                .filter(|a| a.kind == AlertKind::MissingRecord)
+                .collect();
+            // A later stale night brought the gap further: this one (a replay) leaves it.
+            let yesterday = for_date.pred_opt().unwrap_or(for_date);
+            let later = self
+                .store
+                .list_alerts(false, Some(&sat.name))
+                .await?
+                .iter()
+                .any(|a| {
+                    a.resolved_at.is_none()
+                        && a.kind == AlertKind::MissingRecord.as_str()
+                        && a.last_date > yesterday
+                });
+            let none: [AlertCandidate; 0] = [];
+            let outputs = NightlyOutputs {
+                job_id,
+                for_date,
+                satellite: &sat.name,
+                satellite_row: inputs.satellite_row,
+                runs: &[],
+                forecast_points: &[],
+                scores: &[],
+                alerts: if later { &none } else { &missing },
+                evaluated_alerts: if later {
+                    &[]
+                } else {
+                    &[AlertKind::MissingRecord]
+                },
+                data_window_start: inputs.from,
+                products: &[],
+            };
+            let stored =
+                crate::store::sqlite_error::retry_when_busy("a stale satellite's alerts", || {
+                    self.store.store_nightly_outputs(&outputs)
+                })
+                .await?;
+            work.set_fraction(1.0);
+            return Ok(SatelliteOutcome {
+                satellite: sat.name.clone(),
+                status: STALE,
+                error: Some(reason),
+                latest_record: Some(inputs.latest),
+                record_age_days: Some(currency.record_age_days),
+                forecast_days: None,
+                from: None,
+                run_ids: Vec::new(),
+                forecast_points: 0,
+                new_scores: 0,
+                alerts: AlertSync {
+                    superseded: later || stored.alerts.superseded,
+                    ..stored.alerts
+                },
+                products: Vec::new(),
+                model: None,
+                model_choice: None,
+            });
+        }
         let choice = if self.config.model_by_track_record {
             let records = self
                 .store
@@ -855,6 +954,8 @@ impl NightlyRunner {
         };
         tracing::info!(satellite = %sat.name, model = %choice.model, reason = %choice.reason, "nightly model");
         let kind = choice.model;
+        // The space weather the chosen model needs, from the window's start to the horizon.
+        self.fill_space_weather(&mut inputs, kind);
         work.report(0.02, &format!("{}: computing runs", sat.name));
         let runs = self
             .compute_runs(sat, &inputs, kind, &work.part(0.02, 0.9))
@@ -906,24 +1007,10 @@ impl NightlyRunner {
             .zip(stored.run_ids)
             .collect();
         work.set_fraction(1.0);
-        let currency = inputs.currency;
-        let stale = currency.stale.then(|| {
-            let end = inputs
-                .latest
-                .checked_add_days(Days::new(u64::from(currency.forecast_days)))
-                .unwrap_or(inputs.latest);
-            format!(
-                "the latest record ({}) is {} days before the job's date (stale after {} days); its forecast ends {end}",
-                inputs.latest, currency.record_age_days, self.config.stale_after_days
-            )
-        });
-        if let Some(reason) = &stale {
-            tracing::warn!(satellite = %sat.name, %for_date, %reason, "nightly job: satellite stale");
-        }
         Ok(SatelliteOutcome {
             satellite: sat.name.clone(),
-            status: if stale.is_some() { STALE } else { "succeeded" },
-            error: stale,
+            status: "succeeded",
+            error: None,
             latest_record: Some(inputs.latest),
             record_age_days: Some(currency.record_age_days),
             forecast_days: Some(currency.forecast_days),
@@ -974,21 +1061,11 @@ impl NightlyRunner {
             .collect();
         let from = window.first().map(|r| r.date).unwrap_or(latest);
         let weather = self.store.space_weather_periods().await?;
-        // A model using TD88 needs every day from the window's start to the horizon.
-        let (weather, weather_alerts) = if self.config.model.uses_space_weather() {
-            let end = latest
-                .checked_add_days(Days::new(u64::from(currency.forecast_days)))
-                .unwrap_or(latest);
-            let days: Vec<NaiveDate> = from.iter_days().take_while(|d| *d <= end).collect();
-            crate::rules::alerts::fill_space_weather(&weather, &days)
-        } else {
-            (weather, Vec::new())
-        };
         Ok(SatelliteInputs {
             satellite_row,
             records,
             element_sets,
-            weather_alerts,
+            weather_alerts: Vec::new(),
             window,
             weather,
             latest,
@@ -996,6 +1073,23 @@ impl NightlyRunner {
             history_start,
             from,
         })
+    }
+
+    /// Fills the days from the window's start to the horizon that the stored space
+    /// weather lacks when `kind` uses TD88 (each filled day is a `missing_space_weather`
+    /// alert); the model of the night, not the configured default, decides.
+    fn fill_space_weather(&self, inputs: &mut SatelliteInputs, kind: ModelKind) {
+        if !kind.uses_space_weather() {
+            return;
+        }
+        let end = inputs
+            .latest
+            .checked_add_days(Days::new(u64::from(inputs.currency.forecast_days)))
+            .unwrap_or(inputs.latest);
+        let days: Vec<NaiveDate> = inputs.from.iter_days().take_while(|d| *d <= end).collect();
+        let (weather, alerts) = crate::rules::alerts::fill_space_weather(&inputs.weather, &days);
+        inputs.weather = weather;
+        inputs.weather_alerts = alerts;
     }
 
     /// Both modes, computed before anything is written, on the blocking pool: a
@@ -1350,5 +1444,19 @@ mod tests {
             (past.record_age_days, past.forecast_days, past.stale),
             (31, 7, true)
         );
+    }
+
+    #[test]
+    fn a_job_may_be_for_any_night_up_to_tomorrow_and_no_later() {
+        let today = d("2026-12-24");
+        for ok in ["1993-09-02", "2026-12-24", "2026-12-25"] {
+            assert!(check_job_date(d(ok), today).is_ok(), "{ok}");
+        }
+        match check_job_date(d("2026-12-26"), today) {
+            Err(JobError::FutureDate { date, latest }) => {
+                assert_eq!((date, latest), (d("2026-12-26"), d("2026-12-25")))
+            }
+            other => panic!("{other:?}"),
+        }
     }
 }

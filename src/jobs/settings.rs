@@ -37,7 +37,7 @@ pub struct JobArgs {
     #[arg(long, env = "SPINAXIS_NIGHTLY_HORIZON_DAYS", default_value_t = crate::predict::DEFAULT_HORIZON_DAYS)]
     pub nightly_horizon_days: u32,
     /// A satellite whose latest record is more days than this before the job's date is
-    /// stale: its runs are computed as of that record and its outcome is `stale`, not a
+    /// stale: no runs or products are computed for it and its outcome is `stale`, not a
     /// success. At most 367 − the horizon (the forecast stays within 366 days).
     #[arg(long, env = "SPINAXIS_NIGHTLY_STALE_AFTER_DAYS", default_value_t = super::runner::DEFAULT_STALE_AFTER_DAYS)]
     pub nightly_stale_after_days: u32,

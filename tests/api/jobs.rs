@@ -90,6 +90,25 @@ async fn nightly_job_over_http() {
         .await;
     assert_eq!(st, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
     assert_eq!(v["error"]["field"], "date", "{v}");
+    // a night after tomorrow is a typo, not a night: refused before anything is stored
+    // (it would be every satellite's newest night, turning each real one into a replay)
+    let (st, v) = s
+        .send(
+            Method::POST,
+            "/api/v1/jobs/nightly",
+            Some(&s.operator),
+            Some(json!({"date": "2100-12-31"})),
+        )
+        .await;
+    assert_eq!(st, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["error"]["field"], "date", "{v}");
+    assert!(
+        v["error"]["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("after tomorrow")),
+        "{v}"
+    );
+    assert_eq!(s.get("/api/v1/jobs").await.1, json!([]));
     let (st, v) = s
         .send(
             Method::POST,

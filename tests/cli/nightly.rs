@@ -38,8 +38,8 @@ fn succeeded(out: &Output) -> serde_json::Value {
 }
 
 /// The job of a run on 13 Mar 2002 of the bundled satellites: SCD1's records end on
-/// 1 Sep 1993, so it is stale on that date (the job succeeds in part, exit 1), its runs
-/// and products written as of its latest record all the same.
+/// 1 Sep 1993, so it is stale on that date (the job succeeds in part, exit 1) and
+/// nothing is computed or written for it.
 fn with_scd1_stale(out: &Output) -> serde_json::Value {
     assert_eq!(out.status.code(), Some(1), "{}", stderr(out));
     assert!(
@@ -207,10 +207,11 @@ fn nightly_satellite_runs_only_that_one_and_leaves_the_other_untouched() {
     let full = with_scd1_stale(&nightly(dir.path(), &["--db", db, "--date", date]));
     let scd1_before = outcome(&full, "SCD1").clone();
     let scd2_before = outcome(&full, "SCD2").clone();
-    let scd1_aem = dir.path().join(format!("products/SCD1/SCD1_{date}.aem"));
     let scd2_aem = dir.path().join(format!("products/SCD2/SCD2_{date}.aem"));
-    let scd1_written = modified(&scd1_aem);
     let scd2_written = modified(&scd2_aem);
+    // stale: nothing is written for SCD1
+    let scd1_products = dir.path().join("products/SCD1");
+    assert!(!scd1_products.exists());
     std::thread::sleep(std::time::Duration::from_millis(1100));
 
     // SCD2 alone: it runs again (new runs, new products) in the same job row.
@@ -226,11 +227,7 @@ fn nightly_satellite_runs_only_that_one_and_leaves_the_other_untouched() {
         scd2_before["run_ids"],
         "SCD2 ran again: {one}"
     );
-    assert_eq!(
-        modified(&scd1_aem),
-        scd1_written,
-        "SCD1's product untouched"
-    );
+    assert!(!scd1_products.exists(), "SCD1 untouched");
     assert!(
         modified(&scd2_aem) > scd2_written,
         "SCD2's product rewritten"
@@ -278,11 +275,7 @@ fn a_one_satellite_job_leaves_the_date_to_the_full_job() {
     // ... and the job without a satellite (cron's) runs them all, without --force.
     let full = with_scd1_stale(&nightly(dir.path(), &["--db", db, "--date", date]));
     assert_eq!(full["status"], "succeeded", "{full}");
-    assert!(
-        dir.path()
-            .join(format!("products/SCD1/SCD1_{date}.aem"))
-            .is_file()
-    );
+    assert!(!dir.path().join("products/SCD1").exists(), "SCD1 is stale");
 }
 
 #[test]

@@ -18,7 +18,8 @@ fn nightly_cli_runs_the_job_and_reports_failures_by_exit_status() {
     let dir = tempfile::tempdir().unwrap();
     // 13 Mar 2002: SCD2's latest record is of 12 Mar, SCD1's of 1 Sep 1993 (its bundled
     // records end there), so SCD1 is stale: the job succeeds in part, the exit status is
-    // 1 with a one-line error naming SCD1, and the job is JSON on stdout
+    // 1 with a one-line error naming SCD1, and the job is JSON on stdout; nothing is
+    // written for SCD1
     let out = nightly(dir.path(), "2002-03-13");
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&out.stderr);
@@ -40,9 +41,10 @@ fn nightly_cli_runs_the_job_and_reports_failures_by_exit_status() {
         (Some(1), Some(1)),
         "{job}"
     );
+    assert!(!dir.path().join("products/SCD1").exists());
     assert!(
         dir.path()
-            .join("products/SCD1/SCD1_2002-03-13.aem")
+            .join("products/SCD2/SCD2_2002-03-13.aem")
             .is_file()
     );
     assert!(dir.path().join("products/SCD2/latest.csv").is_file());
@@ -65,6 +67,14 @@ fn nightly_cli_runs_the_job_and_reports_failures_by_exit_status() {
     // a malformed date is a usage error
     let out = nightly(dir.path(), "1993-02-30");
     assert_eq!(out.status.code(), Some(2));
+    // and so is a night after tomorrow (a typo, not a night)
+    let out = nightly(dir.path(), "2100-12-31");
+    assert_eq!(out.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("--date") && stderr.contains("after tomorrow"),
+        "{stderr}"
+    );
 }
 
 #[test]

@@ -64,6 +64,30 @@ impl Env {
     }
 }
 
+/// SCD1's bundled records (24 Jul – 1 Sep 1993) moved to end on 12 Mar 2002, the last day
+/// of SCD2's: both satellites current on the nights of March 2002, as for the job's
+/// mechanics a control room flying both at once would see (the moved records' θ' no
+/// longer agrees with the Sun of their new dates; these tests do not look at it).
+async fn scd1_moved_to_2002(e: &Env) {
+    let records = e.store.list_records("SCD1", None, None).await.unwrap();
+    let last = records.last().unwrap().date;
+    let shift = d("2002-03-12") - last;
+    for r in &records {
+        e.store.delete_record("SCD1", r.date).await.unwrap();
+    }
+    let moved: Vec<DailyRecord> = records
+        .into_iter()
+        .map(|mut r| {
+            r.date += shift;
+            r
+        })
+        .collect();
+    e.store
+        .import_records("SCD1", &moved, "test", OnConflict::Error)
+        .await
+        .unwrap();
+}
+
 /// A process of this host that no longer exists: a pid above the kernel's maximum.
 const GONE_OWNER: &str = "{host}:4294967294:1:0";
 
@@ -142,19 +166,19 @@ async fn running_twice_for_a_date_duplicates_nothing() {
         .await
         .unwrap());
     assert_eq!(job.status, JobStatus::Succeeded, "{:?}", job.error);
-    // SCD1's bundled records end on 1 Sep 1993: stale on 13 Mar 2002, its runs computed
-    // as of that record all the same
+    // SCD1's bundled records end on 1 Sep 1993: stale on 13 Mar 2002, no runs or products
+    // are computed for it
     let error = job.error.clone().unwrap_or_default();
     assert!(
         error.starts_with("1 of 2 satellites stale: SCD1: "),
         "{error}"
     );
     let before = e.counts().await;
-    // 1 job; 2 satellites × 2 modes runs; 2 × 2 × 7 forecast days; 2 × 2 products
+    // 1 job; SCD2's 2 modes' runs; 2 × 7 forecast days; 2 products (AEM, CSV)
     assert_eq!(before[0], 1);
-    assert_eq!(before[1], 4);
-    assert_eq!(before[2], 28);
-    assert_eq!(before[5], 4);
+    assert_eq!(before[1], 2);
+    assert_eq!(before[2], 14);
+    assert_eq!(before[5], 2);
     // again, not forced: nothing runs
     match e
         .runner()
@@ -293,8 +317,8 @@ async fn a_job_interrupted_too_often_is_marked_failed_with_a_reason() {
 async fn a_failing_satellite_does_not_stop_the_others() {
     let e = env().await;
     // a copy of SCD1 whose records are dated 2010, where there is no space weather: its
-    // engine runs fail (MissingSpaceWeather); SCD1 and SCD2 must still get their forecasts
-    // (as of their latest records, years before the job's date: they are stale)
+    // engine runs fail (MissingSpaceWeather); SCD1 and SCD2 must still be run after it
+    // (their latest records are years before the job's date: they are stale)
     let mut sat = e.store.get_satellite("SCD1").await.unwrap();
     sat.name = "SCD1-2010".into();
     sat.norad_id = None;
@@ -360,9 +384,16 @@ async fn a_failing_satellite_does_not_stop_the_others() {
         "{}",
         by_name("SCD1-2010")
     );
-    for ok in ["SCD1", "SCD2"] {
-        assert_eq!(by_name(ok)["status"], "stale");
-        assert!(e.store.latest_product(ok, "aem").await.unwrap().is_some());
+    for stale in ["SCD1", "SCD2"] {
+        assert_eq!(by_name(stale)["status"], "stale");
+        assert_eq!(by_name(stale)["run_ids"], serde_json::json!([]));
+        assert!(
+            e.store
+                .latest_product(stale, "aem")
+                .await
+                .unwrap()
+                .is_none()
+        );
     }
     assert!(
         e.store
@@ -620,9 +651,11 @@ async fn late_records_extend_the_forecast_to_the_jobs_date_and_old_ones_make_the
         .collect();
     assert_eq!(missing, vec![(d("1993-09-02"), d("1993-09-05"))]);
 
-    // 40 days after the latest record (limit 30): stale — the runs as of the record with
-    // the plain horizon, the reason in the outcome and the job's error; no satellite is
-    // current (SCD2's records begin in 2002), so the job failed
+    // 40 days after the latest record (limit 30): stale — no runs or products for SCD1,
+    // its days without a record brought up to date, the reason in the outcome and the
+    // job's error; no satellite is current (SCD2's records begin in 2002), so the job
+    // failed
+    let runs_before = e.counts().await;
     let job = ran(e
         .runner()
         .run(
@@ -635,17 +668,10 @@ async fn late_records_extend_the_forecast_to_the_jobs_date_and_old_ones_make_the
         .unwrap());
     let scd1 = outcome_of(&job, "SCD1");
     assert_eq!(scd1["status"], "stale", "{scd1}");
-    assert_eq!(
-        (
-            scd1["record_age_days"].as_i64(),
-            scd1["forecast_days"].as_u64()
-        ),
-        (Some(40), Some(7)),
-        "{scd1}"
-    );
+    assert_eq!(scd1["record_age_days"].as_i64(), Some(40), "{scd1}");
     assert!(
         scd1["error"].as_str().unwrap_or_default().contains(
-            "the latest record (1993-09-01) is 40 days before the job's date (stale after 30 days); its forecast ends 1993-09-08"
+            "the latest record (1993-09-01) is 40 days before the job's date (stale after 30 days): no runs or products were computed for it"
         ),
         "{scd1}"
     );
@@ -658,6 +684,43 @@ async fn late_records_extend_the_forecast_to_the_jobs_date_and_old_ones_make_the
         "{:?}",
         job.error
     );
+    // runs, forecast points, scores, alerts and products are as many as the night of 6 Sep
+    // left (one job row more), `latest.aem` is its, and the gap's alert now reaches 10 Oct
+    let runs_after = e.counts().await;
+    assert_eq!(runs_after[0], runs_before[0] + 1);
+    assert_eq!(runs_after[1..], runs_before[1..]);
+    let missing: Vec<_> = e
+        .store
+        .list_alerts(true, Some("SCD1"))
+        .await
+        .unwrap()
+        .into_iter()
+        .filter(|a| a.kind == "missing_record")
+        .map(|a| (a.first_date, a.last_date))
+        .collect();
+    assert_eq!(missing, vec![(d("1993-09-02"), d("1993-10-10"))]);
+    let latest = e
+        .store
+        .latest_product("SCD1", "aem")
+        .await
+        .unwrap()
+        .unwrap();
+    assert_eq!(latest.content, aem.content);
+    // and the stale night does not make the night of 6 Sep a replay: run again, it is
+    // still the newest and keeps its alerts up to date
+    let again = ran(e
+        .runner()
+        .run(
+            d("1993-09-06"),
+            Trigger::Cli,
+            true,
+            &spinaxis::work::Work::new(),
+        )
+        .await
+        .unwrap());
+    let scd1 = outcome_of(&again, "SCD1");
+    assert_eq!(scd1["status"], "succeeded", "{scd1}");
+    assert_ne!(scd1["alerts"]["superseded"], true, "{scd1}");
 }
 
 #[tokio::test]
@@ -754,7 +817,9 @@ async fn products_are_written_to_the_output_directory_and_stored() {
         )
         .await
         .unwrap());
-    for sat in ["SCD1", "SCD2"] {
+    // SCD1 is stale on this date (its records end in 1993): no products for it
+    assert!(!e.products.join("SCD1").exists());
+    for sat in ["SCD2"] {
         for ext in ["aem", "csv"] {
             let dated = e.products.join(sat).join(format!("{sat}_2002-03-13.{ext}"));
             let latest = e.products.join(sat).join(format!("latest.{ext}"));
@@ -1599,7 +1664,7 @@ async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
                 .run(date, Trigger::Cli, false, &spinaxis::work::Work::new())
                 .await
                 .unwrap());
-            let sat = &job.summary.as_ref().unwrap()["satellites"][0];
+            let sat = outcome_of(&job, "SCD2");
             assert_eq!(sat["model_choice"]["basis"], "explicit", "{sat}");
             assert_eq!(sat["model"], model.as_str());
         }
@@ -1639,6 +1704,57 @@ async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
         .unwrap()
         .unwrap();
     assert_eq!(run.header.model, model);
+}
+
+/// The space weather a night needs is the chosen model's: a model taken by its track
+/// record that uses TD88 gets the stand-in for the forecast days past the table, as when
+/// it is given explicitly, even when the configured default does not use space weather.
+#[tokio::test]
+async fn a_model_chosen_by_track_record_gets_the_space_weather_it_needs() {
+    use spinaxis::model::ModelKind;
+    let e = env().await;
+    // a track record of seed001 (which uses TD88) only: eight nights given explicitly
+    for k in 0..8u64 {
+        let date = d("2002-02-03") + chrono::Days::new(k);
+        ran(e
+            .runner_with(|c| c.model = ModelKind::Seed001)
+            .run(date, Trigger::Cli, false, &spinaxis::work::Work::new())
+            .await
+            .unwrap());
+    }
+    // 28 Mar: SCD2's latest record is of 12 Mar, so its forecast runs to 3 Apr, past the
+    // bundled space weather (to 31 Mar); the default model, persistence, needs none
+    let job = ran(e
+        .runner_with(|c| {
+            c.model = ModelKind::Persistence;
+            c.model_by_track_record = true;
+        })
+        .run(
+            d("2002-03-28"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
+        .await
+        .unwrap());
+    let scd2 = outcome_of(&job, "SCD2");
+    assert_eq!(
+        (scd2["status"].as_str(), scd2["model"].as_str()),
+        (Some("succeeded"), Some("seed001")),
+        "{scd2}"
+    );
+    let weather: Vec<_> = e
+        .store
+        .list_alerts(true, Some("SCD2"))
+        .await
+        .unwrap()
+        .into_iter()
+        .filter(|a| a.kind == "missing_space_weather")
+        .collect();
+    assert!(
+        weather.iter().any(|a| a.last_date >= d("2002-04-01")),
+        "{weather:?}"
+    );
 }
 
 #[tokio::test]
@@ -1765,6 +1881,7 @@ fn outcome_of<'a>(job: &'a spinaxis::store::jobs::Job, sat: &str) -> &'a serde_j
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_satellite_deleted_while_the_nightly_job_runs_is_deleted_not_failed() {
     let e = env().await;
+    scd1_moved_to_2002(&e).await;
     let runner = e.runner_with(|c| c.model = spinaxis::model::ModelKind::Combined);
     let store = e.store.clone();
     let job = with_scd1_deleted_while_computing(runner, d("2002-03-13"), || async move {
@@ -1813,7 +1930,7 @@ async fn a_satellite_created_again_while_the_nightly_job_runs_gets_none_of_its_r
     let scd1 = e.store.get_satellite("SCD1").await.unwrap();
     let runner = e.runner_with(|c| c.model = spinaxis::model::ModelKind::Combined);
     let store = e.store.clone();
-    let job = with_scd1_deleted_while_computing(runner, d("2002-03-13"), || async move {
+    let job = with_scd1_deleted_while_computing(runner, d("1993-09-02"), || async move {
         store.delete_satellite("SCD1", true).await.unwrap();
         store.create_satellite(&scd1).await.unwrap();
     })
