@@ -470,7 +470,7 @@ function appendRunRows(tbody, runs) {
     tbody.append(
       el(
         "tr",
-        {},
+        { "data-run": String(run.id) },
         el("td", {}, el("button", { type: "button", class: "btn link", onclick: () => showRun(run.id), "aria-label": `Show run ${run.id} in the charts` }, `#${run.id}`)),
         el("td", {}, MODE_LABELS[run.mode] || run.mode || "—"),
         el("td", {}, run.model || "—"),

@@ -315,6 +315,27 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     await screenshot(page, "satellite-SCD1-after-nightly");
   });
 
+  test("the run history shows the newest page of runs and \"Older runs\" reads the rest, each run once", async () => {
+    // More runs than one page of the dashboard's history (50): short persistence runs.
+    const PAGE = 50;
+    const have = list((await apiCall(server.base, "GET", "/satellites/SCD2/runs?limit=1000")).data, "runs").length;
+    for (let k = have; k < PAGE + 3; k++) {
+      const r = await apiCall(server.base, "POST", "/satellites/SCD2/predictions", { token: server.token, body: { mode: "daily_update", model: "persistence", from: "2002-03-10", to: "2002-03-12", horizon_days: 1 } });
+      assert.ok(r.ok, `POST run ${k} → ${r.status} ${JSON.stringify(r.data)}`);
+    }
+    const all = list((await apiCall(server.base, "GET", "/satellites/SCD2/runs?limit=1000")).data, "runs").map((r) => String(r.id));
+    assert.ok(all.length > PAGE, `${all.length} runs`);
+    await page.goto(`${server.base}/satellite.html?name=SCD2`);
+    await page.waitForSelector("#runs tbody tr");
+    const shown = () => page.locator("#runs tbody tr").evaluateAll((rows) => rows.map((r) => r.dataset.run));
+    assert.deepEqual(await shown(), all.slice(0, PAGE), "the newest page, newest first");
+    await page.click("#older-runs");
+    await page.waitForFunction((n) => document.querySelectorAll("#runs tbody tr").length === n, all.length);
+    assert.deepEqual(await shown(), all, "every run once, newest first");
+    assert.equal(await page.locator("#older-runs").count(), 0, "no button after the last page");
+    await screenshot(page, "satellite-SCD2-older-runs");
+  });
+
   test("no console errors and no request left loopback", async () => {
     const log = browser.browserLog;
     if (process.env.DEBUG_BROWSER_LOG) console.log(JSON.stringify({ console: log.console, external: log.external, n: log.requests.length }, null, 1));
