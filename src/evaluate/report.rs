@@ -163,12 +163,29 @@ pub fn check_request(
             });
         }
     };
-    if request.to < first || request.from > last || !records.iter().any(|r| r.date == request.from)
-    {
+    if request.to < first || request.from > last {
         return Err(invalid(
             "from",
             format!(
-                "{} must be a record date and the range must overlap the records ({first} to {last})",
+                "the range {} to {} does not overlap the records ({first} to {last})",
+                request.from, request.to
+            ),
+        ));
+    }
+    if !records.iter().any(|r| r.date == request.from) {
+        // An evaluation starts from a record: name the nearest ones.
+        let before = records.iter().rev().find(|r| r.date < request.from);
+        let after = records.iter().find(|r| r.date > request.from);
+        let nearest = [before, after]
+            .into_iter()
+            .flatten()
+            .map(|r| r.date.to_string())
+            .collect::<Vec<_>>()
+            .join(" or ");
+        return Err(invalid(
+            "from",
+            format!(
+                "{} has no record: an evaluation starts from a record date (the nearest: {nearest})",
                 request.from
             ),
         ));
@@ -269,4 +286,50 @@ pub fn run_evaluation(
         evaluation,
         filter_uncertainty,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn date(s: &str) -> NaiveDate {
+        s.parse().unwrap()
+    }
+
+    /// A start that is no record date is refused naming the records on either side of
+    /// it; a range outside the records says so.
+    #[test]
+    fn a_start_without_a_record_names_the_nearest_record_dates() {
+        let sat = crate::bundled::satellite("SCD1").unwrap();
+        let mut records = crate::bundled::records("SCD1").unwrap();
+        records.retain(|r| r.date != date("1993-08-10"));
+        let check = |from: &str, to: &str| {
+            let request =
+                EvaluationRequest::new(ModelKind::Seed001, Mode::NoUpdate, date(from), date(to));
+            match check_request(&sat, &records, &request) {
+                Err(EvaluationError::Invalid { field, message }) => (field, message),
+                other => panic!("{from}..{to}: {other:?}"),
+            }
+        };
+        let (field, message) = check("1993-08-10", "1993-08-20");
+        assert_eq!(field, "from");
+        assert!(
+            message.contains("1993-08-10 has no record")
+                && message.contains("the nearest: 1993-08-09 or 1993-08-11"),
+            "{message}"
+        );
+        let (field, message) = check("2001-01-01", "2001-01-03");
+        assert_eq!(field, "from");
+        assert!(
+            message.contains("does not overlap the records (1993-07-24 to 1993-09-01)"),
+            "{message}"
+        );
+        let request = EvaluationRequest::new(
+            ModelKind::Seed001,
+            Mode::NoUpdate,
+            date("1993-08-11"),
+            date("1993-08-20"),
+        );
+        assert!(check_request(&sat, &records, &request).is_ok());
+    }
 }

@@ -667,8 +667,12 @@ async function initEvaluation() {
     if (v !== null) horizon[key.slice(0, 3)] = String(v);
   }
   if (state.records.length) {
-    $("eval-from").value = state.records[0].date;
-    $("eval-to").value = state.records[state.records.length - 1].date;
+    // The span of the records: an evaluation scores record days only.
+    const first = state.records[0].date;
+    const last = state.records[state.records.length - 1].date;
+    for (const id of ["eval-from", "eval-to"]) Object.assign($(id), { min: first, max: last });
+    $("eval-from").value = first;
+    $("eval-to").value = last;
   }
   // The horizon is the forecast mode's: the other modes score what their runs reach.
   const mode = $("eval-mode");
@@ -745,7 +749,9 @@ function showEvaluation(rep, model) {
       ]),
     );
   }
-  const head = ["Model", "Days scored", "mean θ (°)", "mean |ΔW| (rpm)"];
+  // With more than one lead a day is scored once per lead.
+  const leads = new Set(names.flatMap((m) => (rep.models[m].by_lead_day || []).map((l) => l.lead_days)));
+  const head = ["Model", leads.size > 1 ? "Scores (days × leads)" : "Days scored", "mean θ (°)", "mean |ΔW| (rpm)"];
   box.append(el("table", { id: "evaluation-table" }, el("thead", {}, el("tr", {}, head.map((h) => el("th", { scope: "col" }, h)))), tbody));
   showEvaluationByLead(rep, names);
 }
