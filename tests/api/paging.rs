@@ -1,12 +1,12 @@
 //! The lists read a page at a time, newest first, on the real server: a satellite's runs,
 //! the alerts and the jobs, each page naming the next in its `Link` header.
 
+use crate::support::runs::header_only_run;
 use chrono::NaiveDate;
 use reqwest::StatusCode;
 use serde_json::Value;
 use spinaxis::predict::Mode;
 use spinaxis::rules::alerts::{AlertCandidate, AlertKind};
-use spinaxis::store::NewRun;
 use spinaxis::store::jobs::{Claim, Lease, NightlyOutputs};
 
 use crate::support::server::{TestServer, assert_422_naming, fresh};
@@ -36,23 +36,6 @@ async fn follow(srv: &TestServer, first: &str) -> (Vec<i64>, Vec<usize>) {
         path = next;
     }
     (ids, sizes)
-}
-
-/// A run of SCD1 without rows (what a list shows is its header).
-fn header_only_run(mode: Mode) -> NewRun {
-    NewRun {
-        satellite: "SCD1".into(),
-        satellite_row: None,
-        mode,
-        model: "persistence".into(),
-        parameters: serde_json::json!({}),
-        from_date: None,
-        to_date: None,
-        horizon_days: 0,
-        summary: serde_json::json!({}),
-        metadata: serde_json::json!({}),
-        rows: Vec::new(),
-    }
 }
 
 fn august(day: u32) -> NaiveDate {

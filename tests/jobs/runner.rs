@@ -10,7 +10,7 @@ use spinaxis::jobs::schedule::{Clock, ManualClock};
 use spinaxis::jobs::settings::JobSettings;
 use spinaxis::predict::Mode;
 use spinaxis::store::jobs::{Claim, JobStatus, JobsTable, Lease, NightlyOutputs};
-use spinaxis::store::{NewRun, OnConflict, Store};
+use spinaxis::store::{OnConflict, Store};
 
 struct Env {
     _dir: tempfile::TempDir,
@@ -145,6 +145,16 @@ async fn night_by_track_record(e: &Env, date: &str, satellite: &str) -> serde_js
         .unwrap_or_else(|| panic!("no {satellite} in {:?}", job.summary))
 }
 
+/// The nightly job of `date` (`force`: again in place) with the runner of the tests
+/// (`seed001`), from the command line; it must run.
+async fn night(e: &Env, date: &str, force: bool) -> spinaxis::store::jobs::Job {
+    ran(e
+        .runner()
+        .run(d(date), Trigger::Cli, force, &spinaxis::work::Work::new())
+        .await
+        .unwrap())
+}
+
 fn ran(outcome: RunOutcome) -> spinaxis::store::jobs::Job {
     match outcome {
         RunOutcome::Ran(job) => job,
@@ -155,16 +165,7 @@ fn ran(outcome: RunOutcome) -> spinaxis::store::jobs::Job {
 #[tokio::test]
 async fn running_twice_for_a_date_duplicates_nothing() {
     let e = env().await;
-    let job = ran(e
-        .runner()
-        .run(
-            d("2002-03-13"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    let job = night(&e, "2002-03-13", false).await;
     assert_eq!(job.status, JobStatus::Succeeded, "{:?}", job.error);
     // SCD1's bundled records end on 1 Sep 1993: stale on 13 Mar 2002, no runs or products
     // are computed for it
@@ -339,16 +340,7 @@ async fn a_failing_satellite_does_not_stop_the_others() {
         .await
         .unwrap();
 
-    let job = ran(e
-        .runner()
-        .run(
-            d("2010-09-02"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    let job = night(&e, "2010-09-02", false).await;
     // no satellite is current: the job failed
     assert_eq!(job.status, JobStatus::Failed);
     let error = job.error.clone().unwrap();
@@ -404,16 +396,7 @@ async fn a_failing_satellite_does_not_stop_the_others() {
     );
 
     // every satellite failing fails the job
-    let none = ran(e
-        .runner()
-        .run(
-            d("1990-01-01"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    let none = night(&e, "1990-01-01", false).await;
     assert_eq!(none.status, JobStatus::Failed);
     assert!(none.error.unwrap().starts_with("3 of 3 satellites failed"));
 }
@@ -429,16 +412,7 @@ async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
     let mut sat = e.store.get_satellite("SCD2").await.unwrap();
     sat.sun_aspect_max_deg = 90.5;
     e.store.update_satellite("SCD2", &sat).await.unwrap();
-    ran(e
-        .runner()
-        .run(
-            d("2002-03-13"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    night(&e, "2002-03-13", false).await;
 
     let run = e
         .store
@@ -489,16 +463,7 @@ async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
     // the band restored, a re-run no longer predicts the violation: the alert resolves
     sat.sun_aspect_max_deg = 100.0;
     e.store.update_satellite("SCD2", &sat).await.unwrap();
-    ran(e
-        .runner()
-        .run(
-            d("2002-03-13"),
-            Trigger::Cli,
-            true,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    night(&e, "2002-03-13", true).await;
     let after = e.store.get_alert(a.id).await.unwrap();
     assert!(after.resolved_at.is_some() && !after.active);
 }
@@ -506,16 +471,7 @@ async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
 #[tokio::test]
 async fn a_missing_day_raises_an_alert() {
     let e = env().await;
-    ran(e
-        .runner()
-        .run(
-            d("1993-09-02"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    night(&e, "1993-09-02", false).await;
     let missing = |alerts: &[spinaxis::store::jobs::Alert]| {
         alerts
             .iter()
@@ -543,16 +499,7 @@ async fn a_missing_day_raises_an_alert() {
         .delete_record("SCD1", d("1993-08-10"))
         .await
         .unwrap();
-    ran(e
-        .runner()
-        .run(
-            d("1993-09-02"),
-            Trigger::Cli,
-            true,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    night(&e, "1993-09-02", true).await;
     let m = missing(&e.store.list_alerts(true, Some("SCD1")).await.unwrap());
     assert_eq!(m.len(), 1, "{m:?}");
     assert_eq!(
@@ -566,16 +513,7 @@ async fn a_missing_day_raises_an_alert() {
         m[0].message
     );
     // the day the record of 2 Sep should be there but is not: a job for 4 Sep flags 2–3 Sep
-    ran(e
-        .runner()
-        .run(
-            d("1993-09-04"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    night(&e, "1993-09-04", false).await;
     let m = missing(&e.store.list_alerts(true, Some("SCD1")).await.unwrap());
     assert!(
         m.iter()
@@ -592,16 +530,7 @@ async fn late_records_extend_the_forecast_to_the_jobs_date_and_old_ones_make_the
     let e = env().await;
     // SCD1's latest bundled record is of 1 Sep 1993; the job is for 6 Sep: four days
     // (2–5 Sep) without a record before it
-    let job = ran(e
-        .runner()
-        .run(
-            d("1993-09-06"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    let job = night(&e, "1993-09-06", false).await;
     let scd1 = outcome_of(&job, "SCD1");
     assert_eq!(scd1["status"], "succeeded", "{scd1}");
     assert_eq!(
@@ -656,16 +585,7 @@ async fn late_records_extend_the_forecast_to_the_jobs_date_and_old_ones_make_the
     // job's error; no satellite is current (SCD2's records begin in 2002), so the job
     // failed
     let runs_before = e.counts().await;
-    let job = ran(e
-        .runner()
-        .run(
-            d("1993-10-11"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    let job = night(&e, "1993-10-11", false).await;
     let scd1 = outcome_of(&job, "SCD1");
     assert_eq!(scd1["status"], "stale", "{scd1}");
     assert_eq!(scd1["record_age_days"].as_i64(), Some(40), "{scd1}");
@@ -708,16 +628,7 @@ async fn late_records_extend_the_forecast_to_the_jobs_date_and_old_ones_make_the
     assert_eq!(latest.content, aem.content);
     // and the stale night does not make the night of 6 Sep a replay: run again, it is
     // still the newest and keeps its alerts up to date
-    let again = ran(e
-        .runner()
-        .run(
-            d("1993-09-06"),
-            Trigger::Cli,
-            true,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    let again = night(&e, "1993-09-06", true).await;
     let scd1 = outcome_of(&again, "SCD1");
     assert_eq!(scd1["status"], "succeeded", "{scd1}");
     assert_ne!(scd1["alerts"]["superseded"], true, "{scd1}");
@@ -728,26 +639,8 @@ async fn earlier_forecasts_are_scored_by_lead_time() {
     let e = env().await;
     // the night of 20 Aug 1993 forecasts 21–27 Aug; on 25 Aug the records of 21–25 Aug
     // have arrived and score it at lead times 1–5 days
-    ran(e
-        .runner()
-        .run(
-            d("1993-08-20"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
-    ran(e
-        .runner()
-        .run(
-            d("1993-08-25"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    night(&e, "1993-08-20", false).await;
+    night(&e, "1993-08-25", false).await;
     let scores = e.store.scores("SCD1").await.unwrap();
     let from_20: Vec<_> = scores
         .iter()
@@ -807,16 +700,7 @@ async fn earlier_forecasts_are_scored_by_lead_time() {
 #[tokio::test]
 async fn products_are_written_to_the_output_directory_and_stored() {
     let e = env().await;
-    ran(e
-        .runner()
-        .run(
-            d("2002-03-13"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    night(&e, "2002-03-13", false).await;
     // SCD1 is stale on this date (its records end in 1993): no products for it
     assert!(!e.products.join("SCD1").exists());
     for sat in ["SCD2"] {
@@ -1427,19 +1311,7 @@ async fn a_database_of_migrations_0001_to_0006_migrates_keeping_every_row() {
     );
     // the store's own connections still enforce foreign keys: outputs of a job that does
     // not exist are refused
-    let run = NewRun {
-        satellite: "SCD1".into(),
-        satellite_row: None,
-        mode: Mode::DailyUpdate,
-        model: "persistence".into(),
-        parameters: serde_json::json!({}),
-        from_date: None,
-        to_date: None,
-        horizon_days: 0,
-        summary: serde_json::json!({}),
-        metadata: serde_json::json!({}),
-        rows: Vec::new(),
-    };
+    let run = crate::support::runs::header_only_run(Mode::DailyUpdate);
     let err = store
         .store_nightly_outputs(&NightlyOutputs {
             job_id: 9_999,

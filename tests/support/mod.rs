@@ -5,4 +5,5 @@
 
 pub mod bin;
 pub mod dates;
+pub mod runs;
 pub mod server;
