@@ -145,6 +145,18 @@ async fn night_by_track_record(e: &Env, date: &str, satellite: &str) -> serde_js
         .unwrap_or_else(|| panic!("no {satellite} in {:?}", job.summary))
 }
 
+/// The first and last days of `satellite`'s active `missing_record` alerts.
+async fn gaps(e: &Env, satellite: &str) -> Vec<(chrono::NaiveDate, chrono::NaiveDate)> {
+    e.store
+        .list_alerts(true, Some(satellite))
+        .await
+        .unwrap()
+        .into_iter()
+        .filter(|a| a.kind == "missing_record")
+        .map(|a| (a.first_date, a.last_date))
+        .collect()
+}
+
 /// The nightly job of `date` (`force`: again in place) with the runner of the tests
 /// (`seed001`), from the command line; it must run.
 async fn night(e: &Env, date: &str, force: bool) -> spinaxis::store::jobs::Job {
@@ -569,15 +581,7 @@ async fn late_records_extend_the_forecast_to_the_jobs_date_and_old_ones_make_the
         "{}",
         aem.content
     );
-    let missing: Vec<_> = e
-        .store
-        .list_alerts(true, Some("SCD1"))
-        .await
-        .unwrap()
-        .into_iter()
-        .filter(|a| a.kind == "missing_record")
-        .map(|a| (a.first_date, a.last_date))
-        .collect();
+    let missing = gaps(&e, "SCD1").await;
     assert_eq!(missing, vec![(d("1993-09-02"), d("1993-09-05"))]);
 
     // 40 days after the latest record (limit 30): stale — no runs or products for SCD1,
@@ -609,15 +613,7 @@ async fn late_records_extend_the_forecast_to_the_jobs_date_and_old_ones_make_the
     let runs_after = e.counts().await;
     assert_eq!(runs_after[0], runs_before[0] + 1);
     assert_eq!(runs_after[1..], runs_before[1..]);
-    let missing: Vec<_> = e
-        .store
-        .list_alerts(true, Some("SCD1"))
-        .await
-        .unwrap()
-        .into_iter()
-        .filter(|a| a.kind == "missing_record")
-        .map(|a| (a.first_date, a.last_date))
-        .collect();
+    let missing = gaps(&e, "SCD1").await;
     assert_eq!(missing, vec![(d("1993-09-02"), d("1993-10-10"))]);
     let latest = e
         .store
