@@ -361,6 +361,29 @@ pub struct SatelliteOutcome {
     pub model_choice: Option<ModelChoice>,
 }
 
+impl SatelliteOutcome {
+    /// The outcome of a satellite that got no runs (`failed`, `deleted` or `stale`), with
+    /// the reason.
+    fn without_runs(satellite: &str, status: &'static str, reason: String) -> Self {
+        SatelliteOutcome {
+            satellite: satellite.to_owned(),
+            status,
+            error: Some(reason),
+            latest_record: None,
+            record_age_days: None,
+            forecast_days: None,
+            from: None,
+            run_ids: Vec::new(),
+            forecast_points: 0,
+            new_scores: 0,
+            alerts: AlertSync::default(),
+            products: Vec::new(),
+            model: None,
+            model_choice: None,
+        }
+    }
+}
+
 /// The result of [`NightlyRunner::run`].
 #[derive(Debug, Clone, PartialEq)]
 pub enum RunOutcome {
@@ -661,22 +684,11 @@ impl NightlyRunner {
                     } else {
                         tracing::warn!(job_id = job.id, satellite = %sat.name, error = %e, "nightly job: satellite failed");
                     }
-                    SatelliteOutcome {
-                        satellite: sat.name.clone(),
-                        status: if deleted { DELETED } else { "failed" },
-                        error: Some(e.to_string()),
-                        latest_record: None,
-                        record_age_days: None,
-                        forecast_days: None,
-                        from: None,
-                        run_ids: Vec::new(),
-                        forecast_points: 0,
-                        new_scores: 0,
-                        alerts: AlertSync::default(),
-                        products: Vec::new(),
-                        model: None,
-                        model_choice: None,
-                    }
+                    SatelliteOutcome::without_runs(
+                        &sat.name,
+                        if deleted { DELETED } else { "failed" },
+                        e.to_string(),
+                    )
                 }
             };
             outcomes.push(outcome);
@@ -887,19 +899,8 @@ impl NightlyRunner {
                 .into_iter()
                 .filter(|a| a.kind == AlertKind::MissingRecord)
                 .collect();
-            // A later stale night brought the gap further: this one (a replay) leaves it.
-            let yesterday = for_date.pred_opt().unwrap_or(for_date);
-            let later = self
-                .store
-                .list_alerts(false, Some(&sat.name))
-                .await?
-                .iter()
-                .any(|a| {
-                    a.resolved_at.is_none()
-                        && a.kind == AlertKind::MissingRecord.as_str()
-                        && a.last_date > yesterday
-                });
-            let none: [AlertCandidate; 0] = [];
+            // A later night, stale or not, that wrote its alerts makes this one a replay
+            // (the store's rule, in its transaction: `NightlyOutputs::stale`).
             let outputs = NightlyOutputs {
                 job_id,
                 for_date,
@@ -908,14 +909,11 @@ impl NightlyRunner {
                 runs: &[],
                 forecast_points: &[],
                 scores: &[],
-                alerts: if later { &none } else { &missing },
-                evaluated_alerts: if later {
-                    &[]
-                } else {
-                    &[AlertKind::MissingRecord]
-                },
+                alerts: &missing,
+                evaluated_alerts: &[AlertKind::MissingRecord],
                 data_window_start: inputs.from,
                 products: &[],
+                stale: true,
             };
             let stored =
                 crate::store::sqlite_error::retry_when_busy("a stale satellite's alerts", || {
@@ -924,23 +922,10 @@ impl NightlyRunner {
                 .await?;
             work.set_fraction(1.0);
             return Ok(SatelliteOutcome {
-                satellite: sat.name.clone(),
-                status: STALE,
-                error: Some(reason),
                 latest_record: Some(inputs.latest),
                 record_age_days: Some(currency.record_age_days),
-                forecast_days: None,
-                from: None,
-                run_ids: Vec::new(),
-                forecast_points: 0,
-                new_scores: 0,
-                alerts: AlertSync {
-                    superseded: later || stored.alerts.superseded,
-                    ..stored.alerts
-                },
-                products: Vec::new(),
-                model: None,
-                model_choice: None,
+                alerts: stored.alerts,
+                ..SatelliteOutcome::without_runs(&sat.name, STALE, reason)
             });
         }
         let choice = if self.config.model_by_track_record {
@@ -995,6 +980,7 @@ impl NightlyRunner {
             evaluated_alerts: &AlertKind::ALL,
             data_window_start: inputs.from,
             products: &products,
+            stale: false,
         };
         let stored =
             crate::store::sqlite_error::retry_when_busy("a satellite's nightly outputs", || {

@@ -340,6 +340,10 @@ pub struct NightlyOutputs<'a> {
     pub data_window_start: NaiveDate,
     /// The forecast products.
     pub products: &'a [NewProduct],
+    /// The satellite is stale for this night (no runs): its alerts defer to any later
+    /// night that wrote one of its open alerts, stale or not, as well as to a later night
+    /// that stored runs (a current night defers only to the latter).
+    pub stale: bool,
 }
 
 /// What [`Store::store_nightly_outputs`] stored.
@@ -880,7 +884,9 @@ impl Store {
         }
         put_forecast_points_in(&mut tx, sat, out.job_id, out.forecast_points).await?;
         let new_scores = put_scores_in(&mut tx, sat, out.job_id, out.scores).await?;
-        let alerts = if later_night_stored(&mut tx, sat, out.for_date).await? {
+        let later = later_night_stored(&mut tx, sat, out.for_date).await?
+            || (out.stale && later_alert_written(&mut tx, sat, out.for_date).await?);
+        let alerts = if later {
             AlertSync {
                 superseded: true,
                 ..AlertSync::default()
@@ -1358,6 +1364,24 @@ async fn put_product_in(
     .execute(&mut *conn)
     .await?;
     Ok(())
+}
+
+/// Whether a job of a night later than `for_date` last wrote one of satellite row `sat`'s
+/// open alerts (a stale night writes alerts without runs).
+async fn later_alert_written(
+    conn: &mut sqlx::SqliteConnection,
+    sat: i64,
+    for_date: NaiveDate,
+) -> StoreResult<bool> {
+    let later: i64 = sqlx::query_scalar(
+        "SELECT EXISTS (SELECT 1 FROM alerts a JOIN jobs j ON j.id = a.last_job_id \
+         WHERE a.satellite_id = ? AND a.resolved_at IS NULL AND j.for_date > ?)",
+    )
+    .bind(sat)
+    .bind(date_str(for_date))
+    .fetch_one(&mut *conn)
+    .await?;
+    Ok(later != 0)
 }
 
 /// Whether a job of a night later than `for_date` has stored its outputs for satellite row

@@ -366,6 +366,7 @@ async fn an_acknowledged_alert_found_worse_is_active_again() {
                     evaluated_alerts: &crate::rules::alerts::AlertKind::ALL,
                     data_window_start: NaiveDate::from_ymd_opt(1993, 7, 1).unwrap(),
                     products: &[],
+                    stale: false,
                 })
                 .await
                 .unwrap()
@@ -465,6 +466,7 @@ async fn a_satellites_nightly_outputs_are_stored_all_or_nothing() {
         evaluated_alerts: &crate::rules::alerts::AlertKind::ALL,
         data_window_start: NaiveDate::from_ymd_opt(1993, 7, 1).unwrap(),
         products: std::slice::from_ref(&f.product),
+        stale: false,
     };
     // The job row does not exist: the run is inserted first, then its link to the job fails.
     let err = store.store_nightly_outputs(&outputs(job.id + 1, row)).await;
@@ -653,6 +655,7 @@ async fn a_page_of_alerts_keeps_its_filter() {
             evaluated_alerts: &crate::rules::alerts::AlertKind::ALL,
             data_window_start: NaiveDate::from_ymd_opt(1993, 7, 1).unwrap(),
             products: &[],
+            stale: false,
         })
         .await
         .unwrap();

@@ -214,6 +214,7 @@ async fn the_alerts_next_link_keeps_the_filters() {
                 evaluated_alerts: &AlertKind::ALL,
                 data_window_start: august(1),
                 products: &[],
+                stale: false,
             })
             .await
             .unwrap();

@@ -1321,6 +1321,7 @@ async fn a_database_of_migrations_0001_to_0006_migrates_keeping_every_row() {
             evaluated_alerts: &[],
             data_window_start: d("1993-08-01"),
             products: &[],
+            stale: false,
         })
         .await;
     assert!(err.is_err(), "{err:?}");
