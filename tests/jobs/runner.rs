@@ -145,6 +145,15 @@ async fn night_by_track_record(e: &Env, date: &str, satellite: &str) -> serde_js
         .unwrap_or_else(|| panic!("no {satellite} in {:?}", job.summary))
 }
 
+/// `satellite`'s latest succeeded daily-update run, with its rows (there must be one).
+async fn latest_daily_run(e: &Env, satellite: &str) -> spinaxis::store::StoredRun {
+    e.store
+        .latest_run(satellite, Mode::DailyUpdate)
+        .await
+        .unwrap()
+        .unwrap_or_else(|| panic!("no daily-update run of {satellite}"))
+}
+
 /// The first and last days of `satellite`'s active `missing_record` alerts.
 async fn gaps(e: &Env, satellite: &str) -> Vec<(chrono::NaiveDate, chrono::NaiveDate)> {
     e.store
@@ -239,12 +248,7 @@ async fn running_twice_for_a_date_duplicates_nothing() {
                 .map(|p| p[1].as_i64().unwrap())
         })
         .collect();
-    let latest = e
-        .store
-        .latest_run("SCD2", Mode::DailyUpdate)
-        .await
-        .unwrap()
-        .unwrap();
+    let latest = latest_daily_run(&e, "SCD2").await;
     assert!(ids.contains(&latest.header.id));
 }
 
@@ -426,12 +430,7 @@ async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
     e.store.update_satellite("SCD2", &sat).await.unwrap();
     night(&e, "2002-03-13", false).await;
 
-    let run = e
-        .store
-        .latest_run("SCD2", Mode::DailyUpdate)
-        .await
-        .unwrap()
-        .unwrap();
+    let run = latest_daily_run(&e, "SCD2").await;
     let forecast: Vec<_> = run
         .rows
         .iter()
@@ -553,12 +552,7 @@ async fn late_records_extend_the_forecast_to_the_jobs_date_and_old_ones_make_the
         (Some(5), Some(7 + 4)),
         "{scd1}"
     );
-    let run = e
-        .store
-        .latest_run("SCD1", Mode::DailyUpdate)
-        .await
-        .unwrap()
-        .unwrap();
+    let run = latest_daily_run(&e, "SCD1").await;
     let forecast: Vec<_> = run
         .rows
         .iter()
@@ -663,12 +657,7 @@ async fn earlier_forecasts_are_scored_by_lead_time() {
     );
     // the lead-1 daily-update forecast for 21 Aug started from the record of 20 Aug, as
     // the daily-update run of the 25 Aug job does for that day: same pointing error
-    let run = e
-        .store
-        .latest_run("SCD1", Mode::DailyUpdate)
-        .await
-        .unwrap()
-        .unwrap();
+    let run = latest_daily_run(&e, "SCD1").await;
     let row = run.rows.iter().find(|r| r.date == d("1993-08-21")).unwrap();
     let lead1 = from_20
         .iter()
@@ -1355,12 +1344,7 @@ async fn a_filter_forecast_likely_to_leave_the_band_raises_an_alert_on_its_first
                 .cloned()
                 .collect()
         };
-    let run = e
-        .store
-        .latest_run("SCD2", Mode::DailyUpdate)
-        .await
-        .unwrap()
-        .unwrap();
+    let run = latest_daily_run(&e, "SCD2").await;
     let fc = forecast(&run);
     assert_eq!(fc.len(), 7);
     // The real 80–100° band is far: no probability alert.
@@ -1422,12 +1406,7 @@ async fn a_filter_forecast_likely_to_leave_the_band_raises_an_alert_on_its_first
         .run(date, Trigger::Cli, true, &spinaxis::work::Work::new())
         .await
         .unwrap());
-    let run = e
-        .store
-        .latest_run("SCD2", Mode::DailyUpdate)
-        .await
-        .unwrap()
-        .unwrap();
+    let run = latest_daily_run(&e, "SCD2").await;
     let fc = forecast(&run);
     assert!(fc.iter().all(|r| !r.sun_aspect_out_of_band));
     let first = fc
@@ -1566,12 +1545,7 @@ async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
     for c in compared {
         assert!(!c["by_lead"].as_array().unwrap().is_empty(), "{c}");
     }
-    let run = e
-        .store
-        .latest_run("SCD2", Mode::DailyUpdate)
-        .await
-        .unwrap()
-        .unwrap();
+    let run = latest_daily_run(&e, "SCD2").await;
     assert_eq!(run.header.model, model);
 }
 
