@@ -100,7 +100,7 @@ status=0
 CONFIG="$(pwd)/scripts/schemathesis.toml"
 run_schemathesis() {
     (cd "$WORK" && "$st" --config-file "$CONFIG" run "$BASE/api/v1/openapi.json" --url "$BASE" \
-        --seed "$SEED" --max-examples "$MAX_EXAMPLES" --workers 2 \
+        --seed "$SEED" --max-examples "$MAX_EXAMPLES" --workers 1 \
         --no-shrink \
         --header "Authorization: Bearer $TOKEN" \
         --request-timeout 30 --suppress-health-check all \
@@ -111,9 +111,11 @@ started=$SECONDS
 # responses (the token list), and once it revokes its own token every later request
 # would be a 401.
 # schemathesis can stop on an error of its own generator (an "ERRORS" section with a
-# "Runtime Error" and no failed check; seen with CPython 3.11's "AST constructor
-# recursion depth mismatch" inside hypothesis), which depends on timing: such a pass is
-# run once more. A failed check is never repeated.
+# "Runtime Error" and no failed check): CPython 3.11's "AST constructor recursion depth
+# mismatch", raised when hypothesis parses the source of its strategies in two worker
+# threads at once (it stopped a pass and its repeat in a row). One worker thread keeps the
+# parser to one thread; a pass that still stops so is run once more. A failed check is
+# never repeated.
 run_pass() {
     local out="$WORK/pass.log" rc
     set +e
