@@ -247,6 +247,15 @@ impl From<StoreError> for ApiError {
                 "conflict",
                 format!("{entity} '{key}' already exists"),
             ),
+            StoreError::NoradIdTaken { norad_id, holder } => ApiError::new(
+                StatusCode::CONFLICT,
+                "conflict",
+                format!(
+                    "NORAD id {norad_id} is satellite '{}''s already; nothing was written",
+                    shown_key(&holder)
+                ),
+            )
+            .with_field("norad_id"),
             StoreError::HasRecords { name, records } => ApiError::new(
                 StatusCode::CONFLICT,
                 "conflict",

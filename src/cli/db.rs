@@ -85,6 +85,13 @@ pub fn render(path: &std::path::Path, r: &IntegrityReport) -> String {
             out.push_str(&format!("foreign_key_check: {v}\n"));
         }
     }
+    if r.shared_norad_ids.is_empty() {
+        out.push_str("norad_ids: ok\n");
+    } else {
+        for v in &r.shared_norad_ids {
+            out.push_str(&format!("norad_ids: {v} (give each satellite its own)\n"));
+        }
+    }
     for (table, n) in &r.row_counts {
         out.push_str(&format!("rows\t{table}\t{n}\n"));
     }
@@ -129,10 +136,7 @@ pub fn run(args: &DbArgs) -> Result<(), DbError> {
             if report.is_ok() {
                 Ok(())
             } else {
-                let integrity = usize::from(report.integrity != ["ok"]) * report.integrity.len();
-                Err(DbError::Problems(
-                    integrity + report.foreign_key_violations.len(),
-                ))
+                Err(DbError::Problems(report.problems()))
             }
         }
     }

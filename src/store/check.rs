@@ -22,6 +22,9 @@ pub struct IntegrityReport {
     pub integrity: Vec<String>,
     /// Each row of `PRAGMA foreign_key_check`: a row whose parent is missing.
     pub foreign_key_violations: Vec<String>,
+    /// Each NORAD id that several satellites share, with their names: a database
+    /// written before the store refused that (migrations/0011_satellite_norad_ids.sql).
+    pub shared_norad_ids: Vec<String>,
     /// Every table (without SQLite's own) and its row count, by name.
     pub row_counts: Vec<(String, i64)>,
 }
@@ -29,7 +32,16 @@ pub struct IntegrityReport {
 impl IntegrityReport {
     /// No integrity problem and no foreign-key violation.
     pub fn is_ok(&self) -> bool {
-        self.integrity == ["ok"] && self.foreign_key_violations.is_empty()
+        self.integrity == ["ok"]
+            && self.foreign_key_violations.is_empty()
+            && self.shared_norad_ids.is_empty()
+    }
+
+    /// How many problems were found (an integrity failure counts each of its lines).
+    pub fn problems(&self) -> usize {
+        usize::from(self.integrity != ["ok"]) * self.integrity.len()
+            + self.foreign_key_violations.len()
+            + self.shared_norad_ids.len()
     }
 }
 
@@ -70,6 +82,16 @@ impl Store {
                 )
             })
             .collect();
+        let shared_norad_ids = sqlx::query_as::<_, (i64, String)>(
+            "SELECT norad_id, group_concat(name, ', ') FROM \
+             (SELECT norad_id, name FROM satellites WHERE norad_id IS NOT NULL ORDER BY name) \
+             GROUP BY norad_id HAVING COUNT(*) > 1 ORDER BY norad_id",
+        )
+        .fetch_all(&self.pool)
+        .await?
+        .into_iter()
+        .map(|(id, names)| format!("NORAD id {id} is shared by {names}"))
+        .collect();
         let tables: Vec<String> = sqlx::query_scalar(
             "SELECT name FROM sqlite_schema WHERE type = 'table' AND name NOT LIKE 'sqlite_%' ORDER BY name",
         )
@@ -92,6 +114,7 @@ impl Store {
             migrations_applied,
             integrity,
             foreign_key_violations,
+            shared_norad_ids,
             row_counts,
         })
     }
@@ -145,6 +168,53 @@ mod tests {
         assert!(
             report.foreign_key_violations[0].starts_with("records row"),
             "{report:?}"
+        );
+    }
+
+    #[tokio::test]
+    async fn satellites_sharing_a_norad_id_from_before_the_rule_are_listed() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("db.sqlite");
+        let store = Store::open(&path).await.unwrap();
+        store.close().await;
+        // Two satellites given one NORAD id as a database written before the triggers
+        // of migration 0011 could hold them.
+        let mut conn = <sqlx::SqliteConnection as sqlx::Connection>::connect(&format!(
+            "sqlite://{}",
+            path.display()
+        ))
+        .await
+        .unwrap();
+        for trigger in [
+            "satellites_norad_id_unique_on_insert",
+            "satellites_norad_id_unique_on_update",
+        ] {
+            sqlx::query(sqlx::AssertSqlSafe(format!("DROP TRIGGER {trigger}")))
+                .execute(&mut conn)
+                .await
+                .unwrap();
+        }
+        drop(conn);
+        let store = Store::open(&path).await.unwrap();
+        let mut sat = crate::bundled::satellite("SCD1").unwrap();
+        sat.norad_id = Some(22490);
+        store.create_satellite(&sat).await.unwrap();
+        sat.name = "SCD1-copy".into();
+        sat.norad_id = Some(1);
+        store.create_satellite(&sat).await.unwrap();
+        sqlx::query("UPDATE satellites SET norad_id = 22490 WHERE name = 'SCD1-copy'")
+            .execute(&store.pool)
+            .await
+            .unwrap();
+        store.close().await;
+
+        let ro = Store::open_read_only(&path).await.unwrap();
+        let report = ro.check().await.unwrap();
+        assert!(!report.is_ok());
+        assert_eq!(report.problems(), 1, "{report:?}");
+        assert_eq!(
+            report.shared_norad_ids,
+            ["NORAD id 22490 is shared by SCD1, SCD1-copy"]
         );
     }
 

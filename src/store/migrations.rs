@@ -57,6 +57,11 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[
         "list_paging",
         include_str!("../../migrations/0010_list_paging.sql"),
     ),
+    (
+        11,
+        "satellite_norad_ids",
+        include_str!("../../migrations/0011_satellite_norad_ids.sql"),
+    ),
 ];
 
 /// First line of a migration that sqlx must not wrap in a transaction (one that changes

@@ -76,6 +76,15 @@ pub enum StoreError {
         /// The colliding key.
         key: String,
     },
+    /// Another satellite holds this NORAD catalogue number: the products' OBJECT_ID and
+    /// the element sets would not tell the two apart (migrations/0011_satellite_norad_ids.sql).
+    #[error("NORAD id {norad_id} is satellite '{holder}''s already")]
+    NoradIdTaken {
+        /// The NORAD id asked for.
+        norad_id: u32,
+        /// The satellite that holds it.
+        holder: String,
+    },
     /// A records import ([`OnConflict::Error`]) met dates already stored; nothing was
     /// written.
     #[error("{} record(s) already stored, the first on {}", clashes.len(), clashes.first().map_or_else(String::new, |c| c.date.to_string()))]

@@ -145,6 +145,20 @@ fn bind_satellite_parameters<'q>(
         .bind(s.active)
 }
 
+/// The satellite other than `name` that holds NORAD id `norad_id`, if any.
+async fn norad_id_holder<'e, E>(exec: E, norad_id: u32, name: &str) -> StoreResult<Option<String>>
+where
+    E: sqlx::Executor<'e, Database = sqlx::Sqlite>,
+{
+    Ok(sqlx::query_scalar(
+        "SELECT name FROM satellites WHERE norad_id = ? AND name <> ? ORDER BY name LIMIT 1",
+    )
+    .bind(i64::from(norad_id))
+    .bind(name.to_owned())
+    .fetch_optional(exec)
+    .await?)
+}
+
 impl Store {
     /// Every satellite, by name.
     pub async fn list_satellites(&self) -> StoreResult<Vec<Satellite>> {
@@ -192,6 +206,11 @@ impl Store {
         if let Some(existing) = taken {
             return Err(conflict(existing));
         }
+        if let Some(norad_id) = s.norad_id
+            && let Some(holder) = norad_id_holder(&mut *tx, norad_id, &s.name).await?
+        {
+            return Err(StoreError::NoradIdTaken { norad_id, holder });
+        }
         insert_satellite_row(&mut *tx, s).await.map_err(|e| {
             if is_unique_violation(&e) {
                 conflict(s.name.clone())
@@ -203,8 +222,30 @@ impl Store {
         Ok(())
     }
 
-    /// Replaces the parameters of the satellite called `name` (its name stays).
+    /// Replaces the parameters of the satellite called `name` (its name stays);
+    /// [`StoreError::NoradIdTaken`] when its NORAD id changes to one another satellite
+    /// holds.
     pub async fn update_satellite(&self, name: &str, s: &Satellite) -> StoreResult<()> {
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let current: Option<Option<i64>> =
+            sqlx::query_scalar("SELECT norad_id FROM satellites WHERE name = ?")
+                .bind(name.to_owned())
+                .fetch_optional(&mut *tx)
+                .await?;
+        let Some(current) = current else {
+            return Err(StoreError::NotFound {
+                entity: "satellite",
+                key: name.to_owned(),
+            });
+        };
+        // A satellite keeps the NORAD id it has even where a database written before the
+        // rule lets another share it (`spinaxis db check` lists those).
+        if let Some(norad_id) = s.norad_id
+            && current != Some(i64::from(norad_id))
+            && let Some(holder) = norad_id_holder(&mut *tx, norad_id, name).await?
+        {
+            return Err(StoreError::NoradIdTaken { norad_id, holder });
+        }
         let query = sqlx::query(
             "UPDATE satellites SET norad_id = ?, inertia_x_kg_m2 = ?, inertia_y_kg_m2 = ?, \
              inertia_z_kg_m2 = ?, mass_kg = ?, static_margin_x_m = ?, static_margin_y_m = ?, \
@@ -215,16 +256,11 @@ impl Store {
              reference_epoch_utc = ?, active = ?, updated_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now') \
              WHERE name = ?",
         );
-        let result = bind_satellite_parameters(query, s)
+        bind_satellite_parameters(query, s)
             .bind(name.to_owned())
-            .execute(&self.pool)
+            .execute(&mut *tx)
             .await?;
-        if result.rows_affected() == 0 {
-            return Err(StoreError::NotFound {
-                entity: "satellite",
-                key: name.to_owned(),
-            });
-        }
+        tx.commit().await?;
         Ok(())
     }
 

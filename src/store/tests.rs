@@ -743,3 +743,56 @@ async fn every_page_of_a_list_is_read_in_an_indexs_order() {
         );
     }
 }
+
+/// A NORAD id names one satellite: a second satellite asking for SCD1's is refused
+/// naming SCD1 and nothing is written; changing a satellite's id to SCD1's is refused
+/// the same way, keeping its own is not; satellites without a NORAD id never clash; the
+/// database's triggers refuse a writer that bypasses the store.
+#[tokio::test]
+async fn a_norad_id_is_held_by_one_satellite_only() {
+    let (_dir, store) = store_with_scd1().await;
+    let scd1 = store.get_satellite("SCD1").await.unwrap();
+    let scd1_norad = scd1.norad_id.unwrap();
+    let mut copy = scd1.clone();
+    copy.name = "SCD1-spare".into();
+    match store.create_satellite(&copy).await {
+        Err(StoreError::NoradIdTaken { norad_id, holder }) => {
+            assert_eq!((norad_id, holder.as_str()), (scd1_norad, "SCD1"));
+        }
+        other => panic!("expected NoradIdTaken, got {other:?}"),
+    }
+    assert!(matches!(
+        store.get_satellite("SCD1-spare").await,
+        Err(StoreError::NotFound { .. })
+    ));
+
+    copy.norad_id = Some(99_999);
+    store.create_satellite(&copy).await.unwrap();
+    let mut moved = copy.clone();
+    moved.norad_id = Some(scd1_norad);
+    assert!(matches!(
+        store.update_satellite("SCD1-spare", &moved).await,
+        Err(StoreError::NoradIdTaken { holder, .. }) if holder == "SCD1"
+    ));
+    assert_eq!(
+        store.get_satellite("SCD1-spare").await.unwrap().norad_id,
+        Some(99_999),
+        "a refused update writes nothing"
+    );
+    let mut kept = scd1.clone();
+    kept.spin_rate_tolerance_rpm = 0.4;
+    store.update_satellite("SCD1", &kept).await.unwrap();
+
+    for name in ["unnamed-1", "unnamed-2"] {
+        let mut anonymous = scd1.clone();
+        anonymous.name = name.into();
+        anonymous.norad_id = None;
+        store.create_satellite(&anonymous).await.unwrap();
+    }
+
+    let bypass = sqlx::query("UPDATE satellites SET norad_id = ? WHERE name = 'SCD1-spare'")
+        .bind(i64::from(scd1_norad))
+        .execute(&store.pool)
+        .await;
+    assert!(bypass.is_err(), "the trigger refuses a shared NORAD id");
+}

@@ -135,6 +135,7 @@ async fn satellites_crud_and_admin_only_writes() {
 
     let mut new_sat = list[0].clone();
     new_sat["name"] = json!("TEST-1");
+    new_sat["norad_id"] = json!(99_001);
     use reqwest::Method as M;
     // No token, wrong token, operator token: 401, 401, 403, and nothing changes.
     for (token, status, code) in [
@@ -218,6 +219,26 @@ async fn satellites_crud_and_admin_only_writes() {
         v["error"]["message"].as_str().unwrap().contains("'TEST-1'"),
         "{v}"
     );
+    // SCD1's NORAD id under another name: the products' OBJECT_ID and the element
+    // sets would not tell the two apart, so it is refused naming the field and SCD1.
+    let mut same_norad = new_sat.clone();
+    same_norad["name"] = json!("TEST-3");
+    same_norad["norad_id"] = list[0]["norad_id"].clone();
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites",
+            Some(&admin),
+            Some(same_norad.clone()),
+        )
+        .await;
+    assert_eq!(s, StatusCode::CONFLICT, "{v}");
+    assert_error(&v, "conflict");
+    assert_eq!(v["error"]["field"], "norad_id", "{v}");
+    assert!(
+        v["error"]["message"].as_str().unwrap().contains("'SCD1'"),
+        "{v}"
+    );
     let mut bad = new_sat.clone();
     bad["name"] = json!("TEST-2");
     bad["cross_section_m2"] = json!(-1.0);
@@ -271,6 +292,23 @@ async fn satellites_crud_and_admin_only_writes() {
         )
         .await;
     assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "name mismatch {v}");
+    let mut to_scd2 = changed.clone();
+    to_scd2["norad_id"] = list[1]["norad_id"].clone();
+    let (s, v) = srv
+        .send(
+            M::PUT,
+            "/api/v1/satellites/TEST-1",
+            Some(&admin),
+            Some(to_scd2),
+        )
+        .await;
+    assert_eq!(s, StatusCode::CONFLICT, "{v}");
+    assert_eq!(v["error"]["field"], "norad_id", "{v}");
+    assert_eq!(
+        srv.get("/api/v1/satellites/TEST-1").await.1,
+        changed,
+        "a refused replacement changes nothing"
+    );
     let (s, _) = srv
         .send(M::DELETE, "/api/v1/satellites/SCD2", Some(&admin), None)
         .await;
@@ -837,6 +875,7 @@ async fn concurrent_overlapping_imports_stay_consistent() {
     for round in 0..4 {
         let name = format!("CONC-{round}");
         sat["name"] = json!(name);
+        sat["norad_id"] = json!(null);
         let (s, _) = srv
             .send(
                 M::POST,
@@ -1137,6 +1176,7 @@ async fn simulation_of_a_stored_satellite_uses_its_parameters_and_latest_record(
     assert_eq!(s, StatusCode::OK);
     let mut sat = scd1.clone();
     sat["name"] = json!("TEST-1");
+    sat["norad_id"] = json!(null);
     sat["eddy_coefficient_m4_ohm"] = json!(100.0);
     let (s, v) = srv
         .send(M::POST, "/api/v1/satellites", Some(&admin), Some(sat))
