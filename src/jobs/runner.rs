@@ -1264,6 +1264,7 @@ impl NightlyRunner {
                 sun_aspect_out_of_band: r.sun_aspect_out_of_band,
             })
             .collect();
+        let creation_date = Utc::now().naive_utc();
         let meta = ProductMeta {
             object_name: sat.name.clone(),
             object_id: sat
@@ -1271,8 +1272,14 @@ impl NightlyRunner {
                 .map(|n| n.to_string())
                 .unwrap_or_else(|| sat.name.clone()),
             originator: cfg.originator.clone(),
-            creation_date: Utc::now().naive_utc(),
-            message_id: Some(format!("{}-{}-{}", sat.name, for_date, NIGHTLY)),
+            creation_date,
+            message_id: Some(format!(
+                "{}-{}-{}-{}",
+                sat.name,
+                for_date,
+                NIGHTLY,
+                creation_date.format("%Y%m%dT%H%M%S%3fZ")
+            )),
             comments: vec![format!(
                 "spinaxis nightly forecast for {for_date}: mode daily-update, model {}, from the record of {latest}, {} day(s)",
                 kind.as_str(),

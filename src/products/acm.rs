@@ -8,7 +8,7 @@
 //! COMMENT …                      provenance (mode, model, base record)
 //! CREATION_DATE     = …
 //! ORIGINATOR        = SPINAXIS
-//! MESSAGE_ID        = …          (when given)
+//! MESSAGE_ID        = …-ACM      (when given)
 //!
 //! META_START
 //! OBJECT_NAME       = SCD1
@@ -95,7 +95,7 @@ pub fn write_acm(meta: &ProductMeta, samples: &[CovarianceSample]) -> Result<Str
     }
     validate_meta_texts(meta, "OBJECT_DESIGNATOR")?;
 
-    let mut out = kvn_header("CCSDS_ACM_VERS", meta);
+    let mut out = kvn_header("CCSDS_ACM_VERS", "ACM", meta);
     // `write!` into a String cannot fail; the results are ignored with `let _`.
     out.push_str("COMMENT covariance of the predicted spin axis; the axis itself is in the AEM of the same forecast\n");
     let _ = writeln!(out, "OBJECT_NAME = {}", meta.object_name);

@@ -8,7 +8,7 @@
 //! COMMENT …                      provenance (mode, model, base record)
 //! CREATION_DATE  = 2026-12-13T02:00:00.000
 //! ORIGINATOR     = SPINAXIS
-//! MESSAGE_ID     = SCD1-…        (when given)
+//! MESSAGE_ID     = SCD1-…-AEM    (when given)
 //!
 //! META_START
 //! COMMENT …                      frames and the spin phase convention
@@ -52,8 +52,8 @@
 use std::fmt::Write as _;
 
 use super::{
-    ForecastSample, ProductError, ProductMeta, kvn_header, spin_axis_eme2000_deg,
-    validate_meta_texts, validate_samples,
+    ANGLE_DECIMALS, ForecastSample, ProductError, ProductMeta, kvn_header, printed_angle_0_360_deg,
+    spin_axis_eme2000_deg, validate_meta_texts, validate_samples,
 };
 
 pub use crate::units::DEG_S_PER_RPM;
@@ -99,7 +99,7 @@ pub fn write_aem(meta: &ProductMeta, samples: &[ForecastSample]) -> Result<Strin
         _ => return Err(ProductError::Empty),
     };
 
-    let mut out = kvn_header("CCSDS_AEM_VERS", meta);
+    let mut out = kvn_header("CCSDS_AEM_VERS", "AEM", meta);
     // `write!` into a String cannot fail; the results are ignored with `let _`.
     out.push_str("COMMENT SPIN_ALPHA/SPIN_DELTA: spin axis precessed (IAU 1976) from the mean equator and equinox of date to EME2000\n");
     out.push_str(
@@ -125,11 +125,10 @@ pub fn write_aem(meta: &ProductMeta, samples: &[ForecastSample]) -> Result<Strin
         let (alpha_deg, delta_deg) = spin_axis_eme2000_deg(s);
         let _ = writeln!(
             out,
-            "{} {:.6} {:.6} {:.6} {:.6}",
+            "{} {} {delta_deg:.ANGLE_DECIMALS$} {} {:.6}",
             ccsds_epoch(s.date),
-            alpha_deg,
-            delta_deg,
-            angle_deg,
+            printed_angle_0_360_deg(alpha_deg),
+            printed_angle_0_360_deg(angle_deg),
             s.w_rpm * DEG_S_PER_RPM
         );
     }
@@ -153,6 +152,25 @@ mod tests {
         assert_eq!(a[0], 0.0);
         assert!((a[1] - 259.2).abs() < 1e-6, "{}", a[1]);
         assert!((a[2] - (2.0 * 259.2 - 360.0)).abs() < 1e-6, "{}", a[2]);
+    }
+
+    /// A phase a hair below a whole turn is written 0.000000, never 360.000000: a
+    /// constant rate of (48 255 − 1e-9) rev/day leaves 359.99999964° after one day.
+    #[test]
+    fn a_phase_just_below_a_whole_turn_is_written_as_zero() {
+        let mut s = scd1_like_samples();
+        for x in &mut s {
+            x.w_rpm = (48_255.0 - 1e-9) / 1440.0;
+        }
+        let a = integrated_spin_angles_deg(&s);
+        assert!(a[1] < 360.0 && a[1] > 359.9999, "{}", a[1]);
+        let text = write_aem(&meta(), &s).unwrap();
+        let day2 = text.lines().find(|l| l.starts_with("1993-09-03T")).unwrap();
+        let spin_angle = day2.split_whitespace().nth(3).unwrap();
+        assert_eq!(spin_angle, "0.000000", "{day2}");
+        assert_eq!(printed_angle_0_360_deg(359.999_999_7), "0.000000");
+        assert_eq!(printed_angle_0_360_deg(359.999_999_4), "359.999999");
+        assert_eq!(printed_angle_0_360_deg(-1e-9), "0.000000");
     }
 
     #[test]

@@ -16,7 +16,10 @@
 //! | `spin_angle_vel_deg_s` | W in deg/s, as in the AEM |
 
 use super::aem::{DEG_S_PER_RPM, ccsds_epoch};
-use super::{ForecastSample, ProductError, ProductMeta, spin_axis_eme2000_deg, validate_samples};
+use super::{
+    ForecastSample, ProductError, ProductMeta, printed_angle_0_360_deg, spin_axis_eme2000_deg,
+    validate_samples,
+};
 
 /// The CSV header, in column order.
 pub const CSV_HEADER: [&str; 12] = [
@@ -49,12 +52,12 @@ pub fn write_csv(meta: &ProductMeta, samples: &[ForecastSample]) -> Result<Strin
             s.date.to_string(),
             ccsds_epoch(s.date),
             s.lead_days.to_string(),
-            format!("{:.6}", s.alpha_deg),
+            printed_angle_0_360_deg(s.alpha_deg),
             format!("{:.6}", s.delta_deg),
             format!("{:.6}", s.w_rpm),
             format!("{:.6}", s.sun_aspect_deg),
             s.sun_aspect_out_of_band.to_string(),
-            format!("{a_j2000:.6}"),
+            printed_angle_0_360_deg(a_j2000),
             format!("{d_j2000:.6}"),
             format!("{:.6}", s.w_rpm * DEG_S_PER_RPM),
         ];

@@ -33,7 +33,10 @@ pub struct ProductMeta {
     pub originator: String,
     /// When the product was made (UTC; AEM `CREATION_DATE`).
     pub creation_date: NaiveDateTime,
-    /// Unique message identifier (AEM `MESSAGE_ID`), e.g. "SCD1-20260913-nightly".
+    /// Identifier of the night's messages, e.g. "SCD1-1993-09-02-nightly-19930902T031500123Z"
+    /// (name, date, kind of job, creation time): each message writes it as `MESSAGE_ID`
+    /// with its own type after it (`…-AEM`, `…-ACM`), so that no two messages, nor a
+    /// night's forced re-run, share one.
     pub message_id: Option<String>,
     /// Free-text provenance lines written as `COMMENT`s (mode, model, base record …).
     pub comments: Vec<String>,
@@ -93,6 +96,21 @@ pub enum ProductError {
     /// The CSV writer failed.
     #[error("CSV writer: {0}")]
     Csv(String),
+}
+
+/// Decimal places of the angles in the AEM's and the CSV's data lines (1e-6° = 3.6 mas,
+/// far below the records' 0.01°).
+pub const ANGLE_DECIMALS: usize = 6;
+
+/// A right ascension or spin phase (deg) as written with [`ANGLE_DECIMALS`] places,
+/// `"{:.6}"`: rounded to them first, then wrapped into [0, 360), so that 359.9999999° is
+/// written `0.000000` and never `360.000000`, outside the [0, 360) the products state (and
+/// outside the [−360, 360) of CCSDS ADM's angle type).
+pub fn printed_angle_0_360_deg(angle_deg: f64) -> String {
+    let scale = 10_f64.powi(ANGLE_DECIMALS as i32);
+    // `+ 0.0` turns a −0.0 into 0.0, which `{:.6}` would print with its sign.
+    let rounded = ((angle_deg * scale).round() / scale).rem_euclid(360.0) + 0.0;
+    format!("{rounded:.ANGLE_DECIMALS$}")
 }
 
 /// The spin axis of a sample precessed from the mean equator and equinox of its date to
@@ -215,9 +233,9 @@ pub(crate) fn validate_meta_texts(
 
 /// The KVN header of a CCSDS message, up to and including `META_START`: the version line
 /// (`version_keyword = 2.0`), the comments, `CREATION_DATE` (UTC, milliseconds),
-/// `ORIGINATOR`, the optional `MESSAGE_ID`, a blank line. `meta`'s texts must have passed
-/// [`validate_meta_texts`].
-pub(crate) fn kvn_header(version_keyword: &str, meta: &ProductMeta) -> String {
+/// `ORIGINATOR`, the optional `MESSAGE_ID` (`meta.message_id` and `-message_type`), a
+/// blank line. `meta`'s texts must have passed [`validate_meta_texts`].
+pub(crate) fn kvn_header(version_keyword: &str, message_type: &str, meta: &ProductMeta) -> String {
     use std::fmt::Write as _;
     let mut out = String::new();
     // `write!` into a String cannot fail; the results are ignored with `let _`.
@@ -232,7 +250,7 @@ pub(crate) fn kvn_header(version_keyword: &str, meta: &ProductMeta) -> String {
     );
     let _ = writeln!(out, "ORIGINATOR = {}", meta.originator);
     if let Some(id) = &meta.message_id {
-        let _ = writeln!(out, "MESSAGE_ID = {id}");
+        let _ = writeln!(out, "MESSAGE_ID = {id}-{message_type}");
     }
     out.push('\n');
     out.push_str("META_START\n");

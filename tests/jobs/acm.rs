@@ -70,7 +70,7 @@ fn val_acm_is_read_by_the_ccsds_ndm_py_library() {
     };
     let json = parsed.unwrap_or_else(|e| panic!("ccsds-ndm-py rejected our ACM: {e}\n{text}"));
     assert_eq!(json["header"]["originator"], "SPINAXIS");
-    assert_eq!(json["header"]["message_id"], "SCD2-2002-03-13-nightly");
+    assert_eq!(json["header"]["message_id"], "SCD2-2002-03-13-nightly-ACM");
     let m = &json["metadata"];
     assert_eq!(m["object_name"], "SCD2");
     assert_eq!(m["catalog_name"], "SATCAT");

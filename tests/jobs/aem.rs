@@ -279,7 +279,7 @@ fn check_aem(text: &str) -> Result<CheckedAem, String> {
         // units: SPIN_ALPHA/SPIN_DELTA/SPIN_ANGLE in degrees, SPIN_ANGLE_VEL in deg/s
         if !(0.0..360.0).contains(&v[0])
             || !(-90.0..=90.0).contains(&v[1])
-            || !(-360.0..=360.0).contains(&v[2])
+            || !(0.0..360.0).contains(&v[2])
         {
             return Err(format!("{epoch}: angle out of its degree range: {v:?}"));
         }
@@ -414,7 +414,7 @@ fn val_aem_is_read_by_the_ccsds_ndm_library() {
     let json = parsed.unwrap_or_else(|e| panic!("ccsds-ndm rejected our AEM: {e}\n{text}"));
     assert_eq!(json["version"], "2.0");
     assert_eq!(json["header"]["originator"], "SPINAXIS");
-    assert_eq!(json["header"]["message_id"], "SCD2-2002-03-13-nightly");
+    assert_eq!(json["header"]["message_id"], "SCD2-2002-03-13-nightly-AEM");
     let m = &json["metadata"];
     assert_eq!(m["object_name"], "SCD2");
     assert_eq!(m["object_id"], "25504");

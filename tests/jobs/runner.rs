@@ -1367,6 +1367,25 @@ async fn a_filter_forecast_likely_to_leave_the_band_raises_an_alert_on_its_first
         std::fs::read_to_string(e.products.join("SCD2/latest.acm")).unwrap(),
         acm
     );
+    // The night's AEM and ACM are two messages: each has its own MESSAGE_ID, the night's
+    // with the message's type after it.
+    let aem = std::fs::read_to_string(e.products.join("SCD2/SCD2_2002-02-09.aem")).unwrap();
+    let message_id = |text: &str| {
+        text.lines()
+            .find_map(|l| l.strip_prefix("MESSAGE_ID = "))
+            .unwrap()
+            .to_owned()
+    };
+    let (aem_id, acm_id) = (message_id(&aem), message_id(&acm));
+    assert!(aem_id.starts_with("SCD2-2002-02-09-nightly-"), "{aem_id}");
+    assert!(
+        aem_id.ends_with("-AEM") && acm_id.ends_with("-ACM"),
+        "{aem_id} {acm_id}"
+    );
+    assert_eq!(
+        aem_id.trim_end_matches("-AEM"),
+        acm_id.trim_end_matches("-ACM")
+    );
     assert_eq!(
         e.store
             .latest_product("SCD2", "acm")
