@@ -242,26 +242,80 @@ pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCa
     } else {
         "below the minimum"
     };
-    out.insert(0, AlertCandidate {
-        kind: AlertKind::SunAspectOutOfBand,
-        key: "forecast".into(),
-        first_date: first.date,
-        last_date: last.date,
-        constraint: format!("sun_aspect_deg in [{lo}, {hi}]"),
-        margin_deg: Some(worst),
-        margin_rpm: None,
-        value: Some(first.sun_aspect_deg),
-        message: format!(
-            "{}: predicted solar aspect leaves the {lo}°–{hi}° band on {} (θ' = {:.3}°, {side}); \
-             {} forecast day(s) outside, worst {:.3}° beyond the band",
-            satellite.name,
-            first.date,
-            first.sun_aspect_deg,
-            outside.len(),
-            worst
+    // The day before the first one outside, when it is predicted inside: θ' crosses the
+    // edge during that day, not at 00:00 of the next.
+    let day_before = rows
+        .iter()
+        .find(|r| r.date.succ_opt() == Some(first.date) && excess(r.sun_aspect_deg) == 0.0);
+    let crossing = day_before.and_then(|inside| band_edge_crossing(satellite, inside, first));
+    let (first_date, when) = match crossing {
+        Some(t) => (
+            t.date(),
+            format!(
+                "on {} near {} UTC (interpolated between the daily predictions; θ' = {:.3}° at 00:00 UTC of {}, {side})",
+                t.date(),
+                t.format("%H:%M"),
+                first.sun_aspect_deg,
+                first.date
+            ),
         ),
-    });
+        None => (
+            first.date,
+            format!(
+                "by 00:00 UTC of {} (θ' = {:.3}°, {side})",
+                first.date, first.sun_aspect_deg
+            ),
+        ),
+    };
+    out.insert(
+        0,
+        AlertCandidate {
+            kind: AlertKind::SunAspectOutOfBand,
+            key: "forecast".into(),
+            first_date,
+            last_date: last.date,
+            constraint: format!("sun_aspect_deg in [{lo}, {hi}]"),
+            margin_deg: Some(worst),
+            margin_rpm: None,
+            value: Some(first.sun_aspect_deg),
+            message: format!(
+                "{}: predicted solar aspect leaves the {lo}°–{hi}° band {when}; \
+             {} forecast day(s) outside, worst {:.3}° beyond the band",
+                satellite.name,
+                outside.len(),
+                worst
+            ),
+        },
+    );
     out
+}
+
+/// When θ' reaches the band's edge between `inside` (00:00 UTC of its day, θ' in the
+/// band) and `outside` (00:00 UTC of the next day, beyond the edge): θ' is taken linear
+/// over the day, t = t_in + (edge − θ'_in) / (θ'_out − θ'_in) · 1 day, to the minute. θ'
+/// moves by at most about a degree a day (the Sun's motion and the axis's drift), so the
+/// chord is within minutes of the true crossing. `None` when the two rows are not one day
+/// apart or `outside` is not beyond the edge.
+pub fn band_edge_crossing(
+    satellite: &Satellite,
+    inside: &DayView,
+    outside: &DayView,
+) -> Option<chrono::NaiveDateTime> {
+    if inside.date.succ_opt() != Some(outside.date) {
+        return None;
+    }
+    let edge_deg = if outside.sun_aspect_deg > satellite.sun_aspect_max_deg {
+        satellite.sun_aspect_max_deg
+    } else if outside.sun_aspect_deg < satellite.sun_aspect_min_deg {
+        satellite.sun_aspect_min_deg
+    } else {
+        return None;
+    };
+    let fraction = ((edge_deg - inside.sun_aspect_deg)
+        / (outside.sun_aspect_deg - inside.sun_aspect_deg))
+        .clamp(0.0, 1.0);
+    let minutes = (fraction * 1440.0).round() as i64;
+    Some(inside.date.and_time(chrono::NaiveTime::MIN) + chrono::Duration::minutes(minutes))
 }
 
 /// `sun_aspect_may_leave_band`: the first forecast day whose probability of θ' outside
@@ -626,12 +680,38 @@ mod tests {
         let a = constraint_alerts(&sat, &rows);
         assert_eq!(a.len(), 1);
         assert_eq!(a[0].kind, AlertKind::SunAspectOutOfBand);
-        assert_eq!(a[0].first_date, d("2002-03-14"));
+        // 99.5° at 00:00 of 13 March, 100.2° at 00:00 of 14 March: the edge is crossed
+        // 0.5 / 0.7 of a day after the first, at 17:09 on 13 March, which is the first date.
+        assert_eq!(a[0].first_date, d("2002-03-13"));
         assert_eq!(a[0].last_date, d("2002-03-15"));
         assert!((a[0].margin_deg.unwrap() - 0.9).abs() < 1e-9);
         assert!((a[0].value.unwrap() - 100.2).abs() < 1e-12);
         assert!(
-            a[0].message.contains("above the maximum"),
+            a[0].message.contains(
+                "leaves the 80°–100° band on 2002-03-13 near 17:09 UTC (interpolated between \
+                 the daily predictions; θ' = 100.200° at 00:00 UTC of 2002-03-14, above the maximum)"
+            ),
+            "{}",
+            a[0].message
+        );
+        // The first forecast day already outside, with no day before it: that day.
+        let a = constraint_alerts(&sat, &rows[1..]);
+        assert_eq!(a[0].first_date, d("2002-03-14"));
+        assert!(
+            a[0].message.contains("band by 00:00 UTC of 2002-03-14"),
+            "{}",
+            a[0].message
+        );
+        // Below the minimum, the day before a recorded one inside the band.
+        let mut recorded_before = [
+            forecast_day("2002-03-13", 80.6),
+            forecast_day("2002-03-14", 79.8),
+        ];
+        recorded_before[0].is_forecast = false;
+        let a = constraint_alerts(&sat, &recorded_before);
+        assert_eq!(a[0].first_date, d("2002-03-13"));
+        assert!(
+            a[0].message.contains("near 18:00 UTC") && a[0].message.contains("below the minimum"),
             "{}",
             a[0].message
         );

@@ -457,7 +457,20 @@ async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
     assert_eq!(band.len(), 1, "{alerts:?}");
     let a = band[0];
     assert_eq!(a.category, "constraint");
-    assert_eq!(a.first_date, outside[0].date);
+    // θ' crosses the edge during the day before the first day predicted outside (the
+    // run has that day's row, inside the band).
+    let day_before = outside[0].date.pred_opt().unwrap();
+    assert!(
+        run.rows
+            .iter()
+            .any(|r| r.date == day_before && r.sun_aspect_deg <= 90.5)
+    );
+    assert_eq!(a.first_date, day_before);
+    assert!(
+        a.message.contains(&format!("on {day_before} near ")),
+        "{}",
+        a.message
+    );
     assert!((a.margin_deg.unwrap() - worst).abs() < 1e-9);
     assert!(a.constraint.contains("90.5"), "{}", a.constraint);
     assert!(a.active);
