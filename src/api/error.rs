@@ -247,6 +247,23 @@ impl From<StoreError> for ApiError {
                 "conflict",
                 format!("{entity} '{key}' already exists"),
             ),
+            StoreError::ElementSetOfAnotherObject {
+                set,
+                set_norad_id,
+                satellite_norad_id,
+            } => {
+                let mut err = ApiError::new(
+                    StatusCode::UNPROCESSABLE_ENTITY,
+                    "validation_failed",
+                    format!(
+                        "element set {set} is of NORAD id {set_norad_id}, not the satellite's \
+                         {satellite_norad_id}; nothing was written"
+                    ),
+                )
+                .with_field("norad_id");
+                err.detail.row = Some(set as u64);
+                err
+            }
             StoreError::NoradIdTaken { norad_id, holder } => ApiError::new(
                 StatusCode::CONFLICT,
                 "conflict",

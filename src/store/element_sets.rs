@@ -56,7 +56,10 @@ pub struct RunRecords {
 
 impl Store {
     /// Stores element sets of a satellite in one transaction (all or nothing); a set
-    /// with the epoch of a stored one replaces it.
+    /// with the epoch of a stored one replaces it. A satellite with a NORAD id takes only
+    /// sets of that id ([`StoreError::ElementSetOfAnotherObject`] names the first other,
+    /// and nothing is written): another object's orbit would silently change the torques
+    /// and θ' of every day it is nearest to.
     pub async fn put_element_sets(
         &self,
         satellite: &str,
@@ -64,6 +67,23 @@ impl Store {
     ) -> StoreResult<ElementSetsWritten> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         let id = satellite_id(&mut *tx, satellite).await?;
+        let satellite_norad_id: Option<i64> =
+            sqlx::query_scalar("SELECT norad_id FROM satellites WHERE id = ?")
+                .bind(id)
+                .fetch_one(&mut *tx)
+                .await?;
+        if let Some(own) = satellite_norad_id.and_then(|n| u32::try_from(n).ok())
+            && let Some((k, other)) = sets
+                .iter()
+                .enumerate()
+                .find(|(_, set)| set.norad_id != u64::from(own))
+        {
+            return Err(StoreError::ElementSetOfAnotherObject {
+                set: k + 1,
+                set_norad_id: other.norad_id,
+                satellite_norad_id: own,
+            });
+        }
         let mut written = ElementSetsWritten {
             inserted: 0,
             replaced: 0,

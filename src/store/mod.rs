@@ -85,6 +85,19 @@ pub enum StoreError {
         /// The satellite that holds it.
         holder: String,
     },
+    /// An uploaded element set is of another object than the satellite's NORAD id; nothing
+    /// was written.
+    #[error(
+        "element set {set} is of NORAD id {set_norad_id}, the satellite's is {satellite_norad_id}"
+    )]
+    ElementSetOfAnotherObject {
+        /// The set's place in the upload, 1-based.
+        set: usize,
+        /// The set's NORAD catalogue number.
+        set_norad_id: u64,
+        /// The satellite's.
+        satellite_norad_id: u32,
+    },
     /// A records import ([`OnConflict::Error`]) met dates already stored; nothing was
     /// written.
     #[error("{} record(s) already stored, the first on {}", clashes.len(), clashes.first().map_or_else(String::new, |c| c.date.to_string()))]

@@ -25,11 +25,13 @@ async fn element_sets_and_space_weather_from_files() {
     let (dir, db) = temp_db();
     // A store with the bundled satellites, as the server leaves it.
     let settings = spinaxis::config::Settings::for_db(db.clone());
-    spinaxis::api::open_store(&settings)
-        .await
-        .unwrap()
-        .close()
-        .await;
+    let store = spinaxis::api::open_store(&settings).await.unwrap();
+    // The ISS's sets belong to a satellite of its NORAD id (25544).
+    let mut iss = store.get_satellite("SCD1").await.unwrap();
+    iss.name = "ISS".into();
+    iss.norad_id = Some(25544);
+    store.create_satellite(&iss).await.unwrap();
+    store.close().await;
     let db_arg = db.to_str().unwrap();
     let tle = dir.path().join("iss.tle");
     let bad = dir.path().join("bad.tle");
@@ -51,17 +53,28 @@ async fn element_sets_and_space_weather_from_files() {
         e.contains("bad.tle") && e.contains("line 3") && e.contains("checksum"),
         "{e}"
     );
-    let out = spinaxis(&[
-        "elements",
-        "import",
-        "--db",
-        db_arg,
-        "--satellite",
-        "SCD1",
-        tle.to_str().unwrap(),
-    ]);
+    // Another object's set: SCD1 is NORAD 22490.
+    let import_to = |satellite: &str| {
+        spinaxis(&[
+            "elements",
+            "import",
+            "--db",
+            db_arg,
+            "--satellite",
+            satellite,
+            tle.to_str().unwrap(),
+        ])
+    };
+    let out = import_to("SCD1");
+    assert!(!out.status.success());
+    let e = stderr(&out);
+    assert!(
+        e.contains("element set 1 is of NORAD id 25544, the satellite's is 22490"),
+        "{e}"
+    );
+    let out = import_to("ISS");
     assert!(out.status.success(), "{}", stderr(&out));
-    let out = spinaxis(&["elements", "list", "--db", db_arg, "--satellite", "SCD1"]);
+    let out = spinaxis(&["elements", "list", "--db", db_arg, "--satellite", "ISS"]);
     let listed = String::from_utf8_lossy(&out.stdout).into_owned();
     assert!(
         listed.contains("2008-09-20T12:25:40") && listed.contains("cli:iss.tle"),
@@ -104,7 +117,8 @@ async fn element_sets_and_space_weather_from_files() {
     assert!(out.status.success(), "{}", stderr(&out));
 
     let store = Store::open(&db).await.unwrap();
-    assert_eq!(store.list_element_sets("SCD1").await.unwrap().len(), 1);
+    assert_eq!(store.list_element_sets("SCD1").await.unwrap().len(), 0);
+    assert_eq!(store.list_element_sets("ISS").await.unwrap().len(), 1);
     let day = store
         .list_space_weather()
         .await

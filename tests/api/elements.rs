@@ -135,6 +135,38 @@ async fn bad_element_sets_are_refused_naming_the_line_or_field_and_nothing_is_wr
     assert_eq!(v["error"]["field"], "MEAN_MOTION", "{v}");
     assert_eq!(stored(&srv).await, 0);
 
+    // SCD1 (NORAD 22490) with a set of SCD2 (25504) second in the upload: another
+    // object's orbit is refused naming the set and the field, and nothing is written.
+    let other_object = scd1_tle(240)
+        .replace("1 22490U 93009B ", "1 25504U 98060A ")
+        .replace("2 22490 ", "2 25504 ");
+    let other_object: String = other_object
+        .lines()
+        .map(|l| {
+            if l.starts_with("1 ") || l.starts_with("2 ") {
+                with_checksum(&l[..68])
+            } else {
+                l.to_owned()
+            }
+        })
+        .map(|l| l + "\n")
+        .collect();
+    let (s, v) = post(&srv, &op, "text/plain", &format!("{good}{other_object}")).await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(
+        (v["error"]["row"].clone(), v["error"]["field"].clone()),
+        (json!(2), json!("norad_id")),
+        "{v}"
+    );
+    assert!(
+        v["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("element set 2 is of NORAD id 25504, not the satellite's 22490"),
+        "{v}"
+    );
+    assert_eq!(stored(&srv).await, 0);
+
     // The good ones: TLE (two sets) and the OMM XML with BSTAR.
     let (s, v) = post(&srv, &op, "text/plain", &format!("{good}{}", scd1_tle(235))).await;
     assert_eq!(s, StatusCode::CREATED, "{v}");
