@@ -796,3 +796,20 @@ async fn a_norad_id_is_held_by_one_satellite_only() {
         .await;
     assert!(bypass.is_err(), "the trigger refuses a shared NORAD id");
 }
+
+/// Every connection commits to disk before a write is answered: `synchronous = FULL`
+/// (2), not WAL's usual NORMAL (1), which may lose the last commits to a power cut.
+#[tokio::test]
+async fn every_connection_syncs_each_commit_to_disk() {
+    let (_dir, store) = store_with_scd1().await;
+    let mut held = Vec::new();
+    for _ in 0..3 {
+        let mut conn = store.pool.acquire().await.unwrap();
+        let level: i64 = sqlx::query_scalar("PRAGMA synchronous")
+            .fetch_one(&mut *conn)
+            .await
+            .unwrap();
+        assert_eq!(level, 2, "PRAGMA synchronous");
+        held.push(conn);
+    }
+}
