@@ -58,6 +58,29 @@ async fn authenticate(parts: &Parts, state: &AppState) -> Result<Caller, ApiErro
     }
 }
 
+/// The caller of an open read: `None` without an `Authorization` header, else the
+/// token's caller (an invalid or revoked token is a 401, as for a write). Long work an
+/// open read starts is bounded apart when there is no caller
+/// ([`super::work_jobs::WorkJobs::run_without_token`]).
+#[derive(Debug, Clone)]
+pub struct OptionalCaller(pub Option<Caller>);
+
+impl FromRequestParts<AppState> for OptionalCaller {
+    type Rejection = ApiError;
+
+    async fn from_request_parts(
+        parts: &mut Parts,
+        state: &AppState,
+    ) -> Result<Self, Self::Rejection> {
+        if parts.headers.get(header::AUTHORIZATION).is_none() {
+            return Ok(OptionalCaller(None));
+        }
+        authenticate(parts, state)
+            .await
+            .map(|c| OptionalCaller(Some(c)))
+    }
+}
+
 impl FromRequestParts<AppState> for OperatorAuth {
     type Rejection = ApiError;
 

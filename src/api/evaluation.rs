@@ -7,6 +7,7 @@ use axum::response::Response;
 use serde::Deserialize;
 
 use super::AppState;
+use super::auth::OptionalCaller;
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiPath, ApiQuery};
 use super::records::{check_range, parse_date_param};
@@ -82,16 +83,23 @@ fn evaluation_error(e: EvaluationError) -> ApiError {
 /// |ΔW|, the statistics by lead day, the fits and every scored day. `from`–`to` spans at
 /// most `--max-range-days`; the computation (seconds of CPU for `combined` and `filter`)
 /// runs as a job in one of the slots of the long computations (202 + `Location` when it
-/// outlasts `--sync-wait-ms`).
+/// outlasts `--sync-wait-ms`). The read is open; without a token its job is one of at
+/// most four such jobs at once, in one slot only (a fifth is a 503 `jobs_busy`), so that
+/// the operators' work and the nightly job always find a slot — send an operator's token
+/// to evaluate in the operators' share.
 #[utoipa::path(get, path = "/api/v1/satellites/{name}/evaluation", tag = "predictions",
     params(("name" = String, Path, description = "Satellite name"), EvaluationQuery),
+    security((), ("bearer" = [])),
     responses(
         (status = 200, description = "The evaluation report", body = EvaluationReport),
         (status = 202, description = "Still running after `--sync-wait-ms`: the job (`Location: /api/v1/jobs/{id}`); the report is its result at `/api/v1/jobs/{id}/result`", body = WorkJob),
-        (status = 400, body = ErrorBody), (status = 404, body = ErrorBody),
+        (status = 400, body = ErrorBody),
+        (status = 401, description = "An Authorization header with an invalid or revoked token", body = ErrorBody),
+        (status = 404, body = ErrorBody),
         (status = 422, body = ErrorBody), (status = 503, body = ErrorBody)))]
 pub async fn get_evaluation(
     State(state): State<AppState>,
+    caller: OptionalCaller,
     ApiPath(name): ApiPath<String>,
     ApiQuery(q): ApiQuery<EvaluationQuery>,
 ) -> ApiResult<Response> {
@@ -133,15 +141,26 @@ pub async fn get_evaluation(
     // Refused on its inputs before it becomes a job: a bad horizon or range is a 422 at
     // once, never a job queued behind the long computations to fail later.
     check_request(&satellite, &records, &request).map_err(evaluation_error)?;
-    state
-        .work_jobs
-        .run("evaluation", Some(name), true, move |work| async move {
-            let report = blocking(work, move |w| {
-                run_evaluation(&satellite, &records, &weather, &request, w)
-            })
-            .await?
-            .map_err(evaluation_error)?;
-            JobOutput::json(StatusCode::OK, &report)
+    let compute = move |work| async move {
+        let report = blocking(work, move |w| {
+            run_evaluation(&satellite, &records, &weather, &request, w)
         })
-        .await
+        .await?
+        .map_err(evaluation_error)?;
+        JobOutput::json(StatusCode::OK, &report)
+    };
+    match caller {
+        OptionalCaller(Some(_)) => {
+            state
+                .work_jobs
+                .run("evaluation", Some(name), true, compute)
+                .await
+        }
+        OptionalCaller(None) => {
+            state
+                .work_jobs
+                .run_without_token("evaluation", Some(name), true, compute)
+                .await
+        }
+    }
 }

@@ -90,6 +90,13 @@ use crate::work::Work;
 
 /// Jobs queued or running at once; one more is refused with 503 `jobs_busy`.
 pub const MAX_ACTIVE_JOBS: usize = 32;
+/// Of those, jobs started by requests without a token (the open evaluation reads); one
+/// more is refused with 503 `jobs_busy`.
+pub const MAX_ACTIVE_TOKENLESS_JOBS: usize = 4;
+/// Slots of long computations that jobs started without a token may hold at once, of the
+/// [`MAX_CONCURRENT_SIMULATIONS`]: the others stay free for the operators' work and the
+/// nightly job, however many open evaluations arrive.
+pub const TOKENLESS_SLOTS: usize = 1;
 /// Finished jobs kept for polling (the oldest is forgotten first).
 pub const FINISHED_JOBS_KEPT: usize = 200;
 /// Default of `--sync-wait-ms`: how long a request waits for its job before answering 202.
@@ -211,6 +218,22 @@ fn rfc3339(t: DateTime<Utc>) -> String {
     t.to_rfc3339_opts(SecondsFormat::Millis, true)
 }
 
+/// How a job is admitted: at most one of its key ([`WorkJobs::run_exclusive`]), whether
+/// the request going away cancels it, and its lane.
+struct Admission {
+    exclusive: Option<Exclusive>,
+    on_client_gone: ClientGone,
+    lane: Lane,
+}
+
+/// Who asked for a job: a request with a token, or one without (an open read), whose
+/// jobs are bounded apart ([`WorkJobs::run_without_token`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Lane {
+    Token,
+    Tokenless,
+}
+
 struct Entry {
     kind: &'static str,
     satellite: Option<String>,
@@ -222,6 +245,8 @@ struct Entry {
     cancel_reason: Option<ApiError>,
     state: JobState,
     work: Work,
+    /// Started by a request without a token ([`WorkJobs::run_without_token`]).
+    tokenless: bool,
     created_at: DateTime<Utc>,
     started_at: Option<DateTime<Utc>>,
     finished_at: Option<DateTime<Utc>>,
@@ -370,6 +395,8 @@ type Exclusive = (String, Box<dyn FnOnce(&WorkJob) -> ApiError + Send>);
 pub struct WorkJobs {
     registry: Arc<Mutex<Registry>>,
     slots: Arc<tokio::sync::Semaphore>,
+    /// Taken before [`Self::slots`] by the heavy work of a job started without a token.
+    tokenless_slots: Arc<tokio::sync::Semaphore>,
     sync_wait: Duration,
     /// Id prefix of this process (so that an id of an earlier process never names a job
     /// of this one).
@@ -391,6 +418,7 @@ impl WorkJobs {
         WorkJobs {
             registry: Arc::default(),
             slots: Arc::new(tokio::sync::Semaphore::new(MAX_CONCURRENT_SIMULATIONS)),
+            tokenless_slots: Arc::new(tokio::sync::Semaphore::new(TOKENLESS_SLOTS)),
             sync_wait,
             prefix: Arc::from(prefix),
             store,
@@ -433,8 +461,36 @@ impl WorkJobs {
         F: FnOnce(Work) -> Fut + Send + 'static,
         Fut: Future<Output = Result<JobOutput, ApiError>> + Send + 'static,
     {
-        self.start(kind, satellite, None, ClientGone::Cancel, heavy, compute)
-            .await
+        let admission = Admission {
+            exclusive: None,
+            on_client_gone: ClientGone::Cancel,
+            lane: Lane::Token,
+        };
+        self.start(kind, satellite, admission, heavy, compute).await
+    }
+
+    /// [`WorkJobs::run`] for a request without a token (an open read): at most
+    /// [`MAX_ACTIVE_TOKENLESS_JOBS`] such jobs are queued or running at once (beyond: 503
+    /// `jobs_busy` naming the bound), and their heavy work holds at most
+    /// [`TOKENLESS_SLOTS`] of the slots, so that anonymous requests never hold every slot
+    /// nor the whole queue against the operators and the nightly job.
+    pub async fn run_without_token<F, Fut>(
+        &self,
+        kind: &'static str,
+        satellite: Option<String>,
+        heavy: bool,
+        compute: F,
+    ) -> Result<Response, ApiError>
+    where
+        F: FnOnce(Work) -> Fut + Send + 'static,
+        Fut: Future<Output = Result<JobOutput, ApiError>> + Send + 'static,
+    {
+        let admission = Admission {
+            exclusive: None,
+            on_client_gone: ClientGone::Cancel,
+            lane: Lane::Tokenless,
+        };
+        self.start(kind, satellite, admission, heavy, compute).await
     }
 
     /// [`WorkJobs::run`] for a job of which at most one may be queued or running at once
@@ -459,8 +515,11 @@ impl WorkJobs {
         self.start(
             kind,
             None,
-            Some((key, Box::new(duplicate))),
-            on_client_gone,
+            Admission {
+                exclusive: Some((key, Box::new(duplicate))),
+                on_client_gone,
+                lane: Lane::Token,
+            },
             heavy,
             compute,
         )
@@ -471,8 +530,7 @@ impl WorkJobs {
         &self,
         kind: &'static str,
         satellite: Option<String>,
-        exclusive: Option<Exclusive>,
-        on_client_gone: ClientGone,
+        admission: Admission,
         heavy: bool,
         compute: F,
     ) -> Result<Response, ApiError>
@@ -482,6 +540,11 @@ impl WorkJobs {
     {
         let work = Work::new();
         let created_at = Utc::now();
+        let Admission {
+            exclusive,
+            on_client_gone,
+            lane,
+        } = admission;
         let (key, duplicate) = match exclusive {
             Some((key, duplicate)) => (Some(key), Some(duplicate)),
             None => (None, None),
@@ -507,6 +570,22 @@ impl WorkJobs {
                 )
                 .into_response());
             }
+            let tokenless = lane == Lane::Tokenless;
+            let active_tokenless = reg
+                .jobs
+                .values()
+                .filter(|e| e.tokenless && !e.state.is_finished())
+                .count();
+            if tokenless && active_tokenless >= MAX_ACTIVE_TOKENLESS_JOBS {
+                return Ok(ApiError::new(
+                    StatusCode::SERVICE_UNAVAILABLE,
+                    JOBS_BUSY,
+                    format!(
+                        "{active_tokenless} long computations requested without a token are queued or running (at most {MAX_ACTIVE_TOKENLESS_JOBS}); retry in {JOBS_BUSY_RETRY_AFTER_S} s, or send an operator's token"
+                    ),
+                )
+                .into_response());
+            }
             reg.next += 1;
             let id = format!("{}-{}", self.prefix, reg.next);
             reg.jobs.insert(
@@ -518,6 +597,7 @@ impl WorkJobs {
                     cancel_reason: None,
                     state: JobState::Queued,
                     work: work.clone(),
+                    tokenless,
                     created_at,
                     started_at: None,
                     finished_at: None,
@@ -549,7 +629,7 @@ impl WorkJobs {
         self.unended.fetch_add(1, Ordering::SeqCst);
         tokio::spawn(async move {
             let outcome = runner
-                .execute(&job_id, heavy, job_work.clone(), compute)
+                .execute(&job_id, lane, heavy, job_work.clone(), compute)
                 .await;
             runner.finish(&job_id, &job_work, outcome).await;
             runner.unended.fetch_sub(1, Ordering::SeqCst);
@@ -621,6 +701,7 @@ impl WorkJobs {
     async fn execute<F, Fut>(
         &self,
         id: &str,
+        lane: Lane,
         heavy: bool,
         work: Work,
         compute: F,
@@ -629,6 +710,16 @@ impl WorkJobs {
         F: FnOnce(Work) -> Fut + Send + 'static,
         Fut: Future<Output = Result<JobOutput, ApiError>> + Send + 'static,
     {
+        // A job without a token first takes its lane's slot, then a shared one.
+        let _lane_permit = if heavy && lane == Lane::Tokenless {
+            let slots = Arc::clone(&self.tokenless_slots);
+            tokio::select! {
+                permit = slots.acquire_owned() => Some(permit.map_err(|e| ApiError::internal(&e))?),
+                () = cancelled(&work) => return Err(cancelled_error()),
+            }
+        } else {
+            None
+        };
         let _permit = if heavy {
             let slots = Arc::clone(&self.slots);
             tokio::select! {
@@ -1944,6 +2035,73 @@ mod tests {
     /// At most one job of a kind and key is queued or running: a second is answered by
     /// `duplicate` naming the first and starts nothing; another key, or the same once the
     /// first has ended, starts.
+    #[tokio::test]
+    async fn jobs_without_a_token_hold_one_slot_and_four_places_and_leave_the_rest() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let jobs = runner(&store, "aaaa");
+        // Heavy work that runs until it is cancelled.
+        let until_cancelled = |work: Work| async move {
+            cancelled(&work).await;
+            Err(cancelled_error())
+        };
+        let mut tokenless = Vec::new();
+        for _ in 0..MAX_ACTIVE_TOKENLESS_JOBS {
+            let r = jobs
+                .run_without_token("evaluation", Some("SCD1".into()), true, until_cancelled)
+                .await
+                .unwrap();
+            assert_eq!(r.status(), StatusCode::ACCEPTED);
+            tokenless.push(id_of(&r));
+        }
+        // One more without a token: 503 naming the bound, with Retry-After.
+        let refused = jobs
+            .run_without_token("evaluation", Some("SCD1".into()), true, until_cancelled)
+            .await
+            .unwrap();
+        assert_eq!(refused.status(), StatusCode::SERVICE_UNAVAILABLE);
+        assert!(refused.headers().contains_key(header::RETRY_AFTER));
+        let body = String::from_utf8(body_of(refused).await).unwrap();
+        assert!(body.contains("without a token"), "{body}");
+        // Only one of them runs; the others wait for the lane's one slot.
+        let state_of = |id: &str| jobs.lock().jobs.get(id).map(|e| e.state);
+        let t0 = std::time::Instant::now();
+        while tokenless
+            .iter()
+            .filter(|id| state_of(id) == Some(JobState::Running))
+            .count()
+            < TOKENLESS_SLOTS
+        {
+            assert!(t0.elapsed().as_secs_f64() < JOB_END_TIMEOUT_S);
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+        // An operator's job is accepted and runs at once in the slot left free.
+        let operator = id_of(
+            &jobs
+                .run("evaluation", Some("SCD1".into()), true, until_cancelled)
+                .await
+                .unwrap(),
+        );
+        let t0 = std::time::Instant::now();
+        while state_of(&operator) != Some(JobState::Running) {
+            assert!(
+                t0.elapsed().as_secs_f64() < JOB_END_TIMEOUT_S,
+                "operator's job waits"
+            );
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+        let running = tokenless
+            .iter()
+            .filter(|id| state_of(id) == Some(JobState::Running))
+            .count();
+        assert_eq!(running, TOKENLESS_SLOTS, "tokenless jobs running");
+        jobs.interrupt_all();
+        assert!(
+            jobs.wait_until_ended(Duration::from_secs_f64(JOB_END_TIMEOUT_S))
+                .await
+        );
+    }
+
     #[tokio::test]
     async fn an_exclusive_job_refuses_a_duplicate_of_its_key_while_unfinished() {
         let dir = tempfile::tempdir().unwrap();

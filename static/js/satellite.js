@@ -704,7 +704,7 @@ async function runEvaluation(model, mode, range = {}) {
   try {
     const q = new URLSearchParams({ model, mode });
     for (const [k, v] of Object.entries(range)) if (v !== "" && v !== undefined && v !== null) q.set(k, String(v));
-    const r = await api(`/satellites/${encodeURIComponent(name)}/evaluation?${q}`);
+    const r = await api(`/satellites/${encodeURIComponent(name)}/evaluation?${q}`, { auth: true });
     let report = r.ok ? r.data : null;
     let error = r.ok ? null : r.error;
     if (r.status === 202) {

@@ -116,10 +116,20 @@ async fn bad_evaluation_queries_name_the_parameter() {
         .get("/api/v1/satellites/NOPE/evaluation?mode=daily_update")
         .await;
     assert_eq!(s, StatusCode::NOT_FOUND);
+    // The read is open, but a token it carries must be valid.
+    let (s, v) = srv
+        .send(
+            reqwest::Method::GET,
+            &format!("{base}?mode=daily_update&from=2002-02-12&to=2002-02-14"),
+            Some("spx_revoked_or_never_given"),
+            None,
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNAUTHORIZED, "{v}");
     // Documented with every status it returns.
     let (_, doc) = srv.get("/api/v1/openapi.json").await;
     let op = &doc["paths"]["/api/v1/satellites/{name}/evaluation"]["get"];
-    for status in ["200", "400", "404", "422", "503"] {
+    for status in ["200", "400", "401", "404", "422", "503"] {
         assert!(op["responses"][status].is_object(), "{status}: {op}");
     }
     srv.stop().await;
