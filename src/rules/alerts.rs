@@ -448,27 +448,30 @@ pub fn data_alerts(
         let axis_per_day_deg = angle_between_rad(&va, &vb).to_degrees() / days;
         let w_per_day_rpm = (b.w_rpm - a.w_rpm).abs() / days;
         let axis_exceeded = satellite.pointing_exceeded(axis_per_day_deg);
-        if !axis_exceeded && !satellite.spin_rate_exceeded(w_per_day_rpm) {
+        let w_exceeded = satellite.spin_rate_exceeded(w_per_day_rpm);
+        if !axis_exceeded && !w_exceeded {
             continue;
         }
-        let axis_excess = axis_per_day_deg - satellite.pointing_tolerance_deg;
-        let w_excess = w_per_day_rpm - satellite.spin_rate_tolerance_rpm;
-        let (what, value, margin_deg, margin_rpm, constraint) = if axis_exceeded {
-            (
-                "spin axis",
+        let axis_limit = format!("axis change <= {}°/day", satellite.pointing_tolerance_deg);
+        let w_limit = format!("|ΔW| <= {} rpm/day", satellite.spin_rate_tolerance_rpm);
+        let axis_change = format!(
+            "the spin axis changed by {axis_per_day_deg:.3}°/day (tolerance {}°)",
+            satellite.pointing_tolerance_deg
+        );
+        let w_change = format!(
+            "the spin rate changed by {w_per_day_rpm:.3} rpm/day (tolerance {} rpm)",
+            satellite.spin_rate_tolerance_rpm
+        );
+        // Both excesses when both are broken: the measure is the axis's, the spin rate's
+        // margin is kept beside it.
+        let (value, constraint, what) = match (axis_exceeded, w_exceeded) {
+            (true, true) => (
                 axis_per_day_deg,
-                Some(axis_excess),
-                None,
-                format!("axis change <= {}°/day", satellite.pointing_tolerance_deg),
-            )
-        } else {
-            (
-                "spin rate",
-                w_per_day_rpm,
-                None,
-                Some(w_excess),
-                format!("|ΔW| <= {} rpm/day", satellite.spin_rate_tolerance_rpm),
-            )
+                format!("{axis_limit} and {w_limit}"),
+                format!("{axis_change} and {w_change}"),
+            ),
+            (true, false) => (axis_per_day_deg, axis_limit, axis_change),
+            _ => (w_per_day_rpm, w_limit, w_change),
         };
         out.push(AlertCandidate {
             kind: AlertKind::UnmarkedJump,
@@ -476,16 +479,13 @@ pub fn data_alerts(
             first_date: b.date,
             last_date: b.date,
             constraint,
-            margin_deg,
-            margin_rpm,
+            margin_deg: axis_exceeded
+                .then_some(axis_per_day_deg - satellite.pointing_tolerance_deg),
+            margin_rpm: w_exceeded.then_some(w_per_day_rpm - satellite.spin_rate_tolerance_rpm),
             value: Some(value),
             message: format!(
-                "{}: the {what} changed by {value:.3}{}/day from {} to {} (tolerance {}), and the record is not marked as a manoeuvre",
-                satellite.name,
-                if what == "spin rate" { " rpm" } else { "°" },
-                a.date,
-                b.date,
-                if what == "spin rate" { satellite.spin_rate_tolerance_rpm } else { satellite.pointing_tolerance_deg }
+                "{}: from {} to {} {what}, and the record is not marked as a manoeuvre",
+                satellite.name, a.date, b.date
             ),
         });
     }
@@ -793,6 +793,39 @@ mod tests {
         assert!(
             a2.iter()
                 .any(|x| x.kind == AlertKind::UnmarkedJump && x.constraint.contains("rpm"))
+        );
+        // the axis and the spin rate together: one alert naming both excesses
+        let w3 = [
+            rec("1993-08-03", 240.89, 81.34, 89.81, false),
+            rec("1993-08-04", 244.04, 81.86, 89.21, false),
+        ];
+        let a3 = data_alerts(&sat, &w3, &[], d("1993-08-05"));
+        let both: Vec<&AlertCandidate> = a3
+            .iter()
+            .filter(|x| x.kind == AlertKind::UnmarkedJump)
+            .collect();
+        assert_eq!(both.len(), 1, "{a3:?}");
+        let j = both[0];
+        assert!(
+            (j.margin_deg.unwrap() - (0.694 - 0.5)).abs() < 0.002,
+            "{j:?}"
+        );
+        assert!((j.margin_rpm.unwrap() - 0.1).abs() < 1e-9, "{j:?}");
+        assert!(
+            j.constraint.contains("°/day") && j.constraint.contains("rpm/day"),
+            "{}",
+            j.constraint
+        );
+        assert!(
+            j.message.contains("spin axis changed by 0.69")
+                && j.message.contains("spin rate changed by 0.600 rpm/day"),
+            "{}",
+            j.message
+        );
+        assert_eq!(
+            j.measure(),
+            j.margin_deg,
+            "the axis's excess is the measure"
         );
     }
 
