@@ -755,6 +755,18 @@ mod tests {
         );
     }
 
+    /// The band's edges are inside it (SCD1: 60°–90°); beyond them the excess is the
+    /// distance to the nearer edge.
+    #[test]
+    fn a_solar_aspect_on_the_bands_edge_is_inside_it() {
+        let scd1 = satellite(60.0, 90.0);
+        assert_eq!(scd1.sun_aspect_outside_band_deg(60.0), 0.0);
+        assert_eq!(scd1.sun_aspect_outside_band_deg(90.0), 0.0);
+        assert_eq!(scd1.sun_aspect_outside_band_deg(75.0), 0.0);
+        assert!((scd1.sun_aspect_outside_band_deg(90.25) - 0.25).abs() < 1e-12);
+        assert!((scd1.sun_aspect_outside_band_deg(59.5) - 0.5).abs() < 1e-12);
+    }
+
     #[test]
     fn unmarked_jumps() {
         let sat = satellite(60.0, 90.0);
