@@ -30,11 +30,20 @@ pub struct LatestJob {
     /// or `deleted`); empty while it has no summary. A job `succeeded` when at least one
     /// satellite did, so a satellite failing every night shows only here.
     pub satellites: Vec<(String, String)>,
+    /// The satellites active now: what a job that failed as a whole (killed, not re-run
+    /// after its attempts, no satellites in its summary) failed to forecast.
+    pub active_satellites: usize,
 }
 
 impl LatestJob {
-    /// How many of its satellites failed.
+    /// How many of its satellites failed. A `failed` job without per-satellite outcomes
+    /// (it failed as a whole: interrupted past its attempts, or the satellites could not
+    /// be listed) forecast none of them: every active satellite counts as failed, so
+    /// that an alert on failed satellites fires for it too.
     pub fn failed_satellites(&self) -> usize {
+        if self.status == "failed" && self.satellites.is_empty() {
+            return self.active_satellites;
+        }
         self.satellites
             .iter()
             .filter(|(_, status)| status == "failed")
@@ -115,6 +124,10 @@ impl Store {
         )
         .fetch_all(&self.pool)
         .await?;
+        let active_satellites: i64 =
+            sqlx::query_scalar("SELECT COUNT(*) FROM satellites WHERE active = 1")
+                .fetch_one(&self.pool)
+                .await?;
         let page_count: i64 = sqlx::query_scalar("PRAGMA page_count")
             .fetch_one(&self.pool)
             .await?;
@@ -127,9 +140,40 @@ impl Store {
                 status,
                 age_s: age.unwrap_or(0.0).max(0.0),
                 satellites: satellite_outcomes(summary.as_deref()),
+                active_satellites: usize::try_from(active_satellites).unwrap_or(0),
             }),
             latest_record_ages,
             size_bytes: page_count * page_size,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn job(status: &str, satellites: &[(&str, &str)]) -> LatestJob {
+        LatestJob {
+            status: status.into(),
+            age_s: 0.0,
+            satellites: satellites
+                .iter()
+                .map(|(s, o)| ((*s).to_owned(), (*o).to_owned()))
+                .collect(),
+            active_satellites: 2,
+        }
+    }
+
+    #[test]
+    fn a_job_failed_as_a_whole_counts_every_active_satellite_as_failed() {
+        // killed past its attempts: no satellite outcome, none forecast
+        assert_eq!(job("failed", &[]).failed_satellites(), 2);
+        // with outcomes, the failed ones only
+        let one = job("failed", &[("SCD1", "failed"), ("SCD2", "stale")]);
+        assert_eq!(one.failed_satellites(), 1);
+        let ok = job("succeeded", &[("SCD1", "succeeded"), ("SCD2", "failed")]);
+        assert_eq!(ok.failed_satellites(), 1);
+        // still running: nothing has failed yet
+        assert_eq!(job("running", &[]).failed_satellites(), 0);
     }
 }
