@@ -77,7 +77,7 @@ use crate::jobs::instance;
 use crate::model::{ModelContext, ModelError, ModelKind};
 use crate::predict::{self, Mode, PredictError, PredictOptions, PredictionRow, PredictionRun};
 use crate::products::acm::{CovarianceSample, write_acm};
-use crate::products::files::{ProductFileError, remove_latest_product, write_product_files};
+use crate::products::files::{ProductFileError, lock_satellite_folder, product_path};
 use crate::products::{ForecastSample, ProductError, ProductMeta, aem::write_aem, csv::write_csv};
 use crate::rules::alerts::{AlertCandidate, AlertKind, DayView, constraint_alerts, data_alerts};
 use crate::rules::scoring::{ForecastPoint, ForecastScore, score_forecasts};
@@ -419,6 +419,14 @@ impl RunOutcome {
     }
 }
 
+/// How an attempt ended, for its row: what [`NightlyRunner::run`] stores.
+#[derive(Debug)]
+struct AttemptEnd {
+    status: JobStatus,
+    error: Option<String>,
+    summary: serde_json::Value,
+}
+
 /// The satellites a job runs.
 #[derive(Debug, Clone, Copy)]
 enum Scope<'a> {
@@ -549,6 +557,9 @@ impl NightlyRunner {
             Some(o) => Some(o.to_string()),
             None => self.gone_owner(for_date).await?,
         };
+        // Held from before the claim to the attempt's end, stored or not: while it is,
+        // this process's row of the date is its running job, never recovery's.
+        let _running = self.store.hold_running(NIGHTLY, for_date);
         let job = match self
             .store
             .claim_job(
@@ -566,6 +577,51 @@ impl NightlyRunner {
         };
         tracing::info!(job_id = job.id, %for_date, trigger = trigger.as_str(), attempt = job.attempts, "nightly job started");
         let _heartbeat = Heartbeat::start(self.store.clone(), job.id, self.config.lease_s);
+        let Some(end) = self
+            .attempt(&job, for_date, only, recovered_from, work)
+            .await
+        else {
+            // A shutdown: the row stays this process's, unfinished, and the next start's
+            // recovery runs the date again at once (as after a crash).
+            return Err(JobError::Cancelled(Cancelled));
+        };
+        // Every other end of the attempt is stored, a busy store waited out for a bounded
+        // time; an end that still cannot be stored leaves the row running with no attempt
+        // holding it once this returns, which this process's own recovery ends once its
+        // lease has passed (`taken_up`), without a restart.
+        let job = match self
+            .finish_job(job.id, end.status, end.error.as_deref(), &end.summary)
+            .await
+        {
+            Ok(job) => job,
+            Err(e) => {
+                tracing::error!(job_id = job.id, status = end.status.as_str(), error = %e, "nightly job: its end could not be stored; the server's recovery ends it once its lease has passed");
+                return Err(e.into());
+            }
+        };
+        if end.status == JobStatus::Cancelled {
+            return Err(JobError::Cancelled(Cancelled));
+        }
+        tracing::info!(
+            job_id = job.id,
+            status = end.status.as_str(),
+            "nightly job finished"
+        );
+        Ok(RunOutcome::Ran(job))
+    }
+
+    /// The attempt of a claimed job: every satellite in scope, then the job's end (status,
+    /// error and summary) for the caller to store; `None` when a shutdown interrupted it
+    /// (its row is then left unfinished). Nothing here ends the attempt early without an
+    /// end: a store that fails is a satellite's failure, or the job's.
+    async fn attempt(
+        &self,
+        job: &Job,
+        for_date: NaiveDate,
+        only: Option<&str>,
+        recovered_from: Option<String>,
+        work: &Work,
+    ) -> Option<AttemptEnd> {
         let stored = self.store.list_satellites().await;
         let active: Vec<String> = match &stored {
             Ok(v) => v
@@ -626,10 +682,11 @@ impl NightlyRunner {
             Err(e) => {
                 let reason = format!("listing satellites: {e}");
                 let summary = serde_json::json!({ "for_date": for_date, "error": reason });
-                return Ok(RunOutcome::Ran(
-                    self.finish_job(job.id, JobStatus::Failed, Some(&reason), &summary)
-                        .await?,
-                ));
+                return Some(AttemptEnd {
+                    status: JobStatus::Failed,
+                    error: Some(reason),
+                    summary,
+                });
             }
         };
         let mut outcomes = Vec::with_capacity(satellites.len());
@@ -656,7 +713,7 @@ impl NightlyRunner {
                     done = k,
                     "nightly job interrupted by a shutdown; it runs again at the next start"
                 );
-                return Err(JobError::Cancelled(Cancelled));
+                return None;
             }
             if work.is_cancelled() {
                 let reason = format!(
@@ -671,9 +728,11 @@ impl NightlyRunner {
                     "error": reason,
                     "recovered_from": recovered_from,
                 });
-                self.finish_job(job.id, JobStatus::Cancelled, Some(&reason), &summary)
-                    .await?;
-                return Err(JobError::Cancelled(Cancelled));
+                return Some(AttemptEnd {
+                    status: JobStatus::Cancelled,
+                    error: Some(reason),
+                    summary,
+                });
             }
             let outcome = match result {
                 Ok(o) => o,
@@ -692,9 +751,12 @@ impl NightlyRunner {
                 }
             };
             outcomes.push(outcome);
-            self.store
-                .heartbeat_job(job.id, self.config.lease_s)
-                .await?;
+            // As the background heartbeat: a store too busy to extend the lease now does
+            // not stop the job (the lease is extended at the next beat, and the job's end
+            // is stored however long that takes).
+            if let Err(e) = self.store.heartbeat_job(job.id, self.config.lease_s).await {
+                tracing::warn!(job_id = job.id, satellite = %sat.name, error = %e, "nightly job: heartbeat failed; the job goes on");
+            }
         }
         let all = with_earlier(&outcomes);
         let name_of = |o: &serde_json::Value| {
@@ -773,17 +835,18 @@ impl NightlyRunner {
             "deleted": deleted,
             "recovered_from": recovered_from,
         });
-        let job = self
-            .finish_job(job.id, status, error.as_deref(), &summary)
-            .await?;
         tracing::info!(
             job_id = job.id,
             status = status.as_str(),
             failed = failed.len(),
             stale = stale.len(),
-            "nightly job finished"
+            "nightly job done; storing its end"
         );
-        Ok(RunOutcome::Ran(job))
+        Some(AttemptEnd {
+            status,
+            error,
+            summary,
+        })
     }
 
     /// Stores a job's end, waiting out a busy store a few times
@@ -802,15 +865,15 @@ impl NightlyRunner {
         .await
     }
 
-    /// Whether a job row is abandoned ([`instance::abandoned`]) by a process other than
-    /// this one: what [`NightlyRunner::recover_abandoned_by_others`] would take up.
+    /// Whether a job row is abandoned ([`instance::abandoned`]): what
+    /// [`NightlyRunner::recover_abandoned`] would take up.
     pub async fn any_abandoned(&self) -> Result<bool, StoreError> {
         Ok(self
             .store
             .unfinished_jobs()
             .await?
             .iter()
-            .any(|u| taken_up(u, false).is_some()))
+            .any(|u| taken_up(&self.store, u).is_some()))
     }
 
     /// Finds jobs interrupted by a crash and re-runs them (see the module docs); what a
@@ -820,17 +883,19 @@ impl NightlyRunner {
         self.recover(work, true).await
     }
 
-    /// [`NightlyRunner::recover_interrupted`] while this process runs jobs of its own:
-    /// its own rows are never taken up, as they are its running jobs (a lease of its own
-    /// that passed only means their heartbeat met a busy store).
-    pub async fn recover_abandoned_by_others(&self, work: &Work) -> Result<Vec<Job>, JobError> {
+    /// [`NightlyRunner::recover_interrupted`] while this process runs jobs of its own (the
+    /// server's periodic recovery): a row of this process's is left while an attempt of it
+    /// runs the job (a lease of its own that passed then only means its heartbeat met a
+    /// busy store), and taken up once its lease has passed when none does — an attempt
+    /// whose end could not be stored, ended here without a restart.
+    pub async fn recover_abandoned(&self, work: &Work) -> Result<Vec<Job>, JobError> {
         self.recover(work, false).await
     }
 
-    async fn recover(&self, work: &Work, own_rows: bool) -> Result<Vec<Job>, JobError> {
+    async fn recover(&self, work: &Work, at_start_up: bool) -> Result<Vec<Job>, JobError> {
         let mut out = Vec::new();
         for unfinished in self.store.unfinished_jobs().await? {
-            let abandoned = taken_up(&unfinished, own_rows);
+            let abandoned = taken_up(&self.store, &unfinished);
             let job = unfinished.job;
             let why = match abandoned {
                 None => continue,
@@ -843,12 +908,27 @@ impl NightlyRunner {
                     job.lease_until.as_deref().unwrap_or("(none)")
                 ),
             };
-            let reason = format!(
-                "interrupted: the process stopped while attempt {} was {} ({why}; last heartbeat {}); found at start-up",
-                job.attempts,
-                job.status.as_str(),
-                job.heartbeat_at.as_deref().unwrap_or("never")
-            );
+            let reason = if !at_start_up && job.owner.as_deref() == Some(instance::current()) {
+                // This server's own attempt, over without its end stored (a store busy
+                // past every retry of the final write).
+                format!(
+                    "interrupted: attempt {} ended in this server without its end stored ({why}; last heartbeat {}); found by the server's recovery",
+                    job.attempts,
+                    job.heartbeat_at.as_deref().unwrap_or("never")
+                )
+            } else {
+                format!(
+                    "interrupted: the process stopped while attempt {} was {} ({why}; last heartbeat {}); found {}",
+                    job.attempts,
+                    job.status.as_str(),
+                    job.heartbeat_at.as_deref().unwrap_or("never"),
+                    if at_start_up {
+                        "at start-up"
+                    } else {
+                        "by the server's recovery"
+                    }
+                )
+            };
             tracing::warn!(job_id = job.id, for_date = %job.for_date, %reason, "recovering an interrupted job");
             let failed = self.store.fail_job(job.id, &reason).await?;
             if job.attempts >= MAX_ATTEMPTS {
@@ -963,9 +1043,7 @@ impl NightlyRunner {
         let (new_runs, points) = self.new_runs(job_id, sat, for_date, &inputs, &runs, kind);
         let scores = self.earlier_scores(sat, &inputs).await?;
         let alerts = alert_candidates(sat, for_date, &inputs, daily);
-        let products = self
-            .products(sat, for_date, inputs.latest, &forecast_rows, kind)
-            .await?;
+        let products = self.products(sat, for_date, inputs.latest, &forecast_rows, kind)?;
         // Everything of the satellite's attempt in one transaction: a failure (a busy
         // store past its retries, the satellite deleted) leaves nothing half-written.
         let outputs = NightlyOutputs {
@@ -992,11 +1070,29 @@ impl NightlyRunner {
             .map(|r| r.mode.stored_name().to_owned())
             .zip(stored.run_ids)
             .collect();
+        // Only a stored night's files are written. A write that fails leaves the night
+        // stored (its runs, alerts and products are the store's) and the satellite's part
+        // failed, saying so: the operators' files are not that night's.
+        let (status, error, files) = match &self.config.products_dir {
+            Some(dir) => match self.write_products(dir, sat, for_date, &products).await {
+                Ok(paths) => ("succeeded", None, paths),
+                Err(e) => {
+                    let reason =
+                        format!("its night is stored, but its product files were not written: {e}");
+                    ("failed", Some(reason), Vec::new())
+                }
+            },
+            None => (
+                "succeeded",
+                None,
+                products.iter().map(|p| p.file_name.clone()).collect(),
+            ),
+        };
         work.set_fraction(1.0);
         Ok(SatelliteOutcome {
             satellite: sat.name.clone(),
-            status: "succeeded",
-            error: None,
+            status,
+            error,
             latest_record: Some(inputs.latest),
             record_age_days: Some(currency.record_age_days),
             forecast_days: Some(currency.forecast_days),
@@ -1005,10 +1101,7 @@ impl NightlyRunner {
             forecast_points: points.len(),
             new_scores: stored.new_scores,
             alerts: stored.alerts,
-            products: products
-                .into_iter()
-                .map(|p| p.path.unwrap_or(p.file_name))
-                .collect(),
+            products: files,
             model: Some(kind),
             model_choice: Some(choice),
         })
@@ -1236,14 +1329,10 @@ impl NightlyRunner {
     }
 
     /// The forecast products (CCSDS AEM, CSV and, when every forecast day carries an axis
-    /// covariance, the CCSDS ACM), written to files when a products directory is
-    /// configured (`latest.<format>` only when no later night's outputs are stored for the
-    /// satellite: an earlier night run again leaves the newest in place); the store keeps
-    /// them with the job's other outputs. The `latest.*` files are one night's set: a
-    /// newest night without an ACM removes `latest.acm` (before it writes the others, so
-    /// a reader never pairs the new forecast with an earlier night's covariance; a failed
-    /// removal fails the products step like a failed write).
-    async fn products(
+    /// covariance, the CCSDS ACM), computed only: the store keeps them with the job's other
+    /// outputs, and [`NightlyRunner::write_products`] writes their files once those are
+    /// stored (when a products directory is configured).
+    fn products(
         &self,
         sat: &Satellite,
         for_date: NaiveDate,
@@ -1302,24 +1391,13 @@ impl NightlyRunner {
         if let Some(cov) = covariances {
             texts.push(("acm", write_acm(&meta, &cov)?));
         }
-        // The newest night writes `latest.*` (the rule that also leaves an earlier
-        // night's alerts alone).
-        let newest = match &cfg.products_dir {
-            Some(_) => !self.store.later_night_stored(&sat.name, for_date).await?,
-            None => false,
-        };
-        if newest
-            && let Some(dir) = &cfg.products_dir
-            && !texts.iter().any(|(format, _)| *format == "acm")
-        {
-            remove_latest_product(dir, &sat.name, "acm")?;
-        }
         let mut products = Vec::with_capacity(texts.len());
         for (format, content) in texts {
             let file_name = format!("{}_{}.{format}", sat.name, for_date);
+            // where it will be written once the night is stored (the name checked now)
             let path = match &cfg.products_dir {
                 Some(dir) => Some(
-                    write_product_files(dir, &sat.name, &file_name, format, &content, newest)?
+                    product_path(dir, &sat.name, &file_name)?
                         .display()
                         .to_string(),
                 ),
@@ -1335,7 +1413,54 @@ impl NightlyRunner {
         }
         Ok(products)
     }
+
+    /// Writes a stored night's product files into `dir` (after its outputs committed, so
+    /// that the folder never shows a night the store does not hold): the dated files, and
+    /// the `latest.*` set only when no later night's outputs are stored for the satellite
+    /// (an earlier night run again leaves the newest in place; the rule that also leaves an
+    /// earlier night's alerts alone). That is decided from the store under the satellite
+    /// folder's lock, just before writing, so that two nights written at once cannot leave
+    /// the earlier one's `latest.*`. The `latest.*` files are one night's set: a newest
+    /// night without an ACM removes `latest.acm` before it writes the others (a failed
+    /// removal fails the write like a failed write). Returns the dated paths.
+    async fn write_products(
+        &self,
+        dir: &std::path::Path,
+        sat: &Satellite,
+        for_date: NaiveDate,
+        products: &[NewProduct],
+    ) -> Result<Vec<String>, SatelliteError> {
+        let worker = |e: tokio::task::JoinError| SatelliteError::Worker(e.to_string());
+        let folder = {
+            let (dir, name) = (dir.to_path_buf(), sat.name.clone());
+            tokio::task::spawn_blocking(move || lock_satellite_folder(&dir, &name))
+                .await
+                .map_err(worker)??
+        };
+        let newest = !self.store.later_night_stored(&sat.name, for_date).await?;
+        let texts: Vec<(String, String, String)> = products
+            .iter()
+            .map(|p| (p.format.clone(), p.file_name.clone(), p.content.clone()))
+            .collect();
+        let written = tokio::task::spawn_blocking(move || {
+            let texts: Vec<(&str, &str, &str)> = texts
+                .iter()
+                .map(|(f, n, t)| (f.as_str(), n.as_str(), t.as_str()))
+                .collect();
+            folder.write_night(&texts, newest, &PRODUCT_FORMATS)
+        })
+        .await
+        .map_err(worker)??;
+        Ok(written
+            .into_iter()
+            .map(|p| p.display().to_string())
+            .collect())
+    }
 }
+
+/// The formats of a night's products (`latest.*`): AEM and CSV always, the ACM when every
+/// forecast day has an axis covariance.
+const PRODUCT_FORMATS: [&str; 3] = ["aem", "csv", "acm"];
 
 /// The constraint and data alerts of the satellite's daily run, with the days its model
 /// needed space weather that the table lacks.
@@ -1353,14 +1478,18 @@ fn alert_candidates(
 }
 
 /// Why recovery takes up a row left queued or running ([`instance::abandoned`]), `None`
-/// when it leaves it; with `own_rows` false, this process's own rows are left (they are
-/// its running jobs).
+/// when it leaves it. A row of this process's that an attempt of it holds
+/// ([`Store::is_running_here`]) is its running job and always left, whatever its lease
+/// says (a lease that passed may only mean that its heartbeat met a busy store); one that
+/// none holds is an attempt that ended without its end stored, taken up once its lease
+/// has passed like any other.
 fn taken_up(
+    store: &Store,
     unfinished: &crate::store::jobs::UnfinishedJob,
-    own_rows: bool,
 ) -> Option<instance::Abandoned> {
-    let owner = unfinished.job.owner.as_deref();
-    if !own_rows && owner == Some(instance::current()) {
+    let job = &unfinished.job;
+    let owner = job.owner.as_deref();
+    if owner == Some(instance::current()) && store.is_running_here(&job.kind, job.for_date) {
         return None;
     }
     instance::abandoned(owner, unfinished.lease_expired)

@@ -124,7 +124,7 @@ async fn recover_periodically(
         let Ok(_slot) = Arc::clone(&slots).acquire_owned().await else {
             return std::future::pending().await;
         };
-        match runner.recover_abandoned_by_others(&work).await {
+        match runner.recover_abandoned(&work).await {
             Ok(jobs) if !jobs.is_empty() => {
                 tracing::warn!(count = jobs.len(), "recovered abandoned nightly jobs")
             }

@@ -71,9 +71,167 @@ pub fn product_path(
     Ok(path)
 }
 
+/// A satellite's folder under the products directory, locked for the holder (an
+/// exclusive lock on the folder itself, [`std::fs::File::lock`]: between the threads of
+/// a process and between processes, e.g. `spinaxis serve` and `spinaxis nightly`) until
+/// dropped. Every write and removal of a product goes through it, so two nights written
+/// at once do not interleave and the holder may decide, from the store, whether its night
+/// is still the newest just before it writes `latest.*`. Taking it removes the temporary
+/// files (`*.tmp`) a writer stopped by a crash left: no writer holds them.
+#[derive(Debug)]
+pub struct SatelliteFolder {
+    products_dir: PathBuf,
+    satellite: String,
+    /// The folder, open: what is locked and what is synced after a rename.
+    handle: std::fs::File,
+}
+
+/// Locks `<products_dir>/<satellite>` (created if needed, checked to be inside the
+/// products directory), waiting for a writer that holds it; see [`SatelliteFolder`].
+pub fn lock_satellite_folder(
+    products_dir: &Path,
+    satellite: &str,
+) -> Result<SatelliteFolder, ProductFileError> {
+    // the name is checked before anything is created
+    product_path(products_dir, satellite, "latest")?;
+    satellite_dir(products_dir, satellite)?;
+    let dir = products_dir.join(satellite);
+    let handle = open_folder(&dir)?;
+    handle.lock().map_err(io(&dir))?;
+    let folder = SatelliteFolder {
+        products_dir: products_dir.to_path_buf(),
+        satellite: satellite.to_owned(),
+        handle,
+    };
+    folder.remove_leftovers()?;
+    Ok(folder)
+}
+
+/// The folder opened for its lock and for syncing its entries: the folder itself on Unix;
+/// elsewhere, where a folder cannot be opened as a file, a lock file in it.
+fn open_folder(dir: &Path) -> Result<std::fs::File, ProductFileError> {
+    #[cfg(unix)]
+    let opened = std::fs::File::open(dir).map_err(io(dir));
+    #[cfg(not(unix))]
+    let opened = {
+        let lock = dir.join(".lock");
+        std::fs::OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock)
+            .map_err(io(&lock))
+    };
+    opened
+}
+
+impl SatelliteFolder {
+    fn dir(&self) -> PathBuf {
+        self.products_dir.join(&self.satellite)
+    }
+
+    /// Removes the `*.tmp` files in the folder: a writer holding the lock renames its own
+    /// before releasing it, so any left is from a writer that stopped mid-write.
+    fn remove_leftovers(&self) -> Result<(), ProductFileError> {
+        let dir = self.dir();
+        for entry in std::fs::read_dir(&dir).map_err(io(&dir))? {
+            let path = entry.map_err(io(&dir))?.path();
+            if path.extension().is_some_and(|e| e == "tmp") && path.is_file() {
+                match std::fs::remove_file(&path) {
+                    Ok(()) => {
+                        tracing::info!(path = %path.display(), "removed a product file left half-written")
+                    }
+                    Err(e) if e.kind() == std::io::ErrorKind::NotFound => {}
+                    Err(source) => return Err(ProductFileError::Remove { path, source }),
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Writes `<folder>/<file_name>` durably: a temporary file, synced to disk, renamed
+    /// into place, then the folder synced (so that after a power cut the name points at
+    /// the whole text or at the file it replaced, never at a short one). Readers never see
+    /// a half-written product. Returns its path.
+    pub fn write(&self, file_name: &str, text: &str) -> Result<PathBuf, ProductFileError> {
+        use std::io::Write;
+        let target = product_path(&self.products_dir, &self.satellite, file_name)?;
+        let tmp = product_path(
+            &self.products_dir,
+            &self.satellite,
+            &format!("{file_name}.tmp"),
+        )?;
+        let mut file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+        file.write_all(text.as_bytes()).map_err(io(&tmp))?;
+        file.sync_all().map_err(io(&tmp))?;
+        drop(file);
+        std::fs::rename(&tmp, &target).map_err(io(&target))?;
+        self.sync()?;
+        Ok(target)
+    }
+
+    /// Removes `<folder>/latest.<format>` (none there is fine): the newest night has no
+    /// product of that format, and the `latest.*` files are one night's set, so an
+    /// earlier night's must not stay beside them.
+    pub fn remove_latest(&self, format: &str) -> Result<(), ProductFileError> {
+        let path = product_path(
+            &self.products_dir,
+            &self.satellite,
+            &format!("latest.{format}"),
+        )?;
+        match std::fs::remove_file(&path) {
+            Ok(()) => self.sync(),
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+            Err(source) => Err(ProductFileError::Remove { path, source }),
+        }
+    }
+
+    /// Writes one night's products, `(format, file name, text)` each: the dated files
+    /// and, when `latest` (the night is the newest stored), `latest.<format>` of each, the
+    /// newest night's set — a `latest.<format>` of a format the night lacks among
+    /// `formats` is removed first, so a reader never pairs its files with an earlier
+    /// night's. Returns the dated paths. The first failure stops it.
+    pub fn write_night(
+        &self,
+        products: &[(&str, &str, &str)],
+        latest: bool,
+        formats: &[&str],
+    ) -> Result<Vec<PathBuf>, ProductFileError> {
+        if latest {
+            for format in formats {
+                if !products.iter().any(|(f, _, _)| f == format) {
+                    self.remove_latest(format)?;
+                }
+            }
+        }
+        let mut dated = Vec::with_capacity(products.len());
+        for (format, file_name, text) in products {
+            dated.push(self.write(file_name, text)?);
+            if latest {
+                self.write(&format!("latest.{format}"), text)?;
+            }
+        }
+        Ok(dated)
+    }
+
+    /// Syncs the folder's entries (the renames and removals) to disk (Unix).
+    fn sync(&self) -> Result<(), ProductFileError> {
+        #[cfg(unix)]
+        self.handle.sync_all().map_err(io(&self.dir()))?;
+        Ok(())
+    }
+}
+
+/// A file system error on `path`.
+fn io(path: &Path) -> impl FnOnce(std::io::Error) -> ProductFileError + use<> {
+    let path = path.to_path_buf();
+    move |source| ProductFileError::Io { path, source }
+}
+
 /// Writes `<products_dir>/<satellite>/<file_name>` and, when `latest`, `<…>/latest.<format>`
-/// (the caller's product is the newest night's), each through a temporary file renamed
-/// into place (readers never see a half-written product). Returns the dated path.
+/// (the caller's product is the newest night's), each durably through a temporary file
+/// renamed into place, under the folder's lock ([`SatelliteFolder::write`]). Returns the
+/// dated path.
 pub fn write_product_files(
     products_dir: &Path,
     satellite: &str,
@@ -82,22 +240,10 @@ pub fn write_product_files(
     text: &str,
     latest: bool,
 ) -> Result<PathBuf, ProductFileError> {
-    let dated = product_path(products_dir, satellite, file_name)?;
-    let latest_path = product_path(products_dir, satellite, &format!("latest.{format}"))?;
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| ProductFileError::Io { path, source }
-    };
-    satellite_dir(products_dir, satellite)?;
-    let targets: &[&PathBuf] = if latest {
-        &[&dated, &latest_path]
-    } else {
-        &[&dated]
-    };
-    for target in targets {
-        let tmp = target.with_extension(format!("{format}.tmp"));
-        std::fs::write(&tmp, text).map_err(io(&tmp))?;
-        std::fs::rename(&tmp, target).map_err(io(target))?;
+    let folder = lock_satellite_folder(products_dir, satellite)?;
+    let dated = folder.write(file_name, text)?;
+    if latest {
+        folder.write(&format!("latest.{format}"), text)?;
     }
     Ok(dated)
 }
@@ -106,10 +252,6 @@ pub fn write_product_files(
 /// inside the real products directory (a symlink planted in the products directory must
 /// not redirect writes or removals).
 fn satellite_dir(products_dir: &Path, satellite: &str) -> Result<(), ProductFileError> {
-    let io = |path: &Path| {
-        let path = path.to_path_buf();
-        move |source| ProductFileError::Io { path, source }
-    };
     let dir = products_dir.join(satellite);
     std::fs::create_dir_all(&dir).map_err(io(&dir))?;
     let real_root = products_dir.canonicalize().map_err(io(products_dir))?;
@@ -123,21 +265,14 @@ fn satellite_dir(products_dir: &Path, satellite: &str) -> Result<(), ProductFile
     Ok(())
 }
 
-/// Removes `<products_dir>/<satellite>/latest.<format>` (none there is fine): the newest
-/// night has no product of that format, and the `latest.*` files are one night's set, so
-/// an earlier night's must not stay beside them.
+/// Removes `<products_dir>/<satellite>/latest.<format>` (none there is fine) under the
+/// folder's lock ([`SatelliteFolder::remove_latest`]).
 pub fn remove_latest_product(
     products_dir: &Path,
     satellite: &str,
     format: &str,
 ) -> Result<(), ProductFileError> {
-    let path = product_path(products_dir, satellite, &format!("latest.{format}"))?;
-    satellite_dir(products_dir, satellite)?;
-    match std::fs::remove_file(&path) {
-        Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(source) => Err(ProductFileError::Remove { path, source }),
-    }
+    lock_satellite_folder(products_dir, satellite)?.remove_latest(format)
 }
 
 #[cfg(test)]
@@ -179,6 +314,56 @@ mod tests {
         assert!(write_product_files(&root, "..", "x.aem", "aem", "t", true).is_err());
         assert!(!dir.path().join("latest.aem").exists());
     }
+
+    #[test]
+    fn a_product_left_half_written_by_a_crash_is_removed_at_the_next_write() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("products");
+        let folder = root.join("SCD1");
+        std::fs::create_dir_all(&folder).unwrap();
+        // a writer stopped between its write and its rename, of another night and of
+        // the same file
+        std::fs::write(folder.join("SCD1_1993-08-04.aem.tmp"), "half").unwrap();
+        std::fs::write(folder.join("latest.aem.tmp"), "half").unwrap();
+        write_product_files(&root, "SCD1", "SCD1_1993-08-05.aem", "aem", "text", true).unwrap();
+        let mut names: Vec<String> = std::fs::read_dir(&folder)
+            .unwrap()
+            .map(|f| f.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        assert_eq!(names, ["SCD1_1993-08-05.aem", "latest.aem"]);
+        assert_eq!(
+            std::fs::read_to_string(folder.join("latest.aem")).unwrap(),
+            "text"
+        );
+    }
+
+    /// A writer holding a satellite's folder keeps another out until it lets go.
+    #[test]
+    fn one_writer_at_a_time_holds_a_satellite_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().to_path_buf();
+        let held = lock_satellite_folder(&root, "SCD1").unwrap();
+        let (done_tx, done_rx) = std::sync::mpsc::channel();
+        let other = {
+            let root = root.clone();
+            std::thread::spawn(move || {
+                let folder = lock_satellite_folder(&root, "SCD1").unwrap();
+                folder.write("SCD1_1993-08-05.aem", "text").unwrap();
+                done_tx.send(()).unwrap();
+            })
+        };
+        assert!(
+            done_rx.recv_timeout(HELD_FOR).is_err(),
+            "wrote while the folder was held"
+        );
+        drop(held);
+        other.join().unwrap();
+        assert!(root.join("SCD1/SCD1_1993-08-05.aem").is_file());
+    }
+
+    /// How long the second writer is seen waiting.
+    const HELD_FOR: std::time::Duration = std::time::Duration::from_millis(300);
 
     #[cfg(unix)]
     #[test]

@@ -164,6 +164,37 @@ pub struct Lease {
     pub lease_s: i64,
 }
 
+/// The jobs, by (kind, date), that attempts of this process are running through a
+/// store handle (or are about to claim), each with how many attempts hold it: what tells
+/// this process's own row that it still runs from one whose attempt ended without its end
+/// stored (a store busy past every retry of the final write).
+pub(super) type RunningHere =
+    std::sync::Arc<std::sync::Mutex<std::collections::HashMap<(String, NaiveDate), usize>>>;
+
+/// An attempt of this process at the `kind` job of a date, from before its claim until
+/// dropped (the attempt's end, stored or not): while it is held, this process's row of the
+/// date is its running job ([`Store::is_running_here`]).
+#[derive(Debug)]
+pub struct RunningHold {
+    running_here: RunningHere,
+    key: (String, NaiveDate),
+}
+
+impl Drop for RunningHold {
+    fn drop(&mut self) {
+        let mut held = self
+            .running_here
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        if let Some(n) = held.get_mut(&self.key) {
+            *n -= 1;
+            if *n == 0 {
+                held.remove(&self.key);
+            }
+        }
+    }
+}
+
 /// A job left `queued` or `running`, with whether its lease has expired.
 #[derive(Debug, Clone, PartialEq)]
 pub struct UnfinishedJob {
@@ -637,6 +668,33 @@ fn claim_refused(
 
 impl Store {
     // ---------------------------------------------------------------- jobs
+
+    /// Marks an attempt of this process at the `kind` job of `for_date` as running, until
+    /// the hold is dropped. Taken before the claim, so that there is no moment when this
+    /// process's row of the date is claimed and not held.
+    pub fn hold_running(&self, kind: &str, for_date: NaiveDate) -> RunningHold {
+        let key = (kind.to_owned(), for_date);
+        *self
+            .running_here
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .entry(key.clone())
+            .or_default() += 1;
+        RunningHold {
+            running_here: self.running_here.clone(),
+            key,
+        }
+    }
+
+    /// Whether an attempt of this process holds the `kind` job of `for_date` through this
+    /// handle or a clone ([`Store::hold_running`]): a row of this process's that none holds
+    /// is an attempt that ended without its end stored.
+    pub fn is_running_here(&self, kind: &str, for_date: NaiveDate) -> bool {
+        self.running_here
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+            .contains_key(&(kind.to_owned(), for_date))
+    }
 
     /// Claims the `kind` job for `for_date` for this process, creating its row if needed,
     /// in one `BEGIN IMMEDIATE` transaction (so two processes cannot both claim it).

@@ -146,6 +146,9 @@ pub struct Store {
     /// Prediction runs stored or deleted through this handle and its clones (see
     /// [`Store::runs_generation`]).
     runs_written: std::sync::Arc<std::sync::atomic::AtomicU64>,
+    /// The jobs (kind, date) that an attempt through this handle and its clones is
+    /// running or about to claim (see [`Store::hold_running`]).
+    running_here: jobs::RunningHere,
 }
 
 impl Store {
@@ -153,6 +156,7 @@ impl Store {
         Store {
             pool,
             runs_written: Default::default(),
+            running_here: Default::default(),
         }
     }
 

@@ -24,24 +24,29 @@ pub const ACQUIRE_TIMEOUT: Duration = Duration::from_secs(10);
 /// past [`BUSY_TIMEOUT`]: an end that is not stored leaves the row running under a live
 /// process until the next start's recovery.
 pub const END_WRITE_ATTEMPTS: u32 = 4;
-/// Pause between two attempts at a job's end.
+/// Pause after the first busy attempt at a job's end; it doubles after each further one
+/// (0.5, 1 and 2 s between the [`END_WRITE_ATTEMPTS`]: 3.5 s of waiting besides each
+/// attempt's own [`BUSY_TIMEOUT`]).
 pub const END_WRITE_PAUSE: Duration = Duration::from_millis(500);
 
 /// Runs the write `write` until the store does not refuse it busy, at most
-/// [`END_WRITE_ATTEMPTS`] times, [`END_WRITE_PAUSE`] apart; any other outcome is
-/// returned at once. `what` names the write in the log.
+/// [`END_WRITE_ATTEMPTS`] times, with a pause from [`END_WRITE_PAUSE`] doubling between
+/// them (a bounded wait that gives a lock held for a while time to go); any other outcome
+/// is returned at once. `what` names the write in the log.
 pub async fn retry_when_busy<T, F, Fut>(what: &str, mut write: F) -> Result<T, StoreError>
 where
     F: FnMut() -> Fut,
     Fut: std::future::Future<Output = Result<T, StoreError>>,
 {
     let mut attempt = 1;
+    let mut pause = END_WRITE_PAUSE;
     loop {
         match write().await {
             Err(StoreError::Busy(cause)) if attempt < END_WRITE_ATTEMPTS => {
-                tracing::warn!(attempt, %cause, "store busy when storing {what}; trying again");
+                tracing::warn!(attempt, %cause, pause_ms = pause.as_millis() as u64, "store busy when storing {what}; trying again");
                 attempt += 1;
-                tokio::time::sleep(END_WRITE_PAUSE).await;
+                tokio::time::sleep(pause).await;
+                pause *= 2;
             }
             other => return other,
         }
@@ -87,8 +92,11 @@ mod tests {
     use super::*;
     use std::sync::atomic::{AtomicU32, Ordering};
 
-    /// A write refused busy is tried again, at most [`END_WRITE_ATTEMPTS`] times in all;
-    /// any other outcome is returned at once.
+    /// The pauses between the attempts at a write the store keeps refusing busy (ms).
+    const BACKED_OFF_MS: u64 = 3_500;
+
+    /// A write refused busy is tried again, at most [`END_WRITE_ATTEMPTS`] times in all,
+    /// with pauses that double; any other outcome is returned at once.
     #[tokio::test(start_paused = true)]
     async fn a_busy_write_is_tried_again_a_bounded_number_of_times() {
         let calls = AtomicU32::new(0);
@@ -107,6 +115,7 @@ mod tests {
         assert_eq!(calls.load(Ordering::SeqCst), 3);
 
         calls.store(0, Ordering::SeqCst);
+        let started = tokio::time::Instant::now();
         let always_busy: Result<(), StoreError> = retry_when_busy("a test write", || {
             calls.fetch_add(1, Ordering::SeqCst);
             async { Err(StoreError::Busy("database is locked".into())) }
@@ -114,6 +123,8 @@ mod tests {
         .await;
         assert!(matches!(always_busy, Err(StoreError::Busy(_))));
         assert_eq!(calls.load(Ordering::SeqCst), END_WRITE_ATTEMPTS);
+        // backing off: 0.5 + 1 + 2 s between the four attempts, then it gives up
+        assert_eq!(started.elapsed(), Duration::from_millis(BACKED_OFF_MS));
 
         calls.store(0, Ordering::SeqCst);
         let other: Result<(), StoreError> = retry_when_busy("a test write", || {

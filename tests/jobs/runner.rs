@@ -1897,3 +1897,241 @@ async fn a_runs_refusal_is_what_its_claim_would_answer() {
         .collect();
     assert_eq!(attempts, [1, 1, 1, 1]);
 }
+
+/// Runs `statement` on the test's database through a connection of its own (as another
+/// process, or an operator's `sqlite3`, would).
+async fn on_the_database(e: &Env, statement: &'static str) {
+    use sqlx::Connection;
+    let db = e._dir.path().join("jobs.db");
+    let mut conn = sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.display()))
+        .await
+        .expect("a second connection");
+    sqlx::query(statement).execute(&mut conn).await.unwrap();
+    conn.close().await.unwrap();
+}
+
+/// A store that answers a running job's heartbeat busy, as SQLite does while another
+/// process holds the write lock past the busy timeout ("database is locked", which the
+/// store reads as busy): deterministic where a held lock would have to be taken between
+/// the claim and the heartbeat, and lifted only for the job's end.
+const HEARTBEAT_BUSY: &str = "CREATE TRIGGER heartbeat_busy BEFORE UPDATE OF heartbeat_at ON jobs \
+     WHEN OLD.status = 'running' AND NEW.status = 'running' \
+     BEGIN SELECT RAISE(ABORT, 'database is locked'); END";
+
+/// A store that answers the end of a running job busy, every time, as above.
+const END_BUSY: &str = "CREATE TRIGGER end_busy BEFORE UPDATE OF status ON jobs \
+     WHEN OLD.status = 'running' AND NEW.status <> 'running' \
+     BEGIN SELECT RAISE(ABORT, 'database is locked'); END";
+
+/// A store that refuses a night's products (and so the whole night's outputs, one
+/// transaction), as a full disk or a broken database would.
+const PRODUCTS_REFUSED: &str = "CREATE TRIGGER products_refused BEFORE INSERT ON products \
+     BEGIN SELECT RAISE(ABORT, 'the store refuses the products'); END";
+
+/// A heartbeat after a satellite that meets a busy store is a warning, as the background
+/// heartbeat's is: the job goes on with the next satellite and ends, never left `running`
+/// under a live server with its lease passing.
+#[tokio::test]
+async fn a_busy_heartbeat_after_a_satellite_does_not_stop_the_night() {
+    let e = env().await;
+    scd1_moved_to_2002(&e).await;
+    on_the_database(&e, HEARTBEAT_BUSY).await;
+    let job = night(&e, "2002-03-13", false).await;
+    assert_eq!(job.status, JobStatus::Succeeded, "{:?}", job.error);
+    for sat in ["SCD1", "SCD2"] {
+        assert_eq!(outcome_of(&job, sat)["status"], "succeeded", "{sat}");
+    }
+    let stored = e.store.get_job(job.id).await.unwrap();
+    assert_eq!(stored.status, JobStatus::Succeeded);
+    assert_eq!(stored.lease_until, None);
+}
+
+/// A night whose end the store keeps refusing busy (past the bounded, backed-off retries)
+/// is left `running` with no attempt of this server holding it: the server's own
+/// recovery — what it runs periodically, without a restart — takes it up once its lease
+/// has passed, ends it `failed` with the reason and runs the date again. While an
+/// attempt of this server runs a date, its row is never taken up, whatever its lease says.
+#[tokio::test]
+async fn a_night_whose_end_cannot_be_stored_is_ended_by_the_servers_own_recovery() {
+    use spinaxis::jobs::runner::JobError;
+    let e = env().await;
+    // a lease that has passed at once, so that the test need not wait for one
+    let runner = e.runner_with(|c| c.lease_s = -1);
+    let work = spinaxis::work::Work::new();
+
+    // held by an attempt of this process: left, its lease passed or not
+    let held = e.store.hold_running("nightly", d("2002-03-12"));
+    let me = Lease {
+        owner: spinaxis::jobs::instance::current().into(),
+        lease_s: -1,
+    };
+    claimed(&e, "2002-03-12", "api", false, &me, None).await;
+    assert!(!runner.any_abandoned().await.unwrap());
+    assert!(runner.recover_abandoned(&work).await.unwrap().is_empty());
+    drop(held);
+    let held_no_more = runner.recover_abandoned(&work).await.unwrap();
+    assert_eq!(held_no_more.len(), 1, "{held_no_more:?}");
+    assert_eq!(held_no_more[0].status, JobStatus::Succeeded);
+
+    on_the_database(&e, END_BUSY).await;
+    match runner
+        .run(d("2002-03-13"), Trigger::Api, false, &work)
+        .await
+    {
+        Err(JobError::Store(spinaxis::store::StoreError::Busy(_))) => {}
+        other => panic!("expected the end to meet a busy store, got {other:?}"),
+    }
+    let left = e
+        .store
+        .unfinished_jobs()
+        .await
+        .unwrap()
+        .into_iter()
+        .find(|u| u.job.for_date == d("2002-03-13"))
+        .expect("the night's row is left unfinished");
+    assert_eq!(left.job.status, JobStatus::Running);
+    // once the store takes writes again, the same server ends it and runs the date again
+    on_the_database(&e, "DROP TRIGGER end_busy").await;
+    assert!(runner.any_abandoned().await.unwrap());
+    let recovered = runner.recover_abandoned(&work).await.unwrap();
+    assert_eq!(recovered.len(), 1, "{recovered:?}");
+    let job = &recovered[0];
+    assert_eq!(
+        (job.id, job.status, job.attempts, job.trigger.as_str()),
+        (left.job.id, JobStatus::Succeeded, 2, "recovery")
+    );
+    let note = job.summary.as_ref().unwrap()["recovered_from"]
+        .as_str()
+        .unwrap_or_default()
+        .to_owned();
+    assert!(
+        note.contains("ended in this server without its end stored"),
+        "{note}"
+    );
+    assert!(e.store.unfinished_jobs().await.unwrap().is_empty());
+}
+
+/// A night the store refuses writes no product file: the products folder shows only the
+/// nights the store holds, and `latest.*` stays the store's latest product.
+#[tokio::test]
+async fn a_night_the_store_refuses_writes_no_product_files() {
+    let e = env().await;
+    let first = night(&e, "2002-03-12", false).await;
+    assert_eq!(first.status, JobStatus::Succeeded, "{:?}", first.error);
+    on_the_database(&e, PRODUCTS_REFUSED).await;
+    let refused = night(&e, "2002-03-13", false).await;
+    assert_eq!(refused.status, JobStatus::Failed);
+    let error = outcome_of(&refused, "SCD2")["error"].as_str().unwrap();
+    assert!(error.contains("the store refuses the products"), "{error}");
+    let dir = e.products.join("SCD2");
+    for ext in ["aem", "csv"] {
+        assert!(
+            !dir.join(format!("SCD2_2002-03-13.{ext}")).exists(),
+            "{ext} of a night the store does not hold"
+        );
+        let latest = std::fs::read_to_string(dir.join(format!("latest.{ext}"))).unwrap();
+        let stored = e.store.latest_product("SCD2", ext).await.unwrap().unwrap();
+        assert_eq!(stored.for_date, d("2002-03-12"));
+        assert_eq!(latest, stored.content, "latest.{ext} is the store's latest");
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|f| f.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().ends_with(".tmp"))
+        .collect();
+    assert!(leftovers.is_empty(), "{leftovers:?}");
+}
+
+/// Two nights written at once: an earlier night whose outputs are stored but whose files
+/// wait for the satellite folder (another writer holds it) while a later night is stored
+/// writes only its dated files once it gets the folder — whether it is the newest is
+/// decided from the store then, not before its outputs were stored.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_earlier_night_writing_its_files_after_a_later_night_is_stored_leaves_latest_alone() {
+    let e = env().await;
+    let dir = e.products.join("SCD2");
+    std::fs::create_dir_all(&dir).unwrap();
+    // another writer holds SCD2's folder
+    let writer = spinaxis::products::files::lock_satellite_folder(&e.products, "SCD2").unwrap();
+    let earlier = {
+        let runner = e.runner();
+        tokio::spawn(async move {
+            runner
+                .run(
+                    d("2002-03-12"),
+                    Trigger::Api,
+                    false,
+                    &spinaxis::work::Work::new(),
+                )
+                .await
+        })
+    };
+    // the earlier night's outputs are stored; its files wait for the folder
+    let stored_within = std::time::Instant::now();
+    while e
+        .store
+        .latest_product("SCD2", "aem")
+        .await
+        .unwrap()
+        .is_none()
+    {
+        assert!(
+            stored_within.elapsed() < std::time::Duration::from_secs(STORED_WITHIN_S),
+            "the earlier night stored nothing"
+        );
+        tokio::time::sleep(std::time::Duration::from_millis(20)).await;
+    }
+    assert!(!earlier.is_finished());
+    assert!(!dir.join("SCD2_2002-03-12.aem").exists());
+    // meanwhile a later night is stored (its files go elsewhere)
+    let later = ran(e
+        .runner_with(|c| c.products_dir = None)
+        .run(
+            d("2002-03-13"),
+            Trigger::Api,
+            false,
+            &spinaxis::work::Work::new(),
+        )
+        .await
+        .unwrap());
+    assert_eq!(later.status, JobStatus::Succeeded, "{:?}", later.error);
+    drop(writer);
+    let earlier = ran(earlier.await.unwrap().unwrap());
+    assert_eq!(earlier.status, JobStatus::Succeeded, "{:?}", earlier.error);
+    assert!(dir.join("SCD2_2002-03-12.aem").is_file());
+    for ext in ["aem", "csv"] {
+        assert!(
+            !dir.join(format!("latest.{ext}")).exists(),
+            "latest.{ext} of a night earlier than one stored"
+        );
+    }
+}
+
+/// How long the earlier night may take to store its outputs (s).
+const STORED_WITHIN_S: u64 = 60;
+
+/// A night that failed as a whole (interrupted past its attempts: no satellite has an
+/// outcome) forecast none of the active satellites: `/metrics`' failed-satellite count,
+/// the one operators alert on, counts them all.
+#[tokio::test]
+async fn a_night_failed_as_a_whole_counts_every_active_satellite_as_failed() {
+    let e = env().await;
+    // killed three times: each attempt left it running with a lease that has passed
+    claimed(&e, "2002-03-13", "schedule", false, &other_host(-1), None).await;
+    for _ in 0..2 {
+        claimed(&e, "2002-03-13", "recovery", true, &other_host(-1), None).await;
+    }
+    let recovered = e
+        .runner()
+        .recover_interrupted(&spinaxis::work::Work::new())
+        .await
+        .unwrap();
+    assert_eq!(recovered.len(), 1);
+    assert_eq!(recovered[0].status, JobStatus::Failed);
+    let error = recovered[0].error.as_deref().unwrap_or_default();
+    assert!(error.contains("not re-run after 3 attempts"), "{error}");
+    let latest = e.store.metrics().await.unwrap().latest_nightly.unwrap();
+    assert_eq!(latest.status, "failed");
+    // SCD1 and SCD2, both active
+    assert_eq!(latest.failed_satellites(), 2);
+}
