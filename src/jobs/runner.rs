@@ -42,6 +42,20 @@
 //! `force` takes over a running job whose lease has expired (or whose owner is gone);
 //! without `force`, or within the lease of a live owner, it is [`RunOutcome::Busy`].
 //!
+//! **An end always stored.** Once claimed, an attempt does not leave without an end:
+//! a heartbeat that meets a busy store is a warning, a store error is a satellite's or
+//! the job's failure, and the end (`succeeded`, `failed` with the reason, `cancelled`) is
+//! one final write tried again on a busy store with a backoff. An attempt holds its date
+//! in the store handle from before its claim to its end ([`Store::hold_running`]); the
+//! recovery never takes up a row of this process's that an attempt holds, and takes up
+//! one that none holds (an end the store refused past every retry) once its lease has
+//! passed, so the server's periodic recovery ends it without a restart.
+//!
+//! **Products after the store.** A satellite's product files are written only once its
+//! night's outputs are stored, under the lock of its products folder, where the store
+//! decides whether the night is still the newest (`latest.*`): the folder never shows a
+//! night the store does not hold (`NightlyRunner::write_products`).
+//!
 //! **Progress and cancellation.** A job takes a [`Work`] handle: each satellite is an
 //! equal part of its progress (stages "<SAT>: computing runs", "<SAT>: storing", …). A
 //! cancelled job stops at the next check (inside the engine's loops while it computes),

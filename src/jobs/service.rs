@@ -98,7 +98,8 @@ where
 
 /// Runs the recovery of abandoned jobs again whenever a job is found abandoned after
 /// start-up — a lease that passes later (an owner on another host, a container started
-/// anew under another host name) or an owner found gone later — every lease length
+/// anew under another host name), an owner found gone later, or an attempt of this
+/// server that ended without its end stored (a store busy past every retry) — every lease length
 /// ([`super::runner::NightlyConfig::lease_s`], 1–60 s), so that such a job is run again
 /// without waiting for the next start. Never returns (ends when dropped); stops looking
 /// once `work` is cancelled (a shutdown).
