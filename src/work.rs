@@ -46,6 +46,10 @@ struct Inner {
 /// the progress of the whole, and maps the fraction it reports into its slice of the
 /// whole's range. Every computation therefore takes the one type `&Work`, whether it is
 /// the whole job or a step of it.
+///
+/// A handle may also be *cancellable alone* ([`Work::cancellable_alone`]): it shares the
+/// progress, the cancel and the interrupt of the whole, and its own [`Work::cancel`]
+/// stops only what runs under it (one nightly job among the scheduler's runs).
 #[derive(Debug, Clone)]
 pub struct Work {
     inner: Arc<Inner>,
@@ -53,6 +57,8 @@ pub struct Work {
     start: f64,
     /// Width of this part in the whole's range (1 for the whole).
     span: f64,
+    /// The cancel of a handle cancellable alone (and of its clones and parts).
+    alone: Option<Arc<AtomicBool>>,
 }
 
 impl Default for Work {
@@ -61,6 +67,7 @@ impl Default for Work {
             inner: Arc::default(),
             start: 0.0,
             span: 1.0,
+            alone: None,
         }
     }
 }
@@ -71,15 +78,37 @@ impl Work {
         Work::default()
     }
 
-    /// Asks the computation to stop at its next [`Work::check`].
+    /// Asks the computation to stop at its next [`Work::check`]; on a handle cancellable
+    /// alone, only what runs under it.
     pub fn cancel(&self) {
-        self.inner.cancelled.store(true, Ordering::Relaxed);
+        match &self.alone {
+            Some(alone) => alone.store(true, Ordering::Relaxed),
+            None => self.inner.cancelled.store(true, Ordering::Relaxed),
+        }
     }
 
     /// Whether [`Work::cancel`] (or [`Work::interrupt`]) was called on this handle or a
-    /// clone.
+    /// clone, or on the whole of a handle cancellable alone.
     pub fn is_cancelled(&self) -> bool {
         self.inner.cancelled.load(Ordering::Relaxed)
+            || self
+                .alone
+                .as_ref()
+                .is_some_and(|a| a.load(Ordering::Relaxed))
+    }
+
+    /// A handle on this computation that can be cancelled alone: it reports into the
+    /// same progress and sees this handle's cancel and interrupt, while its own
+    /// [`Work::cancel`] (or a clone's, a part's) leaves this handle running. For a
+    /// sequence of jobs under one handle (a scheduler's, a recovery's) of which one may
+    /// be cancelled.
+    pub fn cancellable_alone(&self) -> Work {
+        Work {
+            inner: Arc::clone(&self.inner),
+            start: self.start,
+            span: self.span,
+            alone: Some(Arc::new(AtomicBool::new(false))),
+        }
     }
 
     /// Stops the computation at its next [`Work::check`] because the process is stopping
@@ -153,6 +182,7 @@ impl Work {
             inner: Arc::clone(&self.inner),
             start: self.start + self.span * start,
             span: self.span * span,
+            alone: self.alone.clone(),
         }
     }
 }
@@ -178,6 +208,28 @@ mod tests {
         w.interrupt();
         assert_eq!(part.check(), Err(Cancelled));
         assert!(part.is_cancelled() && part.is_interrupted());
+    }
+
+    #[test]
+    fn a_handle_cancelled_alone_stops_its_job_and_not_the_whole() {
+        let whole = Work::new();
+        let one_job = whole.cancellable_alone();
+        let its_step = one_job.part(0.5, 0.5);
+        its_step.report(0.5, "SCD1: computing runs");
+        assert!((whole.progress().fraction - 0.75).abs() < 1e-12);
+        one_job.cancel();
+        assert_eq!(its_step.check(), Err(Cancelled));
+        assert_eq!(whole.check(), Ok(()), "the whole runs on");
+        assert_eq!(
+            whole.cancellable_alone().check(),
+            Ok(()),
+            "the next job too"
+        );
+        // the whole's interrupt (a shutdown) reaches every job under it
+        let next_job = whole.cancellable_alone();
+        whole.interrupt();
+        assert_eq!(next_job.check(), Err(Cancelled));
+        assert!(next_job.is_interrupted());
     }
 
     #[test]

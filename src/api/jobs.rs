@@ -38,7 +38,7 @@ use super::work_jobs::{ClientGone, JobOutput, WorkJob, cancelled_error};
 use crate::jobs::runner::{JobError, NightlyRunner, RunOutcome, Trigger};
 use crate::rules::scoring::{LeadAccuracy, accuracy_by_lead};
 use crate::store::StoreError;
-use crate::store::jobs::{Alert, Job};
+use crate::store::jobs::{Alert, Job, JobStatus};
 
 /// The routes of this module, merged into the service's router.
 pub fn routes() -> OpenApiRouter<AppState> {
@@ -97,7 +97,8 @@ pub async fn post_nightly(
     };
     let date = req.date.unwrap_or_else(|| Utc::now().date_naive());
     crate::jobs::runner::check_job_date(date, Utc::now().date_naive()).map_err(nightly_error)?;
-    let runner = NightlyRunner::new(state.store.clone(), state.settings.jobs.config.clone());
+    let runner = NightlyRunner::new(state.store.clone(), state.settings.jobs.config.clone())
+        .with_running(state.nightly_runs.clone());
     // What the run's claim would answer without running (the date's job running here or
     // in another live process within its lease, already succeeded, cancelled) is answered
     // at once, not after waiting for a slot of long computations.
@@ -294,28 +295,85 @@ pub async fn get_job_result(
         .ok_or_else(|| no_such_job(&id))?
 }
 
-/// Cancels a queued or running runner job: its computation stops at its next check
-/// (within a second); answers the job, `cancelled` once it has stopped.
+/// Cancels a queued or running job: a runner job by the id of its `Location`, or a
+/// nightly job this server is running (scheduled, recovered or requested) by its row's
+/// integer id. Its computation stops at its next check (within a second; a nightly job
+/// between satellites or inside the engine's loops); answers the job, `cancelled` once it
+/// has stopped.
 #[utoipa::path(delete, path = "/api/v1/jobs/{id}", tag = "jobs",
-    params(("id" = String, Path, description = "A runner job's id", pattern = "^[0-9a-f]{1,16}-[0-9]{1,18}$")),
+    params(("id" = String, Path, description = "A runner job's id, or the integer id of a nightly job's row", pattern = "^([0-9]{1,18}|[0-9a-f]{1,16}-[0-9]{1,18})$")),
     security(("bearer" = [])),
-    responses((status = 200, description = "Cancelled (the job's state is `cancelled` once it stopped)", body = WorkJob),
-        (status = 401, body = ErrorBody), (status = 403, body = ErrorBody), (status = 404, body = ErrorBody),
-        (status = 409, description = "The job has already ended (`job_finished`), or another process runs it (`job_elsewhere`)", body = ErrorBody)))]
+    responses((status = 200, description = "Cancelled (the job's state, or a nightly row's status, is `cancelled` once it stopped)", body = JobResource),
+        (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
+        (status = 404, description = "No such job: neither a runner job's id (kept: the last finished ones) nor a nightly job's row id", body = ErrorBody),
+        (status = 409, description = "The job has already ended (`job_finished`), or another process runs it (`job_elsewhere`, the message names it)", body = ErrorBody)))]
 pub async fn delete_job(
     State(state): State<AppState>,
     _op: OperatorAuth,
     ApiPath(id): ApiPath<String>,
-) -> ApiResult<Json<WorkJob>> {
+) -> ApiResult<Json<JobResource>> {
+    if let Ok(row) = id.parse::<i64>() {
+        return cancel_nightly_row(&state, row).await.map(Json);
+    }
     match state
         .work_jobs
         .cancel(&id, CANCEL_WAIT)
         .await?
-        .ok_or_else(|| no_such_job(&id))?
+        .ok_or_else(|| no_job_to_cancel(&id))?
     {
-        Ok(job) => Ok(Json(job)),
+        Ok(job) => Ok(Json(JobResource::Work(job))),
         Err(e) => Err(e),
     }
+}
+
+/// `DELETE /jobs/{row}` of a nightly job's row: cancels the run this server has of it
+/// and waits up to [`CANCEL_WAIT`] for it to stop; the row as it is then.
+async fn cancel_nightly_row(state: &AppState, row: i64) -> ApiResult<JobResource> {
+    let job = state.store.get_job(row).await.map_err(|e| match e {
+        StoreError::NotFound { .. } => no_job_to_cancel(&row.to_string()),
+        e => e.into(),
+    })?;
+    if job.finished_at.is_some()
+        || matches!(
+            job.status,
+            JobStatus::Succeeded | JobStatus::Failed | JobStatus::Cancelled
+        )
+    {
+        return Err(ApiError::new(
+            StatusCode::CONFLICT,
+            "job_finished",
+            format!(
+                "nightly job {row} for {} has already ended ({})",
+                job.for_date,
+                job.status.as_str()
+            ),
+        ));
+    }
+    if !state.nightly_runs.cancel(row) {
+        let owner = job.owner.as_deref().unwrap_or("unknown");
+        return Err(ApiError::new(
+            StatusCode::CONFLICT,
+            "job_elsewhere",
+            format!(
+                "nightly job {row} for {} is {} in another process ({owner}), not in this server; cancel it there",
+                job.for_date,
+                job.status.as_str(),
+            ),
+        ));
+    }
+    let deadline = tokio::time::Instant::now() + CANCEL_WAIT;
+    while state.nightly_runs.is_running(row) && tokio::time::Instant::now() < deadline {
+        tokio::time::sleep(std::time::Duration::from_millis(20)).await;
+    }
+    Ok(JobResource::Stored(state.store.get_job(row).await?))
+}
+
+/// 404 of a `DELETE /jobs/{id}` that names no job, saying which ids it takes.
+fn no_job_to_cancel(id: &str) -> ApiError {
+    ApiError::not_found(format!(
+        "no job '{id}': DELETE takes a runner job's id (as in a 202's Location, e.g. 29cb4c443d0ec85e-2; the last {} finished jobs of the runner are kept) or the integer id of a nightly job's row",
+        super::work_jobs::FINISHED_JOBS_KEPT
+    ))
 }
 
 /// How long `DELETE /jobs/{id}` waits for the cancelled computation to stop.

@@ -132,6 +132,7 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
         shutdown_signal(),
         work_jobs.slots(),
         scheduler_work.clone(),
+        state.nightly_runs.clone(),
     );
     let app = api::app(state);
     let ending_jobs = work_jobs.clone();

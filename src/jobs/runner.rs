@@ -66,7 +66,9 @@
 //! same name) or by the store call that no longer finds it; the deleted satellites count
 //! neither as succeeded nor as failed (`"deleted"` in the summary).
 
+use std::collections::HashMap;
 use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
 
 use chrono::{Days, NaiveDate, Utc};
 use serde::Serialize;
@@ -431,17 +433,79 @@ enum Scope<'a> {
     One(&'a str),
 }
 
+/// The nightly jobs this process is running, by the id of their row, each with the
+/// [`Work`] handle that cancels it alone (cheap to clone; every clone sees the same
+/// jobs). A server shares one between its scheduler and its API, so that
+/// `DELETE /api/v1/jobs/{id}` cancels a scheduled, recovered or requested night.
+#[derive(Debug, Clone, Default)]
+pub struct RunningNightly(Arc<Mutex<HashMap<i64, Work>>>);
+
+impl RunningNightly {
+    /// Cancels the running job of row `id`; whether this process runs it. The job stops
+    /// at its next check (between satellites, inside the engine's loops) and is stored
+    /// `cancelled`.
+    pub fn cancel(&self, id: i64) -> bool {
+        match self.0.lock() {
+            Ok(jobs) => jobs.get(&id).map(Work::cancel).is_some(),
+            Err(_) => false,
+        }
+    }
+
+    /// Whether this process runs the job of row `id` now.
+    pub fn is_running(&self, id: i64) -> bool {
+        self.0.lock().is_ok_and(|jobs| jobs.contains_key(&id))
+    }
+
+    /// Records that the job of row `id` runs under `work` until the guard is dropped.
+    fn register(&self, id: i64, work: Work) -> Registered {
+        if let Ok(mut jobs) = self.0.lock() {
+            jobs.insert(id, work);
+        }
+        Registered {
+            running: self.clone(),
+            id,
+        }
+    }
+}
+
+/// Removes a job from [`RunningNightly`] when its attempt ends.
+struct Registered {
+    running: RunningNightly,
+    id: i64,
+}
+
+impl Drop for Registered {
+    fn drop(&mut self) {
+        if let Ok(mut jobs) = self.running.0.lock() {
+            jobs.remove(&self.id);
+        }
+    }
+}
+
 /// Runs nightly jobs against a store.
 #[derive(Debug, Clone)]
 pub struct NightlyRunner {
     store: Store,
     config: NightlyConfig,
+    running: RunningNightly,
 }
 
 impl NightlyRunner {
-    /// A runner over `store` with `config`.
+    /// A runner over `store` with `config` (its running jobs known to itself only: see
+    /// [`NightlyRunner::with_running`]).
     pub fn new(store: Store, config: NightlyConfig) -> Self {
-        Self { store, config }
+        Self {
+            store,
+            config,
+            running: RunningNightly::default(),
+        }
+    }
+
+    /// This runner, recording its running jobs in `running` (the server's, shared with
+    /// its API) so that each can be cancelled by its row's id.
+    pub fn with_running(mut self, running: RunningNightly) -> Self {
+        self.running = running;
+        self
     }
 
     /// The settings.
@@ -565,6 +629,10 @@ impl NightlyRunner {
             refused => return Ok(RunOutcome::refused(refused)),
         };
         tracing::info!(job_id = job.id, %for_date, trigger = trigger.as_str(), attempt = job.attempts, "nightly job started");
+        // This job alone can be cancelled by its row's id; a cancel or interrupt of
+        // `work` (a runner job's, the scheduler's shutdown) still stops it.
+        let work = &work.cancellable_alone();
+        let _registered = self.running.register(job.id, work.clone());
         let _heartbeat = Heartbeat::start(self.store.clone(), job.id, self.config.lease_s);
         let stored = self.store.list_satellites().await;
         let active: Vec<String> = match &stored {

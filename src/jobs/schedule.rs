@@ -7,11 +7,21 @@
 //! several times a day (`0 */6 * * *`) still runs the job once that day, since the job is
 //! per date. Tests drive it with [`TokioClock`] under `tokio::time::pause`, so days pass
 //! in microseconds and nothing really waits.
+//!
+//! **A missed night.** A server started after today's firing time (a restart or a deploy
+//! across it) runs today's job at once ([`catch_up_date`], [`run_schedule_catching_up`])
+//! unless today's job has finished, is cancelled or runs elsewhere. Only today's: the
+//! nights of a longer stop are run by hand (`spinaxis nightly --date`,
+//! `POST /api/v1/jobs/nightly`), as an operator who stopped the server for a week does
+//! not want a week of nights run at its start.
 
 use std::future::Future;
 use std::str::FromStr;
 
 use chrono::{DateTime, Duration, NaiveDate, NaiveTime, Utc};
+
+use super::runner::MAX_ATTEMPTS;
+use crate::store::jobs::{Job, JobStatus};
 
 /// The default nightly time (02:00 UTC).
 pub const DEFAULT_SCHEDULE: &str = "02:00";
@@ -80,6 +90,39 @@ impl Schedule {
             Schedule::Cron(cron) => cron.find_next_occurrence(&now, false).ok(),
         }
     }
+
+    /// The first firing of `now`'s UTC date if it is at or before `now` (today's night
+    /// has come); `None` when today's first firing is still to come or there is none
+    /// today.
+    pub fn fired_today_by(&self, now: DateTime<Utc>) -> Option<DateTime<Utc>> {
+        let midnight = now.date_naive().and_time(NaiveTime::MIN).and_utc();
+        let first = match self {
+            Schedule::DailyAt(time) => now.date_naive().and_time(*time).and_utc(),
+            Schedule::Cron(cron) => cron.find_next_occurrence(&midnight, true).ok()?,
+        };
+        (first <= now && first.date_naive() == now.date_naive()).then_some(first)
+    }
+}
+
+/// The date whose nightly job a scheduler started at `now` runs at once, as a night that
+/// a stop across its time missed: today's (UTC, the date the firing would have passed,
+/// as [`run_schedule`] dates a firing) when today's firing time has passed
+/// ([`Schedule::fired_today_by`]) and `todays_job`, the row of today's job if any, has
+/// not finished — none, or failed fewer than [`MAX_ATTEMPTS`] times (a night that failed
+/// that often is left to the operator, as the start-up recovery leaves it). A job that
+/// succeeded, was cancelled (final) or is queued or running (in another process, or
+/// recovered by this start) is left alone. Never an earlier date.
+pub fn catch_up_date(
+    schedule: &Schedule,
+    now: DateTime<Utc>,
+    todays_job: Option<&Job>,
+) -> Option<NaiveDate> {
+    let fired = schedule.fired_today_by(now)?;
+    let unfinished = match todays_job {
+        None => true,
+        Some(job) => job.status == JobStatus::Failed && job.attempts < MAX_ATTEMPTS,
+    };
+    unfinished.then(|| fired.date_naive())
 }
 
 impl PartialEq for Schedule {
@@ -220,6 +263,25 @@ impl Clock for ManualClock {
 pub async fn run_schedule<C, F, Fut, S>(
     schedule: Schedule,
     clock: C,
+    job: F,
+    shutdown: S,
+) -> Vec<NaiveDate>
+where
+    C: Clock,
+    F: FnMut(NaiveDate) -> Fut,
+    Fut: Future<Output = ()>,
+    S: Future<Output = ()>,
+{
+    run_schedule_catching_up(schedule, clock, None, job, shutdown).await
+}
+
+/// [`run_schedule`] that first runs `job(date)` for `catch_up` (a missed night,
+/// [`catch_up_date`]) at once, unless `shutdown` has already completed; that date counts
+/// as run, so a later firing the same UTC date does not run it again.
+pub async fn run_schedule_catching_up<C, F, Fut, S>(
+    schedule: Schedule,
+    clock: C,
+    catch_up: Option<NaiveDate>,
     mut job: F,
     shutdown: S,
 ) -> Vec<NaiveDate>
@@ -231,6 +293,16 @@ where
 {
     let mut ran: Vec<NaiveDate> = Vec::new();
     tokio::pin!(shutdown);
+    if let Some(date) = catch_up {
+        tokio::select! {
+            biased;
+            _ = &mut shutdown => return ran,
+            _ = std::future::ready(()) => {}
+        }
+        tracing::info!(%date, "the nightly schedule's time today passed before the start: running today's job now");
+        job(date).await;
+        ran.push(date);
+    }
     loop {
         let now = clock.now();
         let Some(next) = schedule.next_after(now) else {
@@ -283,5 +355,85 @@ mod tests {
             Schedule::parse("every night"),
             Err(ScheduleError::Invalid { .. })
         ));
+    }
+
+    fn job_of(date: &str, status: JobStatus, attempts: i64) -> Job {
+        Job {
+            id: 9,
+            kind: "nightly".into(),
+            for_date: date.parse().unwrap(),
+            status,
+            trigger: "schedule".into(),
+            attempts,
+            created_at: format!("{date}T02:00:00Z"),
+            started_at: None,
+            finished_at: None,
+            heartbeat_at: None,
+            error: None,
+            summary: None,
+            owner: None,
+            lease_until: None,
+        }
+    }
+
+    /// A server started after today's firing time runs today's job at once, unless it has
+    /// finished, was cancelled or runs already; never a night before today.
+    #[test]
+    fn a_start_after_todays_time_catches_up_today_and_only_today() {
+        let daily = Schedule::parse("02:00").unwrap();
+        let today = NaiveDate::from_ymd_opt(2026, 9, 1);
+        // two minutes after the time, no job yet: today's, at once
+        assert_eq!(
+            catch_up_date(&daily, utc("2026-09-01T02:02:00Z"), None),
+            today
+        );
+        // at the very time too (the loop would wait for tomorrow's)
+        assert_eq!(
+            catch_up_date(&daily, utc("2026-09-01T02:00:00Z"), None),
+            today
+        );
+        // before the time: the loop fires today, nothing to catch up
+        assert_eq!(
+            catch_up_date(&daily, utc("2026-09-01T01:59:59Z"), None),
+            None
+        );
+        // late in the day, after a stop of a week: today's only
+        assert_eq!(
+            catch_up_date(&daily, utc("2026-09-01T23:59:00Z"), None),
+            today
+        );
+        let at = utc("2026-09-01T08:00:00Z");
+        for (status, attempts, runs) in [
+            (JobStatus::Failed, 1, true),
+            (JobStatus::Failed, MAX_ATTEMPTS - 1, true),
+            (JobStatus::Failed, MAX_ATTEMPTS, false),
+            (JobStatus::Succeeded, 1, false),
+            (JobStatus::Cancelled, 1, false),
+            (JobStatus::Running, 1, false),
+            (JobStatus::Queued, 1, false),
+        ] {
+            let job = job_of("2026-09-01", status, attempts);
+            assert_eq!(
+                catch_up_date(&daily, at, Some(&job)),
+                today.filter(|_| runs),
+                "{status:?} after {attempts} attempts"
+            );
+        }
+        // a cron expression: once its first firing of the day has passed
+        let cron = Schedule::parse("30 1,13 * * *").unwrap();
+        assert_eq!(
+            catch_up_date(&cron, utc("2026-09-01T01:29:00Z"), None),
+            None
+        );
+        assert_eq!(
+            catch_up_date(&cron, utc("2026-09-01T01:31:00Z"), None),
+            today
+        );
+        // a cron expression that does not fire today: nothing
+        let mondays = Schedule::parse("0 2 * * 1").unwrap(); // 2026-09-01 is a Tuesday
+        assert_eq!(
+            catch_up_date(&mondays, utc("2026-09-01T12:00:00Z"), None),
+            None
+        );
     }
 }

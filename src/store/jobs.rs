@@ -707,6 +707,14 @@ impl Store {
         }
     }
 
+    /// The `kind` job row of `for_date`, if there is one.
+    pub async fn job_for_date(&self, kind: &str, for_date: NaiveDate) -> StoreResult<Option<Job>> {
+        date_row(&self.pool, kind, for_date)
+            .await?
+            .map(|row| row.job.into_job())
+            .transpose()
+    }
+
     /// Refreshes a running job's heartbeat and extends its lease by `lease_s` seconds
     /// from now.
     pub async fn heartbeat_job(&self, id: i64, lease_s: i64) -> StoreResult<()> {

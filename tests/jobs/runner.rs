@@ -804,6 +804,7 @@ async fn the_scheduler_started_by_serve_recovers_then_runs_the_job_at_its_time()
         async move { stop.sleep_until(utc("2002-03-15T00:00:00Z")).await },
         std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
         spinaxis::work::Work::new(),
+        spinaxis::jobs::runner::RunningNightly::default(),
     )
     .unwrap();
     // asleep (the shutdown future and the scheduler): nothing has fired at 01:59:59
@@ -841,6 +842,136 @@ async fn the_scheduler_started_by_serve_recovers_then_runs_the_job_at_its_time()
     );
 }
 
+/// How long the store waits for the write lock in the busy-store test before a write is
+/// refused busy.
+const SHORT_BUSY_TIMEOUT: std::time::Duration = std::time::Duration::from_millis(200);
+/// Longest a scheduler test waits for the scheduler to reach its next sleep.
+const SCHEDULER_STEP: std::time::Duration = std::time::Duration::from_secs(60);
+
+/// A scheduled night that meets a busy store (another process holds SQLite's write lock
+/// past the busy timeout) is tried again after a pause, by the scheduler's clock, and
+/// runs once the store is free; before, it was logged and the night was lost.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_scheduled_night_that_meets_a_busy_store_runs_once_the_store_is_free() {
+    use sqlx::Connection;
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("jobs.db");
+    let opened = spinaxis::api::open_store(&spinaxis::config::Settings::for_db(db.clone()))
+        .await
+        .unwrap();
+    opened.close().await;
+    let store = Store::open_with_busy_timeout(&db, SHORT_BUSY_TIMEOUT)
+        .await
+        .unwrap();
+    let mut holder = sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.display()))
+        .await
+        .unwrap();
+    sqlx::query("BEGIN IMMEDIATE")
+        .execute(&mut holder)
+        .await
+        .unwrap();
+    let mut settings = JobSettings::default();
+    settings.config.model = spinaxis::model::ModelKind::Seed001;
+    let clock = ManualClock::new(utc("2002-03-14T01:00:00Z"));
+    let stop = clock.clone();
+    let handle = spinaxis::jobs::service::spawn_scheduler(
+        store.clone(),
+        &settings,
+        clock.clone(),
+        async move { stop.sleep_until(utc("2002-03-15T00:00:00Z")).await },
+        std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
+        spinaxis::work::Work::new(),
+        spinaxis::jobs::runner::RunningNightly::default(),
+    )
+    .unwrap();
+    let step = |n| tokio::time::timeout(SCHEDULER_STEP, clock.sleeps_started(n));
+    // asleep (the shutdown and the scheduler); at 02:00 the claim meets the held lock
+    step(2).await.expect("the scheduler waits for 02:00");
+    clock.set(utc("2002-03-14T02:00:00Z"));
+    step(3)
+        .await
+        .expect("the busy night waits to be tried again");
+    assert!(
+        store
+            .job_for_date("nightly", d("2002-03-14"))
+            .await
+            .unwrap()
+            .is_none(),
+        "nothing was claimed while the store was busy"
+    );
+    // the lock is released; the retry 5 s later runs the night
+    sqlx::query("ROLLBACK").execute(&mut holder).await.unwrap();
+    holder.close().await.unwrap();
+    clock.set(utc("2002-03-14T02:00:05Z"));
+    step(4)
+        .await
+        .expect("the scheduler waits for the next night");
+    let job = store
+        .job_for_date("nightly", d("2002-03-14"))
+        .await
+        .unwrap()
+        .expect("the night ran once the store was free");
+    assert_eq!(
+        (job.trigger.as_str(), job.status, job.attempts),
+        ("schedule", JobStatus::Succeeded, 1)
+    );
+    clock.set(utc("2002-03-15T00:00:00Z"));
+    handle.await.unwrap();
+}
+
+/// A scheduled nightly job is cancelled alone by its row's id: it ends `cancelled`
+/// while the scheduler, whose handle the server's shutdown interrupts, runs on.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_scheduled_nightly_job_is_cancelled_alone_by_its_row_id() {
+    let e = env().await;
+    let mut settings = JobSettings::default();
+    // `combined` computes for seconds in this build: the job is caught running
+    settings.config.model = spinaxis::model::ModelKind::Combined;
+    settings.config.products_dir = Some(e.products.clone());
+    let clock = ManualClock::new(utc("2002-03-14T01:00:00Z"));
+    let stop = clock.clone();
+    let running = spinaxis::jobs::runner::RunningNightly::default();
+    let scheduler_work = spinaxis::work::Work::new();
+    let handle = spinaxis::jobs::service::spawn_scheduler(
+        e.store.clone(),
+        &settings,
+        clock.clone(),
+        async move { stop.sleep_until(utc("2002-03-15T00:00:00Z")).await },
+        std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
+        scheduler_work.clone(),
+        running.clone(),
+    )
+    .unwrap();
+    let step = |n| tokio::time::timeout(SCHEDULER_STEP, clock.sleeps_started(n));
+    step(2).await.expect("the scheduler waits for 02:00");
+    clock.set(utc("2002-03-14T02:00:00Z"));
+    let t0 = std::time::Instant::now();
+    let job = loop {
+        if let Some(job) = e
+            .store
+            .job_for_date("nightly", d("2002-03-14"))
+            .await
+            .unwrap()
+            && running.is_running(job.id)
+        {
+            break job;
+        }
+        assert!(t0.elapsed() < SCHEDULER_STEP, "the night never ran");
+        tokio::time::sleep(std::time::Duration::from_millis(10)).await;
+    };
+    assert!(running.cancel(job.id));
+    assert!(!running.cancel(job.id + 1000), "no such job runs");
+    step(3)
+        .await
+        .expect("the scheduler waits for the next night");
+    let job = e.store.get_job(job.id).await.unwrap();
+    assert_eq!(job.status, JobStatus::Cancelled, "{job:?}");
+    assert!(!running.is_running(job.id));
+    assert!(!scheduler_work.is_cancelled(), "the scheduler runs on");
+    clock.set(utc("2002-03-15T00:00:00Z"));
+    handle.await.unwrap();
+}
+
 /// A job whose lease passes after the server started (an owner on another host, as after
 /// a container was created anew under another host name) is run again by the running
 /// server without waiting for its next start; with the scheduler disabled too.
@@ -874,6 +1005,7 @@ async fn a_lease_that_passes_after_start_up_is_recovered_by_the_running_server()
         },
         std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
         spinaxis::work::Work::new(),
+        spinaxis::jobs::runner::RunningNightly::default(),
     )
     .unwrap();
     // Within its lease at start-up: left alone, then taken up once the lease has passed.

@@ -162,8 +162,12 @@ impl Server {
         })
         .await;
         let jobs = self.get("/api/v1/jobs").await;
-        assert_eq!(jobs[0]["status"], "running", "{jobs}");
-        (location, jobs[0]["id"].as_i64().unwrap())
+        let row = jobs
+            .as_array()
+            .and_then(|a| a.iter().find(|j| j["for_date"] == run["date"]))
+            .unwrap_or_else(|| panic!("no row for {run}: {jobs}"));
+        assert_eq!(row["status"], "running", "{jobs}");
+        (location, row["id"].as_i64().unwrap())
     }
 
     fn kill9(&mut self) {
@@ -312,10 +316,17 @@ async fn a_nightly_job_killed_mid_run_is_recovered_at_once_by_the_restarted_serv
     let token = operator_token(&db);
     // `combined` fits before every predicted day of both satellites: many seconds of CPU
     // in this (unoptimised) test build, so the job is surely running when it is killed.
+    // (without the scheduler: a start after its time would also run today's night)
     let mut server = Server::start(
         &db,
         &token,
-        &["--sync-wait-ms", "100", "--nightly-model", "combined"],
+        &[
+            "--sync-wait-ms",
+            "100",
+            "--nightly-model",
+            "combined",
+            "--no-scheduler",
+        ],
     )
     .await;
     let (location, stored_id) = server
@@ -325,7 +336,12 @@ async fn a_nightly_job_killed_mid_run_is_recovered_at_once_by_the_restarted_serv
 
     // Restart at once: the dead owner's job is recovered without waiting for its lease.
     let restarted_at = Instant::now();
-    let server = Server::start(&db, &token, &["--nightly-model", "seed001"]).await;
+    let server = Server::start(
+        &db,
+        &token,
+        &["--nightly-model", "seed001", "--no-scheduler"],
+    )
+    .await;
     let job = server
         .poll(
             &format!("/api/v1/jobs/{stored_id}"),
@@ -411,4 +427,156 @@ async fn a_second_nightly_run_of_a_running_date_says_this_server_runs_it() {
     );
     let (status, _, cancelled) = server.send(reqwest::Method::DELETE, &location, None).await;
     assert_eq!(status, StatusCode::OK, "{cancelled}");
+}
+
+/// Longest wait for a nightly job a server runs at start-up (a missed night, a recovery)
+/// to end or to be computing (s).
+const START_JOB_WITHIN_S: f64 = 120.0;
+
+/// Polls `/api/v1/jobs` until a job satisfies `found`, at most `within_s`.
+async fn job_listed(server: &Server, within_s: f64, found: impl Fn(&Value) -> bool) -> Value {
+    let t0 = Instant::now();
+    loop {
+        let jobs = server.get("/api/v1/jobs").await;
+        if let Some(job) = jobs.as_array().and_then(|a| a.iter().find(|j| found(j))) {
+            return job.clone();
+        }
+        assert!(
+            t0.elapsed().as_secs_f64() < within_s,
+            "no such job within {within_s} s: {jobs}"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+}
+
+/// A server started after today's nightly time (a restart or a deploy across it) runs
+/// today's job at once, dated as the scheduler dates a firing (the UTC date); before, the
+/// night was lost until the next day's firing. `00:00` has always passed by the start.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_server_started_after_the_nightly_time_runs_the_missed_night_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("spinaxis.db");
+    let token = operator_token(&db);
+    let before = chrono::Utc::now().date_naive();
+    let server = Server::start(
+        &db,
+        &token,
+        &["--nightly-schedule", "00:00", "--nightly-model", "seed001"],
+    )
+    .await;
+    let job = job_listed(&server, START_JOB_WITHIN_S, |j| {
+        j["trigger"] == "schedule" && j["finished_at"].is_string()
+    })
+    .await;
+    let after = chrono::Utc::now().date_naive();
+    let date: chrono::NaiveDate = job["for_date"].as_str().unwrap().parse().unwrap();
+    assert!(date == before || date == after, "{job}");
+    assert_eq!(job["kind"], "nightly", "{job}");
+    // only today's: no earlier night is run at the start
+    let jobs = server.get("/api/v1/jobs").await;
+    assert_eq!(jobs.as_array().map(Vec::len), Some(1), "{jobs}");
+}
+
+/// A nightly job the server runs is cancelled by its row's integer id (here the one its
+/// start-up recovery runs after a crash): 200 with the row, `cancelled` once it has
+/// stopped; an ended row is 409 `job_finished`, a row another process runs 409
+/// `job_elsewhere`, an unknown id 404 saying which ids are taken. Before, every
+/// integer id was a 404, as only the runner's job ids were known.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_recovered_nightly_job_is_cancelled_by_its_row_id() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("spinaxis.db");
+    let token = operator_token(&db);
+    // `combined` fits before every predicted day: the recovered run computes for many
+    // seconds in this (unoptimised) test build.
+    let combined = [
+        "--sync-wait-ms",
+        "100",
+        "--nightly-model",
+        "combined",
+        "--no-scheduler",
+    ];
+    let mut server = Server::start(&db, &token, &combined).await;
+    let (_, stored_id) = server
+        .nightly_computing(&json!({"date": "2002-03-13"}))
+        .await;
+    server.kill9();
+    let server = Server::start(&db, &token, &combined).await;
+    let path = format!("/api/v1/jobs/{stored_id}");
+    let t0 = Instant::now();
+    loop {
+        let job = server.get(&path).await;
+        if job["trigger"] == "recovery" && job["status"] == "running" {
+            break;
+        }
+        assert!(
+            t0.elapsed().as_secs_f64() < START_JOB_WITHIN_S,
+            "never recovered: {job}"
+        );
+        tokio::time::sleep(Duration::from_millis(50)).await;
+    }
+    let anonymous = server
+        .client
+        .delete(format!("{}{path}", server.base))
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(anonymous.status(), StatusCode::UNAUTHORIZED);
+    let (status, _, answer) = server.send(reqwest::Method::DELETE, &path, None).await;
+    assert_eq!(status, StatusCode::OK, "{answer}");
+    assert_eq!(answer["id"], stored_id, "{answer}");
+    let job = server
+        .poll(&path, STOP_WITHIN_S + 5.0, |j| j["status"] != "running")
+        .await;
+    assert_eq!(job["status"], "cancelled", "{job}");
+    let reason = job["error"].as_str().unwrap_or("");
+    assert!(reason.starts_with("cancelled during"), "{job}");
+
+    // ended: 409 job_finished
+    let (status, _, answer) = server.send(reqwest::Method::DELETE, &path, None).await;
+    assert_eq!(status, StatusCode::CONFLICT, "{answer}");
+    assert_eq!(answer["error"]["code"], "job_finished", "{answer}");
+
+    // run by another process (a live one of another host, within its lease): 409
+    let store = spinaxis::store::Store::open(&db).await.unwrap();
+    let claim = store
+        .claim_job(
+            "nightly",
+            "2002-03-12".parse().unwrap(),
+            "cli",
+            false,
+            &spinaxis::store::jobs::Lease {
+                owner: "some-other-host:1:1:0".into(),
+                lease_s: 3600,
+            },
+            None,
+        )
+        .await
+        .unwrap();
+    let spinaxis::store::jobs::Claim::Claimed(elsewhere) = claim else {
+        panic!("{claim:?}")
+    };
+    store.close().await;
+    let (status, _, answer) = server
+        .send(
+            reqwest::Method::DELETE,
+            &format!("/api/v1/jobs/{}", elsewhere.id),
+            None,
+        )
+        .await;
+    assert_eq!(status, StatusCode::CONFLICT, "{answer}");
+    assert_eq!(answer["error"]["code"], "job_elsewhere", "{answer}");
+    let message = answer["error"]["message"].as_str().unwrap_or("");
+    assert!(message.contains("some-other-host"), "{message}");
+
+    // unknown: 404 naming the ids it takes
+    let (status, _, answer) = server
+        .send(reqwest::Method::DELETE, "/api/v1/jobs/987654", None)
+        .await;
+    assert_eq!(status, StatusCode::NOT_FOUND, "{answer}");
+    let message = answer["error"]["message"].as_str().unwrap_or("");
+    assert!(
+        message.contains("runner job's id") && message.contains("nightly job's row"),
+        "{message}"
+    );
 }
