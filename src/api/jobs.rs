@@ -9,7 +9,8 @@
 //!   again). Those answers come at once, before a job waits for a slot of long
 //!   computations (the claim's own rule, [`NightlyRunner::refusal`]);
 //! - `GET /api/v1/jobs?limit=&before=` (newest first, a page at a time: [`paging`]),
-//!   `GET /api/v1/jobs/{id}`;
+//!   `GET /api/v1/jobs/{id}`, `DELETE /api/v1/jobs/{id}` (operator; a runner job's id,
+//!   or the integer id of a nightly row this server runs: [`crate::jobs::runner::RunningNightly`]);
 //! - `GET /api/v1/alerts?active=true&satellite=&limit=&before=` — active = open and not
 //!   acknowledged, a page at a time;
 //!   `POST /api/v1/alerts/{id}/ack` (operator; it covers the alert's first date and

@@ -64,7 +64,7 @@
 //! [`MAX_STORED_RESULT_BYTES`] is stored; a larger one is kept in memory only (its size
 //! is stored): after a restart its job reads as succeeded and its `/result` is a 404
 //! `result_not_kept`. Nightly jobs also have their own row, `GET /api/v1/jobs/{id}` with
-//! the row's integer id.
+//! the row's integer id (which `DELETE` also takes, to cancel a night this server runs).
 
 use std::collections::{HashMap, VecDeque};
 use std::future::Future;

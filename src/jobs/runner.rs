@@ -50,7 +50,10 @@
 //! later run for its date without `force` (the scheduler's) answers
 //! [`RunOutcome::Cancelled`] and leaves it as it is. A shutdown *interrupts* the handle
 //! ([`Work::interrupt`]): the job stops the same way but its row is left unfinished, so
-//! the next start's recovery runs the date again at once, as after a crash.
+//! the next start's recovery runs the date again at once, as after a crash. Each attempt
+//! runs under a handle of its own ([`Work::cancellable_alone`]) kept by its row's id in
+//! the runner's [`RunningNightly`], so one night (a scheduled or recovered one among the
+//! scheduler's runs) can be cancelled alone by that id.
 //!
 //! **Isolation.** Each satellite runs on its own: an error (no records, missing space
 //! weather, an engine error, a file that cannot be written) is caught, logged and put in
