@@ -61,7 +61,7 @@ async fn authenticate(parts: &Parts, state: &AppState) -> Result<Caller, ApiErro
 /// The caller of an open read: `None` without an `Authorization` header, else the
 /// token's caller (an invalid or revoked token is a 401, as for a write). Long work an
 /// open read starts is bounded apart when there is no caller
-/// ([`super::work_jobs::WorkJobs::run_without_token`]).
+/// ([`super::work_jobs::Lane::Tokenless`]).
 #[derive(Debug, Clone)]
 pub struct OptionalCaller(pub Option<Caller>);
 

@@ -11,7 +11,7 @@ use super::auth::OptionalCaller;
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiPath, ApiQuery};
 use super::records::{check_range, parse_date_param};
-use super::work_jobs::{JobOutput, WorkJob, blocking, cancelled_error};
+use super::work_jobs::{JobOutput, Lane, WorkJob, blocking, cancelled_error};
 use crate::evaluate::report::{
     DEFAULT_EVALUATION_HORIZON_DAYS, EvaluationError, EvaluationReport, EvaluationRequest,
     check_request, run_evaluation,
@@ -149,18 +149,12 @@ pub async fn get_evaluation(
         .map_err(evaluation_error)?;
         JobOutput::json(StatusCode::OK, &report)
     };
-    match caller {
-        OptionalCaller(Some(_)) => {
-            state
-                .work_jobs
-                .run("evaluation", Some(name), true, compute)
-                .await
-        }
-        OptionalCaller(None) => {
-            state
-                .work_jobs
-                .run_without_token("evaluation", Some(name), true, compute)
-                .await
-        }
-    }
+    let lane = match caller {
+        OptionalCaller(Some(_)) => Lane::Token,
+        OptionalCaller(None) => Lane::Tokenless,
+    };
+    state
+        .work_jobs
+        .run_in(lane, "evaluation", Some(name), true, compute)
+        .await
 }

@@ -227,10 +227,12 @@ struct Admission {
 }
 
 /// Who asked for a job: a request with a token, or one without (an open read), whose
-/// jobs are bounded apart ([`WorkJobs::run_without_token`]).
+/// jobs are bounded apart ([`WorkJobs::run_in`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Lane {
+pub enum Lane {
+    /// A request with a valid token: the operators' share.
     Token,
+    /// A request without a token.
     Tokenless,
 }
 
@@ -245,7 +247,7 @@ struct Entry {
     cancel_reason: Option<ApiError>,
     state: JobState,
     work: Work,
-    /// Started by a request without a token ([`WorkJobs::run_without_token`]).
+    /// Started by a request without a token ([`Lane::Tokenless`]).
     tokenless: bool,
     created_at: DateTime<Utc>,
     started_at: Option<DateTime<Utc>>,
@@ -461,21 +463,18 @@ impl WorkJobs {
         F: FnOnce(Work) -> Fut + Send + 'static,
         Fut: Future<Output = Result<JobOutput, ApiError>> + Send + 'static,
     {
-        let admission = Admission {
-            exclusive: None,
-            on_client_gone: ClientGone::Cancel,
-            lane: Lane::Token,
-        };
-        self.start(kind, satellite, admission, heavy, compute).await
+        self.run_in(Lane::Token, kind, satellite, heavy, compute)
+            .await
     }
 
-    /// [`WorkJobs::run`] for a request without a token (an open read): at most
-    /// [`MAX_ACTIVE_TOKENLESS_JOBS`] such jobs are queued or running at once (beyond: 503
-    /// `jobs_busy` naming the bound), and their heavy work holds at most
-    /// [`TOKENLESS_SLOTS`] of the slots, so that anonymous requests never hold every slot
-    /// nor the whole queue against the operators and the nightly job.
-    pub async fn run_without_token<F, Fut>(
+    /// [`WorkJobs::run`] in `lane`: a request without a token (an open read) runs in
+    /// [`Lane::Tokenless`], where at most [`MAX_ACTIVE_TOKENLESS_JOBS`] jobs are queued or
+    /// running at once (beyond: 503 `jobs_busy` naming the bound) and their heavy work
+    /// holds at most [`TOKENLESS_SLOTS`] of the slots, so that anonymous requests never
+    /// hold every slot nor the whole queue against the operators and the nightly job.
+    pub async fn run_in<F, Fut>(
         &self,
+        lane: Lane,
         kind: &'static str,
         satellite: Option<String>,
         heavy: bool,
@@ -488,7 +487,7 @@ impl WorkJobs {
         let admission = Admission {
             exclusive: None,
             on_client_gone: ClientGone::Cancel,
-            lane: Lane::Tokenless,
+            lane,
         };
         self.start(kind, satellite, admission, heavy, compute).await
     }
@@ -2048,7 +2047,13 @@ mod tests {
         let mut tokenless = Vec::new();
         for _ in 0..MAX_ACTIVE_TOKENLESS_JOBS {
             let r = jobs
-                .run_without_token("evaluation", Some("SCD1".into()), true, until_cancelled)
+                .run_in(
+                    Lane::Tokenless,
+                    "evaluation",
+                    Some("SCD1".into()),
+                    true,
+                    until_cancelled,
+                )
                 .await
                 .unwrap();
             assert_eq!(r.status(), StatusCode::ACCEPTED);
@@ -2056,7 +2061,13 @@ mod tests {
         }
         // One more without a token: 503 naming the bound, with Retry-After.
         let refused = jobs
-            .run_without_token("evaluation", Some("SCD1".into()), true, until_cancelled)
+            .run_in(
+                Lane::Tokenless,
+                "evaluation",
+                Some("SCD1".into()),
+                true,
+                until_cancelled,
+            )
             .await
             .unwrap();
         assert_eq!(refused.status(), StatusCode::SERVICE_UNAVAILABLE);

@@ -328,6 +328,11 @@ async fn a_job_interrupted_too_often_is_marked_failed_with_a_reason() {
         error.contains("interrupted") && error.contains("not re-run after 3 attempts"),
         "{error}"
     );
+    // Failed as a whole, no satellite has an outcome: `/metrics`' failed-satellite count,
+    // the one operators alert on, counts every active satellite (SCD1 and SCD2).
+    let latest = e.store.metrics().await.unwrap().latest_nightly.unwrap();
+    assert_eq!(latest.status, "failed");
+    assert_eq!(latest.failed_satellites(), 2);
 }
 
 #[tokio::test]
@@ -2241,29 +2246,3 @@ async fn an_earlier_night_writing_its_files_after_a_later_night_is_stored_leaves
 
 /// How long the earlier night may take to store its outputs (s).
 const STORED_WITHIN_S: u64 = 60;
-
-/// A night that failed as a whole (interrupted past its attempts: no satellite has an
-/// outcome) forecast none of the active satellites: `/metrics`' failed-satellite count,
-/// the one operators alert on, counts them all.
-#[tokio::test]
-async fn a_night_failed_as_a_whole_counts_every_active_satellite_as_failed() {
-    let e = env().await;
-    // killed three times: each attempt left it running with a lease that has passed
-    claimed(&e, "2002-03-13", "schedule", false, &other_host(-1), None).await;
-    for _ in 0..2 {
-        claimed(&e, "2002-03-13", "recovery", true, &other_host(-1), None).await;
-    }
-    let recovered = e
-        .runner()
-        .recover_interrupted(&spinaxis::work::Work::new())
-        .await
-        .unwrap();
-    assert_eq!(recovered.len(), 1);
-    assert_eq!(recovered[0].status, JobStatus::Failed);
-    let error = recovered[0].error.as_deref().unwrap_or_default();
-    assert!(error.contains("not re-run after 3 attempts"), "{error}");
-    let latest = e.store.metrics().await.unwrap().latest_nightly.unwrap();
-    assert_eq!(latest.status, "failed");
-    // SCD1 and SCD2, both active
-    assert_eq!(latest.failed_satellites(), 2);
-}
