@@ -1337,6 +1337,15 @@ mod tests {
             .to_owned()
     }
 
+    /// Waits until `done` holds, failing as `what` after [`JOB_END_TIMEOUT_S`].
+    async fn wait_for(what: &str, done: impl Fn() -> bool) {
+        let t0 = std::time::Instant::now();
+        while !done() {
+            assert!(t0.elapsed().as_secs_f64() < JOB_END_TIMEOUT_S, "{what}");
+            tokio::time::sleep(Duration::from_millis(10)).await;
+        }
+    }
+
     /// Waits until the end of job `id` is stored.
     async fn stored_end(store: &Store, id: &str) {
         let t0 = std::time::Instant::now();
@@ -2044,48 +2053,39 @@ mod tests {
             cancelled(&work).await;
             Err(cancelled_error())
         };
-        let mut tokenless = Vec::new();
-        for _ in 0..MAX_ACTIVE_TOKENLESS_JOBS {
-            let r = jobs
-                .run_in(
-                    Lane::Tokenless,
-                    "evaluation",
-                    Some("SCD1".into()),
-                    true,
-                    until_cancelled,
-                )
-                .await
-                .unwrap();
-            assert_eq!(r.status(), StatusCode::ACCEPTED);
-            tokenless.push(id_of(&r));
-        }
-        // One more without a token: 503 naming the bound, with Retry-After.
-        let refused = jobs
-            .run_in(
+        let tokenless_job = || {
+            jobs.run_in(
                 Lane::Tokenless,
                 "evaluation",
                 Some("SCD1".into()),
                 true,
                 until_cancelled,
             )
-            .await
-            .unwrap();
+        };
+        let mut tokenless = Vec::new();
+        for _ in 0..MAX_ACTIVE_TOKENLESS_JOBS {
+            let r = tokenless_job().await.unwrap();
+            assert_eq!(r.status(), StatusCode::ACCEPTED);
+            tokenless.push(id_of(&r));
+        }
+        // One more without a token: 503 naming the bound, with Retry-After.
+        let refused = tokenless_job().await.unwrap();
         assert_eq!(refused.status(), StatusCode::SERVICE_UNAVAILABLE);
         assert!(refused.headers().contains_key(header::RETRY_AFTER));
         let body = String::from_utf8(body_of(refused).await).unwrap();
         assert!(body.contains("without a token"), "{body}");
-        // Only one of them runs; the others wait for the lane's one slot.
         let state_of = |id: &str| jobs.lock().jobs.get(id).map(|e| e.state);
-        let t0 = std::time::Instant::now();
-        while tokenless
-            .iter()
-            .filter(|id| state_of(id) == Some(JobState::Running))
-            .count()
-            < TOKENLESS_SLOTS
-        {
-            assert!(t0.elapsed().as_secs_f64() < JOB_END_TIMEOUT_S);
-            tokio::time::sleep(Duration::from_millis(10)).await;
-        }
+        let running_tokenless = || {
+            tokenless
+                .iter()
+                .filter(|id| state_of(id) == Some(JobState::Running))
+                .count()
+        };
+        // Only one of them runs; the others wait for the lane's one slot.
+        wait_for("a tokenless job runs", || {
+            running_tokenless() >= TOKENLESS_SLOTS
+        })
+        .await;
         // An operator's job is accepted and runs at once in the slot left free.
         let operator = id_of(
             &jobs
@@ -2093,19 +2093,15 @@ mod tests {
                 .await
                 .unwrap(),
         );
-        let t0 = std::time::Instant::now();
-        while state_of(&operator) != Some(JobState::Running) {
-            assert!(
-                t0.elapsed().as_secs_f64() < JOB_END_TIMEOUT_S,
-                "operator's job waits"
-            );
-            tokio::time::sleep(Duration::from_millis(10)).await;
-        }
-        let running = tokenless
-            .iter()
-            .filter(|id| state_of(id) == Some(JobState::Running))
-            .count();
-        assert_eq!(running, TOKENLESS_SLOTS, "tokenless jobs running");
+        wait_for("operator's job waits", || {
+            state_of(&operator) == Some(JobState::Running)
+        })
+        .await;
+        assert_eq!(
+            running_tokenless(),
+            TOKENLESS_SLOTS,
+            "tokenless jobs running"
+        );
         jobs.interrupt_all();
         assert!(
             jobs.wait_until_ended(Duration::from_secs_f64(JOB_END_TIMEOUT_S))

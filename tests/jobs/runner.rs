@@ -131,11 +131,12 @@ async fn claimed(
 /// The nightly job of `date` with the model chosen by track record: `satellite`'s part
 /// of its summary.
 async fn night_by_track_record(e: &Env, date: &str, satellite: &str) -> serde_json::Value {
-    let job = ran(e
-        .runner_with(|c| c.model_by_track_record = true)
-        .run(d(date), Trigger::Cli, false, &spinaxis::work::Work::new())
-        .await
-        .unwrap());
+    let job = night_by(
+        &e.runner_with(|c| c.model_by_track_record = true),
+        date,
+        Trigger::Cli,
+    )
+    .await;
     job.summary.as_ref().unwrap()["satellites"]
         .as_array()
         .unwrap()
@@ -172,6 +173,18 @@ async fn night(e: &Env, date: &str, force: bool) -> spinaxis::store::jobs::Job {
     ran(e
         .runner()
         .run(d(date), Trigger::Cli, force, &spinaxis::work::Work::new())
+        .await
+        .unwrap())
+}
+
+/// The night of `date` run by `runner`, started by `trigger` (not forced).
+async fn night_by(
+    runner: &NightlyRunner,
+    date: &str,
+    trigger: Trigger,
+) -> spinaxis::store::jobs::Job {
+    ran(runner
+        .run(d(date), trigger, false, &spinaxis::work::Work::new())
         .await
         .unwrap())
 }
@@ -1042,21 +1055,18 @@ async fn the_default_nightly_model_is_combined_and_fits_before_each_day() {
         spinaxis::model::ModelKind::Combined
     );
     let e = env().await;
-    let job = ran(NightlyRunner::new(
-        e.store.clone(),
-        NightlyConfig {
-            products_dir: Some(e.products.clone()),
-            ..NightlyConfig::default()
-        },
-    )
-    .run(
-        d("2002-03-13"),
+    let job = night_by(
+        &NightlyRunner::new(
+            e.store.clone(),
+            NightlyConfig {
+                products_dir: Some(e.products.clone()),
+                ..NightlyConfig::default()
+            },
+        ),
+        "2002-03-13",
         Trigger::Cli,
-        false,
-        &spinaxis::work::Work::new(),
     )
-    .await
-    .unwrap());
+    .await;
     assert_eq!(job.status, JobStatus::Succeeded, "{:?}", job.error);
     assert_eq!(job.summary.as_ref().unwrap()["model"], "combined");
     let runs = e.store.list_runs("SCD2").await.unwrap();
@@ -1294,11 +1304,7 @@ async fn a_database_of_migrations_0001_to_0006_migrates_keeping_every_row() {
         .await
         .unwrap();
     for date in ["1993-08-20", "1993-08-25", "2002-03-13"] {
-        ran(e
-            .runner()
-            .run(d(date), Trigger::Cli, false, &spinaxis::work::Work::new())
-            .await
-            .unwrap());
+        night_by(&e.runner(), date, Trigger::Cli).await;
     }
     let full_path = e._dir.path().join("jobs.db");
 
@@ -2221,16 +2227,12 @@ async fn an_earlier_night_writing_its_files_after_a_later_night_is_stored_leaves
     assert!(!earlier.is_finished());
     assert!(!dir.join("SCD2_2002-03-12.aem").exists());
     // meanwhile a later night is stored (its files go elsewhere)
-    let later = ran(e
-        .runner_with(|c| c.products_dir = None)
-        .run(
-            d("2002-03-13"),
-            Trigger::Api,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    let later = night_by(
+        &e.runner_with(|c| c.products_dir = None),
+        "2002-03-13",
+        Trigger::Api,
+    )
+    .await;
     assert_eq!(later.status, JobStatus::Succeeded, "{:?}", later.error);
     drop(writer);
     let earlier = ran(earlier.await.unwrap().unwrap());
