@@ -13,6 +13,7 @@ use tokio::task::JoinHandle;
 use super::runner::{JobError, NIGHTLY, NightlyRunner, RunningNightly, Trigger};
 use super::schedule::{Clock, Schedule, catch_up_date, run_schedule_catching_up};
 use super::settings::JobSettings;
+use crate::store::sqlite_error::doubling_pause;
 use crate::store::{Store, StoreError};
 use crate::work::Work;
 
@@ -33,8 +34,8 @@ pub fn busy_retry_at(
     attempt: u32,
     next_firing: Option<DateTime<Utc>>,
 ) -> Option<DateTime<Utc>> {
-    let doubled = BUSY_RETRY_FIRST.saturating_mul(2u32.saturating_pow(attempt.saturating_sub(1)));
-    let wait = chrono::Duration::from_std(doubled.min(BUSY_RETRY_LONGEST)).ok()?;
+    let pause = doubling_pause(BUSY_RETRY_FIRST, attempt, BUSY_RETRY_LONGEST);
+    let wait = chrono::Duration::from_std(pause).ok()?;
     let at = now + wait;
     match next_firing {
         Some(next) if at + chrono::Duration::seconds(BUSY_RETRY_MARGIN_S) >= next => None,

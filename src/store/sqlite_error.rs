@@ -29,6 +29,15 @@ pub const END_WRITE_ATTEMPTS: u32 = 4;
 /// attempt's own [`BUSY_TIMEOUT`]).
 pub const END_WRITE_PAUSE: Duration = Duration::from_millis(500);
 
+/// The pause after the `attempt`-th try (1-based) of something the store refused busy:
+/// `first`, doubling with each further attempt, at most `longest` — the one back-off of
+/// every busy retry (a job's end here, a scheduled night in `jobs::service`).
+pub fn doubling_pause(first: Duration, attempt: u32, longest: Duration) -> Duration {
+    first
+        .saturating_mul(2u32.saturating_pow(attempt.saturating_sub(1)))
+        .min(longest)
+}
+
 /// Runs the write `write` until the store does not refuse it busy, at most
 /// [`END_WRITE_ATTEMPTS`] times, with a pause from [`END_WRITE_PAUSE`] doubling between
 /// them (a bounded wait that gives a lock held for a while time to go); any other outcome
@@ -39,14 +48,13 @@ where
     Fut: std::future::Future<Output = Result<T, StoreError>>,
 {
     let mut attempt = 1;
-    let mut pause = END_WRITE_PAUSE;
     loop {
         match write().await {
             Err(StoreError::Busy(cause)) if attempt < END_WRITE_ATTEMPTS => {
+                let pause = doubling_pause(END_WRITE_PAUSE, attempt, Duration::MAX);
                 tracing::warn!(attempt, %cause, pause_ms = pause.as_millis() as u64, "store busy when storing {what}; trying again");
                 attempt += 1;
                 tokio::time::sleep(pause).await;
-                pause *= 2;
             }
             other => return other,
         }
