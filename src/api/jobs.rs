@@ -10,7 +10,7 @@
 //!   computations (the claim's own rule, [`NightlyRunner::refusal`]);
 //! - `GET /api/v1/jobs?limit=&before=` (newest first, a page at a time: [`paging`]),
 //!   `GET /api/v1/jobs/{id}`, `DELETE /api/v1/jobs/{id}` (operator; a runner job's id,
-//!   or the integer id of a nightly row this server runs: [`crate::jobs::runner::RunningNightly`]);
+//!   or the integer id of a nightly row this server runs: [`crate::store::Store::cancel_running_job`]);
 //! - `GET /api/v1/alerts?active=true&satellite=&limit=&before=` — active = open and not
 //!   acknowledged, a page at a time;
 //!   `POST /api/v1/alerts/{id}/ack` (operator; it covers the alert's first date and
@@ -98,8 +98,7 @@ pub async fn post_nightly(
     };
     let date = req.date.unwrap_or_else(|| Utc::now().date_naive());
     crate::jobs::runner::check_job_date(date, Utc::now().date_naive()).map_err(nightly_error)?;
-    let runner = NightlyRunner::new(state.store.clone(), state.settings.jobs.config.clone())
-        .with_running(state.nightly_runs.clone());
+    let runner = NightlyRunner::new(state.store.clone(), state.settings.jobs.config.clone());
     // What the run's claim would answer without running (the date's job running here or
     // in another live process within its lease, already succeeded, cancelled) is answered
     // at once, not after waiting for a slot of long computations.
@@ -350,7 +349,7 @@ async fn cancel_nightly_row(state: &AppState, row: i64) -> ApiResult<JobResource
             ),
         ));
     }
-    if !state.nightly_runs.cancel(row) {
+    if !state.store.cancel_running_job(row) {
         let owner = job.owner.as_deref().unwrap_or("unknown");
         return Err(ApiError::new(
             StatusCode::CONFLICT,
@@ -363,7 +362,7 @@ async fn cancel_nightly_row(state: &AppState, row: i64) -> ApiResult<JobResource
         ));
     }
     let deadline = tokio::time::Instant::now() + CANCEL_WAIT;
-    while state.nightly_runs.is_running(row) && tokio::time::Instant::now() < deadline {
+    while state.store.is_running_job_here(row) && tokio::time::Instant::now() < deadline {
         tokio::time::sleep(std::time::Duration::from_millis(20)).await;
     }
     Ok(JobResource::Stored(state.store.get_job(row).await?))

@@ -71,9 +71,6 @@ pub struct AppState {
     /// The bounded runner of long computations (simulations, prediction runs, nightly
     /// runs), with the slots they share.
     pub work_jobs: work_jobs::WorkJobs,
-    /// The nightly jobs this server runs (its scheduler's, its recoveries', its API's), by
-    /// row id: `DELETE /api/v1/jobs/{id}` cancels one.
-    pub nightly_runs: crate::jobs::runner::RunningNightly,
     /// Requests by route and status, and their latencies (`/metrics`).
     pub(crate) http_metrics: metrics::HttpMetrics,
 }
@@ -98,7 +95,6 @@ impl AppState {
             store: store.clone(),
             predictions_cache: Arc::default(),
             http_metrics: metrics::HttpMetrics::default(),
-            nightly_runs: crate::jobs::runner::RunningNightly::default(),
             work_jobs: work_jobs::WorkJobs::new(
                 store.clone(),
                 Duration::from_millis(settings.sync_wait_ms),

@@ -132,7 +132,6 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
         shutdown_signal(),
         work_jobs.slots(),
         scheduler_work.clone(),
-        state.nightly_runs.clone(),
     );
     let app = api::app(state);
     let ending_jobs = work_jobs.clone();

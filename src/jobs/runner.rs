@@ -49,7 +49,9 @@
 //! in the store handle from before its claim to its end ([`Store::hold_running`]); the
 //! recovery never takes up a row of this process's that an attempt holds, and takes up
 //! one that none holds (an end the store refused past every retry) once its lease has
-//! passed, so the server's periodic recovery ends it without a restart.
+//! passed, so the server's periodic recovery ends it without a restart: with the end the
+//! attempt reached, kept in the hold ([`crate::store::jobs::RunningHold::end_not_stored`]),
+//! so that a cancelled night stays cancelled and a computed one is not computed again.
 //!
 //! **Products after the store.** A satellite's product files are written only once its
 //! night's outputs are stored, under the lock of its products folder, where the store
@@ -66,8 +68,9 @@
 //! ([`Work::interrupt`]): the job stops the same way but its row is left unfinished, so
 //! the next start's recovery runs the date again at once, as after a crash. Each attempt
 //! runs under a handle of its own ([`Work::cancellable_alone`]) kept by its row's id in
-//! the runner's [`RunningNightly`], so one night (a scheduled or recovered one among the
-//! scheduler's runs) can be cancelled alone by that id.
+//! its hold in the store handle ([`crate::store::jobs::RunningHold::claimed`]), so one night (a scheduled or
+//! recovered one among the scheduler's runs) can be cancelled alone by that id
+//! ([`Store::cancel_running_job`]).
 //!
 //! **Isolation.** Each satellite runs on its own: an error (no records, missing space
 //! weather, an engine error, a file that cannot be written) is caught, logged and put in
@@ -83,9 +86,7 @@
 //! same name) or by the store call that no longer finds it; the deleted satellites count
 //! neither as succeeded nor as failed (`"deleted"` in the summary).
 
-use std::collections::HashMap;
 use std::path::PathBuf;
-use std::sync::{Arc, Mutex};
 
 use chrono::{Days, NaiveDate, Utc};
 use serde::Serialize;
@@ -100,7 +101,9 @@ use crate::products::files::{ProductFileError, lock_satellite_folder, product_pa
 use crate::products::{ForecastSample, ProductError, ProductMeta, aem::write_aem, csv::write_csv};
 use crate::rules::alerts::{AlertCandidate, AlertKind, DayView, constraint_alerts, data_alerts};
 use crate::rules::scoring::{ForecastPoint, ForecastScore, score_forecasts};
-use crate::store::jobs::{AlertSync, Claim, Job, JobStatus, Lease, NewProduct, NightlyOutputs};
+use crate::store::jobs::{
+    AlertSync, Claim, Job, JobStatus, Lease, NewProduct, NightlyOutputs, UnstoredEnd,
+};
 use crate::store::{NewRun, Store, StoreError};
 use crate::work::{Cancelled, Work};
 
@@ -458,79 +461,19 @@ enum Scope<'a> {
     One(&'a str),
 }
 
-/// The nightly jobs this process is running, by the id of their row, each with the
-/// [`Work`] handle that cancels it alone (cheap to clone; every clone sees the same
-/// jobs). A server shares one between its scheduler and its API, so that
-/// `DELETE /api/v1/jobs/{id}` cancels a scheduled, recovered or requested night.
-#[derive(Debug, Clone, Default)]
-pub struct RunningNightly(Arc<Mutex<HashMap<i64, Work>>>);
-
-impl RunningNightly {
-    /// Cancels the running job of row `id`; whether this process runs it. The job stops
-    /// at its next check (between satellites, inside the engine's loops) and is stored
-    /// `cancelled`.
-    pub fn cancel(&self, id: i64) -> bool {
-        match self.0.lock() {
-            Ok(jobs) => jobs.get(&id).map(Work::cancel).is_some(),
-            Err(_) => false,
-        }
-    }
-
-    /// Whether this process runs the job of row `id` now.
-    pub fn is_running(&self, id: i64) -> bool {
-        self.0.lock().is_ok_and(|jobs| jobs.contains_key(&id))
-    }
-
-    /// Records that the job of row `id` runs under `work` until the guard is dropped.
-    fn register(&self, id: i64, work: Work) -> Registered {
-        if let Ok(mut jobs) = self.0.lock() {
-            jobs.insert(id, work);
-        }
-        Registered {
-            running: self.clone(),
-            id,
-        }
-    }
-}
-
-/// Removes a job from [`RunningNightly`] when its attempt ends.
-struct Registered {
-    running: RunningNightly,
-    id: i64,
-}
-
-impl Drop for Registered {
-    fn drop(&mut self) {
-        if let Ok(mut jobs) = self.running.0.lock() {
-            jobs.remove(&self.id);
-        }
-    }
-}
-
 /// Runs nightly jobs against a store.
 #[derive(Debug, Clone)]
 pub struct NightlyRunner {
     store: Store,
     config: NightlyConfig,
-    running: RunningNightly,
 }
 
 impl NightlyRunner {
-    /// A runner over `store` with `config` (its running jobs known to itself only: see
-    /// [`NightlyRunner::with_running`]).
+    /// A runner over `store` with `config`. Its running jobs are held in the store handle
+    /// that every clone shares ([`Store::hold_running`]), where this process's recovery
+    /// and `DELETE /api/v1/jobs/{id}` ([`Store::cancel_running_job`]) find them.
     pub fn new(store: Store, config: NightlyConfig) -> Self {
-        Self {
-            store,
-            config,
-            running: RunningNightly::default(),
-        }
-    }
-
-    /// This runner, recording its running jobs in `running` (the server's, shared with
-    /// its API) so that each can be cancelled by its row's id.
-    pub fn with_running(mut self, running: RunningNightly) -> Self {
-        self.running = running;
-        self
+        Self { store, config }
     }
 
     /// The settings.
@@ -640,7 +583,7 @@ impl NightlyRunner {
         };
         // Held from before the claim to the attempt's end, stored or not: while it is,
         // this process's row of the date is its running job, never recovery's.
-        let _running = self.store.hold_running(NIGHTLY, for_date);
+        let mut running = self.store.hold_running(NIGHTLY, for_date);
         let job = match self
             .store
             .claim_job(
@@ -660,7 +603,7 @@ impl NightlyRunner {
         // This job alone can be cancelled by its row's id; a cancel or interrupt of
         // `work` (a runner job's, the scheduler's shutdown) still stops it.
         let work = &work.cancellable_alone();
-        let _registered = self.running.register(job.id, work.clone());
+        running.claimed(job.id, work.clone());
         let _heartbeat = Heartbeat::start(self.store.clone(), job.id, self.config.lease_s);
         let Some(end) = self
             .attempt(&job, for_date, only, recovered_from, work)
@@ -680,7 +623,12 @@ impl NightlyRunner {
         {
             Ok(job) => job,
             Err(e) => {
-                tracing::error!(job_id = job.id, status = end.status.as_str(), error = %e, "nightly job: its end could not be stored; the server's recovery ends it once its lease has passed");
+                tracing::error!(job_id = job.id, status = end.status.as_str(), error = %e, "nightly job: its end could not be stored; the server's recovery stores it once its lease has passed");
+                running.end_not_stored(UnstoredEnd {
+                    status: end.status,
+                    error: end.error,
+                    summary: end.summary,
+                });
                 return Err(e.into());
             }
         };
@@ -1014,6 +962,20 @@ impl NightlyRunner {
                     }
                 )
             };
+            if job.owner.as_deref() == Some(instance::current())
+                && let Some(end) = self.store.unstored_end(job.id)
+            {
+                // The end this process's attempt reached and the store refused: stored as
+                // it was reached (a cancelled night stays cancelled, a computed one is not
+                // computed again).
+                let stored = self
+                    .finish_job(job.id, end.status, end.error.as_deref(), &end.summary)
+                    .await?;
+                self.store.forget_unstored_end(job.id);
+                tracing::warn!(job_id = job.id, for_date = %job.for_date, status = end.status.as_str(), "nightly job: the end its attempt could not store is stored by the recovery");
+                out.push(stored);
+                continue;
+            }
             tracing::warn!(job_id = job.id, for_date = %job.for_date, %reason, "recovering an interrupted job");
             let failed = self.store.fail_job(job.id, &reason).await?;
             if job.attempts >= MAX_ATTEMPTS {

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use chrono::{DateTime, NaiveDate, Utc};
 use tokio::task::JoinHandle;
 
-use super::runner::{JobError, NIGHTLY, NightlyRunner, RunningNightly, Trigger};
+use super::runner::{JobError, NIGHTLY, NightlyRunner, Trigger};
 use super::schedule::{Clock, Schedule, catch_up_date, run_schedule_catching_up};
 use super::settings::JobSettings;
 use crate::store::sqlite_error::doubling_pause;
@@ -52,7 +52,8 @@ pub fn busy_retry_at(
 /// for the scheduler too, and computes under `work`: interrupting it (the server does at
 /// shutdown, [`Work::interrupt`]) stops a run in progress at its next check and leaves
 /// the job to the next start's recovery, which runs it again at once. Each running job
-/// is recorded in `running`, which cancels it alone by its row's id.
+/// is held in `store`'s handle, through which it is cancelled alone by its row's id
+/// ([`Store::cancel_running_job`]).
 ///
 /// Started after today's firing time, the scheduler runs today's job at once when it has
 /// not finished ([`catch_up_date`]). A night that meets a busy store
@@ -65,14 +66,13 @@ pub fn spawn_scheduler<C, S>(
     shutdown: S,
     slots: Arc<tokio::sync::Semaphore>,
     work: Work,
-    running: RunningNightly,
 ) -> Option<JoinHandle<()>>
 where
     C: Clock + Clone,
     S: Future<Output = ()> + Send + 'static,
 {
     let enabled = settings.scheduler_enabled;
-    let runner = NightlyRunner::new(store.clone(), settings.config.clone()).with_running(running);
+    let runner = NightlyRunner::new(store.clone(), settings.config.clone());
     let schedule: Schedule = settings.schedule.clone();
     let (stop_tx, stop_rx) = tokio::sync::watch::channel(false);
     tokio::spawn(async move {

@@ -2,6 +2,9 @@
 //! forecast points and their scores, alerts and products. Every SQL statement of the jobs
 //! lives here.
 
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, PoisonError};
+
 use chrono::NaiveDate;
 use serde::Serialize;
 use sha2::{Digest, Sha256};
@@ -12,6 +15,7 @@ use super::{
 };
 use crate::rules::alerts::{AlertCandidate, AlertKind, AlertStanding, alert_measure};
 use crate::rules::scoring::{ForecastPoint, ForecastScore};
+use crate::work::Work;
 
 /// SQL for "now" in the tables' timestamp format (UTC).
 macro_rules! now_ts {
@@ -164,32 +168,83 @@ pub struct Lease {
     pub lease_s: i64,
 }
 
-/// The jobs, by (kind, date), that attempts of this process are running through a
-/// store handle (or are about to claim), each with how many attempts hold it: what tells
-/// this process's own row that it still runs from one whose attempt ended without its end
-/// stored (a store busy past every retry of the final write).
-pub(super) type RunningHere =
-    std::sync::Arc<std::sync::Mutex<std::collections::HashMap<(String, NaiveDate), usize>>>;
+/// The jobs that attempts of this process are running through a store handle and its
+/// clones (or are about to claim): the one registry of this process's running jobs.
+#[derive(Debug, Default)]
+pub(super) struct RunningHere {
+    /// By (kind, date), how many attempts hold it: what tells this process's own row that
+    /// it still runs from one whose attempt ended without its end stored (a store busy past
+    /// every retry of the final write).
+    held: HashMap<(String, NaiveDate), usize>,
+    /// By the claimed row's id, the handle that cancels that attempt alone.
+    claimed: HashMap<i64, Work>,
+    /// By row id, the ends attempts reached and could not store.
+    unstored: HashMap<i64, UnstoredEnd>,
+}
+
+/// The end an attempt of this process reached and could not store (a store busy past
+/// every retry of the final write), kept for this process's recovery to store in its
+/// place ([`Store::unstored_end`]) rather than run the job again.
+#[derive(Debug, Clone, PartialEq)]
+pub struct UnstoredEnd {
+    /// The attempt's end: succeeded, failed or cancelled.
+    pub status: JobStatus,
+    /// Its error (the failed satellites, the failure, the cancellation's reason).
+    pub error: Option<String>,
+    /// Its summary.
+    pub summary: serde_json::Value,
+}
+
+/// [`RunningHere`] shared by a store handle and its clones.
+pub(super) type SharedRunningHere = Arc<Mutex<RunningHere>>;
+
+fn lock_running(running: &SharedRunningHere) -> std::sync::MutexGuard<'_, RunningHere> {
+    // The registry's maps stay consistent under a panic (one insert or remove each).
+    running.lock().unwrap_or_else(PoisonError::into_inner)
+}
 
 /// An attempt of this process at the `kind` job of a date, from before its claim until
 /// dropped (the attempt's end, stored or not): while it is held, this process's row of the
-/// date is its running job ([`Store::is_running_here`]).
+/// date is its running job ([`Store::is_running_here`]); once claimed
+/// ([`RunningHold::claimed`]), the job can be cancelled by its row's id
+/// ([`Store::cancel_running_job`]).
 #[derive(Debug)]
 pub struct RunningHold {
-    running_here: RunningHere,
+    running_here: SharedRunningHere,
     key: (String, NaiveDate),
+    claimed_id: Option<i64>,
+}
+
+impl RunningHold {
+    /// Records that the attempt claimed row `id` and runs under `work`, which
+    /// [`Store::cancel_running_job`] cancels, until the hold is dropped.
+    pub fn claimed(&mut self, id: i64, work: Work) {
+        let mut running = lock_running(&self.running_here);
+        if let Some(previous) = self.claimed_id.replace(id) {
+            running.claimed.remove(&previous);
+        }
+        running.claimed.insert(id, work);
+    }
+
+    /// Keeps the end the claimed attempt reached and could not store, for this process's
+    /// recovery ([`Store::unstored_end`]); nothing before a claim.
+    pub fn end_not_stored(&self, end: UnstoredEnd) {
+        if let Some(id) = self.claimed_id {
+            lock_running(&self.running_here).unstored.insert(id, end);
+        }
+    }
 }
 
 impl Drop for RunningHold {
     fn drop(&mut self) {
-        let mut held = self
-            .running_here
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner);
-        if let Some(n) = held.get_mut(&self.key) {
+        let mut running = lock_running(&self.running_here);
+        if let Some(id) = self.claimed_id {
+            running.claimed.remove(&id);
+        }
+        if let Some(n) = running.held.get_mut(&self.key) {
             *n -= 1;
             if *n == 0 {
-                held.remove(&self.key);
+                running.held.remove(&self.key);
             }
         }
     }
@@ -674,15 +729,14 @@ impl Store {
     /// process's row of the date is claimed and not held.
     pub fn hold_running(&self, kind: &str, for_date: NaiveDate) -> RunningHold {
         let key = (kind.to_owned(), for_date);
-        *self
-            .running_here
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner)
+        *lock_running(&self.running_here)
+            .held
             .entry(key.clone())
             .or_default() += 1;
         RunningHold {
             running_here: self.running_here.clone(),
             key,
+            claimed_id: None,
         }
     }
 
@@ -690,10 +744,35 @@ impl Store {
     /// handle or a clone ([`Store::hold_running`]): a row of this process's that none holds
     /// is an attempt that ended without its end stored.
     pub fn is_running_here(&self, kind: &str, for_date: NaiveDate) -> bool {
-        self.running_here
-            .lock()
-            .unwrap_or_else(std::sync::PoisonError::into_inner)
+        lock_running(&self.running_here)
+            .held
             .contains_key(&(kind.to_owned(), for_date))
+    }
+
+    /// Cancels the attempt of this process that claimed row `id` ([`RunningHold::claimed`]);
+    /// whether one runs here. The attempt stops at its next check and stores its end.
+    pub fn cancel_running_job(&self, id: i64) -> bool {
+        lock_running(&self.running_here)
+            .claimed
+            .get(&id)
+            .map(Work::cancel)
+            .is_some()
+    }
+
+    /// Whether an attempt of this process runs the claimed row `id` now.
+    pub fn is_running_job_here(&self, id: i64) -> bool {
+        lock_running(&self.running_here).claimed.contains_key(&id)
+    }
+
+    /// The end an attempt of this process reached for row `id` and could not store
+    /// ([`RunningHold::end_not_stored`]), until [`Store::forget_unstored_end`].
+    pub fn unstored_end(&self, id: i64) -> Option<UnstoredEnd> {
+        lock_running(&self.running_here).unstored.get(&id).cloned()
+    }
+
+    /// Drops the kept end of row `id` (stored at last, or its row taken over).
+    pub fn forget_unstored_end(&self, id: i64) {
+        lock_running(&self.running_here).unstored.remove(&id);
     }
 
     /// Claims the `kind` job for `for_date` for this process, creating its row if needed,

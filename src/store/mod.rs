@@ -159,9 +159,9 @@ pub struct Store {
     /// Prediction runs stored or deleted through this handle and its clones (see
     /// [`Store::runs_generation`]).
     runs_written: std::sync::Arc<std::sync::atomic::AtomicU64>,
-    /// The jobs (kind, date) that an attempt through this handle and its clones is
-    /// running or about to claim (see [`Store::hold_running`]).
-    running_here: jobs::RunningHere,
+    /// The jobs that an attempt through this handle and its clones is running or about to
+    /// claim (see [`Store::hold_running`]).
+    running_here: jobs::SharedRunningHere,
 }
 
 impl Store {

@@ -822,7 +822,6 @@ async fn the_scheduler_started_by_serve_recovers_then_runs_the_job_at_its_time()
         async move { stop.sleep_until(utc("2002-03-15T00:00:00Z")).await },
         std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
         spinaxis::work::Work::new(),
-        spinaxis::jobs::runner::RunningNightly::default(),
     )
     .unwrap();
     // asleep (the shutdown future and the scheduler): nothing has fired at 01:59:59
@@ -899,7 +898,6 @@ async fn a_scheduled_night_that_meets_a_busy_store_runs_once_the_store_is_free()
         async move { stop.sleep_until(utc("2002-03-15T00:00:00Z")).await },
         std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
         spinaxis::work::Work::new(),
-        spinaxis::jobs::runner::RunningNightly::default(),
     )
     .unwrap();
     let step = |n| tokio::time::timeout(SCHEDULER_STEP, clock.sleeps_started(n));
@@ -948,7 +946,6 @@ async fn a_scheduled_nightly_job_is_cancelled_alone_by_its_row_id() {
     settings.config.products_dir = Some(e.products.clone());
     let clock = ManualClock::new(utc("2002-03-14T01:00:00Z"));
     let stop = clock.clone();
-    let running = spinaxis::jobs::runner::RunningNightly::default();
     let scheduler_work = spinaxis::work::Work::new();
     let handle = spinaxis::jobs::service::spawn_scheduler(
         e.store.clone(),
@@ -957,34 +954,23 @@ async fn a_scheduled_nightly_job_is_cancelled_alone_by_its_row_id() {
         async move { stop.sleep_until(utc("2002-03-15T00:00:00Z")).await },
         std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
         scheduler_work.clone(),
-        running.clone(),
     )
     .unwrap();
     let step = |n| tokio::time::timeout(SCHEDULER_STEP, clock.sleeps_started(n));
     step(2).await.expect("the scheduler waits for 02:00");
     clock.set(utc("2002-03-14T02:00:00Z"));
-    let t0 = std::time::Instant::now();
-    let job = loop {
-        if let Some(job) = e
-            .store
-            .job_for_date("nightly", d("2002-03-14"))
-            .await
-            .unwrap()
-            && running.is_running(job.id)
-        {
-            break job;
-        }
-        assert!(t0.elapsed() < SCHEDULER_STEP, "the night never ran");
-        tokio::time::sleep(std::time::Duration::from_millis(10)).await;
-    };
-    assert!(running.cancel(job.id));
-    assert!(!running.cancel(job.id + 1000), "no such job runs");
+    let job = wait_until_running(&e, "2002-03-14").await;
+    assert!(e.store.cancel_running_job(job.id));
+    assert!(
+        !e.store.cancel_running_job(job.id + 1000),
+        "no such job runs"
+    );
     step(3)
         .await
         .expect("the scheduler waits for the next night");
     let job = e.store.get_job(job.id).await.unwrap();
     assert_eq!(job.status, JobStatus::Cancelled, "{job:?}");
-    assert!(!running.is_running(job.id));
+    assert!(!e.store.is_running_job_here(job.id));
     assert!(!scheduler_work.is_cancelled(), "the scheduler runs on");
     clock.set(utc("2002-03-15T00:00:00Z"));
     handle.await.unwrap();
@@ -1023,7 +1009,6 @@ async fn a_lease_that_passes_after_start_up_is_recovered_by_the_running_server()
         },
         std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
         spinaxis::work::Work::new(),
-        spinaxis::jobs::runner::RunningNightly::default(),
     )
     .unwrap();
     // Within its lease at start-up: left alone, then taken up once the lease has passed.
@@ -2092,8 +2077,10 @@ async fn a_busy_heartbeat_after_a_satellite_does_not_stop_the_night() {
 /// A night whose end the store keeps refusing busy (past the bounded, backed-off retries)
 /// is left `running` with no attempt of this server holding it: the server's own
 /// recovery — what it runs periodically, without a restart — takes it up once its lease
-/// has passed, ends it `failed` with the reason and runs the date again. While an
-/// attempt of this server runs a date, its row is never taken up, whatever its lease says.
+/// has passed and stores the end the attempt reached, without computing the night again;
+/// a row of this server's with no end kept is ended `failed` with the reason and its date
+/// run again. While an attempt of this server runs a date, its row is never taken up,
+/// whatever its lease says.
 #[tokio::test]
 async fn a_night_whose_end_cannot_be_stored_is_ended_by_the_servers_own_recovery() {
     use spinaxis::jobs::runner::JobError;
@@ -2133,7 +2120,8 @@ async fn a_night_whose_end_cannot_be_stored_is_ended_by_the_servers_own_recovery
         .find(|u| u.job.for_date == d("2002-03-13"))
         .expect("the night's row is left unfinished");
     assert_eq!(left.job.status, JobStatus::Running);
-    // once the store takes writes again, the same server ends it and runs the date again
+    // once the store takes writes again, the same server stores the end its attempt
+    // reached: the night is not computed again
     on_the_database(&e, "DROP TRIGGER end_busy").await;
     assert!(runner.any_abandoned().await.unwrap());
     let recovered = runner.recover_abandoned(&work).await.unwrap();
@@ -2141,17 +2129,76 @@ async fn a_night_whose_end_cannot_be_stored_is_ended_by_the_servers_own_recovery
     let job = &recovered[0];
     assert_eq!(
         (job.id, job.status, job.attempts, job.trigger.as_str()),
-        (left.job.id, JobStatus::Succeeded, 2, "recovery")
+        (left.job.id, JobStatus::Succeeded, 1, "api")
     );
-    let note = job.summary.as_ref().unwrap()["recovered_from"]
-        .as_str()
-        .unwrap_or_default()
-        .to_owned();
-    assert!(
-        note.contains("ended in this server without its end stored"),
-        "{note}"
-    );
+    let summary = job.summary.as_ref().unwrap();
+    assert!(summary["recovered_from"].is_null(), "{summary}");
+    assert_eq!(outcome_of(job, "SCD2")["status"], "succeeded", "{summary}");
     assert!(e.store.unfinished_jobs().await.unwrap().is_empty());
+    assert!(
+        e.store.unstored_end(job.id).is_none(),
+        "the kept end is dropped"
+    );
+}
+
+/// A cancelled night whose end the store refused stays cancelled: the server's recovery
+/// stores the cancellation its attempt reached instead of running the date again.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_cancelled_night_whose_end_cannot_be_stored_stays_cancelled() {
+    use spinaxis::jobs::runner::JobError;
+    let e = env().await;
+    // `combined` computes for seconds in this build: the night is caught running; a lease
+    // that has passed at once, so that the test need not wait for one
+    let runner = e.runner_with(|c| {
+        c.lease_s = -1;
+        c.model = spinaxis::model::ModelKind::Combined;
+    });
+    on_the_database(&e, END_BUSY).await;
+    let work = spinaxis::work::Work::new();
+    let night = tokio::spawn({
+        let (runner, work) = (runner.clone(), work.clone());
+        async move {
+            runner
+                .run(d("2002-03-13"), Trigger::Api, false, &work)
+                .await
+        }
+    });
+    let job = wait_until_running(&e, "2002-03-13").await;
+    assert!(e.store.cancel_running_job(job.id));
+    match night.await.unwrap() {
+        Err(JobError::Store(spinaxis::store::StoreError::Busy(_))) => {}
+        other => panic!("expected the cancelled end to meet a busy store, got {other:?}"),
+    }
+    assert_eq!(
+        e.store.get_job(job.id).await.unwrap().status,
+        JobStatus::Running
+    );
+    on_the_database(&e, "DROP TRIGGER end_busy").await;
+    let recovered = runner.recover_abandoned(&work).await.unwrap();
+    assert_eq!(recovered.len(), 1, "{recovered:?}");
+    let ended = &recovered[0];
+    assert_eq!(
+        (ended.id, ended.status, ended.attempts),
+        (job.id, JobStatus::Cancelled, 1),
+        "{ended:?}"
+    );
+    let error = ended.error.as_deref().unwrap_or_default();
+    assert!(error.contains("cancelled"), "{error}");
+    assert!(e.store.unfinished_jobs().await.unwrap().is_empty());
+}
+
+/// The row of a date once an attempt of this process has claimed it and runs it.
+async fn wait_until_running(e: &Env, date: &str) -> spinaxis::store::jobs::Job {
+    let t0 = std::time::Instant::now();
+    loop {
+        if let Some(job) = e.store.job_for_date("nightly", d(date)).await.unwrap()
+            && e.store.is_running_job_here(job.id)
+        {
+            return job;
+        }
+        assert!(t0.elapsed() < SCHEDULER_STEP, "the night never ran");
+        tokio::time::sleep(std::time::Duration::from_millis(10)).await;
+    }
 }
 
 /// A night the store refuses writes no product file: the products folder shows only the
