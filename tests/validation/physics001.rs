@@ -8,11 +8,15 @@
 //! - `val_analytic_solution_against_numerical_integration`: eqs. (55)–(60) (corrected)
 //!   vs RK4 integration of the averaged equations (52)–(54);
 //! - `val_as_published_eq42_reproduces_table3_and_table5_right_ascension_increments`:
-//!   ERRATA 16 (eq. 42 as printed with an effective ρS reproduces the report).
+//!   ERRATA 16 (eq. 42 as printed with an effective ρS reproduces the report);
+//! - `val_table4_sun_aspect_difference_is_recorded_axis_minus_model`: ERRATA 18 (Table 4's
+//!   Δθ' is θ' of the recorded axis minus the model's, not θ'_INPE − θ');
+//! - `val_table6_sun_aspect_difference_is_recorded_minus_model_as_captioned`: Table 6's Δθ'
+//!   is θ'_INPE − θ' as its caption says.
 
 use nalgebra::Vector3;
 use spinaxis::physics::frames::wrap_pi;
-use spinaxis::physics::geometry::sun_aspect_angle_at_rad;
+use spinaxis::physics::geometry::{sun_aspect_angle_at_rad, sun_aspect_angle_rad};
 use spinaxis::physics::orbit::KeplerElements;
 use spinaxis::physics::spin_analytic::{SpinState, propagate, spin_rates};
 use spinaxis::physics::sun::sun_position;
@@ -22,6 +26,7 @@ use spinaxis::physics::torques::aerodynamic::{
     AerodynamicTorque, DragDensity, MeanDragForm, perigee_velocity_direction_eq,
 };
 use spinaxis::units::rad_s_from_rpm;
+use std::collections::HashMap;
 
 const APPENDIX_B: &str = include_str!("../../data/validation/seed001_appendix_b.csv");
 
@@ -550,4 +555,238 @@ fn val_as_published_eq42_reproduces_table3_and_table5_right_ascension_increments
         );
         assert!(resid < max_resid, "{name}: residual {resid}");
     }
+}
+
+const TABLE4: &str =
+    include_str!("../../data/validation/table04_scd1_daily_update_differences.csv");
+const TABLE6: &str =
+    include_str!("../../data/validation/table06_scd2_daily_update_differences.csv");
+
+/// Column of the Δθ' tables (4, 6), named after their caption: θ'_INPE − θ'.
+const SUN_ASPECT_DIFFERENCE_COLUMN: &str = "d_sun_aspect_inpe_minus_model_deg";
+
+/// The first cell (`date`, `row` or `table`) and the cells of the columns `names` of each
+/// row of a seed 001 table CSV (`None` where the report prints nothing).
+fn named_columns(csv: &str, names: &[&str]) -> Vec<(String, Vec<Option<f64>>)> {
+    let mut lines = csv.lines().filter(|l| !l.starts_with('#'));
+    let header: Vec<&str> = lines.next().expect("header").split(',').collect();
+    let index: Vec<usize> = names
+        .iter()
+        .map(|n| header.iter().position(|h| h == n).expect("named column"))
+        .collect();
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            let cells = index
+                .iter()
+                .map(|&i| (!f[i].is_empty()).then(|| f[i].parse().expect("number")))
+                .collect();
+            (f[0].to_string(), cells)
+        })
+        .collect()
+}
+
+/// The named columns of the dated rows, by date (the report's `mean`/`std` rows left out).
+fn dated_columns(csv: &str, names: &[&str]) -> HashMap<String, Vec<Option<f64>>> {
+    named_columns(csv, names)
+        .into_iter()
+        .filter(|(row, _)| row.starts_with(|c: char| c.is_ascii_digit()))
+        .collect()
+}
+
+/// The report's statistic `row` (`mean` or `std`) of a Δθ' column, as printed.
+fn printed_statistic(differences: &str, row: &str) -> f64 {
+    named_columns(differences, &[SUN_ASPECT_DIFFERENCE_COLUMN])
+        .into_iter()
+        .find(|(r, _)| r == row)
+        .and_then(|(_, c)| c[0])
+        .expect("printed statistic")
+}
+
+/// Appendix B's printed Sun (α☉, δ☉ in deg) of table `sun_table` (`B1` or `B2`), by date.
+fn appendix_b_sun(sun_table: &str) -> HashMap<String, (f64, f64)> {
+    APPENDIX_B
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .skip(1)
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .filter(|f| f[0] == sun_table)
+        .map(|f| {
+            let ra: f64 = f[2].parse().expect("α☉");
+            let dec: f64 = f[3].parse().expect("δ☉");
+            (f[1].to_string(), (ra, dec))
+        })
+        .collect()
+}
+
+/// One row of a seed 001 Δθ' column (deg), beside the two readings of it.
+struct SunAspectDifference {
+    date: String,
+    /// As printed.
+    printed: f64,
+    /// The caption's reading: the record's θ' column (θ'_INPE) minus the model's θ'.
+    captioned: f64,
+    /// θ' of the recorded axis (the record's α, δ) with Appendix B's printed Sun
+    /// (eqs. 68–74) minus the model's θ'.
+    recorded_axis: f64,
+}
+
+/// Every row of `differences` that prints a Δθ', in date order, with both readings
+/// recomputed from the records (Table 1 or 2), the model's θ' (Table 3 or 5) and the Sun
+/// of Appendix B table `sun_table`.
+fn sun_aspect_differences(
+    records: &str,
+    model: &str,
+    differences: &str,
+    sun_table: &str,
+) -> Vec<SunAspectDifference> {
+    let records = dated_columns(records, &["alpha_deg", "delta_deg", "sun_aspect_deg"]);
+    let model = dated_columns(model, &["sun_aspect_deg"]);
+    let sun = appendix_b_sun(sun_table);
+    let mut rows: Vec<SunAspectDifference> =
+        dated_columns(differences, &[SUN_ASPECT_DIFFERENCE_COLUMN])
+            .into_iter()
+            .filter_map(|(date, c)| Some((date, c[0]?)))
+            .map(|(date, printed)| {
+                let rec = &records[&date];
+                let (alpha, delta) = (rec[0].expect("α"), rec[1].expect("δ"));
+                let theta_inpe = rec[2].expect("θ'_INPE");
+                let theta_model = model[&date][0].expect("model θ'");
+                let (sun_ra, sun_dec) = sun[&date];
+                let theta_recorded_axis = sun_aspect_angle_rad(
+                    alpha.to_radians(),
+                    delta.to_radians(),
+                    sun_ra.to_radians(),
+                    sun_dec.to_radians(),
+                )
+                .to_degrees();
+                SunAspectDifference {
+                    date,
+                    printed,
+                    captioned: theta_inpe - theta_model,
+                    recorded_axis: theta_recorded_axis - theta_model,
+                }
+            })
+            .collect();
+    rows.sort_by(|a, b| a.date.cmp(&b.date));
+    rows
+}
+
+/// Largest |reading − printed| over `rows` (deg), with its date.
+fn worst_reading(
+    rows: &[SunAspectDifference],
+    reading: fn(&SunAspectDifference) -> f64,
+) -> (f64, &str) {
+    rows.iter()
+        .map(|r| ((reading(r) - r.printed).abs(), r.date.as_str()))
+        .fold((0.0, ""), |m, x| if x.0 > m.0 { x } else { m })
+}
+
+/// Half a unit of the 7th decimal, the rounding of the model θ' (Tables 3, 5) and of the
+/// Δθ' columns (Tables 4, 6), deg.
+const SEVENTH_DECIMAL_ROUNDING_DEG: f64 = 0.5e-7;
+/// Half a unit of the 4th decimal, the rounding of the records' θ' (Tables 1, 2), deg.
+const FOURTH_DECIMAL_ROUNDING_DEG: f64 = 0.5e-4;
+/// Room for floating-point arithmetic (ours and the report's) in a recomputed θ', deg.
+const ARITHMETIC_ROOM_DEG: f64 = 1e-9;
+
+#[test]
+fn val_table4_sun_aspect_difference_is_recorded_axis_minus_model() {
+    // Source: seed 001 Table 4 (p. 56), the Δθ' column, all 39 rows 24/07..31/08/1993,
+    // with Table 1 (p. 20: the CCS/INPE record's α, δ and θ'), Table 3 (p. 55: the model's
+    // θ') and Appendix B Table B1 (p. 87: the Sun); θ' by eqs. (68)–(74), §3.6. ERRATA 18.
+    // The caption and §3.7.2.1.2 call the column θ'_INPE − θ'; the printed values are θ'
+    // of the *recorded axis* with Appendix B's Sun minus the model's θ'.
+    // Tolerance: the recomputation takes its inputs as printed (α, δ and the Sun are what
+    // the report computed with), so it meets the printed Δθ' to the rounding of the two
+    // 7-decimal columns, Δθ' and Table 3's θ'.
+    const RECOMPUTED_TOL_DEG: f64 = 2.0 * SEVENTH_DECIMAL_ROUNDING_DEG + ARITHMETIC_ROOM_DEG;
+    // The caption's reading misses every row but the first by more than this (3.8e-3° on
+    // 25/07, growing with Table 1's θ' drift of ERRATA 17 to 4.06° on 31/08).
+    const CAPTION_MIN_MISS_DEG: f64 = 3e-3;
+    const CAPTION_LAST_DAY_MIN_MISS_DEG: f64 = 4.0;
+    // The printed statistics 0.199623 ± 0.203073° (6 decimals): their rounding plus the
+    // recomputed column's own 1e-7°, rounded up.
+    const STATS_TOL_DEG: f64 = 1e-6;
+
+    let rows = sun_aspect_differences(SCD1_RECORDS, TABLE3, TABLE4, "B1");
+    assert_eq!(rows.len(), 39, "24/07..31/08; 01/09 prints no Δθ'");
+    for r in &rows {
+        println!(
+            "{}: printed {:+.7}°, θ'(recorded axis) − θ' {:+.7}° (Δ {:+.1e}), θ'_INPE − θ' {:+.7}° (Δ {:+.4})",
+            r.date,
+            r.printed,
+            r.recorded_axis,
+            r.recorded_axis - r.printed,
+            r.captioned,
+            r.captioned - r.printed
+        );
+    }
+    let (e, d) = worst_reading(&rows, |r| r.recorded_axis);
+    assert!(
+        e < RECOMPUTED_TOL_DEG,
+        "θ'(recorded axis) − θ' misses Table 4 by {e:e}° on {d}"
+    );
+    for r in &rows[1..] {
+        assert!(
+            (r.captioned - r.printed).abs() > CAPTION_MIN_MISS_DEG,
+            "θ'_INPE − θ' would fit Table 4 on {}",
+            r.date
+        );
+    }
+    let last = rows.last().expect("rows");
+    assert!((last.captioned - last.printed).abs() > CAPTION_LAST_DAY_MIN_MISS_DEG);
+
+    // The statistics follow the recorded-axis column too, over the 38 days 25/07..31/08
+    // without the first-day zero (as Table 4's θ statistics; with it: 0.1945 ± 0.2029).
+    let values: Vec<f64> = rows[1..].iter().map(|r| r.recorded_axis).collect();
+    let n = values.len() as f64;
+    let mean = values.iter().sum::<f64>() / n;
+    let std = (values.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
+    let (printed_mean, printed_std) = (
+        printed_statistic(TABLE4, "mean"),
+        printed_statistic(TABLE4, "std"),
+    );
+    assert!(
+        (mean - printed_mean).abs() < STATS_TOL_DEG && (std - printed_std).abs() < STATS_TOL_DEG,
+        "Δθ' = {mean} ± {std}° vs Table 4 {printed_mean} ± {printed_std}°"
+    );
+}
+
+#[test]
+fn val_table6_sun_aspect_difference_is_recorded_minus_model_as_captioned() {
+    // Source: seed 001 Table 6 (p. 65), the Δθ' column, all 39 rows (SCD2, 2002-02-01..
+    // 03-11 after the re-dating of ERRATA 17), with Table 2 (p. 21: the record's α, δ,
+    // θ'), Table 5 (p. 64: the model's θ') and Appendix B Table B2 (p. 88). Unlike Table 4
+    // (ERRATA 18), this column is θ'_INPE − θ' as captioned, restart rows included.
+    // Tolerance: the rounding of Table 2's 4-decimal θ' and of the two 7-decimal columns.
+    const CAPTIONED_TOL_DEG: f64 =
+        FOURTH_DECIMAL_ROUNDING_DEG + 2.0 * SEVENTH_DECIMAL_ROUNDING_DEG + ARITHMETIC_ROOM_DEG;
+    // Table 4's reading misses Table 6 by more than this somewhere (0.069° on 2002-02-23):
+    // Table 2's θ' is close to, but not, θ' of its own axis (ERRATA 17).
+    const RECORDED_AXIS_MIN_WORST_MISS_DEG: f64 = 0.05;
+
+    let rows = sun_aspect_differences(SCD2_RECORDS, TABLE5, TABLE6, "B2");
+    assert_eq!(rows.len(), 39, "02-01..03-11; 03-12 prints no Δθ'");
+    for r in &rows {
+        println!(
+            "{}: printed {:+.7}°, θ'_INPE − θ' {:+.7}° (Δ {:+.1e}), θ'(recorded axis) − θ' {:+.7}° (Δ {:+.4})",
+            r.date,
+            r.printed,
+            r.captioned,
+            r.captioned - r.printed,
+            r.recorded_axis,
+            r.recorded_axis - r.printed
+        );
+    }
+    let (e, d) = worst_reading(&rows, |r| r.captioned);
+    assert!(
+        e < CAPTIONED_TOL_DEG,
+        "θ'_INPE − θ' misses Table 6 by {e:e}° on {d}"
+    );
+    let (e, d) = worst_reading(&rows, |r| r.recorded_axis);
+    assert!(
+        e > RECORDED_AXIS_MIN_WORST_MISS_DEG,
+        "θ'(recorded axis) − θ' fits Table 6 too (worst {e}° on {d})"
+    );
 }
