@@ -383,6 +383,18 @@ pub struct SatelliteOutcome {
     pub model_choice: Option<ModelChoice>,
 }
 
+/// What a satellite's part of a job learnt before it ended, which its outcome reports
+/// when the part fails after learning it.
+#[derive(Debug, Default)]
+struct SatelliteKnown {
+    /// Its latest record up to the job's date.
+    latest_record: Option<NaiveDate>,
+    /// Days from that record to the job's date.
+    record_age_days: Option<i64>,
+    /// The model its runs use and why.
+    model_choice: Option<ModelChoice>,
+}
+
 impl SatelliteOutcome {
     /// The outcome of a satellite that got no runs (`failed`, `deleted` or `stale`), with
     /// the reason.
@@ -726,8 +738,12 @@ impl NightlyRunner {
         let n_satellites = satellites.len();
         for (k, sat) in satellites.iter().enumerate() {
             let part = work.part(k as f64 / n_satellites as f64, 1.0 / n_satellites as f64);
+            let mut known = SatelliteKnown::default();
             let result = match work.check() {
-                Ok(()) => match self.run_satellite(job.id, sat, for_date, &part).await {
+                Ok(()) => match self
+                    .run_satellite(job.id, sat, for_date, &mut known, &part)
+                    .await
+                {
                     // Deleted meanwhile: its rows went with it, and it is not a failure.
                     Err(SatelliteError::Store(StoreError::NotFound {
                         entity: "satellite",
@@ -776,11 +792,17 @@ impl NightlyRunner {
                     } else {
                         tracing::warn!(job_id = job.id, satellite = %sat.name, error = %e, "nightly job: satellite failed");
                     }
-                    SatelliteOutcome::without_runs(
-                        &sat.name,
-                        if deleted { DELETED } else { "failed" },
-                        e.to_string(),
-                    )
+                    SatelliteOutcome {
+                        latest_record: known.latest_record,
+                        record_age_days: known.record_age_days,
+                        model: known.model_choice.as_ref().map(|c| c.model),
+                        model_choice: known.model_choice,
+                        ..SatelliteOutcome::without_runs(
+                            &sat.name,
+                            if deleted { DELETED } else { "failed" },
+                            e.to_string(),
+                        )
+                    }
                 }
             };
             outcomes.push(outcome);
@@ -999,18 +1021,22 @@ impl NightlyRunner {
     }
 
     /// One satellite's part of a job: its inputs, both runs, then what is stored and
-    /// written from them.
+    /// written from them. `known` gets what is learnt on the way (the latest record, the
+    /// model chosen), which a failed part's outcome still reports.
     async fn run_satellite(
         &self,
         job_id: i64,
         sat: &Satellite,
         for_date: NaiveDate,
+        known: &mut SatelliteKnown,
         work: &Work,
     ) -> Result<SatelliteOutcome, SatelliteError> {
         work.report(0.0, &format!("{}: reading records", sat.name));
         let mut inputs = self.inputs(sat, for_date).await?;
         work.check()?;
         let currency = inputs.currency;
+        known.latest_record = Some(inputs.latest);
+        known.record_age_days = Some(currency.record_age_days);
         if currency.stale {
             // Nothing new can be computed from records this old, and nothing computed
             // from them is a current product: the night computes no runs and stores no
@@ -1065,6 +1091,7 @@ impl NightlyRunner {
             model_choice::explicit(self.config.model)
         };
         tracing::info!(satellite = %sat.name, model = %choice.model, reason = %choice.reason, "nightly model");
+        known.model_choice = Some(choice.clone());
         let kind = choice.model;
         // The space weather the chosen model needs, from the window's start to the horizon.
         self.fill_space_weather(&mut inputs, kind);

@@ -401,14 +401,27 @@ async fn a_failing_satellite_does_not_stop_the_others() {
             .unwrap()
             .clone()
     };
-    assert_eq!(by_name("SCD1-2010")["status"], "failed");
+    let failed = by_name("SCD1-2010");
+    assert_eq!(failed["status"], "failed");
     assert!(
-        by_name("SCD1-2010")["error"]
-            .as_str()
-            .unwrap()
-            .contains("space weather"),
-        "{}",
-        by_name("SCD1-2010")
+        failed["error"].as_str().unwrap().contains("space weather"),
+        "{failed}"
+    );
+    // what was known when it failed: the records it had and the model it tried, and why
+    assert_eq!(
+        (
+            &failed["latest_record"],
+            &failed["record_age_days"],
+            &failed["model"],
+            &failed["model_choice"]["basis"],
+        ),
+        (
+            &serde_json::json!("2010-09-01"),
+            &serde_json::json!(1),
+            &serde_json::json!("seed001"),
+            &serde_json::json!("explicit"),
+        ),
+        "{failed}"
     );
     for stale in ["SCD1", "SCD2"] {
         assert_eq!(by_name(stale)["status"], "stale");
