@@ -672,6 +672,21 @@ fn sun_aspect_differences(
     rows
 }
 
+/// Prints each row's printed Δθ' beside both readings and their differences from it.
+fn print_readings(rows: &[SunAspectDifference]) {
+    for r in rows {
+        println!(
+            "{}: printed {:+.7}°, θ'(recorded axis) − θ' {:+.7}° (Δ {:+.1e}), θ'_INPE − θ' {:+.7}° (Δ {:+.1e})",
+            r.date,
+            r.printed,
+            r.recorded_axis,
+            r.recorded_axis - r.printed,
+            r.captioned,
+            r.captioned - r.printed
+        );
+    }
+}
+
 /// Largest |reading − printed| over `rows` (deg), with its date.
 fn worst_reading(
     rows: &[SunAspectDifference],
@@ -711,17 +726,7 @@ fn val_table4_sun_aspect_difference_is_recorded_axis_minus_model() {
 
     let rows = sun_aspect_differences(SCD1_RECORDS, TABLE3, TABLE4, "B1");
     assert_eq!(rows.len(), 39, "24/07..31/08; 01/09 prints no Δθ'");
-    for r in &rows {
-        println!(
-            "{}: printed {:+.7}°, θ'(recorded axis) − θ' {:+.7}° (Δ {:+.1e}), θ'_INPE − θ' {:+.7}° (Δ {:+.4})",
-            r.date,
-            r.printed,
-            r.recorded_axis,
-            r.recorded_axis - r.printed,
-            r.captioned,
-            r.captioned - r.printed
-        );
-    }
+    print_readings(&rows);
     let (e, d) = worst_reading(&rows, |r| r.recorded_axis);
     assert!(
         e < RECOMPUTED_TOL_DEG,
@@ -768,17 +773,7 @@ fn val_table6_sun_aspect_difference_is_recorded_minus_model_as_captioned() {
 
     let rows = sun_aspect_differences(SCD2_RECORDS, TABLE5, TABLE6, "B2");
     assert_eq!(rows.len(), 39, "02-01..03-11; 03-12 prints no Δθ'");
-    for r in &rows {
-        println!(
-            "{}: printed {:+.7}°, θ'_INPE − θ' {:+.7}° (Δ {:+.1e}), θ'(recorded axis) − θ' {:+.7}° (Δ {:+.4})",
-            r.date,
-            r.printed,
-            r.captioned,
-            r.captioned - r.printed,
-            r.recorded_axis,
-            r.recorded_axis - r.printed
-        );
-    }
+    print_readings(&rows);
     let (e, d) = worst_reading(&rows, |r| r.captioned);
     assert!(
         e < CAPTIONED_TOL_DEG,
