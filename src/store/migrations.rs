@@ -62,6 +62,11 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[
         "satellite_norad_ids",
         include_str!("../../migrations/0011_satellite_norad_ids.sql"),
     ),
+    (
+        13,
+        "latest_run_by_last_day",
+        include_str!("../../migrations/0013_latest_run_by_last_day.sql"),
+    ),
 ];
 
 /// First line of a migration that sqlx must not wrap in a transaction (one that changes

@@ -293,11 +293,14 @@ impl Store {
     }
 
     /// The latest succeeded run of a satellite in `mode`, with its rows; `None` when the
-    /// satellite has no such run.
+    /// satellite has no such run. The latest is the run whose last predicted day is the
+    /// latest, the last stored among those: an earlier night caught up after a later one,
+    /// or an analysis run over an old span, is not the latest.
     pub async fn latest_run(&self, satellite: &str, mode: Mode) -> StoreResult<Option<StoredRun>> {
         let id = satellite_id(&self.pool, satellite).await?;
         let sql: &'static str = run_select!(
-            "WHERE r.satellite_id = ? AND r.mode = ? AND r.status = 'succeeded' ORDER BY r.id DESC LIMIT 1",
+            "WHERE r.satellite_id = ? AND r.mode = ? AND r.status = 'succeeded' \
+             ORDER BY r.last_date DESC, r.id DESC LIMIT 1",
         );
         let row: Option<RunRow> = sqlx::query_as(sql)
             .bind(id)
@@ -314,12 +317,14 @@ impl Store {
         }
     }
 
-    /// The id of the latest succeeded run of `satellite` in `mode` (one indexed query;
-    /// the API uses it to validate its cache of serialized predictions).
+    /// The id of the latest succeeded run of `satellite` in `mode` (as
+    /// [`Store::latest_run`]; one indexed query: the API uses it to validate its cache of
+    /// serialized predictions).
     pub async fn latest_run_id(&self, satellite: &str, mode: Mode) -> StoreResult<Option<i64>> {
         let row: Option<(i64, Option<i64>)> = sqlx::query_as(
-            "SELECT s.id, (SELECT MAX(r.id) FROM prediction_runs r WHERE r.satellite_id = s.id \
-             AND r.mode = ? AND r.status = 'succeeded') FROM satellites s WHERE s.name = ?",
+            "SELECT s.id, (SELECT r.id FROM prediction_runs r WHERE r.satellite_id = s.id \
+             AND r.mode = ? AND r.status = 'succeeded' ORDER BY r.last_date DESC, r.id DESC \
+             LIMIT 1) FROM satellites s WHERE s.name = ?",
         )
         .bind(mode.stored_name())
         .bind(satellite.to_owned())
@@ -362,8 +367,8 @@ pub(super) async fn insert_run_rows(
 ) -> StoreResult<i64> {
     let id: i64 = sqlx::query_scalar(
         "INSERT INTO prediction_runs (satellite_id, mode, model, parameters, from_date, to_date, \
-         horizon_days, status, summary, metadata) VALUES (?, ?, ?, ?, ?, ?, ?, 'succeeded', ?, ?) \
-         RETURNING id",
+         horizon_days, status, summary, metadata, last_date) \
+         VALUES (?, ?, ?, ?, ?, ?, ?, 'succeeded', ?, ?, ?) RETURNING id",
     )
     .bind(sat)
     .bind(run.mode.stored_name())
@@ -374,6 +379,13 @@ pub(super) async fn insert_run_rows(
     .bind(i64::from(run.horizon_days))
     .bind(run.summary.to_string())
     .bind(run.metadata.to_string())
+    .bind(
+        run.rows
+            .iter()
+            .map(|r| r.date)
+            .max()
+            .map(|d| d.format(DATE_FMT).to_string()),
+    )
     .fetch_one(&mut *conn)
     .await?;
     for (seq, r) in run.rows.iter().enumerate() {

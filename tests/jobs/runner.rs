@@ -770,7 +770,8 @@ async fn products_are_written_to_the_output_directory_and_stored() {
 
 /// A night earlier than one already run (a replay, a late catch-up) stores its runs,
 /// points and dated products, but leaves the satellite's alerts as the later night found
-/// them and the products' `latest.*` files as the later night wrote them.
+/// them, the products' `latest.*` files as the later night wrote them and its latest
+/// predictions (what the API and the dashboard show) the later night's.
 #[tokio::test]
 async fn an_earlier_night_run_after_a_later_one_leaves_its_alerts_and_latest_products() {
     let e = env().await;
@@ -795,6 +796,21 @@ async fn an_earlier_night_run_after_a_later_one_leaves_its_alerts_and_latest_pro
     assert_eq!(e.store.list_alerts(false, None).await.unwrap(), alerts);
     assert_eq!(std::fs::read_to_string(&latest).unwrap(), latest_text);
     assert!(e.products.join("SCD2").join("SCD2_2002-03-06.aem").exists());
+    for (mode, run) in outcome_of(&later, "SCD2")["run_ids"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|m| (m[0].as_str().unwrap(), m[1].as_i64()))
+    {
+        let mode = Mode::from_stored(mode).unwrap();
+        assert_eq!(
+            e.store.latest_run_id("SCD2", mode).await.unwrap(),
+            run,
+            "{mode:?}"
+        );
+        let latest = e.store.latest_run("SCD2", mode).await.unwrap().unwrap();
+        assert_eq!(Some(latest.header.id), run, "{mode:?}");
+    }
     let outcomes = earlier.summary.as_ref().unwrap()["satellites"]
         .as_array()
         .unwrap()
