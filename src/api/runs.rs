@@ -200,8 +200,9 @@ pub struct PredictionsQuery {
     pub mode: Option<Mode>,
 }
 
-/// The rows of the satellite's latest run in `mode` (default `daily_update`), with the
-/// run's header.
+/// The rows of the satellite's latest run in `mode` (default `daily_update`: the run
+/// whose predictions reach the latest day, the last stored of those), with the run's
+/// header.
 #[utoipa::path(get, path = "/api/v1/satellites/{name}/predictions", tag = "predictions",
     params(("name" = String, Path, description = "Satellite name"), PredictionsQuery),
     responses((status = 200, body = RunDto), (status = 400, body = ErrorBody),
