@@ -358,6 +358,7 @@ mod tests {
         let scd1 = satellite("scd1").unwrap();
         assert_eq!(scd1.inertia_kg_m2, [11.06, 10.67, 13.0]);
         assert_eq!(scd1.norad_id, Some(22490));
+        assert_eq!(scd1.international_designator.as_deref(), Some("1993-009B"));
         assert_eq!(scd1.reference_elements.a_m, 7_139_606.13);
         assert_eq!(scd1.reference_epoch.to_string(), "1993-08-31 00:00:00");
         let scd2 = satellite("SCD2").unwrap();
@@ -368,6 +369,7 @@ mod tests {
             (80.0, 100.0)
         );
         assert_eq!(scd2.norad_id, Some(25504));
+        assert_eq!(scd2.international_designator.as_deref(), Some("1998-060A"));
         assert!(matches!(
             satellite("SCD3"),
             Err(DataError::UnknownSatellite { .. })

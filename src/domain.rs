@@ -17,6 +17,12 @@ pub struct Satellite {
     pub name: String,
     /// NORAD catalogue number, when known.
     pub norad_id: Option<u32>,
+    /// International designator (COSPAR id, `YYYY-NNNP{PP}`: launch year, launch number of
+    /// the year, piece), e.g. "1993-009B" for SCD1, when known. The nightly products name
+    /// the satellite by it (the AEM's `OBJECT_ID`, the ACM's `INTERNATIONAL_DESIGNATOR`),
+    /// as CCSDS ADM recommends; element sets that carry another are refused.
+    #[serde(default)]
+    pub international_designator: Option<String>,
     /// Principal moments of inertia I_x, I_y, I_z (kg·m²); z is the spin axis.
     pub inertia_kg_m2: [f64; 3],
     /// Mass (kg), when known.
@@ -164,6 +170,34 @@ pub fn is_valid_satellite_name(name: &str) -> bool {
         && (upper.starts_with("COM") || upper.starts_with("LPT"))
         && matches!(upper.as_bytes()[3], b'1'..=b'9');
     !(RESERVED_DEVICE_NAMES.contains(&upper.as_str()) || numbered_device)
+}
+
+/// The pattern every international designator matches: launch year, launch number of the
+/// year (001–999), piece (one to three capital letters), as in "1993-009B".
+pub const INTERNATIONAL_DESIGNATOR_PATTERN: &str =
+    "^(195[7-9]|19[6-9][0-9]|20[0-9]{2}|2100)-(00[1-9]|0[1-9][0-9]|[1-9][0-9]{2})[A-Z]{1,3}$";
+
+/// First year of an international designator: the first launch into orbit (1957-001B).
+pub const FIRST_LAUNCH_YEAR: i32 = 1957;
+
+/// Why an international designator is refused (the rule in words, for error messages).
+pub const INTERNATIONAL_DESIGNATOR_RULE: &str = "an international designator is YYYY-NNNP{PP}: the launch year (1957–2100), '-', \
+     the launch number of the year (001–999) and the piece (1–3 capital letters), e.g. 1993-009B";
+
+/// Whether `text` is an international designator (COSPAR id) in its full form
+/// `YYYY-NNNP{PP}` ([`INTERNATIONAL_DESIGNATOR_RULE`]).
+pub fn is_valid_international_designator(text: &str) -> bool {
+    let b = text.as_bytes();
+    if !(9..=11).contains(&b.len()) || b[4] != b'-' {
+        return false;
+    }
+    let digits = |r: std::ops::Range<usize>| b[r].iter().all(u8::is_ascii_digit);
+    if !digits(0..4) || !digits(5..8) || !b[8..].iter().all(u8::is_ascii_uppercase) {
+        return false;
+    }
+    let year: i32 = text[0..4].parse().unwrap_or(0);
+    let launch: u32 = text[5..8].parse().unwrap_or(0);
+    (FIRST_LAUNCH_YEAR..=LAST_YEAR).contains(&year) && launch >= 1
 }
 
 /// First year of a date spinaxis accepts (records, space weather, job dates, epochs).
@@ -345,6 +379,38 @@ pub mod strict_serde {
 #[cfg(test)]
 mod names_and_dates_tests {
     use super::*;
+
+    #[test]
+    fn international_designators_are_launch_year_number_and_piece() {
+        for ok in [
+            "1993-009B",
+            "1998-060A",
+            "1957-001B",
+            "1998-067ABC",
+            "2100-999Z",
+        ] {
+            assert!(is_valid_international_designator(ok), "{ok}");
+        }
+        for bad in [
+            "",
+            "93009B",
+            "93009B  ",
+            "1993-009",
+            "1993-09B",
+            "1993-0090B",
+            "1993-009b",
+            "1993-000A",
+            "1956-001A",
+            "2101-001A",
+            "1993-009ABCD",
+            "1993_009B",
+            " 1993-009B",
+            "1993-009B ",
+            "１993-009B",
+        ] {
+            assert!(!is_valid_international_designator(bad), "{bad}");
+        }
+    }
 
     #[test]
     fn satellite_names_follow_the_pattern() {

@@ -35,6 +35,7 @@ fn build(u: &mut Unstructured) -> Result<(ProductMeta, Vec<ForecastSample>)> {
     let meta = ProductMeta {
         object_name: text(u)?,
         object_id: text(u)?,
+        international_designator: if u.arbitrary()? { Some(text(u)?) } else { None },
         originator: text(u)?,
         creation_date: chrono::NaiveDate::from_ymd_opt(2026, 1, 1)
             .and_then(|d| d.and_hms_opt(0, 0, 0))
@@ -107,6 +108,14 @@ pub fn check(data: &[u8]) -> Option<(String, Vec<ForecastSample>)> {
         );
     }
     assert_eq!(value(&text, "OBJECT_NAME"), Some(meta.object_name.as_str()));
+    assert_eq!(
+        value(&text, "OBJECT_ID"),
+        Some(
+            meta.international_designator
+                .as_deref()
+                .unwrap_or(meta.object_id.as_str())
+        )
+    );
     assert_eq!(value(&text, "ATTITUDE_TYPE"), Some("SPIN"));
     let data: Vec<&str> = lines[data_start + 1..data_stop]
         .iter()

@@ -45,6 +45,10 @@ pub struct ElementSetDto {
     pub epoch: String,
     /// NORAD catalogue number.
     pub norad_id: u64,
+    /// International designator `YYYY-NNNP{PP}` the set carries (a TLE's line 1 columns
+    /// 10–17, an OMM's `OBJECT_ID`), when it carries one.
+    #[schema(example = "1993-009B")]
+    pub international_designator: Option<String>,
     /// Object name, when the set carries one.
     pub object_name: Option<String>,
     /// The encoding it came in.
@@ -73,6 +77,7 @@ impl From<ElementSet> for ElementSetDto {
         ElementSetDto {
             epoch: crate::store::element_sets::epoch_text(&s.epoch),
             norad_id: s.norad_id,
+            international_designator: s.international_designator(),
             object_name: s.object_name.clone(),
             format: s.format,
             source: s.source.clone(),
@@ -128,7 +133,10 @@ pub async fn list_element_sets(
 /// `<ndm>` of several) or `application/json` (one object or an array of OMM keywords).
 /// Checksums, epochs and every OMM keyword are checked: the first fault → 422 naming
 /// the line (`row`, TLE) or the keyword (`field`, OMM), nothing written. A set with the
-/// epoch of a stored one replaces it.
+/// epoch of a stored one replaces it. A set of another object than the satellite's — by
+/// NORAD id (`field` `norad_id`) or by international designator (`field`
+/// `international_designator`) — is refused with 422 naming the set (`row`), nothing
+/// written; a set carrying no designator is taken.
 #[utoipa::path(post, path = "/api/v1/satellites/{name}/elements", tag = "elements",
     params(("name" = String, Path, description = "Satellite name")),
     request_body(content(

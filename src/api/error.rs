@@ -264,6 +264,23 @@ impl From<StoreError> for ApiError {
                 err.detail.row = Some(set as u64);
                 err
             }
+            StoreError::ElementSetOfAnotherDesignator {
+                set,
+                set_designator,
+                satellite_designator,
+            } => {
+                let mut err = ApiError::new(
+                    StatusCode::UNPROCESSABLE_ENTITY,
+                    "validation_failed",
+                    format!(
+                        "element set {set} is of international designator {set_designator}, not \
+                         the satellite's {satellite_designator}; nothing was written"
+                    ),
+                )
+                .with_field("international_designator");
+                err.detail.row = Some(set as u64);
+                err
+            }
             StoreError::NoradIdTaken { norad_id, holder } => ApiError::new(
                 StatusCode::CONFLICT,
                 "conflict",
@@ -273,6 +290,15 @@ impl From<StoreError> for ApiError {
                 ),
             )
             .with_field("norad_id"),
+            StoreError::InternationalDesignatorTaken { designator, holder } => ApiError::new(
+                StatusCode::CONFLICT,
+                "conflict",
+                format!(
+                    "international designator {designator} is satellite '{}''s already; nothing was written",
+                    shown_key(&holder)
+                ),
+            )
+            .with_field("international_designator"),
             StoreError::HasRecords { name, records } => ApiError::new(
                 StatusCode::CONFLICT,
                 "conflict",

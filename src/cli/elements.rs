@@ -65,7 +65,8 @@ pub enum ElementsAction {
         /// The file of element sets.
         file: PathBuf,
     },
-    /// List a satellite's element sets (epoch, NORAD id, format, source).
+    /// List a satellite's element sets (epoch, NORAD id, object name, format, source,
+    /// international designator).
     List {
         /// The satellite (as stored).
         #[arg(long)]
@@ -120,15 +121,16 @@ pub fn run(args: &ElementsArgs) -> Result<(), ElementsCliError> {
             } => import(store, satellite, *format, file).await,
             ElementsAction::List { satellite } => {
                 let sets = store.list_element_sets(satellite).await?;
-                println!("epoch\tnorad_id\tobject_name\tformat\tsource");
+                println!("epoch\tnorad_id\tobject_name\tformat\tsource\tinternational_designator");
                 for s in sets {
                     println!(
-                        "{}\t{}\t{}\t{}\t{}",
+                        "{}\t{}\t{}\t{}\t{}\t{}",
                         crate::store::element_sets::epoch_text(&s.epoch),
                         s.norad_id,
                         s.object_name.as_deref().unwrap_or(""),
                         s.format.as_str(),
-                        s.source
+                        s.source,
+                        s.international_designator().unwrap_or_default()
                     );
                 }
                 Ok(())

@@ -102,6 +102,14 @@ pub struct ElementSet {
 }
 
 impl ElementSet {
+    /// The international designator the set carries (a TLE's line 1 columns 10–17, an
+    /// OMM's `OBJECT_ID`) in its full form `YYYY-NNNP{PP}`: "93009B" and "1993-009B" are
+    /// both 1993-009B (a two-digit year below 57 is 20YY, as for TLE epochs). `None` when
+    /// the set carries none or something that is no designator.
+    pub fn international_designator(&self) -> Option<String> {
+        full_international_designator(self.elements.international_designator.as_deref()?)
+    }
+
     fn new(elements: sgp4::Elements, format: ElementFormat, source: &str) -> Self {
         ElementSet {
             epoch: elements.datetime,
@@ -112,6 +120,21 @@ impl ElementSet {
             elements,
         }
     }
+}
+
+/// `text` as a full international designator `YYYY-NNNP{PP}`: already full, or the TLE's
+/// short `YYNNNP{PP}` (a year below 57 is 20YY); surrounding blanks and the letters' case
+/// do not matter. `None` when it is neither.
+pub fn full_international_designator(text: &str) -> Option<String> {
+    let t = text.trim().to_ascii_uppercase();
+    let full = if t.len() >= 6 && t.as_bytes().get(4) != Some(&b'-') && t.is_ascii() {
+        let yy: u16 = t.get(0..2)?.parse().ok()?;
+        let year = if yy < 57 { 2000 + yy } else { 1900 + yy };
+        format!("{year}-{}", &t[2..])
+    } else {
+        t
+    };
+    crate::domain::is_valid_international_designator(&full).then_some(full)
 }
 
 /// Why an upload of element sets was refused; each names the line (TLE) or the field

@@ -189,6 +189,46 @@ const OMM_JSON: &str = r#"[{"OBJECT_NAME":"ISS (ZARYA)","OBJECT_ID":"1998-067A",
 /// later (km): the TLE's epoch is rounded to 1e-8 day (≈ 1 ms, ≈ 8 m along track).
 const ENCODINGS_AGREE_KM: f64 = 0.02;
 
+/// A TLE's columns 10–17 ("98067A  ") and an OMM's `OBJECT_ID` ("1998-067A") give the
+/// same full designator; short forms of a year below 57 are of the 2000s.
+#[test]
+fn tle_and_omm_carry_the_same_international_designator() {
+    let tle = parse(&format!("{ISS_1}\n{ISS_2}\n"), ElementFormat::Tle, "t").unwrap();
+    assert_eq!(
+        tle[0].international_designator().as_deref(),
+        Some("1998-067A")
+    );
+    let xml = omm_xml("2008-09-20T12:25:40.104192");
+    for (text, format) in [
+        (OMM_KVN, ElementFormat::OmmKvn),
+        (xml.as_str(), ElementFormat::OmmXml),
+        (OMM_JSON, ElementFormat::OmmJson),
+    ] {
+        let sets = parse(text, format, "t").unwrap();
+        assert_eq!(
+            sets[0].international_designator().as_deref(),
+            Some("1998-067A"),
+            "{format:?}"
+        );
+    }
+    for (text, full) in [
+        ("93009B", Some("1993-009B")),
+        ("93009B  ", Some("1993-009B")),
+        ("1993-009b", Some("1993-009B")),
+        ("05012A", Some("2005-012A")),
+        ("57001B", Some("1957-001B")),
+        ("", None),
+        ("UNKNOWN", None),
+        ("1993-09B", None),
+    ] {
+        assert_eq!(
+            full_international_designator(text).as_deref(),
+            full,
+            "{text:?}"
+        );
+    }
+}
+
 #[test]
 fn omm_in_kvn_xml_and_json_give_the_tle_s_orbit() {
     let tle = parse(&format!("{ISS_1}\n{ISS_2}\n"), ElementFormat::Tle, "t").unwrap();

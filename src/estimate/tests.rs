@@ -10,6 +10,7 @@ pub(crate) fn scd1() -> Satellite {
     Satellite {
         name: "SCD1".into(),
         norad_id: None,
+        international_designator: None,
         inertia_kg_m2: [11.06, 10.67, 13.0],
         mass_kg: Some(115.0),
         static_margin_m: [0.0, 0.0, 0.1],

@@ -111,6 +111,18 @@ pub fn validate_satellite(s: &Satellite) -> Vec<FieldError> {
             format!("{id} is outside [1, {}]", v::MAX_NORAD_ID),
         );
     }
+    if let Some(designator) = &s.international_designator
+        && !crate::domain::is_valid_international_designator(designator)
+    {
+        c.fail(
+            "international_designator",
+            format!(
+                "'{}': {}",
+                designator.chars().take(40).collect::<String>(),
+                crate::domain::INTERNATIONAL_DESIGNATOR_RULE
+            ),
+        );
+    }
     for (i, x) in s.inertia_kg_m2.iter().enumerate() {
         c.range(
             &format!("inertia_kg_m2[{i}]"),

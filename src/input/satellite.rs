@@ -103,6 +103,19 @@ pub struct SatelliteDto {
     #[serde(default)]
     #[schema(minimum = 1, maximum = 999_999_999)]
     pub norad_id: Option<u32>,
+    /// International designator (COSPAR id) `YYYY-NNNP{PP}`: launch year 1957–2100, launch
+    /// number of the year 001–999, piece of 1–3 capital letters, e.g. "1993-009B" (a TLE's
+    /// line 1 columns 10–17 "93009B", an OMM's `OBJECT_ID`). The nightly AEM's `OBJECT_ID`
+    /// and the ACM's `INTERNATIONAL_DESIGNATOR` carry it; without it the AEM names the
+    /// NORAD id. Element sets carrying another designator are refused.
+    #[serde(default)]
+    #[schema(
+        example = "1993-009B",
+        pattern = "^(195[7-9]|19[6-9][0-9]|20[0-9]{2}|2100)-(00[1-9]|0[1-9][0-9]|[1-9][0-9]{2})[A-Z]{1,3}$",
+        min_length = 9,
+        max_length = 11
+    )]
+    pub international_designator: Option<String>,
     /// Principal moments of inertia I_x, I_y, I_z (kg·m²), z the spin axis; each in
     /// (0, 1e8].
     #[schema(schema_with = inertia_schema)]
@@ -154,6 +167,7 @@ impl From<SatelliteDto> for Satellite {
         Satellite {
             name: s.name,
             norad_id: s.norad_id,
+            international_designator: s.international_designator,
             inertia_kg_m2: s.inertia_kg_m2,
             mass_kg: s.mass_kg,
             static_margin_m: s.static_margin_m,
@@ -176,6 +190,7 @@ impl From<Satellite> for SatelliteDto {
         SatelliteDto {
             name: s.name,
             norad_id: s.norad_id,
+            international_designator: s.international_designator,
             inertia_kg_m2: s.inertia_kg_m2,
             mass_kg: s.mass_kg,
             static_margin_m: s.static_margin_m,

@@ -1434,6 +1434,7 @@ impl NightlyRunner {
                 .norad_id
                 .map(|n| n.to_string())
                 .unwrap_or_else(|| sat.name.clone()),
+            international_designator: sat.international_designator.clone(),
             originator: cfg.originator.clone(),
             creation_date,
             message_id: Some(format!(

@@ -12,6 +12,7 @@
 //!
 //! META_START
 //! OBJECT_NAME       = SCD1
+//! INTERNATIONAL_DESIGNATOR = 1993-009B  (when known)
 //! CATALOG_NAME      = SATCAT     (OBJECT_DESIGNATOR = the NORAD number, when numeric)
 //! OBJECT_DESIGNATOR = 22490
 //! CENTER_NAME       = EARTH
@@ -46,7 +47,10 @@ use std::fmt::Write as _;
 use chrono::NaiveDate;
 
 use super::aem::{REF_FRAME_B, ccsds_epoch};
-use super::{ProductError, ProductMeta, check_increasing, kvn_header, validate_meta_texts};
+use super::{
+    ProductError, ProductMeta, check_increasing, kvn_header, object_id_is_norad_number,
+    validate_meta_texts,
+};
 
 /// Variance written for the unobserved spin phase: a phase uniform over 360° (deg²).
 pub const SPIN_PHASE_VARIANCE_DEG2: f64 = 360.0 * 360.0 / 12.0;
@@ -99,7 +103,10 @@ pub fn write_acm(meta: &ProductMeta, samples: &[CovarianceSample]) -> Result<Str
     // `write!` into a String cannot fail; the results are ignored with `let _`.
     out.push_str("COMMENT covariance of the predicted spin axis; the axis itself is in the AEM of the same forecast\n");
     let _ = writeln!(out, "OBJECT_NAME = {}", meta.object_name);
-    if meta.object_id.bytes().all(|b| b.is_ascii_digit()) {
+    if let Some(designator) = &meta.international_designator {
+        let _ = writeln!(out, "INTERNATIONAL_DESIGNATOR = {designator}");
+    }
+    if object_id_is_norad_number(meta) {
         out.push_str("CATALOG_NAME = SATCAT\n");
         let _ = writeln!(out, "OBJECT_DESIGNATOR = {}", meta.object_id);
     }
@@ -153,6 +160,7 @@ mod tests {
         assert!(text.starts_with("CCSDS_ACM_VERS = 2.0\n"));
         for line in [
             "OBJECT_NAME = SCD1",
+            "INTERNATIONAL_DESIGNATOR = 1993-009B",
             "CATALOG_NAME = SATCAT",
             "OBJECT_DESIGNATOR = 22490",
             "TIME_SYSTEM = UTC",
@@ -179,6 +187,25 @@ mod tests {
         for l in text.lines() {
             assert!(l.len() <= 254, "KVN line too long: {l}");
         }
+    }
+
+    /// The ACM's metadata follows CCSDS 504.0-B-2 Table 5-3: OBJECT_NAME,
+    /// INTERNATIONAL_DESIGNATOR, CATALOG_NAME, OBJECT_DESIGNATOR; a designator not known is
+    /// left out (the keyword is optional), the NORAD number stays.
+    #[test]
+    fn international_designator_follows_the_object_name_when_known() {
+        let text = write_acm(&meta(), &samples()).unwrap();
+        assert!(
+            text.contains(
+                "\nOBJECT_NAME = SCD1\nINTERNATIONAL_DESIGNATOR = 1993-009B\nCATALOG_NAME = SATCAT\nOBJECT_DESIGNATOR = 22490\n"
+            ),
+            "{text}"
+        );
+        let mut m = meta();
+        m.international_designator = None;
+        let text = write_acm(&m, &samples()).unwrap();
+        assert!(!text.contains("INTERNATIONAL_DESIGNATOR"), "{text}");
+        assert!(text.contains("\nOBJECT_DESIGNATOR = 22490\n"), "{text}");
     }
 
     #[test]

@@ -11,9 +11,9 @@
 //! MESSAGE_ID     = SCD1-…-AEM    (when given)
 //!
 //! META_START
-//! COMMENT …                      frames and the spin phase convention
+//! COMMENT …                      frames, the spin phase convention, what OBJECT_ID is
 //! OBJECT_NAME    = SCD1
-//! OBJECT_ID      = 22490
+//! OBJECT_ID      = 1993-009B     (the international designator; see below)
 //! CENTER_NAME    = EARTH
 //! REF_FRAME_A    = EME2000
 //! REF_FRAME_B    = SC_BODY_1
@@ -39,6 +39,11 @@
 //! product keeps the mean-of-date values the rest of spinaxis shows, plus the EME2000 pair,
 //! so the two files can be compared.
 //!
+//! **OBJECT_ID** is the satellite's international designator (COSPAR id, `1993-009B`), as
+//! CCSDS 504.0-B-2 recommends, with its NORAD catalogue number in a metadata `COMMENT`.
+//! A satellite whose designator is not known gets its NORAD number there (its name when
+//! that is not known either), and a `COMMENT` says which it is.
+//!
 //! **Frame B** is `SC_BODY_1`, the satellite body frame whose z axis is the spin axis.
 //!
 //! **SPIN_ANGLE.** The control centre's daily records determine α, δ and W but not the
@@ -52,8 +57,9 @@
 use std::fmt::Write as _;
 
 use super::{
-    ANGLE_DECIMALS, ForecastSample, ProductError, ProductMeta, kvn_header, printed_angle_0_360_deg,
-    spin_axis_eme2000_deg, validate_meta_texts, validate_samples,
+    ANGLE_DECIMALS, ForecastSample, ProductError, ProductMeta, kvn_header,
+    object_id_is_norad_number, printed_angle_0_360_deg, spin_axis_eme2000_deg, validate_meta_texts,
+    validate_samples,
 };
 
 pub use crate::units::DEG_S_PER_RPM;
@@ -106,8 +112,29 @@ pub fn write_aem(meta: &ProductMeta, samples: &[ForecastSample]) -> Result<Strin
         "COMMENT REF_FRAME_B SC_BODY_1: satellite body frame, z axis along the spin axis\n",
     );
     out.push_str("COMMENT SPIN_ANGLE: spin phase integrated from the predicted rate, origin 0 deg at START_TIME (not observed)\n");
+    let norad = object_id_is_norad_number(meta);
+    let object_id = match &meta.international_designator {
+        Some(designator) => {
+            if norad {
+                let _ = writeln!(
+                    out,
+                    "COMMENT OBJECT_ID: international designator; NORAD catalogue number {}",
+                    meta.object_id
+                );
+            }
+            designator
+        }
+        None => {
+            out.push_str(if norad {
+                "COMMENT OBJECT_ID: NORAD catalogue number, the international designator is not known\n"
+            } else {
+                "COMMENT OBJECT_ID: the satellite's name, neither its international designator nor its NORAD catalogue number is known\n"
+            });
+            &meta.object_id
+        }
+    };
     let _ = writeln!(out, "OBJECT_NAME = {}", meta.object_name);
-    let _ = writeln!(out, "OBJECT_ID = {}", meta.object_id);
+    let _ = writeln!(out, "OBJECT_ID = {object_id}");
     out.push_str("CENTER_NAME = EARTH\n");
     let _ = writeln!(out, "REF_FRAME_A = {REF_FRAME_A}");
     let _ = writeln!(out, "REF_FRAME_B = {REF_FRAME_B}");
@@ -191,6 +218,49 @@ mod tests {
         assert_eq!(fields.len(), 5);
         // W = 85.25 rpm → 511.5 deg/s
         assert_eq!(fields[4], "511.500000");
+    }
+
+    /// CCSDS 504.0-B-2 recommends the international designator for OBJECT_ID: SCD1 is
+    /// 1993-009B, its NORAD number 22490 goes into a comment.
+    #[test]
+    fn object_id_is_the_international_designator_when_known() {
+        let text = write_aem(&meta(), &scd1_like_samples()).unwrap();
+        assert!(text.contains("\nOBJECT_ID = 1993-009B\n"), "{text}");
+        assert!(!text.contains("OBJECT_ID = 22490"), "{text}");
+        let meta_block = text.split("META_START\n").nth(1).unwrap();
+        let comment = "COMMENT OBJECT_ID: international designator; NORAD catalogue number 22490\n";
+        assert!(
+            meta_block.find(comment) < meta_block.find("OBJECT_NAME"),
+            "{text}"
+        );
+    }
+
+    /// Without a designator the AEM names the NORAD number, or the name without one, and
+    /// says so.
+    #[test]
+    fn object_id_falls_back_to_the_norad_number_then_the_name() {
+        let mut m = meta();
+        m.international_designator = None;
+        let text = write_aem(&m, &scd1_like_samples()).unwrap();
+        assert!(text.contains("\nOBJECT_ID = 22490\n"), "{text}");
+        assert!(text.contains(
+            "\nCOMMENT OBJECT_ID: NORAD catalogue number, the international designator is not known\n"
+        ));
+        m.object_id = m.object_name.clone();
+        let text = write_aem(&m, &scd1_like_samples()).unwrap();
+        assert!(text.contains("\nOBJECT_ID = SCD1\n"), "{text}");
+        assert!(
+            text.contains("COMMENT OBJECT_ID: the satellite's name"),
+            "{text}"
+        );
+        m.international_designator = Some("1993-009B\nMETA_STOP".into());
+        assert!(matches!(
+            write_aem(&m, &scd1_like_samples()),
+            Err(ProductError::InvalidText {
+                field: "INTERNATIONAL_DESIGNATOR",
+                ..
+            })
+        ));
     }
 
     #[test]

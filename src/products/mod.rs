@@ -25,10 +25,15 @@ use crate::physics::precession::dcm_j2000_from_mean_of_date;
 pub struct ProductMeta {
     /// Spacecraft name (AEM `OBJECT_NAME`), e.g. "SCD1".
     pub object_name: String,
-    /// Spacecraft identifier (AEM `OBJECT_ID`). ADM recommends the international designator;
-    /// spinaxis stores the NORAD catalogue number, so that is what is written (or the name
-    /// when the number is unknown).
+    /// The satellite's NORAD catalogue number as text, or its name when the number is not
+    /// known: the ACM's `OBJECT_DESIGNATOR` (with `CATALOG_NAME = SATCAT`) when numeric,
+    /// and the AEM's `OBJECT_ID` when [`Self::international_designator`] is not known.
     pub object_id: String,
+    /// The satellite's international designator (COSPAR id, `YYYY-NNNP{PP}`, e.g.
+    /// "1993-009B"), when known: the AEM's `OBJECT_ID` (CCSDS 504.0-B-2 recommends it
+    /// there) and the ACM's `INTERNATIONAL_DESIGNATOR`.
+    #[serde(default)]
+    pub international_designator: Option<String>,
     /// Producer (AEM `ORIGINATOR`).
     pub originator: String,
     /// When the product was made (UTC; AEM `CREATION_DATE`).
@@ -214,13 +219,17 @@ pub(crate) fn validate_kvn_text(
 
 /// Checks `meta`'s free texts for a CCSDS KVN message (CCSDS 504.0-B-2 §4 for the AEM,
 /// the same header rules for the ACM): object name, object identifier (reported under
-/// `object_id_keyword`, the message's own keyword), originator, message id and comments.
+/// `object_id_keyword`, the message's own keyword), international designator, originator,
+/// message id and comments.
 pub(crate) fn validate_meta_texts(
     meta: &ProductMeta,
     object_id_keyword: &'static str,
 ) -> Result<(), ProductError> {
     validate_kvn_text("OBJECT_NAME", &meta.object_name, false)?;
     validate_kvn_text(object_id_keyword, &meta.object_id, false)?;
+    if let Some(designator) = &meta.international_designator {
+        validate_kvn_text("INTERNATIONAL_DESIGNATOR", designator, false)?;
+    }
     validate_kvn_text("ORIGINATOR", &meta.originator, false)?;
     if let Some(id) = &meta.message_id {
         validate_kvn_text("MESSAGE_ID", id, false)?;
@@ -229,6 +238,12 @@ pub(crate) fn validate_meta_texts(
         validate_kvn_text("COMMENT", c, true)?;
     }
     Ok(())
+}
+
+/// Whether `meta.object_id` is a NORAD catalogue number (all digits) rather than the
+/// satellite's name.
+pub(crate) fn object_id_is_norad_number(meta: &ProductMeta) -> bool {
+    !meta.object_id.is_empty() && meta.object_id.bytes().all(|b| b.is_ascii_digit())
 }
 
 /// The KVN header of a CCSDS message, up to and including `META_START`: the version line
@@ -281,6 +296,7 @@ pub(crate) mod test_support {
         ProductMeta {
             object_name: "SCD1".into(),
             object_id: "22490".into(),
+            international_designator: Some("1993-009B".into()),
             originator: "SPINAXIS".into(),
             creation_date: NaiveDate::from_ymd_opt(2026, 12, 13)
                 .and_then(|d| d.and_hms_opt(2, 0, 0))

@@ -526,6 +526,7 @@ mod tests {
         Satellite {
             name: "TEST".into(),
             norad_id: None,
+            international_designator: None,
             inertia_kg_m2: [9.0, 9.0, 12.0],
             mass_kg: None,
             static_margin_m: [0.0, 0.0, 0.1],

@@ -201,6 +201,7 @@ mod tests {
         store.create_satellite(&sat).await.unwrap();
         sat.name = "SCD1-copy".into();
         sat.norad_id = Some(1);
+        sat.international_designator = None;
         store.create_satellite(&sat).await.unwrap();
         sqlx::query("UPDATE satellites SET norad_id = 22490 WHERE name = 'SCD1-copy'")
             .execute(&store.pool)

@@ -59,7 +59,10 @@ impl Store {
     /// with the epoch of a stored one replaces it. A satellite with a NORAD id takes only
     /// sets of that id ([`StoreError::ElementSetOfAnotherObject`] names the first other,
     /// and nothing is written): another object's orbit would silently change the torques
-    /// and θ' of every day it is nearest to.
+    /// and θ' of every day it is nearest to. Likewise a satellite with an international
+    /// designator takes no set carrying another
+    /// ([`StoreError::ElementSetOfAnotherDesignator`]); a set carrying none is taken. The
+    /// satellite's own designator is what the products name: a set never changes it.
     pub async fn put_element_sets(
         &self,
         satellite: &str,
@@ -67,11 +70,13 @@ impl Store {
     ) -> StoreResult<ElementSetsWritten> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         let id = satellite_id(&mut *tx, satellite).await?;
-        let satellite_norad_id: Option<i64> =
-            sqlx::query_scalar("SELECT norad_id FROM satellites WHERE id = ?")
-                .bind(id)
-                .fetch_one(&mut *tx)
-                .await?;
+        let (satellite_norad_id, satellite_designator): (Option<i64>, Option<String>) =
+            sqlx::query_as(
+                "SELECT norad_id, international_designator FROM satellites WHERE id = ?",
+            )
+            .bind(id)
+            .fetch_one(&mut *tx)
+            .await?;
         if let Some(own) = satellite_norad_id.and_then(|n| u32::try_from(n).ok())
             && let Some((k, other)) = sets
                 .iter()
@@ -82,6 +87,19 @@ impl Store {
                 set: k + 1,
                 set_norad_id: other.norad_id,
                 satellite_norad_id: own,
+            });
+        }
+        if let Some(own) = satellite_designator
+            && let Some((k, other)) = sets.iter().enumerate().find_map(|(k, set)| {
+                set.international_designator()
+                    .filter(|d| *d != own)
+                    .map(|d| (k, d))
+            })
+        {
+            return Err(StoreError::ElementSetOfAnotherDesignator {
+                set: k + 1,
+                set_designator: other,
+                satellite_designator: own,
             });
         }
         let mut written = ElementSetsWritten {

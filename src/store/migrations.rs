@@ -63,6 +63,11 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[
         include_str!("../../migrations/0011_satellite_norad_ids.sql"),
     ),
     (
+        12,
+        "satellite_international_designators",
+        include_str!("../../migrations/0012_satellite_international_designators.sql"),
+    ),
+    (
         13,
         "latest_run_by_last_day",
         include_str!("../../migrations/0013_latest_run_by_last_day.sql"),

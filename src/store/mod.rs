@@ -98,6 +98,28 @@ pub enum StoreError {
         /// The satellite's.
         satellite_norad_id: u32,
     },
+    /// The international designator is held by another satellite: the products would
+    /// name both alike (migrations/0012_satellite_international_designators.sql).
+    #[error("international designator {designator} is satellite '{holder}''s already")]
+    InternationalDesignatorTaken {
+        /// The designator asked for.
+        designator: String,
+        /// The satellite holding it.
+        holder: String,
+    },
+    /// An element set uploaded for a satellite carries another international designator
+    /// than the satellite's; nothing was written.
+    #[error(
+        "element set {set} is of international designator {set_designator}, the satellite's is {satellite_designator}"
+    )]
+    ElementSetOfAnotherDesignator {
+        /// The set's place in the upload, 1-based.
+        set: usize,
+        /// The set's designator (full form).
+        set_designator: String,
+        /// The satellite's.
+        satellite_designator: String,
+    },
     /// A records import ([`OnConflict::Error`]) met dates already stored; nothing was
     /// written.
     #[error("{} record(s) already stored, the first on {}", clashes.len(), clashes.first().map_or_else(String::new, |c| c.date.to_string()))]

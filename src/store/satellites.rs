@@ -9,6 +9,7 @@ use crate::domain::{OrbitalElementsDeg, Satellite};
 struct SatelliteRow {
     name: String,
     norad_id: Option<i64>,
+    international_designator: Option<String>,
     inertia_x_kg_m2: f64,
     inertia_y_kg_m2: f64,
     inertia_z_kg_m2: f64,
@@ -46,6 +47,7 @@ impl SatelliteRow {
         Ok(Satellite {
             name: self.name,
             norad_id,
+            international_designator: self.international_designator,
             inertia_kg_m2: [
                 self.inertia_x_kg_m2,
                 self.inertia_y_kg_m2,
@@ -82,7 +84,7 @@ impl SatelliteRow {
 macro_rules! satellite_select {
     ($tail:literal $(,)?) => {
         concat!(
-            "SELECT name, norad_id, inertia_x_kg_m2, inertia_y_kg_m2, inertia_z_kg_m2, mass_kg, ",
+            "SELECT name, norad_id, international_designator, inertia_x_kg_m2, inertia_y_kg_m2, inertia_z_kg_m2, mass_kg, ",
             "static_margin_x_m, static_margin_y_m, static_margin_z_m, cross_section_m2, drag_coefficient, ",
             "eddy_coefficient_m4_ohm, sun_aspect_min_deg, sun_aspect_max_deg, pointing_tolerance_deg, ",
             "spin_rate_tolerance_rpm, ref_a_m, ref_e, ref_i_deg, ref_raan_deg, ref_argp_deg, ",
@@ -99,28 +101,29 @@ where
     // The next id never given to a satellite (migrations/0008_satellite_ids.sql), so that
     // a satellite created again under a deleted one's name is another row.
     let query = sqlx::query(
-        "INSERT INTO satellites (id, name, norad_id, inertia_x_kg_m2, inertia_y_kg_m2, inertia_z_kg_m2, \
+        "INSERT INTO satellites (id, name, norad_id, international_designator, inertia_x_kg_m2, inertia_y_kg_m2, inertia_z_kg_m2, \
          mass_kg, static_margin_x_m, static_margin_y_m, static_margin_z_m, cross_section_m2, \
          drag_coefficient, eddy_coefficient_m4_ohm, sun_aspect_min_deg, sun_aspect_max_deg, \
          pointing_tolerance_deg, spin_rate_tolerance_rpm, ref_a_m, ref_e, ref_i_deg, ref_raan_deg, \
          ref_argp_deg, ref_mean_anomaly_deg, reference_epoch_utc, active) \
          VALUES ((SELECT MAX(last_id, (SELECT COALESCE(MAX(id), 0) FROM satellites)) + 1 \
          FROM satellite_ids WHERE singleton = 1), \
-         ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+         ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
     )
     .bind(s.name.clone());
     bind_satellite_parameters(query, s).execute(exec).await?;
     Ok(())
 }
 
-/// Binds a satellite's parameters, `norad_id` through `active` in the column order of the
-/// `satellites` table — shared by the insert and the update so a new column is bound once.
+/// Binds a satellite's parameters, `norad_id` through `active` in the order the insert and
+/// the update name their columns — shared by both so a new column is bound once.
 fn bind_satellite_parameters<'q>(
     query: sqlx::query::Query<'q, sqlx::Sqlite, sqlx::sqlite::SqliteArguments>,
     s: &Satellite,
 ) -> sqlx::query::Query<'q, sqlx::Sqlite, sqlx::sqlite::SqliteArguments> {
     query
         .bind(s.norad_id.map(i64::from))
+        .bind(s.international_designator.clone())
         .bind(s.inertia_kg_m2[0])
         .bind(s.inertia_kg_m2[1])
         .bind(s.inertia_kg_m2[2])
@@ -159,6 +162,26 @@ where
     .await?)
 }
 
+/// The satellite other than `name` that holds international designator `designator`, if
+/// any.
+async fn designator_holder<'e, E>(
+    exec: E,
+    designator: &str,
+    name: &str,
+) -> StoreResult<Option<String>>
+where
+    E: sqlx::Executor<'e, Database = sqlx::Sqlite>,
+{
+    Ok(sqlx::query_scalar(
+        "SELECT name FROM satellites WHERE international_designator = ? AND name <> ? \
+         ORDER BY name LIMIT 1",
+    )
+    .bind(designator.to_owned())
+    .bind(name.to_owned())
+    .fetch_optional(exec)
+    .await?)
+}
+
 impl Store {
     /// Every satellite, by name.
     pub async fn list_satellites(&self) -> StoreResult<Vec<Satellite>> {
@@ -191,7 +214,9 @@ impl Store {
     /// Adds a satellite; [`StoreError::Conflict`] naming the satellite that has the name
     /// already, compared without regard to case: `scd1` beside `SCD1` would share the
     /// products folder on a case-insensitive file system and be told apart by operators
-    /// by case alone.
+    /// by case alone. [`StoreError::NoradIdTaken`] and
+    /// [`StoreError::InternationalDesignatorTaken`] name the satellite holding the NORAD id
+    /// or the international designator asked for.
     pub async fn create_satellite(&self, s: &Satellite) -> StoreResult<()> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         let taken: Option<String> =
@@ -211,6 +236,14 @@ impl Store {
         {
             return Err(StoreError::NoradIdTaken { norad_id, holder });
         }
+        if let Some(designator) = &s.international_designator
+            && let Some(holder) = designator_holder(&mut *tx, designator, &s.name).await?
+        {
+            return Err(StoreError::InternationalDesignatorTaken {
+                designator: designator.clone(),
+                holder,
+            });
+        }
         insert_satellite_row(&mut *tx, s).await.map_err(|e| {
             if is_unique_violation(&e) {
                 conflict(s.name.clone())
@@ -224,7 +257,8 @@ impl Store {
 
     /// Replaces the parameters of the satellite called `name` (its name stays);
     /// [`StoreError::NoradIdTaken`] when its NORAD id changes to one another satellite
-    /// holds.
+    /// holds, [`StoreError::InternationalDesignatorTaken`] likewise for its international
+    /// designator.
     pub async fn update_satellite(&self, name: &str, s: &Satellite) -> StoreResult<()> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         let current: Option<Option<i64>> =
@@ -246,8 +280,16 @@ impl Store {
         {
             return Err(StoreError::NoradIdTaken { norad_id, holder });
         }
+        if let Some(designator) = &s.international_designator
+            && let Some(holder) = designator_holder(&mut *tx, designator, name).await?
+        {
+            return Err(StoreError::InternationalDesignatorTaken {
+                designator: designator.clone(),
+                holder,
+            });
+        }
         let query = sqlx::query(
-            "UPDATE satellites SET norad_id = ?, inertia_x_kg_m2 = ?, inertia_y_kg_m2 = ?, \
+            "UPDATE satellites SET norad_id = ?, international_designator = ?, inertia_x_kg_m2 = ?, inertia_y_kg_m2 = ?, \
              inertia_z_kg_m2 = ?, mass_kg = ?, static_margin_x_m = ?, static_margin_y_m = ?, \
              static_margin_z_m = ?, cross_section_m2 = ?, drag_coefficient = ?, \
              eddy_coefficient_m4_ohm = ?, sun_aspect_min_deg = ?, sun_aspect_max_deg = ?, \

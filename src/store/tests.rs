@@ -767,6 +767,7 @@ async fn a_norad_id_is_held_by_one_satellite_only() {
     ));
 
     copy.norad_id = Some(99_999);
+    copy.international_designator = None;
     store.create_satellite(&copy).await.unwrap();
     let mut moved = copy.clone();
     moved.norad_id = Some(scd1_norad);
@@ -787,6 +788,7 @@ async fn a_norad_id_is_held_by_one_satellite_only() {
         let mut anonymous = scd1.clone();
         anonymous.name = name.into();
         anonymous.norad_id = None;
+        anonymous.international_designator = None;
         store.create_satellite(&anonymous).await.unwrap();
     }
 
@@ -812,4 +814,136 @@ async fn every_connection_syncs_each_commit_to_disk() {
         assert_eq!(level, 2, "PRAGMA synchronous");
         held.push(conn);
     }
+}
+
+/// A database written before satellites had an international designator (migrations
+/// 0001–0010, before a NORAD id was one satellite's) gets SCD2's on opening, found by its
+/// NORAD id whatever its name; two satellites sharing SCD1's NORAD id are not told apart
+/// and get none, nor does a satellite of another NORAD id or of none.
+#[tokio::test]
+async fn an_older_database_gets_the_bundled_designators_by_norad_id() {
+    let dir = tempfile::tempdir().unwrap();
+    let files = dir.path().join("migrations");
+    std::fs::create_dir(&files).unwrap();
+    let source = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("migrations");
+    for entry in std::fs::read_dir(&source).unwrap() {
+        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
+        if name.ends_with(".sql") && name.as_str() < "0011" {
+            std::fs::copy(source.join(&name), files.join(&name)).unwrap();
+        }
+    }
+    let path = dir.path().join("old.db");
+    let pool = sqlx::sqlite::SqlitePoolOptions::new()
+        .max_connections(1)
+        .connect_with(
+            sqlx::sqlite::SqliteConnectOptions::new()
+                .filename(&path)
+                .create_if_missing(true),
+        )
+        .await
+        .unwrap();
+    sqlx::migrate::Migrator::new(files.as_path())
+        .await
+        .unwrap()
+        .run(&pool)
+        .await
+        .unwrap();
+    for (id, name, norad_id) in [
+        (1, "SCD1", Some(22490)),
+        (2, "SCD1-copy", Some(22490)),
+        (3, "SCD2-ops", Some(25504)),
+        (4, "MYSAT", Some(12345)),
+        (5, "UNLISTED", None),
+    ] {
+        sqlx::query(
+            "INSERT INTO satellites (id, name, norad_id, inertia_x_kg_m2, inertia_y_kg_m2, \
+             inertia_z_kg_m2, static_margin_x_m, static_margin_y_m, static_margin_z_m, \
+             cross_section_m2, drag_coefficient, eddy_coefficient_m4_ohm, sun_aspect_min_deg, \
+             sun_aspect_max_deg, pointing_tolerance_deg, spin_rate_tolerance_rpm, ref_a_m, ref_e, \
+             ref_i_deg, ref_raan_deg, ref_argp_deg, ref_mean_anomaly_deg, reference_epoch_utc) \
+             VALUES (?, ?, ?, 11.06, 10.67, 13.0, 0, 0, 0.1, 1.5, 2.2, 217.8, 60, 90, 0.5, 0.5, \
+             7139606.13, 0.00453, 24.96, 27.85, 299.48, 0, '1993-08-31T00:00:00')",
+        )
+        .bind(id)
+        .bind(name)
+        .bind(norad_id)
+        .execute(&pool)
+        .await
+        .unwrap();
+    }
+    pool.close().await;
+
+    let store = Store::open(&path).await.unwrap();
+    let designators: Vec<(String, Option<String>)> = store
+        .list_satellites()
+        .await
+        .unwrap()
+        .into_iter()
+        .map(|s| (s.name, s.international_designator))
+        .collect();
+    assert_eq!(
+        designators,
+        [
+            ("MYSAT".to_owned(), None),
+            ("SCD1".to_owned(), None),
+            ("SCD1-copy".to_owned(), None),
+            ("SCD2-ops".to_owned(), Some("1998-060A".to_owned())),
+            ("UNLISTED".to_owned(), None),
+        ]
+    );
+    store.close().await;
+}
+
+/// A satellite's international designator is stored, read back, changed and cleared
+/// with the satellite; the bundled SCD1 has its own from the first start, and no other
+/// satellite may take it.
+#[tokio::test]
+async fn a_satellite_keeps_its_international_designator() {
+    let (_dir, store) = store_with_scd1().await;
+    let mut scd1 = store.get_satellite("SCD1").await.unwrap();
+    assert_eq!(scd1.international_designator.as_deref(), Some("1993-009B"));
+    let mut spare = scd1.clone();
+    spare.name = "SPARE".into();
+    spare.norad_id = None;
+    match store.create_satellite(&spare).await {
+        Err(StoreError::InternationalDesignatorTaken { designator, holder }) => {
+            assert_eq!(
+                (designator.as_str(), holder.as_str()),
+                ("1993-009B", "SCD1")
+            );
+        }
+        other => panic!("expected InternationalDesignatorTaken, got {other:?}"),
+    }
+    spare.international_designator = None;
+    store.create_satellite(&spare).await.unwrap();
+    assert_eq!(store.get_satellite("SPARE").await.unwrap(), spare);
+    let mut taking = spare.clone();
+    taking.international_designator = Some("1993-009B".into());
+    assert!(matches!(
+        store.update_satellite("SPARE", &taking).await,
+        Err(StoreError::InternationalDesignatorTaken { holder, .. }) if holder == "SCD1"
+    ));
+    spare.international_designator = Some("2099-123ABC".into());
+    store.update_satellite("SPARE", &spare).await.unwrap();
+    assert_eq!(store.get_satellite("SPARE").await.unwrap(), spare);
+    scd1.international_designator = None;
+    store.update_satellite("SCD1", &scd1).await.unwrap();
+    assert_eq!(
+        store
+            .get_satellite("SCD1")
+            .await
+            .unwrap()
+            .international_designator,
+        None
+    );
+    let bypass = sqlx::query(
+        "UPDATE satellites SET international_designator = '93009B' WHERE name = 'SPARE'",
+    )
+    .execute(&store.pool)
+    .await;
+    assert!(
+        bypass.is_err(),
+        "the CHECK refuses a designator's short form"
+    );
+    store.close().await;
 }

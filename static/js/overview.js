@@ -78,6 +78,7 @@ async function fillCard(card, sat, alertList, job) {
   const dl = el("dl", { class: "kv" });
   const row = (k, ...v) => dl.append(el("dt", {}, k), el("dd", {}, ...v));
   row("NORAD", sat.norad_id ?? "—");
+  row("Int. designator", sat.international_designator ?? "—");
   row("Records", recR.ok ? `${recR.records.length}` : "—");
   row("Latest record", last ? el("span", { "data-field": "latest-record" }, last.date) : "none");
   row("θ' band", b ? `${fmt(b[0], 1)}° – ${fmt(b[1], 1)}°` : "—");

@@ -68,6 +68,7 @@ function renderMeta() {
   const b = band(s);
   const parts = [];
   if (s.norad_id) parts.push(`NORAD ${s.norad_id}`);
+  if (s.international_designator) parts.push(s.international_designator);
   if (b) parts.push(`θ' band ${fmt(b[0], 1)}°–${fmt(b[1], 1)}°`);
   if (isNum(s.pointing_tolerance_deg)) parts.push(`θ tolerance ${fmt(s.pointing_tolerance_deg, 2)}°`);
   if (isNum(s.spin_rate_tolerance_rpm)) parts.push(`|ΔW| tolerance ${fmt(s.spin_rate_tolerance_rpm, 2)} rpm`);

@@ -22,6 +22,7 @@ async fn backups_during_an_import_are_consistent() {
     let mut big = srv.store.get_satellite("SCD1").await.unwrap();
     big.name = "BIG".into();
     big.norad_id = None;
+    big.international_designator = None;
     srv.store.create_satellite(&big).await.unwrap();
     let first = NaiveDate::from_ymd_opt(1950, 1, 1).unwrap();
     let records: Vec<DailyRecord> = (0..IMPORT_RECORDS)

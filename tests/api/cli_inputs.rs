@@ -30,6 +30,7 @@ async fn element_sets_and_space_weather_from_files() {
     let mut iss = store.get_satellite("SCD1").await.unwrap();
     iss.name = "ISS".into();
     iss.norad_id = Some(25544);
+    iss.international_designator = None;
     store.create_satellite(&iss).await.unwrap();
     store.close().await;
     let db_arg = db.to_str().unwrap();

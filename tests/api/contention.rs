@@ -100,6 +100,7 @@ async fn parallel_bulk_imports_and_writes_get_only_2xx_409_or_503_and_nothing_pa
         let mut sat = scd1.clone();
         sat["name"] = json!(format!("LOAD-{i}"));
         sat["norad_id"] = json!(null);
+        sat["international_designator"] = json!(null);
         let (s, v) = srv
             .json(reqwest::Method::POST, "/api/v1/satellites", &admin, &sat)
             .await;

@@ -167,6 +167,48 @@ async fn bad_element_sets_are_refused_naming_the_line_or_field_and_nothing_is_wr
     );
     assert_eq!(stored(&srv).await, 0);
 
+    // SCD1's NORAD id but another international designator (1993-010A in TLE columns
+    // 10–17, then as an OMM's OBJECT_ID): the set contradicts the satellite's 1993-009B,
+    // refused naming the set and the field, nothing written.
+    let other_designator: String = scd1_tle(240)
+        .replace("1 22490U 93009B ", "1 22490U 93010A ")
+        .lines()
+        .map(|l| {
+            if l.starts_with("1 ") {
+                with_checksum(&l[..68])
+            } else {
+                l.to_owned()
+            }
+        })
+        .map(|l| l + "\n")
+        .collect();
+    let (s, v) = post(
+        &srv,
+        &op,
+        "text/plain",
+        &format!("{good}{other_designator}"),
+    )
+    .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(
+        (v["error"]["row"].clone(), v["error"]["field"].clone()),
+        (json!(2), json!("international_designator")),
+        "{v}"
+    );
+    assert!(
+        v["error"]["message"].as_str().unwrap().contains(
+            "element set 2 is of international designator 1993-010A, not the satellite's 1993-009B"
+        ),
+        "{v}"
+    );
+    let xml = OMM_XML
+        .replace("BSTAR_SLOT", "<BSTAR>1.0E-5</BSTAR>")
+        .replace("1993-009B", "1993-010A");
+    let (s, v) = post(&srv, &op, "application/xml", &xml).await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["error"]["field"], "international_designator", "{v}");
+    assert_eq!(stored(&srv).await, 0);
+
     // The good ones: TLE (two sets) and the OMM XML with BSTAR.
     let (s, v) = post(&srv, &op, "text/plain", &format!("{good}{}", scd1_tle(235))).await;
     assert_eq!(s, StatusCode::CREATED, "{v}");
@@ -183,6 +225,10 @@ async fn bad_element_sets_are_refused_naming_the_line_or_field_and_nothing_is_wr
     assert_eq!(list[0]["epoch"], "1993-08-08T00:00:00.000000", "{list}");
     assert_eq!(list[1]["format"], "omm-xml", "{list}");
     assert_eq!(list[0]["source"], "api:ops", "{list}");
+    // Both encodings carry SCD1's designator: the TLE's "93009B", the OMM's OBJECT_ID.
+    for set in list.as_array().unwrap() {
+        assert_eq!(set["international_designator"], "1993-009B", "{set}");
+    }
 
     // A run: the bundled SCD1 records carry no elements, so every day takes the nearest
     // set, and the metadata says which.

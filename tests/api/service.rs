@@ -136,6 +136,7 @@ async fn satellites_crud_and_admin_only_writes() {
     let mut new_sat = list[0].clone();
     new_sat["name"] = json!("TEST-1");
     new_sat["norad_id"] = json!(99_001);
+    new_sat["international_designator"] = json!("2099-001A");
     use reqwest::Method as M;
     // No token, wrong token, operator token: 401, 401, 403, and nothing changes.
     for (token, status, code) in [
@@ -354,6 +355,144 @@ async fn satellites_crud_and_admin_only_writes() {
         )
         .await;
     assert_eq!(s, StatusCode::UNAUTHORIZED, "revoked token");
+    srv.stop().await;
+}
+
+/// A satellite's international designator (COSPAR id): the bundled SCD1 and SCD2 have
+/// theirs; one in the full form `YYYY-NNNP{PP}` is stored and read back, changed and
+/// cleared; any other form is 422 naming the field; one another satellite holds is 409
+/// naming the field and the holder; leaving it out means not known.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn satellites_international_designator_is_checked_stored_and_read_back() {
+    let (_dir, db) = temp_db();
+    let srv = start(&db).await;
+    let admin = srv.token("admin", Role::Admin).await;
+    use reqwest::Method as M;
+    let (_, scd1) = srv.get("/api/v1/satellites/SCD1").await;
+    assert_eq!(scd1["international_designator"], "1993-009B", "{scd1}");
+    let (_, scd2) = srv.get("/api/v1/satellites/SCD2").await;
+    assert_eq!(scd2["international_designator"], "1998-060A", "{scd2}");
+
+    let mut sat = scd1.clone();
+    sat["name"] = json!("DESIG-1");
+    sat["norad_id"] = json!(null);
+    for bad in [
+        json!("93009B"),
+        json!("1993-9B"),
+        json!("1993-009b"),
+        json!("1993-000A"),
+        json!("1956-001A"),
+        json!("1993-009ABCD"),
+        json!(" 1993-009C"),
+        json!(""),
+        json!(1993),
+    ] {
+        sat["international_designator"] = bad.clone();
+        let (s, v) = srv
+            .send(
+                M::POST,
+                "/api/v1/satellites",
+                Some(&admin),
+                Some(sat.clone()),
+            )
+            .await;
+        assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{bad}: {v}");
+        assert_eq!(
+            v["error"]["field"], "international_designator",
+            "{bad}: {v}"
+        );
+    }
+    let (s, _) = srv.get("/api/v1/satellites/DESIG-1").await;
+    assert_eq!(s, StatusCode::NOT_FOUND, "nothing was created");
+
+    sat["international_designator"] = json!("1993-009B");
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites",
+            Some(&admin),
+            Some(sat.clone()),
+        )
+        .await;
+    assert_eq!(s, StatusCode::CONFLICT, "{v}");
+    assert_eq!(v["error"]["field"], "international_designator", "{v}");
+    assert!(
+        v["error"]["message"].as_str().unwrap().contains("'SCD1'"),
+        "{v}"
+    );
+
+    sat["international_designator"] = json!("2024-123ABC");
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites",
+            Some(&admin),
+            Some(sat.clone()),
+        )
+        .await;
+    assert_eq!(s, StatusCode::CREATED, "{v}");
+    assert_eq!(v, sat);
+    assert_eq!(srv.get("/api/v1/satellites/DESIG-1").await.1, sat);
+
+    let mut to_scd2 = sat.clone();
+    to_scd2["international_designator"] = json!("1998-060A");
+    let (s, v) = srv
+        .send(
+            M::PUT,
+            "/api/v1/satellites/DESIG-1",
+            Some(&admin),
+            Some(to_scd2),
+        )
+        .await;
+    assert_eq!(s, StatusCode::CONFLICT, "{v}");
+    assert_eq!(v["error"]["field"], "international_designator", "{v}");
+    assert_eq!(srv.get("/api/v1/satellites/DESIG-1").await.1, sat);
+
+    sat["international_designator"] = json!(null);
+    let (s, v) = srv
+        .send(
+            M::PUT,
+            "/api/v1/satellites/DESIG-1",
+            Some(&admin),
+            Some(sat.clone()),
+        )
+        .await;
+    assert_eq!(s, StatusCode::OK, "{v}");
+    assert_eq!(srv.get("/api/v1/satellites/DESIG-1").await.1, sat);
+
+    let mut unstated = sat.clone();
+    unstated["name"] = json!("DESIG-2");
+    unstated
+        .as_object_mut()
+        .unwrap()
+        .remove("international_designator");
+    let (s, v) = srv
+        .send(M::POST, "/api/v1/satellites", Some(&admin), Some(unstated))
+        .await;
+    assert_eq!(s, StatusCode::CREATED, "{v}");
+    assert_eq!(v["international_designator"], json!(null), "{v}");
+
+    // The OpenAPI document states the field with the rule the server applies.
+    let (_, doc) = srv.get("/api/v1/openapi.json").await;
+    let field =
+        &doc["components"]["schemas"]["SatelliteDto"]["properties"]["international_designator"];
+    assert_eq!(
+        field["pattern"],
+        spinaxis::domain::INTERNATIONAL_DESIGNATOR_PATTERN,
+        "{field}"
+    );
+    assert!(
+        doc["components"]["schemas"]["SatelliteDto"]["required"]
+            .as_array()
+            .is_some_and(|r| !r.contains(&json!("international_designator"))),
+        "optional"
+    );
+    assert!(
+        doc["components"]["schemas"]["ElementSetDto"]["properties"]
+            .get("international_designator")
+            .is_some(),
+        "element sets show theirs"
+    );
     srv.stop().await;
 }
 
@@ -876,6 +1015,7 @@ async fn concurrent_overlapping_imports_stay_consistent() {
         let name = format!("CONC-{round}");
         sat["name"] = json!(name);
         sat["norad_id"] = json!(null);
+        sat["international_designator"] = json!(null);
         let (s, _) = srv
             .send(
                 M::POST,
@@ -1177,6 +1317,7 @@ async fn simulation_of_a_stored_satellite_uses_its_parameters_and_latest_record(
     let mut sat = scd1.clone();
     sat["name"] = json!("TEST-1");
     sat["norad_id"] = json!(null);
+    sat["international_designator"] = json!(null);
     sat["eddy_coefficient_m4_ohm"] = json!(100.0);
     let (s, v) = srv
         .send(M::POST, "/api/v1/satellites", Some(&admin), Some(sat))

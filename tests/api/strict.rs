@@ -61,6 +61,7 @@ async fn unsafe_satellite_names_are_refused_naming_the_field() {
     let mut ok = scd1.clone();
     ok["name"] = json!("CBERS-4A_x");
     ok["norad_id"] = json!(null);
+    ok["international_designator"] = json!(null);
     let (s, v) = srv.json(M::POST, "/api/v1/satellites", &admin, &ok).await;
     assert_eq!(s, StatusCode::CREATED, "{v}");
     srv.stop().await;
@@ -169,6 +170,7 @@ async fn out_of_range_numbers_are_422_before_sql() {
     let mut sat = scd1.clone();
     sat["name"] = json!("TINY-1");
     sat["norad_id"] = json!(null);
+    sat["international_designator"] = json!(null);
     sat["inertia_kg_m2"] = json!([0.001, 0.001, 0.0011]);
     sat["eddy_coefficient_m4_ohm"] = json!(1e5);
     let (s, v) = srv.json(M::POST, "/api/v1/satellites", &admin, &sat).await;

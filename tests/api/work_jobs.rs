@@ -298,6 +298,7 @@ async fn a_filter_prediction_across_a_gap_of_years_is_cancelled_promptly() {
     let (_, mut sat) = srv.get("/api/v1/satellites/SCD1").await;
     sat["name"] = json!("GAP");
     sat["norad_id"] = json!(null);
+    sat["international_designator"] = json!(null);
     let (status, created) = srv
         .send(Method::POST, "/api/v1/satellites", Some(&admin), Some(sat))
         .await;

@@ -37,6 +37,7 @@ fn meta() -> ProductMeta {
     ProductMeta {
         object_name: "SCD2".into(),
         object_id: "25504".into(),
+        international_designator: Some("1998-060A".into()),
         originator: "SPINAXIS".into(),
         creation_date: NaiveDateTime::parse_from_str("2002-03-13T02:00:00", "%Y-%m-%dT%H:%M:%S")
             .unwrap(),
@@ -73,6 +74,7 @@ fn val_acm_is_read_by_the_ccsds_ndm_py_library() {
     assert_eq!(json["header"]["message_id"], "SCD2-2002-03-13-nightly-ACM");
     let m = &json["metadata"];
     assert_eq!(m["object_name"], "SCD2");
+    assert_eq!(m["international_designator"], "1998-060A");
     assert_eq!(m["catalog_name"], "SATCAT");
     assert_eq!(m["object_designator"], "25504");
     assert_eq!(m["time_system"], "UTC");

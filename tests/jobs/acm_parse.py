@@ -38,6 +38,7 @@ def main():
         "header": {"originator": acm.header.originator, "message_id": acm.header.message_id},
         "metadata": {
             "object_name": m.object_name,
+            "international_designator": m.international_designator,
             "catalog_name": m.catalog_name,
             "object_designator": m.object_designator,
             "center_name": m.center_name,

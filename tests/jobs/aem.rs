@@ -37,6 +37,7 @@ fn meta() -> ProductMeta {
     ProductMeta {
         object_name: "SCD2".into(),
         object_id: "25504".into(),
+        international_designator: Some("1998-060A".into()),
         originator: "SPINAXIS".into(),
         creation_date: NaiveDate::from_ymd_opt(2002, 3, 13)
             .unwrap()
@@ -362,12 +363,15 @@ fn checker_rejects_broken_messages() {
             "v1 attitude type",
             good.replace("ATTITUDE_TYPE = SPIN", "ATTITUDE_TYPE = QUATERNION/RATE"),
         ),
-        ("missing OBJECT_ID", good.replace("OBJECT_ID = 25504\n", "")),
+        (
+            "missing OBJECT_ID",
+            good.replace("OBJECT_ID = 1998-060A\n", ""),
+        ),
         (
             "metadata order",
             good.replace(
-                "OBJECT_NAME = SCD2\nOBJECT_ID = 25504",
-                "OBJECT_ID = 25504\nOBJECT_NAME = SCD2",
+                "OBJECT_NAME = SCD2\nOBJECT_ID = 1998-060A",
+                "OBJECT_ID = 1998-060A\nOBJECT_NAME = SCD2",
             ),
         ),
         (
@@ -417,7 +421,7 @@ fn val_aem_is_read_by_the_ccsds_ndm_library() {
     assert_eq!(json["header"]["message_id"], "SCD2-2002-03-13-nightly-AEM");
     let m = &json["metadata"];
     assert_eq!(m["object_name"], "SCD2");
-    assert_eq!(m["object_id"], "25504");
+    assert_eq!(m["object_id"], "1998-060A");
     assert_eq!(m["center_name"], "EARTH");
     assert_eq!(m["ref_frame_a"], "EME2000");
     assert_eq!(m["ref_frame_b"], "SC_BODY_1");
@@ -487,7 +491,15 @@ async fn val_the_nightly_aem_passes_both_checks() {
     let text = nightly_aem("SCD2", "2002-03-13").await;
     let aem = check_aem(&text).unwrap_or_else(|e| panic!("{e}\n{text}"));
     assert_eq!(aem.states.len(), 7);
-    assert_eq!(aem.metadata["OBJECT_ID"], "25504");
+    // CCSDS 504.0-B-2's OBJECT_ID: SCD2's international designator, its NORAD id in a
+    // comment.
+    assert_eq!(aem.metadata["OBJECT_ID"], "1998-060A");
+    assert!(
+        text.contains(
+            "\nCOMMENT OBJECT_ID: international designator; NORAD catalogue number 25504\n"
+        ),
+        "{text}"
+    );
     assert_eq!(aem.metadata["START_TIME"], "2002-03-13T00:00:00.000");
     // SCD2 spins at about 33.5 rpm = 201 deg/s; the 7-day forecast (default model
     // `combined`, which carries the last arc's spin-up on) stays within 0.5 rpm of it.

@@ -357,6 +357,7 @@ async fn a_failing_satellite_does_not_stop_the_others() {
     let mut sat = e.store.get_satellite("SCD1").await.unwrap();
     sat.name = "SCD1-2010".into();
     sat.norad_id = None;
+    sat.international_designator = None;
     e.store.create_satellite(&sat).await.unwrap();
     let shifted: Vec<DailyRecord> = e
         .store
