@@ -26,7 +26,7 @@ pub async fn list_satellites(State(state): State<AppState>) -> ApiResult<Json<Ve
     responses(
         (status = 201, description = "Created", body = SatelliteDto),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
-        (status = 409, description = "Name taken, NORAD id held by another satellite (`field`: `norad_id`), or (`conflict` too) jobs of a deleted satellite of that name are still stopping in this server (retry in a moment)", body = ErrorBody),
+        (status = 409, description = "Name taken, NORAD id or international designator held by another satellite (`field`: `norad_id`, `international_designator`), or (`conflict` too) jobs of a deleted satellite of that name are still stopping in this server (retry in a moment)", body = ErrorBody),
         (status = 422, description = "Invalid field", body = ErrorBody)))]
 pub async fn create_satellite(
     State(state): State<AppState>,
@@ -89,7 +89,7 @@ pub async fn get_satellite(
         (status = 200, body = SatelliteDto),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
         (status = 404, body = ErrorBody),
-        (status = 409, description = "NORAD id held by another satellite (`field`: `norad_id`)", body = ErrorBody),
+        (status = 409, description = "NORAD id or international designator held by another satellite (`field`: `norad_id`, `international_designator`)", body = ErrorBody),
         (status = 422, body = ErrorBody)))]
 pub async fn put_satellite(
     State(state): State<AppState>,

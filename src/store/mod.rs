@@ -76,8 +76,9 @@ pub enum StoreError {
         /// The colliding key.
         key: String,
     },
-    /// Another satellite holds this NORAD catalogue number: the products' OBJECT_ID and
-    /// the element sets would not tell the two apart (migrations/0011_satellite_norad_ids.sql).
+    /// Another satellite holds this NORAD catalogue number: the products (the ACM's
+    /// OBJECT_DESIGNATOR, the AEM's OBJECT_ID without a designator) and the element sets
+    /// would not tell the two apart (migrations/0011_satellite_norad_ids.sql).
     #[error("NORAD id {norad_id} is satellite '{holder}''s already")]
     NoradIdTaken {
         /// The NORAD id asked for.

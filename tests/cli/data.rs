@@ -247,6 +247,14 @@ fn bad_files_are_named_with_their_row_and_field() {
         err.contains("sat.json") && err.contains("field inertia_kg_m2[1]"),
         "{err}"
     );
+    let mut sat = satellite_json("SCD1");
+    sat["international_designator"] = "93009B".into();
+    let sat = write(dir.path(), "designator.json", &sat.to_string());
+    let err = failure_of(&with(PREDICT, &["--satellite-file", sat.to_str().unwrap()]));
+    assert!(
+        err.contains("designator.json") && err.contains("field international_designator"),
+        "{err}"
+    );
     let typo = write(dir.path(), "typo.json", r#"{"name": "SCD1", "inertia": 1}"#);
     let err = failure_of(&with(
         PREDICT,

@@ -127,11 +127,11 @@ fn nightly_on_a_satellite_file_of_ones_own() {
     let job = &printed["job"];
     assert_eq!(job["for_date"], "2002-03-01", "{printed}");
     assert_eq!(outcome(job, "MYSAT")["latest_record"], "2002-03-01");
-    assert!(
-        dir.path()
-            .join("products/MYSAT/MYSAT_2002-03-01.aem")
-            .is_file()
-    );
+    // The AEM names the satellite by the file's international designator.
+    let aem =
+        std::fs::read_to_string(dir.path().join("products/MYSAT/MYSAT_2002-03-01.aem")).unwrap();
+    assert_eq!(sat["international_designator"], "1998-060A");
+    assert!(aem.contains("\nOBJECT_ID = 1998-060A\n"), "{aem}");
     // A --satellite that differs from the file's name is refused, naming both.
     let out = nightly(
         dir.path(),

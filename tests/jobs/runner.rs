@@ -1548,6 +1548,14 @@ async fn a_filter_forecast_likely_to_leave_the_band_raises_an_alert_on_its_first
             .to_owned()
     };
     let (aem_id, acm_id) = (message_id(&aem), message_id(&acm));
+    // Both name SCD2 by its international designator, the ACM its NORAD number beside it.
+    assert!(aem.contains("\nOBJECT_ID = 1998-060A\n"), "{aem}");
+    assert!(
+        acm.contains(
+            "\nINTERNATIONAL_DESIGNATOR = 1998-060A\nCATALOG_NAME = SATCAT\nOBJECT_DESIGNATOR = 25504\n"
+        ),
+        "{acm}"
+    );
     assert!(aem_id.starts_with("SCD2-2002-02-09-nightly-"), "{aem_id}");
     assert!(
         aem_id.ends_with("-AEM") && acm_id.ends_with("-ACM"),
