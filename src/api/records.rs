@@ -5,7 +5,7 @@ use axum::Json;
 use axum::body::Bytes;
 use axum::extract::{FromRequest, Request, State};
 use axum::http::StatusCode;
-use chrono::NaiveDate;
+use chrono::{NaiveDate, Utc};
 use serde::Deserialize;
 
 use super::AppState;
@@ -14,6 +14,7 @@ use super::dto::{ImportResponse, RecordDto, records_from_csv, records_from_json,
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiJson, ApiPath, ApiQuery, BodyKind, body_kind, bytes_rejection};
 use crate::domain::DailyRecord;
+use crate::input::refuse_future_records;
 use crate::store::OnConflict;
 
 /// Parses a date from a path or query exactly as JSON bodies do ([`crate::domain::parse_date`]:
@@ -148,6 +149,11 @@ pub async fn import_records(
             "the import has no records",
         ));
     }
+    let mut errors = Vec::new();
+    refuse_future_records(&records, true, Utc::now().date_naive(), &mut errors);
+    if !errors.is_empty() {
+        return Err(ApiError::validation(errors));
+    }
     let source = format!("api:{}", caller.name);
     let outcome = state
         .store
@@ -201,6 +207,12 @@ pub async fn put_record(
     let record = DailyRecord::from(body);
     let mut errors = Vec::new();
     validate_record(&record, None, &mut errors);
+    refuse_future_records(
+        std::slice::from_ref(&record),
+        false,
+        Utc::now().date_naive(),
+        &mut errors,
+    );
     if !errors.is_empty() {
         return Err(ApiError::validation(errors));
     }

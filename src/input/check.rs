@@ -3,6 +3,8 @@
 //! field, the unit in the message.
 
 use super::FieldError;
+use chrono::NaiveDate;
+
 use crate::domain::{DailyRecord, OrbitalElementsDeg, Satellite};
 
 /// Whether `name` is an acceptable satellite name (it appears in URLs and is the
@@ -273,6 +275,37 @@ pub fn validate_record(r: &DailyRecord, row: Option<u64>, errors: &mut Vec<Field
                 crate::domain::LAST_YEAR
             ),
         );
+    }
+}
+
+/// The latest date a record may carry on `today` (UTC): tomorrow, the slack of a control
+/// centre whose day ends after 00:00 UTC. A later record is a typo, not a determination
+/// (the same bound as a nightly job's date).
+pub fn latest_record_date(today: NaiveDate) -> NaiveDate {
+    today.succ_opt().unwrap_or(today)
+}
+
+/// Refuses every record dated after [`latest_record_date`] of `today`, each error with
+/// the record's 1-based row when `bulk` (a request of many records), without one for a
+/// request of one record.
+pub fn refuse_future_records(
+    records: &[DailyRecord],
+    bulk: bool,
+    today: NaiveDate,
+    errors: &mut Vec<FieldError>,
+) {
+    let latest = latest_record_date(today);
+    for (i, r) in records.iter().enumerate() {
+        if r.date > latest {
+            errors.push(FieldError {
+                row: bulk.then_some(i as u64 + 1),
+                field: Some("date".into()),
+                message: format!(
+                    "{} is after {latest} (tomorrow, UTC): a determination is dated by its past epoch",
+                    r.date
+                ),
+            });
+        }
     }
 }
 

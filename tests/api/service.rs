@@ -496,6 +496,59 @@ async fn satellites_international_designator_is_checked_stored_and_read_back() {
     srv.stop().await;
 }
 
+/// A record dated after tomorrow (UTC) is a typo, not a determination: refused whole,
+/// naming the row and the field, by the bulk import and by the one-day PUT; tomorrow's
+/// (a control centre whose day ends after 00:00 UTC) is taken.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn records_dated_after_tomorrow_are_refused_naming_the_row() {
+    let (_dir, db) = temp_db();
+    let srv = start(&db).await;
+    let op = srv.token("ops", Role::Operator).await;
+    use reqwest::Method as M;
+    let today = chrono::Utc::now().date_naive();
+    let day = |n: u64| (today + chrono::Days::new(n)).to_string();
+    let record =
+        |date: String| json!({"date": date, "alpha_deg": 10.0, "delta_deg": 20.0, "w_rpm": 30.0});
+    let n0 = srv.record_count("SCD2").await;
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites/SCD2/records",
+            Some(&op),
+            Some(json!([record(day(0)), record(day(2))])),
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    let details = v["error"]["details"].as_array().unwrap();
+    assert_eq!(details.len(), 1, "{v}");
+    assert_eq!(
+        (&details[0]["row"], &details[0]["field"]),
+        (&json!(2), &json!("date")),
+        "{v}"
+    );
+    assert_eq!(srv.record_count("SCD2").await, n0, "nothing written");
+    let (s, v) = srv
+        .send(
+            M::PUT,
+            &format!("/api/v1/satellites/SCD2/records/{}", day(2)),
+            Some(&op),
+            Some(record(day(2))),
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["error"]["field"], "date", "{v}");
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/satellites/SCD2/records",
+            Some(&op),
+            Some(json!([record(day(1))])),
+        )
+        .await;
+    assert_eq!(s, StatusCode::CREATED, "tomorrow's record: {v}");
+    srv.stop().await;
+}
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn records_query_put_delete_and_bad_input() {
     let (_dir, db) = temp_db();
