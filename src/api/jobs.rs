@@ -36,7 +36,7 @@ use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiPath, ApiQuery, parse_json};
 use super::paging;
 use super::work_jobs::{ClientGone, JobOutput, WorkJob, cancelled_error};
-use crate::jobs::runner::{JobError, NightlyRunner, RunOutcome, Trigger};
+use crate::jobs::runner::{JobError, NIGHTLY, NightlyRunner, RunOutcome, Trigger};
 use crate::rules::scoring::{LeadAccuracy, accuracy_by_lead};
 use crate::store::StoreError;
 use crate::store::jobs::{Alert, Job, JobStatus};
@@ -114,7 +114,7 @@ pub async fn post_nightly(
     state
         .work_jobs
         .run_exclusive(
-            "nightly",
+            NIGHTLY,
             date.to_string(),
             // A client that stops waiting (a proxy's time limit, `curl -m`) must not stop
             // the night's runs and products: only `DELETE /api/v1/jobs/{id}` does.
@@ -283,7 +283,7 @@ fn no_such_job(id: &str) -> ApiError {
         (status = 409, description = "The job is queued, running (`job_not_finished`) or was cancelled (`job_cancelled`)", body = ErrorBody),
         (status = 422, description = "The job failed on its inputs (its error)", body = ErrorBody),
         (status = 500, description = "The job failed (its error)", body = ErrorBody),
-        (status = 503, description = "The job failed on a busy store (`store_busy`, its error) or was interrupted by a stop of the service (`interrupted`: submit it again); `Retry-After` is what is left of the wait counted from the job's end, at least 1 s", body = ErrorBody)))]
+        (status = 503, description = "The job failed on a busy store (`store_busy`, its error) or was interrupted by a stop of the service (`interrupted`: submit it again; a nightly run's night is run again by the recovery); `Retry-After` is what is left of the wait counted from the job's end, at least 1 s", body = ErrorBody)))]
 pub async fn get_job_result(
     State(state): State<AppState>,
     ApiPath(id): ApiPath<String>,

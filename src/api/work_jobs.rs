@@ -844,7 +844,7 @@ impl WorkJobs {
         };
         entry.outcome = Some(match (entry.state, outcome) {
             (JobState::Cancelled, _) => Err(reason.unwrap_or_else(cancelled_error)),
-            (_, Err(_)) if interrupted => Err(interrupted_error()),
+            (_, Err(_)) if interrupted => Err(interrupted_error(entry.kind)),
             (_, o) => o,
         });
         let finished_at = Utc::now();
@@ -1211,13 +1211,20 @@ fn stored_error(j: &StoredWorkJob) -> Response {
     }
 }
 
-/// The error of a job interrupted by a stop of the service (503 `interrupted`, with
-/// `Retry-After`: the service could not finish it; submitted again, it runs anew).
-fn interrupted_error() -> ApiError {
+/// The error of a `kind` job interrupted by a stop of the service (503 `interrupted`,
+/// with `Retry-After`: the service could not finish it). A nightly run's night is its
+/// stored row's, which the nightly recovery runs again at the next start; any other job's
+/// input is not kept: submitted again, it runs anew.
+fn interrupted_error(kind: &str) -> ApiError {
+    let next = if kind == crate::jobs::runner::NIGHTLY {
+        "the night itself is run again by the recovery at the next start: follow its stored job (GET /api/v1/jobs, the integer id of its date); no new request is needed"
+    } else {
+        "a job's input is not kept: submit it again"
+    };
     ApiError::new(
         StatusCode::SERVICE_UNAVAILABLE,
         super::error::INTERRUPTED,
-        format!("{INTERRUPTED_REASON}; a job's input is not kept: submit it again"),
+        format!("{INTERRUPTED_REASON}; {next}"),
     )
 }
 
@@ -1226,8 +1233,6 @@ fn interrupted_error() -> ApiError {
 /// (another host's) once its lease has passed. Returns the ids marked.
 pub async fn recover_interrupted(store: &Store) -> Result<Vec<String>, StoreError> {
     let me = crate::jobs::instance::current();
-    let error = interrupted_error();
-    let json = serde_json::to_string(&error.detail).unwrap_or_default();
     let mut marked = Vec::new();
     for job in store.unfinished_work_jobs().await? {
         // This process's own jobs are live, whatever their lease says.
@@ -1236,6 +1241,8 @@ pub async fn recover_interrupted(store: &Store) -> Result<Vec<String>, StoreErro
         {
             continue;
         }
+        let error = interrupted_error(&job.kind);
+        let json = serde_json::to_string(&error.detail).unwrap_or_default();
         let failed = store
             .fail_interrupted_work_job(
                 &job.id,
@@ -1695,16 +1702,23 @@ mod tests {
         let store = store(&dir).await;
         let gone = gone_owner();
         let elsewhere = "another-host:1:1:0";
-        for (id, owner, lease_s, running) in [
-            ("dead-1", gone.as_str(), 3600, true),
-            ("dead-2", gone.as_str(), 3600, false),
-            ("far-1", elsewhere, 3600, true),
-            ("far-2", elsewhere, -1, true),
+        for (id, kind, owner, lease_s, running) in [
+            ("dead-1", "simulation", gone.as_str(), 3600, true),
+            ("dead-2", "simulation", gone.as_str(), 3600, false),
+            ("far-1", "simulation", elsewhere, 3600, true),
+            ("far-2", "simulation", elsewhere, -1, true),
+            (
+                "dead-night",
+                crate::jobs::runner::NIGHTLY,
+                gone.as_str(),
+                3600,
+                true,
+            ),
         ] {
             store
                 .insert_work_job(&NewWorkJob {
                     id,
-                    kind: "simulation",
+                    kind,
                     satellite: Some("SCD1"),
                     created_at: "2026-01-01T00:00:00.000Z",
                     owner,
@@ -1721,9 +1735,9 @@ mod tests {
         }
         let mut marked = recover_interrupted(&store).await.unwrap();
         marked.sort();
-        assert_eq!(marked, ["dead-1", "dead-2", "far-2"]);
+        assert_eq!(marked, ["dead-1", "dead-2", "dead-night", "far-2"]);
         let jobs = runner(&store, "cccc");
-        for id in ["dead-1", "dead-2", "far-2"] {
+        for id in ["dead-1", "dead-2", "dead-night", "far-2"] {
             let job = jobs.get(id).await.unwrap().unwrap();
             assert_eq!(job.state, JobState::Failed, "{id}");
             let error = job.error.unwrap();
@@ -1734,6 +1748,17 @@ mod tests {
                     .unwrap()
                     .starts_with(INTERRUPTED_REASON),
                 "{error}"
+            );
+            // a nightly run's night is run again by the nightly recovery, from its row;
+            // any other job only when submitted again
+            let message = error["message"].as_str().unwrap();
+            assert_eq!(
+                (
+                    message.contains("submit it again"),
+                    message.contains("run again by the recovery")
+                ),
+                (id != "dead-night", id == "dead-night"),
+                "{message}"
             );
             assert!(job.finished_at.is_some());
             let r = jobs.result(id).await.unwrap().unwrap().unwrap();
