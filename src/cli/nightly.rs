@@ -145,9 +145,30 @@ pub fn run(args: &NightlyArgs) -> Result<(), NightlyCliError> {
         println!("{}", serde_json::to_string_pretty(&out).unwrap_or_default());
         out.job
     } else {
-        let job = super::progress::run_with_progress(args.progress, label, |work| {
+        let outcome = super::progress::run_with_progress(args.progress, label, |work| {
             runtime.block_on(run_async(args.clone(), work))
         })?;
+        let (job, earlier) = match outcome {
+            RunOutcome::Ran(job) => (job, None),
+            RunOutcome::AlreadySucceeded(job) => (job, Some("succeeded")),
+            RunOutcome::Cancelled(job) => (job, Some("was cancelled")),
+            RunOutcome::Busy(job) => {
+                return Err(NightlyCliError::Busy {
+                    id: job.id,
+                    date: job.for_date,
+                });
+            }
+        };
+        if let Some(what) = earlier {
+            // The job printed is the date's earlier one: say so, or a re-run after a
+            // corrected record would look like a new night.
+            eprintln!(
+                "nightly job {} for {} {what} earlier (ended {}); not run again: --force runs it again",
+                job.id,
+                job.for_date,
+                job.finished_at.as_deref().unwrap_or("unknown")
+            );
+        }
         println!("{}", serde_json::to_string_pretty(&job).unwrap_or_default());
         job
     };
@@ -172,11 +193,12 @@ pub fn run(args: &NightlyArgs) -> Result<(), NightlyCliError> {
     }
 }
 
-/// Opens the store, recovers interrupted jobs, runs the job under `work`; returns its row.
+/// Opens the store, recovers interrupted jobs, runs the job under `work`; returns what
+/// the run answered (the job ran, or the date's earlier job that it left as it was).
 pub async fn run_async(
     args: NightlyArgs,
     work: &crate::work::Work,
-) -> Result<crate::store::jobs::Job, NightlyCliError> {
+) -> Result<RunOutcome, NightlyCliError> {
     let settings = JobSettings::from_args(args.jobs)?;
     // The job runs alone in this process: every core unless set.
     crate::model::set_filter_threads(settings.compute_threads_or(1));
@@ -198,15 +220,7 @@ pub async fn run_async(
         },
     };
     store.close().await;
-    match outcome? {
-        RunOutcome::Ran(job) | RunOutcome::AlreadySucceeded(job) | RunOutcome::Cancelled(job) => {
-            Ok(job)
-        }
-        RunOutcome::Busy(job) => Err(NightlyCliError::Busy {
-            id: job.id,
-            date: job.for_date,
-        }),
-    }
+    Ok(outcome?)
 }
 
 /// A directory of its own under the system's temporary directory, removed (with the

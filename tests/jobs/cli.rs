@@ -56,6 +56,12 @@ fn nightly_cli_runs_the_job_and_reports_failures_by_exit_status() {
         (job2["id"].clone(), job2["attempts"].as_i64()),
         (job["id"].clone(), Some(1))
     );
+    // saying that it is the earlier job, not a new night
+    let stderr = String::from_utf8_lossy(&again.stderr);
+    assert!(
+        stderr.contains("succeeded earlier") && stderr.contains("--force runs it again"),
+        "{stderr}"
+    );
     // 1993: SCD2 has no records yet — exit 1 and a one-line error naming it
     let out = nightly(dir.path(), "1993-09-02");
     assert_eq!(out.status.code(), Some(1));
