@@ -19,7 +19,9 @@
 //! - `record_sun_aspect_inconsistent`: the recorded θ' differs from θ' of the recorded
 //!   axis with our Sun by more than the engine's consistency limit (0.5°, the engine's
 //!   `record_sun_aspect_inconsistent` flag). Consecutive flagged days make one alert
-//!   (key = its first day); margin = how far beyond the limit on the worst day.
+//!   (key = its first day; a later night whose window starts inside the run continues
+//!   the same stored alert, [`AlertKind::spans_days`]); margin = how far beyond the limit
+//!   on the worst day.
 //! - `unmarked_jump`: between consecutive records the spin axis moved by more than the
 //!   satellite's pointing tolerance per day (angle between the recorded axes divided by
 //!   the days between them), or W changed by more than the rate tolerance per day, and the
@@ -103,6 +105,18 @@ impl AlertKind {
             AlertKind::SunAspectOutOfBand | AlertKind::SunAspectMayLeaveBand => "constraint",
             _ => "data",
         }
+    }
+
+    /// Whether an alert of this kind is a run of consecutive days (a gap in the records,
+    /// inconsistent records, days without space weather), which a later job may see only
+    /// in part (its data window's start cuts the run) and which then stays the same alert.
+    pub fn spans_days(self) -> bool {
+        matches!(
+            self,
+            AlertKind::MissingRecord
+                | AlertKind::RecordSunAspectInconsistent
+                | AlertKind::MissingSpaceWeather
+        )
     }
 
     /// Parses [`AlertKind::as_str`]'s spelling.

@@ -583,6 +583,7 @@ struct OpenAlertRow {
     id: i64,
     key: String,
     first_date: String,
+    last_date: String,
 }
 
 /// A `forecast_points` row.
@@ -1347,12 +1348,75 @@ async fn put_scores_in(
     Ok(new)
 }
 
-/// Brings a satellite's open alerts in line with what a job found: a candidate matching an open alert (same kind and key) updates it
-/// (and takes back its acknowledgement when the candidate is worse than acknowledged,
-/// [`AlertStanding::is_worse_than`]), a
-/// new one is inserted, and an open alert of the evaluated kinds that the job no
-/// longer finds is resolved — for data kinds only when its first date is on or after
-/// `data_window_start` (older data alerts were outside what the job looked at).
+/// The candidates with the keys and first dates of the open alerts they continue. A
+/// candidate that matches no open alert by key, of a kind whose alerts are runs of days
+/// ([`AlertKind::spans_days`]), continues the open alert of its kind whose days overlap
+/// or touch its own, one not continued by another candidate: the job's data window cut
+/// the run, so the first day it sees moved. It takes that alert's key and the earlier of
+/// the two first dates, so that one finding stays one alert (and its acknowledgement).
+async fn continued_candidates(
+    conn: &mut sqlx::SqliteConnection,
+    sat: i64,
+    candidates: &[AlertCandidate],
+) -> StoreResult<Vec<AlertCandidate>> {
+    let mut claimed = std::collections::HashSet::new();
+    let mut by_key = Vec::with_capacity(candidates.len());
+    for c in candidates {
+        let open: Option<i64> = sqlx::query_scalar(
+            "SELECT id FROM alerts WHERE satellite_id = ? AND kind = ? AND key = ? AND resolved_at IS NULL",
+        )
+        .bind(sat)
+        .bind(c.kind.as_str())
+        .bind(c.key.clone())
+        .fetch_optional(&mut *conn)
+        .await?;
+        if open.is_some() {
+            claimed.insert((c.kind, c.key.clone()));
+        }
+        by_key.push(open.is_some());
+    }
+    let mut out = Vec::with_capacity(candidates.len());
+    for (c, by_key) in candidates.iter().zip(by_key) {
+        if by_key || !c.kind.spans_days() {
+            out.push(c.clone());
+            continue;
+        }
+        let touching: Vec<(String, String)> = sqlx::query_as(
+            "SELECT key, first_date FROM alerts WHERE satellite_id = ? AND kind = ? \
+             AND resolved_at IS NULL AND first_date <= ? AND last_date >= ? ORDER BY first_date, id",
+        )
+        .bind(sat)
+        .bind(c.kind.as_str())
+        .bind(date_str(c.last_date.succ_opt().unwrap_or(c.last_date)))
+        .bind(date_str(c.first_date.pred_opt().unwrap_or(c.first_date)))
+        .fetch_all(&mut *conn)
+        .await?;
+        match touching
+            .into_iter()
+            .find(|(key, _)| !claimed.contains(&(c.kind, key.clone())))
+        {
+            Some((key, first)) => {
+                claimed.insert((c.kind, key.clone()));
+                out.push(AlertCandidate {
+                    key,
+                    first_date: parse_date(&first)?.min(c.first_date),
+                    ..c.clone()
+                });
+            }
+            None => out.push(c.clone()),
+        }
+    }
+    Ok(out)
+}
+
+/// Brings a satellite's open alerts in line with what a job found: a candidate matching
+/// an open alert (same kind and key, or a run of days it continues:
+/// [`continued_candidates`]) updates it (and takes back its acknowledgement when the
+/// candidate is worse than acknowledged, [`AlertStanding::is_worse_than`]), a new one is
+/// inserted, and an open alert of the evaluated kinds that the job no longer finds is
+/// resolved — for data kinds only when the job looked at its days: its first date is on
+/// or after `data_window_start`, or all its days are before it (the data left the window
+/// the runs use). A data alert that straddles the window's start and is not found is left.
 async fn sync_alerts_in(
     conn: &mut sqlx::SqliteConnection,
     sat: i64,
@@ -1362,6 +1426,7 @@ async fn sync_alerts_in(
     data_window_start: NaiveDate,
 ) -> StoreResult<AlertSync> {
     let mut sync = AlertSync::default();
+    let candidates = &continued_candidates(&mut *conn, sat, candidates).await?;
     for c in candidates {
         let open: Option<OpenAlertAckRow> = sqlx::query_as(
             "SELECT id, acknowledged_at, acknowledged_by, acknowledged_first_date, acknowledged_measure \
@@ -1443,7 +1508,7 @@ async fn sync_alerts_in(
     }
     for kind in evaluated {
         let open: Vec<OpenAlertRow> = sqlx::query_as(
-            "SELECT id, key, first_date FROM alerts WHERE satellite_id = ? AND kind = ? AND resolved_at IS NULL",
+            "SELECT id, key, first_date, last_date FROM alerts WHERE satellite_id = ? AND kind = ? AND resolved_at IS NULL",
         )
         .bind(sat)
         .bind(kind.as_str())
@@ -1454,7 +1519,10 @@ async fn sync_alerts_in(
             let still = candidates
                 .iter()
                 .any(|c| c.kind == *kind && c.key == row.key);
-            let in_scope = kind.category() == "constraint" || first >= data_window_start;
+            let last = parse_date(&row.last_date)?;
+            let in_scope = kind.category() == "constraint"
+                || first >= data_window_start
+                || last < data_window_start;
             if !still && in_scope {
                 sqlx::query(concat!(
                     "UPDATE alerts SET resolved_at = ",

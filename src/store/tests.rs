@@ -445,6 +445,120 @@ async fn an_acknowledged_alert_found_worse_is_active_again() {
     assert_eq!(store.list_alerts(true, None).await.unwrap()[0].id, band_id);
 }
 
+/// A night's `record_sun_aspect_inconsistent` alert of SCD1 over the records of
+/// `first`..`last` (days of August 1993) as a night sees them: keyed by its first day in
+/// view.
+fn inconsistent_records_alert(first: u32, last: u32) -> crate::rules::alerts::AlertCandidate {
+    let day = |d: u32| NaiveDate::from_ymd_opt(1993, 8, d).unwrap();
+    crate::rules::alerts::AlertCandidate {
+        kind: crate::rules::alerts::AlertKind::RecordSunAspectInconsistent,
+        key: day(first).to_string(),
+        first_date: day(first),
+        last_date: day(last),
+        constraint: "|recorded θ' − θ' of the recorded axis| <= 0.5°".into(),
+        margin_deg: Some(0.3),
+        margin_rpm: None,
+        value: Some(0.8),
+        message: format!(
+            "recorded θ' inconsistent with the recorded axis, {} to {}",
+            day(first),
+            day(last)
+        ),
+    }
+}
+
+/// The open alerts (acknowledged or not).
+async fn open_alerts(store: &Store) -> Vec<jobs::Alert> {
+    let all = store.list_alerts(false, None).await.unwrap();
+    all.into_iter()
+        .filter(|a| a.resolved_at.is_none())
+        .collect()
+}
+
+/// A run of inconsistent records that the nights' sliding data window cuts is one alert:
+/// each night sees it from a later first day, continues the same alert (its first date,
+/// its acknowledgement) and raises no new one; once all its days have left the window,
+/// it resolves.
+#[tokio::test]
+async fn a_run_of_days_cut_by_the_sliding_window_stays_one_alert_until_it_leaves_it() {
+    let (_dir, store) = store_with_scd1().await;
+    let f = nightly_fixture();
+    let row = store.satellite_row_id("SCD1").await.unwrap();
+    let day = |d: u32| NaiveDate::from_ymd_opt(1993, 8, d).unwrap();
+    let store_night =
+        |job: i64, window_start: u32, alerts: Vec<crate::rules::alerts::AlertCandidate>| {
+            let store = &store;
+            let f = &f;
+            async move {
+                store
+                    .store_nightly_outputs(&jobs::NightlyOutputs {
+                        job_id: job,
+                        for_date: day(28),
+                        satellite: "SCD1",
+                        satellite_row: row,
+                        runs: std::slice::from_ref(&f.run),
+                        forecast_points: &[],
+                        scores: &[],
+                        alerts: &alerts,
+                        evaluated_alerts: &crate::rules::alerts::AlertKind::ALL,
+                        data_window_start: day(window_start),
+                        products: &[],
+                        stale: false,
+                    })
+                    .await
+                    .unwrap()
+            }
+        };
+    let night1 = claimed_night(&store, 1).await;
+    let first = store_night(night1.id, 1, vec![inconsistent_records_alert(7, 20)]).await;
+    assert_eq!(first.alerts.raised, 1);
+    let id = store.list_alerts(true, None).await.unwrap()[0].id;
+    store.acknowledge_alert(id, "night-operator").await.unwrap();
+
+    // The window now starts on the 11th: the run is seen from there.
+    let night2 = claimed_night(&store, 2).await;
+    let later = store_night(night2.id, 11, vec![inconsistent_records_alert(11, 20)]).await;
+    assert_eq!(
+        (
+            later.alerts.raised,
+            later.alerts.updated,
+            later.alerts.reopened
+        ),
+        (0, 1, 0)
+    );
+    let open = open_alerts(&store).await;
+    assert_eq!(open.len(), 1, "{open:?}");
+    assert_eq!(
+        (open[0].id, open[0].first_date, open[0].last_date),
+        (id, day(7), day(20))
+    );
+    assert!(
+        store.list_alerts(true, None).await.unwrap().is_empty(),
+        "still acknowledged"
+    );
+
+    // A second run beside it (a good record between) is an alert of its own.
+    let night3 = claimed_night(&store, 3).await;
+    let two = store_night(
+        night3.id,
+        12,
+        vec![
+            inconsistent_records_alert(12, 20),
+            inconsistent_records_alert(22, 24),
+        ],
+    )
+    .await;
+    assert_eq!((two.alerts.raised, two.alerts.updated), (1, 1));
+
+    // All the first run's days have left the window: it resolves; the second stays.
+    let night4 = claimed_night(&store, 4).await;
+    let gone = store_night(night4.id, 21, vec![inconsistent_records_alert(22, 24)]).await;
+    assert_eq!((gone.alerts.resolved, gone.alerts.updated), (1, 1));
+    let open = open_alerts(&store).await;
+    assert_eq!(open.len(), 1, "{open:?}");
+    assert_eq!(open[0].first_date, day(22));
+}
+
 /// One satellite's nightly outputs (runs, forecast points, scores, alerts, products) are one
 /// transaction: refused for a satellite row that is gone, or failing on a later write, they
 /// leave nothing behind; stored again by a later attempt of the job, they replace its runs.
