@@ -102,7 +102,8 @@ use crate::products::{ForecastSample, ProductError, ProductMeta, aem::write_aem,
 use crate::rules::alerts::{AlertCandidate, AlertKind, DayView, constraint_alerts, data_alerts};
 use crate::rules::scoring::{ForecastPoint, ForecastScore, score_forecasts};
 use crate::store::jobs::{
-    AlertSync, Claim, Job, JobStatus, Lease, NewProduct, NightlyOutputs, UnstoredEnd,
+    AlertSync, Claim, Job, JobStatus, Lease, NewProduct, NightlyOutputs, NightlyRequest,
+    UnstoredEnd,
 };
 use crate::store::{NewRun, Store, StoreError};
 use crate::work::{Cancelled, Work};
@@ -574,6 +575,54 @@ impl NightlyRunner {
         }
     }
 
+    /// What an attempt of this runner at `only` (one satellite) or every active satellite
+    /// runs, as its claim stores it for a recovery to run again: the settings of the night
+    /// with the products folder made absolute (a recovering process may run elsewhere).
+    /// `None` (with a warning) when the folder's path is not UTF-8 text, which the stored
+    /// JSON cannot hold: its recovery then runs with the recovering process's settings.
+    fn request(&self, only: Option<&str>) -> Option<NightlyRequest> {
+        let cfg = &self.config;
+        let products_dir = match &cfg.products_dir {
+            Some(dir) => {
+                let dir = std::path::absolute(dir).unwrap_or_else(|_| dir.clone());
+                if dir.to_str().is_none() {
+                    tracing::warn!(products_dir = %dir.display(), "nightly job: the products folder is not UTF-8 text; the night's settings are not stored with its row");
+                    return None;
+                }
+                Some(dir)
+            }
+            None => None,
+        };
+        Some(NightlyRequest {
+            satellite: only.map(str::to_owned),
+            model: cfg.model,
+            model_by_track_record: cfg.model_by_track_record,
+            horizon_days: cfg.horizon_days,
+            stale_after_days: cfg.stale_after_days,
+            history_days: cfg.history_days,
+            products_dir,
+            originator: cfg.originator.clone(),
+        })
+    }
+
+    /// A runner of the night `request` asked for, on this runner's store and with its
+    /// lease (the running process's, not a setting of the night).
+    fn for_request(&self, request: &NightlyRequest) -> NightlyRunner {
+        NightlyRunner::new(
+            self.store.clone(),
+            NightlyConfig {
+                horizon_days: request.horizon_days,
+                stale_after_days: request.stale_after_days,
+                history_days: request.history_days,
+                model: request.model,
+                model_by_track_record: request.model_by_track_record,
+                products_dir: request.products_dir.clone(),
+                originator: request.originator.clone(),
+                lease_s: self.config.lease_s,
+            },
+        )
+    }
+
     async fn run_with_note(
         &self,
         for_date: NaiveDate,
@@ -596,6 +645,7 @@ impl NightlyRunner {
         // Held from before the claim to the attempt's end, stored or not: while it is,
         // this process's row of the date is its running job, never recovery's.
         let mut running = self.store.hold_running(NIGHTLY, for_date);
+        let request = self.request(only);
         let job = match self
             .store
             .claim_job(
@@ -605,6 +655,7 @@ impl NightlyRunner {
                 force,
                 &self.lease(),
                 gone_owner.as_deref(),
+                request.as_ref(),
             )
             .await?
         {
@@ -1005,12 +1056,33 @@ impl NightlyRunner {
                 out.push(self.store.fail_job(failed.id, &reason).await?);
                 continue;
             }
-            let rerun = self
+            // The night the interrupted attempt was asked for, as its claim stored it; a row
+            // claimed before requests were stored runs with this process's settings.
+            let (runner, scope, settings) = match &job.request {
+                Some(request) => (
+                    self.for_request(request),
+                    match &request.satellite {
+                        Some(name) => Scope::One(name.as_str()),
+                        None => Scope::Active { force: true },
+                    },
+                    format!(
+                        "re-run with the night's stored settings: {}",
+                        describe_request(request)
+                    ),
+                ),
+                None => (
+                    self.clone(),
+                    Scope::Active { force: true },
+                    "its settings were not stored (claimed before they were): re-run with this process's settings for every active satellite".to_owned(),
+                ),
+            };
+            tracing::warn!(job_id = job.id, for_date = %job.for_date, %settings, "re-running an interrupted job");
+            let rerun = runner
                 .run_with_note(
                     job.for_date,
                     Trigger::Recovery,
-                    Scope::Active { force: true },
-                    Some(reason),
+                    scope,
+                    Some(format!("{reason}; {settings}")),
                     None,
                     work,
                 )
@@ -1550,6 +1622,28 @@ fn alert_candidates(
     candidates.extend(data_alerts(sat, &inputs.window, &views, for_date));
     candidates.extend(inputs.weather_alerts.iter().cloned());
     candidates
+}
+
+/// A night's request for people: "SCD1 only, model filter, horizon 14 days, stale after
+/// 30 days, history 30 days, products in /srv/products, originator INPE".
+fn describe_request(r: &NightlyRequest) -> String {
+    let satellites = match &r.satellite {
+        Some(name) => format!("{name} only"),
+        None => "every active satellite".to_owned(),
+    };
+    let model = if r.model_by_track_record {
+        format!("model by track record (default {})", r.model)
+    } else {
+        format!("model {}", r.model)
+    };
+    let products = match &r.products_dir {
+        Some(dir) => format!("products in {}", dir.display()),
+        None => "products in the database only".to_owned(),
+    };
+    format!(
+        "{satellites}, {model}, horizon {} days, stale after {} days, history {} days, {products}, originator {}",
+        r.horizon_days, r.stale_after_days, r.history_days, r.originator
+    )
 }
 
 /// Why recovery takes up a row left queued or running ([`instance::abandoned`]), `None`

@@ -373,6 +373,7 @@ mod tests {
             summary: None,
             owner: None,
             lease_until: None,
+            request: None,
         }
     }
 

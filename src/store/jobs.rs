@@ -3,16 +3,18 @@
 //! lives here.
 
 use std::collections::HashMap;
+use std::path::PathBuf;
 use std::sync::{Arc, Mutex, PoisonError};
 
 use chrono::NaiveDate;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 use super::runs::{NewRun, insert_run_rows, satellite_row_as_read};
 use super::{
     DATE_FMT, NO_LIMIT, Page, PageRequest, Store, StoreError, StoreResult, parse_date, satellite_id,
 };
+use crate::model::ModelKind;
 use crate::rules::alerts::{AlertCandidate, AlertKind, AlertStanding, alert_measure};
 use crate::rules::scoring::{ForecastPoint, ForecastScore};
 use crate::work::Work;
@@ -27,7 +29,7 @@ macro_rules! now_ts {
 /// The columns of `jobs` read into a [`Job`].
 macro_rules! job_columns {
     () => {
-        "id, kind, for_date, status, trigger, attempts, created_at, started_at, finished_at, heartbeat_at, error, summary, owner, lease_until"
+        "id, kind, for_date, status, trigger, attempts, created_at, started_at, finished_at, heartbeat_at, error, summary, owner, lease_until, request"
     };
 }
 
@@ -156,6 +158,37 @@ pub struct Job {
     /// Until when the running attempt holds the job (UTC; extended by its heartbeat,
     /// cleared when it ends).
     pub lease_until: Option<String>,
+    /// What the latest attempt was asked to run (its satellites and settings), which the
+    /// recovery of an interrupted attempt runs again; `null` for a row claimed before
+    /// these were stored (its settings are unknown).
+    pub request: Option<NightlyRequest>,
+}
+
+/// What a nightly attempt was asked to run: its satellites and the settings of its night,
+/// stored with its claim (`jobs.request`, migrations/0014_job_requests.sql) so that the
+/// recovery of an interrupted attempt runs that night again, not the recovering process's.
+/// The lease is not part of it: it is the running process's own.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
+pub struct NightlyRequest {
+    /// The one satellite of a run of one satellite (always run again); `null`: every
+    /// active satellite.
+    pub satellite: Option<String>,
+    /// The model given, or with `model_by_track_record` the default of the satellites
+    /// without a track record.
+    pub model: ModelKind,
+    /// Whether each satellite's model is chosen by the track record of its forecasts.
+    pub model_by_track_record: bool,
+    /// Forecast days past the day before the job's date.
+    pub horizon_days: u32,
+    /// Days from the latest record to the job's date beyond which a satellite is stale.
+    pub stale_after_days: u32,
+    /// Days of recent history the runs and data checks cover.
+    pub history_days: u32,
+    /// Where the products are written (absolute); `null`: kept in the database only.
+    #[schema(value_type = Option<String>)]
+    pub products_dir: Option<PathBuf>,
+    /// AEM `ORIGINATOR`.
+    pub originator: String,
 }
 
 /// Who claims a job and for how long: the owner written on the row and the lease length
@@ -460,6 +493,7 @@ struct JobRow {
     summary: Option<String>,
     owner: Option<String>,
     lease_until: Option<String>,
+    request: Option<String>,
 }
 
 impl JobRow {
@@ -485,6 +519,13 @@ impl JobRow {
                 .transpose()?,
             owner: self.owner,
             lease_until: self.lease_until,
+            request: self
+                .request
+                .map(|s| {
+                    serde_json::from_str(&s)
+                        .map_err(|e| StoreError::Corrupt(format!("job request: {e}")))
+                })
+                .transpose()?,
         })
     }
 }
@@ -783,7 +824,10 @@ impl Store {
     /// cancelled and `force` is set, or when it is `running` and either its owner is `gone_owner` (the
     /// caller found that process gone) or its lease has expired and `force` is set. The
     /// claimed row is `running`, owned by `lease.owner` with a lease of `lease.lease_s`
-    /// seconds, with `attempts` incremented and fresh start and heartbeat times.
+    /// seconds, with `attempts` incremented and fresh start and heartbeat times, and
+    /// `request` as what the attempt runs (`None`: not known, as on the rows claimed
+    /// before requests were stored).
+    #[allow(clippy::too_many_arguments)]
     pub async fn claim_job(
         &self,
         kind: &str,
@@ -792,7 +836,14 @@ impl Store {
         force: bool,
         lease: &Lease,
         gone_owner: Option<&str>,
+        request: Option<&NightlyRequest>,
     ) -> StoreResult<Claim> {
+        let request = request
+            .map(serde_json::to_string)
+            .transpose()
+            .map_err(|e| {
+                StoreError::Invalid(format!("the night's request cannot be stored: {e}"))
+            })?;
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         if let Some(row) = date_row(&mut *tx, kind, for_date).await?
             && let Some(refused) = claim_refused(row, force, gone_owner)?
@@ -800,15 +851,15 @@ impl Store {
             return Ok(refused);
         }
         let sql: &'static str = concat!(
-            "INSERT INTO jobs (kind, for_date, status, trigger, attempts, started_at, heartbeat_at, owner, lease_until) \
+            "INSERT INTO jobs (kind, for_date, status, trigger, attempts, started_at, heartbeat_at, owner, lease_until, request) \
              VALUES (?, ?, 'running', ?, 1, ",
             now_ts!(),
             ", ",
             now_ts!(),
-            ", ?, strftime('%Y-%m-%dT%H:%M:%SZ', 'now', ?)) \
+            ", ?, strftime('%Y-%m-%dT%H:%M:%SZ', 'now', ?), ?) \
              ON CONFLICT (kind, for_date) DO UPDATE SET status = 'running', trigger = excluded.trigger, \
              attempts = jobs.attempts + 1, started_at = excluded.started_at, heartbeat_at = excluded.heartbeat_at, \
-             owner = excluded.owner, lease_until = excluded.lease_until, \
+             owner = excluded.owner, lease_until = excluded.lease_until, request = excluded.request, \
              finished_at = NULL, error = NULL \
              RETURNING ",
             job_columns!(),
@@ -820,6 +871,7 @@ impl Store {
             .bind(trigger.to_owned())
             .bind(lease.owner.clone())
             .bind(format!("{} seconds", lease.lease_s))
+            .bind(request)
             .fetch_one(&mut *tx)
             .await?;
         let job = row.into_job()?;

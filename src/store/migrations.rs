@@ -72,6 +72,11 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[
         "latest_run_by_last_day",
         include_str!("../../migrations/0013_latest_run_by_last_day.sql"),
     ),
+    (
+        14,
+        "job_requests",
+        include_str!("../../migrations/0014_job_requests.sql"),
+    ),
 ];
 
 /// First line of a migration that sqlx must not wrap in a transaction (one that changes

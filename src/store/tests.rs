@@ -313,6 +313,7 @@ async fn claimed_night(store: &Store, night: u32) -> jobs::Job {
                 lease_s: 60,
             },
             None,
+            None,
         )
         .await
         .unwrap()
@@ -741,6 +742,71 @@ async fn the_jobs_read_page_by_page_follow_their_dates() {
         matches!(unknown, Err(StoreError::NotFound { entity: "job", .. })),
         "{unknown:?}"
     );
+}
+
+/// What a night's attempt was asked to run is stored with its claim and read back as it
+/// was, on every read of the row, until the next claim stores its own (none: unknown, as
+/// on a row claimed before requests were stored).
+#[tokio::test]
+async fn a_nights_request_is_stored_with_its_claim_and_read_back_as_it_was() {
+    let (_dir, store) = store_with_scd1().await;
+    let night = NaiveDate::from_ymd_opt(1993, 8, 20).unwrap();
+    // expired at once, so that each claim takes the row over
+    let lease = jobs::Lease {
+        owner: "test".into(),
+        lease_s: -1,
+    };
+    let asked = jobs::NightlyRequest {
+        satellite: Some("SCD1".into()),
+        model: crate::model::ModelKind::Filter,
+        model_by_track_record: false,
+        horizon_days: 14,
+        stale_after_days: 21,
+        history_days: 45,
+        products_dir: Some(std::path::PathBuf::from("/srv/spinaxis/products")),
+        originator: "INPE-CCS".into(),
+    };
+    let claim = |request: Option<jobs::NightlyRequest>| {
+        let (store, lease) = (&store, &lease);
+        async move {
+            match store
+                .claim_job("nightly", night, "cli", true, lease, None, request.as_ref())
+                .await
+                .unwrap()
+            {
+                jobs::Claim::Claimed(job) => job,
+                other => panic!("{other:?}"),
+            }
+        }
+    };
+    let job = claim(Some(asked.clone())).await;
+    assert_eq!(job.request.as_ref(), Some(&asked));
+    assert_eq!(
+        store.get_job(job.id).await.unwrap().request,
+        Some(asked.clone())
+    );
+    let unfinished = store.unfinished_jobs().await.unwrap();
+    assert_eq!(unfinished[0].job.request.as_ref(), Some(&asked));
+    let ended = store
+        .finish_job(
+            job.id,
+            jobs::JobStatus::Failed,
+            Some("x"),
+            &serde_json::json!({}),
+        )
+        .await
+        .unwrap();
+    assert_eq!(ended.request, Some(asked.clone()));
+    // every active satellite, products in the database only
+    let all = jobs::NightlyRequest {
+        satellite: None,
+        products_dir: None,
+        model_by_track_record: true,
+        ..asked
+    };
+    assert_eq!(claim(Some(all.clone())).await.request, Some(all));
+    assert_eq!(claim(None).await.request, None);
+    assert_eq!(store.get_job(job.id).await.unwrap().request, None);
 }
 
 /// A page of the active alerts of one satellite holds only those, newest first.

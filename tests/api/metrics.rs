@@ -47,6 +47,7 @@ async fn metrics_parse_and_count_routes_jobs_and_the_store() {
                 lease_s: 600,
             },
             None,
+            None,
         )
         .await
         .unwrap()

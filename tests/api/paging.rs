@@ -50,7 +50,7 @@ async fn claimed_night(srv: &TestServer, day: u32) -> i64 {
     };
     match srv
         .store
-        .claim_job("nightly", august(day), "cli", false, &lease, None)
+        .claim_job("nightly", august(day), "cli", false, &lease, None, None)
         .await
         .expect("claim")
     {

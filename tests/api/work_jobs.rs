@@ -228,7 +228,7 @@ async fn a_duplicate_nightly_post_is_answered_at_once_while_the_slots_are_taken(
         };
         let Claim::Claimed(job) = srv
             .store
-            .claim_job("nightly", date(day), "cli", false, &lease, None)
+            .claim_job("nightly", date(day), "cli", false, &lease, None, None)
             .await
             .unwrap()
         else {
@@ -258,7 +258,15 @@ async fn a_duplicate_nightly_post_is_answered_at_once_while_the_slots_are_taken(
     };
     let Claim::Claimed(done) = srv
         .store
-        .claim_job("nightly", date("2002-03-16"), "cli", false, &lease, None)
+        .claim_job(
+            "nightly",
+            date("2002-03-16"),
+            "cli",
+            false,
+            &lease,
+            None,
+            None,
+        )
         .await
         .unwrap()
     else {

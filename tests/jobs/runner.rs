@@ -9,7 +9,7 @@ use spinaxis::jobs::runner::{NightlyConfig, NightlyRunner, RunOutcome, Trigger};
 use spinaxis::jobs::schedule::{Clock, ManualClock};
 use spinaxis::jobs::settings::JobSettings;
 use spinaxis::predict::Mode;
-use spinaxis::store::jobs::{Claim, JobStatus, JobsTable, Lease, NightlyOutputs};
+use spinaxis::store::jobs::{Claim, JobStatus, JobsTable, Lease, NightlyOutputs, NightlyRequest};
 use spinaxis::store::{OnConflict, Store};
 
 struct Env {
@@ -108,7 +108,8 @@ fn other_host(lease_s: i64) -> Lease {
 
 /// `date`'s nightly job row claimed by the process of `lease` as `trigger` (`force`:
 /// over a succeeded row; `taking_over`: the owner it takes the row from), as an
-/// interrupted attempt leaves it; the claim must be granted.
+/// interrupted attempt of a process that did not store what it ran leaves it; the claim
+/// must be granted.
 async fn claimed(
     e: &Env,
     date: &str,
@@ -117,9 +118,30 @@ async fn claimed(
     lease: &Lease,
     taking_over: Option<&str>,
 ) -> spinaxis::store::jobs::Job {
+    claimed_asking(e, date, trigger, force, lease, taking_over, None).await
+}
+
+/// As [`claimed`], the attempt asked to run `request` (what a runner's claim stores).
+async fn claimed_asking(
+    e: &Env,
+    date: &str,
+    trigger: &str,
+    force: bool,
+    lease: &Lease,
+    taking_over: Option<&str>,
+    request: Option<&NightlyRequest>,
+) -> spinaxis::store::jobs::Job {
     match e
         .store
-        .claim_job("nightly", d(date), trigger, force, lease, taking_over)
+        .claim_job(
+            "nightly",
+            d(date),
+            trigger,
+            force,
+            lease,
+            taking_over,
+            request,
+        )
         .await
         .unwrap()
     {
@@ -314,11 +336,153 @@ async fn a_job_left_running_by_a_crash_is_recovered_at_start_up() {
         .unwrap()
         .to_string();
     assert!(reason.starts_with("interrupted"), "{reason}");
+    // the crashed attempt's settings are unknown: re-run with the recovering process's,
+    // for every active satellite, and its row now says what that re-run was asked
+    assert!(reason.contains("settings were not stored"), "{reason}");
+    assert_eq!(outcome_names(job), ["SCD1", "SCD2"]);
+    let asked = job
+        .request
+        .as_ref()
+        .expect("the re-run's request is stored");
+    assert_eq!(
+        (asked.satellite.as_deref(), asked.model, asked.horizon_days),
+        (None, spinaxis::model::ModelKind::Seed001, 7)
+    );
     assert_eq!(
         e.store.get_job(crashed.id).await.unwrap().status,
         JobStatus::Succeeded
     );
     assert_eq!(e.store.count_rows(JobsTable::Jobs).await.unwrap(), 1);
+}
+
+/// The satellites of a job's summary, in its order.
+fn outcome_names(job: &spinaxis::store::jobs::Job) -> Vec<String> {
+    job.summary.as_ref().unwrap()["satellites"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|o| o["satellite"].as_str().unwrap().to_owned())
+        .collect()
+}
+
+/// A night of SCD1 alone asked with settings other than the tests' runner's: model
+/// `persistence`, 12 forecast days, 20 days of history, its own products folder and
+/// originator.
+fn scd1_alone_asked(products_dir: std::path::PathBuf) -> NightlyRequest {
+    NightlyRequest {
+        satellite: Some("SCD1".into()),
+        model: spinaxis::model::ModelKind::Persistence,
+        model_by_track_record: false,
+        horizon_days: 12,
+        stale_after_days: 25,
+        history_days: 20,
+        products_dir: Some(products_dir),
+        originator: "INPE-CCS".into(),
+    }
+}
+
+/// `request`'s night of 1993-09-02 claimed by a process of this host that died before
+/// finishing it, then recovered by a start of the tests' runner (model `seed001`, 7
+/// forecast days, 30 days of history, its own products folder): the recovered row.
+async fn recovered_after_a_crash(e: &Env, request: &NightlyRequest) -> spinaxis::store::jobs::Job {
+    let lease = Lease {
+        owner: gone_owner(),
+        lease_s: 3600,
+    };
+    let crashed = claimed_asking(e, "1993-09-02", "cli", false, &lease, None, Some(request)).await;
+    assert_eq!(crashed.request.as_ref(), Some(request));
+    let recovered = e
+        .runner()
+        .recover_interrupted(&spinaxis::work::Work::new())
+        .await
+        .unwrap();
+    assert_eq!(recovered.len(), 1);
+    let job = recovered[0].clone();
+    assert_eq!(
+        (job.id, job.attempts, job.trigger.as_str()),
+        (crashed.id, 2, "recovery")
+    );
+    job
+}
+
+#[tokio::test]
+async fn a_one_satellite_night_left_by_a_crash_is_recovered_as_it_was_asked() {
+    let e = env().await;
+    let asked_products = e._dir.path().join("asked-products");
+    let asked = scd1_alone_asked(asked_products.clone());
+    let job = recovered_after_a_crash(&e, &asked).await;
+    // SCD1 alone ran again (SCD2, active, has not run for the date: the job is failed
+    // saying so, as a night of one satellite is)
+    assert_eq!(outcome_names(&job), ["SCD1"]);
+    assert_eq!(job.status, JobStatus::Failed);
+    let error = job.error.clone().unwrap_or_default();
+    assert!(error.contains("not run for this date yet: SCD2"), "{error}");
+    let reason = job.summary.as_ref().unwrap()["recovered_from"]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(
+        reason.starts_with("interrupted")
+            && reason.contains("re-run with the night's stored settings: SCD1 only, model persistence, horizon 12 days"),
+        "{reason}"
+    );
+    // with the night's model, horizon, history, products folder and originator
+    let scd1 = &job.summary.as_ref().unwrap()["satellites"][0];
+    assert_eq!(scd1["status"], "succeeded", "{scd1}");
+    assert_eq!(scd1["model"], "persistence", "{scd1}");
+    assert_eq!(scd1["record_age_days"], 1, "{scd1}");
+    assert_eq!(scd1["forecast_days"], 12, "{scd1}");
+    let latest: chrono::NaiveDate = serde_json::from_value(scd1["latest_record"].clone()).unwrap();
+    let from: chrono::NaiveDate = serde_json::from_value(scd1["from"].clone()).unwrap();
+    assert!(
+        (latest - from).num_days() <= i64::from(asked.history_days),
+        "runs from {from} to {latest}: more than the night's {} days of history",
+        asked.history_days
+    );
+    let run = latest_daily_run(&e, "SCD1").await;
+    assert_eq!(
+        (run.header.model.as_str(), run.header.horizon_days),
+        ("persistence", 12)
+    );
+    let aem = std::fs::read_to_string(asked_products.join("SCD1/latest.aem")).unwrap();
+    assert!(aem.contains("ORIGINATOR = INPE-CCS"), "{aem}");
+    assert!(
+        !e.products.join("SCD1").exists(),
+        "the recovering runner's own products folder got the night's files"
+    );
+    // the lease is the recovering process's; the re-run's claim stored the same request,
+    // so a crash of the recovery is recovered the same way again
+    assert_eq!(
+        job.owner.as_deref(),
+        Some(spinaxis::jobs::instance::current())
+    );
+    assert_eq!(job.request.as_ref(), Some(&asked));
+}
+
+#[tokio::test]
+async fn a_recovered_night_whose_products_folder_cannot_be_written_fails_that_satellite() {
+    let e = env().await;
+    // the night's products folder is now under a file: it cannot be made again
+    let blocked = e._dir.path().join("a-file");
+    std::fs::write(&blocked, "not a folder").unwrap();
+    let job = recovered_after_a_crash(&e, &scd1_alone_asked(blocked.join("products"))).await;
+    let scd1 = &job.summary.as_ref().unwrap()["satellites"][0];
+    assert_eq!(
+        (scd1["satellite"].as_str(), scd1["status"].as_str()),
+        (Some("SCD1"), Some("failed")),
+        "{scd1}"
+    );
+    let error = scd1["error"].as_str().unwrap_or_default();
+    assert!(
+        error.contains("its night is stored, but its product files were not written"),
+        "{error}"
+    );
+    // the night itself is stored, with its own settings
+    let run = latest_daily_run(&e, "SCD1").await;
+    assert_eq!(
+        (run.header.model.as_str(), run.header.horizon_days),
+        ("persistence", 12)
+    );
 }
 
 #[tokio::test]

@@ -550,6 +550,7 @@ async fn a_recovered_nightly_job_is_cancelled_by_its_row_id() {
                 lease_s: 3600,
             },
             None,
+            None,
         )
         .await
         .unwrap();

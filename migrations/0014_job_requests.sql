@@ -1,0 +1,13 @@
+-- What a nightly job's latest attempt was asked to run, stored with its claim, so that the
+-- recovery of an interrupted attempt runs that same night again rather than the
+-- recovering process's own.
+-- Forward-only: never edit this file once it has landed.
+--
+-- request: JSON text (spinaxis::store::jobs::NightlyRequest): the satellite of a run of
+--          one satellite (null: every active satellite), the model and whether it is
+--          chosen by track record, the horizon, stale limit and history (days), the
+--          products folder (absolute; null: products kept in the database only) and the
+--          AEM originator. The lease is not part of it: it is the running process's.
+--          NULL for rows claimed before this migration: their settings are unknown, and
+--          their recovery runs with the recovering process's settings, saying so.
+ALTER TABLE jobs ADD COLUMN request TEXT;
