@@ -10,7 +10,11 @@
 //!   computations (the claim's own rule, [`NightlyRunner::refusal`]);
 //! - `GET /api/v1/jobs?limit=&before=` (newest first, a page at a time: [`paging`]),
 //!   `GET /api/v1/jobs/{id}`, `DELETE /api/v1/jobs/{id}` (operator; a runner job's id,
-//!   or the integer id of a nightly row this server runs: [`crate::store::Store::cancel_running_job`]);
+//!   or the integer id of a nightly row this server runs: [`crate::store::Store::cancel_running_job`]).
+//!   A nightly row's `request` is what its latest attempt was asked to run (its one
+//!   satellite or every active one, model, horizon, stale limit, history, products
+//!   folder, originator: [`crate::store::jobs::NightlyRequest`]), the night a recovery of
+//!   that attempt runs again; `null` on a row claimed before it was stored;
 //! - `GET /api/v1/alerts?active=true&satellite=&limit=&before=` — active = open and not
 //!   acknowledged, a page at a time;
 //!   `POST /api/v1/alerts/{id}/ack` (operator; it covers the alert's first date and

@@ -133,6 +133,26 @@ async fn nightly_job_over_http() {
     assert_eq!(job["for_date"], "2002-03-13");
     assert_eq!(job["trigger"], "api");
     assert_eq!(job["summary"]["satellites"].as_array().unwrap().len(), 2);
+    // what the night was asked to run, which a recovery of its attempt runs again
+    let asked = &job["request"];
+    assert_eq!(asked["satellite"], serde_json::Value::Null, "{job}");
+    assert_eq!(
+        (
+            &asked["horizon_days"],
+            &asked["stale_after_days"],
+            &asked["history_days"]
+        ),
+        (&json!(7), &json!(30), &json!(30)),
+        "{job}"
+    );
+    assert_eq!(asked["model_by_track_record"], false, "{job}");
+    assert_eq!(asked["model"], "combined", "{job}");
+    assert_eq!(asked["originator"], "SPINAXIS", "{job}");
+    assert_eq!(
+        asked["products_dir"].as_str().map(std::path::PathBuf::from),
+        Some(std::path::absolute(&s.products).unwrap()),
+        "{job}"
+    );
     let id = job["id"].as_i64().unwrap();
     // again: 200, the same job, not re-run
     let (st, again) = s
@@ -169,6 +189,8 @@ async fn nightly_job_over_http() {
     assert_eq!(list.as_array().unwrap().len(), 1);
     let (st, one) = s.get(&format!("/api/v1/jobs/{id}")).await;
     assert_eq!((st, one["id"].as_i64()), (StatusCode::OK, Some(id)));
+    assert_eq!(one["request"], job["request"], "{one}");
+    assert_eq!(list[0]["request"], job["request"], "{list}");
     let (st, v) = s.get("/api/v1/jobs/99999").await;
     assert_eq!(st, StatusCode::NOT_FOUND, "{v}");
     assert_eq!(v["error"]["code"], "not_found");
@@ -322,6 +344,26 @@ async fn accuracy_by_lead_time_and_openapi() {
             doc["paths"][p].is_object(),
             "{p} missing from the OpenAPI document"
         );
+    }
+    // a stored job says what its night was asked to run
+    let request = &doc["components"]["schemas"]["Job"]["properties"]["request"];
+    assert!(
+        !request.is_null(),
+        "{}",
+        doc["components"]["schemas"]["Job"]
+    );
+    let asked = &doc["components"]["schemas"]["NightlyRequest"]["properties"];
+    for k in [
+        "satellite",
+        "model",
+        "model_by_track_record",
+        "horizon_days",
+        "stale_after_days",
+        "history_days",
+        "products_dir",
+        "originator",
+    ] {
+        assert!(asked[k].is_object(), "NightlyRequest.{k}: {asked}");
     }
     s.stop().await;
 }
