@@ -42,6 +42,16 @@
 //! `force` takes over a running job whose lease has expired (or whose owner is gone);
 //! without `force`, or within the lease of a live owner, it is [`RunOutcome::Busy`].
 //!
+//! **The night asked, run again.** Each claim stores with the row what its attempt runs
+//! ([`NightlyRequest`], `jobs.request`): its one satellite (a run of one) or every active
+//! one, the model and whether it is chosen by track record, the horizon, stale limit and
+//! history, the products folder (absolute) and the originator. The recovery re-runs that
+//! night, not its own settings' ([`NightlyRunner::for_request`]): the same satellite
+//! alone ([`Scope::One`], which forces) or every active one, with the night's settings
+//! and this process's lease; its `recovered_from` note names them. A row claimed before
+//! requests were stored is re-run with this runner's settings for every active
+//! satellite, its note saying that its settings were not stored.
+//!
 //! **An end always stored.** Once claimed, an attempt does not leave without an end:
 //! a heartbeat that meets a busy store is a warning, a store error is a satellite's or
 //! the job's failure, and the end (`succeeded`, `failed` with the reason, `cancelled`) is
