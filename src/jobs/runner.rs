@@ -46,8 +46,8 @@
 //! ([`NightlyRequest`], `jobs.request`): its one satellite (a run of one) or every active
 //! one, the model and whether it is chosen by track record, the horizon, stale limit and
 //! history, the products folder (absolute) and the originator. The recovery re-runs that
-//! night, not its own settings' ([`NightlyRunner::for_request`]): the same satellite
-//! alone ([`Scope::One`], which forces) or every active one, with the night's settings
+//! night, not its own settings' (`NightlyRunner::for_request`): the same satellite
+//! alone (`Scope::One`, which forces) or every active one, with the night's settings
 //! and this process's lease; its `recovered_from` note names them. A row claimed before
 //! requests were stored is re-run with this runner's settings for every active
 //! satellite, its note saying that its settings were not stored.
