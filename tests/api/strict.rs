@@ -409,7 +409,10 @@ async fn a_bulk_import_of_bad_rows_answers_a_capped_error_body() {
 async fn the_documented_span_is_1900_to_2100_and_date_errors_say_the_rule() {
     let srv = start(|_| {}).await;
     let op = srv.token("ops", Role::Operator).await;
-    for ok in ["1900-01-01", "2100-12-31"] {
+    // a record's last day is tomorrow (UTC), before the span's end: a determination is
+    // dated by an epoch that has passed
+    let tomorrow = (chrono::Utc::now().date_naive() + chrono::Days::new(1)).to_string();
+    for ok in ["1900-01-01", tomorrow.as_str()] {
         let (s, v) = srv
             .json(
                 M::PUT,
@@ -457,6 +460,24 @@ async fn the_documented_span_is_1900_to_2100_and_date_errors_say_the_rule() {
             "{v}"
         );
     }
+    // inside the span but after tomorrow: a space-weather day (a forecast) is taken, a
+    // record is not
+    let (s, v) = srv
+        .json(
+            M::PUT,
+            "/api/v1/satellites/SCD1/records/2100-12-31",
+            &op,
+            &record("2100-12-31"),
+        )
+        .await;
+    assert_422_naming(s, &v, "date", "2100-12-31");
+    assert!(
+        v["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("(tomorrow, UTC)"),
+        "{v}"
+    );
     // The document states the span as the date parameters' pattern.
     let (_, doc) = srv.get("/api/v1/openapi.json").await;
     let from = doc["paths"]["/api/v1/satellites/{name}/records"]["get"]["parameters"]
