@@ -13,7 +13,7 @@
 //!   or the integer id of a nightly row this server runs: [`crate::store::Store::cancel_running_job`]).
 //!   A nightly row's `request` is what its latest attempt was asked to run (its one
 //!   satellite or every active one, model, horizon, stale limit, history, products
-//!   folder, originator: [`crate::store::jobs::NightlyRequest`]), the night a recovery of
+//!   folder, originator: [`crate::store::jobs::NightlyJobRequest`]), the night a recovery of
 //!   that attempt runs again; `null` on a row claimed before it was stored;
 //! - `GET /api/v1/alerts?active=true&satellite=&limit=&before=` — active = open and not
 //!   acknowledged, a page at a time;

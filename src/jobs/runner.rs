@@ -43,7 +43,7 @@
 //! without `force`, or within the lease of a live owner, it is [`RunOutcome::Busy`].
 //!
 //! **The night asked, run again.** Each claim stores with the row what its attempt runs
-//! ([`NightlyRequest`], `jobs.request`): its one satellite (a run of one) or every active
+//! ([`NightlyJobRequest`], `jobs.request`): its one satellite (a run of one) or every active
 //! one, the model and whether it is chosen by track record, the horizon, stale limit and
 //! history, the products folder (absolute) and the originator. The recovery re-runs that
 //! night, not its own settings' (`NightlyRunner::for_request`): the same satellite
@@ -112,7 +112,7 @@ use crate::products::{ForecastSample, ProductError, ProductMeta, aem::write_aem,
 use crate::rules::alerts::{AlertCandidate, AlertKind, DayView, constraint_alerts, data_alerts};
 use crate::rules::scoring::{ForecastPoint, ForecastScore, score_forecasts};
 use crate::store::jobs::{
-    AlertSync, Claim, Job, JobStatus, Lease, NewProduct, NightlyOutputs, NightlyRequest,
+    AlertSync, Claim, Job, JobStatus, Lease, NewProduct, NightlyJobRequest, NightlyOutputs,
     UnstoredEnd,
 };
 use crate::store::{NewRun, Store, StoreError};
@@ -590,7 +590,7 @@ impl NightlyRunner {
     /// with the products folder made absolute (a recovering process may run elsewhere).
     /// `None` (with a warning) when the folder's path is not UTF-8 text, which the stored
     /// JSON cannot hold: its recovery then runs with the recovering process's settings.
-    fn request(&self, only: Option<&str>) -> Option<NightlyRequest> {
+    fn request(&self, only: Option<&str>) -> Option<NightlyJobRequest> {
         let cfg = &self.config;
         let products_dir = match &cfg.products_dir {
             Some(dir) => {
@@ -603,7 +603,7 @@ impl NightlyRunner {
             }
             None => None,
         };
-        Some(NightlyRequest {
+        Some(NightlyJobRequest {
             satellite: only.map(str::to_owned),
             model: cfg.model,
             model_by_track_record: cfg.model_by_track_record,
@@ -617,7 +617,7 @@ impl NightlyRunner {
 
     /// A runner of the night `request` asked for, on this runner's store and with its
     /// lease (the running process's, not a setting of the night).
-    fn for_request(&self, request: &NightlyRequest) -> NightlyRunner {
+    fn for_request(&self, request: &NightlyJobRequest) -> NightlyRunner {
         NightlyRunner::new(
             self.store.clone(),
             NightlyConfig {
@@ -1636,7 +1636,7 @@ fn alert_candidates(
 
 /// A night's request for people: "SCD1 only, model filter, horizon 14 days, stale after
 /// 30 days, history 30 days, products in /srv/products, originator INPE".
-fn describe_request(r: &NightlyRequest) -> String {
+fn describe_request(r: &NightlyJobRequest) -> String {
     let satellites = match &r.satellite {
         Some(name) => format!("{name} only"),
         None => "every active satellite".to_owned(),

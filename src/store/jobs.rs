@@ -161,7 +161,7 @@ pub struct Job {
     /// What the latest attempt was asked to run (its satellites and settings), which the
     /// recovery of an interrupted attempt runs again; `null` for a row claimed before
     /// these were stored (its settings are unknown).
-    pub request: Option<NightlyRequest>,
+    pub request: Option<NightlyJobRequest>,
 }
 
 /// What a nightly attempt was asked to run: its satellites and the settings of its night,
@@ -169,7 +169,7 @@ pub struct Job {
 /// recovery of an interrupted attempt runs that night again, not the recovering process's.
 /// The lease is not part of it: it is the running process's own.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize, utoipa::ToSchema)]
-pub struct NightlyRequest {
+pub struct NightlyJobRequest {
     /// The one satellite of a run of one satellite (always run again); `null`: every
     /// active satellite.
     pub satellite: Option<String>,
@@ -836,7 +836,7 @@ impl Store {
         force: bool,
         lease: &Lease,
         gone_owner: Option<&str>,
-        request: Option<&NightlyRequest>,
+        request: Option<&NightlyJobRequest>,
     ) -> StoreResult<Claim> {
         let request = request
             .map(serde_json::to_string)

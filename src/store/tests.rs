@@ -756,7 +756,7 @@ async fn a_nights_request_is_stored_with_its_claim_and_read_back_as_it_was() {
         owner: "test".into(),
         lease_s: -1,
     };
-    let asked = jobs::NightlyRequest {
+    let asked = jobs::NightlyJobRequest {
         satellite: Some("SCD1".into()),
         model: crate::model::ModelKind::Filter,
         model_by_track_record: false,
@@ -766,7 +766,7 @@ async fn a_nights_request_is_stored_with_its_claim_and_read_back_as_it_was() {
         products_dir: Some(std::path::PathBuf::from("/srv/spinaxis/products")),
         originator: "INPE-CCS".into(),
     };
-    let claim = |request: Option<jobs::NightlyRequest>| {
+    let claim = |request: Option<jobs::NightlyJobRequest>| {
         let (store, lease) = (&store, &lease);
         async move {
             match store
@@ -798,7 +798,7 @@ async fn a_nights_request_is_stored_with_its_claim_and_read_back_as_it_was() {
         .unwrap();
     assert_eq!(ended.request, Some(asked.clone()));
     // every active satellite, products in the database only
-    let all = jobs::NightlyRequest {
+    let all = jobs::NightlyJobRequest {
         satellite: None,
         products_dir: None,
         model_by_track_record: true,

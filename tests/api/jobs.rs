@@ -352,7 +352,7 @@ async fn accuracy_by_lead_time_and_openapi() {
         "{}",
         doc["components"]["schemas"]["Job"]
     );
-    let asked = &doc["components"]["schemas"]["NightlyRequest"]["properties"];
+    let asked = &doc["components"]["schemas"]["NightlyJobRequest"]["properties"];
     for k in [
         "satellite",
         "model",
@@ -363,8 +363,14 @@ async fn accuracy_by_lead_time_and_openapi() {
         "products_dir",
         "originator",
     ] {
-        assert!(asked[k].is_object(), "NightlyRequest.{k}: {asked}");
+        assert!(asked[k].is_object(), "NightlyJobRequest.{k}: {asked}");
     }
+    // beside the body of `POST /jobs/nightly`, a schema of its own
+    let body = &doc["components"]["schemas"]["NightlyRequest"]["properties"];
+    assert!(
+        body["date"].is_object() && body["force"].is_object() && body["model"].is_null(),
+        "{body}"
+    );
     s.stop().await;
 }
 

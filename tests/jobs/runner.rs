@@ -9,7 +9,9 @@ use spinaxis::jobs::runner::{NightlyConfig, NightlyRunner, RunOutcome, Trigger};
 use spinaxis::jobs::schedule::{Clock, ManualClock};
 use spinaxis::jobs::settings::JobSettings;
 use spinaxis::predict::Mode;
-use spinaxis::store::jobs::{Claim, JobStatus, JobsTable, Lease, NightlyOutputs, NightlyRequest};
+use spinaxis::store::jobs::{
+    Claim, JobStatus, JobsTable, Lease, NightlyJobRequest, NightlyOutputs,
+};
 use spinaxis::store::{OnConflict, Store};
 
 struct Env {
@@ -129,7 +131,7 @@ async fn claimed_asking(
     force: bool,
     lease: &Lease,
     taking_over: Option<&str>,
-    request: Option<&NightlyRequest>,
+    request: Option<&NightlyJobRequest>,
 ) -> spinaxis::store::jobs::Job {
     match e
         .store
@@ -368,8 +370,8 @@ fn outcome_names(job: &spinaxis::store::jobs::Job) -> Vec<String> {
 /// A night of SCD1 alone asked with settings other than the tests' runner's: model
 /// `persistence`, 12 forecast days, 20 days of history, its own products folder and
 /// originator.
-fn scd1_alone_asked(products_dir: std::path::PathBuf) -> NightlyRequest {
-    NightlyRequest {
+fn scd1_alone_asked(products_dir: std::path::PathBuf) -> NightlyJobRequest {
+    NightlyJobRequest {
         satellite: Some("SCD1".into()),
         model: spinaxis::model::ModelKind::Persistence,
         model_by_track_record: false,
@@ -384,7 +386,10 @@ fn scd1_alone_asked(products_dir: std::path::PathBuf) -> NightlyRequest {
 /// `request`'s night of 1993-09-02 claimed by a process of this host that died before
 /// finishing it, then recovered by a start of the tests' runner (model `seed001`, 7
 /// forecast days, 30 days of history, its own products folder): the recovered row.
-async fn recovered_after_a_crash(e: &Env, request: &NightlyRequest) -> spinaxis::store::jobs::Job {
+async fn recovered_after_a_crash(
+    e: &Env,
+    request: &NightlyJobRequest,
+) -> spinaxis::store::jobs::Job {
     let lease = Lease {
         owner: gone_owner(),
         lease_s: 3600,
