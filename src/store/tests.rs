@@ -323,6 +323,36 @@ async fn claimed_night(store: &Store, night: u32) -> jobs::Job {
     }
 }
 
+/// Stores SCD1's outputs of night `job` for `for_date`: the fixture's run and `alerts`,
+/// every alert kind evaluated over the data window from `window_start`.
+async fn scd1_night_alerts(
+    store: &Store,
+    f: &NightlyFixture,
+    row: i64,
+    job: i64,
+    for_date: NaiveDate,
+    window_start: NaiveDate,
+    alerts: &[crate::rules::alerts::AlertCandidate],
+) -> jobs::NightlyStored {
+    store
+        .store_nightly_outputs(&jobs::NightlyOutputs {
+            job_id: job,
+            for_date,
+            satellite: "SCD1",
+            satellite_row: row,
+            runs: std::slice::from_ref(&f.run),
+            forecast_points: &[],
+            scores: &[],
+            alerts,
+            evaluated_alerts: &crate::rules::alerts::AlertKind::ALL,
+            data_window_start: window_start,
+            products: &[],
+            stale: false,
+        })
+        .await
+        .unwrap()
+}
+
 /// A night's `sun_aspect_may_leave_band` alert of SCD1: θ' may leave its band from
 /// `first_day` (August 1993) with probability `p`.
 fn band_exit_alert(first_day: u32, p: f64) -> crate::rules::alerts::AlertCandidate {
@@ -350,28 +380,10 @@ async fn an_acknowledged_alert_found_worse_is_active_again() {
     let f = nightly_fixture();
     let row = store.satellite_row_id("SCD1").await.unwrap();
     let store_night = |job: i64, night: u32, alert: crate::rules::alerts::AlertCandidate| {
-        let store = &store;
-        let f = &f;
-        async move {
-            let alerts = [alert];
-            store
-                .store_nightly_outputs(&jobs::NightlyOutputs {
-                    job_id: job,
-                    for_date: NaiveDate::from_ymd_opt(1993, 8, night).unwrap(),
-                    satellite: "SCD1",
-                    satellite_row: row,
-                    runs: std::slice::from_ref(&f.run),
-                    forecast_points: &[],
-                    scores: &[],
-                    alerts: &alerts,
-                    evaluated_alerts: &crate::rules::alerts::AlertKind::ALL,
-                    data_window_start: NaiveDate::from_ymd_opt(1993, 7, 1).unwrap(),
-                    products: &[],
-                    stale: false,
-                })
-                .await
-                .unwrap()
-        }
+        let day = NaiveDate::from_ymd_opt(1993, 8, night).unwrap();
+        let window_start = NaiveDate::from_ymd_opt(1993, 7, 1).unwrap();
+        let (store, f) = (&store, &f);
+        async move { scd1_night_alerts(store, f, row, job, day, window_start, &[alert]).await }
     };
     let night1 = claimed_night(&store, 1).await;
     let first = store_night(night1.id, 1, band_exit_alert(10, 0.086)).await;
@@ -486,30 +498,12 @@ async fn a_run_of_days_cut_by_the_sliding_window_stays_one_alert_until_it_leaves
     let f = nightly_fixture();
     let row = store.satellite_row_id("SCD1").await.unwrap();
     let day = |d: u32| NaiveDate::from_ymd_opt(1993, 8, d).unwrap();
-    let store_night =
-        |job: i64, window_start: u32, alerts: Vec<crate::rules::alerts::AlertCandidate>| {
-            let store = &store;
-            let f = &f;
-            async move {
-                store
-                    .store_nightly_outputs(&jobs::NightlyOutputs {
-                        job_id: job,
-                        for_date: day(28),
-                        satellite: "SCD1",
-                        satellite_row: row,
-                        runs: std::slice::from_ref(&f.run),
-                        forecast_points: &[],
-                        scores: &[],
-                        alerts: &alerts,
-                        evaluated_alerts: &crate::rules::alerts::AlertKind::ALL,
-                        data_window_start: day(window_start),
-                        products: &[],
-                        stale: false,
-                    })
-                    .await
-                    .unwrap()
-            }
-        };
+    let store_night = |job: i64,
+                       window_start: u32,
+                       alerts: Vec<crate::rules::alerts::AlertCandidate>| {
+        let (store, f) = (&store, &f);
+        async move { scd1_night_alerts(store, f, row, job, day(28), day(window_start), &alerts).await }
+    };
     let night1 = claimed_night(&store, 1).await;
     let first = store_night(night1.id, 1, vec![inconsistent_records_alert(7, 20)]).await;
     assert_eq!(first.alerts.raised, 1);
