@@ -260,6 +260,13 @@ pub fn parse_date(text: &str) -> Result<NaiveDate, DateError> {
     Ok(date)
 }
 
+/// The latest date that a record or a nightly job may carry on `today` (UTC): tomorrow,
+/// the slack of a control centre whose day ends after 00:00 UTC. A later date is a typo:
+/// a determination is dated by an epoch that has passed, and a night by its day.
+pub fn latest_operational_date(today: NaiveDate) -> NaiveDate {
+    today.succ_opt().unwrap_or(today)
+}
+
 /// Whether `date` lies in [`FIRST_YEAR`]–[`LAST_YEAR`].
 pub fn date_in_span(date: NaiveDate) -> bool {
     use chrono::Datelike;

@@ -278,14 +278,8 @@ pub fn validate_record(r: &DailyRecord, row: Option<u64>, errors: &mut Vec<Field
     }
 }
 
-/// The latest date a record may carry on `today` (UTC): tomorrow, the slack of a control
-/// centre whose day ends after 00:00 UTC. A later record is a typo, not a determination
-/// (the same bound as a nightly job's date).
-pub fn latest_record_date(today: NaiveDate) -> NaiveDate {
-    today.succ_opt().unwrap_or(today)
-}
-
-/// Refuses every record dated after [`latest_record_date`] of `today`, each error with
+/// Refuses every record dated after [`crate::domain::latest_operational_date`] of `today`
+/// (tomorrow, the bound of a nightly job's date too), each error with
 /// the record's 1-based row when `bulk` (a request of many records), without one for a
 /// request of one record.
 pub fn refuse_future_records(
@@ -294,7 +288,7 @@ pub fn refuse_future_records(
     today: NaiveDate,
     errors: &mut Vec<FieldError>,
 ) {
-    let latest = latest_record_date(today);
+    let latest = crate::domain::latest_operational_date(today);
     for (i, r) in records.iter().enumerate() {
         if r.date > latest {
             errors.push(FieldError {

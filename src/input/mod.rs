@@ -22,8 +22,8 @@ pub mod records_csv;
 pub mod satellite;
 
 pub use check::{
-    latest_record_date, refuse_future_records, valid_name, validate_numbered, validate_record,
-    validate_records, validate_satellite,
+    refuse_future_records, valid_name, validate_numbered, validate_record, validate_records,
+    validate_satellite,
 };
 pub use records_csv::{CSV_COLUMNS, records_from_csv};
 pub use satellite::{ElementsDto, SatelliteDto, satellite_from_json};

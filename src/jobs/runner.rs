@@ -137,7 +137,7 @@ pub const STALE: &str = "stale";
 /// an earlier one (its alerts and `latest.*` left alone). Tomorrow is allowed, for a job
 /// run just before midnight for the coming night.
 pub fn check_job_date(date: NaiveDate, today: NaiveDate) -> Result<(), JobError> {
-    let latest = today.succ_opt().unwrap_or(today);
+    let latest = crate::domain::latest_operational_date(today);
     if date > latest {
         return Err(JobError::FutureDate { date, latest });
     }
