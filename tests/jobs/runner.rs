@@ -1013,16 +1013,7 @@ async fn the_scheduler_started_by_serve_recovers_then_runs_the_job_at_its_time()
     settings.config.products_dir = Some(e.products.clone());
     // a clock under the test's control: 01:00 UTC on 14 Mar 2002
     let clock = ManualClock::new(utc("2002-03-14T01:00:00Z"));
-    let stop = clock.clone();
-    let handle = spinaxis::jobs::service::spawn_scheduler(
-        e.store.clone(),
-        &settings,
-        clock.clone(),
-        async move { stop.sleep_until(utc("2002-03-15T00:00:00Z")).await },
-        std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
-        spinaxis::work::Work::new(),
-    )
-    .unwrap();
+    let handle = scheduler_until_15_march(&e.store, &settings, &clock, Default::default());
     // asleep (the shutdown future and the scheduler): nothing has fired at 01:59:59
     clock.sleeps_started(2).await;
     clock.set(utc("2002-03-14T01:59:59Z"));
@@ -1058,6 +1049,27 @@ async fn the_scheduler_started_by_serve_recovers_then_runs_the_job_at_its_time()
     );
 }
 
+/// The scheduler over `store` with `settings` on `clock`, with one slot of long
+/// computations, computing under `work`, shut down when `clock` reaches 00:00 UTC of 15
+/// March 2002.
+fn scheduler_until_15_march(
+    store: &Store,
+    settings: &JobSettings,
+    clock: &ManualClock,
+    work: spinaxis::work::Work,
+) -> tokio::task::JoinHandle<()> {
+    let stop = clock.clone();
+    spinaxis::jobs::service::spawn_scheduler(
+        store.clone(),
+        settings,
+        clock.clone(),
+        async move { stop.sleep_until(utc("2002-03-15T00:00:00Z")).await },
+        std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
+        work,
+    )
+    .expect("the scheduler starts")
+}
+
 /// How long the store waits for the write lock in the busy-store test before a write is
 /// refused busy.
 const SHORT_BUSY_TIMEOUT: std::time::Duration = std::time::Duration::from_millis(200);
@@ -1089,16 +1101,7 @@ async fn a_scheduled_night_that_meets_a_busy_store_runs_once_the_store_is_free()
     let mut settings = JobSettings::default();
     settings.config.model = spinaxis::model::ModelKind::Seed001;
     let clock = ManualClock::new(utc("2002-03-14T01:00:00Z"));
-    let stop = clock.clone();
-    let handle = spinaxis::jobs::service::spawn_scheduler(
-        store.clone(),
-        &settings,
-        clock.clone(),
-        async move { stop.sleep_until(utc("2002-03-15T00:00:00Z")).await },
-        std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
-        spinaxis::work::Work::new(),
-    )
-    .unwrap();
+    let handle = scheduler_until_15_march(&store, &settings, &clock, Default::default());
     let step = |n| tokio::time::timeout(SCHEDULER_STEP, clock.sleeps_started(n));
     // asleep (the shutdown and the scheduler); at 02:00 the claim meets the held lock
     step(2).await.expect("the scheduler waits for 02:00");
@@ -1144,17 +1147,8 @@ async fn a_scheduled_nightly_job_is_cancelled_alone_by_its_row_id() {
     settings.config.model = spinaxis::model::ModelKind::Combined;
     settings.config.products_dir = Some(e.products.clone());
     let clock = ManualClock::new(utc("2002-03-14T01:00:00Z"));
-    let stop = clock.clone();
     let scheduler_work = spinaxis::work::Work::new();
-    let handle = spinaxis::jobs::service::spawn_scheduler(
-        e.store.clone(),
-        &settings,
-        clock.clone(),
-        async move { stop.sleep_until(utc("2002-03-15T00:00:00Z")).await },
-        std::sync::Arc::new(tokio::sync::Semaphore::new(1)),
-        scheduler_work.clone(),
-    )
-    .unwrap();
+    let handle = scheduler_until_15_march(&e.store, &settings, &clock, scheduler_work.clone());
     let step = |n| tokio::time::timeout(SCHEDULER_STEP, clock.sleeps_started(n));
     step(2).await.expect("the scheduler waits for 02:00");
     clock.set(utc("2002-03-14T02:00:00Z"));
