@@ -45,6 +45,11 @@ use crate::physics::frames::{angle_between_rad, unit_vector_from_ra_dec};
 /// `sun_aspect_may_leave_band` (5 %).
 pub const BAND_EXIT_PROBABILITY_LIMIT: f64 = 0.05;
 
+/// Growth of the probability of θ' outside the band within which a night's revised
+/// forecast of an acknowledged `sun_aspect_may_leave_band` counts as the same (5 points,
+/// the probability that raises the alert): every new record revises the forecast.
+pub const BAND_EXIT_PROBABILITY_REVISION: f64 = BAND_EXIT_PROBABILITY_LIMIT;
+
 /// What an alert is about.
 #[derive(
     Debug,
@@ -167,6 +172,19 @@ pub struct AlertCandidate {
     pub value: Option<f64>,
     /// One line for people.
     pub message: String,
+    /// The margin beyond the limit on each day concerned (date, in the margin's unit), for
+    /// an alert whose measure is the worst over forecast days: the days a forecast horizon
+    /// adds as it slides night after night are compared apart from the days an operator
+    /// acknowledged ([`AlertCandidate::is_worse_than`]). Empty for the others.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub daily_margins: Vec<(NaiveDate, f64)>,
+    /// For a forecast's alert, how much its measure must grow beyond the acknowledged one
+    /// to count as worse (the measure's unit): a forecast is revised every night by a new
+    /// record, and a revision within the attitude's required precision tells nothing new.
+    /// `None`: any growth beyond rounding ([`MEASURE_RELATIVE_TOLERANCE`]), for alerts
+    /// computed from the records themselves.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub worse_beyond: Option<f64>,
 }
 
 impl AlertCandidate {
@@ -181,11 +199,59 @@ impl AlertCandidate {
         alert_measure(self.kind, self.margin_deg.or(self.margin_rpm), self.value)
     }
 
-    /// Its first date and measure, as an acknowledgement covers them.
+    /// Its first and last dates and measure, as an acknowledgement covers them.
     pub fn standing(&self) -> AlertStanding {
         AlertStanding {
             first_date: self.first_date,
+            last_date: Some(self.last_date),
             measure: self.measure(),
+        }
+    }
+
+    /// Its measure over the days up to `through` when it carries [`daily_margins`]
+    /// (`None` when none of them is that early), else its measure.
+    ///
+    /// [`daily_margins`]: AlertCandidate::daily_margins
+    pub fn measure_through(&self, through: NaiveDate) -> Option<f64> {
+        if self.daily_margins.is_empty() {
+            return self.measure();
+        }
+        self.daily_margins
+            .iter()
+            .filter(|(date, _)| *date <= through)
+            .map(|(_, margin)| *margin)
+            .reduce(f64::max)
+    }
+
+    /// Worse than `acknowledged`: its first date came earlier (the violation or the gap
+    /// begins sooner), or its measure grew beyond the acknowledged one by more than
+    /// [`worse_beyond`] (else beyond rounding, [`MEASURE_RELATIVE_TOLERANCE`]), or it has
+    /// a measure where the acknowledged one had none. An alert with daily margins is
+    /// measured over the days the acknowledgement covered (up to its last date): the days
+    /// a sliding forecast horizon adds later continue the acknowledged violation, and a
+    /// deeper one on them is what the forecast already said would follow. The same or
+    /// better (a later first date, a smaller measure) is not worse. An alert's kind, and
+    /// so its category, never changes for a stored alert; there is no other severity to
+    /// compare.
+    ///
+    /// [`worse_beyond`]: AlertCandidate::worse_beyond
+    pub fn is_worse_than(&self, acknowledged: &AlertStanding) -> bool {
+        if self.first_date < acknowledged.first_date {
+            return true;
+        }
+        let now = match acknowledged.last_date {
+            Some(last) => self.measure_through(last),
+            None => self.measure(),
+        };
+        match (now, acknowledged.measure) {
+            (Some(now), Some(then)) => {
+                let tolerance = self.worse_beyond.unwrap_or_else(|| {
+                    MEASURE_RELATIVE_TOLERANCE * then.abs().max(f64::MIN_POSITIVE)
+                });
+                now - then > tolerance
+            }
+            (Some(_), None) => true,
+            (None, _) => false,
         }
     }
 }
@@ -203,36 +269,19 @@ pub fn alert_measure(kind: AlertKind, margin: Option<f64>, value: Option<f64>) -
 /// (a night computed again gives the same numbers up to rounding).
 pub const MEASURE_RELATIVE_TOLERANCE: f64 = 1e-9;
 
-/// What an operator acknowledged of an alert, or what a later job found of it: the first
-/// date concerned and the measure ([`AlertCandidate::measure`]). The same comparison for
-/// every kind decides whether an acknowledgement still covers a later finding.
+/// What an operator acknowledged of an alert: the days it concerned (first and last
+/// date) and its measure ([`AlertCandidate::measure`]) at that time.
+/// [`AlertCandidate::is_worse_than`] decides whether the acknowledgement still covers a
+/// later finding.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AlertStanding {
     /// First date concerned.
     pub first_date: NaiveDate,
+    /// Last date concerned; `None` when not known (an acknowledgement stored before the
+    /// last date was kept), and then every day of a later finding is compared.
+    pub last_date: Option<NaiveDate>,
     /// How bad ([`AlertCandidate::measure`]).
     pub measure: Option<f64>,
-}
-
-impl AlertStanding {
-    /// Worse than `acknowledged`: the first date came earlier (the violation or the gap
-    /// begins sooner), or the measure grew beyond it (by more than
-    /// [`MEASURE_RELATIVE_TOLERANCE`]), or it has a measure where the acknowledged one had
-    /// none. The same or better (a later first date, a smaller measure) is not worse. An
-    /// alert's kind, and so its category, never changes for a stored alert; there is no
-    /// other severity to compare.
-    pub fn is_worse_than(&self, acknowledged: &AlertStanding) -> bool {
-        if self.first_date < acknowledged.first_date {
-            return true;
-        }
-        match (self.measure, acknowledged.measure) {
-            (Some(now), Some(then)) => {
-                now - then > MEASURE_RELATIVE_TOLERANCE * then.abs().max(f64::MIN_POSITIVE)
-            }
-            (Some(_), None) => true,
-            (None, _) => false,
-        }
-    }
 }
 
 /// Predicted constraint violations in the forecast rows (`is_forecast`) of a run.
@@ -299,6 +348,11 @@ pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCa
                 outside.len(),
                 worst
             ),
+            daily_margins: outside
+                .iter()
+                .map(|r| (r.date, excess(r.sun_aspect_deg)))
+                .collect(),
+            worse_beyond: Some(satellite.pointing_tolerance_deg),
         },
     );
     out
@@ -370,6 +424,8 @@ fn band_exit_probability_alert(satellite: &Satellite, rows: &[DayView]) -> Vec<A
             BAND_EXIT_PROBABILITY_LIMIT * 100.0,
             worst
         ),
+        daily_margins: Vec::new(),
+        worse_beyond: Some(BAND_EXIT_PROBABILITY_REVISION),
     }]
 }
 
@@ -447,6 +503,8 @@ pub fn data_alerts(
                  recorded {rec:.4}°, {axis:.4}° from the axis with our Sun ({diff:.3}° apart)",
                 satellite.name
             ),
+            daily_margins: Vec::new(),
+            worse_beyond: None,
         });
         start = end + 1;
     }
@@ -501,6 +559,8 @@ pub fn data_alerts(
                 "{}: from {} to {} {what}, and the record is not marked as a manoeuvre",
                 satellite.name, a.date, b.date
             ),
+            daily_margins: Vec::new(),
+            worse_beyond: None,
         });
     }
     out
@@ -528,6 +588,8 @@ fn missing(satellite: &Satellite, first: NaiveDate, last: NaiveDate) -> AlertCan
                 satellite.name
             )
         },
+        daily_margins: Vec::new(),
+        worse_beyond: None,
     }
 }
 
@@ -588,16 +650,28 @@ mod tests {
         }
     }
 
+    /// A `record_sun_aspect_inconsistent` finding from `first` with margin `margin` (deg;
+    /// none: a finding without a measure).
+    fn records_finding(first: &str, margin: Option<f64>) -> AlertCandidate {
+        AlertCandidate {
+            kind: AlertKind::RecordSunAspectInconsistent,
+            key: first.into(),
+            first_date: d(first),
+            last_date: d("2002-01-05"),
+            constraint: "|recorded θ' − θ' of the recorded axis| <= 0.5°".into(),
+            margin_deg: margin,
+            margin_rpm: None,
+            value: None,
+            message: String::new(),
+            daily_margins: Vec::new(),
+            worse_beyond: None,
+        }
+    }
+
     #[test]
     fn a_finding_is_worse_than_acknowledged_when_it_starts_earlier_or_its_measure_grows() {
-        let acked = AlertStanding {
-            first_date: d("2002-01-01"),
-            measure: Some(0.086),
-        };
-        let at = |date: &str, measure: Option<f64>| AlertStanding {
-            first_date: d(date),
-            measure,
-        };
+        let acked = records_finding("2002-01-01", Some(0.086)).standing();
+        let at = records_finding;
         // the same finding again, and a better one, stay covered
         assert!(!at("2002-01-01", Some(0.086)).is_worse_than(&acked));
         assert!(!at("2002-01-01", Some(0.086 * (1.0 + 1e-12))).is_worse_than(&acked));
@@ -608,8 +682,67 @@ mod tests {
         assert!(at("2001-12-30", Some(0.723)).is_worse_than(&acked));
         assert!(at("2002-01-01", Some(0.723)).is_worse_than(&acked));
         assert!(at("2002-01-03", Some(0.723)).is_worse_than(&acked));
-        let without = at("2002-01-01", None);
+        let without = at("2002-01-01", None).standing();
         assert!(at("2002-01-01", Some(0.1)).is_worse_than(&without));
+    }
+
+    /// The band exit a night's seven-day forecast from `first` (a day of March 2002) finds
+    /// with θ' = `theta_deg(day)`.
+    fn band_exit(first: u32, theta_deg: impl Fn(u32) -> f64) -> AlertCandidate {
+        let rows: Vec<DayView> = (first..first + 7)
+            .map(|day| forecast_day(&format!("2002-03-{day:02}"), theta_deg(day)))
+            .collect();
+        // SCD1's band, 60°–90°; the test satellite's angles are required to 0.5°.
+        let out = constraint_alerts(&satellite(60.0, 90.0), &rows);
+        assert_eq!(out.len(), 1, "{out:?}");
+        out.into_iter().next().unwrap()
+    }
+
+    #[test]
+    fn an_acknowledged_band_exit_is_no_worse_for_the_days_a_sliding_horizon_adds() {
+        // θ' leaves the band on 10 March and goes on rising 0.2° a day.
+        let rising = |day: u32| 89.9 + 0.2 * (f64::from(day) - 9.0);
+        let night1 = band_exit(8, rising);
+        assert_eq!(night1.first_date, d("2002-03-09"));
+        assert_eq!(night1.last_date, d("2002-03-14"));
+        let acked = night1.standing();
+        // The next nights' horizons reach deeper days; on the acknowledged days the
+        // revised forecast is within the required precision.
+        let night2 = band_exit(9, |day| rising(day) + 0.15);
+        assert!(night2.measure() > acked.measure);
+        assert!(!night2.is_worse_than(&acked), "{night2:?}");
+        let night4 = band_exit(11, rising);
+        assert_eq!(night4.measure_through(d("2002-03-14")), acked.measure);
+        assert!(!night4.is_worse_than(&acked));
+        // Deeper on the acknowledged days by more than the precision: worse.
+        let deeper = band_exit(9, |day| rising(day) + 0.6);
+        assert!(deeper.is_worse_than(&acked));
+        // Leaving the band a day earlier: worse.
+        let sooner = band_exit(8, |day| rising(day + 1));
+        assert!(sooner.first_date < acked.first_date);
+        assert!(sooner.is_worse_than(&acked));
+        // An acknowledgement without its last date compares every day.
+        let undated = AlertStanding {
+            last_date: None,
+            ..acked
+        };
+        assert!(night4.is_worse_than(&undated));
+    }
+
+    #[test]
+    fn an_acknowledged_band_exit_probability_is_worse_only_beyond_its_revision() {
+        let sat = satellite(80.0, 100.0);
+        let night = |p: f64| {
+            let row = DayView {
+                sun_aspect_sigma_deg: Some(0.4),
+                sun_aspect_out_of_band_probability: Some(p),
+                ..forecast_day("2002-03-15", 99.4)
+            };
+            constraint_alerts(&sat, &[row]).remove(0)
+        };
+        let acked = night(0.07).standing();
+        assert!(!night(0.07 + BAND_EXIT_PROBABILITY_REVISION * 0.9).is_worse_than(&acked));
+        assert!(night(0.07 + BAND_EXIT_PROBABILITY_REVISION * 1.1).is_worse_than(&acked));
     }
 
     #[test]
@@ -629,7 +762,7 @@ mod tests {
         let gap = missing(&sat, d("2002-03-01"), d("2002-03-03"));
         assert_eq!(gap.measure(), None);
         let longer = missing(&sat, d("2002-03-01"), d("2002-03-04"));
-        assert!(!longer.standing().is_worse_than(&gap.standing()));
+        assert!(!longer.is_worse_than(&gap.standing()));
     }
 
     #[test]
@@ -974,6 +1107,8 @@ pub fn fill_space_weather(
             margin_rpm: None,
             value: None,
             message: format!("no space weather for {from} – {to}; {instead}"),
+            daily_margins: Vec::new(),
+            worse_beyond: None,
         }
     };
     let stand_in = |d: NaiveDate| -> Option<SpaceWeatherPeriod> {

@@ -38,7 +38,7 @@ macro_rules! alert_select {
     () => {
         "SELECT a.id, s.name AS satellite, a.kind, a.category, a.key, a.first_date, a.last_date, \
          a.constraint_text, a.margin, a.margin_unit, a.value, a.message, a.raised_by_job_id, a.last_job_id, a.created_at, \
-         a.updated_at, a.resolved_at, a.acknowledged_at, a.acknowledged_by, a.acknowledged_first_date, \
+         a.updated_at, a.resolved_at, a.acknowledged_at, a.acknowledged_by, a.acknowledged_first_date, a.acknowledged_last_date, \
          a.acknowledged_measure, a.reopened_at, a.reopened_by_job_id, a.reopened_acknowledged_at, \
          a.reopened_acknowledged_by FROM alerts a JOIN satellites s ON s.id = a.satellite_id"
     };
@@ -355,6 +355,12 @@ pub struct Alert {
     /// the acknowledgement back).
     #[schema(value_type = Option<String>, format = Date)]
     pub acknowledged_first_date: Option<NaiveDate>,
+    /// The last date the latest acknowledgement covered (kept when a worse finding took
+    /// the acknowledgement back; absent for an acknowledgement given before it was kept).
+    /// A forecast alert measured by its worst day is compared with the acknowledgement
+    /// over the days up to it.
+    #[schema(value_type = Option<String>, format = Date)]
+    pub acknowledged_last_date: Option<NaiveDate>,
     /// The measure the latest acknowledgement covered: the margin beyond the limit, else
     /// the value (kept when a worse finding took the acknowledgement back).
     pub acknowledged_measure: Option<f64>,
@@ -561,6 +567,7 @@ struct AlertRow {
     acknowledged_at: Option<String>,
     acknowledged_by: Option<String>,
     acknowledged_first_date: Option<String>,
+    acknowledged_last_date: Option<String>,
     acknowledged_measure: Option<f64>,
     reopened_at: Option<String>,
     reopened_by_job_id: Option<i64>,
@@ -597,6 +604,11 @@ impl AlertRow {
                 .as_deref()
                 .map(parse_date)
                 .transpose()?,
+            acknowledged_last_date: self
+                .acknowledged_last_date
+                .as_deref()
+                .map(parse_date)
+                .transpose()?,
             acknowledged_measure: self.acknowledged_measure,
             reopened: self.reopened_at.map(|at| AlertReopening {
                 at,
@@ -615,6 +627,7 @@ struct OpenAlertAckRow {
     acknowledged_at: Option<String>,
     acknowledged_by: Option<String>,
     acknowledged_first_date: Option<String>,
+    acknowledged_last_date: Option<String>,
     acknowledged_measure: Option<f64>,
 }
 
@@ -1217,8 +1230,8 @@ impl Store {
     }
 
     /// Acknowledges an alert (idempotent: a second acknowledgement keeps the first's
-    /// time and author). The acknowledgement covers the alert's first date and measure
-    /// as they are now (the measure by the rules' own [`alert_measure`], read in the same
+    /// time and author). The acknowledgement covers the alert's first and last dates and
+    /// its measure as they are now (the measure by the rules' own [`alert_measure`], read in the same
     /// transaction): a later job that finds it worse makes it active again.
     pub async fn acknowledge_alert(&self, id: i64, by: &str) -> StoreResult<Alert> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
@@ -1238,7 +1251,7 @@ impl Store {
             "UPDATE alerts SET acknowledged_at = ",
             now_ts!(),
             ", acknowledged_by = ?, acknowledged_first_date = first_date, \
-             acknowledged_measure = ?, updated_at = ",
+             acknowledged_last_date = last_date, acknowledged_measure = ?, updated_at = ",
             now_ts!(),
             " \
              WHERE id = ? AND acknowledged_at IS NULL"
@@ -1464,7 +1477,7 @@ async fn continued_candidates(
 /// Brings a satellite's open alerts in line with what a job found: a candidate matching
 /// an open alert (same kind and key, or a run of days it continues:
 /// [`continued_candidates`]) updates it (and takes back its acknowledgement when the
-/// candidate is worse than acknowledged, [`AlertStanding::is_worse_than`]), a new one is
+/// candidate is worse than acknowledged, [`AlertCandidate::is_worse_than`]), a new one is
 /// inserted, and an open alert of the evaluated kinds that the job no longer finds is
 /// resolved — for data kinds only when the job looked at its days: its first date is on
 /// or after `data_window_start`, or all its days are before it (the data left the window
@@ -1481,7 +1494,8 @@ async fn sync_alerts_in(
     let candidates = &continued_candidates(&mut *conn, sat, candidates).await?;
     for c in candidates {
         let open: Option<OpenAlertAckRow> = sqlx::query_as(
-            "SELECT id, acknowledged_at, acknowledged_by, acknowledged_first_date, acknowledged_measure \
+            "SELECT id, acknowledged_at, acknowledged_by, acknowledged_first_date, acknowledged_last_date, \
+             acknowledged_measure \
              FROM alerts WHERE satellite_id = ? AND kind = ? AND key = ? AND resolved_at IS NULL",
         )
         .bind(sat)
@@ -1497,9 +1511,14 @@ async fn sync_alerts_in(
                     Some(d) => parse_date(d)?,
                     None => c.first_date,
                 },
+                last_date: open
+                    .acknowledged_last_date
+                    .as_deref()
+                    .map(parse_date)
+                    .transpose()?,
                 measure: open.acknowledged_measure,
             };
-            if c.standing().is_worse_than(&acknowledged) {
+            if c.is_worse_than(&acknowledged) {
                 sqlx::query(concat!(
                     "UPDATE alerts SET reopened_at = ",
                     now_ts!(),

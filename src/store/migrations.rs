@@ -77,6 +77,11 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[
         "job_requests",
         include_str!("../../migrations/0014_job_requests.sql"),
     ),
+    (
+        15,
+        "acknowledged_last_date",
+        include_str!("../../migrations/0015_acknowledged_last_date.sql"),
+    ),
 ];
 
 /// First line of a migration that sqlx must not wrap in a transaction (one that changes

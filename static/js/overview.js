@@ -200,7 +200,11 @@ function alertText(a) {
 /** Why an acknowledged alert is back: what the acknowledgement covered and who gave it. */
 function reopenedText(a) {
   const covered = [];
-  if (a.acknowledged_first_date) covered.push(`from ${isoDay(a.acknowledged_first_date)}`);
+  if (a.acknowledged_first_date && a.acknowledged_last_date) {
+    covered.push(`${isoDay(a.acknowledged_first_date)} – ${isoDay(a.acknowledged_last_date)}`);
+  } else if (a.acknowledged_first_date) {
+    covered.push(`from ${isoDay(a.acknowledged_first_date)}`);
+  }
   if (isNum(a.acknowledged_measure)) covered.push(`measure ${fmt(a.acknowledged_measure, 3)}`);
   const who = a.reopened.acknowledged_by ? ` by ${a.reopened.acknowledged_by}` : "";
   return `back: worse than acknowledged${who}${covered.length ? ` (${covered.join(", ")})` : ""}`;

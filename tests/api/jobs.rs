@@ -531,6 +531,7 @@ async fn an_acknowledged_alert_found_worse_by_a_later_night_is_active_again() {
         Some(acknowledged_margin)
     );
     assert_eq!(acked["acknowledged_first_date"], alert["first_date"]);
+    assert_eq!(acked["acknowledged_last_date"], alert["last_date"]);
 
     // the same night again: the same finding, still acknowledged
     night("1993-09-02", true).await;
