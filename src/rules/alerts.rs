@@ -2,11 +2,13 @@
 //!
 //! **Predicted constraint violations** (category `constraint`), from the forecast rows of
 //! the daily-update run (the operational forecast: it starts from the latest record):
-//! - `sun_aspect_out_of_band`: predicted θ' leaves the satellite's band
-//!   [`sun_aspect_min_deg`, `sun_aspect_max_deg`]. The alert names the constraint, the
-//!   first date, θ' on that date, and the margin: how far beyond the band edge θ' goes at
-//!   its worst (deg, > 0). Key `forecast`: one such alert per satellite, updated nightly
-//!   and resolved when a later forecast stays in the band.
+//! - `sun_aspect_out_of_band`: θ' is outside the satellite's band
+//!   [`sun_aspect_min_deg`, `sun_aspect_max_deg`] on a forecast day, or already on the
+//!   latest record's day (θ' of the recorded axis: "outside since …", from the first of the
+//!   records outside that run up to it). The alert names the constraint, the first date,
+//!   θ' on that date, and the margin: how far beyond the band edge θ' goes at its worst
+//!   (deg, > 0). Key `forecast`: one such alert per satellite, updated nightly and
+//!   resolved when the latest record and a later forecast are in the band.
 //! - `sun_aspect_may_leave_band`: the probability that θ' lies outside the band (from
 //!   the predicted uncertainty, models that give one) exceeds
 //!   [`BAND_EXIT_PROBABILITY_LIMIT`] on a forecast day: "θ' may leave its band on D with
@@ -284,38 +286,118 @@ pub struct AlertStanding {
     pub measure: Option<f64>,
 }
 
-/// Predicted constraint violations in the forecast rows (`is_forecast`) of a run.
+/// A day of the band rule: θ' at 00:00 UTC of `date` — of the recorded axis on a
+/// record's day (what was determined, with our Sun; the forecast starts from it), else the
+/// prediction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BandDay {
+    /// Day (00:00 UTC).
+    pub date: NaiveDate,
+    /// θ' (deg).
+    pub sun_aspect_deg: f64,
+    /// From a record (θ' of the recorded axis), not a prediction.
+    pub recorded: bool,
+}
+
+impl BandDay {
+    /// The band rule's day of a run's row: θ' of the recorded axis on a record's day (the
+    /// prediction's θ' when the row has none), else the predicted θ'.
+    pub fn of(row: &DayView) -> BandDay {
+        let recorded = !row.is_forecast;
+        BandDay {
+            date: row.date,
+            sun_aspect_deg: if recorded {
+                row.rec_axis_sun_aspect_deg.unwrap_or(row.sun_aspect_deg)
+            } else {
+                row.sun_aspect_deg
+            },
+            recorded,
+        }
+    }
+}
+
+/// Constraint violations of a run's rows: `sun_aspect_out_of_band` when θ' is outside
+/// the band on the latest record's day (and the days of records before it that are
+/// outside too: "outside since …") or on a forecast day after it, and
+/// `sun_aspect_may_leave_band` ([`band_exit_probability_alert`]).
+///
+/// The alert's days are the run of record days outside the band that ends on the latest
+/// record, then the forecast days outside. Its first date is the day θ' crosses the edge:
+/// interpolated ([`band_edge_crossing`]) when the day before the first day outside is
+/// inside the band, else the first day outside. Its value is θ' on that first day outside,
+/// its margin the worst excess over its days, with each day's excess kept for the
+/// comparison with an acknowledgement ([`AlertCandidate::daily_margins`]). A satellite
+/// measured outside the band stays in the same alert from the day it left, however the
+/// forecast moves.
 pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCandidate> {
     let (lo, hi) = (satellite.sun_aspect_min_deg, satellite.sun_aspect_max_deg);
     let excess = |t: f64| satellite.sun_aspect_outside_band_deg(t);
-    let outside: Vec<&DayView> = rows
+    let days: Vec<BandDay> = rows.iter().map(BandDay::of).collect();
+    let is_out = |d: &BandDay| excess(d.sun_aspect_deg) > 0.0;
+    let latest_record = days.iter().rposition(|d| d.recorded);
+    // the days outside the band that run back, day by day, from the latest record's
+    let mut since = None;
+    if let Some(latest) = latest_record {
+        let mut i = latest;
+        while is_out(&days[i]) {
+            since = Some(i);
+            if i == 0 || days[i - 1].date.succ_opt() != Some(days[i].date) {
+                break;
+            }
+            i -= 1;
+        }
+    }
+    let after_records = latest_record.map_or(0, |i| i + 1);
+    let forecast_out: Vec<&BandDay> = days[after_records..]
         .iter()
-        .filter(|r| r.is_forecast && excess(r.sun_aspect_deg) > 0.0)
+        .filter(|d| !d.recorded && is_out(d))
         .collect();
+    let measured_out: &[BandDay] = match (since, latest_record) {
+        (Some(first), Some(latest)) => &days[first..=latest],
+        _ => &[],
+    };
+    let outside: Vec<&BandDay> = measured_out.iter().chain(forecast_out).collect();
     let mut out = band_exit_probability_alert(satellite, rows);
-    let (Some(first), Some(last)) = (outside.first(), outside.last()) else {
+    let (Some(&first), Some(&last)) = (outside.first(), outside.last()) else {
         return out;
     };
     let worst = outside
         .iter()
-        .map(|r| excess(r.sun_aspect_deg))
+        .map(|d| excess(d.sun_aspect_deg))
         .fold(0.0_f64, f64::max);
     let side = if first.sun_aspect_deg > hi {
         "above the maximum"
     } else {
         "below the minimum"
     };
-    // The day before the first one outside, when it is predicted inside: θ' crosses the
-    // edge during that day, not at 00:00 of the next.
-    let day_before = rows
-        .iter()
-        .find(|r| r.date.succ_opt() == Some(first.date) && excess(r.sun_aspect_deg) == 0.0);
+    let first_index = since.unwrap_or_else(|| {
+        days.iter()
+            .position(|d| d == first)
+            .unwrap_or(after_records)
+    });
+    // The day before the first one outside, when it is inside: θ' crosses the edge
+    // during that day, not at 00:00 of the next.
+    let day_before = first_index
+        .checked_sub(1)
+        .map(|i| &days[i])
+        .filter(|d| d.date.succ_opt() == Some(first.date) && !is_out(d));
     let crossing = day_before.and_then(|inside| band_edge_crossing(satellite, inside, first));
+    let what = if first.recorded {
+        "θ' of the recorded axis"
+    } else {
+        "θ'"
+    };
+    let between = match (day_before.map(|d| d.recorded), first.recorded) {
+        (Some(true), true) => "the records",
+        (Some(true), false) => "the latest record and the forecast",
+        (Some(false), true) => "the prediction and the record",
+        _ => "the daily predictions",
+    };
     let (first_date, when) = match crossing {
         Some(t) => (
             t.date(),
             format!(
-                "on {} near {} UTC (interpolated between the daily predictions; θ' = {:.3}° at 00:00 UTC of {}, {side})",
+                "on {} near {} UTC (interpolated between {between}; {what} = {:.3}° at 00:00 UTC of {}, {side})",
                 t.date(),
                 t.format("%H:%M"),
                 first.sun_aspect_deg,
@@ -325,9 +407,26 @@ pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCa
         None => (
             first.date,
             format!(
-                "by 00:00 UTC of {} (θ' = {:.3}°, {side})",
+                "by 00:00 UTC of {} ({what} = {:.3}°, {side})",
                 first.date, first.sun_aspect_deg
             ),
+        ),
+    };
+    let forecast_days = outside.iter().filter(|d| !d.recorded).count();
+    let message = match measured_out.last() {
+        Some(latest) => format!(
+            "{}: the solar aspect is outside the {lo}°–{hi}° band: it left it {when}; θ' of the \
+             recorded axis = {:.3}° on {}, the latest record ({} record day(s) outside); \
+             {forecast_days} forecast day(s) outside, worst {worst:.3}° beyond the band",
+            satellite.name,
+            latest.sun_aspect_deg,
+            latest.date,
+            measured_out.len(),
+        ),
+        None => format!(
+            "{}: predicted solar aspect leaves the {lo}°–{hi}° band {when}; \
+             {forecast_days} forecast day(s) outside, worst {worst:.3}° beyond the band",
+            satellite.name,
         ),
     };
     out.insert(
@@ -341,16 +440,10 @@ pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCa
             margin_deg: Some(worst),
             margin_rpm: None,
             value: Some(first.sun_aspect_deg),
-            message: format!(
-                "{}: predicted solar aspect leaves the {lo}°–{hi}° band {when}; \
-             {} forecast day(s) outside, worst {:.3}° beyond the band",
-                satellite.name,
-                outside.len(),
-                worst
-            ),
+            message,
             daily_margins: outside
                 .iter()
-                .map(|r| (r.date, excess(r.sun_aspect_deg)))
+                .map(|d| (d.date, excess(d.sun_aspect_deg)))
                 .collect(),
             worse_beyond: Some(satellite.pointing_tolerance_deg),
         },
@@ -362,12 +455,12 @@ pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCa
 /// band) and `outside` (00:00 UTC of the next day, beyond the edge): θ' is taken linear
 /// over the day, t = t_in + (edge − θ'_in) / (θ'_out − θ'_in) · 1 day, to the minute. θ'
 /// moves by at most about a degree a day (the Sun's motion and the axis's drift), so the
-/// chord is within minutes of the true crossing. `None` when the two rows are not one day
+/// chord is within minutes of the true crossing. `None` when the two days are not one day
 /// apart or `outside` is not beyond the edge.
 pub fn band_edge_crossing(
     satellite: &Satellite,
-    inside: &DayView,
-    outside: &DayView,
+    inside: &BandDay,
+    outside: &BandDay,
 ) -> Option<chrono::NaiveDateTime> {
     if inside.date.succ_opt() != Some(outside.date) {
         return None;
@@ -863,11 +956,9 @@ mod tests {
             "{}",
             a[0].message
         );
-        // inside the band, or outside only on recorded days: nothing
-        let mut in_band = rows.clone();
-        for r in &mut in_band[1..3] {
-            r.is_forecast = false;
-        }
+        // inside the band: nothing (a record outside before the latest one: see
+        // `a_satellite_recorded_outside_the_band_is_outside_since_the_day_it_left`)
+        let in_band = [rows[0].clone(), rows[3].clone()];
         assert!(constraint_alerts(&sat, &in_band).is_empty());
     }
 
@@ -905,6 +996,91 @@ mod tests {
 
     /// The band's edges are inside it (SCD1: 60°–90°); beyond them the excess is the
     /// distance to the nearer edge.
+    /// A record's row of a daily-update run: θ' of the recorded axis `axis_deg`, the
+    /// prediction for that day `predicted_deg`.
+    fn record_day(date: &str, predicted_deg: f64, axis_deg: f64) -> DayView {
+        DayView {
+            is_forecast: false,
+            rec_sun_aspect_deg: Some(axis_deg),
+            rec_axis_sun_aspect_deg: Some(axis_deg),
+            ..forecast_day(date, predicted_deg)
+        }
+    }
+
+    #[test]
+    fn a_satellite_recorded_outside_the_band_is_outside_since_the_day_it_left() {
+        // SCD2's band 80°–100°. Night of 15 March: the records of 13 (inside) and 14 March
+        // (outside, 100.4°), the forecast from 15 March on, outside.
+        let sat = satellite(80.0, 100.0);
+        let rows = [
+            record_day("2002-03-13", 99.7, 99.6),
+            record_day("2002-03-14", 99.9, 100.4),
+            forecast_day("2002-03-15", 100.9),
+            forecast_day("2002-03-16", 101.3),
+        ];
+        let a = constraint_alerts(&sat, &rows);
+        assert_eq!(a.len(), 1, "{a:?}");
+        let band = &a[0];
+        // 99.6° → 100.4°: the edge 0.4 / 0.8 of a day after 00:00 of 13 March.
+        assert_eq!(band.first_date, d("2002-03-13"));
+        assert_eq!(band.last_date, d("2002-03-16"));
+        assert_eq!(band.value, Some(100.4));
+        assert!((band.margin_deg.unwrap() - 1.3).abs() < 1e-9);
+        assert_eq!(band.daily_margins.len(), 3);
+        assert!(
+            band.message.contains(
+                "outside the 80°–100° band: it left it on 2002-03-13 near 12:00 UTC \
+                 (interpolated between the records; θ' of the recorded axis = 100.400° at \
+                 00:00 UTC of 2002-03-14, above the maximum)"
+            ) && band
+                .message
+                .contains("100.400° on 2002-03-14, the latest record (1 record day(s) outside)"),
+            "{}",
+            band.message
+        );
+        // The night before, the forecast from the record of 13 March: it leaves the band
+        // the same day; the record that confirms it keeps the alert's first date …
+        let before = constraint_alerts(
+            &sat,
+            &[
+                record_day("2002-03-13", 99.7, 99.6),
+                forecast_day("2002-03-14", 100.3),
+            ],
+        );
+        assert_eq!(before[0].first_date, band.first_date);
+        // … nor takes back its acknowledgement (0.3° → 0.4° beyond on 14 March).
+        assert!(!band.is_worse_than(&before[0].standing()));
+        // Recorded outside, the forecast back inside: still outside now.
+        let back = constraint_alerts(
+            &sat,
+            &[
+                record_day("2002-03-13", 99.7, 100.2),
+                record_day("2002-03-14", 100.1, 100.3),
+                forecast_day("2002-03-15", 99.8),
+            ],
+        );
+        assert_eq!(back.len(), 1, "{back:?}");
+        assert_eq!(
+            (back[0].first_date, back[0].last_date),
+            (d("2002-03-13"), d("2002-03-14"))
+        );
+        assert!(
+            back[0]
+                .message
+                .contains("(2 record day(s) outside); 0 forecast day(s)")
+        );
+        // Outside on an earlier record only, inside on the latest and the forecast: no alert.
+        let past = constraint_alerts(
+            &sat,
+            &[
+                record_day("2002-03-13", 99.7, 100.2),
+                record_day("2002-03-14", 99.9, 99.8),
+                forecast_day("2002-03-15", 99.7),
+            ],
+        );
+        assert!(past.is_empty(), "{past:?}");
+    }
+
     #[test]
     fn a_solar_aspect_on_the_bands_edge_is_inside_it() {
         let scd1 = satellite(60.0, 90.0);
