@@ -16,6 +16,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Db(args) => spinaxis::cli::db::run(&args)?,
         Command::Elements(args) => spinaxis::cli::elements::run(&args)?,
         Command::SpaceWeather(args) => spinaxis::cli::space_weather::run(&args)?,
+        Command::Records(args) => spinaxis::cli::records::run(&args)?,
     }
     Ok(())
 }

@@ -409,6 +409,16 @@ impl From<crate::input::InputError> for ApiError {
     }
 }
 
+/// A refused records import: the input's refusal or the store's, each in its own words.
+impl From<crate::store::RecordsImportError> for ApiError {
+    fn from(e: crate::store::RecordsImportError) -> Self {
+        match e {
+            crate::store::RecordsImportError::Refused(e) => e.into(),
+            crate::store::RecordsImportError::Store(e) => e.into(),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

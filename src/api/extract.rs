@@ -58,74 +58,7 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, ApiError> {
     crate::input::json::parse_json(bytes).map_err(ApiError::from)
 }
 
-/// What a JSON value is, in an error message.
-fn json_kind(v: &serde_json::Value) -> &'static str {
-    match v {
-        serde_json::Value::Null => "null",
-        serde_json::Value::Bool(_) => "a boolean",
-        serde_json::Value::Number(_) => "a number",
-        serde_json::Value::String(_) => "a string",
-        serde_json::Value::Array(_) => "an array",
-        serde_json::Value::Object(_) => "an object",
-    }
-}
-
-/// The first place in a row where an object is required but something else is given:
-/// the row itself when it is not an object, else the first field (dotted path) holding
-/// an array. serde's derived `Deserialize` of a struct also takes a JSON array (the
-/// fields by position), so `["1993-07-24", 280.0, …]` would otherwise be read as a record;
-/// the rows read here (records, space-weather days) have no array-valued field.
-fn not_an_object(value: &serde_json::Value) -> Option<(String, String)> {
-    fn inside(
-        map: &serde_json::Map<String, serde_json::Value>,
-        prefix: &str,
-    ) -> Option<(String, String)> {
-        for (k, v) in map {
-            let path = if prefix.is_empty() {
-                k.clone()
-            } else {
-                format!("{prefix}.{k}")
-            };
-            match v {
-                serde_json::Value::Array(_) => {
-                    return Some((
-                        path,
-                        "expected an object or a single value, found an array".into(),
-                    ));
-                }
-                serde_json::Value::Object(inner) => {
-                    if let Some(found) = inside(inner, &path) {
-                        return Some(found);
-                    }
-                }
-                _ => {}
-            }
-        }
-        None
-    }
-    match value {
-        serde_json::Value::Object(map) => inside(map, ""),
-        other => Some((
-            "body".into(),
-            format!(
-                "expected an object (named fields), found {}",
-                json_kind(other)
-            ),
-        )),
-    }
-}
-
-/// Deserializes one row of a JSON array of row objects (records, space-weather days):
-/// a row that is not a JSON object, or holds an array, is refused naming where
-/// ([`not_an_object`]); otherwise as [`from_value`].
-pub fn row_from_value<T: DeserializeOwned>(
-    value: serde_json::Value,
-) -> Result<T, (Option<String>, String)> {
-    if let Some((field, message)) = not_an_object(&value) {
-        return Err((Some(field), message));
-    }
-    from_value(value)
-}
+pub use crate::input::json::row_from_value;
 
 /// A JSON body that must be one object (every [`ApiJson`] body and the nightly request
 /// are structs): a body that is an array is refused (422 naming `body`) rather than read
@@ -138,18 +71,6 @@ pub fn refuse_array_body(bytes: &[u8]) -> Result<(), ApiError> {
         ));
     }
     Ok(())
-}
-
-/// Deserializes an already-parsed JSON value, naming the failing field.
-pub fn from_value<T: DeserializeOwned>(
-    value: serde_json::Value,
-) -> Result<T, (Option<String>, String)> {
-    serde_path_to_error::deserialize(value).map_err(|e| {
-        let path = e.path().to_string();
-        let (field, message) =
-            super::validate::describe_data_error(&path, &e.into_inner().to_string());
-        (Some(field), message)
-    })
 }
 
 /// A JSON request body (`Content-Type: application/json` required, else 415).

@@ -10,11 +10,11 @@ use serde::Deserialize;
 
 use super::AppState;
 use super::auth::OperatorAuth;
-use super::dto::{ImportResponse, RecordDto, records_from_csv, records_from_json, validate_record};
+use super::dto::{ImportResponse, RecordDto, validate_record};
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiJson, ApiPath, ApiQuery, BodyKind, body_kind, bytes_rejection};
 use crate::domain::DailyRecord;
-use crate::input::refuse_future_records;
+use crate::input::{RecordsFormat, refuse_future_records};
 use crate::store::OnConflict;
 
 /// Parses a date from a path or query exactly as JSON bodies do ([`crate::domain::parse_date`]:
@@ -138,35 +138,28 @@ pub async fn import_records(
         .map_err(|r| bytes_rejection(r, state.settings.body_limit_bytes))?;
     // Unknown satellite → 404 before looking at the rows.
     state.store.get_satellite(&name).await?;
-    let records: Vec<DailyRecord> = match kind {
-        BodyKind::Json => records_from_json(&bytes)?,
-        BodyKind::Csv => records_from_csv(&bytes)?,
+    let format = match kind {
+        BodyKind::Json => RecordsFormat::Json,
+        BodyKind::Csv => RecordsFormat::Csv,
     };
-    if records.is_empty() {
-        return Err(ApiError::new(
-            StatusCode::UNPROCESSABLE_ENTITY,
-            "validation_failed",
-            "the import has no records",
-        ));
-    }
-    let mut errors = Vec::new();
-    refuse_future_records(&records, true, Utc::now().date_naive(), &mut errors);
-    if !errors.is_empty() {
-        return Err(ApiError::validation(errors));
-    }
-    let source = format!("api:{}", caller.name);
-    let outcome = state
+    let records: Vec<DailyRecord> = format.read(&bytes)?;
+    let imported = state
         .store
-        .import_records(&name, &records, &source, q.on_conflict.unwrap_or_default())
+        .import_checked_records(
+            &name,
+            &records,
+            &format!("api:{}", caller.name),
+            q.on_conflict.unwrap_or_default(),
+            Utc::now().date_naive(),
+        )
         .await?;
-    let record_count = state.store.count_records(&name).await?;
     Ok((
         StatusCode::CREATED,
         Json(ImportResponse {
             satellite: name,
-            inserted: outcome.inserted,
-            replaced: outcome.replaced,
-            record_count,
+            inserted: imported.outcome.inserted,
+            replaced: imported.outcome.replaced,
+            record_count: imported.record_count,
         }),
     ))
 }

@@ -10,6 +10,7 @@ pub mod evaluate;
 pub mod nightly;
 pub mod predict;
 pub mod progress;
+pub mod records;
 pub mod serve;
 pub mod simulate;
 pub mod source;
@@ -129,6 +130,9 @@ pub enum Command {
     Db(db::DbArgs),
     /// Import or list a satellite's orbital element sets (TLE, CCSDS OMM) in the store.
     Elements(elements::ElementsArgs),
+    /// Import a satellite's daily records (CSV or JSON, as `POST …/records` takes them)
+    /// into the store, or list them in a form the import reads back.
+    Records(records::RecordsArgs),
     /// Import the daily space-weather file (CelesTrak `SW-All.csv` layout) into the store.
     SpaceWeather(space_weather::SpaceWeatherArgs),
     /// Evaluate a model against the records (bundled, `--db` or `--records`), beside

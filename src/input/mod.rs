@@ -8,7 +8,9 @@
 //! problems name the 1-based data row (the CSV header not counted) and the field.
 //!
 //! - [`records_csv`]: [`records_from_csv`] (unknown or repeated columns refused, the six
-//!   orbital elements all or none, `#` comment lines);
+//!   orbital elements all or none, `#` comment lines) and [`records_to_csv`];
+//! - [`records_json`]: a JSON array of [`RecordDto`], [`records_from_json`];
+//! - [`RecordsFormat`]: which of the two a file of records is, by its content;
 //! - [`json`]: strict JSON (a repeated key refused, serde's messages in the operator's
 //!   words, the field always named);
 //! - [`satellite`]: the satellite's JSON shape ([`SatelliteDto`]) and [`satellite_from_json`];
@@ -19,17 +21,81 @@ pub mod check;
 pub mod json;
 pub mod limits;
 pub mod records_csv;
+pub mod records_json;
 pub mod satellite;
 
 pub use check::{
     refuse_future_records, valid_name, validate_numbered, validate_record, validate_records,
     validate_satellite,
 };
-pub use records_csv::{CSV_COLUMNS, records_from_csv};
+pub use records_csv::{CSV_COLUMNS, records_from_csv, records_to_csv};
+pub use records_json::{RecordDto, records_from_json};
 pub use satellite::{ElementsDto, SatelliteDto, satellite_from_json};
 
+use chrono::NaiveDate;
 use serde::Serialize;
 use utoipa::ToSchema;
+
+use crate::domain::DailyRecord;
+
+/// The two encodings of a file of records.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum RecordsFormat {
+    /// A records CSV ([`records_from_csv`]).
+    Csv,
+    /// A JSON array of records ([`records_from_json`]).
+    Json,
+}
+
+impl RecordsFormat {
+    /// Which encoding `bytes` are in, by their content alone (a file's name is not looked
+    /// at): JSON when the first character that is not white space (after a UTF-8
+    /// byte-order mark) is `[` or `{` (an object is then refused as not an array), else
+    /// CSV, whose first line is a header of column names or a `#` comment.
+    pub fn of_content(bytes: &[u8]) -> Self {
+        let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
+        match bytes.iter().find(|b| !b.is_ascii_whitespace()) {
+            Some(b'[' | b'{') => RecordsFormat::Json,
+            _ => RecordsFormat::Csv,
+        }
+    }
+
+    /// `csv` or `json`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            RecordsFormat::Csv => "csv",
+            RecordsFormat::Json => "json",
+        }
+    }
+
+    /// Reads records in this encoding.
+    pub fn read(self, bytes: &[u8]) -> Result<Vec<DailyRecord>, InputError> {
+        match self {
+            RecordsFormat::Csv => records_from_csv(bytes),
+            RecordsFormat::Json => records_from_json(bytes),
+        }
+    }
+}
+
+/// The rules of a bulk import of records beyond each record's own values (checked by the
+/// readers): it has at least one record, and none is dated after tomorrow, UTC
+/// ([`refuse_future_records`], each refusal with its 1-based row). `today` is the UTC date.
+pub fn check_records_import(records: &[DailyRecord], today: NaiveDate) -> Result<(), InputError> {
+    if records.is_empty() {
+        return Err(InputError::Invalid(vec![FieldError {
+            row: None,
+            field: None,
+            message: "the import has no records".into(),
+        }]));
+    }
+    let mut errors = Vec::new();
+    refuse_future_records(records, true, today, &mut errors);
+    if errors.is_empty() {
+        Ok(())
+    } else {
+        Err(InputError::Invalid(errors))
+    }
+}
 
 /// One offending value of an input.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, ToSchema)]

@@ -209,6 +209,37 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, InputError> {
     Ok(records)
 }
 
+/// The records as a records CSV that [`records_from_csv`] reads back unchanged: the
+/// bundled layout's header (every column, the elements after `sun_aspect_deg`), one row
+/// per record, each number in the shortest text that parses to the same `f64`, an absent
+/// θ' or absent elements as empty cells.
+pub fn records_to_csv(records: &[DailyRecord]) -> String {
+    let mut out = String::from("date,alpha_deg,delta_deg,w_rpm,sun_aspect_deg,");
+    out.push_str(&ORBITAL_ELEMENT_FIELDS.join(","));
+    out.push_str(",attitude_manoeuvre\n");
+    for r in records {
+        let sun = r.sun_aspect_deg.map(|x| x.to_string()).unwrap_or_default();
+        let elements = match &r.elements {
+            Some(e) => [
+                e.a_m,
+                e.e,
+                e.i_deg,
+                e.raan_deg,
+                e.argp_deg,
+                e.mean_anomaly_deg,
+            ]
+            .map(|x| x.to_string())
+            .join(","),
+            None => ",".repeat(ORBITAL_ELEMENT_FIELDS.len() - 1),
+        };
+        out.push_str(&format!(
+            "{},{},{},{},{sun},{elements},{}\n",
+            r.date, r.alpha_deg, r.delta_deg, r.w_rpm, r.attitude_manoeuvre
+        ));
+    }
+    out
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -291,5 +322,32 @@ mod tests {
                 "{err}"
             );
         }
+    }
+
+    #[test]
+    fn written_records_read_back_unchanged() {
+        let day = |d: u32| chrono::NaiveDate::from_ymd_opt(2002, 2, d).unwrap();
+        let plain = DailyRecord::axis_and_spin(day(1), 281.72, 62.74, 34.57);
+        let full = DailyRecord {
+            sun_aspect_deg: Some(83.2),
+            elements: Some(OrbitalElementsDeg {
+                a_m: 7_133_368.57,
+                e: 0.00178,
+                i_deg: 24.994,
+                raan_deg: 209.015,
+                argp_deg: 339.798,
+                mean_anomaly_deg: 0.1 + 0.2,
+            }),
+            attitude_manoeuvre: true,
+            ..DailyRecord::axis_and_spin(day(2), 1.0 / 3.0, -0.000_001, 34.5)
+        };
+        let records = vec![plain, full];
+        let text = records_to_csv(&records);
+        assert_eq!(
+            records_from_csv(text.as_bytes()).unwrap(),
+            records,
+            "{text}"
+        );
+        assert!(text.starts_with(HEADER), "{text}");
     }
 }

@@ -38,7 +38,7 @@ pub mod work_jobs;
 pub use bundled_load::{BundledLoad, OpenError};
 pub use element_sets::{ElementSetsWritten, RunRecords};
 pub use paging::{Page, PageRequest};
-pub use records::{ImportOutcome, OnConflict};
+pub use records::{ImportOutcome, OnConflict, RecordsImportError, RecordsImported};
 pub use runs::{NewRun, RunHeader, StoredRun};
 pub use space_weather::SpaceWeatherDay;
 pub use tokens::{Role, TokenInfo};

@@ -28,6 +28,27 @@ pub struct ImportOutcome {
     pub replaced: u64,
 }
 
+/// What [`Store::import_checked_records`] did.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct RecordsImported {
+    /// Records new and replaced.
+    pub outcome: ImportOutcome,
+    /// The satellite's record count after the import.
+    pub record_count: i64,
+}
+
+/// Why a records import wrote nothing.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordsImportError {
+    /// The import's rules refused records ([`crate::input::check_records_import`]: none
+    /// given, a date after tomorrow), each named by its 1-based row and field.
+    #[error("{0}")]
+    Refused(#[from] crate::input::InputError),
+    /// The store refused (an unknown satellite, dates already stored, …).
+    #[error("{0}")]
+    Store(#[from] StoreError),
+}
+
 #[derive(sqlx::FromRow)]
 struct RecordRow {
     date: String,
@@ -198,6 +219,31 @@ impl Store {
             })?;
         tx.commit().await?;
         Ok(outcome)
+    }
+
+    /// A bulk import of records as every way in takes it (`POST …/records`, `spinaxis
+    /// records import`), on `records` as [`crate::input::RecordsFormat::read`] gives them
+    /// (every value checked): the import's own rules
+    /// ([`crate::input::check_records_import`], `today` being the UTC date), then
+    /// [`Store::import_records`] all or nothing with `on_conflict`, then the count;
+    /// `source` says where they came from (`api:<token name>`, `cli:<file name>`).
+    pub async fn import_checked_records(
+        &self,
+        satellite: &str,
+        records: &[DailyRecord],
+        source: &str,
+        on_conflict: OnConflict,
+        today: NaiveDate,
+    ) -> Result<RecordsImported, RecordsImportError> {
+        crate::input::check_records_import(records, today)?;
+        let outcome = self
+            .import_records(satellite, records, source, on_conflict)
+            .await?;
+        let record_count = self.count_records(satellite).await?;
+        Ok(RecordsImported {
+            outcome,
+            record_count,
+        })
     }
 
     /// Creates or replaces the record of `satellite` on `record.date`; returns true when

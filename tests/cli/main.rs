@@ -12,4 +12,5 @@ mod nightly;
 mod predict;
 mod progress;
 mod readme;
+mod records;
 mod walkthrough;

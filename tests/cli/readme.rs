@@ -19,7 +19,7 @@ use std::path::{Path, PathBuf};
 use crate::support::bin::spinaxis;
 
 /// The subcommands of `spinaxis`, and the nested ones of those that have them.
-const SUBCOMMANDS: [(&str, &[&str]); 9] = [
+const SUBCOMMANDS: [(&str, &[&str]); 10] = [
     ("predict", &[]),
     ("simulate", &[]),
     ("evaluate", &[]),
@@ -29,6 +29,7 @@ const SUBCOMMANDS: [(&str, &[&str]); 9] = [
     ("db", &["check", "backup"]),
     ("elements", &["import", "list"]),
     ("space-weather", &["import"]),
+    ("records", &["import", "list"]),
 ];
 
 /// Where an invocation's arguments end on a line: the end of a code span, a shell pipe,
