@@ -27,6 +27,13 @@ pub struct ImportResponse {
     pub replaced: u64,
     /// The satellite's record count after the import.
     pub record_count: i64,
+    /// Imported records whose spin axis or spin rate jumps from a neighbouring record by
+    /// more than the satellite's tolerances per day and that are not marked
+    /// `attitude_manoeuvre` (the nightly `unmarked_jump` rule, said at once): they were
+    /// stored; each names its date, what jumped, by how much, against which neighbour,
+    /// and a hint (a manoeuvre to mark, or α/δ in radians, δ's sign, W in rad/s). Empty
+    /// when every record fits its neighbours.
+    pub warnings: Vec<crate::rules::alerts::RecordJumpWarning>,
 }
 
 /// A request to run the prediction engine on the stored records.

@@ -111,7 +111,9 @@ pub struct ImportQuery {
 /// (`date,alpha_deg,delta_deg,w_rpm` required; `sun_aspect_deg`, `attitude_manoeuvre`
 /// and the six orbital elements `a_m,e,i_deg,raan_deg,argp_deg,mean_anomaly_deg`
 /// optional). All or nothing: any bad row → 422 naming every bad row and field; a
-/// stored date → 409 unless `on_conflict=replace`.
+/// stored date → 409 unless `on_conflict=replace`. Records whose axis or spin rate jumps
+/// from a neighbour beyond the satellite's tolerances without a manoeuvre mark are
+/// stored and listed in `warnings`.
 #[utoipa::path(post, path = "/api/v1/satellites/{name}/records", tag = "records",
     params(("name" = String, Path, description = "Satellite name"), ImportQuery),
     request_body(content(
@@ -160,6 +162,7 @@ pub async fn import_records(
             inserted: imported.outcome.inserted,
             replaced: imported.outcome.replaced,
             record_count: imported.record_count,
+            warnings: imported.warnings,
         }),
     ))
 }

@@ -65,7 +65,9 @@ pub enum RecordsAction {
     /// /api/v1/satellites/{name}/records` does: every bad row and field is named and
     /// nothing is written; a date already stored fails the import unless
     /// `--on-conflict replace`; a date after tomorrow (UTC) is refused. The records'
-    /// source is `cli:<file name>`.
+    /// source is `cli:<file name>`. A record whose spin axis or spin rate jumps from a
+    /// neighbour beyond the satellite's tolerances without a manoeuvre mark is stored and
+    /// named on a `warning:` line (α/δ in radians? W in rad/s? δ's sign?).
     Import {
         /// The file, told by its content (its extension is not looked at): a JSON array of
         /// records (as `POST …/records` takes) when its first character that is not white
@@ -279,5 +281,9 @@ async fn import(
         imported.outcome.replaced,
         imported.record_count
     );
+    // Stored, but the nightly `unmarked_jump` alert would name them: said now.
+    for w in &imported.warnings {
+        println!("warning: {}; {}", w.message, w.hint);
+    }
     Ok(())
 }

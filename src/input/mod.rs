@@ -209,3 +209,53 @@ pub fn describe(errors: &[FieldError]) -> String {
     }
     parts.join("; ")
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_records_file_is_json_when_it_starts_with_a_bracket() {
+        for (text, format) in [
+            ("[{\"date\": \"1993-09-02\"}]", RecordsFormat::Json),
+            ("\u{feff}\n  [\n]", RecordsFormat::Json),
+            ("{\"date\": \"1993-09-02\"}", RecordsFormat::Json),
+            ("date,alpha_deg,delta_deg,w_rpm\n", RecordsFormat::Csv),
+            (
+                "# SCD1 records\ndate,alpha_deg,delta_deg,w_rpm\n",
+                RecordsFormat::Csv,
+            ),
+            ("", RecordsFormat::Csv),
+        ] {
+            assert_eq!(
+                RecordsFormat::of_content(text.as_bytes()),
+                format,
+                "{text:?}"
+            );
+        }
+    }
+
+    #[test]
+    fn an_import_needs_records_dated_at_most_tomorrow() {
+        let today = NaiveDate::from_ymd_opt(2002, 3, 12).unwrap();
+        let day = |d: u32| {
+            DailyRecord::axis_and_spin(
+                NaiveDate::from_ymd_opt(2002, 3, d).unwrap(),
+                281.7,
+                62.7,
+                34.6,
+            )
+        };
+        assert!(check_records_import(&[day(12), day(13)], today).is_ok());
+        let empty = check_records_import(&[], today).unwrap_err();
+        assert!(empty.to_string().contains("no records"), "{empty}");
+        let problems = check_records_import(&[day(12), day(14)], today)
+            .unwrap_err()
+            .problems();
+        assert_eq!(problems.len(), 1);
+        assert_eq!(
+            (problems[0].row, problems[0].field.as_deref()),
+            (Some(2), Some("date"))
+        );
+    }
+}

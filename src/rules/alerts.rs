@@ -604,39 +604,20 @@ pub fn data_alerts(
     // day-to-day jumps not marked as manoeuvres
     for pair in window.windows(2) {
         let (a, b) = (&pair[0], &pair[1]);
-        if b.attitude_manoeuvre {
+        let Some(jump) = unmarked_jump(satellite, a, b) else {
             continue;
-        }
-        let days = (b.date - a.date).num_days().max(1) as f64;
-        let va = unit_vector_from_ra_dec(a.alpha_deg.to_radians(), a.delta_deg.to_radians());
-        let vb = unit_vector_from_ra_dec(b.alpha_deg.to_radians(), b.delta_deg.to_radians());
-        let axis_per_day_deg = angle_between_rad(&va, &vb).to_degrees() / days;
-        let w_per_day_rpm = (b.w_rpm - a.w_rpm).abs() / days;
-        let axis_exceeded = satellite.pointing_exceeded(axis_per_day_deg);
-        let w_exceeded = satellite.spin_rate_exceeded(w_per_day_rpm);
-        if !axis_exceeded && !w_exceeded {
-            continue;
-        }
+        };
+        let axis_per_day_deg = jump.axis_per_day_deg;
+        let w_per_day_rpm = jump.w_per_day_rpm;
+        let (axis_exceeded, w_exceeded) = (jump.axis_exceeded, jump.w_exceeded);
         let axis_limit = format!("axis change <= {}°/day", satellite.pointing_tolerance_deg);
         let w_limit = format!("|ΔW| <= {} rpm/day", satellite.spin_rate_tolerance_rpm);
-        let axis_change = format!(
-            "the spin axis changed by {axis_per_day_deg:.3}°/day (tolerance {}°)",
-            satellite.pointing_tolerance_deg
-        );
-        let w_change = format!(
-            "the spin rate changed by {w_per_day_rpm:.3} rpm/day (tolerance {} rpm)",
-            satellite.spin_rate_tolerance_rpm
-        );
         // Both excesses when both are broken: the measure is the axis's, the spin rate's
         // margin is kept beside it.
-        let (value, constraint, what) = match (axis_exceeded, w_exceeded) {
-            (true, true) => (
-                axis_per_day_deg,
-                format!("{axis_limit} and {w_limit}"),
-                format!("{axis_change} and {w_change}"),
-            ),
-            (true, false) => (axis_per_day_deg, axis_limit, axis_change),
-            _ => (w_per_day_rpm, w_limit, w_change),
+        let (value, constraint) = match (axis_exceeded, w_exceeded) {
+            (true, true) => (axis_per_day_deg, format!("{axis_limit} and {w_limit}")),
+            (true, false) => (axis_per_day_deg, axis_limit),
+            _ => (w_per_day_rpm, w_limit),
         };
         out.push(AlertCandidate {
             kind: AlertKind::UnmarkedJump,
@@ -649,11 +630,163 @@ pub fn data_alerts(
             margin_rpm: w_exceeded.then_some(w_per_day_rpm - satellite.spin_rate_tolerance_rpm),
             value: Some(value),
             message: format!(
-                "{}: from {} to {} {what}, and the record is not marked as a manoeuvre",
-                satellite.name, a.date, b.date
+                "{}: from {} to {} {}, and the record is not marked as a manoeuvre",
+                satellite.name,
+                a.date,
+                b.date,
+                jump.what(satellite)
             ),
             daily_margins: Vec::new(),
             worse_beyond: None,
+        });
+    }
+    out
+}
+
+/// A step between two records of a satellite that its dynamics do not explain: the
+/// `unmarked_jump` rule ([`unmarked_jump`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Jump {
+    /// The earlier record's date.
+    pub from: NaiveDate,
+    /// The later record's date (the one not marked as following a manoeuvre).
+    pub to: NaiveDate,
+    /// The angle between the two recorded spin axes per day between them (deg/day).
+    pub axis_per_day_deg: f64,
+    /// |ΔW| per day between them (rpm/day).
+    pub w_per_day_rpm: f64,
+    /// Whether the axis change breaks the pointing tolerance.
+    pub axis_exceeded: bool,
+    /// Whether the spin-rate change breaks the spin-rate tolerance.
+    pub w_exceeded: bool,
+}
+
+impl Jump {
+    /// What jumped and by how much, against the satellite's tolerances: "the spin axis
+    /// changed by 0.694°/day (tolerance 0.5°)", "… and the spin rate changed by …".
+    pub fn what(&self, satellite: &Satellite) -> String {
+        let axis = format!(
+            "the spin axis changed by {:.3}°/day (tolerance {}°)",
+            self.axis_per_day_deg, satellite.pointing_tolerance_deg
+        );
+        let w = format!(
+            "the spin rate changed by {:.3} rpm/day (tolerance {} rpm)",
+            self.w_per_day_rpm, satellite.spin_rate_tolerance_rpm
+        );
+        match (self.axis_exceeded, self.w_exceeded) {
+            (true, true) => format!("{axis} and {w}"),
+            (true, false) => axis,
+            _ => w,
+        }
+    }
+}
+
+/// The `unmarked_jump` rule between the records `a` and `b` (`a` earlier): the spin
+/// axis moved by more than the satellite's pointing tolerance per day (the angle between
+/// the recorded axes divided by the days between them), or W changed by more than the
+/// rate tolerance per day, and `b` is not marked as following an attitude manoeuvre.
+/// `None` when the step is within the tolerances or `b` is so marked.
+pub fn unmarked_jump(satellite: &Satellite, a: &DailyRecord, b: &DailyRecord) -> Option<Jump> {
+    if b.attitude_manoeuvre {
+        return None;
+    }
+    let days = (b.date - a.date).num_days().max(1) as f64;
+    let va = unit_vector_from_ra_dec(a.alpha_deg.to_radians(), a.delta_deg.to_radians());
+    let vb = unit_vector_from_ra_dec(b.alpha_deg.to_radians(), b.delta_deg.to_radians());
+    let axis_per_day_deg = angle_between_rad(&va, &vb).to_degrees() / days;
+    let w_per_day_rpm = (b.w_rpm - a.w_rpm).abs() / days;
+    let axis_exceeded = satellite.pointing_exceeded(axis_per_day_deg);
+    let w_exceeded = satellite.spin_rate_exceeded(w_per_day_rpm);
+    (axis_exceeded || w_exceeded).then_some(Jump {
+        from: a.date,
+        to: b.date,
+        axis_per_day_deg,
+        w_per_day_rpm,
+        axis_exceeded,
+        w_exceeded,
+    })
+}
+
+/// A record of an import that its satellite's dynamics cannot explain beside a
+/// neighbouring record: the nightly `unmarked_jump` rule ([`unmarked_jump`]), said at the
+/// import. The record is kept (a real unmarked step happens); typical causes of a false
+/// one are α/δ in radians, δ with its sign swapped, W in rad/s.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct RecordJumpWarning {
+    /// The imported record's date.
+    #[schema(value_type = String, format = Date, example = "1993-09-03")]
+    pub date: NaiveDate,
+    /// The neighbouring record it was compared with: the stored record just before or
+    /// just after it, or another record of the same import.
+    #[schema(value_type = String, format = Date, example = "1993-09-02")]
+    pub neighbour: NaiveDate,
+    /// The spin axis moved by more than the pointing tolerance per day.
+    pub axis_jumped: bool,
+    /// The spin rate changed by more than the spin-rate tolerance per day.
+    pub spin_rate_jumped: bool,
+    /// The angle between the two recorded spin axes per day between them (deg/day).
+    pub axis_change_deg_per_day: f64,
+    /// The satellite's pointing tolerance (deg/day here).
+    pub pointing_tolerance_deg: f64,
+    /// |ΔW| per day between the two records (rpm/day).
+    pub spin_rate_change_rpm_per_day: f64,
+    /// The satellite's spin-rate tolerance (rpm/day here).
+    pub spin_rate_tolerance_rpm: f64,
+    /// What jumped, by how much, against which neighbour.
+    pub message: String,
+    /// Whether the later record should be marked as following an attitude manoeuvre, and
+    /// what else to check.
+    pub hint: String,
+}
+
+/// The [`RecordJumpWarning`]s of an import: `window` is the satellite's stored records
+/// after the import, by date, from the record just before the first imported date to the
+/// record just after the last; `imported` the dates of the import. Every pair of
+/// consecutive records of which one is imported goes through [`unmarked_jump`]; the
+/// warning is on the imported record (the later one when both are).
+pub fn import_jump_warnings(
+    satellite: &Satellite,
+    window: &[DailyRecord],
+    imported: &std::collections::BTreeSet<NaiveDate>,
+) -> Vec<RecordJumpWarning> {
+    let mut out = Vec::new();
+    for pair in window.windows(2) {
+        let (a, b) = (&pair[0], &pair[1]);
+        let (b_imported, a_imported) = (imported.contains(&b.date), imported.contains(&a.date));
+        if !a_imported && !b_imported {
+            continue;
+        }
+        let Some(jump) = unmarked_jump(satellite, a, b) else {
+            continue;
+        };
+        let (date, neighbour, side) = if b_imported {
+            (b.date, a.date, "the record before it")
+        } else {
+            (a.date, b.date, "the record after it")
+        };
+        out.push(RecordJumpWarning {
+            date,
+            neighbour,
+            axis_jumped: jump.axis_exceeded,
+            spin_rate_jumped: jump.w_exceeded,
+            axis_change_deg_per_day: jump.axis_per_day_deg,
+            pointing_tolerance_deg: satellite.pointing_tolerance_deg,
+            spin_rate_change_rpm_per_day: jump.w_per_day_rpm,
+            spin_rate_tolerance_rpm: satellite.spin_rate_tolerance_rpm,
+            message: format!(
+                "{date}: from {} to {} {} against {side}, {neighbour}",
+                a.date,
+                b.date,
+                jump.what(satellite)
+            ),
+            hint: format!(
+                "the record of {b} is not marked as following an attitude manoeuvre: if one \
+                 happened between {a} and {b}, mark it (attitude_manoeuvre = true); if not, \
+                 check both records: α and δ in degrees (not radians), the sign of δ, W in rpm \
+                 (not rad/s)",
+                a = a.date,
+                b = b.date
+            ),
         });
     }
     out
@@ -1163,6 +1296,101 @@ mod tests {
             j.margin_deg,
             "the axis's excess is the measure"
         );
+    }
+
+    /// SCD1 early in September 1993 (its drift continued from seed 001 Table 1): about
+    /// 0.24°/day of axis and 0.06 rpm/day, inside the 0.5° and 0.5 rpm tolerances.
+    fn scd1_september() -> [DailyRecord; 3] {
+        [
+            rec("1993-09-01", 277.36, 77.67, 85.31, false),
+            rec("1993-09-02", 276.38, 77.56, 85.25, false),
+            rec("1993-09-03", 275.40, 77.45, 85.19, false),
+        ]
+    }
+
+    fn dates(ds: &[&str]) -> std::collections::BTreeSet<NaiveDate> {
+        ds.iter().map(|s| d(s)).collect()
+    }
+
+    #[test]
+    fn an_imported_record_in_radians_is_warned_against_both_neighbours() {
+        let sat = satellite(60.0, 90.0);
+        let mut w = scd1_september();
+        assert!(
+            import_jump_warnings(&sat, &w, &dates(&["1993-09-02"])).is_empty(),
+            "the natural drift is no jump"
+        );
+        w[1].alpha_deg = w[1].alpha_deg.to_radians();
+        w[1].delta_deg = w[1].delta_deg.to_radians();
+        let warnings = import_jump_warnings(&sat, &w, &dates(&["1993-09-02"]));
+        let pairs: Vec<(NaiveDate, NaiveDate)> =
+            warnings.iter().map(|x| (x.date, x.neighbour)).collect();
+        assert_eq!(
+            pairs,
+            vec![
+                (d("1993-09-02"), d("1993-09-01")),
+                (d("1993-09-02"), d("1993-09-03"))
+            ]
+        );
+        let first = &warnings[0];
+        assert!(first.axis_jumped && !first.spin_rate_jumped, "{first:?}");
+        assert!(first.axis_change_deg_per_day > 10.0, "{first:?}");
+        assert!(
+            first.message.contains("spin axis changed by")
+                && first.message.contains("the record before it, 1993-09-01"),
+            "{}",
+            first.message
+        );
+        assert!(
+            first.hint.contains("1993-09-02 is not marked")
+                && first.hint.contains("between 1993-09-01 and 1993-09-02")
+                && first.hint.contains("radians"),
+            "{}",
+            first.hint
+        );
+        // After it, the mark belongs to the later, stored record.
+        assert!(
+            warnings[1].hint.contains("1993-09-03 is not marked"),
+            "{}",
+            warnings[1].hint
+        );
+    }
+
+    #[test]
+    fn a_spin_rate_in_rad_per_s_is_a_spin_rate_jump() {
+        let sat = satellite(60.0, 90.0);
+        let mut w = scd1_september();
+        w[2].w_rpm *= std::f64::consts::TAU / 60.0;
+        let warnings = import_jump_warnings(&sat, &w, &dates(&["1993-09-03"]));
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        let x = &warnings[0];
+        assert_eq!((x.date, x.neighbour), (d("1993-09-03"), d("1993-09-02")));
+        assert!(x.spin_rate_jumped && !x.axis_jumped, "{x:?}");
+        assert!((x.spin_rate_change_rpm_per_day - (85.25 - 85.19 * 0.104_719_755)).abs() < 1e-6);
+    }
+
+    #[test]
+    fn import_warnings_and_the_nightly_alert_are_one_rule() {
+        let sat = satellite(60.0, 90.0);
+        // seed 001 Table 1, 3→4 Aug 1993: 0.69° in a day, unmarked.
+        let w = [
+            rec("1993-08-03", 240.89, 81.34, 89.81, false),
+            rec("1993-08-04", 244.04, 81.86, 89.54, false),
+        ];
+        let alert = data_alerts(&sat, &w, &[], d("1993-08-05"))
+            .into_iter()
+            .find(|x| x.kind == AlertKind::UnmarkedJump)
+            .expect("the nightly alert");
+        let warnings = import_jump_warnings(&sat, &w, &dates(&["1993-08-04"]));
+        assert_eq!(warnings.len(), 1);
+        assert_eq!(warnings[0].date, alert.first_date);
+        assert_eq!(Some(warnings[0].axis_change_deg_per_day), alert.value);
+        // Marked as a manoeuvre: neither.
+        let mut marked = w.clone();
+        marked[1].attitude_manoeuvre = true;
+        assert!(import_jump_warnings(&sat, &marked, &dates(&["1993-08-04"])).is_empty());
+        // Neither record imported: nothing to say at an import.
+        assert!(import_jump_warnings(&sat, &w, &dates(&["1993-08-05"])).is_empty());
     }
 
     /// A step of exactly the tolerance (0.50 rpm between records written to 0.01 rpm) is

@@ -7,6 +7,7 @@ use super::{
     DATE_FMT, Store, StoreError, StoreResult, is_unique_violation, parse_date, satellite_id,
 };
 use crate::domain::{DailyRecord, OrbitalElementsDeg};
+use crate::rules::alerts::RecordJumpWarning;
 
 /// What a bulk write does with a record whose (satellite, date) is already stored.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, utoipa::ToSchema)]
@@ -29,12 +30,16 @@ pub struct ImportOutcome {
 }
 
 /// What [`Store::import_checked_records`] did.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct RecordsImported {
     /// Records new and replaced.
     pub outcome: ImportOutcome,
     /// The satellite's record count after the import.
     pub record_count: i64,
+    /// The imported records whose axis or spin rate jumps from a neighbour by more than
+    /// the satellite's tolerances without a manoeuvre mark (kept, but said at once), by
+    /// date.
+    pub warnings: Vec<RecordJumpWarning>,
 }
 
 /// Why a records import wrote nothing.
@@ -47,6 +52,13 @@ pub enum RecordsImportError {
     /// The store refused (an unknown satellite, dates already stored, …).
     #[error("{0}")]
     Store(#[from] StoreError),
+}
+
+/// Which side of a date a neighbouring record lies on.
+#[derive(Debug, Clone, Copy)]
+enum Side {
+    Before,
+    After,
 }
 
 #[derive(sqlx::FromRow)]
@@ -225,8 +237,11 @@ impl Store {
     /// records import`), on `records` as [`crate::input::RecordsFormat::read`] gives them
     /// (every value checked): the import's own rules
     /// ([`crate::input::check_records_import`], `today` being the UTC date), then
-    /// [`Store::import_records`] all or nothing with `on_conflict`, then the count;
-    /// `source` says where they came from (`api:<token name>`, `cli:<file name>`).
+    /// [`Store::import_records`] all or nothing with `on_conflict`, then the count and
+    /// the warnings of [`crate::rules::alerts::import_jump_warnings`] (the nightly
+    /// `unmarked_jump` rule between each imported record and its neighbours: the stored
+    /// record just before and just after it, or another imported one); `source` says
+    /// where they came from (`api:<token name>`, `cli:<file name>`).
     pub async fn import_checked_records(
         &self,
         satellite: &str,
@@ -240,10 +255,68 @@ impl Store {
             .import_records(satellite, records, source, on_conflict)
             .await?;
         let record_count = self.count_records(satellite).await?;
+        let warnings = self.import_warnings(satellite, records).await?;
         Ok(RecordsImported {
             outcome,
             record_count,
+            warnings,
         })
+    }
+
+    /// The jump warnings of the stored `records` of `satellite` against their stored
+    /// neighbours ([`crate::rules::alerts::import_jump_warnings`]).
+    async fn import_warnings(
+        &self,
+        satellite: &str,
+        records: &[DailyRecord],
+    ) -> StoreResult<Vec<RecordJumpWarning>> {
+        let imported: std::collections::BTreeSet<NaiveDate> =
+            records.iter().map(|r| r.date).collect();
+        let (Some(&first), Some(&last)) = (imported.first(), imported.last()) else {
+            return Ok(Vec::new());
+        };
+        let sat = self.get_satellite(satellite).await?;
+        let mut window = Vec::new();
+        window.extend(
+            self.neighbour_record(satellite, first, Side::Before)
+                .await?,
+        );
+        window.extend(
+            self.list_records(satellite, Some(first), Some(last))
+                .await?,
+        );
+        window.extend(self.neighbour_record(satellite, last, Side::After).await?);
+        Ok(crate::rules::alerts::import_jump_warnings(
+            &sat, &window, &imported,
+        ))
+    }
+
+    /// The stored record of `satellite` nearest to `date` on `side` of it (not on it).
+    async fn neighbour_record(
+        &self,
+        satellite: &str,
+        date: NaiveDate,
+        side: Side,
+    ) -> StoreResult<Option<DailyRecord>> {
+        let id = satellite_id(&self.pool, satellite).await?;
+        let sql = match side {
+            Side::Before => {
+                "SELECT date, alpha_deg, delta_deg, w_rpm, sun_aspect_deg, a_m, e, i_deg, \
+                 raan_deg, argp_deg, mean_anomaly_deg, attitude_manoeuvre FROM records \
+                 WHERE satellite_id = ? AND date < ? ORDER BY date DESC LIMIT 1"
+            }
+            Side::After => {
+                "SELECT date, alpha_deg, delta_deg, w_rpm, sun_aspect_deg, a_m, e, i_deg, \
+                 raan_deg, argp_deg, mean_anomaly_deg, attitude_manoeuvre FROM records \
+                 WHERE satellite_id = ? AND date > ? ORDER BY date LIMIT 1"
+            }
+        };
+        let row: Option<RecordRow> = sqlx::query_as(sql)
+            .bind(id)
+            .bind(date.format(DATE_FMT).to_string())
+            .fetch_optional(&self.pool)
+            .await?;
+        row.map(RecordRow::into_domain).transpose()
     }
 
     /// Creates or replaces the record of `satellite` on `record.date`; returns true when

@@ -181,6 +181,23 @@ async function upload() {
     result.append(
       el("p", { class: "ok-box", role: "status", "data-result": "ok" }, `Stored ${n} new record${n === 1 ? "" : "s"} for ${checked.satellite}${replaced}.${total} `, el("a", { href: `/satellite.html?name=${encodeURIComponent(checked.satellite)}` }, "Open the charts")),
     );
+    // Records stored although their axis or spin rate jumps from a neighbour beyond the
+    // tolerances without a manoeuvre mark (the nightly `unmarked_jump` rule, said now).
+    const warnings = r.data && Array.isArray(r.data.warnings) ? r.data.warnings : [];
+    if (warnings.length) {
+      result.append(
+        el(
+          "div",
+          { class: "card warning", role: "status", "data-result": "warnings" },
+          el("p", {}, `${warnings.length} stored record${warnings.length === 1 ? "" : "s"} jump${warnings.length === 1 ? "s" : ""} from a neighbour beyond ${checked.satellite}'s tolerances:`),
+          el(
+            "ul",
+            { class: "row-warnings" },
+            warnings.map((w) => el("li", { "data-date": w.date }, `${w.message}. ${w.hint}.`)),
+          ),
+        ),
+      );
+    }
     renderPreview();
     checked = null;
     return;

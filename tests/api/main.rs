@@ -12,6 +12,7 @@ mod evaluation;
 mod jobs;
 mod metrics;
 mod paging;
+mod records_warnings;
 mod service;
 mod space_weather_csv;
 mod strict;

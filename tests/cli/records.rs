@@ -383,3 +383,56 @@ fn listed_records_import_back_unchanged() {
         "{csv}"
     );
 }
+
+#[test]
+fn a_records_file_in_radians_is_stored_with_a_warning_line_for_its_date() {
+    let (dir, db) = temp_db();
+    database(&db, None);
+    let db = db.to_str().unwrap();
+    // 1993-09-02's α and δ in radians, after the bundled 1993-09-01.
+    let file = write(
+        dir.path(),
+        "radians.csv",
+        &format!(
+            "date,alpha_deg,delta_deg,w_rpm\n1993-09-02,{},{},85.25\n",
+            276.38_f64.to_radians(),
+            77.56_f64.to_radians()
+        ),
+    );
+    let said = ok(&[
+        "records",
+        "import",
+        file.to_str().unwrap(),
+        "--satellite",
+        "SCD1",
+        "--db",
+        db,
+    ]);
+    assert!(said.contains("1 inserted"), "kept: {said}");
+    let warnings: Vec<&str> = said
+        .lines()
+        .filter(|l| l.starts_with("warning: "))
+        .collect();
+    assert_eq!(warnings.len(), 1, "{said}");
+    for needle in [
+        "warning: 1993-09-02: from 1993-09-01 to 1993-09-02 the spin axis changed by",
+        "not marked as following an attitude manoeuvre",
+        "radians",
+    ] {
+        assert!(warnings[0].contains(needle), "{needle}: {said}");
+    }
+    // The drift continued: no warning.
+    let plain = write(dir.path(), "scd1-sep.csv", SCD1_SEPTEMBER_CSV);
+    let said = ok(&[
+        "records",
+        "import",
+        plain.to_str().unwrap(),
+        "--satellite",
+        "SCD1",
+        "--db",
+        db,
+        "--on-conflict",
+        "replace",
+    ]);
+    assert!(!said.contains("warning"), "{said}");
+}
