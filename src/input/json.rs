@@ -396,7 +396,7 @@ fn not_an_object(value: &serde_json::Value) -> Option<(String, String)> {
 
 /// Deserializes one row of a JSON array of row objects (records, space-weather days):
 /// a row that is not a JSON object, or holds an array, is refused naming where
-/// ([`not_an_object`]); otherwise as [`from_value`].
+/// (`not_an_object`); otherwise as [`from_value`].
 pub fn row_from_value<T: DeserializeOwned>(
     value: serde_json::Value,
 ) -> Result<T, (Option<String>, String)> {

@@ -193,7 +193,7 @@ async function upload() {
           el(
             "ul",
             { class: "row-warnings" },
-            warnings.map((w) => el("li", { "data-date": w.date }, `${w.message}. ${w.hint}.`)),
+            warnings.map((w) => el("li", { "data-date": w.date }, `${w.message}; ${w.hint}.`)),
           ),
         ),
       );

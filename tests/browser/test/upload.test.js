@@ -115,4 +115,26 @@ describe("record upload of the bundled files", () => {
     assert.equal(await highlighted.locator("td.cell-error").innerText(), "400.0");
     await screenshot(page, "upload-bundled-bad-row");
   });
+
+  test("a record in radians is stored and listed under the message with its date", async () => {
+    // 2002-02-10's α and δ in radians: within their ranges, far from its neighbours.
+    const toRad = (deg) => String((Number(deg) * Math.PI) / 180);
+    const header = SCD2_CSV.split(/\r?\n/).find((l) => l.startsWith("date,"));
+    const rows = SCD2_DATA.map((l, i) => {
+      if (i !== 9) return l;
+      const cols = l.split(",");
+      cols[1] = toRad(cols[1]);
+      cols[2] = toRad(cols[2]);
+      return cols.join(",");
+    });
+    await check([header, ...rows].join("\n"));
+    await confirm();
+    await page.locator("[data-result=ok]").waitFor();
+    const warned = page.locator("[data-result=warnings] li[data-date='2002-02-10']");
+    await warned.first().waitFor();
+    assert.match(await warned.first().innerText(), /spin axis changed by .*attitude_manoeuvre.*radians/s);
+    const stored = records((await apiCall(server.base, "GET", "/satellites/SCD2/records?from=2002-02-10&to=2002-02-10")).data);
+    assert.equal(stored.length, 1, "kept");
+    await screenshot(page, "upload-record-warnings");
+  });
 });
