@@ -194,9 +194,10 @@ impl AlertCandidate {
     /// it has one (`sun_aspect_out_of_band`: depth outside the band; the data rules'
     /// excess over their tolerance), else its value (`sun_aspect_may_leave_band`: the
     /// probability). The store reads the same number from a stored alert as
-    /// `COALESCE(margin, value)`. A `missing_record` gap has none: the days it counts
-    /// grow by the calendar while it goes on, which tells an operator who acknowledged it
-    /// nothing new (a gap that starts earlier still does, by its first date).
+    /// `COALESCE(margin, margin_rpm, value)` (angle margin, spin-rate margin, value). A
+    /// `missing_record` gap has none: the days it counts grow by the calendar while it
+    /// goes on, which tells an operator who acknowledged it nothing new (a gap that
+    /// starts earlier still does, by its first date).
     pub fn measure(&self) -> Option<f64> {
         alert_measure(self.kind, self.margin_deg.or(self.margin_rpm), self.value)
     }

@@ -37,7 +37,7 @@ macro_rules! job_columns {
 macro_rules! alert_select {
     () => {
         "SELECT a.id, s.name AS satellite, a.kind, a.category, a.key, a.first_date, a.last_date, \
-         a.constraint_text, a.margin, a.margin_unit, a.value, a.message, a.raised_by_job_id, a.last_job_id, a.created_at, \
+         a.constraint_text, a.margin, a.margin_unit, a.margin_rpm, a.value, a.message, a.raised_by_job_id, a.last_job_id, a.created_at, \
          a.updated_at, a.resolved_at, a.acknowledged_at, a.acknowledged_by, a.acknowledged_first_date, a.acknowledged_last_date, \
          a.acknowledged_measure, a.reopened_at, a.reopened_by_job_id, a.reopened_acknowledged_at, \
          a.reopened_acknowledged_by FROM alerts a JOIN satellites s ON s.id = a.satellite_id"
@@ -328,9 +328,10 @@ pub struct Alert {
     pub last_date: NaiveDate,
     /// The constraint or rule.
     pub constraint: String,
-    /// How far beyond the limit, when in degrees.
+    /// How far beyond an angle limit (deg), when it broke one.
     pub margin_deg: Option<f64>,
-    /// How far beyond the limit, when in rpm.
+    /// How far beyond a spin-rate limit (rpm), when it broke one. An `unmarked_jump`
+    /// whose record broke both tolerances has both margins.
     pub margin_rpm: Option<f64>,
     /// The offending value (θ' on the first date in deg, the jump, the days missing, or
     /// for `sun_aspect_may_leave_band` the probability 0–1 of θ' outside the band).
@@ -557,6 +558,7 @@ struct AlertRow {
     constraint_text: String,
     margin: Option<f64>,
     margin_unit: Option<String>,
+    margin_rpm: Option<f64>,
     value: Option<f64>,
     message: String,
     raised_by_job_id: Option<i64>,
@@ -577,7 +579,6 @@ struct AlertRow {
 
 impl AlertRow {
     fn into_alert(self) -> StoreResult<Alert> {
-        let unit = self.margin_unit.as_deref();
         Ok(Alert {
             id: self.id,
             satellite: self.satellite,
@@ -587,8 +588,10 @@ impl AlertRow {
             first_date: parse_date(&self.first_date)?,
             last_date: parse_date(&self.last_date)?,
             constraint: self.constraint_text,
-            margin_deg: self.margin.filter(|_| unit == Some("deg")),
-            margin_rpm: self.margin.filter(|_| unit == Some("rpm")),
+            margin_deg: self
+                .margin
+                .filter(|_| self.margin_unit.as_deref() == Some("deg")),
+            margin_rpm: self.margin_rpm,
             value: self.value,
             message: self.message,
             raised_by_job_id: self.raised_by_job_id,
@@ -719,13 +722,11 @@ impl ProductRow {
     }
 }
 
-/// An alert's margin and its unit as stored.
+/// An alert's angle margin and its unit as stored in `margin`, `margin_unit` (its
+/// spin-rate margin has a column of its own, `margin_rpm`: an `unmarked_jump` may have
+/// both).
 fn margin_and_unit(c: &AlertCandidate) -> (Option<f64>, Option<&'static str>) {
-    match (c.margin_deg, c.margin_rpm) {
-        (Some(m), _) => (Some(m), Some("deg")),
-        (None, Some(m)) => (Some(m), Some("rpm")),
-        (None, None) => (None, None),
-    }
+    (c.margin_deg, c.margin_deg.map(|_| "deg"))
 }
 
 fn date_str(d: NaiveDate) -> String {
@@ -1535,8 +1536,8 @@ async fn sync_alerts_in(
             }
         }
         let updated = sqlx::query(concat!(
-            "UPDATE alerts SET first_date = ?, last_date = ?, constraint_text = ?, margin = ?, margin_unit = ?, value = ?, \
-             message = ?, last_job_id = ?, updated_at = ", now_ts!(), " \
+            "UPDATE alerts SET first_date = ?, last_date = ?, constraint_text = ?, margin = ?, margin_unit = ?, margin_rpm = ?, \
+             value = ?, message = ?, last_job_id = ?, updated_at = ", now_ts!(), " \
              WHERE satellite_id = ? AND kind = ? AND key = ? AND resolved_at IS NULL"
         ))
         .bind(date_str(c.first_date))
@@ -1544,6 +1545,7 @@ async fn sync_alerts_in(
         .bind(c.constraint.clone())
         .bind(margin_and_unit(c).0)
         .bind(margin_and_unit(c).1)
+        .bind(c.margin_rpm)
         .bind(c.value)
         .bind(c.message.clone())
         .bind(job_id)
@@ -1558,7 +1560,8 @@ async fn sync_alerts_in(
         }
         sqlx::query(
             "INSERT INTO alerts (satellite_id, kind, category, key, first_date, last_date, constraint_text, margin, \
-             margin_unit, value, message, raised_by_job_id, last_job_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+             margin_unit, margin_rpm, value, message, raised_by_job_id, last_job_id) \
+             VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
         )
         .bind(sat)
         .bind(c.kind.as_str())
@@ -1569,6 +1572,7 @@ async fn sync_alerts_in(
         .bind(c.constraint.clone())
         .bind(margin_and_unit(c).0)
         .bind(margin_and_unit(c).1)
+        .bind(c.margin_rpm)
         .bind(c.value)
         .bind(c.message.clone())
         .bind(job_id)

@@ -82,6 +82,11 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[
         "acknowledged_last_date",
         include_str!("../../migrations/0015_acknowledged_last_date.sql"),
     ),
+    (
+        16,
+        "alert_spin_rate_margins",
+        include_str!("../../migrations/0016_alert_spin_rate_margins.sql"),
+    ),
 ];
 
 /// First line of a migration that sqlx must not wrap in a transaction (one that changes

@@ -515,6 +515,63 @@ async fn an_acknowledged_band_exit_stays_so_as_the_horizon_slides() {
     assert!(store.get_alert(id).await.unwrap().active);
 }
 
+/// An `unmarked_jump` of SCD1 on 4 August 1993 that broke both the pointing tolerance
+/// (by `margin_deg`) and the spin-rate tolerance (by `margin_rpm`).
+fn axis_and_spin_rate_jump(
+    margin_deg: f64,
+    margin_rpm: f64,
+) -> crate::rules::alerts::AlertCandidate {
+    let day = NaiveDate::from_ymd_opt(1993, 8, 4).unwrap();
+    crate::rules::alerts::AlertCandidate {
+        kind: crate::rules::alerts::AlertKind::UnmarkedJump,
+        key: day.to_string(),
+        first_date: day,
+        last_date: day,
+        constraint: "axis change <= 0.5°/day and |ΔW| <= 0.5 rpm/day".into(),
+        margin_deg: Some(margin_deg),
+        margin_rpm: Some(margin_rpm),
+        value: Some(0.5 + margin_deg),
+        message: "SCD1: the spin axis and the spin rate jumped".into(),
+        daily_margins: Vec::new(),
+        worse_beyond: None,
+    }
+}
+
+/// A stored alert with both an angle and a spin-rate margin reads back with both, when
+/// raised and when a later night finds it again; its measure stays the angle's margin.
+#[tokio::test]
+async fn an_alert_with_angle_and_spin_rate_margins_reads_back_both() {
+    let (_dir, store) = store_with_scd1().await;
+    let f = nightly_fixture();
+    let row = store.satellite_row_id("SCD1").await.unwrap();
+    let window_start = NaiveDate::from_ymd_opt(1993, 7, 1).unwrap();
+    let night1 = claimed_night(&store, 5).await;
+    let day = NaiveDate::from_ymd_opt(1993, 8, 5).unwrap();
+    let jump = axis_and_spin_rate_jump(0.194, 0.1);
+    scd1_night_alerts(&store, &f, row, night1.id, day, window_start, &[jump]).await;
+    let raised = store.list_alerts(true, None).await.unwrap();
+    assert_eq!(raised.len(), 1, "{raised:?}");
+    assert_eq!(
+        (raised[0].margin_deg, raised[0].margin_rpm),
+        (Some(0.194), Some(0.1))
+    );
+
+    let night2 = claimed_night(&store, 6).await;
+    let day = NaiveDate::from_ymd_opt(1993, 8, 6).unwrap();
+    let again = axis_and_spin_rate_jump(0.194, 0.2);
+    let stored = scd1_night_alerts(&store, &f, row, night2.id, day, window_start, &[again]).await;
+    assert_eq!(stored.alerts.updated, 1);
+    let acked = store
+        .acknowledge_alert(raised[0].id, "night-operator")
+        .await
+        .unwrap();
+    assert_eq!(
+        (acked.margin_deg, acked.margin_rpm),
+        (Some(0.194), Some(0.2))
+    );
+    assert_eq!(acked.acknowledged_measure, Some(0.194));
+}
+
 /// A night's `record_sun_aspect_inconsistent` alert of SCD1 over the records of
 /// `first`..`last` (days of August 1993) as a night sees them: keyed by its first day in
 /// view.

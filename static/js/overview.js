@@ -186,9 +186,12 @@ function alertText(a) {
   const kind = a.kind || a.constraint || a.code;
   if (kind) parts.push(String(kind).replace(/_/g, " "));
   if (a.first_date) parts.push(a.last_date && a.last_date !== a.first_date ? `${isoDay(a.first_date)} → ${isoDay(a.last_date)}` : isoDay(a.first_date));
-  if (isNum(a.margin_deg)) parts.push(`margin ${fmt(a.margin_deg, 3)}°`);
-  else if (isNum(a.margin_rpm)) parts.push(`margin ${fmt(a.margin_rpm, 3)} rpm`);
-  else if (isNum(a.margin)) parts.push(`margin ${fmt(a.margin, 3)}`);
+  // An unmarked jump that broke both tolerances has both margins: the axis's and W's.
+  const margins = [];
+  if (isNum(a.margin_deg)) margins.push(`${fmt(a.margin_deg, 3)}°`);
+  if (isNum(a.margin_rpm)) margins.push(`${fmt(a.margin_rpm, 3)} rpm`);
+  if (!margins.length && isNum(a.margin)) margins.push(fmt(a.margin, 3));
+  if (margins.length) parts.push(`margin ${margins.join(" and ")}`);
   // The band-exit alert's value is the probability of θ' outside the band on its first day.
   if (kind === "sun_aspect_may_leave_band" && isNum(a.value)) parts.push(`probability ${fmt(a.value, 2)}`);
   const head = el("strong", {}, a.category ? `[${a.category}] ` : "", parts.join(" · ") || "alert");

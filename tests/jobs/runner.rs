@@ -747,6 +747,62 @@ async fn a_missing_day_raises_an_alert() {
     );
 }
 
+/// How close a stored margin must be to the one computed from the records (the records
+/// carry four decimals; the margins are read back as computed).
+const JUMP_MARGIN_TOLERANCE: f64 = 1e-3;
+
+/// A record that breaks both SCD2's pointing tolerance (0.5°/day) and its spin-rate
+/// tolerance (0.5 rpm/day) without being marked as a manoeuvre raises one
+/// `unmarked_jump` alert that keeps both margins: the axis's in degrees and W's in rpm.
+#[tokio::test]
+async fn an_unmarked_jump_of_axis_and_spin_rate_keeps_both_margins() {
+    let e = env().await;
+    let records = [
+        DailyRecord::axis_and_spin(d("2002-03-13"), 267.318, 57.229, 33.53),
+        DailyRecord::axis_and_spin(d("2002-03-14"), 266.7962, 57.6612, 33.55),
+        DailyRecord {
+            sun_aspect_deg: Some(91.27),
+            ..DailyRecord::axis_and_spin(d("2002-03-15"), 266.0, 58.3, 34.2)
+        },
+    ];
+    e.store
+        .import_records("SCD2", &records, "test", OnConflict::Error)
+        .await
+        .unwrap();
+    night(&e, "2002-03-16", false).await;
+
+    let alerts = e.store.list_alerts(true, Some("SCD2")).await.unwrap();
+    let jumps: Vec<_> = alerts
+        .iter()
+        .filter(|a| a.kind == "unmarked_jump" && a.first_date == d("2002-03-15"))
+        .collect();
+    assert_eq!(jumps.len(), 1, "{alerts:?}");
+    let jump = jumps[0];
+    assert!(
+        jump.message.contains("0.766°/day") && jump.message.contains("0.650 rpm/day"),
+        "{}",
+        jump.message
+    );
+    let margin_deg = jump.margin_deg.unwrap_or_else(|| panic!("{jump:?}"));
+    let margin_rpm = jump.margin_rpm.unwrap_or_else(|| panic!("{jump:?}"));
+    assert!(
+        (margin_deg - 0.266).abs() < JUMP_MARGIN_TOLERANCE,
+        "{jump:?}"
+    );
+    assert!(
+        (margin_rpm - 0.150).abs() < JUMP_MARGIN_TOLERANCE,
+        "{jump:?}"
+    );
+    // its measure is still the axis's margin
+    let acked = e
+        .store
+        .acknowledge_alert(jump.id, "night-operator")
+        .await
+        .unwrap();
+    assert_eq!(acked.acknowledged_measure, Some(margin_deg));
+    assert_eq!(acked.margin_rpm, Some(margin_rpm));
+}
+
 /// Records that stop arriving: the forecast still covers the job's date and the horizon
 /// after it, the days without a record are named, and a satellite whose latest record is
 /// older than the stale limit is not reported as a success.
