@@ -19,8 +19,8 @@
 //!   acknowledged, a page at a time;
 //!   `POST /api/v1/alerts/{id}/ack` (operator; it covers the alert's first date and
 //!   measure as acknowledged: a job finding it worse makes it active again);
-//! - `GET /api/v1/satellites/{name}/accuracy` — scores of earlier forecasts by mode and
-//!   lead time;
+//! - `GET /api/v1/satellites/{name}/accuracy` — scores of earlier forecasts by the model
+//!   that made them, mode and lead time (the latest night's model's at the top level);
 //! - `GET /api/v1/satellites/{name}/products/latest.aem` and `latest.csv`.
 
 use axum::Json;
@@ -438,20 +438,44 @@ pub async fn ack_alert(
     Ok(Json(state.store.acknowledge_alert(id, &op.0.name).await?))
 }
 
-/// Forecast accuracy of a satellite.
+/// Forecast accuracy of a satellite, by the model that made the forecasts: the nightly
+/// job's model changes (by track record, or as configured), and a figure means nothing
+/// without the model it is for.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct AccuracyDto {
     /// Satellite name.
     pub satellite: String,
-    /// Number of scored forecast days.
+    /// The model of the satellite's latest nightly run (the model whose forecasts are
+    /// shown now): `scored_days` and `by_lead_time` are its figures. `null` before any
+    /// night ran the satellite.
+    pub model: Option<String>,
+    /// Number of scored forecast days of `model`.
     pub scored_days: usize,
-    /// By mode and lead time (1 day, 2 days, …).
+    /// `model`'s scores by mode and lead time (1 day, 2 days, …).
+    pub by_lead_time: Vec<LeadAccuracy>,
+    /// Every model with scored forecasts of this satellite, `model` among them, side by
+    /// side, by model name (scores whose run is no longer stored last, `model` null).
+    pub models: Vec<ModelAccuracyDto>,
+}
+
+/// The forecast accuracy of one model.
+#[derive(Debug, Serialize, ToSchema)]
+pub struct ModelAccuracyDto {
+    /// The model that made the forecasts; `null`: the run that made them is no longer
+    /// stored.
+    pub model: Option<String>,
+    /// Whether it is the model of the satellite's latest nightly run.
+    pub latest_night: bool,
+    /// Number of its scored forecast days.
+    pub scored_days: usize,
+    /// Its scores by mode and lead time (1 day, 2 days, …).
     pub by_lead_time: Vec<LeadAccuracy>,
 }
 
-/// Scores of earlier nightly forecasts against the records that arrived since, by mode
-/// and lead time: pointing error θ, Δα, Δδ (deg), ΔW (rpm) — count, mean, sample
-/// standard deviation, RMS, largest magnitude.
+/// Scores of earlier nightly forecasts against the records that arrived since, by the
+/// model that made them, by mode and lead time: pointing error θ, Δα, Δδ (deg), ΔW (rpm)
+/// — count, mean, sample standard deviation, RMS, largest magnitude. The top-level
+/// figures are those of the model of the latest nightly run; `models` has every model's.
 #[utoipa::path(get, path = "/api/v1/satellites/{name}/accuracy", tag = "jobs",
     params(("name" = String, Path, description = "Satellite name")),
     responses((status = 200, body = AccuracyDto), (status = 404, body = ErrorBody)))]
@@ -460,11 +484,30 @@ pub async fn accuracy(
     ApiPath(name): ApiPath<String>,
 ) -> ApiResult<Json<AccuracyDto>> {
     let sat = state.store.get_satellite(&name).await?;
-    let scores = state.store.scores(&sat.name).await?;
+    let latest = state.store.latest_nightly_model(&sat.name).await?;
+    let models: Vec<ModelAccuracyDto> = state
+        .store
+        .scores_by_model(&sat.name)
+        .await?
+        .into_iter()
+        .map(|m| ModelAccuracyDto {
+            latest_night: m.model.is_some() && m.model == latest,
+            scored_days: m.scores.len(),
+            by_lead_time: accuracy_by_lead(&m.scores),
+            model: m.model,
+        })
+        .collect();
+    let (scored_days, by_lead_time) = models
+        .iter()
+        .find(|m| m.latest_night)
+        .map(|m| (m.scored_days, m.by_lead_time.clone()))
+        .unwrap_or_default();
     Ok(Json(AccuracyDto {
         satellite: sat.name,
-        scored_days: scores.len(),
-        by_lead_time: accuracy_by_lead(&scores),
+        model: latest,
+        scored_days,
+        by_lead_time,
+        models,
     }))
 }
 

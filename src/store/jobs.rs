@@ -695,6 +695,23 @@ impl ForecastScoreRow {
     }
 }
 
+/// A `forecast_scores` row with the model of the run that made its forecast.
+#[derive(sqlx::FromRow)]
+struct ModelScoreRow {
+    model: Option<String>,
+    #[sqlx(flatten)]
+    score: ForecastScoreRow,
+}
+
+/// The scores of the forecasts one model made ([`Store::scores_by_model`]).
+#[derive(Debug, Clone, PartialEq)]
+pub struct ModelScores {
+    /// The model's wire name; `None`: the run that made the forecasts is no longer stored.
+    pub model: Option<String>,
+    /// Its scores, by mode, lead and base date.
+    pub scores: Vec<ForecastScore>,
+}
+
 /// A `products` row (its satellite is the one asked for).
 #[derive(sqlx::FromRow)]
 struct ProductRow {
@@ -1170,6 +1187,58 @@ impl Store {
         .fetch_all(&self.pool)
         .await?;
         rows.into_iter().map(ForecastScoreRow::into_score).collect()
+    }
+
+    /// Every score of a satellite grouped by the model that made the forecast (the model
+    /// of the run of the night that kept the forecast day: forecast point's job →
+    /// `job_runs` → `prediction_runs.model`, as the track record reads them), by model
+    /// name; `model` is `None` for scores whose run is no longer stored.
+    pub async fn scores_by_model(&self, satellite: &str) -> StoreResult<Vec<ModelScores>> {
+        let sat = satellite_id(&self.pool, satellite).await?;
+        let rows: Vec<ModelScoreRow> = sqlx::query_as(
+            "SELECT r.model, s.mode, s.base_date, s.target_date, s.lead_days, s.pointing_error_deg, \
+                    s.d_alpha_deg, s.d_delta_deg, s.d_w_rpm \
+             FROM forecast_scores s \
+             LEFT JOIN forecast_points p ON p.satellite_id = s.satellite_id AND p.mode = s.mode \
+                  AND p.base_date = s.base_date AND p.target_date = s.target_date \
+             LEFT JOIN job_runs jr ON jr.job_id = p.job_id AND jr.satellite_id = p.satellite_id \
+                  AND jr.mode = p.mode \
+             LEFT JOIN prediction_runs r ON r.id = jr.run_id \
+             WHERE s.satellite_id = ? \
+             ORDER BY r.model IS NULL, r.model, s.mode, s.lead_days, s.base_date",
+        )
+        .bind(sat)
+        .fetch_all(&self.pool)
+        .await?;
+        let mut out: Vec<ModelScores> = Vec::new();
+        for row in rows {
+            let score = row.score.into_score()?;
+            match out.last_mut() {
+                Some(m) if m.model == row.model => m.scores.push(score),
+                _ => out.push(ModelScores {
+                    model: row.model,
+                    scores: vec![score],
+                }),
+            }
+        }
+        Ok(out)
+    }
+
+    /// The model of the satellite's latest nightly run (the latest night by date that
+    /// stored a daily-update run of it): the model whose forecasts an operator sees now.
+    /// `None` before any night ran it.
+    pub async fn latest_nightly_model(&self, satellite: &str) -> StoreResult<Option<String>> {
+        let sat = satellite_id(&self.pool, satellite).await?;
+        Ok(sqlx::query_scalar(
+            "SELECT r.model FROM job_runs jr \
+             JOIN jobs j ON j.id = jr.job_id \
+             JOIN prediction_runs r ON r.id = jr.run_id \
+             WHERE jr.satellite_id = ? AND jr.mode = 'daily_update' \
+             ORDER BY j.for_date DESC, j.id DESC LIMIT 1",
+        )
+        .bind(sat)
+        .fetch_optional(&self.pool)
+        .await?)
     }
 
     // ---------------------------------------------------------------- alerts

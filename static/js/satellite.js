@@ -583,7 +583,40 @@ async function renderAccuracy() {
     box.append(errorBox(r.error));
     return;
   }
-  const raw = asList(r.data, "by_lead_time", "lead_times", "leads", "scores", "accuracy", "rows");
+  // The nightly job's model changes (by track record or as configured): the server gives
+  // each model's scores apart; the latest night's model is shown first, the others on demand.
+  const models = r.data && Array.isArray(r.data.models) ? r.data.models : null;
+  if (!models) {
+    drawAccuracy(box, asList(r.data, "by_lead_time", "lead_times", "leads", "scores", "accuracy", "rows"));
+    return;
+  }
+  if (models.length === 0) {
+    box.append(el("p", { class: "muted" }, "No scored forecasts yet (scores appear once records arrive for forecast days)."));
+    return;
+  }
+  const modelName = (m) => m.model ?? "model no longer stored";
+  const initial = Math.max(0, models.findIndex((m) => m.latest_night));
+  const select = el("select", { id: "accuracy-model", "aria-label": "Model whose forecasts are scored" });
+  models.forEach((m, i) => {
+    const note = m.latest_night ? ", the latest night's model" : "";
+    select.append(el("option", { value: String(i), selected: i === initial }, `${modelName(m)} (${fmt(m.scored_days, 0)} scored days${note})`));
+  });
+  const note = el("p", { class: "muted", id: "accuracy-model-note" });
+  const body = el("div");
+  const show = () => {
+    const m = models[Number(select.value)] || models[initial];
+    note.textContent = m.latest_night
+      ? `Scores of the forecasts made by ${modelName(m)}, the model of the latest nightly run.`
+      : `Scores of the forecasts made by ${modelName(m)}; the latest nightly run used ${r.data.model ?? "another model"}.`;
+    drawAccuracy(clear(body), m.by_lead_time || []);
+  };
+  select.addEventListener("change", show);
+  box.append(el("label", {}, "Model ", select), note, body);
+  show();
+}
+
+/** One model's scores by mode and lead time: a chart of the pointing error and a table. */
+function drawAccuracy(box, raw) {
   if (raw.length === 0) {
     box.append(el("p", { class: "muted" }, "No scored forecasts yet (scores appear once records arrive for forecast days)."));
     return;

@@ -285,6 +285,78 @@ async fn nightly_job_over_http() {
     s.stop().await;
 }
 
+/// The nightly job's model changes (by track record, or as configured): the accuracy
+/// table says which model each figure is for. Its top level is the model of the latest
+/// night's run alone; every model's figures are listed side by side.
+#[tokio::test]
+async fn accuracy_is_given_by_the_model_that_made_the_forecasts() {
+    use spinaxis::jobs::runner::{NightlyConfig, NightlyRunner, RunOutcome, Trigger};
+    use spinaxis::model::ModelKind;
+    let s = start().await;
+    for (model, date) in [
+        (ModelKind::Seed001, "1993-08-20"),
+        (ModelKind::Persistence, "1993-08-25"),
+        (ModelKind::Persistence, "1993-08-30"),
+    ] {
+        let runner = NightlyRunner::new(
+            s.store.clone(),
+            NightlyConfig {
+                model,
+                ..NightlyConfig::default()
+            },
+        );
+        let outcome = runner
+            .run(
+                date.parse().unwrap(),
+                Trigger::Cli,
+                false,
+                &spinaxis::work::Work::new(),
+            )
+            .await
+            .unwrap();
+        assert!(matches!(outcome, RunOutcome::Ran(_)), "{outcome:?}");
+    }
+    let (st, acc) = s.get("/api/v1/satellites/SCD1/accuracy").await;
+    assert_eq!(st, StatusCode::OK, "{acc}");
+    assert_eq!(acc["model"], "persistence", "{acc}");
+    let models = acc["models"].as_array().unwrap();
+    let names: Vec<_> = models.iter().map(|m| m["model"].as_str()).collect();
+    assert_eq!(names, [Some("persistence"), Some("seed001")], "{acc}");
+    let (persistence, seed001) = (&models[0], &models[1]);
+    assert_eq!(
+        (
+            persistence["latest_night"].as_bool(),
+            seed001["latest_night"].as_bool()
+        ),
+        (Some(true), Some(false))
+    );
+    // the top level is the persistence model's figures, not both models' mixed
+    assert_eq!(acc["by_lead_time"], persistence["by_lead_time"]);
+    assert_eq!(acc["scored_days"], persistence["scored_days"]);
+    let days = |m: &serde_json::Value| m["scored_days"].as_u64().unwrap();
+    assert!(days(persistence) > 0 && days(seed001) > 0, "{acc}");
+    let stored = s.store.scores("SCD1").await.unwrap().len() as u64;
+    assert_eq!(days(persistence) + days(seed001), stored);
+    // a model's count at a lead is its own forecast days only
+    let count = |m: &serde_json::Value| -> u64 {
+        m["by_lead_time"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|l| l["count"].as_u64().unwrap())
+            .sum()
+    };
+    assert_eq!(count(persistence), days(persistence));
+    assert_eq!(count(seed001), days(seed001));
+
+    let (_, doc) = s.get("/api/v1/openapi.json").await;
+    let props = &doc["components"]["schemas"]["AccuracyDto"]["properties"];
+    for k in ["model", "models", "by_lead_time", "scored_days"] {
+        assert!(props[k].is_object(), "AccuracyDto.{k}: {props}");
+    }
+    s.stop().await;
+}
+
 #[tokio::test]
 async fn accuracy_by_lead_time_and_openapi() {
     let s = start().await;
