@@ -22,7 +22,7 @@ use std::path::Path;
 use crate::model::ModelKind;
 use crate::predict::Mode;
 use crate::store::{Store, StoreError};
-use clap::builder::PossibleValue;
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Parser, Subcommand, ValueEnum};
 
 /// A current-thread tokio runtime, on which a command blocks for its store and jobs.
@@ -90,6 +90,19 @@ impl ValueEnum for Mode {
     fn to_possible_value(&self) -> Option<PossibleValue> {
         Some(PossibleValue::new(self.as_str()).help(self.description()))
     }
+}
+
+/// `predict --mode`: the modes the engine runs, in the one CLI spelling — the one mode
+/// type, without [`Mode::Forecast`], which is an evaluation mode (`spinaxis evaluate
+/// --mode forecast`): listed by neither the help nor the error of a wrong value.
+pub fn run_mode_parser() -> impl TypedValueParser<Value = Mode> {
+    PossibleValuesParser::new(
+        Mode::ALL
+            .into_iter()
+            .filter(|m| *m != Mode::Forecast)
+            .filter_map(|m| m.to_possible_value()),
+    )
+    .try_map(|s| s.parse::<Mode>())
 }
 
 /// `--model` and `--nightly-model` take the models' one spelling ([`ModelKind::as_str`]).

@@ -19,7 +19,7 @@ pub struct PredictArgs {
     pub data: super::source::DataArgs,
     /// daily-update: each day starts from the previous record; no-update: arcs propagate
     /// from their first record (a manoeuvre record starts a new arc).
-    #[arg(long, value_enum)]
+    #[arg(long, value_parser = super::run_mode_parser())]
     pub mode: Mode,
     /// Model.
     #[arg(long, value_enum, default_value = "seed001")]

@@ -263,3 +263,47 @@ fn help_goes_to_stdout_with_success() {
     assert!(o.status.success());
     assert!(stdout(&o).contains("--horizon-days"));
 }
+
+/// The values a subcommand's `--help` lists for `flag` ("Possible values:" entries of its
+/// section).
+fn listed_values(subcommand: &str, flag: &str) -> Vec<String> {
+    let o = spinaxis(&[subcommand, "--help"]);
+    assert!(o.status.success());
+    let text = stdout(&o);
+    let opens = |l: &str| l.trim_start().starts_with('-') && !l.trim_start().starts_with("- ");
+    let section: Vec<&str> = text
+        .lines()
+        .skip_while(|l| !(opens(l) && l.contains(&format!("--{flag} "))))
+        .enumerate()
+        .take_while(|(i, l)| *i == 0 || !opens(l))
+        .map(|(_, l)| l)
+        .collect();
+    assert!(!section.is_empty(), "no --{flag} in {text}");
+    section
+        .iter()
+        .filter_map(|l| l.trim_start().strip_prefix("- "))
+        .filter_map(|l| l.split_once(':').map(|(v, _)| v.trim().to_owned()))
+        .collect()
+}
+
+/// `predict` runs the engine's modes only: its help lists daily-update and no-update, not
+/// the evaluation mode `forecast`, and refuses `forecast` as it refuses any unknown value;
+/// `evaluate` still lists all three.
+#[test]
+fn predict_lists_only_the_modes_it_runs() {
+    assert_eq!(
+        listed_values("predict", "mode"),
+        ["daily-update", "no-update"]
+    );
+    assert_eq!(
+        listed_values("evaluate", "mode"),
+        ["daily-update", "no-update", "forecast"]
+    );
+    let o = spinaxis(&["predict", "--satellite", "SCD1", "--mode", "forecast"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("invalid value 'forecast'") && err.contains("daily-update, no-update"),
+        "{err}"
+    );
+}
