@@ -89,7 +89,7 @@ fn filter_on_the_bundled_records() {
                     .map(|l| {
                         format!(
                             "L{} n{} {:.3}/{:.3}",
-                            l.lead_days, l.n, l.pointing_error_deg, l.d_w_rpm
+                            l.lead_days, l.n, l.pointing_error_deg, l.mean_abs_d_w_rpm
                         )
                     })
                     .collect();
@@ -113,10 +113,10 @@ fn filter_on_the_bundled_records() {
                                     l.lead_days, l.pointing_error_deg, o.pointing_error_deg
                                 ));
                             }
-                            if l.d_w_rpm > o.d_w_rpm {
+                            if l.mean_abs_d_w_rpm > o.mean_abs_d_w_rpm {
                                 unmet.push(format!(
                                     "{name} forecast lead {}: filter |ΔW| {:.3} rpm above {other} {:.3}",
-                                    l.lead_days, l.d_w_rpm, o.d_w_rpm
+                                    l.lead_days, l.mean_abs_d_w_rpm, o.mean_abs_d_w_rpm
                                 ));
                             }
                         }

@@ -178,9 +178,9 @@ fn write_table(out: &mut impl Write, r: &Evaluation) -> std::io::Result<()> {
                 l.lead_days,
                 l.n,
                 l.pointing_error_deg,
-                l.d_alpha_deg,
-                l.d_delta_deg,
-                l.d_w_rpm
+                l.mean_abs_d_alpha_deg,
+                l.mean_abs_d_delta_deg,
+                l.mean_abs_d_w_rpm
             )?;
         }
         writeln!(

@@ -56,12 +56,12 @@ pub struct LeadStats {
     pub n: usize,
     /// Mean θ (deg).
     pub pointing_error_deg: f64,
-    /// Mean |Δα| (deg).
-    pub d_alpha_deg: f64,
-    /// Mean |Δδ| (deg).
-    pub d_delta_deg: f64,
-    /// Mean |ΔW| (rpm).
-    pub d_w_rpm: f64,
+    /// Mean |Δα| (deg): of the absolute values (a day's `d_alpha_deg` is signed).
+    pub mean_abs_d_alpha_deg: f64,
+    /// Mean |Δδ| (deg): of the absolute values (a day's `d_delta_deg` is signed).
+    pub mean_abs_d_delta_deg: f64,
+    /// Mean |ΔW| (rpm): of the absolute values (a day's `d_w_rpm` is signed).
+    pub mean_abs_d_w_rpm: f64,
 }
 
 /// One prediction arc (a start record and the days scored from it).
@@ -255,9 +255,9 @@ fn summarise(
                 lead_days: l,
                 n: v.len(),
                 pointing_error_deg: mean(&|d| d.pointing_error_deg, &v),
-                d_alpha_deg: mean(&|d| d.d_alpha_deg.abs(), &v),
-                d_delta_deg: mean(&|d| d.d_delta_deg.abs(), &v),
-                d_w_rpm: mean(&|d| d.d_w_rpm.abs(), &v),
+                mean_abs_d_alpha_deg: mean(&|d| d.d_alpha_deg.abs(), &v),
+                mean_abs_d_delta_deg: mean(&|d| d.d_delta_deg.abs(), &v),
+                mean_abs_d_w_rpm: mean(&|d| d.d_w_rpm.abs(), &v),
             }
         })
         .collect();

@@ -819,7 +819,7 @@ function showEvaluationByLead(rep, names) {
         ...names.map((m, k) => el("td", { "data-model": m, "data-field": "theta", class: thetas[k] === best ? "best" : "" }, thetas[k] === null ? "—" : fmt(thetas[k], 4))),
         ...names.map((m) => {
           const l = tables.get(m).get(lead);
-          return el("td", { "data-model": m, "data-field": "dw" }, l && isNum(l.d_w_rpm) ? fmt(l.d_w_rpm, 4) : "—");
+          return el("td", { "data-model": m, "data-field": "dw" }, l && isNum(l.mean_abs_d_w_rpm) ? fmt(l.mean_abs_d_w_rpm, 4) : "—");
         }),
         ...(unc.size
           ? [

@@ -53,6 +53,13 @@ async fn evaluation_over_http_is_what_the_command_line_prints() {
         let e = &api["models"][m];
         assert!(e["mean_pointing_error_deg"].is_f64(), "{m}: {e}");
         assert_eq!(e["by_lead_day"][0]["n"], 8, "{m}");
+        // a lead's figures are means of absolute differences, named so
+        let lead = &e["by_lead_day"][0];
+        assert!(
+            lead["mean_abs_d_w_rpm"].as_f64().unwrap() >= 0.0,
+            "{m}: {lead}"
+        );
+        assert!(lead.get("d_w_rpm").is_none(), "{m}: {lead}");
     }
     // Without from/to: the whole stored span.
     let (s, all) = srv

@@ -36,11 +36,28 @@ fn regress_no_update_scd2_12_to_23_february_json_shape_and_pinned_figures() {
             assert_eq!(l["n"], 1);
             for f in [
                 "pointing_error_deg",
-                "d_alpha_deg",
-                "d_delta_deg",
-                "d_w_rpm",
+                "mean_abs_d_alpha_deg",
+                "mean_abs_d_delta_deg",
+                "mean_abs_d_w_rpm",
             ] {
                 assert!(l[f].as_f64().unwrap() >= 0.0, "{m} {f}");
+            }
+            // A lead's figures are means of absolute differences and say so; the signed
+            // names belong to the arc's days (one day per lead in this one arc).
+            let day = &e["arcs"][0]["days"][k];
+            assert_eq!(day["lead_days"], l["lead_days"], "{m}: {day}");
+            for (mean_abs, signed) in [
+                ("mean_abs_d_alpha_deg", "d_alpha_deg"),
+                ("mean_abs_d_delta_deg", "d_delta_deg"),
+                ("mean_abs_d_w_rpm", "d_w_rpm"),
+            ] {
+                assert!(l.get(signed).is_none(), "{m}: {l}");
+                assert_eq!(
+                    l[mean_abs].as_f64(),
+                    day[signed].as_f64().map(f64::abs),
+                    "{m} lead {}: {mean_abs}",
+                    k + 1
+                );
             }
         }
         assert!(e["parameters"].is_object());
