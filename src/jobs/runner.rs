@@ -86,7 +86,9 @@
 //! weather, an engine error, a file that cannot be written) is caught, logged and put in
 //! the job's summary, and the next satellite runs. The job is `failed` only when no
 //! satellite succeeded (every one failed or is stale); otherwise `succeeded`, with
-//! `error` naming the satellites that failed or are stale.
+//! `error` naming the satellites that failed or are stale. The night's status is that of
+//! the satellites it runs: a date run again after a satellite was set inactive keeps that
+//! satellite's earlier outcome in the summary, marked [`INACTIVE`], uncounted.
 //!
 //! **A satellite deleted while the job runs** (by `DELETE /api/v1/satellites/{name}`, in
 //! this process or another) is not a failure: its outcome has the status `deleted` and
@@ -131,6 +133,11 @@ pub const DEFAULT_STALE_AFTER_DAYS: u32 = 30;
 /// [`NightlyConfig::stale_after_days`]: no runs or products were computed for it, only
 /// its `missing_record` alert brought up to date (not a success).
 pub const STALE: &str = "stale";
+
+/// The mark on a satellite's outcome that an earlier attempt of the night stored and a
+/// later attempt kept, the satellite being no longer active: listed (its runs are still
+/// the job's), not counted toward the night's status.
+pub const INACTIVE: &str = "inactive";
 
 /// Refuses a job date after the day after `today` (UTC): such a job would be the newest
 /// night of every satellite, so that each real night until then counted as a replay of
@@ -760,6 +767,9 @@ impl NightlyRunner {
                     .collect()
             })
             .unwrap_or_default();
+        // An earlier outcome of a satellite no longer active is kept (its runs are still
+        // the job's) but marked `inactive`: it no longer counts toward the night's status,
+        // which is that of the satellites the night now runs.
         let with_earlier = |outcomes: &[SatelliteOutcome]| -> Vec<serde_json::Value> {
             let mut all: Vec<serde_json::Value> = earlier
                 .iter()
@@ -768,6 +778,18 @@ impl NightlyRunner {
                     !outcomes.iter().any(|d| Some(d.satellite.as_str()) == name)
                 })
                 .cloned()
+                .map(|mut o| {
+                    let name = o.get("satellite").and_then(|n| n.as_str());
+                    let inactive = !name.is_some_and(|n| active.iter().any(|a| a == n));
+                    if let Some(fields) = o.as_object_mut() {
+                        if inactive {
+                            fields.insert(INACTIVE.into(), serde_json::Value::Bool(true));
+                        } else {
+                            fields.remove(INACTIVE);
+                        }
+                    }
+                    o
+                })
                 .collect();
             all.extend(
                 outcomes
@@ -875,6 +897,12 @@ impl NightlyRunner {
             }
         }
         let all = with_earlier(&outcomes);
+        // The outcomes the night's status counts: not those kept of satellites no longer
+        // active.
+        let counts: Vec<&serde_json::Value> = all
+            .iter()
+            .filter(|o| o.get(INACTIVE).and_then(|v| v.as_bool()) != Some(true))
+            .collect();
         let name_of = |o: &serde_json::Value| {
             o.get("satellite")
                 .and_then(|n| n.as_str())
@@ -882,7 +910,8 @@ impl NightlyRunner {
                 .to_owned()
         };
         let with_status = |status: &str| -> Vec<String> {
-            all.iter()
+            counts
+                .iter()
                 .filter(|o| o.get("status").and_then(|s| s.as_str()) == Some(status))
                 .map(|o| {
                     format!(
@@ -900,11 +929,11 @@ impl NightlyRunner {
             .filter(|n| !all.iter().any(|o| name_of(o) == **n))
             .collect();
         // A satellite deleted while the job ran is neither a success nor a failure.
-        let deleted = all
+        let deleted = counts
             .iter()
             .filter(|o| o.get("status").and_then(|s| s.as_str()) == Some(DELETED))
             .count();
-        let counted = all.len() - deleted;
+        let counted = counts.len() - deleted;
         let succeeded = counted - failed.len() - stale.len();
         // A job whose every satellite failed or is stale gave the operators no current
         // forecast.

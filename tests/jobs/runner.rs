@@ -803,6 +803,42 @@ async fn an_unmarked_jump_of_axis_and_spin_rate_keeps_both_margins() {
     assert_eq!(acked.margin_rpm, Some(margin_rpm));
 }
 
+/// A night run again after a satellite was set inactive is judged by the satellites it
+/// runs: SCD1, stale on the first attempt, is kept in the summary marked inactive and no
+/// longer makes the night's error.
+#[tokio::test]
+async fn a_night_run_again_does_not_count_a_satellite_set_inactive_since() {
+    let e = env().await;
+    let first = night(&e, "2002-03-13", false).await;
+    assert_eq!(first.status, JobStatus::Succeeded);
+    let error = first.error.clone().unwrap_or_default();
+    assert!(error.contains("1 of 2 satellites stale: SCD1"), "{error}");
+
+    let mut sat = e.store.get_satellite("SCD1").await.unwrap();
+    sat.active = false;
+    e.store.update_satellite("SCD1", &sat).await.unwrap();
+    let again = night(&e, "2002-03-13", true).await;
+    assert_eq!(again.status, JobStatus::Succeeded);
+    assert_eq!(again.error, None, "{:?}", again.summary);
+    let summary = again.summary.as_ref().unwrap();
+    assert_eq!(
+        (
+            summary["succeeded"].as_u64(),
+            summary["stale"].as_u64(),
+            summary["failed"].as_u64()
+        ),
+        (Some(1), Some(0), Some(0)),
+        "{summary}"
+    );
+    let scd1 = outcome_of(&again, "SCD1");
+    assert_eq!(
+        (scd1["status"].as_str(), scd1["inactive"].as_bool()),
+        (Some("stale"), Some(true)),
+        "{scd1}"
+    );
+    assert!(outcome_of(&again, "SCD2")["inactive"].is_null());
+}
+
 /// Records that stop arriving: the forecast still covers the job's date and the horizon
 /// after it, the days without a record are named, and a satellite whose latest record is
 /// older than the stale limit is not reported as a success.
