@@ -111,7 +111,9 @@ use crate::predict::{self, Mode, PredictError, PredictOptions, PredictionRow, Pr
 use crate::products::acm::{CovarianceSample, write_acm};
 use crate::products::files::{ProductFileError, lock_satellite_folder, product_path};
 use crate::products::{ForecastSample, ProductError, ProductMeta, aem::write_aem, csv::write_csv};
-use crate::rules::alerts::{AlertCandidate, AlertKind, DayView, constraint_alerts, data_alerts};
+use crate::rules::alerts::{
+    AlertCandidate, AlertKind, DayView, constraint_alerts, data_alerts, prediction_error_alerts,
+};
 use crate::rules::scoring::{ForecastPoint, ForecastScore, score_forecasts};
 use crate::store::jobs::{
     AlertSync, Claim, Job, JobStatus, Lease, NewProduct, NightlyJobRequest, NightlyOutputs,
@@ -1658,6 +1660,7 @@ fn alert_candidates(
 ) -> Vec<AlertCandidate> {
     let views: Vec<DayView> = daily.rows.iter().map(day_view).collect();
     let mut candidates = constraint_alerts(sat, &views);
+    candidates.extend(prediction_error_alerts(sat, &views, inputs.from));
     candidates.extend(data_alerts(sat, &inputs.window, &views, for_date));
     candidates.extend(inputs.weather_alerts.iter().cloned());
     candidates
@@ -1738,6 +1741,11 @@ fn day_view(r: &PredictionRow) -> DayView {
         record_sun_aspect_inconsistent: r.record_sun_aspect_inconsistent,
         sun_aspect_sigma_deg: r.sun_aspect_sigma_deg,
         sun_aspect_out_of_band_probability: r.sun_aspect_out_of_band_probability,
+        pointing_error_deg: r.pointing_error_deg,
+        d_w_rpm: r.d_w_rpm,
+        manoeuvre: r.manoeuvre,
+        pointing_error_exceeded: r.pointing_error_exceeded,
+        spin_rate_error_exceeded: r.spin_rate_error_exceeded,
     }
 }
 

@@ -1,7 +1,7 @@
 //! Alert rules of the nightly job (pure: rows and records in, alert candidates out).
 //!
-//! **Predicted constraint violations** (category `constraint`), from the forecast rows of
-//! the daily-update run (the operational forecast: it starts from the latest record):
+//! **Constraint violations** (category `constraint`), from the rows of the daily-update
+//! run (the operational forecast: it starts from the latest record):
 //! - `sun_aspect_out_of_band`: θ' is outside the satellite's band
 //!   [`sun_aspect_min_deg`, `sun_aspect_max_deg`] on a forecast day, or already on the
 //!   latest record's day (θ' of the recorded axis: "outside since …", from the first of the
@@ -13,6 +13,11 @@
 //!   the predicted uncertainty, models that give one) exceeds
 //!   [`BAND_EXIT_PROBABILITY_LIMIT`] on a forecast day: "θ' may leave its band on D with
 //!   probability p", D the first such day, value = p. Key `forecast`, like the above.
+//! - `prediction_error_exceeded` ([`prediction_error_alerts`]): on record days of the
+//!   recent-history window, the daily-update prediction missed the record by more than the
+//!   precision required of it (θ or |ΔW| above the satellite's tolerances), the record not
+//!   marked as following a manoeuvre. Consecutive days make one alert (key = its first
+//!   day).
 //!
 //! **Data problems** (category `data`), over the recent-history window of records:
 //! - `missing_record`: calendar days without a record between two records, and the days
@@ -81,17 +86,21 @@ pub enum AlertKind {
     /// Days a run needs space weather for are not in the table; another day's values
     /// were used.
     MissingSpaceWeather,
+    /// The daily-update prediction missed a record by more than the precision required
+    /// of it (θ above the pointing tolerance or |ΔW| above the spin-rate tolerance).
+    PredictionErrorExceeded,
 }
 
 impl AlertKind {
     /// Every kind.
-    pub const ALL: [AlertKind; 6] = [
+    pub const ALL: [AlertKind; 7] = [
         AlertKind::SunAspectOutOfBand,
         AlertKind::MissingRecord,
         AlertKind::RecordSunAspectInconsistent,
         AlertKind::UnmarkedJump,
         AlertKind::SunAspectMayLeaveBand,
         AlertKind::MissingSpaceWeather,
+        AlertKind::PredictionErrorExceeded,
     ];
 
     /// The stored and wire spelling.
@@ -103,15 +112,28 @@ impl AlertKind {
             AlertKind::UnmarkedJump => "unmarked_jump",
             AlertKind::SunAspectMayLeaveBand => "sun_aspect_may_leave_band",
             AlertKind::MissingSpaceWeather => "missing_space_weather",
+            AlertKind::PredictionErrorExceeded => "prediction_error_exceeded",
         }
     }
 
-    /// `constraint` (a predicted violation) or `data` (a problem with the records).
+    /// `constraint` (a broken constraint: θ' outside the band, predicted or recorded, or
+    /// a prediction that missed its record beyond the required precision) or `data` (a
+    /// problem with the records).
     pub fn category(self) -> &'static str {
         match self {
-            AlertKind::SunAspectOutOfBand | AlertKind::SunAspectMayLeaveBand => "constraint",
+            AlertKind::SunAspectOutOfBand
+            | AlertKind::SunAspectMayLeaveBand
+            | AlertKind::PredictionErrorExceeded => "constraint",
             _ => "data",
         }
+    }
+
+    /// Whether its alerts are found on the days of the job's window of records (every
+    /// data alert, and a prediction's misses of the records), so that a job whose window
+    /// no longer reaches an alert's first day cannot tell that it is over; the forecast's
+    /// alerts are found again, or not, by every job.
+    pub fn found_in_records_window(self) -> bool {
+        self.category() == "data" || self == AlertKind::PredictionErrorExceeded
     }
 
     /// Whether an alert of this kind is a run of consecutive days (a gap in the records,
@@ -123,6 +145,7 @@ impl AlertKind {
             AlertKind::MissingRecord
                 | AlertKind::RecordSunAspectInconsistent
                 | AlertKind::MissingSpaceWeather
+                | AlertKind::PredictionErrorExceeded
         )
     }
 
@@ -151,6 +174,16 @@ pub struct DayView {
     pub sun_aspect_sigma_deg: Option<f64>,
     /// Probability that θ' lies outside the band, for models that give an uncertainty.
     pub sun_aspect_out_of_band_probability: Option<f64>,
+    /// Pointing error θ against the record (deg), on a record's day.
+    pub pointing_error_deg: Option<f64>,
+    /// W predicted − recorded (rpm), on a record's day.
+    pub d_w_rpm: Option<f64>,
+    /// The record follows an attitude manoeuvre (the prediction could not know of it).
+    pub manoeuvre: bool,
+    /// The engine's `pointing_error_exceeded` flag.
+    pub pointing_error_exceeded: bool,
+    /// The engine's `spin_rate_error_exceeded` flag.
+    pub spin_rate_error_exceeded: bool,
 }
 
 /// An alert the rules raise (before it is stored and de-duplicated).
@@ -523,6 +556,93 @@ fn band_exit_probability_alert(satellite: &Satellite, rows: &[DayView]) -> Vec<A
     }]
 }
 
+/// `prediction_error_exceeded`: record days from `first_day` on where the daily-update
+/// prediction (from the record of the day before) missed the record beyond the precision
+/// required of it — the engine's flags: the pointing error θ above the satellite's
+/// pointing tolerance, or |ΔW| above its spin-rate tolerance (0.5° and 0.5 rpm for SCD1
+/// and SCD2, seed 001 §3.7). A record marked as following a manoeuvre is left out: the
+/// prediction could not know of the manoeuvre. Consecutive days make one alert (key = its
+/// first day, [`AlertKind::spans_days`]); its margins are the worst excesses of θ (deg)
+/// and of |ΔW| (rpm) over the tolerances, its value the worst θ (else the worst |ΔW|) —
+/// so that an operator sees at once when the forecast has stopped holding to the
+/// required precision.
+pub fn prediction_error_alerts(
+    satellite: &Satellite,
+    rows: &[DayView],
+    first_day: NaiveDate,
+) -> Vec<AlertCandidate> {
+    let missed: Vec<&DayView> = rows
+        .iter()
+        .filter(|r| !r.is_forecast && !r.manoeuvre && r.date >= first_day)
+        .filter(|r| r.pointing_error_exceeded || r.spin_rate_error_exceeded)
+        .collect();
+    let mut out = Vec::new();
+    let mut start = 0;
+    while start < missed.len() {
+        let mut end = start;
+        while end + 1 < missed.len() && missed[end].date.succ_opt() == Some(missed[end + 1].date) {
+            end += 1;
+        }
+        let group = &missed[start..=end];
+        out.push(prediction_error_alert(satellite, group));
+        start = end + 1;
+    }
+    out
+}
+
+/// One `prediction_error_exceeded` alert over consecutive missed days (not empty).
+fn prediction_error_alert(satellite: &Satellite, group: &[&DayView]) -> AlertCandidate {
+    let worst = |value: fn(&DayView) -> Option<f64>, flagged: fn(&DayView) -> bool| {
+        group
+            .iter()
+            .filter(|r| flagged(r))
+            .filter_map(|r| Some((r.date, value(r)?)))
+            .max_by(|a, b| a.1.total_cmp(&b.1))
+    };
+    let theta = worst(|r| r.pointing_error_deg, |r| r.pointing_error_exceeded);
+    let dw = worst(|r| r.d_w_rpm.map(f64::abs), |r| r.spin_rate_error_exceeded);
+    let (tol_deg, tol_rpm) = (
+        satellite.pointing_tolerance_deg,
+        satellite.spin_rate_tolerance_rpm,
+    );
+    let (first, last) = (group[0].date, group[group.len() - 1].date);
+    let days = if first == last {
+        format!("the record of {first}")
+    } else {
+        format!("{} records, {first} to {last}", group.len())
+    };
+    let mut worst_text = Vec::new();
+    if let Some((date, t)) = theta {
+        worst_text.push(format!("θ = {t:.3}° on {date} (tolerance {tol_deg}°)"));
+    }
+    if let Some((date, w)) = dw {
+        worst_text.push(format!(
+            "|ΔW| = {w:.3} rpm on {date} (tolerance {tol_rpm} rpm)"
+        ));
+    }
+    AlertCandidate {
+        kind: AlertKind::PredictionErrorExceeded,
+        key: first.to_string(),
+        first_date: first,
+        last_date: last,
+        constraint: format!(
+            "pointing error θ <= {tol_deg}° and |ΔW| <= {tol_rpm} rpm of the daily-update \
+             prediction against the record"
+        ),
+        margin_deg: theta.map(|(_, t)| t - tol_deg),
+        margin_rpm: dw.map(|(_, w)| w - tol_rpm),
+        value: theta.or(dw).map(|(_, v)| v),
+        message: format!(
+            "{}: the daily-update prediction missed {days} beyond the required precision; \
+             worst {}; the records are not marked as following a manoeuvre",
+            satellite.name,
+            worst_text.join(", ")
+        ),
+        daily_margins: Vec::new(),
+        worse_beyond: None,
+    }
+}
+
 /// Data problems in the records of `window` (chronological, all of one satellite) and
 /// the rows of a run over them; `as_of` is the job's date.
 pub fn data_alerts(
@@ -874,6 +994,11 @@ mod tests {
             record_sun_aspect_inconsistent: false,
             sun_aspect_sigma_deg: None,
             sun_aspect_out_of_band_probability: None,
+            pointing_error_deg: None,
+            d_w_rpm: None,
+            manoeuvre: false,
+            pointing_error_exceeded: false,
+            spin_rate_error_exceeded: false,
         }
     }
 
@@ -1215,6 +1340,63 @@ mod tests {
         assert!(past.is_empty(), "{past:?}");
     }
 
+    /// A record's row whose daily-update prediction missed it by θ = `theta_deg` and
+    /// ΔW = `dw_rpm`, flagged against 0.5° and 0.5 rpm as the engine does.
+    fn missed_day(date: &str, theta_deg: f64, dw_rpm: f64, manoeuvre: bool) -> DayView {
+        DayView {
+            pointing_error_deg: Some(theta_deg),
+            d_w_rpm: Some(dw_rpm),
+            manoeuvre,
+            pointing_error_exceeded: theta_deg > 0.5,
+            spin_rate_error_exceeded: dw_rpm.abs() > 0.5,
+            ..record_day(date, 85.0, 85.0)
+        }
+    }
+
+    #[test]
+    fn a_prediction_that_missed_its_records_beyond_the_precision_is_an_alert() {
+        let sat = satellite(80.0, 100.0);
+        let rows = [
+            missed_day("2002-03-09", 0.2, 0.1, false),
+            missed_day("2002-03-10", 0.636, 0.51, false),
+            missed_day("2002-03-11", 0.58, -0.2, false),
+            missed_day("2002-03-12", 0.3, 0.0, false),
+            missed_day("2002-03-13", 0.685, 0.0, false),
+            // a manoeuvre explains its miss
+            missed_day("2002-03-14", 0.9, 0.0, true),
+            forecast_day("2002-03-15", 85.0),
+        ];
+        let a = prediction_error_alerts(&sat, &rows, d("2002-03-09"));
+        assert_eq!(a.len(), 2, "{a:?}");
+        assert_eq!(a[0].kind, AlertKind::PredictionErrorExceeded);
+        assert_eq!(a[0].kind.category(), "constraint");
+        assert_eq!(
+            (a[0].key.as_str(), a[0].first_date, a[0].last_date),
+            ("2002-03-10", d("2002-03-10"), d("2002-03-11"))
+        );
+        assert!((a[0].margin_deg.unwrap() - 0.136).abs() < 1e-9);
+        assert!((a[0].margin_rpm.unwrap() - 0.01).abs() < 1e-9);
+        assert_eq!(a[0].value, Some(0.636));
+        assert!(
+            a[0].message
+                .contains("missed 2 records, 2002-03-10 to 2002-03-11")
+                && a[0]
+                    .message
+                    .contains("θ = 0.636° on 2002-03-10 (tolerance 0.5°)")
+                && a[0]
+                    .message
+                    .contains("|ΔW| = 0.510 rpm on 2002-03-10 (tolerance 0.5 rpm)"),
+            "{}",
+            a[0].message
+        );
+        assert_eq!((a[1].first_date, a[1].margin_rpm), (d("2002-03-13"), None));
+        // days before the window's first are not this job's to judge
+        assert_eq!(
+            prediction_error_alerts(&sat, &rows, d("2002-03-12")).len(),
+            1
+        );
+    }
+
     #[test]
     fn a_solar_aspect_on_the_bands_edge_is_inside_it() {
         let scd1 = satellite(60.0, 90.0);
@@ -1436,6 +1618,11 @@ mod tests {
             record_sun_aspect_inconsistent: true,
             sun_aspect_sigma_deg: None,
             sun_aspect_out_of_band_probability: None,
+            pointing_error_deg: None,
+            d_w_rpm: None,
+            manoeuvre: false,
+            pointing_error_exceeded: false,
+            spin_rate_error_exceeded: false,
         }];
         let a = data_alerts(&sat, &w, &rows, d("2002-02-02"));
         assert_eq!(a.len(), 1);
@@ -1451,6 +1638,11 @@ mod tests {
             record_sun_aspect_inconsistent: true,
             sun_aspect_sigma_deg: None,
             sun_aspect_out_of_band_probability: None,
+            pointing_error_deg: None,
+            d_w_rpm: None,
+            manoeuvre: false,
+            pointing_error_exceeded: false,
+            spin_rate_error_exceeded: false,
         };
         let rows = [
             day("1993-08-07", 76.33, 76.90),

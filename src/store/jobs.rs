@@ -1664,7 +1664,7 @@ async fn sync_alerts_in(
                 .iter()
                 .any(|c| c.kind == *kind && c.key == row.key);
             let last = parse_date(&row.last_date)?;
-            let in_scope = kind.category() == "constraint"
+            let in_scope = !kind.found_in_records_window()
                 || first >= data_window_start
                 || last < data_window_start;
             if !still && in_scope {

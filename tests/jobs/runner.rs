@@ -803,6 +803,57 @@ async fn an_unmarked_jump_of_axis_and_spin_rate_keeps_both_margins() {
     assert_eq!(acked.margin_rpm, Some(margin_rpm));
 }
 
+/// A record the daily-update prediction missed by more than SCD2's 0.5° is an alert of
+/// its own, even where the record-to-record rule sees no jump: with 14 March 2002
+/// missing, the axis of 15 March lies 0.57° from that of 13 March — 0.28° a day to the
+/// record-to-record rule, inside its tolerance — and the prediction from 13 March
+/// (`seed001`, the model of these tests, which turns SCD2's axis little in two days)
+/// misses it by about that much.
+#[tokio::test]
+async fn a_record_the_prediction_missed_beyond_the_precision_raises_an_alert() {
+    let e = env().await;
+    let records = [
+        DailyRecord::axis_and_spin(d("2002-03-13"), 267.318, 57.229, 33.53),
+        DailyRecord::axis_and_spin(d("2002-03-15"), 266.276, 57.293, 33.57),
+    ];
+    e.store
+        .import_records("SCD2", &records, "test", OnConflict::Error)
+        .await
+        .unwrap();
+    night(&e, "2002-03-16", false).await;
+
+    let alerts = e.store.list_alerts(true, Some("SCD2")).await.unwrap();
+    assert!(
+        !alerts
+            .iter()
+            .any(|a| a.kind == "unmarked_jump" && a.first_date == d("2002-03-15")),
+        "{alerts:?}"
+    );
+    let missed: Vec<_> = alerts
+        .iter()
+        .filter(|a| a.kind == "prediction_error_exceeded" && a.first_date == d("2002-03-15"))
+        .collect();
+    assert_eq!(missed.len(), 1, "{alerts:?}");
+    let missed = missed[0];
+    assert_eq!(
+        (missed.first_date, missed.last_date),
+        (d("2002-03-15"), d("2002-03-15"))
+    );
+    assert_eq!(missed.category, "constraint");
+    let theta_deg = missed.value.unwrap_or_else(|| panic!("{missed:?}"));
+    assert!(theta_deg > 0.5, "{missed:?}");
+    let margin_deg = missed.margin_deg.unwrap_or_else(|| panic!("{missed:?}"));
+    assert!(
+        (margin_deg - (theta_deg - 0.5)).abs() < JUMP_MARGIN_TOLERANCE,
+        "{missed:?}"
+    );
+    assert!(
+        missed.message.contains("the record of 2002-03-15"),
+        "{}",
+        missed.message
+    );
+}
+
 /// A night run again after a satellite was set inactive is judged by the satellites it
 /// runs: SCD1, stale on the first attempt, is kept in the summary marked inactive and no
 /// longer makes the night's error.
