@@ -1,11 +1,9 @@
--- spinaxis schema: an acknowledgement covers the days the alert concerned.
+-- spinaxis schema: an acknowledgement shows the days the alert concerned.
 -- Forward-only: never edit this file once it has landed.
 --
--- acknowledged_last_date: the alert's last date when an operator acknowledged it. A
--- forecast alert measured by its worst day (`sun_aspect_out_of_band`) is compared with
--- the acknowledgement over these days only: the days a sliding forecast horizon adds
--- night after night continue the acknowledged violation
--- (`rules::alerts::AlertCandidate::is_worse_than`). NULL for acknowledgements given
--- before this migration (their last day was not kept): a later finding is compared over
--- all its days, as it was then.
+-- acknowledged_last_date: the alert's last date when an operator acknowledged it, beside
+-- acknowledged_first_date, so that an operator sees which days an acknowledgement covered
+-- after later nights moved the alert's last date (a forecast horizon slides a day each
+-- night). NULL for acknowledgements given before this migration: their last day was not
+-- kept.
 ALTER TABLE alerts ADD COLUMN acknowledged_last_date TEXT;

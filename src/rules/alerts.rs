@@ -207,17 +207,13 @@ pub struct AlertCandidate {
     pub value: Option<f64>,
     /// One line for people.
     pub message: String,
-    /// The margin beyond the limit on each day concerned (date, in the margin's unit), for
-    /// an alert whose measure is the worst over forecast days: the days a forecast horizon
-    /// adds as it slides night after night are compared apart from the days an operator
-    /// acknowledged ([`AlertCandidate::is_worse_than`]). Empty for the others.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub daily_margins: Vec<(NaiveDate, f64)>,
     /// For a forecast's alert, how much its measure must grow beyond the acknowledged one
     /// to count as worse (the measure's unit): a forecast is revised every night by a new
-    /// record, and a revision within the attitude's required precision tells nothing new.
-    /// `None`: any growth beyond rounding ([`MEASURE_RELATIVE_TOLERANCE`]), for alerts
-    /// computed from the records themselves.
+    /// record, and the horizon reaches a day further, and a change within the attitude's
+    /// required precision tells nothing new. Its first date, interpolated to within a day,
+    /// then counts as earlier only by more than [`FORECAST_FIRST_DATE_SLACK_DAYS`].
+    /// `None`: any growth beyond rounding ([`MEASURE_RELATIVE_TOLERANCE`]) and any earlier
+    /// day, for alerts computed from the records themselves.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub worse_beyond: Option<f64>,
 }
@@ -235,51 +231,36 @@ impl AlertCandidate {
         alert_measure(self.kind, self.margin_deg.or(self.margin_rpm), self.value)
     }
 
-    /// Its first and last dates and measure, as an acknowledgement covers them.
+    /// Its first date and measure, as an acknowledgement covers them.
     pub fn standing(&self) -> AlertStanding {
         AlertStanding {
             first_date: self.first_date,
-            last_date: Some(self.last_date),
             measure: self.measure(),
         }
     }
 
-    /// Its measure over the days up to `through` when it carries [`daily_margins`]
-    /// (`None` when none of them is that early), else its measure.
-    ///
-    /// [`daily_margins`]: AlertCandidate::daily_margins
-    pub fn measure_through(&self, through: NaiveDate) -> Option<f64> {
-        if self.daily_margins.is_empty() {
-            return self.measure();
-        }
-        self.daily_margins
-            .iter()
-            .filter(|(date, _)| *date <= through)
-            .map(|(_, margin)| *margin)
-            .reduce(f64::max)
-    }
-
     /// Worse than `acknowledged`: its first date came earlier (the violation or the gap
-    /// begins sooner), or its measure grew beyond the acknowledged one by more than
-    /// [`worse_beyond`] (else beyond rounding, [`MEASURE_RELATIVE_TOLERANCE`]), or it has
-    /// a measure where the acknowledged one had none. An alert with daily margins is
-    /// measured over the days the acknowledgement covered (up to its last date): the days
-    /// a sliding forecast horizon adds later continue the acknowledged violation, and a
-    /// deeper one on them is what the forecast already said would follow. The same or
-    /// better (a later first date, a smaller measure) is not worse. An alert's kind, and
-    /// so its category, never changes for a stored alert; there is no other severity to
-    /// compare.
+    /// begins sooner; for a forecast's alert by more than
+    /// [`FORECAST_FIRST_DATE_SLACK_DAYS`]), or its measure grew beyond the acknowledged
+    /// one by more than [`worse_beyond`] (else beyond rounding,
+    /// [`MEASURE_RELATIVE_TOLERANCE`]), or it has a measure where the acknowledged one had
+    /// none. A band exit acknowledged at 0.9° beyond the band comes back once the forecast
+    /// says more than 1.4° (SCD1's 0.5° precision), whether a revision or the days the
+    /// horizon adds take it there: the night's new day alone does not. The same or better
+    /// (a later first date, a smaller measure) is not worse. An alert's kind, and so its
+    /// category, never changes for a stored alert; there is no other severity to compare.
     ///
     /// [`worse_beyond`]: AlertCandidate::worse_beyond
     pub fn is_worse_than(&self, acknowledged: &AlertStanding) -> bool {
-        if self.first_date < acknowledged.first_date {
+        let date_slack_days = if self.worse_beyond.is_some() {
+            FORECAST_FIRST_DATE_SLACK_DAYS
+        } else {
+            0
+        };
+        if (acknowledged.first_date - self.first_date).num_days() > date_slack_days {
             return true;
         }
-        let now = match acknowledged.last_date {
-            Some(last) => self.measure_through(last),
-            None => self.measure(),
-        };
-        match (now, acknowledged.measure) {
+        match (self.measure(), acknowledged.measure) {
             (Some(now), Some(then)) => {
                 let tolerance = self.worse_beyond.unwrap_or_else(|| {
                     MEASURE_RELATIVE_TOLERANCE * then.abs().max(f64::MIN_POSITIVE)
@@ -291,6 +272,12 @@ impl AlertCandidate {
         }
     }
 }
+
+/// Days by which a forecast alert's first date may move earlier and still count as the
+/// acknowledged finding: the band crossing is interpolated between daily predictions,
+/// and a revision within the required precision moves a crossing near midnight to the
+/// day before.
+pub const FORECAST_FIRST_DATE_SLACK_DAYS: i64 = 1;
 
 /// How bad an alert of `kind` with `margin` (beyond its limit, in the limit's unit) and
 /// `value` is: [`AlertCandidate::measure`]'s rule, for a candidate and a stored alert alike.
@@ -305,17 +292,14 @@ pub fn alert_measure(kind: AlertKind, margin: Option<f64>, value: Option<f64>) -
 /// (a night computed again gives the same numbers up to rounding).
 pub const MEASURE_RELATIVE_TOLERANCE: f64 = 1e-9;
 
-/// What an operator acknowledged of an alert: the days it concerned (first and last
-/// date) and its measure ([`AlertCandidate::measure`]) at that time.
+/// What an operator acknowledged of an alert: its first date and its measure
+/// ([`AlertCandidate::measure`]) at that time.
 /// [`AlertCandidate::is_worse_than`] decides whether the acknowledgement still covers a
 /// later finding.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AlertStanding {
     /// First date concerned.
     pub first_date: NaiveDate,
-    /// Last date concerned; `None` when not known (an acknowledgement stored before the
-    /// last date was kept), and then every day of a later finding is compared.
-    pub last_date: Option<NaiveDate>,
     /// How bad ([`AlertCandidate::measure`]).
     pub measure: Option<f64>,
 }
@@ -359,8 +343,7 @@ impl BandDay {
 /// record, then the forecast days outside. Its first date is the day θ' crosses the edge:
 /// interpolated ([`band_edge_crossing`]) when the day before the first day outside is
 /// inside the band, else the first day outside. Its value is θ' on that first day outside,
-/// its margin the worst excess over its days, with each day's excess kept for the
-/// comparison with an acknowledgement ([`AlertCandidate::daily_margins`]). A satellite
+/// its margin the worst excess over its days. A satellite
 /// measured outside the band stays in the same alert from the day it left, however the
 /// forecast moves.
 pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCandidate> {
@@ -475,10 +458,6 @@ pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCa
             margin_rpm: None,
             value: Some(first.sun_aspect_deg),
             message,
-            daily_margins: outside
-                .iter()
-                .map(|d| (d.date, excess(d.sun_aspect_deg)))
-                .collect(),
             worse_beyond: Some(satellite.pointing_tolerance_deg),
         },
     );
@@ -551,7 +530,6 @@ fn band_exit_probability_alert(satellite: &Satellite, rows: &[DayView]) -> Vec<A
             BAND_EXIT_PROBABILITY_LIMIT * 100.0,
             worst
         ),
-        daily_margins: Vec::new(),
         worse_beyond: Some(BAND_EXIT_PROBABILITY_REVISION),
     }]
 }
@@ -638,7 +616,6 @@ fn prediction_error_alert(satellite: &Satellite, group: &[&DayView]) -> AlertCan
             satellite.name,
             worst_text.join(", ")
         ),
-        daily_margins: Vec::new(),
         worse_beyond: None,
     }
 }
@@ -717,7 +694,6 @@ pub fn data_alerts(
                  recorded {rec:.4}°, {axis:.4}° from the axis with our Sun ({diff:.3}° apart)",
                 satellite.name
             ),
-            daily_margins: Vec::new(),
             worse_beyond: None,
         });
         start = end + 1;
@@ -757,7 +733,6 @@ pub fn data_alerts(
                 b.date,
                 jump.what(satellite)
             ),
-            daily_margins: Vec::new(),
             worse_beyond: None,
         });
     }
@@ -935,7 +910,6 @@ fn missing(satellite: &Satellite, first: NaiveDate, last: NaiveDate) -> AlertCan
                 satellite.name
             )
         },
-        daily_margins: Vec::new(),
         worse_beyond: None,
     }
 }
@@ -1015,7 +989,6 @@ mod tests {
             margin_rpm: None,
             value: None,
             message: String::new(),
-            daily_margins: Vec::new(),
             worse_beyond: None,
         }
     }
@@ -1051,34 +1024,30 @@ mod tests {
     }
 
     #[test]
-    fn an_acknowledged_band_exit_is_no_worse_for_the_days_a_sliding_horizon_adds() {
-        // θ' leaves the band on 10 March and goes on rising 0.2° a day.
+    fn an_acknowledged_band_exit_comes_back_once_deeper_by_the_precision_or_days_sooner() {
+        // θ' leaves the band on 9 March and goes on rising 0.2° a day.
         let rising = |day: u32| 89.9 + 0.2 * (f64::from(day) - 9.0);
         let night1 = band_exit(8, rising);
         assert_eq!(night1.first_date, d("2002-03-09"));
         assert_eq!(night1.last_date, d("2002-03-14"));
         let acked = night1.standing();
-        // The next nights' horizons reach deeper days; on the acknowledged days the
-        // revised forecast is within the required precision.
+        // The next nights' horizons reach deeper days, and a revision adds 0.15°: within
+        // the 0.5° precision of what was acknowledged (0.9° beyond the band) …
         let night2 = band_exit(9, |day| rising(day) + 0.15);
         assert!(night2.measure() > acked.measure);
         assert!(!night2.is_worse_than(&acked), "{night2:?}");
-        let night4 = band_exit(11, rising);
-        assert_eq!(night4.measure_through(d("2002-03-14")), acked.measure);
-        assert!(!night4.is_worse_than(&acked));
-        // Deeper on the acknowledged days by more than the precision: worse.
-        let deeper = band_exit(9, |day| rising(day) + 0.6);
-        assert!(deeper.is_worse_than(&acked));
-        // Leaving the band a day earlier: worse.
-        let sooner = band_exit(8, |day| rising(day + 1));
-        assert!(sooner.first_date < acked.first_date);
-        assert!(sooner.is_worse_than(&acked));
-        // An acknowledgement without its last date compares every day.
-        let undated = AlertStanding {
-            last_date: None,
-            ..acked
-        };
-        assert!(night4.is_worse_than(&undated));
+        assert!(!band_exit(10, rising).is_worse_than(&acked));
+        // … until the exit is deeper by more than it: 1.5° beyond on 17 March.
+        assert!(band_exit(11, rising).is_worse_than(&acked));
+        assert!(band_exit(9, |day| rising(day) + 0.6).is_worse_than(&acked));
+        // Leaving the band a day sooner is within the interpolation; two days sooner is
+        // worse.
+        let a_day_sooner = band_exit(8, |day| rising(day + 1));
+        assert_eq!(a_day_sooner.first_date, d("2002-03-08"));
+        assert!(!a_day_sooner.is_worse_than(&acked));
+        let two_days_sooner = band_exit(6, |day| rising(day + 2));
+        assert_eq!(two_days_sooner.first_date, d("2002-03-07"));
+        assert!(two_days_sooner.is_worse_than(&acked));
     }
 
     #[test]
@@ -1285,7 +1254,6 @@ mod tests {
         assert_eq!(band.last_date, d("2002-03-16"));
         assert_eq!(band.value, Some(100.4));
         assert!((band.margin_deg.unwrap() - 1.3).abs() < 1e-9);
-        assert_eq!(band.daily_margins.len(), 3);
         assert!(
             band.message.contains(
                 "outside the 80°–100° band: it left it on 2002-03-13 near 12:00 UTC \
@@ -1304,10 +1272,12 @@ mod tests {
             &[
                 record_day("2002-03-13", 99.7, 99.6),
                 forecast_day("2002-03-14", 100.3),
+                forecast_day("2002-03-15", 100.8),
+                forecast_day("2002-03-16", 101.1),
             ],
         );
         assert_eq!(before[0].first_date, band.first_date);
-        // … nor takes back its acknowledgement (0.3° → 0.4° beyond on 14 March).
+        // … nor takes back its acknowledgement (1.1° → 1.3° beyond at worst).
         assert!(!band.is_worse_than(&before[0].standing()));
         // Recorded outside, the forecast back inside: still outside now.
         let back = constraint_alerts(
@@ -1704,7 +1674,6 @@ pub fn fill_space_weather(
             margin_rpm: None,
             value: None,
             message: format!("no space weather for {from} – {to}; {instead}"),
-            daily_margins: Vec::new(),
             worse_beyond: None,
         }
     };

@@ -313,10 +313,12 @@ pub struct Alert {
     pub id: i64,
     /// Satellite name.
     pub satellite: String,
-    /// Rule: sun_aspect_out_of_band, sun_aspect_may_leave_band, missing_record,
-    /// record_sun_aspect_inconsistent, unmarked_jump.
+    /// Rule: sun_aspect_out_of_band, sun_aspect_may_leave_band, prediction_error_exceeded,
+    /// missing_record, record_sun_aspect_inconsistent, unmarked_jump, missing_space_weather.
     pub kind: String,
-    /// `constraint` (predicted violation) or `data` (records problem).
+    /// `constraint` (a broken constraint: θ' outside the band, predicted or recorded, or
+    /// a prediction that missed its record beyond the required precision) or `data` (a
+    /// problem with the records).
     pub category: String,
     /// De-duplication key within (satellite, kind).
     pub key: String,
@@ -330,11 +332,13 @@ pub struct Alert {
     pub constraint: String,
     /// How far beyond an angle limit (deg), when it broke one.
     pub margin_deg: Option<f64>,
-    /// How far beyond a spin-rate limit (rpm), when it broke one. An `unmarked_jump`
-    /// whose record broke both tolerances has both margins.
+    /// How far beyond a spin-rate limit (rpm), when it broke one. An `unmarked_jump` or
+    /// a `prediction_error_exceeded` that broke both tolerances has both margins.
     pub margin_rpm: Option<f64>,
-    /// The offending value (θ' on the first date in deg, the jump, the days missing, or
-    /// for `sun_aspect_may_leave_band` the probability 0–1 of θ' outside the band).
+    /// The offending value (θ' on the first date in deg, the jump, the days missing, the
+    /// worst pointing error θ in deg — else the worst |ΔW| in rpm — of
+    /// `prediction_error_exceeded`, or for `sun_aspect_may_leave_band` the probability
+    /// 0–1 of θ' outside the band).
     pub value: Option<f64>,
     /// One line for people.
     pub message: String,
@@ -358,8 +362,6 @@ pub struct Alert {
     pub acknowledged_first_date: Option<NaiveDate>,
     /// The last date the latest acknowledgement covered (kept when a worse finding took
     /// the acknowledgement back; absent for an acknowledgement given before it was kept).
-    /// A forecast alert measured by its worst day is compared with the acknowledgement
-    /// over the days up to it.
     #[schema(value_type = Option<String>, format = Date)]
     pub acknowledged_last_date: Option<NaiveDate>,
     /// The measure the latest acknowledgement covered: the margin beyond the limit, else
@@ -630,7 +632,6 @@ struct OpenAlertAckRow {
     acknowledged_at: Option<String>,
     acknowledged_by: Option<String>,
     acknowledged_first_date: Option<String>,
-    acknowledged_last_date: Option<String>,
     acknowledged_measure: Option<f64>,
 }
 
@@ -1564,8 +1565,7 @@ async fn sync_alerts_in(
     let candidates = &continued_candidates(&mut *conn, sat, candidates).await?;
     for c in candidates {
         let open: Option<OpenAlertAckRow> = sqlx::query_as(
-            "SELECT id, acknowledged_at, acknowledged_by, acknowledged_first_date, acknowledged_last_date, \
-             acknowledged_measure \
+            "SELECT id, acknowledged_at, acknowledged_by, acknowledged_first_date, acknowledged_measure \
              FROM alerts WHERE satellite_id = ? AND kind = ? AND key = ? AND resolved_at IS NULL",
         )
         .bind(sat)
@@ -1581,11 +1581,6 @@ async fn sync_alerts_in(
                     Some(d) => parse_date(d)?,
                     None => c.first_date,
                 },
-                last_date: open
-                    .acknowledged_last_date
-                    .as_deref()
-                    .map(parse_date)
-                    .transpose()?,
                 measure: open.acknowledged_measure,
             };
             if c.is_worse_than(&acknowledged) {

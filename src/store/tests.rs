@@ -272,7 +272,6 @@ fn nightly_fixture() -> NightlyFixture {
             margin_rpm: None,
             value: Some(91.0),
             message: "θ' leaves its band".into(),
-            daily_margins: Vec::new(),
             worse_beyond: None,
         },
         product: jobs::NewProduct {
@@ -369,7 +368,6 @@ fn band_exit_alert(first_day: u32, p: f64) -> crate::rules::alerts::AlertCandida
         margin_rpm: None,
         value: Some(p),
         message: format!("θ' may leave its band on {first} with probability {p}"),
-        daily_margins: Vec::new(),
         worse_beyond: None,
     }
 }
@@ -463,56 +461,61 @@ async fn an_acknowledged_alert_found_worse_is_active_again() {
 }
 
 /// An acknowledged band exit stays acknowledged while the nightly forecast horizon slides
-/// over deeper days: the acknowledgement keeps the last day it covered, and only those
-/// days are compared; deeper on them, it is active again.
+/// over deeper days, until it is deeper than acknowledged by more than the required
+/// precision; the acknowledgement shows the days it covered.
 #[tokio::test]
-async fn an_acknowledged_band_exit_stays_so_as_the_horizon_slides() {
+async fn an_acknowledged_band_exit_comes_back_only_once_deeper_by_the_precision() {
     let (_dir, store) = store_with_scd1().await;
     let f = nightly_fixture();
     let row = store.satellite_row_id("SCD1").await.unwrap();
     let day = |d: u32| NaiveDate::from_ymd_opt(1993, 8, d).unwrap();
     // Night n forecasts 10 August onward to the horizon's end, n + 6; θ' goes 0.2° deeper
-    // beyond the band each day, plus `deeper_deg` on every day.
-    let exit = |night: u32, deeper_deg: f64| {
-        let daily: Vec<(NaiveDate, f64)> = (10..=night + 6)
-            .map(|d| (day(d), 0.2 * f64::from(d - 9) + deeper_deg))
-            .collect();
-        crate::rules::alerts::AlertCandidate {
-            key: "forecast".into(),
-            first_date: day(10),
-            last_date: day(night + 6),
-            margin_deg: daily.iter().map(|(_, m)| *m).reduce(f64::max),
-            daily_margins: daily,
-            worse_beyond: Some(0.5),
-            ..f.alert.clone()
-        }
+    // beyond the band each day: the worst is 0.2° × (n − 3).
+    let exit = |night: u32| crate::rules::alerts::AlertCandidate {
+        key: "forecast".into(),
+        first_date: day(10),
+        last_date: day(night + 6),
+        margin_deg: Some(0.2 * (f64::from(night) - 3.0)),
+        worse_beyond: Some(0.5),
+        ..f.alert.clone()
     };
-    let store_night = |night: u32, alert: crate::rules::alerts::AlertCandidate| {
+    let store_night = |night: u32| {
         let (store, f) = (&store, &f);
         async move {
             let job = claimed_night(store, night).await;
             let window_start = day(1);
-            scd1_night_alerts(store, f, row, job.id, day(night), window_start, &[alert]).await
+            scd1_night_alerts(
+                store,
+                f,
+                row,
+                job.id,
+                day(night),
+                window_start,
+                &[exit(night)],
+            )
+            .await
         }
     };
-    store_night(8, exit(8, 0.0)).await;
+    store_night(8).await;
     let id = store.list_alerts(true, None).await.unwrap()[0].id;
     let acked = store.acknowledge_alert(id, "night-operator").await.unwrap();
     assert_eq!(
         (acked.acknowledged_first_date, acked.acknowledged_last_date),
         (Some(day(10)), Some(day(14)))
     );
-    for night in 9..=11 {
-        let slid = store_night(night, exit(night, 0.1)).await;
+    for night in 9..=10 {
+        let slid = store_night(night).await;
         assert_eq!(slid.alerts.reopened, 0, "night of {}", day(night));
     }
     let alert = store.get_alert(id).await.unwrap();
     assert!(!alert.active);
-    assert_eq!(alert.last_date, day(17));
-    // deeper than acknowledged on the acknowledged days, beyond the required precision
-    let deeper = store_night(12, exit(12, 0.6)).await;
+    assert_eq!(alert.last_date, day(16));
+    // 1.6° beyond the band against the 1.0° acknowledged
+    let deeper = store_night(11).await;
     assert_eq!(deeper.alerts.reopened, 1);
-    assert!(store.get_alert(id).await.unwrap().active);
+    let back = store.get_alert(id).await.unwrap();
+    assert!(back.active);
+    assert_eq!(back.acknowledged_last_date, Some(day(14)));
 }
 
 /// An `unmarked_jump` of SCD1 on 4 August 1993 that broke both the pointing tolerance
@@ -532,7 +535,6 @@ fn axis_and_spin_rate_jump(
         margin_rpm: Some(margin_rpm),
         value: Some(0.5 + margin_deg),
         message: "SCD1: the spin axis and the spin rate jumped".into(),
-        daily_margins: Vec::new(),
         worse_beyond: None,
     }
 }
@@ -591,7 +593,6 @@ fn inconsistent_records_alert(first: u32, last: u32) -> crate::rules::alerts::Al
             day(first),
             day(last)
         ),
-        daily_margins: Vec::new(),
         worse_beyond: None,
     }
 }

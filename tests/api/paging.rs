@@ -197,7 +197,6 @@ async fn the_alerts_next_link_keeps_the_filters() {
         margin_rpm: None,
         value: Some(91.0),
         message: "θ' leaves its band".into(),
-        daily_margins: Vec::new(),
         worse_beyond: None,
     };
     for (satellite, days) in [("SCD1", 2..7), ("SCD2", 2..4)] {
