@@ -185,11 +185,13 @@ async function upload() {
     // tolerances without a manoeuvre mark (the nightly `unmarked_jump` rule, said now).
     const warnings = r.data && Array.isArray(r.data.warnings) ? r.data.warnings : [];
     if (warnings.length) {
+      // a record in error jumps from both neighbours: two warnings, one record
+      const jumping = new Set(warnings.map((w) => w.date)).size;
       result.append(
         el(
           "div",
           { class: "card warning", role: "status", "data-result": "warnings" },
-          el("p", {}, `${warnings.length} stored record${warnings.length === 1 ? "" : "s"} jump${warnings.length === 1 ? "s" : ""} from a neighbour beyond ${checked.satellite}'s tolerances:`),
+          el("p", {}, `${jumping} stored record${jumping === 1 ? "" : "s"} jump${jumping === 1 ? "s" : ""} from a neighbour beyond ${checked.satellite}'s tolerances:`),
           el(
             "ul",
             { class: "row-warnings" },
