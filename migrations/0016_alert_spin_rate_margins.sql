@@ -6,11 +6,21 @@
 -- column (with `margin_unit`) kept only the angle's. From here:
 --   margin      the margin beyond an angle limit (deg), `margin_unit` 'deg';
 --   margin_rpm  the margin beyond a spin-rate limit (rpm).
--- An alert's measure (rules::alerts::alert_measure) is unchanged: the angle margin when
--- it has one, else the spin-rate margin, else the value — COALESCE(margin, margin_rpm,
--- value). Alerts stored before with an rpm margin move it to the new column.
+--   acknowledged_margin_rpm  the spin-rate margin an acknowledgement covered.
+-- An alert's measure (rules::alerts::alert_measure) is its angle margin, else (when it
+-- has no margin) its value; its spin-rate margin is compared apart, in rpm, so that a
+-- finding that breaks the other tolerance from one night to the next is never compared
+-- across units. Alerts stored before with an rpm margin move it to the new column, and
+-- so does what their acknowledgement covered (COALESCE(margin, value) then: the rpm
+-- margin).
 
 ALTER TABLE alerts ADD COLUMN margin_rpm REAL;
+ALTER TABLE alerts ADD COLUMN acknowledged_margin_rpm REAL;
+
+UPDATE alerts
+   SET acknowledged_margin_rpm = acknowledged_measure,
+       acknowledged_measure = NULL
+ WHERE margin_unit = 'rpm' AND acknowledged_measure IS NOT NULL;
 
 UPDATE alerts
    SET margin_rpm = margin,

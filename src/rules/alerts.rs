@@ -219,16 +219,16 @@ pub struct AlertCandidate {
 }
 
 impl AlertCandidate {
-    /// How bad the alert is, one number for every kind: its margin beyond the limit when
+    /// How bad the alert is beyond an angle limit, or by its value: its angle margin when
     /// it has one (`sun_aspect_out_of_band`: depth outside the band; the data rules'
-    /// excess over their tolerance), else its value (`sun_aspect_may_leave_band`: the
-    /// probability). The store reads the same number from a stored alert as
-    /// `COALESCE(margin, margin_rpm, value)` (angle margin, spin-rate margin, value). A
-    /// `missing_record` gap has none: the days it counts grow by the calendar while it
-    /// goes on, which tells an operator who acknowledged it nothing new (a gap that
-    /// starts earlier still does, by its first date).
+    /// excess over an angle tolerance), none when its only margin is a spin rate's (that
+    /// one is compared apart, in rpm: [`AlertStanding::margin_rpm`]), else its value
+    /// (`sun_aspect_may_leave_band`: the probability). A `missing_record` gap has none:
+    /// the days it counts grow by the calendar while it goes on, which tells an operator
+    /// who acknowledged it nothing new (a gap that starts earlier still does, by its first
+    /// date). [`alert_measure`] is the same rule for a stored alert.
     pub fn measure(&self) -> Option<f64> {
-        alert_measure(self.kind, self.margin_deg.or(self.margin_rpm), self.value)
+        alert_measure(self.kind, self.margin_deg, self.margin_rpm, self.value)
     }
 
     /// Its first date and measure, as an acknowledgement covers them.
@@ -236,6 +236,7 @@ impl AlertCandidate {
         AlertStanding {
             first_date: self.first_date,
             measure: self.measure(),
+            margin_rpm: self.margin_rpm,
         }
     }
 
@@ -260,16 +261,18 @@ impl AlertCandidate {
         if (acknowledged.first_date - self.first_date).num_days() > date_slack_days {
             return true;
         }
-        match (self.measure(), acknowledged.measure) {
+        let grew = |now: Option<f64>, then: Option<f64>, tolerance: Option<f64>| match (now, then) {
             (Some(now), Some(then)) => {
-                let tolerance = self.worse_beyond.unwrap_or_else(|| {
+                let tolerance = tolerance.unwrap_or_else(|| {
                     MEASURE_RELATIVE_TOLERANCE * then.abs().max(f64::MIN_POSITIVE)
                 });
                 now - then > tolerance
             }
             (Some(_), None) => true,
             (None, _) => false,
-        }
+        };
+        grew(self.measure(), acknowledged.measure, self.worse_beyond)
+            || grew(self.margin_rpm, acknowledged.margin_rpm, None)
     }
 }
 
@@ -279,21 +282,31 @@ impl AlertCandidate {
 /// day before.
 pub const FORECAST_FIRST_DATE_SLACK_DAYS: i64 = 1;
 
-/// How bad an alert of `kind` with `margin` (beyond its limit, in the limit's unit) and
-/// `value` is: [`AlertCandidate::measure`]'s rule, for a candidate and a stored alert alike.
-pub fn alert_measure(kind: AlertKind, margin: Option<f64>, value: Option<f64>) -> Option<f64> {
+/// How bad an alert of `kind` with `margin_deg` (beyond an angle limit), `margin_rpm`
+/// (beyond a spin-rate limit) and `value` is: [`AlertCandidate::measure`]'s rule, for a
+/// candidate and a stored alert alike.
+pub fn alert_measure(
+    kind: AlertKind,
+    margin_deg: Option<f64>,
+    margin_rpm: Option<f64>,
+    value: Option<f64>,
+) -> Option<f64> {
     if kind == AlertKind::MissingRecord {
         return None;
     }
-    margin.or(value)
+    match (margin_deg, margin_rpm) {
+        (Some(deg), _) => Some(deg),
+        (None, Some(_)) => None,
+        (None, None) => value,
+    }
 }
 
 /// Relative change of an alert's measure below which a later finding counts as the same
 /// (a night computed again gives the same numbers up to rounding).
 pub const MEASURE_RELATIVE_TOLERANCE: f64 = 1e-9;
 
-/// What an operator acknowledged of an alert: its first date and its measure
-/// ([`AlertCandidate::measure`]) at that time.
+/// What an operator acknowledged of an alert: its first date, its measure
+/// ([`AlertCandidate::measure`]) and its spin-rate margin at that time.
 /// [`AlertCandidate::is_worse_than`] decides whether the acknowledgement still covers a
 /// later finding.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -302,6 +315,10 @@ pub struct AlertStanding {
     pub first_date: NaiveDate,
     /// How bad ([`AlertCandidate::measure`]).
     pub measure: Option<f64>,
+    /// How far beyond a spin-rate limit (rpm), compared apart from the measure: an
+    /// `unmarked_jump` or a `prediction_error_exceeded` may break the angle tolerance,
+    /// the spin-rate one, or both, from one night to the next.
+    pub margin_rpm: Option<f64>,
 }
 
 /// A day of the band rule: θ' at 00:00 UTC of `date` — of the recorded axis on a
@@ -1021,6 +1038,28 @@ mod tests {
         let out = constraint_alerts(&satellite(60.0, 90.0), &rows);
         assert_eq!(out.len(), 1, "{out:?}");
         out.into_iter().next().unwrap()
+    }
+
+    #[test]
+    fn a_finding_that_breaks_the_other_tolerance_is_compared_in_its_own_unit() {
+        let jump = |deg: Option<f64>, rpm: Option<f64>| AlertCandidate {
+            kind: AlertKind::UnmarkedJump,
+            margin_deg: deg,
+            margin_rpm: rpm,
+            value: Some(0.5 + deg.unwrap_or(0.0)),
+            ..records_finding("2002-01-01", None)
+        };
+        // acknowledged for W alone (0.8 rpm beyond): an angle margin of 0.1° later is a
+        // margin where there was none, not 0.1 against 0.8
+        let w_only = jump(None, Some(0.8)).standing();
+        assert_eq!(w_only.measure, None);
+        assert!(jump(Some(0.1), None).is_worse_than(&w_only));
+        assert!(!jump(None, Some(0.8)).is_worse_than(&w_only));
+        // acknowledged for both: W growing is worse, the axis alone the same is not
+        let both = jump(Some(0.136), Some(0.01)).standing();
+        assert!(jump(Some(0.136), Some(1.8)).is_worse_than(&both));
+        assert!(!jump(Some(0.136), Some(0.01)).is_worse_than(&both));
+        assert!(!jump(Some(0.1), None).is_worse_than(&both));
     }
 
     #[test]

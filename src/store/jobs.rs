@@ -39,7 +39,7 @@ macro_rules! alert_select {
         "SELECT a.id, s.name AS satellite, a.kind, a.category, a.key, a.first_date, a.last_date, \
          a.constraint_text, a.margin, a.margin_unit, a.margin_rpm, a.value, a.message, a.raised_by_job_id, a.last_job_id, a.created_at, \
          a.updated_at, a.resolved_at, a.acknowledged_at, a.acknowledged_by, a.acknowledged_first_date, a.acknowledged_last_date, \
-         a.acknowledged_measure, a.reopened_at, a.reopened_by_job_id, a.reopened_acknowledged_at, \
+         a.acknowledged_measure, a.acknowledged_margin_rpm, a.reopened_at, a.reopened_by_job_id, a.reopened_acknowledged_at, \
          a.reopened_acknowledged_by FROM alerts a JOIN satellites s ON s.id = a.satellite_id"
     };
 }
@@ -367,6 +367,9 @@ pub struct Alert {
     /// The measure the latest acknowledgement covered: the margin beyond the limit, else
     /// the value (kept when a worse finding took the acknowledgement back).
     pub acknowledged_measure: Option<f64>,
+    /// The spin-rate margin (rpm) the latest acknowledgement covered, compared apart
+    /// from the measure (kept when a worse finding took the acknowledgement back).
+    pub acknowledged_margin_rpm: Option<f64>,
     /// The latest time a job found the alert worse than acknowledged and made it active
     /// again, if ever.
     pub reopened: Option<AlertReopening>,
@@ -573,6 +576,7 @@ struct AlertRow {
     acknowledged_first_date: Option<String>,
     acknowledged_last_date: Option<String>,
     acknowledged_measure: Option<f64>,
+    acknowledged_margin_rpm: Option<f64>,
     reopened_at: Option<String>,
     reopened_by_job_id: Option<i64>,
     reopened_acknowledged_at: Option<String>,
@@ -615,6 +619,7 @@ impl AlertRow {
                 .map(parse_date)
                 .transpose()?,
             acknowledged_measure: self.acknowledged_measure,
+            acknowledged_margin_rpm: self.acknowledged_margin_rpm,
             reopened: self.reopened_at.map(|at| AlertReopening {
                 at,
                 by_job_id: self.reopened_by_job_id,
@@ -633,6 +638,7 @@ struct OpenAlertAckRow {
     acknowledged_by: Option<String>,
     acknowledged_first_date: Option<String>,
     acknowledged_measure: Option<f64>,
+    acknowledged_margin_rpm: Option<f64>,
 }
 
 /// An open alert's identity, as read when resolving alerts a job no longer finds.
@@ -1301,8 +1307,8 @@ impl Store {
     }
 
     /// Acknowledges an alert (idempotent: a second acknowledgement keeps the first's
-    /// time and author). The acknowledgement covers the alert's first and last dates and
-    /// its measure as they are now (the measure by the rules' own [`alert_measure`], read in the same
+    /// time and author). The acknowledgement covers the alert's first and last dates, its
+    /// measure and its spin-rate margin as they are now (the measure by the rules' own [`alert_measure`], read in the same
     /// transaction): a later job that finds it worse makes it active again.
     pub async fn acknowledge_alert(&self, id: i64, by: &str) -> StoreResult<Alert> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
@@ -1317,12 +1323,13 @@ impl Store {
             .into_alert()?;
         let kind = AlertKind::parse(&alert.kind)
             .ok_or_else(|| StoreError::Corrupt(format!("alert {id}: kind '{}'", alert.kind)))?;
-        let measure = alert_measure(kind, alert.margin_deg.or(alert.margin_rpm), alert.value);
+        let measure = alert_measure(kind, alert.margin_deg, alert.margin_rpm, alert.value);
         sqlx::query(concat!(
             "UPDATE alerts SET acknowledged_at = ",
             now_ts!(),
             ", acknowledged_by = ?, acknowledged_first_date = first_date, \
-             acknowledged_last_date = last_date, acknowledged_measure = ?, updated_at = ",
+             acknowledged_last_date = last_date, acknowledged_measure = ?, \
+             acknowledged_margin_rpm = margin_rpm, updated_at = ",
             now_ts!(),
             " \
              WHERE id = ? AND acknowledged_at IS NULL"
@@ -1565,7 +1572,8 @@ async fn sync_alerts_in(
     let candidates = &continued_candidates(&mut *conn, sat, candidates).await?;
     for c in candidates {
         let open: Option<OpenAlertAckRow> = sqlx::query_as(
-            "SELECT id, acknowledged_at, acknowledged_by, acknowledged_first_date, acknowledged_measure \
+            "SELECT id, acknowledged_at, acknowledged_by, acknowledged_first_date, acknowledged_measure, \
+             acknowledged_margin_rpm \
              FROM alerts WHERE satellite_id = ? AND kind = ? AND key = ? AND resolved_at IS NULL",
         )
         .bind(sat)
@@ -1582,6 +1590,7 @@ async fn sync_alerts_in(
                     None => c.first_date,
                 },
                 measure: open.acknowledged_measure,
+                margin_rpm: open.acknowledged_margin_rpm,
             };
             if c.is_worse_than(&acknowledged) {
                 sqlx::query(concat!(

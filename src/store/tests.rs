@@ -1107,23 +1107,22 @@ async fn every_connection_syncs_each_commit_to_disk() {
     }
 }
 
-/// A database written before satellites had an international designator (migrations
-/// 0001–0010, before a NORAD id was one satellite's) gets SCD2's on opening, found by its
-/// NORAD id whatever its name; two satellites sharing SCD1's NORAD id are not told apart
-/// and get none, nor does a satellite of another NORAD id or of none.
-#[tokio::test]
-async fn an_older_database_gets_the_bundled_designators_by_norad_id() {
-    let dir = tempfile::tempdir().unwrap();
-    let files = dir.path().join("migrations");
+/// A database at `dir/old.db` migrated by the migration files before `before` (e.g.
+/// "0011": 0001–0010 only), as an older spinaxis left it, and a connection to it.
+async fn older_database(
+    dir: &std::path::Path,
+    before: &str,
+) -> (std::path::PathBuf, sqlx::SqlitePool) {
+    let files = dir.join("migrations");
     std::fs::create_dir(&files).unwrap();
     let source = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("migrations");
     for entry in std::fs::read_dir(&source).unwrap() {
         let name = entry.unwrap().file_name().to_string_lossy().into_owned();
-        if name.ends_with(".sql") && name.as_str() < "0011" {
+        if name.ends_with(".sql") && name.as_str() < before {
             std::fs::copy(source.join(&name), files.join(&name)).unwrap();
         }
     }
-    let path = dir.path().join("old.db");
+    let path = dir.join("old.db");
     let pool = sqlx::sqlite::SqlitePoolOptions::new()
         .max_connections(1)
         .connect_with(
@@ -1139,6 +1138,58 @@ async fn an_older_database_gets_the_bundled_designators_by_norad_id() {
         .run(&pool)
         .await
         .unwrap();
+    (path, pool)
+}
+
+/// An alert stored before an alert kept its spin-rate margin apart (one `margin` column
+/// in rpm), acknowledged then, reads back on opening with the margin and what its
+/// acknowledgement covered both in rpm, and no angle measure.
+#[tokio::test]
+async fn an_older_databases_spin_rate_margins_move_to_their_own_columns() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, pool) = older_database(dir.path(), "0016").await;
+    sqlx::query(
+        "INSERT INTO satellites (id, name, norad_id, inertia_x_kg_m2, inertia_y_kg_m2, \
+         inertia_z_kg_m2, static_margin_x_m, static_margin_y_m, static_margin_z_m, \
+         cross_section_m2, drag_coefficient, eddy_coefficient_m4_ohm, sun_aspect_min_deg, \
+         sun_aspect_max_deg, pointing_tolerance_deg, spin_rate_tolerance_rpm, ref_a_m, ref_e, \
+         ref_i_deg, ref_raan_deg, ref_argp_deg, ref_mean_anomaly_deg, reference_epoch_utc) \
+         VALUES (1, 'SCD2', 25504, 11.06, 10.67, 13.0, 0, 0, 0.1, 1.5, 2.2, 217.8, 80, 100, \
+         0.5, 0.5, 7139606.13, 0.00453, 24.96, 27.85, 299.48, 0, '2002-03-12T00:00:00')",
+    )
+    .execute(&pool)
+    .await
+    .unwrap();
+    sqlx::query(
+        "INSERT INTO alerts (satellite_id, kind, category, key, first_date, last_date, \
+         constraint_text, margin, margin_unit, value, message, acknowledged_at, acknowledged_by, \
+         acknowledged_first_date, acknowledged_measure) VALUES (1, 'unmarked_jump', 'data', \
+         '2002-03-15', '2002-03-15', '2002-03-15', '|ΔW| <= 0.5 rpm/day', 0.15, 'rpm', 0.65, \
+         'SCD2: W jumped', '2002-03-16T02:10:00Z', 'night-operator', '2002-03-15', 0.15)",
+    )
+    .execute(&pool)
+    .await
+    .unwrap();
+    pool.close().await;
+
+    let store = Store::open(&path).await.unwrap();
+    let alert = &store.list_alerts(false, Some("SCD2")).await.unwrap()[0];
+    assert_eq!((alert.margin_deg, alert.margin_rpm), (None, Some(0.15)));
+    assert_eq!(
+        (alert.acknowledged_measure, alert.acknowledged_margin_rpm),
+        (None, Some(0.15))
+    );
+    store.close().await;
+}
+
+/// A database written before satellites had an international designator (migrations
+/// 0001–0010, before a NORAD id was one satellite's) gets SCD2's on opening, found by its
+/// NORAD id whatever its name; two satellites sharing SCD1's NORAD id are not told apart
+/// and get none, nor does a satellite of another NORAD id or of none.
+#[tokio::test]
+async fn an_older_database_gets_the_bundled_designators_by_norad_id() {
+    let dir = tempfile::tempdir().unwrap();
+    let (path, pool) = older_database(dir.path(), "0011").await;
     for (id, name, norad_id) in [
         (1, "SCD1", Some(22490)),
         (2, "SCD1-copy", Some(22490)),

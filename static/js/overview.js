@@ -209,6 +209,7 @@ function reopenedText(a) {
     covered.push(`from ${isoDay(a.acknowledged_first_date)}`);
   }
   if (isNum(a.acknowledged_measure)) covered.push(`measure ${fmt(a.acknowledged_measure, 3)}`);
+  if (isNum(a.acknowledged_margin_rpm)) covered.push(`spin-rate margin ${fmt(a.acknowledged_margin_rpm, 3)} rpm`);
   const who = a.reopened.acknowledged_by ? ` by ${a.reopened.acknowledged_by}` : "";
   return `back: worse than acknowledged${who}${covered.length ? ` (${covered.join(", ")})` : ""}`;
 }

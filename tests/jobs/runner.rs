@@ -801,6 +801,7 @@ async fn an_unmarked_jump_of_axis_and_spin_rate_keeps_both_margins() {
         .unwrap();
     assert_eq!(acked.acknowledged_measure, Some(margin_deg));
     assert_eq!(acked.margin_rpm, Some(margin_rpm));
+    assert_eq!(acked.acknowledged_margin_rpm, Some(margin_rpm));
 }
 
 /// A record the daily-update prediction missed by more than SCD2's 0.5° is an alert of
