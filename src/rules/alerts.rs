@@ -552,7 +552,8 @@ fn band_exit_probability_alert(satellite: &Satellite, rows: &[DayView]) -> Vec<A
 }
 
 /// `prediction_error_exceeded`: record days from `first_day` on where the daily-update
-/// prediction (from the record of the day before) missed the record beyond the precision
+/// prediction (from the record before: the day before, or the latest record before a gap,
+/// which the message names) missed the record beyond the precision
 /// required of it — the engine's flags: the pointing error θ above the satellite's
 /// pointing tolerance, or |ΔW| above its spin-rate tolerance (0.5° and 0.5 rpm for SCD1
 /// and SCD2, seed 001 §3.7). A record marked as following a manoeuvre is left out: the
@@ -571,6 +572,13 @@ pub fn prediction_error_alerts(
         .filter(|r| !r.is_forecast && !r.manoeuvre && r.date >= first_day)
         .filter(|r| r.pointing_error_exceeded || r.spin_rate_error_exceeded)
         .collect();
+    // the record each day's prediction started from (the run's record before it)
+    let previous_record = |date: NaiveDate| {
+        rows.iter()
+            .filter(|r| !r.is_forecast && r.date < date)
+            .map(|r| r.date)
+            .next_back()
+    };
     let mut out = Vec::new();
     let mut start = 0;
     while start < missed.len() {
@@ -579,14 +587,18 @@ pub fn prediction_error_alerts(
             end += 1;
         }
         let group = &missed[start..=end];
-        out.push(prediction_error_alert(satellite, group));
+        out.push(prediction_error_alert(satellite, group, &previous_record));
         start = end + 1;
     }
     out
 }
 
 /// One `prediction_error_exceeded` alert over consecutive missed days (not empty).
-fn prediction_error_alert(satellite: &Satellite, group: &[&DayView]) -> AlertCandidate {
+fn prediction_error_alert(
+    satellite: &Satellite,
+    group: &[&DayView],
+    previous_record: &dyn Fn(NaiveDate) -> Option<NaiveDate>,
+) -> AlertCandidate {
     let worst = |value: fn(&DayView) -> Option<f64>, flagged: fn(&DayView) -> bool| {
         group
             .iter()
@@ -606,13 +618,25 @@ fn prediction_error_alert(satellite: &Satellite, group: &[&DayView]) -> AlertCan
     } else {
         format!("{} records, {first} to {last}", group.len())
     };
+    // a prediction over more than a day, after days without a record, says so
+    let lead = |date: NaiveDate| match previous_record(date) {
+        Some(from) if (date - from).num_days() > 1 => format!(
+            ", a {}-day prediction from the record of {from}",
+            (date - from).num_days()
+        ),
+        _ => String::new(),
+    };
     let mut worst_text = Vec::new();
     if let Some((date, t)) = theta {
-        worst_text.push(format!("θ = {t:.3}° on {date} (tolerance {tol_deg}°)"));
+        worst_text.push(format!(
+            "θ = {t:.3}° on {date} (tolerance {tol_deg}°{})",
+            lead(date)
+        ));
     }
     if let Some((date, w)) = dw {
         worst_text.push(format!(
-            "|ΔW| = {w:.3} rpm on {date} (tolerance {tol_rpm} rpm)"
+            "|ΔW| = {w:.3} rpm on {date} (tolerance {tol_rpm} rpm{})",
+            lead(date)
         ));
     }
     AlertCandidate {

@@ -849,7 +849,10 @@ async fn a_record_the_prediction_missed_beyond_the_precision_raises_an_alert() {
         "{missed:?}"
     );
     assert!(
-        missed.message.contains("the record of 2002-03-15"),
+        missed.message.contains("the record of 2002-03-15")
+            && missed
+                .message
+                .contains("a 2-day prediction from the record of 2002-03-13"),
         "{}",
         missed.message
     );
