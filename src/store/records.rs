@@ -237,11 +237,13 @@ impl Store {
     /// records import`), on `records` as [`crate::input::RecordsFormat::read`] gives them
     /// (every value checked): the import's own rules
     /// ([`crate::input::check_records_import`], `today` being the UTC date), then
-    /// [`Store::import_records`] all or nothing with `on_conflict`, then the count and
-    /// the warnings of [`crate::rules::alerts::import_jump_warnings`] (the nightly
+    /// [`Store::import_records`] all or nothing with `on_conflict`, with the count (the
+    /// records stored before, read just before the write, and the new ones) and the
+    /// warnings of [`crate::rules::alerts::import_jump_warnings`] (the nightly
     /// `unmarked_jump` rule between each imported record and its neighbours: the stored
-    /// record just before and just after it, or another imported one); `source` says
-    /// where they came from (`api:<token name>`, `cli:<file name>`).
+    /// record just before and just after it, or another imported one), both read before
+    /// the write so that an import that is stored is always answered as stored; `source`
+    /// says where they came from (`api:<token name>`, `cli:<file name>`).
     pub async fn import_checked_records(
         &self,
         satellite: &str,
@@ -251,44 +253,51 @@ impl Store {
         today: NaiveDate,
     ) -> Result<RecordsImported, RecordsImportError> {
         crate::input::check_records_import(records, today)?;
+        // Everything the answer needs is read before the write, so that nothing can
+        // fail once the records are stored (a retry would then meet them as stored).
+        let sat = self.get_satellite(satellite).await?;
+        let count_before = self.count_records(satellite).await?;
+        let window = self.records_after_import(satellite, records).await?;
         let outcome = self
             .import_records(satellite, records, source, on_conflict)
             .await?;
-        let record_count = self.count_records(satellite).await?;
-        let warnings = self.import_warnings(satellite, records).await?;
+        let imported: std::collections::BTreeSet<NaiveDate> =
+            records.iter().map(|r| r.date).collect();
         Ok(RecordsImported {
+            record_count: count_before + i64::try_from(outcome.inserted).unwrap_or(i64::MAX),
+            warnings: crate::rules::alerts::import_jump_warnings(&sat, &window, &imported),
             outcome,
-            record_count,
-            warnings,
         })
     }
 
-    /// The jump warnings of the stored `records` of `satellite` against their stored
-    /// neighbours ([`crate::rules::alerts::import_jump_warnings`]).
-    async fn import_warnings(
+    /// The records of `satellite` as they will be once `records` are stored (each
+    /// replacing a stored one of its date), by date, from the stored record just before
+    /// the first imported date to the one just after the last: the window of
+    /// [`crate::rules::alerts::import_jump_warnings`].
+    async fn records_after_import(
         &self,
         satellite: &str,
         records: &[DailyRecord],
-    ) -> StoreResult<Vec<RecordJumpWarning>> {
+    ) -> StoreResult<Vec<DailyRecord>> {
         let imported: std::collections::BTreeSet<NaiveDate> =
             records.iter().map(|r| r.date).collect();
         let (Some(&first), Some(&last)) = (imported.first(), imported.last()) else {
             return Ok(Vec::new());
         };
-        let sat = self.get_satellite(satellite).await?;
-        let mut window = Vec::new();
+        let mut window: Vec<DailyRecord> = self
+            .list_records(satellite, Some(first), Some(last))
+            .await?
+            .into_iter()
+            .filter(|r| !imported.contains(&r.date))
+            .collect();
+        window.extend(records.iter().cloned());
         window.extend(
             self.neighbour_record(satellite, first, Side::Before)
                 .await?,
         );
-        window.extend(
-            self.list_records(satellite, Some(first), Some(last))
-                .await?,
-        );
         window.extend(self.neighbour_record(satellite, last, Side::After).await?);
-        Ok(crate::rules::alerts::import_jump_warnings(
-            &sat, &window, &imported,
-        ))
+        window.sort_by_key(|r| r.date);
+        Ok(window)
     }
 
     /// The stored record of `satellite` nearest to `date` on `side` of it (not on it).
