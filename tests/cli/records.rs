@@ -79,7 +79,13 @@ fn fails(args: &[&str]) -> String {
     err
 }
 
-fn import(db: &str, satellite: &str, file: &Path, more: &[&str]) -> std::process::Output {
+/// The arguments of `spinaxis records import FILE --satellite S --db DB …`.
+fn import_args<'a>(
+    db: &'a str,
+    satellite: &'a str,
+    file: &'a Path,
+    more: &[&'a str],
+) -> Vec<&'a str> {
     let mut args = vec![
         "records",
         "import",
@@ -90,7 +96,11 @@ fn import(db: &str, satellite: &str, file: &Path, more: &[&str]) -> std::process
         db,
     ];
     args.extend_from_slice(more);
-    spinaxis(&args)
+    args
+}
+
+fn import(db: &str, satellite: &str, file: &Path, more: &[&str]) -> std::process::Output {
+    spinaxis(&import_args(db, satellite, file, more))
 }
 
 fn list(db: &str, satellite: &str, more: &[&str]) -> String {
@@ -165,15 +175,7 @@ fn a_records_file_with_bad_rows_names_each_and_writes_nothing() {
          1993-09-03,275.40,77.45,fast\n\
          1993-09-04,274.42,95.0,85.13\n",
     );
-    let err = fails(&[
-        "records",
-        "import",
-        bad.to_str().unwrap(),
-        "--satellite",
-        "SCD1",
-        "--db",
-        db,
-    ]);
+    let err = fails(&import_args(db, "SCD1", &bad, &[]));
     for needle in [
         "bad.csv",
         "2 invalid value(s) in 2 row(s)",
@@ -189,15 +191,7 @@ fn a_records_file_with_bad_rows_names_each_and_writes_nothing() {
         r#"[{"date": "1993-09-02", "alpha_deg": 276.38, "delta_deg": 77.56, "w_rpm": 85.25},
             {"date": "1993-09-03", "alpha_deg": 360.5, "delta_deg": 77.45, "w_rpm": 85.19}]"#,
     );
-    let err = fails(&[
-        "records",
-        "import",
-        json.to_str().unwrap(),
-        "--satellite",
-        "SCD1",
-        "--db",
-        db,
-    ]);
+    let err = fails(&import_args(db, "SCD1", &json, &[]));
     assert!(
         err.contains("bad.json") && err.contains("row 2, field alpha_deg"),
         "{err}"
@@ -319,15 +313,7 @@ fn a_records_file_dated_after_tomorrow_is_refused() {
              {after_tomorrow},275.40,77.45,85.19\n"
         ),
     );
-    let err = fails(&[
-        "records",
-        "import",
-        file.to_str().unwrap(),
-        "--satellite",
-        "SCD1",
-        "--db",
-        db,
-    ]);
+    let err = fails(&import_args(db, "SCD1", &file, &[]));
     assert!(
         err.contains("future.csv") && err.contains("row 2, field date") && err.contains("tomorrow"),
         "{err}"
