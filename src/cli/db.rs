@@ -52,9 +52,9 @@ pub enum DbAction {
 /// Errors of `spinaxis db`.
 #[derive(Debug, thiserror::Error)]
 pub enum DbError {
-    /// The file does not exist.
-    #[error("no database at {0}")]
-    Missing(PathBuf),
+    /// The database file does not exist.
+    #[error(transparent)]
+    Missing(#[from] super::MissingDatabase),
     /// The database could not be opened or queried.
     #[error("{0}")]
     Store(#[from] StoreError),
@@ -106,33 +106,24 @@ pub fn render(path: &std::path::Path, r: &IntegrityReport) -> String {
 /// Runs a database action, printing its report.
 pub fn run(args: &DbArgs) -> Result<(), DbError> {
     let runtime = super::runtime().map_err(DbError::Runtime)?;
-    if !args.db.exists() {
-        return Err(DbError::Missing(args.db.clone()));
-    }
+    let db = super::existing_db(&args.db)?;
     match &args.action {
         DbAction::Backup { path, force } => {
             if path.exists() && !force {
                 return Err(DbError::TargetExists(path.clone()));
             }
-            runtime.block_on(super::with_store(
-                &args.db,
-                Access::ReadOnly,
-                async |store| store.backup_to(path, *force).await,
-            ))?;
-            println!(
-                "backup of {} written to {}",
-                args.db.display(),
-                path.display()
-            );
+            runtime.block_on(super::with_store(db, Access::ReadOnly, async |store| {
+                store.backup_to(path, *force).await
+            }))?;
+            println!("backup of {} written to {}", db.display(), path.display());
             Ok(())
         }
         DbAction::Check => {
-            let report = runtime.block_on(super::with_store(
-                &args.db,
-                Access::ReadOnly,
-                async |store| store.check().await,
-            ))?;
-            println!("{}", render(&args.db, &report));
+            let report =
+                runtime.block_on(super::with_store(db, Access::ReadOnly, async |store| {
+                    store.check().await
+                }))?;
+            println!("{}", render(db, &report));
             if report.is_ok() {
                 Ok(())
             } else {

@@ -78,8 +78,8 @@ pub enum ElementsAction {
 #[derive(Debug, thiserror::Error)]
 pub enum ElementsCliError {
     /// The database file does not exist.
-    #[error("no database at {0}")]
-    Missing(PathBuf),
+    #[error(transparent)]
+    Missing(#[from] super::MissingDatabase),
     /// The file could not be read.
     #[error("{path}: {source}")]
     Read {
@@ -106,12 +106,10 @@ pub enum ElementsCliError {
 
 /// Runs an element-set action.
 pub fn run(args: &ElementsArgs) -> Result<(), ElementsCliError> {
-    if !args.db.exists() {
-        return Err(ElementsCliError::Missing(args.db.clone()));
-    }
+    let db = super::existing_db(&args.db)?;
     let runtime = super::runtime().map_err(ElementsCliError::Runtime)?;
     runtime.block_on(super::with_store::<_, ElementsCliError>(
-        &args.db,
+        db,
         Access::Migrated,
         async |store| match &args.action {
             ElementsAction::Import {

@@ -115,6 +115,22 @@ impl ValueEnum for ModelKind {
     }
 }
 
+/// The `--db` file of a subcommand that works on a store `spinaxis serve` created (`db`,
+/// `elements`, `records`, `space-weather`), when it exists: a mistyped path is an error
+/// rather than a new, empty database.
+pub fn existing_db(path: &Path) -> Result<&Path, MissingDatabase> {
+    if path.exists() {
+        Ok(path)
+    } else {
+        Err(MissingDatabase(path.to_path_buf()))
+    }
+}
+
+/// The database file given to a subcommand that needs an existing one does not exist.
+#[derive(Debug, thiserror::Error)]
+#[error("no database at {} (a path typed wrong? `spinaxis serve --db PATH` creates one)", .0.display())]
+pub struct MissingDatabase(pub std::path::PathBuf);
+
 /// spinaxis: spin-axis attitude prediction for spin-stabilised satellites (SCD1, SCD2).
 #[derive(Debug, Parser)]
 #[command(name = "spinaxis", version, about, long_about = None)]

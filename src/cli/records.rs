@@ -109,8 +109,8 @@ fn parse_date(s: &str) -> Result<NaiveDate, String> {
 #[derive(Debug, thiserror::Error)]
 pub enum RecordsCliError {
     /// The database file does not exist.
-    #[error("no database at {} (a path typed wrong? `spinaxis serve --db PATH` creates one)", .0.display())]
-    Missing(PathBuf),
+    #[error(transparent)]
+    Missing(#[from] super::MissingDatabase),
     /// The file could not be read.
     #[error("{path}: {source}")]
     Read {
@@ -188,20 +188,16 @@ fn clashes_line(clashes: &[RecordClash]) -> String {
 
 /// Runs a records action.
 pub fn run(args: &RecordsArgs) -> Result<(), RecordsCliError> {
-    if !args.db.exists() {
-        return Err(RecordsCliError::Missing(args.db.clone()));
-    }
+    let db = super::existing_db(&args.db)?;
     let runtime = super::runtime().map_err(RecordsCliError::Runtime)?;
     match &args.action {
         RecordsAction::Import {
             file,
             satellite,
             on_conflict,
-        } => runtime.block_on(super::with_store(
-            &args.db,
-            Access::Migrated,
-            async |store| import(store, satellite, file, (*on_conflict).into()).await,
-        )),
+        } => runtime.block_on(super::with_store(db, Access::Migrated, async |store| {
+            import(store, satellite, file, (*on_conflict).into()).await
+        })),
         RecordsAction::List {
             satellite,
             from,
@@ -213,11 +209,10 @@ pub fn run(args: &RecordsArgs) -> Result<(), RecordsCliError> {
             {
                 return Err(RecordsCliError::Range { from, to });
             }
-            let records = runtime.block_on(super::with_store(
-                &args.db,
-                Access::ReadOnly,
-                async |store| store.list_records(satellite, *from, *to).await,
-            ))?;
+            let records =
+                runtime.block_on(super::with_store(db, Access::ReadOnly, async |store| {
+                    store.list_records(satellite, *from, *to).await
+                }))?;
             match format {
                 ListFormat::Csv => print!("{}", crate::input::records_to_csv(&records)),
                 ListFormat::Json => {

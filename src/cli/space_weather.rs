@@ -42,8 +42,8 @@ pub enum SpaceWeatherAction {
 #[derive(Debug, thiserror::Error)]
 pub enum SpaceWeatherCliError {
     /// The database file does not exist.
-    #[error("no database at {} (a path typed wrong? `spinaxis serve --db PATH` creates one)", .0.display())]
-    Missing(PathBuf),
+    #[error(transparent)]
+    Missing(#[from] super::MissingDatabase),
     /// The file could not be read.
     #[error("{path}: {source}")]
     Read {
@@ -71,9 +71,7 @@ pub enum SpaceWeatherCliError {
 /// Runs a space-weather action.
 pub fn run(args: &SpaceWeatherArgs) -> Result<(), SpaceWeatherCliError> {
     let SpaceWeatherAction::Import { file } = &args.action;
-    if !args.db.exists() {
-        return Err(SpaceWeatherCliError::Missing(args.db.clone()));
-    }
+    let db = super::existing_db(&args.db)?;
     let text = std::fs::read_to_string(file).map_err(|source| SpaceWeatherCliError::Read {
         path: file.clone(),
         source,
@@ -86,15 +84,11 @@ pub fn run(args: &SpaceWeatherArgs) -> Result<(), SpaceWeatherCliError> {
     })?;
     let days = SpaceWeatherDay::each_day_of(&parsed.days);
     let runtime = super::runtime().map_err(SpaceWeatherCliError::Runtime)?;
-    runtime.block_on(super::with_store(
-        &args.db,
-        Access::Migrated,
-        async |store| {
-            store
-                .put_space_weather(&days, &super::file_source(file))
-                .await
-        },
-    ))?;
+    runtime.block_on(super::with_store(db, Access::Migrated, async |store| {
+        store
+            .put_space_weather(&days, &super::file_source(file))
+            .await
+    }))?;
     let span = match (days.first(), days.last()) {
         (Some(a), Some(b)) => format!("{} – {}", a.date, b.date),
         _ => String::new(),
