@@ -14,7 +14,7 @@ pub use crate::input::limits::{
 
 /// At most this many offending values are listed in an error's `details`; `total_errors`
 /// gives how many there were.
-pub const MAX_ERROR_DETAILS: usize = 100;
+pub use crate::input::MAX_ERROR_DETAILS;
 
 pub use crate::input::json::{describe_data_error, syntax_message};
 

@@ -9,7 +9,7 @@ use chrono::{NaiveDate, Utc};
 use clap::{Args, Subcommand, ValueEnum};
 
 use super::Access;
-use crate::input::{FieldError, InputError, RecordDto, RecordsFormat};
+use crate::input::{FieldError, InputError, MAX_ERROR_DETAILS, RecordDto, RecordsFormat};
 use crate::store::{OnConflict, RecordClash, RecordsImportError, Store, StoreError};
 
 /// `spinaxis records …`.
@@ -155,12 +155,12 @@ pub enum RecordsCliError {
     Runtime(std::io::Error),
 }
 
-/// Every offending value of a refused file, each `row R, field F: message`, after how
-/// many there are (the API's 422 names the same rows and fields).
+/// The offending values of a refused file, each `row R, field F: message`, after how
+/// many there are: the first [`MAX_ERROR_DETAILS`] of them, as the API's 422 lists them.
 fn refusal(e: &InputError) -> String {
     let problems = e.problems();
     let rows: std::collections::BTreeSet<u64> = problems.iter().filter_map(|p| p.row).collect();
-    let list: Vec<String> = problems.iter().map(FieldError::to_string).collect();
+    let list = capped_list(problems.iter().map(FieldError::to_string), problems.len());
     let head = if rows.is_empty() {
         format!("{} problem(s)", problems.len())
     } else {
@@ -173,17 +173,30 @@ fn refusal(e: &InputError) -> String {
     format!("{head}, nothing was written: {}", list.join("; "))
 }
 
-/// Every stored date of a refused file, with its 1-based row.
+/// The stored dates of a refused file, each with its 1-based row: the first
+/// [`MAX_ERROR_DETAILS`] of them, after how many there are.
 fn clashes_line(clashes: &[RecordClash]) -> String {
-    let dates: Vec<String> = clashes
-        .iter()
-        .map(|c| format!("{} (row {})", c.date, c.index + 1))
-        .collect();
+    let dates = capped_list(
+        clashes
+            .iter()
+            .map(|c| format!("{} (row {})", c.date, c.index + 1)),
+        clashes.len(),
+    );
     format!(
         "{} record(s) already stored: {}; nothing was written (--on-conflict replace replaces them)",
         clashes.len(),
         dates.join(", ")
     )
+}
+
+/// The first [`MAX_ERROR_DETAILS`] of `total` items, then `… and N more` when there were
+/// more, so that a file refused whole does not print a line per row of it.
+fn capped_list(items: impl Iterator<Item = String>, total: usize) -> Vec<String> {
+    let mut list: Vec<String> = items.take(MAX_ERROR_DETAILS).collect();
+    if total > MAX_ERROR_DETAILS {
+        list.push(format!("… and {} more", total - MAX_ERROR_DETAILS));
+    }
+    list
 }
 
 /// Runs a records action.

@@ -97,6 +97,10 @@ pub fn check_records_import(records: &[DailyRecord], today: NaiveDate) -> Result
     }
 }
 
+/// At most this many offending values of a refused input are listed (the API's
+/// `details`, the command line's error line); the total is always given beside them.
+pub const MAX_ERROR_DETAILS: usize = 100;
+
 /// One offending value of an input.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, ToSchema)]
 pub struct FieldError {

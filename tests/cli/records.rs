@@ -199,6 +199,42 @@ fn a_records_file_with_bad_rows_names_each_and_writes_nothing() {
     assert_eq!(listed_rows(db, "SCD1"), SCD1_BUNDLED_RECORDS);
 }
 
+/// Rows of a refused file the error line names one by one; the rest are counted
+/// (`spinaxis::input::MAX_ERROR_DETAILS`, the API's limit too).
+const LISTED_ROWS: usize = 100;
+
+#[test]
+fn a_file_refused_in_every_row_names_the_first_rows_and_counts_the_rest() {
+    let (dir, db) = temp_db();
+    database(&db, None);
+    let db = db.to_str().unwrap();
+    // 150 days of 1994 with a spin rate no satellite has (negative).
+    let mut csv = String::from("date,alpha_deg,delta_deg,w_rpm\n");
+    let first = chrono::NaiveDate::from_ymd_opt(1994, 1, 1).unwrap();
+    for day in first.iter_days().take(150) {
+        csv.push_str(&format!("{day},276.38,77.56,-85.25\n"));
+    }
+    let file = write(dir.path(), "negative.csv", &csv);
+    let err = fails(&import_args(db, "SCD1", &file, &[]));
+    assert!(
+        err.contains("150 invalid value(s) in 150 row(s), nothing was written"),
+        "{err}"
+    );
+    assert!(
+        err.contains(&format!("row {LISTED_ROWS}, field w_rpm")),
+        "{err}"
+    );
+    assert!(
+        !err.contains(&format!("row {}, ", LISTED_ROWS + 1)),
+        "{err}"
+    );
+    assert!(
+        err.contains(&format!("… and {} more", 150 - LISTED_ROWS)),
+        "{err}"
+    );
+    assert_eq!(listed_rows(db, "SCD1"), SCD1_BUNDLED_RECORDS);
+}
+
 #[test]
 fn a_stored_date_is_refused_unless_the_records_replace_it() {
     let (dir, db) = temp_db();
