@@ -179,14 +179,22 @@ async fn latest_daily_run(e: &Env, satellite: &str) -> spinaxis::store::StoredRu
         .unwrap_or_else(|| panic!("no daily-update run of {satellite}"))
 }
 
-/// The first and last days of `satellite`'s active `missing_record` alerts.
-async fn gaps(e: &Env, satellite: &str) -> Vec<(chrono::NaiveDate, chrono::NaiveDate)> {
+/// `satellite`'s active alerts of `kind`.
+async fn open_alerts(e: &Env, satellite: &str, kind: &str) -> Vec<spinaxis::store::jobs::Alert> {
     e.store
         .list_alerts(true, Some(satellite))
         .await
         .unwrap()
         .into_iter()
-        .filter(|a| a.kind == "missing_record")
+        .filter(|a| a.kind == kind)
+        .collect()
+}
+
+/// The first and last days of `satellite`'s active `missing_record` alerts.
+async fn gaps(e: &Env, satellite: &str) -> Vec<(chrono::NaiveDate, chrono::NaiveDate)> {
+    open_alerts(e, satellite, "missing_record")
+        .await
+        .into_iter()
         .map(|a| (a.first_date, a.last_date))
         .collect()
 }
@@ -697,24 +705,10 @@ async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
 async fn a_missing_day_raises_an_alert() {
     let e = env().await;
     night(&e, "1993-09-02", false).await;
-    let missing = |alerts: &[spinaxis::store::jobs::Alert]| {
-        alerts
-            .iter()
-            .filter(|a| a.kind == "missing_record")
-            .cloned()
-            .collect::<Vec<_>>()
-    };
     // SCD1's records are daily from 24 Jul to 1 Sep 1993: nothing missing
-    assert!(missing(&e.store.list_alerts(true, Some("SCD1")).await.unwrap()).is_empty());
+    assert!(open_alerts(&e, "SCD1", "missing_record").await.is_empty());
     // seed 001 Table 1, 3→4 Aug 1993: a 0.69° step unmarked as a manoeuvre
-    let jumps: Vec<_> = e
-        .store
-        .list_alerts(true, Some("SCD1"))
-        .await
-        .unwrap()
-        .into_iter()
-        .filter(|a| a.kind == "unmarked_jump")
-        .collect();
+    let jumps = open_alerts(&e, "SCD1", "unmarked_jump").await;
     assert!(
         jumps.iter().any(|a| a.first_date == d("1993-08-04")),
         "{jumps:?}"
@@ -725,7 +719,7 @@ async fn a_missing_day_raises_an_alert() {
         .await
         .unwrap();
     night(&e, "1993-09-02", true).await;
-    let m = missing(&e.store.list_alerts(true, Some("SCD1")).await.unwrap());
+    let m = open_alerts(&e, "SCD1", "missing_record").await;
     assert_eq!(m.len(), 1, "{m:?}");
     assert_eq!(
         (m[0].first_date, m[0].last_date),
@@ -739,7 +733,7 @@ async fn a_missing_day_raises_an_alert() {
     );
     // the day the record of 2 Sep should be there but is not: a job for 4 Sep flags 2–3 Sep
     night(&e, "1993-09-04", false).await;
-    let m = missing(&e.store.list_alerts(true, Some("SCD1")).await.unwrap());
+    let m = open_alerts(&e, "SCD1", "missing_record").await;
     assert!(
         m.iter()
             .any(|a| (a.first_date, a.last_date) == (d("1993-09-02"), d("1993-09-03"))),
@@ -2094,14 +2088,7 @@ async fn a_model_chosen_by_track_record_gets_the_space_weather_it_needs() {
         (Some("succeeded"), Some("seed001")),
         "{scd2}"
     );
-    let weather: Vec<_> = e
-        .store
-        .list_alerts(true, Some("SCD2"))
-        .await
-        .unwrap()
-        .into_iter()
-        .filter(|a| a.kind == "missing_space_weather")
-        .collect();
+    let weather = open_alerts(&e, "SCD2", "missing_space_weather").await;
     assert!(
         weather.iter().any(|a| a.last_date >= d("2002-04-01")),
         "{weather:?}"
