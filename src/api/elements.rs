@@ -127,6 +127,34 @@ pub async fn list_element_sets(
     Ok(Json(sets.into_iter().map(ElementSetDto::from).collect()))
 }
 
+/// Deletes one element set (operator), named by its epoch as the list gives it
+/// (`YYYY-MM-DDTHH:MM:SS.ffffff`, UTC; fewer decimals are read as zeros): a set of
+/// another object, or a wrong one, that no upload of the same epoch replaces.
+#[utoipa::path(delete, path = "/api/v1/satellites/{name}/elements/{epoch}", tag = "elements",
+    params(("name" = String, Path, description = "Satellite name"),
+        ("epoch" = String, Path, description = "The set's epoch, YYYY-MM-DDTHH:MM:SS.ffffff (UTC)")),
+    security(("bearer" = [])),
+    responses((status = 204, description = "Deleted"), (status = 400, body = ErrorBody),
+        (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
+        (status = 404, body = ErrorBody), (status = 422, body = ErrorBody)))]
+pub async fn delete_element_set(
+    State(state): State<AppState>,
+    _op: OperatorAuth,
+    ApiPath((name, epoch)): ApiPath<(String, String)>,
+) -> ApiResult<StatusCode> {
+    let at = crate::store::element_sets::parse_epoch_text(&epoch).ok_or_else(|| {
+        ApiError::invalid_field(
+            "epoch",
+            format!(
+                "'{}' is not an epoch YYYY-MM-DDTHH:MM:SS.ffffff (UTC)",
+                super::error::shown_key(&epoch)
+            ),
+        )
+    })?;
+    state.store.delete_element_set(&name, &at).await?;
+    Ok(StatusCode::NO_CONTENT)
+}
+
 /// Uploads element sets (operator). `Content-Type` selects the format: `text/plain`
 /// two-line element sets (one or many, with or without name lines), and CCSDS OMM as
 /// `text/x-ccsds-omm-kvn` (KVN), `application/xml` or `text/xml` (one `<omm>` or an

@@ -165,6 +165,7 @@ fn api_routes() -> OpenApiRouter<AppState> {
             elements::list_element_sets,
             elements::upload_element_sets
         ))
+        .routes(routes!(elements::delete_element_set))
         .routes(routes!(runs::list_models))
         .routes(routes!(runs::list_runs))
         .routes(routes!(runs::get_run))

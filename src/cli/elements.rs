@@ -72,6 +72,21 @@ pub enum ElementsAction {
         #[arg(long)]
         satellite: String,
     },
+    /// Delete one of a satellite's element sets, named by its epoch as `list` prints it
+    /// (a set of another object, or a wrong one that no import of that epoch replaces).
+    Delete {
+        /// The satellite (as stored).
+        #[arg(long)]
+        satellite: String,
+        /// The set's epoch, `YYYY-MM-DDTHH:MM:SS.ffffff` (UTC) as `list` prints it.
+        #[arg(long, value_parser = parse_epoch)]
+        epoch: chrono::NaiveDateTime,
+    },
+}
+
+fn parse_epoch(s: &str) -> Result<chrono::NaiveDateTime, String> {
+    crate::store::element_sets::parse_epoch_text(s)
+        .ok_or_else(|| format!("'{s}' is not an epoch YYYY-MM-DDTHH:MM:SS.ffffff (UTC)"))
 }
 
 /// Errors of `spinaxis elements`.
@@ -131,6 +146,14 @@ pub fn run(args: &ElementsArgs) -> Result<(), ElementsCliError> {
                         s.international_designator().unwrap_or_default()
                     );
                 }
+                Ok(())
+            }
+            ElementsAction::Delete { satellite, epoch } => {
+                store.delete_element_set(satellite, epoch).await?;
+                println!(
+                    "{satellite}: element set of epoch {} deleted",
+                    crate::store::element_sets::epoch_text(epoch)
+                );
                 Ok(())
             }
         },

@@ -146,13 +146,32 @@ impl Store {
     /// A satellite's element sets, by epoch (404 for an unknown satellite).
     pub async fn list_element_sets(&self, satellite: &str) -> StoreResult<Vec<ElementSet>> {
         let id = satellite_id(&self.pool, satellite).await?;
-        let rows: Vec<ElementSetRow> = sqlx::query_as(
-            "SELECT format, elements, source FROM element_sets WHERE satellite_id = ? ORDER BY epoch_utc",
-        )
-        .bind(id)
-        .fetch_all(&self.pool)
-        .await?;
-        rows.into_iter().map(ElementSetRow::into_set).collect()
+        sets_of(&self.pool, id).await
+    }
+
+    /// Deletes the element set of `satellite` whose epoch is `epoch` (as listed, to the
+    /// microsecond): a set of another object or a wrong one that no later upload replaces.
+    /// [`StoreError::NotFound`] when the satellite or the set is not stored.
+    pub async fn delete_element_set(
+        &self,
+        satellite: &str,
+        epoch: &NaiveDateTime,
+    ) -> StoreResult<()> {
+        let id = satellite_id(&self.pool, satellite).await?;
+        let epoch = epoch_text(epoch);
+        let result =
+            sqlx::query("DELETE FROM element_sets WHERE satellite_id = ? AND epoch_utc = ?")
+                .bind(id)
+                .bind(&epoch)
+                .execute(&self.pool)
+                .await?;
+        if result.rows_affected() == 0 {
+            return Err(StoreError::NotFound {
+                entity: "element set",
+                key: format!("{satellite}/{epoch}"),
+            });
+        }
+        Ok(())
     }
 
     /// The records of a satellite up to `to` (all when `None`), the days without
@@ -175,4 +194,82 @@ impl Store {
 /// The stored epoch text of a set (ISO 8601, microseconds, UTC).
 pub fn epoch_text(epoch: &NaiveDateTime) -> String {
     epoch.format(ELEMENT_EPOCH_FMT).to_string()
+}
+
+/// A set's epoch as [`epoch_text`] writes it (`YYYY-MM-DDTHH:MM:SS.ffffff`, UTC), or with
+/// fewer or no decimals of the second; `None` for anything else.
+pub fn parse_epoch_text(text: &str) -> Option<NaiveDateTime> {
+    NaiveDateTime::parse_from_str(text, "%Y-%m-%dT%H:%M:%S%.f").ok()
+}
+
+/// The element sets of satellite row `id`, by epoch.
+async fn sets_of<'e, E>(exec: E, id: i64) -> StoreResult<Vec<ElementSet>>
+where
+    E: sqlx::Executor<'e, Database = sqlx::Sqlite>,
+{
+    let rows: Vec<ElementSetRow> = sqlx::query_as(
+        "SELECT format, elements, source FROM element_sets WHERE satellite_id = ? ORDER BY epoch_utc",
+    )
+    .bind(id)
+    .fetch_all(exec)
+    .await?;
+    rows.into_iter().map(ElementSetRow::into_set).collect()
+}
+
+/// The stored sets of satellite row `id` that are of another object than a satellite
+/// with NORAD id `norad_id` and international designator `designator` (each `None` when
+/// the satellite gives none; a set carrying no designator agrees with any): the first of
+/// them by epoch, with how many there are. Checked when a satellite's identity changes
+/// ([`Store::update_satellite`]), as an upload is checked against it.
+pub(super) async fn sets_of_another_object(
+    conn: &mut sqlx::SqliteConnection,
+    id: i64,
+    norad_id: Option<u32>,
+    designator: Option<&str>,
+) -> StoreResult<Option<StoredSetsOfAnotherObject>> {
+    let of_another_id = |set: &ElementSet| {
+        norad_id
+            .filter(|n| set.norad_id != u64::from(*n))
+            .map(|n| ("norad_id", n.to_string()))
+    };
+    let of_another_designator = |set: &ElementSet| {
+        designator
+            .filter(|own| set.international_designator().is_some_and(|d| d != *own))
+            .map(|own| ("international_designator", own.to_owned()))
+    };
+    let others: Vec<(ElementSet, (&'static str, String))> = sets_of(&mut *conn, id)
+        .await?
+        .into_iter()
+        .filter_map(|set| {
+            let why = of_another_id(&set).or_else(|| of_another_designator(&set))?;
+            Some((set, why))
+        })
+        .collect();
+    Ok(others
+        .first()
+        .map(|(first, (field, wanted))| StoredSetsOfAnotherObject {
+            field,
+            wanted: wanted.clone(),
+            count: others.len(),
+            first_epoch: epoch_text(&first.epoch),
+            first_norad_id: first.norad_id,
+            first_designator: first.international_designator(),
+        }))
+}
+
+/// Stored element sets of another object than the one a satellite is being changed to.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct StoredSetsOfAnotherObject {
+    /// What the earliest of them disagrees with: `norad_id` or `international_designator`.
+    pub field: &'static str,
+    /// The satellite's new value of that field.
+    pub wanted: String,
+    /// How many stored sets disagree.
+    pub count: usize,
+    /// The earliest one's epoch (as listed).
+    pub first_epoch: String,
+    /// Its NORAD id.
+    pub first_norad_id: u64,
+    /// Its international designator, when it carries one.
+    pub first_designator: Option<String>,
 }

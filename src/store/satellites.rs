@@ -261,12 +261,13 @@ impl Store {
     /// designator.
     pub async fn update_satellite(&self, name: &str, s: &Satellite) -> StoreResult<()> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
-        let current: Option<Option<i64>> =
-            sqlx::query_scalar("SELECT norad_id FROM satellites WHERE name = ?")
-                .bind(name.to_owned())
-                .fetch_optional(&mut *tx)
-                .await?;
-        let Some(current) = current else {
+        let row: Option<(i64, Option<i64>, Option<String>)> = sqlx::query_as(
+            "SELECT id, norad_id, international_designator FROM satellites WHERE name = ?",
+        )
+        .bind(name.to_owned())
+        .fetch_optional(&mut *tx)
+        .await?;
+        let Some((id, current, current_designator)) = row else {
             return Err(StoreError::NotFound {
                 entity: "satellite",
                 key: name.to_owned(),
@@ -286,6 +287,28 @@ impl Store {
             return Err(StoreError::InternationalDesignatorTaken {
                 designator: designator.clone(),
                 holder,
+            });
+        }
+        // A new identity must be the stored element sets' object (as an upload must be
+        // the satellite's): each check only when that part changes, so that a database
+        // written before the upload rule still takes edits of other parameters.
+        let new_norad_id = s.norad_id.filter(|n| current != Some(i64::from(*n)));
+        let new_designator = s
+            .international_designator
+            .as_deref()
+            .filter(|d| current_designator.as_deref() != Some(*d));
+        if (new_norad_id.is_some() || new_designator.is_some())
+            && let Some(sets) = super::element_sets::sets_of_another_object(
+                &mut tx,
+                id,
+                new_norad_id,
+                new_designator,
+            )
+            .await?
+        {
+            return Err(StoreError::StoredElementSetsOfAnotherObject {
+                satellite: name.to_owned(),
+                sets: Box::new(sets),
             });
         }
         let query = sqlx::query(

@@ -81,6 +81,37 @@ async fn element_sets_and_space_weather_from_files() {
         listed.contains("2008-09-20T12:25:40") && listed.contains("cli:iss.tle"),
         "{listed}"
     );
+    // A set is deleted by its epoch as `list` prints it; a second delete finds none.
+    let epoch = listed
+        .lines()
+        .nth(1)
+        .and_then(|l| l.split('\t').next())
+        .expect("an epoch")
+        .to_owned();
+    let delete = || {
+        spinaxis(&[
+            "elements",
+            "delete",
+            "--db",
+            db_arg,
+            "--satellite",
+            "ISS",
+            "--epoch",
+            &epoch,
+        ])
+    };
+    let out = delete();
+    assert!(out.status.success(), "{}", stderr(&out));
+    let said = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(
+        said.contains(&format!("ISS: element set of epoch {epoch} deleted")),
+        "{said}"
+    );
+    let out = delete();
+    assert!(!out.status.success());
+    assert!(stderr(&out).contains("not found"), "{}", stderr(&out));
+    let out = import_to("ISS");
+    assert!(out.status.success(), "{}", stderr(&out));
 
     let sw = dir.path().join("SW-All.csv");
     let sw_bad = dir.path().join("SW-bad.csv");

@@ -269,3 +269,104 @@ async fn bad_element_sets_are_refused_naming_the_line_or_field_and_nothing_is_wr
     assert_eq!(meta["records_with_derived_elements"], 0, "{meta}");
     srv.stop().await;
 }
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_satellite_keeps_its_identity_while_element_sets_of_it_are_stored_and_a_set_is_deleted_by_its_epoch()
+ {
+    let (_dir, db) = temp_db();
+    let srv = start(&db).await;
+    let op = srv.token("ops", Role::Operator).await;
+    let admin = srv.token("chief", Role::Admin).await;
+    // Two SCD1 sets (NORAD 22490, 1993-009B), days 220 and 235 of 1993.
+    let (s, v) = post(
+        &srv,
+        &op,
+        "text/plain",
+        &format!("{}{}", scd1_tle(220), scd1_tle(235)),
+    )
+    .await;
+    assert_eq!(s, StatusCode::CREATED, "{v}");
+    let (_, scd1) = srv.get("/api/v1/satellites/SCD1").await;
+    let put = |body: Value| {
+        srv.send(
+            Method::PUT,
+            "/api/v1/satellites/SCD1",
+            Some(&admin),
+            Some(body),
+        )
+    };
+
+    // Another NORAD id, then another designator: the stored sets are not of that object,
+    // so the runs would take another object's orbit: 409 naming the field and the sets.
+    let mut other_id = scd1.clone();
+    other_id["norad_id"] = json!(99_999);
+    let (s, v) = put(other_id.clone()).await;
+    assert_eq!(s, StatusCode::CONFLICT, "{v}");
+    assert_eq!(v["error"]["field"], "norad_id", "{v}");
+    let message = v["error"]["message"].as_str().unwrap();
+    for needle in [
+        "2 stored element set(s) of satellite 'SCD1' are of another object than norad_id 99999",
+        "the first of epoch 1993-08-08T00:00:00.000000: NORAD id 22490, designator 1993-009B",
+        "nothing was written",
+    ] {
+        assert!(message.contains(needle), "{needle}: {v}");
+    }
+    let mut other_designator = scd1.clone();
+    other_designator["international_designator"] = json!("1993-010A");
+    let (s, v) = put(other_designator).await;
+    assert_eq!(s, StatusCode::CONFLICT, "{v}");
+    assert_eq!(v["error"]["field"], "international_designator", "{v}");
+    let (_, now) = srv.get("/api/v1/satellites/SCD1").await;
+    assert_eq!(now, scd1, "nothing was written");
+
+    // Its other parameters change as before while the sets are stored.
+    let mut band = scd1.clone();
+    band["sun_aspect_max_deg"] = json!(89.0);
+    let (s, v) = put(band).await;
+    assert_eq!(s, StatusCode::OK, "{v}");
+
+    // A set is deleted by its epoch as listed, by an operator (no token: 401); an epoch
+    // not stored is 404, one that is no epoch 422 naming it.
+    let first = "/api/v1/satellites/SCD1/elements/1993-08-08T00:00:00.000000";
+    let (s, _) = srv.send(Method::DELETE, first, None, None).await;
+    assert_eq!(s, StatusCode::UNAUTHORIZED);
+    let (s, v) = srv
+        .send(
+            Method::DELETE,
+            "/api/v1/satellites/SCD1/elements/1993-08-09T00:00:00",
+            Some(&op),
+            None,
+        )
+        .await;
+    assert_eq!(s, StatusCode::NOT_FOUND, "{v}");
+    let (s, v) = srv
+        .send(
+            Method::DELETE,
+            "/api/v1/satellites/SCD1/elements/93220.0",
+            Some(&op),
+            None,
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["error"]["field"], "epoch", "{v}");
+    let (s, v) = srv.send(Method::DELETE, first, Some(&op), None).await;
+    assert_eq!(s, StatusCode::NO_CONTENT, "{v}");
+    assert_eq!(stored(&srv).await, 1);
+    // Fewer decimals name the same epoch.
+    let (s, v) = srv
+        .send(
+            Method::DELETE,
+            "/api/v1/satellites/SCD1/elements/1993-08-23T00:00:00",
+            Some(&op),
+            None,
+        )
+        .await;
+    assert_eq!(s, StatusCode::NO_CONTENT, "{v}");
+    assert_eq!(stored(&srv).await, 0);
+
+    // With no set of another object left, the NORAD id changes.
+    let (s, v) = put(other_id).await;
+    assert_eq!(s, StatusCode::OK, "{v}");
+    assert_eq!(v["norad_id"], 99_999, "{v}");
+    srv.stop().await;
+}

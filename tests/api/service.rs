@@ -77,6 +77,10 @@ async fn health_openapi_docs_and_unknown_paths() {
         ("/api/v1/tokens", &["get", "post"][..]),
         ("/api/v1/space-weather", &["get", "post"][..]),
         ("/api/v1/satellites/{name}/elements", &["get", "post"][..]),
+        (
+            "/api/v1/satellites/{name}/elements/{epoch}",
+            &["delete"][..],
+        ),
         ("/health", &["get"][..]),
     ] {
         for m in methods {

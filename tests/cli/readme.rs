@@ -27,7 +27,7 @@ const SUBCOMMANDS: [(&str, &[&str]); 10] = [
     ("nightly", &[]),
     ("token", &["create", "revoke", "list"]),
     ("db", &["check", "backup"]),
-    ("elements", &["import", "list"]),
+    ("elements", &["import", "list", "delete"]),
     ("space-weather", &["import"]),
     ("records", &["import", "list"]),
 ];
