@@ -257,7 +257,16 @@ pub fn validate_satellite(s: &Satellite) -> Vec<FieldError> {
 pub fn validate_record(r: &DailyRecord, row: Option<u64>, errors: &mut Vec<FieldError>) {
     let mut c = Check { row, errors };
     c.range("alpha_deg", r.alpha_deg, 0.0, 360.0, true, "deg");
-    c.range("delta_deg", r.delta_deg, -90.0, 90.0, false, "deg");
+    if !(r.delta_deg.is_finite() && r.delta_deg.abs() < 90.0) {
+        // α is undefined at a pole, and the predictions' (α, δ) equations divide by cos δ
+        c.fail(
+            "delta_deg",
+            format!(
+                "{} is outside (-90, 90) deg: an axis at a celestial pole has no right ascension",
+                r.delta_deg
+            ),
+        );
+    }
     c.spin_rate("w_rpm", r.w_rpm);
     if let Some(s) = r.sun_aspect_deg {
         c.range("sun_aspect_deg", s, 0.0, 180.0, false, "deg");

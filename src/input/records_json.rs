@@ -21,8 +21,9 @@ pub struct RecordDto {
     /// Spin-axis right ascension α (deg), in [0, 360).
     #[schema(minimum = 0.0, exclusive_maximum = 360.0)]
     pub alpha_deg: f64,
-    /// Spin-axis declination δ (deg), in [−90, 90].
-    #[schema(minimum = -90.0, maximum = 90.0)]
+    /// Spin-axis declination δ (deg), in (−90, 90): an axis exactly at a celestial pole
+    /// has no right ascension, and the predictions' (α, δ) equations cannot start there.
+    #[schema(exclusive_minimum = -90.0, exclusive_maximum = 90.0)]
     pub delta_deg: f64,
     /// Spin rate W (rpm), in (0, 1000].
     #[schema(exclusive_minimum = 0.0, maximum = 1000.0)]

@@ -195,6 +195,8 @@ async fn out_of_range_numbers_are_422_before_sql() {
     for (field, value) in [
         ("alpha_deg", 360.0),
         ("delta_deg", -90.5),
+        // an axis at the pole: no right ascension, and no prediction can start there
+        ("delta_deg", 90.0),
         ("sun_aspect_deg", 180.5),
     ] {
         let mut body = record("1993-08-05");
