@@ -247,3 +247,29 @@ fn the_shared_filter_predicts_a_short_history_as_a_fresh_one_after_seeing_a_long
         from_fresh.states
     );
 }
+
+#[test]
+fn trend_refuses_a_spin_rate_run_down_through_zero() {
+    // 3.0 then 2.0 rpm a day apart: continued, W is 1.0 rpm a day later and 0 the day
+    // after, where the satellite no longer spins.
+    let axis = Vector3::new(0.2, 0.3, 0.9).normalize();
+    let recs = vec![
+        record(date(1993, 8, 1), &axis, 3.0, false),
+        record(date(1993, 8, 2), &axis, 2.0, false),
+    ];
+    let h = History::strictly_before(&recs, date(1993, 8, 3));
+    let work = crate::work::Work::new();
+    let one_day = Trend.predict(&h, &[date(1993, 8, 3)], &work).unwrap();
+    assert!((one_day.states[0].w_rpm - 1.0).abs() < 1e-12);
+    match Trend.predict(
+        &h,
+        &[date(1993, 8, 3), date(1993, 8, 4), date(1993, 8, 5)],
+        &work,
+    ) {
+        Err(ModelError::Physics { date: d, message }) => {
+            assert_eq!(d, date(1993, 8, 4));
+            assert!(message.contains("stopped spinning"), "{message}");
+        }
+        other => panic!("expected the spin to stop on 4 Aug: {other:?}"),
+    }
+}

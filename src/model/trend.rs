@@ -59,7 +59,7 @@ impl Predictor for Trend {
                 (last.w_rpm - prev.w_rpm) / interval_days,
             )
         });
-        let states = dates
+        let states: Vec<PredictedState> = dates
             .iter()
             .map(|d| {
                 let lead_days = (*d - last.date).num_days() as f64;
@@ -89,6 +89,20 @@ impl Predictor for Trend {
                 }
             })
             .collect();
+        // W continued at the last interval's rate runs down through zero: past that day
+        // there is no spin, and no attitude to extrapolate.
+        if let Some(stopped) = states.iter().find(|s| s.w_rpm.is_nan() || s.w_rpm <= 0.0) {
+            return Err(ModelError::Physics {
+                date: stopped.date,
+                message: format!(
+                    "the spin rate extrapolated from the records ({:+.3} rpm/day from {}) \
+                     runs down to W = {:.3} rpm: the satellite would have stopped spinning",
+                    motion.as_ref().map_or(0.0, |m| m.2),
+                    last.date,
+                    stopped.w_rpm
+                ),
+            });
+        }
         Ok(ModelPrediction {
             states,
             ..ModelPrediction::default()

@@ -92,6 +92,26 @@ pub enum SpinAveragedError {
         /// The spin rate there (rad/s).
         spin_rate_rad_s: f64,
     },
+    /// The propagated state left the domain of eqs. (48)–(50) at an output time: the spin
+    /// rate ran down to zero (W ≤ 0), or the axis reached a celestial pole, where α is
+    /// undefined and dα/dt divides by cos δ. What the integrator carries past that point
+    /// (a δ beyond ±90°, a negative W) is no attitude.
+    #[error(
+        "the spin-averaged equations leave their domain {t_s:.0} s into the interval: {}",
+        if spin_rate_rad_s.is_nan() || *spin_rate_rad_s <= 0.0 {
+            format!("the spin rate runs down to W = {spin_rate_rad_s:.3e} rad/s")
+        } else {
+            format!("the axis reaches a celestial pole (δ = {:.3}°)", delta_rad.to_degrees())
+        }
+    )]
+    LeftDomain {
+        /// Time into the interval of the first output state outside (s).
+        t_s: f64,
+        /// δ there (rad).
+        delta_rad: f64,
+        /// W there (rad/s).
+        spin_rate_rad_s: f64,
+    },
     /// The integrator failed otherwise.
     #[error("integrator: {0}")]
     Integrator(String),
@@ -278,12 +298,20 @@ impl SpinAveragedPropagator {
                 other => SpinAveragedError::Integrator(other.to_string()),
             })?;
         let mut states = Vec::with_capacity(output_offsets_s.len());
-        for (_, y) in solution.iter() {
-            states.push(SpinState {
+        for (t, y) in solution.iter() {
+            let state = SpinState {
                 alpha_rad: wrap_two_pi(y[0]),
                 delta_rad: y[1],
                 spin_rate_rad_s: y[2],
-            });
+            };
+            if validate_state(&state).is_err() {
+                return Err(SpinAveragedError::LeftDomain {
+                    t_s: *t,
+                    delta_rad: y[1],
+                    spin_rate_rad_s: y[2],
+                });
+            }
+            states.push(state);
         }
         if states.len() != output_offsets_s.len() {
             return Err(SpinAveragedError::Integrator(format!(
@@ -353,6 +381,35 @@ mod tests {
             alpha_rad: 278.34_f64.to_radians(),
             delta_rad: 77.78_f64.to_radians(),
             spin_rate_rad_s: 85.37 * std::f64::consts::TAU / 60.0,
+        }
+    }
+
+    #[test]
+    fn a_spin_rate_run_down_to_zero_is_an_error_naming_it_not_a_negative_spin() {
+        // An axial torque that stops SCD1's spin (I_z = 13 kg·m², W = 8.94 rad/s) in half a
+        // day: dW/dt = N_z / I_z. The axis does not move (no transverse torque), so the
+        // integrator would carry W smoothly through zero to a negative spin.
+        let w0 = state0().spin_rate_rad_s;
+        let stop_after_s = 43_200.0;
+        let (mut p, epoch) = propagator(
+            vec![Box::new(SatelliteFrameBiasTorque {
+                torque_sat_n_m: Vector3::new(0.0, 0.0, -13.0 * w0 / stop_after_s),
+            })],
+            1,
+        );
+        p.field = None;
+        let ok = p.propagate(epoch, state0(), &[0.5 * stop_after_s]).unwrap();
+        assert!((ok.states[0].spin_rate_rad_s - 0.5 * w0).abs() < 1e-6 * w0);
+        match p.propagate(epoch, state0(), &[0.5 * stop_after_s, 86_400.0]) {
+            Err(SpinAveragedError::LeftDomain {
+                t_s,
+                spin_rate_rad_s,
+                ..
+            }) => {
+                assert_eq!(t_s, 86_400.0);
+                assert!(spin_rate_rad_s < 0.0, "{spin_rate_rad_s}");
+            }
+            other => panic!("expected the spin rate to leave the domain: {other:?}"),
         }
     }
 
