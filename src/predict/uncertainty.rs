@@ -11,7 +11,13 @@
 //! - σ of θ' linearised about the predicted axis for the day's Sun direction
 //!   (σ² = gᵀ Σ g, g the gradient of acos(k̂·ŝ) along east and north);
 //! - the probability that θ' lies outside the satellite's band [θ'_min, θ'_max] for θ'
-//!   Gaussian with the predicted mean and that σ: Φ((θ'_min − θ')/σ) + Φ((θ' − θ'_max)/σ).
+//!   Gaussian with the predicted mean and that σ: Φ((θ'_min − θ')/σ) + Φ((θ' − θ'_max)/σ),
+//!   an edge at or beyond θ''s own range [0°, 180°] contributing no tail (no θ' lies
+//!   beyond it: a band of 0°–180° is never left).
+//!
+//! The cone is at most 180°, the whole sphere: a larger flat-plane radius (a covariance
+//! of tens of degrees, where the tangent plane no longer stands for the sphere) says only
+//! that the axis is not known.
 //!
 //! The formulas themselves are those of [`crate::estimate::filter::uncertainty`].
 
@@ -53,15 +59,30 @@ pub fn row_uncertainty(
 ) -> RowUncertainty {
     let cov = u.axis_cov_rad2;
     let sigma_t = sun_aspect_sigma_rad(alpha_rad, delta_rad, sun_unit, &cov);
+    // θ' lies in [0, π]: an edge there or beyond has no tail beyond it
+    let (lower, upper) = (
+        if band_min_rad > 0.0 {
+            band_min_rad
+        } else {
+            f64::NEG_INFINITY
+        },
+        if band_max_rad < std::f64::consts::PI {
+            band_max_rad
+        } else {
+            f64::INFINITY
+        },
+    );
     RowUncertainty {
-        axis_cone_90_deg: cone_half_angle_rad(&cov, CONE_PROBABILITY).to_degrees(),
+        axis_cone_90_deg: cone_half_angle_rad(&cov, CONE_PROBABILITY)
+            .min(std::f64::consts::PI)
+            .to_degrees(),
         w_sigma_rpm: w_sigma_rpm(u.w_var_rpm2),
         sun_aspect_sigma_deg: sigma_t.to_degrees(),
         sun_aspect_out_of_band_probability: probability_outside_band(
             sun_aspect_rad,
             sigma_t,
-            band_min_rad,
-            band_max_rad,
+            lower,
+            upper,
         ),
         axis_cov_rad2: cov,
     }
@@ -145,6 +166,38 @@ mod tests {
         // Both edges 1 σ away (band [89°, 91°]): 2 (1 − Φ(1)) = 0.317310508.
         let r = row_uncertainty(&u, a, d, deg(90.0), &sun, deg(89.0), deg(91.0));
         assert!((r.sun_aspect_out_of_band_probability - 0.317_310_508).abs() < PROBABILITY_TOL);
+    }
+
+    #[test]
+    fn a_band_edge_at_the_end_of_the_sun_aspects_range_has_no_tail() {
+        // θ' = 90° with σ_θ' = 60°: a band [0°, 180°] holds every θ', so it is never left.
+        // θ' = 10° with σ_θ' = 10° in [0°, 26.448536°]: left only above, 1 − Φ(1.644854) =
+        // 0.05 (Abramowitz & Stegun 1964, Table 26.1); counting a tail below 0° would add
+        // Φ(−1) = 0.159.
+        let (a, d, sun) = east_sun();
+        let wide = |s_deg: f64| StateUncertainty {
+            axis_cov_rad2: [[deg(s_deg).powi(2), 0.0], [0.0, deg(s_deg).powi(2)]],
+            w_var_rpm2: 0.0,
+        };
+        let r = row_uncertainty(&wide(60.0), a, d, deg(90.0), &sun, 0.0, deg(180.0));
+        assert_eq!(r.sun_aspect_out_of_band_probability, 0.0);
+        let r = row_uncertainty(&wide(10.0), a, d, deg(10.0), &sun, 0.0, deg(26.448_536_27));
+        assert!((r.sun_aspect_out_of_band_probability - 0.05).abs() < PROBABILITY_TOL);
+        let r = row_uncertainty(&wide(60.0), a, d, deg(90.0), &sun, deg(60.0), deg(100.0));
+        assert!(r.sun_aspect_out_of_band_probability > 0.5);
+    }
+
+    #[test]
+    fn the_cone_is_at_most_the_whole_sphere() {
+        // σ = 100° per axis: the flat-plane 90 % radius would be 215°.
+        let (a, d, sun) = east_sun();
+        let s = deg(100.0);
+        let u = StateUncertainty {
+            axis_cov_rad2: [[s * s, 0.0], [0.0, s * s]],
+            w_var_rpm2: 0.0,
+        };
+        let r = row_uncertainty(&u, a, d, deg(90.0), &sun, deg(60.0), deg(100.0));
+        assert_eq!(r.axis_cone_90_deg, 180.0);
     }
 
     proptest! {
