@@ -158,6 +158,16 @@ pub fn run(args: &EvaluateArgs) -> Result<(), EvaluateError> {
     Ok(())
 }
 
+/// A mean of the table to 4 decimals; `-` where nothing was scored (no mean), as the
+/// JSON's `null` and `predict`'s table say it.
+fn figure(x: f64) -> String {
+    if x.is_finite() {
+        format!("{x:.4}")
+    } else {
+        "-".to_owned()
+    }
+}
+
 fn write_table(out: &mut impl Write, r: &Evaluation) -> std::io::Result<()> {
     writeln!(
         out,
@@ -173,26 +183,26 @@ fn write_table(out: &mut impl Write, r: &Evaluation) -> std::io::Result<()> {
         for l in &m.by_lead_day {
             writeln!(
                 out,
-                "{:<12} {:>9} {:>5} {:>10.4} {:>9.4} {:>9.4} {:>9.4}",
+                "{:<12} {:>9} {:>5} {:>10} {:>9} {:>9} {:>9}",
                 name,
                 l.lead_days,
                 l.n,
-                l.pointing_error_deg,
-                l.mean_abs_d_alpha_deg,
-                l.mean_abs_d_delta_deg,
-                l.mean_abs_d_w_rpm
+                figure(l.pointing_error_deg),
+                figure(l.mean_abs_d_alpha_deg),
+                figure(l.mean_abs_d_delta_deg),
+                figure(l.mean_abs_d_w_rpm)
             )?;
         }
         writeln!(
             out,
-            "{:<12} {:>9} {:>5} {:>10.4} {:>9} {:>9} {:>9.4}",
+            "{:<12} {:>9} {:>5} {:>10} {:>9} {:>9} {:>9}",
             name,
             "all",
             m.by_lead_day.iter().map(|l| l.n).sum::<usize>(),
-            m.mean_pointing_error_deg,
+            figure(m.mean_pointing_error_deg),
             "",
             "",
-            m.mean_abs_d_w_rpm
+            figure(m.mean_abs_d_w_rpm)
         )?;
     }
     if let Some(c) = r.models.get("filter") {

@@ -207,3 +207,49 @@ fn bad_arguments_fail_with_one_line() {
         assert_eq!(err.trim_end().lines().count(), 1, "{args:?}: {err}");
     }
 }
+
+#[test]
+fn a_table_with_nothing_scored_prints_a_dash_not_nan() {
+    // Five SCD2 records, each following a manoeuvre: every record starts its own arc, so
+    // a forecast scores no day at all.
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("manoeuvres.csv");
+    std::fs::write(
+        &csv,
+        "date,alpha_deg,delta_deg,w_rpm,attitude_manoeuvre\n\
+         2002-02-01,281.70,62.70,34.57,true\n\
+         2002-02-02,281.55,62.90,34.58,true\n\
+         2002-02-03,281.40,63.10,34.59,true\n\
+         2002-02-04,281.25,63.30,34.60,true\n\
+         2002-02-05,281.10,63.50,34.61,true\n",
+    )
+    .unwrap();
+    let out = spinaxis(&[
+        "evaluate",
+        "--satellite",
+        "SCD2",
+        "--records",
+        csv.to_str().unwrap(),
+        "--model",
+        "persistence",
+        "--mode",
+        "forecast",
+        "--from",
+        "2002-02-01",
+        "--to",
+        "2002-02-05",
+    ]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(!text.contains("NaN"), "{text}");
+    let all = text
+        .lines()
+        .find(|l| l.starts_with("persistence") && l.contains(" all "))
+        .unwrap_or_else(|| panic!("no summary row: {text}"));
+    let cells: Vec<&str> = all.split_whitespace().collect();
+    assert_eq!(cells, ["persistence", "all", "0", "-", "-"], "{all}");
+}
