@@ -133,10 +133,17 @@ pub struct SatelliteModel {
     pub name: String,
     /// Principal inertias I_x, I_y, I_z (kg·m²).
     pub inertia_kg_m2: [f64; 3],
-    /// Reference orbital elements (J2-propagated to every instant).
+    /// Reference orbital elements (J2-propagated to every instant before the first of
+    /// [`Self::orbit_days`]).
     pub orbit: KeplerElements,
     /// Epoch of the reference elements.
     pub orbit_epoch: Epoch,
+    /// The orbit of the days whose records carry elements (their own, or an element
+    /// set's propagated by SGP4 to the day: [`crate::elements::fill_records`]), as the
+    /// osculating elements at 00:00 UTC of each day, by date. A propagation from an
+    /// instant takes the latest of them at or before it, J2-propagated from its day
+    /// ([`Self::orbit_at`]); the reference elements only before the first.
+    pub orbit_days: Vec<(Epoch, KeplerElements)>,
     /// The IGRF coefficient table.
     pub igrf: IgrfModel,
     /// Degree of the field synthesis (13 = full IGRF, 1 = tilted dipole).
@@ -167,11 +174,46 @@ impl SatelliteModel {
             inertia_kg_m2: sat.inertia_kg_m2,
             orbit,
             orbit_epoch,
+            orbit_days: Vec::new(),
             igrf,
             field_degree,
             settings: IntegratorSettings::default(),
             prior_eddy_m4_ohm: sat.eddy_coefficient_m4_ohm.abs(),
         })
+    }
+
+    /// This model with the orbit of every record of `records` that carries elements
+    /// ([`Self::orbit_days`]); records without elements leave the orbit as it was.
+    pub fn with_orbit_records(mut self, records: &[DailyRecord]) -> Result<Self, EstimateError> {
+        let mut days = Vec::new();
+        for r in records {
+            let Some(el) = &r.elements else { continue };
+            let orbit = el.to_kepler();
+            orbit.validate().map_err(|e| EstimateError::Satellite {
+                name: self.name.clone(),
+                reason: format!("the orbital elements of the record of {}: {e}", r.date),
+            })?;
+            days.push((r.date, orbit));
+        }
+        days.sort_by_key(|(date, _)| *date);
+        days.dedup_by_key(|(date, _)| *date);
+        self.orbit_days = days
+            .into_iter()
+            .map(|(date, orbit)| (epoch_of_date(date), orbit))
+            .collect();
+        Ok(self)
+    }
+
+    /// The orbit a propagation from `epoch` starts from, with its epoch: the latest of
+    /// [`Self::orbit_days`] at or before `epoch`, else the reference elements.
+    pub fn orbit_at(&self, epoch: Epoch) -> (KeplerElements, Epoch) {
+        self.orbit_days
+            .iter()
+            .rev()
+            .find(|(day, _)| epoch.seconds_since(*day) >= 0.0)
+            .map_or((self.orbit, self.orbit_epoch), |(day, orbit)| {
+                (*orbit, *day)
+            })
     }
 
     /// The propagator with the given parameters, field coefficients at `epoch`.
@@ -206,10 +248,11 @@ impl SatelliteModel {
                 torque_sat_n_m: Vector3::from(params.bias_sat_n_m),
             }));
         }
+        let (orbit, orbit_epoch) = self.orbit_at(epoch);
         Ok(SpinAveragedPropagator {
             axial_inertia_kg_m2: iz,
-            orbit: self.orbit,
-            orbit_epoch: self.orbit_epoch,
+            orbit,
+            orbit_epoch,
             field: Some(field),
             torques,
             settings: self.settings,

@@ -251,3 +251,79 @@ fn a_cancelled_fit_and_filter_return_cancelled() {
         Some(EstimateError::Cancelled(Cancelled))
     );
 }
+
+/// Agreement of a day-by-day propagation whose days carry the reference orbit itself with
+/// the propagation from the reference elements (deg): J2's secular drift is linear in
+/// time, so restarting it each day changes only the rounding of the elements in degrees.
+const SAME_ORBIT_TOL_DEG: f64 = 1e-7;
+
+#[test]
+fn a_propagation_starts_from_the_orbit_its_day_carries() {
+    let reference = model(4);
+    let start = date(1993, 8, 1);
+    let s0 = SpinState {
+        alpha_rad: 237.12_f64.to_radians(),
+        delta_rad: 80.60_f64.to_radians(),
+        spin_rate_rad_s: rad_s_from_rpm(90.02),
+    };
+    let days: Vec<NaiveDate> = (1..=3).map(|k| start + chrono::Duration::days(k)).collect();
+    let record_with = |d: NaiveDate, orbit: &KeplerElements| DailyRecord {
+        elements: Some(OrbitalElementsDeg::from_kepler(orbit)),
+        ..DailyRecord::axis_and_spin(d, 237.12, 80.60, 90.02)
+    };
+    let axis = |s: &SpinState| unit_vector_from_ra_dec(s.alpha_rad, s.delta_rad);
+    let apart_deg = |a: &[SpinState], b: &[SpinState]| {
+        a.iter()
+            .zip(b)
+            .map(|(x, y)| axis(x).angle(&axis(y)).to_degrees())
+            .fold(0.0, f64::max)
+    };
+    let run = |m: &SatelliteModel| {
+        let mut out = Vec::new();
+        let mut s = s0;
+        let mut from = start;
+        for d in &days {
+            s = m.predict(&truth(), from, s, &[*d]).unwrap()[0];
+            out.push(s);
+            from = *d;
+        }
+        out
+    };
+    let by_reference = run(&reference);
+
+    // Each day carrying the reference orbit J2-propagated to it: the same trajectory.
+    let propagated = |d: NaiveDate| {
+        reference
+            .orbit
+            .propagated_j2(epoch_of_date(d).seconds_since(reference.orbit_epoch))
+    };
+    let same: Vec<DailyRecord> = std::iter::once(start)
+        .chain(days.iter().copied())
+        .map(|d| record_with(d, &propagated(d)))
+        .collect();
+    let carried = reference.clone().with_orbit_records(&same).unwrap();
+    assert_eq!(
+        carried.orbit_at(epoch_of_date(days[1])).1,
+        epoch_of_date(days[1])
+    );
+    let apart = apart_deg(&run(&carried), &by_reference);
+    assert!(apart < SAME_ORBIT_TOL_DEG, "{apart}°");
+
+    // A polar orbit on the first day (and on none after, so the later days keep it,
+    // J2-propagated): the torques, and the axis, differ.
+    let polar = KeplerElements {
+        i_rad: 98.0_f64.to_radians(),
+        ..propagated(start)
+    };
+    let other = reference
+        .clone()
+        .with_orbit_records(&[record_with(start, &polar)])
+        .unwrap();
+    assert_eq!(other.orbit_at(epoch_of_date(days[2])).0.i_rad, polar.i_rad);
+    let apart = apart_deg(&run(&other), &by_reference);
+    // (≈ 2° in these three days)
+    assert!(apart > 0.1, "{apart}°");
+    // Before its first orbit day a model keeps the reference elements.
+    let before = other.orbit_at(epoch_of_date(date(1993, 7, 31)));
+    assert_eq!(before, (reference.orbit, reference.orbit_epoch));
+}

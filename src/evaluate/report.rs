@@ -227,6 +227,7 @@ pub fn run_evaluation(
             .map_err(ModelError::from)?;
         Some(FilterPredictor::new(
             SatelliteModel::from_satellite(satellite, igrf, request.field_degree)
+                .and_then(|m| m.with_orbit_records(records))
                 .map_err(ModelError::from)?,
         ))
     } else {

@@ -65,14 +65,20 @@ pub fn filter_threads() -> usize {
 pub fn shared_filter(context: &ModelContext) -> Result<Arc<FilterPredictor>, ModelError> {
     let sat = context.satellite;
     // Everything the satellite model and the prior are built from.
+    let orbit_days: Vec<_> = context
+        .orbit_records
+        .iter()
+        .filter_map(|r| Some((r.date, r.elements?)))
+        .collect();
     let key = format!(
-        "{}|{:?}|{:?}|{}|{:e}|{}",
+        "{}|{:?}|{:?}|{}|{:e}|{}|{:?}",
         sat.name,
         sat.inertia_kg_m2,
         sat.reference_elements,
         sat.reference_epoch,
         sat.eddy_coefficient_m4_ohm,
-        context.field_degree
+        context.field_degree,
+        orbit_days
     );
     let mut guard = shared_filters()
         .lock()
@@ -87,7 +93,8 @@ pub fn shared_filter(context: &ModelContext) -> Result<Arc<FilterPredictor>, Mod
         sat,
         IgrfModel::bundled().map_err(EstimateError::from)?,
         context.field_degree,
-    )?;
+    )?
+    .with_orbit_records(context.orbit_records)?;
     let f = Arc::new(FilterPredictor::new(model));
     f.set_threads(filter_threads());
     if map.len() >= SHARED_FILTERS_MAX

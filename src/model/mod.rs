@@ -310,7 +310,10 @@ pub struct ModelContext<'a> {
     pub space_weather: &'a [SpaceWeatherPeriod],
     /// Space weather for every day instead of the table.
     pub space_weather_override: Option<SpaceWeather>,
-    /// Records whose orbital elements (where they carry any) refresh the `seed001` orbit.
+    /// Records whose orbital elements (where they carry any) give the orbit of their
+    /// days: `seed001`'s a, e, I from them on, and the orbit the spin-averaged
+    /// propagation of `combined` and `filter` starts from
+    /// ([`SatelliteModel::with_orbit_records`]).
     pub orbit_records: &'a [DailyRecord],
     /// What `combined` fits.
     pub fit: FitConfig,
@@ -352,7 +355,8 @@ pub fn build(kind: ModelKind, context: &ModelContext) -> Result<Box<dyn Predicto
                 context.satellite,
                 IgrfModel::bundled().map_err(EstimateError::from)?,
                 context.field_degree,
-            )?,
+            )?
+            .with_orbit_records(context.orbit_records)?,
             config: context.fit,
         }),
         ModelKind::Filter => Box::new(filter::shared_filter(context)?),

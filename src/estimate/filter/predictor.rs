@@ -648,13 +648,20 @@ pub enum SnapshotRefusal {
 impl FilterPredictor {
     /// Everything the passes are computed from besides the records: the version of the
     /// filter's equations ([`super::FILTER_ALGORITHM_VERSION`]), the satellite model (name,
-    /// inertia, orbit and its epoch, field degree, integrator settings, a-priori eddy
-    /// coefficient), the prior and the candidate grid, every number written exactly
-    /// (shortest round-trip form).
+    /// inertia, orbit and its epoch, the orbit of the days whose records carry elements,
+    /// field degree, integrator settings, a-priori eddy coefficient), the prior and the
+    /// candidate grid, every number written exactly (shortest round-trip form).
     pub fn fingerprint(&self) -> String {
         let m = &self.model;
+        // the days' orbits only where there are any, so that the fingerprint of a
+        // satellite whose records carry no elements is the one stored before them
+        let orbit_days = if m.orbit_days.is_empty() {
+            String::new()
+        } else {
+            format!("|{:?}", m.orbit_days)
+        };
         format!(
-            "v{}|{:?}|{:?}|{:?}|{:?}|{}|{:?}|{:?}|{:?}|{:?}",
+            "v{}|{:?}|{:?}|{:?}{orbit_days}|{:?}|{}|{:?}|{:?}|{:?}|{:?}",
             super::FILTER_ALGORITHM_VERSION,
             m.name,
             m.inertia_kg_m2,
