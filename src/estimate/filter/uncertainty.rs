@@ -16,12 +16,22 @@ use nalgebra::{Matrix2, Vector3};
 /// accurate for the smooth periodic integrand: < 1e-12 for axis ratios up to 100).
 const CIRCLE_QUADRATURE_NODES: usize = 512;
 
-/// Eigenvalues (λ₁ ≥ λ₂ ≥ 0) of a symmetric 2×2 covariance (negative rounding clipped).
+/// `x` with negative rounding clipped to 0; NaN stays NaN (`f64::max` would give 0, a
+/// certainty).
+fn clip_negative(x: f64) -> f64 {
+    if x < 0.0 { 0.0 } else { x }
+}
+
+/// Eigenvalues (λ₁ ≥ λ₂ ≥ 0) of a symmetric 2×2 covariance (negative rounding clipped);
+/// both NaN when an entry is not finite (no figure is derived from such a covariance).
 pub fn covariance_eigenvalues(cov: &[[f64; 2]; 2]) -> (f64, f64) {
+    if cov.iter().flatten().any(|c| !c.is_finite()) {
+        return (f64::NAN, f64::NAN);
+    }
     let m = Matrix2::new(cov[0][0], cov[0][1], cov[1][0], cov[1][1]);
     let e = m.symmetric_eigenvalues();
-    let (a, b) = (e[0].max(0.0), e[1].max(0.0));
-    (a.max(b), a.min(b))
+    let (a, b) = (clip_negative(e[0]), clip_negative(e[1]));
+    if a >= b { (a, b) } else { (b, a) }
 }
 
 /// Probability that a zero-mean 2-D Gaussian with covariance `cov` lies within radius
@@ -36,6 +46,9 @@ pub fn covariance_eigenvalues(cov: &[[f64; 2]; 2]) -> (f64, f64) {
 /// evaluated with the periodic trapezoid rule. Isotropic case: 1 − exp(−r²/2σ²).
 pub fn probability_inside_circle(cov: &[[f64; 2]; 2], radius: f64) -> f64 {
     let (l1, l2) = covariance_eigenvalues(cov);
+    if l1.is_nan() || radius.is_nan() {
+        return f64::NAN;
+    }
     if radius <= 0.0 {
         return 0.0;
     }
@@ -59,9 +72,13 @@ pub fn probability_inside_circle(cov: &[[f64; 2]; 2], radius: f64) -> f64 {
 /// `probability` (0 < p < 1) of the axis error with tangent-plane covariance `cov`
 /// (rad²): the radius r with [`probability_inside_circle`] = p, by bisection between the
 /// bounds √(−2 ln(1−p) λ₂) and √(−2 ln(1−p) λ₁) (the isotropic cases), to 1e-12 relative.
-/// 90 % of an isotropic σ: √(−2 ln 0.1) σ ≈ 2.146 σ.
+/// 90 % of an isotropic σ: √(−2 ln 0.1) σ ≈ 2.146 σ. NaN (never a 0° cone) for a
+/// covariance that is not finite.
 pub fn cone_half_angle_rad(cov: &[[f64; 2]; 2], probability: f64) -> f64 {
     let (l1, l2) = covariance_eigenvalues(cov);
+    if l1.is_nan() {
+        return f64::NAN;
+    }
     if l1 == 0.0 || !(probability > 0.0 && probability < 1.0) {
         return 0.0;
     }
@@ -86,9 +103,9 @@ pub fn cone_half_angle_rad(cov: &[[f64; 2]; 2], probability: f64) -> f64 {
     0.5 * (lo + hi)
 }
 
-/// σ of W (rpm) from its variance (rpm²).
+/// σ of W (rpm) from its variance (rpm²); NaN for a NaN variance.
 pub fn w_sigma_rpm(w_var_rpm2: f64) -> f64 {
-    w_var_rpm2.max(0.0).sqrt()
+    clip_negative(w_var_rpm2).sqrt()
 }
 
 /// The solar aspect θ' = acos(k̂·ŝ) (rad) of the axis (α, δ) for the Sun direction ŝ,
@@ -119,7 +136,7 @@ pub fn sun_aspect_sigma_rad(
     }
     let g = [-east.dot(sun_unit) / sin_t, -north.dot(sun_unit) / sin_t];
     let var = g[0] * g[0] * cov[0][0] + 2.0 * g[0] * g[1] * cov[0][1] + g[1] * g[1] * cov[1][1];
-    var.max(0.0).sqrt()
+    clip_negative(var).sqrt()
 }
 
 /// Probability (0…1) that θ' lies outside the band [`min_rad`, `max_rad`] when it is
@@ -268,6 +285,20 @@ mod tests {
             (mc - sigma).abs() < 0.01 * sigma,
             "MC {mc} vs linear {sigma}"
         );
+    }
+
+    #[test]
+    fn a_nan_covariance_gives_nan_figures_never_a_certainty() {
+        let nan = [[f64::NAN, 0.0], [0.0, 1e-6]];
+        assert!(cone_half_angle_rad(&nan, 0.9).is_nan());
+        assert!(probability_inside_circle(&nan, 1e-3).is_nan());
+        assert!(covariance_eigenvalues(&nan).0.is_nan());
+        assert!(w_sigma_rpm(f64::NAN).is_nan());
+        let sun = Vector3::new(1.0, 0.0, 0.0);
+        assert!(sun_aspect_sigma_rad(0.3, 0.2, &sun, &nan).is_nan());
+        // A finite covariance keeps its figures; negative rounding is still clipped.
+        assert_eq!(w_sigma_rpm(-1e-20), 0.0);
+        assert!(cone_half_angle_rad(&[[1e-6, 0.0], [0.0, 1e-6]], 0.9) > 0.0);
     }
 
     #[test]
