@@ -73,6 +73,25 @@ pub enum EstimateError {
         /// What is wrong.
         reason: String,
     },
+    /// A prediction step of the sequential estimator gave a state that is not finite (a
+    /// NaN or infinite mean, covariance or likelihood): the step failed.
+    #[error("the filter's {what} on {date} is not finite")]
+    NonFinite {
+        /// What is not finite (mean, covariance, likelihood).
+        what: &'static str,
+        /// The date of the step's end.
+        date: NaiveDate,
+    },
+    /// No day of a forecast could be predicted: its first day step failed.
+    #[error("the forecast from {start} could not be followed to {date}: {reason}")]
+    ForecastFailed {
+        /// The forecast's start (the history's last record).
+        start: NaiveDate,
+        /// The first day that could not be predicted.
+        date: NaiveDate,
+        /// Why its day step failed.
+        reason: String,
+    },
     /// The estimation was cancelled through its [`Work`] handle.
     #[error(transparent)]
     Cancelled(#[from] Cancelled),

@@ -6,6 +6,7 @@ use super::{
     ModelContext, ModelError, ModelKind, ModelPrediction, PredictedState, Predictor,
     StateUncertainty,
 };
+use crate::estimate::filter::predictor::Selection;
 use crate::estimate::filter::{FilterPredictor, parameter_estimates};
 use crate::estimate::{EstimateError, History, SatelliteModel};
 use crate::physics::igrf::IgrfModel;
@@ -179,6 +180,8 @@ impl Predictor for FilterPredictor {
                 .collect::<Vec<_>>()
                 .join(", ")
         );
+        let mut notes = vec![summary.clone()];
+        notes.extend(failure_notes(&p.selection));
         let fit = serde_json::json!({
             "selection": p.selection,
             "estimates": estimates,
@@ -188,8 +191,109 @@ impl Predictor for FilterPredictor {
         Ok(ModelPrediction {
             states,
             fit: Some(fit),
-            notes: vec![summary],
+            notes,
             ..ModelPrediction::default()
         })
+    }
+}
+
+/// The run notes on what failed in a filter prediction: candidates left out of the choice,
+/// restarts of the chosen pass, past forecasts left out of the calibration, a cut forecast.
+fn failure_notes(selection: &Selection) -> Vec<String> {
+    let mut notes = Vec::new();
+    if selection.restarts.is_empty() {
+        for c in &selection.failed_candidates {
+            let h = c.hyperparameters;
+            if let Some(r) = c.restarts.first() {
+                notes.push(format!(
+                    "filter candidate τ = {} d, σ⊥ = {}°/d, σ_z = {} rpm/d per √d, noise × {} left out of the choice: its pass could not be followed to the record of {} ({})",
+                    h.correlation_time_days,
+                    h.transverse_sigma_deg_per_day,
+                    h.axial_sigma_rpm_per_day,
+                    h.measurement_noise_scale,
+                    r.date,
+                    r.reason
+                ));
+            }
+        }
+    }
+    for r in &selection.restarts {
+        notes.push(format!(
+            "filter restarted from the record of {} as at a manoeuvre: no candidate's pass could be followed to it ({})",
+            r.date, r.reason
+        ));
+    }
+    if selection.calibration_forecasts_left_out > 0 {
+        notes.push(format!(
+            "filter calibration: {} past forecasts left out (a day step of theirs failed)",
+            selection.calibration_forecasts_left_out
+        ));
+    }
+    if let Some(cut) = &selection.forecast_cut {
+        notes.push(format!(
+            "filter forecast cut at {}: its day step failed ({}); the days before it are predicted",
+            cut.date, cut.reason
+        ));
+    }
+    notes
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimate::filter::calibration::CovarianceCalibration;
+    use crate::estimate::filter::predictor::{FailedCandidate, ForecastCut};
+    use crate::estimate::filter::{HyperparameterGrid, PassRestart};
+
+    fn day(d: u32) -> NaiveDate {
+        NaiveDate::from_ymd_opt(2002, 2, d).unwrap()
+    }
+
+    #[test]
+    fn the_run_notes_name_the_records_and_days_at_which_the_filter_failed() {
+        let h = HyperparameterGrid::default().default;
+        let restart = PassRestart {
+            date: day(17),
+            reason: "the day steps from 2002-02-16 to this record failed".into(),
+        };
+        let mut selection = Selection {
+            hyperparameters: h,
+            log_likelihood: -1.0,
+            scored_updates: 10,
+            candidates: 2,
+            reason: "largest one-step predictive likelihood".into(),
+            calibration: CovarianceCalibration::NONE,
+            failed_candidates: vec![FailedCandidate {
+                hyperparameters: h,
+                restarts: vec![restart.clone()],
+            }],
+            restarts: Vec::new(),
+            calibration_forecasts_left_out: 2,
+            forecast_cut: Some(ForecastCut {
+                date: day(20),
+                reason: "propagation: stopped".into(),
+            }),
+        };
+        let notes = failure_notes(&selection).join("\n");
+        assert!(notes.contains("left out of the choice"), "{notes}");
+        assert!(notes.contains("2002-02-17"), "{notes}");
+        assert!(notes.contains("2 past forecasts left out"), "{notes}");
+        assert!(notes.contains("cut at 2002-02-20"), "{notes}");
+        // Every candidate failed: the restart is stated.
+        selection.restarts = vec![restart];
+        let notes = failure_notes(&selection).join("\n");
+        assert!(
+            notes.contains("restarted from the record of 2002-02-17"),
+            "{notes}"
+        );
+        // Nothing failed: no note.
+        let quiet = Selection {
+            failed_candidates: Vec::new(),
+            restarts: Vec::new(),
+            calibration_forecasts_left_out: 0,
+            forecast_cut: None,
+            ..selection
+        };
+        assert!(failure_notes(&quiet).is_empty());
     }
 }

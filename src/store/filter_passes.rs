@@ -15,14 +15,17 @@
 //! present, bit 2 elements present), θ' f64 if present, six element f64 if present);
 //! then c × n states (date `i32`, α, δ, W, six parameters, the 45 upper-triangle entries
 //! of the 9 × 9 covariance row by row, the log-likelihood as f64, scored updates `u32`,
-//! `u32` count k of pre-manoeuvre parameter triples and 3k f64); then, per candidate, a
+//! `u32` count k of pre-manoeuvre parameter triples and 3k f64, `u32` count r of restarts
+//! after a failure, each its date `i32` and its reason as text); then, per candidate, a
 //! `u32` count m ≤ n of forecast entries, each a `u8` (1: present) followed, if present,
 //! by a `u32` day count and that many forecast states (date `i32`, α, δ, W, the 2 × 2
-//! axis covariance row by row, the W variance, as f64) and the filter state on the last
-//! day (encoded as the pass states); then, per candidate, a `u32` count m ≤ n of
+//! axis covariance row by row, the W variance, as f64), the filter state on the last day
+//! (encoded as the pass states) and a `u8` (1: the forecast was cut) followed, if cut, by
+//! the first day not predicted `i32` and the reason as text; then, per candidate, a
+//! `u32` count m ≤ n of
 //! calibration entries, each a `u8` (1: present) followed, if present, by the axis and
 //! then the W lead variances, each a `u32` count, that many f64 and the `u32` sample
-//! count.
+//! count. Text is a `u32` byte count and that many bytes of UTF-8.
 
 use chrono::{Datelike, NaiveDate};
 use sha2::{Digest, Sha256};
@@ -30,13 +33,15 @@ use sha2::{Digest, Sha256};
 use super::{Store, StoreError, StoreResult, satellite_id};
 use crate::domain::{DailyRecord, OrbitalElementsDeg};
 use crate::estimate::filter::calibration::{CovarianceCalibration, LeadVariances};
-use crate::estimate::filter::predictor::{KeptForecast, PassSnapshot};
-use crate::estimate::filter::{FilterState, ForecastState, STATE_DIM, StateCovariance};
+use crate::estimate::filter::predictor::{ForecastCut, KeptForecast, PassSnapshot};
+use crate::estimate::filter::{
+    FilterState, ForecastState, PassRestart, STATE_DIM, StateCovariance,
+};
 use crate::physics::torques::SpinState;
 
 /// Version of the encoding and of the pass bookkeeping; part of the fingerprint, so that a
 /// row written by another version is never decoded as this one.
-pub const FILTER_PASSES_FORMAT: u32 = 3;
+pub const FILTER_PASSES_FORMAT: u32 = 4;
 
 /// The stored fingerprint of a filter's passes: SHA-256 (hex) of the encoding version and
 /// the filter's own fingerprint.
@@ -106,6 +111,11 @@ fn put_date(out: &mut Vec<u8>, d: NaiveDate) {
     out.extend_from_slice(&d.num_days_from_ce().to_le_bytes());
 }
 
+fn put_text(out: &mut Vec<u8>, text: &str) {
+    put_u32(out, len_u32(text.len()));
+    out.extend_from_slice(text.as_bytes());
+}
+
 fn len_u32(n: usize) -> u32 {
     u32::try_from(n).unwrap_or(u32::MAX)
 }
@@ -130,6 +140,11 @@ fn put_state(out: &mut Vec<u8>, s: &FilterState) {
         for x in p {
             put_f64(out, *x);
         }
+    }
+    put_u32(out, len_u32(s.restarts.len()));
+    for r in &s.restarts {
+        put_date(out, r.date);
+        put_text(out, &r.reason);
     }
 }
 
@@ -194,6 +209,14 @@ pub fn encode(passes: &PassSnapshot) -> Vec<u8> {
                         }
                     }
                     put_state(&mut out, &kept.end);
+                    match &kept.cut {
+                        None => out.push(0),
+                        Some(cut) => {
+                            out.push(1);
+                            put_date(&mut out, cut.date);
+                            put_text(&mut out, &cut.reason);
+                        }
+                    }
                 }
             }
         }
@@ -280,6 +303,14 @@ impl Reader<'_> {
         for _ in 0..k {
             pre_manoeuvre_parameters.push([self.f64()?, self.f64()?, self.f64()?]);
         }
+        let k = self.count(8)?;
+        let mut restarts = Vec::with_capacity(k);
+        for _ in 0..k {
+            restarts.push(PassRestart {
+                date: self.date()?,
+                reason: self.text()?,
+            });
+        }
         Ok(FilterState {
             date,
             spin,
@@ -288,7 +319,16 @@ impl Reader<'_> {
             log_likelihood,
             scored_updates,
             pre_manoeuvre_parameters,
+            restarts,
         })
+    }
+
+    fn text(&mut self) -> StoreResult<String> {
+        let n = self.count(1)?;
+        let bytes = self.bytes[self.at..self.at + n].to_vec();
+        self.at += n;
+        String::from_utf8(bytes)
+            .map_err(|_| StoreError::Corrupt("filter passes: text not UTF-8".into()))
     }
 
     /// A count that must fit in what is left (each item at least `min_bytes`).
@@ -405,10 +445,20 @@ pub fn decode(bytes: &[u8]) -> StoreResult<PassSnapshot> {
                 w_var_rpm2: r.f64()?,
             });
         }
-        Ok(KeptForecast {
-            days,
-            end: r.state()?,
-        })
+        let end = r.state()?;
+        let cut = match r.u8()? {
+            0 => None,
+            1 => Some(ForecastCut {
+                date: r.date()?,
+                reason: r.text()?,
+            }),
+            other => {
+                return Err(StoreError::Corrupt(format!(
+                    "filter passes: forecast cut flag {other:#x}"
+                )));
+            }
+        };
+        Ok(KeptForecast { days, end, cut })
     })?;
     let calibrations = r.optional_entries(c, n, "calibration", |r| {
         let mut lead_variances = || -> StoreResult<LeadVariances> {
@@ -484,6 +534,32 @@ mod tests {
         assert_eq!(b.snapshot(), a.snapshot());
         // Passes covering no more records than those kept are not taken up.
         assert_eq!(b.restore(snapshot), Err(SnapshotRefusal::NotLonger));
+    }
+
+    #[test]
+    fn restarts_and_cut_forecasts_come_back_as_stored() {
+        let (a, records) = predictor();
+        a.forecast(&history(&records, 5), &[], &Work::new())
+            .unwrap();
+        let mut snapshot = a.snapshot().unwrap();
+        snapshot.states[1][3].restarts.push(PassRestart {
+            date: records[3].date,
+            reason: "the day steps from 2002-02-03 to this record failed: ü".into(),
+        });
+        let kept = snapshot
+            .forecasts
+            .iter_mut()
+            .flatten()
+            .flatten()
+            .next()
+            .expect("a kept forecast");
+        kept.days.truncate(2);
+        kept.cut = Some(ForecastCut {
+            date: kept.days[1].date + chrono::Duration::days(1),
+            reason: "propagation: stopped".into(),
+        });
+        let decoded = decode(&encode(&snapshot)).unwrap();
+        assert_eq!(decoded, snapshot);
     }
 
     #[test]

@@ -49,9 +49,9 @@
 //! **Unflagged steps of the axial torque** (the detection and noise-level adjustment of
 //! manoeuvring-target tracking, Bar-Shalom, Li & Kirubarajan 2001 §11.2): when the spin
 //! rate's normalised innovation ν_W²/S_WW exceeds the χ²₁ 99 % point, the day is taken as
-//! a step of the axial level at the start of the day before the record: the prediction's
-//! covariance gets the step's Q_WW = q s², Q_Wb_z = q s, Q_b_zb_z = q (s = ∂W/∂b_z over the
-//! day), with q ≥ 0 the maximum-likelihood step variance from the record itself (S_WW + q s²
+//! a step of the axial level at the start of the gap since the previous record (the day
+//! before the record, when the records are daily): the prediction's covariance gets the
+//! step's Q_WW = q s², Q_Wb_z = q s, Q_b_zb_z = q (s = ∂W/∂b_z over the gap), with q ≥ 0 the maximum-likelihood step variance from the record itself (S_WW + q s²
 //! = ν_W²), and the update is made again with it. The one-step log-likelihood of such a
 //! record is that of the two-mode predictive mixture (quiet with probability 0.99, a step
 //! with probability [`STEP_PRIOR_PROBABILITY`]).
@@ -64,6 +64,13 @@
 //! below [`MANOEUVRE_WIDENING_FLOOR`] of the a-priori variance; with no earlier manoeuvre
 //! the a-priori variance itself is added (a manoeuvre may change the parameters as much as
 //! the prior allows).
+//!
+//! **Failures** (a bad record, a spin the model cannot carry): a pass whose day steps to a
+//! record fail (the spin-averaged equations cannot be integrated, or give a state that is
+//! not finite) or whose update there is not finite restarts from that record as at a
+//! manoeuvre ([`Filter::restart_after_failure`], [`FilterState::restarts`]); the predictor
+//! leaves such candidates out of its choice, cuts a forecast at a failed day step and
+//! leaves failed past forecasts out of the calibration ([`predictor`]).
 //!
 //! **Hyperparameters** (correlation time τ, the transverse and axial torque σ, the
 //! measurement-noise scale s) are chosen among a small grid ([`HyperparameterGrid`]) by the
@@ -104,7 +111,9 @@ pub use predictor::FilterPredictor;
 /// 2: the axial unmodelled torque a random-walk level with gated steps (1: a Gauss–Markov
 /// process with the transverse correlation time). 3: the day steps' integration steps on
 /// the grid of h_max/2^k (results within the integration tolerances of version 2's).
-pub const FILTER_ALGORITHM_VERSION: u32 = 3;
+/// 4: a gated step of the axial level acts over the whole gap since the previous record
+/// (3: over one day); a pass that cannot be followed to a record restarts from it.
+pub const FILTER_ALGORITHM_VERSION: u32 = 4;
 
 /// Dimension of the error state.
 pub const STATE_DIM: usize = 9;
@@ -308,6 +317,32 @@ pub struct FilterState {
     pub scored_updates: usize,
     /// Parameter means (m_z, P, κ; scaled) just before each manoeuvre met so far.
     pub pre_manoeuvre_parameters: Vec<[f64; 3]>,
+    /// The records the pass could not be followed to and restarted from, as at a
+    /// manoeuvre, so far ([`Filter::run_from`]).
+    pub restarts: Vec<PassRestart>,
+}
+
+impl FilterState {
+    /// Whether the mean, the covariance and the likelihood are all finite.
+    pub fn is_finite(&self) -> bool {
+        self.spin.alpha_rad.is_finite()
+            && self.spin.delta_rad.is_finite()
+            && self.spin.spin_rate_rad_s.is_finite()
+            && self.parameters.iter().all(|p| p.is_finite())
+            && self.covariance.iter().all(|c| c.is_finite())
+            && self.log_likelihood.is_finite()
+    }
+}
+
+/// A record a filter pass could not be followed to — the day steps from the previous
+/// record failed (the spin-averaged equations could not be integrated, or gave a state
+/// that is not finite) or the update at it did — and restarted from, as at a manoeuvre.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PassRestart {
+    /// The record's date.
+    pub date: NaiveDate,
+    /// Why the pass could not be followed to it.
+    pub reason: String,
 }
 
 /// What a filter pass learned from one record.
@@ -403,10 +438,10 @@ impl Filter<'_> {
         s * s
     }
 
-    /// ∂W/∂b_z over one day (rad/s per scaled unit of b_z): a constant axial torque changes
-    /// W by N Δt / I_z.
-    fn spin_rate_per_axial_level_day(&self) -> f64 {
-        PARAMETER_SCALES[5] * DAY_S / self.model.inertia_kg_m2[2]
+    /// ∂W/∂b_z over `days` days (rad/s per scaled unit of b_z): a constant axial torque
+    /// changes W by N Δt / I_z.
+    fn spin_rate_per_axial_level(&self, days: i64) -> f64 {
+        PARAMETER_SCALES[5] * (days.max(1) as f64 * DAY_S) / self.model.inertia_kg_m2[2]
     }
 
     /// Measurement-noise covariance of a record at declination `delta_rad` (rad², rad²,
@@ -466,6 +501,7 @@ impl Filter<'_> {
             log_likelihood: 0.0,
             scored_updates: 0,
             pre_manoeuvre_parameters: Vec::new(),
+            restarts: Vec::new(),
         }
     }
 
@@ -523,7 +559,7 @@ impl Filter<'_> {
         for j in 0..3 {
             parameters[3 + j] *= decay[j];
         }
-        Ok(FilterState {
+        let next = FilterState {
             date: state.date + chrono::Duration::days(days),
             spin: prop.state,
             parameters,
@@ -531,7 +567,15 @@ impl Filter<'_> {
             log_likelihood: state.log_likelihood,
             scored_updates: state.scored_updates,
             pre_manoeuvre_parameters: state.pre_manoeuvre_parameters.clone(),
-        })
+            restarts: state.restarts.clone(),
+        };
+        if !next.is_finite() {
+            return Err(EstimateError::NonFinite {
+                what: "predicted state or covariance",
+                date: next.date,
+            });
+        }
+        Ok(next)
     }
 
     /// Propagates day by day to `date` (≥ the state's date).
@@ -572,12 +616,25 @@ impl Filter<'_> {
         )
     }
 
-    /// Processes one record on a state already propagated to the record's date: a
-    /// measurement update, or a restart at a manoeuvre record.
+    /// Processes one record on a state already propagated to the record's date one day
+    /// after the previous record: [`Self::process_after_gap`] of one day.
     pub fn process(
         &self,
         predicted: FilterState,
         record: &DailyRecord,
+    ) -> (FilterState, Innovation) {
+        self.process_after_gap(predicted, record, 1)
+    }
+
+    /// Processes one record on a state already propagated to the record's date
+    /// `gap_days` days after the previous record: a measurement update, or a restart at a
+    /// manoeuvre record. A step of the axial level the update detects is taken at the
+    /// start of the gap (its effect on W grows over all of it).
+    pub fn process_after_gap(
+        &self,
+        predicted: FilterState,
+        record: &DailyRecord,
+        gap_days: i64,
     ) -> (FilterState, Innovation) {
         if record.attitude_manoeuvre {
             return (
@@ -612,9 +669,9 @@ impl Filter<'_> {
         let mut axial_step = false;
         let s_ww = p[(2, 2)] + r[(2, 2)];
         if nu[2] * nu[2] > STEP_GATE_CHI2 * s_ww {
-            // An unflagged step of the axial level at the start of the day: its
-            // maximum-likelihood variance q makes S_WW + q s² = ν_W².
-            let sw = self.spin_rate_per_axial_level_day();
+            // An unflagged step of the axial level at the start of the gap since the
+            // previous record: its maximum-likelihood variance q makes S_WW + q s² = ν_W².
+            let sw = self.spin_rate_per_axial_level(gap_days);
             let q = (nu[2] * nu[2] - s_ww) / (sw * sw);
             p[(2, 2)] += q * sw * sw;
             p[(2, 8)] += q * sw;
@@ -662,6 +719,7 @@ impl Filter<'_> {
             log_likelihood: predicted.log_likelihood + log_density,
             scored_updates: predicted.scored_updates + 1,
             pre_manoeuvre_parameters: predicted.pre_manoeuvre_parameters,
+            restarts: predicted.restarts,
         };
         (
             state,
@@ -718,7 +776,43 @@ impl Filter<'_> {
             log_likelihood: predicted.log_likelihood,
             scored_updates: predicted.scored_updates,
             pre_manoeuvre_parameters: pre,
+            restarts: predicted.restarts,
         }
+    }
+
+    /// The state after `record` when the pass cannot be followed to it from `last` (the
+    /// state after the previous record): a restart from the record as at a manoeuvre
+    /// ([`Self::manoeuvre`]: axis and W from the record, the unmodelled torques reset, the
+    /// parameters' covariance widened), recorded in [`FilterState::restarts`]. The
+    /// likelihood carries on (the record is not scored). When `last` itself is not finite,
+    /// the parameters restart from the prior.
+    pub fn restart_after_failure(
+        &self,
+        last: &FilterState,
+        record: &DailyRecord,
+        reason: String,
+    ) -> FilterState {
+        let mut restarted = if last.is_finite() {
+            let mut at = last.clone();
+            at.date = record.date;
+            self.manoeuvre(at, record)
+        } else {
+            let mut s = self.initial(record);
+            s.log_likelihood = if last.log_likelihood.is_finite() {
+                last.log_likelihood
+            } else {
+                0.0
+            };
+            s.scored_updates = last.scored_updates;
+            s.pre_manoeuvre_parameters = last.pre_manoeuvre_parameters.clone();
+            s.restarts = last.restarts.clone();
+            s
+        };
+        restarted.restarts.push(PassRestart {
+            date: record.date,
+            reason,
+        });
+        restarted
     }
 
     /// Continues a pass from `state` (after its last record) over `records` (later,
@@ -747,8 +841,43 @@ impl Filter<'_> {
                 ));
                 continue;
             }
-            let predicted = self.predict_to_checked(&s, r.date, each_day)?;
-            let (next, innovation) = self.process(predicted, r);
+            let restart = |reason: String| {
+                if r.attitude_manoeuvre && s.is_finite() {
+                    // The record restarts the pass anyway, from parameters that the day
+                    // steps do not change.
+                    let mut at = s.clone();
+                    at.date = r.date;
+                    return self.process(at, r);
+                }
+                (
+                    self.restart_after_failure(&s, r, reason),
+                    Innovation {
+                        date: r.date,
+                        residual: [0.0; 3],
+                        log_density: None,
+                        axial_step: false,
+                    },
+                )
+            };
+            let (next, innovation) = match self.predict_to_checked(&s, r.date, each_day) {
+                Err(EstimateError::Cancelled(c)) => return Err(c.into()),
+                Err(e) => restart(format!(
+                    "the day steps from {} to this record failed: {e}",
+                    s.date
+                )),
+                Ok(predicted) => {
+                    let gap_days = (r.date - s.date).num_days();
+                    let (next, innovation) = self.process_after_gap(predicted, r, gap_days);
+                    if next.is_finite() {
+                        (next, innovation)
+                    } else {
+                        restart(
+                            "the update at this record gave a state, covariance or likelihood that is not finite"
+                                .to_string(),
+                        )
+                    }
+                }
+            };
             s = next.clone();
             out.push((next, innovation));
         }

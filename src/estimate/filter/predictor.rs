@@ -8,7 +8,7 @@ use super::calibration::{
 };
 use super::{
     Filter, FilterPrior, FilterState, ForecastState, HyperparameterGrid, Hyperparameters,
-    axis_offset_rad, forecast_state,
+    PassRestart, axis_offset_rad, forecast_state,
 };
 use crate::domain::DailyRecord;
 use crate::estimate::{EstimateError, History, SatelliteModel};
@@ -41,12 +41,27 @@ struct Passes {
 /// filter state on the last of them, from which it is extended when a later prediction
 /// reaches further. Any forecast from that state to days within `days` is therefore
 /// `days` itself, bit for bit.
+///
+/// A forecast whose day step fails is cut there: `days` holds the days before it, `end`
+/// the state on the last of them (the start when none), and `cut` says where and why; it
+/// is never extended further.
 #[derive(Debug, Clone, PartialEq)]
 pub struct KeptForecast {
     /// The predicted state of each day after the start.
     pub days: Vec<ForecastState>,
     /// The filter state on the last day.
     pub end: FilterState,
+    /// Where the forecast was cut, when a day step failed.
+    pub cut: Option<ForecastCut>,
+}
+
+/// The day a forecast's day step failed on: the forecast holds the days before it only.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ForecastCut {
+    /// The first day not predicted.
+    pub date: NaiveDate,
+    /// Why its day step failed.
+    pub reason: String,
 }
 
 impl KeptForecast {
@@ -58,16 +73,27 @@ impl KeptForecast {
         kept: Option<KeptForecast>,
         lead_days: usize,
     ) -> Result<KeptForecast, EstimateError> {
-        let (mut days, mut end) = match kept {
-            Some(k) => (k.days, k.end),
-            None => (Vec::new(), start.clone()),
+        let (mut days, mut end, mut cut) = match kept {
+            Some(k) => (k.days, k.end, k.cut),
+            None => (Vec::new(), start.clone(), None),
         };
         days.reserve(lead_days.saturating_sub(days.len()));
-        while days.len() < lead_days {
-            end = f.predict_step(&end, 1)?;
-            days.push(forecast_state(&end));
+        while days.len() < lead_days && cut.is_none() {
+            match f.predict_step(&end, 1) {
+                Ok(next) => {
+                    end = next;
+                    days.push(forecast_state(&end));
+                }
+                Err(EstimateError::Cancelled(c)) => return Err(c.into()),
+                Err(e) => {
+                    cut = Some(ForecastCut {
+                        date: end.date + chrono::Duration::days(1),
+                        reason: e.to_string(),
+                    });
+                }
+            }
         }
-        Ok(KeptForecast { days, end })
+        Ok(KeptForecast { days, end, cut })
     }
 }
 
@@ -172,7 +198,12 @@ fn past_errors_from(
         if targets.is_empty() {
             continue;
         }
-        let Some(fc) = forecasts.get(i).and_then(|k| k.as_ref()).map(|k| &k.days) else {
+        let Some(fc) = forecasts
+            .get(i)
+            .and_then(|k| k.as_ref())
+            .filter(|k| k.cut.is_none())
+            .map(|k| &k.days)
+        else {
             continue;
         };
         for j in targets {
@@ -204,6 +235,36 @@ fn past_errors_from(
     PastForecastErrors { axis, spin_rate }
 }
 
+/// The past forecasts among `forecasts` (kept from each of the first `n` of
+/// `records`) that a calibration for that history would score but that were cut (a day
+/// step failed): they are left out of its samples ([`past_errors_from`]).
+fn cut_past_forecasts(
+    records: &[DailyRecord],
+    forecasts: &[Option<KeptForecast>],
+    n: usize,
+) -> usize {
+    let records = &records[..n.min(records.len())];
+    (0..records.len().saturating_sub(1))
+        .filter(|&i| {
+            forecasts
+                .get(i)
+                .and_then(|k| k.as_ref())
+                .is_some_and(|k| k.cut.is_some())
+                && !calibration_targets(records, i).is_empty()
+        })
+        .count()
+}
+
+/// A candidate left out of a prediction's selection: its pass could not be followed to
+/// some record of the history and restarted there.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FailedCandidate {
+    /// The candidate.
+    pub hyperparameters: Hyperparameters,
+    /// The records its pass restarted from, and why.
+    pub restarts: Vec<PassRestart>,
+}
+
 /// How the hyperparameters of one prediction were chosen.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Selection {
@@ -220,6 +281,26 @@ pub struct Selection {
     /// The variances added to the forecast's covariance, lead by lead, learned from the
     /// chosen candidate's past forecast errors ([`super::calibration`]).
     pub calibration: CovarianceCalibration,
+    /// The candidates whose pass failed at a record of the history (left out of the
+    /// choice unless every candidate's did).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub failed_candidates: Vec<FailedCandidate>,
+    /// The records the chosen candidate's pass restarted from, as at a manoeuvre, because
+    /// it could not be followed to them (only when every candidate's pass failed).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub restarts: Vec<PassRestart>,
+    /// The chosen candidate's past forecasts left out of the calibration because a day
+    /// step of theirs failed.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub calibration_forecasts_left_out: usize,
+    /// Where the forecast was cut, when one of its day steps failed (the days before it
+    /// are predicted).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub forecast_cut: Option<ForecastCut>,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 /// A forecast with the state it started from and how its hyperparameters were chosen.
@@ -400,8 +481,26 @@ impl FilterPredictor {
         let hyper = candidates[best];
         let start = ends[best].clone();
         let calibration = self.calibration(passes, best, n, work)?;
-        let mut states = self.kept_forecast(passes, best, n - 1, dates, work)?;
+        let calibration_forecasts_left_out =
+            cut_past_forecasts(&passes.records, &passes.forecasts[best], n);
+        let (mut states, forecast_cut) = self.kept_forecast(passes, best, n - 1, dates, work)?;
         drop(guard);
+        if let (true, Some(cut)) = (states.is_empty() && !dates.is_empty(), &forecast_cut) {
+            return Err(EstimateError::ForecastFailed {
+                start: start.date,
+                date: cut.date,
+                reason: cut.reason.clone(),
+            });
+        }
+        let failed_candidates = candidates
+            .iter()
+            .zip(&ends)
+            .filter(|(_, e)| !e.restarts.is_empty())
+            .map(|(h, e)| FailedCandidate {
+                hyperparameters: *h,
+                restarts: e.restarts.clone(),
+            })
+            .collect();
         for s in &mut states {
             let lead_days = (s.date - start.date).num_days();
             let v = calibration.axis.at(lead_days);
@@ -418,6 +517,10 @@ impl FilterPredictor {
                 candidates: candidates.len(),
                 reason,
                 calibration,
+                failed_candidates,
+                restarts: start.restarts.clone(),
+                calibration_forecasts_left_out,
+                forecast_cut,
             },
             start,
         })
@@ -427,7 +530,8 @@ impl FilterPredictor {
     /// days of the forecast kept from that state (extended, or computed and kept, to
     /// reach the last date; at least [`CALIBRATION_HORIZON_DAYS`] days, which the
     /// calibration of later histories reads). Dates not after the state are predicted
-    /// directly, without keeping anything.
+    /// directly, without keeping anything. A forecast cut by a failed day step gives the
+    /// dates before the cut only, with the cut.
     fn kept_forecast(
         &self,
         passes: &mut Passes,
@@ -435,15 +539,15 @@ impl FilterPredictor {
         i: usize,
         dates: &[NaiveDate],
         work: &Work,
-    ) -> Result<Vec<ForecastState>, EstimateError> {
+    ) -> Result<(Vec<ForecastState>, Option<ForecastCut>), EstimateError> {
         if dates.is_empty() {
-            return Ok(Vec::new());
+            return Ok((Vec::new(), None));
         }
         let f = self.filter(self.grid.candidates()[c]);
         let start = &passes.states[c][i];
         let leads: Vec<i64> = dates.iter().map(|d| (*d - start.date).num_days()).collect();
         if leads.iter().any(|&l| l < 1) {
-            return f.forecast(start, dates);
+            return Ok((f.forecast(start, dates)?, None));
         }
         let needed = leads
             .iter()
@@ -459,9 +563,15 @@ impl FilterPredictor {
             work.check()?;
         }
         let kept = KeptForecast::extended(&f, start, kept, needed)?;
-        let out = leads.iter().map(|&l| kept.days[(l - 1) as usize]).collect();
+        let out: Vec<ForecastState> = leads
+            .iter()
+            .map_while(|&l| kept.days.get((l - 1) as usize).copied())
+            .collect();
+        let cut = (out.len() < leads.len())
+            .then(|| kept.cut.clone())
+            .flatten();
         passes.forecasts[c][i] = Some(kept);
-        Ok(out)
+        Ok((out, cut))
     }
 
     /// The selection criterion: the index of the candidate whose pass gave the largest
@@ -469,24 +579,56 @@ impl FilterPredictor {
     /// every candidate's state after the history's last record), or the grid's default
     /// while fewer than [`HyperparameterGrid::min_scored_updates`] updates are scored; with
     /// the reason.
+    ///
+    /// A candidate whose pass restarted at a record of the history (it could not be
+    /// followed to it, [`Filter::run_from`]) or whose likelihood is not finite leaves the
+    /// choice, which is then among the others (the first of them while too few updates
+    /// are scored); when every candidate's pass restarted, the choice is among them all.
     fn select_candidate(&self, ends: &[FilterState]) -> (usize, String) {
-        let scored = ends.first().map_or(0, |e| e.scored_updates);
+        let healthy = |e: &FilterState| e.restarts.is_empty() && e.log_likelihood.is_finite();
+        let eligible: Vec<usize> = (0..ends.len()).filter(|&c| healthy(&ends[c])).collect();
+        let failed = ends.len() - eligible.len();
+        let (eligible, among) = if eligible.is_empty() {
+            (
+                (0..ends.len())
+                    .filter(|&c| ends[c].log_likelihood.is_finite())
+                    .collect::<Vec<_>>(),
+                format!(
+                    "; every candidate's pass restarted at a record it could not be followed to (last at {})",
+                    ends.iter()
+                        .filter_map(|e| e.restarts.last().map(|r| r.date))
+                        .max()
+                        .map_or_else(String::new, |d| d.to_string())
+                ),
+            )
+        } else if failed > 0 {
+            (
+                eligible,
+                format!(", among the candidates whose pass did not fail ({failed} failed)"),
+            )
+        } else {
+            (eligible, String::new())
+        };
+        let first = eligible.first().copied().unwrap_or(0);
+        let scored = ends.get(first).map_or(0, |e| e.scored_updates);
         if scored < self.grid.min_scored_updates {
             return (
-                0,
+                first,
                 format!(
-                    "default ({scored} scored updates, fewer than {})",
+                    "default ({scored} scored updates, fewer than {}){among}",
                     self.grid.min_scored_updates
                 ),
             );
         }
-        let best = ends
+        let best = eligible
             .iter()
-            .enumerate()
-            .max_by(|a, b| a.1.log_likelihood.total_cmp(&b.1.log_likelihood))
-            .map(|(i, _)| i)
-            .unwrap_or(0);
-        (best, "largest one-step predictive likelihood".to_string())
+            .copied()
+            .max_by(|&a, &b| ends[a].log_likelihood.total_cmp(&ends[b].log_likelihood))
+            .unwrap_or(first);
+        (
+            best,
+            format!("largest one-step predictive likelihood{among}"),
+        )
     }
 
     /// The past forecast errors the covariance of a forecast from the last record of
@@ -552,7 +694,7 @@ impl FilterPredictor {
             .filter(|&i| {
                 passes.forecasts[c][i]
                     .as_ref()
-                    .is_none_or(|k| k.days.len() < KEPT_FORECAST_MIN_DAYS)
+                    .is_none_or(|k| k.days.len() < KEPT_FORECAST_MIN_DAYS && k.cut.is_none())
                     && !calibration_targets(&passes.records[..n], i).is_empty()
             })
             .collect();
@@ -726,7 +868,7 @@ impl FilterPredictor {
                 .iter()
                 .flatten()
                 .flatten()
-                .any(|k| k.days.is_empty())
+                .any(|k| k.days.is_empty() && k.cut.is_none())
         {
             return Err(SnapshotRefusal::Shape);
         }
@@ -788,11 +930,18 @@ impl FilterPredictor {
                 let (c, i) = forecast_checks[k - state_checks.len()];
                 let f = self.filter(candidates[c]);
                 let stored = snapshot.forecasts[c][i].as_ref();
-                let days = stored.map_or(0, |k| k.days.len().min(KEPT_FORECAST_MIN_DAYS));
+                // A cut forecast is computed again up to its cut, the failed day included.
+                let days = stored.map_or(0, |k| match k.cut {
+                    Some(_) => k.days.len() + 1,
+                    None => k.days.len().min(KEPT_FORECAST_MIN_DAYS),
+                });
                 let again = KeptForecast::extended(&f, &snapshot.states[c][i], None, days).ok();
                 let same = match (again, stored) {
+                    (Some(a), Some(s)) if s.cut.is_some() => a == *s,
                     (Some(a), Some(s)) => {
-                        a.days[..] == s.days[..days] && (s.days.len() > days || a.end == s.end)
+                        a.cut.is_none()
+                            && a.days[..] == s.days[..days]
+                            && (s.days.len() > days || a.end == s.end)
                     }
                     _ => false,
                 };
@@ -1054,6 +1203,25 @@ mod tests {
             progress_before_cancel > 0.0 && progress_before_cancel < PASSES_PROGRESS_SHARE,
             "progress {progress_before_cancel} inside the gap"
         );
+    }
+
+    #[test]
+    fn a_candidate_with_a_nan_likelihood_is_never_chosen() {
+        let (p, records) = predictor(1);
+        let candidates = p.grid.candidates();
+        let mut ends: Vec<FilterState> = candidates
+            .iter()
+            .map(|&h| p.filter(h).initial(&records[0]))
+            .collect();
+        for (c, e) in ends.iter_mut().enumerate() {
+            e.scored_updates = p.grid.min_scored_updates + 5;
+            e.log_likelihood = -(c as f64);
+        }
+        ends[1].log_likelihood = f64::NAN;
+        ends[0].log_likelihood = -10.0;
+        let (best, reason) = p.select_candidate(&ends);
+        assert_eq!(best, 2, "{reason}");
+        assert!(reason.contains("1 failed"), "{reason}");
     }
 
     #[test]

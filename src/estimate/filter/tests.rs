@@ -437,3 +437,268 @@ fn quiet_records_seldom_trigger_the_step_gate() {
         "the gate fired on {detections} of {scored} quiet records"
     );
 }
+
+/// SCD2 (the bundled satellite) with the field to degree 2: cheap enough for a debug
+/// build.
+fn scd2_model() -> SatelliteModel {
+    let sat = crate::bundled::satellite("SCD2").unwrap();
+    SatelliteModel::from_satellite(
+        &sat,
+        crate::physics::igrf::IgrfModel::bundled().unwrap(),
+        13,
+    )
+    .unwrap()
+}
+
+/// `n` daily records from 2002-02-01 with the shape of SCD2's February 2002 records: the
+/// axis moving −0.15°/day in α and +0.2°/day in δ from (281.7°, 62.7°), W from
+/// `w0_rpm` changing by `dw_rpm_per_day` a day.
+fn linear_scd2_records(n: usize, w0_rpm: f64, dw_rpm_per_day: f64) -> Vec<DailyRecord> {
+    (0..n)
+        .map(|k| {
+            let k_f = k as f64;
+            DailyRecord::axis_and_spin(
+                date(2002, 2, 1) + chrono::Duration::days(k as i64),
+                281.7 - 0.15 * k_f,
+                62.7 + 0.2 * k_f,
+                w0_rpm + dw_rpm_per_day * k_f,
+            )
+        })
+        .collect()
+}
+
+/// The record of the bad-record tests: moved by this much in α (deg), δ (deg) and W (rpm)
+/// — an axis off by 20° and a spin rate off by 5 rpm, as a mistyped record.
+const BAD_RECORD_OFFSET: [f64; 3] = [20.0, -10.0, 5.0];
+/// Index of the bad record among [`linear_scd2_records`].
+const BAD_RECORD_INDEX: usize = 15;
+
+fn records_with_a_bad_record(n: usize) -> Vec<DailyRecord> {
+    let mut records = linear_scd2_records(n, 34.57, 0.01);
+    let r = &mut records[BAD_RECORD_INDEX];
+    r.alpha_deg += BAD_RECORD_OFFSET[0];
+    r.delta_deg += BAD_RECORD_OFFSET[1];
+    r.w_rpm += BAD_RECORD_OFFSET[2];
+    records
+}
+
+/// SCD2-like records at 0.5 rpm slowing by 0.001 rpm/day: the candidate
+/// [`slow_spin_failing_candidate`]'s pass cannot be followed to the record of 2002-02-09
+/// (its W collapses within the day step, the spin-averaged equations stop).
+fn slow_spin_records() -> Vec<DailyRecord> {
+    linear_scd2_records(14, 0.5, -0.001)
+}
+
+/// The default grid's candidate whose pass over [`slow_spin_records`] fails.
+fn slow_spin_failing_candidate() -> Hyperparameters {
+    Hyperparameters {
+        correlation_time_days: 30.0,
+        transverse_sigma_deg_per_day: 0.01,
+        axial_sigma_rpm_per_day: 0.03,
+        measurement_noise_scale: 4.0,
+    }
+}
+
+/// The date of the record [`slow_spin_failing_candidate`]'s pass fails at.
+fn slow_spin_failure_date() -> NaiveDate {
+    date(2002, 2, 9)
+}
+
+#[test]
+fn a_pass_that_cannot_be_followed_to_a_record_restarts_from_it_as_at_a_manoeuvre() {
+    let m = scd2_model();
+    let records = slow_spin_records();
+    let f = Filter {
+        model: &m,
+        prior: FilterPrior::for_model(&m),
+        hyper: slow_spin_failing_candidate(),
+    };
+    let pass = f
+        .run(&records)
+        .unwrap_or_else(|e| panic!("the pass fails: {e}"));
+    assert_eq!(pass.len(), records.len());
+    let end = &pass.last().unwrap().0;
+    assert!(end.is_finite(), "{end:?}");
+    let first = end.restarts.first().expect("a restart");
+    assert_eq!(first.date, slow_spin_failure_date());
+    assert!(first.reason.contains("2002-02-08"), "{}", first.reason);
+    for r in &end.restarts {
+        let i = records.iter().position(|x| x.date == r.date).unwrap();
+        let (state, innovation) = &pass[i];
+        // As at a manoeuvre: axis and W from the record, the unmodelled torques reset, the
+        // record not scored, the parameters' variance widened.
+        assert_eq!(state.spin, record_state(&records[i]));
+        assert_eq!(state.parameters[3..], [0.0; 3]);
+        assert!(innovation.log_density.is_none());
+        let before = &pass[i - 1].0;
+        for k in 3..6 {
+            assert!(state.covariance[(k, k)] > before.covariance[(k, k)]);
+        }
+    }
+    // The records after a restart are scored again.
+    assert!(end.scored_updates + end.restarts.len() == records.len() - 1);
+}
+
+/// A two-candidate grid: [`slow_spin_failing_candidate`] and the same with the rounding
+/// noise, whose pass over [`slow_spin_records`] does not fail.
+fn slow_spin_grid() -> HyperparameterGrid {
+    let failing = slow_spin_failing_candidate();
+    HyperparameterGrid {
+        correlation_time_days: vec![failing.correlation_time_days],
+        transverse_sigma_deg_per_day: vec![failing.transverse_sigma_deg_per_day],
+        axial_sigma_rpm_per_day: vec![failing.axial_sigma_rpm_per_day],
+        measurement_noise_scale: vec![1.0, failing.measurement_noise_scale],
+        default: Hyperparameters {
+            measurement_noise_scale: 1.0,
+            ..failing
+        },
+        min_scored_updates: 3,
+    }
+}
+
+fn days_after(d: NaiveDate, leads: std::ops::RangeInclusive<i64>) -> Vec<NaiveDate> {
+    leads.map(|k| d + chrono::Duration::days(k)).collect()
+}
+
+#[test]
+fn a_candidate_whose_pass_fails_leaves_the_selection_and_is_named() {
+    let m = scd2_model();
+    let records = slow_spin_records();
+    let p = FilterPredictor::with_grid(m.clone(), FilterPrior::for_model(&m), slow_spin_grid());
+    let work = Work::new();
+    let last = records.last().unwrap().date;
+    let history = History::strictly_before(&records, last + chrono::Duration::days(1));
+    let prediction = p
+        .forecast(&history, &days_after(last, 1..=3), &work)
+        .unwrap_or_else(|e| panic!("the prediction fails: {e}"));
+    let s = &prediction.selection;
+    assert_eq!(s.hyperparameters.measurement_noise_scale, 1.0, "{s:?}");
+    assert_eq!(s.failed_candidates.len(), 1, "{s:?}");
+    assert_eq!(
+        s.failed_candidates[0].hyperparameters,
+        slow_spin_failing_candidate()
+    );
+    assert_eq!(
+        s.failed_candidates[0].restarts[0].date,
+        slow_spin_failure_date()
+    );
+    assert!(s.restarts.is_empty(), "the chosen pass did not restart");
+    assert!(s.reason.contains("1 failed"), "{}", s.reason);
+    assert_eq!(prediction.states.len(), 3);
+}
+
+#[test]
+fn when_every_candidate_fails_at_a_record_the_filter_restarts_there_and_says_so() {
+    let m = scd2_model();
+    let records = slow_spin_records();
+    let p = FilterPredictor::with_grid(
+        m.clone(),
+        FilterPrior::for_model(&m),
+        HyperparameterGrid::fixed(slow_spin_failing_candidate()),
+    );
+    let work = Work::new();
+    let last = records.last().unwrap().date;
+    let history = History::strictly_before(&records, last + chrono::Duration::days(1));
+    let prediction = p
+        .forecast(&history, &days_after(last, 1..=3), &work)
+        .unwrap_or_else(|e| panic!("the prediction fails: {e}"));
+    let s = &prediction.selection;
+    assert_eq!(s.restarts[0].date, slow_spin_failure_date(), "{s:?}");
+    assert!(s.reason.contains("every candidate"), "{}", s.reason);
+    let json = serde_json::to_value(s).unwrap();
+    assert!(json["restarts"][0]["reason"].is_string(), "{json}");
+}
+
+/// Index of the record after the bad one among [`records_with_a_bad_record`]: the
+/// default grid's chosen forecast from it fails on its third day.
+const AFTER_BAD_RECORD_INDEX: usize = BAD_RECORD_INDEX + 1;
+
+#[test]
+fn a_forecast_whose_day_step_fails_is_cut_there_and_left_out_of_later_calibrations() {
+    let m = scd2_model();
+    let records = records_with_a_bad_record(24);
+    let p = FilterPredictor::new(m);
+    let work = Work::new();
+    let history_to =
+        |i: usize| History::strictly_before(&records, records[i].date + chrono::Duration::days(1));
+    // From the record after the bad one: the days before the failed step, and the cut.
+    let start = records[AFTER_BAD_RECORD_INDEX].date;
+    let cut = p
+        .forecast(
+            &history_to(AFTER_BAD_RECORD_INDEX),
+            &days_after(start, 1..=7),
+            &work,
+        )
+        .unwrap_or_else(|e| panic!("the prediction fails: {e}"));
+    let at = cut.selection.forecast_cut.as_ref().expect("a cut forecast");
+    let kept = usize::try_from((at.date - start).num_days() - 1).unwrap();
+    assert!(kept < 7);
+    assert_eq!(cut.states.len(), kept);
+    assert_eq!(
+        cut.states.iter().map(|s| s.date).collect::<Vec<_>>(),
+        days_after(start, 1..=i64::try_from(kept).unwrap())
+    );
+    assert!(at.reason.contains("propagation"), "{}", at.reason);
+    // Every later prediction: whole, the failed past forecast left out of its calibration.
+    for i in AFTER_BAD_RECORD_INDEX + 1..records.len() {
+        let d = records[i].date;
+        let later = p
+            .forecast(&history_to(i), &days_after(d, 1..=7), &work)
+            .unwrap_or_else(|e| panic!("the prediction from {d} fails: {e}"));
+        assert_eq!(later.states.len(), 7, "from {d}");
+        assert!(later.selection.forecast_cut.is_none());
+        assert!(
+            later.selection.calibration_forecasts_left_out >= 1,
+            "from {d}"
+        );
+    }
+}
+
+/// After a three-day gap in the records the axial level a gated step sets is within this
+/// of the true level (rpm/day): a third of the step.
+const GAP_STEP_LEVEL_TOL_RPM_PER_DAY: f64 = 0.05;
+
+#[test]
+fn a_spin_rate_step_after_a_gap_sets_the_level_over_the_whole_gap() {
+    // The spin-down torque steps from 0.1 to 0.25 rpm/day at the start of day 8; the
+    // records of days 9 and 10 are missing, so record 11 shows three days of the step.
+    let m = model(4);
+    let iz = m.inertia_kg_m2[2];
+    let torque = |rpm_per_day: f64| -iz * rpm_per_day * RPM_TO_RAD_S / DAY_S;
+    let step_day = 8;
+    let (mut records, _) = records_with_torques(
+        &m,
+        [-0.9, 300.0, 0.8e-6],
+        |d| {
+            let level = if d < step_day { 0.1 } else { 0.25 };
+            [0.0, 0.0, torque(level)]
+        },
+        14,
+    );
+    records.retain(|r| {
+        let d = (r.date - records_first_date()).num_days();
+        d != 9 && d != 10
+    });
+    let f = Filter {
+        model: &m,
+        prior: FilterPrior::for_model(&m),
+        hyper: quiet_level_hyper(),
+    };
+    let pass = f.run(&records).unwrap();
+    let i = records
+        .iter()
+        .position(|r| (r.date - records_first_date()).num_days() == 11)
+        .unwrap();
+    assert!(pass[i].1.axial_step, "the step was not detected");
+    let level_rpm_per_day =
+        |s: &FilterState| -s.parameters[5] * PARAMETER_SCALES[5] / iz * DAY_S / RPM_TO_RAD_S;
+    let change = level_rpm_per_day(&pass[i].0) - level_rpm_per_day(&pass[i - 1].0);
+    assert!(
+        (change - 0.15).abs() < GAP_STEP_LEVEL_TOL_RPM_PER_DAY,
+        "the level moved by {change:.3} rpm/day for a step of 0.15 rpm/day"
+    );
+}
+
+fn records_first_date() -> NaiveDate {
+    date(1993, 7, 24)
+}
