@@ -640,8 +640,8 @@ fn a_forecast_whose_day_step_fails_is_cut_there_and_left_out_of_later_calibratio
     );
     assert!(at.reason.contains("propagation"), "{}", at.reason);
     // Every later prediction: whole, the failed past forecast left out of its calibration.
-    for i in AFTER_BAD_RECORD_INDEX + 1..records.len() {
-        let d = records[i].date;
+    for (i, r) in records.iter().enumerate().skip(AFTER_BAD_RECORD_INDEX + 1) {
+        let d = r.date;
         let later = p
             .forecast(&history_to(i), &days_after(d, 1..=7), &work)
             .unwrap_or_else(|e| panic!("the prediction from {d} fails: {e}"));
