@@ -82,16 +82,6 @@ pub enum EstimateError {
         /// The date of the step's end.
         date: NaiveDate,
     },
-    /// No day of a forecast could be predicted: its first day step failed.
-    #[error("the forecast from {start} could not be followed to {date}: {reason}")]
-    ForecastFailed {
-        /// The forecast's start (the history's last record).
-        start: NaiveDate,
-        /// The first day that could not be predicted.
-        date: NaiveDate,
-        /// Why its day step failed.
-        reason: String,
-    },
     /// The estimation was cancelled through its [`Work`] handle.
     #[error(transparent)]
     Cancelled(#[from] Cancelled),

@@ -181,7 +181,7 @@ impl Predictor for FilterPredictor {
                 .join(", ")
         );
         let mut notes = vec![summary.clone()];
-        notes.extend(failure_notes(&p.selection));
+        notes.extend(failure_notes(&p.selection, p.start.date));
         let fit = serde_json::json!({
             "selection": p.selection,
             "estimates": estimates,
@@ -199,22 +199,27 @@ impl Predictor for FilterPredictor {
 
 /// The run notes on what failed in a filter prediction: candidates left out of the choice,
 /// restarts of the chosen pass, past forecasts left out of the calibration, a cut forecast.
-fn failure_notes(selection: &Selection) -> Vec<String> {
+fn failure_notes(selection: &Selection, start: NaiveDate) -> Vec<String> {
     let mut notes = Vec::new();
     if selection.restarts.is_empty() {
-        for c in &selection.failed_candidates {
-            let h = c.hyperparameters;
-            if let Some(r) = c.restarts.first() {
-                notes.push(format!(
-                    "filter candidate τ = {} d, σ⊥ = {}°/d, σ_z = {} rpm/d per √d, noise × {} left out of the choice: its pass could not be followed to the record of {} ({})",
-                    h.correlation_time_days,
-                    h.transverse_sigma_deg_per_day,
-                    h.axial_sigma_rpm_per_day,
-                    h.measurement_noise_scale,
-                    r.date,
-                    r.reason
-                ));
+        // One note per record the left-out candidates' passes failed at (the metadata
+        // lists each candidate).
+        let mut by_record: Vec<(NaiveDate, usize, &str)> = Vec::new();
+        for r in selection
+            .failed_candidates
+            .iter()
+            .filter_map(|c| c.restarts.first())
+        {
+            match by_record.iter_mut().find(|(d, _, _)| *d == r.date) {
+                Some((_, n, _)) => *n += 1,
+                None => by_record.push((r.date, 1, &r.reason)),
             }
+        }
+        for (date, n, reason) in by_record {
+            notes.push(format!(
+                "filter: {n} of {} candidates left out of the choice: their passes could not be followed to the record of {date} (first: {reason})",
+                selection.candidates
+            ));
         }
     }
     for r in &selection.restarts {
@@ -231,8 +236,8 @@ fn failure_notes(selection: &Selection) -> Vec<String> {
     }
     if let Some(cut) = &selection.forecast_cut {
         notes.push(format!(
-            "filter forecast cut at {}: its day step failed ({}); the days before it are predicted",
-            cut.date, cut.reason
+            "filter forecast from the record of {} cut at {}: its day step failed ({}); only the days before it are predicted",
+            start, cut.date, cut.reason
         ));
     }
     notes
@@ -274,14 +279,20 @@ mod tests {
                 reason: "propagation: stopped".into(),
             }),
         };
-        let notes = failure_notes(&selection).join("\n");
-        assert!(notes.contains("left out of the choice"), "{notes}");
+        let notes = failure_notes(&selection, day(16)).join("\n");
+        assert!(
+            notes.contains("1 of 2 candidates left out of the choice"),
+            "{notes}"
+        );
         assert!(notes.contains("2002-02-17"), "{notes}");
         assert!(notes.contains("2 past forecasts left out"), "{notes}");
-        assert!(notes.contains("cut at 2002-02-20"), "{notes}");
+        assert!(
+            notes.contains("from the record of 2002-02-16 cut at 2002-02-20"),
+            "{notes}"
+        );
         // Every candidate failed: the restart is stated.
         selection.restarts = vec![restart];
-        let notes = failure_notes(&selection).join("\n");
+        let notes = failure_notes(&selection, day(16)).join("\n");
         assert!(
             notes.contains("restarted from the record of 2002-02-17"),
             "{notes}"
@@ -294,6 +305,6 @@ mod tests {
             forecast_cut: None,
             ..selection
         };
-        assert!(failure_notes(&quiet).is_empty());
+        assert!(failure_notes(&quiet, day(16)).is_empty());
     }
 }

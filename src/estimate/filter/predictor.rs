@@ -485,13 +485,6 @@ impl FilterPredictor {
             cut_past_forecasts(&passes.records, &passes.forecasts[best], n);
         let (mut states, forecast_cut) = self.kept_forecast(passes, best, n - 1, dates, work)?;
         drop(guard);
-        if let (true, Some(cut)) = (states.is_empty() && !dates.is_empty(), &forecast_cut) {
-            return Err(EstimateError::ForecastFailed {
-                start: start.date,
-                date: cut.date,
-                reason: cut.reason.clone(),
-            });
-        }
         let failed_candidates = candidates
             .iter()
             .zip(&ends)
