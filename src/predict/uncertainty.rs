@@ -72,10 +72,15 @@ pub fn row_uncertainty(
             f64::INFINITY
         },
     );
+    // at most the whole sphere; a NaN (a covariance that is not finite) stays NaN
+    let cone_rad = cone_half_angle_rad(&cov, CONE_PROBABILITY);
+    let cone_rad = if cone_rad > std::f64::consts::PI {
+        std::f64::consts::PI
+    } else {
+        cone_rad
+    };
     RowUncertainty {
-        axis_cone_90_deg: cone_half_angle_rad(&cov, CONE_PROBABILITY)
-            .min(std::f64::consts::PI)
-            .to_degrees(),
+        axis_cone_90_deg: cone_rad.to_degrees(),
         w_sigma_rpm: w_sigma_rpm(u.w_var_rpm2),
         sun_aspect_sigma_deg: sigma_t.to_degrees(),
         sun_aspect_out_of_band_probability: probability_outside_band(
