@@ -361,8 +361,36 @@ pub async fn open_store(settings: &Settings) -> Result<Store, OpenError> {
     Ok(store)
 }
 
+/// How long a client has to send a request's headers (from the connection's start, or
+/// from the end of its previous response) before its connection is closed: a client that
+/// never finishes its headers holds no connection, file descriptor or shutdown.
+pub const HEADER_READ_TIMEOUT: Duration = Duration::from_secs(10);
+
+/// How long the open connections have to finish after the shutdown signal before the
+/// rest are closed: below Docker's 10 s (and systemd's 90 s) wait before SIGKILL.
+pub const SHUTDOWN_GRACE: Duration = Duration::from_secs(8);
+
+/// The time limits of the server's connections ([`serve_with_limits`]).
+#[derive(Debug, Clone, Copy)]
+pub struct ConnectionLimits {
+    /// See [`HEADER_READ_TIMEOUT`].
+    pub header_read_timeout: Duration,
+    /// See [`SHUTDOWN_GRACE`].
+    pub shutdown_grace: Duration,
+}
+
+impl Default for ConnectionLimits {
+    fn default() -> Self {
+        ConnectionLimits {
+            header_read_timeout: HEADER_READ_TIMEOUT,
+            shutdown_grace: SHUTDOWN_GRACE,
+        }
+    }
+}
+
 /// Serves `app` on `listener` until `shutdown` resolves, then stops accepting and lets
-/// in-flight requests finish.
+/// in-flight requests finish within [`SHUTDOWN_GRACE`]; a client has
+/// [`HEADER_READ_TIMEOUT`] to send each request's headers.
 pub async fn serve<F>(
     listener: tokio::net::TcpListener,
     app: Router,
@@ -371,7 +399,78 @@ pub async fn serve<F>(
 where
     F: Future<Output = ()> + Send + 'static,
 {
-    axum::serve(listener, app)
-        .with_graceful_shutdown(shutdown)
-        .await
+    serve_with_limits(listener, app, shutdown, ConnectionLimits::default()).await
+}
+
+/// [`serve`] with the given time limits of the connections (HTTP/1.1).
+pub async fn serve_with_limits<F>(
+    listener: tokio::net::TcpListener,
+    app: Router,
+    shutdown: F,
+    limits: ConnectionLimits,
+) -> std::io::Result<()>
+where
+    F: Future<Output = ()> + Send + 'static,
+{
+    use hyper_util::rt::{TokioIo, TokioTimer};
+    use hyper_util::server::graceful::GracefulShutdown;
+    use hyper_util::service::TowerToHyperService;
+
+    let mut builder = hyper::server::conn::http1::Builder::new();
+    builder
+        .timer(TokioTimer::new())
+        .header_read_timeout(limits.header_read_timeout);
+    let graceful = GracefulShutdown::new();
+    let mut connections = tokio::task::JoinSet::new();
+    let mut shutdown = std::pin::pin!(shutdown);
+    loop {
+        let stream = tokio::select! {
+            () = &mut shutdown => break,
+            // Finished connections are reaped as they end.
+            Some(_) = connections.join_next(), if !connections.is_empty() => continue,
+            accepted = listener.accept() => match accepted {
+                Ok((stream, _peer)) => stream,
+                Err(e) => {
+                    accept_error(e).await;
+                    continue;
+                }
+            },
+        };
+        let _ = stream.set_nodelay(true);
+        let service = TowerToHyperService::new(app.clone());
+        let connection = graceful.watch(builder.serve_connection(TokioIo::new(stream), service));
+        connections.spawn(async move {
+            if let Err(e) = connection.await {
+                tracing::debug!(error = %e, "connection ended with an error");
+            }
+        });
+    }
+    drop(listener);
+    tokio::select! {
+        () = graceful.shutdown() => {}
+        () = tokio::time::sleep(limits.shutdown_grace) => {
+            tracing::warn!(
+                open = connections.len(),
+                "connections still open {} s after the shutdown signal: closing them",
+                limits.shutdown_grace.as_secs_f64()
+            );
+        }
+    }
+    connections.shutdown().await;
+    Ok(())
+}
+
+/// A failed `accept`: a connection reset before it was accepted is skipped; anything
+/// else (out of file descriptors) is logged and accepting pauses a moment, as
+/// `axum::serve` does.
+async fn accept_error(e: std::io::Error) {
+    use std::io::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::ConnectionRefused | ErrorKind::ConnectionAborted | ErrorKind::ConnectionReset
+    ) {
+        return;
+    }
+    tracing::error!(error = %e, "accepting a connection failed");
+    tokio::time::sleep(Duration::from_secs(1)).await;
 }

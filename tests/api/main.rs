@@ -6,6 +6,7 @@ mod support;
 
 mod backup;
 mod cli_inputs;
+mod connections;
 mod contention;
 mod elements;
 mod evaluation;

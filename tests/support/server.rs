@@ -61,8 +61,17 @@ pub async fn fresh_with_busy_timeout(
 /// [`start_with`], the store reopened with `busy_timeout` (after the migrations and the
 /// bundled data) when given.
 pub async fn start_with_busy_timeout(
+    settings: Settings,
+    busy_timeout: Option<std::time::Duration>,
+) -> TestServer {
+    start_with_limits(settings, busy_timeout, api::ConnectionLimits::default()).await
+}
+
+/// [`start_with_busy_timeout`], the connections under `limits`.
+pub async fn start_with_limits(
     mut settings: Settings,
     busy_timeout: Option<std::time::Duration>,
+    limits: api::ConnectionLimits,
 ) -> TestServer {
     settings.static_dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("static");
     let mut store = api::open_store(&settings).await.expect("open store");
@@ -78,9 +87,14 @@ pub async fn start_with_busy_timeout(
     let base = format!("http://{}", listener.local_addr().expect("addr"));
     let (tx, rx) = oneshot::channel::<()>();
     let app = api::app(AppState::new(store.clone(), settings));
-    let task = tokio::spawn(api::serve(listener, app, async move {
-        let _ = rx.await;
-    }));
+    let task = tokio::spawn(api::serve_with_limits(
+        listener,
+        app,
+        async move {
+            let _ = rx.await;
+        },
+        limits,
+    ));
     TestServer {
         base,
         store,
