@@ -81,6 +81,18 @@ pub enum ConfigError {
         /// The allowed range, in words.
         allowed: &'static str,
     },
+    /// A long computation's request would wait as long as the request's time limit: the
+    /// client would get a 408 without the job's id while the job runs on.
+    #[error(
+        "sync-wait-ms = {sync_wait_ms} must be below request-timeout-s = {request_timeout_s} ({} ms): the request would time out before it answers with the job to poll",
+        request_timeout_s * 1000
+    )]
+    SyncWaitNotBelowTimeout {
+        /// The wait given (ms).
+        sync_wait_ms: u64,
+        /// The time limit given (s).
+        request_timeout_s: u64,
+    },
     /// The static directory was set explicitly but is not a directory.
     #[error("static dir {0} is not a directory")]
     StaticDirMissing(PathBuf),
@@ -158,6 +170,12 @@ impl Settings {
                 name: "sync-wait-ms",
                 value: args.sync_wait_ms.to_string(),
                 allowed: "[0, 3600000] ms",
+            });
+        }
+        if args.sync_wait_ms >= args.request_timeout_s * 1000 {
+            return Err(ConfigError::SyncWaitNotBelowTimeout {
+                sync_wait_ms: args.sync_wait_ms,
+                request_timeout_s: args.request_timeout_s,
             });
         }
         if args.db.as_os_str().is_empty() || args.db.is_dir() {

@@ -53,7 +53,11 @@ async fn authenticate(parts: &Parts, state: &AppState) -> Result<Caller, ApiErro
     }
     let hash = token_sha256_hex(token.trim());
     match state.store.find_token(&hash).await? {
-        Some((name, role)) => Ok(Caller { name, role }),
+        Some((name, role)) => {
+            // Who wrote: the token's name (never the token) on the request's log lines.
+            tracing::Span::current().record("token", tracing::field::display(&name));
+            Ok(Caller { name, role })
+        }
         None => Err(ApiError::unauthorized("invalid or revoked token")),
     }
 }

@@ -200,6 +200,7 @@ pub async fn run_async(
     work: &crate::work::Work,
 ) -> Result<RunOutcome, NightlyCliError> {
     let settings = JobSettings::from_args(args.jobs)?;
+    settings.check_products_dir()?;
     // The job runs alone in this process: every core unless set.
     crate::model::set_filter_threads(settings.compute_threads_or(1));
     let db = args.db.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_DB));
@@ -256,6 +257,7 @@ pub async fn run_on_file(
 ) -> Result<FileJob, NightlyCliError> {
     use crate::store::{OnConflict, SpaceWeatherDay, Store};
     let settings = JobSettings::from_args(args.jobs)?;
+    settings.check_products_dir()?;
     // The job runs alone in this process: every core unless set.
     crate::model::set_filter_threads(settings.compute_threads_or(1));
     let name = match (&args.satellite, &args.satellite_file) {

@@ -41,42 +41,87 @@ pub enum ServeError {
     },
 }
 
-/// Installs the tracing subscriber (level from `RUST_LOG`, default `info`).
+/// Installs the tracing subscriber (level from `RUST_LOG`, default `info`) on standard
+/// output, coloured only when that is a terminal (a file or the journal gets plain text),
+/// and a panic hook that logs a panic's message and location through it (so that
+/// `--log-format json` stays one JSON object per line).
 fn init_tracing(format: LogFormat) {
+    use std::io::IsTerminal;
     let filter = tracing_subscriber::EnvFilter::try_from_default_env()
         .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info,sqlx=warn"));
     let builder = tracing_subscriber::fmt()
         .with_env_filter(filter)
-        .with_target(false);
-    let _ = match format {
+        .with_target(false)
+        .with_ansi(std::io::stdout().is_terminal());
+    let installed = match format {
         LogFormat::Text => builder.try_init(),
         LogFormat::Json => builder.json().try_init(),
     };
+    if installed.is_ok() {
+        std::panic::set_hook(Box::new(|info| {
+            let message = info.payload_as_str().unwrap_or("(no message)");
+            let location = info
+                .location()
+                .map(|l| format!("{}:{}:{}", l.file(), l.line(), l.column()))
+                .unwrap_or_else(|| "unknown".into());
+            tracing::error!(panic = message, %location, "panicked");
+        }));
+    }
 }
 
-/// Resolves on SIGINT (Ctrl-C) or SIGTERM.
-pub async fn shutdown_signal() {
-    let ctrl_c = async {
+/// Resolves on SIGINT (Ctrl-C) or SIGTERM. The handlers are installed when this is
+/// called, not when the future is first polled: a signal that arrives between the two is
+/// not lost (nor does it then kill the process without a graceful shutdown).
+pub fn shutdown_signal() -> impl std::future::Future<Output = ()> + Send + 'static {
+    #[cfg(unix)]
+    {
+        use tokio::signal::unix::{SignalKind, signal};
+        let interrupt = signal(SignalKind::interrupt()).ok();
+        let terminate = signal(SignalKind::terminate()).ok();
+        async move {
+            let wait = |s: Option<tokio::signal::unix::Signal>| async move {
+                match s {
+                    Some(mut s) => {
+                        s.recv().await;
+                    }
+                    None => std::future::pending::<()>().await,
+                }
+            };
+            tokio::select! {
+                () = wait(interrupt) => {},
+                () = wait(terminate) => {},
+            }
+        }
+    }
+    #[cfg(not(unix))]
+    async {
         if tokio::signal::ctrl_c().await.is_err() {
             std::future::pending::<()>().await;
         }
-    };
-    #[cfg(unix)]
-    let term = async {
-        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
-            Ok(mut s) => {
-                s.recv().await;
-            }
-            Err(_) => std::future::pending::<()>().await,
-        }
-    };
-    #[cfg(not(unix))]
-    let term = std::future::pending::<()>();
-    tokio::select! {
-        () = ctrl_c => {},
-        () = term => {},
     }
-    tracing::info!("shutdown signal received; finishing in-flight requests");
+}
+
+/// One shutdown signal shared by the scheduler and the server: the signal is awaited
+/// once (and logged once), each of the returned futures resolves after it.
+fn shared_shutdown() -> (
+    impl std::future::Future<Output = ()> + Send + 'static,
+    impl std::future::Future<Output = ()> + Send + 'static,
+) {
+    let signal = shutdown_signal();
+    let (tx, rx) = tokio::sync::watch::channel(false);
+    tokio::spawn(async move {
+        signal.await;
+        tracing::info!(
+            "shutdown signal received; finishing in-flight requests (at most {} s)",
+            api::SHUTDOWN_GRACE.as_secs()
+        );
+        let _ = tx.send(true);
+    });
+    let after = |mut rx: tokio::sync::watch::Receiver<bool>| async move {
+        // An error: the sender is gone without a signal (the runtime is ending).
+        let _ = rx.wait_for(|signalled| *signalled).await;
+    };
+    (after(rx.clone()), after(rx))
 }
 
 /// Runs the server (blocking; builds its own tokio runtime).
@@ -95,16 +140,13 @@ pub fn run(args: &ServeArgs) -> Result<(), ServeError> {
 pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
     let settings = Settings::from_args(args)?;
     init_tracing(settings.log_format);
+    // From here a SIGTERM is a graceful shutdown, even during the start.
+    let (scheduler_shutdown, server_shutdown) = shared_shutdown();
     if !settings.static_dir.is_dir() {
         tracing::warn!(dir = %settings.static_dir.display(), "static dir not found; serving the API only");
     }
-    let store = api::open_store(&settings).await.map_err(|e| match e {
-        api::OpenError::Store(source) => ServeError::Store {
-            path: settings.db.display().to_string(),
-            source,
-        },
-        api::OpenError::Bundled(m) => ServeError::Bundled(m),
-    })?;
+    // Bound first: a start that fails on a port in use leaves the database as it was (not
+    // created, migrated or loaded).
     let listener = TcpListener::bind(settings.bind)
         .await
         .map_err(|source| ServeError::Io {
@@ -114,6 +156,17 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
     let addr = listener.local_addr().map_err(|source| ServeError::Io {
         context: "local address".into(),
         source,
+    })?;
+    settings
+        .jobs
+        .check_products_dir()
+        .map_err(ConfigError::from)?;
+    let store = api::open_store(&settings).await.map_err(|e| match e {
+        api::OpenError::Store(source) => ServeError::Store {
+            path: settings.db.display().to_string(),
+            source,
+        },
+        api::OpenError::Bundled(m) => ServeError::Bundled(m),
     })?;
     tracing::info!(%addr, db = %settings.db.display(), "spinaxis serving");
     let jobs_settings = settings.jobs.clone();
@@ -129,7 +182,7 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
         store.clone(),
         &jobs_settings,
         crate::jobs::schedule::SystemClock,
-        shutdown_signal(),
+        scheduler_shutdown,
         work_jobs.slots(),
         scheduler_work.clone(),
     );
@@ -139,7 +192,7 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
     // nightly job end within a second; an interrupted nightly job runs again at the next
     // start (its recovery), an interrupted job of the runner reads `interrupted`.
     let shutdown = async move {
-        shutdown_signal().await;
+        server_shutdown.await;
         work_jobs.interrupt_all();
         scheduler_work.interrupt();
     };

@@ -717,11 +717,20 @@ impl NightlyRunner {
         if end.status == JobStatus::Cancelled {
             return Err(JobError::Cancelled(Cancelled));
         }
-        tracing::info!(
-            job_id = job.id,
-            status = end.status.as_str(),
-            "nightly job finished"
-        );
+        if end.status == JobStatus::Succeeded && end.error.is_none() {
+            tracing::info!(
+                job_id = job.id,
+                status = end.status.as_str(),
+                "nightly job finished"
+            );
+        } else {
+            tracing::warn!(
+                job_id = job.id,
+                status = end.status.as_str(),
+                error = end.error.as_deref().unwrap_or("-"),
+                "nightly job finished without succeeding for every satellite"
+            );
+        }
         Ok(RunOutcome::Ran(job))
     }
 
@@ -869,7 +878,14 @@ impl NightlyRunner {
                 });
             }
             let outcome = match result {
-                Ok(o) => o,
+                Ok(o) => {
+                    // A satellite that failed past its runs (its products could not be
+                    // written) ends with an outcome, not an error: its cause is logged too.
+                    if o.status == "failed" {
+                        tracing::warn!(job_id = job.id, satellite = %sat.name, error = o.error.as_deref().unwrap_or("failed"), "nightly job: satellite failed");
+                    }
+                    o
+                }
                 Err(e) => {
                     let deleted = matches!(e, SatelliteError::Deleted);
                     if deleted {
@@ -982,13 +998,22 @@ impl NightlyRunner {
             "deleted": deleted,
             "recovered_from": recovered_from,
         });
-        tracing::info!(
-            job_id = job.id,
-            status = status.as_str(),
-            failed = failed.len(),
-            stale = stale.len(),
-            "nightly job done; storing its end"
-        );
+        if status == JobStatus::Succeeded && error.is_none() {
+            tracing::info!(
+                job_id = job.id,
+                status = status.as_str(),
+                "nightly job done; storing its end"
+            );
+        } else {
+            tracing::warn!(
+                job_id = job.id,
+                status = status.as_str(),
+                failed = failed.len(),
+                stale = stale.len(),
+                error = error.as_deref().unwrap_or("-"),
+                "nightly job done with problems; storing its end"
+            );
+        }
         Some(AttemptEnd {
             status,
             error,

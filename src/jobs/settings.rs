@@ -6,7 +6,7 @@
 //! |---|---|---|---|
 //! | `--nightly-schedule` | `SPINAXIS_NIGHTLY_SCHEDULE` | `02:00` | UTC time `HH:MM` or a cron expression (UTC) |
 //! | `--no-scheduler` | `SPINAXIS_NO_SCHEDULER` | false | `serve` does not run the nightly job itself (e.g. an external cron runs `spinaxis nightly`) |
-//! | `--products-dir` | `SPINAXIS_PRODUCTS_DIR` | `products` | where the AEM/CSV products are written |
+//! | `--products-dir` | `SPINAXIS_PRODUCTS_DIR` | `products` | where the AEM/CSV products are written (created and probed at start, [`JobSettings::check_products_dir`]) |
 //! | `--nightly-horizon-days` | `SPINAXIS_NIGHTLY_HORIZON_DAYS` | 7 | forecast days from the job's date (past the latest record when it is of the day before) |
 //! | `--nightly-stale-after-days` | `SPINAXIS_NIGHTLY_STALE_AFTER_DAYS` | 30 | a satellite whose latest record is more days than this before the job's date is stale |
 //! | `--nightly-history-days` | `SPINAXIS_NIGHTLY_HISTORY_DAYS` | 30 | recent history the runs and data checks cover |
@@ -77,6 +77,14 @@ pub enum JobSettingsError {
         max: u32,
         /// The engine's longest horizon.
         max_horizon: u32,
+    },
+    /// The products directory cannot be created or written.
+    #[error("products-dir = {path} is not a directory this process can write: {reason}")]
+    ProductsDir {
+        /// The directory given.
+        path: String,
+        /// Why.
+        reason: String,
     },
     /// A number outside its range.
     #[error("{name} = {value} is outside {allowed}")]
@@ -161,6 +169,28 @@ impl JobSettings {
 }
 
 impl JobSettings {
+    /// Creates the products directory if missing and writes and removes a probe file in
+    /// it, so that a `--products-dir` naming a file or a folder this process cannot write
+    /// stops the start, not the first night.
+    pub fn check_products_dir(&self) -> Result<(), JobSettingsError> {
+        let Some(dir) = &self.config.products_dir else {
+            return Ok(());
+        };
+        let refuse = |reason: String| JobSettingsError::ProductsDir {
+            path: dir.display().to_string(),
+            reason,
+        };
+        std::fs::create_dir_all(dir).map_err(|e| refuse(e.to_string()))?;
+        if !dir.is_dir() {
+            return Err(refuse("not a directory".into()));
+        }
+        let probe = tempfile::Builder::new()
+            .prefix(".spinaxis-probe.")
+            .tempfile_in(dir)
+            .map_err(|e| refuse(e.to_string()))?;
+        probe.close().map_err(|e| refuse(e.to_string()))
+    }
+
     /// The threads one long computation may use: the setting, or with none, the machine's
     /// cores divided among `slots` computations running side by side (at least 1).
     pub fn compute_threads_or(&self, slots: usize) -> usize {

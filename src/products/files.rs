@@ -77,7 +77,8 @@ pub fn product_path(
 /// dropped. Every write and removal of a product goes through it, so two nights written
 /// at once do not interleave and the holder may decide, from the store, whether its night
 /// is still the newest just before it writes `latest.*`. Taking it removes the temporary
-/// files (`*.tmp`) a writer stopped by a crash left: no writer holds them.
+/// files (`*.tmp`, and any link so named) a writer stopped by a crash left: no writer
+/// holds them.
 #[derive(Debug)]
 pub struct SatelliteFolder {
     products_dir: PathBuf,
@@ -135,8 +136,13 @@ impl SatelliteFolder {
     fn remove_leftovers(&self) -> Result<(), ProductFileError> {
         let dir = self.dir();
         for entry in std::fs::read_dir(&dir).map_err(io(&dir))? {
-            let path = entry.map_err(io(&dir))?.path();
-            if path.extension().is_some_and(|e| e == "tmp") && path.is_file() {
+            let entry = entry.map_err(io(&dir))?;
+            let path = entry.path();
+            // The entry itself, not what a link points at: a dangling or outside link
+            // named `*.tmp` is removed as a leftover (the link, never its target).
+            let kind = std::fs::symlink_metadata(&path).map(|m| m.file_type());
+            let leftover = kind.is_ok_and(|k| k.is_file() || k.is_symlink());
+            if path.extension().is_some_and(|e| e == "tmp") && leftover {
                 match std::fs::remove_file(&path) {
                     Ok(()) => {
                         tracing::info!(path = %path.display(), "removed a product file left half-written")
@@ -156,16 +162,18 @@ impl SatelliteFolder {
     pub fn write(&self, file_name: &str, text: &str) -> Result<PathBuf, ProductFileError> {
         use std::io::Write;
         let target = product_path(&self.products_dir, &self.satellite, file_name)?;
-        let tmp = product_path(
-            &self.products_dir,
-            &self.satellite,
-            &format!("{file_name}.tmp"),
-        )?;
-        let mut file = std::fs::File::create(&tmp).map_err(io(&tmp))?;
+        // A new file of a random name, created exclusively (never through a link left in
+        // the folder), removed if the write fails before its rename.
+        let dir = self.dir();
+        let mut file = tempfile::Builder::new()
+            .prefix(&format!(".{file_name}."))
+            .suffix(".tmp")
+            .tempfile_in(&dir)
+            .map_err(io(&dir))?;
+        let tmp = file.path().to_path_buf();
         file.write_all(text.as_bytes()).map_err(io(&tmp))?;
-        file.sync_all().map_err(io(&tmp))?;
-        drop(file);
-        std::fs::rename(&tmp, &target).map_err(io(&target))?;
+        file.as_file().sync_all().map_err(io(&tmp))?;
+        file.persist(&target).map_err(|e| io(&target)(e.error))?;
         self.sync()?;
         Ok(target)
     }

@@ -154,6 +154,24 @@ pub enum StoreError {
     /// A stored value could not be decoded (the database was edited by hand?).
     #[error("corrupt stored value: {0}")]
     Corrupt(String),
+    /// The file is another application's SQLite database: it has tables and none of the
+    /// migrations' bookkeeping. Nothing was written to it.
+    #[error("not a spinaxis database: it has tables ({}) and no migrations", tables.join(", "))]
+    NotSpinaxis {
+        /// Its tables (the first few).
+        tables: Vec<String>,
+    },
+    /// The database holds a migration this binary does not know: a newer spinaxis wrote
+    /// it. Nothing was written to it.
+    #[error(
+        "written by a newer spinaxis (schema {schema}, this one knows {known}): run that version or restore a backup"
+    )]
+    NewerSchema {
+        /// The newest migration applied to the database.
+        schema: i64,
+        /// The newest migration of this binary.
+        known: i64,
+    },
     /// Applying the migrations failed.
     #[error("migration failed: {0}")]
     Migrate(#[from] sqlx::migrate::MigrateError),
@@ -296,8 +314,39 @@ impl Store {
     /// then checks that every foreign key still points at a row (`PRAGMA
     /// foreign_key_check`: a table rebuilt with foreign keys off, as 0007 does, must not
     /// leave a dangling reference); a dangling one is [`StoreError::Corrupt`].
+    ///
+    /// Before migrating, a database with tables but no migrations' bookkeeping (another
+    /// application's) is refused, [`StoreError::NotSpinaxis`], and one holding a migration
+    /// this binary does not know, [`StoreError::NewerSchema`]; nothing is written to
+    /// either. The migrations applied are logged (`applied migrations 11–16`).
     pub async fn migrate(&self) -> StoreResult<()> {
-        migrations::migrator().await?.run(&self.pool).await?;
+        let migrator = migrations::migrator().await?;
+        let known = migrator.iter().map(|m| m.version).max().unwrap_or(0);
+        let before = self.applied_migrations().await?;
+        if let Some(&unknown) = before
+            .iter()
+            .find(|&&v| !migrator.iter().any(|m| m.version == v))
+        {
+            return Err(StoreError::NewerSchema {
+                schema: before.iter().copied().max().unwrap_or(unknown),
+                known,
+            });
+        }
+        migrator.run(&self.pool).await?;
+        let applied: Vec<i64> = self
+            .applied_migrations()
+            .await?
+            .into_iter()
+            .filter(|v| !before.contains(v))
+            .collect();
+        if let (Some(first), Some(last)) = (applied.first(), applied.last()) {
+            let range = if first == last {
+                first.to_string()
+            } else {
+                format!("{first}–{last}")
+            };
+            tracing::info!(schema = known, "applied migrations {range}");
+        }
         let dangling: Vec<(String, Option<i64>, String)> =
             sqlx::query_as("SELECT \"table\", rowid, parent FROM pragma_foreign_key_check")
                 .fetch_all(&self.pool)
@@ -310,6 +359,31 @@ impl Store {
             )));
         }
         Ok(())
+    }
+
+    /// The versions of the migrations applied to the database, in order; none for a new
+    /// (empty) database; [`StoreError::NotSpinaxis`] for one with tables and no
+    /// migrations' bookkeeping.
+    async fn applied_migrations(&self) -> StoreResult<Vec<i64>> {
+        /// Tables named in the refusal of another application's database.
+        const TABLES_SHOWN: i64 = 5;
+        let tables: Vec<String> = sqlx::query_scalar(
+            "SELECT name FROM sqlite_master WHERE type = 'table' AND name NOT LIKE 'sqlite_%' \
+             ORDER BY name = '_sqlx_migrations' DESC, name",
+        )
+        .fetch_all(&self.pool)
+        .await?;
+        match tables.first().map(String::as_str) {
+            None => Ok(Vec::new()),
+            Some("_sqlx_migrations") => Ok(sqlx::query_scalar(
+                "SELECT version FROM _sqlx_migrations ORDER BY version",
+            )
+            .fetch_all(&self.pool)
+            .await?),
+            Some(_) => Err(StoreError::NotSpinaxis {
+                tables: tables.into_iter().take(TABLES_SHOWN as usize).collect(),
+            }),
+        }
     }
 
     /// Closes the pool, waiting for connections to be returned.

@@ -12,6 +12,7 @@ mod elements;
 mod evaluation;
 mod jobs;
 mod metrics;
+mod operations;
 mod paging;
 mod records_warnings;
 mod service;

@@ -13,6 +13,8 @@ use crate::support::bin::spinaxis_command;
 
 /// Longest wait for the server to answer `/health` after start (s).
 const START_TIMEOUT_S: f64 = 60.0;
+/// How long the client of a long simulation waits before it gives up (s).
+const CLIENT_GIVES_UP_S: u64 = 2;
 /// A cancelled or timed-out computation must stop within this (s) of its cancel.
 const STOP_WITHIN_S: f64 = 1.0;
 /// Window over which the server's CPU time is measured once the job has stopped (s).
@@ -274,34 +276,43 @@ async fn a_cancelled_long_simulation_stops_its_cpu_work_within_a_second() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_timed_out_long_simulation_stops_its_cpu_work_within_a_second() {
-    // The request waits for its job longer than the request time limit: the 408 drops
-    // the request, which cancels the computation.
+async fn a_long_simulation_whose_client_gives_up_stops_its_cpu_work_within_a_second() {
+    // The request waits for its job longer than its client does (a wait as long as the
+    // request time limit is refused at start-up): the client going away drops the
+    // request, which cancels the computation.
     let dir = tempfile::tempdir().unwrap();
     let db = dir.path().join("spinaxis.db");
     let token = operator_token(&db);
     let server = Server::start(
         &db,
         &token,
-        &["--sync-wait-ms", "600000", "--request-timeout-s", "2"],
+        &["--sync-wait-ms", "600000", "--request-timeout-s", "3600"],
     )
     .await;
     let t0 = Instant::now();
-    let (status, _, body) = server
-        .send(
-            reqwest::Method::POST,
-            "/api/v1/satellites/SCD1/simulations",
-            Some(long_simulation()),
-        )
+    let gave_up = server
+        .client
+        .post(format!(
+            "{}/api/v1/satellites/SCD1/simulations",
+            server.base
+        ))
+        .bearer_auth(&server.token)
+        .json(&long_simulation())
+        .timeout(Duration::from_secs(CLIENT_GIVES_UP_S))
+        .send()
         .await;
-    assert_eq!(status, StatusCode::REQUEST_TIMEOUT, "{body}");
+    assert!(
+        gave_up.as_ref().is_err_and(|e| e.is_timeout()),
+        "{:?}",
+        gave_up.map(|r| r.status())
+    );
     let answered_s = t0.elapsed().as_secs_f64();
-    // Within a second of the 408 the computation has stopped: the CPU time measured from
+    // Within a second of the client going away the computation has stopped: the CPU time measured from
     // then on stays idle.
     tokio::time::sleep(Duration::from_secs_f64(STOP_WITHIN_S)).await;
     let cpu = cpu_over_idle_window(server.pid()).await;
     println!(
-        "timed-out 86 400 s simulation: 408 after {answered_s:.2} s; server CPU over {IDLE_WINDOW_S} s from 1 s after it: {cpu:.3} s"
+        "given-up 86 400 s simulation: client gone after {answered_s:.2} s; server CPU over {IDLE_WINDOW_S} s from 1 s after it: {cpu:.3} s"
     );
     assert!(
         cpu < IDLE_CPU_S,
