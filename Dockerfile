@@ -30,7 +30,8 @@ ENV SPINAXIS_DB=/data/spinaxis.db \
 VOLUME ["/data"]
 EXPOSE 8080
 USER spinaxis
+# The port of SPINAXIS_BIND (whatever its host part), so a changed port stays healthy.
 HEALTHCHECK --interval=30s --timeout=3s --start-period=10s --retries=3 \
-    CMD curl -fsS http://127.0.0.1:8080/health || exit 1
+    CMD curl -fsS "http://127.0.0.1:${SPINAXIS_BIND##*:}/health" || exit 1
 ENTRYPOINT ["spinaxis"]
 CMD ["serve"]
