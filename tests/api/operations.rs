@@ -170,7 +170,7 @@ async fn a_database_of_a_newer_spinaxis_is_refused_with_its_schema_named() {
     .await
     .expect("insert");
     pool.close().await;
-    let err = Store::open(&db).await.err().expect("refused").to_string();
+    let err = Store::open(&db).await.expect_err("refused").to_string();
     assert!(
         err.contains(&format!(
             "written by a newer spinaxis (schema {}, this one knows {known}): run that version or restore a backup",
@@ -190,7 +190,7 @@ async fn another_applications_database_is_refused_and_left_as_it_was() {
         .execute(&pool)
         .await
         .expect("create");
-    let err = Store::open(&db).await.err().expect("refused").to_string();
+    let err = Store::open(&db).await.expect_err("refused").to_string();
     assert!(
         err.contains("not a spinaxis database: it has tables (foo) and no migrations"),
         "{err}"
