@@ -2,7 +2,7 @@
 //! starts the real server (the same router and `serve` function as the binary) on a free
 //! 127.0.0.1 port with a temporary SQLite database and talks to it with reqwest.
 
-use crate::support::server::{start, start_with, temp_db};
+use crate::support::server::{start, start_with, start_with_limits, temp_db};
 use reqwest::StatusCode;
 use serde_json::{Value, json};
 use spinaxis::config::Settings;
@@ -1136,6 +1136,9 @@ async fn concurrent_overlapping_imports_stay_consistent() {
     srv.stop().await;
 }
 
+/// The shutdown grace of the server whose in-flight simulation a shutdown lets finish.
+const IN_FLIGHT_GRACE: std::time::Duration = std::time::Duration::from_secs(300);
+
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn simulations_run_bounded_and_off_the_async_threads() {
     let (_dir, db) = temp_db();
@@ -1143,7 +1146,17 @@ async fn simulations_run_bounded_and_off_the_async_threads() {
     settings.max_simulation_s = 50_000.0;
     // The requests wait for their simulations (the 202 path: tests/jobs/server.rs).
     settings.sync_wait_ms = 600_000;
-    let srv = start_with(settings).await;
+    // A shutdown grace longer than the long simulation below takes on a loaded machine
+    // (the service's, 8 s, closes a request still running then).
+    let srv = start_with_limits(
+        settings,
+        None,
+        spinaxis::api::ConnectionLimits {
+            shutdown_grace: IN_FLIGHT_GRACE,
+            ..Default::default()
+        },
+    )
+    .await;
     let op = srv.token("ops", Role::Operator).await;
     use reqwest::Method as M;
     let body =
@@ -1245,7 +1258,7 @@ async fn simulations_run_bounded_and_off_the_async_threads() {
         health_s < 2.0,
         "health took {health_s} s during a simulation"
     );
-    srv.stop().await; // graceful: waits for the in-flight simulation
+    srv.stop().await; // graceful: waits for the in-flight simulation, within the grace
     assert_eq!(
         sim.await.unwrap().unwrap(),
         StatusCode::OK,
