@@ -83,8 +83,10 @@ fn the_readme_walk_through_runs_and_the_command_line_agrees_with_the_api() {
         .env("PATH", path)
         .env_remove("SPINAXIS_DB")
         // The evaluation answers with its report, not with a job, however loaded the
-        // machine (the 202 path of long work is tested in tests/jobs/server.rs).
+        // machine (the 202 path of long work is tested in tests/jobs/server.rs); the
+        // request time limit stays above that wait, as a start requires.
         .env("SPINAXIS_SYNC_WAIT_MS", "600000")
+        .env("SPINAXIS_REQUEST_TIMEOUT_S", "3600")
         .output()
         .expect("bash runs");
     assert!(
