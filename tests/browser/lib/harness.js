@@ -67,8 +67,9 @@ async function startServer(options = {}) {
   const base = `http://127.0.0.1:${port}`;
   const env = { ...process.env, RUST_LOG: process.env.RUST_LOG || "warn", NO_COLOR: "1", SPINAXIS_STATIC_DIR: path.join(REPO, "static"), SPINAXIS_PRODUCTS_DIR: path.join(dir, "products"),
     // Requests wait for their long computations (the dashboard tests read the results);
-    // test/jobs.test.js sets 0 to get jobs (202) instead.
-    SPINAXIS_SYNC_WAIT_MS: "600000", ...(options.env || {}) };
+    // test/jobs.test.js sets 0 to get jobs (202) instead. The request time limit stays
+    // above that wait (a start refuses a wait as long as the limit).
+    SPINAXIS_SYNC_WAIT_MS: "600000", SPINAXIS_REQUEST_TIMEOUT_S: "3600", ...(options.env || {}) };
   const logs = [];
   const child = spawn(BIN, ["serve", "--db", db, "--bind", `127.0.0.1:${port}`], { cwd: REPO, env, stdio: ["ignore", "pipe", "pipe"] });
   child.stdout.on("data", (d) => logs.push(d.toString()));

@@ -37,7 +37,7 @@ describe("the band-exit alert in Chromium against spinaxis serve", () => {
   before(async () => {
     // Each job request waits for its two filter runs (~15 s of CPU in a debug build): the
     // request time limit is raised so that a loaded machine does not turn it into a 408.
-    server = await startServer({ env: { SPINAXIS_NIGHTLY_MODEL: "filter", SPINAXIS_NO_SCHEDULER: "true", SPINAXIS_REQUEST_TIMEOUT_S: "600" } });
+    server = await startServer({ env: { SPINAXIS_NIGHTLY_MODEL: "filter", SPINAXIS_NO_SCHEDULER: "true", SPINAXIS_REQUEST_TIMEOUT_S: "3600" } });
     const out = execFileSync(BIN, ["token", "create", "--name", "band-admin", "--role", "admin", "--db", server.db], { cwd: REPO, encoding: "utf8" });
     const admin = parseToken(out);
     const edit = async (name, change) => {
