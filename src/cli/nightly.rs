@@ -257,7 +257,6 @@ pub async fn run_on_file(
 ) -> Result<FileJob, NightlyCliError> {
     use crate::store::{OnConflict, SpaceWeatherDay, Store};
     let settings = JobSettings::from_args(args.jobs)?;
-    settings.check_products_dir()?;
     // The job runs alone in this process: every core unless set.
     crate::model::set_filter_threads(settings.compute_threads_or(1));
     let name = match (&args.satellite, &args.satellite_file) {
@@ -273,6 +272,8 @@ pub async fn run_on_file(
         satellite_file: args.satellite_file.clone(),
     }
     .load(&name, true)?;
+    // After the files are read (a bad file leaves no products folder), before the night.
+    settings.check_products_dir()?;
     let date = match (args.date, data.records.last()) {
         (Some(d), _) => d,
         (None, Some(last)) => last.date + chrono::Days::new(1),
