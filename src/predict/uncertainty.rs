@@ -12,12 +12,8 @@
 //!   (σ² = gᵀ Σ g, g the gradient of acos(k̂·ŝ) along east and north);
 //! - the probability that θ' lies outside the satellite's band [θ'_min, θ'_max] for θ'
 //!   Gaussian with the predicted mean and that σ: Φ((θ'_min − θ')/σ) + Φ((θ' − θ'_max)/σ),
-//!   an edge at or beyond θ''s own range [0°, 180°] contributing no tail (no θ' lies
-//!   beyond it: a band of 0°–180° is never left).
-//!
-//! The cone is at most 180°, the whole sphere: a larger flat-plane radius (a covariance
-//! of tens of degrees, where the tangent plane no longer stands for the sphere) says only
-//! that the axis is not known.
+//!   an edge at or beyond θ''s own range [0°, 180°] contributing no tail;
+//! - the cone at most 180°, the whole sphere.
 //!
 //! The formulas themselves are those of [`crate::estimate::filter::uncertainty`].
 
@@ -59,35 +55,15 @@ pub fn row_uncertainty(
 ) -> RowUncertainty {
     let cov = u.axis_cov_rad2;
     let sigma_t = sun_aspect_sigma_rad(alpha_rad, delta_rad, sun_unit, &cov);
-    // θ' lies in [0, π]: an edge there or beyond has no tail beyond it
-    let (lower, upper) = (
-        if band_min_rad > 0.0 {
-            band_min_rad
-        } else {
-            f64::NEG_INFINITY
-        },
-        if band_max_rad < std::f64::consts::PI {
-            band_max_rad
-        } else {
-            f64::INFINITY
-        },
-    );
-    // at most the whole sphere; a NaN (a covariance that is not finite) stays NaN
-    let cone_rad = cone_half_angle_rad(&cov, CONE_PROBABILITY);
-    let cone_rad = if cone_rad > std::f64::consts::PI {
-        std::f64::consts::PI
-    } else {
-        cone_rad
-    };
     RowUncertainty {
-        axis_cone_90_deg: cone_rad.to_degrees(),
+        axis_cone_90_deg: cone_half_angle_rad(&cov, CONE_PROBABILITY).to_degrees(),
         w_sigma_rpm: w_sigma_rpm(u.w_var_rpm2),
         sun_aspect_sigma_deg: sigma_t.to_degrees(),
         sun_aspect_out_of_band_probability: probability_outside_band(
             sun_aspect_rad,
             sigma_t,
-            lower,
-            upper,
+            band_min_rad,
+            band_max_rad,
         ),
         axis_cov_rad2: cov,
     }

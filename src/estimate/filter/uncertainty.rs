@@ -73,7 +73,9 @@ pub fn probability_inside_circle(cov: &[[f64; 2]; 2], radius: f64) -> f64 {
 /// (rad²): the radius r with [`probability_inside_circle`] = p, by bisection between the
 /// bounds √(−2 ln(1−p) λ₂) and √(−2 ln(1−p) λ₁) (the isotropic cases), to 1e-12 relative.
 /// 90 % of an isotropic σ: √(−2 ln 0.1) σ ≈ 2.146 σ. NaN (never a 0° cone) for a
-/// covariance that is not finite.
+/// covariance that is not finite. At most π, the whole sphere: a larger flat-plane radius
+/// (a covariance of tens of degrees, where the tangent plane no longer stands for the
+/// sphere) says only that the axis is not known.
 pub fn cone_half_angle_rad(cov: &[[f64; 2]; 2], probability: f64) -> f64 {
     let (l1, l2) = covariance_eigenvalues(cov);
     if l1.is_nan() {
@@ -100,7 +102,7 @@ pub fn cone_half_angle_rad(cov: &[[f64; 2]; 2], probability: f64) -> f64 {
             break;
         }
     }
-    0.5 * (lo + hi)
+    (0.5 * (lo + hi)).min(std::f64::consts::PI)
 }
 
 /// σ of W (rpm) from its variance (rpm²); NaN for a NaN variance.
@@ -140,9 +142,20 @@ pub fn sun_aspect_sigma_rad(
 }
 
 /// Probability (0…1) that θ' lies outside the band [`min_rad`, `max_rad`] when it is
-/// Gaussian with mean `mean_rad` and σ `sigma_rad`: Φ((min − θ')/σ) + 1 − Φ((max − θ')/σ).
-/// σ = 0 gives 0 or 1.
+/// Gaussian with mean `mean_rad` and σ `sigma_rad`: Φ((min − θ')/σ) + 1 − Φ((max − θ')/σ),
+/// an edge at or beyond θ''s own range [0, π] contributing no tail (no θ' lies beyond
+/// it: a band of 0°–180° is never left). σ = 0 gives 0 or 1.
 pub fn probability_outside_band(mean_rad: f64, sigma_rad: f64, min_rad: f64, max_rad: f64) -> f64 {
+    let min_rad = if min_rad > 0.0 {
+        min_rad
+    } else {
+        f64::NEG_INFINITY
+    };
+    let max_rad = if max_rad < std::f64::consts::PI {
+        max_rad
+    } else {
+        f64::INFINITY
+    };
     if sigma_rad <= 0.0 {
         return if mean_rad < min_rad || mean_rad > max_rad {
             1.0
