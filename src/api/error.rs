@@ -299,23 +299,13 @@ impl From<StoreError> for ApiError {
                 ),
             )
             .with_field("international_designator"),
-            StoreError::StoredElementSetsOfAnotherObject { satellite, sets } => ApiError::new(
+            StoreError::StoredElementSetsOfAnotherObject(sets) => ApiError::new(
                 StatusCode::CONFLICT,
                 "conflict",
                 format!(
-                    "{} stored element set(s) of satellite '{}' are of another object than {} {} \
-                     (the first of epoch {}: NORAD id {}{}); nothing was written: delete them \
-                     first (DELETE /api/v1/satellites/{{name}}/elements/{{epoch}}) or upload \
-                     the satellite's own sets of the same epochs",
-                    sets.count,
-                    shown_key(&satellite),
-                    sets.field,
-                    sets.wanted,
-                    sets.first_epoch,
-                    sets.first_norad_id,
-                    sets.first_designator
-                        .as_deref()
-                        .map_or_else(String::new, |d| format!(", designator {d}"))
+                    "{sets}; nothing was written: delete them first \
+                     (DELETE /api/v1/satellites/{{name}}/elements/{{epoch}}) or upload the \
+                     satellite's own sets of the same epochs"
                 ),
             )
             .with_field(sets.field),

@@ -77,29 +77,24 @@ impl Store {
             .bind(id)
             .fetch_one(&mut *tx)
             .await?;
-        if let Some(own) = satellite_norad_id.and_then(|n| u32::try_from(n).ok())
-            && let Some((k, other)) = sets
-                .iter()
-                .enumerate()
-                .find(|(_, set)| set.norad_id != u64::from(own))
-        {
-            return Err(StoreError::ElementSetOfAnotherObject {
-                set: k + 1,
-                set_norad_id: other.norad_id,
-                satellite_norad_id: own,
-            });
-        }
-        if let Some(own) = satellite_designator
-            && let Some((k, other)) = sets.iter().enumerate().find_map(|(k, set)| {
-                set.international_designator()
-                    .filter(|d| *d != own)
-                    .map(|d| (k, d))
-            })
-        {
-            return Err(StoreError::ElementSetOfAnotherDesignator {
-                set: k + 1,
-                set_designator: other,
-                satellite_designator: own,
+        let own_norad_id = satellite_norad_id.and_then(|n| u32::try_from(n).ok());
+        if let Some((k, other)) = sets.iter().enumerate().find_map(|(k, set)| {
+            Some((
+                k,
+                other_object(set, own_norad_id, satellite_designator.as_deref())?,
+            ))
+        }) {
+            return Err(match other {
+                OtherObject::NoradId { set, own } => StoreError::ElementSetOfAnotherObject {
+                    set: k + 1,
+                    set_norad_id: set,
+                    satellite_norad_id: own,
+                },
+                OtherObject::Designator { set, own } => StoreError::ElementSetOfAnotherDesignator {
+                    set: k + 1,
+                    set_designator: set,
+                    satellite_designator: own,
+                },
             });
         }
         let mut written = ElementSetsWritten {
@@ -223,31 +218,26 @@ where
 /// ([`Store::update_satellite`]), as an upload is checked against it.
 pub(super) async fn sets_of_another_object(
     conn: &mut sqlx::SqliteConnection,
+    satellite: &str,
     id: i64,
     norad_id: Option<u32>,
     designator: Option<&str>,
 ) -> StoreResult<Option<StoredSetsOfAnotherObject>> {
-    let of_another_id = |set: &ElementSet| {
-        norad_id
-            .filter(|n| set.norad_id != u64::from(*n))
-            .map(|n| ("norad_id", n.to_string()))
-    };
-    let of_another_designator = |set: &ElementSet| {
-        designator
-            .filter(|own| set.international_designator().is_some_and(|d| d != *own))
-            .map(|own| ("international_designator", own.to_owned()))
-    };
     let others: Vec<(ElementSet, (&'static str, String))> = sets_of(&mut *conn, id)
         .await?
         .into_iter()
         .filter_map(|set| {
-            let why = of_another_id(&set).or_else(|| of_another_designator(&set))?;
+            let why = match other_object(&set, norad_id, designator)? {
+                OtherObject::NoradId { own, .. } => ("norad_id", own.to_string()),
+                OtherObject::Designator { own, .. } => ("international_designator", own),
+            };
             Some((set, why))
         })
         .collect();
     Ok(others
         .first()
         .map(|(first, (field, wanted))| StoredSetsOfAnotherObject {
+            satellite: satellite.to_owned(),
             field,
             wanted: wanted.clone(),
             count: others.len(),
@@ -257,9 +247,56 @@ pub(super) async fn sets_of_another_object(
         }))
 }
 
+/// What makes an element set another object's than a satellite's.
+enum OtherObject {
+    /// The set's NORAD id is not the satellite's.
+    NoradId {
+        /// The set's.
+        set: u64,
+        /// The satellite's.
+        own: u32,
+    },
+    /// The set carries an international designator that is not the satellite's.
+    Designator {
+        /// The set's (full form).
+        set: String,
+        /// The satellite's.
+        own: String,
+    },
+}
+
+/// Whether `set` is of another object than a satellite with NORAD id `norad_id` and
+/// international designator `designator` (each `None` when the satellite has none): by
+/// NORAD id first; a set carrying no designator agrees with any. The one rule of an upload
+/// ([`Store::put_element_sets`]) and of a change of the satellite's identity
+/// ([`sets_of_another_object`]).
+fn other_object(
+    set: &ElementSet,
+    norad_id: Option<u32>,
+    designator: Option<&str>,
+) -> Option<OtherObject> {
+    if let Some(own) = norad_id
+        && set.norad_id != u64::from(own)
+    {
+        return Some(OtherObject::NoradId {
+            set: set.norad_id,
+            own,
+        });
+    }
+    let own = designator?;
+    set.international_designator()
+        .filter(|carried| carried != own)
+        .map(|carried| OtherObject::Designator {
+            set: carried,
+            own: own.to_owned(),
+        })
+}
+
 /// Stored element sets of another object than the one a satellite is being changed to.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct StoredSetsOfAnotherObject {
+    /// The satellite.
+    pub satellite: String,
     /// What the earliest of them disagrees with: `norad_id` or `international_designator`.
     pub field: &'static str,
     /// The satellite's new value of that field.
@@ -272,4 +309,26 @@ pub struct StoredSetsOfAnotherObject {
     pub first_norad_id: u64,
     /// Its international designator, when it carries one.
     pub first_designator: Option<String>,
+}
+
+impl std::fmt::Display for StoredSetsOfAnotherObject {
+    /// `N stored element set(s) of satellite 'S' are of another object than FIELD VALUE
+    /// (the first of epoch E: NORAD id N[, designator D])`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} stored element set(s) of satellite '{}' are of another object than {} {} \
+             (the first of epoch {}: NORAD id {}",
+            self.count,
+            self.satellite,
+            self.field,
+            self.wanted,
+            self.first_epoch,
+            self.first_norad_id
+        )?;
+        if let Some(d) = &self.first_designator {
+            write!(f, ", designator {d}")?;
+        }
+        f.write_str(")")
+    }
 }

@@ -125,17 +125,8 @@ pub enum StoreError {
     /// stored element sets are not of: the runs would take another object's orbit for it.
     /// Nothing was written; the sets are deleted one by one
     /// ([`Store::delete_element_set`]) or replaced by uploads of the same epochs.
-    #[error(
-        "{} stored element set(s) of satellite '{satellite}' are of another object than {} {} (the first of epoch {}: NORAD id {}{})",
-        sets.count, sets.field, sets.wanted, sets.first_epoch, sets.first_norad_id,
-        sets.first_designator.as_deref().map_or_else(String::new, |d| format!(", designator {d}"))
-    )]
-    StoredElementSetsOfAnotherObject {
-        /// The satellite.
-        satellite: String,
-        /// The sets that disagree, and with what.
-        sets: Box<element_sets::StoredSetsOfAnotherObject>,
-    },
+    #[error("{0}")]
+    StoredElementSetsOfAnotherObject(Box<element_sets::StoredSetsOfAnotherObject>),
     /// A records import ([`OnConflict::Error`]) met dates already stored; nothing was
     /// written.
     #[error("{} record(s) already stored, the first on {}", clashes.len(), clashes.first().map_or_else(String::new, |c| c.date.to_string()))]

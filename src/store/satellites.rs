@@ -300,16 +300,14 @@ impl Store {
         if (new_norad_id.is_some() || new_designator.is_some())
             && let Some(sets) = super::element_sets::sets_of_another_object(
                 &mut tx,
+                name,
                 id,
                 new_norad_id,
                 new_designator,
             )
             .await?
         {
-            return Err(StoreError::StoredElementSetsOfAnotherObject {
-                satellite: name.to_owned(),
-                sets: Box::new(sets),
-            });
+            return Err(StoreError::StoredElementSetsOfAnotherObject(Box::new(sets)));
         }
         let query = sqlx::query(
             "UPDATE satellites SET norad_id = ?, international_designator = ?, inertia_x_kg_m2 = ?, inertia_y_kg_m2 = ?, \
