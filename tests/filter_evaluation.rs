@@ -81,6 +81,8 @@ fn filter_on_the_bundled_records() {
                 &spinaxis::work::Work::new(),
             )
             .unwrap();
+            // Every model predicts every bundled day: the scores below are on all of them.
+            assert!(e.left_out.is_empty(), "{name} {label}: {:?}", e.left_out);
             println!("{name} {label}: mean θ (deg) / mean |ΔW| (rpm) by lead");
             for (m, ev) in &e.models {
                 let cells: Vec<String> = ev
@@ -149,6 +151,7 @@ fn filter_on_the_bundled_records() {
                 7,
                 from,
                 to,
+                &Default::default(),
                 &spinaxis::work::Work::new(),
             )
             .unwrap();

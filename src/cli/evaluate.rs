@@ -205,6 +205,19 @@ fn write_table(out: &mut impl Write, r: &Evaluation) -> std::io::Result<()> {
             figure(m.mean_abs_d_w_rpm)
         )?;
     }
+    if !r.left_out.is_empty() {
+        writeln!(
+            out,
+            "left out of every model's scores (a model could not predict these days):"
+        )?;
+        for l in &r.left_out {
+            writeln!(
+                out,
+                "  {} from {}: {} days from {}: {}",
+                l.model, l.start, l.days, l.first_day, l.reason
+            )?;
+        }
+    }
     if let Some(c) = r.models.get("filter") {
         writeln!(
             out,

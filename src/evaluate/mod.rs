@@ -16,6 +16,10 @@
 //!   forecast), fitted on the records strictly before the first forecast day — what the
 //!   nightly job's forecast product delivers, scored at leads 1 … horizon.
 //!
+//! A prediction that a model cannot make (its error) or that stops before its last day
+//! leaves those days unscored for every model, and the evaluation lists it: the models
+//! compared are always scored on the same days.
+//!
 //! Statistics are means over the scored days of the pointing error θ (the angle between
 //! predicted and recorded axes, seed 001 eqs. 61–62 computed robustly), |Δα|, |Δδ| and
 //! |ΔW| (predicted − recorded), by lead day and overall.
@@ -28,7 +32,7 @@ use crate::predict::Mode;
 use crate::work::Work;
 use chrono::NaiveDate;
 use serde::Serialize;
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 /// One scored day.
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
@@ -106,6 +110,9 @@ pub struct Evaluation {
     pub to: NaiveDate,
     /// One entry per model compared.
     pub models: BTreeMap<String, ModelEvaluation>,
+    /// The predictions some model could not make (or stopped early): their days are
+    /// scored for no model (empty when every model predicted every day).
+    pub left_out: Vec<LeftOutPrediction>,
 }
 
 /// The prediction tasks of a mode over [from, to]: (start record index, scored record
@@ -179,23 +186,49 @@ fn score(pred: &PredictedState, rec: &DailyRecord, lead_days: i64) -> ScoredDay 
     }
 }
 
-/// Evaluates one model over the tasks of a mode. `work` gets the fraction of the start
-/// days predicted and cancels the evaluation ([`ModelError::Cancelled`]).
-pub fn evaluate_model(
+/// A prediction of the evaluation that a model could not make, or made for fewer days
+/// than asked. Its days are scored for no model, so that every model compared is scored
+/// on the same days.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct LeftOutPrediction {
+    /// The model whose prediction failed.
+    pub model: String,
+    /// The prediction's start record.
+    pub start: NaiveDate,
+    /// The first day it did not predict.
+    pub first_day: NaiveDate,
+    /// Days from `first_day` on that the prediction was to be scored on and that no model
+    /// is scored on.
+    pub days: usize,
+    /// Why: the model's error, or why its prediction stops early.
+    pub reason: String,
+}
+
+/// One model's predictions over the tasks of a mode, before the days some model could
+/// not predict are taken out.
+struct ModelPredictions {
+    arcs: Vec<ArcResult>,
+    parameters: BTreeMap<String, serde_json::Value>,
+    left_out: Vec<LeftOutPrediction>,
+}
+
+/// Predicts the tasks of a mode with one model. A prediction that fails, or stops before
+/// its last day, leaves its remaining days out ([`LeftOutPrediction`]); only a
+/// cancellation ends the evaluation. `work` gets the fraction of the start days
+/// predicted and cancels it ([`ModelError::Cancelled`]).
+fn predict_tasks(
     predictor: &dyn Predictor,
     records: &[DailyRecord],
-    mode: Mode,
-    horizon_days: u32,
-    from: NaiveDate,
-    to: NaiveDate,
+    tasks: &[(usize, Vec<usize>)],
     work: &Work,
-) -> Result<ModelEvaluation, ModelError> {
+) -> Result<ModelPredictions, ModelError> {
     let mut arcs = Vec::new();
     let mut parameters = BTreeMap::new();
-    let tasks = tasks(records, mode, horizon_days, from, to);
+    let mut left_out = Vec::new();
     let n_tasks = tasks.len();
     let model = predictor.kind().as_str();
-    for (k, (start, scored)) in tasks.into_iter().enumerate() {
+    for (k, (start, scored)) in tasks.iter().enumerate() {
+        let start = *start;
         work.check()?;
         let part = work.part(k as f64 / n_tasks as f64, 1.0 / n_tasks as f64);
         part.report(
@@ -207,11 +240,39 @@ pub fn evaluate_model(
         let history = History::strictly_before(records, first_scored);
         debug_assert_eq!(history.last().map(|r| r.date), Some(records[start].date));
         let dates: Vec<NaiveDate> = scored.iter().map(|&i| records[i].date).collect();
-        let prediction = predictor.predict(&history, &dates, &part)?;
+        let prediction = match predictor.predict(&history, &dates, &part) {
+            Ok(p) => p,
+            Err(ModelError::Cancelled(c)) => return Err(ModelError::Cancelled(c)),
+            Err(e) => {
+                left_out.push(LeftOutPrediction {
+                    model: model.to_owned(),
+                    start: records[start].date,
+                    first_day: first_scored,
+                    days: scored.len(),
+                    reason: e.to_string(),
+                });
+                continue;
+            }
+        };
+        let predicted = prediction.states.len().min(scored.len());
+        if predicted < scored.len() {
+            left_out.push(LeftOutPrediction {
+                model: model.to_owned(),
+                start: records[start].date,
+                first_day: dates[predicted],
+                days: scored.len() - predicted,
+                reason: prediction.cut_reason.clone().unwrap_or_else(|| {
+                    format!(
+                        "it predicted {predicted} of the {} days asked for",
+                        scored.len()
+                    )
+                }),
+            });
+        }
         let days = prediction
             .states
             .iter()
-            .zip(&scored)
+            .zip(scored)
             .map(|(p, &i)| {
                 score(
                     p,
@@ -229,7 +290,29 @@ pub fn evaluate_model(
             fit: prediction.fit,
         });
     }
-    Ok(summarise(arcs, parameters))
+    Ok(ModelPredictions {
+        arcs,
+        parameters,
+        left_out,
+    })
+}
+
+/// The (start, scored day) pairs that `left_out` takes out of the evaluation: from each
+/// left-out prediction's first day on, the days of its task.
+pub fn left_out_days(
+    records: &[DailyRecord],
+    tasks: &[(usize, Vec<usize>)],
+    left_out: &[LeftOutPrediction],
+) -> BTreeSet<(NaiveDate, NaiveDate)> {
+    let mut out = BTreeSet::new();
+    for l in left_out {
+        for (start, scored) in tasks.iter().filter(|(s, _)| records[*s].date == l.start) {
+            for &i in scored.iter().filter(|&&i| records[i].date >= l.first_day) {
+                out.insert((records[*start].date, records[i].date));
+            }
+        }
+    }
+    out
 }
 
 fn summarise(
@@ -271,8 +354,10 @@ fn summarise(
 }
 
 /// Evaluates several models on the same days, with `persistence` and `trend` beside them
-/// (added when not among `predictors`). `work` gets one equal part per model compared
-/// and cancels the evaluation ([`ModelError::Cancelled`]).
+/// (added when not among `predictors`). A prediction one model cannot make, or that stops
+/// early, takes its days out of every model's scores and is listed in
+/// [`Evaluation::left_out`]; only a cancellation ends the evaluation. `work` gets one
+/// equal part per model compared and cancels the evaluation ([`ModelError::Cancelled`]).
 // The evaluation's inputs plus the one progress/cancellation handle every long
 // computation takes last.
 #[allow(clippy::too_many_arguments)]
@@ -286,7 +371,6 @@ pub fn evaluate(
     to: NaiveDate,
     work: &Work,
 ) -> Result<Evaluation, ModelError> {
-    let mut models = BTreeMap::new();
     let baselines: [&dyn Predictor; 2] = [&Persistence, &Trend];
     let mut compared: Vec<&dyn Predictor> = Vec::new();
     for p in predictors.iter().copied().chain(baselines) {
@@ -294,13 +378,33 @@ pub fn evaluate(
             compared.push(p);
         }
     }
+    let tasks = tasks(records, mode, horizon_days, from, to);
     let n_models = compared.len();
+    let mut predicted = Vec::with_capacity(n_models);
     for (k, p) in compared.into_iter().enumerate() {
         let part = work.part(k as f64 / n_models as f64, 1.0 / n_models as f64);
-        models.insert(
+        predicted.push((
             p.kind().as_str().to_string(),
-            evaluate_model(p, records, mode, horizon_days, from, to, &part)?,
-        );
+            predict_tasks(p, records, &tasks, &part)?,
+        ));
+    }
+    let left_out: Vec<LeftOutPrediction> = predicted
+        .iter_mut()
+        .flat_map(|(_, p)| std::mem::take(&mut p.left_out))
+        .collect();
+    let out = left_out_days(records, &tasks, &left_out);
+    let mut models = BTreeMap::new();
+    for (name, p) in predicted {
+        let arcs = p
+            .arcs
+            .into_iter()
+            .map(|mut a| {
+                a.days.retain(|d| !out.contains(&(a.start, d.date)));
+                a
+            })
+            .filter(|a| !a.days.is_empty())
+            .collect();
+        models.insert(name, summarise(arcs, p.parameters));
     }
     Ok(Evaluation {
         satellite: satellite.to_string(),
@@ -308,6 +412,7 @@ pub fn evaluate(
         from,
         to,
         models,
+        left_out,
     })
 }
 

@@ -16,7 +16,7 @@ use serde::Serialize;
 use thiserror::Error;
 
 use super::uncertainty::{LeadUncertaintyScore, score_uncertainty};
-use super::{Evaluation, evaluate};
+use super::{Evaluation, evaluate, left_out_days, tasks};
 
 /// Default forecast lead scored from each start record in [`Mode::Forecast`] (days).
 pub const DEFAULT_EVALUATION_HORIZON_DAYS: u32 = 7;
@@ -275,6 +275,17 @@ pub fn run_evaluation(
                 request.horizon_days,
                 request.from,
                 request.to,
+                &left_out_days(
+                    records,
+                    &tasks(
+                        records,
+                        request.mode,
+                        request.horizon_days,
+                        request.from,
+                        request.to,
+                    ),
+                    &evaluation.left_out,
+                ),
                 &work.part(models_share, 1.0 - models_share),
             )
             .map_err(ModelError::from)

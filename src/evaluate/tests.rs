@@ -225,3 +225,87 @@ fn a_cancelled_evaluation_returns_cancelled() {
     );
     assert_eq!(r.err(), Some(ModelError::Cancelled(crate::work::Cancelled)));
 }
+
+/// A stand-in model under the name `combined`: persistence, except that its prediction
+/// from one start record fails and the one from another stops a day early.
+struct Unreliable {
+    fails_from: NaiveDate,
+    stops_early_from: NaiveDate,
+}
+
+impl Predictor for Unreliable {
+    fn kind(&self) -> crate::model::ModelKind {
+        crate::model::ModelKind::Combined
+    }
+
+    fn predict(
+        &self,
+        history: &History,
+        dates: &[NaiveDate],
+        work: &Work,
+    ) -> Result<crate::model::ModelPrediction, ModelError> {
+        let start = crate::model::start_record(history, dates)?.date;
+        if start == self.fails_from {
+            return Err(ModelError::Physics {
+                date: dates[0],
+                message: "the spin rate ran down to zero".into(),
+            });
+        }
+        let mut p = Persistence.predict(history, dates, work)?;
+        if start == self.stops_early_from {
+            p.states.pop();
+            p.cut_reason = Some("its day step failed".into());
+        }
+        Ok(p)
+    }
+}
+
+#[test]
+fn a_prediction_one_model_cannot_make_leaves_its_days_out_of_every_models_scores() {
+    let m = model(1);
+    let recs = synthetic(&m, &truth(), 10, 0.02, 0.01, 5);
+    let d = |k: u32| date(1993, 8, k);
+    let unreliable = Unreliable {
+        fails_from: d(3),
+        stops_early_from: d(6),
+    };
+    let e = evaluate(
+        "SCD1",
+        &[&unreliable],
+        &recs,
+        Mode::Forecast,
+        3,
+        d(1),
+        d(10),
+        &crate::work::Work::new(),
+    )
+    .unwrap();
+    // From the 3rd: the 4th–6th fail; from the 6th: the 9th is not predicted.
+    let listed: Vec<(&str, NaiveDate, NaiveDate, usize)> = e
+        .left_out
+        .iter()
+        .map(|l| (l.model.as_str(), l.start, l.first_day, l.days))
+        .collect();
+    assert_eq!(
+        listed,
+        vec![("combined", d(3), d(4), 3), ("combined", d(6), d(9), 1)]
+    );
+    assert!(e.left_out[0].reason.contains("ran down to zero"));
+    assert_eq!(e.left_out[1].reason, "its day step failed");
+    // Every model is scored on the same (start, day) pairs, and on none of those.
+    let pairs = |name: &str| -> Vec<(NaiveDate, NaiveDate)> {
+        e.models[name]
+            .arcs
+            .iter()
+            .flat_map(|a| a.days.iter().map(move |s| (a.start, s.date)))
+            .collect()
+    };
+    let all = pairs("persistence");
+    assert_eq!(pairs("combined"), all);
+    assert_eq!(pairs("trend"), all);
+    assert!(!all.iter().any(|&(s, _)| s == d(3)));
+    assert!(all.contains(&(d(6), d(8))) && !all.contains(&(d(6), d(9))));
+    // 7 starts of 3 leads each, the last two shorter (the 8th: 9th, 10th; the 9th: 10th):
+    // 3·7 + 2 + 1 = 24 pairs, less the 4 left out.
+    assert_eq!(all.len(), 20);
+}

@@ -14,6 +14,7 @@ use crate::work::Work;
 use chrono::NaiveDate;
 use nalgebra::Vector3;
 use serde::Serialize;
+use std::collections::BTreeSet;
 
 /// The uncertainty scores of one lead.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -40,8 +41,13 @@ pub struct LeadUncertaintyScore {
 
 /// Scores the filter's predicted uncertainty over the tasks of an evaluation mode: every
 /// prediction made from `History::strictly_before` its first scored day, as
-/// [`super::evaluate_model`] does. The predictive distribution of a record is the
-/// predicted state's plus the record's noise (R).
+/// [`super::evaluate`] does, on the days it scores: the (start, day) pairs in `left_out`
+/// (see [`super::left_out_days`]) are not scored, and a forecast that fails is one of
+/// them. The predictive distribution of a record is the predicted state's plus the
+/// record's noise (R).
+// The evaluation's inputs plus the one progress/cancellation handle every long
+// computation takes last.
+#[allow(clippy::too_many_arguments)]
 pub fn score_uncertainty(
     predictor: &FilterPredictor,
     records: &[DailyRecord],
@@ -49,6 +55,7 @@ pub fn score_uncertainty(
     horizon_days: u32,
     from: NaiveDate,
     to: NaiveDate,
+    left_out: &BTreeSet<(NaiveDate, NaiveDate)>,
     work: &Work,
 ) -> Result<Vec<LeadUncertaintyScore>, EstimateError> {
     struct Day {
@@ -77,9 +84,19 @@ pub fn score_uncertainty(
         let history = History::strictly_before(records, first);
         let dates: Vec<NaiveDate> = scored.iter().map(|&i| records[i].date).collect();
         let part = work.part(k as f64 / n_tasks as f64, 1.0 / n_tasks as f64);
-        let p = predictor.forecast(&history, &dates, &part)?;
+        let start_date = records[start].date;
+        let p = match predictor.forecast(&history, &dates, &part) {
+            Ok(p) => p,
+            Err(EstimateError::Cancelled(c)) => return Err(EstimateError::Cancelled(c)),
+            // The evaluation left this forecast's days out: it failed there too.
+            Err(_) if dates.iter().all(|d| left_out.contains(&(start_date, *d))) => continue,
+            Err(e) => return Err(e),
+        };
         for (s, &i) in p.states.iter().zip(&scored) {
             let rec = &records[i];
+            if left_out.contains(&(start_date, rec.date)) {
+                continue;
+            }
             let r = predictor.record_noise(p.selection.hyperparameters, s.delta_rad);
             let axis_cov = [
                 [s.axis_cov_rad2[0][0] + r[(0, 0)], s.axis_cov_rad2[0][1]],

@@ -115,6 +115,7 @@ impl Predictor for Combined {
             parameters: Some(parameter_estimate(cutoff, &prepared)),
             notes: vec![format!("combined parameters before {cutoff}: {summary}")],
             td88_extrapolated: false,
+            cut_reason: None,
         })
     }
 }

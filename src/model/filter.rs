@@ -182,6 +182,11 @@ impl Predictor for FilterPredictor {
         );
         let mut notes = vec![summary.clone()];
         notes.extend(failure_notes(&p.selection, p.start.date));
+        let cut_reason = p
+            .selection
+            .forecast_cut
+            .as_ref()
+            .map(|cut| format!("its day step to {} failed ({})", cut.date, cut.reason));
         let fit = serde_json::json!({
             "selection": p.selection,
             "estimates": estimates,
@@ -192,6 +197,7 @@ impl Predictor for FilterPredictor {
             states,
             fit: Some(fit),
             notes,
+            cut_reason,
             ..ModelPrediction::default()
         })
     }

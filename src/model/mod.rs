@@ -172,6 +172,9 @@ pub struct ModelPrediction {
     pub notes: Vec<String>,
     /// TD88 was extrapolated above its 750 km fit limit along part of the orbit.
     pub td88_extrapolated: bool,
+    /// Why `states` stops before the last requested date, when it does (a day step that
+    /// failed); `None` when every requested date is predicted.
+    pub cut_reason: Option<String>,
 }
 
 /// The torque parameters one `combined` prediction used (edge units).

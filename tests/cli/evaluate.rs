@@ -253,3 +253,77 @@ fn a_table_with_nothing_scored_prints_a_dash_not_nan() {
     let cells: Vec<&str> = all.split_whitespace().collect();
     assert_eq!(cells, ["persistence", "all", "0", "-", "-"], "{all}");
 }
+
+/// A prediction one model cannot make is left out of every model's scores and listed:
+/// here SCD2's records with the spin rate of 9 Feb 20 rpm low, so that `trend`'s forecast
+/// from it runs W down through zero on its first day.
+#[test]
+fn a_forecast_trend_cannot_make_is_left_out_of_every_models_scores_and_listed() {
+    let dir = tempfile::tempdir().unwrap();
+    let bundled = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scd2_records.csv"),
+    )
+    .unwrap();
+    let edited: String = bundled
+        .lines()
+        .map(|l| match l.strip_prefix("2002-02-09,280.1800,63.6780,34.6100,") {
+            Some(rest) => format!("2002-02-09,280.1800,63.6780,14.6100,{rest}\n"),
+            None => format!("{l}\n"),
+        })
+        .collect();
+    assert_ne!(edited, bundled, "the 9 Feb record is in the bundled file");
+    let records = dir.path().join("scd2.csv");
+    std::fs::write(&records, edited).unwrap();
+    let args = |format: &str| {
+        vec![
+            "evaluate".to_owned(),
+            "--satellite".into(),
+            "SCD2".into(),
+            "--model".into(),
+            "seed001".into(),
+            "--mode".into(),
+            "forecast".into(),
+            "--from".into(),
+            "2002-02-01".into(),
+            "--to".into(),
+            "2002-02-11".into(),
+            "--records".into(),
+            records.to_str().unwrap().into(),
+            "--format".into(),
+            format.into(),
+        ]
+    };
+    let json_args = args("json");
+    let v = json(&json_args.iter().map(String::as_str).collect::<Vec<_>>());
+    let left_out = v["left_out"].as_array().unwrap();
+    assert_eq!(left_out.len(), 1, "{left_out:?}");
+    let l = &left_out[0];
+    assert_eq!(
+        (&l["model"], &l["start"], &l["first_day"], &l["days"]),
+        (
+            &serde_json::json!("trend"),
+            &serde_json::json!("2002-02-09"),
+            &serde_json::json!("2002-02-10"),
+            &serde_json::json!(2)
+        ),
+        "{l}"
+    );
+    assert!(
+        l["reason"].as_str().unwrap().contains("stopped spinning"),
+        "{l}"
+    );
+    for m in ["seed001", "persistence", "trend"] {
+        let arcs = v["models"][m]["arcs"].as_array().unwrap();
+        assert!(!arcs.is_empty(), "{m}");
+        assert!(arcs.iter().all(|a| a["start"] != "2002-02-09"), "{m}");
+    }
+    let table_args = args("table");
+    let out = spinaxis(&table_args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(out.status.success());
+    let table = crate::support::bin::stdout(&out);
+    assert!(
+        table.contains("left out of every model's scores")
+            && table.contains("  trend from 2002-02-09: 2 days from 2002-02-10: "),
+        "{table}"
+    );
+}
