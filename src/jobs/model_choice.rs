@@ -40,12 +40,52 @@ pub const MIN_MATCHED_SCORES: i64 = 10;
 pub struct ModelChoice {
     /// The model used.
     pub model: ModelKind,
-    /// `explicit`, `track_record` or `default`.
+    /// `explicit`, `track_record`, `default`, or `fallback` (the model chosen by track
+    /// record failed and the default was used).
     pub basis: &'static str,
     /// One line for people: the comparisons made and their scores.
     pub reason: String,
     /// Every model's track record that was compared (empty when given explicitly).
     pub compared: Vec<ModelTrackRecord>,
+    /// The model chosen by track record and why it failed, when the default replaced it.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub failed: Option<FailedChoice>,
+}
+
+/// A model chosen by track record whose runs failed on the night.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FailedChoice {
+    /// The model chosen.
+    pub model: ModelKind,
+    /// Its error.
+    pub error: String,
+}
+
+impl ModelChoice {
+    /// Whether the night falls back to `default` when this choice's runs fail: only a model
+    /// chosen by track record that is not the default is replaced. A model given
+    /// explicitly is the operator's, and its failure is the night's.
+    pub fn falls_back_to(&self, default: ModelKind) -> bool {
+        self.basis == "track_record" && self.model != default
+    }
+
+    /// The choice after its model failed with `error`: `default`, saying which model
+    /// failed, how, and why it had been chosen.
+    pub fn fell_back(self, default: ModelKind, error: String) -> ModelChoice {
+        ModelChoice {
+            model: default,
+            basis: "fallback",
+            reason: format!(
+                "{default} (default): the model chosen by track record, {}, failed ({error}); it was chosen as {}",
+                self.model, self.reason
+            ),
+            compared: self.compared,
+            failed: Some(FailedChoice {
+                model: self.model,
+                error,
+            }),
+        }
+    }
 }
 
 /// Two models' track records on like scores: the leads both have scores at.
@@ -121,6 +161,7 @@ pub fn explicit(model: ModelKind) -> ModelChoice {
         basis: "explicit",
         reason: format!("{model} given explicitly (--nightly-model)"),
         compared: Vec::new(),
+        failed: None,
     }
 }
 
@@ -158,6 +199,7 @@ pub fn by_track_record(default: ModelKind, records: &[ModelTrackRecord]) -> Mode
                 }
             ),
             compared: records.to_vec(),
+            failed: None,
         };
     };
     let mut leader = incumbent;
@@ -211,6 +253,7 @@ pub fn by_track_record(default: ModelKind, records: &[ModelTrackRecord]) -> Mode
             incumbent.1.model
         ),
         compared: records.to_vec(),
+        failed: None,
     }
 }
 
@@ -366,5 +409,40 @@ mod tests {
         assert_eq!(c.model, ModelKind::Combined);
         let e = explicit(ModelKind::Trend);
         assert_eq!((e.model, e.basis), (ModelKind::Trend, "explicit"));
+    }
+
+    #[test]
+    fn only_a_model_chosen_by_track_record_falls_back_to_the_default_saying_why() {
+        let chosen = by_track_record(ModelKind::Combined, &[rec("filter", 12, 0.18)]);
+        assert!(chosen.falls_back_to(ModelKind::Combined));
+        let after = chosen
+            .clone()
+            .fell_back(ModelKind::Combined, "the spin rate ran down to zero".into());
+        assert_eq!(
+            (after.model, after.basis),
+            (ModelKind::Combined, "fallback")
+        );
+        assert_eq!(
+            after.failed,
+            Some(FailedChoice {
+                model: ModelKind::Filter,
+                error: "the spin rate ran down to zero".into()
+            })
+        );
+        assert!(
+            after
+                .reason
+                .contains("filter, failed (the spin rate ran down to zero)")
+                && after.reason.contains(&chosen.reason),
+            "{}",
+            after.reason
+        );
+        assert_eq!(after.compared, chosen.compared);
+        // The default itself, a model given explicitly and the default by lack of a
+        // track record have nothing to fall back to.
+        let default = by_track_record(ModelKind::Combined, &[rec("combined", 12, 0.1)]);
+        assert!(!default.falls_back_to(ModelKind::Combined));
+        assert!(!explicit(ModelKind::Filter).falls_back_to(ModelKind::Combined));
+        assert!(!by_track_record(ModelKind::Combined, &[]).falls_back_to(ModelKind::Combined));
     }
 }

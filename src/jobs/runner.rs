@@ -338,6 +338,18 @@ pub enum SatelliteError {
     Deleted,
 }
 
+impl SatelliteError {
+    /// The model could not be built or could not predict the satellite's records (not a
+    /// cancellation, a store failure or a deleted satellite).
+    pub fn is_model_failure(&self) -> bool {
+        match self {
+            SatelliteError::Predict { source, .. } => !matches!(source, PredictError::Cancelled(_)),
+            SatelliteError::Model(e) => !matches!(e, ModelError::Cancelled(_)),
+            _ => false,
+        }
+    }
+}
+
 /// Why a satellite deleted while the job ran has no outcome but "deleted".
 pub const DELETED_REASON: &str =
     "the satellite was deleted while the job ran; nothing was stored for it";
@@ -1219,7 +1231,7 @@ impl NightlyRunner {
                 ..SatelliteOutcome::without_runs(&sat.name, STALE, reason)
             });
         }
-        let choice = if self.config.model_by_track_record {
+        let mut choice = if self.config.model_by_track_record {
             let records = self
                 .store
                 .model_track_records(&sat.name, inputs.latest)
@@ -1230,13 +1242,29 @@ impl NightlyRunner {
         };
         tracing::info!(satellite = %sat.name, model = %choice.model, reason = %choice.reason, "nightly model");
         known.model_choice = Some(choice.clone());
-        let kind = choice.model;
+        let mut kind = choice.model;
         // The space weather the chosen model needs, from the window's start to the horizon.
         self.fill_space_weather(&mut inputs, kind);
         work.report(0.02, &format!("{}: computing runs", sat.name));
-        let runs = self
+        let runs = match self
             .compute_runs(sat, &inputs, kind, &work.part(0.02, 0.9))
-            .await?;
+            .await
+        {
+            Ok(runs) => runs,
+            // A model chosen by track record that fails on the night is replaced by the
+            // default, so that the satellite still gets its forecast; the choice says so.
+            Err(e) if e.is_model_failure() && choice.falls_back_to(self.config.model) => {
+                tracing::warn!(satellite = %sat.name, model = %kind, default = %self.config.model, error = %e, "nightly model failed: the default is used");
+                choice = choice.fell_back(self.config.model, e.to_string());
+                known.model_choice = Some(choice.clone());
+                kind = choice.model;
+                self.fill_space_weather(&mut inputs, kind);
+                work.report(0.02, &format!("{}: computing runs with {kind}", sat.name));
+                self.compute_runs(sat, &inputs, kind, &work.part(0.02, 0.9))
+                    .await?
+            }
+            Err(e) => return Err(e),
+        };
         work.check()?;
         // Deleted (or deleted and created again) while its runs were computed: the store
         // finds no satellite, or refuses a run for another row of the name

@@ -2095,6 +2095,102 @@ async fn a_model_chosen_by_track_record_gets_the_space_weather_it_needs() {
     );
 }
 
+/// A model chosen by its track record that fails on the night is replaced by the
+/// default, so that the satellite still gets its forecast; the summary names the model
+/// that failed and its error. A model given explicitly is not replaced.
+#[tokio::test]
+async fn a_model_chosen_by_track_record_that_fails_is_replaced_by_the_default() {
+    use spinaxis::model::ModelKind;
+    let e = env().await;
+    // a track record of trend only: SCD2's nights of 3…10 Feb given explicitly
+    for k in 0..8u64 {
+        let date = d("2002-02-03") + chrono::Days::new(k);
+        ran(e
+            .runner_with(|c| c.model = ModelKind::Trend)
+            .run(date, Trigger::Cli, false, &spinaxis::work::Work::new())
+            .await
+            .unwrap());
+    }
+    // 11 Feb recorded 6 rpm below 10 Feb: continued at that rate, W runs down through
+    // zero within the week's forecast, which trend refuses
+    let mut records = e
+        .store
+        .list_records("SCD2", Some(d("2002-02-11")), Some(d("2002-02-11")))
+        .await
+        .unwrap();
+    records[0].w_rpm -= 6.0;
+    e.store
+        .import_records("SCD2", &records, "test", OnConflict::Replace)
+        .await
+        .unwrap();
+    let night = |by_track_record: bool| {
+        let runner = e.runner_with(|c| {
+            c.model = if by_track_record {
+                ModelKind::Persistence
+            } else {
+                ModelKind::Trend
+            };
+            c.model_by_track_record = by_track_record;
+        });
+        async move {
+            let job = ran(runner
+                .run(
+                    d("2002-02-11"),
+                    Trigger::Cli,
+                    true,
+                    &spinaxis::work::Work::new(),
+                )
+                .await
+                .unwrap());
+            outcome_of(&job, "SCD2").clone()
+        }
+    };
+    let sat = night(true).await;
+    let choice = &sat["model_choice"];
+    assert_eq!(
+        (
+            sat["status"].as_str(),
+            sat["model"].as_str(),
+            choice["basis"].as_str(),
+            choice["failed"]["model"].as_str(),
+        ),
+        (
+            Some("succeeded"),
+            Some("persistence"),
+            Some("fallback"),
+            Some("trend")
+        ),
+        "{sat}"
+    );
+    let error = choice["failed"]["error"].as_str().unwrap();
+    assert!(error.contains("stopped spinning"), "{error}");
+    let reason = choice["reason"].as_str().unwrap();
+    assert!(
+        reason
+            .starts_with("persistence (default): the model chosen by track record, trend, failed")
+            && reason.contains("no other model to compare"),
+        "{reason}"
+    );
+    assert_eq!(
+        latest_daily_run(&e, "SCD2").await.header.model,
+        "persistence"
+    );
+    // given explicitly, the same model's failure is the satellite's
+    let sat = night(false).await;
+    assert_eq!(
+        (
+            sat["status"].as_str(),
+            sat["model_choice"]["basis"].as_str()
+        ),
+        (Some("failed"), Some("explicit")),
+        "{sat}"
+    );
+    assert!(
+        sat["error"].as_str().unwrap().contains("stopped spinning"),
+        "{sat}"
+    );
+}
+
 #[tokio::test]
 async fn a_model_run_on_few_recent_nights_does_not_win_on_its_short_leads() {
     use spinaxis::model::ModelKind;
