@@ -787,6 +787,15 @@ function showEvaluation(rep, model) {
   const leads = new Set(names.flatMap((m) => (rep.models[m].by_lead_day || []).map((l) => l.lead_days)));
   const head = ["Model", leads.size > 1 ? "Scores (days × leads)" : "Days scored", "mean θ (°)", "mean |ΔW| (rpm)"];
   box.append(el("table", { id: "evaluation-table" }, el("thead", {}, el("tr", {}, head.map((h) => el("th", { scope: "col" }, h)))), tbody));
+  // Predictions some model could not make: their days are scored for no model.
+  const leftOut = rep.left_out || [];
+  if (leftOut.length) {
+    box.append(
+      el("p", { class: "muted" }, "Left out of every model's scores (a model could not predict these days):"),
+      el("ul", { id: "evaluation-left-out" }, leftOut.map((l) =>
+        el("li", { "data-model": l.model, "data-start": l.start }, `${l.model} from ${l.start}: ${l.days} ${l.days === 1 ? "day" : "days"} from ${l.first_day}: ${l.reason}`))),
+    );
+  }
   showEvaluationByLead(rep, names);
 }
 

@@ -93,4 +93,33 @@ describe("evaluation table in Chromium against spinaxis serve", () => {
     }
     await screenshot(page, "evaluation-by-lead");
   });
+
+  test("a forecast one model cannot make is listed as left out of every model's scores, as the API reports it", async () => {
+    // SCD2's 9 Feb spin rate 20 rpm low: trend's forecast from it runs W down through zero.
+    const rec = await apiCall(server.base, "GET", "/satellites/SCD2/records?from=2002-02-09&to=2002-02-09");
+    assert.ok(rec.ok && rec.data.length === 1, `GET records → ${rec.status} ${JSON.stringify(rec.data)}`);
+    const low = { ...rec.data[0], w_rpm: rec.data[0].w_rpm - 20 };
+    const put = await apiCall(server.base, "POST", "/satellites/SCD2/records?on_conflict=replace", { token: server.token, body: [low] });
+    assert.ok(put.ok, `POST records → ${put.status} ${JSON.stringify(put.data)}`);
+    const q = "model=seed001&mode=forecast&from=2002-02-01&to=2002-02-11&horizon_days=7";
+    const api = await apiCall(server.base, "GET", `/satellites/SCD2/evaluation?${q}`);
+    assert.ok(api.ok, `GET evaluation → ${api.status} ${JSON.stringify(api.data)}`);
+    assert.equal(api.data.left_out.length, 1, JSON.stringify(api.data.left_out));
+    const l = api.data.left_out[0];
+    assert.deepEqual([l.model, l.start, l.first_day, l.days], ["trend", "2002-02-09", "2002-02-10", 2]);
+
+    await page.goto(`${server.base}/satellite.html?name=SCD2`);
+    await page.waitForSelector("#eval-controls:not([hidden])");
+    await page.selectOption("#eval-model", "seed001");
+    await page.selectOption("#eval-mode", "forecast");
+    await page.fill("#eval-from", "2002-02-01");
+    await page.fill("#eval-to", "2002-02-11");
+    await page.fill("#eval-horizon", "7");
+    await page.click("#eval-form button[type=submit]");
+    await page.waitForSelector("#evaluation-left-out li", { timeout: 120000 });
+    const items = await page.locator("#evaluation-left-out li").allInnerTexts();
+    assert.deepEqual(items, [`trend from 2002-02-09: 2 days from 2002-02-10: ${l.reason}`]);
+    assert.match(l.reason, /stopped spinning/);
+    await screenshot(page, "evaluation-left-out");
+  });
 });
