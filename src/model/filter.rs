@@ -6,6 +6,7 @@ use super::{
     ModelContext, ModelError, ModelKind, ModelPrediction, PredictedState, Predictor,
     StateUncertainty,
 };
+use crate::estimate::filter::calibration::CALIBRATION_MIN_SAMPLES;
 use crate::estimate::filter::predictor::Selection;
 use crate::estimate::filter::{FilterPredictor, parameter_estimates};
 use crate::estimate::{EstimateError, History, SatelliteModel};
@@ -181,6 +182,7 @@ impl Predictor for FilterPredictor {
                 .join(", ")
         );
         let mut notes = vec![summary.clone()];
+        notes.extend(calibration_note(&p.selection, p.start.date));
         notes.extend(failure_notes(&p.selection, p.start.date));
         let cut_reason = p
             .selection
@@ -201,6 +203,20 @@ impl Predictor for FilterPredictor {
             ..ModelPrediction::default()
         })
     }
+}
+
+/// The run note of a prediction whose uncertainty the past cannot calibrate yet (no
+/// lead has [`CALIBRATION_MIN_SAMPLES`] past forecast errors, as on a satellite's first
+/// records): its regions are the filter's covariance alone.
+fn calibration_note(selection: &Selection, start: NaiveDate) -> Option<String> {
+    let cal = &selection.calibration;
+    let n = cal.axis.samples.min(cal.spin_rate.samples);
+    (cal.axis.by_lead.is_empty() || cal.spin_rate.by_lead.is_empty()).then(|| {
+        format!(
+            "filter uncertainty from the record of {start} not yet calibrated: {n} past forecast error{}, fewer than {CALIBRATION_MIN_SAMPLES} at every lead, so its regions are the filter's covariance alone and may hold fewer than 90 % of the records",
+            if n == 1 { "" } else { "s" }
+        )
+    })
 }
 
 /// The run notes on what failed in a filter prediction: candidates left out of the choice,
@@ -312,5 +328,38 @@ mod tests {
             ..selection
         };
         assert!(failure_notes(&quiet, day(16)).is_empty());
+    }
+
+    #[test]
+    fn an_uncertainty_the_past_cannot_calibrate_yet_is_said() {
+        let selection = Selection {
+            hyperparameters: HyperparameterGrid::default().default,
+            log_likelihood: -1.0,
+            scored_updates: 4,
+            candidates: 2,
+            reason: "largest one-step predictive likelihood".into(),
+            calibration: CovarianceCalibration::NONE,
+            failed_candidates: Vec::new(),
+            restarts: Vec::new(),
+            calibration_forecasts_left_out: 0,
+            forecast_cut: None,
+        };
+        let note = calibration_note(&selection, day(5)).expect("a note");
+        assert!(
+            note.contains("from the record of 2002-02-05 not yet calibrated: 0 past forecast errors, fewer than 10"),
+            "{note}"
+        );
+        let lead_1 = crate::estimate::filter::calibration::LeadVariances {
+            by_lead: vec![1e-8; 7],
+            samples: 12,
+        };
+        let calibrated = Selection {
+            calibration: CovarianceCalibration {
+                axis: lead_1.clone(),
+                spin_rate: lead_1,
+            },
+            ..selection
+        };
+        assert_eq!(calibration_note(&calibrated, day(5)), None);
     }
 }

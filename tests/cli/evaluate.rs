@@ -266,10 +266,12 @@ fn a_forecast_trend_cannot_make_is_left_out_of_every_models_scores_and_listed() 
     .unwrap();
     let edited: String = bundled
         .lines()
-        .map(|l| match l.strip_prefix("2002-02-09,280.1800,63.6780,34.6100,") {
-            Some(rest) => format!("2002-02-09,280.1800,63.6780,14.6100,{rest}\n"),
-            None => format!("{l}\n"),
-        })
+        .map(
+            |l| match l.strip_prefix("2002-02-09,280.1800,63.6780,34.6100,") {
+                Some(rest) => format!("2002-02-09,280.1800,63.6780,14.6100,{rest}\n"),
+                None => format!("{l}\n"),
+            },
+        )
         .collect();
     assert_ne!(edited, bundled, "the 9 Feb record is in the bundled file");
     let records = dir.path().join("scd2.csv");
