@@ -218,6 +218,13 @@ fn write_table(out: &mut impl Write, r: &Evaluation) -> std::io::Result<()> {
             )?;
         }
     }
+    for u in &r.unscored {
+        writeln!(
+            out,
+            "{} not scored: none of its {} predictions could be made (first: {})",
+            u.model, u.predictions, u.reason
+        )?;
+    }
     if let Some(c) = r.models.get("filter") {
         writeln!(
             out,

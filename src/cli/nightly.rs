@@ -10,7 +10,8 @@
 //!   touches nothing.
 //! - `--records FILE.csv [--satellite-file FILE.json] [--satellite NAME]`: the job on a
 //!   records CSV (the layout `POST …/records` imports) and the satellite's JSON (default:
-//!   the bundled satellite `NAME`), with the bundled space weather, in a throw-away
+//!   the bundled satellite `NAME`), with the bundled space weather (or
+//!   `--space-weather FILE.csv`, the CelesTrak layout), in a throw-away
 //!   database (a temporary file deleted at the end: nothing of any `--db` is read or
 //!   written). The products go to `--products-dir`; it prints `{"job", "alerts"}` (the
 //!   job and the satellite's open alerts, which are gone with the database). The date
@@ -59,6 +60,11 @@ pub struct NightlyArgs {
     /// the bundled satellite --satellite).
     #[arg(long, value_name = "FILE.json", requires = "records")]
     pub satellite_file: Option<PathBuf>,
+    /// With --records: the space weather from this CSV (the CelesTrak `SW-All.csv` layout
+    /// that `spinaxis space-weather import` takes) instead of the bundled table, which
+    /// covers only the bundled records' years.
+    #[arg(long, value_name = "FILE.csv", requires = "records")]
+    pub space_weather: Option<PathBuf>,
     /// Run again even if the job for this date already succeeded (in place).
     #[arg(long)]
     pub force: bool,
@@ -249,7 +255,8 @@ impl Drop for ScratchDir {
 }
 
 /// Runs the job of `--records` (see the module docs) under `work`: loads the files, fills
-/// a throw-away database with the satellite, its records and the bundled space weather,
+/// a throw-away database with the satellite, its records and the space weather (bundled,
+/// or `--space-weather`),
 /// runs the satellite's job and returns it with the satellite's open alerts.
 pub async fn run_on_file(
     args: NightlyArgs,
@@ -270,6 +277,7 @@ pub async fn run_on_file(
         db: None,
         records: args.records.clone(),
         satellite_file: args.satellite_file.clone(),
+        space_weather: args.space_weather.clone(),
     }
     .load(&name, true)?;
     // After the files are read (a bad file leaves no products folder), before the night.

@@ -2,7 +2,9 @@
 //! data (the default), a spinaxis database (`--db PATH`: the store's satellite, records
 //! and space weather, opened read-only), or files (`--records FILE.csv`, the records CSV
 //! that `POST /api/v1/satellites/{name}/records` imports, and `--satellite-file
-//! FILE.json`, the satellite in the JSON of `POST /api/v1/satellites`).
+//! FILE.json`, the satellite in the JSON of `POST /api/v1/satellites`, and
+//! `--space-weather FILE.csv`, the CelesTrak file `spinaxis space-weather import` reads;
+//! without it, the bundled table).
 //!
 //! The files are read by the one parser of each format ([`crate::input::records_from_csv`],
 //! [`crate::input::satellite_from_json`]), the same the API imports with, so a file the
@@ -32,6 +34,11 @@ pub struct DataArgs {
     /// default: the bundled satellite of that name.
     #[arg(long, value_name = "FILE.json")]
     pub satellite_file: Option<PathBuf>,
+    /// Read the space weather from this CSV (the CelesTrak `SW-All.csv` layout that
+    /// `spinaxis space-weather import` takes) instead of the bundled table, which covers
+    /// only the bundled records' years.
+    #[arg(long, value_name = "FILE.csv", conflicts_with = "db")]
+    pub space_weather: Option<PathBuf>,
 }
 
 /// A satellite with its records and the space weather a run uses.
@@ -137,6 +144,22 @@ pub fn read_satellite_json(path: &Path) -> Result<Satellite, SourceError> {
     crate::input::satellite_from_json(&bytes).map_err(|e| invalid(path, &e))
 }
 
+/// Reads a space-weather CSV as `spinaxis space-weather import` does (the CelesTrak
+/// layout; observed days only), naming the row and column at fault.
+pub fn read_space_weather_csv(path: &Path) -> Result<Vec<SpaceWeatherPeriod>, SourceError> {
+    let bytes = read(path)?;
+    let text = String::from_utf8(bytes).map_err(|e| SourceError::Invalid {
+        path: path.display().to_string(),
+        problems: format!("not UTF-8 text: {e}"),
+    })?;
+    crate::space_weather::parse_celestrak_csv(&text)
+        .map(|f| f.days)
+        .map_err(|e| SourceError::Invalid {
+            path: path.display().to_string(),
+            problems: e.to_string(),
+        })
+}
+
 fn bundled_satellite(name: &str) -> Result<Satellite, SourceError> {
     crate::bundled::satellite(name).map_err(|_| SourceError::UnknownSatellite(name.to_owned()))
 }
@@ -172,10 +195,14 @@ impl DataArgs {
                 .map_err(|_| SourceError::NoBundledRecords(satellite.name.clone()))?,
             None => Vec::new(),
         };
+        let space_weather = match &self.space_weather {
+            Some(path) => read_space_weather_csv(path)?,
+            None => bundled_weather()?,
+        };
         Ok(Loaded {
             satellite,
             records,
-            space_weather: bundled_weather()?,
+            space_weather,
             element_sets: Vec::new(),
         })
     }

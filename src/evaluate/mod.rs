@@ -18,7 +18,8 @@
 //!
 //! A prediction that a model cannot make (its error) or that stops before its last day
 //! leaves those days unscored for every model, and the evaluation lists it: the models
-//! compared are always scored on the same days.
+//! compared are always scored on the same days. A model that can predict none of the days
+//! (say `seed001` without space weather for them) is listed as unscored instead.
 //!
 //! Statistics are means over the scored days of the pointing error θ (the angle between
 //! predicted and recorded axes, seed 001 eqs. 61–62 computed robustly), |Δα|, |Δδ| and
@@ -113,6 +114,9 @@ pub struct Evaluation {
     /// The predictions some model could not make (or stopped early): their days are
     /// scored for no model (empty when every model predicted every day).
     pub left_out: Vec<LeftOutPrediction>,
+    /// The models compared that could predict none of the days (not in `models`; empty
+    /// when every model was scored).
+    pub unscored: Vec<UnscoredModel>,
 }
 
 /// The prediction tasks of a mode over [from, to]: (start record index, scored record
@@ -204,12 +208,33 @@ pub struct LeftOutPrediction {
     pub reason: String,
 }
 
+/// A model compared that could predict none of the days: it is not scored, and its
+/// failures take no day out of the other models' scores.
+#[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
+pub struct UnscoredModel {
+    /// The model.
+    pub model: String,
+    /// Its predictions that failed (every one it was asked for).
+    pub predictions: usize,
+    /// The first one's error.
+    pub reason: String,
+}
+
 /// One model's predictions over the tasks of a mode, before the days some model could
 /// not predict are taken out.
 struct ModelPredictions {
     arcs: Vec<ArcResult>,
     parameters: BTreeMap<String, serde_json::Value>,
     left_out: Vec<LeftOutPrediction>,
+    /// The first prediction's error, when one failed.
+    first_error: Option<ModelError>,
+}
+
+impl ModelPredictions {
+    /// It was asked for predictions and made none.
+    fn predicted_nothing(&self) -> bool {
+        self.arcs.is_empty() && !self.left_out.is_empty()
+    }
 }
 
 /// Predicts the tasks of a mode with one model. A prediction that fails, or stops before
@@ -225,6 +250,7 @@ fn predict_tasks(
     let mut arcs = Vec::new();
     let mut parameters = BTreeMap::new();
     let mut left_out = Vec::new();
+    let mut first_error = None;
     let n_tasks = tasks.len();
     let model = predictor.kind().as_str();
     for (k, (start, scored)) in tasks.iter().enumerate() {
@@ -251,6 +277,7 @@ fn predict_tasks(
                     days: scored.len(),
                     reason: e.to_string(),
                 });
+                first_error.get_or_insert(e);
                 continue;
             }
         };
@@ -294,6 +321,7 @@ fn predict_tasks(
         arcs,
         parameters,
         left_out,
+        first_error,
     })
 }
 
@@ -356,7 +384,10 @@ fn summarise(
 /// Evaluates several models on the same days, with `persistence` and `trend` beside them
 /// (added when not among `predictors`). A prediction one model cannot make, or that stops
 /// early, takes its days out of every model's scores and is listed in
-/// [`Evaluation::left_out`]; only a cancellation ends the evaluation. `work` gets one
+/// [`Evaluation::left_out`]. A model that can predict none of the days is listed in
+/// [`Evaluation::unscored`] and takes no day from the others, except that the first of
+/// `predictors` (the model under evaluation) predicting none is the evaluation's error;
+/// otherwise only a cancellation ends the evaluation. `work` gets one
 /// equal part per model compared and cancels the evaluation ([`ModelError::Cancelled`]).
 // The evaluation's inputs plus the one progress/cancellation handle every long
 // computation takes last.
@@ -388,13 +419,35 @@ pub fn evaluate(
             predict_tasks(p, records, &tasks, &part)?,
         ));
     }
-    let left_out: Vec<LeftOutPrediction> = predicted
+    // A model that predicted none of the days is not scored, and takes no day out of the
+    // others' scores; the model under evaluation (the first) predicting none is the
+    // evaluation's error.
+    let mut unscored = Vec::new();
+    let mut scored = Vec::with_capacity(predicted.len());
+    for (k, (name, p)) in predicted.into_iter().enumerate() {
+        if !p.predicted_nothing() {
+            scored.push((name, p));
+            continue;
+        }
+        if k == 0
+            && !predictors.is_empty()
+            && let Some(e) = p.first_error
+        {
+            return Err(e);
+        }
+        unscored.push(UnscoredModel {
+            predictions: p.left_out.len(),
+            reason: p.left_out[0].reason.clone(),
+            model: name,
+        });
+    }
+    let left_out: Vec<LeftOutPrediction> = scored
         .iter_mut()
         .flat_map(|(_, p)| std::mem::take(&mut p.left_out))
         .collect();
     let out = left_out_days(records, &tasks, &left_out);
     let mut models = BTreeMap::new();
-    for (name, p) in predicted {
+    for (name, p) in scored {
         let arcs = p
             .arcs
             .into_iter()
@@ -413,6 +466,7 @@ pub fn evaluate(
         to,
         models,
         left_out,
+        unscored,
     })
 }
 

@@ -309,3 +309,66 @@ fn a_prediction_one_model_cannot_make_leaves_its_days_out_of_every_models_scores
     // 3·7 + 2 + 1 = 24 pairs, less the 4 left out.
     assert_eq!(all.len(), 20);
 }
+
+/// A stand-in model under the name `seed001` that can predict nothing (as without space
+/// weather for the records' dates).
+struct PredictsNothing;
+
+impl Predictor for PredictsNothing {
+    fn kind(&self) -> crate::model::ModelKind {
+        crate::model::ModelKind::Seed001
+    }
+
+    fn predict(
+        &self,
+        _history: &History,
+        dates: &[NaiveDate],
+        _work: &Work,
+    ) -> Result<crate::model::ModelPrediction, ModelError> {
+        Err(ModelError::Physics {
+            date: dates[0],
+            message: "no space weather".into(),
+        })
+    }
+}
+
+#[test]
+fn a_model_that_predicts_no_day_is_unscored_and_takes_no_day_from_the_others() {
+    let m = model(1);
+    let recs = synthetic(&m, &truth(), 6, 0.02, 0.01, 5);
+    let (from, to) = (date(1993, 8, 1), date(1993, 8, 6));
+    let run = |predictors: &[&dyn Predictor]| {
+        evaluate(
+            "SCD1",
+            predictors,
+            &recs,
+            Mode::DailyUpdate,
+            0,
+            from,
+            to,
+            &crate::work::Work::new(),
+        )
+    };
+    // Beside the model under evaluation: listed, and the others are scored on every day.
+    let e = run(&[&Persistence, &PredictsNothing]).unwrap();
+    assert!(!e.models.contains_key("seed001"));
+    assert_eq!(
+        e.unscored,
+        vec![UnscoredModel {
+            model: "seed001".into(),
+            predictions: 5,
+            reason: "propagation of 1993-08-02 failed: no space weather".into(),
+        }]
+    );
+    assert!(e.left_out.is_empty());
+    assert_eq!(e.models["persistence"].by_lead_day[0].n, 5);
+    assert_eq!(e.models["trend"].by_lead_day[0].n, 5);
+    // As the model under evaluation: the evaluation is its error.
+    assert_eq!(
+        run(&[&PredictsNothing, &Persistence]).err(),
+        Some(ModelError::Physics {
+            date: date(1993, 8, 2),
+            message: "no space weather".into()
+        })
+    );
+}

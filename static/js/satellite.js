@@ -796,6 +796,9 @@ function showEvaluation(rep, model) {
         el("li", { "data-model": l.model, "data-start": l.start }, `${l.model} from ${l.start}: ${l.days} ${l.days === 1 ? "day" : "days"} from ${l.first_day}: ${l.reason}`))),
     );
   }
+  for (const u of rep.unscored || []) {
+    box.append(el("p", { class: "muted", "data-unscored": u.model }, `${u.model} not scored: none of its ${u.predictions} predictions could be made (first: ${u.reason})`));
+  }
   showEvaluationByLead(rep, names);
 }
 

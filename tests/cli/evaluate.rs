@@ -329,3 +329,93 @@ fn a_forecast_trend_cannot_make_is_left_out_of_every_models_scores_and_listed() 
         "{table}"
     );
 }
+
+/// A model that can predict none of the days is not scored and takes no day from the
+/// others: SCD2's records moved to 2026, where the bundled space weather does not reach,
+/// so `seed001` (which needs it) predicts nothing while `trend` and the baselines are
+/// scored on every day. Asked for itself, `seed001`'s failure is the evaluation's.
+#[test]
+fn a_model_without_the_space_weather_it_needs_is_unscored_and_the_others_are_scored() {
+    let dir = tempfile::tempdir().unwrap();
+    let bundled = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scd2_records.csv"),
+    )
+    .unwrap();
+    let moved: String = bundled
+        .lines()
+        .map(|l| match l.strip_prefix("2002-") {
+            Some(rest) => format!("2026-{rest}\n"),
+            None => format!("{l}\n"),
+        })
+        .collect();
+    let records = dir.path().join("scd2-2026.csv");
+    std::fs::write(&records, moved).unwrap();
+    let args = |model: &str| {
+        [
+            "evaluate",
+            "--satellite",
+            "SCD2",
+            "--model",
+            model,
+            "--mode",
+            "daily-update",
+            "--from",
+            "2026-02-01",
+            "--to",
+            "2026-02-11",
+            "--records",
+            records.to_str().unwrap(),
+            "--format",
+            "json",
+        ]
+        .map(str::to_owned)
+    };
+    let trend_args = args("trend");
+    let v = json(&trend_args.iter().map(String::as_str).collect::<Vec<_>>());
+    let unscored = v["unscored"].as_array().unwrap();
+    assert_eq!(unscored.len(), 1, "{unscored:?}");
+    assert_eq!(unscored[0]["model"], "seed001");
+    assert!(
+        unscored[0]["reason"]
+            .as_str()
+            .unwrap()
+            .contains("no space weather"),
+        "{unscored:?}"
+    );
+    assert!(v["models"].get("seed001").is_none());
+    assert!(v["left_out"].as_array().unwrap().is_empty());
+    for m in ["trend", "persistence"] {
+        // 1–11 Feb: ten days, none a manoeuvre (the 5th is one: nine).
+        let n = v["models"][m]["by_lead_day"][0]["n"].as_u64().unwrap();
+        assert!(n >= 9, "{m}: {n}");
+        assert!(v["models"][m]["mean_pointing_error_deg"].is_f64(), "{m}");
+    }
+    let seed_args = args("seed001");
+    let out = spinaxis(&seed_args.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("no space weather"), "{err}");
+    // With the space weather of those days from a CelesTrak file (the example file of
+    // Feb–Mar 2002 moved to 2026), seed001 is scored.
+    let example = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/examples/sw-2002-feb-mar.csv"),
+    )
+    .unwrap();
+    let weather = dir.path().join("sw-2026.csv");
+    std::fs::write(&weather, example.replace("2002-", "2026-")).unwrap();
+    let mut with_weather = args("seed001").to_vec();
+    with_weather.extend([
+        "--space-weather".to_owned(),
+        weather.to_str().unwrap().to_owned(),
+    ]);
+    let v = json(&with_weather.iter().map(String::as_str).collect::<Vec<_>>());
+    assert!(
+        v["unscored"].as_array().unwrap().is_empty(),
+        "{}",
+        v["unscored"]
+    );
+    let n = v["models"]["seed001"]["by_lead_day"][0]["n"]
+        .as_u64()
+        .unwrap();
+    assert!(n >= 9, "seed001: {n}");
+}
