@@ -50,7 +50,7 @@ pub enum DataError {
         satellite: String,
         /// The preset asked for.
         preset: String,
-        /// Comma-separated satellites that have presets.
+        /// Comma-separated satellites that have this preset.
         known: String,
     },
     /// A CSV file could not be read (syntax, a missing column, a value of the wrong type).
@@ -334,8 +334,10 @@ pub fn attitude_preset(satellite: &str, preset: &str) -> Result<AttitudePreset, 
             let mut known: Vec<&str> = parsed
                 .presets
                 .iter()
+                .filter(|p| p.preset == preset)
                 .map(|p| p.satellite.as_str())
                 .collect();
+            known.sort_unstable();
             known.dedup();
             Err(DataError::UnknownPreset {
                 satellite: satellite.to_string(),

@@ -104,9 +104,12 @@ pub struct SimulationRequest {
     /// Absolute tolerance (default 1e-14, in (0, 1e-3]).
     #[serde(default)]
     pub atol: Option<f64>,
-    /// Initial-attitude preset (default `table01`).
+    /// Initial-attitude preset of seed 000 (SCD1, SCD2). Default: `table01` for a
+    /// satellite that has it; for another, the latest stored record's α, δ and W at
+    /// 00:00 UTC of its date (the epoch unless `epoch` is given). Named for a satellite
+    /// without that preset: 422.
     #[serde(default)]
-    pub initial: InitialDto,
+    pub initial: Option<InitialDto>,
     /// Eddy-current coefficient P (m⁴/Ω), |P| at most 1e5 (the bound of a satellite's own
     /// coefficient); default: the stored satellite's.
     #[serde(default)]
@@ -250,7 +253,7 @@ pub fn simulation_spec(req: &SimulationRequest, max_s: f64) -> Result<Simulation
         },
         rtol,
         atol,
-        initial: match req.initial {
+        initial: match req.initial.unwrap_or_default() {
             InitialDto::Table01 => InitialPreset::Table01,
             InitialDto::SeedTables => InitialPreset::SeedTables,
         },
@@ -296,8 +299,12 @@ pub async fn post_simulation(
 ) -> ApiResult<Response> {
     let satellite = state.store.get_satellite(&name).await?;
     let mut spec = simulation_spec(&req, state.settings.max_simulation_s)?;
-    // A satellite without a seed 000 preset starts, where the request does not say, from
-    // its latest stored record's spin axis and rate.
+    // A preset named for a satellite that has none of that name is refused; without one,
+    // a satellite without a seed 000 preset starts, where the request does not say, from
+    // its latest stored record's spin axis and rate, at that record's epoch.
+    if req.initial.is_some() && !spec.has_explicit_attitude() {
+        initial_attitude_preset(&satellite.name, spec.initial).map_err(simulation_error)?;
+    }
     if !spec.has_explicit_attitude()
         && initial_attitude_preset(&satellite.name, spec.initial).is_err()
     {
@@ -318,6 +325,9 @@ pub async fn post_simulation(
         spec.alpha_deg = spec.alpha_deg.or(Some(latest.alpha_deg));
         spec.delta_deg = spec.delta_deg.or(Some(latest.delta_deg));
         spec.spin_rate_rpm = spec.spin_rate_rpm.or(Some(latest.w_rpm));
+        // The record's axis belongs to its date (records are taken at 00:00 UTC): the
+        // field, orbit and Sun of another epoch would propagate it wrongly.
+        spec.epoch = spec.epoch.or(latest.date.and_hms_opt(0, 0, 0));
     }
     // Refused on its inputs before it becomes a job: the configuration (an epoch outside
     // the IGRF table, say) is checked here, a 422 at once rather than a job queued

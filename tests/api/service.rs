@@ -1435,6 +1435,15 @@ async fn simulation_of_a_stored_satellite_uses_its_parameters_and_latest_record(
         "{inputs}"
     );
     assert_eq!(inputs["eddy_coefficient_m4_ohm"], 100.0);
+    // ... at the record's epoch (00:00 UTC of its date), not the reference epoch: the
+    // axis belongs to that date's field, orbit and Sun.
+    assert_eq!(inputs["epoch_utc"], "1993-08-01T00:00:00.000", "{inputs}");
+    // A preset named for a satellite without it is refused, naming the field.
+    let mut named = body.clone();
+    named["initial"] = json!("table01");
+    let (s, v) = srv.send(M::POST, url, Some(&admin), Some(named)).await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["error"]["field"], "initial", "{v}");
 
     // An explicit attitude in the request wins.
     let explicit = json!({"duration_s": 300.0, "output_step_s": 300.0, "torque": "none",
