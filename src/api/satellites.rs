@@ -11,6 +11,7 @@ use super::dto::{SatelliteDto, validate_satellite};
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiJson, ApiPath, ApiQuery};
 use crate::domain::Satellite;
+use crate::products::files::remove_satellite_products;
 
 /// Every satellite, by name.
 #[utoipa::path(get, path = "/api/v1/satellites", tag = "satellites",
@@ -131,6 +132,14 @@ const DELETED_JOBS_WAIT: std::time::Duration = std::time::Duration::from_secs(10
 
 /// Deletes a satellite and its runs (admin); with records only when `cascade=true`.
 ///
+/// Once the delete has committed, the satellite's product files are removed from the
+/// server's products folder (`<products-dir>/<name>/latest.*` and its dated
+/// `<name>_<date>.aem|csv|acm`; other files there stay): the store no longer holds any of
+/// its nights, so no file may still offer one as current, nor as the history of a
+/// satellite created again under the name. Files that cannot be removed answer 500
+/// `product_files_not_removed` (the satellite is deleted all the same; the log names the
+/// file).
+///
 /// Once the delete has committed, every queued or running job of the satellite in this
 /// server (a prediction run, an evaluation, a simulation) is cancelled: it stops at its
 /// next check and ends `cancelled`, its error `satellite_deleted` saying that the
@@ -142,10 +151,11 @@ const DELETED_JOBS_WAIT: std::time::Duration = std::time::Duration::from_secs(10
     params(("name" = String, Path, description = "Satellite name"), DeleteQuery),
     security(("bearer" = [])),
     responses(
-        (status = 204, description = "Deleted; its queued and running jobs in this server are cancelled (they end `cancelled`, error `satellite_deleted`)"),
+        (status = 204, description = "Deleted; its product files are removed from the products folder, and its queued and running jobs in this server are cancelled (they end `cancelled`, error `satellite_deleted`)"),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
         (status = 404, body = ErrorBody),
-        (status = 409, description = "Has records and cascade not set", body = ErrorBody)))]
+        (status = 409, description = "Has records and cascade not set", body = ErrorBody),
+        (status = 500, description = "(`product_files_not_removed`) deleted, but some of its product files could not be removed from the products folder", body = ErrorBody)))]
 pub async fn delete_satellite(
     State(state): State<AppState>,
     _admin: AdminAuth,
@@ -156,11 +166,20 @@ pub async fn delete_satellite(
     // dropped (a client gone, the request time limit) once the delete has begun.
     let jobs = state.work_jobs.clone();
     let store = state.store.clone();
+    let products_dir = state.settings.jobs.config.products_dir.clone();
     let deleted = name.clone();
-    let cancelled = tokio::spawn(async move {
+    let (cancelled, files) = tokio::spawn(async move {
         let deletion = jobs.satellite_deletion(&deleted);
         store.delete_satellite(&deleted, q.cascade).await?;
-        Ok::<_, crate::store::StoreError>(deletion.committed())
+        let cancelled = deletion.committed();
+        // after the commit: a refused delete leaves the files of the satellite it keeps
+        let files = match products_dir {
+            Some(dir) => {
+                tokio::task::spawn_blocking(move || remove_satellite_products(&dir, &deleted)).await
+            }
+            None => Ok(Ok(Vec::new())),
+        };
+        Ok::<_, crate::store::StoreError>((cancelled, files))
     })
     .await
     .map_err(|e| ApiError::internal(&e))??;
@@ -168,5 +187,22 @@ pub async fn delete_satellite(
         tracing::info!(satellite = %name, jobs = ?cancelled, "satellite deleted: its jobs were cancelled");
     }
     state.invalidate_predictions(&name);
-    Ok(StatusCode::NO_CONTENT)
+    match files.map_err(|e| ApiError::internal(&e))? {
+        Ok(removed) => {
+            if !removed.is_empty() {
+                tracing::info!(satellite = %name, files = ?removed, "satellite deleted: its product files were removed");
+            }
+            Ok(StatusCode::NO_CONTENT)
+        }
+        Err(e) => {
+            tracing::error!(satellite = %name, error = %e, "satellite deleted, but its product files were not removed");
+            Err(ApiError::new(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                "product_files_not_removed",
+                format!(
+                    "satellite '{name}' was deleted, but its product files could not be removed from the products folder (the server's log names the file)"
+                ),
+            ))
+        }
+    }
 }

@@ -109,7 +109,9 @@ use crate::jobs::instance;
 use crate::model::{ModelContext, ModelError, ModelKind};
 use crate::predict::{self, Mode, PredictError, PredictOptions, PredictionRow, PredictionRun};
 use crate::products::acm::{CovarianceSample, write_acm};
-use crate::products::files::{ProductFileError, lock_satellite_folder, product_path};
+use crate::products::files::{
+    PRODUCT_FORMATS, ProductFileError, dated_file_name, lock_satellite_folder, product_path,
+};
 use crate::products::{ForecastSample, ProductError, ProductMeta, aem::write_aem, csv::write_csv};
 use crate::rules::alerts::{
     AlertCandidate, AlertKind, DayView, constraint_alerts, data_alerts, prediction_error_alerts,
@@ -1634,7 +1636,7 @@ impl NightlyRunner {
         }
         let mut products = Vec::with_capacity(texts.len());
         for (format, content) in texts {
-            let file_name = format!("{}_{}.{format}", sat.name, for_date);
+            let file_name = dated_file_name(&sat.name, for_date, format);
             // where it will be written once the night is stored (the name checked now)
             let path = match &cfg.products_dir {
                 Some(dir) => Some(
@@ -1661,8 +1663,9 @@ impl NightlyRunner {
     /// (an earlier night run again leaves the newest in place; the rule that also leaves an
     /// earlier night's alerts alone). That is decided from the store under the satellite
     /// folder's lock, just before writing, so that two nights written at once cannot leave
-    /// the earlier one's `latest.*`. The `latest.*` files are one night's set: a newest
-    /// night without an ACM removes `latest.acm` before it writes the others (a failed
+    /// the earlier one's `latest.*`. A night's files are one set: a night without an ACM
+    /// removes the dated ACM of its date (an earlier run of that night by another model
+    /// wrote it) and, when newest, `latest.acm`, before it writes the others (a failed
     /// removal fails the write like a failed write). Returns the dated paths.
     async fn write_products(
         &self,
@@ -1688,7 +1691,7 @@ impl NightlyRunner {
                 .iter()
                 .map(|(f, n, t)| (f.as_str(), n.as_str(), t.as_str()))
                 .collect();
-            folder.write_night(&texts, newest, &PRODUCT_FORMATS)
+            folder.write_night(for_date, &texts, newest, &PRODUCT_FORMATS)
         })
         .await
         .map_err(worker)??;
@@ -1698,10 +1701,6 @@ impl NightlyRunner {
             .collect())
     }
 }
-
-/// The formats of a night's products (`latest.*`): AEM and CSV always, the ACM when every
-/// forecast day has an axis covariance.
-const PRODUCT_FORMATS: [&str; 3] = ["aem", "csv", "acm"];
 
 /// The constraint and data alerts of the satellite's daily run, with the days its model
 /// needed space weather that the table lacks.

@@ -9,6 +9,8 @@
 
 use std::path::{Component, Path, PathBuf};
 
+use chrono::NaiveDate;
+
 use crate::domain::is_valid_satellite_name;
 
 /// Why a product file was not written.
@@ -165,11 +167,17 @@ impl SatelliteFolder {
         // A new file of a random name, created exclusively (never through a link left in
         // the folder), removed if the write fails before its rename.
         let dir = self.dir();
-        let mut file = tempfile::Builder::new()
-            .prefix(&format!(".{file_name}."))
-            .suffix(".tmp")
-            .tempfile_in(&dir)
-            .map_err(io(&dir))?;
+        let prefix = format!(".{file_name}.");
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(&prefix).suffix(".tmp");
+        // The mode of any file the process creates (0666 less the umask, as open(2)
+        // applies it), not tempfile's private 0600: the rename keeps the temporary file's
+        // mode, and the products are for other accounts to read.
+        #[cfg(unix)]
+        builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(
+            ORDINARY_FILE_MODE,
+        ));
+        let mut file = builder.tempfile_in(&dir).map_err(io(&dir))?;
         let tmp = file.path().to_path_buf();
         file.write_all(text.as_bytes()).map_err(io(&tmp))?;
         file.as_file().sync_all().map_err(io(&tmp))?;
@@ -182,11 +190,13 @@ impl SatelliteFolder {
     /// product of that format, and the `latest.*` files are one night's set, so an
     /// earlier night's must not stay beside them.
     pub fn remove_latest(&self, format: &str) -> Result<(), ProductFileError> {
-        let path = product_path(
-            &self.products_dir,
-            &self.satellite,
-            &format!("latest.{format}"),
-        )?;
+        self.remove(&format!("latest.{format}"))
+    }
+
+    /// Removes `<folder>/<file_name>` (none there is fine; a link is removed, never what
+    /// it points at) and syncs the folder.
+    fn remove(&self, file_name: &str) -> Result<(), ProductFileError> {
+        let path = product_path(&self.products_dir, &self.satellite, file_name)?;
         match std::fs::remove_file(&path) {
             Ok(()) => self.sync(),
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
@@ -194,20 +204,26 @@ impl SatelliteFolder {
         }
     }
 
-    /// Writes one night's products, `(format, file name, text)` each: the dated files
-    /// and, when `latest` (the night is the newest stored), `latest.<format>` of each, the
-    /// newest night's set — a `latest.<format>` of a format the night lacks among
-    /// `formats` is removed first, so a reader never pairs its files with an earlier
-    /// night's. Returns the dated paths. The first failure stops it.
+    /// Writes the products of the night of `for_date`, `(format, file name, text)` each:
+    /// the dated files and, when `latest` (the night is the newest stored),
+    /// `latest.<format>` of each, the newest night's set. A format of `formats` the night
+    /// lacks is removed first: its dated file of that date (an earlier run of the same
+    /// night, e.g. by a model with a covariance, wrote it) and, when `latest`, its
+    /// `latest.<format>`, so a reader never pairs the night's files with another run's
+    /// or night's. Every removal is synced before the first write, so the folder only
+    /// ever shows the earlier run's set less a file, then the new set. Returns the dated
+    /// paths. The first failure stops it.
     pub fn write_night(
         &self,
+        for_date: NaiveDate,
         products: &[(&str, &str, &str)],
         latest: bool,
         formats: &[&str],
     ) -> Result<Vec<PathBuf>, ProductFileError> {
-        if latest {
-            for format in formats {
-                if !products.iter().any(|(f, _, _)| f == format) {
+        for format in formats {
+            if !products.iter().any(|(f, _, _)| f == format) {
+                self.remove(&dated_file_name(&self.satellite, for_date, format))?;
+                if latest {
                     self.remove_latest(format)?;
                 }
             }
@@ -222,12 +238,68 @@ impl SatelliteFolder {
         Ok(dated)
     }
 
+    /// Removes every product file of the folder — `latest.<format>` and
+    /// `<satellite>_<YYYY-MM-DD>.<format>` of each of `formats` — and nothing else (files
+    /// of other names stay; a link is removed, never what it points at; the folder stays,
+    /// as its lock lives on it). For a deleted satellite: the store no longer holds any of
+    /// its nights, so the folder must not show one. Returns the removed file names,
+    /// sorted.
+    pub fn remove_all_products(&self, formats: &[&str]) -> Result<Vec<String>, ProductFileError> {
+        let dir = self.dir();
+        let mut removed = Vec::new();
+        for entry in std::fs::read_dir(&dir).map_err(io(&dir))? {
+            let entry = entry.map_err(io(&dir))?;
+            let Some(name) = entry.file_name().to_str().map(str::to_owned) else {
+                continue;
+            };
+            let kind = std::fs::symlink_metadata(entry.path()).map(|m| m.file_type());
+            let file_or_link = kind.is_ok_and(|k| k.is_file() || k.is_symlink());
+            if file_or_link && is_product_file_name(&self.satellite, &name, formats) {
+                self.remove(&name)?;
+                removed.push(name);
+            }
+        }
+        removed.sort();
+        Ok(removed)
+    }
+
     /// Syncs the folder's entries (the renames and removals) to disk (Unix).
     fn sync(&self) -> Result<(), ProductFileError> {
         #[cfg(unix)]
         self.handle.sync_all().map_err(io(&self.dir()))?;
         Ok(())
     }
+}
+
+/// The mode a file the process creates gets before the umask (`File::create`'s).
+#[cfg(unix)]
+const ORDINARY_FILE_MODE: u32 = 0o666;
+
+/// The dated product file of a night: `<satellite>_<YYYY-MM-DD>.<format>`.
+pub fn dated_file_name(satellite: &str, for_date: NaiveDate, format: &str) -> String {
+    format!("{satellite}_{for_date}.{format}")
+}
+
+/// The formats of a night's products: AEM and CSV always, the ACM when every forecast
+/// day has an axis covariance.
+pub const PRODUCT_FORMATS: [&str; 3] = ["aem", "csv", "acm"];
+
+/// Whether `name` is one of the satellite's product files: `latest.<format>` or
+/// `<satellite>_<YYYY-MM-DD>.<format>` with `format` among `formats`.
+fn is_product_file_name(satellite: &str, name: &str, formats: &[&str]) -> bool {
+    let Some((stem, format)) = name.rsplit_once('.') else {
+        return false;
+    };
+    if !formats.contains(&format) {
+        return false;
+    }
+    if stem == "latest" {
+        return true;
+    }
+    stem.strip_prefix(satellite)
+        .and_then(|rest| rest.strip_prefix('_'))
+        .and_then(|date| NaiveDate::parse_from_str(date, "%Y-%m-%d").ok())
+        .is_some_and(|date| dated_file_name(satellite, date, format) == name)
 }
 
 /// A file system error on `path`.
@@ -271,6 +343,28 @@ fn satellite_dir(products_dir: &Path, satellite: &str) -> Result<(), ProductFile
         });
     }
     Ok(())
+}
+
+/// Removes a deleted satellite's product files from `<products_dir>/<satellite>` under
+/// the folder's lock ([`SatelliteFolder::remove_all_products`] of [`PRODUCT_FORMATS`]); a
+/// satellite that never had a folder there (or a name that cannot be one) has none, and
+/// nothing is created. Returns the removed file names.
+pub fn remove_satellite_products(
+    products_dir: &Path,
+    satellite: &str,
+) -> Result<Vec<String>, ProductFileError> {
+    let dir = product_path(products_dir, satellite, "latest")
+        .ok()
+        .and_then(|p| p.parent().map(Path::to_path_buf));
+    let Some(dir) = dir else {
+        return Ok(Vec::new());
+    };
+    match std::fs::symlink_metadata(&dir) {
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(source) => return Err(ProductFileError::Io { path: dir, source }),
+        Ok(_) => {}
+    }
+    lock_satellite_folder(products_dir, satellite)?.remove_all_products(&PRODUCT_FORMATS)
 }
 
 /// Removes `<products_dir>/<satellite>/latest.<format>` (none there is fine) under the
@@ -344,6 +438,155 @@ mod tests {
             std::fs::read_to_string(folder.join("latest.aem")).unwrap(),
             "text"
         );
+    }
+
+    /// The names in a folder, sorted.
+    fn names_in(folder: &Path) -> Vec<String> {
+        let mut names: Vec<String> = std::fs::read_dir(folder)
+            .unwrap()
+            .map(|f| f.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        names.sort();
+        names
+    }
+
+    /// The permission bits of a file.
+    #[cfg(unix)]
+    fn mode_of(path: &Path) -> u32 {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::metadata(path).unwrap().permissions().mode() & PERMISSION_BITS
+    }
+
+    /// The read, write and execute bits of everyone (no file type, no setuid).
+    #[cfg(unix)]
+    const PERMISSION_BITS: u32 = 0o777;
+
+    /// Products are for other accounts to read: a product file gets the mode any file the
+    /// process creates gets (0644 under a umask of 0022), not a temporary file's 0600.
+    /// The expectation is a plain `File::create` beside it, not the umask itself, which
+    /// is the whole process's and is not changed here (the tests run on threads).
+    #[cfg(unix)]
+    #[test]
+    fn a_product_gets_the_mode_of_a_file_the_process_creates() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("products");
+        let folder = root.join("SCD1");
+        std::fs::create_dir_all(&folder).unwrap();
+        let plain = folder.join("plain");
+        std::fs::File::create(&plain).unwrap();
+        let expected = mode_of(&plain);
+        let dated =
+            write_product_files(&root, "SCD1", "SCD1_1993-08-05.aem", "aem", "text", true).unwrap();
+        assert_eq!(mode_of(&dated), expected, "{:o}", mode_of(&dated));
+        assert_eq!(mode_of(&folder.join("latest.aem")), expected);
+        // a file replaced in place gets it too
+        let again =
+            write_product_files(&root, "SCD1", "SCD1_1993-08-05.aem", "aem", "new", true).unwrap();
+        assert_eq!(mode_of(&again), expected);
+    }
+
+    /// A night's products written again without an ACM (another model) remove the ACM an
+    /// earlier run of that night wrote, and only it: another night's ACM, another
+    /// satellite's and a file of another name stay, and the newest night's `latest.acm`
+    /// stays beside the newest night's files when the night is an earlier one.
+    #[test]
+    fn a_night_written_again_without_an_acm_removes_that_nights_dated_acm() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("products");
+        let folder = root.join("SCD1");
+        std::fs::create_dir_all(&folder).unwrap();
+        let night = NaiveDate::from_ymd_opt(1993, 8, 5).unwrap();
+        let with_acm = [
+            ("aem", "SCD1_1993-08-05.aem", "filter aem"),
+            ("csv", "SCD1_1993-08-05.csv", "filter csv"),
+            ("acm", "SCD1_1993-08-05.acm", "filter acm"),
+        ];
+        let held = lock_satellite_folder(&root, "SCD1").unwrap();
+        held.write_night(night, &with_acm, false, &PRODUCT_FORMATS)
+            .unwrap();
+        for kept in [
+            "SCD1_1993-08-04.acm",
+            "SCD2_1993-08-05.acm",
+            "SCD1_1993-08-05.acm.orig",
+            "latest.acm",
+        ] {
+            std::fs::write(folder.join(kept), "kept").unwrap();
+        }
+        let without = [
+            ("aem", "SCD1_1993-08-05.aem", "trend aem"),
+            ("csv", "SCD1_1993-08-05.csv", "trend csv"),
+        ];
+        held.write_night(night, &without, false, &PRODUCT_FORMATS)
+            .unwrap();
+        assert_eq!(
+            names_in(&folder),
+            [
+                "SCD1_1993-08-04.acm",
+                "SCD1_1993-08-05.acm.orig",
+                "SCD1_1993-08-05.aem",
+                "SCD1_1993-08-05.csv",
+                "SCD2_1993-08-05.acm",
+                "latest.acm",
+            ]
+        );
+        assert_eq!(
+            std::fs::read_to_string(folder.join("SCD1_1993-08-05.aem")).unwrap(),
+            "trend aem"
+        );
+        // the newest night: its latest.acm goes too
+        held.write_night(night, &without, true, &PRODUCT_FORMATS)
+            .unwrap();
+        assert!(!folder.join("latest.acm").exists());
+        assert!(folder.join("latest.aem").is_file());
+    }
+
+    /// A deleted satellite's product files go (its `latest.*` and dated files, a link
+    /// but not what it points at), other files stay, and a satellite without a folder
+    /// gets none.
+    #[test]
+    fn a_deleted_satellites_product_files_are_removed_and_nothing_else() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("products");
+        let folder = root.join("SCD1");
+        std::fs::create_dir_all(&folder).unwrap();
+        for name in [
+            "SCD1_1993-08-05.aem",
+            "SCD1_1993-08-05.csv",
+            "SCD1_1993-08-05.acm",
+            "SCD1_1993-08-06.aem",
+            "latest.aem",
+            "latest.csv",
+            "latest.acm",
+            "notes.txt",
+            "latest.txt",
+            "SCD1_1993-8-5.aem",
+            "SCD10_1993-08-05.aem",
+            "SCD1_1993-08-05.aem.orig",
+        ] {
+            std::fs::write(folder.join(name), "x").unwrap();
+        }
+        let target = dir.path().join("outside.aem");
+        std::fs::write(&target, "outside").unwrap();
+        #[cfg(unix)]
+        std::os::unix::fs::symlink(&target, folder.join("SCD1_1993-08-07.aem")).unwrap();
+        let removed = remove_satellite_products(&root, "SCD1").unwrap();
+        assert!(removed.contains(&"latest.acm".to_owned()), "{removed:?}");
+        assert_eq!(
+            names_in(&folder),
+            [
+                "SCD10_1993-08-05.aem",
+                "SCD1_1993-08-05.aem.orig",
+                "SCD1_1993-8-5.aem",
+                "latest.txt",
+                "notes.txt",
+            ]
+        );
+        assert_eq!(std::fs::read_to_string(&target).unwrap(), "outside");
+        assert_eq!(
+            remove_satellite_products(&root, "SCD2").unwrap(),
+            Vec::<String>::new()
+        );
+        assert!(!root.join("SCD2").exists());
     }
 
     /// A writer holding a satellite's folder keeps another out until it lets go.

@@ -649,3 +649,65 @@ async fn an_acknowledged_alert_found_worse_by_a_later_night_is_active_again() {
     assert!(!active_ids().await.contains(&gap_id));
     s.stop().await;
 }
+
+/// A deleted satellite's product files leave the products folder with it: created again
+/// under the name, the satellite has no products over HTTP (404) and none in its folder
+/// either (no `latest.*` of the deleted one's forecast, no dated history of its nights),
+/// while a file the operators put in the folder and the other satellites' files stay.
+#[tokio::test]
+async fn a_deleted_satellites_product_files_are_removed_with_it() {
+    let s = start_editing(|settings| {
+        // the files' fate does not depend on the model; seed001 runs fast
+        settings.jobs.config.model = spinaxis::model::ModelKind::Seed001;
+        settings.jobs.config.model_by_track_record = false;
+    })
+    .await;
+    let admin = s.token("admin", Role::Admin).await;
+    let (st, job) = s
+        .send(
+            Method::POST,
+            "/api/v1/jobs/nightly",
+            Some(&s.operator),
+            Some(json!({"date": "1993-09-02"})),
+        )
+        .await;
+    assert_eq!(st, StatusCode::CREATED, "{job}");
+    let folder = s.products.join("SCD1");
+    assert!(folder.join("latest.aem").is_file());
+    assert!(folder.join("SCD1_1993-09-02.aem").is_file());
+    std::fs::write(folder.join("notes.txt"), "kept").unwrap();
+    let names_in = |dir: &std::path::Path| {
+        let mut names: Vec<String> = std::fs::read_dir(dir)
+            .map(|d| {
+                d.map(|f| f.unwrap().file_name().to_string_lossy().into_owned())
+                    .collect()
+            })
+            .unwrap_or_default();
+        names.sort();
+        names
+    };
+    let others = names_in(&s.products.join("SCD2"));
+
+    let (st, sat) = s.get("/api/v1/satellites/SCD1").await;
+    assert_eq!(st, StatusCode::OK, "{sat}");
+    let (st, v) = s
+        .send(
+            Method::DELETE,
+            "/api/v1/satellites/SCD1?cascade=true",
+            Some(&admin),
+            None,
+        )
+        .await;
+    assert_eq!(st, StatusCode::NO_CONTENT, "{v}");
+    assert_eq!(names_in(&folder), ["notes.txt"]);
+    assert_eq!(names_in(&s.products.join("SCD2")), others);
+
+    let (st, v) = s
+        .send(Method::POST, "/api/v1/satellites", Some(&admin), Some(sat))
+        .await;
+    assert_eq!(st, StatusCode::CREATED, "{v}");
+    let (st, _, _) = s.text("/api/v1/satellites/SCD1/products/latest.aem").await;
+    assert_eq!(st, StatusCode::NOT_FOUND);
+    assert_eq!(names_in(&folder), ["notes.txt"]);
+    s.stop().await;
+}

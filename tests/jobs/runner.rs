@@ -1937,7 +1937,10 @@ async fn a_filter_forecast_likely_to_leave_the_band_raises_an_alert_on_its_first
 
 /// The `latest.*` files are one night's set: a night whose model gives no covariance
 /// removes the earlier night's `latest.acm` (its dated ACM stays), and a `latest.acm` that
-/// cannot be removed fails the satellite's products step before it writes the others.
+/// cannot be removed fails the satellite's products step before it writes the others. A
+/// night's dated files are one set too: that earlier night run again with a model
+/// without a covariance removes its own dated ACM (the other model's covariance) and
+/// leaves the newest night's `latest.*` alone.
 #[tokio::test]
 async fn a_night_without_an_acm_removes_the_earlier_nights_latest_acm() {
     let e = env().await;
@@ -1973,6 +1976,33 @@ async fn a_night_without_an_acm_removes_the_earlier_nights_latest_acm() {
     assert!(aem.contains("model seed001"), "{aem}");
     assert!(!dir.join("latest.acm").exists());
     assert!(dir.join("SCD2_2002-02-09.acm").is_file());
+
+    // the earlier night again, forced, with the covariance-less model: its dated AEM is
+    // the new model's and no dated ACM of the filter's sits beside it
+    let again = e
+        .runner_with(|c| {
+            c.model = spinaxis::model::ModelKind::Seed001;
+            c.history_days = 5;
+        })
+        .run(
+            d("2002-02-09"),
+            Trigger::Cli,
+            true,
+            &spinaxis::work::Work::new(),
+        )
+        .await
+        .unwrap();
+    let again = ran(again);
+    assert_eq!(again.status, JobStatus::Succeeded);
+    let dated = std::fs::read_to_string(dir.join("SCD2_2002-02-09.aem")).unwrap();
+    assert!(dated.contains("model seed001"), "{dated}");
+    assert!(!dir.join("SCD2_2002-02-09.acm").exists());
+    assert!(dir.join("SCD2_2002-02-09.csv").is_file());
+    assert_eq!(
+        std::fs::read_to_string(dir.join("latest.aem")).unwrap(),
+        aem,
+        "an earlier night run again left the newest night's latest.aem"
+    );
 
     // a latest.acm the file system will not remove (here a folder with a file in it):
     // the satellite's part fails like a failed write and latest.aem stays the earlier one
