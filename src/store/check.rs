@@ -49,10 +49,20 @@ impl Store {
     /// Opens an existing database read-only for [`Store::check`] (no migration, nothing
     /// created).
     pub async fn open_read_only(path: &Path) -> StoreResult<Store> {
+        Self::open_read_only_with_busy_timeout(path, super::sqlite_error::BUSY_TIMEOUT).await
+    }
+
+    /// [`Store::open_read_only`] with another busy timeout. The connection sets no journal
+    /// mode: nothing of the file changes.
+    pub(super) async fn open_read_only_with_busy_timeout(
+        path: &Path,
+        busy_timeout: std::time::Duration,
+    ) -> StoreResult<Store> {
         let options = SqliteConnectOptions::new()
             .filename(path)
             .read_only(true)
-            .create_if_missing(false);
+            .create_if_missing(false)
+            .busy_timeout(busy_timeout);
         let pool = SqlitePoolOptions::new()
             .max_connections(1)
             .connect_with(options)

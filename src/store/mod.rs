@@ -280,6 +280,15 @@ impl Store {
         path: &Path,
         busy_timeout: std::time::Duration,
     ) -> StoreResult<Store> {
+        if path.exists() {
+            // Another application's database, or a newer spinaxis's, is refused on a
+            // read-only connection that sets no journal mode: the WAL switch below
+            // rewrites the file's header (bytes 18–19) before a single table is read.
+            let existing = Store::open_read_only_with_busy_timeout(path, busy_timeout).await?;
+            let known = existing.known_schema().await;
+            existing.close().await;
+            known?;
+        }
         let options = SqliteConnectOptions::new()
             .filename(path)
             .create_if_missing(true)
@@ -313,16 +322,7 @@ impl Store {
     pub async fn migrate(&self) -> StoreResult<()> {
         let migrator = migrations::migrator().await?;
         let known = migrator.iter().map(|m| m.version).max().unwrap_or(0);
-        let before = self.applied_migrations().await?;
-        if let Some(&unknown) = before
-            .iter()
-            .find(|&&v| !migrator.iter().any(|m| m.version == v))
-        {
-            return Err(StoreError::NewerSchema {
-                schema: before.iter().copied().max().unwrap_or(unknown),
-                known,
-            });
-        }
+        let before = self.known_schema().await?;
         migrator.run(&self.pool).await?;
         let applied: Vec<i64> = self
             .applied_migrations()
@@ -350,6 +350,26 @@ impl Store {
             )));
         }
         Ok(())
+    }
+
+    /// The versions of the migrations applied to the database, in order, once it is known
+    /// to be a spinaxis database this binary can migrate: [`StoreError::NotSpinaxis`] for
+    /// another application's, [`StoreError::NewerSchema`] for one holding a migration
+    /// this binary does not know. Reads only.
+    async fn known_schema(&self) -> StoreResult<Vec<i64>> {
+        let migrator = migrations::migrator().await?;
+        let known = migrator.iter().map(|m| m.version).max().unwrap_or(0);
+        let applied = self.applied_migrations().await?;
+        if let Some(&unknown) = applied
+            .iter()
+            .find(|&&v| !migrator.iter().any(|m| m.version == v))
+        {
+            return Err(StoreError::NewerSchema {
+                schema: applied.iter().copied().max().unwrap_or(unknown),
+                known,
+            });
+        }
+        Ok(applied)
     }
 
     /// The versions of the migrations applied to the database, in order; none for a new

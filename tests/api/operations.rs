@@ -190,11 +190,22 @@ async fn another_applications_database_is_refused_and_left_as_it_was() {
         .execute(&pool)
         .await
         .expect("create");
+    let before = std::fs::read(&db).expect("read the file");
     let err = Store::open(&db).await.expect_err("refused").to_string();
     assert!(
         err.contains("not a spinaxis database: it has tables (foo) and no migrations"),
         "{err}"
     );
+    // not a byte of it changed: in particular its header still says a rollback journal
+    // (bytes 18 and 19 are 1, 2 in WAL mode)
+    let after = std::fs::read(&db).expect("read the file");
+    assert_eq!(&after[18..20], [1, 1], "file format version bytes");
+    assert!(after == before, "the refused file was written to");
+    let journal_mode: String = sqlx::query_scalar("PRAGMA journal_mode")
+        .fetch_one(&pool)
+        .await
+        .expect("journal mode");
+    assert_eq!(journal_mode, "delete");
     let tables: Vec<String> =
         sqlx::query_scalar("SELECT name FROM sqlite_master WHERE type = 'table' ORDER BY name")
             .fetch_all(&pool)
