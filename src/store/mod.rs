@@ -53,6 +53,9 @@ use sqlx::sqlite::{SqliteConnectOptions, SqliteJournalMode, SqlitePoolOptions, S
 const DATE_FMT: &str = "%Y-%m-%d";
 /// Date-time format of `satellites.reference_epoch_utc`.
 const EPOCH_FMT: &str = "%Y-%m-%dT%H:%M:%S";
+/// SQLite's primary result code for a file it cannot open or create (extended codes
+/// carry it in the low byte).
+const SQLITE_CANTOPEN: i64 = 14;
 /// A `LIMIT` that limits nothing (SQLite reads a negative limit so).
 const NO_LIMIT: i64 = -1;
 
@@ -162,6 +165,30 @@ pub enum StoreError {
         schema: i64,
         /// The newest migration of this binary.
         known: i64,
+    },
+    /// The database file does not exist and its folder does not either: nothing was
+    /// created.
+    #[error("database {}: its folder {} does not exist", path.display(), folder.display())]
+    FolderMissing {
+        /// The database file asked for.
+        path: std::path::PathBuf,
+        /// Its folder.
+        folder: std::path::PathBuf,
+    },
+    /// SQLite could not open (or create) the database file for writing: its folder is
+    /// not writable, or the file is not (`SQLITE_CANTOPEN`, code 14).
+    #[error(
+        "database {}: cannot be opened for writing (are it and its folder {} writable?): {cause}",
+        path.display(),
+        folder.display()
+    )]
+    CannotOpen {
+        /// The database file.
+        path: std::path::PathBuf,
+        /// Its folder.
+        folder: std::path::PathBuf,
+        /// SQLite's message.
+        cause: String,
     },
     /// Applying the migrations failed.
     #[error("migration failed: {0}")]
@@ -280,6 +307,16 @@ impl Store {
         path: &Path,
         busy_timeout: std::time::Duration,
     ) -> StoreResult<Store> {
+        let folder = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
+        };
+        if !path.exists() && !folder.is_dir() {
+            return Err(StoreError::FolderMissing {
+                path: path.to_owned(),
+                folder: folder.to_owned(),
+            });
+        }
         if path.exists() {
             // Another application's database, or a newer spinaxis's, is refused on a
             // read-only connection that sets no journal mode: the WAL switch below
@@ -304,7 +341,22 @@ impl Store {
             .min_connections(1)
             .acquire_timeout(sqlite_error::ACQUIRE_TIMEOUT)
             .connect_with(options)
-            .await?;
+            .await
+            .map_err(|e| match &e {
+                sqlx::Error::Database(d)
+                    if d.code()
+                        .and_then(|c| c.parse::<i64>().ok())
+                        .map(|c| c & 0xff)
+                        == Some(SQLITE_CANTOPEN) =>
+                {
+                    StoreError::CannotOpen {
+                        path: path.to_owned(),
+                        folder: folder.to_owned(),
+                        cause: d.message().to_owned(),
+                    }
+                }
+                _ => StoreError::from(e),
+            })?;
         let store = Store::over(pool);
         store.migrate().await?;
         Ok(store)

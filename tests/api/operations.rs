@@ -215,6 +215,62 @@ async fn another_applications_database_is_refused_and_left_as_it_was() {
     pool.close().await;
 }
 
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_database_in_a_missing_folder_is_refused_naming_the_path_and_the_folder() {
+    let (dir, _) = temp_db();
+    let folder = dir.path().join("no-such-folder");
+    let db = folder.join("spinaxis.db");
+    let said = format!(
+        "database {}: its folder {} does not exist",
+        db.display(),
+        folder.display()
+    );
+    let err = Store::open(&db).await.expect_err("refused");
+    assert!(
+        matches!(err, spinaxis::store::StoreError::FolderMissing { .. }),
+        "{err:?}"
+    );
+    assert_eq!(err.to_string(), said);
+
+    let products = dir.path().join("products");
+    let token = spinaxis_command()
+        .args(["token", "create", "--name", "ops", "--role", "operator"])
+        .args(["--db", arg(&db)])
+        .output()
+        .expect("token create runs");
+    let nightly = spinaxis_command()
+        .args([
+            "nightly",
+            "--db",
+            arg(&db),
+            "--products-dir",
+            arg(&products),
+        ])
+        .args(["--satellite", "SCD1", "--date", "1993-09-02"])
+        .output()
+        .expect("nightly runs");
+    for (command, out) in [("token create", token), ("nightly", nightly)] {
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{command} exited 0");
+        assert!(err.contains(&said), "{command}: {err}");
+    }
+    let err = serve_refused(&[
+        "--db",
+        arg(&db),
+        "--bind",
+        "127.0.0.1:0",
+        "--products-dir",
+        arg(&products),
+        "--no-scheduler",
+    ]);
+    assert!(err.contains(&said), "serve: {err}");
+    assert!(
+        !folder.exists(),
+        "a refused start created {}",
+        folder.display()
+    );
+}
+
 #[test]
 fn a_products_dir_that_is_a_file_stops_the_start_naming_the_setting() {
     let (dir, db) = temp_db();
