@@ -70,8 +70,10 @@ impl Store {
         Ok(Store::over(pool))
     }
 
-    /// Runs the integrity checks and counts the rows of every table.
+    /// Runs the integrity checks and counts the rows of every table; another
+    /// application's database is [`super::StoreError::NotSpinaxis`], as a start on it.
     pub async fn check(&self) -> StoreResult<IntegrityReport> {
+        self.applied_migrations().await?;
         let sqlite_version: String = sqlx::query_scalar("SELECT sqlite_version()")
             .fetch_one(&self.pool)
             .await?;

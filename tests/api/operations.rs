@@ -216,6 +216,32 @@ async fn another_applications_database_is_refused_and_left_as_it_was() {
 }
 
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn db_check_of_another_applications_database_says_it_is_not_spinaxis() {
+    let (_dir, db) = temp_db();
+    let pool = sqlx::SqlitePool::connect(&format!("sqlite://{}?mode=rwc", db.display()))
+        .await
+        .expect("sqlite");
+    sqlx::query("CREATE TABLE foo (x INTEGER)")
+        .execute(&pool)
+        .await
+        .expect("create");
+    pool.close().await;
+    let before = std::fs::read(&db).expect("read the file");
+    let out = spinaxis_command()
+        .args(["db", "check", "--db", arg(&db)])
+        .output()
+        .expect("db check runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success(), "db check exited 0");
+    assert!(
+        err.contains("not a spinaxis database: it has tables (foo) and no migrations"),
+        "{err}"
+    );
+    assert!(!err.contains("no such table"), "{err}");
+    assert!(std::fs::read(&db).expect("read the file") == before);
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_database_in_a_missing_folder_is_refused_naming_the_path_and_the_folder() {
     let (dir, _) = temp_db();
     let folder = dir.path().join("no-such-folder");
