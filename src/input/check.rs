@@ -220,10 +220,15 @@ pub fn validate_satellite(s: &Satellite) -> Vec<FieldError> {
         false,
         "deg",
     );
+    // The pair is named on the minimum, whichever of the two was changed, and the
+    // message gives both values.
     if s.sun_aspect_min_deg >= s.sun_aspect_max_deg {
         c.fail(
-            "sun_aspect_max_deg",
-            "must be greater than sun_aspect_min_deg",
+            "sun_aspect_min_deg",
+            format!(
+                "sun_aspect_min_deg {} deg must be less than sun_aspect_max_deg {} deg",
+                s.sun_aspect_min_deg, s.sun_aspect_max_deg
+            ),
         );
     }
     c.bounded(

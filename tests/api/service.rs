@@ -254,6 +254,22 @@ async fn satellites_crud_and_admin_only_writes() {
     assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY);
     assert_eq!(v["error"]["field"], "cross_section_m2", "{v}");
     assert_eq!(v["error"]["details"].as_array().unwrap().len(), 2, "{v}");
+    let band_said = |v: &serde_json::Value, min: &str, max: &str| {
+        v["error"]["details"].as_array().unwrap().iter().any(|d| {
+            d["field"] == "sun_aspect_min_deg"
+                && d["message"].as_str().unwrap().contains(&format!(
+                    "sun_aspect_min_deg {min} deg must be less than sun_aspect_max_deg {max} deg"
+                ))
+        })
+    };
+    assert!(
+        band_said(
+            &v,
+            "95",
+            &new_sat["sun_aspect_max_deg"].as_f64().unwrap().to_string()
+        ),
+        "{v}"
+    );
     let mut unknown = new_sat.clone();
     unknown["colour"] = json!("blue");
     let (s, v) = srv
@@ -297,6 +313,22 @@ async fn satellites_crud_and_admin_only_writes() {
         )
         .await;
     assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "name mismatch {v}");
+    // a minimum raised above the maximum is named on the minimum, with both values, as
+    // on a creation
+    let mut inverted = changed.clone();
+    inverted["sun_aspect_min_deg"] = json!(150.0);
+    inverted["sun_aspect_max_deg"] = json!(140.0);
+    let (s, v) = srv
+        .send(
+            M::PUT,
+            "/api/v1/satellites/TEST-1",
+            Some(&admin),
+            Some(inverted),
+        )
+        .await;
+    assert_eq!(s, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
+    assert_eq!(v["error"]["field"], "sun_aspect_min_deg", "{v}");
+    assert!(band_said(&v, "150", "140"), "{v}");
     let mut to_scd2 = changed.clone();
     to_scd2["norad_id"] = list[1]["norad_id"].clone();
     let (s, v) = srv
