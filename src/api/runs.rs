@@ -27,6 +27,9 @@ use crate::predict::PredictionRow;
 use crate::predict::{self, Mode, PredictError, PredictOptions};
 use crate::store::{NewRun, RunHeader, StoredRun};
 
+/// Why a run's mode is not `forecast`, on every route that reads a run's mode.
+const FORECAST_IS_NO_RUN_MODE: &str = "forecast is an evaluation mode (GET …/evaluation?mode=forecast); a run is daily_update or no_update";
+
 /// A run's header (as listed).
 #[derive(Debug, Serialize, ToSchema)]
 pub struct RunSummaryDto {
@@ -149,10 +152,7 @@ pub async fn list_runs(
 ) -> ApiResult<Response> {
     let request = paging::page_request(q.limit, q.before, paging::RUNS_DEFAULT_LIMIT)?;
     if q.mode == Some(Mode::Forecast) {
-        return Err(ApiError::invalid_field(
-            "mode",
-            "forecast is an evaluation mode; a run is daily_update or no_update",
-        ));
+        return Err(ApiError::invalid_field("mode", FORECAST_IS_NO_RUN_MODE));
     }
     let page = state.store.runs_page(&name, q.mode, request).await?;
     Ok(paging::page_response(
@@ -206,13 +206,19 @@ pub struct PredictionsQuery {
 #[utoipa::path(get, path = "/api/v1/satellites/{name}/predictions", tag = "predictions",
     params(("name" = String, Path, description = "Satellite name"), PredictionsQuery),
     responses((status = 200, body = RunDto), (status = 400, body = ErrorBody),
-        (status = 404, description = "Unknown satellite, or no run in this mode yet", body = ErrorBody)))]
+        (status = 404, description = "Unknown satellite, or no run in this mode yet", body = ErrorBody),
+        (status = 422, description = "`mode=forecast`: an evaluation mode, of which no run is stored", body = ErrorBody)))]
 pub async fn latest_predictions(
     State(state): State<AppState>,
     ApiPath(name): ApiPath<String>,
     ApiQuery(q): ApiQuery<PredictionsQuery>,
 ) -> ApiResult<Response> {
     let mode = q.mode.unwrap_or(Mode::DailyUpdate);
+    // As POST …/predictions and GET …/runs: no run is ever stored in forecast mode, so
+    // "none yet" would promise one.
+    if mode == Mode::Forecast {
+        return Err(ApiError::invalid_field("mode", FORECAST_IS_NO_RUN_MODE));
+    }
     let key = (name.clone(), mode);
     let cached = state
         .predictions_cache
@@ -324,10 +330,7 @@ pub async fn post_prediction(
         ));
     }
     if req.mode == Mode::Forecast {
-        return Err(ApiError::invalid_field(
-            "mode",
-            "forecast is an evaluation mode (GET …/evaluation?mode=forecast); a run is daily_update or no_update",
-        ));
+        return Err(ApiError::invalid_field("mode", FORECAST_IS_NO_RUN_MODE));
     }
     // The satellite's row as its inputs are read: the run is stored into that row only,
     // never into a satellite deleted and created again under the name meanwhile.

@@ -172,6 +172,17 @@ async fn a_page_out_of_range_is_refused_naming_its_parameter() {
     }
     let (status, v) = srv.get("/api/v1/satellites/SCD1/runs?mode=forecast").await;
     assert_422_naming(status, &v, "mode", "a run's list of an evaluation mode");
+    // the latest run of that mode is refused alike, not "none yet"
+    let (status, v) = srv
+        .get("/api/v1/satellites/SCD1/predictions?mode=forecast")
+        .await;
+    assert_422_naming(status, &v, "mode", "the latest run of an evaluation mode");
+    assert!(
+        v["error"]["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("daily_update or no_update")),
+        "{v}"
+    );
     let (status, v) = srv.get("/api/v1/jobs?before=4242").await;
     assert_eq!(
         (status, &v["error"]["field"]),
