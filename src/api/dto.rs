@@ -40,7 +40,8 @@ pub struct ImportResponse {
 #[derive(Debug, Clone, Deserialize, Serialize, ToSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PredictionRequest {
-    /// `daily_update` or `no_update`.
+    /// `daily_update` or `no_update` (`daily-update` and `no-update`, as the CLI and the
+    /// evaluation report spell them, are read alike).
     #[schema(schema_with = super::openapi_truth::mode_schema)]
     #[serde(with = "crate::predict::mode::stored")]
     pub mode: crate::predict::Mode,

@@ -20,17 +20,6 @@ use crate::model::{ModelError, ModelKind};
 use crate::predict::Mode;
 use axum::extract::State;
 
-/// The spellings of the evaluation modes in the query (the API's spellings of
-/// [`Mode`]; documents the parameter's enum).
-#[derive(utoipa::ToSchema)]
-#[schema(rename_all = "snake_case")]
-#[allow(dead_code)]
-enum EvaluationModeName {
-    DailyUpdate,
-    NoUpdate,
-    Forecast,
-}
-
 /// Query of `GET /evaluation`.
 #[derive(Debug, Deserialize, utoipa::IntoParams)]
 #[into_params(parameter_in = Query)]
@@ -42,8 +31,9 @@ pub struct EvaluationQuery {
     pub model: Option<String>,
     /// `daily_update` (each day from the previous record, lead 1; the default),
     /// `no_update` (arcs from the record at `from`) or `forecast` (from every record,
-    /// `horizon_days` ahead).
-    #[param(value_type = Option<EvaluationModeName>, inline)]
+    /// `horizon_days` ahead); `daily-update` and `no-update`, as the report and the CLI
+    /// spell them, are read alike.
+    #[param(schema_with = super::openapi_truth::evaluation_mode_schema, required = false)]
     pub mode: Option<String>,
     /// Start record date (YYYY-MM-DD); default the first stored record.
     #[param(pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])$")]
@@ -111,7 +101,7 @@ pub async fn get_evaluation(
     };
     let mode = match q.mode.as_deref() {
         None => Mode::DailyUpdate,
-        Some(m) => Mode::from_stored(m).map_err(|e| ApiError::invalid_field("mode", e))?,
+        Some(m) => Mode::from_api(m).map_err(|e| ApiError::invalid_field("mode", e))?,
     };
     let from = q
         .from

@@ -14,6 +14,7 @@ use super::extract::API_PREFIX;
 use super::paging;
 use super::validate::{MAX_F107_SFU, MAX_KP};
 use crate::model::ModelKind;
+use crate::predict::Mode;
 use crate::simulation::{
     MAX_ATOL, MAX_EDDY_COEFFICIENT_M4_OHM, MAX_RTOL, MAX_SPIN_RATE_RPM, MIN_ATOL, MIN_RTOL,
 };
@@ -197,12 +198,46 @@ pub fn document_job_links(doc: &mut OpenApi) {
     }
 }
 
-/// A prediction mode as the API writes it: `daily_update` or `no_update`.
+/// A run's prediction mode as the API reads it: `daily_update` or `no_update` (as it
+/// writes them), or `daily-update`, `no-update` (the CLI's and the evaluation report's).
 pub fn mode_schema() -> ObjectBuilder {
+    modes_schema(&[Mode::DailyUpdate, Mode::NoUpdate])
+}
+
+/// An evaluation's mode as the API reads it: [`mode_schema`]'s and `forecast`.
+pub fn evaluation_mode_schema() -> ObjectBuilder {
+    modes_schema(&Mode::ALL)
+}
+
+/// The spellings of `modes` that the API reads ([`Mode::from_api`]): its own first, then
+/// the CLI's where they differ.
+pub fn mode_spellings(modes: &[Mode]) -> Vec<&'static str> {
+    let own = modes.iter().map(|m| m.stored_name());
+    let cli = modes
+        .iter()
+        .filter(|m| m.as_str() != m.stored_name())
+        .map(|m| m.as_str());
+    own.chain(cli).collect()
+}
+
+fn modes_schema(modes: &[Mode]) -> ObjectBuilder {
+    let own: Vec<String> = modes
+        .iter()
+        .map(|m| format!("`{}`", m.stored_name()))
+        .collect();
+    let cli: Vec<String> = modes
+        .iter()
+        .filter(|m| m.as_str() != m.stored_name())
+        .map(|m| format!("`{}`", m.as_str()))
+        .collect();
     ObjectBuilder::new()
         .schema_type(Type::String)
-        .enum_values(Some(["daily_update", "no_update"]))
-        .description(Some("`daily_update` or `no_update`"))
+        .enum_values(Some(mode_spellings(modes)))
+        .description(Some(format!(
+            "{} (as the API writes it); {} (the CLI's `--mode` and the evaluation report's spelling) are read alike",
+            own.join(", "),
+            cli.join(", ")
+        )))
 }
 
 /// Bounds of a number: `(minimum, exclusive?)`, `(maximum, exclusive?)`.
@@ -791,10 +826,22 @@ mod tests {
                     }
                     if p["name"] == "mode" {
                         // An evaluation also scores forecasts; a stored run is one of two.
+                        // Either spelling of each is read.
                         let modes = if path.ends_with("/evaluation") {
-                            serde_json::json!(["daily_update", "no_update", "forecast"])
+                            serde_json::json!([
+                                "daily_update",
+                                "no_update",
+                                "forecast",
+                                "daily-update",
+                                "no-update"
+                            ])
                         } else {
-                            serde_json::json!(["daily_update", "no_update"])
+                            serde_json::json!([
+                                "daily_update",
+                                "no_update",
+                                "daily-update",
+                                "no-update"
+                            ])
                         };
                         assert_eq!(p["schema"]["enum"], modes, "{method} {path} mode");
                     }
@@ -804,7 +851,7 @@ mod tests {
         let mode = &doc["components"]["schemas"]["PredictionRequest"]["properties"]["mode"];
         assert_eq!(
             mode["enum"],
-            serde_json::json!(["daily_update", "no_update"]),
+            serde_json::json!(["daily_update", "no_update", "daily-update", "no-update"]),
             "{mode}"
         );
         for (schema, prop) in [

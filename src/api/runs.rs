@@ -125,7 +125,8 @@ pub async fn get_run(
 #[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct RunsQuery {
-    /// Only the runs of this mode: `daily_update` or `no_update`.
+    /// Only the runs of this mode: `daily_update` or `no_update` (`daily-update` and
+    /// `no-update`, as the CLI and the evaluation report spell them, are read alike).
     #[param(schema_with = super::openapi_truth::mode_schema, required = false)]
     #[serde(default, with = "crate::predict::mode::stored_opt")]
     pub mode: Option<Mode>,
@@ -194,7 +195,8 @@ pub async fn list_models() -> Json<Vec<ModelDto>> {
 #[into_params(parameter_in = Query)]
 #[serde(deny_unknown_fields)]
 pub struct PredictionsQuery {
-    /// `daily_update` (default) or `no_update`.
+    /// `daily_update` (default) or `no_update` (`daily-update` and `no-update`, as the
+    /// CLI and the evaluation report spell them, are read alike).
     #[param(schema_with = super::openapi_truth::mode_schema, required = false)]
     #[serde(default, with = "crate::predict::mode::stored_opt")]
     pub mode: Option<Mode>,

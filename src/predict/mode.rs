@@ -8,7 +8,9 @@
 //!
 //! [`Mode::as_str`] and serde give the first spelling, [`Mode::stored_name`] and the
 //! [`stored`] / [`stored_opt`] serde adapters the second; both parse through
-//! [`Mode::SPELLINGS`], the table above.
+//! [`Mode::SPELLINGS`], the table above. The HTTP API writes the second spelling and
+//! reads either ([`Mode::from_api`]): a value copied from an evaluation report or a
+//! command line is taken as it is.
 
 use serde::{Deserialize, Deserializer, Serialize, Serializer};
 
@@ -70,7 +72,23 @@ impl Mode {
         self.spelling().3
     }
 
-    /// Parses the database and HTTP API spelling.
+    /// Parses a mode the HTTP API reads: its own spelling (`daily_update`) or the CLI's
+    /// and the evaluation report's (`daily-update`).
+    pub fn from_api(s: &str) -> Result<Self, String> {
+        Self::SPELLINGS
+            .iter()
+            .find(|(_, name, stored, _)| *stored == s || *name == s)
+            .map(|(m, ..)| *m)
+            .ok_or_else(|| {
+                let names: Vec<&str> = Self::SPELLINGS.iter().map(|(_, _, n, _)| *n).collect();
+                format!(
+                    "unknown mode '{s}' (expected {}, or the same with '-' for '_')",
+                    names.join(", ")
+                )
+            })
+    }
+
+    /// Parses the database spelling.
     pub fn from_stored(s: &str) -> Result<Self, String> {
         Self::SPELLINGS
             .iter()
@@ -126,10 +144,10 @@ pub mod stored {
         s.serialize_str(m.stored_name())
     }
 
-    /// Parses `daily_update`, ….
+    /// Parses `daily_update`, … or `daily-update`, … ([`Mode::from_api`]).
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Mode, D::Error> {
         let s = String::deserialize(d)?;
-        Mode::from_stored(&s).map_err(serde::de::Error::custom)
+        Mode::from_api(&s).map_err(serde::de::Error::custom)
     }
 }
 
@@ -146,10 +164,10 @@ pub mod stored_opt {
         }
     }
 
-    /// Parses an absent/`null` or stored-spelling mode.
+    /// Parses an absent/`null` mode or one of either spelling ([`Mode::from_api`]).
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Mode>, D::Error> {
         match Option::<String>::deserialize(d)? {
-            Some(s) => Mode::from_stored(&s)
+            Some(s) => Mode::from_api(&s)
                 .map(Some)
                 .map_err(serde::de::Error::custom),
             None => Ok(None),
@@ -176,5 +194,19 @@ mod tests {
         assert_eq!(Mode::NoUpdate.as_str(), "no-update");
         assert!("daily_update".parse::<Mode>().is_err());
         assert!(Mode::from_stored("daily-update").is_err());
+    }
+
+    #[test]
+    fn the_api_reads_either_spelling_and_writes_its_own() {
+        for m in Mode::ALL {
+            assert_eq!(Mode::from_api(m.stored_name()), Ok(m));
+            assert_eq!(Mode::from_api(m.as_str()), Ok(m));
+            let read: Mode = stored::deserialize(serde_json::Value::from(m.as_str())).unwrap();
+            assert_eq!(read, m);
+        }
+        let mut written = serde_json::Serializer::new(Vec::new());
+        stored::serialize(&Mode::DailyUpdate, &mut written).unwrap();
+        assert_eq!(written.into_inner(), b"\"daily_update\"");
+        assert!(Mode::from_api("daily update").is_err());
     }
 }

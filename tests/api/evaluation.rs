@@ -68,6 +68,15 @@ async fn evaluation_over_http_is_what_the_command_line_prints() {
     assert_eq!(s, StatusCode::OK, "{all}");
     assert_eq!(all["from"], "1993-07-24");
     assert_eq!(all["to"], "1993-09-01");
+    // the report's own spelling of its mode, copied into the query, is read alike
+    assert_eq!(all["mode"], "no-update", "{all}");
+    let (s, again) = srv
+        .get("/api/v1/satellites/SCD1/evaluation?model=trend&mode=no-update")
+        .await;
+    assert_eq!(s, StatusCode::OK, "{again}");
+    for key in ["mode", "from", "to", "models"] {
+        assert_eq!(again[key], all[key], "{key}");
+    }
     srv.stop().await;
 }
 

@@ -939,6 +939,25 @@ async fn csv_import_of_scd1_and_both_modes_match_the_engine() {
             assert_eq!(latest["id"], run["id"]);
             assert_rows_equal(&latest["rows"], &engine_json["rows"]);
         }
+        // the CLI's and the evaluation report's spelling reads the same run, which the
+        // API still names its own way
+        let (s, latest) = srv
+            .get(&format!(
+                "/api/v1/satellites/SCD1/predictions?mode={}",
+                mode.as_str()
+            ))
+            .await;
+        assert_eq!(s, StatusCode::OK, "{latest}");
+        assert_eq!(latest["id"], run["id"]);
+        assert_eq!(latest["mode"], api_mode);
+        let (s, listed) = srv
+            .get(&format!(
+                "/api/v1/satellites/SCD1/runs?mode={}",
+                mode.as_str()
+            ))
+            .await;
+        assert_eq!(s, StatusCode::OK, "{listed}");
+        assert_eq!(listed[0]["id"], run["id"], "{listed}");
         let (s, by_id) = srv.get(&format!("/api/v1/runs/{}", run["id"])).await;
         assert_eq!(s, StatusCode::OK);
         assert_eq!(by_id, run);
