@@ -83,6 +83,8 @@ pub async fn get_satellite(
 }
 
 /// Replaces a satellite's parameters (admin). The body's `name` must be the path's.
+/// Setting `active` false also resolves the satellite's open alerts (a satellite out of
+/// service has none to act on; a night after it is active again raises what still holds).
 #[utoipa::path(put, path = "/api/v1/satellites/{name}", tag = "satellites", request_body = SatelliteDto,
     params(("name" = String, Path, description = "Satellite name")),
     security(("bearer" = [])),

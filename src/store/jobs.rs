@@ -350,7 +350,7 @@ pub struct Alert {
     pub raised_at: String,
     /// When it was last updated (UTC).
     pub updated_at: String,
-    /// When a later job no longer found it (UTC).
+    /// When a later job no longer found it, or the satellite was deactivated (UTC).
     pub resolved_at: Option<String>,
     /// When an operator acknowledged it (UTC).
     pub acknowledged_at: Option<String>,

@@ -261,13 +261,13 @@ impl Store {
     /// designator.
     pub async fn update_satellite(&self, name: &str, s: &Satellite) -> StoreResult<()> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
-        let row: Option<(i64, Option<i64>, Option<String>)> = sqlx::query_as(
-            "SELECT id, norad_id, international_designator FROM satellites WHERE name = ?",
+        let row: Option<(i64, Option<i64>, Option<String>, bool)> = sqlx::query_as(
+            "SELECT id, norad_id, international_designator, active FROM satellites WHERE name = ?",
         )
         .bind(name.to_owned())
         .fetch_optional(&mut *tx)
         .await?;
-        let Some((id, current, current_designator)) = row else {
+        let Some((id, current, current_designator, was_active)) = row else {
             return Err(StoreError::NotFound {
                 entity: "satellite",
                 key: name.to_owned(),
@@ -323,6 +323,18 @@ impl Store {
             .bind(name.to_owned())
             .execute(&mut *tx)
             .await?;
+        // A satellite taken out of service has no alert anyone acts on: its open alerts
+        // are resolved with it (a night after it is active again finds what still holds).
+        if was_active && !s.active {
+            sqlx::query(
+                "UPDATE alerts SET resolved_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now'), \
+                 updated_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now') \
+                 WHERE satellite_id = ? AND resolved_at IS NULL",
+            )
+            .bind(id)
+            .execute(&mut *tx)
+            .await?;
+        }
         tx.commit().await?;
         Ok(())
     }

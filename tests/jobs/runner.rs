@@ -2221,6 +2221,39 @@ async fn a_model_chosen_by_track_record_that_fails_is_replaced_by_the_default() 
     );
 }
 
+/// A satellite taken out of service keeps no active alert: deactivating it resolves its
+/// open alerts, and a night after it is active again finds what still holds.
+#[tokio::test]
+async fn deactivating_a_satellite_resolves_its_open_alerts() {
+    let e = env().await;
+    // 10 Sep 1993: SCD1's latest record is of 1 Sep, so the night finds days missing
+    night(&e, "1993-09-10", false).await;
+    let open = open_alerts(&e, "SCD1", "missing_record").await;
+    assert!(!open.is_empty(), "a missing_record alert to start from");
+    let mut sat = e.store.get_satellite("SCD1").await.unwrap();
+    sat.active = false;
+    e.store.update_satellite("SCD1", &sat).await.unwrap();
+    assert!(
+        e.store
+            .list_alerts(true, Some("SCD1"))
+            .await
+            .unwrap()
+            .is_empty()
+    );
+    let resolved = e.store.list_alerts(false, Some("SCD1")).await.unwrap();
+    for a in resolved
+        .iter()
+        .filter(|a| open.iter().any(|o| o.id == a.id))
+    {
+        assert!(a.resolved_at.is_some(), "{a:?}");
+    }
+    // active again: the next night raises what still holds
+    sat.active = true;
+    e.store.update_satellite("SCD1", &sat).await.unwrap();
+    night(&e, "1993-09-11", false).await;
+    assert!(!open_alerts(&e, "SCD1", "missing_record").await.is_empty());
+}
+
 #[tokio::test]
 async fn a_model_run_on_few_recent_nights_does_not_win_on_its_short_leads() {
     use spinaxis::model::ModelKind;
