@@ -17,6 +17,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Elements(args) => spinaxis::cli::elements::run(&args)?,
         Command::SpaceWeather(args) => spinaxis::cli::space_weather::run(&args)?,
         Command::Records(args) => spinaxis::cli::records::run(&args)?,
+        Command::Satellites(args) => spinaxis::cli::satellites::run(&args)?,
     }
     Ok(())
 }

@@ -11,6 +11,7 @@ pub mod nightly;
 pub mod predict;
 pub mod progress;
 pub mod records;
+pub mod satellites;
 pub mod serve;
 pub mod simulate;
 pub mod source;
@@ -162,6 +163,9 @@ pub enum Command {
     /// Import a satellite's daily records (CSV or JSON, as `POST …/records` takes them)
     /// into the store, or list them in a form the import reads back.
     Records(records::RecordsArgs),
+    /// Create, update or list the satellites in the store (the satellite's JSON, as
+    /// `POST /api/v1/satellites` takes it).
+    Satellites(satellites::SatellitesArgs),
     /// Import the daily space-weather file (CelesTrak `SW-All.csv` layout) into the store.
     SpaceWeather(space_weather::SpaceWeatherArgs),
     /// Evaluate a model against the records (bundled, `--db` or `--records`), beside

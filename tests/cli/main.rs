@@ -13,4 +13,5 @@ mod predict;
 mod progress;
 mod readme;
 mod records;
+mod satellites;
 mod walkthrough;
