@@ -164,7 +164,9 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, InputError> {
                 row_errors.push(FieldError {
                     row: Some(row),
                     field: Some("attitude_manoeuvre".into()),
-                    message: format!("'{other}' is not a boolean (true/false)"),
+                    message: format!(
+                        "'{other}' is not a boolean (true, yes or 1; false, no, 0 or empty)"
+                    ),
                 });
                 false
             }
