@@ -16,14 +16,9 @@ pub struct ElementsArgs {
     /// What to do.
     #[command(subcommand)]
     pub action: ElementsAction,
-    /// SQLite database file (must exist).
-    #[arg(
-        long,
-        global = true,
-        env = "SPINAXIS_DB",
-        default_value = "spinaxis.db"
-    )]
-    pub db: PathBuf,
+    /// The database, which must exist.
+    #[command(flatten)]
+    pub database: super::ExistingDatabase,
 }
 
 /// The encodings `--format` names (default: recognised from the file's first lines).
@@ -121,7 +116,7 @@ pub enum ElementsCliError {
 
 /// Runs an element-set action.
 pub fn run(args: &ElementsArgs) -> Result<(), ElementsCliError> {
-    let db = super::existing_db(&args.db)?;
+    let db = super::existing_db(&args.database.db)?;
     let runtime = super::runtime().map_err(ElementsCliError::Runtime)?;
     runtime.block_on(super::with_store::<_, ElementsCliError>(
         db,

@@ -43,6 +43,22 @@ pub fn file_source(file: &Path) -> String {
     format!("cli:{name}")
 }
 
+/// The `--db` of the commands that work on a database that must already exist (records,
+/// element sets, space weather, satellites): a mistyped path is an error, not a new
+/// database.
+#[derive(Debug, Clone, clap::Args)]
+pub struct ExistingDatabase {
+    /// SQLite database file; it must exist (`spinaxis serve` or `spinaxis nightly`
+    /// creates one), so that a mistyped path is an error rather than a new database.
+    #[arg(
+        long,
+        global = true,
+        env = "SPINAXIS_DB",
+        default_value = "spinaxis.db"
+    )]
+    pub db: std::path::PathBuf,
+}
+
 /// How a command opens its database.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Access {

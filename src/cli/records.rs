@@ -18,15 +18,9 @@ pub struct RecordsArgs {
     /// What to do.
     #[command(subcommand)]
     pub action: RecordsAction,
-    /// SQLite database file; it must exist (`spinaxis serve` creates one on its first
-    /// start), so that a mistyped path is an error rather than a new database.
-    #[arg(
-        long,
-        global = true,
-        env = "SPINAXIS_DB",
-        default_value = "spinaxis.db"
-    )]
-    pub db: PathBuf,
+    /// The database, which must exist.
+    #[command(flatten)]
+    pub database: super::ExistingDatabase,
 }
 
 /// What `--on-conflict` does with a date already stored.
@@ -201,7 +195,7 @@ fn capped_list(items: impl Iterator<Item = String>, total: usize) -> Vec<String>
 
 /// Runs a records action.
 pub fn run(args: &RecordsArgs) -> Result<(), RecordsCliError> {
-    let db = super::existing_db(&args.db)?;
+    let db = super::existing_db(&args.database.db)?;
     let runtime = super::runtime().map_err(RecordsCliError::Runtime)?;
     match &args.action {
         RecordsAction::Import {

@@ -21,15 +21,9 @@ pub struct SatellitesArgs {
     /// What to do.
     #[command(subcommand)]
     pub action: SatellitesAction,
-    /// SQLite database file; it must exist (`spinaxis serve` or `spinaxis nightly`
-    /// creates one), so that a mistyped path is an error rather than a new database.
-    #[arg(
-        long,
-        global = true,
-        env = "SPINAXIS_DB",
-        default_value = "spinaxis.db"
-    )]
-    pub db: PathBuf,
+    /// The database, which must exist.
+    #[command(flatten)]
+    pub database: super::ExistingDatabase,
 }
 
 /// The encodings `satellites list` writes.
@@ -126,7 +120,7 @@ fn table_line(s: &Satellite) -> String {
 
 /// Runs a satellites action.
 pub fn run(args: &SatellitesArgs) -> Result<(), SatellitesCliError> {
-    let db = super::existing_db(&args.db)?;
+    let db = super::existing_db(&args.database.db)?;
     let runtime = super::runtime().map_err(SatellitesCliError::Runtime)?;
     match &args.action {
         SatellitesAction::Create { file } => {

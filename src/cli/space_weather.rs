@@ -16,15 +16,9 @@ pub struct SpaceWeatherArgs {
     /// What to do.
     #[command(subcommand)]
     pub action: SpaceWeatherAction,
-    /// SQLite database file; it must exist (`spinaxis serve` creates one on its first
-    /// start), so that a mistyped path is an error rather than a new database.
-    #[arg(
-        long,
-        global = true,
-        env = "SPINAXIS_DB",
-        default_value = "spinaxis.db"
-    )]
-    pub db: PathBuf,
+    /// The database, which must exist.
+    #[command(flatten)]
+    pub database: super::ExistingDatabase,
 }
 
 /// Space-weather actions.
@@ -71,7 +65,7 @@ pub enum SpaceWeatherCliError {
 /// Runs a space-weather action.
 pub fn run(args: &SpaceWeatherArgs) -> Result<(), SpaceWeatherCliError> {
     let SpaceWeatherAction::Import { file } = &args.action;
-    let db = super::existing_db(&args.db)?;
+    let db = super::existing_db(&args.database.db)?;
     let text = std::fs::read_to_string(file).map_err(|source| SpaceWeatherCliError::Read {
         path: file.clone(),
         source,

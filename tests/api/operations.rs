@@ -180,9 +180,9 @@ async fn a_database_of_a_newer_spinaxis_is_refused_with_its_schema_named() {
     );
 }
 
-#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn another_applications_database_is_refused_and_left_as_it_was() {
-    let (_dir, db) = temp_db();
+/// Another application's SQLite file at `db`: one table `foo`, no migrations; the pool
+/// that made it is returned open.
+async fn another_applications_database(db: &std::path::Path) -> sqlx::SqlitePool {
     let pool = sqlx::SqlitePool::connect(&format!("sqlite://{}?mode=rwc", db.display()))
         .await
         .expect("sqlite");
@@ -190,6 +190,13 @@ async fn another_applications_database_is_refused_and_left_as_it_was() {
         .execute(&pool)
         .await
         .expect("create");
+    pool
+}
+
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn another_applications_database_is_refused_and_left_as_it_was() {
+    let (_dir, db) = temp_db();
+    let pool = another_applications_database(&db).await;
     let before = std::fs::read(&db).expect("read the file");
     let err = Store::open(&db).await.expect_err("refused").to_string();
     assert!(
@@ -218,14 +225,7 @@ async fn another_applications_database_is_refused_and_left_as_it_was() {
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn db_check_of_another_applications_database_says_it_is_not_spinaxis() {
     let (_dir, db) = temp_db();
-    let pool = sqlx::SqlitePool::connect(&format!("sqlite://{}?mode=rwc", db.display()))
-        .await
-        .expect("sqlite");
-    sqlx::query("CREATE TABLE foo (x INTEGER)")
-        .execute(&pool)
-        .await
-        .expect("create");
-    pool.close().await;
+    another_applications_database(&db).await.close().await;
     let before = std::fs::read(&db).expect("read the file");
     let out = spinaxis_command()
         .args(["db", "check", "--db", arg(&db)])
