@@ -75,29 +75,27 @@ impl Mode {
     /// Parses a mode the HTTP API reads: its own spelling (`daily_update`) or the CLI's
     /// and the evaluation report's (`daily-update`).
     pub fn from_api(s: &str) -> Result<Self, String> {
-        Self::SPELLINGS
-            .iter()
-            .find(|(_, name, stored, _)| *stored == s || *name == s)
-            .map(|(m, ..)| *m)
-            .ok_or_else(|| {
-                let names: Vec<&str> = Self::SPELLINGS.iter().map(|(_, _, n, _)| *n).collect();
-                format!(
-                    "unknown mode '{s}' (expected {}, or the same with '-' for '_')",
-                    names.join(", ")
-                )
-            })
+        Self::read(s, true).ok_or_else(|| Self::unknown(s, ", or the same with '-' for '_'"))
     }
 
     /// Parses the database spelling.
     pub fn from_stored(s: &str) -> Result<Self, String> {
+        Self::read(s, false).ok_or_else(|| Self::unknown(s, ""))
+    }
+
+    /// The mode spelled `s` in the stored spelling, or also in the CLI's when
+    /// `cli_spelling`.
+    fn read(s: &str, cli_spelling: bool) -> Option<Self> {
         Self::SPELLINGS
             .iter()
-            .find(|(_, _, stored, _)| *stored == s)
+            .find(|(_, name, stored, _)| *stored == s || (cli_spelling && *name == s))
             .map(|(m, ..)| *m)
-            .ok_or_else(|| {
-                let names: Vec<&str> = Self::SPELLINGS.iter().map(|(_, _, n, _)| *n).collect();
-                format!("unknown mode '{s}' (expected {})", names.join(", "))
-            })
+    }
+
+    /// "unknown mode 's' (expected daily_update, no_update, forecast{also})".
+    fn unknown(s: &str, also: &str) -> String {
+        let names: Vec<&str> = Self::SPELLINGS.iter().map(|(_, _, n, _)| *n).collect();
+        format!("unknown mode '{s}' (expected {}{also})", names.join(", "))
     }
 }
 
