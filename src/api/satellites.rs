@@ -1,5 +1,7 @@
 //! `/api/v1/satellites`: list, create (admin), read, replace (admin), delete (admin).
 
+use std::path::PathBuf;
+
 use axum::Json;
 use axum::extract::State;
 use axum::http::{HeaderMap, HeaderValue, StatusCode, header};
@@ -135,8 +137,9 @@ const DELETED_JOBS_WAIT: std::time::Duration = std::time::Duration::from_secs(10
 /// Deletes a satellite and its runs (admin); with records only when `cascade=true`.
 ///
 /// Once the delete has committed, the satellite's product files are removed from the
-/// server's products folder (`<products-dir>/<name>/latest.*` and its dated
-/// `<name>_<date>.aem|csv|acm`; other files there stay): the store no longer holds any of
+/// server's products folder and from every other folder its stored nights were written to
+/// (a `spinaxis nightly --products-dir` of its own): `<folder>/<name>/latest.*` and its
+/// dated `<name>_<date>.aem|csv|acm`; other files there stay. The store no longer holds any of
 /// its nights, so no file may still offer one as current, nor as the history of a
 /// satellite created again under the name. Files that cannot be removed answer 500
 /// `product_files_not_removed` (the satellite is deleted all the same; the log names the
@@ -153,7 +156,7 @@ const DELETED_JOBS_WAIT: std::time::Duration = std::time::Duration::from_secs(10
     params(("name" = String, Path, description = "Satellite name"), DeleteQuery),
     security(("bearer" = [])),
     responses(
-        (status = 204, description = "Deleted; its product files are removed from the products folder, and its queued and running jobs in this server are cancelled (they end `cancelled`, error `satellite_deleted`)"),
+        (status = 204, description = "Deleted; its product files are removed from the products folders its nights were written to, and its queued and running jobs in this server are cancelled (they end `cancelled`, error `satellite_deleted`)"),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
         (status = 404, body = ErrorBody),
         (status = 409, description = "Has records and cascade not set", body = ErrorBody),
@@ -172,15 +175,25 @@ pub async fn delete_satellite(
     let deleted = name.clone();
     let (cancelled, files) = tokio::spawn(async move {
         let deletion = jobs.satellite_deletion(&deleted);
-        store.delete_satellite(&deleted, q.cascade).await?;
+        let written_to = store.delete_satellite(&deleted, q.cascade).await?;
         let cancelled = deletion.committed();
         // after the commit: a refused delete leaves the files of the satellite it keeps
-        let files = match products_dir {
-            Some(dir) => {
-                tokio::task::spawn_blocking(move || remove_satellite_products(&dir, &deleted)).await
+        let files = tokio::task::spawn_blocking(move || {
+            let mut removed = Vec::new();
+            let mut first_error = None;
+            for dir in product_folders(products_dir, written_to) {
+                match remove_satellite_products(&dir, &deleted) {
+                    Ok(names) => {
+                        removed.extend(names.into_iter().map(|n| dir.join(&deleted).join(n)))
+                    }
+                    Err(e) => {
+                        first_error.get_or_insert(e);
+                    }
+                }
             }
-            None => Ok(Ok(Vec::new())),
-        };
+            first_error.map_or(Ok(removed), Err)
+        })
+        .await;
         Ok::<_, crate::store::StoreError>((cancelled, files))
     })
     .await
@@ -207,4 +220,22 @@ pub async fn delete_satellite(
             ))
         }
     }
+}
+
+/// The products folders a deleted satellite's files may be in: the server's own, then
+/// each other folder its stored nights were written to (a `spinaxis nightly
+/// --products-dir` of its own), each once.
+fn product_folders(server: Option<PathBuf>, written_to: Vec<PathBuf>) -> Vec<PathBuf> {
+    let server_real = server.as_deref().and_then(|d| d.canonicalize().ok());
+    let mut folders: Vec<PathBuf> = server.into_iter().collect();
+    for dir in written_to {
+        let real = dir.canonicalize().ok();
+        if real.is_some() && real == server_real {
+            continue;
+        }
+        if !folders.contains(&dir) {
+            folders.push(dir);
+        }
+    }
+    folders
 }

@@ -1637,12 +1637,17 @@ impl NightlyRunner {
         let mut products = Vec::with_capacity(texts.len());
         for (format, content) in texts {
             let file_name = dated_file_name(&sat.name, for_date, format);
-            // where it will be written once the night is stored (the name checked now)
+            // where it will be written once the night is stored (the name checked now),
+            // absolute: a satellite's deletion in another process removes it there
             let path = match &cfg.products_dir {
                 Some(dir) => Some(
-                    product_path(dir, &sat.name, &file_name)?
-                        .display()
-                        .to_string(),
+                    product_path(
+                        &std::path::absolute(dir).unwrap_or_else(|_| dir.clone()),
+                        &sat.name,
+                        &file_name,
+                    )?
+                    .display()
+                    .to_string(),
                 ),
                 None => None,
             };

@@ -1,5 +1,7 @@
 //! The `satellites` table: a satellite's physical and operational parameters.
 
+use std::path::{Path, PathBuf};
+
 use chrono::NaiveDateTime;
 
 use super::{EPOCH_FMT, Store, StoreError, StoreResult, is_unique_violation, satellite_id};
@@ -341,7 +343,12 @@ impl Store {
 
     /// Deletes a satellite and its runs. With records it refuses
     /// ([`StoreError::HasRecords`]) unless `cascade`, which deletes them too.
-    pub async fn delete_satellite(&self, name: &str, cascade: bool) -> StoreResult<()> {
+    ///
+    /// Returns the products folders its stored nights' files were written to (the folder
+    /// above `<name>/` of each stored product's path; a nightly run with a folder of its
+    /// own, `spinaxis nightly --products-dir`, is among them), so that the caller can
+    /// remove the files the store no longer holds a night for.
+    pub async fn delete_satellite(&self, name: &str, cascade: bool) -> StoreResult<Vec<PathBuf>> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         let id = satellite_id(&mut *tx, name).await?;
         let records: i64 =
@@ -355,6 +362,12 @@ impl Store {
                 records,
             });
         }
+        let paths: Vec<String> = sqlx::query_scalar(
+            "SELECT DISTINCT path FROM products WHERE satellite_id = ? AND path IS NOT NULL",
+        )
+        .bind(id)
+        .fetch_all(&mut *tx)
+        .await?;
         sqlx::query("DELETE FROM records WHERE satellite_id = ?")
             .bind(id)
             .execute(&mut *tx)
@@ -364,6 +377,12 @@ impl Store {
             .execute(&mut *tx)
             .await?;
         tx.commit().await?;
-        Ok(())
+        let mut folders: Vec<PathBuf> = paths
+            .iter()
+            .filter_map(|p| Path::new(p).parent()?.parent().map(Path::to_path_buf))
+            .collect();
+        folders.sort();
+        folders.dedup();
+        Ok(folders)
     }
 }

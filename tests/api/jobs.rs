@@ -653,7 +653,8 @@ async fn an_acknowledged_alert_found_worse_by_a_later_night_is_active_again() {
 /// A deleted satellite's product files leave the products folder with it: created again
 /// under the name, the satellite has no products over HTTP (404) and none in its folder
 /// either (no `latest.*` of the deleted one's forecast, no dated history of its nights),
-/// while a file the operators put in the folder and the other satellites' files stay.
+/// while a file the operators put in the folder and the other satellites' files stay. The
+/// files of a night written to another products folder go too.
 #[tokio::test]
 async fn a_deleted_satellites_product_files_are_removed_with_it() {
     let s = start_editing(|settings| {
@@ -676,6 +677,28 @@ async fn a_deleted_satellites_product_files_are_removed_with_it() {
     assert!(folder.join("latest.aem").is_file());
     assert!(folder.join("SCD1_1993-09-02.aem").is_file());
     std::fs::write(folder.join("notes.txt"), "kept").unwrap();
+    // an earlier night run by `spinaxis nightly --products-dir` of its own, on the same store
+    let own = s._dir.path().join("own-products");
+    let runner = spinaxis::jobs::runner::NightlyRunner::new(
+        s.store.clone(),
+        spinaxis::jobs::runner::NightlyConfig {
+            products_dir: Some(own.clone()),
+            model: spinaxis::model::ModelKind::Seed001,
+            model_by_track_record: false,
+            ..Default::default()
+        },
+    );
+    runner
+        .run_one(
+            chrono::NaiveDate::from_ymd_opt(1993, 9, 1).unwrap(),
+            "SCD1",
+            spinaxis::jobs::runner::Trigger::Cli,
+            &spinaxis::work::Work::new(),
+        )
+        .await
+        .unwrap();
+    let own_folder = own.join("SCD1");
+    assert!(own_folder.join("SCD1_1993-09-01.aem").is_file());
     let names_in = |dir: &std::path::Path| {
         let mut names: Vec<String> = std::fs::read_dir(dir)
             .map(|d| {
@@ -700,6 +723,7 @@ async fn a_deleted_satellites_product_files_are_removed_with_it() {
         .await;
     assert_eq!(st, StatusCode::NO_CONTENT, "{v}");
     assert_eq!(names_in(&folder), ["notes.txt"]);
+    assert_eq!(names_in(&own_folder), Vec::<String>::new());
     assert_eq!(names_in(&s.products.join("SCD2")), others);
 
     let (st, v) = s
