@@ -11,7 +11,7 @@
 //! | `--max-simulation-s` | `SPINAXIS_MAX_SIMULATION_S` | 86400 | longest simulated duration (422 beyond) |
 //! | `--max-range-days` | `SPINAXIS_MAX_RANGE_DAYS` | 3660 | longest date range of a query or run |
 //! | `--request-timeout-s` | `SPINAXIS_REQUEST_TIMEOUT_S` | 60 | per-request time limit (408 beyond) |
-//! | `--no-bundled` | `SPINAXIS_NO_BUNDLED` | false | do not load the bundled SCD1/SCD2 data on first start |
+//! | `--no-bundled` | `SPINAXIS_NO_BUNDLED` | false | do not load the bundled SCD1/SCD2 data on first start; a database first opened so never gets it |
 //! | `--log-format` | `SPINAXIS_LOG_FORMAT` | `text` | `text` or `json` logs (level via `RUST_LOG`) |
 
 use std::net::SocketAddr;
@@ -57,7 +57,8 @@ pub struct ServeArgs {
     /// nightly run) waits for it before answering 202 with the job to poll (ms).
     #[arg(long, env = "SPINAXIS_SYNC_WAIT_MS", default_value_t = crate::api::work_jobs::DEFAULT_SYNC_WAIT_MS)]
     pub sync_wait_ms: u64,
-    /// Do not load the bundled SCD1/SCD2 satellites and records on first start.
+    /// Do not load the bundled SCD1/SCD2 satellites and records on first start (a
+    /// database first opened so never gets them).
     #[arg(long, env = "SPINAXIS_NO_BUNDLED")]
     pub no_bundled: bool,
     /// Log format.

@@ -68,7 +68,8 @@ pub struct NightlyArgs {
     /// Run again even if the job for this date already succeeded (in place).
     #[arg(long)]
     pub force: bool,
-    /// Do not load the bundled SCD1/SCD2 data into a new database.
+    /// Do not load the bundled SCD1/SCD2 data into a new database (a database first
+    /// opened so never gets it).
     #[arg(long, env = "SPINAXIS_NO_BUNDLED")]
     pub no_bundled: bool,
     /// The nightly settings shared with `serve`.

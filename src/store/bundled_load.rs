@@ -6,11 +6,22 @@ use super::satellites::insert_satellite_row;
 use super::{DATE_FMT, SpaceWeatherDay, Store, StoreResult, satellite_id};
 use crate::domain::{DailyRecord, Satellite};
 
+/// The `app_meta` key noting when the bundled data was loaded into the database.
+const LOADED_KEY: &str = "bundled_data_loaded_at";
+/// The `app_meta` key noting when the database was first opened without the bundled
+/// data (`--no-bundled`, or satellites of its own already there): it never gets them.
+const DECLINED_KEY: &str = "bundled_data_declined_at";
+
 /// Counts of what [`Store::load_bundled_once`] wrote.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct BundledLoad {
-    /// Whether this call loaded the data (false: it had been loaded before).
+    /// Whether this call loaded the data (false: it had been loaded before, or the
+    /// database is one without it, [`BundledLoad::declined`]).
     pub loaded: bool,
+    /// Whether the database is one without the bundled data: first opened with
+    /// `--no-bundled` ([`Store::decline_bundled_once`]), or holding satellites of its own
+    /// when the load was first asked for.
+    pub declined: bool,
     /// Satellites inserted.
     pub satellites: u64,
     /// Records inserted.
@@ -19,10 +30,44 @@ pub struct BundledLoad {
     pub space_weather_days: u64,
 }
 
+/// What the database's first open decided about the bundled data, if it decided.
+async fn bundled_decision(conn: &mut sqlx::SqliteConnection) -> StoreResult<Option<&'static str>> {
+    let key: Option<String> = sqlx::query_scalar(
+        "SELECT key FROM app_meta WHERE key IN (?, ?) ORDER BY key = ? DESC LIMIT 1",
+    )
+    .bind(LOADED_KEY)
+    .bind(DECLINED_KEY)
+    .bind(LOADED_KEY)
+    .fetch_optional(&mut *conn)
+    .await?;
+    Ok(match key.as_deref() {
+        Some(LOADED_KEY) => Some(LOADED_KEY),
+        Some(_) => Some(DECLINED_KEY),
+        None => None,
+    })
+}
+
+/// Notes the database's decision about the bundled data in `app_meta`.
+async fn note_bundled_decision(conn: &mut sqlx::SqliteConnection, key: &str) -> StoreResult<()> {
+    sqlx::query(
+        "INSERT INTO app_meta (key, value) VALUES (?, strftime('%Y-%m-%dT%H:%M:%SZ', 'now')) \
+         ON CONFLICT (key) DO NOTHING",
+    )
+    .bind(key.to_owned())
+    .execute(&mut *conn)
+    .await?;
+    Ok(())
+}
+
 impl Store {
-    /// Loads the bundled satellites, records and space weather once per database: the
-    /// first call writes them (skipping any that already exist) and notes it in
-    /// `app_meta`; later calls write nothing, so records an operator deleted stay deleted.
+    /// Loads the bundled satellites, records and space weather once per database, and
+    /// only into a database that has neither had them nor been opened without them: the
+    /// first call writes them and notes it in `app_meta`; later calls write nothing, so
+    /// records an operator deleted stay deleted. A database first opened without them
+    /// ([`Store::decline_bundled_once`]) never gets them, and one that already holds
+    /// satellites of its own (created before the load was asked for) is noted as one
+    /// without them and left alone: the bundled records are never merged into an
+    /// operator's satellite of the same name.
     pub async fn load_bundled_once(
         &self,
         satellites: &[(Satellite, Vec<DailyRecord>)],
@@ -30,43 +75,38 @@ impl Store {
         source: &str,
     ) -> StoreResult<BundledLoad> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
-        let done: Option<String> =
-            sqlx::query_scalar("SELECT value FROM app_meta WHERE key = 'bundled_data_loaded_at'")
-                .fetch_optional(&mut *tx)
-                .await?;
-        if done.is_some() {
-            return Ok(BundledLoad::default());
+        match bundled_decision(&mut tx).await? {
+            Some(LOADED_KEY) => return Ok(BundledLoad::default()),
+            Some(_) => {
+                return Ok(BundledLoad {
+                    declined: true,
+                    ..BundledLoad::default()
+                });
+            }
+            None => {}
+        }
+        let own: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM satellites")
+            .fetch_one(&mut *tx)
+            .await?;
+        if own > 0 {
+            note_bundled_decision(&mut tx, DECLINED_KEY).await?;
+            tx.commit().await?;
+            return Ok(BundledLoad {
+                declined: true,
+                ..BundledLoad::default()
+            });
         }
         let mut load = BundledLoad {
             loaded: true,
             ..BundledLoad::default()
         };
         for (sat, records) in satellites {
-            let exists: Option<i64> =
-                sqlx::query_scalar("SELECT id FROM satellites WHERE name = ?")
-                    .bind(sat.name.clone())
-                    .fetch_optional(&mut *tx)
-                    .await?;
-            let id = match exists {
-                Some(id) => id,
-                None => {
-                    insert_satellite_row(&mut *tx, sat).await?;
-                    load.satellites += 1;
-                    satellite_id(&mut *tx, &sat.name).await?
-                }
-            };
+            insert_satellite_row(&mut *tx, sat).await?;
+            load.satellites += 1;
+            let id = satellite_id(&mut *tx, &sat.name).await?;
             for r in records {
-                let written = sqlx::query_scalar::<_, i64>(
-                    "SELECT COUNT(*) FROM records WHERE satellite_id = ? AND date = ?",
-                )
-                .bind(id)
-                .bind(r.date.format(DATE_FMT).to_string())
-                .fetch_one(&mut *tx)
-                .await?;
-                if written == 0 {
-                    write_record(&mut tx, id, r, source, false).await?;
-                    load.records += 1;
-                }
+                write_record(&mut tx, id, r, source, false).await?;
+                load.records += 1;
             }
         }
         for d in space_weather {
@@ -83,13 +123,28 @@ impl Store {
             .await?;
             load.space_weather_days += result.rows_affected();
         }
-        sqlx::query(
-            "INSERT INTO app_meta (key, value) VALUES ('bundled_data_loaded_at', strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))",
-        )
-        .execute(&mut *tx)
-        .await?;
+        note_bundled_decision(&mut tx, LOADED_KEY).await?;
         tx.commit().await?;
         Ok(load)
+    }
+
+    /// Notes, at a database's first open without the bundled data (`--no-bundled`), that
+    /// it is one without them: a later open that would load them
+    /// ([`Store::load_bundled_once`]) leaves it alone. A database that already has them,
+    /// or has been noted so, is unchanged. Returns whether the database is one without
+    /// the bundled data.
+    pub async fn decline_bundled_once(&self) -> StoreResult<bool> {
+        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let declined = match bundled_decision(&mut tx).await? {
+            Some(LOADED_KEY) => false,
+            Some(_) => true,
+            None => {
+                note_bundled_decision(&mut tx, DECLINED_KEY).await?;
+                true
+            }
+        };
+        tx.commit().await?;
+        Ok(declined)
     }
 }
 
@@ -108,7 +163,10 @@ impl Store {
     /// Opens (creating and migrating) the database at `path` and, when `load_bundled`,
     /// loads the bundled SCD1/SCD2 satellites, records and space weather once per database
     /// (a second start adds nothing, and bundled records an operator deleted stay
-    /// deleted). Space-weather spans are stored one row per day.
+    /// deleted). Space-weather spans are stored one row per day. The first open decides
+    /// for good: a database first opened without `load_bundled` (`--no-bundled`), or
+    /// holding satellites of its own by then, never gets the bundled data
+    /// ([`Store::load_bundled_once`], [`Store::decline_bundled_once`]).
     pub async fn open_loading_bundled(
         path: &std::path::Path,
         load_bundled: bool,
@@ -133,7 +191,13 @@ impl Store {
                     space_weather_days = load.space_weather_days,
                     "loaded the bundled data (first start)"
                 );
+            } else if load.declined {
+                tracing::info!(
+                    "the bundled data is not loaded: this database was first opened without it (--no-bundled) or with satellites of its own"
+                );
             }
+        } else {
+            store.decline_bundled_once().await?;
         }
         Ok(store)
     }

@@ -112,6 +112,64 @@ async fn bundled_load_and_migrations_are_idempotent() {
     store.close().await;
 }
 
+/// A database first opened without the bundled data never gets it: a later open that
+/// would load it writes nothing, so an operations database created with `--no-bundled`
+/// keeps only its own satellites, whatever a later command line says.
+#[tokio::test]
+async fn a_database_first_opened_without_the_bundled_data_never_gets_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ops.db");
+    let store = Store::open_loading_bundled(&path, false).await.unwrap();
+    assert!(store.list_satellites().await.unwrap().is_empty());
+    store.close().await;
+    let store = Store::open_loading_bundled(&path, true).await.unwrap();
+    assert!(store.list_satellites().await.unwrap().is_empty());
+    assert!(store.list_space_weather().await.unwrap().is_empty());
+    store.close().await;
+}
+
+/// A database that already holds satellites of its own when the bundled data is first
+/// asked for is left alone: the bundled records are not merged into the operator's
+/// satellite of the same name, and the other bundled satellite is not added.
+#[tokio::test]
+async fn the_bundled_records_are_never_merged_into_an_operators_satellite() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("ops.db");
+    let store = Store::open(&path).await.unwrap();
+    let own = crate::bundled::satellite("SCD1").unwrap();
+    store.create_satellite(&own).await.unwrap();
+    store
+        .import_records("SCD1", &[record(1, 10.0)], "operator", OnConflict::Error)
+        .await
+        .unwrap();
+    let sat = crate::bundled::satellite("SCD2").unwrap();
+    let recs = crate::bundled::records("SCD1").unwrap();
+    let load = store
+        .load_bundled_once(&[(own.clone(), recs), (sat, Vec::new())], &[], "bundled")
+        .await
+        .unwrap();
+    assert_eq!(
+        load,
+        BundledLoad {
+            declined: true,
+            ..BundledLoad::default()
+        }
+    );
+    let names: Vec<String> = store
+        .list_satellites()
+        .await
+        .unwrap()
+        .into_iter()
+        .map(|s| s.name)
+        .collect();
+    assert_eq!(names, ["SCD1"]);
+    assert_eq!(
+        store.list_records("SCD1", None, None).await.unwrap(),
+        [record(1, 10.0)]
+    );
+    store.close().await;
+}
+
 /// Finishing a work job deletes, in the same transaction, the oldest finished jobs beyond
 /// the number kept; queued and running jobs are never deleted.
 #[tokio::test]
