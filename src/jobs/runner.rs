@@ -407,6 +407,9 @@ pub struct SatelliteOutcome {
     pub forecast_points: usize,
     /// Earlier forecast days scored by this job (new scores).
     pub new_scores: u64,
+    /// Stored scores this job withdrew: forecast days no longer scored, their record
+    /// deleted or marked as following a manoeuvre since.
+    pub withdrawn_scores: u64,
     /// Alerts raised, updated and resolved.
     pub alerts: AlertSync,
     /// Product files written.
@@ -444,6 +447,7 @@ impl SatelliteOutcome {
             run_ids: Vec::new(),
             forecast_points: 0,
             new_scores: 0,
+            withdrawn_scores: 0,
             alerts: AlertSync::default(),
             products: Vec::new(),
             model: None,
@@ -1214,6 +1218,7 @@ impl NightlyRunner {
                 runs: &[],
                 forecast_points: &[],
                 scores: &[],
+                scored_targets: None,
                 alerts: &missing,
                 evaluated_alerts: &[AlertKind::MissingRecord],
                 data_window_start: inputs.from,
@@ -1283,7 +1288,7 @@ impl NightlyRunner {
             return Err(SatelliteError::NoForecast);
         }
         let (new_runs, points) = self.new_runs(job_id, sat, for_date, &inputs, &runs, kind);
-        let scores = self.earlier_scores(sat, &inputs).await?;
+        let (scores, scored_targets) = self.earlier_scores(sat, &inputs).await?;
         let alerts = alert_candidates(sat, for_date, &inputs, daily);
         let products = self.products(sat, for_date, inputs.latest, &forecast_rows, kind)?;
         // Everything of the satellite's attempt in one transaction: a failure (a busy
@@ -1296,6 +1301,7 @@ impl NightlyRunner {
             runs: &new_runs,
             forecast_points: &points,
             scores: &scores,
+            scored_targets: Some(scored_targets),
             alerts: &alerts,
             evaluated_alerts: &AlertKind::ALL,
             data_window_start: inputs.from,
@@ -1342,6 +1348,7 @@ impl NightlyRunner {
             run_ids,
             forecast_points: points.len(),
             new_scores: stored.new_scores,
+            withdrawn_scores: stored.withdrawn_scores,
             alerts: stored.alerts,
             products: files,
             model: Some(kind),
@@ -1553,12 +1560,15 @@ impl NightlyRunner {
     }
 
     /// Scores of the earlier forecasts whose targets (up to the latest record) now have
-    /// records.
+    /// records, and the span of targets they cover: every stored forecast day with a
+    /// target in it was scored again against the records as they are now, so a stored
+    /// score there that is not among them no longer holds (its record deleted, or marked
+    /// as following a manoeuvre since).
     async fn earlier_scores(
         &self,
         sat: &Satellite,
         inputs: &SatelliteInputs,
-    ) -> Result<Vec<ForecastScore>, SatelliteError> {
+    ) -> Result<(Vec<ForecastScore>, (NaiveDate, NaiveDate)), SatelliteError> {
         let score_from = inputs
             .history_start
             .checked_sub_days(Days::new(u64::from(self.config.horizon_days)))
@@ -1567,7 +1577,10 @@ impl NightlyRunner {
             .store
             .forecast_points(&sat.name, score_from, inputs.latest)
             .await?;
-        Ok(score_forecasts(&earlier, &inputs.records))
+        Ok((
+            score_forecasts(&earlier, &inputs.records),
+            (score_from, inputs.latest),
+        ))
     }
 
     /// The forecast products (CCSDS AEM, CSV and, when every forecast day carries an axis

@@ -462,6 +462,11 @@ pub struct NightlyOutputs<'a> {
     pub forecast_points: &'a [(ForecastPoint, f64)],
     /// Scores of earlier forecasts whose targets now have records.
     pub scores: &'a [ForecastScore],
+    /// The target dates (first, last) over which `scores` holds every forecast day that is
+    /// scored now: a stored score of a target in that span that is not among them is
+    /// withdrawn (its record was deleted, or now follows a manoeuvre, or the forecast now
+    /// crosses one). `None`: no score is withdrawn.
+    pub scored_targets: Option<(NaiveDate, NaiveDate)>,
     /// The alerts the job found.
     pub alerts: &'a [AlertCandidate],
     /// The kinds of alert the job evaluated (open ones of these it no longer finds are
@@ -484,6 +489,8 @@ pub struct NightlyStored {
     pub run_ids: Vec<i64>,
     /// How many of the scores were new (not a forecast day scored before).
     pub new_scores: u64,
+    /// How many stored scores were withdrawn ([`NightlyOutputs::scored_targets`]).
+    pub withdrawn_scores: u64,
     /// What the alerts' sync did.
     pub alerts: AlertSync,
 }
@@ -1119,6 +1126,10 @@ impl Store {
             run_ids.push(id);
         }
         put_forecast_points_in(&mut tx, sat, out.job_id, out.forecast_points).await?;
+        let withdrawn_scores = match out.scored_targets {
+            Some(span) => withdraw_scores_in(&mut tx, sat, span, out.scores).await?,
+            None => 0,
+        };
         let new_scores = put_scores_in(&mut tx, sat, out.job_id, out.scores).await?;
         let later = later_night_stored(&mut tx, sat, out.for_date).await?
             || (out.stale && later_alert_written(&mut tx, sat, out.for_date).await?);
@@ -1146,6 +1157,7 @@ impl Store {
         Ok(NightlyStored {
             run_ids,
             new_scores,
+            withdrawn_scores,
             alerts,
         })
     }
@@ -1444,6 +1456,52 @@ async fn put_forecast_points_in(
         .await?;
     }
     Ok(())
+}
+
+/// Deletes satellite row `sat`'s stored scores of targets in `span` (first, last) that are
+/// not among `scores` (see [`NightlyOutputs::scored_targets`]); returns how many.
+async fn withdraw_scores_in(
+    conn: &mut sqlx::SqliteConnection,
+    sat: i64,
+    (first, last): (NaiveDate, NaiveDate),
+    scores: &[ForecastScore],
+) -> StoreResult<u64> {
+    let kept: std::collections::HashSet<(String, String, String)> = scores
+        .iter()
+        .map(|s| {
+            (
+                s.mode.clone(),
+                date_str(s.base_date),
+                date_str(s.target_date),
+            )
+        })
+        .collect();
+    let stored: Vec<(String, String, String)> = sqlx::query_as(
+        "SELECT mode, base_date, target_date FROM forecast_scores \
+         WHERE satellite_id = ? AND target_date >= ? AND target_date <= ?",
+    )
+    .bind(sat)
+    .bind(date_str(first))
+    .bind(date_str(last))
+    .fetch_all(&mut *conn)
+    .await?;
+    let mut withdrawn = 0;
+    for key in stored {
+        if !kept.contains(&key) {
+            let (mode, base, target) = key;
+            sqlx::query(
+                "DELETE FROM forecast_scores WHERE satellite_id = ? AND mode = ? AND base_date = ? AND target_date = ?",
+            )
+            .bind(sat)
+            .bind(mode)
+            .bind(base)
+            .bind(target)
+            .execute(&mut *conn)
+            .await?;
+            withdrawn += 1;
+        }
+    }
+    Ok(withdrawn)
 }
 
 /// Stores scores, replacing earlier scores of the same forecast day (a record that was

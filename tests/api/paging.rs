@@ -222,6 +222,7 @@ async fn the_alerts_next_link_keeps_the_filters() {
                 runs: &[],
                 forecast_points: &[],
                 scores: &[],
+                scored_targets: None,
                 alerts: &alerts,
                 evaluated_alerts: &AlertKind::ALL,
                 data_window_start: august(1),

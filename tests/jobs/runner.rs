@@ -1037,6 +1037,56 @@ async fn earlier_forecasts_are_scored_by_lead_time() {
     );
 }
 
+/// A score stands only while its record does: a record marked afterwards as following a
+/// manoeuvre (no model predicts a commanded manoeuvre) or deleted takes its forecast
+/// days' scores out of the track record and the accuracy at the next night, and the
+/// night's outcome counts them; the scores of other days stay as they were.
+#[tokio::test]
+async fn scores_of_a_record_marked_as_a_manoeuvre_or_deleted_are_withdrawn() {
+    let e = env().await;
+    night(&e, "1993-08-20", false).await;
+    night(&e, "1993-08-25", false).await;
+    let scored = |scores: &[spinaxis::rules::scoring::ForecastScore], target: &str| {
+        scores.iter().filter(|s| s.target_date == d(target)).count()
+    };
+    let before = e.store.scores("SCD1").await.unwrap();
+    assert!(scored(&before, "1993-08-23") > 0, "{before:?}");
+    assert!(scored(&before, "1993-08-24") > 0, "{before:?}");
+    // 23 Aug now follows a manoeuvre; 24 Aug is deleted
+    let records = e.store.list_records("SCD1", None, None).await.unwrap();
+    let mut manoeuvre = records
+        .iter()
+        .find(|r| r.date == d("1993-08-23"))
+        .unwrap()
+        .clone();
+    manoeuvre.attitude_manoeuvre = true;
+    e.store
+        .put_record("SCD1", &manoeuvre, "test")
+        .await
+        .unwrap();
+    e.store
+        .delete_record("SCD1", d("1993-08-24"))
+        .await
+        .unwrap();
+    let job = night(&e, "1993-08-26", false).await;
+    let after = e.store.scores("SCD1").await.unwrap();
+    assert_eq!(scored(&after, "1993-08-23"), 0, "{after:?}");
+    assert_eq!(scored(&after, "1993-08-24"), 0, "{after:?}");
+    // a forecast across the manoeuvre is not scored either: 25 Aug from 20–22 Aug
+    assert!(
+        after
+            .iter()
+            .all(|s| !(s.target_date == d("1993-08-25") && s.base_date < d("1993-08-23"))),
+        "{after:?}"
+    );
+    // the other days keep their scores
+    assert_eq!(scored(&after, "1993-08-22"), scored(&before, "1993-08-22"));
+    let withdrawn = outcome_of(&job, "SCD1")["withdrawn_scores"]
+        .as_u64()
+        .unwrap();
+    assert!(withdrawn > 0, "{withdrawn}");
+}
+
 #[tokio::test]
 async fn products_are_written_to_the_output_directory_and_stored() {
     let e = env().await;
@@ -1781,6 +1831,7 @@ async fn a_database_of_migrations_0001_to_0006_migrates_keeping_every_row() {
             runs: std::slice::from_ref(&run),
             forecast_points: &[],
             scores: &[],
+            scored_targets: None,
             alerts: &[],
             evaluated_alerts: &[],
             data_window_start: d("1993-08-01"),
