@@ -447,13 +447,23 @@ fn arc_starts(recs: &[DailyRecord]) -> Vec<NaiveDate> {
         .collect()
 }
 
+/// The pairs of consecutive records the fit propagates: those ending inside the window
+/// of `window_days` before the history's cutoff, not across a manoeuvre, and spanning at
+/// most `window_days` (a record far older than the next one, a date typed a year early
+/// say, would otherwise be propagated over its whole gap at every step of the fit).
 fn usable_pairs(history: &History, window_days: i64) -> Vec<Pair> {
     let recs = history.records();
     let arcs = arc_starts(recs);
     let earliest = history.cutoff() - chrono::Duration::days(window_days);
+    let longest = chrono::Duration::days(window_days);
     recs.windows(2)
         .zip(arcs.iter().skip(1))
-        .filter(|(w, _)| !w[1].attitude_manoeuvre && w[1].date >= earliest && w[1].date > w[0].date)
+        .filter(|(w, _)| {
+            !w[1].attitude_manoeuvre
+                && w[1].date >= earliest
+                && w[1].date > w[0].date
+                && w[1].date - w[0].date <= longest
+        })
         .map(|(w, arc_start)| {
             let k =
                 unit_vector_from_ra_dec(w[1].alpha_deg.to_radians(), w[1].delta_deg.to_radians());

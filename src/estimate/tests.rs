@@ -176,6 +176,27 @@ fn refuses_too_short_window_and_warns_on_undetermined() {
     assert!(!f.warnings.is_empty(), "{f:?}");
 }
 
+/// A record far older than the next one (a date typed a year early) makes no pair: the
+/// fit would propagate its whole gap at every step. The other pairs of the window stay.
+#[test]
+fn a_pair_spanning_more_than_the_window_is_not_fitted() {
+    let m = model(1);
+    let mut recs = synthetic(&m, &truth(), 8, 0.0, 0.0, 2);
+    let mut stray = recs[0].clone();
+    stray.date = date(1992, 8, 1);
+    recs.insert(0, stray);
+    let h = History::strictly_before(&recs, date(1993, 8, 9));
+    let config = FitConfig::default();
+    let pairs = window_residuals(&m, &TorqueParameters::NONE, &h, config.window_days).unwrap();
+    assert!(!pairs.is_empty());
+    assert!(
+        pairs.iter().all(|p| p.start >= date(1993, 8, 1)),
+        "{:?}",
+        pairs.iter().map(|p| (p.start, p.end)).collect::<Vec<_>>()
+    );
+    assert_eq!(pairs.len(), recs.len() - 2);
+}
+
 #[test]
 fn history_drops_everything_on_or_after_the_cutoff() {
     let m = model(1);
