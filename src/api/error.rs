@@ -309,6 +309,9 @@ impl From<StoreError> for ApiError {
                 ),
             )
             .with_field(sets.field),
+            e @ StoreError::AlertResolved { .. } => {
+                ApiError::new(StatusCode::CONFLICT, "alert_resolved", e.to_string())
+            }
             StoreError::HasRecords { name, records } => ApiError::new(
                 StatusCode::CONFLICT,
                 "conflict",

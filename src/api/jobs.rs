@@ -425,11 +425,13 @@ pub async fn list_alerts(
 }
 
 /// Acknowledges an alert (idempotent): the acknowledgement covers its first date and
-/// measure as they are now; a later job that finds it worse makes it active again.
+/// measure as they are now; a later job that finds it worse makes it active again. An
+/// alert resolved before it was acknowledged answers 409 `alert_resolved`.
 #[utoipa::path(post, path = "/api/v1/alerts/{id}/ack", tag = "jobs", params(("id" = i64, Path, description = "Alert id")),
     security(("bearer" = [])),
     responses((status = 200, body = Alert), (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
-        (status = 404, body = ErrorBody)))]
+        (status = 404, body = ErrorBody),
+        (status = 409, description = "(`alert_resolved`) the alert was resolved before anyone acknowledged it", body = ErrorBody)))]
 pub async fn ack_alert(
     State(state): State<AppState>,
     op: OperatorAuth,

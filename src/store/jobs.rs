@@ -1321,7 +1321,9 @@ impl Store {
     /// Acknowledges an alert (idempotent: a second acknowledgement keeps the first's
     /// time and author). The acknowledgement covers the alert's first and last dates, its
     /// measure and its spin-rate margin as they are now (the measure by the rules' own [`alert_measure`], read in the same
-    /// transaction): a later job that finds it worse makes it active again.
+    /// transaction): a later job that finds it worse makes it active again. An alert
+    /// resolved before anyone acknowledged it is refused ([`StoreError::AlertResolved`]):
+    /// the operator acted on a finding that no longer holds.
     pub async fn acknowledge_alert(&self, id: i64, by: &str) -> StoreResult<Alert> {
         let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
         let alert = sqlx::query_as::<_, AlertRow>(concat!("", alert_select!(), " WHERE a.id = ?"))
@@ -1333,6 +1335,12 @@ impl Store {
                 key: id.to_string(),
             })?
             .into_alert()?;
+        if let (Some(resolved_at), None) = (&alert.resolved_at, &alert.acknowledged_at) {
+            return Err(StoreError::AlertResolved {
+                id,
+                resolved_at: resolved_at.clone(),
+            });
+        }
         let kind = AlertKind::parse(&alert.kind)
             .ok_or_else(|| StoreError::Corrupt(format!("alert {id}: kind '{}'", alert.kind)))?;
         let measure = alert_measure(kind, alert.margin_deg, alert.margin_rpm, alert.value);

@@ -145,6 +145,15 @@ pub enum StoreError {
         /// How many records it has.
         records: i64,
     },
+    /// The alert was resolved (a later night no longer found it, or its satellite was
+    /// taken out of service) before anyone acknowledged it: there is nothing to act on.
+    #[error("alert {id} was resolved at {resolved_at}; a resolved alert is not acknowledged")]
+    AlertResolved {
+        /// The alert.
+        id: i64,
+        /// When it was resolved (UTC).
+        resolved_at: String,
+    },
     /// A stored value could not be decoded (the database was edited by hand?).
     #[error("corrupt stored value: {0}")]
     Corrupt(String),

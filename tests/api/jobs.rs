@@ -650,6 +650,70 @@ async fn an_acknowledged_alert_found_worse_by_a_later_night_is_active_again() {
     s.stop().await;
 }
 
+/// An alert resolved before anyone acknowledged it is not acknowledged (409
+/// `alert_resolved`, naming when it was resolved): the finding no longer holds. One
+/// acknowledged before it was resolved answers as before (idempotent).
+#[tokio::test]
+async fn a_resolved_alert_is_not_acknowledged() {
+    let s = start_editing(|settings| {
+        settings.jobs.config.model = spinaxis::model::ModelKind::Seed001;
+        settings.jobs.config.model_by_track_record = false;
+    })
+    .await;
+    let (st, job) = s
+        .send(
+            Method::POST,
+            "/api/v1/jobs/nightly",
+            Some(&s.operator),
+            Some(json!({"date": "1993-09-05"})),
+        )
+        .await;
+    assert_eq!(st, StatusCode::CREATED, "{job}");
+    let (_, open) = s.get("/api/v1/alerts?active=true").await;
+    let open: Vec<i64> = open
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|a| a["id"].as_i64())
+        .collect();
+    assert!(open.len() >= 2, "{open:?}");
+    let ack = |id: i64| {
+        let s = &s;
+        async move {
+            s.send(
+                Method::POST,
+                &format!("/api/v1/alerts/{id}/ack"),
+                Some(&s.operator),
+                None,
+            )
+            .await
+        }
+    };
+    let (st, v) = ack(open[0]).await;
+    assert_eq!(st, StatusCode::OK, "{v}");
+    // taking both satellites out of service resolves their open alerts
+    for name in ["SCD1", "SCD2"] {
+        let mut sat = s.store.get_satellite(name).await.unwrap();
+        sat.active = false;
+        s.store.update_satellite(name, &sat).await.unwrap();
+    }
+    let (st, v) = ack(open[0]).await;
+    assert_eq!(st, StatusCode::OK, "{v}");
+    let (st, v) = ack(open[1]).await;
+    assert_eq!(st, StatusCode::CONFLICT, "{v}");
+    assert_eq!(v["error"]["code"], "alert_resolved", "{v}");
+    assert!(
+        v["error"]["message"]
+            .as_str()
+            .unwrap()
+            .contains("resolved at"),
+        "{v}"
+    );
+    let alert = s.store.get_alert(open[1]).await.unwrap();
+    assert!(alert.acknowledged_at.is_none(), "{alert:?}");
+    s.stop().await;
+}
+
 /// A deleted satellite's product files leave the products folder with it: created again
 /// under the name, the satellite has no products over HTTP (404) and none in its folder
 /// either (no `latest.*` of the deleted one's forecast, no dated history of its nights),
