@@ -1303,7 +1303,7 @@ impl NightlyRunner {
             scores: &scores,
             scored_targets: Some(scored_targets),
             alerts: &alerts,
-            evaluated_alerts: &AlertKind::ALL,
+            evaluated_alerts: &evaluated_alerts(daily),
             data_window_start: inputs.from,
             products: &products,
             stale: false,
@@ -1734,6 +1734,22 @@ fn alert_candidates(
     candidates.extend(data_alerts(sat, &inputs.window, &views, for_date));
     candidates.extend(inputs.weather_alerts.iter().cloned());
     candidates
+}
+
+/// The kinds of alert a night's daily-update run lets it evaluate (an open alert of these
+/// it no longer finds is resolved): all of them, but `sun_aspect_may_leave_band` only when
+/// the run's forecast carries the probability of θ' outside the band. A night whose model
+/// gives no uncertainty cannot tell whether that risk has gone, so it leaves such an alert
+/// as the last night that could evaluate it.
+fn evaluated_alerts(daily: &PredictionRun) -> Vec<AlertKind> {
+    let has_probability = daily
+        .rows
+        .iter()
+        .any(|r| r.is_forecast() && r.sun_aspect_out_of_band_probability.is_some());
+    AlertKind::ALL
+        .into_iter()
+        .filter(|k| has_probability || *k != AlertKind::SunAspectMayLeaveBand)
+        .collect()
 }
 
 /// A night's request for people: "SCD1 only, model filter, horizon 14 days, stale after

@@ -12,7 +12,11 @@
 //! - `sun_aspect_may_leave_band`: the probability that θ' lies outside the band (from
 //!   the predicted uncertainty, models that give one) exceeds
 //!   [`BAND_EXIT_PROBABILITY_LIMIT`] on a forecast day: "θ' may leave its band on D with
-//!   probability p", D the first such day, value = p. Key `forecast`, like the above.
+//!   probability p", D the first such day, value = p ("θ' is outside its band (recorded
+//!   since …) and is still outside on D with probability p" when the records are already
+//!   outside). Key `forecast`, like the above. A night whose runs carry no uncertainty
+//!   (a model that gives none) does not evaluate it: an open one stays as the last night
+//!   that could left it.
 //! - `prediction_error_exceeded` ([`prediction_error_alerts`]): on record days of the
 //!   recent-history window, the daily-update prediction missed the record by more than the
 //!   precision required of it (θ or |ΔW| above the satellite's tolerances), the record not
@@ -391,7 +395,8 @@ pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCa
         _ => &[],
     };
     let outside: Vec<&BandDay> = measured_out.iter().chain(forecast_out).collect();
-    let mut out = band_exit_probability_alert(satellite, rows);
+    let recorded_outside_since = since.map(|i| days[i].date);
+    let mut out = band_exit_probability_alert(satellite, rows, recorded_outside_since);
     let (Some(&first), Some(&last)) = (outside.first(), outside.last()) else {
         return out;
     };
@@ -510,8 +515,15 @@ pub fn band_edge_crossing(
 }
 
 /// `sun_aspect_may_leave_band`: the first forecast day whose probability of θ' outside
-/// the band exceeds [`BAND_EXIT_PROBABILITY_LIMIT`] (none when no row carries one).
-fn band_exit_probability_alert(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCandidate> {
+/// the band exceeds [`BAND_EXIT_PROBABILITY_LIMIT`] (none when no row carries one). When
+/// the records are already outside the band (`recorded_outside_since`, the first of the
+/// run of record days outside that ends on the latest), θ' has left it: the message says
+/// so and gives the probability that it is still outside on that forecast day.
+fn band_exit_probability_alert(
+    satellite: &Satellite,
+    rows: &[DayView],
+    recorded_outside_since: Option<NaiveDate>,
+) -> Vec<AlertCandidate> {
     let (lo, hi) = (satellite.sun_aspect_min_deg, satellite.sun_aspect_max_deg);
     let above: Vec<(&DayView, f64)> = rows
         .iter()
@@ -538,10 +550,18 @@ fn band_exit_probability_alert(satellite: &Satellite, rows: &[DayView]) -> Vec<A
         margin_rpm: None,
         value: Some(p),
         message: format!(
-            "{}: θ' may leave its {lo}°–{hi}° band on {} with probability {:.2} (predicted θ' = {:.3}°{sigma}); {} forecast day(s) above {:.0} %, at most {:.2}",
+            "{}: {} (predicted θ' = {:.3}°{sigma}); {} forecast day(s) above {:.0} %, at most {:.2}",
             satellite.name,
-            first.date,
-            p,
+            match recorded_outside_since {
+                Some(since) => format!(
+                    "θ' is outside its {lo}°–{hi}° band (recorded since {since}) and is still outside on {} with probability {p:.2}",
+                    first.date
+                ),
+                None => format!(
+                    "θ' may leave its {lo}°–{hi}° band on {} with probability {p:.2}",
+                    first.date
+                ),
+            },
             first.sun_aspect_deg,
             above.len(),
             BAND_EXIT_PROBABILITY_LIMIT * 100.0,
@@ -1197,6 +1217,29 @@ mod tests {
                 AlertKind::SunAspectOutOfBand,
                 AlertKind::SunAspectMayLeaveBand
             ]
+        );
+        assert!(a[1].message.contains("may leave"), "{}", a[1].message);
+        // Recorded outside the band already: θ' has left it, and the probability is of
+        // its still being outside on the forecast day.
+        let mut left = vec![
+            day("2002-03-10", 100.3, None),
+            day("2002-03-11", 100.6, None),
+        ];
+        for r in &mut left {
+            r.is_forecast = false;
+        }
+        left.push(day("2002-03-12", 100.8, Some(0.97)));
+        let a = constraint_alerts(&sat, &left);
+        let may = a
+            .iter()
+            .find(|c| c.kind == AlertKind::SunAspectMayLeaveBand)
+            .unwrap();
+        assert!(
+            may.message.contains(
+                "θ' is outside its 80°–100° band (recorded since 2002-03-10) and is still outside on 2002-03-12 with probability 0.97"
+            ),
+            "{}",
+            may.message
         );
     }
 

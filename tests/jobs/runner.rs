@@ -1984,6 +1984,24 @@ async fn a_filter_forecast_likely_to_leave_the_band_raises_an_alert_on_its_first
         a[0].message
     );
     assert!(alerts.iter().all(|a| a.kind != "sun_aspect_out_of_band"));
+    // The next night runs a model without uncertainty: it cannot tell whether the risk
+    // has gone, so the alert stays open as the filter's night left it.
+    let may_leave = a[0].id;
+    ran(e
+        .runner_with(|c| {
+            c.model = spinaxis::model::ModelKind::Seed001;
+            c.history_days = 5;
+        })
+        .run(
+            d("2002-02-10"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
+        .await
+        .unwrap());
+    let still = e.store.get_alert(may_leave).await.unwrap();
+    assert!(still.resolved_at.is_none(), "{still:?}");
 }
 
 /// The `latest.*` files are one night's set: a night whose model gives no covariance
