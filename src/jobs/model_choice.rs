@@ -169,7 +169,7 @@ pub fn explicit(model: ModelKind) -> ModelChoice {
 pub fn by_track_record(default: ModelKind, records: &[ModelTrackRecord]) -> ModelChoice {
     let describe = |r: &ModelTrackRecord| {
         format!(
-            "{} θ̄ {:.3}° |ΔW| {:.3} rpm over {} days (all leads)",
+            "{} θ̄ {:.3}° |ΔW| {:.3} rpm over {} scored forecasts (all leads)",
             r.model, r.mean_pointing_error_deg, r.mean_abs_d_w_rpm, r.scored_days
         )
     };
@@ -191,7 +191,7 @@ pub fn by_track_record(default: ModelKind, records: &[ModelTrackRecord]) -> Mode
             model: default,
             basis: "default",
             reason: format!(
-                "{default} (default): no model has ≥ {MIN_TRACK_RECORD_DAYS} scored forecast days yet{}",
+                "{default} (default): no model has ≥ {MIN_TRACK_RECORD_DAYS} scored forecasts yet{}",
                 if all.is_empty() {
                     String::new()
                 } else {
@@ -241,7 +241,17 @@ pub fn by_track_record(default: ModelKind, records: &[ModelTrackRecord]) -> Mode
     }
     let (model, _) = leader;
     let comparisons = if steps.is_empty() {
-        "no other model to compare".to_owned()
+        // A model has a track record only after nights have run it: say which have none.
+        let unscored: Vec<&str> = ModelKind::ALL
+            .iter()
+            .filter(|k| !taking_part.iter().any(|(taken, _)| taken == *k))
+            .map(|k| k.as_str())
+            .collect();
+        format!(
+            "no other model to compare: only nights that run a model score it, and {} {} fewer than {MIN_TRACK_RECORD_DAYS} scored forecasts (run one with --nightly-model to build its track record)",
+            unscored.join(", "),
+            if unscored.len() == 1 { "has" } else { "have" }
+        )
     } else {
         steps.join("; ")
     };
@@ -249,7 +259,7 @@ pub fn by_track_record(default: ModelKind, records: &[ModelTrackRecord]) -> Mode
         model,
         basis: "track_record",
         reason: format!(
-            "{model}: lowest θ̄ lead by lead (θ̄ = mean over the common leads of the mean θ at each) among the models with ≥ {MIN_TRACK_RECORD_DAYS} scored days, from {} (most scored days): {comparisons}; records: {all}",
+            "{model}: the lowest mean pointing error θ̄ at the leads both models of each comparison were scored at (every lead weighs the same), among the models with ≥ {MIN_TRACK_RECORD_DAYS} scored forecasts, starting from {} (the most scored forecasts): {comparisons}; track records: {all}",
             incumbent.1.model
         ),
         compared: records.to_vec(),
@@ -387,7 +397,8 @@ mod tests {
         );
         assert_eq!((c.model, c.basis), (ModelKind::Filter, "track_record"));
         assert!(
-            c.reason.contains("no other model to compare"),
+            c.reason.contains("no other model to compare")
+                && c.reason.contains("seed001, seed001-as-published, persistence, trend, combined have fewer than 10 scored forecasts (run one with --nightly-model"),
             "{}",
             c.reason
         );

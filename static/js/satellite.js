@@ -599,7 +599,7 @@ async function renderAccuracy() {
   const select = el("select", { id: "accuracy-model", "aria-label": "Model whose forecasts are scored" });
   models.forEach((m, i) => {
     const note = m.latest_night ? ", the latest night's model" : "";
-    select.append(el("option", { value: String(i), selected: i === initial }, `${modelName(m)} (${fmt(m.scored_days, 0)} scored days${note})`));
+    select.append(el("option", { value: String(i), selected: i === initial }, `${modelName(m)} (${fmt(m.scored_days, 0)} scored forecasts${note})`));
   });
   const note = el("p", { class: "muted", id: "accuracy-model-note" });
   const body = el("div");

@@ -2136,7 +2136,10 @@ async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
     // comparison and the model used is the one it found lower.
     let model = sat["model"].as_str().unwrap();
     let reason = choice["reason"].as_str().unwrap();
-    assert!(reason.contains("lowest θ̄ lead by lead"), "{choice}");
+    assert!(
+        reason.contains("the lowest mean pointing error θ̄ at the leads"),
+        "{choice}"
+    );
     assert!(
         reason.contains("trend against persistence: leads 1–")
             || reason.contains("persistence against trend: leads 1–"),
