@@ -11,6 +11,7 @@
 //! | `--max-simulation-s` | `SPINAXIS_MAX_SIMULATION_S` | 86400 | longest simulated duration (422 beyond) |
 //! | `--max-range-days` | `SPINAXIS_MAX_RANGE_DAYS` | 3660 | longest date range of a query or run |
 //! | `--request-timeout-s` | `SPINAXIS_REQUEST_TIMEOUT_S` | 60 | per-request time limit (408 beyond) |
+//! | `--job-time-limit-s` | `SPINAXIS_JOB_TIME_LIMIT_S` | 1800 | longest a simulation, prediction run or evaluation job computes before it is cancelled (`time_limit_reached`) |
 //! | `--no-bundled` | `SPINAXIS_NO_BUNDLED` | false | do not load the bundled SCD1/SCD2 data on first start; a database first opened so never gets it |
 //! | `--log-format` | `SPINAXIS_LOG_FORMAT` | `text` | `text` or `json` logs (level via `RUST_LOG`) |
 
@@ -57,6 +58,11 @@ pub struct ServeArgs {
     /// nightly run) waits for it before answering 202 with the job to poll (ms).
     #[arg(long, env = "SPINAXIS_SYNC_WAIT_MS", default_value_t = crate::api::work_jobs::DEFAULT_SYNC_WAIT_MS)]
     pub sync_wait_ms: u64,
+    /// Longest a long computation run as a job (simulation, prediction run, evaluation;
+    /// not a nightly run) computes, from its start in a slot, before it is cancelled
+    /// with the error `time_limit_reached` (s, 1–86400).
+    #[arg(long, env = "SPINAXIS_JOB_TIME_LIMIT_S", default_value_t = crate::api::work_jobs::DEFAULT_JOB_TIME_LIMIT_S)]
+    pub job_time_limit_s: u64,
     /// Do not load the bundled SCD1/SCD2 satellites and records on first start (a
     /// database first opened so never gets them).
     #[arg(long, env = "SPINAXIS_NO_BUNDLED")]
@@ -124,6 +130,8 @@ pub struct Settings {
     pub request_timeout_s: u64,
     /// Wait of a long computation's request before it answers 202 (ms).
     pub sync_wait_ms: u64,
+    /// Time limit of a job other than a nightly run (s).
+    pub job_time_limit_s: u64,
     /// Load the bundled data on first start.
     pub load_bundled: bool,
     /// Log format.
@@ -173,6 +181,13 @@ impl Settings {
                 allowed: "[0, 3600000] ms",
             });
         }
+        if !(1..=86_400).contains(&args.job_time_limit_s) {
+            return Err(ConfigError::OutOfRange {
+                name: "job-time-limit-s",
+                value: args.job_time_limit_s.to_string(),
+                allowed: "[1, 86400] s",
+            });
+        }
         if args.sync_wait_ms >= args.request_timeout_s * 1000 {
             return Err(ConfigError::SyncWaitNotBelowTimeout {
                 sync_wait_ms: args.sync_wait_ms,
@@ -196,6 +211,7 @@ impl Settings {
             max_range_days: args.max_range_days,
             request_timeout_s: args.request_timeout_s,
             sync_wait_ms: args.sync_wait_ms,
+            job_time_limit_s: args.job_time_limit_s,
             load_bundled: !args.no_bundled,
             log_format: args.log_format,
             jobs: crate::jobs::settings::JobSettings::from_args(args.jobs)?,
@@ -213,6 +229,7 @@ impl Settings {
             max_range_days: 3660,
             request_timeout_s: 60,
             sync_wait_ms: crate::api::work_jobs::DEFAULT_SYNC_WAIT_MS,
+            job_time_limit_s: crate::api::work_jobs::DEFAULT_JOB_TIME_LIMIT_S,
             load_bundled: true,
             log_format: LogFormat::Text,
             jobs: crate::jobs::settings::JobSettings::default(),
@@ -243,6 +260,10 @@ mod tests {
         assert_eq!(s.bind.to_string(), "127.0.0.1:8080");
         assert_eq!(s.static_dir, PathBuf::from("static"));
         assert!(s.load_bundled);
+        assert_eq!(
+            s.job_time_limit_s,
+            crate::api::work_jobs::DEFAULT_JOB_TIME_LIMIT_S
+        );
     }
 
     #[test]
@@ -254,6 +275,13 @@ mod tests {
         assert!(matches!(
             parse(&["--max-simulation-s", "0"]),
             Err(ConfigError::OutOfRange { .. })
+        ));
+        assert!(matches!(
+            parse(&["--job-time-limit-s", "0"]),
+            Err(ConfigError::OutOfRange {
+                name: "job-time-limit-s",
+                ..
+            })
         ));
         assert!(matches!(
             parse(&["--static-dir", "/definitely/not/here"]),

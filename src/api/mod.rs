@@ -99,7 +99,8 @@ impl AppState {
                 store.clone(),
                 Duration::from_millis(settings.sync_wait_ms),
                 crate::jobs::instance::short_id(),
-            ),
+            )
+            .with_time_limit(Duration::from_secs(settings.job_time_limit_s)),
             settings: Arc::new(settings),
         }
     }

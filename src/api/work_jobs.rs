@@ -3,7 +3,10 @@
 //!
 //! [`WorkJobs::run`] is the one entry point. It registers a job (state `queued`), waits
 //! for one of the slots of long computations when the work is heavy (the same
-//! [`MAX_CONCURRENT_SIMULATIONS`] slots for every path), runs it with a [`Work`] handle
+//! [`MAX_CONCURRENT_SIMULATIONS`] shared slots for the simulations, prediction runs and
+//! evaluations of every path; the nightly runs, over HTTP or the scheduler's, have
+//! [`NIGHTLY_SLOTS`] of their own, so that no ad-hoc work delays the night's products),
+//! runs it with a [`Work`] handle
 //! (state `running`, progress read from the handle) and keeps its outcome. The request
 //! that started it waits up to `--sync-wait-ms`: a job done by then is answered exactly
 //! as a plain request would be (and is not kept); otherwise the answer is
@@ -57,6 +60,13 @@
 //! ([`recover_interrupted`], called when the store is opened), and its client submits
 //! it again.
 //!
+//! **Time limit.** A job other than a nightly run that computes longer than
+//! `--job-time-limit-s` ([`DEFAULT_JOB_TIME_LIMIT_S`], counted from its start in a slot)
+//! is cancelled: its handle is cancelled, the computation stops at its next check and the
+//! job ends `cancelled` with the error `time_limit_reached` ([`time_limit_error`]). A
+//! nightly run has none: it covers the recent history only, and only `DELETE` cancels
+//! it (a cancelled night stays cancelled for its date).
+//!
 //! **Bounds.** At most [`MAX_ACTIVE_JOBS`] jobs are queued or running at once (beyond:
 //! 503 `jobs_busy` with `Retry-After`); the last [`FINISHED_JOBS_KEPT`] finished jobs
 //! are kept (in this process's memory and in the store; finishing a job deletes the
@@ -97,6 +107,17 @@ pub const MAX_ACTIVE_TOKENLESS_JOBS: usize = 4;
 /// [`MAX_CONCURRENT_SIMULATIONS`]: the others stay free for the operators' work and the
 /// nightly job, however many open evaluations arrive.
 pub const TOKENLESS_SLOTS: usize = 1;
+/// Slots of the nightly runs (over HTTP, scheduled or recovered), apart from the
+/// [`MAX_CONCURRENT_SIMULATIONS`] shared by the simulations, prediction runs and
+/// evaluations: however many of those run or wait, a nightly run starts at once (behind
+/// another nightly run only).
+pub const NIGHTLY_SLOTS: usize = 1;
+/// Default of `--job-time-limit-s`: the longest a simulation, prediction run or evaluation
+/// computes (from its start in a slot, not counting its time queued) before it is
+/// cancelled (s). Half an hour: a filter evaluation over years of records takes minutes.
+pub const DEFAULT_JOB_TIME_LIMIT_S: u64 = 1800;
+/// Code of the error of a job cancelled because it reached the time limit.
+pub const TIME_LIMIT_REACHED: &str = "time_limit_reached";
 /// Finished jobs kept for polling (the oldest is forgotten first).
 pub const FINISHED_JOBS_KEPT: usize = 200;
 /// Default of `--sync-wait-ms`: how long a request waits for its job before answering 202.
@@ -227,13 +248,30 @@ struct Admission {
 }
 
 /// Who asked for a job: a request with a token, or one without (an open read), whose
-/// jobs are bounded apart ([`WorkJobs::run_in`]).
+/// jobs are bounded apart ([`WorkJobs::run_in`]); or a nightly run, which has slots of
+/// its own ([`NIGHTLY_SLOTS`]) and no time limit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Lane {
     /// A request with a valid token: the operators' share.
     Token,
     /// A request without a token.
     Tokenless,
+    /// A nightly run: the nightly slots, never the shared ones; not bounded by the job
+    /// time limit (its runs cover the recent history only, and only `DELETE` cancels it).
+    Nightly,
+}
+
+/// The error of a `kind` job cancelled because it computed longer than `limit` (503
+/// `time_limit_reached`; the job ends in state `cancelled`), saying how to change it.
+pub fn time_limit_error(kind: &str, limit: Duration) -> ApiError {
+    ApiError::new(
+        StatusCode::SERVICE_UNAVAILABLE,
+        TIME_LIMIT_REACHED,
+        format!(
+            "the {kind} job reached its time limit of {} s and was cancelled; ask for less (a shorter range, a shorter history before it) or raise the limit with --job-time-limit-s (SPINAXIS_JOB_TIME_LIMIT_S)",
+            limit.as_secs_f64()
+        ),
+    )
 }
 
 struct Entry {
@@ -249,6 +287,9 @@ struct Entry {
     work: Work,
     /// Started by a request without a token ([`Lane::Tokenless`]).
     tokenless: bool,
+    /// Set when the job reached the time limit and was cancelled for it: a computation
+    /// that then stops with an error ends `cancelled` with this error.
+    time_limit_reason: Option<ApiError>,
     created_at: DateTime<Utc>,
     started_at: Option<DateTime<Utc>>,
     finished_at: Option<DateTime<Utc>>,
@@ -399,6 +440,11 @@ pub struct WorkJobs {
     slots: Arc<tokio::sync::Semaphore>,
     /// Taken before [`Self::slots`] by the heavy work of a job started without a token.
     tokenless_slots: Arc<tokio::sync::Semaphore>,
+    /// Taken, instead of [`Self::slots`], by the nightly runs ([`Lane::Nightly`], the
+    /// scheduler's).
+    nightly_slots: Arc<tokio::sync::Semaphore>,
+    /// Longest a job other than a nightly run computes before it is cancelled.
+    time_limit: Duration,
     sync_wait: Duration,
     /// Id prefix of this process (so that an id of an earlier process never names a job
     /// of this one).
@@ -414,13 +460,17 @@ pub struct WorkJobs {
 }
 
 impl WorkJobs {
-    /// A runner over `store` with [`MAX_CONCURRENT_SIMULATIONS`] slots whose requests
-    /// wait up to `sync_wait` for their job; job ids start with `prefix`.
+    /// A runner over `store` with [`MAX_CONCURRENT_SIMULATIONS`] shared slots and
+    /// [`NIGHTLY_SLOTS`] nightly ones, whose requests wait up to `sync_wait` for their
+    /// job and whose jobs compute at most [`DEFAULT_JOB_TIME_LIMIT_S`]; job ids start
+    /// with `prefix`.
     pub fn new(store: Store, sync_wait: Duration, prefix: &str) -> WorkJobs {
         WorkJobs {
             registry: Arc::default(),
             slots: Arc::new(tokio::sync::Semaphore::new(MAX_CONCURRENT_SIMULATIONS)),
             tokenless_slots: Arc::new(tokio::sync::Semaphore::new(TOKENLESS_SLOTS)),
+            nightly_slots: Arc::new(tokio::sync::Semaphore::new(NIGHTLY_SLOTS)),
+            time_limit: Duration::from_secs(DEFAULT_JOB_TIME_LIMIT_S),
             sync_wait,
             prefix: Arc::from(prefix),
             store,
@@ -428,6 +478,13 @@ impl WorkJobs {
             unended: Arc::default(),
             deletions: Arc::default(),
         }
+    }
+
+    /// The same runner cancelling a job (other than a nightly run) that computes longer
+    /// than `limit` (`--job-time-limit-s`).
+    pub fn with_time_limit(mut self, limit: Duration) -> WorkJobs {
+        self.time_limit = limit;
+        self
     }
 
     /// The same runner storing result bodies of at most `bytes` (tests of the cap).
@@ -442,10 +499,11 @@ impl WorkJobs {
             .unwrap_or_else(std::sync::PoisonError::into_inner)
     }
 
-    /// The slots of long computations, for heavy work started outside a request (the
-    /// nightly scheduler) so that the one bound holds for it too.
-    pub fn slots(&self) -> Arc<tokio::sync::Semaphore> {
-        Arc::clone(&self.slots)
+    /// The nightly slots, for the nightly runs started outside a request (the
+    /// scheduler's, the recovery's), so that they share the bound of the nightly runs
+    /// over HTTP and never wait behind the simulations, prediction runs and evaluations.
+    pub fn nightly_slots(&self) -> Arc<tokio::sync::Semaphore> {
+        Arc::clone(&self.nightly_slots)
     }
 
     /// Runs `compute` as a job of `kind` (see the module docs) and answers the request:
@@ -496,11 +554,13 @@ impl WorkJobs {
     /// in this process: when a job of `kind` for the same `key` is queued or running, no
     /// job is started and the answer is `duplicate(that job)` (checked and registered
     /// under one lock, so two requests cannot both start one). `on_client_gone` says
-    /// whether the request going away during the synchronous wait cancels the job.
+    /// whether the request going away during the synchronous wait cancels the job; it
+    /// runs in `lane` ([`Lane::Nightly`] for a nightly run).
     pub async fn run_exclusive<F, Fut, D>(
         &self,
         kind: &'static str,
         key: String,
+        lane: Lane,
         on_client_gone: ClientGone,
         heavy: bool,
         compute: F,
@@ -517,7 +577,7 @@ impl WorkJobs {
             Admission {
                 exclusive: Some((key, Box::new(duplicate))),
                 on_client_gone,
-                lane: Lane::Token,
+                lane,
             },
             heavy,
             compute,
@@ -597,6 +657,7 @@ impl WorkJobs {
                     state: JobState::Queued,
                     work: work.clone(),
                     tokenless,
+                    time_limit_reason: None,
                     created_at,
                     started_at: None,
                     finished_at: None,
@@ -628,7 +689,7 @@ impl WorkJobs {
         self.unended.fetch_add(1, Ordering::SeqCst);
         tokio::spawn(async move {
             let outcome = runner
-                .execute(&job_id, lane, heavy, job_work.clone(), compute)
+                .execute(&job_id, kind, lane, heavy, job_work.clone(), compute)
                 .await;
             runner.finish(&job_id, &job_work, outcome).await;
             runner.unended.fetch_sub(1, Ordering::SeqCst);
@@ -700,6 +761,7 @@ impl WorkJobs {
     async fn execute<F, Fut>(
         &self,
         id: &str,
+        kind: &str,
         lane: Lane,
         heavy: bool,
         work: Work,
@@ -719,8 +781,12 @@ impl WorkJobs {
         } else {
             None
         };
+        // A nightly run takes a nightly slot, any other job a shared one.
         let _permit = if heavy {
-            let slots = Arc::clone(&self.slots);
+            let slots = match lane {
+                Lane::Nightly => Arc::clone(&self.nightly_slots),
+                Lane::Token | Lane::Tokenless => Arc::clone(&self.slots),
+            };
             tokio::select! {
                 permit = slots.acquire_owned() => Some(permit.map_err(|e| ApiError::internal(&e))?),
                 () = cancelled(&work) => return Err(cancelled_error()),
@@ -741,7 +807,26 @@ impl WorkJobs {
             // The row stays `queued` until the job ends; its end is still written.
             tracing::warn!(job_id = %id, error = %e, "could not store a job's start");
         }
-        compute(work).await
+        if lane == Lane::Nightly {
+            return compute(work).await;
+        }
+        // The time limit counts from the start: past it the job is cancelled, and the
+        // computation stops at its next check.
+        let computation = compute(work.clone());
+        tokio::pin!(computation);
+        tokio::select! {
+            outcome = &mut computation => return outcome,
+            () = tokio::time::sleep(self.time_limit) => {}
+        }
+        {
+            let mut reg = self.lock();
+            if let Some(e) = reg.jobs.get_mut(id) {
+                e.time_limit_reason = Some(time_limit_error(kind, self.time_limit));
+            }
+        }
+        tracing::warn!(job_id = %id, kind, limit_s = self.time_limit.as_secs_f64(), "a job reached its time limit: cancelled");
+        work.cancel();
+        computation.await
     }
 
     async fn finish(&self, id: &str, work: &Work, outcome: Result<JobOutput, ApiError>) {
@@ -833,11 +918,17 @@ impl WorkJobs {
         // A shutdown's interruption is not the client's cancel: the job failed, and
         // its client submits it again.
         let interrupted = outcome.is_err() && work.is_interrupted();
-        let reason = entry.cancel_reason.clone();
+        // A computation that stopped after the time limit's cancel ends with its error.
+        let timed_out = match &outcome {
+            Err(_) if !interrupted => entry.time_limit_reason.clone(),
+            _ => None,
+        };
+        let reason = entry.cancel_reason.clone().or(timed_out);
         entry.state = match &outcome {
-            _ if reason.is_some() => JobState::Cancelled,
+            _ if entry.cancel_reason.is_some() => JobState::Cancelled,
             Ok(_) => JobState::Succeeded,
             Err(_) if interrupted => JobState::Failed,
+            Err(_) if reason.is_some() => JobState::Cancelled,
             Err(e) if e.detail.code == CANCELLED => JobState::Cancelled,
             Err(_) if work.is_cancelled() => JobState::Cancelled,
             Err(_) => JobState::Failed,
@@ -2042,6 +2133,7 @@ mod tests {
             let request = jobs.run_exclusive(
                 "nightly",
                 format!("2002-03-1{k}"),
+                Lane::Nightly,
                 policy,
                 false,
                 |work| async move {
@@ -2143,6 +2235,7 @@ mod tests {
             jobs.run_exclusive(
                 "nightly",
                 key.to_owned(),
+                Lane::Nightly,
                 ClientGone::Cancel,
                 false,
                 |work| async move {
@@ -2176,6 +2269,175 @@ mod tests {
             start("2002-03-13").await.unwrap().status(),
             StatusCode::ACCEPTED
         );
+        jobs.interrupt_all();
+        assert!(
+            jobs.wait_until_ended(Duration::from_secs_f64(JOB_END_TIMEOUT_S))
+                .await
+        );
+    }
+
+    /// Time limit of the tests of the time limit.
+    const TINY_TIME_LIMIT: Duration = Duration::from_millis(100);
+
+    /// A nightly run of `key` (heavy, in the nightly lane) that computes until cancelled.
+    async fn nightly_until_cancelled(jobs: &WorkJobs, key: &str) -> String {
+        let r = jobs
+            .run_exclusive(
+                crate::jobs::runner::NIGHTLY,
+                key.to_owned(),
+                Lane::Nightly,
+                ClientGone::RunToEnd,
+                true,
+                |work| async move {
+                    cancelled(&work).await;
+                    Err(cancelled_error())
+                },
+                |other| ApiError::new(StatusCode::CONFLICT, "job_running", other.id.clone()),
+            )
+            .await
+            .unwrap();
+        assert_eq!(r.status(), StatusCode::ACCEPTED);
+        id_of(&r)
+    }
+
+    #[tokio::test]
+    async fn a_job_past_its_time_limit_ends_cancelled_saying_so_and_a_nightly_run_has_none() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let jobs = runner(&store, "aaaa").with_time_limit(TINY_TIME_LIMIT);
+        let evaluation = id_of(
+            &jobs
+                .run_in(
+                    Lane::Tokenless,
+                    "evaluation",
+                    Some("SCD1".into()),
+                    true,
+                    |work| async move {
+                        cancelled(&work).await;
+                        Err(cancelled_error())
+                    },
+                )
+                .await
+                .unwrap(),
+        );
+        let nightly = nightly_until_cancelled(&jobs, "2002-03-13").await;
+        let job = ended(&jobs, &evaluation).await;
+        assert_eq!(job.state, JobState::Cancelled);
+        let error = job.error.unwrap();
+        assert_eq!(error["code"], TIME_LIMIT_REACHED);
+        let message = error["message"].as_str().unwrap();
+        assert!(
+            message.contains("time limit of 0.1 s")
+                && message.contains("--job-time-limit-s")
+                && message.contains("SPINAXIS_JOB_TIME_LIMIT_S"),
+            "{message}"
+        );
+        // Its result says why it has none, from memory and from the store.
+        let e = jobs
+            .result(&evaluation)
+            .await
+            .unwrap()
+            .unwrap()
+            .unwrap_err();
+        assert_eq!(e.detail.code, "job_cancelled");
+        assert!(
+            e.detail.message.contains("time limit"),
+            "{}",
+            e.detail.message
+        );
+        let stored = store.get_work_job(&evaluation).await.unwrap().unwrap();
+        assert_eq!(stored.state, JobState::Cancelled);
+        assert!(
+            stored.error.unwrap().contains(TIME_LIMIT_REACHED),
+            "the stored error names the limit"
+        );
+        // The nightly run is not bounded by it: still running well past the limit.
+        tokio::time::sleep(TINY_TIME_LIMIT * 5).await;
+        assert_eq!(
+            jobs.get(&nightly).await.unwrap().unwrap().state,
+            JobState::Running
+        );
+        jobs.cancel(&nightly, Duration::ZERO)
+            .await
+            .unwrap()
+            .unwrap()
+            .unwrap();
+        assert_eq!(ended(&jobs, &nightly).await.state, JobState::Cancelled);
+        // A job that ends within its limit succeeds as before.
+        let quick = finished_job(&jobs, b"{}").await;
+        assert_eq!(
+            jobs.get(&quick).await.unwrap().unwrap().state,
+            JobState::Succeeded
+        );
+    }
+
+    #[tokio::test]
+    async fn a_nightly_run_starts_at_once_while_the_shared_slots_are_full() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let jobs = runner(&store, "aaaa");
+        let until_cancelled = |work: Work| async move {
+            cancelled(&work).await;
+            Err(cancelled_error())
+        };
+        let state_of = |id: &str| jobs.lock().jobs.get(id).map(|e| e.state);
+        // An anonymous evaluation and an operator's fill both shared slots; one more
+        // waits.
+        let mut shared = vec![id_of(
+            &jobs
+                .run_in(
+                    Lane::Tokenless,
+                    "evaluation",
+                    Some("SCD1".into()),
+                    true,
+                    until_cancelled,
+                )
+                .await
+                .unwrap(),
+        )];
+        for _ in 1..=MAX_CONCURRENT_SIMULATIONS {
+            shared.push(id_of(
+                &jobs
+                    .run("evaluation", Some("SCD2".into()), true, until_cancelled)
+                    .await
+                    .unwrap(),
+            ));
+        }
+        wait_for("the shared slots are full", || {
+            shared
+                .iter()
+                .filter(|id| state_of(id) == Some(JobState::Running))
+                .count()
+                == MAX_CONCURRENT_SIMULATIONS
+        })
+        .await;
+        // The nightly run starts at once in its own slot.
+        let nightly = nightly_until_cancelled(&jobs, "2002-03-13").await;
+        wait_for("the nightly run starts", || {
+            state_of(&nightly) == Some(JobState::Running)
+        })
+        .await;
+        assert_eq!(
+            shared
+                .iter()
+                .filter(|id| state_of(id) == Some(JobState::Queued))
+                .count(),
+            1,
+            "the shared work beyond its slots still waits"
+        );
+        // A second night waits for the nightly slot, not for the shared ones.
+        let second = nightly_until_cancelled(&jobs, "2002-03-14").await;
+        tokio::time::sleep(QUEUED_CANCEL_POLL * 4).await;
+        assert_eq!(state_of(&second), Some(JobState::Queued));
+        jobs.cancel(&nightly, Duration::ZERO)
+            .await
+            .unwrap()
+            .unwrap()
+            .unwrap();
+        wait_for("the second night starts", || {
+            state_of(&second) == Some(JobState::Running)
+        })
+        .await;
         jobs.interrupt_all();
         assert!(
             jobs.wait_until_ended(Duration::from_secs_f64(JOB_END_TIMEOUT_S))

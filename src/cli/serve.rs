@@ -170,20 +170,22 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
     })?;
     tracing::info!(%addr, db = %settings.db.display(), "spinaxis serving");
     let jobs_settings = settings.jobs.clone();
-    // Each of the slots of long computations gets its share of the cores.
-    crate::model::set_filter_threads(
-        jobs_settings.compute_threads_or(crate::api::simulations::MAX_CONCURRENT_SIMULATIONS),
-    );
+    // Each of the slots of long computations (the shared ones and the nightly one) gets
+    // its share of the cores.
+    crate::model::set_filter_threads(jobs_settings.compute_threads_or(
+        crate::api::simulations::MAX_CONCURRENT_SIMULATIONS + crate::api::work_jobs::NIGHTLY_SLOTS,
+    ));
     let state = AppState::new(store.clone(), settings);
     let work_jobs = state.work_jobs.clone();
-    // The scheduler's runs share the request paths' slots and stop at shutdown too.
+    // The scheduler's runs take the nightly slot of the nightly runs over HTTP (never
+    // waiting behind the other long computations) and stop at shutdown too.
     let scheduler_work = crate::work::Work::new();
     let scheduler = crate::jobs::service::spawn_scheduler(
         store.clone(),
         &jobs_settings,
         crate::jobs::schedule::SystemClock,
         scheduler_shutdown,
-        work_jobs.slots(),
+        work_jobs.nightly_slots(),
         scheduler_work.clone(),
     );
     let app = api::app(state);

@@ -48,8 +48,9 @@ pub fn busy_retry_at(
 /// before the database closes.
 ///
 /// Every run (the recovery and each scheduled night) first takes one of `slots`, the
-/// server's slots of long computations, so that the bound on concurrent heavy work holds
-/// for the scheduler too, and computes under `work`: interrupting it (the server does at
+/// server's nightly slots (those of the nightly runs over HTTP, apart from the slots the
+/// simulations, prediction runs and evaluations share), so that the nightly runs are
+/// bounded together and never wait behind ad-hoc work, and computes under `work`: interrupting it (the server does at
 /// shutdown, [`Work::interrupt`]) stops a run in progress at its next check and leaves
 /// the job to the next start's recovery, which runs it again at once. Each running job
 /// is held in `store`'s handle, through which it is cancelled alone by its row's id
