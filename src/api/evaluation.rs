@@ -73,10 +73,15 @@ fn evaluation_error(e: EvaluationError) -> ApiError {
 /// |ΔW|, the statistics by lead day, the fits and every scored day. `from`–`to` spans at
 /// most `--max-range-days`; the computation (seconds of CPU for `combined` and `filter`)
 /// runs as a job in one of the slots of the long computations (202 + `Location` when it
-/// outlasts `--sync-wait-ms`). The read is open; without a token its job is one of at
-/// most four such jobs at once, in one slot only (a fifth is a 503 `jobs_busy`), so that
-/// the operators' work and the nightly job always find a slot — send an operator's token
-/// to evaluate in the operators' share.
+/// outlasts `--sync-wait-ms`) and is cancelled past `--job-time-limit-s` (default
+/// 1800 s; the job ends `cancelled` with the error `time_limit_reached`). The read is
+/// open; without a token its job is one of at most four such jobs at once, in one slot
+/// only (a fifth is a 503 `jobs_busy`), so that the operators' work always finds a slot
+/// (the nightly runs have a slot of their own) — send an operator's token to evaluate in
+/// the operators' share. Every prediction sees the stored records before it (`combined`
+/// fits its last `fit_window_days`; the filter's passes, likelihood and calibration run
+/// from the first stored record), so a `filter` evaluation's cost grows with the history
+/// before `from`, not only with `from`–`to`.
 #[utoipa::path(get, path = "/api/v1/satellites/{name}/evaluation", tag = "predictions",
     params(("name" = String, Path, description = "Satellite name"), EvaluationQuery),
     security((), ("bearer" = [])),

@@ -73,7 +73,9 @@ pub struct NightlyRequest {
     pub force: bool,
 }
 
-/// Runs the nightly job now for every active satellite.
+/// Runs the nightly job now for every active satellite. It runs in the nightly slot,
+/// apart from the slots the simulations, prediction runs and evaluations share: however
+/// many of those run or wait, it starts at once (behind another nightly run only).
 #[utoipa::path(post, path = "/api/v1/jobs/nightly", tag = "jobs", request_body(content = Option<NightlyRequest>),
     security(("bearer" = [])),
     responses((status = 201, description = "the job ran", body = Job),
@@ -252,8 +254,11 @@ pub enum JobResource {
 }
 
 /// One job: a stored nightly job by its integer id, or a job of the runner of long
-/// computations (simulations, prediction runs, nightly runs started over HTTP) by the id
-/// of its `Location`.
+/// computations (simulations, prediction runs, evaluations, nightly runs started over
+/// HTTP) by the id of its `Location`. A simulation, prediction run or evaluation that
+/// computed longer than `--job-time-limit-s` (default 1800 s, counted from its start) is
+/// `cancelled` with the error `time_limit_reached`, whose message names the limit and
+/// the flag; a nightly run has no such limit.
 #[utoipa::path(get, path = "/api/v1/jobs/{id}", tag = "jobs",
     params(("id" = String, Path, description = "Job id: a stored job's integer id or a runner job's id", pattern = "^([0-9]{1,18}|[0-9a-f]{1,16}-[0-9]{1,18})$")),
     responses((status = 200, body = JobResource), (status = 404, body = ErrorBody)))]
@@ -286,7 +291,7 @@ fn no_such_job(id: &str) -> ApiError {
     params(("id" = String, Path, description = "A runner job's id", pattern = "^[0-9a-f]{1,16}-[0-9]{1,18}$")),
     responses((status = 200, description = "The job's result", content_type = "application/json", body = Object),
         (status = 404, description = "No such job, or (`result_not_kept`) a result larger than the bodies kept across a restart, after one", body = ErrorBody),
-        (status = 409, description = "The job is queued, running (`job_not_finished`) or was cancelled (`job_cancelled`)", body = ErrorBody),
+        (status = 409, description = "The job is queued, running (`job_not_finished`) or was cancelled (`job_cancelled`; the message says why when it was not a client's cancel: its satellite deleted, or `--job-time-limit-s` reached)", body = ErrorBody),
         (status = 422, description = "The job failed on its inputs (its error)", body = ErrorBody),
         (status = 500, description = "The job failed (its error)", body = ErrorBody),
         (status = 503, description = "The job failed on a busy store (`store_busy`, its error) or was interrupted by a stop of the service (`interrupted`: submit it again; a nightly run's night is run again by the recovery); `Retry-After` is what is left of the wait counted from the job's end, at least 1 s", body = ErrorBody)))]

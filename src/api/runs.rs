@@ -306,7 +306,7 @@ fn predict_error(e: PredictError) -> ApiError {
             headers(("Location" = String, description = "The job resource"))),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
         (status = 404, body = ErrorBody), (status = 415, body = ErrorBody), (status = 422, body = ErrorBody),
-        (status = 503, description = "Cancelled (request time limit, shutdown) or too many jobs queued (`jobs_busy`, with `Retry-After`)", body = ErrorBody)))]
+        (status = 503, description = "Cancelled (request time limit, shutdown), past `--job-time-limit-s` within the sync wait (`time_limit_reached`, no `Retry-After`: ask for less or raise the limit) or too many jobs queued (`jobs_busy`, with `Retry-After`)", body = ErrorBody)))]
 pub async fn post_prediction(
     State(state): State<AppState>,
     _op: OperatorAuth,

@@ -286,7 +286,7 @@ pub fn simulation_spec(req: &SimulationRequest, max_s: f64) -> Result<Simulation
     responses((status = 200, description = "The simulated time series", content_type = "application/json", body = Object),
         (status = 202, description = "Still running after `--sync-wait-ms`: the job (`Location: /api/v1/jobs/{id}`); its result is at `/api/v1/jobs/{id}/result`", body = WorkJob,
             headers(("Location" = String, description = "The job resource"))),
-        (status = 503, description = "Cancelled (request time limit, shutdown) or too many jobs queued (`jobs_busy`, with `Retry-After`)", body = ErrorBody),
+        (status = 503, description = "Cancelled (request time limit, shutdown), past `--job-time-limit-s` within the sync wait (`time_limit_reached`, no `Retry-After`: ask for less or raise the limit) or too many jobs queued (`jobs_busy`, with `Retry-After`)", body = ErrorBody),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody), (status = 404, body = ErrorBody),
         (status = 415, body = ErrorBody),
         (status = 422, description = "Invalid parameter, duration beyond the server's limit, or a run the integrator cannot start from these inputs (the field names the input)", body = ErrorBody),

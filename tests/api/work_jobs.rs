@@ -171,14 +171,22 @@ async fn a_satellite_created_again_first_ends_the_jobs_of_the_deleted_one() {
     srv.stop().await;
 }
 
-/// A nightly `POST` for a date whose job is running (in this server, in another live
-/// process within its lease), queued in this server, or already succeeded is answered at
-/// once — 409 `job_running`, 200 with the job — while both slots of long computations
-/// are taken; a first `POST` for a date and a forced one for a succeeded date still
-/// become jobs.
+/// A nightly `POST` starts at once in the nightly slot while both shared slots of long
+/// computations are taken by simulations; one for a date whose job is running (in this
+/// server, in another live process within its lease), queued in this server (behind that
+/// night), or already succeeded is answered at once — 409 `job_running`, 200 with the
+/// job; a first `POST` for a date and a forced one for a succeeded date still become
+/// jobs.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
-async fn a_duplicate_nightly_post_is_answered_at_once_while_the_slots_are_taken() {
-    let srv = server().await;
+async fn a_nightly_post_starts_at_once_and_a_duplicate_is_answered_at_once_while_the_slots_are_taken()
+ {
+    // Filter nights: the first one computes long enough to hold the nightly slot.
+    let srv = fresh(|s| {
+        s.sync_wait_ms = 0;
+        s.jobs.scheduler_enabled = false;
+        s.jobs.config.model = spinaxis::model::ModelKind::Filter;
+    })
+    .await;
     let op = srv.token("nightly-operator", Role::Operator).await;
     let sims = [
         simulation(&srv, &op, "SCD1").await,
@@ -196,13 +204,24 @@ async fn a_duplicate_nightly_post_is_answered_at_once_while_the_slots_are_taken(
         }
     };
 
-    // queued in this server: a duplicate, forced or not, names it
-    let (status, first) = post(json!({"date": "2002-03-13"})).await;
+    // The shared slots are full, yet a night starts at once in its own slot.
+    let (status, night) = post(json!({"date": "2002-03-13"})).await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{night}");
+    let night = night["id"].as_str().unwrap().to_owned();
+    poll(&srv, &night, |j| j["state"] == "running").await;
+    for id in &sims {
+        let (_, job) = srv.get(&format!("/api/v1/jobs/{id}")).await;
+        assert_eq!(job["state"], "running", "{job}");
+    }
+
+    // queued in this server (behind the running night): a duplicate, forced or not,
+    // names it
+    let (status, first) = post(json!({"date": "2002-03-17"})).await;
     assert_eq!(status, StatusCode::ACCEPTED, "{first}");
     assert_eq!(first["state"], "queued", "{first}");
     let queued = first["id"].as_str().unwrap().to_owned();
     for force in [false, true] {
-        let (status, answer) = post(json!({"date": "2002-03-13", "force": force})).await;
+        let (status, answer) = post(json!({"date": "2002-03-17", "force": force})).await;
         assert_eq!(status, StatusCode::CONFLICT, "force {force}: {answer}");
         assert_eq!(answer["error"]["code"], "job_running", "{answer}");
         let message = answer["error"]["message"].as_str().unwrap_or("");
@@ -282,9 +301,13 @@ async fn a_duplicate_nightly_post_is_answered_at_once_while_the_slots_are_taken(
     let (status, forced) = post(json!({"date": "2002-03-16", "force": true})).await;
     assert_eq!(status, StatusCode::ACCEPTED, "{forced}");
 
-    for id in [queued.as_str(), forced["id"].as_str().unwrap()]
-        .into_iter()
-        .chain(sims.iter().map(String::as_str))
+    for id in [
+        queued.as_str(),
+        forced["id"].as_str().unwrap(),
+        night.as_str(),
+    ]
+    .into_iter()
+    .chain(sims.iter().map(String::as_str))
     {
         cancel(&srv, &op, id).await;
     }
