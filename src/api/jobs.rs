@@ -39,7 +39,7 @@ use super::auth::OperatorAuth;
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiPath, ApiQuery, parse_json};
 use super::paging;
-use super::work_jobs::{ClientGone, JobOutput, Lane, WorkJob, cancelled_error};
+use super::work_jobs::{ClientGone, JobOutput, WorkJob, cancelled_error};
 use crate::jobs::runner::{JobError, NIGHTLY, NightlyRunner, RunOutcome, Trigger};
 use crate::rules::scoring::{LeadAccuracy, accuracy_by_lead};
 use crate::store::StoreError;
@@ -122,8 +122,6 @@ pub async fn post_nightly(
         .run_exclusive(
             NIGHTLY,
             date.to_string(),
-            // The nightly slot: never queued behind simulations, runs or evaluations.
-            Lane::Nightly,
             // A client that stops waiting (a proxy's time limit, `curl -m`) must not stop
             // the night's runs and products: only `DELETE /api/v1/jobs/{id}` does.
             ClientGone::RunToEnd,

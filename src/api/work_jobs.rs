@@ -554,13 +554,12 @@ impl WorkJobs {
     /// in this process: when a job of `kind` for the same `key` is queued or running, no
     /// job is started and the answer is `duplicate(that job)` (checked and registered
     /// under one lock, so two requests cannot both start one). `on_client_gone` says
-    /// whether the request going away during the synchronous wait cancels the job; it
-    /// runs in `lane` ([`Lane::Nightly`] for a nightly run).
+    /// whether the request going away during the synchronous wait cancels the job. Such a
+    /// job is a nightly run (one per date): it runs in [`Lane::Nightly`].
     pub async fn run_exclusive<F, Fut, D>(
         &self,
         kind: &'static str,
         key: String,
-        lane: Lane,
         on_client_gone: ClientGone,
         heavy: bool,
         compute: F,
@@ -577,7 +576,7 @@ impl WorkJobs {
             Admission {
                 exclusive: Some((key, Box::new(duplicate))),
                 on_client_gone,
-                lane,
+                lane: Lane::Nightly,
             },
             heavy,
             compute,
@@ -2133,7 +2132,6 @@ mod tests {
             let request = jobs.run_exclusive(
                 "nightly",
                 format!("2002-03-1{k}"),
-                Lane::Nightly,
                 policy,
                 false,
                 |work| async move {
@@ -2235,7 +2233,6 @@ mod tests {
             jobs.run_exclusive(
                 "nightly",
                 key.to_owned(),
-                Lane::Nightly,
                 ClientGone::Cancel,
                 false,
                 |work| async move {
@@ -2285,7 +2282,6 @@ mod tests {
             .run_exclusive(
                 crate::jobs::runner::NIGHTLY,
                 key.to_owned(),
-                Lane::Nightly,
                 ClientGone::RunToEnd,
                 true,
                 |work| async move {
