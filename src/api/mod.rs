@@ -304,45 +304,66 @@ fn panic_response(_err: Box<dyn std::any::Any + Send + 'static>) -> Response {
 pub struct HealthResponse {
     /// `ok` or `degraded`.
     pub status: &'static str,
-    /// `ok` or `unreachable`.
+    /// `ok`; `unreachable` (the database did not answer a read of a table in time, or
+    /// answered an error); `file_changed` (the file at the database's path is no longer
+    /// the one the server opened: deleted, replaced or overwritten).
     pub database: &'static str,
+    /// Why the database is not `ok` (absent when it is).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub reason: Option<&'static str>,
     /// The server's version.
     pub version: &'static str,
 }
 
-/// Liveness and database reachability: 200 when the database answers, else 503.
+/// How long `/health` waits for the database's answer before it reports it unreachable.
+const HEALTH_DB_TIMEOUT: Duration = Duration::from_secs(2);
+
+/// Liveness and the database's health: 200 when the file at the database's path is still
+/// the one the server opened (same device and inode, an SQLite header) and a row of a
+/// table is read within 2 s, else 503.
 #[utoipa::path(get, path = "/health", tag = "system",
     responses((status = 200, body = HealthResponse), (status = 503, body = HealthResponse)))]
 pub async fn health(State(state): State<AppState>) -> (StatusCode, Json<HealthResponse>) {
     let version = env!("CARGO_PKG_VERSION");
-    match tokio::time::timeout(Duration::from_secs(2), state.store.ping()).await {
+    let degraded = |database, reason| {
+        (
+            StatusCode::SERVICE_UNAVAILABLE,
+            Json(HealthResponse {
+                status: "degraded",
+                database,
+                reason: Some(reason),
+                version,
+            }),
+        )
+    };
+    match tokio::time::timeout(HEALTH_DB_TIMEOUT, state.store.ping()).await {
         Ok(Ok(())) => (
             StatusCode::OK,
             Json(HealthResponse {
                 status: "ok",
                 database: "ok",
+                reason: None,
                 version,
             }),
         ),
-        Ok(Err(e)) => {
-            tracing::warn!(error = %e, "health: database unreachable");
-            (
-                StatusCode::SERVICE_UNAVAILABLE,
-                Json(HealthResponse {
-                    status: "degraded",
-                    database: "unreachable",
-                    version,
-                }),
+        Ok(Err(e @ crate::store::StoreError::FileGone { .. })) => {
+            tracing::error!(error = %e, "health: the database file is no longer the one opened; writes are not kept");
+            degraded(
+                "file_changed",
+                "the database file was deleted, replaced or overwritten under the running server",
             )
         }
-        Err(_) => (
-            StatusCode::SERVICE_UNAVAILABLE,
-            Json(HealthResponse {
-                status: "degraded",
-                database: "unreachable",
-                version,
-            }),
-        ),
+        Ok(Err(e)) => {
+            tracing::warn!(error = %e, "health: database unreachable");
+            degraded("unreachable", "the database answered an error")
+        }
+        Err(_) => {
+            tracing::warn!(
+                timeout_ms = HEALTH_DB_TIMEOUT.as_millis() as u64,
+                "health: database unreachable (no answer in time)"
+            );
+            degraded("unreachable", "the database did not answer in time")
+        }
     }
 }
 

@@ -74,7 +74,7 @@ impl Store {
         space_weather: &[SpaceWeatherDay],
         source: &str,
     ) -> StoreResult<BundledLoad> {
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let (_write, mut tx) = self.begin_write().await?;
         match bundled_decision(&mut tx).await? {
             Some(LOADED_KEY) => return Ok(BundledLoad::default()),
             Some(_) => {
@@ -134,7 +134,7 @@ impl Store {
     /// or has been noted so, is unchanged. Returns whether the database is one without
     /// the bundled data.
     pub async fn decline_bundled_once(&self) -> StoreResult<bool> {
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let (_write, mut tx) = self.begin_write().await?;
         let declined = match bundled_decision(&mut tx).await? {
             Some(LOADED_KEY) => false,
             Some(_) => true,

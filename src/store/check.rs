@@ -67,7 +67,7 @@ impl Store {
             .max_connections(1)
             .connect_with(options)
             .await?;
-        Ok(Store::over(pool))
+        Ok(Store::over(pool, busy_timeout))
     }
 
     /// Runs the integrity checks and counts the rows of every table; another

@@ -68,7 +68,7 @@ impl Store {
         satellite: &str,
         sets: &[ElementSet],
     ) -> StoreResult<ElementSetsWritten> {
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let (_write, mut tx) = self.begin_write().await?;
         let id = satellite_id(&mut *tx, satellite).await?;
         let (satellite_norad_id, satellite_designator): (Option<i64>, Option<String>) =
             sqlx::query_as(
@@ -154,6 +154,7 @@ impl Store {
     ) -> StoreResult<()> {
         let id = satellite_id(&self.pool, satellite).await?;
         let epoch = epoch_text(epoch);
+        let _write = self.write_permit().await?;
         let result =
             sqlx::query("DELETE FROM element_sets WHERE satellite_id = ? AND epoch_utc = ?")
                 .bind(id)

@@ -80,6 +80,7 @@ impl Store {
     ) -> StoreResult<()> {
         let sat = satellite_id(&self.pool, satellite).await?;
         let blob = encode(passes);
+        let _write = self.write_permit().await?;
         sqlx::query(
             "INSERT INTO filter_passes (satellite_id, fingerprint, record_count, candidates, passes) \
              VALUES (?, ?, ?, ?, ?) \

@@ -889,7 +889,7 @@ impl Store {
             .map_err(|e| {
                 StoreError::Invalid(format!("the night's request cannot be stored: {e}"))
             })?;
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let (_write, mut tx) = self.begin_write().await?;
         if let Some(row) = date_row(&mut *tx, kind, for_date).await?
             && let Some(refused) = claim_refused(row, force, gone_owner)?
         {
@@ -1116,7 +1116,7 @@ impl Store {
         &self,
         out: &NightlyOutputs<'_>,
     ) -> StoreResult<NightlyStored> {
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let (_write, mut tx) = self.begin_write().await?;
         let sat = satellite_row_as_read(&mut tx, out.satellite, Some(out.satellite_row)).await?;
         delete_job_runs_in(&mut tx, out.job_id, sat).await?;
         let mut run_ids = Vec::with_capacity(out.runs.len());
@@ -1325,7 +1325,7 @@ impl Store {
     /// resolved before anyone acknowledged it is refused ([`StoreError::AlertResolved`]):
     /// the operator acted on a finding that no longer holds.
     pub async fn acknowledge_alert(&self, id: i64, by: &str) -> StoreResult<Alert> {
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let (_write, mut tx) = self.begin_write().await?;
         let alert = sqlx::query_as::<_, AlertRow>(concat!("", alert_select!(), " WHERE a.id = ?"))
             .bind(id)
             .fetch_optional(&mut *tx)

@@ -199,6 +199,16 @@ pub enum StoreError {
         /// SQLite's message.
         cause: String,
     },
+    /// The file at the database's path is no longer the database the store opened:
+    /// deleted, replaced or overwritten under the running process. Writes would go to a
+    /// file no one will read again, or fail.
+    #[error("database {}: {reason}", path.display())]
+    FileGone {
+        /// The database file.
+        path: std::path::PathBuf,
+        /// What changed.
+        reason: String,
+    },
     /// Applying the migrations failed.
     #[error("migration failed: {0}")]
     Migrate(#[from] sqlx::migrate::MigrateError),
@@ -239,6 +249,16 @@ pub type StoreResult<T> = Result<T, StoreError>;
 #[derive(Debug, Clone)]
 pub struct Store {
     pool: SqlitePool,
+    /// Permits to begin a write: fewer than the pool has connections, so writers waiting
+    /// for SQLite's write lock never hold every connection and reads (and `/health`)
+    /// always find one (see [`Store::write_permit`]).
+    write_gate: std::sync::Arc<tokio::sync::Semaphore>,
+    /// How long a write waits for a permit of `write_gate` before it is
+    /// [`StoreError::Busy`]: the busy timeout of the connections.
+    busy_timeout: std::time::Duration,
+    /// The file the store opened, to tell on each health check that the file at its path
+    /// is still that one ([`Store::ping`]); `None` for a store not opened at a path.
+    file: Option<std::sync::Arc<OpenedFile>>,
     /// Prediction runs stored or deleted through this handle and its clones (see
     /// [`Store::runs_generation`]).
     runs_written: std::sync::Arc<std::sync::atomic::AtomicU64>,
@@ -247,13 +267,119 @@ pub struct Store {
     running_here: jobs::SharedRunningHere,
 }
 
+/// Connections of the pool of a store opened for writing.
+const POOL_CONNECTIONS: u32 = 8;
+/// Connections kept free of writers waiting for SQLite's write lock: one for the reads,
+/// one for `/health`.
+const CONNECTIONS_KEPT_FOR_READS: u32 = 2;
+
+/// The permits of the write gate of a pool of `connections`: two fewer, at least one.
+fn write_permits(connections: u32) -> usize {
+    connections
+        .saturating_sub(CONNECTIONS_KEPT_FOR_READS)
+        .max(1) as usize
+}
+
+/// The database file as the store opened it: its path and its identity on disk.
+#[derive(Debug)]
+struct OpenedFile {
+    path: std::path::PathBuf,
+    /// Device and inode (Unix) of the file when it was opened.
+    identity: Option<(u64, u64)>,
+}
+
+/// The first bytes of every SQLite database file (https://sqlite.org/fileformat.html).
+const SQLITE_MAGIC: &[u8; 16] = b"SQLite format 3\0";
+
+/// Device and inode of a file (Unix); `None` elsewhere.
+fn file_identity(meta: &std::fs::Metadata) -> Option<(u64, u64)> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::MetadataExt;
+        Some((meta.dev(), meta.ino()))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = meta;
+        None
+    }
+}
+
+impl OpenedFile {
+    fn at(path: &Path) -> std::io::Result<OpenedFile> {
+        let meta = std::fs::metadata(path)?;
+        Ok(OpenedFile {
+            path: path.to_owned(),
+            identity: file_identity(&meta),
+        })
+    }
+
+    /// Why the file at the path is no longer the database the store opened: missing,
+    /// replaced by another file (another inode), or no longer starting as an SQLite
+    /// database does (overwritten in place); `None` while it is.
+    fn problem(&self) -> Option<String> {
+        use std::io::Read;
+        let meta = match std::fs::metadata(&self.path) {
+            Ok(m) => m,
+            Err(e) => return Some(format!("the file cannot be found ({e})")),
+        };
+        if self.identity.is_some() && file_identity(&meta) != self.identity {
+            return Some(
+                "the file at the path is another file than the one opened (deleted or replaced)"
+                    .into(),
+            );
+        }
+        let mut header = [0u8; SQLITE_MAGIC.len()];
+        match std::fs::File::open(&self.path).and_then(|mut f| f.read_exact(&mut header)) {
+            Ok(()) if &header == SQLITE_MAGIC => None,
+            Ok(()) => Some("the file no longer starts as an SQLite database (overwritten?)".into()),
+            Err(e) => Some(format!("the file's header cannot be read ({e})")),
+        }
+    }
+}
+
 impl Store {
-    fn over(pool: SqlitePool) -> Self {
+    fn over(pool: SqlitePool, busy_timeout: std::time::Duration) -> Self {
+        let connections = pool.options().get_max_connections();
         Store {
             pool,
+            write_gate: std::sync::Arc::new(tokio::sync::Semaphore::new(write_permits(
+                connections,
+            ))),
+            busy_timeout,
+            file: None,
             runs_written: Default::default(),
             running_here: Default::default(),
         }
+    }
+
+    /// A permit to write, waited for at most the busy timeout ([`StoreError::Busy`]
+    /// past it): held until the write's transaction ends, it keeps
+    /// [`CONNECTIONS_KEPT_FOR_READS`] of the pool's connections out of the reach of
+    /// writers waiting for SQLite's write lock.
+    async fn write_permit(&self) -> StoreResult<tokio::sync::OwnedSemaphorePermit> {
+        match tokio::time::timeout(self.busy_timeout, self.write_gate.clone().acquire_owned()).await
+        {
+            Ok(Ok(permit)) => Ok(permit),
+            Ok(Err(_closed)) => Err(StoreError::Busy("the store is closing".into())),
+            Err(_elapsed) => Err(StoreError::Busy(format!(
+                "other writes kept every write slot past {} ms",
+                self.busy_timeout.as_millis()
+            ))),
+        }
+    }
+
+    /// Begins a write transaction (`BEGIN IMMEDIATE`) behind a permit of the write gate
+    /// ([`Store::write_permit`]); the permit is to be held until the transaction ends.
+    async fn begin_write(
+        &self,
+    ) -> StoreResult<(
+        tokio::sync::OwnedSemaphorePermit,
+        sqlx::Transaction<'static, sqlx::Sqlite>,
+    )> {
+        let permit = self.write_permit().await?;
+        let tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        Ok((permit, tx))
     }
 
     /// A counter that changes whenever this process stores or deletes a prediction run
@@ -346,7 +472,7 @@ impl Store {
             .foreign_keys(true)
             .busy_timeout(busy_timeout);
         let pool = SqlitePoolOptions::new()
-            .max_connections(8)
+            .max_connections(POOL_CONNECTIONS)
             .min_connections(1)
             .acquire_timeout(sqlite_error::ACQUIRE_TIMEOUT)
             .connect_with(options)
@@ -366,7 +492,8 @@ impl Store {
                 }
                 _ => StoreError::from(e),
             })?;
-        let store = Store::over(pool);
+        let mut store = Store::over(pool, busy_timeout);
+        store.file = OpenedFile::at(path).ok().map(std::sync::Arc::new);
         store.migrate().await?;
         Ok(store)
     }
@@ -463,9 +590,21 @@ impl Store {
         self.pool.close().await;
     }
 
-    /// Checks that the database answers a trivial query.
+    /// Checks that the database is the file the store opened and answers: the file at
+    /// the path is the one opened (same device and inode: not deleted or replaced under
+    /// the running server) and still starts as an SQLite database (not overwritten in
+    /// place) — else [`StoreError::FileGone`] — and a row of a table is read (`app_meta`,
+    /// through SQLite's pager, so a file it cannot read fails here).
     pub async fn ping(&self) -> StoreResult<()> {
-        sqlx::query_scalar::<_, i64>("SELECT 1")
+        if let Some(file) = &self.file
+            && let Some(reason) = file.problem()
+        {
+            return Err(StoreError::FileGone {
+                path: file.path.clone(),
+                reason,
+            });
+        }
+        sqlx::query_scalar::<_, i64>("SELECT COUNT(*) FROM (SELECT 1 FROM app_meta LIMIT 1)")
             .fetch_one(&self.pool)
             .await?;
         Ok(())

@@ -194,7 +194,7 @@ impl Store {
         source: &str,
         on_conflict: OnConflict,
     ) -> StoreResult<ImportOutcome> {
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let (_write, mut tx) = self.begin_write().await?;
         let id = satellite_id(&mut *tx, satellite).await?;
         let stored: Vec<String> =
             sqlx::query_scalar("SELECT date FROM records WHERE satellite_id = ?")
@@ -336,7 +336,7 @@ impl Store {
         record: &DailyRecord,
         source: &str,
     ) -> StoreResult<bool> {
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let (_write, mut tx) = self.begin_write().await?;
         let id = satellite_id(&mut *tx, satellite).await?;
         let replaced = write_record(&mut tx, id, record, source, true).await?;
         tx.commit().await?;
@@ -346,6 +346,7 @@ impl Store {
     /// Deletes one record.
     pub async fn delete_record(&self, satellite: &str, date: NaiveDate) -> StoreResult<()> {
         let id = satellite_id(&self.pool, satellite).await?;
+        let _write = self.write_permit().await?;
         let result = sqlx::query("DELETE FROM records WHERE satellite_id = ? AND date = ?")
             .bind(id)
             .bind(date.format(DATE_FMT).to_string())

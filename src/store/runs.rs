@@ -211,7 +211,7 @@ impl PredictionRowRow {
 impl Store {
     /// Stores a succeeded run and its rows in one transaction; returns its id.
     pub async fn insert_run(&self, run: &NewRun) -> StoreResult<i64> {
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let (_write, mut tx) = self.begin_write().await?;
         let sat = satellite_row_as_read(&mut tx, &run.satellite, run.satellite_row).await?;
         let id = insert_run_rows(&mut tx, sat, run).await?;
         tx.commit().await?;

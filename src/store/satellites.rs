@@ -220,7 +220,7 @@ impl Store {
     /// [`StoreError::InternationalDesignatorTaken`] name the satellite holding the NORAD id
     /// or the international designator asked for.
     pub async fn create_satellite(&self, s: &Satellite) -> StoreResult<()> {
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let (_write, mut tx) = self.begin_write().await?;
         let taken: Option<String> =
             sqlx::query_scalar("SELECT name FROM satellites WHERE name = ? COLLATE NOCASE LIMIT 1")
                 .bind(&s.name)
@@ -262,7 +262,7 @@ impl Store {
     /// holds, [`StoreError::InternationalDesignatorTaken`] likewise for its international
     /// designator.
     pub async fn update_satellite(&self, name: &str, s: &Satellite) -> StoreResult<()> {
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let (_write, mut tx) = self.begin_write().await?;
         let row: Option<(i64, Option<i64>, Option<String>, bool)> = sqlx::query_as(
             "SELECT id, norad_id, international_designator, active FROM satellites WHERE name = ?",
         )
@@ -349,7 +349,7 @@ impl Store {
     /// own, `spinaxis nightly --products-dir`, is among them), so that the caller can
     /// remove the files the store no longer holds a night for.
     pub async fn delete_satellite(&self, name: &str, cascade: bool) -> StoreResult<Vec<PathBuf>> {
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let (_write, mut tx) = self.begin_write().await?;
         let id = satellite_id(&mut *tx, name).await?;
         let records: i64 =
             sqlx::query_scalar("SELECT COUNT(*) FROM records WHERE satellite_id = ?")

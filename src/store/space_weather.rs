@@ -101,7 +101,7 @@ impl Store {
         days: &[SpaceWeatherDay],
         source: &str,
     ) -> StoreResult<()> {
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let (_write, mut tx) = self.begin_write().await?;
         for d in days {
             upsert_space_weather(&mut tx, d, source).await?;
         }

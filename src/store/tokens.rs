@@ -64,6 +64,7 @@ impl Store {
         role: Role,
         token_sha256_hex: &str,
     ) -> StoreResult<()> {
+        let _write = self.write_permit().await?;
         sqlx::query("INSERT INTO api_tokens (name, role, token_sha256) VALUES (?, ?, ?)")
             .bind(name.to_owned())
             .bind(role.as_str())
@@ -85,6 +86,7 @@ impl Store {
 
     /// Revokes the token in force called `name`.
     pub async fn revoke_token(&self, name: &str) -> StoreResult<()> {
+        let _write = self.write_permit().await?;
         let result = sqlx::query(
             "UPDATE api_tokens SET revoked_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now') \
              WHERE name = ? AND revoked_at IS NULL",

@@ -221,6 +221,7 @@ impl WorkJobRow {
 impl Store {
     /// Stores a job just accepted (`queued`).
     pub async fn insert_work_job(&self, job: &NewWorkJob<'_>) -> StoreResult<()> {
+        let _write = self.write_permit().await?;
         sqlx::query(
             "INSERT INTO work_jobs (id, kind, satellite, state, created_at, owner, lease_until) \
              VALUES (?, ?, ?, 'queued', ?, ?, strftime('%Y-%m-%dT%H:%M:%SZ', 'now', ?))",
@@ -248,6 +249,7 @@ impl Store {
 
     /// Marks a queued job `running` from `started_at`.
     pub async fn start_work_job(&self, id: &str, started_at: &str) -> StoreResult<()> {
+        let _write = self.write_permit().await?;
         let done = sqlx::query(
             "UPDATE work_jobs SET state = 'running', started_at = ? WHERE id = ? AND state = 'queued'",
         )
@@ -267,6 +269,7 @@ impl Store {
         progress_stage: &str,
         lease_s: i64,
     ) -> StoreResult<()> {
+        let _write = self.write_permit().await?;
         sqlx::query(            "UPDATE work_jobs SET lease_until = strftime('%Y-%m-%dT%H:%M:%SZ', 'now', ?), \
              progress_fraction = ?, progress_stage = ? WHERE id = ? AND state IN ('queued', 'running')",
         )
@@ -293,7 +296,7 @@ impl Store {
                 end.state.as_str()
             )));
         }
-        let mut tx = self.pool.begin_with("BEGIN IMMEDIATE").await?;
+        let (_write, mut tx) = self.begin_write().await?;
         let done = sqlx::query(
             "UPDATE work_jobs SET state = ?, finished_at = ?, progress_fraction = ?, progress_stage = ?, \
              lease_until = NULL, error_status = ?, error = ?, result_status = ?, result_content_type = ?, \
@@ -331,6 +334,7 @@ impl Store {
 
     /// Deletes a job (one answered to the request that started it is not kept).
     pub async fn delete_work_job(&self, id: &str) -> StoreResult<()> {
+        let _write = self.write_permit().await?;
         sqlx::query("DELETE FROM work_jobs WHERE id = ?")
             .bind(id.to_owned())
             .execute(&self.pool)
@@ -374,6 +378,7 @@ impl Store {
         finished_at: &str,
         error: &StoredError<'_>,
     ) -> StoreResult<bool> {
+        let _write = self.write_permit().await?;
         let done = sqlx::query(            "UPDATE work_jobs SET state = 'failed', finished_at = ?, lease_until = NULL, error_status = ?, \
              error = ? WHERE id = ? AND owner = ? AND state IN ('queued', 'running')",
         )

@@ -198,3 +198,87 @@ async fn parallel_bulk_imports_and_writes_get_only_2xx_409_or_503_and_nothing_pa
     );
     srv.stop().await;
 }
+
+/// Writers started while another connection holds SQLite's write lock: more than the
+/// store's pool has connections.
+const WAITING_WRITERS: usize = 12;
+/// The store's busy timeout in the test of waiting writers (ms): long enough for the
+/// writers to be waiting when the reads are made.
+const WRITERS_BUSY_TIMEOUT_MS: u64 = 4_000;
+/// How long a read or `/health` may take behind the waiting writers (ms): far below the
+/// busy timeout they wait for.
+const READ_BEHIND_WRITERS_MS: u128 = 1_000;
+
+/// A burst of writers waiting for a write lock held elsewhere does not take every pooled
+/// connection: a read and `/health` still answer at once, and the writers answer 503
+/// (never 500) once they have waited the busy timeout.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn writers_waiting_for_the_write_lock_leave_reads_and_health_a_connection() {
+    let srv =
+        start_busy_timeout(|_| {}, Some(Duration::from_millis(WRITERS_BUSY_TIMEOUT_MS))).await;
+    let op = srv.token("ops", Role::Operator).await;
+    let db = srv
+        .dir
+        .as_ref()
+        .expect("own folder")
+        .path()
+        .join("spinaxis.db");
+    let mut holder = sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.display()))
+        .await
+        .expect("second connection");
+    sqlx::query("BEGIN IMMEDIATE")
+        .execute(&mut holder)
+        .await
+        .expect("take the write lock");
+    let mut writers = tokio::task::JoinSet::new();
+    for day in 0..WAITING_WRITERS {
+        let client = srv.client.clone();
+        let date = format!("1993-10-{:02}", day + 1);
+        let url = srv.url(&format!("/api/v1/satellites/SCD1/records/{date}"));
+        let op = op.clone();
+        writers.spawn(async move {
+            let record =
+                json!({"date": date, "alpha_deg": 280.0, "delta_deg": -80.0, "w_rpm": 35.0});
+            client
+                .put(url)
+                .bearer_auth(op)
+                .json(&record)
+                .send()
+                .await
+                .map(|r| r.status())
+        });
+    }
+    // Let every writer reach the store.
+    tokio::time::sleep(Duration::from_millis(500)).await;
+
+    let started = std::time::Instant::now();
+    let (s, v) = srv
+        .get("/api/v1/satellites/SCD1/records?from=1993-09-01&to=1993-09-30")
+        .await;
+    let read_ms = started.elapsed().as_millis();
+    assert_eq!(s, StatusCode::OK, "{v}");
+    assert!(
+        read_ms < READ_BEHIND_WRITERS_MS,
+        "a read took {read_ms} ms behind waiting writers"
+    );
+    let started = std::time::Instant::now();
+    let (s, v) = srv.get("/health").await;
+    let health_ms = started.elapsed().as_millis();
+    assert_eq!(s, StatusCode::OK, "{v}");
+    assert!(
+        health_ms < READ_BEHIND_WRITERS_MS,
+        "/health took {health_ms} ms behind waiting writers"
+    );
+
+    while let Some(done) = writers.join_next().await {
+        let status = done.expect("writer task").expect("writer answered");
+        assert_eq!(
+            status,
+            StatusCode::SERVICE_UNAVAILABLE,
+            "a writer behind the held lock"
+        );
+    }
+    sqlx::query("ROLLBACK").execute(&mut holder).await.unwrap();
+    holder.close().await.unwrap();
+    srv.stop().await;
+}

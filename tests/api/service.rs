@@ -1624,3 +1624,47 @@ async fn long_work_refused_on_its_inputs_never_becomes_a_job() {
     }
     srv.stop().await;
 }
+
+/// `/health` looks at the file, not only at a connection: a database file deleted under
+/// the running server (writes would go to an unlinked file, lost at restart) or
+/// overwritten in place is 503 `file_changed`, with a reason.
+#[tokio::test]
+async fn health_is_503_when_the_database_file_is_deleted_or_overwritten() {
+    let (dir, db) = temp_db();
+    let srv = start(&db).await;
+    assert_eq!(srv.get("/health").await.0, StatusCode::OK);
+
+    let kept = dir.path().join("kept.db");
+    std::fs::rename(&db, &kept).expect("move the database away");
+    let (s, v) = srv.get("/health").await;
+    assert_eq!(s, StatusCode::SERVICE_UNAVAILABLE, "{v}");
+    assert_eq!(v["status"], "degraded", "{v}");
+    assert_eq!(v["database"], "file_changed", "{v}");
+    assert!(
+        v["reason"].as_str().is_some_and(|r| r.contains("deleted")),
+        "{v}"
+    );
+
+    // Another file at the path (a copy: another inode) is not the database the server
+    // writes to either.
+    std::fs::copy(&kept, &db).expect("copy back");
+    let (s, v) = srv.get("/health").await;
+    assert_eq!(s, StatusCode::SERVICE_UNAVAILABLE, "{v}");
+    assert_eq!(v["database"], "file_changed", "{v}");
+
+    // The very file back in place is healthy again; overwritten in place it is not.
+    std::fs::rename(&kept, &db).expect("move the database back");
+    assert_eq!(srv.get("/health").await.0, StatusCode::OK);
+    {
+        use std::io::Write;
+        let mut f = std::fs::OpenOptions::new()
+            .write(true)
+            .open(&db)
+            .expect("open the database file");
+        f.write_all(&[0x5a; 4096]).expect("overwrite");
+    }
+    let (s, v) = srv.get("/health").await;
+    assert_eq!(s, StatusCode::SERVICE_UNAVAILABLE, "{v}");
+    assert_eq!(v["database"], "file_changed", "{v}");
+    srv.stop().await;
+}
