@@ -56,6 +56,27 @@ const EPOCH_FMT: &str = "%Y-%m-%dT%H:%M:%S";
 /// SQLite's primary result code for a file it cannot open or create (extended codes
 /// carry it in the low byte).
 const SQLITE_CANTOPEN: i64 = 14;
+/// SQLite's primary result code for a write to a database it opened read-only: the file,
+/// or the `-shm` file beside it, is not writable (extended codes carry it in the low
+/// byte).
+const SQLITE_READONLY: i64 = 8;
+
+/// SQLite's message when an error of opening a database is one of a file it cannot
+/// write ([`SQLITE_CANTOPEN`], [`SQLITE_READONLY`], any extended code).
+fn sqlite_cannot_write(e: &StoreError) -> Option<String> {
+    use sqlx::migrate::MigrateError;
+    let d = match e {
+        StoreError::Database(sqlx::Error::Database(d))
+        | StoreError::Migrate(
+            MigrateError::Execute(sqlx::Error::Database(d))
+            | MigrateError::ExecuteMigration(sqlx::Error::Database(d), _),
+        ) => d,
+        _ => return None,
+    };
+    let code = d.code().and_then(|c| c.parse::<i64>().ok())? & 0xff;
+    (code == SQLITE_CANTOPEN || code == SQLITE_READONLY).then(|| d.message().to_owned())
+}
+
 /// A `LIMIT` that limits nothing (SQLite reads a negative limit so).
 const NO_LIMIT: i64 = -1;
 
@@ -185,9 +206,12 @@ pub enum StoreError {
         folder: std::path::PathBuf,
     },
     /// SQLite could not open (or create) the database file for writing: its folder is
-    /// not writable, or the file is not (`SQLITE_CANTOPEN`, code 14).
+    /// not writable, or the file is not, or the `-wal` or `-shm` file beside it is not
+    /// (`SQLITE_CANTOPEN`, code 14; `SQLITE_READONLY`, code 8).
     #[error(
-        "database {}: cannot be opened for writing (are it and its folder {} writable?): {cause}",
+        "database {}: cannot be opened for writing (are it, {}-wal and {}-shm beside it, and its folder {} writable?): {cause}",
+        path.display(),
+        path.display(),
         path.display(),
         folder.display()
     )]
@@ -438,6 +462,10 @@ impl Store {
     }
 
     /// [`Store::open`] with another busy timeout (tests of the contention policy).
+    ///
+    /// A file SQLite cannot write — the database, the `-wal` or `-shm` file beside it, or
+    /// its folder (`SQLITE_CANTOPEN`, code 14, or `SQLITE_READONLY`, code 8, with any
+    /// extended code) — is [`StoreError::CannotOpen`], naming them.
     pub async fn open_with_busy_timeout(
         path: &Path,
         busy_timeout: std::time::Duration,
@@ -446,6 +474,23 @@ impl Store {
             Some(p) if !p.as_os_str().is_empty() => p,
             _ => Path::new("."),
         };
+        Self::open_in(path, folder, busy_timeout)
+            .await
+            .map_err(|e| match sqlite_cannot_write(&e) {
+                Some(cause) => StoreError::CannotOpen {
+                    path: path.to_owned(),
+                    folder: folder.to_owned(),
+                    cause,
+                },
+                None => e,
+            })
+    }
+
+    async fn open_in(
+        path: &Path,
+        folder: &Path,
+        busy_timeout: std::time::Duration,
+    ) -> StoreResult<Store> {
         if !path.exists() && !folder.is_dir() {
             return Err(StoreError::FolderMissing {
                 path: path.to_owned(),
@@ -476,22 +521,7 @@ impl Store {
             .min_connections(1)
             .acquire_timeout(sqlite_error::ACQUIRE_TIMEOUT)
             .connect_with(options)
-            .await
-            .map_err(|e| match &e {
-                sqlx::Error::Database(d)
-                    if d.code()
-                        .and_then(|c| c.parse::<i64>().ok())
-                        .map(|c| c & 0xff)
-                        == Some(SQLITE_CANTOPEN) =>
-                {
-                    StoreError::CannotOpen {
-                        path: path.to_owned(),
-                        folder: folder.to_owned(),
-                        cause: d.message().to_owned(),
-                    }
-                }
-                _ => StoreError::from(e),
-            })?;
+            .await?;
         let mut store = Store::over(pool, busy_timeout);
         store.file = OpenedFile::at(path).ok().map(std::sync::Arc::new);
         store.migrate().await?;

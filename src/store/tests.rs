@@ -1350,3 +1350,47 @@ async fn a_satellite_keeps_its_international_designator() {
     );
     store.close().await;
 }
+
+/// A write SQLite refuses as read-only (`SQLITE_READONLY`: the database or the `-shm`
+/// file beside it not writable) at open is the clear "cannot be opened for writing"
+/// refusal naming the `-wal` and `-shm` files, not SQLite's raw text.
+#[tokio::test]
+async fn a_read_only_refusal_at_open_names_the_database_its_wal_and_shm_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("db.sqlite");
+    Store::open(&path).await.unwrap().close().await;
+    let options = SqliteConnectOptions::new().filename(&path).read_only(true);
+    let pool = SqlitePoolOptions::new()
+        .max_connections(1)
+        .connect_with(options)
+        .await
+        .unwrap();
+    let refused = sqlx::query("INSERT INTO app_meta (key, value) VALUES ('k', 'v')")
+        .execute(&pool)
+        .await
+        .unwrap_err();
+    pool.close().await;
+    let refused = StoreError::from(refused);
+    assert!(
+        refused.to_string().contains("readonly"),
+        "SQLite's read-only refusal: {refused}"
+    );
+    let cause = sqlite_cannot_write(&refused).expect("SQLITE_READONLY is a file not writable");
+    let e = StoreError::CannotOpen {
+        path: path.clone(),
+        folder: dir.path().to_owned(),
+        cause,
+    };
+    let text = e.to_string();
+    for named in [
+        "db.sqlite-wal",
+        "db.sqlite-shm",
+        "cannot be opened for writing",
+    ] {
+        assert!(text.contains(named), "{text}");
+    }
+    assert!(
+        sqlite_cannot_write(&StoreError::Corrupt("x".into())).is_none(),
+        "another error is left as it is"
+    );
+}
