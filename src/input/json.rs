@@ -15,6 +15,14 @@ use super::InputError;
 /// [`InputError::DuplicateKey`]; a wrong type, a missing or unknown field →
 /// [`InputError::JsonField`]; an over-long fixed array → [`InputError::JsonShape`].
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, InputError> {
+    // serde_json reports a bad byte inside a string as a syntax error that the skipping
+    // pass below does not see (it does not check UTF-8): refused as what it is first.
+    if let Err(e) = std::str::from_utf8(bytes) {
+        return Err(InputError::JsonSyntax(not_utf8_message(
+            bytes,
+            e.valid_up_to(),
+        )));
+    }
     let mut de = serde_json::Deserializer::from_slice(bytes);
     let value: T = serde_path_to_error::deserialize(&mut de).map_err(|e| json_error(&e, bytes))?;
     de.end()
@@ -326,6 +334,18 @@ pub fn syntax_message(e: &serde_json::Error) -> String {
         "the body is not valid JSON: {what} (line {}, column {})",
         e.line(),
         e.column()
+    )
+}
+
+/// A body that is not UTF-8 text, naming its first invalid byte: its 0-based byte
+/// offset and its 1-based line and column (the column counted in characters).
+fn not_utf8_message(bytes: &[u8], offset: usize) -> String {
+    let before = String::from_utf8_lossy(&bytes[..offset]);
+    let line = before.matches('\n').count() + 1;
+    let column = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    format!(
+        "the body is not valid JSON: it is not UTF-8 text, its first invalid byte (0x{:02x}) is at byte offset {offset} (line {line}, column {column})",
+        bytes.get(offset).copied().unwrap_or(0)
     )
 }
 

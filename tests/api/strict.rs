@@ -928,3 +928,51 @@ async fn a_query_parameter_is_honoured_or_refused_never_ignored() {
     }
     srv.stop().await;
 }
+
+/// A JSON body that is not UTF-8 is refused as such (400 `invalid_json`), naming the
+/// byte offset, line and column of its first invalid byte — not as a wrong shape at a
+/// field — on every endpoint that reads JSON.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_json_body_that_is_not_utf8_is_refused_naming_the_first_bad_byte() {
+    let srv = start(|_| {}).await;
+    let op = srv.token("ops", Role::Operator).await;
+    // The bad byte in a value, then in a key (second line).
+    let in_value =
+        b"[{\"date\":\"1993-09-12\xff\",\"alpha_deg\":280.0,\"delta_deg\":-80.0,\"w_rpm\":35.0}]"
+            .to_vec();
+    let in_key = b"[{\"date\":\"1993-09-12\",\"alpha_deg\":280.0,\"delta_deg\":-80.0,\"w_rpm\":35.0},\n{\"da\xfete\":\"1993-09-13\"}]".to_vec();
+    for (path, body, offset, line, column) in [
+        (
+            "/api/v1/satellites/SCD1/records",
+            in_value.clone(),
+            20,
+            1,
+            21,
+        ),
+        ("/api/v1/satellites/SCD1/records", in_key, 77, 2, 5),
+        ("/api/v1/space-weather", in_value, 20, 1, 21),
+    ] {
+        let r = srv
+            .client
+            .post(srv.url(path))
+            .bearer_auth(&op)
+            .header("content-type", "application/json")
+            .body(body)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), StatusCode::BAD_REQUEST, "{path}");
+        let v: Value = r.json().await.unwrap();
+        assert_eq!(v["error"]["code"], "invalid_json", "{v}");
+        assert_eq!(v["error"]["field"], "body", "{v}");
+        let message = v["error"]["message"].as_str().unwrap_or_default();
+        assert!(message.contains("UTF-8"), "{v}");
+        assert!(
+            message.contains(&format!(
+                "byte offset {offset} (line {line}, column {column})"
+            )),
+            "{v}"
+        );
+    }
+    srv.stop().await;
+}
