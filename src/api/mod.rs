@@ -43,7 +43,7 @@ use tower_http::limit::RequestBodyLimitLayer;
 use tower_http::request_id::{MakeRequestUuid, PropagateRequestIdLayer, SetRequestIdLayer};
 use tower_http::services::ServeDir;
 use tower_http::timeout::TimeoutLayer;
-use tower_http::trace::{DefaultOnResponse, TraceLayer};
+use tower_http::trace::{DefaultOnFailure, DefaultOnResponse, TraceLayer};
 use utoipa::openapi::security::{Http, HttpAuthScheme, SecurityScheme};
 use utoipa::{Modify, OpenApi, ToSchema};
 use utoipa_axum::router::OpenApiRouter;
@@ -241,7 +241,11 @@ pub fn app(state: AppState) -> Router {
                     // `token`: the caller's token name, once authenticated (auth.rs).
                     tracing::info_span!("request", method = %req.method(), uri = %req.uri(), request_id = %id, token = tracing::field::Empty)
                 })
-                .on_response(DefaultOnResponse::new().level(tracing::Level::INFO)),
+                .on_response(DefaultOnResponse::new().level(tracing::Level::INFO))
+                // A 5xx is logged at WARN here: a routine 503 (store_busy, jobs_busy) is
+                // no alert, and the handlers log a real failure's detail at ERROR
+                // (`ApiError::internal`, a panic).
+                .on_failure(DefaultOnFailure::new().level(tracing::Level::WARN)),
         )
         .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
         .with_state(state)

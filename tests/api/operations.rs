@@ -485,3 +485,52 @@ fn a_dangling_temporary_link_in_a_products_folder_sends_nothing_outside_it() {
         "text"
     );
 }
+
+/// A routine 503 (the store busy) is not an ERROR line: the request's trace logs it at
+/// WARN, and nothing of it is logged at ERROR (alerts on the log level stay quiet).
+#[tokio::test(flavor = "current_thread")]
+async fn a_store_busy_503_logs_no_error_line() {
+    use sqlx::Connection;
+    let log = Captured::default();
+    let _guard = log.install();
+    let srv =
+        crate::support::server::fresh_with_busy_timeout(|_| {}, Some(Duration::from_millis(200)))
+            .await;
+    let op = srv.token("ops", Role::Operator).await;
+    let db = srv
+        .dir
+        .as_ref()
+        .expect("own folder")
+        .path()
+        .join("spinaxis.db");
+    let mut holder = sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.display()))
+        .await
+        .expect("second connection");
+    sqlx::query("BEGIN IMMEDIATE")
+        .execute(&mut holder)
+        .await
+        .expect("take the write lock");
+    let r = srv
+        .client
+        .put(srv.url("/api/v1/satellites/SCD1/records/1993-09-10"))
+        .bearer_auth(&op)
+        .json(&serde_json::json!({"date": "1993-09-10", "alpha_deg": 280.0, "delta_deg": -80.0, "w_rpm": 35.0}))
+        .send()
+        .await
+        .expect("request");
+    assert_eq!(r.status(), StatusCode::SERVICE_UNAVAILABLE);
+    sqlx::query("ROLLBACK")
+        .execute(&mut holder)
+        .await
+        .expect("rollback");
+    holder.close().await.expect("close");
+    srv.stop().await;
+    let text = log.text();
+    let errors: Vec<&str> = text.lines().filter(|l| l.contains(" ERROR ")).collect();
+    assert!(errors.is_empty(), "ERROR lines for a 503: {errors:?}");
+    assert!(
+        text.lines()
+            .any(|l| l.contains(" WARN ") && l.contains("response failed")),
+        "the 503 is still traced, at WARN: {text}"
+    );
+}
