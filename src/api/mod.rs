@@ -228,6 +228,7 @@ pub fn app(state: AppState) -> Router {
             metrics::track,
         ))
         .fallback_service(static_files)
+        .layer(middleware::from_fn(refuse_encoded_bodies))
         .layer(DefaultBodyLimit::max(limit))
         .layer(RequestBodyLimitLayer::new(limit))
         .layer(TimeoutLayer::with_status_code(StatusCode::REQUEST_TIMEOUT, timeout))
@@ -249,6 +250,32 @@ pub fn app(state: AppState) -> Router {
         )
         .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
         .with_state(state)
+}
+
+/// Refuses a request whose `Content-Encoding` is other than `identity`: the server
+/// decodes no coding, and a gzip body read as plain text would be refused for the wrong
+/// reason, or worse, read. 415 naming the header.
+async fn refuse_encoded_bodies(req: Request, next: Next) -> Response {
+    let codings: Vec<String> = req
+        .headers()
+        .get_all(header::CONTENT_ENCODING)
+        .iter()
+        .flat_map(|v| {
+            String::from_utf8_lossy(v.as_bytes())
+                .split(',')
+                .map(|c| c.trim().to_ascii_lowercase())
+                .filter(|c| !c.is_empty())
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    if let Some(coding) = codings.iter().find(|c| *c != "identity") {
+        return ApiError::unsupported_media_type(format!(
+            "Content-Encoding '{coding}' is not supported: send the body unencoded (identity)"
+        ))
+        .with_field("Content-Encoding")
+        .into_response();
+    }
+    next.run(req).await
 }
 
 async fn not_found() -> ApiError {

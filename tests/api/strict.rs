@@ -976,3 +976,42 @@ async fn a_json_body_that_is_not_utf8_is_refused_naming_the_first_bad_byte() {
     }
     srv.stop().await;
 }
+
+/// The server decodes no `Content-Encoding`: a body sent with one other than `identity`
+/// is 415 naming the header, never read as plain text; `identity` is accepted.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_body_with_an_unsupported_content_encoding_is_415_naming_the_header() {
+    let srv = start(|_| {}).await;
+    let op = srv.token("ops", Role::Operator).await;
+    let body = serde_json::to_vec(&record("1993-10-20")).unwrap();
+    for coding in ["gzip", "br", "identity, deflate"] {
+        let r = srv
+            .client
+            .put(srv.url("/api/v1/satellites/SCD1/records/1993-10-20"))
+            .bearer_auth(&op)
+            .header("content-type", "application/json")
+            .header("content-encoding", coding)
+            .body(body.clone())
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), StatusCode::UNSUPPORTED_MEDIA_TYPE, "{coding}");
+        let v: Value = r.json().await.unwrap();
+        assert_eq!(v["error"]["code"], "unsupported_media_type", "{v}");
+        assert_eq!(v["error"]["field"], "Content-Encoding", "{v}");
+    }
+    let (s, _) = srv.get("/api/v1/satellites/SCD1/records/1993-10-20").await;
+    assert_eq!(s, StatusCode::NOT_FOUND, "a refused body wrote nothing");
+    let r = srv
+        .client
+        .put(srv.url("/api/v1/satellites/SCD1/records/1993-10-20"))
+        .bearer_auth(&op)
+        .header("content-type", "application/json")
+        .header("content-encoding", "identity")
+        .body(body)
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::CREATED);
+    srv.stop().await;
+}
