@@ -953,6 +953,7 @@ impl Store {
     /// Refreshes a running job's heartbeat and extends its lease by `lease_s` seconds
     /// from now.
     pub async fn heartbeat_job(&self, id: i64, lease_s: i64) -> StoreResult<()> {
+        let _write = self.write_permit().await?;
         sqlx::query(concat!(
             "UPDATE jobs SET heartbeat_at = ",
             now_ts!(),
