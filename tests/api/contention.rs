@@ -15,19 +15,7 @@ use crate::support::server::{fresh as start, fresh_with_busy_timeout as start_bu
 async fn a_held_write_lock_answers_503_with_retry_after_and_writes_nothing() {
     let srv = start_busy_timeout(|_| {}, Some(Duration::from_millis(300))).await;
     let op = srv.token("ops", Role::Operator).await;
-    let db = srv
-        .dir
-        .as_ref()
-        .expect("own folder")
-        .path()
-        .join("spinaxis.db");
-    let mut holder = sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.display()))
-        .await
-        .expect("second connection");
-    sqlx::query("BEGIN IMMEDIATE")
-        .execute(&mut holder)
-        .await
-        .expect("take the write lock");
+    let mut holder = srv.hold_write_lock().await;
     let record =
         json!({"date": "1993-09-10", "alpha_deg": 280.0, "delta_deg": -80.0, "w_rpm": 35.0});
     let r = srv
@@ -217,19 +205,7 @@ async fn writers_waiting_for_the_write_lock_leave_reads_and_health_a_connection(
     let srv =
         start_busy_timeout(|_| {}, Some(Duration::from_millis(WRITERS_BUSY_TIMEOUT_MS))).await;
     let op = srv.token("ops", Role::Operator).await;
-    let db = srv
-        .dir
-        .as_ref()
-        .expect("own folder")
-        .path()
-        .join("spinaxis.db");
-    let mut holder = sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.display()))
-        .await
-        .expect("second connection");
-    sqlx::query("BEGIN IMMEDIATE")
-        .execute(&mut holder)
-        .await
-        .expect("take the write lock");
+    let mut holder = srv.hold_write_lock().await;
     let mut writers = tokio::task::JoinSet::new();
     for day in 0..WAITING_WRITERS {
         let client = srv.client.clone();

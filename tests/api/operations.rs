@@ -497,19 +497,7 @@ async fn a_store_busy_503_logs_no_error_line() {
         crate::support::server::fresh_with_busy_timeout(|_| {}, Some(Duration::from_millis(200)))
             .await;
     let op = srv.token("ops", Role::Operator).await;
-    let db = srv
-        .dir
-        .as_ref()
-        .expect("own folder")
-        .path()
-        .join("spinaxis.db");
-    let mut holder = sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.display()))
-        .await
-        .expect("second connection");
-    sqlx::query("BEGIN IMMEDIATE")
-        .execute(&mut holder)
-        .await
-        .expect("take the write lock");
+    let mut holder = srv.hold_write_lock().await;
     let r = srv
         .client
         .put(srv.url("/api/v1/satellites/SCD1/records/1993-09-10"))

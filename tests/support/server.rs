@@ -110,6 +110,27 @@ impl TestServer {
         format!("{}{path}", self.base)
     }
 
+    /// A second connection to the server's own database (one in its own folder) holding
+    /// SQLite's write lock, as another process writing would: `ROLLBACK` on it releases
+    /// the lock.
+    pub async fn hold_write_lock(&self) -> sqlx::SqliteConnection {
+        use sqlx::Connection;
+        let db = self
+            .dir
+            .as_ref()
+            .expect("own folder")
+            .path()
+            .join("spinaxis.db");
+        let mut holder = sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.display()))
+            .await
+            .expect("second connection");
+        sqlx::query("BEGIN IMMEDIATE")
+            .execute(&mut holder)
+            .await
+            .expect("take the write lock");
+        holder
+    }
+
     /// GET `path`: status and JSON body (`Null` when the body is not JSON).
     pub async fn get(&self, path: &str) -> (StatusCode, Value) {
         self.send(Method::GET, path, None, None).await
