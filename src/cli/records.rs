@@ -113,13 +113,14 @@ pub enum RecordsCliError {
         /// Why.
         source: std::io::Error,
     },
-    /// The file's records were refused; nothing was written.
-    #[error("{}: {}", path.display(), refusal(source))]
+    /// The file's records were refused; nothing was written. (`problems` is not the
+    /// error's source: its own line would name the first rows a second time.)
+    #[error("{}: {}", path.display(), refusal(problems))]
     Refused {
         /// The file.
         path: PathBuf,
         /// Every offending row and field.
-        source: InputError,
+        problems: InputError,
     },
     /// Dates of the file are already stored and `--on-conflict replace` was not given;
     /// nothing was written.
@@ -244,9 +245,9 @@ async fn import(
     })?;
     // An unknown satellite is named before the rows are looked at, as the API does.
     store.get_satellite(satellite).await?;
-    let refused = |source: InputError| RecordsCliError::Refused {
+    let refused = |problems: InputError| RecordsCliError::Refused {
         path: file.to_owned(),
-        source,
+        problems,
     };
     let format = RecordsFormat::of_content(&bytes);
     let records = format.read(&bytes).map_err(refused)?;

@@ -232,6 +232,9 @@ fn a_file_refused_in_every_row_names_the_first_rows_and_counts_the_rest() {
         err.contains(&format!("… and {} more", 150 - LISTED_ROWS)),
         "{err}"
     );
+    // each row once, one count of the rest
+    assert_eq!(err.matches("row 1, field w_rpm").count(), 1, "{err}");
+    assert_eq!(err.matches(" more").count(), 1, "{err}");
     assert_eq!(listed_rows(db, "SCD1"), SCD1_BUNDLED_RECORDS);
 }
 
