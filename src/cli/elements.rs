@@ -90,14 +90,9 @@ pub enum ElementsCliError {
     /// The database file does not exist.
     #[error(transparent)]
     Missing(#[from] super::MissingDatabase),
-    /// The file could not be read.
-    #[error("{path}: {source}")]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
+    /// An input file could not be read.
+    #[error(transparent)]
+    Read(#[from] super::UnreadableFile),
     /// The file's element sets were refused (nothing written).
     #[error("{path}: {source}")]
     Parse {
@@ -161,10 +156,7 @@ async fn import(
     format: Option<FormatArg>,
     file: &std::path::Path,
 ) -> Result<(), ElementsCliError> {
-    let text = std::fs::read_to_string(file).map_err(|source| ElementsCliError::Read {
-        path: file.to_owned(),
-        source,
-    })?;
+    let text = super::read_text(file)?;
     store.get_satellite(satellite).await?;
     let format = format.map_or_else(|| ElementFormat::sniff(&text), ElementFormat::from);
     let sets =

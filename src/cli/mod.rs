@@ -143,6 +143,32 @@ pub fn existing_db(path: &Path) -> Result<&Path, MissingDatabase> {
     }
 }
 
+/// An input file named on the command line could not be read: "<path>: <why>".
+#[derive(Debug, thiserror::Error)]
+#[error("{}: {source}", path.display())]
+pub struct UnreadableFile {
+    /// The file.
+    pub path: std::path::PathBuf,
+    /// Why.
+    pub source: std::io::Error,
+}
+
+/// The bytes of an input file named on the command line.
+pub fn read_file(path: &Path) -> Result<Vec<u8>, UnreadableFile> {
+    std::fs::read(path).map_err(|source| UnreadableFile {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// The text (UTF-8) of an input file named on the command line.
+pub fn read_text(path: &Path) -> Result<String, UnreadableFile> {
+    std::fs::read_to_string(path).map_err(|source| UnreadableFile {
+        path: path.to_owned(),
+        source,
+    })
+}
+
 /// The database file given to a subcommand that needs an existing one does not exist.
 #[derive(Debug, thiserror::Error)]
 #[error("no database at {} (a path typed wrong? `spinaxis serve --db PATH` creates one)", .0.display())]

@@ -105,14 +105,9 @@ pub enum RecordsCliError {
     /// The database file does not exist.
     #[error(transparent)]
     Missing(#[from] super::MissingDatabase),
-    /// The file could not be read.
-    #[error("{path}: {source}")]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
+    /// An input file could not be read.
+    #[error(transparent)]
+    Read(#[from] super::UnreadableFile),
     /// The file's records were refused; nothing was written. (`problems` is not the
     /// error's source: its own line would name the first rows a second time.)
     #[error("{}: {}", path.display(), refusal(problems))]
@@ -239,10 +234,7 @@ async fn import(
     file: &Path,
     on_conflict: OnConflict,
 ) -> Result<(), RecordsCliError> {
-    let bytes = std::fs::read(file).map_err(|source| RecordsCliError::Read {
-        path: file.to_owned(),
-        source,
-    })?;
+    let bytes = super::read_file(file)?;
     // An unknown satellite is named before the rows are looked at, as the API does.
     store.get_satellite(satellite).await?;
     let refused = |problems: InputError| RecordsCliError::Refused {

@@ -67,14 +67,9 @@ pub enum SatellitesCliError {
     /// The database file does not exist.
     #[error(transparent)]
     Missing(#[from] super::MissingDatabase),
-    /// The file could not be read.
-    #[error("{path}: {source}")]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
+    /// An input file could not be read.
+    #[error(transparent)]
+    Read(#[from] super::UnreadableFile),
     /// The file's satellite was refused; nothing was written.
     #[error("{}: {source}", path.display())]
     Refused {
@@ -95,10 +90,7 @@ pub enum SatellitesCliError {
 }
 
 fn read_satellite(file: &Path) -> Result<Satellite, SatellitesCliError> {
-    let bytes = std::fs::read(file).map_err(|source| SatellitesCliError::Read {
-        path: file.to_owned(),
-        source,
-    })?;
+    let bytes = super::read_file(file)?;
     crate::input::satellite_from_json(&bytes).map_err(|source| SatellitesCliError::Refused {
         path: file.to_owned(),
         source,

@@ -59,14 +59,9 @@ pub struct Loaded {
 /// Why the data could not be loaded.
 #[derive(Debug, Error)]
 pub enum SourceError {
-    /// A file could not be read.
-    #[error("{path}: {source}")]
-    Read {
-        /// The file.
-        path: String,
-        /// The reason.
-        source: std::io::Error,
-    },
+    /// An input file could not be read.
+    #[error(transparent)]
+    Read(#[from] super::UnreadableFile),
     /// A file's content was refused; `problems` names each row and field.
     #[error("{path}: {problems}")]
     Invalid {
@@ -117,10 +112,7 @@ fn invalid(path: &Path, e: &crate::input::InputError) -> SourceError {
 }
 
 fn read(path: &Path) -> Result<Vec<u8>, SourceError> {
-    std::fs::read(path).map_err(|source| SourceError::Read {
-        path: path.display().to_string(),
-        source,
-    })
+    Ok(super::read_file(path)?)
 }
 
 /// Reads a records CSV as `POST …/records` with `text/csv` does: every bad value is

@@ -38,14 +38,9 @@ pub enum SpaceWeatherCliError {
     /// The database file does not exist.
     #[error(transparent)]
     Missing(#[from] super::MissingDatabase),
-    /// The file could not be read.
-    #[error("{path}: {source}")]
-    Read {
-        /// The file.
-        path: PathBuf,
-        /// Why.
-        source: std::io::Error,
-    },
+    /// An input file could not be read.
+    #[error(transparent)]
+    Read(#[from] super::UnreadableFile),
     /// The file was refused (nothing written).
     #[error("{path}: {source}")]
     Parse {
@@ -66,10 +61,7 @@ pub enum SpaceWeatherCliError {
 pub fn run(args: &SpaceWeatherArgs) -> Result<(), SpaceWeatherCliError> {
     let SpaceWeatherAction::Import { file } = &args.action;
     let db = super::existing_db(&args.database.db)?;
-    let text = std::fs::read_to_string(file).map_err(|source| SpaceWeatherCliError::Read {
-        path: file.clone(),
-        source,
-    })?;
+    let text = super::read_text(file)?;
     let parsed = crate::space_weather::parse_celestrak_csv(&text).map_err(|source| {
         SpaceWeatherCliError::Parse {
             path: file.clone(),
