@@ -1875,6 +1875,15 @@ mod tests {
         jobs.get(id).await.unwrap().unwrap()
     }
 
+    /// Cancels running job `id` without waiting for it to stop.
+    async fn cancel_at_once(jobs: &WorkJobs, id: &str) {
+        jobs.cancel(id, Duration::ZERO)
+            .await
+            .unwrap()
+            .unwrap()
+            .unwrap();
+    }
+
     /// A job of `satellite` that computes until it is cancelled.
     async fn computing_job(jobs: &WorkJobs, satellite: &str) -> String {
         let response = jobs
@@ -1943,11 +1952,7 @@ mod tests {
             jobs.get(&other).await.unwrap().unwrap().state,
             JobState::Running
         );
-        jobs.cancel(&other, Duration::ZERO)
-            .await
-            .unwrap()
-            .unwrap()
-            .unwrap();
+        cancel_at_once(&jobs, &other).await;
     }
 
     /// Jobs whose computation has passed its last cancellation check while their
@@ -2353,11 +2358,7 @@ mod tests {
             jobs.get(&nightly).await.unwrap().unwrap().state,
             JobState::Running
         );
-        jobs.cancel(&nightly, Duration::ZERO)
-            .await
-            .unwrap()
-            .unwrap()
-            .unwrap();
+        cancel_at_once(&jobs, &nightly).await;
         assert_eq!(ended(&jobs, &nightly).await.state, JobState::Cancelled);
         // A job that ends within its limit succeeds as before.
         let quick = finished_job(&jobs, b"{}").await;
@@ -2425,11 +2426,7 @@ mod tests {
         let second = nightly_until_cancelled(&jobs, "2002-03-14").await;
         tokio::time::sleep(QUEUED_CANCEL_POLL * 4).await;
         assert_eq!(state_of(&second), Some(JobState::Queued));
-        jobs.cancel(&nightly, Duration::ZERO)
-            .await
-            .unwrap()
-            .unwrap()
-            .unwrap();
+        cancel_at_once(&jobs, &nightly).await;
         wait_for("the second night starts", || {
             state_of(&second) == Some(JobState::Running)
         })
