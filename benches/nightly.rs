@@ -7,8 +7,11 @@
 //!    process extends the stored passes by it;
 //! 3. warm, a night without a new record (passes reused as stored).
 //!
-//! Prints the wall time of each process with the machine's load average beside it
-//! (`/proc/loadavg`), the figures README's benchmark section quotes. Run with
+//! The three nights run twice, each time on a fresh database: with the night's own model
+//! alone (`--nightly-candidate-models none`), then with the default candidate models
+//! scored beside it (`seed001`, `persistence`, `trend`, `combined`: `filter` is the
+//! night's). Prints the wall time of each process with the machine's load average beside
+//! it (`/proc/loadavg`), the figures README's benchmark section quotes. Run with
 //! `cargo bench --bench nightly`.
 
 use spinaxis::config::Settings;
@@ -22,9 +25,10 @@ fn load_average() -> String {
         .unwrap_or_else(|_| "unknown".into())
 }
 
-fn nightly(db: &Path, date: &str, label: &str) {
+fn nightly(db: &Path, date: &str, label: &str, candidates: &Candidates) {
     let t = Instant::now();
-    let out = Command::new(env!("CARGO_BIN_EXE_spinaxis"))
+    let mut command = Command::new(env!("CARGO_BIN_EXE_spinaxis"));
+    command
         .args([
             "nightly",
             "--quiet",
@@ -36,8 +40,11 @@ fn nightly(db: &Path, date: &str, label: &str) {
         .arg("--db")
         .arg(db)
         .env("RUST_LOG", "warn")
-        .output()
-        .expect("run spinaxis nightly");
+        .env_remove("SPINAXIS_NIGHTLY_CANDIDATE_MODELS");
+    if let Some(list) = candidates.flag {
+        command.args(["--nightly-candidate-models", list]);
+    }
+    let out = command.output().expect("run spinaxis nightly");
     let s = t.elapsed().as_secs_f64();
     assert!(
         out.status.success(),
@@ -46,12 +53,37 @@ fn nightly(db: &Path, date: &str, label: &str) {
         String::from_utf8_lossy(&out.stderr)
     );
     println!(
-        "nightly job with filter, SCD1 + SCD2, {date} ({label}): {s:.2} s (load average {})",
+        "nightly job with filter, {}, SCD1 + SCD2, {date} ({label}): {s:.2} s (load average {})",
+        candidates.label,
         load_average()
     );
 }
 
+/// The candidate models of a series of nights.
+struct Candidates {
+    /// `--nightly-candidate-models`, or `None` for the default.
+    flag: Option<&'static str>,
+    /// For the printed figures.
+    label: &'static str,
+}
+
 fn main() {
+    for candidates in [
+        Candidates {
+            flag: Some("none"),
+            label: "no candidate models",
+        },
+        Candidates {
+            flag: None,
+            label: "default candidate models",
+        },
+    ] {
+        three_nights(&candidates);
+    }
+}
+
+/// The cold night, the next night with a new record, a night without one.
+fn three_nights(candidates: &Candidates) {
     // `cargo bench` passes `--bench`; nothing else is taken.
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
@@ -72,7 +104,12 @@ fn main() {
         }
         last
     });
-    nightly(&db, "2002-03-13", "cold: fresh database, passes computed");
+    nightly(
+        &db,
+        "2002-03-13",
+        "cold: fresh database, passes computed",
+        candidates,
+    );
     rt.block_on(async {
         let store = spinaxis::api::open_store(&Settings::for_db(db.clone()))
             .await
@@ -85,10 +122,12 @@ fn main() {
         &db,
         "2002-03-14",
         "warm: new process, one new record each, stored passes extended",
+        candidates,
     );
     nightly(
         &db,
         "2002-03-15",
         "warm: new process, no new record, stored passes reused",
+        candidates,
     );
 }

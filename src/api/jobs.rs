@@ -461,16 +461,16 @@ pub struct AccuracyDto {
     /// `model`'s scores by mode and lead time (1 day, 2 days, …).
     pub by_lead_time: Vec<LeadAccuracy>,
     /// Every model with scored forecasts of this satellite, `model` among them, side by
-    /// side, by model name (scores whose run is no longer stored last, `model` null).
+    /// side, by model name: the nights' models and the candidate models each night scores
+    /// beside its own, on the same forecast days.
     pub models: Vec<ModelAccuracyDto>,
 }
 
 /// The forecast accuracy of one model.
 #[derive(Debug, Serialize, ToSchema)]
 pub struct ModelAccuracyDto {
-    /// The model that made the forecasts; `null`: the run that made them is no longer
-    /// stored.
-    pub model: Option<String>,
+    /// The model that made the forecasts.
+    pub model: String,
     /// Whether it is the model of the satellite's latest nightly run.
     pub latest_night: bool,
     /// Number of its scored forecast days.
@@ -480,7 +480,8 @@ pub struct ModelAccuracyDto {
 }
 
 /// Scores of earlier nightly forecasts against the records that arrived since, by the
-/// model that made them, by mode and lead time: pointing error θ, Δα, Δδ (deg), ΔW (rpm)
+/// model that made them (the night's model, or a candidate model scored beside it), by
+/// mode and lead time: pointing error θ, Δα, Δδ (deg), ΔW (rpm)
 /// — count, mean, sample standard deviation, RMS, largest magnitude. The top-level
 /// figures are those of the model of the latest nightly run; `models` has every model's.
 #[utoipa::path(get, path = "/api/v1/satellites/{name}/accuracy", tag = "jobs",
@@ -498,7 +499,7 @@ pub async fn accuracy(
         .await?
         .into_iter()
         .map(|m| ModelAccuracyDto {
-            latest_night: m.model.is_some() && m.model == latest,
+            latest_night: latest.as_deref() == Some(m.model.as_str()),
             scored_days: m.scores.len(),
             by_lead_time: accuracy_by_lead(&m.scores),
             model: m.model,

@@ -3,26 +3,27 @@
 //! itself keeps, strictly from before the job's latest record), unless a model is given
 //! explicitly.
 //!
-//! Short leads always score lower than long ones, so models are compared like with like,
-//! lead by lead ([`compare`]): over the leads both models have scores at, each model's θ̄ is
-//! the mean over those leads of its mean θ at the lead (every lead weighs the same,
-//! whatever its number of scores). The store keeps one forecast per base record and
-//! scored day, made by whichever model ran that night, so two models never share a
-//! scored day at a lead: their scores at a lead come from different nights, and a
-//! comparison is only as good as its *matched scores* (per common lead, the fewer of the
-//! two models' scores there, summed over the common leads).
+//! Each night keeps the daily-update forecast of every candidate model from the same
+//! latest record beside its own model's (`NightlyConfig::candidate_models`), so models are
+//! compared on the same forecast days ([`compare`]): over the forecast days both models
+//! scored (the same base record and scored day, its *matched scores*), lead by lead, each
+//! model's θ̄ is the mean over the common leads of its mean θ there (short leads always
+//! score lower than long ones, so every lead weighs the same, whatever its number of
+//! scores). Forecasts made on different nights are never compared with each other.
 //!
 //! Rule: only models with at least [`MIN_TRACK_RECORD_DAYS`] scored forecast days take
 //! part. The incumbent is the one with the most scored days (ties: the configured
 //! default, then the name). Every other model in turn (by name) challenges the model
 //! leading so far: it takes the lead when it has at least [`MIN_MATCHED_SCORES`] matched
-//! scores against it and a strictly lower θ̄ over their common leads; an equal θ̄ gives
-//! the lead to the configured default when it is one of the two, else keeps the leader.
-//! With no model taking part, the default model (`combined`, the model that beats
-//! persistence at every lead on the bundled records) is used and the choice says so. A
-//! model only has a track record after nightly jobs have run it; the job's summary lists
+//! scores with it and a strictly lower θ̄ over them; an equal θ̄ gives the lead to the
+//! configured default when it is one of the two, else keeps the leader. With no model
+//! taking part, the default model (`combined`, the model that beats persistence at every
+//! lead on the bundled records) is used and the choice says so. The job's summary lists
 //! every model's record and every comparison made.
 
+use std::collections::{BTreeMap, HashMap};
+
+use chrono::NaiveDate;
 use serde::Serialize;
 
 use crate::model::ModelKind;
@@ -88,24 +89,25 @@ impl ModelChoice {
     }
 }
 
-/// Two models' track records on like scores: the leads both have scores at.
+/// Two models' track records on the forecast days both scored.
 #[derive(Debug, Clone, PartialEq)]
 pub struct LeadComparison {
-    /// The leads (days) both models have scores at, increasing.
+    /// The leads (days) of the forecast days both scored, increasing.
     pub leads: Vec<i64>,
-    /// Per common lead the fewer of the two models' scores, summed.
+    /// The forecast days both scored (same base record, same scored day).
     pub matched_scores: i64,
-    /// The first model's mean over the common leads of its mean θ at each (deg).
+    /// The first model's mean over the common leads of its mean θ at each, over the
+    /// matched days (deg).
     pub a_deg: f64,
     /// The second model's, likewise (deg).
     pub b_deg: f64,
 }
 
 impl LeadComparison {
-    /// "leads 1–5, 15 matched scores: filter θ̄ 0.143°, trend θ̄ 0.217°".
+    /// "leads 1–5, 15 forecast days scored by both: filter θ̄ 0.143°, trend θ̄ 0.217°".
     fn describe(&self, a: &str, b: &str) -> String {
         let leads = match (self.leads.first(), self.leads.last()) {
-            (None, _) | (_, None) => "no common lead".to_owned(),
+            (None, _) | (_, None) => return "no forecast day scored by both".to_owned(),
             (Some(f), Some(l)) if f == l => format!("lead {f}"),
             (Some(f), Some(l)) if l - f + 1 == self.leads.len() as i64 => {
                 format!("leads {f}–{l}")
@@ -120,37 +122,43 @@ impl LeadComparison {
             ),
         };
         format!(
-            "{leads}, {} matched scores: {a} θ̄ {:.3}°, {b} θ̄ {:.3}°",
+            "{leads}, {} forecast days scored by both: {a} θ̄ {:.3}°, {b} θ̄ {:.3}°",
             self.matched_scores, self.a_deg, self.b_deg
         )
     }
 }
 
-/// `a` and `b` on the leads both have scores at: each one's θ̄ is the mean over those
-/// leads of its mean θ at the lead (NaN without a common lead).
+/// `a` and `b` on the forecast days both scored: each one's θ̄ is the mean over the
+/// common leads of its mean θ at the lead on those days (NaN without a common day).
 pub fn compare(a: &ModelTrackRecord, b: &ModelTrackRecord) -> LeadComparison {
-    let mut leads = Vec::new();
-    let mut matched_scores = 0;
-    let (mut sum_a, mut sum_b) = (0.0, 0.0);
-    for la in &a.by_lead {
-        let Some(lb) = b.at_lead(la.lead_days) else {
-            continue;
-        };
-        if la.scored_days < 1 || lb.scored_days < 1 {
-            continue;
+    let b_days: HashMap<(NaiveDate, NaiveDate), f64> = b
+        .days
+        .iter()
+        .map(|d| ((d.base_date, d.target_date), d.pointing_error_deg))
+        .collect();
+    // lead → (matched days, Σθ of a, Σθ of b)
+    let mut by_lead: BTreeMap<i64, (i64, f64, f64)> = BTreeMap::new();
+    for d in &a.days {
+        if let Some(theta_b) = b_days.get(&(d.base_date, d.target_date)) {
+            let l = by_lead.entry(d.lead_days).or_default();
+            l.0 += 1;
+            l.1 += d.pointing_error_deg;
+            l.2 += theta_b;
         }
-        leads.push(la.lead_days);
-        matched_scores += la.scored_days.min(lb.scored_days);
-        sum_a += la.mean_pointing_error_deg;
-        sum_b += lb.mean_pointing_error_deg;
     }
-    let n = leads.len() as f64;
-    let mean = |sum: f64| if leads.is_empty() { f64::NAN } else { sum / n };
+    let n = by_lead.len() as f64;
+    let mean_of = |f: fn(&(i64, f64, f64)) -> f64| {
+        if by_lead.is_empty() {
+            f64::NAN
+        } else {
+            by_lead.values().map(f).sum::<f64>() / n
+        }
+    };
     LeadComparison {
-        a_deg: mean(sum_a),
-        b_deg: mean(sum_b),
-        leads,
-        matched_scores,
+        a_deg: mean_of(|l| l.1 / l.0 as f64),
+        b_deg: mean_of(|l| l.2 / l.0 as f64),
+        matched_scores: by_lead.values().map(|l| l.0).sum(),
+        leads: by_lead.into_keys().collect(),
     }
 }
 
@@ -210,9 +218,15 @@ pub fn by_track_record(default: ModelKind, records: &[ModelTrackRecord]) -> Mode
         }
         let c = compare(leader.1, challenger.1);
         let line = c.describe(&leader.1.model, &challenger.1.model);
-        let takes_lead = if c.matched_scores < MIN_MATCHED_SCORES {
+        let takes_lead = if c.matched_scores == 0 {
             steps.push(format!(
-                "{} against {}: {line}, fewer than {MIN_MATCHED_SCORES} matched scores, {} kept",
+                "{} against {}: {line}, {} kept",
+                challenger.1.model, leader.1.model, leader.1.model
+            ));
+            false
+        } else if c.matched_scores < MIN_MATCHED_SCORES {
+            steps.push(format!(
+                "{} against {}: {line}, fewer than {MIN_MATCHED_SCORES} forecast days scored by both, {} kept",
                 challenger.1.model, leader.1.model, leader.1.model
             ));
             false
@@ -241,14 +255,14 @@ pub fn by_track_record(default: ModelKind, records: &[ModelTrackRecord]) -> Mode
     }
     let (model, _) = leader;
     let comparisons = if steps.is_empty() {
-        // A model has a track record only after nights have run it: say which have none.
+        // A model has a track record only after nights have scored it: say which have none.
         let unscored: Vec<&str> = ModelKind::ALL
             .iter()
             .filter(|k| !taking_part.iter().any(|(taken, _)| taken == *k))
             .map(|k| k.as_str())
             .collect();
         format!(
-            "no other model to compare: only nights that run a model score it, and {} {} fewer than {MIN_TRACK_RECORD_DAYS} scored forecasts (run one with --nightly-model to build its track record)",
+            "no other model to compare: {} {} fewer than {MIN_TRACK_RECORD_DAYS} scored forecasts (a night scores its own model and the candidate models of --nightly-candidate-models)",
             unscored.join(", "),
             if unscored.len() == 1 { "has" } else { "have" }
         )
@@ -259,7 +273,7 @@ pub fn by_track_record(default: ModelKind, records: &[ModelTrackRecord]) -> Mode
         model,
         basis: "track_record",
         reason: format!(
-            "{model}: the lowest mean pointing error θ̄ at the leads both models of each comparison were scored at (every lead weighs the same), among the models with ≥ {MIN_TRACK_RECORD_DAYS} scored forecasts, starting from {} (the most scored forecasts): {comparisons}; track records: {all}",
+            "{model}: the lowest mean pointing error θ̄ on the forecast days both models of each comparison scored (lead by lead, every lead weighing the same), among the models with ≥ {MIN_TRACK_RECORD_DAYS} scored forecasts, starting from {} (the most scored forecasts): {comparisons}; track records: {all}",
             incumbent.1.model
         ),
         compared: records.to_vec(),
@@ -270,52 +284,61 @@ pub fn by_track_record(default: ModelKind, records: &[ModelTrackRecord]) -> Mode
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::store::track_record::LeadScores;
+    use crate::store::track_record::ScoredDay;
 
-    /// A record with `n` scores of θ at each of leads 1, 2, …
-    fn rec_at_leads(model: &str, leads: &[(i64, f64)]) -> ModelTrackRecord {
-        ModelTrackRecord::from_leads(
-            model,
-            leads
-                .iter()
-                .enumerate()
-                .map(|(i, &(n, theta))| LeadScores {
-                    lead_days: i as i64 + 1,
-                    scored_days: n,
-                    mean_pointing_error_deg: theta,
-                    mean_abs_d_w_rpm: 0.02,
-                })
-                .collect(),
-        )
+    fn d(s: &str) -> NaiveDate {
+        s.parse().unwrap()
     }
 
-    /// `n` scores of θ at lead 1 only.
-    fn rec(model: &str, n: i64, theta: f64) -> ModelTrackRecord {
-        rec_at_leads(model, &[(n, theta)])
+    /// The forecasts of `nights` nights from `first` on (one base record a day), each
+    /// scored at leads 1, 2, … with θ `theta_by_lead[lead − 1]` (deg).
+    fn nights(first: &str, nights: u64, theta_by_lead: &[f64]) -> Vec<ScoredDay> {
+        let first = d(first);
+        (0..nights)
+            .flat_map(|k| {
+                let base = first + chrono::Days::new(k);
+                theta_by_lead
+                    .iter()
+                    .enumerate()
+                    .map(move |(i, &theta)| ScoredDay {
+                        base_date: base,
+                        target_date: base + chrono::Days::new(i as u64 + 1),
+                        lead_days: i as i64 + 1,
+                        pointing_error_deg: theta,
+                        abs_d_w_rpm: 0.02,
+                    })
+            })
+            .collect()
     }
 
-    /// SCD1: `filter` given explicitly on the nights of 1993-08-05…18 (14 scores at each
-    /// lead 1–7), then `trend` on 08-26…30 (5, 4, 3, 2, 1 scores at leads 1–5).
-    fn scd1_filter_then_trend() -> [ModelTrackRecord; 2] {
-        let filter = [0.044, 0.084, 0.133, 0.193, 0.259, 0.351, 0.446].map(|t| (14, t));
-        let trend = [(5, 0.034), (4, 0.093), (3, 0.182), (2, 0.299), (1, 0.477)];
-        [
-            rec_at_leads("filter", &filter),
-            rec_at_leads("trend", &trend),
-        ]
+    fn rec(model: &str, days: Vec<ScoredDay>) -> ModelTrackRecord {
+        ModelTrackRecord::from_days(model, days)
     }
 
-    /// The mean θ of the reproduction's leads 1–5, filter and trend (deg).
-    const FILTER_LEADS_1_TO_5_DEG: f64 = (0.044 + 0.084 + 0.133 + 0.193 + 0.259) / 5.0;
-    const TREND_LEADS_1_TO_5_DEG: f64 = (0.034 + 0.093 + 0.182 + 0.299 + 0.477) / 5.0;
-    /// Rounding of the means compared.
+    /// Rounding of the means compared (deg).
     const THETA_TOLERANCE_DEG: f64 = 1e-12;
 
+    /// SCD1-like leads 1–7 (deg): the physics of `filter` wins at long leads, the
+    /// kinematics of `trend` at the first.
+    const FILTER_BY_LEAD_DEG: [f64; 7] = [0.044, 0.084, 0.133, 0.193, 0.259, 0.351, 0.446];
+    const TREND_BY_LEAD_DEG: [f64; 7] = [0.034, 0.093, 0.182, 0.299, 0.477, 0.700, 0.950];
+
     #[test]
-    fn a_model_scored_mostly_at_short_leads_does_not_beat_one_better_at_the_same_leads() {
-        let [filter, trend] = scd1_filter_then_trend();
-        // Over all leads together trend looks better: its scores are mostly short leads.
+    fn models_are_compared_on_the_forecast_days_both_scored_lead_by_lead() {
+        // 14 nights of both from 5 Aug; trend also alone on 20 earlier nights with small
+        // errors (a quiet stretch filter was not scored over).
+        let filter = rec("filter", nights("1993-08-05", 14, &FILTER_BY_LEAD_DEG));
+        let mut trend_days = nights("1993-07-10", 20, &[0.001; 7]);
+        trend_days.extend(nights("1993-08-05", 14, &TREND_BY_LEAD_DEG));
+        let trend = rec("trend", trend_days);
+        // Over all its days trend looks better: its own quiet nights pull it down.
         assert!(trend.mean_pointing_error_deg < filter.mean_pointing_error_deg);
+        let cmp = compare(&filter, &trend);
+        assert_eq!(cmp.leads, [1, 2, 3, 4, 5, 6, 7]);
+        assert_eq!(cmp.matched_scores, 14 * 7);
+        let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+        assert!((cmp.a_deg - mean(&FILTER_BY_LEAD_DEG)).abs() < THETA_TOLERANCE_DEG);
+        assert!((cmp.b_deg - mean(&TREND_BY_LEAD_DEG)).abs() < THETA_TOLERANCE_DEG);
         let c = by_track_record(ModelKind::Combined, &[filter.clone(), trend.clone()]);
         assert_eq!(
             (c.model, c.basis),
@@ -323,15 +346,10 @@ mod tests {
             "{}",
             c.reason
         );
-        let cmp = compare(&filter, &trend);
-        assert_eq!(cmp.leads, [1, 2, 3, 4, 5]);
-        assert_eq!(cmp.matched_scores, 15);
-        assert!((cmp.a_deg - FILTER_LEADS_1_TO_5_DEG).abs() < THETA_TOLERANCE_DEG);
-        assert!((cmp.b_deg - TREND_LEADS_1_TO_5_DEG).abs() < THETA_TOLERANCE_DEG);
         for said in [
-            "trend against filter: leads 1–5, 15 matched scores",
-            &format!("filter θ̄ {FILTER_LEADS_1_TO_5_DEG:.3}°"),
-            &format!("trend θ̄ {TREND_LEADS_1_TO_5_DEG:.3}°"),
+            "filter against trend: leads 1–7, 98 forecast days scored by both",
+            &format!("trend θ̄ {:.3}°", mean(&TREND_BY_LEAD_DEG)),
+            &format!("filter θ̄ {:.3}°", mean(&FILTER_BY_LEAD_DEG)),
             "filter lower",
         ] {
             assert!(c.reason.contains(said), "{said:?} in {}", c.reason);
@@ -340,37 +358,52 @@ mod tests {
     }
 
     #[test]
-    fn a_challenger_better_at_every_common_lead_takes_over() {
-        let [filter, _] = scd1_filter_then_trend();
-        let better = rec_at_leads("trend", &[(5, 0.03), (4, 0.06), (3, 0.1), (2, 0.15)]);
-        let c = by_track_record(ModelKind::Combined, &[filter, better]);
-        assert_eq!(c.model, ModelKind::Trend, "{}", c.reason);
+    fn a_lead_with_fewer_scores_weighs_as_much_as_the_others() {
+        // The last nights' long leads are not scored yet: 10 scores at lead 1, 4 at lead 2.
+        let mut a = nights("2002-02-03", 4, &[0.10, 0.20]);
+        a.extend(nights("2002-02-07", 6, &[0.10]));
+        let mut b = nights("2002-02-03", 4, &[0.12, 0.15]);
+        b.extend(nights("2002-02-07", 6, &[0.12]));
+        let cmp = compare(&rec("combined", a), &rec("trend", b));
+        assert_eq!((cmp.leads.clone(), cmp.matched_scores), (vec![1, 2], 14));
+        // by day both means are 1.8°/14 (lead 1 has most of the days); lead by lead
+        // trend's is the lower: (0.12 + 0.15)/2 < (0.10 + 0.20)/2
+        assert!((cmp.a_deg - 0.15).abs() < THETA_TOLERANCE_DEG, "{cmp:?}");
+        assert!((cmp.b_deg - 0.135).abs() < THETA_TOLERANCE_DEG, "{cmp:?}");
+    }
+
+    #[test]
+    fn forecasts_made_on_different_nights_are_not_compared() {
+        // filter's nights and trend's nights never share a forecast day
+        let filter = rec("filter", nights("1993-08-05", 14, &FILTER_BY_LEAD_DEG));
+        let trend = rec("trend", nights("1993-08-26", 5, &[0.001; 5]));
+        let cmp = compare(&filter, &trend);
+        assert_eq!(cmp.matched_scores, 0);
+        assert!(cmp.leads.is_empty() && cmp.a_deg.is_nan(), "{cmp:?}");
+        let c = by_track_record(ModelKind::Combined, &[filter, trend]);
+        assert_eq!(c.model, ModelKind::Filter, "{}", c.reason);
         assert!(
-            c.reason.contains("leads 1–4, 14 matched scores"),
+            c.reason
+                .contains("trend against filter: no forecast day scored by both, filter kept"),
             "{}",
             c.reason
         );
     }
 
     #[test]
-    fn a_challenger_with_too_few_matched_scores_does_not_win_on_them() {
-        let [filter, _] = scd1_filter_then_trend();
-        // Better at leads 1–2, but 3 + 3 scores there; the rest at a lead filter lacks.
-        let mut few = rec_at_leads("trend", &[(3, 0.01), (3, 0.02)]);
-        few.by_lead.push(LeadScores {
-            lead_days: 9,
-            scored_days: 20,
-            mean_pointing_error_deg: 0.05,
-            mean_abs_d_w_rpm: 0.02,
-        });
-        let few = ModelTrackRecord::from_leads("trend", few.by_lead);
+    fn a_challenger_with_too_few_shared_days_does_not_win_on_them() {
+        let filter = rec("filter", nights("1993-08-05", 14, &FILTER_BY_LEAD_DEG));
+        // better, but on 3 of filter's nights only (9 days < 10), the rest on nights of its own
+        let mut few = nights("1993-08-16", 3, &[0.01, 0.02, 0.03]);
+        few.extend(nights("1993-09-01", 5, &[0.05; 3]));
+        let few = rec("trend", few);
         assert!(few.scored_days >= MIN_TRACK_RECORD_DAYS);
-        assert!(compare(&filter, &few).matched_scores < MIN_MATCHED_SCORES);
+        assert_eq!(compare(&filter, &few).matched_scores, 9);
         let c = by_track_record(ModelKind::Combined, &[filter, few]);
         assert_eq!(c.model, ModelKind::Filter, "{}", c.reason);
         assert!(
             c.reason.contains(&format!(
-                "fewer than {MIN_MATCHED_SCORES} matched scores, filter kept"
+                "fewer than {MIN_MATCHED_SCORES} forecast days scored by both, filter kept"
             )),
             "{}",
             c.reason
@@ -379,26 +412,29 @@ mod tests {
 
     #[test]
     fn a_tie_goes_to_the_configured_default() {
-        let a = rec_at_leads("filter", &[(12, 0.1), (12, 0.2)]);
-        let b = rec_at_leads("combined", &[(11, 0.1), (11, 0.2)]);
+        let a = rec("filter", nights("2002-02-03", 12, &[0.1, 0.2]));
+        let b = rec("combined", nights("2002-02-03", 12, &[0.1, 0.2]));
         let c = by_track_record(ModelKind::Combined, &[a.clone(), b.clone()]);
         assert_eq!(c.model, ModelKind::Combined, "{}", c.reason);
         assert!(c.reason.contains("a tie"), "{}", c.reason);
-        // Neither is the default: the incumbent (most scored days) stays.
+        // Neither is the default: the incumbent (most scored days, then the name) stays.
         let c = by_track_record(ModelKind::Trend, &[a, b]);
-        assert_eq!(c.model, ModelKind::Filter, "{}", c.reason);
+        assert_eq!(c.model, ModelKind::Combined, "{}", c.reason);
     }
 
     #[test]
     fn the_only_model_with_enough_days_is_used() {
         let c = by_track_record(
             ModelKind::Combined,
-            &[rec("combined", 8, 0.05), rec("filter", 12, 0.18)],
+            &[
+                rec("combined", nights("2002-02-03", 8, &[0.05])),
+                rec("filter", nights("2002-02-03", 12, &[0.18])),
+            ],
         );
         assert_eq!((c.model, c.basis), (ModelKind::Filter, "track_record"));
         assert!(
             c.reason.contains("no other model to compare")
-                && c.reason.contains("seed001, seed001-as-published, persistence, trend, combined have fewer than 10 scored forecasts (run one with --nightly-model"),
+                && c.reason.contains("seed001, seed001-as-published, persistence, trend, combined have fewer than 10 scored forecasts (a night scores its own model and the candidate models of --nightly-candidate-models)"),
             "{}",
             c.reason
         );
@@ -410,13 +446,19 @@ mod tests {
 
     #[test]
     fn without_a_track_record_the_default_is_used_and_said() {
-        let c = by_track_record(ModelKind::Combined, &[rec("filter", 3, 0.1)]);
+        let c = by_track_record(
+            ModelKind::Combined,
+            &[rec("filter", nights("2002-02-03", 3, &[0.1]))],
+        );
         assert_eq!((c.model, c.basis), (ModelKind::Combined, "default"));
         assert!(c.reason.contains("no model has ≥ 10"), "{}", c.reason);
         let c = by_track_record(ModelKind::Combined, &[]);
         assert_eq!(c.model, ModelKind::Combined);
         // Unknown model names (e.g. from an older version) are never chosen.
-        let c = by_track_record(ModelKind::Combined, &[rec("retired-model", 50, 0.0)]);
+        let c = by_track_record(
+            ModelKind::Combined,
+            &[rec("retired-model", nights("2002-02-03", 50, &[0.0]))],
+        );
         assert_eq!(c.model, ModelKind::Combined);
         let e = explicit(ModelKind::Trend);
         assert_eq!((e.model, e.basis), (ModelKind::Trend, "explicit"));
@@ -424,7 +466,8 @@ mod tests {
 
     #[test]
     fn only_a_model_chosen_by_track_record_falls_back_to_the_default_saying_why() {
-        let chosen = by_track_record(ModelKind::Combined, &[rec("filter", 12, 0.18)]);
+        let filter_only = || [rec("filter", nights("2002-02-03", 12, &[0.18]))];
+        let chosen = by_track_record(ModelKind::Combined, &filter_only());
         assert!(chosen.falls_back_to(ModelKind::Combined));
         let after = chosen
             .clone()
@@ -451,7 +494,10 @@ mod tests {
         assert_eq!(after.compared, chosen.compared);
         // The default itself, a model given explicitly and the default by lack of a
         // track record have nothing to fall back to.
-        let default = by_track_record(ModelKind::Combined, &[rec("combined", 12, 0.1)]);
+        let default = by_track_record(
+            ModelKind::Combined,
+            &[rec("combined", nights("2002-02-03", 12, &[0.1]))],
+        );
         assert!(!default.falls_back_to(ModelKind::Combined));
         assert!(!explicit(ModelKind::Filter).falls_back_to(ModelKind::Combined));
         assert!(!by_track_record(ModelKind::Combined, &[]).falls_back_to(ModelKind::Combined));

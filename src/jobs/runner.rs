@@ -215,6 +215,12 @@ pub struct NightlyConfig {
     /// Choose each satellite's model by the track record of its stored forecasts
     /// ([`super::model_choice`]); `false`: `model` was given explicitly and is used.
     pub model_by_track_record: bool,
+    /// Models whose daily-update forecast from the satellite's latest record the night
+    /// also computes, keeps and scores beside its own model's, so that the track record
+    /// compares models on the same forecast days. Only kept for scoring: no run, product or
+    /// alert comes from them, and one that fails is noted without failing the night.
+    /// Default none; the command line's default is [`ModelKind::NIGHTLY_CANDIDATES`].
+    pub candidate_models: Vec<ModelKind>,
     /// Where products are written (`<dir>/<SAT>/<SAT>_<date>.aem|csv` plus
     /// `latest.aem|csv`); `None`: kept in the database only.
     pub products_dir: Option<PathBuf>,
@@ -234,6 +240,7 @@ impl Default for NightlyConfig {
             history_days: 30,
             model: ModelKind::Combined,
             model_by_track_record: false,
+            candidate_models: Vec::new(),
             products_dir: None,
             originator: "SPINAXIS".into(),
             lease_s: DEFAULT_LEASE_S,
@@ -403,8 +410,10 @@ pub struct SatelliteOutcome {
     pub from: Option<NaiveDate>,
     /// Stored run ids: daily_update, no_update.
     pub run_ids: Vec<(String, i64)>,
-    /// Forecast days kept for scoring (both modes).
+    /// Forecast days of the night's model kept for scoring (both modes).
     pub forecast_points: usize,
+    /// The candidate models' forecasts kept for scoring beside the night's model's.
+    pub candidates: Vec<CandidateForecast>,
     /// Earlier forecast days scored by this job (new scores).
     pub new_scores: u64,
     /// Stored scores this job withdrew: forecast days no longer scored, their record
@@ -418,6 +427,18 @@ pub struct SatelliteOutcome {
     pub model: Option<ModelKind>,
     /// Why that model: explicit, by track record (the scores compared) or the default.
     pub model_choice: Option<ModelChoice>,
+}
+
+/// One candidate model's forecast of a night ([`NightlyConfig::candidate_models`]).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CandidateForecast {
+    /// The model.
+    pub model: ModelKind,
+    /// Its forecast days kept for scoring (0 when it failed).
+    pub forecast_days: usize,
+    /// Why it could not forecast the satellite (the night went on without it).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub error: Option<String>,
 }
 
 /// What a satellite's part of a job learnt before it ended, which its outcome reports
@@ -446,6 +467,7 @@ impl SatelliteOutcome {
             from: None,
             run_ids: Vec::new(),
             forecast_points: 0,
+            candidates: Vec::new(),
             new_scores: 0,
             withdrawn_scores: 0,
             alerts: AlertSync::default(),
@@ -634,6 +656,7 @@ impl NightlyRunner {
             satellite: only.map(str::to_owned),
             model: cfg.model,
             model_by_track_record: cfg.model_by_track_record,
+            candidate_models: cfg.candidate_models.clone(),
             horizon_days: cfg.horizon_days,
             stale_after_days: cfg.stale_after_days,
             history_days: cfg.history_days,
@@ -653,6 +676,7 @@ impl NightlyRunner {
                 history_days: request.history_days,
                 model: request.model,
                 model_by_track_record: request.model_by_track_record,
+                candidate_models: request.candidate_models.clone(),
                 products_dir: request.products_dir.clone(),
                 originator: request.originator.clone(),
                 lease_s: self.config.lease_s,
@@ -1253,10 +1277,13 @@ impl NightlyRunner {
         // The space weather the chosen model needs, from the window's start to the horizon.
         self.fill_space_weather(&mut inputs, kind);
         work.report(0.02, &format!("{}: computing runs", sat.name));
-        let runs = match self
-            .compute_runs(sat, &inputs, kind, &work.part(0.02, 0.9))
-            .await
-        {
+        // The night's runs, then the candidate models' forecasts.
+        let (runs_part, candidates_part) = if self.config.candidate_models.is_empty() {
+            (work.part(0.02, 0.9), work.part(0.92, 0.0))
+        } else {
+            (work.part(0.02, 0.6), work.part(0.62, 0.3))
+        };
+        let runs = match self.compute_runs(sat, &inputs, kind, &runs_part).await {
             Ok(runs) => runs,
             // A model chosen by track record that fails on the night is replaced by the
             // default, so that the satellite still gets its forecast; the choice says so.
@@ -1267,8 +1294,7 @@ impl NightlyRunner {
                 kind = choice.model;
                 self.fill_space_weather(&mut inputs, kind);
                 work.report(0.02, &format!("{}: computing runs with {kind}", sat.name));
-                self.compute_runs(sat, &inputs, kind, &work.part(0.02, 0.9))
-                    .await?
+                self.compute_runs(sat, &inputs, kind, &runs_part).await?
             }
             Err(e) => return Err(e),
         };
@@ -1287,7 +1313,13 @@ impl NightlyRunner {
         if forecast_rows.is_empty() {
             return Err(SatelliteError::NoForecast);
         }
-        let (new_runs, points) = self.new_runs(job_id, sat, for_date, &inputs, &runs, kind);
+        let (new_runs, mut points) = self.new_runs(job_id, sat, for_date, &inputs, &runs, kind);
+        let night_points = points.len();
+        let (candidate_points, candidates) = self
+            .candidate_forecasts(sat, &inputs, kind, &candidates_part)
+            .await?;
+        points.extend(candidate_points);
+        work.check()?;
         let (scores, scored_targets) = self.earlier_scores(sat, &inputs).await?;
         let alerts = alert_candidates(sat, for_date, &inputs, daily);
         let products = self.products(sat, for_date, inputs.latest, &forecast_rows, kind)?;
@@ -1346,7 +1378,8 @@ impl NightlyRunner {
             forecast_days: Some(currency.forecast_days),
             from: Some(inputs.from),
             run_ids,
-            forecast_points: points.len(),
+            forecast_points: night_points,
+            candidates,
             new_scores: stored.new_scores,
             withdrawn_scores: stored.withdrawn_scores,
             alerts: stored.alerts,
@@ -1410,12 +1443,7 @@ impl NightlyRunner {
         if !kind.uses_space_weather() {
             return;
         }
-        let end = inputs
-            .latest
-            .checked_add_days(Days::new(u64::from(inputs.currency.forecast_days)))
-            .unwrap_or(inputs.latest);
-        let days: Vec<NaiveDate> = inputs.from.iter_days().take_while(|d| *d <= end).collect();
-        let (weather, alerts) = crate::rules::alerts::fill_space_weather(&inputs.weather, &days);
+        let (weather, alerts) = filled_space_weather(inputs);
         inputs.weather = weather;
         inputs.weather_alerts = alerts;
     }
@@ -1494,6 +1522,130 @@ impl NightlyRunner {
         Ok(runs)
     }
 
+    /// The daily-update forecast from the latest record of every candidate model but the
+    /// night's own `night_model` ([`NightlyConfig::candidate_models`]), computed on the
+    /// blocking pool as the night's runs are: their forecast days (with their predicted
+    /// θ') for scoring, and what each model gave. A model that cannot be built or cannot
+    /// predict the satellite is noted (WARN) and left out; only a cancellation or a lost
+    /// worker ends the satellite's part. A candidate that uses the space weather gets the
+    /// stand-in for the days the table lacks, as the night's model would (the night's own
+    /// `missing_space_weather` alerts stay its model's).
+    async fn candidate_forecasts(
+        &self,
+        sat: &Satellite,
+        inputs: &SatelliteInputs,
+        night_model: ModelKind,
+        work: &Work,
+    ) -> Result<(Vec<(ForecastPoint, f64)>, Vec<CandidateForecast>), SatelliteError> {
+        let mut models: Vec<ModelKind> = Vec::new();
+        for &m in &self.config.candidate_models {
+            if m != night_model && !models.contains(&m) {
+                models.push(m);
+            }
+        }
+        if models.is_empty() {
+            return Ok((Vec::new(), Vec::new()));
+        }
+        let mut kept = if models.contains(&ModelKind::Filter) {
+            super::kept_passes::load(&self.store, &ModelContext::new(sat)).await
+        } else {
+            None
+        };
+        let weather = if models.iter().any(|m| m.uses_space_weather()) {
+            filled_space_weather(inputs).0
+        } else {
+            inputs.weather.clone()
+        };
+        let work = work.clone();
+        let sat = sat.clone();
+        let records = inputs.records.clone();
+        let latest = inputs.latest;
+        let horizon_days = inputs.currency.forecast_days;
+        let done = tokio::task::spawn_blocking(move || {
+            let context = ModelContext {
+                space_weather: &weather,
+                orbit_records: &records,
+                ..ModelContext::new(&sat)
+            };
+            if let Some(k) = kept.as_mut() {
+                k.restore(&sat);
+            }
+            let n = models.len() as f64;
+            let mut points = Vec::new();
+            let mut given = Vec::with_capacity(models.len());
+            for (i, kind) in models.into_iter().enumerate() {
+                let part = work.part(i as f64 / n, 1.0 / n);
+                part.report(0.0, &format!("{}: candidate model {kind}", sat.name));
+                let options = PredictOptions {
+                    mode: Mode::DailyUpdate,
+                    model: kind,
+                    from: Some(latest),
+                    to: Some(latest),
+                    horizon_days,
+                    space_weather_override: None,
+                };
+                let forecast = match crate::model::build(kind, &context) {
+                    Err(ModelError::Cancelled(c)) => return Err(SatelliteError::Cancelled(c)),
+                    Err(e) => Err(e.to_string()),
+                    Ok(model) => match predict::predict_with_model(
+                        &sat,
+                        &records,
+                        &options,
+                        model.as_ref(),
+                        &part,
+                    ) {
+                        Ok(run) => Ok(run.rows),
+                        Err(PredictError::Cancelled(c)) => {
+                            return Err(SatelliteError::Cancelled(c));
+                        }
+                        Err(e) => Err(e.to_string()),
+                    },
+                };
+                match forecast {
+                    Ok(rows) => {
+                        let before = points.len();
+                        points.extend(rows.iter().filter(|r| r.date > latest).map(|r| {
+                            (
+                                ForecastPoint {
+                                    model: kind.as_str().to_owned(),
+                                    mode: Mode::DailyUpdate.stored_name().to_owned(),
+                                    base_date: latest,
+                                    target_date: r.date,
+                                    alpha_deg: r.alpha_deg,
+                                    delta_deg: r.delta_deg,
+                                    w_rpm: r.w_rpm,
+                                },
+                                r.sun_aspect_deg,
+                            )
+                        }));
+                        given.push(CandidateForecast {
+                            model: kind,
+                            forecast_days: points.len() - before,
+                            error: None,
+                        });
+                    }
+                    Err(error) => {
+                        tracing::warn!(satellite = %sat.name, model = %kind, %error, "nightly candidate model failed: its forecast is not kept");
+                        given.push(CandidateForecast {
+                            model: kind,
+                            forecast_days: 0,
+                            error: Some(error),
+                        });
+                    }
+                }
+                part.set_fraction(1.0);
+            }
+            Ok::<_, SatelliteError>((points, given, kept, sat))
+        })
+        .await
+        .map_err(|e| SatelliteError::Worker(e.to_string()))?;
+        let (points, given, kept, sat) = done?;
+        if let Some(k) = kept {
+            k.save(&self.store, &sat).await;
+        }
+        Ok((points, given))
+    }
+
     /// The runs to store for the satellite, by mode, and their forecast days (with their
     /// predicted θ') kept for later scoring.
     fn new_runs(
@@ -1545,6 +1697,7 @@ impl NightlyRunner {
             points.extend(run.rows.iter().filter(|r| r.date > latest).map(|r| {
                 (
                     ForecastPoint {
+                        model: kind.as_str().to_owned(),
                         mode: mode.stored_name().to_owned(),
                         base_date,
                         target_date: r.date,
@@ -1752,8 +1905,22 @@ fn evaluated_alerts(daily: &PredictionRun) -> Vec<AlertKind> {
         .collect()
 }
 
-/// A night's request for people: "SCD1 only, model filter, horizon 14 days, stale after
-/// 30 days, history 30 days, products in /srv/products, originator INPE".
+/// The stored space weather with the days from the window's start to the horizon that it
+/// lacks filled by the stand-in, and a `missing_space_weather` alert for each such day.
+fn filled_space_weather(
+    inputs: &SatelliteInputs,
+) -> (Vec<SpaceWeatherPeriod>, Vec<AlertCandidate>) {
+    let end = inputs
+        .latest
+        .checked_add_days(Days::new(u64::from(inputs.currency.forecast_days)))
+        .unwrap_or(inputs.latest);
+    let days: Vec<NaiveDate> = inputs.from.iter_days().take_while(|d| *d <= end).collect();
+    crate::rules::alerts::fill_space_weather(&inputs.weather, &days)
+}
+
+/// A night's request for people: "SCD1 only, model filter, candidate models trend,
+/// horizon 14 days, stale after 30 days, history 30 days, products in /srv/products,
+/// originator INPE".
 fn describe_request(r: &NightlyJobRequest) -> String {
     let satellites = match &r.satellite {
         Some(name) => format!("{name} only"),
@@ -1764,12 +1931,18 @@ fn describe_request(r: &NightlyJobRequest) -> String {
     } else {
         format!("model {}", r.model)
     };
+    let candidates = if r.candidate_models.is_empty() {
+        "no candidate models".to_owned()
+    } else {
+        let names: Vec<&str> = r.candidate_models.iter().map(|m| m.as_str()).collect();
+        format!("candidate models {}", names.join(", "))
+    };
     let products = match &r.products_dir {
         Some(dir) => format!("products in {}", dir.display()),
         None => "products in the database only".to_owned(),
     };
     format!(
-        "{satellites}, {model}, horizon {} days, stale after {} days, history {} days, {products}, originator {}",
+        "{satellites}, {model}, {candidates}, horizon {} days, stale after {} days, history {} days, {products}, originator {}",
         r.horizon_days, r.stale_after_days, r.history_days, r.originator
     )
 }

@@ -10,6 +10,7 @@
 //! | `--nightly-horizon-days` | `SPINAXIS_NIGHTLY_HORIZON_DAYS` | 7 | forecast days from the job's date (past the latest record when it is of the day before) |
 //! | `--nightly-stale-after-days` | `SPINAXIS_NIGHTLY_STALE_AFTER_DAYS` | 30 | a satellite whose latest record is more days than this before the job's date is stale |
 //! | `--nightly-history-days` | `SPINAXIS_NIGHTLY_HISTORY_DAYS` | 30 | recent history the runs and data checks cover |
+//! | `--nightly-candidate-models` | `SPINAXIS_NIGHTLY_CANDIDATE_MODELS` | every model but `seed001-as-published` | models whose forecasts each night keeps and scores beside its own model's (`none`: no other) |
 //! | `--compute-threads` | `SPINAXIS_COMPUTE_THREADS` | cores ÷ slots (`serve`), cores (`nightly`) | threads one long computation's `filter` uses |
 
 use std::path::PathBuf;
@@ -50,12 +51,38 @@ pub struct JobArgs {
     /// forecasts scored best (combined until a model has 10 scored forecast days).
     #[arg(long, env = "SPINAXIS_NIGHTLY_MODEL")]
     pub nightly_model: Option<crate::model::ModelKind>,
+    /// Models whose daily-update forecast from each satellite's latest record the night
+    /// also computes, keeps and scores beside its own model's, so that the model by track
+    /// record is chosen by comparing models on the same forecast days: a comma-separated
+    /// list, or `none`. Default: seed001, persistence, trend, combined, filter. No run,
+    /// product or alert comes from them; a `combined` candidate costs one fit a night.
+    #[arg(long, env = "SPINAXIS_NIGHTLY_CANDIDATE_MODELS", value_parser = parse_candidate_models)]
+    pub nightly_candidate_models: Option<CandidateModels>,
     /// Threads one long computation (a nightly job, a run, an evaluation) may use for the
     /// filter's candidates and past forecasts (1–256). Default: in `serve`, the cores
     /// divided by the slots of long computations that run side by side (at least 1); in
     /// `nightly`, every core. The results do not depend on it.
     #[arg(long, env = "SPINAXIS_COMPUTE_THREADS")]
     pub compute_threads: Option<u32>,
+}
+
+/// The models of `--nightly-candidate-models`, in the order given, each once.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct CandidateModels(pub Vec<crate::model::ModelKind>);
+
+/// `none`, or model names separated by commas (spaces around them allowed).
+fn parse_candidate_models(s: &str) -> Result<CandidateModels, String> {
+    if s.trim() == "none" {
+        return Ok(CandidateModels(Vec::new()));
+    }
+    let mut models = Vec::new();
+    for name in s.split(',') {
+        let model: crate::model::ModelKind = name.trim().parse()?;
+        if !models.contains(&model) {
+            models.push(model);
+        }
+    }
+    Ok(CandidateModels(models))
 }
 
 /// A nightly setting that failed validation.
@@ -161,6 +188,10 @@ impl JobSettings {
                     .nightly_model
                     .unwrap_or(crate::model::ModelKind::Combined),
                 model_by_track_record: args.nightly_model.is_none(),
+                candidate_models: args.nightly_candidate_models.map_or_else(
+                    || crate::model::ModelKind::NIGHTLY_CANDIDATES.to_vec(),
+                    |c| c.0,
+                ),
                 products_dir: Some(args.products_dir),
                 ..NightlyConfig::default()
             },
@@ -228,8 +259,38 @@ mod tests {
             nightly_stale_after_days: 30,
             nightly_history_days: 30,
             nightly_model: None,
+            nightly_candidate_models: None,
             compute_threads,
         }
+    }
+
+    #[test]
+    fn the_candidate_models_are_every_operational_model_unless_given() {
+        use crate::model::ModelKind;
+        let default = JobSettings::from_args(args(None)).unwrap();
+        assert_eq!(
+            default.config.candidate_models,
+            ModelKind::NIGHTLY_CANDIDATES.to_vec()
+        );
+        assert!(
+            !default
+                .config
+                .candidate_models
+                .contains(&ModelKind::Seed001AsPublished)
+        );
+        assert_eq!(parse_candidate_models("none"), Ok(CandidateModels(vec![])));
+        assert_eq!(
+            parse_candidate_models("trend, filter,trend"),
+            Ok(CandidateModels(vec![ModelKind::Trend, ModelKind::Filter]))
+        );
+        let bad = parse_candidate_models("trend,kalman").unwrap_err();
+        assert!(bad.contains("kalman") && bad.contains("filter"), "{bad}");
+        let given = JobSettings::from_args(JobArgs {
+            nightly_candidate_models: Some(CandidateModels(vec![ModelKind::Trend])),
+            ..args(None)
+        })
+        .unwrap();
+        assert_eq!(given.config.candidate_models, [ModelKind::Trend]);
     }
 
     #[test]

@@ -70,6 +70,17 @@ impl ModelKind {
         ModelKind::Filter,
     ];
 
+    /// The models a night scores beside its own by default (`--nightly-candidate-models`):
+    /// every model but `seed001-as-published`, the report's formula as printed, which is
+    /// kept for validation and cannot predict every satellite.
+    pub const NIGHTLY_CANDIDATES: [ModelKind; 5] = [
+        ModelKind::Seed001,
+        ModelKind::Persistence,
+        ModelKind::Trend,
+        ModelKind::Combined,
+        ModelKind::Filter,
+    ];
+
     /// The wire name.
     pub fn as_str(self) -> &'static str {
         match self {

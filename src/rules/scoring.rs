@@ -1,8 +1,9 @@
 //! Scoring earlier forecasts against the records that arrived since.
 //!
 //! Every nightly job keeps its forecast (the rows after the last record, per mode) as a
-//! snapshot: base date (the last record the forecast starts from), target date, predicted
-//! α, δ, W. When a later record exists for a target date the forecast is scored:
+//! snapshot, and the daily-update forecast of every candidate model beside it: model, base
+//! date (the last record the forecast starts from), target date, predicted α, δ, W. When a
+//! later record exists for a target date the forecast is scored:
 //!
 //! - pointing error θ = angle between predicted and recorded spin axes (seed 001 eqs.
 //!   61–67, computed with the robust [`angle_between_rad`]);
@@ -25,6 +26,8 @@ use crate::physics::frames::{angle_between_rad, unit_vector_from_ra_dec, wrap_pi
 /// One forecast day as kept for scoring.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ForecastPoint {
+    /// The model that made the forecast (its wire name, [`crate::model::ModelKind::as_str`]).
+    pub model: String,
     /// Prediction mode (`daily_update` / `no_update`).
     pub mode: String,
     /// Date of the last record the forecast started from.
@@ -42,6 +45,8 @@ pub struct ForecastPoint {
 /// The score of one forecast day against its record.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ForecastScore {
+    /// The model that made the forecast.
+    pub model: String,
     /// Prediction mode.
     pub mode: String,
     /// Date of the last record the forecast started from.
@@ -87,6 +92,7 @@ pub fn score_forecasts(points: &[ForecastPoint], records: &[DailyRecord]) -> Vec
         let recorded =
             unit_vector_from_ra_dec(rec.alpha_deg.to_radians(), rec.delta_deg.to_radians());
         out.push(ForecastScore {
+            model: p.model.clone(),
             mode: p.mode.clone(),
             base_date: p.base_date,
             target_date: p.target_date,
@@ -205,6 +211,7 @@ mod tests {
         w_rpm: f64,
     ) -> ForecastPoint {
         ForecastPoint {
+            model: "trend".into(),
             mode: "daily_update".into(),
             base_date: d(base),
             target_date: d(target),
@@ -229,6 +236,7 @@ mod tests {
         let s = score_forecasts(&points, &records);
         assert_eq!(s.len(), 2);
         assert_eq!(s[0].lead_days, 1);
+        assert!(s.iter().all(|s| s.model == "trend"), "{s:?}");
         assert!(
             (s[0].d_alpha_deg - 0.3).abs() < 1e-9,
             "{}",

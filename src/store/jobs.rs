@@ -178,6 +178,10 @@ pub struct NightlyJobRequest {
     pub model: ModelKind,
     /// Whether each satellite's model is chosen by the track record of its forecasts.
     pub model_by_track_record: bool,
+    /// The models whose forecasts the night keeps and scores beside its own model's
+    /// (none in a request stored before they were kept).
+    #[serde(default)]
+    pub candidate_models: Vec<ModelKind>,
     /// Forecast days past the day before the job's date.
     pub horizon_days: u32,
     /// Days from the latest record to the job's date beyond which a satellite is stale.
@@ -458,7 +462,8 @@ pub struct NightlyOutputs<'a> {
     pub satellite_row: i64,
     /// The runs (one per mode), replacing what an earlier attempt of the job stored.
     pub runs: &'a [NewRun],
-    /// The forecast points (with their predicted θ') kept for later scoring.
+    /// The forecast points (with their predicted θ') kept for later scoring: the night's
+    /// model's and every candidate model's, each naming its model.
     pub forecast_points: &'a [(ForecastPoint, f64)],
     /// Scores of earlier forecasts whose targets now have records.
     pub scores: &'a [ForecastScore],
@@ -660,6 +665,7 @@ struct OpenAlertRow {
 /// A `forecast_points` row.
 #[derive(sqlx::FromRow)]
 struct ForecastPointRow {
+    model: String,
     mode: String,
     base_date: String,
     target_date: String,
@@ -671,6 +677,7 @@ struct ForecastPointRow {
 impl ForecastPointRow {
     fn into_point(self) -> StoreResult<ForecastPoint> {
         Ok(ForecastPoint {
+            model: self.model,
             mode: self.mode,
             base_date: parse_date(&self.base_date)?,
             target_date: parse_date(&self.target_date)?,
@@ -684,6 +691,7 @@ impl ForecastPointRow {
 /// A `forecast_scores` row.
 #[derive(sqlx::FromRow)]
 struct ForecastScoreRow {
+    model: String,
     mode: String,
     base_date: String,
     target_date: String,
@@ -697,6 +705,7 @@ struct ForecastScoreRow {
 impl ForecastScoreRow {
     fn into_score(self) -> StoreResult<ForecastScore> {
         Ok(ForecastScore {
+            model: self.model,
             mode: self.mode,
             base_date: parse_date(&self.base_date)?,
             target_date: parse_date(&self.target_date)?,
@@ -709,19 +718,11 @@ impl ForecastScoreRow {
     }
 }
 
-/// A `forecast_scores` row with the model of the run that made its forecast.
-#[derive(sqlx::FromRow)]
-struct ModelScoreRow {
-    model: Option<String>,
-    #[sqlx(flatten)]
-    score: ForecastScoreRow,
-}
-
 /// The scores of the forecasts one model made ([`Store::scores_by_model`]).
 #[derive(Debug, Clone, PartialEq)]
 pub struct ModelScores {
-    /// The model's wire name; `None`: the run that made the forecasts is no longer stored.
-    pub model: Option<String>,
+    /// The model's wire name.
+    pub model: String,
     /// Its scores, by mode, lead and base date.
     pub scores: Vec<ForecastScore>,
 }
@@ -1185,8 +1186,9 @@ impl Store {
     ) -> StoreResult<Vec<ForecastPoint>> {
         let sat = satellite_id(&self.pool, satellite).await?;
         let rows: Vec<ForecastPointRow> = sqlx::query_as(
-            "SELECT mode, base_date, target_date, alpha_deg, delta_deg, w_rpm FROM forecast_points \
-             WHERE satellite_id = ? AND target_date >= ? AND target_date <= ? ORDER BY mode, base_date, target_date",
+            "SELECT model, mode, base_date, target_date, alpha_deg, delta_deg, w_rpm FROM forecast_points \
+             WHERE satellite_id = ? AND target_date >= ? AND target_date <= ? \
+             ORDER BY model, mode, base_date, target_date",
         )
         .bind(sat)
         .bind(date_str(from))
@@ -1200,8 +1202,8 @@ impl Store {
     pub async fn scores(&self, satellite: &str) -> StoreResult<Vec<ForecastScore>> {
         let sat = satellite_id(&self.pool, satellite).await?;
         let rows: Vec<ForecastScoreRow> = sqlx::query_as(
-            "SELECT mode, base_date, target_date, lead_days, pointing_error_deg, d_alpha_deg, d_delta_deg, d_w_rpm \
-             FROM forecast_scores WHERE satellite_id = ? ORDER BY mode, lead_days, base_date",
+            "SELECT model, mode, base_date, target_date, lead_days, pointing_error_deg, d_alpha_deg, d_delta_deg, d_w_rpm \
+             FROM forecast_scores WHERE satellite_id = ? ORDER BY model, mode, lead_days, base_date",
         )
         .bind(sat)
         .fetch_all(&self.pool)
@@ -1209,34 +1211,15 @@ impl Store {
         rows.into_iter().map(ForecastScoreRow::into_score).collect()
     }
 
-    /// Every score of a satellite grouped by the model that made the forecast (the model
-    /// of the run of the night that kept the forecast day: forecast point's job →
-    /// `job_runs` → `prediction_runs.model`, as the track record reads them), by model
-    /// name; `model` is `None` for scores whose run is no longer stored.
+    /// Every score of a satellite grouped by the model that made the forecast (the night's
+    /// model or a candidate scored beside it), by model name.
     pub async fn scores_by_model(&self, satellite: &str) -> StoreResult<Vec<ModelScores>> {
-        let sat = satellite_id(&self.pool, satellite).await?;
-        let rows: Vec<ModelScoreRow> = sqlx::query_as(
-            "SELECT r.model, s.mode, s.base_date, s.target_date, s.lead_days, s.pointing_error_deg, \
-                    s.d_alpha_deg, s.d_delta_deg, s.d_w_rpm \
-             FROM forecast_scores s \
-             LEFT JOIN forecast_points p ON p.satellite_id = s.satellite_id AND p.mode = s.mode \
-                  AND p.base_date = s.base_date AND p.target_date = s.target_date \
-             LEFT JOIN job_runs jr ON jr.job_id = p.job_id AND jr.satellite_id = p.satellite_id \
-                  AND jr.mode = p.mode \
-             LEFT JOIN prediction_runs r ON r.id = jr.run_id \
-             WHERE s.satellite_id = ? \
-             ORDER BY r.model IS NULL, r.model, s.mode, s.lead_days, s.base_date",
-        )
-        .bind(sat)
-        .fetch_all(&self.pool)
-        .await?;
         let mut out: Vec<ModelScores> = Vec::new();
-        for row in rows {
-            let score = row.score.into_score()?;
+        for score in self.scores(satellite).await? {
             match out.last_mut() {
-                Some(m) if m.model == row.model => m.scores.push(score),
+                Some(m) if m.model == score.model => m.scores.push(score),
                 _ => out.push(ModelScores {
-                    model: row.model,
+                    model: score.model.clone(),
                     scores: vec![score],
                 }),
             }
@@ -1446,13 +1429,14 @@ async fn put_forecast_points_in(
 ) -> StoreResult<()> {
     for (p, sun_aspect_deg) in points {
         sqlx::query(
-            "INSERT INTO forecast_points (satellite_id, mode, base_date, target_date, alpha_deg, delta_deg, w_rpm, \
-             sun_aspect_deg, job_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?) \
-             ON CONFLICT (satellite_id, mode, base_date, target_date) DO UPDATE SET alpha_deg = excluded.alpha_deg, \
+            "INSERT INTO forecast_points (satellite_id, model, mode, base_date, target_date, alpha_deg, delta_deg, w_rpm, \
+             sun_aspect_deg, job_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?) \
+             ON CONFLICT (satellite_id, model, mode, base_date, target_date) DO UPDATE SET alpha_deg = excluded.alpha_deg, \
              delta_deg = excluded.delta_deg, w_rpm = excluded.w_rpm, sun_aspect_deg = excluded.sun_aspect_deg, \
              job_id = excluded.job_id",
         )
         .bind(sat)
+        .bind(p.model.clone())
         .bind(p.mode.clone())
         .bind(date_str(p.base_date))
         .bind(date_str(p.target_date))
@@ -1475,18 +1459,19 @@ async fn withdraw_scores_in(
     (first, last): (NaiveDate, NaiveDate),
     scores: &[ForecastScore],
 ) -> StoreResult<u64> {
-    let kept: std::collections::HashSet<(String, String, String)> = scores
+    let kept: std::collections::HashSet<(String, String, String, String)> = scores
         .iter()
         .map(|s| {
             (
+                s.model.clone(),
                 s.mode.clone(),
                 date_str(s.base_date),
                 date_str(s.target_date),
             )
         })
         .collect();
-    let stored: Vec<(String, String, String)> = sqlx::query_as(
-        "SELECT mode, base_date, target_date FROM forecast_scores \
+    let stored: Vec<(String, String, String, String)> = sqlx::query_as(
+        "SELECT model, mode, base_date, target_date FROM forecast_scores \
          WHERE satellite_id = ? AND target_date >= ? AND target_date <= ?",
     )
     .bind(sat)
@@ -1497,11 +1482,13 @@ async fn withdraw_scores_in(
     let mut withdrawn = 0;
     for key in stored {
         if !kept.contains(&key) {
-            let (mode, base, target) = key;
+            let (model, mode, base, target) = key;
             sqlx::query(
-                "DELETE FROM forecast_scores WHERE satellite_id = ? AND mode = ? AND base_date = ? AND target_date = ?",
+                "DELETE FROM forecast_scores WHERE satellite_id = ? AND model = ? AND mode = ? AND base_date = ? \
+                 AND target_date = ?",
             )
             .bind(sat)
+            .bind(model)
             .bind(mode)
             .bind(base)
             .bind(target)
@@ -1524,9 +1511,11 @@ async fn put_scores_in(
     let mut new = 0;
     for s in scores {
         let existed: i64 = sqlx::query_scalar(
-            "SELECT COUNT(*) FROM forecast_scores WHERE satellite_id = ? AND mode = ? AND base_date = ? AND target_date = ?",
+            "SELECT COUNT(*) FROM forecast_scores WHERE satellite_id = ? AND model = ? AND mode = ? AND base_date = ? \
+             AND target_date = ?",
         )
         .bind(sat)
+        .bind(s.model.clone())
         .bind(s.mode.clone())
         .bind(date_str(s.base_date))
         .bind(date_str(s.target_date))
@@ -1536,13 +1525,14 @@ async fn put_scores_in(
             new += 1;
         }
         sqlx::query(
-            "INSERT INTO forecast_scores (satellite_id, mode, base_date, target_date, lead_days, pointing_error_deg, \
-             d_alpha_deg, d_delta_deg, d_w_rpm, job_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?) \
-             ON CONFLICT (satellite_id, mode, base_date, target_date) DO UPDATE SET lead_days = excluded.lead_days, \
+            "INSERT INTO forecast_scores (satellite_id, model, mode, base_date, target_date, lead_days, pointing_error_deg, \
+             d_alpha_deg, d_delta_deg, d_w_rpm, job_id) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?) \
+             ON CONFLICT (satellite_id, model, mode, base_date, target_date) DO UPDATE SET lead_days = excluded.lead_days, \
              pointing_error_deg = excluded.pointing_error_deg, d_alpha_deg = excluded.d_alpha_deg, \
              d_delta_deg = excluded.d_delta_deg, d_w_rpm = excluded.d_w_rpm, job_id = excluded.job_id",
         )
         .bind(sat)
+        .bind(s.model.clone())
         .bind(s.mode.clone())
         .bind(date_str(s.base_date))
         .bind(date_str(s.target_date))

@@ -87,6 +87,11 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[
         "alert_spin_rate_margins",
         include_str!("../../migrations/0016_alert_spin_rate_margins.sql"),
     ),
+    (
+        17,
+        "forecasts_by_model",
+        include_str!("../../migrations/0017_forecasts_by_model.sql"),
+    ),
 ];
 
 /// First line of a migration that sqlx must not wrap in a transaction (one that changes

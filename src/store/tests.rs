@@ -311,6 +311,7 @@ fn nightly_fixture() -> NightlyFixture {
         run: empty_run(None),
         point: (
             crate::rules::scoring::ForecastPoint {
+                model: "persistence".into(),
                 mode: "daily_update".into(),
                 base_date: day(1),
                 target_date: day(2),
@@ -931,6 +932,7 @@ async fn a_nights_request_is_stored_with_its_claim_and_read_back_as_it_was() {
         satellite: Some("SCD1".into()),
         model: crate::model::ModelKind::Filter,
         model_by_track_record: false,
+        candidate_models: vec![crate::model::ModelKind::Trend],
         horizon_days: 14,
         stale_after_days: 21,
         history_days: 45,

@@ -1,11 +1,13 @@
-//! The track record of the prediction models: the nightly job's scored forecasts
-//! (`forecast_scores`) by the model of the run that made them (the forecast point's job →
-//! `job_runs` → `prediction_runs.model`).
+//! The track record of the prediction models: the nightly job's scored daily-update
+//! forecasts (`forecast_scores`) by the model that made them — the night's model and every
+//! candidate model scored beside it, from the same latest record.
+
+use std::collections::BTreeMap;
 
 use chrono::NaiveDate;
 use serde::Serialize;
 
-use super::{DATE_FMT, Store, StoreResult, satellite_id};
+use super::{DATE_FMT, Store, StoreResult, parse_date, satellite_id};
 
 /// The scored daily-update forecasts of one model.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -21,6 +23,10 @@ pub struct ModelTrackRecord {
     /// The same by lead (days from the forecast's base record to the scored day),
     /// increasing: short leads score lower, so models are compared lead by lead.
     pub by_lead: Vec<LeadScores>,
+    /// Every scored forecast day, by base and target date: two models are compared on
+    /// the forecast days both scored.
+    #[serde(skip)]
+    pub days: Vec<ScoredDay>,
 }
 
 /// A model's scored forecasts at one lead.
@@ -36,29 +42,57 @@ pub struct LeadScores {
     pub mean_abs_d_w_rpm: f64,
 }
 
+/// One scored forecast day of a model.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ScoredDay {
+    /// The record the forecast started from.
+    pub base_date: NaiveDate,
+    /// The day scored.
+    pub target_date: NaiveDate,
+    /// target − base (days).
+    pub lead_days: i64,
+    /// Pointing error θ (deg).
+    pub pointing_error_deg: f64,
+    /// |ΔW| (rpm).
+    pub abs_d_w_rpm: f64,
+}
+
 impl ModelTrackRecord {
-    /// The model's record from its scores by lead (any order): the totals are the means
-    /// over every scored day.
-    pub fn from_leads(model: impl Into<String>, mut by_lead: Vec<LeadScores>) -> Self {
-        by_lead.sort_by_key(|l| l.lead_days);
-        let scored_days: i64 = by_lead.iter().map(|l| l.scored_days).sum();
-        let weighted = |f: fn(&LeadScores) -> f64| {
-            if scored_days == 0 {
+    /// The model's record from its scored days (any order): the totals are the means over
+    /// every scored day, `by_lead` the means at each lead.
+    pub fn from_days(model: impl Into<String>, mut days: Vec<ScoredDay>) -> Self {
+        days.sort_by_key(|d| (d.base_date, d.target_date));
+        let mut leads: BTreeMap<i64, (i64, f64, f64)> = BTreeMap::new();
+        for d in &days {
+            let l = leads.entry(d.lead_days).or_default();
+            l.0 += 1;
+            l.1 += d.pointing_error_deg;
+            l.2 += d.abs_d_w_rpm;
+        }
+        let by_lead = leads
+            .into_iter()
+            .map(|(lead_days, (n, theta, dw))| LeadScores {
+                lead_days,
+                scored_days: n,
+                mean_pointing_error_deg: theta / n as f64,
+                mean_abs_d_w_rpm: dw / n as f64,
+            })
+            .collect();
+        let n = days.len();
+        let mean = |f: fn(&ScoredDay) -> f64| {
+            if n == 0 {
                 f64::NAN
             } else {
-                by_lead
-                    .iter()
-                    .map(|l| f(l) * l.scored_days as f64)
-                    .sum::<f64>()
-                    / scored_days as f64
+                days.iter().map(f).sum::<f64>() / n as f64
             }
         };
         ModelTrackRecord {
             model: model.into(),
-            scored_days,
-            mean_pointing_error_deg: weighted(|l| l.mean_pointing_error_deg),
-            mean_abs_d_w_rpm: weighted(|l| l.mean_abs_d_w_rpm),
+            scored_days: n as i64,
+            mean_pointing_error_deg: mean(|d| d.pointing_error_deg),
+            mean_abs_d_w_rpm: mean(|d| d.abs_d_w_rpm),
             by_lead,
+            days,
         }
     }
 
@@ -71,7 +105,7 @@ impl ModelTrackRecord {
 impl Store {
     /// The track record of every model that made daily-update forecasts of `satellite`
     /// from a record before `latest` and scored on a record up to `latest` (nothing after
-    /// `latest` is seen), by model name, each by lead.
+    /// `latest` is seen), by model name, each with its scored days and by lead.
     pub async fn model_track_records(
         &self,
         satellite: &str,
@@ -79,40 +113,34 @@ impl Store {
     ) -> StoreResult<Vec<ModelTrackRecord>> {
         let sat = satellite_id(&self.pool, satellite).await?;
         let latest = latest.format(DATE_FMT).to_string();
-        let rows: Vec<(String, i64, i64, f64, f64)> = sqlx::query_as(
-            "SELECT r.model, s.lead_days, COUNT(*), AVG(s.pointing_error_deg), \
-                    AVG(ABS(s.d_w_rpm)) \
-             FROM forecast_scores s \
-             JOIN forecast_points p ON p.satellite_id = s.satellite_id AND p.mode = s.mode \
-                  AND p.base_date = s.base_date AND p.target_date = s.target_date \
-             JOIN job_runs jr ON jr.job_id = p.job_id AND jr.satellite_id = p.satellite_id \
-                  AND jr.mode = p.mode \
-             JOIN prediction_runs r ON r.id = jr.run_id \
-             WHERE s.satellite_id = ? AND s.mode = 'daily_update' AND s.base_date < ? \
-                   AND s.target_date <= ? \
-             GROUP BY r.model, s.lead_days ORDER BY r.model, s.lead_days",
+        let rows: Vec<(String, String, String, i64, f64, f64)> = sqlx::query_as(
+            "SELECT model, base_date, target_date, lead_days, pointing_error_deg, ABS(d_w_rpm) \
+             FROM forecast_scores \
+             WHERE satellite_id = ? AND mode = 'daily_update' AND base_date < ? AND target_date <= ? \
+             ORDER BY model, base_date, target_date",
         )
         .bind(sat)
         .bind(latest.clone())
         .bind(latest)
         .fetch_all(&self.pool)
         .await?;
-        let mut out: Vec<(String, Vec<LeadScores>)> = Vec::new();
-        for (model, lead_days, n, theta, dw) in rows {
-            let lead = LeadScores {
+        let mut out: Vec<(String, Vec<ScoredDay>)> = Vec::new();
+        for (model, base, target, lead_days, theta, dw) in rows {
+            let day = ScoredDay {
+                base_date: parse_date(&base)?,
+                target_date: parse_date(&target)?,
                 lead_days,
-                scored_days: n,
-                mean_pointing_error_deg: theta,
-                mean_abs_d_w_rpm: dw,
+                pointing_error_deg: theta,
+                abs_d_w_rpm: dw,
             };
             match out.last_mut() {
-                Some((m, leads)) if *m == model => leads.push(lead),
-                _ => out.push((model, vec![lead])),
+                Some((m, days)) if *m == model => days.push(day),
+                _ => out.push((model, vec![day])),
             }
         }
         Ok(out
             .into_iter()
-            .map(|(model, leads)| ModelTrackRecord::from_leads(model, leads))
+            .map(|(model, days)| ModelTrackRecord::from_days(model, days))
             .collect())
     }
 }

@@ -376,13 +376,14 @@ fn outcome_names(job: &spinaxis::store::jobs::Job) -> Vec<String> {
 }
 
 /// A night of SCD1 alone asked with settings other than the tests' runner's: model
-/// `persistence`, 12 forecast days, 20 days of history, its own products folder and
-/// originator.
+/// `persistence` with `trend` scored beside it, 12 forecast days, 20 days of history, its
+/// own products folder and originator.
 fn scd1_alone_asked(products_dir: std::path::PathBuf) -> NightlyJobRequest {
     NightlyJobRequest {
         satellite: Some("SCD1".into()),
         model: spinaxis::model::ModelKind::Persistence,
         model_by_track_record: false,
+        candidate_models: vec![spinaxis::model::ModelKind::Trend],
         horizon_days: 12,
         stale_after_days: 25,
         history_days: 20,
@@ -436,13 +437,14 @@ async fn a_one_satellite_night_left_by_a_crash_is_recovered_as_it_was_asked() {
         .to_string();
     assert!(
         reason.starts_with("interrupted")
-            && reason.contains("re-run with the night's stored settings: SCD1 only, model persistence, horizon 12 days"),
+            && reason.contains("re-run with the night's stored settings: SCD1 only, model persistence, candidate models trend, horizon 12 days"),
         "{reason}"
     );
     // with the night's model, horizon, history, products folder and originator
     let scd1 = &job.summary.as_ref().unwrap()["satellites"][0];
     assert_eq!(scd1["status"], "succeeded", "{scd1}");
     assert_eq!(scd1["model"], "persistence", "{scd1}");
+    assert_eq!(scd1["candidates"][0]["model"], "trend", "{scd1}");
     assert_eq!(scd1["record_age_days"], 1, "{scd1}");
     assert_eq!(scd1["forecast_days"], 12, "{scd1}");
     let latest: chrono::NaiveDate = serde_json::from_value(scd1["latest_record"].clone()).unwrap();
@@ -1660,10 +1662,11 @@ async fn table_rows(pool: &sqlx::SqlitePool, table: &str) -> i64 {
 
 /// A database made by migrations 0001–0006 (the files themselves, applied by sqlx from a
 /// folder) and holding jobs, runs, their links, points, scores, alerts and products
-/// migrates with every row and every reference to a job kept, and then takes a
-/// `cancelled` job.
+/// migrates with every row and every reference to a job kept — but a forecast day whose
+/// run is gone, which has no model to be compared by, and its score — each forecast day
+/// and score taking the model of its night's run, and then takes a `cancelled` job.
 #[tokio::test]
-async fn a_database_of_migrations_0001_to_0006_migrates_keeping_every_row() {
+async fn a_database_of_migrations_0001_to_0006_migrates_keeping_its_rows() {
     // The rows: real nightly jobs (runs, points, scores, alerts, products) over the full
     // schema. The night of 20 Aug 1993 is scored on 25 Aug; a deleted record of 22 Aug
     // raises a missing-record alert.
@@ -1742,6 +1745,17 @@ async fn a_database_of_migrations_0001_to_0006_migrates_keeping_every_row() {
         .execute(&pool)
         .await
         .unwrap();
+    // a forecast day and its score of a night whose job is no longer stored
+    for orphan in [
+        "INSERT INTO forecast_points (satellite_id, mode, base_date, target_date, alpha_deg, delta_deg, \
+         w_rpm, sun_aspect_deg, job_id) SELECT satellite_id, mode, '1990-01-01', '1990-01-02', alpha_deg, \
+         delta_deg, w_rpm, sun_aspect_deg, NULL FROM forecast_points LIMIT 1",
+        "INSERT INTO forecast_scores (satellite_id, mode, base_date, target_date, lead_days, \
+         pointing_error_deg, d_alpha_deg, d_delta_deg, d_w_rpm, job_id) SELECT satellite_id, mode, \
+         '1990-01-01', '1990-01-02', 1, 0.1, 0.0, 0.0, 0.0, NULL FROM forecast_points LIMIT 1",
+    ] {
+        sqlx::query(orphan).execute(&pool).await.unwrap();
+    }
     let mut before = Vec::new();
     for table in TABLES_BEFORE_0007 {
         before.push(table_rows(&pool, table).await);
@@ -1786,7 +1800,42 @@ async fn a_database_of_migrations_0001_to_0006_migrates_keeping_every_row() {
     for table in TABLES_BEFORE_0007 {
         after.push(table_rows(&pool, table).await);
     }
-    assert_eq!(before, after, "rows per table of {TABLES_BEFORE_0007:?}");
+    let kept: Vec<i64> = TABLES_BEFORE_0007
+        .iter()
+        .zip(&before)
+        .map(|(table, n)| match *table {
+            "forecast_points" | "forecast_scores" => n - 1,
+            _ => *n,
+        })
+        .collect();
+    assert_eq!(kept, after, "rows per table of {TABLES_BEFORE_0007:?}");
+    let of_their_runs_model: i64 = sqlx::query_scalar(
+        "SELECT count(*) FROM forecast_points p \
+         JOIN job_runs jr ON jr.job_id = p.job_id AND jr.satellite_id = p.satellite_id AND jr.mode = p.mode \
+         JOIN prediction_runs r ON r.id = jr.run_id WHERE r.model = p.model",
+    )
+    .fetch_one(&pool)
+    .await
+    .unwrap();
+    let scores_of_their_points_model: i64 = sqlx::query_scalar(
+        "SELECT count(*) FROM forecast_scores s JOIN forecast_points p ON p.satellite_id = s.satellite_id \
+         AND p.model = s.model AND p.mode = s.mode AND p.base_date = s.base_date AND p.target_date = s.target_date",
+    )
+    .fetch_one(&pool)
+    .await
+    .unwrap();
+    let points = TABLES_BEFORE_0007
+        .iter()
+        .position(|t| *t == "forecast_points")
+        .unwrap();
+    let scores = TABLES_BEFORE_0007
+        .iter()
+        .position(|t| *t == "forecast_scores")
+        .unwrap();
+    assert_eq!(
+        (of_their_runs_model, scores_of_their_points_model),
+        (after[points], after[scores])
+    );
     let links_after: i64 = sqlx::query_scalar(linked).fetch_one(&pool).await.unwrap();
     assert_eq!(links_before, links_after);
     let jobs_after: Vec<(i64, String, String)> =
@@ -2098,28 +2147,24 @@ async fn a_night_without_an_acm_removes_the_earlier_nights_latest_acm() {
 async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
     use spinaxis::model::ModelKind;
     let e = env().await;
-    // A track record: eight nights of persistence, then eight of trend, given explicitly.
-    let nights = |first: &str, n: u64| {
-        let d0 = d(first);
-        (0..n).map(move |k| d0 + chrono::Days::new(k))
-    };
-    for (model, first) in [
-        (ModelKind::Persistence, "2002-02-03"),
-        (ModelKind::Trend, "2002-02-11"),
-    ] {
-        for date in nights(first, 8) {
-            let job = ran(e
-                .runner_with(|c| c.model = model)
-                .run(date, Trigger::Cli, false, &spinaxis::work::Work::new())
-                .await
-                .unwrap());
-            let sat = outcome_of(&job, "SCD2");
-            assert_eq!(sat["model_choice"]["basis"], "explicit", "{sat}");
-            assert_eq!(sat["model"], model.as_str());
-        }
+    // A track record: sixteen nights of persistence given explicitly, trend scored beside
+    // it as a candidate model (the same base records, the same scored days).
+    for k in 0..16u64 {
+        let date = d("2002-02-03") + chrono::Days::new(k);
+        let job = ran(e
+            .runner_with(|c| {
+                c.model = ModelKind::Persistence;
+                c.candidate_models = vec![ModelKind::Trend];
+            })
+            .run(date, Trigger::Cli, false, &spinaxis::work::Work::new())
+            .await
+            .unwrap());
+        let sat = outcome_of(&job, "SCD2");
+        assert_eq!(sat["model_choice"]["basis"], "explicit", "{sat}");
+        assert_eq!(sat["model"], "persistence");
     }
-    // By track record: the model with the lower mean θ of its scored forecasts, per
-    // satellite, strictly from the scores of forecasts made before the latest record.
+    // By track record: the model with the lower mean θ on the forecast days both scored,
+    // per satellite, strictly from the scores of forecasts made before the latest record.
     let sat = &night_by_track_record(&e, "2002-02-19", "SCD2").await;
     let choice = &sat["model_choice"];
     assert_eq!(choice["basis"], "track_record", "{choice}");
@@ -2129,20 +2174,21 @@ async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
         .map(|c| c["model"].as_str().unwrap())
         .collect();
     assert_eq!(models, ["persistence", "trend"], "{choice}");
-    for c in compared {
-        assert!(c["scored_days"].as_i64().unwrap() >= 10, "{c}");
-    }
-    // Compared lead by lead, on the leads both models have: the reason names the
-    // comparison and the model used is the one it found lower.
+    let days = compared[0]["scored_days"].as_i64().unwrap();
+    assert!(days >= 10, "{choice}");
+    assert_eq!(compared[1]["scored_days"].as_i64(), Some(days), "{choice}");
     let model = sat["model"].as_str().unwrap();
     let reason = choice["reason"].as_str().unwrap();
     assert!(
-        reason.contains("the lowest mean pointing error θ̄ at the leads"),
+        reason.contains("the lowest mean pointing error θ̄ on the forecast days both models"),
         "{choice}"
     );
     assert!(
-        reason.contains("trend against persistence: leads 1–")
-            || reason.contains("persistence against trend: leads 1–"),
+        reason.contains("trend against persistence: leads 1–"),
+        "{choice}"
+    );
+    assert!(
+        reason.contains(&format!(", {days} forecast days scored by both")),
         "{choice}"
     );
     assert!(reason.contains(&format!("{model} lower")), "{choice}");
@@ -2151,6 +2197,100 @@ async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
     }
     let run = latest_daily_run(&e, "SCD2").await;
     assert_eq!(run.header.model, model);
+}
+
+/// A candidate model's forecast is the one the model makes as the night's model: kept
+/// for scoring beside the night's, scored on the next nights like it, and no run,
+/// product or alert of the night is its.
+#[tokio::test]
+async fn a_candidate_models_forecast_is_the_one_it_makes_as_the_nights_model() {
+    use spinaxis::model::ModelKind;
+    let e = env().await;
+    let stored = |model: &'static str| {
+        let store = e.store.clone();
+        async move {
+            let mut points = store
+                .forecast_points("SCD1", d("1993-08-01"), d("1993-09-30"))
+                .await
+                .unwrap();
+            points.retain(|p| p.model == model && p.mode == "daily_update");
+            points
+        }
+    };
+    let job = ran(e
+        .runner_with(|c| {
+            c.model = ModelKind::Persistence;
+            c.candidate_models = vec![ModelKind::Trend, ModelKind::Filter, ModelKind::Persistence];
+        })
+        .run(
+            d("1993-08-20"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
+        .await
+        .unwrap());
+    let sat = outcome_of(&job, "SCD1");
+    // the night's own model is not computed again as a candidate
+    let given: Vec<(&str, i64)> = sat["candidates"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|c| {
+            assert!(c.get("error").is_none(), "{c}");
+            (
+                c["model"].as_str().unwrap(),
+                c["forecast_days"].as_i64().unwrap(),
+            )
+        })
+        .collect();
+    assert_eq!(given, [("trend", 7), ("filter", 7)], "{sat}");
+    assert_eq!(
+        latest_daily_run(&e, "SCD1").await.header.model,
+        "persistence"
+    );
+    let as_candidate = stored("filter").await;
+    assert_eq!(as_candidate.len(), 7);
+    assert!(
+        as_candidate.iter().all(|p| p.base_date == d("1993-08-20")),
+        "{as_candidate:?}"
+    );
+    // the same night again with filter as its model: the same forecast, to the bit
+    ran(e
+        .runner_with(|c| c.model = ModelKind::Filter)
+        .run(
+            d("1993-08-20"),
+            Trigger::Cli,
+            true,
+            &spinaxis::work::Work::new(),
+        )
+        .await
+        .unwrap());
+    assert_eq!(latest_daily_run(&e, "SCD1").await.header.model, "filter");
+    assert_eq!(stored("filter").await, as_candidate);
+    // the next nights score every model's forecasts
+    for date in ["1993-08-21", "1993-08-22"] {
+        night(&e, date, false).await;
+    }
+    let by_model = e.store.scores_by_model("SCD1").await.unwrap();
+    let scored: Vec<&str> = by_model.iter().map(|m| m.model.as_str()).collect();
+    assert_eq!(scored, ["filter", "persistence", "seed001", "trend"]);
+    let at = |model: &str| {
+        let mut days: Vec<(chrono::NaiveDate, chrono::NaiveDate)> = by_model
+            .iter()
+            .find(|m| m.model == model)
+            .unwrap()
+            .scores
+            .iter()
+            .filter(|s| s.mode == "daily_update" && s.base_date == d("1993-08-20"))
+            .map(|s| (s.base_date, s.target_date))
+            .collect();
+        days.sort();
+        days
+    };
+    assert_eq!(at("trend"), at("persistence"));
+    assert_eq!(at("filter"), at("persistence"));
+    assert!(!at("trend").is_empty());
 }
 
 /// The space weather a night needs is the chosen model's: a model taken by its track
@@ -2291,6 +2431,38 @@ async fn a_model_chosen_by_track_record_that_fails_is_replaced_by_the_default() 
         sat["error"].as_str().unwrap().contains("stopped spinning"),
         "{sat}"
     );
+    // as a candidate beside another model, its failure is noted and the night goes on
+    let job = ran(e
+        .runner_with(|c| {
+            c.model = ModelKind::Persistence;
+            c.candidate_models = vec![ModelKind::Trend];
+        })
+        .run(
+            d("2002-02-11"),
+            Trigger::Cli,
+            true,
+            &spinaxis::work::Work::new(),
+        )
+        .await
+        .unwrap());
+    let sat = outcome_of(&job, "SCD2");
+    assert_eq!(sat["status"], "succeeded", "{sat}");
+    let candidate = &sat["candidates"][0];
+    assert_eq!(
+        (
+            candidate["model"].as_str(),
+            candidate["forecast_days"].as_i64()
+        ),
+        (Some("trend"), Some(0)),
+        "{sat}"
+    );
+    assert!(
+        candidate["error"]
+            .as_str()
+            .unwrap()
+            .contains("stopped spinning"),
+        "{sat}"
+    );
 }
 
 /// A satellite taken out of service keeps no active alert: deactivating it resolves its
@@ -2324,51 +2496,6 @@ async fn deactivating_a_satellite_resolves_its_open_alerts() {
     e.store.update_satellite("SCD1", &sat).await.unwrap();
     night(&e, "1993-09-11", false).await;
     assert!(!open_alerts(&e, "SCD1", "missing_record").await.is_empty());
-}
-
-#[tokio::test]
-async fn a_model_run_on_few_recent_nights_does_not_win_on_its_short_leads() {
-    use spinaxis::model::ModelKind;
-    let e = env().await;
-    // SCD1: filter given explicitly on the nights of 1993-08-05…18 (7 leads, 98 scored
-    // days), trend on 08-26…30 (4, 3, 2, 1 scores at leads 1–4), then the model by track
-    // record on 08-31.
-    for (model, first, nights) in [
-        (ModelKind::Filter, "1993-08-05", 14),
-        (ModelKind::Trend, "1993-08-26", 5),
-    ] {
-        for k in 0..nights {
-            let date = d(first) + chrono::Days::new(k);
-            ran(e
-                .runner_with(|c| c.model = model)
-                .run(date, Trigger::Cli, false, &spinaxis::work::Work::new())
-                .await
-                .unwrap());
-        }
-    }
-    let sat = &night_by_track_record(&e, "1993-08-31", "SCD1").await;
-    let choice = &sat["model_choice"];
-    let all_leads = |m: &str| {
-        choice["compared"]
-            .as_array()
-            .unwrap()
-            .iter()
-            .find(|c| c["model"] == m)
-            .unwrap()["mean_pointing_error_deg"]
-            .as_f64()
-            .unwrap()
-    };
-    // Over all leads together trend looks better: its scores are mostly short leads.
-    assert!(all_leads("trend") < all_leads("filter"), "{choice}");
-    // Lead by lead, on the leads both have, filter is the better model.
-    assert_eq!(choice["basis"], "track_record", "{choice}");
-    assert_eq!(sat["model"], "filter", "{choice}");
-    let reason = choice["reason"].as_str().unwrap();
-    assert!(
-        reason.contains("trend against filter: leads 1–4, 10 matched scores"),
-        "{reason}"
-    );
-    assert!(reason.contains("filter lower"), "{reason}");
 }
 
 #[tokio::test]
