@@ -1,13 +1,16 @@
-//! The nightly job with `filter` for both bundled satellites as cron runs it: each night a
-//! new `spinaxis nightly` process (the release binary) on one database.
+//! The nightly job with `filter` for each bundled satellite as cron runs it: each night a
+//! new `spinaxis nightly` process (the release binary) on one database. SCD1's records
+//! (1993) and SCD2's (2002) are years apart, so each satellite has a database of its own
+//! (the other one inactive) and its own nights after its last record; a night's figure
+//! for both is the sum of the two processes.
 //!
-//! 1. cold: a fresh database (bundled data) without each satellite's last record, so no
-//!    filter pass is stored yet: every hyperparameter candidate runs over each history;
-//! 2. warm, next night: the last records are back (one new record per satellite), a new
-//!    process extends the stored passes by it;
+//! 1. cold: a fresh database (bundled data) without the satellite's last record, so no
+//!    filter pass is stored yet: every hyperparameter candidate runs over its history;
+//! 2. warm, next night: the last record is back (one new record), a new process extends
+//!    the stored passes by it;
 //! 3. warm, a night without a new record (passes reused as stored).
 //!
-//! The three nights run twice, each time on a fresh database: with the night's own model
+//! The three nights run twice, each time on fresh databases: with the night's own model
 //! alone (`--nightly-candidate-models none`), then with the default candidate models
 //! scored beside it (`seed001`, `persistence`, `trend`, `combined`: `filter` is the
 //! night's). Prints the wall time of each process with the machine's load average beside
@@ -25,7 +28,8 @@ fn load_average() -> String {
         .unwrap_or_else(|_| "unknown".into())
 }
 
-fn nightly(db: &Path, date: &str, label: &str, candidates: &Candidates) {
+/// One `spinaxis nightly` process: its wall time (s).
+fn nightly(db: &Path, date: &str, candidates: &Candidates) -> f64 {
     let t = Instant::now();
     let mut command = Command::new(env!("CARGO_BIN_EXE_spinaxis"));
     command
@@ -52,11 +56,7 @@ fn nightly(db: &Path, date: &str, label: &str, candidates: &Candidates) {
         out.status,
         String::from_utf8_lossy(&out.stderr)
     );
-    println!(
-        "nightly job with filter, {}, SCD1 + SCD2, {date} ({label}): {s:.2} s (load average {})",
-        candidates.label,
-        load_average()
-    );
+    s
 }
 
 /// The candidate models of a series of nights.
@@ -67,7 +67,15 @@ struct Candidates {
     label: &'static str,
 }
 
+const NIGHTS: [&str; 3] = [
+    "cold: fresh database, passes computed",
+    "warm: new process, one new record, stored passes extended",
+    "warm: new process, no new record, stored passes reused",
+];
+
 fn main() {
+    // `cargo bench` passes `--bench`; nothing else is taken.
+    let dir = tempfile::tempdir().expect("temporary directory");
     for candidates in [
         Candidates {
             flag: Some("none"),
@@ -78,56 +86,76 @@ fn main() {
             label: "default candidate models",
         },
     ] {
-        three_nights(&candidates);
+        let mut total = [0.0; 3];
+        for (satellite, other) in [("SCD1", "SCD2"), ("SCD2", "SCD1")] {
+            let db = dir.path().join(format!(
+                "{satellite}-{}.db",
+                candidates.flag.unwrap_or("default")
+            ));
+            let seconds = three_nights(&db, satellite, other, &candidates);
+            for (t, s) in total.iter_mut().zip(seconds) {
+                *t += s;
+            }
+        }
+        for (label, s) in NIGHTS.iter().zip(total) {
+            println!(
+                "nightly job with filter, {}, SCD1 + SCD2 ({label}): {s:.2} s (load average {})",
+                candidates.label,
+                load_average()
+            );
+        }
     }
 }
 
-/// The cold night, the next night with a new record, a night without one.
-fn three_nights(candidates: &Candidates) {
-    // `cargo bench` passes `--bench`; nothing else is taken.
+/// `satellite`'s cold night, its next night with a new record and a night without one,
+/// on a fresh database `db` where `other` is inactive: each process's wall time (s).
+fn three_nights(db: &Path, satellite: &str, other: &str, candidates: &Candidates) -> [f64; 3] {
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
         .expect("tokio runtime");
-    let dir = tempfile::tempdir().expect("temporary directory");
-    let db = dir.path().join("nightly.db");
+    let open = || async {
+        spinaxis::api::open_store(&Settings::for_db(db.to_path_buf()))
+            .await
+            .expect("store")
+    };
     let last = rt.block_on(async {
-        let store = spinaxis::api::open_store(&Settings::for_db(db.clone()))
+        let store = open().await;
+        let mut off = store.get_satellite(other).await.expect("satellite");
+        off.active = false;
+        store
+            .update_satellite(other, &off)
             .await
-            .expect("store");
-        let mut last = Vec::new();
-        for name in ["SCD1", "SCD2"] {
-            let records = store.list_records(name, None, None).await.expect("records");
-            let r = records.last().expect("a record").clone();
-            store.delete_record(name, r.date).await.expect("delete");
-            last.push((name, r));
-        }
-        last
+            .expect("deactivate");
+        let records = store
+            .list_records(satellite, None, None)
+            .await
+            .expect("records");
+        let r = records.last().expect("a record").clone();
+        store
+            .delete_record(satellite, r.date)
+            .await
+            .expect("delete");
+        r
     });
-    nightly(
-        &db,
-        "2002-03-13",
-        "cold: fresh database, passes computed",
-        candidates,
-    );
+    let night = |k: u64| (last.date + chrono::Days::new(k)).to_string();
+    let mut seconds = [0.0; 3];
+    seconds[0] = nightly(db, &night(1), candidates);
     rt.block_on(async {
-        let store = spinaxis::api::open_store(&Settings::for_db(db.clone()))
+        open()
             .await
-            .expect("store");
-        for (name, r) in &last {
-            store.put_record(name, r, "bench").await.expect("put");
-        }
+            .put_record(satellite, &last, "bench")
+            .await
+            .expect("put");
     });
-    nightly(
-        &db,
-        "2002-03-14",
-        "warm: new process, one new record each, stored passes extended",
-        candidates,
-    );
-    nightly(
-        &db,
-        "2002-03-15",
-        "warm: new process, no new record, stored passes reused",
-        candidates,
-    );
+    seconds[1] = nightly(db, &night(2), candidates);
+    seconds[2] = nightly(db, &night(3), candidates);
+    for (label, s) in NIGHTS.iter().zip(seconds) {
+        println!(
+            "nightly job with filter, {}, {satellite} alone ({label}): {s:.2} s (load average {})",
+            candidates.label,
+            load_average()
+        );
+    }
+    seconds
 }
