@@ -203,8 +203,8 @@ pub struct PredictionsQuery {
 }
 
 /// The rows of the satellite's latest run in `mode` (default `daily_update`: the run
-/// whose predictions reach the latest day, the last stored of those), with the run's
-/// header.
+/// computed from the latest record; of those, the one whose predictions reach the latest
+/// day, then the last stored), with the run's header.
 #[utoipa::path(get, path = "/api/v1/satellites/{name}/predictions", tag = "predictions",
     params(("name" = String, Path, description = "Satellite name"), PredictionsQuery),
     responses((status = 200, body = RunDto), (status = 400, body = ErrorBody),

@@ -92,6 +92,11 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[
         "forecasts_by_model",
         include_str!("../../migrations/0017_forecasts_by_model.sql"),
     ),
+    (
+        18,
+        "latest_run_by_last_record",
+        include_str!("../../migrations/0018_latest_run_by_last_record.sql"),
+    ),
 ];
 
 /// First line of a migration that sqlx must not wrap in a transaction (one that changes

@@ -293,14 +293,15 @@ impl Store {
     }
 
     /// The latest succeeded run of a satellite in `mode`, with its rows; `None` when the
-    /// satellite has no such run. The latest is the run whose last predicted day is the
-    /// latest, the last stored among those: an earlier night caught up after a later one,
-    /// or an analysis run over an old span, is not the latest.
+    /// satellite has no such run. The latest is the run computed from the latest record
+    /// (its last day with a record), then the one whose last predicted day is the latest,
+    /// then the last stored: an earlier night caught up after a later one, an analysis run
+    /// over an old span, or a long-horizon run from an older record is not the latest.
     pub async fn latest_run(&self, satellite: &str, mode: Mode) -> StoreResult<Option<StoredRun>> {
         let id = satellite_id(&self.pool, satellite).await?;
         let sql: &'static str = run_select!(
             "WHERE r.satellite_id = ? AND r.mode = ? AND r.status = 'succeeded' \
-             ORDER BY r.last_date DESC, r.id DESC LIMIT 1",
+             ORDER BY r.last_record_date DESC, r.last_date DESC, r.id DESC LIMIT 1",
         );
         let row: Option<RunRow> = sqlx::query_as(sql)
             .bind(id)
@@ -323,7 +324,8 @@ impl Store {
     pub async fn latest_run_id(&self, satellite: &str, mode: Mode) -> StoreResult<Option<i64>> {
         let row: Option<(i64, Option<i64>)> = sqlx::query_as(
             "SELECT s.id, (SELECT r.id FROM prediction_runs r WHERE r.satellite_id = s.id \
-             AND r.mode = ? AND r.status = 'succeeded' ORDER BY r.last_date DESC, r.id DESC \
+             AND r.mode = ? AND r.status = 'succeeded' \
+             ORDER BY r.last_record_date DESC, r.last_date DESC, r.id DESC \
              LIMIT 1) FROM satellites s WHERE s.name = ?",
         )
         .bind(mode.stored_name())
@@ -367,8 +369,8 @@ pub(super) async fn insert_run_rows(
 ) -> StoreResult<i64> {
     let id: i64 = sqlx::query_scalar(
         "INSERT INTO prediction_runs (satellite_id, mode, model, parameters, from_date, to_date, \
-         horizon_days, status, summary, metadata, last_date) \
-         VALUES (?, ?, ?, ?, ?, ?, ?, 'succeeded', ?, ?, ?) RETURNING id",
+         horizon_days, status, summary, metadata, last_date, last_record_date) \
+         VALUES (?, ?, ?, ?, ?, ?, ?, 'succeeded', ?, ?, ?, ?) RETURNING id",
     )
     .bind(sat)
     .bind(run.mode.stored_name())
@@ -382,6 +384,14 @@ pub(super) async fn insert_run_rows(
     .bind(
         run.rows
             .iter()
+            .map(|r| r.date)
+            .max()
+            .map(|d| d.format(DATE_FMT).to_string()),
+    )
+    .bind(
+        run.rows
+            .iter()
+            .filter(|r| r.rec_alpha_deg.is_some())
             .map(|r| r.date)
             .max()
             .map(|d| d.format(DATE_FMT).to_string()),

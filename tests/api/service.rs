@@ -1668,3 +1668,53 @@ async fn health_is_503_when_the_database_file_is_deleted_or_overwritten() {
     assert_eq!(v["database"], "file_changed", "{v}");
     srv.stop().await;
 }
+
+/// The latest predictions are those computed from the satellite's latest record: a run
+/// with a long horizon from an older record does not stand over a later 7-day run from
+/// newer records, however far it reaches; among runs from the same latest record, the
+/// one reaching furthest (then the last stored) is the latest.
+#[tokio::test]
+async fn the_latest_predictions_are_those_from_the_latest_record() {
+    let (_dir, db) = temp_db();
+    let srv = start(&db).await;
+    let op = srv.token("ops", Role::Operator).await;
+    let run = |body: Value| {
+        let (srv, op) = (&srv, &op);
+        async move {
+            let (s, v) = srv
+                .send(
+                    reqwest::Method::POST,
+                    "/api/v1/satellites/SCD1/predictions",
+                    Some(op),
+                    Some(body),
+                )
+                .await;
+            assert_eq!(s, StatusCode::CREATED, "{v}");
+            v["id"].as_i64().unwrap()
+        }
+    };
+    let latest = || async {
+        let (s, v) = srv
+            .get("/api/v1/satellites/SCD1/predictions?mode=daily_update")
+            .await;
+        assert_eq!(s, StatusCode::OK, "{v}");
+        v["id"].as_i64().unwrap()
+    };
+    let persistence = |from: &str, to: &str, horizon_days: u32| {
+        json!({"mode": "daily_update", "model": "persistence", "from": from, "to": to,
+               "horizon_days": horizon_days})
+    };
+    // 30 days ahead from the record of 25 Aug (to 24 Sep)
+    let long = run(persistence("1993-08-20", "1993-08-25", 30)).await;
+    assert_eq!(latest().await, long);
+    // then 7 days ahead from the record of 31 Aug (to 7 Sep): the latest
+    let newer = run(persistence("1993-08-26", "1993-08-31", 7)).await;
+    assert_eq!(latest().await, newer);
+    // an analysis run over an old span stored after it is not
+    run(persistence("1993-07-25", "1993-08-01", 7)).await;
+    assert_eq!(latest().await, newer);
+    // from the same latest record, the run reaching further is
+    let further = run(persistence("1993-08-30", "1993-08-31", 14)).await;
+    assert_eq!(latest().await, further);
+    srv.stop().await;
+}
