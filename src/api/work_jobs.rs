@@ -287,6 +287,10 @@ struct Entry {
     work: Work,
     /// Started by a request without a token ([`Lane::Tokenless`]).
     tokenless: bool,
+    /// Another request was refused as its duplicate and told to poll it
+    /// ([`WorkJobs::run_exclusive`]): kept when its own request is answered, so that the
+    /// poll finds it.
+    polled_by_others: bool,
     /// Set when the job reached the time limit and was cancelled for it: a computation
     /// that then stops with an error ends `cancelled` with this error.
     time_limit_reason: Option<ApiError>,
@@ -610,10 +614,11 @@ impl WorkJobs {
         let id = {
             let mut reg = self.lock();
             if let (Some(key), Some(duplicate)) = (&key, duplicate) {
-                let same = reg.jobs.iter().find(|(_, e)| {
+                let same = reg.jobs.iter_mut().find(|(_, e)| {
                     e.kind == kind && e.key.as_ref() == Some(key) && !e.state.is_finished()
                 });
                 if let Some((other, e)) = same {
+                    e.polled_by_others = true;
                     return Err(duplicate(&e.view(other)));
                 }
             }
@@ -656,6 +661,7 @@ impl WorkJobs {
                     state: JobState::Queued,
                     work: work.clone(),
                     tokenless,
+                    polled_by_others: false,
                     time_limit_reason: None,
                     created_at,
                     started_at: None,
@@ -705,21 +711,26 @@ impl WorkJobs {
             .is_ok();
         guard.disarm();
         if ended {
-            let entry = {
+            let outcome = {
                 let mut reg = self.lock();
-                let entry = reg.jobs.remove(&id);
-                if entry.is_some() {
-                    reg.finished.retain(|f| f != &id);
+                match reg.jobs.get(&id) {
+                    // Others were told to poll it: kept as a finished job like any other.
+                    Some(e) if e.polled_by_others => Some((e.outcome.clone(), true)),
+                    Some(_) => {
+                        let entry = reg.jobs.remove(&id);
+                        reg.finished.retain(|f| f != &id);
+                        entry.map(|e| (e.outcome, false))
+                    }
+                    None => None,
                 }
-                entry
             };
-            if let Some(entry) = entry {
+            if let Some((outcome, kept)) = outcome {
                 // Answered here: not kept (a row left by a failed delete is a finished
-                // job like any other).
-                if let Err(e) = self.store.delete_work_job(&id).await {
+                // job like any other), unless others poll it.
+                if !kept && let Err(e) = self.store.delete_work_job(&id).await {
                     tracing::warn!(job_id = %id, error = %e, "could not delete an answered job's row");
                 }
-                return match entry.outcome {
+                return match outcome {
                     Some(Ok(out)) => Ok(out.into_response()),
                     Some(Err(e)) => Err(e),
                     None => Err(cancelled_error()),

@@ -380,3 +380,70 @@ async fn a_filter_prediction_across_a_gap_of_years_is_cancelled_promptly() {
         "cancelled after {took:.1} s, not within {GAP_CANCELLED_WITHIN_S} s"
     );
 }
+
+/// A nightly `POST` refused as the duplicate of a night queued in this server names the
+/// job to poll; that job stays to be polled after its own request was answered within the
+/// wait (a job answered at once is otherwise not kept).
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn the_job_a_duplicate_nightly_post_is_told_to_poll_is_there_when_it_ends() {
+    // Filter nights: the first computes long enough for the next to queue behind it.
+    let srv = fresh(|s| {
+        s.sync_wait_ms = 600_000;
+        s.request_timeout_s = 600;
+        s.jobs.scheduler_enabled = false;
+        s.jobs.config.model = spinaxis::model::ModelKind::Filter;
+    })
+    .await;
+    let op = srv.token("nightly-operator", Role::Operator).await;
+    let post = |date: &'static str| {
+        let (srv, op) = (&srv, op.clone());
+        async move {
+            srv.send(
+                Method::POST,
+                "/api/v1/jobs/nightly",
+                Some(&op),
+                Some(json!({ "date": date })),
+            )
+            .await
+        }
+    };
+    let queued_twice = async {
+        // once the first night's row is running, the next night twice: one queues behind
+        // it, the other is its duplicate
+        let t0 = Instant::now();
+        loop {
+            let (_, jobs) = srv.get("/api/v1/jobs").await;
+            if jobs
+                .as_array()
+                .is_some_and(|j| j.iter().any(|j| j["status"] == "running"))
+            {
+                break;
+            }
+            assert!(t0.elapsed().as_secs_f64() < STATE_WITHIN_S, "{jobs}");
+            tokio::time::sleep(Duration::from_millis(20)).await;
+        }
+        let twice = tokio::join!(post("2002-03-14"), post("2002-03-14"));
+        [twice.0, twice.1]
+    };
+    let (first, next) = tokio::join!(post("2002-03-13"), queued_twice);
+    assert_eq!(first.0, StatusCode::CREATED, "{}", first.1);
+    let (ran, refused): (Vec<_>, Vec<_>) = next.into_iter().partition(|(s, _)| s.is_success());
+    assert_eq!((ran.len(), refused.len()), (1, 1), "{ran:?} {refused:?}");
+    let (job, refused) = (&ran[0].1, &refused[0].1);
+    assert_eq!(refused["error"]["code"], "job_running", "{refused}");
+    let message = refused["error"]["message"].as_str().unwrap_or("");
+    assert!(message.contains("queued in this server"), "{message}");
+    let link = message
+        .split("poll ")
+        .nth(1)
+        .unwrap_or_else(|| panic!("no job to poll in {message:?}"))
+        .trim();
+    let (status, polled) = srv.get(link).await;
+    assert_eq!(status, StatusCode::OK, "{link}: {polled}");
+    assert_eq!(polled["state"], "succeeded", "{polled}");
+    // 200 with the body its own request had
+    let (status, result) = srv.get(&format!("{link}/result")).await;
+    assert_eq!(status, StatusCode::OK, "{result}");
+    assert_eq!(result["id"], job["id"], "{result}");
+    srv.stop().await;
+}
