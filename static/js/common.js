@@ -271,6 +271,7 @@ export const FLAG_LABELS = {
   pointing_error_exceeded: "θ > tolerance",
   spin_rate_error_exceeded: "|ΔW| > tolerance",
   record_sun_aspect_inconsistent: "recorded θ' inconsistent",
+  record_changed_since_run: "record changed since the run",
 };
 
 export function flagLabel(name) {

@@ -173,7 +173,11 @@ function mergeDays() {
   for (const d of days) {
     const rec = d.rec;
     const row = d.row;
-    const pick = (recKey, rowKey) => (rec && isNum(rec[recKey]) ? rec[recKey] : row && isNum(row[rowKey]) ? row[rowKey] : null);
+    // The run's own recorded values where it has them: its differences and flags were
+    // computed against them. A record changed since (corrected, re-imported) is flagged
+    // rather than mixed with differences it was never compared with.
+    const pick = (recKey, rowKey) => (row && isNum(row[rowKey]) ? row[rowKey] : rec && isNum(rec[recKey]) ? rec[recKey] : null);
+    const changed = Boolean(rec && row && isNum(row.rec_alpha_deg)) && ["alpha_deg", "delta_deg", "w_rpm"].some((k) => isNum(rec[k]) && isNum(row[`rec_${k}`]) && Math.abs(rec[k] - row[`rec_${k}`]) > 1e-9);
     d.forecast = Boolean(row) && (lastRec === null || d.date > lastRec);
     d.rec_alpha_deg = pick("alpha_deg", "rec_alpha_deg");
     d.rec_delta_deg = pick("delta_deg", "rec_delta_deg");
@@ -184,7 +188,8 @@ function mergeDays() {
       d[k] = row && isNum(row[k]) ? row[k] : null;
     }
     d.manoeuvre = Boolean((rec && rec.attitude_manoeuvre) || (row && row.manoeuvre));
-    d.flags = row ? row.flagNames : [];
+    d.flags = row ? [...row.flagNames] : [];
+    if (changed) d.flags.push("record_changed_since_run");
   }
   return { days, lastRec };
 }
