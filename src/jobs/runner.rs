@@ -1475,14 +1475,7 @@ impl NightlyRunner {
             _ => None,
         };
         let runs = tokio::task::spawn_blocking(move || {
-            let context = ModelContext {
-                space_weather: &weather,
-                orbit_records: &records,
-                ..ModelContext::new(&sat)
-            };
-            if let Some(k) = kept.as_mut() {
-                k.restore(&sat);
-            }
+            let context = night_context(&sat, &weather, &records, kept.as_mut());
             let model = crate::model::build(kind, &context)?;
             [Mode::DailyUpdate, Mode::NoUpdate]
                 .into_iter()
@@ -1562,14 +1555,7 @@ impl NightlyRunner {
         let latest = inputs.latest;
         let horizon_days = inputs.currency.forecast_days;
         let done = tokio::task::spawn_blocking(move || {
-            let context = ModelContext {
-                space_weather: &weather,
-                orbit_records: &records,
-                ..ModelContext::new(&sat)
-            };
-            if let Some(k) = kept.as_mut() {
-                k.restore(&sat);
-            }
+            let context = night_context(&sat, &weather, &records, kept.as_mut());
             let n = models.len() as f64;
             let mut points = Vec::new();
             let mut given = Vec::with_capacity(models.len());
@@ -1903,6 +1889,25 @@ fn evaluated_alerts(daily: &PredictionRun) -> Vec<AlertKind> {
         .into_iter()
         .filter(|k| has_probability || *k != AlertKind::SunAspectMayLeaveBand)
         .collect()
+}
+
+/// What a night's models are built with: the satellite, the space weather and every
+/// record up to the job's date (their orbital elements), with the `filter` passes kept in
+/// the store restored first (blocking).
+fn night_context<'a>(
+    sat: &'a Satellite,
+    weather: &'a [SpaceWeatherPeriod],
+    records: &'a [DailyRecord],
+    kept: Option<&mut super::kept_passes::KeptPasses>,
+) -> ModelContext<'a> {
+    if let Some(k) = kept {
+        k.restore(sat);
+    }
+    ModelContext {
+        space_weather: weather,
+        orbit_records: records,
+        ..ModelContext::new(sat)
+    }
 }
 
 /// The stored space weather with the days from the window's start to the horizon that it

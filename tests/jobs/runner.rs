@@ -209,6 +209,31 @@ async fn night(e: &Env, date: &str, force: bool) -> spinaxis::store::jobs::Job {
         .unwrap())
 }
 
+/// The night of `date` (forced or not) run by the tests' runner with `edit` applied to
+/// its settings.
+async fn night_with(
+    e: &Env,
+    date: &str,
+    force: bool,
+    edit: impl FnOnce(&mut NightlyConfig),
+) -> spinaxis::store::jobs::Job {
+    night_on(e, d(date), force, edit).await
+}
+
+/// [`night_with`] for a date given as a date.
+async fn night_on(
+    e: &Env,
+    date: chrono::NaiveDate,
+    force: bool,
+    edit: impl FnOnce(&mut NightlyConfig),
+) -> spinaxis::store::jobs::Job {
+    ran(e
+        .runner_with(edit)
+        .run(date, Trigger::Cli, force, &spinaxis::work::Work::new())
+        .await
+        .unwrap())
+}
+
 /// The night of `date` run by `runner`, started by `trigger` (not forced).
 async fn night_by(
     runner: &NightlyRunner,
@@ -2036,19 +2061,11 @@ async fn a_filter_forecast_likely_to_leave_the_band_raises_an_alert_on_its_first
     // The next night runs a model without uncertainty: it cannot tell whether the risk
     // has gone, so the alert stays open as the filter's night left it.
     let may_leave = a[0].id;
-    ran(e
-        .runner_with(|c| {
-            c.model = spinaxis::model::ModelKind::Seed001;
-            c.history_days = 5;
-        })
-        .run(
-            d("2002-02-10"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    night_with(&e, "2002-02-10", false, |c| {
+        c.model = spinaxis::model::ModelKind::Seed001;
+        c.history_days = 5;
+    })
+    .await;
     let still = e.store.get_alert(may_leave).await.unwrap();
     assert!(still.resolved_at.is_none(), "{still:?}");
 }
@@ -2151,14 +2168,11 @@ async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
     // it as a candidate model (the same base records, the same scored days).
     for k in 0..16u64 {
         let date = d("2002-02-03") + chrono::Days::new(k);
-        let job = ran(e
-            .runner_with(|c| {
-                c.model = ModelKind::Persistence;
-                c.candidate_models = vec![ModelKind::Trend];
-            })
-            .run(date, Trigger::Cli, false, &spinaxis::work::Work::new())
-            .await
-            .unwrap());
+        let job = night_on(&e, date, false, |c| {
+            c.model = ModelKind::Persistence;
+            c.candidate_models = vec![ModelKind::Trend];
+        })
+        .await;
         let sat = outcome_of(&job, "SCD2");
         assert_eq!(sat["model_choice"]["basis"], "explicit", "{sat}");
         assert_eq!(sat["model"], "persistence");
@@ -2217,19 +2231,11 @@ async fn a_candidate_models_forecast_is_the_one_it_makes_as_the_nights_model() {
             points
         }
     };
-    let job = ran(e
-        .runner_with(|c| {
-            c.model = ModelKind::Persistence;
-            c.candidate_models = vec![ModelKind::Trend, ModelKind::Filter, ModelKind::Persistence];
-        })
-        .run(
-            d("1993-08-20"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    let job = night_with(&e, "1993-08-20", false, |c| {
+        c.model = ModelKind::Persistence;
+        c.candidate_models = vec![ModelKind::Trend, ModelKind::Filter, ModelKind::Persistence];
+    })
+    .await;
     let sat = outcome_of(&job, "SCD1");
     // the night's own model is not computed again as a candidate
     let given: Vec<(&str, i64)> = sat["candidates"]
@@ -2256,16 +2262,7 @@ async fn a_candidate_models_forecast_is_the_one_it_makes_as_the_nights_model() {
         "{as_candidate:?}"
     );
     // the same night again with filter as its model: the same forecast, to the bit
-    ran(e
-        .runner_with(|c| c.model = ModelKind::Filter)
-        .run(
-            d("1993-08-20"),
-            Trigger::Cli,
-            true,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    night_with(&e, "1993-08-20", true, |c| c.model = ModelKind::Filter).await;
     assert_eq!(latest_daily_run(&e, "SCD1").await.header.model, "filter");
     assert_eq!(stored("filter").await, as_candidate);
     // the next nights score every model's forecasts
@@ -2303,27 +2300,15 @@ async fn a_model_chosen_by_track_record_gets_the_space_weather_it_needs() {
     // a track record of seed001 (which uses TD88) only: eight nights given explicitly
     for k in 0..8u64 {
         let date = d("2002-02-03") + chrono::Days::new(k);
-        ran(e
-            .runner_with(|c| c.model = ModelKind::Seed001)
-            .run(date, Trigger::Cli, false, &spinaxis::work::Work::new())
-            .await
-            .unwrap());
+        night_on(&e, date, false, |c| c.model = ModelKind::Seed001).await;
     }
     // 28 Mar: SCD2's latest record is of 12 Mar, so its forecast runs to 3 Apr, past the
     // bundled space weather (to 31 Mar); the default model, persistence, needs none
-    let job = ran(e
-        .runner_with(|c| {
-            c.model = ModelKind::Persistence;
-            c.model_by_track_record = true;
-        })
-        .run(
-            d("2002-03-28"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    let job = night_with(&e, "2002-03-28", false, |c| {
+        c.model = ModelKind::Persistence;
+        c.model_by_track_record = true;
+    })
+    .await;
     let scd2 = outcome_of(&job, "SCD2");
     assert_eq!(
         (scd2["status"].as_str(), scd2["model"].as_str()),
@@ -2347,11 +2332,7 @@ async fn a_model_chosen_by_track_record_that_fails_is_replaced_by_the_default() 
     // a track record of trend only: SCD2's nights of 3…10 Feb given explicitly
     for k in 0..8u64 {
         let date = d("2002-02-03") + chrono::Days::new(k);
-        ran(e
-            .runner_with(|c| c.model = ModelKind::Trend)
-            .run(date, Trigger::Cli, false, &spinaxis::work::Work::new())
-            .await
-            .unwrap());
+        night_on(&e, date, false, |c| c.model = ModelKind::Trend).await;
     }
     // 11 Feb recorded 6 rpm below 10 Feb: continued at that rate, W runs down through
     // zero within the week's forecast, which trend refuses
@@ -2432,19 +2413,11 @@ async fn a_model_chosen_by_track_record_that_fails_is_replaced_by_the_default() 
         "{sat}"
     );
     // as a candidate beside another model, its failure is noted and the night goes on
-    let job = ran(e
-        .runner_with(|c| {
-            c.model = ModelKind::Persistence;
-            c.candidate_models = vec![ModelKind::Trend];
-        })
-        .run(
-            d("2002-02-11"),
-            Trigger::Cli,
-            true,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap());
+    let job = night_with(&e, "2002-02-11", true, |c| {
+        c.model = ModelKind::Persistence;
+        c.candidate_models = vec![ModelKind::Trend];
+    })
+    .await;
     let sat = outcome_of(&job, "SCD2");
     assert_eq!(sat["status"], "succeeded", "{sat}");
     let candidate = &sat["candidates"][0];
