@@ -8,7 +8,9 @@
 -- score names the model too. The forecast days kept so far were made by the model of the
 -- run of the night that kept them (forecast point -> its job -> `job_runs` ->
 -- `prediction_runs.model`, as the track record read them until now); a forecast day whose
--- run is no longer stored has no model to compare, so it and its score are not kept.
+-- run is no longer stored has no model to compare, so it and its score are not kept. (A
+-- night forced again with another model and a shorter horizon left the first attempt's
+-- last days under the job; they take the later attempt's model, as they were read before.)
 
 CREATE TABLE forecast_points_by_model (
     satellite_id    INTEGER NOT NULL REFERENCES satellites (id) ON DELETE CASCADE,

@@ -17,3 +17,6 @@ SET last_record_date = (SELECT MAX(date) FROM prediction_rows
 
 CREATE INDEX prediction_runs_latest_record
     ON prediction_runs (satellite_id, mode, last_record_date, last_date, id);
+
+-- The order of 0013 is no longer asked for.
+DROP INDEX prediction_runs_latest_day;

@@ -461,8 +461,10 @@ pub struct AccuracyDto {
     /// `model`'s scores by mode and lead time (1 day, 2 days, …).
     pub by_lead_time: Vec<LeadAccuracy>,
     /// Every model with scored forecasts of this satellite, `model` among them, side by
-    /// side, by model name: the nights' models and the candidate models each night scores
-    /// beside its own, on the same forecast days.
+    /// side, by model name: the nights' models (both modes) and the candidate models each
+    /// night scores beside its own (daily-update only, from the nights that ran
+    /// candidates). Each model's figures are over its own scored days; the nightly choice
+    /// compares models on the days both scored (the job summary's `model_choice`).
     pub models: Vec<ModelAccuracyDto>,
 }
 
@@ -473,7 +475,7 @@ pub struct ModelAccuracyDto {
     pub model: String,
     /// Whether it is the model of the satellite's latest nightly run.
     pub latest_night: bool,
-    /// Number of its scored forecast days.
+    /// Number of its scored forecast days, both modes together.
     pub scored_days: usize,
     /// Its scores by mode and lead time (1 day, 2 days, …).
     pub by_lead_time: Vec<LeadAccuracy>,

@@ -12,14 +12,15 @@
 //! scores). Forecasts made on different nights are never compared with each other.
 //!
 //! Rule: only models with at least [`MIN_TRACK_RECORD_DAYS`] scored forecast days take
-//! part. The incumbent is the one with the most scored days (ties: the configured
-//! default, then the name). Every other model in turn (by name) challenges the model
-//! leading so far: it takes the lead when it has at least [`MIN_MATCHED_SCORES`] matched
-//! scores with it and a strictly lower θ̄ over them; an equal θ̄ gives the lead to the
-//! configured default when it is one of the two, else keeps the leader. With no model
-//! taking part, the default model (`combined`, the model that beats persistence at every
-//! lead on the bundled records) is used and the choice says so. The job's summary lists
-//! every model's record and every comparison made.
+//! part. The incumbent is the model of the satellite's latest night when it takes part
+//! (the products keep their model from night to night unless another is clearly better),
+//! else the one with the most scored days (ties: the configured default, then the name).
+//! Every other model in turn (by name) challenges the model leading so far: it takes the
+//! lead when it has at least [`MIN_MATCHED_SCORES`] matched scores with it and a θ̄ over
+//! them lower by more than [`SWITCH_MARGIN`] of the leader's; otherwise the leader stays.
+//! With no model taking part, the default model (`combined`, the model that beats
+//! persistence at every lead on the bundled records) is used and the choice says so. The
+//! job's summary lists every model's record and every comparison made.
 
 use std::collections::{BTreeMap, HashMap};
 
@@ -32,9 +33,14 @@ use crate::store::track_record::ModelTrackRecord;
 /// Scored forecast days a model needs before its track record counts.
 pub const MIN_TRACK_RECORD_DAYS: i64 = 10;
 
-/// Matched scores (per common lead the fewer of the two models' scores, summed) a
-/// challenger needs against the leading model to take the lead from it.
+/// Matched scores (forecast days both models scored: the same base record and scored day)
+/// a challenger needs with the leading model to take the lead from it.
 pub const MIN_MATCHED_SCORES: i64 = 10;
+
+/// How much lower (a fraction of the leader's) a challenger's θ̄ must be to take the lead:
+/// two models within it are not told apart by a few weeks of scores, and the products'
+/// model does not change on such a difference.
+pub const SWITCH_MARGIN: f64 = 0.05;
 
 /// The model of one satellite's nightly runs and why.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -173,8 +179,13 @@ pub fn explicit(model: ModelKind) -> ModelChoice {
     }
 }
 
-/// The model by track record, `default` when no model has enough scored days.
-pub fn by_track_record(default: ModelKind, records: &[ModelTrackRecord]) -> ModelChoice {
+/// The model by track record, `default` when no model has enough scored days; `latest` is
+/// the model of the satellite's latest night, if any.
+pub fn by_track_record(
+    default: ModelKind,
+    latest: Option<ModelKind>,
+    records: &[ModelTrackRecord],
+) -> ModelChoice {
     let describe = |r: &ModelTrackRecord| {
         format!(
             "{} θ̄ {:.3}° |ΔW| {:.3} rpm over {} scored forecasts (all leads)",
@@ -188,12 +199,23 @@ pub fn by_track_record(default: ModelKind, records: &[ModelTrackRecord]) -> Mode
         .filter_map(|r| r.model.parse::<ModelKind>().ok().map(|k| (k, r)))
         .collect();
     taking_part.sort_by(|a, b| a.1.model.cmp(&b.1.model));
-    let incumbent = taking_part.iter().copied().max_by(|a, b| {
-        a.1.scored_days
-            .cmp(&b.1.scored_days)
-            .then((a.0 == default).cmp(&(b.0 == default)))
-            .then(b.1.model.cmp(&a.1.model))
+    let latest_night = taking_part
+        .iter()
+        .copied()
+        .find(|(k, _)| Some(*k) == latest);
+    let incumbent = latest_night.or_else(|| {
+        taking_part.iter().copied().max_by(|a, b| {
+            a.1.scored_days
+                .cmp(&b.1.scored_days)
+                .then((a.0 == default).cmp(&(b.0 == default)))
+                .then(b.1.model.cmp(&a.1.model))
+        })
     });
+    let why_incumbent = if latest_night.is_some() {
+        "the model of the latest night"
+    } else {
+        "the most scored forecasts"
+    };
     let Some(incumbent) = incumbent else {
         return ModelChoice {
             model: default,
@@ -230,18 +252,25 @@ pub fn by_track_record(default: ModelKind, records: &[ModelTrackRecord]) -> Mode
                 challenger.1.model, leader.1.model, leader.1.model
             ));
             false
-        } else if c.b_deg < c.a_deg {
+        } else if c.b_deg < c.a_deg * (1.0 - SWITCH_MARGIN) {
             steps.push(format!(
-                "{} against {}: {line}, {} lower",
-                challenger.1.model, leader.1.model, challenger.1.model
+                "{} against {}: {line}, {} lower by more than {:.0} %",
+                challenger.1.model,
+                leader.1.model,
+                challenger.1.model,
+                100.0 * SWITCH_MARGIN
             ));
             true
-        } else if c.b_deg == c.a_deg {
+        } else if c.b_deg < c.a_deg {
             steps.push(format!(
-                "{} against {}: {line}, a tie",
-                challenger.1.model, leader.1.model
+                "{} against {}: {line}, {} lower by less than {:.0} %, {} kept",
+                challenger.1.model,
+                leader.1.model,
+                challenger.1.model,
+                100.0 * SWITCH_MARGIN,
+                leader.1.model
             ));
-            challenger.0 == default
+            false
         } else {
             steps.push(format!(
                 "{} against {}: {line}, {} lower",
@@ -273,7 +302,8 @@ pub fn by_track_record(default: ModelKind, records: &[ModelTrackRecord]) -> Mode
         model,
         basis: "track_record",
         reason: format!(
-            "{model}: the lowest mean pointing error θ̄ on the forecast days both models of each comparison scored (lead by lead, every lead weighing the same), among the models with ≥ {MIN_TRACK_RECORD_DAYS} scored forecasts, starting from {} (the most scored forecasts): {comparisons}; track records: {all}",
+            "{model}: the lowest mean pointing error θ̄ on the forecast days both models of each comparison scored (lead by lead, every lead weighing the same; a challenger must be lower by more than {:.0} % to take over), among the models with ≥ {MIN_TRACK_RECORD_DAYS} scored forecasts, starting from {} ({why_incumbent}): {comparisons}; track records: {all}",
+            100.0 * SWITCH_MARGIN,
             incumbent.1.model
         ),
         compared: records.to_vec(),
@@ -339,7 +369,7 @@ mod tests {
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
         assert!((cmp.a_deg - mean(&FILTER_BY_LEAD_DEG)).abs() < THETA_TOLERANCE_DEG);
         assert!((cmp.b_deg - mean(&TREND_BY_LEAD_DEG)).abs() < THETA_TOLERANCE_DEG);
-        let c = by_track_record(ModelKind::Combined, &[filter.clone(), trend.clone()]);
+        let c = by_track_record(ModelKind::Combined, None, &[filter.clone(), trend.clone()]);
         assert_eq!(
             (c.model, c.basis),
             (ModelKind::Filter, "track_record"),
@@ -380,7 +410,7 @@ mod tests {
         let cmp = compare(&filter, &trend);
         assert_eq!(cmp.matched_scores, 0);
         assert!(cmp.leads.is_empty() && cmp.a_deg.is_nan(), "{cmp:?}");
-        let c = by_track_record(ModelKind::Combined, &[filter, trend]);
+        let c = by_track_record(ModelKind::Combined, None, &[filter, trend]);
         assert_eq!(c.model, ModelKind::Filter, "{}", c.reason);
         assert!(
             c.reason
@@ -399,7 +429,7 @@ mod tests {
         let few = rec("trend", few);
         assert!(few.scored_days >= MIN_TRACK_RECORD_DAYS);
         assert_eq!(compare(&filter, &few).matched_scores, 9);
-        let c = by_track_record(ModelKind::Combined, &[filter, few]);
+        let c = by_track_record(ModelKind::Combined, None, &[filter, few]);
         assert_eq!(c.model, ModelKind::Filter, "{}", c.reason);
         assert!(
             c.reason.contains(&format!(
@@ -411,21 +441,50 @@ mod tests {
     }
 
     #[test]
-    fn a_tie_goes_to_the_configured_default() {
-        let a = rec("filter", nights("2002-02-03", 12, &[0.1, 0.2]));
-        let b = rec("combined", nights("2002-02-03", 12, &[0.1, 0.2]));
-        let c = by_track_record(ModelKind::Combined, &[a.clone(), b.clone()]);
+    fn the_latest_nights_model_stays_unless_another_is_lower_by_more_than_the_margin() {
+        let trend = rec("trend", nights("2002-02-03", 12, &[0.100, 0.200]));
+        let within = rec("filter", nights("2002-02-03", 12, &[0.097, 0.194]));
+        let c = by_track_record(
+            ModelKind::Combined,
+            Some(ModelKind::Trend),
+            &[trend.clone(), within],
+        );
+        assert_eq!(c.model, ModelKind::Trend, "{}", c.reason);
+        for said in [
+            "starting from trend (the model of the latest night)",
+            "filter lower by less than 5 %, trend kept",
+        ] {
+            assert!(c.reason.contains(said), "{said:?} in {}", c.reason);
+        }
+        let clearly = rec("filter", nights("2002-02-03", 12, &[0.090, 0.180]));
+        let c = by_track_record(
+            ModelKind::Combined,
+            Some(ModelKind::Trend),
+            &[trend.clone(), clearly.clone()],
+        );
+        assert_eq!(c.model, ModelKind::Filter, "{}", c.reason);
+        assert!(
+            c.reason.contains("filter lower by more than 5 %"),
+            "{}",
+            c.reason
+        );
+        // Without a latest night among them: the most scored days, ties to the default.
+        let combined = rec("combined", nights("2002-02-03", 12, &[0.100, 0.200]));
+        let c = by_track_record(ModelKind::Combined, None, &[combined, trend]);
         assert_eq!(c.model, ModelKind::Combined, "{}", c.reason);
-        assert!(c.reason.contains("a tie"), "{}", c.reason);
-        // Neither is the default: the incumbent (most scored days, then the name) stays.
-        let c = by_track_record(ModelKind::Trend, &[a, b]);
-        assert_eq!(c.model, ModelKind::Combined, "{}", c.reason);
+        assert!(
+            c.reason
+                .contains("starting from combined (the most scored forecasts)"),
+            "{}",
+            c.reason
+        );
     }
 
     #[test]
     fn the_only_model_with_enough_days_is_used() {
         let c = by_track_record(
             ModelKind::Combined,
+            None,
             &[
                 rec("combined", nights("2002-02-03", 8, &[0.05])),
                 rec("filter", nights("2002-02-03", 12, &[0.18])),
@@ -448,15 +507,17 @@ mod tests {
     fn without_a_track_record_the_default_is_used_and_said() {
         let c = by_track_record(
             ModelKind::Combined,
+            None,
             &[rec("filter", nights("2002-02-03", 3, &[0.1]))],
         );
         assert_eq!((c.model, c.basis), (ModelKind::Combined, "default"));
         assert!(c.reason.contains("no model has ≥ 10"), "{}", c.reason);
-        let c = by_track_record(ModelKind::Combined, &[]);
+        let c = by_track_record(ModelKind::Combined, None, &[]);
         assert_eq!(c.model, ModelKind::Combined);
         // Unknown model names (e.g. from an older version) are never chosen.
         let c = by_track_record(
             ModelKind::Combined,
+            None,
             &[rec("retired-model", nights("2002-02-03", 50, &[0.0]))],
         );
         assert_eq!(c.model, ModelKind::Combined);
@@ -467,7 +528,7 @@ mod tests {
     #[test]
     fn only_a_model_chosen_by_track_record_falls_back_to_the_default_saying_why() {
         let filter_only = || [rec("filter", nights("2002-02-03", 12, &[0.18]))];
-        let chosen = by_track_record(ModelKind::Combined, &filter_only());
+        let chosen = by_track_record(ModelKind::Combined, None, &filter_only());
         assert!(chosen.falls_back_to(ModelKind::Combined));
         let after = chosen
             .clone()
@@ -496,10 +557,13 @@ mod tests {
         // track record have nothing to fall back to.
         let default = by_track_record(
             ModelKind::Combined,
+            None,
             &[rec("combined", nights("2002-02-03", 12, &[0.1]))],
         );
         assert!(!default.falls_back_to(ModelKind::Combined));
         assert!(!explicit(ModelKind::Filter).falls_back_to(ModelKind::Combined));
-        assert!(!by_track_record(ModelKind::Combined, &[]).falls_back_to(ModelKind::Combined));
+        assert!(
+            !by_track_record(ModelKind::Combined, None, &[]).falls_back_to(ModelKind::Combined)
+        );
     }
 }

@@ -414,10 +414,11 @@ pub struct SatelliteOutcome {
     pub forecast_points: usize,
     /// The candidate models' forecasts kept for scoring beside the night's model's.
     pub candidates: Vec<CandidateForecast>,
-    /// Earlier forecast days scored by this job (new scores).
+    /// Earlier forecast days scored by this job (new scores), over every model's kept
+    /// forecasts (the nights' models' and the candidates').
     pub new_scores: u64,
-    /// Stored scores this job withdrew: forecast days no longer scored, their record
-    /// deleted or marked as following a manoeuvre since.
+    /// Stored scores this job withdrew, over every model's: forecast days no longer
+    /// scored, their record deleted or marked as following a manoeuvre since.
     pub withdrawn_scores: u64,
     /// Alerts raised, updated and resolved.
     pub alerts: AlertSync,
@@ -1267,7 +1268,12 @@ impl NightlyRunner {
                 .store
                 .model_track_records(&sat.name, inputs.latest)
                 .await?;
-            model_choice::by_track_record(self.config.model, &records)
+            let latest = self
+                .store
+                .latest_nightly_model(&sat.name)
+                .await?
+                .and_then(|m| m.parse::<ModelKind>().ok());
+            model_choice::by_track_record(self.config.model, latest, &records)
         } else {
             model_choice::explicit(self.config.model)
         };
@@ -1303,7 +1309,6 @@ impl NightlyRunner {
         // finds no satellite, or refuses a run for another row of the name
         // (`NewRun::satellite_row`), so nothing of them is stored and the outcome is
         // `deleted` (see `run_with_note`).
-        work.report(0.92, &format!("{}: storing runs and products", sat.name));
         let daily = &runs[0].1;
         let forecast_rows: Vec<&PredictionRow> = daily
             .rows
@@ -1316,10 +1321,11 @@ impl NightlyRunner {
         let (new_runs, mut points) = self.new_runs(job_id, sat, for_date, &inputs, &runs, kind);
         let night_points = points.len();
         let (candidate_points, candidates) = self
-            .candidate_forecasts(sat, &inputs, kind, &candidates_part)
+            .candidate_forecasts(sat, &inputs, &choice, &candidates_part)
             .await?;
         points.extend(candidate_points);
         work.check()?;
+        work.report(0.92, &format!("{}: storing runs and products", sat.name));
         let (scores, scored_targets) = self.earlier_scores(sat, &inputs).await?;
         let alerts = alert_candidates(sat, for_date, &inputs, daily);
         let products = self.products(sat, for_date, inputs.latest, &forecast_rows, kind)?;
@@ -1516,28 +1522,38 @@ impl NightlyRunner {
     }
 
     /// The daily-update forecast from the latest record of every candidate model but the
-    /// night's own `night_model` ([`NightlyConfig::candidate_models`]), computed on the
-    /// blocking pool as the night's runs are: their forecast days (with their predicted
-    /// θ') for scoring, and what each model gave. A model that cannot be built or cannot
-    /// predict the satellite is noted (WARN) and left out; only a cancellation or a lost
-    /// worker ends the satellite's part. A candidate that uses the space weather gets the
+    /// night's own ([`NightlyConfig::candidate_models`]), computed on the blocking pool as
+    /// the night's runs are: their forecast days (with their predicted θ') for scoring, and
+    /// what each model gave. A model that cannot be built, cannot predict the satellite or
+    /// panics is noted (WARN) and left out, and a model chosen by track record that already
+    /// failed on the night is not computed again (its error is noted); only a cancellation
+    /// or a lost worker ends the satellite's part. A candidate that uses the space weather gets the
     /// stand-in for the days the table lacks, as the night's model would (the night's own
     /// `missing_space_weather` alerts stay its model's).
     async fn candidate_forecasts(
         &self,
         sat: &Satellite,
         inputs: &SatelliteInputs,
-        night_model: ModelKind,
+        choice: &ModelChoice,
         work: &Work,
     ) -> Result<(Vec<(ForecastPoint, f64)>, Vec<CandidateForecast>), SatelliteError> {
         let mut models: Vec<ModelKind> = Vec::new();
+        let mut failed_before = Vec::new();
         for &m in &self.config.candidate_models {
-            if m != night_model && !models.contains(&m) {
-                models.push(m);
+            if m == choice.model || models.contains(&m) {
+                continue;
+            }
+            match &choice.failed {
+                Some(f) if f.model == m => failed_before.push(CandidateForecast {
+                    model: m,
+                    forecast_days: 0,
+                    error: Some(f.error.clone()),
+                }),
+                _ => models.push(m),
             }
         }
         if models.is_empty() {
-            return Ok((Vec::new(), Vec::new()));
+            return Ok((Vec::new(), failed_before));
         }
         let mut kept = if models.contains(&ModelKind::Filter) {
             super::kept_passes::load(&self.store, &ModelContext::new(sat)).await
@@ -1570,22 +1586,39 @@ impl NightlyRunner {
                     horizon_days,
                     space_weather_override: None,
                 };
-                let forecast = match crate::model::build(kind, &context) {
-                    Err(ModelError::Cancelled(c)) => return Err(SatelliteError::Cancelled(c)),
-                    Err(e) => Err(e.to_string()),
-                    Ok(model) => match predict::predict_with_model(
-                        &sat,
-                        &records,
-                        &options,
-                        model.as_ref(),
-                        &part,
-                    ) {
-                        Ok(run) => Ok(run.rows),
-                        Err(PredictError::Cancelled(c)) => {
-                            return Err(SatelliteError::Cancelled(c));
+                // A candidate's panic is its own failure, not the night's. Inside: a
+                // cancellation (Err) or the forecast or its error (Ok).
+                let computed = std::panic::catch_unwind(std::panic::AssertUnwindSafe(
+                    || -> Result<Result<Vec<PredictionRow>, String>, Cancelled> {
+                        let model = match crate::model::build(kind, &context) {
+                            Ok(model) => model,
+                            Err(ModelError::Cancelled(c)) => return Err(c),
+                            Err(e) => return Ok(Err(e.to_string())),
+                        };
+                        match predict::predict_with_model(
+                            &sat,
+                            &records,
+                            &options,
+                            model.as_ref(),
+                            &part,
+                        ) {
+                            Ok(run) => Ok(Ok(run.rows)),
+                            Err(PredictError::Cancelled(c)) => Err(c),
+                            Err(e) => Ok(Err(e.to_string())),
                         }
-                        Err(e) => Err(e.to_string()),
                     },
+                ));
+                let forecast = match computed {
+                    Ok(Ok(forecast)) => forecast,
+                    Ok(Err(c)) => return Err(SatelliteError::Cancelled(c)),
+                    Err(panic) => Err(format!(
+                        "the model stopped with an internal error: {}",
+                        panic
+                            .downcast_ref::<&str>()
+                            .map(|s| (*s).to_owned())
+                            .or_else(|| panic.downcast_ref::<String>().cloned())
+                            .unwrap_or_default()
+                    )),
                 };
                 match forecast {
                     Ok(rows) => {
@@ -1625,10 +1658,11 @@ impl NightlyRunner {
         })
         .await
         .map_err(|e| SatelliteError::Worker(e.to_string()))?;
-        let (points, given, kept, sat) = done?;
+        let (points, mut given, kept, sat) = done?;
         if let Some(k) = kept {
             k.save(&self.store, &sat).await;
         }
+        given.extend(failed_before);
         Ok((points, given))
     }
 

@@ -1127,6 +1127,7 @@ impl Store {
             link_job_run_in(&mut tx, out.job_id, sat, run.mode, id).await?;
             run_ids.push(id);
         }
+        retract_forecast_points_in(&mut tx, sat, out.job_id, out.forecast_points).await?;
         put_forecast_points_in(&mut tx, sat, out.job_id, out.forecast_points).await?;
         let withdrawn_scores = match out.scored_targets {
             Some(span) => withdraw_scores_in(&mut tx, sat, span, out.scores).await?,
@@ -1419,8 +1420,58 @@ async fn link_job_run_in(
     Ok(())
 }
 
+/// Deletes the forecast points an earlier attempt of `job_id` kept for satellite row `sat`
+/// that are not among `points` (a forced re-run with another model, other candidates, a
+/// shorter horizon or another latest record), and their scores: a night's kept forecast
+/// is the one its latest attempt computed.
+async fn retract_forecast_points_in(
+    conn: &mut sqlx::SqliteConnection,
+    sat: i64,
+    job_id: i64,
+    points: &[(ForecastPoint, f64)],
+) -> StoreResult<()> {
+    let kept: std::collections::HashSet<(String, String, String, String)> = points
+        .iter()
+        .map(|(p, _)| {
+            (
+                p.model.clone(),
+                p.mode.clone(),
+                date_str(p.base_date),
+                date_str(p.target_date),
+            )
+        })
+        .collect();
+    let earlier: Vec<(String, String, String, String)> = sqlx::query_as(
+        "SELECT model, mode, base_date, target_date FROM forecast_points \
+         WHERE satellite_id = ? AND job_id = ?",
+    )
+    .bind(sat)
+    .bind(job_id)
+    .fetch_all(&mut *conn)
+    .await?;
+    for key in earlier.into_iter().filter(|k| !kept.contains(k)) {
+        let (model, mode, base, target) = key;
+        for sql in [
+            "DELETE FROM forecast_scores WHERE satellite_id = ? AND model = ? AND mode = ? \
+             AND base_date = ? AND target_date = ?",
+            "DELETE FROM forecast_points WHERE satellite_id = ? AND model = ? AND mode = ? \
+             AND base_date = ? AND target_date = ?",
+        ] {
+            sqlx::query(sql)
+                .bind(sat)
+                .bind(model.clone())
+                .bind(mode.clone())
+                .bind(base.clone())
+                .bind(target.clone())
+                .execute(&mut *conn)
+                .await?;
+        }
+    }
+    Ok(())
+}
+
 /// Stores forecast points (with their predicted θ'), replacing any with the same
-/// satellite, mode, base and target dates.
+/// satellite, model, mode, base and target dates.
 async fn put_forecast_points_in(
     conn: &mut sqlx::SqliteConnection,
     sat: i64,

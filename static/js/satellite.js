@@ -177,7 +177,12 @@ function mergeDays() {
     // computed against them. A record changed since (corrected, re-imported) is flagged
     // rather than mixed with differences it was never compared with.
     const pick = (recKey, rowKey) => (row && isNum(row[rowKey]) ? row[rowKey] : rec && isNum(rec[recKey]) ? rec[recKey] : null);
-    const changed = Boolean(rec && row && isNum(row.rec_alpha_deg)) && ["alpha_deg", "delta_deg", "w_rpm"].some((k) => isNum(rec[k]) && isNum(row[`rec_${k}`]) && Math.abs(rec[k] - row[`rec_${k}`]) > 1e-9);
+    const ranOnRecord = Boolean(row && isNum(row.rec_alpha_deg));
+    const changed =
+      ranOnRecord &&
+      (!rec || // deleted since
+        Boolean(rec.attitude_manoeuvre) !== Boolean(row.manoeuvre) ||
+        ["alpha_deg", "delta_deg", "w_rpm"].some((k) => isNum(rec[k]) && isNum(row[`rec_${k}`]) && Math.abs(rec[k] - row[`rec_${k}`]) > 1e-9));
     d.forecast = Boolean(row) && (lastRec === null || d.date > lastRec);
     d.rec_alpha_deg = pick("alpha_deg", "rec_alpha_deg");
     d.rec_delta_deg = pick("delta_deg", "rec_delta_deg");
@@ -599,7 +604,7 @@ async function renderAccuracy() {
     box.append(el("p", { class: "muted" }, "No scored forecasts yet (scores appear once records arrive for forecast days)."));
     return;
   }
-  const modelName = (m) => m.model ?? "model no longer stored";
+  const modelName = (m) => m.model;
   const initial = Math.max(0, models.findIndex((m) => m.latest_night));
   const select = el("select", { id: "accuracy-model", "aria-label": "Model whose forecasts are scored" });
   models.forEach((m, i) => {

@@ -1861,6 +1861,18 @@ async fn a_database_of_migrations_0001_to_0006_migrates_keeping_its_rows() {
         (of_their_runs_model, scores_of_their_points_model),
         (after[points], after[scores])
     );
+    // every run knows its last recorded day (the latest run is the one from the latest
+    // record)
+    let (runs_with_a_record, off): (i64, i64) = sqlx::query_as(
+        "SELECT count(last_record_date), count(*) FILTER (WHERE last_record_date IS NOT \
+         (SELECT MAX(date) FROM prediction_rows WHERE run_id = r.id AND rec_alpha_deg IS NOT NULL)) \
+         FROM prediction_runs r",
+    )
+    .fetch_one(&pool)
+    .await
+    .unwrap();
+    assert!(runs_with_a_record > 0);
+    assert_eq!(off, 0);
     let links_after: i64 = sqlx::query_scalar(linked).fetch_one(&pool).await.unwrap();
     assert_eq!(links_before, links_after);
     let jobs_after: Vec<(i64, String, String)> =
@@ -2261,33 +2273,40 @@ async fn a_candidate_models_forecast_is_the_one_it_makes_as_the_nights_model() {
         as_candidate.iter().all(|p| p.base_date == d("1993-08-20")),
         "{as_candidate:?}"
     );
-    // the same night again with filter as its model: the same forecast, to the bit
-    night_with(&e, "1993-08-20", true, |c| c.model = ModelKind::Filter).await;
-    assert_eq!(latest_daily_run(&e, "SCD1").await.header.model, "filter");
-    assert_eq!(stored("filter").await, as_candidate);
-    // the next nights score every model's forecasts
+    // the next nights score every model's forecasts on the same days
     for date in ["1993-08-21", "1993-08-22"] {
         night(&e, date, false).await;
     }
-    let by_model = e.store.scores_by_model("SCD1").await.unwrap();
-    let scored: Vec<&str> = by_model.iter().map(|m| m.model.as_str()).collect();
-    assert_eq!(scored, ["filter", "persistence", "seed001", "trend"]);
-    let at = |model: &str| {
-        let mut days: Vec<(chrono::NaiveDate, chrono::NaiveDate)> = by_model
-            .iter()
-            .find(|m| m.model == model)
-            .unwrap()
-            .scores
-            .iter()
-            .filter(|s| s.mode == "daily_update" && s.base_date == d("1993-08-20"))
-            .map(|s| (s.base_date, s.target_date))
-            .collect();
-        days.sort();
-        days
+    let scored_from_0820 = |model: &'static str| {
+        let store = e.store.clone();
+        async move {
+            let by_model = store.scores_by_model("SCD1").await.unwrap();
+            let mut days: Vec<(chrono::NaiveDate, chrono::NaiveDate)> = by_model
+                .iter()
+                .filter(|m| m.model == model)
+                .flat_map(|m| &m.scores)
+                .filter(|s| s.mode == "daily_update" && s.base_date == d("1993-08-20"))
+                .map(|s| (s.base_date, s.target_date))
+                .collect();
+            days.sort();
+            days
+        }
     };
-    assert_eq!(at("trend"), at("persistence"));
-    assert_eq!(at("filter"), at("persistence"));
-    assert!(!at("trend").is_empty());
+    let persistence_days = scored_from_0820("persistence").await;
+    assert_eq!(persistence_days.len(), 2, "{persistence_days:?}");
+    assert_eq!(scored_from_0820("trend").await, persistence_days);
+    assert_eq!(scored_from_0820("filter").await, persistence_days);
+    // the same night again with filter as its model and no candidates: the same
+    // forecast, to the bit, and the earlier attempt's other forecasts and their scores
+    // are gone (the night's kept forecast is its latest attempt's)
+    let again = night_with(&e, "1993-08-20", true, |c| c.model = ModelKind::Filter).await;
+    assert_eq!(outcome_of(&again, "SCD1")["model"], "filter");
+    assert_eq!(stored("filter").await, as_candidate);
+    assert_eq!(scored_from_0820("filter").await, persistence_days);
+    for gone in ["persistence", "trend"] {
+        assert!(stored(gone).await.is_empty(), "{gone}");
+        assert!(scored_from_0820(gone).await.is_empty(), "{gone}");
+    }
 }
 
 /// The space weather a night needs is the chosen model's: a model taken by its track
@@ -2354,6 +2373,7 @@ async fn a_model_chosen_by_track_record_that_fails_is_replaced_by_the_default() 
                 ModelKind::Trend
             };
             c.model_by_track_record = by_track_record;
+            c.candidate_models = vec![ModelKind::Trend];
         });
         async move {
             let job = ran(runner
@@ -2387,6 +2407,12 @@ async fn a_model_chosen_by_track_record_that_fails_is_replaced_by_the_default() 
     );
     let error = choice["failed"]["error"].as_str().unwrap();
     assert!(error.contains("stopped spinning"), "{error}");
+    // the model that failed is not computed again as a candidate: its error is noted
+    assert_eq!(
+        sat["candidates"],
+        serde_json::json!([{"model": "trend", "forecast_days": 0, "error": error}]),
+        "{sat}"
+    );
     let reason = choice["reason"].as_str().unwrap();
     assert!(
         reason

@@ -177,15 +177,19 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     await screenshot(page, "satellite-SCD2-daily_update");
   });
 
-  test("a record corrected after a run: the table keeps the run's record beside its differences and flags the day", async () => {
+  test("a record corrected or deleted after a run: the table keeps the run's record beside its differences and flags the day", async () => {
     const day = "2002-02-20";
-    const got = await apiCall(server.base, "GET", `/satellites/SCD2/records?from=${day}&to=${day}`);
-    assert.ok(got.ok && got.data.length === 1, `GET records → ${got.status} ${JSON.stringify(got.data)}`);
+    const deletedDay = "2002-02-22";
+    const got = await apiCall(server.base, "GET", `/satellites/SCD2/records?from=${day}&to=${deletedDay}`);
+    assert.ok(got.ok && got.data.length === 3, `GET records → ${got.status} ${JSON.stringify(got.data)}`);
     const original = got.data[0];
+    const deleted = got.data[2];
     const corrected = { ...original, alpha_deg: (original.alpha_deg + 1.0) % 360 };
     const put = (r) => apiCall(server.base, "POST", "/satellites/SCD2/records?on_conflict=replace", { token: server.token, body: [r] });
     const replaced = await put(corrected);
     assert.ok(replaced.ok, `POST records → ${replaced.status} ${JSON.stringify(replaced.data)}`);
+    const removed = await apiCall(server.base, "DELETE", `/satellites/SCD2/records/${deletedDay}`, { token: server.token });
+    assert.ok(removed.ok, `DELETE record → ${removed.status} ${JSON.stringify(removed.data)}`);
     try {
       await page.goto(`${server.base}/satellite.html?name=SCD2&mode=daily_update`);
       await page.waitForSelector("#charts[data-mode=daily_update] figure.chart canvas");
@@ -196,10 +200,12 @@ describe("dashboard in Chromium against spinaxis serve", () => {
       assert.ok(Math.abs(wrapped(d.alpha_deg - d.rec_alpha_deg) - d.d_alpha_deg) < 1e-6, `Δα = α pred − α rec on the row: ${JSON.stringify(d)}`);
       assert.ok(d.flags.includes("record_changed_since_run"), JSON.stringify(d.flags));
       const others = await page.evaluate(() => window.spinaxis.state.merged.filter((m) => m.flags.includes("record_changed_since_run")).map((m) => m.date));
-      assert.deepEqual(others, [day], "only the changed day is flagged");
+      assert.deepEqual(others, [day, deletedDay], "only the changed days are flagged");
     } finally {
       const back = await put(original);
       assert.ok(back.ok, `POST records → ${back.status} ${JSON.stringify(back.data)}`);
+      const restored = await apiCall(server.base, "POST", "/satellites/SCD2/records", { token: server.token, body: [deleted] });
+      assert.ok(restored.ok, `POST records → ${restored.status} ${JSON.stringify(restored.data)}`);
     }
   });
 
