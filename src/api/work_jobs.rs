@@ -2179,11 +2179,6 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let store = store(&dir).await;
         let jobs = runner(&store, "aaaa");
-        // Heavy work that runs until it is cancelled.
-        let until_cancelled = |work: Work| async move {
-            cancelled(&work).await;
-            Err(cancelled_error())
-        };
         let tokenless_job = || {
             jobs.run_in(
                 Lane::Tokenless,
@@ -2293,6 +2288,12 @@ mod tests {
     const TINY_TIME_LIMIT: Duration = Duration::from_millis(100);
 
     /// A nightly run of `key` (heavy, in the nightly lane) that computes until cancelled.
+    /// Heavy work that runs until it is cancelled.
+    async fn until_cancelled(work: Work) -> Result<JobOutput, ApiError> {
+        cancelled(&work).await;
+        Err(cancelled_error())
+    }
+
     async fn nightly_until_cancelled(jobs: &WorkJobs, key: &str) -> String {
         let r = jobs
             .run_exclusive(
@@ -2384,10 +2385,6 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let store = store(&dir).await;
         let jobs = runner(&store, "aaaa");
-        let until_cancelled = |work: Work| async move {
-            cancelled(&work).await;
-            Err(cancelled_error())
-        };
         let state_of = |id: &str| jobs.lock().jobs.get(id).map(|e| e.state);
         // An anonymous evaluation and an operator's fill both shared slots; one more
         // waits.

@@ -1430,18 +1430,11 @@ async fn retract_forecast_points_in(
     job_id: i64,
     points: &[(ForecastPoint, f64)],
 ) -> StoreResult<()> {
-    let kept: std::collections::HashSet<(String, String, String, String)> = points
+    let kept: std::collections::HashSet<DayKey> = points
         .iter()
-        .map(|(p, _)| {
-            (
-                p.model.clone(),
-                p.mode.clone(),
-                date_str(p.base_date),
-                date_str(p.target_date),
-            )
-        })
+        .map(|(p, _)| day_key(&p.model, &p.mode, p.base_date, p.target_date))
         .collect();
-    let earlier: Vec<(String, String, String, String)> = sqlx::query_as(
+    let earlier: Vec<DayKey> = sqlx::query_as(
         "SELECT model, mode, base_date, target_date FROM forecast_points \
          WHERE satellite_id = ? AND job_id = ?",
     )
@@ -1450,23 +1443,58 @@ async fn retract_forecast_points_in(
     .fetch_all(&mut *conn)
     .await?;
     for key in earlier.into_iter().filter(|k| !kept.contains(k)) {
-        let (model, mode, base, target) = key;
-        for sql in [
-            "DELETE FROM forecast_scores WHERE satellite_id = ? AND model = ? AND mode = ? \
-             AND base_date = ? AND target_date = ?",
-            "DELETE FROM forecast_points WHERE satellite_id = ? AND model = ? AND mode = ? \
-             AND base_date = ? AND target_date = ?",
-        ] {
-            sqlx::query(sql)
-                .bind(sat)
-                .bind(model.clone())
-                .bind(mode.clone())
-                .bind(base.clone())
-                .bind(target.clone())
-                .execute(&mut *conn)
-                .await?;
-        }
+        delete_forecast_day_in(conn, DayTable::Scores, sat, &key).await?;
+        delete_forecast_day_in(conn, DayTable::Points, sat, &key).await?;
     }
+    Ok(())
+}
+
+/// A kept forecast day as stored: model, mode, base and target dates (`YYYY-MM-DD`), the
+/// key of `forecast_points` and `forecast_scores` beside the satellite.
+type DayKey = (String, String, String, String);
+
+fn day_key(model: &str, mode: &str, base: NaiveDate, target: NaiveDate) -> DayKey {
+    (
+        model.to_owned(),
+        mode.to_owned(),
+        date_str(base),
+        date_str(target),
+    )
+}
+
+/// The two tables keyed by a forecast day.
+#[derive(Clone, Copy)]
+enum DayTable {
+    Points,
+    Scores,
+}
+
+/// Deletes satellite row `sat`'s row of forecast day `key` from `table`.
+async fn delete_forecast_day_in(
+    conn: &mut sqlx::SqliteConnection,
+    table: DayTable,
+    sat: i64,
+    key: &DayKey,
+) -> StoreResult<()> {
+    let sql = match table {
+        DayTable::Points => {
+            "DELETE FROM forecast_points WHERE satellite_id = ? AND model = ? AND mode = ? \
+             AND base_date = ? AND target_date = ?"
+        }
+        DayTable::Scores => {
+            "DELETE FROM forecast_scores WHERE satellite_id = ? AND model = ? AND mode = ? \
+             AND base_date = ? AND target_date = ?"
+        }
+    };
+    let (model, mode, base, target) = key;
+    sqlx::query(sql)
+        .bind(sat)
+        .bind(model.clone())
+        .bind(mode.clone())
+        .bind(base.clone())
+        .bind(target.clone())
+        .execute(&mut *conn)
+        .await?;
     Ok(())
 }
 
@@ -1510,18 +1538,11 @@ async fn withdraw_scores_in(
     (first, last): (NaiveDate, NaiveDate),
     scores: &[ForecastScore],
 ) -> StoreResult<u64> {
-    let kept: std::collections::HashSet<(String, String, String, String)> = scores
+    let kept: std::collections::HashSet<DayKey> = scores
         .iter()
-        .map(|s| {
-            (
-                s.model.clone(),
-                s.mode.clone(),
-                date_str(s.base_date),
-                date_str(s.target_date),
-            )
-        })
+        .map(|s| day_key(&s.model, &s.mode, s.base_date, s.target_date))
         .collect();
-    let stored: Vec<(String, String, String, String)> = sqlx::query_as(
+    let stored: Vec<DayKey> = sqlx::query_as(
         "SELECT model, mode, base_date, target_date FROM forecast_scores \
          WHERE satellite_id = ? AND target_date >= ? AND target_date <= ?",
     )
@@ -1531,22 +1552,9 @@ async fn withdraw_scores_in(
     .fetch_all(&mut *conn)
     .await?;
     let mut withdrawn = 0;
-    for key in stored {
-        if !kept.contains(&key) {
-            let (model, mode, base, target) = key;
-            sqlx::query(
-                "DELETE FROM forecast_scores WHERE satellite_id = ? AND model = ? AND mode = ? AND base_date = ? \
-                 AND target_date = ?",
-            )
-            .bind(sat)
-            .bind(model)
-            .bind(mode)
-            .bind(base)
-            .bind(target)
-            .execute(&mut *conn)
-            .await?;
-            withdrawn += 1;
-        }
+    for key in stored.iter().filter(|k| !kept.contains(*k)) {
+        delete_forecast_day_in(conn, DayTable::Scores, sat, key).await?;
+        withdrawn += 1;
     }
     Ok(withdrawn)
 }
