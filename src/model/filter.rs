@@ -7,7 +7,7 @@ use super::{
     StateUncertainty,
 };
 use crate::estimate::filter::calibration::CALIBRATION_MIN_SAMPLES;
-use crate::estimate::filter::predictor::Selection;
+use crate::estimate::filter::predictor::{PassWindow, Selection};
 use crate::estimate::filter::{FilterPredictor, parameter_estimates};
 use crate::estimate::{EstimateError, History, SatelliteModel};
 use crate::physics::igrf::IgrfModel;
@@ -182,6 +182,7 @@ impl Predictor for FilterPredictor {
                 .join(", ")
         );
         let mut notes = vec![summary.clone()];
+        notes.extend(window_note(&p.selection, history, &self.window));
         notes.extend(calibration_note(&p.selection, p.start.date));
         notes.extend(failure_notes(&p.selection, p.start.date));
         let cut_reason = p
@@ -215,6 +216,22 @@ fn calibration_note(selection: &Selection, start: NaiveDate) -> Option<String> {
         format!(
             "filter uncertainty from the record of {start} not yet calibrated: {n} past forecast error{}, fewer than {CALIBRATION_MIN_SAMPLES} at every lead, so its regions are the filter's covariance alone and may hold fewer than 90 % of the records",
             if n == 1 { "" } else { "s" }
+        )
+    })
+}
+
+/// The run note of a prediction whose history reaches further back than the passes'
+/// window ([`PassWindow`]): from which record the filter learned.
+fn window_note(selection: &Selection, history: &History, w: &PassWindow) -> Option<String> {
+    let k = selection.records_before_window;
+    let first = history.records().get(k)?;
+    (k > 0).then(|| {
+        format!(
+            "filter passes over the records from {} on: the {k} earlier record{} are left out (the passes reach between {} and {} days back from the last record, docs/filter.md)",
+            first.date,
+            if k == 1 { "" } else { "s" },
+            w.days,
+            w.days + w.step_days
         )
     })
 }
@@ -300,6 +317,7 @@ mod tests {
                 date: day(20),
                 reason: "propagation: stopped".into(),
             }),
+            records_before_window: 0,
         };
         let notes = failure_notes(&selection, day(16)).join("\n");
         assert!(
@@ -343,6 +361,7 @@ mod tests {
             restarts: Vec::new(),
             calibration_forecasts_left_out: 0,
             forecast_cut: None,
+            records_before_window: 0,
         };
         let note = calibration_note(&selection, day(5)).expect("a note");
         assert!(

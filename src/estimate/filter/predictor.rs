@@ -160,6 +160,23 @@ where
     done.into_iter().map(|(_, r)| r).collect()
 }
 
+/// Days of records every candidate's pass crosses before any goes further
+/// ([`FilterPredictor`]'s passes): well within the environment tables kept
+/// ([`super::propagation`]), with room for the forecasts.
+const PASS_STRETCH_DAYS: i64 = 32;
+
+/// The end (exclusive) of the stretch of `records` from index `from` that the passes cross
+/// together: the records dated within [`PASS_STRETCH_DAYS`] of `records[from]`, at least
+/// that one.
+fn pass_stretch_end(records: &[DailyRecord], from: usize) -> usize {
+    let last = records[from].date + chrono::Duration::days(PASS_STRETCH_DAYS);
+    from + 1
+        + records[from + 1..]
+            .iter()
+            .take_while(|r| r.date < last)
+            .count()
+}
+
 /// The threads of this machine (`std::thread::available_parallelism`, 1 when unknown).
 pub fn available_threads() -> usize {
     std::thread::available_parallelism().map_or(1, |n| n.get())
@@ -297,6 +314,10 @@ pub struct Selection {
     /// are predicted).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub forecast_cut: Option<ForecastCut>,
+    /// The history's records before the passes' window ([`PassWindow`]), which the
+    /// prediction does not use.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub records_before_window: usize,
 }
 
 fn is_zero(n: &usize) -> bool {
@@ -314,6 +335,54 @@ pub struct FilterPrediction {
     pub start: FilterState,
 }
 
+/// The records a prediction's passes cover: those dated on or after the window's anchor,
+/// the latest day of a fixed grid (every `step_days` from 2000-01-01) at least `days`
+/// before the history's last record. The passes thus cover between `days` and
+/// `days + step_days` days of records: what a prediction costs, what the passes hold in
+/// memory and in the store is bounded whatever the length of the history, and while the
+/// anchor stays (for `step_days` days) each history's passes extend the previous ones,
+/// which is what keeps nightly predictions cheap. When it moves, the passes start afresh
+/// from the new anchor, with the prior. The anchor depends on the last record's date
+/// only: a prediction still uses only records strictly before its start.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct PassWindow {
+    /// Days before the last record the passes reach at least (d).
+    pub days: i64,
+    /// Days between two anchors (d).
+    pub step_days: i64,
+}
+
+impl Default for PassWindow {
+    /// Half a year at least (over which the Sun's geometry relative to the orbit goes
+    /// through half its yearly cycle and the hyperparameters meet at least 180 records),
+    /// a year at most.
+    fn default() -> Self {
+        Self {
+            days: 180,
+            step_days: 180,
+        }
+    }
+}
+
+impl PassWindow {
+    /// The first day of the passes of a history whose last record is on `last`.
+    pub fn anchor(&self, last: NaiveDate) -> NaiveDate {
+        let grid_origin = NaiveDate::from_ymd_opt(2000, 1, 1).unwrap_or(NaiveDate::MIN);
+        let step = self.step_days.max(1);
+        let reach = (last - grid_origin).num_days() - self.days.max(0);
+        grid_origin + chrono::Duration::days(reach.div_euclid(step) * step)
+    }
+
+    /// The records of `records` (date order) the passes of a history of them cover.
+    pub fn records<'r>(&self, records: &'r [DailyRecord]) -> &'r [DailyRecord] {
+        let Some(last) = records.last() else {
+            return records;
+        };
+        let anchor = self.anchor(last.date);
+        &records[records.partition_point(|r| r.date < anchor)..]
+    }
+}
+
 /// `filter`: the sequential estimator of [`super`] as a prediction model.
 #[derive(Debug)]
 pub struct FilterPredictor {
@@ -323,6 +392,8 @@ pub struct FilterPredictor {
     pub prior: FilterPrior,
     /// The hyperparameter candidates.
     pub grid: HyperparameterGrid,
+    /// The records the passes cover.
+    pub window: PassWindow,
     /// The most threads one prediction uses (the candidates' passes, the past forecasts).
     threads: AtomicUsize,
     passes: Mutex<Passes>,
@@ -341,6 +412,7 @@ impl FilterPredictor {
             model,
             prior,
             grid,
+            window: PassWindow::default(),
             threads: AtomicUsize::new(available_threads()),
             passes: Mutex::new(Passes::default()),
         }
@@ -371,19 +443,20 @@ impl FilterPredictor {
         }
     }
 
-    /// Every candidate's state after the history's last record. A pass is extended (never
-    /// recomputed) when the history continues the records already processed; a history
-    /// that differs in an earlier record restarts from the last common record. The
-    /// candidates are independent: they are split over [`Self::threads`] threads, each
-    /// extending one candidate's pass at a time; `work` is checked before every
-    /// candidate and every record.
+    /// Every candidate's state after the history's last record, from a pass over the
+    /// history's records in [`Self::window`]. A pass is extended (never recomputed) when
+    /// those records continue the records already processed; records that differ in an
+    /// earlier one restart from the last common record, a window starting elsewhere from
+    /// its first. The candidates are independent: they are split over [`Self::threads`]
+    /// threads, each extending one candidate's pass over a stretch of records at a time;
+    /// `work` is checked before every candidate and every record.
     fn states_at_end(
         &self,
         passes: &mut Passes,
         history: &History,
         work: &Work,
     ) -> Result<Vec<FilterState>, EstimateError> {
-        let recs = history.records();
+        let recs = self.window.records(history.records());
         let candidates = self.grid.candidates();
         if passes.states.len() != candidates.len() {
             passes.states = vec![Vec::new(); candidates.len()];
@@ -410,7 +483,6 @@ impl FilterPredictor {
             for states in &mut passes.states {
                 states.truncate(common);
             }
-            let states = &passes.states;
             // The days the passes propagate, over all candidates: every candidate crosses
             // the same days, from the last record kept (or the first record) to the last.
             let first = match common {
@@ -428,23 +500,34 @@ impl FilterPredictor {
                 work.set_fraction(PASSES_PROGRESS_SHARE * done as f64 / total_days);
                 Ok(())
             };
-            let new = map_parallel(candidates.len(), self.threads(), work, |c| {
-                let f = self.filter(candidates[c]);
-                let mut new: Vec<FilterState> = Vec::with_capacity(recs.len() - common);
-                for i in common..recs.len() {
-                    work.check()?;
-                    let step = match new.last().or(states[c].last()) {
-                        None => f.run(&recs[..=i])?,
-                        Some(last) => f.run_from(last.clone(), &recs[i..=i], &each_day)?,
-                    };
-                    new.extend(step.into_iter().map(|(s, _)| s));
+            // Every candidate crosses the days of one stretch of records before any
+            // candidate goes on to the next: the environment tables of those days are
+            // then shared by all of them ([`super::propagation`]) and stay few, where a
+            // whole pass per candidate would cycle through more days than are kept.
+            let mut from = common;
+            while from < recs.len() {
+                let to = pass_stretch_end(recs, from);
+                let states = &passes.states;
+                let new = map_parallel(candidates.len(), self.threads(), work, |c| {
+                    let f = self.filter(candidates[c]);
+                    let mut new: Vec<FilterState> = Vec::with_capacity(to - from);
+                    for i in from..to {
+                        work.check()?;
+                        let step = match new.last().or(states[c].last()) {
+                            None => f.run(&recs[..=i])?,
+                            Some(last) => f.run_from(last.clone(), &recs[i..=i], &each_day)?,
+                        };
+                        new.extend(step.into_iter().map(|(s, _)| s));
+                    }
+                    Ok(new)
+                })?;
+                for (states, new) in passes.states.iter_mut().zip(new) {
+                    states.extend(new);
                 }
-                Ok(new)
-            })?;
-            for (states, new) in passes.states.iter_mut().zip(new) {
-                states.extend(new);
+                // Kept as they are done: a cancelled prediction's passes are continued.
+                passes.records.extend_from_slice(&recs[from..to]);
+                from = to;
             }
-            passes.records = recs.to_vec();
         }
         Ok(passes
             .states
@@ -471,7 +554,8 @@ impl FilterPredictor {
             });
         }
         let candidates = self.grid.candidates();
-        let n = history.records().len();
+        let n = self.window.records(history.records()).len();
+        let records_before_window = history.records().len() - n;
         // One lock for the whole prediction: the passes, the past forecasts and the
         // forecast all belong to this history.
         let mut guard = self.lock_passes();
@@ -514,6 +598,7 @@ impl FilterPredictor {
                 restarts: start.restarts.clone(),
                 calibration_forecasts_left_out,
                 forecast_cut,
+                records_before_window,
             },
             start,
         })
@@ -632,7 +717,7 @@ impl FilterPredictor {
         history: &History,
         work: &Work,
     ) -> Result<PastForecastErrors, EstimateError> {
-        let n = history.records().len();
+        let n = self.window.records(history.records()).len();
         if n == 0 {
             return Ok(PastForecastErrors::default());
         }
@@ -796,7 +881,7 @@ impl FilterPredictor {
             format!("|{:?}", m.orbit_days)
         };
         format!(
-            "v{}|{:?}|{:?}|{:?}{orbit_days}|{:?}|{}|{:?}|{:?}|{:?}|{:?}",
+            "v{}|{:?}|{:?}|{:?}{orbit_days}|{:?}|{}|{:?}|{:?}|{:?}|{:?}|{:?}",
             super::FILTER_ALGORITHM_VERSION,
             m.name,
             m.inertia_kg_m2,
@@ -806,7 +891,8 @@ impl FilterPredictor {
             m.settings,
             m.prior_eddy_m4_ohm,
             self.prior,
-            self.grid
+            self.grid,
+            self.window
         )
     }
 
@@ -1152,10 +1238,15 @@ mod tests {
     /// milliseconds, the whole gap far more).
     const CANCELLATION_BOUND: Duration = Duration::from_secs(3);
 
-    /// SCD2's first six records with a gap of [`GAP_YEARS`] after the second.
+    /// SCD2's first six records with a gap of [`GAP_YEARS`] after the second, all within
+    /// the passes' window.
     fn records_with_a_gap() -> (FilterPredictor, Vec<DailyRecord>) {
-        let (p, mut records) = small_scd2_predictor(6, &[0.03]);
+        let (mut p, mut records) = small_scd2_predictor(6, &[0.03]);
         p.set_threads(2);
+        p.window = PassWindow {
+            days: 366 * GAP_YEARS,
+            step_days: 1,
+        };
         let gap = chrono::Duration::days(365 * GAP_YEARS);
         for r in &mut records[2..] {
             r.date += gap;
@@ -1196,6 +1287,58 @@ mod tests {
             progress_before_cancel > 0.0 && progress_before_cancel < PASSES_PROGRESS_SHARE,
             "progress {progress_before_cancel} inside the gap"
         );
+    }
+
+    proptest::proptest! {
+        /// The anchor is a day of the grid, at least `days` and less than
+        /// `days + step_days` before the last record, and moves by one step at most from
+        /// one day to the next.
+        #[test]
+        fn the_window_anchor_is_on_its_grid_and_bounds_the_days_covered(
+            offset_days in -20_000i64..20_000,
+            days in 0i64..400,
+            step_days in 1i64..400,
+        ) {
+            let origin = NaiveDate::from_ymd_opt(2000, 1, 1).unwrap();
+            let w = PassWindow { days, step_days };
+            let last = origin + chrono::Duration::days(offset_days);
+            let anchor = w.anchor(last);
+            let back = (last - anchor).num_days();
+            proptest::prop_assert!(back >= days && back < days + step_days, "{back}");
+            proptest::prop_assert_eq!((anchor - origin).num_days().rem_euclid(step_days), 0);
+            let next = w.anchor(last + chrono::Duration::days(1));
+            proptest::prop_assert!(next == anchor || next == anchor + chrono::Duration::days(step_days));
+        }
+    }
+
+    /// Histories reaching further back than the window forecast exactly as the records of
+    /// their window alone would, whether the passes extend (the anchor stays) or start
+    /// afresh (it moves): the earlier records are not used.
+    #[test]
+    fn a_history_longer_than_the_window_forecasts_as_its_window_alone() {
+        let window = PassWindow {
+            days: 4,
+            step_days: 3,
+        };
+        let (mut p, records) = small_scd2_predictor(12, &[0.03]);
+        p.window = window;
+        let mut anchors = HashSet::new();
+        for n in 7..=12 {
+            let h = history(&records, n);
+            let used = window.records(h.records());
+            anchors.insert(used[0].date);
+            let (mut alone, _) = small_scd2_predictor(12, &[0.03]);
+            alone.window = window;
+            let only = History::strictly_before(used, h.cutoff());
+            let dates = days_after(records[n - 1].date, 1..=3);
+            let a = p.forecast(&h, &dates, &Work::new()).unwrap();
+            let b = alone.forecast(&only, &dates, &Work::new()).unwrap();
+            assert_eq!(a.states, b.states, "history of {n} records");
+            assert_eq!(a.start, b.start, "history of {n} records");
+            assert_eq!(a.selection.records_before_window, n - used.len());
+            assert_eq!(b.selection.records_before_window, 0);
+        }
+        assert!(anchors.len() > 1, "the anchor moved: {anchors:?}");
     }
 
     #[test]
