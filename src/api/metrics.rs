@@ -164,7 +164,7 @@ pub async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError
     );
     registry.register(
         "last_nightly_satellite",
-        "1 for each satellite's status (succeeded, stale, failed, deleted) in the most recent nightly job",
+        "1 for each satellite's status (succeeded, stale, failed, deleted; not_run: active but left for a later job) in the most recent nightly job",
         last_satellites,
     );
     // Without a stored nightly job there is no age and no failed count: the samples are
@@ -182,7 +182,7 @@ pub async fn metrics(State(state): State<AppState>) -> Result<Response, ApiError
         failed.set(i64::try_from(latest.failed_satellites()).unwrap_or(i64::MAX));
         registry.register(
             "last_nightly_failed_satellites",
-            "Satellites whose part of the most recent nightly job failed",
+            "Active satellites the most recent nightly job gave no forecast for: their part failed, or it did not run them",
             failed,
         );
     }

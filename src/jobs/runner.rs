@@ -1039,6 +1039,7 @@ impl NightlyRunner {
             "failed": failed.len(),
             "stale": stale.len(),
             "deleted": deleted,
+            "not_run": not_run,
             "recovered_from": recovered_from,
         });
         if status == JobStatus::Succeeded && error.is_none() {

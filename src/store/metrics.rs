@@ -26,9 +26,11 @@ pub struct LatestJob {
     pub status: String,
     /// Seconds since it finished (or, unfinished, since it started or was queued).
     pub age_s: f64,
-    /// Each satellite's part of it, from its summary: (satellite, `succeeded`, `failed`
-    /// or `deleted`); empty while it has no summary. A job `succeeded` when at least one
-    /// satellite did, so a satellite failing every night shows only here.
+    /// Each satellite's part of it, from its summary: (satellite, `succeeded`, `stale`,
+    /// `failed`, `deleted`, or `not_run` for an active satellite a night of other
+    /// satellites left for a later job); empty while it has no summary. A job `succeeded`
+    /// when at least one satellite did, so a satellite failing every night shows only
+    /// here.
     pub satellites: Vec<(String, String)>,
     /// The satellites active now: what a job that failed as a whole (killed, not re-run
     /// after its attempts, no satellites in its summary) failed to forecast.
@@ -36,7 +38,8 @@ pub struct LatestJob {
 }
 
 impl LatestJob {
-    /// How many of its satellites failed. A `failed` job without per-satellite outcomes
+    /// How many of its satellites failed or were not run (the active satellites it gave no
+    /// forecast for). A `failed` job without per-satellite outcomes
     /// (it failed as a whole: interrupted past its attempts, or the satellites could not
     /// be listed) forecast none of them: every active satellite counts as failed, so
     /// that an alert on failed satellites fires for it too.
@@ -46,31 +49,38 @@ impl LatestJob {
         }
         self.satellites
             .iter()
-            .filter(|(_, status)| status == "failed")
+            .filter(|(_, status)| status == "failed" || status == NOT_RUN)
             .count()
     }
 }
 
+/// The status of an active satellite a nightly job did not run (its summary's `not_run`).
+pub const NOT_RUN: &str = "not_run";
+
 /// The (satellite, status) pairs of a nightly job's summary (`satellites[].satellite`,
-/// `.status`); none when the summary is absent or not of that shape.
+/// `.status`, then each of `not_run` as [`NOT_RUN`]); none when the summary is absent or
+/// not of that shape.
 fn satellite_outcomes(summary: Option<&str>) -> Vec<(String, String)> {
     let Some(value) = summary.and_then(|s| serde_json::from_str::<serde_json::Value>(s).ok())
     else {
         return Vec::new();
     };
-    value["satellites"]
+    let ran = value["satellites"]
         .as_array()
-        .map(|list| {
-            list.iter()
-                .filter_map(|o| {
-                    Some((
-                        o["satellite"].as_str()?.to_owned(),
-                        o["status"].as_str()?.to_owned(),
-                    ))
-                })
-                .collect()
-        })
-        .unwrap_or_default()
+        .into_iter()
+        .flatten()
+        .filter_map(|o| {
+            Some((
+                o["satellite"].as_str()?.to_owned(),
+                o["status"].as_str()?.to_owned(),
+            ))
+        });
+    let not_run = value["not_run"]
+        .as_array()
+        .into_iter()
+        .flatten()
+        .filter_map(|n| Some((n.as_str()?.to_owned(), NOT_RUN.to_owned())));
+    ran.chain(not_run).collect()
 }
 
 /// The database-side values of `/metrics`.
@@ -152,6 +162,20 @@ impl Store {
 mod tests {
     use super::*;
 
+    #[test]
+    fn the_satellites_a_night_did_not_run_are_read_from_its_summary() {
+        let summary = r#"{"satellites": [{"satellite": "SCD1", "status": "succeeded"}], "not_run": ["SCD2"]}"#;
+        assert_eq!(
+            satellite_outcomes(Some(summary)),
+            [
+                ("SCD1".to_owned(), "succeeded".to_owned()),
+                ("SCD2".to_owned(), NOT_RUN.to_owned())
+            ]
+        );
+        assert!(satellite_outcomes(Some("{}")).is_empty());
+        assert!(satellite_outcomes(None).is_empty());
+    }
+
     fn job(status: &str, satellites: &[(&str, &str)]) -> LatestJob {
         LatestJob {
             status: status.into(),
@@ -173,6 +197,9 @@ mod tests {
         assert_eq!(one.failed_satellites(), 1);
         let ok = job("succeeded", &[("SCD1", "succeeded"), ("SCD2", "failed")]);
         assert_eq!(ok.failed_satellites(), 1);
+        // a night of SCD1 alone gave SCD2 no forecast
+        let alone = job("failed", &[("SCD1", "succeeded"), ("SCD2", NOT_RUN)]);
+        assert_eq!(alone.failed_satellites(), 1);
         // still running: nothing has failed yet
         assert_eq!(job("running", &[]).failed_satellites(), 0);
     }

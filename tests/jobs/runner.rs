@@ -456,6 +456,10 @@ async fn a_one_satellite_night_left_by_a_crash_is_recovered_as_it_was_asked() {
     assert_eq!(job.status, JobStatus::Failed);
     let error = job.error.clone().unwrap_or_default();
     assert!(error.contains("not run for this date yet: SCD2"), "{error}");
+    assert_eq!(
+        job.summary.as_ref().unwrap()["not_run"],
+        serde_json::json!(["SCD2"])
+    );
     let reason = job.summary.as_ref().unwrap()["recovered_from"]
         .as_str()
         .unwrap()
