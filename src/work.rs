@@ -8,10 +8,13 @@
 //! another thread. A cancelled computation returns [`Cancelled`] at its next check, so
 //! its CPU work stops within one loop step.
 //!
-//! This module sits at the bottom of the layers with [`crate::units`]: plain atomics, no
-//! IO, no async, so that the physics core may check a handle too.
+//! Independent parts of one computation run over the process's thread budget with
+//! [`map_parallel`] ([`compute_threads`]).
+//!
+//! This module sits at the bottom of the layers with [`crate::units`]: plain atomics and
+//! scoped threads, no IO, no async, so that the physics core may check a handle too.
 
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 /// The computation was cancelled (by a client, a timeout or a shutdown) before it ended.
@@ -184,6 +187,85 @@ impl Work {
             span: self.span * span,
             alone: self.alone.clone(),
         }
+    }
+}
+
+/// Computes `f(i)` for every i in `0..n` on at most `threads` threads (the calling thread
+/// among them; scoped, so none outlives the call), each taking the next index in turn, and
+/// returns the results in index order. `work` is checked before every index: a
+/// cancellation stops every thread at its next index (`E::from(Cancelled)`). With
+/// an error, the threads stop taking indices and the error of the lowest failed index is
+/// returned. Each `f(i)` is computed exactly as it would be alone, so the results do not
+/// depend on `threads`.
+pub fn map_parallel<T, E, F>(n: usize, threads: usize, work: &Work, f: F) -> Result<Vec<T>, E>
+where
+    T: Send,
+    E: From<Cancelled> + Send,
+    F: Fn(usize) -> Result<T, E> + Sync,
+{
+    let threads = threads.clamp(1, n.max(1));
+    if threads == 1 {
+        return (0..n)
+            .map(|i| {
+                work.check()?;
+                f(i)
+            })
+            .collect();
+    }
+    let next = AtomicUsize::new(0);
+    let failed = AtomicBool::new(false);
+    let worker = || {
+        let mut done: Vec<(usize, Result<T, E>)> = Vec::new();
+        loop {
+            if failed.load(Ordering::Relaxed) {
+                break;
+            }
+            let i = next.fetch_add(1, Ordering::Relaxed);
+            if i >= n {
+                break;
+            }
+            let r = work.check().map_err(E::from).and_then(|()| f(i));
+            if r.is_err() {
+                failed.store(true, Ordering::Relaxed);
+            }
+            done.push((i, r));
+        }
+        done
+    };
+    let mut done: Vec<(usize, Result<T, E>)> = std::thread::scope(|scope| {
+        let handles: Vec<_> = (1..threads).map(|_| scope.spawn(worker)).collect();
+        let mut all = worker();
+        for h in handles {
+            all.extend(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
+        }
+        all
+    });
+    done.sort_by_key(|(i, _)| *i);
+    done.into_iter().map(|(_, r)| r).collect()
+}
+
+/// The threads of this machine (`std::thread::available_parallelism`, 1 when unknown).
+pub fn available_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
+/// The thread budget of one long computation; 0: the machine's.
+static COMPUTE_THREADS: AtomicUsize = AtomicUsize::new(0);
+
+/// Sets the most threads one long computation splits its independent parts over (the
+/// `filter`'s candidates and past forecasts, the record pairs of a `combined` fit; at
+/// least 1), so that the computations running side by side in the server's slots share
+/// the cores instead of each taking all of them. Results never depend on it. Default:
+/// every core ([`available_threads`]).
+pub fn set_compute_threads(threads: usize) {
+    COMPUTE_THREADS.store(threads.max(1), Ordering::Relaxed);
+}
+
+/// The thread budget of one long computation ([`set_compute_threads`]).
+pub fn compute_threads() -> usize {
+    match COMPUTE_THREADS.load(Ordering::Relaxed) {
+        0 => available_threads(),
+        n => n,
     }
 }
 

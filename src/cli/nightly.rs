@@ -209,7 +209,7 @@ pub async fn run_async(
     let settings = JobSettings::from_args(args.jobs)?;
     settings.check_products_dir()?;
     // The job runs alone in this process: every core unless set.
-    crate::model::set_filter_threads(settings.compute_threads_or(1));
+    crate::model::set_compute_threads(settings.compute_threads_or(1));
     let db = args.db.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_DB));
     let open_err = |message: String| NightlyCliError::Open {
         path: db.display().to_string(),
@@ -266,7 +266,7 @@ pub async fn run_on_file(
     use crate::store::{OnConflict, SpaceWeatherDay, Store};
     let settings = JobSettings::from_args(args.jobs)?;
     // The job runs alone in this process: every core unless set.
-    crate::model::set_filter_threads(settings.compute_threads_or(1));
+    crate::model::set_compute_threads(settings.compute_threads_or(1));
     let name = match (&args.satellite, &args.satellite_file) {
         (Some(name), _) => name.clone(),
         (None, Some(path)) => super::source::read_satellite_json(path)?.name,

@@ -172,7 +172,7 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
     let jobs_settings = settings.jobs.clone();
     // Each of the slots of long computations (the shared ones and the nightly one) gets
     // its share of the cores.
-    crate::model::set_filter_threads(jobs_settings.compute_threads_or(
+    crate::model::set_compute_threads(jobs_settings.compute_threads_or(
         crate::api::simulations::MAX_CONCURRENT_SIMULATIONS + crate::api::work_jobs::NIGHTLY_SLOTS,
     ));
     let state = AppState::new(store.clone(), settings);

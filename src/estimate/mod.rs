@@ -550,8 +550,10 @@ pub fn prior_parameters(model: &SatelliteModel) -> TorqueParameters {
 }
 
 /// Fits the torque parameters to the record pairs of `history` within the configured
-/// window (weighted least squares, Levenberg–Marquardt). `work` is checked before every
-/// pair's propagation; a cancelled fit returns [`EstimateError::Cancelled`].
+/// window (weighted least squares, Levenberg–Marquardt). The pairs of each evaluation of
+/// the residuals are propagated over [`crate::work::compute_threads`] threads (the result
+/// does not depend on it). `work` is checked before every pair's propagation; a cancelled
+/// fit returns [`EstimateError::Cancelled`].
 pub fn fit(
     model: &SatelliteModel,
     history: &History,
@@ -575,15 +577,20 @@ pub fn fit(
     }
     let sa = SIGMA_ANGLE_DEG.to_radians();
     let sw = rad_s_from_rpm(SIGMA_W_RPM);
+    // The pairs propagate independently: over the thread budget, in pair order.
     let residuals = |x: &DVector<f64>| -> Result<DVector<f64>, String> {
         let p = layout.params(x);
-        let mut out = Vec::with_capacity(3 * pairs.len());
-        for pr in &pairs {
-            work.check().map_err(|e| e.to_string())?;
-            let [east, north, dw] = pair_residual_si(model, &p, pr).map_err(|e| e.to_string())?;
-            out.extend([east / sa, north / sa, dw / sw]);
-        }
-        Ok(DVector::from_vec(out))
+        let per_pair =
+            crate::work::map_parallel(pairs.len(), crate::work::compute_threads(), work, |k| {
+                pair_residual_si(model, &p, &pairs[k])
+            })
+            .map_err(|e: EstimateError| e.to_string())?;
+        Ok(DVector::from_iterator(
+            3 * pairs.len(),
+            per_pair
+                .into_iter()
+                .flat_map(|[east, north, dw]| [east / sa, north / sa, dw / sw]),
+        ))
     };
     let mut options = LmOptions::new(names.len());
     // The model is close to linear in the parameters; steps of 1 % of the scale keep the

@@ -155,6 +155,28 @@ fn noise_free_fit_is_exact() {
     );
 }
 
+/// The pairs of a fit propagate over the thread budget: one thread or two give the same
+/// fit, bit for bit.
+#[test]
+fn a_fit_over_two_threads_equals_the_sequential_one_bit_for_bit() {
+    let m = model(2);
+    let recs = synthetic(&m, &truth(), 8, 0.02, 0.01, 3);
+    let history = History::strictly_before(&recs, date(1993, 8, 9));
+    let fit_with = |threads: usize| {
+        crate::work::set_compute_threads(threads);
+        fit(
+            &m,
+            &history,
+            &FitConfig::default(),
+            &crate::work::Work::new(),
+        )
+        .unwrap()
+    };
+    let (one, two) = (fit_with(1), fit_with(2));
+    crate::work::set_compute_threads(crate::work::available_threads());
+    assert_eq!(one, two);
+}
+
 #[test]
 fn refuses_too_short_window_and_warns_on_undetermined() {
     let m = model(1);

@@ -11,7 +11,7 @@
 //! | `--nightly-stale-after-days` | `SPINAXIS_NIGHTLY_STALE_AFTER_DAYS` | 30 | a satellite whose latest record is more days than this before the job's date is stale |
 //! | `--nightly-history-days` | `SPINAXIS_NIGHTLY_HISTORY_DAYS` | 30 | recent history the runs and data checks cover |
 //! | `--nightly-candidate-models` | `SPINAXIS_NIGHTLY_CANDIDATE_MODELS` | every model but `seed001-as-published` | models whose forecasts each night keeps and scores beside its own model's (`none`: no other) |
-//! | `--compute-threads` | `SPINAXIS_COMPUTE_THREADS` | cores ÷ slots (`serve`), cores (`nightly`) | threads one long computation's `filter` uses |
+//! | `--compute-threads` | `SPINAXIS_COMPUTE_THREADS` | cores ÷ slots (`serve`), cores (`nightly`) | threads one long computation uses (`filter` candidates, `combined` fit pairs) |
 
 use std::path::PathBuf;
 
@@ -59,7 +59,8 @@ pub struct JobArgs {
     #[arg(long, env = "SPINAXIS_NIGHTLY_CANDIDATE_MODELS", value_parser = parse_candidate_models)]
     pub nightly_candidate_models: Option<CandidateModels>,
     /// Threads one long computation (a nightly job, a run, an evaluation) may use for the
-    /// filter's candidates and past forecasts (1–256). Default: in `serve`, the cores
+    /// filter's candidates and past forecasts and the record pairs of a `combined` fit
+    /// (1–256). Default: in `serve`, the cores
     /// divided by the slots of long computations that run side by side (at least 1); in
     /// `nightly`, every core. The results do not depend on it.
     #[arg(long, env = "SPINAXIS_COMPUTE_THREADS")]
@@ -225,9 +226,8 @@ impl JobSettings {
     /// The threads one long computation may use: the setting, or with none, the machine's
     /// cores divided among `slots` computations running side by side (at least 1).
     pub fn compute_threads_or(&self, slots: usize) -> usize {
-        self.compute_threads.unwrap_or_else(|| {
-            (crate::estimate::filter::predictor::available_threads() / slots.max(1)).max(1)
-        })
+        self.compute_threads
+            .unwrap_or_else(|| (crate::work::available_threads() / slots.max(1)).max(1))
     }
 }
 
@@ -298,7 +298,7 @@ mod tests {
         let set = JobSettings::from_args(args(Some(3))).unwrap();
         assert_eq!(set.compute_threads_or(2), 3);
         let default = JobSettings::from_args(args(None)).unwrap();
-        let cores = crate::estimate::filter::predictor::available_threads();
+        let cores = crate::work::available_threads();
         assert_eq!(default.compute_threads_or(1), cores);
         assert_eq!(default.compute_threads_or(2), (cores / 2).max(1));
         assert!(default.compute_threads_or(usize::MAX) >= 1);

@@ -15,7 +15,6 @@ use crate::units::rpm_from_rad_s;
 use crate::work::Work;
 use chrono::NaiveDate;
 use std::collections::HashMap;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 
 /// Most satellites whose filter passes the process keeps (the least recently used goes).
@@ -35,29 +34,15 @@ fn shared_filters() -> &'static SharedFilters {
     FILTERS.get_or_init(|| Mutex::new((0, HashMap::new())))
 }
 
-/// The most threads one prediction of a shared filter uses; 0: the machine's.
-static FILTER_THREADS: AtomicUsize = AtomicUsize::new(0);
-
-/// Sets the most threads one prediction of the process's filters uses (the candidates'
-/// passes and the past forecasts are split over them; at least 1): the thread budget of
-/// one long computation, so that the computations running side by side in the server's
-/// slots share the cores instead of each taking all of them. The results do not depend
-/// on it. Default: every core ([`crate::estimate::filter::predictor::available_threads`]).
-pub fn set_filter_threads(threads: usize) {
-    FILTER_THREADS.store(threads.max(1), Ordering::Relaxed);
+/// Sets the thread budget of one long computation ([`crate::work::set_compute_threads`])
+/// and applies it to the process's filters.
+pub fn set_compute_threads(threads: usize) {
+    crate::work::set_compute_threads(threads);
     let guard = shared_filters()
         .lock()
         .unwrap_or_else(std::sync::PoisonError::into_inner);
     for (_, f) in guard.1.values() {
         f.set_threads(threads);
-    }
-}
-
-/// The thread budget of one prediction of the process's filters ([`set_filter_threads`]).
-pub fn filter_threads() -> usize {
-    match FILTER_THREADS.load(Ordering::Relaxed) {
-        0 => crate::estimate::filter::predictor::available_threads(),
-        n => n,
     }
 }
 
@@ -98,7 +83,7 @@ pub fn shared_filter(context: &ModelContext) -> Result<Arc<FilterPredictor>, Mod
     )?
     .with_orbit_records(context.orbit_records)?;
     let f = Arc::new(FilterPredictor::new(model));
-    f.set_threads(filter_threads());
+    f.set_threads(crate::work::compute_threads());
     if map.len() >= SHARED_FILTERS_MAX
         && let Some(oldest) = map
             .iter()

@@ -384,7 +384,7 @@ pub mod seed001;
 mod trend;
 
 pub use combined::Combined;
-pub use filter::{filter_threads, set_filter_threads, shared_filter};
+pub use filter::{set_compute_threads, shared_filter};
 pub use persistence::Persistence;
 pub use seed001::Seed001;
 pub use trend::Trend;

@@ -13,12 +13,12 @@ use super::{
 use crate::domain::DailyRecord;
 use crate::estimate::{EstimateError, History, SatelliteModel};
 use crate::units::rpm_from_rad_s;
-use crate::work::Work;
+use crate::work::{Work, available_threads, map_parallel};
 use chrono::NaiveDate;
 use nalgebra::Matrix3;
 use serde::Serialize;
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering};
 
 /// The passes of every candidate over the records seen so far: `states[c][i]` is
 /// candidate c's state after record i; `forecasts[c][i]`, once computed, candidate c's
@@ -104,62 +104,6 @@ const PASSES_PROGRESS_SHARE: f64 = 0.9;
 /// Days a kept forecast covers at least (the calibration's horizon).
 const KEPT_FORECAST_MIN_DAYS: usize = CALIBRATION_HORIZON_DAYS as usize;
 
-/// Computes `f(i)` for every i in `0..n` on at most `threads` threads (the calling thread
-/// among them; scoped, so none outlives the call), each taking the next index in turn, and
-/// returns the results in index order. `work` is checked before every index: a
-/// cancellation stops every thread at its next index ([`EstimateError::Cancelled`]). With
-/// an error, the threads stop taking indices and the error of the lowest failed index is
-/// returned. Each `f(i)` is computed exactly as it would be alone, so the results do not
-/// depend on `threads`.
-fn map_parallel<T, F>(n: usize, threads: usize, work: &Work, f: F) -> Result<Vec<T>, EstimateError>
-where
-    T: Send,
-    F: Fn(usize) -> Result<T, EstimateError> + Sync,
-{
-    let threads = threads.clamp(1, n.max(1));
-    if threads == 1 {
-        return (0..n)
-            .map(|i| {
-                work.check()?;
-                f(i)
-            })
-            .collect();
-    }
-    let next = AtomicUsize::new(0);
-    let failed = AtomicBool::new(false);
-    let worker = || {
-        let mut done: Vec<(usize, Result<T, EstimateError>)> = Vec::new();
-        loop {
-            if failed.load(Ordering::Relaxed) {
-                break;
-            }
-            let i = next.fetch_add(1, Ordering::Relaxed);
-            if i >= n {
-                break;
-            }
-            let r = work
-                .check()
-                .map_err(EstimateError::from)
-                .and_then(|()| f(i));
-            if r.is_err() {
-                failed.store(true, Ordering::Relaxed);
-            }
-            done.push((i, r));
-        }
-        done
-    };
-    let mut done: Vec<(usize, Result<T, EstimateError>)> = std::thread::scope(|scope| {
-        let handles: Vec<_> = (1..threads).map(|_| scope.spawn(worker)).collect();
-        let mut all = worker();
-        for h in handles {
-            all.extend(h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)));
-        }
-        all
-    });
-    done.sort_by_key(|(i, _)| *i);
-    done.into_iter().map(|(_, r)| r).collect()
-}
-
 /// Days of records every candidate's pass crosses before any goes further
 /// ([`FilterPredictor`]'s passes): well within the environment tables kept
 /// ([`super::propagation`]), with room for the forecasts.
@@ -175,11 +119,6 @@ fn pass_stretch_end(records: &[DailyRecord], from: usize) -> usize {
             .iter()
             .take_while(|r| r.date < last)
             .count()
-}
-
-/// The threads of this machine (`std::thread::available_parallelism`, 1 when unknown).
-pub fn available_threads() -> usize {
-    std::thread::available_parallelism().map_or(1, |n| n.get())
 }
 
 /// The later records among `records` that a forecast from record `i` is scored on by
@@ -508,19 +447,24 @@ impl FilterPredictor {
             while from < recs.len() {
                 let to = pass_stretch_end(recs, from);
                 let states = &passes.states;
-                let new = map_parallel(candidates.len(), self.threads(), work, |c| {
-                    let f = self.filter(candidates[c]);
-                    let mut new: Vec<FilterState> = Vec::with_capacity(to - from);
-                    for i in from..to {
-                        work.check()?;
-                        let step = match new.last().or(states[c].last()) {
-                            None => f.run(&recs[..=i])?,
-                            Some(last) => f.run_from(last.clone(), &recs[i..=i], &each_day)?,
-                        };
-                        new.extend(step.into_iter().map(|(s, _)| s));
-                    }
-                    Ok(new)
-                })?;
+                let new = map_parallel::<_, EstimateError, _>(
+                    candidates.len(),
+                    self.threads(),
+                    work,
+                    |c| {
+                        let f = self.filter(candidates[c]);
+                        let mut new: Vec<FilterState> = Vec::with_capacity(to - from);
+                        for i in from..to {
+                            work.check()?;
+                            let step = match new.last().or(states[c].last()) {
+                                None => f.run(&recs[..=i])?,
+                                Some(last) => f.run_from(last.clone(), &recs[i..=i], &each_day)?,
+                            };
+                            new.extend(step.into_iter().map(|(s, _)| s));
+                        }
+                        Ok(new)
+                    },
+                )?;
                 for (states, new) in passes.states.iter_mut().zip(new) {
                     states.extend(new);
                 }
@@ -970,68 +914,70 @@ impl FilterPredictor {
         // The checks are independent: over the threads, each passing or naming its refusal.
         let state_checks = [0, candidates.len() - 1];
         let jobs = state_checks.len() + forecast_checks.len() + calibration_checks.len();
-        let outcomes = map_parallel(jobs, self.threads(), &Work::new(), |k| {
-            if let Some(&(c, i)) = k
-                .checked_sub(state_checks.len() + forecast_checks.len())
-                .and_then(|k| calibration_checks.get(k))
-            {
-                let f = self.filter(candidates[c]);
-                let again = past_errors_from(&f, recs, &snapshot.forecasts[c], i + 1).calibration();
-                return Ok(
-                    (snapshot.calibrations[c][i].as_ref() != Some(&again)).then_some(
-                        SnapshotRefusal::RecomputedCalibration {
+        let outcomes =
+            map_parallel::<_, EstimateError, _>(jobs, self.threads(), &Work::new(), |k| {
+                if let Some(&(c, i)) = k
+                    .checked_sub(state_checks.len() + forecast_checks.len())
+                    .and_then(|k| calibration_checks.get(k))
+                {
+                    let f = self.filter(candidates[c]);
+                    let again =
+                        past_errors_from(&f, recs, &snapshot.forecasts[c], i + 1).calibration();
+                    return Ok(
+                        (snapshot.calibrations[c][i].as_ref() != Some(&again)).then_some(
+                            SnapshotRefusal::RecomputedCalibration {
+                                candidate: c,
+                                record: i,
+                            },
+                        ),
+                    );
+                }
+                Ok(if let Some(&c) = state_checks.get(k) {
+                    let f = self.filter(candidates[c]);
+                    let states = &snapshot.states[c];
+                    checked
+                        .iter()
+                        .find(|&&i| {
+                            let again = if i == 0 {
+                                f.run(&recs[..1]).ok().map(|v| v[0].0.clone())
+                            } else {
+                                f.run_from(states[i - 1].clone(), &recs[i..=i], &|| Ok(()))
+                                    .ok()
+                                    .and_then(|v| v.into_iter().next().map(|(s, _)| s))
+                            };
+                            again.as_ref() != Some(&states[i])
+                        })
+                        .map(|&record| SnapshotRefusal::Recomputed {
                             candidate: c,
-                            record: i,
-                        },
-                    ),
-                );
-            }
-            Ok(if let Some(&c) = state_checks.get(k) {
-                let f = self.filter(candidates[c]);
-                let states = &snapshot.states[c];
-                checked
-                    .iter()
-                    .find(|&&i| {
-                        let again = if i == 0 {
-                            f.run(&recs[..1]).ok().map(|v| v[0].0.clone())
-                        } else {
-                            f.run_from(states[i - 1].clone(), &recs[i..=i], &|| Ok(()))
-                                .ok()
-                                .and_then(|v| v.into_iter().next().map(|(s, _)| s))
-                        };
-                        again.as_ref() != Some(&states[i])
-                    })
-                    .map(|&record| SnapshotRefusal::Recomputed {
+                            record,
+                        })
+                } else {
+                    let (c, i) = forecast_checks[k - state_checks.len()];
+                    let f = self.filter(candidates[c]);
+                    let stored = snapshot.forecasts[c][i].as_ref();
+                    // A cut forecast is computed again up to its cut, the failed day included.
+                    let days = stored.map_or(0, |k| match k.cut {
+                        Some(_) => k.days.len() + 1,
+                        None => k.days.len().min(KEPT_FORECAST_MIN_DAYS),
+                    });
+                    let again = KeptForecast::extended(&f, &snapshot.states[c][i], None, days).ok();
+                    let same = match (again, stored) {
+                        (Some(a), Some(s)) if s.cut.is_some() => a == *s,
+                        (Some(a), Some(s)) => {
+                            a.cut.is_none()
+                                && a.days[..] == s.days[..days]
+                                && (s.days.len() > days || a.end == s.end)
+                        }
+                        _ => false,
+                    };
+                    (!same).then_some(SnapshotRefusal::RecomputedForecast {
                         candidate: c,
-                        record,
+                        record: i,
                     })
-            } else {
-                let (c, i) = forecast_checks[k - state_checks.len()];
-                let f = self.filter(candidates[c]);
-                let stored = snapshot.forecasts[c][i].as_ref();
-                // A cut forecast is computed again up to its cut, the failed day included.
-                let days = stored.map_or(0, |k| match k.cut {
-                    Some(_) => k.days.len() + 1,
-                    None => k.days.len().min(KEPT_FORECAST_MIN_DAYS),
-                });
-                let again = KeptForecast::extended(&f, &snapshot.states[c][i], None, days).ok();
-                let same = match (again, stored) {
-                    (Some(a), Some(s)) if s.cut.is_some() => a == *s,
-                    (Some(a), Some(s)) => {
-                        a.cut.is_none()
-                            && a.days[..] == s.days[..days]
-                            && (s.days.len() > days || a.end == s.end)
-                    }
-                    _ => false,
-                };
-                (!same).then_some(SnapshotRefusal::RecomputedForecast {
-                    candidate: c,
-                    record: i,
                 })
             })
-        })
-        // Not cancellable and never failing: every check gives an outcome.
-        .unwrap_or_else(|_| vec![Some(SnapshotRefusal::Shape)]);
+            // Not cancellable and never failing: every check gives an outcome.
+            .unwrap_or_else(|_| vec![Some(SnapshotRefusal::Shape)]);
         if let Some(refusal) = outcomes.into_iter().flatten().next() {
             return Err(refusal);
         }
@@ -1178,7 +1124,7 @@ mod tests {
             let running = AtomicUsize::new(0);
             let most = AtomicUsize::new(0);
             let ids = Mutex::new(HashSet::new());
-            let out = map_parallel(24, threads, &Work::new(), |i| {
+            let out = map_parallel::<_, EstimateError, _>(24, threads, &Work::new(), |i| {
                 let now = running.fetch_add(1, Ordering::SeqCst) + 1;
                 most.fetch_max(now, Ordering::SeqCst);
                 ids.lock().unwrap().insert(std::thread::current().id());
@@ -1203,7 +1149,7 @@ mod tests {
     fn a_cancellation_stops_every_thread_at_its_next_index() {
         let work = Work::new();
         let started = AtomicUsize::new(0);
-        let out = map_parallel(200, 2, &work, |i| {
+        let out = map_parallel::<_, EstimateError, _>(200, 2, &work, |i| {
             started.fetch_add(1, Ordering::SeqCst);
             if i == 3 {
                 work.cancel();
