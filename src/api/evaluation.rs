@@ -87,7 +87,8 @@ fn evaluation_error(e: EvaluationError) -> ApiError {
     security((), ("bearer" = [])),
     responses(
         (status = 200, description = "The evaluation report", body = EvaluationReport),
-        (status = 202, description = "Still running after `--sync-wait-ms`: the job (`Location: /api/v1/jobs/{id}`); the report is its result at `/api/v1/jobs/{id}/result`", body = WorkJob),
+        (status = 202, description = "Still running after `--sync-wait-ms`: the job (`Location: /api/v1/jobs/{id}`); the report is its result at `/api/v1/jobs/{id}/result`", body = WorkJob,
+            headers(("Location" = String, description = "The job resource"))),
         (status = 400, body = ErrorBody),
         (status = 401, description = "An Authorization header with an invalid or revoked token", body = ErrorBody),
         (status = 404, body = ErrorBody),

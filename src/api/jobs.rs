@@ -78,7 +78,8 @@ pub struct NightlyRequest {
 /// many of those run or wait, it starts at once (behind another nightly run only).
 #[utoipa::path(post, path = "/api/v1/jobs/nightly", tag = "jobs", request_body(content = Option<NightlyRequest>),
     security(("bearer" = [])),
-    responses((status = 201, description = "the job ran", body = Job),
+    responses((status = 201, description = "the job ran (`Location: /api/v1/jobs/{id}`)", body = Job,
+            headers(("Location" = String, description = "The job"))),
         (status = 200, description = "the job for this date had already succeeded (not re-run)", body = Job),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
         (status = 202, description = "Still running after `--sync-wait-ms`: the job (`Location: /api/v1/jobs/{id}`); the job row is its result at `/api/v1/jobs/{id}/result`", body = WorkJob,
@@ -152,7 +153,8 @@ pub async fn post_nightly(
 /// 200 with the job that had already succeeded, 409 `job_cancelled` or `job_running`.
 fn nightly_answer(outcome: RunOutcome) -> Result<JobOutput, ApiError> {
     match outcome {
-        RunOutcome::Ran(job) => JobOutput::json(StatusCode::CREATED, &job),
+        RunOutcome::Ran(job) => Ok(JobOutput::json(StatusCode::CREATED, &job)?
+            .with_location(format!("/api/v1/jobs/{}", job.id))),
         RunOutcome::AlreadySucceeded(job) => JobOutput::json(StatusCode::OK, &job),
         RunOutcome::Cancelled(job) => Err(ApiError::new(
             StatusCode::CONFLICT,

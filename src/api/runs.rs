@@ -301,7 +301,8 @@ fn predict_error(e: PredictError) -> ApiError {
 #[utoipa::path(post, path = "/api/v1/satellites/{name}/predictions", tag = "predictions",
     params(("name" = String, Path, description = "Satellite name")),
     request_body = PredictionRequest, security(("bearer" = [])),
-    responses((status = 201, body = RunDto),
+    responses((status = 201, description = "The stored run (`Location: /api/v1/runs/{id}`)", body = RunDto,
+            headers(("Location" = String, description = "The stored run"))),
         (status = 202, description = "Still running after `--sync-wait-ms`: the job (`Location: /api/v1/jobs/{id}`); the stored run is its result at `/api/v1/jobs/{id}/result`", body = WorkJob,
             headers(("Location" = String, description = "The job resource"))),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
@@ -408,7 +409,8 @@ pub async fn post_prediction(
                 run,
             )
             .await?;
-            JobOutput::json(StatusCode::CREATED, &stored)
+            Ok(JobOutput::json(StatusCode::CREATED, &stored)?
+                .with_location(format!("/api/v1/runs/{}", stored.run.id)))
         },
     )
     .await

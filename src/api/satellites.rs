@@ -27,7 +27,8 @@ pub async fn list_satellites(State(state): State<AppState>) -> ApiResult<Json<Ve
 #[utoipa::path(post, path = "/api/v1/satellites", tag = "satellites", request_body = SatelliteDto,
     security(("bearer" = [])),
     responses(
-        (status = 201, description = "Created", body = SatelliteDto),
+        (status = 201, description = "Created (`Location: /api/v1/satellites/{name}`)", body = SatelliteDto,
+            headers(("Location" = String, description = "The satellite"))),
         (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
         (status = 409, description = "Name taken, NORAD id or international designator held by another satellite (`field`: `norad_id`, `international_designator`), or (`conflict` too) jobs of a deleted satellite of that name are still stopping in this server (retry in a moment)", body = ErrorBody),
         (status = 422, description = "Invalid field", body = ErrorBody)))]

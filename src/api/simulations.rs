@@ -345,6 +345,7 @@ pub async fn post_simulation(
             Ok(JobOutput {
                 status: StatusCode::OK,
                 body: Bytes::from(body),
+                location: None,
             })
         })
         .await

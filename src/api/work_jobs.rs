@@ -180,6 +180,8 @@ pub struct JobOutput {
     pub status: StatusCode,
     /// JSON body.
     pub body: Bytes,
+    /// The resource a 201 created (`Location`), when it has a path of its own.
+    pub location: Option<String>,
 }
 
 impl JobOutput {
@@ -189,12 +191,21 @@ impl JobOutput {
         Ok(JobOutput {
             status,
             body: Bytes::from(body),
+            location: None,
         })
     }
 
-    /// The answer: its status and JSON body.
+    /// With `Location: path`, the resource created.
+    pub fn with_location(self, path: String) -> JobOutput {
+        JobOutput {
+            location: Some(path),
+            ..self
+        }
+    }
+
+    /// The answer: its status, `Location` when it has one, and JSON body.
     pub fn into_response(self) -> Response {
-        (
+        let mut response = (
             self.status,
             [(
                 header::CONTENT_TYPE,
@@ -202,7 +213,11 @@ impl JobOutput {
             )],
             self.body,
         )
-            .into_response()
+            .into_response();
+        if let Some(v) = self.location.and_then(|l| HeaderValue::from_str(&l).ok()) {
+            response.headers_mut().insert(header::LOCATION, v);
+        }
+        response
     }
 }
 
@@ -1006,6 +1021,7 @@ impl WorkJobs {
                 Some(body) => Ok(JobOutput {
                     status: StatusCode::OK,
                     body: Bytes::from(body),
+                    location: None,
                 }
                 .into_response()),
                 None => Err(ApiError::new(
@@ -1036,6 +1052,7 @@ impl WorkJobs {
             (JobState::Succeeded, Some(Ok(out))) => Ok(JobOutput {
                 status: StatusCode::OK,
                 body: out.body.clone(),
+                location: None,
             }
             .into_response()),
             (JobState::Failed, Some(Err(e))) => Ok(with_replayed_retry_after(
@@ -1413,6 +1430,7 @@ mod tests {
                     Ok(JobOutput {
                         status: StatusCode::OK,
                         body: Bytes::from_static(body),
+                        location: None,
                     })
                 },
             )
@@ -1546,6 +1564,7 @@ mod tests {
                 Ok(JobOutput {
                     status: StatusCode::CREATED,
                     body: Bytes::from_static(b"{}"),
+                    location: None,
                 })
             })
             .await
@@ -1671,6 +1690,7 @@ mod tests {
                     Ok(JobOutput {
                         status: StatusCode::OK,
                         body: Bytes::from_static(b"[1]"),
+                        location: None,
                     })
                 },
             )
@@ -2103,6 +2123,7 @@ mod tests {
                         Ok(JobOutput {
                             status: StatusCode::OK,
                             body: Bytes::from_static(b"{}"),
+                            location: None,
                         })
                     } else {
                         Err(ApiError::new(
@@ -2156,6 +2177,7 @@ mod tests {
                     Ok(JobOutput {
                         status: StatusCode::CREATED,
                         body: Bytes::from_static(b"{}"),
+                        location: None,
                     })
                 },
                 |other| ApiError::new(StatusCode::CONFLICT, "job_running", other.id.clone()),

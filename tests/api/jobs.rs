@@ -119,9 +119,9 @@ async fn nightly_job_over_http() {
         .await;
     assert_eq!(st, StatusCode::UNPROCESSABLE_ENTITY, "{v}");
 
-    // run: 201 with the job
-    let (st, job) = s
-        .send(
+    // run: 201 with the job, which Location names
+    let (st, headers, job) = s
+        .send_with_headers(
             Method::POST,
             "/api/v1/jobs/nightly",
             Some(&s.operator),
@@ -129,6 +129,10 @@ async fn nightly_job_over_http() {
         )
         .await;
     assert_eq!(st, StatusCode::CREATED, "{job}");
+    let location = headers["location"].to_str().unwrap().to_owned();
+    assert_eq!(location, format!("/api/v1/jobs/{}", job["id"]));
+    let (st, named) = s.get(&location).await;
+    assert_eq!((st, &named["id"]), (StatusCode::OK, &job["id"]), "{named}");
     assert_eq!(job["status"], "succeeded");
     assert_eq!(job["for_date"], "2002-03-13");
     assert_eq!(job["trigger"], "api");

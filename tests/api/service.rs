@@ -900,8 +900,8 @@ async fn csv_import_of_scd1_and_both_modes_match_the_engine() {
             ))
             .await;
         assert_eq!(s, StatusCode::NOT_FOUND, "no run yet: {v}");
-        let (s, run) = srv
-            .send(
+        let (s, headers, run) = srv
+            .send_with_headers(
                 M::POST,
                 "/api/v1/satellites/SCD1/predictions",
                 Some(&op),
@@ -909,6 +909,11 @@ async fn csv_import_of_scd1_and_both_modes_match_the_engine() {
             )
             .await;
         assert_eq!(s, StatusCode::CREATED, "{run}");
+        // Location names the stored run
+        assert_eq!(
+            headers["location"].to_str().unwrap(),
+            format!("/api/v1/runs/{}", run["id"])
+        );
         let engine = predict_bundled(
             "SCD1",
             &PredictOptions::new(mode),

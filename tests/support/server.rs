@@ -144,6 +144,18 @@ impl TestServer {
         token: Option<&str>,
         body: Option<Value>,
     ) -> (StatusCode, Value) {
+        let (status, _, v) = self.send_with_headers(method, path, token, body).await;
+        (status, v)
+    }
+
+    /// As [`Self::send`], with the answer's headers.
+    pub async fn send_with_headers(
+        &self,
+        method: Method,
+        path: &str,
+        token: Option<&str>,
+        body: Option<Value>,
+    ) -> (StatusCode, reqwest::header::HeaderMap, Value) {
         let mut req = self.client.request(method, self.url(path));
         if let Some(t) = token {
             req = req.bearer_auth(t);
@@ -153,7 +165,8 @@ impl TestServer {
         }
         let r = req.send().await.expect("request");
         let status = r.status();
-        (status, r.json().await.unwrap_or(Value::Null))
+        let headers = r.headers().clone();
+        (status, headers, r.json().await.unwrap_or(Value::Null))
     }
 
     /// POST a CSV body with a bearer token.
