@@ -118,8 +118,11 @@ pub fn parse_query<T: DeserializeOwned>(query: &str) -> Result<T, ApiError> {
         let path = e.path().to_string();
         let inner = e.into_inner();
         if path == "." {
+            // A duplicated or missing parameter is reported at the top of the query; its
+            // message names it.
+            let field = named_in_message(&inner.to_string()).unwrap_or_else(|| "query".to_owned());
             ApiError::bad_request("invalid_query", format!("query string: {inner}"))
-                .with_field("query")
+                .with_field(field)
         } else {
             let field = shown_key(&path);
             ApiError::bad_request(
@@ -131,7 +134,18 @@ pub fn parse_query<T: DeserializeOwned>(query: &str) -> Result<T, ApiError> {
     })
 }
 
-/// Path parameters; a malformed one is 400.
+/// The parameter a query error at the top of the query names: serde's "duplicate field
+/// `from`", "missing field `mode`".
+fn named_in_message(message: &str) -> Option<String> {
+    ["duplicate field `", "missing field `"]
+        .iter()
+        .find_map(|lead| {
+            let rest = &message[message.find(lead)? + lead.len()..];
+            Some(rest[..rest.find('`')?].to_owned())
+        })
+}
+
+/// Path parameters; a malformed one is 400 `invalid_path` naming it (`field`).
 #[derive(Debug)]
 pub struct ApiPath<T>(pub T);
 
@@ -142,10 +156,46 @@ impl<T: DeserializeOwned + Send> FromRequestParts<AppState> for ApiPath<T> {
         parts: &mut Parts,
         state: &AppState,
     ) -> Result<Self, Self::Rejection> {
+        let template = parts
+            .extensions
+            .get::<MatchedPath>()
+            .map(|m| m.as_str().to_owned());
         axum::extract::Path::<T>::from_request_parts(parts, state)
             .await
             .map(|p| ApiPath(p.0))
-            .map_err(|e: PathRejection| ApiError::bad_request("invalid_path", e.body_text()))
+            .map_err(|e: PathRejection| path_error(&e, template.as_deref()))
+    }
+}
+
+/// The names of the parameters of a path template (`/api/v1/runs/{id}` → `id`), in order.
+fn template_parameters(template: &str) -> Vec<&str> {
+    template
+        .split('/')
+        .filter_map(|seg| seg.strip_prefix('{')?.strip_suffix('}'))
+        .map(|name| name.trim_start_matches('*'))
+        .collect()
+}
+
+/// A path rejection as the API's 400, naming the parameter when it is known: by its key,
+/// by its index in `template`, or the template's only parameter.
+fn path_error(rejection: &PathRejection, template: Option<&str>) -> ApiError {
+    use axum::extract::path::ErrorKind;
+    let error = ApiError::bad_request("invalid_path", rejection.body_text());
+    let PathRejection::FailedToDeserializePathParams(inner) = rejection else {
+        return error;
+    };
+    let names = template.map(template_parameters).unwrap_or_default();
+    let field = match inner.kind() {
+        ErrorKind::ParseErrorAtKey { key, .. }
+        | ErrorKind::InvalidUtf8InPathParam { key }
+        | ErrorKind::DeserializeError { key, .. } => Some(key.clone()),
+        ErrorKind::ParseErrorAtIndex { index, .. } => names.get(*index).map(|n| (*n).to_owned()),
+        ErrorKind::ParseError { .. } if names.len() == 1 => Some(names[0].to_owned()),
+        _ => None,
+    };
+    match field {
+        Some(f) => error.with_field(f),
+        None => error,
     }
 }
 
@@ -265,6 +315,30 @@ pub async fn refuse_undeclared_query(
 #[cfg(test)]
 mod declared_queries_tests {
     use super::*;
+
+    #[test]
+    fn a_query_error_at_its_top_names_the_parameter() {
+        #[derive(Debug, serde::Deserialize)]
+        #[allow(dead_code)]
+        struct Range {
+            from: Option<String>,
+            mode: String,
+        }
+        let field = |q: &str| parse_query::<Range>(q).unwrap_err().detail.field;
+        assert_eq!(field("mode=a&from=x&from=y").as_deref(), Some("from"));
+        assert_eq!(field("from=x").as_deref(), Some("mode"));
+    }
+
+    #[test]
+    fn a_path_template_names_its_parameters_in_order() {
+        assert_eq!(template_parameters("/api/v1/runs/{id}"), ["id"]);
+        assert_eq!(
+            template_parameters("/api/v1/satellites/{name}/records/{date}"),
+            ["name", "date"]
+        );
+        assert_eq!(template_parameters("/api/v1/{*rest}"), ["rest"]);
+        assert!(template_parameters("/health").is_empty());
+    }
 
     #[test]
     fn the_document_declares_each_operations_query_parameters() {

@@ -252,10 +252,25 @@ pub fn app(state: AppState) -> Router {
         .with_state(state)
 }
 
-/// Refuses a request whose `Content-Encoding` is other than `identity`: the server
-/// decodes no coding, and a gzip body read as plain text would be refused for the wrong
-/// reason, or worse, read. 415 naming the header.
+/// Refuses a request whose `Content-Encoding` is other than `identity`, or whose
+/// `Content-Type` declares a charset other than UTF-8 (or its subset US-ASCII): the
+/// server decodes no coding and reads every text body as UTF-8, and a gzip or Latin-1
+/// body read as UTF-8 would be refused for the wrong reason, or worse, read with other
+/// characters. 415 naming the header.
 async fn refuse_encoded_bodies(req: Request, next: Next) -> Response {
+    if let Some(charset) = req
+        .headers()
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .and_then(declared_charset)
+        && !["utf-8", "utf8", "us-ascii"].contains(&charset.as_str())
+    {
+        return ApiError::unsupported_media_type(format!(
+            "charset '{charset}' is not supported: send the body as UTF-8 (charset=utf-8, or no charset)"
+        ))
+        .with_field("Content-Type")
+        .into_response();
+    }
     let codings: Vec<String> = req
         .headers()
         .get_all(header::CONTENT_ENCODING)
@@ -276,6 +291,16 @@ async fn refuse_encoded_bodies(req: Request, next: Next) -> Response {
         .into_response();
     }
     next.run(req).await
+}
+
+/// The `charset` parameter of a `Content-Type` value, lower case and unquoted.
+fn declared_charset(content_type: &str) -> Option<String> {
+    content_type.split(';').skip(1).find_map(|param| {
+        let (name, value) = param.split_once('=')?;
+        name.trim()
+            .eq_ignore_ascii_case("charset")
+            .then(|| value.trim().trim_matches('"').to_ascii_lowercase())
+    })
 }
 
 async fn not_found() -> ApiError {

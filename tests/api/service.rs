@@ -1012,8 +1012,9 @@ async fn csv_import_of_scd1_and_both_modes_match_the_engine() {
     assert_eq!(s, StatusCode::UNAUTHORIZED);
     let (s, _) = srv.get("/api/v1/runs/999999").await;
     assert_eq!(s, StatusCode::NOT_FOUND);
-    let (s, _) = srv.get("/api/v1/runs/abc").await;
+    let (s, v) = srv.get("/api/v1/runs/abc").await;
     assert_eq!(s, StatusCode::BAD_REQUEST);
+    assert_eq!(v["error"]["field"], "id", "{v}");
     assert_eq!(
         srv.get("/api/v1/satellites/SCD1/runs")
             .await

@@ -977,6 +977,50 @@ async fn a_json_body_that_is_not_utf8_is_refused_naming_the_first_bad_byte() {
     srv.stop().await;
 }
 
+/// Every text body is read as UTF-8: a body whose `Content-Type` declares another charset
+/// is 415 naming the header, never read with other characters; UTF-8 (in any spelling)
+/// and US-ASCII are accepted.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_body_in_a_charset_other_than_utf8_is_415_naming_the_header() {
+    let srv = start(|_| {}).await;
+    let op = srv.token("ops", Role::Operator).await;
+    let put = |content_type: &'static str, date: &'static str| {
+        let body = serde_json::to_vec(&record(date)).unwrap();
+        srv.client
+            .put(srv.url(&format!("/api/v1/satellites/SCD1/records/{date}")))
+            .bearer_auth(&op)
+            .header("content-type", content_type)
+            .body(body)
+            .send()
+    };
+    for content_type in [
+        "application/json; charset=latin1",
+        "application/json; charset=\"UTF-16\"",
+        "application/json;charset=iso-8859-1",
+    ] {
+        let r = put(content_type, "1993-10-21").await.unwrap();
+        assert_eq!(
+            r.status(),
+            StatusCode::UNSUPPORTED_MEDIA_TYPE,
+            "{content_type}"
+        );
+        let v: Value = r.json().await.unwrap();
+        assert_eq!(v["error"]["code"], "unsupported_media_type", "{v}");
+        assert_eq!(v["error"]["field"], "Content-Type", "{v}");
+    }
+    let (s, _) = srv.get("/api/v1/satellites/SCD1/records/1993-10-21").await;
+    assert_eq!(s, StatusCode::NOT_FOUND, "a refused body wrote nothing");
+    for (content_type, date) in [
+        ("application/json; charset=UTF-8", "1993-10-21"),
+        ("application/json; charset=\"utf8\"", "1993-10-22"),
+        ("application/json; charset=us-ascii", "1993-10-23"),
+    ] {
+        let r = put(content_type, date).await.unwrap();
+        assert_eq!(r.status(), StatusCode::CREATED, "{content_type}");
+    }
+    srv.stop().await;
+}
+
 /// The server decodes no `Content-Encoding`: a body sent with one other than `identity`
 /// is 415 naming the header, never read as plain text; `identity` is accepted.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
