@@ -10,12 +10,12 @@
 //!    the stored passes by it;
 //! 3. warm, a night without a new record (passes reused as stored).
 //!
-//! The three nights run twice, each time on fresh databases: with the night's own model
-//! alone (`--nightly-candidate-models none`), then with the default candidate models
-//! scored beside it (`seed001`, `persistence`, `trend`, `combined`: `filter` is the
-//! night's). Prints the wall time of each process with the machine's load average beside
-//! it (`/proc/loadavg`), the figures README's benchmark section quotes. Run with
-//! `cargo bench --bench nightly`.
+//! The three nights run with the night's own model alone (`--nightly-candidate-models
+//! none`), then with the default candidate models scored beside it (`seed001`,
+//! `persistence`, `trend`, `combined`: `filter` is the night's), each series [`REPEATS`]
+//! times on fresh databases. Prints each night's median wall time with its range and the
+//! machine's load average beside it (`/proc/loadavg`), the figures README's benchmark
+//! section quotes. Run with `cargo bench --bench nightly`.
 
 use spinaxis::config::Settings;
 use std::path::Path;
@@ -73,9 +73,32 @@ const NIGHTS: [&str; 3] = [
     "warm: new process, no new record, stored passes reused",
 ];
 
+/// Series of nights per setting, each on fresh databases: the figures are their medians
+/// (a shared machine's wall times vary by tens of percent from one run to the next), with
+/// the range beside them. `SPINAXIS_BENCH_REPEATS` overrides it.
+const REPEATS: usize = 5;
+
+/// The median and the range of `values` (not empty).
+fn median_and_range(values: &mut [f64]) -> (f64, f64, f64) {
+    values.sort_by(f64::total_cmp);
+    let n = values.len();
+    let median = if n % 2 == 1 {
+        values[n / 2]
+    } else {
+        (values[n / 2 - 1] + values[n / 2]) / 2.0
+    };
+    (median, values[0], values[n - 1])
+}
+
 fn main() {
     // `cargo bench` passes `--bench`; nothing else is taken.
+    let repeats = std::env::var("SPINAXIS_BENCH_REPEATS")
+        .ok()
+        .and_then(|v| v.parse::<usize>().ok())
+        .filter(|&n| n > 0)
+        .unwrap_or(REPEATS);
     let dir = tempfile::tempdir().expect("temporary directory");
+    println!("load average before: {}", load_average());
     for candidates in [
         Candidates {
             flag: Some("none"),
@@ -86,20 +109,33 @@ fn main() {
             label: "default candidate models",
         },
     ] {
-        let mut total = [0.0; 3];
-        for (satellite, other) in [("SCD1", "SCD2"), ("SCD2", "SCD1")] {
-            let db = dir.path().join(format!(
-                "{satellite}-{}.db",
-                candidates.flag.unwrap_or("default")
-            ));
-            let seconds = three_nights(&db, satellite, other, &candidates);
-            for (t, s) in total.iter_mut().zip(seconds) {
-                *t += s;
+        // seconds[satellite][night][repeat]
+        let mut seconds = vec![vec![Vec::new(); NIGHTS.len()]; 2];
+        for repeat in 0..repeats {
+            for (k, (satellite, other)) in
+                [("SCD1", "SCD2"), ("SCD2", "SCD1")].into_iter().enumerate()
+            {
+                let db = dir.path().join(format!(
+                    "{satellite}-{}-{repeat}.db",
+                    candidates.flag.unwrap_or("default")
+                ));
+                for (night, s) in three_nights(&db, satellite, other, &candidates)
+                    .into_iter()
+                    .enumerate()
+                {
+                    seconds[k][night].push(s);
+                }
             }
         }
-        for (label, s) in NIGHTS.iter().zip(total) {
+        for (night, label) in NIGHTS.iter().enumerate() {
+            let mut both: Vec<f64> = (0..repeats)
+                .map(|r| seconds[0][night][r] + seconds[1][night][r])
+                .collect();
+            let (scd1, _, _) = median_and_range(&mut seconds[0][night]);
+            let (scd2, _, _) = median_and_range(&mut seconds[1][night]);
+            let (m, lo, hi) = median_and_range(&mut both);
             println!(
-                "nightly job with filter, {}, SCD1 + SCD2 ({label}): {s:.2} s (load average {})",
+                "nightly job with filter, {}, SCD1 + SCD2 ({label}): median {m:.2} s of {repeats} (range {lo:.2}–{hi:.2} s; SCD1 {scd1:.2} s, SCD2 {scd2:.2} s) (load average {})",
                 candidates.label,
                 load_average()
             );
@@ -150,12 +186,5 @@ fn three_nights(db: &Path, satellite: &str, other: &str, candidates: &Candidates
     });
     seconds[1] = nightly(db, &night(2), candidates);
     seconds[2] = nightly(db, &night(3), candidates);
-    for (label, s) in NIGHTS.iter().zip(seconds) {
-        println!(
-            "nightly job with filter, {}, {satellite} alone ({label}): {s:.2} s (load average {})",
-            candidates.label,
-            load_average()
-        );
-    }
     seconds
 }
