@@ -162,6 +162,7 @@ fn a_fit_over_two_threads_equals_the_sequential_one_bit_for_bit() {
     let m = model(2);
     let recs = synthetic(&m, &truth(), 8, 0.02, 0.01, 3);
     let history = History::strictly_before(&recs, date(1993, 8, 9));
+    let budget = crate::work::compute_threads();
     let fit_with = |threads: usize| {
         crate::work::set_compute_threads(threads);
         fit(
@@ -173,7 +174,7 @@ fn a_fit_over_two_threads_equals_the_sequential_one_bit_for_bit() {
         .unwrap()
     };
     let (one, two) = (fit_with(1), fit_with(2));
-    crate::work::set_compute_threads(crate::work::available_threads());
+    crate::work::set_compute_threads(budget);
     assert_eq!(one, two);
 }
 

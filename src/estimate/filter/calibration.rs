@@ -24,7 +24,7 @@
 //! torque that changes in steps at random times is a random walk, and the axis and W it
 //! drives are its integral, whose variance grows as k³), and the variance never decreases
 //! with the lead. With exchangeable errors the region holds ≥ 90 % of the next record. The past forecasts are those of the chosen
-//! hyperparameters from every record of the history to every later record of the history
+//! hyperparameters from every record of the passes' window to every later record of it
 //! within [`CALIBRATION_HORIZON_DAYS`] that no manoeuvre separates — only records strictly
 //! before the prediction's start. The covariance changes, never the mean.
 //!

@@ -13,7 +13,7 @@ use super::{
 use crate::domain::DailyRecord;
 use crate::estimate::{EstimateError, History, SatelliteModel};
 use crate::units::rpm_from_rad_s;
-use crate::work::{Work, available_threads, map_parallel};
+use crate::work::{Work, map_parallel};
 use chrono::NaiveDate;
 use nalgebra::Matrix3;
 use serde::Serialize;
@@ -33,6 +33,61 @@ struct Passes {
     states: Vec<Vec<FilterState>>,
     forecasts: Vec<Vec<Option<KeptForecast>>>,
     calibrations: Vec<Vec<Option<CovarianceCalibration>>>,
+}
+
+/// The passes of the windows used most recently ([`PassWindow`]), by anchor: at most
+/// [`WINDOWS_KEPT`], the least recently used dropped. Two, because the histories of one
+/// night reach back across an anchor's move for a while after it (the daily-update runs
+/// of the days before the move use the previous window, the forecast the new one): each
+/// window's passes then extend as they would alone, instead of restarting at every
+/// switch.
+#[derive(Debug, Default)]
+struct PassesByWindow {
+    /// (anchor, last use, passes).
+    windows: Vec<(NaiveDate, u64, Passes)>,
+    uses: u64,
+}
+
+/// Windows whose passes a [`FilterPredictor`] keeps.
+const WINDOWS_KEPT: usize = 2;
+
+impl PassesByWindow {
+    /// The passes of the window at `anchor` (empty when new, the least recently used
+    /// window dropped to make room), marked as used now.
+    fn of(&mut self, anchor: NaiveDate) -> &mut Passes {
+        self.uses += 1;
+        let now = self.uses;
+        let k = match self.windows.iter().position(|(a, _, _)| *a == anchor) {
+            Some(k) => k,
+            None => {
+                if self.windows.len() >= WINDOWS_KEPT
+                    && let Some(oldest) = (0..self.windows.len()).min_by_key(|&k| self.windows[k].1)
+                {
+                    self.windows.swap_remove(oldest);
+                }
+                self.windows.push((anchor, now, Passes::default()));
+                self.windows.len() - 1
+            }
+        };
+        self.windows[k].1 = now;
+        &mut self.windows[k].2
+    }
+
+    /// The passes of the window at `anchor`, if kept.
+    fn get(&self, anchor: NaiveDate) -> Option<&Passes> {
+        self.windows
+            .iter()
+            .find(|(a, _, _)| *a == anchor)
+            .map(|(_, _, p)| p)
+    }
+
+    /// The passes of the latest window kept, with its anchor.
+    fn latest(&self) -> Option<(NaiveDate, &Passes)> {
+        self.windows
+            .iter()
+            .max_by_key(|(a, _, _)| *a)
+            .map(|(a, _, p)| (*a, p))
+    }
 }
 
 /// A forecast kept with the passes: from a candidate's state after a record, the predicted
@@ -110,14 +165,15 @@ const KEPT_FORECAST_MIN_DAYS: usize = CALIBRATION_HORIZON_DAYS as usize;
 const PASS_STRETCH_DAYS: i64 = 32;
 
 /// The end (exclusive) of the stretch of `records` from index `from` that the passes cross
-/// together: the records dated within [`PASS_STRETCH_DAYS`] of `records[from]`, at least
-/// that one.
+/// together: the records up to [`PASS_STRETCH_DAYS`] after the day the passes stand on
+/// (the previous record's, or `records[from]`'s for the first), at least one.
 fn pass_stretch_end(records: &[DailyRecord], from: usize) -> usize {
-    let last = records[from].date + chrono::Duration::days(PASS_STRETCH_DAYS);
+    let on = records[from.saturating_sub(1)].date;
+    let last = on + chrono::Duration::days(PASS_STRETCH_DAYS);
     from + 1
         + records[from + 1..]
             .iter()
-            .take_while(|r| r.date < last)
+            .take_while(|r| r.date <= last)
             .count()
 }
 
@@ -226,7 +282,8 @@ pub struct FailedCandidate {
 pub struct Selection {
     /// The chosen candidate.
     pub hyperparameters: Hyperparameters,
-    /// Its cumulative one-step predictive log-likelihood over the history (nats).
+    /// Its cumulative one-step predictive log-likelihood over the records of the
+    /// history's window (nats).
     pub log_likelihood: f64,
     /// One-step predictions scored in it.
     pub scored_updates: usize,
@@ -335,7 +392,9 @@ pub struct FilterPredictor {
     pub window: PassWindow,
     /// The most threads one prediction uses (the candidates' passes, the past forecasts).
     threads: AtomicUsize,
-    passes: Mutex<Passes>,
+    passes: Mutex<PassesByWindow>,
+    /// Record steps the passes have computed (each candidate's step to each record).
+    record_steps: AtomicU64,
 }
 
 impl FilterPredictor {
@@ -352,13 +411,15 @@ impl FilterPredictor {
             prior,
             grid,
             window: PassWindow::default(),
-            threads: AtomicUsize::new(available_threads()),
-            passes: Mutex::new(Passes::default()),
+            threads: AtomicUsize::new(crate::work::compute_threads()),
+            passes: Mutex::new(PassesByWindow::default()),
+            record_steps: AtomicU64::new(0),
         }
     }
 
-    /// Sets the most threads one prediction uses (at least 1; default: the machine's,
-    /// [`available_threads`]). The results do not depend on it.
+    /// Sets the most threads one prediction uses (at least 1; default: the process's
+    /// budget when the filter is built, [`crate::work::compute_threads`]). The results do
+    /// not depend on it.
     pub fn set_threads(&self, threads: usize) {
         self.threads.store(threads.max(1), Ordering::Relaxed);
     }
@@ -368,7 +429,21 @@ impl FilterPredictor {
         self.threads.load(Ordering::Relaxed).max(1)
     }
 
-    fn lock_passes(&self) -> std::sync::MutexGuard<'_, Passes> {
+    /// The anchor of the window of `history`'s passes (not empty).
+    fn window_anchor(&self, history: &History) -> NaiveDate {
+        history
+            .records()
+            .last()
+            .map_or(NaiveDate::MIN, |r| self.window.anchor(r.date))
+    }
+
+    /// Record steps the passes have computed so far (each candidate's step to each
+    /// record; restored passes are not counted): what extending passes saves shows in it.
+    pub fn record_steps_computed(&self) -> u64 {
+        self.record_steps.load(Ordering::Relaxed)
+    }
+
+    fn lock_passes(&self) -> std::sync::MutexGuard<'_, PassesByWindow> {
         self.passes
             .lock()
             .unwrap_or_else(std::sync::PoisonError::into_inner)
@@ -466,6 +541,8 @@ impl FilterPredictor {
                     },
                 )?;
                 for (states, new) in passes.states.iter_mut().zip(new) {
+                    self.record_steps
+                        .fetch_add(new.len() as u64, Ordering::Relaxed);
                     states.extend(new);
                 }
                 // Kept as they are done: a cancelled prediction's passes are continued.
@@ -503,7 +580,7 @@ impl FilterPredictor {
         // One lock for the whole prediction: the passes, the past forecasts and the
         // forecast all belong to this history.
         let mut guard = self.lock_passes();
-        let passes = &mut *guard;
+        let passes = guard.of(self.window_anchor(history));
         let ends = self.states_at_end(passes, history, work)?;
         let (best, reason) = self.select_candidate(&ends);
         let hyper = candidates[best];
@@ -666,7 +743,7 @@ impl FilterPredictor {
             return Ok(PastForecastErrors::default());
         }
         let mut guard = self.lock_passes();
-        let passes = &mut *guard;
+        let passes = guard.of(self.window_anchor(history));
         let ends = self.states_at_end(passes, history, work)?;
         let (best, _) = self.select_candidate(&ends);
         // Computes and keeps the past forecasts the errors are taken from.
@@ -681,7 +758,8 @@ impl FilterPredictor {
     }
 
     /// The variances added to candidate `c`'s forecast covariance, learned to its forecasts from each of the
-    /// first `n` records seen (the history's) to the later ones among them, up to
+    /// first `n` records of the window's passes (the history's in the window) to the later
+    /// ones among them, up to
     /// [`CALIBRATION_HORIZON_DAYS`] ahead and not across a manoeuvre: errors of records
     /// strictly before the prediction's start only. The passes must cover those records
     /// ([`Self::states_at_end`] of the same history). The past forecasts not kept yet are
@@ -783,8 +861,10 @@ pub struct PassSnapshot {
 pub enum SnapshotRefusal {
     /// Its shape does not fit the grid (candidate count, one state per record).
     Shape,
-    /// The passes already kept cover at least as many records.
+    /// The passes already kept of its window cover at least as many records.
     NotLonger,
+    /// It is of an earlier window than every window whose passes are kept.
+    OlderWindow,
     /// A state recomputed from its predecessor differs from the snapshot's: the snapshot
     /// was computed by a different filter (another model, prior, grid or code).
     Recomputed {
@@ -840,9 +920,10 @@ impl FilterPredictor {
         )
     }
 
-    /// A copy of the passes kept (`None` while none is complete).
+    /// A copy of the passes kept of the latest window (`None` while none is complete).
     pub fn snapshot(&self) -> Option<PassSnapshot> {
-        let guard = self.lock_passes();
+        let kept = self.lock_passes();
+        let (_, guard) = kept.latest()?;
         let n = guard.records.len();
         if n == 0
             || guard.states.len() != self.grid.candidates().len()
@@ -895,9 +976,13 @@ impl FilterPredictor {
         {
             return Err(SnapshotRefusal::Shape);
         }
-        if self.lock_passes().records.len() >= n {
-            return Err(SnapshotRefusal::NotLonger);
+        // The window the snapshot's passes belong to: that of its last record, which its
+        // first record must be in.
+        let anchor = self.window.anchor(snapshot.records[n - 1].date);
+        if snapshot.records[0].date < anchor {
+            return Err(SnapshotRefusal::Shape);
         }
+        self.refuse_restore_into(anchor, n)?;
         let recs = &snapshot.records;
         let mut checked: Vec<usize> = vec![0, 1.min(n - 1), n - 1];
         if let Some(m) = recs.iter().skip(1).position(|r| r.attitude_manoeuvre) {
@@ -981,14 +1066,30 @@ impl FilterPredictor {
         if let Some(refusal) = outcomes.into_iter().flatten().next() {
             return Err(refusal);
         }
-        let mut guard = self.lock_passes();
-        if guard.records.len() >= n {
-            return Err(SnapshotRefusal::NotLonger);
-        }
+        self.refuse_restore_into(anchor, n)?;
+        let mut kept = self.lock_passes();
+        let guard = kept.of(anchor);
         guard.records = snapshot.records;
         guard.forecasts = snapshot.forecasts;
         guard.calibrations = snapshot.calibrations;
         guard.states = snapshot.states;
+        Ok(())
+    }
+}
+
+impl FilterPredictor {
+    /// Why passes of `n` records of the window at `anchor` would not be taken up: passes
+    /// of that window at least as long are kept ([`SnapshotRefusal::NotLonger`]), or
+    /// every window kept is later ([`SnapshotRefusal::OlderWindow`]: they serve the
+    /// histories to come).
+    fn refuse_restore_into(&self, anchor: NaiveDate, n: usize) -> Result<(), SnapshotRefusal> {
+        let kept = self.lock_passes();
+        if kept.get(anchor).is_some_and(|p| p.records.len() >= n) {
+            return Err(SnapshotRefusal::NotLonger);
+        }
+        if kept.windows.len() >= WINDOWS_KEPT && kept.windows.iter().all(|(a, _, _)| *a > anchor) {
+            return Err(SnapshotRefusal::OlderWindow);
+        }
         Ok(())
     }
 }
@@ -1233,6 +1334,76 @@ mod tests {
             progress_before_cancel > 0.0 && progress_before_cancel < PASSES_PROGRESS_SHARE,
             "progress {progress_before_cancel} inside the gap"
         );
+    }
+
+    /// Histories of one night reach back across an anchor's move (the daily-update runs
+    /// of the days before it): the passes of both windows are kept, so a second round of
+    /// the same histories computes no record step again, and gives the same forecasts.
+    #[test]
+    fn histories_straddling_an_anchor_move_extend_the_passes_of_both_windows() {
+        let window = PassWindow {
+            days: 4,
+            step_days: 3,
+        };
+        let (mut p, records) = small_scd2_predictor(12, &[0.03]);
+        p.window = window;
+        let round = || -> Vec<FilterPrediction> {
+            (8..=12)
+                .map(|n| {
+                    let dates = days_after(records[n - 1].date, 1..=1);
+                    p.forecast(&history(&records, n), &dates, &Work::new())
+                        .unwrap()
+                })
+                .collect()
+        };
+        let anchors: HashSet<NaiveDate> = (8..=12)
+            .map(|n| window.anchor(records[n - 1].date))
+            .collect();
+        assert_eq!(
+            anchors.len(),
+            2,
+            "the histories straddle one move: {anchors:?}"
+        );
+        let first = round();
+        let steps = p.record_steps_computed();
+        assert!(steps > 0);
+        let again = round();
+        assert_eq!(p.record_steps_computed(), steps, "nothing computed again");
+        assert_eq!(first, again);
+    }
+
+    /// A stored snapshot of an earlier window than every window held is refused, so a
+    /// restore never drops passes that later histories need.
+    #[test]
+    fn a_snapshot_of_an_older_window_than_those_held_is_refused() {
+        let window = PassWindow {
+            days: 2,
+            step_days: 2,
+        };
+        let (mut p, records) = small_scd2_predictor(12, &[0.03]);
+        p.window = window;
+        p.forecast(&history(&records, 6), &[], &Work::new())
+            .unwrap();
+        let older = p.snapshot().expect("passes");
+        for n in [9, 12] {
+            p.forecast(&history(&records, n), &[], &Work::new())
+                .unwrap();
+        }
+        let (mut fresh, _) = small_scd2_predictor(12, &[0.03]);
+        fresh.window = window;
+        for n in [9, 12] {
+            fresh
+                .forecast(&history(&records, n), &[], &Work::new())
+                .unwrap();
+        }
+        assert_eq!(
+            fresh.restore(older.clone()),
+            Err(SnapshotRefusal::OlderWindow)
+        );
+        // into a predictor holding nothing, it is taken up
+        let (mut empty, _) = small_scd2_predictor(12, &[0.03]);
+        empty.window = window;
+        assert_eq!(empty.restore(older), Ok(()));
     }
 
     proptest::proptest! {
