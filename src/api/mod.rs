@@ -228,7 +228,7 @@ pub fn app(state: AppState) -> Router {
             metrics::track,
         ))
         .fallback_service(static_files)
-        .layer(middleware::from_fn(refuse_encoded_bodies))
+        .layer(middleware::from_fn_with_state(limit, refuse_encoded_bodies))
         .layer(DefaultBodyLimit::max(limit))
         .layer(RequestBodyLimitLayer::new(limit))
         .layer(TimeoutLayer::with_status_code(StatusCode::REQUEST_TIMEOUT, timeout))
@@ -252,25 +252,16 @@ pub fn app(state: AppState) -> Router {
         .with_state(state)
 }
 
-/// Refuses a request whose `Content-Encoding` is other than `identity`, or whose
-/// `Content-Type` declares a charset other than UTF-8 (or its subset US-ASCII): the
-/// server decodes no coding and reads every text body as UTF-8, and a gzip or Latin-1
-/// body read as UTF-8 would be refused for the wrong reason, or worse, read with other
-/// characters. 415 naming the header.
-async fn refuse_encoded_bodies(req: Request, next: Next) -> Response {
-    if let Some(charset) = req
-        .headers()
-        .get(header::CONTENT_TYPE)
-        .and_then(|v| v.to_str().ok())
-        .and_then(declared_charset)
-        && !["utf-8", "utf8", "us-ascii"].contains(&charset.as_str())
-    {
-        return ApiError::unsupported_media_type(format!(
-            "charset '{charset}' is not supported: send the body as UTF-8 (charset=utf-8, or no charset)"
-        ))
-        .with_field("Content-Type")
-        .into_response();
-    }
+/// Refuses a request whose `Content-Encoding` is other than `identity`, or whose body is
+/// declared in a charset it cannot be read in as UTF-8: the server decodes no coding and
+/// reads every text body as UTF-8, and a gzip or Latin-1 body read as UTF-8 would be
+/// refused for the wrong reason, or worse, read with other characters. UTF-8 and US-ASCII
+/// are read as they are; a body declared in an ASCII-compatible charset (ISO 8859,
+/// Windows code pages: some clients declare one by default) is read when every byte of it
+/// is ASCII, which is then the same text; any other charset (UTF-16, …) or a non-ASCII
+/// byte under one of those is refused. A request without a body is not examined. 415
+/// naming the header.
+async fn refuse_encoded_bodies(State(limit): State<usize>, req: Request, next: Next) -> Response {
     let codings: Vec<String> = req
         .headers()
         .get_all(header::CONTENT_ENCODING)
@@ -290,7 +281,61 @@ async fn refuse_encoded_bodies(req: Request, next: Next) -> Response {
         .with_field("Content-Encoding")
         .into_response();
     }
+    let charset = req
+        .headers()
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok())
+        .and_then(declared_charset);
+    let has_body = req.headers().contains_key(header::TRANSFER_ENCODING)
+        || req
+            .headers()
+            .get(header::CONTENT_LENGTH)
+            .and_then(|v| v.to_str().ok())
+            .is_some_and(|v| v.trim() != "0");
+    let req = match charset {
+        Some(charset) if has_body && !UTF8_CHARSETS.contains(&charset.as_str()) => {
+            let refused = || {
+                ApiError::unsupported_media_type(format!(
+                    "charset '{charset}' is not supported: send the body as UTF-8 (charset=utf-8, or no charset)"
+                ))
+                .with_field("Content-Type")
+                .into_response()
+            };
+            if !ascii_compatible(&charset) {
+                return refused();
+            }
+            let (parts, body) = req.into_parts();
+            let Ok(bytes) = axum::body::to_bytes(body, limit).await else {
+                return ApiError::payload_too_large(limit).into_response();
+            };
+            if !bytes.is_ascii() {
+                return refused();
+            }
+            Request::from_parts(parts, Body::from(bytes))
+        }
+        _ => req,
+    };
     next.run(req).await
+}
+
+/// The charset names under which a body is UTF-8 as it is (US-ASCII is a subset).
+const UTF8_CHARSETS: [&str; 6] = [
+    "utf-8",
+    "utf8",
+    "unicode-1-1-utf-8",
+    "us-ascii",
+    "ascii",
+    "ansi_x3.4-1968",
+];
+
+/// Whether `charset` (lower case) encodes ASCII as ASCII: the ISO 8859 parts and the
+/// Windows code pages, under their usual names.
+fn ascii_compatible(charset: &str) -> bool {
+    charset.starts_with("iso-8859-")
+        || charset.starts_with("iso8859-")
+        || charset.starts_with("windows-125")
+        || charset.starts_with("cp125")
+        || ["latin1", "latin-1", "l1", "iso_8859-1"].contains(&charset)
 }
 
 /// The `charset` parameter of a `Content-Type` value, lower case and unquoted.

@@ -1052,7 +1052,7 @@ impl WorkJobs {
             (JobState::Succeeded, Some(Ok(out))) => Ok(JobOutput {
                 status: StatusCode::OK,
                 body: out.body.clone(),
-                location: None,
+                location: out.location.clone(),
             }
             .into_response()),
             (JobState::Failed, Some(Err(e))) => Ok(with_replayed_retry_after(

@@ -977,28 +977,32 @@ async fn a_json_body_that_is_not_utf8_is_refused_naming_the_first_bad_byte() {
     srv.stop().await;
 }
 
-/// Every text body is read as UTF-8: a body whose `Content-Type` declares another charset
-/// is 415 naming the header, never read with other characters; UTF-8 (in any spelling)
-/// and US-ASCII are accepted.
+/// Every text body is read as UTF-8: a body whose `Content-Type` declares a charset it
+/// cannot be read in as UTF-8 (UTF-16, or Latin-1 with a non-ASCII byte) is 415 naming
+/// the header, never read with other characters. UTF-8 (in any spelling) and US-ASCII
+/// are accepted, and so is a body declared Latin-1 whose bytes are all ASCII (the same
+/// text), as some clients declare by default; a request without a body is not examined.
 #[tokio::test(flavor = "multi_thread", worker_threads = 2)]
 async fn a_body_in_a_charset_other_than_utf8_is_415_naming_the_header() {
     let srv = start(|_| {}).await;
     let op = srv.token("ops", Role::Operator).await;
-    let put = |content_type: &'static str, date: &'static str| {
-        let body = serde_json::to_vec(&record(date)).unwrap();
+    // `tail`: bytes after the JSON (0xA0, a no-break space in Latin-1, is not ASCII)
+    let put = |content_type: &'static str, date: &'static str, tail: &'static [u8]| {
+        let mut bytes = serde_json::to_vec(&record(date)).unwrap();
+        bytes.extend_from_slice(tail);
         srv.client
             .put(srv.url(&format!("/api/v1/satellites/SCD1/records/{date}")))
             .bearer_auth(&op)
             .header("content-type", content_type)
-            .body(body)
+            .body(bytes)
             .send()
     };
-    for content_type in [
-        "application/json; charset=latin1",
-        "application/json; charset=\"UTF-16\"",
-        "application/json;charset=iso-8859-1",
+    for (content_type, tail) in [
+        ("application/json; charset=latin1", &[0xA0][..]),
+        ("application/json; charset=\"UTF-16\"", &[][..]),
+        ("application/json;charset=utf-32", &[][..]),
     ] {
-        let r = put(content_type, "1993-10-21").await.unwrap();
+        let r = put(content_type, "1993-10-21", tail).await.unwrap();
         assert_eq!(
             r.status(),
             StatusCode::UNSUPPORTED_MEDIA_TYPE,
@@ -1014,10 +1018,19 @@ async fn a_body_in_a_charset_other_than_utf8_is_415_naming_the_header() {
         ("application/json; charset=UTF-8", "1993-10-21"),
         ("application/json; charset=\"utf8\"", "1993-10-22"),
         ("application/json; charset=us-ascii", "1993-10-23"),
+        ("application/json; charset=ISO-8859-1", "1993-10-24"),
     ] {
-        let r = put(content_type, date).await.unwrap();
+        let r = put(content_type, date, b" ").await.unwrap();
         assert_eq!(r.status(), StatusCode::CREATED, "{content_type}");
     }
+    let r = srv
+        .client
+        .get(srv.url("/api/v1/satellites/SCD1/records/1993-10-24"))
+        .header("content-type", "text/plain; charset=utf-16")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::OK, "a request without a body");
     srv.stop().await;
 }
 
