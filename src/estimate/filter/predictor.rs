@@ -35,7 +35,8 @@ struct Passes {
     calibrations: Vec<Vec<Option<CovarianceCalibration>>>,
 }
 
-/// The passes of the windows used most recently ([`PassWindow`]), by anchor: at most
+/// The passes of the windows used most recently ([`PassWindow`]), by the date of the
+/// window's first record: at most
 /// [`WINDOWS_KEPT`], the least recently used dropped. Two, because the histories of one
 /// night reach back across an anchor's move for a while after it (the daily-update runs
 /// of the days before the move use the previous window, the forecast the new one): each
@@ -43,7 +44,7 @@ struct Passes {
 /// switch.
 #[derive(Debug, Default)]
 struct PassesByWindow {
-    /// (anchor, last use, passes).
+    /// (first record date, last use, passes).
     windows: Vec<(NaiveDate, u64, Passes)>,
     uses: u64,
 }
@@ -52,12 +53,12 @@ struct PassesByWindow {
 const WINDOWS_KEPT: usize = 2;
 
 impl PassesByWindow {
-    /// The passes of the window at `anchor` (empty when new, the least recently used
-    /// window dropped to make room), marked as used now.
-    fn of(&mut self, anchor: NaiveDate) -> &mut Passes {
+    /// The passes of the window starting at `start` (empty when new, the least recently
+    /// used window dropped to make room), marked as used now.
+    fn of(&mut self, start: NaiveDate) -> &mut Passes {
         self.uses += 1;
         let now = self.uses;
-        let k = match self.windows.iter().position(|(a, _, _)| *a == anchor) {
+        let k = match self.windows.iter().position(|(a, _, _)| *a == start) {
             Some(k) => k,
             None => {
                 if self.windows.len() >= WINDOWS_KEPT
@@ -65,7 +66,7 @@ impl PassesByWindow {
                 {
                     self.windows.swap_remove(oldest);
                 }
-                self.windows.push((anchor, now, Passes::default()));
+                self.windows.push((start, now, Passes::default()));
                 self.windows.len() - 1
             }
         };
@@ -73,15 +74,15 @@ impl PassesByWindow {
         &mut self.windows[k].2
     }
 
-    /// The passes of the window at `anchor`, if kept.
-    fn get(&self, anchor: NaiveDate) -> Option<&Passes> {
+    /// The passes of the window starting at `start`, if kept.
+    fn get(&self, start: NaiveDate) -> Option<&Passes> {
         self.windows
             .iter()
-            .find(|(a, _, _)| *a == anchor)
+            .find(|(a, _, _)| *a == start)
             .map(|(_, _, p)| p)
     }
 
-    /// The passes of the latest window kept, with its anchor.
+    /// The passes of the latest window kept, with its first record's date.
     fn latest(&self) -> Option<(NaiveDate, &Passes)> {
         self.windows
             .iter()
@@ -429,12 +430,14 @@ impl FilterPredictor {
         self.threads.load(Ordering::Relaxed).max(1)
     }
 
-    /// The anchor of the window of `history`'s passes (not empty).
-    fn window_anchor(&self, history: &History) -> NaiveDate {
-        history
-            .records()
-            .last()
-            .map_or(NaiveDate::MIN, |r| self.window.anchor(r.date))
+    /// The first record date of the window of `history`'s passes (not empty): what their
+    /// passes are kept under (two anchors before a satellite's first record give the same
+    /// records, so the same passes).
+    fn window_start(&self, history: &History) -> NaiveDate {
+        self.window
+            .records(history.records())
+            .first()
+            .map_or(NaiveDate::MIN, |r| r.date)
     }
 
     /// Record steps the passes have computed so far (each candidate's step to each
@@ -580,7 +583,7 @@ impl FilterPredictor {
         // One lock for the whole prediction: the passes, the past forecasts and the
         // forecast all belong to this history.
         let mut guard = self.lock_passes();
-        let passes = guard.of(self.window_anchor(history));
+        let passes = guard.of(self.window_start(history));
         let ends = self.states_at_end(passes, history, work)?;
         let (best, reason) = self.select_candidate(&ends);
         let hyper = candidates[best];
@@ -743,7 +746,7 @@ impl FilterPredictor {
             return Ok(PastForecastErrors::default());
         }
         let mut guard = self.lock_passes();
-        let passes = guard.of(self.window_anchor(history));
+        let passes = guard.of(self.window_start(history));
         let ends = self.states_at_end(passes, history, work)?;
         let (best, _) = self.select_candidate(&ends);
         // Computes and keeps the past forecasts the errors are taken from.
@@ -976,13 +979,13 @@ impl FilterPredictor {
         {
             return Err(SnapshotRefusal::Shape);
         }
-        // The window the snapshot's passes belong to: that of its last record, which its
-        // first record must be in.
-        let anchor = self.window.anchor(snapshot.records[n - 1].date);
-        if snapshot.records[0].date < anchor {
+        // The snapshot's passes must be those of a window: its first record in the window
+        // of its last. They are kept under their first record's date.
+        let start = snapshot.records[0].date;
+        if start < self.window.anchor(snapshot.records[n - 1].date) {
             return Err(SnapshotRefusal::Shape);
         }
-        self.refuse_restore_into(anchor, n)?;
+        self.refuse_restore_into(start, n)?;
         let recs = &snapshot.records;
         let mut checked: Vec<usize> = vec![0, 1.min(n - 1), n - 1];
         if let Some(m) = recs.iter().skip(1).position(|r| r.attitude_manoeuvre) {
@@ -1066,9 +1069,9 @@ impl FilterPredictor {
         if let Some(refusal) = outcomes.into_iter().flatten().next() {
             return Err(refusal);
         }
-        self.refuse_restore_into(anchor, n)?;
+        self.refuse_restore_into(start, n)?;
         let mut kept = self.lock_passes();
-        let guard = kept.of(anchor);
+        let guard = kept.of(start);
         guard.records = snapshot.records;
         guard.forecasts = snapshot.forecasts;
         guard.calibrations = snapshot.calibrations;
@@ -1078,16 +1081,16 @@ impl FilterPredictor {
 }
 
 impl FilterPredictor {
-    /// Why passes of `n` records of the window at `anchor` would not be taken up: passes
-    /// of that window at least as long are kept ([`SnapshotRefusal::NotLonger`]), or
-    /// every window kept is later ([`SnapshotRefusal::OlderWindow`]: they serve the
-    /// histories to come).
-    fn refuse_restore_into(&self, anchor: NaiveDate, n: usize) -> Result<(), SnapshotRefusal> {
+    /// Why passes of `n` records of the window starting at `start` would not be taken up:
+    /// passes of that window at least as long are kept ([`SnapshotRefusal::NotLonger`]),
+    /// or every window kept starts later ([`SnapshotRefusal::OlderWindow`]: they serve
+    /// the histories to come).
+    fn refuse_restore_into(&self, start: NaiveDate, n: usize) -> Result<(), SnapshotRefusal> {
         let kept = self.lock_passes();
-        if kept.get(anchor).is_some_and(|p| p.records.len() >= n) {
+        if kept.get(start).is_some_and(|p| p.records.len() >= n) {
             return Err(SnapshotRefusal::NotLonger);
         }
-        if kept.windows.len() >= WINDOWS_KEPT && kept.windows.iter().all(|(a, _, _)| *a > anchor) {
+        if kept.windows.len() >= WINDOWS_KEPT && kept.windows.iter().all(|(a, _, _)| *a > start) {
             return Err(SnapshotRefusal::OlderWindow);
         }
         Ok(())
@@ -1356,13 +1359,13 @@ mod tests {
                 })
                 .collect()
         };
-        let anchors: HashSet<NaiveDate> = (8..=12)
-            .map(|n| window.anchor(records[n - 1].date))
+        let starts: HashSet<NaiveDate> = (8..=12)
+            .map(|n| window.records(history(&records, n).records())[0].date)
             .collect();
         assert_eq!(
-            anchors.len(),
+            starts.len(),
             2,
-            "the histories straddle one move: {anchors:?}"
+            "the histories straddle one move: {starts:?}"
         );
         let first = round();
         let steps = p.record_steps_computed();
@@ -1370,6 +1373,29 @@ mod tests {
         let again = round();
         assert_eq!(p.record_steps_computed(), steps, "nothing computed again");
         assert_eq!(first, again);
+    }
+
+    /// Two anchors before the first record give the same records: their histories share
+    /// one pass, each record stepped once per candidate.
+    #[test]
+    fn anchors_before_the_first_record_share_the_passes() {
+        let window = PassWindow {
+            days: 11,
+            step_days: 2,
+        };
+        let (mut p, records) = small_scd2_predictor(12, &[0.03]);
+        p.window = window;
+        let anchors: HashSet<NaiveDate> = (8..=12)
+            .map(|n| window.anchor(records[n - 1].date))
+            .collect();
+        assert!(anchors.len() > 1, "{anchors:?}");
+        assert!(anchors.iter().all(|a| *a <= records[0].date), "{anchors:?}");
+        for n in 8..=12 {
+            p.forecast(&history(&records, n), &[], &Work::new())
+                .unwrap();
+        }
+        let candidates = p.grid.candidates().len() as u64;
+        assert_eq!(p.record_steps_computed(), 12 * candidates);
     }
 
     /// A stored snapshot of an earlier window than every window held is refused, so a
