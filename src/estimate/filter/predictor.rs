@@ -1155,6 +1155,18 @@ mod tests {
 
     use super::test_fixtures::{history, small_scd2_predictor};
 
+    /// The one-candidate predictor over SCD2's first 12 records with a window of `days`
+    /// and `step_days`.
+    fn windowed_predictor(
+        days: i64,
+        step_days: i64,
+    ) -> (FilterPredictor, Vec<DailyRecord>, PassWindow) {
+        let window = PassWindow { days, step_days };
+        let (mut p, records) = small_scd2_predictor(12, &[0.03]);
+        p.window = window;
+        (p, records, window)
+    }
+
     fn days_after(d: NaiveDate, leads: std::ops::RangeInclusive<i64>) -> Vec<NaiveDate> {
         leads.map(|k| d + chrono::Duration::days(k)).collect()
     }
@@ -1344,12 +1356,7 @@ mod tests {
     /// the same histories computes no record step again, and gives the same forecasts.
     #[test]
     fn histories_straddling_an_anchor_move_extend_the_passes_of_both_windows() {
-        let window = PassWindow {
-            days: 4,
-            step_days: 3,
-        };
-        let (mut p, records) = small_scd2_predictor(12, &[0.03]);
-        p.window = window;
+        let (p, records, window) = windowed_predictor(4, 3);
         let round = || -> Vec<FilterPrediction> {
             (8..=12)
                 .map(|n| {
@@ -1379,12 +1386,7 @@ mod tests {
     /// one pass, each record stepped once per candidate.
     #[test]
     fn anchors_before_the_first_record_share_the_passes() {
-        let window = PassWindow {
-            days: 11,
-            step_days: 2,
-        };
-        let (mut p, records) = small_scd2_predictor(12, &[0.03]);
-        p.window = window;
+        let (p, records, window) = windowed_predictor(11, 2);
         let anchors: HashSet<NaiveDate> = (8..=12)
             .map(|n| window.anchor(records[n - 1].date))
             .collect();
@@ -1402,12 +1404,7 @@ mod tests {
     /// restore never drops passes that later histories need.
     #[test]
     fn a_snapshot_of_an_older_window_than_those_held_is_refused() {
-        let window = PassWindow {
-            days: 2,
-            step_days: 2,
-        };
-        let (mut p, records) = small_scd2_predictor(12, &[0.03]);
-        p.window = window;
+        let (p, records, window) = windowed_predictor(2, 2);
         p.forecast(&history(&records, 6), &[], &Work::new())
             .unwrap();
         let older = p.snapshot().expect("passes");
@@ -1415,8 +1412,7 @@ mod tests {
             p.forecast(&history(&records, n), &[], &Work::new())
                 .unwrap();
         }
-        let (mut fresh, _) = small_scd2_predictor(12, &[0.03]);
-        fresh.window = window;
+        let (fresh, _, _) = windowed_predictor(window.days, window.step_days);
         for n in [9, 12] {
             fresh
                 .forecast(&history(&records, n), &[], &Work::new())
@@ -1427,8 +1423,7 @@ mod tests {
             Err(SnapshotRefusal::OlderWindow)
         );
         // into a predictor holding nothing, it is taken up
-        let (mut empty, _) = small_scd2_predictor(12, &[0.03]);
-        empty.window = window;
+        let (empty, _, _) = windowed_predictor(window.days, window.step_days);
         assert_eq!(empty.restore(older), Ok(()));
     }
 
@@ -1459,19 +1454,13 @@ mod tests {
     /// afresh (it moves): the earlier records are not used.
     #[test]
     fn a_history_longer_than_the_window_forecasts_as_its_window_alone() {
-        let window = PassWindow {
-            days: 4,
-            step_days: 3,
-        };
-        let (mut p, records) = small_scd2_predictor(12, &[0.03]);
-        p.window = window;
+        let (p, records, window) = windowed_predictor(4, 3);
         let mut anchors = HashSet::new();
         for n in 7..=12 {
             let h = history(&records, n);
             let used = window.records(h.records());
             anchors.insert(used[0].date);
-            let (mut alone, _) = small_scd2_predictor(12, &[0.03]);
-            alone.window = window;
+            let (alone, _, _) = windowed_predictor(window.days, window.step_days);
             let only = History::strictly_before(used, h.cutoff());
             let dates = days_after(records[n - 1].date, 1..=3);
             let a = p.forecast(&h, &dates, &Work::new()).unwrap();
