@@ -6,7 +6,7 @@
 use axum::Json;
 use axum::body::Bytes;
 use axum::extract::{FromRequest, Request, State};
-use axum::http::{StatusCode, header};
+use axum::http::StatusCode;
 use serde::Serialize;
 use utoipa::ToSchema;
 
@@ -27,8 +27,7 @@ pub const OMM_JSON_CONTENT_TYPE: &str = "application/json";
 
 /// The format a `Content-Type` selects.
 fn format_of(headers: &axum::http::HeaderMap) -> Option<ElementFormat> {
-    let value = headers.get(header::CONTENT_TYPE)?.to_str().ok()?;
-    let essence = value.split(';').next()?.trim().to_ascii_lowercase();
+    let (essence, _) = super::extract::content_type(headers)?;
     match essence.as_str() {
         TLE_CONTENT_TYPE => Some(ElementFormat::Tle),
         OMM_KVN_CONTENT_TYPE => Some(ElementFormat::OmmKvn),

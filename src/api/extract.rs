@@ -27,10 +27,25 @@ pub enum BodyKind {
     Csv,
 }
 
+/// The request's `Content-Type`: its media type (lower case, without parameters) and its
+/// `charset` parameter (lower case, unquoted), when it declares one; `None` when absent
+/// or not text.
+pub fn content_type(headers: &axum::http::HeaderMap) -> Option<(String, Option<String>)> {
+    let value = headers.get(header::CONTENT_TYPE)?.to_str().ok()?;
+    let mut parts = value.split(';');
+    let essence = parts.next()?.trim().to_ascii_lowercase();
+    let charset = parts.find_map(|param| {
+        let (name, value) = param.split_once('=')?;
+        name.trim()
+            .eq_ignore_ascii_case("charset")
+            .then(|| value.trim().trim_matches('"').to_ascii_lowercase())
+    });
+    Some((essence, charset))
+}
+
 /// Classifies the request's `Content-Type`; `None` when absent or unsupported.
 pub fn body_kind(headers: &axum::http::HeaderMap) -> Option<BodyKind> {
-    let value = headers.get(header::CONTENT_TYPE)?.to_str().ok()?;
-    let essence = value.split(';').next()?.trim().to_ascii_lowercase();
+    let (essence, _) = content_type(headers)?;
     if essence == "application/json"
         || (essence.starts_with("application/") && essence.ends_with("+json"))
     {

@@ -228,7 +228,7 @@ pub fn app(state: AppState) -> Router {
             metrics::track,
         ))
         .fallback_service(static_files)
-        .layer(middleware::from_fn_with_state(limit, refuse_encoded_bodies))
+        .layer(middleware::from_fn_with_state(limit, refuse_undecodable_bodies))
         .layer(DefaultBodyLimit::max(limit))
         .layer(RequestBodyLimitLayer::new(limit))
         .layer(TimeoutLayer::with_status_code(StatusCode::REQUEST_TIMEOUT, timeout))
@@ -261,7 +261,11 @@ pub fn app(state: AppState) -> Router {
 /// is ASCII, which is then the same text; any other charset (UTF-16, …) or a non-ASCII
 /// byte under one of those is refused. A request without a body is not examined. 415
 /// naming the header.
-async fn refuse_encoded_bodies(State(limit): State<usize>, req: Request, next: Next) -> Response {
+async fn refuse_undecodable_bodies(
+    State(limit): State<usize>,
+    req: Request,
+    next: Next,
+) -> Response {
     let codings: Vec<String> = req
         .headers()
         .get_all(header::CONTENT_ENCODING)
@@ -281,11 +285,7 @@ async fn refuse_encoded_bodies(State(limit): State<usize>, req: Request, next: N
         .with_field("Content-Encoding")
         .into_response();
     }
-    let charset = req
-        .headers()
-        .get(header::CONTENT_TYPE)
-        .and_then(|v| v.to_str().ok())
-        .and_then(declared_charset);
+    let charset = extract::content_type(req.headers()).and_then(|(_, charset)| charset);
     let has_body = req.headers().contains_key(header::TRANSFER_ENCODING)
         || req
             .headers()
@@ -336,16 +336,6 @@ fn ascii_compatible(charset: &str) -> bool {
         || charset.starts_with("windows-125")
         || charset.starts_with("cp125")
         || ["latin1", "latin-1", "l1", "iso_8859-1"].contains(&charset)
-}
-
-/// The `charset` parameter of a `Content-Type` value, lower case and unquoted.
-fn declared_charset(content_type: &str) -> Option<String> {
-    content_type.split(';').skip(1).find_map(|param| {
-        let (name, value) = param.split_once('=')?;
-        name.trim()
-            .eq_ignore_ascii_case("charset")
-            .then(|| value.trim().trim_matches('"').to_ascii_lowercase())
-    })
 }
 
 async fn not_found() -> ApiError {
