@@ -270,6 +270,79 @@ pub fn compute_threads() -> usize {
 }
 
 #[cfg(test)]
+mod parallel_tests {
+    use super::*;
+    use std::collections::HashSet;
+    use std::time::Duration;
+
+    /// A failure of index `i`, or a cancellation.
+    #[derive(Debug, PartialEq)]
+    enum Failure {
+        Cancelled,
+        At(usize),
+    }
+
+    impl From<Cancelled> for Failure {
+        fn from(_: Cancelled) -> Self {
+            Failure::Cancelled
+        }
+    }
+
+    #[test]
+    fn the_thread_budget_bounds_the_threads_used() {
+        for threads in [1, 2, 3] {
+            let running = AtomicUsize::new(0);
+            let most = AtomicUsize::new(0);
+            let ids = Mutex::new(HashSet::new());
+            let out = map_parallel::<_, Failure, _>(24, threads, &Work::new(), |i| {
+                let now = running.fetch_add(1, Ordering::SeqCst) + 1;
+                most.fetch_max(now, Ordering::SeqCst);
+                ids.lock().unwrap().insert(std::thread::current().id());
+                std::thread::sleep(Duration::from_millis(5));
+                running.fetch_sub(1, Ordering::SeqCst);
+                Ok(i * 2)
+            })
+            .unwrap();
+            assert_eq!(out, (0..24).map(|i| i * 2).collect::<Vec<_>>());
+            let used = ids.lock().unwrap().len();
+            assert!(used <= threads, "{used} threads for a budget of {threads}");
+            assert!(most.load(Ordering::SeqCst) <= threads);
+            if threads == 1 {
+                assert!(ids.lock().unwrap().contains(&std::thread::current().id()));
+            }
+        }
+    }
+
+    #[test]
+    fn a_cancellation_stops_every_thread_at_its_next_index() {
+        let work = Work::new();
+        let started = AtomicUsize::new(0);
+        let out = map_parallel::<_, Failure, _>(200, 2, &work, |i| {
+            started.fetch_add(1, Ordering::SeqCst);
+            if i == 3 {
+                work.cancel();
+            }
+            std::thread::sleep(Duration::from_millis(2));
+            Ok(i)
+        });
+        assert_eq!(out, Err(Failure::Cancelled));
+        let started = started.load(Ordering::SeqCst);
+        assert!(
+            started <= 6,
+            "{started} indices started after the cancellation"
+        );
+    }
+
+    #[test]
+    fn an_error_stops_the_threads_and_the_lowest_failed_index_is_returned() {
+        let out: Result<Vec<usize>, _> = map_parallel(50, 3, &Work::new(), |i| {
+            if i >= 7 { Err(Failure::At(i)) } else { Ok(i) }
+        });
+        assert_eq!(out, Err(Failure::At(7)));
+    }
+}
+
+#[cfg(test)]
 mod tests {
     use super::*;
 

@@ -1235,51 +1235,14 @@ mod tests {
     }
 
     #[test]
-    fn the_thread_budget_bounds_the_threads_used() {
-        for threads in [1, 2, 3] {
-            let running = AtomicUsize::new(0);
-            let most = AtomicUsize::new(0);
-            let ids = Mutex::new(HashSet::new());
-            let out = map_parallel::<_, EstimateError, _>(24, threads, &Work::new(), |i| {
-                let now = running.fetch_add(1, Ordering::SeqCst) + 1;
-                most.fetch_max(now, Ordering::SeqCst);
-                ids.lock().unwrap().insert(std::thread::current().id());
-                std::thread::sleep(Duration::from_millis(5));
-                running.fetch_sub(1, Ordering::SeqCst);
-                Ok(i * 2)
-            })
-            .unwrap();
-            assert_eq!(out, (0..24).map(|i| i * 2).collect::<Vec<_>>());
-            let used = ids.lock().unwrap().len();
-            assert!(used <= threads, "{used} threads for a budget of {threads}");
-            assert!(most.load(Ordering::SeqCst) <= threads);
-            if threads == 1 {
-                assert!(ids.lock().unwrap().contains(&std::thread::current().id()));
-            }
-        }
+    fn a_filters_thread_budget_is_at_least_one_thread() {
         let (p, _) = predictor(0);
         assert_eq!(p.threads(), 1, "a budget is at least one thread");
     }
 
+    /// A cancelled prediction stops before its passes.
     #[test]
-    fn a_cancellation_stops_every_thread_at_its_next_index() {
-        let work = Work::new();
-        let started = AtomicUsize::new(0);
-        let out = map_parallel::<_, EstimateError, _>(200, 2, &work, |i| {
-            started.fetch_add(1, Ordering::SeqCst);
-            if i == 3 {
-                work.cancel();
-            }
-            std::thread::sleep(Duration::from_millis(2));
-            Ok(i)
-        });
-        assert!(matches!(out, Err(EstimateError::Cancelled(_))), "{out:?}");
-        let started = started.load(Ordering::SeqCst);
-        assert!(
-            started <= 6,
-            "{started} indices started after the cancellation"
-        );
-        // A cancelled prediction stops before its passes.
+    fn a_cancelled_prediction_stops_before_its_passes() {
         let (p, records) = predictor(2);
         let cancelled = Work::new();
         cancelled.cancel();
@@ -1490,24 +1453,5 @@ mod tests {
         let (best, reason) = p.select_candidate(&ends);
         assert_eq!(best, 2, "{reason}");
         assert!(reason.contains("1 failed"), "{reason}");
-    }
-
-    #[test]
-    fn an_error_stops_the_threads_and_the_lowest_failed_index_is_returned() {
-        let out: Result<Vec<usize>, _> = map_parallel(50, 3, &Work::new(), |i| {
-            if i >= 7 {
-                Err(EstimateError::TooFewObservations {
-                    pairs: i,
-                    needed: 0,
-                    parameters: 0,
-                })
-            } else {
-                Ok(i)
-            }
-        });
-        assert!(
-            matches!(out, Err(EstimateError::TooFewObservations { pairs: 7, .. })),
-            "{out:?}"
-        );
     }
 }
