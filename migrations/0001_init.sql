@@ -1,4 +1,4 @@
--- spinaxis schema, version 1 (issue 4: the prediction service).
+-- spinaxis schema, version 1: the prediction service.
 -- Forward-only: never edit this file once it has landed; add 0002_… instead.
 -- Units are in the column names (deg, rpm, m, kg_m2, m4_ohm, sfu). Dates are ISO 8601
 -- text: a record's `date` is the calendar day 'YYYY-MM-DD' whose 00:00 UTC is its epoch;

@@ -1,4 +1,4 @@
--- spinaxis schema, version 2 (issue 5: nightly jobs, forecasts scoring, alerts, products).
+-- spinaxis schema, version 2: nightly jobs, forecasts scoring, alerts, products.
 -- Forward-only: never edit this file once it has landed; add 0003_… instead.
 -- Conventions as in 0001: dates 'YYYY-MM-DD', timestamps 'YYYY-MM-DDTHH:MM:SSZ' (UTC),
 -- booleans 0/1, JSON documents as TEXT, units in column names.

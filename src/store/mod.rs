@@ -25,6 +25,7 @@ pub mod filter_passes;
 pub mod jobs;
 pub mod metrics;
 mod migrations;
+pub use migrations::migrator_before;
 pub mod paging;
 pub mod records;
 pub mod runs;

@@ -1170,21 +1170,12 @@ async fn every_connection_syncs_each_commit_to_disk() {
     }
 }
 
-/// A database at `dir/old.db` migrated by the migration files before `before` (e.g.
-/// "0011": 0001–0010 only), as an older spinaxis left it, and a connection to it.
+/// A database at `dir/old.db` migrated by the migrations before version `before` (e.g.
+/// 11: 0001–0010 only), as an older spinaxis left it, and a connection to it.
 async fn older_database(
     dir: &std::path::Path,
-    before: &str,
+    before: i64,
 ) -> (std::path::PathBuf, sqlx::SqlitePool) {
-    let files = dir.join("migrations");
-    std::fs::create_dir(&files).unwrap();
-    let source = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("migrations");
-    for entry in std::fs::read_dir(&source).unwrap() {
-        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
-        if name.ends_with(".sql") && name.as_str() < before {
-            std::fs::copy(source.join(&name), files.join(&name)).unwrap();
-        }
-    }
     let path = dir.join("old.db");
     let pool = sqlx::sqlite::SqlitePoolOptions::new()
         .max_connections(1)
@@ -1195,7 +1186,7 @@ async fn older_database(
         )
         .await
         .unwrap();
-    sqlx::migrate::Migrator::new(files.as_path())
+    super::migrator_before(before)
         .await
         .unwrap()
         .run(&pool)
@@ -1210,7 +1201,7 @@ async fn older_database(
 #[tokio::test]
 async fn an_older_databases_spin_rate_margins_move_to_their_own_columns() {
     let dir = tempfile::tempdir().unwrap();
-    let (path, pool) = older_database(dir.path(), "0016").await;
+    let (path, pool) = older_database(dir.path(), 16).await;
     sqlx::query(
         "INSERT INTO satellites (id, name, norad_id, inertia_x_kg_m2, inertia_y_kg_m2, \
          inertia_z_kg_m2, static_margin_x_m, static_margin_y_m, static_margin_z_m, \
@@ -1252,7 +1243,7 @@ async fn an_older_databases_spin_rate_margins_move_to_their_own_columns() {
 #[tokio::test]
 async fn an_older_database_gets_the_bundled_designators_by_norad_id() {
     let dir = tempfile::tempdir().unwrap();
-    let (path, pool) = older_database(dir.path(), "0011").await;
+    let (path, pool) = older_database(dir.path(), 11).await;
     for (id, name, norad_id) in [
         (1, "SCD1", Some(22490)),
         (2, "SCD1-copy", Some(22490)),

@@ -1709,17 +1709,8 @@ async fn a_database_of_migrations_0001_to_0006_migrates_keeping_its_rows() {
     }
     let full_path = e._dir.path().join("jobs.db");
 
-    // The old schema, from the migration files up to 0006.
+    // The old schema: the migrations up to 0006, as the spinaxis of then ran them.
     let dir = tempfile::tempdir().unwrap();
-    let files = dir.path().join("migrations");
-    std::fs::create_dir(&files).unwrap();
-    let source = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("migrations");
-    for entry in std::fs::read_dir(&source).unwrap() {
-        let name = entry.unwrap().file_name().to_string_lossy().into_owned();
-        if name.ends_with(".sql") && name.as_str() < "0007" {
-            std::fs::copy(source.join(&name), files.join(&name)).unwrap();
-        }
-    }
     let old_path = dir.path().join("old.db");
     let pool = sqlx::sqlite::SqlitePoolOptions::new()
         .max_connections(1)
@@ -1731,7 +1722,7 @@ async fn a_database_of_migrations_0001_to_0006_migrates_keeping_its_rows() {
         )
         .await
         .unwrap();
-    sqlx::migrate::Migrator::new(files.as_path())
+    spinaxis::store::migrator_before(7)
         .await
         .unwrap()
         .run(&pool)
