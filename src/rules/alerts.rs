@@ -305,6 +305,27 @@ pub fn alert_measure(
     }
 }
 
+/// The unit of an alert's `value`, by its kind and whether it broke an angle limit (has a
+/// `margin_deg`): θ' or a recorded inconsistency in `deg`; the worst pointing error θ in
+/// `deg`, else the worst |ΔW| in `rpm` (`prediction_error_exceeded`); the axis's change in
+/// `deg/day`, else W's in `rpm/day` (`unmarked_jump`); the days without a record in `days`;
+/// a probability in `probability` (0–1, `sun_aspect_may_leave_band`). `None` for a kind
+/// without a value (`missing_space_weather`).
+pub fn value_unit(kind: AlertKind, broke_angle_limit: bool) -> Option<&'static str> {
+    match kind {
+        AlertKind::SunAspectOutOfBand | AlertKind::RecordSunAspectInconsistent => Some("deg"),
+        AlertKind::PredictionErrorExceeded => Some(if broke_angle_limit { "deg" } else { "rpm" }),
+        AlertKind::UnmarkedJump => Some(if broke_angle_limit {
+            "deg/day"
+        } else {
+            "rpm/day"
+        }),
+        AlertKind::MissingRecord => Some("days"),
+        AlertKind::SunAspectMayLeaveBand => Some("probability"),
+        AlertKind::MissingSpaceWeather => None,
+    }
+}
+
 /// Relative change of an alert's measure below which a later finding counts as the same
 /// (a night computed again gives the same numbers up to rounding).
 pub const MEASURE_RELATIVE_TOLERANCE: f64 = 1e-9;

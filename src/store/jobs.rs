@@ -15,7 +15,7 @@ use super::{
     DATE_FMT, NO_LIMIT, Page, PageRequest, Store, StoreError, StoreResult, parse_date, satellite_id,
 };
 use crate::model::ModelKind;
-use crate::rules::alerts::{AlertCandidate, AlertKind, AlertStanding, alert_measure};
+use crate::rules::alerts::{AlertCandidate, AlertKind, AlertStanding, alert_measure, value_unit};
 use crate::rules::scoring::{ForecastPoint, ForecastScore};
 use crate::work::Work;
 
@@ -344,6 +344,11 @@ pub struct Alert {
     /// `prediction_error_exceeded`, or for `sun_aspect_may_leave_band` the probability
     /// 0–1 of θ' outside the band).
     pub value: Option<f64>,
+    /// The unit of `value`: `deg`, `rpm`, `deg/day`, `rpm/day`, `days` or `probability`
+    /// (`rules::alerts::value_unit`); absent when there is no value.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    #[schema(value_type = Option<String>)]
+    pub value_unit: Option<&'static str>,
     /// One line for people.
     pub message: String,
     /// Job that raised it.
@@ -597,6 +602,13 @@ struct AlertRow {
 
 impl AlertRow {
     fn into_alert(self) -> StoreResult<Alert> {
+        let margin_deg = self
+            .margin
+            .filter(|_| self.margin_unit.as_deref() == Some("deg"));
+        let value_unit = match (AlertKind::parse(&self.kind), self.value) {
+            (Some(kind), Some(_)) => value_unit(kind, margin_deg.is_some()),
+            _ => None,
+        };
         Ok(Alert {
             id: self.id,
             satellite: self.satellite,
@@ -606,11 +618,10 @@ impl AlertRow {
             first_date: parse_date(&self.first_date)?,
             last_date: parse_date(&self.last_date)?,
             constraint: self.constraint_text,
-            margin_deg: self
-                .margin
-                .filter(|_| self.margin_unit.as_deref() == Some("deg")),
+            margin_deg,
             margin_rpm: self.margin_rpm,
             value: self.value,
+            value_unit,
             message: self.message,
             raised_by_job_id: self.raised_by_job_id,
             last_job_id: self.last_job_id,

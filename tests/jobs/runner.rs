@@ -818,6 +818,12 @@ async fn an_unmarked_jump_of_axis_and_spin_rate_keeps_both_margins() {
         (margin_rpm - 0.150).abs() < JUMP_MARGIN_TOLERANCE,
         "{jump:?}"
     );
+    // its value is the axis's change, and says so
+    assert_eq!(jump.value_unit, Some("deg/day"), "{jump:?}");
+    assert!(
+        (jump.value.unwrap() - 0.766).abs() < JUMP_MARGIN_TOLERANCE,
+        "{jump:?}"
+    );
     // its measure is still the axis's margin
     let acked = e
         .store
