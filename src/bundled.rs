@@ -192,13 +192,12 @@ pub fn parse_space_weather_csv(
                 p.from, p.to
             )));
         }
-        for (name, v) in [("f107_sfu", p.f107_sfu), ("f107_81d_sfu", p.f107_81d_sfu)] {
-            if !(v.is_finite() && v > 0.0 && v < 1000.0) {
-                return Err(invalid(format!("{name} {v} outside (0, 1000) sfu")));
-            }
-        }
-        if !(p.kp.is_finite() && (0.0..=9.0).contains(&p.kp)) {
-            return Err(invalid(format!("kp {} outside [0, 9]", p.kp)));
+        if let Some((field, why)) =
+            crate::space_weather::check_day(p.f107_sfu, p.f107_81d_sfu, p.kp)
+                .into_iter()
+                .next()
+        {
+            return Err(invalid(format!("{field} {why}")));
         }
         if let Some(prev) = out.last()
             && p.from <= prev.to

@@ -23,8 +23,35 @@ use chrono::NaiveDate;
 
 use crate::domain::SpaceWeatherPeriod;
 
-/// Largest F10.7 accepted (sfu); the highest ever observed is ≈ 460 sfu.
+/// Largest F10.7 accepted (sfu, exclusive); the highest ever observed is ≈ 460 sfu.
 pub const MAX_F107_SFU: f64 = 1000.0;
+/// Largest planetary index Kp (the scale ends at 9).
+pub const MAX_KP: f64 = 9.0;
+
+/// The check of one F10.7 value (sfu): finite, in (0, [`MAX_F107_SFU`]).
+pub fn check_f107_sfu(x: f64) -> Result<(), String> {
+    if x.is_finite() && x > 0.0 && x < MAX_F107_SFU {
+        Ok(())
+    } else {
+        Err(format!("{x} is outside (0, {MAX_F107_SFU}) sfu"))
+    }
+}
+
+/// The checks of one day's TD88 inputs — the daily F10.7 and its 81-day mean (sfu) and the
+/// daily Kp in [0, [`MAX_KP`]] — as (field, reason) for each value refused, named as in the
+/// API's space-weather JSON. Every place that takes a day's values (the API's import and
+/// override, the bundled file) checks them here.
+pub fn check_day(f107_sfu: f64, f107_81d_sfu: f64, kp: f64) -> Vec<(&'static str, String)> {
+    let mut refused: Vec<(&'static str, String)> =
+        [("f107_sfu", f107_sfu), ("f107_81d_sfu", f107_81d_sfu)]
+            .into_iter()
+            .filter_map(|(field, x)| check_f107_sfu(x).err().map(|why| (field, why)))
+            .collect();
+    if !(kp.is_finite() && (0.0..=MAX_KP).contains(&kp)) {
+        refused.push(("kp", format!("{kp} is outside [0, {MAX_KP}]")));
+    }
+    refused
+}
 
 /// Columns the import reads.
 const DATE: &str = "DATE";
@@ -143,11 +170,7 @@ pub fn parse_celestrak_csv(text: &str) -> Result<SpaceWeatherFile, SpaceWeatherC
         };
         let flux = |c: usize, name: &str| -> Result<f64, SpaceWeatherCsvError> {
             let x = number(c, name)?;
-            if x > 0.0 && x < MAX_F107_SFU {
-                Ok(x)
-            } else {
-                Err(bad(name, format!("{x} is outside (0, {MAX_F107_SFU}) sfu")))
-            }
+            check_f107_sfu(x).map(|()| x).map_err(|why| bad(name, why))
         };
         let f107_sfu = flux(f107_col, F107_OBS)?;
         let f107_81d_sfu = flux(mean_col, F107_OBS_CENTER81)?;
@@ -184,6 +207,25 @@ mod tests {
 
     /// Kp agreement (the file's tenths are exact).
     const KP_TOL: f64 = 1e-12;
+
+    #[test]
+    fn a_days_values_are_refused_each_by_its_field_at_the_bounds() {
+        assert!(check_day(70.0, 75.0, 0.0).is_empty());
+        assert!(check_day(999.9, 0.1, MAX_KP).is_empty());
+        let fields =
+            |r: Vec<(&'static str, String)>| r.into_iter().map(|(f, _)| f).collect::<Vec<_>>();
+        assert_eq!(fields(check_day(0.0, 75.0, 3.0)), ["f107_sfu"]);
+        assert_eq!(fields(check_day(70.0, MAX_F107_SFU, 3.0)), ["f107_81d_sfu"]);
+        assert_eq!(fields(check_day(70.0, 75.0, 9.01)), ["kp"]);
+        assert_eq!(
+            fields(check_day(f64::NAN, f64::INFINITY, -0.1)),
+            ["f107_sfu", "f107_81d_sfu", "kp"]
+        );
+        assert_eq!(
+            check_day(1200.0, 75.0, 1.0)[0].1,
+            "1200 is outside (0, 1000) sfu"
+        );
+    }
 
     #[test]
     fn observed_flux_centred_mean_and_the_daily_mean_kp() {

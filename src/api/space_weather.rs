@@ -114,14 +114,10 @@ pub async fn post_space_weather(
                 message,
             }),
             Ok(d) => {
-                let max = super::validate::MAX_F107_SFU;
-                for (field, x) in [("f107_sfu", d.f107_sfu), ("f107_81d_sfu", d.f107_81d_sfu)] {
-                    if !(x.is_finite() && x > 0.0 && x < max) {
-                        fail(field, format!("{x} is outside (0, {max}) sfu"));
-                    }
-                }
-                if !(d.kp.is_finite() && (0.0..=9.0).contains(&d.kp)) {
-                    fail("kp", format!("{} is outside [0, 9]", d.kp));
+                for (field, why) in
+                    crate::space_weather::check_day(d.f107_sfu, d.f107_81d_sfu, d.kp)
+                {
+                    fail(field, why);
                 }
                 if let Some(first) = seen.insert(d.date, i + 1) {
                     fail(

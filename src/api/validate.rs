@@ -64,24 +64,16 @@ pub fn check_space_weather_override(
     let Some(o) = o else {
         return Ok(());
     };
-    for (field, x) in [
-        ("space_weather_override.f107_sfu", o.f107_sfu),
-        ("space_weather_override.f107_81d_sfu", o.f107_81d_sfu),
-    ] {
-        if !(x.is_finite() && x > 0.0 && x < MAX_F107_SFU) {
-            return Err(ApiError::invalid_field(
-                field,
-                format!("{x} is outside (0, {MAX_F107_SFU}) sfu"),
-            ));
-        }
+    match crate::space_weather::check_day(o.f107_sfu, o.f107_81d_sfu, o.kp)
+        .into_iter()
+        .next()
+    {
+        Some((field, why)) => Err(ApiError::invalid_field(
+            format!("space_weather_override.{field}"),
+            why,
+        )),
+        None => Ok(()),
     }
-    if !(o.kp.is_finite() && (0.0..=MAX_KP).contains(&o.kp)) {
-        return Err(ApiError::invalid_field(
-            "space_weather_override.kp",
-            format!("{} is outside [0, {MAX_KP}]", o.kp),
-        ));
-    }
-    Ok(())
 }
 
 /// Keeps the first [`MAX_ERROR_DETAILS`] offending values; returns how many there were.

@@ -35,7 +35,4 @@ pub const MAX_EDDY_COEFFICIENT_M4_OHM: f64 = 1e5;
 pub const MAX_SEMI_MAJOR_AXIS_M: f64 = 1e9;
 /// Largest NORAD catalogue number accepted (nine digits).
 pub const MAX_NORAD_ID: u32 = 999_999_999;
-/// Largest F10.7 accepted (sfu, exclusive); the record daily value is ~460 sfu.
-pub const MAX_F107_SFU: f64 = crate::space_weather::MAX_F107_SFU;
-/// Largest planetary index Kp (the scale ends at 9).
-pub const MAX_KP: f64 = 9.0;
+pub use crate::space_weather::{MAX_F107_SFU, MAX_KP};
