@@ -23,6 +23,13 @@ pub fn rpm_from_rad_s(w_rad_s: f64) -> f64 {
     w_rad_s / RAD_S_PER_RPM
 }
 
+/// A right ascension (deg) wrapped into [0°, 360°): `rem_euclid(360)`, whose result rounds
+/// to 360° itself for a tiny negative angle, with that 360° taken as 0°.
+pub fn wrap_360_deg(angle_deg: f64) -> f64 {
+    let wrapped = angle_deg.rem_euclid(360.0);
+    if wrapped >= 360.0 { 0.0 } else { wrapped }
+}
+
 /// The epoch of a UTC calendar date-time (seconds with their fraction).
 pub fn epoch_of_datetime(t: &NaiveDateTime) -> Epoch {
     Epoch::from_gregorian_utc(
@@ -132,6 +139,17 @@ impl OrbitalElementsDeg {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_right_ascension_wraps_into_zero_to_360_degrees_never_reaching_360() {
+        assert_eq!(wrap_360_deg(281.72), 281.72);
+        assert_eq!(wrap_360_deg(360.0), 0.0);
+        assert_eq!(wrap_360_deg(-90.0), 270.0);
+        assert_eq!(wrap_360_deg(725.0), 5.0);
+        // rem_euclid alone gives 360 here.
+        assert_eq!((-1e-15_f64).rem_euclid(360.0), 360.0);
+        assert_eq!(wrap_360_deg(-1e-15), 0.0);
+    }
 
     #[test]
     fn orbital_elements_come_all_six_or_none() {

@@ -358,7 +358,7 @@ fn measure_no_update_arcs_after_manoeuvres() {
     let fmt_est = |s: &FilterState| {
         parameter_estimates(s)
             .iter()
-            .map(|e| format!("{} {:.3e} ± {:.1e}", e.name, e.value, e.sigma))
+            .map(|e| format!("{} {:.3e} ± {:.1e}", e.name, e.value, e.standard_error))
             .collect::<Vec<_>>()
             .join(", ")
     };

@@ -645,7 +645,7 @@ fn score(
     let est = parameter_estimates(&p.start);
     scores
         .z
-        .push([0, 1, 2].map(|i| (est[i].value - TRUTH[i]) / est[i].sigma));
+        .push([0, 1, 2].map(|i| (est[i].value - TRUTH[i]) / est[i].standard_error));
 }
 
 /// The truth's integration error over one orbit (deg of axis, rpm of W), from the run at
@@ -865,7 +865,7 @@ fn end_estimate(
     };
     let kappa_z = |p: &spinaxis::estimate::filter::predictor::FilterPrediction| {
         let e = parameter_estimates(&p.start);
-        (e[2].value - TRUTH[2]) / e[2].sigma
+        (e[2].value - TRUTH[2]) / e[2].standard_error
     };
     let mut kappa_z_by_day: Vec<(usize, f64)> = [10, 15, 20, 25]
         .into_iter()
@@ -881,9 +881,9 @@ fn end_estimate(
     let rho = |i: usize, j: usize| c[(i, j)] / (c[(i, i)] * c[(j, j)]).sqrt();
     let h = p.selection.hyperparameters;
     EndEstimate {
-        z: [0, 1, 2].map(|i| (est[i].value - TRUTH[i]) / est[i].sigma),
-        sigma: [0, 1, 2].map(|i| est[i].sigma),
-        z_torque: [0, 1, 2].map(|i| (est[3 + i].value - b_true[i]) / est[3 + i].sigma),
+        z: [0, 1, 2].map(|i| (est[i].value - TRUTH[i]) / est[i].standard_error),
+        sigma: [0, 1, 2].map(|i| est[i].standard_error),
+        z_torque: [0, 1, 2].map(|i| (est[3 + i].value - b_true[i]) / est[3 + i].standard_error),
         kappa_correlation: [rho(5, 3), rho(5, 4), rho(5, 6), rho(5, 7)],
         kappa_z_by_day,
         chosen: format!(
@@ -1014,11 +1014,11 @@ fn measure_parameter_z_random_walk_from_a_finite_start() {
             .max_by(|a, b| a.1.log_likelihood.total_cmp(&b.1.log_likelihood))
             .unwrap();
         let est = parameter_estimates(&best.1);
-        let z = [0, 1, 2].map(|k| (est[k].value - TRUTH[k]) / est[k].sigma);
+        let z = [0, 1, 2].map(|k| (est[k].value - TRUTH[k]) / est[k].standard_error);
         println!(
             "seed {}: z(m_z, P, κ) = {z:.2?}, κ σ {:.3e}; σ⊥ {:.3}°/d, σ_z {:.3} rpm/d, noise × {}, log L {:.1} ({:.0} s)",
             i + 1,
-            est[2].sigma,
+            est[2].standard_error,
             best.0.transverse_sigma_deg_per_day,
             best.0.axial_sigma_rpm_per_day,
             best.0.measurement_noise_scale,

@@ -367,6 +367,29 @@ pub struct Estimate {
     pub standard_error: f64,
 }
 
+/// What an operator is warned of beside estimated parameters: an estimate whose standard
+/// error exceeds its magnitude is not determined by the records (`records` names them, e.g.
+/// "this window"), and an eddy-current coefficient P below zero is unphysical, since the
+/// eddy torque P B × (B × ω) only damps the spin (docs/references.md, ERRATA 6).
+pub fn estimate_warnings(estimates: &[Estimate], eddy_m4_ohm: f64, records: &str) -> Vec<String> {
+    let mut warnings: Vec<String> = estimates
+        .iter()
+        .filter(|e| e.standard_error > e.value.abs())
+        .map(|e| {
+            format!(
+                "{} = {:.4e} ± {:.2e} is not determined by {records} (|value| < 1σ)",
+                e.name, e.value, e.standard_error
+            )
+        })
+        .collect();
+    if eddy_m4_ohm < 0.0 {
+        warnings.push(format!(
+            "estimated eddy coefficient P = {eddy_m4_ohm:.1} m⁴/Ω is negative (unphysical, ERRATA 6): the spin-rate trend of {records} is not eddy-current decay"
+        ));
+    }
+    warnings
+}
+
 /// The outcome of a fit.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FitResult {
@@ -618,20 +641,11 @@ pub fn fit(
             sol.iterations
         ));
     }
-    for e in &estimates {
-        if e.standard_error > e.value.abs() {
-            warnings.push(format!(
-                "{} = {:.4e} ± {:.2e} is not determined by this window (|value| < 1σ)",
-                e.name, e.value, e.standard_error
-            ));
-        }
-    }
-    if parameters.eddy_m4_ohm < 0.0 {
-        warnings.push(format!(
-            "estimated eddy coefficient P = {:.1} m⁴/Ω is negative (unphysical, ERRATA 6): the window's spin-rate trend is not eddy-current decay",
-            parameters.eddy_m4_ohm
-        ));
-    }
+    warnings.extend(estimate_warnings(
+        &estimates,
+        parameters.eddy_m4_ohm,
+        "this window",
+    ));
     let n = pairs.len() as f64;
     let (mut ang2, mut w2) = (0.0, 0.0);
     let mut pair_residuals = Vec::with_capacity(pairs.len());

@@ -13,7 +13,6 @@ use super::{
 use crate::estimate::{
     FitConfig, History, PreparedParameters, SatelliteModel, prepare, record_state,
 };
-use crate::units::rpm_from_rad_s;
 use crate::work::Work;
 use chrono::NaiveDate;
 
@@ -34,16 +33,7 @@ fn parameter_estimate(cutoff: NaiveDate, prepared: &PreparedParameters) -> Param
         estimates: prepared
             .fit
             .as_ref()
-            .map(|f| {
-                f.estimates
-                    .iter()
-                    .map(|e| NamedEstimate {
-                        name: e.name.to_owned(),
-                        value: e.value,
-                        standard_error: e.standard_error,
-                    })
-                    .collect()
-            })
+            .map(|f| f.estimates.iter().map(NamedEstimate::from).collect())
             .unwrap_or_default(),
         dipole_z_a_m2: prepared.parameters.dipole_z_a_m2,
         eddy_m4_ohm: prepared.parameters.eddy_m4_ohm,
@@ -99,13 +89,7 @@ impl Predictor for Combined {
                 } else {
                     start
                 };
-                PredictedState {
-                    date: *d,
-                    alpha_deg: s.alpha_rad.to_degrees(),
-                    delta_deg: s.delta_rad.to_degrees(),
-                    w_rpm: rpm_from_rad_s(s.spin_rate_rad_s),
-                    uncertainty: None,
-                }
+                PredictedState::from_propagated(*d, s.alpha_rad, s.delta_rad, s.spin_rate_rad_s)
             })
             .collect();
         let cutoff = history.cutoff();

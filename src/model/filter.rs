@@ -3,15 +3,14 @@
 //! predicted state carries its covariance ([`StateUncertainty`]).
 
 use super::{
-    ModelContext, ModelError, ModelKind, ModelPrediction, PredictedState, Predictor,
-    StateUncertainty,
+    ModelContext, ModelError, ModelKind, ModelPrediction, NamedEstimate, ParameterEstimate,
+    PredictedState, Predictor, StateUncertainty,
 };
 use crate::estimate::filter::calibration::CALIBRATION_MIN_SAMPLES;
 use crate::estimate::filter::predictor::{PassWindow, Selection};
 use crate::estimate::filter::{FilterPredictor, parameter_estimates};
-use crate::estimate::{EstimateError, History, SatelliteModel};
+use crate::estimate::{Estimate, EstimateError, History, SatelliteModel, estimate_warnings};
 use crate::physics::igrf::IgrfModel;
-use crate::units::rpm_from_rad_s;
 use crate::work::Work;
 use chrono::NaiveDate;
 use std::collections::HashMap;
@@ -128,14 +127,11 @@ impl Predictor for FilterPredictor {
             .states
             .iter()
             .map(|s| PredictedState {
-                date: s.date,
-                alpha_deg: s.alpha_rad.to_degrees(),
-                delta_deg: s.delta_rad.to_degrees(),
-                w_rpm: rpm_from_rad_s(s.w_rad_s),
                 uncertainty: Some(StateUncertainty {
                     axis_cov_rad2: s.axis_cov_rad2,
                     w_var_rpm2: s.w_var_rpm2,
                 }),
+                ..PredictedState::from_propagated(s.date, s.alpha_rad, s.delta_rad, s.w_rad_s)
             })
             .collect();
         let estimates = parameter_estimates(&p.start);
@@ -162,7 +158,7 @@ impl Predictor for FilterPredictor {
             cal.axis.samples,
             estimates
                 .iter()
-                .map(|e| format!("{} = {:.3e} ± {:.1e}", e.name, e.value, e.sigma))
+                .map(|e| format!("{} = {:.3e} ± {:.1e}", e.name, e.value, e.standard_error))
                 .collect::<Vec<_>>()
                 .join(", ")
         );
@@ -184,10 +180,51 @@ impl Predictor for FilterPredictor {
         Ok(ModelPrediction {
             states,
             fit: Some(fit),
+            parameters: Some(parameter_estimate(
+                history.cutoff(),
+                p.selection.scored_updates,
+                &estimates,
+            )),
             notes,
             cut_reason,
             ..ModelPrediction::default()
         })
+    }
+}
+
+/// The physical parameters among the filter's estimates (m_z, P, κ): the operator's warnings
+/// concern these; the unmodelled torques are Gauss–Markov processes about zero, not
+/// constants to determine.
+const PHYSICAL_PARAMETERS: usize = 3;
+
+/// The run-metadata form of the filter's estimates at the record a prediction starts from
+/// (those of [`parameter_estimates`]), for the prediction of `cutoff` on.
+fn parameter_estimate(
+    cutoff: NaiveDate,
+    steps: usize,
+    estimates: &[Estimate],
+) -> ParameterEstimate {
+    let value = |name: &str| {
+        estimates
+            .iter()
+            .find(|e| e.name == name)
+            .map_or(0.0, |e| e.value)
+    };
+    let eddy_m4_ohm = value("eddy_m4_ohm");
+    ParameterEstimate {
+        cutoff,
+        pairs: steps,
+        estimates: estimates.iter().map(NamedEstimate::from).collect(),
+        dipole_z_a_m2: value("dipole_z_a_m2"),
+        eddy_m4_ohm,
+        spin_rate_correction_rpm_per_day: 0.0,
+        rms_angle_deg: None,
+        refused: None,
+        warnings: estimate_warnings(
+            &estimates[..PHYSICAL_PARAMETERS.min(estimates.len())],
+            eddy_m4_ohm,
+            "the records filtered",
+        ),
     }
 }
 

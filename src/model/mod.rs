@@ -169,6 +169,20 @@ pub struct PredictedState {
     pub uncertainty: Option<StateUncertainty>,
 }
 
+impl PredictedState {
+    /// The state at 00:00 UTC of `date` from a propagated spin state (α, δ in rad, W in
+    /// rad/s): α wrapped into [0°, 360°), δ in degrees, W in rpm, without uncertainty.
+    pub fn from_propagated(date: NaiveDate, alpha_rad: f64, delta_rad: f64, w_rad_s: f64) -> Self {
+        PredictedState {
+            date,
+            alpha_deg: crate::units::wrap_360_deg(alpha_rad.to_degrees()),
+            delta_deg: delta_rad.to_degrees(),
+            w_rpm: crate::units::rpm_from_rad_s(w_rad_s),
+            uncertainty: None,
+        }
+    }
+}
+
 /// What one prediction returns: the states at the dates asked, and what the model fitted.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct ModelPrediction {
@@ -188,12 +202,13 @@ pub struct ModelPrediction {
     pub cut_reason: Option<String>,
 }
 
-/// The torque parameters one `combined` prediction used (edge units).
+/// The torque parameters one `combined` or `filter` prediction used (edge units).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize, utoipa::ToSchema)]
 pub struct ParameterEstimate {
     /// Fitted on records strictly before this date (the first day it predicts).
     pub cutoff: NaiveDate,
-    /// Record pairs fitted (0: the fit was refused).
+    /// Record pairs fitted (`combined`; 0: the fit was refused), or steps from one record
+    /// to the next that the filter's pass scored (`filter`).
     pub pairs: usize,
     /// The estimated parameters with standard errors (empty when refused).
     pub estimates: Vec<NamedEstimate>,
@@ -201,9 +216,10 @@ pub struct ParameterEstimate {
     pub dipole_z_a_m2: f64,
     /// Eddy-current coefficient used (m⁴/Ω).
     pub eddy_m4_ohm: f64,
-    /// Spin-rate correction from the current arc's recent residuals (rpm/day; 0 = none).
+    /// Spin-rate correction from the current arc's recent residuals (rpm/day; 0 = none;
+    /// the filter carries its spin-rate torque in its state instead).
     pub spin_rate_correction_rpm_per_day: f64,
-    /// RMS of the fit's axis residuals (deg), if fitted.
+    /// RMS of the fit's axis residuals (deg), if fitted by least squares.
     pub rms_angle_deg: Option<f64>,
     /// Why the fit was refused, if it was.
     pub refused: Option<String>,
@@ -220,6 +236,16 @@ pub struct NamedEstimate {
     pub value: f64,
     /// Standard error.
     pub standard_error: f64,
+}
+
+impl From<&crate::estimate::Estimate> for NamedEstimate {
+    fn from(e: &crate::estimate::Estimate) -> Self {
+        NamedEstimate {
+            name: e.name.to_owned(),
+            value: e.value,
+            standard_error: e.standard_error,
+        }
+    }
 }
 
 /// Errors of a model.

@@ -26,7 +26,7 @@ use crate::physics::torques::SpinState;
 use crate::physics::torques::aerodynamic::{
     AerodynamicTorque, DEFAULT_SAMPLES_PER_ORBIT, DragDensity,
 };
-use crate::units::{epoch_of_date, rad_s_from_rpm, rpm_from_rad_s};
+use crate::units::{epoch_of_date, rad_s_from_rpm};
 use crate::work::Work;
 use chrono::{Days, NaiveDate, Timelike};
 use nalgebra::Vector3;
@@ -291,13 +291,12 @@ impl Predictor for Seed001 {
             work.check()?;
             (spin, elements) = self.advance(date, spin, elements, to, &mut extrapolated)?;
             date = to;
-            states.push(PredictedState {
-                date: to,
-                alpha_deg: spin.alpha_rad.to_degrees().rem_euclid(360.0),
-                delta_deg: spin.delta_rad.to_degrees(),
-                w_rpm: rpm_from_rad_s(spin.spin_rate_rad_s),
-                uncertainty: None,
-            });
+            states.push(PredictedState::from_propagated(
+                to,
+                spin.alpha_rad,
+                spin.delta_rad,
+                spin.spin_rate_rad_s,
+            ));
             if to > last.date
                 && let Some(el) = self.orbit_updates.get(&to)
             {

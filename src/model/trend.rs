@@ -14,6 +14,7 @@ use super::{ModelError, ModelKind, ModelPrediction, PredictedState, Predictor};
 use crate::domain::DailyRecord;
 use crate::estimate::History;
 use crate::physics::frames::{ra_dec_from_vector, unit_vector_from_ra_dec};
+use crate::units::wrap_360_deg;
 use crate::work::Work;
 use chrono::NaiveDate;
 use nalgebra::{Rotation3, Unit};
@@ -74,7 +75,7 @@ impl Predictor for Trend {
                         };
                         let (a, dl) = ra_dec_from_vector(&u);
                         (
-                            a.to_degrees().rem_euclid(360.0),
+                            wrap_360_deg(a.to_degrees()),
                             dl.to_degrees(),
                             last.w_rpm + w_rate_rpm_per_day * lead_days,
                         )

@@ -365,7 +365,7 @@ fn row_for(sat: &Satellite, state: &PredictedState, record: Option<&DailyRecord>
     let sun = sun_position(epoch_of_date(state.date));
     let (a, d) = (state.alpha_deg.to_radians(), state.delta_deg.to_radians());
     let sun_aspect_deg = sun_aspect_angle_rad(a, d, sun.ra_rad, sun.dec_rad).to_degrees();
-    let alpha_deg = state.alpha_deg.rem_euclid(360.0);
+    let alpha_deg = crate::units::wrap_360_deg(state.alpha_deg);
     let delta_deg = state.delta_deg;
     let w_rpm = state.w_rpm;
     let sun_aspect_out_of_band = sat.sun_aspect_outside_band_deg(sun_aspect_deg) > 0.0;

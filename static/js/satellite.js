@@ -519,7 +519,7 @@ function olderRunsButton(tbody) {
   return wrap;
 }
 
-// ---- estimated torque parameters (model `combined`) ------------------------------------
+// ---- estimated torque parameters (models `combined` and `filter`) ----------------------
 
 const EST_LABELS = {
   dipole_z_a_m2: ["m_z", "A·m²"],
@@ -528,6 +528,9 @@ const EST_LABELS = {
   bias_x_n_m: ["N_x", "N·m"],
   bias_y_n_m: ["N_y", "N·m"],
   bias_z_n_m: ["N_z", "N·m"],
+  unmodelled_x_n_m: ["N_x (unmodelled)", "N·m"],
+  unmodelled_y_n_m: ["N_y (unmodelled)", "N·m"],
+  unmodelled_z_n_m: ["N_z (unmodelled)", "N·m"],
 };
 
 function estimateText(e) {
@@ -546,14 +549,17 @@ function renderEstimates() {
   const list = (run.metadata && Array.isArray(run.metadata.parameter_estimates) && run.metadata.parameter_estimates) || [];
   box.dataset.count = String(list.length);
   if (list.length === 0) {
-    const why = run.model && run.model !== "combined" ? `model ${run.model} estimates nothing` : "no run shown";
-    box.append(el("p", { class: "muted" }, `Only the combined model fits torque parameters (${why}).`));
+    const why = run.model ? `model ${run.model} estimates nothing` : "no run shown";
+    box.append(el("p", { class: "muted" }, `Only the combined and filter models estimate torque parameters (${why}).`));
     return;
   }
+  const filter = run.model === "filter";
   const latest = list[list.length - 1];
   box.append(
     el("p", { id: "est-latest" },
-      `Latest (for ${latest.cutoff}, from ${latest.pairs} record pairs before it): `,
+      filter
+        ? `Latest (for ${latest.cutoff}, the filter's state after ${latest.pairs} steps between records before it): `
+        : `Latest (for ${latest.cutoff}, from ${latest.pairs} record pairs before it): `,
       latest.estimates.length ? latest.estimates.map(estimateText).join(", ") : `a-priori parameters — ${latest.refused || "fit refused"}`,
       latest.spin_rate_correction_rpm_per_day ? `; spin-rate correction ${fmt(latest.spin_rate_correction_rpm_per_day, 4)} rpm/day` : "",
     ),
@@ -569,13 +575,13 @@ function renderEstimates() {
         el("td", {}, String(pe.pairs)),
         el("td", {}, mz ? `${fmt(mz.value, 4)} ± ${fmt(mz.standard_error, 4)}` : `${fmt(pe.dipole_z_a_m2, 4)} (a priori)`),
         el("td", {}, p ? `${fmt(p.value, 1)} ± ${fmt(p.standard_error, 1)}` : `${fmt(pe.eddy_m4_ohm, 1)} (a priori)`),
-        el("td", {}, fmt(pe.spin_rate_correction_rpm_per_day, 4)),
+        el("td", {}, filter ? "—" : fmt(pe.spin_rate_correction_rpm_per_day, 4)),
         el("td", {}, isNum(pe.rms_angle_deg) ? fmt(pe.rms_angle_deg, 4) : "—"),
         el("td", { class: notes ? "text wrap warn" : "text" }, notes || "—"),
       ),
     );
   }
-  const head = ["For day", "Pairs", "m_z (A·m²)", "P (m⁴/Ω)", "dW/dt corr. (rpm/day)", "Fit rms (°)", "Notes"];
+  const head = ["For day", filter ? "Steps" : "Pairs", "m_z (A·m²)", "P (m⁴/Ω)", "dW/dt corr. (rpm/day)", "Fit rms (°)", "Notes"];
   box.append(el("table", { id: "est-table" }, el("thead", {}, el("tr", {}, head.map((h) => el("th", { scope: "col", class: h === "Notes" ? "text" : null }, h)))), tbody));
 }
 

@@ -1512,7 +1512,7 @@ async fn simulation_of_a_stored_satellite_uses_its_parameters_and_latest_record(
 }
 
 #[tokio::test]
-async fn a_filter_run_carries_its_uncertainty_and_the_openapi_document_says_so() {
+async fn a_filter_run_carries_its_uncertainty_and_estimates_and_the_openapi_document_says_so() {
     let (_dir, db) = temp_db();
     let mut settings = Settings::for_db(db.clone());
     // The request waits for its run however loaded the machine (the 202 path:
@@ -1546,6 +1546,42 @@ async fn a_filter_run_carries_its_uncertainty_and_the_openapi_document_says_so()
         }
         let p = r["sun_aspect_out_of_band_probability"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&p), "{r}");
+    }
+    // Each day's prediction lists the parameters it started from, as `combined`'s fits
+    // do: m_z, P, κ and the unmodelled torques, each with its standard error, estimated
+    // from the records strictly before the day.
+    let fits = v["metadata"]["parameter_estimates"]
+        .as_array()
+        .expect("parameter_estimates");
+    // One prediction per record day, and the forecast from the last record.
+    let (recorded, forecast): (Vec<&Value>, Vec<&Value>) =
+        rows.iter().partition(|r| r["rec_alpha_deg"].is_number());
+    let first_days: Vec<&str> = recorded
+        .iter()
+        .chain(forecast.first())
+        .map(|r| r["date"].as_str().unwrap())
+        .collect();
+    assert_eq!(first_days.len(), 4, "{rows:?}");
+    assert_eq!(fits.len(), first_days.len(), "{fits:?}");
+    for (fit, date) in fits.iter().zip(&first_days) {
+        assert_eq!(fit["cutoff"], *date, "{fit}");
+        let names: Vec<&str> = fit["estimates"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| e["name"].as_str().unwrap())
+            .collect();
+        for n in ["dipole_z_a_m2", "eddy_m4_ohm", "solar_radiation_n_m"] {
+            assert!(names.contains(&n), "{n} missing: {fit}");
+        }
+        for e in fit["estimates"].as_array().unwrap() {
+            assert!(e["value"].as_f64().is_some_and(f64::is_finite), "{e}");
+            assert!(e["standard_error"].as_f64().is_some_and(|s| s > 0.0), "{e}");
+        }
+        assert_eq!(
+            fit["dipole_z_a_m2"], fit["estimates"][0]["value"],
+            "the m_z used is the estimate: {fit}"
+        );
     }
     // Stored as computed: the run read back has the same rows.
     let (_, latest) = srv

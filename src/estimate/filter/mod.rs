@@ -94,7 +94,7 @@ pub mod uncertainty;
 pub(crate) mod tests;
 
 use crate::domain::DailyRecord;
-use crate::estimate::{EstimateError, SatelliteModel, record_state};
+use crate::estimate::{Estimate, EstimateError, SatelliteModel, record_state};
 use crate::physics::frames::{ra_dec_from_vector, unit_vector_from_ra_dec};
 use crate::physics::torques::SpinState;
 use crate::units::RAD_S_PER_RPM as RPM_TO_RAD_S;
@@ -953,19 +953,9 @@ pub fn forecast_state(s: &FilterState) -> ForecastState {
     }
 }
 
-/// A parameter estimate with its σ in physical units.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct ParameterEstimate {
-    /// Name with unit suffix.
-    pub name: &'static str,
-    /// Estimate.
-    pub value: f64,
-    /// σ.
-    pub sigma: f64,
-}
-
-/// The parameter estimates of a state (physical units).
-pub fn parameter_estimates(s: &FilterState) -> Vec<ParameterEstimate> {
+/// The parameter estimates of a state, in physical units, each with its standard error
+/// σ = √P_ii from the state's covariance: m_z, P, κ, then the three unmodelled torques.
+pub fn parameter_estimates(s: &FilterState) -> Vec<Estimate> {
     const NAMES: [&str; 6] = [
         "dipole_z_a_m2",
         "eddy_m4_ohm",
@@ -975,10 +965,10 @@ pub fn parameter_estimates(s: &FilterState) -> Vec<ParameterEstimate> {
         "unmodelled_z_n_m",
     ];
     (0..6)
-        .map(|i| ParameterEstimate {
+        .map(|i| Estimate {
             name: NAMES[i],
             value: s.parameters[i] * PARAMETER_SCALES[i],
-            sigma: s.covariance[(3 + i, 3 + i)].max(0.0).sqrt() * PARAMETER_SCALES[i],
+            standard_error: s.covariance[(3 + i, 3 + i)].max(0.0).sqrt() * PARAMETER_SCALES[i],
         })
         .collect()
 }

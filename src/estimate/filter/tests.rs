@@ -239,7 +239,7 @@ pub(crate) fn synthetic_scores(
         }
     }
     let est = parameter_estimates(&end);
-    let z = [0, 1, 2].map(|i| (est[i].value - truth[i]) / est[i].sigma);
+    let z = [0, 1, 2].map(|i| (est[i].value - truth[i]) / est[i].standard_error);
     (inside, total, z)
 }
 

@@ -111,4 +111,20 @@ describe("the band-exit alert in Chromium against spinaxis serve", () => {
     assert.ok(text.includes(alert.message.replace(/\s+/g, " ")), `${text}\nvs ${alert.message}`);
     await screenshot(page, "overview-band-exit-alert");
   });
+
+  test("the satellite page lists the filter's estimates of m_z and P with their standard errors", async () => {
+    const run = await apiCall(server.base, "GET", "/satellites/SCD1/predictions?mode=daily_update");
+    assert.equal(run.data.model, "filter");
+    const fits = run.data.metadata.parameter_estimates;
+    assert.ok(Array.isArray(fits) && fits.length > 0, JSON.stringify(run.data.metadata).slice(0, 400));
+    await page.goto(`${server.base}/satellite.html?name=SCD1`);
+    await page.waitForSelector("#est-table");
+    assert.equal(await page.locator("#est-table tbody tr").count(), Math.min(fits.length, 40));
+    const latest = await page.innerText("#est-latest");
+    assert.ok(latest.includes(`for ${fits[fits.length - 1].cutoff}, the filter's state after`), latest);
+    assert.match(latest, /m_z = -?\d[\d.e+-]* ± [\d.e+-]+ A·m²/);
+    assert.match(latest, /P = -?\d[\d.e+-]* ± [\d.e+-]+ m⁴\/Ω/);
+    assert.match(latest, /N_x \(unmodelled\) = /);
+    await screenshot(page, "satellite-SCD1-filter-estimates");
+  });
 });
