@@ -22,6 +22,10 @@ use super::{Evaluation, evaluate, left_out_days, tasks};
 pub const DEFAULT_EVALUATION_HORIZON_DAYS: u32 = 7;
 /// Default length of the record window each fit uses (days before the prediction).
 pub const DEFAULT_FIT_WINDOW_DAYS: i64 = 14;
+/// Longest record window a fit may use (days): ten years, beyond which the torques a fit
+/// holds constant are not (the geomagnetic field's secular variation, the orbit's decay)
+/// and the window's date arithmetic would leave the calendar.
+pub const MAX_FIT_WINDOW_DAYS: i64 = 3653;
 
 /// What to evaluate (the command line's flags and the API's query parameters).
 #[derive(Debug, Clone, PartialEq)]
@@ -143,10 +147,13 @@ pub fn check_request(
             ),
         ));
     }
-    if request.fit_window_days < 1 {
+    if !(1..=MAX_FIT_WINDOW_DAYS).contains(&request.fit_window_days) {
         return Err(invalid(
             "fit_window_days",
-            format!("{} must be ≥ 1", request.fit_window_days),
+            format!(
+                "{} must be in [1, {MAX_FIT_WINDOW_DAYS}]",
+                request.fit_window_days
+            ),
         ));
     }
     if !(1..=IGRF_MAX_DEGREE).contains(&request.field_degree) {
@@ -342,6 +349,29 @@ mod tests {
             date("1993-08-11"),
             date("1993-08-20"),
         );
+        assert!(check_request(&sat, &records, &request).is_ok());
+    }
+
+    /// A fit window outside [1, MAX_FIT_WINDOW_DAYS] days is refused naming the field,
+    /// before any fit's date arithmetic could leave the calendar.
+    #[test]
+    fn a_fit_window_beyond_ten_years_is_refused_naming_the_field() {
+        let sat = crate::bundled::satellite("SCD1").unwrap();
+        let records = crate::bundled::records("SCD1").unwrap();
+        let mut request = EvaluationRequest::new(
+            ModelKind::Combined,
+            Mode::DailyUpdate,
+            date("1993-08-11"),
+            date("1993-08-20"),
+        );
+        for days in [0, MAX_FIT_WINDOW_DAYS + 1, 1_000_000_000] {
+            request.fit_window_days = days;
+            match check_request(&sat, &records, &request) {
+                Err(EvaluationError::Invalid { field, .. }) => assert_eq!(field, "fit_window_days"),
+                other => panic!("{days} days: {other:?}"),
+            }
+        }
+        request.fit_window_days = MAX_FIT_WINDOW_DAYS;
         assert!(check_request(&sat, &records, &request).is_ok());
     }
 }
