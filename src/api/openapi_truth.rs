@@ -16,7 +16,8 @@ use super::validate::{MAX_F107_SFU, MAX_KP};
 use crate::model::ModelKind;
 use crate::predict::Mode;
 use crate::simulation::{
-    MAX_ATOL, MAX_EDDY_COEFFICIENT_M4_OHM, MAX_RTOL, MAX_SPIN_RATE_RPM, MIN_ATOL, MIN_RTOL,
+    MAX_ATOL, MAX_EDDY_COEFFICIENT_M4_OHM, MAX_RTOL, MAX_SIMULATION_SPIN_RATE_RPM, MIN_ATOL,
+    MIN_RTOL,
 };
 
 /// Everything this module adds to the document of a server whose simulations may last up
@@ -298,7 +299,7 @@ fn property<'a>(doc: &'a mut OpenApi, component: &str, prop: &str) -> Option<&'a
 pub fn document_request_bounds(doc: &mut OpenApi, max_simulation_s: f64) {
     let inclusive = |v: f64| Some((v, false));
     let exclusive = |v: f64| Some((v, true));
-    let max_rate_rad_s = crate::units::rad_s_from_rpm(MAX_SPIN_RATE_RPM);
+    let max_rate_rad_s = crate::units::rad_s_from_rpm(MAX_SIMULATION_SPIN_RATE_RPM);
     let bounds: [(&str, &str, Bounds); 16] = [
         (
             "SimulationRequest",
@@ -334,7 +335,7 @@ pub fn document_request_bounds(doc: &mut OpenApi, max_simulation_s: f64) {
         (
             "SimulationRequest",
             "spin_rate_rpm",
-            (exclusive(0.0), inclusive(MAX_SPIN_RATE_RPM)),
+            (exclusive(0.0), inclusive(MAX_SIMULATION_SPIN_RATE_RPM)),
         ),
         (
             "SimulationRequest",

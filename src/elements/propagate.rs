@@ -8,6 +8,10 @@ use serde::{Deserialize, Serialize};
 use super::ElementSet;
 use crate::domain::{DailyRecord, OrbitalElementsDeg};
 use crate::physics::orbit::KeplerElements;
+use crate::physics::time::SECONDS_PER_DAY;
+
+/// Milliseconds in a day, for chrono's millisecond durations.
+const MS_PER_DAY: f64 = SECONDS_PER_DAY * 1000.0;
 
 /// An element set is used for days at most this far (days) from its epoch; SGP4's
 /// along-track error grows by about 1–3 km per day from the epoch, and beyond a month a
@@ -59,7 +63,7 @@ pub fn nearest(sets: &[ElementSet], t: NaiveDateTime) -> Option<&ElementSet> {
     let distance = |s: &ElementSet| (t - s.epoch).num_milliseconds().unsigned_abs();
     sets.iter()
         .min_by_key(|s| (distance(s), s.epoch))
-        .filter(|s| distance(s) as f64 / 86_400_000.0 <= MAX_ELEMENT_SET_DISTANCE_DAYS)
+        .filter(|s| distance(s) as f64 / MS_PER_DAY <= MAX_ELEMENT_SET_DISTANCE_DAYS)
 }
 
 /// The records with the elements of every record that has none taken from the nearest
@@ -90,7 +94,7 @@ pub fn fill_records(
                 epoch: set.epoch.format("%Y-%m-%dT%H:%M:%S%.6f").to_string(),
                 format: set.format.as_str().to_owned(),
                 source: set.source.clone(),
-                offset_days: (t - set.epoch).num_milliseconds() as f64 / 86_400_000.0,
+                offset_days: (t - set.epoch).num_milliseconds() as f64 / MS_PER_DAY,
             });
             DailyRecord {
                 elements: Some(elements),

@@ -26,7 +26,7 @@ use crate::physics::orbit::KeplerElements;
 use crate::physics::spin_averaged::{
     IntegratorSettings, SpinAveragedError, SpinAveragedPropagator,
 };
-use crate::physics::time::Epoch;
+use crate::physics::time::{Epoch, SECONDS_PER_DAY};
 use crate::physics::torques::SpinState;
 use crate::physics::torques::spin_averaged::{
     EddyTorque, GravityGradientTorque, ResidualDipoleTorque, SatelliteFrameBiasTorque,
@@ -280,7 +280,7 @@ impl SatelliteModel {
         let t0 = epoch_of_date(start);
         let offsets: Vec<f64> = dates
             .iter()
-            .map(|d| (*d - start).num_days() as f64 * 86_400.0)
+            .map(|d| (*d - start).num_days() as f64 * SECONDS_PER_DAY)
             .collect();
         Ok(self
             .propagator(params, t0)?
@@ -803,7 +803,7 @@ pub fn prepare(
             None => spin_rate::select(&[], history.cutoff()),
         };
         // dW/dt = N_a / I_z (Euler about the spin axis): N_a = I_z · rate.
-        let rate_rad_s2 = rad_s_from_rpm(c.rate_rpm_per_day) / 86_400.0;
+        let rate_rad_s2 = rad_s_from_rpm(c.rate_rpm_per_day) / SECONDS_PER_DAY;
         parameters.bias_sat_n_m[2] += model.inertia_kg_m2[2] * rate_rad_s2;
         Some(c)
     } else {

@@ -3,6 +3,8 @@
 //! field, the unit in the message.
 
 use super::FieldError;
+// The Earth's equatorial radius (m), WGS-84: a perigee below it is impossible.
+use crate::physics::orbit::R_EARTH_M;
 use chrono::NaiveDate;
 
 use crate::domain::{DailyRecord, OrbitalElementsDeg, Satellite};
@@ -48,8 +50,6 @@ impl Check<'_> {
         self.bounded(field, value, super::limits::MAX_SPIN_RATE_RPM, "rpm");
     }
     fn elements(&mut self, prefix: &str, e: &OrbitalElementsDeg) {
-        /// Earth's equatorial radius (m), WGS-84: a perigee below it is impossible.
-        const EARTH_RADIUS_M: f64 = 6_378_137.0;
         self.bounded(
             &format!("{prefix}a_m"),
             e.a_m,
@@ -57,7 +57,7 @@ impl Check<'_> {
             "m",
         );
         self.range(&format!("{prefix}e"), e.e, 0.0, 1.0, true, "");
-        if e.a_m.is_finite() && e.e.is_finite() && e.a_m * (1.0 - e.e) <= EARTH_RADIUS_M {
+        if e.a_m.is_finite() && e.e.is_finite() && e.a_m * (1.0 - e.e) <= R_EARTH_M {
             self.fail(
                 &format!("{prefix}a_m"),
                 format!(

@@ -34,12 +34,12 @@
 use crate::physics::chebyshev::ChebyshevTable;
 use crate::physics::frames::dcm_orbital_from_equatorial;
 use crate::physics::orbit::{KeplerElements, OrbitError, solve_kepler};
-use crate::physics::time::{Epoch, JD_J2000, SECONDS_PER_DAY, gmst_rad};
+use crate::physics::time::{Epoch, SECONDS_PER_DAY, gmst_rad};
 use nalgebra::{Matrix3, Vector3};
 use thiserror::Error;
 
 /// IGRF reference radius a = 6371.2 km (m) — the radius the Gauss coefficients refer to.
-pub const IGRF_REFERENCE_RADIUS_M: f64 = 6_371_200.0;
+pub use crate::physics::igrf::IGRF_REFERENCE_RADIUS_M;
 
 /// Dipole strength R³·H₀ = 7.943×10¹⁵ Wb·m (= T·m³) used by seed 000 (Wertz 1978,
 /// Appendix H, 1975 field); ERRATA 3.
@@ -57,14 +57,6 @@ pub enum GeomagError {
     /// The bundled IGRF table failed to load.
     #[error("IGRF table: {0}")]
     Igrf(#[from] crate::physics::igrf::IgrfError),
-    /// A line of the coefficient table could not be parsed.
-    #[error("IGRF dipole table, line {line}: {reason}")]
-    Parse {
-        /// 1-based line number.
-        line: usize,
-        /// What is wrong.
-        reason: String,
-    },
     /// The epoch lies outside the table.
     #[error("epoch {decimal_year:.3} outside the IGRF dipole table ({first_year}–{last_year})")]
     EpochOutOfRange {
@@ -99,63 +91,6 @@ pub struct IgrfDipoleCoefficients {
     pub h11_nt: f64,
 }
 
-/// Parses a dipole coefficient table: `#` comment lines, a header
-/// `epoch_year,g10_nt,g11_nt,h11_nt`, then one row per epoch in increasing order.
-pub fn parse_igrf_dipole_csv(text: &str) -> Result<Vec<IgrfDipoleCoefficients>, GeomagError> {
-    let mut rows = Vec::new();
-    let mut header_seen = false;
-    for (i, raw) in text.lines().enumerate() {
-        let line = raw.trim();
-        if line.is_empty() || line.starts_with('#') {
-            continue;
-        }
-        let err = |reason: String| GeomagError::Parse {
-            line: i + 1,
-            reason,
-        };
-        if !header_seen {
-            if line != "epoch_year,g10_nt,g11_nt,h11_nt" {
-                return Err(err(format!(
-                    "expected header epoch_year,g10_nt,g11_nt,h11_nt, found {line:?}"
-                )));
-            }
-            header_seen = true;
-            continue;
-        }
-        let fields: Vec<&str> = line.split(',').map(str::trim).collect();
-        if fields.len() != 4 {
-            return Err(err(format!("expected 4 fields, found {}", fields.len())));
-        }
-        let mut v = [0.0; 4];
-        for (k, f) in fields.iter().enumerate() {
-            v[k] = f
-                .parse::<f64>()
-                .map_err(|e| err(format!("field {}: {e}", k + 1)))?;
-            if !v[k].is_finite() {
-                return Err(err(format!("field {} is not finite", k + 1)));
-            }
-        }
-        if let Some(prev) = rows.last().map(|r: &IgrfDipoleCoefficients| r.epoch_year)
-            && v[0] <= prev
-        {
-            return Err(err(format!("epoch {} not after {prev}", v[0])));
-        }
-        rows.push(IgrfDipoleCoefficients {
-            epoch_year: v[0],
-            g10_nt: v[1],
-            g11_nt: v[2],
-            h11_nt: v[3],
-        });
-    }
-    if rows.len() < 2 {
-        return Err(GeomagError::Parse {
-            line: 0,
-            reason: format!("need at least 2 epochs, found {}", rows.len()),
-        });
-    }
-    Ok(rows)
-}
-
 /// The bundled dipole table: the degree-1 rows of the bundled IGRF-14 table
 /// ([`crate::physics::igrf::IgrfModel::bundled`]), one per epoch.
 pub fn bundled_igrf_dipole_table() -> Result<Vec<IgrfDipoleCoefficients>, GeomagError> {
@@ -174,10 +109,11 @@ pub fn bundled_igrf_dipole_table() -> Result<Vec<IgrfDipoleCoefficients>, Geomag
         .collect())
 }
 
-/// Decimal year of an epoch in Julian years from J2000.0: 2000.0 + (JD − 2451545.0)/365.25
-/// (within a day of the calendar fraction; the dipole changes by < 0.001 % per day).
+/// Decimal year of an epoch, as the IGRF's coefficients are interpolated in
+/// ([`crate::physics::igrf::decimal_year_from_jd`]: 2000.0 at 2000-01-01 00:00 UTC, years
+/// of 365.25 days; the dipole changes by < 0.001 % per day).
 pub fn decimal_year(epoch: Epoch) -> f64 {
-    2000.0 + (epoch.jd_utc() - JD_J2000) / 365.25
+    crate::physics::igrf::decimal_year_from_jd(epoch.jd_utc())
 }
 
 /// The coefficients at `decimal_year`, linearly interpolated between the bracketing
@@ -547,11 +483,6 @@ mod tests {
             interpolate_dipole(&t, 1899.0),
             Err(GeomagError::EpochOutOfRange { .. })
         ));
-        assert!(parse_igrf_dipole_csv("epoch_year,g10_nt,g11_nt,h11_nt\n1990,1,2\n").is_err());
-        assert!(
-            parse_igrf_dipole_csv("epoch_year,g10_nt,g11_nt,h11_nt\n1990,1,2,3\n1985,1,2,3\n")
-                .is_err()
-        );
     }
 
     #[test]

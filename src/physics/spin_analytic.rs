@@ -59,7 +59,7 @@
 
 use crate::physics::frames::wrap_two_pi;
 use crate::physics::orbit::{KeplerElements, OrbitError};
-use crate::physics::time::Epoch;
+use crate::physics::time::{Epoch, SECONDS_PER_DAY};
 use crate::physics::torques::{OrbitTorque, TorqueError, TorqueModel};
 use nalgebra::Vector3;
 use thiserror::Error;
@@ -246,10 +246,8 @@ pub fn propagate(
     })
 }
 
-/// Seconds in one propagation day (seed 001 §3.7.1: 14 full orbits + the remainder).
-pub const DAY_S: f64 = 86_400.0;
-
-/// Convenience for the daily engine: [`propagate`] over one day ([`DAY_S`]) from `epoch`,
+/// Convenience for the daily engine: [`propagate`] over one day ([`SECONDS_PER_DAY`];
+/// seed 001 §3.7.1: 14 full orbits + the remainder) from `epoch`,
 /// without per-orbit samples.
 pub fn propagate_day(
     spin: &SpinState,
@@ -258,7 +256,15 @@ pub fn propagate_day(
     model: &dyn TorqueModel,
     i_z_kg_m2: f64,
 ) -> Result<Propagation, SpinError> {
-    propagate(model, i_z_kg_m2, *spin, *elements, epoch, DAY_S, false)
+    propagate(
+        model,
+        i_z_kg_m2,
+        *spin,
+        *elements,
+        epoch,
+        SECONDS_PER_DAY,
+        false,
+    )
 }
 
 #[cfg(test)]
@@ -333,12 +339,20 @@ mod tests {
             "{rem}"
         );
         assert_eq!(p.spin, spin);
-        // J2: Ω ≈ −6.1°/day, ω ≈ +10.4°/day.
+        // J2: Ω ≈ −6.1°/day, ω ≈ +10.4°/day (ERRATA "facts", to the one decimal given;
+        // ω's rounding and its slower-converging secular rate take 0.15°).
+        const J2_RAAN_RATE_TOL_DEG: f64 = 0.1;
+        const J2_ARGP_RATE_TOL_DEG: f64 = 0.15;
+        // The day's steps sum to 86 400 s up to rounding of the orbit periods (s).
+        const DAY_SUM_TOL_S: f64 = 1e-4;
         let d_raan = (p.elements.raan_rad - scd1().raan_rad).to_degrees();
-        let d_argp = (p.elements.argp_rad - scd1().argp_rad).to_degrees() - 360.0 * 0.0;
-        assert!((d_raan + 6.1).abs() < 0.1, "{d_raan}");
-        assert!(((d_argp + 360.0) % 360.0 - 10.4).abs() < 0.15, "{d_argp}");
-        assert!((p.epoch.seconds_since(epoch) - 86_400.0).abs() < 1e-4);
+        let d_argp = (p.elements.argp_rad - scd1().argp_rad).to_degrees();
+        assert!((d_raan + 6.1).abs() < J2_RAAN_RATE_TOL_DEG, "{d_raan}");
+        assert!(
+            ((d_argp + 360.0) % 360.0 - 10.4).abs() < J2_ARGP_RATE_TOL_DEG,
+            "{d_argp}"
+        );
+        assert!((p.epoch.seconds_since(epoch) - SECONDS_PER_DAY).abs() < DAY_SUM_TOL_S);
     }
 
     #[test]

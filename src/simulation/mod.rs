@@ -39,7 +39,7 @@ pub const DEFAULT_ATOL: f64 = 1e-14;
 /// of `body_rates_rad_s`: DOP853 takes a roughly fixed number of steps per turn, so the
 /// work grows with the rate; spin-stabilised satellites turn at tens of rpm (SCD1 85.4,
 /// SCD2 33.4 rpm at their seed 000 Table 01 starts).
-pub const MAX_SPIN_RATE_RPM: f64 = 600.0;
+pub const MAX_SIMULATION_SPIN_RATE_RPM: f64 = 600.0;
 /// Most turns about the spin axis one simulation may integrate (duration × initial rate):
 /// a day of SCD1 at 85.4 rpm is 1.2 × 10⁵ turns.
 pub const MAX_SPIN_TURNS: f64 = 250_000.0;
@@ -192,7 +192,7 @@ impl SimulationSpec {
     }
 
     /// Refuses, before any integration, a spec whose work would be unbounded: a spin rate
-    /// or body rates faster than [`MAX_SPIN_RATE_RPM`], more than [`MAX_SPIN_TURNS`] turns
+    /// or body rates faster than [`MAX_SIMULATION_SPIN_RATE_RPM`], more than [`MAX_SPIN_TURNS`] turns
     /// (duration × rate; the preset's rate when the spec gives none, `preset_rate_rpm`),
     /// tolerances outside [[`MIN_RTOL`], [`MAX_RTOL`]] and [[`MIN_ATOL`], [`MAX_ATOL`]],
     /// more than [`MAX_OUTPUT_ROWS`] output rows, an eddy coefficient |P| above
@@ -273,13 +273,13 @@ impl SimulationSpec {
             ));
         }
         let rate_rpm = |field: &'static str, rpm: f64| {
-            if rpm.is_finite() && rpm <= MAX_SPIN_RATE_RPM {
+            if rpm.is_finite() && rpm <= MAX_SIMULATION_SPIN_RATE_RPM {
                 Ok(rpm)
             } else {
                 Err(SimulationError::invalid(
                     field,
                     format!(
-                        "{rpm:e} rpm is faster than the {MAX_SPIN_RATE_RPM} rpm a simulation accepts"
+                        "{rpm:e} rpm is faster than the {MAX_SIMULATION_SPIN_RATE_RPM} rpm a simulation accepts"
                     ),
                 ))
             }

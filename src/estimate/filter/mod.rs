@@ -122,8 +122,8 @@ pub type StateVector = SVector<f64, STATE_DIM>;
 /// The error state covariance.
 pub type StateCovariance = SMatrix<f64, STATE_DIM, STATE_DIM>;
 
-/// One day (s).
-const DAY_S: f64 = 86_400.0;
+// One day (s).
+use crate::physics::time::SECONDS_PER_DAY as DAY_S;
 
 /// The manoeuvre widening of a parameter's variance is at least this fraction of its
 /// a-priori variance (changes learned from one or two manoeuvres are themselves noisy).

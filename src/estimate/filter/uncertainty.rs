@@ -110,15 +110,6 @@ pub fn w_sigma_rpm(w_var_rpm2: f64) -> f64 {
     clip_negative(w_var_rpm2).sqrt()
 }
 
-/// The solar aspect θ' = acos(k̂·ŝ) (rad) of the axis (α, δ) for the Sun direction ŝ,
-/// seed 001 eq. (60).
-pub fn sun_aspect_rad(alpha_rad: f64, delta_rad: f64, sun_unit: &Vector3<f64>) -> f64 {
-    unit_vector_from_ra_dec(alpha_rad, delta_rad)
-        .dot(sun_unit)
-        .clamp(-1.0, 1.0)
-        .acos()
-}
-
 /// σ of θ' (rad), linearised: with the axis error x = (east, north) in the tangent plane,
 /// dθ' = gᵀx, g = −(ê·ŝ, n̂·ŝ)/sin θ' (the derivative of acos(k̂·ŝ) along ê and n̂), so
 /// σ² = gᵀ Σ g. At θ' = 0 or π, where θ' is not differentiable, the σ of the axis error
@@ -193,6 +184,7 @@ fn erfc(x: f64) -> f64 {
 mod tests {
     use super::*;
     use crate::estimate::filter::tests::Gauss;
+    use crate::physics::frames::angle_between_rad;
 
     /// Agreement of the exact cone with the closed form of the isotropic case.
     const CONE_TOL_REL: f64 = 1e-9;
@@ -278,7 +270,7 @@ mod tests {
         let sun = unit_vector_from_ra_dec(330.0_f64.to_radians(), -10.0_f64.to_radians());
         let cov = [[4.0e-6, 1.0e-6], [1.0e-6, 2.0e-6]];
         let sigma = sun_aspect_sigma_rad(alpha, delta, &sun, &cov);
-        let t0 = sun_aspect_rad(alpha, delta, &sun);
+        let t0 = angle_between_rad(&unit_vector_from_ra_dec(alpha, delta), &sun);
         let k = unit_vector_from_ra_dec(alpha, delta);
         let east = Vector3::new(-alpha.sin(), alpha.cos(), 0.0);
         let north = k.cross(&east);

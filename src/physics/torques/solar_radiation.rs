@@ -34,8 +34,8 @@ use nalgebra::Vector3;
 /// Solar radiation pressure at 1 AU, P☉ = Φ/c (N/m²), Montenbruck & Gill 2000 §3.4.
 pub const SOLAR_PRESSURE_1AU_N_M2: f64 = 4.56e-6;
 
-/// Equatorial radius of the Earth for the shadow test (m), WGS-84.
-pub const EARTH_RADIUS_M: f64 = 6_378_137.0;
+// The Earth's equatorial radius (m, WGS-84) bounds the cylindrical shadow.
+use crate::physics::orbit::R_EARTH_M as EARTH_RADIUS_M;
 
 /// Whether geocentric position `position_m` (m) is in the Earth's cylindrical shadow, the
 /// Sun being along the unit vector `sun_unit` (Montenbruck & Gill 2000 §3.4.2).
