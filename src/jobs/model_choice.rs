@@ -99,7 +99,7 @@ impl ModelChoice {
 #[derive(Debug, Clone, PartialEq)]
 pub struct LeadComparison {
     /// The leads (days) of the forecast days both scored, increasing.
-    pub leads: Vec<i64>,
+    pub lead_days: Vec<i64>,
     /// The forecast days both scored (same base record, same scored day).
     pub matched_scores: i64,
     /// The first model's mean over the common leads of its mean θ at each, over the
@@ -112,15 +112,15 @@ pub struct LeadComparison {
 impl LeadComparison {
     /// "leads 1–5, 15 forecast days scored by both: filter θ̄ 0.143°, trend θ̄ 0.217°".
     fn describe(&self, a: &str, b: &str) -> String {
-        let leads = match (self.leads.first(), self.leads.last()) {
+        let leads = match (self.lead_days.first(), self.lead_days.last()) {
             (None, _) | (_, None) => return "no forecast day scored by both".to_owned(),
             (Some(f), Some(l)) if f == l => format!("lead {f}"),
-            (Some(f), Some(l)) if l - f + 1 == self.leads.len() as i64 => {
+            (Some(f), Some(l)) if l - f + 1 == self.lead_days.len() as i64 => {
                 format!("leads {f}–{l}")
             }
             _ => format!(
                 "leads {}",
-                self.leads
+                self.lead_days
                     .iter()
                     .map(i64::to_string)
                     .collect::<Vec<_>>()
@@ -164,7 +164,7 @@ pub fn compare(a: &ModelTrackRecord, b: &ModelTrackRecord) -> LeadComparison {
         a_deg: mean_of(|l| l.1 / l.0 as f64),
         b_deg: mean_of(|l| l.2 / l.0 as f64),
         matched_scores: by_lead.values().map(|l| l.0).sum(),
-        leads: by_lead.into_keys().collect(),
+        lead_days: by_lead.into_keys().collect(),
     }
 }
 
@@ -364,7 +364,7 @@ mod tests {
         // Over all its days trend looks better: its own quiet nights pull it down.
         assert!(trend.mean_pointing_error_deg < filter.mean_pointing_error_deg);
         let cmp = compare(&filter, &trend);
-        assert_eq!(cmp.leads, [1, 2, 3, 4, 5, 6, 7]);
+        assert_eq!(cmp.lead_days, [1, 2, 3, 4, 5, 6, 7]);
         assert_eq!(cmp.matched_scores, 14 * 7);
         let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
         assert!((cmp.a_deg - mean(&FILTER_BY_LEAD_DEG)).abs() < THETA_TOLERANCE_DEG);
@@ -395,7 +395,10 @@ mod tests {
         let mut b = nights("2002-02-03", 4, &[0.12, 0.15]);
         b.extend(nights("2002-02-07", 6, &[0.12]));
         let cmp = compare(&rec("combined", a), &rec("trend", b));
-        assert_eq!((cmp.leads.clone(), cmp.matched_scores), (vec![1, 2], 14));
+        assert_eq!(
+            (cmp.lead_days.clone(), cmp.matched_scores),
+            (vec![1, 2], 14)
+        );
         // by day both means are 1.8°/14 (lead 1 has most of the days); lead by lead
         // trend's is the lower: (0.12 + 0.15)/2 < (0.10 + 0.20)/2
         assert!((cmp.a_deg - 0.15).abs() < THETA_TOLERANCE_DEG, "{cmp:?}");
@@ -409,7 +412,7 @@ mod tests {
         let trend = rec("trend", nights("1993-08-26", 5, &[0.001; 5]));
         let cmp = compare(&filter, &trend);
         assert_eq!(cmp.matched_scores, 0);
-        assert!(cmp.leads.is_empty() && cmp.a_deg.is_nan(), "{cmp:?}");
+        assert!(cmp.lead_days.is_empty() && cmp.a_deg.is_nan(), "{cmp:?}");
         let c = by_track_record(ModelKind::Combined, None, &[filter, trend]);
         assert_eq!(c.model, ModelKind::Filter, "{}", c.reason);
         assert!(

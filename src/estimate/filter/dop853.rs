@@ -5,12 +5,12 @@
 //! err = |h| e₅ / √(n (e₅ + 0.01 e₃)) from the weighted sums of squares e₅, e₃ of the two
 //! embedded estimates (weights atol + rtol max(|y|, |y_new|)), the same step control
 //! (factor 0.9 err^(−1/8) clamped to [0.2, 10], not above 1 right after a rejection, at most
-//! `h_max`, the last step cut to end exactly at the end) — but without that
+//! `h_max_s`, the last step cut to end exactly at the end) — but without that
 //! implementation's three dense-output stages per accepted step, which only serve
 //! interpolation between steps: the filter needs the state at the end of the day only.
 //!
 //! **Steps on a grid** ([`Dop853::grid_steps`]): the step the control proposes is taken
-//! down to the largest h_max/2^k (k ≥ 0) not above it of which the current time is a
+//! down to the largest h_max_s/2^k (k ≥ 0) not above it of which the current time is a
 //! multiple, so that every step starts on a multiple of its own length and all stage times
 //! are t_n + c_i h on a fixed set of nodes of the interval: integrations of nearby states
 //! over the same interval, whose controls propose nearly the same steps, meet the same
@@ -286,25 +286,25 @@ pub struct Dop853<const N: usize> {
     /// Absolute tolerance of each component.
     pub atol: [f64; N],
     /// Largest step (s).
-    pub h_max: f64,
-    /// First step (s), 0 < h0 ≤ min(h_max, t_end).
-    pub h0: f64,
+    pub h_max_s: f64,
+    /// First step (s), 0 < h0_s ≤ min(h_max_s, t_end_s).
+    pub h0_s: f64,
     /// Most steps (accepted and rejected).
     pub max_steps: usize,
-    /// Steps of h_max/2^k starting on multiples of themselves (see the module notes);
-    /// `h0` is taken to that grid too.
+    /// Steps of h_max_s/2^k starting on multiples of themselves (see the module notes);
+    /// `h0_s` is taken to that grid too.
     pub grid_steps: bool,
 }
 
-/// Smallest grid step, as a fraction of h_max (2⁻⁶⁰): below it the step is not taken to
+/// Smallest grid step, as a fraction of h_max_s (2⁻⁶⁰): below it the step is not taken to
 /// the grid (the step-size failure of the control comes first in practice).
 const GRID_MIN_FRACTION: f64 = 8.673_617_379_884_035e-19;
 
-/// The largest h_max/2^k (k ≥ 0) ≤ `h` (s) of which `t` (s) is a multiple; `h` itself
-/// when that would be below [`GRID_MIN_FRACTION`] h_max.
-fn grid_step(h_max: f64, t: f64, h: f64) -> f64 {
-    let floor = h_max * GRID_MIN_FRACTION;
-    let mut q = h_max;
+/// The largest h_max_s/2^k (k ≥ 0) ≤ `h` (s) of which `t` (s) is a multiple; `h` itself
+/// when that would be below [`GRID_MIN_FRACTION`] h_max_s.
+fn grid_step(h_max_s: f64, t: f64, h: f64) -> f64 {
+    let floor = h_max_s * GRID_MIN_FRACTION;
+    let mut q = h_max_s;
     while q > h || t % q != 0.0 {
         q *= 0.5;
         if q < floor {
@@ -331,15 +331,15 @@ impl<const N: usize> Dop853<N> {
         sum
     }
 
-    /// Integrates dy/dt = `f`(t, y) from t = 0 (state `y0`) to `t_end` (s, > 0); returns
-    /// y(t_end) and the evaluations of `f`.
+    /// Integrates dy/dt = `f`(t, y) from t = 0 (state `y0`) to `t_end_s` (s, > 0); returns
+    /// y(t_end_s) and the evaluations of `f`.
     // The step factor is bounded by max then min, not `clamp`, as the reference
     // implementation does: a NaN error estimate then shrinks the step instead of spreading.
     #[allow(clippy::manual_clamp)]
     pub fn integrate<F>(
         &self,
         f: F,
-        t_end: f64,
+        t_end_s: f64,
         y0: SVector<f64, N>,
     ) -> Result<(SVector<f64, N>, usize), Dop853Error>
     where
@@ -348,9 +348,9 @@ impl<const N: usize> Dop853<N> {
         let mut t = 0.0;
         let mut y = y0;
         let mut h = if self.grid_steps {
-            grid_step(self.h_max, 0.0, self.h0)
+            grid_step(self.h_max_s, 0.0, self.h0_s)
         } else {
-            self.h0
+            self.h0_s
         };
         let mut h_prev = 0.0f64;
         let mut k = [SVector::<f64, N>::zeros(); STAGES];
@@ -359,8 +359,8 @@ impl<const N: usize> Dop853<N> {
         let mut steps = 0;
         let mut rejected = false;
         loop {
-            if t + h - t_end > 0.0 {
-                let h_new = t_end - t;
+            if t + h - t_end_s > 0.0 {
+                let h_new = t_end_s - t;
                 if h_new.abs() < f64::EPSILON * 10.0 {
                     return Ok((y, evals));
                 }
@@ -428,13 +428,13 @@ impl<const N: usize> Dop853<N> {
                 rejected = true;
             }
             h *= scale;
-            if h.abs() > self.h_max {
-                h = h.signum() * self.h_max;
+            if h.abs() > self.h_max_s {
+                h = h.signum() * self.h_max_s;
             }
             if self.grid_steps {
-                h = grid_step(self.h_max, t, h);
+                h = grid_step(self.h_max_s, t, h);
             }
-            if !rejected && (t_end - t).abs() <= f64::EPSILON * 10.0 {
+            if !rejected && (t_end_s - t).abs() <= f64::EPSILON * 10.0 {
                 return Ok((y, evals));
             }
         }

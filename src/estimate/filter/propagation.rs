@@ -226,7 +226,7 @@ fn interval_key(
     let mut key: Vec<u64> = [
         t0.jd_utc(),
         duration_s,
-        settings.h_max,
+        settings.h_max_s,
         o.a_m,
         o.e,
         o.i_rad,
@@ -524,8 +524,8 @@ fn dop853_settings(s: &IntegratorSettings, duration_s: f64, grid_steps: bool) ->
     Dop853 {
         rtol,
         atol,
-        h_max: s.max_step_s,
-        h0: s.max_step_s.min(duration_s) / 10.0,
+        h_max_s: s.max_step_s,
+        h0_s: s.max_step_s.min(duration_s) / 10.0,
         max_steps: (100.0 * duration_s / s.max_step_s).ceil() as usize + 10_000,
         grid_steps,
     }
@@ -565,8 +565,8 @@ fn integrate_with_dense_output(
     let method = ExplicitRungeKutta::dop853()
         .rtol(d.rtol.to_vec())
         .atol(d.atol.to_vec())
-        .h_max(d.h_max)
-        .h0(d.h0)
+        .h_max(d.h_max_s)
+        .h0(d.h0_s)
         .max_steps(d.max_steps);
     let solution = IVP::ode(ode, 0.0, duration_s, x0)
         .t_eval([duration_s])
