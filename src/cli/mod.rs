@@ -2,7 +2,8 @@
 //!
 //! Each subcommand lives in its own `src/cli/<name>.rs` with an `Args` struct and a `run`
 //! function returning its own typed error. To add one: a variant in [`Command`], the
-//! module line below, and one match arm in `src/main.rs` (the only place using anyhow).
+//! module line below, and one match arm in `src/main.rs` (anyhow is for the command line
+//! only: `main.rs` and the flag checks of `simulate`).
 
 pub mod db;
 pub mod elements;

@@ -208,6 +208,7 @@ fn budget() -> Duration {
 /// spent; on a failing input writes it out and panics naming it. Returns the number of
 /// inputs run.
 fn fuzz(target: &str, seeds: Vec<Vec<u8>>, mut check: impl FnMut(&[u8]) -> bool) -> u64 {
+    assert!(TARGETS.contains(&target), "{target} is not in TARGETS");
     let mut run_one = |input: &[u8]| -> bool {
         let outcome = catch_unwind(AssertUnwindSafe(|| check(input)));
         let Ok(accepted) = outcome else {
@@ -269,6 +270,28 @@ fn fuzz(target: &str, seeds: Vec<Vec<u8>>, mut check: impl FnMut(&[u8]) -> bool)
 
 fn bundled(name: &str) -> Vec<u8> {
     std::fs::read(repo().join("data").join(name)).expect("bundled data file")
+}
+
+/// The fuzz targets, each with its folder of regression inputs under `fuzz/regressions/`.
+const TARGETS: [&str; 4] = ["records_csv", "records_json", "dates", "aem_writer"];
+
+/// A regression input in a folder no target reads would never run: every folder under
+/// `fuzz/regressions/` names a target.
+#[test]
+fn every_regression_folder_names_a_fuzz_target() {
+    let dir = repo().join("fuzz/regressions");
+    let entries = std::fs::read_dir(&dir).unwrap_or_else(|e| panic!("{}: {e}", dir.display()));
+    for entry in entries {
+        let path = entry.expect("readable folder entry").path();
+        if path.is_dir() {
+            let name = path.file_name().unwrap_or_default().to_string_lossy();
+            assert!(
+                TARGETS.contains(&name.as_ref()),
+                "{} names no fuzz target (one of {TARGETS:?}): its inputs would never run",
+                path.display()
+            );
+        }
+    }
 }
 
 #[test]
