@@ -154,7 +154,7 @@ pub async fn post_nightly(
 fn nightly_answer(outcome: RunOutcome) -> Result<JobOutput, ApiError> {
     match outcome {
         RunOutcome::Ran(job) => Ok(JobOutput::json(StatusCode::CREATED, &job)?
-            .with_location(format!("/api/v1/jobs/{}", job.id))),
+            .with_location(super::work_jobs::job_path(job.id))),
         RunOutcome::AlreadySucceeded(job) => JobOutput::json(StatusCode::OK, &job),
         RunOutcome::Cancelled(job) => Err(ApiError::new(
             StatusCode::CONFLICT,
@@ -289,7 +289,8 @@ fn no_such_job(id: &str) -> ApiError {
 /// error with the error's status.
 #[utoipa::path(get, path = "/api/v1/jobs/{id}/result", tag = "jobs",
     params(("id" = String, Path, description = "A runner job's id", pattern = "^[0-9a-f]{1,16}-[0-9]{1,18}$")),
-    responses((status = 200, description = "The job's result", content_type = "application/json", body = Object),
+    responses((status = 200, description = "The job's result; a prediction's stored run or a nightly job's row names itself in `Content-Location` (`/api/v1/runs/{id}`, `/api/v1/jobs/{id}`), also after a restart", content_type = "application/json", body = Object,
+            headers(("Content-Location" = String, description = "The resource the result shows: the stored run or the nightly job (absent for a simulation or an evaluation)"))),
         (status = 404, description = "No such job, or (`result_not_kept`) a result larger than the bodies kept across a restart, after one", body = ErrorBody),
         (status = 409, description = "The job is queued, running (`job_not_finished`) or was cancelled (`job_cancelled`; the message says why when it was not a client's cancel: its satellite deleted, or `--job-time-limit-s` reached)", body = ErrorBody),
         (status = 422, description = "The job failed on its inputs (its error)", body = ErrorBody),

@@ -410,7 +410,7 @@ pub async fn post_prediction(
             )
             .await?;
             Ok(JobOutput::json(StatusCode::CREATED, &stored)?
-                .with_location(format!("/api/v1/runs/{}", stored.run.id)))
+                .with_location(super::work_jobs::run_path(stored.run.id)))
         },
     )
     .await

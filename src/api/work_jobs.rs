@@ -180,8 +180,41 @@ pub struct JobOutput {
     pub status: StatusCode,
     /// JSON body.
     pub body: Bytes,
-    /// The resource a 201 created (`Location`), when it has a path of its own.
+    /// The resource the body is, when it has a path of its own: the one a 201 created
+    /// (`Location`), or, as a finished job's `/result` replays it, the resource that
+    /// answer shows (`Content-Location`).
     pub location: Option<String>,
+}
+
+/// The path of a stored prediction run.
+pub fn run_path(id: i64) -> String {
+    format!("/api/v1/runs/{id}")
+}
+
+/// The path of a job (a nightly job's integer id or a work job's string id).
+pub fn job_path(id: impl std::fmt::Display) -> String {
+    format!("/api/v1/jobs/{id}")
+}
+
+/// The resource a stored job's result body is, by the job's kind: the run a prediction
+/// job stored, the nightly job a nightly job ran (each body carries its `id`); none for a
+/// simulation or an evaluation, whose results are their own.
+fn stored_result_location(kind: &str, body: &[u8]) -> Option<String> {
+    let id = || {
+        serde_json::from_slice::<serde_json::Value>(body)
+            .ok()?
+            .get("id")
+            .cloned()
+    };
+    match kind {
+        "prediction" => id()?.as_i64().map(run_path),
+        "nightly" => match id()? {
+            serde_json::Value::Number(n) => Some(job_path(n)),
+            serde_json::Value::String(s) => Some(job_path(s)),
+            _ => None,
+        },
+        _ => None,
+    }
 }
 
 impl JobOutput {
@@ -203,7 +236,9 @@ impl JobOutput {
         }
     }
 
-    /// The answer: its status, `Location` when it has one, and JSON body.
+    /// The answer: its status, JSON body and the resource it is — `Location` on a 201
+    /// (what it created), `Content-Location` on any other status (what the body shows:
+    /// a replayed result is not a creation).
     pub fn into_response(self) -> Response {
         let mut response = (
             self.status,
@@ -215,7 +250,12 @@ impl JobOutput {
         )
             .into_response();
         if let Some(v) = self.location.and_then(|l| HeaderValue::from_str(&l).ok()) {
-            response.headers_mut().insert(header::LOCATION, v);
+            let name = if self.status == StatusCode::CREATED {
+                header::LOCATION
+            } else {
+                header::CONTENT_LOCATION
+            };
+            response.headers_mut().insert(name, v);
         }
         response
     }
@@ -1020,8 +1060,8 @@ impl WorkJobs {
             JobState::Succeeded => match job.result_body {
                 Some(body) => Ok(JobOutput {
                     status: StatusCode::OK,
+                    location: stored_result_location(&job.kind, &body),
                     body: Bytes::from(body),
-                    location: None,
                 }
                 .into_response()),
                 None => Err(ApiError::new(
@@ -1599,6 +1639,71 @@ mod tests {
         let body: serde_json::Value = serde_json::from_slice(&body_of(r).await).unwrap();
         assert_eq!(body["error"]["code"], "validation_failed");
         assert_eq!(body["error"]["field"], "from");
+    }
+
+    /// A prediction job's result names the run it stored, from this process and after a
+    /// restart, in `Content-Location` (the 201 that created it named it in `Location`; a
+    /// replayed result creates nothing); a simulation's result, a resource of its own,
+    /// names none.
+    #[tokio::test]
+    async fn a_replayed_result_names_the_run_it_shows_also_after_a_restart() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let jobs = runner(&store, "aaaa");
+        let response = jobs
+            .run("prediction", Some("SCD2".into()), false, |_work| async {
+                tokio::time::sleep(COMPUTE).await;
+                Ok(JobOutput::json(
+                    StatusCode::CREATED,
+                    &serde_json::json!({"id": 7, "rows": []}),
+                )?
+                .with_location(run_path(7)))
+            })
+            .await
+            .unwrap();
+        let id = id_of(&response);
+        stored_end(&store, &id).await;
+        let simulation = jobs
+            .run("simulation", Some("SCD2".into()), false, |_work| async {
+                tokio::time::sleep(COMPUTE).await;
+                JobOutput::json(StatusCode::OK, &serde_json::json!({"id": 8, "rows": []}))
+            })
+            .await
+            .unwrap();
+        let simulation = id_of(&simulation);
+        stored_end(&store, &simulation).await;
+        let restarted = runner(&store, "bbbb");
+        for (who, runner) in [("live", &jobs), ("stored", &restarted)] {
+            let r = runner.result(&id).await.unwrap().unwrap().unwrap();
+            assert_eq!(r.status(), StatusCode::OK, "{who}");
+            assert_eq!(
+                r.headers()[header::CONTENT_LOCATION],
+                "/api/v1/runs/7",
+                "{who}"
+            );
+            assert!(r.headers().get(header::LOCATION).is_none(), "{who}");
+            let r = runner.result(&simulation).await.unwrap().unwrap().unwrap();
+            assert!(r.headers().get(header::CONTENT_LOCATION).is_none(), "{who}");
+        }
+    }
+
+    #[test]
+    fn a_stored_result_names_its_resource_by_the_jobs_kind() {
+        let run = br#"{"id": 12, "satellite": "SCD1"}"#;
+        assert_eq!(
+            stored_result_location("prediction", run).as_deref(),
+            Some("/api/v1/runs/12")
+        );
+        assert_eq!(
+            stored_result_location("nightly", run).as_deref(),
+            Some("/api/v1/jobs/12")
+        );
+        assert_eq!(stored_result_location("evaluation", run), None);
+        assert_eq!(stored_result_location("prediction", b"not json"), None);
+        assert_eq!(
+            stored_result_location("prediction", br#"{"id": "x"}"#),
+            None
+        );
     }
 
     /// A job ending with a busy store's 503 answers at its `/result`, from this process
