@@ -305,12 +305,23 @@ fn write_permits(connections: u32) -> usize {
         .max(1) as usize
 }
 
-/// The database file as the store opened it: its path and its identity on disk.
+/// The database file as the store opened it: its path, its identity on disk and a handle
+/// kept open for the store's lifetime.
+///
+/// SQLite's locks are POSIX advisory locks, which belong to the process: closing *any*
+/// descriptor of the file releases every lock the process holds on it
+/// (https://sqlite.org/howtocorrupt.html, §2.2). A check that opened the file and closed
+/// it again would so leave the server's connections unlocked, and the next client of
+/// another process to close the database would delete the live WAL under them, losing
+/// the writes it held. The header is therefore read through this one handle, which is
+/// closed only when the store is dropped.
 #[derive(Debug)]
 struct OpenedFile {
     path: std::path::PathBuf,
     /// Device and inode (Unix) of the file when it was opened.
     identity: Option<(u64, u64)>,
+    /// The file, opened once; read by position, never reopened.
+    handle: std::sync::Mutex<std::fs::File>,
 }
 
 /// The first bytes of every SQLite database file (https://sqlite.org/fileformat.html).
@@ -332,18 +343,33 @@ fn file_identity(meta: &std::fs::Metadata) -> Option<(u64, u64)> {
 
 impl OpenedFile {
     fn at(path: &Path) -> std::io::Result<OpenedFile> {
-        let meta = std::fs::metadata(path)?;
+        let handle = std::fs::File::open(path)?;
+        let meta = handle.metadata()?;
         Ok(OpenedFile {
             path: path.to_owned(),
             identity: file_identity(&meta),
+            handle: std::sync::Mutex::new(handle),
         })
+    }
+
+    /// The first bytes of the opened file, read through the handle kept open (never by
+    /// opening the path again: see the type's notes).
+    fn header(&self) -> std::io::Result<[u8; SQLITE_MAGIC.len()]> {
+        use std::io::{Read, Seek, SeekFrom};
+        let mut header = [0u8; SQLITE_MAGIC.len()];
+        let mut file = self
+            .handle
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
+        file.seek(SeekFrom::Start(0))?;
+        file.read_exact(&mut header)?;
+        Ok(header)
     }
 
     /// Why the file at the path is no longer the database the store opened: missing,
     /// replaced by another file (another inode), or no longer starting as an SQLite
     /// database does (overwritten in place); `None` while it is.
     fn problem(&self) -> Option<String> {
-        use std::io::Read;
         let meta = match std::fs::metadata(&self.path) {
             Ok(m) => m,
             Err(e) => return Some(format!("the file cannot be found ({e})")),
@@ -354,10 +380,9 @@ impl OpenedFile {
                     .into(),
             );
         }
-        let mut header = [0u8; SQLITE_MAGIC.len()];
-        match std::fs::File::open(&self.path).and_then(|mut f| f.read_exact(&mut header)) {
-            Ok(()) if &header == SQLITE_MAGIC => None,
-            Ok(()) => Some("the file no longer starts as an SQLite database (overwritten?)".into()),
+        match self.header() {
+            Ok(header) if &header == SQLITE_MAGIC => None,
+            Ok(_) => Some("the file no longer starts as an SQLite database (overwritten?)".into()),
             Err(e) => Some(format!("the file's header cannot be read ({e})")),
         }
     }

@@ -11,8 +11,8 @@ use std::time::{Duration, Instant};
 use reqwest::StatusCode;
 use spinaxis::store::{Role, Store};
 
-use crate::support::bin::spinaxis_command;
-use crate::support::server::{fresh, temp_db};
+use crate::support::bin::{spinaxis, spinaxis_command, stdout};
+use crate::support::server::{fresh, start, temp_db};
 
 /// How long a start that must be refused may take before it counts as accepted.
 const REFUSED_WITHIN: Duration = Duration::from_secs(60);
@@ -72,6 +72,70 @@ fn serve_refused(args: &[&str]) -> String {
 
 fn arg(p: &Path) -> &str {
     p.to_str().expect("UTF-8 path")
+}
+
+/// Reads the database from another process with Python's `sqlite3` module (CPython's
+/// standard library; the test command's Python), which closes it as any SQLite client
+/// does: the last connection of a database to close checkpoints and deletes its WAL when
+/// no other connection holds a lock on the file.
+fn another_process_reads(db: &Path) -> i64 {
+    let out = std::process::Command::new("python3")
+        .args([
+            "-c",
+            "import sqlite3, sys\n\
+             c = sqlite3.connect(sys.argv[1])\n\
+             print(c.execute('SELECT count(*) FROM records').fetchone()[0])\n\
+             c.close()",
+            arg(db),
+        ])
+        .output()
+        .expect("python3 runs (the test command installs the Python test tools)");
+    assert!(out.status.success(), "{out:?}");
+    String::from_utf8_lossy(&out.stdout)
+        .trim()
+        .parse()
+        .expect("a count")
+}
+
+/// SQLite's locks belong to the process, and closing any descriptor of the database
+/// file releases them all (https://sqlite.org/howtocorrupt.html §2.2). `/health` checks
+/// the file's header: were it to open and close the file, the server's connections would
+/// be left unlocked, and the next client of another process to close the database would
+/// take the lock they no longer hold, checkpoint and delete the live WAL: the server's
+/// later writes would go to an orphaned file and be lost.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn health_checks_leave_the_servers_locks_and_another_process_loses_none_of_its_writes() {
+    let (_dir, db) = temp_db();
+    let srv = start(&db).await;
+    let op = srv.token("ops", Role::Operator).await;
+    let wal = db.with_extension("db-wal");
+    for _ in 0..3 {
+        assert_eq!(srv.get("/health").await.0, StatusCode::OK);
+    }
+    let before = another_process_reads(&db);
+    assert!(
+        wal.exists(),
+        "another process's close deleted the server's live WAL"
+    );
+    let (status, v) = srv
+        .post_csv(
+            "/api/v1/satellites/SCD1/records",
+            &op,
+            "date,alpha_deg,delta_deg,w_rpm\n1993-09-02,277.20,77.80,85.30\n",
+        )
+        .await;
+    assert_eq!(status, StatusCode::CREATED, "{v}");
+    assert_eq!(srv.get("/health").await.0, StatusCode::OK);
+    assert_eq!(
+        another_process_reads(&db),
+        before + 1,
+        "the server's write is not seen"
+    );
+    srv.stop().await;
+    // after the server's end, its write is in the database
+    let out = spinaxis(&["records", "list", "--satellite", "SCD1", "--db", arg(&db)]);
+    assert!(out.status.success(), "{out:?}");
+    assert!(stdout(&out).contains("1993-09-02"), "{}", stdout(&out));
 }
 
 #[test]
