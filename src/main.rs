@@ -41,6 +41,8 @@ fn main() -> ExitCode {
     };
     match run(cli) {
         Ok(()) => ExitCode::SUCCESS,
+        // the reader of the output went away (`| head`): nothing failed
+        Err(e) if spinaxis::cli::is_broken_pipe(e.as_ref()) => ExitCode::SUCCESS,
         Err(e) => {
             let line = spinaxis::cli::error_line(e.chain().map(ToString::to_string));
             eprintln!("error: {line}");

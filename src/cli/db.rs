@@ -115,7 +115,7 @@ pub fn run(args: &DbArgs) -> Result<(), DbError> {
             runtime.block_on(super::with_store(db, Access::ReadOnly, async |store| {
                 store.backup_to(path, *force).await
             }))?;
-            println!("backup of {} written to {}", db.display(), path.display());
+            outln!("backup of {} written to {}", db.display(), path.display());
             Ok(())
         }
         DbAction::Check => {
@@ -123,7 +123,7 @@ pub fn run(args: &DbArgs) -> Result<(), DbError> {
                 runtime.block_on(super::with_store(db, Access::ReadOnly, async |store| {
                     store.check().await
                 }))?;
-            println!("{}", render(db, &report));
+            outln!("{}", render(db, &report));
             if report.is_ok() {
                 Ok(())
             } else {

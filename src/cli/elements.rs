@@ -124,9 +124,9 @@ pub fn run(args: &ElementsArgs) -> Result<(), ElementsCliError> {
             } => import(store, satellite, *format, file).await,
             ElementsAction::List { satellite } => {
                 let sets = store.list_element_sets(satellite).await?;
-                println!("epoch\tnorad_id\tobject_name\tformat\tsource\tinternational_designator");
+                outln!("epoch\tnorad_id\tobject_name\tformat\tsource\tinternational_designator");
                 for s in sets {
-                    println!(
+                    outln!(
                         "{}\t{}\t{}\t{}\t{}\t{}",
                         crate::store::element_sets::epoch_text(&s.epoch),
                         s.norad_id,
@@ -140,7 +140,7 @@ pub fn run(args: &ElementsArgs) -> Result<(), ElementsCliError> {
             }
             ElementsAction::Delete { satellite, epoch } => {
                 store.delete_element_set(satellite, epoch).await?;
-                println!(
+                outln!(
                     "{satellite}: element set of epoch {} deleted",
                     crate::store::element_sets::epoch_text(epoch)
                 );
@@ -167,7 +167,7 @@ async fn import(
             }
         })?;
     let written = store.put_element_sets(satellite, &sets).await?;
-    println!(
+    outln!(
         "{satellite}: {} element set(s) from {} ({}): {} new, {} replaced",
         sets.len(),
         file.display(),

@@ -5,6 +5,14 @@
 //! module line below, and one match arm in `src/main.rs` (anyhow is for the command line
 //! only: `main.rs` and the flag checks of `simulate`).
 
+/// `println!` that ends the command quietly when the reader of standard output went away
+/// ([`print_line`]).
+macro_rules! outln {
+    ($($arg:tt)*) => {
+        $crate::cli::print_line(format_args!($($arg)*))
+    };
+}
+
 pub mod db;
 pub mod elements;
 pub mod evaluate;
@@ -67,6 +75,41 @@ pub enum Access {
     ReadOnly,
     /// Created when missing and migrated ([`Store::open`]).
     Migrated,
+}
+
+/// Writes one line to standard output. A reader that went away (`spinaxis token list |
+/// head -1`) ends the command at once with success, as Unix tools do, where `println!`
+/// panics on the closed pipe; any other failure to write is said on standard error with
+/// exit status 1.
+pub fn print_line(line: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    let written = out
+        .write_fmt(line)
+        .and_then(|()| out.write_all(b"\n"))
+        .and_then(|()| out.flush());
+    if let Err(e) = written {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: writing to standard output: {e}");
+        std::process::exit(1);
+    }
+}
+
+/// Whether `error` is standard output's reader having gone away: the command's output
+/// was cut by its reader (`| head`), which is no failure of the command.
+pub fn is_broken_pipe(error: &(dyn std::error::Error + 'static)) -> bool {
+    let mut cause = Some(error);
+    while let Some(e) = cause {
+        if e.downcast_ref::<std::io::Error>()
+            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+        {
+            return true;
+        }
+        cause = e.source();
+    }
+    false
 }
 
 /// Opens the database at `path` as `access` says, runs `work` on it and closes it

@@ -149,7 +149,7 @@ pub fn run(args: &NightlyArgs) -> Result<(), NightlyCliError> {
         let out = super::progress::run_with_progress(args.progress, label, |work| {
             runtime.block_on(run_on_file(args.clone(), work))
         })?;
-        println!("{}", serde_json::to_string_pretty(&out).unwrap_or_default());
+        outln!("{}", serde_json::to_string_pretty(&out).unwrap_or_default());
         out.job
     } else {
         let outcome = super::progress::run_with_progress(args.progress, label, |work| {
@@ -176,7 +176,7 @@ pub fn run(args: &NightlyArgs) -> Result<(), NightlyCliError> {
                 job.finished_at.as_deref().unwrap_or("unknown")
             );
         }
-        println!("{}", serde_json::to_string_pretty(&job).unwrap_or_default());
+        outln!("{}", serde_json::to_string_pretty(&job).unwrap_or_default());
         job
     };
     match (job.status, &job.error) {

@@ -217,10 +217,13 @@ pub fn run(args: &RecordsArgs) -> Result<(), RecordsCliError> {
                     store.list_records(satellite, *from, *to).await
                 }))?;
             match format {
-                ListFormat::Csv => print!("{}", crate::input::records_to_csv(&records)),
+                ListFormat::Csv => outln!(
+                    "{}",
+                    crate::input::records_to_csv(&records).trim_end_matches('\n')
+                ),
                 ListFormat::Json => {
                     let dtos: Vec<RecordDto> = records.into_iter().map(RecordDto::from).collect();
-                    println!("{}", serde_json::to_string_pretty(&dtos)?);
+                    outln!("{}", serde_json::to_string_pretty(&dtos)?);
                 }
             }
             Ok(())
@@ -267,7 +270,7 @@ async fn import(
         (Some(first), Some(last)) => format!(" ({first} – {last})"),
         _ => String::new(),
     };
-    println!(
+    outln!(
         "{satellite}: {} record(s){span} from {} ({}): {} inserted, {} replaced; {} record(s) stored",
         records.len(),
         file.display(),
@@ -278,7 +281,7 @@ async fn import(
     );
     // Stored, but the nightly `unmarked_jump` alert would name them: said now.
     for w in &imported.warnings {
-        println!("warning: {}; {}", w.message, w.hint);
+        outln!("warning: {}; {}", w.message, w.hint);
     }
     Ok(())
 }

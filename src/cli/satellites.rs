@@ -120,7 +120,7 @@ pub fn run(args: &SatellitesArgs) -> Result<(), SatellitesCliError> {
             runtime.block_on(super::with_store(db, Access::Migrated, async |store| {
                 store.create_satellite(&satellite).await
             }))?;
-            println!(
+            outln!(
                 "satellite {} created from {}",
                 satellite.name,
                 file.display()
@@ -131,7 +131,7 @@ pub fn run(args: &SatellitesArgs) -> Result<(), SatellitesCliError> {
             runtime.block_on(super::with_store(db, Access::Migrated, async |store| {
                 store.update_satellite(&satellite.name, &satellite).await
             }))?;
-            println!(
+            outln!(
                 "satellite {} updated from {}",
                 satellite.name,
                 file.display()
@@ -144,18 +144,21 @@ pub fn run(args: &SatellitesArgs) -> Result<(), SatellitesCliError> {
                 }))?;
             match format {
                 ListFormat::Table => {
-                    println!(
+                    outln!(
                         "{:<16} {:>9} {:<11} {:<13} status",
-                        "name", "norad_id", "designator", "θ' band (deg)"
+                        "name",
+                        "norad_id",
+                        "designator",
+                        "θ' band (deg)"
                     );
                     for s in &satellites {
-                        println!("{}", table_line(s));
+                        outln!("{}", table_line(s));
                     }
                 }
                 ListFormat::Json => {
                     let dtos: Vec<SatelliteDto> =
                         satellites.into_iter().map(SatelliteDto::from).collect();
-                    println!("{}", serde_json::to_string_pretty(&dtos)?);
+                    outln!("{}", serde_json::to_string_pretty(&dtos)?);
                 }
             }
         }

@@ -79,7 +79,7 @@ pub fn run(args: &SpaceWeatherArgs) -> Result<(), SpaceWeatherCliError> {
         (Some(a), Some(b)) => format!("{} – {}", a.date, b.date),
         _ => String::new(),
     };
-    println!(
+    outln!(
         "space weather: {} day(s) written ({span}) from {}; {} predicted row(s) skipped",
         days.len(),
         file.display(),

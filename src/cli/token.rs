@@ -108,7 +108,7 @@ pub fn run(args: &TokenArgs) -> Result<(), TokenError> {
     let runtime = super::runtime().map_err(TokenError::Runtime)?;
     let out = runtime.block_on(run_async(args.clone()))?;
     if !out.is_empty() {
-        println!("{out}");
+        outln!("{out}");
     }
     Ok(())
 }

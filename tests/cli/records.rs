@@ -461,3 +461,23 @@ fn a_records_file_in_radians_is_stored_with_a_warning_line_for_its_date() {
     ]);
     assert!(!said.contains("warning"), "{said}");
 }
+
+/// A listing cut short by its reader (`spinaxis records list … | head -0`) ends quietly
+/// with success, as Unix tools do: no panic, no backtrace, no error line.
+#[test]
+fn a_listing_whose_reader_went_away_ends_quietly() {
+    let (_dir, db) = temp_db();
+    database(&db, None);
+    let (reader, writer) = std::io::pipe().expect("a pipe");
+    drop(reader);
+    let out = crate::support::bin::spinaxis_command()
+        .args(["records", "list", "--satellite", "SCD1", "--db"])
+        .arg(&db)
+        .stdout(writer)
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .expect("spinaxis runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{:?}: {err}", out.status);
+    assert!(err.is_empty(), "{err}");
+}
