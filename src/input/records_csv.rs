@@ -28,7 +28,9 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, InputError> {
         .has_headers(true)
         .trim(csv::Trim::All)
         .comment(Some(b'#'))
-        .flexible(false)
+        // Every row's length is checked against the header below: the csv reader's own
+        // check compares a row with the first row's length, which misleads after a bad row.
+        .flexible(true)
         .from_reader(bytes);
     let headers = reader
         .headers()
@@ -97,6 +99,18 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, InputError> {
                 continue;
             }
         };
+        if rec.len() != headers.len() {
+            errors.push(FieldError {
+                row: Some(row),
+                field: None,
+                message: format!(
+                    "{} fields where the header has {} columns",
+                    rec.len(),
+                    headers.len()
+                ),
+            });
+            continue;
+        }
         let get = |col: &str| {
             index
                 .get(col)
@@ -245,6 +259,28 @@ pub fn records_to_csv(records: &[DailyRecord]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A row's field count is measured against the header, not against the row before
+    /// it (a short row after a long one was reported as shorter than the long one).
+    #[test]
+    fn a_row_of_the_wrong_length_is_measured_against_the_header() {
+        let csv = b"date,alpha_deg,delta_deg,w_rpm\n\
+            1993-08-01,280.0,77.0,86.0,1\n\
+            1993-08-02,280.0,77.0\n\
+            1993-08-03,280.0,77.0,86.0\n";
+        let Err(InputError::Invalid(errors)) = records_from_csv(csv) else {
+            panic!("the two bad rows are refused");
+        };
+        let said: Vec<(Option<u64>, &str)> =
+            errors.iter().map(|e| (e.row, e.message.as_str())).collect();
+        assert_eq!(
+            said,
+            [
+                (Some(1), "5 fields where the header has 4 columns"),
+                (Some(2), "3 fields where the header has 4 columns"),
+            ]
+        );
+    }
 
     #[test]
     fn csv_with_optional_columns_absent_parses() {
