@@ -43,7 +43,11 @@ pub struct RunSummaryDto {
     pub mode: Mode,
     /// Model variant.
     pub model: String,
-    /// The request and the engine's options.
+    /// The request and the engine's options: `mode`, `model`, `from`, `to`,
+    /// `horizon_days`, `space_weather_override`, and `records_used`, the satellite's stored
+    /// records the engine was given — the history before `from` included, which the
+    /// fitted models learn from (each prediction sees only the records strictly before
+    /// its first day).
     #[schema(value_type = Object)]
     pub parameters: serde_json::Value,
     /// First record date used, if limited.

@@ -266,7 +266,9 @@ pub enum ModelError {
         start: NaiveDate,
     },
     /// The `seed001` model needs space weather for a date and none is given.
-    #[error("no space weather for {date} (give a table span covering it or an override)")]
+    #[error(
+        "no space weather for {date}: import a table covering it (`spinaxis space-weather import FILE`, `POST /api/v1/space-weather`), give one to this run (`--space-weather FILE`), or override it (the request's `space_weather_override`)"
+    )]
     MissingSpaceWeather {
         /// The day lacking space weather.
         date: NaiveDate,
