@@ -18,6 +18,15 @@ impl Store {
     /// to it) is never a target ([`StoreError::Invalid`]): replacing it would leave the
     /// processes that have it open writing into a file that no longer has a name.
     pub async fn backup_to(&self, target: &Path, replace: bool) -> StoreResult<()> {
+        if let Some(folder) = target.parent().filter(|p| !p.as_os_str().is_empty())
+            && !folder.is_dir()
+        {
+            return Err(StoreError::Invalid(format!(
+                "the folder {} of the backup {} does not exist",
+                folder.display(),
+                target.display()
+            )));
+        }
         if target.exists() {
             if !replace {
                 return Err(StoreError::Conflict {
@@ -29,7 +38,7 @@ impl Store {
                 sqlx::query_scalar("SELECT file FROM pragma_database_list WHERE name = 'main'")
                     .fetch_one(&self.pool)
                     .await?;
-            if same_file::is_same_file(&database, target).unwrap_or(false) {
+            if is_the_database(Path::new(&database), target) {
                 return Err(StoreError::Invalid(format!(
                     "{} is the database itself; a backup is written to another file",
                     target.display()
@@ -56,6 +65,25 @@ impl Store {
                 source,
             }
         })
+    }
+}
+
+/// Whether `target` is the database file itself (by any path, or a hard link to it):
+/// the same device and inode by `stat`, never by opening the file — closing a descriptor
+/// of the database would drop this process's SQLite locks (see `OpenedFile`); where
+/// files have no inode, the same canonical path.
+fn is_the_database(database: &Path, target: &Path) -> bool {
+    let identity = |p: &Path| {
+        std::fs::metadata(p)
+            .ok()
+            .and_then(|m| super::file_identity(&m))
+    };
+    match (identity(database), identity(target)) {
+        (Some(a), Some(b)) => a == b,
+        _ => matches!(
+            (std::fs::canonicalize(database), std::fs::canonicalize(target)),
+            (Ok(a), Ok(b)) if a == b
+        ),
     }
 }
 

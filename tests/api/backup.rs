@@ -131,6 +131,23 @@ async fn backups_during_an_import_are_consistent() {
         assert!(stderr.contains("is the database itself"), "{stderr}");
     }
     assert!(db.exists());
+    // A backup into a folder that does not exist is refused naming the folder.
+    let nowhere = dir.path().join("no such folder").join("b.db");
+    let out = spinaxis(&[
+        "db",
+        "backup",
+        nowhere.to_str().unwrap(),
+        "--db",
+        db.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success());
+    assert!(
+        stderr.contains("the folder")
+            && stderr.contains("no such folder")
+            && stderr.contains("does not exist"),
+        "{stderr}"
+    );
     assert_eq!(
         srv.store.count_records("BIG").await.unwrap(),
         IMPORT_RECORDS as i64
