@@ -61,6 +61,14 @@ pub enum PredictCliError {
     /// The engine refused or failed.
     #[error(transparent)]
     Predict(#[from] PredictError),
+    /// A flag's value the engine refused.
+    #[error("--{flag}: {reason}")]
+    Flag {
+        /// The flag, without its dashes.
+        flag: String,
+        /// What is wrong, with the value.
+        reason: String,
+    },
     /// Writing the output failed.
     #[error("writing output: {0}")]
     Io(#[from] std::io::Error),
@@ -92,7 +100,8 @@ pub fn run(args: &PredictArgs) -> Result<(), PredictCliError> {
             &options,
             work,
         )
-    })?;
+    })
+    .map_err(flag_error)?;
     run.metadata.record_element_sets(&data.element_sets);
     match write_output(args.format, &run) {
         // A closed pipe (`spinaxis predict … | head`) is not an error of ours.
@@ -101,6 +110,22 @@ pub fn run(args: &PredictArgs) -> Result<(), PredictCliError> {
             Ok(())
         }
         other => other,
+    }
+}
+
+/// The engine's refusal of an option, named as the command line's flag (`--horizon-days`
+/// for the engine's `horizon_days`), for the options that have one.
+fn flag_error(e: PredictError) -> PredictCliError {
+    match e {
+        PredictError::InvalidOption { name, reason }
+            if matches!(name, "model" | "mode" | "horizon_days") =>
+        {
+            PredictCliError::Flag {
+                flag: name.replace('_', "-"),
+                reason,
+            }
+        }
+        other => other.into(),
     }
 }
 

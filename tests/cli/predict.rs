@@ -255,6 +255,19 @@ fn bad_input_gives_a_one_line_error_and_non_zero_exit() {
         "--mode",
     );
     assert_one_line_error(&["predict", "--mode", "no-update"], "--satellite");
+    // a value the engine refuses is named by its flag
+    assert_one_line_error(
+        &[
+            "predict",
+            "--satellite",
+            "SCD1",
+            "--mode",
+            "daily-update",
+            "--horizon-days",
+            "100000",
+        ],
+        "error: --horizon-days: ",
+    );
 }
 
 #[test]
