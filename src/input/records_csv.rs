@@ -121,12 +121,18 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, InputError> {
         let num = |col: &str, errs: &mut Vec<FieldError>| -> Option<f64> {
             let s = get(col)?;
             match s.parse::<f64>() {
-                Ok(v) => Some(v),
-                Err(_) => {
+                Ok(v) if v.is_finite() => Some(v),
+                // NaN, inf, or a number beyond f64's range (1e400): said as written
+                parsed => {
+                    let what = if parsed.is_ok() {
+                        "a finite number"
+                    } else {
+                        "a number"
+                    };
                     errs.push(FieldError {
                         row: Some(row),
                         field: Some(col.into()),
-                        message: format!("'{s}' is not a number"),
+                        message: format!("'{s}' is not {what}"),
                     });
                     None
                 }
@@ -174,12 +180,14 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, InputError> {
         {
             None | Some("false") | Some("0") | Some("no") => false,
             Some("true") | Some("1") | Some("yes") => true,
-            Some(other) => {
+            Some(_) => {
+                // the value as written, not as lower-cased for the comparison
+                let written = get("attitude_manoeuvre").unwrap_or_default();
                 row_errors.push(FieldError {
                     row: Some(row),
                     field: Some("attitude_manoeuvre".into()),
                     message: format!(
-                        "'{other}' is not a boolean (true, yes or 1; false, no, 0 or empty)"
+                        "'{written}' is not a boolean (true, yes or 1; false, no, 0 or empty; any case)"
                     ),
                 });
                 false
@@ -259,6 +267,22 @@ pub fn records_to_csv(records: &[DailyRecord]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A refused value is said as the operator wrote it.
+    #[test]
+    fn a_refused_value_is_quoted_as_written() {
+        let csv = b"date,alpha_deg,delta_deg,w_rpm,attitude_manoeuvre\n\
+            1993-08-01,1e400,77.0,86.0,Y\n";
+        let Err(InputError::Invalid(errors)) = records_from_csv(csv) else {
+            panic!("the row is refused");
+        };
+        let said: Vec<&str> = errors.iter().map(|e| e.message.as_str()).collect();
+        assert!(said.contains(&"'1e400' is not a finite number"), "{said:?}");
+        assert!(
+            said.iter().any(|m| m.starts_with("'Y' is not a boolean")),
+            "{said:?}"
+        );
+    }
 
     /// A row's field count is measured against the header, not against the row before
     /// it (a short row after a long one was reported as shorter than the long one).
