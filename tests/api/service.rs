@@ -9,6 +9,12 @@ use spinaxis::config::Settings;
 use spinaxis::predict::{Mode, PredictOptions, predict_bundled};
 use spinaxis::store::Role;
 
+/// The same number computed twice, or passed through JSON, by the same code (deg).
+const SAME_COMPUTATION_TOL_DEG: f64 = 1e-12;
+/// |ω| of a torque-free run against its start (relative): DOP853 at the simulation's
+/// default tolerances conserves it to ~1e-12 over the run.
+const FREE_SPIN_CONSERVATION_REL: f64 = 1e-9;
+
 fn assert_error(v: &Value, code: &str) {
     assert_eq!(v["error"]["code"], code, "{v}");
     assert!(
@@ -932,7 +938,7 @@ async fn csv_import_of_scd1_and_both_modes_match_the_engine() {
         let e = engine_json["summary"]["pointing_error_deg"]["mean"]
             .as_f64()
             .unwrap();
-        assert!((d - e).abs() < 1e-12);
+        assert!((d - e).abs() < SAME_COMPUTATION_TOL_DEG);
         // Read back: latest predictions (twice: the second from the cache), run by id, run list.
         for _ in 0..2 {
             let (s, latest) = srv
@@ -1236,7 +1242,10 @@ async fn simulations_run_bounded_and_off_the_async_threads() {
     let w_eddy = last["eddy"]["w_rad_s"].as_f64().unwrap();
     let w0 = rows[0]["free"]["w_rad_s"].as_f64().unwrap();
     assert!(w_eddy < w_free, "eddy {w_eddy} free {w_free}");
-    assert!((w_free - w0).abs() < 1e-9 * w0, "torque-free |ω| conserved");
+    assert!(
+        (w_free - w0).abs() < FREE_SPIN_CONSERVATION_REL * w0,
+        "torque-free |ω| conserved"
+    );
     assert!(last["diff"]["w_rad_s"].as_f64().unwrap() < 0.0);
 
     // Bounds and bad input.
@@ -1507,7 +1516,7 @@ async fn simulation_of_a_stored_satellite_uses_its_parameters_and_latest_record(
         "alpha_deg": 10.0, "delta_deg": 20.0, "spin_rate_rpm": 30.0});
     let (s, v) = srv.send(M::POST, url, Some(&admin), Some(explicit)).await;
     assert_eq!(s, StatusCode::OK, "{v}");
-    assert!((v["inputs"]["alpha_deg"].as_f64().unwrap() - 10.0).abs() < 1e-9);
+    assert!((v["inputs"]["alpha_deg"].as_f64().unwrap() - 10.0).abs() < SAME_COMPUTATION_TOL_DEG);
     srv.stop().await;
 }
 

@@ -54,6 +54,17 @@ fn meta() -> ProductMeta {
 // An ADM v2 KVN checker for one-segment SPIN AEMs, written from the standard's rules, not
 // from the writer.
 
+/// SPIN_ANGLE_VEL (deg/s) against 6 × W: the six decimals the file writes.
+const WRITTEN_RATE_TOL_DEG_S: f64 = 1e-6;
+/// SPIN_ALPHA/SPIN_DELTA (deg) against Meeus' precession: the six decimals written plus
+/// rounding.
+const WRITTEN_ANGLE_TOL_DEG: f64 = 2e-6;
+/// SPIN_ANGLE (deg) against the spin phase integrated by the trapezoid rule: the six
+/// decimals written of a phase of up to 360°.
+const SPIN_PHASE_TOL_DEG: f64 = 1e-5;
+/// The independent parser's numbers against ours, read from the same text (deg, deg/s).
+const SAME_TEXT_TOL: f64 = 1e-9;
+
 /// What the checker extracts from a valid AEM.
 #[derive(Debug)]
 struct CheckedAem {
@@ -333,12 +344,14 @@ fn val_aem_follows_the_adm_v2_kvn_rules() {
     for ((epoch, v), s) in aem.states.iter().zip(&samples) {
         assert_eq!(epoch.date(), s.date);
         // SPIN_ANGLE_VEL in deg/s: W (rpm) × 6, to the 6 decimals written
-        assert!((v[3] - s.w_rpm * 6.0).abs() < 1e-6, "{v:?}");
+        assert!(
+            (v[3] - s.w_rpm * 6.0).abs() < WRITTEN_RATE_TOL_DEG_S,
+            "{v:?}"
+        );
         // SPIN_ALPHA/SPIN_DELTA are the axis in EME2000 (Meeus' scalar precession formulas);
-        // tolerance 2e-6°: the 6 decimals written plus rounding
         let (a0, d0) = meeus_to_j2000_deg(s.alpha_deg, s.delta_deg, jd_of(s.date));
         assert!(
-            (v[0] - a0).abs() < 2e-6 && (v[1] - d0).abs() < 2e-6,
+            (v[0] - a0).abs() < WRITTEN_ANGLE_TOL_DEG && (v[1] - d0).abs() < WRITTEN_ANGLE_TOL_DEG,
             "{v:?} vs {a0} {d0}"
         );
         // and the precession is really applied (2002: ≈ 0.03° of general precession)
@@ -347,7 +360,7 @@ fn val_aem_follows_the_adm_v2_kvn_rules() {
     // SPIN_ANGLE: phase from 0 at START_TIME, advancing by the integrated spin rate
     assert_eq!(aem.states[0].1[2], 0.0);
     let revs = 0.5 * (samples[0].w_rpm + samples[1].w_rpm) * 1440.0;
-    assert!((aem.states[1].1[2] - revs.fract() * 360.0).abs() < 1e-5);
+    assert!((aem.states[1].1[2] - revs.fract() * 360.0).abs() < SPIN_PHASE_TOL_DEG);
 }
 
 #[test]
@@ -436,7 +449,7 @@ fn val_aem_is_read_by_the_ccsds_ndm_library() {
     for (st, (epoch, v)) in states.iter().zip(&ours.states) {
         assert_eq!(parse_epoch(st[0].as_str().unwrap()).unwrap(), *epoch);
         for i in 0..4 {
-            assert!((st[i + 1].as_f64().unwrap() - v[i]).abs() < 1e-9);
+            assert!((st[i + 1].as_f64().unwrap() - v[i]).abs() < SAME_TEXT_TOL);
         }
     }
 }

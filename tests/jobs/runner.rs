@@ -711,7 +711,7 @@ async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
         "{}",
         a.message
     );
-    assert!((a.margin_deg.unwrap() - worst).abs() < 1e-9);
+    assert!((a.margin_deg.unwrap() - worst).abs() < SAME_COMPUTATION_TOL);
     assert!(a.constraint.contains("90.5"), "{}", a.constraint);
     assert!(a.active);
     // SCD1's forecast stays inside its 60–90° band
@@ -775,6 +775,9 @@ async fn a_missing_day_raises_an_alert() {
 /// How close a stored margin must be to the one computed from the records (the records
 /// carry four decimals; the margins are read back as computed).
 const JUMP_MARGIN_TOLERANCE: f64 = 1e-3;
+/// One number computed by the same code on two paths (deg or rpm, as compared): equal up
+/// to the rounding of its storage as text or REAL.
+const SAME_COMPUTATION_TOL: f64 = 1e-9;
 
 /// A record that breaks both SCD2's pointing tolerance (0.5°/day) and its spin-rate
 /// tolerance (0.5 rpm/day) without being marked as a manoeuvre raises one
@@ -1055,8 +1058,10 @@ async fn earlier_forecasts_are_scored_by_lead_time() {
         .iter()
         .find(|s| s.mode == "daily_update" && s.lead_days == 1)
         .unwrap();
-    assert!((lead1.pointing_error_deg - row.pointing_error_deg.unwrap()).abs() < 1e-9);
-    assert!((lead1.d_w_rpm - row.d_w_rpm.unwrap()).abs() < 1e-9);
+    assert!(
+        (lead1.pointing_error_deg - row.pointing_error_deg.unwrap()).abs() < SAME_COMPUTATION_TOL
+    );
+    assert!((lead1.d_w_rpm - row.d_w_rpm.unwrap()).abs() < SAME_COMPUTATION_TOL);
     // errors grow with lead time for the open-loop forecast (seed 001 Fig. 9–11 behaviour)
     let acc = spinaxis::rules::scoring::accuracy_by_lead(&scores);
     let theta = |lead: i64| {

@@ -9,6 +9,10 @@ use spinaxis::model::{Combined, ModelKind, Persistence};
 use spinaxis::physics::igrf::IgrfModel;
 use spinaxis::predict::{Mode, PredictOptions, predict};
 
+/// One state or error computed by the engine and by the evaluation harness through the
+/// same model code (deg or rpm, as compared): equal up to floating-point rounding.
+const SAME_COMPUTATION_TOL: f64 = 1e-9;
+
 #[test]
 fn persistence_repeats_the_start_record() {
     let sat = spinaxis::bundled::satellite("SCD2").unwrap();
@@ -26,14 +30,19 @@ fn persistence_repeats_the_start_record() {
                 (row.delta_deg, prev.delta_deg),
                 (row.w_rpm, prev.w_rpm),
             ] {
-                assert!((a - b).abs() < 1e-9, "{}: {a} vs {b}", row.date);
+                assert!(
+                    (a - b).abs() < SAME_COMPUTATION_TOL,
+                    "{}: {a} vs {b}",
+                    row.date
+                );
             }
         }
     }
     // Forecast rows repeat the last record.
     let last = recs.last().unwrap();
     assert!(run.rows.iter().filter(|r| r.is_forecast()).all(
-        |r| (r.alpha_deg - last.alpha_deg).abs() < 1e-9 && (r.w_rpm - last.w_rpm).abs() < 1e-9
+        |r| (r.alpha_deg - last.alpha_deg).abs() < SAME_COMPUTATION_TOL
+            && (r.w_rpm - last.w_rpm).abs() < SAME_COMPUTATION_TOL
     ));
     assert_eq!(
         "persistence".parse::<ModelKind>().unwrap(),
@@ -83,7 +92,7 @@ fn combined_in_the_engine_matches_the_evaluation_and_reports_its_fits() {
     for d in &days {
         let row = run.rows.iter().find(|r| r.date == d.date).unwrap();
         assert!(
-            (row.pointing_error_deg.unwrap() - d.pointing_error_deg).abs() < 1e-9,
+            (row.pointing_error_deg.unwrap() - d.pointing_error_deg).abs() < SAME_COMPUTATION_TOL,
             "{}",
             d.date
         );

@@ -578,6 +578,8 @@ fn val_tables03_06_torqued_runs_magnitudes_and_trends() {
 fn val_eddy_field_table_is_transparent() {
     // The Chebyshev table used by `simulate` (rigid_body docs) changes nothing measurable:
     // the same eddy run with the exact field model agrees to 1e-12 in W and 1e-10 in q.
+    const TABLE_SPIN_RATE_TOL_RAD_S: f64 = 1e-12;
+    const TABLE_QUATERNION_TOL: f64 = 1e-10;
     let config = seed_config("SCD2", TorqueSelection::Eddy, 600.0, 600.0);
     let tabulated = simulate(&config, &spinaxis::work::Work::new())
         .unwrap()
@@ -600,9 +602,10 @@ fn val_eddy_field_table_is_transparent() {
     )
     .unwrap()
     .samples[1];
-    assert!((tabulated.spin_rate_rad_s - exact.spin_rate_rad_s).abs() < 1e-12);
+    assert!((tabulated.spin_rate_rad_s - exact.spin_rate_rad_s).abs() < TABLE_SPIN_RATE_TOL_RAD_S);
     assert!(
-        (tabulated.state.attitude.to_vector() - exact.state.attitude.to_vector()).norm() < 1e-10
+        (tabulated.state.attitude.to_vector() - exact.state.attitude.to_vector()).norm()
+            < TABLE_QUATERNION_TOL
     );
 }
 
