@@ -103,6 +103,16 @@ pub enum ConfigError {
     /// The static directory was set explicitly but is not a directory.
     #[error("static dir {0} is not a directory")]
     StaticDirMissing(PathBuf),
+    /// The database lies inside the static directory, whose files are served to anyone.
+    #[error(
+        "the database {db} lies inside the static dir {static_dir}, whose files are served to anyone without a token (and serving them would drop the server's SQLite locks): keep the database outside it"
+    )]
+    DatabaseInStaticDir {
+        /// The database.
+        db: PathBuf,
+        /// The static directory.
+        static_dir: PathBuf,
+    },
     /// The database path is empty or names a directory.
     #[error("database path {0} is not a file path")]
     BadDbPath(PathBuf),
@@ -202,6 +212,12 @@ impl Settings {
             Some(dir) => dir,
             None => PathBuf::from("static"),
         };
+        if is_inside(&args.db, &static_dir) {
+            return Err(ConfigError::DatabaseInStaticDir {
+                db: args.db,
+                static_dir,
+            });
+        }
         Ok(Settings {
             db: args.db,
             bind: args.bind,
@@ -237,6 +253,23 @@ impl Settings {
     }
 }
 
+/// Whether the file at `path` (which may not exist yet) lies inside the folder `dir`,
+/// both taken canonical (symbolic links and `..` resolved); `false` when `dir` does not
+/// exist.
+fn is_inside(path: &std::path::Path, dir: &std::path::Path) -> bool {
+    let Ok(dir) = std::fs::canonicalize(dir) else {
+        return false;
+    };
+    let folder = path
+        .parent()
+        .filter(|f| !f.as_os_str().is_empty())
+        .unwrap_or(std::path::Path::new("."));
+    match (std::fs::canonicalize(folder), path.file_name()) {
+        (Ok(folder), Some(name)) => folder.join(name).starts_with(&dir),
+        _ => false,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -264,6 +297,31 @@ mod tests {
             s.job_time_limit_s,
             crate::api::work_jobs::DEFAULT_JOB_TIME_LIMIT_S
         );
+    }
+
+    /// A database inside the folder of the dashboard's files would be served to anyone:
+    /// refused at start, by any path to it; a database beside the folder is not.
+    #[test]
+    fn a_database_inside_the_static_dir_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let web = dir.path().join("web");
+        std::fs::create_dir(&web).unwrap();
+        let arg = |p: &std::path::Path| p.to_str().unwrap().to_owned();
+        for db in [
+            web.join("ops.db"),
+            web.join("..").join("web").join("ops.db"),
+        ] {
+            assert!(
+                matches!(
+                    parse(&["--db", &arg(&db), "--static-dir", &arg(&web)]),
+                    Err(ConfigError::DatabaseInStaticDir { .. })
+                ),
+                "{}",
+                db.display()
+            );
+        }
+        let beside = dir.path().join("ops.db");
+        assert!(parse(&["--db", &arg(&beside), "--static-dir", &arg(&web)]).is_ok());
     }
 
     #[test]

@@ -109,12 +109,16 @@ pub fn run(args: &DbArgs) -> Result<(), DbError> {
     let db = super::existing_db(&args.db)?;
     match &args.action {
         DbAction::Backup { path, force } => {
-            if path.exists() && !force {
-                return Err(DbError::TargetExists(path.clone()));
-            }
-            runtime.block_on(super::with_store(db, Access::ReadOnly, async |store| {
-                store.backup_to(path, *force).await
-            }))?;
+            // The store refuses the database's own files first, then an existing target
+            // without --force.
+            runtime
+                .block_on(super::with_store(db, Access::ReadOnly, async |store| {
+                    store.backup_to(path, *force).await
+                }))
+                .map_err(|e| match e {
+                    StoreError::Conflict { .. } => DbError::TargetExists(path.clone()),
+                    other => DbError::Store(other),
+                })?;
             outln!("backup of {} written to {}", db.display(), path.display());
             Ok(())
         }

@@ -36,7 +36,10 @@
 //! `spinaxis serve` and `spinaxis nightly`) takes every job left `queued`/`running`
 //! whose owner is a process of this host that no longer exists (at once: no waiting) or
 //! whose lease has expired, marks it failed with the reason, and runs it again (trigger
-//! `recovery`); after [`MAX_ATTEMPTS`] attempts it only marks it failed. A job of a live
+//! `recovery`); after [`MAX_ATTEMPTS`] attempts it only marks it failed. A job's
+//! `attempts` count those since the night last ended succeeded or cancelled: a forced
+//! re-run of a finished night starts again at 1, so re-runs after corrected records never
+//! use up the recovery of a later crash. A job of a live
 //! process, or of another host within its lease, is left alone (the rule of
 //! [`instance::abandoned`], the work jobs' recovery's too). A request with
 //! `force` takes over a running job whose lease has expired (or whose owner is gone);

@@ -27,23 +27,21 @@ impl Store {
                 target.display()
             )));
         }
-        if target.exists() {
-            if !replace {
-                return Err(StoreError::Conflict {
-                    entity: "backup file",
-                    key: target.display().to_string(),
-                });
-            }
-            let database: String =
-                sqlx::query_scalar("SELECT file FROM pragma_database_list WHERE name = 'main'")
-                    .fetch_one(&self.pool)
-                    .await?;
-            if is_the_database(Path::new(&database), target) {
-                return Err(StoreError::Invalid(format!(
-                    "{} is the database itself; a backup is written to another file",
-                    target.display()
-                )));
-            }
+        let database: String =
+            sqlx::query_scalar("SELECT file FROM pragma_database_list WHERE name = 'main'")
+                .fetch_one(&self.pool)
+                .await?;
+        if let Some(file) = database_file(Path::new(&database), target) {
+            return Err(StoreError::Invalid(format!(
+                "{} is {file}; a backup is written to another file",
+                target.display()
+            )));
+        }
+        if target.exists() && !replace {
+            return Err(StoreError::Conflict {
+                entity: "backup file",
+                key: target.display().to_string(),
+            });
         }
         let partial = partial_path(target);
         remove_if_present(&partial)?;
@@ -68,23 +66,50 @@ impl Store {
     }
 }
 
-/// Whether `target` is the database file itself (by any path, or a hard link to it):
-/// the same device and inode by `stat`, never by opening the file — closing a descriptor
-/// of the database would drop this process's SQLite locks (see `OpenedFile`); where
-/// files have no inode, the same canonical path.
-fn is_the_database(database: &Path, target: &Path) -> bool {
+/// The files SQLite keeps for the database at `database`, with what each is: the
+/// database itself and, beside it, its write-ahead log, its shared-memory index and its
+/// rollback journal (https://sqlite.org/tempfiles.html).
+fn database_files(database: &Path) -> [(PathBuf, &'static str); 4] {
+    let beside = |suffix: &str| {
+        let mut name = database.as_os_str().to_owned();
+        name.push(suffix);
+        PathBuf::from(name)
+    };
+    [
+        (database.to_path_buf(), "the database itself"),
+        (beside("-wal"), "the database's write-ahead log"),
+        (beside("-shm"), "the database's shared-memory index"),
+        (beside("-journal"), "the database's rollback journal"),
+    ]
+}
+
+/// What `target` is of the database's own files ([`database_files`]), if it is one: the
+/// same device and inode by `stat` (any path to it, a hard link), or the same path once
+/// its folder is canonical (a file SQLite may create there later) — never by opening a
+/// file, as closing a descriptor of the database would drop this process's SQLite locks
+/// (see `OpenedFile`). Replacing the write-ahead log would lose the writes it holds.
+fn database_file(database: &Path, target: &Path) -> Option<&'static str> {
     let identity = |p: &Path| {
         std::fs::metadata(p)
             .ok()
             .and_then(|m| super::file_identity(&m))
     };
-    match (identity(database), identity(target)) {
-        (Some(a), Some(b)) => a == b,
-        _ => matches!(
-            (std::fs::canonicalize(database), std::fs::canonicalize(target)),
-            (Ok(a), Ok(b)) if a == b
-        ),
-    }
+    let canonical = |p: &Path| {
+        let folder = p
+            .parent()
+            .filter(|f| !f.as_os_str().is_empty())
+            .unwrap_or(Path::new("."));
+        Some(std::fs::canonicalize(folder).ok()?.join(p.file_name()?))
+    };
+    let target_identity = identity(target);
+    let target_path = canonical(target);
+    database_files(database)
+        .into_iter()
+        .find_map(|(file, what)| {
+            let same_inode = target_identity.is_some() && identity(&file) == target_identity;
+            let same_path = target_path.is_some() && canonical(&file) == target_path;
+            (same_inode || same_path).then_some(what)
+        })
 }
 
 /// Where [`Store::backup_to`] writes the copy before renaming it over `target`: a hidden

@@ -915,7 +915,7 @@ impl Store {
             now_ts!(),
             ", ?, strftime('%Y-%m-%dT%H:%M:%SZ', 'now', ?), ?) \
              ON CONFLICT (kind, for_date) DO UPDATE SET status = 'running', trigger = excluded.trigger, \
-             attempts = jobs.attempts + 1, started_at = excluded.started_at, heartbeat_at = excluded.heartbeat_at, \
+             attempts = CASE WHEN jobs.status IN ('succeeded', 'cancelled') THEN 1 ELSE jobs.attempts + 1 END, started_at = excluded.started_at, heartbeat_at = excluded.heartbeat_at, \
              owner = excluded.owner, lease_until = excluded.lease_until, request = excluded.request, \
              finished_at = NULL, error = NULL \
              RETURNING ",

@@ -130,6 +130,35 @@ async fn backups_during_an_import_are_consistent() {
         assert!(!out.status.success(), "{}", target.display());
         assert!(stderr.contains("is the database itself"), "{stderr}");
     }
+    // Nor are the files SQLite keeps beside it: a copy renamed over the live write-ahead
+    // log would lose the writes it holds.
+    for (suffix, what) in [
+        ("-wal", "write-ahead log"),
+        ("-shm", "shared-memory index"),
+        ("-journal", "rollback journal"),
+    ] {
+        let target = format!("{}{suffix}", db.display());
+        for force in [true, false] {
+            let mut args = vec![
+                "db",
+                "backup",
+                target.as_str(),
+                "--db",
+                db.to_str().unwrap(),
+            ];
+            if force {
+                args.push("--force");
+            }
+            let out = spinaxis(&args);
+            let stderr = String::from_utf8_lossy(&out.stderr);
+            assert!(!out.status.success(), "{target} {force}");
+            assert!(stderr.contains(what), "{stderr}");
+        }
+    }
+    assert!(
+        db.with_extension("db-wal").exists(),
+        "the live WAL is left where it was"
+    );
     assert!(db.exists());
     // A backup into a folder that does not exist is refused naming the folder.
     let nowhere = dir.path().join("no such folder").join("b.db");

@@ -287,7 +287,8 @@ async fn running_twice_for_a_date_duplicates_nothing() {
         other => panic!("{other:?}"),
     }
     assert_eq!(e.counts().await, before);
-    // forced: runs again in place — same row, second attempt, same counts
+    // forced: runs again in place — same row, same counts; its attempts count again from
+    // 1 (the attempts since the night last ended, which bound its crash recovery)
     let again = ran(e
         .runner()
         .run(
@@ -300,7 +301,7 @@ async fn running_twice_for_a_date_duplicates_nothing() {
         .unwrap());
     assert_eq!(
         (again.id, again.attempts, again.status),
-        (job.id, 2, JobStatus::Succeeded)
+        (job.id, 1, JobStatus::Succeeded)
     );
     assert_eq!(again.trigger, "api");
     assert_eq!(e.counts().await, before);
@@ -527,6 +528,38 @@ async fn a_recovered_night_whose_products_folder_cannot_be_written_fails_that_sa
         (run.header.model.as_str(), run.header.horizon_days),
         ("persistence", 12)
     );
+}
+
+/// Forced re-runs of a night that succeeded (after a corrected record, as README advises)
+/// do not use up its crash recovery: attempts count again from 1 after a night ends, so a
+/// crash of the third forced re-run is recovered, not failed for good.
+#[tokio::test]
+async fn forced_re_runs_of_a_finished_night_leave_its_crash_recovery_whole() {
+    let e = env().await;
+    for _ in 0..3 {
+        let job = claimed(&e, "1993-09-02", "api", true, &other_host(30), None).await;
+        assert_eq!(job.attempts, 1, "{job:?}");
+        e.store
+            .finish_job(job.id, JobStatus::Succeeded, None, &serde_json::json!({}))
+            .await
+            .unwrap();
+    }
+    // the next forced re-run is interrupted by a crash of its process
+    let crashed = claimed(&e, "1993-09-02", "api", true, &other_host(-1), None).await;
+    assert_eq!(crashed.attempts, 1);
+    let recovered = e
+        .runner()
+        .recover_interrupted(&spinaxis::work::Work::new())
+        .await
+        .unwrap();
+    assert_eq!(recovered.len(), 1);
+    assert_eq!(
+        (recovered[0].trigger.as_str(), recovered[0].attempts),
+        ("recovery", 2),
+        "{:?}",
+        recovered[0]
+    );
+    assert_ne!(recovered[0].status, JobStatus::Failed, "{:?}", recovered[0]);
 }
 
 #[tokio::test]
