@@ -182,9 +182,10 @@ async fn nightly_job_over_http() {
         )
         .await;
     assert_eq!(st, StatusCode::CREATED, "{forced}");
+    // (its attempts count again from 1: the night had ended)
     assert_eq!(
         (forced["id"].as_i64(), forced["attempts"].as_i64()),
-        (Some(id), Some(2))
+        (Some(id), Some(1))
     );
 
     // listing and one job

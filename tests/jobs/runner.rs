@@ -1678,7 +1678,8 @@ async fn a_job_cancelled_while_it_computes_stops_and_is_stored_cancelled_for_goo
         .unwrap());
     assert_eq!(forced.id, jobs[0].id);
     assert_eq!(forced.status, JobStatus::Succeeded);
-    assert_eq!(forced.attempts, jobs[0].attempts + 1);
+    // the cancelled night had ended: its attempts count again from 1
+    assert_eq!(forced.attempts, 1);
 
     // A forced attempt cancelled while it computes its first satellite leaves what the
     // succeeded attempt stored, and its summary still says so for every satellite.

@@ -397,7 +397,8 @@ async fn a_nightly_job_killed_mid_run_is_recovered_at_once_by_the_restarted_serv
         )
         .await;
     assert_eq!(status, StatusCode::CREATED, "{rerun}");
-    assert_eq!(rerun["attempts"], 3);
+    // the recovered night had ended: the re-run's attempts count again from 1
+    assert_eq!(rerun["attempts"], 1);
 }
 
 /// A second nightly run of a date whose job this very server is running is a 409
