@@ -102,8 +102,19 @@ pub fn print_line(line: std::fmt::Arguments<'_>) {
 pub fn is_broken_pipe(error: &(dyn std::error::Error + 'static)) -> bool {
     let mut cause = Some(error);
     while let Some(e) = cause {
-        if e.downcast_ref::<std::io::Error>()
-            .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
+        let broken = |io: &std::io::Error| io.kind() == std::io::ErrorKind::BrokenPipe;
+        // csv's and serde_json's errors keep their IO cause inside, not as their `source`
+        let csv_io = e.downcast_ref::<csv::Error>().and_then(|c| match c.kind() {
+            csv::ErrorKind::Io(io) => Some(io),
+            _ => None,
+        });
+        let json_broken = e
+            .downcast_ref::<serde_json::Error>()
+            .and_then(serde_json::Error::io_error_kind)
+            == Some(std::io::ErrorKind::BrokenPipe);
+        if e.downcast_ref::<std::io::Error>().is_some_and(broken)
+            || csv_io.is_some_and(broken)
+            || json_broken
         {
             return true;
         }

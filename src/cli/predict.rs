@@ -103,14 +103,9 @@ pub fn run(args: &PredictArgs) -> Result<(), PredictCliError> {
     })
     .map_err(flag_error)?;
     run.metadata.record_element_sets(&data.element_sets);
-    match write_output(args.format, &run) {
-        // A closed pipe (`spinaxis predict … | head`) is not an error of ours.
-        Err(PredictCliError::Io(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
-        Err(PredictCliError::Csv(e)) if matches!(e.kind(), csv::ErrorKind::Io(io) if io.kind() == std::io::ErrorKind::BrokenPipe) => {
-            Ok(())
-        }
-        other => other,
-    }
+    // A closed pipe (`spinaxis predict … | head`) is no error of ours: the command line's
+    // top level ends such a command with success (`cli::is_broken_pipe`).
+    write_output(args.format, &run)
 }
 
 /// The engine's refusal of an option, named as the command line's flag (`--horizon-days`

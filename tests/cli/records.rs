@@ -481,3 +481,29 @@ fn a_listing_whose_reader_went_away_ends_quietly() {
     assert!(out.status.success(), "{:?}: {err}", out.status);
     assert!(err.is_empty(), "{err}");
 }
+
+/// So does a prediction's CSV (`spinaxis predict … | head -0`).
+#[test]
+fn a_prediction_whose_reader_went_away_ends_quietly() {
+    let (reader, writer) = std::io::pipe().expect("a pipe");
+    drop(reader);
+    let out = crate::support::bin::spinaxis_command()
+        .args([
+            "predict",
+            "--satellite",
+            "SCD2",
+            "--mode",
+            "daily-update",
+            "--model",
+            "persistence",
+            "--format",
+            "csv",
+        ])
+        .stdout(writer)
+        .stderr(std::process::Stdio::piped())
+        .output()
+        .expect("spinaxis runs");
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(out.status.success(), "{:?}: {err}", out.status);
+    assert!(err.is_empty(), "{err}");
+}
