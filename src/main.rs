@@ -1,5 +1,6 @@
 //! The `spinaxis` binary: parses the command line and runs the subcommand. Any error —
-//! a bad argument included — prints as one line on stderr with a non-zero exit status.
+//! a bad argument included — prints as one line on stderr with a non-zero exit status
+//! (2 for a bad argument, 75 when the database stayed busy, 1 otherwise).
 
 use clap::Parser;
 use spinaxis::cli::{Cli, Command};
@@ -43,6 +44,11 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         // the reader of the output went away (`| head`): nothing failed
         Err(e) if spinaxis::cli::is_broken_pipe(e.as_ref()) => ExitCode::SUCCESS,
+        Err(e) if spinaxis::cli::is_store_busy(e.as_ref()) => {
+            let line = spinaxis::cli::error_line(e.chain().map(ToString::to_string));
+            eprintln!("error: {line}; {}", spinaxis::cli::STORE_BUSY_HINT);
+            ExitCode::from(spinaxis::cli::EXIT_STORE_BUSY)
+        }
         Err(e) => {
             let line = spinaxis::cli::error_line(e.chain().map(ToString::to_string));
             eprintln!("error: {line}");

@@ -469,9 +469,15 @@ pub async fn open_store(settings: &Settings) -> Result<Store, OpenError> {
     let store = Store::open_loading_bundled(&settings.db, settings.load_bundled).await?;
     // Jobs of the runner left by a process that is gone are failed at once (their input
     // is not kept: their clients submit them again).
-    work_jobs::recover_interrupted(&store)
-        .await
-        .map_err(OpenError::Store)?;
+    // A write lock of another process is waited out as the open's (recovery writes only
+    // when such jobs are left).
+    crate::store::sqlite_error::wait_out_busy(
+        "recovering interrupted jobs",
+        crate::store::sqlite_error::START_BUSY_WAIT,
+        || work_jobs::recover_interrupted(&store),
+    )
+    .await
+    .map_err(OpenError::Store)?;
     Ok(store)
 }
 

@@ -123,6 +123,39 @@ pub fn is_broken_pipe(error: &(dyn std::error::Error + 'static)) -> bool {
     false
 }
 
+/// The exit status of a command that gave up because another process held the
+/// database's write lock past the waits of `store::sqlite_error`: sysexits' `EX_TEMPFAIL`
+/// ("try again later"), so that a scheduled script tells it from a failure.
+pub const EXIT_STORE_BUSY: u8 = 75;
+
+/// What a command that found the database busy adds to its error line.
+pub const STORE_BUSY_HINT: &str = "another process (the server, an import, a backup or sqlite3) \
+     holds its write lock: run the command again once it is done";
+
+/// Whether `error` is the store staying busy ([`StoreError::Busy`]), also inside the
+/// errors that show their store error as their own (the open of a server's or a night's
+/// store, a nightly job's).
+pub fn is_store_busy(error: &(dyn std::error::Error + 'static)) -> bool {
+    let mut cause = Some(error);
+    while let Some(e) = cause {
+        let store = e
+            .downcast_ref::<StoreError>()
+            .or_else(|| match e.downcast_ref::<crate::store::OpenError>() {
+                Some(crate::store::OpenError::Store(s)) => Some(s),
+                _ => None,
+            })
+            .or_else(|| match e.downcast_ref::<crate::jobs::runner::JobError>() {
+                Some(crate::jobs::runner::JobError::Store(s)) => Some(s),
+                _ => None,
+            });
+        if matches!(store, Some(StoreError::Busy(_))) {
+            return true;
+        }
+        cause = e.source();
+    }
+    false
+}
+
 /// Opens the database at `path` as `access` says, runs `work` on it and closes it
 /// whether `work` succeeded or not; `work`'s result is returned.
 pub async fn with_store<T, E: From<StoreError>>(

@@ -87,12 +87,12 @@ pub enum NightlyCliError {
     #[error("invalid setting: {0}")]
     Settings(#[from] JobSettingsError),
     /// The database could not be opened or loaded.
-    #[error("database {path}: {message}")]
+    #[error("database {path}: {source}")]
     Open {
         /// The file.
         path: String,
         /// What failed.
-        message: String,
+        source: crate::store::OpenError,
     },
     /// The job could not run.
     #[error(transparent)]
@@ -211,13 +211,12 @@ pub async fn run_async(
     // The job runs alone in this process: every core unless set.
     crate::model::set_compute_threads(settings.compute_threads_or(1));
     let db = args.db.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_DB));
-    let open_err = |message: String| NightlyCliError::Open {
-        path: db.display().to_string(),
-        message,
-    };
     let store = crate::store::Store::open_loading_bundled(&db, !args.no_bundled)
         .await
-        .map_err(|e| open_err(e.to_string()))?;
+        .map_err(|source| NightlyCliError::Open {
+            path: db.display().to_string(),
+            source,
+        })?;
     let runner = NightlyRunner::new(store.clone(), settings.config);
     let date = args.date.unwrap_or_else(|| Utc::now().date_naive());
     let outcome = match runner.recover_interrupted(work).await {

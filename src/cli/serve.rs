@@ -101,9 +101,10 @@ pub fn shutdown_signal() -> impl std::future::Future<Output = ()> + Send + 'stat
     }
 }
 
-/// One shutdown signal shared by the scheduler and the server: the signal is awaited
-/// once (and logged once), each of the returned futures resolves after it.
+/// One shutdown signal shared by the start, the scheduler and the server: the signal is
+/// awaited once (and logged once), each of the returned futures resolves after it.
 fn shared_shutdown() -> (
+    impl std::future::Future<Output = ()> + Send + 'static,
     impl std::future::Future<Output = ()> + Send + 'static,
     impl std::future::Future<Output = ()> + Send + 'static,
 ) {
@@ -121,7 +122,7 @@ fn shared_shutdown() -> (
         // An error: the sender is gone without a signal (the runtime is ending).
         let _ = rx.wait_for(|signalled| *signalled).await;
     };
-    (after(rx.clone()), after(rx))
+    (after(rx.clone()), after(rx.clone()), after(rx))
 }
 
 /// Runs the server (blocking; builds its own tokio runtime).
@@ -141,7 +142,7 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
     let settings = Settings::from_args(args)?;
     init_tracing(settings.log_format);
     // From here a SIGTERM is a graceful shutdown, even during the start.
-    let (scheduler_shutdown, server_shutdown) = shared_shutdown();
+    let (start_shutdown, scheduler_shutdown, server_shutdown) = shared_shutdown();
     if !settings.static_dir.is_dir() {
         tracing::warn!(dir = %settings.static_dir.display(), "static dir not found; serving the API only");
     }
@@ -161,7 +162,17 @@ pub async fn run_async(args: ServeArgs) -> Result<(), ServeError> {
         .jobs
         .check_products_dir()
         .map_err(ConfigError::from)?;
-    let store = api::open_store(&settings).await.map_err(|e| match e {
+    // The open waits out another process's write lock (minutes at most; connections
+    // queue meanwhile); a shutdown stops the wait, and a migration it cuts short is rolled
+    // back whole.
+    let opened = tokio::select! {
+        opened = api::open_store(&settings) => opened,
+        () = start_shutdown => {
+            tracing::info!("stopped before the database was opened");
+            return Ok(());
+        }
+    };
+    let store = opened.map_err(|e| match e {
         api::OpenError::Store(source) => ServeError::Store {
             path: settings.db.display().to_string(),
             source,

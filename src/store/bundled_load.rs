@@ -74,6 +74,18 @@ impl Store {
         space_weather: &[SpaceWeatherDay],
         source: &str,
     ) -> StoreResult<BundledLoad> {
+        // A database that has decided is read, not written: every later start of it takes
+        // no write lock here.
+        match self.read_bundled_decision().await? {
+            Some(LOADED_KEY) => return Ok(BundledLoad::default()),
+            Some(_) => {
+                return Ok(BundledLoad {
+                    declined: true,
+                    ..BundledLoad::default()
+                });
+            }
+            None => {}
+        }
         let (_write, mut tx) = self.begin_write().await?;
         match bundled_decision(&mut tx).await? {
             Some(LOADED_KEY) => return Ok(BundledLoad::default()),
@@ -134,6 +146,11 @@ impl Store {
     /// or has been noted so, is unchanged. Returns whether the database is one without
     /// the bundled data.
     pub async fn decline_bundled_once(&self) -> StoreResult<bool> {
+        match self.read_bundled_decision().await? {
+            Some(LOADED_KEY) => return Ok(false),
+            Some(_) => return Ok(true),
+            None => {}
+        }
         let (_write, mut tx) = self.begin_write().await?;
         let declined = match bundled_decision(&mut tx).await? {
             Some(LOADED_KEY) => false,
@@ -145,6 +162,12 @@ impl Store {
         };
         tx.commit().await?;
         Ok(declined)
+    }
+
+    /// The database's decision about the bundled data, read without the write lock.
+    async fn read_bundled_decision(&self) -> StoreResult<Option<&'static str>> {
+        let mut conn = self.pool.acquire().await?;
+        bundled_decision(&mut conn).await
     }
 }
 
@@ -166,12 +189,21 @@ impl Store {
     /// deleted). Space-weather spans are stored one row per day. The first open decides
     /// for good: a database first opened without `load_bundled` (`--no-bundled`), or
     /// holding satellites of its own by then, never gets the bundled data
-    /// ([`Store::load_bundled_once`], [`Store::decline_bundled_once`]).
+    /// ([`Store::load_bundled_once`], [`Store::decline_bundled_once`]). Each step waits
+    /// out another process's write lock for up to
+    /// [`START_BUSY_WAIT`](super::sqlite_error::START_BUSY_WAIT) before it gives up busy;
+    /// a database that has decided and needs no migration takes no write lock here.
     pub async fn open_loading_bundled(
         path: &std::path::Path,
         load_bundled: bool,
     ) -> Result<Store, OpenError> {
-        let store = Store::open(path).await?;
+        use super::sqlite_error::{START_BUSY_WAIT, wait_out_busy};
+        let store = wait_out_busy(
+            "opening and migrating the database",
+            START_BUSY_WAIT,
+            || Store::open(path),
+        )
+        .await?;
         if load_bundled {
             let bundled = |e: crate::bundled::DataError| OpenError::Bundled(e.to_string());
             let mut satellites = Vec::new();
@@ -181,9 +213,10 @@ impl Store {
             }
             let days =
                 SpaceWeatherDay::each_day_of(&crate::bundled::space_weather().map_err(bundled)?);
-            let load = store
-                .load_bundled_once(&satellites, &days, "bundled")
-                .await?;
+            let load = wait_out_busy("loading the bundled data", START_BUSY_WAIT, || {
+                store.load_bundled_once(&satellites, &days, "bundled")
+            })
+            .await?;
             if load.loaded {
                 tracing::info!(
                     satellites = load.satellites,
@@ -197,7 +230,12 @@ impl Store {
                 );
             }
         } else {
-            store.decline_bundled_once().await?;
+            wait_out_busy(
+                "noting the database as one without the bundled data",
+                START_BUSY_WAIT,
+                || store.decline_bundled_once(),
+            )
+            .await?;
         }
         Ok(store)
     }

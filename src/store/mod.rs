@@ -236,7 +236,7 @@ pub enum StoreError {
     },
     /// Applying the migrations failed.
     #[error("migration failed: {0}")]
-    Migrate(#[from] sqlx::migrate::MigrateError),
+    Migrate(#[source] sqlx::migrate::MigrateError),
     /// The database stayed busy (another writer held the lock, or no pooled connection
     /// was free) past the timeouts of [`sqlite_error`]; nothing was written. The text is
     /// logged, never sent.

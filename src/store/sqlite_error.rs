@@ -61,6 +61,55 @@ where
     }
 }
 
+/// How long a process's start waits out a database whose write lock another process
+/// holds (an import, a backup, an operator's `sqlite3`): the migrations, the bundled-data
+/// decision and the recovery of interrupted work each wait up to this long, so that a
+/// server restarted beside a long write starts once the write is done instead of
+/// exiting.
+pub const START_BUSY_WAIT: Duration = Duration::from_secs(300);
+/// Pause after the first busy attempt of a start; it doubles after each further one, up
+/// to [`START_BUSY_PAUSE_LONGEST`].
+pub const START_BUSY_PAUSE: Duration = Duration::from_millis(500);
+/// The longest pause between two busy attempts of a start.
+pub const START_BUSY_PAUSE_LONGEST: Duration = Duration::from_secs(5);
+
+/// Runs `step` until the store does not refuse it busy or `longest` has passed since the
+/// first attempt (then the last busy error is returned); pauses from
+/// [`START_BUSY_PAUSE`], doubling up to [`START_BUSY_PAUSE_LONGEST`], lie between the
+/// attempts, each of which also waits up to its own busy timeout. Any other outcome is
+/// returned at once. `what` names the step in the log, where every wait is a warning
+/// that says what it waits for.
+pub async fn wait_out_busy<T, F, Fut>(
+    what: &str,
+    longest: Duration,
+    mut step: F,
+) -> Result<T, StoreError>
+where
+    F: FnMut() -> Fut,
+    Fut: std::future::Future<Output = Result<T, StoreError>>,
+{
+    let started = tokio::time::Instant::now();
+    let mut attempt = 1;
+    loop {
+        match step().await {
+            Err(StoreError::Busy(cause)) if started.elapsed() < longest => {
+                let pause = doubling_pause(START_BUSY_PAUSE, attempt, START_BUSY_PAUSE_LONGEST)
+                    .min(longest.saturating_sub(started.elapsed()));
+                tracing::warn!(
+                    attempt,
+                    %cause,
+                    waited_s = started.elapsed().as_secs(),
+                    longest_s = longest.as_secs(),
+                    "{what}: another process holds the database's write lock; waiting for it"
+                );
+                attempt += 1;
+                tokio::time::sleep(pause).await;
+            }
+            other => return other,
+        }
+    }
+}
+
 /// SQLite's primary result codes for contention (extended codes carry them in the low
 /// byte): `SQLITE_BUSY` and `SQLITE_LOCKED`.
 const SQLITE_BUSY: i64 = 5;
@@ -72,6 +121,24 @@ fn is_contention(e: &dyn sqlx::error::DatabaseError) -> bool {
     matches!(code.map(|c| c & 0xff), Some(SQLITE_BUSY | SQLITE_LOCKED))
         || e.message().contains("database is locked")
         || e.message().contains("database table is locked")
+}
+
+/// A migration that could not take the write lock is contention like any other write
+/// ([`StoreError::Busy`], which a start waits out); any other failure of the migrations
+/// is [`StoreError::Migrate`].
+impl From<sqlx::migrate::MigrateError> for StoreError {
+    fn from(e: sqlx::migrate::MigrateError) -> Self {
+        use sqlx::migrate::MigrateError;
+        match &e {
+            MigrateError::Execute(sqlx::Error::Database(d))
+            | MigrateError::ExecuteMigration(sqlx::Error::Database(d), _)
+                if is_contention(d.as_ref()) =>
+            {
+                StoreError::Busy(format!("applying the migrations: {}", d.message()))
+            }
+            _ => StoreError::Migrate(e),
+        }
+    }
 }
 
 impl From<sqlx::Error> for StoreError {
@@ -140,6 +207,53 @@ mod tests {
             async { Err(StoreError::Corrupt("x".into())) }
         })
         .await;
+        assert!(matches!(other, Err(StoreError::Corrupt(_))));
+        assert_eq!(calls.load(Ordering::SeqCst), 1);
+    }
+
+    /// The wait of a start that the store keeps refusing busy, in the paused test clock.
+    const START_WAIT_IN_TEST: Duration = Duration::from_secs(20);
+
+    /// A start's step refused busy is tried again until it is not, and given up only once
+    /// the whole wait has passed, with pauses that double to at most 5 s; any other
+    /// outcome is returned at once.
+    #[tokio::test(start_paused = true)]
+    async fn a_busy_start_waits_for_the_lock_for_a_bounded_time() {
+        let calls = AtomicU32::new(0);
+        let busy_for_a_while = wait_out_busy("a test start", START_WAIT_IN_TEST, || {
+            let n = calls.fetch_add(1, Ordering::SeqCst);
+            async move {
+                if n < 5 {
+                    Err(StoreError::Busy("database is locked".into()))
+                } else {
+                    Ok(n)
+                }
+            }
+        })
+        .await;
+        assert_eq!(busy_for_a_while.unwrap(), 5);
+
+        calls.store(0, Ordering::SeqCst);
+        let started = tokio::time::Instant::now();
+        let always_busy: Result<(), StoreError> =
+            wait_out_busy("a test start", START_WAIT_IN_TEST, || {
+                calls.fetch_add(1, Ordering::SeqCst);
+                async { Err(StoreError::Busy("database is locked".into())) }
+            })
+            .await;
+        assert!(matches!(always_busy, Err(StoreError::Busy(_))));
+        // 0.5 + 1 + 2 + 4 + 5 + 5 + 2.5 s (the last pause cut to the wait's end), then the
+        // last attempt at 20 s
+        assert_eq!(started.elapsed(), START_WAIT_IN_TEST);
+        assert_eq!(calls.load(Ordering::SeqCst), 8);
+
+        calls.store(0, Ordering::SeqCst);
+        let other: Result<(), StoreError> =
+            wait_out_busy("a test start", START_WAIT_IN_TEST, || {
+                calls.fetch_add(1, Ordering::SeqCst);
+                async { Err(StoreError::Corrupt("x".into())) }
+            })
+            .await;
         assert!(matches!(other, Err(StoreError::Corrupt(_))));
         assert_eq!(calls.load(Ordering::SeqCst), 1);
     }

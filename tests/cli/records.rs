@@ -507,3 +507,53 @@ fn a_prediction_whose_reader_went_away_ends_quietly() {
     assert!(out.status.success(), "{:?}: {err}", out.status);
     assert!(err.is_empty(), "{err}");
 }
+
+/// An import while another process holds the database's write lock (the server's long
+/// write, a backup, an operator's `sqlite3 BEGIN IMMEDIATE`) waits the busy timeout, then
+/// gives up with nothing written: one line that says who holds the lock and what to do,
+/// and exit status 75 (sysexits' `EX_TEMPFAIL`), which a scheduled script retries.
+#[test]
+fn an_import_beside_another_processs_write_lock_gives_up_with_status_75_and_says_why() {
+    /// sysexits' `EX_TEMPFAIL`: try again later.
+    const EX_TEMPFAIL: i32 = 75;
+    let (dir, db) = temp_db();
+    database(&db, None);
+    let csv = write(dir.path(), "sept.csv", SCD1_SEPTEMBER_CSV);
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    let holder = rt.block_on(async {
+        use sqlx::Connection;
+        let mut holder = sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.display()))
+            .await
+            .expect("another connection to the database");
+        sqlx::query("BEGIN IMMEDIATE")
+            .execute(&mut holder)
+            .await
+            .expect("take the write lock");
+        holder
+    });
+    let out = import(db.to_str().unwrap(), "SCD1", &csv, &[]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(EX_TEMPFAIL), "{err}");
+    assert!(out.stdout.is_empty());
+    assert_eq!(err.trim_end().lines().count(), 1, "{err:?}");
+    assert!(
+        err.contains("database busy") && err.contains("another process") && err.contains("again"),
+        "{err}"
+    );
+    rt.block_on(async move {
+        use sqlx::Connection;
+        holder.close().await.unwrap();
+    });
+    assert_eq!(
+        listed_rows(db.to_str().unwrap(), "SCD1"),
+        SCD1_BUNDLED_RECORDS
+    );
+    ok(&import_args(db.to_str().unwrap(), "SCD1", &csv, &[]));
+    assert_eq!(
+        listed_rows(db.to_str().unwrap(), "SCD1"),
+        SCD1_BUNDLED_RECORDS + 3
+    );
+}

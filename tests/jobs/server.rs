@@ -593,3 +593,150 @@ async fn a_recovered_nightly_job_is_cancelled_by_its_row_id() {
         "{message}"
     );
 }
+
+/// Another process holding `db`'s write lock, as an import, a backup or an operator's
+/// `sqlite3` would: Python's `sqlite3` module (the test command's Python) in
+/// `BEGIN IMMEDIATE` until [`LockHolder::release`].
+struct LockHolder(Child);
+
+impl LockHolder {
+    fn take(db: &Path) -> LockHolder {
+        use std::io::BufRead;
+        let mut child = std::process::Command::new("python3")
+            .args([
+                "-c",
+                "import sqlite3, sys\n\
+                 c = sqlite3.connect(sys.argv[1], isolation_level=None)\n\
+                 c.execute('BEGIN IMMEDIATE')\n\
+                 print('held', flush=True)\n\
+                 sys.stdin.read()\n\
+                 c.execute('ROLLBACK')\n\
+                 c.close()",
+            ])
+            .arg(db)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()
+            .expect("python3 runs (the test command installs the Python test tools)");
+        let mut line = String::new();
+        std::io::BufReader::new(child.stdout.take().expect("stdout"))
+            .read_line(&mut line)
+            .expect("python3 answers");
+        assert_eq!(line.trim(), "held", "the other process took the write lock");
+        LockHolder(child)
+    }
+
+    /// Ends the other process's transaction and waits for it to exit.
+    fn release(mut self) {
+        drop(self.0.stdin.take());
+        let status = self.0.wait().expect("python3 exits");
+        assert!(status.success(), "{status:?}");
+    }
+}
+
+impl Drop for LockHolder {
+    fn drop(&mut self) {
+        let _ = self.0.kill();
+        let _ = self.0.wait();
+    }
+}
+
+/// How long the server is watched while the lock is held: well past the busy timeout of
+/// one write (10 s) would make the test slow; the wait of a start is minutes, so a server
+/// that gave up would have exited within the busy timeout plus this (s).
+const WATCHED_WHILE_LOCKED_S: u64 = 12;
+
+/// A server started while another process holds the database's write lock: one whose
+/// start has a migration to apply waits for the lock (it neither exits nor serves a
+/// half-migrated database) and serves once the lock is released; one whose database
+/// needs nothing written at start serves at once, the lock still held.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_server_started_beside_another_processs_write_lock_waits_for_it_or_serves_at_once() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("ops.db");
+    // the database an older spinaxis left: every migration but the last
+    let last = std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/migrations"))
+        .expect("migrations/")
+        .filter_map(|e| {
+            let name = e.ok()?.file_name().into_string().ok()?;
+            name.split('_').next()?.parse::<i64>().ok()
+        })
+        .max()
+        .expect("migrations");
+    let pool = sqlx::sqlite::SqlitePoolOptions::new()
+        .max_connections(1)
+        .connect_with(
+            sqlx::sqlite::SqliteConnectOptions::new()
+                .filename(&db)
+                .create_if_missing(true)
+                .journal_mode(sqlx::sqlite::SqliteJournalMode::Wal),
+        )
+        .await
+        .unwrap();
+    spinaxis::store::migrator_before(last)
+        .await
+        .unwrap()
+        .run(&pool)
+        .await
+        .unwrap();
+    pool.close().await;
+
+    let holder = LockHolder::take(&db);
+    let port = free_port();
+    let base = format!("http://127.0.0.1:{port}");
+    let mut child = spinaxis_command()
+        .args(["serve", "--bind", &format!("127.0.0.1:{port}"), "--db"])
+        .arg(&db)
+        .env("RUST_LOG", "warn")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .expect("spinaxis serve starts");
+    // The port is bound before the store is opened, so a request queues unanswered
+    // until the open is done.
+    let client = reqwest::Client::builder()
+        .timeout(Duration::from_millis(500))
+        .build()
+        .unwrap();
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs(WATCHED_WHILE_LOCKED_S) {
+        assert!(
+            child.try_wait().unwrap().is_none(),
+            "the server exited while another process held the write lock"
+        );
+        assert!(
+            client.get(format!("{base}/health")).send().await.is_err(),
+            "the server answered before its migration was applied"
+        );
+        tokio::time::sleep(Duration::from_millis(500)).await;
+    }
+    holder.release();
+    let t1 = Instant::now();
+    loop {
+        if let Ok(r) = client.get(format!("{base}/health")).send().await
+            && r.status() == StatusCode::OK
+        {
+            break;
+        }
+        assert!(child.try_wait().unwrap().is_none(), "the server exited");
+        assert!(
+            t1.elapsed().as_secs_f64() < START_TIMEOUT_S,
+            "the server did not start once the lock was released"
+        );
+        tokio::time::sleep(Duration::from_millis(100)).await;
+    }
+    let _ = child.kill();
+    let _ = child.wait();
+
+    // The database is migrated and has decided about the bundled data: a restart while
+    // another process holds the lock writes nothing and serves at once.
+    let token = operator_token(&db);
+    let holder = LockHolder::take(&db);
+    let server = Server::start(&db, &token, &[]).await;
+    let satellites = server.get("/api/v1/satellites").await;
+    assert!(
+        satellites.to_string().contains("SCD1"),
+        "the bundled satellites are served: {satellites}"
+    );
+    holder.release();
+}
