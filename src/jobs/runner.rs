@@ -1905,7 +1905,17 @@ fn alert_candidates(
     inputs: &SatelliteInputs,
     daily: &PredictionRun,
 ) -> Vec<AlertCandidate> {
-    let views: Vec<DayView> = daily.rows.iter().map(day_view).collect();
+    // The record the run starts from has no row of its own; the band and the θ'
+    // consistency rules judge it too (a window of one record has nothing else).
+    let start = inputs
+        .window
+        .first()
+        .filter(|r| daily.rows.first().is_none_or(|row| row.date > r.date))
+        .map(start_record_view);
+    let views: Vec<DayView> = start
+        .into_iter()
+        .chain(daily.rows.iter().map(day_view))
+        .collect();
     let mut candidates = constraint_alerts(sat, &views);
     candidates.extend(prediction_error_alerts(sat, &views, inputs.from));
     candidates.extend(data_alerts(sat, &inputs.window, &views, for_date));
@@ -2030,6 +2040,27 @@ struct SatelliteInputs {
     history_start: NaiveDate,
     /// The window's first record date (the runs' `from`).
     from: NaiveDate,
+}
+
+/// The alert rules' view of the record a run starts from: a recorded day with the
+/// recorded axis's θ' and the record's consistency, and no prediction to compare it with.
+fn start_record_view(r: &DailyRecord) -> DayView {
+    let recorded = crate::predict::RecordSunAspect::of(r);
+    DayView {
+        date: r.date,
+        sun_aspect_deg: recorded.axis_sun_aspect_deg,
+        is_forecast: false,
+        rec_sun_aspect_deg: r.sun_aspect_deg,
+        rec_axis_sun_aspect_deg: Some(recorded.axis_sun_aspect_deg),
+        record_sun_aspect_inconsistent: recorded.inconsistent,
+        sun_aspect_sigma_deg: None,
+        sun_aspect_out_of_band_probability: None,
+        pointing_error_deg: None,
+        d_w_rpm: None,
+        manoeuvre: r.attitude_manoeuvre,
+        pointing_error_exceeded: false,
+        spin_rate_error_exceeded: false,
+    }
 }
 
 /// The alert rules' view of an engine row.

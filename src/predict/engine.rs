@@ -359,6 +359,39 @@ pub fn predict_bundled(
     predict(&satellite, &records, &weather, options, work)
 }
 
+/// What a record says of the Sun by itself: θ' of the recorded axis with our Sun at
+/// 00:00 UTC of its date (cos θ' = ŝ·â, seed 001 §3.6; deg), and whether the record's own
+/// θ' differs from it by more than [`RECORD_SUN_ASPECT_CONSISTENCY_DEG`] — the values of a
+/// row's `rec_axis_sun_aspect_deg` and `record_sun_aspect_inconsistent`, also for a
+/// record a run starts from and has no row of.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RecordSunAspect {
+    /// θ' of the recorded axis (deg).
+    pub axis_sun_aspect_deg: f64,
+    /// The record's θ' differs from `axis_sun_aspect_deg` by more than the limit.
+    pub inconsistent: bool,
+}
+
+impl RecordSunAspect {
+    /// [`RecordSunAspect`] of `record`.
+    pub fn of(record: &DailyRecord) -> RecordSunAspect {
+        let sun = sun_position(epoch_of_date(record.date));
+        let axis_sun_aspect_deg = sun_aspect_angle_rad(
+            record.alpha_deg.to_radians(),
+            record.delta_deg.to_radians(),
+            sun.ra_rad,
+            sun.dec_rad,
+        )
+        .to_degrees();
+        RecordSunAspect {
+            axis_sun_aspect_deg,
+            inconsistent: record.sun_aspect_deg.is_some_and(|t| {
+                (t - axis_sun_aspect_deg).abs() > RECORD_SUN_ASPECT_CONSISTENCY_DEG
+            }),
+        }
+    }
+}
+
 /// One output row for the predicted `state` (at 00:00 UTC of `state.date`), compared with
 /// `record` when there is one.
 fn row_for(sat: &Satellite, state: &PredictedState, record: Option<&DailyRecord>) -> PredictionRow {
@@ -411,14 +444,14 @@ fn row_for(sat: &Satellite, state: &PredictedState, record: Option<&DailyRecord>
     }
     if let Some(r) = record {
         let (ra, rd) = (r.alpha_deg.to_radians(), r.delta_deg.to_radians());
-        let rec_axis = sun_aspect_angle_rad(ra, rd, sun.ra_rad, sun.dec_rad).to_degrees();
+        let recorded = RecordSunAspect::of(r);
         let theta = pointing_error_rad(a, d, ra, rd).to_degrees();
         let d_w = w_rpm - r.w_rpm;
         row.rec_alpha_deg = Some(r.alpha_deg);
         row.rec_delta_deg = Some(r.delta_deg);
         row.rec_w_rpm = Some(r.w_rpm);
         row.rec_sun_aspect_deg = r.sun_aspect_deg;
-        row.rec_axis_sun_aspect_deg = Some(rec_axis);
+        row.rec_axis_sun_aspect_deg = Some(recorded.axis_sun_aspect_deg);
         row.d_alpha_deg = Some(wrap_pi((alpha_deg - r.alpha_deg).to_radians()).to_degrees());
         row.d_delta_deg = Some(delta_deg - r.delta_deg);
         row.d_w_rpm = Some(d_w);
@@ -427,9 +460,7 @@ fn row_for(sat: &Satellite, state: &PredictedState, record: Option<&DailyRecord>
         row.manoeuvre = r.attitude_manoeuvre;
         row.pointing_error_exceeded = sat.pointing_exceeded(theta);
         row.spin_rate_error_exceeded = sat.spin_rate_exceeded(d_w);
-        row.record_sun_aspect_inconsistent = r
-            .sun_aspect_deg
-            .is_some_and(|t| (t - rec_axis).abs() > RECORD_SUN_ASPECT_CONSISTENCY_DEG);
+        row.record_sun_aspect_inconsistent = recorded.inconsistent;
     }
     row
 }

@@ -67,7 +67,9 @@ pub mod mode;
 pub mod stats;
 pub mod uncertainty;
 
-pub use engine::{no_update_arc_start, predict, predict_bundled, predict_with_model};
+pub use engine::{
+    RecordSunAspect, no_update_arc_start, predict, predict_bundled, predict_with_model,
+};
 pub use mode::Mode;
 pub use stats::{FlagSummary, Stats};
 pub use uncertainty::{RowUncertainty, row_uncertainty};

@@ -394,16 +394,16 @@ pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCa
     let days: Vec<BandDay> = rows.iter().map(BandDay::of).collect();
     let is_out = |d: &BandDay| excess(d.sun_aspect_deg) > 0.0;
     let latest_record = days.iter().rposition(|d| d.recorded);
-    // the days outside the band that run back, day by day, from the latest record's
+    // the records outside the band that run back from the latest record's day, to the
+    // latest record inside it: a day without a record (a gap, or a prediction between
+    // records) neither ends nor extends the run — what was measured decides
     let mut since = None;
     if let Some(latest) = latest_record {
-        let mut i = latest;
-        while is_out(&days[i]) {
-            since = Some(i);
-            if i == 0 || days[i - 1].date.succ_opt() != Some(days[i].date) {
+        for i in (0..=latest).rev().filter(|&i| days[i].recorded) {
+            if !is_out(&days[i]) {
                 break;
             }
-            i -= 1;
+            since = Some(i);
         }
     }
     let after_records = latest_record.map_or(0, |i| i + 1);
@@ -411,11 +411,11 @@ pub fn constraint_alerts(satellite: &Satellite, rows: &[DayView]) -> Vec<AlertCa
         .iter()
         .filter(|d| !d.recorded && is_out(d))
         .collect();
-    let measured_out: &[BandDay] = match (since, latest_record) {
-        (Some(first), Some(latest)) => &days[first..=latest],
-        _ => &[],
+    let measured_out: Vec<&BandDay> = match (since, latest_record) {
+        (Some(first), Some(latest)) => days[first..=latest].iter().filter(|d| d.recorded).collect(),
+        _ => Vec::new(),
     };
-    let outside: Vec<&BandDay> = measured_out.iter().chain(forecast_out).collect();
+    let outside: Vec<&BandDay> = measured_out.iter().copied().chain(forecast_out).collect();
     let recorded_outside_since = since.map(|i| days[i].date);
     let mut out = band_exit_probability_alert(satellite, rows, recorded_outside_since);
     let (Some(&first), Some(&last)) = (outside.first(), outside.last()) else {
@@ -1435,6 +1435,43 @@ mod tests {
             ],
         );
         assert!(past.is_empty(), "{past:?}");
+    }
+
+    /// A day without a record among records outside the band neither ends nor moves the
+    /// run of records outside: the satellite left the band when the records first showed
+    /// it, and the alert keeps that first date on every later night.
+    #[test]
+    fn a_missing_record_among_records_outside_the_band_keeps_the_day_it_left() {
+        // SCD1's band 60°–90°: inside on 4 August, outside from 5 August, no record of 7
+        // August.
+        let sat = satellite(60.0, 90.0);
+        let night_of_the_8th = [
+            record_day("1993-08-04", 89.8, 89.9),
+            record_day("1993-08-05", 90.0, 90.01),
+            record_day("1993-08-06", 90.3, 90.96),
+            record_day("1993-08-08", 91.1, 91.2),
+            forecast_day("1993-08-09", 91.5),
+        ];
+        let first_night = constraint_alerts(&sat, &night_of_the_8th[..3]);
+        let later_night = constraint_alerts(&sat, &night_of_the_8th);
+        assert_eq!(first_night.len(), 1, "{first_night:?}");
+        assert_eq!(later_night.len(), 1, "{later_night:?}");
+        assert_eq!(first_night[0].first_date, d("1993-08-04"));
+        assert_eq!(later_night[0].first_date, first_night[0].first_date);
+        assert!(
+            later_night[0].message.contains("(3 record day(s) outside)"),
+            "{}",
+            later_night[0].message
+        );
+        // A prediction between the records (a day without one) inside the band changes
+        // nothing either: only records end the run.
+        let with_prediction_between = [
+            record_day("1993-08-05", 90.0, 90.01),
+            forecast_day("1993-08-06", 89.9),
+            record_day("1993-08-07", 91.1, 91.2),
+        ];
+        let a = constraint_alerts(&sat, &with_prediction_between);
+        assert_eq!(a[0].first_date, d("1993-08-05"), "{a:?}");
     }
 
     /// A record's row whose daily-update prediction missed it by θ = `theta_deg` and

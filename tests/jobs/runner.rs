@@ -765,6 +765,49 @@ async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
     assert!(after.resolved_at.is_some() && !after.active);
 }
 
+/// The record a night's window starts from is judged by the band and the θ'
+/// consistency rules too, though the run has no row of it: a satellite with one record,
+/// its axis outside the band and its recorded θ' off the axis's, raises both alerts on
+/// its first night.
+#[tokio::test]
+async fn the_record_a_night_starts_from_is_judged_by_the_band_and_consistency_rules() {
+    let e = env().await;
+    let mut sat = e.store.get_satellite("SCD1").await.unwrap();
+    sat.name = "SCD1-FIRST".into();
+    sat.norad_id = None;
+    sat.international_designator = None;
+    let mut first = e.store.list_records("SCD1", None, None).await.unwrap()[0].clone();
+    // θ' of SCD1's first recorded axis is near 75° (seed 001 Table 1): the band's top
+    // is lowered below it, and the record's own θ' is set 3° off it
+    let axis_deg = spinaxis::predict::RecordSunAspect::of(&first).axis_sun_aspect_deg;
+    sat.sun_aspect_max_deg = axis_deg - 1.0;
+    first.sun_aspect_deg = Some(axis_deg - 3.0);
+    e.store.create_satellite(&sat).await.unwrap();
+    e.store
+        .import_records("SCD1-FIRST", &[first.clone()], "test", OnConflict::Error)
+        .await
+        .unwrap();
+    let next_day = first.date.succ_opt().unwrap();
+    night_on(&e, next_day, false, |_| {}).await;
+    let alerts = e.store.list_alerts(true, Some("SCD1-FIRST")).await.unwrap();
+    let band = alerts
+        .iter()
+        .find(|a| a.kind == "sun_aspect_out_of_band")
+        .unwrap_or_else(|| panic!("no band alert: {alerts:?}"));
+    assert_eq!(band.first_date, first.date, "{}", band.message);
+    assert!(
+        band.message
+            .contains("the latest record (1 record day(s) outside)"),
+        "{}",
+        band.message
+    );
+    let inconsistent = alerts
+        .iter()
+        .find(|a| a.kind == "record_sun_aspect_inconsistent")
+        .unwrap_or_else(|| panic!("no consistency alert: {alerts:?}"));
+    assert_eq!(inconsistent.first_date, first.date);
+}
+
 #[tokio::test]
 async fn a_missing_day_raises_an_alert() {
     let e = env().await;
