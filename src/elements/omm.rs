@@ -46,6 +46,128 @@ const OPTIONAL: &[(&str, &str)] = &[
     ("MEAN_MOTION_DDOT", "0"),
 ];
 
+/// The keywords of an OMM (CCSDS 502.0-B-3 Tables 4-1 to 4-3: header, metadata, mean
+/// elements, spacecraft and TLE-related parameters, covariance); `USER_DEFINED_…`
+/// keywords are also read. Any other keyword is refused: a misspelt optional keyword
+/// (`MEAN_MOTION_DOTT`) would otherwise leave its value at the default unnoticed.
+const KEYWORDS: &[&str] = &[
+    "CCSDS_OMM_VERS",
+    "CLASSIFICATION",
+    "CREATION_DATE",
+    "ORIGINATOR",
+    "MESSAGE_ID",
+    "OBJECT_NAME",
+    "OBJECT_ID",
+    "CENTER_NAME",
+    "REF_FRAME",
+    "REF_FRAME_EPOCH",
+    "TIME_SYSTEM",
+    "MEAN_ELEMENT_THEORY",
+    "EPOCH",
+    "SEMI_MAJOR_AXIS",
+    "MEAN_MOTION",
+    "ECCENTRICITY",
+    "INCLINATION",
+    "RA_OF_ASC_NODE",
+    "ARG_OF_PERICENTER",
+    "MEAN_ANOMALY",
+    "GM",
+    "MASS",
+    "SOLAR_RAD_AREA",
+    "SOLAR_RAD_COEFF",
+    "DRAG_AREA",
+    "DRAG_COEFF",
+    "EPHEMERIS_TYPE",
+    "CLASSIFICATION_TYPE",
+    "NORAD_CAT_ID",
+    "ELEMENT_SET_NO",
+    "REV_AT_EPOCH",
+    "BSTAR",
+    "BTERM",
+    "MEAN_MOTION_DOT",
+    "MEAN_MOTION_DDOT",
+    "AGOM",
+    "COV_REF_FRAME",
+    "CX_X",
+    "CY_X",
+    "CY_Y",
+    "CZ_X",
+    "CZ_Y",
+    "CZ_Z",
+    "CX_DOT_X",
+    "CX_DOT_Y",
+    "CX_DOT_Z",
+    "CX_DOT_X_DOT",
+    "CY_DOT_X",
+    "CY_DOT_Y",
+    "CY_DOT_Z",
+    "CY_DOT_X_DOT",
+    "CY_DOT_Y_DOT",
+    "CZ_DOT_X",
+    "CZ_DOT_Y",
+    "CZ_DOT_Z",
+    "CZ_DOT_X_DOT",
+    "CZ_DOT_Y_DOT",
+    "CZ_DOT_Z_DOT",
+];
+
+/// The fields a catalogue's OMM JSON carries besides the OMM keywords (Space-Track's
+/// general-perturbations records: the catalogue's own data and the element set as two
+/// lines), read and left unused.
+const CATALOGUE_JSON_FIELDS: &[&str] = &[
+    "COMMENT",
+    "SEMIMAJOR_AXIS",
+    "PERIOD",
+    "APOAPSIS",
+    "PERIAPSIS",
+    "OBJECT_TYPE",
+    "RCS_SIZE",
+    "COUNTRY_CODE",
+    "LAUNCH_DATE",
+    "SITE",
+    "DECAY_DATE",
+    "FILE",
+    "GP_ID",
+    "TLE_LINE0",
+    "TLE_LINE1",
+    "TLE_LINE2",
+];
+
+/// Adds `key = value` to a message's keywords: a keyword given twice in one message, or
+/// one the OMM does not have, is refused naming it (the message's `index`, 1-based).
+fn add_keyword(
+    index: usize,
+    kw: &mut Keywords,
+    key: String,
+    value: String,
+    also_known: &[&str],
+) -> Result<(), ElementsError> {
+    if !(KEYWORDS.contains(&key.as_str())
+        || also_known.contains(&key.as_str())
+        || key.starts_with("USER_DEFINED_"))
+    {
+        return Err(omm_error(
+            index,
+            &key,
+            "is not a keyword of an OMM (CCSDS 502.0-B-3 §4)",
+        ));
+    }
+    if kw.contains_key(&key) {
+        return Err(omm_error(index, &key, "is given twice in one message"));
+    }
+    kw.insert(key, value);
+    Ok(())
+}
+
+/// The values SGP4 mean elements are defined in, where a message states its own: a
+/// message in another frame, time system or about another centre is refused rather than
+/// read as SGP4's (CCSDS 502.0-B-3 §4.2.3: SGP4 elements are TEME, UTC, about the Earth).
+const SGP4_METADATA: &[(&str, &str)] = &[
+    ("CENTER_NAME", "EARTH"),
+    ("REF_FRAME", "TEME"),
+    ("TIME_SYSTEM", "UTC"),
+];
+
 /// An OMM epoch: `YYYY-MM-DDThh:mm:ss[.d…][Z]` or `YYYY-DDDThh:mm:ss[.d…][Z]`.
 fn parse_epoch(text: &str) -> Option<NaiveDateTime> {
     let t = text.trim().trim_end_matches('Z');
@@ -72,6 +194,17 @@ fn element_set(
     for key in REQUIRED {
         if kw.get(*key).is_none_or(|v| v.trim().is_empty()) {
             return Err(omm_error(index, key, "missing"));
+        }
+    }
+    for (key, sgp4) in SGP4_METADATA {
+        if let Some(value) = kw.get(*key)
+            && !value.trim().eq_ignore_ascii_case(sgp4)
+        {
+            return Err(omm_error(
+                index,
+                key,
+                format!("'{}': SGP4 mean elements are {sgp4}", value.trim()),
+            ));
         }
     }
     if let Some(theory) = kw.get("MEAN_ELEMENT_THEORY")
@@ -225,6 +358,7 @@ pub fn parse_omm_kvn(text: &str, source: &str) -> Result<Vec<ElementSet>, Elemen
         if key == "CCSDS_OMM_VERS" {
             messages.push(Keywords::new());
         }
+        let index = messages.len();
         let Some(current) = messages.last_mut() else {
             return Err(omm_error(
                 1,
@@ -232,7 +366,7 @@ pub fn parse_omm_kvn(text: &str, source: &str) -> Result<Vec<ElementSet>, Elemen
                 format!("line {}: the message must start with CCSDS_OMM_VERS", i + 1),
             ));
         };
-        current.insert(key, value.to_owned());
+        add_keyword(index, current, key, value.to_owned(), &[])?;
     }
     messages
         .iter()
@@ -284,7 +418,15 @@ fn xml_keywords(index: usize, xml: &str) -> Result<Keywords, ElementsError> {
                 "a keyword element holds other elements",
             ));
         }
-        kw.insert(name.to_owned(), xml_unescape(value.trim()));
+        if name != "COMMENT" {
+            add_keyword(
+                index,
+                &mut kw,
+                name.to_owned(),
+                xml_unescape(value.trim()),
+                &[],
+            )?;
+        }
         rest = &body[end + close.len()..];
     }
     Ok(kw)
@@ -317,6 +459,17 @@ pub fn parse_omm_xml(text: &str, source: &str) -> Result<Vec<ElementSet>, Elemen
 /// Parses JSON: one object of OMM keywords or an array of them; numbers may be JSON
 /// numbers or strings.
 pub fn parse_omm_json(text: &str, source: &str) -> Result<Vec<ElementSet>, ElementsError> {
+    // serde_json keeps the last of a repeated key: a repeated keyword is refused first
+    if let Err(crate::input::InputError::DuplicateKey { row, field, .. }) =
+        crate::input::json::check_duplicate_keys(text.as_bytes())
+    {
+        let keyword = field.rsplit('.').next().unwrap_or(&field);
+        return Err(omm_error(
+            row.map_or(1, |r| r as usize),
+            keyword,
+            "is given twice in one message",
+        ));
+    }
     let value: Value = serde_json::from_str(text)
         .map_err(|e| omm_error(1, "document", format!("not JSON: {e}")))?;
     let objects = match value {
@@ -345,7 +498,7 @@ pub fn parse_omm_json(text: &str, source: &str) -> Result<Vec<ElementSet>, Eleme
                         ));
                     }
                 };
-                kw.insert(k, text);
+                add_keyword(i + 1, &mut kw, k, text, CATALOGUE_JSON_FIELDS)?;
             }
             element_set(i + 1, &kw, ElementFormat::OmmJson, source)
         })

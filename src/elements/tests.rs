@@ -286,6 +286,87 @@ fn malformed_omm_names_the_field() {
     assert_eq!(e.field().as_deref(), Some("MEAN_ANOMALY"), "{e}");
 }
 
+/// An OMM is read strictly: a keyword given twice in one message (the orbit would be
+/// the last one's, silently), one the OMM does not have (a misspelt optional keyword
+/// would leave its default), and a message about another centre, in another frame or
+/// time system than SGP4's are refused naming the keyword. A catalogue's own JSON fields
+/// are read and left unused.
+#[test]
+fn an_omm_with_a_repeated_unknown_or_non_sgp4_keyword_is_refused_naming_it() {
+    let refused = |text: &str, format: ElementFormat, keyword: &str, says: &str| {
+        let e = parse(text, format, "t").unwrap_err();
+        assert_eq!(e.field().as_deref(), Some(keyword), "{e}");
+        assert!(e.to_string().contains(says), "{e}");
+    };
+    let twice = "is given twice";
+    refused(
+        &OMM_KVN.replace(
+            "INCLINATION = 51.6416 [deg]",
+            "INCLINATION = 51.6416
+INCLINATION = 77.0",
+        ),
+        ElementFormat::OmmKvn,
+        "INCLINATION",
+        twice,
+    );
+    refused(
+        &omm_xml("2008-09-20T12:25:40.104192").replace(
+            "<INCLINATION>51.6416</INCLINATION>",
+            "<INCLINATION>51.6416</INCLINATION><INCLINATION>77</INCLINATION>",
+        ),
+        ElementFormat::OmmXml,
+        "INCLINATION",
+        twice,
+    );
+    refused(
+        &OMM_JSON.replace(
+            "\"INCLINATION\":51.6416",
+            "\"INCLINATION\":51.6416,\"INCLINATION\":99.0",
+        ),
+        ElementFormat::OmmJson,
+        "INCLINATION",
+        twice,
+    );
+    let unknown = "is not a keyword of an OMM";
+    refused(
+        &OMM_KVN.replace("MEAN_MOTION_DOT =", "MEAN_MOTION_DOTT ="),
+        ElementFormat::OmmKvn,
+        "MEAN_MOTION_DOTT",
+        unknown,
+    );
+    refused(
+        &OMM_JSON.replace("\"BSTAR\"", "\"FOO\":1,\"BSTAR\""),
+        ElementFormat::OmmJson,
+        "FOO",
+        unknown,
+    );
+    for (from, to, keyword) in [
+        ("CENTER_NAME = EARTH", "CENTER_NAME = MOON", "CENTER_NAME"),
+        ("REF_FRAME = TEME", "REF_FRAME = GCRF", "REF_FRAME"),
+        ("TIME_SYSTEM = UTC", "TIME_SYSTEM = TAI", "TIME_SYSTEM"),
+    ] {
+        refused(
+            &OMM_KVN.replace(from, to),
+            ElementFormat::OmmKvn,
+            keyword,
+            "SGP4 mean elements are",
+        );
+    }
+    // a catalogue's OMM JSON with its own fields, and KVN user-defined keywords, are read
+    let catalogue = OMM_JSON.replace(
+        "\"BSTAR\"",
+        "\"OBJECT_TYPE\":\"PAYLOAD\",\"PERIOD\":91.6,\"TLE_LINE1\":\"1 25544U\",\"BSTAR\"",
+    );
+    assert_eq!(
+        parse(&catalogue, ElementFormat::OmmJson, "t")
+            .unwrap()
+            .len(),
+        1
+    );
+    let user = OMM_KVN.replace("BSTAR =", "USER_DEFINED_STATION = CCS\nBSTAR =");
+    assert_eq!(parse(&user, ElementFormat::OmmKvn, "t").unwrap().len(), 1);
+}
+
 /// Osculating elements of a low near-circular orbit against its TLE mean elements: a
 /// and e differ by the short-period J2 terms (≈ 10 km, ≈ 1e-3), I, Ω by < 0.1°.
 const OSCULATING_A_TOL_M: f64 = 20_000.0;
