@@ -249,7 +249,37 @@ pub fn app(state: AppState) -> Router {
                 .on_failure(DefaultOnFailure::new().level(tracing::Level::WARN)),
         )
         .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
+        .layer(middleware::from_fn(drop_unsafe_request_id))
         .with_state(state)
+}
+
+/// Longest client-chosen `x-request-id` kept (characters).
+pub const MAX_REQUEST_ID_CHARS: usize = 64;
+
+/// Whether a client's `x-request-id` is kept as the request's id: 1 to
+/// [`MAX_REQUEST_ID_CHARS`] letters, digits, `.`, `_`, `:` or `-` (a UUID, a trace id).
+/// Any other text is no id: written into the log line as it came, a space or a `token=`
+/// in it would forge another caller's entry, and a long one would bloat every line.
+pub fn is_safe_request_id(id: &str) -> bool {
+    (1..=MAX_REQUEST_ID_CHARS).contains(&id.len())
+        && id
+            .bytes()
+            .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'.' | b'_' | b':' | b'-'))
+}
+
+/// Removes a client's `x-request-id` that [`is_safe_request_id`] refuses, so that the
+/// request gets a generated one (a UUID), logged and answered like any other.
+async fn drop_unsafe_request_id(mut req: Request<Body>, next: Next) -> Response {
+    let unsafe_id = req
+        .headers()
+        .get_all("x-request-id")
+        .iter()
+        .any(|v| !v.to_str().is_ok_and(is_safe_request_id))
+        || req.headers().get_all("x-request-id").iter().count() > 1;
+    if unsafe_id {
+        req.headers_mut().remove("x-request-id");
+    }
+    next.run(req).await
 }
 
 /// Refuses a request whose `Content-Encoding` is other than `identity`, or whose body is

@@ -121,9 +121,28 @@ async fn health_openapi_docs_and_unknown_paths() {
         .await;
     assert_eq!(s, StatusCode::METHOD_NOT_ALLOWED);
     assert_error(&v, "method_not_allowed");
-    // Every response carries a request id.
+    // Every response carries a request id: the client's when it is a plain id, else
+    // one of the server's (a client's text with spaces, `token=` or 8000 characters
+    // would otherwise be written into the log line as if the server had).
     let r = srv.client.get(srv.url("/health")).send().await.unwrap();
     assert!(r.headers().get("x-request-id").is_some());
+    let id_of = async |sent: &str| {
+        let r = srv
+            .client
+            .get(srv.url("/health"))
+            .header("x-request-id", sent)
+            .send()
+            .await
+            .unwrap();
+        r.headers()["x-request-id"].to_str().unwrap().to_owned()
+    };
+    let uuid = "0f8fad5b-d9cb-469f-a165-70867728950e";
+    assert_eq!(id_of(uuid).await, uuid);
+    for forged in ["x token=adm", &"a".repeat(8000), "a\tb"] {
+        let got = id_of(forged).await;
+        assert_ne!(got, forged);
+        assert!(spinaxis::api::is_safe_request_id(&got), "{got}");
+    }
     srv.stop().await;
 }
 
