@@ -229,8 +229,19 @@ pub enum DateError {
     },
 }
 
-fn shown(text: &str) -> String {
-    text.chars().take(40).collect()
+/// At most this many characters of a text a client sent are echoed in an error message.
+pub const MAX_ECHOED_CHARS: usize = 64;
+
+/// `text` as an error message echoes a client's text (a value, a key, a name): whole when
+/// short, else its first [`MAX_ECHOED_CHARS`] characters and its length — a refused value
+/// may be megabytes, and the refusal must not be larger than what it refuses.
+pub fn shown(text: &str) -> String {
+    let n = text.chars().count();
+    if n <= MAX_ECHOED_CHARS {
+        return text.to_owned();
+    }
+    let head: String = text.chars().take(MAX_ECHOED_CHARS).collect();
+    format!("{head}… ({n} characters)")
 }
 
 /// Parses a calendar day written exactly `YYYY-MM-DD` with a year in

@@ -181,18 +181,9 @@ impl ApiError {
     }
 }
 
-/// At most this many characters of a key a client sent are echoed in an error message.
-const MAX_ECHOED_KEY_CHARS: usize = 64;
-
-/// `key` as an error message echoes it: whole when short, else its first
-/// [`MAX_ECHOED_KEY_CHARS`] characters and its length (a path may hold kilobytes).
+/// `key` as an error message echoes it ([`crate::domain::shown`]).
 pub(crate) fn shown_key(key: &str) -> String {
-    let n = key.chars().count();
-    if n <= MAX_ECHOED_KEY_CHARS {
-        return key.to_owned();
-    }
-    let head: String = key.chars().take(MAX_ECHOED_KEY_CHARS).collect();
-    format!("{head}… ({n} characters)")
+    crate::domain::shown(key)
 }
 
 impl From<StoreError> for ApiError {

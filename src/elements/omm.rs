@@ -470,6 +470,7 @@ pub fn parse_omm_json(text: &str, source: &str) -> Result<Vec<ElementSet>, Eleme
             "is given twice in one message",
         ));
     }
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let value: Value = serde_json::from_str(text)
         .map_err(|e| omm_error(1, "document", format!("not JSON: {e}")))?;
     let objects = match value {

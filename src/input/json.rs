@@ -9,12 +9,14 @@ use std::fmt;
 use serde::de::{DeserializeOwned, DeserializeSeed, Deserializer, MapAccess, SeqAccess, Visitor};
 
 use super::InputError;
+use crate::domain::shown;
 
 /// Parses a JSON document into `T`, naming the failing field: a syntax error (or more
 /// after the value) → [`InputError::JsonSyntax`]; a repeated key →
 /// [`InputError::DuplicateKey`]; a wrong type, a missing or unknown field →
 /// [`InputError::JsonField`]; an over-long fixed array → [`InputError::JsonShape`].
 pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, InputError> {
+    let bytes = without_bom(bytes);
     // serde_json reports a bad byte inside a string as a syntax error that the skipping
     // pass below does not see (it does not check UTF-8): refused as what it is first.
     if let Err(e) = std::str::from_utf8(bytes) {
@@ -29,6 +31,15 @@ pub fn parse_json<T: DeserializeOwned>(bytes: &[u8]) -> Result<T, InputError> {
         .map_err(|e| InputError::JsonSyntax(syntax_message(&e)))?;
     check_duplicate_keys(bytes)?;
     Ok(value)
+}
+
+/// The UTF-8 byte-order mark that Windows editors and PowerShell write before a text.
+const UTF8_BOM: &[u8] = b"\xEF\xBB\xBF";
+
+/// `bytes` without a leading UTF-8 byte-order mark, which a JSON reader may ignore
+/// (RFC 8259 §8.1) and a CSV's reader ignores too.
+pub fn without_bom(bytes: &[u8]) -> &[u8] {
+    bytes.strip_prefix(UTF8_BOM).unwrap_or(bytes)
 }
 
 fn json_error(e: &serde_path_to_error::Error<serde_json::Error>, bytes: &[u8]) -> InputError {
@@ -70,7 +81,31 @@ fn json_error(e: &serde_path_to_error::Error<serde_json::Error>, bytes: &[u8]) -
         serde_json::error::Category::Syntax
             if serde_json::from_slice::<serde::de::IgnoredAny>(bytes).is_ok() =>
         {
-            shape_error(&path)
+            match strip_position(&inner.to_string()) {
+                // a fixed-length array given more values than it holds
+                "trailing characters" => shape_error(&path),
+                "recursion limit exceeded" => InputError::JsonSyntax(syntax_message(inner)),
+                // a value of the wrong JSON type where one of a set of names is expected
+                // (serde_json reports it as a syntax-class error: `"role": 7`)
+                _ => {
+                    let doc = serde_json::from_slice::<serde_json::Value>(bytes);
+                    if let Err(e) = &doc {
+                        // deeper than a JSON value is read: said so
+                        return InputError::JsonSyntax(syntax_message(e));
+                    }
+                    let field = if path == "." {
+                        "body".to_owned()
+                    } else {
+                        shown(&path)
+                    };
+                    let got = doc
+                        .ok()
+                        .and_then(|v| value_at(&v, &path).map(json_kind))
+                        .unwrap_or("another kind of value");
+                    let message = format!("{field}: {EXPECTED_A_NAME}, got {got}");
+                    InputError::JsonField { field, message }
+                }
+            }
         }
         _ => InputError::JsonSyntax(syntax_message(inner)),
     }
@@ -84,6 +119,31 @@ fn row_of_path(path: &str) -> Option<(u64, Option<String>)> {
     let row = index.parse::<u64>().ok()? + 1;
     let field = rest.strip_prefix('.').unwrap_or(rest);
     Some((row, (!field.is_empty()).then(|| field.to_owned())))
+}
+
+/// What a field that takes one of a set of names expects, in an error message.
+const EXPECTED_A_NAME: &str =
+    "expected one of the accepted names (a string; the OpenAPI document lists them)";
+
+/// The value at a serde_path_to_error `path` (`a.b[2].c`, `[0].role`; `.` the document)
+/// of `doc`, if the path can be followed.
+fn value_at<'a>(doc: &'a serde_json::Value, path: &str) -> Option<&'a serde_json::Value> {
+    if path == "." {
+        return Some(doc);
+    }
+    let mut at = doc;
+    for segment in path.split('.') {
+        let (key, indexes) = segment
+            .split_once('[')
+            .map_or((segment, ""), |(k, rest)| (k, rest));
+        if !key.is_empty() {
+            at = at.get(key)?;
+        }
+        for index in indexes.split('[').filter(|i| !i.is_empty()) {
+            at = at.get(index.strip_suffix(']')?.parse::<usize>().ok()?)?;
+        }
+    }
+    Some(at)
 }
 
 /// How serde_json's error for a number beyond the range of a double begins.
@@ -209,6 +269,7 @@ impl<'de> Visitor<'de> for WalkSeed<'_> {
 /// the last silently), naming the key's path, with its 1-based `row` when the document is
 /// an array. A document that is not valid JSON passes here and fails in the parser.
 pub fn check_duplicate_keys(bytes: &[u8]) -> Result<(), InputError> {
+    let bytes = without_bom(bytes);
     let walk = RefCell::new(Walk::default());
     let mut de = serde_json::Deserializer::from_slice(bytes);
     if WalkSeed(&walk).deserialize(&mut de).is_ok() {
@@ -238,7 +299,27 @@ pub fn check_duplicate_keys(bytes: &[u8]) -> Result<(), InputError> {
 /// is named in `field`, a top-level error names `body`, and the parser's position suffix
 /// is dropped.
 pub fn describe_data_error(path: &str, raw: &str) -> (String, String) {
+    let (field, message) = describe_data_error_in_full(path, raw);
+    (shown(&field), message)
+}
+
+/// [`describe_data_error`] before the field is shortened; every client text the message
+/// echoes is shortened already ([`shown`]).
+fn describe_data_error_in_full(path: &str, raw: &str) -> (String, String) {
+    let path = &shown(path);
     let raw = strip_position(raw);
+    // An object where one of a set of names is expected (`"role": {"admin": true}`):
+    // serde reads its key as the name and then wants nothing with it.
+    if raw.ends_with(", expected unit") {
+        let field = match path.rsplit_once('.') {
+            Some((parent, _)) => parent.to_owned(),
+            None => "body".to_owned(),
+        };
+        return (
+            field.clone(),
+            format!("{field}: {EXPECTED_A_NAME}, got an object"),
+        );
+    }
     let parent = if path == "." { "" } else { path };
     let join = |name: &str| {
         if parent.is_empty() {
@@ -265,13 +346,13 @@ pub fn describe_data_error(path: &str, raw: &str) -> (String, String) {
             .split_once("expected ")
             .map(|(_, k)| format!(" (known: {})", k.replace('`', "")))
             .unwrap_or_default();
-        format!("unknown field '{name}'{known}")
+        format!("unknown field '{}'{known}", shown(name))
     } else if let Some(name) = between(raw, "unknown variant `", "`") {
         let known = raw
             .split_once("expected ")
             .map(|(_, k)| format!(" (expected {})", k.replace('`', "")))
             .unwrap_or_default();
-        format!("'{name}' is not an accepted value{known}")
+        format!("'{}' is not an accepted value{known}", shown(name))
     } else if let Some(rest) = raw
         .strip_prefix("invalid type: ")
         .or_else(|| raw.strip_prefix("invalid value: "))
@@ -281,7 +362,7 @@ pub fn describe_data_error(path: &str, raw: &str) -> (String, String) {
                 format!(
                     "expected {}, got {}",
                     expected_words(expected),
-                    got.replace('`', "")
+                    shown(&got.replace('`', ""))
                 )
             }
             None => rest.to_owned(),
@@ -324,6 +405,7 @@ pub fn syntax_message(e: &serde_json::Error) -> String {
             "trailing characters" => "more follows its value",
             "expected value" => "a value is missing or malformed",
             "key must be a string" => "an object key is not a string",
+            "recursion limit exceeded" => "its arrays and objects nest deeper than 127 levels",
             "control character (\\u0000-\\u001F) found while parsing a string" => {
                 "a string holds a raw control character"
             }
@@ -474,5 +556,75 @@ mod tests {
         // an over-long fixed array is still named so
         let e = parse_json::<Body>(br#"{"w_rpm": 1, "inertia_kg_m2": [1, 2, 3, 4]}"#).unwrap_err();
         assert!(matches!(e, InputError::JsonShape { .. }), "{e:?}");
+    }
+
+    #[derive(Debug, serde::Deserialize)]
+    #[serde(rename_all = "lowercase")]
+    #[allow(dead_code)]
+    enum Role {
+        Operator,
+        Admin,
+    }
+
+    #[derive(Debug, serde::Deserialize)]
+    #[allow(dead_code)]
+    struct Token {
+        role: Role,
+    }
+
+    /// A field that takes one of a set of names, given a number, a boolean or an object,
+    /// says what it expects and what it got, at the field (not as an over-long array, nor
+    /// at a path inside the object).
+    #[test]
+    fn a_name_field_given_another_kind_of_value_says_what_it_expects() {
+        // a byte-order mark before the document is no part of it
+        let bom = b"\xEF\xBB\xBF{\"role\": \"admin\"}";
+        assert!(parse_json::<Token>(bom).is_ok());
+        for (body, got) in [
+            (r#"{"role": 7}"#, "got a number"),
+            (r#"{"role": true}"#, "got a boolean"),
+            (r#"{"role": ["admin"]}"#, "got an array"),
+            (r#"{"role": {"admin": true}}"#, "got an object"),
+        ] {
+            match parse_json::<Token>(body.as_bytes()).unwrap_err() {
+                InputError::JsonField { field, message } => {
+                    assert_eq!(field, "role", "{body}: {message}");
+                    assert!(
+                        message.contains("expected one of the accepted names")
+                            && message.contains(got),
+                        "{body}: {message}"
+                    );
+                }
+                other => panic!("{body}: {other:?}"),
+            }
+        }
+        // nested deeper than serde_json reads: said so
+        let deep = format!("{}{}", "[".repeat(200), "]".repeat(200));
+        let e = parse_json::<Token>(deep.as_bytes()).unwrap_err();
+        assert!(e.to_string().contains("nest deeper than 127 levels"), "{e}");
+    }
+
+    /// A refusal never echoes more of the client's text than a short head of it: an
+    /// unknown key of 100 000 characters is named by its first characters and its length.
+    #[test]
+    fn a_refusal_echoes_a_long_key_or_value_shortened() {
+        /// The most an error message may carry for a huge key: its head, the words
+        /// around it and the known fields (bytes).
+        const MAX_MESSAGE_BYTES: usize = 600;
+        #[derive(Debug, serde::Deserialize)]
+        #[serde(deny_unknown_fields)]
+        #[allow(dead_code)]
+        struct Named {
+            name: String,
+        }
+        let key = "k".repeat(100_000);
+        let body = format!(r#"{{"name": "x", "{key}": 1}}"#);
+        let e = parse_json::<Named>(body.as_bytes()).unwrap_err();
+        let text = e.to_string();
+        assert!(text.len() < MAX_MESSAGE_BYTES, "{} bytes", text.len());
+        assert!(text.contains("(100000 characters)"), "{text}");
+        let value = format!(r#"{{"name": {}}}"#, "9".repeat(100_000));
+        let e = parse_json::<Named>(value.as_bytes()).unwrap_err();
+        assert!(e.to_string().len() < MAX_MESSAGE_BYTES, "{e}");
     }
 }

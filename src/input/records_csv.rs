@@ -132,7 +132,7 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, InputError> {
                     errs.push(FieldError {
                         row: Some(row),
                         field: Some(col.into()),
-                        message: format!("'{s}' is not {what}"),
+                        message: format!("'{}' is not {what}", crate::domain::shown(s)),
                     });
                     None
                 }

@@ -159,7 +159,8 @@ pub async fn create_token(
 ) -> StoreResult<Result<String, String>> {
     if !valid_token_name(name) {
         return Ok(Err(format!(
-            "invalid token name '{name}': use 1–64 letters, digits, '-', '_' or '.', not starting with '.' (pattern {TOKEN_NAME_PATTERN})"
+            "invalid token name '{}': use 1–64 letters, digits, '-', '_' or '.', not starting with '.' (pattern {TOKEN_NAME_PATTERN})",
+            crate::domain::shown(name)
         )));
     }
     let token = match generate_token() {
