@@ -149,13 +149,15 @@ impl ApiError {
         )
     }
 
-    /// 415.
+    /// 415, naming `Content-Type` as the field (a refusal of another header names it
+    /// with [`ApiError::with_field`]).
     pub fn unsupported_media_type(message: impl Into<String>) -> Self {
         Self::new(
             StatusCode::UNSUPPORTED_MEDIA_TYPE,
             "unsupported_media_type",
             message,
         )
+        .with_field("Content-Type")
     }
 
     /// 503: the database's single writer stayed busy past the store's busy timeout; the
@@ -276,7 +278,7 @@ impl From<StoreError> for ApiError {
                 StatusCode::CONFLICT,
                 "conflict",
                 format!(
-                    "NORAD id {norad_id} is satellite '{}''s already; nothing was written",
+                    "NORAD id {norad_id} is already held by satellite '{}'; nothing was written",
                     shown_key(&holder)
                 ),
             )
@@ -285,7 +287,7 @@ impl From<StoreError> for ApiError {
                 StatusCode::CONFLICT,
                 "conflict",
                 format!(
-                    "international designator {designator} is satellite '{}''s already; nothing was written",
+                    "international designator {designator} is already held by satellite '{}'; nothing was written",
                     shown_key(&holder)
                 ),
             )

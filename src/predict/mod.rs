@@ -380,7 +380,7 @@ pub enum PredictError {
         to: NaiveDate,
     },
     /// No record in the requested range.
-    #[error("no records for {satellite} between {from} and {to} (records span {first}..{last})", from = fmt_opt(.from), to = fmt_opt(.to), first = fmt_opt(.first), last = fmt_opt(.last))]
+    #[error("{}", empty_range(.satellite, *.from, *.to, *.first, *.last))]
     EmptyRange {
         /// Satellite name.
         satellite: String,
@@ -430,6 +430,27 @@ pub enum PredictError {
     /// The run was cancelled through its [`crate::work::Work`] handle.
     #[error(transparent)]
     Cancelled(#[from] crate::work::Cancelled),
+}
+
+/// The message of [`PredictError::EmptyRange`]: a satellite without records says so; one
+/// whose records lie outside the range asked for names both.
+fn empty_range(
+    satellite: &str,
+    from: Option<NaiveDate>,
+    to: Option<NaiveDate>,
+    first: Option<NaiveDate>,
+    last: Option<NaiveDate>,
+) -> String {
+    if first.is_none() && last.is_none() {
+        return format!("{satellite} has no records");
+    }
+    format!(
+        "no records for {satellite} between {} and {} (records span {}..{})",
+        fmt_opt(&from),
+        fmt_opt(&to),
+        fmt_opt(&first),
+        fmt_opt(&last)
+    )
 }
 
 fn fmt_opt(d: &Option<NaiveDate>) -> String {

@@ -78,6 +78,20 @@ impl Mode {
         Self::read(s, true).ok_or_else(|| Self::unknown(s, ", or the same with '-' for '_'"))
     }
 
+    /// [`Mode::from_api`] where a prediction run's mode is asked for (a run, the runs
+    /// listed, the latest prediction): an unknown spelling's error lists the modes a run
+    /// is computed in, `daily_update` and `no_update`. `forecast` is read, for its
+    /// caller to refuse with the reason (an evaluation mode: no run is stored in it).
+    pub fn from_api_run(s: &str) -> Result<Self, String> {
+        Self::read(s, true).ok_or_else(|| {
+            format!(
+                "unknown mode '{s}' (expected {} or {}, or the same with '-' for '_')",
+                Mode::DailyUpdate.stored_name(),
+                Mode::NoUpdate.stored_name()
+            )
+        })
+    }
+
     /// Parses the database spelling.
     pub fn from_stored(s: &str) -> Result<Self, String> {
         Self::read(s, false).ok_or_else(|| Self::unknown(s, ""))
@@ -142,10 +156,11 @@ pub mod stored {
         s.serialize_str(m.stored_name())
     }
 
-    /// Parses `daily_update`, … or `daily-update`, … ([`Mode::from_api`]).
+    /// Parses `daily_update`, … or `daily-update`, … of a prediction run
+    /// ([`Mode::from_api_run`]).
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Mode, D::Error> {
         let s = String::deserialize(d)?;
-        Mode::from_api(&s).map_err(serde::de::Error::custom)
+        Mode::from_api_run(&s).map_err(serde::de::Error::custom)
     }
 }
 
@@ -162,10 +177,11 @@ pub mod stored_opt {
         }
     }
 
-    /// Parses an absent/`null` mode or one of either spelling ([`Mode::from_api`]).
+    /// Parses an absent/`null` mode or one of either spelling of a prediction run
+    /// ([`Mode::from_api_run`]).
     pub fn deserialize<'de, D: Deserializer<'de>>(d: D) -> Result<Option<Mode>, D::Error> {
         match Option::<String>::deserialize(d)? {
-            Some(s) => Mode::from_api(&s)
+            Some(s) => Mode::from_api_run(&s)
                 .map(Some)
                 .map_err(serde::de::Error::custom),
             None => Ok(None),

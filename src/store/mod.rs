@@ -104,7 +104,7 @@ pub enum StoreError {
     /// Another satellite holds this NORAD catalogue number: the products (the ACM's
     /// OBJECT_DESIGNATOR, the AEM's OBJECT_ID without a designator) and the element sets
     /// would not tell the two apart (migrations/0011_satellite_norad_ids.sql).
-    #[error("NORAD id {norad_id} is satellite '{holder}''s already")]
+    #[error("NORAD id {norad_id} is already held by satellite '{holder}'")]
     NoradIdTaken {
         /// The NORAD id asked for.
         norad_id: u32,
@@ -126,7 +126,7 @@ pub enum StoreError {
     },
     /// The international designator is held by another satellite: the products would
     /// name both alike (migrations/0012_satellite_international_designators.sql).
-    #[error("international designator {designator} is satellite '{holder}''s already")]
+    #[error("international designator {designator} is already held by satellite '{holder}'")]
     InternationalDesignatorTaken {
         /// The designator asked for.
         designator: String,

@@ -528,6 +528,7 @@ async fn every_operation_with_a_body_in_the_document_refuses_other_content_types
                 .await;
             assert_eq!(s, StatusCode::UNSUPPORTED_MEDIA_TYPE, "{method} {url}: {v}");
             assert_eq!(v["error"]["code"], "unsupported_media_type", "{v}");
+            assert_eq!(v["error"]["field"], "Content-Type", "{method} {url}: {v}");
             assert!(
                 op["responses"].get("415").is_some(),
                 "{method} {path} documents its 415"
@@ -1070,5 +1071,36 @@ async fn a_body_with_an_unsupported_content_encoding_is_415_naming_the_header() 
         .await
         .unwrap();
     assert_eq!(r.status(), StatusCode::CREATED);
+    srv.stop().await;
+}
+
+/// A prediction run's mode refused as unknown lists the modes a run is computed in, not
+/// `forecast` (an evaluation mode, which the run endpoints refuse with its reason); the
+/// evaluation, which takes it, lists it.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn an_unknown_mode_lists_the_modes_the_endpoint_takes() {
+    let srv = start(|_| {}).await;
+    for path in [
+        "/api/v1/satellites/SCD1/runs?mode=bogus",
+        "/api/v1/satellites/SCD1/predictions?mode=bogus",
+    ] {
+        let (s, v) = srv.get(path).await;
+        assert!(s.is_client_error(), "{path}: {s} {v}");
+        let message = v["error"]["message"].as_str().unwrap();
+        assert!(
+            message.contains("daily_update")
+                && message.contains("no_update")
+                && !message.contains("forecast"),
+            "{path}: {message}"
+        );
+    }
+    let (s, v) = srv
+        .get("/api/v1/satellites/SCD1/evaluation?mode=bogus")
+        .await;
+    assert!(s.is_client_error(), "{s} {v}");
+    assert!(
+        v["error"]["message"].as_str().unwrap().contains("forecast"),
+        "{v}"
+    );
     srv.stop().await;
 }
