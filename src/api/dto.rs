@@ -45,8 +45,7 @@ pub struct PredictionRequest {
     #[schema(schema_with = super::openapi_truth::mode_schema)]
     #[serde(with = "crate::predict::mode::stored")]
     pub mode: crate::predict::Mode,
-    /// Model (default `seed001`): one of `crate::model::ModelKind::ALL` (the document's
-    /// description lists them, [`super::openapi_truth::document_models`]).
+    /// Model (default `seed001`): one of the models the `ModelKind` schema lists.
     #[serde(default)]
     #[schema(value_type = Option<crate::model::ModelKind>)]
     pub model: Option<String>,
@@ -58,9 +57,8 @@ pub struct PredictionRequest {
     #[serde(default, deserialize_with = "crate::domain::strict_serde::opt_date")]
     #[schema(value_type = Option<String>, format = Date, pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])$")]
     pub to: Option<NaiveDate>,
-    /// Forecast days past the last record (default 7, at most
-    /// [`crate::predict::MAX_HORIZON_DAYS`] = 366; the document's `maximum` is that
-    /// constant, set by [`super::openapi_truth::document_request_bounds`]).
+    /// Forecast days past the last record (default 7, at most 366: the `maximum`, which
+    /// the document takes from `predict::MAX_HORIZON_DAYS`).
     #[serde(default)]
     #[schema(minimum = 0)]
     pub horizon_days: Option<u32>,

@@ -24,7 +24,7 @@ pub struct ErrorBody {
     pub error: ErrorDetail,
 }
 
-/// The error inside [`ErrorBody`].
+/// The error inside an error body (`{"error": {...}}`).
 #[derive(Debug, Clone, Serialize, ToSchema)]
 pub struct ErrorDetail {
     /// Stable machine-readable code, e.g. `validation_failed`, `not_found`, `conflict`.
@@ -35,8 +35,8 @@ pub struct ErrorDetail {
     pub field: Option<String>,
     /// The first offending 1-based row, when there is one.
     pub row: Option<u64>,
-    /// The offending values (bulk requests list their bad rows here, the first
-    /// [`super::validate::MAX_ERROR_DETAILS`] of them).
+    /// The offending values (bulk requests list their bad rows here, the first 100 of
+    /// them; `super::validate::MAX_ERROR_DETAILS`).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub details: Vec<FieldError>,
     /// How many offending values there were in all (present when `details` was cut).

@@ -41,9 +41,8 @@ pub struct EvaluationQuery {
     /// Last scored date (YYYY-MM-DD); default the last stored record.
     #[param(pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])$")]
     pub to: Option<String>,
-    /// Forecast mode: days ahead scored from each start record (default 7, 1–366,
-    /// [`crate::predict::MAX_HORIZON_DAYS`]; the document's `maximum` is that constant,
-    /// set by [`super::openapi_truth::document_request_bounds`]).
+    /// Forecast mode: days ahead scored from each start record (default 7, 1–366: the
+    /// `maximum`, which the document takes from `predict::MAX_HORIZON_DAYS`).
     #[param(minimum = 1)]
     pub horizon_days: Option<u32>,
 }

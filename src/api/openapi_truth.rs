@@ -624,6 +624,38 @@ mod tests {
         }
     }
 
+    /// The document's descriptions are written for its readers: none carries a rustdoc
+    /// link (`[`NAME`]`), which names a constant or a function of the code where a
+    /// reader needs its value, and the values stated in words are the constants'.
+    #[test]
+    fn the_descriptions_carry_values_not_links_into_the_code() {
+        let text = serde_json::to_string(&doc()).unwrap();
+        let mut links = Vec::new();
+        let mut rest = text.as_str();
+        while let Some(i) = rest.find("[`") {
+            let after = &rest[i + 2..];
+            if let Some(j) = after.find("`]") {
+                // a Markdown link `[`x`](url)` is a link for the reader, not rustdoc's
+                if !after[j + 2..].starts_with('(') {
+                    links.push(after[..j].to_owned());
+                }
+                rest = &after[j + 2..];
+            } else {
+                break;
+            }
+        }
+        assert!(
+            links.is_empty(),
+            "rustdoc links in the OpenAPI document: {links:?}"
+        );
+        assert!(text.contains("the first 100 of"));
+        assert_eq!(crate::input::MAX_ERROR_DETAILS, 100);
+        assert!(text.contains("more than 0.5°"));
+        assert_eq!(crate::predict::RECORD_SUN_ASPECT_CONSISTENCY_DEG, 0.5);
+        assert!(text.contains("at most 366"));
+        assert_eq!(crate::predict::MAX_HORIZON_DAYS, 366);
+    }
+
     /// The forecast horizon's `maximum`, wherever the document states it, is
     /// `predict::MAX_HORIZON_DAYS`.
     #[test]

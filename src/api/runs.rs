@@ -167,7 +167,7 @@ pub async fn list_runs(
     ))
 }
 
-/// One prediction model the engine runs ([`ModelKind`], the one list).
+/// One prediction model the engine runs (from the one list of models, `ModelKind`).
 #[derive(Debug, Serialize, ToSchema)]
 pub struct ModelDto {
     /// The model's name, as `model` of a prediction request takes it.

@@ -29,7 +29,7 @@ use thiserror::Error;
 
 /// The one list of prediction models, each with its one wire spelling (CLI `--model`,
 /// API `model`, nightly `--nightly-model`, the dashboard, stored runs, evaluation
-/// reports). Parsed by [`std::str::FromStr`] and printed by [`ModelKind::as_str`].
+/// reports). Parsed by `FromStr` and printed by `ModelKind::as_str`.
 #[derive(
     Debug, Clone, Copy, PartialEq, Eq, Hash, Default, Serialize, Deserialize, utoipa::ToSchema,
 )]

@@ -189,7 +189,7 @@ pub struct PredictionRow {
     pub pointing_error_exceeded: bool,
     /// |ΔW| above the satellite's spin-rate tolerance.
     pub spin_rate_error_exceeded: bool,
-    /// Recorded θ' more than [`RECORD_SUN_ASPECT_CONSISTENCY_DEG`] from
+    /// Recorded θ' more than 0.5° (`RECORD_SUN_ASPECT_CONSISTENCY_DEG`) from
     /// `rec_axis_sun_aspect_deg`.
     pub record_sun_aspect_inconsistent: bool,
     /// Half-angle of the cone about the predicted axis holding 90 % of its error

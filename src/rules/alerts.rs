@@ -886,7 +886,7 @@ pub fn unmarked_jump(satellite: &Satellite, a: &DailyRecord, b: &DailyRecord) ->
 }
 
 /// A record of an import that its satellite's dynamics cannot explain beside a
-/// neighbouring record: the nightly `unmarked_jump` rule ([`unmarked_jump`]), said at the
+/// neighbouring record: the nightly `unmarked_jump` rule (`rules::alerts::unmarked_jump`), said at the
 /// import. The record is kept (a real unmarked step happens); typical causes of a false
 /// one are α/δ in radians, δ with its sign swapped, W in rad/s.
 #[derive(Debug, Clone, PartialEq, Serialize, utoipa::ToSchema)]
