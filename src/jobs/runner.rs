@@ -1783,6 +1783,7 @@ impl NightlyRunner {
                 w_rpm: r.w_rpm,
                 sun_aspect_deg: r.sun_aspect_deg,
                 sun_aspect_out_of_band: r.sun_aspect_out_of_band,
+                uncertainty: sample_uncertainty(r),
             })
             .collect();
         let creation_date = Utc::now().naive_utc();
@@ -2040,6 +2041,16 @@ struct SatelliteInputs {
     history_start: NaiveDate,
     /// The window's first record date (the runs' `from`).
     from: NaiveDate,
+}
+
+/// A forecast row's uncertainty as the products write it, when its model gave one.
+fn sample_uncertainty(r: &PredictionRow) -> Option<crate::products::SampleUncertainty> {
+    Some(crate::products::SampleUncertainty {
+        axis_cone_90_deg: r.axis_cone_90_deg?,
+        w_sigma_rpm: r.w_sigma_rpm?,
+        sun_aspect_sigma_deg: r.sun_aspect_sigma_deg?,
+        sun_aspect_out_of_band_probability: r.sun_aspect_out_of_band_probability?,
+    })
 }
 
 /// The alert rules' view of the record a run starts from: a recorded day with the

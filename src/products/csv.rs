@@ -14,6 +14,10 @@
 //! | `sun_aspect_out_of_band` | `true`/`false`: θ' outside the satellite's band |
 //! | `alpha_eme2000_deg`, `delta_eme2000_deg` | the spin axis precessed to EME2000, as in the AEM |
 //! | `spin_angle_vel_deg_s` | W in deg/s, as in the AEM |
+//! | `axis_cone_90_deg` | half-angle of the cone about the predicted axis holding 90 % of its error (empty: the model gives no uncertainty) |
+//! | `w_sigma_rpm` | σ of W (empty likewise) |
+//! | `sun_aspect_sigma_deg` | σ of θ' (empty likewise) |
+//! | `sun_aspect_out_of_band_probability` | probability (0–1) that θ' is outside the band that day (empty likewise) |
 
 use super::aem::{DEG_S_PER_RPM, ccsds_epoch};
 use super::{
@@ -22,7 +26,7 @@ use super::{
 };
 
 /// The CSV header, in column order.
-pub const CSV_HEADER: [&str; 12] = [
+pub const CSV_HEADER: [&str; 16] = [
     "satellite",
     "date",
     "epoch_utc",
@@ -35,6 +39,10 @@ pub const CSV_HEADER: [&str; 12] = [
     "alpha_eme2000_deg",
     "delta_eme2000_deg",
     "spin_angle_vel_deg_s",
+    "axis_cone_90_deg",
+    "w_sigma_rpm",
+    "sun_aspect_sigma_deg",
+    "sun_aspect_out_of_band_probability",
 ];
 
 /// Writes the CSV product (header row + rows, `\n` line ends).
@@ -47,6 +55,10 @@ pub fn write_csv(meta: &ProductMeta, samples: &[ForecastSample]) -> Result<Strin
         .map_err(|e| ProductError::Csv(e.to_string()))?;
     for s in samples {
         let (a_j2000, d_j2000) = spin_axis_eme2000_deg(s);
+        let u = s.uncertainty;
+        let figure = |f: fn(&super::SampleUncertainty) -> f64| {
+            u.as_ref().map_or_else(String::new, |u| format!("{:.6}", f(u)))
+        };
         let row = [
             meta.object_name.clone(),
             s.date.to_string(),
@@ -60,6 +72,10 @@ pub fn write_csv(meta: &ProductMeta, samples: &[ForecastSample]) -> Result<Strin
             printed_angle_0_360_deg(a_j2000),
             format!("{d_j2000:.6}"),
             format!("{:.6}", s.w_rpm * DEG_S_PER_RPM),
+            figure(|u| u.axis_cone_90_deg),
+            figure(|u| u.w_sigma_rpm),
+            figure(|u| u.sun_aspect_sigma_deg),
+            figure(|u| u.sun_aspect_out_of_band_probability),
         ];
         w.write_record(&row)
             .map_err(|e| ProductError::Csv(e.to_string()))?;
@@ -81,7 +97,7 @@ mod tests {
         let text = write_csv(&meta(), &samples).unwrap();
         let mut r = ::csv::Reader::from_reader(text.as_bytes());
         let headers = r.headers().unwrap().clone();
-        assert_eq!(headers.len(), 12);
+        assert_eq!(headers.len(), CSV_HEADER.len());
         assert_eq!(&headers[4], "alpha_deg");
         let rows: Vec<::csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
         assert_eq!(rows.len(), samples.len());
@@ -92,6 +108,43 @@ mod tests {
             let w_deg_s: f64 = row[11].parse().unwrap();
             assert!((w_deg_s - 6.0 * s.w_rpm).abs() < 1e-6);
             assert_eq!(&row[8], "false");
+            // a model without uncertainty leaves its columns empty
+            assert!((12..16).all(|i| row[i].is_empty()), "{row:?}");
         }
+    }
+
+    /// A forecast with uncertainty (the `filter`'s) writes its 90 % cone, σ_W, σ_θ' and
+    /// the probability of θ' outside the band in the last four columns, as the API's rows
+    /// carry them.
+    #[test]
+    fn the_csv_carries_each_days_uncertainty_when_the_model_gives_one() {
+        let mut samples = scd1_like_samples();
+        for (k, s) in samples.iter_mut().enumerate() {
+            s.uncertainty = Some(super::super::SampleUncertainty {
+                axis_cone_90_deg: 0.2 * (k + 1) as f64,
+                w_sigma_rpm: 0.01 * (k + 1) as f64,
+                sun_aspect_sigma_deg: 0.1 * (k + 1) as f64,
+                sun_aspect_out_of_band_probability: 0.05 * k as f64,
+            });
+        }
+        let text = write_csv(&meta(), &samples).unwrap();
+        let mut r = ::csv::Reader::from_reader(text.as_bytes());
+        let headers = r.headers().unwrap().clone();
+        assert_eq!(&headers[12], "axis_cone_90_deg");
+        assert_eq!(&headers[15], "sun_aspect_out_of_band_probability");
+        let rows: Vec<::csv::StringRecord> = r.records().map(|x| x.unwrap()).collect();
+        assert_eq!(&rows[1][12], "0.400000");
+        assert_eq!(&rows[1][13], "0.020000");
+        assert_eq!(&rows[1][14], "0.200000");
+        assert_eq!(&rows[2][15], "0.100000");
+        // a probability outside [0, 1] is refused as any value out of range is
+        samples[0].uncertainty.as_mut().unwrap().sun_aspect_out_of_band_probability = 1.5;
+        assert!(matches!(
+            write_csv(&meta(), &samples),
+            Err(ProductError::InvalidValue {
+                field: "sun_aspect_out_of_band_probability",
+                ..
+            })
+        ));
     }
 }

@@ -64,6 +64,23 @@ pub struct ForecastSample {
     pub sun_aspect_deg: f64,
     /// θ' outside the satellite's allowed band.
     pub sun_aspect_out_of_band: bool,
+    /// The forecast's uncertainty that day, for a model that gives one (`filter`).
+    #[serde(default)]
+    pub uncertainty: Option<SampleUncertainty>,
+}
+
+/// A forecast day's uncertainty as the prediction row carries it (`predict::RowUncertainty`
+/// without the covariance, which the ACM writes).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SampleUncertainty {
+    /// Half-angle of the cone about the predicted axis holding 90 % of its error (deg).
+    pub axis_cone_90_deg: f64,
+    /// σ of W (rpm).
+    pub w_sigma_rpm: f64,
+    /// σ of θ' (deg).
+    pub sun_aspect_sigma_deg: f64,
+    /// Probability (0…1) that θ' lies outside the satellite's band that day.
+    pub sun_aspect_out_of_band_probability: f64,
 }
 
 /// Errors of the product writers.
@@ -159,7 +176,24 @@ pub(crate) fn validate_samples(samples: &[ForecastSample]) -> Result<(), Product
                 (0.0..=180.0).contains(&s.sun_aspect_deg),
             ),
         ];
-        for (field, value, ok) in checks {
+        let uncertainty: Vec<(&'static str, f64, bool)> = s
+            .uncertainty
+            .iter()
+            .flat_map(|u| {
+                let sigma = |x: f64| x.is_finite() && x >= 0.0;
+                [
+                    ("axis_cone_90_deg", u.axis_cone_90_deg, sigma(u.axis_cone_90_deg)),
+                    ("w_sigma_rpm", u.w_sigma_rpm, sigma(u.w_sigma_rpm)),
+                    ("sun_aspect_sigma_deg", u.sun_aspect_sigma_deg, sigma(u.sun_aspect_sigma_deg)),
+                    (
+                        "sun_aspect_out_of_band_probability",
+                        u.sun_aspect_out_of_band_probability,
+                        (0.0..=1.0).contains(&u.sun_aspect_out_of_band_probability),
+                    ),
+                ]
+            })
+            .collect();
+        for (field, value, ok) in checks.into_iter().chain(uncertainty) {
             if !ok {
                 return Err(ProductError::InvalidValue {
                     field,
@@ -288,6 +322,7 @@ pub(crate) mod test_support {
                 w_rpm: 85.25 - 0.06 * k as f64,
                 sun_aspect_deg: 83.2 - 0.13 * k as f64,
                 sun_aspect_out_of_band: false,
+                uncertainty: None,
             })
             .collect()
     }

@@ -29,6 +29,7 @@ fn scd2_like_forecast() -> Vec<ForecastSample> {
             w_rpm: 33.53 + 0.02 * k as f64,
             sun_aspect_deg: 90.3 + 0.45 * k as f64,
             sun_aspect_out_of_band: false,
+            uncertainty: None,
         })
         .collect()
 }

@@ -2055,6 +2055,26 @@ async fn a_filter_forecast_likely_to_leave_the_band_raises_an_alert_on_its_first
             .iter()
             .all(|a| a.kind != "sun_aspect_may_leave_band")
     );
+    // The CSV carries each forecast day's uncertainty as the run's rows do (printed with
+    // 6 decimals: within half of the last one).
+    const PRINTED_TOL: f64 = 5e-7;
+    let csv = std::fs::read_to_string(e.products.join("SCD2/SCD2_2002-02-09.csv")).unwrap();
+    let mut reader = csv::Reader::from_reader(csv.as_bytes());
+    let header = reader.headers().unwrap().clone();
+    let column = |name: &str| header.iter().position(|h| h == name).unwrap();
+    let rows: Vec<csv::StringRecord> = reader.records().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), fc.len());
+    for (row, r) in rows.iter().zip(&fc) {
+        let value = |name: &str| row[column(name)].parse::<f64>().unwrap();
+        assert!((value("axis_cone_90_deg") - r.axis_cone_90_deg.unwrap()).abs() <= PRINTED_TOL);
+        assert!((value("w_sigma_rpm") - r.w_sigma_rpm.unwrap()).abs() <= PRINTED_TOL);
+        assert!(
+            (value("sun_aspect_out_of_band_probability")
+                - r.sun_aspect_out_of_band_probability.unwrap())
+            .abs()
+                <= PRINTED_TOL
+        );
+    }
     // The forecast's covariance is a CCSDS ACM beside the AEM, one line per forecast day
     // with the spin-averaged transverse variance (Σ_ee + Σ_nn)/2 in deg².
     let acm = std::fs::read_to_string(e.products.join("SCD2/SCD2_2002-02-09.acm")).unwrap();
