@@ -140,6 +140,16 @@ impl ApiError {
         Self::new(StatusCode::FORBIDDEN, "forbidden", message)
     }
 
+    /// 412 naming the precondition's header.
+    pub fn precondition_failed(header: &'static str, message: impl Into<String>) -> Self {
+        Self::new(
+            StatusCode::PRECONDITION_FAILED,
+            "precondition_failed",
+            message,
+        )
+        .with_field(header)
+    }
+
     /// 413.
     pub fn payload_too_large(limit_bytes: usize) -> Self {
         Self::new(

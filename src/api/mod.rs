@@ -228,6 +228,7 @@ pub fn app(state: AppState) -> Router {
             metrics::track,
         ))
         .fallback_service(static_files)
+        .layer(middleware::from_fn(refuse_entity_tag_preconditions))
         .layer(middleware::from_fn_with_state(limit, refuse_undecodable_bodies))
         .layer(DefaultBodyLimit::max(limit))
         .layer(RequestBodyLimitLayer::new(limit))
@@ -251,6 +252,29 @@ pub fn app(state: AppState) -> Router {
         .layer(SetRequestIdLayer::x_request_id(MakeRequestUuid))
         .layer(middleware::from_fn(drop_unsafe_request_id))
         .with_state(state)
+}
+
+/// Refuses a request whose `If-Match` names entity tags: the server sends no `ETag`, so
+/// none of them is the resource's current one, and the condition is false (RFC 9110
+/// §13.1.1) — 412, and nothing is done. Ignoring it would let a client that guards its
+/// write with a stale tag overwrite or delete what changed meanwhile. `If-Match: *`
+/// (any current representation) is left to the handler, which answers 404 for a
+/// resource that does not exist.
+async fn refuse_entity_tag_preconditions(req: Request<Body>, next: Next) -> Response {
+    let names_tags = req
+        .headers()
+        .get_all(header::IF_MATCH)
+        .iter()
+        .any(|v| v.to_str().map_or(true, |t| t.trim() != "*"));
+    if names_tags {
+        return ApiError::precondition_failed(
+            "If-Match",
+            "this server sends no entity tags (ETag), so If-Match cannot name the current \
+             one; nothing was done: send the request without If-Match",
+        )
+        .into_response();
+    }
+    next.run(req).await
 }
 
 /// Longest client-chosen `x-request-id` kept (characters).

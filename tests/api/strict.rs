@@ -1104,3 +1104,33 @@ async fn an_unknown_mode_lists_the_modes_the_endpoint_takes() {
     );
     srv.stop().await;
 }
+
+/// A write guarded by `If-Match` with an entity tag is refused 412 and does nothing:
+/// the server sends no `ETag`, so no tag is the record's current one (RFC 9110 §13.1.1),
+/// and ignoring the guard would let a stale client overwrite a record that changed.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_write_guarded_by_an_entity_tag_is_412_and_writes_nothing() {
+    let srv = start(|_| {}).await;
+    let op = srv.token("ops", Role::Operator).await;
+    let path = "/api/v1/satellites/SCD2/records/2002-03-01";
+    let (_, before) = srv.get(path).await;
+    let record = json!({"date": "2002-03-01", "alpha_deg": 1.0, "delta_deg": 2.0, "w_rpm": 30.0});
+    for method in [M::PUT, M::DELETE] {
+        let r = srv
+            .client
+            .request(method.clone(), srv.url(path))
+            .bearer_auth(&op)
+            .header("if-match", "\"stale\"")
+            .json(&record)
+            .send()
+            .await
+            .unwrap();
+        assert_eq!(r.status(), StatusCode::PRECONDITION_FAILED, "{method}");
+        let v: Value = r.json().await.unwrap();
+        assert_eq!(v["error"]["code"], "precondition_failed", "{v}");
+        assert_eq!(v["error"]["field"], "If-Match", "{v}");
+    }
+    let (_, after) = srv.get(path).await;
+    assert_eq!(before, after, "the guarded writes changed the record");
+    srv.stop().await;
+}
