@@ -335,7 +335,10 @@ pub fn document_request_bounds(doc: &mut OpenApi, max_simulation_s: f64) {
         (
             "SimulationRequest",
             "spin_rate_rpm",
-            (exclusive(0.0), inclusive(MAX_SIMULATION_SPIN_RATE_RPM)),
+            (
+                inclusive(crate::input::limits::MIN_SPIN_RATE_RPM),
+                inclusive(MAX_SIMULATION_SPIN_RATE_RPM),
+            ),
         ),
         (
             "SimulationRequest",

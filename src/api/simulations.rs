@@ -228,7 +228,12 @@ pub fn simulation_spec(req: &SimulationRequest, max_s: f64) -> Result<Simulation
     finite("delta_deg", req.delta_deg)?;
     finite("true_anomaly_deg", req.true_anomaly_deg)?;
     if let Some(w) = req.spin_rate_rpm {
-        check(w > 0.0, "spin_rate_rpm", format!("{w} must be > 0 rpm"))?;
+        let slowest = crate::input::limits::MIN_SPIN_RATE_RPM;
+        check(
+            w >= slowest,
+            "spin_rate_rpm",
+            format!("{w} is below {slowest} rpm, the slowest spin the models carry"),
+        )?;
     }
     if let Some(d) = req.delta_deg {
         check(

@@ -47,7 +47,16 @@ impl Check<'_> {
         }
     }
     fn spin_rate(&mut self, field: &str, value: f64) {
-        self.bounded(field, value, super::limits::MAX_SPIN_RATE_RPM, "rpm");
+        use super::limits::{MAX_SPIN_RATE_RPM, MIN_SPIN_RATE_RPM};
+        if !(value.is_finite() && (MIN_SPIN_RATE_RPM..=MAX_SPIN_RATE_RPM).contains(&value)) {
+            self.fail(
+                field,
+                format!(
+                    "{value} is outside [{MIN_SPIN_RATE_RPM}, {MAX_SPIN_RATE_RPM}] rpm (a spin \
+                     rate in rad/s or Hz instead of rpm?)"
+                ),
+            );
+        }
     }
     fn elements(&mut self, prefix: &str, e: &OrbitalElementsDeg) {
         self.bounded(
@@ -264,12 +273,14 @@ pub fn validate_record(r: &DailyRecord, row: Option<u64>, errors: &mut Vec<Field
     c.range("alpha_deg", r.alpha_deg, 0.0, 360.0, true, "deg");
     if !(r.delta_deg.is_finite() && r.delta_deg.abs() < 90.0) {
         // α is undefined at a pole, and the predictions' (α, δ) equations divide by cos δ
+        let why = if r.delta_deg.abs() == 90.0 {
+            ": an axis at a celestial pole has no right ascension"
+        } else {
+            ""
+        };
         c.fail(
             "delta_deg",
-            format!(
-                "{} is outside (-90, 90) deg: an axis at a celestial pole has no right ascension",
-                r.delta_deg
-            ),
+            format!("{} is outside (-90, 90) deg{why}", r.delta_deg),
         );
     }
     c.spin_rate("w_rpm", r.w_rpm);
@@ -361,5 +372,30 @@ mod tests {
         let errors = validate_records(&[r.clone(), r]);
         assert_eq!(errors.len(), 1);
         assert_eq!(errors[0].row, Some(2));
+    }
+
+    /// W below the slowest spin the models carry (a W in rad/s or Hz, 5e-324 rpm) is
+    /// refused naming the field; the slowest accepted W and the fastest pass. A δ beyond
+    /// ±90° is out of range, and only ±90° is called a pole.
+    #[test]
+    fn a_spin_rate_below_the_slowest_spin_or_a_declination_past_the_pole_is_refused() {
+        use super::super::limits::{MAX_SPIN_RATE_RPM, MIN_SPIN_RATE_RPM};
+        let date = NaiveDate::from_ymd_opt(1993, 7, 24).unwrap();
+        let refused = |alpha: f64, delta: f64, w: f64| {
+            validate_records(&[DailyRecord::axis_and_spin(date, alpha, delta, w)])
+        };
+        for w in [5e-324, 0.0, MIN_SPIN_RATE_RPM * 0.99, MAX_SPIN_RATE_RPM * 1.01] {
+            let e = refused(10.0, 20.0, w);
+            assert_eq!(e.len(), 1, "{w}: {e:?}");
+            assert_eq!(e[0].field.as_deref(), Some("w_rpm"));
+            assert!(e[0].message.contains("[0.1, 1000] rpm"), "{}", e[0].message);
+        }
+        for w in [MIN_SPIN_RATE_RPM, MAX_SPIN_RATE_RPM] {
+            assert!(refused(10.0, 20.0, w).is_empty(), "{w}");
+        }
+        let past = refused(10.0, 95.0, 30.0);
+        assert!(!past[0].message.contains("pole"), "{}", past[0].message);
+        let pole = refused(10.0, -90.0, 30.0);
+        assert!(pole[0].message.contains("pole"), "{}", pole[0].message);
     }
 }

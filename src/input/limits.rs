@@ -5,6 +5,12 @@
 /// rpm (SCD1 ~ 35–90 rpm); 1000 rpm is far beyond any structure's centrifugal limit and
 /// keeps every derived statistic finite.
 pub const MAX_SPIN_RATE_RPM: f64 = 1000.0;
+/// Slowest spin rate W accepted (rpm). The spin-averaged dynamics every model uses needs
+/// W far above the orbital rate (a low orbit's is ~0.0105 rpm, one turn in 95 min); ten
+/// times it is the least a spin-stabilised satellite's record can be. A slower W is a
+/// unit slip (rad/s or Hz for rpm) or no spinner, and a W of 1e-300 rpm would stop the
+/// engine later with no row to name.
+pub const MIN_SPIN_RATE_RPM: f64 = 0.1;
 /// Largest principal moment of inertia accepted (kg·m²); the International Space Station
 /// is ~1e8, a spin-stabilised satellite 10–1e4.
 pub const MAX_INERTIA_KG_M2: f64 = 1e8;
