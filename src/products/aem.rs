@@ -50,7 +50,9 @@
 //! spin phase. The writer therefore integrates the predicted spin rate (trapezoidal rule
 //! between samples) from SPIN_ANGLE = 0° at `START_TIME`: it is a propagated phase with an
 //! arbitrary origin, stated in a `COMMENT`. `SPIN_ANGLE_VEL` is W converted once:
-//! 1 rpm = 6 deg/s.
+//! 1 rpm = 6 deg/s. A second `COMMENT` warns that the daily samples are tens of
+//! thousands of turns apart (SCD2 at 33 rpm: 48 000 turns a day), so a reader that
+//! interpolates SPIN_ANGLE between them (Orekit, STK) gets a meaningless phase.
 //!
 //! Numbers: angles with 6 decimals (1e-6° ≪ the 0.01° the forecasts mean), rates with 6.
 
@@ -112,6 +114,7 @@ pub fn write_aem(meta: &ProductMeta, samples: &[ForecastSample]) -> Result<Strin
         "COMMENT REF_FRAME_B SC_BODY_1: satellite body frame, z axis along the spin axis\n",
     );
     out.push_str("COMMENT SPIN_ANGLE: spin phase integrated from the predicted rate, origin 0 deg at START_TIME (not observed)\n");
+    out.push_str("COMMENT SPIN_ANGLE: samples a day apart hold about 10^4-10^5 turns between them; do not interpolate SPIN_ANGLE between samples (propagate it with SPIN_ANGLE_VEL)\n");
     let norad = object_id_is_norad_number(meta);
     let object_id = match &meta.international_designator {
         Some(designator) => {
