@@ -199,11 +199,11 @@ pub fn write_table<W: Write>(mut out: W, run: &PredictionRun) -> Result<(), Pred
         "θ'°",
         "rec α°",
         "rec δ°",
-        "rec W",
+        "rec rpm",
         "rec θ'",
         "Δα°",
         "Δδ°",
-        "ΔW",
+        "ΔW rpm",
         "θ°"
     )?;
     for r in &run.rows {
