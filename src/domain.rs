@@ -244,6 +244,22 @@ pub fn shown(text: &str) -> String {
     format!("{head}… ({n} characters)")
 }
 
+/// A number a client sent, as an error message echoes it: as written for everyday
+/// magnitudes, in exponent form beyond them (`1e-300`, not 300 zeros and a one).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ShownNumber(pub f64);
+
+impl std::fmt::Display for ShownNumber {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let x = self.0;
+        if x == 0.0 || !x.is_finite() || (1e-4..1e9).contains(&x.abs()) {
+            write!(f, "{x}")
+        } else {
+            write!(f, "{x:e}")
+        }
+    }
+}
+
 /// Parses a calendar day written exactly `YYYY-MM-DD` with a year in
 /// [`FIRST_YEAR`]–[`LAST_YEAR`] (ISO 8601 calendar date, basic four-digit year).
 pub fn parse_date(text: &str) -> Result<NaiveDate, DateError> {
@@ -397,6 +413,18 @@ pub mod strict_serde {
 #[cfg(test)]
 mod names_and_dates_tests {
     use super::*;
+
+    /// Everyday numbers are echoed as written; huge and tiny ones in exponent form, so
+    /// that a refusal of 1e-300 is not 300 characters long.
+    #[test]
+    fn a_refused_number_is_echoed_short() {
+        assert_eq!(ShownNumber(35.1).to_string(), "35.1");
+        assert_eq!(ShownNumber(-0.5).to_string(), "-0.5");
+        assert_eq!(ShownNumber(0.0).to_string(), "0");
+        assert_eq!(ShownNumber(1e-300).to_string(), "1e-300");
+        assert_eq!(ShownNumber(-2.5e300).to_string(), "-2.5e300");
+        assert_eq!(ShownNumber(f64::NAN).to_string(), "NaN");
+    }
 
     #[test]
     fn international_designators_are_launch_year_number_and_piece() {

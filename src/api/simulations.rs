@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::AppState;
+use crate::domain::ShownNumber;
 use super::auth::OperatorAuth;
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiJson, ApiPath};
@@ -180,19 +181,19 @@ pub fn simulation_spec(req: &SimulationRequest, max_s: f64) -> Result<Simulation
     check(
         req.duration_s.is_finite() && req.duration_s > 0.0,
         "duration_s",
-        format!("{} must be > 0 s", req.duration_s),
+        format!("{} must be > 0 s", ShownNumber(req.duration_s)),
     )?;
     check(
         req.output_step_s.is_finite() && req.output_step_s > 0.0,
         "output_step_s",
-        format!("{} must be > 0 s", req.output_step_s),
+        format!("{} must be > 0 s", ShownNumber(req.output_step_s)),
     )?;
     check(
         req.output_step_s <= max_s,
         "output_step_s",
         format!(
             "{} s is more than this server's limit of {max_s} s",
-            req.output_step_s
+            ShownNumber(req.output_step_s)
         ),
     )?;
     check(
@@ -200,20 +201,21 @@ pub fn simulation_spec(req: &SimulationRequest, max_s: f64) -> Result<Simulation
         "output_step_s",
         format!(
             "{} s over {} s gives more than {MAX_OUTPUT_ROWS} rows",
-            req.output_step_s, req.duration_s
+            ShownNumber(req.output_step_s),
+            ShownNumber(req.duration_s)
         ),
     )?;
     let rtol = req.rtol.unwrap_or(DEFAULT_RTOL);
     check(
         (1e-14..=1e-3).contains(&rtol),
         "rtol",
-        format!("{rtol} is outside [1e-14, 1e-3]"),
+        format!("{} is outside [1e-14, 1e-3]", ShownNumber(rtol)),
     )?;
     let atol = req.atol.unwrap_or(DEFAULT_ATOL);
     check(
         atol > 0.0 && atol <= 1e-3,
         "atol",
-        format!("{atol} is outside (0, 1e-3]"),
+        format!("{} is outside (0, 1e-3]", ShownNumber(atol)),
     )?;
     let finite = |field: &str, v: Option<f64>| {
         check(
@@ -232,14 +234,17 @@ pub fn simulation_spec(req: &SimulationRequest, max_s: f64) -> Result<Simulation
         check(
             w >= slowest,
             "spin_rate_rpm",
-            format!("{w} is below {slowest} rpm, the slowest spin the models carry"),
+            format!(
+                "{} is below {slowest} rpm, the slowest spin the models carry",
+                ShownNumber(w)
+            ),
         )?;
     }
     if let Some(d) = req.delta_deg {
         check(
             (-90.0..=90.0).contains(&d),
             "delta_deg",
-            format!("{d} is outside [-90, 90] deg"),
+            format!("{} is outside [-90, 90] deg", ShownNumber(d)),
         )?;
     }
     let epoch = req

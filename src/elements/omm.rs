@@ -248,7 +248,11 @@ fn element_set(
         if ok(x) {
             Ok(x)
         } else {
-            Err(omm_error(index, key, format!("{x} is outside {rule}")))
+            Err(omm_error(
+                index,
+                key,
+                format!("{} is outside {rule}", crate::domain::ShownNumber(x)),
+            ))
         }
     };
     let mean_motion = in_range("MEAN_MOTION", |x| x > 0.0 && x < 20.0, "(0, 20) rev/day")?;

@@ -33,6 +33,7 @@ impl Check<'_> {
     fn range(&mut self, field: &str, value: f64, lo: f64, hi: f64, hi_open: bool, unit: &str) {
         let ok = value.is_finite() && value >= lo && if hi_open { value < hi } else { value <= hi };
         if !ok {
+            let value = crate::domain::ShownNumber(value);
             let close = if hi_open { ")" } else { "]" };
             self.fail(
                 field,
@@ -43,12 +44,14 @@ impl Check<'_> {
     /// `value` finite, > 0 and at most `max`.
     fn bounded(&mut self, field: &str, value: f64, max: f64, unit: &str) {
         if !(value.is_finite() && value > 0.0 && value <= max) {
+            let value = crate::domain::ShownNumber(value);
             self.fail(field, format!("{value} is outside (0, {max}] {unit}"));
         }
     }
     fn spin_rate(&mut self, field: &str, value: f64) {
         use super::limits::{MAX_SPIN_RATE_RPM, MIN_SPIN_RATE_RPM};
         if !(value.is_finite() && (MIN_SPIN_RATE_RPM..=MAX_SPIN_RATE_RPM).contains(&value)) {
+            let value = crate::domain::ShownNumber(value);
             self.fail(
                 field,
                 format!(
@@ -280,7 +283,10 @@ pub fn validate_record(r: &DailyRecord, row: Option<u64>, errors: &mut Vec<Field
         };
         c.fail(
             "delta_deg",
-            format!("{} is outside (-90, 90) deg{why}", r.delta_deg),
+            format!(
+                "{} is outside (-90, 90) deg{why}",
+                crate::domain::ShownNumber(r.delta_deg)
+            ),
         );
     }
     c.spin_rate("w_rpm", r.w_rpm);

@@ -206,7 +206,10 @@ impl SimulationSpec {
                 let close = if hi_open { ")" } else { "]" };
                 Err(SimulationError::invalid(
                     field,
-                    format!("{x} is outside [{lo}, {hi}{close} deg"),
+                    format!(
+                        "{} is outside [{lo}, {hi}{close} deg",
+                        crate::domain::ShownNumber(x)
+                    ),
                 ))
             }
             _ => Ok(()),
@@ -263,13 +266,19 @@ impl SimulationSpec {
         if !(MIN_RTOL..=MAX_RTOL).contains(&self.rtol) {
             return Err(SimulationError::invalid(
                 "rtol",
-                format!("{} is outside [{MIN_RTOL:e}, {MAX_RTOL:e}]", self.rtol),
+                format!(
+                    "{} is outside [{MIN_RTOL:e}, {MAX_RTOL:e}]",
+                    crate::domain::ShownNumber(self.rtol)
+                ),
             ));
         }
         if !(MIN_ATOL..=MAX_ATOL).contains(&self.atol) {
             return Err(SimulationError::invalid(
                 "atol",
-                format!("{} is outside [{MIN_ATOL:e}, {MAX_ATOL:e}]", self.atol),
+                format!(
+                    "{} is outside [{MIN_ATOL:e}, {MAX_ATOL:e}]",
+                    crate::domain::ShownNumber(self.atol)
+                ),
             ));
         }
         let rate_rpm = |field: &'static str, rpm: f64| {
