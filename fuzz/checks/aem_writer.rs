@@ -63,6 +63,16 @@ fn build(u: &mut Unstructured) -> Result<(ProductMeta, Vec<ForecastSample>)> {
             w_rpm: pick(u, 0.001, 1000.0)?,
             sun_aspect_deg: pick(u, 0.0, 180.0)?,
             sun_aspect_out_of_band: u.arbitrary()?,
+            uncertainty: if u.arbitrary()? {
+                Some(spinaxis::products::SampleUncertainty {
+                    axis_cone_90_deg: pick(u, 0.0, 180.0)?,
+                    w_sigma_rpm: pick(u, 0.0, 10.0)?,
+                    sun_aspect_sigma_deg: pick(u, 0.0, 90.0)?,
+                    sun_aspect_out_of_band_probability: pick(u, 0.0, 1.0)?,
+                })
+            } else {
+                None
+            },
         });
         date = date + chrono::Days::new(u.int_in_range(0..=3)?);
     }

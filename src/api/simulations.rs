@@ -13,11 +13,11 @@ use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
 use super::AppState;
-use crate::domain::ShownNumber;
 use super::auth::OperatorAuth;
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiJson, ApiPath};
 use super::work_jobs::{JobOutput, WorkJob, blocking, cancelled_error};
+use crate::domain::ShownNumber;
 use crate::simulation::{
     DEFAULT_ATOL, DEFAULT_RTOL, DipoleStrength, InitialPreset, SimulationError, SimulationSpec,
     TorqueSelection, initial_attitude_preset, parse_epoch,

@@ -390,7 +390,12 @@ mod tests {
         let refused = |alpha: f64, delta: f64, w: f64| {
             validate_records(&[DailyRecord::axis_and_spin(date, alpha, delta, w)])
         };
-        for w in [5e-324, 0.0, MIN_SPIN_RATE_RPM * 0.99, MAX_SPIN_RATE_RPM * 1.01] {
+        for w in [
+            5e-324,
+            0.0,
+            MIN_SPIN_RATE_RPM * 0.99,
+            MAX_SPIN_RATE_RPM * 1.01,
+        ] {
             let e = refused(10.0, 20.0, w);
             assert_eq!(e.len(), 1, "{w}: {e:?}");
             assert_eq!(e[0].field.as_deref(), Some("w_rpm"));

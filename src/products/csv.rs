@@ -57,7 +57,8 @@ pub fn write_csv(meta: &ProductMeta, samples: &[ForecastSample]) -> Result<Strin
         let (a_j2000, d_j2000) = spin_axis_eme2000_deg(s);
         let u = s.uncertainty;
         let figure = |f: fn(&super::SampleUncertainty) -> f64| {
-            u.as_ref().map_or_else(String::new, |u| format!("{:.6}", f(u)))
+            u.as_ref()
+                .map_or_else(String::new, |u| format!("{:.6}", f(u)))
         };
         let row = [
             meta.object_name.clone(),
@@ -138,7 +139,11 @@ mod tests {
         assert_eq!(&rows[1][14], "0.200000");
         assert_eq!(&rows[2][15], "0.100000");
         // a probability outside [0, 1] is refused as any value out of range is
-        samples[0].uncertainty.as_mut().unwrap().sun_aspect_out_of_band_probability = 1.5;
+        samples[0]
+            .uncertainty
+            .as_mut()
+            .unwrap()
+            .sun_aspect_out_of_band_probability = 1.5;
         assert!(matches!(
             write_csv(&meta(), &samples),
             Err(ProductError::InvalidValue {

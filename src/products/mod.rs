@@ -182,9 +182,17 @@ pub(crate) fn validate_samples(samples: &[ForecastSample]) -> Result<(), Product
             .flat_map(|u| {
                 let sigma = |x: f64| x.is_finite() && x >= 0.0;
                 [
-                    ("axis_cone_90_deg", u.axis_cone_90_deg, sigma(u.axis_cone_90_deg)),
+                    (
+                        "axis_cone_90_deg",
+                        u.axis_cone_90_deg,
+                        sigma(u.axis_cone_90_deg),
+                    ),
                     ("w_sigma_rpm", u.w_sigma_rpm, sigma(u.w_sigma_rpm)),
-                    ("sun_aspect_sigma_deg", u.sun_aspect_sigma_deg, sigma(u.sun_aspect_sigma_deg)),
+                    (
+                        "sun_aspect_sigma_deg",
+                        u.sun_aspect_sigma_deg,
+                        sigma(u.sun_aspect_sigma_deg),
+                    ),
                     (
                         "sun_aspect_out_of_band_probability",
                         u.sun_aspect_out_of_band_probability,
