@@ -30,6 +30,17 @@ pub struct BundledLoad {
     pub space_weather_days: u64,
 }
 
+impl BundledLoad {
+    /// The load of a database that has decided (`decision`, an `app_meta` key): nothing
+    /// written, declined unless the data was loaded.
+    fn decided(decision: &str) -> BundledLoad {
+        BundledLoad {
+            declined: decision != LOADED_KEY,
+            ..BundledLoad::default()
+        }
+    }
+}
+
 /// What the database's first open decided about the bundled data, if it decided.
 async fn bundled_decision(conn: &mut sqlx::SqliteConnection) -> StoreResult<Option<&'static str>> {
     let key: Option<String> = sqlx::query_scalar(
@@ -75,27 +86,14 @@ impl Store {
         source: &str,
     ) -> StoreResult<BundledLoad> {
         // A database that has decided is read, not written: every later start of it takes
-        // no write lock here.
-        match self.read_bundled_decision().await? {
-            Some(LOADED_KEY) => return Ok(BundledLoad::default()),
-            Some(_) => {
-                return Ok(BundledLoad {
-                    declined: true,
-                    ..BundledLoad::default()
-                });
-            }
-            None => {}
+        // no write lock here. (Read again under the lock: another process may have decided
+        // in between.)
+        if let Some(decided) = self.read_bundled_decision().await? {
+            return Ok(BundledLoad::decided(decided));
         }
         let (_write, mut tx) = self.begin_write().await?;
-        match bundled_decision(&mut tx).await? {
-            Some(LOADED_KEY) => return Ok(BundledLoad::default()),
-            Some(_) => {
-                return Ok(BundledLoad {
-                    declined: true,
-                    ..BundledLoad::default()
-                });
-            }
-            None => {}
+        if let Some(decided) = bundled_decision(&mut tx).await? {
+            return Ok(BundledLoad::decided(decided));
         }
         let own: i64 = sqlx::query_scalar("SELECT COUNT(*) FROM satellites")
             .fetch_one(&mut *tx)
