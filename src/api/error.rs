@@ -141,7 +141,7 @@ impl ApiError {
     }
 
     /// 412 naming the precondition's header.
-    pub fn precondition_failed(header: &'static str, message: impl Into<String>) -> Self {
+    pub fn precondition_failed(header: &str, message: impl Into<String>) -> Self {
         Self::new(
             StatusCode::PRECONDITION_FAILED,
             "precondition_failed",

@@ -254,23 +254,34 @@ pub fn app(state: AppState) -> Router {
         .with_state(state)
 }
 
-/// Refuses a request whose `If-Match` names entity tags: the server sends no `ETag`, so
-/// none of them is the resource's current one, and the condition is false (RFC 9110
-/// §13.1.1) — 412, and nothing is done. Ignoring it would let a client that guards its
-/// write with a stale tag overwrite or delete what changed meanwhile. `If-Match: *`
-/// (any current representation) is left to the handler, which answers 404 for a
-/// resource that does not exist.
+/// Refuses a conditional request the server cannot honour, 412 with nothing done. It
+/// sends no `ETag`, so an `If-Match` naming tags names none of the resource's (false,
+/// RFC 9110 §13.1.1), whatever the method; and it has no conditional writes, so an
+/// `If-Match: *` or any `If-None-Match` on a write (PUT, POST, DELETE) — "only if it
+/// exists", "only if it does not" — is refused rather than ignored, which would let a
+/// guarded write overwrite, create or delete what the client meant to leave alone. A
+/// read's `If-None-Match` never matches and is answered in full.
 async fn refuse_entity_tag_preconditions(req: Request<Body>, next: Next) -> Response {
-    let names_tags = req
-        .headers()
+    let headers = req.headers();
+    let names_tags = headers
         .get_all(header::IF_MATCH)
         .iter()
         .any(|v| v.to_str().map_or(true, |t| t.trim() != "*"));
-    if names_tags {
+    let write = !(req.method().is_safe());
+    let conditional_write = write
+        && (headers.contains_key(header::IF_MATCH) || headers.contains_key(header::IF_NONE_MATCH));
+    if names_tags || conditional_write {
+        let which = if headers.contains_key(header::IF_MATCH) {
+            "If-Match"
+        } else {
+            "If-None-Match"
+        };
         return ApiError::precondition_failed(
-            "If-Match",
-            "this server sends no entity tags (ETag), so If-Match cannot name the current \
-             one; nothing was done: send the request without If-Match",
+            which,
+            format!(
+                "this server sends no entity tags (ETag) and has no conditional writes, so \
+                 {which} cannot be honoured; nothing was done: send the request without it"
+            ),
         )
         .into_response();
     }

@@ -532,6 +532,12 @@ pub fn document_shared_statuses(doc: &mut OpenApi) {
                 408,
                 "The request took longer than the server's time limit",
             );
+            add(
+                op,
+                412,
+                "A conditional request the server cannot honour: If-Match naming an entity \
+                 tag (the server sends no ETag), or If-Match / If-None-Match on a write",
+            );
             if path != "/health" {
                 add(
                     op,

@@ -1115,22 +1115,54 @@ async fn a_write_guarded_by_an_entity_tag_is_412_and_writes_nothing() {
     let path = "/api/v1/satellites/SCD2/records/2002-03-01";
     let (_, before) = srv.get(path).await;
     let record = json!({"date": "2002-03-01", "alpha_deg": 1.0, "delta_deg": 2.0, "w_rpm": 30.0});
-    for method in [M::PUT, M::DELETE] {
+    // a stale tag; "only if it exists" on a record that does not; "only if it does not
+    // exist" on one that does
+    let missing = "/api/v1/satellites/SCD2/records/2002-04-20";
+    for (method, at, header, value) in [
+        (M::PUT, path, "if-match", "\"stale\""),
+        (M::DELETE, path, "if-match", "\"stale\""),
+        (M::PUT, missing, "if-match", "*"),
+        (M::PUT, path, "if-none-match", "*"),
+    ] {
         let r = srv
             .client
-            .request(method.clone(), srv.url(path))
+            .request(method.clone(), srv.url(at))
             .bearer_auth(&op)
-            .header("if-match", "\"stale\"")
+            .header(header, value)
             .json(&record)
             .send()
             .await
             .unwrap();
-        assert_eq!(r.status(), StatusCode::PRECONDITION_FAILED, "{method}");
+        assert_eq!(
+            r.status(),
+            StatusCode::PRECONDITION_FAILED,
+            "{method} {at} {header}"
+        );
         let v: Value = r.json().await.unwrap();
         assert_eq!(v["error"]["code"], "precondition_failed", "{v}");
-        assert_eq!(v["error"]["field"], "If-Match", "{v}");
+        let named = if header == "if-match" {
+            "If-Match"
+        } else {
+            "If-None-Match"
+        };
+        assert_eq!(v["error"]["field"], named, "{v}");
     }
     let (_, after) = srv.get(path).await;
     assert_eq!(before, after, "the guarded writes changed the record");
+    let (status, _) = srv.get(missing).await;
+    assert_eq!(
+        status,
+        StatusCode::NOT_FOUND,
+        "a guarded write created the record"
+    );
+    // a read's If-None-Match never matches (no ETag): answered in full
+    let r = srv
+        .client
+        .get(srv.url(path))
+        .header("if-none-match", "\"any\"")
+        .send()
+        .await
+        .unwrap();
+    assert_eq!(r.status(), StatusCode::OK);
     srv.stop().await;
 }
