@@ -289,17 +289,19 @@ async fn refuse_entity_tag_preconditions(req: Request<Body>, next: Next) -> Resp
 }
 
 /// Longest client-chosen `x-request-id` kept (characters).
-pub const MAX_REQUEST_ID_CHARS: usize = 64;
+pub const MAX_REQUEST_ID_CHARS: usize = 128;
 
 /// Whether a client's `x-request-id` is kept as the request's id: 1 to
-/// [`MAX_REQUEST_ID_CHARS`] letters, digits, `.`, `_`, `:` or `-` (a UUID, a trace id).
-/// Any other text is no id: written into the log line as it came, a space or a `token=`
-/// in it would forge another caller's entry, and a long one would bloat every line.
+/// [`MAX_REQUEST_ID_CHARS`] visible ASCII characters other than `"` and `\` (a UUID, a
+/// trace id, Apache's `@`, chi's `host/…-000001`, Kong's `uuid#n`, base64). Any other
+/// text is no id: written into the log line as it came, a space in it would start a
+/// forged field (`x token=adm` read like an admin's request), a control character a
+/// forged line, and a long one would bloat every line.
 pub fn is_safe_request_id(id: &str) -> bool {
     (1..=MAX_REQUEST_ID_CHARS).contains(&id.len())
         && id
             .bytes()
-            .all(|b| b.is_ascii_alphanumeric() || matches!(b, b'.' | b'_' | b':' | b'-'))
+            .all(|b| b.is_ascii_graphic() && b != b'"' && b != b'\\')
 }
 
 /// Removes a client's `x-request-id` that [`is_safe_request_id`] refuses, so that the

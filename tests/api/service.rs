@@ -136,8 +136,14 @@ async fn health_openapi_docs_and_unknown_paths() {
             .unwrap();
         r.headers()["x-request-id"].to_str().unwrap().to_owned()
     };
-    let uuid = "0f8fad5b-d9cb-469f-a165-70867728950e";
-    assert_eq!(id_of(uuid).await, uuid);
+    for kept in [
+        "0f8fad5b-d9cb-469f-a165-70867728950e",
+        "ops-host/AbCdEf-000001",
+        "Zy8vXW1@XgkAAC0TVZgAAAAB",
+        "0f8fad5b#17",
+    ] {
+        assert_eq!(id_of(kept).await, kept);
+    }
     for forged in ["x token=adm", &"a".repeat(8000), "a\tb"] {
         let got = id_of(forged).await;
         assert_ne!(got, forged);
