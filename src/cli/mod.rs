@@ -133,8 +133,9 @@ pub const STORE_BUSY_HINT: &str = "another process (the server, an import, a bac
      holds its write lock: run the command again once it is done";
 
 /// Whether `error` is the store staying busy ([`StoreError::Busy`]), also inside the
-/// errors that show their store error as their own (the open of a server's or a night's
-/// store, a nightly job's).
+/// errors that show their store error as their own (`#[error(transparent)]`, which hides
+/// it from the chain of sources: the open of a server's or a night's store, a nightly
+/// job's, `spinaxis nightly`'s).
 pub fn is_store_busy(error: &(dyn std::error::Error + 'static)) -> bool {
     let mut cause = Some(error);
     while let Some(e) = cause {
@@ -146,6 +147,12 @@ pub fn is_store_busy(error: &(dyn std::error::Error + 'static)) -> bool {
             })
             .or_else(|| match e.downcast_ref::<crate::jobs::runner::JobError>() {
                 Some(crate::jobs::runner::JobError::Store(s)) => Some(s),
+                _ => None,
+            })
+            .or_else(|| match e.downcast_ref::<nightly::NightlyCliError>() {
+                Some(nightly::NightlyCliError::Job(crate::jobs::runner::JobError::Store(s))) => {
+                    Some(s)
+                }
                 _ => None,
             });
         if matches!(store, Some(StoreError::Busy(_))) {

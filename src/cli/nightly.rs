@@ -219,7 +219,21 @@ pub async fn run_async(
         })?;
     let runner = NightlyRunner::new(store.clone(), settings.config);
     let date = args.date.unwrap_or_else(|| Utc::now().date_naive());
-    let outcome = match runner.recover_interrupted(work).await {
+    // Recovery writes only when a night was left running; another process's write lock
+    // is waited out as at the open.
+    let recovered = crate::store::sqlite_error::wait_out_busy(
+        "recovering interrupted nightly jobs",
+        crate::store::sqlite_error::START_BUSY_WAIT,
+        || async {
+            match runner.recover_interrupted(work).await {
+                Err(JobError::Store(e)) => Err(e),
+                other => Ok(other),
+            }
+        },
+    )
+    .await
+    .unwrap_or_else(|e| Err(JobError::Store(e)));
+    let outcome = match recovered {
         Err(e) => Err(e),
         Ok(_) => match &args.satellite {
             Some(name) => runner.run_one(date, name, Trigger::Cli, work).await,

@@ -296,3 +296,50 @@ fn a_job_where_one_satellite_fails_says_it_succeeded_only_in_part() {
         "{err}"
     );
 }
+
+/// A night run while another process holds the database's write lock (a long import, a
+/// backup, an operator's `sqlite3`) gives up after the busy timeout with nothing run, and
+/// says so with exit status 75 (sysexits' `EX_TEMPFAIL`), which a cron script retries;
+/// run again once the lock is gone, the night runs.
+#[test]
+fn a_night_beside_another_processs_write_lock_exits_75_and_runs_once_it_is_gone() {
+    /// sysexits' `EX_TEMPFAIL`: try again later.
+    const EX_TEMPFAIL: i32 = 75;
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("ops.db");
+    let db_text = db.to_str().unwrap();
+    with_scd1_stale(&nightly(
+        dir.path(),
+        &["--db", db_text, "--date", "2002-03-12"],
+    ));
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    let holder = rt.block_on(async {
+        use sqlx::Connection;
+        let mut holder = sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.display()))
+            .await
+            .expect("another connection to the database");
+        sqlx::query("BEGIN IMMEDIATE")
+            .execute(&mut holder)
+            .await
+            .expect("take the write lock");
+        holder
+    });
+    let busy = nightly(dir.path(), &["--db", db_text, "--date", "2002-03-13"]);
+    let err = stderr(&busy);
+    assert_eq!(busy.status.code(), Some(EX_TEMPFAIL), "{err}");
+    assert!(
+        err.contains("database busy") && err.contains("again"),
+        "{err}"
+    );
+    rt.block_on(async move {
+        use sqlx::Connection;
+        holder.close().await.unwrap();
+    });
+    with_scd1_stale(&nightly(
+        dir.path(),
+        &["--db", db_text, "--date", "2002-03-13"],
+    ));
+}
