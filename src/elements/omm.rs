@@ -388,6 +388,23 @@ fn xml_unescape(s: &str) -> String {
         .replace("&amp;", "&")
 }
 
+/// The value of the attribute `name` in a start tag's text (`KEY a="x" b='y'`).
+fn xml_attribute(tag: &str, name: &str) -> Option<String> {
+    let mut rest = tag;
+    while let Some(at) = rest.find(name) {
+        let after = rest[at + name.len()..].trim_start();
+        let before_ok = rest[..at].ends_with(char::is_whitespace);
+        if before_ok && let Some(value) = after.strip_prefix('=') {
+            let value = value.trim_start();
+            let quote = value.chars().next().filter(|c| *c == '"' || *c == '\'')?;
+            let end = value[1..].find(quote)?;
+            return Some(xml_unescape(&value[1..=end]));
+        }
+        rest = &rest[at + name.len()..];
+    }
+    None
+}
+
 /// The leaf elements `<KEY …>value</KEY>` whose names are upper-case keywords, in a
 /// message's XML text.
 fn xml_keywords(index: usize, xml: &str) -> Result<Keywords, ElementsError> {
@@ -422,14 +439,19 @@ fn xml_keywords(index: usize, xml: &str) -> Result<Keywords, ElementsError> {
                 "a keyword element holds other elements",
             ));
         }
-        if name != "COMMENT" {
-            add_keyword(
-                index,
-                &mut kw,
-                name.to_owned(),
-                xml_unescape(value.trim()),
-                &[],
-            )?;
+        // A user-defined parameter is `<USER_DEFINED parameter="X">` in XML (CCSDS
+        // 505.0-B NDM/XML; Space-Track's OMM carries SEMIMAJOR_AXIS, PERIOD, … so), the
+        // keyword `USER_DEFINED_X` of the KVN.
+        let key = if name == "USER_DEFINED" {
+            let parameter = xml_attribute(&rest[..gt], "parameter").ok_or_else(|| {
+                omm_error(index, name, "a USER_DEFINED element names no parameter")
+            })?;
+            Some(format!("USER_DEFINED_{parameter}"))
+        } else {
+            (name != "COMMENT").then(|| name.to_owned())
+        };
+        if let Some(key) = key {
+            add_keyword(index, &mut kw, key, xml_unescape(value.trim()), &[])?;
         }
         rest = &body[end + close.len()..];
     }

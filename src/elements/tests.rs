@@ -365,6 +365,28 @@ INCLINATION = 77.0",
     );
     let user = OMM_KVN.replace("BSTAR =", "USER_DEFINED_STATION = CCS\nBSTAR =");
     assert_eq!(parse(&user, ElementFormat::OmmKvn, "t").unwrap().len(), 1);
+    // Space-Track's OMM XML: the catalogue's data as user-defined parameters
+    let space_track = omm_xml("2008-09-20T12:25:40.104192").replace(
+        "</tleParameters>",
+        "</tleParameters><userDefinedParameters>\
+         <USER_DEFINED parameter=\"SEMIMAJOR_AXIS\">6730.960</USER_DEFINED>\
+         <USER_DEFINED parameter=\"PERIOD\">91.589</USER_DEFINED>\
+         <USER_DEFINED parameter=\"TLE_LINE1\">1 25544U 98067A</USER_DEFINED>\
+         </userDefinedParameters>",
+    );
+    assert_eq!(
+        parse(&space_track, ElementFormat::OmmXml, "t")
+            .unwrap()
+            .len(),
+        1
+    );
+    let twice = space_track.replace("\"PERIOD\"", "\"SEMIMAJOR_AXIS\"");
+    refused(
+        &twice,
+        ElementFormat::OmmXml,
+        "USER_DEFINED_SEMIMAJOR_AXIS",
+        "is given twice",
+    );
 }
 
 /// Osculating elements of a low near-circular orbit against its TLE mean elements: a
