@@ -300,7 +300,15 @@ pub fn document_request_bounds(doc: &mut OpenApi, max_simulation_s: f64) {
     let inclusive = |v: f64| Some((v, false));
     let exclusive = |v: f64| Some((v, true));
     let max_rate_rad_s = crate::units::rad_s_from_rpm(MAX_SIMULATION_SPIN_RATE_RPM);
-    let bounds: [(&str, &str, Bounds); 16] = [
+    let bounds: [(&str, &str, Bounds); 17] = [
+        (
+            "RecordDto",
+            "w_rpm",
+            (
+                inclusive(crate::input::limits::MIN_SPIN_RATE_RPM),
+                inclusive(crate::input::limits::MAX_SPIN_RATE_RPM),
+            ),
+        ),
         (
             "SimulationRequest",
             "duration_s",
@@ -663,6 +671,11 @@ mod tests {
         assert_eq!(crate::predict::RECORD_SUN_ASPECT_CONSISTENCY_DEG, 0.5);
         assert!(text.contains("at most 366"));
         assert_eq!(crate::predict::MAX_HORIZON_DAYS, 366);
+        // the records' W: the document's bounds are the checks' constants
+        let doc = doc();
+        let w = &doc["components"]["schemas"]["RecordDto"]["properties"]["w_rpm"];
+        assert_eq!(w["minimum"], crate::input::limits::MIN_SPIN_RATE_RPM, "{w}");
+        assert_eq!(w["maximum"], crate::input::limits::MAX_SPIN_RATE_RPM, "{w}");
     }
 
     /// The forecast horizon's `maximum`, wherever the document states it, is

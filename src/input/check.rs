@@ -55,8 +55,8 @@ impl Check<'_> {
             self.fail(
                 field,
                 format!(
-                    "{value} is outside [{MIN_SPIN_RATE_RPM}, {MAX_SPIN_RATE_RPM}] rpm (a spin \
-                     rate in rad/s or Hz instead of rpm?)"
+                    "{value} is outside [{MIN_SPIN_RATE_RPM}, {MAX_SPIN_RATE_RPM}] rpm (the \
+                     spins the models carry)"
                 ),
             );
         }

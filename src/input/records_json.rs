@@ -25,8 +25,8 @@ pub struct RecordDto {
     /// has no right ascension, and the predictions' (α, δ) equations cannot start there.
     #[schema(exclusive_minimum = -90.0, exclusive_maximum = 90.0)]
     pub delta_deg: f64,
-    /// Spin rate W (rpm), in [0.1, 1000].
-    #[schema(minimum = 0.1, maximum = 1000.0)]
+    /// Spin rate W (rpm), in [0.1, 1000] (the document states the bounds from
+    /// `input::limits`).
     pub w_rpm: f64,
     /// Solar aspect angle θ' from the control centre (deg), in [0, 180].
     #[serde(default)]

@@ -282,6 +282,16 @@ impl SimulationSpec {
             ));
         }
         let rate_rpm = |field: &'static str, rpm: f64| {
+            let slowest = crate::input::limits::MIN_SPIN_RATE_RPM;
+            if rpm.is_finite() && rpm < slowest {
+                return Err(SimulationError::invalid(
+                    field,
+                    format!(
+                        "{} rpm is below {slowest} rpm, the slowest spin the models carry",
+                        crate::domain::ShownNumber(rpm)
+                    ),
+                ));
+            }
             if rpm.is_finite() && rpm <= MAX_SIMULATION_SPIN_RATE_RPM {
                 Ok(rpm)
             } else {
