@@ -299,12 +299,11 @@ pub fn check_duplicate_keys(bytes: &[u8]) -> Result<(), InputError> {
 /// is named in `field`, a top-level error names `body`, and the parser's position suffix
 /// is dropped.
 pub fn describe_data_error(path: &str, raw: &str) -> (String, String) {
-    let (field, message) = describe_data_error_in_full(path, raw);
-    (shown(&field), message)
+    describe_data_error_in_full(path, raw)
 }
 
-/// [`describe_data_error`] before the field is shortened; every client text the message
-/// echoes is shortened already ([`shown`]).
+/// [`describe_data_error`]: the path and every client text the message echoes are
+/// shortened once ([`shown`]).
 fn describe_data_error_in_full(path: &str, raw: &str) -> (String, String) {
     let path = &shown(path);
     let raw = strip_position(raw);

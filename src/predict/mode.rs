@@ -85,7 +85,8 @@ impl Mode {
     pub fn from_api_run(s: &str) -> Result<Self, String> {
         Self::read(s, true).ok_or_else(|| {
             format!(
-                "unknown mode '{s}' (expected {} or {}, or the same with '-' for '_')",
+                "unknown mode '{}' (expected {} or {}, or the same with '-' for '_')",
+                crate::domain::shown(s),
                 Mode::DailyUpdate.stored_name(),
                 Mode::NoUpdate.stored_name()
             )
@@ -109,7 +110,11 @@ impl Mode {
     /// "unknown mode 's' (expected daily_update, no_update, forecast{also})".
     fn unknown(s: &str, also: &str) -> String {
         let names: Vec<&str> = Self::SPELLINGS.iter().map(|(_, _, n, _)| *n).collect();
-        format!("unknown mode '{s}' (expected {}{also})", names.join(", "))
+        format!(
+            "unknown mode '{}' (expected {}{also})",
+            crate::domain::shown(s),
+            names.join(", ")
+        )
     }
 }
 
@@ -128,7 +133,11 @@ impl std::str::FromStr for Mode {
             .map(|(m, ..)| *m)
             .ok_or_else(|| {
                 let names: Vec<&str> = Self::SPELLINGS.iter().map(|(_, n, _, _)| *n).collect();
-                format!("unknown mode {s:?} (expected {})", names.join(", "))
+                format!(
+                    "unknown mode {:?} (expected {})",
+                    crate::domain::shown(s),
+                    names.join(", ")
+                )
             })
     }
 }
