@@ -312,21 +312,7 @@ fn a_night_beside_another_processs_write_lock_exits_75_and_runs_once_it_is_gone(
         dir.path(),
         &["--db", db_text, "--date", "2002-03-12"],
     ));
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .unwrap();
-    let holder = rt.block_on(async {
-        use sqlx::Connection;
-        let mut holder = sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.display()))
-            .await
-            .expect("another connection to the database");
-        sqlx::query("BEGIN IMMEDIATE")
-            .execute(&mut holder)
-            .await
-            .expect("take the write lock");
-        holder
-    });
+    let holder = crate::support::lock::LockHolder::take(&db);
     let busy = nightly(dir.path(), &["--db", db_text, "--date", "2002-03-13"]);
     let err = stderr(&busy);
     assert_eq!(busy.status.code(), Some(EX_TEMPFAIL), "{err}");
@@ -334,10 +320,7 @@ fn a_night_beside_another_processs_write_lock_exits_75_and_runs_once_it_is_gone(
         err.contains("database busy") && err.contains("again"),
         "{err}"
     );
-    rt.block_on(async move {
-        use sqlx::Connection;
-        holder.close().await.unwrap();
-    });
+    holder.release();
     with_scd1_stale(&nightly(
         dir.path(),
         &["--db", db_text, "--date", "2002-03-13"],

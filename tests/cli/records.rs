@@ -519,21 +519,7 @@ fn an_import_beside_another_processs_write_lock_gives_up_with_status_75_and_says
     let (dir, db) = temp_db();
     database(&db, None);
     let csv = write(dir.path(), "sept.csv", SCD1_SEPTEMBER_CSV);
-    let rt = tokio::runtime::Builder::new_current_thread()
-        .enable_all()
-        .build()
-        .unwrap();
-    let holder = rt.block_on(async {
-        use sqlx::Connection;
-        let mut holder = sqlx::SqliteConnection::connect(&format!("sqlite://{}", db.display()))
-            .await
-            .expect("another connection to the database");
-        sqlx::query("BEGIN IMMEDIATE")
-            .execute(&mut holder)
-            .await
-            .expect("take the write lock");
-        holder
-    });
+    let holder = crate::support::lock::LockHolder::take(&db);
     let out = import(db.to_str().unwrap(), "SCD1", &csv, &[]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(EX_TEMPFAIL), "{err}");
@@ -543,10 +529,7 @@ fn an_import_beside_another_processs_write_lock_gives_up_with_status_75_and_says
         err.contains("database busy") && err.contains("another process") && err.contains("again"),
         "{err}"
     );
-    rt.block_on(async move {
-        use sqlx::Connection;
-        holder.close().await.unwrap();
-    });
+    holder.release();
     assert_eq!(
         listed_rows(db.to_str().unwrap(), "SCD1"),
         SCD1_BUNDLED_RECORDS

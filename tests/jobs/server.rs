@@ -594,53 +594,6 @@ async fn a_recovered_nightly_job_is_cancelled_by_its_row_id() {
     );
 }
 
-/// Another process holding `db`'s write lock, as an import, a backup or an operator's
-/// `sqlite3` would: Python's `sqlite3` module (the test command's Python) in
-/// `BEGIN IMMEDIATE` until [`LockHolder::release`].
-struct LockHolder(Child);
-
-impl LockHolder {
-    fn take(db: &Path) -> LockHolder {
-        use std::io::BufRead;
-        let mut child = std::process::Command::new("python3")
-            .args([
-                "-c",
-                "import sqlite3, sys\n\
-                 c = sqlite3.connect(sys.argv[1], isolation_level=None)\n\
-                 c.execute('BEGIN IMMEDIATE')\n\
-                 print('held', flush=True)\n\
-                 sys.stdin.read()\n\
-                 c.execute('ROLLBACK')\n\
-                 c.close()",
-            ])
-            .arg(db)
-            .stdin(Stdio::piped())
-            .stdout(Stdio::piped())
-            .spawn()
-            .expect("python3 runs (the test command installs the Python test tools)");
-        let mut line = String::new();
-        std::io::BufReader::new(child.stdout.take().expect("stdout"))
-            .read_line(&mut line)
-            .expect("python3 answers");
-        assert_eq!(line.trim(), "held", "the other process took the write lock");
-        LockHolder(child)
-    }
-
-    /// Ends the other process's transaction and waits for it to exit.
-    fn release(mut self) {
-        drop(self.0.stdin.take());
-        let status = self.0.wait().expect("python3 exits");
-        assert!(status.success(), "{status:?}");
-    }
-}
-
-impl Drop for LockHolder {
-    fn drop(&mut self) {
-        let _ = self.0.kill();
-        let _ = self.0.wait();
-    }
-}
-
 /// How long the server is watched while the lock is held: well past the busy timeout of
 /// one write (10 s) would make the test slow; the wait of a start is minutes, so a server
 /// that gave up would have exited within the busy timeout plus this (s).
@@ -681,7 +634,7 @@ async fn a_server_started_beside_another_processs_write_lock_waits_for_it_or_ser
         .unwrap();
     pool.close().await;
 
-    let holder = LockHolder::take(&db);
+    let holder = crate::support::lock::LockHolder::take(&db);
     let port = free_port();
     let base = format!("http://127.0.0.1:{port}");
     let mut child = spinaxis_command()
@@ -731,7 +684,7 @@ async fn a_server_started_beside_another_processs_write_lock_waits_for_it_or_ser
     // The database is migrated and has decided about the bundled data: a restart while
     // another process holds the lock writes nothing and serves at once.
     let token = operator_token(&db);
-    let holder = LockHolder::take(&db);
+    let holder = crate::support::lock::LockHolder::take(&db);
     let server = Server::start(&db, &token, &[]).await;
     let satellites = server.get("/api/v1/satellites").await;
     assert!(

@@ -5,5 +5,6 @@
 
 pub mod bin;
 pub mod dates;
+pub mod lock;
 pub mod runs;
 pub mod server;
