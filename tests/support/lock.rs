@@ -52,4 +52,3 @@ impl Drop for LockHolder {
         let _ = self.0.wait();
     }
 }
-
