@@ -132,30 +132,12 @@ pub const EXIT_STORE_BUSY: u8 = 75;
 pub const STORE_BUSY_HINT: &str = "another process (the server, an import, a backup or sqlite3) \
      holds its write lock: run the command again once it is done";
 
-/// Whether `error` is the store staying busy ([`StoreError::Busy`]), also inside the
-/// errors that show their store error as their own (`#[error(transparent)]`, which hides
-/// it from the chain of sources: the open of a server's or a night's store, a nightly
-/// job's, `spinaxis nightly`'s).
+/// Whether `error`, or any error in its chain of sources, is the store staying busy
+/// ([`StoreError::Busy`]): every error that wraps a store error keeps it as its source.
 pub fn is_store_busy(error: &(dyn std::error::Error + 'static)) -> bool {
     let mut cause = Some(error);
     while let Some(e) = cause {
-        let store = e
-            .downcast_ref::<StoreError>()
-            .or_else(|| match e.downcast_ref::<crate::store::OpenError>() {
-                Some(crate::store::OpenError::Store(s)) => Some(s),
-                _ => None,
-            })
-            .or_else(|| match e.downcast_ref::<crate::jobs::runner::JobError>() {
-                Some(crate::jobs::runner::JobError::Store(s)) => Some(s),
-                _ => None,
-            })
-            .or_else(|| match e.downcast_ref::<nightly::NightlyCliError>() {
-                Some(nightly::NightlyCliError::Job(crate::jobs::runner::JobError::Store(s))) => {
-                    Some(s)
-                }
-                _ => None,
-            });
-        if matches!(store, Some(StoreError::Busy(_))) {
+        if matches!(e.downcast_ref::<StoreError>(), Some(StoreError::Busy(_))) {
             return true;
         }
         cause = e.source();

@@ -94,8 +94,8 @@ pub enum NightlyCliError {
         /// What failed.
         source: crate::store::OpenError,
     },
-    /// The job could not run.
-    #[error(transparent)]
+    /// The job could not run (shown as the job's error, which stays its source).
+    #[error("{0}")]
     Job(#[from] JobError),
     /// The job ran but failed, or some satellites failed.
     #[error("nightly job {id} for {date}: {status}: {error}")]

@@ -280,8 +280,8 @@ impl Trigger {
 /// summary).
 #[derive(Debug, thiserror::Error)]
 pub enum JobError {
-    /// The store failed.
-    #[error(transparent)]
+    /// The store failed (shown as the store's error, which stays its source).
+    #[error("{0}")]
     Store(#[from] StoreError),
     /// The job was cancelled through its [`Work`] handle (its row is `cancelled`).
     #[error(transparent)]
@@ -338,8 +338,8 @@ pub enum SatelliteError {
     /// A product file could not be written (or its path left the products directory).
     #[error(transparent)]
     ProductFile(#[from] ProductFileError),
-    /// The store failed.
-    #[error(transparent)]
+    /// The store failed (shown as the store's error, which stays its source).
+    #[error("{0}")]
     Store(#[from] StoreError),
     /// The job was cancelled.
     #[error(transparent)]

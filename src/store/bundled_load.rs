@@ -172,8 +172,9 @@ impl Store {
 /// Why [`Store::open_loading_bundled`] failed.
 #[derive(Debug, thiserror::Error)]
 pub enum OpenError {
-    /// Opening, migrating or writing the database failed.
-    #[error(transparent)]
+    /// Opening, migrating or writing the database failed (shown as the store's error,
+    /// which stays its source, so that a caller finds it in the chain).
+    #[error("{0}")]
     Store(#[from] super::StoreError),
     /// The bundled data could not be parsed.
     #[error("{0}")]
