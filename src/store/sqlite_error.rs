@@ -42,17 +42,65 @@ pub fn doubling_pause(first: Duration, attempt: u32, longest: Duration) -> Durat
 /// [`END_WRITE_ATTEMPTS`] times, with a pause from [`END_WRITE_PAUSE`] doubling between
 /// them (a bounded wait that gives a lock held for a while time to go); any other outcome
 /// is returned at once. `what` names the write in the log.
-pub async fn retry_when_busy<T, F, Fut>(what: &str, mut write: F) -> Result<T, StoreError>
+pub async fn retry_when_busy<T, F, Fut>(what: &str, write: F) -> Result<T, StoreError>
 where
     F: FnMut() -> Fut,
     Fut: std::future::Future<Output = Result<T, StoreError>>,
 {
+    retry_busy(
+        &format!("storing {what}"),
+        END_WRITE_PAUSE,
+        Duration::MAX,
+        GiveUp::AfterAttempts(END_WRITE_ATTEMPTS),
+        write,
+    )
+    .await
+}
+
+/// When [`retry_busy`] gives up and returns the last busy error.
+#[derive(Debug, Clone, Copy)]
+enum GiveUp {
+    /// After this many attempts in all.
+    AfterAttempts(u32),
+    /// Once this long has passed since the first attempt (the last pause is cut to it).
+    AfterWait(Duration),
+}
+
+/// The one busy retry: runs `step` until the store does not refuse it busy or `give_up`
+/// says so, pausing from `first` and doubling up to `longest` between attempts (each
+/// attempt also waits its own busy timeout), with a warning naming `what` at each; any
+/// other outcome is returned at once.
+async fn retry_busy<T, F, Fut>(
+    what: &str,
+    first: Duration,
+    longest: Duration,
+    give_up: GiveUp,
+    mut step: F,
+) -> Result<T, StoreError>
+where
+    F: FnMut() -> Fut,
+    Fut: std::future::Future<Output = Result<T, StoreError>>,
+{
+    let started = tokio::time::Instant::now();
     let mut attempt = 1;
     loop {
-        match write().await {
-            Err(StoreError::Busy(cause)) if attempt < END_WRITE_ATTEMPTS => {
-                let pause = doubling_pause(END_WRITE_PAUSE, attempt, Duration::MAX);
-                tracing::warn!(attempt, %cause, pause_ms = pause.as_millis() as u64, "store busy when storing {what}; trying again");
+        let again = match give_up {
+            GiveUp::AfterAttempts(n) => attempt < n,
+            GiveUp::AfterWait(wait) => started.elapsed() < wait,
+        };
+        match step().await {
+            Err(StoreError::Busy(cause)) if again => {
+                let mut pause = doubling_pause(first, attempt, longest);
+                if let GiveUp::AfterWait(wait) = give_up {
+                    pause = pause.min(wait.saturating_sub(started.elapsed()));
+                }
+                tracing::warn!(
+                    attempt,
+                    %cause,
+                    waited_s = started.elapsed().as_secs(),
+                    pause_ms = pause.as_millis() as u64,
+                    "{what}: another process holds the database's write lock; waiting for it"
+                );
                 attempt += 1;
                 tokio::time::sleep(pause).await;
             }
@@ -82,32 +130,20 @@ pub const START_BUSY_PAUSE_LONGEST: Duration = Duration::from_secs(5);
 pub async fn wait_out_busy<T, F, Fut>(
     what: &str,
     longest: Duration,
-    mut step: F,
+    step: F,
 ) -> Result<T, StoreError>
 where
     F: FnMut() -> Fut,
     Fut: std::future::Future<Output = Result<T, StoreError>>,
 {
-    let started = tokio::time::Instant::now();
-    let mut attempt = 1;
-    loop {
-        match step().await {
-            Err(StoreError::Busy(cause)) if started.elapsed() < longest => {
-                let pause = doubling_pause(START_BUSY_PAUSE, attempt, START_BUSY_PAUSE_LONGEST)
-                    .min(longest.saturating_sub(started.elapsed()));
-                tracing::warn!(
-                    attempt,
-                    %cause,
-                    waited_s = started.elapsed().as_secs(),
-                    longest_s = longest.as_secs(),
-                    "{what}: another process holds the database's write lock; waiting for it"
-                );
-                attempt += 1;
-                tokio::time::sleep(pause).await;
-            }
-            other => return other,
-        }
-    }
+    retry_busy(
+        what,
+        START_BUSY_PAUSE,
+        START_BUSY_PAUSE_LONGEST,
+        GiveUp::AfterWait(longest),
+        step,
+    )
+    .await
 }
 
 /// SQLite's primary result codes for contention (extended codes carry them in the low
