@@ -468,44 +468,40 @@ fn a_records_file_in_radians_is_stored_with_a_warning_line_for_its_date() {
 fn a_listing_whose_reader_went_away_ends_quietly() {
     let (_dir, db) = temp_db();
     database(&db, None);
+    let db = db.to_str().unwrap();
+    ends_quietly_into_a_closed_pipe(&["records", "list", "--satellite", "SCD1", "--db", db]);
+}
+
+/// Runs `spinaxis args` with its standard output a pipe whose reader is gone, and
+/// asserts that it ends with success and prints nothing on stderr.
+fn ends_quietly_into_a_closed_pipe(args: &[&str]) {
     let (reader, writer) = std::io::pipe().expect("a pipe");
     drop(reader);
     let out = crate::support::bin::spinaxis_command()
-        .args(["records", "list", "--satellite", "SCD1", "--db"])
-        .arg(&db)
+        .args(args)
         .stdout(writer)
         .stderr(std::process::Stdio::piped())
         .output()
         .expect("spinaxis runs");
     let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{:?}: {err}", out.status);
-    assert!(err.is_empty(), "{err}");
+    assert!(out.status.success(), "{args:?}: {:?}: {err}", out.status);
+    assert!(err.is_empty(), "{args:?}: {err}");
 }
 
 /// So does a prediction's CSV (`spinaxis predict … | head -0`).
 #[test]
 fn a_prediction_whose_reader_went_away_ends_quietly() {
-    let (reader, writer) = std::io::pipe().expect("a pipe");
-    drop(reader);
-    let out = crate::support::bin::spinaxis_command()
-        .args([
-            "predict",
-            "--satellite",
-            "SCD2",
-            "--mode",
-            "daily-update",
-            "--model",
-            "persistence",
-            "--format",
-            "csv",
-        ])
-        .stdout(writer)
-        .stderr(std::process::Stdio::piped())
-        .output()
-        .expect("spinaxis runs");
-    let err = String::from_utf8_lossy(&out.stderr);
-    assert!(out.status.success(), "{:?}: {err}", out.status);
-    assert!(err.is_empty(), "{err}");
+    ends_quietly_into_a_closed_pipe(&[
+        "predict",
+        "--satellite",
+        "SCD2",
+        "--mode",
+        "daily-update",
+        "--model",
+        "persistence",
+        "--format",
+        "csv",
+    ]);
 }
 
 /// An import while another process holds the database's write lock (the server's long

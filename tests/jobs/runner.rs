@@ -589,17 +589,24 @@ async fn a_job_interrupted_too_often_is_marked_failed_with_a_reason() {
     assert_eq!(latest.failed_satellites(), 2);
 }
 
+/// Stores a satellite `name` with SCD1's parameters (`edit` applied), without SCD1's
+/// NORAD id and designator (which another satellite may not hold) and without records.
+async fn copy_of_scd1(e: &Env, name: &str, edit: impl FnOnce(&mut spinaxis::domain::Satellite)) {
+    let mut sat = e.store.get_satellite("SCD1").await.unwrap();
+    sat.name = name.into();
+    sat.norad_id = None;
+    sat.international_designator = None;
+    edit(&mut sat);
+    e.store.create_satellite(&sat).await.unwrap();
+}
+
 #[tokio::test]
 async fn a_failing_satellite_does_not_stop_the_others() {
     let e = env().await;
     // a copy of SCD1 whose records are dated 2010, where there is no space weather: its
     // engine runs fail (MissingSpaceWeather); SCD1 and SCD2 must still be run after it
     // (their latest records are years before the job's date: they are stale)
-    let mut sat = e.store.get_satellite("SCD1").await.unwrap();
-    sat.name = "SCD1-2010".into();
-    sat.norad_id = None;
-    sat.international_designator = None;
-    e.store.create_satellite(&sat).await.unwrap();
+    copy_of_scd1(&e, "SCD1-2010", |_| {}).await;
     let shifted: Vec<DailyRecord> = e
         .store
         .list_records("SCD1", None, None)
@@ -772,17 +779,15 @@ async fn predicted_sun_aspect_leaving_the_band_raises_an_alert() {
 #[tokio::test]
 async fn the_record_a_night_starts_from_is_judged_by_the_band_and_consistency_rules() {
     let e = env().await;
-    let mut sat = e.store.get_satellite("SCD1").await.unwrap();
-    sat.name = "SCD1-FIRST".into();
-    sat.norad_id = None;
-    sat.international_designator = None;
     let mut first = e.store.list_records("SCD1", None, None).await.unwrap()[0].clone();
     // θ' of SCD1's first recorded axis is near 75° (seed 001 Table 1): the band's top
     // is lowered below it, and the record's own θ' is set 3° off it
     let axis_deg = spinaxis::predict::RecordSunAspect::of(&first).axis_sun_aspect_deg;
-    sat.sun_aspect_max_deg = axis_deg - 1.0;
     first.sun_aspect_deg = Some(axis_deg - 3.0);
-    e.store.create_satellite(&sat).await.unwrap();
+    copy_of_scd1(&e, "SCD1-FIRST", |sat| {
+        sat.sun_aspect_max_deg = axis_deg - 1.0
+    })
+    .await;
     e.store
         .import_records("SCD1-FIRST", &[first.clone()], "test", OnConflict::Error)
         .await
