@@ -271,6 +271,13 @@ enum Restart {
     WidenDipoleOnly,
     /// Both of the above.
     KeepTorquesWidenDipoleOnly,
+    /// As the filter, but the axial level keeps its mean and variance (the transverse
+    /// torques restart): the spin-down the records showed before the manoeuvre goes on.
+    KeepAxialLevel,
+    /// As the filter, but the axial level is set from the spin rate's change across the
+    /// manoeuvre: the level before it plus the step that explains the record's W
+    /// innovation over the gap (the spin-down the manoeuvre's record already shows).
+    AxialStepAtManoeuvre,
     /// A fresh start: parameters at their prior (what a new satellite would get).
     Prior,
 }
@@ -284,7 +291,7 @@ fn pass_with_restart(
 ) -> Vec<spinaxis::estimate::filter::FilterState> {
     let mut s = f.initial(&records[0]);
     let mut out = vec![s.clone()];
-    for r in &records[1..] {
+    for (i, r) in records.iter().enumerate().skip(1) {
         let predicted = f.predict_to(&s, r.date).unwrap();
         let (mut next, _) = f.process(predicted.clone(), r);
         if r.attitude_manoeuvre {
@@ -303,6 +310,22 @@ fn pass_with_restart(
                         next.covariance[(6 + j, 6 + k)] = predicted.covariance[(6 + j, 6 + k)];
                     }
                 }
+            }
+            if restart == Restart::AxialStepAtManoeuvre {
+                let gap_s = (r.date - records[i - 1].date).num_days().max(1) as f64
+                    * spinaxis::physics::time::SECONDS_PER_DAY;
+                let per_level = spinaxis::estimate::filter::propagation::PARAMETER_SCALES[5]
+                    * gap_s
+                    / f.model.inertia_kg_m2[2];
+                let recorded_w_rad_s = r.w_rpm * spinaxis::units::RAD_S_PER_RPM;
+                let nu = recorded_w_rad_s - predicted.spin.spin_rate_rad_s;
+                let step = nu / per_level;
+                next.parameters[5] = predicted.parameters[5] + step;
+                next.covariance[(8, 8)] = predicted.covariance[(8, 8)] + step * step;
+            }
+            if restart == Restart::KeepAxialLevel {
+                next.parameters[5] = predicted.parameters[5];
+                next.covariance[(8, 8)] = predicted.covariance[(8, 8)];
             }
             if dipole_only {
                 // P and κ keep their pre-manoeuvre variance (their widening undone).
@@ -488,6 +511,8 @@ fn measure_manoeuvre_restart_variants() {
         Restart::KeepTorques,
         Restart::WidenDipoleOnly,
         Restart::KeepTorquesWidenDipoleOnly,
+        Restart::KeepAxialLevel,
+        Restart::AxialStepAtManoeuvre,
         Restart::Prior,
     ] {
         let passes: Vec<Vec<FilterState>> = candidates
