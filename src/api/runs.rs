@@ -389,11 +389,11 @@ pub async fn post_prediction(
     // A `combined` or `filter` run refits for every predicted day (seconds of CPU): it
     // takes one of the slots bounded for long computations, like a simulation.
     let jobs = state.work_jobs.clone();
-    jobs.run(
-        "prediction",
+    jobs.run_with_id(
+        super::work_jobs::PREDICTION,
         Some(name.clone()),
         model.is_expensive(),
-        move |work| async move {
+        move |work, job_id| async move {
             let cancel = work.clone();
             let mut run = blocking(work, move |w| {
                 predict::predict(&satellite, &records, &weather, &engine_options, w)
@@ -406,7 +406,7 @@ pub async fn post_prediction(
             let stored = store_run(
                 &state,
                 (name, satellite_row),
-                req,
+                (req, job_id),
                 model,
                 parameters,
                 horizon_days,
@@ -420,12 +420,12 @@ pub async fn post_prediction(
     .await
 }
 
-/// Stores a finished run into the satellite's row as its inputs were read (404 when the
-/// name now names another row) and returns it as the API shows it.
+/// Stores a finished run of job `job_id` into the satellite's row as its inputs were read
+/// (404 when the name now names another row) and returns it as the API shows it.
 async fn store_run(
     state: &AppState,
     (name, satellite_row): (String, i64),
-    req: PredictionRequest,
+    (req, job_id): (PredictionRequest, String),
     model: ModelKind,
     parameters: serde_json::Value,
     horizon_days: u32,
@@ -443,6 +443,7 @@ async fn store_run(
         summary: serde_json::to_value(&run.summary).map_err(|e| ApiError::internal(&e))?,
         metadata: serde_json::to_value(&run.metadata).map_err(|e| ApiError::internal(&e))?,
         rows: run.rows.clone(),
+        work_job_id: Some(job_id),
     };
     let id = state.store.insert_run(&new_run).await?;
     let stored = state.store.get_run(id).await?;

@@ -58,7 +58,10 @@
 //! otherwise once its lease has passed) is marked `failed` with the reason
 //! "interrupted: the service stopped while it ran" at start-up
 //! ([`recover_interrupted`], called when the store is opened), and its client submits
-//! it again.
+//! it again — except a prediction job killed after it stored its run and before its end:
+//! the run names its job ([`crate::store::NewRun::work_job_id`]), and the recovery ends
+//! the job `succeeded` with that run, so its client reads the run rather than storing it
+//! twice.
 //!
 //! **Time limit.** A job other than a nightly run that computes longer than
 //! `--job-time-limit-s` ([`DEFAULT_JOB_TIME_LIMIT_S`], counted from its start in a slot)
@@ -186,6 +189,9 @@ pub struct JobOutput {
     pub location: Option<String>,
 }
 
+/// The kind of a job that computes and stores a prediction run.
+pub const PREDICTION: &str = "prediction";
+
 /// The path of a stored prediction run.
 pub fn run_path(id: i64) -> String {
     format!("/api/v1/runs/{id}")
@@ -207,7 +213,7 @@ fn stored_result_location(kind: &str, body: &[u8]) -> Option<String> {
             .cloned()
     };
     match kind {
-        "prediction" => id()?.as_i64().map(run_path),
+        PREDICTION => id()?.as_i64().map(run_path),
         "nightly" => match id()? {
             serde_json::Value::Number(n) => Some(job_path(n)),
             serde_json::Value::String(s) => Some(job_path(s)),
@@ -584,6 +590,29 @@ impl WorkJobs {
             .await
     }
 
+    /// [`WorkJobs::run`] with the job's id given to `compute` beside its handle: for a
+    /// job that stores what it computed under its id (a prediction's run,
+    /// [`crate::store::NewRun::work_job_id`]), so that a start's recovery finds it when the
+    /// process was killed before the job's end was stored ([`recover_interrupted`]).
+    pub async fn run_with_id<F, Fut>(
+        &self,
+        kind: &'static str,
+        satellite: Option<String>,
+        heavy: bool,
+        compute: F,
+    ) -> Result<Response, ApiError>
+    where
+        F: FnOnce(Work, String) -> Fut + Send + 'static,
+        Fut: Future<Output = Result<JobOutput, ApiError>> + Send + 'static,
+    {
+        let admission = Admission {
+            exclusive: None,
+            on_client_gone: ClientGone::Cancel,
+            lane: Lane::Token,
+        };
+        self.start(kind, satellite, admission, heavy, compute).await
+    }
+
     /// [`WorkJobs::run`] in `lane`: a request without a token (an open read) runs in
     /// [`Lane::Tokenless`], where at most [`MAX_ACTIVE_TOKENLESS_JOBS`] jobs are queued or
     /// running at once (beyond: 503 `jobs_busy` naming the bound) and their heavy work
@@ -606,7 +635,8 @@ impl WorkJobs {
             on_client_gone: ClientGone::Cancel,
             lane,
         };
-        self.start(kind, satellite, admission, heavy, compute).await
+        self.start(kind, satellite, admission, heavy, |work, _| compute(work))
+            .await
     }
 
     /// [`WorkJobs::run`] for a job of which at most one may be queued or running at once
@@ -638,7 +668,7 @@ impl WorkJobs {
                 lane: Lane::Nightly,
             },
             heavy,
-            compute,
+            |work, _| compute(work),
         )
         .await
     }
@@ -652,7 +682,7 @@ impl WorkJobs {
         compute: F,
     ) -> Result<Response, ApiError>
     where
-        F: FnOnce(Work) -> Fut + Send + 'static,
+        F: FnOnce(Work, String) -> Fut + Send + 'static,
         Fut: Future<Output = Result<JobOutput, ApiError>> + Send + 'static,
     {
         let work = Work::new();
@@ -748,8 +778,11 @@ impl WorkJobs {
         let job_work = work.clone();
         self.unended.fetch_add(1, Ordering::SeqCst);
         tokio::spawn(async move {
+            let compute_id = job_id.clone();
             let outcome = runner
-                .execute(&job_id, kind, lane, heavy, job_work.clone(), compute)
+                .execute(&job_id, kind, lane, heavy, job_work.clone(), |work| {
+                    compute(work, compute_id)
+                })
                 .await;
             runner.finish(&job_id, &job_work, outcome).await;
             runner.unended.fetch_sub(1, Ordering::SeqCst);
@@ -1386,9 +1419,26 @@ fn interrupted_error(kind: &str) -> ApiError {
     )
 }
 
-/// Marks `failed` with [`INTERRUPTED_REASON`] every job left queued or running by a
-/// process that is gone: a process of this host that no longer exists at once, another
-/// (another host's) once its lease has passed. Returns the ids marked.
+/// The answer of prediction job `job_id` when its run was stored before the job's end
+/// was: 201 with the run, as the job would have answered.
+async fn stored_run_answer(store: &Store, job_id: &str) -> Result<Option<Vec<u8>>, StoreError> {
+    let Some(run_id) = store.run_of_work_job(job_id).await? else {
+        return Ok(None);
+    };
+    let run = super::runs::RunDto::from(store.get_run(run_id).await?);
+    match serde_json::to_vec(&run) {
+        Ok(body) => Ok(Some(body)),
+        Err(e) => {
+            tracing::error!(job_id, run_id, error = %e, "could not write a recovered job's run");
+            Ok(None)
+        }
+    }
+}
+
+/// Ends every job left queued or running by a process that is gone (a process of this
+/// host that no longer exists at once, another host's once its lease has passed): a
+/// prediction job whose run was stored before its end was `succeeded` with that run;
+/// any other `failed` with [`INTERRUPTED_REASON`]. Returns the ids ended.
 pub async fn recover_interrupted(store: &Store) -> Result<Vec<String>, StoreError> {
     let me = crate::jobs::instance::current();
     let mut marked = Vec::new();
@@ -1397,6 +1447,28 @@ pub async fn recover_interrupted(store: &Store) -> Result<Vec<String>, StoreErro
         if job.owner == me
             || crate::jobs::instance::abandoned(Some(&job.owner), job.lease_expired).is_none()
         {
+            continue;
+        }
+        if job.kind == PREDICTION
+            && let Some(body) = stored_run_answer(store, &job.id).await?
+        {
+            let succeeded = store
+                .succeed_interrupted_work_job(
+                    &job.id,
+                    &job.owner,
+                    &rfc3339(Utc::now()),
+                    &StoredResult {
+                        status: StatusCode::CREATED.as_u16(),
+                        content_type: RESULT_CONTENT_TYPE,
+                        bytes: body.len(),
+                        body: (body.len() <= MAX_STORED_RESULT_BYTES).then_some(&body[..]),
+                    },
+                )
+                .await?;
+            if succeeded {
+                tracing::warn!(job_id = %job.id, owner = %job.owner, "a prediction job was interrupted after it stored its run: it ends succeeded with that run");
+                marked.push(job.id);
+            }
             continue;
         }
         let error = interrupted_error(&job.kind);
@@ -2002,6 +2074,85 @@ mod tests {
             .unwrap_err();
         assert_eq!(e.detail.code, "job_elsewhere");
         // a second start finds nothing more
+        assert!(recover_interrupted(&store).await.unwrap().is_empty());
+    }
+
+    /// A prediction job killed after it stored its run and before it stored its end is
+    /// ended succeeded with that run by the next start (its client reads the run, and
+    /// does not submit it again to store it twice); one killed before it stored its run
+    /// is failed as interrupted.
+    #[tokio::test]
+    async fn a_prediction_job_killed_after_storing_its_run_ends_succeeded_with_it() {
+        let dir = tempfile::tempdir().unwrap();
+        let store = store(&dir).await;
+        let sat = crate::bundled::satellite("SCD1").unwrap();
+        store
+            .load_bundled_once(&[(sat, Vec::new())], &[], "test")
+            .await
+            .unwrap();
+        let gone = gone_owner();
+        for id in ["stored-1", "unstored-1"] {
+            store
+                .insert_work_job(&NewWorkJob {
+                    id,
+                    kind: PREDICTION,
+                    satellite: Some("SCD1"),
+                    created_at: "2026-01-01T00:00:00.000Z",
+                    owner: &gone,
+                    lease_s: 3600,
+                })
+                .await
+                .unwrap();
+            store
+                .start_work_job(id, "2026-01-01T00:00:01.000Z")
+                .await
+                .unwrap();
+        }
+        let run_id = store
+            .insert_run(&crate::store::NewRun {
+                satellite: "SCD1".into(),
+                satellite_row: None,
+                mode: crate::predict::Mode::DailyUpdate,
+                model: "persistence".into(),
+                parameters: serde_json::json!({}),
+                from_date: None,
+                to_date: None,
+                horizon_days: 0,
+                summary: serde_json::json!({}),
+                metadata: serde_json::json!({}),
+                rows: Vec::new(),
+                work_job_id: Some("stored-1".into()),
+            })
+            .await
+            .unwrap();
+        let mut ended = recover_interrupted(&store).await.unwrap();
+        ended.sort();
+        assert_eq!(ended, ["stored-1", "unstored-1"]);
+        let jobs = runner(&store, "cccc");
+        let done = jobs.get("stored-1").await.unwrap().unwrap();
+        assert_eq!(done.state, JobState::Succeeded);
+        assert!(done.error.is_none() && done.finished_at.is_some());
+        let r = jobs.result("stored-1").await.unwrap().unwrap().unwrap();
+        assert_eq!(r.status(), StatusCode::OK);
+        assert_eq!(
+            r.headers()[header::CONTENT_LOCATION],
+            run_path(run_id).as_str()
+        );
+        let body = axum::body::to_bytes(r.into_body(), usize::MAX)
+            .await
+            .unwrap();
+        let run: serde_json::Value = serde_json::from_slice(&body).unwrap();
+        assert_eq!(run["id"], run_id, "{run}");
+        assert_eq!(run["satellite"], "SCD1", "{run}");
+        let failed = jobs.get("unstored-1").await.unwrap().unwrap();
+        assert_eq!(failed.state, JobState::Failed);
+        assert_eq!(failed.error.unwrap()["code"], "interrupted");
+        // one run, never a second one for the job
+        assert_eq!(
+            store.run_of_work_job("stored-1").await.unwrap(),
+            Some(run_id)
+        );
+        assert_eq!(store.run_of_work_job("unstored-1").await.unwrap(), None);
         assert!(recover_interrupted(&store).await.unwrap().is_empty());
     }
 

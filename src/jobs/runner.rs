@@ -1717,6 +1717,7 @@ impl NightlyRunner {
                 summary: serde_json::to_value(&run.summary).unwrap_or_default(),
                 metadata: serde_json::to_value(&run.metadata).unwrap_or_default(),
                 rows: run.rows.clone(),
+                work_job_id: None,
             });
             points.extend(run.rows.iter().filter(|r| r.date > latest).map(|r| {
                 (

@@ -100,6 +100,11 @@ const MIGRATIONS: &[(i64, &str, &str)] = &[
         "latest_run_by_last_record",
         include_str!("../../migrations/0018_latest_run_by_last_record.sql"),
     ),
+    (
+        19,
+        "runs_of_work_jobs",
+        include_str!("../../migrations/0019_runs_of_work_jobs.sql"),
+    ),
 ];
 
 /// (version, SHA-384 in hex) of the migrations whose comments were reworded after they
@@ -211,7 +216,7 @@ mod tests {
     /// The checksum every database created so far recorded for each migration (SHA-384 of
     /// the text as it first ran, in hex). A change here locks those databases out: sqlx
     /// refuses a database whose recorded checksum differs from the migration's.
-    const RECORDED_CHECKSUMS: [&str; 18] = [
+    const RECORDED_CHECKSUMS: [&str; 19] = [
         "737783264e68ccb01d42b025d183a1cefd61face3adf8714c6ab82958c176f985703e37995c9146304aa89a1e40de7e6",
         "3d89a263275aa3b90fd8313b59e38d0a448a505836a7ca668e42475a810a438982893924bbf78354cfa5a0fa173b0783",
         "8fce38b648a59939bd509dd5f397792a22820d802e5a71f4ddc09bfc3691717832b968f0364cfe0683230c8e63d0dbb7",
@@ -230,6 +235,7 @@ mod tests {
         "c0188912f3697b52817bce2da7510c49b239ec829df387f56bc77be572f30fb3cffab95daf6f2bcae6c5dfb92c4330ad",
         "b8254e3fc0cd010e4bb88c4d917a02f3e117faf0c24b57202a9c5a83c0d58b7ba1564fae84c2093ab9fd8d7f713ad924",
         "9b65ff5d23de70a3d6a260eba68d6cb6bf3ea80cac75f604e4cfa06c9ccdb4d1814db9b2c4ecafdc88cb861e82c15a7f",
+        "18245d7a417d234e1d382307b1dcd5ce5b3746de3e4366dd988d54e5fecf9e1bb8d10f942aab390e00ca7400e980d37b",
     ];
 
     fn hex(bytes: &[u8]) -> String {

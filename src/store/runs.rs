@@ -39,6 +39,11 @@ pub struct NewRun {
     pub metadata: serde_json::Value,
     /// The rows, in order.
     pub rows: Vec<PredictionRow>,
+    /// The job of the runner of long computations that computed the run, if one did
+    /// (`crate::api::work_jobs`): a start's recovery ends that job succeeded with this run
+    /// when its process was killed after storing the run and before storing its end
+    /// ([`Store::run_of_work_job`]). At most one run per job.
+    pub work_job_id: Option<String>,
 }
 
 /// A stored run without its rows.
@@ -219,6 +224,17 @@ impl Store {
         Ok(id)
     }
 
+    /// The id of the run the job of the runner `work_job_id` stored, if it stored one
+    /// ([`NewRun::work_job_id`]).
+    pub async fn run_of_work_job(&self, work_job_id: &str) -> StoreResult<Option<i64>> {
+        Ok(
+            sqlx::query_scalar("SELECT id FROM prediction_runs WHERE work_job_id = ?")
+                .bind(work_job_id.to_owned())
+                .fetch_optional(&self.pool)
+                .await?,
+        )
+    }
+
     async fn run_rows(&self, run_id: i64) -> StoreResult<Vec<PredictionRow>> {
         let rows: Vec<PredictionRowRow> = sqlx::query_as(
             "SELECT date, alpha_deg, delta_deg, w_rpm, sun_aspect_deg, rec_alpha_deg, rec_delta_deg, \
@@ -369,8 +385,8 @@ pub(super) async fn insert_run_rows(
 ) -> StoreResult<i64> {
     let id: i64 = sqlx::query_scalar(
         "INSERT INTO prediction_runs (satellite_id, mode, model, parameters, from_date, to_date, \
-         horizon_days, status, summary, metadata, last_date, last_record_date) \
-         VALUES (?, ?, ?, ?, ?, ?, ?, 'succeeded', ?, ?, ?, ?) RETURNING id",
+         horizon_days, status, summary, metadata, last_date, last_record_date, work_job_id) \
+         VALUES (?, ?, ?, ?, ?, ?, ?, 'succeeded', ?, ?, ?, ?, ?) RETURNING id",
     )
     .bind(sat)
     .bind(run.mode.stored_name())
@@ -396,6 +412,7 @@ pub(super) async fn insert_run_rows(
             .max()
             .map(|d| d.format(DATE_FMT).to_string()),
     )
+    .bind(run.work_job_id.clone())
     .fetch_one(&mut *conn)
     .await?;
     for (seq, r) in run.rows.iter().enumerate() {

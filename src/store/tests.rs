@@ -251,6 +251,7 @@ fn empty_run(satellite_row: Option<i64>) -> runs::NewRun {
         summary: serde_json::json!({}),
         metadata: serde_json::json!({}),
         rows: Vec::new(),
+        work_job_id: None,
     }
 }
 

@@ -9,7 +9,8 @@
 //! is marked failed at start-up by the caller (the store does not judge owners).
 //!
 //! **A job's input is not stored**: an interrupted job cannot be resumed, only reported
-//! failed; its client submits it again.
+//! failed (its client submits it again), or succeeded when what it computed was stored
+//! before its end was (a prediction's run names its job).
 //!
 //! Retention: finishing a job deletes, in the same transaction, the oldest finished jobs
 //! beyond the number kept. A result body larger than the caller's cap is not stored
@@ -385,6 +386,34 @@ impl Store {
         .bind(finished_at.to_owned())
         .bind(i64::from(error.status))
         .bind(error.json.to_owned())
+        .bind(id.to_owned())
+        .bind(owner.to_owned())
+        .execute(&self.pool)
+        .await?;
+        Ok(done.rows_affected() == 1)
+    }
+
+    /// Marks a job that `owner` left queued or running `succeeded` with `result`: an
+    /// interrupted job whose result was stored before its end was (a prediction's run).
+    /// `false` when it is no longer queued or running under that owner.
+    pub async fn succeed_interrupted_work_job(
+        &self,
+        id: &str,
+        owner: &str,
+        finished_at: &str,
+        result: &StoredResult<'_>,
+    ) -> StoreResult<bool> {
+        let _write = self.write_permit().await?;
+        let done = sqlx::query(
+            "UPDATE work_jobs SET state = 'succeeded', finished_at = ?, progress_fraction = 1.0, \
+             progress_stage = 'done', lease_until = NULL, result_status = ?, result_content_type = ?, \
+             result_bytes = ?, result_body = ? WHERE id = ? AND owner = ? AND state IN ('queued', 'running')",
+        )
+        .bind(finished_at.to_owned())
+        .bind(i64::from(result.status))
+        .bind(result.content_type.to_owned())
+        .bind(i64::try_from(result.bytes).unwrap_or(i64::MAX))
+        .bind(result.body.map(<[u8]>::to_vec))
         .bind(id.to_owned())
         .bind(owner.to_owned())
         .execute(&self.pool)

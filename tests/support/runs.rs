@@ -18,5 +18,6 @@ pub fn header_only_run(mode: Mode) -> NewRun {
         summary: serde_json::json!({}),
         metadata: serde_json::json!({}),
         rows: Vec::new(),
+        work_job_id: None,
     }
 }
