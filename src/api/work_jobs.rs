@@ -308,6 +308,18 @@ struct Admission {
     lane: Lane,
 }
 
+impl Admission {
+    /// A job of `lane` that any number may run of at once, cancelled when its request
+    /// goes away during the synchronous wait.
+    fn in_lane(lane: Lane) -> Admission {
+        Admission {
+            exclusive: None,
+            on_client_gone: ClientGone::Cancel,
+            lane,
+        }
+    }
+}
+
 /// Who asked for a job: a request with a token, or one without (an open read), whose
 /// jobs are bounded apart ([`WorkJobs::run_in`]); or a nightly run, which has slots of
 /// its own ([`NIGHTLY_SLOTS`]) and no time limit.
@@ -586,7 +598,7 @@ impl WorkJobs {
         F: FnOnce(Work) -> Fut + Send + 'static,
         Fut: Future<Output = Result<JobOutput, ApiError>> + Send + 'static,
     {
-        self.run_in(Lane::Token, kind, satellite, heavy, compute)
+        self.run_with_id(kind, satellite, heavy, |work, _| compute(work))
             .await
     }
 
@@ -605,11 +617,7 @@ impl WorkJobs {
         F: FnOnce(Work, String) -> Fut + Send + 'static,
         Fut: Future<Output = Result<JobOutput, ApiError>> + Send + 'static,
     {
-        let admission = Admission {
-            exclusive: None,
-            on_client_gone: ClientGone::Cancel,
-            lane: Lane::Token,
-        };
+        let admission = Admission::in_lane(Lane::Token);
         self.start(kind, satellite, admission, heavy, compute).await
     }
 
@@ -630,11 +638,7 @@ impl WorkJobs {
         F: FnOnce(Work) -> Fut + Send + 'static,
         Fut: Future<Output = Result<JobOutput, ApiError>> + Send + 'static,
     {
-        let admission = Admission {
-            exclusive: None,
-            on_client_gone: ClientGone::Cancel,
-            lane,
-        };
+        let admission = Admission::in_lane(lane);
         self.start(kind, satellite, admission, heavy, |work, _| compute(work))
             .await
     }
@@ -2110,18 +2114,8 @@ mod tests {
         }
         let run_id = store
             .insert_run(&crate::store::NewRun {
-                satellite: "SCD1".into(),
-                satellite_row: None,
-                mode: crate::predict::Mode::DailyUpdate,
-                model: "persistence".into(),
-                parameters: serde_json::json!({}),
-                from_date: None,
-                to_date: None,
-                horizon_days: 0,
-                summary: serde_json::json!({}),
-                metadata: serde_json::json!({}),
-                rows: Vec::new(),
                 work_job_id: Some("stored-1".into()),
+                ..crate::store::tests::empty_run(None)
             })
             .await
             .unwrap();

@@ -238,7 +238,7 @@ async fn finishing_a_work_job_keeps_only_the_newest_finished() {
 }
 
 /// A daily-update `persistence` run of SCD1 without rows, for `satellite_row`.
-fn empty_run(satellite_row: Option<i64>) -> runs::NewRun {
+pub(crate) fn empty_run(satellite_row: Option<i64>) -> runs::NewRun {
     runs::NewRun {
         satellite: "SCD1".into(),
         satellite_row,
