@@ -119,13 +119,10 @@ export function inBand(value, b) {
   return b && isNum(value) ? value >= b[0] && value <= b[1] : null;
 }
 
-/** Latest job of a kind (default nightly), or null. */
+/** Latest nightly job, or null: the newest night, as `GET /jobs` and the metrics order
+ * them (its date, then the latest attempt of that date). */
 export function latestJob(jobs) {
   const list = jobs.filter((j) => !j.kind || String(j.kind).includes("nightly"));
-  list.sort((a, b) =>
-    String(b.started_at || b.finished_at || b.created_at || b.for_date || "").localeCompare(
-      String(a.started_at || a.finished_at || a.created_at || a.for_date || ""),
-    ) || Number(b.id) - Number(a.id),
-  );
+  list.sort((a, b) => String(b.for_date || "").localeCompare(String(a.for_date || "")) || Number(b.id) - Number(a.id));
   return list[0] || null;
 }

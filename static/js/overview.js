@@ -71,8 +71,14 @@ async function fillCard(card, sat, alertList, job) {
   const pred = predMode ? await loadPrediction(name, predMode, runsR) : null;
   const last = recR.records[recR.records.length - 1] || null;
   const lastPred = pred && pred.rows.length ? pred.rows[pred.rows.length - 1] : null;
-  const recTheta = last ? last.sun_aspect_deg : null;
+  // The band rule judges θ' of the recorded axis (the run's row of the latest record); the
+  // θ' the control centre reported beside it is shown as reported.
+  const lastRow = last && pred ? pred.rows.find((r) => r.date === last.date && isNum(r.rec_axis_sun_aspect_deg)) : null;
+  const reportedTheta = last ? last.sun_aspect_deg : null;
+  const recTheta = lastRow ? lastRow.rec_axis_sun_aspect_deg : reportedTheta;
   const predTheta = lastPred ? lastPred.sun_aspect_deg : null;
+  const predRecorded = pred ? pred.rows.filter((r) => isNum(r.rec_alpha_deg)).map((r) => r.date) : [];
+  const predFrom = predRecorded.length ? predRecorded.reduce((a, c) => (a > c ? a : c)) : null;
 
   body.remove();
   const dl = el("dl", { class: "kv" });
@@ -82,10 +88,12 @@ async function fillCard(card, sat, alertList, job) {
   row("Records", recR.ok ? `${recR.records.length}` : "—");
   row("Latest record", last ? el("span", { "data-field": "latest-record" }, last.date) : "none");
   row("θ' band", b ? `${fmt(b[0], 1)}° – ${fmt(b[1], 1)}°` : "—");
-  row("Recorded θ'", thetaCell(recTheta, b, last && last.date, "recorded"));
+  row("Recorded θ'", thetaCell(recTheta, b, last && last.date, lastRow ? "of the recorded axis" : "as reported"));
+  if (lastRow && isNum(reportedTheta)) row("Reported θ'", el("span", {}, `${fmt(reportedTheta, 3)}° `, el("span", { class: "muted" }, `as the record gives it, ${last.date}`)));
+  const stale = last && predFrom && last.date > predFrom ? `; from the records up to ${predFrom}, before the latest record` : "";
   row(
     "Predicted θ'",
-    lastPred ? thetaCell(predTheta, b, lastPred.date, `predicted (${predMode.replace("_", " ")})`) : el("span", { class: "muted" }, "no prediction run yet"),
+    lastPred ? thetaCell(predTheta, b, lastPred.date, `predicted (${predMode.replace("_", " ")})${stale}`) : el("span", { class: "muted" }, "no prediction run yet"),
   );
   if (job !== undefined) row("Last nightly", nightlyCell(job, name));
   card.append(dl);
@@ -114,7 +122,11 @@ function nightlyCell(job, name) {
   if (!job) return el("span", { class: "muted" }, "no job yet");
   const list = job.summary && Array.isArray(job.summary.satellites) ? job.summary.satellites : [];
   const mine = list.find((o) => o && o.satellite === name);
-  const status = String((mine && mine.status) || job.status || "unknown");
+  if (!mine) {
+    // The job ran other satellites (this one was inactive, created after it, or left out).
+    return el("span", {}, el("span", { class: "pill muted" }, "not run"), ` by the latest nightly job (${job.for_date || "?"}, ${fmtDateTime(job.finished_at || job.started_at || job.created_at)})`);
+  }
+  const status = String(mine.status || job.status || "unknown");
   const cls = status === "succeeded" ? "ok" : status === "failed" ? "bad" : status === "cancelled" ? "muted" : "warn";
   return el(
     "span",

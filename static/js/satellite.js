@@ -126,7 +126,19 @@ function describeRun(run, rows) {
   if (rows.length) parts.push(`${rows[0].date} → ${rows[rows.length - 1].date} (${rows.length} days)`);
   if (run.horizon_days !== undefined && run.horizon_days !== null) parts.push(`horizon ${run.horizon_days} d`);
   if (run.created_at) parts.push(`computed ${fmtDateTime(run.created_at)}`);
+  const stale = newerRecordThan(rows, state.records);
+  if (stale) parts.push(`computed from the records up to ${stale.runLast}; a later record (${stale.latest}) is stored: run again for predictions from it`);
   return parts.join(" · ");
+}
+
+/** The run's last day with a record and the latest stored record's date, when the latter
+ * is later (the run's forecast days then predate a record); else null. */
+function newerRecordThan(rows, records) {
+  const recorded = rows.filter((r) => isNum(r.rec_alpha_deg)).map((r) => r.date);
+  if (!recorded.length || !records.length) return null;
+  const runLast = recorded.reduce((a, b) => (a > b ? a : b));
+  const latest = records[records.length - 1].date;
+  return latest > runLast ? { runLast, latest } : null;
 }
 
 // ---- merge records and prediction rows by day -----------------------------------------
@@ -137,27 +149,80 @@ const UNCERTAINTY_KEYS = ["axis_cone_90_deg", "w_sigma_rpm", "sun_aspect_sigma_d
 const Z90 = 1.6448536;
 
 /**
+ * Half-width (deg) of the right ascensions a cone of half-angle `r_deg` about an axis at
+ * declination `delta_deg` covers: asin(sin r / cos δ), and the whole circle (180°) when
+ * the cone holds a celestial pole (r ≥ 90° − |δ|).
+ */
+function coneAlphaHalfWidthDeg(r_deg, delta_deg) {
+  const rad = Math.PI / 180;
+  if (r_deg >= 90 - Math.abs(delta_deg)) return 180;
+  return Math.asin(Math.min(1, Math.sin(r_deg * rad) / Math.cos(delta_deg * rad))) / rad;
+}
+
+/**
  * The shaded 90 % band of a chart, or null when no row carries uncertainty: α and δ from
- * the axis's 90 % cone (δ ± r, α ± r / cos δ), W and θ' ± 1.645 σ.
+ * the axis's 90 % cone of half-angle r (δ ± r within ±90°; α ± asin(sin r / cos δ), the
+ * whole circle when the cone holds a pole), W and θ' ± 1.645 σ. `key` is the plotted
+ * value (α unwrapped across 0°/360°).
  */
 function uncertaintyBand(days, key) {
-  const half = (d) => {
-    if (key === "alpha_deg" && isNum(d.axis_cone_90_deg)) return d.axis_cone_90_deg / Math.max(Math.cos((d.delta_deg * Math.PI) / 180), 1e-3);
-    if (key === "delta_deg" && isNum(d.axis_cone_90_deg)) return d.axis_cone_90_deg;
-    if (key === "w_rpm" && isNum(d.w_sigma_rpm)) return Z90 * d.w_sigma_rpm;
-    if (key === "sun_aspect_deg" && isNum(d.sun_aspect_sigma_deg)) return Z90 * d.sun_aspect_sigma_deg;
+  const bounds = (d) => {
+    const v = d[key];
+    const r = d.axis_cone_90_deg;
+    if (key === "alpha_plot_deg" && isNum(r) && isNum(d.delta_deg)) {
+      const h = coneAlphaHalfWidthDeg(r, d.delta_deg);
+      return [v - h, v + h];
+    }
+    if (key === "delta_deg" && isNum(r)) return [Math.max(v - r, -90), Math.min(v + r, 90)];
+    if (key === "w_rpm" && isNum(d.w_sigma_rpm)) return [v - Z90 * d.w_sigma_rpm, v + Z90 * d.w_sigma_rpm];
+    if (key === "sun_aspect_deg" && isNum(d.sun_aspect_sigma_deg)) return [v - Z90 * d.sun_aspect_sigma_deg, v + Z90 * d.sun_aspect_sigma_deg];
     return null;
   };
   const lo = [];
   const hi = [];
   let n = 0;
   for (const d of days) {
-    const h = isNum(d[key]) ? half(d) : null;
-    lo.push(h === null ? null : d[key] - h);
-    hi.push(h === null ? null : d[key] + h);
-    if (h !== null) n += 1;
+    const lh = isNum(d[key]) ? bounds(d) : null;
+    lo.push(lh === null ? null : lh[0]);
+    hi.push(lh === null ? null : lh[1]);
+    if (lh !== null) n += 1;
   }
   return n > 0 ? { lo, hi, days: n } : null;
+}
+
+/**
+ * α as plotted: each value moved by a whole number of turns to within 180° of the day
+ * before (the recorded value of the same day for the predicted one), so that an axis
+ * crossing 0°/360° is drawn as the small motion it is. Returns whether any value moved.
+ */
+function unwrapAlpha(days) {
+  let ref = null;
+  let moved = false;
+  const near = (v, r) => (!isNum(v) || r === null ? v : v + 360 * Math.round((r - v) / 360));
+  for (const d of days) {
+    d.rec_alpha_plot_deg = near(d.rec_alpha_deg, ref);
+    d.alpha_plot_deg = near(d.alpha_deg, isNum(d.rec_alpha_plot_deg) ? d.rec_alpha_plot_deg : ref);
+    moved = moved || d.rec_alpha_plot_deg !== d.rec_alpha_deg || d.alpha_plot_deg !== d.alpha_deg;
+    if (isNum(d.rec_alpha_plot_deg)) ref = d.rec_alpha_plot_deg;
+    else if (isNum(d.alpha_plot_deg)) ref = d.alpha_plot_deg;
+  }
+  return moved;
+}
+
+/** The days of `days` with an empty day for every date missing between two of them, so
+ * that a chart breaks its lines over a gap in the records rather than bridging it. */
+function withGapDays(days) {
+  const out = [];
+  for (const d of days) {
+    const prev = out.length ? out[out.length - 1] : null;
+    if (prev) {
+      for (let t = dayToUnix(prev.date) + 86400; t < dayToUnix(d.date); t += 86400) {
+        out.push({ date: new Date(t * 1000).toISOString().slice(0, 10), gap: true, flags: [], forecast: false, manoeuvre: false });
+      }
+    }
+    out.push(d);
+  }
+  return out;
 }
 
 function mergeDays() {
@@ -182,7 +247,7 @@ function mergeDays() {
       ranOnRecord &&
       (!rec || // deleted since
         Boolean(rec.attitude_manoeuvre) !== Boolean(row.manoeuvre) ||
-        ["alpha_deg", "delta_deg", "w_rpm"].some((k) => isNum(rec[k]) && isNum(row[`rec_${k}`]) && Math.abs(rec[k] - row[`rec_${k}`]) > 1e-9));
+        ["alpha_deg", "delta_deg", "w_rpm", "sun_aspect_deg"].some((k) => isNum(rec[k]) !== isNum(row[`rec_${k}`]) || (isNum(rec[k]) && Math.abs(rec[k] - row[`rec_${k}`]) > 1e-9)));
     d.forecast = Boolean(row) && (lastRec === null || d.date > lastRec);
     d.rec_alpha_deg = pick("alpha_deg", "rec_alpha_deg");
     d.rec_delta_deg = pick("delta_deg", "rec_delta_deg");
@@ -213,7 +278,10 @@ function render() {
     box.append(el("p", { class: "muted" }, "No records yet for this satellite."));
     return;
   }
-  const xs = days.map((d) => dayToUnix(d.date));
+  const alphaUnwrapped = unwrapAlpha(days);
+  // The charts' days: the table's, with the dates missing between them as empty days.
+  const chartDays = withGapDays(days);
+  const xs = chartDays.map((d) => dayToUnix(d.date));
   const horizonStartTs = lastRec && days.some((d) => d.forecast) ? dayToUnix(lastRec) : null;
   const manoeuvreTs = days.filter((d) => d.manoeuvre).map((d) => dayToUnix(d.date));
   // Manoeuvre days have their own mark; like the engine's flag counts, they are not
@@ -221,8 +289,8 @@ function render() {
   const flaggedTs = (names) => days.filter((d) => !d.manoeuvre && d.flags.some((f) => names.includes(f))).map((d) => dayToUnix(d.date));
   const hasRun = state.current.rows.length > 0;
   const predSplit = (key) => {
-    const hist = days.map((d) => (!d.forecast ? d[key] : null));
-    const fc = days.map((d, i) => (d.forecast || (days[i + 1] && days[i + 1].forecast && !d.forecast) ? d[key] : null));
+    const hist = chartDays.map((d) => (!d.forecast ? (d[key] ?? null) : null));
+    const fc = chartDays.map((d, i) => (d.forecast || (chartDays[i + 1] && chartDays[i + 1].forecast && !d.forecast) ? (d[key] ?? null) : null));
     return [hist, fc];
   };
   const sat = state.sat;
@@ -233,18 +301,20 @@ function render() {
   const specs = [];
   const std = (key, title, unit, unitSuffix, digits, recKey, flags) => {
     const [hist, fc] = predSplit(key);
-    const series = [{ label: "recorded", kind: "rec", values: days.map((d) => d[recKey]) }];
+    const series = [{ label: "recorded", kind: "rec", values: chartDays.map((d) => d[recKey] ?? null) }];
     if (hasRun) series.push({ label: `predicted (${mode})`, kind: "pred", values: hist }, { label: "forecast", kind: "fc", values: fc });
-    const uncertainty = hasRun ? uncertaintyBand(days, key) : null;
-    return { key: key.replace(/_(deg|rpm)$/, ""), title, unit, unitSuffix, digits, series, horizonStartTs, manoeuvreTs, flaggedTs: flaggedTs(flags), uncertainty };
+    const uncertainty = hasRun ? uncertaintyBand(chartDays, key) : null;
+    return { key: key.replace(/_(plot_)?(deg|rpm)$/, ""), title, unit, unitSuffix, digits, series, horizonStartTs, manoeuvreTs, flaggedTs: flaggedTs(flags), uncertainty };
   };
-  specs.push(std("alpha_deg", "Right ascension α", "deg", "°", 3, "rec_alpha_deg", ["pointing_error_exceeded"]));
+  const alpha = std("alpha_plot_deg", "Right ascension α", "deg", "°", 3, "rec_alpha_plot_deg", ["pointing_error_exceeded"]);
+  if (alphaUnwrapped) alpha.unitLabel = "deg, unwrapped across 0°/360° (values beyond 360° or below 0° are the same α less or plus a turn)";
+  specs.push(alpha);
   specs.push(std("delta_deg", "Declination δ", "deg", "°", 3, "rec_delta_deg", ["pointing_error_exceeded"]));
   specs.push(std("w_rpm", "Spin rate W", "rpm", " rpm", 3, "rec_w_rpm", ["spin_rate_error_exceeded"]));
   const sa = std("sun_aspect_deg", "Solar aspect θ'", "deg", "°", 3, "rec_sun_aspect_deg", ["sun_aspect_out_of_band", "record_sun_aspect_inconsistent"]);
   sa.band = b;
   if (hasRun && days.some((d) => isNum(d.rec_axis_sun_aspect_deg))) {
-    sa.series.splice(1, 0, { label: "from recorded axis", kind: "extra", values: days.map((d) => d.rec_axis_sun_aspect_deg) });
+    sa.series.splice(1, 0, { label: "from recorded axis", kind: "extra", values: chartDays.map((d) => d.rec_axis_sun_aspect_deg ?? null) });
   }
   sa.title = "Solar aspect θ'";
   sa.unitLabel = b ? `deg, band ${fmt(b[0], 0)}°–${fmt(b[1], 0)}° shaded` : "deg";
@@ -261,8 +331,8 @@ function render() {
     digits: 3,
     rangeMin: 0,
     series: [
-      { label: `θ (${mode})`, kind: "pred", values: days.map((d) => d.pointing_error_deg) },
-      { label: "tolerance", kind: "tol", values: days.map(() => tol) },
+      { label: `θ (${mode})`, kind: "pred", values: chartDays.map((d) => (d.gap ? null : d.pointing_error_deg)) },
+      { label: "tolerance", kind: "tol", values: chartDays.map(() => tol) },
     ],
     horizonStartTs,
     manoeuvreTs,
@@ -294,6 +364,14 @@ function hover(ts) {
     `θ' ${fmt(d.rec_sun_aspect_deg, 3, "°")} / ${fmt(d.sun_aspect_deg, 3, "°")}`,
     `θ ${fmt(d.pointing_error_deg, 3, "°")}`,
   ];
+  if (isNum(d.axis_cone_90_deg)) {
+    parts.push(
+      `90 % cone ${fmt(d.axis_cone_90_deg, 3, "°")}`,
+      `σW ${fmt(d.w_sigma_rpm, 3, " rpm")}`,
+      `σθ' ${fmt(d.sun_aspect_sigma_deg, 3, "°")}`,
+      `P(θ' outside the band) ${fmtProbability(d.sun_aspect_out_of_band_probability)}`,
+    );
+  }
   if (d.forecast) parts.push("forecast");
   if (d.manoeuvre) parts.push("manoeuvre");
   if (d.flags.length) parts.push(`flags: ${d.flags.map(flagLabel).join(", ")}`);
@@ -317,9 +395,20 @@ const COLUMNS = [
   { key: "sun_aspect_deg", label: "θ' pred (°)", digits: 3 },
   { key: "d_sun_aspect_deg", label: "Δθ' (°)", digits: 3 },
   { key: "pointing_error_deg", label: "θ (°)", digits: 3 },
+  { key: "axis_cone_90_deg", label: "90 % cone (°)", digits: 3, uncertainty: true },
+  { key: "w_sigma_rpm", label: "σW (rpm)", digits: 3, uncertainty: true },
+  { key: "sun_aspect_sigma_deg", label: "σθ' (°)", digits: 3, uncertainty: true },
+  { key: "sun_aspect_out_of_band_probability", label: "P(θ' out)", probability: true, uncertainty: true },
   { key: "manoeuvre", label: "Manoeuvre" },
   { key: "flags", label: "Flags" },
 ];
+
+/** A probability as a percentage ("13 %", "< 0.1 %"), or "—". */
+function fmtProbability(p) {
+  if (!isNum(p)) return "—";
+  if (p > 0 && p < 0.001) return "< 0.1 %";
+  return `${fmt(100 * p, p < 0.1 ? 1 : 0)} %`;
+}
 
 function sortValue(d, key) {
   if (key === "flags") return d.flags.length;
@@ -346,13 +435,15 @@ function renderTable() {
   const b = band(state.sat);
   const tol = state.sat.pointing_tolerance_deg;
   const wtol = state.sat.spin_rate_tolerance_rpm;
+  // The uncertainty's columns when the run's model gives one.
+  const columns = COLUMNS.filter((c) => !c.uncertainty || days.some((d) => isNum(d[c.key])));
   const thead = el(
     "thead",
     {},
     el(
       "tr",
       {},
-      COLUMNS.map((c) =>
+      columns.map((c) =>
         el(
           "th",
           { scope: "col", class: c.key === "flags" ? "text" : null, "aria-sort": c.key === key ? (dir > 0 ? "ascending" : "descending") : "none" },
@@ -377,7 +468,7 @@ function renderTable() {
   const tbody = el("tbody");
   for (const d of days) {
     const tr = el("tr", { class: [d.flags.length ? "flagged" : "", d.forecast ? "forecast" : "", d.manoeuvre ? "manoeuvre" : ""].join(" ").trim() || null });
-    for (const c of COLUMNS) {
+    for (const c of columns) {
       if (c.key === "date") {
         tr.append(el("td", {}, d.date, d.forecast ? el("span", { class: "flag-tag fc-tag", title: "forecast day (no record yet)" }, " fc") : ""));
       } else if (c.key === "manoeuvre") {
@@ -390,7 +481,7 @@ function renderTable() {
         if (c.key === "pointing_error_deg" && isNum(tol) && isNum(v)) bad = v > tol;
         if ((c.key === "sun_aspect_deg" || c.key === "rec_sun_aspect_deg") && b && isNum(v)) bad = v < b[0] || v > b[1];
         if (c.key === "d_w_rpm" && isNum(wtol) && isNum(v)) bad = Math.abs(v) > wtol;
-        tr.append(el("td", { class: bad ? "bad" : null }, fmt(v, c.digits)));
+        tr.append(el("td", { class: bad ? "bad" : null }, c.probability ? fmtProbability(v) : fmt(v, c.digits)));
       }
     }
     tbody.append(tr);
@@ -405,7 +496,7 @@ function csvCell(v) {
 }
 
 function downloadCsv() {
-  const keys = ["date", "rec_alpha_deg", "alpha_deg", "d_alpha_deg", "rec_delta_deg", "delta_deg", "d_delta_deg", "rec_w_rpm", "w_rpm", "d_w_rpm", "rec_sun_aspect_deg", "rec_axis_sun_aspect_deg", "sun_aspect_deg", "d_sun_aspect_deg", "pointing_error_deg", "manoeuvre", "forecast", "flags"];
+  const keys = ["date", "rec_alpha_deg", "alpha_deg", "d_alpha_deg", "rec_delta_deg", "delta_deg", "d_delta_deg", "rec_w_rpm", "w_rpm", "d_w_rpm", "rec_sun_aspect_deg", "rec_axis_sun_aspect_deg", "sun_aspect_deg", "d_sun_aspect_deg", "pointing_error_deg", ...UNCERTAINTY_KEYS, "manoeuvre", "forecast", "flags"];
   const lines = [keys.join(",")];
   for (const d of state.merged) {
     lines.push(
@@ -419,7 +510,9 @@ function downloadCsv() {
     );
   }
   const blob = new Blob([`${lines.join("\n")}\n`], { type: "text/csv" });
-  const a = el("a", { href: URL.createObjectURL(blob), download: `${name}_${state.mode}.csv` });
+  const run = state.current.run;
+  const which = run && run.id !== undefined && run.id !== null ? `_run${run.id}${run.model ? `_${run.model}` : ""}` : "";
+  const a = el("a", { href: URL.createObjectURL(blob), download: `${name}_${state.mode}${which}.csv` });
   document.body.append(a);
   a.click();
   setTimeout(() => {
@@ -784,7 +877,8 @@ async function runEvaluation(model, mode, range = {}) {
 function showEvaluation(rep, model) {
   const msg = $("eval-msg");
   const box = $("evaluation");
-  msg.textContent = `${rep.from} … ${rep.to}, ${rep.mode}; every fit sees only the records before the day it is scored on.`;
+  const repMode = normMode(rep.mode);
+  msg.textContent = `${rep.from} … ${rep.to}, ${MODE_LABELS[repMode] || (repMode === "forecast" ? "forecast" : rep.mode)}; every fit sees only the records before the day it is scored on.`;
   const tbody = el("tbody");
   const names = Object.keys(rep.models || {}).sort((a, b) => (a === model ? -1 : b === model ? 1 : a < b ? -1 : 1));
   for (const m of names) {
@@ -904,6 +998,7 @@ async function runPrediction(ev) {
   msg.textContent = `Running ${MODE_LABELS[state.mode]} prediction…`;
   msg.className = "form-msg muted";
   const r = await api(`/satellites/${encodeURIComponent(name)}/predictions`, { method: "POST", body, auth: true });
+  let storedId = null;
   if (!r.ok) {
     msg.textContent = `${r.error.message}${r.error.field ? ` (field ${r.error.field})` : ""}`;
     msg.className = "form-msg error-box";
@@ -913,15 +1008,22 @@ async function runPrediction(ev) {
     // A long run: the server answers with its job; follow it until it ends.
     msg.textContent = `Running ${MODE_LABELS[state.mode]} prediction (job ${r.data.id})…`;
     // A stored run is the job's success, whether its result can be read or not.
-    const { job, error } = await watchJob(r.data, $("run-job"));
+    const { job, result, error } = await watchJob(r.data, $("run-job"));
     if (job.state !== "succeeded") {
       msg.textContent = job.state === "cancelled" ? "Run cancelled; nothing stored." : job.state === "failed" ? `Run failed: ${error.message}` : error.message;
       msg.className = `form-msg ${job.state === "cancelled" ? "muted" : "error-box"}`;
       return;
     }
+    storedId = result && result.id !== undefined ? result.id : null;
+  } else {
+    storedId = r.data && r.data.id !== undefined ? r.data.id : null;
   }
-  msg.textContent = "Run stored.";
+  msg.textContent = storedId === null ? "Run stored." : `Run ${storedId} stored; shown below.`;
   msg.className = "form-msg ok-box";
   await refreshRuns();
-  await selectMode(state.mode, { reload: true });
+  // The run just computed is shown, not the mode's latest: a run over an earlier range or
+  // with a shorter horizon is stored without becoming the latest one.
+  state.cache[state.mode] = null;
+  if (storedId === null) await selectMode(state.mode, { reload: true });
+  else await showRun(storedId);
 }

@@ -82,6 +82,12 @@ async function startServer(options = {}) {
     token,
     db,
     logs,
+    /** A token of role admin (created on the first call): for what an operator's token
+     * may not do, such as creating a satellite. */
+    adminToken() {
+      if (!this.admin) this.admin = parseToken(execFileSync(BIN, ["token", "create", "--name", "browser-test-admin", "--role", "admin", "--db", db], { cwd: REPO, env, encoding: "utf8" }));
+      return this.admin;
+    },
     async stop() {
       if (child.exitCode === null) {
         child.kill("SIGTERM");

@@ -279,7 +279,7 @@ describe("dashboard in Chromium against spinaxis serve", () => {
       await page.fill("#token-input", server.token);
       await page.press("#token-input", "Enter");
     }
-    await page.waitForFunction(() => document.getElementById("run-form-msg").textContent === "Run stored.");
+    await page.waitForFunction(() => /^Run \d+ stored; shown below\.$/.test(document.getElementById("run-form-msg").textContent));
     await page.waitForFunction(() => Number(document.querySelector('figure[data-chart="alpha"]').dataset.predPoints) > 0);
     const runsAfter = list((await apiCall(server.base, "GET", "/satellites/SCD2/runs")).data, "runs");
     const mine = runsAfter.filter((r) => String(r.mode).replace("-", "_") === "no_update");
@@ -288,6 +288,33 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     assert.equal(mine[0].model, "persistence");
     assert.match(await page.innerText("#run-info"), new RegExp(`run ${mine[0].id}\\b.*no update`));
     await screenshot(page, "satellite-SCD2-no_update");
+  });
+
+  test("a run over an earlier range is shown once stored, though it is not the mode's latest run", async () => {
+    await page.goto(`${server.base}/satellite.html?name=SCD2&mode=no_update`);
+    await page.waitForSelector("#charts[data-mode=no_update] figure.chart canvas");
+    const latestBefore = await page.getAttribute("#charts", "data-run-id");
+    assert.ok(latestBefore, "a no-update run is shown");
+    await page.click("#run-new summary");
+    await page.fill('#run-form input[name="to"]', "2002-02-20");
+    await page.fill('#run-form input[name="horizon_days"]', "2");
+    await page.selectOption('#run-form select[name="model"]', "persistence");
+    await page.click('#run-form button[type="submit"]');
+    if (await page.locator("#token-dialog[open]").count()) {
+      await page.fill("#token-input", server.token);
+      await page.press("#token-input", "Enter");
+    }
+    await page.waitForFunction(() => /^Run \d+ stored; shown below\.$/.test(document.getElementById("run-form-msg").textContent));
+    const id = (await page.innerText("#run-form-msg")).match(/^Run (\d+)/)[1];
+    assert.notEqual(id, latestBefore);
+    await page.waitForFunction((want) => document.getElementById("charts").dataset.runId === want, id);
+    // The mode's latest run is still the one from the latest record: the page shows the
+    // new run all the same, and says it predates the latest record.
+    const latest = (await apiCall(server.base, "GET", "/satellites/SCD2/predictions?mode=no_update")).data;
+    assert.equal(String(latest.id), latestBefore);
+    const info = await page.innerText("#run-info");
+    assert.match(info, new RegExp(`^Showing run ${id}: `));
+    assert.match(info, /computed from the records up to 2002-02-20; a later record \(2002-03-12\) is stored/);
   });
 
   test("the run form's horizon accepts what the API accepts (the OpenAPI bounds), no more", async () => {
@@ -317,10 +344,15 @@ describe("dashboard in Chromium against spinaxis serve", () => {
       job = r.data;
     }
     const alerts = list((await apiCall(server.base, "GET", "/alerts?active=true")).data, "alerts").filter((a) => a.satellite === "SCD1");
+    // The overview's last nightly job is the newest night, as GET /jobs orders them (the
+    // scheduler's catch-up of last night, when it ran, is newer than the nights replayed).
+    const jobsNow = list((await apiCall(server.base, "GET", "/jobs")).data, "jobs");
+    const newest = jobsNow[0];
+    assert.ok(newest.for_date >= job.for_date, `GET /jobs lists the newest night first (${newest.for_date})`);
     await page.goto(`${server.base}/`);
     await page.waitForSelector("body[data-ready=true]");
-    assert.equal(await page.innerText("#nightly-body [data-field=job-status]"), job.status);
-    assert.match(await page.innerText("#nightly-body"), new RegExp(job.for_date));
+    assert.equal(await page.innerText("#nightly-body [data-field=job-status]"), newest.status);
+    assert.match(await page.innerText("#nightly-body"), new RegExp(newest.for_date));
     const shown = await page.locator('article.card[data-satellite="SCD1"] .alert-list li').count();
     assert.equal(shown, Math.min(alerts.length, 4), "SCD1's active alerts are listed on its card");
     assert.equal(await page.locator("#alerts-body tbody tr").count(), list((await apiCall(server.base, "GET", "/alerts?active=true")).data, "alerts").length);
@@ -345,6 +377,26 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     assert.match(await page.innerText("#est-latest"), /m_z = -0\.\d+ ± /);
     assert.match(await page.innerText("#est-latest"), new RegExp(`for ${estimates[estimates.length - 1].cutoff}`));
     await screenshot(page, "satellite-SCD1-after-nightly");
+
+    // A night replayed for an earlier date is not the latest night.
+    const replay = await apiCall(server.base, "POST", "/jobs/nightly", { token: server.token, body: { date: "1993-08-25", force: true } });
+    assert.ok(replay.ok, `replay → ${replay.status} ${JSON.stringify(replay.data)}`);
+    // A satellite the latest night did not run (created after it) is not shown as run.
+    const late = {
+      name: "LATE1", inertia_kg_m2: [12.33, 12.35, 14.5], static_margin_m: [0.0, 0.0, 0.1], cross_section_m2: 1.5, drag_coefficient: 2.2,
+      eddy_coefficient_m4_ohm: 326.68, sun_aspect_min_deg: 80.0, sun_aspect_max_deg: 100.0,
+      reference_elements: { a_m: 7133368.57, e: 0.00178, i_deg: 24.994, raan_deg: 209.015, argp_deg: 339.798, mean_anomaly_deg: 0.0 },
+      reference_epoch: "2002-03-12T00:00:00Z",
+    };
+    const created = await apiCall(server.base, "POST", "/satellites", { token: server.adminToken(), body: late });
+    assert.ok(created.ok, `create LATE1 → ${created.status} ${JSON.stringify(created.data)}`);
+    await page.goto(`${server.base}/`);
+    await page.waitForSelector("body[data-ready=true]");
+    await page.waitForSelector('article.card[data-satellite="LATE1"] dl');
+    assert.match(await page.innerText("#nightly-body"), new RegExp(newest.for_date), "the newest night, not the replay of an earlier one");
+    const lateCard = await page.innerText('article.card[data-satellite="LATE1"]');
+    assert.match(lateCard, new RegExp(`Last nightly\\s+not run by the latest nightly job \\(${newest.for_date}`), lateCard);
+    assert.equal((await apiCall(server.base, "DELETE", "/satellites/LATE1", { token: server.adminToken() })).status, 204);
   });
 
   test("the run history shows the newest page of runs and \"Older runs\" reads the rest, each run once", async () => {

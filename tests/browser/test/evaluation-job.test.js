@@ -68,7 +68,7 @@ describe("evaluation answered with a job on the satellite page", () => {
     await page.waitForFunction(() => !/^Evaluating/.test(document.getElementById("eval-msg").textContent), null, { timeout: 120000 });
     assert.equal(
       await page.innerText("#eval-msg"),
-      `${report.from} … ${report.to}, ${report.mode}; every fit sees only the records before the day it is scored on.`,
+      `${report.from} … ${report.to}, ${report.mode.replace(/[-_]/g, " ")}; every fit sees only the records before the day it is scored on.`,
     );
     assert.equal(await page.locator("#eval-job .job-panel").getAttribute("data-state"), "succeeded");
     assert.ok(await page.locator("#eval-form button[type=submit]").isEnabled(), "Evaluate can be pressed again");

@@ -47,7 +47,7 @@ describe("long runs as jobs on the dashboard", () => {
   test("a run answered with a job shows its progress and ends stored", async () => {
     await startRun("seed001", "daily_update");
     await page.waitForSelector("#run-job .job-panel progress");
-    await page.waitForFunction(() => document.getElementById("run-form-msg").textContent === "Run stored.");
+    await page.waitForFunction(() => /^Run \d+ stored; shown below\.$/.test(document.getElementById("run-form-msg").textContent));
     assert.equal(await page.locator("#run-job .job-panel").getAttribute("data-state"), "succeeded");
     assert.equal(await page.locator("#run-job progress").evaluate((p) => p.value), 1);
     assert.match(await page.innerText("#run-job .job-stage"), /100 % · succeeded · done/);
@@ -100,8 +100,8 @@ describe("long runs as jobs on the dashboard", () => {
       await startRun("seed001", "daily_update");
       await page.waitForSelector("#run-job .job-panel[data-retrying=true]");
       assert.match(await page.innerText("#run-job .job-note"), /HTTP 503 store_busy: the store is busy; try again — asking again in 1 s\./);
-      await page.waitForFunction(() => /^Run (stored|failed)/.test(document.getElementById("run-form-msg").textContent));
-      assert.equal(await page.innerText("#run-form-msg"), "Run stored.");
+      await page.waitForFunction(() => /^Run (\d+ stored|failed)/.test(document.getElementById("run-form-msg").textContent));
+      assert.match(await page.innerText("#run-form-msg"), /^Run \d+ stored; shown below\.$/);
       assert.equal(await page.locator("#run-job .job-panel").getAttribute("data-state"), "succeeded");
       assert.equal(await page.locator("#run-job .job-note").innerText(), "", "the retry note is gone");
       assert.equal(polls.seen[0], 503);

@@ -9,6 +9,8 @@ const assert = require("node:assert/strict");
 const { startServer, apiCall, launchBrowser, screenshot } = require("../lib/harness");
 
 const BANDED = ["alpha", "delta", "w", "sun_aspect"];
+// The table's columns of the uncertainty (models that give one).
+const UNCERTAINTY_COLUMNS = ["90 % cone (°)", "σW (rpm)", "σθ' (°)", "P(θ' out)"];
 
 describe("uncertainty bands in Chromium against spinaxis serve", () => {
   let server;
@@ -51,6 +53,19 @@ describe("uncertainty bands in Chromium against spinaxis serve", () => {
       assert.match(await page.locator(`figure[data-chart="${key}"] figcaption`).innerText(), /90 % region shaded/);
     }
     assert.equal(await page.getAttribute('figure[data-chart="pointing_error"]', "data-uncertainty-days"), "0");
+    // The table gives the figures behind the shading, as the API does.
+    const heads = await page.locator("#daily-table thead th").allInnerTexts();
+    for (const h of UNCERTAINTY_COLUMNS) assert.ok(heads.includes(h), `column ${h} (${heads.join(" | ")})`);
+    const last = rows[rows.length - 1];
+    const cell = (label) =>
+      page.evaluate(
+        ([date, col]) => [...document.querySelectorAll("#daily-table tbody tr")].find((t) => t.cells[0].textContent.startsWith(date)).cells[col].textContent,
+        [last.date, heads.indexOf(label)],
+      );
+    assert.equal(await cell("90 % cone (°)"), last.axis_cone_90_deg.toFixed(3));
+    assert.equal(await cell("σW (rpm)"), last.w_sigma_rpm.toFixed(3));
+    const p = last.sun_aspect_out_of_band_probability;
+    assert.match(await cell("P(θ' out)"), p > 0 && p < 0.001 ? /^< 0\.1 %$/ : new RegExp(`^${(100 * p).toFixed(p < 0.1 ? 1 : 0).replace(".", "\\.")} %$`));
     await screenshot(page, "satellite-SCD2-filter-uncertainty");
   });
 
@@ -64,5 +79,7 @@ describe("uncertainty bands in Chromium against spinaxis serve", () => {
       assert.equal(await page.getAttribute(`figure[data-chart="${key}"]`, "data-uncertainty-days"), "0", `${key} not shaded`);
       assert.doesNotMatch(await page.locator(`figure[data-chart="${key}"] figcaption`).innerText(), /90 % region/);
     }
+    const heads = await page.locator("#daily-table thead th").allInnerTexts();
+    for (const h of UNCERTAINTY_COLUMNS) assert.ok(!heads.includes(h), `no column ${h} for a model without uncertainty`);
   });
 });
