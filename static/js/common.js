@@ -8,8 +8,19 @@ export const API = "/api/v1";
 
 /** Result of an API call: never throws, so callers decide how to show failures.
  * `{ok, status, data, error, headers}`; `status` 0 and `headers` null when the server
- * could not be reached. */
+ * could not be reached. `options.auth`: `true` sends the stored token; `"optional"` sends
+ * it and, when the server refuses it (401), asks again without it (an open read). A 401
+ * to a request that sent the token marks the token refused in the header. */
 export async function api(path, options = {}) {
+  const r = await request(path, options);
+  if (r.status === 401 && r.sentToken) {
+    setTokenRefused(r.sentToken, r.error ? r.error.message : "");
+    if (options.auth === "optional") return request(path, { ...options, auth: false });
+  }
+  return r;
+}
+
+async function request(path, options) {
   const init = { method: options.method || "GET", headers: { Accept: "application/json" } };
   if (options.body !== undefined) {
     if (typeof options.body === "string") {
@@ -20,10 +31,8 @@ export async function api(path, options = {}) {
       init.headers["Content-Type"] = "application/json";
     }
   }
-  if (options.auth) {
-    const token = getToken();
-    if (token) init.headers.Authorization = `Bearer ${token}`;
-  }
+  const token = options.auth ? getToken() : "";
+  if (token) init.headers.Authorization = `Bearer ${token}`;
   let response;
   try {
     response = await fetch(API + path, init);
@@ -40,7 +49,7 @@ export async function api(path, options = {}) {
     }
   }
   const error = response.ok ? null : normaliseError(data, response.status);
-  return { ok: response.ok, status: response.status, data, error, headers: response.headers };
+  return { ok: response.ok, status: response.status, data, error, headers: response.headers, sentToken: token };
 }
 
 /** The next page a list's answer names in its `Link` header (RFC 8288 `rel="next"`), as a
@@ -179,6 +188,22 @@ export function getToken() {
   }
 }
 
+// The stored token the server last refused (401) and why, until another is set.
+let refused = { token: "", message: "" };
+
+/** Marks `token` refused by the server (an unknown, revoked or expired token). */
+function setTokenRefused(token, message) {
+  if (!token || token !== getToken()) return;
+  refused = { token, message };
+  document.dispatchEvent(new CustomEvent("spinaxis:token"));
+}
+
+/** Why the server refused the stored token, or "" while it has not. */
+export function tokenRefusal() {
+  const t = getToken();
+  return t && refused.token === t ? refused.message || "the server refused the token" : "";
+}
+
 export function setToken(token) {
   try {
     if (token) sessionStorage.setItem(TOKEN_KEY, token);
@@ -292,8 +317,10 @@ export function initHeader() {
   const cancel = dialog.querySelector("[data-action=cancel]");
   const render = () => {
     const has = Boolean(getToken());
-    status.textContent = has ? "token set" : "no token";
-    status.className = has ? "pill ok" : "pill muted";
+    const why = tokenRefusal();
+    status.textContent = why ? "token refused" : has ? "token set" : "no token";
+    status.className = why ? "pill bad" : has ? "pill ok" : "pill muted";
+    status.title = why;
     button.textContent = has ? "Change token" : "Enter token";
   };
   render();
@@ -316,9 +343,10 @@ export function initHeader() {
   cancel.addEventListener("click", () => dialog.close());
 }
 
-/** Asks for the token when none is stored; resolves to the token or "". */
+/** Asks for the token when none is stored or the server refused the stored one; resolves
+ * to the token or "". */
 export function ensureToken() {
-  if (getToken()) return Promise.resolve(getToken());
+  if (getToken() && !tokenRefusal()) return Promise.resolve(getToken());
   const dialog = document.getElementById("token-dialog");
   if (!dialog) return Promise.resolve("");
   return new Promise((resolve) => {

@@ -58,7 +58,10 @@ async function main() {
   state.records = recR.records;
   if (!recR.ok) $("charts").append(errorBox(recR.error));
   await prefillRunForm();
-  await selectMode(state.mode);
+  // A page opened on a run (?run=ID, as "show" leaves it) shows that run again.
+  const runParam = params.get("run");
+  if (runParam && /^\d+$/.test(runParam)) await showRun(runParam, { scroll: false });
+  else await selectMode(state.mode);
   renderAccuracy();
   initEvaluation();
 }
@@ -89,6 +92,7 @@ async function selectMode(mode, opts = {}) {
   for (const input of document.querySelectorAll("input[name=mode]")) input.checked = input.value === mode;
   const url = new URL(location.href);
   url.searchParams.set("mode", mode);
+  url.searchParams.delete("run");
   history.replaceState(null, "", url);
   if (!state.cache[mode] || opts.reload) state.cache[mode] = await loadPrediction(name, mode, state.runs);
   const p = state.cache[mode];
@@ -104,20 +108,33 @@ async function selectMode(mode, opts = {}) {
   render();
 }
 
-async function showRun(id) {
+/** Shows run `id` (its mode selected); the page's address names it, so that a reload
+ * or a shared link shows it again. */
+async function showRun(id, opts = { scroll: true }) {
   const p = await loadRun(id);
   if (!p.ok) {
-    $("run-info").textContent = `Could not load run ${id}: ${p.error.message}`;
+    const why = `Could not load run ${id}: ${p.error.message}`;
+    // A page opened on a run that is gone shows the mode's latest run instead.
+    if (!state.current) {
+      await selectMode(state.mode);
+      $("run-info").textContent = `${why}. ${$("run-info").textContent}`;
+    } else {
+      $("run-info").textContent = why;
+    }
     return;
   }
   if (p.run.mode) {
     state.mode = p.run.mode;
     for (const input of document.querySelectorAll("input[name=mode]")) input.checked = input.value === p.run.mode;
   }
+  const url = new URL(location.href);
+  url.searchParams.set("mode", state.mode);
+  url.searchParams.set("run", String(id));
+  history.replaceState(null, "", url);
   state.current = { run: p.run, rows: p.rows };
   $("run-info").textContent = `Showing run ${id}: ${describeRun(p.run, p.rows)}`;
   render();
-  $("charts").scrollIntoView({ block: "start" });
+  if (opts.scroll) $("charts").scrollIntoView({ block: "start" });
 }
 
 function describeRun(run, rows) {
@@ -847,7 +864,8 @@ async function runEvaluation(model, mode, range = {}) {
   try {
     const q = new URLSearchParams({ model, mode });
     for (const [k, v] of Object.entries(range)) if (v !== "" && v !== undefined && v !== null) q.set(k, String(v));
-    const r = await api(`/satellites/${encodeURIComponent(name)}/evaluation?${q}`, { auth: true });
+    // An open read: a refused token does not stop it.
+    const r = await api(`/satellites/${encodeURIComponent(name)}/evaluation?${q}`, { auth: "optional" });
     let report = r.ok ? r.data : null;
     let error = r.ok ? null : r.error;
     if (r.status === 202) {

@@ -315,6 +315,11 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     const info = await page.innerText("#run-info");
     assert.match(info, new RegExp(`^Showing run ${id}: `));
     assert.match(info, /computed from the records up to 2002-02-20; a later record \(2002-03-12\) is stored/);
+    // The page's address names the run: a reload shows it again.
+    assert.match(page.url(), new RegExp(`[?&]run=${id}(&|$)`));
+    await page.reload();
+    await page.waitForFunction((want) => document.getElementById("charts").dataset.runId === want, id);
+    assert.match(await page.innerText("#run-info"), new RegExp(`^Showing run ${id}: `));
   });
 
   test("the run form's horizon accepts what the API accepts (the OpenAPI bounds), no more", async () => {

@@ -122,4 +122,24 @@ describe("evaluation table in Chromium against spinaxis serve", () => {
     assert.match(l.reason, /stopped spinning/);
     await screenshot(page, "evaluation-left-out");
   });
+
+  test("a token the server refuses is shown as refused, and the evaluation (an open read) still runs", async () => {
+    await page.goto(`${server.base}/satellite.html?name=SCD1`);
+    await page.evaluate(() => sessionStorage.setItem("spinaxis.token", "revoked-or-mistyped-token-0123456789"));
+    await page.reload();
+    await page.waitForSelector("#eval-controls:not([hidden])");
+    assert.equal(await page.innerText("#token-status"), "token set");
+    await page.selectOption("#eval-model", "seed001");
+    await page.selectOption("#eval-mode", "no_update");
+    await page.click("#eval-form button[type=submit]");
+    await page.waitForSelector("#evaluation-table tbody tr", { timeout: 120000 });
+    assert.equal(await page.innerText("#token-status"), "token refused");
+    assert.match(await page.getAttribute("#token-status", "title"), /token/);
+    // A new token clears the refusal.
+    await page.evaluate(() => document.getElementById("token-button").click());
+    await page.fill("#token-input", server.token);
+    await page.press("#token-input", "Enter");
+    assert.equal(await page.innerText("#token-status"), "token set");
+    await page.evaluate(() => sessionStorage.removeItem("spinaxis.token"));
+  });
 });
