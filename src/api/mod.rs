@@ -534,8 +534,9 @@ pub use crate::store::OpenError;
 /// their store).
 pub async fn open_store(settings: &Settings) -> Result<Store, OpenError> {
     let store = Store::open_loading_bundled(&settings.db, settings.load_bundled).await?;
-    // Jobs of the runner left by a process that is gone are failed at once (their input
-    // is not kept: their clients submit them again).
+    // Jobs of the runner left by a process that is gone are ended at once: failed (their
+    // input is not kept: their clients submit them again), or succeeded for a prediction
+    // job that had stored its run.
     // A write lock of another process is waited out as the open's (recovery writes only
     // when such jobs are left).
     crate::store::sqlite_error::wait_out_busy(

@@ -309,8 +309,8 @@ struct Admission {
 }
 
 impl Admission {
-    /// A job of `lane` that any number may run of at once, cancelled when its request
-    /// goes away during the synchronous wait.
+    /// A job of `lane` with no other of its kind to wait for (within the lane's bounds),
+    /// cancelled when its request goes away during the synchronous wait.
     fn in_lane(lane: Lane) -> Admission {
         Admission {
             exclusive: None,
@@ -1101,14 +1101,25 @@ impl WorkJobs {
                     body: Bytes::from(body),
                 }
                 .into_response()),
-                None => Err(ApiError::new(
-                    StatusCode::NOT_FOUND,
-                    "result_not_kept",
-                    format!(
-                        "job {id} succeeded, but its result ({} bytes) was larger than the {MAX_STORED_RESULT_BYTES} bytes kept across a restart and was kept in memory only; submit it again",
-                        job.result_bytes.unwrap_or(0)
-                    ),
-                )),
+                None => {
+                    // A prediction's run is stored whatever its size: the answer names it.
+                    let run = match job.kind.as_str() {
+                        PREDICTION => self.store.run_of_work_job(id).await?,
+                        _ => None,
+                    };
+                    let next = match run {
+                        Some(run_id) => format!("read the run it stored at {}", run_path(run_id)),
+                        None => "submit it again".to_owned(),
+                    };
+                    Err(ApiError::new(
+                        StatusCode::NOT_FOUND,
+                        "result_not_kept",
+                        format!(
+                            "job {id} succeeded, but its result ({} bytes) was larger than the {MAX_STORED_RESULT_BYTES} bytes kept across a restart and was kept in memory only; {next}",
+                            job.result_bytes.unwrap_or(0)
+                        ),
+                    ))
+                }
             },
             JobState::Failed => Ok(stored_error(&job)),
             JobState::Cancelled => {
@@ -1424,13 +1435,22 @@ fn interrupted_error(kind: &str) -> ApiError {
 }
 
 /// The answer of prediction job `job_id` when its run was stored before the job's end
-/// was: 201 with the run, as the job would have answered.
+/// was: 201 with the run, as the job would have answered. A busy store is passed on (the
+/// start waits it out); a run that cannot be read is logged and the job then fails as
+/// interrupted, so that one bad row never stops a start.
 async fn stored_run_answer(store: &Store, job_id: &str) -> Result<Option<Vec<u8>>, StoreError> {
     let Some(run_id) = store.run_of_work_job(job_id).await? else {
         return Ok(None);
     };
-    let run = super::runs::RunDto::from(store.get_run(run_id).await?);
-    match serde_json::to_vec(&run) {
+    let run = match store.get_run(run_id).await {
+        Ok(run) => run,
+        Err(e @ StoreError::Busy(_)) => return Err(e),
+        Err(e) => {
+            tracing::error!(job_id, run_id, error = %e, "could not read the run an interrupted job stored");
+            return Ok(None);
+        }
+    };
+    match serde_json::to_vec(&super::runs::RunDto::from(run)) {
         Ok(body) => Ok(Some(body)),
         Err(e) => {
             tracing::error!(job_id, run_id, error = %e, "could not write a recovered job's run");

@@ -39,8 +39,9 @@ pub struct NewRun {
     pub metadata: serde_json::Value,
     /// The rows, in order.
     pub rows: Vec<PredictionRow>,
-    /// The job of the runner of long computations that computed the run, if one did
-    /// (`crate::api::work_jobs`): a start's recovery ends that job succeeded with this run
+    /// The prediction job of the runner of long computations that computed the run
+    /// (`crate::api::work_jobs`; `None` for a nightly job's runs, which its own row keeps,
+    /// and the command line's): a start's recovery ends that job succeeded with this run
     /// when its process was killed after storing the run and before storing its end
     /// ([`Store::run_of_work_job`]). At most one run per job.
     pub work_job_id: Option<String>,

@@ -447,3 +447,28 @@ async fn the_job_a_duplicate_nightly_post_is_told_to_poll_is_there_when_it_ends(
     assert_eq!(result["id"], job["id"], "{result}");
     srv.stop().await;
 }
+
+/// A prediction answered with its job (202) stores a run that names that job, the link a
+/// start's recovery follows when the process was killed before the job's end was stored;
+/// the job's result is that run.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_prediction_job_stores_a_run_that_names_the_job() {
+    let srv = server().await;
+    let op = srv.token("ops", Role::Operator).await;
+    let (status, job) = srv
+        .send(
+            Method::POST,
+            "/api/v1/satellites/SCD2/predictions",
+            Some(&op),
+            Some(json!({"mode": "daily_update", "model": "persistence",
+                        "from": "2002-03-01", "to": "2002-03-05", "horizon_days": 1})),
+        )
+        .await;
+    assert_eq!(status, StatusCode::ACCEPTED, "{job}");
+    let id = job["id"].as_str().unwrap().to_owned();
+    poll(&srv, &id, |j| j["state"] == "succeeded").await;
+    let (status, result) = srv.get(&format!("/api/v1/jobs/{id}/result")).await;
+    assert_eq!(status, StatusCode::OK, "{result}");
+    let run_id = result["id"].as_i64().expect("the run's id");
+    assert_eq!(srv.store.run_of_work_job(&id).await.unwrap(), Some(run_id));
+}
