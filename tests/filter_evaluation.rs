@@ -314,14 +314,18 @@ fn pass_with_restart(
             if restart == Restart::AxialStepAtManoeuvre {
                 let gap_s = (r.date - records[i - 1].date).num_days().max(1) as f64
                     * spinaxis::physics::time::SECONDS_PER_DAY;
-                let per_level = spinaxis::estimate::filter::propagation::PARAMETER_SCALES[5]
-                    * gap_s
-                    / f.model.inertia_kg_m2[2];
+                // ∂W/∂b_z over the gap: a constant axial torque changes W by N Δt / I_z.
+                let w_rad_s_per_level =
+                    spinaxis::estimate::filter::propagation::PARAMETER_SCALES[5] * gap_s
+                        / f.model.inertia_kg_m2[2];
                 let recorded_w_rad_s = r.w_rpm * spinaxis::units::RAD_S_PER_RPM;
-                let nu = recorded_w_rad_s - predicted.spin.spin_rate_rad_s;
-                let step = nu / per_level;
-                next.parameters[5] = predicted.parameters[5] + step;
-                next.covariance[(8, 8)] = predicted.covariance[(8, 8)] + step * step;
+                let innovation_w_rad_s = recorded_w_rad_s - predicted.spin.spin_rate_rad_s;
+                let step_level_scaled = innovation_w_rad_s / w_rad_s_per_level;
+                next.parameters[5] = predicted.parameters[5] + step_level_scaled;
+                // The step's variance is its maximum-likelihood value from the one
+                // innovation (the square of the step), as the filter's gated steps take it.
+                next.covariance[(8, 8)] =
+                    predicted.covariance[(8, 8)] + step_level_scaled * step_level_scaled;
             }
             if restart == Restart::KeepAxialLevel {
                 next.parameters[5] = predicted.parameters[5];
