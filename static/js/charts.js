@@ -3,6 +3,7 @@
 // days as dashed verticals and flagged days as red markers.
 
 import { el, fmt, isNum, unixToDay } from "./common.js";
+import { wrap360 } from "./geometry.js";
 
 const css = getComputedStyle(document.documentElement);
 const C = (name, fallback) => (css.getPropertyValue(name) || "").trim() || fallback;
@@ -28,7 +29,9 @@ const utc = (ts) => uPlot.tzDate(new Date(ts * 1e3), "Etc/UTC");
  * Creates one chart.
  * spec: {key, title, unit, digits, series: [{label, kind: rec|pred|fc|tol|extra, values}],
  *        band: [lo, hi] | null, horizonStartTs, manoeuvreTs: [], flaggedTs: [],
- *        uncertainty: {lo: [], hi: [], days} | null (the predicted 90 % region, shaded)}
+ *        uncertainty: {lo: [], hi: [], whole: [], days} | null (the predicted 90 % region,
+ *        shaded; a `whole` day over the chart's height, outside the value range),
+ *        wrap360: values are angles unwrapped across 0°/360° (read out in [0°, 360°))}
  * xs: unix seconds (UTC midnights).
  */
 export function createChart(container, xs, spec, onHover) {
@@ -38,7 +41,9 @@ export function createChart(container, xs, spec, onHover) {
   figure.append(caption, body);
   container.append(figure);
 
-  const valueFmt = (u, v) => (isNum(v) ? `${v.toFixed(spec.digits)}${spec.unitSuffix ?? ` ${spec.unit}`}` : "—");
+  // An unwrapped angle is read out as the angle it is, in [0°, 360°).
+  const shown = (v) => (spec.wrap360 ? wrap360(v) : v);
+  const valueFmt = (u, v) => (isNum(v) ? `${shown(v).toFixed(spec.digits)}${spec.unitSuffix ?? ` ${spec.unit}`}` : "—");
   const series = [
     {
       label: "date (UTC)",
@@ -150,6 +155,10 @@ export function createChart(container, xs, spec, onHover) {
   figure.dataset.predPoints = String(spec.series.filter((s) => s.kind === "pred").reduce((n, s) => n + s.values.filter(isNum).length, 0));
   figure.dataset.predDigest = digest(predVals);
   figure.dataset.uncertaintyDays = String(spec.uncertainty ? spec.uncertainty.days : 0);
+  // The chart's days (gap days included) and the span of the values it plots (deg, rpm).
+  figure.dataset.days = String(xs.length);
+  const plotted = spec.series.filter((s) => s.kind !== "tol").flatMap((s) => s.values.filter(isNum));
+  figure.dataset.valueSpan = plotted.length ? String(Math.max(...plotted) - Math.min(...plotted)) : "0";
   return u;
 }
 
@@ -240,11 +249,19 @@ function drawMarks(u, spec) {
 }
 
 /** Shades the predicted 90 % region between `unc.lo` and `unc.hi`, one polygon per run of
- * days that carry it. */
+ * days that carry it; a day whose region is every value (`unc.whole`) over the chart's
+ * height, half a day either side. */
 function drawUncertainty(u, unc) {
   const { ctx } = u;
   const xs = u.data[0];
   ctx.fillStyle = COLORS.unc;
+  const { top, height } = u.bbox;
+  (unc.whole || []).forEach((w, k) => {
+    if (!w) return;
+    const x0 = u.valToPos(xs[k] - 43200, "x", true);
+    const x1 = u.valToPos(xs[k] + 43200, "x", true);
+    ctx.fillRect(x0, top, x1 - x0, height);
+  });
   let i = 0;
   while (i < xs.length) {
     if (!isNum(unc.lo[i]) || !isNum(unc.hi[i])) {

@@ -73,7 +73,9 @@ async function fillCard(card, sat, alertList, job) {
   const lastPred = pred && pred.rows.length ? pred.rows[pred.rows.length - 1] : null;
   // The band rule judges θ' of the recorded axis (the run's row of the latest record); the
   // θ' the control centre reported beside it is shown as reported.
-  const lastRow = last && pred ? pred.rows.find((r) => r.date === last.date && isNum(r.rec_axis_sun_aspect_deg)) : null;
+  // (Not when the record was corrected since the run: the run judged other values.)
+  const sameRecord = (r) => ["alpha_deg", "delta_deg"].every((k) => isNum(r[`rec_${k}`]) && Math.abs(r[`rec_${k}`] - last[k]) <= 1e-9);
+  const lastRow = last && pred ? pred.rows.find((r) => r.date === last.date && isNum(r.rec_axis_sun_aspect_deg) && sameRecord(r)) : null;
   const reportedTheta = last ? last.sun_aspect_deg : null;
   const recTheta = lastRow ? lastRow.rec_axis_sun_aspect_deg : reportedTheta;
   const predTheta = lastPred ? lastPred.sun_aspect_deg : null;
@@ -122,11 +124,14 @@ function nightlyCell(job, name) {
   if (!job) return el("span", { class: "muted" }, "no job yet");
   const list = job.summary && Array.isArray(job.summary.satellites) ? job.summary.satellites : [];
   const mine = list.find((o) => o && o.satellite === name);
-  if (!mine) {
+  // Per-satellite outcomes exist once the job has ended with them; a job queued, running
+  // or failed as a whole has none, and its own status stands for every satellite.
+  const notRun = Array.isArray(job.summary && job.summary.not_run) && job.summary.not_run.includes(name);
+  if (!mine && (notRun || list.length > 0)) {
     // The job ran other satellites (this one was inactive, created after it, or left out).
     return el("span", {}, el("span", { class: "pill muted" }, "not run"), ` by the latest nightly job (${job.for_date || "?"}, ${fmtDateTime(job.finished_at || job.started_at || job.created_at)})`);
   }
-  const status = String(mine.status || job.status || "unknown");
+  const status = String((mine && mine.status) || job.status || "unknown");
   const cls = status === "succeeded" ? "ok" : status === "failed" ? "bad" : status === "cancelled" ? "muted" : "warn";
   return el(
     "span",

@@ -4,6 +4,7 @@
 
 import { api, asList, capabilities, clear, dayToUnix, el, ensureToken, errorBox, flagLabel, fmt, fmtDateTime, initHeader, isNum, notAvailable, queryParamBound, schemaBound } from "./common.js";
 import { createChart } from "./charts.js";
+import { coneAlphaHalfWidthDeg, unwrapAlpha, withGapDays } from "./geometry.js";
 import { watchJob } from "./jobs.js";
 import { MODE_LABELS, band, normMode, loadPrediction, loadRecords, loadRun, loadRuns, loadRunsPage, loadSatellites } from "./data.js";
 
@@ -121,7 +122,7 @@ async function showRun(id, opts = { scroll: true }) {
     } else {
       $("run-info").textContent = why;
     }
-    return;
+    return false;
   }
   if (p.run.mode) {
     state.mode = p.run.mode;
@@ -135,6 +136,7 @@ async function showRun(id, opts = { scroll: true }) {
   $("run-info").textContent = `Showing run ${id}: ${describeRun(p.run, p.rows)}`;
   render();
   if (opts.scroll) $("charts").scrollIntoView({ block: "start" });
+  return true;
 }
 
 function describeRun(run, rows) {
@@ -144,7 +146,7 @@ function describeRun(run, rows) {
   if (run.horizon_days !== undefined && run.horizon_days !== null) parts.push(`horizon ${run.horizon_days} d`);
   if (run.created_at) parts.push(`computed ${fmtDateTime(run.created_at)}`);
   const stale = newerRecordThan(rows, state.records);
-  if (stale) parts.push(`computed from the records up to ${stale.runLast}; a later record (${stale.latest}) is stored: run again for predictions from it`);
+  if (stale) parts.push(`computed from the records up to ${stale.runLast}; later records are stored (the latest ${stale.latest})`);
   return parts.join(" · ");
 }
 
@@ -166,29 +168,19 @@ const UNCERTAINTY_KEYS = ["axis_cone_90_deg", "w_sigma_rpm", "sun_aspect_sigma_d
 const Z90 = 1.6448536;
 
 /**
- * Half-width (deg) of the right ascensions a cone of half-angle `r_deg` about an axis at
- * declination `delta_deg` covers: asin(sin r / cos δ), and the whole circle (180°) when
- * the cone holds a celestial pole (r ≥ 90° − |δ|).
- */
-function coneAlphaHalfWidthDeg(r_deg, delta_deg) {
-  const rad = Math.PI / 180;
-  if (r_deg >= 90 - Math.abs(delta_deg)) return 180;
-  return Math.asin(Math.min(1, Math.sin(r_deg * rad) / Math.cos(delta_deg * rad))) / rad;
-}
-
-/**
  * The shaded 90 % band of a chart, or null when no row carries uncertainty: α and δ from
- * the axis's 90 % cone of half-angle r (δ ± r within ±90°; α ± asin(sin r / cos δ), the
- * whole circle when the cone holds a pole), W and θ' ± 1.645 σ. `key` is the plotted
- * value (α unwrapped across 0°/360°).
+ * the axis's 90 % cone of half-angle r (δ ± r within ±90°; α ± asin(sin r / cos δ), and
+ * every α — `whole` that day, shaded over the chart's height — when the cone holds a
+ * pole), W and θ' ± 1.645 σ. `key` is the plotted value (α unwrapped across 0°/360°).
  */
 function uncertaintyBand(days, key) {
+  const whole = [];
   const bounds = (d) => {
     const v = d[key];
     const r = d.axis_cone_90_deg;
     if (key === "alpha_plot_deg" && isNum(r) && isNum(d.delta_deg)) {
       const h = coneAlphaHalfWidthDeg(r, d.delta_deg);
-      return [v - h, v + h];
+      return h === null ? "whole" : [v - h, v + h];
     }
     if (key === "delta_deg" && isNum(r)) return [Math.max(v - r, -90), Math.min(v + r, 90)];
     if (key === "w_rpm" && isNum(d.w_sigma_rpm)) return [v - Z90 * d.w_sigma_rpm, v + Z90 * d.w_sigma_rpm];
@@ -200,46 +192,13 @@ function uncertaintyBand(days, key) {
   let n = 0;
   for (const d of days) {
     const lh = isNum(d[key]) ? bounds(d) : null;
-    lo.push(lh === null ? null : lh[0]);
-    hi.push(lh === null ? null : lh[1]);
+    const bounded = Array.isArray(lh);
+    lo.push(bounded ? lh[0] : null);
+    hi.push(bounded ? lh[1] : null);
+    whole.push(lh === "whole");
     if (lh !== null) n += 1;
   }
-  return n > 0 ? { lo, hi, days: n } : null;
-}
-
-/**
- * α as plotted: each value moved by a whole number of turns to within 180° of the day
- * before (the recorded value of the same day for the predicted one), so that an axis
- * crossing 0°/360° is drawn as the small motion it is. Returns whether any value moved.
- */
-function unwrapAlpha(days) {
-  let ref = null;
-  let moved = false;
-  const near = (v, r) => (!isNum(v) || r === null ? v : v + 360 * Math.round((r - v) / 360));
-  for (const d of days) {
-    d.rec_alpha_plot_deg = near(d.rec_alpha_deg, ref);
-    d.alpha_plot_deg = near(d.alpha_deg, isNum(d.rec_alpha_plot_deg) ? d.rec_alpha_plot_deg : ref);
-    moved = moved || d.rec_alpha_plot_deg !== d.rec_alpha_deg || d.alpha_plot_deg !== d.alpha_deg;
-    if (isNum(d.rec_alpha_plot_deg)) ref = d.rec_alpha_plot_deg;
-    else if (isNum(d.alpha_plot_deg)) ref = d.alpha_plot_deg;
-  }
-  return moved;
-}
-
-/** The days of `days` with an empty day for every date missing between two of them, so
- * that a chart breaks its lines over a gap in the records rather than bridging it. */
-function withGapDays(days) {
-  const out = [];
-  for (const d of days) {
-    const prev = out.length ? out[out.length - 1] : null;
-    if (prev) {
-      for (let t = dayToUnix(prev.date) + 86400; t < dayToUnix(d.date); t += 86400) {
-        out.push({ date: new Date(t * 1000).toISOString().slice(0, 10), gap: true, flags: [], forecast: false, manoeuvre: false });
-      }
-    }
-    out.push(d);
-  }
-  return out;
+  return n > 0 ? { lo, hi, whole, days: n } : null;
 }
 
 function mergeDays() {
@@ -251,7 +210,15 @@ function mergeDays() {
   for (const r of state.records) get(r.date).rec = r;
   for (const r of state.current.rows) get(r.date).row = r;
   const days = [...byDay.values()].sort((a, b) => (a.date < b.date ? -1 : 1));
-  const lastRec = state.records.length ? state.records[state.records.length - 1].date : null;
+  // A run's forecast days are those after its own last recorded day (a run computed
+  // before later records has forecast days that now have records); without a run, after
+  // the latest record.
+  const runRecorded = state.current.rows.filter((r) => isNum(r.rec_alpha_deg)).map((r) => r.date);
+  const lastRec = runRecorded.length
+    ? runRecorded.reduce((a, b) => (a > b ? a : b))
+    : state.records.length
+      ? state.records[state.records.length - 1].date
+      : null;
   for (const d of days) {
     const rec = d.rec;
     const row = d.row;
@@ -324,6 +291,7 @@ function render() {
     return { key: key.replace(/_(plot_)?(deg|rpm)$/, ""), title, unit, unitSuffix, digits, series, horizonStartTs, manoeuvreTs, flaggedTs: flaggedTs(flags), uncertainty };
   };
   const alpha = std("alpha_plot_deg", "Right ascension α", "deg", "°", 3, "rec_alpha_plot_deg", ["pointing_error_exceeded"]);
+  alpha.wrap360 = true;
   if (alphaUnwrapped) alpha.unitLabel = "deg, unwrapped across 0°/360° (values beyond 360° or below 0° are the same α less or plus a turn)";
   specs.push(alpha);
   specs.push(std("delta_deg", "Declination δ", "deg", "°", 3, "rec_delta_deg", ["pointing_error_exceeded"]));
@@ -372,7 +340,10 @@ function hover(ts) {
   }
   const day = new Date(ts * 1000).toISOString().slice(0, 10);
   const d = state.merged.find((x) => x.date === day);
-  if (!d) return;
+  if (!d) {
+    info.textContent = `${day} · no record and no prediction`;
+    return;
+  }
   const parts = [
     d.date,
     `α ${fmt(d.rec_alpha_deg, 3, "°")} / ${fmt(d.alpha_deg, 3, "°")}`,
@@ -424,6 +395,7 @@ const COLUMNS = [
 function fmtProbability(p) {
   if (!isNum(p)) return "—";
   if (p > 0 && p < 0.001) return "< 0.1 %";
+  if (p < 1 && p > 0.999) return "> 99.9 %";
   return `${fmt(100 * p, p < 0.1 ? 1 : 0)} %`;
 }
 
@@ -487,7 +459,8 @@ function renderTable() {
     const tr = el("tr", { class: [d.flags.length ? "flagged" : "", d.forecast ? "forecast" : "", d.manoeuvre ? "manoeuvre" : ""].join(" ").trim() || null });
     for (const c of columns) {
       if (c.key === "date") {
-        tr.append(el("td", {}, d.date, d.forecast ? el("span", { class: "flag-tag fc-tag", title: "forecast day (no record yet)" }, " fc") : ""));
+        const fcTitle = d.rec ? "forecast day (the run had no record of it)" : "forecast day (no record yet)";
+        tr.append(el("td", {}, d.date, d.forecast ? el("span", { class: "flag-tag fc-tag", title: fcTitle }, " fc") : ""));
       } else if (c.key === "manoeuvre") {
         tr.append(el("td", {}, d.manoeuvre ? el("span", { class: "flag-tag man-tag" }, "manoeuvre") : ""));
       } else if (c.key === "flags") {
@@ -513,7 +486,7 @@ function csvCell(v) {
 }
 
 function downloadCsv() {
-  const keys = ["date", "rec_alpha_deg", "alpha_deg", "d_alpha_deg", "rec_delta_deg", "delta_deg", "d_delta_deg", "rec_w_rpm", "w_rpm", "d_w_rpm", "rec_sun_aspect_deg", "rec_axis_sun_aspect_deg", "sun_aspect_deg", "d_sun_aspect_deg", "pointing_error_deg", ...UNCERTAINTY_KEYS, "manoeuvre", "forecast", "flags"];
+  const keys = ["date", "rec_alpha_deg", "alpha_deg", "d_alpha_deg", "rec_delta_deg", "delta_deg", "d_delta_deg", "rec_w_rpm", "w_rpm", "d_w_rpm", "rec_sun_aspect_deg", "rec_axis_sun_aspect_deg", "sun_aspect_deg", "d_sun_aspect_deg", "pointing_error_deg", "manoeuvre", "forecast", "flags", ...UNCERTAINTY_KEYS];
   const lines = [keys.join(",")];
   for (const d of state.merged) {
     lines.push(
@@ -1036,12 +1009,15 @@ async function runPrediction(ev) {
   } else {
     storedId = r.data && r.data.id !== undefined ? r.data.id : null;
   }
-  msg.textContent = storedId === null ? "Run stored." : `Run ${storedId} stored; shown below.`;
   msg.className = "form-msg ok-box";
   await refreshRuns();
   // The run just computed is shown, not the mode's latest: a run over an earlier range or
   // with a shorter horizon is stored without becoming the latest one.
   state.cache[state.mode] = null;
-  if (storedId === null) await selectMode(state.mode, { reload: true });
-  else await showRun(storedId);
+  if (storedId !== null && (await showRun(storedId))) {
+    msg.textContent = `Run ${storedId} stored; shown below.`;
+  } else {
+    await selectMode(state.mode, { reload: true });
+    msg.textContent = storedId === null ? "Run stored." : `Run ${storedId} stored (it could not be read back: the mode's latest run is shown).`;
+  }
 }

@@ -314,7 +314,10 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     assert.equal(String(latest.id), latestBefore);
     const info = await page.innerText("#run-info");
     assert.match(info, new RegExp(`^Showing run ${id}: `));
-    assert.match(info, /computed from the records up to 2002-02-20; a later record \(2002-03-12\) is stored/);
+    assert.match(info, /computed from the records up to 2002-02-20; later records are stored \(the latest 2002-03-12\)/);
+    // Its two forecast days are forecast days, though records of them are stored since.
+    const fcDays = await page.locator("#daily-table tbody tr.forecast td:first-child").allInnerTexts();
+    assert.deepEqual(fcDays.map((t) => t.slice(0, 10)), ["2002-02-21", "2002-02-22"]);
     // The page's address names the run: a reload shows it again.
     assert.match(page.url(), new RegExp(`[?&]run=${id}(&|$)`));
     await page.reload();
@@ -395,13 +398,16 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     };
     const created = await apiCall(server.base, "POST", "/satellites", { token: server.adminToken(), body: late });
     assert.ok(created.ok, `create LATE1 → ${created.status} ${JSON.stringify(created.data)}`);
-    await page.goto(`${server.base}/`);
-    await page.waitForSelector("body[data-ready=true]");
-    await page.waitForSelector('article.card[data-satellite="LATE1"] dl');
-    assert.match(await page.innerText("#nightly-body"), new RegExp(newest.for_date), "the newest night, not the replay of an earlier one");
-    const lateCard = await page.innerText('article.card[data-satellite="LATE1"]');
-    assert.match(lateCard, new RegExp(`Last nightly\\s+not run by the latest nightly job \\(${newest.for_date}`), lateCard);
-    assert.equal((await apiCall(server.base, "DELETE", "/satellites/LATE1", { token: server.adminToken() })).status, 204);
+    try {
+      await page.goto(`${server.base}/`);
+      await page.waitForSelector("body[data-ready=true]");
+      await page.waitForSelector('article.card[data-satellite="LATE1"] dl');
+      assert.match(await page.innerText("#nightly-body"), new RegExp(newest.for_date), "the newest night, not the replay of an earlier one");
+      const lateCard = await page.innerText('article.card[data-satellite="LATE1"]');
+      assert.match(lateCard, new RegExp(`Last nightly\\s+not run by the latest nightly job \\(${newest.for_date}`), lateCard);
+    } finally {
+      assert.equal((await apiCall(server.base, "DELETE", "/satellites/LATE1", { token: server.adminToken() })).status, 204);
+    }
   });
 
   test("the run history shows the newest page of runs and \"Older runs\" reads the rest, each run once", async () => {
