@@ -267,6 +267,18 @@ impl From<StoreError> for ApiError {
                 err.detail.row = Some(set as u64);
                 err
             }
+            e @ StoreError::ElementSetsOfSeveralObjects { set, .. } => {
+                let mut err = ApiError::new(
+                    StatusCode::UNPROCESSABLE_ENTITY,
+                    "validation_failed",
+                    format!(
+                        "{e}; nothing was written: upload one object's sets, or give the satellite its norad_id"
+                    ),
+                )
+                .with_field("norad_id");
+                err.detail.row = Some(set as u64);
+                err
+            }
             StoreError::ElementSetOfAnotherDesignator {
                 set,
                 set_designator,

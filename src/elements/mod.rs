@@ -186,12 +186,14 @@ impl ElementsError {
     }
 }
 
-/// Parses an upload in `format`; every set is checked, the first error is returned.
+/// Parses an upload in `format`; every set is checked, the first error is returned. A
+/// leading UTF-8 byte-order mark (Windows Notepad writes one) is not part of the text.
 pub fn parse(
     text: &str,
     format: ElementFormat,
     source: &str,
 ) -> Result<Vec<ElementSet>, ElementsError> {
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     let sets = match format {
         ElementFormat::Tle => parse_tle(text, source)?,
         ElementFormat::OmmKvn => parse_omm_kvn(text, source)?,

@@ -110,6 +110,29 @@ fn tle_files_with_and_without_name_lines() {
     assert_eq!(ElementFormat::sniff(&three), ElementFormat::Tle);
 }
 
+/// A file saved with a UTF-8 byte-order mark (Windows Notepad) reads as without it, in
+/// every format, and the mark is not part of a TLE's object name.
+#[test]
+fn a_byte_order_mark_is_not_part_of_an_element_file() {
+    let xml = omm_xml("2008-09-20T12:25:40.104192");
+    let named = format!("0 {ISS_NAME}\r\n{ISS_1}\r\n{ISS_2}\r\n");
+    let bare = format!("{ISS_1}\n{ISS_2}\n");
+    for (text, format) in [
+        (named.as_str(), ElementFormat::Tle),
+        (bare.as_str(), ElementFormat::Tle),
+        (OMM_KVN, ElementFormat::OmmKvn),
+        (xml.as_str(), ElementFormat::OmmXml),
+        (OMM_JSON, ElementFormat::OmmJson),
+    ] {
+        let marked = format!("\u{feff}{text}");
+        assert_eq!(ElementFormat::sniff(&marked), format);
+        let with = parse(&marked, format, "t").unwrap_or_else(|e| panic!("{format:?}: {e}"));
+        assert_eq!(with, parse(text, format, "t").unwrap(), "{format:?}");
+    }
+    let sets = parse(&format!("\u{feff}{named}"), ElementFormat::Tle, "t").unwrap();
+    assert_eq!(sets[0].object_name.as_deref(), Some(ISS_NAME));
+}
+
 #[test]
 fn tle_checksum_and_epoch_errors_name_the_line() {
     let bad_sum = format!("{ISS_NAME}\n{ISS_1}\n{}8\n", &ISS_2[..68]);

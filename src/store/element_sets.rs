@@ -59,7 +59,9 @@ impl Store {
     /// with the epoch of a stored one replaces it. A satellite with a NORAD id takes only
     /// sets of that id ([`StoreError::ElementSetOfAnotherObject`] names the first other,
     /// and nothing is written): another object's orbit would silently change the torques
-    /// and θ' of every day it is nearest to. Likewise a satellite with an international
+    /// and θ' of every day it is nearest to. A satellite without a NORAD id takes the
+    /// sets of one object, that of its stored sets (of the upload's first set when it has
+    /// none; [`StoreError::ElementSetsOfSeveralObjects`]). Likewise a satellite with an international
     /// designator takes no set carrying another
     /// ([`StoreError::ElementSetOfAnotherDesignator`]); a set carrying none is taken. The
     /// satellite's own designator is what the products name: a set never changes it.
@@ -78,6 +80,34 @@ impl Store {
             .fetch_one(&mut *tx)
             .await?;
         let own_norad_id = satellite_norad_id.and_then(|n| u32::try_from(n).ok());
+        // Without a NORAD id of its own, the satellite is the object of its stored sets
+        // (or, for its first upload, of the upload's first set): a group file of several
+        // objects would otherwise give its days other objects' orbits.
+        if own_norad_id.is_none() {
+            let stored: Option<i64> = sqlx::query_scalar(
+                "SELECT norad_id FROM element_sets WHERE satellite_id = ? ORDER BY epoch_utc LIMIT 1",
+            )
+            .bind(id)
+            .fetch_optional(&mut *tx)
+            .await?;
+            let object = stored
+                .and_then(|n| u64::try_from(n).ok())
+                .map(|n| (n, true))
+                .or_else(|| sets.first().map(|s| (s.norad_id, false)));
+            if let Some((object_norad_id, stored)) = object
+                && let Some((k, set)) = sets
+                    .iter()
+                    .enumerate()
+                    .find(|(_, s)| s.norad_id != object_norad_id)
+            {
+                return Err(StoreError::ElementSetsOfSeveralObjects {
+                    set: k + 1,
+                    set_norad_id: set.norad_id,
+                    object_norad_id,
+                    stored,
+                });
+            }
+        }
         if let Some((k, other)) = sets.iter().enumerate().find_map(|(k, set)| {
             Some((
                 k,

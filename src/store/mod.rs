@@ -111,6 +111,23 @@ pub enum StoreError {
         /// The satellite that holds it.
         holder: String,
     },
+    /// A satellite without a NORAD id takes the element sets of one object: an uploaded set
+    /// is of another object than its stored sets or the upload's first set; nothing was
+    /// written.
+    #[error(
+        "element set {set} is of NORAD id {set_norad_id}, but the satellite has no NORAD id and takes one object's sets: those of NORAD id {object_norad_id} ({})",
+        if *.stored { "its stored sets'" } else { "the upload's first set's" }
+    )]
+    ElementSetsOfSeveralObjects {
+        /// The set's place in the upload, 1-based.
+        set: usize,
+        /// The set's NORAD catalogue number.
+        set_norad_id: u64,
+        /// The object the satellite's sets are of.
+        object_norad_id: u64,
+        /// Whether that object is the stored sets' (else the upload's first set's).
+        stored: bool,
+    },
     /// An uploaded element set is of another object than the satellite's NORAD id; nothing
     /// was written.
     #[error(

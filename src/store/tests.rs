@@ -1388,3 +1388,58 @@ async fn a_read_only_refusal_at_open_names_the_database_its_wal_and_shm_files() 
         "another error is left as it is"
     );
 }
+
+/// A satellite without a NORAD id takes the element sets of one object: an upload mixing
+/// two objects is refused naming the first set of the other, and so is a later upload of
+/// another object than its stored sets'; one object's sets are taken.
+#[tokio::test]
+async fn a_satellite_without_a_norad_id_takes_the_sets_of_one_object() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = Store::open(&dir.path().join("t.db")).await.unwrap();
+    let mut sat = crate::bundled::satellite("SCD1").unwrap();
+    sat.name = "MYSAT".into();
+    sat.norad_id = None;
+    sat.international_designator = None;
+    store.create_satellite(&sat).await.unwrap();
+    // ISS (25544) and the SGP4 verification set 06251.
+    let iss = "1 25544U 98067A   08264.51782528 -.00002182  00000-0 -11606-4 0  2927\n\
+               2 25544  51.6416 247.4627 0006703 130.5360 325.0288 15.72125391563537\n";
+    let other = "1 06251U 62025E   06176.82412014  .00008885  00000-0  12808-3 0  3985\n\
+                 2 06251  58.0579  54.0425 0030035 139.1568 221.1854 15.56387291  6774\n";
+    let parse =
+        |t: &str| crate::elements::parse(t, crate::elements::ElementFormat::Tle, "t").unwrap();
+    let mixed = [parse(iss), parse(other)].concat();
+    let err = store.put_element_sets("MYSAT", &mixed).await.unwrap_err();
+    assert!(
+        matches!(
+            err,
+            StoreError::ElementSetsOfSeveralObjects {
+                set: 2,
+                set_norad_id: 6251,
+                object_norad_id: 25544,
+                stored: false
+            }
+        ),
+        "{err}"
+    );
+    assert!(store.list_element_sets("MYSAT").await.unwrap().is_empty());
+    store.put_element_sets("MYSAT", &parse(iss)).await.unwrap();
+    let err = store
+        .put_element_sets("MYSAT", &parse(other))
+        .await
+        .unwrap_err();
+    assert!(
+        matches!(
+            err,
+            StoreError::ElementSetsOfSeveralObjects {
+                set: 1,
+                object_norad_id: 25544,
+                stored: true,
+                ..
+            }
+        ),
+        "{err}"
+    );
+    assert!(err.to_string().contains("its stored sets'"), "{err}");
+    assert_eq!(store.list_element_sets("MYSAT").await.unwrap().len(), 1);
+}
