@@ -215,6 +215,14 @@ pub enum DateError {
         /// The refused text (at most 40 characters of it).
         text: String,
     },
+    /// Not `YYYY-MM-DDTHH:MM:SS[.f]`, optionally with `Z` or an offset `±HH:MM`.
+    #[error(
+        "'{text}' is not a date-time in the form YYYY-MM-DDTHH:MM:SS (UTC), or RFC 3339 with Z or an offset ±HH:MM"
+    )]
+    DateTimeFormat {
+        /// The refused text (at most 40 characters of it).
+        text: String,
+    },
     /// The form is right but the calendar has no such day.
     #[error("'{text}' is not a calendar day")]
     NoSuchDay {
@@ -306,10 +314,10 @@ pub fn date_in_span(date: NaiveDate) -> bool {
 /// offset `±HH:MM` (local time = UTC + offset, so `1993-08-31T02:00:00+02:00` is
 /// 00:00 UTC). The UTC result's year must lie in [`FIRST_YEAR`]–[`LAST_YEAR`].
 pub fn parse_date_time(text: &str) -> Result<chrono::NaiveDateTime, DateError> {
-    let format = || DateError::Format { text: shown(text) };
+    let format = || DateError::DateTimeFormat { text: shown(text) };
     let (day, time) = text.split_once(['T', 't']).ok_or_else(format)?;
     let date = parse_date(day).map_err(|e| match e {
-        DateError::Format { .. } => format(),
+        DateError::Format { .. } | DateError::DateTimeFormat { .. } => format(),
         DateError::NoSuchDay { .. } => DateError::NoSuchDay { text: shown(text) },
         DateError::OutOfSpan { .. } => DateError::OutOfSpan { text: shown(text) },
     })?;
@@ -407,6 +415,13 @@ pub mod strict_serde {
     pub fn date_time<'de, D: Deserializer<'de>>(d: D) -> Result<chrono::NaiveDateTime, D::Error> {
         let s = <std::borrow::Cow<'de, str>>::deserialize(d)?;
         super::parse_date_time(&s).map_err(D::Error::custom)
+    }
+
+    /// An epoch ([`super::parse_epoch`]): a date-time, or a date `YYYY-MM-DD` for its
+    /// 00:00 UTC.
+    pub fn epoch<'de, D: Deserializer<'de>>(d: D) -> Result<chrono::NaiveDateTime, D::Error> {
+        let s = <std::borrow::Cow<'de, str>>::deserialize(d)?;
+        super::parse_epoch(&s).map_err(D::Error::custom)
     }
 }
 

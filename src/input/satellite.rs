@@ -152,10 +152,11 @@ pub struct SatelliteDto {
     pub spin_rate_tolerance_rpm: f64,
     /// Reference orbital elements.
     pub reference_elements: ElementsDto,
-    /// Epoch of the reference elements: `YYYY-MM-DDTHH:MM:SS[.f]` in UTC, or RFC 3339 with
-    /// `Z` or an offset `±HH:MM` (converted to UTC; responses are UTC without suffix).
-    #[schema(value_type = String, example = "1993-08-31T00:00:00", pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])[Tt]([01][0-9]|2[0-3]):[0-5][0-9]:[0-5][0-9](\\.[0-9]+)?([Zz]|[+-]([01][0-9]|2[0-3]):[0-5][0-9])?$")]
-    #[serde(deserialize_with = "crate::domain::strict_serde::date_time")]
+    /// Epoch of the reference elements: `YYYY-MM-DDTHH:MM:SS[.f]` in UTC, RFC 3339 with
+    /// `Z` or an offset `±HH:MM` (converted to UTC), or a date `YYYY-MM-DD` for its 00:00
+    /// UTC; responses are UTC without suffix.
+    #[schema(value_type = String, example = "1993-08-31T00:00:00", pattern = "^(19[0-9]{2}|20[0-9]{2}|2100)-(0[1-9]|1[0-2])-(0[1-9]|[12][0-9]|3[01])([Tt]([01][0-9]|2[0-3]):[0-5][0-9]:[0-5][0-9](\\.[0-9]+)?([Zz]|[+-]([01][0-9]|2[0-3]):[0-5][0-9])?)?$")]
+    #[serde(deserialize_with = "crate::domain::strict_serde::epoch")]
     pub reference_epoch: NaiveDateTime,
     /// Whether nightly jobs predict for it; default true.
     #[serde(default = "default_true")]
@@ -237,4 +238,47 @@ pub fn static_margin_schema() -> ArrayBuilder {
         .min_items(Some(3))
         .max_items(Some(3))
         .description(Some("me_x, me_y, me_z (m), each in [−100, 100]"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The walk-through's satellite JSON with `reference_epoch` given as `epoch`.
+    fn with_epoch(epoch: &str) -> Vec<u8> {
+        format!(
+            r#"{{"name": "MYSAT", "inertia_kg_m2": [12.33, 12.35, 14.5], "static_margin_m": [0.0, 0.0, 0.1],
+                "cross_section_m2": 1.5, "drag_coefficient": 2.2, "eddy_coefficient_m4_ohm": 326.68,
+                "sun_aspect_min_deg": 80.0, "sun_aspect_max_deg": 100.0,
+                "reference_elements": {{"a_m": 7133368.57, "e": 0.00178, "i_deg": 24.994,
+                                        "raan_deg": 209.015, "argp_deg": 339.798, "mean_anomaly_deg": 0.0}},
+                "reference_epoch": "{epoch}"}}"#
+        )
+        .into_bytes()
+    }
+
+    /// A reference epoch is a date-time (UTC, or with an offset) or a date for its 00:00
+    /// UTC; a malformed one is refused as a date-time.
+    #[test]
+    fn a_reference_epoch_is_a_date_time_or_a_date() {
+        let midnight = chrono::NaiveDate::from_ymd_opt(2002, 3, 12)
+            .unwrap()
+            .and_time(chrono::NaiveTime::MIN);
+        for text in [
+            "2002-03-12",
+            "2002-03-12T00:00:00",
+            "2002-03-12T00:00:00Z",
+            "2002-03-12T02:00:00+02:00",
+        ] {
+            let sat =
+                satellite_from_json(&with_epoch(text)).unwrap_or_else(|e| panic!("{text}: {e}"));
+            assert_eq!(sat.reference_epoch, midnight, "{text}");
+        }
+        let err = satellite_from_json(&with_epoch("2002-03-12 00:00")).unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("is not a date-time in the form YYYY-MM-DDTHH:MM:SS"),
+            "{err}"
+        );
+    }
 }
