@@ -44,7 +44,9 @@ pub enum DataError {
         known: String,
     },
     /// No bundled initial-attitude preset of this name for this satellite.
-    #[error("no initial-attitude preset {preset:?} for satellite {satellite:?} (known: {known})")]
+    #[error(
+        "no initial-attitude preset {preset:?} for satellite {satellite:?} (known: {known}); give the initial state instead (--alpha-deg, --delta-deg and --spin-rate-rpm on the command line; alpha_deg, delta_deg and spin_rate_rpm over the API)"
+    )]
     UnknownPreset {
         /// The satellite asked for.
         satellite: String,

@@ -44,6 +44,11 @@ fn main() -> ExitCode {
         Ok(()) => ExitCode::SUCCESS,
         // the reader of the output went away (`| head`): nothing failed
         Err(e) if spinaxis::cli::is_broken_pipe(e.as_ref()) => ExitCode::SUCCESS,
+        Err(e) if spinaxis::cli::is_usage_error(e.as_ref()) => {
+            let line = spinaxis::cli::error_line(e.chain().map(ToString::to_string));
+            eprintln!("error: {line}");
+            ExitCode::from(spinaxis::cli::EXIT_USAGE)
+        }
         Err(e) if spinaxis::cli::is_store_busy(e.as_ref()) => {
             let line = spinaxis::cli::error_line(e.chain().map(ToString::to_string));
             eprintln!("error: {line}; {}", spinaxis::cli::STORE_BUSY_HINT);

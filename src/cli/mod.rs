@@ -123,6 +123,58 @@ pub fn is_broken_pipe(error: &(dyn std::error::Error + 'static)) -> bool {
     false
 }
 
+/// Arguments that cannot go together, found after parsing (clap's own refusals are
+/// found before): the command exits with [`EXIT_USAGE`], as for any bad argument.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+/// The exit status of a command refused for its arguments (clap's, sysexits'
+/// `EX_USAGE` aside): 2, so that a scheduled script tells a mistyped flag from a failure.
+pub const EXIT_USAGE: u8 = 2;
+
+/// Whether `error`, or any error in its chain of sources, is a refusal of the command's
+/// arguments or settings rather than a failure of its work: a [`UsageError`], a nightly
+/// setting out of range ([`crate::jobs::settings::JobSettingsError`], all but an
+/// unwritable products folder), a date range whose start is after its end or a
+/// prediction option out of range ([`crate::predict::PredictError`], and as a flag of
+/// `predict`), an evaluation's setting out of range or dates that do not fit the records
+/// ([`crate::evaluate::report::EvaluationError::Invalid`]), `records list`'s range.
+pub fn is_usage_error(error: &(dyn std::error::Error + 'static)) -> bool {
+    use crate::jobs::settings::JobSettingsError;
+    use crate::predict::PredictError;
+    let mut cause = Some(error);
+    while let Some(e) = cause {
+        let usage = e.is::<UsageError>()
+            || e.downcast_ref::<JobSettingsError>()
+                .is_some_and(|s| !matches!(s, JobSettingsError::ProductsDir { .. }))
+            || matches!(
+                e.downcast_ref::<PredictError>(),
+                Some(PredictError::InvalidRange { .. } | PredictError::InvalidOption { .. })
+            )
+            || matches!(
+                e.downcast_ref::<records::RecordsCliError>(),
+                Some(records::RecordsCliError::Range { .. })
+            )
+            || matches!(
+                e.downcast_ref::<crate::evaluate::report::EvaluationError>(),
+                Some(crate::evaluate::report::EvaluationError::Invalid { .. })
+            )
+            || matches!(
+                e.downcast_ref::<predict::PredictCliError>(),
+                Some(
+                    predict::PredictCliError::Flag { .. }
+                        | predict::PredictCliError::Predict(PredictError::InvalidRange { .. })
+                )
+            );
+        if usage {
+            return true;
+        }
+        cause = e.source();
+    }
+    false
+}
+
 /// The exit status of a command that gave up because another process held the
 /// database's write lock past the waits of `store::sqlite_error`: sysexits' `EX_TEMPFAIL`
 /// ("try again later"), so that a scheduled script tells it from a failure.

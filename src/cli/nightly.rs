@@ -97,6 +97,9 @@ pub enum NightlyCliError {
     /// The job could not run (shown as the job's error, which stays its source).
     #[error("{0}")]
     Job(#[from] JobError),
+    /// The arguments cannot go together.
+    #[error("{0}")]
+    Usage(#[source] super::UsageError),
     /// The job ran but failed, or some satellites failed.
     #[error("nightly job {id} for {date}: {status}: {error}")]
     Failed {
@@ -143,6 +146,24 @@ pub struct FileJob {
 
 /// Runs the command (blocking; builds its own tokio runtime).
 pub fn run(args: &NightlyArgs) -> Result<(), NightlyCliError> {
+    // A satellite or space-weather file is the input of a night on a records file only:
+    // with a database they would be ignored, and its night recorded as run.
+    if args.records.is_none() {
+        let given: Vec<&str> = [
+            (args.satellite_file.is_some(), "--satellite-file"),
+            (args.space_weather.is_some(), "--space-weather"),
+        ]
+        .iter()
+        .filter_map(|(on, flag)| on.then_some(*flag))
+        .collect();
+        if !given.is_empty() {
+            let verb = if given.len() == 1 { "goes" } else { "go" };
+            return Err(NightlyCliError::Usage(super::UsageError(format!(
+                "{} {verb} with --records FILE.csv only: a night of the database reads its satellites and space weather from it (spinaxis satellites update, spinaxis space-weather import)",
+                given.join(" and ")
+            ))));
+        }
+    }
     let runtime = super::runtime().map_err(NightlyCliError::Runtime)?;
     let label = "nightly job";
     let job = if args.records.is_some() {
@@ -296,9 +317,14 @@ pub async fn run_on_file(
     .load(&name, true)?;
     // After the files are read (a bad file leaves no products folder), before the night.
     settings.check_products_dir()?;
+    // The day after the latest record (the records are in date order), at most
+    // tomorrow: a record dated tomorrow (UTC), which the readers accept, leaves the night
+    // for tomorrow.
     let date = match (args.date, data.records.last()) {
         (Some(d), _) => d,
-        (None, Some(last)) => last.date + chrono::Days::new(1),
+        (None, Some(last)) => (last.date + chrono::Days::new(1)).min(
+            crate::domain::latest_operational_date(Utc::now().date_naive()),
+        ),
         (None, None) => Utc::now().date_naive(),
     };
     let scratch = ScratchDir::new()?;

@@ -15,12 +15,13 @@
 //! CSV columns: `t_s`, then for each run made (`free_`, `eddy_`, `diff_` = eddy − free)
 //! `q1,q2,q3,q4,p_rad_s,q_rad_s,r_rad_s,w_rad_s,alpha_deg,delta_deg`.
 
+use super::UsageError;
 use crate::physics::rigid_body::SimulationConfig;
 use crate::simulation::{
     DipoleStrength, EdgeColumns, InitialPreset, RUN_COLUMNS, SimulationError, SimulationInputs,
     SimulationOutput, SimulationSpec, TorqueSelection, parse_epoch,
 };
-use anyhow::{Context, bail};
+use anyhow::Context;
 use std::io::Write;
 
 /// Which runs to make.
@@ -166,18 +167,24 @@ impl SimulateArgs {
         let quaternion = match &self.quaternion {
             None => None,
             Some(v) if v.len() == 4 => Some([v[0], v[1], v[2], v[3]]),
-            Some(v) => bail!(
-                "--quaternion needs 4 comma-separated values q1,q2,q3,q4, got {}",
-                v.len()
-            ),
+            Some(v) => {
+                return Err(UsageError(format!(
+                    "--quaternion needs 4 comma-separated values q1,q2,q3,q4, got {}",
+                    v.len()
+                ))
+                .into());
+            }
         };
         let body_rates_rad_s = match &self.body_rates_rad_s {
             None => None,
             Some(v) if v.len() == 3 => Some([v[0], v[1], v[2]]),
-            Some(v) => bail!(
-                "--body-rates-rad-s needs 3 comma-separated values p,q,r, got {}",
-                v.len()
-            ),
+            Some(v) => {
+                return Err(UsageError(format!(
+                    "--body-rates-rad-s needs 3 comma-separated values p,q,r, got {}",
+                    v.len()
+                ))
+                .into());
+            }
         };
         let epoch = self
             .epoch
@@ -224,7 +231,7 @@ fn cli_error(e: SimulationError) -> anyhow::Error {
                 "eddy_coefficient_m4_ohm" => "eddy-coefficient".to_string(),
                 other => other.replace('_', "-"),
             };
-            anyhow::anyhow!("--{flag}: {message}")
+            UsageError(format!("--{flag}: {message}")).into()
         }
         other => anyhow::Error::from(other),
     }
@@ -240,9 +247,10 @@ pub fn build_config(args: &SimulateArgs) -> anyhow::Result<(SimulationConfig, Si
 /// The satellite of `args`: bundled, the database's or the satellite file's.
 fn satellite(args: &SimulateArgs) -> anyhow::Result<crate::domain::Satellite> {
     if args.data.records.is_some() {
-        bail!(
-            "--records: simulate takes no records (its initial state is a preset or --alpha-deg, --delta-deg, --spin-rate-rpm)"
-        );
+        return Err(UsageError(
+            "--records: simulate takes no records (its initial state is a preset or --alpha-deg, --delta-deg, --spin-rate-rpm)".into(),
+        )
+        .into());
     }
     Ok(args.data.load(&args.satellite, false)?.satellite)
 }

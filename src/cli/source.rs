@@ -116,16 +116,21 @@ fn read(path: &Path) -> Result<Vec<u8>, SourceError> {
 }
 
 /// Reads a records CSV as `POST …/records` with `text/csv` does: every bad value is
-/// named by its 1-based data row (the header not counted) and column.
+/// named by its 1-based data row (the header not counted) and column, a record dated
+/// after tomorrow (UTC) is refused, and the records are returned in date order whatever
+/// the order of the rows (a correction appended at the end is read in its place).
 pub fn read_records_csv(path: &Path) -> Result<Vec<DailyRecord>, SourceError> {
     let bytes = read(path)?;
-    let records = crate::input::records_from_csv(&bytes).map_err(|e| invalid(path, &e))?;
+    let mut records = crate::input::records_from_csv(&bytes).map_err(|e| invalid(path, &e))?;
     if records.is_empty() {
         return Err(SourceError::Invalid {
             path: path.display().to_string(),
             problems: "the file has no records".into(),
         });
     }
+    crate::input::check_records_import(&records, chrono::Utc::now().date_naive())
+        .map_err(|e| invalid(path, &e))?;
+    records.sort_by_key(|r| r.date);
     Ok(records)
 }
 

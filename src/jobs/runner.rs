@@ -1858,7 +1858,8 @@ impl NightlyRunner {
     /// that the folder never shows a night the store does not hold): the dated files, and
     /// the `latest.*` set only when no later night's outputs are stored for the satellite
     /// (an earlier night run again leaves the newest in place; the rule that also leaves an
-    /// earlier night's alerts alone). That is decided from the store under the satellite
+    /// earlier night's alerts alone). That is decided from the store and from the folder's
+    /// dated files (a later night's there keep its `latest.*`) under the satellite
     /// folder's lock, just before writing, so that two nights written at once cannot leave
     /// the earlier one's `latest.*`. A night's files are one set: a night without an ACM
     /// removes the dated ACM of its date (an earlier run of that night by another model
@@ -1872,13 +1873,20 @@ impl NightlyRunner {
         products: &[NewProduct],
     ) -> Result<Vec<String>, SatelliteError> {
         let worker = |e: tokio::task::JoinError| SatelliteError::Worker(e.to_string());
-        let folder = {
+        // A later night's dated files in the folder keep its `latest.*` too: a night run
+        // on a throw-away database (`spinaxis nightly --records`) has no later night
+        // stored, yet must not replace the products of one.
+        let (folder, later_written) = {
             let (dir, name) = (dir.to_path_buf(), sat.name.clone());
-            tokio::task::spawn_blocking(move || lock_satellite_folder(&dir, &name))
-                .await
-                .map_err(worker)??
+            tokio::task::spawn_blocking(move || {
+                let folder = lock_satellite_folder(&dir, &name)?;
+                let later = folder.later_night_written(for_date, &PRODUCT_FORMATS)?;
+                Ok::<_, ProductFileError>((folder, later))
+            })
+            .await
+            .map_err(worker)??
         };
-        let newest = !self.store.later_night_stored(&sat.name, for_date).await?;
+        let newest = !later_written && !self.store.later_night_stored(&sat.name, for_date).await?;
         let texts: Vec<(String, String, String)> = products
             .iter()
             .map(|p| (p.format.clone(), p.file_name.clone(), p.content.clone()))

@@ -263,6 +263,27 @@ impl SatelliteFolder {
         Ok(removed)
     }
 
+    /// Whether the folder holds a dated product (of `formats`) of a night after `for_date`:
+    /// then its `latest.*` are that later night's, whatever a store says (a night run on a
+    /// throw-away database, `spinaxis nightly --records`, has no later night stored).
+    pub fn later_night_written(
+        &self,
+        for_date: NaiveDate,
+        formats: &[&str],
+    ) -> Result<bool, ProductFileError> {
+        let dir = self.dir();
+        for entry in std::fs::read_dir(&dir).map_err(io(&dir))? {
+            let entry = entry.map_err(io(&dir))?;
+            let later = entry.file_name().to_str().is_some_and(|name| {
+                dated_product_night(&self.satellite, name, formats).is_some_and(|d| d > for_date)
+            });
+            if later {
+                return Ok(true);
+            }
+        }
+        Ok(false)
+    }
+
     /// Syncs the folder's entries (the renames and removals) to disk (Unix).
     fn sync(&self) -> Result<(), ProductFileError> {
         #[cfg(unix)]
@@ -287,19 +308,23 @@ pub const PRODUCT_FORMATS: [&str; 3] = ["aem", "csv", "acm"];
 /// Whether `name` is one of the satellite's product files: `latest.<format>` or
 /// `<satellite>_<YYYY-MM-DD>.<format>` with `format` among `formats`.
 fn is_product_file_name(satellite: &str, name: &str, formats: &[&str]) -> bool {
-    let Some((stem, format)) = name.rsplit_once('.') else {
-        return false;
-    };
+    name.rsplit_once('.')
+        .is_some_and(|(stem, format)| stem == "latest" && formats.contains(&format))
+        || dated_product_night(satellite, name, formats).is_some()
+}
+
+/// The night of a dated product file `<satellite>_<YYYY-MM-DD>.<format>` (`format` among
+/// `formats`), or `None` for any other name.
+fn dated_product_night(satellite: &str, name: &str, formats: &[&str]) -> Option<NaiveDate> {
+    let (stem, format) = name.rsplit_once('.')?;
     if !formats.contains(&format) {
-        return false;
+        return None;
     }
-    if stem == "latest" {
-        return true;
-    }
-    stem.strip_prefix(satellite)
-        .and_then(|rest| rest.strip_prefix('_'))
-        .and_then(|date| NaiveDate::parse_from_str(date, "%Y-%m-%d").ok())
-        .is_some_and(|date| dated_file_name(satellite, date, format) == name)
+    let date = stem
+        .strip_prefix(satellite)?
+        .strip_prefix('_')
+        .and_then(|date| NaiveDate::parse_from_str(date, "%Y-%m-%d").ok())?;
+    (dated_file_name(satellite, date, format) == name).then_some(date)
 }
 
 /// A file system error on `path`.
@@ -632,5 +657,37 @@ mod tests {
             "{err}"
         );
         assert!(std::fs::read_dir(&elsewhere).unwrap().next().is_none());
+    }
+
+    /// A dated product of a later night is seen; one of the same or an earlier night, a
+    /// `latest.*`, another satellite's or another format's file is not.
+    #[test]
+    fn a_later_nights_dated_product_is_seen_in_the_folder() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("products");
+        let folder = lock_satellite_folder(&root, "SCD1").unwrap();
+        let d = |s: &str| NaiveDate::parse_from_str(s, "%Y-%m-%d").unwrap();
+        for name in [
+            "SCD1_1993-08-05.aem",
+            "latest.aem",
+            "SCD1X_1993-08-20.aem",
+            "SCD1_1993-08-20.txt",
+            "SCD1_1993-08-20.aem.bak",
+        ] {
+            std::fs::write(root.join("SCD1").join(name), "t").unwrap();
+        }
+        for (night, later) in [
+            ("1993-08-04", true),
+            ("1993-08-05", false),
+            ("1993-08-06", false),
+        ] {
+            assert_eq!(
+                folder
+                    .later_night_written(d(night), &PRODUCT_FORMATS)
+                    .unwrap(),
+                later,
+                "{night}"
+            );
+        }
     }
 }

@@ -100,6 +100,54 @@ fn nightly_on_a_records_file_runs_in_a_throw_away_database() {
     assert!(files_ending(dir.path(), ".db").is_empty());
 }
 
+/// A night run on a records file into a products folder that holds a later night leaves
+/// that night's `latest.*` in place (its own dated files are written), though the
+/// throw-away database knows of no later night; and the date defaults to the day after
+/// the file's latest record, wherever that row is in the file.
+#[test]
+fn a_records_night_before_one_in_its_products_folder_leaves_that_nights_latest_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = repo("data/scd2_records.csv");
+    let later = succeeded(&nightly(
+        dir.path(),
+        &["--records", full.to_str().unwrap(), "--satellite", "SCD2"],
+    ));
+    assert_eq!(later["job"]["for_date"], "2002-03-13", "{later}");
+    let products = dir.path().join("products/SCD2");
+    let latest_csv = std::fs::read_to_string(products.join("latest.csv")).unwrap();
+    // The records up to 19 Feb, the 19 Feb row last but one (a correction appended
+    // after it): the night is the 20th.
+    let text = std::fs::read_to_string(&full).unwrap();
+    let mut rows: Vec<&str> = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .collect();
+    let header = rows.remove(0);
+    rows.retain(|r| r < &"2002-02-20");
+    let feb_19 = rows.pop().unwrap();
+    let feb_18 = rows.pop().unwrap();
+    let part = dir.path().join("part.csv");
+    std::fs::write(
+        &part,
+        [vec![header], rows, vec![feb_19, feb_18]]
+            .concat()
+            .join("\n")
+            + "\n",
+    )
+    .unwrap();
+    let earlier = succeeded(&nightly(
+        dir.path(),
+        &["--records", part.to_str().unwrap(), "--satellite", "SCD2"],
+    ));
+    assert_eq!(earlier["job"]["for_date"], "2002-02-20", "{earlier}");
+    assert!(products.join("SCD2_2002-02-20.csv").is_file());
+    assert_eq!(
+        std::fs::read_to_string(products.join("latest.csv")).unwrap(),
+        latest_csv,
+        "latest.csv is still the night of 13 Mar"
+    );
+}
+
 #[test]
 fn nightly_on_a_satellite_file_of_ones_own() {
     let dir = tempfile::tempdir().unwrap();
@@ -325,4 +373,30 @@ fn a_night_beside_another_processs_write_lock_exits_75_and_runs_once_it_is_gone(
         dir.path(),
         &["--db", db_text, "--date", "2002-03-13"],
     ));
+}
+
+/// A satellite or space-weather file without `--records` would be ignored by a night of
+/// the database, which would then be recorded as run: refused as a bad argument.
+#[test]
+fn a_satellite_file_without_a_records_file_is_refused_as_a_bad_argument() {
+    let dir = tempfile::tempdir().unwrap();
+    let db = dir.path().join("ops.db");
+    let out = nightly(
+        dir.path(),
+        &[
+            "--db",
+            db.to_str().unwrap(),
+            "--satellite-file",
+            repo("data/examples/mysat.json").to_str().unwrap(),
+            "--date",
+            "2002-03-12",
+        ],
+    );
+    assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    assert!(
+        stderr(&out).contains("--satellite-file goes with --records FILE.csv only"),
+        "{}",
+        stderr(&out)
+    );
+    assert!(!db.exists(), "nothing opened or created");
 }

@@ -320,3 +320,88 @@ fn predict_lists_only_the_modes_it_runs() {
         "{err}"
     );
 }
+
+/// A flag's value out of its range, or a range whose start is after its end, is a bad
+/// argument (status 2, as clap's own refusals); a satellite without records in the range
+/// is a failure (1).
+#[test]
+fn a_bad_argument_exits_2_and_a_failure_1() {
+    let base = ["predict", "--satellite", "SCD1", "--mode", "daily-update"];
+    for (extra, status) in [
+        (&["--horizon-days", "100000"][..], 2),
+        (&["--from", "1993-08-02", "--to", "1993-08-01"][..], 2),
+        (&["--mode", "weekly"][..], 2),
+        (&["--from", "1990-01-01", "--to", "1990-02-01"][..], 1),
+    ] {
+        let args: Vec<&str> = base.iter().chain(extra).copied().collect();
+        let o = spinaxis(&args);
+        assert_eq!(
+            o.status.code(),
+            Some(status),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}
+
+/// A records file is read as the import reads it: its rows in any order (a correction
+/// appended at the end), and a record dated after tomorrow refused naming its row.
+#[test]
+fn a_records_file_is_taken_in_date_order_and_a_record_after_tomorrow_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("data/scd2_records.csv"),
+    )
+    .unwrap();
+    let mut rows: Vec<&str> = text
+        .lines()
+        .filter(|l| !l.starts_with('#') && !l.trim().is_empty())
+        .collect();
+    let header = rows.remove(0);
+    let in_order = dir.path().join("in_order.csv");
+    std::fs::write(&in_order, [vec![header], rows.clone()].concat().join("\n")).unwrap();
+    let mut shuffled_rows = rows.clone();
+    shuffled_rows.swap(3, 30);
+    shuffled_rows.reverse();
+    let shuffled = dir.path().join("shuffled.csv");
+    std::fs::write(&shuffled, [vec![header], shuffled_rows].concat().join("\n")).unwrap();
+    let run = |file: &std::path::Path| {
+        let o = spinaxis(&[
+            "predict",
+            "--records",
+            file.to_str().unwrap(),
+            "--satellite",
+            "SCD2",
+            "--mode",
+            "daily-update",
+            "--model",
+            "persistence",
+            "--format",
+            "csv",
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        o.stdout
+    };
+    assert_eq!(run(&shuffled), run(&in_order));
+    let mut future = rows.clone();
+    let last = future.len();
+    let typo = future[last - 1].replacen("2002-", "2092-", 1);
+    future.push(&typo);
+    let with_future = dir.path().join("future.csv");
+    std::fs::write(&with_future, [vec![header], future].concat().join("\n")).unwrap();
+    let o = spinaxis(&[
+        "predict",
+        "--records",
+        with_future.to_str().unwrap(),
+        "--satellite",
+        "SCD2",
+        "--mode",
+        "daily-update",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains(&format!("row {}, field date: 2092-", last + 1)) && err.contains("tomorrow"),
+        "{err}"
+    );
+}
