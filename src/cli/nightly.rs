@@ -265,21 +265,59 @@ pub async fn run_async(
     Ok(outcome?)
 }
 
-/// A directory of its own under the system's temporary directory, removed (with the
-/// database and its journal files) when dropped.
+/// A directory of its own under the system's temporary directory,
+/// `spinaxis-nightly-<pid>-<start ticks>-<ns>`, removed (with the database and its
+/// journal files) when dropped. A process stopped before its drop (SIGTERM, SIGKILL, a
+/// cron timeout) leaves its directory: the next one removes every such directory whose
+/// process is gone ([`crate::jobs::instance::local_process_is_gone`]).
 struct ScratchDir(PathBuf);
+
+/// The name prefix of the scratch directories.
+const SCRATCH_PREFIX: &str = "spinaxis-nightly-";
 
 impl ScratchDir {
     fn new() -> Result<Self, NightlyCliError> {
+        let tmp = std::env::temp_dir();
+        remove_scratch_of_gone_processes(&tmp);
         let nanos = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map(|d| d.as_nanos())
             .unwrap_or_default();
-        let dir =
-            std::env::temp_dir().join(format!("spinaxis-nightly-{}-{nanos}", std::process::id()));
+        let (pid, ticks) = crate::jobs::instance::current_pid_and_start();
+        let dir = tmp.join(format!("{SCRATCH_PREFIX}{pid}-{ticks}-{nanos}"));
         std::fs::create_dir(&dir)
             .map_err(|e| NightlyCliError::Scratch(format!("{}: {e}", dir.display())))?;
         Ok(Self(dir))
+    }
+}
+
+/// Removes the scratch directories in `tmp` left by processes that are gone (named
+/// `<prefix><pid>-<start ticks>-<ns>`, or `<prefix><pid>-<ns>` by earlier versions, whose
+/// start time is unknown). A directory that cannot be removed is left, with a warning.
+fn remove_scratch_of_gone_processes(tmp: &std::path::Path) {
+    let Ok(entries) = std::fs::read_dir(tmp) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let name = entry.file_name();
+        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix(SCRATCH_PREFIX)) else {
+            continue;
+        };
+        let parts: Vec<&str> = rest.split('-').collect();
+        let (pid, ticks) = match parts.as_slice() {
+            [pid, ticks, _ns] => (pid.parse::<u32>(), ticks.parse::<u64>()),
+            [pid, _ns] => (pid.parse::<u32>(), Ok(0)),
+            _ => continue,
+        };
+        let (Ok(pid), Ok(ticks)) = (pid, ticks) else {
+            continue;
+        };
+        let is_dir = entry.file_type().is_ok_and(|t| t.is_dir());
+        if is_dir && crate::jobs::instance::local_process_is_gone(pid, ticks) {
+            if let Err(e) = std::fs::remove_dir_all(entry.path()) {
+                tracing::warn!(path = %entry.path().display(), error = %e, "could not remove a scratch directory left by a stopped nightly run");
+            }
+        }
     }
 }
 
@@ -391,4 +429,37 @@ fn parse_job_date(s: &str) -> Result<NaiveDate, String> {
     crate::jobs::runner::check_job_date(date, Utc::now().date_naive())
         .map(|()| date)
         .map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A scratch directory of a process that is gone is removed; this process's, one of
+    /// another name and a file of the scratch name are left.
+    #[test]
+    fn scratch_directories_of_gone_processes_are_removed() {
+        let tmp = tempfile::tempdir().unwrap();
+        let (pid, ticks) = crate::jobs::instance::current_pid_and_start();
+        // The largest pid Linux allows is 2^22: these are no process.
+        let gone = format!("{SCRATCH_PREFIX}4294967294-12345-1");
+        let gone_earlier_version = format!("{SCRATCH_PREFIX}4294967293-1");
+        let mine = format!("{SCRATCH_PREFIX}{pid}-{ticks}-1");
+        let other = "spinaxis-nightly-x".to_owned();
+        for dir in [&gone, &gone_earlier_version, &mine, &other] {
+            std::fs::create_dir(tmp.path().join(dir)).unwrap();
+            std::fs::write(tmp.path().join(dir).join("nightly.db-wal"), "w").unwrap();
+        }
+        let file = format!("{SCRATCH_PREFIX}4294967292-1-1");
+        std::fs::write(tmp.path().join(&file), "f").unwrap();
+        remove_scratch_of_gone_processes(tmp.path());
+        let mut left: Vec<String> = std::fs::read_dir(tmp.path())
+            .unwrap()
+            .map(|e| e.unwrap().file_name().into_string().unwrap())
+            .collect();
+        left.sort();
+        let mut want = vec![mine, other, file];
+        want.sort();
+        assert_eq!(left, want);
+    }
 }
