@@ -79,11 +79,63 @@ pub fn run(args: &SpaceWeatherArgs) -> Result<(), SpaceWeatherCliError> {
         (Some(a), Some(b)) => format!("{} – {}", a.date, b.date),
         _ => String::new(),
     };
+    let missing = missing_days(days.iter().map(|d| d.date));
+    let gaps = match missing.as_slice() {
+        [] => String::new(),
+        some => format!(
+            "; {} day(s) missing in that span, which a model needing space weather cannot predict: {}{}",
+            some.len(),
+            some.iter()
+                .take(MISSING_DAYS_LISTED)
+                .map(ToString::to_string)
+                .collect::<Vec<_>>()
+                .join(", "),
+            if some.len() > MISSING_DAYS_LISTED { ", …" } else { "" }
+        ),
+    };
     outln!(
-        "space weather: {} day(s) written ({span}) from {}; {} predicted row(s) skipped",
+        "space weather: {} day(s) written ({span}) from {}; {} predicted row(s) skipped{gaps}",
         days.len(),
         file.display(),
         parsed.skipped_predicted
     );
     Ok(())
+}
+
+/// At most this many missing days are listed in the import's report.
+const MISSING_DAYS_LISTED: usize = 10;
+
+/// The dates missing between the earliest and the latest of `dates`.
+fn missing_days(dates: impl Iterator<Item = chrono::NaiveDate>) -> Vec<chrono::NaiveDate> {
+    let mut sorted: Vec<chrono::NaiveDate> = dates.collect();
+    sorted.sort_unstable();
+    sorted.dedup();
+    let mut missing = Vec::new();
+    let mut previous: Option<chrono::NaiveDate> = None;
+    for d in sorted {
+        if let Some(mut p) = previous {
+            while let Some(next) = p.succ_opt().filter(|n| *n < d) {
+                missing.push(next);
+                p = next;
+            }
+        }
+        previous = Some(d);
+    }
+    missing
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_days_missing_between_the_first_and_last_are_listed() {
+        let d = |s: &str| chrono::NaiveDate::parse_from_str(s, "%Y-%m-%d").unwrap();
+        let dates = ["2026-11-29", "2026-11-30", "2026-12-02", "2026-12-05"].map(d);
+        assert_eq!(
+            missing_days(dates.into_iter()),
+            ["2026-12-01", "2026-12-03", "2026-12-04"].map(d)
+        );
+        assert!(missing_days([d("2026-12-01")].into_iter()).is_empty());
+    }
 }
