@@ -36,10 +36,26 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, InputError> {
         .headers()
         .map_err(|e| InputError::CsvHeader(e.to_string()))?
         .clone();
+    // A spreadsheet's export in a locale with decimal commas separates its columns with
+    // ';': one column whose name holds them all. Said once, rather than as an unknown
+    // column and every required one missing.
+    if headers.len() == 1 && headers.get(0).is_some_and(|h| h.contains(';')) {
+        return Err(InputError::Invalid(vec![FieldError {
+            row: None,
+            field: None,
+            message: "the header separates its columns with ';' (a spreadsheet's export in a locale with decimal commas): export the file with ',' between columns and '.' in numbers".into(),
+        }]));
+    }
     let mut errors = Vec::new();
     let mut index = std::collections::HashMap::new();
     for (i, h) in headers.iter().enumerate() {
-        if !CSV_COLUMNS.contains(&h) && !ORBITAL_ELEMENT_FIELDS.contains(&h) {
+        if h.trim().is_empty() {
+            errors.push(FieldError {
+                row: None,
+                field: Some(format!("column {}", i + 1)),
+                message: "a column without a name (a spreadsheet's empty column after the last one): remove it".into(),
+            });
+        } else if !CSV_COLUMNS.contains(&h) && !ORBITAL_ELEMENT_FIELDS.contains(&h) {
             errors.push(FieldError {
                 row: None,
                 field: Some(h.to_owned()),
@@ -267,6 +283,25 @@ pub fn records_to_csv(records: &[DailyRecord]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A spreadsheet's export with ';' separators, or with an empty column after the last,
+    /// is refused saying so once, not as unknown and missing columns.
+    #[test]
+    fn a_spreadsheets_separators_and_empty_columns_are_named() {
+        let semicolons = b"date;alpha_deg;delta_deg;w_rpm\n1993-08-01;276,4;77,5;86,0\n";
+        let Err(InputError::Invalid(errors)) = records_from_csv(semicolons) else {
+            panic!("refused");
+        };
+        assert_eq!(errors.len(), 1, "{errors:?}");
+        assert!(errors[0].message.contains("separates its columns with ';'"), "{errors:?}");
+        let trailing = b"date,alpha_deg,delta_deg,w_rpm,,\n1993-08-01,276.4,77.5,86.0,,\n";
+        let Err(InputError::Invalid(errors)) = records_from_csv(trailing) else {
+            panic!("refused");
+        };
+        let fields: Vec<Option<&str>> = errors.iter().map(|e| e.field.as_deref()).collect();
+        assert_eq!(fields, [Some("column 5"), Some("column 6")], "{errors:?}");
+        assert!(errors[0].message.contains("a column without a name"), "{errors:?}");
+    }
 
     /// A refused value is said as the operator wrote it.
     #[test]
