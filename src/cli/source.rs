@@ -82,7 +82,7 @@ pub enum SourceError {
     },
     /// Not a bundled satellite and no satellite file.
     #[error(
-        "unknown satellite {0:?} (bundled: SCD1, SCD2; give --satellite-file FILE.json or --db PATH)"
+        "unknown satellite {0:?} (bundled: SCD1, SCD2): give its parameters with --satellite-file FILE.json (beside --records), or the database that holds it with --db PATH"
     )]
     UnknownSatellite(String),
     /// Bundled records asked for a satellite that has none.
