@@ -267,6 +267,16 @@ impl From<StoreError> for ApiError {
                 err.detail.row = Some(set as u64);
                 err
             }
+            e @ StoreError::ElementSetEpochTwice { set, .. } => {
+                let mut err = ApiError::new(
+                    StatusCode::UNPROCESSABLE_ENTITY,
+                    "validation_failed",
+                    format!("{e}; nothing was written"),
+                )
+                .with_field("epoch");
+                err.detail.row = Some(set as u64);
+                err
+            }
             e @ StoreError::ElementSetsOfSeveralObjects { set, .. } => {
                 let mut err = ApiError::new(
                     StatusCode::UNPROCESSABLE_ENTITY,

@@ -79,6 +79,28 @@ impl Store {
             .bind(id)
             .fetch_one(&mut *tx)
             .await?;
+        // One set per epoch: a set repeated as it is (archives repeat sets) is taken once,
+        // two different sets of one epoch are refused.
+        let mut first_of_epoch: std::collections::HashMap<String, usize> =
+            std::collections::HashMap::new();
+        let mut to_write: Vec<&ElementSet> = Vec::with_capacity(sets.len());
+        for (k, set) in sets.iter().enumerate() {
+            let epoch = set.epoch.format(ELEMENT_EPOCH_FMT).to_string();
+            match first_of_epoch.get(&epoch) {
+                Some(&first) if same_set(&sets[first - 1], set) => {}
+                Some(&first) => {
+                    return Err(StoreError::ElementSetEpochTwice {
+                        set: k + 1,
+                        first,
+                        epoch,
+                    });
+                }
+                None => {
+                    first_of_epoch.insert(epoch, k + 1);
+                    to_write.push(set);
+                }
+            }
+        }
         let own_norad_id = satellite_norad_id.and_then(|n| u32::try_from(n).ok());
         // Without a NORAD id of its own, the satellite is the object of its stored sets
         // (or, for its first upload, of the upload's first set): a group file of several
@@ -131,7 +153,7 @@ impl Store {
             inserted: 0,
             replaced: 0,
         };
-        for set in sets {
+        for set in to_write {
             let json = serde_json::to_string(&set.elements)
                 .map_err(|e| StoreError::Invalid(format!("element set: {e}")))?;
             let epoch = set.epoch.format(ELEMENT_EPOCH_FMT).to_string();
@@ -294,6 +316,12 @@ enum OtherObject {
         /// The satellite's.
         own: String,
     },
+}
+
+/// Whether two sets are the same set (object, epoch and elements; the format and the
+/// source may differ).
+fn same_set(a: &ElementSet, b: &ElementSet) -> bool {
+    a.norad_id == b.norad_id && a.epoch == b.epoch && a.elements == b.elements
 }
 
 /// Whether `set` is of another object than a satellite with NORAD id `norad_id` and

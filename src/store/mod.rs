@@ -111,6 +111,17 @@ pub enum StoreError {
         /// The satellite that holds it.
         holder: String,
     },
+    /// An upload holds two element sets of the same epoch (which one to keep is not
+    /// said); nothing was written.
+    #[error("element set {set} has the epoch of element set {first} ({epoch}): one set per epoch")]
+    ElementSetEpochTwice {
+        /// The later set's place in the upload, 1-based.
+        set: usize,
+        /// The earlier one's.
+        first: usize,
+        /// The epoch (as stored).
+        epoch: String,
+    },
     /// A satellite without a NORAD id takes the element sets of one object: an uploaded set
     /// is of another object than its stored sets or the upload's first set; nothing was
     /// written.

@@ -1442,4 +1442,18 @@ async fn a_satellite_without_a_norad_id_takes_the_sets_of_one_object() {
     );
     assert!(err.to_string().contains("its stored sets'"), "{err}");
     assert_eq!(store.list_element_sets("MYSAT").await.unwrap().len(), 1);
+    // One set per epoch in an upload: the same set twice is taken once (replacing the
+    // stored one); two different sets of one epoch are refused, nothing written.
+    let twice = [parse(iss), parse(iss)].concat();
+    let written = store.put_element_sets("MYSAT", &twice).await.unwrap();
+    assert_eq!((written.inserted, written.replaced), (0, 1));
+    let mut other_elements = parse(iss);
+    other_elements[0].elements.inclination = 51.7;
+    let differing = [parse(iss), other_elements].concat();
+    let err = store.put_element_sets("MYSAT", &differing).await.unwrap_err();
+    assert!(
+        matches!(err, StoreError::ElementSetEpochTwice { set: 2, first: 1, .. }),
+        "{err}"
+    );
+    assert_eq!(store.list_element_sets("MYSAT").await.unwrap().len(), 1);
 }
