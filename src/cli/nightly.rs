@@ -1,7 +1,8 @@
 //! `spinaxis nightly [--date YYYY-MM-DD] [--db PATH] [--force] …`: runs the nightly job
 //! once (for an external cron), after recovering any job a crash left running, and
 //! prints the job as JSON. Exit status 0 when every active satellite succeeded, 1
-//! otherwise (a failed satellite is named in the job's `error`), so cron reports it.
+//! otherwise (a failed satellite is named in the job's `error`), so cron reports it;
+//! 2 for a bad argument, 75 when the database stayed busy.
 //!
 //! Two more ways in:
 //! - `--satellite NAME` (with `--db`): only that satellite of the store, in the date's
@@ -15,7 +16,7 @@
 //!   database (a temporary file deleted at the end: nothing of any `--db` is read or
 //!   written). The products go to `--products-dir`; it prints `{"job", "alerts"}` (the
 //!   job and the satellite's open alerts, which are gone with the database). The date
-//!   defaults to the day after the file's last record.
+//!   defaults to the day after the file's latest record, at most tomorrow.
 //!
 //! Example crontab line (02:00 UTC every night; `serve --no-scheduler` on the same db):
 //!
@@ -53,7 +54,7 @@ pub struct NightlyArgs {
     /// Run the job on this records CSV (the layout the API imports: a header row,
     /// date,alpha_deg,delta_deg,w_rpm required; `#` starts a comment line), in a
     /// throw-away database deleted at the end; prints the job and its alerts. Default
-    /// date: the day after the last record.
+    /// date: the day after the latest record, at most tomorrow.
     #[arg(long, value_name = "FILE.csv", requires = "records_satellite")]
     pub records: Option<PathBuf>,
     /// With --records: the satellite's parameters in the API's satellite JSON (default:
@@ -266,64 +267,77 @@ pub async fn run_async(
 }
 
 /// A directory of its own under the system's temporary directory,
-/// `spinaxis-nightly-<pid>-<start ticks>-<ns>`, removed (with the database and its
-/// journal files) when dropped. A process stopped before its drop (SIGTERM, SIGKILL, a
-/// cron timeout) leaves its directory: the next one removes every such directory whose
-/// process is gone ([`crate::jobs::instance::local_process_is_gone`]).
-struct ScratchDir(PathBuf);
+/// `spinaxis-nightly-<pid>-<ns>`, removed (with the database and its journal files) when
+/// dropped. While it lives, the run holds an exclusive lock on its `.lock` file
+/// ([`std::fs::File::lock`]; the system drops it when the process ends, however it ends):
+/// a run stopped before its drop (SIGTERM, SIGKILL, a cron timeout) leaves its directory,
+/// and the next run removes every such directory whose lock it can take
+/// ([`remove_unlocked_scratch`]) — never a live run's, of this host or of another
+/// container sharing the directory.
+struct ScratchDir {
+    path: PathBuf,
+    /// The locked `.lock` file (the lock lives as long as it is open).
+    _lock: std::fs::File,
+}
 
 /// The name prefix of the scratch directories.
 const SCRATCH_PREFIX: &str = "spinaxis-nightly-";
 
+/// The lock file of a scratch directory.
+const SCRATCH_LOCK: &str = ".lock";
+
 impl ScratchDir {
     fn new() -> Result<Self, NightlyCliError> {
         let tmp = std::env::temp_dir();
-        remove_scratch_of_gone_processes(&tmp);
+        remove_unlocked_scratch(&tmp);
         let nanos = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .map(|d| d.as_nanos())
             .unwrap_or_default();
-        let (pid, ticks) = crate::jobs::instance::current_pid_and_start();
-        let dir = tmp.join(format!("{SCRATCH_PREFIX}{pid}-{ticks}-{nanos}"));
-        std::fs::create_dir(&dir)
-            .map_err(|e| NightlyCliError::Scratch(format!("{}: {e}", dir.display())))?;
-        Ok(Self(dir))
+        let path = tmp.join(format!("{SCRATCH_PREFIX}{}-{nanos}", std::process::id()));
+        let scratch =
+            |e: std::io::Error| NightlyCliError::Scratch(format!("{}: {e}", path.display()));
+        std::fs::create_dir(&path).map_err(scratch)?;
+        let lock = std::fs::File::create(path.join(SCRATCH_LOCK)).map_err(scratch)?;
+        lock.lock().map_err(scratch)?;
+        Ok(Self { path, _lock: lock })
     }
-}
 
-/// Removes the scratch directories in `tmp` left by processes that are gone (named
-/// `<prefix><pid>-<start ticks>-<ns>`, or `<prefix><pid>-<ns>` by earlier versions, whose
-/// start time is unknown). A directory that cannot be removed is left, with a warning.
-fn remove_scratch_of_gone_processes(tmp: &std::path::Path) {
-    let Ok(entries) = std::fs::read_dir(tmp) else {
-        return;
-    };
-    for entry in entries.flatten() {
-        let name = entry.file_name();
-        let Some(rest) = name.to_str().and_then(|n| n.strip_prefix(SCRATCH_PREFIX)) else {
-            continue;
-        };
-        let parts: Vec<&str> = rest.split('-').collect();
-        let (pid, ticks) = match parts.as_slice() {
-            [pid, ticks, _ns] => (pid.parse::<u32>(), ticks.parse::<u64>()),
-            [pid, _ns] => (pid.parse::<u32>(), Ok(0)),
-            _ => continue,
-        };
-        let (Ok(pid), Ok(ticks)) = (pid, ticks) else {
-            continue;
-        };
-        let is_dir = entry.file_type().is_ok_and(|t| t.is_dir());
-        if is_dir && crate::jobs::instance::local_process_is_gone(pid, ticks) {
-            if let Err(e) = std::fs::remove_dir_all(entry.path()) {
-                tracing::warn!(path = %entry.path().display(), error = %e, "could not remove a scratch directory left by a stopped nightly run");
-            }
-        }
+    fn path(&self) -> &std::path::Path {
+        &self.path
     }
 }
 
 impl Drop for ScratchDir {
     fn drop(&mut self) {
-        let _ = std::fs::remove_dir_all(&self.0);
+        let _ = std::fs::remove_dir_all(&self.path);
+    }
+}
+
+/// Removes the scratch directories in `tmp` that no run holds: those whose `.lock` this
+/// process can lock (their run ended without removing them). A directory without a lock
+/// file (being created, or left by an earlier version) is left, and so is one that
+/// cannot be removed (with a warning).
+fn remove_unlocked_scratch(tmp: &std::path::Path) {
+    let Ok(entries) = std::fs::read_dir(tmp) else {
+        return;
+    };
+    for entry in entries.flatten() {
+        let scratch_name = entry
+            .file_name()
+            .to_str()
+            .is_some_and(|n| n.starts_with(SCRATCH_PREFIX));
+        if !scratch_name || !entry.file_type().is_ok_and(|t| t.is_dir()) {
+            continue;
+        }
+        let Ok(lock) = std::fs::File::open(entry.path().join(SCRATCH_LOCK)) else {
+            continue;
+        };
+        if lock.try_lock().is_ok()
+            && let Err(e) = std::fs::remove_dir_all(entry.path())
+        {
+            tracing::warn!(path = %entry.path().display(), error = %e, "could not remove a scratch directory left by a stopped nightly run");
+        }
     }
 }
 
@@ -367,7 +381,7 @@ pub async fn run_on_file(
     };
     let scratch = ScratchDir::new()?;
     let scratch_err = |e: crate::store::StoreError| NightlyCliError::Scratch(e.to_string());
-    let store = Store::open(&scratch.0.join("nightly.db"))
+    let store = Store::open(&scratch.path().join("nightly.db"))
         .await
         .map_err(scratch_err)?;
     let result = async {
@@ -396,7 +410,7 @@ pub async fn run_on_file(
             )
             .await
             .map_err(scratch_err)?;
-        let runner = NightlyRunner::new(store.clone(), settings.config);
+        let runner = NightlyRunner::throw_away(store.clone(), settings.config);
         let job = match runner
             .run_one(date, &data.satellite.name, Trigger::Cli, work)
             .await?
@@ -435,31 +449,38 @@ fn parse_job_date(s: &str) -> Result<NaiveDate, String> {
 mod tests {
     use super::*;
 
-    /// A scratch directory of a process that is gone is removed; this process's, one of
-    /// another name and a file of the scratch name are left.
+    /// A scratch directory that no run holds is removed; a live run's (its lock held), one
+    /// without a lock file, one of another name and a file of the scratch name are left.
     #[test]
-    fn scratch_directories_of_gone_processes_are_removed() {
+    fn scratch_directories_no_run_holds_are_removed() {
         let tmp = tempfile::tempdir().unwrap();
-        let (pid, ticks) = crate::jobs::instance::current_pid_and_start();
-        // The largest pid Linux allows is 2^22: these are no process.
-        let gone = format!("{SCRATCH_PREFIX}4294967294-12345-1");
-        let gone_earlier_version = format!("{SCRATCH_PREFIX}4294967293-1");
-        let mine = format!("{SCRATCH_PREFIX}{pid}-{ticks}-1");
-        let other = "spinaxis-nightly-x".to_owned();
-        for dir in [&gone, &gone_earlier_version, &mine, &other] {
-            std::fs::create_dir(tmp.path().join(dir)).unwrap();
-            std::fs::write(tmp.path().join(dir).join("nightly.db-wal"), "w").unwrap();
-        }
-        let file = format!("{SCRATCH_PREFIX}4294967292-1-1");
-        std::fs::write(tmp.path().join(&file), "f").unwrap();
-        remove_scratch_of_gone_processes(tmp.path());
+        let make = |name: &str, lock: bool| {
+            let dir = tmp.path().join(name);
+            std::fs::create_dir(&dir).unwrap();
+            std::fs::write(dir.join("nightly.db-wal"), "w").unwrap();
+            lock.then(|| std::fs::File::create(dir.join(SCRATCH_LOCK)).unwrap())
+        };
+        make(&format!("{SCRATCH_PREFIX}1-1"), true);
+        let live = make(&format!("{SCRATCH_PREFIX}2-1"), true).unwrap();
+        live.lock().unwrap();
+        make(&format!("{SCRATCH_PREFIX}3-1"), false);
+        make("spinaxis-other-1", true);
+        std::fs::write(tmp.path().join(format!("{SCRATCH_PREFIX}4-1")), "f").unwrap();
+        remove_unlocked_scratch(tmp.path());
         let mut left: Vec<String> = std::fs::read_dir(tmp.path())
             .unwrap()
             .map(|e| e.unwrap().file_name().into_string().unwrap())
             .collect();
         left.sort();
-        let mut want = vec![mine, other, file];
-        want.sort();
-        assert_eq!(left, want);
+        assert_eq!(
+            left,
+            [
+                format!("{SCRATCH_PREFIX}2-1"),
+                format!("{SCRATCH_PREFIX}3-1"),
+                format!("{SCRATCH_PREFIX}4-1"),
+                "spinaxis-other-1".to_owned()
+            ]
+        );
+        drop(live);
     }
 }

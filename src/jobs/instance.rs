@@ -48,24 +48,6 @@ pub fn is_gone(owner: &str) -> bool {
     let (Ok(pid), Ok(ticks)) = (pid.parse::<u32>(), ticks.parse::<u64>()) else {
         return false;
     };
-    local_process_is_gone(pid, ticks)
-}
-
-/// This process's id and start time (clock ticks since boot; 0 when unknown), as its
-/// owner string has them: what names a file or folder this process alone uses, so that
-/// a later process can tell whether its maker is gone ([`local_process_is_gone`]).
-pub fn current_pid_and_start() -> (u32, u64) {
-    let pid = std::process::id();
-    (pid, start_ticks(pid).unwrap_or(0))
-}
-
-/// Whether process `pid` of this host, started at `ticks` (0: unknown), no longer
-/// exists: the pid is gone, is a zombie, or now belongs to a process started at another
-/// time. `false` for this process, and when the host has no process table to look at.
-pub fn local_process_is_gone(pid: u32, ticks: u64) -> bool {
-    if pid == std::process::id() {
-        return false;
-    }
     if !std::path::Path::new("/proc/self/stat").exists() {
         // No process table to look at: nothing can be told without waiting.
         return false;

@@ -542,6 +542,10 @@ enum Scope<'a> {
 pub struct NightlyRunner {
     store: Store,
     config: NightlyConfig,
+    /// Whether the store is a throw-away one of a single night (`spinaxis nightly
+    /// --records`): it knows no other night, so a later night's dated files in the
+    /// products folder keep that night's `latest.*` ([`Self::throw_away`]).
+    throw_away_store: bool,
 }
 
 impl NightlyRunner {
@@ -549,7 +553,23 @@ impl NightlyRunner {
     /// that every clone shares ([`Store::hold_running`]), where this process's recovery
     /// and `DELETE /api/v1/jobs/{id}` ([`Store::cancel_running_job`]) find them.
     pub fn new(store: Store, config: NightlyConfig) -> Self {
-        Self { store, config }
+        Self {
+            store,
+            config,
+            throw_away_store: false,
+        }
+    }
+
+    /// A runner over a throw-away `store` holding one night's inputs only: whether its
+    /// night is the newest is also told by the products folder, where a later night's
+    /// dated files keep that night's `latest.*` (the store of an operational runner is
+    /// the one truth of which nights exist, and decides alone).
+    pub fn throw_away(store: Store, config: NightlyConfig) -> Self {
+        Self {
+            store,
+            config,
+            throw_away_store: true,
+        }
     }
 
     /// The settings.
@@ -672,20 +692,23 @@ impl NightlyRunner {
     /// A runner of the night `request` asked for, on this runner's store and with its
     /// lease (the running process's, not a setting of the night).
     fn for_request(&self, request: &NightlyJobRequest) -> NightlyRunner {
-        NightlyRunner::new(
-            self.store.clone(),
-            NightlyConfig {
-                horizon_days: request.horizon_days,
-                stale_after_days: request.stale_after_days,
-                history_days: request.history_days,
-                model: request.model,
-                model_by_track_record: request.model_by_track_record,
-                candidate_models: request.candidate_models.clone(),
-                products_dir: request.products_dir.clone(),
-                originator: request.originator.clone(),
-                lease_s: self.config.lease_s,
-            },
-        )
+        NightlyRunner {
+            throw_away_store: self.throw_away_store,
+            ..NightlyRunner::new(
+                self.store.clone(),
+                NightlyConfig {
+                    horizon_days: request.horizon_days,
+                    stale_after_days: request.stale_after_days,
+                    history_days: request.history_days,
+                    model: request.model,
+                    model_by_track_record: request.model_by_track_record,
+                    candidate_models: request.candidate_models.clone(),
+                    products_dir: request.products_dir.clone(),
+                    originator: request.originator.clone(),
+                    lease_s: self.config.lease_s,
+                },
+            )
+        }
     }
 
     async fn run_with_note(
@@ -1858,8 +1881,8 @@ impl NightlyRunner {
     /// that the folder never shows a night the store does not hold): the dated files, and
     /// the `latest.*` set only when no later night's outputs are stored for the satellite
     /// (an earlier night run again leaves the newest in place; the rule that also leaves an
-    /// earlier night's alerts alone). That is decided from the store and from the folder's
-    /// dated files (a later night's there keep its `latest.*`) under the satellite
+    /// earlier night's alerts alone). That is decided from the store (and, for a throw-away
+    /// store, from the folder's dated files: a later night's there keep its `latest.*`) under the satellite
     /// folder's lock, just before writing, so that two nights written at once cannot leave
     /// the earlier one's `latest.*`. A night's files are one set: a night without an ACM
     /// removes the dated ACM of its date (an earlier run of that night by another model
@@ -1873,19 +1896,23 @@ impl NightlyRunner {
         products: &[NewProduct],
     ) -> Result<Vec<String>, SatelliteError> {
         let worker = |e: tokio::task::JoinError| SatelliteError::Worker(e.to_string());
-        // A later night's dated files in the folder keep its `latest.*` too: a night run
-        // on a throw-away database (`spinaxis nightly --records`) has no later night
-        // stored, yet must not replace the products of one.
+        // A night run on a throw-away database (`spinaxis nightly --records`) has no
+        // other night stored: a later night's dated files in the folder keep its
+        // `latest.*`.
+        let throw_away = self.throw_away_store;
         let (folder, later_written) = {
             let (dir, name) = (dir.to_path_buf(), sat.name.clone());
             tokio::task::spawn_blocking(move || {
                 let folder = lock_satellite_folder(&dir, &name)?;
-                let later = folder.later_night_written(for_date, &PRODUCT_FORMATS)?;
+                let later = throw_away && folder.later_night_written(for_date, &PRODUCT_FORMATS)?;
                 Ok::<_, ProductFileError>((folder, later))
             })
             .await
             .map_err(worker)??
         };
+        if later_written {
+            tracing::warn!(satellite = %sat.name, %for_date, "a later night's products are in the folder: its latest.* files are kept");
+        }
         let newest = !later_written && !self.store.later_night_stored(&sat.name, for_date).await?;
         let texts: Vec<(String, String, String)> = products
             .iter()
