@@ -129,17 +129,18 @@ pub fn is_broken_pipe(error: &(dyn std::error::Error + 'static)) -> bool {
 #[error("{0}")]
 pub struct UsageError(pub String);
 
-/// The exit status of a command refused for its arguments (clap's, sysexits'
-/// `EX_USAGE` aside): 2, so that a scheduled script tells a mistyped flag from a failure.
+/// The exit status of a command refused for its arguments: 2, as clap's own refusals,
+/// so that a scheduled script tells a mistyped flag from a failure.
 pub const EXIT_USAGE: u8 = 2;
 
 /// Whether `error`, or any error in its chain of sources, is a refusal of the command's
 /// arguments or settings rather than a failure of its work: a [`UsageError`], a nightly
 /// setting out of range ([`crate::jobs::settings::JobSettingsError`], all but an
-/// unwritable products folder), a date range whose start is after its end or a
-/// prediction option out of range ([`crate::predict::PredictError`], and as a flag of
-/// `predict`), an evaluation's setting out of range or dates that do not fit the records
-/// ([`crate::evaluate::report::EvaluationError::Invalid`]), `records list`'s range.
+/// unwritable products folder), a date range whose start is after its end
+/// ([`crate::predict::PredictError::InvalidRange`]), `predict --horizon-days` out of
+/// range, an evaluation's setting out of range or dates that do not fit the records
+/// ([`crate::evaluate::report::EvaluationError::Invalid`]), `records list`'s range. A
+/// refusal of the satellite's or the records' own data is not one (exit 1).
 pub fn is_usage_error(error: &(dyn std::error::Error + 'static)) -> bool {
     use crate::jobs::settings::JobSettingsError;
     use crate::predict::PredictError;
@@ -150,7 +151,7 @@ pub fn is_usage_error(error: &(dyn std::error::Error + 'static)) -> bool {
                 .is_some_and(|s| !matches!(s, JobSettingsError::ProductsDir { .. }))
             || matches!(
                 e.downcast_ref::<PredictError>(),
-                Some(PredictError::InvalidRange { .. } | PredictError::InvalidOption { .. })
+                Some(PredictError::InvalidRange { .. })
             )
             || matches!(
                 e.downcast_ref::<records::RecordsCliError>(),
@@ -162,10 +163,13 @@ pub fn is_usage_error(error: &(dyn std::error::Error + 'static)) -> bool {
             )
             || matches!(
                 e.downcast_ref::<predict::PredictCliError>(),
-                Some(
-                    predict::PredictCliError::Flag { .. }
-                        | predict::PredictCliError::Predict(PredictError::InvalidRange { .. })
-                )
+                Some(predict::PredictCliError::Predict(
+                    PredictError::InvalidRange { .. }
+                ))
+            )
+            || matches!(
+                e.downcast_ref::<predict::PredictCliError>(),
+                Some(predict::PredictCliError::Flag { flag, .. }) if flag == "horizon-days"
             );
         if usage {
             return true;

@@ -231,7 +231,13 @@ fn cli_error(e: SimulationError) -> anyhow::Error {
                 "eddy_coefficient_m4_ohm" => "eddy-coefficient".to_string(),
                 other => other.replace('_', "-"),
             };
-            UsageError(format!("--{flag}: {message}")).into()
+            // The integration's own flags are the command line's alone; the other fields
+            // may come from the satellite's data (its epoch, inertia, elements).
+            if matches!(field, "duration_s" | "output_step_s" | "rtol" | "atol") {
+                UsageError(format!("--{flag}: {message}")).into()
+            } else {
+                anyhow::anyhow!("--{flag}: {message}")
+            }
         }
         other => anyhow::Error::from(other),
     }
