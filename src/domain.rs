@@ -410,13 +410,6 @@ pub mod strict_serde {
             .transpose()
     }
 
-    /// A `YYYY-MM-DDTHH:MM:SS` date-time in UTC, or RFC 3339 with `Z` or an offset (see
-    /// [`super::parse_date_time`]).
-    pub fn date_time<'de, D: Deserializer<'de>>(d: D) -> Result<chrono::NaiveDateTime, D::Error> {
-        let s = <std::borrow::Cow<'de, str>>::deserialize(d)?;
-        super::parse_date_time(&s).map_err(D::Error::custom)
-    }
-
     /// An epoch ([`super::parse_epoch`]): a date-time, or a date `YYYY-MM-DD` for its
     /// 00:00 UTC.
     pub fn epoch<'de, D: Deserializer<'de>>(d: D) -> Result<chrono::NaiveDateTime, D::Error> {

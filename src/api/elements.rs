@@ -163,7 +163,10 @@ pub async fn delete_element_set(
 /// epoch of a stored one replaces it. A set of another object than the satellite's — by
 /// NORAD id (`field` `norad_id`) or by international designator (`field`
 /// `international_designator`) — is refused with 422 naming the set (`row`), nothing
-/// written; a set carrying no designator is taken.
+/// written; a set carrying no designator is taken. A satellite without a NORAD id takes
+/// the sets of one object, its stored sets' (the upload's first set's when it has none;
+/// 422 `field` `norad_id`). An upload holds one set per epoch: a set repeated as it is
+/// is taken once, two different sets of one epoch are a 422 (`field` `epoch`).
 #[utoipa::path(post, path = "/api/v1/satellites/{name}/elements", tag = "elements",
     params(("name" = String, Path, description = "Satellite name")),
     request_body(content(

@@ -277,12 +277,17 @@ impl From<StoreError> for ApiError {
                 err.detail.row = Some(set as u64);
                 err
             }
-            e @ StoreError::ElementSetsOfSeveralObjects { set, .. } => {
+            e @ StoreError::ElementSetsOfSeveralObjects { set, stored, .. } => {
                 let mut err = ApiError::new(
                     StatusCode::UNPROCESSABLE_ENTITY,
                     "validation_failed",
                     format!(
-                        "{e}; nothing was written: upload one object's sets, or give the satellite its norad_id"
+                        "{e}; nothing was written: {}",
+                        if stored {
+                            "upload that object's sets only (or delete the stored sets of it first)"
+                        } else {
+                            "upload one object's sets, or give the satellite its norad_id"
+                        }
                     ),
                 )
                 .with_field("norad_id");

@@ -82,7 +82,7 @@ pub enum SourceError {
     },
     /// Not a bundled satellite and no satellite file.
     #[error(
-        "unknown satellite {0:?} (bundled: SCD1, SCD2): give its parameters with --satellite-file FILE.json (beside --records), or the database that holds it with --db PATH"
+        "unknown satellite {0:?} (bundled: SCD1, SCD2): give its parameters with --satellite-file FILE.json, or the database that holds it with --db PATH"
     )]
     UnknownSatellite(String),
     /// Bundled records asked for a satellite that has none.
@@ -118,7 +118,7 @@ fn read(path: &Path) -> Result<Vec<u8>, SourceError> {
 /// Reads a records CSV as `POST …/records` with `text/csv` does: every bad value is
 /// named by its 1-based data row (the header not counted) and column, a record dated
 /// after tomorrow (UTC) is refused, and the records are returned in date order whatever
-/// the order of the rows (a correction appended at the end is read in its place).
+/// the order of the rows (a missing day appended at the end is read in its place).
 pub fn read_records_csv(path: &Path) -> Result<Vec<DailyRecord>, SourceError> {
     let bytes = read(path)?;
     let mut records = crate::input::records_from_csv(&bytes).map_err(|e| invalid(path, &e))?;

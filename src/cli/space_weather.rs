@@ -83,14 +83,18 @@ pub fn run(args: &SpaceWeatherArgs) -> Result<(), SpaceWeatherCliError> {
     let gaps = match missing.as_slice() {
         [] => String::new(),
         some => format!(
-            "; {} day(s) missing in that span, which a model needing space weather cannot predict: {}{}",
+            "; the file lacks {} day(s) of its span (unless stored already, predict and evaluate refuse them and a night takes a stand-in): {}{}",
             some.len(),
             some.iter()
                 .take(MISSING_DAYS_LISTED)
                 .map(ToString::to_string)
                 .collect::<Vec<_>>()
                 .join(", "),
-            if some.len() > MISSING_DAYS_LISTED { ", …" } else { "" }
+            if some.len() > MISSING_DAYS_LISTED {
+                ", …"
+            } else {
+                ""
+            }
         ),
     };
     outln!(

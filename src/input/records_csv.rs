@@ -293,14 +293,20 @@ mod tests {
             panic!("refused");
         };
         assert_eq!(errors.len(), 1, "{errors:?}");
-        assert!(errors[0].message.contains("separates its columns with ';'"), "{errors:?}");
+        assert!(
+            errors[0].message.contains("separates its columns with ';'"),
+            "{errors:?}"
+        );
         let trailing = b"date,alpha_deg,delta_deg,w_rpm,,\n1993-08-01,276.4,77.5,86.0,,\n";
         let Err(InputError::Invalid(errors)) = records_from_csv(trailing) else {
             panic!("refused");
         };
         let fields: Vec<Option<&str>> = errors.iter().map(|e| e.field.as_deref()).collect();
         assert_eq!(fields, [Some("column 5"), Some("column 6")], "{errors:?}");
-        assert!(errors[0].message.contains("a column without a name"), "{errors:?}");
+        assert!(
+            errors[0].message.contains("a column without a name"),
+            "{errors:?}"
+        );
     }
 
     /// A refused value is said as the operator wrote it.

@@ -318,10 +318,14 @@ enum OtherObject {
     },
 }
 
-/// Whether two sets are the same set (object, epoch and elements; the format and the
-/// source may differ).
+/// Whether two sets are the same set: object, epoch and elements (a name line given to
+/// one repeat and not to another does not make two sets).
 fn same_set(a: &ElementSet, b: &ElementSet) -> bool {
-    a.norad_id == b.norad_id && a.epoch == b.epoch && a.elements == b.elements
+    let unnamed = |s: &ElementSet| sgp4::Elements {
+        object_name: None,
+        ..s.elements.clone()
+    };
+    a.norad_id == b.norad_id && a.epoch == b.epoch && unnamed(a) == unnamed(b)
 }
 
 /// Whether `set` is of another object than a satellite with NORAD id `norad_id` and

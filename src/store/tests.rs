@@ -1450,9 +1450,19 @@ async fn a_satellite_without_a_norad_id_takes_the_sets_of_one_object() {
     let mut other_elements = parse(iss);
     other_elements[0].elements.inclination = 51.7;
     let differing = [parse(iss), other_elements].concat();
-    let err = store.put_element_sets("MYSAT", &differing).await.unwrap_err();
+    let err = store
+        .put_element_sets("MYSAT", &differing)
+        .await
+        .unwrap_err();
     assert!(
-        matches!(err, StoreError::ElementSetEpochTwice { set: 2, first: 1, .. }),
+        matches!(
+            err,
+            StoreError::ElementSetEpochTwice {
+                set: 2,
+                first: 1,
+                ..
+            }
+        ),
         "{err}"
     );
     assert_eq!(store.list_element_sets("MYSAT").await.unwrap().len(), 1);

@@ -115,7 +115,7 @@ fn a_records_night_before_one_in_its_products_folder_leaves_that_nights_latest_f
     assert_eq!(later["job"]["for_date"], "2002-03-13", "{later}");
     let products = dir.path().join("products/SCD2");
     let latest_csv = std::fs::read_to_string(products.join("latest.csv")).unwrap();
-    // The records up to 19 Feb, the 19 Feb row last but one (a correction appended
+    // The records up to 19 Feb, the 19 Feb row last but one (a day appended late
     // after it): the night is the 20th.
     let text = std::fs::read_to_string(&full).unwrap();
     let mut rows: Vec<&str> = text
