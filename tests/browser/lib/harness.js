@@ -195,4 +195,21 @@ async function screenshot(page, name) {
   return file;
 }
 
-module.exports = { REPO, BIN, startServer, apiCall, launchBrowser, screenshot, isLoopback, parseToken, SCREENSHOT_DIR };
+/** An operator's own satellite named `name` (the README walk-through's MYSAT, an SCD2-like
+ * spinner), as the JSON of `POST /api/v1/satellites`. */
+function ownSatellite(name) {
+  return {
+    name,
+    inertia_kg_m2: [12.33, 12.35, 14.5],
+    static_margin_m: [0.0, 0.0, 0.1],
+    cross_section_m2: 1.5,
+    drag_coefficient: 2.2,
+    eddy_coefficient_m4_ohm: 326.68,
+    sun_aspect_min_deg: 80.0,
+    sun_aspect_max_deg: 100.0,
+    reference_elements: { a_m: 7133368.57, e: 0.00178, i_deg: 24.994, raan_deg: 209.015, argp_deg: 339.798, mean_anomaly_deg: 0.0 },
+    reference_epoch: "2002-03-12T00:00:00Z",
+  };
+}
+
+module.exports = { REPO, BIN, startServer, apiCall, launchBrowser, screenshot, isLoopback, parseToken, ownSatellite, SCREENSHOT_DIR };

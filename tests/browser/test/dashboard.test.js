@@ -7,7 +7,7 @@
 
 const { describe, before, after, test } = require("node:test");
 const assert = require("node:assert/strict");
-const { startServer, apiCall, launchBrowser, screenshot } = require("../lib/harness");
+const { startServer, apiCall, launchBrowser, screenshot, ownSatellite } = require("../lib/harness");
 
 const SCD1_FIRST = "1993-07-24";
 const SCD1_LAST = "1993-09-01";
@@ -274,12 +274,7 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     const models = await page.locator('#run-form select[name="model"] option').evaluateAll((os) => os.map((o) => o.value));
     for (const m of ["combined", "seed001", "persistence"]) assert.ok(models.includes(m), `model ${m} is selectable`);
     await page.selectOption('#run-form select[name="model"]', "persistence");
-    await page.click('#run-form button[type="submit"]');
-    if (await page.locator("#token-dialog[open]").count()) {
-      await page.fill("#token-input", server.token);
-      await page.press("#token-input", "Enter");
-    }
-    await page.waitForFunction(() => /^Run \d+ stored; shown below\.$/.test(document.getElementById("run-form-msg").textContent));
+    await submitRunForm();
     await page.waitForFunction(() => Number(document.querySelector('figure[data-chart="alpha"]').dataset.predPoints) > 0);
     const runsAfter = list((await apiCall(server.base, "GET", "/satellites/SCD2/runs")).data, "runs");
     const mine = runsAfter.filter((r) => String(r.mode).replace("-", "_") === "no_update");
@@ -290,6 +285,17 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     await screenshot(page, "satellite-SCD2-no_update");
   });
 
+  /** Submits the run form (answering the token dialog when it asks) and waits until the
+   * page says the run is stored and shown. */
+  async function submitRunForm() {
+    await page.click('#run-form button[type="submit"]');
+    if (await page.locator("#token-dialog[open]").count()) {
+      await page.fill("#token-input", server.token);
+      await page.press("#token-input", "Enter");
+    }
+    await page.waitForFunction(() => /^Run \d+ stored; shown below\.$/.test(document.getElementById("run-form-msg").textContent));
+  }
+
   test("a run over an earlier range is shown once stored, though it is not the mode's latest run", async () => {
     await page.goto(`${server.base}/satellite.html?name=SCD2&mode=no_update`);
     await page.waitForSelector("#charts[data-mode=no_update] figure.chart canvas");
@@ -299,12 +305,7 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     await page.fill('#run-form input[name="to"]', "2002-02-20");
     await page.fill('#run-form input[name="horizon_days"]', "2");
     await page.selectOption('#run-form select[name="model"]', "persistence");
-    await page.click('#run-form button[type="submit"]');
-    if (await page.locator("#token-dialog[open]").count()) {
-      await page.fill("#token-input", server.token);
-      await page.press("#token-input", "Enter");
-    }
-    await page.waitForFunction(() => /^Run \d+ stored; shown below\.$/.test(document.getElementById("run-form-msg").textContent));
+    await submitRunForm();
     const id = (await page.innerText("#run-form-msg")).match(/^Run (\d+)/)[1];
     assert.notEqual(id, latestBefore);
     await page.waitForFunction((want) => document.getElementById("charts").dataset.runId === want, id);
@@ -390,13 +391,7 @@ describe("dashboard in Chromium against spinaxis serve", () => {
     const replay = await apiCall(server.base, "POST", "/jobs/nightly", { token: server.token, body: { date: "1993-08-25", force: true } });
     assert.ok(replay.ok, `replay → ${replay.status} ${JSON.stringify(replay.data)}`);
     // A satellite the latest night did not run (created after it) is not shown as run.
-    const late = {
-      name: "LATE1", inertia_kg_m2: [12.33, 12.35, 14.5], static_margin_m: [0.0, 0.0, 0.1], cross_section_m2: 1.5, drag_coefficient: 2.2,
-      eddy_coefficient_m4_ohm: 326.68, sun_aspect_min_deg: 80.0, sun_aspect_max_deg: 100.0,
-      reference_elements: { a_m: 7133368.57, e: 0.00178, i_deg: 24.994, raan_deg: 209.015, argp_deg: 339.798, mean_anomaly_deg: 0.0 },
-      reference_epoch: "2002-03-12T00:00:00Z",
-    };
-    const created = await apiCall(server.base, "POST", "/satellites", { token: server.adminToken(), body: late });
+    const created = await apiCall(server.base, "POST", "/satellites", { token: server.adminToken(), body: ownSatellite("LATE1") });
     assert.ok(created.ok, `create LATE1 → ${created.status} ${JSON.stringify(created.data)}`);
     try {
       await page.goto(`${server.base}/`);

@@ -7,7 +7,7 @@
 
 const { describe, before, after, test } = require("node:test");
 const assert = require("node:assert/strict");
-const { startServer, apiCall, launchBrowser, screenshot } = require("../lib/harness");
+const { startServer, apiCall, launchBrowser, screenshot, ownSatellite } = require("../lib/harness");
 
 /** Agreement of the page's closed form with the sampled cap boundary (deg). */
 const CONE_RA_TOL_DEG = 1e-3;
@@ -75,13 +75,7 @@ describe("sky geometry of the satellite page in Chromium against spinaxis serve"
 
   test("an axis crossing 0°/360° is drawn as its small motion, and a gap in the records breaks the lines", async () => {
     const admin = server.adminToken();
-    const sat = {
-      name: "WRAP1", inertia_kg_m2: [12.33, 12.35, 14.5], static_margin_m: [0.0, 0.0, 0.1], cross_section_m2: 1.5, drag_coefficient: 2.2,
-      eddy_coefficient_m4_ohm: 326.68, sun_aspect_min_deg: 80.0, sun_aspect_max_deg: 100.0,
-      reference_elements: { a_m: 7133368.57, e: 0.00178, i_deg: 24.994, raan_deg: 209.015, argp_deg: 339.798, mean_anomaly_deg: 0.0 },
-      reference_epoch: "2002-03-12T00:00:00Z",
-    };
-    const created = await apiCall(server.base, "POST", "/satellites", { token: admin, body: sat });
+    const created = await apiCall(server.base, "POST", "/satellites", { token: admin, body: ownSatellite("WRAP1") });
     assert.ok(created.ok, `create WRAP1 → ${created.status} ${JSON.stringify(created.data)}`);
     // Seven records over nine days (none on 03-05 and 03-06), α from 358.0° through 0° to 2.8°.
     const alphas = { "2002-03-01": 358.0, "2002-03-02": 358.6, "2002-03-03": 359.2, "2002-03-04": 359.8, "2002-03-07": 1.6, "2002-03-08": 2.2, "2002-03-09": 2.8 };
