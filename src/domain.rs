@@ -215,6 +215,14 @@ pub enum DateError {
         /// The refused text (at most 40 characters of it).
         text: String,
     },
+    /// Not an epoch: neither a date `YYYY-MM-DD` nor a date-time ([`parse_epoch`]).
+    #[error(
+        "'{text}' is not an epoch: a date YYYY-MM-DD (00:00 UTC), or a date-time YYYY-MM-DDTHH:MM:SS (UTC) or RFC 3339 with Z or an offset ±HH:MM"
+    )]
+    EpochFormat {
+        /// The refused text (at most 40 characters of it).
+        text: String,
+    },
     /// Not `YYYY-MM-DDTHH:MM:SS[.f]`, optionally with `Z` or an offset `±HH:MM`.
     #[error(
         "'{text}' is not a date-time in the form YYYY-MM-DDTHH:MM:SS (UTC), or RFC 3339 with Z or an offset ±HH:MM"
@@ -317,7 +325,9 @@ pub fn parse_date_time(text: &str) -> Result<chrono::NaiveDateTime, DateError> {
     let format = || DateError::DateTimeFormat { text: shown(text) };
     let (day, time) = text.split_once(['T', 't']).ok_or_else(format)?;
     let date = parse_date(day).map_err(|e| match e {
-        DateError::Format { .. } | DateError::DateTimeFormat { .. } => format(),
+        DateError::Format { .. }
+        | DateError::DateTimeFormat { .. }
+        | DateError::EpochFormat { .. } => format(),
         DateError::NoSuchDay { .. } => DateError::NoSuchDay { text: shown(text) },
         DateError::OutOfSpan { .. } => DateError::OutOfSpan { text: shown(text) },
     })?;
@@ -385,10 +395,18 @@ fn split_utc_offset(time: &str) -> Option<(&str, i64)> {
 /// date-time as [`parse_date_time`] reads it (UTC, or RFC 3339 with `Z` or an offset).
 /// The one epoch parser of the command line and the API.
 pub fn parse_epoch(text: &str) -> Result<chrono::NaiveDateTime, DateError> {
+    let as_epoch = |e: DateError| match e {
+        DateError::Format { text } | DateError::DateTimeFormat { text } => {
+            DateError::EpochFormat { text }
+        }
+        other => other,
+    };
     if text.len() == 10 {
-        return parse_date(text).map(|d| d.and_time(chrono::NaiveTime::MIN));
+        return parse_date(text)
+            .map(|d| d.and_time(chrono::NaiveTime::MIN))
+            .map_err(as_epoch);
     }
-    parse_date_time(text)
+    parse_date_time(text).map_err(as_epoch)
 }
 
 /// Serde helpers for the strict forms above (the API's JSON bodies use them).

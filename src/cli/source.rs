@@ -212,6 +212,9 @@ fn load_store(path: &Path, name: &str, need_records: bool) -> Result<Loaded, Sou
         path: path.display().to_string(),
         message,
     };
+    if path.is_dir() {
+        return Err(fail("is a folder, not a database file".into()));
+    }
     if !path.is_file() {
         return Err(fail("no such database file".into()));
     }

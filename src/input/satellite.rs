@@ -274,11 +274,13 @@ mod tests {
                 satellite_from_json(&with_epoch(text)).unwrap_or_else(|e| panic!("{text}: {e}"));
             assert_eq!(sat.reference_epoch, midnight, "{text}");
         }
-        let err = satellite_from_json(&with_epoch("2002-03-12 00:00")).unwrap_err();
-        assert!(
-            err.to_string()
-                .contains("is not a date-time in the form YYYY-MM-DDTHH:MM:SS"),
-            "{err}"
-        );
+        for bad in ["2002-03-12 00:00", "2002-3-12"] {
+            let err = satellite_from_json(&with_epoch(bad)).unwrap_err();
+            assert!(
+                err.to_string()
+                    .contains("is not an epoch: a date YYYY-MM-DD (00:00 UTC), or a date-time"),
+                "{bad}: {err}"
+            );
+        }
     }
 }

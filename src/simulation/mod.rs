@@ -374,13 +374,15 @@ pub struct SimulationInputs {
 /// [`crate::domain::parse_epoch`]; the result is UTC.
 pub fn parse_epoch(text: &str) -> Result<NaiveDateTime, SimulationError> {
     crate::domain::parse_epoch(text.trim()).map_err(|e| {
-        SimulationError::invalid(
-            "epoch",
-            format!(
-                "{e}: expected YYYY-MM-DD, YYYY-MM-DDTHH:MM:SS (UTC) or RFC 3339 \
+        let message = match e {
+            // The form's refusal lists the forms itself.
+            crate::domain::DateError::EpochFormat { .. } => e.to_string(),
+            other => format!(
+                "{other}: expected YYYY-MM-DD, YYYY-MM-DDTHH:MM:SS (UTC) or RFC 3339 \
                  (1993-08-31T00:00:00Z, 1993-08-31T02:00:00+02:00)"
             ),
-        )
+        };
+        SimulationError::invalid("epoch", message)
     })
 }
 

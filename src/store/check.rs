@@ -58,6 +58,11 @@ impl Store {
         path: &Path,
         busy_timeout: std::time::Duration,
     ) -> StoreResult<Store> {
+        if path.is_dir() {
+            return Err(super::StoreError::NotAFile {
+                path: path.to_owned(),
+            });
+        }
         let options = SqliteConnectOptions::new()
             .filename(path)
             .read_only(true)

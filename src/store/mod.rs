@@ -225,6 +225,12 @@ pub enum StoreError {
         /// The newest migration of this binary.
         known: i64,
     },
+    /// The database's path is a folder (a mistyped `--db`): nothing was opened.
+    #[error("database {}: is a folder, not a database file", path.display())]
+    NotAFile {
+        /// The path asked for.
+        path: std::path::PathBuf,
+    },
     /// The database file does not exist and its folder does not either: nothing was
     /// created.
     #[error("database {}: its folder {} does not exist", path.display(), folder.display())]
@@ -545,6 +551,11 @@ impl Store {
         folder: &Path,
         busy_timeout: std::time::Duration,
     ) -> StoreResult<Store> {
+        if path.is_dir() {
+            return Err(StoreError::NotAFile {
+                path: path.to_owned(),
+            });
+        }
         if !path.exists() && !folder.is_dir() {
             return Err(StoreError::FolderMissing {
                 path: path.to_owned(),

@@ -586,3 +586,47 @@ async fn a_store_busy_503_logs_no_error_line() {
         "the 503 is still traced, at WARN: {text}"
     );
 }
+
+/// A database path that is a folder (a mistyped `--db`) is refused naming it, by every
+/// way in: the store's opens and the commands, rather than SQLite's "disk I/O error".
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_database_path_that_is_a_folder_is_refused_naming_it() {
+    let (dir, _) = temp_db();
+    let folder = dir.path();
+    for err in [
+        Store::open(folder).await.expect_err("refused"),
+        Store::open_read_only(folder).await.expect_err("refused"),
+    ] {
+        assert!(
+            matches!(err, spinaxis::store::StoreError::NotAFile { .. }),
+            "{err}"
+        );
+    }
+    for args in [
+        &["db", "check", "--db"][..],
+        &["records", "list", "--satellite", "SCD1", "--db"][..],
+        &[
+            "predict",
+            "--satellite",
+            "SCD1",
+            "--mode",
+            "daily-update",
+            "--db",
+        ][..],
+    ] {
+        let out = spinaxis_command()
+            .args(args)
+            .arg(folder)
+            .output()
+            .expect("spinaxis runs");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success(), "{args:?} exited 0");
+        assert!(
+            err.contains(&format!(
+                "{}: is a folder, not a database file",
+                folder.display()
+            )),
+            "{args:?}: {err}"
+        );
+    }
+}
