@@ -108,6 +108,24 @@ function normaliseRows(rows) {
     .sort((a, b) => (a.date < b.date ? -1 : a.date > b.date ? 1 : 0));
 }
 
+/** The last day of a run's rows that has a record (the record the run was computed up
+ * to), or null when no row has one. */
+export function lastRecordedDay(rows) {
+  return rows.filter((r) => isNum(r.rec_alpha_deg)).reduce((last, r) => (last === null || r.date > last ? r.date : last), null);
+}
+
+/** Whether stored record `rec` (null: deleted since) differs from the record the run's
+ * `row` was compared with: its axis, W, θ' or manoeuvre mark. False for a row of a day
+ * the run had no record of. */
+export function recordChangedSinceRun(rec, row) {
+  if (!row || !isNum(row.rec_alpha_deg)) return false;
+  if (!rec) return true;
+  if (Boolean(rec.attitude_manoeuvre) !== Boolean(row.manoeuvre)) return true;
+  return ["alpha_deg", "delta_deg", "w_rpm", "sun_aspect_deg"].some(
+    (k) => isNum(rec[k]) !== isNum(row[`rec_${k}`]) || (isNum(rec[k]) && Math.abs(rec[k] - row[`rec_${k}`]) > 1e-9),
+  );
+}
+
 export function band(sat) {
   if (!sat) return null;
   const lo = sat.sun_aspect_min_deg ?? (sat.sun_aspect_band_deg && sat.sun_aspect_band_deg[0]);

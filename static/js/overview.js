@@ -2,7 +2,7 @@
 // against its band, active alerts and the last nightly job.
 
 import { api, apiAll, asList, capabilities, clear, el, errorBox, fmt, fmtDateTime, initHeader, isNum, isoDay, notAvailable } from "./common.js";
-import { band, inBand, latestJob, loadPrediction, loadRecords, loadRuns, loadSatellites } from "./data.js";
+import { band, inBand, lastRecordedDay, latestJob, loadPrediction, loadRecords, loadRuns, loadSatellites, recordChangedSinceRun } from "./data.js";
 
 initHeader();
 
@@ -74,13 +74,11 @@ async function fillCard(card, sat, alertList, job) {
   // The band rule judges θ' of the recorded axis (the run's row of the latest record); the
   // θ' the control centre reported beside it is shown as reported.
   // (Not when the record was corrected since the run: the run judged other values.)
-  const sameRecord = (r) => ["alpha_deg", "delta_deg"].every((k) => isNum(r[`rec_${k}`]) && Math.abs(r[`rec_${k}`] - last[k]) <= 1e-9);
-  const lastRow = last && pred ? pred.rows.find((r) => r.date === last.date && isNum(r.rec_axis_sun_aspect_deg) && sameRecord(r)) : null;
+  const lastRow = last && pred ? pred.rows.find((r) => r.date === last.date && isNum(r.rec_axis_sun_aspect_deg) && !recordChangedSinceRun(last, r)) : null;
   const reportedTheta = last ? last.sun_aspect_deg : null;
   const recTheta = lastRow ? lastRow.rec_axis_sun_aspect_deg : reportedTheta;
   const predTheta = lastPred ? lastPred.sun_aspect_deg : null;
-  const predRecorded = pred ? pred.rows.filter((r) => isNum(r.rec_alpha_deg)).map((r) => r.date) : [];
-  const predFrom = predRecorded.length ? predRecorded.reduce((a, c) => (a > c ? a : c)) : null;
+  const predFrom = pred ? lastRecordedDay(pred.rows) : null;
 
   body.remove();
   const dl = el("dl", { class: "kv" });

@@ -6,7 +6,7 @@ import { api, asList, capabilities, clear, dayToUnix, el, ensureToken, errorBox,
 import { createChart } from "./charts.js";
 import { coneAlphaHalfWidthDeg, unwrapAlpha, withGapDays } from "./geometry.js";
 import { watchJob } from "./jobs.js";
-import { MODE_LABELS, band, normMode, loadPrediction, loadRecords, loadRun, loadRuns, loadRunsPage, loadSatellites } from "./data.js";
+import { MODE_LABELS, band, lastRecordedDay, normMode, loadPrediction, loadRecords, loadRun, loadRuns, loadRunsPage, loadSatellites, recordChangedSinceRun } from "./data.js";
 
 initHeader();
 
@@ -153,9 +153,8 @@ function describeRun(run, rows) {
 /** The run's last day with a record and the latest stored record's date, when the latter
  * is later (the run's forecast days then predate a record); else null. */
 function newerRecordThan(rows, records) {
-  const recorded = rows.filter((r) => isNum(r.rec_alpha_deg)).map((r) => r.date);
-  if (!recorded.length || !records.length) return null;
-  const runLast = recorded.reduce((a, b) => (a > b ? a : b));
+  const runLast = lastRecordedDay(rows);
+  if (runLast === null || !records.length) return null;
   const latest = records[records.length - 1].date;
   return latest > runLast ? { runLast, latest } : null;
 }
@@ -213,12 +212,7 @@ function mergeDays() {
   // A run's forecast days are those after its own last recorded day (a run computed
   // before later records has forecast days that now have records); without a run, after
   // the latest record.
-  const runRecorded = state.current.rows.filter((r) => isNum(r.rec_alpha_deg)).map((r) => r.date);
-  const lastRec = runRecorded.length
-    ? runRecorded.reduce((a, b) => (a > b ? a : b))
-    : state.records.length
-      ? state.records[state.records.length - 1].date
-      : null;
+  const lastRec = lastRecordedDay(state.current.rows) ?? (state.records.length ? state.records[state.records.length - 1].date : null);
   for (const d of days) {
     const rec = d.rec;
     const row = d.row;
@@ -226,12 +220,7 @@ function mergeDays() {
     // computed against them. A record changed since (corrected, re-imported) is flagged
     // rather than mixed with differences it was never compared with.
     const pick = (recKey, rowKey) => (row && isNum(row[rowKey]) ? row[rowKey] : rec && isNum(rec[recKey]) ? rec[recKey] : null);
-    const ranOnRecord = Boolean(row && isNum(row.rec_alpha_deg));
-    const changed =
-      ranOnRecord &&
-      (!rec || // deleted since
-        Boolean(rec.attitude_manoeuvre) !== Boolean(row.manoeuvre) ||
-        ["alpha_deg", "delta_deg", "w_rpm", "sun_aspect_deg"].some((k) => isNum(rec[k]) !== isNum(row[`rec_${k}`]) || (isNum(rec[k]) && Math.abs(rec[k] - row[`rec_${k}`]) > 1e-9)));
+    const changed = recordChangedSinceRun(rec, row);
     d.forecast = Boolean(row) && (lastRec === null || d.date > lastRec);
     d.rec_alpha_deg = pick("alpha_deg", "rec_alpha_deg");
     d.rec_delta_deg = pick("delta_deg", "rec_delta_deg");
