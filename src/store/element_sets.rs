@@ -102,51 +102,53 @@ impl Store {
             }
         }
         let own_norad_id = satellite_norad_id.and_then(|n| u32::try_from(n).ok());
-        // Without a NORAD id of its own, the satellite is the object of its stored sets
-        // (or, for its first upload, of the upload's first set): a group file of several
-        // objects would otherwise give its days other objects' orbits.
-        if own_norad_id.is_none() {
-            let stored: Option<i64> = sqlx::query_scalar(
-                "SELECT norad_id FROM element_sets WHERE satellite_id = ? ORDER BY epoch_utc LIMIT 1",
-            )
-            .bind(id)
-            .fetch_optional(&mut *tx)
-            .await?;
-            let object = stored
-                .and_then(|n| u64::try_from(n).ok())
-                .map(|n| (n, true))
-                .or_else(|| sets.first().map(|s| (s.norad_id, false)));
-            if let Some((object_norad_id, stored)) = object
-                && let Some((k, set)) = sets
-                    .iter()
-                    .enumerate()
-                    .find(|(_, s)| s.norad_id != object_norad_id)
-            {
-                return Err(StoreError::ElementSetsOfSeveralObjects {
-                    set: k + 1,
-                    set_norad_id: set.norad_id,
-                    object_norad_id,
-                    stored,
-                });
+        // The object the satellite is: its NORAD id; without one, the object of its stored
+        // sets (or, for its first upload, of the upload's first set), so that a group file
+        // of several objects does not give its days other objects' orbits.
+        let object = match own_norad_id {
+            Some(own) => Some((u64::from(own), Whose::Own)),
+            None => {
+                let stored: Option<i64> = sqlx::query_scalar(
+                    "SELECT norad_id FROM element_sets WHERE satellite_id = ? ORDER BY epoch_utc LIMIT 1",
+                )
+                .bind(id)
+                .fetch_optional(&mut *tx)
+                .await?;
+                stored
+                    .and_then(|n| u64::try_from(n).ok())
+                    .map(|n| (n, Whose::StoredSets))
+                    .or_else(|| sets.first().map(|s| (s.norad_id, Whose::FirstOfUpload)))
             }
-        }
+        };
         if let Some((k, other)) = sets.iter().enumerate().find_map(|(k, set)| {
             Some((
                 k,
-                other_object(set, own_norad_id, satellite_designator.as_deref())?,
+                other_object(set, object.map(|(n, _)| n), satellite_designator.as_deref())?,
             ))
         }) {
-            return Err(match other {
-                OtherObject::NoradId { set, own } => StoreError::ElementSetOfAnotherObject {
-                    set: k + 1,
-                    set_norad_id: set,
-                    satellite_norad_id: own,
-                },
-                OtherObject::Designator { set, own } => StoreError::ElementSetOfAnotherDesignator {
-                    set: k + 1,
-                    set_designator: set,
-                    satellite_designator: own,
-                },
+            return Err(match (other, object) {
+                (OtherObject::NoradId { set, own }, Some((_, Whose::Own))) => {
+                    StoreError::ElementSetOfAnotherObject {
+                        set: k + 1,
+                        set_norad_id: set,
+                        satellite_norad_id: u32::try_from(own).unwrap_or(u32::MAX),
+                    }
+                }
+                (OtherObject::NoradId { set, own }, whose) => {
+                    StoreError::ElementSetsOfSeveralObjects {
+                        set: k + 1,
+                        set_norad_id: set,
+                        object_norad_id: own,
+                        stored: matches!(whose, Some((_, Whose::StoredSets))),
+                    }
+                }
+                (OtherObject::Designator { set, own }, _) => {
+                    StoreError::ElementSetOfAnotherDesignator {
+                        set: k + 1,
+                        set_designator: set,
+                        satellite_designator: own,
+                    }
+                }
             });
         }
         let mut written = ElementSetsWritten {
@@ -280,7 +282,7 @@ pub(super) async fn sets_of_another_object(
         .await?
         .into_iter()
         .filter_map(|set| {
-            let why = match other_object(&set, norad_id, designator)? {
+            let why = match other_object(&set, norad_id.map(u64::from), designator)? {
                 OtherObject::NoradId { own, .. } => ("norad_id", own.to_string()),
                 OtherObject::Designator { own, .. } => ("international_designator", own),
             };
@@ -300,6 +302,17 @@ pub(super) async fn sets_of_another_object(
         }))
 }
 
+/// Where the NORAD id a satellite's element sets must carry comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Whose {
+    /// The satellite's own.
+    Own,
+    /// A satellite without one: its stored sets'.
+    StoredSets,
+    /// A satellite without one and without sets: the upload's first set's.
+    FirstOfUpload,
+}
+
 /// What makes an element set another object's than a satellite's.
 enum OtherObject {
     /// The set's NORAD id is not the satellite's.
@@ -307,7 +320,7 @@ enum OtherObject {
         /// The set's.
         set: u64,
         /// The satellite's.
-        own: u32,
+        own: u64,
     },
     /// The set carries an international designator that is not the satellite's.
     Designator {
@@ -335,11 +348,11 @@ fn same_set(a: &ElementSet, b: &ElementSet) -> bool {
 /// ([`sets_of_another_object`]).
 fn other_object(
     set: &ElementSet,
-    norad_id: Option<u32>,
+    norad_id: Option<u64>,
     designator: Option<&str>,
 ) -> Option<OtherObject> {
     if let Some(own) = norad_id
-        && set.norad_id != u64::from(own)
+        && set.norad_id != own
     {
         return Some(OtherObject::NoradId {
             set: set.norad_id,
