@@ -100,6 +100,9 @@ pub struct ElementSetsUploaded {
     pub inserted: usize,
     /// Sets that replaced a stored set of the same epoch.
     pub replaced: usize,
+    /// Sets that repeat an earlier set of the upload as it is, taken once
+    /// (`inserted + replaced + repeated` is the number of sets sent).
+    pub repeated: usize,
     /// The satellite's sets after the upload.
     pub element_set_count: usize,
 }
@@ -210,6 +213,7 @@ pub async fn upload_element_sets(
             satellite: name,
             inserted: written.inserted,
             replaced: written.replaced,
+            repeated: written.repeated,
             element_set_count,
         }),
     ))

@@ -167,8 +167,12 @@ async fn import(
             }
         })?;
     let written = store.put_element_sets(satellite, &sets).await?;
+    let repeated = match written.repeated {
+        0 => String::new(),
+        n => format!(", {n} repeated in the file (taken once)"),
+    };
     outln!(
-        "{satellite}: {} element set(s) from {} ({}): {} new, {} replaced",
+        "{satellite}: {} element set(s) from {} ({}): {} new, {} replaced{repeated}",
         sets.len(),
         file.display(),
         format.as_str(),

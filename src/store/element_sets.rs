@@ -17,6 +17,9 @@ pub struct ElementSetsWritten {
     pub inserted: usize,
     /// Sets that replaced a stored set of the same epoch.
     pub replaced: usize,
+    /// Sets that repeat an earlier set of the same upload as it is (archives repeat
+    /// sets), taken once: `inserted + replaced + repeated` is the number of sets sent.
+    pub repeated: usize,
 }
 
 /// An `element_sets` row.
@@ -154,6 +157,7 @@ impl Store {
         let mut written = ElementSetsWritten {
             inserted: 0,
             replaced: 0,
+            repeated: sets.len() - to_write.len(),
         };
         for set in to_write {
             let json = serde_json::to_string(&set.elements)

@@ -1446,7 +1446,10 @@ async fn a_satellite_without_a_norad_id_takes_the_sets_of_one_object() {
     // stored one); two different sets of one epoch are refused, nothing written.
     let twice = [parse(iss), parse(iss)].concat();
     let written = store.put_element_sets("MYSAT", &twice).await.unwrap();
-    assert_eq!((written.inserted, written.replaced), (0, 1));
+    assert_eq!(
+        (written.inserted, written.replaced, written.repeated),
+        (0, 1, 1)
+    );
     let mut other_elements = parse(iss);
     other_elements[0].elements.inclination = 51.7;
     let differing = [parse(iss), other_elements].concat();

@@ -40,7 +40,7 @@ $("el-form").addEventListener("submit", async (ev) => {
   const r = await api(`/satellites/${encodeURIComponent(satellite)}/elements`, { method: "POST", body: text, contentType, auth: true });
   clear(out);
   if (r.ok) {
-    out.append(el("p", { class: "ok-box", role: "status", "data-result": "ok" }, `Stored ${r.data.inserted} new element set(s) for ${satellite} (${r.data.replaced} replaced); ${satellite} now has ${r.data.element_set_count}.`));
+    out.append(el("p", { class: "ok-box", role: "status", "data-result": "ok" }, `Stored ${r.data.inserted} new element set(s) for ${satellite} (${r.data.replaced} replaced${r.data.repeated ? `, ${r.data.repeated} repeated in the file and taken once` : ""}); ${satellite} now has ${r.data.element_set_count}.`));
     return;
   }
   const e = r.error;

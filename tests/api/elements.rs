@@ -217,6 +217,19 @@ async fn bad_element_sets_are_refused_naming_the_line_or_field_and_nothing_is_wr
         (json!(2), json!(2)),
         "{v}"
     );
+    // An archive that repeats a set as it is: taken once, and the answer says so.
+    let (s, v) = post(&srv, &op, "text/plain", &format!("{good}{good}")).await;
+    assert_eq!(s, StatusCode::CREATED, "{v}");
+    assert_eq!(
+        (
+            v["inserted"].clone(),
+            v["replaced"].clone(),
+            v["repeated"].clone(),
+            v["element_set_count"].clone()
+        ),
+        (json!(0), json!(1), json!(1), json!(2)),
+        "{v}"
+    );
     let xml = OMM_XML.replace("BSTAR_SLOT", "<BSTAR>1.0E-5</BSTAR>");
     let (s, v) = post(&srv, &op, "application/xml", &xml).await;
     assert_eq!(s, StatusCode::CREATED, "{v}");

@@ -7,6 +7,7 @@ mod support;
 
 mod data;
 mod dates;
+mod elements;
 mod evaluate;
 mod nightly;
 mod predict;

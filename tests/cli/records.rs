@@ -26,7 +26,7 @@ const SCD1_BUNDLED_RECORDS: usize = 40;
 
 /// A database as the server creates it: migrated, with the bundled data loaded; when
 /// `copy` is given, also a satellite of that name with SCD1's parameters and no records.
-fn database(path: &Path, copy: Option<&str>) {
+pub(crate) fn database(path: &Path, copy: Option<&str>) {
     let rt = tokio::runtime::Builder::new_current_thread()
         .enable_all()
         .build()
