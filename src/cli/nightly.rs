@@ -66,8 +66,10 @@ pub struct NightlyArgs {
     /// covers only the bundled records' years.
     #[arg(long, value_name = "FILE.csv", requires = "records")]
     pub space_weather: Option<PathBuf>,
-    /// Run again even if the job for this date already succeeded (in place).
-    #[arg(long)]
+    /// Run again even if the job for this date already succeeded (in place). Not with
+    /// --satellite (that satellite's run is always made again) nor --records (a
+    /// throw-away database has no earlier job).
+    #[arg(long, conflicts_with_all = ["satellite", "records"])]
     pub force: bool,
     /// Do not load the bundled SCD1/SCD2 data into a new database (a database first
     /// opened so never gets it).

@@ -236,6 +236,16 @@ fn nightly_on_a_bad_records_file_names_the_file_row_and_field() {
         ],
     );
     assert_eq!(out.status.code(), Some(2), "{}", stderr(&out));
+    // --force means nothing to a throw-away database nor to one satellite's run (always
+    // made again): refused, not ignored.
+    for more in [
+        &["--records", csv.to_str().unwrap(), "--satellite", "SCD2"][..],
+        &["--satellite", "SCD2"][..],
+    ] {
+        let out = nightly(dir.path(), &[more, &["--force"]].concat());
+        assert_eq!(out.status.code(), Some(2), "{more:?}: {}", stderr(&out));
+        assert!(stderr(&out).contains("--force"), "{}", stderr(&out));
+    }
 }
 
 /// The modification time of a file.
