@@ -372,6 +372,9 @@ pub const CANCELLED: &str = "cancelled";
 /// Code of the 503 of a job that a stop of the service interrupted (its input is not
 /// kept: the client submits it again).
 pub const INTERRUPTED: &str = "interrupted";
+/// Code of the 409 of a nightly runner job whose night ran and failed (the night, with
+/// every satellite's outcome, is the stored nightly job it names).
+pub const NIGHT_FAILED: &str = "night_failed";
 /// Seconds a client is asked to wait (`Retry-After`) after a 503 `store_busy`,
 /// `cancelled` or `interrupted`.
 pub const RETRY_AFTER_S: u64 = 2;

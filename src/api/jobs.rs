@@ -36,7 +36,7 @@ use utoipa_axum::routes;
 
 use super::AppState;
 use super::auth::OperatorAuth;
-use super::error::{ApiError, ApiResult, ErrorBody};
+use super::error::{ApiError, ApiResult, ErrorBody, NIGHT_FAILED};
 use super::extract::{ApiPath, ApiQuery, parse_json};
 use super::paging;
 use super::work_jobs::{ClientGone, JobOutput, WorkJob, cancelled_error};
@@ -153,8 +153,14 @@ pub async fn post_nightly(
 /// 200 with the job that had already succeeded, 409 `job_cancelled` or `job_running`.
 fn nightly_answer(outcome: RunOutcome) -> Result<JobOutput, ApiError> {
     match outcome {
-        RunOutcome::Ran(job) => Ok(JobOutput::json(StatusCode::CREATED, &job)?
-            .with_location(super::work_jobs::job_path(job.id))),
+        RunOutcome::Ran(job) => {
+            let answer = JobOutput::json(StatusCode::CREATED, &job)?
+                .with_location(super::work_jobs::job_path(job.id));
+            Ok(match job.status {
+                JobStatus::Failed => answer.failed_with(night_failed(&job)),
+                _ => answer,
+            })
+        }
         RunOutcome::AlreadySucceeded(job) => JobOutput::json(StatusCode::OK, &job),
         RunOutcome::Cancelled(job) => Err(ApiError::new(
             StatusCode::CONFLICT,
@@ -176,6 +182,22 @@ fn nightly_answer(outcome: RunOutcome) -> Result<JobOutput, ApiError> {
             ),
         )),
     }
+}
+
+/// The error of a runner job whose night ran and failed (409 `night_failed`): the night is
+/// stored, with every satellite's outcome, at `/api/v1/jobs/{its id}`.
+fn night_failed(job: &Job) -> ApiError {
+    ApiError::new(
+        StatusCode::CONFLICT,
+        NIGHT_FAILED,
+        format!(
+            "the nightly job {} for {} ran and failed: {}; every satellite's outcome is at {}",
+            job.id,
+            job.for_date,
+            job.error.as_deref().unwrap_or("no reason was stored"),
+            super::work_jobs::job_path(job.id)
+        ),
+    )
 }
 
 /// A nightly run's failure in the API's words: a cancel is the runner's `cancelled`; a
@@ -292,7 +314,7 @@ fn no_such_job(id: &str) -> ApiError {
     responses((status = 200, description = "The job's result; a prediction's stored run or a nightly job's row names itself in `Content-Location` (`/api/v1/runs/{id}`, `/api/v1/jobs/{id}`), also after a restart", content_type = "application/json", body = Object,
             headers(("Content-Location" = String, description = "The resource the result shows: the stored run or the nightly job (absent for a simulation or an evaluation)"))),
         (status = 404, description = "No such job, or (`result_not_kept`) a result larger than the bodies kept across a restart, after one", body = ErrorBody),
-        (status = 409, description = "The job is queued, running (`job_not_finished`) or was cancelled (`job_cancelled`; the message says why when it was not a client's cancel: its satellite deleted, or `--job-time-limit-s` reached)", body = ErrorBody),
+        (status = 409, description = "The job is queued, running (`job_not_finished`) or was cancelled (`job_cancelled`; the message says why when it was not a client's cancel: its satellite deleted, or `--job-time-limit-s` reached), or a nightly run's night ran and failed (`night_failed`, naming the stored night)", body = ErrorBody),
         (status = 422, description = "The job failed on its inputs (its error)", body = ErrorBody),
         (status = 500, description = "The job failed (its error)", body = ErrorBody),
         (status = 503, description = "The job failed on a busy store (`store_busy`, its error) or was interrupted by a stop of the service (`interrupted`: submit it again; a nightly run's night is run again by the recovery); `Retry-After` is what is left of the wait counted from the job's end, at least 1 s", body = ErrorBody)))]

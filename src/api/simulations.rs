@@ -356,6 +356,7 @@ pub async fn post_simulation(
                 status: StatusCode::OK,
                 body: Bytes::from(body),
                 location: None,
+                failure: None,
             })
         })
         .await

@@ -187,6 +187,11 @@ pub struct JobOutput {
     /// (`Location`), or, as a finished job's `/result` replays it, the resource that
     /// answer shows (`Content-Location`).
     pub location: Option<String>,
+    /// What the job failed of, when the computation ran and stored its answer but that
+    /// answer is a failure (a nightly run whose night failed): the job ends `failed` with
+    /// this error, which its `/result` answers, while a request answered within the sync
+    /// wait still gets the answer itself (the stored night, whose `status` says it).
+    pub failure: Option<ApiError>,
 }
 
 /// The kind of a job that computes and stores a prediction run.
@@ -231,6 +236,7 @@ impl JobOutput {
             status,
             body: Bytes::from(body),
             location: None,
+            failure: None,
         })
     }
 
@@ -238,6 +244,14 @@ impl JobOutput {
     pub fn with_location(self, path: String) -> JobOutput {
         JobOutput {
             location: Some(path),
+            ..self
+        }
+    }
+
+    /// An answer that is a failure of the job: see [`JobOutput::failure`].
+    pub fn failed_with(self, failure: ApiError) -> JobOutput {
+        JobOutput {
+            failure: Some(failure),
             ..self
         }
     }
@@ -391,7 +405,10 @@ impl Entry {
             result: matches!(self.state, JobState::Succeeded | JobState::Failed)
                 .then(|| format!("/api/v1/jobs/{id}/result")),
             error: match &self.outcome {
-                Some(Err(e)) => serde_json::to_value(&e.detail).ok(),
+                Some(Err(e))
+                | Some(Ok(JobOutput {
+                    failure: Some(e), ..
+                })) => serde_json::to_value(&e.detail).ok(),
                 _ => None,
             },
         }
@@ -1028,6 +1045,7 @@ impl WorkJobs {
         let reason = entry.cancel_reason.clone().or(timed_out);
         entry.state = match &outcome {
             _ if entry.cancel_reason.is_some() => JobState::Cancelled,
+            Ok(out) if out.failure.is_some() => JobState::Failed,
             Ok(_) => JobState::Succeeded,
             Err(_) if interrupted => JobState::Failed,
             Err(_) if reason.is_some() => JobState::Cancelled,
@@ -1044,7 +1062,10 @@ impl WorkJobs {
         entry.finished_at = Some(finished_at);
         let state = entry.state;
         let (stored_error, stored_result) = match &entry.outcome {
-            Some(Err(e)) => (
+            Some(Err(e))
+            | Some(Ok(JobOutput {
+                failure: Some(e), ..
+            })) => (
                 Some((
                     e.status.as_u16(),
                     serde_json::to_string(&e.detail).unwrap_or_default(),
@@ -1099,6 +1120,7 @@ impl WorkJobs {
                     status: StatusCode::OK,
                     location: stored_result_location(&job.kind, &body),
                     body: Bytes::from(body),
+                    failure: None,
                 }
                 .into_response()),
                 None => {
@@ -1141,8 +1163,15 @@ impl WorkJobs {
                 status: StatusCode::OK,
                 body: out.body.clone(),
                 location: out.location.clone(),
+                failure: None,
             }
             .into_response()),
+            (
+                JobState::Failed,
+                Some(Ok(JobOutput {
+                    failure: Some(e), ..
+                })),
+            ) => Ok(e.clone().into_response()),
             (JobState::Failed, Some(Err(e))) => Ok(with_replayed_retry_after(
                 e.clone().into_response(),
                 Some(e.detail.code),
@@ -1567,6 +1596,7 @@ mod tests {
                         status: StatusCode::OK,
                         body: Bytes::from_static(body),
                         location: None,
+                        failure: None,
                     })
                 },
             )
@@ -1701,6 +1731,7 @@ mod tests {
                     status: StatusCode::CREATED,
                     body: Bytes::from_static(b"{}"),
                     location: None,
+                    failure: None,
                 })
             })
             .await
@@ -1892,6 +1923,7 @@ mod tests {
                         status: StatusCode::OK,
                         body: Bytes::from_static(b"[1]"),
                         location: None,
+                        failure: None,
                     })
                 },
             )
@@ -2394,6 +2426,7 @@ mod tests {
                             status: StatusCode::OK,
                             body: Bytes::from_static(b"{}"),
                             location: None,
+                            failure: None,
                         })
                     } else {
                         Err(ApiError::new(
@@ -2448,6 +2481,7 @@ mod tests {
                         status: StatusCode::CREATED,
                         body: Bytes::from_static(b"{}"),
                         location: None,
+                        failure: None,
                     })
                 },
                 |other| ApiError::new(StatusCode::CONFLICT, "job_running", other.id.clone()),

@@ -509,6 +509,67 @@ async fn a_finished_work_job_is_read_the_same_after_a_restart() {
     srv.stop().await;
 }
 
+/// A night run as a job (202 at once) whose night fails — every satellite stale, their
+/// records decades old — ends `failed` with `night_failed` naming the stored night, not
+/// `succeeded`: a client polling the job's state sees the failure. Its `/result` is that
+/// error, and both read the same from a new server over the same database file.
+#[tokio::test]
+async fn a_night_run_as_a_job_that_fails_ends_failed_naming_the_stored_night() {
+    let (_dir, db) = temp_db();
+    let mut settings = Settings::for_db(db.clone());
+    settings.sync_wait_ms = 0;
+    settings.jobs.config.model = spinaxis::model::ModelKind::Persistence;
+    settings.jobs.config.model_by_track_record = false;
+    let srv = start_with(settings.clone()).await;
+    let op = srv.token("night-operator", Role::Operator).await;
+    let yesterday = (chrono::Utc::now().date_naive() - chrono::Days::new(1)).to_string();
+    let (s, job) = srv
+        .send(
+            Method::POST,
+            "/api/v1/jobs/nightly",
+            Some(&op),
+            Some(json!({ "date": yesterday })),
+        )
+        .await;
+    assert_eq!(s, StatusCode::ACCEPTED, "{job}");
+    let path = format!("/api/v1/jobs/{}", job["id"].as_str().unwrap());
+    let t0 = std::time::Instant::now();
+    let ended = loop {
+        let (s, j) = srv.get(&path).await;
+        assert_eq!(s, StatusCode::OK, "{j}");
+        if j["state"] != "queued" && j["state"] != "running" {
+            break j;
+        }
+        assert!(t0.elapsed().as_secs_f64() < WORK_JOB_END_S, "{j}");
+        tokio::time::sleep(std::time::Duration::from_millis(50)).await;
+    };
+    assert_eq!(ended["state"], "failed", "{ended}");
+    assert_eq!(ended["error"]["code"], "night_failed", "{ended}");
+    // The stored night it names, failed with its satellites' outcomes.
+    let (_, nights) = srv.get("/api/v1/jobs").await;
+    let night = &nights[0];
+    assert_eq!(night["status"], "failed", "{night}");
+    let night_path = format!("/api/v1/jobs/{}", night["id"]);
+    let message = ended["error"]["message"].as_str().unwrap();
+    assert!(
+        message.contains(&night_path) && message.contains("stale"),
+        "{message}"
+    );
+    let (s, result) = srv.get(&format!("{path}/result")).await;
+    assert_eq!(s, StatusCode::CONFLICT, "{result}");
+    assert_eq!(result["error"], ended["error"]);
+    srv.stop().await;
+
+    let srv = start_with(settings).await;
+    let (s, after) = srv.get(&path).await;
+    assert_eq!(s, StatusCode::OK, "{after}");
+    assert_eq!(after, ended);
+    let (s, result_after) = srv.get(&format!("{path}/result")).await;
+    assert_eq!(s, StatusCode::CONFLICT, "{result_after}");
+    assert_eq!(result_after, result);
+    srv.stop().await;
+}
+
 /// An acknowledgement covers what was acknowledged. SCD1's band is set to 0°–30°, so
 /// the night of 1993-09-02 finds its whole forecast (θ' ~ 60°–90°) out of band.
 /// Acknowledged, the same night run again leaves it acknowledged; a band narrowed by 10°
