@@ -94,6 +94,30 @@ for _ in $(seq 1 100); do
 done
 curl -fs "$BASE/health" >/dev/null
 
+# The served document against the OpenAPI 3.1 specification's own schema, with an
+# independent validator (PyPI openapi-spec-validator, pinned; a private virtual
+# environment under the target folder): generated clients refuse an invalid document.
+OSV_VERSION=0.7.2
+osv_venv="${CARGO_TARGET_DIR:-target}/openapi-spec-validator-venv"
+if ! "$osv_venv/bin/python" -c "import openapi_spec_validator" 2>/dev/null; then
+    python3 -m venv "$osv_venv"
+    "$osv_venv/bin/python" -m pip install --quiet "openapi-spec-validator==$OSV_VERSION"
+fi
+curl -fs "$BASE/api/v1/openapi.json" >"$WORK/openapi.json"
+echo "== openapi-spec-validator $OSV_VERSION on /api/v1/openapi.json"
+"$osv_venv/bin/python" - "$WORK/openapi.json" <<'PY'
+import json, sys
+from openapi_spec_validator import OpenAPIV31SpecValidator
+with open(sys.argv[1]) as f:
+    doc = json.load(f)
+errors = list(OpenAPIV31SpecValidator(doc).iter_errors())
+for e in errors[:20]:
+    print(f"  {list(e.absolute_path)}: {e.message}")
+if errors:
+    sys.exit(f"the OpenAPI document is not valid OpenAPI 3.1: {len(errors)} error(s)")
+print("  valid OpenAPI 3.1")
+PY
+
 status=0
 # From inside the temporary folder: schemathesis keeps its example database in the
 # working directory (.schemathesis/), which goes with the folder.

@@ -28,6 +28,46 @@ pub fn complete(doc: &mut OpenApi, max_simulation_s: f64) {
     document_job_links(doc);
     document_models(doc);
     document_paging(doc);
+    describe_every_response(doc);
+}
+
+/// Gives every response a description (OpenAPI 3.1 §4.8.17: `description` is required):
+/// a response annotated with a body only gets the operation's summary, or its status's
+/// reason phrase (RFC 9110 §15) when the operation has none.
+fn describe_every_response(doc: &mut OpenApi) {
+    for item in doc.paths.paths.values_mut() {
+        for op in [
+            item.get.as_mut(),
+            item.put.as_mut(),
+            item.post.as_mut(),
+            item.delete.as_mut(),
+            item.patch.as_mut(),
+            item.head.as_mut(),
+            item.options.as_mut(),
+        ]
+        .into_iter()
+        .flatten()
+        {
+            let summary = op.summary.clone().filter(|s| !s.trim().is_empty());
+            for (status, response) in op.responses.responses.iter_mut() {
+                let RefOr::T(response) = response else {
+                    continue;
+                };
+                if response.description.trim().is_empty() {
+                    let reason = status
+                        .parse::<u16>()
+                        .ok()
+                        .and_then(|s| axum::http::StatusCode::from_u16(s).ok())
+                        .and_then(|s| s.canonical_reason())
+                        .unwrap_or("Response");
+                    response.description = match &summary {
+                        Some(summary) => format!("{reason}: {}", summary.trim_end_matches('.')),
+                        None => reason.to_owned(),
+                    };
+                }
+            }
+        }
+    }
 }
 
 /// The models as the document lists them: every [`ModelKind`], from its own list, so a
@@ -787,6 +827,26 @@ mod tests {
                 op["responses"]["200"]
             );
         }
+    }
+
+    /// OpenAPI 3.1 §4.8.17: every response object has a `description`.
+    #[test]
+    fn every_response_has_a_description() {
+        let doc = doc();
+        let mut responses = 0;
+        for (path, item) in doc["paths"].as_object().unwrap() {
+            for (method, op) in item.as_object().unwrap() {
+                for (status, response) in op["responses"].as_object().unwrap() {
+                    let text = response["description"].as_str().unwrap_or("");
+                    assert!(
+                        !text.trim().is_empty(),
+                        "{method} {path} {status}: {response}"
+                    );
+                    responses += 1;
+                }
+            }
+        }
+        assert!(responses > 100, "{responses} responses");
     }
 
     #[test]
