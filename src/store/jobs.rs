@@ -802,22 +802,57 @@ where
 /// The one rule of a claim: whether the existing row of a date is left as it is for a
 /// caller asking with `force` (which found `gone_owner` gone, if any), and with which
 /// outcome; `None` when the caller may take it. A row is taken when it is queued or
-/// failed, when it succeeded or was cancelled and `force` is set, or when it is `running`
-/// and either its owner is `gone_owner` or its lease has expired and `force` is set.
+/// failed, when it succeeded or was cancelled and `force` is set, when it succeeded but
+/// one of the `active` satellites has no outcome in its summary (a satellite created or
+/// set active after the night ran: the night is not done for it), or when it is
+/// `running` and either its owner is `gone_owner` or its lease has expired and `force`
+/// is set.
 fn claim_refused(
     row: JobRowWithStaleness,
     force: bool,
     gone_owner: Option<&str>,
+    active: &[String],
 ) -> StoreResult<Option<Claim>> {
     let expired = row.expired;
     let job = row.job.into_job()?;
     let owner_gone = gone_owner.is_some() && job.owner.as_deref() == gone_owner;
     Ok(match job.status {
-        JobStatus::Succeeded if !force => Some(Claim::AlreadySucceeded(job)),
+        JobStatus::Succeeded if !force && ran_every(&job, active) => {
+            Some(Claim::AlreadySucceeded(job))
+        }
         JobStatus::Cancelled if !force => Some(Claim::Cancelled(job)),
         JobStatus::Running if !(owner_gone || (expired && force)) => Some(Claim::Busy(job)),
         _ => None,
     })
+}
+
+/// Whether every one of `active` has an outcome in `job`'s summary.
+fn ran_every(job: &Job, active: &[String]) -> bool {
+    let ran: Vec<&str> = job
+        .summary
+        .as_ref()
+        .and_then(|s| s.get("satellites"))
+        .and_then(serde_json::Value::as_array)
+        .map(|outcomes| {
+            outcomes
+                .iter()
+                .filter_map(|o| o.get("satellite").and_then(serde_json::Value::as_str))
+                .collect()
+        })
+        .unwrap_or_default();
+    active.iter().all(|name| ran.contains(&name.as_str()))
+}
+
+/// The names of the active satellites.
+async fn active_satellites<'e, E>(exec: E) -> StoreResult<Vec<String>>
+where
+    E: sqlx::Executor<'e, Database = sqlx::Sqlite>,
+{
+    Ok(
+        sqlx::query_scalar("SELECT name FROM satellites WHERE active = 1 ORDER BY name")
+            .fetch_all(exec)
+            .await?,
+    )
 }
 
 impl Store {
@@ -878,7 +913,8 @@ impl Store {
     /// in one `BEGIN IMMEDIATE` transaction (so two processes cannot both claim it).
     ///
     /// An existing row is taken over when it is queued or failed, when it succeeded or was
-    /// cancelled and `force` is set, or when it is `running` and either its owner is `gone_owner` (the
+    /// cancelled and `force` is set, when it succeeded without an outcome for a satellite
+    /// active now, or when it is `running` and either its owner is `gone_owner` (the
     /// caller found that process gone) or its lease has expired and `force` is set. The
     /// claimed row is `running`, owned by `lease.owner` with a lease of `lease.lease_s`
     /// seconds, with `attempts` incremented and fresh start and heartbeat times, and
@@ -902,8 +938,9 @@ impl Store {
                 StoreError::Invalid(format!("the night's request cannot be stored: {e}"))
             })?;
         let (_write, mut tx) = self.begin_write().await?;
+        let active = active_satellites(&mut *tx).await?;
         if let Some(row) = date_row(&mut *tx, kind, for_date).await?
-            && let Some(refused) = claim_refused(row, force, gone_owner)?
+            && let Some(refused) = claim_refused(row, force, gone_owner, &active)?
         {
             return Ok(refused);
         }
@@ -949,7 +986,10 @@ impl Store {
         gone_owner: Option<&str>,
     ) -> StoreResult<Option<Claim>> {
         match date_row(&self.pool, kind, for_date).await? {
-            Some(row) => claim_refused(row, force, gone_owner),
+            Some(row) => {
+                let active = active_satellites(&self.pool).await?;
+                claim_refused(row, force, gone_owner, &active)
+            }
             None => Ok(None),
         }
     }

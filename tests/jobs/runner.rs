@@ -323,6 +323,51 @@ async fn running_twice_for_a_date_duplicates_nothing() {
     assert!(ids.contains(&latest.header.id));
 }
 
+/// A night counts as done only when every active satellite has run for its date: a
+/// satellite created after the night succeeded (an operations database started empty,
+/// its satellites added the next morning) makes the next run of that date, without
+/// `force`, run it, not answer "succeeded earlier".
+#[tokio::test]
+async fn a_satellite_added_after_its_night_succeeded_is_run_by_the_next_run_of_that_date() {
+    let e = env().await;
+    let first = night(&e, "2002-03-13", false).await;
+    assert_eq!(first.status, JobStatus::Succeeded, "{:?}", first.error);
+    assert_eq!(outcome_names(&first), ["SCD1", "SCD2"]);
+    copy_of_scd1(&e, "MYSAT", |_| {}).await;
+    // SCD1's records: stale on the date, an outcome like any other.
+    let records = e.store.list_records("SCD1", None, None).await.unwrap();
+    e.store
+        .import_records("MYSAT", &records, "test", OnConflict::Error)
+        .await
+        .unwrap();
+    let again = night(&e, "2002-03-13", false).await;
+    assert_eq!(again.id, first.id);
+    assert_eq!(outcome_names(&again), ["MYSAT", "SCD1", "SCD2"]);
+    let mysat = again.summary.as_ref().unwrap()["satellites"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|o| o["satellite"] == "MYSAT")
+        .cloned()
+        .unwrap();
+    assert_eq!(mysat["status"], "stale", "{mysat}");
+    // Now every active satellite has run: the date is done.
+    match e
+        .runner()
+        .run(
+            d("2002-03-13"),
+            Trigger::Cli,
+            false,
+            &spinaxis::work::Work::new(),
+        )
+        .await
+        .unwrap()
+    {
+        RunOutcome::AlreadySucceeded(j) => assert_eq!(j.id, first.id),
+        other => panic!("{other:?}"),
+    }
+}
+
 #[tokio::test]
 async fn a_job_left_running_by_a_crash_is_recovered_at_start_up() {
     let e = env().await;
@@ -2776,13 +2821,24 @@ async fn a_runs_refusal_is_what_its_claim_would_answer() {
     );
     claimed(&e, "1993-09-02", "cli", false, &other_host(3600), None).await;
     claimed(&e, "1993-09-03", "cli", false, &other_host(-1), None).await;
+    // A succeeded night with an outcome for every active satellite is done; one that
+    // lacks an active satellite's is not (the satellite was added after it ran).
     let succeeded = claimed(&e, "1993-09-04", "cli", false, &other_host(3600), None).await;
+    let every_outcome = serde_json::json!({"satellites": [
+        {"satellite": "SCD1", "status": "succeeded"},
+        {"satellite": "SCD2", "status": "stale"}
+    ]});
+    e.store
+        .finish_job(succeeded.id, JobStatus::Succeeded, None, &every_outcome)
+        .await
+        .unwrap();
+    let without_scd2 = claimed(&e, "1993-09-06", "cli", false, &other_host(3600), None).await;
     e.store
         .finish_job(
-            succeeded.id,
+            without_scd2.id,
             JobStatus::Succeeded,
             None,
-            &serde_json::json!({}),
+            &serde_json::json!({"satellites": [{"satellite": "SCD1", "status": "succeeded"}]}),
         )
         .await
         .unwrap();
@@ -2802,6 +2858,7 @@ async fn a_runs_refusal_is_what_its_claim_would_answer() {
         ("1993-09-03", "busy", "runs"),
         ("1993-09-04", "already succeeded", "runs"),
         ("1993-09-05", "cancelled", "runs"),
+        ("1993-09-06", "runs", "runs"),
     ] {
         assert_eq!(
             kind(runner.refusal(d(day), false).await.unwrap()),
@@ -2823,7 +2880,7 @@ async fn a_runs_refusal_is_what_its_claim_would_answer() {
         .iter()
         .map(|j| j.attempts)
         .collect();
-    assert_eq!(attempts, [1, 1, 1, 1]);
+    assert_eq!(attempts, [1, 1, 1, 1, 1]);
 }
 
 /// Runs `statement` on the test's database through a connection of its own (as another
