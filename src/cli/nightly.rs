@@ -257,6 +257,12 @@ pub async fn run_async(
     )
     .await
     .unwrap_or_else(|e| Err(JobError::Store(e)));
+    // The date's own night, when this start's recovery ran it again (a run stopped by a
+    // crash or a kill): that is what this command did for the date.
+    let recovered_date = match &recovered {
+        Ok(jobs) => jobs.iter().find(|j| j.for_date == date).cloned(),
+        Err(_) => None,
+    };
     let outcome = match recovered {
         Err(e) => Err(e),
         Ok(_) => match &args.satellite {
@@ -265,7 +271,16 @@ pub async fn run_async(
         },
     };
     store.close().await;
-    Ok(outcome?)
+    Ok(match (outcome?, recovered_date) {
+        (RunOutcome::AlreadySucceeded(_), Some(job)) => {
+            eprintln!(
+                "nightly job {} for {} had been interrupted; this command's recovery ran it again (attempt {})",
+                job.id, job.for_date, job.attempts
+            );
+            RunOutcome::Ran(job)
+        }
+        (outcome, _) => outcome,
+    })
 }
 
 /// A directory of its own under the system's temporary directory,

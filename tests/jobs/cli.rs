@@ -124,3 +124,47 @@ fn nightly_model_is_selectable_and_a_bad_one_is_a_usage_error() {
         "{stderr}"
     );
 }
+
+/// A night left `running` by a process that is gone (a kill or a crash in the middle of
+/// it): the next `spinaxis nightly` for the date recovers it and says so, instead of
+/// printing that the night "succeeded earlier" — which would tell the operator reading
+/// the cron log that nothing ran.
+#[test]
+fn nightly_cli_says_when_its_recovery_ran_the_dates_interrupted_night() {
+    let dir = tempfile::tempdir().unwrap();
+    let first = nightly(dir.path(), "2002-03-13");
+    let job: serde_json::Value = serde_json::from_slice(&first.stdout).unwrap();
+    // The row as a killed process of this host leaves it (pid 4294967294 exists nowhere).
+    let host = std::fs::read_to_string("/proc/sys/kernel/hostname")
+        .map(|h| h.trim().to_string())
+        .unwrap_or_else(|_| "localhost".into());
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .unwrap();
+    rt.block_on(async {
+        use sqlx::Connection;
+        let url = format!("sqlite://{}", dir.path().join("cli.db").display());
+        let mut conn = sqlx::SqliteConnection::connect(&url).await.unwrap();
+        sqlx::query(
+            "UPDATE jobs SET status = 'running', finished_at = NULL, owner = ?, \
+             lease_until = strftime('%Y-%m-%dT%H:%M:%SZ', 'now', '+1 hour') WHERE for_date = '2002-03-13'",
+        )
+        .bind(format!("{host}:4294967294:1:0"))
+        .execute(&mut conn)
+        .await
+        .unwrap();
+        conn.close().await.unwrap();
+    });
+    let again = nightly(dir.path(), "2002-03-13");
+    let stderr = String::from_utf8_lossy(&again.stderr);
+    assert!(
+        stderr.contains("had been interrupted; this command's recovery ran it again (attempt 2)")
+            && !stderr.contains("succeeded earlier"),
+        "{stderr}"
+    );
+    let recovered: serde_json::Value = serde_json::from_slice(&again.stdout).unwrap();
+    assert_eq!(recovered["id"], job["id"]);
+    assert_eq!(recovered["attempts"], 2, "{recovered}");
+    assert_eq!(recovered["trigger"], "recovery", "{recovered}");
+}
