@@ -342,6 +342,9 @@ impl From<StoreError> for ApiError {
             e @ StoreError::AlertResolved { .. } => {
                 ApiError::new(StatusCode::CONFLICT, "alert_resolved", e.to_string())
             }
+            e @ StoreError::LastAdminToken { .. } => {
+                ApiError::new(StatusCode::CONFLICT, "last_admin_token", e.to_string())
+            }
             StoreError::HasRecords { name, records } => ApiError::new(
                 StatusCode::CONFLICT,
                 "conflict",

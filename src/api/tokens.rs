@@ -3,7 +3,7 @@
 
 use axum::Json;
 use axum::extract::State;
-use axum::http::StatusCode;
+use axum::http::{StatusCode, header};
 use serde::{Deserialize, Serialize};
 use utoipa::ToSchema;
 
@@ -11,7 +11,7 @@ use super::AppState;
 use super::auth::{AdminAuth, create_token};
 use super::error::{ApiError, ApiResult, ErrorBody};
 use super::extract::{ApiJson, ApiPath};
-use crate::store::{Role, TokenInfo};
+use crate::store::{LastAdmin, Role, TokenInfo};
 
 /// A token as listed.
 #[derive(Debug, Serialize, ToSchema)]
@@ -79,16 +79,23 @@ pub async fn list_tokens(
 /// Creates a token (admin); the response holds its secret, shown once.
 #[utoipa::path(post, path = "/api/v1/tokens", tag = "tokens", request_body = CreateTokenRequest,
     security(("bearer" = [])),
-    responses((status = 201, body = CreatedToken), (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
+    responses((status = 201, description = "The token, with its secret (shown once; `Cache-Control: no-store`, so that no cache keeps it)", body = CreatedToken,
+            headers(("Cache-Control" = String, description = "`no-store`"))),
+        (status = 401, body = ErrorBody), (status = 403, body = ErrorBody),
         (status = 409, body = ErrorBody), (status = 422, body = ErrorBody)))]
 pub async fn post_token(
     State(state): State<AppState>,
     _admin: AdminAuth,
     ApiJson(body): ApiJson<CreateTokenRequest>,
-) -> ApiResult<(StatusCode, Json<CreatedToken>)> {
+) -> ApiResult<(
+    StatusCode,
+    [(header::HeaderName, &'static str); 1],
+    Json<CreatedToken>,
+)> {
     match create_token(&state.store, &body.name, body.role).await? {
         Ok(token) => Ok((
             StatusCode::CREATED,
+            [(header::CACHE_CONTROL, "no-store")],
             Json(CreatedToken {
                 name: body.name,
                 role: body.role,
@@ -103,12 +110,13 @@ pub async fn post_token(
 #[utoipa::path(delete, path = "/api/v1/tokens/{name}", tag = "tokens",
     params(("name" = String, Path, description = "Token name")), security(("bearer" = [])),
     responses((status = 204, description = "Revoked"), (status = 401, body = ErrorBody),
-        (status = 403, body = ErrorBody), (status = 404, body = ErrorBody)))]
+        (status = 403, body = ErrorBody), (status = 404, body = ErrorBody),
+        (status = 409, description = "The last admin token in force (`last_admin_token`): create another admin token first", body = ErrorBody)))]
 pub async fn delete_token(
     State(state): State<AppState>,
     _admin: AdminAuth,
     ApiPath(name): ApiPath<String>,
 ) -> ApiResult<StatusCode> {
-    state.store.revoke_token(&name).await?;
+    state.store.revoke_token(&name, LastAdmin::Keep).await?;
     Ok(StatusCode::NO_CONTENT)
 }

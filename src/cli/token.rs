@@ -8,7 +8,7 @@ use clap::{Args, Subcommand, ValueEnum};
 
 use super::Access;
 use crate::store::tokens::create_token;
-use crate::store::{Role, StoreError};
+use crate::store::{LastAdmin, Role, StoreError};
 
 /// Role of a new token.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
@@ -88,7 +88,7 @@ pub async fn run_async(args: TokenArgs) -> Result<String, TokenError> {
                 .await?
                 .map_err(TokenError::Invalid)?,
             TokenAction::Revoke { name } => {
-                store.revoke_token(&name).await?;
+                store.revoke_token(&name, LastAdmin::MayGo).await?;
                 format!("revoked token '{name}'")
             }
             TokenAction::List => store

@@ -42,7 +42,7 @@ pub use paging::{Page, PageRequest};
 pub use records::{ImportOutcome, OnConflict, RecordsImportError, RecordsImported};
 pub use runs::{NewRun, RunHeader, StoredRun};
 pub use space_weather::SpaceWeatherDay;
-pub use tokens::{Role, TokenInfo};
+pub use tokens::{LastAdmin, Role, TokenInfo};
 
 use std::path::Path;
 
@@ -186,6 +186,14 @@ pub enum StoreError {
     RecordsStored {
         /// Every colliding record of the import, in the import's order.
         clashes: Vec<RecordClash>,
+    },
+    /// The token is the last admin token in force, and the revocation keeps one.
+    #[error(
+        "token '{name}' is the last admin token in force: create another admin token first (POST /api/v1/tokens with role admin), then revoke this one"
+    )]
+    LastAdminToken {
+        /// The token's name.
+        name: String,
     },
     /// The satellite still has records and `cascade` was not requested.
     #[error("satellite '{name}' still has {records} records")]

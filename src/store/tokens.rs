@@ -55,6 +55,15 @@ pub struct TokenInfo {
     pub created_at: String,
 }
 
+/// Whether a revocation may take the last admin token in force.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LastAdmin {
+    /// Refuse it (the API: its admin must keep a way in).
+    Keep,
+    /// Allow it (the command line, which works on the database file itself).
+    MayGo,
+}
+
 impl Store {
     /// Stores a new token's SHA-256 (hex) under `name`; [`StoreError::Conflict`] when a
     /// token in force already has that name.
@@ -84,22 +93,45 @@ impl Store {
         Ok(())
     }
 
-    /// Revokes the token in force called `name`.
-    pub async fn revoke_token(&self, name: &str) -> StoreResult<()> {
-        let _write = self.write_permit().await?;
-        let result = sqlx::query(
-            "UPDATE api_tokens SET revoked_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now') \
-             WHERE name = ? AND revoked_at IS NULL",
-        )
-        .bind(name.to_owned())
-        .execute(&self.pool)
-        .await?;
-        if result.rows_affected() == 0 {
+    /// Revokes the token in force called `name`. With [`LastAdmin::Keep`] the last admin
+    /// token in force is not revoked ([`StoreError::LastAdminToken`], nothing written):
+    /// over the API that would leave no one able to manage tokens until someone with the
+    /// database file makes one (`spinaxis token create`), which is what the command line
+    /// itself may do ([`LastAdmin::MayGo`]).
+    pub async fn revoke_token(&self, name: &str, last_admin: LastAdmin) -> StoreResult<()> {
+        let (_write, mut tx) = self.begin_write().await?;
+        let role: Option<String> =
+            sqlx::query_scalar("SELECT role FROM api_tokens WHERE name = ? AND revoked_at IS NULL")
+                .bind(name.to_owned())
+                .fetch_optional(&mut *tx)
+                .await?;
+        let Some(role) = role else {
             return Err(StoreError::NotFound {
                 entity: "token",
                 key: name.to_owned(),
             });
+        };
+        if last_admin == LastAdmin::Keep && role == Role::Admin.as_str() {
+            let admins: i64 = sqlx::query_scalar(
+                "SELECT COUNT(*) FROM api_tokens WHERE role = ? AND revoked_at IS NULL",
+            )
+            .bind(Role::Admin.as_str())
+            .fetch_one(&mut *tx)
+            .await?;
+            if admins <= 1 {
+                return Err(StoreError::LastAdminToken {
+                    name: name.to_owned(),
+                });
+            }
         }
+        sqlx::query(
+            "UPDATE api_tokens SET revoked_at = strftime('%Y-%m-%dT%H:%M:%SZ', 'now') \
+             WHERE name = ? AND revoked_at IS NULL",
+        )
+        .bind(name.to_owned())
+        .execute(&mut *tx)
+        .await?;
+        tx.commit().await?;
         Ok(())
     }
 

@@ -389,9 +389,9 @@ async fn satellites_crud_and_admin_only_writes() {
     assert_eq!(s, StatusCode::NOT_FOUND);
     assert_error(&v, "not_found");
 
-    // Tokens over the API: create (secret once), use, revoke.
-    let (s, v) = srv
-        .send(
+    // Tokens over the API: create (secret once, kept by no cache), use, revoke.
+    let (s, headers, v) = srv
+        .send_with_headers(
             M::POST,
             "/api/v1/tokens",
             Some(&admin),
@@ -399,6 +399,7 @@ async fn satellites_crud_and_admin_only_writes() {
         )
         .await;
     assert_eq!(s, StatusCode::CREATED, "{v}");
+    assert_eq!(headers["cache-control"], "no-store");
     let night = v["token"].as_str().unwrap().to_owned();
     let (s, _) = srv
         .send(
@@ -422,6 +423,37 @@ async fn satellites_crud_and_admin_only_writes() {
         )
         .await;
     assert_eq!(s, StatusCode::UNAUTHORIZED, "revoked token");
+    // The last admin token in force is not revoked over the API (no one could manage
+    // tokens afterwards): 409 saying what to do, and it still works.
+    let (s, v) = srv
+        .send(M::DELETE, "/api/v1/tokens/admin", Some(&admin), None)
+        .await;
+    assert_eq!(s, StatusCode::CONFLICT, "{v}");
+    assert_error(&v, "last_admin_token");
+    assert!(
+        v["error"]["message"]
+            .as_str()
+            .is_some_and(|m| m.contains("create another admin token first")),
+        "{v}"
+    );
+    let (s, v) = srv
+        .send(
+            M::POST,
+            "/api/v1/tokens",
+            Some(&admin),
+            Some(json!({"name": "admin-2", "role": "admin"})),
+        )
+        .await;
+    assert_eq!(s, StatusCode::CREATED, "{v}");
+    let admin_2 = v["token"].as_str().unwrap().to_owned();
+    let (s, _) = srv
+        .send(M::DELETE, "/api/v1/tokens/admin", Some(&admin_2), None)
+        .await;
+    assert_eq!(
+        s,
+        StatusCode::NO_CONTENT,
+        "with another admin token in force"
+    );
     srv.stop().await;
 }
 
