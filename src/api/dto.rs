@@ -32,8 +32,36 @@ pub struct ImportResponse {
     /// `attitude_manoeuvre` (the nightly `unmarked_jump` rule, said at once): they were
     /// stored; each names its date, what jumped, by how much, against which neighbour,
     /// and a hint (a manoeuvre to mark, or α/δ in radians, δ's sign, W in rad/s). Empty
-    /// when every record fits its neighbours.
+    /// when every record fits its neighbours; the first 100 (by date) when there are more,
+    /// with `total_warnings`.
     pub warnings: Vec<crate::rules::alerts::RecordJumpWarning>,
+    /// How many warnings there were in all (present when `warnings` was cut: a file in
+    /// radians warns on every record).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub total_warnings: Option<u32>,
+}
+
+impl ImportResponse {
+    /// The answer for `satellite` with its `warnings` cut to the first
+    /// [`super::validate::MAX_ERROR_DETAILS`], as the errors of a refused import are, so
+    /// that a file whose every record jumps does not answer megabytes.
+    pub fn new(
+        satellite: String,
+        imported: crate::store::records::RecordsImported,
+    ) -> ImportResponse {
+        let mut warnings = imported.warnings;
+        let total = warnings.len();
+        warnings.truncate(super::validate::MAX_ERROR_DETAILS);
+        ImportResponse {
+            satellite,
+            inserted: imported.outcome.inserted,
+            replaced: imported.outcome.replaced,
+            record_count: imported.record_count,
+            total_warnings: (total > warnings.len())
+                .then(|| u32::try_from(total).unwrap_or(u32::MAX)),
+            warnings,
+        }
+    }
 }
 
 /// A request to run the prediction engine on the stored records.

@@ -157,13 +157,7 @@ pub async fn import_records(
         .await?;
     Ok((
         StatusCode::CREATED,
-        Json(ImportResponse {
-            satellite: name,
-            inserted: imported.outcome.inserted,
-            replaced: imported.outcome.replaced,
-            record_count: imported.record_count,
-            warnings: imported.warnings,
-        }),
+        Json(ImportResponse::new(name, imported)),
     ))
 }
 

@@ -116,3 +116,33 @@ async fn records_in_radians_are_stored_with_a_warning_naming_their_date() {
     }
     srv.stop().await;
 }
+
+/// A file whose every record jumps (here 150 days alternating 10° of δ apart) answers
+/// the first 100 warnings and how many there were, as a refused import's errors are cut:
+/// not one warning per record of a long file.
+#[tokio::test(flavor = "multi_thread", worker_threads = 2)]
+async fn a_file_whose_every_record_jumps_answers_the_first_hundred_warnings_and_their_total() {
+    let (_dir, db) = temp_db();
+    let srv = start(&db).await;
+    let op = srv.token("ops", Role::Operator).await;
+    let start_day = chrono::NaiveDate::from_ymd_opt(1993, 9, 2).unwrap();
+    let rows: Vec<(String, f64, f64, f64)> = (0..150u64)
+        .map(|k| {
+            let date = (start_day + chrono::Days::new(k)).to_string();
+            let delta = if k % 2 == 0 { 77.0 } else { 67.0 };
+            (date, 276.0, delta, 85.0)
+        })
+        .collect();
+    let borrowed: Vec<(&str, f64, f64, f64)> = rows
+        .iter()
+        .map(|(d, a, dl, w)| (d.as_str(), *a, *dl, *w))
+        .collect();
+    let (s, v) = srv
+        .post_csv("/api/v1/satellites/SCD1/records", &op, &csv(&borrowed))
+        .await;
+    assert_eq!(s, StatusCode::CREATED, "{v}");
+    assert_eq!(warnings(&v).len(), 100, "{v}");
+    let total = v["total_warnings"].as_u64().expect("total_warnings");
+    assert!(total > 100, "{total}");
+    assert_eq!(warnings(&v)[0]["date"], "1993-09-02", "{v}");
+}
