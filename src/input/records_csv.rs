@@ -120,8 +120,9 @@ pub fn records_from_csv(bytes: &[u8]) -> Result<Vec<DailyRecord>, InputError> {
                 row: Some(row),
                 field: None,
                 message: format!(
-                    "{} fields where the header has {} columns",
+                    "{} field{} where the header has {} columns",
                     rec.len(),
+                    if rec.len() == 1 { "" } else { "s" },
                     headers.len()
                 ),
             });
@@ -332,9 +333,10 @@ mod tests {
         let csv = b"date,alpha_deg,delta_deg,w_rpm\n\
             1993-08-01,280.0,77.0,86.0,1\n\
             1993-08-02,280.0,77.0\n\
-            1993-08-03,280.0,77.0,86.0\n";
+            1993-08-03,280.0,77.0,86.0\n\
+            1993-08-04\n";
         let Err(InputError::Invalid(errors)) = records_from_csv(csv) else {
-            panic!("the two bad rows are refused");
+            panic!("the three bad rows are refused");
         };
         let said: Vec<(Option<u64>, &str)> =
             errors.iter().map(|e| (e.row, e.message.as_str())).collect();
@@ -343,6 +345,7 @@ mod tests {
             [
                 (Some(1), "5 fields where the header has 4 columns"),
                 (Some(2), "3 fields where the header has 4 columns"),
+                (Some(4), "1 field where the header has 4 columns"),
             ]
         );
     }
