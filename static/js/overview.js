@@ -88,12 +88,14 @@ async function fillCard(card, sat, alertList, job) {
   row("Records", recR.ok ? `${recR.records.length}` : "—");
   row("Latest record", last ? el("span", { "data-field": "latest-record" }, last.date) : "none");
   row("θ' band", b ? `${fmt(b[0], 1)}° – ${fmt(b[1], 1)}°` : "—");
-  row("Recorded θ'", thetaCell(recTheta, b, last && last.date, lastRow ? "of the recorded axis" : "as reported"));
+  row("Recorded θ'", thetaCell(recTheta, b, last && `${lastRow ? "of the recorded axis" : "as reported"}, ${last.date}`));
   if (lastRow && isNum(reportedTheta)) row("Reported θ'", el("span", {}, `${fmt(reportedTheta, 3)}° `, el("span", { class: "muted" }, `as the record gives it, ${last.date}`)));
-  const stale = last && predFrom && last.date > predFrom ? `; from the records up to ${predFrom}, before the latest record` : "";
+  // A run computed before the latest record says so: the day it predicts, the records it
+  // was computed from, and the latest record stored since.
+  const stale = last && predFrom && last.date > predFrom ? ` from the records up to ${predFrom}; the latest record is ${last.date}` : "";
   row(
     "Predicted θ'",
-    lastPred ? thetaCell(predTheta, b, lastPred.date, `predicted (${predMode.replace("_", " ")})${stale}`) : el("span", { class: "muted" }, "no prediction run yet"),
+    lastPred ? thetaCell(predTheta, b, `predicted for ${lastPred.date} (${predMode.replace("_", " ")})${stale}`) : el("span", { class: "muted" }, "no prediction run yet"),
   );
   if (job !== undefined) row("Last nightly", nightlyCell(job, name));
   card.append(dl);
@@ -140,7 +142,8 @@ function nightlyCell(job, name) {
   );
 }
 
-function thetaCell(value, b, date, what) {
+/** θ' with its band verdict and `note` (what it is, of which day), when there is one. */
+function thetaCell(value, b, note) {
   if (!isNum(value)) return el("span", { class: "muted" }, "—");
   const ok = inBand(value, b);
   return el(
@@ -148,7 +151,7 @@ function thetaCell(value, b, date, what) {
     {},
     `${fmt(value, 3)}° `,
     ok === null ? "" : el("span", { class: `pill ${ok ? "ok" : "bad"}` }, ok ? "in band" : "OUT OF BAND"),
-    date ? el("span", { class: "muted" }, ` ${what}, ${date}`) : "",
+    note ? el("span", { class: "muted" }, ` ${note}`) : "",
   );
 }
 

@@ -1,7 +1,8 @@
 // Browser test of the record upload page with the bundled records files, which start
 // with `#` comment lines: the page's check reads them as the server does (comments
 // skipped, data rows numbered from 1 after the header), so the row a 4xx names is the
-// row the preview highlights.
+// row the preview highlights. Then the page as an operator uses it: what the overview
+// says after an upload, and what the page says and locks while uploads run or fail.
 
 "use strict";
 
@@ -136,5 +137,66 @@ describe("record upload of the bundled files", () => {
     const stored = records((await apiCall(server.base, "GET", "/satellites/SCD2/records?from=2002-02-10&to=2002-02-10")).data);
     assert.equal(stored.length, 1, "kept");
     await screenshot(page, "upload-record-warnings");
+  });
+});
+
+const HEADER = "date,alpha_deg,delta_deg,w_rpm,sun_aspect_deg,attitude_manoeuvre";
+
+describe("uploads through the page: what it says and locks, and what the overview shows after", () => {
+  let server;
+  let browser;
+  let page;
+  /** POST requests the page sent, by path. */
+  const posts = [];
+
+  before(async () => {
+    server = await startServer();
+    browser = await launchBrowser();
+    page = await browser.context.newPage();
+    page.on("request", (r) => {
+      if (r.method() === "POST") posts.push({ path: new URL(r.url()).pathname, contentType: r.headers()["content-type"] });
+    });
+    await page.goto(`${server.base}/upload.html`);
+    await page.evaluate((t) => sessionStorage.setItem("spinaxis.token", t), server.token);
+  });
+
+  after(async () => {
+    if (browser) await browser.close();
+    if (server) await server.stop();
+  });
+
+  async function open(query = "?name=SCD1") {
+    await page.goto(`${server.base}/upload.html${query}`);
+    await page.waitForSelector("body[data-ready=true]");
+  }
+
+  async function check(text) {
+    await page.fill("#up-text", text);
+    await page.click("#up-check");
+    await page.waitForSelector("#preview-table, #up-preview [role=alert]");
+  }
+
+  test("after a good upload the overview says the run predates the latest record: the day it predicts, the records it used, the latest", async () => {
+    const run = await apiCall(server.base, "POST", "/satellites/SCD1/predictions", {
+      token: server.token,
+      body: { mode: "daily_update", model: "persistence", from: "1993-08-25", to: "1993-09-01", horizon_days: 7 },
+    });
+    assert.ok(run.ok, `POST run → ${run.status} ${JSON.stringify(run.data)}`);
+    const rows = (await apiCall(server.base, "GET", "/satellites/SCD1/predictions?mode=daily_update")).data.rows;
+    const predicted = rows[rows.length - 1].date.slice(0, 10);
+    assert.equal(predicted, "1993-09-08");
+
+    await open();
+    await check(`${HEADER}\n1993-09-02,276.40,77.58,85.25,83.19,false\n`);
+    await page.click("#up-confirm");
+    await page.locator("[data-result=ok]").waitFor();
+
+    await page.goto(`${server.base}/`);
+    await page.waitForSelector("body[data-ready=true]");
+    const card = page.locator('article.card[data-satellite="SCD1"]');
+    assert.equal(await card.locator("[data-field=latest-record]").innerText(), "1993-09-02");
+    const note = await card.locator("dt:text-is(\"Predicted θ'\") + dd").innerText();
+    assert.match(note, /predicted for 1993-09-08 \(daily update\) from the records up to 1993-09-01; the latest record is 1993-09-02$/, note);
+    await screenshot(page, "overview-run-before-latest-record");
   });
 });
