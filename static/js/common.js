@@ -241,6 +241,11 @@ export function fmt(v, digits = 3, unit = "") {
   return `${v.toFixed(digits)}${unit}`;
 }
 
+/** "1 record", "2 records": `n` and `noun`, its plural an "s" at the end. */
+export function plural(n, noun) {
+  return `${n} ${noun}${n === 1 ? "" : "s"}`;
+}
+
 export function fmtDateTime(value) {
   if (!value) return "—";
   const s = String(value);
@@ -357,4 +362,21 @@ export function ensureToken() {
     dialog.addEventListener("close", done);
     document.getElementById("token-button").click();
   });
+}
+
+// ---- uploads --------------------------------------------------------------------------
+
+/** Disables every control of `form` while its upload runs (`busy`), or enables them.
+ * (Not through `form.elements`: a control named "elements" hides that list.) */
+export function lockForm(form, busy) {
+  for (const c of form.querySelectorAll("input, select, textarea, button")) c.disabled = busy;
+}
+
+/** After an upload unlocked its form: the focus back on `control` (where it was when the
+ * upload started), or on `fallback` (the result) when that control stays disabled;
+ * unless the operator has put it elsewhere meanwhile. */
+export function refocus(control, fallback) {
+  const now = document.activeElement;
+  if (now && now !== document.body) return;
+  (control && control.isConnected && !control.disabled ? control : fallback).focus();
 }

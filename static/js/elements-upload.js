@@ -2,9 +2,12 @@
 // unless chosen; the server checks every set and stores all or none, naming the line
 // (TLE) or keyword (OMM) at fault.
 
-import { api, clear, el, ensureToken } from "./common.js";
+import { api, clear, el, ensureToken, lockForm, plural, refocus } from "./common.js";
 
 const $ = (id) => document.getElementById(id);
+const form = $("el-form");
+const out = $("el-result");
+let uploading = false;
 
 /** The Content-Type of a text: JSON, XML, OMM KVN, else TLE. */
 export function elementsContentType(text) {
@@ -20,30 +23,47 @@ $("el-file").addEventListener("change", async (ev) => {
   if (file) $("el-text").value = await file.text();
 });
 
-$("el-form").addEventListener("submit", async (ev) => {
+form.addEventListener("submit", async (ev) => {
   ev.preventDefault();
-  const out = $("el-result");
+  // One upload at a time: a double click sends the sets once.
+  if (uploading) return;
   const text = $("el-text").value;
   const satellite = $("up-sat").value;
-  if (!text.trim()) {
-    clear(out).append(el("p", { class: "error-box", role: "alert" }, "Paste or choose element sets first."));
-    return;
-  }
-  const token = await ensureToken();
-  if (!token) {
-    clear(out).append(el("p", { class: "error-box", role: "alert" }, "An operator token is needed to upload element sets."));
-    return;
-  }
   const chosen = $("el-format").value;
-  const contentType = chosen === "auto" ? elementsContentType(text) : chosen;
-  clear(out).append(el("p", { class: "muted" }, "Uploading…"));
-  const r = await api(`/satellites/${encodeURIComponent(satellite)}/elements`, { method: "POST", body: text, contentType, auth: true });
-  clear(out);
-  if (r.ok) {
-    out.append(el("p", { class: "ok-box", role: "status", "data-result": "ok" }, `Stored ${r.data.inserted} new element set(s) for ${satellite} (${r.data.replaced} replaced${r.data.repeated ? `, ${r.data.repeated} repeated in the file and taken once` : ""}); ${satellite} now has ${r.data.element_set_count}.`));
-    return;
+  const focused = document.activeElement;
+  uploading = true;
+  lockForm(form, true);
+  try {
+    if (!text.trim()) {
+      clear(out).append(el("p", { class: "error-box", role: "alert" }, "Paste or choose element sets first."));
+      return;
+    }
+    const token = await ensureToken();
+    if (!token) {
+      clear(out).append(el("p", { class: "error-box", role: "alert" }, "An operator token is needed to upload element sets."));
+      return;
+    }
+    const contentType = chosen === "auto" ? elementsContentType(text) : chosen;
+    clear(out).append(el("p", { class: "muted" }, "Uploading…"));
+    const r = await api(`/satellites/${encodeURIComponent(satellite)}/elements`, { method: "POST", body: text, contentType, auth: true });
+    clear(out);
+    if (r.ok) {
+      const d = r.data;
+      out.append(
+        el(
+          "p",
+          { class: "ok-box", role: "status", "data-result": "ok" },
+          `Stored ${plural(d.inserted, "new element set")} for ${satellite} (${d.replaced} replaced${d.repeated ? `, ${d.repeated} repeated in the file and taken once` : ""}); ${satellite} now has ${plural(d.element_set_count, "element set")}.`,
+        ),
+      );
+      return;
+    }
+    const e = r.error;
+    const where = [e.row != null ? `line/message ${e.row}` : null, e.field ? `field ${e.field}` : null].filter(Boolean).join(", ");
+    out.append(el("p", { class: "error-box", role: "alert", "data-result": "error" }, `Nothing stored: ${e.message}${where ? ` (${where})` : ""}`));
+  } finally {
+    uploading = false;
+    lockForm(form, false);
+    refocus(focused, out);
   }
-  const e = r.error;
-  const where = [e.row != null ? `line/message ${e.row}` : null, e.field ? `field ${e.field}` : null].filter(Boolean).join(", ");
-  out.append(el("p", { class: "error-box", role: "alert", "data-result": "error" }, `Nothing stored: ${e.message}${where ? ` (${where})` : ""}`));
 });

@@ -1,7 +1,7 @@
 // Record upload: paste or choose a CSV, review it, confirm; the API validates every row
 // and either stores all of them or none, naming each bad row.
 
-import { api, clear, el, ensureToken, initHeader } from "./common.js";
+import { api, clear, el, ensureToken, initHeader, lockForm, plural, refocus } from "./common.js";
 import { loadSatellites } from "./data.js";
 
 initHeader();
@@ -12,7 +12,10 @@ const text = $("up-text");
 const preview = $("up-preview");
 const result = $("up-result");
 const confirmBtn = $("up-confirm");
-let checked = null; // {satellite, csv, rows, header}
+// What Check read: {satellite, header, rows, body, contentType}. An upload sends and
+// reports the one it took when it started, whatever is checked meanwhile.
+let checked = null;
+let uploading = false;
 
 main();
 
@@ -36,6 +39,13 @@ async function main() {
   });
   confirmBtn.addEventListener("click", upload);
   document.body.dataset.ready = "true";
+}
+
+/** Locks the records form and Confirm while an upload runs (`busy`), or unlocks them:
+ * Confirm then only for records checked and not yet stored. */
+function lock(busy) {
+  lockForm(form, busy);
+  confirmBtn.disabled = busy || !checked;
 }
 
 function invalidate() {
@@ -119,6 +129,7 @@ export function parseCsv(src) {
 }
 
 function check() {
+  if (uploading) return;
   const csv = text.value;
   const satellite = $("up-sat").value;
   clear(result).append(el("p", { class: "muted" }, "Nothing uploaded yet."));
@@ -136,14 +147,14 @@ function check() {
     confirmBtn.disabled = true;
     return;
   }
-  checked = { satellite, csv, rows: rows.slice(1), header };
-  renderPreview();
+  checked = { satellite, header, rows: rows.slice(1), body: csv, contentType: "text/csv" };
+  renderPreview(checked);
   confirmBtn.disabled = false;
 }
 
-function renderPreview(errors = []) {
+function renderPreview(view, errors = []) {
   clear(preview);
-  const { rows, header, satellite } = checked;
+  const { rows, header, satellite } = view;
   const byRow = new Map();
   for (const e of errors) if (e.row !== null && e.row !== undefined) byRow.set(Number(e.row), e);
   preview.append(
@@ -163,66 +174,84 @@ function renderPreview(errors = []) {
 }
 
 async function upload() {
-  if (!checked) return;
-  const token = await ensureToken();
-  if (!token) {
-    clear(result).append(el("p", { class: "error-box", role: "alert" }, "An operator token is needed to upload records."));
-    return;
-  }
-  confirmBtn.disabled = true;
-  clear(result).append(el("p", { class: "muted" }, "Uploading…"));
-  const q = $("up-replace").checked ? "?on_conflict=replace" : "";
-  const r = await api(`/satellites/${encodeURIComponent(checked.satellite)}/records${q}`, { method: "POST", body: checked.csv, contentType: "text/csv", auth: true });
-  clear(result);
-  if (r.ok) {
-    const n = countStored(r.data, checked.rows.length);
-    const replaced = r.data && typeof r.data.replaced === "number" && r.data.replaced > 0 ? ` (${r.data.replaced} replaced)` : "";
-    const total = r.data && typeof r.data.record_count === "number" ? ` ${checked.satellite} now has ${r.data.record_count} records.` : "";
-    result.append(
-      el("p", { class: "ok-box", role: "status", "data-result": "ok" }, `Stored ${n} new record${n === 1 ? "" : "s"} for ${checked.satellite}${replaced}.${total} `, el("a", { href: `/satellite.html?name=${encodeURIComponent(checked.satellite)}` }, "Open the charts")),
-    );
-    // Records stored although their axis or spin rate jumps from a neighbour beyond the
-    // tolerances without a manoeuvre mark (the nightly `unmarked_jump` rule, said now).
-    const warnings = r.data && Array.isArray(r.data.warnings) ? r.data.warnings : [];
-    if (warnings.length) {
-      // a record in error jumps from both neighbours: two warnings, one record
-      const jumping = new Set(warnings.map((w) => w.date)).size;
-      result.append(
-        el(
-          "div",
-          { class: "card warning", role: "status", "data-result": "warnings" },
-          el("p", {}, `${jumping} stored record${jumping === 1 ? "" : "s"} jump${jumping === 1 ? "s" : ""} from a neighbour beyond ${checked.satellite}'s tolerances:`),
-          el(
-            "ul",
-            { class: "row-warnings" },
-            warnings.map((w) => el("li", { "data-date": w.date }, `${w.message}; ${w.hint}.`)),
-          ),
-        ),
-      );
+  if (!checked || uploading) return;
+  const sent = checked;
+  const replace = $("up-replace").checked;
+  const focused = document.activeElement;
+  uploading = true;
+  lock(true);
+  try {
+    const token = await ensureToken();
+    if (!token) {
+      clear(result).append(el("p", { class: "error-box", role: "alert" }, "An operator token is needed to upload records."));
+      return;
     }
-    renderPreview();
-    checked = null;
-    return;
+    clear(result).append(el("p", { class: "muted" }, "Uploading…"));
+    const q = replace ? "?on_conflict=replace" : "";
+    const r = await api(`/satellites/${encodeURIComponent(sent.satellite)}/records${q}`, { method: "POST", body: sent.body, contentType: sent.contentType, auth: true });
+    clear(result);
+    if (r.ok) {
+      showStored(r.data, sent);
+      if (checked === sent) {
+        renderPreview(sent);
+        checked = null;
+      }
+      return;
+    }
+    const e = r.error;
+    result.append(
+      el(
+        "div",
+        { class: "error-box", role: "alert", "data-result": "error" },
+        el("p", {}, `Upload rejected — nothing stored (HTTP ${r.status}, ${e.code}): ${e.message}`),
+        e.details.length
+          ? el(
+              "ul",
+              { class: "row-errors" },
+              e.details.map((d) =>
+                el("li", { "data-row": d.row ?? "" }, d.row !== null && d.row !== undefined ? `Row ${d.row}` : "File", d.field ? `, field ${d.field}` : "", `: ${d.message || d.code || "invalid"}`),
+              ),
+            )
+          : "",
+      ),
+    );
+    if (checked === sent) renderPreview(sent, r.error.details);
+  } finally {
+    uploading = false;
+    lock(false);
+    refocus(focused, result);
   }
-  const e = r.error;
+}
+
+/** The 201 of an upload of `sent`'s records: how many were stored, and the records stored
+ * although they jump from a neighbour. */
+function showStored(data, sent) {
+  const satellite = sent.satellite;
+  const n = countStored(data, sent.rows.length);
+  const replaced = data && typeof data.replaced === "number" && data.replaced > 0 ? ` (${data.replaced} replaced)` : "";
+  const total = data && typeof data.record_count === "number" ? ` ${satellite} now has ${plural(data.record_count, "record")}.` : "";
   result.append(
-    el(
-      "div",
-      { class: "error-box", role: "alert", "data-result": "error" },
-      el("p", {}, `Upload rejected — nothing stored (HTTP ${r.status}, ${e.code}): ${e.message}`),
-      e.details.length
-        ? el(
-            "ul",
-            { class: "row-errors" },
-            e.details.map((d) =>
-              el("li", { "data-row": d.row ?? "" }, d.row !== null && d.row !== undefined ? `Row ${d.row}` : "File", d.field ? `, field ${d.field}` : "", `: ${d.message || d.code || "invalid"}`),
-            ),
-          )
-        : "",
-    ),
+    el("p", { class: "ok-box", role: "status", "data-result": "ok" }, `Stored ${plural(n, "new record")} for ${satellite}${replaced}.${total} `, el("a", { href: `/satellite.html?name=${encodeURIComponent(satellite)}` }, "Open the charts")),
   );
-  renderPreview(e.details);
-  confirmBtn.disabled = false;
+  // Records stored although their axis or spin rate jumps from a neighbour beyond the
+  // tolerances without a manoeuvre mark (the nightly `unmarked_jump` rule, said now).
+  const warnings = data && Array.isArray(data.warnings) ? data.warnings : [];
+  if (warnings.length) {
+    // a record in error jumps from both neighbours: two warnings, one record
+    const jumping = new Set(warnings.map((w) => w.date)).size;
+    result.append(
+      el(
+        "div",
+        { class: "card warning", role: "status", "data-result": "warnings" },
+        el("p", {}, `${plural(jumping, "stored record")} jump${jumping === 1 ? "s" : ""} from a neighbour beyond ${satellite}'s tolerances:`),
+        el(
+          "ul",
+          { class: "row-warnings" },
+          warnings.map((w) => el("li", { "data-date": w.date }, `${w.message}; ${w.hint}.`)),
+        ),
+      ),
+    );
+  }
 }
 
 function countStored(data, fallback) {

@@ -140,6 +140,22 @@ describe("record upload of the bundled files", () => {
   });
 });
 
+/** A two-line element set's line with its checksum (column 69): the digits' sum, a
+ * minus sign counting 1, modulo 10. */
+function tleLine(first68) {
+  assert.equal(first68.length, 68);
+  let sum = 0;
+  for (const ch of first68) sum += ch === "-" ? 1 : /\d/.test(ch) ? Number(ch) : 0;
+  return `${first68}${sum % 10}`;
+}
+
+/** An element set of SCD1 (NORAD 22490, 1993-009B) at day 240 of 1993, checksums right. */
+const SCD1_TLE = [
+  "SCD 1",
+  tleLine("1 22490U 93009B   93240.50000000  .00000000  00000-0  00000-0 0  999"),
+  tleLine("2 22490  24.9700 209.0000 0017000 339.8000  20.0000 14.44000000 0001"),
+].join("\n");
+
 const HEADER = "date,alpha_deg,delta_deg,w_rpm,sun_aspect_deg,attitude_manoeuvre";
 
 describe("uploads through the page: what it says and locks, and what the overview shows after", () => {
@@ -176,6 +192,38 @@ describe("uploads through the page: what it says and locks, and what the overvie
     await page.waitForSelector("#preview-table, #up-preview [role=alert]");
   }
 
+  /** Holds back the POSTs to `pattern` until `release()`: a slow link. `held` resolves
+   * when the first is held. */
+  async function holdPosts(pattern) {
+    let release;
+    const gate = new Promise((r) => (release = r));
+    let heldNow;
+    const held = new Promise((r) => (heldNow = r));
+    const passed = [];
+    const handler = async (route) => {
+      if (route.request().method() !== "POST") return route.fallback();
+      heldNow();
+      // on to the server (loopback: what the harness's guard would let through)
+      const pass = gate.then(() => route.continue());
+      passed.push(pass);
+      return pass;
+    };
+    await page.route(pattern, handler);
+    return {
+      held,
+      async release() {
+        release();
+        // the held requests go on before the route goes (else they are let through twice)
+        await Promise.all(passed);
+        await page.unroute(pattern, handler);
+      },
+    };
+  }
+
+  const UPLOAD_CONTROLS = ["#up-sat", "#up-text", "#up-file", "#up-check", "#up-confirm", "#up-replace"];
+  const disabled = () => page.evaluate((ids) => ids.map((id) => document.querySelector(id).disabled), UPLOAD_CONTROLS);
+  const records = async (sat) => (await apiCall(server.base, "GET", `/satellites/${sat}/records`)).data;
+
   test("after a good upload the overview says the run predates the latest record: the day it predicts, the records it used, the latest", async () => {
     const run = await apiCall(server.base, "POST", "/satellites/SCD1/predictions", {
       token: server.token,
@@ -198,5 +246,61 @@ describe("uploads through the page: what it says and locks, and what the overvie
     const note = await card.locator("dt:text-is(\"Predicted θ'\") + dd").innerText();
     assert.match(note, /predicted for 1993-09-08 \(daily update\) from the records up to 1993-09-01; the latest record is 1993-09-02$/, note);
     await screenshot(page, "overview-run-before-latest-record");
+  });
+
+  test("while an upload runs the form is locked, and its result is of the records sent, whatever changed meanwhile", async () => {
+    const had = (await records("SCD1")).length;
+    await open();
+    await check(`${HEADER}\n1993-09-03,276.30,77.55,85.22,83.10,false\n`);
+    const slow = await holdPosts("**/api/v1/satellites/*/records*");
+    await page.click("#up-confirm");
+    let lockedWhileHeld;
+    try {
+      await slow.held;
+      lockedWhileHeld = await disabled();
+      // What the lock keeps the operator from doing, done by the page's own events: the
+      // upload still reports SCD1's record, and nothing throws.
+      await page.evaluate(() => {
+        const sat = document.getElementById("up-sat");
+        sat.value = "SCD2";
+        sat.dispatchEvent(new Event("change"));
+        const text = document.getElementById("up-text");
+        text.value += "# edited\n";
+        text.dispatchEvent(new Event("input"));
+      });
+    } finally {
+      await slow.release();
+    }
+    assert.deepEqual(lockedWhileHeld, UPLOAD_CONTROLS.map(() => true), "satellite, text, file, Check, Confirm and the replace box are locked");
+    const ok = page.locator("[data-result=ok]");
+    await ok.waitFor({ timeout: 15000 });
+    assert.match(await ok.innerText(), new RegExp(`^Stored 1 new record for SCD1\\. SCD1 now has ${had + 1} records\\.`));
+    assert.equal(await ok.locator("a").getAttribute("href"), "/satellite.html?name=SCD1");
+    assert.deepEqual(await disabled(), [false, false, false, false, true, false], "unlocked; Confirm waits for another Check");
+    assert.ok((await records("SCD1")).some((r) => r.date === "1993-09-03"), "stored for SCD1");
+    assert.ok(!(await records("SCD2")).some((r) => r.date === "1993-09-03"), "not for SCD2");
+    assert.deepEqual(browser.browserLog.pageErrors, []);
+  });
+
+  test("a double click on the element-set upload sends the sets once; the form is locked meanwhile", async () => {
+    await open();
+    await page.fill("#el-text", SCD1_TLE);
+    const before = posts.length;
+    const slow = await holdPosts("**/api/v1/satellites/*/elements");
+    let locked;
+    try {
+      await page.dblclick("#el-upload");
+      await slow.held;
+      locked = await page.evaluate(() => [...document.querySelectorAll("#el-form input, #el-form select, #el-form textarea, #el-form button")].map((c) => c.disabled));
+      await page.waitForTimeout(300); // a second POST would be on its way by now
+    } finally {
+      await slow.release();
+    }
+    assert.ok(locked.length >= 4 && locked.every(Boolean), `every control of the element-set form is locked: ${locked}`);
+    const ok = page.locator("#el-result [data-result=ok]");
+    await ok.waitFor();
+    assert.equal(await ok.innerText(), "Stored 1 new element set for SCD1 (0 replaced); SCD1 now has 1 element set.");
+    assert.equal(posts.slice(before).filter((p) => p.path.endsWith("/elements")).length, 1, "one POST");
+    assert.ok(await page.locator("#el-upload").isEnabled(), "unlocked after");
   });
 });
