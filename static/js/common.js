@@ -380,3 +380,44 @@ export function refocus(control, fallback) {
   if (now && now !== document.body) return;
   (control && control.isConnected && !control.disabled ? control : fallback).focus();
 }
+
+/** Where a refused row is: "Row 3, field alpha_deg" (a whole file's fault: "File"). */
+export function rowAndField(d) {
+  return `${d.row !== null && d.row !== undefined ? `Row ${d.row}` : "File"}${d.field ? `, field ${d.field}` : ""}`;
+}
+
+/** The refused rows of an upload as a list, each `where(d)` (null: the message alone,
+ * for messages that name their place themselves) and its message; `data-row` names the
+ * row a preview highlights. */
+export function rowErrorList(details, where = rowAndField) {
+  return el(
+    "ul",
+    { class: "row-errors" },
+    details.map((d) => {
+      const at = where ? where(d) : null;
+      const message = d.message || d.code || "invalid";
+      return el("li", { "data-row": d.row ?? "", "data-field": d.field ?? null }, at ? `${at}: ${message}` : message);
+    }),
+  );
+}
+
+/** What the page says of an upload `r` (an `api()` answer that is not ok) of the
+ * satellite's `stored` ("records", "element sets"): the server's message (or `message`,
+ * the page's wording of it) and every refused row. An upload that got no answer may
+ * have been stored or not: the operator checks before sending it again. */
+export function uploadRefusal(r, { stored, message, where = rowAndField }) {
+  if (r.status === 0) {
+    return el(
+      "p",
+      { class: "error-box", role: "alert", "data-result": "error" },
+      `The server cannot be reached; whether anything was stored is not known: check the satellite's ${stored} before uploading again.`,
+    );
+  }
+  const e = r.error;
+  return el(
+    "div",
+    { class: "error-box", role: "alert", "data-result": "error" },
+    el("p", {}, `Upload rejected — nothing stored (HTTP ${r.status}, ${e.code}): ${message ?? e.message}`),
+    e.details.length ? rowErrorList(e.details, where) : "",
+  );
+}

@@ -2,7 +2,7 @@
 // unless chosen; the server checks every set and stores all or none, naming the line
 // (TLE) or keyword (OMM) at fault.
 
-import { api, clear, el, ensureToken, lockForm, plural, refocus } from "./common.js";
+import { api, clear, el, ensureToken, lockForm, plural, refocus, uploadRefusal } from "./common.js";
 
 const $ = (id) => document.getElementById(id);
 const form = $("el-form");
@@ -58,9 +58,9 @@ form.addEventListener("submit", async (ev) => {
       );
       return;
     }
-    const e = r.error;
-    const where = [e.row != null ? `line/message ${e.row}` : null, e.field ? `field ${e.field}` : null].filter(Boolean).join(", ");
-    out.append(el("p", { class: "error-box", role: "alert", "data-result": "error" }, `Nothing stored: ${e.message}${where ? ` (${where})` : ""}`));
+    // The server's element-set messages name their line (TLE) or message and keyword
+    // (OMM) themselves: "line 2: checksum is '8', …", "OMM 1, EPOCH: missing".
+    out.append(uploadRefusal(r, { stored: "element sets", where: null }));
   } finally {
     uploading = false;
     lockForm(form, false);

@@ -1,7 +1,7 @@
 // Record upload: paste or choose a CSV, review it, confirm; the API validates every row
 // and either stores all of them or none, naming each bad row.
 
-import { api, clear, el, ensureToken, initHeader, lockForm, plural, refocus } from "./common.js";
+import { api, clear, el, ensureToken, initHeader, lockForm, plural, refocus, uploadRefusal } from "./common.js";
 import { loadSatellites } from "./data.js";
 
 initHeader();
@@ -198,23 +198,7 @@ async function upload() {
       }
       return;
     }
-    const e = r.error;
-    result.append(
-      el(
-        "div",
-        { class: "error-box", role: "alert", "data-result": "error" },
-        el("p", {}, `Upload rejected — nothing stored (HTTP ${r.status}, ${e.code}): ${e.message}`),
-        e.details.length
-          ? el(
-              "ul",
-              { class: "row-errors" },
-              e.details.map((d) =>
-                el("li", { "data-row": d.row ?? "" }, d.row !== null && d.row !== undefined ? `Row ${d.row}` : "File", d.field ? `, field ${d.field}` : "", `: ${d.message || d.code || "invalid"}`),
-              ),
-            )
-          : "",
-      ),
-    );
+    result.append(uploadRefusal(r, { stored: "records" }));
     if (checked === sent) renderPreview(sent, r.error.details);
   } finally {
     uploading = false;

@@ -282,6 +282,22 @@ describe("uploads through the page: what it says and locks, and what the overvie
     assert.deepEqual(browser.browserLog.pageErrors, []);
   });
 
+  test("an upload that gets no answer: whether anything was stored is not known; the form is unlocked to try again", async () => {
+    await open();
+    await check(`${HEADER}\n1993-09-04,276.20,77.52,85.20,83.00,false\n`);
+    const cut = async (route) => (route.request().method() === "POST" ? route.abort("connectionrefused") : route.fallback());
+    await page.route("**/api/v1/satellites/*/records*", cut);
+    try {
+      await page.click("#up-confirm");
+      const err = page.locator("[data-result=error]");
+      await err.waitFor();
+      assert.equal(await err.innerText(), "The server cannot be reached; whether anything was stored is not known: check the satellite's records before uploading again.");
+      assert.deepEqual(await disabled(), UPLOAD_CONTROLS.map(() => false), "unlocked, Confirm too: the same records may be sent again");
+    } finally {
+      await page.unroute("**/api/v1/satellites/*/records*", cut);
+    }
+  });
+
   test("a double click on the element-set upload sends the sets once; the form is locked meanwhile", async () => {
     await open();
     await page.fill("#el-text", SCD1_TLE);
@@ -302,5 +318,24 @@ describe("uploads through the page: what it says and locks, and what the overvie
     assert.equal(await ok.innerText(), "Stored 1 new element set for SCD1 (0 replaced); SCD1 now has 1 element set.");
     assert.equal(posts.slice(before).filter((p) => p.path.endsWith("/elements")).length, 1, "one POST");
     assert.ok(await page.locator("#el-upload").isEnabled(), "unlocked after");
+  });
+
+  test("a refused element set lists the server's details: what is wrong, on which line", async () => {
+    const bad = SCD1_TLE.replace(/\d$/, (d) => String((Number(d) + 1) % 10));
+    const direct = await apiCall(server.base, "POST", "/satellites/SCD1/elements", { token: server.token, body: bad, contentType: "text/plain" });
+    assert.equal(direct.status, 422);
+    const detail = direct.data.error.details[0];
+    assert.match(detail.message, /^line 3: checksum is '\d', the line's digits give \d$/);
+    await open();
+    await page.fill("#el-text", bad);
+    await page.click("#el-upload");
+    const err = page.locator("#el-result [data-result=error]");
+    await err.waitFor();
+    const items = err.locator("ul.row-errors li");
+    assert.equal(await items.count(), 1);
+    assert.equal(await items.first().innerText(), detail.message);
+    assert.equal(await items.first().getAttribute("data-row"), "3");
+    assert.match(await err.innerText(), /^Upload rejected — nothing stored \(HTTP 422, validation_failed\)/);
+    await screenshot(page, "upload-elements-refused");
   });
 });
