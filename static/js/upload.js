@@ -173,6 +173,14 @@ function renderPreview(view, errors = []) {
   if (rows.length > 200) preview.append(el("p", { class: "muted" }, `… and ${rows.length - 200} more rows.`));
 }
 
+/** The server's 409 for dates already stored names the API's query parameter; on this
+ * page the operator ticks the box instead (its label, as the page shows it). */
+function replaceHint(message) {
+  const hint = `tick “${$("up-replace").closest("label").textContent.trim()}” to replace them`;
+  const said = message.replace(/use \?on_conflict=replace to replace them/, hint);
+  return said === message ? `${message} (${hint})` : said;
+}
+
 async function upload() {
   if (!checked || uploading) return;
   const sent = checked;
@@ -198,7 +206,7 @@ async function upload() {
       }
       return;
     }
-    result.append(uploadRefusal(r, { stored: "records" }));
+    result.append(uploadRefusal(r, { stored: "records", message: r.status === 409 ? replaceHint(r.error.message) : undefined }));
     if (checked === sent) renderPreview(sent, r.error.details);
   } finally {
     uploading = false;

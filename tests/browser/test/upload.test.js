@@ -338,4 +338,16 @@ describe("uploads through the page: what it says and locks, and what the overvie
     assert.match(await err.innerText(), /^Upload rejected — nothing stored \(HTTP 422, validation_failed\)/);
     await screenshot(page, "upload-elements-refused");
   });
+
+  test("records already stored: the page says to tick the replace box, and the rest of the server's message", async () => {
+    await open();
+    await check(`${HEADER}\n1993-09-01,276.50,77.60,85.30,83.30,false\n`);
+    await page.click("#up-confirm");
+    const err = page.locator("[data-result=error]");
+    await err.waitFor();
+    const text = await err.innerText();
+    assert.match(text, /^Upload rejected — nothing stored \(HTTP 409, conflict\): 1 record\(s\) already stored: 1993-09-01 \(row 1\); nothing was written \(tick “Replace records that already exist for a date” to replace them\)/, text);
+    assert.doesNotMatch(text, /on_conflict/);
+    assert.equal(await page.locator("#preview-table tr.row-error").getAttribute("data-row"), "1");
+  });
 });
