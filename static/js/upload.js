@@ -1,7 +1,7 @@
-// Record upload: paste or choose a CSV, review it, confirm; the API validates every row
-// and either stores all of them or none, naming each bad row.
+// Record upload: paste or choose a CSV or a JSON array of records, review it, confirm;
+// the API validates every row and either stores all of them or none, naming each bad row.
 
-import { api, clear, el, ensureToken, initHeader, lockForm, plural, refocus, uploadRefusal } from "./common.js";
+import { api, clear, el, ensureToken, initHeader, lockForm, plural, refocus, rowErrorList, uploadRefusal } from "./common.js";
 import { loadSatellites } from "./data.js";
 
 initHeader();
@@ -128,26 +128,84 @@ export function parseCsv(src) {
   return rows;
 }
 
+/** The required columns of a records CSV (`CSV_REQUIRED` of `src/input/records_csv.rs`). */
+const REQUIRED = ["date", "alpha_deg", "delta_deg", "w_rpm"];
+
+/**
+ * Records as the page previews them and the server will read them: a JSON array of
+ * records (`application/json`) when the first character that is not white space is `[`
+ * or `{` (as `spinaxis records import` tells them), else a records CSV (`text/csv`).
+ * `{header, rows, body, contentType}`, each row its cells in the header's order and row n
+ * (1-based) the row n the server names; with `refusal` (and `errors`, the rows at fault)
+ * when the server would refuse the whole text, in the server's words where it has them.
+ */
+export function readRecords(src) {
+  const t = src.replace(/^\uFEFF/, "").trimStart();
+  return t.startsWith("[") || t.startsWith("{") ? readJson(src, t) : readCsv(src);
+}
+
+function readCsv(src) {
+  const rows = parseCsv(src);
+  if (rows.length < 2) return { refusal: "Need a header row and at least one record." };
+  // The server trims every name and value, and matches names as they are (case included).
+  const header = rows[0].map((h) => h.trim());
+  if (header.length === 1 && header[0].includes(";")) {
+    return {
+      refusal: "The header separates its columns with ';' (a spreadsheet's export in a locale with decimal commas): export the file with ',' between columns and '.' in numbers.",
+    };
+  }
+  const missing = REQUIRED.filter((c) => !header.includes(c));
+  if (missing.length) {
+    const cased = missing.map((c) => [header.find((h) => h.toLowerCase() === c), c]).filter(([h]) => h !== undefined);
+    const note = cased.length ? ` Column names are case-sensitive: ${cased.map(([h, c]) => `“${h}” is not “${c}”`).join(", ")}.` : "";
+    return { refusal: `The header row lacks: ${missing.join(", ")}.${note}` };
+  }
+  const data = rows.slice(1);
+  const view = { header, rows: data, body: src, contentType: "text/csv" };
+  const errors = [];
+  data.forEach((r, i) => {
+    if (r.length !== header.length) errors.push({ row: i + 1, field: null, message: `${plural(r.length, "field")} where the header has ${plural(header.length, "column")}` });
+  });
+  if (errors.length) {
+    const n = errors.length;
+    return { ...view, errors, refusal: `${plural(n, "row")} ${n === 1 ? "does" : "do"} not have the header's ${header.length} columns; the server would store nothing:` };
+  }
+  return view;
+}
+
+/** A JSON array of records (README "API": the fields of `RecordDto`); the columns of the
+ * preview are the records' fields in the order they first appear. */
+function readJson(src, t) {
+  let data;
+  try {
+    data = JSON.parse(t);
+  } catch (err) {
+    return { refusal: `The text starts as JSON but is not JSON: ${err.message}.` };
+  }
+  if (!Array.isArray(data)) return { refusal: 'The records of a JSON upload are an array, [{"date": …, "alpha_deg": …}, …]: this is one object; put it between [ and ].' };
+  if (data.length === 0) return { refusal: "The JSON array holds no record." };
+  const isRecord = (r) => r !== null && typeof r === "object" && !Array.isArray(r);
+  const header = [];
+  for (const r of data) if (isRecord(r)) for (const k of Object.keys(r)) if (!header.includes(k)) header.push(k);
+  const cell = (v) => (v === undefined || v === null ? "" : typeof v === "object" ? JSON.stringify(v) : String(v));
+  const rows = data.map((r) => header.map((k) => cell(isRecord(r) ? r[k] : undefined)));
+  return { header, rows, body: src, contentType: "application/json" };
+}
+
 function check() {
   if (uploading) return;
-  const csv = text.value;
   const satellite = $("up-sat").value;
   clear(result).append(el("p", { class: "muted" }, "Nothing uploaded yet."));
-  const rows = parseCsv(csv);
+  checked = null;
+  confirmBtn.disabled = true;
   clear(preview);
-  if (rows.length < 2) {
-    preview.append(el("p", { class: "error-box", role: "alert" }, "Need a header row and at least one record."));
-    confirmBtn.disabled = true;
+  const read = readRecords(text.value);
+  if (read.refusal) {
+    if (read.rows) renderPreview({ ...read, satellite }, read.errors);
+    preview.prepend(el("div", { class: "error-box", role: "alert", "data-result": "refused" }, el("p", {}, read.refusal), read.errors ? rowErrorList(read.errors) : ""));
     return;
   }
-  const header = rows[0].map((h) => h.trim());
-  const missing = ["date", "alpha_deg", "delta_deg", "w_rpm"].filter((c) => !header.includes(c));
-  if (missing.length) {
-    preview.append(el("p", { class: "error-box", role: "alert" }, `The header row lacks: ${missing.join(", ")}.`));
-    confirmBtn.disabled = true;
-    return;
-  }
-  checked = { satellite, header, rows: rows.slice(1), body: csv, contentType: "text/csv" };
+  checked = { ...read, satellite };
   renderPreview(checked);
   confirmBtn.disabled = false;
 }
@@ -157,8 +215,10 @@ function renderPreview(view, errors = []) {
   const { rows, header, satellite } = view;
   const byRow = new Map();
   for (const e of errors) if (e.row !== null && e.row !== undefined) byRow.set(Number(e.row), e);
+  // A JSON record's field inside an object (`elements.a_m`) is in the object's column.
+  const isField = (err, h) => Boolean(err && err.field) && (err.field === h || String(err.field).startsWith(`${h}.`));
   preview.append(
-    el("p", {}, `${rows.length} record${rows.length === 1 ? "" : "s"} for `, el("strong", {}, satellite), ". The server checks every row; if any row is bad, nothing is stored."),
+    el("p", {}, `${plural(rows.length, "record")} for `, el("strong", {}, satellite), ". The server checks every row; if any row is bad, nothing is stored."),
   );
   const thead = el("thead", {}, el("tr", {}, el("th", { scope: "col" }, "Row"), header.map((h) => el("th", { scope: "col" }, h))));
   const tbody = el("tbody");
@@ -166,7 +226,7 @@ function renderPreview(view, errors = []) {
     const n = i + 1;
     const err = byRow.get(n);
     const tr = el("tr", { class: err ? "row-error" : null, "data-row": String(n) }, el("td", {}, String(n)));
-    header.forEach((h, j) => tr.append(el("td", { class: err && err.field === h ? "cell-error" : null }, r[j] ?? "")));
+    header.forEach((h, j) => tr.append(el("td", { class: isField(err, h) ? "cell-error" : null }, r[j] ?? "")));
     tbody.append(tr);
   });
   preview.append(el("div", { class: "table-wrap" }, el("table", { id: "preview-table" }, thead, tbody)));

@@ -339,6 +339,63 @@ describe("uploads through the page: what it says and locks, and what the overvie
     await screenshot(page, "upload-elements-refused");
   });
 
+  test("a ';'-separated export is refused in the server's words; header names are matched as the server matches them", async () => {
+    await open();
+    const semicolons = "date;alpha_deg;delta_deg;w_rpm\n1993-09-05;276,1;77,5;85,2\n";
+    const direct = await apiCall(server.base, "POST", "/satellites/SCD1/records", { token: server.token, body: semicolons });
+    assert.equal(direct.status, 422);
+    await check(semicolons);
+    const said = await page.innerText("#up-preview [role=alert]");
+    const server_ = direct.data.error.message;
+    assert.equal(said, `${server_[0].toUpperCase()}${server_.slice(1)}.`);
+    assert.ok(await page.locator("#up-confirm").isDisabled());
+
+    // Names are case-sensitive to the server (an unknown column 'Date', 'date' missing).
+    const cased = "Date,alpha_deg,delta_deg,w_rpm\n1993-09-05,276.1,77.5,85.2\n";
+    const caseDirect = await apiCall(server.base, "POST", "/satellites/SCD1/records", { token: server.token, body: cased });
+    assert.equal(caseDirect.status, 422);
+    assert.match(JSON.stringify(caseDirect.data), /required column 'date' is missing/);
+    await check(cased);
+    assert.equal(await page.innerText("#up-preview [role=alert]"), "The header row lacks: date. Column names are case-sensitive: “Date” is not “date”.");
+    // Blanks around a name are no fault, to the server or the page.
+    await check(" date , alpha_deg,delta_deg ,w_rpm\n1993-09-05,276.1,77.5,85.2\n");
+    assert.equal(await page.locator("#up-preview [role=alert]").count(), 0);
+  });
+
+  test("a JSON array of records is previewed, sent as application/json and stored; its bad row is highlighted", async () => {
+    await open();
+    assert.match(await page.getAttribute("#up-file", "accept"), /\.json/);
+    const good = [
+      { date: "1993-09-05", alpha_deg: 276.1, delta_deg: 77.5, w_rpm: 85.2, sun_aspect_deg: 82.9 },
+      { date: "1993-09-06", alpha_deg: 276.0, delta_deg: 77.45, w_rpm: 85.15, attitude_manoeuvre: false },
+    ];
+    const json = JSON.stringify(good, null, 1);
+    await page.setInputFiles("#up-file", { name: "scd1.json", mimeType: "application/json", buffer: Buffer.from(json) });
+    await page.waitForFunction((n) => document.getElementById("up-text").value.length === n, json.length);
+    await page.click("#up-check");
+    await page.waitForSelector("#preview-table, #up-preview [role=alert]");
+    assert.equal(await page.locator("#up-preview [role=alert]").count(), 0);
+    assert.deepEqual(await page.locator("#preview-table thead th").allInnerTexts(), ["Row", "date", "alpha_deg", "delta_deg", "w_rpm", "sun_aspect_deg", "attitude_manoeuvre"]);
+    assert.equal(await page.locator("#preview-table tbody tr").count(), 2);
+    assert.equal(await page.locator('#preview-table tr[data-row="2"] td').nth(1).innerText(), "1993-09-06");
+    const before = posts.length;
+    await page.click("#up-confirm");
+    await page.locator("[data-result=ok]").waitFor();
+    assert.match(await page.innerText("[data-result=ok]"), /^Stored 2 new records for SCD1\./);
+    assert.equal(posts.slice(before).find((p) => p.path.endsWith("/records")).contentType, "application/json");
+    const stored = (await records("SCD1")).filter((r) => r.date === "1993-09-05" || r.date === "1993-09-06");
+    assert.equal(stored.length, 2);
+
+    const bad = [{ ...good[0], date: "1993-09-07" }, { ...good[1], date: "1993-09-08", alpha_deg: 400 }];
+    await check(JSON.stringify(bad));
+    await page.click("#up-confirm");
+    await page.locator("[data-result=error]").waitFor();
+    const row = page.locator("#preview-table tr.row-error");
+    assert.equal(await row.getAttribute("data-row"), "2");
+    assert.equal(await row.locator("td.cell-error").innerText(), "400");
+    assert.equal(await page.locator("ul.row-errors li").first().getAttribute("data-row"), "2");
+  });
+
   test("records already stored: the page says to tick the replace box, and the rest of the server's message", async () => {
     await open();
     await check(`${HEADER}\n1993-09-01,276.50,77.60,85.30,83.30,false\n`);
@@ -349,5 +406,17 @@ describe("uploads through the page: what it says and locks, and what the overvie
     assert.match(text, /^Upload rejected — nothing stored \(HTTP 409, conflict\): 1 record\(s\) already stored: 1993-09-01 \(row 1\); nothing was written \(tick “Replace records that already exist for a date” to replace them\)/, text);
     assert.doesNotMatch(text, /on_conflict/);
     assert.equal(await page.locator("#preview-table tr.row-error").getAttribute("data-row"), "1");
+  });
+
+  test("rows of the wrong length are named before anything is sent, counted in words", async () => {
+    await open();
+    const before = posts.length;
+    await check("date,alpha_deg,delta_deg,w_rpm\n1993-09-09\n1993-09-10,1\n1993-09-11,276.0,77.4,85.1\n");
+    const refused = page.locator("#up-preview [role=alert]");
+    assert.equal(await refused.locator("p").innerText(), "2 rows do not have the header's 4 columns; the server would store nothing:");
+    assert.deepEqual(await refused.locator("li").allInnerTexts(), ["Row 1: 1 field where the header has 4 columns", "Row 2: 2 fields where the header has 4 columns"]);
+    assert.deepEqual(await page.locator("#preview-table tr.row-error").evaluateAll((rows) => rows.map((r) => r.dataset.row)), ["1", "2"]);
+    assert.ok(await page.locator("#up-confirm").isDisabled());
+    assert.equal(posts.length, before, "nothing sent");
   });
 });
