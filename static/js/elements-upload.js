@@ -3,6 +3,7 @@
 // (TLE) or keyword (OMM) at fault.
 
 import { api, clear, el, ensureToken, lockForm, plural, refocus, uploadRefusal } from "./common.js";
+import { NO_SATELLITE, satellites } from "./upload.js";
 
 const $ = (id) => document.getElementById(id);
 const form = $("el-form");
@@ -17,6 +18,14 @@ export function elementsContentType(text) {
   if (/^\s*CCSDS_OMM_VERS/m.test(t)) return "text/x-ccsds-omm-kvn";
   return "text/plain";
 }
+
+// No satellite on the server: nothing to upload element sets for.
+satellites.then((r) => {
+  if (r.ok && r.list.length === 0) {
+    lockForm(form, true);
+    clear(out).append(el("p", { class: "error-box", role: "alert", "data-result": "no-satellite" }, NO_SATELLITE));
+  }
+});
 
 $("el-file").addEventListener("change", async (ev) => {
   const file = ev.target.files && ev.target.files[0];
@@ -34,6 +43,11 @@ form.addEventListener("submit", async (ev) => {
   uploading = true;
   lockForm(form, true);
   try {
+    if (!satellite) {
+      const r = await satellites;
+      clear(out).append(el("p", { class: "error-box", role: "alert" }, r.ok && r.list.length === 0 ? NO_SATELLITE : "Choose the satellite above first."));
+      return;
+    }
     if (!text.trim()) {
       clear(out).append(el("p", { class: "error-box", role: "alert" }, "Paste or choose element sets first."));
       return;
@@ -63,7 +77,9 @@ form.addEventListener("submit", async (ev) => {
     out.append(uploadRefusal(r, { stored: "element sets", where: null }));
   } finally {
     uploading = false;
-    lockForm(form, false);
+    // still locked when the server has no satellite
+    const r = await satellites;
+    if (!(r.ok && r.list.length === 0)) lockForm(form, false);
     refocus(focused, out);
   }
 });

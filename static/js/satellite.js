@@ -45,6 +45,8 @@ async function main() {
     $("mode-switch").disabled = true;
     return;
   }
+  // The upload page opens with this satellite chosen.
+  $("nav-upload").href = `/upload.html?name=${encodeURIComponent(name)}`;
   renderMeta();
   for (const input of document.querySelectorAll("input[name=mode]")) {
     input.checked = input.value === state.mode;

@@ -8,6 +8,7 @@ initHeader();
 
 const $ = (id) => document.getElementById(id);
 const form = $("upload-form");
+const select = $("up-sat");
 const text = $("up-text");
 const preview = $("up-preview");
 const result = $("up-result");
@@ -17,14 +18,30 @@ const confirmBtn = $("up-confirm");
 let checked = null;
 let uploading = false;
 
-main();
+/** What the page says when the server has no satellite (both forms stay locked). */
+export const NO_SATELLITE = "No satellite is configured yet: create a satellite first (an admin's POST /api/v1/satellites), then upload its records and element sets here.";
+
+/** The satellites the page offers, once read (`{ok, list}`): the element-set form, which
+ * uploads for the satellite chosen here, waits for them too. */
+export const satellites = main();
 
 async function main() {
   const r = await loadSatellites();
-  const select = $("up-sat");
   const wanted = new URLSearchParams(location.search).get("name");
+  const known = r.list.some((s) => s.name === wanted);
+  // A name the server does not know (or no satellite at all) selects none: the operator
+  // chooses, rather than uploading to the first satellite unawares.
+  if ((wanted !== null && !known) || r.list.length === 0) select.append(el("option", { value: "", selected: true, disabled: true }, "choose a satellite"));
   for (const s of r.list) select.append(el("option", { value: s.name, selected: s.name === wanted }, s.name));
   if (!r.ok) result.replaceChildren(el("p", { class: "error-box", role: "alert" }, r.error.message));
+  else if (r.list.length === 0) {
+    lock(true);
+    preview.replaceChildren(el("p", { class: "error-box", role: "alert", "data-result": "no-satellite" }, NO_SATELLITE));
+  } else if (wanted !== null && !known) {
+    const note = el("p", { class: "error-box", role: "alert", id: "up-sat-unknown" }, `Unknown satellite “${wanted}” in the page's address: choose one of ${r.list.map((s) => s.name).join(", ")}.`);
+    select.after(note);
+    select.addEventListener("change", () => note.remove(), { once: true });
+  }
   $("up-file").addEventListener("change", async (ev) => {
     const file = ev.target.files && ev.target.files[0];
     if (!file) return;
@@ -39,6 +56,7 @@ async function main() {
   });
   confirmBtn.addEventListener("click", upload);
   document.body.dataset.ready = "true";
+  return r;
 }
 
 /** Locks the records form and Confirm while an upload runs (`busy`), or unlocks them:
@@ -194,11 +212,15 @@ function readJson(src, t) {
 
 function check() {
   if (uploading) return;
-  const satellite = $("up-sat").value;
+  const satellite = select.value;
   clear(result).append(el("p", { class: "muted" }, "Nothing uploaded yet."));
   checked = null;
   confirmBtn.disabled = true;
   clear(preview);
+  if (!satellite) {
+    preview.append(el("p", { class: "error-box", role: "alert" }, "Choose the satellite first."));
+    return;
+  }
   const read = readRecords(text.value);
   if (read.refusal) {
     if (read.rows) renderPreview({ ...read, satellite }, read.errors);

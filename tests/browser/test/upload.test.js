@@ -419,4 +419,68 @@ describe("uploads through the page: what it says and locks, and what the overvie
     assert.ok(await page.locator("#up-confirm").isDisabled());
     assert.equal(posts.length, before, "nothing sent");
   });
+
+  test("a satellite's page links to its upload; an unknown name selects none and posts nothing", async () => {
+    await page.goto(`${server.base}/satellite.html?name=SCD2`);
+    await page.waitForFunction(() => document.getElementById("nav-upload").getAttribute("href") === "/upload.html?name=SCD2");
+    await page.click("#nav-upload");
+    await page.waitForSelector("body[data-ready=true]");
+    assert.equal(await page.inputValue("#up-sat"), "SCD2");
+
+    await open("?name=NOPE");
+    assert.equal(await page.innerText("#up-sat-unknown"), "Unknown satellite “NOPE” in the page's address: choose one of SCD1, SCD2.");
+    assert.equal(await page.inputValue("#up-sat"), "");
+    const before = posts.length;
+    await page.fill("#up-text", `${HEADER}\n1993-09-12,276.0,77.4,85.1,83.0,false\n`);
+    await page.click("#up-check");
+    assert.equal(await page.locator("#preview-table").count(), 0, "no satellite chosen: no check");
+    await page.fill("#el-text", SCD1_TLE);
+    await page.click("#el-upload");
+    await page.locator("#el-result [role=alert]").waitFor();
+    assert.equal(await page.innerText("#el-result"), "Choose the satellite above first.");
+    assert.equal(posts.length, before, "nothing sent");
+    await page.selectOption("#up-sat", "SCD1");
+    assert.equal(await page.locator("#up-sat-unknown").count(), 0, "the note goes once a satellite is chosen");
+  });
+});
+
+describe("the upload page of a server without satellites", () => {
+  let server;
+  let browser;
+  let page;
+
+  before(async () => {
+    server = await startServer();
+    for (const name of ["SCD1", "SCD2"]) {
+      const r = await apiCall(server.base, "DELETE", `/satellites/${name}?cascade=true`, { token: server.adminToken() });
+      assert.equal(r.status, 204, `DELETE ${name} → ${r.status} ${JSON.stringify(r.data)}`);
+    }
+    browser = await launchBrowser();
+    page = await browser.context.newPage();
+  });
+
+  after(async () => {
+    if (browser) await browser.close();
+    if (server) await server.stop();
+  });
+
+  test("both panels say to create a satellite first, and nothing is posted", async () => {
+    await page.goto(`${server.base}/upload.html`);
+    await page.waitForSelector("body[data-ready=true]");
+    for (const panel of ["#up-preview", "#el-result"]) {
+      await page.locator(`${panel} [data-result=no-satellite]`).waitFor();
+      assert.match(await page.innerText(panel), /create a satellite first/);
+    }
+    for (const id of ["#up-check", "#up-text", "#el-upload", "#el-text"]) assert.ok(await page.locator(id).isDisabled(), `${id} is locked`);
+    // A submission all the same (the form's own event): no satellite to post to.
+    await page.evaluate(() => {
+      document.getElementById("el-text").value = "1 22490U …";
+      document.getElementById("el-form").requestSubmit();
+    });
+    await page.waitForTimeout(300);
+    assert.match(await page.innerText("#el-result"), /create a satellite first/);
+    await screenshot(page, "upload-no-satellite");
+    assert.deepEqual(browser.browserLog.responses.filter((r) => r.method === "POST"), []);
+    assert.ok(!browser.browserLog.requests.some((u) => u.includes("/satellites//")));
+  });
 });
