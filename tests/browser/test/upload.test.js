@@ -442,6 +442,20 @@ describe("uploads through the page: what it says and locks, and what the overvie
     await page.selectOption("#up-sat", "SCD1");
     assert.equal(await page.locator("#up-sat-unknown").count(), 0, "the note goes once a satellite is chosen");
   });
+
+  test("on a 360 px wide window the page does not scroll sideways", async () => {
+    await page.setViewportSize({ width: 360, height: 800 });
+    try {
+      await open();
+      const sideways = () => page.evaluate(() => document.documentElement.scrollWidth - document.documentElement.clientWidth);
+      assert.equal(await sideways(), 0, "the page as it opens");
+      await check(SCD2_CSV);
+      assert.equal(await sideways(), 0, "with the preview");
+      await screenshot(page, "upload-360px");
+    } finally {
+      await page.setViewportSize({ width: 1400, height: 900 });
+    }
+  });
 });
 
 describe("the upload page of a server without satellites", () => {
