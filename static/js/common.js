@@ -241,6 +241,11 @@ export function fmt(v, digits = 3, unit = "") {
   return `${v.toFixed(digits)}${unit}`;
 }
 
+/** "1 record", "2 records": `n` and `noun`, its plural an "s" at the end. */
+export function plural(n, noun) {
+  return `${n} ${noun}${n === 1 ? "" : "s"}`;
+}
+
 export function fmtDateTime(value) {
   if (!value) return "—";
   const s = String(value);
@@ -357,4 +362,62 @@ export function ensureToken() {
     dialog.addEventListener("close", done);
     document.getElementById("token-button").click();
   });
+}
+
+// ---- uploads --------------------------------------------------------------------------
+
+/** Disables every control of `form` while its upload runs (`busy`), or enables them.
+ * (Not through `form.elements`: a control named "elements" hides that list.) */
+export function lockForm(form, busy) {
+  for (const c of form.querySelectorAll("input, select, textarea, button")) c.disabled = busy;
+}
+
+/** After an upload unlocked its form: the focus back on `control` (where it was when the
+ * upload started), or on `fallback` (the result) when that control stays disabled;
+ * unless the operator has put it elsewhere meanwhile. */
+export function refocus(control, fallback) {
+  const now = document.activeElement;
+  if (now && now !== document.body) return;
+  (control && control.isConnected && !control.disabled ? control : fallback).focus();
+}
+
+/** Where a refused row is: "Row 3, field alpha_deg" (a whole file's fault: "File"). */
+export function rowAndField(d) {
+  return `${d.row !== null && d.row !== undefined ? `Row ${d.row}` : "File"}${d.field ? `, field ${d.field}` : ""}`;
+}
+
+/** The refused rows of an upload as a list, each `where(d)` (null: the message alone,
+ * for messages that name their place themselves) and its message; `data-row` names the
+ * row a preview highlights. */
+export function rowErrorList(details, where = rowAndField) {
+  return el(
+    "ul",
+    { class: "row-errors" },
+    details.map((d) => {
+      const at = where ? where(d) : null;
+      const message = d.message || d.code || "invalid";
+      return el("li", { "data-row": d.row ?? "", "data-field": d.field ?? null }, at ? `${at}: ${message}` : message);
+    }),
+  );
+}
+
+/** What the page says of an upload `r` (an `api()` answer that is not ok) of the
+ * satellite's `stored` ("records", "element sets"): the server's message (or `message`,
+ * the page's wording of it) and every refused row. An upload that got no answer may
+ * have been stored or not: the operator checks before sending it again. */
+export function uploadRefusal(r, { stored, message, where = rowAndField }) {
+  if (r.status === 0) {
+    return el(
+      "p",
+      { class: "error-box", role: "alert", "data-result": "error" },
+      `The server cannot be reached; whether anything was stored is not known: check the satellite's ${stored} before uploading again.`,
+    );
+  }
+  const e = r.error;
+  return el(
+    "div",
+    { class: "error-box", role: "alert", "data-result": "error" },
+    el("p", {}, `Upload rejected — nothing stored (HTTP ${r.status}, ${e.code}): ${message ?? e.message}`),
+    e.details.length ? rowErrorList(e.details, where) : "",
+  );
 }
