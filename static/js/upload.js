@@ -313,11 +313,16 @@ function showStored(data, sent) {
   if (warnings.length) {
     // a record in error jumps from both neighbours: two warnings, one record
     const jumping = new Set(warnings.map((w) => w.date)).size;
+    // The server lists the first 100 warnings of a long file, and how many there were.
+    const more = typeof data.total_warnings === "number" && data.total_warnings > warnings.length ? data.total_warnings : null;
+    const head = more === null
+      ? `${plural(jumping, "stored record")} jump${jumping === 1 ? "s" : ""} from a neighbour beyond ${satellite}'s tolerances:`
+      : `${more} jumps from a neighbour beyond ${satellite}'s tolerances among the stored records; the first ${warnings.length}:`;
     result.append(
       el(
         "div",
         { class: "card warning", role: "status", "data-result": "warnings" },
-        el("p", {}, `${plural(jumping, "stored record")} jump${jumping === 1 ? "s" : ""} from a neighbour beyond ${satellite}'s tolerances:`),
+        el("p", {}, head),
         el(
           "ul",
           { class: "row-warnings" },

@@ -138,6 +138,22 @@ describe("record upload of the bundled files", () => {
     assert.equal(stored.length, 1, "kept");
     await screenshot(page, "upload-record-warnings");
   });
+
+  test("a file whose every record jumps shows the first 100 warnings and how many there were", async () => {
+    // 120 days of 2003 (no other test stores them), δ alternating 10° apart: every
+    // day jumps.
+    const start = Date.UTC(2003, 0, 1);
+    const rows = Array.from({ length: 120 }, (_, k) => {
+      const date = new Date(start + k * 86400000).toISOString().slice(0, 10);
+      return `${date},267.8,${k % 2 === 0 ? "56.8" : "46.8"},33.5`;
+    });
+    await check(["date,alpha_deg,delta_deg,w_rpm", ...rows].join("\n"));
+    await confirm();
+    const card = page.locator("[data-result=warnings]");
+    await card.waitFor();
+    assert.equal(await card.locator("li").count(), 100, "the first 100 listed");
+    assert.match(await card.locator("p").first().innerText(), /^1\d\d jumps from a neighbour beyond SCD2's tolerances among the stored records; the first 100:/);
+  });
 });
 
 /** A two-line element set's line with its checksum (column 69): the digits' sum, a
