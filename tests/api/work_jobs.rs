@@ -291,8 +291,13 @@ async fn a_nightly_post_starts_at_once_and_a_duplicate_is_answered_at_once_while
     else {
         panic!("not claimed");
     };
+    // (an outcome for every active satellite: the night is done)
+    let every_outcome = json!({"satellites": [
+        {"satellite": "SCD1", "status": "stale"},
+        {"satellite": "SCD2", "status": "succeeded"}
+    ]});
     srv.store
-        .finish_job(done.id, JobStatus::Succeeded, None, &json!({}))
+        .finish_job(done.id, JobStatus::Succeeded, None, &every_outcome)
         .await
         .unwrap();
     let (status, answer) = post(json!({"date": "2002-03-16"})).await;
