@@ -2,8 +2,8 @@
 //! satellite's stored records and space weather — the computation and the JSON of
 //! `spinaxis evaluate --db … --format json` ([`crate::evaluate::report`]).
 
-use axum::http::StatusCode;
-use axum::response::Response;
+use axum::http::{HeaderValue, Method, StatusCode, header};
+use axum::response::{IntoResponse, Response};
 use serde::Deserialize;
 
 use super::AppState;
@@ -93,11 +93,26 @@ fn evaluation_error(e: EvaluationError) -> ApiError {
         (status = 404, body = ErrorBody),
         (status = 422, body = ErrorBody), (status = 503, body = ErrorBody)))]
 pub async fn get_evaluation(
+    method: Method,
     State(state): State<AppState>,
     caller: OptionalCaller,
     ApiPath(name): ApiPath<String>,
     ApiQuery(q): ApiQuery<EvaluationQuery>,
 ) -> ApiResult<Response> {
+    // HEAD is safe (RFC 9110 §9.2.1): answered as GET it would start the evaluation, a
+    // long computation holding one of the slots, for an answer without a body.
+    if method == Method::HEAD {
+        let mut refused = ApiError::new(
+            StatusCode::METHOD_NOT_ALLOWED,
+            "method_not_allowed",
+            "HEAD would start the evaluation without showing it: use GET",
+        )
+        .into_response();
+        refused
+            .headers_mut()
+            .insert(header::ALLOW, HeaderValue::from_static("GET"));
+        return Ok(refused);
+    }
     let model: ModelKind = match &q.model {
         None => ModelKind::Combined,
         Some(m) => m

@@ -182,6 +182,15 @@ async fn an_evaluation_refused_on_its_inputs_never_becomes_a_job() {
     // (combined's fits over the whole record), so that it cannot end before the zero wait
     // is over and be answered 200 at once
     let slow = "model=combined&mode=forecast&horizon_days=7&from=2002-02-01&to=2002-03-12";
+    // HEAD is safe: it is refused before anything starts (405, Allow: GET).
+    let head = srv
+        .client
+        .head(srv.url(&format!("{base}?{slow}")))
+        .send()
+        .await
+        .expect("HEAD");
+    assert_eq!(head.status(), StatusCode::METHOD_NOT_ALLOWED);
+    assert_eq!(head.headers()["allow"], "GET");
     let (s, v) = srv.get(&format!("{base}?{slow}")).await;
     assert_eq!(s, StatusCode::ACCEPTED, "{v}");
     srv.stop().await;
