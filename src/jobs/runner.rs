@@ -1297,7 +1297,7 @@ impl NightlyRunner {
                 .await?;
             let latest = self
                 .store
-                .latest_nightly_model(&sat.name)
+                .nightly_model_before(&sat.name, for_date)
                 .await?
                 .and_then(|m| m.parse::<ModelKind>().ok());
             model_choice::by_track_record(self.config.model, latest, &records)

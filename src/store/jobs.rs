@@ -1279,6 +1279,28 @@ impl Store {
         Ok(out)
     }
 
+    /// The model of `satellite`'s daily-update run of the latest night before
+    /// `for_date` (the incumbent that night `for_date` starts from, also when it is run
+    /// again after later nights).
+    pub async fn nightly_model_before(
+        &self,
+        satellite: &str,
+        for_date: NaiveDate,
+    ) -> StoreResult<Option<String>> {
+        let sat = satellite_id(&self.pool, satellite).await?;
+        Ok(sqlx::query_scalar(
+            "SELECT r.model FROM job_runs jr \
+             JOIN jobs j ON j.id = jr.job_id \
+             JOIN prediction_runs r ON r.id = jr.run_id \
+             WHERE jr.satellite_id = ? AND jr.mode = 'daily_update' AND j.for_date < ? \
+             ORDER BY j.for_date DESC, j.id DESC LIMIT 1",
+        )
+        .bind(sat)
+        .bind(date_str(for_date))
+        .fetch_optional(&self.pool)
+        .await?)
+    }
+
     /// The model of the satellite's latest nightly run (the latest night by date that
     /// stored a daily-update run of it): the model whose forecasts an operator sees now.
     /// `None` before any night ran it.

@@ -104,8 +104,11 @@ impl ModelTrackRecord {
 
 impl Store {
     /// The track record of every model that made daily-update forecasts of `satellite`
-    /// from a record before `latest` and scored on a record up to `latest` (nothing after
-    /// `latest` is seen), by model name, each with its scored days and by lead.
+    /// scored on a record before `latest` (nothing from `latest` on is seen), by model
+    /// name, each with its scored days and by lead. A night scores the forecasts of its
+    /// own latest record only after it has chosen its model, so the scores on `latest`
+    /// are left out: a night run again later (a replay, or one forced after later nights
+    /// stored those scores) chooses from what the night itself saw.
     pub async fn model_track_records(
         &self,
         satellite: &str,
@@ -116,7 +119,7 @@ impl Store {
         let rows: Vec<(String, String, String, i64, f64, f64)> = sqlx::query_as(
             "SELECT model, base_date, target_date, lead_days, pointing_error_deg, ABS(d_w_rpm) \
              FROM forecast_scores \
-             WHERE satellite_id = ? AND mode = 'daily_update' AND base_date < ? AND target_date <= ? \
+             WHERE satellite_id = ? AND mode = 'daily_update' AND base_date < ? AND target_date < ? \
              ORDER BY model, base_date, target_date",
         )
         .bind(sat)

@@ -2325,6 +2325,32 @@ async fn a_night_without_an_acm_removes_the_earlier_nights_latest_acm() {
     );
 }
 
+/// A night run again after later nights (`--date` replaying it, or forced) chooses its
+/// model as the night did: from the night before's model and from the scores on the
+/// records before its own latest one, not from what the later nights stored.
+#[tokio::test]
+async fn a_night_run_again_after_later_nights_chooses_its_model_as_it_did() {
+    use spinaxis::model::ModelKind;
+    let e = env().await;
+    let by_track_record = |c: &mut NightlyConfig| {
+        c.model = ModelKind::Persistence;
+        c.model_by_track_record = true;
+        c.candidate_models = vec![ModelKind::Trend];
+    };
+    let mut choices = Vec::new();
+    for k in 0..17u64 {
+        let date = d("2002-02-03") + chrono::Days::new(k);
+        let job = night_on(&e, date, false, by_track_record).await;
+        choices.push((date, outcome_of(&job, "SCD2")["model_choice"].clone()));
+    }
+    // 2002-02-16, with three later nights stored.
+    let (date, as_it_was) = &choices[13];
+    assert_eq!(as_it_was["basis"], "track_record", "{as_it_was}");
+    let again = night_on(&e, *date, true, by_track_record).await;
+    let replayed = &outcome_of(&again, "SCD2")["model_choice"];
+    assert_eq!(replayed, as_it_was, "{date}");
+}
+
 #[tokio::test]
 async fn without_an_explicit_model_each_satellite_uses_its_best_scored_model() {
     use spinaxis::model::ModelKind;
