@@ -246,6 +246,20 @@ async fn night_by(
         .unwrap())
 }
 
+/// The night of `date` asked again without `force` by the tests' runner: it must not
+/// run (the date's job had succeeded); the job it left as it was.
+async fn not_run_again(e: &Env, date: &str) -> spinaxis::store::jobs::Job {
+    match e
+        .runner()
+        .run(d(date), Trigger::Cli, false, &spinaxis::work::Work::new())
+        .await
+        .unwrap()
+    {
+        RunOutcome::AlreadySucceeded(j) => j,
+        other => panic!("expected the succeeded job left as it was, got {other:?}"),
+    }
+}
+
 fn ran(outcome: RunOutcome) -> spinaxis::store::jobs::Job {
     match outcome {
         RunOutcome::Ran(job) => job,
@@ -272,20 +286,8 @@ async fn running_twice_for_a_date_duplicates_nothing() {
     assert_eq!(before[2], 14);
     assert_eq!(before[5], 2);
     // again, not forced: nothing runs
-    match e
-        .runner()
-        .run(
-            d("2002-03-13"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap()
-    {
-        RunOutcome::AlreadySucceeded(j) => assert_eq!((j.id, j.attempts), (job.id, 1)),
-        other => panic!("{other:?}"),
-    }
+    let j = not_run_again(&e, "2002-03-13").await;
+    assert_eq!((j.id, j.attempts), (job.id, 1));
     assert_eq!(e.counts().await, before);
     // forced: runs again in place — same row, same counts; its attempts count again from
     // 1 (the attempts since the night last ended, which bound its crash recovery)
@@ -352,20 +354,7 @@ async fn a_satellite_added_after_its_night_succeeded_is_run_by_the_next_run_of_t
         .unwrap();
     assert_eq!(mysat["status"], "stale", "{mysat}");
     // Now every active satellite has run: the date is done.
-    match e
-        .runner()
-        .run(
-            d("2002-03-13"),
-            Trigger::Cli,
-            false,
-            &spinaxis::work::Work::new(),
-        )
-        .await
-        .unwrap()
-    {
-        RunOutcome::AlreadySucceeded(j) => assert_eq!(j.id, first.id),
-        other => panic!("{other:?}"),
-    }
+    assert_eq!(not_run_again(&e, "2002-03-13").await.id, first.id);
 }
 
 #[tokio::test]
