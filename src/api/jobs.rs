@@ -322,6 +322,14 @@ pub async fn get_job_result(
     State(state): State<AppState>,
     ApiPath(id): ApiPath<String>,
 ) -> ApiResult<Response> {
+    // A stored night's integer id: the night is its own resource, with no result apart.
+    if let Ok(row) = id.parse::<i64>()
+        && state.store.get_job(row).await.is_ok()
+    {
+        return Err(ApiError::not_found(format!(
+            "'{id}' is a stored nightly job, which has no result of its own: GET /api/v1/jobs/{id} shows it with every satellite's outcome"
+        )));
+    }
     state
         .work_jobs
         .result(&id)

@@ -558,6 +558,14 @@ async fn a_night_run_as_a_job_that_fails_ends_failed_naming_the_stored_night() {
     let (s, result) = srv.get(&format!("{path}/result")).await;
     assert_eq!(s, StatusCode::CONFLICT, "{result}");
     assert_eq!(result["error"], ended["error"]);
+    // The stored night has no result apart: its 404 says where it is.
+    let (s, v) = srv.get(&format!("{night_path}/result")).await;
+    assert_eq!(s, StatusCode::NOT_FOUND, "{v}");
+    let said = v["error"]["message"].as_str().unwrap_or("");
+    assert!(
+        said.contains(&format!("GET {night_path} shows it")),
+        "{said}"
+    );
     srv.stop().await;
 
     let srv = start_with(settings).await;
