@@ -50,8 +50,7 @@ impl ImportResponse {
         imported: crate::store::records::RecordsImported,
     ) -> ImportResponse {
         let mut warnings = imported.warnings;
-        let total = warnings.len();
-        warnings.truncate(super::validate::MAX_ERROR_DETAILS);
+        let total = super::validate::cap_details(&mut warnings);
         ImportResponse {
             satellite,
             inserted: imported.outcome.inserted,

@@ -31,23 +31,27 @@ pub fn complete(doc: &mut OpenApi, max_simulation_s: f64) {
     describe_every_response(doc);
 }
 
+/// Every operation of a path.
+fn operations_mut(item: &mut utoipa::openapi::PathItem) -> impl Iterator<Item = &mut Operation> {
+    [
+        item.get.as_mut(),
+        item.put.as_mut(),
+        item.post.as_mut(),
+        item.delete.as_mut(),
+        item.patch.as_mut(),
+        item.head.as_mut(),
+        item.options.as_mut(),
+    ]
+    .into_iter()
+    .flatten()
+}
+
 /// Gives every response a description (OpenAPI 3.1 §4.8.17: `description` is required):
 /// a response annotated with a body only gets the operation's summary, or its status's
 /// reason phrase (RFC 9110 §15) when the operation has none.
 fn describe_every_response(doc: &mut OpenApi) {
     for item in doc.paths.paths.values_mut() {
-        for op in [
-            item.get.as_mut(),
-            item.put.as_mut(),
-            item.post.as_mut(),
-            item.delete.as_mut(),
-            item.patch.as_mut(),
-            item.head.as_mut(),
-            item.options.as_mut(),
-        ]
-        .into_iter()
-        .flatten()
-        {
+        for op in operations_mut(item) {
             let summary = op.summary.clone().filter(|s| !s.trim().is_empty());
             for (status, response) in op.responses.responses.iter_mut() {
                 let RefOr::T(response) = response else {
@@ -526,15 +530,7 @@ fn retry_after_header() -> utoipa::openapi::RefOr<utoipa::openapi::header::Heade
 pub fn document_shared_statuses(doc: &mut OpenApi) {
     for (path, item) in doc.paths.paths.iter_mut() {
         let has_path_params = path.contains('{');
-        for op in [
-            item.get.as_mut(),
-            item.put.as_mut(),
-            item.post.as_mut(),
-            item.delete.as_mut(),
-        ]
-        .into_iter()
-        .flatten()
-        {
+        for op in operations_mut(item) {
             let has_body = op.request_body.is_some();
             let has_query = op.parameters.as_ref().is_some_and(|ps| {
                 ps.iter().any(|p| match p {

@@ -4,7 +4,7 @@
 
 use chrono::NaiveDate;
 
-use super::error::{ApiError, FieldError};
+use super::error::ApiError;
 
 pub use crate::input::limits::{
     MAX_CROSS_SECTION_M2, MAX_DRAG_COEFFICIENT, MAX_EDDY_COEFFICIENT_M4_OHM, MAX_F107_SFU,
@@ -76,10 +76,11 @@ pub fn check_space_weather_override(
     }
 }
 
-/// Keeps the first [`MAX_ERROR_DETAILS`] offending values; returns how many there were.
-pub fn cap_details(errors: &mut Vec<FieldError>) -> usize {
-    let total = errors.len();
-    errors.truncate(MAX_ERROR_DETAILS);
+/// Keeps the first [`MAX_ERROR_DETAILS`] items (offending values, import warnings);
+/// returns how many there were.
+pub fn cap_details<T>(items: &mut Vec<T>) -> usize {
+    let total = items.len();
+    items.truncate(MAX_ERROR_DETAILS);
     total
 }
 

@@ -1287,16 +1287,29 @@ impl Store {
         satellite: &str,
         for_date: NaiveDate,
     ) -> StoreResult<Option<String>> {
+        self.latest_nightly_model_of(satellite, Some(for_date))
+            .await
+    }
+
+    /// The model of `satellite`'s daily-update run of the latest night (before `before`,
+    /// when given).
+    async fn latest_nightly_model_of(
+        &self,
+        satellite: &str,
+        before: Option<NaiveDate>,
+    ) -> StoreResult<Option<String>> {
         let sat = satellite_id(&self.pool, satellite).await?;
+        // Job dates are within the accepted years (before 9999): no bound is that one.
         Ok(sqlx::query_scalar(
             "SELECT r.model FROM job_runs jr \
              JOIN jobs j ON j.id = jr.job_id \
              JOIN prediction_runs r ON r.id = jr.run_id \
-             WHERE jr.satellite_id = ? AND jr.mode = 'daily_update' AND j.for_date < ? \
+             WHERE jr.satellite_id = ? AND jr.mode = 'daily_update' \
+             AND j.for_date < COALESCE(?, '9999-12-31') \
              ORDER BY j.for_date DESC, j.id DESC LIMIT 1",
         )
         .bind(sat)
-        .bind(date_str(for_date))
+        .bind(before.map(date_str))
         .fetch_optional(&self.pool)
         .await?)
     }
@@ -1305,17 +1318,7 @@ impl Store {
     /// stored a daily-update run of it): the model whose forecasts an operator sees now.
     /// `None` before any night ran it.
     pub async fn latest_nightly_model(&self, satellite: &str) -> StoreResult<Option<String>> {
-        let sat = satellite_id(&self.pool, satellite).await?;
-        Ok(sqlx::query_scalar(
-            "SELECT r.model FROM job_runs jr \
-             JOIN jobs j ON j.id = jr.job_id \
-             JOIN prediction_runs r ON r.id = jr.run_id \
-             WHERE jr.satellite_id = ? AND jr.mode = 'daily_update' \
-             ORDER BY j.for_date DESC, j.id DESC LIMIT 1",
-        )
-        .bind(sat)
-        .fetch_optional(&self.pool)
-        .await?)
+        self.latest_nightly_model_of(satellite, None).await
     }
 
     // ---------------------------------------------------------------- alerts
